@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.20)
+# C is required: FindHDF5 try-compiles a C file.
+project(fingertrack VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)  # static libs end up in the runtime .so
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FT_BUILD_TESTS "Build the tests" ON)
+option(FT_BUILD_BENCH "Build the benchmarks" ON)
+option(FT_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+add_compile_options(-Wall -Wextra)
+if(FT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(CLI11 REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
+find_package(Torch REQUIRED)
+find_package(tomlplusplus QUIET)
+
+include(cmake/fingertrack.cmake)
+
+add_subdirectory(libs/core)
+add_subdirectory(libs/hand)
+add_subdirectory(libs/io)
+add_subdirectory(libs/sim)
+add_subdirectory(libs/fusion)
+add_subdirectory(libs/learn)
+add_subdirectory(libs/eval)
+add_subdirectory(libs/runtime)
+add_subdirectory(apps/fingertrack)
+
+if(FT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(FT_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

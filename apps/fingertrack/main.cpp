@@ -1,0 +1,34 @@
+// fingertrack: marker-based finger tracking toolkit (thin main: parse, dispatch, report).
+#include <cstdio>
+#include <exception>
+
+#include "commands.h"
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/log.h"
+
+int main(int argc, char** argv) {
+  using namespace fingertrack;
+  CLI::App app{"fingertrack " FT_VERSION
+               ": marker-based finger tracking (Pavllo et al., IEEE VR 2018)"};
+  app.require_subcommand(1);
+  bool quiet = false, verbose = false;
+  app.add_flag("-q,--quiet", quiet, "Only print errors");
+  app.add_flag("-v,--verbose", verbose, "Print debug messages");
+  app.parse_complete_callback([&] {
+    set_log_level(quiet ? LogLevel::kError : verbose ? LogLevel::kDebug : LogLevel::kInfo);
+  });
+  cli::add_simulate_command(app);
+  cli::add_inspect_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "fingertrack: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fingertrack: error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,1 @@
+ft_add_library(core DEPS Eigen3::Eigen)

@@ -1,0 +1,74 @@
+#include "fingertrack/core/files.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "fingertrack/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace fingertrack {
+
+AtomicOutput::AtomicOutput(std::string final_path) : final_path_(std::move(final_path)) {
+  const fs::path p(final_path_);
+  temp_path_ = (p.parent_path() / ("." + p.filename().string() + ".tmp" +
+                                   std::to_string(::getpid()))).string();
+}
+
+AtomicOutput::~AtomicOutput() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove(temp_path_, ec);
+  }
+}
+
+void AtomicOutput::commit() {
+  std::error_code ec;
+  fs::rename(temp_path_, final_path_, ec);
+  if (ec) throw InputError(final_path_, "cannot move the finished output into place: " + ec.message());
+  committed_ = true;
+}
+
+void write_text_file_atomic(const std::string& path, const std::string& text) {
+  AtomicOutput out(path);
+  {
+    std::ofstream f(out.temp_path(), std::ios::binary);
+    if (!f) throw InputError(path, std::string("cannot open for writing: ") + std::strerror(errno));
+    f << text;
+    f.flush();
+    if (!f) throw InputError(path, "write failed (disk full?)");
+  }
+  out.commit();
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw InputError(path, std::string("cannot open: ") + std::strerror(errno));
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+void prepare_output_dir(const std::string& dir, bool force) {
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) throw InputError(dir, "exists and is not a directory");
+    if (!force && !fs::is_empty(dir, ec))
+      throw InputError(dir, "output directory holds other files; use --force to write into it");
+    return;
+  }
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir, "cannot create the output directory: " + ec.message());
+}
+
+bool path_exists(const std::string& path) {
+  std::error_code ec;
+  return fs::exists(path, ec);
+}
+
+}  // namespace fingertrack

@@ -1,0 +1,1 @@
+ft_add_library(learn DEPS fingertrack::hand fingertrack::io PRIVATE_DEPS "${TORCH_LIBRARIES}" tomlplusplus::tomlplusplus)

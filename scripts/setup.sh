@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs the Debian packages fingertrack needs; does nothing when they are present.
+set -euo pipefail
+PACKAGES=(
+  build-essential cmake ccache
+  libtorch-dev libeigen3-dev libceres-dev libhdf5-dev libcli11-dev libgtest-dev
+  libbenchmark-dev libtomlplusplus-dev nlohmann-json3-dev
+  # OpenBLAS as the system BLAS: 3x faster training and inference than ATLAS (TOOLCHAIN.md).
+  libopenblas0-openmp
+  # Interop checks from Python (h5py reads sessions, torch loads exports) and figures.
+  python3-h5py python3-torch python3-matplotlib
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "setup: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "setup: done"

@@ -1,0 +1,45 @@
+# One test executable per library (tests/<lib>/*.cpp), one test file per source file.
+# Libraries without torch register each test case with ctest; torch-linked ones run as one
+# ctest entry each, because every libtorch process pays ~0.5 s to start.
+include(GoogleTest)
+
+set(FT_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data")
+
+function(ft_add_test_suite lib)
+  cmake_parse_arguments(ARG "WHOLE" "" "DEPS" ${ARGN})
+  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/*.cpp)
+  if(NOT _srcs)
+    return()
+  endif()
+  add_executable(test_${lib} ${_srcs})
+  target_link_libraries(test_${lib} PRIVATE ${ARG_DEPS} ft_test_support GTest::gtest_main)
+  if(ARG_WHOLE)
+    add_test(NAME ${lib} COMMAND test_${lib})
+    set_tests_properties(${lib} PROPERTIES TIMEOUT 900)
+  else()
+    gtest_discover_tests(test_${lib} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
+endfunction()
+
+add_library(ft_test_support INTERFACE)
+target_include_directories(ft_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(ft_test_support INTERFACE
+  FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FT_SHARED_DATA_DIR="${FT_SHARED_DATA_DIR}"
+  FT_CLI_PATH="$<TARGET_FILE:fingertrack>"
+  FT_PYTHON="/usr/bin/python3")
+target_link_libraries(ft_test_support INTERFACE GTest::gtest)
+
+ft_add_test_suite(core DEPS fingertrack::core)
+ft_add_test_suite(hand DEPS fingertrack::hand)
+ft_add_test_suite(io DEPS fingertrack::io)
+ft_add_test_suite(sim DEPS fingertrack::sim)
+ft_add_test_suite(fusion DEPS fingertrack::fusion fingertrack::sim)
+ft_add_test_suite(learn WHOLE DEPS fingertrack::learn fingertrack::sim "${TORCH_LIBRARIES}")
+ft_add_test_suite(eval WHOLE DEPS fingertrack::eval fingertrack::sim "${TORCH_LIBRARIES}")
+ft_add_test_suite(runtime WHOLE DEPS fingertrack::runtime fingertrack::learn fingertrack::sim "${TORCH_LIBRARIES}")
+# Runs the fingertrack command line: exit codes and one-line messages for bad input.
+ft_add_test_suite(cli DEPS fingertrack::io fingertrack::sim)
+if(TARGET test_cli)
+  add_dependencies(test_cli fingertrack)
+endif()
