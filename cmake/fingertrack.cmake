@@ -21,6 +21,7 @@ endfunction()
 # Ceres' exported target hard-codes ATLAS; linking the system libblas ahead of it
 # keeps torch's sgemm_ on the alternatives-selected BLAS (OpenBLAS), see TOOLCHAIN.md.
 add_library(ft_blas_first INTERFACE)
+# One token, so that CMake cannot move the library away from its --no-as-needed wrapper.
 target_link_libraries(ft_blas_first INTERFACE
-  "-Wl,--push-state,--no-as-needed" /usr/lib/x86_64-linux-gnu/libblas.so "-Wl,--pop-state")
+  "-Wl,--push-state,--no-as-needed,/usr/lib/x86_64-linux-gnu/libblas.so,--pop-state")
 add_library(fingertrack::blas_first ALIAS ft_blas_first)

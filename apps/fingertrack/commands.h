@@ -8,5 +8,10 @@ namespace fingertrack::cli {
 
 void add_simulate_command(CLI::App& app);
 void add_inspect_command(CLI::App& app);
+void add_evaluate_command(CLI::App& app);
+void add_train_command(CLI::App& app);
+
+void add_export_command(CLI::App& app);
+void add_track_command(CLI::App& app);
 
 }  // namespace fingertrack::cli

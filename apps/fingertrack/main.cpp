@@ -19,6 +19,10 @@ int main(int argc, char** argv) {
   });
   cli::add_simulate_command(app);
   cli::add_inspect_command(app);
+  cli::add_evaluate_command(app);
+  cli::add_train_command(app);
+  cli::add_export_command(app);
+  cli::add_track_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -48,14 +48,32 @@ struct Session {
   bool has_fused() const { return !fused_angles.empty(); }
   bool has_pred() const { return !pred_angles.empty(); }
 
-  // Allocates the mandatory arrays for T frames (markers NaN / invisible, identity IMU).
+  // Allocates the mandatory arrays for T frames from the current name lists: time t / fps,
+  // markers NaN / invisible, identity IMU. Previous contents are discarded and the
+  // optional groups (truth, fused, pred) are cleared, since their old layout may no
+  // longer match the names.
   void resize(int64_t frames);
 };
 
 // Checks sizes and names against each other; throws InputError(where, ...) naming the
-// first inconsistent field. Called by read_session and write_session.
+// first inconsistent field. Called by read_session and write_session. Rules:
+//  - attributes: format_version == 1, subject and session non-empty, hand left/right,
+//    source simulated/recorded, fps finite > 0; names non-empty and unique per list.
+//  - mandatory arrays sized for T, M, S (time [T], p_W [T,M,3], visible [T,M],
+//    q_WS [T,S,4]); time finite and non-decreasing.
+//  - visible is 0/1; visible 1 => all 3 coordinates finite; visible 0 => all 3 NaN
+//    (the mask is the truth, NaN is its mirror: a non-NaN hidden marker is an error so
+//    that no reader can mistake a stale value for an observation).
+//  - q_WS finite with |q| within 1e-3 of 1.
+//  - an optional group is present when any of its arrays is non-empty; then all its arrays
+//    must have their full size: truth = angles [T,J] + X_WH [T,7], finite, unit quaternion;
+//    fused = angles + X_WH + valid [T] 0/1 + residual [T,2], finite where valid = 1 (NaN
+//    allowed where valid = 0); pred = angles + X_WH + filled [T,M] 0/1 (NaN allowed: the
+//    runtime may have had too few markers). A group with angles needs J > 0.
 void validate_session(const Session& s, const std::string& where);
 
+// Which groups read_session loads; skipped groups stay empty, num_frames is always set
+// (from the shape of /time). A group absent from the file is simply left empty.
 struct SessionReadOptions {
   bool markers = true;   // /markers, /time
   bool imu = true;
@@ -64,10 +82,19 @@ struct SessionReadOptions {
   bool pred = true;
 };
 
-// Throws InputError(path, ...) for a missing group/dataset, wrong shape or dtype, unknown
-// format version or names that do not match the shapes.
+// Throws InputError(path, ...) for a missing file, a file that is not HDF5 or is truncated,
+// a missing group/dataset, wrong shape or dtype, unknown format version or names that do
+// not match the shapes; the message names the dataset or attribute. Also validates the
+// loaded parts (validate_session rules). Mandatory: /time, /markers/*, and /imu/q_WS
+// unless sensor_names is empty. Attributes hand_model and created_by may be absent
+// (read as ""). Strings may be fixed or variable length; numeric dtypes must match the
+// schema exactly (float32 / float64 / uint8, either byte order).
 Session read_session(const std::string& path, const SessionReadOptions& options = {});
-// Writes atomically (temporary name, then rename): chunked, shuffle + gzip.
+// Root attributes and num_frames only (the array vectors stay empty): cheap, for manifests
+// and listings. Same errors as read_session for the attributes and the /time shape.
+Session read_session_info(const std::string& path);
+// Writes atomically (temporary name, then rename): chunked, shuffle + gzip. Validates
+// first; an invalid session or a failed write never touches an existing file at `path`.
 void write_session(const std::string& path, const Session& s);
 
 }  // namespace fingertrack

@@ -1,0 +1,205 @@
+// fingertrack train: the marker and joint predictors from a dataset manifest, into a run
+// directory; --resume continues a run; --search runs a hyperparameter search.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "commands.h"
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/learn/plot.h"
+#include "fingertrack/learn/search.h"
+#include "fingertrack/learn/train_options.h"
+#include "fingertrack/learn/train_run.h"
+
+extern char** environ;
+
+namespace fingertrack::cli {
+namespace {
+
+std::string self_executable() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  FT_CHECK_INPUT(!ec, "train --search", "cannot find the fingertrack executable: ", ec.message());
+  return p.string();
+}
+
+std::string last_line(const std::string& text) {
+  std::string t = text;
+  while (!t.empty() && (t.back() == '\n' || t.back() == '\r')) t.pop_back();
+  const size_t nl = t.rfind('\n');
+  return nl == std::string::npos ? t : t.substr(nl + 1);
+}
+
+// One child process per trial, so trials can run in parallel (torch's thread settings are
+// process-wide). Its stderr goes to trials/<name>.log.
+TrialRunner subprocess_runner(const std::string& dataset, const std::string& models,
+                              const std::string& search_dir) {
+  const std::string exe = self_executable();
+  return [=](const SearchTrial& trial, const std::string& run_dir) {
+    const std::string config = search_dir + "/trials/" + trial.name + ".toml";
+    const std::string log = search_dir + "/trials/" + trial.name + ".log";
+    write_text_file_atomic(config, to_toml(trial.options));
+    std::vector<std::string> args = {exe,      "--quiet", "train", "--dataset", dataset, "--model",
+                                     models,   "--config", config, "--out",     run_dir};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+    pid_t pid = 0;
+    const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    TrialOutcome o;
+    if (rc != 0) {
+      o.error = "cannot start " + exe;
+      return o;
+    }
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      std::string msg;
+      try {
+        msg = last_line(read_text_file(log));
+      } catch (const InputError&) {
+      }
+      o.error = msg.empty() ? "trial process failed (see " + log + ")" : msg;
+      return o;
+    }
+    return outcome_from_run(run_dir);
+  };
+}
+
+struct TrainCommand {
+  std::string dataset;
+  std::string model = "both";
+  std::string config;  // empty: configs/train/reference.toml
+  std::string out;
+  std::string resume;
+  std::string search;
+  int threads = 0;       // 0: the config's
+  int max_epochs = 0;    // 0: the config's
+  int64_t seed = -1;     // < 0: the config's
+  std::vector<std::string> sets;
+  int jobs = 0;          // search: 0 = cores / threads
+  bool keep_all = false;
+  bool force = false;
+  bool show_config = false;
+
+  // The command-line flags as option keys: the same table the config file goes through.
+  std::vector<std::string> overrides() const {
+    std::vector<std::string> o;
+    if (threads > 0) o.push_back("threads=" + std::to_string(threads));
+    if (max_epochs > 0) o.push_back("trainer.max_epochs=" + std::to_string(max_epochs));
+    if (seed >= 0) o.push_back("seed=" + std::to_string(seed));
+    if (log_level() > LogLevel::kInfo) o.push_back("output.progress=false");
+    o.insert(o.end(), sets.begin(), sets.end());
+    return o;
+  }
+
+  TrainOptions options() const {
+    std::string path = config;
+    if (path.empty()) path = default_train_config();
+    TrainOptions o;
+    if (path_exists(path)) {
+      o = load_train_options(path);
+    } else {
+      FT_CHECK_INPUT(config.empty(), config, "config file does not exist");
+      log_warn("reference config ", path, " not found; using the built-in reference defaults");
+    }
+    for (const std::string& a : overrides()) set_train_option_assignment(&o, a, "command line");
+    o.validate(config.empty() ? "command line" : config);
+    return o;
+  }
+
+  void run() const {
+    const bool quiet = log_level() > LogLevel::kInfo;
+    if (show_config) {
+      std::fputs(to_toml(options()).c_str(), stdout);
+      return;
+    }
+    if (!resume.empty()) {
+      FT_CHECK_INPUT(search.empty(), "--resume", "cannot be combined with --search");
+      FT_CHECK_INPUT(config.empty(), "--resume", "a resumed run uses its own config.toml; drop --config");
+      TrainRequest r;
+      r.resume = resume;
+      r.dataset = dataset;
+      r.resume_overrides = overrides();
+      const TrainRunSummary s = run_training(r);
+      if (!quiet) std::fputs(s.report().c_str(), stdout);
+      return;
+    }
+    FT_CHECK_INPUT(!dataset.empty(), "train", "--dataset is required (a manifest or its folder)");
+    FT_CHECK_INPUT(!out.empty(), "train", "--out is required (the run directory)");
+    parse_model_selection(model, "--model");
+    const TrainOptions o = options();
+    if (!search.empty()) {
+      const SearchSpace space = load_search_space(search);
+      SearchOptions so;
+      so.out = out;
+      so.force = force;
+      so.keep_all = keep_all;
+      so.progress = !quiet;
+      const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+      FT_CHECK_INPUT(jobs >= 0, "--jobs", "must be >= 0 (0 = cores / threads), not ", jobs);
+      so.jobs = jobs > 0 ? jobs : std::max(1, cores / o.threads);
+      const SearchSummary s = run_search(space, o, so, subprocess_runner(dataset, model, out));
+      if (!quiet) {
+        std::fputs(s.table().c_str(), stdout);
+        std::printf("ranked table: %s/search.csv; best run: %s\n", out.c_str(),
+                    s.best_dir.empty() ? "(none: every trial failed)" : s.best_dir.c_str());
+      }
+      FT_CHECK_INPUT(!s.best_dir.empty(), out, "every trial of the search failed (see search.csv)");
+      return;
+    }
+    TrainRequest r;
+    r.dataset = dataset;
+    r.models = model;
+    r.out = out;
+    r.options = o;
+    r.force = force;
+    r.created_by = "fingertrack " FT_VERSION " train";
+    const TrainRunSummary s = run_training(r);
+    if (!quiet) std::fputs(s.report().c_str(), stdout);
+  }
+};
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto cmd = std::make_shared<TrainCommand>();
+  CLI::App* sub = app.add_subcommand(
+      "train", "Train the marker predictor and / or joint predictor on a dataset manifest");
+  sub->add_option("--dataset", cmd->dataset, "Dataset manifest (or the folder holding manifest.toml)");
+  sub->add_option("--model", cmd->model, "marker, joint or both")->capture_default_str();
+  sub->add_option("--config", cmd->config,
+                  "Training config (TOML); default: configs/train/reference.toml");
+  sub->add_option("--out", cmd->out, "Run directory to create (or search directory)");
+  sub->add_option("--resume", cmd->resume, "Continue the run in this directory");
+  sub->add_option("--threads", cmd->threads, "Torch threads (config key threads)");
+  sub->add_option("--max-epochs", cmd->max_epochs, "Epoch limit (config key trainer.max_epochs)");
+  sub->add_option("--seed", cmd->seed, "Random seed (config key seed)");
+  sub->add_option("--set", cmd->sets,
+                  "Override a config key: --set trainer.lr=3e-4 (repeatable; keys as in "
+                  "configs/train/reference.toml)");
+  sub->add_option("--search", cmd->search, "Hyperparameter search space (TOML); --out is the search directory");
+  sub->add_option("--jobs", cmd->jobs, "Search: trials at the same time (0 = cores / threads)");
+  sub->add_flag("--keep-all", cmd->keep_all, "Search: keep every trial's checkpoints");
+  sub->add_flag("--force", cmd->force, "Write into an output directory that holds files");
+  sub->add_flag("--show-config", cmd->show_config, "Print the resolved config and exit");
+  sub->callback([cmd] { cmd->run(); });
+}
+
+}  // namespace fingertrack::cli

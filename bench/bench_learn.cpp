@@ -1,0 +1,128 @@
+// Training throughput of the two reference-size networks (samples per second, one epoch of
+// forward + backward + Adam at batch 32), and the cost of one augmented marker-predictor
+// sample. Data: sessions made with the reference hand model's forward kinematics.
+// Check that torch's sgemm_ binds to OpenBLAS:
+//   LD_DEBUG=bindings bench_learn 2>&1 | grep "sgemm_'"
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include "fingertrack/core/log.h"
+#include "fingertrack/hand/hand_model.h"
+#include "fingertrack/io/session.h"
+#include "fingertrack/learn/augmentation.h"
+#include "fingertrack/learn/dataset.h"
+#include "fingertrack/learn/trainer.h"
+
+namespace fingertrack {
+namespace {
+
+Session make_session(const HandModel& model, const std::string& subject, int64_t frames, uint64_t seed) {
+  const int M = model.num_markers(), J = model.num_dofs();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Session s;
+  s.subject = subject;
+  s.session = subject + "_bench";
+  s.marker_names = model.marker_names();
+  s.joint_names = model.joint_names();
+  s.hand_model = model.config_text();
+  s.resize(frames);
+  s.truth_angles.resize(size_t(frames * J));
+  s.truth_X_WH.assign(size_t(frames * 7), 0.0f);
+  const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
+  std::vector<double> phase(static_cast<size_t>(J)), q(static_cast<size_t>(J));
+  for (double& p : phase) p = 6.283 * u(rng);
+  HandData data = model.make_data();
+  for (int64_t t = 0; t < frames; ++t) {
+    for (int j = 0; j < J; ++j)
+      q[size_t(j)] = 0.5 * (lo[j] + hi[j]) + 0.4 * (hi[j] - lo[j]) * std::sin(0.05 * t * (1 + j % 5) + phase[size_t(j)]);
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = Eigen::AngleAxisd(0.01 * t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    model.forward_kinematics(X, q.data(), &data);
+    for (int m = 0; m < M; ++m) {
+      s.markers_visible[size_t(t * M + m)] = 1;
+      for (int k = 0; k < 3; ++k) s.markers_p_W[size_t((t * M + m) * 3 + k)] = float(data.p_WM(k, m));
+    }
+    for (int j = 0; j < J; ++j) s.truth_angles[size_t(t * J + j)] = float(q[size_t(j)]);
+    s.truth_X_WH[size_t(t * 7 + 3)] = 1.0f;
+  }
+  return s;
+}
+
+const Dataset& bench_dataset() {
+  static const Dataset ds = [] {
+    // CMake compiles this file by its absolute path: the source tree is two levels up.
+    const std::filesystem::path root = std::filesystem::path(__FILE__).parent_path().parent_path();
+    const HandModel model = HandModel::load((root / "configs/hand/pavllo2018.toml").string());
+    const Session train = make_session(model, "S1", 20000, 1), val = make_session(model, "S2", 1000, 2);
+    DataOptions d;
+    d.targets = "truth";
+    return make_dataset({&train, &val}, {"train", "val"}, d, "bench");
+  }();
+  return ds;
+}
+
+// One epoch on 20000 frames with `threads` torch threads for the steps; reports the trainer's own training throughput (excluding the
+// validation pass and checkpoint writing) and the whole epoch's rate.
+void BM_TrainEpoch(benchmark::State& state) {
+  set_log_level(LogLevel::kWarn);
+  const ModelKind kind = state.range(0) == 0 ? ModelKind::kMarker : ModelKind::kJoint;
+  TrainOptions o;
+  o.threads = int(state.range(1));
+  o.trainer.parallel_min_batch = 1;  // the steps use `threads` too (measures both)
+  o.data.targets = "truth";
+  o.trainer.max_epochs = 1;
+  o.output.plot = false;
+  o.output.progress = false;
+  const Dataset& ds = bench_dataset();
+  const std::string dir = (std::filesystem::temp_directory_path() / "ft_bench_learn").string();
+  double train_rate = 0.0;
+  int64_t samples = 0;
+  for (auto _ : state) {
+    std::filesystem::remove_all(dir);
+    const ModelTrainSummary s = train_model(kind, ds, o, dir, false);
+    train_rate = s.samples_per_second;
+    samples += s.train_samples;
+  }
+  std::filesystem::remove_all(dir);
+  state.counters["train_samples_per_s"] = train_rate;
+  state.counters["epoch_samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+  state.SetLabel(std::string(to_string(kind)) + " " +
+                 make_net_spec(kind, o, ds.num_markers(), ds.num_joints()).describe() + ", " +
+                 std::to_string(o.threads) + " threads");
+}
+BENCHMARK(BM_TrainEpoch)
+    ->ArgsProduct({{0, 1}, {1, 2}})
+    ->ArgNames({"model", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
+
+// Draw an occlusion, re-align on the visible markers, write input and target.
+void BM_MarkerSample(benchmark::State& state) {
+  const Dataset& ds = bench_dataset();
+  MarkerSampleLayout layout;
+  layout.template_H = ds.template_H;
+  layout.alignment_markers = ds.alignment_markers;
+  const OcclusionSampler sampler(OcclusionOptions{}, layout, ds.marker_names, {}, "bench");
+  Rng rng(1);
+  std::vector<uint8_t> vis(9);
+  std::vector<float> in(27), out(27);
+  int64_t i = 0;
+  for (auto _ : state) {
+    sampler.sample(&ds.train.markers_O[size_t(i % ds.train.frames) * 27], rng, vis.data(), in.data(), out.data());
+    benchmark::DoNotOptimize(out.data());
+    ++i;
+  }
+  state.SetItemsProcessed(i);
+}
+BENCHMARK(BM_MarkerSample);
+
+}  // namespace
+}  // namespace fingertrack
+
+BENCHMARK_MAIN();

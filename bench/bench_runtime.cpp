@@ -1,0 +1,240 @@
+// Per-frame latency of the real-time Tracker (one hand, batch 1, one thread) on the reference
+// models, beside the same two networks run through the TorchScript interpreter, measured in
+// the same run. Counters: median_us and p99_us of single frames; frames_per_s for two hands.
+//
+// Data: ../shared/data/pavllo2018 and configs/hand/pavllo2018.toml relative to the source
+// tree (derived from this file's path; FT_SOURCE_DIR in the environment overrides).
+#include <benchmark/benchmark.h>
+#include <torch/script.h>
+#include <torch/utils.h>  // torch::set_num_threads
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fingertrack/core/files.h"
+#include "fingertrack/hand/hand_model.h"
+#include "fingertrack/runtime/model_bundle.h"
+#include "fingertrack/runtime/reference_model.h"
+#include "fingertrack/runtime/tracker.h"
+
+namespace fingertrack {
+namespace {
+
+std::string source_dir() {
+  if (const char* env = std::getenv("FT_SOURCE_DIR")) return env;
+  std::string f = __FILE__;  // <src>/bench/bench_runtime.cpp
+  f = f.substr(0, f.rfind('/'));
+  return f.substr(0, f.rfind('/'));
+}
+
+long rss_kb() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
+  return -1;
+}
+
+// Everything the benchmarks share, made once.
+struct Fixture {
+  ModelBundle bundle;
+  std::string model_path;
+  int M = 0;
+  // Frames from the hand model's kinematics under a moving pose.
+  std::vector<float> p;       // [T, M, 3]
+  std::vector<uint8_t> full;  // [T, M] all visible
+  std::vector<uint8_t> occl;  // [T, M] changing occlusions (1-2 markers, sometimes none)
+  int T = 2000;
+  long rss_start_kb = 0, rss_tracker_kb = 0, rss_frames_kb = 0;
+
+  Fixture() {
+    rss_start_kb = rss_kb();
+    const std::string hand_path = source_dir() + "/configs/hand/pavllo2018.toml";
+    bundle = load_reference_model(source_dir() + "/../shared/data/pavllo2018",
+                                  read_text_file(hand_path), hand_path);
+    model_path = "/tmp/fingertrack_bench_reference.pt";
+    save_model_file(model_path, bundle);
+    M = bundle.num_markers();
+    const HandModel hand = HandModel::parse(bundle.hand_model, hand_path);
+    HandData d = hand.make_data();
+    std::vector<double> q(hand.num_dofs());
+    p.resize(size_t(T) * M * 3);
+    full.assign(size_t(T) * M, 1);
+    occl.assign(size_t(T) * M, 1);
+    for (int t = 0; t < T; ++t) {
+      const double s = t / 100.0;
+      for (int k = 0; k < hand.num_dofs(); ++k) q[k] = 0.3 + 0.25 * std::sin(1.3 * s + k);
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = Eigen::AngleAxisd(0.8 * std::sin(0.5 * s), Eigen::Vector3d(0, 1, 0.3).normalized())
+                       .toRotationMatrix();
+      X.translation() = Eigen::Vector3d(0.2 * std::sin(s), 1.2, 0.1 * s);
+      hand.forward_kinematics(X, q.data(), &d);
+      for (int m = 0; m < M; ++m)
+        for (int k = 0; k < 3; ++k) p[(size_t(t) * M + m) * 3 + k] = float(d.p_WM(k, m));
+      // Occlusion pattern: a fingertip hidden for 30 frames in every 50, a second one
+      // hidden in part of that; changes of the visible set every few frames.
+      const int phase = t % 50;
+      if (phase < 30) occl[size_t(t) * M + 3 + (t / 50) % 6] = 0;
+      if (phase >= 10 && phase < 20) occl[size_t(t) * M + 3 + (t / 50 + 2) % 6] = 0;
+    }
+  }
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+void report_percentiles(benchmark::State& state, std::vector<double>& us) {
+  if (us.empty()) return;
+  std::sort(us.begin(), us.end());
+  state.counters["median_us"] = us[us.size() / 2];
+  state.counters["p99_us"] = us[std::min(us.size() - 1, size_t(0.99 * double(us.size())))];
+}
+
+// The whole Tracker pipeline, one frame per iteration.
+void BM_TrackerFrame(benchmark::State& state) {
+  Fixture& f = fixture();
+  const bool occluded = state.range(0) != 0;
+  Tracker tr(f.model_path);
+  f.rss_tracker_kb = rss_kb();
+  const std::vector<uint8_t>& vis = occluded ? f.occl : f.full;
+  std::vector<double> us;
+  us.reserve(1 << 20);
+  int t = 0;
+  double time = 0.0;
+  for (int i = 0; i < 200; ++i, ++t, time += 0.01)  // warm-up
+    tr.update(time, &f.p[size_t(t % f.T) * f.M * 3], &vis[size_t(t % f.T) * f.M], f.M);
+  for (auto _ : state) {
+    const size_t k = size_t(t % f.T);
+    const auto t0 = std::chrono::steady_clock::now();
+    const TrackerFrame& out = tr.update(time, &f.p[k * f.M * 3], &vis[k * f.M], f.M);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(out.angles.data());
+    const double s = std::chrono::duration<double>(t1 - t0).count();
+    state.SetIterationTime(s);
+    if (us.size() < us.capacity()) us.push_back(s * 1e6);
+    ++t;
+    time += 0.01;
+  }
+  f.rss_frames_kb = rss_kb();
+  report_percentiles(state, us);
+  state.counters["rss_start_MB"] = f.rss_start_kb / 1024.0;
+  state.counters["rss_after_tracker_MB"] = f.rss_tracker_kb / 1024.0;
+  state.counters["rss_after_frames_MB"] = f.rss_frames_kb / 1024.0;
+}
+BENCHMARK(BM_TrackerFrame)->Arg(0)->Arg(1)->ArgName("occluded")->UseManualTime()->MinTime(2.0);
+
+// The two networks alone in plain Eigen (what the tracker runs), batch 1.
+void BM_EigenNetworks(benchmark::State& state) {
+  Fixture& f = fixture();
+  const ModelBundle& b = f.bundle;
+  const int w = std::max(b.marker_net.max_width(), b.joint_net.max_width());
+  std::vector<float> a(w), c(w), x(27), y(27), q(26);
+  for (int i = 0; i < 27; ++i) x[i] = b.template_H.data()[i];
+  std::vector<double> us;
+  us.reserve(1 << 20);
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    mlp_forward(b.marker_net, b.marker_norm, x.data(), y.data(), a.data(), c.data());
+    mlp_forward(b.joint_net, b.joint_norm, y.data(), q.data(), a.data(), c.data());
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(q.data());
+    const double s = std::chrono::duration<double>(t1 - t0).count();
+    state.SetIterationTime(s);
+    if (us.size() < us.capacity()) us.push_back(s * 1e6);
+  }
+  report_percentiles(state, us);
+}
+BENCHMARK(BM_EigenNetworks)->UseManualTime()->MinTime(1.0);
+
+// The same two networks through the TorchScript interpreter: loaded module, InferenceMode,
+// one thread, batch 1 (predict_markers then predict_joints).
+void BM_TorchScriptNetworks(benchmark::State& state) {
+  Fixture& f = fixture();
+  torch::set_num_threads(1);
+  torch::jit::Module m = torch::jit::load(f.model_path);
+  m.eval();
+  const bool frozen = state.range(0) != 0;
+  if (frozen) m = torch::jit::freeze(m, std::vector<std::string>{"predict_markers", "predict_joints"});
+  torch::jit::Method pm = m.get_method("predict_markers"), pj = m.get_method("predict_joints");
+  torch::InferenceMode guard;
+  torch::Tensor x = torch::from_blob(f.bundle.template_H.data(), {1, 27}, torch::kFloat32).clone();
+  std::vector<double> us;
+  us.reserve(1 << 20);
+  for (int i = 0; i < 100; ++i) pj({pm({x}).toTensor()});
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    torch::Tensor q = pj({pm({x}).toTensor()}).toTensor();
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(q.data_ptr<float>());
+    const double s = std::chrono::duration<double>(t1 - t0).count();
+    state.SetIterationTime(s);
+    if (us.size() < us.capacity()) us.push_back(s * 1e6);
+  }
+  report_percentiles(state, us);
+  state.counters["torch_threads"] = torch::get_num_threads();
+}
+BENCHMARK(BM_TorchScriptNetworks)->Arg(0)->Arg(1)->ArgName("frozen")->UseManualTime()->MinTime(1.0);
+
+// Resident memory of the runtime beyond libtorch: RSS growth per additional Tracker (the
+// first one also pays torch's one-time TorchScript initialisation, reported apart).
+void BM_TrackerMemory(benchmark::State& state) {
+  Fixture& f = fixture();
+  for (auto _ : state) {
+    const long before_first = rss_kb();
+    std::vector<std::unique_ptr<Tracker>> trackers;
+    trackers.push_back(std::make_unique<Tracker>(f.model_path));
+    const long after_first = rss_kb();
+    for (int i = 0; i < 10; ++i) trackers.push_back(std::make_unique<Tracker>(f.model_path));
+    for (auto& tr : trackers)
+      for (int t = 0; t < 50; ++t)
+        tr->update(0.01 * t, &f.p[size_t(t) * f.M * 3], &f.occl[size_t(t) * f.M], f.M);
+    const long after_more = rss_kb();
+    state.counters["first_tracker_MB"] = double(after_first - before_first) / 1024.0;
+    state.counters["per_tracker_KB"] = double(after_more - after_first) / 10.0;
+    const ModelBundle& b = trackers[0]->bundle();
+    size_t weights = 0;
+    for (const Mlp* net : {&b.marker_net, &b.joint_net})
+      for (const DenseLayer& l : net->layers) weights += size_t(l.W.size() + l.b.size());
+    state.counters["weights_KB"] = double(weights * sizeof(float)) / 1024.0;
+  }
+}
+BENCHMARK(BM_TrackerMemory)->Iterations(1);
+
+// Two hands: two trackers fed the same kind of frames in turn. One iteration = one two-hand
+// frame (both trackers updated); frames_per_s_median = 1 / median two-hand frame time.
+void BM_TwoHands(benchmark::State& state) {
+  Fixture& f = fixture();
+  Tracker left(f.model_path), right(f.model_path);
+  std::vector<double> us;
+  us.reserve(1 << 20);
+  int t = 0;
+  double time = 0.0;
+  for (auto _ : state) {
+    const size_t k = size_t(t % f.T), k2 = size_t((t + 777) % f.T);
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(left.update(time, &f.p[k * f.M * 3], &f.occl[k * f.M], f.M).angles.data());
+    benchmark::DoNotOptimize(right.update(time, &f.p[k2 * f.M * 3], &f.occl[k2 * f.M], f.M).angles.data());
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(s);
+    if (us.size() < us.capacity()) us.push_back(s * 1e6);
+    ++t;
+    time += 0.01;
+  }
+  report_percentiles(state, us);
+  if (!us.empty()) state.counters["frames_per_s_median"] = 1e6 / us[us.size() / 2];
+}
+BENCHMARK(BM_TwoHands)->UseManualTime()->MinTime(2.0);
+
+}  // namespace
+}  // namespace fingertrack
+
+BENCHMARK_MAIN();

@@ -1,0 +1,96 @@
+#pragma once
+// Classical gap fillers, run as the runtime would run a marker predictor: streaming, causal,
+// one frame at a time, preallocated (no allocation per frame once constructed).
+//
+// Every filler copies visible markers through unchanged and writes a position for each
+// occluded marker it can predict; one it cannot (no history yet) is written as NaN, which the
+// evaluation counts as "unpredicted" instead of scoring it.
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace fingertrack::eval {
+
+class MarkerFiller {
+ public:
+  virtual ~MarkerFiller() = default;
+  virtual std::string name() const = 0;
+  virtual int num_markers() const = 0;
+  // Start of a new stream (a new session): forget all history.
+  virtual void reset() = 0;
+  // One frame at time t (seconds). p_W: 3M metres (values of invisible markers are ignored);
+  // visible: M flags; out_p_W: 3M, visible markers copied, occluded ones predicted or NaN.
+  virtual void step(double t, const double* p_W, const uint8_t* visible, double* out_p_W) = 0;
+};
+
+// Holds each occluded marker at its last observed position.
+class LastKnownPosition final : public MarkerFiller {
+ public:
+  explicit LastKnownPosition(int num_markers);
+  std::string name() const override { return "last-known-position"; }
+  int num_markers() const override { return M_; }
+  void reset() override;
+  void step(double t, const double* p_W, const uint8_t* visible, double* out_p_W) override;
+
+ private:
+  int M_;
+  std::vector<double> last_;  // 3M, NaN until first seen
+};
+
+// The reference demo's moving-average predictor: each marker keeps the velocities of its last
+// `window` visible frames (finite differences against the previous frame's output, so a
+// marker that reappears continues from its prediction); an occluded marker moves on from its
+// previous output by the mean velocity times the frame interval. Exact on constant velocity.
+class MovingAverageVelocity final : public MarkerFiller {
+ public:
+  MovingAverageVelocity(int num_markers, int window = 20);
+  std::string name() const override { return "moving-average-velocity"; }
+  int num_markers() const override { return M_; }
+  void reset() override;
+  void step(double t, const double* p_W, const uint8_t* visible, double* out_p_W) override;
+
+ private:
+  int M_, window_;
+  bool has_prev_ = false;
+  double prev_t_ = 0.0;
+  std::vector<double> prev_;      // 3M previous output (NaN when unknown)
+  std::vector<double> ring_;      // M x window x 3 velocities (m/s)
+  std::vector<int> ring_count_, ring_head_;
+};
+
+// Affine-combination filler (the reference demo's LinearOcclusionPredictor): when the visible
+// set changes, each occluded marker is expressed as an affine combination of the visible ones
+// on the reference frame, y = sum_j w_j x_j with sum_j w_j = 1, and those weights are applied
+// to the visible markers of the following frames. The reference frame is the previous frame's
+// output (observed or predicted; a marker without one keeps its latest), which is the last
+// complete frame when the occlusion begins after one, as in the reference demo. The weights are the least-squares,
+// minimum-norm solution: w = 1/N + D^+ (y - c), with c the centroid and D the centred 3 x N
+// matrix of the visible markers (D's rows are orthogonal to the all-ones vector, so the sum
+// constraint holds exactly). Exact under any affine (so any rigid) motion when >= 4 visible
+// markers are not coplanar; with 3 it keeps the in-plane part. Until every marker has
+// been known once: NaN.
+class AffineCombination final : public MarkerFiller {
+ public:
+  explicit AffineCombination(int num_markers);
+  std::string name() const override { return "affine-combination"; }
+  int num_markers() const override { return M_; }
+  void reset() override;
+  void step(double t, const double* p_W, const uint8_t* visible, double* out_p_W) override;
+
+  // Weights of one target as an affine combination of N source points (3 x N): w (N) sums to
+  // 1 exactly. Exposed for tests.
+  static Eigen::VectorXd affine_weights(const Eigen::Matrix3Xd& sources, const Eigen::Vector3d& target);
+
+ private:
+  void refit(const uint8_t* visible);
+  int M_;
+  bool has_reference_ = false, weights_valid_ = false;
+  std::vector<double> reference_;     // 3M, the previous output with every marker known
+  std::vector<uint8_t> fitted_set_;   // visible set the weights were fitted for
+  Eigen::MatrixXd weights_;           // M x M: row = occluded marker, column = visible marker
+  Eigen::Matrix3Xd sources_;          // scratch 3 x M
+};
+
+}  // namespace fingertrack::eval

@@ -1,0 +1,74 @@
+#pragma once
+// `fingertrack evaluate`: the model (through the runtime's Tracker), the classical baselines
+// and, when the dataset has the reference layout, the reference's own pretrained models, all
+// through the same seeded occlusion scenarios on a dataset split; then a report.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fingertrack/eval/pca_filler.h"
+#include "fingertrack/eval/runner.h"
+#include "fingertrack/eval/scenario.h"
+#include "fingertrack/runtime/model_bundle.h"
+
+namespace fingertrack::eval {
+
+struct EvaluateOptions {
+  std::string model;       // run directory, model .pt, or a folder with the reference .bin files
+  std::string dataset;     // manifest file or its folder
+  std::string out_dir;     // report folder: created, or existing and empty
+  // Scenario names (scenario.h); empty = the default set (default_scenarios()).
+  std::vector<std::string> scenarios;
+  uint64_t seed = 1;
+  std::string split = "test";
+  std::string angles = "auto";  // joint truth: auto | truth | fused
+  // Folder with the reference's marker_model.bin, joint_model.bin, hand.csv: evaluated as an
+  // external row when the dataset has its marker layout. "" = skip.
+  std::string reference_dir;
+  int threads = 2;              // methods run in parallel (each single-threaded)
+  int ma_window = 20;           // moving-average baseline window (frames)
+  bool ik = true;               // markers-only IK joint baseline
+  bool ik_calibrate = true;
+  bool figures = true;          // run the plotting script (PNG)
+  std::string plot_script;      // default: the source tree's scripts/plot_report.py
+  std::string python = "/usr/bin/python3";
+  PcaOptions pca;               // alignment_markers are taken from the model
+  ScenarioOptions scenario;     // seed is overwritten by `seed`
+  RunOptions run;
+  bool quiet = false;           // no progress line
+  bool force = false;           // write into an existing non-empty out_dir
+  // Throws InputError("evaluate options", ...) naming the field, its value and the rule.
+  void validate() const;
+};
+
+// reference-mix, per-frame-k1..k4, none, temporal-0-3s, recorded.
+std::vector<std::string> default_scenarios();
+// The reference folder compiled in (../shared/data/pavllo2018 beside the source tree), or ""
+// when it does not exist.
+std::string default_reference_dir();
+std::string default_plot_script();
+
+struct EvaluationSummary {
+  std::string model, model_kind, dataset, split;
+  uint64_t seed = 1;
+  std::vector<std::string> scenarios;       // evaluated
+  std::vector<std::string> sessions;        // evaluated sessions
+  int64_t frames = 0, complete_frames = 0;  // per pass over the split
+  std::string angle_source;
+  std::vector<MethodResult> results;        // every (scenario, method)
+  std::vector<std::string> notes;           // skipped rows and why, calibration, PCA fit...
+  std::vector<std::string> files;           // written, relative to out_dir
+  double seconds = 0.0;
+};
+
+// The reference's pretrained models with the dataset's hand model for post-processing when
+// it fits (markers and joints in the reference order), else without one (a note says why).
+ModelBundle load_reference_bundle(const std::string& dir, const std::string& hand_model_text,
+                                  std::vector<std::string>* notes);
+
+// Runs the evaluation and writes the report. Throws InputError for bad input (model and
+// dataset layouts that differ, no complete frames, unknown scenario, non-empty output folder)
+// before anything is written.
+EvaluationSummary run_evaluation(const EvaluateOptions& options);
+
+}  // namespace fingertrack::eval

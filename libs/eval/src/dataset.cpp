@@ -1,0 +1,78 @@
+#include "fingertrack/eval/dataset.h"
+
+#include <algorithm>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/io/manifest.h"
+#include "fingertrack/io/session.h"
+
+namespace fingertrack::eval {
+
+namespace {
+std::vector<const ManifestEntry*> entries(const Manifest& m, const std::string& split) {
+  std::vector<const ManifestEntry*> e = m.split(split);
+  FT_CHECK_INPUT(!e.empty(), m.path, "no session in split '", split, "'");
+  return e;
+}
+}  // namespace
+
+LoadedSplit load_split(const std::string& dataset, const std::string& split, AngleSource angles) {
+  const Manifest m = read_manifest(dataset);
+  LoadedSplit out;
+  out.manifest_path = m.path;
+  SessionReadOptions ro;
+  ro.imu = false;
+  ro.pred = false;
+  for (const ManifestEntry* e : entries(m, split)) {
+    const Session s = read_session(e->path, ro);
+    out.sequences.push_back(sequence_from_session(s, angles, e->path));
+    const EvalSequence& q = out.sequences.back();
+    const EvalSequence& first = out.sequences.front();
+    FT_CHECK_INPUT(q.marker_names == first.marker_names, e->path,
+                   "markers differ from the split's first session ", first.name,
+                   " (one layout per evaluation)");
+    FT_CHECK_INPUT(q.joint_names == first.joint_names, e->path,
+                   "joint angles differ from the split's first session ", first.name);
+  }
+  return out;
+}
+
+std::vector<double> load_complete_frames(const std::string& dataset, const std::string& split,
+                                         const std::vector<std::string>& marker_names,
+                                         int64_t max_frames) {
+  const Manifest m = read_manifest(dataset);
+  SessionReadOptions ro;
+  ro.imu = ro.truth = ro.fused = ro.pred = false;
+  const int M = int(marker_names.size());
+  std::vector<double> rows;
+  for (const ManifestEntry* e : entries(m, split)) {
+    const Session s = read_session(e->path, ro);
+    std::vector<int> idx;
+    for (const auto& n : marker_names) {
+      const auto it = std::find(s.marker_names.begin(), s.marker_names.end(), n);
+      FT_CHECK_INPUT(it != s.marker_names.end(), e->path, "has no marker ", n);
+      idx.push_back(int(it - s.marker_names.begin()));
+    }
+    const int SM = s.num_markers();
+    for (int64_t t = 0; t < s.num_frames; ++t) {
+      bool complete = true;
+      for (int i = 0; i < M && complete; ++i)
+        complete = s.markers_visible[size_t(t) * SM + idx[i]] != 0;
+      if (!complete) continue;
+      for (int i = 0; i < M; ++i)
+        for (int k = 0; k < 3; ++k)
+          rows.push_back(double(s.markers_p_W[(size_t(t) * SM + idx[i]) * 3 + k]));
+    }
+  }
+  const int64_t n = int64_t(rows.size() / (3 * size_t(M)));
+  if (n <= max_frames) return rows;
+  std::vector<double> sub;
+  sub.reserve(size_t(max_frames) * 3 * M);
+  for (int64_t i = 0; i < max_frames; ++i) {
+    const int64_t src = int64_t(double(i) * double(n) / double(max_frames));
+    sub.insert(sub.end(), rows.begin() + src * 3 * M, rows.begin() + (src + 1) * 3 * M);
+  }
+  return sub;
+}
+
+}  // namespace fingertrack::eval

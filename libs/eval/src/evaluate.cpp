@@ -1,0 +1,367 @@
+#include "fingertrack/eval/evaluate.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/core/progress.h"
+#include "fingertrack/eval/dataset.h"
+#include "fingertrack/eval/ik_method.h"
+#include "fingertrack/eval/report.h"
+#include "fingertrack/eval/tracker_method.h"
+#include "fingertrack/hand/hand_model.h"
+#include "fingertrack/learn/export.h"
+#include "fingertrack/runtime/reference_model.h"
+
+#ifndef FT_EVAL_SOURCE_DIR
+#define FT_EVAL_SOURCE_DIR ""
+#endif
+
+namespace fingertrack::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kModelLabel = "model (tracker)";
+const char* kReferenceLabel = "reference .bin (tracker)";
+
+bool is_reference_dir(const std::string& p) {
+  return fs::is_directory(p) && fs::exists(fs::path(p) / "marker_model.bin") &&
+         fs::exists(fs::path(p) / "joint_model.bin") && fs::exists(fs::path(p) / "hand.csv");
+}
+
+// Loads --model: a reference folder, a run directory or a model file.
+ModelBundle load_bundle(const std::string& path, const std::string& hand_model_text,
+                        std::string* kind, std::vector<std::string>* notes) {
+  FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
+  if (is_reference_dir(path)) {
+    *kind = "reference pretrained .bin models";
+    return load_reference_bundle(path, hand_model_text, notes);
+  }
+  if (fs::is_directory(path)) {
+    *kind = "training run";
+    return bundle_from_run(path);
+  }
+  *kind = "model file";
+  return load_model_file(path);
+}
+
+// Dataset-order indices of the bundle's alignment markers (the markers the model aligns on).
+std::vector<int> alignment_in_dataset(const ModelBundle& b, const std::vector<std::string>& names) {
+  std::vector<int> out;
+  for (int i : b.alignment_markers) {
+    const auto it = std::find(names.begin(), names.end(), b.marker_names[size_t(i)]);
+    if (it != names.end()) out.push_back(int(it - names.begin()));
+  }
+  return out;
+}
+
+struct Job {
+  size_t scenario = 0;
+  std::string label;
+  std::function<std::unique_ptr<StreamMethod>()> make;
+};
+
+}  // namespace
+
+ModelBundle load_reference_bundle(const std::string& dir, const std::string& hand_model_text,
+                                  std::vector<std::string>* notes) {
+  if (!hand_model_text.empty()) {
+    try {
+      return load_reference_model(dir, hand_model_text, "the dataset's hand model");
+    } catch (const InputError& e) {
+      if (notes)
+        notes->push_back(std::string("reference models loaded without a hand model (no finger "
+                                     "post-processing): ") + e.what());
+    }
+  }
+  return load_reference_model(dir);
+}
+
+void EvaluateOptions::validate() const {
+  const std::string w = "evaluate options";
+  FT_CHECK_INPUT(!model.empty(), w, "model is empty: give --model RUN|MODEL.pt");
+  FT_CHECK_INPUT(!dataset.empty(), w, "dataset is empty: give --dataset D");
+  FT_CHECK_INPUT(!out_dir.empty(), w, "out_dir is empty: give --out REPORT_DIR");
+  FT_CHECK_INPUT(split == "train" || split == "val" || split == "test", w, "split = '", split,
+                 "': must be train, val or test");
+  parse_angle_source(angles, w + " angles");
+  FT_CHECK_INPUT(threads >= 1 && threads <= 64, w, "threads = ", threads, ": must be in 1..64");
+  FT_CHECK_INPUT(ma_window >= 1, w, "ma_window = ", ma_window, ": must be >= 1");
+  for (const auto& s : scenarios) parse_scenario(s);
+  scenario.validate();
+  run.validate();
+}
+
+std::vector<std::string> default_scenarios() {
+  return {"none", "reference-mix", "per-frame-k1", "per-frame-k2", "per-frame-k3",
+          "per-frame-k4", "temporal-0-3s", "recorded"};
+}
+
+std::string default_reference_dir() {
+  const std::string src = FT_EVAL_SOURCE_DIR;
+  if (src.empty()) return "";
+  const std::string p = src + "/../shared/data/pavllo2018";
+  return is_reference_dir(p) ? fs::path(p).lexically_normal().string() : "";
+}
+
+std::string default_plot_script() {
+  const std::string src = FT_EVAL_SOURCE_DIR;
+  return src.empty() ? "scripts/plot_report.py" : src + "/scripts/plot_report.py";
+}
+
+EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  opt.validate();
+  // Refuse a non-empty output folder before any work.
+  if (path_exists(opt.out_dir)) prepare_output_dir(opt.out_dir, opt.force);
+
+  EvaluationSummary sum;
+  sum.model = opt.model;
+  sum.dataset = opt.dataset;
+  sum.split = opt.split;
+  sum.seed = opt.seed;
+  const bool explicit_scenarios = !opt.scenarios.empty();
+  std::vector<std::string> scenario_list = explicit_scenarios ? opt.scenarios : default_scenarios();
+
+  // Dataset.
+  const AngleSource angles = parse_angle_source(opt.angles, "--angles");
+  LoadedSplit test = load_split(opt.dataset, opt.split, angles);
+  const std::vector<EvalSequence>& seqs = test.sequences;
+  for (const auto& q : seqs) {
+    sum.sessions.push_back(q.name);
+    sum.frames += q.num_frames;
+    sum.complete_frames += q.num_complete();
+  }
+  FT_CHECK_INPUT(sum.complete_frames > 0, opt.dataset, "split '", opt.split,
+                 "' has no complete frames (a frame with every marker recorded): nothing to "
+                 "score markers against");
+  const EvalSequence& first = seqs.front();
+  sum.angle_source = first.angle_source;
+
+  // Model.
+  ModelBundle bundle = load_bundle(opt.model, first.hand_model_text, &sum.model_kind, &sum.notes);
+  {
+    const std::string m = compare_names(bundle.marker_names, first.marker_names, "markers");
+    FT_CHECK_INPUT(m.empty(), opt.model, "marker layout does not match dataset ", opt.dataset,
+                   " (session ", first.name, "): ", m);
+    if (first.has_angles()) {
+      const std::string j = compare_names(bundle.joint_names, first.joint_names, "joint angles");
+      FT_CHECK_INPUT(j.empty(), opt.model, "joint layout does not match dataset ", opt.dataset,
+                     " (session ", first.name, "): ", j);
+    }
+  }
+  const int M = first.num_markers();
+  const std::vector<int> align_idx = alignment_in_dataset(bundle, first.marker_names);
+
+  // Scenarios and their masks (shared by every method).
+  std::vector<ScenarioSpec> specs;
+  std::vector<std::vector<OcclusionMask>> masks;
+  ScenarioOptions sopt = opt.scenario;
+  sopt.seed = opt.seed;
+  for (const auto& name : scenario_list) {
+    const ScenarioSpec spec = parse_scenario(name);
+    if (spec.kind == ScenarioKind::kRecorded) {
+      int64_t hidden = 0;
+      for (const auto& q : seqs)
+        hidden += int64_t(std::count(q.visible.begin(), q.visible.end(), uint8_t(0)));
+      if (hidden == 0) {
+        const std::string why = "scenario 'recorded': the sessions' recorded visibility has no "
+                                "occlusion to replay";
+        FT_CHECK_INPUT(!explicit_scenarios, opt.dataset, why, "; use temporal-0-3s instead");
+        sum.notes.push_back(why + " (skipped)");
+        continue;
+      }
+    }
+    std::vector<OcclusionMask> ms;
+    for (size_t i = 0; i < seqs.size(); ++i) {
+      MaskContext c;
+      c.num_frames = seqs[i].num_frames;
+      c.num_markers = M;
+      c.time = seqs[i].time.data();
+      c.recorded_visible = seqs[i].visible.data();
+      c.stream_id = i;
+      if (!bundle.marker_options.align_on_all_visible) {
+        c.alignment_capable.assign(size_t(M), 0);
+        for (int a : align_idx) c.alignment_capable[size_t(a)] = 1;
+      }
+      ms.push_back(make_occlusion_mask(spec, sopt, c));
+    }
+    specs.push_back(spec);
+    masks.push_back(std::move(ms));
+    sum.scenarios.push_back(name);
+  }
+  FT_CHECK_INPUT(!specs.empty(), "--scenario", "no scenario left to evaluate");
+
+  // Baselines that need training data.
+  std::shared_ptr<const PcaGapFiller> pca;
+  {
+    PcaOptions po = opt.pca;
+    po.alignment_markers = align_idx.size() >= 3 ? align_idx : std::vector<int>{};
+    std::vector<double> frames;
+    std::string why;
+    try {
+      frames = load_complete_frames(opt.dataset, "train", first.marker_names, po.max_fit_frames);
+    } catch (const InputError& e) {
+      why = e.what();
+    }
+    if (frames.size() >= size_t(6 * M)) {
+      PcaFitSummary fs_;
+      pca = std::make_shared<PcaGapFiller>(PcaGapFiller::fit(frames, M, po, &fs_));
+      sum.notes.push_back("pca-gap-filler: fitted on " + std::to_string(fs_.frames_used) +
+                          " complete train frames, rank " + std::to_string(fs_.rank) + " (" +
+                          std::to_string(fs_.variance_kept * 100).substr(0, 6) + " % variance)");
+    } else {
+      sum.notes.push_back("pca-gap-filler skipped: no complete train frames" +
+                          (why.empty() ? std::string() : " (" + why + ")"));
+    }
+  }
+
+  // Reference row.
+  std::shared_ptr<ModelBundle> reference;
+  if (!opt.reference_dir.empty() && sum.model_kind.rfind("reference", 0) != 0) {
+    try {
+      auto ref = std::make_shared<ModelBundle>(
+          load_reference_bundle(opt.reference_dir, first.hand_model_text, &sum.notes));
+      const std::string m = compare_names(ref->marker_names, first.marker_names, "markers");
+      if (m.empty()) {
+        reference = ref;
+      } else {
+        sum.notes.push_back("reference .bin row skipped: the dataset is not of the reference "
+                            "layout (" + m + ")");
+      }
+    } catch (const InputError& e) {
+      sum.notes.push_back(std::string("reference .bin row skipped: ") + e.what());
+    }
+  }
+  const bool reference_joints =
+      reference && first.has_angles() &&
+      compare_names(reference->joint_names, first.joint_names, "joint angles").empty();
+  if (reference && first.has_angles() && !reference_joints)
+    sum.notes.push_back("reference .bin row: joints not scored, its 26 outputs do not match the "
+                        "dataset's joint names");
+
+  // IK baseline.
+  std::shared_ptr<const HandModel> hand;
+  if (opt.ik && first.has_angles()) {
+    if (first.hand_model_text.empty()) {
+      sum.notes.push_back("markers-only-ik skipped: the sessions carry no hand model");
+    } else {
+      hand = std::make_shared<HandModel>(
+          HandModel::parse(first.hand_model_text, first.name + " hand_model attribute"));
+    }
+  }
+
+  // Jobs: every method in every scenario.
+  auto ik_cache = std::make_shared<IkCalibrationCache>();
+  std::vector<Job> jobs;
+  for (size_t si = 0; si < specs.size(); ++si) {
+    const bool none = specs[si].kind == ScenarioKind::kPerFrame && specs[si].k == 0;
+    jobs.push_back({si, kModelLabel, [&bundle] {
+                      return std::make_unique<TrackerMethod>(kModelLabel, bundle, TrackerOptions{});
+                    }});
+    jobs.push_back({si, "model (tracker, no temporal offsets)", [&bundle] {
+                      TrackerOptions o;
+                      o.use_offsets = false;
+                      return std::make_unique<TrackerMethod>("model (tracker, no temporal offsets)",
+                                                             bundle, o);
+                    }});
+    if (none)
+      jobs.push_back({si, "model (tracker, no finger post-processing)", [&bundle] {
+                        TrackerOptions o;
+                        o.postprocess_fingers = false;
+                        return std::make_unique<TrackerMethod>(
+                            "model (tracker, no finger post-processing)", bundle, o);
+                      }});
+    if (reference)
+      jobs.push_back({si, kReferenceLabel, [reference, reference_joints] {
+                        return std::make_unique<TrackerMethod>(kReferenceLabel, *reference,
+                                                               TrackerOptions{}, reference_joints);
+                      }});
+    if (hand) {
+      const bool cal = opt.ik_calibrate;
+      jobs.push_back({si, "markers-only-ik", [hand, cal, ik_cache] {
+                        IkMethodOptions io;
+                        io.calibrate = cal;
+                        io.cache = ik_cache;
+                        return std::make_unique<IkMethod>(*hand, io);
+                      }});
+    }
+    if (none) continue;  // nothing hidden: the gap fillers would only copy their input
+    jobs.push_back({si, "last-known-position", [M] {
+                      return std::make_unique<FillerMethod>(std::make_unique<LastKnownPosition>(M));
+                    }});
+    const int w = opt.ma_window;
+    jobs.push_back({si, "moving-average-velocity", [M, w] {
+                      return std::make_unique<FillerMethod>(
+                          std::make_unique<MovingAverageVelocity>(M, w),
+                          "moving-average-velocity (" + std::to_string(w) + " frames)");
+                    }});
+    jobs.push_back({si, "affine-combination", [M] {
+                      return std::make_unique<FillerMethod>(std::make_unique<AffineCombination>(M));
+                    }});
+    if (pca)
+      jobs.push_back({si, "pca-gap-filler", [pca] {
+                        return std::make_unique<FillerMethod>(std::make_unique<PcaGapFiller>(*pca),
+                                                              "pca-gap-filler (rank " +
+                                                                  std::to_string(pca->rank()) + ")");
+                      }});
+  }
+
+  // Run them, a few at a time; results keep the job order.
+  std::vector<MethodResult> results(jobs.size());
+  std::vector<std::exception_ptr> errors(jobs.size());
+  std::atomic<size_t> next{0};
+  std::mutex mu;
+  Progress::Options po;
+  po.unit = "runs";
+  po.enabled = !opt.quiet;
+  Progress progress("evaluate", int64_t(jobs.size()), po);
+  auto worker = [&] {
+    for (;;) {
+      const size_t i = next.fetch_add(1);
+      if (i >= jobs.size()) return;
+      try {
+        std::unique_ptr<StreamMethod> m = jobs[i].make();
+        results[i] = run_method(*m, seqs, masks[jobs[i].scenario], specs[jobs[i].scenario].name,
+                                opt.run);
+        if (auto* ik = dynamic_cast<IkMethod*>(m.get())) {
+          std::lock_guard<std::mutex> lock(mu);
+          if (jobs[i].scenario == 0)
+            for (const auto& n : ik->notes()) sum.notes.push_back("markers-only-ik " + n);
+        }
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      progress.set_status(specs[jobs[i].scenario].name + " / " + jobs[i].label);
+      progress.add(1);
+    }
+  };
+  std::vector<std::thread> pool;
+  const int n_threads = std::min<int>(opt.threads, int(jobs.size()));
+  for (int i = 0; i < n_threads; ++i) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  progress.finish();
+  for (size_t i = 0; i < jobs.size(); ++i)
+    if (errors[i]) std::rethrow_exception(errors[i]);
+  sum.results = std::move(results);
+  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  prepare_output_dir(opt.out_dir, opt.force);
+  write_report(&sum, opt.out_dir, opt.figures, opt.python,
+               opt.plot_script.empty() ? default_plot_script() : opt.plot_script);
+  return sum;
+}
+
+}  // namespace fingertrack::eval

@@ -1,0 +1,417 @@
+#include "fingertrack/eval/report.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/core/units.h"
+
+namespace fingertrack::eval {
+
+namespace {
+
+using nlohmann::json;
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json stats_json(const ErrorStats& s) {
+  return {{"count", s.count}, {"rmse", num(s.rmse)}, {"mae", num(s.mae)},
+          {"median", num(s.median)}, {"p95", num(s.p95)}, {"max", num(s.max)}};
+}
+
+std::string fmt(double v, int digits = 2) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::string csv_num(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+json joints_json(const JointErrorAccumulator& acc) {
+  const JointErrorBreakdown b = acc.breakdown();
+  json j;
+  j["overall"] = stats_json(b.overall);
+  for (size_t i = 0; i < b.finger_names.size(); ++i)
+    j["per_finger"][b.finger_names[i]] = stats_json(b.per_finger[i]);
+  for (size_t i = 0; i < b.joint_names.size(); ++i)
+    j["per_joint"][b.joint_names[i]] = stats_json(b.per_joint[i]);
+  for (size_t i = 0; i < b.dof_names.size(); ++i)
+    j["per_dof"][b.dof_names[i]] = stats_json(b.per_dof[i]);
+  return j;
+}
+
+const MethodResult* find(const EvaluationSummary& s, const std::string& scenario,
+                         const std::string& method_prefix) {
+  for (const auto& r : s.results)
+    if (r.scenario == scenario && r.method.compare(0, method_prefix.size(), method_prefix) == 0)
+      return &r;
+  return nullptr;
+}
+
+}  // namespace
+
+std::string report_json(const EvaluationSummary& s) {
+  json j;
+  j["format"] = "fingertrack-evaluation-report";
+  j["version"] = 1;
+  j["model"] = s.model;
+  j["model_kind"] = s.model_kind;
+  j["dataset"] = s.dataset;
+  j["split"] = s.split;
+  j["seed"] = s.seed;
+  j["angle_source"] = s.angle_source;
+  j["sessions"] = s.sessions;
+  j["frames"] = s.frames;
+  j["complete_frames"] = s.complete_frames;
+  j["scenarios"] = s.scenarios;
+  j["seconds"] = s.seconds;
+  j["units"] = {{"markers", "cm"}, {"joints", "deg"}, {"time", "s"}};
+  j["definitions"] = {
+      {"marker_euclidean",
+       "RMSE = sqrt(mean over samples of |p_pred - p_true|^2), MAE = mean |p_pred - p_true| "
+       "(3D distance per marker sample)"},
+      {"marker_per_coordinate",
+       "RMSE = sqrt(mean over samples and x,y,z of e_k^2) = euclidean RMSE / sqrt(3), MAE = "
+       "mean |e_k|: how the reference's Keras script computed its figure"},
+      {"set_occluded", "markers hidden by the scenario only (the honest figure)"},
+      {"set_all", "every marker of the scored frames, visible ones included (the reference's "
+                  "Keras figure; methods that pass visible markers through score 0 there)"},
+      {"scored_frames", "complete frames: every marker recorded, so its truth is known"},
+      {"joint", "per angle, difference wrapped to (-180, 180] deg, pooled over angles and "
+                "frames with valid truth; 'occluded_frames' = frames where a marker was hidden"},
+      {"time_since_occlusion", "seconds since the hidden run of that marker began"}};
+  const PaperFigures p;
+  j["paper"] = {{"source", "Pavllo et al., IEEE VR 2018"},
+                {"joint_rmse_deg", p.joint_rmse_deg}, {"joint_mae_deg", p.joint_mae_deg},
+                {"marker_rmse_cm_temporal_0_3s", p.marker_rmse_cm},
+                {"marker_mae_cm_temporal_0_3s", p.marker_mae_cm},
+                {"last_known_rmse_cm_temporal_0_3s", p.last_known_rmse_cm},
+                {"last_known_mae_cm_temporal_0_3s", p.last_known_mae_cm}};
+  json results = json::array();
+  for (const auto& r : s.results) {
+    json e;
+    e["scenario"] = r.scenario;
+    e["method"] = r.method;
+    e["dataset"] = s.dataset;
+    e["model"] = s.model;
+    e["seed"] = s.seed;
+    e["split"] = s.split;
+    e["frames"] = r.frames;
+    e["wall_seconds"] = r.wall_seconds;
+    if (r.has_markers) {
+      json m;
+      m["scored_frames"] = r.scored_frames;
+      m["frames_with_hidden_markers"] = r.occluded_frames;
+      m["unpredicted_hidden"] = r.unpredicted_markers;
+      m["unpredicted_visible"] = r.unpredicted_visible;
+      m["occluded"] = {{"euclidean", stats_json(r.occluded.euclidean(kCmPerM))},
+                       {"per_coordinate", stats_json(r.occluded.per_coordinate(kCmPerM))}};
+      m["all"] = {{"euclidean", stats_json(r.all.euclidean(kCmPerM))},
+                  {"per_coordinate", stats_json(r.all.per_coordinate(kCmPerM))}};
+      for (size_t i = 0; i < r.per_marker.size(); ++i)
+        m["per_marker_occluded_euclidean"][r.marker_names[i]] =
+            stats_json(r.per_marker[i].euclidean(kCmPerM));
+      json bins = json::array();
+      for (size_t b = 0; b < r.by_time_since_occlusion.size(); ++b) {
+        const ErrorStats st = r.by_time_since_occlusion[b].euclidean(kCmPerM);
+        const bool last = b + 1 == r.by_time_since_occlusion.size();
+        bins.push_back({{"from_s", b * r.tso_bin_s},
+                        {"to_s", last ? json(nullptr) : json((b + 1) * r.tso_bin_s)},
+                        {"count", st.count}, {"rmse", num(st.rmse)}, {"mae", num(st.mae)}});
+      }
+      m["time_since_occlusion_euclidean"] = bins;
+      e["markers"] = m;
+    }
+    if (r.joints) {
+      json jj;
+      jj["unpredicted_frames"] = r.unpredicted_joint_frames;
+      jj["all_frames"] = joints_json(*r.joints);
+      jj["occluded_frames"] = joints_json(*r.joints_occluded_frames);
+      e["joints"] = jj;
+    }
+    results.push_back(e);
+  }
+  j["results"] = results;
+  j["notes"] = s.notes;
+  return j.dump(2) + "\n";
+}
+
+std::string markers_csv(const EvaluationSummary& s) {
+  std::ostringstream o;
+  o << "dataset,model,seed,scenario,method,set,family,count,rmse_cm,mae_cm,median_cm,p95_cm,"
+       "max_cm,unpredicted\n";
+  for (const auto& r : s.results) {
+    if (!r.has_markers) continue;
+    auto row = [&](const char* set, const char* family, const ErrorStats& st, int64_t unpred) {
+      o << csv_field(s.dataset) << ',' << csv_field(s.model) << ',' << s.seed << ','
+        << csv_field(r.scenario) << ',' << csv_field(r.method) << ',' << set << ',' << family
+        << ',' << st.count << ',' << csv_num(st.rmse) << ',' << csv_num(st.mae) << ','
+        << csv_num(st.median) << ',' << csv_num(st.p95) << ',' << csv_num(st.max) << ','
+        << unpred << '\n';
+    };
+    row("occluded", "euclidean", r.occluded.euclidean(kCmPerM), r.unpredicted_markers);
+    row("occluded", "per_coordinate", r.occluded.per_coordinate(kCmPerM), r.unpredicted_markers);
+    row("all", "euclidean", r.all.euclidean(kCmPerM), r.unpredicted_markers + r.unpredicted_visible);
+    row("all", "per_coordinate", r.all.per_coordinate(kCmPerM),
+        r.unpredicted_markers + r.unpredicted_visible);
+  }
+  return o.str();
+}
+
+std::string markers_per_marker_csv(const EvaluationSummary& s) {
+  std::ostringstream o;
+  o << "dataset,model,seed,scenario,method,marker,count,rmse_cm,mae_cm,max_cm\n";
+  for (const auto& r : s.results) {
+    if (!r.has_markers) continue;
+    for (size_t i = 0; i < r.per_marker.size(); ++i) {
+      const ErrorStats st = r.per_marker[i].euclidean(kCmPerM);
+      o << csv_field(s.dataset) << ',' << csv_field(s.model) << ',' << s.seed << ','
+        << csv_field(r.scenario) << ',' << csv_field(r.method) << ',' << csv_field(r.marker_names[i])
+        << ',' << st.count << ',' << csv_num(st.rmse) << ',' << csv_num(st.mae) << ','
+        << csv_num(st.max) << '\n';
+    }
+  }
+  return o.str();
+}
+
+std::string joints_csv(const EvaluationSummary& s) {
+  std::ostringstream o;
+  o << "dataset,model,seed,scenario,method,frames,group,name,count,rmse_deg,mae_deg,max_deg\n";
+  for (const auto& r : s.results) {
+    if (!r.joints) continue;
+    for (int pass = 0; pass < 2; ++pass) {
+      const JointErrorBreakdown b =
+          (pass == 0 ? *r.joints : *r.joints_occluded_frames).breakdown();
+      const char* frames = pass == 0 ? "all" : "occluded";
+      auto row = [&](const char* group, const std::string& name, const ErrorStats& st) {
+        o << csv_field(s.dataset) << ',' << csv_field(s.model) << ',' << s.seed << ','
+          << csv_field(r.scenario) << ',' << csv_field(r.method) << ',' << frames << ','
+          << group << ',' << csv_field(name) << ',' << st.count << ',' << csv_num(st.rmse) << ','
+          << csv_num(st.mae) << ',' << csv_num(st.max) << '\n';
+      };
+      row("overall", "all", b.overall);
+      for (size_t i = 0; i < b.finger_names.size(); ++i)
+        row("finger", b.finger_names[i], b.per_finger[i]);
+      for (size_t i = 0; i < b.joint_names.size(); ++i)
+        row("joint", b.joint_names[i], b.per_joint[i]);
+      for (size_t i = 0; i < b.dof_names.size(); ++i) row("dof", b.dof_names[i], b.per_dof[i]);
+    }
+  }
+  return o.str();
+}
+
+std::string time_since_occlusion_csv(const EvaluationSummary& s) {
+  std::ostringstream o;
+  o << "dataset,model,seed,scenario,method,from_s,to_s,count,rmse_cm,mae_cm\n";
+  for (const auto& r : s.results) {
+    if (!r.has_markers) continue;
+    for (size_t b = 0; b < r.by_time_since_occlusion.size(); ++b) {
+      const ErrorStats st = r.by_time_since_occlusion[b].euclidean(kCmPerM);
+      const bool last = b + 1 == r.by_time_since_occlusion.size();
+      o << csv_field(s.dataset) << ',' << csv_field(s.model) << ',' << s.seed << ','
+        << csv_field(r.scenario) << ',' << csv_field(r.method) << ',' << csv_num(b * r.tso_bin_s)
+        << ',' << (last ? std::string("") : csv_num((b + 1) * r.tso_bin_s)) << ',' << st.count
+        << ',' << csv_num(st.rmse) << ',' << csv_num(st.mae) << '\n';
+    }
+  }
+  return o.str();
+}
+
+std::string cdf_csv(const EvaluationSummary& s) {
+  std::ostringstream o;
+  o << "dataset,model,seed,scenario,method,quantity,quantile,value\n";
+  auto emit = [&](const MethodResult& r, const char* quantity, std::vector<float> v, double scale) {
+    if (v.empty()) return;
+    std::sort(v.begin(), v.end());
+    for (int q = 0; q <= 100; ++q) {
+      const double pos = q / 100.0 * double(v.size() - 1);
+      const size_t lo = size_t(pos), hi = std::min(lo + 1, v.size() - 1);
+      const double val = (v[lo] * (1.0 - (pos - double(lo))) + v[hi] * (pos - double(lo))) * scale;
+      o << csv_field(s.dataset) << ',' << csv_field(s.model) << ',' << s.seed << ','
+        << csv_field(r.scenario) << ',' << csv_field(r.method) << ',' << quantity << ','
+        << csv_num(q / 100.0) << ',' << csv_num(val) << '\n';
+    }
+  };
+  for (const auto& r : s.results) {
+    if (r.has_markers) emit(r, "marker_cm", r.occluded.distance_samples(), kCmPerM);
+    if (r.joints) emit(r, "joint_deg", r.joints->overall().samples(), kDegPerRad);
+  }
+  return o.str();
+}
+
+std::string report_markdown(const EvaluationSummary& s, const std::vector<std::string>& figures) {
+  std::ostringstream o;
+  const PaperFigures p;
+  o << "# Evaluation report\n\n";
+  o << "- model: `" << s.model << "` (" << s.model_kind << ")\n";
+  o << "- dataset: `" << s.dataset << "`, split `" << s.split << "`: " << s.sessions.size()
+    << " sessions, " << s.frames << " frames, " << s.complete_frames
+    << " complete (scored for markers)\n";
+  o << "- joint truth: " << (s.angle_source.empty() ? "none" : s.angle_source) << "; seed "
+    << s.seed << "; " << fmt(s.seconds, 1) << " s\n\n";
+
+  o << "## The paper beside ours\n\n";
+  o << "Marker errors in cm, joint errors in degrees. *Occluded, 3D* = Euclidean distance over "
+       "the hidden markers only (the honest figure). *All, per coord.* = per-coordinate error "
+       "over every marker including the visible ones, the way the reference's Keras script "
+       "computed its number. The paper does not say which it reports for the temporal "
+       "scenario; both are given.\n\n";
+  o << "| figure | paper | ours: model | ours: reference .bin | last known | moving avg | affine "
+       "| PCA | markers-only IK |\n|---|---|---|---|---|---|---|---|---|\n";
+  auto cell = [&](const std::string& scen, const std::string& method, int which) -> std::string {
+    const MethodResult* r = find(s, scen, method);
+    if (!r) return "-";
+    switch (which) {
+      case 0: return r->joints ? fmt(r->joints->breakdown().overall.rmse) : "-";
+      case 1: return r->joints ? fmt(r->joints->breakdown().overall.mae) : "-";
+      case 2: return r->has_markers ? fmt(r->occluded.euclidean(kCmPerM).rmse) : "-";
+      case 3: return r->has_markers ? fmt(r->occluded.euclidean(kCmPerM).mae) : "-";
+      case 4: return r->has_markers ? fmt(r->all.per_coordinate(kCmPerM).rmse) : "-";
+      default: return r->has_markers ? fmt(r->all.per_coordinate(kCmPerM).mae) : "-";
+    }
+  };
+  const std::vector<std::string> cols = {"model (tracker)", "reference", "last-known",
+                                         "moving-average", "affine", "pca", "markers-only-ik"};
+  auto table_row = [&](const std::string& label, const std::string& paper,
+                       const std::string& scen, int which) {
+    o << "| " << label << " | " << paper;
+    for (const auto& c : cols) o << " | " << cell(scen, c, which);
+    o << " |\n";
+  };
+  table_row("joint RMSE, no occlusion (`none`)", fmt(p.joint_rmse_deg), "none", 0);
+  table_row("joint MAE, no occlusion (`none`)", fmt(p.joint_mae_deg), "none", 1);
+  table_row("joint RMSE, `temporal-0-3s`", "-", "temporal-0-3s", 0);
+  table_row("marker RMSE occluded 3D, `temporal-0-3s`",
+            fmt(p.marker_rmse_cm) + " (LKP " + fmt(p.last_known_rmse_cm) + ")", "temporal-0-3s", 2);
+  table_row("marker MAE occluded 3D, `temporal-0-3s`",
+            fmt(p.marker_mae_cm) + " (LKP " + fmt(p.last_known_mae_cm) + ")", "temporal-0-3s", 3);
+  table_row("marker RMSE all, per coord., `temporal-0-3s`",
+            fmt(p.marker_rmse_cm) + " (LKP " + fmt(p.last_known_rmse_cm) + ")", "temporal-0-3s", 4);
+  table_row("marker MAE all, per coord., `temporal-0-3s`",
+            fmt(p.marker_mae_cm) + " (LKP " + fmt(p.last_known_mae_cm) + ")", "temporal-0-3s", 5);
+  o << "\nThe paper's figures come from the authors' real PhaseSpace + glove dataset; ours "
+       "from the dataset above. The reference .bin row runs the authors' pretrained networks "
+       "through the same runtime Tracker.\n\n";
+
+  for (const auto& scen : s.scenarios) {
+    o << "## Scenario `" << scen << "`\n\n";
+    bool any_markers = false, any_joints = false;
+    for (const auto& r : s.results) {
+      if (r.scenario != scen) continue;
+      any_markers = any_markers || r.has_markers;
+      any_joints = any_joints || bool(r.joints);
+    }
+    if (any_markers) {
+      o << "| method | hidden samples | occluded 3D RMSE | MAE | p95 | max | all per-coord. RMSE | "
+           "MAE | unpredicted |\n|---|---|---|---|---|---|---|---|---|\n";
+      for (const auto& r : s.results) {
+        if (r.scenario != scen || !r.has_markers) continue;
+        const ErrorStats oe = r.occluded.euclidean(kCmPerM), ac = r.all.per_coordinate(kCmPerM);
+        o << "| " << r.method << " | " << oe.count << " | " << fmt(oe.rmse) << " | " << fmt(oe.mae)
+          << " | " << fmt(oe.p95) << " | " << fmt(oe.max) << " | " << fmt(ac.rmse, 3) << " | "
+          << fmt(ac.mae, 3) << " | " << r.unpredicted_markers << " |\n";
+      }
+      o << "\n";
+    }
+    if (any_joints) {
+      o << "| method | frames | joint RMSE | MAE | max | on frames with hidden markers: RMSE | "
+           "MAE | unpredicted frames |\n|---|---|---|---|---|---|---|---|\n";
+      for (const auto& r : s.results) {
+        if (r.scenario != scen || !r.joints) continue;
+        const ErrorStats a = r.joints->breakdown().overall;
+        const ErrorStats b = r.joints_occluded_frames->breakdown().overall;
+        o << "| " << r.method << " | " << a.count / std::max(1, r.joints->num_dofs()) << " | "
+          << fmt(a.rmse) << " | " << fmt(a.mae) << " | " << fmt(a.max) << " | " << fmt(b.rmse)
+          << " | " << fmt(b.mae) << " | " << r.unpredicted_joint_frames << " |\n";
+      }
+      o << "\n";
+    }
+  }
+  if (!figures.empty()) {
+    o << "## Figures\n\n";
+    for (const auto& f : figures) o << "![" << f << "](figures/" << f << ")\n\n";
+  }
+  o << "## Definitions\n\n"
+       "- Scored frames are complete frames (all markers recorded); a scenario hides markers on "
+       "top of the recorded visibility, causally, in time order.\n"
+       "- Marker 3D RMSE = sqrt(mean |e|^2) over hidden samples; per-coordinate RMSE = "
+       "sqrt(mean e_k^2) over samples and x,y,z = 3D RMSE / sqrt(3).\n"
+       "- Joint errors: per angle, wrapped to (-180, 180], pooled over angles and frames.\n"
+       "- Unpredicted: hidden samples a method could not fill (no history yet); not scored.\n\n";
+  if (!s.notes.empty()) {
+    o << "## Notes\n\n";
+    for (const auto& n : s.notes) o << "- " << n << "\n";
+  }
+  return o.str();
+}
+
+void write_report(EvaluationSummary* s, const std::string& out_dir, bool figures,
+                  const std::string& python, const std::string& plot_script) {
+  namespace fs = std::filesystem;
+  auto put = [&](const std::string& name, const std::string& text) {
+    write_text_file_atomic((fs::path(out_dir) / name).string(), text);
+    s->files.push_back(name);
+  };
+  put("markers.csv", markers_csv(*s));
+  put("markers_per_marker.csv", markers_per_marker_csv(*s));
+  put("joints.csv", joints_csv(*s));
+  put("time_since_occlusion.csv", time_since_occlusion_csv(*s));
+  put("cdf.csv", cdf_csv(*s));
+  std::vector<std::string> pngs;
+  if (figures) {
+    if (!path_exists(plot_script)) {
+      s->notes.push_back("figures not drawn: plot script " + plot_script + " not found");
+    } else {
+      const std::string cmd = "'" + python + "' '" + plot_script + "' '" + out_dir + "' 2>&1";
+      std::string output;
+      FILE* pipe = popen(cmd.c_str(), "r");
+      int status = -1;
+      if (pipe) {
+        char buf[4096];
+        size_t n;
+        while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) output.append(buf, n);
+        status = pclose(pipe);
+      }
+      if (status != 0) {
+        log_warn("evaluate: the plot script failed: ", output);
+        s->notes.push_back("figures not drawn: " + plot_script + " failed (" +
+                           output.substr(0, 300) + ")");
+      }
+      const fs::path dir = fs::path(out_dir) / "figures";
+      std::error_code ec;
+      if (fs::is_directory(dir, ec)) {
+        for (const auto& e : fs::directory_iterator(dir, ec))
+          if (e.path().extension() == ".png") pngs.push_back(e.path().filename().string());
+        std::sort(pngs.begin(), pngs.end());
+        for (const auto& f : pngs) s->files.push_back("figures/" + f);
+      }
+    }
+  }
+  s->files.push_back("report.json");
+  s->files.push_back("report.md");
+  write_text_file_atomic((fs::path(out_dir) / "report.json").string(), report_json(*s));
+  write_text_file_atomic((fs::path(out_dir) / "report.md").string(), report_markdown(*s, pngs));
+}
+
+}  // namespace fingertrack::eval

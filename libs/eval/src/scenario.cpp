@@ -1,0 +1,306 @@
+#include "fingertrack/eval/scenario.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "fingertrack/core/error.h"
+
+namespace fingertrack::eval {
+
+namespace {
+
+constexpr int kMaxPerFrameK = 4;
+// Reference augmentation: P(k) for k = 1..4.
+constexpr double kReferenceMix[4] = {0.70, 0.17, 0.08, 0.05};
+
+uint64_t splitmix64(uint64_t& x) {
+  uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+std::string join_names() {
+  std::string s;
+  for (const auto& n : scenario_names()) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+// Number of alignment-capable markers and of others.
+struct Capability {
+  std::vector<uint8_t> capable;  // [M]
+  int num_capable = 0;
+};
+
+Capability capability(const MaskContext& c) {
+  Capability cap;
+  if (c.alignment_capable.empty()) {
+    cap.capable.assign(c.num_markers, 1);
+  } else {
+    cap.capable = c.alignment_capable;
+  }
+  cap.num_capable = int(std::count(cap.capable.begin(), cap.capable.end(), uint8_t(1)));
+  return cap;
+}
+
+// Hides k markers of one frame: a random order, skipping a capable marker when hiding it
+// would leave fewer than min_visible capable ones. Returns how many were hidden.
+int hide_k(int k, const Capability& cap, int min_visible, ScenarioRng& rng, int* order,
+           uint8_t* frame_occluded) {
+  const int M = int(cap.capable.size());
+  std::iota(order, order + M, 0);
+  for (int i = M - 1; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);
+  int hidden = 0, capable_visible = cap.num_capable;
+  for (int i = 0; i < M && hidden < k; ++i) {
+    const int m = order[i];
+    if (cap.capable[m]) {
+      if (capable_visible - 1 < min_visible) continue;
+      --capable_visible;
+    }
+    frame_occluded[m] = 1;
+    ++hidden;
+  }
+  return hidden;
+}
+
+void make_per_frame(const ScenarioSpec& spec, const ScenarioOptions& opt, const MaskContext& c,
+                    ScenarioRng& rng, OcclusionMask* mask) {
+  const Capability cap = capability(c);
+  const int M = c.num_markers;
+  const int occludable = (M - cap.num_capable) + std::max(0, cap.num_capable - opt.min_visible);
+  const int max_k = spec.kind == ScenarioKind::kReferenceMix ? 4 : spec.k;
+  FT_CHECK_INPUT(max_k <= occludable, "scenario " + spec.name,
+                 "needs up to ", max_k, " hidden markers per frame, but the layout has ", M,
+                 " markers of which ", cap.num_capable, " are alignment-capable and ",
+                 opt.min_visible, " of those must stay visible (at most ", occludable,
+                 " can be hidden)");
+  std::vector<int> order(M);
+  for (int64_t t = 0; t < c.num_frames; ++t) {
+    int k = spec.k;
+    if (spec.kind == ScenarioKind::kReferenceMix) {
+      const double u = rng.uniform();
+      double acc = 0.0;
+      k = 4;
+      for (int i = 0; i < 4; ++i) {
+        acc += kReferenceMix[i];
+        if (u < acc) {
+          k = i + 1;
+          break;
+        }
+      }
+    }
+    const int hidden = hide_k(k, cap, opt.min_visible, rng, order.data(),
+                              mask->occluded.data() + size_t(t) * M);
+    if (hidden < k) ++mask->draws_short;
+  }
+}
+
+void make_temporal(const ScenarioSpec& spec, const ScenarioOptions& opt, const MaskContext& c,
+                   ScenarioRng& rng, OcclusionMask* mask) {
+  FT_CHECK_INPUT(c.time != nullptr || c.num_frames == 0, "scenario " + spec.name,
+                 "needs the frame times");
+  const Capability cap = capability(c);
+  const int M = c.num_markers;
+  if (c.num_frames == 0) return;
+  const double t0 = c.time[0];
+  std::vector<double> next_start(M), end(M, 0.0);
+  std::vector<int> event_of(M, -1);
+  for (int m = 0; m < M; ++m) next_start[m] = t0 + rng.exponential(opt.temporal_mean_visible_s);
+  int capable_visible = cap.num_capable;
+  for (int64_t f = 0; f < c.num_frames; ++f) {
+    const double t = c.time[f];
+    for (int m = 0; m < M; ++m) {  // events that ended
+      if (event_of[m] >= 0 && t >= end[m]) {
+        event_of[m] = -1;
+        if (cap.capable[m]) ++capable_visible;
+        next_start[m] = end[m] + rng.exponential(opt.temporal_mean_visible_s);
+      }
+    }
+    for (int m = 0; m < M; ++m) {  // events that start
+      while (event_of[m] < 0 && t >= next_start[m]) {
+        if (cap.capable[m] && capable_visible - 1 < opt.min_visible) {
+          ++mask->events_suppressed;
+          next_start[m] = t + rng.exponential(opt.temporal_mean_visible_s);
+          continue;
+        }
+        const double duration = rng.uniform() * spec.max_duration_s;
+        const double start = next_start[m];
+        if (start + duration <= t) {
+          // Shorter than the time to this frame: it fell between two frames and hid nothing.
+          mask->events.push_back({m, f, start, duration, false});
+          next_start[m] = start + duration + rng.exponential(opt.temporal_mean_visible_s);
+          continue;
+        }
+        event_of[m] = int(mask->events.size());
+        mask->events.push_back({m, f, start, duration, false});
+        end[m] = start + duration;
+        if (cap.capable[m]) --capable_visible;
+      }
+      if (event_of[m] >= 0) mask->occluded[size_t(f) * M + m] = 1;
+    }
+  }
+  for (int m = 0; m < M; ++m)
+    if (event_of[m] >= 0) mask->events[event_of[m]].truncated = true;
+}
+
+void make_recorded(const ScenarioSpec& spec, const ScenarioOptions& opt, const MaskContext& c,
+                   ScenarioRng& rng, OcclusionMask* mask) {
+  FT_CHECK_INPUT(c.recorded_visible != nullptr || c.num_frames == 0, "scenario " + spec.name,
+                 "needs the recorded visibility");
+  const int64_t T = c.num_frames;
+  const int M = c.num_markers;
+  if (T == 0) return;
+  const double u = opt.recorded_min_shift +
+                   rng.uniform() * (opt.recorded_max_shift - opt.recorded_min_shift);
+  const int64_t shift = std::min<int64_t>(T - 1, int64_t(std::floor(u * double(T))));
+  for (int64_t t = 0; t < T; ++t) {
+    const int64_t src = (t + shift) % T;
+    for (int m = 0; m < M; ++m)
+      mask->occluded[size_t(t) * M + m] = c.recorded_visible[size_t(src) * M + m] ? 0 : 1;
+  }
+}
+
+}  // namespace
+
+ScenarioRng::ScenarioRng(uint64_t seed) {
+  uint64_t x = seed;
+  for (auto& s : s_) s = splitmix64(x);
+}
+
+uint64_t ScenarioRng::next() {
+  const uint64_t result = rotl(s_[1] * 5, 7) * 9;
+  const uint64_t t = s_[1] << 17;
+  s_[2] ^= s_[0];
+  s_[3] ^= s_[1];
+  s_[1] ^= s_[2];
+  s_[0] ^= s_[3];
+  s_[2] ^= t;
+  s_[3] = rotl(s_[3], 45);
+  return result;
+}
+
+double ScenarioRng::uniform() { return double(next() >> 11) * 0x1.0p-53; }
+
+int ScenarioRng::below(int n) {
+  FT_ASSERT(n > 0, "below(", n, ")");
+  return int(uniform() * double(n));
+}
+
+double ScenarioRng::exponential(double mean) {
+  FT_ASSERT(mean > 0, "exponential mean ", mean);
+  return -mean * std::log1p(-uniform());
+}
+
+std::vector<std::string> scenario_names() {
+  std::vector<std::string> names = {"none"};
+  for (int k = 0; k <= kMaxPerFrameK; ++k) names.push_back("per-frame-k" + std::to_string(k));
+  names.push_back("reference-mix");
+  names.push_back("temporal-0-1s");
+  names.push_back("temporal-0-3s");
+  names.push_back("recorded");
+  return names;
+}
+
+ScenarioSpec parse_scenario(const std::string& name, const std::string& where) {
+  ScenarioSpec s;
+  s.name = name;
+  if (name == "none") {
+    s.kind = ScenarioKind::kPerFrame;
+    s.k = 0;
+    return s;
+  }
+  for (int k = 0; k <= kMaxPerFrameK; ++k) {
+    if (name == "per-frame-k" + std::to_string(k)) {
+      s.kind = ScenarioKind::kPerFrame;
+      s.k = k;
+      return s;
+    }
+  }
+  if (name == "reference-mix") {
+    s.kind = ScenarioKind::kReferenceMix;
+    return s;
+  }
+  if (name == "temporal-0-1s" || name == "temporal-0-3s") {
+    s.kind = ScenarioKind::kTemporal;
+    s.max_duration_s = name == "temporal-0-1s" ? 1.0 : 3.0;
+    return s;
+  }
+  if (name == "recorded") {
+    s.kind = ScenarioKind::kRecorded;
+    return s;
+  }
+  throw InputError(where, "unknown scenario '" + name + "'; valid: " + join_names());
+}
+
+void ScenarioOptions::validate() const {
+  const std::string w = "scenario options";
+  FT_CHECK_INPUT(min_visible >= 0, w, "min_visible = ", min_visible, ": must be >= 0");
+  FT_CHECK_INPUT(temporal_mean_visible_s > 0 && std::isfinite(temporal_mean_visible_s), w,
+                 "temporal_mean_visible_s = ", temporal_mean_visible_s, ": must be > 0");
+  FT_CHECK_INPUT(recorded_min_shift >= 0 && recorded_min_shift <= recorded_max_shift &&
+                     recorded_max_shift <= 1,
+                 w, "recorded_min_shift = ", recorded_min_shift, ", recorded_max_shift = ",
+                 recorded_max_shift, ": need 0 <= min <= max <= 1");
+}
+
+OcclusionMask make_occlusion_mask(const ScenarioSpec& spec, const ScenarioOptions& options,
+                                  const MaskContext& context) {
+  options.validate();
+  FT_ASSERT(context.num_frames >= 0 && context.num_markers >= 0, "bad mask context");
+  FT_ASSERT(context.alignment_capable.empty() ||
+                int(context.alignment_capable.size()) == context.num_markers,
+            "alignment_capable has ", context.alignment_capable.size(), " entries for ",
+            context.num_markers, " markers");
+  OcclusionMask mask;
+  mask.num_frames = context.num_frames;
+  mask.num_markers = context.num_markers;
+  mask.occluded.assign(size_t(context.num_frames) * context.num_markers, 0);
+  // One generator per (seed, stream, scenario kind): adding a session leaves the others' masks
+  // unchanged.
+  uint64_t mix = options.seed;
+  const uint64_t a = splitmix64(mix);
+  uint64_t mix2 = a ^ (context.stream_id * 0xd1b54a32d192ed03ULL) ^ uint64_t(spec.kind) << 56 ^
+                  uint64_t(spec.k) << 48;
+  ScenarioRng rng(splitmix64(mix2));
+  switch (spec.kind) {
+    case ScenarioKind::kPerFrame:
+    case ScenarioKind::kReferenceMix: make_per_frame(spec, options, context, rng, &mask); break;
+    case ScenarioKind::kTemporal: make_temporal(spec, options, context, rng, &mask); break;
+    case ScenarioKind::kRecorded: make_recorded(spec, options, context, rng, &mask); break;
+  }
+  if (context.time) {
+    compute_time_since_occlusion(context.time, &mask);
+  } else {
+    mask.time_since_occlusion.assign(mask.occluded.size(), 0.0f);
+    for (size_t i = 0; i < mask.occluded.size(); ++i)
+      if (!mask.occluded[i]) mask.time_since_occlusion[i] = std::numeric_limits<float>::quiet_NaN();
+  }
+  return mask;
+}
+
+void compute_time_since_occlusion(const double* time, OcclusionMask* mask) {
+  const int M = mask->num_markers;
+  mask->time_since_occlusion.assign(mask->occluded.size(), std::numeric_limits<float>::quiet_NaN());
+  for (int m = 0; m < M; ++m) {
+    double run_start = 0.0;
+    bool in_run = false;
+    for (int64_t t = 0; t < mask->num_frames; ++t) {
+      const size_t i = size_t(t) * M + m;
+      if (!mask->occluded[i]) {
+        in_run = false;
+        continue;
+      }
+      if (!in_run) {
+        in_run = true;
+        run_start = time[t];
+      }
+      mask->time_since_occlusion[i] = float(time[t] - run_start);
+    }
+  }
+}
+
+}  // namespace fingertrack::eval

@@ -1,0 +1,316 @@
+// The calibration problem: chosen frames' poses + subject geometry in one Ceres solve.
+#include "fingertrack/fusion/calibration.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "chain_cost.h"
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/core/units.h"
+#include "fingertrack/fusion/glove_angles.h"
+
+namespace fingertrack::fusion {
+namespace {
+
+// Unknowns of one chosen frame; addresses stay fixed once the vector is sized.
+struct FrameVars {
+  int64_t frame = 0;
+  double t[3] = {0, 0, 0};
+  double q[4] = {1, 0, 0, 0};  // (w, x, y, z)
+  std::vector<double> angles;
+  double shared = 0.0;
+  std::vector<double> head;
+};
+
+std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale) {
+  switch (type) {
+    case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
+    case LossType::kCauchy: return std::make_unique<ceres::CauchyLoss>(scale);
+    case LossType::kNone: break;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
+                            const FusionOptions& options) {
+  options.validate();
+  const CalibrationOptions& co = options.calibration;
+  const auto clock0 = std::chrono::steady_clock::now();
+  CalibrationResult res;
+  res.layout = ScaleLayout::make(model, co.enabled ? co.scale_mode : ScaleMode::kNone);
+  res.geometry = HandGeometry::from_model(model);
+  res.group_scales.assign(size_t(res.layout.num_groups()), 1.0);
+  res.marker_offsets_m.assign(size_t(model.num_markers()), Eigen::Vector3d::Zero());
+  res.mount_rotvec.assign(size_t(model.num_sensors()), Eigen::Vector3d::Zero());
+  if (!co.enabled) {
+    res.message = "calibration disabled: model geometry used";
+    return res;
+  }
+  std::string note;
+  const std::vector<int64_t> chosen =
+      select_calibration_frames(in, model, co, &res.min_visible_used, &note);
+  if (chosen.empty()) {
+    res.message = "calibration skipped: " + note + "; model geometry used";
+    return res;
+  }
+  const int K = int(chosen.size());
+  const int J = model.num_dofs(), M = model.num_markers();
+  const int S = in.has_glove() ? in.num_sensors : 0;
+  const HandGeometry base = HandGeometry::from_model(model);
+  const ScaleLayout& layout = res.layout;
+  const detail::PalmAxes axes{model.length_axis_H(), model.width_axis_H()};
+  const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
+
+  // Global unknowns.
+  double palm[2] = {1.0, 1.0};
+  std::vector<double> groups(size_t(layout.num_groups()), 1.0);
+  std::vector<double> deltas(size_t(3 * M), 0.0), mounts(size_t(3 * S), 0.0);
+
+  // Per-frame unknowns, initialized from the alignment markers and the glove.
+  std::vector<FrameVars> fv(static_cast<size_t>(K));
+  GloveAngleSolver glove_solver(model, base.R_BS);
+  for (int k = 0; k < K; ++k) {
+    FrameVars& f = fv[size_t(k)];
+    f.frame = chosen[size_t(k)];
+    f.angles.assign(size_t(J), 0.0);
+    f.head.assign(size_t(S), 0.0);
+    Eigen::Isometry3d X;
+    const bool ok = root_from_alignment(model, base, in.markers(f.frame), in.visibility(f.frame), &X);
+    FT_ASSERT(ok, "chosen calibration frame ", f.frame, " has no root pose");
+    if (S > 0) glove_solver.solve(in.glove(f.frame), f.angles.data());
+    model.clamp_to_limits(f.angles.data());
+    Eigen::Quaterniond q(X.linear());
+    f.q[0] = q.w(); f.q[1] = q.x(); f.q[2] = q.y(); f.q[3] = q.z();
+    for (int c = 0; c < 3; ++c) f.t[c] = X.translation()[c];
+    if (S > 0) estimate_headings(model, base, options.up_axis, X, f.angles.data(), in.glove(f.frame), &f.shared, f.head.data());
+  }
+
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  const auto marker_loss = make_loss(options.marker_loss, options.marker_loss_scale_m / options.marker_sigma_m);
+  const auto glove_loss = make_loss(options.glove_loss, options.glove_loss_scale_rad / options.glove_sigma_rad);
+
+  // Chains and their scale groups (deduplicated per residual: Ceres forbids a block twice).
+  struct MarkerPlan {
+    detail::Chain chain;
+    std::vector<int> groups;  // global group of each local scale block
+    bool on_root, with_palm;
+  };
+  std::vector<MarkerPlan> plans(static_cast<size_t>(M));
+  for (int m = 0; m < M; ++m) {
+    MarkerPlan& p = plans[size_t(m)];
+    const int bone = model.markers()[size_t(m)].bone;
+    p.chain = detail::make_chain(model, base, bone);
+    p.on_root = model.bones()[size_t(bone)].parent < 0;
+    p.with_palm = layout.palm && (p.on_root || !p.chain.links.empty());
+    for (detail::ChainLink& l : p.chain.links) {
+      const int grp = layout.bone_group[size_t(l.bone)];
+      if (l.palm || grp < 0) continue;
+      auto it = std::find(p.groups.begin(), p.groups.end(), grp);
+      l.scale_block = int(it - p.groups.begin());
+      if (it == p.groups.end()) p.groups.push_back(grp);
+    }
+  }
+  std::vector<detail::Chain> sensor_chains;
+  for (int s = 0; s < S; ++s)
+    sensor_chains.push_back(detail::make_chain(model, base, model.sensors()[size_t(s)].bone));
+
+  const double inv_marker = 1.0 / options.marker_sigma_m;
+  const double inv_glove = 1.0 / options.glove_sigma_rad;
+  std::vector<double*> blocks;
+  for (int k = 0; k < K; ++k) {
+    FrameVars& f = fv[size_t(k)];
+    problem.AddParameterBlock(f.t, 3);
+    problem.AddParameterBlock(f.q, 4, new ceres::QuaternionManifold);
+    for (const BoneSpec& b : model.bones()) {
+      if (b.num_dofs == 0) continue;
+      double* a = f.angles.data() + b.first_dof;
+      problem.AddParameterBlock(a, b.num_dofs);
+      for (int d = 0; d < b.num_dofs; ++d) {
+        problem.SetParameterLowerBound(a, d, lo[b.first_dof + d]);
+        problem.SetParameterUpperBound(a, d, hi[b.first_dof + d]);
+      }
+    }
+    const double* obs = in.markers(f.frame);
+    const uint8_t* vis = in.visibility(f.frame);
+    for (int m = 0; m < M; ++m) {
+      if (!vis[m]) continue;
+      const MarkerPlan& p = plans[size_t(m)];
+      auto* cost = new detail::MarkerCost(p.chain, base.p_BM[size_t(m)], p.on_root, axes, p.with_palm,
+                                          int(p.groups.size()), co.marker_offsets, obs + 3 * m, nullptr,
+                                          inv_marker);
+      blocks.assign({f.t, f.q});
+      for (const detail::ChainLink& l : p.chain.links)
+        if (l.num_dofs > 0) blocks.push_back(f.angles.data() + l.first_dof);
+      if (p.with_palm) blocks.push_back(palm);
+      for (int grp : p.groups) blocks.push_back(&groups[size_t(grp)]);
+      if (co.marker_offsets) blocks.push_back(&deltas[size_t(3 * m)]);
+      problem.AddResidualBlock(cost, marker_loss.get(), blocks);
+    }
+    for (int s = 0; s < S; ++s) {
+      auto* cost = new detail::SensorCost(sensor_chains[size_t(s)], base.R_BS[size_t(s)], 2, co.mounting,
+                                          options.up_axis, in.glove(f.frame) + 4 * s, inv_glove);
+      blocks.assign({f.q});
+      for (const detail::ChainLink& l : sensor_chains[size_t(s)].links)
+        if (l.num_dofs > 0) blocks.push_back(f.angles.data() + l.first_dof);
+      blocks.push_back(&f.shared);
+      blocks.push_back(&f.head[size_t(s)]);
+      if (co.mounting) blocks.push_back(&mounts[size_t(3 * s)]);
+      problem.AddResidualBlock(cost, glove_loss.get(), blocks);
+    }
+  }
+  // Priors. The weak per-sensor heading prior fixes the split shared / per sensor, which
+  // the random walks alone leave free by a constant.
+  static const double kZeros[3] = {0, 0, 0};
+  static const double kOnes[3] = {1, 1, 1};
+  const double w_angle = 1.0 / options.angle_prior_sigma_rad;
+  std::vector<double> angle_w(size_t(std::max(J, 1)), w_angle);
+  std::vector<double> zeros_j(size_t(std::max(J, 1)), 0.0);
+  const double w_head = 1.0;  // 1 rad
+  for (int k = 0; k < K; ++k) {
+    FrameVars& f = fv[size_t(k)];
+    for (const BoneSpec& b : model.bones()) {
+      if (b.num_dofs == 0) continue;
+      problem.AddResidualBlock(new detail::DiagonalPrior(b.num_dofs, zeros_j.data(), angle_w.data()),
+                               nullptr, f.angles.data() + b.first_dof);
+    }
+    for (int s = 0; s < S; ++s)
+      problem.AddResidualBlock(new detail::DiagonalPrior(1, kZeros, &w_head), nullptr, &f.head[size_t(s)]);
+    if (k > 0 && S > 0) {
+      FrameVars& g = fv[size_t(k - 1)];
+      const double dt = std::max(in.time[size_t(f.frame)] - in.time[size_t(g.frame)], 1e-3);
+      const double ws = 1.0 / (options.shared_heading_walk_rad_per_sqrt_s * std::sqrt(dt));
+      const double wh = 1.0 / (options.heading_walk_rad_per_sqrt_s * std::sqrt(dt));
+      problem.AddResidualBlock(new detail::DifferencePrior(ws), nullptr, &g.shared, &f.shared);
+      for (int s = 0; s < S; ++s)
+        problem.AddResidualBlock(new detail::DifferencePrior(wh), nullptr, &g.head[size_t(s)], &f.head[size_t(s)]);
+    }
+  }
+  const double w_scale = 1.0 / co.scale_sigma;
+  const double w_scale3[3] = {w_scale, w_scale, w_scale};
+  const double w_delta[3] = {1.0 / co.marker_offset_sigma_m, 1.0 / co.marker_offset_sigma_m,
+                             1.0 / co.marker_offset_sigma_m};
+  const double w_mount[3] = {1.0 / co.mounting_sigma_rad, 1.0 / co.mounting_sigma_rad,
+                             1.0 / co.mounting_sigma_rad};
+  std::vector<double*> globals;
+  auto add_scale = [&](double* x, int n) {
+    if (!problem.HasParameterBlock(x)) return;  // no residual uses it
+    problem.AddResidualBlock(new detail::DiagonalPrior(n, kOnes, w_scale3), nullptr, x);
+    for (int i = 0; i < n; ++i) {
+      problem.SetParameterLowerBound(x, i, 0.5);
+      problem.SetParameterUpperBound(x, i, 2.0);
+    }
+    globals.push_back(x);
+  };
+  if (layout.palm) add_scale(palm, 2);
+  for (double& g : groups) add_scale(&g, 1);
+  if (co.marker_offsets) {
+    for (int m = 0; m < M; ++m) {
+      double* x = &deltas[size_t(3 * m)];
+      if (!problem.HasParameterBlock(x)) continue;
+      problem.AddResidualBlock(new detail::DiagonalPrior(3, kZeros, w_delta), nullptr, x);
+      globals.push_back(x);
+    }
+  }
+  if (co.mounting) {
+    for (int s = 0; s < S; ++s) {
+      double* x = &mounts[size_t(3 * s)];
+      problem.AddResidualBlock(new detail::DiagonalPrior(3, kZeros, w_mount), nullptr, x);
+      globals.push_back(x);
+    }
+  }
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  // Eigen's sparse Cholesky: SuiteSparse would call OpenBLAS-OpenMP, whose threads spin
+  // longer than these small factorizations take.
+  so.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  so.function_tolerance = 1e-8;
+  so.max_num_iterations = std::min(20, co.max_iterations);
+  ceres::Solver::Summary sum;
+  // Stage 1: poses with the model geometry (the geometry's unknowns are poorly
+  // conditioned until the poses are roughly right); stage 2: everything.
+  for (double* x : globals) problem.SetParameterBlockConstant(x);
+  ceres::Solve(so, &problem, &sum);
+  res.iterations = int(sum.iterations.size());
+  double rms0 = 0;
+  {
+    // Marker RMS with the model geometry (after stage 1), for the report.
+    int n = 0;
+    std::vector<double> tmp;
+    for (const FrameVars& f : fv) {
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = Eigen::Quaterniond(f.q[0], f.q[1], f.q[2], f.q[3]).normalized().toRotationMatrix();
+      X.translation() = Eigen::Vector3d(f.t[0], f.t[1], f.t[2]);
+      Eigen::Matrix3Xd p;
+      geometry_fk(model, base, X, f.angles.data(), nullptr, &p, nullptr);
+      for (int m = 0; m < M; ++m) {
+        if (!in.visibility(f.frame)[m]) continue;
+        const double* o = in.markers(f.frame) + 3 * m;
+        rms0 += (p.col(m) - Eigen::Vector3d(o[0], o[1], o[2])).squaredNorm();
+        ++n;
+      }
+    }
+    res.initial_marker_rms_m = n ? std::sqrt(rms0 / n) : 0.0;
+  }
+  for (double* x : globals) problem.SetParameterBlockVariable(x);
+  so.max_num_iterations = co.max_iterations;
+  ceres::Solve(so, &problem, &sum);
+  res.iterations += int(sum.iterations.size());
+  if (!sum.IsSolutionUsable()) {
+    res.message = "calibration failed (" + sum.message + "); model geometry used";
+    return res;
+  }
+
+  // Results.
+  res.ran = true;
+  res.palm_length_scale = palm[0];
+  res.palm_width_scale = palm[1];
+  res.group_scales = groups;
+  for (int m = 0; m < M; ++m) res.marker_offsets_m[size_t(m)] = Eigen::Vector3d(deltas[size_t(3 * m)], deltas[size_t(3 * m + 1)], deltas[size_t(3 * m + 2)]);
+  for (int s = 0; s < S; ++s) res.mount_rotvec[size_t(s)] = Eigen::Vector3d(mounts[size_t(3 * s)], mounts[size_t(3 * s + 1)], mounts[size_t(3 * s + 2)]);
+  res.geometry = make_geometry(model, layout, palm[0], palm[1], groups, res.marker_offsets_m,
+                               S > 0 ? res.mount_rotvec : std::vector<Eigen::Vector3d>{});
+  double se_m = 0, se_g = 0;
+  int nm = 0, ng = 0;
+  for (const FrameVars& f : fv) {
+    CalibrationFrame cf;
+    cf.frame = f.frame;
+    cf.X_WH.linear() = Eigen::Quaterniond(f.q[0], f.q[1], f.q[2], f.q[3]).normalized().toRotationMatrix();
+    cf.X_WH.translation() = Eigen::Vector3d(f.t[0], f.t[1], f.t[2]);
+    cf.angles = f.angles;
+    cf.shared_heading = f.shared;
+    cf.headings = f.head;
+    Eigen::Matrix3Xd p;
+    std::vector<Eigen::Quaterniond> R_WS;
+    geometry_fk(model, res.geometry, cf.X_WH, f.angles.data(), nullptr, &p, S > 0 ? &R_WS : nullptr);
+    for (int m = 0; m < M; ++m) {
+      if (!in.visibility(f.frame)[m]) continue;
+      const double* o = in.markers(f.frame) + 3 * m;
+      se_m += (p.col(m) - Eigen::Vector3d(o[0], o[1], o[2])).squaredNorm();
+      ++nm;
+    }
+    for (int s = 0; s < S; ++s) {
+      const Eigen::Quaterniond h(Eigen::AngleAxisd(f.shared + f.head[size_t(s)], Eigen::Vector3d::Unit(options.up_axis)));
+      const double a = rotation_angle_between(h * R_WS[size_t(s)], quat_from_wxyz(in.glove(f.frame) + 4 * s));
+      se_g += a * a;
+      ++ng;
+    }
+    res.frames.push_back(std::move(cf));
+  }
+  res.marker_rms_m = nm ? std::sqrt(se_m / nm) : 0.0;
+  res.glove_rms_rad = ng ? std::sqrt(se_g / ng) : 0.0;
+  res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
+  res.message = "calibrated on " + note;
+  return res;
+}
+
+}  // namespace fingertrack::fusion

@@ -1,0 +1,118 @@
+#include "fingertrack/fusion/import.h"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/io/c3d.h"
+#include "fingertrack/io/marker_table.h"
+
+namespace fingertrack::fusion {
+
+void ImportOptions::validate() const {
+  const std::string where = "import options";
+  FT_CHECK_INPUT(std::isfinite(fps) && fps >= 0, where, "fps = ", fps, ": must be >= 0 (0 = the marker rate)");
+  FT_CHECK_INPUT(std::isnan(offset_s) || std::isfinite(offset_s), where, "offset_s = ", offset_s,
+                 ": must be finite (or unset to estimate it)");
+  FT_CHECK_INPUT(!subject.empty(), where, "subject must not be empty");
+  offset.validate();
+}
+
+MarkerRecording read_marker_file(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".c3d") return read_c3d(path).markers;
+  if (ext == ".csv") return read_marker_csv(path);
+  if (ext == ".tsv") return read_qualisys_tsv(path);
+  throw InputError(path, "unknown marker file type '" + ext + "' (expected .c3d, .csv or .tsv)");
+}
+
+namespace {
+
+int root_sensor(const HandModel& model) {
+  for (int s = 0; s < model.num_sensors(); ++s)
+    if (model.bones()[size_t(model.sensors()[size_t(s)].bone)].parent < 0) return s;
+  return -1;
+}
+
+}  // namespace
+
+ImportResult import_recordings(const MarkerRecording& markers, const GloveRecording* glove,
+                               const RecordingMapping& mapping, const HandModel& model,
+                               const ImportOptions& options) {
+  options.validate();
+  const std::string mwhere = markers.source.empty() ? "markers" : markers.source;
+  validate_marker_recording(markers, mwhere);
+  const MarkerRecording mapped = apply_marker_mapping(markers, mapping, model.marker_names());
+  MarkerStream ms;
+  ms.time = mapped.time;
+  ms.num_markers = mapped.num_markers();
+  ms.p_W.resize(mapped.p.size());
+  for (size_t i = 0; i < mapped.p.size(); ++i) ms.p_W[i] = double(mapped.p[i]);
+  ms.visible = mapped.visible;
+  validate_stream(ms, mwhere);
+
+  ImportResult res;
+  res.marker_rate_hz = mapped.rate_hz > 0 ? mapped.rate_hz : mean_rate_hz(ms.time);
+  const double fps = options.fps > 0 ? options.fps : res.marker_rate_hz;
+  OrientationStream gs;
+  const bool with_glove = glove != nullptr && model.num_sensors() > 0;
+  std::string gwhere = "glove";
+  if (glove && model.num_sensors() == 0)
+    log_warn("hand model '", model.name(), "' has no glove sensors: the glove recording is not used");
+  if (with_glove) {
+    gwhere = glove->source.empty() ? "glove" : glove->source;
+    validate_glove_recording(*glove, gwhere);
+    const std::vector<float> q = glove_sensor_orientations(*glove, mapping, model.sensor_names());
+    gs.time = glove->time;
+    gs.num_sensors = model.num_sensors();
+    gs.q_WS.assign(q.begin(), q.end());
+    validate_stream(gs, gwhere);
+    res.glove_rate_hz = mean_rate_hz(gs.time);
+    if (std::isnan(options.offset_s)) {
+      const int hs = root_sensor(model);
+      FT_CHECK_INPUT(hs >= 0 && model.alignment_markers().size() >= 3, gwhere,
+                     "the time offset cannot be estimated: the model needs a sensor on the hand "
+                     "and 3 alignment markers; give the offset explicitly");
+      res.offset = estimate_time_offset(ms, model.alignment_markers(), gs, hs, options.offset);
+      res.offset_estimated = true;
+      FT_CHECK_INPUT(res.offset.ok, gwhere, "the time offset to ", mwhere,
+                     " could not be estimated: ", res.offset.message,
+                     " (check that both recordings show the same motion, or give the offset)");
+      res.offset_used_s = res.offset.offset_s;
+    } else {
+      res.offset_used_s = options.offset_s;
+    }
+  }
+  const std::vector<double> t =
+      overlap_timeline(ms.time, with_glove ? gs.time : std::vector<double>{}, res.offset_used_s, fps,
+                       mwhere + (with_glove ? " + " + gwhere : std::string()));
+  const MarkerStream rm = resample_markers(ms, t);
+  Session& s = res.session;
+  s.subject = options.subject;
+  s.session = options.session.empty() ? std::filesystem::path(mwhere).stem().string() : options.session;
+  s.hand = model.hand_side();
+  s.fps = fps;
+  s.source = "recorded";
+  s.marker_names = model.marker_names();
+  if (with_glove) s.sensor_names = model.sensor_names();
+  s.joint_names = model.joint_names();
+  s.hand_model = model.config_text();
+  s.created_by = options.created_by;
+  s.resize(int64_t(t.size()));
+  const size_t T = t.size(), M = size_t(model.num_markers());
+  for (size_t i = 0; i < T; ++i) s.time[i] = t[i] - t[0];
+  for (size_t i = 0; i < T * M; ++i) s.markers_visible[i] = rm.visible[i];
+  for (size_t i = 0; i < T * M * 3; ++i) s.markers_p_W[i] = float(rm.p_W[i]);
+  if (with_glove) {
+    const ResampledOrientations ro = resample_orientations(gs, t, res.offset_used_s);
+    const size_t S = size_t(gs.num_sensors);
+    for (size_t i = 0; i < T * S * 4; ++i) s.imu_q_WS[i] = float(ro.stream.q_WS[i]);
+  }
+  validate_session(s, mwhere);
+  return res;
+}
+
+}  // namespace fingertrack::fusion

@@ -1,0 +1,66 @@
+#pragma once
+// Marker tables: Qualisys TSV exports and generic CSV, read into a MarkerRecording
+// (metres, NaN + invisible where missing), and CSV written back. Errors name file:line
+// and the column.
+//
+// Qualisys TSV (QTM "3D data" export): header lines "KEY<tab>value..." (NO_OF_FRAMES,
+// FREQUENCY, NO_OF_MARKERS, MARKER_NAMES, optional TRAJECTORY_TYPES, EVENT, ...), then
+// either a column header "Frame Time <m> X <m> Y <m> Z ..." or, in older exports, none
+// (the data width tells whether Frame and Time columns are present). Millimetres.
+// Missing values: an empty cell, "nan" or "null" (any case); a marker at exactly (0, 0, 0)
+// too, as older QTM versions write gaps that way.
+//
+// CSV: one header row with "<name> X", "<name>_x", "<name>.x" or "<name>:X" columns (all
+// three axes per marker), an optional time column and an optional frame column; one row
+// per frame. Cells may be quoted, but quoted delimiters are not supported. Empty, "nan"
+// and "null" cells are missing. Lines starting with '#' before the header are comments.
+#include <string>
+
+#include "fingertrack/io/recording.h"
+
+namespace fingertrack {
+
+struct QualisysTsvOptions {
+  bool zero_is_missing = true;  // (0, 0, 0) is a gap (QTM convention)
+  std::string units = "mm";     // "mm", "cm" or "m"; QTM writes millimetres
+  double rate_hz = 0.0;         // > 0 overrides FREQUENCY (needed when it says EXT)
+  // Throws InputError("QualisysTsvOptions", ...) naming the field, value and rule.
+  void validate() const;
+};
+
+MarkerRecording read_qualisys_tsv(const std::string& path, const QualisysTsvOptions& options = {});
+MarkerRecording qualisys_tsv_from_string(const std::string& text, const std::string& source,
+                                         const QualisysTsvOptions& options = {});
+
+struct CsvReadOptions {
+  char delimiter = 0;           // 0: detect from the header row (tab, then ';' or ',')
+  std::string units = "m";      // "mm", "cm" or "m"
+  double rate_hz = 0.0;         // 0: derived from the time column (mean frame spacing)
+  std::string time_column;      // "": detect "time", "t", "time_s", "time (s)", "timestamp"
+  bool zero_is_missing = false; // also treat exactly (0, 0, 0) as missing
+  bool ignore_unknown_columns = false;  // default: a column that is neither time, frame nor
+                                        // a marker coordinate is an error
+  void validate() const;
+};
+
+MarkerRecording read_marker_csv(const std::string& path, const CsvReadOptions& options = {});
+MarkerRecording marker_csv_from_string(const std::string& text, const std::string& source,
+                                       const CsvReadOptions& options = {});
+
+struct CsvWriteOptions {
+  char delimiter = ',';         // ',', ';' or '\t'
+  void validate() const;
+};
+
+// Columns "time,<name>.x,<name>.y,<name>.z,..." in metres, shortest exact float text,
+// missing markers as empty cells. Writes atomically.
+void write_marker_csv(const std::string& path, const MarkerRecording& rec,
+                      const CsvWriteOptions& options = {});
+std::string marker_csv_to_string(const MarkerRecording& rec, const CsvWriteOptions& options = {},
+                                 const std::string& where = "csv");
+
+// Chooses the reader by extension (case-insensitive): .c3d, .tsv (Qualisys), .csv; each
+// with default options.
+MarkerRecording read_marker_file(const std::string& path);
+
+}  // namespace fingertrack

@@ -1,0 +1,435 @@
+#include "hdf5_util.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "fingertrack/core/error.h"
+
+namespace fingertrack::h5 {
+namespace {
+
+herr_t keep_innermost(unsigned, const H5E_error2_t* err, void* data) {
+  // Walking downward, the last entry visited is where the error was first detected.
+  auto* out = static_cast<std::string*>(data);
+  if (err->desc && *err->desc) {
+    *out = err->desc;
+  } else {
+    char buf[256] = {0};
+    if (H5Eget_msg(err->min_num, nullptr, buf, sizeof buf) > 0) *out = buf;
+  }
+  return 0;
+}
+
+// What the file holds, in numpy-like words, for messages.
+std::string describe(const H5::DataType& t) {
+  switch (t.getClass()) {
+    case H5T_FLOAT: return "float" + std::to_string(8 * t.getSize());
+    case H5T_INTEGER: {
+      const bool is_signed = H5Tget_sign(t.getId()) != H5T_SGN_NONE;
+      return std::string(is_signed ? "int" : "uint") + std::to_string(8 * t.getSize());
+    }
+    case H5T_STRING: return "string";
+    case H5T_COMPOUND: return "compound";
+    case H5T_ENUM: return "enum";
+    case H5T_ARRAY: return "array";
+    case H5T_VLEN: return "variable-length sequence";
+    default: return "an unsupported type";
+  }
+}
+
+bool matches(const H5::DataType& t, Elem e) {
+  switch (e) {
+    case Elem::kFloat32: return t.getClass() == H5T_FLOAT && t.getSize() == 4;
+    case Elem::kFloat64: return t.getClass() == H5T_FLOAT && t.getSize() == 8;
+    case Elem::kUInt8:
+      return t.getClass() == H5T_INTEGER && t.getSize() == 1 &&
+             H5Tget_sign(t.getId()) == H5T_SGN_NONE;
+  }
+  return false;
+}
+
+const H5::PredType& mem_type(Elem e) {
+  switch (e) {
+    case Elem::kFloat32: return H5::PredType::NATIVE_FLOAT;
+    case Elem::kFloat64: return H5::PredType::NATIVE_DOUBLE;
+    case Elem::kUInt8: break;
+  }
+  return H5::PredType::NATIVE_UINT8;
+}
+
+const H5::PredType& file_type(Elem e) {
+  switch (e) {
+    case Elem::kFloat32: return H5::PredType::IEEE_F32LE;
+    case Elem::kFloat64: return H5::PredType::IEEE_F64LE;
+    case Elem::kUInt8: break;
+  }
+  return H5::PredType::STD_U8LE;
+}
+
+std::vector<hsize_t> dims_of(const H5::DataSpace& space) {
+  const int rank = space.getSimpleExtentNdims();
+  std::vector<hsize_t> dims(size_t(std::max(rank, 0)));
+  if (rank > 0) space.getSimpleExtentDims(dims.data());
+  return dims;
+}
+
+H5::StrType vlen_string_type() {
+  H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
+  t.setCset(H5T_CSET_UTF8);  // h5py then hands back str, not bytes
+  return t;
+}
+
+}  // namespace
+
+ErrorCapture::ErrorCapture() {
+  H5::Exception::dontPrint();
+  H5Eget_auto2(H5E_DEFAULT, &old_func_, &old_data_);
+  H5Eset_auto2(H5E_DEFAULT, &ErrorCapture::on_error, this);
+}
+
+ErrorCapture::~ErrorCapture() { H5Eset_auto2(H5E_DEFAULT, old_func_, old_data_); }
+
+herr_t ErrorCapture::on_error(hid_t stack, void* self) {
+  auto* me = static_cast<ErrorCapture*>(self);
+  me->last_.clear();
+  H5Ewalk2(stack, H5E_WALK_DOWNWARD, &keep_innermost, &me->last_);
+  return 0;
+}
+
+std::string ErrorCapture::reason(const H5::Exception& e) const {
+  if (!last_.empty()) return last_;
+  return e.getFuncName() + ": " + e.getDetailMsg();
+}
+
+const char* to_string(Elem e) {
+  switch (e) {
+    case Elem::kFloat32: return "float32";
+    case Elem::kFloat64: return "float64";
+    case Elem::kUInt8: return "uint8";
+  }
+  return "?";
+}
+
+std::string shape_string(const std::vector<hsize_t>& dims) {
+  std::ostringstream os;
+  os << "[";
+  for (size_t i = 0; i < dims.size(); ++i) os << (i ? ", " : "") << dims[i];
+  os << "]";
+  return os.str();
+}
+
+// ---------------------------------------------------------------------------------------
+// Reader
+
+Reader::Reader(const std::string& file) : file_(file) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(file, ec)) fail("", "file not found");
+  if (fs::is_directory(file, ec)) fail("", "is a directory, expected an HDF5 session file");
+  const htri_t is_h5 = H5Fis_hdf5(file.c_str());
+  if (is_h5 <= 0) {
+    const std::string why = capture_.last();
+    fail("", "not an HDF5 file" + (why.empty() ? std::string() : " (" + why + ")"));
+  }
+  try {
+    h5_.openFile(file, H5F_ACC_RDONLY);
+  } catch (const H5::Exception& e) {
+    fail("", "cannot open as HDF5, the file may be truncated or corrupt (" + capture_.reason(e) + ")");
+  }
+}
+
+void Reader::fail(const std::string& object, const std::string& what) const {
+  throw InputError(file_, object.empty() ? what : object + ": " + what);
+}
+
+void Reader::fail_h5(const std::string& object, const H5::Exception& e) const {
+  fail(object, "HDF5 cannot read it, the file may be truncated or corrupt (" + capture_.reason(e) + ")");
+}
+
+bool Reader::exists(const std::string& path) const {
+  FT_ASSERT(!path.empty() && path[0] == '/', "HDF5 paths here are absolute: ", path);
+  size_t pos = 1;
+  while (true) {
+    const size_t next = path.find('/', pos);
+    const std::string prefix = path.substr(0, next);
+    const htri_t found = H5Lexists(h5_.getId(), prefix.c_str(), H5P_DEFAULT);
+    if (found < 0) capture_.clear();  // e.g. a component is a dataset: just "not there"
+    if (found <= 0) return false;
+    if (next == std::string::npos) return true;
+    pos = next + 1;
+  }
+}
+
+bool Reader::has_attribute(const std::string& name) const {
+  try {
+    return h5_.attrExists(name);
+  } catch (const H5::Exception& e) {
+    fail_h5("attribute " + name, e);
+  }
+}
+
+std::string Reader::attr_string(const std::string& name) const {
+  const std::string object = "attribute " + name;
+  if (!has_attribute(name)) fail(object, "is missing");
+  try {
+    H5::Attribute a = h5_.openAttribute(name);
+    H5::DataType t = a.getDataType();
+    if (t.getClass() != H5T_STRING) fail(object, "expected a string, found " + describe(t));
+    if (a.getSpace().getSimpleExtentNpoints() != 1)
+      fail(object, "expected a single string, found " +
+                       std::to_string(a.getSpace().getSimpleExtentNpoints()) + " values");
+    std::string value;
+    a.read(a.getStrType(), value);
+    return value;
+  } catch (const H5::Exception& e) {
+    fail_h5(object, e);
+  }
+}
+
+double Reader::attr_number(const std::string& name) const {
+  const std::string object = "attribute " + name;
+  if (!has_attribute(name)) fail(object, "is missing");
+  try {
+    H5::Attribute a = h5_.openAttribute(name);
+    H5::DataType t = a.getDataType();
+    if (t.getClass() != H5T_INTEGER && t.getClass() != H5T_FLOAT)
+      fail(object, "expected a number, found " + describe(t));
+    if (a.getSpace().getSimpleExtentNpoints() != 1)
+      fail(object, "expected a single number, found " +
+                       std::to_string(a.getSpace().getSimpleExtentNpoints()) + " values");
+    double value = 0.0;
+    a.read(H5::PredType::NATIVE_DOUBLE, &value);
+    return value;
+  } catch (const H5::Exception& e) {
+    fail_h5(object, e);
+  }
+}
+
+std::vector<std::string> Reader::attr_strings(const std::string& name) const {
+  const std::string object = "attribute " + name;
+  if (!has_attribute(name)) fail(object, "is missing");
+  try {
+    H5::Attribute a = h5_.openAttribute(name);
+    H5::DataType t = a.getDataType();
+    if (t.getClass() != H5T_STRING) fail(object, "expected a list of strings, found " + describe(t));
+    H5::DataSpace space = a.getSpace();
+    if (space.getSimpleExtentType() == H5S_NULL) return {};
+    if (space.getSimpleExtentNdims() != 1)
+      fail(object, "expected a 1-D list of strings, found rank " +
+                       std::to_string(space.getSimpleExtentNdims()));
+    const size_t n = size_t(space.getSimpleExtentNpoints());
+    std::vector<std::string> out;
+    out.reserve(n);
+    if (n == 0) return out;
+    H5::StrType ft = a.getStrType();
+    if (ft.isVariableStr()) {
+      H5::StrType mt(H5::PredType::C_S1, H5T_VARIABLE);
+      mt.setCset(ft.getCset());
+      std::vector<char*> ptrs(n, nullptr);
+      a.read(mt, ptrs.data());
+      for (char* p : ptrs) out.emplace_back(p ? p : "");
+      H5Dvlen_reclaim(mt.getId(), space.getId(), H5P_DEFAULT, ptrs.data());
+    } else {
+      const size_t len = ft.getSize();
+      std::vector<char> buf(n * len);
+      a.read(ft, buf.data());
+      const bool space_pad = ft.getStrpad() == H5T_STR_SPACEPAD;
+      for (size_t i = 0; i < n; ++i) {
+        const char* p = buf.data() + i * len;
+        std::string s(p, std::find(p, p + len, '\0'));
+        if (space_pad) s.erase(s.find_last_not_of(' ') + 1);
+        out.push_back(std::move(s));
+      }
+    }
+    return out;
+  } catch (const H5::Exception& e) {
+    fail_h5(object, e);
+  }
+}
+
+H5::DataSet Reader::open_dataset(const std::string& path, Elem elem) const {
+  const std::string object = "dataset " + path;
+  if (!exists(path)) {
+    // Name the first missing component: a missing group says more than a missing dataset.
+    const size_t slash = path.rfind('/');
+    const std::string parent = path.substr(0, slash);
+    if (slash > 0 && !exists(parent)) fail("group " + parent, "is missing (needed for " + path + ")");
+    fail(object, "is missing");
+  }
+  try {
+    if (h5_.childObjType(path) != H5O_TYPE_DATASET) fail(object, "is not a dataset");
+    H5::DataSet ds = h5_.openDataSet(path);
+    H5::DataType t = ds.getDataType();
+    if (!matches(t, elem))
+      fail(object, std::string("expected ") + to_string(elem) + ", found " + describe(t));
+    return ds;
+  } catch (const H5::Exception& e) {
+    fail_h5(object, e);
+  }
+}
+
+std::vector<hsize_t> Reader::dataset_shape(const std::string& path, Elem elem, int rank) const {
+  H5::DataSet ds = open_dataset(path, elem);
+  try {
+    const std::vector<hsize_t> dims = dims_of(ds.getSpace());
+    if (int(dims.size()) != rank)
+      fail("dataset " + path, "has shape " + shape_string(dims) + ", expected " +
+                                  std::to_string(rank) + " dimensions");
+    return dims;
+  } catch (const H5::Exception& e) {
+    fail_h5("dataset " + path, e);
+  }
+}
+
+void Reader::read_raw(const std::string& path, Elem elem, const std::vector<hsize_t>& expected,
+                      void* buf, size_t count) const {
+  H5::DataSet ds = open_dataset(path, elem);
+  try {
+    const std::vector<hsize_t> dims = dims_of(ds.getSpace());
+    if (dims != expected)
+      fail("dataset " + path, "has shape " + shape_string(dims) + ", expected " + shape_string(expected));
+    if (count > 0) ds.read(buf, mem_type(elem));
+  } catch (const H5::Exception& e) {
+    fail_h5("dataset " + path, e);
+  }
+}
+
+namespace {
+size_t element_count(const std::vector<hsize_t>& dims) {
+  size_t n = 1;
+  for (hsize_t d : dims) n *= size_t(d);
+  return n;
+}
+}  // namespace
+
+void Reader::read(const std::string& path, const std::vector<hsize_t>& expected,
+                  std::vector<float>* out) const {
+  out->resize(element_count(expected));
+  read_raw(path, Elem::kFloat32, expected, out->data(), out->size());
+}
+void Reader::read(const std::string& path, const std::vector<hsize_t>& expected,
+                  std::vector<double>* out) const {
+  out->resize(element_count(expected));
+  read_raw(path, Elem::kFloat64, expected, out->data(), out->size());
+}
+void Reader::read(const std::string& path, const std::vector<hsize_t>& expected,
+                  std::vector<uint8_t>* out) const {
+  out->resize(element_count(expected));
+  read_raw(path, Elem::kUInt8, expected, out->data(), out->size());
+}
+
+// ---------------------------------------------------------------------------------------
+// Writer
+
+Writer::Writer(const std::string& h5_path, const std::string& display_name) : display_(display_name) {
+  try {
+    h5_ = H5::H5File(h5_path, H5F_ACC_TRUNC);
+  } catch (const H5::Exception& e) {
+    throw InputError(display_, "cannot create the file (" + capture_.reason(e) + ")");
+  }
+}
+
+void Writer::fail_h5(const std::string& object, const H5::Exception& e) const {
+  throw InputError(display_, "writing " + object + " failed (" + capture_.reason(e) + ")");
+}
+
+void Writer::group(const std::string& path) {
+  try {
+    // No modification times in the file: the same session must give the same bytes.
+    const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+    H5Pset_obj_track_times(gcpl, false);
+    const hid_t g = H5Gcreate2(h5_.getId(), path.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+    H5Pclose(gcpl);
+    if (g < 0) throw InputError(display_, "writing group " + path + " failed");
+    H5Gclose(g);
+  } catch (const H5::Exception& e) {
+    fail_h5("group " + path, e);
+  }
+}
+
+void Writer::attr_string(const std::string& name, const std::string& value) {
+  try {
+    const H5::StrType t = vlen_string_type();
+    H5::Attribute a = h5_.createAttribute(name, t, H5::DataSpace(H5S_SCALAR));
+    a.write(t, value);
+  } catch (const H5::Exception& e) {
+    fail_h5("attribute " + name, e);
+  }
+}
+
+void Writer::attr_int(const std::string& name, int64_t value) {
+  try {
+    H5::Attribute a = h5_.createAttribute(name, H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR));
+    a.write(H5::PredType::NATIVE_INT64, &value);
+  } catch (const H5::Exception& e) {
+    fail_h5("attribute " + name, e);
+  }
+}
+
+void Writer::attr_double(const std::string& name, double value) {
+  try {
+    H5::Attribute a = h5_.createAttribute(name, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
+    a.write(H5::PredType::NATIVE_DOUBLE, &value);
+  } catch (const H5::Exception& e) {
+    fail_h5("attribute " + name, e);
+  }
+}
+
+void Writer::attr_strings(const std::string& name, const std::vector<std::string>& values) {
+  try {
+    const H5::StrType t = vlen_string_type();
+    const hsize_t n = values.size();
+    H5::Attribute a = h5_.createAttribute(name, t, H5::DataSpace(1, &n));
+    if (n == 0) return;
+    std::vector<const char*> ptrs;
+    ptrs.reserve(values.size());
+    for (const auto& v : values) ptrs.push_back(v.c_str());
+    a.write(t, ptrs.data());
+  } catch (const H5::Exception& e) {
+    fail_h5("attribute " + name, e);
+  }
+}
+
+void Writer::write_raw(const std::string& path, const std::vector<hsize_t>& dims, Elem elem,
+                       const void* data) {
+  try {
+    H5::DSetCreatPropList props;
+    H5Pset_obj_track_times(props.getId(), false);  // same session, same bytes
+    const bool empty = std::find(dims.begin(), dims.end(), hsize_t(0)) != dims.end();
+    if (!empty) {
+      // Whole frames per chunk: readers take frame ranges; shuffle makes gzip bite on floats.
+      std::vector<hsize_t> chunk = dims;
+      chunk[0] = std::min(chunk[0], kChunkFrames);
+      props.setChunk(int(chunk.size()), chunk.data());
+      props.setShuffle();
+      props.setDeflate(kGzipLevel);
+    }
+    H5::DataSpace space(int(dims.size()), dims.data());
+    H5::DataSet ds = h5_.createDataSet(path, file_type(elem), space, props);
+    if (!empty) ds.write(data, mem_type(elem));
+  } catch (const H5::Exception& e) {
+    fail_h5("dataset " + path, e);
+  }
+}
+
+void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const float* data) {
+  write_raw(path, dims, Elem::kFloat32, data);
+}
+void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const double* data) {
+  write_raw(path, dims, Elem::kFloat64, data);
+}
+void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const uint8_t* data) {
+  write_raw(path, dims, Elem::kUInt8, data);
+}
+
+void Writer::close() {
+  try {
+    h5_.close();
+  } catch (const H5::Exception& e) {
+    fail_h5("the file (closing)", e);
+  }
+}
+
+}  // namespace fingertrack::h5

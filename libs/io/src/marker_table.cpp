@@ -1,0 +1,188 @@
+// Shared pieces of the marker-table readers, and the reader chosen by file extension.
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <limits>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/io/c3d.h"
+#include "fingertrack/io/marker_table.h"
+#include "marker_table_text.h"
+
+namespace fingertrack {
+namespace table {
+
+std::vector<Line> split_lines(std::string_view text) {
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
+  std::vector<Line> lines;
+  lines.reserve(size_t(std::count(text.begin(), text.end(), '\n')) + 1);
+  size_t pos = 0;
+  int number = 1;
+  while (pos < text.size()) {
+    size_t e = text.find('\n', pos);
+    if (e == std::string_view::npos) e = text.size();
+    std::string_view l = text.substr(pos, e - pos);
+    if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+    lines.push_back({l, number++});
+    pos = e + 1;
+  }
+  return lines;
+}
+
+void split_fields(std::string_view line, char delimiter, std::vector<std::string_view>* out) {
+  out->clear();
+  size_t pos = 0;
+  for (;;) {
+    const size_t e = line.find(delimiter, pos);
+    if (e == std::string_view::npos) {
+      out->push_back(line.substr(pos));
+      return;
+    }
+    out->push_back(line.substr(pos, e - pos));
+    pos = e + 1;
+  }
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return s;
+}
+
+std::string_view unquote(std::string_view s) {
+  s = trim(s);
+  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = trim(s.substr(1, s.size() - 2));
+  return s;
+}
+
+bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
+      return false;
+  return true;
+}
+
+bool is_blank(std::string_view s) { return trim(s).empty(); }
+
+Cell parse_cell(std::string_view s, double* value) {
+  s = unquote(s);
+  if (s.empty() || iequals(s, "nan") || iequals(s, "-nan") || iequals(s, "null")) return Cell::kMissing;
+  if (s.front() == '+') s.remove_prefix(1);
+  const char* end = s.data() + s.size();
+  const auto r = std::from_chars(s.data(), end, *value);
+  if (r.ec == std::errc::result_out_of_range) return Cell::kNotFinite;
+  if (r.ec != std::errc() || r.ptr != end) return Cell::kBad;
+  return std::isfinite(*value) ? Cell::kNumber : Cell::kNotFinite;
+}
+
+bool split_coordinate_column(std::string_view column, std::string* name, int* axis) {
+  column = unquote(column);
+  if (column.size() < 3) return false;
+  const char a = char(std::tolower(static_cast<unsigned char>(column.back())));
+  const char sep = column[column.size() - 2];
+  if (a < 'x' || a > 'z') return false;
+  if (sep != ' ' && sep != '_' && sep != '.' && sep != ':') return false;
+  const std::string_view n = trim(column.substr(0, column.size() - 2));
+  if (n.empty()) return false;
+  *name = std::string(n);
+  *axis = a - 'x';
+  return true;
+}
+
+double metres_per_unit(const std::string& units) {
+  if (units == "mm") return 1e-3;
+  if (units == "cm") return 1e-2;
+  if (units == "m") return 1.0;
+  return 0.0;
+}
+
+void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layout,
+               const RowOptions& options, const std::string& source, MarkerRecording* rec) {
+  FT_ASSERT(layout.time_col >= 0 || options.rate_hz > 0, "read_rows needs a time column or a rate");
+  const size_t M = layout.names.size();
+  rec->names = layout.names;
+  size_t rows = 0;
+  for (size_t i = first; i < lines.size(); ++i) rows += is_blank(lines[i].text) ? 0 : 1;
+  rec->time.clear();
+  rec->time.reserve(rows);
+  rec->p.clear();
+  rec->p.reserve(rows * M * 3);
+  rec->visible.clear();
+  rec->visible.reserve(rows * M);
+  auto column = [&](int c) {
+    std::string s = "column " + std::to_string(c + 1);
+    if (size_t(c) < layout.column_names.size() && !layout.column_names[size_t(c)].empty())
+      s += " ('" + layout.column_names[size_t(c)] + "')";
+    return s;
+  };
+  auto fail = [&](const Line& l, const std::string& msg) {
+    throw InputError(source + ":" + std::to_string(l.number), msg);
+  };
+  auto cell_error = [&](const Line& l, int c, std::string_view text, Cell kind) {
+    fail(l, column(c) + ": '" + std::string(text.substr(0, 40)) + "' " +
+                (kind == Cell::kNotFinite ? "is not a finite number" : "is not a number"));
+  };
+  constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+  std::vector<std::string_view> f;
+  double prev_time = -std::numeric_limits<double>::infinity();
+  for (size_t i = first; i < lines.size(); ++i) {
+    const Line& l = lines[i];
+    if (is_blank(l.text)) continue;
+    split_fields(l.text, options.delimiter, &f);
+    if (f.size() == size_t(layout.width) + 1 && is_blank(f.back())) f.pop_back();
+    if (f.size() != size_t(layout.width))
+      fail(l, "row has " + std::to_string(f.size()) + " fields; expected " +
+                  std::to_string(layout.width) + " (as many as the header / the first row)");
+    double v = 0;
+    if (layout.frame_col >= 0) {
+      const Cell c = parse_cell(f[size_t(layout.frame_col)], &v);
+      if (c != Cell::kNumber) cell_error(l, layout.frame_col, f[size_t(layout.frame_col)], c);
+    }
+    double t = double(rec->time.size()) / options.rate_hz;
+    if (layout.time_col >= 0) {
+      const Cell c = parse_cell(f[size_t(layout.time_col)], &t);
+      if (c != Cell::kNumber) cell_error(l, layout.time_col, f[size_t(layout.time_col)], c);
+      if (!(t > prev_time))
+        fail(l, column(layout.time_col) + ": time " + std::to_string(t) +
+                    " s does not increase after the previous row's " + std::to_string(prev_time) + " s");
+      prev_time = t;
+    }
+    rec->time.push_back(t);
+    for (size_t m = 0; m < M; ++m) {
+      double x[3];
+      bool missing = false;
+      for (int k = 0; k < 3; ++k) {
+        const int c = layout.cols[m][size_t(k)];
+        const Cell kind = parse_cell(f[size_t(c)], &x[k]);
+        if (kind == Cell::kMissing) missing = true;
+        else if (kind != Cell::kNumber) cell_error(l, c, f[size_t(c)], kind);
+      }
+      if (!missing && options.zero_is_missing && x[0] == 0 && x[1] == 0 && x[2] == 0) missing = true;
+      for (int k = 0; k < 3; ++k) {
+        const double xm = x[k] * options.metres_per_unit;
+        if (!missing && !(std::abs(xm) < 3e38))
+          cell_error(l, layout.cols[m][size_t(k)], f[size_t(layout.cols[m][size_t(k)])], Cell::kNotFinite);
+        rec->p.push_back(missing ? kNaN : float(xm));
+      }
+      rec->visible.push_back(missing ? 0 : 1);
+    }
+  }
+}
+
+}  // namespace table
+
+MarkerRecording read_marker_file(const std::string& path) {
+  std::string ext;
+  const size_t dot = path.find_last_of('.');
+  const size_t slash = path.find_last_of('/');
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) ext = path.substr(dot + 1);
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == "c3d") return read_c3d(path).markers;
+  if (ext == "tsv") return read_qualisys_tsv(path);
+  if (ext == "csv") return read_marker_csv(path);
+  throw InputError(path, "unknown marker file type '." + ext + "'; expected .c3d, .tsv (Qualisys) or .csv");
+}
+
+}  // namespace fingertrack

@@ -1,0 +1,108 @@
+#pragma once
+// Occlusion augmentation for the marker predictor (reference behaviour): whole markers are
+// dropped (x, y, z together) and the remaining visible markers are RE-ALIGNED to the
+// template, so the network sees what the runtime sees after a real occlusion. The target is
+// every marker in the object space of that same alignment. Torch-free, no allocation per
+// sample.
+#include <Eigen/Core>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "fingertrack/learn/dataset.h"
+#include "fingertrack/learn/train_options.h"
+
+namespace fingertrack {
+
+// The trainer's random source: std::mt19937_64 (its state is written to checkpoints as
+// text), with distributions written out here so results do not depend on the standard
+// library's distribution implementations.
+using Rng = std::mt19937_64;
+inline double uniform01(Rng& rng) { return double(rng() >> 11) * (1.0 / 9007199254740992.0); }
+inline uint64_t uniform_index(Rng& rng, uint64_t n) { return uint64_t(uniform01(rng) * double(n)) % n; }
+// Independent streams from one seed (splitmix64 of seed and a tag).
+uint64_t derive_seed(uint64_t seed, uint64_t tag);
+// Fisher-Yates permutation of 0..n-1 into `order`.
+void shuffle_indices(Rng& rng, std::vector<int64_t>* order, int64_t n);
+
+// Draws index i with probability weights[i] / sum (weights >= 0, sum > 0).
+class DiscreteSampler {
+ public:
+  DiscreteSampler() = default;
+  explicit DiscreteSampler(const std::vector<double>& weights);
+  int sample(Rng& rng) const;
+  int size() const { return int(cdf_.size()); }
+
+ private:
+  std::vector<double> cdf_;
+};
+
+struct MarkerSampleLayout {
+  Eigen::Matrix3Xf template_H;
+  std::vector<int> alignment_markers;
+  bool mask_inputs = false;
+  bool align_on_all_visible = true;
+  int num_markers() const { return int(template_H.cols()); }
+  int input_size() const { return (mask_inputs ? 4 : 3) * num_markers(); }
+  int output_size() const { return 3 * num_markers(); }
+};
+
+// Builds the marker predictor's (input, target) for one complete frame `p_O` (3M floats)
+// under the visibility `visible` (M bytes): the visible markers are aligned to the template,
+// input = visible markers in that object space, 0 for the occluded ones (then the mask when
+// layout.mask_inputs), target = all markers in that object space. Returns false (outputs
+// untouched) when the visible markers do not give an alignment.
+bool make_marker_sample(const MarkerSampleLayout& layout, const float* p_O, const uint8_t* visible,
+                        float* input, float* target);
+
+// Chooses which markers to drop for one sample, under the configured distribution and
+// constraints: never below min_visible visible, never a protected marker, only droppable
+// ones, and always leaving a non-degenerate alignment (re-drawn up to max_attempts times,
+// then dropping fewer markers).
+class OcclusionSampler {
+ public:
+  // `recorded`: visibility patterns of the training sessions (mode "recorded"). Throws
+  // InputError(where, ...) for unknown marker names, counts that cannot be honoured by the
+  // layout (nothing droppable, a count > droppable markers), or no usable recorded pattern.
+  OcclusionSampler(const OcclusionOptions& options, const MarkerSampleLayout& layout,
+                   const std::vector<std::string>& marker_names,
+                   const std::vector<VisibilityPattern>& recorded, const std::string& where);
+
+  // Draws the visibility of one sample for the complete frame p_O (3M floats) into
+  // `visible` (M bytes) and builds the sample (make_marker_sample) into `input` /
+  // `target`; returns the number of dropped markers. Draws only from `rng`.
+  int sample(const float* p_O, Rng& rng, uint8_t* visible, float* input, float* target) const;
+  // Largest number of markers a sample can lose.
+  int max_dropped() const { return max_dropped_; }
+  const std::vector<int>& droppable() const { return droppable_; }
+
+ private:
+  int sample_counts(const float* p_O, Rng& rng, uint8_t* visible, float* in, float* out) const;
+  int sample_recorded(const float* p_O, Rng& rng, uint8_t* visible, float* in, float* out) const;
+  int keep_all(const float* p_O, uint8_t* visible, float* in, float* out) const;
+
+  OcclusionOptions options_;
+  MarkerSampleLayout layout_;
+  std::vector<int> droppable_;              // marker indices that may be dropped
+  std::vector<int> count_values_;           // counts with positive weight
+  DiscreteSampler count_sampler_;
+  std::vector<std::vector<uint8_t>> patterns_;  // recorded, after the constraints
+  DiscreteSampler pattern_sampler_;
+  int max_dropped_ = 0;
+};
+
+// A whole augmented set: `copies` samples per frame of `split`, drawn from a generator
+// seeded with `seed` (the validation set: the same every epoch and every run).
+struct MarkerSampleSet {
+  int64_t samples = 0;
+  int input_size = 0, output_size = 0, num_markers = 0;
+  std::vector<float> inputs;      // [samples, input_size]
+  std::vector<float> targets;     // [samples, 3M]
+  std::vector<uint8_t> visible;   // [samples, M]
+};
+MarkerSampleSet make_marker_sample_set(const MarkerSampleLayout& layout,
+                                       const OcclusionSampler* sampler, const SplitData& split,
+                                       int copies, uint64_t seed);
+
+}  // namespace fingertrack

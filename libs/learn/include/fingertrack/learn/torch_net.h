@@ -1,0 +1,35 @@
+#pragma once
+// The torch module of a NetSpec and its conversion to the runtime's Eigen Mlp. Includes
+// torch: only learn's sources, tests and benchmarks include it.
+#include <torch/torch.h>
+
+#include "fingertrack/learn/model_spec.h"
+#include "fingertrack/runtime/model_bundle.h"
+
+namespace fingertrack {
+
+// Dense layers with the spec's activation, dropout after each hidden layer's activation
+// and a linear output. Weights are drawn from an explicit generator (Glorot uniform, zero
+// biases: Keras' defaults, as the reference), and dropout masks from another one, so a run
+// never touches torch's global generator: same seed, same weights, and a resumed run can
+// restore every random state.
+class MlpNetImpl : public torch::nn::Module {
+ public:
+  MlpNetImpl(const NetSpec& spec, at::Generator init_generator);
+  // Dropout is active in training mode when `dropout_generator` is given.
+  torch::Tensor forward(const torch::Tensor& x, at::Generator* dropout_generator = nullptr);
+  const NetSpec& spec() const { return spec_; }
+  const std::vector<torch::nn::Linear>& layers() const { return layers_; }
+
+ private:
+  NetSpec spec_;
+  std::vector<torch::nn::Linear> layers_;
+};
+TORCH_MODULE(MlpNet);
+
+// Weights to the runtime's representation (W out x in, activation per layer).
+Mlp to_runtime_mlp(const MlpNetImpl& net);
+// A CPU generator with `seed`.
+at::Generator make_cpu_generator(uint64_t seed);
+
+}  // namespace fingertrack

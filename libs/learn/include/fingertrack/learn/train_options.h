@@ -1,0 +1,121 @@
+#pragma once
+// Training options: one struct, bound to the TOML config (configs/train/*.toml) and to the
+// command line through ONE table of keys (train_option_keys()): a key such as
+// "trainer.lr" is read from the file, set by `--set trainer.lr=3e-4` or by a dedicated
+// flag (--threads -> "threads"), and written back by to_toml(). Defaults here are the
+// reference configuration (Pavllo et al. 2018; configs/train/reference.toml says the same).
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace fingertrack {
+
+struct DataOptions {
+  // "fused": targets from /fused/angles, frames gated by /fused/valid (recorded data).
+  // "truth": /truth/angles (simulated sessions; every frame counts as valid).
+  std::string targets = "fused";
+  // Use every n-th usable frame (1 = all). Neighbouring frames at 60 Hz are near copies.
+  int stride = 1;
+};
+
+struct OcclusionOptions {
+  // "counts": drop k whole markers, k drawn from `counts`.
+  // "recorded": apply a visibility pattern drawn from the recorded /markers/visible of the
+  //             training sessions (patterns that occlude nothing are left out).
+  // "none": no augmentation (the marker predictor then only learns the identity).
+  std::string mode = "counts";
+  // Number of dropped markers -> relative weight (normalized when used).
+  std::map<int, double> counts = {{1, 0.70}, {2, 0.17}, {3, 0.08}, {4, 0.05}};
+  // Never leave fewer visible markers than this (the alignment needs 3 non-collinear).
+  int min_visible = 3;
+  // Markers never dropped (names). Empty: none.
+  std::vector<std::string> protected_markers;
+  // When non-empty, only these markers may be dropped.
+  std::vector<std::string> droppable;
+  // Draws per sample before giving up on a degenerate alignment and dropping fewer.
+  int max_attempts = 20;
+};
+
+struct NetOptions {
+  std::vector<int> hidden;          // hidden layer widths
+  std::string activation = "relu";  // hidden activation: relu | linear; the output is linear
+  std::vector<double> dropout;      // per hidden layer, after its activation (0 = none)
+  // Standardize inputs and outputs with train-split statistics (stored with the model).
+  bool normalize = true;
+  // Standard deviations below this (model units: m, rad) are raised to it, so nearly
+  // constant features (alignment markers aligned on themselves) are not blown up.
+  double std_floor = 0.005;
+  // Marker predictor only.
+  bool mask_inputs = false;           // append the visibility mask (M extra inputs)
+  bool align_on_all_visible = true;   // false: align on the visible alignment markers only
+  OcclusionOptions occlusion;
+  int val_samples_per_frame = 1;      // seeded augmented copies of each val frame
+};
+
+struct TrainerOptions {
+  double lr = 1e-3;                   // Adam learning rate
+  double adam_beta1 = 0.9;
+  double adam_beta2 = 0.999;
+  double adam_eps = 1e-7;             // Keras' default (the reference trained with Keras)
+  double weight_decay = 0.0;
+  int batch_size = 32;
+  int max_epochs = 300;
+  double lr_factor = 0.5;             // LR multiplied by this on a plateau
+  int lr_patience = 5;                // epochs without val improvement before reducing
+  double min_lr = 0.0;
+  int early_stop_patience = 11;       // epochs without val improvement before stopping
+  double min_delta = 0.0;             // val improvement smaller than this does not count
+  // Training batches smaller than this run on one thread; `threads` is used for larger
+  // ones and for evaluation. At batch 32 the matrices are too small to split: measured
+  // here, 2 threads gave no gain on idle cores and were 10x slower on shared ones.
+  int parallel_min_batch = 256;
+};
+
+struct OutputOptions {
+  bool plot = true;                          // training-curve PNG via scripts/plot_training.py
+  std::string python = "/usr/bin/python3";   // interpreter with matplotlib
+  std::string plot_script;                   // empty: the one in the source tree
+  bool progress = true;                      // live progress line
+};
+
+struct TrainOptions {
+  uint64_t seed = 1;   // weights, shuffling, augmentation, dropout
+  int threads = 2;     // torch intra-op threads (torch::set_num_threads)
+  DataOptions data;
+  NetOptions marker;   // marker predictor (autoencoder)
+  NetOptions joint;    // joint predictor
+  TrainerOptions trainer;
+  OutputOptions output;
+
+  TrainOptions();      // reference sizes for marker / joint
+  // Throws InputError(where, ...) naming the field, its value and the broken rule.
+  void validate(const std::string& where) const;
+};
+
+// Every key of the table with its documentation, in file order.
+struct OptionKey {
+  std::string key;   // "trainer.lr"
+  std::string doc;
+};
+std::vector<OptionKey> train_option_keys();
+
+// Reads a config over the defaults; unknown keys, wrong types and invalid values throw
+// InputError naming the file, line and key. Keys left out keep their default.
+TrainOptions load_train_options(const std::string& path);
+TrainOptions parse_train_options(const std::string& toml_text, const std::string& source);
+// Sets one key from a TOML value ("3e-4", "[200, 200]", "\"truth\""; a bare word is taken
+// as a string). Throws InputError(where, ...) for an unknown key or a bad value. Does not
+// validate the whole struct (call validate() after the last change).
+void set_train_option(TrainOptions* options, const std::string& key, const std::string& value,
+                      const std::string& where);
+// "key=value" form of --set.
+void set_train_option_assignment(TrainOptions* options, const std::string& assignment,
+                                 const std::string& where);
+// The value of one key as TOML text (for tables of search results).
+std::string get_train_option(const TrainOptions& options, const std::string& key);
+// The complete resolved config as TOML, every key with its doc comment; parsing it gives
+// back the same options.
+std::string to_toml(const TrainOptions& options);
+
+}  // namespace fingertrack

@@ -1,0 +1,256 @@
+#include "fingertrack/learn/dataset.h"
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/hand/hand_model.h"
+#include "fingertrack/io/manifest.h"
+#include "fingertrack/io/session.h"
+#include "fingertrack/runtime/object_space.h"
+
+namespace fingertrack {
+
+namespace {
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
+  return s;
+}
+
+// The first difference between two name lists, for error messages.
+std::string first_difference(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  if (a.size() != b.size())
+    return std::to_string(b.size()) + " names instead of " + std::to_string(a.size());
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i] != b[i]) return "name " + std::to_string(i) + " is '" + b[i] + "', expected '" + a[i] + "'";
+  return "";
+}
+
+// Accumulates sessions one at a time, so only one session's raw arrays live in memory.
+class DatasetBuilder {
+ public:
+  DatasetBuilder(const DataOptions& options, std::string where)
+      : options_(options), where_(std::move(where)) {
+    ds_.targets = options.targets;
+    ds_.train.name = "train";
+    ds_.val.name = "val";
+  }
+
+  Dataset& dataset() { return ds_; }
+
+  // First session: sets the layout from its hand model; later ones must match it.
+  void check_layout(const Session& s, const std::string& path) {
+    const std::string who = "session '" + s.session + "' (" + path + ")";
+    if (!have_layout_) {
+      FT_CHECK_INPUT(!s.hand_model.empty(), path,
+                     "the session has no hand_model attribute: cannot build the template");
+      const HandModel model = HandModel::parse(s.hand_model, path + " attribute hand_model");
+      FT_CHECK_INPUT(model.marker_names() == s.marker_names, path,
+                     "the session's marker_names do not match its hand model (",
+                     first_difference(model.marker_names(), s.marker_names), ")");
+      FT_CHECK_INPUT(model.joint_names() == s.joint_names, path,
+                     "the session's joint_names do not match its hand model (",
+                     first_difference(model.joint_names(), s.joint_names), ")");
+      ds_.marker_names = s.marker_names;
+      ds_.joint_names = s.joint_names;
+      ds_.alignment_markers = model.alignment_markers();
+      FT_CHECK_INPUT(ds_.alignment_markers.size() >= 3, path, "the hand model has ",
+                     ds_.alignment_markers.size(), " alignment markers, need at least 3");
+      ds_.template_H = model.rest_markers_H().cast<float>();
+      ds_.hand = model.hand_side();
+      ds_.hand_model_text = s.hand_model;
+      layout_source_ = who;
+      have_layout_ = true;
+      return;
+    }
+    FT_CHECK_INPUT(s.marker_names == ds_.marker_names, where_, who,
+                   " has a different marker layout than ", layout_source_, ": ",
+                   first_difference(ds_.marker_names, s.marker_names), " (markers ",
+                   join(s.marker_names), ")");
+    FT_CHECK_INPUT(s.joint_names == ds_.joint_names, where_, who,
+                   " has a different joint layout than ", layout_source_, ": ",
+                   first_difference(ds_.joint_names, s.joint_names));
+  }
+
+  void add(const Session& s, const std::string& path, const std::string& subject,
+           const std::string& split) {
+    check_layout(s, path);
+    SessionUsage u;
+    u.name = s.session;
+    u.path = path;
+    u.subject = subject;
+    u.split = split;
+    u.frames = s.num_frames;
+    if (split == "train" || split == "val") {
+      const bool fused = options_.targets == "fused";
+      const std::vector<float>& targets = fused ? s.fused_angles : s.truth_angles;
+      FT_CHECK_INPUT(!targets.empty(), path, "session '", s.session, "' has no ",
+                     fused ? "/fused group (run `fingertrack fuse` on it first, or set "
+                             "data.targets = \"truth\" for simulated sessions)"
+                           : "/truth group (data.targets = \"truth\" needs simulated sessions)");
+      SplitData& d = split == "train" ? ds_.train : ds_.val;
+      extract(s, targets, fused, int32_t(ds_.sessions.size()), &d, &u);
+      if (split == "train") count_patterns(s);
+    }
+    ds_.sessions.push_back(u);
+  }
+
+  void finish() {
+    for (const auto& [pattern, n] : patterns_) ds_.train_visibility.push_back({pattern, n});
+    for (SplitData* d : {&ds_.train, &ds_.val}) {
+      bool any_session = false;
+      for (const SessionUsage& u : ds_.sessions) any_session |= u.split == d->name;
+      FT_CHECK_INPUT(any_session, where_, "the ", d->name, " split is empty: the manifest lists no ",
+                     d->name, " session");
+      if (d->frames > 0) continue;
+      std::ostringstream os;
+      os << "no usable frames in the " << d->name << " split (a usable frame has every marker "
+         << "visible, finite targets" << (options_.targets == "fused" ? ", /fused/valid = 1" : "")
+         << " and a non-degenerate alignment):";
+      for (const SessionUsage& u : ds_.sessions)
+        if (u.split == d->name)
+          os << " " << u.name << ": " << u.frames << " frames, " << u.occluded << " with missing markers, "
+             << u.invalid << " not valid, " << u.bad_target << " with bad targets, "
+             << u.bad_alignment << " with a degenerate alignment;";
+      throw InputError(where_, os.str());
+    }
+  }
+
+ private:
+  void extract(const Session& s, const std::vector<float>& targets, bool fused, int32_t index,
+               SplitData* d, SessionUsage* u) {
+    const int M = s.num_markers(), J = s.num_joints();
+    FT_CHECK_INPUT(!fused || int64_t(s.fused_valid.size()) == s.num_frames, u->path,
+                   "/fused/valid has ", s.fused_valid.size(), " entries for ", s.num_frames,
+                   " frames");
+    std::vector<uint8_t> all_visible(M, 1);
+    std::vector<float> p_O(3 * M);
+    int64_t usable = 0;
+    for (int64_t t = 0; t < s.num_frames; ++t) {
+      const float* p = &s.markers_p_W[size_t(t) * M * 3];
+      const uint8_t* vis = &s.markers_visible[size_t(t) * M];
+      bool complete = true;
+      for (int m = 0; m < M && complete; ++m)
+        complete = vis[m] != 0 && std::isfinite(p[3 * m]) && std::isfinite(p[3 * m + 1]) &&
+                   std::isfinite(p[3 * m + 2]);
+      if (!complete) { ++u->occluded; continue; }
+      if (fused && s.fused_valid[size_t(t)] == 0) { ++u->invalid; continue; }
+      const float* y = &targets[size_t(t) * J];
+      bool finite = true;
+      for (int j = 0; j < J; ++j) finite = finite && std::isfinite(y[j]);
+      if (!finite) { ++u->bad_target; continue; }
+      if (to_object_space(ds_.template_H, p, all_visible.data(), true, ds_.alignment_markers,
+                          p_O.data(), nullptr) != AlignStatus::kOk) {
+        ++u->bad_alignment;
+        continue;
+      }
+      if (usable++ % options_.stride != 0) continue;
+      d->markers_O.insert(d->markers_O.end(), p_O.begin(), p_O.end());
+      d->angles.insert(d->angles.end(), y, y + J);
+      d->session.push_back(index);
+      ++d->frames;
+      ++u->used;
+    }
+  }
+
+  void count_patterns(const Session& s) {
+    const int M = s.num_markers();
+    std::vector<uint8_t> pattern(M);
+    for (int64_t t = 0; t < s.num_frames; ++t) {
+      for (int m = 0; m < M; ++m) {
+        const float* p = &s.markers_p_W[(size_t(t) * M + m) * 3];
+        pattern[m] = s.markers_visible[size_t(t) * M + m] != 0 && std::isfinite(p[0]) &&
+                     std::isfinite(p[1]) && std::isfinite(p[2]);
+      }
+      ++patterns_[pattern];
+    }
+  }
+
+  DataOptions options_;
+  std::string where_;
+  Dataset ds_;
+  bool have_layout_ = false;
+  std::string layout_source_;
+  std::map<std::vector<uint8_t>, int64_t> patterns_;
+};
+
+}  // namespace
+
+std::string Dataset::fingerprint() const {
+  std::ostringstream os;
+  os << "targets=" << targets << ";markers=" << join(marker_names) << ";joints="
+     << join(joint_names) << ";";
+  for (const SessionUsage& u : sessions)
+    os << u.name << ":" << u.split << ":" << u.frames << ":" << u.used << ";";
+  return os.str();
+}
+
+std::string Dataset::describe() const {
+  std::ostringstream os;
+  os << "dataset '" << name << "' (" << manifest_path << "): " << num_markers() << " markers, "
+     << num_joints() << " joint angles, targets " << targets << "\n";
+  os << "  train " << train.frames << " frames, val " << val.frames << " frames\n";
+  for (const SessionUsage& u : sessions) {
+    os << "  " << u.split << " " << u.name << " (" << u.subject << "): " << u.frames << " frames";
+    if (u.split != "test")
+      os << ", " << u.used << " used; left out " << u.occluded << " with missing markers, "
+         << u.invalid << " not valid, " << u.bad_target << " bad targets, " << u.bad_alignment
+         << " degenerate";
+    os << "\n";
+  }
+  return os.str();
+}
+
+Dataset load_dataset(const std::string& path, const DataOptions& options) {
+  const Manifest manifest = read_manifest(path);
+  DatasetBuilder builder(options, manifest.path);
+  for (const std::string split : {"train", "val", "test"}) {
+    for (const ManifestEntry* e : manifest.split(split)) {
+      FT_CHECK_INPUT(path_exists(e->path), manifest.path, "session file '", e->file,
+                     "' (subject ", e->subject, ", split ", split, ") does not exist: ", e->path);
+      SessionReadOptions ro;
+      ro.imu = false;
+      ro.pred = false;
+      // Test sessions only take part in the layout check.
+      const bool keep = split != "test";
+      ro.markers = keep;
+      ro.truth = keep && options.targets == "truth";
+      ro.fused = keep && options.targets == "fused";
+      const Session s = keep ? read_session(e->path, ro) : read_session_info(e->path);
+      builder.add(s, e->path, e->subject, split);
+    }
+  }
+  builder.finish();
+  Dataset ds = std::move(builder.dataset());
+  ds.name = manifest.name;
+  ds.manifest_path = manifest.path;
+  ds.manifest_text = read_text_file(manifest.path);
+  return ds;
+}
+
+Dataset make_dataset(const std::vector<const Session*>& sessions,
+                     const std::vector<std::string>& splits, const DataOptions& options,
+                     const std::string& where) {
+  FT_ASSERT(sessions.size() == splits.size(), "make_dataset: ", sessions.size(), " sessions, ",
+            splits.size(), " splits");
+  DatasetBuilder builder(options, where);
+  for (size_t i = 0; i < sessions.size(); ++i) {
+    FT_CHECK_INPUT(splits[i] == "train" || splits[i] == "val" || splits[i] == "test", where,
+                   "split '", splits[i], "' of session ", i, ": expected train, val or test");
+    builder.add(*sessions[i], where + "[" + std::to_string(i) + "]", sessions[i]->subject,
+                splits[i]);
+  }
+  builder.finish();
+  Dataset ds = std::move(builder.dataset());
+  ds.name = where;
+  ds.manifest_path = where;
+  return ds;
+}
+
+}  // namespace fingertrack

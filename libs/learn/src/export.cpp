@@ -1,0 +1,91 @@
+#include "fingertrack/learn/export.h"
+
+#include <toml++/toml.h>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/learn/trainer.h"
+
+namespace fingertrack {
+
+namespace {
+
+std::vector<std::string> strings_of(const toml::table& t, const char* key, const std::string& path) {
+  const toml::array* a = t[key].as_array();
+  FT_CHECK_INPUT(a, path, "has no '", key, "' array");
+  std::vector<std::string> out;
+  for (const toml::node& n : *a) {
+    FT_CHECK_INPUT(n.is_string(), path, "'", key, "' must hold strings");
+    out.push_back(n.as_string()->get());
+  }
+  return out;
+}
+
+}  // namespace
+
+ModelBundle bundle_from_run(const std::string& run_dir) {
+  const std::string run_path = run_dir + "/run.toml";
+  FT_CHECK_INPUT(path_exists(run_path), run_dir, "not a training run (no run.toml)");
+  toml::table run;
+  try {
+    run = toml::parse(read_text_file(run_path), run_path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(run_path + ":" + std::to_string(e.source().begin.line),
+                     "invalid TOML: " + std::string(e.description()));
+  }
+  ModelBundle b;
+  b.hand = run["hand"].value_or(std::string("left"));
+  b.marker_names = strings_of(run, "marker_names", run_path);
+  b.joint_names = strings_of(run, "joint_names", run_path);
+  const int M = b.num_markers();
+  const toml::array* align = run["alignment_markers"].as_array();
+  FT_CHECK_INPUT(align, run_path, "has no 'alignment_markers' array");
+  for (const toml::node& n : *align) {
+    FT_CHECK_INPUT(n.is_integer(), run_path, "'alignment_markers' must hold integers");
+    b.alignment_markers.push_back(int(n.as_integer()->get()));
+  }
+  const toml::array* tmpl = run["template_H"].as_array();
+  FT_CHECK_INPUT(tmpl && int(tmpl->size()) == M, run_path, "'template_H' must hold ", M,
+                 " [x, y, z] entries (one per marker)");
+  b.template_H.resize(3, M);
+  for (int m = 0; m < M; ++m) {
+    const toml::array* p = (*tmpl)[size_t(m)].as_array();
+    FT_CHECK_INPUT(p && p->size() == 3, run_path, "'template_H' entry ", m, " is not [x, y, z]");
+    for (int k = 0; k < 3; ++k) {
+      const auto v = (*p)[size_t(k)].value<double>();
+      FT_CHECK_INPUT(v.has_value(), run_path, "'template_H' entry ", m, " is not numeric");
+      b.template_H(k, m) = float(*v);
+    }
+  }
+  const std::string fingerprint = run["fingerprint"].value_or(std::string());
+  for (const char* kind : {"marker", "joint"}) {
+    const std::string path = run_dir + "/" + kind + "/best.pt";
+    FT_CHECK_INPUT(path_exists(path), run_dir, "has no trained ", kind, " predictor (", path,
+                   " is missing; the run must train both models, --model both)");
+    ModelCheckpoint c = read_model_checkpoint(path);
+    FT_CHECK_INPUT(c.kind == parse_model_kind(kind, path), path, "holds a ", to_string(c.kind),
+                   " predictor");
+    FT_CHECK_INPUT(fingerprint.empty() || c.dataset_fingerprint == fingerprint, path,
+                   "was trained on another dataset than the run's run.toml describes");
+    if (c.kind == ModelKind::kMarker) {
+      b.marker_net = std::move(c.net);
+      b.marker_norm = std::move(c.norm);
+      b.marker_options.marker_input_mask = c.mask_inputs;
+      b.marker_options.align_on_all_visible = c.align_on_all_visible;
+    } else {
+      b.joint_net = std::move(c.net);
+      b.joint_norm = std::move(c.norm);
+    }
+  }
+  b.train_config = read_text_file(run_dir + "/config.toml");
+  b.hand_model = read_text_file(run_dir + "/hand_model.toml");
+  const std::string name = run["dataset_name"].value_or(std::string());
+  const std::string manifest = path_exists(run_dir + "/dataset_manifest.toml")
+                                   ? read_text_file(run_dir + "/dataset_manifest.toml")
+                                   : std::string();
+  b.dataset = "# dataset '" + name + "' (" + run["dataset"].value_or(std::string()) + ")\n" + manifest;
+  b.validate(run_dir);
+  return b;
+}
+
+}  // namespace fingertrack

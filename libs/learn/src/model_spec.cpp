@@ -1,0 +1,47 @@
+#include "fingertrack/learn/model_spec.h"
+
+#include "fingertrack/core/error.h"
+
+namespace fingertrack {
+
+const char* to_string(ModelKind kind) { return kind == ModelKind::kMarker ? "marker" : "joint"; }
+
+ModelKind parse_model_kind(const std::string& text, const std::string& where) {
+  if (text == "marker") return ModelKind::kMarker;
+  if (text == "joint") return ModelKind::kJoint;
+  throw InputError(where, "model '" + text + "': expected marker or joint");
+}
+
+std::string NetSpec::describe() const {
+  std::string s = std::to_string(inputs);
+  for (int h : hidden) s += "-" + std::to_string(h);
+  return s + "-" + std::to_string(outputs);
+}
+
+int64_t NetSpec::num_parameters() const {
+  int64_t n = 0, prev = inputs;
+  for (int h : hidden) {
+    n += (prev + 1) * h;
+    prev = h;
+  }
+  return n + (prev + 1) * outputs;
+}
+
+const NetOptions& net_options(ModelKind kind, const TrainOptions& options) {
+  return kind == ModelKind::kMarker ? options.marker : options.joint;
+}
+
+NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_markers,
+                      int num_joints) {
+  const NetOptions& n = net_options(kind, options);
+  NetSpec s;
+  s.inputs = 3 * num_markers + (kind == ModelKind::kMarker && n.mask_inputs ? num_markers : 0);
+  s.outputs = kind == ModelKind::kMarker ? 3 * num_markers : num_joints;
+  s.hidden = n.hidden;
+  s.dropout = n.dropout;
+  s.activation = n.activation == "linear" ? Activation::kLinear : Activation::kRelu;
+  FT_ASSERT(s.dropout.size() == s.hidden.size(), "dropout / hidden size mismatch (validate first)");
+  return s;
+}
+
+}  // namespace fingertrack

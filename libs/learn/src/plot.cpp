@@ -1,0 +1,59 @@
+#include "fingertrack/learn/plot.h"
+
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <vector>
+
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
+
+extern char** environ;
+
+namespace fingertrack {
+
+std::string default_plot_script() { return FT_LEARN_SOURCE_DIR "/scripts/plot_training.py"; }
+std::string default_train_config() { return FT_LEARN_SOURCE_DIR "/configs/train/reference.toml"; }
+
+bool plot_training_curve(const OutputOptions& options, const std::string& csv_path,
+                         const std::string& png_path, const std::string& title) {
+  const std::string script = options.plot_script.empty() ? default_plot_script() : options.plot_script;
+  if (!path_exists(script)) {
+    log_warn("training curve not drawn: plot script ", script, " not found");
+    return false;
+  }
+  if (!path_exists(options.python)) {
+    log_warn("training curve not drawn: python interpreter ", options.python, " not found");
+    return false;
+  }
+  AtomicOutput out(png_path);
+  std::vector<std::string> args = {options.python, script, csv_path, out.temp_path(), "--title", title};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
+    log_warn("training curve not drawn: cannot start ", options.python);
+    return false;
+  }
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    log_warn("training curve not drawn: ", script, " failed (exit ",
+             WIFEXITED(status) ? WEXITSTATUS(status) : -1, "; is matplotlib installed for ",
+             options.python, "?)");
+    return false;
+  }
+  if (!path_exists(out.temp_path())) {
+    log_warn("training curve not drawn: ", script, " wrote no figure");
+    return false;
+  }
+  try {
+    out.commit();
+  } catch (const InputError& e) {
+    log_warn("training curve not drawn: ", e.what());
+    return false;
+  }
+  return true;
+}
+
+}  // namespace fingertrack

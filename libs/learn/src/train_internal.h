@@ -1,0 +1,108 @@
+#pragma once
+// Internals of the trainer shared by trainer.cpp, train_data.cpp and checkpoint.cpp (torch).
+#include <torch/torch.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fingertrack/learn/augmentation.h"
+#include "fingertrack/learn/torch_net.h"
+#include "fingertrack/learn/trainer.h"
+
+namespace fingertrack::detail {
+
+// Per-feature normalization as 1-D float tensors (mean 0 / std 1 when disabled).
+struct NormTensors {
+  torch::Tensor in_mean, in_std, out_mean, out_std;
+  bool enabled = true;
+};
+Normalization to_runtime_norm(const NormTensors& n);
+NormTensors from_runtime_norm(const Normalization& n, int inputs, int outputs);
+
+// Everything the loop needs for one model: the training batches and the validation set.
+class TrainData {
+ public:
+  TrainData(ModelKind kind, const Dataset& dataset, const TrainOptions& options);
+  ModelKind kind() const { return kind_; }
+  int64_t train_size() const { return train_->frames; }
+  int64_t val_size() const { return val_x_.size(0); }
+  int inputs() const { return inputs_; }
+  int outputs() const { return outputs_; }
+  // Normalization from the training split (marker: one seeded augmented pass).
+  NormTensors compute_norm(bool enabled, double std_floor) const;
+  // Builds the batch of the training samples idx[0..n) into x [n, in], y [n, out]
+  // (unnormalized); the marker predictor draws its occlusions from `rng`.
+  void batch(const int64_t* idx, int64_t n, Rng& rng, torch::Tensor* x, torch::Tensor* y);
+  const torch::Tensor& val_x() const { return val_x_; }
+  const torch::Tensor& val_y() const { return val_y_; }
+  // Marker predictor: visibility of each val sample (samples x M); empty for joints.
+  const std::vector<uint8_t>& val_visible() const { return val_set_.visible; }
+  int num_markers() const { return M_; }
+
+ private:
+  ModelKind kind_;
+  const SplitData* train_;
+  int M_, inputs_, outputs_;
+  uint64_t seed_;
+  MarkerSampleLayout layout_;
+  std::unique_ptr<OcclusionSampler> sampler_;
+  MarkerSampleSet val_set_;
+  torch::Tensor train_x_, train_y_;  // joint: views of the dataset arrays
+  torch::Tensor val_x_, val_y_;
+  std::vector<float> x_buf_, y_buf_;  // marker batch buffers (reused)
+  std::vector<uint8_t> vis_buf_;
+};
+
+struct EvalResult {
+  double loss = 0.0;       // MSE, normalized units
+  double rmse = 0.0, mae = 0.0;  // model units over the evaluated subset
+  int64_t count = 0;
+  std::string what;
+};
+// Evaluates in eval mode without gradients, in chunks.
+EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tensor& x,
+                    const torch::Tensor& y, const std::vector<uint8_t>& visible, ModelKind kind,
+                    int num_markers);
+
+// What --resume needs besides the weights.
+struct TrainState {
+  int epoch = 0;  // completed epochs
+  double lr = 0.0;
+  double best_val = std::numeric_limits<double>::infinity();
+  int best_epoch = 0;
+  double plateau_best = std::numeric_limits<double>::infinity();
+  int plateau_wait = 0;
+  int early_stop_wait = 0;
+  bool finished = false;
+  std::string stop_reason;
+  std::vector<EpochRecord> log;
+};
+
+struct CheckpointMeta {
+  ModelKind kind = ModelKind::kMarker;
+  NetSpec spec;
+  bool mask_inputs = false;
+  bool align_on_all_visible = true;
+  std::string fingerprint;
+  std::string config_toml;
+};
+
+// Both write atomically (serialized in memory, then temp file + rename); a failed write
+// throws InputError and leaves the previous file intact.
+void save_best_checkpoint(const std::string& path, MlpNetImpl& net, const NormTensors& norm,
+                          const CheckpointMeta& meta, int epoch, double val_loss);
+void save_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim::Adam& optimizer,
+                          const NormTensors& norm, const CheckpointMeta& meta,
+                          const TrainState& state, const Rng& rng, const at::Generator& dropout);
+// Restores a last.pt into net / optimizer / norm / state / rng / dropout; checks that its
+// kind, network and dataset fingerprint match `meta` (InputError otherwise).
+void load_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim::Adam& optimizer,
+                          NormTensors* norm, const CheckpointMeta& meta, TrainState* state,
+                          Rng* rng, at::Generator* dropout);
+// Weights of a checkpoint into an existing net of the same spec.
+void load_checkpoint_weights(const std::string& path, MlpNetImpl& net, NormTensors* norm);
+
+std::string log_csv(ModelKind kind, const std::vector<EpochRecord>& log);
+
+}  // namespace fingertrack::detail

@@ -1,0 +1,471 @@
+// The key table behind TrainOptions: the TOML reader, --set, to_toml() and the search all
+// go through fields_of(), so a setting exists in exactly one place.
+#include "fingertrack/learn/train_options.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+
+namespace fingertrack {
+
+TrainOptions::TrainOptions() {
+  marker.hidden = {200, 150, 200};
+  marker.dropout = {0.0, 0.0, 0.0};
+  joint.hidden = {200, 200, 200};
+  joint.dropout = {0.1, 0.1, 0.0};
+  joint.occlusion.mode = "none";  // the joint predictor sees complete markers
+}
+
+namespace {
+
+enum class Kind { kBool, kInt, kUInt64, kDouble, kString, kIntList, kDoubleList, kStringList,
+                  kCountMap };
+
+struct Field {
+  std::string key;
+  std::string doc;
+  Kind kind;
+  void* ptr;
+};
+
+std::vector<Field> fields_of(TrainOptions* o) {
+  std::vector<Field> f;
+  auto add = [&](std::string key, Kind kind, void* ptr, std::string doc) {
+    f.push_back({std::move(key), std::move(doc), kind, ptr});
+  };
+  add("seed", Kind::kUInt64, &o->seed, "seed of weights, shuffling, augmentation and dropout");
+  add("threads", Kind::kInt, &o->threads, "torch intra-op threads");
+  add("data.targets", Kind::kString, &o->data.targets,
+      "\"fused\" (/fused/angles, gated by /fused/valid) or \"truth\" (/truth/angles, simulated)");
+  add("data.stride", Kind::kInt, &o->data.stride, "use every n-th usable frame");
+  for (int which = 0; which < 2; ++which) {
+    NetOptions& n = which == 0 ? o->marker : o->joint;
+    const std::string p = which == 0 ? "marker." : "joint.";
+    add(p + "hidden", Kind::kIntList, &n.hidden, "hidden layer widths");
+    add(p + "activation", Kind::kString, &n.activation,
+        "hidden activation: \"relu\" or \"linear\" (the output layer is linear)");
+    add(p + "dropout", Kind::kDoubleList, &n.dropout,
+        "dropout rate after each hidden layer (one per hidden layer, 0 = none)");
+    add(p + "normalize", Kind::kBool, &n.normalize,
+        "standardize inputs and outputs with train-split statistics");
+    add(p + "std_floor", Kind::kDouble, &n.std_floor,
+        "smallest standard deviation used for normalization (m or rad)");
+    if (which == 1) continue;
+    add(p + "mask_inputs", Kind::kBool, &n.mask_inputs,
+        "append the visibility mask to the marker predictor inputs");
+    add(p + "align_on_all_visible", Kind::kBool, &n.align_on_all_visible,
+        "align on all visible markers (true, reference) or the visible alignment markers");
+    add(p + "val_samples_per_frame", Kind::kInt, &n.val_samples_per_frame,
+        "seeded augmented copies of each validation frame");
+    add(p + "occlusion.mode", Kind::kString, &n.occlusion.mode,
+        "\"counts\", \"recorded\" (visibility patterns of the training sessions) or \"none\"");
+    add(p + "occlusion.counts", Kind::kCountMap, &n.occlusion.counts,
+        "number of dropped markers = relative weight");
+    add(p + "occlusion.min_visible", Kind::kInt, &n.occlusion.min_visible,
+        "never fewer visible markers than this (>= 3)");
+    add(p + "occlusion.protected_markers", Kind::kStringList, &n.occlusion.protected_markers,
+        "markers never dropped");
+    add(p + "occlusion.droppable", Kind::kStringList, &n.occlusion.droppable,
+        "when non-empty, only these markers may be dropped");
+    add(p + "occlusion.max_attempts", Kind::kInt, &n.occlusion.max_attempts,
+        "draws per sample before dropping fewer markers (degenerate alignments)");
+  }
+  add("trainer.lr", Kind::kDouble, &o->trainer.lr, "Adam learning rate");
+  add("trainer.adam_beta1", Kind::kDouble, &o->trainer.adam_beta1, "Adam beta1");
+  add("trainer.adam_beta2", Kind::kDouble, &o->trainer.adam_beta2, "Adam beta2");
+  add("trainer.adam_eps", Kind::kDouble, &o->trainer.adam_eps, "Adam epsilon");
+  add("trainer.weight_decay", Kind::kDouble, &o->trainer.weight_decay, "L2 weight decay");
+  add("trainer.batch_size", Kind::kInt, &o->trainer.batch_size, "samples per step");
+  add("trainer.max_epochs", Kind::kInt, &o->trainer.max_epochs, "upper bound on epochs");
+  add("trainer.lr_factor", Kind::kDouble, &o->trainer.lr_factor,
+      "learning rate multiplied by this on a plateau");
+  add("trainer.lr_patience", Kind::kInt, &o->trainer.lr_patience,
+      "epochs without val improvement before the learning rate is reduced");
+  add("trainer.min_lr", Kind::kDouble, &o->trainer.min_lr, "lower bound on the learning rate");
+  add("trainer.early_stop_patience", Kind::kInt, &o->trainer.early_stop_patience,
+      "epochs without val improvement before training stops");
+  add("trainer.min_delta", Kind::kDouble, &o->trainer.min_delta,
+      "smallest val loss decrease that counts as an improvement");
+  add("trainer.parallel_min_batch", Kind::kInt, &o->trainer.parallel_min_batch,
+      "training batches smaller than this run on one thread (threads is used above and for "
+      "evaluation)");
+  add("output.plot", Kind::kBool, &o->output.plot, "write the training-curve PNG");
+  add("output.python", Kind::kString, &o->output.python, "python with matplotlib");
+  add("output.plot_script", Kind::kString, &o->output.plot_script,
+      "plot script (empty: scripts/plot_training.py of the source tree)");
+  add("output.progress", Kind::kBool, &o->output.progress, "show a live progress line");
+  return f;
+}
+
+std::string where_of(const std::string& source, const toml::node& node) {
+  const auto line = node.source().begin.line;
+  return line > 0 ? source + ":" + std::to_string(line) : source;
+}
+
+const char* kind_name(Kind k) {
+  switch (k) {
+    case Kind::kBool: return "true or false";
+    case Kind::kInt: return "an integer";
+    case Kind::kUInt64: return "a non-negative integer";
+    case Kind::kDouble: return "a number";
+    case Kind::kString: return "a string";
+    case Kind::kIntList: return "an array of integers";
+    case Kind::kDoubleList: return "an array of numbers";
+    case Kind::kStringList: return "an array of strings";
+    case Kind::kCountMap: return "a table {count = weight}";
+  }
+  return "?";
+}
+
+bool number_of(const toml::node& n, double* out) {
+  if (auto v = n.as_floating_point()) { *out = v->get(); return true; }
+  if (auto v = n.as_integer()) { *out = double(v->get()); return true; }
+  return false;
+}
+
+void set_field(const Field& f, const toml::node& n, const std::string& where) {
+  auto bad = [&]() {
+    std::ostringstream os;
+    n.visit([&](auto&& v) { os << v; });
+    throw InputError(where, "'" + f.key + "' must be " + kind_name(f.kind) + ", got " + os.str());
+  };
+  switch (f.kind) {
+    case Kind::kBool:
+      if (!n.is_boolean()) bad();
+      *static_cast<bool*>(f.ptr) = n.as_boolean()->get();
+      break;
+    case Kind::kInt: {
+      if (!n.is_integer()) bad();
+      const int64_t v = n.as_integer()->get();
+      FT_CHECK_INPUT(v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max(),
+                     where, "'", f.key, "' = ", v, " is out of range");
+      *static_cast<int*>(f.ptr) = int(v);
+      break;
+    }
+    case Kind::kUInt64: {
+      if (!n.is_integer() || n.as_integer()->get() < 0) bad();
+      *static_cast<uint64_t*>(f.ptr) = uint64_t(n.as_integer()->get());
+      break;
+    }
+    case Kind::kDouble: {
+      double v;
+      if (!number_of(n, &v)) bad();
+      *static_cast<double*>(f.ptr) = v;
+      break;
+    }
+    case Kind::kString:
+      if (!n.is_string()) bad();
+      *static_cast<std::string*>(f.ptr) = n.as_string()->get();
+      break;
+    case Kind::kIntList: {
+      const toml::array* a = n.as_array();
+      if (!a) bad();
+      std::vector<int> v;
+      for (const toml::node& e : *a) {
+        if (!e.is_integer()) bad();
+        v.push_back(int(e.as_integer()->get()));
+      }
+      *static_cast<std::vector<int>*>(f.ptr) = v;
+      break;
+    }
+    case Kind::kDoubleList: {
+      const toml::array* a = n.as_array();
+      if (!a) bad();
+      std::vector<double> v;
+      for (const toml::node& e : *a) {
+        double x;
+        if (!number_of(e, &x)) bad();
+        v.push_back(x);
+      }
+      *static_cast<std::vector<double>*>(f.ptr) = v;
+      break;
+    }
+    case Kind::kStringList: {
+      const toml::array* a = n.as_array();
+      if (!a) bad();
+      std::vector<std::string> v;
+      for (const toml::node& e : *a) {
+        if (!e.is_string()) bad();
+        v.push_back(e.as_string()->get());
+      }
+      *static_cast<std::vector<std::string>*>(f.ptr) = v;
+      break;
+    }
+    case Kind::kCountMap: {
+      const toml::table* t = n.as_table();
+      if (!t) bad();
+      std::map<int, double> m;
+      for (const auto& [k, v] : *t) {
+        const std::string ks(k.str());
+        int count = -1;
+        try {
+          size_t used = 0;
+          count = std::stoi(ks, &used);
+          if (used != ks.size()) count = -1;
+        } catch (const std::exception&) {
+          count = -1;
+        }
+        FT_CHECK_INPUT(count >= 0, where, "'", f.key, "' key '", ks,
+                       "' must be a number of dropped markers (0, 1, 2, ...)");
+        double w;
+        if (!number_of(v, &w)) bad();
+        m[count] = w;
+      }
+      *static_cast<std::map<int, double>*>(f.ptr) = m;
+      break;
+    }
+  }
+}
+
+std::string fmt_double(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  std::string s = os.str();
+  // TOML needs a decimal point or exponent to read the value back as a float.
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string field_value(const Field& f) {
+  std::ostringstream os;
+  switch (f.kind) {
+    case Kind::kBool: os << (*static_cast<bool*>(f.ptr) ? "true" : "false"); break;
+    case Kind::kInt: os << *static_cast<int*>(f.ptr); break;
+    case Kind::kUInt64: os << *static_cast<uint64_t*>(f.ptr); break;
+    case Kind::kDouble: os << fmt_double(*static_cast<double*>(f.ptr)); break;
+    case Kind::kString: os << quote(*static_cast<std::string*>(f.ptr)); break;
+    case Kind::kIntList: {
+      const auto& v = *static_cast<std::vector<int>*>(f.ptr);
+      os << "[";
+      for (size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << v[i];
+      os << "]";
+      break;
+    }
+    case Kind::kDoubleList: {
+      const auto& v = *static_cast<std::vector<double>*>(f.ptr);
+      os << "[";
+      for (size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << fmt_double(v[i]);
+      os << "]";
+      break;
+    }
+    case Kind::kStringList: {
+      const auto& v = *static_cast<std::vector<std::string>*>(f.ptr);
+      os << "[";
+      for (size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << quote(v[i]);
+      os << "]";
+      break;
+    }
+    case Kind::kCountMap: {
+      const auto& m = *static_cast<std::map<int, double>*>(f.ptr);
+      os << "{";
+      bool first = true;
+      for (const auto& [k, w] : m) {
+        os << (first ? " " : ", ") << k << " = " << fmt_double(w);
+        first = false;
+      }
+      os << (m.empty() ? "}" : " }");
+      break;
+    }
+  }
+  return os.str();
+}
+
+void apply_table(std::vector<Field>& fields, const toml::table& t, const std::string& prefix,
+                 const std::string& source) {
+  for (const auto& [k, node] : t) {
+    const std::string key = prefix + std::string(k.str());
+    const std::string where = where_of(source, node);
+    auto it = std::find_if(fields.begin(), fields.end(),
+                           [&](const Field& f) { return f.key == key; });
+    if (it != fields.end()) {
+      set_field(*it, node, where + " (" + key + ")");
+      continue;
+    }
+    const bool is_section =
+        std::any_of(fields.begin(), fields.end(),
+                    [&](const Field& f) { return f.key.rfind(key + ".", 0) == 0; });
+    if (is_section && node.is_table()) {
+      apply_table(fields, *node.as_table(), key + ".", source);
+      continue;
+    }
+    throw InputError(where, "unknown key '" + key + "' (see configs/train/reference.toml for " +
+                                "the known keys)");
+  }
+}
+
+void check_net(const NetOptions& n, const std::string& name, bool marker,
+               const std::string& where) {
+  FT_CHECK_INPUT(!n.hidden.empty(), where, name, ".hidden is empty: need at least one hidden layer");
+  for (size_t i = 0; i < n.hidden.size(); ++i)
+    FT_CHECK_INPUT(n.hidden[i] >= 1 && n.hidden[i] <= 65536, where, name, ".hidden[", i, "] = ",
+                   n.hidden[i], ": widths must be in [1, 65536]");
+  FT_CHECK_INPUT(n.activation == "relu" || n.activation == "linear", where, name,
+                 ".activation = \"", n.activation, "\": expected \"relu\" or \"linear\"");
+  FT_CHECK_INPUT(n.dropout.size() == n.hidden.size(), where, name, ".dropout has ",
+                 n.dropout.size(), " values: expected one per hidden layer (", n.hidden.size(),
+                 ")");
+  for (size_t i = 0; i < n.dropout.size(); ++i)
+    FT_CHECK_INPUT(n.dropout[i] >= 0.0 && n.dropout[i] < 1.0, where, name, ".dropout[", i,
+                   "] = ", n.dropout[i], ": must be in [0, 1)");
+  FT_CHECK_INPUT(n.std_floor > 0.0 && std::isfinite(n.std_floor), where, name, ".std_floor = ",
+                 n.std_floor, ": must be > 0");
+  if (!marker) return;
+  FT_CHECK_INPUT(n.val_samples_per_frame >= 1 && n.val_samples_per_frame <= 100, where, name,
+                 ".val_samples_per_frame = ", n.val_samples_per_frame, ": must be in [1, 100]");
+  const OcclusionOptions& o = n.occlusion;
+  FT_CHECK_INPUT(o.mode == "counts" || o.mode == "recorded" || o.mode == "none", where, name,
+                 ".occlusion.mode = \"", o.mode, "\": expected \"counts\", \"recorded\" or \"none\"");
+  FT_CHECK_INPUT(o.min_visible >= 3, where, name, ".occlusion.min_visible = ", o.min_visible,
+                 ": the alignment needs at least 3 visible markers");
+  FT_CHECK_INPUT(o.max_attempts >= 1, where, name, ".occlusion.max_attempts = ", o.max_attempts,
+                 ": must be >= 1");
+  if (o.mode == "counts") {
+    double total = 0.0;
+    for (const auto& [k, w] : o.counts) {
+      FT_CHECK_INPUT(w >= 0.0 && std::isfinite(w), where, name, ".occlusion.counts[", k,
+                     "] = ", w, ": weights must be >= 0");
+      total += w;
+    }
+    FT_CHECK_INPUT(total > 0.0, where, name,
+                   ".occlusion.counts: the weights sum to 0, need at least one positive weight");
+  }
+}
+
+}  // namespace
+
+void TrainOptions::validate(const std::string& where) const {
+  FT_CHECK_INPUT(threads >= 1 && threads <= 256, where, "threads = ", threads,
+                 ": must be in [1, 256]");
+  FT_CHECK_INPUT(data.targets == "fused" || data.targets == "truth", where,
+                 "data.targets = \"", data.targets, "\": expected \"fused\" or \"truth\"");
+  FT_CHECK_INPUT(data.stride >= 1, where, "data.stride = ", data.stride, ": must be >= 1");
+  check_net(marker, "marker", true, where);
+  check_net(joint, "joint", false, where);
+  const TrainerOptions& t = trainer;
+  FT_CHECK_INPUT(t.lr > 0.0 && std::isfinite(t.lr), where, "trainer.lr = ", t.lr, ": must be > 0");
+  FT_CHECK_INPUT(t.adam_beta1 >= 0.0 && t.adam_beta1 < 1.0, where, "trainer.adam_beta1 = ",
+                 t.adam_beta1, ": must be in [0, 1)");
+  FT_CHECK_INPUT(t.adam_beta2 >= 0.0 && t.adam_beta2 < 1.0, where, "trainer.adam_beta2 = ",
+                 t.adam_beta2, ": must be in [0, 1)");
+  FT_CHECK_INPUT(t.adam_eps > 0.0, where, "trainer.adam_eps = ", t.adam_eps, ": must be > 0");
+  FT_CHECK_INPUT(t.weight_decay >= 0.0, where, "trainer.weight_decay = ", t.weight_decay,
+                 ": must be >= 0");
+  FT_CHECK_INPUT(t.batch_size >= 1 && t.batch_size <= 1 << 20, where, "trainer.batch_size = ",
+                 t.batch_size, ": must be in [1, 1048576]");
+  FT_CHECK_INPUT(t.max_epochs >= 1, where, "trainer.max_epochs = ", t.max_epochs,
+                 ": must be >= 1");
+  FT_CHECK_INPUT(t.lr_factor > 0.0 && t.lr_factor <= 1.0, where, "trainer.lr_factor = ",
+                 t.lr_factor, ": must be in (0, 1]");
+  FT_CHECK_INPUT(t.lr_patience >= 1, where, "trainer.lr_patience = ", t.lr_patience,
+                 ": must be >= 1");
+  FT_CHECK_INPUT(t.min_lr >= 0.0 && t.min_lr <= t.lr, where, "trainer.min_lr = ", t.min_lr,
+                 ": must be in [0, trainer.lr]");
+  FT_CHECK_INPUT(t.early_stop_patience >= 1, where, "trainer.early_stop_patience = ",
+                 t.early_stop_patience, ": must be >= 1");
+  FT_CHECK_INPUT(t.parallel_min_batch >= 1, where, "trainer.parallel_min_batch = ",
+                 t.parallel_min_batch, ": must be >= 1");
+  FT_CHECK_INPUT(t.min_delta >= 0.0, where, "trainer.min_delta = ", t.min_delta,
+                 ": must be >= 0");
+  FT_CHECK_INPUT(!output.plot || !output.python.empty(), where,
+                 "output.python is empty while output.plot = true");
+}
+
+std::vector<OptionKey> train_option_keys() {
+  TrainOptions o;
+  std::vector<OptionKey> keys;
+  for (const Field& f : fields_of(&o)) keys.push_back({f.key, f.doc});
+  return keys;
+}
+
+TrainOptions parse_train_options(const std::string& toml_text, const std::string& source) {
+  toml::table t;
+  try {
+    t = toml::parse(toml_text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(source + ":" + std::to_string(e.source().begin.line),
+                     "invalid TOML: " + std::string(e.description()));
+  }
+  TrainOptions o;
+  std::vector<Field> fields = fields_of(&o);
+  apply_table(fields, t, "", source);
+  o.validate(source);
+  return o;
+}
+
+TrainOptions load_train_options(const std::string& path) {
+  return parse_train_options(read_text_file(path), path);
+}
+
+void set_train_option(TrainOptions* options, const std::string& key, const std::string& value,
+                      const std::string& where) {
+  std::vector<Field> fields = fields_of(options);
+  auto it = std::find_if(fields.begin(), fields.end(), [&](const Field& f) { return f.key == key; });
+  FT_CHECK_INPUT(it != fields.end(), where, "unknown option key '", key,
+                 "' (see configs/train/reference.toml for the known keys)");
+  toml::table t;
+  try {
+    t = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    // A bare word is a string ("--set data.targets=truth").
+    if (it->kind != Kind::kString) throw InputError(where, "'" + key + "': cannot read '" +
+                                                                value + "' as a TOML value");
+    t = toml::table{{"v", value}};
+  }
+  set_field(*it, *t.get("v"), where + " (" + key + ")");
+}
+
+void set_train_option_assignment(TrainOptions* options, const std::string& assignment,
+                                 const std::string& where) {
+  const size_t eq = assignment.find('=');
+  FT_CHECK_INPUT(eq != std::string::npos && eq > 0, where, "'", assignment,
+                 "': expected KEY=VALUE, e.g. trainer.lr=3e-4");
+  auto trim = [](std::string s) {
+    const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+    return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+  };
+  set_train_option(options, trim(assignment.substr(0, eq)), trim(assignment.substr(eq + 1)), where);
+}
+
+std::string get_train_option(const TrainOptions& options, const std::string& key) {
+  TrainOptions copy = options;
+  for (const Field& f : fields_of(&copy))
+    if (f.key == key) return field_value(f);
+  throw InputError("", "unknown option key '" + key + "'");
+}
+
+std::string to_toml(const TrainOptions& options) {
+  TrainOptions copy = options;
+  std::ostringstream os;
+  os << "# fingertrack training configuration (resolved: every key, with its default when\n"
+        "# not set). Units: metres and radians.\n";
+  std::string section;
+  for (const Field& f : fields_of(&copy)) {
+    const size_t dot = f.key.rfind('.');
+    const std::string sec = dot == std::string::npos ? "" : f.key.substr(0, dot);
+    const std::string name = dot == std::string::npos ? f.key : f.key.substr(dot + 1);
+    if (sec != section) {
+      os << "\n[" << sec << "]\n";
+      section = sec;
+    }
+    os << "# " << f.doc << "\n" << name << " = " << field_value(f) << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace fingertrack

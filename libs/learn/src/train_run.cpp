@@ -1,0 +1,218 @@
+#include "fingertrack/learn/train_run.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/core/progress.h"
+
+namespace fingertrack {
+
+namespace {
+
+constexpr int64_t kRunFormatVersion = 1;
+
+toml::array string_array(const std::vector<std::string>& v) {
+  toml::array a;
+  for (const std::string& s : v) a.push_back(s);
+  return a;
+}
+
+std::string toml_text(const toml::table& t) {
+  std::ostringstream os;
+  os << t << "\n";
+  return os.str();
+}
+
+toml::table read_toml(const std::string& path) {
+  FT_CHECK_INPUT(path_exists(path), path, "does not exist (not a training run directory?)");
+  try {
+    return toml::parse(read_text_file(path), path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(path + ":" + std::to_string(e.source().begin.line),
+                     "invalid TOML: " + std::string(e.description()));
+  }
+}
+
+void write_run_files(const std::string& dir, const Dataset& ds, const TrainOptions& o,
+                     const std::vector<ModelKind>& models, const std::string& created_by) {
+  write_text_file_atomic(dir + "/config.toml", to_toml(o));
+  toml::table t;
+  t.insert("format_version", kRunFormatVersion);
+  t.insert("created_by", created_by);
+  t.insert("dataset", std::filesystem::absolute(ds.manifest_path).string());
+  t.insert("dataset_name", ds.name);
+  toml::array m;
+  for (ModelKind k : models) m.push_back(std::string(to_string(k)));
+  t.insert("models", m);
+  t.insert("fingerprint", ds.fingerprint());
+  t.insert("hand", ds.hand);
+  t.insert("marker_names", string_array(ds.marker_names));
+  t.insert("joint_names", string_array(ds.joint_names));
+  toml::array align;
+  for (int a : ds.alignment_markers) align.push_back(int64_t(a));
+  t.insert("alignment_markers", align);
+  toml::array tmpl;
+  for (int i = 0; i < ds.template_H.cols(); ++i)
+    tmpl.push_back(toml::array{double(ds.template_H(0, i)), double(ds.template_H(1, i)),
+                               double(ds.template_H(2, i))});
+  t.insert("template_H", tmpl);
+  write_text_file_atomic(dir + "/run.toml", toml_text(t));
+  write_text_file_atomic(dir + "/hand_model.toml", ds.hand_model_text);
+  write_text_file_atomic(dir + "/dataset_manifest.toml", ds.manifest_text);
+}
+
+void write_summary(const std::string& dir, const TrainRunSummary& s) {
+  toml::table t;
+  t.insert("seconds", s.seconds);
+  toml::array models;
+  for (const ModelTrainSummary& m : s.models) {
+    toml::table e;
+    e.insert("kind", std::string(to_string(m.kind)));
+    e.insert("architecture", m.architecture);
+    e.insert("parameters", m.parameters);
+    e.insert("epochs", int64_t(m.epochs));
+    e.insert("best_epoch", int64_t(m.best_epoch));
+    e.insert("best_val_loss", m.best_val_loss);
+    e.insert("stop_reason", m.stop_reason);
+    e.insert("finished", m.finished);
+    e.insert("train_samples", m.train_samples);
+    e.insert("val_samples", m.val_samples);
+    e.insert("samples_per_second", m.samples_per_second);
+    toml::table f;
+    f.insert("what", m.figures.what);
+    f.insert("unit", m.figures.unit);
+    f.insert("count", m.figures.count);
+    f.insert("rmse", std::isfinite(m.figures.rmse) ? m.figures.rmse : -1.0);
+    f.insert("mae", std::isfinite(m.figures.mae) ? m.figures.mae : -1.0);
+    e.insert("figures", f);
+    models.push_back(e);
+  }
+  t.insert("models", models);
+  write_text_file_atomic(dir + "/summary.toml", toml_text(t));
+}
+
+bool resume_override_allowed(const std::string& assignment) {
+  const std::string key = assignment.substr(0, assignment.find('='));
+  auto trimmed = key.substr(0, key.find_last_not_of(" \t") + 1);
+  return trimmed == "threads" || trimmed == "trainer.max_epochs" || trimmed.rfind("output.", 0) == 0;
+}
+
+}  // namespace
+
+std::vector<ModelKind> parse_model_selection(const std::string& text, const std::string& where) {
+  if (text == "both") return {ModelKind::kMarker, ModelKind::kJoint};
+  if (text == "marker") return {ModelKind::kMarker};
+  if (text == "joint") return {ModelKind::kJoint};
+  throw InputError(where, "model '" + text + "': expected marker, joint or both");
+}
+
+std::string TrainRunSummary::report() const {
+  std::ostringstream os;
+  char buf[512];
+  for (const ModelTrainSummary& m : models) {
+    std::snprintf(buf, sizeof buf,
+                  "%s predictor %s: %d epochs (%s), best epoch %d, val loss %.5g, %.0f samples/s\n",
+                  to_string(m.kind), m.architecture.c_str(), m.epochs,
+                  m.stop_reason.empty() ? "not finished" : m.stop_reason.c_str(), m.best_epoch,
+                  m.best_val_loss, m.samples_per_second);
+    os << buf;
+    if (m.figures.count > 0) {
+      std::snprintf(buf, sizeof buf, "  validation, %s (%lld values): RMSE %.3f %s, MAE %.3f %s\n",
+                    m.figures.what.c_str(), static_cast<long long>(m.figures.count), m.figures.rmse,
+                    m.figures.unit.c_str(), m.figures.mae, m.figures.unit.c_str());
+      os << buf;
+    }
+  }
+  os << "run " << run_dir << " (" << Progress::format_duration(seconds) << ")\n";
+  return os.str();
+}
+
+TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hooks) {
+  const auto t0 = std::chrono::steady_clock::now();
+  TrainRunSummary summary;
+  TrainOptions options = request.options;
+  std::string dataset_path = request.dataset;
+  std::vector<ModelKind> models;
+  const bool resume = !request.resume.empty();
+  if (resume) {
+    summary.run_dir = request.resume;
+    const toml::table run = read_toml(request.resume + "/run.toml");
+    options = load_train_options(request.resume + "/config.toml");
+    for (const std::string& a : request.resume_overrides) {
+      FT_CHECK_INPUT(resume_override_allowed(a), "--resume",
+                     "'", a, "' would change the result of the run; on resume only threads, "
+                     "trainer.max_epochs and output.* may be changed");
+      set_train_option_assignment(&options, a, "--resume");
+    }
+    options.validate(request.resume + "/config.toml");
+    if (dataset_path.empty()) dataset_path = run["dataset"].value_or(std::string());
+    FT_CHECK_INPUT(!dataset_path.empty(), request.resume + "/run.toml", "has no dataset entry");
+    const toml::array* m = run["models"].as_array();
+    FT_CHECK_INPUT(m && !m->empty(), request.resume + "/run.toml", "has no models entry");
+    for (const toml::node& n : *m)
+      models.push_back(parse_model_kind(n.value_or(std::string()), request.resume + "/run.toml"));
+  } else {
+    FT_CHECK_INPUT(!request.out.empty(), "train", "no output directory (--out) given");
+    FT_CHECK_INPUT(!dataset_path.empty(), "train", "no dataset (--dataset) given");
+    options.validate("training options");
+    models = parse_model_selection(request.models, "--model");
+    summary.run_dir = request.out;
+  }
+
+  Dataset ds = load_dataset(dataset_path, options.data);
+  summary.dataset_description = ds.describe();
+  log_info(summary.dataset_description.substr(0, summary.dataset_description.find('\n')));
+  log_debug(summary.dataset_description);
+  if (!resume) {
+    prepare_output_dir(request.out, request.force);
+    write_run_files(request.out, ds, options, models, request.created_by);
+  } else {
+    write_text_file_atomic(summary.run_dir + "/config.toml", to_toml(options));
+  }
+  for (ModelKind kind : models) {
+    ModelTrainSummary m =
+        train_model(kind, ds, options, summary.run_dir + "/" + to_string(kind), resume, hooks);
+    const bool stop = !m.finished;
+    summary.models.push_back(std::move(m));
+    summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    write_summary(summary.run_dir, summary);
+    if (stop) break;  // interrupted: the next model starts on --resume
+  }
+  return summary;
+}
+
+RunResult read_run_summary(const std::string& run_dir) {
+  const std::string path = run_dir + "/summary.toml";
+  const toml::table t = read_toml(path);
+  RunResult r;
+  r.seconds = t["seconds"].value_or(0.0);
+  const toml::array* models = t["models"].as_array();
+  FT_CHECK_INPUT(models, path, "has no models");
+  for (const toml::node& n : *models) {
+    const toml::table* e = n.as_table();
+    FT_CHECK_INPUT(e, path, "models entries must be tables");
+    RunResult::Model m;
+    m.kind = parse_model_kind((*e)["kind"].value_or(std::string()), path);
+    m.epochs = int((*e)["epochs"].value_or(int64_t(0)));
+    m.best_epoch = int((*e)["best_epoch"].value_or(int64_t(0)));
+    m.best_val_loss = (*e)["best_val_loss"].value_or(0.0);
+    m.stop_reason = (*e)["stop_reason"].value_or(std::string());
+    m.samples_per_second = (*e)["samples_per_second"].value_or(0.0);
+    m.figures.what = (*e)["figures"]["what"].value_or(std::string());
+    m.figures.unit = (*e)["figures"]["unit"].value_or(std::string());
+    m.figures.count = (*e)["figures"]["count"].value_or(int64_t(0));
+    m.figures.rmse = (*e)["figures"]["rmse"].value_or(-1.0);
+    m.figures.mae = (*e)["figures"]["mae"].value_or(-1.0);
+    r.models.push_back(m);
+  }
+  return r;
+}
+
+}  // namespace fingertrack

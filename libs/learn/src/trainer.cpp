@@ -1,0 +1,239 @@
+// The training loop of one network: Adam on MSE, learning rate reduced on a validation
+// plateau, early stopping, a checkpoint every epoch, deterministic for a seed.
+#include "fingertrack/learn/trainer.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/core/progress.h"
+#include "fingertrack/core/units.h"
+#include "fingertrack/learn/plot.h"
+#include "train_internal.h"
+
+namespace fingertrack {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace detail;
+
+double report_scale(ModelKind kind) { return kind == ModelKind::kMarker ? kCmPerM : kDegPerRad; }
+
+ValidationFigures figures_of(const EvalResult& r, ModelKind kind) {
+  ValidationFigures f;
+  f.what = r.what;
+  f.unit = kind == ModelKind::kMarker ? "cm" : "deg";
+  f.count = r.count;
+  f.rmse = r.rmse * report_scale(kind);
+  f.mae = r.mae * report_scale(kind);
+  return f;
+}
+
+torch::optim::Adam make_adam(MlpNetImpl& net, const TrainerOptions& t) {
+  return torch::optim::Adam(net.parameters(), torch::optim::AdamOptions(t.lr)
+                                                  .betas({t.adam_beta1, t.adam_beta2})
+                                                  .eps(t.adam_eps)
+                                                  .weight_decay(t.weight_decay));
+}
+
+void set_lr(torch::optim::Adam& opt, double lr) {
+  for (auto& group : opt.param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+}
+
+}  // namespace
+
+ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOptions& o,
+                              const std::string& dir, bool resume, const TrainHooks& hooks) {
+  o.validate("training options");
+  const int step_threads = o.trainer.batch_size < o.trainer.parallel_min_batch ? 1 : o.threads;
+  torch::set_num_threads(o.threads);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  FT_CHECK_INPUT(!ec, dir, "cannot create the model directory: ", ec.message());
+  const std::string best_path = dir + "/best.pt", last_path = dir + "/last.pt";
+  const std::string log_path = dir + "/log.csv";
+
+  const NetOptions& nopt = net_options(kind, o);
+  CheckpointMeta meta;
+  meta.kind = kind;
+  meta.spec = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
+  meta.mask_inputs = kind == ModelKind::kMarker && o.marker.mask_inputs;
+  meta.align_on_all_visible = o.marker.align_on_all_visible;
+  meta.fingerprint = ds.fingerprint();
+  meta.config_toml = to_toml(o);
+
+  const uint64_t tag = kind == ModelKind::kMarker ? 0 : 1000;
+  TrainData data(kind, ds, o);
+  MlpNet net(meta.spec, make_cpu_generator(derive_seed(o.seed, tag + 1)));
+  at::Generator dropout_gen = make_cpu_generator(derive_seed(o.seed, tag + 2));
+  Rng rng(derive_seed(o.seed, tag + 3));
+  torch::optim::Adam optimizer = make_adam(*net, o.trainer);
+  NormTensors norm;
+  TrainState st;
+  st.lr = o.trainer.lr;
+
+  ModelTrainSummary sum;
+  sum.kind = kind;
+  sum.dir = dir;
+  sum.architecture = meta.spec.describe();
+  sum.parameters = meta.spec.num_parameters();
+  sum.train_samples = data.train_size();
+  sum.val_samples = data.val_size();
+  if (resume && path_exists(last_path)) {
+    load_last_checkpoint(last_path, *net, optimizer, &norm, meta, &st, &rng, &dropout_gen);
+    set_lr(optimizer, st.lr);
+    if (st.finished && st.stop_reason == "max epochs" && o.trainer.max_epochs > st.epoch) {
+      st.finished = false;  // a larger --max-epochs continues a run that hit the old limit
+      st.stop_reason.clear();
+    }
+    sum.resumed = true;
+    log_info(to_string(kind), " predictor: resuming ", dir, " after epoch ", st.epoch,
+             st.finished ? " (already finished)" : "");
+  } else {
+    norm = data.compute_norm(nopt.normalize, nopt.std_floor);
+  }
+  sum.start_epoch = st.epoch;
+
+  const int64_t N = data.train_size();
+  const int64_t B = o.trainer.batch_size;
+  const int64_t batches = (N + B - 1) / B;
+  const int remaining = st.finished ? 0 : std::max(0, o.trainer.max_epochs - st.epoch);
+  Progress::Options popt;
+  popt.unit = "batches";
+  popt.enabled = o.output.progress && remaining > 0;
+  Progress progress(std::string("train ") + to_string(kind), int64_t(remaining) * batches, popt);
+  std::vector<int64_t> order;
+  const auto run_start = Clock::now();
+  double train_seconds = 0.0;
+  int64_t trained_samples = 0;
+
+  while (!st.finished && st.epoch < o.trainer.max_epochs) {
+    const int epoch = st.epoch + 1;
+    const auto t0 = Clock::now();
+    net->train();
+    torch::set_num_threads(step_threads);
+    shuffle_indices(rng, &order, N);
+    double loss_sum = 0.0;
+    torch::Tensor x, y;
+    for (int64_t b = 0; b < batches; ++b) {
+      const int64_t begin = b * B, n = std::min(B, N - begin);
+      data.batch(order.data() + begin, n, rng, &x, &y);
+      const torch::Tensor out = net->forward((x - norm.in_mean) / norm.in_std, &dropout_gen);
+      const torch::Tensor loss = torch::mse_loss(out, (y - norm.out_mean) / norm.out_std);
+      const double value = loss.item<double>();
+      if (!std::isfinite(value)) {
+        const std::string kept =
+            st.epoch > 0 ? "the last good checkpoint (epoch " + std::to_string(st.epoch) +
+                               ") is kept in " + last_path
+                         : std::string("no checkpoint was written yet");
+        throw InputError(dir, std::string("training diverged: the ") + to_string(kind) +
+                                  " predictor's loss is " + (std::isnan(value) ? "NaN" : "infinite") +
+                                  " at epoch " + std::to_string(epoch) + ", batch " +
+                                  std::to_string(b + 1) + " of " + std::to_string(batches) +
+                                  " (lr " + std::to_string(st.lr) + "); " + kept +
+                                  "; lower trainer.lr or check the data");
+      }
+      optimizer.zero_grad();
+      loss.backward();
+      optimizer.step();
+      loss_sum += value * double(n);
+      progress.add(1);
+      if (b % 64 == 0)
+        progress.set_status("epoch " + std::to_string(epoch) + "/" +
+                            std::to_string(o.trainer.max_epochs) + " loss " +
+                            std::to_string(loss_sum / double(begin + n)));
+    }
+    train_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    trained_samples += N;
+    torch::set_num_threads(o.threads);
+    const EvalResult val =
+        evaluate(*net, norm, data.val_x(), data.val_y(), data.val_visible(), kind, data.num_markers());
+    if (!std::isfinite(val.loss))
+      throw InputError(dir, std::string("training diverged: the ") + to_string(kind) +
+                                " predictor's validation loss is not finite after epoch " +
+                                std::to_string(epoch) + "; the last good checkpoint is kept in " +
+                                last_path);
+    EpochRecord rec;
+    rec.epoch = epoch;
+    rec.train_loss = loss_sum / double(N);
+    rec.val_loss = val.loss;
+    rec.val_rmse = val.rmse;
+    rec.val_rmse_report = val.rmse * report_scale(kind);
+    rec.lr = st.lr;
+    st.epoch = epoch;
+
+    // Early stopping and the best checkpoint (Keras EarlyStopping semantics).
+    if (val.loss < st.best_val - o.trainer.min_delta) {
+      st.best_val = val.loss;
+      st.best_epoch = epoch;
+      st.early_stop_wait = 0;
+      save_best_checkpoint(best_path, *net, norm, meta, epoch, val.loss);
+    } else {
+      ++st.early_stop_wait;
+    }
+    // Learning rate on plateau (Keras ReduceLROnPlateau semantics), for the next epoch.
+    if (val.loss < st.plateau_best - o.trainer.min_delta) {
+      st.plateau_best = val.loss;
+      st.plateau_wait = 0;
+    } else if (++st.plateau_wait >= o.trainer.lr_patience) {
+      const double next = std::max(st.lr * o.trainer.lr_factor, o.trainer.min_lr);
+      if (next < st.lr) {
+        log_debug(to_string(kind), " predictor: epoch ", epoch, ": learning rate ", st.lr, " -> ", next);
+        st.lr = next;
+        set_lr(optimizer, st.lr);
+      }
+      st.plateau_wait = 0;
+    }
+    if (st.early_stop_wait >= o.trainer.early_stop_patience) {
+      st.finished = true;
+      st.stop_reason = "early stop";
+    } else if (st.epoch >= o.trainer.max_epochs) {
+      st.finished = true;
+      st.stop_reason = "max epochs";
+    }
+    rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    st.log.push_back(rec);
+    save_last_checkpoint(last_path, *net, optimizer, norm, meta, st, rng, dropout_gen);
+    write_text_file_atomic(log_path, log_csv(kind, st.log));
+    progress.set_status("epoch " + std::to_string(epoch) + " loss " + std::to_string(rec.train_loss) +
+                        " val " + std::to_string(rec.val_loss) + " lr " + std::to_string(st.lr));
+    log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
+              " rmse ", rec.val_rmse_report, (kind == ModelKind::kMarker ? " cm" : " deg"));
+    if (hooks.after_epoch && !hooks.after_epoch(rec)) {
+      st.stop_reason = "interrupted";
+      break;
+    }
+  }
+  progress.finish();
+  if (!st.finished && st.stop_reason.empty() && st.epoch >= o.trainer.max_epochs) {
+    // Resumed with a lower --max-epochs than the epochs already done.
+    st.stop_reason = "max epochs";
+  }
+  sum.seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
+  sum.samples_per_second = train_seconds > 0 ? double(trained_samples) / train_seconds : 0.0;
+  sum.epochs = st.epoch;
+  sum.best_epoch = st.best_epoch;
+  sum.best_val_loss = st.best_val;
+  sum.finished = st.finished;
+  sum.stop_reason = st.stop_reason;
+  sum.log = st.log;
+  if (!path_exists(log_path)) write_text_file_atomic(log_path, log_csv(kind, st.log));
+  if (o.output.plot && !st.log.empty())
+    plot_training_curve(o.output, log_path, dir + "/curve.png",
+                        std::string(to_string(kind)) + " predictor " + sum.architecture);
+  if (st.best_epoch > 0) {
+    NormTensors best_norm;
+    load_checkpoint_weights(best_path, *net, &best_norm);
+    sum.figures = figures_of(evaluate(*net, best_norm, data.val_x(), data.val_y(),
+                                      data.val_visible(), kind, data.num_markers()),
+                             kind);
+  }
+  return sum;
+}
+
+}  // namespace fingertrack

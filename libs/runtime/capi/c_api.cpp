@@ -1,0 +1,208 @@
+// The C API over fingertrack::Tracker. Every entry point catches everything: no exception
+// crosses into C.
+#include "fingertrack/runtime/fingertrack.h"
+
+#include <exception>
+#include <new>
+#include <string>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/rotation.h"
+#include "fingertrack/runtime/tracker.h"
+
+struct ft_tracker {
+  explicit ft_tracker(fingertrack::Tracker t) : tracker(std::move(t)) {
+    for (const std::string& n : tracker.bone_names()) bones.push_back(n);
+  }
+  fingertrack::Tracker tracker;
+  std::vector<std::string> bones;
+  mutable std::string error;
+};
+
+namespace {
+
+thread_local std::string g_thread_error;
+
+ft_status fail(const ft_tracker* t, ft_status code, const std::string& message) {
+  try {
+    (t ? t->error : g_thread_error) = message;
+  } catch (...) {
+  }
+  return code;
+}
+
+// Runs f, turning exceptions into status codes and messages.
+template <typename F>
+ft_status guarded(const ft_tracker* t, F&& f) {
+  try {
+    f();
+    if (t) t->error.clear();
+    return FT_OK;
+  } catch (const fingertrack::InputError& e) {
+    return fail(t, FT_ERROR_INPUT, e.what());
+  } catch (const fingertrack::InternalError& e) {
+    return fail(t, FT_ERROR_INTERNAL, e.what());
+  } catch (const std::bad_alloc&) {
+    return fail(t, FT_ERROR_INTERNAL, "out of memory");
+  } catch (const std::exception& e) {
+    return fail(t, FT_ERROR_INTERNAL, e.what());
+  } catch (...) {
+    return fail(t, FT_ERROR_INTERNAL, "unknown error");
+  }
+}
+
+ft_status check_size(const ft_tracker* t, const void* p, int n, int expected, const char* what) {
+  if (!t) return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, std::string(what) + ": tracker is NULL");
+  if (!p) return fail(t, FT_ERROR_INVALID_ARGUMENT, std::string(what) + ": output is NULL");
+  if (n != expected)
+    return fail(t, FT_ERROR_INVALID_ARGUMENT,
+                std::string(what) + ": " + std::to_string(n) + " given, the model has " +
+                    std::to_string(expected));
+  return FT_OK;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* ft_version(void) { return FT_VERSION; }
+
+const char* ft_status_string(ft_status s) {
+  switch (s) {
+    case FT_OK: return "ok";
+    case FT_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case FT_ERROR_MODEL: return "model error";
+    case FT_ERROR_INPUT: return "input error";
+    case FT_ERROR_INTERNAL: return "internal error";
+  }
+  return "unknown status";
+}
+
+void ft_tracker_options_init(ft_tracker_options* o) {
+  if (!o) return;
+  const fingertrack::TrackerOptions d;
+  o->use_offsets = d.use_offsets;
+  o->smooth_reentry = d.smooth_reentry;
+  o->offset_decay_m_per_s = d.offset_decay_m_per_s;
+  o->offset_cap_m = d.offset_cap_m;
+  o->max_gap_s = d.max_gap_s;
+  o->postprocess_fingers = d.postprocess_fingers;
+}
+
+ft_status ft_tracker_create(const char* model_path, const ft_tracker_options* options,
+                            ft_tracker** out) {
+  if (!out) return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_create: out is NULL");
+  *out = nullptr;
+  if (!model_path)
+    return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_create: model_path is NULL");
+  fingertrack::TrackerOptions opt;
+  if (options) {
+    opt.use_offsets = options->use_offsets != 0;
+    opt.smooth_reentry = options->smooth_reentry != 0;
+    opt.offset_decay_m_per_s = options->offset_decay_m_per_s;
+    opt.offset_cap_m = options->offset_cap_m;
+    opt.max_gap_s = options->max_gap_s;
+    opt.postprocess_fingers = options->postprocess_fingers != 0;
+  }
+  try {
+    opt.validate();
+  } catch (const std::exception& e) {
+    return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, e.what());
+  }
+  const ft_status st = guarded(nullptr, [&] {
+    *out = new ft_tracker(fingertrack::Tracker(std::string(model_path), opt));
+  });
+  if (st == FT_OK) {
+    g_thread_error.clear();
+    return FT_OK;
+  }
+  // Everything that goes wrong while loading is about the model file.
+  return st == FT_ERROR_INPUT ? FT_ERROR_MODEL : st;
+}
+
+void ft_tracker_destroy(ft_tracker* t) { delete t; }
+
+const char* ft_last_error_message(const ft_tracker* t) {
+  return t ? t->error.c_str() : g_thread_error.c_str();
+}
+
+int ft_tracker_num_markers(const ft_tracker* t) { return t ? t->tracker.num_markers() : 0; }
+int ft_tracker_num_joints(const ft_tracker* t) { return t ? t->tracker.num_joints() : 0; }
+int ft_tracker_num_bones(const ft_tracker* t) { return t ? int(t->bones.size()) : 0; }
+
+const char* ft_tracker_marker_name(const ft_tracker* t, int i) {
+  if (!t || i < 0 || i >= t->tracker.num_markers()) return nullptr;
+  return t->tracker.bundle().marker_names[i].c_str();
+}
+const char* ft_tracker_joint_name(const ft_tracker* t, int i) {
+  if (!t || i < 0 || i >= t->tracker.num_joints()) return nullptr;
+  return t->tracker.bundle().joint_names[i].c_str();
+}
+const char* ft_tracker_bone_name(const ft_tracker* t, int i) {
+  if (!t || i < 0 || i >= int(t->bones.size())) return nullptr;
+  return t->bones[i].c_str();
+}
+
+ft_status ft_tracker_update(ft_tracker* t, double timestamp_s, const float* positions,
+                            const uint8_t* visible, int n_markers) {
+  if (!t) return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_update: tracker is NULL");
+  if (!positions || !visible)
+    return fail(t, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_update: positions or visible is NULL");
+  return guarded(t, [&] { t->tracker.update(timestamp_s, positions, visible, n_markers); });
+}
+
+ft_status ft_tracker_reset(ft_tracker* t) {
+  if (!t) return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_reset: tracker is NULL");
+  return guarded(t, [&] { t->tracker.reset(); });
+}
+
+ft_track_state ft_tracker_state(const ft_tracker* t) {
+  if (!t) return FT_STATE_NO_POSE;
+  switch (t->tracker.last().status) {
+    case fingertrack::TrackStatus::kTracked: return FT_STATE_TRACKED;
+    case fingertrack::TrackStatus::kHeld: return FT_STATE_HELD;
+    default: return FT_STATE_NO_POSE;
+  }
+}
+
+ft_status ft_tracker_get_wrist_pose(const ft_tracker* t, float pose7[7]) {
+  const ft_status st = check_size(t, pose7, 7, 7, "ft_tracker_get_wrist_pose");
+  if (st != FT_OK) return st;
+  fingertrack::pose_to_array7(t->tracker.last().X_WH, pose7);
+  return FT_OK;
+}
+
+ft_status ft_tracker_get_angles(const ft_tracker* t, float* angles, int n) {
+  const ft_status st = check_size(t, angles, n, t ? t->tracker.num_joints() : 0,
+                                  "ft_tracker_get_angles: joint count");
+  if (st != FT_OK) return st;
+  const auto& a = t->tracker.last().angles;
+  for (int j = 0; j < n; ++j) angles[j] = a[j];
+  return FT_OK;
+}
+
+ft_status ft_tracker_get_bone_rotations(const ft_tracker* t, float* wxyz, int n) {
+  const ft_status st = check_size(t, wxyz, n, t ? int(t->bones.size()) : 0,
+                                  "ft_tracker_get_bone_rotations: bone count");
+  if (st != FT_OK) return st;
+  const auto& R = t->tracker.last().R_PB;
+  for (int b = 0; b < n; ++b) fingertrack::quat_to_wxyz(R[b], wxyz + 4 * b);
+  return FT_OK;
+}
+
+ft_status ft_tracker_get_markers(const ft_tracker* t, float* positions, uint8_t* predicted,
+                                 int n) {
+  if (!t) return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_get_markers: tracker is NULL");
+  if (n != t->tracker.num_markers())
+    return fail(t, FT_ERROR_INVALID_ARGUMENT,
+                "ft_tracker_get_markers: " + std::to_string(n) + " markers given, the model has " +
+                    std::to_string(t->tracker.num_markers()));
+  const fingertrack::TrackerFrame& f = t->tracker.last();
+  if (positions)
+    for (int i = 0; i < 3 * n; ++i) positions[i] = f.p_W[i];
+  if (predicted)
+    for (int i = 0; i < n; ++i) predicted[i] = f.predicted[i];
+  return FT_OK;
+}
+
+}  // extern "C"

@@ -1,0 +1,114 @@
+#pragma once
+// The real-time tracker: one hand, one frame at a time, batch 1, on one thread.
+//
+// Per frame: validate the input (non-finite coordinates count as occluded), rigidly align the
+// visible markers to the template (object space), fill the occluded markers with the marker
+// predictor, keep them continuous with per-marker offsets in object space (reference temporal
+// logic), predict the joint angles from the completed markers aligned on the alignment
+// markers, then rotate each finger so that its tip points at its observed fingertip marker.
+// The networks run in plain Eigen float from the weights of the model file (the TorchScript
+// methods in the same file are the reference they are tested and benchmarked against).
+// After construction update() performs no heap allocation.
+//
+// No torch in this header (pimpl): it is included by the C API and by applications.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fingertrack/runtime/model_bundle.h"
+
+namespace fingertrack {
+
+class HandModel;
+
+struct TrackerOptions {
+  // Temporal offsets (reference behaviour, Pavllo et al.): when the set of visible markers
+  // changes, a marker that becomes occluded continues from its last position and a marker
+  // that reappears blends back from where it was shown.
+  bool use_offsets = true;
+  // Re-entry offsets shrink at this speed (m/s) while the marker stays visible; false: a
+  // reappearing marker jumps to its observation at once (reference "smoothing" switch).
+  bool smooth_reentry = true;
+  double offset_decay_m_per_s = 0.25;
+  // No offset exceeds this length (m): keeps a bad prediction from dragging a marker far.
+  double offset_cap_m = 0.1;
+  // The reference keeps the offset of a still-occluded marker constant; true decays it too.
+  bool decay_while_occluded = false;
+  // A gap between frames longer than this (s) restarts the temporal logic: the last
+  // positions are too old to continue from. 0 disables the check.
+  double max_gap_s = 1.0;
+  // Finger-direction post-processing (needs the hand model stored in the model file).
+  bool postprocess_fingers = true;
+  // Largest rotation (rad) the post-processing applies to one finger; larger corrections
+  // are clamped to it. The default (pi) never clamps, as in the reference.
+  double max_finger_correction_rad = 3.14159265358979323846;
+
+  // Throws InputError("tracker options", ...) naming the field, its value and the rule.
+  void validate() const;
+};
+
+enum class TrackStatus {
+  kTracked,  // pose from this frame
+  kHeld,     // too few visible markers (or degenerate): the last pose is repeated
+  kNoPose,   // nothing tracked yet: identity pose, zero angles
+};
+const char* to_string(TrackStatus s);
+
+// Output of one frame; owned by the tracker, overwritten by the next update().
+struct TrackerFrame {
+  int64_t frame_index = -1;  // number of update() calls before this one
+  double timestamp_s = 0.0;
+  TrackStatus status = TrackStatus::kNoPose;
+  bool pose_held() const { return status != TrackStatus::kTracked; }
+
+  Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();  // wrist (hand frame) in world
+  std::vector<float> angles;                 // J, radians, bundle joint order
+  // Local rotation of every bone of the hand model (R_PB, rest rotation included), in the
+  // model's bone order; empty when the model file has no hand model.
+  std::vector<Eigen::Quaterniond> R_PB;
+  std::vector<float> p_W;                    // 3M filled marker positions, world, metres
+  std::vector<uint8_t> visible;              // M, input visibility after validation
+  std::vector<uint8_t> predicted;            // M, 1 = position from the predictor / held
+  int num_visible = 0;
+  int num_predicted = 0;
+  int num_offsets_active = 0;                // markers whose offset is non-zero
+  int fingers_corrected = 0;                 // post-processing rotations applied
+  double alignment_rms_m = 0.0;              // residual of the visible-marker alignment
+};
+
+class Tracker {
+ public:
+  // Loads the model file (InputError naming it when it is not a valid export).
+  explicit Tracker(const std::string& model_path, const TrackerOptions& options = {});
+  explicit Tracker(ModelBundle bundle, const TrackerOptions& options = {});
+  ~Tracker();
+  Tracker(Tracker&&) noexcept;
+  Tracker& operator=(Tracker&&) noexcept;
+
+  const ModelBundle& bundle() const;
+  const TrackerOptions& options() const;
+  int num_markers() const;
+  int num_joints() const;
+  // The hand model of the file, or nullptr when it has none (no post-processing, no R_PB).
+  const HandModel* hand_model() const;
+  std::vector<std::string> bone_names() const;  // order of TrackerFrame::R_PB
+
+  // p_W: 3 * n_markers floats (x, y, z per marker, bundle marker order, metres, world);
+  // visible: n_markers bytes (non-zero = observed). Throws InputError("frame N", ...) when
+  // n_markers differs from the model or the timestamp is not finite or goes backwards; the
+  // tracker state is unchanged then. Never returns NaN.
+  const TrackerFrame& update(double timestamp_s, const float* p_W, const uint8_t* visible,
+                             int n_markers);
+  const TrackerFrame& last() const;
+  // Forgets the temporal state and the held pose (a new take).
+  void reset();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fingertrack

@@ -1,0 +1,147 @@
+// Torch-free parts of the model bundle: validation and the plain Eigen forward pass.
+#include "fingertrack/runtime/model_bundle.h"
+
+#include <algorithm>
+#include <set>
+
+#include "fingertrack/core/error.h"
+
+namespace fingertrack {
+
+const char* to_string(Activation a) {
+  switch (a) {
+    case Activation::kRelu: return "relu";
+    case Activation::kLinear: return "linear";
+  }
+  return "unknown";
+}
+
+int Mlp::max_width() const {
+  int w = inputs();
+  for (const DenseLayer& l : layers) w = std::max(w, int(l.W.rows()));
+  return w;
+}
+
+std::string Mlp::describe() const {
+  if (layers.empty()) return "(empty)";
+  std::string s = std::to_string(inputs());
+  for (const DenseLayer& l : layers) s += "-" + std::to_string(l.W.rows());
+  return s;
+}
+
+namespace {
+
+void validate_mlp(const Mlp& net, const std::string& name, int inputs, int outputs,
+                  const std::string& where) {
+  FT_CHECK_INPUT(!net.layers.empty(), where, name, ": has no layers");
+  FT_CHECK_INPUT(net.inputs() == inputs, where, name, ": takes ", net.inputs(),
+                 " inputs, expected ", inputs);
+  FT_CHECK_INPUT(net.outputs() == outputs, where, name, ": gives ", net.outputs(),
+                 " outputs, expected ", outputs);
+  int prev = inputs;
+  for (size_t i = 0; i < net.layers.size(); ++i) {
+    const DenseLayer& l = net.layers[i];
+    FT_CHECK_INPUT(l.W.cols() == prev && l.W.rows() > 0, where, name, ": layer ", i,
+                   " weight is ", l.W.rows(), " x ", l.W.cols(), ", expected ", "N x ", prev);
+    FT_CHECK_INPUT(l.b.size() == l.W.rows(), where, name, ": layer ", i, " bias has ",
+                   l.b.size(), " values, expected ", l.W.rows());
+    FT_CHECK_INPUT(l.W.allFinite() && l.b.allFinite(), where, name, ": layer ", i,
+                   " has non-finite weights");
+    prev = int(l.W.rows());
+  }
+}
+
+void validate_norm(const Normalization& n, const std::string& name, int inputs, int outputs,
+                   const std::string& where) {
+  auto check = [&](const Eigen::VectorXf& v, const char* field, int size, bool positive) {
+    if (v.size() == 0) return;
+    FT_CHECK_INPUT(v.size() == size, where, name, " normalization ", field, " has ", v.size(),
+                   " values, expected ", size, " (or none for identity)");
+    FT_CHECK_INPUT(v.allFinite(), where, name, " normalization ", field, " is not finite");
+    if (positive)
+      FT_CHECK_INPUT((v.array() > 0.0f).all(), where, name, " normalization ", field,
+                     " must be > 0");
+  };
+  check(n.input_mean, "input_mean", inputs, false);
+  check(n.input_std, "input_std", inputs, true);
+  check(n.output_mean, "output_mean", outputs, false);
+  check(n.output_std, "output_std", outputs, true);
+}
+
+void check_unique(const std::vector<std::string>& names, const char* field,
+                  const std::string& where) {
+  std::set<std::string> seen;
+  for (const std::string& n : names) {
+    FT_CHECK_INPUT(!n.empty(), where, field, " contains an empty name");
+    FT_CHECK_INPUT(seen.insert(n).second, where, field, " lists '", n, "' twice");
+  }
+}
+
+}  // namespace
+
+void ModelBundle::validate(const std::string& where) const {
+  FT_CHECK_INPUT(format_version == kModelFormatVersion, where, "model format version ",
+                 format_version, " is not supported (this build reads version ",
+                 kModelFormatVersion, ")");
+  FT_CHECK_INPUT(hand == "left" || hand == "right", where, "hand is '", hand,
+                 "', expected 'left' or 'right'");
+  FT_CHECK_INPUT(length_unit == "m", where, "length unit is '", length_unit, "', expected 'm'");
+  FT_CHECK_INPUT(angle_unit == "rad", where, "angle unit is '", angle_unit,
+                 "', expected 'rad'");
+  const int M = num_markers(), J = num_joints();
+  FT_CHECK_INPUT(M >= 3, where, "marker_names has ", M, " markers, need at least 3");
+  FT_CHECK_INPUT(J >= 1, where, "joint_names is empty");
+  check_unique(marker_names, "marker_names", where);
+  check_unique(joint_names, "joint_names", where);
+  FT_CHECK_INPUT(template_H.cols() == M, where, "template_H has ", template_H.cols(),
+                 " markers, marker_names has ", M);
+  FT_CHECK_INPUT(template_H.allFinite(), where, "template_H is not finite");
+  FT_CHECK_INPUT(alignment_markers.size() >= 3, where, "alignment_markers has ",
+                 alignment_markers.size(), " entries, need at least 3");
+  std::set<int> seen;
+  for (int a : alignment_markers) {
+    FT_CHECK_INPUT(a >= 0 && a < M, where, "alignment marker index ", a, " is outside [0, ",
+                   M, ")");
+    FT_CHECK_INPUT(seen.insert(a).second, where, "alignment marker index ", a, " is listed twice");
+  }
+  validate_mlp(marker_net, "marker_net", marker_net_inputs(), 3 * M, where);
+  validate_mlp(joint_net, "joint_net", 3 * M, J, where);
+  validate_norm(marker_norm, "marker_net", marker_net_inputs(), 3 * M, where);
+  validate_norm(joint_norm, "joint_net", 3 * M, J, where);
+}
+
+void mlp_forward(const Mlp& net, const Normalization& norm, const float* in, float* out,
+                 float* scratch_a, float* scratch_b) {
+  const int n_in = net.inputs();
+  Eigen::Map<Eigen::VectorXf> a(scratch_a, n_in);
+  a = Eigen::Map<const Eigen::VectorXf>(in, n_in);
+  if (norm.input_mean.size()) a -= norm.input_mean;
+  if (norm.input_std.size()) a.array() /= norm.input_std.array();
+  float* cur = scratch_a;
+  float* nxt = scratch_b;
+  int width = n_in;
+  for (const DenseLayer& l : net.layers) {
+    const int n_out = int(l.W.rows());
+    Eigen::Map<Eigen::VectorXf> y(nxt, n_out);
+    y.noalias() = l.W * Eigen::Map<const Eigen::VectorXf>(cur, width);
+    y += l.b;
+    if (l.activation == Activation::kRelu) y = y.cwiseMax(0.0f);
+    std::swap(cur, nxt);
+    width = n_out;
+  }
+  Eigen::Map<Eigen::VectorXf> y(out, width);
+  y = Eigen::Map<const Eigen::VectorXf>(cur, width);
+  if (norm.output_std.size()) y.array() *= norm.output_std.array();
+  if (norm.output_mean.size()) y += norm.output_mean;
+}
+
+Eigen::VectorXf mlp_forward(const Mlp& net, const Normalization& norm, const Eigen::VectorXf& in) {
+  FT_ASSERT(in.size() == net.inputs(), "mlp_forward: ", in.size(), " inputs for a ",
+            net.describe(), " network");
+  std::vector<float> a(net.max_width()), b(net.max_width());
+  Eigen::VectorXf out(net.outputs());
+  mlp_forward(net, norm, in.data(), out.data(), a.data(), b.data());
+  return out;
+}
+
+}  // namespace fingertrack

@@ -1,0 +1,278 @@
+#include "fingertrack/runtime/tracker.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/runtime/object_space.h"
+#include "tracker_impl.h"
+
+namespace fingertrack {
+
+const char* to_string(TrackStatus s) {
+  switch (s) {
+    case TrackStatus::kTracked: return "tracked";
+    case TrackStatus::kHeld: return "held";
+    case TrackStatus::kNoPose: return "no pose";
+  }
+  return "unknown";
+}
+
+void TrackerOptions::validate() const {
+  const char* where = "tracker options";
+  FT_CHECK_INPUT(std::isfinite(offset_decay_m_per_s) && offset_decay_m_per_s >= 0.0, where,
+                 "offset_decay_m_per_s = ", offset_decay_m_per_s, ": must be finite and >= 0");
+  FT_CHECK_INPUT(std::isfinite(offset_cap_m) && offset_cap_m >= 0.0, where,
+                 "offset_cap_m = ", offset_cap_m, ": must be finite and >= 0");
+  FT_CHECK_INPUT(std::isfinite(max_gap_s) && max_gap_s >= 0.0, where, "max_gap_s = ", max_gap_s,
+                 ": must be finite and >= 0 (0 disables)");
+  FT_CHECK_INPUT(max_finger_correction_rad >= 0.0 && max_finger_correction_rad <= 3.14159266,
+                 where, "max_finger_correction_rad = ", max_finger_correction_rad,
+                 ": must be in [0, pi]");
+}
+
+Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
+    : b(std::move(bundle)), opt(options) {
+  opt.validate();
+  b.validate("model");
+  M = b.num_markers();
+  J = b.num_joints();
+  FT_CHECK_INPUT(M <= kMaxObjectSpaceMarkers, "model", M, " markers, the runtime supports up to ",
+                 kMaxObjectSpaceMarkers);
+  if (!b.hand_model.empty()) {
+    hand.emplace(HandModel::parse(b.hand_model, "model file hand_model.toml"));
+    joint_to_dof.resize(J);
+    for (int j = 0; j < J; ++j) {
+      joint_to_dof[j] = hand->dof_index(b.joint_names[j]);
+      FT_CHECK_INPUT(joint_to_dof[j] >= 0, "model file hand_model.toml", "joint '",
+                     b.joint_names[j], "' predicted by the model is not an angle of hand model ",
+                     hand->name());
+    }
+    q_model.assign(hand->num_dofs(), 0.0);
+    hdata = hand->make_data();
+    aligner.emplace(*hand, b.marker_names);
+    out.R_PB.assign(hand->num_bones(), Eigen::Quaterniond::Identity());
+    held_R_PB = out.R_PB;
+  }
+  p_in.assign(3 * M, 0.0f);
+  vis.assign(M, 0);
+  net_in.assign(b.marker_net_inputs(), 0.0f);
+  obs_O.assign(3 * M, 0.0f);
+  pred_O.assign(3 * M, 0.0f);
+  out_O.assign(3 * M, 0.0f);
+  x_obs_O.assign(3 * M, 0.0f);
+  x_pred_O.assign(3 * M, 0.0f);
+  joint_in.assign(3 * M, 0.0f);
+  const int width = std::max(b.marker_net.max_width(), b.joint_net.max_width());
+  scratch_a.assign(width, 0.0f);
+  scratch_b.assign(width, 0.0f);
+  all_visible.assign(M, 1);
+  prev_p_W.assign(3 * M, 0.0f);
+  prev_vis.assign(M, 0);
+  offsets.assign(3 * M, 0.0f);
+  out.angles.assign(J, 0.0f);
+  held_angles.assign(J, 0.0f);
+  out.p_W.assign(3 * M, 0.0f);
+  out.visible.assign(M, 0);
+  out.predicted.assign(M, 1);
+}
+
+AlignStatus Tracker::Impl::predict_markers(const float* p_W, const uint8_t* v, bool run_net,
+                                           float* o_obs, float* o_pred, Alignment* X_WO) {
+  const AlignStatus st =
+      to_object_space(b.template_H, p_W, v, !b.marker_options.align_on_all_visible,
+                      b.alignment_markers, o_obs, X_WO);
+  if (st != AlignStatus::kOk || !run_net) return st;
+  std::copy(o_obs, o_obs + 3 * M, net_in.begin());
+  if (b.marker_options.marker_input_mask)
+    for (int m = 0; m < M; ++m) net_in[3 * M + m] = v[m] ? 1.0f : 0.0f;
+  mlp_forward(b.marker_net, b.marker_norm, net_in.data(), o_pred, scratch_a.data(),
+              scratch_b.data());
+  return st;
+}
+
+void Tracker::Impl::hold(double t) {
+  out.status = have_pose ? TrackStatus::kHeld : TrackStatus::kNoPose;
+  out.timestamp_s = t;
+  out.num_predicted = 0;
+  out.num_offsets_active = 0;
+  out.fingers_corrected = 0;
+  for (int m = 0; m < M; ++m) {
+    out.predicted[m] = vis[m] ? 0 : 1;
+    out.num_predicted += out.predicted[m];
+    for (int k = 0; k < 3; ++k) {
+      float& p = out.p_W[3 * m + k];
+      if (vis[m])
+        p = p_in[3 * m + k];
+      else if (!have_pose)  // nothing better than the template at the (identity) pose
+        p = float(out.X_WH.linear().row(k).dot(b.template_H.col(m).cast<double>()) +
+                  out.X_WH.translation()[k]);
+      // else: keep the last filled position
+    }
+  }
+}
+
+void Tracker::Impl::joints_and_pose() {
+  Alignment X_WH;
+  const AlignStatus st = to_object_space(b.template_H, out.p_W.data(), all_visible.data(), true,
+                                         b.alignment_markers, joint_in.data(), &X_WH);
+  FT_ASSERT(st == AlignStatus::kOk || st == AlignStatus::kDegenerate, "alignment on ", M,
+            " complete markers failed: ", to_string(st));
+  if (st != AlignStatus::kOk) {
+    // The completed alignment markers are collinear: fall back on the visible-set alignment.
+    to_object_space(b.template_H, out.p_W.data(), all_visible.data(), false, b.alignment_markers,
+                    joint_in.data(), &X_WH);
+  }
+  out.X_WH.setIdentity();
+  out.X_WH.linear() = X_WH.R;
+  out.X_WH.translation() = X_WH.t;
+  mlp_forward(b.joint_net, b.joint_norm, joint_in.data(), out.angles.data(), scratch_a.data(),
+              scratch_b.data());
+  out.fingers_corrected = 0;
+  if (!hand) return;
+  for (int j = 0; j < J; ++j) q_model[joint_to_dof[j]] = out.angles[j];
+  hand->forward_kinematics(out.X_WH, q_model.data(), &hdata);
+  if (opt.postprocess_fingers && aligner) {
+    out.fingers_corrected = aligner->apply(out.X_WH, p_in.data(), vis.data(),
+                                           opt.max_finger_correction_rad, q_model.data(), &hdata);
+    if (out.fingers_corrected)
+      for (int j = 0; j < J; ++j) out.angles[j] = float(q_model[joint_to_dof[j]]);
+  }
+  const auto& bones = hand->bones();
+  for (int i = 0; i < hand->num_bones(); ++i) {
+    const Eigen::Matrix3d R_WP =
+        bones[i].parent >= 0 ? hdata.X_WB[bones[i].parent].linear() : out.X_WH.linear();
+    out.R_PB[i] = Eigen::Quaterniond(R_WP.transpose() * hdata.X_WB[i].linear()).normalized();
+  }
+}
+
+Tracker::Tracker(const std::string& model_path, const TrackerOptions& options)
+    : impl_(std::make_unique<Impl>(load_model_file(model_path), options)) {}
+Tracker::Tracker(ModelBundle bundle, const TrackerOptions& options)
+    : impl_(std::make_unique<Impl>(std::move(bundle), options)) {}
+Tracker::~Tracker() = default;
+Tracker::Tracker(Tracker&&) noexcept = default;
+Tracker& Tracker::operator=(Tracker&&) noexcept = default;
+
+const ModelBundle& Tracker::bundle() const { return impl_->b; }
+const TrackerOptions& Tracker::options() const { return impl_->opt; }
+int Tracker::num_markers() const { return impl_->M; }
+int Tracker::num_joints() const { return impl_->J; }
+const HandModel* Tracker::hand_model() const {
+  return impl_->hand ? &*impl_->hand : nullptr;
+}
+std::vector<std::string> Tracker::bone_names() const {
+  std::vector<std::string> names;
+  if (impl_->hand)
+    for (const BoneSpec& bs : impl_->hand->bones()) names.push_back(bs.name);
+  return names;
+}
+const TrackerFrame& Tracker::last() const { return impl_->out; }
+
+void Tracker::reset() {
+  Impl& s = *impl_;
+  s.reset_temporal();
+  s.have_pose = false;
+  s.any_update = false;
+  s.frames = 0;
+  s.out.status = TrackStatus::kNoPose;
+  s.out.frame_index = -1;
+  s.out.X_WH.setIdentity();
+  std::fill(s.out.angles.begin(), s.out.angles.end(), 0.0f);
+  std::fill(s.out.R_PB.begin(), s.out.R_PB.end(), Eigen::Quaterniond::Identity());
+}
+
+const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* visible,
+                                    int n_markers) {
+  Impl& s = *impl_;
+  // The "where" strings are built only when a check fails (no allocation otherwise).
+  FT_CHECK_INPUT(n_markers == s.M, "frame " + std::to_string(s.frames), n_markers,
+                 " markers given, the model tracks ", s.M);
+  FT_CHECK_INPUT(p_W != nullptr && visible != nullptr, "frame " + std::to_string(s.frames),
+                 "positions or visibility missing");
+  FT_CHECK_INPUT(std::isfinite(t), "frame " + std::to_string(s.frames), "timestamp ", t,
+                 " is not finite");
+  FT_CHECK_INPUT(!s.any_update || t >= s.last_t, "frame " + std::to_string(s.frames),
+                 "timestamp ", t, " s goes backwards (previous frame at ", s.last_t, " s)");
+  s.any_update = true;
+  s.last_t = t;
+  s.out.frame_index = s.frames++;
+
+  int n_vis = 0;
+  for (int m = 0; m < s.M; ++m) {
+    const float* p = p_W + 3 * m;
+    bool ok = visible[m] != 0;
+    for (int k = 0; k < 3; ++k) ok = ok && std::isfinite(p[k]) && std::abs(p[k]) < kMaxCoordinate_m;
+    s.vis[m] = ok ? 1 : 0;
+    for (int k = 0; k < 3; ++k) s.p_in[3 * m + k] = ok ? p[k] : 0.0f;
+    n_vis += ok;
+  }
+  std::copy(s.vis.begin(), s.vis.end(), s.out.visible.begin());
+  s.out.num_visible = n_vis;
+
+  if (s.have_prev && s.opt.max_gap_s > 0.0 && t - s.prev_t > s.opt.max_gap_s) s.reset_temporal();
+  const double dt = s.have_prev ? t - s.prev_t : 0.0;
+
+  Alignment X_WO;
+  const bool any_occluded = n_vis < s.M;
+  const AlignStatus st =
+      s.predict_markers(s.p_in.data(), s.vis.data(), any_occluded, s.obs_O.data(),
+                        s.pred_O.data(), &X_WO);
+  if (st != AlignStatus::kOk) {
+    s.hold(t);
+    return s.out;
+  }
+  for (int m = 0; m < s.M; ++m)
+    for (int k = 0; k < 3; ++k)
+      s.out_O[3 * m + k] = s.vis[m] ? s.obs_O[3 * m + k] : s.pred_O[3 * m + k];
+  s.apply_offsets(dt, X_WO);
+
+  // Back to world. A visible marker without offset keeps its raw coordinates exactly.
+  s.out.num_predicted = 0;
+  s.out.num_offsets_active = 0;
+  for (int m = 0; m < s.M; ++m) {
+    const bool has_offset = s.offsets[3 * m] != 0.0f || s.offsets[3 * m + 1] != 0.0f ||
+                            s.offsets[3 * m + 2] != 0.0f;
+    s.out.num_offsets_active += has_offset;
+    s.out.predicted[m] = s.vis[m] ? 0 : 1;
+    s.out.num_predicted += s.out.predicted[m];
+    if (s.vis[m] && !has_offset) {
+      for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = s.p_in[3 * m + k];
+    } else {
+      const Eigen::Vector3d p =
+          X_WO.R * Eigen::Map<const Eigen::Vector3f>(s.out_O.data() + 3 * m).cast<double>() +
+          X_WO.t;
+      for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = float(p[k]);
+    }
+  }
+  // The state must stay usable if a later stage produced garbage: keep the copy of the
+  // previous pose until this frame is known to be finite.
+  const Eigen::Isometry3d held_X_WH = s.out.X_WH;
+  std::copy(s.out.angles.begin(), s.out.angles.end(), s.held_angles.begin());
+  std::copy(s.out.R_PB.begin(), s.out.R_PB.end(), s.held_R_PB.begin());
+  s.joints_and_pose();
+  bool finite = s.out.X_WH.matrix().allFinite();
+  for (int j = 0; j < s.J; ++j) finite = finite && std::isfinite(s.out.angles[j]);
+  for (int i = 0; i < 3 * s.M; ++i) finite = finite && std::isfinite(s.out.p_W[i]);
+  if (!finite) {
+    // Only reachable with absurd (but finite) inputs; never hand NaN to the caller.
+    s.out.X_WH = held_X_WH;
+    std::copy(s.prev_p_W.begin(), s.prev_p_W.end(), s.out.p_W.begin());
+    std::copy(s.held_angles.begin(), s.held_angles.end(), s.out.angles.begin());
+    std::copy(s.held_R_PB.begin(), s.held_R_PB.end(), s.out.R_PB.begin());
+    s.reset_temporal();
+    s.hold(t);
+    return s.out;
+  }
+  s.out.status = TrackStatus::kTracked;
+  s.out.timestamp_s = t;
+  s.out.alignment_rms_m = X_WO.rms;
+  s.have_pose = true;
+  s.have_prev = true;
+  s.prev_t = t;
+  std::copy(s.out.p_W.begin(), s.out.p_W.end(), s.prev_p_W.begin());
+  std::copy(s.vis.begin(), s.vis.end(), s.prev_vis.begin());
+  return s.out;
+}
+
+}  // namespace fingertrack

@@ -1,0 +1,68 @@
+#pragma once
+// Private state of the Tracker: every buffer the per-frame path touches is allocated here,
+// at construction, so update() never allocates.
+#include <optional>
+#include <vector>
+
+#include "fingertrack/core/alignment.h"
+#include "fingertrack/hand/hand_model.h"
+#include "fingertrack/runtime/finger_directions.h"
+#include "fingertrack/runtime/tracker.h"
+
+namespace fingertrack {
+
+// Coordinates beyond this (metres) are treated as occluded: a capture volume is never
+// kilometres wide, and such values would overflow the float networks.
+constexpr float kMaxCoordinate_m = 1.0e4f;
+
+struct Tracker::Impl {
+  Impl(ModelBundle bundle, const TrackerOptions& options);
+
+  // Aligns p_W (visible markers; the alignment set follows the marker options) into object
+  // space and runs the marker network: obs_O gets the aligned inputs (0 when occluded),
+  // pred_O the prediction of all markers (only when run_net). Returns the alignment status.
+  AlignStatus predict_markers(const float* p_W, const uint8_t* vis, bool run_net, float* obs_O,
+                              float* pred_O, Alignment* X_WO);
+  // Temporal logic (tracker_temporal.cpp): updates offsets for this frame and adds them to
+  // out_O (object space of this frame, X_WO).
+  void apply_offsets(double dt, const Alignment& X_WO);
+  void reset_temporal();
+  void hold(double t);
+  void joints_and_pose();
+
+  ModelBundle b;
+  TrackerOptions opt;
+  int M = 0, J = 0;
+  std::optional<HandModel> hand;
+  std::optional<FingerAligner> aligner;
+  HandData hdata;
+  std::vector<int> joint_to_dof;  // bundle joint -> hand model dof
+  std::vector<double> q_model;    // hand model dof order
+
+  // Per-frame buffers.
+  std::vector<float> p_in;        // 3M sanitized input (0 where occluded)
+  std::vector<uint8_t> vis;       // M sanitized visibility
+  std::vector<float> net_in;      // marker net input (3M or 4M)
+  std::vector<float> obs_O, pred_O, out_O;  // 3M each
+  std::vector<float> x_obs_O, x_pred_O;     // 3M: previous frame through the current set
+  std::vector<float> joint_in;    // 3M
+  std::vector<float> scratch_a, scratch_b;
+  std::vector<uint8_t> all_visible;  // M ones
+  std::vector<float> held_angles;    // J: last good angles while a frame is being computed
+  std::vector<Eigen::Quaterniond> held_R_PB;
+
+  // Temporal state.
+  bool have_prev = false;          // prev_* hold the last tracked frame
+  double prev_t = 0.0;             // time of the last tracked frame
+  std::vector<float> prev_p_W;     // 3M filled world positions of the last tracked frame
+  std::vector<uint8_t> prev_vis;   // M
+  std::vector<float> offsets;      // 3M object-space offsets
+
+  bool have_pose = false;
+  bool any_update = false;
+  double last_t = 0.0;             // time of the last update (tracked or not)
+  int64_t frames = 0;
+  TrackerFrame out;
+};
+
+}  // namespace fingertrack

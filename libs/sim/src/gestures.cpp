@@ -1,0 +1,266 @@
+#include "fingertrack/sim/gestures.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/units.h"
+#include "fingertrack/sim/motion.h"
+#include "toml_reader.h"
+
+namespace fingertrack::sim {
+namespace {
+
+using detail::TomlReader;
+
+bool match_class(const std::string& p, size_t* i, char c) {
+  // p[*i] == '['; on return *i is past the closing ']'.
+  size_t j = *i + 1;
+  bool negate = j < p.size() && (p[j] == '!' || p[j] == '^');
+  if (negate) ++j;
+  bool hit = false;
+  for (; j < p.size() && p[j] != ']'; ++j) {
+    if (j + 2 < p.size() && p[j + 1] == '-' && p[j + 2] != ']') {
+      if (c >= p[j] && c <= p[j + 2]) hit = true;
+      j += 2;
+    } else if (p[j] == c) {
+      hit = true;
+    }
+  }
+  *i = j + 1;
+  return hit != negate;
+}
+
+bool glob_at(const std::string& p, size_t i, const std::string& s, size_t k) {
+  while (i < p.size()) {
+    if (p[i] == '*') {
+      while (i < p.size() && p[i] == '*') ++i;
+      if (i == p.size()) return true;
+      for (size_t m = k; m <= s.size(); ++m)
+        if (glob_at(p, i, s, m)) return true;
+      return false;
+    }
+    if (k >= s.size()) return false;
+    if (p[i] == '?') {
+      ++i;
+    } else if (p[i] == '[') {
+      if (!match_class(p, &i, s[k])) return false;
+    } else {
+      if (p[i] != s[k]) return false;
+      ++i;
+    }
+    ++k;
+  }
+  return k == s.size();
+}
+
+// Phase of each DoF for oscillations: fingers in their order across the palm.
+std::vector<double> finger_order_phase(const HandModel& model, const MotionOptions& motion,
+                                       double step) {
+  const DofRoles roles = dof_roles(model, motion);
+  std::vector<double> phase(size_t(model.num_dofs()), 0.0);
+  for (int d = 0; d < model.num_dofs(); ++d)
+    if (roles.finger[size_t(d)] >= 0) phase[size_t(d)] = step * roles.finger[size_t(d)];
+  return phase;
+}
+
+std::vector<int> chain_dofs(const HandModel& model, int bone) {
+  std::vector<int> out;
+  for (int b = bone; b >= 0; b = model.bones()[size_t(b)].parent) {
+    const BoneSpec& s = model.bones()[size_t(b)];
+    for (int k = 0; k < s.num_dofs; ++k) out.push_back(s.first_dof + k);
+  }
+  return out;
+}
+
+}  // namespace
+
+bool glob_match(const std::string& pattern, const std::string& name) {
+  return glob_at(pattern, 0, name, 0);
+}
+
+const Gesture* GestureLibrary::find(const std::string& name) const {
+  for (const Gesture& g : gestures)
+    if (g.name == name) return &g;
+  return nullptr;
+}
+
+ContactPoint finger_pad(const HandModel& model, const MotionOptions& motion, int bone) {
+  ContactPoint c{bone, Eigen::Vector3d::Zero()};
+  const DofRoles roles = dof_roles(model, motion);
+  HandData rest = model.make_data();
+  const std::vector<double> zeros(size_t(model.num_dofs()), 0.0);
+  model.forward_kinematics(Eigen::Isometry3d::Identity(), zeros.data(), &rest);
+  const auto& bones = model.bones();
+  for (int p = bones[size_t(bone)].parent; p >= 0; p = bones[size_t(p)].parent) {
+    for (int k = 0; k < bones[size_t(p)].num_dofs; ++k) {
+      const int d = bones[size_t(p)].first_dof + k;
+      if (roles.role[size_t(d)] != DofRoles::kFlexion) continue;
+      const Eigen::Isometry3d& X_P = rest.X_WB[size_t(p)];
+      const Eigen::Vector3d o = X_P.linear().transpose() *
+                                (rest.X_WB[size_t(bone)].translation() - X_P.translation());
+      const Eigen::Vector3d v = Eigen::Vector3d::Unit(model.dofs()[size_t(d)].axis).cross(o);
+      if (v.norm() < 1e-9) continue;
+      const Eigen::Vector3d palmar_B =
+          rest.X_WB[size_t(bone)].linear().transpose() * (X_P.linear() * v.normalized());
+      c.p_B = bones[size_t(bone)].radius * palmar_B;
+      return c;
+    }
+  }
+  return c;
+}
+
+double solve_touch(const HandModel& model, const ContactPoint& ca, const ContactPoint& cb,
+                   double target_m, std::vector<double>* angles) {
+  const int bone_a = ca.bone, bone_b = cb.bone;
+  std::vector<int> dofs = chain_dofs(model, bone_a);
+  for (int d : chain_dofs(model, bone_b))
+    if (std::find(dofs.begin(), dofs.end(), d) == dofs.end()) dofs.push_back(d);
+  HandData data = model.make_data();
+  std::vector<double>& q = *angles;
+  const std::vector<double> q0 = q;
+  auto gap = [&](const std::vector<double>& x) {
+    model.forward_kinematics(Eigen::Isometry3d::Identity(), x.data(), &data);
+    return Eigen::Vector3d(data.X_WB[size_t(bone_a)] * ca.p_B - data.X_WB[size_t(bone_b)] * cb.p_B);
+  };
+  auto residual = [&](const std::vector<double>& x) {
+    const Eigen::Vector3d g = gap(x);
+    const double n = g.norm();
+    return Eigen::Vector3d(n > 1e-12 ? Eigen::Vector3d(g * (1.0 - target_m / n)) : Eigen::Vector3d::Zero());
+  };
+  const int n = int(dofs.size());
+  const double reg = 0.02;  // stay near the written pose (metres per radian)
+  for (int it = 0; it < 100; ++it) {
+    const Eigen::Vector3d r = residual(q);
+    if (r.norm() < 2e-4) break;
+    Eigen::MatrixXd J(3 + n, n);
+    J.setZero();
+    Eigen::VectorXd res(3 + n);
+    res.head<3>() = r;
+    for (int j = 0; j < n; ++j) {
+      std::vector<double> qp = q;
+      qp[size_t(dofs[size_t(j)])] += 1e-6;
+      J.block<3, 1>(0, j) = (residual(qp) - r) / 1e-6;
+      J(3 + j, j) = reg;
+      res(3 + j) = reg * (q[size_t(dofs[size_t(j)])] - q0[size_t(dofs[size_t(j)])]);
+    }
+    const Eigen::VectorXd step =
+        (J.transpose() * J + 1e-6 * Eigen::MatrixXd::Identity(n, n)).ldlt().solve(-J.transpose() * res);
+    for (int j = 0; j < n; ++j) q[size_t(dofs[size_t(j)])] += step(j);
+    model.clamp_to_limits(q.data());
+  }
+  return gap(q).norm();
+}
+
+GestureLibrary parse_gestures(const std::string& toml_text, const std::string& source,
+                              const HandModel& model, const MotionOptions& motion) {
+  const toml::table root = detail::parse_toml_text(toml_text, source);
+  TomlReader r(root, source, "");
+  GestureLibrary lib;
+  lib.source = source;
+  Range default_hold{0.4, 1.2};
+  double touch_margin_mm = 2.0;
+  if (const toml::table* d = r.table("defaults")) {
+    TomlReader dr(*d, source, "defaults");
+    dr.get_range("hold_s", &default_hold.lo, &default_hold.hi);
+    touch_margin_mm = dr.get_double("touch_margin_mm", touch_margin_mm);
+    if (touch_margin_mm < 0.0 || touch_margin_mm > 50.0)
+      dr.fail("touch_margin_mm", "must be in [0, 50]");
+    dr.finish();
+  }
+  const toml::array* arr = r.array("gesture");
+  r.finish();
+  if (!arr || arr->empty()) throw InputError(source, "no [[gesture]] defined");
+  const int J = model.num_dofs();
+  int index = 0;
+  for (const toml::node& n : *arr) {
+    const toml::table* t = n.as_table();
+    const std::string prefix = "gesture[" + std::to_string(index++) + "]";
+    if (!t) throw InputError(source, "'" + prefix + "' must be a table ([[gesture]])");
+    TomlReader g(*t, source, prefix);
+    Gesture out;
+    out.name = g.get_string("name", "");
+    if (out.name.empty()) g.fail("name", "must be set");
+    if (lib.find(out.name)) g.fail("name", "'" + out.name + "' is defined twice");
+    out.weight = g.get_double("weight", 1.0);
+    if (out.weight < 0.0) g.fail("weight", "must be >= 0");
+    out.hold_s = default_hold;
+    g.get_range("hold_s", &out.hold_s.lo, &out.hold_s.hi);
+    if (out.hold_s.lo < 0.0) g.fail("hold_s", "must be >= 0");
+    const std::string base = g.get_string("base", "");
+    if (!base.empty()) {
+      const Gesture* b = lib.find(base);
+      if (!b) g.fail("base", "'" + base + "' is not a gesture defined before this one");
+      out.angles = b->angles;
+    } else {
+      out.angles.assign(size_t(J), 0.0);
+    }
+    if (const toml::array* a = g.array("angles")) {
+      for (const toml::node& e : *a) {
+        const toml::array* pair = e.as_array();
+        if (!pair || pair->size() != 2 || !(*pair)[0].is_string() || !(*pair)[1].is_number())
+          g.fail("angles", "must be a list of [\"dof pattern\", degrees] pairs");
+        const std::string pat = (*pair)[0].as_string()->get();
+        const double deg = (*pair)[1].is_integer() ? double((*pair)[1].as_integer()->get())
+                                                   : (*pair)[1].as_floating_point()->get();
+        if (!std::isfinite(deg) || std::abs(deg) > 360.0)
+          g.fail("angles", "pattern '" + pat + "': degrees must be finite and within +-360");
+        int hits = 0;
+        for (int d = 0; d < J; ++d) {
+          if (glob_match(pat, model.dofs()[size_t(d)].name)) {
+            out.angles[size_t(d)] = deg * kRadPerDeg;
+            ++hits;
+          }
+        }
+        if (hits == 0)
+          g.fail("angles", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
+      }
+    }
+    model.clamp_to_limits(out.angles.data());
+    const std::vector<std::string> touch = g.get_strings("touch", {});
+    if (!touch.empty()) {
+      if (touch.size() != 2 || touch[0] == touch[1])
+        g.fail("touch", "must name two different bones");
+      const int a = model.bone_index(touch[0]), b = model.bone_index(touch[1]);
+      if (a < 0 || b < 0)
+        g.fail("touch", "bone '" + (a < 0 ? touch[0] : touch[1]) + "' is not in hand model '" +
+                            model.name() + "'");
+      out.touch_distance_m = solve_touch(model, finger_pad(model, motion, a),
+                                         finger_pad(model, motion, b), touch_margin_mm / kMmPerM,
+                                         &out.angles);
+    }
+    if (const toml::table* osc = g.table("oscillate")) {
+      TomlReader o(*osc, source, prefix + ".oscillate");
+      const std::string pat = o.get_string("dofs", "");
+      for (int d = 0; d < J; ++d)
+        if (glob_match(pat, model.dofs()[size_t(d)].name)) out.oscillate_dofs.push_back(d);
+      if (out.oscillate_dofs.empty())
+        o.fail("dofs", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
+      out.amplitude_rad = o.get_double("amplitude_deg", 15.0) * kRadPerDeg;
+      out.frequency_hz = o.get_double("frequency_hz", 2.0);
+      out.phase_step_rad = o.get_double("phase_step_deg", 60.0) * kRadPerDeg;
+      if (out.amplitude_rad < 0.0 || out.amplitude_rad > kPi / 2)
+        o.fail("amplitude_deg", "must be in [0, 90]");
+      if (out.frequency_hz <= 0.0 || out.frequency_hz > 10.0)
+        o.fail("frequency_hz", "must be in (0, 10]");
+      o.finish();
+      out.dof_phase = finger_order_phase(model, motion, out.phase_step_rad);
+    }
+    g.finish();
+    lib.gestures.push_back(std::move(out));
+  }
+  double total = 0.0;
+  for (const Gesture& g : lib.gestures) total += g.weight;
+  if (total <= 0.0) throw InputError(source, "every gesture has weight 0");
+  return lib;
+}
+
+GestureLibrary load_gestures(const std::string& path, const HandModel& model,
+                             const MotionOptions& motion) {
+  return parse_gestures(read_text_file(path), path, model, motion);
+}
+
+}  // namespace fingertrack::sim

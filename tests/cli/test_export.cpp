@@ -1,0 +1,55 @@
+// `fingertrack export`: reference conversion, refusals, and what it prints.
+#include <gmock/gmock.h>
+
+#include "fingertrack/core/files.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::run_cli;
+using testing::TempDir;
+
+TEST(Export, FromReference) {
+  TempDir dir;
+  const std::string ref = testing::shared_data("pavllo2018");
+  const std::string hand = testing::config_path("hand/pavllo2018.toml");
+  const auto r = run_cli("export --from-reference " + ref + " --hand-model " + hand + " --out " +
+                         dir.file("ref.pt"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("marker network  27-200-150-200-27"));
+  EXPECT_THAT(r.output, HasSubstr("joint network   27-200-200-200-26"));
+  EXPECT_THAT(r.output, HasSubstr("hand model      stored"));
+  EXPECT_TRUE(path_exists(dir.file("ref.pt")));
+  // No overwrite without --force.
+  const auto again = run_cli("export --from-reference " + ref + " --hand-model " + hand +
+                             " --out " + dir.file("ref.pt"));
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_THAT(again.output, HasSubstr("exists already"));
+  EXPECT_EQ(run_cli("export --from-reference " + ref + " --hand-model " + hand + " --out " +
+                    dir.file("ref.pt") + " --force")
+                .exit_code,
+            0);
+  const auto bare = run_cli("export --from-reference " + ref + " --no-hand-model --out " +
+                            dir.file("bare.pt"));
+  ASSERT_EQ(bare.exit_code, 0) << bare.output;
+  EXPECT_THAT(bare.output, HasSubstr("hand model      none"));
+}
+
+TEST(Export, BadInvocationsAreOneLineErrors) {
+  TempDir dir;
+  auto r = run_cli("export --out " + dir.file("m.pt"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("give exactly one of --run RUN or --from-reference DIR"));
+  r = run_cli("export --from-reference " + dir.path() + " --no-hand-model --out " + dir.file("m.pt"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("hand.csv"));
+  r = run_cli("export --run " + dir.path() + " --out " + dir.file("m.pt"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("fingertrack: error: "));
+  EXPECT_FALSE(path_exists(dir.file("m.pt")));
+}
+
+}  // namespace
+}  // namespace fingertrack

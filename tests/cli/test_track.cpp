@@ -1,0 +1,129 @@
+// `fingertrack track`: a recording replayed through the runtime into a BVH and a session file.
+#include <gmock/gmock.h>
+
+#include <cmath>
+
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/rotation.h"
+#include "fingertrack/hand/hand_model.h"
+#include "fingertrack/io/bvh.h"
+#include "fingertrack/io/marker_table.h"
+#include "fingertrack/io/session.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::run_cli;
+using testing::TempDir;
+
+class Track : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string hand_path = testing::config_path("hand/pavllo2018.toml");
+    const auto r = run_cli("export --from-reference " + testing::shared_data("pavllo2018") +
+                           " --hand-model " + hand_path + " --out " + model());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    // 1.5 s at 100 Hz of the hand model moving, the index tip (LMIF) hidden for 0.3 s and
+    // all but two markers hidden for 5 frames.
+    const HandModel hand = HandModel::load(hand_path);
+    HandData d = hand.make_data();
+    rec_.names = hand.marker_names();
+    rec_.rate_hz = 100.0;
+    rec_.resize(150);
+    truth_X_.resize(150);
+    std::vector<double> q(hand.num_dofs());
+    for (int t = 0; t < 150; ++t) {
+      for (int k = 0; k < hand.num_dofs(); ++k) q[k] = 0.2 + 0.15 * std::sin(0.05 * t + k);
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = Eigen::AngleAxisd(0.01 * t, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      X.translation() = Eigen::Vector3d(0.001 * t, 1.0, 0.2);
+      truth_X_[t] = X;
+      hand.forward_kinematics(X, q.data(), &d);
+      for (int m = 0; m < hand.num_markers(); ++m) {
+        const bool hidden = (rec_.names[m] == "LMIF" && t >= 40 && t < 70) || (t >= 100 && t < 105 && m >= 2);
+        if (hidden)
+          rec_.set_missing(t, m);
+        else
+          rec_.set(t, m, d.p_WM.col(m).cast<float>());
+      }
+    }
+    write_marker_csv(dir_.file("rec.csv"), rec_);
+  }
+  std::string model() const { return dir_.file("ref.pt"); }
+
+  TempDir dir_;
+  MarkerRecording rec_;
+  std::vector<Eigen::Isometry3d> truth_X_;
+};
+
+TEST_F(Track, CsvToBvhAndSession) {
+  const auto r = run_cli("track --model " + model() + " --in " + dir_.file("rec.csv") + " --out " +
+                         dir_.file("anim.bvh") + " --h5 " + dir_.file("pred.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("150 frames: 145 tracked, 5 held, 0 before the first pose"));
+  EXPECT_THAT(r.output, HasSubstr("tracker time per frame: median"));
+
+  const GloveRecording bvh = read_bvh(dir_.file("anim.bvh"));
+  ASSERT_EQ(bvh.num_frames(), 150);
+  EXPECT_NEAR(bvh.frame_time_s, 0.01, 1e-9);
+  EXPECT_EQ(bvh.joints[0].name, "hand");
+  EXPECT_GE(bvh.joint_index("index3"), 0);
+  EXPECT_GE(bvh.joint_index("thumb3"), 0);
+  const Session s = read_session(dir_.file("pred.h5"));
+  ASSERT_EQ(s.num_frames, 150);
+  ASSERT_TRUE(s.has_pred());
+  EXPECT_EQ(s.num_joints(), 26);
+  EXPECT_EQ(s.marker_names, rec_.names);
+  for (int t : {0, 50, 120}) {
+    // Wrist pose: the BVH root, the session's /pred/X_WH and the truth agree.
+    const Eigen::Isometry3d X = pose_from_array7(&s.pred_X_WH[size_t(t) * 7]);
+    EXPECT_LT((X.translation() - truth_X_[t].translation()).norm(), 0.003) << t;
+    EXPECT_LT((bvh.translation(t, 0) - X.translation()).norm(), 1e-5) << t;
+    EXPECT_LT(rotation_angle_between(bvh.rotation(t, 0), Eigen::Quaterniond(X.linear())), 1e-4) << t;
+    for (int j = 0; j < 26; ++j) EXPECT_TRUE(std::isfinite(s.pred_angles[size_t(t) * 26 + j]));
+  }
+  // The hidden index tip is filled (visible in the output, flagged as predicted) and close
+  // to where the truth was; observed markers are passed through.
+  const int lmif = 5, M = 9;
+  for (int t = 40; t < 70; ++t) {
+    const size_t i = size_t(t) * M + lmif;
+    EXPECT_EQ(s.pred_filled[i], 1) << t;
+    EXPECT_EQ(s.markers_visible[i], 1) << t;
+  }
+  EXPECT_EQ(s.pred_filled[size_t(10) * M + lmif], 0);
+  EXPECT_EQ(s.markers_p_W[(size_t(10) * M) * 3], rec_.p[(size_t(10) * M) * 3]);
+}
+
+TEST_F(Track, OcclusionScenarioAndOptions) {
+  const auto r = run_cli("track --model " + model() + " --in " + dir_.file("rec.csv") + " --h5 " +
+                         dir_.file("occ.h5") + " --occlude per-frame-k2 --seed 3 --no-postprocess");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("finger corrections: 0.00 per frame"));
+  const Session s = read_session(dir_.file("occ.h5"));
+  int64_t filled = 0;
+  for (uint8_t f : s.pred_filled) filled += f;
+  EXPECT_GT(filled, 2 * 140);  // two extra hidden markers per frame
+}
+
+TEST_F(Track, BadInputIsAnError) {
+  auto r = run_cli("track --model " + model() + " --in " + dir_.file("rec.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("nothing to write"));
+  r = run_cli("track --model " + dir_.file("rec.csv") + " --in " + dir_.file("rec.csv") +
+              " --out " + dir_.file("a.bvh"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("not a TorchScript model file"));
+  MarkerRecording few = rec_;
+  few.names[3] = "SOMETHING";
+  write_marker_csv(dir_.file("few.csv"), few);
+  r = run_cli("track --model " + model() + " --in " + dir_.file("few.csv") + " --out " +
+              dir_.file("a.bvh"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("lacks markers the model tracks: LRIF"));
+  EXPECT_FALSE(path_exists(dir_.file("a.bvh")));
+}
+
+}  // namespace
+}  // namespace fingertrack

@@ -1,0 +1,173 @@
+// Rigid / similarity alignment (Kabsch / Umeyama) on known transforms.
+#include <gmock/gmock.h>
+
+#include <random>
+
+#include "fingertrack/core/alignment.h"
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/rotation.h"
+
+namespace fingertrack {
+namespace {
+
+struct Truth {
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  double scale = 1.0;
+};
+
+Truth random_transform(std::mt19937& rng, double scale = 1.0) {
+  std::normal_distribution<double> n(0, 1);
+  Truth tr;
+  tr.R = exp_so3(Eigen::Vector3d(n(rng), n(rng), n(rng)));
+  tr.t = Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.3;
+  tr.scale = scale;
+  return tr;
+}
+
+Eigen::Matrix3Xd random_points(std::mt19937& rng, int n, double spread = 0.1) {
+  std::uniform_real_distribution<double> u(-spread, spread);
+  Eigen::Matrix3Xd p(3, n);
+  for (int i = 0; i < n; ++i) p.col(i) = Eigen::Vector3d(u(rng), u(rng), u(rng));
+  return p;
+}
+
+Eigen::Matrix3Xd apply(const Truth& tr, const Eigen::Matrix3Xd& p) {
+  return ((tr.scale * tr.R * p).colwise() + tr.t).eval();
+}
+
+double angle_between(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
+  return rotation_angle_between(Eigen::Quaterniond(A), Eigen::Quaterniond(B));
+}
+
+TEST(Alignment, ExactTransformIsRecovered) {
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Truth tr = random_transform(rng);
+    const Eigen::Matrix3Xd src = random_points(rng, 9);
+    const Alignment a = align_points(src, apply(tr, src));
+    EXPECT_LT(angle_between(a.R, tr.R), 1e-9);
+    EXPECT_LT((a.t - tr.t).norm(), 1e-10);
+    EXPECT_EQ(a.scale, 1.0);
+    EXPECT_LT(a.rms, 1e-10);
+    EXPECT_FALSE(a.reflection_corrected);
+    EXPECT_NEAR(a.R.determinant(), 1.0, 1e-12);
+  }
+}
+
+TEST(Alignment, NoisyPointsGiveNoiseSizedErrors) {
+  std::mt19937 rng(2);
+  std::normal_distribution<double> noise(0, 0.001);  // 1 mm on a 10 cm hand
+  const Truth tr = random_transform(rng);
+  const Eigen::Matrix3Xd src = random_points(rng, 200);
+  Eigen::Matrix3Xd dst = apply(tr, src);
+  for (int i = 0; i < dst.cols(); ++i) dst.col(i) += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  const Alignment a = align_points(src, dst);
+  EXPECT_LT(angle_between(a.R, tr.R), 0.003);
+  EXPECT_LT((a.t - tr.t).norm(), 0.001);
+  // The residual RMS is the 3-D noise level sqrt(3) * 1 mm, a little less for the fit.
+  EXPECT_NEAR(a.rms, std::sqrt(3.0) * 0.001, 0.0003);
+}
+
+TEST(Alignment, WeightsIgnoreZeroWeightOutliers) {
+  std::mt19937 rng(3);
+  const Truth tr = random_transform(rng);
+  const Eigen::Matrix3Xd src = random_points(rng, 6);
+  Eigen::Matrix3Xd dst = apply(tr, src);
+  dst.col(4) += Eigen::Vector3d(0.5, -0.3, 0.2);  // a grossly wrong marker
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(6);
+  EXPECT_GT(align_points(src, dst, &w).rms, 0.05);
+  w[4] = 0.0;
+  const Alignment a = align_points(src, dst, &w);
+  EXPECT_LT(angle_between(a.R, tr.R), 1e-9);
+  EXPECT_LT(a.rms, 1e-10);
+  // Uniform weights equal no weights; a heavier point pulls the fit towards itself.
+  w.setConstant(3.0);
+  w[4] = 3.0;
+  const Alignment u = align_points(src, dst, &w);
+  const Alignment none = align_points(src, dst);
+  EXPECT_TRUE(u.R.isApprox(none.R, 1e-12));
+  EXPECT_NEAR(u.rms, none.rms, 1e-12);
+  w[4] = 30.0;
+  const Alignment heavy = align_points(src, dst, &w);
+  const double r_heavy = (heavy.apply(src.col(4)) - dst.col(4)).norm();
+  const double r_none = (none.apply(src.col(4)) - dst.col(4)).norm();
+  EXPECT_LT(r_heavy, r_none);
+}
+
+TEST(Alignment, ReflectionIsCorrectedToAProperRotation) {
+  std::mt19937 rng(4);
+  const Eigen::Matrix3Xd src = random_points(rng, 8);
+  Eigen::Matrix3Xd dst = src;
+  dst.row(2) *= -1.0;  // a mirror image: the best orthogonal map is a reflection
+  const Alignment a = align_points(src, dst);
+  EXPECT_TRUE(a.reflection_corrected);
+  EXPECT_NEAR(a.R.determinant(), 1.0, 1e-12);
+  EXPECT_TRUE((a.R * a.R.transpose()).isIdentity(1e-12));
+  EXPECT_GT(a.rms, 0.0);
+}
+
+TEST(Alignment, WithScaleRecoversTheScale) {
+  std::mt19937 rng(5);
+  for (double scale : {0.5, 1.0, 1.7}) {
+    const Truth tr = random_transform(rng, scale);
+    const Eigen::Matrix3Xd src = random_points(rng, 10);
+    AlignOptions opt;
+    opt.with_scale = true;
+    const Alignment a = align_points(src, apply(tr, src), nullptr, opt);
+    EXPECT_NEAR(a.scale, scale, 1e-10);
+    EXPECT_LT(angle_between(a.R, tr.R), 1e-9);
+    EXPECT_LT((a.t - tr.t).norm(), 1e-10);
+    EXPECT_LT(a.rms, 1e-10);
+    // Rigid fit of the same data leaves a residual when the scale is not 1.
+    const Alignment rigid = align_points(src, apply(tr, src));
+    if (scale != 1.0) {
+      EXPECT_GT(rigid.rms, 1e-3);
+    }
+  }
+}
+
+TEST(Alignment, TooFewPoints) {
+  std::mt19937 rng(6);
+  const Eigen::Matrix3Xd src = random_points(rng, 4);
+  Alignment out;
+  EXPECT_EQ(align_points(src.data(), src.data(), nullptr, 2, {}, &out), AlignStatus::kTooFewPoints);
+  const double w[4] = {1, 0, 1, 0};  // only two positive weights
+  EXPECT_EQ(align_points(src.data(), src.data(), w, 4, {}, &out), AlignStatus::kTooFewPoints);
+  const double wn[4] = {1, -1, 1, std::nan("")};  // negative and NaN weights do not count
+  EXPECT_EQ(align_points(src.data(), src.data(), wn, 4, {}, &out), AlignStatus::kTooFewPoints);
+  try {
+    align_points(src.leftCols(2), src.leftCols(2), nullptr, {}, "frame 12");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("frame 12"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("fewer than 3"));
+  }
+}
+
+TEST(Alignment, CollinearAndCoincidentAreDegenerate) {
+  Eigen::Matrix3Xd line(3, 5);
+  for (int i = 0; i < 5; ++i) line.col(i) = Eigen::Vector3d(0.1, 0.2, 0.3) * i + Eigen::Vector3d(1, 0, 0);
+  Alignment out;
+  EXPECT_EQ(align_points(line.data(), line.data(), nullptr, 5, {}, &out), AlignStatus::kDegenerate);
+  // Nearly collinear (1e-7 relative off-line spread) is still degenerate at the default tolerance.
+  Eigen::Matrix3Xd nearly = line;
+  nearly(2, 2) += 1e-8;
+  EXPECT_EQ(align_points(nearly.data(), nearly.data(), nullptr, 5, {}, &out), AlignStatus::kDegenerate);
+  const Eigen::Matrix3Xd same = Eigen::Vector3d(0.3, 0.1, 0.2).replicate(1, 4);
+  EXPECT_EQ(align_points(same.data(), same.data(), nullptr, 4, {}, &out), AlignStatus::kDegenerate);
+  EXPECT_THROW(align_points(same, same), InputError);
+  // Three points in a triangle are enough.
+  Eigen::Matrix3Xd tri(3, 3);
+  tri << 0, 1, 0, 0, 0, 1, 0, 0, 0;
+  EXPECT_EQ(align_points(tri.data(), tri.data(), nullptr, 3, {}, &out), AlignStatus::kOk);
+  EXPECT_TRUE(out.R.isIdentity(1e-12));
+}
+
+TEST(Alignment, StatusStrings) {
+  EXPECT_STREQ(to_string(AlignStatus::kOk), "ok");
+  EXPECT_THAT(to_string(AlignStatus::kDegenerate), ::testing::HasSubstr("collinear"));
+}
+
+}  // namespace
+}  // namespace fingertrack

@@ -1,0 +1,121 @@
+// Atomic outputs and output directories.
+#include <gmock/gmock.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+size_t entries(const std::string& dir) {
+  return size_t(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
+}
+
+TEST(AtomicOutput, TempBesideTheFinalNameAndRenamedOnCommit) {
+  TempDir dir;
+  const std::string path = dir.file("out.csv");
+  {
+    AtomicOutput out(path);
+    EXPECT_EQ(out.final_path(), path);
+    EXPECT_EQ(fs::path(out.temp_path()).parent_path(), fs::path(dir.path()));
+    EXPECT_NE(out.temp_path(), path);
+    std::ofstream(out.temp_path()) << "a,b\n";
+    EXPECT_FALSE(fs::exists(path));
+    out.commit();
+    EXPECT_FALSE(fs::exists(out.temp_path()));
+  }
+  EXPECT_EQ(read_text_file(path), "a,b\n");
+  EXPECT_EQ(entries(dir.path()), 1u);
+}
+
+TEST(AtomicOutput, AbandonedOutputLeavesNoFile) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("keep.txt"), "old");
+  {
+    AtomicOutput out(dir.file("keep.txt"));
+    std::ofstream(out.temp_path()) << "half writ";
+    // no commit: as if the command failed
+  }
+  EXPECT_EQ(read_text_file(dir.file("keep.txt")), "old");
+  EXPECT_EQ(entries(dir.path()), 1u);
+}
+
+TEST(AtomicOutput, FailedCommitIsAnInputError) {
+  TempDir dir;
+  fs::create_directories(dir.file("occupied"));
+  std::ofstream(dir.file("occupied/x")) << "x";
+  AtomicOutput out(dir.file("occupied"));
+  std::ofstream(out.temp_path()) << "data";
+  try {
+    out.commit();
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(dir.file("occupied")));
+  }
+}
+
+TEST(WriteTextFileAtomic, ReplacesAndReportsErrors) {
+  TempDir dir;
+  const std::string path = dir.file("a.txt");
+  write_text_file_atomic(path, "one");
+  write_text_file_atomic(path, std::string("two\0three", 9));
+  EXPECT_EQ(read_text_file(path), std::string("two\0three", 9));
+  try {
+    write_text_file_atomic(dir.file("missing/a.txt"), "x");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(dir.file("missing/a.txt")));
+    EXPECT_THAT(e.what(), HasSubstr("cannot open for writing"));
+  }
+  EXPECT_EQ(entries(dir.path()), 1u);
+}
+
+TEST(ReadTextFile, MissingFileNamesIt) {
+  TempDir dir;
+  try {
+    read_text_file(dir.file("nope.toml"));
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where(), dir.file("nope.toml"));
+    EXPECT_THAT(e.what(), HasSubstr("cannot open"));
+  }
+}
+
+TEST(PrepareOutputDir, CreatesAcceptsEmptyRefusesFullUnlessForced) {
+  TempDir dir;
+  const std::string out = dir.file("run/a/b");
+  prepare_output_dir(out, false);  // created, with parents
+  EXPECT_TRUE(fs::is_directory(out));
+  prepare_output_dir(out, false);  // existing and empty: fine
+  std::ofstream(out + "/model.pt") << "x";
+  try {
+    prepare_output_dir(out, false);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where(), out);
+    EXPECT_THAT(e.what(), HasSubstr("--force"));
+  }
+  EXPECT_NO_THROW(prepare_output_dir(out, true));
+  EXPECT_TRUE(fs::exists(out + "/model.pt"));  // force does not delete anything
+  std::ofstream(dir.file("plain")) << "x";
+  EXPECT_THROW(prepare_output_dir(dir.file("plain"), true), InputError);
+}
+
+TEST(PathExists, FilesAndDirectories) {
+  TempDir dir;
+  EXPECT_TRUE(path_exists(dir.path()));
+  EXPECT_FALSE(path_exists(dir.file("x")));
+  write_text_file_atomic(dir.file("x"), "");
+  EXPECT_TRUE(path_exists(dir.file("x")));
+}
+
+}  // namespace
+}  // namespace fingertrack

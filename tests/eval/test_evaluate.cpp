@@ -1,0 +1,246 @@
+// The whole evaluation on a small synthetic dataset of the reference layout, the reference
+// .bin models checked against a forward pass written here, and bad inputs.
+#include "fingertrack/eval/evaluate.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "eval_test_data.h"
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/runtime/reference_model.h"
+
+namespace fingertrack::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---- The reference .bin files read with plain loops, independently of the runtime.
+struct PlainLayer {
+  int activation = 0, in = 0, out = 0;
+  std::vector<float> W, b;  // W[i * out + o]
+};
+
+std::vector<PlainLayer> read_bin(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  EXPECT_TRUE(f) << path;
+  auto i32 = [&] {
+    int32_t v = 0;
+    EXPECT_EQ(std::fread(&v, 4, 1, f), 1u);
+    return int(v);
+  };
+  const int n_layers = i32();
+  std::vector<PlainLayer> layers(static_cast<size_t>(n_layers));
+  for (auto& l : layers) {
+    EXPECT_EQ(i32(), 0) << "dense";
+    l.activation = i32();
+    l.in = i32();  // the weight's shape [in, out], then its data row-major
+    l.out = i32();
+    l.W.resize(size_t(l.in) * l.out);
+    EXPECT_EQ(std::fread(l.W.data(), 4, l.W.size(), f), l.W.size());
+    EXPECT_EQ(i32(), l.out);
+    l.b.resize(size_t(l.out));
+    EXPECT_EQ(std::fread(l.b.data(), 4, l.b.size(), f), l.b.size());
+  }
+  std::fclose(f);
+  return layers;
+}
+
+std::vector<double> plain_forward(const std::vector<PlainLayer>& layers, std::vector<double> x) {
+  for (const auto& l : layers) {
+    std::vector<double> y(size_t(l.out));
+    for (int o = 0; o < l.out; ++o) {
+      double s = l.b[size_t(o)];
+      for (int i = 0; i < l.in; ++i) s += x[size_t(i)] * double(l.W[size_t(i) * l.out + o]);
+      y[size_t(o)] = l.activation == 0 ? std::max(0.0, s) : s;
+    }
+    x = y;
+  }
+  return x;
+}
+
+TEST(ReferenceModels, LoaderMatchesAPlainForwardPass) {
+  const std::string dir = fingertrack::testing::shared_data("pavllo2018");
+  std::vector<std::string> notes;
+  const ModelBundle b = load_reference_bundle(dir, "", &notes);
+  for (const std::string which : {"marker", "joint"}) {
+    const auto plain = read_bin(dir + "/" + which + "_model.bin");
+    const Mlp& net = which == "marker" ? b.marker_net : b.joint_net;
+    const Normalization& norm = which == "marker" ? b.marker_norm : b.joint_norm;
+    ASSERT_EQ(net.layers.size(), plain.size()) << which;
+    EXPECT_EQ(net.describe(), which == "marker" ? "27-200-150-200-27" : "27-200-200-200-26");
+    Eigen::VectorXf x(27);
+    for (int i = 0; i < 27; ++i) x[i] = 0.05f * std::sin(1.7f * i) * (i % 5 == 0 ? 0.0f : 1.0f);
+    const Eigen::VectorXf y = mlp_forward(net, norm, x);
+    std::vector<double> xd(x.data(), x.data() + 27);
+    const std::vector<double> yp = plain_forward(plain, xd);
+    ASSERT_EQ(int(yp.size()), int(y.size()));
+    // The joint model's outputs are angle / 180 deg: the bundle returns radians.
+    const double scale = which == "joint" ? 3.14159265358979323846 : 1.0;
+    for (size_t o = 0; o < yp.size(); ++o)
+      EXPECT_NEAR(y[Eigen::Index(o)], yp[o] * scale, 2e-5 * std::max(1.0, std::abs(yp[o] * scale)))
+          << which << " output " << o;
+  }
+}
+
+// ---- End to end.
+class EvaluateTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // Train: complete. Test: one recorded gap of marker 4 (for the recorded scenario).
+    Session train = testdata::make_session("S1_01", "S1", 600, 60.0, 0.3);
+    Session test = testdata::make_session(
+        "S2_01", "S2", 600, 60.0, [](int64_t t, int m) { return m == 4 && t >= 100 && t < 160; },
+        1.1);
+    manifest_ = testdata::write_dataset(dir_.path(), {train, test}, {"train", "test"});
+  }
+  EvaluateOptions options(const std::string& out) const {
+    EvaluateOptions o;
+    o.model = fingertrack::testing::shared_data("pavllo2018");
+    o.dataset = manifest_;
+    o.out_dir = out;
+    o.quiet = true;
+    o.ik_calibrate = false;
+    return o;
+  }
+  fingertrack::testing::TempDir dir_;
+  std::string manifest_;
+};
+
+TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
+  fingertrack::testing::TempDir out;
+  EvaluateOptions o = options(out.path() + "/report");
+  o.scenarios = {"none", "temporal-0-3s", "recorded"};
+  const EvaluationSummary s = run_evaluation(o);
+  EXPECT_EQ(s.sessions, (std::vector<std::string>{"S2_01"}));
+  EXPECT_EQ(s.frames, 600);
+  EXPECT_EQ(s.complete_frames, 540);
+  EXPECT_EQ(s.model_kind, "reference pretrained .bin models");
+  std::set<std::string> methods;
+  for (const auto& r : s.results) methods.insert(r.scenario + " | " + r.method);
+  for (const std::string m :
+       {"none | model (tracker)", "none | model (tracker, no finger post-processing)",
+        "temporal-0-3s | model (tracker)", "temporal-0-3s | last-known-position",
+        "temporal-0-3s | moving-average-velocity (20 frames)",
+        "temporal-0-3s | affine-combination", "temporal-0-3s | markers-only-ik",
+        "none | markers-only-ik",
+        "recorded | last-known-position"})
+    EXPECT_TRUE(methods.count(m)) << m;
+  bool pca = false;
+  for (const auto& r : s.results) pca = pca || r.method.rfind("pca-gap-filler (rank", 0) == 0;
+  EXPECT_TRUE(pca);
+  for (const auto& r : s.results) {
+    if (r.scenario == "temporal-0-3s" && r.has_markers) {
+      EXPECT_GT(r.occluded.count(), 100) << r.method;
+      EXPECT_TRUE(std::isfinite(r.occluded.euclidean().rmse)) << r.method;
+    }
+    if (r.method == "markers-only-ik") {
+      ASSERT_TRUE(r.joints.has_value());
+      EXPECT_GT(r.joints->count(), 500 * 26) << r.scenario;
+      EXPECT_TRUE(std::isfinite(r.joints->breakdown().overall.rmse)) << r.scenario;
+      // 9 markers for 26 angles: underdetermined, but with every marker seen and the model
+      // that made the data it must stay well below the joint ranges.
+      if (r.scenario == "none") EXPECT_LT(r.joints->breakdown().overall.rmse, 20.0);
+    }
+  }
+  for (const char* f : {"report.json", "report.md", "markers.csv", "joints.csv", "cdf.csv",
+                        "time_since_occlusion.csv", "markers_per_marker.csv"})
+    EXPECT_TRUE(fs::exists(out.path() + "/report/" + f)) << f;
+  const auto j = nlohmann::json::parse(read_text_file(out.path() + "/report/report.json"));
+  EXPECT_EQ(j["seed"], 1);
+  EXPECT_EQ(j["results"][0]["dataset"], manifest_);
+  EXPECT_DOUBLE_EQ(j["paper"]["joint_rmse_deg"].get<double>(), 5.55);
+  const std::string md = read_text_file(out.path() + "/report/report.md");
+  EXPECT_NE(md.find("12.88"), std::string::npos);
+  EXPECT_NE(md.find("last-known-position"), std::string::npos);
+}
+
+TEST_F(EvaluateTest, SameSeedSameFigures) {
+  fingertrack::testing::TempDir out;
+  EvaluateOptions o = options(out.path() + "/a");
+  o.scenarios = {"reference-mix"};
+  o.ik = false;
+  o.figures = false;
+  run_evaluation(o);
+  o.out_dir = out.path() + "/b";
+  run_evaluation(o);
+  EXPECT_EQ(read_text_file(out.path() + "/a/markers.csv"), read_text_file(out.path() + "/b/markers.csv"));
+  o.out_dir = out.path() + "/c";
+  o.seed = 2;
+  run_evaluation(o);
+  EXPECT_NE(read_text_file(out.path() + "/a/markers.csv"), read_text_file(out.path() + "/c/markers.csv"));
+}
+
+void expect_input_error(const EvaluateOptions& o, const std::string& needle) {
+  try {
+    run_evaluation(o);
+    ADD_FAILURE() << "no error; expected one containing: " << needle;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(EvaluateTest, BadInputsAreClearErrors) {
+  fingertrack::testing::TempDir out;
+  EvaluateOptions o = options(out.path() + "/r");
+  o.scenarios = {"sometimes"};
+  expect_input_error(o, "unknown scenario 'sometimes'; valid: none, per-frame-k0");
+
+  // A non-empty output folder is refused and left as it was.
+  fs::create_directories(out.path() + "/r");
+  write_text_file_atomic(out.path() + "/r/keep.txt", "mine");
+  o.scenarios = {"none"};
+  expect_input_error(o, "holds other files");
+  EXPECT_EQ(read_text_file(out.path() + "/r/keep.txt"), "mine");
+  EXPECT_FALSE(fs::exists(out.path() + "/r/report.json"));
+
+  // Recorded scenario asked for on a dataset without recorded occlusions.
+  {
+    fingertrack::testing::TempDir d;
+    const std::string m = testdata::write_dataset(
+        d.path(), {testdata::make_session("S3_01", "S3", 100)}, {"test"});
+    EvaluateOptions r = options(out.path() + "/rec");
+    r.dataset = m;
+    r.scenarios = {"recorded"};
+    expect_input_error(r, "no occlusion to replay");
+  }
+  // Marker names that do not match the model.
+  {
+    fingertrack::testing::TempDir d;
+    Session s = testdata::make_session("S3_01", "S3", 50);
+    s.marker_names[4] = "LBAF_renamed";
+    const std::string m = testdata::write_dataset(d.path(), {s}, {"test"});
+    EvaluateOptions r = options(out.path() + "/names");
+    r.dataset = m;
+    expect_input_error(r, "model expects markers the dataset lacks: LBAF");
+    EXPECT_FALSE(fs::exists(out.path() + "/names"));
+  }
+  // No complete frame in the split.
+  {
+    fingertrack::testing::TempDir d;
+    Session s = testdata::make_session("S3_01", "S3", 50, 60.0,
+                                       [](int64_t t, int m) { return m == int(t % 9); });
+    const std::string m = testdata::write_dataset(d.path(), {s}, {"test"});
+    EvaluateOptions r = options(out.path() + "/empty");
+    r.dataset = m;
+    expect_input_error(r, "has no complete frames");
+  }
+  // Empty split, bad option values.
+  {
+    EvaluateOptions r = options(out.path() + "/val");
+    r.split = "val";
+    expect_input_error(r, "no session in split 'val'");
+    r.split = "dev";
+    expect_input_error(r, "split = 'dev'");
+    r = options(out.path() + "/x");
+    r.model = dir_.path() + "/missing.pt";
+    expect_input_error(r, "no such model file");
+  }
+}
+
+}  // namespace
+}  // namespace fingertrack::eval

@@ -1,0 +1,124 @@
+// The runner: what is hidden, what is scored, and the figures on a hand-checkable stream.
+#include "fingertrack/eval/runner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/units.h"
+
+namespace fingertrack::eval {
+namespace {
+
+// Two markers; marker 0 moves 1 cm per frame along x, marker 1 is static. 5 frames at 10 fps.
+EvalSequence tiny_sequence() {
+  EvalSequence q;
+  q.name = "tiny";
+  q.fps = 10;
+  q.num_frames = 5;
+  q.marker_names = {"A", "B"};
+  q.joint_names = {"a.x"};
+  for (int t = 0; t < 5; ++t) {
+    q.time.push_back(0.1 * t);
+    for (double v : {0.01 * t, 0.0, 0.0, 1.0, 1.0, 1.0}) q.p_W.push_back(v);
+    q.visible.insert(q.visible.end(), {1, 1});
+    q.complete.push_back(1);
+    q.angles.push_back(0.1 * t);
+    q.angles_valid.push_back(1);
+  }
+  q.angle_source = "truth";
+  // Frame 4 lost marker B in the recording: not complete, not scored for markers.
+  q.visible[9] = 0;
+  q.complete[4] = 0;
+  for (int k = 0; k < 3; ++k) q.p_W[4 * 6 + 3 + k] = std::nan("");
+  return q;
+}
+
+OcclusionMask hide_a_at_2_and_3(const EvalSequence& q) {
+  OcclusionMask m;
+  m.num_frames = 5;
+  m.num_markers = 2;
+  m.occluded = {0, 0, 0, 0, 1, 0, 1, 0, 0, 0};
+  compute_time_since_occlusion(q.time.data(), &m);
+  return m;
+}
+
+TEST(Runner, LastKnownPositionFiguresByHand) {
+  const EvalSequence q = tiny_sequence();
+  FillerMethod lkp(std::make_unique<LastKnownPosition>(2));
+  const MethodResult r = run_method(lkp, {q}, {hide_a_at_2_and_3(q)}, "hand");
+  EXPECT_EQ(r.frames, 5);
+  EXPECT_EQ(r.scored_frames, 4);
+  EXPECT_EQ(r.occluded_frames, 2);
+  // Hidden A at frames 2 and 3 held at x = 0.01: errors 1 cm and 2 cm.
+  const ErrorStats e = r.occluded.euclidean(kCmPerM);
+  EXPECT_EQ(e.count, 2);
+  EXPECT_NEAR(e.rmse, std::sqrt((1.0 + 4.0) / 2), 1e-9);
+  EXPECT_NEAR(e.mae, 1.5, 1e-9);
+  // All markers of the 4 scored frames: 8 samples, 6 exact.
+  EXPECT_EQ(r.all.count(), 8);
+  EXPECT_NEAR(r.all.euclidean(kCmPerM).rmse, std::sqrt(5.0 / 8), 1e-9);
+  EXPECT_EQ(r.per_marker[0].count(), 2);
+  EXPECT_EQ(r.per_marker[1].count(), 0);
+  // Time since occlusion: 0 s at frame 2 (bin 0), 0.1 s at frame 3 (bin 1).
+  EXPECT_EQ(r.by_time_since_occlusion[0].count(), 1);
+  EXPECT_EQ(r.by_time_since_occlusion[1].count(), 1);
+  EXPECT_NEAR(r.by_time_since_occlusion[1].euclidean(kCmPerM).rmse, 2.0, 1e-6);
+  EXPECT_FALSE(r.joints.has_value());
+}
+
+// Joints: predicts truth + 0.1 rad, except no estimate on frame 0.
+class FakeJoints final : public StreamMethod {
+ public:
+  std::string name() const override { return "fake"; }
+  bool outputs_markers() const override { return false; }
+  bool outputs_joints() const override { return true; }
+  void reset(const EvalSequence& q) override { q_ = &q, t_ = 0; }
+  void step(double, const double*, const uint8_t* visible, double*, double* a) override {
+    a[0] = t_ == 0 ? std::nan("") : q_->angles[t_] + 0.1;
+    seen_hidden_ += visible[0] == 0;
+    ++t_;
+  }
+  int seen_hidden_ = 0;
+
+ private:
+  const EvalSequence* q_ = nullptr;
+  int t_ = 0;
+};
+
+TEST(Runner, JointsScoredWithUnpredictedCounted) {
+  const EvalSequence q = tiny_sequence();
+  FakeJoints f;
+  const MethodResult r = run_method(f, {q}, {hide_a_at_2_and_3(q)}, "hand");
+  EXPECT_EQ(f.seen_hidden_, 2) << "the method must see the hidden marker as not visible";
+  ASSERT_TRUE(r.joints.has_value());
+  EXPECT_EQ(r.unpredicted_joint_frames, 1);
+  EXPECT_EQ(r.joints->count(), 4);
+  EXPECT_NEAR(r.joints->breakdown().overall.rmse, 0.1 * kDegPerRad, 1e-9);
+  EXPECT_EQ(r.joints_occluded_frames->count(), 2);
+}
+
+TEST(Runner, HiddenMarkersReachTheMethodAsNaN) {
+  struct Probe final : public MarkerFiller {
+    std::string name() const override { return "probe"; }
+    int num_markers() const override { return 2; }
+    void reset() override {}
+    void step(double, const double* p, const uint8_t* v, double* out) override {
+      if (!v[0]) EXPECT_TRUE(std::isnan(p[0]));
+      for (int i = 0; i < 6; ++i) out[i] = std::isnan(p[i]) ? 0.0 : p[i];
+    }
+  };
+  const EvalSequence q = tiny_sequence();
+  FillerMethod m(std::make_unique<Probe>());
+  run_method(m, {q}, {hide_a_at_2_and_3(q)}, "hand");
+}
+
+TEST(Runner, BadOptions) {
+  RunOptions o;
+  o.tso_bin_s = 0;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
+}  // namespace
+}  // namespace fingertrack::eval

@@ -1,0 +1,220 @@
+// Occlusion scenarios: determinism, exact k, the reference mixture, uniform 0-3 s durations,
+// the min-visible rule, time since occlusion, and bad names.
+#include "fingertrack/eval/scenario.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "fingertrack/core/error.h"
+
+namespace fingertrack::eval {
+namespace {
+
+std::vector<double> times(int64_t T, double fps) {
+  std::vector<double> t(T);
+  for (int64_t i = 0; i < T; ++i) t[i] = double(i) / fps;
+  return t;
+}
+
+MaskContext context(int64_t T, int M, const std::vector<double>& t, uint64_t stream = 0) {
+  MaskContext c;
+  c.num_frames = T;
+  c.num_markers = M;
+  c.time = t.data();
+  c.stream_id = stream;
+  return c;
+}
+
+int hidden_in_frame(const OcclusionMask& m, int64_t t) {
+  int n = 0;
+  for (int i = 0; i < m.num_markers; ++i) n += m.is_occluded(t, i);
+  return n;
+}
+
+TEST(Scenario, NamesParseAndUnknownListsValid) {
+  for (const auto& n : scenario_names()) EXPECT_EQ(parse_scenario(n).name, n);
+  EXPECT_EQ(parse_scenario("per-frame-k2").k, 2);
+  EXPECT_EQ(parse_scenario("temporal-0-3s").max_duration_s, 3.0);
+  try {
+    parse_scenario("sometimes");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("unknown scenario 'sometimes'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("reference-mix"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("temporal-0-3s"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("--scenario"), std::string::npos) << msg;
+  }
+}
+
+TEST(Scenario, SameSeedSameMaskOtherSeedOtherMask) {
+  const auto t = times(2000, 60);
+  for (const std::string name : {"per-frame-k2", "reference-mix", "temporal-0-3s"}) {
+    ScenarioOptions o;
+    o.seed = 7;
+    const auto a = make_occlusion_mask(parse_scenario(name), o, context(2000, 9, t));
+    const auto b = make_occlusion_mask(parse_scenario(name), o, context(2000, 9, t));
+    EXPECT_EQ(a.occluded, b.occluded) << name;
+    o.seed = 8;
+    const auto c = make_occlusion_mask(parse_scenario(name), o, context(2000, 9, t));
+    EXPECT_NE(a.occluded, c.occluded) << name;
+    o.seed = 7;
+    const auto d = make_occlusion_mask(parse_scenario(name), o, context(2000, 9, t, 1));
+    EXPECT_NE(a.occluded, d.occluded) << name << ": streams must differ";
+  }
+}
+
+TEST(Scenario, PerFrameKIsExact) {
+  const auto t = times(3000, 60);
+  for (int k = 0; k <= 4; ++k) {
+    const auto m = make_occlusion_mask(parse_scenario("per-frame-k" + std::to_string(k)), {},
+                                       context(3000, 9, t));
+    for (int64_t f = 0; f < 3000; ++f) ASSERT_EQ(hidden_in_frame(m, f), k) << "frame " << f;
+    EXPECT_EQ(m.draws_short, 0);
+  }
+  // Every marker gets hidden about equally often (uniform draw): 3000 * 2 / 9 = 667 each.
+  const auto m = make_occlusion_mask(parse_scenario("per-frame-k2"), {}, context(3000, 9, t));
+  for (int i = 0; i < 9; ++i) {
+    int n = 0;
+    for (int64_t f = 0; f < 3000; ++f) n += m.is_occluded(f, i);
+    EXPECT_NEAR(n, 667, 90) << "marker " << i;
+  }
+}
+
+TEST(Scenario, ReferenceMixFrequencies) {
+  const int64_t T = 20000;
+  const auto t = times(T, 60);
+  const auto m = make_occlusion_mask(parse_scenario("reference-mix"), {}, context(T, 9, t));
+  int count[5] = {0, 0, 0, 0, 0};
+  for (int64_t f = 0; f < T; ++f) ++count[hidden_in_frame(m, f)];
+  EXPECT_EQ(count[0], 0);
+  EXPECT_NEAR(count[1] / double(T), 0.70, 0.015);
+  EXPECT_NEAR(count[2] / double(T), 0.17, 0.012);
+  EXPECT_NEAR(count[3] / double(T), 0.08, 0.008);
+  EXPECT_NEAR(count[4] / double(T), 0.05, 0.007);
+}
+
+TEST(Scenario, PerFrameRespectsAlignmentCapableMinimum) {
+  const auto t = times(500, 60);
+  MaskContext c = context(500, 6, t);
+  c.alignment_capable = {1, 1, 1, 1, 0, 0};  // 4 capable, 3 must stay: 1 + 2 hideable
+  const auto m = make_occlusion_mask(parse_scenario("per-frame-k3"), {}, c);
+  for (int64_t f = 0; f < 500; ++f) {
+    ASSERT_EQ(hidden_in_frame(m, f), 3);
+    int capable_visible = 0;
+    for (int i = 0; i < 4; ++i) capable_visible += !m.is_occluded(f, i);
+    ASSERT_GE(capable_visible, 3);
+  }
+  EXPECT_THROW(make_occlusion_mask(parse_scenario("per-frame-k4"), {}, c), InputError);
+  ScenarioOptions none;
+  none.min_visible = 0;
+  EXPECT_NO_THROW(make_occlusion_mask(parse_scenario("per-frame-k4"), none, c));
+}
+
+TEST(Scenario, TemporalDurationsUniformZeroToThree) {
+  const int64_t T = 60 * 60 * 20;  // 20 minutes at 60 fps
+  const auto t = times(T, 60);
+  ScenarioOptions o;
+  o.min_visible = 0;  // no suppression: the raw event process
+  const auto m = make_occlusion_mask(parse_scenario("temporal-0-3s"), o, context(T, 9, t));
+  ASSERT_GT(m.events.size(), 1500u);
+  std::vector<int> hist(6, 0);
+  double sum = 0, sum_sq = 0;
+  for (const auto& e : m.events) {
+    ASSERT_GE(e.duration_s, 0.0);
+    ASSERT_LT(e.duration_s, 3.0);
+    sum += e.duration_s;
+    sum_sq += e.duration_s * e.duration_s;
+    ++hist[std::min(5, int(e.duration_s / 0.5))];
+  }
+  const double n = double(m.events.size());
+  EXPECT_NEAR(sum / n, 1.5, 0.06);
+  EXPECT_NEAR(sum_sq / n - (sum / n) * (sum / n), 0.75, 0.05);
+  // Chi-square over six equal bins, 5 degrees of freedom: 20.5 is the 0.999 quantile.
+  double chi2 = 0;
+  for (int c : hist) chi2 += (c - n / 6) * (c - n / 6) / (n / 6);
+  EXPECT_LT(chi2, 20.5);
+  EXPECT_EQ(m.events_suppressed, 0);
+  // An event hides its marker from the first frame at or after its start while
+  // t < start + duration.
+  for (const auto& e : m.events) {
+    const int64_t f = e.first_frame;
+    ASSERT_GE(t[f], e.start_s - 1e-9);
+    if (e.start_s + e.duration_s > t[f]) {
+      ASSERT_TRUE(m.is_occluded(f, e.marker));
+    }
+    if (f + 1 < T && e.start_s + e.duration_s > t[f + 1]) {
+      ASSERT_TRUE(m.is_occluded(f + 1, e.marker));
+    }
+  }
+}
+
+TEST(Scenario, TemporalKeepsMinVisible) {
+  const int64_t T = 20000;
+  const auto t = times(T, 60);
+  ScenarioOptions o;
+  o.temporal_mean_visible_s = 0.3;  // very frequent occlusions: the rule must bind
+  MaskContext c = context(T, 9, t);
+  c.alignment_capable = {1, 1, 1, 1, 1, 0, 0, 0, 0};
+  const auto m = make_occlusion_mask(parse_scenario("temporal-0-3s"), o, c);
+  EXPECT_GT(m.events_suppressed, 0);
+  for (int64_t f = 0; f < T; ++f) {
+    int capable_visible = 0;
+    for (int i = 0; i < 5; ++i) capable_visible += !m.is_occluded(f, i);
+    ASSERT_GE(capable_visible, 3) << "frame " << f;
+  }
+}
+
+TEST(Scenario, TimeSinceOcclusionFromMask) {
+  OcclusionMask m;
+  m.num_frames = 5;
+  m.num_markers = 1;
+  m.occluded = {0, 1, 1, 0, 1};
+  const std::vector<double> t = {0.0, 0.1, 0.25, 0.3, 0.4};
+  compute_time_since_occlusion(t.data(), &m);
+  EXPECT_TRUE(std::isnan(m.time_since_occlusion[0]));
+  EXPECT_FLOAT_EQ(m.time_since_occlusion[1], 0.0f);
+  EXPECT_FLOAT_EQ(m.time_since_occlusion[2], 0.15f);
+  EXPECT_TRUE(std::isnan(m.time_since_occlusion[3]));
+  EXPECT_FLOAT_EQ(m.time_since_occlusion[4], 0.0f);
+}
+
+TEST(Scenario, RecordedReplaysShiftedVisibility) {
+  const int64_t T = 100;
+  const auto t = times(T, 60);
+  std::vector<uint8_t> vis(T * 2, 1);
+  for (int64_t f = 10; f < 20; ++f) vis[f * 2 + 1] = 0;  // marker 1 hidden for 10 frames
+  MaskContext c = context(T, 2, t);
+  c.recorded_visible = vis.data();
+  const auto m = make_occlusion_mask(parse_scenario("recorded"), {}, c);
+  int hidden = 0;
+  int64_t first = -1;
+  for (int64_t f = 0; f < T; ++f) {
+    EXPECT_FALSE(m.is_occluded(f, 0));
+    if (m.is_occluded(f, 1) && first < 0) first = f;
+    hidden += m.is_occluded(f, 1);
+  }
+  EXPECT_EQ(hidden, 10);
+  // Shifted by 25..75 % of the length: never onto the recorded gap itself.
+  const int64_t shift = (10 - first + T) % T;
+  EXPECT_GE(shift, 25);
+  EXPECT_LE(shift, 75);
+  EXPECT_FLOAT_EQ(m.time_since_occlusion[size_t(first + 3) * 2 + 1], float(3.0 / 60));
+}
+
+TEST(Scenario, BadOptionsNameTheField) {
+  ScenarioOptions o;
+  o.temporal_mean_visible_s = -1;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("temporal_mean_visible_s = -1"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace fingertrack::eval

@@ -1,0 +1,218 @@
+// Dataset manifests: parsing, validation rules, writing, and the session cross-check.
+#include <gmock/gmock.h>
+
+#include <filesystem>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/io/manifest.h"
+#include "fingertrack/io/session.h"
+#include "session_fixture.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+const char* kGood = R"(name = "tiny"
+[[sessions]]
+file = "S1_01.h5"
+subject = "S1"
+split = "train"
+
+[[sessions]]
+file = "sub/S2_01.h5"
+subject = "S2"
+split = "val"
+
+[[sessions]]
+file = "S3_01.h5"
+subject = "S3"
+split = "test"
+)";
+
+// Writes `text` as DIR/manifest.toml and expects read_manifest to fail naming `parts`.
+void expect_bad(const std::string& text, const std::vector<std::string>& parts) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("manifest.toml"), text);
+  try {
+    read_manifest(dir.path());
+    ADD_FAILURE() << "accepted:\n" << text;
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(dir.file("manifest.toml")));
+    for (const auto& p : parts) EXPECT_THAT(e.what(), HasSubstr(p));
+  }
+}
+
+TEST(Manifest, ReadsEntriesAndResolvesPaths) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("manifest.toml"), kGood);
+  for (const std::string& p : {dir.path(), dir.file("manifest.toml")}) {
+    const Manifest m = read_manifest(p);
+    EXPECT_EQ(m.name, "tiny");
+    EXPECT_EQ(m.path, dir.file("manifest.toml"));
+    EXPECT_FALSE(m.allow_subject_overlap);
+    ASSERT_EQ(m.sessions.size(), 3u);
+    EXPECT_EQ(m.sessions[1].file, "sub/S2_01.h5");
+    EXPECT_EQ(m.sessions[1].path, dir.file("sub/S2_01.h5"));
+    EXPECT_EQ(m.sessions[1].subject, "S2");
+    ASSERT_EQ(m.split("train").size(), 1u);
+    EXPECT_EQ(m.split("train")[0]->subject, "S1");
+    EXPECT_EQ(m.split("test")[0]->file, "S3_01.h5");
+    EXPECT_TRUE(m.split("nothing").empty());
+  }
+}
+
+TEST(Manifest, NameDefaultsToTheFolder) {
+  TempDir dir;
+  std::filesystem::create_directories(dir.file("mydata"));
+  write_text_file_atomic(dir.file("mydata/manifest.toml"), "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\n");
+  EXPECT_EQ(read_manifest(dir.file("mydata")).name, "mydata");
+}
+
+TEST(Manifest, RejectsBadContentNamingFileAndLine) {
+  expect_bad("name = \"x\"\nsplits = 3\n", {":2", "unknown key 'splits'"});
+  expect_bad("[[sessions]]\nfile = \"a.h5\"\nsubject = \"A\"\nsplit = \"train\"\nweight = 2\n",
+             {":5", "unknown key 'weight' in [[sessions]]"});
+  expect_bad("[[sessions]]\nfile = \"a.h5\"\nsubject = \"A\"\nsplit = \"training\"\n",
+             {":1", "split 'training' is not one of train, val, test"});
+  expect_bad("[[sessions]]\nfile = \"a.h5\"\nsplit = \"train\"\n", {":1", "no 'subject'"});
+  expect_bad("[[sessions]]\nfile = 5\nsubject = \"A\"\nsplit = \"train\"\n", {":2", "'file' must be a string"});
+  expect_bad("[[sessions]]\nfile = \"\"\nsubject = \"A\"\nsplit = \"train\"\n", {"'file' is empty"});
+  expect_bad("name = \"x\"\n", {"no [[sessions]] entries"});
+  expect_bad("name = \"x\"\nsessions = [1, 2]\n", {":2", "array of tables"});
+  expect_bad("allow_subject_overlap = \"yes\"\n", {":1", "true or false"});
+  expect_bad("name = \"x\n", {":1"});  // TOML syntax error, with its line
+  expect_bad(
+      "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\n"
+      "[[sessions]]\nfile='./a.h5'\nsubject='A'\nsplit='val'\n",
+      {":5", "'./a.h5' is listed twice (also entry 1)"});
+  expect_bad(
+      "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\n"
+      "[[sessions]]\nfile='b.h5'\nsubject='A'\nsplit='test'\n",
+      {"subject 'A' has sessions in both train and test"});
+}
+
+TEST(Manifest, SubjectOverlapCanBeAllowed) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("manifest.toml"),
+                         "allow_subject_overlap = true\n"
+                         "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\n"
+                         "[[sessions]]\nfile='b.h5'\nsubject='A'\nsplit='test'\n");
+  const Manifest m = read_manifest(dir.path());
+  EXPECT_TRUE(m.allow_subject_overlap);
+  EXPECT_EQ(m.sessions.size(), 2u);
+}
+
+TEST(Manifest, MissingManifestIsAnInputError) {
+  TempDir dir;
+  EXPECT_THROW(read_manifest(dir.path()), InputError);
+  EXPECT_THROW(read_manifest(dir.file("none.toml")), InputError);
+}
+
+TEST(Manifest, WriteThenReadRoundTrips) {
+  TempDir dir;
+  Manifest m;
+  m.name = "round \"trip\"";
+  m.allow_subject_overlap = true;
+  m.sessions.push_back({"a.h5", "", "S1", "train"});
+  m.sessions.push_back({"", dir.file("deep/b.h5"), "S\u00e9", "test"});  // file from path
+  write_manifest(dir.path(), m);
+  const Manifest r = read_manifest(dir.path());
+  EXPECT_EQ(r.name, m.name);
+  EXPECT_TRUE(r.allow_subject_overlap);
+  ASSERT_EQ(r.sessions.size(), 2u);
+  EXPECT_EQ(r.sessions[0].path, dir.file("a.h5"));
+  EXPECT_EQ(r.sessions[1].file, "deep/b.h5");
+  EXPECT_EQ(r.sessions[1].subject, "S\u00e9");
+  EXPECT_EQ(r.sessions[1].split, "test");
+
+  // An invalid manifest is refused and leaves the existing file alone.
+  const std::string before = read_text_file(dir.file("manifest.toml"));
+  m.sessions[0].split = "holdout";
+  EXPECT_THROW(write_manifest(dir.path(), m), InputError);
+  EXPECT_EQ(read_text_file(dir.file("manifest.toml")), before);
+}
+
+class ManifestSessions : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    testing::FixtureOptions o;
+    o.frames = 20;
+    for (const char* subj : {"S1", "S2"}) {
+      Session s = testing::make_fixture_session(o);
+      s.subject = subj;
+      s.session = std::string(subj) + "_01";
+      write_session(dir_.file(s.session + ".h5"), s);
+      m_.sessions.push_back({s.session + ".h5", dir_.file(s.session + ".h5"), subj,
+                             subj == std::string("S1") ? "train" : "test"});
+    }
+    m_.path = dir_.file("manifest.toml");
+  }
+  TempDir dir_;
+  Manifest m_;
+};
+
+TEST_F(ManifestSessions, ConsistentSessionsPass) { EXPECT_NO_THROW(check_manifest_sessions(m_)); }
+
+TEST_F(ManifestSessions, MissingFileIsNamed) {
+  m_.sessions.push_back({"S9_01.h5", dir_.file("S9_01.h5"), "S9", "val"});
+  try {
+    check_manifest_sessions(m_);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("S9_01.h5"));
+    EXPECT_THAT(e.what(), HasSubstr("does not exist"));
+  }
+}
+
+TEST_F(ManifestSessions, SubjectMismatchIsNamed) {
+  m_.sessions[1].subject = "S7";
+  try {
+    check_manifest_sessions(m_);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("manifest says subject 'S7' but the file says 'S2'"));
+  }
+}
+
+TEST_F(ManifestSessions, OtherMarkerOrJointLayoutIsNamed) {
+  Session s = read_session(m_.sessions[1].path);
+  s.marker_names[2] = "LRIF";
+  write_session(m_.sessions[1].path, s);
+  try {
+    check_manifest_sessions(m_);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("S2_01.h5' has another marker layout"));
+    EXPECT_THAT(e.what(), HasSubstr("name 2 is 'LRIF' instead of 'LTHF'"));
+  }
+  s.marker_names[2] = "LTHF";
+  s.joint_names.pop_back();
+  s.truth_angles.clear();
+  s.truth_X_WH.clear();
+  s.fused_angles.clear();
+  s.fused_X_WH.clear();
+  s.fused_valid.clear();
+  s.fused_residual.clear();
+  s.pred_angles.clear();
+  s.pred_X_WH.clear();
+  s.pred_filled.clear();
+  write_session(m_.sessions[1].path, s);
+  EXPECT_THROW(check_manifest_sessions(m_), InputError);
+}
+
+TEST_F(ManifestSessions, BrokenSessionFileIsNamed) {
+  write_text_file_atomic(m_.sessions[0].path, "not hdf5");
+  try {
+    check_manifest_sessions(m_);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(m_.sessions[0].path));
+  }
+}
+
+}  // namespace
+}  // namespace fingertrack

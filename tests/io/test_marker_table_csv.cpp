@@ -1,0 +1,138 @@
+// Generic marker CSV: header variants, delimiters, units, missing cells, time / rate, the
+// writer's exact round trip and errors with file:line and column.
+#include <cmath>
+#include <random>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/io/marker_table.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+std::string error_of(const std::string& text, const CsvReadOptions& o = {}) {
+  try {
+    marker_csv_from_string(text, "test.csv", o);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(MarkerCsv, HeaderStylesAndMissingCells) {
+  const std::string text =
+      "# exported by a script\n"
+      "time,LMIF X,LMIF Y,LMIF Z,thumb_tip.x,thumb_tip.y,thumb_tip.z,\"w:x\",\"w:y\",\"w:z\"\n"
+      "0.00,1,2,3,4,5,6,7,8,9\n"
+      "0.01,,2,3,nan,NaN,nan,7,8,9\n"
+      "0.02,1.5,2.5,3.5,4,5,6,null,8,9\n";
+  const MarkerRecording r = marker_csv_from_string(text, "a.csv");
+  validate_marker_recording(r, "a.csv");
+  EXPECT_EQ(r.names, (std::vector<std::string>{"LMIF", "thumb_tip", "w"}));
+  ASSERT_EQ(r.num_frames(), 3);
+  EXPECT_NEAR(r.rate_hz, 100.0, 1e-9);
+  EXPECT_NEAR(r.position(0, 2).z(), 9.0, 1e-6);  // metres by default
+  EXPECT_FALSE(r.is_visible(1, 0));
+  EXPECT_FALSE(r.is_visible(1, 1));
+  EXPECT_TRUE(r.is_visible(1, 2));
+  EXPECT_FALSE(r.is_visible(2, 2));
+  EXPECT_NEAR(r.position(2, 0).y(), 2.5, 1e-6);
+}
+
+TEST(MarkerCsv, DelimitersUnitsAndAxisOrder) {
+  // Semicolons detected; underscores; Z before X; millimetres.
+  CsvReadOptions o;
+  o.units = "mm";
+  const MarkerRecording r =
+      marker_csv_from_string("Frame;Time;a_z;a_x;a_y\n1;0.5;30;10;20\n2;0.75;31;11;21\n", "s.csv", o);
+  EXPECT_NEAR(r.position(1, 0).x(), 0.011, 1e-9);
+  EXPECT_NEAR(r.position(1, 0).z(), 0.031, 1e-9);
+  EXPECT_NEAR(r.rate_hz, 4.0, 1e-9);
+  EXPECT_DOUBLE_EQ(r.time[0], 0.5);
+  // Tabs, no time column: the rate comes from the options.
+  o.rate_hz = 60;
+  o.units = "cm";
+  const MarkerRecording t = marker_csv_from_string("b.x\tb.y\tb.z\n1\t2\t3\n4\t5\t6\n", "t.csv", o);
+  EXPECT_NEAR(t.time[1], 1.0 / 60, 1e-12);
+  EXPECT_NEAR(t.position(1, 0).z(), 0.06, 1e-8);  // float
+  // Explicit delimiter and named time column.
+  CsvReadOptions e;
+  e.delimiter = ',';
+  e.time_column = "stamp";
+  const MarkerRecording s = marker_csv_from_string("stamp,m X,m Y,m Z\n1,0,0,0\n3,1,1,1\n", "e.csv", e);
+  EXPECT_NEAR(s.rate_hz, 0.5, 1e-12);
+  EXPECT_TRUE(s.is_visible(0, 0));  // zeros are data unless zero_is_missing
+  e.zero_is_missing = true;
+  EXPECT_FALSE(marker_csv_from_string("stamp,m X,m Y,m Z\n1,0,0,0\n3,1,1,1\n", "e.csv", e).is_visible(0, 0));
+}
+
+TEST(MarkerCsv, UnknownColumns) {
+  const std::string text = "time,a.x,a.y,a.z,quality\n0,1,2,3,0.9\n1,1,2,3,0.8\n";
+  const std::string e = error_of(text);
+  EXPECT_NE(e.find("test.csv:1: column 5 ('quality') is neither"), std::string::npos) << e;
+  CsvReadOptions o;
+  o.ignore_unknown_columns = true;
+  EXPECT_EQ(marker_csv_from_string(text, "u.csv", o).num_markers(), 1);
+}
+
+TEST(MarkerCsv, WriterRoundTripIsExact) {
+  MarkerRecording r;
+  r.names = {"LMIF", "LTHF", "hand top"};
+  r.rate_hz = 120;
+  r.resize(25);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-2, 2);
+  for (int t = 0; t < 25; ++t)
+    for (int m = 0; m < 3; ++m)
+      if ((t + m) % 7) r.set(t, m, Eigen::Vector3f(u(rng), u(rng), u(rng)));
+  for (char d : {',', ';', '\t'}) {
+    CsvWriteOptions wo;
+    wo.delimiter = d;
+    const MarkerRecording back = marker_csv_from_string(marker_csv_to_string(r, wo), "rt.csv");
+    ASSERT_EQ(back.names, r.names);
+    EXPECT_EQ(back.p.size(), r.p.size());
+    EXPECT_EQ(back.visible, r.visible);
+    for (size_t i = 0; i < r.p.size(); ++i)
+      if (r.visible[i / 3]) {
+        EXPECT_EQ(back.p[i], r.p[i]) << i;  // shortest exact float text
+      }
+    EXPECT_EQ(back.time, r.time);
+    EXPECT_NEAR(back.rate_hz, 120.0, 1e-9);
+  }
+  testing::TempDir dir;
+  write_marker_csv(dir.file("m.csv"), r);
+  EXPECT_EQ(read_marker_csv(dir.file("m.csv")).visible, r.visible);
+  MarkerRecording bad = r;
+  bad.names[0] = "a,b";
+  EXPECT_THROW(marker_csv_to_string(bad), InputError);
+}
+
+TEST(MarkerCsvErrors, NameLineAndColumn) {
+  const std::string head = "time,a.x,a.y,a.z\n";
+  std::string e = error_of(head + "0,1,2,3\n0.1,1,two,3\n");
+  EXPECT_NE(e.find("test.csv:3: column 3 ('a.y'): 'two' is not a number"), std::string::npos) << e;
+  e = error_of(head + "0,1,2,3\n0.1,1,-inf,3\n");
+  EXPECT_NE(e.find("test.csv:3: column 3 ('a.y'): '-inf' is not a finite number"), std::string::npos) << e;
+  e = error_of(head + "0,1,2,3\n0.1,1,2\n");
+  EXPECT_NE(e.find("test.csv:3: row has 3 fields; expected 4"), std::string::npos) << e;
+  e = error_of(head + "0,1,2,3\n0,1,2,3\n");
+  EXPECT_NE(e.find("does not increase"), std::string::npos) << e;
+  e = error_of(head + "x,1,2,3\n");
+  EXPECT_NE(e.find("column 1 ('time')"), std::string::npos) << e;
+  EXPECT_NE(error_of("a.x,a.y,a.z\n1,2,3\n").find("no time column"), std::string::npos);
+  EXPECT_NE(error_of("time,a.x,a.y\n0,1,2\n").find("marker 'a' has no Z column"), std::string::npos);
+  EXPECT_NE(error_of("time,a.x,a.y,a.z,a.x\n").find("repeats a coordinate of marker 'a'"), std::string::npos);
+  EXPECT_NE(error_of("time\n0\n1\n").find("no marker columns"), std::string::npos);
+  EXPECT_NE(error_of("").find("no header row"), std::string::npos);
+  EXPECT_NE(error_of(head + "0,1,2,3\n").find("cannot derive the frame rate from 1 row"), std::string::npos);
+  CsvReadOptions o;
+  o.units = "yd";
+  EXPECT_NE(error_of(head, o).find("units is 'yd'"), std::string::npos);
+  o = {};
+  o.time_column = "clock";
+  o.ignore_unknown_columns = true;  // else "time" itself is reported as an unknown column
+  EXPECT_NE(error_of(head, o).find("no column named 'clock'"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace fingertrack

@@ -1,0 +1,68 @@
+#include "fingertrack/learn/export.h"
+
+#include <gtest/gtest.h>
+
+#include "fingertrack/core/files.h"
+#include "fingertrack/learn/train_run.h"
+#include "fingertrack/learn/trainer.h"
+#include "learn_fixture.h"
+
+namespace fingertrack {
+namespace {
+
+using testing::error_of;
+using testing::TempDir;
+
+TEST(Export, BundleFromARunHoldsBothNetworksAndTheMetadata) {
+  TempDir tmp;
+  const std::string manifest = testing::write_small_dataset(tmp.file(""));
+  TrainRequest r;
+  r.dataset = manifest;
+  r.out = tmp.file("run");
+  r.options = testing::tiny_options();
+  r.options.trainer.max_epochs = 2;
+  run_training(r);
+  const ModelBundle b = bundle_from_run(r.out);
+  EXPECT_NO_THROW(b.validate("bundle"));
+  const HandModel& model = testing::reference_hand();
+  EXPECT_EQ(b.marker_names, model.marker_names());
+  EXPECT_EQ(b.joint_names, model.joint_names());
+  EXPECT_EQ(b.alignment_markers, model.alignment_markers());
+  EXPECT_EQ(b.hand, "left");
+  EXPECT_LT((b.template_H - model.rest_markers_H().cast<float>()).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(b.marker_net.describe(), "27-16-27");
+  EXPECT_EQ(b.joint_net.describe(), "27-16-16-26");
+  EXPECT_EQ(b.marker_norm.input_std.size(), 27);
+  EXPECT_EQ(b.joint_norm.output_mean.size(), 26);
+  EXPECT_EQ(b.hand_model, model.config_text());
+  EXPECT_EQ(b.train_config, read_text_file(r.out + "/config.toml"));
+  EXPECT_NE(b.dataset.find("synthetic"), std::string::npos);
+  // The bundle's networks are the best checkpoints.
+  const ModelCheckpoint c = read_model_checkpoint(r.out + "/joint/best.pt");
+  Eigen::VectorXf x(27);
+  for (int i = 0; i < 27; ++i) x[i] = 0.01f * float(i % 7) - 0.03f;
+  EXPECT_TRUE(mlp_forward(b.joint_net, b.joint_norm, x).isApprox(mlp_forward(c.net, c.norm, x)));
+  // And the runtime can write and read it back.
+  save_model_file(tmp.file("model.pt"), b);
+  const ModelBundle back = load_model_file(tmp.file("model.pt"));
+  EXPECT_TRUE(mlp_forward(back.joint_net, back.joint_norm, x).isApprox(mlp_forward(b.joint_net, b.joint_norm, x)));
+}
+
+TEST(Export, RunWithoutAJointPredictorIsRefused) {
+  TempDir tmp;
+  const std::string manifest = testing::write_small_dataset(tmp.file(""));
+  TrainRequest r;
+  r.dataset = manifest;
+  r.out = tmp.file("run");
+  r.models = "marker";
+  r.options = testing::tiny_options();
+  r.options.trainer.max_epochs = 1;
+  run_training(r);
+  const std::string msg = error_of([&] { bundle_from_run(r.out); });
+  EXPECT_NE(msg.find("no trained joint predictor"), std::string::npos) << msg;
+  EXPECT_NE(error_of([&] { bundle_from_run(tmp.path()); }).find("not a training run"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace fingertrack

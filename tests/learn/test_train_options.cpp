@@ -1,0 +1,118 @@
+#include "fingertrack/learn/train_options.h"
+
+#include <gtest/gtest.h>
+
+#include "learn_fixture.h"
+
+namespace fingertrack {
+namespace {
+
+using testing::config_path;
+using testing::error_of;
+
+TEST(TrainOptions, DefaultsAreTheReference) {
+  const TrainOptions o;
+  EXPECT_NO_THROW(o.validate("defaults"));
+  EXPECT_EQ(o.marker.hidden, (std::vector<int>{200, 150, 200}));
+  EXPECT_EQ(o.joint.hidden, (std::vector<int>{200, 200, 200}));
+  EXPECT_EQ(o.joint.dropout, (std::vector<double>{0.1, 0.1, 0.0}));
+  EXPECT_DOUBLE_EQ(o.trainer.lr, 1e-3);
+  EXPECT_EQ(o.trainer.batch_size, 32);
+  EXPECT_EQ(o.trainer.lr_patience, 5);
+  EXPECT_EQ(o.trainer.early_stop_patience, 11);
+  EXPECT_DOUBLE_EQ(o.trainer.lr_factor, 0.5);
+  EXPECT_EQ(o.marker.occlusion.counts.size(), 4u);
+  EXPECT_DOUBLE_EQ(o.marker.occlusion.counts.at(1), 0.70);
+  EXPECT_EQ(o.threads, 2);
+  EXPECT_EQ(o.data.targets, "fused");
+}
+
+TEST(TrainOptions, ReferenceConfigEqualsTheDefaults) {
+  const TrainOptions file = load_train_options(config_path("train/reference.toml"));
+  EXPECT_EQ(to_toml(file), to_toml(TrainOptions()));
+}
+
+TEST(TrainOptions, QuickConfigLoads) {
+  const TrainOptions q = load_train_options(config_path("train/quick.toml"));
+  EXPECT_EQ(q.joint.hidden, (std::vector<int>{128, 128}));
+  EXPECT_EQ(q.trainer.max_epochs, 40);
+  EXPECT_DOUBLE_EQ(q.trainer.lr, 1e-3);  // not listed: reference value
+}
+
+TEST(TrainOptions, ResolvedConfigRoundTrips) {
+  TrainOptions o;
+  o.seed = 77;
+  o.marker.occlusion.counts = {{0, 0.5}, {2, 0.25}};
+  o.marker.occlusion.protected_markers = {"LEHAL"};
+  o.joint.hidden = {64, 32};
+  o.joint.dropout = {0.2, 0.0};
+  o.trainer.lr = 3.5e-4;
+  o.output.python = "/opt/py \"x\"";
+  const std::string text = to_toml(o);
+  const TrainOptions back = parse_train_options(text, "resolved");
+  EXPECT_EQ(to_toml(back), text);
+  EXPECT_EQ(back.seed, 77u);
+  EXPECT_EQ(back.marker.occlusion.counts.at(2), 0.25);
+  EXPECT_EQ(back.output.python, "/opt/py \"x\"");
+}
+
+TEST(TrainOptions, UnknownKeyIsRejectedWithFileLineAndKey) {
+  const std::string msg = error_of([] {
+    parse_train_options("seed = 3\n[trainer]\nlrr = 0.1\n", "my.toml");
+  });
+  EXPECT_NE(msg.find("my.toml:3"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("trainer.lrr"), std::string::npos) << msg;
+  EXPECT_NE(error_of([] { parse_train_options("[bogus]\nx = 1\n", "f"); }).find("bogus"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { parse_train_options("[marker.occlusion]\nmod = 1\n", "f"); })
+                .find("marker.occlusion.mod"),
+            std::string::npos);
+}
+
+TEST(TrainOptions, WrongTypesAndValuesNameTheField) {
+  std::string msg = error_of([] { parse_train_options("[trainer]\nlr = \"fast\"\n", "f.toml"); });
+  EXPECT_NE(msg.find("trainer.lr"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("a number"), std::string::npos) << msg;
+  msg = error_of([] { parse_train_options("[joint]\nhidden = [10, 10]\n", "f.toml"); });
+  EXPECT_NE(msg.find("joint.dropout"), std::string::npos) << msg;
+  msg = error_of([] { parse_train_options("[trainer]\nbatch_size = 0\n", "f.toml"); });
+  EXPECT_NE(msg.find("trainer.batch_size = 0"), std::string::npos) << msg;
+  msg = error_of([] { parse_train_options("[marker.occlusion]\nmin_visible = 2\n", "f.toml"); });
+  EXPECT_NE(msg.find("min_visible = 2"), std::string::npos) << msg;
+  msg = error_of([] { parse_train_options("[marker.occlusion]\ncounts = { x = 1.0 }\n", "f.toml"); });
+  EXPECT_NE(msg.find("'x'"), std::string::npos) << msg;
+  msg = error_of([] { parse_train_options("[data]\ntargets = \"fusd\"\n", "f.toml"); });
+  EXPECT_NE(msg.find("fusd"), std::string::npos) << msg;
+  msg = error_of([] { parse_train_options("[trainer\n", "broken.toml"); });
+  EXPECT_NE(msg.find("broken.toml"), std::string::npos) << msg;
+}
+
+TEST(TrainOptions, SetOptionUsesTheSameKeys) {
+  TrainOptions o;
+  set_train_option(&o, "trainer.lr", "3e-4", "cli");
+  EXPECT_DOUBLE_EQ(o.trainer.lr, 3e-4);
+  set_train_option_assignment(&o, "data.targets=truth", "cli");  // bare word = string
+  EXPECT_EQ(o.data.targets, "truth");
+  set_train_option_assignment(&o, "joint.hidden = [8, 8]", "cli");
+  EXPECT_EQ(o.joint.hidden, (std::vector<int>{8, 8}));
+  set_train_option(&o, "trainer.max_epochs", "7", "cli");
+  EXPECT_EQ(get_train_option(o, "trainer.max_epochs"), "7");
+  EXPECT_NE(error_of([&] { set_train_option(&o, "trainer.nope", "1", "cli"); }).find("trainer.nope"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { set_train_option(&o, "trainer.lr", "abc", "cli"); }).find("trainer.lr"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { set_train_option_assignment(&o, "novalue", "cli"); }).find("KEY=VALUE"),
+            std::string::npos);
+}
+
+TEST(TrainOptions, EveryKeyIsDocumentedAndInTheResolvedConfig) {
+  const std::string text = to_toml(TrainOptions());
+  for (const OptionKey& k : train_option_keys()) {
+    EXPECT_FALSE(k.doc.empty()) << k.key;
+    const std::string leaf = k.key.substr(k.key.rfind('.') + 1);
+    EXPECT_NE(text.find("\n" + leaf + " = "), std::string::npos) << k.key;
+  }
+}
+
+}  // namespace
+}  // namespace fingertrack

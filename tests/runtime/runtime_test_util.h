@@ -1,0 +1,85 @@
+#pragma once
+// Small bundles built in code for the runtime tests.
+#include <random>
+#include <string>
+#include <vector>
+
+#include "fingertrack/core/files.h"
+#include "fingertrack/runtime/model_bundle.h"
+#include "fingertrack/runtime/reference_model.h"
+#include "test_support.h"
+
+namespace fingertrack::testing {
+
+inline std::string reference_dir() {
+  const std::string d = shared_data("pavllo2018");
+  return d;
+}
+inline std::string reference_hand_model_path() { return config_path("hand/pavllo2018.toml"); }
+
+inline Mlp random_mlp(const std::vector<int>& sizes, uint32_t seed, float scale = 0.3f) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  Mlp net;
+  for (size_t i = 0; i + 1 < sizes.size(); ++i) {
+    DenseLayer l;
+    l.W.resize(sizes[i + 1], sizes[i]);
+    l.b.resize(sizes[i + 1]);
+    for (int k = 0; k < l.W.size(); ++k) l.W.data()[k] = scale * n(rng) / std::sqrt(float(sizes[i]));
+    for (int k = 0; k < l.b.size(); ++k) l.b[k] = 0.1f * n(rng);
+    l.activation = i + 2 < sizes.size() ? Activation::kRelu : Activation::kLinear;
+    net.layers.push_back(std::move(l));
+  }
+  return net;
+}
+
+// A 5-marker bundle with random networks; markers 0..2 align. Template: a small hand-like
+// cloud (metres).
+inline ModelBundle random_bundle(uint32_t seed = 1, bool mask = false) {
+  ModelBundle b;
+  b.marker_names = {"A0", "A1", "A2", "T0", "T1"};
+  b.alignment_markers = {0, 1, 2};
+  b.template_H.resize(3, 5);
+  b.template_H << 0.00f, -0.03f, -0.01f, 0.00f, 0.01f,   //
+      -0.08f, 0.00f, -0.09f, -0.18f, -0.15f,            //
+      -0.03f, 0.00f, 0.03f, 0.01f, 0.09f;
+  b.joint_names = {"j0.x", "j0.y", "j1.y", "j2.x"};
+  b.marker_options.marker_input_mask = mask;
+  const int M = 5;
+  b.marker_net = random_mlp({mask ? 4 * M : 3 * M, 16, 12, 3 * M}, seed);
+  b.joint_net = random_mlp({3 * M, 20, 4}, seed + 100);
+  b.marker_norm.input_mean = Eigen::VectorXf::Constant(b.marker_net_inputs(), 0.01f);
+  b.marker_norm.input_std = Eigen::VectorXf::Constant(b.marker_net_inputs(), 0.05f);
+  b.joint_norm.output_std = Eigen::VectorXf::LinSpaced(4, 0.5f, 2.0f);
+  b.joint_norm.output_mean = Eigen::VectorXf::LinSpaced(4, -0.1f, 0.2f);
+  b.train_config = "[train]\nepochs = 3\n";
+  b.dataset = "synthetic test";
+  b.created_by = "test_runtime";
+  return b;
+}
+
+// The reference template with a marker network that always predicts the template (linear,
+// W = 0, b = template) and a joint network that outputs zeros: makes the temporal logic's
+// arithmetic predictable.
+inline ModelBundle template_predictor_bundle() {
+  const ReferenceTemplate t = read_reference_template(reference_dir() + "/hand.csv");
+  ModelBundle b;
+  b.marker_names = t.marker_names;
+  b.template_H = t.p_H;
+  b.alignment_markers = t.alignment_markers;
+  b.joint_names = reference_joint_names();
+  const int M = b.num_markers();
+  DenseLayer l;
+  l.W = Eigen::MatrixXf::Zero(3 * M, 3 * M);
+  l.b = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 3 * M);
+  l.activation = Activation::kLinear;
+  b.marker_net.layers.push_back(l);
+  DenseLayer j;
+  j.W = Eigen::MatrixXf::Zero(b.num_joints(), 3 * M);
+  j.b = Eigen::VectorXf::Zero(b.num_joints());
+  j.activation = Activation::kLinear;
+  b.joint_net.layers.push_back(j);
+  return b;
+}
+
+}  // namespace fingertrack::testing

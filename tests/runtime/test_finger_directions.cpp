@@ -1,0 +1,118 @@
+#include "fingertrack/runtime/finger_directions.h"
+
+#include <gtest/gtest.h>
+
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/units.h"
+#include "runtime_test_util.h"
+
+namespace fingertrack {
+namespace {
+
+HandModel reference_hand() {
+  const std::string path = testing::reference_hand_model_path();
+  return HandModel::parse(read_text_file(path), path);
+}
+
+double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+TEST(FingerAligner, FindsTheFingersOfTheReferenceHand) {
+  const HandModel h = reference_hand();
+  const FingerAligner fa(h, h.marker_names());
+  ASSERT_EQ(fa.fingers().size(), 5u);
+  EXPECT_EQ(fa.num_correctable(), 5);
+  for (const auto& f : fa.fingers()) {
+    EXPECT_TRUE(f.correctable) << f.name << ": " << f.why_not;
+    const std::string base = h.bones()[f.base_bone].name;
+    EXPECT_EQ(base, f.name + "1");
+  }
+  auto tip_of = [&](const std::string& finger) {
+    for (const auto& f : fa.fingers())
+      if (f.name == finger) return h.markers()[f.tip_marker_model].name;
+    return std::string();
+  };
+  EXPECT_EQ(tip_of("index"), "LMIF");
+  EXPECT_EQ(tip_of("thumb"), "LTHF");  // not LPAL, which sits on thumb2
+  EXPECT_EQ(tip_of("pinky"), "LBAF");
+  // Tracking without the fingertip marker: listed, not correctable.
+  std::vector<std::string> names = h.marker_names();
+  names[5] = "unrelated";
+  const FingerAligner partial(h, names);
+  EXPECT_EQ(partial.num_correctable(), 4);
+}
+
+TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
+  const HandModel h = reference_hand();
+  const FingerAligner fa(h, h.marker_names());
+  Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
+  X_WH.linear() = Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 0, 1).normalized()).toRotationMatrix();
+  X_WH.translation() = Eigen::Vector3d(0.2, 0.1, 1.0);
+  // Truth: a flexed hand. Estimate: the same with wrong MCP angles.
+  std::vector<double> q_true(h.num_dofs(), 0.0);
+  for (int d = 0; d < h.num_dofs(); ++d) q_true[d] = 0.15 + 0.02 * d;
+  HandData truth = h.make_data();
+  h.forward_kinematics(X_WH, q_true.data(), &truth);
+  std::vector<float> obs(3 * h.num_markers());
+  for (int m = 0; m < h.num_markers(); ++m)
+    for (int k = 0; k < 3; ++k) obs[3 * m + k] = float(truth.p_WM(k, m));
+  std::vector<uint8_t> seen(h.num_markers(), 1);
+  const int lmif = h.marker_index("LMIF"), lthf = h.marker_index("LTHF");
+  seen[lthf] = 0;  // thumb tip not observed: the thumb must stay as it is
+  std::vector<double> q = q_true;
+  for (const char* dof : {"index1.x", "index1.y", "thumb1.x", "thumb1.y"})
+    q[h.dof_index(dof)] += 0.25;
+  const std::vector<double> q_before = q;
+  HandData est = h.make_data();
+  h.forward_kinematics(X_WH, q.data(), &est);
+  const int index1 = h.bone_index("index1");
+  const Eigen::Vector3d base = est.X_WB[index1].translation();
+  const Eigen::Vector3d target(obs[3 * lmif], obs[3 * lmif + 1], obs[3 * lmif + 2]);
+  const double before = angle_between(est.p_WM.col(lmif) - base, target - base);
+  ASSERT_GT(before, 0.05);
+
+  const int n = fa.apply(X_WH, obs.data(), seen.data(), kPi, q.data(), &est);
+  // index for sure; the others point right already up to float rounding of the targets.
+  EXPECT_GE(n, 1);
+  EXPECT_LE(n, 4);
+  EXPECT_LT(angle_between(est.p_WM.col(lmif) - base, target - base), 1e-6);
+  // data was refreshed with the new angles.
+  HandData check = h.make_data();
+  h.forward_kinematics(X_WH, q.data(), &check);
+  EXPECT_LT((check.p_WM - est.p_WM).norm(), 1e-12);
+  // Only base joints moved; the unobserved thumb kept its angles.
+  for (int d = 0; d < h.num_dofs(); ++d) {
+    const std::string& bone = h.bones()[h.dofs()[d].bone].name;
+    if (bone.back() != '1' || bone == "thumb1") {
+      EXPECT_EQ(q[d], q_before[d]) << h.dofs()[d].name;
+    }
+  }
+  // Fingers already pointing right (middle: estimate = truth) barely move.
+  for (const char* dof : {"middle1.x", "middle1.y", "middle1.z"})
+    EXPECT_NEAR(q[h.dof_index(dof)], q_true[h.dof_index(dof)], 1e-6) << dof;
+}
+
+TEST(FingerAligner, ClampsLargeCorrections) {
+  const HandModel h = reference_hand();
+  const FingerAligner fa(h, h.marker_names());
+  std::vector<double> q(h.num_dofs(), 0.0);
+  HandData d = h.make_data();
+  const Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  h.forward_kinematics(X, q.data(), &d);
+  const int lmif = h.marker_index("LMIF");
+  const Eigen::Vector3d base = d.X_WB[h.bone_index("index1")].translation();
+  // Target 60 degrees away about an axis perpendicular to the finger.
+  const Eigen::Vector3d u = d.p_WM.col(lmif) - base;
+  const Eigen::Vector3d axis = u.unitOrthogonal();
+  const Eigen::Vector3d target = base + Eigen::AngleAxisd(60 * kRadPerDeg, axis) * u;
+  std::vector<float> obs(3 * h.num_markers(), 0.0f);
+  std::vector<uint8_t> seen(h.num_markers(), 0);
+  seen[lmif] = 1;
+  for (int k = 0; k < 3; ++k) obs[3 * lmif + k] = float(target[k]);
+  EXPECT_EQ(fa.apply(X, obs.data(), seen.data(), 20 * kRadPerDeg, q.data(), &d), 1);
+  EXPECT_NEAR(angle_between(d.p_WM.col(lmif) - base, target - base), 40 * kRadPerDeg, 1e-3);
+}
+
+}  // namespace
+}  // namespace fingertrack

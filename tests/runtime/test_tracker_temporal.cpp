@@ -1,0 +1,205 @@
+// Temporal offsets on constructed sequences: continuity when a marker disappears, blending on
+// re-entry, decay rate and cap.
+#include <gtest/gtest.h>
+
+#include "fingertrack/runtime/tracker.h"
+#include "runtime_test_util.h"
+
+namespace fingertrack {
+namespace {
+
+constexpr double kDt = 1.0 / 100.0;
+constexpr int kTip = 5;  // LMIF, index fingertip
+
+// Frames built from the template under a rigid pose, with per-marker displacements in object
+// space (a flexed finger) and a visibility pattern.
+struct Sequence {
+  Eigen::Matrix3Xf tmpl;
+  std::vector<float> p;
+  std::vector<uint8_t> vis;
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+
+  explicit Sequence(const Eigen::Matrix3Xf& t) : tmpl(t) {
+    X.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    X.translation() = Eigen::Vector3d(0.3, 1.2, -0.5);
+  }
+  int M() const { return int(tmpl.cols()); }
+  // Object-space positions with marker `m` displaced by d.
+  void frame(const std::vector<std::pair<int, Eigen::Vector3f>>& displaced,
+             const std::vector<int>& hidden) {
+    p.assign(3 * M(), 0.0f);
+    vis.assign(M(), 1);
+    for (int m = 0; m < M(); ++m) {
+      Eigen::Vector3f o = tmpl.col(m);
+      for (const auto& [dm, d] : displaced)
+        if (dm == m) o += d;
+      const Eigen::Vector3d w = X * o.cast<double>();
+      for (int k = 0; k < 3; ++k) p[3 * m + k] = float(w[k]);
+    }
+    for (int h : hidden) {
+      vis[h] = 0;
+      for (int k = 0; k < 3; ++k) p[3 * h + k] = std::numeric_limits<float>::quiet_NaN();
+    }
+  }
+  Eigen::Vector3f world(int m, const Eigen::Vector3f& d) const {
+    return (X * (tmpl.col(m) + d).cast<double>()).cast<float>();
+  }
+};
+
+Eigen::Vector3f marker(const TrackerFrame& f, int m) {
+  return Eigen::Vector3f(f.p_W[3 * m], f.p_W[3 * m + 1], f.p_W[3 * m + 2]);
+}
+
+TEST(TrackerTemporal, OccludedMarkerContinuesFromItsLastPosition) {
+  Tracker tr(testing::template_predictor_bundle());
+  Sequence s(tr.bundle().template_H);
+  const Eigen::Vector3f d(0.0f, 0.02f, -0.015f);  // finger flexed away from the template
+  double t = 0.0;
+  for (int i = 0; i < 5; ++i, t += kDt) {
+    s.frame({{kTip, d}}, {});
+    tr.update(t, s.p.data(), s.vis.data(), s.M());
+  }
+  const Eigen::Vector3f last = marker(tr.last(), kTip);
+  EXPECT_LT((last - s.world(kTip, d)).norm(), 1e-6f);
+  // Disappears: continues where it was (the bare prediction would be the template, 2.5 cm off).
+  s.frame({{kTip, d}}, {kTip});
+  const TrackerFrame& f = tr.update(t, s.p.data(), s.vis.data(), s.M());
+  t += kDt;
+  EXPECT_EQ(f.status, TrackStatus::kTracked);
+  EXPECT_EQ(f.predicted[kTip], 1);
+  EXPECT_EQ(f.num_offsets_active, 1);
+  EXPECT_LT((marker(f, kTip) - last).norm(), 1e-5f);
+  // The hand moves rigidly while the marker stays hidden: the marker rides along with the
+  // same object-space offset (the reference keeps it constant while occluded).
+  for (int i = 0; i < 50; ++i, t += kDt) {
+    s.X.translation() += Eigen::Vector3d(0.002, -0.001, 0.0005);
+    s.X.linear() = s.X.linear() * Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitZ());
+    s.frame({{kTip, d}}, {kTip});
+    const TrackerFrame& g = tr.update(t, s.p.data(), s.vis.data(), s.M());
+    ASSERT_EQ(g.status, TrackStatus::kTracked);
+    EXPECT_LT((marker(g, kTip) - s.world(kTip, d)).norm(), 2e-5f) << "frame " << i;
+  }
+}
+
+TEST(TrackerTemporal, ReentryBlendsBackAtTheDecayRate) {
+  TrackerOptions opt;
+  Tracker tr(testing::template_predictor_bundle(), opt);
+  Sequence s(tr.bundle().template_H);
+  const Eigen::Vector3f d_hidden(0.0f, 0.029f, 0.0f), d_back(0.0f, 0.0f, 0.0f);
+  double t = 0.0;
+  s.frame({{kTip, d_hidden}}, {});
+  tr.update(t, s.p.data(), s.vis.data(), s.M());
+  for (int i = 0; i < 10; ++i) {
+    t += kDt;
+    s.frame({}, {kTip});
+    tr.update(t, s.p.data(), s.vis.data(), s.M());
+  }
+  const Eigen::Vector3f shown = marker(tr.last(), kTip);  // still at the flexed position
+  EXPECT_LT((shown - s.world(kTip, d_hidden)).norm(), 1e-5f);
+  // Reappears 2.9 cm away from where it was shown: no jump, it walks to the observation at
+  // 0.25 m/s (2.5 mm per 10 ms frame).
+  const Eigen::Vector3f observed = s.world(kTip, d_back);
+  const float gap0 = (shown - observed).norm();
+  ASSERT_NEAR(gap0, 0.029f, 1e-5f);
+  Eigen::Vector3f prev = shown;
+  int frames_to_converge = -1;
+  for (int i = 1; i <= 20; ++i) {
+    t += kDt;
+    s.frame({}, {});
+    const TrackerFrame& f = tr.update(t, s.p.data(), s.vis.data(), s.M());
+    const Eigen::Vector3f now = marker(f, kTip);
+    EXPECT_EQ(f.predicted[kTip], 0);
+    EXPECT_LE((now - prev).norm(), float(opt.offset_decay_m_per_s * kDt) + 1e-5f) << i;
+    const float expect_gap = std::max(0.0f, gap0 - float(opt.offset_decay_m_per_s * kDt) * i);
+    EXPECT_NEAR((now - observed).norm(), expect_gap, 2e-5f) << i;
+    if (frames_to_converge < 0 && f.num_offsets_active == 0) frames_to_converge = i;
+    prev = now;
+  }
+  EXPECT_EQ(frames_to_converge, 12);  // 2.9 cm / 2.5 mm = 11.6 frames
+  // Converged: the raw observation exactly.
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(tr.last().p_W[3 * kTip + k], s.p[3 * kTip + k]);
+}
+
+TEST(TrackerTemporal, OffsetsAreCapped) {
+  TrackerOptions opt;
+  Tracker tr(testing::template_predictor_bundle(), opt);
+  Sequence s(tr.bundle().template_H);
+  const Eigen::Vector3f far(0.0f, 0.25f, 0.0f);  // 25 cm: a mislabelled marker
+  s.frame({{kTip, far}}, {});
+  tr.update(0.0, s.p.data(), s.vis.data(), s.M());
+  s.frame({}, {kTip});
+  const TrackerFrame& f = tr.update(kDt, s.p.data(), s.vis.data(), s.M());
+  // The prediction is the template; the offset toward the last position is capped at 10 cm.
+  const float dist = (marker(f, kTip) - s.world(kTip, Eigen::Vector3f::Zero())).norm();
+  EXPECT_NEAR(dist, float(opt.offset_cap_m), 1e-5f);
+  // Re-entry of a marker 25 cm from where it was shown: within the cap of its observation.
+  s.frame({{kTip, -far}}, {});
+  const TrackerFrame& g = tr.update(2 * kDt, s.p.data(), s.vis.data(), s.M());
+  EXPECT_LE((marker(g, kTip) - s.world(kTip, -far)).norm(), float(opt.offset_cap_m) + 1e-5f);
+}
+
+TEST(TrackerTemporal, OptionsSwitchTheReferenceBehaviours) {
+  Sequence s(testing::template_predictor_bundle().template_H);
+  const Eigen::Vector3f d(0.0f, 0.02f, 0.0f);
+  auto run = [&](const TrackerOptions& opt, int hidden_frames, bool reappear) {
+    Tracker tr(testing::template_predictor_bundle(), opt);
+    double t = 0.0;
+    s.frame({{kTip, d}}, {});
+    tr.update(t, s.p.data(), s.vis.data(), s.M());
+    for (int i = 0; i < hidden_frames; ++i) {
+      t += kDt;
+      s.frame({}, {kTip});
+      tr.update(t, s.p.data(), s.vis.data(), s.M());
+    }
+    if (reappear) {
+      t += kDt;
+      s.frame({}, {});
+      tr.update(t, s.p.data(), s.vis.data(), s.M());
+    }
+    return (marker(tr.last(), kTip) - s.world(kTip, Eigen::Vector3f::Zero())).norm();
+  };
+  TrackerOptions off;
+  off.use_offsets = false;
+  EXPECT_LT(run(off, 3, false), 1e-5f);  // bare prediction: the template
+  TrackerOptions decay;
+  decay.decay_while_occluded = true;
+  EXPECT_NEAR(run(decay, 4, false), 0.02f - 4 * 0.25f * kDt, 2e-5f);
+  TrackerOptions no_smooth;
+  no_smooth.smooth_reentry = false;
+  EXPECT_LT(run(no_smooth, 3, true), 1e-5f);  // jumps to the observation at once
+  EXPECT_NEAR(run(TrackerOptions{}, 3, true), 0.02f - 0.25f * kDt, 2e-5f);
+  // After a gap longer than max_gap_s the last position is stale: no offset.
+  TrackerOptions gap;
+  gap.max_gap_s = 0.005;
+  EXPECT_LT(run(gap, 1, false), 1e-5f);
+}
+
+// With a real (random) network the prediction depends on which markers are visible: a marker
+// that stays hidden must not jump when another marker disappears.
+TEST(TrackerTemporal, StillHiddenMarkerStaysContinuousWhenTheSetChanges) {
+  ModelBundle b = testing::random_bundle(21);
+  // The random network predicts far from the template; lift the cap so that only the
+  // continuity logic is under test here.
+  TrackerOptions opt;
+  opt.offset_cap_m = 10.0;
+  Tracker tr(b, opt);
+  Sequence s(b.template_H);
+  const std::vector<std::pair<int, Eigen::Vector3f>> pose = {
+      {3, Eigen::Vector3f(0.01f, 0.01f, 0.0f)}, {4, Eigen::Vector3f(-0.01f, 0.0f, 0.02f)},
+      {1, Eigen::Vector3f(0.002f, 0.0f, 0.0f)}};  // alignment slightly off the template too
+  double t = 0.0;
+  s.frame(pose, {});
+  tr.update(t, s.p.data(), s.vis.data(), s.M());
+  const Eigen::Vector3f p3 = marker(tr.last(), 3), p4 = marker(tr.last(), 4);
+  s.frame(pose, {3});
+  tr.update(t += kDt, s.p.data(), s.vis.data(), s.M());
+  EXPECT_LT((marker(tr.last(), 3) - p3).norm(), 1e-5f);
+  s.frame(pose, {3, 4});
+  tr.update(t += kDt, s.p.data(), s.vis.data(), s.M());
+  EXPECT_LT((marker(tr.last(), 3) - p3).norm(), 1e-5f);
+  EXPECT_LT((marker(tr.last(), 4) - p4).norm(), 1e-5f);
+  EXPECT_EQ(tr.last().num_predicted, 2);
+}
+
+}  // namespace
+}  // namespace fingertrack

@@ -1,0 +1,91 @@
+#include <gtest/gtest.h>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/sim/options.h"
+#include "sim_test_util.h"
+
+namespace fingertrack::sim {
+namespace {
+
+std::string base_text() {
+  return R"(
+seed = 3
+hand_model = "hand.toml"
+[[subjects]]
+name = "S1"
+[[subjects]]
+name = "S2"
+[[subjects]]
+name = "S3"
+[[subjects]]
+name = "S4"
+)";
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_sim_options(text, "scenario.toml", "/cfg");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SimOptions, DefaultConfigLoadsAndValidates) {
+  const SimOptions o = testing::default_options();
+  EXPECT_EQ(o.fps, 60.0);
+  EXPECT_EQ(o.dataset.train_minutes, 30.0);
+  EXPECT_EQ(o.subjects.size(), 4u);
+  EXPECT_NE(o.hand_model_path.find("hand/pavllo2018.toml"), std::string::npos);
+  EXPECT_NE(o.motion.gestures_path.find("gestures.toml"), std::string::npos);
+  int cams = 0;
+  for (const CameraRing& r : o.cameras.rings) cams += r.count;
+  EXPECT_GE(cams, 8);
+  EXPECT_LE(cams, 12);
+  EXPECT_NO_THROW(o.validate());
+}
+
+TEST(SimOptions, RelativePathsResolveAgainstTheConfigFolder) {
+  const SimOptions o = parse_sim_options(base_text(), "scenario.toml", "/cfg");
+  EXPECT_EQ(o.hand_model_path, "/cfg/hand.toml");
+  EXPECT_EQ(o.seed, 3u);
+}
+
+TEST(SimOptions, UnknownKeysAreRejectedNamingKeyAndFile) {
+  std::string msg = error_of("colour = 3\n" + base_text());
+  EXPECT_NE(msg.find("scenario.toml"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("unknown key 'colour'"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[optics]\nnoise_m = 0.5\n");
+  EXPECT_NE(msg.find("'optics.noise_m'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("scenario.toml:"), std::string::npos) << msg;  // with a line number
+  msg = error_of(base_text() + "[[cameras.ring]]\ncount = 4\nradiuss = 2\n");
+  EXPECT_NE(msg.find("cameras.ring[0].radiuss"), std::string::npos) << msg;
+}
+
+TEST(SimOptions, BadValuesNameTheFieldAndRule) {
+  std::string msg = error_of("fps = 5\n" + base_text());
+  EXPECT_NE(msg.find("fps = 5"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[optics]\nnoise_mm = -1\n");
+  EXPECT_NE(msg.find("optics.noise_mm = -1"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[motion]\ntransition_s = [0.8, 0.3]\n");
+  EXPECT_NE(msg.find("motion.transition_s"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[optics]\nnoise_mm = \"half\"\n");
+  EXPECT_NE(msg.find("must be a number"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[dataset]\ntest_subjects = [\"S9\"]\n");
+  EXPECT_NE(msg.find("S9"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[dataset]\nval_subjects = [\"S1\"]\n");
+  EXPECT_NE(msg.find("more than one split"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[motion]\nflexion_axis = \"w\"\n");
+  EXPECT_NE(msg.find("motion.flexion_axis"), std::string::npos) << msg;
+  msg = error_of("seed = 1\n[[subjects]]\nname = \"S1\"\nlength_scale = 3.0\n");
+  EXPECT_FALSE(msg.empty());
+  msg = error_of("seed = \n" + base_text());
+  EXPECT_NE(msg.find("TOML syntax error"), std::string::npos) << msg;
+}
+
+TEST(SimOptions, MissingFileIsAnInputError) {
+  EXPECT_THROW(load_sim_options("/nonexistent/scenario.toml"), InputError);
+}
+
+}  // namespace
+}  // namespace fingertrack::sim
