@@ -277,9 +277,9 @@ struct TrackCommand {
                 tr.hand_model() ? "with post-processing" : "no hand model");
   }
 
-  // /markers/p_W holds the filled positions. The session schema ties visible = 0 to NaN, so a
-  // filled marker is stored visible = 1 and flagged in /pred/filled (1 = predicted, i.e. not
-  // observed in the input); markers without any estimate (no pose yet) stay NaN / 0.
+  // /markers/p_W holds the filled positions, /markers/visible the input visibility and
+  // /pred/filled marks the predicted ones (the schema allows a finite hidden position only
+  // there); markers without any estimate (no pose yet) stay NaN / 0.
   Session prediction_session(const Tracker& tr, const TrackInput& in, const TrackOutput& o) const {
     const ModelBundle& b = tr.bundle();
     Session s;
@@ -312,7 +312,7 @@ struct TrackCommand {
         const size_t i = size_t(t) * M + m;
         const bool observed = in.vis[i] != 0 && o.predicted[i] == 0;
         if (!observed && !pose) continue;  // nothing known: NaN / invisible
-        s.markers_visible[i] = 1;
+        s.markers_visible[i] = in.vis[i] != 0 ? 1 : 0;  // the input visibility
         s.pred_filled[i] = observed ? 0 : 1;
         for (int k = 0; k < 3; ++k) s.markers_p_W[i * 3 + k] = o.p_W[i * 3 + k];
       }

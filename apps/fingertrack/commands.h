@@ -8,6 +8,7 @@ namespace fingertrack::cli {
 
 void add_simulate_command(CLI::App& app);
 void add_inspect_command(CLI::App& app);
+void add_fuse_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   });
   cli::add_simulate_command(app);
   cli::add_inspect_command(app);
+  cli::add_fuse_command(app);
   cli::add_evaluate_command(app);
   cli::add_train_command(app);
   cli::add_export_command(app);

@@ -84,13 +84,13 @@ TEST_F(Track, CsvToBvhAndSession) {
     EXPECT_LT(rotation_angle_between(bvh.rotation(t, 0), Eigen::Quaterniond(X.linear())), 1e-4) << t;
     for (int j = 0; j < 26; ++j) EXPECT_TRUE(std::isfinite(s.pred_angles[size_t(t) * 26 + j]));
   }
-  // The hidden index tip is filled (visible in the output, flagged as predicted) and close
+  // The hidden index tip is filled (hidden in /markers/visible, flagged as predicted) and close
   // to where the truth was; observed markers are passed through.
   const int lmif = 5, M = 9;
   for (int t = 40; t < 70; ++t) {
     const size_t i = size_t(t) * M + lmif;
     EXPECT_EQ(s.pred_filled[i], 1) << t;
-    EXPECT_EQ(s.markers_visible[i], 1) << t;
+    EXPECT_EQ(s.markers_visible[i], 0) << t;
   }
   EXPECT_EQ(s.pred_filled[size_t(10) * M + lmif], 0);
   EXPECT_EQ(s.markers_p_W[(size_t(10) * M) * 3], rec_.p[(size_t(10) * M) * 3]);

@@ -134,6 +134,37 @@ TEST(AffineCombination, RigidMotionExact) {
   }
 }
 
+TEST(AffineCombination, ChainsOnThePreviousOutput) {
+  // One complete frame, then two random markers hidden on every frame: the previous frame's
+  // output (observed + predicted) is the reference, and under rigid motion it stays exact.
+  AffineCombination f(kM);
+  const Eigen::Matrix3Xd P = shape();
+  double p[3 * kM], out[3 * kM];
+  uint8_t vis[kM];
+  std::mt19937 rng(11);
+  int predicted = 0;
+  for (int t = 0; t < 100; ++t) {
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(0.03 * t, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix();
+    const Eigen::Matrix3Xd Q = (R * P).colwise() + Eigen::Vector3d(0.01 * t, 0, 0);
+    flatten(Q, p);
+    std::fill(vis, vis + kM, 1);
+    const int a = int(rng() % kM), b = (a + 1 + int(rng() % (kM - 1))) % kM;
+    if (t > 0) {
+      vis[a] = vis[b] = 0;
+      for (int m : {a, b})
+        for (int k = 0; k < 3; ++k) p[3 * m + k] = std::nan("");
+    }
+    f.step(t / 60.0, p, vis, out);
+    if (t == 0) continue;
+    for (int m : {a, b}) {
+      ++predicted;
+      for (int k = 0; k < 3; ++k) ASSERT_NEAR(out[3 * m + k], Q(k, m), 1e-9) << t;
+    }
+  }
+  EXPECT_EQ(predicted, 198);
+}
+
 TEST(AffineCombination, NoCompleteFrameYetIsNaN) {
   AffineCombination f(4);
   double p[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, std::nan(""), std::nan(""), std::nan("")};

@@ -144,7 +144,9 @@ TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
       EXPECT_TRUE(std::isfinite(r.joints->breakdown().overall.rmse)) << r.scenario;
       // 9 markers for 26 angles: underdetermined, but with every marker seen and the model
       // that made the data it must stay well below the joint ranges.
-      if (r.scenario == "none") EXPECT_LT(r.joints->breakdown().overall.rmse, 20.0);
+      if (r.scenario == "none") {
+        EXPECT_LT(r.joints->breakdown().overall.rmse, 20.0);
+      }
     }
   }
   for (const char* f : {"report.json", "report.md", "markers.csv", "joints.csv", "cdf.csv",

@@ -105,7 +105,9 @@ TEST(Runner, HiddenMarkersReachTheMethodAsNaN) {
     int num_markers() const override { return 2; }
     void reset() override {}
     void step(double, const double* p, const uint8_t* v, double* out) override {
-      if (!v[0]) EXPECT_TRUE(std::isnan(p[0]));
+      if (!v[0]) {
+        EXPECT_TRUE(std::isnan(p[0]));
+      }
       for (int i = 0; i < 6; ++i) out[i] = std::isnan(p[i]) ? 0.0 : p[i];
     }
   };

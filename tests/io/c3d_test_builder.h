@@ -190,7 +190,8 @@ struct C3dBuilder {
     file[0] = 2;
     file[1] = 0x50;
     put16(file, 2, points(), proc);
-    put16(file, 4, analog_channels * analog_samples_per_frame, proc);
+    const int64_t analog = int64_t(analog_channels) * analog_samples_per_frame;
+    put16(file, 4, int(analog & 0xffff), proc);  // header word 3 is 16 bits
     put16(file, 6, 1, proc);
     put16(file, 8, header_last_frame >= 0 ? header_last_frame : frames, proc);
     put32f(file, 12, signed_scale, proc);
@@ -200,7 +201,6 @@ struct C3dBuilder {
     file.insert(file.end(), sec.begin(), sec.end());
 
     const size_t elem = float_storage ? 4 : 2;
-    const int analog = analog_channels * analog_samples_per_frame;
     for (int t = 0; t < frames; ++t) {
       for (int m = 0; m < points(); ++m) {
         const auto& s = samples[size_t(t * points() + m)];
@@ -211,11 +211,11 @@ struct C3dBuilder {
           else put16(file, off + size_t(k) * 2, int(s[size_t(k)]), proc);
         }
       }
-      for (int a = 0; a < analog; ++a) {
+      for (int64_t a = 0; a < analog; ++a) {
         const size_t off = file.size();
         file.resize(off + elem);
-        if (float_storage) put32f(file, off, float(analog_fill + a), proc);
-        else put16(file, off, int(analog_fill) + a, proc);
+        if (float_storage) put32f(file, off, float(analog_fill + double(a)), proc);
+        else put16(file, off, int(analog_fill) + int(a), proc);
       }
     }
     file.resize((file.size() + 511) / 512 * 512, 0);

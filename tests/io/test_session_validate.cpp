@@ -76,9 +76,31 @@ TEST(ValidateSession, VisibilityMaskAndNaNMirrorEachOther) {
                  {"frame 0 marker LEHAR is visible but its position is not finite"});
   expect_invalid([](Session& s) { s.markers_p_W[3 + 2] = kNaN; },
                  {"frame 0 marker LMIF is visible but its position is not finite"});
-  expect_invalid([](Session& s) { s.markers_p_W[1] = 0.0f; },
+  expect_invalid([](Session& s) {
+                   s.pred_filled.clear();  // no prediction group: no filled positions allowed
+                   s.pred_angles.clear();
+                   s.pred_X_WH.clear();
+                   s.markers_p_W[1] = 0.0f;
+                 },
                  {"frame 0 marker LEHAR is not visible but its position is not NaN"});
   expect_invalid([](Session& s) { s.markers_visible[4] = 3; }, {"/markers/visible: frame 1 column 1 holds 3"});
+}
+
+TEST(ValidateSession, PredictionSessionsMayHoldFilledHiddenMarkers) {
+  // track --h5 keeps the input visibility and stores the runtime's filled position for a
+  // hidden marker, flagged in /pred/filled; without that flag the position must be NaN.
+  testing::FixtureOptions o;
+  o.frames = 200;
+  Session s = testing::make_fixture_session(o);
+  ASSERT_EQ(s.markers_visible[0], 0);
+  s.markers_p_W[0] = s.markers_p_W[1] = s.markers_p_W[2] = 0.1f;
+  s.pred_filled[0] = 1;
+  EXPECT_NO_THROW(validate_session(s, "mem.h5"));
+  s.markers_p_W[1] = kNaN;  // half filled
+  EXPECT_THROW(validate_session(s, "mem.h5"), InputError);
+  s.markers_p_W[1] = 0.1f;
+  s.pred_filled[0] = 0;
+  EXPECT_THROW(validate_session(s, "mem.h5"), InputError);
 }
 
 TEST(ValidateSession, Quaternions) {

@@ -202,6 +202,27 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
     sum.scenarios.push_back(name);
   }
   FT_CHECK_INPUT(!specs.empty(), "--scenario", "no scenario left to evaluate");
+  {
+    std::string capable = bundle.marker_options.align_on_all_visible
+                              ? "every marker (the model aligns on all visible markers)"
+                              : std::to_string(align_idx.size()) + " alignment markers";
+    sum.notes.push_back("scenarios: seed " + std::to_string(opt.seed) + "; at least " +
+                        std::to_string(sopt.min_visible) + " alignment-capable markers stay "
+                        "visible (alignment-capable: " + capable + "; not enforced by 'recorded'); "
+                        "temporal: per-marker visible gaps exponential with mean " +
+                        std::to_string(sopt.temporal_mean_visible_s).substr(0, 4) +
+                        " s, occlusions U(0, max) s");
+    for (size_t i = 0; i < specs.size(); ++i) {
+      if (specs[i].kind != ScenarioKind::kTemporal) continue;
+      int64_t events = 0, suppressed = 0;
+      for (const auto& m : masks[i]) {
+        events += int64_t(m.events.size());
+        suppressed += m.events_suppressed;
+      }
+      sum.notes.push_back(specs[i].name + ": " + std::to_string(events) + " occlusion events, " +
+                          std::to_string(suppressed) + " starts refused by the visibility rule");
+    }
+  }
 
   // Baselines that need training data.
   std::shared_ptr<const PcaGapFiller> pca;

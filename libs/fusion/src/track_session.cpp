@@ -1,4 +1,6 @@
 // Whole-session tracking: start frame, forward and backward passes, validity of frames.
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -9,6 +11,13 @@
 
 namespace fingertrack::fusion {
 namespace {
+
+// CPU time of the calling thread: sessions run in parallel, and the machine may be busy.
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 InvalidReason judge(const FrameReport& r, const uint8_t* visible, const std::vector<int>& align,
                     bool glove, const ValidFrameRule& rule) {
@@ -76,6 +85,7 @@ TrackResult track_session(const FusionInput& in, const HandModel& model,
   const std::vector<int> align = model.alignment_markers();
   double se_m = 0, se_g = 0;
   const auto clock0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_s();
   int64_t done = 0;
   auto run = [&](int64_t t) {
     const FrameReport r = tracker.solve(in.markers(t), in.visibility(t), in.glove(t));
@@ -115,7 +125,8 @@ TrackResult track_session(const FusionInput& in, const HandModel& model,
     for (int64_t t = start - 1; t >= 0; --t) run(t);
   }
   if (progress) progress(done % 256);
-  res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
+  res.time_s = thread_cpu_s() - cpu0;
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
   if (res.valid_frames > 0) {
     res.marker_rms_m = std::sqrt(se_m / double(res.valid_frames));
     res.glove_rms_rad = std::sqrt(se_g / double(res.valid_frames));

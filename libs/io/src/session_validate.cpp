@@ -84,6 +84,7 @@ void validate_markers(const Session& s, const std::string& where) {
                    " s); time must not decrease");
   }
   check_flags(s.markers_visible, "/markers/visible", M, where);
+  const bool filled_ok = s.pred_filled.size() == s.markers_visible.size();
   for (int64_t t = 0; t < T; ++t) {
     for (int64_t m = 0; m < M; ++m) {
       const float* p = &s.markers_p_W[(t * M + m) * 3];
@@ -91,6 +92,14 @@ void validate_markers(const Session& s, const std::string& where) {
         FT_CHECK_INPUT(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]), where,
                        "/markers/p_W: frame ", t, " marker ", s.marker_names[m],
                        " is visible but its position is not finite");
+      } else if (filled_ok && s.pred_filled[t * M + m]) {
+        // A prediction session (track --h5): hidden in the input, position filled by the
+        // runtime (or NaN where it had no estimate), never half of each.
+        const bool finite = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+        const bool nan = std::isnan(p[0]) && std::isnan(p[1]) && std::isnan(p[2]);
+        FT_CHECK_INPUT(finite || nan, where, "/markers/p_W: frame ", t, " marker ",
+                       s.marker_names[m], " is flagged in /pred/filled but its position is ",
+                       "neither finite nor NaN in all 3 coordinates");
       } else {
         FT_CHECK_INPUT(std::isnan(p[0]) && std::isnan(p[1]) && std::isnan(p[2]), where,
                        "/markers/p_W: frame ", t, " marker ", s.marker_names[m],

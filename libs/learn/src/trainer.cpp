@@ -3,6 +3,7 @@
 #include "fingertrack/learn/trainer.h"
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 
@@ -107,6 +108,18 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   popt.unit = "batches";
   popt.enabled = o.output.progress && remaining > 0;
   Progress progress(std::string("train ") + to_string(kind), int64_t(remaining) * batches, popt);
+  // "epoch 12/300 loss 0.0678, val 0.0712 (3.05 cm), no val improvement 3/11": the ETA
+  // counts to max_epochs; the patience says how close early stopping is.
+  auto status = [&](int epoch, double loss) {
+    char buf[256];
+    int n = std::snprintf(buf, sizeof buf, "epoch %d/%d loss %.4g", epoch, o.trainer.max_epochs, loss);
+    if (!st.log.empty())
+      std::snprintf(buf + n, sizeof buf - size_t(n), ", val %.4g (%.3g %s), no val improvement %d/%d",
+                    st.log.back().val_loss, st.log.back().val_rmse_report,
+                    kind == ModelKind::kMarker ? "cm" : "deg", st.early_stop_wait,
+                    o.trainer.early_stop_patience);
+    return std::string(buf);
+  };
   std::vector<int64_t> order;
   const auto run_start = Clock::now();
   double train_seconds = 0.0;
@@ -143,10 +156,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
       optimizer.step();
       loss_sum += value * double(n);
       progress.add(1);
-      if (b % 64 == 0)
-        progress.set_status("epoch " + std::to_string(epoch) + "/" +
-                            std::to_string(o.trainer.max_epochs) + " loss " +
-                            std::to_string(loss_sum / double(begin + n)));
+      if (b % 64 == 0) progress.set_status(status(epoch, loss_sum / double(begin + n)));
     }
     train_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     trained_samples += N;
@@ -200,8 +210,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     st.log.push_back(rec);
     save_last_checkpoint(last_path, *net, optimizer, norm, meta, st, rng, dropout_gen);
     write_text_file_atomic(log_path, log_csv(kind, st.log));
-    progress.set_status("epoch " + std::to_string(epoch) + " loss " + std::to_string(rec.train_loss) +
-                        " val " + std::to_string(rec.val_loss) + " lr " + std::to_string(st.lr));
+    progress.set_status(status(epoch, rec.train_loss));
     log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
               " rmse ", rec.val_rmse_report, (kind == ModelKind::kMarker ? " cm" : " deg"));
     if (hooks.after_epoch && !hooks.after_epoch(rec)) {

@@ -65,7 +65,8 @@ class MovingAverageVelocity final : public MarkerFiller {
 // on the reference frame, y = sum_j w_j x_j with sum_j w_j = 1, and those weights are applied
 // to the visible markers of the following frames. The reference frame is the previous frame's
 // output (observed or predicted; a marker without one keeps its latest), which is the last
-// complete frame when the occlusion begins after one, as in the reference demo. The weights are the least-squares,
+// complete frame when the occlusion begins after one, as in the reference demo. Predictions
+// thus feed later fits: exact chains stay exact, errors propagate (reference behaviour). The weights are the least-squares,
 // minimum-norm solution: w = 1/N + D^+ (y - c), with c the centroid and D the centred 3 x N
 // matrix of the visible markers (D's rows are orthogonal to the all-ones vector, so the sum
 // constraint holds exactly). Exact under any affine (so any rigid) motion when >= 4 visible

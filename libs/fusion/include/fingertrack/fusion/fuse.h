@@ -43,8 +43,8 @@ struct FusionSummary {
   double marker_rms_mm = 0.0;   // over valid frames
   double glove_rms_deg = 0.0;
   double mean_iterations = 0.0;
-  double tracking_time_s = 0.0;
-  double frames_per_s = 0.0;    // tracking, one core
+  double tracking_time_s = 0.0;  // CPU seconds (one thread)
+  double frames_per_s = 0.0;     // tracking frames per CPU second: per core
   double total_time_s = 0.0;
   // Comparisons against /truth/angles.
   AngleError fused, glove_only, ik;

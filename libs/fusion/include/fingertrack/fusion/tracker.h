@@ -83,7 +83,8 @@ struct TrackResult {
   int64_t start_frame = 0;         // where the track began (forward from it, then backward)
   double marker_rms_m = 0.0;       // over valid frames
   double glove_rms_rad = 0.0;      // over valid frames (0 without glove)
-  double time_s = 0.0;             // solving time
+  double time_s = 0.0;             // solving time, CPU seconds of the calling thread
+  double wall_s = 0.0;             // solving time, wall clock
 };
 
 // Tracks a whole session: starts at the first frame whose alignment markers give a root
