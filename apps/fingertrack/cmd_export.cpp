@@ -52,9 +52,12 @@ struct ExportCommand {
       b = load_reference_model(from_reference, text, hand_model);
       b.created_by = "fingertrack " FT_VERSION " export --from-reference " + from_reference;
     }
-    save_model_file(out, b);
-    // Read it back the way the runtime will: a file that does not load is not an export.
-    const ModelBundle check = load_model_file(out);
+    // Read it back the way the runtime will before it takes the final name: a file that does
+    // not load is not an export, and an existing model stays untouched.
+    AtomicOutput staged(out);
+    save_model_file(staged.temp_path(), b);
+    const ModelBundle check = load_model_file(staged.temp_path());
+    staged.commit();
     std::error_code ec;
     const auto bytes = std::filesystem::file_size(out, ec);
     std::printf("wrote %s (%.1f KiB)\n", out.c_str(), ec ? 0.0 : double(bytes) / 1024.0);

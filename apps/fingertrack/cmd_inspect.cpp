@@ -66,15 +66,24 @@ void line(const char* key, const std::string& value) { std::printf("%-16s %s\n",
 
 double duration_s(const Session& s) { return double(s.num_frames) / s.fps; }
 
-// The `name = "..."` of the hand model config text, if it has one.
+// The `name = "..."` of the hand model config's [model] table, if it has one. A light scan
+// instead of HandModel::parse: inspect describes a file even when its model text is broken.
 std::string hand_model_name(const std::string& text) {
   std::istringstream is(text);
   std::string l;
+  bool in_model = true;  // top level, until a table header says otherwise
   while (std::getline(is, l)) {
     const size_t k = l.find_first_not_of(" \t");
-    if (k == std::string::npos || l.compare(k, 4, "name") != 0) continue;
-    const size_t q1 = l.find('"'), q2 = l.rfind('"');
-    if (q1 != std::string::npos && q2 > q1) return l.substr(q1 + 1, q2 - q1 - 1);
+    if (k == std::string::npos || l[k] == '#') continue;
+    if (l[k] == '[') {
+      in_model = l.compare(k, 7, "[model]") == 0;
+      continue;
+    }
+    if (!in_model || l.compare(k, 4, "name") != 0) continue;
+    const size_t eq = l.find_first_not_of(" \t", k + 4);
+    if (eq == std::string::npos || l[eq] != '=') continue;  // "names", "name_x", ...
+    const size_t q1 = l.find('"', eq), q2 = q1 == std::string::npos ? q1 : l.find('"', q1 + 1);
+    if (q2 != std::string::npos) return l.substr(q1 + 1, q2 - q1 - 1);
   }
   return {};
 }

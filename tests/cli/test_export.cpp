@@ -1,6 +1,11 @@
 // `fingertrack export`: reference conversion, refusals, and what it prints.
 #include <gmock/gmock.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
+
 #include "fingertrack/core/files.h"
 #include "test_support.h"
 
@@ -35,6 +40,12 @@ TEST(Export, FromReference) {
                             dir.file("bare.pt"));
   ASSERT_EQ(bare.exit_code, 0) << bare.output;
   EXPECT_THAT(bare.output, HasSubstr("hand model      none"));
+  // The model is staged and checked under a temporary name: nothing else is left behind.
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"bare.pt", "ref.pt"}));
 }
 
 TEST(Export, BadInvocationsAreOneLineErrors) {

@@ -37,6 +37,17 @@ TEST(Inspect, SessionFile) {
   EXPECT_THAT(r.output, HasSubstr("valid 99.6 % (2490 / 2500 frames)"));
 }
 
+TEST(Inspect, HandModelNameComesFromTheModelTable) {
+  TempDir dir;
+  Session s = testing::make_fixture_session();
+  // A bone's name earlier in the text is not the model's name.
+  s.hand_model = "# names = \"no\"\n[[bone]]\nname = \"wrist\"\n[model]\nnames = 1\nname = \"mine\"\n";
+  write_session(dir.file("s.h5"), s);
+  const auto r = run_cli("inspect " + dir.file("s.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("hand model       mine ("));
+}
+
 TEST(Inspect, MarkersOnlySessionListsOnlyItsGroups) {
   TempDir dir;
   testing::FixtureOptions o;

@@ -1,6 +1,7 @@
 // Rigid / similarity alignment (Kabsch / Umeyama) on known transforms.
 #include <gmock/gmock.h>
 
+#include <cmath>
 #include <random>
 
 #include "fingertrack/core/alignment.h"
@@ -162,6 +163,43 @@ TEST(Alignment, CollinearAndCoincidentAreDegenerate) {
   tri << 0, 1, 0, 0, 0, 1, 0, 0, 0;
   EXPECT_EQ(align_points(tri.data(), tri.data(), nullptr, 3, {}, &out), AlignStatus::kOk);
   EXPECT_TRUE(out.R.isIdentity(1e-12));
+}
+
+TEST(Alignment, NonFinitePointsAreRefusedNotTurnedIntoNaN) {
+  std::mt19937 rng(7);
+  const Truth tr = random_transform(rng);
+  const Eigen::Matrix3Xd src = random_points(rng, 5);
+  Eigen::Matrix3Xd dst = apply(tr, src);
+  Alignment out;
+  out.rms = -1.0;  // sentinel: a failed call must not write
+  for (double bad : {std::nan(""), HUGE_VAL, -HUGE_VAL}) {
+    Eigen::Matrix3Xd d = dst, s = src;
+    d(1, 3) = bad;
+    EXPECT_EQ(align_points(src.data(), d.data(), nullptr, 5, {}, &out), AlignStatus::kNonFinite);
+    s(2, 0) = bad;
+    EXPECT_EQ(align_points(s.data(), dst.data(), nullptr, 5, {}, &out), AlignStatus::kNonFinite);
+    const double w[5] = {1, 1, 1, bad, 1};
+    EXPECT_EQ(align_points(src.data(), dst.data(), w, 5, {}, &out),
+              std::isnan(bad) || bad < 0 ? AlignStatus::kOk : AlignStatus::kNonFinite);
+    out.rms = -1.0;
+  }
+  // A zero weight ignores the point, NaN coordinates included.
+  Eigen::Matrix3Xd d = dst;
+  d(0, 2) = std::nan("");
+  const double w[5] = {1, 1, 0, 1, 1};
+  ASSERT_EQ(align_points(src.data(), d.data(), w, 5, {}, &out), AlignStatus::kOk);
+  EXPECT_TRUE(out.R.isApprox(tr.R, 1e-9));
+  // Finite coordinates so large that the sums overflow.
+  Eigen::Matrix3Xd huge = src * 1e200;
+  out.rms = -1.0;
+  EXPECT_NE(align_points(huge.data(), huge.data(), nullptr, 5, {}, &out), AlignStatus::kOk);
+  EXPECT_EQ(out.rms, -1.0);
+  try {
+    align_points(src, Eigen::Matrix3Xd(d), nullptr, {}, "frame 3");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("frame 3: a point to align on has a NaN"));
+  }
 }
 
 TEST(Alignment, StatusStrings) {

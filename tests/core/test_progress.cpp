@@ -72,16 +72,22 @@ TEST(Progress, PlainModePrintsOnlyAtIntervalsAndAtTheEnd) {
 
 TEST(Progress, PlainModeIntervalAndEta) {
   std::FILE* f = std::tmpfile();
-  Progress::Options o;
-  o.force_tty = 0;
-  o.plain_interval_s = 0.0;  // every update
-  Progress p("train", 10, o, f);
-  std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  p.set(5);
-  const std::string out = contents(f);
-  EXPECT_EQ(count_lines(out), 1);
-  EXPECT_THAT(out, HasSubstr("train: 5/10 frames (50%)"));
-  EXPECT_THAT(out, HasSubstr("ETA "));
+  ASSERT_NE(f, nullptr);
+  {
+    // Scoped: the destructor prints the final line, so it must run before fclose (it once
+    // ran after it and wrote through a dangling FILE*, crashing the test now and then).
+    Progress::Options o;
+    o.force_tty = 0;
+    o.plain_interval_s = 0.0;  // every update
+    Progress p("train", 10, o, f);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    p.set(5);
+    const std::string out = contents(f);
+    EXPECT_EQ(count_lines(out), 1);
+    EXPECT_THAT(out, HasSubstr("train: 5/10 frames (50%)"));
+    EXPECT_THAT(out, HasSubstr("ETA "));
+  }
+  EXPECT_EQ(count_lines(contents(f)), 2);  // plus the final line from the destructor
   std::fclose(f);
 }
 

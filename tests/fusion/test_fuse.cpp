@@ -2,135 +2,113 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
+#include <cmath>
 #include <cstdio>
-#include <cstdlib>
+#include <filesystem>
 
 #include "fingertrack/core/error.h"
-#include "fingertrack/core/rotation.h"
+#include "fingertrack/core/files.h"
 #include "fingertrack/core/units.h"
-#include "fingertrack/fusion/input.h"
-#include <cmath>
-#include "fingertrack/sim/simulator.h"
-#include "test_support.h"
+#include "sim_util.h"
 
 namespace fingertrack::fusion {
 namespace {
 
-using fingertrack::testing::config_path;
-
-sim::SimulatedSession simulate(double seconds, const std::string& subject, int index) {
-  sim::SimOptions o = sim::load_sim_options(config_path("sim/default.toml"));
-  sim::Simulator simulator(o);
-  sim::SessionPlan plan;
-  plan.subject = subject;
-  plan.session = subject + "_t" + std::to_string(index);
-  plan.split = "test";
-  plan.index = index;
-  plan.num_frames = int64_t(seconds * o.fps);
-  return sim::simulate_session(simulator, plan, "test");
-}
-
 TEST(Fuse, FusedBeatsGloveOnlyAndIkOnASimulatedSession) {
-  sim::SimulatedSession ss = simulate(std::getenv("FT_SECONDS") ? std::atof(std::getenv("FT_SECONDS")) : 60.0, std::getenv("FT_SUBJECT") ? std::getenv("FT_SUBJECT") : "S4", 3);
-  const HandModel model = HandModel::load(config_path("hand/pavllo2018.toml"));
-  FusionOptions o;
-  if (const char* e = std::getenv("FT_TUNE")) {
-    std::string spec = e;
-    size_t pos = 0;
-    while (pos < spec.size()) {
-      size_t end = spec.find(',', pos);
-      if (end == std::string::npos) end = spec.size();
-      const std::string kv = spec.substr(pos, end - pos);
-      const size_t eq = kv.find('=');
-      const std::string k = kv.substr(0, eq);
-      const double v = std::atof(kv.substr(eq + 1).c_str());
-      if (k == "gs") o.glove_sigma_rad = v;
-      else if (k == "ms") o.marker_sigma_m = v;
-      else if (k == "hw") o.heading_walk_rad_per_sqrt_s = v;
-      else if (k == "sw") o.shared_heading_walk_rad_per_sqrt_s = v;
-      else if (k == "aa") o.angle_accel_sigma_rad_s2 = v;
-      else if (k == "ra") o.root_accel_sigma_m_s2 = v;
-      else if (k == "rr") o.root_rot_accel_sigma_rad_s2 = v;
-      else if (k == "ap") o.angle_prior_sigma_rad = v;
-      else if (k == "it") o.max_iterations = int(v);
-      else if (k == "mode") o.calibration.scale_mode = v == 0 ? ScaleMode::kNone : v == 1 ? ScaleMode::kPerFinger : ScaleMode::kPerSegment;
-      else if (k == "mo") o.calibration.marker_offset_sigma_m = v;
-      else if (k == "mnt") o.calibration.mounting_sigma_rad = v;
-      else if (k == "nf") o.calibration.num_frames = int(v);
-      else if (k == "gl") o.glove_loss_scale_rad = v;
-      else if (k == "ml") o.marker_loss_scale_m = v;
-      else if (k == "cal") o.calibration.enabled = v != 0;
-      else ADD_FAILURE() << "unknown tune key " << k;
-      pos = end + 1;
-    }
-  }
-  if (std::getenv("FT_ORACLE")) {
-    const HandModel subj = model.with_shape(ss.shape);
-    CalibrationResult cal;
-    cal.geometry = HandGeometry::from_model(subj);
-    cal.geometry.p_BM = ss.marker_offsets_B;
-    for (size_t s = 0; s < ss.mount_error.size(); ++s)
-      cal.geometry.R_BS[s] = cal.geometry.R_BS[s] * ss.mount_error[s];
-    CalibrationFrame f;
-    f.frame = 0;
-    const int S = model.num_sensors();
-    f.shared_heading = ss.heading_rad[0];
-    for (int k = 0; k < S; ++k) f.headings.push_back(ss.heading_rad[size_t(k)] - f.shared_heading);
-    cal.frames.push_back(f);
-    const FusionInput in = make_fusion_input(ss.session, model, "sim");
-    const TrackResult tr = track_session(in, model, cal, o, true);
-    const AngleError e = angle_error(tr.angles, ss.session.truth_angles, model.num_dofs(), &tr.valid);
-    std::printf("ORACLE geometry: fused RMSE %.2f MAE %.2f, marker rms %.2f mm glove %.2f deg\n", e.rmse_deg, e.mae_deg,
-                tr.marker_rms_m * 1000, tr.glove_rms_rad * kDegPerRad);
-    // heading error of the estimate
-    double se = 0; int64_t n = 0;
-    for (int64_t t = 0; t < in.num_frames; ++t) {
-      if (!tr.valid[size_t(t)]) continue;
-      for (int k = 0; k < S; ++k) {
-        const double est = tr.heading[size_t(t) * size_t(1 + S)] + tr.heading[size_t(t) * size_t(1 + S) + 1 + size_t(k)];
-        const double d = std::remainder(est - ss.heading_rad[size_t(t) * size_t(S) + size_t(k)], 2 * kPi);
-        se += d * d; ++n;
-      }
-    }
-    std::printf("ORACLE heading RMSE %.2f deg\n", std::sqrt(se / double(n)) * kDegPerRad);
-    for (size_t j = 0; j < e.joint_rmse_deg.size(); ++j) std::printf(" %.1f", e.joint_rmse_deg[j]);
-    std::printf("\n");
-    return;
-  }
-  const FusionSummary sum = fuse_session(&ss.session, model, o, "sim");
+  sim::SimulatedSession ss = testing_util::simulate(40.0, "S4", 3);
+  const HandModel model = testing_util::pavllo_model();
+  const FusionSummary sum = fuse_session(&ss.session, model, FusionOptions{}, "sim");
   std::printf("%s", sum.to_text().c_str());
-  const auto names = model.joint_names();
-  {
-    const int J = model.num_dofs();
-    std::vector<double> bias(size_t(J), 0.0);
-    int64_t n = 0;
-    for (int64_t t = 0; t < ss.session.num_frames; ++t) {
-      if (!ss.session.fused_valid[size_t(t)]) continue;
-      ++n;
-      for (int j = 0; j < J; ++j) bias[size_t(j)] += ss.session.fused_angles[size_t(t * J + j)] - ss.session.truth_angles[size_t(t * J + j)];
-    }
-    std::printf("bias:");
-    for (int j = 0; j < J; ++j) std::printf(" %s %.2f", names[size_t(j)].c_str(), bias[size_t(j)] / n * kDegPerRad);
-    std::printf("\n");
-  }
-  for (size_t j = 0; j < names.size(); ++j)
-    std::printf("  %-12s fused %6.2f glove %6.2f ik %6.2f\n", names[j].c_str(), sum.fused.joint_rmse_deg[j],
-                sum.glove_only.joint_rmse_deg[j], sum.ik.joint_rmse_deg[j]);
-  std::printf("mounts (deg):");
-  for (size_t s = 0; s < ss.mount_error.size(); ++s) {
-    const Eigen::Vector3d e = log_so3(ss.mount_error[s].toRotationMatrix()) * kDegPerRad;
-    const Eigen::Vector3d c = sum.calibration.mount_rotvec[s] * kDegPerRad;
-    std::printf(" [%.1f %.1f %.1f | %.1f %.1f %.1f]", e.x(), e.y(), e.z(), c.x(), c.y(), c.z());
-  }
-  std::printf("\nshape: len %.3f wid %.3f", ss.shape.length_scale, ss.shape.width_scale);
-  for (auto& [f, v] : ss.shape.finger_scale) std::printf(" %s %.3f", f.c_str(), v);
-  std::printf("\ncalib groups:");
-  for (int g = 0; g < sum.calibration.layout.num_groups(); ++g)
-    std::printf(" %s %.3f", sum.calibration.layout.group_names[size_t(g)].c_str(), sum.calibration.group_scales[size_t(g)]);
-  std::printf("\n");
   ASSERT_TRUE(sum.fused.available);
+  ASSERT_TRUE(sum.glove_only.available);
+  ASSERT_TRUE(sum.ik.available);
   EXPECT_LT(sum.fused.rmse_deg, sum.glove_only.rmse_deg);
   EXPECT_LT(sum.fused.rmse_deg, sum.ik.rmse_deg);
+  EXPECT_LT(sum.fused.rmse_deg, 2.5);
+  EXPECT_GT(sum.valid_frames, sum.frames * 9 / 10);
+  EXPECT_LT(sum.marker_rms_mm, 1.5);
+  EXPECT_TRUE(sum.offset_estimated);
+  EXPECT_LT(std::abs(sum.offset.offset_s), 0.005);  // the simulator adds no latency
+  ASSERT_TRUE(ss.session.has_fused());
+  EXPECT_EQ(ss.session.fused_angles.size(), ss.session.truth_angles.size());
+  EXPECT_NO_THROW(validate_session(ss.session, "fused"));
+}
+
+TEST(Fuse, AGloveLatencyInsideASessionIsFoundAndRemoved) {
+  sim::SimulatedSession ss = testing_util::simulate(30.0, "S2", 4);
+  const HandModel model = testing_util::pavllo_model();
+  // Delay the glove by 3 frames (50 ms at 60 Hz): frame t holds the glove of frame t - 3.
+  Session& s = ss.session;
+  const size_t S = size_t(s.num_sensors());
+  for (int64_t t = s.num_frames - 1; t >= 3; --t)
+    for (size_t k = 0; k < S * 4; ++k) s.imu_q_WS[size_t(t) * S * 4 + k] = s.imu_q_WS[size_t(t - 3) * S * 4 + k];
+  FusionOptions o;
+  o.compare = false;
+  o.calibration.num_frames = 24;
+  const FusionSummary sum = fuse_session(&s, model, o, "sim");
+  ASSERT_TRUE(sum.offset.ok) << sum.offset.message;
+  // The glove shows the hand 50 ms late: t_marker = t_glove - 0.05.
+  EXPECT_NEAR(sum.offset.offset_s, -0.05, 0.006);
+  EXPECT_TRUE(sum.offset_applied);
+}
+
+TEST(Fuse, SessionFileGetsFusedGroupAndSummary) {
+  testing::TempDir dir;
+  sim::SimulatedSession ss = testing_util::simulate(12.0, "S3", 5);
+  const std::string path = dir.file("S3_05.h5");
+  write_session(path, ss.session);
+  FusionOptions o;
+  o.calibration.num_frames = 20;
+  const FusionSummary sum = fuse_session_file(path, o, FuseFileOptions{});
+  const Session back = read_session(path);
+  ASSERT_TRUE(back.has_fused());
+  EXPECT_EQ(back.fused_valid.size(), size_t(back.num_frames));
+  EXPECT_EQ(back.fused_residual.size(), size_t(back.num_frames) * 2);
+  EXPECT_TRUE(back.has_truth());
+  EXPECT_EQ(summary_path(path), dir.file("S3_05.fusion.json"));
+  const nlohmann::json j = nlohmann::json::parse(read_text_file(summary_path(path)));
+  EXPECT_EQ(j["frames"].get<int64_t>(), back.num_frames);
+  EXPECT_NEAR(j["angle_error_vs_truth"]["fused"]["rmse_deg"].get<double>(), sum.fused.rmse_deg, 1e-9);
+  EXPECT_TRUE(j["calibration"]["ran"].get<bool>());
+  EXPECT_TRUE(j["calibration"]["scales"].contains("index"));
+  EXPECT_EQ(j["tracking"]["valid_frames"].get<int64_t>(), sum.valid_frames);
+}
+
+TEST(Fuse, BadInputLeavesTheFilesAsTheyWere) {
+  testing::TempDir dir;
+  sim::SimulatedSession ss = testing_util::simulate(3.0, "S3", 6);
+  const std::string path = dir.file("S3_06.h5");
+  write_session(path, ss.session);
+  const std::string before = read_text_file(path);
+  // A hand model whose markers the session does not have: the mapping leaves them unmapped.
+  FuseFileOptions fo;
+  fo.hand_config = testing::config_path("hand/qualisys-glove13.toml");
+  try {
+    fuse_session_file(path, FusionOptions{}, fo);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("hand_top"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read_text_file(path), before);
+  EXPECT_FALSE(path_exists(summary_path(path)));
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path()))
+    EXPECT_EQ(entry.path().filename().string(), "S3_06.h5");  // no temporaries left
+}
+
+TEST(Fuse, AngleErrorWrapsAndMasks) {
+  const std::vector<float> est = {float(kPi - 0.01), 0.5f, 0.0f, 0.0f};
+  const std::vector<float> truth = {float(-kPi + 0.01), 0.5f, 1.0f, 1.0f};
+  const std::vector<uint8_t> mask = {1, 0};
+  const AngleError e = angle_error(est, truth, 2, &mask);
+  EXPECT_TRUE(e.available);
+  EXPECT_EQ(e.frames, 1);
+  EXPECT_NEAR(e.max_deg, 0.02 * kDegPerRad, 1e-3);
+  const AngleError all = angle_error(est, truth, 2, nullptr);
+  EXPECT_EQ(all.frames, 2);
+  const std::vector<uint8_t> nothing = {0, 0};
+  EXPECT_FALSE(angle_error(est, truth, 2, &nothing).available);
 }
 
 }  // namespace

@@ -123,6 +123,13 @@ TEST(C3dReader, MissingBlankAndRepeatedLabels) {
   b.extra = {p};
   r = parse(b.build());
   EXPECT_EQ(r.markers.names[2], "POINT3");
+  // Zero-length strings take no bytes, so their count (here 255^4) is not bounded by the
+  // file size: such a parameter must read as no text, not as billions of empty labels.
+  p.strings.clear();
+  p.dims = {0, 255, 255, 255, 255};
+  b.extra = {p};
+  r = parse(b.build());
+  EXPECT_EQ(r.markers.names, (std::vector<std::string>{"A", "B", "POINT3"}));
   set_log_level(level);
 }
 

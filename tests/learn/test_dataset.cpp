@@ -107,6 +107,23 @@ TEST(Dataset, MissingFusedGroupNamesTheSession) {
   EXPECT_NO_THROW(load_dataset(dir.path(), truth()));  // the fallback for simulated data
 }
 
+TEST(Dataset, HandModelFromTheConfigWhenSessionsCarryNone) {
+  TempDir dir;
+  testing::write_small_dataset(dir.path());
+  for (const char* f : {"S1_1.h5", "S2_2.h5"}) {
+    Session s = read_session(dir.file(f));
+    s.hand_model.clear();
+    write_session(dir.file(f), s);
+  }
+  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  EXPECT_NE(msg.find("data.hand_model"), std::string::npos) << msg;
+  DataOptions d = truth();
+  d.hand_model = testing::config_path("hand/pavllo2018.toml");
+  const Dataset ds = load_dataset(dir.path(), d);
+  EXPECT_EQ(ds.hand_model_text, testing::reference_hand().config_text());
+  EXPECT_EQ(ds.alignment_markers, testing::reference_hand().alignment_markers());
+}
+
 TEST(Dataset, MissingSessionFileIsNamed) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
@@ -132,6 +149,18 @@ TEST(Dataset, SubjectInTrainAndTestIsAnErrorUnlessAllowed) {
   testing::write_synth_dataset(b.path(), {{"S1", "train", {}}, {"S2", "val", {}}, {"S1", "test", {}}},
                                /*allow_subject_overlap=*/true);
   EXPECT_NO_THROW(load_dataset(b.path(), truth()));
+}
+
+TEST(Dataset, ASessionInTwoSplitsIsAnError) {
+  TempDir dir;
+  testing::write_small_dataset(dir.path());
+  write_text_file_atomic(dir.file("manifest.toml"),
+                         "name = \"dup\"\n[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\n"
+                         "split = \"train\"\n[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\n"
+                         "split = \"val\"\n");
+  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  EXPECT_NE(msg.find("S1_1.h5"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("listed twice"), std::string::npos) << msg;
 }
 
 TEST(Dataset, DifferentLayoutNamesTheOddSession) {

@@ -219,6 +219,29 @@ TEST(ModelFile, RefusesUnknownVersionAndInconsistentShapes) {
                     "metadata.json is not valid JSON");
 }
 
+TEST(ModelFile, FieldsOfTheWrongTypeAreInputErrors) {
+  // nlohmann's value() throws its own type_error here; it must reach the caller as a file
+  // problem (the C API maps InputError to FT_ERROR_MODEL, anything else to INTERNAL).
+  TempDir dir;
+  expect_load_error(with_metadata(dir, "mask.pt",
+                                  [](std::string& s) {
+                                    replace(s, "\"marker_input_mask\": false",
+                                            "\"marker_input_mask\": \"no\"");
+                                  }),
+                    "metadata.json has a field of the wrong type");
+  expect_load_error(with_metadata(dir, "format.pt",
+                                  [](std::string& s) {
+                                    replace(s, "\"format\": \"fingertrack-model\"",
+                                            "\"format\": 7");
+                                  }),
+                    "metadata.json has a field of the wrong type");
+  expect_load_error(with_metadata(dir, "units.pt",
+                                  [](std::string& s) {
+                                    replace(s, "\"units\": {", "\"units\": 5, \"old_units\": {");
+                                  }),
+                    "metadata.json has a field of the wrong type");
+}
+
 TEST(ModelFile, SaveRefusesAnInvalidBundleAndLeavesNoFile) {
   TempDir dir;
   ModelBundle b = random_bundle();

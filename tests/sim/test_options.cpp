@@ -77,10 +77,30 @@ TEST(SimOptions, BadValuesNameTheFieldAndRule) {
   EXPECT_NE(msg.find("more than one split"), std::string::npos) << msg;
   msg = error_of(base_text() + "[motion]\nflexion_axis = \"w\"\n");
   EXPECT_NE(msg.find("motion.flexion_axis"), std::string::npos) << msg;
-  msg = error_of("seed = 1\n[[subjects]]\nname = \"S1\"\nlength_scale = 3.0\n");
-  EXPECT_FALSE(msg.empty());
+  msg = error_of(base_text() + "length_scale = 3.0\n");  // on the last subject, S4
+  EXPECT_NE(msg.find("subjects[3].length_scale = 3: must be in (0.5, 2)"), std::string::npos)
+      << msg;
   msg = error_of("seed = \n" + base_text());
   EXPECT_NE(msg.find("TOML syntax error"), std::string::npos) << msg;
+}
+
+TEST(SimOptions, CountsAndDatasetSizesStayInRange) {
+  // 2^32 + 1 once wrapped to 1 through an int cast and passed validation.
+  std::string msg = error_of(base_text() + "[optics]\nmin_cameras = 4294967297\n");
+  EXPECT_NE(msg.find("'optics.min_cameras' = 4294967297 is out of range"), std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("scenario.toml:"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[[cameras.ring]]\ncount = -4294967294\nradius = 2\n");
+  EXPECT_NE(msg.find("cameras.ring[0].count"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[dataset]\nmin_sessions_per_subject = 4294967298\n");
+  EXPECT_NE(msg.find("dataset.min_sessions_per_subject"), std::string::npos) << msg;
+  // Session counts that would overflow an int (minutes / session_minutes).
+  msg = error_of(base_text() + "[dataset]\nsession_minutes = 1e-12\n");
+  EXPECT_NE(msg.find("dataset.session_minutes = 1e-12: must be in [0.01, 600]"),
+            std::string::npos)
+      << msg;
+  msg = error_of(base_text() + "[dataset]\ntrain_minutes = 1e300\n");
+  EXPECT_NE(msg.find("dataset.train_minutes"), std::string::npos) << msg;
 }
 
 TEST(SimOptions, MissingFileIsAnInputError) {

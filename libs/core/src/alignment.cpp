@@ -13,6 +13,7 @@ const char* to_string(AlignStatus status) {
     case AlignStatus::kOk: return "ok";
     case AlignStatus::kTooFewPoints: return "fewer than 3 points to align on";
     case AlignStatus::kDegenerate: return "the points to align on are collinear or coincident";
+    case AlignStatus::kNonFinite: return "a point to align on has a NaN or infinite coordinate";
   }
   return "unknown";
 }
@@ -26,10 +27,13 @@ AlignStatus align_points(const double* src_xyz, const double* dst_xyz, const dou
   for (int i = 0; i < n; ++i) {
     const double w = weights ? weights[i] : 1.0;
     if (!(w > 0.0)) continue;
+    const Eigen::Map<const Eigen::Vector3d> a(src_xyz + 3 * i), b(dst_xyz + 3 * i);
+    // One NaN would turn R and t into NaN with status kOk; an infinite weight likewise.
+    if (!std::isfinite(w) || !a.allFinite() || !b.allFinite()) return AlignStatus::kNonFinite;
     ++used;
     wsum += w;
-    cs += w * Eigen::Map<const Eigen::Vector3d>(src_xyz + 3 * i);
-    cd += w * Eigen::Map<const Eigen::Vector3d>(dst_xyz + 3 * i);
+    cs += w * a;
+    cd += w * b;
   }
   if (used < 3) return AlignStatus::kTooFewPoints;
   cs /= wsum;
@@ -56,20 +60,26 @@ AlignStatus align_points(const double* src_xyz, const double* dst_xyz, const dou
   const Eigen::Matrix3d U = svd.matrixU(), V = svd.matrixV();
   Eigen::Vector3d d(1.0, 1.0, 1.0);
   if ((V * U.transpose()).determinant() < 0.0) d[2] = -1.0;
-  out->reflection_corrected = d[2] < 0.0;
-  out->R = V * d.asDiagonal() * U.transpose();
-  out->scale = options.with_scale ? svd.singularValues().dot(d) / var_src : 1.0;
-  out->t = cd - out->scale * out->R * cs;
+  Alignment res;
+  res.reflection_corrected = d[2] < 0.0;
+  res.R = V * d.asDiagonal() * U.transpose();
+  res.scale = options.with_scale ? svd.singularValues().dot(d) / var_src : 1.0;
+  res.t = cd - res.scale * res.R * cs;
 
   double err = 0.0;
   for (int i = 0; i < n; ++i) {
     const double w = weights ? weights[i] : 1.0;
     if (!(w > 0.0)) continue;
-    const Eigen::Vector3d r = out->apply(Eigen::Map<const Eigen::Vector3d>(src_xyz + 3 * i)) -
+    const Eigen::Vector3d r = res.apply(Eigen::Map<const Eigen::Vector3d>(src_xyz + 3 * i)) -
                               Eigen::Map<const Eigen::Vector3d>(dst_xyz + 3 * i);
     err += w * r.squaredNorm();
   }
-  out->rms = std::sqrt(err / wsum);
+  res.rms = std::sqrt(err / wsum);
+  // Finite but huge coordinates (~1e154 and beyond) overflow the squared sums.
+  if (!res.R.allFinite() || !res.t.allFinite() || !std::isfinite(res.scale) ||
+      !std::isfinite(res.rms))
+    return AlignStatus::kNonFinite;
+  *out = res;
   return AlignStatus::kOk;
 }
 

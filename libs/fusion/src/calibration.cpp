@@ -169,8 +169,13 @@ CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
   // the random walks alone leave free by a constant.
   static const double kZeros[3] = {0, 0, 0};
   static const double kOnes[3] = {1, 1, 1};
-  const double w_angle = 1.0 / options.angle_prior_sigma_rad;
-  std::vector<double> angle_w(size_t(std::max(J, 1)), w_angle);
+  std::vector<double> angle_w(size_t(std::max(J, 1)), 1.0 / options.angle_prior_sigma_rad);
+  for (int k = 0; k < J; ++k) {
+    const DofSpec& d = model.dofs()[size_t(k)];
+    if (options.angle_prior_range_fraction > 0)
+      angle_w[size_t(k)] = 1.0 / std::min(options.angle_prior_sigma_rad,
+                                          options.angle_prior_range_fraction * std::max(d.upper - d.lower, 1e-3));
+  }
   std::vector<double> zeros_j(size_t(std::max(J, 1)), 0.0);
   const double w_head = 1.0;  // 1 rad
   for (int k = 0; k < K; ++k) {

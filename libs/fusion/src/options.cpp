@@ -112,6 +112,7 @@ void FusionOptions::validate() const {
   positive(root_accel_sigma_m_s2, "root_accel_sigma_m_s2");
   positive(root_rot_accel_sigma_rad_s2, "root_rot_accel_sigma_rad_s2");
   positive(angle_prior_sigma_rad, "angle_prior_sigma_rad");
+  non_negative(angle_prior_range_fraction, "angle_prior_range_fraction");
   FT_CHECK_INPUT(max_iterations >= 1 && max_iterations <= 1000, kWhere, "max_iterations = ",
                  max_iterations, ": must lie in [1, 1000]");
   positive(function_tolerance, "function_tolerance");

@@ -63,7 +63,8 @@ struct Tracker::Impl {
   std::vector<double> heading_prev;
   // Weights (loosened for the first frame of a track).
   double w_t[3], w_q;
-  double w_smooth_normal, w_prior;
+  double w_smooth_normal;
+  std::vector<double> w_prior;  // per angle
   std::vector<double> w_heading;
   double w_shared_normal, w_head_normal;
   bool first = true;
@@ -97,7 +98,14 @@ struct Tracker::Impl {
     for (double& w : w_t) w = 1.0 / (o.root_accel_sigma_m_s2 * dt2);
     w_q = 1.0 / (o.root_rot_accel_sigma_rad_s2 * dt2);
     w_smooth_normal = 1.0 / (o.angle_accel_sigma_rad_s2 * dt2);
-    w_prior = 1.0 / o.angle_prior_sigma_rad;
+    for (const DofSpec& d : m.dofs()) {
+      // Narrow DoFs (a finger's twist) get a proportionally firmer pull: near full flexion
+      // abduction and twist turn about nearly the same axis and only this prior splits them.
+      double sigma = o.angle_prior_sigma_rad;
+      if (o.angle_prior_range_fraction > 0)
+        sigma = std::min(sigma, o.angle_prior_range_fraction * std::max(d.upper - d.lower, 1e-3));
+      w_prior.push_back(1.0 / sigma);
+    }
     w_angle.assign(size_t(J), 0.0);
     w_shared_normal = 1.0 / (o.shared_heading_walk_rad_per_sqrt_s * std::sqrt(dt));
     w_head_normal = 1.0 / (o.heading_walk_rad_per_sqrt_s * std::sqrt(dt));
@@ -128,8 +136,9 @@ struct Tracker::Impl {
   }
 
   void set_angle_weights(double w_smooth) {
-    const double ws2 = w_smooth * w_smooth, wp2 = w_prior * w_prior;
+    const double ws2 = w_smooth * w_smooth;
     for (int k = 0; k < J; ++k) {
+      const double wp2 = w_prior[size_t(k)] * w_prior[size_t(k)];
       w_angle[size_t(k)] = std::sqrt(ws2 + wp2);
       angles_target[size_t(k)] = ws2 * angles_pred[size_t(k)] / (ws2 + wp2);
     }

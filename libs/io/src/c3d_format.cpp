@@ -253,6 +253,9 @@ std::vector<std::string> param_strings(const Bytes& bytes, const Parameter& p) {
   const size_t len = p.dims.empty() ? 1 : size_t(p.dims[0]);
   size_t n = 1;
   for (size_t d = 1; d < p.dims.size(); ++d) n *= size_t(p.dims[d]);
+  // Zero-length strings occupy no bytes, so the size check below cannot bound their count
+  // (up to 255^6): such a parameter holds no text at all.
+  if (len == 0) return {};
   bytes.require(p.data_offset, len * n, "the text of parameter " + what);
   std::vector<std::string> out;
   for (size_t i = 0; i < n; ++i) {

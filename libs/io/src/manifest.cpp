@@ -5,11 +5,11 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/io/session.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fs = std::filesystem;
 
@@ -26,10 +26,7 @@ bool known_split(const std::string& s) {
   return false;
 }
 
-std::string at_line(const std::string& file, const toml::node& node) {
-  const auto line = node.source().begin.line;
-  return line > 0 ? concat(file, ":", line) : file;
-}
+std::string at_line(const std::string& file, const toml::node& node) { return toml_where(file, &node); }
 
 std::string manifest_file_of(const std::string& path) {
   std::error_code ec;
@@ -103,12 +100,7 @@ std::vector<const ManifestEntry*> Manifest::split(const std::string& which) cons
 Manifest read_manifest(const std::string& path) {
   const std::string file = manifest_file_of(path);
   FT_CHECK_INPUT(path_exists(file), file, "manifest not found");
-  toml::table root;
-  try {
-    root = toml::parse(read_text_file(file), file);
-  } catch (const toml::parse_error& e) {
-    throw InputError(concat(file, ":", e.source().begin.line), std::string(e.description()));
-  }
+  const toml::table root = parse_toml_file(file);
   Manifest m;
   m.path = file;
   m.name = fs::path(file).parent_path().filename().string();

@@ -3,20 +3,17 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack {
 
 namespace {
 
-std::string at_line(const std::string& source, const toml::node& n) {
-  const auto& b = n.source().begin;
-  return b.line > 0 ? source + ":" + std::to_string(b.line) : source;
-}
+std::string at_line(const std::string& source, const toml::node& n) { return toml_where(source, &n); }
 
 NameMapping parse_section(const toml::table& t, const std::string& section, const std::string& source) {
   NameMapping m;
@@ -79,13 +76,7 @@ bool NameMapping::ignores(const std::string& recording_name) const {
 }
 
 RecordingMapping parse_mapping(const std::string& toml_text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    throw InputError(source + ":" + std::to_string(b.line), std::string(e.description()));
-  }
+  const toml::table root = parse_toml_text(toml_text, source);
   RecordingMapping m;
   m.source = source;
   for (const auto& [key, node] : root) {

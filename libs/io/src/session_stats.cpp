@@ -24,15 +24,23 @@ void OcclusionStatsOptions::validate() const {
                  "short_threshold_s is ", short_threshold_s, ", expected a finite value > 0");
 }
 
-double percentile(std::vector<double> values, double q) {
+namespace {
+
+double sorted_percentile(const std::vector<double>& sorted, double q) {
   FT_ASSERT(q >= 0.0 && q <= 100.0, "percentile q = ", q, " is outside [0, 100]");
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double pos = q / 100.0 * double(values.size() - 1);
+  if (sorted.empty()) return 0.0;
+  const double pos = q / 100.0 * double(sorted.size() - 1);
   const size_t lo = size_t(std::floor(pos));
-  const size_t hi = std::min(lo + 1, values.size() - 1);
+  const size_t hi = std::min(lo + 1, sorted.size() - 1);
   const double frac = pos - double(lo);
-  return values[lo] + frac * (values[hi] - values[lo]);
+  return sorted[lo] + frac * (sorted[hi] - sorted[lo]);
+}
+
+}  // namespace
+
+double percentile(std::vector<double> values, double q) {
+  std::sort(values.begin(), values.end());
+  return sorted_percentile(values, q);
 }
 
 DurationSummary summarize_durations(const std::vector<double>& durations_s, double short_threshold_s) {
@@ -40,9 +48,12 @@ DurationSummary summarize_durations(const std::vector<double>& durations_s, doub
   d.short_threshold_s = short_threshold_s;
   d.count = int64_t(durations_s.size());
   if (durations_s.empty()) return d;
-  d.p50_s = percentile(durations_s, 50.0);
-  d.p90_s = percentile(durations_s, 90.0);
-  d.p99_s = percentile(durations_s, 99.0);
+  // One sorted copy for the three percentiles (a dataset summary has ~10^4-10^5 events).
+  std::vector<double> sorted = durations_s;
+  std::sort(sorted.begin(), sorted.end());
+  d.p50_s = sorted_percentile(sorted, 50.0);
+  d.p90_s = sorted_percentile(sorted, 90.0);
+  d.p99_s = sorted_percentile(sorted, 99.0);
   double sum = 0.0;
   int64_t shorter = 0;
   for (double v : durations_s) {

@@ -48,9 +48,12 @@ class DatasetBuilder {
   void check_layout(const Session& s, const std::string& path) {
     const std::string who = "session '" + s.session + "' (" + path + ")";
     if (!have_layout_) {
-      FT_CHECK_INPUT(!s.hand_model.empty(), path,
-                     "the session has no hand_model attribute: cannot build the template");
-      const HandModel model = HandModel::parse(s.hand_model, path + " attribute hand_model");
+      FT_CHECK_INPUT(!s.hand_model.empty() || !options_.hand_model.empty(), path,
+                     "the session has no hand_model attribute: cannot build the template (set "
+                     "data.hand_model to the hand model config it was recorded with)");
+      const HandModel model = options_.hand_model.empty()
+                                  ? HandModel::parse(s.hand_model, path + " attribute hand_model")
+                                  : HandModel::load(options_.hand_model);
       FT_CHECK_INPUT(model.marker_names() == s.marker_names, path,
                      "the session's marker_names do not match its hand model (",
                      first_difference(model.marker_names(), s.marker_names), ")");
@@ -64,7 +67,7 @@ class DatasetBuilder {
                      ds_.alignment_markers.size(), " alignment markers, need at least 3");
       ds_.template_H = model.rest_markers_H().cast<float>();
       ds_.hand = model.hand_side();
-      ds_.hand_model_text = s.hand_model;
+      ds_.hand_model_text = model.config_text();
       layout_source_ = who;
       have_layout_ = true;
       return;

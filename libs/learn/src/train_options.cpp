@@ -44,6 +44,8 @@ std::vector<Field> fields_of(TrainOptions* o) {
   add("data.targets", Kind::kString, &o->data.targets,
       "\"fused\" (/fused/angles, gated by /fused/valid) or \"truth\" (/truth/angles, simulated)");
   add("data.stride", Kind::kInt, &o->data.stride, "use every n-th usable frame");
+  add("data.hand_model", Kind::kString, &o->data.hand_model,
+      "hand model config for the template (empty: the sessions' hand_model attribute)");
   for (int which = 0; which < 2; ++which) {
     NetOptions& n = which == 0 ? o->marker : o->joint;
     const std::string p = which == 0 ? "marker." : "joint.";

@@ -41,6 +41,12 @@ torch::optim::Adam make_adam(MlpNetImpl& net, const TrainerOptions& t) {
                                                   .weight_decay(t.weight_decay));
 }
 
+std::string format_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 void set_lr(torch::optim::Adam& opt, double lr) {
   for (auto& group : opt.param_groups())
     static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
@@ -148,7 +154,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
                                   " predictor's loss is " + (std::isnan(value) ? "NaN" : "infinite") +
                                   " at epoch " + std::to_string(epoch) + ", batch " +
                                   std::to_string(b + 1) + " of " + std::to_string(batches) +
-                                  " (lr " + std::to_string(st.lr) + "); " + kept +
+                                  " (lr " + format_number(st.lr) + "); " + kept +
                                   "; lower trainer.lr or check the data");
       }
       optimizer.zero_grad();

@@ -11,9 +11,7 @@
 #include "fingertrack/runtime/tracker.h"
 
 struct ft_tracker {
-  explicit ft_tracker(fingertrack::Tracker t) : tracker(std::move(t)) {
-    for (const std::string& n : tracker.bone_names()) bones.push_back(n);
-  }
+  explicit ft_tracker(fingertrack::Tracker t) : tracker(std::move(t)), bones(tracker.bone_names()) {}
   fingertrack::Tracker tracker;
   std::vector<std::string> bones;
   mutable std::string error;
@@ -23,17 +21,26 @@ namespace {
 
 thread_local std::string g_thread_error;
 
-ft_status fail(const ft_tracker* t, ft_status code, const std::string& message) {
+// Stores the message built by `make` (which may allocate, hence throw) and returns `code`.
+// Building the message inside the try keeps even std::bad_alloc on this side of the C
+// boundary; the message is then the plain text of the status.
+template <typename Make>
+ft_status fail_with(const ft_tracker* t, ft_status code, Make&& make) noexcept {
+  std::string& slot = t ? t->error : g_thread_error;
   try {
-    (t ? t->error : g_thread_error) = message;
+    slot = make();
   } catch (...) {
+    slot.clear();  // never allocates
   }
   return code;
+}
+ft_status fail(const ft_tracker* t, ft_status code, const char* message) noexcept {
+  return fail_with(t, code, [&] { return std::string(message); });
 }
 
 // Runs f, turning exceptions into status codes and messages.
 template <typename F>
-ft_status guarded(const ft_tracker* t, F&& f) {
+ft_status guarded(const ft_tracker* t, F&& f) noexcept {
   try {
     f();
     if (t) t->error.clear();
@@ -51,13 +58,17 @@ ft_status guarded(const ft_tracker* t, F&& f) {
   }
 }
 
-ft_status check_size(const ft_tracker* t, const void* p, int n, int expected, const char* what) {
-  if (!t) return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, std::string(what) + ": tracker is NULL");
-  if (!p) return fail(t, FT_ERROR_INVALID_ARGUMENT, std::string(what) + ": output is NULL");
+ft_status check_size(const ft_tracker* t, const void* p, int n, int expected,
+                     const char* what) noexcept {
+  if (!t) return fail_with(nullptr, FT_ERROR_INVALID_ARGUMENT,
+                           [&] { return std::string(what) + ": tracker is NULL"; });
+  if (!p) return fail_with(t, FT_ERROR_INVALID_ARGUMENT,
+                           [&] { return std::string(what) + ": output is NULL"; });
   if (n != expected)
-    return fail(t, FT_ERROR_INVALID_ARGUMENT,
-                std::string(what) + ": " + std::to_string(n) + " given, the model has " +
-                    std::to_string(expected));
+    return fail_with(t, FT_ERROR_INVALID_ARGUMENT, [&] {
+      return std::string(what) + ": " + std::to_string(n) + " given, the model has " +
+             std::to_string(expected);
+    });
   return FT_OK;
 }
 
@@ -104,11 +115,7 @@ ft_status ft_tracker_create(const char* model_path, const ft_tracker_options* op
     opt.max_gap_s = options->max_gap_s;
     opt.postprocess_fingers = options->postprocess_fingers != 0;
   }
-  try {
-    opt.validate();
-  } catch (const std::exception& e) {
-    return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, e.what());
-  }
+  if (guarded(nullptr, [&] { opt.validate(); }) != FT_OK) return FT_ERROR_INVALID_ARGUMENT;
   const ft_status st = guarded(nullptr, [&] {
     *out = new ft_tracker(fingertrack::Tracker(std::string(model_path), opt));
   });
@@ -194,9 +201,10 @@ ft_status ft_tracker_get_markers(const ft_tracker* t, float* positions, uint8_t*
                                  int n) {
   if (!t) return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_get_markers: tracker is NULL");
   if (n != t->tracker.num_markers())
-    return fail(t, FT_ERROR_INVALID_ARGUMENT,
-                "ft_tracker_get_markers: " + std::to_string(n) + " markers given, the model has " +
-                    std::to_string(t->tracker.num_markers()));
+    return fail_with(t, FT_ERROR_INVALID_ARGUMENT, [&] {
+      return "ft_tracker_get_markers: " + std::to_string(n) + " markers given, the model has " +
+             std::to_string(t->tracker.num_markers());
+    });
   const fingertrack::TrackerFrame& f = t->tracker.last();
   if (positions)
     for (int i = 0; i < 3 * n; ++i) positions[i] = f.p_W[i];

@@ -1,6 +1,7 @@
 #include "fingertrack/runtime/finger_directions.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 
@@ -77,31 +78,102 @@ int FingerAligner::num_correctable() const {
                            [](const Finger& f) { return f.correctable; }));
 }
 
+// Per finger: solve for the base joint's angles q directly (no Euler decomposition of a
+// rotation, whose branch cut at 90 degrees of flexion is where x and z flipped by 180 degrees
+// before): minimize |R(q) u_B - v_F|^2 + lambda |q - q_net|^2 over the joint limits, where u_B
+// is the fingertip marker's direction from the base joint in the bone frame, v_F the observed
+// direction in the frame before the joint's own rotation. The small lambda selects, among the
+// one-parameter family of angle triples that point the finger (twist about the target
+// direction is free), the one nearest the network's angles, and keeps the problem regular
+// at gimbal lock. Projected Gauss-Newton with backtracking from the network's angles.
 int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
                          const uint8_t* observed, double max_angle_rad, double* angles,
                          HandData* data) const {
+  // Weight of the angle change against the squared direction error. Its size hardly matters:
+  // along the free twist the step pulls back to the network's angles whatever its value; it
+  // only has to be small enough to leave no visible pointing error (~1e-9 rad here).
+  constexpr double kLambda = 1e-9;
+  constexpr int kMaxIterations = 20;
   const auto& bones = model_->bones();
+  const auto& dofs = model_->dofs();
   int rotated = 0;
   for (const Finger& f : fingers_) {
     if (!f.correctable || !observed[f.tip_marker]) continue;
     const Eigen::Vector3d target(p_W_obs[3 * f.tip_marker], p_W_obs[3 * f.tip_marker + 1],
                                  p_W_obs[3 * f.tip_marker + 2]);
     if (!target.allFinite()) continue;
-    const Eigen::Isometry3d& X_WB = data->X_WB[f.base_bone];
-    const Eigen::Vector3d u = data->p_WM.col(f.tip_marker_model) - X_WB.translation();
-    const Eigen::Vector3d v = target - X_WB.translation();
-    if (u.norm() < 1e-6 || v.norm() < 1e-6) continue;
-    Eigen::AngleAxisd swing(Eigen::Quaterniond::FromTwoVectors(u, v));
-    if (!(swing.angle() > 1e-9)) continue;
-    if (swing.angle() > max_angle_rad) swing.angle() = max_angle_rad;
-    // World rotation applied about the base joint: R_WB' = swing * R_WB, so in the parent
-    // frame R_PB' = R_WP^T * swing * R_WB.
     const BoneSpec& base = bones[f.base_bone];
-    const Eigen::Matrix3d R_WP = data->X_WB[base.parent].linear();
-    const Eigen::Matrix3d R_PB = R_WP.transpose() * swing.toRotationMatrix() * X_WB.linear();
-    const Eigen::Matrix3d R_dofs = base.R_PB_rest.toRotationMatrix().transpose() * R_PB;
-    const Eigen::Vector3d q = matrix_to_euler(R_dofs, f.order);
-    if (!q.allFinite()) continue;
+    const Eigen::Isometry3d& X_WB = data->X_WB[f.base_bone];
+    // F: the base joint's frame before its own angles (R_WB = R_WF * R(q)). The joint's
+    // position does not depend on its own angles, nor does u_B on them (distal angles fixed).
+    const Eigen::Matrix3d R_WF =
+        data->X_WB[base.parent].linear() * base.R_PB_rest.toRotationMatrix();
+    const Eigen::Vector3d tip_B =
+        X_WB.linear().transpose() * (data->p_WM.col(f.tip_marker_model) - X_WB.translation());
+    const Eigen::Vector3d to_target_F = R_WF.transpose() * (target - X_WB.translation());
+    if (tip_B.norm() < 1e-6 || to_target_F.norm() < 1e-6) continue;
+    const Eigen::Vector3d u_B = tip_B.normalized();
+    const Eigen::Vector3d q_net(angles[base.first_dof], angles[base.first_dof + 1],
+                                angles[base.first_dof + 2]);
+    const Eigen::Vector3d dir_net = euler_to_matrix(q_net, f.order) * u_B;
+    Eigen::Vector3d v = to_target_F.normalized();
+    const double need = std::atan2(dir_net.cross(v).norm(), dir_net.dot(v));
+    if (!(need > 1e-9)) continue;
+    if (need > max_angle_rad) {
+      Eigen::Vector3d axis = dir_net.cross(v);
+      axis = axis.norm() > 1e-12 ? axis.normalized() : dir_net.unitOrthogonal();
+      v = Eigen::AngleAxisd(max_angle_rad, axis) * dir_net;
+    }
+    // The correction never takes an angle out of its limits (nor further out than the
+    // network put it: forcing such an angle back is not this step's job).
+    Eigen::Vector3d lo, hi;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(dofs[base.first_dof + k].lower, q_net[k]);
+      hi[k] = std::max(dofs[base.first_dof + k].upper, q_net[k]);
+    }
+    const std::array<int, 3> ax = euler_axes(f.order);
+    auto cost = [&](const Eigen::Vector3d& q, Eigen::Vector3d* w) {
+      *w = euler_to_matrix(q, f.order) * u_B;
+      return (*w - v).squaredNorm() + kLambda * (q - q_net).squaredNorm();
+    };
+    Eigen::Vector3d q = q_net, w;
+    double c = cost(q, &w);
+    for (int it = 0; it < kMaxIterations; ++it) {
+      // d(R(q) u)/dq_k = n_k x (R(q) u), n_k the k-th joint axis carried by the earlier ones.
+      const Eigen::Matrix3d A0 = axis_rotation(ax[0], q[0]);
+      const Eigen::Matrix3d A01 = A0 * axis_rotation(ax[1], q[1]);
+      Eigen::Matrix3d Jd;
+      Jd.col(0) = Eigen::Vector3d::Unit(ax[0]).cross(w);
+      Jd.col(1) = (A0.col(ax[1])).cross(w);
+      Jd.col(2) = (A01.col(ax[2])).cross(w);
+      Eigen::Matrix3d H = Jd.transpose() * Jd + kLambda * Eigen::Matrix3d::Identity();
+      Eigen::Vector3d g = Jd.transpose() * (w - v) + kLambda * (q - q_net);
+      // Active set: an angle at a limit that the gradient pushes further out stays there.
+      for (int k = 0; k < 3; ++k) {
+        if ((q[k] <= lo[k] && g[k] > 0.0) || (q[k] >= hi[k] && g[k] < 0.0)) {
+          H.row(k).setZero();
+          H.col(k).setZero();
+          H(k, k) = 1.0;
+          g[k] = 0.0;
+        }
+      }
+      const Eigen::Vector3d step = -H.ldlt().solve(g);
+      if (!step.allFinite()) break;
+      double t = 1.0, c_new = c;
+      Eigen::Vector3d q_new = q, w_new = w;
+      for (int ls = 0; ls < 10; ++ls, t *= 0.5) {
+        q_new = (q + t * step).cwiseMax(lo).cwiseMin(hi);
+        c_new = cost(q_new, &w_new);
+        if (c_new < c) break;
+      }
+      if (!(c_new < c)) break;
+      const double moved = (q_new - q).lpNorm<Eigen::Infinity>();
+      q = q_new;
+      w = w_new;
+      c = c_new;
+      if (moved < 1e-10) break;
+    }
+    if (!q.allFinite() || q == q_net) continue;
     for (int k = 0; k < 3; ++k) angles[base.first_dof + k] = q[k];
     ++rotated;
   }

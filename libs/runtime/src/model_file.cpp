@@ -214,6 +214,57 @@ void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std:
   }
 }
 
+// The bundle described by a loaded module and its extra files.
+ModelBundle bundle_from_module(torch::jit::Module& m, torch::jit::ExtraFilesMap& extra,
+                               const std::string& path) {
+  const std::string& meta_text = extra["metadata.json"];
+  FT_CHECK_INPUT(!meta_text.empty(), path,
+                 "a TorchScript file but not a fingertrack export (no metadata.json inside)");
+  json meta;
+  try {
+    meta = json::parse(meta_text);
+  } catch (const json::exception& e) {
+    throw InputError(path, std::string("metadata.json is not valid JSON: ") + e.what());
+  }
+  FT_CHECK_INPUT(meta.is_object() && meta.value("format", "") == kFormatTag, path,
+                 "not a fingertrack export (metadata.json format is not '", kFormatTag, "')");
+  ModelBundle b;
+  b.format_version = json_get<int>(meta, "format_version", path);
+  FT_CHECK_INPUT(b.format_version == kModelFormatVersion, path, "model format version ",
+                 b.format_version, " is not supported (this build reads version ",
+                 kModelFormatVersion, ")");
+  b.hand = json_get<std::string>(meta, "hand", path);
+  b.marker_names = json_get<std::vector<std::string>>(meta, "marker_names", path);
+  b.joint_names = json_get<std::vector<std::string>>(meta, "joint_names", path);
+  b.alignment_markers = json_get<std::vector<int>>(meta, "alignment_markers", path);
+  const auto tmpl = json_get<std::vector<std::vector<float>>>(meta, "template_H", path);
+  b.template_H.resize(3, Eigen::Index(tmpl.size()));
+  for (size_t i = 0; i < tmpl.size(); ++i) {
+    FT_CHECK_INPUT(tmpl[i].size() == 3, path, "template_H entry ", i, " has ", tmpl[i].size(),
+                   " values, expected 3");
+    for (int k = 0; k < 3; ++k) b.template_H(k, Eigen::Index(i)) = tmpl[i][k];
+  }
+  const json opts = meta.value("marker_options", json::object());
+  b.marker_options.marker_input_mask = opts.value("marker_input_mask", false);
+  b.marker_options.align_on_all_visible = opts.value("align_on_all_visible", true);
+  const json units = meta.value("units", json::object());
+  b.length_unit = units.value("length", "");
+  b.angle_unit = units.value("angle", "");
+  b.dataset = extra["dataset.txt"];
+  b.created_by = meta.value("created_by", "");
+  b.hand_model = extra["hand_model.toml"];
+  b.train_config = extra["train_config.toml"];
+  FT_CHECK_INPUT(meta.contains("marker_net") && meta.contains("joint_net"), path,
+                 "metadata.json lacks marker_net / joint_net");
+  b.marker_net = load_net(m, meta["marker_net"], "marker", path);
+  b.joint_net = load_net(m, meta["joint_net"], "joint", path);
+  b.marker_norm = load_norm(m, "marker", path);
+  b.joint_norm = load_norm(m, "joint", path);
+  b.validate(path);
+  check_methods_agree(m, b, path);
+  return b;
+}
+
 }  // namespace
 
 void save_model_file(const std::string& path, const ModelBundle& b) {
@@ -273,52 +324,16 @@ ModelBundle load_model_file(const std::string& path) {
     throw InputError(path, "not a TorchScript model file (expected a fingertrack export): " + what);
   }
   m.eval();
-  const std::string& meta_text = extra["metadata.json"];
-  FT_CHECK_INPUT(!meta_text.empty(), path,
-                 "a TorchScript file but not a fingertrack export (no metadata.json inside)");
-  json meta;
+  // json::value() / get() and torch's attr().toTensor() throw their own exception types on a
+  // field of the wrong type: that is a damaged file (InputError), not a bug in fingertrack.
   try {
-    meta = json::parse(meta_text);
+    return bundle_from_module(m, extra, path);
   } catch (const json::exception& e) {
-    throw InputError(path, std::string("metadata.json is not valid JSON: ") + e.what());
+    throw InputError(path, std::string("metadata.json has a field of the wrong type: ") + e.what());
+  } catch (const c10::Error& e) {
+    std::string what = e.what();
+    throw InputError(path, "unexpected module content: " + what.substr(0, what.find('\n')));
   }
-  FT_CHECK_INPUT(meta.is_object() && meta.value("format", "") == kFormatTag, path,
-                 "not a fingertrack export (metadata.json format is not '", kFormatTag, "')");
-  ModelBundle b;
-  b.format_version = json_get<int>(meta, "format_version", path);
-  FT_CHECK_INPUT(b.format_version == kModelFormatVersion, path, "model format version ",
-                 b.format_version, " is not supported (this build reads version ",
-                 kModelFormatVersion, ")");
-  b.hand = json_get<std::string>(meta, "hand", path);
-  b.marker_names = json_get<std::vector<std::string>>(meta, "marker_names", path);
-  b.joint_names = json_get<std::vector<std::string>>(meta, "joint_names", path);
-  b.alignment_markers = json_get<std::vector<int>>(meta, "alignment_markers", path);
-  const auto tmpl = json_get<std::vector<std::vector<float>>>(meta, "template_H", path);
-  b.template_H.resize(3, Eigen::Index(tmpl.size()));
-  for (size_t i = 0; i < tmpl.size(); ++i) {
-    FT_CHECK_INPUT(tmpl[i].size() == 3, path, "template_H entry ", i, " has ", tmpl[i].size(),
-                   " values, expected 3");
-    for (int k = 0; k < 3; ++k) b.template_H(k, Eigen::Index(i)) = tmpl[i][k];
-  }
-  const json opts = meta.value("marker_options", json::object());
-  b.marker_options.marker_input_mask = opts.value("marker_input_mask", false);
-  b.marker_options.align_on_all_visible = opts.value("align_on_all_visible", true);
-  const json units = meta.value("units", json::object());
-  b.length_unit = units.value("length", "");
-  b.angle_unit = units.value("angle", "");
-  b.dataset = extra["dataset.txt"];
-  b.created_by = meta.value("created_by", "");
-  b.hand_model = extra["hand_model.toml"];
-  b.train_config = extra["train_config.toml"];
-  FT_CHECK_INPUT(meta.contains("marker_net") && meta.contains("joint_net"), path,
-                 "metadata.json lacks marker_net / joint_net");
-  b.marker_net = load_net(m, meta["marker_net"], "marker", path);
-  b.joint_net = load_net(m, meta["joint_net"], "joint", path);
-  b.marker_norm = load_norm(m, "marker", path);
-  b.joint_norm = load_norm(m, "joint", path);
-  b.validate(path);
-  check_methods_agree(m, b, path);
-  return b;
 }
 
 }  // namespace fingertrack

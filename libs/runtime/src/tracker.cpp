@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/runtime/object_space.h"
@@ -62,14 +63,17 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   out_O.assign(3 * M, 0.0f);
   x_obs_O.assign(3 * M, 0.0f);
   x_pred_O.assign(3 * M, 0.0f);
+  est_W.assign(3 * M, 0.0f);
   joint_in.assign(3 * M, 0.0f);
   const int width = std::max(b.marker_net.max_width(), b.joint_net.max_width());
   scratch_a.assign(width, 0.0f);
   scratch_b.assign(width, 0.0f);
   all_visible.assign(M, 1);
   prev_p_W.assign(3 * M, 0.0f);
+  prev_est_W.assign(3 * M, 0.0f);
   prev_vis.assign(M, 0);
   offsets.assign(3 * M, 0.0f);
+  blend.assign(3 * M, 0.0f);
   out.angles.assign(J, 0.0f);
   held_angles.assign(J, 0.0f);
   out.p_W.assign(3 * M, 0.0f);
@@ -112,27 +116,30 @@ void Tracker::Impl::hold(double t) {
   }
 }
 
-void Tracker::Impl::joints_and_pose() {
+bool Tracker::Impl::joints_and_pose() {
   Alignment X_WH;
-  const AlignStatus st = to_object_space(b.template_H, out.p_W.data(), all_visible.data(), true,
-                                         b.alignment_markers, joint_in.data(), &X_WH);
-  FT_ASSERT(st == AlignStatus::kOk || st == AlignStatus::kDegenerate, "alignment on ", M,
-            " complete markers failed: ", to_string(st));
+  AlignStatus st = to_object_space(b.template_H, est_W.data(), all_visible.data(), true,
+                                   b.alignment_markers, joint_in.data(), &X_WH);
   if (st != AlignStatus::kOk) {
-    // The completed alignment markers are collinear: fall back on the visible-set alignment.
-    to_object_space(b.template_H, out.p_W.data(), all_visible.data(), false, b.alignment_markers,
-                    joint_in.data(), &X_WH);
+    // The completed alignment markers are collinear: fall back on all completed markers.
+    st = to_object_space(b.template_H, est_W.data(), all_visible.data(), false,
+                         b.alignment_markers, joint_in.data(), &X_WH);
   }
+  // Both failed (the filled markers are degenerate or not finite): no pose from this frame,
+  // rather than the joint network run on zeros at the identity pose.
+  if (st != AlignStatus::kOk) return false;
   out.X_WH.setIdentity();
   out.X_WH.linear() = X_WH.R;
   out.X_WH.translation() = X_WH.t;
   mlp_forward(b.joint_net, b.joint_norm, joint_in.data(), out.angles.data(), scratch_a.data(),
               scratch_b.data());
   out.fingers_corrected = 0;
-  if (!hand) return;
+  if (!hand) return true;
   for (int j = 0; j < J; ++j) q_model[joint_to_dof[j]] = out.angles[j];
   hand->forward_kinematics(out.X_WH, q_model.data(), &hdata);
-  if (opt.postprocess_fingers && aligner) {
+  bool align_seen = true;
+  for (int a : b.alignment_markers) align_seen = align_seen && vis[a];
+  if (opt.postprocess_fingers && aligner && (align_seen || !getenv("EXP_AS"))) {
     out.fingers_corrected = aligner->apply(out.X_WH, p_in.data(), vis.data(),
                                            opt.max_finger_correction_rad, q_model.data(), &hdata);
     if (out.fingers_corrected)
@@ -144,6 +151,7 @@ void Tracker::Impl::joints_and_pose() {
         bones[i].parent >= 0 ? hdata.X_WB[bones[i].parent].linear() : out.X_WH.linear();
     out.R_PB[i] = Eigen::Quaterniond(R_WP.transpose() * hdata.X_WB[i].linear()).normalized();
   }
+  return true;
 }
 
 Tracker::Tracker(const std::string& model_path, const TrackerOptions& options)
@@ -227,21 +235,29 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
       s.out_O[3 * m + k] = s.vis[m] ? s.obs_O[3 * m + k] : s.pred_O[3 * m + k];
   s.apply_offsets(dt, X_WO);
 
-  // Back to world. A visible marker without offset keeps its raw coordinates exactly.
+  // Back to world: the estimate (a visible marker keeps its raw coordinates exactly) and the
+  // reported position (the estimate plus the re-entry blending).
   s.out.num_predicted = 0;
   s.out.num_offsets_active = 0;
   for (int m = 0; m < s.M; ++m) {
-    const bool has_offset = s.offsets[3 * m] != 0.0f || s.offsets[3 * m + 1] != 0.0f ||
-                            s.offsets[3 * m + 2] != 0.0f;
+    const Eigen::Map<const Eigen::Vector3f> blend(s.blend.data() + 3 * m);
+    const bool has_blend = blend.x() != 0.0f || blend.y() != 0.0f || blend.z() != 0.0f;
+    const bool has_offset = has_blend || s.offsets[3 * m] != 0.0f ||
+                            s.offsets[3 * m + 1] != 0.0f || s.offsets[3 * m + 2] != 0.0f;
     s.out.num_offsets_active += has_offset;
     s.out.predicted[m] = s.vis[m] ? 0 : 1;
     s.out.num_predicted += s.out.predicted[m];
-    if (s.vis[m] && !has_offset) {
-      for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = s.p_in[3 * m + k];
+    const Eigen::Map<const Eigen::Vector3f> est_O(s.out_O.data() + 3 * m);
+    if (s.vis[m]) {
+      for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = s.p_in[3 * m + k];
     } else {
-      const Eigen::Vector3d p =
-          X_WO.R * Eigen::Map<const Eigen::Vector3f>(s.out_O.data() + 3 * m).cast<double>() +
-          X_WO.t;
+      const Eigen::Vector3d p = X_WO.R * est_O.cast<double>() + X_WO.t;
+      for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = float(p[k]);
+    }
+    if (!has_blend) {
+      for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = s.est_W[3 * m + k];
+    } else {
+      const Eigen::Vector3d p = X_WO.R * (est_O + blend).cast<double>() + X_WO.t;
       for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = float(p[k]);
     }
   }
@@ -250,12 +266,13 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   const Eigen::Isometry3d held_X_WH = s.out.X_WH;
   std::copy(s.out.angles.begin(), s.out.angles.end(), s.held_angles.begin());
   std::copy(s.out.R_PB.begin(), s.out.R_PB.end(), s.held_R_PB.begin());
-  s.joints_and_pose();
-  bool finite = s.out.X_WH.matrix().allFinite();
+  bool finite = s.joints_and_pose() && s.out.X_WH.matrix().allFinite();
   for (int j = 0; j < s.J; ++j) finite = finite && std::isfinite(s.out.angles[j]);
-  for (int i = 0; i < 3 * s.M; ++i) finite = finite && std::isfinite(s.out.p_W[i]);
+  for (int i = 0; i < 3 * s.M; ++i)
+    finite = finite && std::isfinite(s.out.p_W[i]) && std::isfinite(s.est_W[i]);
   if (!finite) {
-    // Only reachable with absurd (but finite) inputs; never hand NaN to the caller.
+    // Only reachable with absurd (but finite) inputs or a network that overflows; never hand
+    // NaN (or a pose computed from nothing) to the caller.
     s.out.X_WH = held_X_WH;
     std::copy(s.prev_p_W.begin(), s.prev_p_W.end(), s.out.p_W.begin());
     std::copy(s.held_angles.begin(), s.held_angles.end(), s.out.angles.begin());
@@ -271,6 +288,7 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   s.have_prev = true;
   s.prev_t = t;
   std::copy(s.out.p_W.begin(), s.out.p_W.end(), s.prev_p_W.begin());
+  std::copy(s.est_W.begin(), s.est_W.end(), s.prev_est_W.begin());
   std::copy(s.vis.begin(), s.vis.end(), s.prev_vis.begin());
   return s.out;
 }

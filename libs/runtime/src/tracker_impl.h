@@ -23,12 +23,15 @@ struct Tracker::Impl {
   // pred_O the prediction of all markers (only when run_net). Returns the alignment status.
   AlignStatus predict_markers(const float* p_W, const uint8_t* vis, bool run_net, float* obs_O,
                               float* pred_O, Alignment* X_WO);
-  // Temporal logic (tracker_temporal.cpp): updates offsets for this frame and adds them to
-  // out_O (object space of this frame, X_WO).
+  // Temporal logic (tracker_temporal.cpp): updates the offsets for this frame, adds the
+  // occlusion offsets to out_O (object space of this frame, X_WO) and leaves the re-entry
+  // blending in `blend` (added to the reported positions only).
   void apply_offsets(double dt, const Alignment& X_WO);
   void reset_temporal();
   void hold(double t);
-  void joints_and_pose();
+  // Wrist pose, joint angles, post-processing and bone rotations from est_W; false when the
+  // filled markers cannot be aligned (out is then partly overwritten: the caller restores it).
+  bool joints_and_pose();
 
   ModelBundle b;
   TrackerOptions opt;
@@ -43,8 +46,11 @@ struct Tracker::Impl {
   std::vector<float> p_in;        // 3M sanitized input (0 where occluded)
   std::vector<uint8_t> vis;       // M sanitized visibility
   std::vector<float> net_in;      // marker net input (3M or 4M)
-  std::vector<float> obs_O, pred_O, out_O;  // 3M each
+  // 3M each, this frame's object space: aligned observations, marker-net prediction, and the
+  // estimate (observation where visible, prediction + occlusion offset where hidden).
+  std::vector<float> obs_O, pred_O, out_O;
   std::vector<float> x_obs_O, x_pred_O;     // 3M: previous frame through the current set
+  std::vector<float> est_W;       // 3M estimate in world: what the joint predictor sees
   std::vector<float> joint_in;    // 3M
   std::vector<float> scratch_a, scratch_b;
   std::vector<uint8_t> all_visible;  // M ones
@@ -52,11 +58,17 @@ struct Tracker::Impl {
   std::vector<Eigen::Quaterniond> held_R_PB;
 
   // Temporal state.
+  // Two kinds of offsets, both in object space (see tracker_temporal.cpp): `offsets` make the
+  // estimate of a hidden marker continue from its last estimate (accuracy: they feed the
+  // networks), `blend` only smooths the reported position (TrackerFrame::p_W) of a marker whose
+  // estimate jumped when it reappeared; it never feeds a network or the next offsets.
   bool have_prev = false;          // prev_* hold the last tracked frame
   double prev_t = 0.0;             // time of the last tracked frame
-  std::vector<float> prev_p_W;     // 3M filled world positions of the last tracked frame
+  std::vector<float> prev_p_W;     // 3M reported world positions of the last tracked frame
+  std::vector<float> prev_est_W;   // 3M estimated world positions of the last tracked frame
   std::vector<uint8_t> prev_vis;   // M
-  std::vector<float> offsets;      // 3M object-space offsets
+  std::vector<float> offsets;      // 3M occlusion offsets (non-zero on hidden markers only)
+  std::vector<float> blend;        // 3M re-entry blending of the reported positions
 
   bool have_pose = false;
   bool any_update = false;

@@ -29,8 +29,23 @@ void shrink(float* off, double by) {
 void Tracker::Impl::reset_temporal() {
   have_prev = false;
   std::fill(offsets.begin(), offsets.end(), 0.0f);
+  std::fill(blend.begin(), blend.end(), 0.0f);
 }
 
+// Two offsets per marker, in object space:
+//  - occlusion offset (`offsets`, hidden markers only): prediction + offset continues from
+//    the marker's last *estimate* - its observation when it was visible last frame, its
+//    previous estimate when it was already hidden. It is part of the estimate (est_W) that
+//    the joint predictor and the next frame's offsets see.
+//  - re-entry blend (`blend`): a reappearing marker's estimate is its observation at once;
+//    its *reported* position starts where it was reported last frame and walks to the
+//    observation at the decay rate. The blend never feeds a network or another offset:
+//    when the reference fed the reported positions back (into the joint predictor and into
+//    the prediction that anchors the next occlusion offsets), a visible set that changes
+//    every frame compounded a frame of lag at every change into centimetres of drift.
+// When the set changes, "last frame through this frame's set" is the marker predictor run on
+// last frame's estimates (observations where observed) with this frame's visibility, so
+// that a change of set alone moves no hidden marker.
 void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
   if (!opt.use_offsets || !have_prev) return;
   bool changed = false, any_occluded = false;
@@ -39,27 +54,32 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
     any_occluded |= vis[m] == 0;
   }
   if (changed) {
-    // The previous frame seen through this frame's visible set: where would the predictor
-    // have put the now-occluded markers last frame? Their offset is the difference to where
-    // they actually were, so they continue from there.
     Alignment X_WX;
     AlignStatus stx = AlignStatus::kTooFewPoints;
     if (any_occluded)
-      stx = predict_markers(prev_p_W.data(), vis.data(), true, x_obs_O.data(), x_pred_O.data(),
-                            &X_WX);
+      stx = predict_markers(prev_est_W.data(), vis.data(), true, x_obs_O.data(),
+                            x_pred_O.data(), &X_WX);
     for (int m = 0; m < M; ++m) {
-      if (vis[m] && prev_vis[m]) continue;  // continuing marker: its offset keeps decaying
+      if (vis[m] && prev_vis[m]) continue;  // continuing marker: its blend keeps decaying
       Eigen::Map<Eigen::Vector3f> off(offsets.data() + 3 * m);
-      const float* prev = prev_p_W.data() + 3 * m;
+      const float* prev_est = prev_est_W.data() + 3 * m;
       if (vis[m]) {
-        // Re-entry: start from where it was shown last frame, then blend to the observation.
-        off = to_object(X_WO, prev) - Eigen::Map<const Eigen::Vector3f>(out_O.data() + 3 * m);
-      } else if (stx == AlignStatus::kOk) {
-        off = to_object(X_WX, prev) - Eigen::Map<const Eigen::Vector3f>(x_pred_O.data() + 3 * m);
+        off.setZero();
+        Eigen::Map<Eigen::Vector3f> bl(blend.data() + 3 * m);
+        bl = to_object(X_WO, prev_p_W.data() + 3 * m) -
+             Eigen::Map<const Eigen::Vector3f>(out_O.data() + 3 * m);
+        if (!bl.allFinite()) bl.setZero();
+        continue;
+      }
+      // Occluded now (newly or still): continue from the last estimate. A blend still
+      // running from an earlier re-entry is kept, so the reported position does not jump.
+      if (stx == AlignStatus::kOk) {
+        off = to_object(X_WX, prev_est) -
+              Eigen::Map<const Eigen::Vector3f>(x_pred_O.data() + 3 * m);
       } else {
         // Last frame cannot be re-aligned on this set: continuity against this frame's
         // prediction instead (exact when the hand did not move).
-        off = to_object(X_WO, prev) - Eigen::Map<const Eigen::Vector3f>(pred_O.data() + 3 * m);
+        off = to_object(X_WO, prev_est) - Eigen::Map<const Eigen::Vector3f>(pred_O.data() + 3 * m);
       }
       if (!off.allFinite()) off.setZero();
     }
@@ -68,18 +88,22 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
   const float cap = float(opt.offset_cap_m);
   for (int m = 0; m < M; ++m) {
     float* o = offsets.data() + 3 * m;
+    float* bl = blend.data() + 3 * m;
+    if (opt.smooth_reentry)
+      shrink(bl, step);
+    else
+      bl[0] = bl[1] = bl[2] = 0.0f;
     if (vis[m]) {
-      if (opt.smooth_reentry)
-        shrink(o, step);
-      else
-        o[0] = o[1] = o[2] = 0.0f;
+      o[0] = o[1] = o[2] = 0.0f;  // a visible marker's estimate is its observation
     } else if (opt.decay_while_occluded) {
       shrink(o, step);
     }
-    Eigen::Map<Eigen::Vector3f> off(o);
-    const float mag = off.norm();
-    if (mag > cap) off *= cap / mag;
-    Eigen::Map<Eigen::Vector3f>(out_O.data() + 3 * m) += off;
+    for (float* v : {o, bl}) {
+      Eigen::Map<Eigen::Vector3f> x(v);
+      const float mag = x.norm();
+      if (mag > cap) x *= cap / mag;
+    }
+    Eigen::Map<Eigen::Vector3f>(out_O.data() + 3 * m) += Eigen::Map<const Eigen::Vector3f>(o);
   }
 }
 

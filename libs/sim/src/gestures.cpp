@@ -9,12 +9,11 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/sim/motion.h"
-#include "toml_reader.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack::sim {
 namespace {
 
-using detail::TomlReader;
 
 bool match_class(const std::string& p, size_t* i, char c) {
   // p[*i] == '['; on return *i is past the closing ']'.
@@ -157,7 +156,7 @@ double solve_touch(const HandModel& model, const ContactPoint& ca, const Contact
 
 GestureLibrary parse_gestures(const std::string& toml_text, const std::string& source,
                               const HandModel& model, const MotionOptions& motion) {
-  const toml::table root = detail::parse_toml_text(toml_text, source);
+  const toml::table root = parse_toml_text(toml_text, source);
   TomlReader r(root, source, "");
   GestureLibrary lib;
   lib.source = source;

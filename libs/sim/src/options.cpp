@@ -6,12 +6,11 @@
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
-#include "toml_reader.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack::sim {
 namespace {
 
-using detail::TomlReader;
 
 std::string resolve(const std::string& base_dir, const std::string& p) {
   if (p.empty()) return p;
@@ -30,7 +29,7 @@ void read_dataset(TomlReader& r, DatasetOptions& d) {
   d.val_minutes = r.get_double("val_minutes", d.val_minutes);
   d.test_minutes = r.get_double("test_minutes", d.test_minutes);
   d.session_minutes = r.get_double("session_minutes", d.session_minutes);
-  d.min_sessions_per_subject = int(r.get_int("min_sessions_per_subject", d.min_sessions_per_subject));
+  d.min_sessions_per_subject = r.get_int32("min_sessions_per_subject", d.min_sessions_per_subject);
   d.train_subjects = r.get_strings("train_subjects", d.train_subjects);
   d.val_subjects = r.get_strings("val_subjects", d.val_subjects);
   d.test_subjects = r.get_strings("test_subjects", d.test_subjects);
@@ -92,7 +91,7 @@ void read_cameras(TomlReader& r, CameraOptions& c) {
       if (!t) r.fail("ring", "must be an array of tables ([[cameras.ring]])");
       TomlReader rr(*t, r.file(), r.path("ring[" + std::to_string(i++) + "]"));
       CameraRing ring;
-      ring.count = int(rr.get_int("count", ring.count));
+      ring.count = rr.get_int32("count", ring.count);
       ring.radius = rr.get_double("radius", ring.radius);
       ring.height = rr.get_double("height", ring.height);
       ring.phase_deg = rr.get_double("phase_deg", ring.phase_deg);
@@ -119,7 +118,7 @@ void read_cameras(TomlReader& r, CameraOptions& c) {
 
 void read_optics(TomlReader& r, OpticsOptions& o) {
   o.occlusion = r.get_bool("occlusion", o.occlusion);
-  o.min_cameras = int(r.get_int("min_cameras", o.min_cameras));
+  o.min_cameras = r.get_int32("min_cameras", o.min_cameras);
   o.noise_mm = r.get_double("noise_mm", o.noise_mm);
   o.capsule_scale = r.get_double("capsule_scale", o.capsule_scale);
   o.palm_thickness_mm = r.get_double("palm_thickness_mm", o.palm_thickness_mm);
@@ -209,12 +208,19 @@ void SimOptions::validate() const {
   c.require(!hand_model_path.empty(), "hand_model", "\"\"", "must name a hand model config");
 
   const DatasetOptions& d = dataset;
-  c.require(d.train_minutes > 0.0, "dataset.train_minutes", d.train_minutes, "must be > 0");
-  c.require(d.val_minutes >= 0.0, "dataset.val_minutes", d.val_minutes, "must be >= 0");
-  c.require(d.test_minutes >= 0.0, "dataset.test_minutes", d.test_minutes, "must be >= 0");
-  c.require(d.session_minutes > 0.0, "dataset.session_minutes", d.session_minutes, "must be > 0");
-  c.require(d.min_sessions_per_subject >= 1, "dataset.min_sessions_per_subject",
-            d.min_sessions_per_subject, "must be >= 1");
+  // Upper bounds keep the session count (minutes / session_minutes) inside an int.
+  constexpr double kMaxMinutes = 1e5;  // about 70 days of capture per split
+  c.require(d.train_minutes > 0.0 && d.train_minutes <= kMaxMinutes, "dataset.train_minutes",
+            d.train_minutes, "must be in (0, 100000]");
+  c.require(d.val_minutes >= 0.0 && d.val_minutes <= kMaxMinutes, "dataset.val_minutes",
+            d.val_minutes, "must be in [0, 100000]");
+  c.require(d.test_minutes >= 0.0 && d.test_minutes <= kMaxMinutes, "dataset.test_minutes",
+            d.test_minutes, "must be in [0, 100000]");
+  c.require(d.session_minutes >= 0.01 && d.session_minutes <= 600.0, "dataset.session_minutes",
+            d.session_minutes, "must be in [0.01, 600]");
+  c.require(d.min_sessions_per_subject >= 1 && d.min_sessions_per_subject <= 1000,
+            "dataset.min_sessions_per_subject", d.min_sessions_per_subject,
+            "must be in [1, 1000]");
   c.require(!d.train_subjects.empty(), "dataset.train_subjects", "[]", "must name a subject");
   c.require(d.val_minutes == 0.0 || !d.val_subjects.empty(), "dataset.val_subjects", "[]",
             "must name a subject when val_minutes > 0");
@@ -356,7 +362,7 @@ void SimOptions::validate() const {
 
 SimOptions parse_sim_options(const std::string& toml_text, const std::string& source,
                              const std::string& base_dir) {
-  const toml::table root = detail::parse_toml_text(toml_text, source);
+  const toml::table root = parse_toml_text(toml_text, source);
   TomlReader r(root, source, "");
   SimOptions o;
   o.source = source;

@@ -8,13 +8,13 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
-#include "toml_reader.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack::sim {
 
 ReplayMapping parse_replay_mapping(const std::string& toml_text, const std::string& source) {
-  const toml::table root = detail::parse_toml_text(toml_text, source);
-  detail::TomlReader r(root, source, "");
+  const toml::table root = parse_toml_text(toml_text, source);
+  TomlReader r(root, source, "");
   ReplayMapping m;
   m.source = source;
   const toml::array* arr = r.array("channel");
@@ -25,7 +25,7 @@ ReplayMapping parse_replay_mapping(const std::string& toml_text, const std::stri
     const std::string prefix = "channel[" + std::to_string(i++) + "]";
     const toml::table* t = n.as_table();
     if (!t) throw InputError(source, "'" + prefix + "' must be a table ([[channel]])");
-    detail::TomlReader c(*t, source, prefix);
+    TomlReader c(*t, source, prefix);
     ChannelMap e;
     e.joint = c.get_string("joint", "");
     e.channel = c.get_string("channel", "");

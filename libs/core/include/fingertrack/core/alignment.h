@@ -10,6 +10,7 @@ enum class AlignStatus {
   kOk,
   kTooFewPoints,  // fewer than 3 points with positive weight
   kDegenerate,    // the weighted points are collinear or coincident
+  kNonFinite,     // a point with positive weight has a NaN / infinite coordinate
 };
 const char* to_string(AlignStatus status);
 
@@ -32,7 +33,8 @@ struct Alignment {
 };
 
 // src, dst: n points each (column i of a 3 x n map, or contiguous x,y,z triples).
-// weights: n values >= 0, or nullptr for all ones; a zero weight ignores the point.
+// weights: n values >= 0, or nullptr for all ones; a zero weight ignores the point (its
+// coordinates are not read, NaN is fine). On any status but kOk, *out is left untouched.
 AlignStatus align_points(const double* src_xyz, const double* dst_xyz, const double* weights,
                          int n, const AlignOptions& options, Alignment* out);
 

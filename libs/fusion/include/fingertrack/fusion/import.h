@@ -20,7 +20,12 @@ struct ImportOptions {
   // Glove -> marker clock offset (t_marker = t_glove + offset); NaN = estimate it from the
   // angular speeds of the back-of-hand markers and the glove's hand sensor.
   double offset_s = std::numeric_limits<double>::quiet_NaN();
-  OffsetOptions offset;
+  // Separately started devices can be seconds apart: a wider search than inside a session.
+  OffsetOptions offset = [] {
+    OffsetOptions o;
+    o.max_offset_s = 2.0;
+    return o;
+  }();
   std::string subject = "S1";
   std::string session;       // "" = the marker file's stem
   std::string created_by = "fingertrack";

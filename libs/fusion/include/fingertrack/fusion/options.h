@@ -78,6 +78,10 @@ struct FusionOptions {
   double root_rot_accel_sigma_rad_s2 = 150.0;
   // Weak pull of every angle toward the rest pose: keeps markers-only IK well posed.
   double angle_prior_sigma_rad = 1.0;
+  // When > 0, each angle's prior sigma is at most this fraction of its limit range: near
+  // full flexion a finger's abduction and twist turn about nearly one axis, and this
+  // firmer pull on the narrow twist splits them (0.3: twist +-6 deg, abduction +-12 deg).
+  double angle_prior_range_fraction = 0.3;
   // Solver.
   LinearSolver linear_solver = LinearSolver::kSparseNormalCholesky;
   int max_iterations = 8;                     // per frame, from the warm start
@@ -85,7 +89,7 @@ struct FusionOptions {
   // Stream offset between markers and glove inside a session (simulated latency or an
   // imperfect import): estimated, and the glove resampled when |offset| exceeds this.
   bool estimate_offset = true;
-  double apply_offset_above_s = 0.002;
+  double apply_offset_above_s = 0.008;  // half a frame at 60 Hz: below, within the estimate's noise
   OffsetOptions offset;
   // Comparisons against /truth when the session has it: glove-only and markers-only IK.
   bool compare = true;

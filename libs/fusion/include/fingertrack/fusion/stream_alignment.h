@@ -75,8 +75,9 @@ struct OffsetOptions {
   // Grid step of the correlation; 0 = a quarter of the finer source interval.
   double grid_step_s = 0.0;
   // Span of the finite differences giving angular speed: smooths marker noise (0.5 mm on
-  // an 8 cm triangle gives 0.2 rad/s of noise over 0.04 s, a 3x worse peak than 0.1 s).
-  double speed_span_s = 0.1;
+  // an 8 cm triangle gives 0.2 rad/s of noise over 0.04 s; simulated wrist motion is slow
+  // enough that 0.2 s still keeps its structure).
+  double speed_span_s = 0.2;
   // Fewer overlapping valid grid samples than this at the best lag -> not estimated.
   int min_overlap_samples = 200;
   // Peak Pearson correlation below this -> reported as unreliable.

@@ -17,6 +17,9 @@ struct DataOptions {
   std::string targets = "fused";
   // Use every n-th usable frame (1 = all). Neighbouring frames at 60 Hz are near copies.
   int stride = 1;
+  // Hand model config (template, alignment markers) when the sessions carry none in their
+  // hand_model attribute, or to override it. Empty: the first train session's attribute.
+  std::string hand_model;
 };
 
 struct OcclusionOptions {

@@ -25,7 +25,9 @@ struct TrainRequest {
   std::string resume;           // run directory to continue
   TrainOptions options;         // ignored on resume (the run's config.toml is used) ...
   // ... except these "key=value" overrides, applied over the run's config on resume. Only
-  // keys that do not change the result are allowed: threads, trainer.max_epochs, output.*.
+  // keys that do not change the result are allowed: threads, trainer.max_epochs, output.*
+  // (bitwise-equal weights also need the same threads when batches reach
+  // trainer.parallel_min_batch or the validation sums are split across threads).
   std::vector<std::string> resume_overrides;
   bool force = false;           // write into an existing non-empty `out`
   std::string created_by = "fingertrack";  // tool version line stored in run.toml

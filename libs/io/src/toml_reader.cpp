@@ -1,23 +1,26 @@
-#include "toml_reader.h"
+#include "fingertrack/io/toml_reader.h"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
+#include <limits>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 
-namespace fingertrack::sim::detail {
+namespace fingertrack {
 
 TomlReader::TomlReader(const toml::table& table, std::string file, std::string prefix)
     : table_(table), file_(std::move(file)), prefix_(std::move(prefix)) {}
 
 bool TomlReader::has(const std::string& key) const { return table_.contains(key); }
 
+std::string toml_where(const std::string& source, const toml::node* node) {
+  if (node && node->source().begin.line > 0)
+    return source + ":" + std::to_string(node->source().begin.line);
+  return source;
+}
+
 std::string TomlReader::where(const std::string& key) const {
-  const toml::node* n = key.empty() ? &table_ : table_.get(key);
-  if (n && n->source().begin.line > 0) return file_ + ":" + std::to_string(n->source().begin.line);
-  return file_;
+  return toml_where(file_, key.empty() ? &table_ : table_.get(key));
 }
 
 void TomlReader::fail(const std::string& key, const std::string& what) const {
@@ -46,6 +49,13 @@ int64_t TomlReader::get_int(const std::string& key, int64_t fallback) {
   auto i = n->as_integer();
   if (!i) fail(key, "must be an integer");
   return i->get();
+}
+
+int TomlReader::get_int32(const std::string& key, int fallback) {
+  const int64_t v = get_int(key, fallback);
+  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    fail(key, "= " + std::to_string(v) + " is out of range for a count");
+  return int(v);
 }
 
 bool TomlReader::get_bool(const std::string& key, bool fallback) {
@@ -136,11 +146,7 @@ const toml::array* TomlReader::array(const std::string& key) {
 void TomlReader::finish() const {
   for (auto&& [k, v] : table_) {
     const std::string key(k.str());
-    if (!used_.count(key)) {
-      const int line = int(v.source().begin.line);
-      throw InputError(line > 0 ? file_ + ":" + std::to_string(line) : file_,
-                       "unknown key '" + path(key) + "'");
-    }
+    if (!used_.count(key)) throw InputError(toml_where(file_, &v), "unknown key '" + path(key) + "'");
   }
 }
 
@@ -157,4 +163,4 @@ toml::table parse_toml_file(const std::string& path) {
   return parse_toml_text(read_text_file(path), path);
 }
 
-}  // namespace fingertrack::sim::detail
+}  // namespace fingertrack

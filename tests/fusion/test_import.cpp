@@ -1,0 +1,147 @@
+#include "fingertrack/fusion/import.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/fusion/fuse.h"
+#include "sim_util.h"
+#include "synth_util.h"
+
+namespace fingertrack::fusion {
+namespace {
+
+MarkerRecording to_recording(const HandModel& model, const FusionInput& in, double rate) {
+  MarkerRecording r;
+  r.names = model.marker_names();
+  r.rate_hz = rate;
+  r.resize(in.num_frames);
+  for (int64_t t = 0; t < in.num_frames; ++t)
+    for (int m = 0; m < in.num_markers; ++m) {
+      const double* p = in.markers(t) + 3 * m;
+      r.set(t, m, Eigen::Vector3f(float(p[0]), float(p[1]), float(p[2])));
+    }
+  r.source = "rec.c3d";
+  return r;
+}
+
+// Every sensor a root joint whose local rotation is its world orientation.
+GloveRecording to_glove(const HandModel& model, const FusionInput& in, double rate) {
+  GloveRecording g;
+  for (const std::string& n : model.sensor_names()) {
+    GloveJoint j;
+    j.name = n;
+    j.channels = {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation};
+    g.joints.push_back(j);
+  }
+  g.frame_time_s = 1.0 / rate;
+  g.resize(in.num_frames);
+  const int S = model.num_sensors();
+  for (int64_t t = 0; t < in.num_frames; ++t)
+    for (int s = 0; s < S; ++s) {
+      Eigen::Quaterniond q = quat_from_wxyz(in.glove(t) + 4 * s);
+      if (q.w() < 0) q.coeffs() = -q.coeffs();
+      quat_to_wxyz(q, &g.q_PJ[size_t((t * S + s) * 4)]);
+    }
+  g.source = "rec.bvh";
+  return g;
+}
+
+struct Recorded {
+  MarkerRecording markers;
+  GloveRecording glove;
+};
+
+// Markers at 100 Hz for 12 s; the glove at 60 Hz for 10 s, its clock started `offset`
+// after the markers' (t_marker = t_glove + offset).
+Recorded record(const HandModel& model, double offset) {
+  const HandGeometry g = HandGeometry::from_model(model);
+  const auto m = testing_util::make_synthetic(model, g, 1200, 100.0, 0.0, 0.0003, 1, 0.0);
+  const auto gl = testing_util::make_synthetic(model, g, 600, 60.0, 0.0, 0.0, 2, offset);
+  return {to_recording(model, m.input, 100.0), to_glove(model, gl.input, 60.0)};
+}
+
+RecordingMapping identity_mapping() { return parse_mapping("", "map.toml"); }
+
+TEST(Import, EstimatesTheOffsetAndResamplesBothStreams) {
+  const HandModel model = testing_util::pavllo_model();
+  const Recorded r = record(model, 0.8);
+  ImportOptions o;
+  o.fps = 60.0;
+  const ImportResult res = import_recordings(r.markers, &r.glove, identity_mapping(), model, o);
+  ASSERT_TRUE(res.offset_estimated);
+  EXPECT_NEAR(res.offset_used_s, 0.8, 0.008) << res.offset.message;  // half a glove frame
+  const Session& s = res.session;
+  EXPECT_EQ(s.fps, 60.0);
+  EXPECT_EQ(s.source, "recorded");
+  EXPECT_EQ(s.marker_names, model.marker_names());
+  EXPECT_EQ(s.sensor_names, model.sensor_names());
+  // Overlap: glove 0.8 .. 10.78 s on the marker clock, markers 0 .. 11.99 s.
+  EXPECT_NEAR(double(s.num_frames) / 60.0, 9.98, 0.05);
+  EXPECT_DOUBLE_EQ(s.time[0], 0.0);
+  // The fused pose of a resampled session matches the motion: the glove of frame t is the
+  // hand at marker time 0.8 + t / 60, which the markers show at the same frame.
+  FusionOptions fo;
+  fo.compare = false;
+  Session fused = s;
+  const FusionSummary sum = fuse_session(&fused, model, fo, "import");
+  EXPECT_LT(sum.glove_rms_deg, 1.0);
+  EXPECT_LT(sum.marker_rms_mm, 1.0);
+}
+
+TEST(Import, GivenOffsetIsUsedAndMarkersOnlyWorks) {
+  const HandModel model = testing_util::pavllo_model();
+  const Recorded r = record(model, 0.5);
+  ImportOptions o;
+  o.offset_s = 0.5;
+  const ImportResult res = import_recordings(r.markers, &r.glove, identity_mapping(), model, o);
+  EXPECT_FALSE(res.offset_estimated);
+  EXPECT_EQ(res.session.fps, 100.0);  // the marker rate by default
+  const ImportResult mo = import_recordings(r.markers, nullptr, identity_mapping(), model, ImportOptions{});
+  EXPECT_EQ(mo.session.num_sensors(), 0);
+  EXPECT_EQ(mo.session.num_frames, 1200);
+}
+
+TEST(Import, StreamsThatDoNotOverlapAreRefused) {
+  const HandModel model = testing_util::pavllo_model();
+  const Recorded r = record(model, 0.0);
+  ImportOptions o;
+  o.offset_s = 30.0;
+  try {
+    import_recordings(r.markers, &r.glove, identity_mapping(), model, o);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("do not overlap"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Import, UnmappedModelMarkerAndNonFiniteDataAreRefused) {
+  const HandModel model = testing_util::pavllo_model();
+  Recorded r = record(model, 0.0);
+  const RecordingMapping bad =
+      parse_mapping("[markers]\nLEHAR = \"LEHAR\"\nLEHAL = \"LEHAL\"\n", "map.toml");
+  try {
+    import_recordings(r.markers, nullptr, bad, model, ImportOptions{});
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("WHARHAR"), std::string::npos) << e.what();
+  }
+  r.markers.p[30] = INFINITY;  // visible but not finite
+  EXPECT_THROW(import_recordings(r.markers, nullptr, identity_mapping(), model, ImportOptions{}), InputError);
+  Recorded r2 = record(model, 0.0);
+  r2.glove.q_PJ[40] = NAN;
+  EXPECT_THROW(import_recordings(r2.markers, &r2.glove, identity_mapping(), model, ImportOptions{}), InputError);
+}
+
+TEST(Import, ReadMarkerFileRejectsUnknownTypes) {
+  try {
+    read_marker_file("take.xyz");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(".xyz"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace fingertrack::fusion
