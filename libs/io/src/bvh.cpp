@@ -11,20 +11,13 @@
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/io/bvh.h"
+#include "marker_table_text.h"
 
 namespace fingertrack {
 
 namespace {
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
-
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
-      return false;
-  return true;
-}
 
 bool parse_double(std::string_view tok, double* v) {
   if (!tok.empty() && tok[0] == '+') tok.remove_prefix(1);
@@ -110,7 +103,7 @@ bool parse_channel(std::string_view t, BvhChannel* c) {
                                    BvhChannel::kZposition, BvhChannel::kXrotation,
                                    BvhChannel::kYrotation, BvhChannel::kZrotation};
   for (BvhChannel x : all)
-    if (iequals(t, to_string(x))) {
+    if (table::iequals(t, to_string(x))) {
       *c = x;
       return true;
     }

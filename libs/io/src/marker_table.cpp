@@ -66,6 +66,25 @@ bool iequals(std::string_view a, std::string_view b) {
 
 bool is_blank(std::string_view s) { return trim(s).empty(); }
 
+void Layout::add_coordinate(const std::string& name, int axis, int col, const std::string& where) {
+  size_t m = size_t(std::find(names.begin(), names.end(), name) - names.begin());
+  if (m == names.size()) {
+    names.push_back(name);
+    cols.push_back({-1, -1, -1});
+  }
+  const std::string label = size_t(col) < column_names.size() ? column_names[size_t(col)] : name;
+  FT_CHECK_INPUT(cols[m][size_t(axis)] < 0, where, "column ", col + 1, " ('", label,
+                 "') repeats a coordinate of marker '", name, "'");
+  cols[m][size_t(axis)] = col;
+}
+
+void Layout::check_complete(const std::string& where) const {
+  for (size_t m = 0; m < names.size(); ++m)
+    for (int k = 0; k < 3; ++k)
+      FT_CHECK_INPUT(cols[m][size_t(k)] >= 0, where, "marker '", names[m], "' has no ",
+                     char('X' + k), " column");
+}
+
 Cell parse_cell(std::string_view s, double* value) {
   s = unquote(s);
   if (s.empty() || iequals(s, "nan") || iequals(s, "-nan") || iequals(s, "null")) return Cell::kMissing;

@@ -77,7 +77,6 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
   if (f.size() > 1 && table::is_blank(f.back())) f.pop_back();
   table::Layout layout;
   layout.width = int(f.size());
-  std::map<std::string, size_t> index;
   for (size_t c = 0; c < f.size(); ++c) {
     const std::string_view col = table::unquote(f[c]);
     layout.column_names.emplace_back(col);
@@ -92,15 +91,7 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
       FT_CHECK_INPUT(layout.frame_col < 0, hwhere, cname, " is a second frame column");
       layout.frame_col = int(c);
     } else if (table::split_coordinate_column(col, &name, &axis)) {
-      auto it = index.find(name);
-      if (it == index.end()) {
-        it = index.emplace(name, layout.names.size()).first;
-        layout.names.push_back(name);
-        layout.cols.push_back({-1, -1, -1});
-      }
-      FT_CHECK_INPUT(layout.cols[it->second][size_t(axis)] < 0, hwhere, cname,
-                     " repeats a coordinate of marker '", name, "'");
-      layout.cols[it->second][size_t(axis)] = int(c);
+      layout.add_coordinate(name, axis, int(c), hwhere);
     } else if (!options.ignore_unknown_columns) {
       throw InputError(hwhere, cname + " is neither a time, frame nor '<marker> X/Y/Z' column "
                                        "(set ignore_unknown_columns to skip it)");
@@ -110,10 +101,7 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
                  options.time_column, "' (CsvReadOptions::time_column)");
   FT_CHECK_INPUT(!layout.names.empty(), hwhere,
                  "no marker columns; expected '<name> X', '<name>_x', '<name>.x' or '<name>:X'");
-  for (size_t m = 0; m < layout.names.size(); ++m)
-    for (int k = 0; k < 3; ++k)
-      FT_CHECK_INPUT(layout.cols[m][size_t(k)] >= 0, hwhere, "marker '", layout.names[m], "' has no ",
-                     char('X' + k), " column");
+  layout.check_complete(hwhere);
   FT_CHECK_INPUT(layout.time_col >= 0 || options.rate_hz > 0, hwhere,
                  "no time column; set CsvReadOptions::rate_hz to give the frame rate");
 

@@ -41,6 +41,12 @@ struct Layout {
   std::vector<std::array<int, 3>> cols;   // their X, Y, Z columns
   std::vector<std::string> column_names;  // for messages ("thumb_tip Y"); may be empty
   int width = 0;                          // fields per row
+
+  // Records column `col` as coordinate `axis` of marker `name` (a new marker goes last).
+  // Throws InputError(where, ...) when that coordinate already has a column.
+  void add_coordinate(const std::string& name, int axis, int col, const std::string& where);
+  // Throws InputError(where, ...) naming the first marker that lacks an X, Y or Z column.
+  void check_complete(const std::string& where) const;
 };
 
 struct RowOptions {

@@ -121,7 +121,6 @@ MarkerRecording qualisys_tsv_from_string(const std::string& text, const std::str
     table::split_fields(hl.text, '\t', &f);
     if (f.size() > 1 && table::is_blank(f.back())) f.pop_back();
     layout.width = int(f.size());
-    std::map<std::string, size_t> index;
     for (size_t c = 0; c < f.size(); ++c) {
       const std::string_view col = table::trim(f[c]);
       layout.column_names.emplace_back(col);
@@ -132,24 +131,13 @@ MarkerRecording qualisys_tsv_from_string(const std::string& text, const std::str
       } else if (table::iequals(col, "Time")) {
         layout.time_col = int(c);
       } else if (table::split_coordinate_column(col, &name, &axis)) {
-        auto it = index.find(name);
-        if (it == index.end()) {
-          it = index.emplace(name, layout.names.size()).first;
-          layout.names.push_back(name);
-          layout.cols.push_back({-1, -1, -1});
-        }
-        FT_CHECK_INPUT(layout.cols[it->second][size_t(axis)] < 0, hwhere, "column ", c + 1, " ('",
-                       col, "') repeats a coordinate of marker '", name, "'");
-        layout.cols[it->second][size_t(axis)] = int(c);
+        layout.add_coordinate(name, axis, int(c), hwhere);
       } else {
         throw InputError(hwhere, "column " + std::to_string(c + 1) + " ('" + std::string(col) +
                                      "') is neither Frame, Time nor '<marker> X/Y/Z'");
       }
     }
-    for (size_t m = 0; m < layout.names.size(); ++m)
-      for (int k = 0; k < 3; ++k)
-        FT_CHECK_INPUT(layout.cols[m][size_t(k)] >= 0, hwhere, "marker '", layout.names[m],
-                       "' has no ", char('X' + k), " column");
+    layout.check_complete(hwhere);
     FT_CHECK_INPUT(layout.names == names, hwhere,
                    "the column header's markers differ from MARKER_NAMES (line ",
                    h.line_of.at("MARKER_NAMES"), "): ", layout.names.size(), " vs ", names.size(),
