@@ -114,5 +114,62 @@ TEST(FingerAligner, ClampsLargeCorrections) {
   EXPECT_NEAR(angle_between(d.p_WM.col(lmif) - base, target - base), 40 * kRadPerDeg, 1e-3);
 }
 
+// Near 90 degrees of MCP flexion the base joint's Euler angles (abduction x, flexion y, twist
+// z) are at gimbal lock: an Euler decomposition of the correcting rotation flips x and z by
+// 180 degrees there (the bug that made the post-processing worsen the joints). The
+// correction must leave every angle about as far from the truth as the network put it: at
+// gimbal lock abduction and twist turn about nearly the same axis, so the smallest change
+// of angles legitimately shares a correction between them (a few degrees), a flip does not.
+TEST(FingerAligner, DoesNotFlipNearNinetyDegreesOfFlexion) {
+  const HandModel h = reference_hand();
+  const FingerAligner fa(h, h.marker_names());
+  const Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
+  const int lmif = h.marker_index("LMIF");
+  const int index1 = h.bone_index("index1");
+  const int dx = h.dof_index("index1.x"), dy = h.dof_index("index1.y"), dz = h.dof_index("index1.z");
+  int cases = 0;
+  // Truths past the 90 degree limit too (a subject's hand is not the model's): the network
+  // predicts past it as well, and the correction may go as far as the network did.
+  for (double flex_deg : {75.0, 85.0, 88.0, 89.5, 90.0, 91.0, 93.0}) {
+    for (double net_err_deg : {-8.0, -2.0, 3.0, 6.0}) {
+      if (flex_deg > 90.0 && net_err_deg < 0.0) continue;
+      std::vector<double> q_true(h.num_dofs(), 0.0);
+      for (int d = 0; d < h.num_dofs(); ++d) q_true[d] = 0.1;  // a mildly flexed hand
+      q_true[dx] = 5 * kRadPerDeg;
+      q_true[dy] = flex_deg * kRadPerDeg;
+      q_true[dz] = 2 * kRadPerDeg;
+      HandData truth = h.make_data();
+      h.forward_kinematics(X_WH, q_true.data(), &truth);
+      std::vector<float> obs(3 * h.num_markers(), 0.0f);
+      std::vector<uint8_t> seen(h.num_markers(), 0);
+      seen[lmif] = 1;
+      for (int k = 0; k < 3; ++k) obs[3 * lmif + k] = float(truth.p_WM(k, lmif));
+      // The network: flexion off by net_err (possibly past the 90 degree limit), abduction
+      // and twist off by a few degrees.
+      std::vector<double> q = q_true;
+      q[dx] += 4 * kRadPerDeg;
+      q[dy] += net_err_deg * kRadPerDeg;
+      q[dz] -= 3 * kRadPerDeg;
+      const std::vector<double> q_net = q;
+      HandData est = h.make_data();
+      h.forward_kinematics(X_WH, q.data(), &est);
+      ASSERT_EQ(fa.apply(X_WH, obs.data(), seen.data(), kPi, q.data(), &est), 1);
+      const Eigen::Vector3d base = est.X_WB[index1].translation();
+      const Eigen::Vector3d target(obs[3 * lmif], obs[3 * lmif + 1], obs[3 * lmif + 2]);
+      EXPECT_LT(angle_between(est.p_WM.col(lmif) - base, target - base), 1e-5)
+          << "flexion " << flex_deg << ", network error " << net_err_deg;
+      for (int d : {dx, dy, dz}) {
+        const double net_off = std::abs(q_net[d] - q_true[d]);
+        EXPECT_LE(std::abs(q[d] - q_true[d]), net_off + 3.0 * kRadPerDeg)
+            << h.dofs()[d].name << " at flexion " << flex_deg << ", network error "
+            << net_err_deg << ": " << q[d] / kRadPerDeg << " deg, truth "
+            << q_true[d] / kRadPerDeg;
+      }
+      ++cases;
+    }
+  }
+  EXPECT_EQ(cases, 24);
+}
+
 }  // namespace
 }  // namespace fingertrack

@@ -2,6 +2,10 @@
 // re-entry, decay rate and cap.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
+#include "fingertrack/core/units.h"
 #include "fingertrack/runtime/tracker.h"
 #include "runtime_test_util.h"
 
@@ -199,6 +203,70 @@ TEST(TrackerTemporal, StillHiddenMarkerStaysContinuousWhenTheSetChanges) {
   EXPECT_LT((marker(tr.last(), 3) - p3).norm(), 1e-5f);
   EXPECT_LT((marker(tr.last(), 4) - p4).norm(), 1e-5f);
   EXPECT_EQ(tr.last().num_predicted, 2);
+}
+
+// A visible set that changes every frame (the per-frame-k scenarios): the fingertip is
+// hidden on every other frame while the finger moves in object space faster than the decay
+// rate, and the hand moves rigidly. The reported tip must stay within a few frames of motion
+// of the truth: when every change of set added a frame of lag (the reference fed its
+// blended, lagging positions back; later, the blend carried through every re-entry), the
+// error grew to centimetres.
+TEST(TrackerTemporal, FlickeringVisibleSetDoesNotDrift) {
+  Tracker tr(testing::template_predictor_bundle());
+  Sequence s(tr.bundle().template_H);
+  constexpr double kPeriod_s = 0.4;
+  constexpr float kAmp_m = 0.03f;  // peak speed 2 pi A / T = 0.47 m/s > 0.25 m/s decay
+  auto flex = [&](double t) {
+    const float a = float(2.0 * kPi * t / kPeriod_s);
+    return Eigen::Vector3f(0.0f, kAmp_m * std::sin(a), 0.5f * kAmp_m * (1.0f - std::cos(a)));
+  };
+  float max_step = 0.0f;  // largest motion of the tip in one frame
+  for (int i = 1; i < 400; ++i)
+    max_step = std::max(max_step, (flex(i * kDt) - flex((i - 1) * kDt)).norm());
+  float worst_hidden = 0.0f, worst_shown = 0.0f;
+  for (int i = 0; i < 400; ++i) {
+    const double t = i * kDt;
+    s.X.translation() += Eigen::Vector3d(0.001, 0.0005, -0.001);
+    s.X.linear() = s.X.linear() * Eigen::AngleAxisd(0.005, Eigen::Vector3d::UnitX());
+    const bool hidden = i % 2 == 1;
+    s.frame({{kTip, flex(t)}}, hidden ? std::vector<int>{kTip} : std::vector<int>{});
+    const TrackerFrame& f = tr.update(t, s.p.data(), s.vis.data(), s.M());
+    ASSERT_EQ(f.status, TrackStatus::kTracked);
+    const float err = (marker(f, kTip) - s.world(kTip, flex(t))).norm();
+    if (i < 40) continue;  // let any start-up transient pass
+    (hidden ? worst_hidden : worst_shown) = std::max(hidden ? worst_hidden : worst_shown, err);
+  }
+  // Bounded by frames of motion, not growing: a shown tip re-enters with a blend no longer
+  // than the estimate's jump (last seen two frames ago: <= 2 steps), and a hidden one is its
+  // one-frame-old observation plus that blend (<= 3 steps). Without the bound the blend grew
+  // by a frame of motion at every re-entry (3.2 cm here).
+  EXPECT_LE(worst_hidden, 3 * max_step + 1e-4f);
+  EXPECT_LE(worst_shown, 2 * max_step + 1e-4f);
+}
+
+// The same flicker with a real (random) network, whose prediction depends on the visible
+// set: a marker that stays hidden while another one flickers every frame must stay where it
+// was last seen (in object space) while the hand moves rigidly.
+TEST(TrackerTemporal, StillHiddenMarkerDoesNotDriftWhileAnotherFlickers) {
+  ModelBundle b = testing::random_bundle(33);
+  TrackerOptions opt;
+  opt.offset_cap_m = 10.0;  // the random network predicts far from the template
+  Tracker tr(b, opt);
+  Sequence s(b.template_H);
+  const std::vector<std::pair<int, Eigen::Vector3f>> pose = {
+      {3, Eigen::Vector3f(0.01f, 0.01f, 0.0f)}, {4, Eigen::Vector3f(-0.01f, 0.0f, 0.02f)}};
+  s.frame(pose, {});
+  tr.update(0.0, s.p.data(), s.vis.data(), s.M());
+  float worst = 0.0f;
+  for (int i = 1; i <= 300; ++i) {
+    s.X.translation() += Eigen::Vector3d(0.001, -0.002, 0.0005);
+    s.X.linear() = s.X.linear() * Eigen::AngleAxisd(0.01, Eigen::Vector3d(0, 1, 1).normalized());
+    s.frame(pose, i % 2 ? std::vector<int>{3, 4} : std::vector<int>{3});
+    const TrackerFrame& f = tr.update(i * kDt, s.p.data(), s.vis.data(), s.M());
+    ASSERT_EQ(f.status, TrackStatus::kTracked);
+    worst = std::max(worst, (marker(f, 3) - s.world(3, pose[0].second)).norm());
+  }
+  EXPECT_LT(worst, 1e-4f);
 }
 
 }  // namespace

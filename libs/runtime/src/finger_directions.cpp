@@ -94,6 +94,12 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
   // only has to be small enough to leave no visible pointing error (~1e-9 rad here).
   constexpr double kLambda = 1e-9;
   constexpr int kMaxIterations = 20;
+  // Stop once the finger points at the target within kPointing_rad and no angle moved more
+  // than kStep_rad: the pointing converges quadratically, but the drift back along the free
+  // twist only linearly, and chasing it below 1e-5 rad (0.0006 deg) doubled the iterations
+  // (measured on bench_runtime's frames) for no visible change.
+  constexpr double kPointing_rad = 1e-8;
+  constexpr double kStep_rad = 1e-5;
   const auto& bones = model_->bones();
   const auto& dofs = model_->dofs();
   int rotated = 0;
@@ -132,25 +138,33 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
       hi[k] = std::max(dofs[base.first_dof + k].upper, q_net[k]);
     }
     const std::array<int, 3> ax = euler_axes(f.order);
-    auto cost = [&](const Eigen::Vector3d& q, Eigen::Vector3d* w) {
-      *w = euler_to_matrix(q, f.order) * u_B;
-      return (*w - v).squaredNorm() + kLambda * (q - q_net).squaredNorm();
+    // One evaluation: the pointing w = R(q) u_B, the cost, and the partial products of R(q)
+    // that the Jacobian needs (kept so each iteration pays 3 sincos, not 5).
+    struct Point {
+      Eigen::Vector3d q, w;
+      Eigen::Matrix3d A0, A01;
+      double c;
     };
-    Eigen::Vector3d q = q_net, w;
-    double c = cost(q, &w);
+    auto evaluate = [&](const Eigen::Vector3d& q, Point* e) {
+      e->q = q;
+      e->A0 = axis_rotation(ax[0], q[0]);
+      e->A01 = e->A0 * axis_rotation(ax[1], q[1]);
+      e->w = e->A01 * (axis_rotation(ax[2], q[2]) * u_B);
+      e->c = (e->w - v).squaredNorm() + kLambda * (q - q_net).squaredNorm();
+    };
+    Point cur, trial;
+    evaluate(q_net, &cur);
     for (int it = 0; it < kMaxIterations; ++it) {
       // d(R(q) u)/dq_k = n_k x (R(q) u), n_k the k-th joint axis carried by the earlier ones.
-      const Eigen::Matrix3d A0 = axis_rotation(ax[0], q[0]);
-      const Eigen::Matrix3d A01 = A0 * axis_rotation(ax[1], q[1]);
       Eigen::Matrix3d Jd;
-      Jd.col(0) = Eigen::Vector3d::Unit(ax[0]).cross(w);
-      Jd.col(1) = (A0.col(ax[1])).cross(w);
-      Jd.col(2) = (A01.col(ax[2])).cross(w);
+      Jd.col(0) = Eigen::Vector3d::Unit(ax[0]).cross(cur.w);
+      Jd.col(1) = cur.A0.col(ax[1]).cross(cur.w);
+      Jd.col(2) = cur.A01.col(ax[2]).cross(cur.w);
       Eigen::Matrix3d H = Jd.transpose() * Jd + kLambda * Eigen::Matrix3d::Identity();
-      Eigen::Vector3d g = Jd.transpose() * (w - v) + kLambda * (q - q_net);
+      Eigen::Vector3d g = Jd.transpose() * (cur.w - v) + kLambda * (cur.q - q_net);
       // Active set: an angle at a limit that the gradient pushes further out stays there.
       for (int k = 0; k < 3; ++k) {
-        if ((q[k] <= lo[k] && g[k] > 0.0) || (q[k] >= hi[k] && g[k] < 0.0)) {
+        if ((cur.q[k] <= lo[k] && g[k] > 0.0) || (cur.q[k] >= hi[k] && g[k] < 0.0)) {
           H.row(k).setZero();
           H.col(k).setZero();
           H(k, k) = 1.0;
@@ -159,20 +173,18 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
       }
       const Eigen::Vector3d step = -H.ldlt().solve(g);
       if (!step.allFinite()) break;
-      double t = 1.0, c_new = c;
-      Eigen::Vector3d q_new = q, w_new = w;
-      for (int ls = 0; ls < 10; ++ls, t *= 0.5) {
-        q_new = (q + t * step).cwiseMax(lo).cwiseMin(hi);
-        c_new = cost(q_new, &w_new);
-        if (c_new < c) break;
+      double t = 1.0;
+      bool better = false;
+      for (int ls = 0; ls < 10 && !better; ++ls, t *= 0.5) {
+        evaluate((cur.q + t * step).cwiseMax(lo).cwiseMin(hi), &trial);
+        better = trial.c < cur.c;
       }
-      if (!(c_new < c)) break;
-      const double moved = (q_new - q).lpNorm<Eigen::Infinity>();
-      q = q_new;
-      w = w_new;
-      c = c_new;
-      if (moved < 1e-10) break;
+      if (!better) break;
+      const double moved = (trial.q - cur.q).lpNorm<Eigen::Infinity>();
+      cur = trial;
+      if (moved < kStep_rad && (cur.w - v).squaredNorm() < kPointing_rad * kPointing_rad) break;
     }
+    const Eigen::Vector3d q = cur.q;
     if (!q.allFinite() || q == q_net) continue;
     for (int k = 0; k < 3; ++k) angles[base.first_dof + k] = q[k];
     ++rotated;

@@ -137,9 +137,7 @@ bool Tracker::Impl::joints_and_pose() {
   if (!hand) return true;
   for (int j = 0; j < J; ++j) q_model[joint_to_dof[j]] = out.angles[j];
   hand->forward_kinematics(out.X_WH, q_model.data(), &hdata);
-  bool align_seen = true;
-  for (int a : b.alignment_markers) align_seen = align_seen && vis[a];
-  if (opt.postprocess_fingers && aligner && (align_seen || !getenv("EXP_AS"))) {
+  if (opt.postprocess_fingers && aligner) {
     out.fingers_corrected = aligner->apply(out.X_WH, p_in.data(), vis.data(),
                                            opt.max_finger_correction_rad, q_model.data(), &hdata);
     if (out.fingers_corrected)

@@ -38,8 +38,9 @@ void Tracker::Impl::reset_temporal() {
 //    previous estimate when it was already hidden. It is part of the estimate (est_W) that
 //    the joint predictor and the next frame's offsets see.
 //  - re-entry blend (`blend`): a reappearing marker's estimate is its observation at once;
-//    its *reported* position starts where it was reported last frame and walks to the
-//    observation at the decay rate. The blend never feeds a network or another offset:
+//    its *reported* position starts where it was reported last frame (moved toward the
+//    observation if needed so that the blend is no longer than the estimate's own jump) and
+//    walks to the observation at the decay rate. The blend never feeds a network or another offset:
 //    when the reference fed the reported positions back (into the joint predictor and into
 //    the prediction that anchors the next occlusion offsets), a visible set that changes
 //    every frame compounded a frame of lag at every change into centimetres of drift.
@@ -66,8 +67,15 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
       if (vis[m]) {
         off.setZero();
         Eigen::Map<Eigen::Vector3f> bl(blend.data() + 3 * m);
-        bl = to_object(X_WO, prev_p_W.data() + 3 * m) -
-             Eigen::Map<const Eigen::Vector3f>(out_O.data() + 3 * m);
+        const Eigen::Map<const Eigen::Vector3f> obs(out_O.data() + 3 * m);
+        bl = to_object(X_WO, prev_p_W.data() + 3 * m) - obs;
+        // No longer than the estimate's own jump: a blend still running from an earlier
+        // re-entry is carried through a short occlusion, and without this bound a marker that
+        // reappears every other frame would add a frame of motion to it each time (the
+        // reported position then trails a fast finger by centimetres, at the decay rate).
+        const float jump = (to_object(X_WO, prev_est) - obs).norm();
+        const float len = bl.norm();
+        if (len > jump) bl *= jump / len;
         if (!bl.allFinite()) bl.setZero();
         continue;
       }
