@@ -2,6 +2,7 @@
 //   fingertrack fuse SESSION.h5            fuse a session in place (+ SESSION.fusion.json)
 //   fingertrack fuse DIR                   every session of DIR/manifest.toml (--jobs)
 //   fingertrack fuse --markers REC --hand CONFIG --map MAP --out SESSION.h5 [--glove REC.bvh]
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -145,28 +146,40 @@ struct FuseCommand {
     progress.finish();
     for (const std::exception_ptr& e : errors)
       if (e) std::rethrow_exception(e);
-    double se_f = 0, se_g = 0, se_i = 0;
+    // Frame-weighted over the sessions: squared errors for the RMSE, errors for the MAE.
+    double se_f = 0, se_g = 0, se_i = 0, ae_f = 0, ae_g = 0, ae_i = 0;
     int64_t nf = 0, ng = 0, ni = 0, frames = 0, valid = 0;
+    double track_cpu_s = 0, calib_max_s = 0;
     for (const fusion::FusionSummary& s : summaries) {
       print(s);
       frames += s.frames;
       valid += s.valid_frames;
-      auto acc = [](const fusion::AngleError& e, double* se, int64_t* cnt) {
+      track_cpu_s += s.tracking_time_s;
+      calib_max_s = std::max(calib_max_s, s.calibration.time_s);
+      auto acc = [](const fusion::AngleError& e, double* se, double* ae, int64_t* cnt) {
         if (!e.available) return;
         *se += e.rmse_deg * e.rmse_deg * double(e.frames);
+        *ae += e.mae_deg * double(e.frames);
         *cnt += e.frames;
       };
-      acc(s.fused, &se_f, &nf);
-      acc(s.glove_only, &se_g, &ng);
-      acc(s.ik, &se_i, &ni);
+      acc(s.fused, &se_f, &ae_f, &nf);
+      acc(s.glove_only, &se_g, &ae_g, &ng);
+      acc(s.ik, &se_i, &ae_i, &ni);
     }
     if (log_level() <= LogLevel::kInfo) {
       std::printf("dataset %s: %d sessions, %lld frames, %lld valid\n", manifest.name.c_str(), n,
                   (long long)frames, (long long)valid);
-      if (nf > 0) std::printf("  angle RMSE vs truth: fused %.2f deg", std::sqrt(se_f / double(nf)));
-      if (ng > 0) std::printf(", glove only %.2f deg", std::sqrt(se_g / double(ng)));
-      if (ni > 0) std::printf(", markers-only IK %.2f deg", std::sqrt(se_i / double(ni)));
-      if (nf > 0) std::printf("\n");
+      if (track_cpu_s > 0)
+        std::printf("  fused tracking %.0f frames/s per core; calibration at most %.1f s\n",
+                    double(frames) / track_cpu_s, calib_max_s);
+      auto line = [](const char* what, double se, double ae, int64_t cnt) {
+        if (cnt > 0)
+          std::printf("  %-16s RMSE %.2f deg, MAE %.2f deg vs truth\n", what, std::sqrt(se / double(cnt)),
+                      ae / double(cnt));
+      };
+      line("fused", se_f, ae_f, nf);
+      line("glove only", se_g, ae_g, ng);
+      line("markers-only IK", se_i, ae_i, ni);
     }
   }
 

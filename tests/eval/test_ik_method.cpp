@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "eval_test_data.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/units.h"
@@ -26,8 +28,11 @@ TEST(IkMethod, FollowsTheMotionWithEveryMarker) {
   ASSERT_TRUE(r.joints.has_value());
   EXPECT_EQ(r.unpredicted_joint_frames, 0);
   const JointErrorBreakdown b = r.joints->breakdown();
+  std::printf("markers-only IK, every marker visible: RMSE %.2f deg\n", b.overall.rmse);
   // 9 markers for 26 angles is underdetermined; the fingertip-driven MCP flexions are not.
-  EXPECT_LT(b.overall.rmse, 20.0);
+  // (The glove-only firmer angle prior, FusionOptions::angle_prior_range_fraction, once
+  // reached this markers-only tracker and made it 25.8 deg.)
+  EXPECT_LT(b.overall.rmse, 8.0);  // measured 5.7
   for (size_t i = 0; i < b.finger_names.size(); ++i) EXPECT_TRUE(std::isfinite(b.per_finger[i].rmse));
 }
 

@@ -44,8 +44,9 @@ TEST(Calibration, RecoversBoneScalesAndMountingRotations) {
   }
   std::printf("mounting error RMS: %.2f deg before, %.2f deg after calibration\n", rms(before), rms(after));
   // About the DIP axis a distal sensor's mounting and its tip marker's offset are one
-  // unknown (the priors split it), so the recovery is partial there.
-  EXPECT_LT(rms(after), 0.6 * rms(before));
+  // unknown (the priors split it), so the recovery is partial there. (Measured: 6.43 deg
+  // before, 2.21 after; an angle prior in this problem once made it 11.4.)
+  EXPECT_LT(rms(after), 0.45 * rms(before));
   std::vector<double> sorted = after;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_LT(sorted[sorted.size() / 2], 2.0);
@@ -65,7 +66,7 @@ TEST(Calibration, MarkersOnlySessionCalibratesLengths) {
   ASSERT_TRUE(c.ran) << c.message;
   // Nine markers do not pin 26 angles per frame: without the glove the lengths trade
   // against the poses, so only the fit is checked, plus a loose bound on the palm.
-  EXPECT_NEAR(c.palm_length_scale, ss.shape.length_scale, 0.15);
+  EXPECT_NEAR(c.palm_length_scale, ss.shape.length_scale, 0.08);  // measured 1.152 vs 1.10
   EXPECT_LT(c.marker_rms_m, 0.5 * c.initial_marker_rms_m);
   for (const Eigen::Vector3d& m : c.mount_rotvec) EXPECT_EQ(m.norm(), 0.0);
 }

@@ -167,21 +167,22 @@ CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
   }
   // Priors. The weak per-sensor heading prior fixes the split shared / per sensor, which
   // the random walks alone leave free by a constant.
+  // The pull of the angles toward the rest pose only where the data leave them free, i.e.
+  // without the glove (9 markers for 26 angles). With the glove every angle is measured up
+  // to its mounting, and an angle prior would bias the mountings along the directions
+  // only the mounting / marker-offset priors decide (a distal sensor about its flexion
+  // axis): summed over the frames it outweighed them and dragged the flexion mountings
+  // 5-20 deg off, with the scales trading against them (measured on simulated S1).
   static const double kZeros[3] = {0, 0, 0};
   static const double kOnes[3] = {1, 1, 1};
-  std::vector<double> angle_w(size_t(std::max(J, 1)), 1.0 / options.angle_prior_sigma_rad);
-  for (int k = 0; k < J; ++k) {
-    const DofSpec& d = model.dofs()[size_t(k)];
-    if (options.angle_prior_range_fraction > 0)
-      angle_w[size_t(k)] = 1.0 / std::min(options.angle_prior_sigma_rad,
-                                          options.angle_prior_range_fraction * std::max(d.upper - d.lower, 1e-3));
-  }
+  const double w_angle_prior = 1.0 / options.angle_prior_sigma_rad;
+  std::vector<double> angle_w(size_t(std::max(J, 1)), w_angle_prior);
   std::vector<double> zeros_j(size_t(std::max(J, 1)), 0.0);
   const double w_head = 1.0;  // 1 rad
   for (int k = 0; k < K; ++k) {
     FrameVars& f = fv[size_t(k)];
     for (const BoneSpec& b : model.bones()) {
-      if (b.num_dofs == 0) continue;
+      if (b.num_dofs == 0 || S > 0) continue;
       problem.AddResidualBlock(new detail::DiagonalPrior(b.num_dofs, zeros_j.data(), angle_w.data()),
                                nullptr, f.angles.data() + b.first_dof);
     }

@@ -101,8 +101,13 @@ struct Tracker::Impl {
     for (const DofSpec& d : m.dofs()) {
       // Narrow DoFs (a finger's twist) get a proportionally firmer pull: near full flexion
       // abduction and twist turn about nearly the same axis and only this prior splits them.
+      // With the glove only: there the sensors measure the angles and the prior just
+      // splits that pair; without it the prior also decides the flexions the fingertip
+      // markers leave free (PIP vs DIP), and the firmer pull toward the rest pose made
+      // markers-only IK worse (measured: 9.1 -> 9.9 deg with the true geometry on
+      // simulated S4, and the eval IK test's motion 25.8 deg).
       double sigma = o.angle_prior_sigma_rad;
-      if (o.angle_prior_range_fraction > 0)
+      if (o.angle_prior_range_fraction > 0 && S > 0)
         sigma = std::min(sigma, o.angle_prior_range_fraction * std::max(d.upper - d.lower, 1e-3));
       w_prior.push_back(1.0 / sigma);
     }

@@ -33,7 +33,11 @@ ScaleMode parse_scale_mode(const std::string& text, const std::string& where);  
 
 struct CalibrationOptions {
   bool enabled = true;
-  int num_frames = 48;               // well-observed frames chosen (all markers visible)
+  // Well-observed frames chosen (all markers visible). The flexion mountings and finger
+  // lengths trade against each other along directions only pose variety separates: 120
+  // frames gave 1.28 / 2.14 deg fused RMSE on simulated S1 / S4 (90 s) against 1.64 / 2.32
+  // with 48, in 4 s instead of 1.4 s.
+  int num_frames = 120;
   int min_frames = 8;                // fewer candidates than this -> calibration refused
   double min_frame_spacing_s = 0.25; // chosen frames at least this far apart in time
   ScaleMode scale_mode = ScaleMode::kPerFinger;  // tip markers see finger lengths, not each phalanx
@@ -76,11 +80,13 @@ struct FusionOptions {
   double angle_accel_sigma_rad_s2 = 150.0;
   double root_accel_sigma_m_s2 = 20.0;
   double root_rot_accel_sigma_rad_s2 = 150.0;
-  // Weak pull of every angle toward the rest pose: keeps markers-only IK well posed.
+  // Weak pull of every angle toward the rest pose: keeps markers-only IK well posed. Not
+  // used by the calibration with the glove (it would bias the mountings).
   double angle_prior_sigma_rad = 1.0;
-  // When > 0, each angle's prior sigma is at most this fraction of its limit range: near
-  // full flexion a finger's abduction and twist turn about nearly one axis, and this
-  // firmer pull on the narrow twist splits them (0.3: twist +-6 deg, abduction +-12 deg).
+  // When > 0, tracking with the glove caps each angle's prior sigma at this fraction of its
+  // limit range: near full flexion a finger's abduction and twist turn about nearly one
+  // axis, and this firmer pull on the narrow twist splits them (0.3: twist +-6 deg,
+  // abduction +-12 deg). Markers-only tracking keeps angle_prior_sigma_rad.
   double angle_prior_range_fraction = 0.3;
   // Solver.
   LinearSolver linear_solver = LinearSolver::kSparseNormalCholesky;
