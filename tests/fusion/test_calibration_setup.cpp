@@ -59,7 +59,9 @@ TEST(CalibrationFrames, AreFullyObservedAndSpreadOut) {
   EXPECT_EQ(level, model.num_markers());
   for (size_t i = 0; i < f.size(); ++i) {
     for (int m = 0; m < model.num_markers(); ++m) EXPECT_TRUE(in.visibility(f[i])[m]);
-    if (i > 0) EXPECT_GE(in.time[size_t(f[i])] - in.time[size_t(f[i - 1])], 0.5 - 1e-9);
+    if (i > 0) {
+      EXPECT_GE(in.time[size_t(f[i])] - in.time[size_t(f[i - 1])], 0.5 - 1e-9);
+    }
   }
 }
 

@@ -84,7 +84,9 @@ TEST(Tracker, MarkersOnlyIkFitsTheMarkers) {
   for (int64_t t = 0; t < s.input.num_frames; ++t) {
     const FrameReport r = tracker.solve(s.input.markers(t), s.input.visibility(t), nullptr);
     EXPECT_EQ(r.glove_rms_rad, 0.0);
-    if (t > 5) EXPECT_LT(r.marker_rms_m, 1e-3) << "frame " << t;
+    if (t > 5) {
+      EXPECT_LT(r.marker_rms_m, 1e-3) << "frame " << t;
+    }
   }
 }
 
