@@ -7,6 +7,7 @@
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/eval/evaluate.h"
+#include "tracker_options_cli.h"
 
 namespace fingertrack::cli {
 
@@ -91,6 +92,7 @@ void add_evaluate_command(CLI::App& app) {
   c->add_option("--plot-script", opt->plot_script, "Plotting script (default: scripts/plot_report.py)");
   c->add_option("--python", opt->python, "Python interpreter for the figures")->capture_default_str();
   c->add_flag("--force", opt->force, "Write into an existing non-empty report folder");
+  add_tracker_options(c, &opt->tracker);
   c->callback([opt, no_reference] {
     eval::EvaluateOptions o = *opt;
     o.quiet = log_level() > LogLevel::kInfo;

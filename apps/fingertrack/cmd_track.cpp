@@ -24,6 +24,7 @@
 #include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/runtime/tracker.h"
+#include "tracker_options_cli.h"
 
 namespace fs = std::filesystem;
 
@@ -175,8 +176,6 @@ struct TrackCommand {
   std::string occlude;   // eval occlusion scenario applied on top of the recording
   uint64_t seed = 1;
   TrackerOptions tracker;
-  bool no_postprocess = false;
-  bool no_offsets = false;
 
   void validate() const {
     FT_CHECK_INPUT(!model.empty() && !in_path.empty(), "track", "--model and --in are required");
@@ -186,8 +185,6 @@ struct TrackCommand {
   }
 
   void execute() {
-    if (no_postprocess) tracker.postprocess_fingers = false;
-    if (no_offsets) tracker.use_offsets = false;
     validate();
     Tracker tr(model, tracker);
     const ModelBundle& b = tr.bundle();
@@ -353,16 +350,7 @@ void add_track_command(CLI::App& app) {
                   "Occlusion scenario to apply on top of the recording (e.g. temporal-0-3s, "
                   "per-frame-k2, reference-mix)");
   sub->add_option("--seed", cmd->seed, "Seed of the occlusion scenario")->capture_default_str();
-  sub->add_option("--offset-decay", cmd->tracker.offset_decay_m_per_s,
-                  "Re-entry offset decay, m/s")->capture_default_str();
-  sub->add_option("--offset-cap", cmd->tracker.offset_cap_m, "Largest offset, m")
-      ->capture_default_str();
-  sub->add_option("--max-gap", cmd->tracker.max_gap_s,
-                  "Restart the temporal logic after a gap longer than this, s (0 = never)")
-      ->capture_default_str();
-  sub->add_flag("--no-offsets", cmd->no_offsets, "Disable the temporal offsets");
-  sub->add_flag("--no-postprocess", cmd->no_postprocess,
-                "Disable the finger-direction post-processing");
+  add_tracker_options(sub, &cmd->tracker);
   sub->callback([cmd] { cmd->execute(); });
 }
 

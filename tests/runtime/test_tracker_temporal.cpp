@@ -50,12 +50,19 @@ struct Sequence {
   }
 };
 
+// The reference's behaviour: the offset of a marker that stays hidden is held.
+TrackerOptions held_offsets() {
+  TrackerOptions o;
+  o.hidden_offset_time_constant_s = 0.0;
+  return o;
+}
+
 Eigen::Vector3f marker(const TrackerFrame& f, int m) {
   return Eigen::Vector3f(f.p_W[3 * m], f.p_W[3 * m + 1], f.p_W[3 * m + 2]);
 }
 
 TEST(TrackerTemporal, OccludedMarkerContinuesFromItsLastPosition) {
-  Tracker tr(testing::template_predictor_bundle());
+  Tracker tr(testing::template_predictor_bundle(), held_offsets());
   Sequence s(tr.bundle().template_H);
   const Eigen::Vector3f d(0.0f, 0.02f, -0.015f);  // finger flexed away from the template
   double t = 0.0;
@@ -86,7 +93,7 @@ TEST(TrackerTemporal, OccludedMarkerContinuesFromItsLastPosition) {
 }
 
 TEST(TrackerTemporal, ReentryBlendsBackAtTheDecayRate) {
-  TrackerOptions opt;
+  TrackerOptions opt = held_offsets();
   Tracker tr(testing::template_predictor_bundle(), opt);
   Sequence s(tr.bundle().template_H);
   const Eigen::Vector3f d_hidden(0.0f, 0.029f, 0.0f), d_back(0.0f, 0.0f, 0.0f);
@@ -125,7 +132,7 @@ TEST(TrackerTemporal, ReentryBlendsBackAtTheDecayRate) {
 }
 
 TEST(TrackerTemporal, OffsetsAreCapped) {
-  TrackerOptions opt;
+  TrackerOptions opt = held_offsets();
   Tracker tr(testing::template_predictor_bundle(), opt);
   Sequence s(tr.bundle().template_H);
   const Eigen::Vector3f far(0.0f, 0.25f, 0.0f);  // 25 cm: a mislabelled marker
@@ -162,18 +169,22 @@ TEST(TrackerTemporal, OptionsSwitchTheReferenceBehaviours) {
     }
     return (marker(tr.last(), kTip) - s.world(kTip, Eigen::Vector3f::Zero())).norm();
   };
-  TrackerOptions off;
+  TrackerOptions off = held_offsets();
   off.use_offsets = false;
   EXPECT_LT(run(off, 3, false), 1e-5f);  // bare prediction: the template
-  TrackerOptions decay;
+  TrackerOptions decay = held_offsets();
   decay.decay_while_occluded = true;
   EXPECT_NEAR(run(decay, 4, false), 0.02f - 4 * 0.25f * kDt, 2e-5f);
-  TrackerOptions no_smooth;
+  TrackerOptions no_smooth = held_offsets();
   no_smooth.smooth_reentry = false;
   EXPECT_LT(run(no_smooth, 3, true), 1e-5f);  // jumps to the observation at once
-  EXPECT_NEAR(run(TrackerOptions{}, 3, true), 0.02f - 0.25f * kDt, 2e-5f);
+  EXPECT_NEAR(run(held_offsets(), 3, true), 0.02f - 0.25f * kDt, 2e-5f);
+  // Fading: the offset of a marker hidden for n frames after the first is e^(-n dt / tau).
+  TrackerOptions fade = held_offsets();
+  fade.hidden_offset_time_constant_s = 0.5;
+  EXPECT_NEAR(run(fade, 31, false), 0.02f * std::exp(-30 * kDt / 0.5f), 2e-5f);
   // After a gap longer than max_gap_s the last position is stale: no offset.
-  TrackerOptions gap;
+  TrackerOptions gap = held_offsets();
   gap.max_gap_s = 0.005;
   EXPECT_LT(run(gap, 1, false), 1e-5f);
 }
@@ -183,8 +194,8 @@ TEST(TrackerTemporal, OptionsSwitchTheReferenceBehaviours) {
 TEST(TrackerTemporal, StillHiddenMarkerStaysContinuousWhenTheSetChanges) {
   ModelBundle b = testing::random_bundle(21);
   // The random network predicts far from the template; lift the cap so that only the
-  // continuity logic is under test here.
-  TrackerOptions opt;
+  // continuity logic is under test here (held offsets: fading moves it on purpose).
+  TrackerOptions opt = held_offsets();
   opt.offset_cap_m = 10.0;
   Tracker tr(b, opt);
   Sequence s(b.template_H);
@@ -249,7 +260,7 @@ TEST(TrackerTemporal, FlickeringVisibleSetDoesNotDrift) {
 // was last seen (in object space) while the hand moves rigidly.
 TEST(TrackerTemporal, StillHiddenMarkerDoesNotDriftWhileAnotherFlickers) {
   ModelBundle b = testing::random_bundle(33);
-  TrackerOptions opt;
+  TrackerOptions opt = held_offsets();  // fading would move it toward the prediction on purpose
   opt.offset_cap_m = 10.0;  // the random network predicts far from the template
   Tracker tr(b, opt);
   Sequence s(b.template_H);

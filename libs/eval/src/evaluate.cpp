@@ -8,6 +8,7 @@
 #include <memory>
 #include <exception>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include "fingertrack/core/error.h"
@@ -88,6 +89,28 @@ ModelBundle load_reference_bundle(const std::string& dir, const std::string& han
   return load_reference_model(dir);
 }
 
+std::string describe(const TrackerOptions& o) {
+  std::ostringstream d;
+  d << "temporal offsets ";
+  if (o.use_offsets) {
+    d << "on (re-entry ";
+    if (o.smooth_reentry)
+      d << "decay " << o.offset_decay_m_per_s << " m/s";
+    else
+      d << "jump";
+    d << ", cap " << o.offset_cap_m << " m, while hidden: ";
+    if (o.decay_while_occluded) d << "decayed linearly";
+    if (o.hidden_offset_time_constant_s > 0.0)
+      d << (o.decay_while_occluded ? ", " : "") << "fading with tau " << o.hidden_offset_time_constant_s << " s";
+    if (!o.decay_while_occluded && !(o.hidden_offset_time_constant_s > 0.0)) d << "held";
+    d << ")";
+  } else {
+    d << "off";
+  }
+  d << ", finger post-processing " << (o.postprocess_fingers ? "on" : "off");
+  return d.str();
+}
+
 void EvaluateOptions::validate() const {
   const std::string w = "evaluate options";
   FT_CHECK_INPUT(!model.empty(), w, "model is empty: give --model RUN|MODEL.pt");
@@ -101,6 +124,7 @@ void EvaluateOptions::validate() const {
   for (const auto& s : scenarios) parse_scenario(s);
   scenario.validate();
   run.validate();
+  tracker.validate();
 }
 
 std::vector<std::string> default_scenarios() {
@@ -131,6 +155,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   sum.dataset = opt.dataset;
   sum.split = opt.split;
   sum.seed = opt.seed;
+  sum.tracker_settings = describe(opt.tracker);
   const bool explicit_scenarios = !opt.scenarios.empty();
   std::vector<std::string> scenario_list = explicit_scenarios ? opt.scenarios : default_scenarios();
 
@@ -288,26 +313,27 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   std::vector<Job> jobs;
   for (size_t si = 0; si < specs.size(); ++si) {
     const bool none = specs[si].kind == ScenarioKind::kPerFrame && specs[si].k == 0;
-    jobs.push_back({si, kModelLabel, [&bundle] {
-                      return std::make_unique<TrackerMethod>(kModelLabel, bundle, TrackerOptions{});
+    const TrackerOptions base = opt.tracker;
+    jobs.push_back({si, kModelLabel, [&bundle, base] {
+                      return std::make_unique<TrackerMethod>(kModelLabel, bundle, base);
                     }});
-    jobs.push_back({si, "model (tracker, no temporal offsets)", [&bundle] {
-                      TrackerOptions o;
+    jobs.push_back({si, "model (tracker, no temporal offsets)", [&bundle, base] {
+                      TrackerOptions o = base;
                       o.use_offsets = false;
                       return std::make_unique<TrackerMethod>("model (tracker, no temporal offsets)",
                                                              bundle, o);
                     }});
     if (none)
-      jobs.push_back({si, "model (tracker, no finger post-processing)", [&bundle] {
-                        TrackerOptions o;
+      jobs.push_back({si, "model (tracker, no finger post-processing)", [&bundle, base] {
+                        TrackerOptions o = base;
                         o.postprocess_fingers = false;
                         return std::make_unique<TrackerMethod>(
                             "model (tracker, no finger post-processing)", bundle, o);
                       }});
     if (reference)
-      jobs.push_back({si, kReferenceLabel, [reference, reference_joints] {
-                        return std::make_unique<TrackerMethod>(kReferenceLabel, *reference,
-                                                               TrackerOptions{}, reference_joints);
+      jobs.push_back({si, kReferenceLabel, [reference, reference_joints, base] {
+                        return std::make_unique<TrackerMethod>(kReferenceLabel, *reference, base,
+                                                               reference_joints);
                       }});
     if (hand) {
       const bool cal = opt.ik_calibrate;

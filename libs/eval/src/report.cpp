@@ -80,6 +80,7 @@ std::string report_json(const EvaluationSummary& s) {
   j["dataset"] = s.dataset;
   j["split"] = s.split;
   j["seed"] = s.seed;
+  j["tracker_settings"] = s.tracker_settings;
   j["angle_source"] = s.angle_source;
   j["sessions"] = s.sessions;
   j["frames"] = s.frames;
@@ -269,7 +270,8 @@ std::string report_markdown(const EvaluationSummary& s, const std::vector<std::s
     << " sessions, " << s.frames << " frames, " << s.complete_frames
     << " complete (scored for markers)\n";
   o << "- joint truth: " << (s.angle_source.empty() ? "none" : s.angle_source) << "; seed "
-    << s.seed << "; " << fmt(s.seconds, 1) << " s\n\n";
+    << s.seed << "; " << fmt(s.seconds, 1) << " s\n";
+  o << "- model row runs with: " << s.tracker_settings << "\n\n";
 
   o << "## The paper beside ours\n\n";
   o << "Marker errors in cm, joint errors in degrees. *Occluded, 3D* = Euclidean distance over "

@@ -98,6 +98,7 @@ void ft_tracker_options_init(ft_tracker_options* o) {
   o->offset_cap_m = d.offset_cap_m;
   o->max_gap_s = d.max_gap_s;
   o->postprocess_fingers = d.postprocess_fingers;
+  o->hidden_offset_time_constant_s = d.hidden_offset_time_constant_s;
 }
 
 ft_status ft_tracker_create(const char* model_path, const ft_tracker_options* options,
@@ -114,6 +115,7 @@ ft_status ft_tracker_create(const char* model_path, const ft_tracker_options* op
     opt.offset_cap_m = options->offset_cap_m;
     opt.max_gap_s = options->max_gap_s;
     opt.postprocess_fingers = options->postprocess_fingers != 0;
+    opt.hidden_offset_time_constant_s = options->hidden_offset_time_constant_s;
   }
   if (guarded(nullptr, [&] { opt.validate(); }) != FT_OK) return FT_ERROR_INVALID_ARGUMENT;
   const ft_status st = guarded(nullptr, [&] {

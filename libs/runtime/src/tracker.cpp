@@ -25,6 +25,9 @@ void TrackerOptions::validate() const {
                  "offset_decay_m_per_s = ", offset_decay_m_per_s, ": must be finite and >= 0");
   FT_CHECK_INPUT(std::isfinite(offset_cap_m) && offset_cap_m >= 0.0, where,
                  "offset_cap_m = ", offset_cap_m, ": must be finite and >= 0");
+  FT_CHECK_INPUT(std::isfinite(hidden_offset_time_constant_s) && hidden_offset_time_constant_s >= 0.0,
+                 where, "hidden_offset_time_constant_s = ", hidden_offset_time_constant_s,
+                 ": must be finite and >= 0 (0 holds the offset)");
   FT_CHECK_INPUT(std::isfinite(max_gap_s) && max_gap_s >= 0.0, where, "max_gap_s = ", max_gap_s,
                  ": must be finite and >= 0 (0 disables)");
   FT_CHECK_INPUT(max_finger_correction_rad >= 0.0 && max_finger_correction_rad <= 3.14159266,

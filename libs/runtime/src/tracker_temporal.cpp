@@ -93,6 +93,9 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
     }
   }
   const double step = opt.offset_decay_m_per_s * dt;
+  const float fade = opt.hidden_offset_time_constant_s > 0.0
+                         ? float(std::exp(-dt / opt.hidden_offset_time_constant_s))
+                         : 1.0f;
   const float cap = float(opt.offset_cap_m);
   for (int m = 0; m < M; ++m) {
     float* o = offsets.data() + 3 * m;
@@ -103,8 +106,11 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
       bl[0] = bl[1] = bl[2] = 0.0f;
     if (vis[m]) {
       o[0] = o[1] = o[2] = 0.0f;  // a visible marker's estimate is its observation
-    } else if (opt.decay_while_occluded) {
-      shrink(o, step);
+    } else {
+      if (opt.decay_while_occluded) shrink(o, step);
+      // Not in the frame the marker disappears: there the offset is exact continuity.
+      if (!prev_vis[m])
+        for (int k = 0; k < 3; ++k) o[k] *= fade;
     }
     for (float* v : {o, bl}) {
       Eigen::Map<Eigen::Vector3f> x(v);

@@ -10,6 +10,7 @@
 #include "fingertrack/eval/runner.h"
 #include "fingertrack/eval/scenario.h"
 #include "fingertrack/runtime/model_bundle.h"
+#include "fingertrack/runtime/tracker.h"
 
 namespace fingertrack::eval {
 
@@ -32,6 +33,9 @@ struct EvaluateOptions {
   bool figures = true;          // run the plotting script (PNG)
   std::string plot_script;      // default: the source tree's scripts/plot_report.py
   std::string python = "/usr/bin/python3";
+  // The runtime configuration being evaluated: the model row runs with it, the ablation rows
+  // (no temporal offsets, no post-processing) and the reference row start from it.
+  TrackerOptions tracker;
   PcaOptions pca;               // alignment_markers are taken from the model
   ScenarioOptions scenario;     // seed is overwritten by `seed`
   RunOptions run;
@@ -55,6 +59,7 @@ struct EvaluationSummary {
   std::vector<std::string> sessions;        // evaluated sessions
   int64_t frames = 0, complete_frames = 0;  // per pass over the split
   std::string angle_source;
+  std::string tracker_settings;             // the evaluated TrackerOptions, one line
   std::vector<MethodResult> results;        // every (scenario, method)
   std::vector<std::string> notes;           // skipped rows and why, calibration, PCA fit...
   std::vector<std::string> files;           // written, relative to out_dir
@@ -70,5 +75,9 @@ ModelBundle load_reference_bundle(const std::string& dir, const std::string& han
 // dataset layouts that differ, no complete frames, unknown scenario, non-empty output folder)
 // before anything is written.
 EvaluationSummary run_evaluation(const EvaluateOptions& options);
+
+// "temporal offsets on (re-entry decay 0.25 m/s, cap 0.1 m, held while hidden), finger
+// post-processing on": what the model row ran with, for the report.
+std::string describe(const TrackerOptions& o);
 
 }  // namespace fingertrack::eval

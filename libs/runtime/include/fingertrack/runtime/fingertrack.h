@@ -49,6 +49,7 @@ typedef struct ft_tracker_options {
   double offset_cap_m;              /* default 0.1 */
   double max_gap_s;                 /* restart temporal logic after a gap (default 1.0; 0 off) */
   int postprocess_fingers;          /* 1: point fingers at observed tips (default 1) */
+  double hidden_offset_time_constant_s; /* offset of a still-hidden marker fades (default 0.5; 0 holds) */
 } ft_tracker_options;
 
 FT_API const char* ft_version(void);

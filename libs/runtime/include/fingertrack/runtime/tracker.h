@@ -35,8 +35,17 @@ struct TrackerOptions {
   double offset_decay_m_per_s = 0.25;
   // No offset exceeds this length (m): keeps a bad prediction from dragging a marker far.
   double offset_cap_m = 0.1;
-  // The reference keeps the offset of a still-occluded marker constant; true decays it too.
+  // The reference keeps the offset of a still-occluded marker constant; true decays it too,
+  // at offset_decay_m_per_s.
   bool decay_while_occluded = false;
+  // > 0: the offset of a marker that stays hidden also fades exponentially with this time
+  // constant (s). An offset carries the marker's position at the start of its occlusion;
+  // the longer the gap, the more the finger has moved since, and the network's prediction
+  // alone becomes the better estimate. 0: held (the reference). The default 0.5 s was chosen
+  // on the validation split of the default simulated dataset (fingertrack evaluate --split val
+  // --hidden-offset-tau 0|0.25|0.5|1|2): 0-3 s occlusions 3.03 -> 2.33 cm hidden RMSE,
+  // recorded occlusions 2.81 -> 1.55 cm, per-frame scenarios unchanged (0.45 cm).
+  double hidden_offset_time_constant_s = 0.5;
   // A gap between frames longer than this (s) restarts the temporal logic: the last
   // positions are too old to continue from. 0 disables the check.
   double max_gap_s = 1.0;

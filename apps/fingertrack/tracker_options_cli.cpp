@@ -1,0 +1,25 @@
+#include "tracker_options_cli.h"
+
+namespace fingertrack::cli {
+
+void add_tracker_options(CLI::App* app, TrackerOptions* o) {
+  app->add_option("--offset-decay", o->offset_decay_m_per_s,
+                  "Temporal offsets: re-entry blend decay, m/s")
+      ->capture_default_str();
+  app->add_option("--offset-cap", o->offset_cap_m, "Temporal offsets: largest offset, m")
+      ->capture_default_str();
+  app->add_option("--max-gap", o->max_gap_s,
+                  "Restart the temporal logic after a gap longer than this, s (0 = never)")
+      ->capture_default_str();
+  app->add_flag("--decay-while-occluded", o->decay_while_occluded,
+                "Temporal offsets: also decay the offset of a marker that stays hidden");
+  app->add_option("--hidden-offset-tau", o->hidden_offset_time_constant_s,
+                  "Temporal offsets: time constant (s) with which the offset of a marker that "
+                  "stays hidden fades (0 = held, the reference)")
+      ->capture_default_str();
+  app->add_flag("!--no-offsets", o->use_offsets, "Disable the temporal offsets");
+  app->add_flag("!--no-postprocess", o->postprocess_fingers,
+                "Disable the finger-direction post-processing");
+}
+
+}  // namespace fingertrack::cli

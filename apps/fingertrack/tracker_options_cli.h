@@ -1,0 +1,14 @@
+#pragma once
+// One binding of the runtime's TrackerOptions to command-line options, shared by `track`
+// (which runs them) and `evaluate` (which measures them), so both speak of the same settings.
+#include <CLI/CLI.hpp>
+
+#include "fingertrack/runtime/tracker.h"
+
+namespace fingertrack::cli {
+
+// Adds --offset-decay, --offset-cap, --max-gap, --decay-while-occluded, --no-offsets and
+// --no-postprocess, writing straight into *options (which must outlive the parse).
+void add_tracker_options(CLI::App* app, TrackerOptions* options);
+
+}  // namespace fingertrack::cli
