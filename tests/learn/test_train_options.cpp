@@ -39,6 +39,22 @@ TEST(TrainOptions, QuickConfigLoads) {
   EXPECT_DOUBLE_EQ(q.trainer.lr, 1e-3);  // not listed: reference value
 }
 
+// best.toml documents that it keeps the reference architecture and changes only the
+// occlusion mixture, the mask inputs, the marker dropout and the epoch limit.
+TEST(TrainOptions, BestConfigKeepsTheReferenceArchitecture) {
+  const TrainOptions b = load_train_options(config_path("train/best.toml"));
+  const TrainOptions r;
+  EXPECT_EQ(b.marker.hidden, r.marker.hidden);
+  EXPECT_EQ(b.joint.hidden, r.joint.hidden);
+  EXPECT_EQ(b.joint.dropout, r.joint.dropout);
+  EXPECT_TRUE(b.marker.mask_inputs);
+  EXPECT_EQ(b.marker.occlusion.mode, "counts");
+  EXPECT_EQ(b.marker.occlusion.counts.rbegin()->first, 6);
+  EXPECT_DOUBLE_EQ(b.trainer.lr, r.trainer.lr);
+  EXPECT_EQ(b.trainer.batch_size, r.trainer.batch_size);
+  EXPECT_NO_THROW(b.validate("best.toml"));
+}
+
 TEST(TrainOptions, ResolvedConfigRoundTrips) {
   TrainOptions o;
   o.seed = 77;
