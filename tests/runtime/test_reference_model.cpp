@@ -115,6 +115,25 @@ TEST(ReferenceModel, ExportedTorchScriptMatchesEigen) {
   }
 }
 
+// Unity (left-handed) -> right-handed: the bundle's angles about y and z are the raw
+// network's negated, those about x unchanged.
+TEST(ReferenceModel, JointOutputsAreConvertedToRightHandedAngles) {
+  const ModelBundle b = load_reference_model(reference_dir());
+  const Mlp raw = read_reference_mlp(reference_dir() + "/joint_model.bin");
+  const Eigen::VectorXf x = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 27);
+  const Eigen::VectorXf ours = mlp_forward(b.joint_net, b.joint_norm, x);
+  const Eigen::VectorXf theirs = mlp_forward(raw, Normalization{}, x) * float(M_PI);
+  ASSERT_EQ(ours.size(), 26);
+  int flipped = 0;
+  for (int k = 0; k < 26; ++k) {
+    const char axis = b.joint_names[size_t(k)].back();
+    const float sign = axis == 'x' ? 1.0f : -1.0f;
+    flipped += sign < 0;
+    EXPECT_NEAR(ours[k], sign * theirs[k], 1e-5f) << b.joint_names[size_t(k)];
+  }
+  EXPECT_EQ(flipped, 19);  // 4 fingers x (1.y, 1.z, 2.y, 3.y) + thumb1.y, thumb1.z, thumb2.y
+}
+
 TEST(ReferenceModel, HandModelConfigMustMatch) {
   const std::string path = testing::reference_hand_model_path();
   const std::string text = read_text_file(path);

@@ -314,7 +314,10 @@ std::string report_markdown(const EvaluationSummary& s, const std::vector<std::s
             fmt(p.marker_mae_cm) + " (LKP " + fmt(p.last_known_mae_cm) + ")", "temporal-0-3s", 5);
   o << "\nThe paper's figures come from the authors' real PhaseSpace + glove dataset; ours "
        "from the dataset above. The reference .bin row runs the authors' pretrained networks "
-       "through the same runtime Tracker.\n\n";
+       "through the same runtime Tracker; its joint angles are converted from Unity's "
+       "left-handed convention (angles about y and z negated), but its rest pose, skeleton "
+       "and thumb axes are those of the authors' Perception Neuron glove, not of this hand "
+       "model, so its joint row measures that mismatch as much as the network.\n\n";
 
   for (const auto& scen : s.scenarios) {
     o << "## Scenario `" << scen << "`\n\n";

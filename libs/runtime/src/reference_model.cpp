@@ -157,6 +157,23 @@ ModelBundle load_reference_model(const std::string& dir, const std::string& hand
   b.joint_names = reference_joint_names();
   b.marker_net = read_reference_mlp(dir + "/marker_model.bin");
   b.joint_net = read_reference_mlp(dir + "/joint_model.bin");
+  // Handedness: the authors' angles are Unity's (a left-handed world), ours are right-handed,
+  // with hand.csv's coordinates taken as they are. Reading left-handed coordinates as
+  // right-handed mirrors one axis (x), and a mirror keeps a rotation about x but negates
+  // rotations about y and z (M R_a(t) M = R_Ma(-t)). Folded into the last layer so the bundle
+  // outputs our convention. Measured on a simulated test session (S4, 10,800 frames): 55.5 deg
+  // joint RMSE as is, 16.8 deg converted; finger flexion (y) correlated -0.88 before.
+  {
+    DenseLayer& last = b.joint_net.layers.back();
+    const std::vector<std::string> names = reference_joint_names();
+    for (int k = 0; k < int(names.size()) && k < int(last.W.rows()); ++k) {
+      const char axis = names[size_t(k)].back();
+      if (axis == 'y' || axis == 'z') {
+        last.W.row(k) *= -1.0f;
+        last.b[k] *= -1.0f;
+      }
+    }
+  }
   // The joint model outputs angle / 180 degrees = angle / pi radians.
   b.joint_norm.output_std = Eigen::VectorXf::Constant(b.joint_net.outputs(), float(kPi));
   b.dataset = "pavllo2018 pretrained (PhaseSpace + Perception Neuron; "
