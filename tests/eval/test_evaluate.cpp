@@ -79,11 +79,17 @@ TEST(ReferenceModels, LoaderMatchesAPlainForwardPass) {
     std::vector<double> xd(x.data(), x.data() + 27);
     const std::vector<double> yp = plain_forward(plain, xd);
     ASSERT_EQ(int(yp.size()), int(y.size()));
-    // The joint model's outputs are angle / 180 deg: the bundle returns radians.
-    const double scale = which == "joint" ? 3.14159265358979323846 : 1.0;
-    for (size_t o = 0; o < yp.size(); ++o)
+    // The joint model's outputs are angle / 180 deg: the bundle returns radians, and
+    // right-handed ones (Unity's angles about y and z negated).
+    for (size_t o = 0; o < yp.size(); ++o) {
+      double scale = 1.0;
+      if (which == "joint") {
+        const char axis = b.joint_names[o].back();
+        scale = (axis == 'x' ? 1.0 : -1.0) * 3.14159265358979323846;
+      }
       EXPECT_NEAR(y[Eigen::Index(o)], yp[o] * scale, 2e-5 * std::max(1.0, std::abs(yp[o] * scale)))
           << which << " output " << o;
+    }
   }
 }
 
