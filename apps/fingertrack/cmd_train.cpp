@@ -50,7 +50,8 @@ TrialRunner subprocess_runner(const std::string& dataset, const std::string& mod
     const std::string config = search_dir + "/trials/" + trial.name + ".toml";
     const std::string log = search_dir + "/trials/" + trial.name + ".log";
     write_text_file_atomic(config, to_toml(trial.options));
-    std::vector<std::string> args = {exe,      "--quiet", "train", "--dataset", dataset, "--model",
+    const std::string data = trial.dataset.empty() ? dataset : trial.dataset;  // k-fold: the fold's
+    std::vector<std::string> args = {exe,      "--quiet", "train", "--dataset", data,    "--model",
                                      models,   "--config", config, "--out",     run_dir};
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
@@ -149,6 +150,7 @@ struct TrainCommand {
       const SearchSpace space = load_search_space(search);
       SearchOptions so;
       so.out = out;
+      so.dataset = dataset;
       so.force = force;
       so.keep_all = keep_all;
       so.progress = !quiet;

@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
+#include <set>
 
 #include "fingertrack/core/files.h"
+#include "fingertrack/io/manifest.h"
 #include "learn_fixture.h"
 
 namespace fingertrack {
@@ -90,9 +93,12 @@ TEST(Search, BadSpacesAreRejected) {
   EXPECT_NE(error_of([&] { space_from(dir, "mode = \"random\"\n[params]\n\"trainer.lr\" = [1e-3]\n"); })
                 .find("trials"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { space_from(dir, "folds = 3\n[params]\n\"trainer.lr\" = [1e-3]\n"); })
-                .find("folds"),
-            std::string::npos);
+  for (const char* bad : {"folds = 1\n", "folds = -2\n", "folds = \"3\"\n"})
+    EXPECT_NE(error_of([&] { space_from(dir, std::string(bad) + "[params]\n\"trainer.lr\" = [1e-3]\n"); })
+                  .find("folds"),
+              std::string::npos)
+        << bad;
+  EXPECT_EQ(space_from(dir, "folds = 3\n[params]\n\"trainer.lr\" = [1e-3]\n").folds, 3);
   EXPECT_NE(error_of([&] { space_from(dir, "mode = \"grid\"\n"); }).find("no [params]"), std::string::npos);
 }
 
@@ -145,6 +151,132 @@ TEST(Search, FailedTrialsAreRankedLast) {
   EXPECT_EQ(s.ranking.front(), 1);
   EXPECT_FALSE(s.outcomes[0].ok);
   EXPECT_NE(s.outcomes[0].error.find("diverged"), std::string::npos);
+}
+
+std::vector<FoldPartition::Session> pool(const std::vector<std::pair<std::string, int64_t>>& subject_frames) {
+  std::vector<FoldPartition::Session> out;
+  for (size_t i = 0; i < subject_frames.size(); ++i)
+    out.push_back({"/data/s" + std::to_string(i) + ".h5", subject_frames[i].first, subject_frames[i].second});
+  return out;
+}
+
+TEST(SearchFolds, BySubjectIsADeterministicPartition) {
+  // 4 subjects, 8 sessions of uneven length, 3 folds: whole subjects per fold.
+  const auto sessions = pool({{"A", 100}, {"B", 300}, {"A", 50}, {"C", 120}, {"D", 80},
+                              {"B", 10}, {"C", 200}, {"D", 90}});
+  const FoldPartition p = partition_folds(sessions, 3, 7);
+  ASSERT_EQ(p.folds(), 3);
+  EXPECT_TRUE(p.by_subject);
+  ASSERT_EQ(p.fold_of.size(), sessions.size());
+  std::vector<int64_t> frames(3, 0);
+  std::map<std::string, std::set<int>> folds_of_subject;
+  for (size_t i = 0; i < sessions.size(); ++i) {
+    ASSERT_GE(p.fold_of[i], 0);
+    ASSERT_LT(p.fold_of[i], 3);
+    frames[size_t(p.fold_of[i])] += sessions[i].frames;
+    folds_of_subject[sessions[i].subject].insert(p.fold_of[i]);
+  }
+  EXPECT_EQ(frames, p.fold_frames);
+  for (int64_t f : frames) EXPECT_GT(f, 0);  // no empty fold
+  // A subject in one fold only: a fold's val subjects never appear in its train split.
+  for (const auto& [subject, folds] : folds_of_subject) EXPECT_EQ(folds.size(), 1u) << subject;
+  const FoldPartition again = partition_folds(sessions, 3, 7);
+  EXPECT_EQ(again.fold_of, p.fold_of);
+  // The manifest order does not matter with whole subjects (they are sorted by name).
+  std::vector<FoldPartition::Session> reversed(sessions.rbegin(), sessions.rend());
+  const FoldPartition r = partition_folds(reversed, 3, 7);
+  for (size_t i = 0; i < sessions.size(); ++i)
+    EXPECT_EQ(r.fold_of[sessions.size() - 1 - i], p.fold_of[i]);
+}
+
+TEST(SearchFolds, BySessionWhenTooFewSubjects) {
+  const auto sessions = pool({{"A", 100}, {"A", 100}, {"B", 100}, {"B", 100}, {"A", 40}});
+  const FoldPartition p = partition_folds(sessions, 3, 1);
+  EXPECT_FALSE(p.by_subject);
+  std::vector<int> count(3, 0);
+  for (int f : p.fold_of) {
+    ASSERT_GE(f, 0);
+    ASSERT_LT(f, 3);
+    ++count[size_t(f)];
+  }
+  for (int c : count) EXPECT_GE(c, 1);
+  // Balanced by frames: the three 100-frame units take one fold each before any doubles.
+  const int64_t mx = *std::max_element(p.fold_frames.begin(), p.fold_frames.end());
+  const int64_t mn = *std::min_element(p.fold_frames.begin(), p.fold_frames.end());
+  EXPECT_LE(mx - mn, 100);
+  EXPECT_EQ(partition_folds(sessions, 3, 1).fold_of, p.fold_of);
+  EXPECT_NE(error_of([&] { partition_folds(pool({{"A", 1}, {"B", 1}}), 3, 1); }).find("at least 3"),
+            std::string::npos);
+}
+
+TEST(SearchFolds, FoldManifestsLeaveTheTestSplitOut) {
+  TempDir tmp;
+  testing::SynthOptions o;
+  o.frames = 60;
+  const std::string manifest = testing::write_synth_dataset(
+      tmp.file(""), {{"S1", "train", o}, {"S2", "train", o}, {"S3", "val", o}, {"S4", "test", o},
+                     {"S1", "val", o}});
+  const FoldPartition p = partition_folds(manifest, 2, 3);
+  ASSERT_EQ(p.sessions.size(), 4u);  // the test session is not pooled
+  EXPECT_TRUE(p.by_subject);
+  for (const auto& s : p.sessions) {
+    EXPECT_NE(s.subject, "S4");
+    EXPECT_TRUE(std::filesystem::path(s.path).is_absolute()) << s.path;
+    EXPECT_EQ(s.frames, 60);
+  }
+  std::vector<int> seen(p.sessions.size(), 0);
+  for (int k = 0; k < 2; ++k) {
+    const std::string path = tmp.file("fold_" + std::to_string(k) + ".manifest.toml");
+    write_fold_manifest(p, k, "f", path);
+    const Manifest m = read_manifest(path);
+    EXPECT_TRUE(m.split("test").empty());
+    ASSERT_EQ(m.sessions.size(), p.sessions.size());
+    std::set<std::string> train_subjects;
+    for (const ManifestEntry* e : m.split("train")) train_subjects.insert(e->subject);
+    EXPECT_FALSE(m.split("val").empty());
+    EXPECT_FALSE(m.split("train").empty());
+    for (const ManifestEntry* e : m.split("val")) {
+      EXPECT_EQ(train_subjects.count(e->subject), 0u) << e->subject;
+      for (size_t i = 0; i < p.sessions.size(); ++i) seen[i] += p.sessions[i].path == e->path;
+    }
+  }
+  for (int n : seen) EXPECT_EQ(n, 1);  // each pooled session is val in exactly one fold
+}
+
+TEST(SearchFolds, TwoFoldSearchScoresTheMeanOfItsFolds) {
+  TempDir tmp;
+  const std::string manifest = testing::write_small_dataset(tmp.file(""), 120);
+  const SearchSpace space = space_from(tmp, "folds = 2\n[params]\n\"trainer.lr\" = [3e-3]\n");
+  TrainOptions base = testing::tiny_options();
+  base.trainer.max_epochs = 2;
+  SearchOptions so;
+  so.out = tmp.file("search");
+  so.dataset = manifest;
+  so.progress = false;
+  const SearchSummary s = run_search(space, base, so, in_process_trial_runner(manifest, "joint"));
+  ASSERT_EQ(s.outcomes.size(), 1u);
+  const TrialOutcome& o = s.outcomes[0];
+  ASSERT_TRUE(o.ok) << o.error;
+  ASSERT_EQ(o.fold_scores.size(), 2u);
+  EXPECT_NEAR(o.score, 0.5 * (o.fold_scores[0] + o.fold_scores[1]), 1e-12);
+  EXPECT_NEAR(o.score_std, std::abs(o.fold_scores[0] - o.fold_scores[1]) / std::sqrt(2.0), 1e-12);
+  const std::string trial = so.out + "/trials/trial_001";
+  EXPECT_EQ(s.best_dir, trial + "/fold_0");
+  EXPECT_TRUE(path_exists(so.out + "/best/joint/best.pt"));
+  EXPECT_FALSE(path_exists(trial + "/fold_1/joint/best.pt"));  // only fold 0 keeps checkpoints
+  EXPECT_TRUE(path_exists(trial + "/fold_1/summary.toml"));
+  for (int k = 0; k < 2; ++k) {
+    const Manifest m = read_manifest(trial + "/fold_" + std::to_string(k) + ".manifest.toml");
+    EXPECT_TRUE(m.split("test").empty());
+    EXPECT_EQ(m.sessions.size(), 3u);
+  }
+  const std::string csv = read_text_file(so.out + "/search.csv");
+  EXPECT_EQ(csv.rfind("rank,trial,score,status,trainer.lr,score_std,fold_scores,", 0), 0u) << csv;
+  EXPECT_NE(csv.find(std::to_string(o.fold_scores[0]) + ";" + std::to_string(o.fold_scores[1])),
+            std::string::npos)
+      << csv;
+  EXPECT_TRUE(path_exists(so.out + "/folds.csv"));
+  EXPECT_NE(s.table().find("over 2 folds"), std::string::npos);
 }
 
 }  // namespace

@@ -16,6 +16,8 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/progress.h"
+#include "fingertrack/io/manifest.h"
+#include "fingertrack/io/session.h"
 #include "fingertrack/learn/augmentation.h"
 
 namespace fs = std::filesystem;
@@ -108,6 +110,40 @@ std::string trial_name(int id) {
   return buf;
 }
 
+std::string fold_run_dir(const std::string& trial_dir, int k) {
+  return trial_dir + "/fold_" + std::to_string(k);
+}
+
+// Runs the K folds of one trial in turn; the trial fails with the first failing fold.
+TrialOutcome run_folds(const SearchTrial& trial, const std::string& dir, const FoldPartition& p,
+                       const TrialRunner& runner) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  FT_CHECK_INPUT(!ec, dir, "cannot create the trial directory: ", ec.message());
+  TrialOutcome out;
+  out.ok = true;
+  for (int k = 0; k < p.folds(); ++k) {
+    SearchTrial f = trial;
+    f.name = trial.name + "_fold" + std::to_string(k);
+    f.dataset = dir + "/fold_" + std::to_string(k) + ".manifest.toml";
+    write_fold_manifest(p, k, f.name, f.dataset);
+    const TrialOutcome o = runner(f, fold_run_dir(dir, k));
+    if (!o.ok) {
+      out.ok = false;
+      out.error = "fold " + std::to_string(k) + ": " + o.error;
+      return out;
+    }
+    if (k == 0) out.result = o.result;
+    out.fold_scores.push_back(o.score);
+  }
+  const double n = double(out.fold_scores.size());
+  for (double v : out.fold_scores) out.score += v / n;
+  double ss = 0.0;
+  for (double v : out.fold_scores) ss += (v - out.score) * (v - out.score);
+  out.score_std = std::sqrt(ss / (n - 1.0));  // K >= 2
+  return out;
+}
+
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"") == std::string::npos) return s;
   std::string q = "\"";
@@ -142,6 +178,10 @@ SearchSpace load_search_space(const std::string& path) {
       FT_CHECK_INPUT(node.is_integer() && node.as_integer()->get() >= 0, where,
                      "seed must be a non-negative integer");
       s.seed = uint64_t(node.as_integer()->get());
+    } else if (key == "folds") {
+      FT_CHECK_INPUT(node.is_integer() && (node.as_integer()->get() == 0 || node.as_integer()->get() >= 2),
+                     where, "folds must be 0 (use the manifest's val split) or an integer >= 2");
+      s.folds = int(node.as_integer()->get());
     } else if (key == "params") {
       FT_CHECK_INPUT(node.is_table(), where, "params must be a table");
       std::vector<std::pair<std::string, const toml::node*>> params;
@@ -178,7 +218,7 @@ SearchSpace load_search_space(const std::string& path) {
         s.params.push_back(std::move(p));
       }
     } else {
-      throw InputError(where, "unknown key '" + key + "' (mode, trials, seed, params)");
+      throw InputError(where, "unknown key '" + key + "' (mode, trials, seed, folds, params)");
     }
   }
   FT_CHECK_INPUT(!s.params.empty(), path, "no [params] to search over");
@@ -242,6 +282,89 @@ std::vector<SearchTrial> expand_search(const SearchSpace& space, const TrainOpti
   return trials;
 }
 
+FoldPartition partition_folds(std::vector<FoldPartition::Session> sessions, int folds, uint64_t seed) {
+  FT_CHECK_INPUT(folds >= 2, "search", "folds = ", folds, ": k-fold needs folds >= 2");
+  FT_CHECK_INPUT(int64_t(sessions.size()) >= folds, "search", "folds = ", folds, " needs at least ",
+                 folds, " train / val sessions; the manifest has ", sessions.size());
+  FoldPartition p;
+  p.sessions = std::move(sessions);
+  std::vector<std::string> subjects;
+  for (const auto& s : p.sessions)
+    if (std::find(subjects.begin(), subjects.end(), s.subject) == subjects.end()) subjects.push_back(s.subject);
+  p.by_subject = int64_t(subjects.size()) >= folds;
+  // Units: subjects or single sessions, each with its sessions and frames.
+  struct Unit {
+    std::vector<size_t> members;
+    int64_t frames = 0;
+  };
+  std::vector<Unit> units;
+  if (p.by_subject) {
+    std::sort(subjects.begin(), subjects.end());  // the order must not depend on the manifest's
+    for (const std::string& subj : subjects) {
+      Unit u;
+      for (size_t i = 0; i < p.sessions.size(); ++i)
+        if (p.sessions[i].subject == subj) u.members.push_back(i), u.frames += p.sessions[i].frames;
+      units.push_back(u);
+    }
+  } else {
+    std::vector<size_t> order(p.sessions.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(),
+              [&](size_t a, size_t b) { return p.sessions[a].path < p.sessions[b].path; });
+    for (size_t i : order) units.push_back({{i}, p.sessions[i].frames});
+  }
+  // Seeded Fisher-Yates, then a stable sort by frames: the seed only breaks ties.
+  Rng rng(seed);
+  for (size_t i = units.size(); i > 1; --i) std::swap(units[i - 1], units[size_t(uniform_index(rng, i))]);
+  std::stable_sort(units.begin(), units.end(), [](const Unit& a, const Unit& b) { return a.frames > b.frames; });
+  p.fold_of.assign(p.sessions.size(), -1);
+  p.fold_frames.assign(size_t(folds), 0);
+  std::vector<int> fold_units(size_t(folds), 0);
+  for (const Unit& u : units) {
+    int best = 0;
+    for (int k = 1; k < folds; ++k) {
+      const auto key = [&](int f) { return std::make_pair(p.fold_frames[size_t(f)], fold_units[size_t(f)]); };
+      if (key(k) < key(best)) best = k;
+    }
+    for (size_t i : u.members) p.fold_of[i] = best;
+    p.fold_frames[size_t(best)] += u.frames;
+    ++fold_units[size_t(best)];
+  }
+  return p;
+}
+
+FoldPartition partition_folds(const std::string& manifest, int folds, uint64_t seed) {
+  const Manifest m = read_manifest(manifest);
+  std::vector<FoldPartition::Session> sessions;
+  for (const ManifestEntry& e : m.sessions) {
+    if (e.split == "test") continue;  // never part of model selection
+    FT_CHECK_INPUT(path_exists(e.path), m.path, "session file '", e.file, "' (", e.path, ") does not exist");
+    FoldPartition::Session s;
+    s.path = fs::absolute(e.path).lexically_normal().string();
+    s.subject = e.subject;
+    s.frames = read_session_info(e.path).num_frames;
+    sessions.push_back(std::move(s));
+  }
+  return partition_folds(std::move(sessions), folds, seed);
+}
+
+void write_fold_manifest(const FoldPartition& p, int k, const std::string& name, const std::string& path) {
+  FT_ASSERT(k >= 0 && k < p.folds(), "write_fold_manifest: fold ", k, " of ", p.folds());
+  Manifest m;
+  m.name = name;
+  // Session-level folds may put one subject's sessions in both train and val; there is no
+  // test split here, so the manifest's train / test rule has nothing to check.
+  m.allow_subject_overlap = !p.by_subject;
+  for (size_t i = 0; i < p.sessions.size(); ++i) {
+    ManifestEntry e;
+    e.file = e.path = p.sessions[i].path;
+    e.subject = p.sessions[i].subject;
+    e.split = p.fold_of[i] == k ? "val" : "train";
+    m.sessions.push_back(std::move(e));
+  }
+  write_manifest(path, m);
+}
+
 TrialOutcome outcome_from_run(const std::string& run_dir) {
   TrialOutcome o;
   o.result = read_run_summary(run_dir);
@@ -258,7 +381,7 @@ TrialOutcome outcome_from_run(const std::string& run_dir) {
 TrialRunner in_process_trial_runner(const std::string& dataset, const std::string& models) {
   return [dataset, models](const SearchTrial& trial, const std::string& run_dir) {
     TrainRequest r;
-    r.dataset = dataset;
+    r.dataset = trial.dataset.empty() ? dataset : trial.dataset;
     r.models = models;
     r.out = run_dir;
     r.options = trial.options;
@@ -281,6 +404,10 @@ std::string SearchSummary::table() const {
     std::snprintf(buf, sizeof buf, "%-5s %-10s %-12s ", o.ok ? std::to_string(++rank).c_str() : "-",
                   t.name.c_str(), o.ok ? std::to_string(o.score).c_str() : "failed");
     os << buf;
+    if (o.ok && !o.fold_scores.empty()) {
+      std::snprintf(buf, sizeof buf, "(+- %.6f over %zu folds)  ", o.score_std, o.fold_scores.size());
+      os << buf;
+    }
     for (const auto& [k, v] : t.values) os << v << "  ";
     if (o.ok) {
       for (const RunResult::Model& m : o.result.models) {
@@ -306,6 +433,21 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
   write_text_file_atomic(options.out + "/search_space.toml", read_text_file(space.path));
   write_text_file_atomic(options.out + "/base_config.toml", to_toml(base));
   log_info("search: ", s.trials.size(), " trials, ", options.jobs, " at a time");
+  const bool kfold = space.folds >= 2;
+  FoldPartition folds;
+  if (kfold) {
+    FT_CHECK_INPUT(!options.dataset.empty(), space.path, "folds = ", space.folds,
+                   " needs the dataset manifest (SearchOptions::dataset)");
+    folds = partition_folds(options.dataset, space.folds, space.seed);
+    std::ostringstream fc;
+    fc << "fold,subject,frames,session\n";
+    for (size_t i = 0; i < folds.sessions.size(); ++i)
+      fc << folds.fold_of[i] << "," << csv_field(folds.sessions[i].subject) << "," << folds.sessions[i].frames
+         << "," << csv_field(folds.sessions[i].path) << "\n";
+    write_text_file_atomic(options.out + "/folds.csv", fc.str());
+    log_info("search: ", folds.folds(), "-fold cross-validation over ", folds.sessions.size(), " sessions, by ",
+             folds.by_subject ? "subject" : "session", " (OUT/folds.csv)");
+  }
 
   std::atomic<size_t> next{0};
   std::mutex mu;
@@ -322,7 +464,7 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
       const auto t0 = std::chrono::steady_clock::now();
       TrialOutcome o;
       try {
-        o = runner(t, dir);
+        o = kfold ? run_folds(t, dir, folds, runner) : runner(t, dir);
       } catch (const std::exception& e) {
         o.ok = false;
         o.error = e.what();
@@ -354,6 +496,7 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
   std::ostringstream csv;
   csv << "rank,trial,score,status";
   for (const SearchParam& p : space.params) csv << "," << csv_field(p.key);
+  if (kfold) csv << ",score_std,fold_scores";
   csv << ",models,epochs,val_rmse,val_mae,unit,seconds,error\n";
   int rank = 0;
   for (int i : s.ranking) {
@@ -362,6 +505,11 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
     csv << (o.ok ? std::to_string(++rank) : "") << "," << t.name << ","
         << (o.ok ? std::to_string(o.score) : "") << "," << (o.ok ? "ok" : "failed");
     for (const auto& [k, v] : t.values) csv << "," << csv_field(v);
+    if (kfold) {
+      std::string fs_text;
+      for (double v : o.fold_scores) fs_text += (fs_text.empty() ? "" : ";") + std::to_string(v);
+      csv << "," << (o.ok ? std::to_string(o.score_std) : "") << "," << fs_text;
+    }
     std::string kinds, epochs, rmse, mae, unit;
     for (const RunResult::Model& m : o.result.models) {
       const std::string sep = kinds.empty() ? "" : ";";
@@ -378,17 +526,24 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
 
   if (!s.ranking.empty() && s.outcomes[size_t(s.ranking.front())].ok) {
     const SearchTrial& best = s.trials[size_t(s.ranking.front())];
-    s.best_dir = options.out + "/trials/" + best.name;
+    // k-fold: the best trial's fold_0 run stands for it (see the header).
+    const std::string best_rel = "trials/" + best.name + (kfold ? "/fold_0" : "");
+    s.best_dir = options.out + "/" + best_rel;
     const std::string link = options.out + "/best";
     fs::remove(link, ec);
-    fs::create_directory_symlink("trials/" + best.name, link, ec);
+    fs::create_directory_symlink(best_rel, link, ec);
     if (ec) log_warn("search: cannot link ", link, " to the best trial: ", ec.message());
     if (!options.keep_all) {
       for (const SearchTrial& t : s.trials) {
-        if (t.name == best.name) continue;
-        for (const char* m : {"marker", "joint"})
-          for (const char* f : {"best.pt", "last.pt"})
-            fs::remove(options.out + "/trials/" + t.name + "/" + m + "/" + f, ec);
+        const std::string dir = options.out + "/trials/" + t.name;
+        std::vector<std::string> runs;
+        if (!kfold) runs.push_back(dir);
+        for (int k = 0; kfold && k < folds.folds(); ++k) runs.push_back(fold_run_dir(dir, k));
+        for (const std::string& run : runs) {
+          if (options.out + "/" + best_rel == run) continue;
+          for (const char* m : {"marker", "joint"})
+            for (const char* f : {"best.pt", "last.pt"}) fs::remove(run + "/" + m + "/" + f, ec);
+        }
       }
     }
   }
