@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <set>
 
+#include "dense_kernel.h"
 #include "fingertrack/core/error.h"
 
 namespace fingertrack {
@@ -123,8 +124,7 @@ void mlp_forward(const Mlp& net, const Normalization& norm, const float* in, flo
   for (const DenseLayer& l : net.layers) {
     const int n_out = int(l.W.rows());
     Eigen::Map<Eigen::VectorXf> y(nxt, n_out);
-    y.noalias() = l.W * Eigen::Map<const Eigen::VectorXf>(cur, width);
-    y += l.b;
+    detail::dense_forward(l.W.data(), n_out, width, cur, l.b.data(), nxt);
     if (l.activation == Activation::kRelu) y = y.cwiseMax(0.0f);
     std::swap(cur, nxt);
     width = n_out;

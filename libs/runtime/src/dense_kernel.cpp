@@ -1,0 +1,83 @@
+#include "dense_kernel.h"
+
+#include <Eigen/Core>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define FT_HAVE_AVX2_KERNEL 1
+#endif
+
+namespace fingertrack::detail {
+namespace {
+
+void dense_portable(const float* W, int rows, int cols, const float* x, const float* b,
+                    float* y) {
+  Eigen::Map<Eigen::VectorXf> out(y, rows);
+  out.noalias() = Eigen::Map<const Eigen::MatrixXf>(W, rows, cols) *
+                  Eigen::Map<const Eigen::VectorXf>(x, cols);
+  out += Eigen::Map<const Eigen::VectorXf>(b, rows);
+}
+
+#ifdef FT_HAVE_AVX2_KERNEL
+// The build targets baseline x86-64 (SSE2: Debian's packages run everywhere), so Eigen's
+// kernels are 4 wide without FMA. This one is compiled for AVX2 + FMA alone and chosen at run
+// time: blocks of 32 outputs held in 4 registers while the columns stream past, each column
+// a broadcast of x[j] and 4 fused multiply-adds.
+__attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, int cols,
+                                                    const float* x, const float* b, float* y) {
+  int r = 0;
+  for (; r + 32 <= rows; r += 32) {
+    __m256 a0 = _mm256_loadu_ps(b + r), a1 = _mm256_loadu_ps(b + r + 8);
+    __m256 a2 = _mm256_loadu_ps(b + r + 16), a3 = _mm256_loadu_ps(b + r + 24);
+    const float* w = W + r;
+    for (int j = 0; j < cols; ++j, w += rows) {
+      const __m256 xj = _mm256_set1_ps(x[j]);
+      a0 = _mm256_fmadd_ps(_mm256_loadu_ps(w), xj, a0);
+      a1 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 8), xj, a1);
+      a2 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 16), xj, a2);
+      a3 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 24), xj, a3);
+    }
+    _mm256_storeu_ps(y + r, a0);
+    _mm256_storeu_ps(y + r + 8, a1);
+    _mm256_storeu_ps(y + r + 16, a2);
+    _mm256_storeu_ps(y + r + 24, a3);
+  }
+  for (; r + 8 <= rows; r += 8) {
+    __m256 a = _mm256_loadu_ps(b + r);
+    const float* w = W + r;
+    for (int j = 0; j < cols; ++j, w += rows)
+      a = _mm256_fmadd_ps(_mm256_loadu_ps(w), _mm256_set1_ps(x[j]), a);
+    _mm256_storeu_ps(y + r, a);
+  }
+  for (; r < rows; ++r) {
+    float s = b[r];
+    for (int j = 0; j < cols; ++j) s += W[size_t(j) * size_t(rows) + size_t(r)] * x[j];
+    y[r] = s;
+  }
+}
+#endif
+
+}  // namespace
+
+bool dense_avx2_available() {
+#ifdef FT_HAVE_AVX2_KERNEL
+  static const bool available = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return available;
+#else
+  return false;
+#endif
+}
+
+void dense_forward(const float* W, int rows, int cols, const float* x, const float* b, float* y,
+                   DenseKernel kernel) {
+#ifdef FT_HAVE_AVX2_KERNEL
+  if (kernel != DenseKernel::kPortable && dense_avx2_available()) {
+    dense_avx2(W, rows, cols, x, b, y);
+    return;
+  }
+#endif
+  (void)kernel;
+  dense_portable(W, rows, cols, x, b, y);
+}
+
+}  // namespace fingertrack::detail
