@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <map>
 #include <set>
 
 #include "fingertrack/core/alignment.h"
+#include "fingertrack/runtime/object_space.h"
 #include "learn_fixture.h"
 
 namespace fingertrack {
@@ -254,6 +256,120 @@ TEST(Augmentation, ValidationSetIsSeeded) {
   EXPECT_EQ(a.inputs, b.inputs);
   EXPECT_EQ(a.visible, b.visible);
   EXPECT_NE(a.visible, c.visible);
+}
+
+// --- Hand-shape augmentation (joint predictor) ---
+
+ShapeAugmentOptions shape_options(double length_sd, double width_sd, double finger_sd) {
+  ShapeAugmentOptions o;
+  o.enabled = true;
+  o.length_scale_sd = length_sd;
+  o.width_scale_sd = width_sd;
+  o.per_finger_scale_sd = finger_sd;
+  return o;
+}
+
+TEST(ShapeAugment, LayoutComesFromTheHandModel) {
+  const ShapeAugmentLayout l = make_shape_layout(dataset());
+  ASSERT_EQ(l.num_markers(), dataset().num_markers());
+  EXPECT_NEAR(l.length_axis.dot(-Eigen::Vector3f::UnitY()), 1.0f, 1e-6f);  // pavllo2018
+  EXPECT_NEAR(l.width_axis.dot(Eigen::Vector3f::UnitZ()), 1.0f, 1e-6f);
+  std::set<int> fingers;
+  for (int a : dataset().alignment_markers) EXPECT_EQ(l.finger[size_t(a)], -1) << a;
+  for (int m = 0; m < l.num_markers(); ++m) {
+    if (l.finger[size_t(m)] < 0) continue;
+    fingers.insert(l.finger[size_t(m)]);
+    // The finger's root joint lies between the wrist and the rest-pose marker.
+    const Eigen::Vector3f r = l.root_H.col(m), t = l.template_H.col(m);
+    EXPECT_GT(r.norm(), 0.02f) << m;
+    EXPECT_LT(r.dot(l.length_axis), t.dot(l.length_axis)) << m;
+  }
+  EXPECT_EQ(fingers.size(), 5u);  // 5 fingertips (+ the thumb's 2nd joint)
+}
+
+TEST(ShapeAugment, ScalesAboutTheWristWithTheDrawnFactors) {
+  const Dataset& ds = dataset();
+  const ShapeAugmenter aug(shape_options(0.05, 0.04, 0.02), make_shape_layout(ds));
+  const ShapeAugmentLayout& l = aug.layout();
+  const int M = ds.num_markers();
+  ShapeFactors f;
+  f.length = 1.1;
+  f.width = 0.9;
+  for (int k = 0; k < 5; ++k) f.finger[k] = 0.95 + 0.02 * k;
+  const float* p = &ds.train.markers_O[size_t(17) * 3 * M];
+  std::vector<float> out(size_t(3 * M));
+  aug.scale(f, p, out.data());
+  const Eigen::Vector3f L = l.length_axis, W = l.width_axis, T = L.cross(W);
+  auto at = [&](const float* x, int m) { return Eigen::Vector3f(x[3 * m], x[3 * m + 1], x[3 * m + 2]); };
+  for (int m = 0; m < M; ++m) {
+    const int finger = l.finger[size_t(m)];
+    const Eigen::Vector3f v = at(p, m), q = at(out.data(), m);
+    // Palm points (a marker, or a finger's root joint) scale about the wrist: length and
+    // width components, thickness kept.
+    const Eigen::Vector3f base = finger < 0 ? v : Eigen::Vector3f(l.root_H.col(m));
+    const Eigen::Vector3f palm = float(f.length) * base.dot(L) * L +
+                                 float(f.width) * base.dot(W) * W + base.dot(T) * T;
+    if (finger < 0) {
+      EXPECT_LT((q - palm).norm(), 1e-6f) << m;
+    } else {
+      const Eigen::Vector3f expect = palm + float(f.length * f.finger[finger]) * (v - base);
+      EXPECT_LT((q - expect).norm(), 1e-6f) << m;
+    }
+  }
+  // Unit factors: the frame unchanged, also after the re-alignment (already aligned).
+  std::vector<float> same(size_t(3 * M));
+  aug.apply(ShapeFactors{}, p, same.data());
+  for (int i = 0; i < 3 * M; ++i) EXPECT_NEAR(same[size_t(i)], p[i], 1e-5f) << i;
+  // apply = scale, then rigidly re-aligned on the alignment markers.
+  std::vector<float> aligned(size_t(3 * M)), expect(size_t(3 * M));
+  aug.apply(f, p, aligned.data());
+  const std::vector<uint8_t> all(size_t(M), 1);
+  ASSERT_EQ(to_object_space(ds.template_H, out.data(), all.data(), true, ds.alignment_markers,
+                            expect.data(), nullptr),
+            AlignStatus::kOk);
+  for (int i = 0; i < 3 * M; ++i) EXPECT_NEAR(aligned[size_t(i)], expect[size_t(i)], 1e-6f) << i;
+  for (int a = 0; a < M; ++a)
+    for (int b = a + 1; b < M; ++b)
+      EXPECT_NEAR((at(aligned.data(), a) - at(aligned.data(), b)).norm(),
+                  (at(out.data(), a) - at(out.data(), b)).norm(), 1e-5f);
+}
+
+TEST(ShapeAugment, FactorsAreSeededTruncatedNormals) {
+  const ShapeAugmenter aug(shape_options(0.05, 0.04, 0.02), make_shape_layout(dataset()));
+  Rng a(5), b(5), c(6);
+  double sum[7] = {}, sq[7] = {};
+  const int n = 4000;
+  bool differs = false;
+  for (int i = 0; i < n; ++i) {
+    const ShapeFactors fa = aug.draw(a), fb = aug.draw(b), fc = aug.draw(c);
+    ASSERT_EQ(fa.length, fb.length);
+    ASSERT_EQ(fa.width, fb.width);
+    for (int k = 0; k < 5; ++k) ASSERT_EQ(fa.finger[k], fb.finger[k]);
+    differs |= fa.length != fc.length;
+    const double v[7] = {fa.length, fa.width, fa.finger[0], fa.finger[1], fa.finger[2],
+                         fa.finger[3], fa.finger[4]};
+    const double sd[7] = {0.05, 0.04, 0.02, 0.02, 0.02, 0.02, 0.02};
+    for (int k = 0; k < 7; ++k) {
+      ASSERT_LE(std::abs(v[k] - 1.0), 3.0 * sd[k] + 1e-12) << k;
+      sum[k] += v[k];
+      sq[k] += (v[k] - 1.0) * (v[k] - 1.0);
+    }
+  }
+  EXPECT_TRUE(differs);
+  const double sd[7] = {0.05, 0.04, 0.02, 0.02, 0.02, 0.02, 0.02};
+  for (int k = 0; k < 7; ++k) {
+    EXPECT_NEAR(sum[k] / n, 1.0, 4.0 * sd[k] / std::sqrt(double(n))) << k;
+    EXPECT_NEAR(std::sqrt(sq[k] / n), sd[k], 0.1 * sd[k]) << k;
+  }
+  // Zero sds: identity factors, and the same number of draws from the stream.
+  const ShapeAugmenter none(shape_options(0.0, 0.0, 0.0), make_shape_layout(dataset()));
+  Rng d(5), e(5);
+  const ShapeFactors z = none.draw(d);
+  EXPECT_EQ(z.length, 1.0);
+  EXPECT_EQ(z.width, 1.0);
+  for (double x : z.finger) EXPECT_EQ(x, 1.0);
+  aug.draw(e);
+  EXPECT_EQ(d(), e());
 }
 
 }  // namespace

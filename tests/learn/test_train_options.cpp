@@ -25,6 +25,37 @@ TEST(TrainOptions, DefaultsAreTheReference) {
   EXPECT_DOUBLE_EQ(o.marker.occlusion.counts.at(1), 0.70);
   EXPECT_EQ(o.threads, 2);
   EXPECT_EQ(o.data.targets, "fused");
+  EXPECT_FALSE(o.joint.shape.enabled);  // shape augmentation is not in the reference
+  EXPECT_DOUBLE_EQ(o.joint.shape.length_scale_sd, 0.05);
+}
+
+TEST(TrainOptions, ShapeAugmentKeysAreBoundAndValidated) {
+  TrainOptions o;
+  set_train_option_assignment(&o, "joint.shape_augment=true", "cli");
+  set_train_option_assignment(&o, "joint.length_scale_sd=0.07", "cli");
+  set_train_option_assignment(&o, "joint.width_scale_sd=0", "cli");
+  set_train_option_assignment(&o, "joint.per_finger_scale_sd=0.03", "cli");
+  EXPECT_TRUE(o.joint.shape.enabled);
+  EXPECT_DOUBLE_EQ(o.joint.shape.length_scale_sd, 0.07);
+  EXPECT_DOUBLE_EQ(o.joint.shape.width_scale_sd, 0.0);
+  EXPECT_NO_THROW(o.validate("cli"));
+  const TrainOptions back = parse_train_options(to_toml(o), "resolved");
+  EXPECT_TRUE(back.joint.shape.enabled);
+  EXPECT_DOUBLE_EQ(back.joint.shape.per_finger_scale_sd, 0.03);
+  EXPECT_NE(error_of([] {
+              parse_train_options("[joint]\nshape_augment = true\nlength_scale_sd = 0.5\n", "f.toml");
+            }).find("joint.length_scale_sd"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { parse_train_options("[joint]\nwidth_scale_sd = -0.01\n", "f.toml"); })
+                .find("joint.width_scale_sd"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { set_train_option(&o, "joint.shape_augment", "1", "cli"); })
+                .find("joint.shape_augment"),
+            std::string::npos);
+  // Marker-only keys stay marker-only and the shape keys joint-only.
+  EXPECT_NE(error_of([&] { set_train_option(&o, "marker.shape_augment", "true", "cli"); })
+                .find("marker.shape_augment"),
+            std::string::npos);
 }
 
 TEST(TrainOptions, ReferenceConfigEqualsTheDefaults) {
@@ -40,7 +71,8 @@ TEST(TrainOptions, QuickConfigLoads) {
 }
 
 // best.toml documents that it keeps the reference architecture and changes only the
-// occlusion mixture, the mask inputs, the marker dropout and the epoch limit.
+// occlusion mixture, the mask inputs, the marker dropout and the epoch limit, and turns on
+// the joint predictor's shape augmentation.
 TEST(TrainOptions, BestConfigKeepsTheReferenceArchitecture) {
   const TrainOptions b = load_train_options(config_path("train/best.toml"));
   const TrainOptions r;
@@ -52,6 +84,7 @@ TEST(TrainOptions, BestConfigKeepsTheReferenceArchitecture) {
   EXPECT_EQ(b.marker.occlusion.counts.rbegin()->first, 6);
   EXPECT_DOUBLE_EQ(b.trainer.lr, r.trainer.lr);
   EXPECT_EQ(b.trainer.batch_size, r.trainer.batch_size);
+  EXPECT_TRUE(b.joint.shape.enabled);
   EXPECT_NO_THROW(b.validate("best.toml"));
 }
 

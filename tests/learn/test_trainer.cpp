@@ -139,6 +139,42 @@ TEST(Trainer, ResumeEndsWithTheSameWeightsAsAnUninterruptedRun) {
   }
 }
 
+// Shape augmentation (joint predictor): changes the training batches, never the validation
+// set, is deterministic for a seed and resumes to the same weights.
+TEST(Trainer, ShapeAugmentTrainsOnScaledHandsAndValidatesOnTheRecordedOnes) {
+  TrainOptions o = testing::tiny_options();
+  o.trainer.max_epochs = 4;
+  o.trainer.lr_patience = 1;
+  TrainOptions s = o;
+  s.joint.shape.enabled = true;
+  s.joint.shape.length_scale_sd = 0.08;
+  TempDir plain, a, b, split;
+  const ModelTrainSummary p = train_model(ModelKind::kJoint, dataset(), o, plain.path(), false);
+  const ModelTrainSummary ra = train_model(ModelKind::kJoint, dataset(), s, a.path(), false);
+  const ModelTrainSummary rb = train_model(ModelKind::kJoint, dataset(), s, b.path(), false);
+  ASSERT_EQ(p.log.size(), ra.log.size());
+  EXPECT_NE(p.log[0].train_loss, ra.log[0].train_loss);  // the batches were augmented
+  EXPECT_EQ(p.val_samples, ra.val_samples);
+  const Mlp wa = read_model_checkpoint(a.file("last.pt")).net;
+  EXPECT_TRUE(same_weights(wa, read_model_checkpoint(b.file("last.pt")).net));
+  EXPECT_FALSE(same_weights(wa, read_model_checkpoint(plain.file("last.pt")).net));
+  // The trainer's validation figures are those of the unaugmented val split.
+  const ModelCheckpoint c = read_model_checkpoint(a.file("best.pt"));
+  const ValidationFigures f = validate_checkpoint(c, dataset(), s);
+  EXPECT_EQ(f.count, ra.figures.count);
+  EXPECT_NEAR(f.rmse, ra.figures.rmse, 1e-4 * ra.figures.rmse);
+  EXPECT_NEAR(f.mae, ra.figures.mae, 1e-4 * ra.figures.mae);
+  // Resume equivalence.
+  TrainHooks stop_after_2;
+  stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
+  train_model(ModelKind::kJoint, dataset(), s, split.path(), false, stop_after_2);
+  const ModelTrainSummary r2 = train_model(ModelKind::kJoint, dataset(), s, split.path(), true);
+  EXPECT_TRUE(r2.resumed);
+  EXPECT_TRUE(same_weights(wa, read_model_checkpoint(split.file("last.pt")).net));
+  ASSERT_EQ(r2.log.size(), ra.log.size());
+  for (size_t i = 0; i < ra.log.size(); ++i) EXPECT_EQ(r2.log[i].train_loss, ra.log[i].train_loss);
+}
+
 TEST(Trainer, ResumeRefusesAnotherNetworkOrDataset) {
   TempDir dir;
   TrainOptions o = testing::tiny_options();

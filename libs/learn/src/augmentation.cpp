@@ -1,10 +1,12 @@
 #include "fingertrack/learn/augmentation.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/hand/hand_model.h"
 #include "fingertrack/runtime/object_space.h"
 
 namespace fingertrack {
@@ -230,6 +232,92 @@ MarkerSampleSet make_marker_sample_set(const MarkerSampleLayout& layout,
     }
   }
   return set;
+}
+
+ShapeAugmentLayout make_shape_layout(const Dataset& ds) {
+  ShapeAugmentLayout l;
+  const int M = ds.num_markers();
+  l.template_H = ds.template_H;
+  l.alignment_markers = ds.alignment_markers;
+  l.finger.assign(size_t(M), -1);
+  l.root_H = Eigen::Matrix3Xf::Zero(3, M);
+  if (ds.hand_model_text.empty()) return l;
+  const HandModel model = HandModel::parse(ds.hand_model_text, ds.name + " hand model");
+  l.length_axis = model.length_axis_H().cast<float>();
+  l.width_axis = model.width_axis_H().cast<float>();
+  static const char* kFingers[5] = {"thumb", "index", "middle", "ring", "pinky"};
+  // Rest pose at the identity: joint frames in H.
+  HandData data = model.make_data();
+  const std::vector<double> zeros(size_t(model.num_dofs()), 0.0);
+  model.forward_kinematics(Eigen::Isometry3d::Identity(), zeros.data(), &data);
+  for (int m = 0; m < M; ++m) {
+    const int k = model.marker_index(ds.marker_names[size_t(m)]);
+    if (k < 0) continue;
+    int b = model.markers()[size_t(k)].bone;
+    const std::vector<BoneSpec>& bones = model.bones();
+    if (bones[size_t(b)].parent < 0) continue;  // on the palm
+    while (bones[size_t(bones[size_t(b)].parent)].parent >= 0) b = bones[size_t(b)].parent;
+    const std::string& finger = bones[size_t(b)].finger;
+    for (int f = 0; f < 5; ++f)
+      if (finger == kFingers[f]) l.finger[size_t(m)] = f;
+    if (l.finger[size_t(m)] >= 0) l.root_H.col(m) = data.X_WB[size_t(b)].translation().cast<float>();
+  }
+  return l;
+}
+
+ShapeAugmenter::ShapeAugmenter(const ShapeAugmentOptions& options, ShapeAugmentLayout layout)
+    : options_(options), layout_(std::move(layout)) {
+  FT_ASSERT(int(layout_.finger.size()) == layout_.num_markers() &&
+                layout_.root_H.cols() == layout_.num_markers(),
+            "shape layout of the wrong size");
+  FT_ASSERT(layout_.num_markers() <= kMaxObjectSpaceMarkers, "too many markers");
+}
+
+ShapeFactors ShapeAugmenter::draw(Rng& rng) const {
+  constexpr double kTwoPi = 6.283185307179586;
+  auto factor = [&](double sd) {
+    // Box-Muller written out (std::normal_distribution differs between libraries).
+    const double u1 = uniform01(rng), u2 = uniform01(rng);
+    double z = std::sqrt(-2.0 * std::log(1.0 - u1)) * std::cos(kTwoPi * u2);
+    z = std::clamp(z, -3.0, 3.0);
+    return 1.0 + sd * z;
+  };
+  ShapeFactors f;
+  f.length = factor(options_.length_scale_sd);
+  f.width = factor(options_.width_scale_sd);
+  for (double& s : f.finger) s = factor(options_.per_finger_scale_sd);
+  return f;
+}
+
+void ShapeAugmenter::scale(const ShapeFactors& f, const float* p, float* out) const {
+  const Eigen::Vector3f L = layout_.length_axis, W = layout_.width_axis;
+  const float sl = float(f.length), sw = float(f.width);
+  auto palm = [&](const Eigen::Vector3f& v) -> Eigen::Vector3f {
+    return v + (sl - 1.0f) * v.dot(L) * L + (sw - 1.0f) * v.dot(W) * W;
+  };
+  for (int m = 0; m < layout_.num_markers(); ++m) {
+    const Eigen::Vector3f v(p[3 * m], p[3 * m + 1], p[3 * m + 2]);
+    const int finger = layout_.finger[size_t(m)];
+    Eigen::Vector3f q;
+    if (finger < 0) {
+      q = palm(v);
+    } else {
+      const Eigen::Vector3f r = layout_.root_H.col(m);
+      q = palm(r) + sl * float(f.finger[finger]) * (v - r);
+    }
+    for (int k = 0; k < 3; ++k) out[3 * m + k] = q[k];
+  }
+}
+
+void ShapeAugmenter::apply(const ShapeFactors& f, const float* p, float* out) const {
+  const int M = layout_.num_markers();
+  float scaled[3 * kMaxObjectSpaceMarkers];
+  uint8_t visible[kMaxObjectSpaceMarkers];
+  scale(f, p, scaled);
+  for (int m = 0; m < M; ++m) visible[m] = 1;
+  const AlignStatus s = to_object_space(layout_.template_H, scaled, visible, true,
+                                        layout_.alignment_markers, out, nullptr);
+  FT_ASSERT(s == AlignStatus::kOk, "a scaled frame does not align");
 }
 
 }  // namespace fingertrack

@@ -89,6 +89,11 @@ TrainData::TrainData(ModelKind kind, const Dataset& ds, const TrainOptions& opti
     train_y_ = view_of(ds.train.angles, ds.train.frames, J);
     val_x_ = view_of(ds.val.markers_O, ds.val.frames, 3 * M_);
     val_y_ = view_of(ds.val.angles, ds.val.frames, J);
+    // Validation stays the recorded subject: only training batches are augmented.
+    if (options.joint.shape.enabled) {
+      shape_ = std::make_unique<ShapeAugmenter>(options.joint.shape, make_shape_layout(ds));
+      x_buf_.resize(size_t(options.trainer.batch_size) * inputs_);
+    }
     return;
   }
   layout_.template_H = ds.template_H;
@@ -122,8 +127,17 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor) const {
   ColumnStats in(inputs_), out(outputs_);
   const int64_t T = train_->frames;
   if (kind_ == ModelKind::kJoint) {
+    // With shape_augment, like the marker predictor: statistics of one seeded augmented
+    // pass (own stream, so the training stream is the same with normalize on or off).
+    Rng rng(derive_seed(seed_, 103));
+    std::vector<float> x(static_cast<size_t>(inputs_));
     for (int64_t t = 0; t < T; ++t) {
-      in.add(&train_->markers_O[size_t(t) * inputs_]);
+      const float* p = &train_->markers_O[size_t(t) * inputs_];
+      if (shape_) {
+        shape_->sample(p, rng, x.data());
+        p = x.data();
+      }
+      in.add(p);
       out.add(&train_->angles[size_t(t) * outputs_]);
     }
   } else {
@@ -145,8 +159,15 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor) const {
 void TrainData::batch(const int64_t* idx, int64_t n, Rng& rng, torch::Tensor* x, torch::Tensor* y) {
   if (kind_ == ModelKind::kJoint) {
     const torch::Tensor i = torch::from_blob(const_cast<int64_t*>(idx), {n}, torch::kLong);
-    *x = train_x_.index_select(0, i);
     *y = train_y_.index_select(0, i);
+    if (!shape_) {
+      *x = train_x_.index_select(0, i);
+      return;
+    }
+    FT_ASSERT(size_t(n) * inputs_ <= x_buf_.size(), "batch of ", n, " exceeds the batch buffers");
+    for (int64_t k = 0; k < n; ++k)
+      shape_->sample(&train_->markers_O[size_t(idx[k]) * inputs_], rng, &x_buf_[size_t(k) * inputs_]);
+    *x = torch::from_blob(x_buf_.data(), {n, inputs_}, torch::kFloat);
     return;
   }
   FT_ASSERT(size_t(n) * inputs_ <= x_buf_.size(), "batch of ", n, " exceeds the batch buffers");

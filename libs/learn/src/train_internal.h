@@ -29,10 +29,12 @@ class TrainData {
   int64_t val_size() const { return val_x_.size(0); }
   int inputs() const { return inputs_; }
   int outputs() const { return outputs_; }
-  // Normalization from the training split (marker: one seeded augmented pass).
+  // Normalization from the training split (marker, and joint with shape_augment: one
+  // seeded augmented pass, i.e. statistics of what the network is trained on).
   NormTensors compute_norm(bool enabled, double std_floor) const;
   // Builds the batch of the training samples idx[0..n) into x [n, in], y [n, out]
-  // (unnormalized); the marker predictor draws its occlusions from `rng`.
+  // (unnormalized); the marker predictor draws its occlusions from `rng`, the joint
+  // predictor its hand shapes when joint.shape_augment (otherwise it draws nothing).
   void batch(const int64_t* idx, int64_t n, Rng& rng, torch::Tensor* x, torch::Tensor* y);
   const torch::Tensor& val_x() const { return val_x_; }
   const torch::Tensor& val_y() const { return val_y_; }
@@ -47,10 +49,11 @@ class TrainData {
   uint64_t seed_;
   MarkerSampleLayout layout_;
   std::unique_ptr<OcclusionSampler> sampler_;
+  std::unique_ptr<ShapeAugmenter> shape_;  // joint.shape_augment
   MarkerSampleSet val_set_;
   torch::Tensor train_x_, train_y_;  // joint: views of the dataset arrays
   torch::Tensor val_x_, val_y_;
-  std::vector<float> x_buf_, y_buf_;  // marker batch buffers (reused)
+  std::vector<float> x_buf_, y_buf_;  // augmented batch buffers (reused)
   std::vector<uint8_t> vis_buf_;
 };
 

@@ -7,6 +7,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <utility>
 #include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
@@ -58,7 +59,18 @@ std::vector<Field> fields_of(TrainOptions* o) {
         "standardize inputs and outputs with train-split statistics");
     add(p + "std_floor", Kind::kDouble, &n.std_floor,
         "smallest standard deviation used for normalization (m or rad)");
-    if (which == 1) continue;
+    if (which == 1) {
+      add(p + "shape_augment", Kind::kBool, &n.shape.enabled,
+          "random hand-shape scaling of the training inputs (per sample and epoch; never on "
+          "validation)");
+      add(p + "length_scale_sd", Kind::kDouble, &n.shape.length_scale_sd,
+          "shape_augment: sd of the length factor (along the fingers), in [0, 0.15]");
+      add(p + "width_scale_sd", Kind::kDouble, &n.shape.width_scale_sd,
+          "shape_augment: sd of the palm width factor, in [0, 0.15]");
+      add(p + "per_finger_scale_sd", Kind::kDouble, &n.shape.per_finger_scale_sd,
+          "shape_augment: sd of each finger's own length factor, in [0, 0.15]");
+      continue;
+    }
     add(p + "mask_inputs", Kind::kBool, &n.mask_inputs,
         "append the visibility mask to the marker predictor inputs");
     add(p + "align_on_all_visible", Kind::kBool, &n.align_on_all_visible,
@@ -327,7 +339,15 @@ void check_net(const NetOptions& n, const std::string& name, bool marker,
                    "] = ", n.dropout[i], ": must be in [0, 1)");
   FT_CHECK_INPUT(n.std_floor > 0.0 && std::isfinite(n.std_floor), where, name, ".std_floor = ",
                  n.std_floor, ": must be > 0");
-  if (!marker) return;
+  if (!marker) {
+    // 3 sd (the truncation) stays inside HandShape's (0.5, 2) range.
+    for (auto [key, v] : {std::pair<const char*, double>{".length_scale_sd", n.shape.length_scale_sd},
+                          {".width_scale_sd", n.shape.width_scale_sd},
+                          {".per_finger_scale_sd", n.shape.per_finger_scale_sd}})
+      FT_CHECK_INPUT(std::isfinite(v) && v >= 0.0 && v <= 0.15, where, name, key, " = ", v,
+                     ": must be in [0, 0.15]");
+    return;
+  }
   FT_CHECK_INPUT(n.val_samples_per_frame >= 1 && n.val_samples_per_frame <= 100, where, name,
                  ".val_samples_per_frame = ", n.val_samples_per_frame, ": must be in [1, 100]");
   const OcclusionOptions& o = n.occlusion;

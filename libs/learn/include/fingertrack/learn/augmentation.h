@@ -105,4 +105,45 @@ MarkerSampleSet make_marker_sample_set(const MarkerSampleLayout& layout,
                                        const OcclusionSampler* sampler, const SplitData& split,
                                        int copies, uint64_t seed);
 
+// Hand-shape augmentation of the joint predictor's inputs (ShapeAugmentOptions has the
+// geometry). Torch-free, no allocation per sample.
+struct ShapeAugmentLayout {
+  Eigen::Matrix3Xf template_H;            // 3 x M, for the re-alignment
+  std::vector<int> alignment_markers;
+  Eigen::Vector3f length_axis = -Eigen::Vector3f::UnitY();  // unit, wrist -> fingers
+  Eigen::Vector3f width_axis = Eigen::Vector3f::UnitZ();    // unit, across the palm
+  std::vector<int> finger;                // per marker: 0..4 (thumb..pinky), -1 on the palm
+  Eigen::Matrix3Xf root_H;                // per marker: its finger's root joint (palm: 0)
+  int num_markers() const { return int(template_H.cols()); }
+};
+// From the dataset's hand model (hand_model_text; markers matched by name): axes, finger
+// of each marker and its finger's root joint at rest. Without a hand model text every
+// marker counts as a palm marker (length / width scaling only).
+ShapeAugmentLayout make_shape_layout(const Dataset& ds);
+
+struct ShapeFactors {
+  double length = 1.0, width = 1.0;
+  double finger[5] = {1.0, 1.0, 1.0, 1.0, 1.0};  // thumb, index, middle, ring, pinky
+};
+
+class ShapeAugmenter {
+ public:
+  ShapeAugmenter(const ShapeAugmentOptions& options, ShapeAugmentLayout layout);
+  // 1 + sd * N(0, 1) truncated at 3 sd, for length, width, then the 5 fingers (always 7
+  // normal draws, so the stream does not depend on which sds are 0).
+  ShapeFactors draw(Rng& rng) const;
+  // The frame p (3M floats, object space) with the proportions `f` applied about the
+  // wrist (the object-space origin), not re-aligned.
+  void scale(const ShapeFactors& f, const float* p, float* out) const;
+  // scale() then re-aligned on the alignment markers into `out` (3M floats).
+  void apply(const ShapeFactors& f, const float* p, float* out) const;
+  // apply(draw(rng)).
+  void sample(const float* p, Rng& rng, float* out) const { apply(draw(rng), p, out); }
+  const ShapeAugmentLayout& layout() const { return layout_; }
+
+ private:
+  ShapeAugmentOptions options_;
+  ShapeAugmentLayout layout_;
+};
+
 }  // namespace fingertrack

@@ -40,6 +40,24 @@ struct OcclusionOptions {
   int max_attempts = 20;
 };
 
+// Joint predictor only: random subject proportions applied to the training inputs, per
+// sample and per epoch (the joint angles are unchanged by a change of bone lengths). The
+// geometry is HandModel::with_shape's (hand_model.h, HandShape): in object space (wrist at
+// the origin), palm markers get their length-axis component scaled by a length factor and
+// their width-axis component by a width factor; finger markers keep that palm scaling at
+// their finger's root joint (MCP / thumb CMC) and the part beyond it is scaled by length *
+// per-finger factor. The scaled frame is re-aligned on the alignment markers, as the
+// runtime aligns a real hand of those proportions. Factors are 1 + sd * N(0, 1), the
+// normal truncated at 3 sd. Off by default (reference behaviour).
+struct ShapeAugmentOptions {
+  bool enabled = false;
+  // The simulated subjects span length 0.90-1.10, width 0.92-1.08 and per-finger
+  // 0.96-1.04 (configs/sim/default.toml): these defaults cover that spread within ~2 sd.
+  double length_scale_sd = 0.05;
+  double width_scale_sd = 0.04;
+  double per_finger_scale_sd = 0.02;
+};
+
 struct NetOptions {
   std::vector<int> hidden;          // hidden layer widths
   std::string activation = "relu";  // hidden activation: relu | linear; the output is linear
@@ -54,6 +72,8 @@ struct NetOptions {
   bool align_on_all_visible = true;   // false: align on the visible alignment markers only
   OcclusionOptions occlusion;
   int val_samples_per_frame = 1;      // seeded augmented copies of each val frame
+  // Joint predictor only.
+  ShapeAugmentOptions shape;
 };
 
 struct TrainerOptions {
