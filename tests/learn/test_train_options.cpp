@@ -26,6 +26,8 @@ TEST(TrainOptions, DefaultsAreTheReference) {
   EXPECT_EQ(o.threads, 2);
   EXPECT_EQ(o.data.targets, "fused");
   EXPECT_FALSE(o.joint.shape.enabled);  // shape augmentation is not in the reference
+  EXPECT_TRUE(o.joint.shared_output_scale);  // the reference's angle / 180 deg
+  EXPECT_FALSE(o.marker.shared_output_scale);
   EXPECT_DOUBLE_EQ(o.joint.shape.length_scale_sd, 0.05);
 }
 

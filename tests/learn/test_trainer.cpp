@@ -67,6 +67,28 @@ TEST(Trainer, WritesCheckpointsLogAndFigures) {
   EXPECT_NEAR(f.mae, s.figures.mae, 1e-4 * s.figures.mae);
 }
 
+// A shared output scale: one standard deviation for every angle, the RMS of the per-angle
+// ones, so the normalized validation loss is the mean squared angle error over that scale.
+TEST(Trainer, SharedOutputScaleWeighsEveryAngleAlike) {
+  TempDir per, shared;
+  TrainOptions o = testing::tiny_options();
+  o.joint.shared_output_scale = false;
+  train_model(ModelKind::kJoint, dataset(), o, per.path(), false);
+  o.joint.shared_output_scale = true;
+  const ModelTrainSummary s = train_model(ModelKind::kJoint, dataset(), o, shared.path(), false);
+  const ModelCheckpoint a = read_model_checkpoint(per.file("best.pt"));
+  const ModelCheckpoint b = read_model_checkpoint(shared.file("best.pt"));
+  ASSERT_EQ(a.norm.output_std.size(), 26);
+  ASSERT_EQ(b.norm.output_std.size(), 26);
+  EXPECT_GT(a.norm.output_std.maxCoeff(), 1.5f * a.norm.output_std.minCoeff());  // they differ
+  const float rms = std::sqrt(a.norm.output_std.array().square().mean());
+  for (int k = 0; k < 26; ++k) EXPECT_NEAR(b.norm.output_std[k], rms, 1e-5f * rms) << k;
+  EXPECT_EQ(b.norm.output_mean, a.norm.output_mean);  // centring is unchanged
+  // val loss (normalized MSE) = (val RMSE in rad / scale)^2 for the logged best epoch.
+  const auto& e = s.log[size_t(s.best_epoch - 1)];
+  EXPECT_NEAR(e.val_loss, std::pow(e.val_rmse / rms, 2.0), 1e-3 * e.val_loss);
+}
+
 TEST(Trainer, MarkerFiguresAreOnTheOccludedMarkers) {
   TempDir dir;
   TrainOptions o = testing::tiny_options();

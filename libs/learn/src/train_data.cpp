@@ -114,7 +114,7 @@ TrainData::TrainData(ModelKind kind, const Dataset& ds, const TrainOptions& opti
   vis_buf_.resize(size_t(M_));
 }
 
-NormTensors TrainData::compute_norm(bool enabled, double std_floor) const {
+NormTensors TrainData::compute_norm(bool enabled, double std_floor, bool shared_output_scale) const {
   NormTensors n;
   n.enabled = enabled;
   if (!enabled) {
@@ -153,6 +153,7 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor) const {
   }
   in.finish(std_floor, 3 * M_, &n.in_mean, &n.in_std);
   out.finish(std_floor, outputs_, &n.out_mean, &n.out_std);
+  if (shared_output_scale) n.out_std.fill_(n.out_std.pow(2).mean().sqrt().item<float>());
   return n;
 }
 

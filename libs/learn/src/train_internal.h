@@ -31,7 +31,7 @@ class TrainData {
   int outputs() const { return outputs_; }
   // Normalization from the training split (marker, and joint with shape_augment: one
   // seeded augmented pass, i.e. statistics of what the network is trained on).
-  NormTensors compute_norm(bool enabled, double std_floor) const;
+  NormTensors compute_norm(bool enabled, double std_floor, bool shared_output_scale = false) const;
   // Builds the batch of the training samples idx[0..n) into x [n, in], y [n, out]
   // (unnormalized); the marker predictor draws its occlusions from `rng`, the joint
   // predictor its hand shapes when joint.shape_augment (otherwise it draws nothing).

@@ -20,6 +20,8 @@ TrainOptions::TrainOptions() {
   marker.dropout = {0.0, 0.0, 0.0};
   joint.hidden = {200, 200, 200};
   joint.dropout = {0.1, 0.1, 0.0};
+  // The reference scaled every angle by the same 180 degrees: one shared output scale.
+  joint.shared_output_scale = true;
   joint.occlusion.mode = "none";  // the joint predictor sees complete markers
 }
 
@@ -59,6 +61,8 @@ std::vector<Field> fields_of(TrainOptions* o) {
         "standardize inputs and outputs with train-split statistics");
     add(p + "std_floor", Kind::kDouble, &n.std_floor,
         "smallest standard deviation used for normalization (m or rad)");
+    add(p + "shared_output_scale", Kind::kBool, &n.shared_output_scale,
+        "one output scale for all outputs (loss = MSE in physical units) instead of one each");
     if (which == 1) {
       add(p + "shape_augment", Kind::kBool, &n.shape.enabled,
           "random hand-shape scaling of the training inputs (per sample and epoch; never on "

@@ -102,7 +102,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     log_info(to_string(kind), " predictor: resuming ", dir, " after epoch ", st.epoch,
              st.finished ? " (already finished)" : "");
   } else {
-    norm = data.compute_norm(nopt.normalize, nopt.std_floor);
+    norm = data.compute_norm(nopt.normalize, nopt.std_floor, nopt.shared_output_scale);
   }
   sum.start_epoch = st.epoch;
 

@@ -67,6 +67,12 @@ struct NetOptions {
   // Standard deviations below this (model units: m, rad) are raised to it, so nearly
   // constant features (alignment markers aligned on themselves) are not blown up.
   double std_floor = 0.005;
+  // With normalize: one output scale shared by every output (the RMS of their standard
+  // deviations) instead of one per output, so the loss weighs every output alike - the MSE
+  // of the physical units that the metrics report (the reference scaled all its angles by the
+  // same 180 degrees). Per-output scales give small-range outputs (abduction, twist) a
+  // larger share of the loss and of the early-stopping criterion.
+  bool shared_output_scale = false;
   // Marker predictor only.
   bool mask_inputs = false;           // append the visibility mask (M extra inputs)
   bool align_on_all_visible = true;   // false: align on the visible alignment markers only
