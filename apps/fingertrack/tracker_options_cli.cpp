@@ -17,6 +17,11 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
                   "Temporal offsets: time constant (s) with which the offset of a marker that "
                   "stays hidden fades (0 = held, the reference)")
       ->capture_default_str();
+  app->add_option_function<double>(
+         "--max-finger-correction-deg",
+         [o](double deg) { o->max_finger_correction_rad = deg * 3.14159265358979323846 / 180.0; },
+         "Finger-direction post-processing: largest rotation applied to one finger, degrees "
+         "(default 2; 180 never clamps, as the reference)");
   app->add_flag("!--no-offsets", o->use_offsets, "Disable the temporal offsets");
   app->add_flag("!--no-postprocess", o->postprocess_fingers,
                 "Disable the finger-direction post-processing");

@@ -107,7 +107,12 @@ std::string describe(const TrackerOptions& o) {
   } else {
     d << "off";
   }
-  d << ", finger post-processing " << (o.postprocess_fingers ? "on" : "off");
+  d << ", finger post-processing ";
+  if (o.postprocess_fingers)
+    d << "on (at most " << o.max_finger_correction_rad * 180.0 / 3.14159265358979323846
+      << " deg per finger)";
+  else
+    d << "off";
   return d.str();
 }
 

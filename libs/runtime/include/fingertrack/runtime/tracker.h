@@ -52,8 +52,12 @@ struct TrackerOptions {
   // Finger-direction post-processing (needs the hand model stored in the model file).
   bool postprocess_fingers = true;
   // Largest rotation (rad) the post-processing applies to one finger; larger corrections
-  // are clamped to it. The default (pi) never clamps, as in the reference.
-  double max_finger_correction_rad = 3.14159265358979323846;
+  // are clamped to it (pi never clamps, as in the reference). The runtime points fingers
+  // with the model's default skeleton, not the subject's, so a large correction mostly
+  // moves the error elsewhere. The default 2 deg was chosen on the validation split of the
+  // default dataset (fused targets, no occlusion, joint RMSE): unclamped 4.48, none 4.43,
+  // 1 deg 4.36, 2 deg 4.33, 3 deg 4.36, 5 deg 4.42.
+  double max_finger_correction_rad = 2.0 * 3.14159265358979323846 / 180.0;
 
   // Throws InputError("tracker options", ...) naming the field, its value and the rule.
   void validate() const;
