@@ -5,6 +5,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/learn/trainer.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack {
 
@@ -26,13 +27,7 @@ std::vector<std::string> strings_of(const toml::table& t, const char* key, const
 ModelBundle bundle_from_run(const std::string& run_dir) {
   const std::string run_path = run_dir + "/run.toml";
   FT_CHECK_INPUT(path_exists(run_path), run_dir, "not a training run (no run.toml)");
-  toml::table run;
-  try {
-    run = toml::parse(read_text_file(run_path), run_path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(run_path + ":" + std::to_string(e.source().begin.line),
-                     "invalid TOML: " + std::string(e.description()));
-  }
+  toml::table run = parse_toml_file(run_path);
   ModelBundle b;
   b.hand = run["hand"].value_or(std::string("left"));
   b.marker_names = strings_of(run, "marker_names", run_path);

@@ -19,6 +19,7 @@
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/learn/augmentation.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fs = std::filesystem;
 
@@ -154,13 +155,7 @@ std::string csv_field(const std::string& s) {
 }  // namespace
 
 SearchSpace load_search_space(const std::string& path) {
-  toml::table t;
-  try {
-    t = toml::parse(read_text_file(path), path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(path + ":" + std::to_string(e.source().begin.line),
-                     "invalid TOML: " + std::string(e.description()));
-  }
+  const toml::table t = parse_toml_file(path);
   SearchSpace s;
   s.path = path;
   for (const auto& [k, node] : t) {

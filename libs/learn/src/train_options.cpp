@@ -12,6 +12,7 @@
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack {
 
@@ -420,13 +421,7 @@ std::vector<OptionKey> train_option_keys() {
 }
 
 TrainOptions parse_train_options(const std::string& toml_text, const std::string& source) {
-  toml::table t;
-  try {
-    t = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& e) {
-    throw InputError(source + ":" + std::to_string(e.source().begin.line),
-                     "invalid TOML: " + std::string(e.description()));
-  }
+  const toml::table t = parse_toml_text(toml_text, source);
   TrainOptions o;
   std::vector<Field> fields = fields_of(&o);
   apply_table(fields, t, "", source);

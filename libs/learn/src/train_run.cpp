@@ -11,6 +11,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/progress.h"
+#include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack {
 
@@ -32,12 +33,7 @@ std::string toml_text(const toml::table& t) {
 
 toml::table read_toml(const std::string& path) {
   FT_CHECK_INPUT(path_exists(path), path, "does not exist (not a training run directory?)");
-  try {
-    return toml::parse(read_text_file(path), path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(path + ":" + std::to_string(e.source().begin.line),
-                     "invalid TOML: " + std::string(e.description()));
-  }
+  return parse_toml_file(path);
 }
 
 void write_run_files(const std::string& dir, const Dataset& ds, const TrainOptions& o,

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/runtime/object_space.h"
