@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <mutex>
@@ -47,7 +48,8 @@ struct FuseCommand {
   std::string scale_mode = fusion::to_string(fusion::FusionOptions{}.calibration.scale_mode);
   int iterations = fusion::FusionOptions{}.max_iterations;
   int calib_frames = fusion::FusionOptions{}.calibration.num_frames;
-  bool no_calibration = false, no_compare = false, no_offset = false;
+  bool no_calibration = false, no_compare = false, no_offset = false, no_pose = false;
+  std::string calibration_pose;  // "BEGIN:END" seconds, imports only
 
   fusion::FusionOptions options() const {
     fusion::FusionOptions o;
@@ -60,6 +62,7 @@ struct FuseCommand {
     o.calibration.num_frames = calib_frames;
     o.calibration.min_frames = std::min(o.calibration.min_frames, calib_frames);
     o.calibration.enabled = !no_calibration;
+    o.calibration.use_pose = !no_pose;
     o.compare = !no_compare;
     o.estimate_offset = !no_offset;
     o.validate();
@@ -74,8 +77,8 @@ struct FuseCommand {
       run_import(o);
     } else {
       FT_CHECK_INPUT(!input.empty(), "fuse", "give a session file, a dataset folder or --markers");
-      FT_CHECK_INPUT(glove.empty() && map.empty() && out.empty(), "fuse",
-                     "--glove, --map and --out go with --markers");
+      FT_CHECK_INPUT(glove.empty() && map.empty() && out.empty() && calibration_pose.empty(), "fuse",
+                     "--glove, --map, --out and --calibration-pose go with --markers");
       if (fs::is_directory(input)) {
         run_dataset(o);
       } else {
@@ -200,6 +203,19 @@ struct FuseCommand {
     io.session = session;
     io.created_by = "fingertrack " FT_VERSION;
     fusion::ImportResult imp = fusion::import_recordings(rec, glove.empty() ? nullptr : &g, mapping, model, io);
+    if (!calibration_pose.empty()) {
+      const size_t colon = calibration_pose.find(':');
+      char* end1 = nullptr;
+      char* end2 = nullptr;
+      const std::string a = calibration_pose.substr(0, colon);
+      const std::string b = colon == std::string::npos ? std::string() : calibration_pose.substr(colon + 1);
+      const double begin = std::strtod(a.c_str(), &end1), finish = std::strtod(b.c_str(), &end2);
+      FT_CHECK_INPUT(!a.empty() && !b.empty() && *end1 == '\0' && *end2 == '\0' && begin < finish,
+                     "--calibration-pose", "expected BEGIN:END in seconds with BEGIN < END, not '",
+                     calibration_pose, "'");
+      imp.session.calibration_pose_begin_s = begin;
+      imp.session.calibration_pose_end_s = finish;
+    }
     if (log_level() <= LogLevel::kInfo) {
       std::printf("imported %s: %lld frames at %.1f Hz (markers %.1f Hz", markers.c_str(),
                   (long long)imp.session.num_frames, imp.session.fps, imp.marker_rate_hz);
@@ -253,6 +269,9 @@ void add_fuse_command(CLI::App& app) {
   sub->add_option("--calib-frames", cmd->calib_frames, "Frames used by the calibration")
       ->capture_default_str();
   sub->add_flag("--no-calibration", cmd->no_calibration, "Use the hand model's geometry as is");
+  sub->add_option("--calibration-pose", cmd->calibration_pose,
+                  "Import: BEGIN:END seconds in which the subject held the model's rest pose (flat hand)");
+  sub->add_flag("--no-calibration-pose", cmd->no_pose, "Ignore a session's declared calibration pose");
   sub->add_flag("--no-compare", cmd->no_compare, "Skip the glove-only and markers-only comparisons");
   sub->add_flag("--no-offset", cmd->no_offset, "Do not estimate a glove time offset inside sessions");
   sub->callback([cmd] { cmd->run(); });

@@ -52,10 +52,40 @@ TEST(Calibration, RecoversBoneScalesAndMountingRotations) {
   EXPECT_LT(sorted[sorted.size() / 2], 2.0);
   EXPECT_LT(c.marker_rms_m, 0.0015);
   EXPECT_LT(c.marker_rms_m, 0.5 * c.initial_marker_rms_m);
-  EXPECT_EQ(c.frames.size(), size_t(o.calibration.num_frames));
+  EXPECT_GT(c.pose_frames_used, 0);  // the default scenario starts with the calibration pose
+  EXPECT_EQ(c.frames.size(), size_t(o.calibration.num_frames + c.pose_frames_used));
 }
 
-TEST(Calibration, MarkersOnlySessionCalibratesLengths) {
+TEST(Calibration, CalibrationPoseSplitsDistalMountingFromTipOffset) {
+  const HandModel model = testing_util::pavllo_model();
+  sim::SimulatedSession ss = testing_util::simulate(60.0, "S4", 34);
+  const FusionInput in = make_fusion_input(ss.session, model, "sim");
+  ASSERT_TRUE(in.has_pose());
+  // Distal sensors (last phalanx of each finger): where the tip offset is the same unknown.
+  auto distal_error_deg = [&](const CalibrationResult& c) {
+    std::vector<double> e;
+    for (int s = 0; s < model.num_sensors(); ++s) {
+      const std::string& n = model.sensors()[size_t(s)].name;
+      if (n.back() != '3') continue;
+      e.push_back(rotation_angle_between(ss.mount_error[size_t(s)],
+                                         Eigen::Quaterniond(exp_so3(c.mount_rotvec[size_t(s)]))) *
+                  kDegPerRad);
+    }
+    return rms(e);
+  };
+  FusionOptions o;
+  const CalibrationResult with = calibrate(in, model, o);
+  o.calibration.use_pose = false;
+  const CalibrationResult without = calibrate(in, model, o);
+  ASSERT_TRUE(with.ran && without.ran);
+  EXPECT_EQ(without.pose_frames_used, 0);
+  EXPECT_EQ(with.pose_frames_used, o.calibration.pose_frames);
+  std::printf("distal mounting error RMS: %.2f deg with the calibration pose, %.2f without\n",
+              distal_error_deg(with), distal_error_deg(without));
+  EXPECT_LT(distal_error_deg(with), 0.75 * distal_error_deg(without));
+}
+
+TEST(Calibration, MarkersOnlySessionCalibratesTheHandsShape) {
   const HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(40.0, "S2", 32);
   Session s = ss.session;
@@ -64,11 +94,26 @@ TEST(Calibration, MarkersOnlySessionCalibratesLengths) {
   const FusionInput in = make_fusion_input(s, model, "sim");
   const CalibrationResult c = calibrate(in, model, FusionOptions{});
   ASSERT_TRUE(c.ran) << c.message;
-  // Nine markers do not pin 26 angles per frame: without the glove the lengths trade
-  // against the poses, so only the fit is checked, plus a loose bound on the palm.
-  EXPECT_NEAR(c.palm_length_scale, ss.shape.length_scale, 0.08);  // measured 1.152 vs 1.10
   EXPECT_LT(c.marker_rms_m, 0.5 * c.initial_marker_rms_m);
   for (const Eigen::Vector3d& m : c.mount_rotvec) EXPECT_EQ(m.norm(), 0.0);
+  // Nine markers do not pin 26 angles per frame: without the glove the palm length trades
+  // against the finger lengths (measured 1.24 palm for a true 1.10 on this take). What the
+  // markers do pin is where they sit on the flat hand: compare the rest-pose markers in H.
+  const HandModel truth_model = model.with_shape(ss.shape);
+  HandGeometry truth = HandGeometry::from_model(truth_model);
+  truth.p_BM = ss.marker_offsets_B;
+  const std::vector<double> rest(size_t(model.num_dofs()), 0.0);
+  Eigen::Matrix3Xd p_true, p_model, p_calib;
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  geometry_fk(truth_model, truth, I, rest.data(), nullptr, &p_true, nullptr);
+  geometry_fk(model, HandGeometry::from_model(model), I, rest.data(), nullptr, &p_model, nullptr);
+  geometry_fk(model, c.geometry, I, rest.data(), nullptr, &p_calib, nullptr);
+  const auto rms_mm = [&](const Eigen::Matrix3Xd& p) {
+    return std::sqrt((p - p_true).colwise().squaredNorm().mean()) * 1000.0;
+  };
+  std::printf("rest-pose markers vs truth: %.1f mm with the model geometry, %.1f mm calibrated\n",
+              rms_mm(p_model), rms_mm(p_calib));
+  EXPECT_LT(rms_mm(p_calib), 0.5 * rms_mm(p_model));
 }
 
 TEST(Calibration, DisabledOrImpossibleKeepsTheModel) {

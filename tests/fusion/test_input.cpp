@@ -85,5 +85,20 @@ TEST(FusionInput, NonFiniteValuesAreRejectedWithTheFrame) {
   EXPECT_NE(msg.find(model.sensor_names()[5]), std::string::npos) << msg;
 }
 
+TEST(FusionInput, CalibrationPoseBecomesAFrameRangeAndMustCoverFrames) {
+  const HandModel model = testing_util::pavllo_model();
+  Session s = small_session(model, 120);  // 0 .. 1.983 s at 60 Hz
+  EXPECT_FALSE(make_fusion_input(s, model, "x").has_pose());
+  s.calibration_pose_begin_s = 0.5;
+  s.calibration_pose_end_s = 1.0;
+  const FusionInput in = make_fusion_input(s, model, "x");
+  EXPECT_EQ(in.pose_begin, 30);
+  EXPECT_EQ(in.pose_end, 60);
+  s.calibration_pose_begin_s = 5.0;
+  s.calibration_pose_end_s = 6.0;
+  EXPECT_NE(error_of(s, model).find("calibration pose (5 to 6 s) covers no frame"), std::string::npos)
+      << error_of(s, model);
+}
+
 }  // namespace
 }  // namespace fingertrack::fusion

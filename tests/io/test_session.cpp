@@ -37,6 +37,11 @@ void expect_same(const Session& a, const Session& b) {
   EXPECT_EQ(a.joint_names, b.joint_names);
   EXPECT_EQ(a.hand_model, b.hand_model);
   EXPECT_EQ(a.created_by, b.created_by);
+  EXPECT_EQ(a.has_calibration_pose(), b.has_calibration_pose());
+  if (a.has_calibration_pose()) {
+    EXPECT_EQ(a.calibration_pose_begin_s, b.calibration_pose_begin_s);
+    EXPECT_EQ(a.calibration_pose_end_s, b.calibration_pose_end_s);
+  }
   EXPECT_EQ(a.num_frames, b.num_frames);
   EXPECT_TRUE(bit_equal(a.time, b.time));
   EXPECT_TRUE(bit_equal(a.markers_p_W, b.markers_p_W));
@@ -98,6 +103,21 @@ TEST(SessionFile, RoundTripAllGroupsIsBitExact) {
   EXPECT_TRUE(std::isnan(r.markers_p_W[0]));
   EXPECT_TRUE(std::isnan(r.fused_angles[100 * 4]));
   EXPECT_TRUE(std::isnan(r.pred_angles[5 * 4 + 1]));
+}
+
+TEST(SessionFile, CalibrationPoseAttributesRoundTripAndStayOptional) {
+  TempDir dir;
+  Session s = testing::make_fixture_session();
+  write_session(dir.file("none.h5"), s);
+  EXPECT_FALSE(read_session(dir.file("none.h5")).has_calibration_pose());
+  s.calibration_pose_begin_s = 0.25;
+  s.calibration_pose_end_s = 2.5;
+  write_session(dir.file("pose.h5"), s);
+  const Session r = read_session(dir.file("pose.h5"));
+  ASSERT_TRUE(r.has_calibration_pose());
+  EXPECT_EQ(r.calibration_pose_begin_s, 0.25);
+  EXPECT_EQ(r.calibration_pose_end_s, 2.5);
+  EXPECT_EQ(read_session_info(dir.file("pose.h5")).calibration_pose_end_s, 2.5);
 }
 
 TEST(SessionFile, RoundTripWithoutSensorsOrOptionalGroups) {

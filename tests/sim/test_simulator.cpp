@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -78,6 +79,40 @@ TEST(Simulator, SessionAttributesAndTruth) {
       ASSERT_LE(q, float(hi[j]) + 1e-6f);
     }
   EXPECT_NE(out.shape.length_scale, 1.0);  // S2 is not the base hand
+}
+
+TEST(Simulator, TakesStartWithTheCalibrationPoseHeldNearTheRestPose) {
+  SimOptions o = testing::default_options();
+  ASSERT_EQ(o.motion.calibration_pose_s, 3.0);  // configs/sim/default.toml
+  const Simulator sim(o);
+  const SimulatedSession out = simulate_session(sim, plan("S1", 2, 600), "t");
+  const Session& s = out.session;
+  ASSERT_TRUE(s.has_calibration_pose());
+  EXPECT_EQ(s.calibration_pose_begin_s, 0.0);
+  EXPECT_EQ(s.calibration_pose_end_s, 3.0);
+  const int J = s.num_joints();
+  const int64_t pose_end = 180;  // 3 s at 60 Hz
+  double se = 0, wander = 0, after = 0;
+  for (int j = 0; j < J; ++j) {
+    const float q0 = s.truth_angles[size_t(j)];
+    for (int64_t t = 0; t < pose_end; ++t) {
+      const float q = s.truth_angles[size_t(t * J + j)];
+      se += double(q) * q;
+      wander = std::max(wander, double(std::abs(q - q0)));
+    }
+    for (int64_t t = pose_end + 60; t < s.num_frames; ++t)
+      after = std::max(after, double(std::abs(s.truth_angles[size_t(t * J + j)])));
+  }
+  // Held: a constant offset of ~3 deg per DoF (jitter) plus the tremor; then the motion starts.
+  const double rms_deg = std::sqrt(se / double(pose_end * J)) * kDegPerRad;
+  EXPECT_GT(rms_deg, 1.0);
+  EXPECT_LT(rms_deg, 5.0);
+  EXPECT_LT(wander * kDegPerRad, 1.5);
+  EXPECT_GT(after * kDegPerRad, 20.0);
+
+  o.motion.calibration_pose_s = 0.0;
+  const Simulator plain(o);
+  EXPECT_FALSE(simulate_session(plain, plan("S1", 2, 600), "t").session.has_calibration_pose());
 }
 
 TEST(Simulator, VisibleMarkersAreForwardKinematicsOfTheTruthPlusNoise) {

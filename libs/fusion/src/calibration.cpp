@@ -52,12 +52,19 @@ CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
     return res;
   }
   std::string note;
-  const std::vector<int64_t> chosen =
-      select_calibration_frames(in, model, co, &res.min_visible_used, &note);
+  std::vector<int64_t> chosen = select_calibration_frames(in, model, co, &res.min_visible_used, &note);
   if (chosen.empty()) {
     res.message = "calibration skipped: " + note + "; model geometry used";
     return res;
   }
+  // The pose frames join the chosen ones (time order matters for the heading walks).
+  const std::vector<int64_t> pose =
+      co.use_pose && in.has_pose() ? select_pose_frames(in, model, co.pose_frames) : std::vector<int64_t>{};
+  chosen.insert(chosen.end(), pose.begin(), pose.end());
+  std::sort(chosen.begin(), chosen.end());
+  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+  res.pose_frames_used = int(pose.size());
+  if (!pose.empty()) note += " + " + std::to_string(pose.size()) + " frames of the calibration pose";
   const int K = int(chosen.size());
   const int J = model.num_dofs(), M = model.num_markers();
   const int S = in.has_glove() ? in.num_sensors : 0;
@@ -179,12 +186,19 @@ CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
   std::vector<double> angle_w(size_t(std::max(J, 1)), w_angle_prior);
   std::vector<double> zeros_j(size_t(std::max(J, 1)), 0.0);
   const double w_head = 1.0;  // 1 rad
+  const double w_pose = pose.empty() ? 0.0 : 1.0 / (co.pose_sigma_rad * std::sqrt(double(pose.size())));
+  std::vector<double> pose_w(size_t(std::max(J, 1)), w_pose);
   for (int k = 0; k < K; ++k) {
     FrameVars& f = fv[size_t(k)];
+    const bool in_pose = std::binary_search(pose.begin(), pose.end(), f.frame);
     for (const BoneSpec& b : model.bones()) {
-      if (b.num_dofs == 0 || S > 0) continue;
-      problem.AddResidualBlock(new detail::DiagonalPrior(b.num_dofs, zeros_j.data(), angle_w.data()),
-                               nullptr, f.angles.data() + b.first_dof);
+      if (b.num_dofs == 0) continue;
+      if (S == 0)
+        problem.AddResidualBlock(new detail::DiagonalPrior(b.num_dofs, zeros_j.data(), angle_w.data()),
+                                 nullptr, f.angles.data() + b.first_dof);
+      if (in_pose)  // the rest pose is all angles 0
+        problem.AddResidualBlock(new detail::DiagonalPrior(b.num_dofs, zeros_j.data(), pose_w.data()),
+                                 nullptr, f.angles.data() + b.first_dof);
     }
     for (int s = 0; s < S; ++s)
       problem.AddResidualBlock(new detail::DiagonalPrior(1, kZeros, &w_head), nullptr, &f.head[size_t(s)]);

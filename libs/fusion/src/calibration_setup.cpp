@@ -93,6 +93,21 @@ bool root_from_alignment(const HandModel& model, const HandGeometry& g, const do
   return true;
 }
 
+std::vector<int64_t> select_pose_frames(const FusionInput& in, const HandModel& model, int count) {
+  const std::vector<int> align = model.alignment_markers();
+  std::vector<int64_t> cand;
+  for (int64_t t = in.pose_begin; t < in.pose_end && int(align.size()) >= 3; ++t) {
+    bool ok = true;
+    for (int m : align) ok = ok && in.visibility(t)[m];
+    if (ok) cand.push_back(t);
+  }
+  if (int(cand.size()) <= count) return cand;
+  std::vector<int64_t> out;
+  for (int k = 0; k < count; ++k)
+    out.push_back(cand[size_t((2 * k + 1) * int64_t(cand.size()) / (2 * count))]);
+  return out;
+}
+
 std::vector<int64_t> select_calibration_frames(const FusionInput& in, const HandModel& model,
                                                const CalibrationOptions& options,
                                                int* min_visible, std::string* note) {

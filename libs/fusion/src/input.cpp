@@ -1,5 +1,6 @@
 #include "fingertrack/fusion/input.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -58,6 +59,16 @@ FusionInput make_fusion_input(const Session& s, const HandModel& model, const st
                      s.markers_visible.size() == T * size_t(SM),
                  where, "marker arrays do not match ", T, " frames x ", SM, " markers");
   in.time = s.time;
+  if (s.has_calibration_pose()) {
+    const auto first_at = [&](double t_s) {
+      return int64_t(std::lower_bound(s.time.begin(), s.time.end(), t_s) - s.time.begin());
+    };
+    in.pose_begin = first_at(s.calibration_pose_begin_s);
+    in.pose_end = first_at(s.calibration_pose_end_s);
+    FT_CHECK_INPUT(in.has_pose(), where, "the calibration pose (", s.calibration_pose_begin_s, " to ",
+                   s.calibration_pose_end_s, " s) covers no frame of the session (", s.time.front(), " to ",
+                   s.time.back(), " s)");
+  }
   in.p_W.assign(T * size_t(M) * 3, std::numeric_limits<double>::quiet_NaN());
   in.visible.assign(T * size_t(M), 0);
   for (size_t t = 0; t < T; ++t) {

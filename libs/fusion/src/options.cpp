@@ -88,6 +88,9 @@ void CalibrationOptions::validate() const {
   positive(scale_sigma, "calibration.scale_sigma");
   positive(marker_offset_sigma_m, "calibration.marker_offset_sigma_m");
   positive(mounting_sigma_rad, "calibration.mounting_sigma_rad");
+  positive(pose_sigma_rad, "calibration.pose_sigma_rad");
+  FT_CHECK_INPUT(pose_frames >= 1 && pose_frames <= 200, kWhere, "calibration.pose_frames = ", pose_frames,
+                 ": must be in [1, 200]");
   FT_CHECK_INPUT(max_iterations >= 1, kWhere, "calibration.max_iterations = ", max_iterations,
                  ": must be >= 1");
 }

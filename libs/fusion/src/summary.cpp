@@ -22,6 +22,7 @@ nlohmann::json calibration_json(const CalibrationResult& c, const FusionSummary&
   if (!c.ran) return j;
   j["frames"] = c.frames.size();
   j["min_visible_markers"] = c.min_visible_used;
+  j["calibration_pose_frames"] = c.pose_frames_used;
   j["marker_rms_mm"] = c.marker_rms_m * kMmPerM;
   j["marker_rms_mm_model_geometry"] = c.initial_marker_rms_m * kMmPerM;
   if (s.glove) j["glove_rms_deg"] = c.glove_rms_rad * kDegPerRad;

@@ -34,6 +34,12 @@ void read_attributes(const h5::Reader& r, Session* s) {
   // Provenance only: absent in files made by other tools.
   s->hand_model = r.has_attribute("hand_model") ? r.attr_string("hand_model") : std::string();
   s->created_by = r.has_attribute("created_by") ? r.attr_string("created_by") : std::string();
+  if (r.has_attribute("calibration_pose_begin_s") || r.has_attribute("calibration_pose_end_s")) {
+    FT_CHECK_INPUT(r.has_attribute("calibration_pose_begin_s") && r.has_attribute("calibration_pose_end_s"),
+                   file, "attributes calibration_pose_begin_s / calibration_pose_end_s: only one is present");
+    s->calibration_pose_begin_s = r.attr_number("calibration_pose_begin_s");
+    s->calibration_pose_end_s = r.attr_number("calibration_pose_end_s");
+  }
   s->num_frames = int64_t(r.dataset_shape("/time", Elem::kFloat64, 1)[0]);
   detail::validate_session_attributes(*s, file);
 }
@@ -158,6 +164,10 @@ void write_session(const std::string& path, const Session& s) {
     w.attr_strings("joint_names", s.joint_names);
     w.attr_string("hand_model", s.hand_model);
     w.attr_string("created_by", s.created_by);
+    if (s.has_calibration_pose()) {
+      w.attr_double("calibration_pose_begin_s", s.calibration_pose_begin_s);
+      w.attr_double("calibration_pose_end_s", s.calibration_pose_end_s);
+    }
 
     w.dataset("/time", {T}, s.time.data());
     w.group("/markers");

@@ -185,6 +185,11 @@ void validate_session_attributes(const Session& s, const std::string& where) {
                  "attribute source is '", s.source, "', expected 'simulated' or 'recorded'");
   FT_CHECK_INPUT(std::isfinite(s.fps) && s.fps > 0.0, where, "attribute fps is ", s.fps,
                  ", expected a finite value > 0");
+  if (s.has_calibration_pose())
+    FT_CHECK_INPUT(std::isfinite(s.calibration_pose_begin_s) && std::isfinite(s.calibration_pose_end_s) &&
+                       s.calibration_pose_begin_s < s.calibration_pose_end_s,
+                   where, "attributes calibration_pose_begin_s / _end_s are ", s.calibration_pose_begin_s, " / ",
+                   s.calibration_pose_end_s, ", expected finite values with begin < end");
   FT_CHECK_INPUT(s.num_frames >= 0, where, "num_frames is ", s.num_frames, ", expected >= 0");
   check_names(s.marker_names, "marker_names", where);
   check_names(s.sensor_names, "sensor_names", where);

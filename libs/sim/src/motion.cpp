@@ -81,7 +81,19 @@ MotionGenerator::MotionGenerator(const HandModel& model, const MotionOptions& op
   if (gestures_)
     for (const Gesture& g : gestures_->gestures) gesture_total_weight_ += g.weight;
   model.clamp_to_limits(current_.data());
-  start_segment();
+  if (options.calibration_pose_s > 0.0) {
+    // The held calibration pose as a first segment with nothing to travel.
+    const double jitter = options.calibration_pose_jitter_deg * kRadPerDeg;
+    for (int d = 0; d < J_; ++d) current_[size_t(d)] = jitter * rng_.normal();
+    model.clamp_to_limits(current_.data());
+    from_ = to_ = current_;
+    label_ = "calibration-pose";
+    transition_ = 0.05;
+    hold_ = std::max(0.0, options.calibration_pose_s - transition_ - 0.08);
+    seg_t_ = 0.0;
+  } else {
+    start_segment();
+  }
 }
 
 void MotionGenerator::random_pose(double* q) {

@@ -54,6 +54,8 @@ void read_motion(TomlReader& r, MotionOptions& m, const std::string& base_dir) {
   m.flexion_axis = r.get_string("flexion_axis", m.flexion_axis);
   m.abduction_axis = r.get_string("abduction_axis", m.abduction_axis);
   m.gesture_jitter_deg = r.get_double("gesture_jitter_deg", m.gesture_jitter_deg);
+  m.calibration_pose_s = r.get_double("calibration_pose_s", m.calibration_pose_s);
+  m.calibration_pose_jitter_deg = r.get_double("calibration_pose_jitter_deg", m.calibration_pose_jitter_deg);
   if (const toml::table* f = r.table("finger_axes")) {
     m.finger_axes.clear();
     TomlReader fr(*f, r.file(), r.path("finger_axes"));
@@ -268,6 +270,10 @@ void SimOptions::validate() const {
               "must be two different axes out of \"x\", \"y\", \"z\"");
   c.require(m.gesture_jitter_deg >= 0.0 && m.gesture_jitter_deg <= 30.0,
             "motion.gesture_jitter_deg", m.gesture_jitter_deg, "must be in [0, 30]");
+  c.require(m.calibration_pose_s >= 0.0 && m.calibration_pose_s <= 60.0, "motion.calibration_pose_s",
+            m.calibration_pose_s, "must be in [0, 60]");
+  c.require(m.calibration_pose_jitter_deg >= 0.0 && m.calibration_pose_jitter_deg <= 30.0,
+            "motion.calibration_pose_jitter_deg", m.calibration_pose_jitter_deg, "must be in [0, 30]");
 
   const WristOptions& w = wrist;
   for (int k = 0; k < 3; ++k)

@@ -132,6 +132,11 @@ SimulatedSession simulate_session(const Simulator& sim, const SessionPlan& plan,
   s.created_by = created_by;
   const int64_t T = plan.num_frames;
   s.resize(T);
+  const double pose_s = sim.options().motion.calibration_pose_s;
+  if (sim.replays().empty() && pose_s > 0.0 && double(T) / s.fps > pose_s) {
+    s.calibration_pose_begin_s = 0.0;
+    s.calibration_pose_end_s = pose_s;
+  }
   const int M = s.num_markers(), S = s.num_sensors(), J = s.num_joints();
   s.truth_angles.assign(size_t(T * J), 0.0f);
   s.truth_X_WH.assign(size_t(T * 7), 0.0f);

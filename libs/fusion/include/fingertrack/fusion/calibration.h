@@ -60,6 +60,7 @@ struct CalibrationResult {
   std::vector<Eigen::Vector3d> mount_rotvec;      // per sensor: correction, sensor frame
   std::vector<CalibrationFrame> frames;           // sorted by time
   int min_visible_used = 0;     // frames had at least this many markers visible
+  int pose_frames_used = 0;     // frames of the calibration pose among `frames`
   double marker_rms_m = 0.0;    // over the chosen frames, after calibration
   double glove_rms_rad = 0.0;
   double initial_marker_rms_m = 0.0;  // same with the model geometry, before
@@ -75,6 +76,10 @@ struct CalibrationResult {
 std::vector<int64_t> select_calibration_frames(const FusionInput& in, const HandModel& model,
                                                const CalibrationOptions& options,
                                                int* min_visible, std::string* note);
+
+// Frames of the declared calibration pose usable for calibration (every alignment marker
+// visible), at most `count`, evenly spread over it, sorted; empty without a pose.
+std::vector<int64_t> select_pose_frames(const FusionInput& in, const HandModel& model, int count);
 
 // Runs the calibration (or returns the model geometry with ran = false and a message).
 CalibrationResult calibrate(const FusionInput& in, const HandModel& model,

@@ -19,6 +19,10 @@ struct FusionInput {
   std::vector<double> p_W;        // [T, M, 3], model marker order; NaN where invisible
   std::vector<uint8_t> visible;   // [T, M]
   std::vector<double> q_WS;       // [T, S, 4] (w, x, y, z), model sensor order
+  // Frames [pose_begin, pose_end) in which the calibration pose (the model's rest pose) was
+  // held; empty when the session declares none.
+  int64_t pose_begin = 0, pose_end = 0;
+  bool has_pose() const { return pose_end > pose_begin; }
 
   bool has_glove() const { return num_sensors > 0; }
   const double* markers(int64_t t) const { return &p_W[size_t(t) * size_t(num_markers) * 3]; }
@@ -31,7 +35,8 @@ struct FusionInput {
 // Maps the session's marker and sensor names onto the model's. Every model marker must be
 // in the session; the session's sensors must cover every model sensor, or the session
 // must have none (markers-only fusion). Throws InputError(where, ...) naming what is
-// missing, or the first frame with a visible non-finite marker / a non-finite quaternion.
+// missing, or the first frame with a visible non-finite marker / a non-finite quaternion,
+// or a declared calibration pose that covers no frame.
 FusionInput make_fusion_input(const Session& s, const HandModel& model, const std::string& where);
 
 // Frames with the glove stream shifted by `shift_s` (t_marker = t_glove + shift_s),

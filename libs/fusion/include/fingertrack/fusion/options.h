@@ -49,6 +49,14 @@ struct CalibrationOptions {
   // distal sensor's mounting about the DIP axis and the tip marker's offset are the same
   // unknown (a constant rotation of the last phalanx), so these two priors decide it.
   double mounting_sigma_rad = 0.063;
+  // The held calibration pose (FusionInput::pose_*), when the session declares one: up to
+  // pose_frames of its frames join the calibration with their angles pulled to the rest
+  // pose by pose_sigma_rad, which splits the distal mounting from the tip offset. The
+  // subject holds one pose, so its error is shared by those frames: the pull is spread over
+  // them (sigma * sqrt(n) each) rather than counted n times.
+  bool use_pose = true;
+  int pose_frames = 12;
+  double pose_sigma_rad = 0.052;     // ~3 deg: how closely a subject holds a flat hand
   int max_iterations = 60;
   void validate() const;  // throws InputError("fusion options", "calibration.<field> = ...")
 };

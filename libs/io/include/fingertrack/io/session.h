@@ -2,7 +2,9 @@
 // Session files (HDF5, format version 1; schema in DESIGN.md). One recording session:
 // markers with visibility, glove orientations, time, and optional truth / fused / pred
 // groups. Arrays are row-major and flat, frame-major: markers_p_W[(t * M + m) * 3 + k].
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,13 @@ struct Session {
   std::vector<std::string> joint_names;   // J
   std::string hand_model;         // hand model config text it was made with
   std::string created_by;         // tool version
+  // Optional: the interval (seconds, on /time) in which the subject held the calibration
+  // pose, the hand model's rest pose (all angles 0: a flat hand, fingers together), as
+  // glove software asks for at the start of a take. NaN = none. Fusion uses it to tell
+  // apart what tracking frames alone cannot (a distal sensor's mounting from its tip
+  // marker's offset).
+  double calibration_pose_begin_s = std::numeric_limits<double>::quiet_NaN();
+  double calibration_pose_end_s = std::numeric_limits<double>::quiet_NaN();
 
   int64_t num_frames = 0;         // T
   std::vector<double> time;               // [T] seconds
@@ -47,6 +56,9 @@ struct Session {
   bool has_truth() const { return !truth_angles.empty(); }
   bool has_fused() const { return !fused_angles.empty(); }
   bool has_pred() const { return !pred_angles.empty(); }
+  bool has_calibration_pose() const {
+    return !std::isnan(calibration_pose_begin_s) || !std::isnan(calibration_pose_end_s);
+  }
 
   // Allocates the mandatory arrays for T frames from the current name lists: time t / fps,
   // markers NaN / invisible, identity IMU. Previous contents are discarded and the
@@ -58,7 +70,8 @@ struct Session {
 // Checks sizes and names against each other; throws InputError(where, ...) naming the
 // first inconsistent field. Called by read_session and write_session. Rules:
 //  - attributes: format_version == 1, subject and session non-empty, hand left/right,
-//    source simulated/recorded, fps finite > 0; names non-empty and unique per list.
+//    source simulated/recorded, fps finite > 0; names non-empty and unique per list;
+//    a calibration pose, when present, has finite begin < end.
 //  - mandatory arrays sized for T, M, S (time [T], p_W [T,M,3], visible [T,M],
 //    q_WS [T,S,4]); time finite and non-decreasing.
 //  - visible is 0/1; visible 1 => all 3 coordinates finite; visible 0 => all 3 NaN

@@ -45,6 +45,12 @@ struct MotionOptions {
   double random_spread = 0.5;       // share of abduction range used by random poses
   double random_twist = 0.2;        // share of the remaining axes' range used by random poses
   double gesture_jitter_deg = 4.0;  // random variation of gesture targets, std per DoF
+  // The take starts with the calibration pose held this long (the hand model's rest pose,
+  // a flat hand), as glove software asks for; 0 = none. Synthetic motion only. The
+  // subject never holds it exactly: each DoF is off by a constant normal draw of
+  // calibration_pose_jitter_deg (std), with the tremor on top.
+  double calibration_pose_s = 0.0;
+  double calibration_pose_jitter_deg = 3.0;
   std::string flexion_axis = "y";   // joint axis of finger flexion (positive = toward the palm)
   std::string abduction_axis = "x";
   // Fingers whose joints use other axes: finger -> {flexion axis, abduction axis}.
