@@ -31,6 +31,20 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// "BEGIN:END" in seconds, both finite, BEGIN < END.
+void parse_interval(const std::string& text, double* begin, double* end) {
+  const size_t colon = text.find(':');
+  const std::string a = text.substr(0, colon);
+  const std::string b = colon == std::string::npos ? std::string() : text.substr(colon + 1);
+  char* end_a = nullptr;
+  char* end_b = nullptr;
+  *begin = std::strtod(a.c_str(), &end_a);
+  *end = std::strtod(b.c_str(), &end_b);
+  FT_CHECK_INPUT(!a.empty() && !b.empty() && *end_a == '\0' && *end_b == '\0' && std::isfinite(*begin) &&
+                     std::isfinite(*end) && *begin < *end,
+                 "--calibration-pose", "expected BEGIN:END in seconds with BEGIN < END, not '", text, "'");
+}
+
 struct FuseCommand {
   std::string input;  // SESSION.h5 or DIR
   std::string markers, glove, hand, map, out;
@@ -191,6 +205,8 @@ struct FuseCommand {
     FT_CHECK_INPUT(!map.empty(), "--map", "importing --markers needs the mapping config");
     FT_CHECK_INPUT(!out.empty(), "--out", "importing --markers needs the output session path");
     FT_CHECK_INPUT(force || !path_exists(out), out, "exists already (use --force to replace it)");
+    double pose_begin = NAN, pose_end = NAN;
+    if (!calibration_pose.empty()) parse_interval(calibration_pose, &pose_begin, &pose_end);
     const HandModel model = HandModel::load(hand);
     const RecordingMapping mapping = read_mapping(map);
     const MarkerRecording rec = fusion::read_marker_file(markers);
@@ -202,20 +218,9 @@ struct FuseCommand {
     io.subject = subject;
     io.session = session;
     io.created_by = "fingertrack " FT_VERSION;
+    io.calibration_pose_begin_s = pose_begin;
+    io.calibration_pose_end_s = pose_end;
     fusion::ImportResult imp = fusion::import_recordings(rec, glove.empty() ? nullptr : &g, mapping, model, io);
-    if (!calibration_pose.empty()) {
-      const size_t colon = calibration_pose.find(':');
-      char* end1 = nullptr;
-      char* end2 = nullptr;
-      const std::string a = calibration_pose.substr(0, colon);
-      const std::string b = colon == std::string::npos ? std::string() : calibration_pose.substr(colon + 1);
-      const double begin = std::strtod(a.c_str(), &end1), finish = std::strtod(b.c_str(), &end2);
-      FT_CHECK_INPUT(!a.empty() && !b.empty() && *end1 == '\0' && *end2 == '\0' && begin < finish,
-                     "--calibration-pose", "expected BEGIN:END in seconds with BEGIN < END, not '",
-                     calibration_pose, "'");
-      imp.session.calibration_pose_begin_s = begin;
-      imp.session.calibration_pose_end_s = finish;
-    }
     if (log_level() <= LogLevel::kInfo) {
       std::printf("imported %s: %lld frames at %.1f Hz (markers %.1f Hz", markers.c_str(),
                   (long long)imp.session.num_frames, imp.session.fps, imp.marker_rate_hz);
@@ -270,7 +275,7 @@ void add_fuse_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--no-calibration", cmd->no_calibration, "Use the hand model's geometry as is");
   sub->add_option("--calibration-pose", cmd->calibration_pose,
-                  "Import: BEGIN:END seconds in which the subject held the model's rest pose (flat hand)");
+                  "Import: BEGIN:END seconds (marker file clock) in which the subject held the model's rest pose (flat hand)");
   sub->add_flag("--no-calibration-pose", cmd->no_pose, "Ignore a session's declared calibration pose");
   sub->add_flag("--no-compare", cmd->no_compare, "Skip the glove-only and markers-only comparisons");
   sub->add_flag("--no-offset", cmd->no_offset, "Do not estimate a glove time offset inside sessions");

@@ -44,8 +44,8 @@ TEST(Calibration, RecoversBoneScalesAndMountingRotations) {
   }
   std::printf("mounting error RMS: %.2f deg before, %.2f deg after calibration\n", rms(before), rms(after));
   // About the DIP axis a distal sensor's mounting and its tip marker's offset are one
-  // unknown (the priors split it), so the recovery is partial there. (Measured: 6.43 deg
-  // before, 2.21 after; an angle prior in this problem once made it 11.4.)
+  // unknown: only the calibration pose at the start of the take splits it. (Measured: 6.43
+  // deg before, 1.18 after; 2.21 without the pose; an angle prior over all frames once made it 11.4.)
   EXPECT_LT(rms(after), 0.45 * rms(before));
   std::vector<double> sorted = after;
   std::sort(sorted.begin(), sorted.end());
@@ -53,7 +53,8 @@ TEST(Calibration, RecoversBoneScalesAndMountingRotations) {
   EXPECT_LT(c.marker_rms_m, 0.0015);
   EXPECT_LT(c.marker_rms_m, 0.5 * c.initial_marker_rms_m);
   EXPECT_GT(c.pose_frames_used, 0);  // the default scenario starts with the calibration pose
-  EXPECT_EQ(c.frames.size(), size_t(o.calibration.num_frames + c.pose_frames_used));
+  EXPECT_LE(c.frames.size(), size_t(o.calibration.num_frames + c.pose_frames_used));  // union
+  EXPECT_GE(c.frames.size(), size_t(o.calibration.num_frames));
 }
 
 TEST(Calibration, CalibrationPoseSplitsDistalMountingFromTipOffset) {

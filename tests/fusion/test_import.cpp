@@ -103,6 +103,29 @@ TEST(Import, GivenOffsetIsUsedAndMarkersOnlyWorks) {
   EXPECT_EQ(mo.session.num_frames, 1200);
 }
 
+TEST(Import, CalibrationPoseIsShiftedOntoTheSessionClock) {
+  const HandModel model = testing_util::pavllo_model();
+  const Recorded r = record(model, 0.8);  // the session starts at 0.8 s on the marker clock
+  ImportOptions o;
+  o.offset_s = 0.8;
+  o.calibration_pose_begin_s = 1.3;
+  o.calibration_pose_end_s = 2.8;
+  const Session s = import_recordings(r.markers, &r.glove, identity_mapping(), model, o).session;
+  ASSERT_TRUE(s.has_calibration_pose());
+  EXPECT_NEAR(s.calibration_pose_begin_s, 0.5, 1e-9);
+  EXPECT_NEAR(s.calibration_pose_end_s, 2.0, 1e-9);
+  o.calibration_pose_begin_s = 20.0;
+  o.calibration_pose_end_s = 21.0;
+  try {
+    import_recordings(r.markers, &r.glove, identity_mapping(), model, o);
+    ADD_FAILURE() << "a pose outside the recording was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lies outside the imported time span"), std::string::npos) << e.what();
+  }
+  o.calibration_pose_end_s = NAN;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
 TEST(Import, StreamsThatDoNotOverlapAreRefused) {
   const HandModel model = testing_util::pavllo_model();
   const Recorded r = record(model, 0.0);

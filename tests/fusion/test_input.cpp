@@ -98,6 +98,7 @@ TEST(FusionInput, CalibrationPoseBecomesAFrameRangeAndMustCoverFrames) {
   s.calibration_pose_end_s = 6.0;
   EXPECT_NE(error_of(s, model).find("calibration pose (5 to 6 s) covers no frame"), std::string::npos)
       << error_of(s, model);
+  EXPECT_FALSE(make_fusion_input(s, model, "x", /*with_pose=*/false).has_pose());  // ignored
 }
 
 }  // namespace

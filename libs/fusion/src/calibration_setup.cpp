@@ -95,11 +95,13 @@ bool root_from_alignment(const HandModel& model, const HandGeometry& g, const do
 
 std::vector<int64_t> select_pose_frames(const FusionInput& in, const HandModel& model, int count) {
   const std::vector<int> align = model.alignment_markers();
+  const HandGeometry g = HandGeometry::from_model(model);
   std::vector<int64_t> cand;
   for (int64_t t = in.pose_begin; t < in.pose_end && int(align.size()) >= 3; ++t) {
     bool ok = true;
     for (int m : align) ok = ok && in.visibility(t)[m];
-    if (ok) cand.push_back(t);
+    Eigen::Isometry3d X;  // calibration starts each frame from this root pose
+    if (ok && root_from_alignment(model, g, in.markers(t), in.visibility(t), &X)) cand.push_back(t);
   }
   if (int(cand.size()) <= count) return cand;
   std::vector<int64_t> out;

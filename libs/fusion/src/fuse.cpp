@@ -81,7 +81,8 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
   FT_CHECK_INPUT(s.joint_names.empty() || s.joint_names == model.joint_names(), where,
                  "the session's joint names (", s.joint_names.size(),
                  ") differ from hand model '", model.name(), "' (", model.num_dofs(), ")");
-  FusionInput in = make_fusion_input(s, model, where);
+  FusionInput in =
+      make_fusion_input(s, model, where, options.calibration.enabled && options.calibration.use_pose);
   sum.markers = in.num_markers;
   sum.sensors = in.num_sensors;
   sum.glove = in.has_glove();

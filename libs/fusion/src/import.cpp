@@ -17,6 +17,11 @@ void ImportOptions::validate() const {
   FT_CHECK_INPUT(std::isnan(offset_s) || std::isfinite(offset_s), where, "offset_s = ", offset_s,
                  ": must be finite (or unset to estimate it)");
   FT_CHECK_INPUT(!subject.empty(), where, "subject must not be empty");
+  if (!std::isnan(calibration_pose_begin_s) || !std::isnan(calibration_pose_end_s))
+    FT_CHECK_INPUT(std::isfinite(calibration_pose_begin_s) && std::isfinite(calibration_pose_end_s) &&
+                       calibration_pose_begin_s < calibration_pose_end_s,
+                   where, "calibration pose ", calibration_pose_begin_s, " to ", calibration_pose_end_s,
+                   " s: expected finite times with begin < end");
   offset.validate();
 }
 
@@ -104,6 +109,14 @@ ImportResult import_recordings(const MarkerRecording& markers, const GloveRecord
   s.resize(int64_t(t.size()));
   const size_t T = t.size(), M = size_t(model.num_markers());
   for (size_t i = 0; i < T; ++i) s.time[i] = t[i] - t[0];
+  if (!std::isnan(options.calibration_pose_begin_s)) {
+    FT_CHECK_INPUT(options.calibration_pose_end_s > t.front() && options.calibration_pose_begin_s < t.back(),
+                   mwhere, "the calibration pose (", options.calibration_pose_begin_s, " to ",
+                   options.calibration_pose_end_s, " s) lies outside the imported time span (", t.front(),
+                   " to ", t.back(), " s on the marker clock)");
+    s.calibration_pose_begin_s = std::max(options.calibration_pose_begin_s, t.front()) - t[0];
+    s.calibration_pose_end_s = options.calibration_pose_end_s - t[0];
+  }
   for (size_t i = 0; i < T * M; ++i) s.markers_visible[i] = rm.visible[i];
   for (size_t i = 0; i < T * M * 3; ++i) s.markers_p_W[i] = float(rm.p_W[i]);
   if (with_glove) {

@@ -24,7 +24,8 @@ std::string join_missing(const std::vector<std::string>& missing) {
 
 }  // namespace
 
-FusionInput make_fusion_input(const Session& s, const HandModel& model, const std::string& where) {
+FusionInput make_fusion_input(const Session& s, const HandModel& model, const std::string& where,
+                              bool with_pose) {
   FT_CHECK_INPUT(s.num_frames >= 2, where, "the session has ", s.num_frames,
                  " frames; fusion needs at least 2");
   FT_CHECK_INPUT(std::isfinite(s.fps) && s.fps > 0, where, "fps = ", s.fps, ": must be positive");
@@ -59,7 +60,7 @@ FusionInput make_fusion_input(const Session& s, const HandModel& model, const st
                      s.markers_visible.size() == T * size_t(SM),
                  where, "marker arrays do not match ", T, " frames x ", SM, " markers");
   in.time = s.time;
-  if (s.has_calibration_pose()) {
+  if (with_pose && s.has_calibration_pose()) {
     const auto first_at = [&](double t_s) {
       return int64_t(std::lower_bound(s.time.begin(), s.time.end(), t_s) - s.time.begin());
     };

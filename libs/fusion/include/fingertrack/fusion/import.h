@@ -26,6 +26,11 @@ struct ImportOptions {
     o.max_offset_s = 2.0;
     return o;
   }();
+  // Seconds on the marker recording's clock in which the subject held the hand model's
+  // rest pose (Session::calibration_pose_*); NaN = none. The session's own clock starts
+  // where the streams overlap, so the interval is shifted with it.
+  double calibration_pose_begin_s = std::numeric_limits<double>::quiet_NaN();
+  double calibration_pose_end_s = std::numeric_limits<double>::quiet_NaN();
   std::string subject = "S1";
   std::string session;       // "" = the marker file's stem
   std::string created_by = "fingertrack";

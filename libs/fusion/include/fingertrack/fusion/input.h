@@ -37,7 +37,9 @@ struct FusionInput {
 // must have none (markers-only fusion). Throws InputError(where, ...) naming what is
 // missing, or the first frame with a visible non-finite marker / a non-finite quaternion,
 // or a declared calibration pose that covers no frame.
-FusionInput make_fusion_input(const Session& s, const HandModel& model, const std::string& where);
+// with_pose = false ignores the session's calibration pose (and any error in it).
+FusionInput make_fusion_input(const Session& s, const HandModel& model, const std::string& where,
+                              bool with_pose = true);
 
 // Frames with the glove stream shifted by `shift_s` (t_marker = t_glove + shift_s),
 // slerped; frames the shifted glove does not cover keep their nearest covered sample.

@@ -48,7 +48,8 @@ struct MotionOptions {
   // The take starts with the calibration pose held this long (the hand model's rest pose,
   // a flat hand), as glove software asks for; 0 = none. Synthetic motion only. The
   // subject never holds it exactly: each DoF is off by a constant normal draw of
-  // calibration_pose_jitter_deg (std), with the tremor on top.
+  // calibration_pose_jitter_deg (std), with the tremor on top. Clamped to the limits:
+  // joints that cannot hyperextend (PIP, DIP: lower limit 0) sit at 0 or slightly flexed.
   double calibration_pose_s = 0.0;
   double calibration_pose_jitter_deg = 3.0;
   std::string flexion_axis = "y";   // joint axis of finger flexion (positive = toward the palm)
