@@ -159,6 +159,10 @@ void inspect_session(const std::string& path, const InspectOptions& opt) {
                         Progress::format_duration(duration_s(s)).c_str(), s.fps);
   if (s.num_frames > 0) dur += fmt(", time %.3f .. %.3f s", s.time.front(), s.time.back());
   line("duration", dur);
+  line("calibration pose", s.has_calibration_pose()
+                               ? fmt("%.3f .. %.3f s (the hand model's rest pose held)",
+                                     s.calibration_pose_begin_s, s.calibration_pose_end_s)
+                               : std::string("none declared"));
   std::vector<std::string> groups = {"markers"};
   if (s.num_sensors() > 0) groups.push_back("imu");
   if (s.has_truth()) groups.push_back("truth");

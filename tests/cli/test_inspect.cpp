@@ -35,6 +35,18 @@ TEST(Inspect, SessionFile) {
   EXPECT_THAT(r.output, HasSubstr("glove sensors    2: LeftHand, LeftHandIndex1"));
   EXPECT_THAT(r.output, HasSubstr("joints           4"));
   EXPECT_THAT(r.output, HasSubstr("valid 99.6 % (2490 / 2500 frames)"));
+  EXPECT_THAT(r.output, HasSubstr("calibration pose none declared"));
+}
+
+TEST(Inspect, DeclaredCalibrationPoseIsShown) {
+  TempDir dir;
+  Session s = testing::make_fixture_session();
+  s.calibration_pose_begin_s = 0.5;
+  s.calibration_pose_end_s = 3.0;
+  write_session(dir.file("s.h5"), s);
+  const auto r = run_cli("inspect " + dir.file("s.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("calibration pose 0.500 .. 3.000 s"));
 }
 
 TEST(Inspect, HandModelNameComesFromTheModelTable) {
