@@ -33,6 +33,8 @@ struct ExportCommand {
     FT_CHECK_INPUT(force || !path_exists(out), out,
                    "exists already (use --force to replace it)");
     FT_CHECK_INPUT(!std::filesystem::is_directory(out), out, "is a directory, expected a file name");
+    const std::filesystem::path out_dir = std::filesystem::absolute(out).parent_path();
+    FT_CHECK_INPUT(std::filesystem::is_directory(out_dir), out, "its folder ", out_dir.string(), " does not exist");
   }
 
   void execute() const {

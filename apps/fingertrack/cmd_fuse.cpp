@@ -36,11 +36,12 @@ void parse_interval(const std::string& text, double* begin, double* end) {
   const size_t colon = text.find(':');
   const std::string a = text.substr(0, colon);
   const std::string b = colon == std::string::npos ? std::string() : text.substr(colon + 1);
+  const bool plain = text.find_first_not_of("0123456789+-.eE:") == std::string::npos;
   char* end_a = nullptr;
   char* end_b = nullptr;
   *begin = std::strtod(a.c_str(), &end_a);
   *end = std::strtod(b.c_str(), &end_b);
-  FT_CHECK_INPUT(!a.empty() && !b.empty() && *end_a == '\0' && *end_b == '\0' && std::isfinite(*begin) &&
+  FT_CHECK_INPUT(plain && !a.empty() && !b.empty() && *end_a == '\0' && *end_b == '\0' && std::isfinite(*begin) &&
                      std::isfinite(*end) && *begin < *end,
                  "--calibration-pose", "expected BEGIN:END in seconds with BEGIN < END, not '", text, "'");
 }
@@ -64,6 +65,8 @@ struct FuseCommand {
   int calib_frames = fusion::FusionOptions{}.calibration.num_frames;
   bool no_calibration = false, no_compare = false, no_offset = false, no_pose = false;
   std::string calibration_pose;  // "BEGIN:END" seconds, imports only
+  std::string units;             // CSV marker units (imports)
+  double marker_rate = 0.0;      // table rate when the file has none (imports)
 
   fusion::FusionOptions options() const {
     fusion::FusionOptions o;
@@ -91,8 +94,9 @@ struct FuseCommand {
       run_import(o);
     } else {
       FT_CHECK_INPUT(!input.empty(), "fuse", "give a session file, a dataset folder or --markers");
-      FT_CHECK_INPUT(glove.empty() && map.empty() && out.empty() && calibration_pose.empty(), "fuse",
-                     "--glove, --map, --out and --calibration-pose go with --markers");
+      FT_CHECK_INPUT(glove.empty() && map.empty() && out.empty() && calibration_pose.empty() && units.empty() &&
+                         marker_rate == 0.0,
+                     "fuse", "--glove, --map, --out, --calibration-pose, --units and --marker-rate go with --markers");
       if (fs::is_directory(input)) {
         run_dataset(o);
       } else {
@@ -205,11 +209,19 @@ struct FuseCommand {
     FT_CHECK_INPUT(!map.empty(), "--map", "importing --markers needs the mapping config");
     FT_CHECK_INPUT(!out.empty(), "--out", "importing --markers needs the output session path");
     FT_CHECK_INPUT(force || !path_exists(out), out, "exists already (use --force to replace it)");
+    const std::string json = fusion::summary_path(out);
+    FT_CHECK_INPUT(force || !path_exists(json), json, "exists already (use --force to replace it)");
+    const fs::path out_dir = fs::absolute(out).parent_path();
+    FT_CHECK_INPUT(fs::is_directory(out_dir), out, "its folder ", out_dir.string(), " does not exist");
+    FT_CHECK_INPUT(std::isnan(offset_ms) || std::isfinite(offset_ms), "--offset-ms", "must be finite, not ", offset_ms);
     double pose_begin = NAN, pose_end = NAN;
     if (!calibration_pose.empty()) parse_interval(calibration_pose, &pose_begin, &pose_end);
     const HandModel model = HandModel::load(hand);
     const RecordingMapping mapping = read_mapping(map);
-    const MarkerRecording rec = fusion::read_marker_file(markers);
+    MarkerFileOptions mo;
+    mo.units = units;
+    mo.rate_hz = marker_rate;
+    const MarkerRecording rec = read_marker_file(markers, mo);
     GloveRecording g;
     if (!glove.empty()) g = read_bvh(glove);
     fusion::ImportOptions io;
@@ -258,6 +270,9 @@ void add_fuse_command(CLI::App& app) {
   sub->add_option("--subject", cmd->subject, "Subject name of an imported session")->capture_default_str();
   sub->add_option("--session", cmd->session, "Session name of an import (default: the file's stem)");
   sub->add_option("--fps", cmd->fps, "Session rate of an import (default: the marker rate)");
+  sub->add_option("--units", cmd->units, "Import: units of a CSV marker table: mm, cm or m (default m)");
+  sub->add_option("--marker-rate", cmd->marker_rate,
+                  "Import: frame rate of a marker table without a time column / FREQUENCY (Hz)");
   sub->add_option("--offset-ms", cmd->offset_ms, "Glove -> marker clock offset, ms (default: estimated)");
   sub->add_option("--jobs", cmd->jobs, "Sessions fused in parallel (0 = all cores)")->capture_default_str();
   sub->add_option("--marker-sigma-mm", cmd->marker_sigma_mm, "Marker noise (std per axis)")

@@ -1,5 +1,6 @@
 // fingertrack simulate: a simulated dataset (sessions + manifest) from a scenario config.
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "commands.h"
@@ -14,15 +15,20 @@ namespace {
 struct SimulateCommand {
   std::string config = "configs/sim/default.toml";
   std::string out;
-  double minutes = -1.0;   // < 0: the config's train minutes
-  int64_t seed = -1;       // < 0: the config's seed
+  double minutes = std::numeric_limits<double>::quiet_NaN();  // unset: the config's train minutes
+  int64_t seed = 0;
+  CLI::Option* minutes_opt = nullptr;  // given on the command line (else the config's value)
+  CLI::Option* seed_opt = nullptr;
   bool force = false;
   int jobs = 0;            // 0: all cores
 
   void run() const {
     sim::SimOptions options = sim::load_sim_options(config);
-    if (minutes >= 0.0) sim::scale_dataset(&options, minutes);
-    if (seed >= 0) options.seed = uint64_t(seed);
+    if (minutes_opt->count() > 0) sim::scale_dataset(&options, minutes);
+    if (seed_opt->count() > 0) {
+      FT_CHECK_INPUT(seed >= 0, "--seed", "must be >= 0, not ", seed);
+      options.seed = uint64_t(seed);
+    }
     FT_CHECK_INPUT(jobs >= 0, "--jobs", "must be >= 0 (0 = all cores), not ", jobs);
     options.validate();
     sim::SimRunOptions run;
@@ -44,9 +50,9 @@ void add_simulate_command(CLI::App& app) {
       "simulate", "Simulate a dataset: marker + glove sessions with truth, and a manifest");
   sub->add_option("--config", cmd->config, "Scenario config (TOML)")->capture_default_str();
   sub->add_option("--out", cmd->out, "Output folder (must be empty unless --force)")->required();
-  sub->add_option("--minutes", cmd->minutes,
+  cmd->minutes_opt = sub->add_option("--minutes", cmd->minutes,
                   "Training minutes (val / test scale in proportion); default: the config's");
-  sub->add_option("--seed", cmd->seed, "Random seed; default: the config's");
+  cmd->seed_opt = sub->add_option("--seed", cmd->seed, "Random seed; default: the config's");
   sub->add_flag("--force", cmd->force, "Write into a folder that already holds files");
   sub->add_option("--jobs", cmd->jobs, "Sessions simulated in parallel (0 = all cores)")
       ->capture_default_str();

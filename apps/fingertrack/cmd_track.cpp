@@ -175,12 +175,20 @@ struct TrackCommand {
   std::string mapping;   // recording -> model marker names
   std::string occlude;   // eval occlusion scenario applied on top of the recording
   uint64_t seed = 1;
+  bool force = false;
   TrackerOptions tracker;
 
   void validate() const {
     FT_CHECK_INPUT(!model.empty() && !in_path.empty(), "track", "--model and --in are required");
     FT_CHECK_INPUT(!out.empty() || !h5.empty(), "track",
                    "nothing to write: give --out ANIM.bvh and / or --h5 PRED.h5");
+    // Outputs never replace the input or each other, and replace other files only on request.
+    for (const std::string* o : {&out, &h5}) {
+      if (o->empty()) continue;
+      FT_CHECK_INPUT(!same_path(*o, in_path) && !same_path(*o, model), *o, "is an input of this command");
+      FT_CHECK_INPUT(force || !path_exists(*o), *o, "exists already (use --force to replace it)");
+    }
+    FT_CHECK_INPUT(out.empty() || h5.empty() || !same_path(out, h5), out, "given as both --out and --h5");
     tracker.validate();
   }
 
@@ -349,7 +357,8 @@ void add_track_command(CLI::App& app) {
   sub->add_option("--occlude", cmd->occlude,
                   "Occlusion scenario to apply on top of the recording (e.g. temporal-0-3s, "
                   "per-frame-k2, reference-mix)");
-  sub->add_option("--seed", cmd->seed, "Seed of the occlusion scenario")->capture_default_str();
+  sub->add_flag("--force", cmd->force, "Replace existing --out / --h5 files");
+  sub->add_option("--seed", cmd->seed, "Seed of the occlusion scenario")->check(CLI::NonNegativeNumber)->capture_default_str();
   add_tracker_options(sub, &cmd->tracker);
   sub->callback([cmd] { cmd->execute(); });
 }

@@ -192,7 +192,7 @@ void add_train_command(CLI::App& app) {
   sub->add_option("--resume", cmd->resume, "Continue the run in this directory");
   sub->add_option("--threads", cmd->threads, "Torch threads (config key threads)");
   sub->add_option("--max-epochs", cmd->max_epochs, "Epoch limit (config key trainer.max_epochs)");
-  sub->add_option("--seed", cmd->seed, "Random seed (config key seed)");
+  sub->add_option("--seed", cmd->seed, "Random seed (config key seed)")->check(CLI::NonNegativeNumber);
   sub->add_option("--set", cmd->sets,
                   "Override a config key: --set trainer.lr=3e-4 (repeatable; keys as in "
                   "configs/train/reference.toml)");

@@ -6,6 +6,7 @@
 #include <iterator>
 
 #include "fingertrack/core/files.h"
+#include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
 #include "test_support.h"
 
@@ -41,7 +42,8 @@ TEST(FuseCommand, ImportStoresTheDeclaredCalibrationPose) {
 TEST(FuseCommand, BadCalibrationPoseIsAOneLineErrorAndWritesNothing) {
   TempDir dir;
   const std::string out = dir.file("take.h5");
-  for (const std::string bad : {"2:1", "1", "a:2", "1:2x", "0:inf", "1:2:3"}) {
+  // (CLI11 trims spaces, so " 1:2" is 1:2 and fine.)
+  for (const std::string bad : {"2:1", "1", "a:2", "1:2x", "0:inf", "1:2:3", "0x1:2"}) {
     const testing::CommandResult r = run_cli(import_args(out) + " --calibration-pose " + bad);
     EXPECT_EQ(r.exit_code, 1) << bad;
     EXPECT_THAT(r.output, StartsWith("fingertrack: error: --calibration-pose: expected BEGIN:END"));
@@ -50,7 +52,33 @@ TEST(FuseCommand, BadCalibrationPoseIsAOneLineErrorAndWritesNothing) {
   }
   const testing::CommandResult r = run_cli("-q fuse " + out + " --calibration-pose 0:1");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT(r.output, HasSubstr("--calibration-pose go with --markers"));
+  EXPECT_THAT(r.output, HasSubstr("--calibration-pose, --units and --marker-rate go with --markers"));
+}
+
+TEST(FuseCommand, ImportRefusesExistingSummaryMissingFolderAndUnusableFusion) {
+  TempDir dir;
+  const std::string out = dir.file("take.h5");
+  write_text_file_atomic(dir.file("take.fusion.json"), "precious");
+  testing::CommandResult r = run_cli(import_args(out));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("take.fusion.json: exists already"));
+  EXPECT_EQ(read_text_file(dir.file("take.fusion.json")), "precious");
+  r = run_cli(import_args(dir.file("nodir/take.h5")));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("does not exist"));
+  // The real recording as a CSV in metres, read as mm: a hand 1000x too small, which the
+  // calibration can only fit with scales on their bounds: refused, nothing written.
+  write_marker_csv(dir.file("take.csv"), read_qualisys_tsv(testing::shared_data("qualisys-glove/recording.tsv")));
+  const std::string csv_args = "-q fuse --markers " + dir.file("take.csv") + " --hand " +
+                               testing::config_path("hand/qualisys-glove13.toml") + " --map " +
+                               testing::config_path("map/qualisys-glove13.toml") + " --no-compare --out ";
+  r = run_cli(csv_args + dir.file("mm.h5") + " --units mm");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("calibration put a bone scale on its bound"));
+  EXPECT_FALSE(path_exists(dir.file("mm.h5")));
+  r = run_cli(import_args(dir.file("tsv.h5")) + " --units mm");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--units applies to CSV tables only"));
 }
 
 }  // namespace

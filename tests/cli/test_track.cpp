@@ -125,5 +125,25 @@ TEST_F(Track, BadInputIsAnError) {
   EXPECT_FALSE(path_exists(dir_.file("a.bvh")));
 }
 
+TEST_F(Track, OutputsNeverReplaceInputsOrExistingFilesUnlessForced) {
+  const std::string in = " --model " + model() + " --in " + dir_.file("rec.csv");
+  const std::string before = read_text_file(dir_.file("rec.csv"));
+  auto r = run_cli("track" + in + " --h5 " + dir_.file("rec.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("is an input of this command"));
+  EXPECT_EQ(read_text_file(dir_.file("rec.csv")), before);
+  r = run_cli("track" + in + " --out " + dir_.file("x.bvh") + " --h5 " + dir_.file("x.bvh"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("given as both --out and --h5"));
+  write_text_file_atomic(dir_.file("keep.bvh"), "precious");
+  r = run_cli("track" + in + " --out " + dir_.file("keep.bvh"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("exists already (use --force to replace it)"));
+  EXPECT_EQ(read_text_file(dir_.file("keep.bvh")), "precious");
+  r = run_cli("track" + in + " --out " + dir_.file("keep.bvh") + " --force");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(read_text_file(dir_.file("keep.bvh")), "precious");
+}
+
 }  // namespace
 }  // namespace fingertrack

@@ -89,6 +89,28 @@ TEST(ReadTextFile, MissingFileNamesIt) {
   }
 }
 
+TEST(ReadTextFile, DevicesAndDirectoriesAreRefused) {
+  TempDir dir;
+  for (const std::string p : {std::string("/dev/zero"), dir.path()}) {
+    try {
+      read_text_file(p);
+      ADD_FAILURE() << p;
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("is not a regular file")) << p;
+    }
+  }
+}
+
+TEST(SamePath, ResolvesDotsAndMissingFiles) {
+  TempDir dir;
+  EXPECT_TRUE(same_path(dir.file("a.h5"), dir.path() + "/sub/../a.h5"));
+  EXPECT_TRUE(same_path(dir.file("a.h5"), dir.path() + "/./a.h5"));
+  EXPECT_FALSE(same_path(dir.file("a.h5"), dir.file("b.h5")));
+  write_text_file_atomic(dir.file("a.h5"), "");
+  fs::create_symlink(dir.file("a.h5"), dir.file("link.h5"));
+  EXPECT_TRUE(same_path(dir.file("link.h5"), dir.file("a.h5")));
+}
+
 TEST(PrepareOutputDir, CreatesAcceptsEmptyRefusesFullUnlessForced) {
   TempDir dir;
   const std::string out = dir.file("run/a/b");

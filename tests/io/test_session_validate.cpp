@@ -43,6 +43,7 @@ TEST(ValidateSession, Attributes) {
   expect_invalid([](Session& s) { s.source = "sim"; }, {"source is 'sim'"});
   expect_invalid([](Session& s) { s.fps = 0; }, {"fps is 0"});
   expect_invalid([](Session& s) { s.fps = std::nan(""); }, {"fps is nan"});
+  expect_invalid([](Session& s) { s.fps = 1e300; }, {"fps is 1e+300", "(0, 10000]"});
   expect_invalid([](Session& s) { s.calibration_pose_begin_s = 1.0; }, {"calibration_pose_begin_s", "1 / nan"});
   expect_invalid([](Session& s) { s.calibration_pose_begin_s = 2.0; s.calibration_pose_end_s = 1.0; },
                  {"calibration_pose", "begin < end"});

@@ -68,6 +68,17 @@ TEST(TrainRun, SingleModelAndRefusedOutput) {
   EXPECT_NE(error_of([&] { run_training(r); }).find("marker, joint or both"), std::string::npos);
 }
 
+TEST(TrainRun, SettingsTheDatasetRefutesLeaveNoRunDirectory) {
+  TempDir tmp;
+  TrainRequest r = request(tmp.file("run"));
+  r.options.marker.occlusion.min_visible = 100;
+  EXPECT_NE(error_of([&] { run_training(r); }).find("min_visible = 100"), std::string::npos);
+  r.options = request("").options;
+  r.options.marker.occlusion.protected_markers = {"NOPE"};
+  EXPECT_NE(error_of([&] { run_training(r); }).find("NOPE"), std::string::npos);
+  EXPECT_FALSE(path_exists(tmp.file("run")));
+}
+
 TEST(TrainRun, ResumeContinuesTheInterruptedModelThenTheNext) {
   TempDir tmp;
   const std::string out = tmp.file("run");

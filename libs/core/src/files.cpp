@@ -47,6 +47,14 @@ void write_text_file_atomic(const std::string& path, const std::string& text) {
 }
 
 std::string read_text_file(const std::string& path) {
+  // Config and text inputs are small: a device or a huge file is a mistake, not a config.
+  constexpr uintmax_t kMaxBytes = uintmax_t(256) << 20;
+  std::error_code ec;
+  if (fs::exists(path, ec) && !fs::is_regular_file(path, ec))
+    throw InputError(path, "is not a regular file");
+  const uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxBytes)
+    throw InputError(path, "is " + std::to_string(size >> 20) + " MB; text inputs are limited to 256 MB");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(path, std::string("cannot open: ") + std::strerror(errno));
   std::ostringstream ss;
@@ -64,6 +72,13 @@ void prepare_output_dir(const std::string& dir, bool force) {
   }
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir, "cannot create the output directory: " + ec.message());
+}
+
+bool same_path(const std::string& a, const std::string& b) {
+  std::error_code ea, eb;
+  const fs::path pa = fs::weakly_canonical(a, ea), pb = fs::weakly_canonical(b, eb);
+  if (ea || eb) return fs::absolute(a).lexically_normal() == fs::absolute(b).lexically_normal();
+  return pa == pb;
 }
 
 bool path_exists(const std::string& path) {

@@ -113,6 +113,18 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
 
   sum.calibration = calibrate(in, model, options);
   log_debug(where, ": ", sum.calibration.message);
+  {
+    // A scale on its bound (0.5 or 2) is not a hand of another size but markers that do not
+    // look like this hand model at all: wrong units, a wrong mapping or another model.
+    const CalibrationResult& c = sum.calibration;
+    std::vector<double> scales = c.group_scales;
+    scales.push_back(c.palm_length_scale);
+    scales.push_back(c.palm_width_scale);
+    for (double v : scales)
+      FT_CHECK_INPUT(!c.ran || (v > 0.501 && v < 1.99), where, "calibration put a bone scale on its bound (", v,
+                     "): the markers do not fit hand model '", model.name(),
+                     "'; check the marker units, the mapping and the hand model");
+  }
   const TrackResult tr = track_session(in, model, sum.calibration, options, true, progress);
   sum.valid_frames = tr.valid_frames;
   sum.invalid = tr.reason_counts;
@@ -156,6 +168,10 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
 }
 
 void write_fused_session(const std::string& path, const Session& session, FusionSummary* summary) {
+  // A fusion with no usable frame is a wrong input (units, mapping, hand model), not a
+  // result: it must not replace what the file holds.
+  FT_CHECK_INPUT(summary->frames == 0 || summary->valid_frames > 0, path, "no frame passed the validity rule (RMS marker residual ",
+                 summary->marker_rms_mm, " mm over ", summary->frames, " frames); nothing written: check the marker units, the mapping and the hand model");
   summary->file = path;
   const std::string json = summary->to_json();
   // Both writes are atomic renames; the session goes first, so a summary never describes

@@ -13,7 +13,8 @@ namespace fingertrack::fusion {
 
 void ImportOptions::validate() const {
   const std::string where = "import options";
-  FT_CHECK_INPUT(std::isfinite(fps) && fps >= 0, where, "fps = ", fps, ": must be >= 0 (0 = the marker rate)");
+  FT_CHECK_INPUT(std::isfinite(fps) && fps >= 0 && fps <= 10000, where, "fps = ", fps,
+                 ": must be in [0, 10000] Hz (0 = the marker rate)");
   FT_CHECK_INPUT(std::isnan(offset_s) || std::isfinite(offset_s), where, "offset_s = ", offset_s,
                  ": must be finite (or unset to estimate it)");
   FT_CHECK_INPUT(!subject.empty(), where, "subject must not be empty");
@@ -23,15 +24,6 @@ void ImportOptions::validate() const {
                    where, "calibration pose ", calibration_pose_begin_s, " to ", calibration_pose_end_s,
                    " s: expected finite times with begin < end");
   offset.validate();
-}
-
-MarkerRecording read_marker_file(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".c3d") return read_c3d(path).markers;
-  if (ext == ".csv") return read_marker_csv(path);
-  if (ext == ".tsv") return read_qualisys_tsv(path);
-  throw InputError(path, "unknown marker file type '" + ext + "' (expected .c3d, .csv or .tsv)");
 }
 
 namespace {

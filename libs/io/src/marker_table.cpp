@@ -192,15 +192,26 @@ void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layou
 
 }  // namespace table
 
-MarkerRecording read_marker_file(const std::string& path) {
+MarkerRecording read_marker_file(const std::string& path, const MarkerFileOptions& options) {
   std::string ext;
   const size_t dot = path.find_last_of('.');
   const size_t slash = path.find_last_of('/');
   if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) ext = path.substr(dot + 1);
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  FT_CHECK_INPUT(options.units.empty() || ext == "csv", path,
+                 "--units applies to CSV tables only (C3D and Qualisys TSV state their own units)");
   if (ext == "c3d") return read_c3d(path).markers;
-  if (ext == "tsv") return read_qualisys_tsv(path);
-  if (ext == "csv") return read_marker_csv(path);
+  if (ext == "tsv") {
+    QualisysTsvOptions o;
+    o.rate_hz = options.rate_hz;
+    return read_qualisys_tsv(path, o);
+  }
+  if (ext == "csv") {
+    CsvReadOptions o;
+    if (!options.units.empty()) o.units = options.units;
+    o.rate_hz = options.rate_hz;
+    return read_marker_csv(path, o);
+  }
   throw InputError(path, "unknown marker file type '." + ext + "'; expected .c3d, .tsv (Qualisys) or .csv");
 }
 

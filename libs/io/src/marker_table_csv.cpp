@@ -103,7 +103,7 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
                  "no marker columns; expected '<name> X', '<name>_x', '<name>.x' or '<name>:X'");
   layout.check_complete(hwhere);
   FT_CHECK_INPUT(layout.time_col >= 0 || options.rate_hz > 0, hwhere,
-                 "no time column; set CsvReadOptions::rate_hz to give the frame rate");
+                 "no time column; give the frame rate (--marker-rate)");
 
   MarkerRecording rec;
   rec.source = source;
@@ -113,11 +113,11 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
   if (rec.rate_hz == 0) {
     const int64_t T = rec.num_frames();
     FT_CHECK_INPUT(T >= 2, hwhere, "cannot derive the frame rate from ", T,
-                   " row(s); set CsvReadOptions::rate_hz");
+                   " row(s); give the frame rate (--marker-rate)");
     const double span = rec.time.back() - rec.time.front();
     rec.rate_hz = double(T - 1) / span;
     FT_CHECK_INPUT(std::isfinite(rec.rate_hz) && rec.rate_hz > 0, hwhere,
-                   "cannot derive a frame rate from the time column; set CsvReadOptions::rate_hz");
+                   "cannot derive a frame rate from the time column; give the frame rate (--marker-rate)");
   }
   return rec;
 }

@@ -101,13 +101,13 @@ MarkerRecording qualisys_tsv_from_string(const std::string& text, const std::str
   rec.rate_hz = options.rate_hz;
   if (rec.rate_hz == 0) {
     FT_CHECK_INPUT(h.has("FREQUENCY"), file_where,
-                   "the header has no FREQUENCY; set QualisysTsvOptions::rate_hz");
+                   "the header has no FREQUENCY; give the frame rate (--marker-rate)");
     const auto& v = h.values.at("FREQUENCY");
     double hz = 0;
     FT_CHECK_INPUT(!v.empty() && table::parse_cell(v[0], &hz) == table::Cell::kNumber && hz > 0 &&
                        hz < 1e7,
                    where_of("FREQUENCY"), "FREQUENCY is '", v.empty() ? "" : v[0],
-                   "'; expected a positive rate in Hz (EXT timebase: set QualisysTsvOptions::rate_hz)");
+                   "'; expected a positive rate in Hz (EXT timebase: give the frame rate (--marker-rate))");
     rec.rate_hz = hz;
   }
 

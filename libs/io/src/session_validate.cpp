@@ -183,8 +183,8 @@ void validate_session_attributes(const Session& s, const std::string& where) {
                  "', expected 'left' or 'right'");
   FT_CHECK_INPUT(s.source == "simulated" || s.source == "recorded", where,
                  "attribute source is '", s.source, "', expected 'simulated' or 'recorded'");
-  FT_CHECK_INPUT(std::isfinite(s.fps) && s.fps > 0.0, where, "attribute fps is ", s.fps,
-                 ", expected a finite value > 0");
+  FT_CHECK_INPUT(std::isfinite(s.fps) && s.fps > 0.0 && s.fps <= 10000.0, where, "attribute fps is ", s.fps,
+                 ", expected a value in (0, 10000] Hz");
   if (s.has_calibration_pose())
     FT_CHECK_INPUT(std::isfinite(s.calibration_pose_begin_s) && std::isfinite(s.calibration_pose_end_s) &&
                        s.calibration_pose_begin_s < s.calibration_pose_end_s,

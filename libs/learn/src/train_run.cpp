@@ -1,5 +1,6 @@
 #include "fingertrack/learn/train_run.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/progress.h"
 #include "fingertrack/io/toml_reader.h"
+#include "fingertrack/learn/augmentation.h"
 
 namespace fingertrack {
 
@@ -166,6 +168,17 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   summary.dataset_description = ds.describe();
   log_info(summary.dataset_description.substr(0, summary.dataset_description.find('\n')));
   log_debug(summary.dataset_description);
+  // Settings that only the dataset can refute (occlusion counts, named markers) are checked
+  // before the run directory exists, so a refused run leaves nothing behind.
+  if (std::find(models.begin(), models.end(), ModelKind::kMarker) != models.end()) {
+    MarkerSampleLayout layout;
+    layout.template_H = ds.template_H;
+    layout.alignment_markers = ds.alignment_markers;
+    layout.mask_inputs = options.marker.mask_inputs;
+    layout.align_on_all_visible = options.marker.align_on_all_visible;
+    const OcclusionSampler check(options.marker.occlusion, layout, ds.marker_names, ds.train_visibility,
+                                 "training config");
+  }
   if (!resume) {
     prepare_output_dir(request.out, request.force);
     write_run_files(request.out, ds, options, models, request.created_by);

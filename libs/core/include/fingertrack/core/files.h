@@ -25,7 +25,8 @@ class AtomicOutput {
 
 // Writes `text` to `path` atomically.
 void write_text_file_atomic(const std::string& path, const std::string& text);
-// Reads a whole text file; throws InputError(path, ...) when it cannot.
+// Reads a whole text file; throws InputError(path, ...) when it cannot, when the path is not
+// a regular file (a device, a directory) or when it is larger than 256 MB.
 std::string read_text_file(const std::string& path);
 
 // Prepares an output directory: creates it, or accepts an existing empty one. An existing
@@ -33,5 +34,7 @@ std::string read_text_file(const std::string& path);
 void prepare_output_dir(const std::string& dir, bool force);
 
 bool path_exists(const std::string& path);
+// Whether two paths name the same file (symlinks and ./.. resolved; the file need not exist).
+bool same_path(const std::string& a, const std::string& b);
 
 }  // namespace fingertrack

@@ -81,7 +81,8 @@ struct FuseFileOptions {
 FusionSummary fuse_session_file(const std::string& path, const FusionOptions& options,
                                 const FuseFileOptions& file_options, const ProgressFn& progress = {});
 
-// Writes a fused session and its summary (atomically, session first).
+// Writes a fused session and its summary (atomically, session first). Refuses (InputError,
+// nothing written) a fusion in which no frame is valid.
 void write_fused_session(const std::string& path, const Session& session, FusionSummary* summary);
 
 }  // namespace fingertrack::fusion

@@ -10,6 +10,7 @@
 #include "fingertrack/fusion/stream_alignment.h"
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/io/mapping.h"
+#include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/recording.h"
 #include "fingertrack/io/session.h"
 
@@ -45,8 +46,7 @@ struct ImportResult {
   double marker_rate_hz = 0.0, glove_rate_hz = 0.0;
 };
 
-// Reads markers by extension: .c3d, .csv, .tsv (Qualisys). InputError for others.
-MarkerRecording read_marker_file(const std::string& path);
+// Marker files are read with fingertrack::read_marker_file (io/marker_table.h).
 
 // markers / glove: as read; mapping: recording names -> model names (every model marker
 // must be fed; with a glove, every model sensor). glove may be null (markers only).

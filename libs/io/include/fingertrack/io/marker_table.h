@@ -59,8 +59,14 @@ void write_marker_csv(const std::string& path, const MarkerRecording& rec,
 std::string marker_csv_to_string(const MarkerRecording& rec, const CsvWriteOptions& options = {},
                                  const std::string& where = "csv");
 
-// Chooses the reader by extension (case-insensitive): .c3d, .tsv (Qualisys), .csv; each
-// with default options.
-MarkerRecording read_marker_file(const std::string& path);
+// What a command line can say about a marker table that the file itself may not.
+struct MarkerFileOptions {
+  std::string units;    // CSV: "mm", "cm" or "m"; "" = CsvReadOptions' default (m)
+  double rate_hz = 0.0; // CSV without a time column, TSV without FREQUENCY; 0 = from the file
+};
+
+// Chooses the reader by extension (case-insensitive): .c3d, .tsv (Qualisys), .csv. C3D
+// carries its own units and rate, so the options apply to the tables only.
+MarkerRecording read_marker_file(const std::string& path, const MarkerFileOptions& options = {});
 
 }  // namespace fingertrack

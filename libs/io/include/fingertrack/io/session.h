@@ -70,7 +70,7 @@ struct Session {
 // Checks sizes and names against each other; throws InputError(where, ...) naming the
 // first inconsistent field. Called by read_session and write_session. Rules:
 //  - attributes: format_version == 1, subject and session non-empty, hand left/right,
-//    source simulated/recorded, fps finite > 0; names non-empty and unique per list;
+//    source simulated/recorded, fps in (0, 10000] Hz; names non-empty and unique per list;
 //    a calibration pose, when present, has finite begin < end.
 //  - mandatory arrays sized for T, M, S (time [T], p_W [T,M,3], visible [T,M],
 //    q_WS [T,S,4]); time finite and non-decreasing.
