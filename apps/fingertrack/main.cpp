@@ -29,10 +29,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const InputError& e) {
-    std::fprintf(stderr, "fingertrack: error: %s\n", e.what());
+    std::fprintf(stderr, "fingertrack: error: %s\n", one_line_message(e.what()).c_str());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fingertrack: error: %s\n", e.what());
+    std::fprintf(stderr, "fingertrack: error: %s\n", one_line_message(e.what()).c_str());
     return 2;
   }
   return 0;

@@ -18,6 +18,13 @@ TEST(InputError, MessageIsWhereThenWhat) {
   EXPECT_THAT(base.what(), HasSubstr("p_W"));
 }
 
+TEST(OneLineMessage, EscapesControlBytesAndKeepsTheFirstLine) {
+  EXPECT_EQ(one_line_message("take.c3d: label 'A\x01\x7f' is odd"), "take.c3d: label 'A\\x01\\x7f' is odd");
+  EXPECT_EQ(one_line_message("setup failed\nframe 1\nframe 2\n"), "setup failed [2 more line(s) not shown]");
+  EXPECT_EQ(one_line_message("plain, caf\xc3\xa9\n"), "plain, caf\xc3\xa9");  // UTF-8 kept
+  EXPECT_EQ(one_line_message(""), "");
+}
+
 TEST(FtCheckInput, ThrowsOnlyWhenFalseWithConcatenatedMessage) {
   EXPECT_NO_THROW(FT_CHECK_INPUT(1 + 1 == 2, "cfg.toml", "never"));
   try {

@@ -78,9 +78,16 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
   sum.frames = s.num_frames;
   sum.fps = s.fps;
   sum.joints = model.num_dofs();
-  FT_CHECK_INPUT(s.joint_names.empty() || s.joint_names == model.joint_names(), where,
-                 "the session's joint names (", s.joint_names.size(),
-                 ") differ from hand model '", model.name(), "' (", model.num_dofs(), ")");
+  if (!s.joint_names.empty() && s.joint_names != model.joint_names()) {
+    const std::vector<std::string> m = model.joint_names();
+    size_t i = 0;
+    while (i < m.size() && i < s.joint_names.size() && m[i] == s.joint_names[i]) ++i;
+    throw InputError(where, "the session's joint names (" + std::to_string(s.joint_names.size()) +
+                                ") differ from hand model '" + model.name() + "' (" + std::to_string(m.size()) +
+                                ") at angle " + std::to_string(i) + ": '" +
+                                (i < s.joint_names.size() ? s.joint_names[i] : std::string("(none)")) + "' vs '" +
+                                (i < m.size() ? m[i] : std::string("(none)")) + "'");
+  }
   FusionInput in =
       make_fusion_input(s, model, where, options.calibration.enabled && options.calibration.use_pose);
   sum.markers = in.num_markers;

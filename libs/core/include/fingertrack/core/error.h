@@ -31,6 +31,11 @@ class InternalError : public Error {
   using Error::Error;
 };
 
+// A message made fit for one terminal line: bytes from a file (a C3D label, a broken
+// header) may hold control characters, shown as \xNN; a multi-line message (a libtorch
+// error with its backtrace) keeps its first line and says how many it dropped.
+std::string one_line_message(const std::string& message);
+
 namespace detail {
 [[noreturn]] void throw_internal(const char* expr, const char* file, int line,
                                  const std::string& msg);
