@@ -219,6 +219,20 @@ TEST(ModelFile, RefusesUnknownVersionAndInconsistentShapes) {
                     "metadata.json is not valid JSON");
 }
 
+TEST(ModelFile, OverflowingWeightsAreNamedAsSuch) {
+  TempDir dir;
+  save_model_file(dir.file("good.pt"), random_bundle(2));
+  torch::jit::ExtraFilesMap extra{{"metadata.json", ""}, {"hand_model.toml", ""},
+                                  {"train_config.toml", ""}, {"dataset.txt", ""}};
+  torch::jit::Module m = torch::jit::load(dir.file("good.pt"), torch::kCPU, extra);
+  {
+    torch::NoGradGuard no_grad;
+    for (const auto& p : m.named_parameters()) p.value.fill_(1e30f);
+  }
+  m.save(dir.file("huge.pt"), extra);
+  expect_load_error(dir.file("huge.pt"), "non-finite outputs on a small test input");
+}
+
 TEST(ModelFile, FieldsOfTheWrongTypeAreInputErrors) {
   // nlohmann's value() throws its own type_error here; it must reach the caller as a file
   // problem (the C API maps InputError to FT_ERROR_MODEL, anything else to INTERNAL).

@@ -206,6 +206,8 @@ void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std:
     FT_CHECK_INPUT(y.numel() == expect.size(), where, c.method, " returns ", y.numel(),
                    " values, the metadata says ", expect.size());
     const float* yp = y.data_ptr<float>();
+    FT_CHECK_INPUT(expect.allFinite(), where, c.method,
+                   " gives non-finite outputs on a small test input: its weights or normalization overflow");
     const float scale = 1.0f + expect.cwiseAbs().maxCoeff();
     for (int i = 0; i < expect.size(); ++i)
       FT_CHECK_INPUT(std::abs(yp[i] - expect[i]) <= 1e-4f * scale, where, c.method,
