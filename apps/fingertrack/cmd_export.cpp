@@ -30,11 +30,7 @@ struct ExportCommand {
     FT_CHECK_INPUT(run.empty() != from_reference.empty(), "export",
                    "give exactly one of --run RUN or --from-reference DIR");
     FT_CHECK_INPUT(!out.empty(), "export", "--out MODEL.pt is required");
-    FT_CHECK_INPUT(force || !path_exists(out), out,
-                   "exists already (use --force to replace it)");
-    FT_CHECK_INPUT(!std::filesystem::is_directory(out), out, "is a directory, expected a file name");
-    const std::filesystem::path out_dir = std::filesystem::absolute(out).parent_path();
-    FT_CHECK_INPUT(std::filesystem::is_directory(out_dir), out, "its folder ", out_dir.string(), " does not exist");
+    check_output_file(out, force);
   }
 
   void execute() const {

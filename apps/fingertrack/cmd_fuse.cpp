@@ -208,11 +208,8 @@ struct FuseCommand {
     FT_CHECK_INPUT(!hand.empty(), "--hand", "importing --markers needs the hand model config");
     FT_CHECK_INPUT(!map.empty(), "--map", "importing --markers needs the mapping config");
     FT_CHECK_INPUT(!out.empty(), "--out", "importing --markers needs the output session path");
-    FT_CHECK_INPUT(force || !path_exists(out), out, "exists already (use --force to replace it)");
-    const std::string json = fusion::summary_path(out);
-    FT_CHECK_INPUT(force || !path_exists(json), json, "exists already (use --force to replace it)");
-    const fs::path out_dir = fs::absolute(out).parent_path();
-    FT_CHECK_INPUT(fs::is_directory(out_dir), out, "its folder ", out_dir.string(), " does not exist");
+    check_output_file(out, force);
+    check_output_file(fusion::summary_path(out), force);
     FT_CHECK_INPUT(std::isnan(offset_ms) || std::isfinite(offset_ms), "--offset-ms", "must be finite, not ", offset_ms);
     double pose_begin = NAN, pose_end = NAN;
     if (!calibration_pose.empty()) parse_interval(calibration_pose, &pose_begin, &pose_end);

@@ -186,7 +186,7 @@ struct TrackCommand {
     for (const std::string* o : {&out, &h5}) {
       if (o->empty()) continue;
       FT_CHECK_INPUT(!same_path(*o, in_path) && !same_path(*o, model), *o, "is an input of this command");
-      FT_CHECK_INPUT(force || !path_exists(*o), *o, "exists already (use --force to replace it)");
+      check_output_file(*o, force);
     }
     FT_CHECK_INPUT(out.empty() || h5.empty() || !same_path(out, h5), out, "given as both --out and --h5");
     tracker.validate();

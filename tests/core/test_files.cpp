@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
@@ -129,6 +130,24 @@ TEST(PrepareOutputDir, CreatesAcceptsEmptyRefusesFullUnlessForced) {
   EXPECT_TRUE(fs::exists(out + "/model.pt"));  // force does not delete anything
   std::ofstream(dir.file("plain")) << "x";
   EXPECT_THROW(prepare_output_dir(dir.file("plain"), true), InputError);
+}
+
+TEST(CheckOutputFile, RefusesExistingDirectoriesAndMissingFolders) {
+  TempDir dir;
+  EXPECT_NO_THROW(check_output_file(dir.file("new.h5"), false));
+  write_text_file_atomic(dir.file("old.h5"), "x");
+  const auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_THAT(message([&] { check_output_file(dir.file("old.h5"), false); }), HasSubstr("exists already"));
+  EXPECT_NO_THROW(check_output_file(dir.file("old.h5"), true));
+  EXPECT_THAT(message([&] { check_output_file(dir.path(), true); }), HasSubstr("is a directory"));
+  EXPECT_THAT(message([&] { check_output_file(dir.file("no/x.h5"), true); }), HasSubstr("does not exist"));
 }
 
 TEST(PathExists, FilesAndDirectories) {

@@ -117,6 +117,17 @@ TEST(Calibration, MarkersOnlySessionCalibratesTheHandsShape) {
   EXPECT_LT(rms_mm(p_calib), 0.5 * rms_mm(p_model));
 }
 
+TEST(Calibration, MarkersInTheWrongUnitsPutAScaleOnItsBound) {
+  const HandModel model = testing_util::pavllo_model();
+  sim::SimulatedSession ss = testing_util::simulate(20.0, "S2", 35);
+  FusionInput in = make_fusion_input(ss.session, model, "sim");
+  EXPECT_EQ(calibrate(in, model, FusionOptions{}).scale_on_bound, 0.0);
+  for (double& v : in.p_W) v *= 0.1;  // metres read as decimetres: a hand 10x too small
+  const CalibrationResult c = calibrate(in, model, FusionOptions{});
+  ASSERT_TRUE(c.ran) << c.message;
+  EXPECT_NEAR(c.scale_on_bound, kMinBoneScale, 0.002);
+}
+
 TEST(Calibration, DisabledOrImpossibleKeepsTheModel) {
   const HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(3.0, "S2", 33);

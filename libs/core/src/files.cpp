@@ -81,6 +81,14 @@ bool same_path(const std::string& a, const std::string& b) {
   return pa == pb;
 }
 
+void check_output_file(const std::string& path, bool force) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(path, "is a directory, expected a file name");
+  if (!force && fs::exists(path, ec)) throw InputError(path, "exists already (use --force to replace it)");
+  const fs::path dir = fs::absolute(path).parent_path();
+  if (!fs::is_directory(dir, ec)) throw InputError(path, "its folder " + dir.string() + " does not exist");
+}
+
 bool path_exists(const std::string& path) {
   std::error_code ec;
   return fs::exists(path, ec);

@@ -223,8 +223,8 @@ CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
     if (!problem.HasParameterBlock(x)) return;  // no residual uses it
     problem.AddResidualBlock(new detail::DiagonalPrior(n, kOnes, w_scale3), nullptr, x);
     for (int i = 0; i < n; ++i) {
-      problem.SetParameterLowerBound(x, i, 0.5);
-      problem.SetParameterUpperBound(x, i, 2.0);
+      problem.SetParameterLowerBound(x, i, kMinBoneScale);
+      problem.SetParameterUpperBound(x, i, kMaxBoneScale);
     }
     globals.push_back(x);
   };
@@ -295,6 +295,10 @@ CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
   res.palm_length_scale = palm[0];
   res.palm_width_scale = palm[1];
   res.group_scales = groups;
+  std::vector<double> scales = groups;
+  scales.insert(scales.end(), {palm[0], palm[1]});
+  for (double v : scales)
+    if (v <= kMinBoneScale * 1.002 || v >= kMaxBoneScale * 0.998) res.scale_on_bound = v;
   for (int m = 0; m < M; ++m) res.marker_offsets_m[size_t(m)] = Eigen::Vector3d(deltas[size_t(3 * m)], deltas[size_t(3 * m + 1)], deltas[size_t(3 * m + 2)]);
   for (int s = 0; s < S; ++s) res.mount_rotvec[size_t(s)] = Eigen::Vector3d(mounts[size_t(3 * s)], mounts[size_t(3 * s + 1)], mounts[size_t(3 * s + 2)]);
   res.geometry = make_geometry(model, layout, palm[0], palm[1], groups, res.marker_offsets_m,

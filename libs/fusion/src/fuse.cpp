@@ -120,18 +120,9 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
 
   sum.calibration = calibrate(in, model, options);
   log_debug(where, ": ", sum.calibration.message);
-  {
-    // A scale on its bound (0.5 or 2) is not a hand of another size but markers that do not
-    // look like this hand model at all: wrong units, a wrong mapping or another model.
-    const CalibrationResult& c = sum.calibration;
-    std::vector<double> scales = c.group_scales;
-    scales.push_back(c.palm_length_scale);
-    scales.push_back(c.palm_width_scale);
-    for (double v : scales)
-      FT_CHECK_INPUT(!c.ran || (v > 0.501 && v < 1.99), where, "calibration put a bone scale on its bound (", v,
-                     "): the markers do not fit hand model '", model.name(),
-                     "'; check the marker units, the mapping and the hand model");
-  }
+  FT_CHECK_INPUT(sum.calibration.scale_on_bound == 0.0, where, "calibration put a bone scale on its bound (",
+                 sum.calibration.scale_on_bound, "): the markers do not fit hand model '", model.name(),
+                 "'; check the marker units, the mapping and the hand model");
   const TrackResult tr = track_session(in, model, sum.calibration, options, true, progress);
   sum.valid_frames = tr.valid_frames;
   sum.invalid = tr.reason_counts;

@@ -34,6 +34,9 @@ std::string read_text_file(const std::string& path);
 void prepare_output_dir(const std::string& dir, bool force);
 
 bool path_exists(const std::string& path);
+// Checks, before any work, that a command can write the file `path`: its folder exists, it
+// is not a directory, and it does not exist yet unless `force`. Throws InputError(path, ...).
+void check_output_file(const std::string& path, bool force);
 // Whether two paths name the same file (symlinks and ./.. resolved; the file need not exist).
 bool same_path(const std::string& a, const std::string& b);
 

@@ -49,6 +49,9 @@ struct CalibrationFrame {
   std::vector<double> headings;      // S, per sensor on top of the shared one
 };
 
+// Calibrated bone-length scales stay inside [kMinBoneScale, kMaxBoneScale].
+constexpr double kMinBoneScale = 0.5, kMaxBoneScale = 2.0;
+
 struct CalibrationResult {
   bool ran = false;             // false: skipped (disabled or too few good frames)
   std::string message;          // what happened, one line
@@ -61,6 +64,9 @@ struct CalibrationResult {
   std::vector<CalibrationFrame> frames;           // sorted by time
   int min_visible_used = 0;     // frames had at least this many markers visible
   int pose_frames_used = 0;     // frames of the calibration pose among `frames`
+  // A scale that ended on a bound (0 = none): not a hand of another size but markers that do
+  // not look like the model (wrong units, mapping or model). fuse refuses such a result.
+  double scale_on_bound = 0.0;
   double marker_rms_m = 0.0;    // over the chosen frames, after calibration
   double glove_rms_rad = 0.0;
   double initial_marker_rms_m = 0.0;  // same with the model geometry, before
