@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
-#include <thread>
 
 #include "fingertrack/core/progress.h"
 
@@ -79,13 +78,15 @@ TEST(Progress, PlainModeIntervalAndEta) {
     Progress::Options o;
     o.force_tty = 0;
     o.plain_interval_s = 0.0;  // every update
+    double now = 100.0;
+    o.clock = [&now] { return now; };
     Progress p("train", 10, o, f);
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    now += 2.0;  // 5 frames in 2 s: 2 s left
     p.set(5);
     const std::string out = contents(f);
     EXPECT_EQ(count_lines(out), 1);
     EXPECT_THAT(out, HasSubstr("train: 5/10 frames (50%)"));
-    EXPECT_THAT(out, HasSubstr("ETA "));
+    EXPECT_THAT(out, HasSubstr("ETA 2.0s"));
   }
   EXPECT_EQ(count_lines(contents(f)), 2);  // plus the final line from the destructor
   std::fclose(f);
@@ -125,12 +126,16 @@ TEST(Progress, LiveModeRedrawsOneLine) {
   std::FILE* f = std::tmpfile();
   Progress::Options o;
   o.force_tty = 1;
+  double now = 0.0;
+  o.clock = [&now] { return now; };
   Progress p("sim", 4, o, f);
-  std::this_thread::sleep_for(std::chrono::milliseconds(120));
+  p.set(1);  // no time has passed: not redrawn
+  now = 0.12;
   p.set(2);  // more than 0.1 s since the start: redrawn
   p.finish();
   const std::string out = contents(f);
   EXPECT_THAT(out, HasSubstr("\r\033[Ksim: 2/4"));
+  EXPECT_THAT(out, Not(HasSubstr("sim: 1/4")));
   EXPECT_THAT(out, HasSubstr("\r\033[Ksim: 2/4 frames (50%)"));
   EXPECT_EQ(count_lines(out), 1);  // only the final line ends with a newline
   EXPECT_EQ(out.back(), '\n');

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 
 namespace fingertrack {
@@ -9,7 +10,12 @@ namespace fingertrack {
 Progress::Progress(std::string label, int64_t total, Options options, std::FILE* out)
     : label_(std::move(label)), total_(total), options_(std::move(options)), out_(out) {
   tty_ = options_.force_tty >= 0 ? options_.force_tty == 1 : isatty(fileno(out_)) == 1;
-  start_ = last_print_ = std::chrono::steady_clock::now();
+  start_ = last_print_ = now();
+}
+
+double Progress::now() const {
+  if (options_.clock) return options_.clock();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 Progress::~Progress() {
@@ -32,10 +38,10 @@ std::string Progress::format_duration(double seconds) {
 void Progress::set(int64_t done) {
   done_ = done;
   if (!options_.enabled) return;
-  const auto now = std::chrono::steady_clock::now();
-  const double since = std::chrono::duration<double>(now - last_print_).count();
+  const double t = now();
+  const double since = t - last_print_;
   if ((tty_ && since >= 0.1) || (!tty_ && since >= options_.plain_interval_s)) {
-    last_print_ = now;
+    last_print_ = t;
     print(false);
   }
 }
@@ -47,8 +53,7 @@ void Progress::finish() {
 }
 
 void Progress::print(bool final_line) {
-  const double elapsed =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double elapsed = now() - start_;
   const double rate = elapsed > 0 ? double(done_) / elapsed : 0.0;
   std::string line = label_ + ": " + std::to_string(done_);
   if (total_ > 0) {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <string>
 
 namespace fingertrack {
@@ -16,6 +17,8 @@ class Progress {
     double plain_interval_s = 10.0;
     bool enabled = true;   // false: print nothing at all
     int force_tty = -1;    // -1: detect; 0/1: force plain/live (tests)
+    // Seconds on a monotonic clock; empty = std::chrono::steady_clock (tests inject one).
+    std::function<double()> clock;
   };
   Progress(std::string label, int64_t total, Options options, std::FILE* out = stderr);
   Progress(std::string label, int64_t total) : Progress(std::move(label), total, Options{}) {}
@@ -34,6 +37,7 @@ class Progress {
 
  private:
   void print(bool final_line);
+  double now() const;
   std::string label_;
   int64_t total_;
   Options options_;
@@ -42,7 +46,7 @@ class Progress {
   bool finished_ = false;
   int64_t done_ = 0;
   std::string status_;
-  std::chrono::steady_clock::time_point start_, last_print_;
+  double start_ = 0.0, last_print_ = 0.0;  // now() seconds
 };
 
 }  // namespace fingertrack
