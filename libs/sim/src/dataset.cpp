@@ -1,18 +1,16 @@
 #include "fingertrack/sim/dataset.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/job_runner.h"
 #include "fingertrack/core/progress.h"
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/session.h"
@@ -68,50 +66,34 @@ SimSummary run_simulation(const SimOptions& options, const SimRunOptions& run) {
   FT_CHECK_INPUT(!plans.empty(), options.source, "the dataset plans no sessions");
   prepare_output_dir(run.out_dir, run.force);
 
-  int jobs = run.jobs > 0 ? run.jobs : int(std::max(1u, std::thread::hardware_concurrency()));
-  jobs = std::min<int>(jobs, int(plans.size()));
   int64_t total = 0;
   for (const SessionPlan& p : plans) total += p.num_frames;
 
   Progress::Options popt;
   popt.enabled = run.progress;
   Progress progress("simulate", total, popt);
-  std::mutex mutex, write_mutex;
+  std::mutex write_mutex;
   std::vector<OcclusionStats> stats(plans.size());
   std::vector<double> loop_s(plans.size(), 0.0);
-  std::atomic<size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  auto worker = [&] {
-    while (!failed) {
-      const size_t i = next++;
-      if (i >= plans.size()) return;
-      try {
-        SimulatedSession s = simulate_session(sim, plans[i], run.created_by, [&](int64_t n) {
-          std::lock_guard<std::mutex> lock(mutex);
-          progress.add(n);
-        });
-        {
-          // HDF5 serialises calls internally anyway; the C++ wrappers are not meant to be
-          // used from several threads at once.
-          std::lock_guard<std::mutex> lock(write_mutex);
-          write_session(run.out_dir + "/" + plans[i].session + ".h5", s.session);
-        }
-        OcclusionStatsOptions so;
-        so.keep_events = false;
-        stats[i] = compute_occlusion_stats(s.session, so);
-        loop_s[i] = s.frame_loop_s;
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-        failed = true;
-      }
+  JobOptions jo;
+  jo.threads = run.jobs;
+  JobStats job_stats;
+  jo.progress = &progress;
+  run_jobs(int64_t(plans.size()), jo, [&](int64_t j, JobContext& ctx) {
+    const size_t i = size_t(j);
+    SimulatedSession s = simulate_session(sim, plans[i], run.created_by,
+                                          [&](int64_t n) { ctx.add_progress(n); });
+    {
+      // HDF5 serialises calls internally anyway; the C++ wrappers are not meant to be
+      // used from several threads at once.
+      std::lock_guard<std::mutex> lock(write_mutex);
+      write_session(run.out_dir + "/" + plans[i].session + ".h5", s.session);
     }
-  };
-  std::vector<std::thread> threads;
-  for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
-  for (std::thread& t : threads) t.join();
-  if (error) std::rethrow_exception(error);
+    OcclusionStatsOptions so;
+    so.keep_events = false;
+    stats[i] = compute_occlusion_stats(s.session, so);
+    loop_s[i] = s.frame_loop_s;
+  }, &job_stats);
   progress.finish();
 
   Manifest manifest;
@@ -128,7 +110,7 @@ SimSummary run_simulation(const SimOptions& options, const SimRunOptions& run) {
   sum.manifest_path = run.out_dir + "/manifest.toml";
   write_manifest(sum.manifest_path, manifest);
 
-  sum.jobs = jobs;
+  sum.jobs = job_stats.threads;
   std::vector<double> durations;
   for (size_t i = 0; i < plans.size(); ++i) {
     const SessionPlan& p = plans[i];
