@@ -18,6 +18,7 @@
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/fusion/geometry.h"
 #include "fingertrack/hand/hand_model.h"
+#include "fingertrack/hand/kinematics.h"
 
 namespace fingertrack::fusion::detail {
 
@@ -67,27 +68,7 @@ Vec3<T> palm_scaled(const Eigen::Vector3d& o, const PalmAxes& ax, const T& s_len
   return out;
 }
 
-template <typename T>
-void rotate_columns(Mat3<T>& R, int axis, const T& q) {
-  using std::cos;
-  using std::sin;
-  const T c = cos(q), s = sin(q);
-  const int i = (axis + 1) % 3, j = (axis + 2) % 3;
-  for (int r = 0; r < 3; ++r) {
-    const T a = R(r, i), b = R(r, j);
-    R(r, i) = c * a + s * b;
-    R(r, j) = c * b - s * a;
-  }
-}
-
-template <typename T>
-Mat3<T> mul_const(const Mat3<T>& A, const Eigen::Matrix3d& B) {
-  Mat3<T> out;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c)
-      out(r, c) = A(r, 0) * B(0, c) + A(r, 1) * B(1, c) + A(r, 2) * B(2, c);
-  return out;
-}
+// rotate_columns and mul_const: the hand kinematics' own (fingertrack/hand/kinematics.h).
 
 template <typename T>
 Vec3<T> mul_vec(const Mat3<T>& A, const Vec3<T>& v) {

@@ -144,14 +144,8 @@ void HandModel::forward_kinematics(const Eigen::Isometry3d& X_WH, const double* 
     }
     const Eigen::Isometry3d& X_WP = data->X_WB[bone.parent];
     X_WB.translation() = X_WP * bone.offset_P;
-    // Most joints (PIP, DIP, end sites) have no rest rotation: skip that product.
-    Eigen::Matrix3d R_WB = kin_detail::is_identity(bone.R_PB_rest)
-                               ? X_WP.linear()
-                               : Eigen::Matrix3d(X_WP.linear() * bone.R_PB_rest.toRotationMatrix());
-    for (int d = 0; d < bone.num_dofs; ++d) {
-      const int k = bone.first_dof + d;
-      kin_detail::rotate_columns(R_WB, dofs_[k].axis, angles[k]);
-    }
+    Eigen::Matrix3d R_WB;  // the same step as the templated kinematics (kinematics.h)
+    kin_detail::bone_rotation(*this, b, Eigen::Matrix3d(X_WP.linear()), angles, &R_WB);
     X_WB.linear() = R_WB;
   }
   for (int i = 0; i < num_markers(); ++i) {

@@ -86,6 +86,10 @@ class StackArray {
   alignas(U) unsigned char buf_[N * sizeof(U)];
 };
 
+}  // namespace kin_detail
+
+// Building blocks, also used by the fusion costs (fusion/src/chain_cost.h).
+
 // R <- R * R_axis(q): right-multiplying by a coordinate-axis rotation only mixes two
 // columns, which is far cheaper than a 3x3 product when T is a Jet.
 template <typename T>
@@ -110,6 +114,8 @@ Mat3T<T> mul_const(const Mat3T<T>& A, const Eigen::Matrix3d& B) {
       out(r, c) = A(r, 0) * B(0, c) + A(r, 1) * B(1, c) + A(r, 2) * B(2, c);
   return out;
 }
+
+namespace kin_detail {
 
 // A * B, written out so T needs no Eigen NumTraits.
 template <typename T>
@@ -226,7 +232,7 @@ void sensor_orientations(const HandModel& m, const Mat3T<T>& R_WH, const T* angl
     const Mat3T<T>& Rb = R_WB.data()[sensors[s].bone];
     R_WS[s] = kin_detail::is_identity(sensors[s].R_BS)
                   ? Rb
-                  : kin_detail::mul_const(Rb, sensors[s].R_BS.toRotationMatrix());
+                  : mul_const(Rb, sensors[s].R_BS.toRotationMatrix());
     if (mount_corrections) {
       const Mat3T<T> C = rotvec_to_matrix(mount_corrections + 3 * s);
       R_WS[s] = kin_detail::mul(R_WS[s], C);
