@@ -25,15 +25,6 @@ struct FrameVars {
   std::vector<double> head;
 };
 
-std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale) {
-  switch (type) {
-    case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
-    case LossType::kCauchy: return std::make_unique<ceres::CauchyLoss>(scale);
-    case LossType::kNone: break;
-  }
-  return nullptr;
-}
-
 }  // namespace
 
 CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
@@ -100,8 +91,8 @@ CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  const auto marker_loss = make_loss(options.marker_loss, options.marker_loss_scale_m / options.marker_sigma_m);
-  const auto glove_loss = make_loss(options.glove_loss, options.glove_loss_scale_rad / options.glove_sigma_rad);
+  const auto marker_loss = detail::make_loss(options.marker_loss, options.marker_loss_scale_m / options.marker_sigma_m);
+  const auto glove_loss = detail::make_loss(options.glove_loss, options.glove_loss_scale_rad / options.glove_sigma_rad);
 
   // Chains and their scale groups (deduplicated per residual: Ceres forbids a block twice).
   struct MarkerPlan {

@@ -2,6 +2,15 @@
 
 namespace fingertrack::fusion::detail {
 
+std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale) {
+  switch (type) {
+    case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
+    case LossType::kCauchy: return std::make_unique<ceres::CauchyLoss>(scale);
+    case LossType::kNone: break;
+  }
+  return nullptr;
+}
+
 Chain make_chain(const HandModel& model, const HandGeometry& g, int bone) {
   FT_ASSERT(bone >= 0 && bone < model.num_bones(), "bone ", bone, " out of range");
   std::vector<int> path;

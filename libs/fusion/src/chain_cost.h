@@ -12,11 +12,13 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/fusion/geometry.h"
+#include "fingertrack/fusion/options.h"
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/hand/kinematics.h"
 
@@ -47,6 +49,9 @@ struct ChainLink {
 struct Chain {
   std::vector<ChainLink> links;  // from the root's child down to the bone itself
 };
+
+// The robust loss of a residual (nullptr for LossType::kNone), scale in sigma units.
+std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale);
 
 // Chain from the root to `bone` (the root itself has no link). Blocks are left unassigned.
 Chain make_chain(const HandModel& model, const HandGeometry& g, int bone);

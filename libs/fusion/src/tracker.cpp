@@ -24,15 +24,6 @@ const char* to_string(InvalidReason r) {
 
 namespace {
 
-std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale) {
-  switch (type) {
-    case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
-    case LossType::kCauchy: return std::make_unique<ceres::CauchyLoss>(scale);
-    case LossType::kNone: break;
-  }
-  return nullptr;
-}
-
 // Loose heading prior for the first frame of a track: the start state is a guess.
 constexpr double kLooseHeadingSigma = 0.5;
 constexpr int kFirstFrameIterations = 50;
@@ -153,8 +144,8 @@ struct Tracker::Impl {
     ceres::Problem::Options po;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem = std::make_unique<ceres::Problem>(po);
-    marker_loss = make_loss(options.marker_loss, options.marker_loss_scale_m / options.marker_sigma_m);
-    glove_loss = make_loss(options.glove_loss, options.glove_loss_scale_rad / options.glove_sigma_rad);
+    marker_loss = detail::make_loss(options.marker_loss, options.marker_loss_scale_m / options.marker_sigma_m);
+    glove_loss = detail::make_loss(options.glove_loss, options.glove_loss_scale_rad / options.glove_sigma_rad);
     problem->AddParameterBlock(t, 3);
     problem->AddParameterBlock(q, 4, new ceres::QuaternionManifold);
     const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
