@@ -44,7 +44,7 @@ const Fixture& fixture() {
 
 void track(benchmark::State& state, bool glove) {
   const Fixture& f = fixture();
-  fusion::Tracker tracker(f.model, f.calibration.geometry, f.options, glove, f.input.fps);
+  fusion::FrameSolver tracker(f.model, f.calibration.geometry, f.options, glove, f.input.fps);
   fusion::TrackState init;
   fusion::root_from_alignment(f.model, f.calibration.geometry, f.input.markers(0),
                               f.input.visibility(0), &init.X_WH);

@@ -25,11 +25,11 @@ double max_angle_error(const std::vector<double>& a, const float* truth) {
   return m;
 }
 
-TEST(Tracker, FollowsExactDataClosely) {
+TEST(FrameSolver, FollowsExactDataClosely) {
   const HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   const testing_util::Synthetic s = testing_util::make_synthetic(model, g, 240, 60.0);
-  Tracker tracker(model, g, FusionOptions{}, true, 60.0);
+  FrameSolver tracker(model, g, FusionOptions{}, true, 60.0);
   TrackState st = start_state(model, s);
   for (double& a : st.angles) a += 0.05;  // start off the truth
   tracker.reset(st);
@@ -47,11 +47,11 @@ TEST(Tracker, FollowsExactDataClosely) {
   EXPECT_LT(worst * kDegPerRad, 1.0);
 }
 
-TEST(Tracker, EstimatesAGloveHeadingBias) {
+TEST(FrameSolver, EstimatesAGloveHeadingBias) {
   const HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   const testing_util::Synthetic s = testing_util::make_synthetic(model, g, 120, 60.0, 0.2);
-  Tracker tracker(model, g, FusionOptions{}, true, 60.0);
+  FrameSolver tracker(model, g, FusionOptions{}, true, 60.0);
   tracker.reset(start_state(model, s));  // headings start at 0, the truth is ~0.2 rad
   for (int64_t t = 0; t < s.input.num_frames; ++t)
     tracker.solve(s.input.markers(t), s.input.visibility(t), s.input.glove(t));
@@ -61,13 +61,13 @@ TEST(Tracker, EstimatesAGloveHeadingBias) {
   EXPECT_LT(max_angle_error(st.angles, &s.truth[size_t((s.input.num_frames - 1) * model.num_dofs())]), 0.02);
 }
 
-TEST(Tracker, RobustLossKeepsAMislabelledMarkerFromDraggingThePose) {
+TEST(FrameSolver, RobustLossKeepsAMislabelledMarkerFromDraggingThePose) {
   const HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   testing_util::Synthetic s = testing_util::make_synthetic(model, g, 60, 60.0);
   const int64_t bad = 40;
   s.input.p_W[size_t((bad * model.num_markers() + 5) * 3)] += 0.05;  // 5 cm off
-  Tracker tracker(model, g, FusionOptions{}, true, 60.0);
+  FrameSolver tracker(model, g, FusionOptions{}, true, 60.0);
   tracker.reset(start_state(model, s));
   FrameReport r;
   for (int64_t t = 0; t <= bad; ++t) r = tracker.solve(s.input.markers(t), s.input.visibility(t), s.input.glove(t));
@@ -75,11 +75,11 @@ TEST(Tracker, RobustLossKeepsAMislabelledMarkerFromDraggingThePose) {
   EXPECT_LT(max_angle_error(tracker.state().angles, &s.truth[size_t(bad * model.num_dofs())]) * kDegPerRad, 3.0);
 }
 
-TEST(Tracker, MarkersOnlyIkFitsTheMarkers) {
+TEST(FrameSolver, MarkersOnlyIkFitsTheMarkers) {
   const HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   const testing_util::Synthetic s = testing_util::make_synthetic(model, g, 120, 60.0);
-  Tracker tracker(model, g, FusionOptions{}, false, 60.0);
+  FrameSolver tracker(model, g, FusionOptions{}, false, 60.0);
   tracker.reset(start_state(model, s));
   for (int64_t t = 0; t < s.input.num_frames; ++t) {
     const FrameReport r = tracker.solve(s.input.markers(t), s.input.visibility(t), nullptr);

@@ -50,7 +50,7 @@ void IkMethod::reset(const EvalSequence& q) {
       if (it != options_.cache->by_session.end()) {
         *geometry_ = it->second.first;
         notes_.push_back(q.name + ": " + it->second.second);
-        tracker_ = std::make_unique<fusion::Tracker>(model_, *geometry_, options_.fusion, false, fps_);
+        tracker_ = std::make_unique<fusion::FrameSolver>(model_, *geometry_, options_.fusion, false, fps_);
         started_ = false;
         return;
       }
@@ -80,7 +80,7 @@ void IkMethod::reset(const EvalSequence& q) {
     notes_.push_back(q.name + ": " + note);
     if (options_.cache) options_.cache->by_session[q.name] = {*geometry_, note};
   }
-  tracker_ = std::make_unique<fusion::Tracker>(model_, *geometry_, options_.fusion, false, fps_);
+  tracker_ = std::make_unique<fusion::FrameSolver>(model_, *geometry_, options_.fusion, false, fps_);
   started_ = false;
 }
 

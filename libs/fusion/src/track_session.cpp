@@ -81,7 +81,7 @@ TrackResult track_session(const FusionInput& in, const HandModel& model,
     }
   }
 
-  Tracker tracker(model, g, options, use_glove, in.fps);
+  FrameSolver tracker(model, g, options, use_glove, in.fps);
   const std::vector<int> align = model.alignment_markers();
   double se_m = 0, se_g = 0;
   const auto clock0 = std::chrono::steady_clock::now();
@@ -116,7 +116,7 @@ TrackResult track_session(const FusionInput& in, const HandModel& model,
     // Backward from the start: a fresh track from the start frame's solution.
     TrackState back = init;
     {
-      Tracker probe(model, g, options, use_glove, in.fps);
+      FrameSolver probe(model, g, options, use_glove, in.fps);
       probe.reset(init);
       probe.solve(in.markers(start), in.visibility(start), in.glove(start));
       back = probe.state();

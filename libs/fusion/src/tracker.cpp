@@ -30,7 +30,7 @@ constexpr int kFirstFrameIterations = 50;
 
 }  // namespace
 
-struct Tracker::Impl {
+struct FrameSolver::Impl {
   const HandModel& model;
   HandGeometry geometry;
   FusionOptions options;
@@ -247,13 +247,13 @@ struct Tracker::Impl {
   }
 };
 
-Tracker::Tracker(const HandModel& model, const HandGeometry& geometry, const FusionOptions& options,
-                 bool use_glove, double fps)
+FrameSolver::FrameSolver(const HandModel& model, const HandGeometry& geometry,
+                         const FusionOptions& options, bool use_glove, double fps)
     : impl_(std::make_unique<Impl>(model, geometry, options, use_glove, fps)) {}
 
-Tracker::~Tracker() = default;
+FrameSolver::~FrameSolver() = default;
 
-void Tracker::reset(const TrackState& s) {
+void FrameSolver::reset(const TrackState& s) {
   Impl& I = *impl_;
   FT_ASSERT(int(s.angles.size()) == I.J, "reset: ", s.angles.size(), " angles for ", I.J, " dofs");
   for (int c = 0; c < 3; ++c) I.t[c] = I.t_pred[c] = s.X_WH.translation()[c];
@@ -278,7 +278,7 @@ void Tracker::reset(const TrackState& s) {
   I.first = true;
 }
 
-FrameReport Tracker::solve(const double* p_W, const uint8_t* visible, const double* q_WS) {
+FrameReport FrameSolver::solve(const double* p_W, const uint8_t* visible, const double* q_WS) {
   Impl& I = *impl_;
   FrameReport rep;
   for (int m = 0; m < I.M; ++m) {
@@ -337,7 +337,7 @@ FrameReport Tracker::solve(const double* p_W, const uint8_t* visible, const doub
   return rep;
 }
 
-TrackState Tracker::state() const {
+TrackState FrameSolver::state() const {
   const Impl& I = *impl_;
   TrackState s;
   s.X_WH.linear() = Eigen::Quaterniond(I.q[0], I.q[1], I.q[2], I.q[3]).normalized().toRotationMatrix();
@@ -350,7 +350,7 @@ TrackState Tracker::state() const {
   return s;
 }
 
-void Tracker::state_to_arrays(float* angles, float* X_WH7) const {
+void FrameSolver::state_to_arrays(float* angles, float* X_WH7) const {
   const Impl& I = *impl_;
   for (int k = 0; k < I.J; ++k) angles[k] = float(I.angles[size_t(k)]);
   for (int c = 0; c < 3; ++c) X_WH7[c] = float(I.t[c]);

@@ -17,7 +17,7 @@
 #include "fingertrack/hand/hand_model.h"
 
 namespace fingertrack::fusion {
-class Tracker;
+class FrameSolver;
 }  // namespace fingertrack::fusion
 
 namespace fingertrack::eval {
@@ -55,7 +55,7 @@ class IkMethod final : public StreamMethod {
   IkMethodOptions options_;
   std::string label_;
   std::unique_ptr<fusion::HandGeometry> geometry_;
-  std::unique_ptr<fusion::Tracker> tracker_;
+  std::unique_ptr<fusion::FrameSolver> tracker_;
   bool started_ = false;
   double fps_ = 60.0;
   std::vector<int> marker_from_model_;  // sequence marker index per model marker

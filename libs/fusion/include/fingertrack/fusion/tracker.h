@@ -47,14 +47,15 @@ struct FrameReport {
   double glove_rms_rad = 0.0;  // RMS orientation angle over sensors (0 without glove)
 };
 
-class Tracker {
+// The per-frame fusion solver (not the runtime Tracker, which runs the trained networks).
+class FrameSolver {
  public:
   // use_glove = false: markers-only IK (no glove residuals, no heading states).
-  Tracker(const HandModel& model, const HandGeometry& geometry, const FusionOptions& options,
-          bool use_glove, double fps);
-  ~Tracker();
-  Tracker(const Tracker&) = delete;
-  Tracker& operator=(const Tracker&) = delete;
+  FrameSolver(const HandModel& model, const HandGeometry& geometry, const FusionOptions& options,
+              bool use_glove, double fps);
+  ~FrameSolver();
+  FrameSolver(const FrameSolver&) = delete;
+  FrameSolver& operator=(const FrameSolver&) = delete;
 
   // Starts a new track from `state` (no velocity). The next solve loosens the heading
   // priors and allows more iterations, since the state is only a guess.
