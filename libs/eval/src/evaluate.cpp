@@ -1,18 +1,15 @@
 #include "fingertrack/eval/evaluate.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <functional>
 #include <memory>
-#include <exception>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/job_runner.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/progress.h"
 #include "fingertrack/eval/dataset.h"
@@ -372,41 +369,26 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
 
   // Run them, a few at a time; results keep the job order.
   std::vector<MethodResult> results(jobs.size());
-  std::vector<std::exception_ptr> errors(jobs.size());
-  std::atomic<size_t> next{0};
-  std::mutex mu;
   Progress::Options po;
   po.unit = "runs";
   po.enabled = !opt.quiet;
   Progress progress("evaluate", int64_t(jobs.size()), po);
-  auto worker = [&] {
-    for (;;) {
-      const size_t i = next.fetch_add(1);
-      if (i >= jobs.size()) return;
-      try {
-        std::unique_ptr<StreamMethod> m = jobs[i].make();
-        results[i] = run_method(*m, seqs, masks[jobs[i].scenario], specs[jobs[i].scenario].name,
-                                opt.run);
-        if (auto* ik = dynamic_cast<IkMethod*>(m.get())) {
-          std::lock_guard<std::mutex> lock(mu);
-          if (jobs[i].scenario == 0)
-            for (const auto& n : ik->notes()) sum.notes.push_back("markers-only-ik " + n);
-        }
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-      std::lock_guard<std::mutex> lock(mu);
-      progress.set_status(specs[jobs[i].scenario].name + " / " + jobs[i].label);
-      progress.add(1);
-    }
-  };
-  std::vector<std::thread> pool;
-  const int n_threads = std::min<int>(opt.threads, int(jobs.size()));
-  for (int i = 0; i < n_threads; ++i) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  JobOptions jo;
+  jo.threads = opt.threads;
+  jo.progress = &progress;
+  jo.count_jobs = true;
+  run_jobs(int64_t(jobs.size()), jo, [&](int64_t j, JobContext& ctx) {
+    const size_t i = size_t(j);
+    std::unique_ptr<StreamMethod> m = jobs[i].make();
+    results[i] =
+        run_method(*m, seqs, masks[jobs[i].scenario], specs[jobs[i].scenario].name, opt.run);
+    if (auto* ik = dynamic_cast<IkMethod*>(m.get()); ik && jobs[i].scenario == 0)
+      ctx.locked([&] {
+        for (const auto& n : ik->notes()) sum.notes.push_back("markers-only-ik " + n);
+      });
+    ctx.set_status(specs[jobs[i].scenario].name + " / " + jobs[i].label);
+  });
   progress.finish();
-  for (size_t i = 0; i < jobs.size(); ++i)
-    if (errors[i]) std::rethrow_exception(errors[i]);
   sum.results = std::move(results);
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

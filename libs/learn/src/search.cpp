@@ -1,19 +1,17 @@
 #include "fingertrack/learn/search.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <mutex>
 #include <set>
 #include <sstream>
-#include <thread>
 #include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/job_runner.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/progress.h"
 #include "fingertrack/io/manifest.h"
@@ -444,41 +442,35 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
              folds.by_subject ? "subject" : "session", " (OUT/folds.csv)");
   }
 
-  std::atomic<size_t> next{0};
-  std::mutex mu;
   Progress::Options popt;
   popt.unit = "trials";
   popt.enabled = options.progress;
   Progress progress("search", int64_t(s.trials.size()), popt);
-  auto worker = [&]() {
-    for (;;) {
-      const size_t i = next++;
-      if (i >= s.trials.size()) return;
-      const SearchTrial& t = s.trials[i];
-      const std::string dir = options.out + "/trials/" + t.name;
-      const auto t0 = std::chrono::steady_clock::now();
-      TrialOutcome o;
-      try {
-        o = kfold ? run_folds(t, dir, folds, runner) : runner(t, dir);
-      } catch (const std::exception& e) {
-        o.ok = false;
-        o.error = e.what();
-      }
-      o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::lock_guard<std::mutex> lock(mu);
-      s.outcomes[i] = o;
-      progress.add(1);
-      if (!o.ok) log_warn("search: ", t.name, " failed: ", o.error);
-    }
-  };
   std::error_code ec;
   fs::create_directories(options.out + "/trials", ec);
   FT_CHECK_INPUT(!ec, options.out, "cannot create trials/: ", ec.message());
-  const int jobs = std::max(1, std::min<int>(options.jobs, int(s.trials.size())));
-  std::vector<std::thread> threads;
-  for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
-  worker();
-  for (std::thread& th : threads) th.join();
+  // A failed trial is a result (ranked last, its error in the table), not an error of the
+  // search: the job catches it, and the other trials go on.
+  JobOptions jo;
+  jo.threads = std::max(1, options.jobs);
+  jo.progress = &progress;
+  jo.count_jobs = true;
+  run_jobs(int64_t(s.trials.size()), jo, [&](int64_t j, JobContext&) {
+    const size_t i = size_t(j);
+    const SearchTrial& t = s.trials[i];
+    const std::string dir = options.out + "/trials/" + t.name;
+    const auto t0 = std::chrono::steady_clock::now();
+    TrialOutcome o;
+    try {
+      o = kfold ? run_folds(t, dir, folds, runner) : runner(t, dir);
+    } catch (const std::exception& e) {
+      o.ok = false;
+      o.error = e.what();
+    }
+    o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!o.ok) log_warn("search: ", t.name, " failed: ", o.error);
+    s.outcomes[i] = std::move(o);  // one slot per job: no lock needed
+  });
   progress.finish();
 
   for (size_t i = 0; i < s.trials.size(); ++i) s.ranking.push_back(int(i));
