@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "fingertrack/core/log.h"
+#include "fingertrack/core/strings.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/eval/evaluate.h"
 #include "tracker_options_cli.h"
@@ -12,12 +13,6 @@
 namespace fingertrack::cli {
 
 namespace {
-
-std::string names_list(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
 
 void run(eval::EvaluateOptions o, bool no_reference) {
   if (no_reference) o.reference_dir.clear();
@@ -32,7 +27,7 @@ void run(eval::EvaluateOptions o, bool no_reference) {
   o.scenarios = split;
   const eval::EvaluationSummary s = eval::run_evaluation(o);
   log_info("evaluate: ", s.sessions.size(), " sessions, ", s.frames, " frames (", s.complete_frames,
-           " complete), scenarios ", names_list(s.scenarios), ", ", s.results.size(), " runs in ",
+           " complete), scenarios ", join(s.scenarios), ", ", s.results.size(), " runs in ",
            int(s.seconds * 10) / 10.0, " s");
   for (const auto& r : s.results) {
     if (r.method != "model (tracker)") continue;
@@ -66,8 +61,8 @@ void add_evaluate_command(CLI::App& app) {
   c->add_option("--out", opt->out_dir, "Report folder (new or empty)")->required();
   c->add_option("--scenario", opt->scenarios,
                 "Occlusion scenario(s), repeat or comma-separate; default: " +
-                    names_list(eval::default_scenarios()) +
-                    ". Valid: " + names_list(eval::scenario_names()));
+                    join(eval::default_scenarios()) +
+                    ". Valid: " + join(eval::scenario_names()));
   c->add_option("--seed", opt->seed, "Seed of the occlusion masks")->check(CLI::NonNegativeNumber)->capture_default_str();
   c->add_option("--split", opt->split, "Split to evaluate: train | val | test")
       ->capture_default_str();

@@ -13,6 +13,7 @@
 #include "commands.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/progress.h"
+#include "fingertrack/core/strings.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/session.h"
@@ -54,12 +55,6 @@ uintmax_t file_bytes(const std::string& path) {
   std::error_code ec;
   const uintmax_t n = fs::file_size(path, ec);
   return ec ? 0 : n;
-}
-
-std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
-  std::string s;
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
-  return s;
 }
 
 void line(const char* key, const std::string& value) { std::printf("%-16s %s\n", key, value.c_str()); }

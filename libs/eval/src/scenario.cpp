@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/strings.h"
 
 namespace fingertrack::eval {
 
@@ -23,12 +24,6 @@ uint64_t splitmix64(uint64_t& x) {
 }
 
 uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-
-std::string join_names() {
-  std::string s;
-  for (const auto& n : scenario_names()) s += (s.empty() ? "" : ", ") + n;
-  return s;
-}
 
 // Number of alignment-capable markers and of others.
 struct Capability {
@@ -233,7 +228,7 @@ ScenarioSpec parse_scenario(const std::string& name, const std::string& where) {
     s.kind = ScenarioKind::kRecorded;
     return s;
   }
-  throw InputError(where, "unknown scenario '" + name + "'; valid: " + join_names());
+  throw InputError(where, "unknown scenario '" + name + "'; valid: " + join(scenario_names()));
 }
 
 void ScenarioOptions::validate() const {

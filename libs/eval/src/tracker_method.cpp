@@ -5,17 +5,13 @@
 #include <limits>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/strings.h"
 
 namespace fingertrack::eval {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
 }  // namespace
 
 std::string compare_names(const std::vector<std::string>& model,

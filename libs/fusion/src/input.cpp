@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/strings.h"
 #include "fingertrack/fusion/stream_alignment.h"
 
 namespace fingertrack::fusion {
@@ -14,12 +15,6 @@ int find(const std::vector<std::string>& names, const std::string& n) {
   for (size_t i = 0; i < names.size(); ++i)
     if (names[i] == n) return int(i);
   return -1;
-}
-
-std::string join_missing(const std::vector<std::string>& missing) {
-  std::string s;
-  for (const std::string& m : missing) s += (s.empty() ? "" : ", ") + m;
-  return s;
 }
 
 }  // namespace
@@ -41,8 +36,8 @@ FusionInput make_fusion_input(const Session& s, const HandModel& model, const st
     if (marker_src[size_t(m)] < 0) missing.push_back(model.markers()[size_t(m)].name);
   }
   FT_CHECK_INPUT(missing.empty(), where, "model '", model.name(), "' marker(s) ",
-                 join_missing(missing), " are not in the session (its markers: ",
-                 join_missing(s.marker_names), "); check the mapping");
+                 join(missing), " are not in the session (its markers: ",
+                 join(s.marker_names), "); check the mapping");
   std::vector<int> sensor_src;
   if (s.num_sensors() > 0 && model.num_sensors() > 0) {
     for (int j = 0; j < model.num_sensors(); ++j) {
@@ -51,8 +46,8 @@ FusionInput make_fusion_input(const Session& s, const HandModel& model, const st
       sensor_src.push_back(k);
     }
     FT_CHECK_INPUT(missing.empty(), where, "model '", model.name(), "' glove sensor(s) ",
-                   join_missing(missing), " are not in the session (its sensors: ",
-                   join_missing(s.sensor_names), "); check the mapping");
+                   join(missing), " are not in the session (its sensors: ",
+                   join(s.sensor_names), "); check the mapping");
     in.num_sensors = model.num_sensors();
   }
   const size_t T = size_t(s.num_frames);

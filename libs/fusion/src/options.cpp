@@ -1,20 +1,15 @@
 #include "fingertrack/fusion/options.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/strings.h"
 
 namespace fingertrack::fusion {
 namespace {
 
 const char* kWhere = "fusion options";
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-  return s;
-}
 
 void positive(double v, const char* field) {
   FT_CHECK_INPUT(std::isfinite(v) && v > 0, kWhere, field, " = ", v,
@@ -37,7 +32,7 @@ const char* to_string(LossType t) {
 }
 
 LossType parse_loss_type(const std::string& text, const std::string& where) {
-  const std::string s = lower(text);
+  const std::string s = to_lower(text);
   if (s == "none") return LossType::kNone;
   if (s == "huber") return LossType::kHuber;
   if (s == "cauchy") return LossType::kCauchy;
@@ -54,7 +49,7 @@ const char* to_string(LinearSolver s) {
 }
 
 LinearSolver parse_linear_solver(const std::string& text, const std::string& where) {
-  const std::string s = lower(text);
+  const std::string s = to_lower(text);
   if (s == "sparse" || s == "sparse_normal_cholesky") return LinearSolver::kSparseNormalCholesky;
   if (s == "cholesky" || s == "dense_normal_cholesky") return LinearSolver::kDenseNormalCholesky;
   if (s == "qr" || s == "dense_qr") return LinearSolver::kDenseQr;
@@ -71,7 +66,7 @@ const char* to_string(ScaleMode m) {
 }
 
 ScaleMode parse_scale_mode(const std::string& text, const std::string& where) {
-  const std::string s = lower(text);
+  const std::string s = to_lower(text);
   if (s == "none") return ScaleMode::kNone;
   if (s == "finger") return ScaleMode::kPerFinger;
   if (s == "segment") return ScaleMode::kPerSegment;

@@ -12,6 +12,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/rotation.h"
+#include "fingertrack/core/strings.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/hand/kinematics.h"
@@ -74,15 +75,6 @@ class ConfigReader {
   std::vector<Eigen::Matrix3d> R_HB_;
   std::vector<Eigen::Vector3d> p_HB_;
 };
-
-std::string join(std::initializer_list<std::string_view> items) {
-  std::string s;
-  for (std::string_view v : items) {
-    if (!s.empty()) s += ", ";
-    s += v;
-  }
-  return s;
-}
 
 void ConfigReader::check_keys(const toml::table& t, const std::string& ctx,
                               std::initializer_list<std::string_view> allowed) const {

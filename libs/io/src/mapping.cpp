@@ -7,6 +7,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
+#include "fingertrack/core/strings.h"
 #include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack {
@@ -38,12 +39,6 @@ NameMapping parse_section(const toml::table& t, const std::string& section, cons
     m.pairs.emplace_back(k, *target);
   }
   return m;
-}
-
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
-  return s;
 }
 
 }  // namespace

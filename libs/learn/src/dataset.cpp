@@ -8,6 +8,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
+#include "fingertrack/core/strings.h"
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/session.h"
@@ -16,12 +17,6 @@
 namespace fingertrack {
 
 namespace {
-
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
-  return s;
-}
 
 // The first difference between two name lists, for error messages.
 std::string first_difference(const std::vector<std::string>& a, const std::vector<std::string>& b) {
