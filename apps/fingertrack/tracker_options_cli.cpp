@@ -1,5 +1,7 @@
 #include "tracker_options_cli.h"
 
+#include "fingertrack/core/units.h"
+
 namespace fingertrack::cli {
 
 void add_tracker_options(CLI::App* app, TrackerOptions* o) {
@@ -19,7 +21,7 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
       ->capture_default_str();
   app->add_option_function<double>(
          "--max-finger-correction-deg",
-         [o](double deg) { o->max_finger_correction_rad = deg * 3.14159265358979323846 / 180.0; },
+         [o](double deg) { o->max_finger_correction_rad = deg * kRadPerDeg; },
          "Finger-direction post-processing: largest rotation applied to one finger, degrees "
          "(default 2; 180 never clamps, as the reference)");
   app->add_flag("!--no-offsets", o->use_offsets, "Disable the temporal offsets");

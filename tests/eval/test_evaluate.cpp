@@ -12,6 +12,7 @@
 #include "eval_test_data.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/units.h"
 #include "fingertrack/runtime/reference_model.h"
 
 namespace fingertrack::eval {
@@ -85,7 +86,7 @@ TEST(ReferenceModels, LoaderMatchesAPlainForwardPass) {
       double scale = 1.0;
       if (which == "joint") {
         const char axis = b.joint_names[o].back();
-        scale = (axis == 'x' ? 1.0 : -1.0) * 3.14159265358979323846;
+        scale = (axis == 'x' ? 1.0 : -1.0) * kPi;
       }
       EXPECT_NEAR(y[Eigen::Index(o)], yp[o] * scale, 2e-5 * std::max(1.0, std::abs(yp[o] * scale)))
           << which << " output " << o;

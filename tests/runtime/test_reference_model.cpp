@@ -122,7 +122,7 @@ TEST(ReferenceModel, JointOutputsAreConvertedToRightHandedAngles) {
   const Mlp raw = read_reference_mlp(reference_dir() + "/joint_model.bin");
   const Eigen::VectorXf x = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 27);
   const Eigen::VectorXf ours = mlp_forward(b.joint_net, b.joint_norm, x);
-  const Eigen::VectorXf theirs = mlp_forward(raw, Normalization{}, x) * float(M_PI);
+  const Eigen::VectorXf theirs = mlp_forward(raw, Normalization{}, x) * float(kPi);
   ASSERT_EQ(ours.size(), 26);
   int flipped = 0;
   for (int k = 0; k < 26; ++k) {

@@ -12,6 +12,7 @@
 #include "fingertrack/core/job_runner.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/progress.h"
+#include "fingertrack/core/units.h"
 #include "fingertrack/eval/dataset.h"
 #include "fingertrack/eval/ik_method.h"
 #include "fingertrack/eval/report.h"
@@ -106,7 +107,7 @@ std::string describe(const TrackerOptions& o) {
   }
   d << ", finger post-processing ";
   if (o.postprocess_fingers)
-    d << "on (at most " << o.max_finger_correction_rad * 180.0 / 3.14159265358979323846
+    d << "on (at most " << o.max_finger_correction_rad * kDegPerRad
       << " deg per finger)";
   else
     d << "off";

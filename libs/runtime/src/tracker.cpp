@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/units.h"
 #include "fingertrack/runtime/object_space.h"
 #include "tracker_impl.h"
 
@@ -29,7 +30,7 @@ void TrackerOptions::validate() const {
                  ": must be finite and >= 0 (0 holds the offset)");
   FT_CHECK_INPUT(std::isfinite(max_gap_s) && max_gap_s >= 0.0, where, "max_gap_s = ", max_gap_s,
                  ": must be finite and >= 0 (0 disables)");
-  FT_CHECK_INPUT(max_finger_correction_rad >= 0.0 && max_finger_correction_rad <= 3.14159266,
+  FT_CHECK_INPUT(max_finger_correction_rad >= 0.0 && max_finger_correction_rad <= kPi,
                  where, "max_finger_correction_rad = ", max_finger_correction_rad,
                  ": must be in [0, pi]");
 }

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "fingertrack/core/units.h"
 #include "fingertrack/runtime/model_bundle.h"
 
 namespace fingertrack {
@@ -57,7 +58,7 @@ struct TrackerOptions {
   // moves the error elsewhere. The default 2 deg was chosen on the validation split of the
   // default dataset (fused targets, no occlusion, joint RMSE): unclamped 4.48, none 4.43,
   // 1 deg 4.36, 2 deg 4.33, 3 deg 4.36, 5 deg 4.42.
-  double max_finger_correction_rad = 2.0 * 3.14159265358979323846 / 180.0;
+  double max_finger_correction_rad = 2.0 * kRadPerDeg;
 
   // Throws InputError("tracker options", ...) naming the field, its value and the rule.
   void validate() const;
