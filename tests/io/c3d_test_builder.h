@@ -58,6 +58,7 @@ struct C3dBuilder {
   float scale = 0.1f;        // magnitude; the sign follows float_storage
   float rate = 100.0f;
   std::string units = "mm";  // "" = no POINT:UNITS
+  std::vector<std::string> point_units;  // non-empty: POINT:UNITS with these entries instead
   std::vector<std::string> labels;
   int frames = 0;
   // Per frame, per point: X, Y, Z in file units and the residual word (as a number; for
@@ -103,7 +104,9 @@ struct C3dBuilder {
     num("POINT", "RATE", 4, {rate});
     if (parameter_data_start != -2) num("POINT", "DATA_START", 2, {0});  // patched below
     num("POINT", "FRAMES", 2, {double(frames)});
-    if (!units.empty()) {
+    if (!point_units.empty()) {
+      str("POINT", "UNITS", point_units, 4);
+    } else if (!units.empty()) {
       TestParameter u;
       u.group = "POINT";
       u.name = "UNITS";

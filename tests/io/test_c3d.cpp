@@ -220,43 +220,121 @@ TEST(C3dReader, ReadsFromFile) {
 
 TEST(C3dReaderErrors, TruncatedFileNamesFileAndOffset) {
   const std::vector<uint8_t> full = small_file(Proc::kIntel, true).build();
-  // Cut inside the header, inside the parameters and inside the data.
-  for (size_t cut : {size_t(0), size_t(100), size_t(600), size_t(1024 + 40), size_t(1024 + 150)}) {
+  // Cut inside the header, inside the parameters and inside the first data frame.
+  for (size_t cut : {size_t(0), size_t(100), size_t(600), size_t(1024 + 40)}) {
     std::vector<uint8_t> b(full.begin(), full.begin() + std::ptrdiff_t(cut));
     const std::string e = error_of(b);
     EXPECT_NE(e.find("test.c3d: byte "), std::string::npos) << cut << ": " << e;
   }
-  std::vector<uint8_t> cut_data(full.begin(), full.begin() + 1024 + 100);
+  std::vector<uint8_t> cut_data(full.begin(), full.begin() + 1024 + 40);
   EXPECT_NE(error_of(cut_data).find("frame count exceeds the file"), std::string::npos);
 }
 
-TEST(C3dReaderErrors, EveryTruncationIsAnInputError) {
-  // Runs under ASan in the sanitizer build: no cut may read out of bounds.
+// Frames of 3 float points are 48 bytes from byte 1024: a cut after 2.5 frames holds 2.
+TEST(C3dReader, TruncatedDataSectionReadsTheCompleteFrames) {
+  const LogLevel level = log_level();
+  set_log_level(LogLevel::kError);
+  const std::vector<uint8_t> full = small_file(Proc::kIntel, true).build();
+  const C3dRecording whole = parse(full);
+  const std::vector<uint8_t> cut(full.begin(), full.begin() + 1024 + 48 * 2 + 24);
+  const C3dRecording r = parse(cut);
+  EXPECT_TRUE(r.info.truncated);
+  EXPECT_EQ(r.info.declared_frames, 4);
+  ASSERT_EQ(r.markers.num_frames(), 2);
+  EXPECT_FALSE(whole.info.truncated);
+  validate_marker_recording(r.markers, "cut");
+  for (int t = 0; t < 2; ++t)
+    for (int m = 0; m < 3; ++m) {
+      EXPECT_EQ(r.markers.is_visible(t, m), whole.markers.is_visible(t, m));
+      if (whole.markers.is_visible(t, m)) {
+        EXPECT_EQ(r.markers.position(t, m), whole.markers.position(t, m));
+      }
+    }
+  C3dReadOptions strict;
+  strict.strict = true;
+  try {
+    parse(cut, "test.c3d", strict);
+    ADD_FAILURE() << "strict read a truncated file";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("holds 2 complete frames"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(parse(full, "test.c3d", strict).markers.num_frames(), 4);
+  set_log_level(level);
+}
+
+TEST(C3dReader, UnitsOnePerPoint) {
+  C3dBuilder b = small_file(Proc::kIntel, true);
+  b.point_units = {"m", "m", "m"};
+  const C3dRecording r = parse(b.build());
+  EXPECT_EQ(r.info.units, "m");
+  EXPECT_FALSE(r.info.units_assumed);
+  EXPECT_NEAR(r.markers.position(0, 2).z(), 1000.0 - 5.0, 1e-3);  // metres as stored
+  b.point_units = {"mm", "", "mm"};  // a blank entry takes the others'
+  EXPECT_NEAR(parse(b.build()).markers.position(0, 2).z(), 0.995, 1e-6);
+  b.point_units = {"mm", "mm", "m"};
+  const std::string e = error_of(b.build());
+  EXPECT_NE(e.find("POINT:UNITS entry 3 is 'm'"), std::string::npos) << e;
+}
+
+TEST(C3dReaderErrors, EveryTruncationIsAnInputErrorOrItsCompleteFrames) {
+  // Runs under ASan in the sanitizer build: no cut may read out of bounds. Integer frames of
+  // 3 points are 24 bytes from byte 1024.
+  const LogLevel level = log_level();
+  set_log_level(LogLevel::kError);
   const std::vector<uint8_t> full = small_file(Proc::kMips, false).build();
+  const C3dRecording whole = parse(full);
+  ASSERT_EQ(whole.info.data_start_block, 3);
+  C3dReadOptions strict;
+  strict.strict = true;
   for (size_t cut = 0; cut < full.size(); ++cut) {
     std::vector<uint8_t> b(full.begin(), full.begin() + std::ptrdiff_t(cut));
-    try {
-      parse(b);
-    } catch (const InputError&) {
+    const int64_t complete = cut < 1024 ? 0 : std::min<int64_t>(4, int64_t(cut - 1024) / 24);
+    if (complete == 0) {
+      EXPECT_NE(error_of(b).find("test.c3d"), std::string::npos) << cut;
+      continue;
+    }
+    const C3dRecording r = parse(b);
+    ASSERT_EQ(r.markers.num_frames(), complete) << cut;
+    EXPECT_EQ(r.info.truncated, complete < 4) << cut;
+    EXPECT_EQ(r.markers.visible, std::vector<uint8_t>(whole.markers.visible.begin(),
+                                                      whole.markers.visible.begin() + complete * 3))
+        << cut;
+    if (complete < 4) {
+      EXPECT_THROW(parse(b, "test.c3d", strict), InputError) << cut;
     }
   }
+  set_log_level(level);
 }
 
 TEST(C3dReaderErrors, EveryCorruptedByteIsHandled) {
   const LogLevel level = log_level();
   set_log_level(LogLevel::kQuiet);  // corrupt counts make the reader warn a lot
   const std::vector<uint8_t> full = small_file(Proc::kIntel, true).build();
+  int refused = 0, read = 0;
   for (size_t i = 0; i < 512 + 512; ++i) {
     for (uint8_t v : {uint8_t(0x00), uint8_t(0xff), uint8_t(0x7f), uint8_t(0x80)}) {
       std::vector<uint8_t> b = full;
       b[i] = v;
+      C3dRecording r;
       try {
-        const C3dRecording r = parse(b);
-        validate_marker_recording(r.markers, "corrupt");
-      } catch (const InputError&) {
+        r = parse(b);
+      } catch (const InputError& e) {
+        // Every refusal names the file in one line.
+        EXPECT_EQ(std::string(e.what()).rfind("test.c3d", 0), 0u) << i << ": " << e.what();
+        EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << i;
+        ++refused;
+        continue;
       }
+      // What is read is a valid recording of the file's points.
+      EXPECT_NO_THROW(validate_marker_recording(r.markers, "corrupt")) << i;
+      EXPECT_EQ(r.markers.num_markers(), r.info.num_points) << i;
+      EXPECT_LE(r.markers.num_frames(), r.info.declared_frames) << i;
+      ++read;
     }
   }
+  // Both outcomes occur: the header key / processor bytes are refused, label bytes are not.
+  EXPECT_GT(refused, 0);
+  EXPECT_GT(read, 0);
   set_log_level(level);
 }
 
@@ -270,11 +348,28 @@ TEST(C3dReaderErrors, ParameterSectionOutsideTheFile) {
 }
 
 TEST(C3dReaderErrors, FrameCountBeyondTheFile) {
+  // The Optotrak case: the header announces far more frames than the file holds.
   C3dBuilder b = small_file(Proc::kIntel, true);
   b.header_last_frame = 500;
-  const std::string e = error_of(b.build());
+  C3dReadOptions strict;
+  strict.strict = true;
+  std::string e;
+  try {
+    parse(b.build(), "test.c3d", strict);
+  } catch (const InputError& x) {
+    e = x.what();
+  }
   EXPECT_NE(e.find("500 frames"), std::string::npos) << e;
   EXPECT_NE(e.find("exceeds the file"), std::string::npos) << e;
+  const LogLevel level = log_level();
+  set_log_level(LogLevel::kError);
+  // The data block is padded to 512 bytes: 10 complete 48-byte frames of the 500 (the last
+  // six all zeros, as a reference reader reads them too).
+  const C3dRecording r = parse(b.build());
+  set_log_level(level);
+  EXPECT_EQ(r.info.declared_frames, 500);
+  EXPECT_TRUE(r.info.truncated);
+  EXPECT_EQ(r.markers.num_frames(), 10);  // 512 bytes of the data block / 48 per frame
 }
 
 TEST(C3dReaderErrors, HugeFrameAndAnalogCountsDoNotOverflow) {

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
 #include "fingertrack/io/marker_table.h"
 #include "test_support.h"
 
@@ -73,6 +74,68 @@ TEST(MarkerCsv, UnknownColumns) {
   CsvReadOptions o;
   o.ignore_unknown_columns = true;
   EXPECT_EQ(marker_csv_from_string(text, "u.csv", o).num_markers(), 1);
+}
+
+TEST(MarkerCsv, EveryCoordinateColumnForm) {
+  // The same two frames under every header form of kCsvColumnForms, both axis cases.
+  const char* forms[] = {"%s X", "%s_X", "%s.X", "%s:X", "%s-X", "%s/X", "%s[X]", "%s(X)", "%s (X)",
+                         "%s x", "%s_x", "%s.x", "%s:x", "%s-x", "%s/x", "%s[x]", "%s(x)", "%s [ x ]"};
+  for (const char* form : forms) {
+    std::string header = "time";
+    for (const char* name : {"Marker1", "Marker2"})
+      for (char axis : {'X', 'Y', 'Z'}) {
+        std::string col = form;
+        col.replace(col.find("%s"), 2, name);
+        const size_t a = col.find_last_of("Xx");
+        col[a] = form[std::string(form).find_last_of("Xx")] == 'x' ? char(std::tolower(axis)) : axis;
+        header += "," + col;
+      }
+    const MarkerRecording r =
+        marker_csv_from_string(header + "\n0,1,2,3,4,5,6\n0.01,7,8,9,nan,nan,nan\n", "f.csv");
+    ASSERT_EQ(r.names, (std::vector<std::string>{"Marker1", "Marker2"})) << header;
+    EXPECT_EQ(r.position(0, 1), Eigen::Vector3f(4, 5, 6)) << header;
+    EXPECT_EQ(r.position(1, 0), Eigen::Vector3f(7, 8, 9)) << header;
+    EXPECT_FALSE(r.is_visible(1, 1)) << header;
+  }
+  // Names may hold separators themselves; only the last one splits off the axis.
+  const MarkerRecording r = marker_csv_from_string("t,R-hand.top-X,R-hand.top-Y,R-hand.top-Z\n0,1,2,3\n1,1,2,3\n", "n.csv");
+  EXPECT_EQ(r.names, std::vector<std::string>{"R-hand.top"});
+  // Not coordinate columns: no axis letter, an empty name, two letters in brackets.
+  for (const char* bad : {"Marker1-W", "-X", "[X]", "Marker1[XY]", "Marker1X"}) {
+    const std::string e = error_of(std::string("time,") + bad + "\n0,1\n");
+    EXPECT_NE(e.find("is neither a time, frame nor marker coordinate column"), std::string::npos) << bad << ": " << e;
+    EXPECT_NE(e.find("--ignore-unknown-columns"), std::string::npos) << e;
+    EXPECT_NE(e.find("'<marker>-X'"), std::string::npos) << e;
+  }
+}
+
+TEST(MarkerFile, OptionsReachTheReaders) {
+  testing::TempDir dir;
+  write_text_file_atomic(dir.file("a.csv"), "frame,Marker1-X,Marker1-Y,Marker1-Z,quality\n1,10,20,30,1\n2,11,21,31,1\n");
+  MarkerFileOptions o;
+  o.units = "mm";
+  o.rate_hz = 120;
+  EXPECT_THROW(read_marker_file(dir.file("a.csv"), o), InputError);  // 'quality'
+  o.ignore_unknown_columns = true;
+  const MarkerRecording r = read_marker_file(dir.file("a.csv"), o);
+  EXPECT_EQ(r.names, std::vector<std::string>{"Marker1"});
+  EXPECT_NEAR(r.position(1, 0).y(), 0.021, 1e-7);
+  EXPECT_NEAR(r.time[1], 1.0 / 120, 1e-12);
+  MarkerFileOptions bad;
+  bad.units = "inch";
+  EXPECT_THROW(read_marker_file(dir.file("a.csv"), bad), InputError);
+  bad = {};
+  bad.rate_hz = -1;
+  EXPECT_THROW(bad.validate(), InputError);
+  MarkerFileOptions tsv;
+  tsv.ignore_unknown_columns = true;
+  write_text_file_atomic(dir.file("a.tsv"), "NO_OF_FRAMES\t1\n");
+  try {
+    read_marker_file(dir.file("a.tsv"), tsv);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("CSV tables only"), std::string::npos) << e.what();
+  }
 }
 
 TEST(MarkerCsv, WriterRoundTripIsExact) {

@@ -225,10 +225,19 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
   info.units = "mm";
   info.units_assumed = true;
   if (const Parameter* p = table.find("POINT", "UNITS")) {
+    // One entry, or (Optotrak and others) one per point: then every non-blank entry must
+    // name the same unit, as the points share one scale.
     const std::vector<std::string> u = c3d::param_strings(b, *p);
-    if (!u.empty() && !u[0].empty()) {
-      info.units = u[0];
-      info.units_assumed = false;
+    for (size_t i = 0; i < u.size(); ++i) {
+      if (c3d::upper_trim(u[i]).empty()) continue;
+      if (info.units_assumed) {
+        info.units = u[i];
+        info.units_assumed = false;
+      } else if (c3d::upper_trim(u[i]) != c3d::upper_trim(info.units)) {
+        b.fail(p->record_offset, "POINT:UNITS entry " + std::to_string(i + 1) + " is '" + u[i] +
+                                     "' but an earlier one is '" + info.units +
+                                     "'; expected one unit for all points");
+      }
     }
   }
   info.metres_per_unit = units_to_metres(c3d::upper_trim(info.units));
@@ -279,13 +288,25 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
   const size_t avail = L.data_start > size ? 0 : size - L.data_start;
   const bool fits = L.data_start <= size && uint64_t(L.frames) <= avail / L.frame_bytes;
   const long double need = (long double)L.frames * (long double)L.frame_bytes;
-  if (!fits)
+  info.declared_frames = L.frames;
+  const int64_t complete = L.data_start <= size ? int64_t(avail / L.frame_bytes) : 0;
+  if (!fits && (options.strict || complete == 0))
     b.fail(L.data_start, "expected " + std::to_string(L.frames) + " frames x " +
                              std::to_string(L.frame_bytes) + " bytes (" + std::to_string(L.points) +
                              " points, " + std::to_string(L.analog_values) +
                              " analog values) = " + std::to_string(uint64_t(std::min(need, 1.8e19L))) +
                              " bytes of data, but the file has " + std::to_string(avail) +
-                             " bytes from here: the frame count exceeds the file");
+                             " bytes from here: the frame count exceeds the file" +
+                             (options.strict && complete > 0
+                                  ? " (it holds " + std::to_string(complete) +
+                                        " complete frames; without strict they are read)"
+                                  : std::string()));
+  if (!fits) {
+    log_warn(source, ": the header announces ", L.frames, " frames but the data section holds ",
+             complete, " complete ones; reading those (strict refuses such a file)");
+    L.frames = complete;
+    info.truncated = true;
+  }
 
   MarkerRecording& rec = out.markers;
   rec.names = point_labels(b, table, L.points);

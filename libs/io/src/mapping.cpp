@@ -155,7 +155,12 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
   if (problems > 0) {
     const std::string how = mapping.present ? "mapping " + std::string("(") + kind + "s)"
                                             : "identity mapping (no mapping table for " + kind + "s)";
-    throw InputError(where, "the " + how + " does not fit: " + msg.str());
+    // Without a table the names must match the model's: say how to rename them.
+    const std::string hint = mapping.present ? std::string()
+                                             : "; name the recording's " + kind +
+                                                   "s for the model with a mapping file (--map MAP.toml, "
+                                                   "see 'Mapping files' in the README)";
+    throw InputError(where, "the " + how + " does not fit: " + msg.str() + hint);
   }
   return source_of;
 }

@@ -98,11 +98,25 @@ Cell parse_cell(std::string_view s, double* value) {
 
 bool split_coordinate_column(std::string_view column, std::string* name, int* axis) {
   column = unquote(column);
+  // "<name>[X]" / "<name>(X)" (blanks allowed inside the brackets and before them).
+  if (column.size() >= 4 && (column.back() == ']' || column.back() == ')')) {
+    const char open = column.back() == ']' ? '[' : '(';
+    const size_t o = column.rfind(open);
+    if (o == std::string_view::npos || o == 0) return false;
+    const std::string_view inner = trim(column.substr(o + 1, column.size() - o - 2));
+    if (inner.size() != 1) return false;
+    const char a = char(std::tolower(static_cast<unsigned char>(inner[0])));
+    const std::string_view n = trim(column.substr(0, o));
+    if (a < 'x' || a > 'z' || n.empty()) return false;
+    *name = std::string(n);
+    *axis = a - 'x';
+    return true;
+  }
   if (column.size() < 3) return false;
   const char a = char(std::tolower(static_cast<unsigned char>(column.back())));
   const char sep = column[column.size() - 2];
   if (a < 'x' || a > 'z') return false;
-  if (sep != ' ' && sep != '_' && sep != '.' && sep != ':') return false;
+  if (sep != ' ' && sep != '_' && sep != '.' && sep != ':' && sep != '-' && sep != '/') return false;
   const std::string_view n = trim(column.substr(0, column.size() - 2));
   if (n.empty()) return false;
   *name = std::string(n);
@@ -192,7 +206,15 @@ void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layou
 
 }  // namespace table
 
+void MarkerFileOptions::validate() const {
+  FT_CHECK_INPUT(units.empty() || table::metres_per_unit(units) > 0, "marker file options", "units is '",
+                 units, "'; expected mm, cm or m");
+  FT_CHECK_INPUT(std::isfinite(rate_hz) && rate_hz >= 0 && rate_hz <= 10000, "marker file options",
+                 "marker rate is ", rate_hz, " Hz; expected 0 (from the file) up to 10000 Hz");
+}
+
 MarkerRecording read_marker_file(const std::string& path, const MarkerFileOptions& options) {
+  options.validate();
   std::string ext;
   const size_t dot = path.find_last_of('.');
   const size_t slash = path.find_last_of('/');
@@ -200,7 +222,13 @@ MarkerRecording read_marker_file(const std::string& path, const MarkerFileOption
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
   FT_CHECK_INPUT(options.units.empty() || ext == "csv", path,
                  "--units applies to CSV tables only (C3D and Qualisys TSV state their own units)");
-  if (ext == "c3d") return read_c3d(path).markers;
+  FT_CHECK_INPUT(!options.ignore_unknown_columns || ext == "csv", path,
+                 "--ignore-unknown-columns applies to CSV tables only");
+  if (ext == "c3d") {
+    C3dReadOptions o;
+    o.strict = options.strict;
+    return read_c3d(path, o).markers;
+  }
   if (ext == "tsv") {
     QualisysTsvOptions o;
     o.rate_hz = options.rate_hz;
@@ -210,6 +238,7 @@ MarkerRecording read_marker_file(const std::string& path, const MarkerFileOption
     CsvReadOptions o;
     if (!options.units.empty()) o.units = options.units;
     o.rate_hz = options.rate_hz;
+    o.ignore_unknown_columns = options.ignore_unknown_columns;
     return read_marker_csv(path, o);
   }
   throw InputError(path, "unknown marker file type '." + ext + "'; expected .c3d, .tsv (Qualisys) or .csv");

@@ -93,14 +93,14 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
     } else if (table::split_coordinate_column(col, &name, &axis)) {
       layout.add_coordinate(name, axis, int(c), hwhere);
     } else if (!options.ignore_unknown_columns) {
-      throw InputError(hwhere, cname + " is neither a time, frame nor '<marker> X/Y/Z' column "
-                                       "(set ignore_unknown_columns to skip it)");
+      throw InputError(hwhere, cname + " is neither a time, frame nor marker coordinate column (" +
+                                   kCsvColumnForms + "); skip such columns with --ignore-unknown-columns");
     }
   }
   FT_CHECK_INPUT(options.time_column.empty() || layout.time_col >= 0, hwhere, "no column named '",
                  options.time_column, "' (CsvReadOptions::time_column)");
   FT_CHECK_INPUT(!layout.names.empty(), hwhere,
-                 "no marker columns; expected '<name> X', '<name>_x', '<name>.x' or '<name>:X'");
+                 "no marker columns; expected ", kCsvColumnForms);
   layout.check_complete(hwhere);
   FT_CHECK_INPUT(layout.time_col >= 0 || options.rate_hz > 0, hwhere,
                  "no time column; give the frame rate (--marker-rate)");

@@ -27,7 +27,8 @@ enum class Cell { kNumber, kMissing, kNotFinite, kBad };
 // Empty, "nan" and "null" (any case) are missing; a number parses exactly (C locale).
 Cell parse_cell(std::string_view s, double* value);
 
-// "<name> X", "<name>_x", "<name>.x", "<name>:X" -> name and axis (0, 1, 2).
+// A coordinate column (kCsvColumnForms: "<name> X", "<name>-x", "<name>[X]", ...) -> name
+// and axis (0, 1, 2).
 bool split_coordinate_column(std::string_view column, std::string* name, int* axis);
 
 // Metres per unit for "mm", "cm", "m" (0 for anything else).

@@ -6,9 +6,12 @@
 // VAX F-floats) and MIPS (86, big-endian IEEE); integer storage (POINT:SCALE > 0, values
 // times the scale) and float storage (POINT:SCALE < 0, values as stored, |scale| used only
 // for the residual); POINT:LABELS, LABELS2, ... ; POINT:UNITS mm / cm / m converted to
-// metres; analog samples skipped. A point whose residual word is negative is invalid: NaN
-// and not visible. Every offset is checked against the buffer: a truncated or corrupt
-// file gives InputError naming the file, the byte offset and what was expected.
+// metres (one entry, or one per point as some writers store it); analog samples skipped. A
+// point whose residual word is negative is invalid: NaN and not visible. Every offset is
+// checked against the buffer: a corrupt file gives InputError naming the file, the byte
+// offset and what was expected. A data section holding fewer frames than the header
+// announces (an export cut short) gives the complete frames it holds, with a warning, or
+// InputError with `strict`.
 //
 // Writer: Intel, float storage (or integer, by option), millimetres by default, one label
 // parameter per 255 markers (LABELS, LABELS2, ...), no analog channels.
@@ -28,6 +31,9 @@ struct C3dReadOptions {
   // Also treat a point at exactly (0, 0, 0) as missing. Off by default: the specification
   // marks invalid points by a negative residual, but some writers only zero them.
   bool zero_is_missing = false;
+  // Refuse a data section shorter than the announced frame count (default: read the
+  // complete frames and warn).
+  bool strict = false;
   void validate() const {}  // no constrained fields; kept for the options convention
 };
 
@@ -36,10 +42,13 @@ struct C3dInfo {
   C3dProcessor processor = C3dProcessor::kIntel;
   bool float_storage = false;      // POINT:SCALE < 0
   double point_scale = 0.0;        // POINT:SCALE as stored (sign included)
-  std::string units;               // POINT:UNITS as stored ("mm" when absent: c3d default)
+  std::string units;               // POINT:UNITS as stored ("mm" when absent: c3d default);
+                                   // with one entry per point, the (common) entry
   bool units_assumed = false;      // POINT:UNITS was absent
   double metres_per_unit = 0.001;
   int64_t first_frame = 1;         // header word 4 / TRIAL:ACTUAL_START_FIELD
+  int64_t declared_frames = 0;     // frames the header / parameters announce
+  bool truncated = false;          // the data section held fewer (the markers hold those)
   int num_points = 0;
   int analog_channels = 0;         // ANALOG:USED (or header word 3 / word 10)
   int analog_samples_per_frame = 0;  // per channel, header word 10

@@ -10,15 +10,23 @@
 // Missing values: an empty cell, "nan" or "null" (any case); a marker at exactly (0, 0, 0)
 // too, as older QTM versions write gaps that way.
 //
-// CSV: one header row with "<name> X", "<name>_x", "<name>.x" or "<name>:X" columns (all
-// three axes per marker), an optional time column and an optional frame column; one row
-// per frame. Cells may be quoted, but quoted delimiters are not supported. Empty, "nan"
-// and "null" cells are missing. Lines starting with '#' before the header are comments.
+// CSV: one header row with a column per marker coordinate (all three axes per marker), an
+// optional time column and an optional frame column; one row per frame. A coordinate
+// column is the marker name, a separator and the axis letter (either case): kCsvColumnForms
+// lists them ("Marker1 X", "Marker1_X", "Marker1.X", "Marker1:X", "Marker1-X",
+// "Marker1/X", "Marker1[X]", "Marker1(X)"). Cells may be quoted, but quoted delimiters are
+// not supported. Empty, "nan" and "null" cells are missing. Lines starting with '#' before
+// the header are comments.
 #include <string>
 
 #include "fingertrack/io/recording.h"
 
 namespace fingertrack {
+
+// The accepted coordinate-column forms, for messages and --help.
+inline constexpr const char* kCsvColumnForms =
+    "'<marker> X', '<marker>_X', '<marker>.X', '<marker>:X', '<marker>-X', '<marker>/X', "
+    "'<marker>[X]' or '<marker>(X)' (x/y/z in either case)";
 
 struct QualisysTsvOptions {
   bool zero_is_missing = true;  // (0, 0, 0) is a gap (QTM convention)
@@ -59,14 +67,22 @@ void write_marker_csv(const std::string& path, const MarkerRecording& rec,
 std::string marker_csv_to_string(const MarkerRecording& rec, const CsvWriteOptions& options = {},
                                  const std::string& where = "csv");
 
-// What a command line can say about a marker table that the file itself may not.
+// What a command line (or a dataset recipe) can say about a marker file that the file
+// itself may not. One struct for every command that reads marker files.
 struct MarkerFileOptions {
   std::string units;    // CSV: "mm", "cm" or "m"; "" = CsvReadOptions' default (m)
   double rate_hz = 0.0; // CSV without a time column, TSV without FREQUENCY; 0 = from the file
+  bool ignore_unknown_columns = false;  // CSV: skip columns that are not time/frame/coordinate
+  // C3D: refuse a data section shorter than the header's frame count (default: read the
+  // complete frames it holds, with a warning).
+  bool strict = false;
+  // Throws InputError("marker file options", ...) naming the field, value and rule.
+  void validate() const;
 };
 
 // Chooses the reader by extension (case-insensitive): .c3d, .tsv (Qualisys), .csv. C3D
-// carries its own units and rate, so the options apply to the tables only.
+// carries its own units and rate, so units and rate apply to the tables only; units and
+// ignore_unknown_columns to CSV only.
 MarkerRecording read_marker_file(const std::string& path, const MarkerFileOptions& options = {});
 
 }  // namespace fingertrack
