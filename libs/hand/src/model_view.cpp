@@ -1,0 +1,208 @@
+#include "fingertrack/hand/model_view.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "fingertrack/core/error.h"
+
+namespace fingertrack {
+namespace {
+
+constexpr double kDeg = 180.0 / 3.14159265358979323846;
+
+std::string fmt(const char* f, double a) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, a);
+  return buf;
+}
+
+std::string mm3(const Eigen::Vector3d& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "[%.1f, %.1f, %.1f] mm", v.x() * 1e3, v.y() * 1e3, v.z() * 1e3);
+  return buf;
+}
+
+std::string pad(std::string s, size_t n) {
+  if (s.size() < n) s.resize(n, ' ');
+  return s;
+}
+
+struct Rest {
+  std::vector<Eigen::Vector3d> joint;   // per bone, in H
+  std::vector<Eigen::Vector3d> marker;  // per marker, in H
+};
+
+Rest rest_pose(const HandModel& m) {
+  HandData d = m.make_data();
+  const std::vector<double> zeros(size_t(m.num_dofs()), 0.0);
+  m.forward_kinematics(Eigen::Isometry3d::Identity(), zeros.data(), &d);
+  Rest r;
+  for (int b = 0; b < m.num_bones(); ++b) r.joint.push_back(d.X_WB[size_t(b)].translation());
+  for (int i = 0; i < m.num_markers(); ++i) r.marker.push_back(d.p_WM.col(i));
+  return r;
+}
+
+}  // namespace
+
+HandModelCheck check_hand_model(const HandModel& m) {
+  HandModelCheck c;
+  const Rest rest = rest_pose(m);
+  const std::vector<int> align = m.alignment_markers();
+  std::string& t = c.text;
+  t += "model " + m.name() + " (" + m.hand_side() + " hand): " + std::to_string(m.num_bones()) + " bones, " +
+       std::to_string(m.num_dofs()) + " DoFs, " + std::to_string(m.num_markers()) + " markers (" +
+       std::to_string(align.size()) + " alignment), " + std::to_string(m.num_sensors()) + " sensors\n";
+  t += "bones (joint offset from the parent joint; DoF limits in degrees):\n";
+  static const char* kAxis = "xyz";
+  for (int b = 0; b < m.num_bones(); ++b) {
+    const BoneSpec& bs = m.bones()[size_t(b)];
+    std::string line = "  " + pad(bs.name, 12);
+    if (bs.parent < 0) {
+      line += "root (the hand frame H at the wrist)";
+    } else {
+      line += pad("parent " + m.bones()[size_t(bs.parent)].name, 17) +
+              pad(bs.finger.empty() ? "palm" : bs.finger, 7) + fmt("%6.1f mm", bs.offset_P.norm() * 1e3);
+      if (bs.num_dofs == 0) line += "  end site";
+      for (int k = 0; k < bs.num_dofs; ++k) {
+        const DofSpec& d = m.dofs()[size_t(bs.first_dof + k)];
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "  %c [%.0f, %.0f]", kAxis[d.axis], d.lower * kDeg, d.upper * kDeg);
+        line += buf;
+      }
+    }
+    t += line + "\n";
+  }
+  t += "markers (rest position in H):\n";
+  for (int i = 0; i < m.num_markers(); ++i) {
+    const MarkerSpec& mk = m.markers()[size_t(i)];
+    t += "  " + pad(mk.name, 14) + pad("on " + m.bones()[size_t(mk.bone)].name, 14) + mm3(rest.marker[size_t(i)]) +
+         (mk.alignment ? "  alignment" : "") + "\n";
+  }
+  if (m.num_sensors() > 0) {
+    t += "sensors:\n";
+    for (const SensorSpec& s : m.sensors()) t += "  " + pad(s.name, 22) + "on " + m.bones()[size_t(s.bone)].name + "\n";
+  }
+
+  // Plausibility.
+  if (align.size() < 3) {
+    c.warnings.push_back(std::to_string(align.size()) +
+                         " alignment markers: at least 3 rigid back-of-hand markers are needed for the hand pose");
+  } else {
+    double best = 0;  // largest triangle among the alignment markers
+    for (size_t a = 0; a < align.size(); ++a)
+      for (size_t b = a + 1; b < align.size(); ++b)
+        for (size_t d = b + 1; d < align.size(); ++d) {
+          const Eigen::Vector3d p = rest.marker[size_t(align[a])], q = rest.marker[size_t(align[b])],
+                                r = rest.marker[size_t(align[d])];
+          best = std::max(best, 0.5 * (q - p).cross(r - p).norm());
+        }
+    if (best < 2e-4)  // 2 cm^2: e.g. 4 cm x 1 cm
+      c.warnings.push_back("the alignment markers span at most " + fmt("%.1f", best * 1e4) +
+                           " cm^2: (nearly) collinear, the hand orientation is poorly defined");
+  }
+  for (int i = 0; i < m.num_markers(); ++i)
+    for (int j = i + 1; j < m.num_markers(); ++j) {
+      const double d = (rest.marker[size_t(i)] - rest.marker[size_t(j)]).norm();
+      if (d < 0.005)
+        c.warnings.push_back("markers " + m.markers()[size_t(i)].name + " and " + m.markers()[size_t(j)].name +
+                             " are " + fmt("%.1f", d * 1e3) + " mm apart at rest (easily swapped)");
+    }
+  for (int b = 1; b < m.num_bones(); ++b) {
+    const BoneSpec& bs = m.bones()[size_t(b)];
+    if (bs.radius <= 0 || bs.parent < 0) continue;
+    const Eigen::Vector3d a = rest.joint[size_t(bs.parent)], e = rest.joint[size_t(b)];
+    const double len2 = (e - a).squaredNorm();
+    for (int i = 0; i < m.num_markers(); ++i) {
+      const Eigen::Vector3d p = rest.marker[size_t(i)];
+      const double s = len2 > 0 ? std::clamp((p - a).dot(e - a) / len2, 0.0, 1.0) : 0.0;
+      if ((p - (a + s * (e - a))).norm() <= bs.radius)
+        c.warnings.push_back("marker " + m.markers()[size_t(i)].name + " lies inside the capsule of " + bs.name +
+                             " (radius " + fmt("%.1f", bs.radius * 1e3) + " mm)");
+    }
+  }
+  // A bone with DoFs is observed only through markers on it or below it.
+  std::vector<int> below(size_t(m.num_bones()), 0);
+  for (const MarkerSpec& mk : m.markers())
+    for (int b = mk.bone; b >= 0; b = m.bones()[size_t(b)].parent) ++below[size_t(b)];
+  for (int b = 1; b < m.num_bones(); ++b)
+    if (m.bones()[size_t(b)].num_dofs > 0 && below[size_t(b)] == 0)
+      c.warnings.push_back("no marker on or below bone " + m.bones()[size_t(b)].name +
+                           ": its angles are not observed by the markers");
+  if (c.warnings.empty()) {
+    t += "checks: ok\n";
+  } else {
+    t += "warnings:\n";
+    for (const std::string& w : c.warnings) t += "  " + w + "\n";
+  }
+  return c;
+}
+
+void RestPoseViewOptions::validate() const {
+  FT_CHECK_INPUT(panel_px >= 120 && panel_px <= 4000, "view options", "panel_px = ", panel_px,
+                 ": must be in [120, 4000]");
+}
+
+Image render_rest_pose(const HandModel& m, const RestPoseViewOptions& o) {
+  o.validate();
+  const Rest rest = rest_pose(m);
+  const Eigen::Vector3d L = m.length_axis_H(), W = m.width_axis_H(), N = L.cross(W);
+  struct View {
+    const char* name;
+    Eigen::Vector3d right, up;
+  };
+  const View views[3] = {{"top: width x length", W, L}, {"side: thickness x length", N, L},
+                         {"front: width x thickness", W, N}};
+  // One scale for every view: the largest extent along any model axis.
+  std::vector<Eigen::Vector3d> pts = rest.joint;
+  pts.insert(pts.end(), rest.marker.begin(), rest.marker.end());
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+  for (const Eigen::Vector3d& p : pts) {
+    const Eigen::Vector3d q(p.dot(W), p.dot(L), p.dot(N));
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  const Eigen::Vector3d mid = 0.5 * (lo + hi);
+  const double extent = std::max(0.02, (hi - lo).maxCoeff());
+  const int P = o.panel_px, header = 24;
+  const double ppm = 0.8 * P / extent;
+  Image img(3 * P, P + header);
+  const Rgb ink{40, 40, 40}, bone{120, 120, 120}, marker{200, 40, 40}, align{30, 90, 200}, grey{190, 190, 190};
+  img.text(6, 6, o.title.empty() ? m.name() + " (" + m.hand_side() + " hand), rest pose" : o.title, ink, 2);
+  for (int v = 0; v < 3; ++v) {
+    const View& view = views[v];
+    const int x0 = v * P, y0 = header;
+    img.rect(x0 + 2, y0 + 2, x0 + P - 3, y0 + P - 3, grey);
+    img.text(x0 + 8, y0 + 8, view.name, ink);
+    const Eigen::Vector3d c(view.right.dot(W) * mid.x() + view.right.dot(L) * mid.y() + view.right.dot(N) * mid.z(),
+                            view.up.dot(W) * mid.x() + view.up.dot(L) * mid.y() + view.up.dot(N) * mid.z(), 0);
+    auto px = [&](const Eigen::Vector3d& p, double* x, double* y) {
+      *x = x0 + P / 2.0 + (p.dot(view.right) - c.x()) * ppm;
+      *y = y0 + P / 2.0 - (p.dot(view.up) - c.y()) * ppm;
+    };
+    for (int b = 1; b < m.num_bones(); ++b) {
+      double ax, ay, bx, by;
+      px(rest.joint[size_t(m.bones()[size_t(b)].parent)], &ax, &ay);
+      px(rest.joint[size_t(b)], &bx, &by);
+      img.line(ax, ay, bx, by, bone, 3);
+    }
+    for (const Eigen::Vector3d& j : rest.joint) {
+      double x, y;
+      px(j, &x, &y);
+      img.disc(x, y, 2.5, ink);
+    }
+    for (int i = 0; i < m.num_markers(); ++i) {
+      double x, y;
+      px(rest.marker[size_t(i)], &x, &y);
+      img.disc(x, y, 4, m.markers()[size_t(i)].alignment ? align : marker);
+      if (o.labels) img.text(int(x) + 6, int(y) - 3, m.markers()[size_t(i)].name, ink);
+    }
+    // 1 cm scale bar.
+    const int bar = int(std::lround(0.01 * ppm));
+    img.line(x0 + 10, y0 + P - 14, x0 + 10 + bar, y0 + P - 14, ink, 2);
+    img.text(x0 + 14 + bar, y0 + P - 17, "1 cm", ink);
+  }
+  return img;
+}
+
+}  // namespace fingertrack
