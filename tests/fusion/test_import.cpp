@@ -5,9 +5,11 @@
 #include <cmath>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
 #include "fingertrack/fusion/fuse.h"
 #include "sim_util.h"
 #include "synth_util.h"
+#include "test_support.h"
 
 namespace fingertrack::fusion {
 namespace {
@@ -164,6 +166,68 @@ TEST(Import, ReadMarkerFileRejectsUnknownTypes) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(".xyz"), std::string::npos);
   }
+}
+
+TEST(Import, FilesWithDashHeadersAndNoMappingWhenNamesMatch) {
+  // A CSV in mm with 'Name-X' headers and a frame column only: the options say the units and
+  // the rate; the names are the model's, so no mapping file is needed.
+  testing::TempDir dir;
+  const HandModel model = testing_util::pavllo_model();
+  const Recorded r = record(model, 0.0);
+  std::string header = "Frame";
+  for (const std::string& n : model.marker_names())
+    for (const char* a : {"-X", "-Y", "-Z"}) header += "," + n + a;
+  std::string text = header + "\n";
+  for (int64_t t = 0; t < 50; ++t) {
+    text += std::to_string(t + 1);
+    for (int m = 0; m < model.num_markers(); ++m)
+      for (int k = 0; k < 3; ++k) text += "," + std::to_string(1000.0 * r.markers.position(t, m)[k]);
+    text += "\n";
+  }
+  write_text_file_atomic(dir.file("take.csv"), text);
+  RecordingFiles files;
+  files.markers = dir.file("take.csv");
+  ImportOptions o;
+  o.marker_file.units = "mm";
+  o.marker_file.rate_hz = 100;
+  const ImportResult res = import_files(files, model, o);
+  EXPECT_EQ(res.session.num_frames, 50);
+  EXPECT_EQ(res.session.session, "take");
+  EXPECT_NEAR(res.session.markers_p_W[3 * 4 + 1], r.markers.position(0, 4).y(), 1e-6);
+  EXPECT_NE(res.to_text().find("imported take: 50 frames at 100.0 Hz"), std::string::npos) << res.to_text();
+  // A name the model lacks (and no mapping): one line naming it and the way out.
+  std::string renamed = text;
+  const std::string first = model.marker_names()[0];
+  for (size_t p = renamed.find(first + "-"); p != std::string::npos && p < header.size(); p = renamed.find(first + "-", p + 1))
+    renamed.replace(p, first.size(), "Marker1");
+  write_text_file_atomic(dir.file("other.csv"), renamed);
+  files.markers = dir.file("other.csv");
+  try {
+    import_files(files, model, o);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("hand-model markers the recording lacks (1): " + first), std::string::npos) << m;
+    EXPECT_NE(m.find("--map MAP.toml"), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos);
+  }
+  // A mapping file renames it.
+  write_text_file_atomic(dir.file("map.toml"), "[markers]\nMarker1 = \"" + first + "\"\n");
+  files.mapping = dir.file("map.toml");
+  EXPECT_THROW(import_files(files, model, o), InputError);  // the other names are not listed
+  std::string map = "[markers]\nMarker1 = \"" + first + "\"\n";
+  for (size_t m = 1; m < model.marker_names().size(); ++m)
+    map += model.marker_names()[m] + " = \"" + model.marker_names()[m] + "\"\n";
+  write_text_file_atomic(dir.file("map.toml"), map);
+  EXPECT_EQ(import_files(files, model, o).session.num_frames, 50);
+}
+
+TEST(Import, TimeIntervals) {
+  double a = 0, b = 0;
+  parse_time_interval("0.5:2", "--x", &a, &b);
+  EXPECT_EQ(a, 0.5);
+  EXPECT_EQ(b, 2.0);
+  for (const char* bad : {"2:1", "1", "a:2", "1:2x", "0:inf", "1:2:3", ""}) EXPECT_THROW(parse_time_interval(bad, "--x", &a, &b), InputError) << bad;
 }
 
 }  // namespace

@@ -64,7 +64,8 @@ TEST(Mapping, IdentityWhenThereIsNoTable) {
   EXPECT_FLOAT_EQ(out.position(1, 0).x(), 1.0f);
   const std::string e = error_of_apply(r, "", {"a", "z"});
   EXPECT_NE(e.find("identity mapping"), std::string::npos) << e;
-  EXPECT_NE(e.find("missing from the recording (1): z"), std::string::npos) << e;
+  EXPECT_NE(e.find("hand-model markers the recording lacks (1): z"), std::string::npos) << e;
+  EXPECT_NE(e.find("--map MAP.toml"), std::string::npos) << e;
 }
 
 TEST(Mapping, ConfigErrorsNameFileAndLine) {

@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/log.h"
+#include "fingertrack/io/bvh.h"
 #include "fingertrack/io/c3d.h"
 #include "fingertrack/io/marker_table.h"
 
@@ -24,6 +27,7 @@ void ImportOptions::validate() const {
                    where, "calibration pose ", calibration_pose_begin_s, " to ", calibration_pose_end_s,
                    " s: expected finite times with begin < end");
   offset.validate();
+  marker_file.validate();
 }
 
 namespace {
@@ -118,6 +122,48 @@ ImportResult import_recordings(const MarkerRecording& markers, const GloveRecord
   }
   validate_session(s, mwhere);
   return res;
+}
+
+void parse_time_interval(const std::string& text, const std::string& where, double* begin, double* end) {
+  const size_t colon = text.find(':');
+  const std::string a = text.substr(0, colon);
+  const std::string b = colon == std::string::npos ? std::string() : text.substr(colon + 1);
+  const bool plain = text.find_first_not_of("0123456789+-.eE:") == std::string::npos;
+  char* end_a = nullptr;
+  char* end_b = nullptr;
+  *begin = std::strtod(a.c_str(), &end_a);
+  *end = std::strtod(b.c_str(), &end_b);
+  FT_CHECK_INPUT(plain && !a.empty() && !b.empty() && *end_a == '\0' && *end_b == '\0' && std::isfinite(*begin) &&
+                     std::isfinite(*end) && *begin < *end,
+                 where, "expected BEGIN:END in seconds with BEGIN < END, not '", text, "'");
+}
+
+ImportResult import_files(const RecordingFiles& files, const HandModel& model, const ImportOptions& options) {
+  options.validate();
+  FT_CHECK_INPUT(!files.markers.empty(), "import", "no marker file given");
+  const RecordingMapping mapping = files.mapping.empty() ? RecordingMapping{} : read_mapping(files.mapping);
+  const MarkerRecording rec = read_marker_file(files.markers, options.marker_file);
+  GloveRecording glove;
+  if (!files.glove.empty()) glove = read_bvh(files.glove);
+  return import_recordings(rec, files.glove.empty() ? nullptr : &glove, mapping, model, options);
+}
+
+std::string ImportResult::to_text() const {
+  char buf[256];
+  std::string s = "imported " + session.session + ": ";
+  std::snprintf(buf, sizeof buf, "%lld frames at %.1f Hz (markers %.1f Hz", (long long)session.num_frames,
+                session.fps, marker_rate_hz);
+  s += buf;
+  if (!session.sensor_names.empty()) {
+    std::snprintf(buf, sizeof buf, ", glove %.1f Hz, offset %.1f ms %s", glove_rate_hz, offset_used_s * 1000.0,
+                  offset_estimated ? "estimated" : "given");
+    s += buf;
+    if (offset_estimated) {
+      std::snprintf(buf, sizeof buf, " (correlation %.2f)", offset.correlation);
+      s += buf;
+    }
+  }
+  return s + ")\n";
 }
 
 }  // namespace fingertrack::fusion

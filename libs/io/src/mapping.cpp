@@ -147,7 +147,9 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
     msg << (problems++ ? "; " : "") << what << " (" << v.size() << "): " << join(v);
   };
   add(unmapped_recording, "recording " + kind + "s neither mapped nor ignored");
-  add(absent, "mapped " + kind + "s missing from the recording");
+  // Without a table the "mapped" names are the model's own.
+  add(absent, mapping.present ? "mapped " + kind + "s missing from the recording"
+                              : "hand-model " + kind + "s the recording lacks");
   add(not_model, "targets that are not hand-model names");
   add(unfed_model, "hand-model names nothing maps to");
   add(twice, "hand-model names mapped more than once");

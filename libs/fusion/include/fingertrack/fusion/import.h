@@ -35,7 +35,18 @@ struct ImportOptions {
   std::string subject = "S1";
   std::string session;       // "" = the marker file's stem
   std::string created_by = "fingertrack";
+  // How marker files are read (units, rate, unknown CSV columns, strict C3D): import_files.
+  MarkerFileOptions marker_file;
   void validate() const;     // throws InputError("import options", ...)
+};
+
+// The files of one recorded take, as a command line or a dataset recipe names them.
+struct RecordingFiles {
+  std::string markers;  // .c3d, .csv or .tsv (read_marker_file)
+  std::string glove;    // .bvh; "" = markers only
+  // Mapping config (io/mapping.h); "" = the recording's marker (and glove joint) names are
+  // the model's. Either way a model name nothing feeds is an error listing all of them.
+  std::string mapping;
 };
 
 struct ImportResult {
@@ -44,9 +55,18 @@ struct ImportResult {
   OffsetEstimate offset;     // when estimated
   double offset_used_s = 0.0;
   double marker_rate_hz = 0.0, glove_rate_hz = 0.0;
+  // "imported X: T frames at F Hz (markers R Hz, glove G Hz, offset ...)", one line.
+  std::string to_text() const;
 };
 
 // Marker files are read with fingertrack::read_marker_file (io/marker_table.h).
+
+// "BEGIN:END" in seconds (finite, BEGIN < END), e.g. a calibration pose; InputError(where,
+// ...) otherwise.
+void parse_time_interval(const std::string& text, const std::string& where, double* begin, double* end);
+
+// Reads the files (markers with options.marker_file) and imports them.
+ImportResult import_files(const RecordingFiles& files, const HandModel& model, const ImportOptions& options);
 
 // markers / glove: as read; mapping: recording names -> model names (every model marker
 // must be fed; with a glove, every model sensor). glove may be null (markers only).

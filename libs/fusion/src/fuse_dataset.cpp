@@ -1,0 +1,130 @@
+#include "fingertrack/fusion/fuse_dataset.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/progress.h"
+#include "fingertrack/io/manifest.h"
+
+namespace fingertrack::fusion {
+
+void DatasetFuseOptions::validate() const {
+  FT_CHECK_INPUT(jobs >= 0 && jobs <= 4096, "dataset fuse options", "jobs = ", jobs,
+                 ": must be in [0, 4096] (0 = all cores)");
+}
+
+DatasetFusionSummary summarize_dataset(const std::string& name, std::vector<FusionSummary> sessions) {
+  DatasetFusionSummary d;
+  d.name = name;
+  d.sessions = std::move(sessions);
+  // Frame-weighted over the sessions: squared errors for the RMSE, errors for the MAE.
+  double se_f = 0, se_g = 0, se_i = 0, ae_f = 0, ae_g = 0, ae_i = 0;
+  int64_t nf = 0, ng = 0, ni = 0;
+  for (const FusionSummary& s : d.sessions) {
+    d.frames += s.frames;
+    d.valid_frames += s.valid_frames;
+    d.tracking_cpu_s += s.tracking_time_s;
+    d.calibration_max_s = std::max(d.calibration_max_s, s.calibration.time_s);
+    auto acc = [](const AngleError& e, double* se, double* ae, int64_t* cnt) {
+      if (!e.available) return;
+      *se += e.rmse_deg * e.rmse_deg * double(e.frames);
+      *ae += e.mae_deg * double(e.frames);
+      *cnt += e.frames;
+    };
+    acc(s.fused, &se_f, &ae_f, &nf);
+    acc(s.glove_only, &se_g, &ae_g, &ng);
+    acc(s.ik, &se_i, &ae_i, &ni);
+  }
+  auto pool = [](double se, double ae, int64_t cnt) {
+    PooledAngleError p;
+    p.frames = cnt;
+    if (cnt > 0) {
+      p.rmse_deg = std::sqrt(se / double(cnt));
+      p.mae_deg = ae / double(cnt);
+    }
+    return p;
+  };
+  d.fused = pool(se_f, ae_f, nf);
+  d.glove_only = pool(se_g, ae_g, ng);
+  d.ik = pool(se_i, ae_i, ni);
+  return d;
+}
+
+std::string DatasetFusionSummary::to_text() const {
+  std::string out;
+  for (const FusionSummary& s : sessions) out += s.to_text();
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "dataset %s: %d sessions, %lld frames, %lld valid\n", name.c_str(),
+                int(sessions.size()), (long long)frames, (long long)valid_frames);
+  out += buf;
+  if (tracking_cpu_s > 0) {
+    std::snprintf(buf, sizeof buf, "  fused tracking %.0f frames/s per core; calibration at most %.1f s\n",
+                  double(frames) / tracking_cpu_s, calibration_max_s);
+    out += buf;
+  }
+  auto line = [&](const char* what, const PooledAngleError& e) {
+    if (e.frames == 0) return;
+    std::snprintf(buf, sizeof buf, "  %-16s RMSE %.2f deg, MAE %.2f deg vs truth\n", what, e.rmse_deg, e.mae_deg);
+    out += buf;
+  };
+  line("fused", fused);
+  line("glove only", glove_only);
+  line("markers-only IK", ik);
+  return out;
+}
+
+DatasetFusionSummary fuse_dataset(const std::string& dir, const FusionOptions& o,
+                                  const DatasetFuseOptions& dataset_options) {
+  o.validate();
+  dataset_options.validate();
+  const Manifest manifest = read_manifest(dir);
+  FT_CHECK_INPUT(!manifest.sessions.empty(), manifest.path, "the manifest lists no sessions");
+  int64_t total = 0;
+  for (const ManifestEntry& e : manifest.sessions) {
+    FT_CHECK_INPUT(path_exists(e.path), manifest.path, "session file ", e.path, " does not exist");
+    const Session info = read_session_info(e.path);
+    total += info.num_frames * (o.compare && info.source == "simulated" ? 2 : 1);
+  }
+  const int n = int(manifest.sessions.size());
+  const int jobs = dataset_options.jobs;
+  const int workers = std::max(1, std::min(n, jobs > 0 ? jobs : int(std::thread::hardware_concurrency())));
+  Progress::Options po;
+  po.enabled = dataset_options.progress;
+  Progress progress("fuse " + std::to_string(n) + " sessions", total, po);
+  std::mutex mu;
+  std::atomic<int> next{0};
+  std::vector<FusionSummary> summaries(static_cast<size_t>(n));
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
+  std::atomic<bool> failed{false};
+  FuseFileOptions fo;
+  fo.hand_config = dataset_options.hand_config;
+  auto work = [&] {
+    for (int i = next++; i < n && !failed; i = next++) {
+      try {
+        summaries[size_t(i)] = fuse_session_file(manifest.sessions[size_t(i)].path, o, fo, [&](int64_t k) {
+          std::lock_guard<std::mutex> lock(mu);
+          progress.add(k);
+        });
+      } catch (...) {
+        errors[size_t(i)] = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int w = 0; w < workers; ++w) threads.emplace_back(work);
+  for (std::thread& t : threads) t.join();
+  progress.finish();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+  return summarize_dataset(manifest.name, std::move(summaries));
+}
+
+}  // namespace fingertrack::fusion
