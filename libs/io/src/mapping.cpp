@@ -142,7 +142,9 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
     msg << (problems++ ? "; " : "") << what << " (" << v.size() << "): " << join(v);
   };
   add(unmapped_recording, "recording " + kind + "s neither mapped nor ignored");
-  add(absent, "mapped " + kind + "s missing from the recording");
+  // Without a table the "mapped" names are the model's own.
+  add(absent, mapping.present ? "mapped " + kind + "s missing from the recording"
+                              : "hand-model " + kind + "s the recording lacks");
   add(not_model, "targets that are not hand-model names");
   add(unfed_model, "hand-model names nothing maps to");
   add(twice, "hand-model names mapped more than once");
@@ -150,7 +152,12 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
   if (problems > 0) {
     const std::string how = mapping.present ? "mapping " + std::string("(") + kind + "s)"
                                             : "identity mapping (no mapping table for " + kind + "s)";
-    throw InputError(where, "the " + how + " does not fit: " + msg.str());
+    // Without a table the names must match the model's: say how to rename them.
+    const std::string hint = mapping.present ? std::string()
+                                             : "; name the recording's " + kind +
+                                                   "s for the model with a mapping file (--map MAP.toml, "
+                                                   "see 'Mapping files' in the README)";
+    throw InputError(where, "the " + how + " does not fit: " + msg.str() + hint);
   }
   return source_of;
 }
