@@ -65,12 +65,10 @@ int root_sensor(const HandModel& model) {
 
 }  // namespace
 
-FusionSummary fuse_session(Session* session, const HandModel& model, const FusionOptions& options,
-                           const std::string& where, const ProgressFn& progress) {
+FusionInput prepare_fusion(const Session& s, const HandModel& model, const FusionOptions& options,
+                           const std::string& where, FusionSummary* summary) {
   options.validate();
-  const auto clock0 = std::chrono::steady_clock::now();
-  Session& s = *session;
-  FusionSummary sum;
+  FusionSummary& sum = *summary;
   sum.session = s.session;
   sum.subject = s.subject;
   sum.source = s.source;
@@ -117,8 +115,16 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
       log_warn(where, ": time offset not estimated: ", sum.offset.message);
     }
   }
+  return in;
+}
 
-  sum.calibration = calibrate(in, model, options);
+void finish_fusion(Session* session, const FusionInput& in, const HandModel& model,
+                   const FusionOptions& options, const std::string& where, CalibrationResult calibration,
+                   FusionSummary* summary, const ProgressFn& progress) {
+  const auto clock0 = std::chrono::steady_clock::now();
+  Session& s = *session;
+  FusionSummary& sum = *summary;
+  sum.calibration = std::move(calibration);
   log_debug(where, ": ", sum.calibration.message);
   FT_CHECK_INPUT(sum.calibration.scale_on_bound == 0.0, where, "calibration put a bone scale on its bound (",
                  sum.calibration.scale_on_bound, "): the markers do not fit hand model '", model.name(),
@@ -161,7 +167,17 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
   s.fused_X_WH = tr.X_WH;
   s.fused_valid = tr.valid;
   s.fused_residual = tr.residual;
+  sum.total_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
+}
+
+FusionSummary fuse_session(Session* session, const HandModel& model, const FusionOptions& options,
+                           const std::string& where, const ProgressFn& progress) {
+  const auto clock0 = std::chrono::steady_clock::now();
+  FusionSummary sum;
+  const FusionInput in = prepare_fusion(*session, model, options, where, &sum);
+  CalibrationResult calibration = calibrate(in, model, options);
   sum.total_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
+  finish_fusion(session, in, model, options, where, std::move(calibration), &sum, progress);
   return sum;
 }
 

@@ -91,6 +91,15 @@ std::vector<int64_t> select_pose_frames(const FusionInput& in, const HandModel& 
 CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
                             const FusionOptions& options);
 
+// One calibration of a subject over several takes (sessions) of it: the takes' frames are
+// pooled into one input, the takes far apart in time (so a glove's heading walks do not tie
+// one take to the next), and calibrate() runs once on it. Returns the result per take: the
+// same geometry, scales and offsets, with `frames` limited to that take's chosen frames in
+// its own frame numbers. Of the takes' calibration poses, the first declared one is used.
+// All takes must have the model's markers and the same sensors (all or none).
+std::vector<CalibrationResult> calibrate_takes(const std::vector<const FusionInput*>& takes,
+                                               const HandModel& model, const FusionOptions& options);
+
 // Root pose from the alignment markers of one frame (Kabsch onto their positions in the
 // geometry's rest pose); false when fewer than 3 are visible.
 bool root_from_alignment(const HandModel& model, const HandGeometry& g, const double* p_W,

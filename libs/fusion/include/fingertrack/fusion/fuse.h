@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fingertrack/fusion/calibration.h"
+#include "fingertrack/fusion/input.h"
 #include "fingertrack/fusion/options.h"
 #include "fingertrack/fusion/stream_alignment.h"
 #include "fingertrack/fusion/tracker.h"
@@ -60,6 +61,17 @@ struct FusionSummary {
 // and, with the comparison, IK: fusion_work_frames in all).
 FusionSummary fuse_session(Session* session, const HandModel& model, const FusionOptions& options,
                            const std::string& where, const ProgressFn& progress = {});
+
+// fuse_session in its steps, for callers that calibrate several sessions of one subject
+// together (dataset build): prepare_fusion maps the session onto the model and applies the
+// glove offset found inside it (filling the summary's header and offset fields);
+// finish_fusion tracks with a given calibration (refused when a scale is on its bound) and
+// fills the session's fused group and the rest of the summary.
+FusionInput prepare_fusion(const Session& session, const HandModel& model, const FusionOptions& options,
+                           const std::string& where, FusionSummary* summary);
+void finish_fusion(Session* session, const FusionInput& input, const HandModel& model,
+                   const FusionOptions& options, const std::string& where, CalibrationResult calibration,
+                   FusionSummary* summary, const ProgressFn& progress = {});
 
 // Frames fuse_session will track (for progress totals): T, or 2 T with the IK comparison.
 int64_t fusion_work_frames(const Session& session, const FusionOptions& options);

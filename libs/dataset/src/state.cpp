@@ -1,0 +1,141 @@
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/dataset/build.h"
+#include "fingertrack/io/toml_reader.h"
+#include "internal.h"
+
+namespace fingertrack::dataset {
+
+namespace {
+
+constexpr uint64_t kFnvOffset = 14695981039346656037ull, kFnvPrime = 1099511628211ull;
+
+std::string hex(uint64_t h) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+}  // namespace
+
+std::string text_hash(const std::string& text) {
+  uint64_t h = kFnvOffset;
+  for (unsigned char c : text) h = (h ^ c) * kFnvPrime;
+  return hex(h);
+}
+
+std::string file_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  FT_CHECK_INPUT(in, path, "cannot be read");
+  uint64_t h = kFnvOffset;
+  std::vector<char> buf(1 << 16);
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    const std::streamsize n = in.gcount();
+    for (std::streamsize i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(buf[size_t(i)])) * kFnvPrime;
+  }
+  FT_CHECK_INPUT(in.eof(), path, "read failed");
+  return hex(h);
+}
+
+namespace detail {
+
+namespace fs = std::filesystem;
+
+std::string state_dir(const std::string& out_dir) { return (fs::path(out_dir) / ".build" / "takes").string(); }
+std::string state_path(const std::string& out_dir, const std::string& take) {
+  return (fs::path(state_dir(out_dir)) / (take + ".toml")).string();
+}
+std::string session_rel(const std::string& take) { return "sessions/" + take + ".h5"; }
+
+namespace {
+std::string quote(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "\"";
+}
+}  // namespace
+
+void write_state(const std::string& path, const TakeState& s) {
+  std::ostringstream o;
+  o.precision(17);
+  o << "# Written by `fingertrack dataset build`: what made this take's session.\n";
+  o << "take = " << quote(s.take) << "\nkey = " << quote(s.key) << "\nsubject = " << quote(s.subject)
+    << "\nsplit = " << quote(s.split) << "\nsession = " << quote(s.session) << "\nsession_hash = " << quote(s.session_hash)
+    << "\nsource = " << quote(s.source) << "\nsource_hash = " << quote(s.source_hash) << "\n";
+  if (!std::isnan(s.range_begin_s)) o << "range_begin_s = " << s.range_begin_s << "\nrange_end_s = " << s.range_end_s << "\n";
+  o << "frames = " << s.frames << "\nvalid_frames = " << s.valid_frames << "\nseconds = " << s.seconds << "\n";
+  write_text_file_atomic(path, o.str());
+}
+
+TakeState load_state(const std::string& path) {
+  const toml::table t = parse_toml_file(path);
+  TomlReader r(t, path, "");
+  TakeState s;
+  s.take = r.get_string("take", "");
+  s.key = r.get_string("key", "");
+  s.subject = r.get_string("subject", "");
+  s.split = r.get_string("split", "");
+  s.session = r.get_string("session", "");
+  s.session_hash = r.get_string("session_hash", "");
+  s.source = r.get_string("source", "");
+  s.source_hash = r.get_string("source_hash", "");
+  s.range_begin_s = r.get_double("range_begin_s", kNaN);
+  s.range_end_s = r.get_double("range_end_s", kNaN);
+  s.frames = r.get_int("frames", 0);
+  s.valid_frames = r.get_int("valid_frames", 0);
+  s.seconds = r.get_double("seconds", 0.0);
+  r.finish();
+  FT_CHECK_INPUT(!s.take.empty() && !s.key.empty() && !s.session.empty(), path, "a build state needs take, key and session");
+  return s;
+}
+
+bool read_state(const std::string& path, TakeState* state) {
+  if (!path_exists(path)) return false;
+  *state = load_state(path);
+  return true;
+}
+
+void parallel_for(int n, int jobs, const std::function<void(int)>& fn) {
+  if (n <= 0) return;
+  const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
+  const int workers = std::max(1, std::min(n, jobs > 0 ? jobs : hw));
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
+  std::atomic<int> next{0};
+  std::atomic<bool> failed{false};
+  auto work = [&] {
+    for (int i = next++; i < n && !failed; i = next++) {
+      try {
+        fn(i);
+      } catch (...) {
+        errors[size_t(i)] = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  if (workers == 1) {
+    work();
+  } else {
+    std::vector<std::thread> threads;
+    for (int w = 0; w < workers; ++w) threads.emplace_back(work);
+    for (std::thread& t : threads) t.join();
+  }
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+}  // namespace detail
+}  // namespace fingertrack::dataset

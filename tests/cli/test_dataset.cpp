@@ -1,0 +1,215 @@
+// `fingertrack dataset`: a recipe of takes the test writes itself (CSV, TSV, C3D cut from the
+// real Qualisys recording), built, rebuilt (nothing to do), sharded + merged (equal to one
+// build), verified, re-split; bad recipes are one-line errors that leave nothing behind.
+#include <gmock/gmock.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "fingertrack/core/files.h"
+#include "fingertrack/io/c3d.h"
+#include "fingertrack/io/manifest.h"
+#include "fingertrack/io/marker_table.h"
+#include "fingertrack/io/session.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+using testing::run_cli;
+using testing::TempDir;
+
+// Frames [a, b) of a recording, time kept.
+MarkerRecording cut(const MarkerRecording& r, int64_t a, int64_t b) {
+  MarkerRecording o = r;
+  const size_t M = size_t(r.num_markers());
+  o.time.assign(r.time.begin() + a, r.time.begin() + b);
+  o.p.assign(r.p.begin() + long(size_t(a) * M * 3), r.p.begin() + long(size_t(b) * M * 3));
+  o.visible.assign(r.visible.begin() + long(size_t(a) * M), r.visible.begin() + long(size_t(b) * M));
+  return o;
+}
+
+// Three takes of two subjects from the real recording: a CSV (metres), a C3D and the TSV
+// itself cut by a time range; a small calibration keeps it fast.
+struct Lab {
+  TempDir dir;
+  std::string tsv = testing::shared_data("qualisys-glove/recording.tsv");
+  Lab() {
+    const MarkerRecording rec = read_marker_file(tsv);
+    fs::create_directories(dir.file("raw"));
+    write_marker_csv(dir.file("raw/a1.csv"), cut(rec, 0, 800));
+    write_c3d(dir.file("raw/a2.c3d"), cut(rec, 800, 1400));
+    write_recipe(recipe_text());
+  }
+  std::string recipe_text(const std::string& extra_take = "") const {
+    std::ostringstream o;
+    o << "name = \"lab\"\n"
+      << "[defaults]\nhand = \"" << testing::config_path("hand/qualisys-glove13.toml") << "\"\n"
+      << "[fusion]\ncalib_frames = 30\n"
+      << "[[subjects]]\nname = \"A\"\n[[subjects]]\nname = \"B\"\n"
+      << "[[takes]]\nname = \"a1\"\nmarkers = \"raw/a1.csv\"\nsubject = \"A\"\nsplit = \"train\"\n"
+      << "map = \"" << testing::config_path("map/qualisys-glove13.toml") << "\"\n"
+      << "[[takes]]\nname = \"a2\"\nmarkers = \"raw/a2.c3d\"\nsubject = \"A\"\nsplit = \"val\"\n"
+      << "map = \"" << testing::config_path("map/qualisys-glove13.toml") << "\"\n"
+      << "[[takes]]\nname = \"b1\"\nmarkers = \"" << tsv << "\"\nsubject = \"B\"\nsplit = \"test\"\n"
+      << "start_s = 40.0\nend_s = 48.0\n"
+      << "map = \"" << testing::config_path("map/qualisys-glove13.toml") << "\"\n"
+      << extra_take;
+    return o.str();
+  }
+  void write_recipe(const std::string& text) const { write_text_file_atomic(dir.file("dataset.toml"), text); }
+  std::string recipe() const { return dir.file("dataset.toml"); }
+};
+
+std::string read_file(const std::string& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
+  Lab lab;
+  const std::string out = lab.dir.file("D");
+  testing::CommandResult r = run_cli("dataset build " + lab.recipe() + " --out " + out + " --jobs 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("3 takes built, 0 up to date, 2 calibrations"));
+  const Manifest m = read_manifest(out);
+  ASSERT_EQ(m.sessions.size(), 3u);
+  EXPECT_EQ(m.sessions[0].file, "sessions/a1.h5");
+  EXPECT_EQ(m.sessions[1].split, "val");
+  EXPECT_EQ(m.sessions[2].subject, "B");
+  for (const ManifestEntry& e : m.sessions) {
+    const Session s = read_session(e.path);
+    EXPECT_TRUE(s.has_fused()) << e.file;
+    EXPECT_EQ(s.source, "recorded");
+  }
+  // The TSV take holds 40 <= t < 48 s of the file: 800 frames at 100 Hz.
+  EXPECT_EQ(read_session_info(m.sessions[2].path).num_frames, 800);
+  EXPECT_TRUE(path_exists(lab.dir.file("D/card.md")));
+  EXPECT_THAT(read_file(lab.dir.file("D/card.json")), HasSubstr("\"gap_p90_s\""));
+
+  // Nothing changed: nothing is redone, the manifest stays.
+  r = run_cli("dataset build " + lab.recipe() + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("0 takes built, 3 up to date, 0 calibrations"));
+
+  r = run_cli("dataset verify " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("3 hashes checked: passed"));
+
+  // A changed input of subject A redoes A's takes (one calibration over both), not B's.
+  const MarkerRecording rec = read_marker_file(lab.dir.file("raw/a1.csv"));
+  write_marker_csv(lab.dir.file("raw/a1.csv"), cut(rec, 0, 790));
+  r = run_cli("dataset build " + lab.recipe() + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("2 takes built, 1 up to date, 1 calibrations"));
+
+  // A session changed behind the build's back fails verify.
+  {
+    Session s = read_session(m.sessions[2].path);
+    s.subject = "B";
+    s.created_by = "someone else";
+    write_session(m.sessions[2].path, s);
+  }
+  r = run_cli("dataset verify " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("content hash differs"));
+
+  // Splits: by subject; by session with A in train and test leaks.
+  r = run_cli("-q dataset split " + out + " --by subject --test A --out " + lab.dir.file("D/by_subject.toml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Manifest bs = read_manifest(lab.dir.file("D/by_subject.toml"));
+  EXPECT_EQ(bs.sessions[0].split, "test");
+  EXPECT_EQ(bs.sessions[2].split, "train");
+  r = run_cli("-q dataset split " + out + " --by session --test a2 --out " + lab.dir.file("D/leak.toml"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("the split leaks: subject 'A' is in train and test"));
+  EXPECT_FALSE(path_exists(lab.dir.file("D/leak.toml")));
+}
+
+TEST(DatasetCommand, ShardedBuildMergedEqualsSingleBuild) {
+  Lab lab;
+  const std::string single = lab.dir.file("S"), a = lab.dir.file("A"), b = lab.dir.file("B"), merged = lab.dir.file("M");
+  ASSERT_EQ(run_cli("-q dataset build " + lab.recipe() + " --out " + single).exit_code, 0);
+  testing::CommandResult r = run_cli("dataset build " + lab.recipe() + " --out " + a + " --shard 1/2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("dataset merge"));
+  EXPECT_FALSE(path_exists(a + "/manifest.toml"));
+  // Merging before every shard ran names the missing take and writes nothing.
+  r = run_cli("-q dataset merge " + lab.recipe() + " " + a + " --out " + merged);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("take 'a2' is not built"));
+  EXPECT_FALSE(path_exists(merged));
+  ASSERT_EQ(run_cli("-q dataset build " + lab.recipe() + " --out " + b + " --shard 2/2").exit_code, 0);
+  r = run_cli("-q dataset merge " + lab.recipe() + " " + a + " " + b + " --out " + merged);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(read_file(merged + "/manifest.toml"), read_file(single + "/manifest.toml"));
+  EXPECT_EQ(read_file(merged + "/card.json"), read_file(single + "/card.json"));
+  for (const char* take : {"a1", "a2", "b1"}) {
+    const Session x = read_session(single + "/sessions/" + take + ".h5");
+    const Session y = read_session(merged + "/sessions/" + take + ".h5");
+    EXPECT_EQ(x.fused_angles, y.fused_angles) << take;
+    EXPECT_EQ(x.fused_valid, y.fused_valid) << take;
+    EXPECT_EQ(x.markers_visible, y.markers_visible) << take;  // (p_W holds NaN: compare bytes)
+    ASSERT_EQ(x.markers_p_W.size(), y.markers_p_W.size());
+    EXPECT_EQ(std::memcmp(x.markers_p_W.data(), y.markers_p_W.data(), x.markers_p_W.size() * sizeof(float)), 0) << take;
+  }
+  EXPECT_EQ(run_cli("-q dataset verify " + merged).exit_code, 0);
+}
+
+TEST(DatasetCommand, BadRecipesAreOneLineErrorsThatWriteNothing) {
+  Lab lab;
+  const std::string out = lab.dir.file("D");
+  const std::string good = lab.recipe_text();
+  struct Case {
+    std::string text, message;
+  };
+  const std::vector<Case> cases = {
+      {good + "[[takes]]\nname = \"x\"\nmarkers = \"raw/none.csv\"\nsubject = \"A\"\nsplit = \"train\"\n",
+       "'takes[3].markers' names 'raw/none.csv', which is not a file"},
+      {good + "[[takes]]\nname = \"x\"\nmarkers = \"raw/a1.csv\"\nsubject = \"C\"\nsplit = \"train\"\n",
+       "'takes[3].subject' 'C' is not declared in [[subjects]]"},
+      {good + "[[takes]]\nname = \"x\"\nmarkers = \"" + lab.tsv + "\"\nsubject = \"B\"\nsplit = \"test\"\nstart_s = 45.0\n",
+       "'takes[3].start_s' / end_s: take 'x' overlaps take 'b1'"},
+      {good + "[[takes]]\nname = \"x\"\nmarkers = \"" + lab.tsv + "\"\nsubject = \"A\"\nsplit = \"test\"\nstart_s = 50.0\n",
+       "'takes[3].split' = test leaks: subject 'A' is also in train"},
+      {good + "[[takes]]\nname = \"x\"\nmarkers = \"raw/a1.csv\"\nsubject = \"A\"\nsplit = \"train\"\ncolour = 1\n",
+       "takes[3].colour"},
+  };
+  for (const Case& c : cases) {
+    lab.write_recipe(c.text);
+    const testing::CommandResult r = run_cli("dataset build " + lab.recipe() + " --out " + out);
+    EXPECT_EQ(r.exit_code, 1) << c.message;
+    EXPECT_THAT(r.output, StartsWith("fingertrack: error: " + lab.recipe() + ":")) << r.output;
+    EXPECT_THAT(r.output, HasSubstr(c.message));
+    EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
+    EXPECT_FALSE(path_exists(out)) << c.message;
+  }
+  // A take whose markers do not fit the model fails at import: the recipe line is named and
+  // no folder is left.
+  write_text_file_atomic(lab.dir.file("raw/bad.csv"), "time,foo X,foo Y,foo Z\n0,1,2,3\n0.01,1,2,3\n0.02,1,2,3\n");
+  lab.write_recipe(good + "[[takes]]\nname = \"x\"\nmarkers = \"raw/bad.csv\"\nsubject = \"A\"\nsplit = \"train\"\n");
+  const testing::CommandResult r = run_cli("-q dataset build " + lab.recipe() + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, StartsWith("fingertrack: error: " + lab.recipe() + ":"));
+  EXPECT_THAT(r.output, HasSubstr("take 'x': "));
+  EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
+  EXPECT_FALSE(path_exists(out));
+}
+
+TEST(DatasetCommand, ShippedRecipesParse) {
+  // The template's raw files do not exist: the error names its first take's marker file.
+  const testing::CommandResult r =
+      run_cli("dataset build " + testing::source_dir() + "/datasets/TEMPLATE --out /nonexistent-dir/x");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("'takes[0].markers' names 'raw/P01_t1.csv', which is not a file"));
+}
+
+}  // namespace
+}  // namespace fingertrack
