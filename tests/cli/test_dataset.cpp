@@ -103,6 +103,14 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("3 hashes checked: passed"));
 
+  // Another recipe may not build into (and clean up) this one's folder.
+  std::string other = lab.recipe_text();
+  other.replace(other.find("name = \"lab\""), 12, "name = \"xyz\"");
+  write_text_file_atomic(lab.dir.file("other.toml"), other);
+  r = run_cli("-q dataset build " + lab.dir.file("other.toml") + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("holds dataset 'lab', built from another recipe than 'xyz'"));
+
   // A changed input of subject A redoes A's takes (one calibration over both), not B's.
   const MarkerRecording rec = read_marker_file(lab.dir.file("raw/a1.csv"));
   write_marker_csv(lab.dir.file("raw/a1.csv"), cut(rec, 0, 790));

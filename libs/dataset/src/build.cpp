@@ -65,8 +65,18 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// The output folder: new, empty, or a previous build's (it holds .build).
-void check_out_dir(const std::string& dir) {
+// Which recipe a folder was built from (its stale-take cleanup must not touch another's).
+fs::path owner_file(const std::string& dir) { return fs::path(dir) / ".build" / "recipe-name"; }
+
+void claim_out_dir(const std::string& dir, const std::string& name) {
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / ".build", ec);
+  FT_CHECK_INPUT(!ec, dir, "cannot create the output folder: ", ec.message());
+  if (!path_exists(owner_file(dir).string())) write_text_file_atomic(owner_file(dir).string(), name);
+}
+
+// The output folder: new, empty, or a previous build of the same recipe (it holds .build).
+void check_out_dir(const std::string& dir, const std::string& name) {
   std::error_code ec;
   if (!fs::exists(dir, ec)) {
     const fs::path parent = fs::absolute(dir).parent_path();
@@ -74,7 +84,12 @@ void check_out_dir(const std::string& dir) {
     return;
   }
   FT_CHECK_INPUT(fs::is_directory(dir, ec), dir, "is not a folder");
-  if (fs::exists(fs::path(dir) / ".build", ec)) return;
+  if (fs::exists(fs::path(dir) / ".build", ec)) {
+    const std::string owner = path_exists(owner_file(dir).string()) ? read_text_file(owner_file(dir).string()) : name;
+    FT_CHECK_INPUT(owner == name, dir, "holds dataset '", owner, "', built from another recipe than '", name,
+                   "' (give each dataset its own folder)");
+    return;
+  }
   FT_CHECK_INPUT(fs::is_empty(dir, ec), dir, "holds files that no dataset build wrote (give an empty or new folder)");
 }
 
@@ -214,7 +229,7 @@ std::vector<TakeSpec> simulated_takes(const Recipe& recipe, const BuildOptions& 
   const bool fresh = path_exists(key_file.string()) && read_text_file(key_file.string()) == k &&
                      path_exists((raw / "manifest.toml").string());
   if (!fresh) {
-    fs::create_directories(fs::path(bo.out_dir) / ".build", ec);
+    claim_out_dir(bo.out_dir, recipe.name);
     const fs::path tmp = fs::path(bo.out_dir) / ".build" / "raw.tmp";
     fs::remove_all(tmp, ec);
     sim::SimRunOptions run;
@@ -340,7 +355,7 @@ std::vector<std::unique_ptr<Work>> plan(const Recipe& recipe, const std::vector<
 BuildSummary build_dataset(const Recipe& input_recipe, const BuildOptions& bo) {
   bo.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  check_out_dir(bo.out_dir);
+  check_out_dir(bo.out_dir, input_recipe.name);
   Recipe recipe = input_recipe;
   const std::vector<TakeSpec> takes = recipe.simulated ? simulated_takes(input_recipe, bo, &recipe) : recipe.takes;
   std::vector<std::unique_ptr<Work>> work = plan(recipe, takes, bo);
@@ -404,6 +419,7 @@ BuildSummary build_dataset(const Recipe& input_recipe, const BuildOptions& bo) {
   for (auto& w : work)
     if (w->todo) todo.push_back(w.get());
   if (!todo.empty()) {
+    claim_out_dir(bo.out_dir, recipe.name);
     fs::create_directories(fs::path(bo.out_dir) / "sessions", ec);
     fs::create_directories(detail::state_dir(bo.out_dir), ec);
     FT_CHECK_INPUT(!ec, bo.out_dir, "cannot create the output folders: ", ec.message());
@@ -470,7 +486,7 @@ BuildSummary merge_dataset(const Recipe& input_recipe, const std::vector<std::st
   o.shard_index = o.shard_count = 1;
   o.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  check_out_dir(o.out_dir);
+  check_out_dir(o.out_dir, input_recipe.name);
   Recipe recipe = input_recipe;
   FT_CHECK_INPUT(!recipe.simulated, recipe.path, "a simulated recipe builds in one folder: give it no --shard and no merge");
   const std::vector<TakeSpec> takes = recipe.takes;
@@ -492,6 +508,7 @@ BuildSummary merge_dataset(const Recipe& input_recipe, const std::vector<std::st
                    shard_dirs.size(), " shard folders: run its shard first");
   }
   std::error_code ec;
+  claim_out_dir(o.out_dir, recipe.name);
   fs::create_directories(fs::path(o.out_dir) / "sessions", ec);
   fs::create_directories(detail::state_dir(o.out_dir), ec);
   FT_CHECK_INPUT(!ec, o.out_dir, "cannot create the output folders: ", ec.message());
