@@ -46,6 +46,15 @@ if(FT_BUILD_TESTS)
   add_test(NAME runtime_c_api
            COMMAND test_runtime_c ${_rt_data}/reference.pt ${_rt_data}/session.csv)
   set_tests_properties(runtime_c_api PROPERTIES FIXTURES_REQUIRED runtime_c_data TIMEOUT 120)
+  # Garbage frames through the C API; scripts/fuzz_runtime.sh runs the same for 10^6 frames.
+  add_executable(test_runtime_c_fuzz ${_rt_test_dir}/c_api_fuzz.c)
+  target_link_libraries(test_runtime_c_fuzz PRIVATE fingertrack_c m)
+  target_include_directories(test_runtime_c_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/examples)
+  set_target_properties(test_runtime_c_fuzz PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  add_test(NAME runtime_c_api_fuzz
+           COMMAND test_runtime_c_fuzz ${_rt_data}/reference.pt ${_rt_data}/session.csv 100000 1)
+  set_tests_properties(runtime_c_api_fuzz PROPERTIES FIXTURES_REQUIRED runtime_c_data TIMEOUT 300)
   add_test(NAME runtime_c_example
            COMMAND track_session ${_rt_data}/reference.pt ${_rt_data}/session.csv)
   set_tests_properties(runtime_c_example PROPERTIES FIXTURES_REQUIRED runtime_c_data TIMEOUT 120

@@ -258,6 +258,123 @@ TEST(Tracker, RejectsBadInputAndNeverReturnsNaN) {
   expect_finite(h);
 }
 
+TEST(Tracker, MarkersThatCannotBelongToTheHandCountAsOccluded) {
+  const ModelBundle b = reference_bundle();
+  Tracker tr(b);
+  Capture c(b.hand_model);
+  c.pose(0.4);
+  const TrackerFrame& f = tr.update(0.0, c.p.data(), c.vis.data(), 9);
+  ASSERT_EQ(f.status, TrackStatus::kTracked);
+  EXPECT_EQ(f.num_outliers, 0);
+  EXPECT_FALSE(f.alignment_rejected);
+
+  // A fingertip (LMIF, marker 5) half a metre away: rejected, filled, not pointed at.
+  std::vector<float> p = c.p;
+  p[3 * 5 + 1] += 0.5f;
+  const TrackerFrame& g = tr.update(0.01, p.data(), c.vis.data(), 9);
+  ASSERT_EQ(g.status, TrackStatus::kTracked);
+  EXPECT_EQ(g.num_outliers, 1);
+  EXPECT_EQ(g.num_visible, 8);
+  EXPECT_EQ(g.visible[5], 0);
+  EXPECT_EQ(g.predicted[5], 1);
+  EXPECT_EQ(g.fingers_corrected, 4);
+  const Eigen::Vector3f truth(c.p[15], c.p[16], c.p[17]), filled(g.p_W[15], g.p_W[16], g.p_W[17]);
+  EXPECT_LT((filled - truth).norm(), 0.05f);
+  expect_finite(g);
+  const std::vector<float> angles = g.angles;
+
+  // One of the three alignment markers 5 cm off (away from another, so that the distances
+  // between them change; along the normal of their plane three markers cannot tell): which
+  // one is wrong cannot be told: held.
+  p = c.p;
+  const Eigen::Vector3f away =
+      (Eigen::Vector3f(p[0], p[1], p[2]) - Eigen::Vector3f(p[3], p[4], p[5])).normalized();
+  for (int k = 0; k < 3; ++k) p[k] += 0.05f * away[k];
+  const TrackerFrame& h = tr.update(0.02, p.data(), c.vis.data(), 9);
+  EXPECT_EQ(h.status, TrackStatus::kHeld);
+  EXPECT_TRUE(h.alignment_rejected);
+  EXPECT_EQ(h.angles, angles);
+  // All markers at one point: no template fits either.
+  for (int m = 1; m < 9; ++m)
+    for (int k = 0; k < 3; ++k) p[3 * m + k] = p[k];
+  EXPECT_TRUE(tr.update(0.03, p.data(), c.vis.data(), 9).alignment_rejected);
+
+  // Switched off: the far fingertip is used as observed.
+  TrackerOptions off;
+  off.reject_outliers = false;
+  Tracker raw(b, off);
+  p = c.p;
+  p[3 * 5 + 1] += 0.5f;
+  const TrackerFrame& r = raw.update(0.0, p.data(), c.vis.data(), 9);
+  EXPECT_EQ(r.num_outliers, 0);
+  EXPECT_EQ(r.visible[5], 1);
+}
+
+TEST(Tracker, OneBadAlignmentMarkerOfFourIsRejected) {
+  // The random bundle with a fourth alignment marker; no hand model (only the rigid test).
+  ModelBundle b = testing::random_bundle(3);
+  b.alignment_markers = {0, 1, 2, 3};
+  Tracker tr(b);
+  const Eigen::Matrix3f R =
+      Eigen::AngleAxisf(0.7f, Eigen::Vector3f(0.3f, 1.0f, -0.2f).normalized()).toRotationMatrix();
+  std::vector<float> p(15);
+  for (int m = 0; m < 5; ++m) {
+    const Eigen::Vector3f w = R * b.template_H.col(m) + Eigen::Vector3f(0.2f, 1.1f, 0.3f);
+    for (int k = 0; k < 3; ++k) p[3 * m + k] = w[k];
+  }
+  const std::vector<uint8_t> vis(5, 1);
+  const TrackerFrame& f = tr.update(0.0, p.data(), vis.data(), 5);
+  EXPECT_EQ(f.status, TrackStatus::kTracked);
+  EXPECT_EQ(f.num_outliers, 0);
+  p[3 * 1 + 2] += 0.1f;  // A1 off by 10 cm
+  const TrackerFrame& g = tr.update(0.01, p.data(), vis.data(), 5);
+  EXPECT_EQ(g.status, TrackStatus::kTracked);
+  EXPECT_EQ(g.num_outliers, 1);
+  EXPECT_EQ(g.visible[1], 0);
+  EXPECT_FALSE(g.alignment_rejected);
+  p[3 * 2] -= 0.1f;  // and A2: no single marker explains the misfit
+  EXPECT_TRUE(tr.update(0.02, p.data(), vis.data(), 5).alignment_rejected);
+  // Without a hand model the angles are not limited.
+  EXPECT_TRUE(tr.joint_lower().empty());
+}
+
+TEST(Tracker, AnglesStayWithinTheHandModelLimits) {
+  // A joint network that overshoots by far: every angle clamped to its limit, and the filled
+  // markers from a marker network that puts them metres away pulled back within reach.
+  ModelBundle b = reference_bundle();
+  b.joint_norm.output_std = Eigen::VectorXf::Constant(b.num_joints(), 1000.0f);
+  b.joint_norm.output_mean = Eigen::VectorXf::Zero(b.num_joints());
+  b.marker_norm.output_mean = Eigen::VectorXf::Zero(27);
+  b.marker_norm.output_std = Eigen::VectorXf::Constant(27, 50.0f);
+  Tracker tr(b);
+  const std::vector<float>& lo = tr.joint_lower();
+  const std::vector<float>& hi = tr.joint_upper();
+  ASSERT_EQ(lo.size(), size_t(tr.num_joints()));
+  Capture c(b.hand_model);
+  int clamped = 0, limited = 0;
+  for (int i = 0; i < 20; ++i) {
+    c.pose(0.1 * i);
+    if (i % 2) c.hide(5 + i % 4);
+    const TrackerFrame& f = tr.update(0.01 * i, c.p.data(), c.vis.data(), 9);
+    ASSERT_EQ(f.status, TrackStatus::kTracked);
+    expect_finite(f);
+    for (int j = 0; j < tr.num_joints(); ++j) {
+      EXPECT_GE(f.angles[j], lo[j]);
+      EXPECT_LE(f.angles[j], hi[j]);
+    }
+    clamped += f.num_angles_clamped;
+    limited += f.num_filled_limited;
+    if (i % 2) {
+      // Within reach: a fingertip is never farther than a finger's length from the wrist.
+      const int m = 5 + i % 4;
+      const Eigen::Vector3d filled(f.p_W[3 * m], f.p_W[3 * m + 1], f.p_W[3 * m + 2]);
+      EXPECT_LT((filled - c.X_WH.translation()).norm(), 0.3);
+    }
+  }
+  EXPECT_GT(clamped, 100);
+  EXPECT_EQ(limited, 10);
+}
+
 TEST(Tracker, BadModelsAndOptionsAreInputErrors) {
   testing::TempDir dir;
   EXPECT_THROW(Tracker(dir.file("nope.pt")), InputError);

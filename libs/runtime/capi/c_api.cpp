@@ -3,6 +3,7 @@
 #include "fingertrack/runtime/fingertrack.h"
 
 #include <exception>
+#include <limits>
 #include <new>
 #include <string>
 
@@ -99,6 +100,9 @@ void ft_tracker_options_init(ft_tracker_options* o) {
   o->max_gap_s = d.max_gap_s;
   o->postprocess_fingers = d.postprocess_fingers;
   o->hidden_offset_time_constant_s = d.hidden_offset_time_constant_s;
+  o->reject_outliers = d.reject_outliers;
+  o->alignment_tolerance_m = d.alignment_tolerance_m;
+  o->reach_tolerance_m = d.reach_tolerance_m;
 }
 
 ft_status ft_tracker_create(const char* model_path, const ft_tracker_options* options,
@@ -116,6 +120,9 @@ ft_status ft_tracker_create(const char* model_path, const ft_tracker_options* op
     opt.max_gap_s = options->max_gap_s;
     opt.postprocess_fingers = options->postprocess_fingers != 0;
     opt.hidden_offset_time_constant_s = options->hidden_offset_time_constant_s;
+    opt.reject_outliers = options->reject_outliers != 0;
+    opt.alignment_tolerance_m = options->alignment_tolerance_m;
+    opt.reach_tolerance_m = options->reach_tolerance_m;
   }
   if (guarded(nullptr, [&] { opt.validate(); }) != FT_OK) return FT_ERROR_INVALID_ARGUMENT;
   const ft_status st = guarded(nullptr, [&] {
@@ -212,6 +219,33 @@ ft_status ft_tracker_get_markers(const ft_tracker* t, float* positions, uint8_t*
     for (int i = 0; i < 3 * n; ++i) positions[i] = f.p_W[i];
   if (predicted)
     for (int i = 0; i < n; ++i) predicted[i] = f.predicted[i];
+  return FT_OK;
+}
+
+ft_status ft_tracker_get_frame_info(const ft_tracker* t, ft_frame_info* info) {
+  const ft_status st = check_size(t, info, 1, 1, "ft_tracker_get_frame_info");
+  if (st != FT_OK) return st;
+  const fingertrack::TrackerFrame& f = t->tracker.last();
+  info->num_visible = f.num_visible;
+  info->num_outliers = f.num_outliers;
+  info->alignment_rejected = f.alignment_rejected ? 1 : 0;
+  info->num_angles_clamped = f.num_angles_clamped;
+  info->num_filled_limited = f.num_filled_limited;
+  return FT_OK;
+}
+
+ft_status ft_tracker_get_joint_limits(const ft_tracker* t, float* lower, float* upper, int n) {
+  const int J = t ? t->tracker.num_joints() : 0;
+  ft_status st = check_size(t, lower, n, J, "ft_tracker_get_joint_limits: joint count");
+  if (st == FT_OK) st = check_size(t, upper, n, J, "ft_tracker_get_joint_limits: joint count");
+  if (st != FT_OK) return st;
+  const std::vector<float>& lo = t->tracker.joint_lower();
+  const std::vector<float>& hi = t->tracker.joint_upper();
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int j = 0; j < n; ++j) {
+    lower[j] = lo.empty() ? -inf : lo[j];
+    upper[j] = hi.empty() ? inf : hi[j];
+  }
   return FT_OK;
 }
 

@@ -32,6 +32,10 @@ void TrackerOptions::validate() const {
   FT_CHECK_INPUT(max_finger_correction_rad >= 0.0 && max_finger_correction_rad <= 3.14159266,
                  where, "max_finger_correction_rad = ", max_finger_correction_rad,
                  ": must be in [0, pi]");
+  FT_CHECK_INPUT(std::isfinite(alignment_tolerance_m) && alignment_tolerance_m > 0.0, where,
+                 "alignment_tolerance_m = ", alignment_tolerance_m, ": must be finite and > 0");
+  FT_CHECK_INPUT(std::isfinite(reach_tolerance_m) && reach_tolerance_m >= 0.0, where,
+                 "reach_tolerance_m = ", reach_tolerance_m, ": must be finite and >= 0");
 }
 
 Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
@@ -52,11 +56,18 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
                      hand->name());
     }
     q_model.assign(hand->num_dofs(), 0.0);
+    joint_lo.resize(J);
+    joint_hi.resize(J);
+    for (int j = 0; j < J; ++j) {
+      joint_lo[j] = float(hand->dofs()[joint_to_dof[j]].lower);
+      joint_hi[j] = float(hand->dofs()[joint_to_dof[j]].upper);
+    }
     hdata = hand->make_data();
     aligner.emplace(*hand, b.marker_names);
     out.R_PB.assign(hand->num_bones(), Eigen::Quaterniond::Identity());
     held_R_PB = out.R_PB;
   }
+  init_gate();
   p_in.assign(3 * M, 0.0f);
   vis.assign(M, 0);
   net_in.assign(b.marker_net_inputs(), 0.0f);
@@ -103,6 +114,8 @@ void Tracker::Impl::hold(double t) {
   out.num_predicted = 0;
   out.num_offsets_active = 0;
   out.fingers_corrected = 0;
+  out.num_angles_clamped = 0;
+  out.num_filled_limited = 0;
   for (int m = 0; m < M; ++m) {
     out.predicted[m] = vis[m] ? 0 : 1;
     out.num_predicted += out.predicted[m];
@@ -136,14 +149,28 @@ bool Tracker::Impl::joints_and_pose() {
   mlp_forward(b.joint_net, b.joint_norm, joint_in.data(), out.angles.data(), scratch_a.data(),
               scratch_b.data());
   out.fingers_corrected = 0;
+  out.num_angles_clamped = 0;
   if (!hand) return true;
-  for (int j = 0; j < J; ++j) q_model[joint_to_dof[j]] = out.angles[j];
+  // Inside the limits before anything uses the angles (kinematics, post-processing, the
+  // caller). A NaN stays NaN here and is caught by the caller's finiteness check.
+  for (int j = 0; j < J; ++j) {
+    float& a = out.angles[j];
+    if (a < joint_lo[j] || a > joint_hi[j]) {
+      a = std::min(std::max(a, joint_lo[j]), joint_hi[j]);
+      ++out.num_angles_clamped;
+    }
+    q_model[joint_to_dof[j]] = a;
+  }
   hand->forward_kinematics(out.X_WH, q_model.data(), &hdata);
   if (opt.postprocess_fingers && aligner) {
     out.fingers_corrected = aligner->apply(out.X_WH, p_in.data(), vis.data(),
                                            opt.max_finger_correction_rad, q_model.data(), &hdata);
+    // The correction keeps the angles within the limits (in double); the clamp only absorbs
+    // the rounding to float.
     if (out.fingers_corrected)
-      for (int j = 0; j < J; ++j) out.angles[j] = float(q_model[joint_to_dof[j]]);
+      for (int j = 0; j < J; ++j)
+        out.angles[j] =
+            std::min(std::max(float(q_model[joint_to_dof[j]]), joint_lo[j]), joint_hi[j]);
   }
   const auto& bones = hand->bones();
   for (int i = 0; i < hand->num_bones(); ++i) {
@@ -175,6 +202,8 @@ std::vector<std::string> Tracker::bone_names() const {
     for (const BoneSpec& bs : impl_->hand->bones()) names.push_back(bs.name);
   return names;
 }
+const std::vector<float>& Tracker::joint_lower() const { return impl_->joint_lo; }
+const std::vector<float>& Tracker::joint_upper() const { return impl_->joint_hi; }
 const TrackerFrame& Tracker::last() const { return impl_->out; }
 
 void Tracker::reset() {
@@ -213,8 +242,9 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
     for (int k = 0; k < 3; ++k) ok = ok && std::isfinite(p[k]) && std::abs(p[k]) < kMaxCoordinate_m;
     s.vis[m] = ok ? 1 : 0;
     for (int k = 0; k < 3; ++k) s.p_in[3 * m + k] = ok ? p[k] : 0.0f;
-    n_vis += ok;
   }
+  const bool aligned_markers_fit = s.reject_outliers();
+  for (int m = 0; m < s.M; ++m) n_vis += s.vis[m];
   std::copy(s.vis.begin(), s.vis.end(), s.out.visible.begin());
   s.out.num_visible = n_vis;
 
@@ -224,8 +254,10 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   Alignment X_WO;
   const bool any_occluded = n_vis < s.M;
   const AlignStatus st =
-      s.predict_markers(s.p_in.data(), s.vis.data(), any_occluded, s.obs_O.data(),
-                        s.pred_O.data(), &X_WO);
+      aligned_markers_fit
+          ? s.predict_markers(s.p_in.data(), s.vis.data(), any_occluded, s.obs_O.data(),
+                              s.pred_O.data(), &X_WO)
+          : AlignStatus::kDegenerate;
   if (st != AlignStatus::kOk) {
     s.hold(t);
     return s.out;
@@ -234,6 +266,7 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
     for (int k = 0; k < 3; ++k)
       s.out_O[3 * m + k] = s.vis[m] ? s.obs_O[3 * m + k] : s.pred_O[3 * m + k];
   s.apply_offsets(dt, X_WO);
+  s.limit_filled();
 
   // Back to world: the estimate (a visible marker keeps its raw coordinates exactly) and the
   // reported position (the estimate plus the re-entry blending).

@@ -29,6 +29,13 @@ struct Tracker::Impl {
   void apply_offsets(double dt, const Alignment& X_WO);
   void reset_temporal();
   void hold(double t);
+  // Outlier gate (tracker_gate.cpp). init_gate: the reach of every marker from the hand
+  // model. reject_outliers: marks visible markers inconsistent with the hand as occluded in
+  // vis / p_in (counted in out.num_outliers); false when the alignment markers do not fit
+  // and the frame must be held. limit_filled: pulls hidden markers of out_O back within reach.
+  void init_gate();
+  bool reject_outliers();
+  void limit_filled();
   // Wrist pose, joint angles, post-processing and bone rotations from est_W; false when the
   // filled markers cannot be aligned (out is then partly overwritten: the caller restores it).
   bool joints_and_pose();
@@ -41,6 +48,13 @@ struct Tracker::Impl {
   HandData hdata;
   std::vector<int> joint_to_dof;  // bundle joint -> hand model dof
   std::vector<double> q_model;    // hand model dof order
+  std::vector<float> joint_lo, joint_hi;  // J: limits of each bundle joint (hand model)
+
+  // Where each marker can be, in object space (the template frame): within reach_radius of
+  // reach_center (a negative radius: unknown, no test). Alignment markers have radius 0.
+  std::vector<Eigen::Vector3f> reach_center;
+  std::vector<float> reach_radius;
+  std::vector<uint8_t> is_alignment;  // M
 
   // Per-frame buffers.
   std::vector<float> p_in;        // 3M sanitized input (0 where occluded)

@@ -9,6 +9,20 @@
  * (x, y, z) then quaternion (w, x, y, z). Marker arrays are x, y, z per marker in the
  * model's marker order (ft_tracker_marker_name). A missing marker is visible = 0 (its
  * coordinates are then ignored; NaN is fine). One handle is used by one thread at a time.
+ *
+ * Robustness: any frame gives finite results. A visible marker with a non-finite coordinate
+ * or one beyond 10 km counts as missing. With reject_outliers (the default), a visible marker
+ * that cannot belong to the hand counts as missing for that frame: an alignment marker
+ * (rigid, back of the hand) whose distances to the others differ from the template's by more
+ * than alignment_tolerance_m, or
+ * another marker farther from its finger's first joint than the hand model's bone lengths
+ * allow plus reach_tolerance_m. When the visible alignment markers do not fit and the wrong
+ * one cannot be told (3 visible, or no single one explains the misfit), the last pose is held.
+ * When the model file has a hand model (exports from `fingertrack export` have one), every
+ * angle is within its joint limits (ft_tracker_get_joint_limits): the joint predictor's
+ * angles are clamped to them and the finger post-processing stays inside them; filled
+ * (predicted) markers are kept within the same reach as observed ones. The counts of what
+ * was rejected or clamped in the last frame: ft_tracker_get_frame_info.
  */
 #ifndef FINGERTRACK_RUNTIME_FINGERTRACK_H
 #define FINGERTRACK_RUNTIME_FINGERTRACK_H
@@ -50,7 +64,19 @@ typedef struct ft_tracker_options {
   double max_gap_s;                 /* restart temporal logic after a gap (default 1.0; 0 off) */
   int postprocess_fingers;          /* 1: point fingers at observed tips (default 1) */
   double hidden_offset_time_constant_s; /* offset of a still-hidden marker fades (default 0.5; 0 holds) */
+  int reject_outliers;              /* 1: markers inconsistent with the hand count as missing (default 1) */
+  double alignment_tolerance_m;     /* distance change between alignment markers allowed (default 0.02) */
+  double reach_tolerance_m;         /* distance beyond a marker's reach allowed (default 0.03) */
 } ft_tracker_options;
+
+/* What the last update did with its input (see Robustness above). */
+typedef struct ft_frame_info {
+  int num_visible;         /* markers used as observed, after the outlier test */
+  int num_outliers;        /* visible markers rejected as inconsistent with the hand */
+  int alignment_rejected;  /* 1: the alignment markers fit no template: the pose is held */
+  int num_angles_clamped;  /* predicted angles that were outside the joint limits */
+  int num_filled_limited;  /* filled markers pulled back within reach of the hand */
+} ft_frame_info;
 
 FT_API const char* ft_version(void);
 FT_API const char* ft_status_string(ft_status status);
@@ -96,6 +122,11 @@ FT_API ft_status ft_tracker_get_bone_rotations(const ft_tracker* tracker, float*
  * pointer may be NULL. */
 FT_API ft_status ft_tracker_get_markers(const ft_tracker* tracker, float* positions,
                                         uint8_t* predicted, int n_markers);
+FT_API ft_status ft_tracker_get_frame_info(const ft_tracker* tracker, ft_frame_info* info);
+/* Joint limits (radians, joint order, n_joints each) that every reported angle is within;
+ * -INFINITY / +INFINITY when the model file has no hand model (angles not limited). */
+FT_API ft_status ft_tracker_get_joint_limits(const ft_tracker* tracker, float* lower,
+                                             float* upper, int n_joints);
 
 #ifdef __cplusplus
 }

@@ -1,11 +1,13 @@
 #pragma once
 // The real-time tracker: one hand, one frame at a time, batch 1, on one thread.
 //
-// Per frame: validate the input (non-finite coordinates count as occluded), rigidly align the
+// Per frame: validate the input (non-finite coordinates count as occluded), reject visible
+// markers that cannot belong to the hand (TrackerOptions::reject_outliers), rigidly align the
 // visible markers to the template (object space), fill the occluded markers with the marker
 // predictor, keep them continuous with per-marker offsets in object space (reference temporal
 // logic), predict the joint angles from the completed markers aligned on the alignment
-// markers, then rotate each finger so that its tip points at its observed fingertip marker.
+// markers, clamp them to the hand model's joint limits, then rotate each finger (within the
+// limits) so that its tip points at its observed fingertip marker.
 // The networks run in plain Eigen float from the weights of the model file (the TorchScript
 // methods in the same file are the reference they are tested and benchmarked against).
 // After construction update() performs no heap allocation.
@@ -58,6 +60,23 @@ struct TrackerOptions {
   // default dataset (fused targets, no occlusion, joint RMSE): unclamped 4.48, none 4.43,
   // 1 deg 4.36, 2 deg 4.33, 3 deg 4.36, 5 deg 4.42.
   double max_finger_correction_rad = 2.0 * 3.14159265358979323846 / 180.0;
+  // Outlier markers: a visible marker that cannot belong to the hand (a ghost, a swapped
+  // label, a spike) is treated as occluded for that frame and counted in
+  // TrackerFrame::num_outliers. Two tests, after the input check (non-finite or beyond
+  // 10 km counts as occluded):
+  //  - the visible alignment markers (rigid on the back of the hand) must keep the
+  //    template's distances between them within alignment_tolerance_m. With 4 or more
+  //    visible, the one whose removal makes the others fit is the outlier; when no single
+  //    removal fits (or only 3 are visible and they do not fit, or they are collinear) the
+  //    frame is held (TrackerFrame::alignment_rejected): which marker is wrong cannot be told.
+  //  - every other marker must lie within reach of its bone chain in the hand model: no
+  //    farther from the chain's first joint (e.g. the MCP) than the bone lengths between
+  //    them plus the marker's standoff allow, plus reach_tolerance_m (subject size, noise).
+  //    Needs the hand model of the model file; without one only the first test runs.
+  // Filled (predicted) markers are pulled back within the same reach.
+  bool reject_outliers = true;
+  double alignment_tolerance_m = 0.02;
+  double reach_tolerance_m = 0.03;
 
   // Throws InputError("tracker options", ...) naming the field, its value and the rule.
   void validate() const;
@@ -83,12 +102,18 @@ struct TrackerFrame {
   // model's bone order; empty when the model file has no hand model.
   std::vector<Eigen::Quaterniond> R_PB;
   std::vector<float> p_W;                    // 3M filled marker positions, world, metres
-  std::vector<uint8_t> visible;              // M, input visibility after validation
+  std::vector<uint8_t> visible;              // M, input visibility after validation (0 for outliers)
   std::vector<uint8_t> predicted;            // M, 1 = position from the predictor / held
   int num_visible = 0;
   int num_predicted = 0;
   int num_offsets_active = 0;                // markers whose offset is non-zero
   int fingers_corrected = 0;                 // post-processing rotations applied
+  int num_outliers = 0;          // visible markers rejected as inconsistent with the hand
+  bool alignment_rejected = false;  // the alignment markers did not fit: frame held
+  // Angles the joint predictor put outside the hand model's limits, clamped to them (the
+  // angles reported are always within the limits when the model file has a hand model).
+  int num_angles_clamped = 0;
+  int num_filled_limited = 0;    // filled markers pulled back within reach of the hand
   double alignment_rms_m = 0.0;              // residual of the visible-marker alignment
 };
 
@@ -108,6 +133,10 @@ class Tracker {
   // The hand model of the file, or nullptr when it has none (no post-processing, no R_PB).
   const HandModel* hand_model() const;
   std::vector<std::string> bone_names() const;  // order of TrackerFrame::R_PB
+  // Limits (radians, bundle joint order) that every reported angle lies within, from the
+  // hand model; empty when the model file has none (the angles are then not limited).
+  const std::vector<float>& joint_lower() const;
+  const std::vector<float>& joint_upper() const;
 
   // p_W: 3 * n_markers floats (x, y, z per marker, bundle marker order, metres, world);
   // visible: n_markers bytes (non-zero = observed). Throws InputError("frame N", ...) when

@@ -1,0 +1,170 @@
+// Outlier gate: visible markers that cannot belong to the hand are treated as occluded, and
+// filled markers are kept where the hand can put them (TrackerOptions::reject_outliers).
+#include <algorithm>
+#include <cmath>
+
+#include "fingertrack/runtime/object_space.h"
+#include "tracker_impl.h"
+
+namespace fingertrack {
+namespace {
+
+// Rigid fit of the template columns `idx[0..n)` (skipping `skip`) to the world points.
+AlignStatus fit_subset(const Eigen::Matrix3Xf& template_H, const float* p_W, const int* idx,
+                       int n, int skip, Alignment* X) {
+  double src[3 * kMaxObjectSpaceMarkers], dst[3 * kMaxObjectSpaceMarkers];
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    if (i == skip) continue;
+    for (int c = 0; c < 3; ++c) {
+      src[3 * k + c] = template_H(c, idx[i]);
+      dst[3 * k + c] = p_W[3 * idx[i] + c];
+    }
+    ++k;
+  }
+  return align_points(src, dst, nullptr, k, AlignOptions{}, X);
+}
+
+// Largest change, from the template to the observation, of a distance between two of the
+// markers idx[0..n) (skipping `skip`). The alignment markers are rigid: their distances are
+// the invariant of the fit (a rigid fit of 3 points hides a displacement along the normal of
+// their plane only to the extent that it leaves the distances unchanged).
+float rigid_misfit(const Eigen::Matrix3Xf& template_H, const float* p_W, const int* idx, int n,
+                   int skip) {
+  float worst = 0.0f;
+  for (int i = 0; i < n; ++i) {
+    if (i == skip) continue;
+    const Eigen::Map<const Eigen::Vector3f> pi(p_W + 3 * idx[i]);
+    for (int j = i + 1; j < n; ++j) {
+      if (j == skip) continue;
+      const Eigen::Map<const Eigen::Vector3f> pj(p_W + 3 * idx[j]);
+      const float d0 = (template_H.col(idx[i]) - template_H.col(idx[j])).norm();
+      worst = std::max(worst, std::abs((pi - pj).norm() - d0));
+    }
+  }
+  return worst;
+}
+
+}  // namespace
+
+// The reach of a marker on bone b: its chain's first joint below the root (fixed in the
+// hand frame: the root has no angles) is the centre, the lengths of the bones from there to
+// b plus the marker's standoff from b's joint the radius, whatever the angles. Markers on
+// the root are rigid (radius 0). The hand model's frame H is mapped to the template's frame
+// by a rigid fit of the rest-pose markers (they are the same frame for the toolkit's own
+// models; a converted model may differ).
+void Tracker::Impl::init_gate() {
+  reach_center.assign(M, Eigen::Vector3f::Zero());
+  reach_radius.assign(M, -1.0f);
+  is_alignment.assign(M, 0);
+  for (int a : b.alignment_markers) is_alignment[a] = 1;
+  if (!hand) return;
+  const Eigen::Matrix3Xd rest_H = hand->rest_markers_H();
+  std::vector<int> hm(M, -1);
+  std::vector<double> src, dst;
+  for (int m = 0; m < M; ++m) {
+    hm[m] = hand->marker_index(b.marker_names[m]);
+    if (hm[m] < 0) continue;
+    for (int k = 0; k < 3; ++k) {
+      src.push_back(rest_H(k, hm[m]));
+      dst.push_back(b.template_H(k, m));
+    }
+  }
+  Alignment X_OH;
+  if (align_points(src.data(), dst.data(), nullptr, int(src.size() / 3), AlignOptions{}, &X_OH) !=
+      AlignStatus::kOk)
+    return;
+  const auto& bones = hand->bones();
+  for (int m = 0; m < M; ++m) {
+    if (hm[m] < 0) continue;
+    const MarkerSpec& ms = hand->markers()[hm[m]];
+    Eigen::Vector3d center_H = rest_H.col(hm[m]);
+    double radius = 0.0;
+    int bone = ms.bone;
+    if (bones[bone].parent >= 0) {
+      radius = ms.p_BM.norm();
+      while (bones[bones[bone].parent].parent >= 0) {
+        radius += bones[bone].offset_P.norm();
+        bone = bones[bone].parent;
+      }
+      center_H = bones[bone].offset_P;
+    }
+    reach_center[m] = X_OH.apply(center_H).cast<float>();
+    reach_radius[m] = float(radius);
+  }
+}
+
+bool Tracker::Impl::reject_outliers() {
+  out.num_outliers = 0;
+  out.alignment_rejected = false;
+  if (!opt.reject_outliers) return true;
+  auto drop = [&](int m) {
+    vis[m] = 0;
+    for (int k = 0; k < 3; ++k) p_in[3 * m + k] = 0.0f;
+    ++out.num_outliers;
+  };
+  // 1. The rigid alignment markers against the template.
+  int idx[kMaxObjectSpaceMarkers];
+  int na = 0;
+  for (int a : b.alignment_markers)
+    if (vis[a]) idx[na++] = a;
+  Alignment X;
+  bool have_X = false;
+  const double tol = opt.alignment_tolerance_m;
+  if (na >= 3) {
+    int skip = -1;
+    float misfit = rigid_misfit(b.template_H, p_in.data(), idx, na, -1);
+    if (!(misfit <= tol) && na >= 4) {
+      // The single marker whose removal leaves the best-fitting rigid set.
+      for (int i = 0; i < na; ++i) {
+        const float e = rigid_misfit(b.template_H, p_in.data(), idx, na, i);
+        if (e < misfit) {
+          misfit = e;
+          skip = i;
+        }
+      }
+    }
+    have_X = misfit <= tol &&
+             fit_subset(b.template_H, p_in.data(), idx, na, skip, &X) == AlignStatus::kOk;
+    if (have_X && skip >= 0) drop(idx[skip]);
+    // Rigid markers that fit no template (coincident, collinear, or one of three wrong).
+    if (!have_X) {
+      out.alignment_rejected = true;
+      return false;
+    }
+  } else {
+    // Too few alignment markers to check them: the frame as the marker stage aligns it.
+    int n = 0;
+    for (int m = 0; m < M; ++m)
+      if (vis[m]) idx[n++] = m;
+    if (n < 3 || fit_subset(b.template_H, p_in.data(), idx, n, -1, &X) != AlignStatus::kOk)
+      return true;  // the marker stage fails on this frame too: it is held there
+  }
+  // 2. Every other visible marker within reach of its chain.
+  const Eigen::Matrix3d R_OW = X.R.transpose();
+  const float slack = float(opt.reach_tolerance_m);
+  for (int m = 0; m < M; ++m) {
+    if (!vis[m] || reach_radius[m] < 0.0f || (na >= 3 && is_alignment[m])) continue;
+    const Eigen::Vector3d p(p_in[3 * m], p_in[3 * m + 1], p_in[3 * m + 2]);
+    const Eigen::Vector3f p_O = (R_OW * (p - X.t)).cast<float>();
+    if ((p_O - reach_center[m]).norm() > reach_radius[m] + slack) drop(m);
+  }
+  return true;
+}
+
+void Tracker::Impl::limit_filled() {
+  out.num_filled_limited = 0;
+  if (!opt.reject_outliers) return;
+  const float slack = float(opt.reach_tolerance_m);
+  for (int m = 0; m < M; ++m) {
+    if (vis[m] || reach_radius[m] < 0.0f) continue;
+    Eigen::Map<Eigen::Vector3f> p(out_O.data() + 3 * m);
+    const Eigen::Vector3f d = p - reach_center[m];
+    const float len = d.norm(), r = reach_radius[m] + slack;
+    if (!(len > r)) continue;  // also skips NaN (caught by the finiteness check later)
+    p = reach_center[m] + d * (r / len);
+    ++out.num_filled_limited;
+  }
+}
+
+}  // namespace fingertrack
