@@ -225,15 +225,26 @@ struct TrackCommand {
     ctx.time = input->time.data();
     ctx.recorded_visible = input->vis.data();
     const eval::OcclusionMask mask = eval::make_occlusion_mask(spec, so, ctx);
-    int64_t hidden = 0;
+    int64_t hidden = 0, ghosts = 0;
+    const std::vector<float> p0 = input->p;  // ghosts (swaps) read the recorded positions
+    const std::vector<uint8_t> v0 = input->vis;
     for (size_t i = 0; i < mask.occluded.size(); ++i) {
-      if (!mask.occluded[i] || !input->vis[i]) continue;
+      if (!mask.occluded[i]) continue;
+      const int64_t t = int64_t(i) / input->M;
+      if (eval::ghost_position(mask, t, int(i % input->M), &p0[size_t(t) * input->M * 3],
+                               &v0[size_t(t) * input->M], &input->p[i * 3])) {
+        input->vis[i] = 1;
+        ++ghosts;
+        continue;
+      }
+      if (!input->vis[i]) continue;
       input->vis[i] = 0;
       for (int k = 0; k < 3; ++k) input->p[i * 3 + k] = kNaN;
       ++hidden;
     }
     log_info("occlusion scenario ", occlude, " (seed ", seed, "): ", hidden,
-             " marker samples hidden on top of the recording");
+             " marker samples hidden", ghosts ? ", " + std::to_string(ghosts) + " ghosts shown" : "",
+             " on top of the recording");
   }
 
   TrackOutput run(Tracker& tr, const TrackInput& in) const {

@@ -22,6 +22,16 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
          [o](double deg) { o->max_finger_correction_rad = deg * 3.14159265358979323846 / 180.0; },
          "Finger-direction post-processing: largest rotation applied to one finger, degrees "
          "(default 2; 180 never clamps, as the reference)");
+  app->add_option("--alignment-tolerance", o->alignment_tolerance_m,
+                  "Outliers: change (m) of a distance between alignment markers beyond which one "
+                  "of them is rejected (or the frame held)")
+      ->capture_default_str();
+  app->add_option("--reach-tolerance", o->reach_tolerance_m,
+                  "Outliers: distance (m) beyond a marker's reach in the hand model at which it "
+                  "is rejected")
+      ->capture_default_str();
+  app->add_flag("!--no-outlier-rejection", o->reject_outliers,
+                "Use every visible marker, even one that cannot belong to the hand");
   app->add_flag("!--no-offsets", o->use_offsets, "Disable the temporal offsets");
   app->add_flag("!--no-postprocess", o->postprocess_fingers,
                 "Disable the finger-direction post-processing");

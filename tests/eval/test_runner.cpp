@@ -116,6 +116,42 @@ TEST(Runner, HiddenMarkersReachTheMethodAsNaN) {
   run_method(m, {q}, {hide_a_at_2_and_3(q)}, "hand");
 }
 
+TEST(Runner, GhostsReachTheMethodAsVisibleAndAreScoredAsHidden) {
+  // Frame 2: A and B swapped; frame 3: A spiked by 1 m in y.
+  const EvalSequence q = tiny_sequence();
+  OcclusionMask mask = hide_a_at_2_and_3(q);
+  mask.occluded[2 * 2 + 1] = 1;
+  mask.ghost_from.assign(10, -1);
+  mask.ghost_offset.assign(30, 0.0f);
+  mask.ghost_from[2 * 2] = 1;
+  mask.ghost_from[2 * 2 + 1] = 0;
+  mask.ghost_from[3 * 2] = 0;
+  mask.ghost_offset[3 * 2 * 3 + 1] = 1.0f;
+  compute_time_since_occlusion(q.time.data(), &mask);
+  struct Echo final : public MarkerFiller {  // passes its input through
+    std::string name() const override { return "echo"; }
+    int num_markers() const override { return 2; }
+    void reset() override {}
+    int frame = 0;
+    void step(double, const double* p, const uint8_t* v, double* out) override {
+      EXPECT_TRUE(v[0] && (frame == 4 || v[1])) << frame;
+      if (frame == 2) {
+        EXPECT_EQ(p[0], 1.0);
+      }
+      if (frame == 3) {
+        EXPECT_DOUBLE_EQ(p[1], 1.0);
+      }
+      for (int i = 0; i < 6; ++i) out[i] = p[i];
+      ++frame;
+    }
+  };
+  FillerMethod m(std::make_unique<Echo>());
+  const MethodResult r = run_method(m, {q}, {mask}, "ghosts");
+  // Echoing the ghosts is wrong by their displacement, on the three ghost samples.
+  EXPECT_EQ(r.occluded.count(), 3);
+  EXPECT_GT(r.occluded.euclidean().rmse, 0.5);
+}
+
 TEST(Runner, BadOptions) {
   RunOptions o;
   o.tso_bin_s = 0;

@@ -205,6 +205,53 @@ TEST(Scenario, RecordedReplaysShiftedVisibility) {
   EXPECT_FLOAT_EQ(m.time_since_occlusion[size_t(first + 3) * 2 + 1], float(3.0 / 60));
 }
 
+TEST(Scenario, GhostsShowGarbageWhereTheTruthIsKnown) {
+  const int64_t T = 4000;
+  const int M = 9;
+  const auto t = times(T, 60);
+  ScenarioOptions o;
+  const OcclusionMask m = make_occlusion_mask(parse_scenario("ghosts"), o, context(T, M, t));
+  ASSERT_EQ(m.ghost_from.size(), size_t(T) * M);
+  int64_t scattered = 0, swapped = 0, spiked = 0;
+  std::vector<double> p(3 * M);
+  std::iota(p.begin(), p.end(), 0.0);
+  const std::vector<uint8_t> rv(M, 1);
+  for (int64_t f = 0; f < T; ++f) {
+    int ghosts = 0, moved = 0;
+    for (int i = 0; i < M; ++i) {
+      const size_t s = size_t(f) * M + i;
+      if (m.ghost_from[s] < 0) continue;
+      ++ghosts;
+      EXPECT_TRUE(m.occluded[s]);  // scored as hidden
+      double q[3];
+      ASSERT_TRUE(ghost_position(m, f, i, p.data(), rv.data(), q));
+      moved += m.ghost_from[s] == i;
+      if (m.ghost_from[s] != i) {
+        EXPECT_EQ(q[0], p[3 * m.ghost_from[s]]);  // a swap, no offset
+      }
+    }
+    EXPECT_EQ(ghosts, hidden_in_frame(m, f));
+    scattered += ghosts == M;
+    swapped += ghosts == 2 && moved == 0;
+    spiked += ghosts == 1;
+  }
+  // 5 % scattered, 5 % swapped, 10 % spiked frames.
+  EXPECT_NEAR(double(scattered) / T, 0.05, 0.015);
+  EXPECT_NEAR(double(swapped) / T, 0.05, 0.015);
+  EXPECT_NEAR(double(spiked) / T, 0.10, 0.02);
+  // A ghost whose source is not recorded is no ghost (the sample is simply hidden).
+  std::vector<uint8_t> none(M, 0);
+  for (int64_t f = 0; f < T; ++f)
+    for (int i = 0; i < M; ++i) {
+      double q[3];
+      EXPECT_FALSE(ghost_position(m, f, i, p.data(), none.data(), q));
+    }
+  // Other scenarios have no ghosts.
+  EXPECT_TRUE(make_occlusion_mask(parse_scenario("per-frame-k1"), o, context(T, M, t)).ghost_from.empty());
+  o.ghost_swap_frames = 0.99;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
 TEST(Scenario, BadOptionsNameTheField) {
   ScenarioOptions o;
   o.temporal_mean_visible_s = -1;

@@ -113,6 +113,12 @@ std::string describe(const TrackerOptions& o) {
       << " deg per finger)";
   else
     d << "off";
+  d << ", outlier markers ";
+  if (o.reject_outliers)
+    d << "rejected (alignment distances " << o.alignment_tolerance_m << " m, reach + "
+      << o.reach_tolerance_m << " m)";
+  else
+    d << "kept";
   return d.str();
 }
 

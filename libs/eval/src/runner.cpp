@@ -88,6 +88,7 @@ MethodResult run_method(StreamMethod& method, const std::vector<EvalSequence>& s
         any_hidden = any_hidden || hidden;
         vis[m] = (rv[m] && !hidden) ? 1 : 0;
         for (int k = 0; k < 3; ++k) in[3 * m + k] = vis[m] ? p[3 * m + k] : kNaN;
+        if (hidden && ghost_position(mask, t, m, p, rv, &in[3 * m])) vis[m] = 1;
       }
       for (auto& v : out) v = kNaN;
       for (auto& a : angles) a = kNaN;

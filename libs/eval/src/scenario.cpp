@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <utility>
+
+#include <Eigen/Core>
 
 #include "fingertrack/core/error.h"
 
@@ -164,6 +167,45 @@ void make_recorded(const ScenarioSpec& spec, const ScenarioOptions& opt, const M
   }
 }
 
+void make_ghosts(const ScenarioOptions& opt, const MaskContext& c, ScenarioRng& rng,
+                 OcclusionMask* mask) {
+  const int64_t T = c.num_frames;
+  const int M = c.num_markers;
+  mask->ghost_from.assign(size_t(T) * M, int8_t(-1));
+  mask->ghost_offset.assign(size_t(T) * M * 3, 0.0f);
+  FT_CHECK_INPUT(M <= 127, "scenario ghosts", M, " markers; at most 127 supported");
+  const double a = opt.ghost_scatter_frames, b = a + opt.ghost_swap_frames,
+               c3 = b + opt.ghost_spike_frames;
+  for (int64_t t = 0; t < T && M > 0; ++t) {
+    const double u = rng.uniform();
+    const size_t row = size_t(t) * M;
+    auto ghost = [&](int m, int from, const Eigen::Vector3d& offset) {
+      mask->ghost_from[row + m] = int8_t(from);
+      mask->occluded[row + m] = 1;
+      for (int k = 0; k < 3; ++k) mask->ghost_offset[3 * (row + m) + k] = float(offset[k]);
+    };
+    if (u < a) {
+      for (int m = 0; m < M; ++m) {
+        Eigen::Vector3d o;
+        for (int k = 0; k < 3; ++k) o[k] = (rng.uniform() - 0.5) * opt.ghost_scatter_m;
+        ghost(m, m, o);
+      }
+    } else if (u < b && M >= 2) {
+      const int i = rng.below(M);
+      const int j = (i + 1 + rng.below(M - 1)) % M;
+      ghost(i, j, Eigen::Vector3d::Zero());
+      ghost(j, i, Eigen::Vector3d::Zero());
+    } else if (u < c3) {
+      Eigen::Vector3d d;
+      for (int k = 0; k < 3; ++k) d[k] = rng.uniform() - 0.5;
+      if (d.norm() < 1e-6) d = Eigen::Vector3d::UnitX();
+      const double len = 0.05 * std::pow(opt.ghost_spike_max_m / 0.05, rng.uniform());
+      const int m = rng.below(M);
+      ghost(m, m, d.normalized() * len);
+    }
+  }
+}
+
 }  // namespace
 
 ScenarioRng::ScenarioRng(uint64_t seed) {
@@ -202,6 +244,7 @@ std::vector<std::string> scenario_names() {
   names.push_back("temporal-0-1s");
   names.push_back("temporal-0-3s");
   names.push_back("recorded");
+  names.push_back("ghosts");
   return names;
 }
 
@@ -233,6 +276,10 @@ ScenarioSpec parse_scenario(const std::string& name, const std::string& where) {
     s.kind = ScenarioKind::kRecorded;
     return s;
   }
+  if (name == "ghosts") {
+    s.kind = ScenarioKind::kGhosts;
+    return s;
+  }
   throw InputError(where, "unknown scenario '" + name + "'; valid: " + join_names());
 }
 
@@ -245,6 +292,18 @@ void ScenarioOptions::validate() const {
                      recorded_max_shift <= 1,
                  w, "recorded_min_shift = ", recorded_min_shift, ", recorded_max_shift = ",
                  recorded_max_shift, ": need 0 <= min <= max <= 1");
+  for (auto [field, v] : {std::pair{"ghost_scatter_frames", ghost_scatter_frames},
+                          std::pair{"ghost_swap_frames", ghost_swap_frames},
+                          std::pair{"ghost_spike_frames", ghost_spike_frames}})
+    FT_CHECK_INPUT(v >= 0.0 && v <= 1.0, w, field, " = ", v, ": must be in [0, 1]");
+  FT_CHECK_INPUT(ghost_scatter_frames + ghost_swap_frames + ghost_spike_frames <= 1.0, w,
+                 "ghost_scatter_frames + ghost_swap_frames + ghost_spike_frames = ",
+                 ghost_scatter_frames + ghost_swap_frames + ghost_spike_frames,
+                 ": must be <= 1 (fractions of the frames)");
+  FT_CHECK_INPUT(std::isfinite(ghost_scatter_m) && ghost_scatter_m >= 0.0, w,
+                 "ghost_scatter_m = ", ghost_scatter_m, ": must be finite and >= 0");
+  FT_CHECK_INPUT(std::isfinite(ghost_spike_max_m) && ghost_spike_max_m >= 0.05, w,
+                 "ghost_spike_max_m = ", ghost_spike_max_m, ": must be finite and >= 0.05");
 }
 
 OcclusionMask make_occlusion_mask(const ScenarioSpec& spec, const ScenarioOptions& options,
@@ -271,6 +330,7 @@ OcclusionMask make_occlusion_mask(const ScenarioSpec& spec, const ScenarioOption
     case ScenarioKind::kReferenceMix: make_per_frame(spec, options, context, rng, &mask); break;
     case ScenarioKind::kTemporal: make_temporal(spec, options, context, rng, &mask); break;
     case ScenarioKind::kRecorded: make_recorded(spec, options, context, rng, &mask); break;
+    case ScenarioKind::kGhosts: make_ghosts(options, context, rng, &mask); break;
   }
   if (context.time) {
     compute_time_since_occlusion(context.time, &mask);

@@ -15,6 +15,12 @@
 //   recorded                             the session's own recorded visibility, replayed
 //                                        with a seeded circular time shift so that the hidden
 //                                        samples fall on frames whose truth is known
+//   ghosts                               nothing hidden, but garbage shown as visible: frames
+//                                        whose markers are all scattered over metres, two
+//                                        markers with swapped labels, single markers spiking
+//                                        away (ScenarioOptions::ghost_*). A ghost sample counts
+//                                        as hidden in the scores: its truth is the recorded
+//                                        position, which the method must estimate.
 // Rule: a scenario never hides a marker when that would leave fewer than `min_visible`
 // visible alignment-capable markers (counting the scenario's own occlusions only): a per-frame
 // draw skips such a marker, a temporal event that would break it is not started (it is
@@ -26,7 +32,7 @@
 
 namespace fingertrack::eval {
 
-enum class ScenarioKind { kPerFrame, kReferenceMix, kTemporal, kRecorded };
+enum class ScenarioKind { kPerFrame, kReferenceMix, kTemporal, kRecorded, kGhosts };
 
 struct ScenarioSpec {
   std::string name;
@@ -47,6 +53,11 @@ struct ScenarioOptions {
   double temporal_mean_visible_s = 3.0;  // mean visible gap between occlusions of a marker
   // kRecorded: the circular shift is drawn in [min, max] fraction of the session length.
   double recorded_min_shift = 0.25, recorded_max_shift = 0.75;
+  // ghosts: fraction of frames with every marker scattered uniformly over a cube of
+  // ghost_scatter_m around its position, of frames with two labels swapped, and of frames
+  // with one marker moved by a length drawn log-uniformly in [0.05, ghost_spike_max_m] m.
+  double ghost_scatter_frames = 0.05, ghost_swap_frames = 0.05, ghost_spike_frames = 0.1;
+  double ghost_scatter_m = 4.0, ghost_spike_max_m = 2.0;
   // Throws InputError("scenario options", ...) naming the field, its value and the rule.
   void validate() const;
 };
@@ -80,6 +91,11 @@ struct OcclusionMask {
   std::vector<OcclusionEvent> events;     // kTemporal only
   int64_t events_suppressed = 0;          // kTemporal: starts refused by the min_visible rule
   int64_t draws_short = 0;                // kPerFrame / mix: frames where fewer than k could be hidden
+  // kGhosts (empty otherwise), [T, M]: the method sees marker ghost_from's recorded position
+  // plus ghost_offset ([T, M, 3], metres) as visible in place of this marker; -1 = no ghost.
+  // Ghost samples are also set in `occluded` (scored as hidden). See ghost_position().
+  std::vector<int8_t> ghost_from;
+  std::vector<float> ghost_offset;
   bool is_occluded(int64_t t, int m) const { return occluded[size_t(t) * num_markers + m] != 0; }
 };
 
@@ -87,6 +103,20 @@ struct OcclusionMask {
 // only 5 markers and min_visible 3 of them alignment-capable) or lacks its input.
 OcclusionMask make_occlusion_mask(const ScenarioSpec& spec, const ScenarioOptions& options,
                                   const MaskContext& context);
+
+// The position shown for marker m in frame t when the mask puts a ghost there and its source
+// marker is recorded in that frame (frame_p_W: 3M, frame_visible: M of the recording); false
+// otherwise (then the sample is hidden like any occluded one).
+template <typename Real>
+bool ghost_position(const OcclusionMask& mask, int64_t t, int m, const Real* frame_p_W,
+                    const uint8_t* frame_visible, Real* out) {
+  if (mask.ghost_from.empty()) return false;
+  const size_t i = size_t(t) * size_t(mask.num_markers) + size_t(m);
+  const int src = mask.ghost_from[i];
+  if (src < 0 || !frame_visible[src]) return false;
+  for (int k = 0; k < 3; ++k) out[k] = frame_p_W[3 * src + k] + Real(mask.ghost_offset[3 * i + k]);
+  return true;
+}
 
 // Recomputes time_since_occlusion from `occluded` (exposed for tests and custom masks).
 void compute_time_since_occlusion(const double* time, OcclusionMask* mask);
