@@ -1,3 +1,4 @@
+#include "fingertrack/core/units.h"
 #include "fingertrack/hand/model_toml.h"
 
 #include <cmath>
@@ -9,7 +10,7 @@
 namespace fingertrack {
 namespace {
 
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
+constexpr double kDeg = kDegPerRad;
 
 std::string num(double v) {
   char buf[40];

@@ -1,3 +1,4 @@
+#include "fingertrack/core/units.h"
 #include "fingertrack/hand/model_view.h"
 
 #include <algorithm>
@@ -9,7 +10,7 @@
 namespace fingertrack {
 namespace {
 
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
+constexpr double kDeg = kDegPerRad;
 
 std::string fmt(const char* f, double a) {
   char buf[64];
