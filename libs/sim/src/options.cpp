@@ -36,11 +36,33 @@ void read_dataset(TomlReader& r, DatasetOptions& d) {
   r.finish();
 }
 
+void read_motion_sources(TomlReader& r, MotionOptions& m, const std::string& base_dir) {
+  const toml::array* arr = r.array("sources");
+  if (!arr) return;
+  int i = 0;
+  for (const toml::node& n : *arr) {
+    const std::string prefix = r.path("sources[" + std::to_string(i++) + "]");
+    const toml::table* t = n.as_table();
+    if (!t) throw InputError(r.file(), "'" + prefix + "' must be a table ([[motion.sources]])");
+    TomlReader sr(*t, r.file(), prefix);
+    MotionSourceOptions o;
+    o.kind = sr.get_string("kind", o.kind);
+    o.weight = sr.get_double("weight", o.weight);
+    o.path = resolve(base_dir, sr.get_string("path", o.path));
+    o.time_warp = read_range(sr, "time_warp", o.time_warp);
+    o.warp_wobble = sr.get_double("warp_wobble", o.warp_wobble);
+    o.noise_deg = sr.get_double("noise_deg", o.noise_deg);
+    sr.finish();
+    m.sources.push_back(o);
+  }
+}
+
 void read_motion(TomlReader& r, MotionOptions& m, const std::string& base_dir) {
   m.gestures_path = resolve(base_dir, r.get_string("gestures", m.gestures_path));
   for (const std::string& f : r.get_strings("replay_bvh", {})) m.replay_bvh.push_back(resolve(base_dir, f));
   m.replay_mapping = resolve(base_dir, r.get_string("replay_mapping", m.replay_mapping));
   m.replay_metres_per_unit = r.get_double("replay_metres_per_unit", m.replay_metres_per_unit);
+  read_motion_sources(r, m, base_dir);
   m.gesture_fraction = r.get_double("gesture_fraction", m.gesture_fraction);
   m.transition_s = read_range(r, "transition_s", m.transition_s);
   m.random_hold_s = read_range(r, "random_hold_s", m.random_hold_s);
@@ -245,6 +267,19 @@ void SimOptions::validate() const {
             "must name a channel mapping when replay_bvh is set");
   c.require(m.replay_metres_per_unit > 0.0, "motion.replay_metres_per_unit",
             m.replay_metres_per_unit, "must be > 0");
+  c.require(m.sources.empty() || m.replay_bvh.empty(), "motion.sources", m.sources.size(),
+            "cannot be combined with replay_bvh (give the BVH as a motion file: fingertrack motion import)");
+  for (size_t i = 0; i < m.sources.size(); ++i) {
+    const MotionSourceOptions& so = m.sources[i];
+    const std::string k = "motion.sources[" + std::to_string(i) + "].";
+    c.require(so.kind == "generator" || so.kind == "file", k + "kind", so.kind, "must be \"generator\" or \"file\"");
+    c.require(so.weight > 0.0, k + "weight", so.weight, "must be > 0");
+    c.require(so.kind != "file" || !so.path.empty(), k + "path", "\"\"", "must name a motion file");
+    c.require(so.kind != "generator" || so.path.empty(), k + "path", so.path, "is only for kind = \"file\"");
+    c.range(so.time_warp, k + "time_warp", 0.25, 4.0);
+    c.require(so.warp_wobble >= 0.0 && so.warp_wobble <= 0.5, k + "warp_wobble", so.warp_wobble, "must be in [0, 0.5]");
+    c.require(so.noise_deg >= 0.0 && so.noise_deg <= 10.0, k + "noise_deg", so.noise_deg, "must be in [0, 10]");
+  }
   c.range(m.transition_s, "motion.transition_s", 0.05, 10.0);
   c.range(m.random_hold_s, "motion.random_hold_s", 0.0, 30.0);
   c.require(m.tremor_deg >= 0.0 && m.tremor_deg <= 10.0, "motion.tremor_deg", m.tremor_deg,

@@ -13,7 +13,8 @@ namespace fingertrack::sim {
 namespace {
 
 // Random streams of one session.
-enum Stream : uint64_t { kMotion = 1, kWrist = 2, kOptics = 3, kImu = 4, kPlacement = 5, kReplay = 6 };
+enum Stream : uint64_t { kMotion = 1, kWrist = 2, kOptics = 3, kImu = 4, kPlacement = 5, kReplay = 6,
+               kSource = 7 };
 
 // CPU time of the calling thread (sessions run in parallel threads).
 SimOptions validated(SimOptions o) {
@@ -36,6 +37,8 @@ Simulator::Simulator(SimOptions options)
   const MotionOptions& m = options_.motion;
   if (m.replay_bvh.empty()) {
     if (!m.gestures_path.empty()) gestures_ = load_gestures(m.gestures_path, base_, m);
+    for (const MotionSourceOptions& so : m.sources)
+      source_clips_.push_back(so.kind == "file" ? load_motion_clip(so.path, base_) : MappedAngles{});
   } else {
     const ReplayMapping mapping = load_replay_mapping(m.replay_mapping);
     BvhReadOptions bvh;
@@ -50,6 +53,26 @@ Simulator::Simulator(SimOptions options)
     subject_shape(s).validate(options_.source + ": subjects '" + s.name + "'");
     glove_shape(s).validate(options_.source + ": subjects '" + s.name + "' glove");
   }
+}
+
+int Simulator::session_source(const SessionPlan& plan) const {
+  const auto& sources = options_.motion.sources;
+  if (sources.empty()) return -1;
+  double total = 0.0;
+  for (const MotionSourceOptions& so : sources) total += so.weight;
+  Rng pick(derive_seed(session_seed(plan.index), kSource));
+  double u = pick.uniform(0.0, total);
+  for (size_t i = 0; i < sources.size(); ++i) {
+    u -= sources[i].weight;
+    if (u < 0.0) return int(i);
+  }
+  return int(sources.size()) - 1;
+}
+
+bool Simulator::session_uses_generator(const SessionPlan& plan) const {
+  if (!replays_.empty()) return false;
+  const int k = session_source(plan);
+  return k < 0 || options_.motion.sources[size_t(k)].kind == "generator";
 }
 
 uint64_t Simulator::subject_seed(const std::string& subject) const {
@@ -73,7 +96,11 @@ SessionSimulator::SessionSimulator(const Simulator& sim, const SessionPlan& plan
       dt_(1.0 / sim.options().fps) {
   const SimOptions& o = sim.options();
   const uint64_t seed = sim.session_seed(plan.index);
-  if (!sim.replays().empty()) {
+  const int source = sim.session_source(plan);
+  if (source >= 0 && !sim.session_uses_generator(plan)) {
+    motion_ = std::make_unique<ClipPlayer>(sim.source_clips()[size_t(source)], subject_.hand,
+                                           o.motion.sources[size_t(source)], o.fps, derive_seed(seed, kReplay));
+  } else if (!sim.replays().empty()) {
     const MappedAngles& r = sim.replays()[size_t(plan.index) % sim.replays().size()];
     Rng start(derive_seed(seed, kReplay));
     motion_ = std::make_unique<ReplaySource>(r, subject_.hand.num_dofs(), o.fps,
@@ -133,7 +160,7 @@ SimulatedSession simulate_session(const Simulator& sim, const SessionPlan& plan,
   const int64_t T = plan.num_frames;
   s.resize(T);
   const double pose_s = sim.options().motion.calibration_pose_s;
-  if (sim.replays().empty() && pose_s > 0.0 && double(T) / s.fps > pose_s) {
+  if (sim.session_uses_generator(plan) && pose_s > 0.0 && double(T) / s.fps > pose_s) {
     s.calibration_pose_begin_s = 0.0;
     s.calibration_pose_end_s = pose_s;
   }

@@ -27,6 +27,17 @@ struct DatasetOptions {
   std::vector<std::string> test_subjects{"S4"};
 };
 
+// One source of finger motion in the [motion] mix ([[motion.sources]]): each session draws
+// one source with probability weight / total weight.
+struct MotionSourceOptions {
+  std::string kind = "generator";  // "generator" (MotionGenerator) or "file" (a motion file)
+  double weight = 1.0;             // > 0
+  std::string path;                // file: motion file (fingertrack motion import), of the model's DoFs
+  Range time_warp{1.0, 1.0};       // file: playback speed factor, drawn per session
+  double warp_wobble = 0.0;        // file: slow speed variation, share of the speed (sine, ~0.2 Hz)
+  double noise_deg = 0.0;          // file: constant per-session offset per DoF, std
+};
+
 struct MotionOptions {
   std::string gestures_path = "gestures.toml";  // gesture library, beside the config by default
   // Replay instead of synthetic finger motion: BVH files (session k plays file k mod n from
@@ -34,6 +45,8 @@ struct MotionOptions {
   std::vector<std::string> replay_bvh;
   std::string replay_mapping;
   double replay_metres_per_unit = 0.01;  // BVH length unit (Axis Neuron: cm)
+  // The mix of sources; empty = the generator only. Not with replay_bvh.
+  std::vector<MotionSourceOptions> sources;
   double gesture_fraction = 0.6;    // share of motion segments that are library gestures
   Range transition_s{0.3, 0.8};     // min-jerk transition duration between poses
   Range random_hold_s{0.0, 0.6};    // hold after a random pose

@@ -14,6 +14,7 @@
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/sim/gestures.h"
+#include "fingertrack/sim/clip_player.h"
 #include "fingertrack/sim/hand_axes.h"
 #include "fingertrack/sim/inertial.h"
 #include "fingertrack/sim/motion.h"
@@ -43,6 +44,13 @@ class Simulator {
   const HandAxes& axes() const { return axes_; }
   const GestureLibrary* gestures() const { return gestures_.gestures.empty() ? nullptr : &gestures_; }
   const std::vector<MappedAngles>& replays() const { return replays_; }
+  // Per [[motion.sources]] entry: its clip (empty for the generator).
+  const std::vector<MappedAngles>& source_clips() const { return source_clips_; }
+  // The [[motion.sources]] entry a session plays (-1: no sources, the generator or the
+  // BVH replay as before). Drawn by weight from the session's own random stream.
+  int session_source(const SessionPlan& plan) const;
+  // Whether a session's motion comes from the generator (the calibration pose, labels).
+  bool session_uses_generator(const SessionPlan& plan) const;
   // Seed of a subject's constant traits (glove fit), independent of the sessions.
   uint64_t subject_seed(const std::string& subject) const;
   uint64_t session_seed(int index) const { return derive_seed(options_.seed, uint64_t(index)); }
@@ -53,6 +61,7 @@ class Simulator {
   HandAxes axes_;
   GestureLibrary gestures_;
   std::vector<MappedAngles> replays_;
+  std::vector<MappedAngles> source_clips_;
 };
 
 // Frame-by-frame simulation of one session (what simulate_session loops over; the

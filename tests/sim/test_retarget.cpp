@@ -1,0 +1,398 @@
+// Retargeting by geometry: BVHs with arbitrary rest rotations, Euler wrap, other units and
+// the other hand come back to the angles they were built from; sessions of another model;
+// bad input; motion files as simulator sources.
+#include <gmock/gmock.h>
+
+#include <cmath>
+#include <functional>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/rotation.h"
+#include "fingertrack/core/units.h"
+#include "fingertrack/io/bvh.h"
+#include "fingertrack/io/motion_file.h"
+#include "fingertrack/sim/clip_player.h"
+#include "fingertrack/sim/replay.h"
+#include "fingertrack/sim/retarget.h"
+#include "fingertrack/sim/simulator.h"
+#include "sim_test_util.h"
+
+namespace fingertrack::sim {
+namespace {
+
+using ::testing::HasSubstr;
+using fingertrack::testing::TempDir;
+
+HandModel pavllo() { return HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml")); }
+HandModel qualisys() { return HandModel::load(fingertrack::testing::config_path("hand/qualisys-glove13.toml")); }
+
+// Known angles: smooth, every DoF in 30..80 % of its range (fingers bent enough that the
+// chain tells the twist), no clamps.
+std::vector<double> known_angles(const HandModel& m, int64_t T) {
+  const int J = m.num_dofs();
+  std::vector<double> q(static_cast<size_t>(T * J));
+  for (int64_t t = 0; t < T; ++t)
+    for (int j = 0; j < J; ++j) {
+      const DofSpec& d = m.dofs()[size_t(j)];
+      const double u = 0.55 + 0.25 * std::sin(0.07 * double(t) * (1.0 + 0.13 * j) + 0.9 * j);
+      q[size_t(t * J + j)] = d.lower + u * (d.upper - d.lower);
+    }
+  return q;
+}
+
+bool is_leaf(const HandModel& m, int b) {
+  for (const BoneSpec& x : m.bones())
+    if (x.parent == b) return false;
+  return true;
+}
+
+// A BVH skeleton of the model in which every joint frame is the model's bone frame times an
+// arbitrary constant rotation Q_b, chosen so that each joint's first channel sits at 180 deg
+// (it wraps +-180 as the joint moves); channel orders vary per joint; tips are End Sites.
+GloveRecording bvh_of(const HandModel& m, const std::vector<double>& q, int64_t T) {
+  const std::vector<BvhChannel> rot{BvhChannel::kXrotation, BvhChannel::kYrotation, BvhChannel::kZrotation};
+  const int orders[6][3] = {{2, 0, 1}, {0, 1, 2}, {1, 2, 0}, {2, 1, 0}, {0, 2, 1}, {1, 0, 2}};
+  GloveRecording g;
+  g.source = "built.bvh";
+  g.frame_time_s = 1.0 / 60.0;
+  std::vector<int> joint_of(size_t(m.num_bones()), -1);
+  std::vector<Eigen::Matrix3d> Q(static_cast<size_t>(m.num_bones()));
+  for (int b = 0; b < m.num_bones(); ++b) {
+    const BoneSpec& bs = m.bones()[size_t(b)];
+    if (is_leaf(m, b)) {
+      GloveJoint& pj = g.joints[size_t(joint_of[size_t(bs.parent)])];
+      pj.end_sites_P.push_back(Q[size_t(bs.parent)].transpose() * bs.offset_P);
+      continue;
+    }
+    GloveJoint j;
+    j.name = "J_" + bs.name;
+    j.parent = bs.parent < 0 ? -1 : joint_of[size_t(bs.parent)];
+    const int* o = orders[b % 6];
+    if (bs.parent < 0) {
+      j.channels = {BvhChannel::kXposition, BvhChannel::kYposition, BvhChannel::kZposition};
+      Q[size_t(b)] = exp_so3(Eigen::Vector3d(1.1, -2.0, 0.7));
+    } else {
+      const Eigen::Vector3d e(180.0 * kRadPerDeg, (25.0 + 5 * (b % 4)) * kRadPerDeg, (-40.0 + 7 * b) * kRadPerDeg);
+      const Eigen::Matrix3d W = euler_to_matrix(e, euler_order_from_axes(o[0], o[1], o[2]));
+      Q[size_t(b)] = bs.R_PB_rest.toRotationMatrix().transpose() * Q[size_t(bs.parent)] * W;
+      j.offset_P = Q[size_t(bs.parent)].transpose() * bs.offset_P;
+    }
+    for (int k = 0; k < 3; ++k) j.channels.push_back(rot[size_t(o[k])]);
+    joint_of[size_t(b)] = g.num_joints();
+    g.joints.push_back(j);
+  }
+  g.resize(T);
+  HandData d = m.make_data();
+  const int J = m.num_dofs();
+  for (int64_t t = 0; t < T; ++t) {
+    Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
+    X_WH.linear() = exp_so3(Eigen::Vector3d(0.3 * std::sin(0.05 * t), 2.0 + 0.01 * t, -0.4));
+    X_WH.translation() = Eigen::Vector3d(0.1 * t / T, 1.0, -0.2);
+    m.forward_kinematics(X_WH, q.data() + t * J, &d);
+    for (int b = 0; b < m.num_bones(); ++b) {
+      const int j = joint_of[size_t(b)];
+      if (j < 0) continue;
+      const int p = m.bones()[size_t(b)].parent;
+      const Eigen::Matrix3d G = d.X_WB[size_t(b)].linear() * Q[size_t(b)];
+      Eigen::Matrix3d L = G;
+      Eigen::Vector3d tr = d.X_WB[size_t(b)].translation();
+      if (p >= 0) {
+        const Eigen::Matrix3d Gp = d.X_WB[size_t(p)].linear() * Q[size_t(p)];
+        L = Gp.transpose() * G;
+        tr = g.joints[size_t(j)].offset_P;
+      }
+      Eigen::Quaterniond qq(L);
+      if (qq.w() < 0) qq.coeffs() *= -1.0;
+      double* qo = g.q_PJ.data() + (size_t(t) * size_t(g.num_joints()) + size_t(j)) * 4;
+      quat_to_wxyz(qq, qo);
+      double* po = g.p_PJ.data() + (size_t(t) * size_t(g.num_joints()) + size_t(j)) * 3;
+      for (int k = 0; k < 3; ++k) po[k] = tr[k];
+    }
+  }
+  return g;
+}
+
+// The BVH through the world's mirror x -> -x: a hand of the other chirality.
+GloveRecording mirrored(GloveRecording g) {
+  for (GloveJoint& j : g.joints) {
+    j.offset_P.x() *= -1;
+    for (auto& e : j.end_sites_P) e.x() *= -1;
+  }
+  for (size_t i = 0; i < g.p_PJ.size(); i += 3) g.p_PJ[i] *= -1;
+  for (size_t i = 0; i < g.q_PJ.size(); i += 4) {
+    g.q_PJ[i + 2] *= -1;
+    g.q_PJ[i + 3] *= -1;
+  }
+  return g;
+}
+
+BoneCorrespondence bvh_bones(const HandModel& m) {
+  BoneCorrespondence c;
+  c.source = "bones.toml";
+  for (int b = 0; b < m.num_bones(); ++b) {
+    const BoneSpec& bs = m.bones()[size_t(b)];
+    c.bones[bs.name] = is_leaf(m, b) ? "J_" + m.bones()[size_t(bs.parent)].name + "/end" : "J_" + bs.name;
+  }
+  return c;
+}
+
+double max_error_deg(const MotionClip& clip, const std::vector<double>& q, const HandModel& m, std::string* worst) {
+  double e = 0;
+  const int J = m.num_dofs();
+  for (int64_t t = 0; t < clip.num_frames; ++t)
+    for (int j = 0; j < J; ++j) {
+      const double d = std::abs(clip.angles[size_t(t * J + j)] - q[size_t(t * J + j)]) * kDegPerRad;
+      if (d > e) {
+        e = d;
+        *worst = m.dofs()[size_t(j)].name + " frame " + std::to_string(t);
+      }
+    }
+  return e;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Retarget, BvhWithRestRotationsAndEulerWrapComesBackWithinHalfADegree) {
+  const HandModel m = pavllo();
+  const int64_t T = 120;
+  const std::vector<double> q = known_angles(m, T);
+  // Through the BVH text (channel values in each joint's order, degrees), read back in
+  // another length unit: only directions matter.
+  BvhWriteOptions wo;
+  wo.decimals = 6;
+  const std::string text = bvh_to_string(bvh_of(m, q, T), wo);
+  BvhReadOptions ro;
+  ro.metres_per_unit = 0.0254;
+  const GloveRecording g = bvh_from_string(text, "built.bvh", ro);
+  // The file does wrap: some channel jumps by more than 300 deg between frames.
+  const AngleTable table = angle_table_from_glove(g);
+  double jump = 0;
+  for (int64_t t = 1; t < table.num_frames; ++t)
+    for (size_t c = 0; c < table.columns.size(); ++c)
+      jump = std::max(jump, std::abs(table.values_deg[size_t(t) * table.columns.size() + c] -
+                                     table.values_deg[size_t(t - 1) * table.columns.size() + c]));
+  EXPECT_GT(jump, 300.0);
+
+  RetargetSummary s;
+  const MotionClip clip = retarget(source_motion_from_glove(g), bvh_bones(m), m, {}, &s);
+  ASSERT_EQ(clip.num_frames, T);
+  EXPECT_EQ(clip.joint_names, m.joint_names());
+  std::string worst;
+  EXPECT_LT(max_error_deg(clip, q, m, &worst), 0.5) << worst;
+  EXPECT_EQ(s.clamped_values, 0);
+  EXPECT_FALSE(s.mirrored);
+  EXPECT_TRUE(s.unobserved_dofs.empty());
+  EXPECT_LT(s.max_direction_error_deg, 0.05);
+}
+
+TEST(Retarget, TheMirroredBvhIsALeftHandAndComesBackMirrored) {
+  const HandModel m = pavllo();
+  const int64_t T = 80;
+  const std::vector<double> q = known_angles(m, T);
+  const GloveRecording g = mirrored(bvh_of(m, q, T));
+  RetargetSummary s;
+  const MotionClip clip = retarget(source_motion_from_glove(g), bvh_bones(m), m, {}, &s);
+  EXPECT_TRUE(s.mirrored);
+  EXPECT_EQ(s.source_chirality, -1);  // told from the motion: the fingers flex to the palm
+  std::string worst;
+  EXPECT_LT(max_error_deg(clip, q, m, &worst), 0.5) << worst;
+  // Saying the wrong hand is obeyed: then it is not mirrored, and the angles are wrong.
+  BoneCorrespondence c = bvh_bones(m);
+  c.hand = "right";
+  RetargetSummary s2;
+  const MotionClip wrong = retarget(source_motion_from_glove(g), c, m, {}, &s2);
+  EXPECT_FALSE(s2.mirrored);
+  EXPECT_GT(max_error_deg(wrong, q, m, &worst), 5.0);
+}
+
+Session session_of(const HandModel& m, const std::vector<double>& q, int64_t T) {
+  Session s;
+  s.subject = "P1";
+  s.session = "P1_01";
+  s.hand = m.hand_side();
+  s.source = "recorded";
+  s.marker_names = m.marker_names();
+  s.joint_names = m.joint_names();
+  s.hand_model = m.config_text();
+  s.resize(T);
+  const int J = m.num_dofs();
+  s.fused_angles.assign(size_t(T * J), 0.0f);
+  s.fused_X_WH.assign(size_t(T * 7), 0.0f);
+  s.fused_valid.assign(size_t(T), 1);
+  s.fused_residual.assign(size_t(T * 2), 0.0f);
+  for (int64_t t = 0; t < T; ++t) {
+    s.fused_X_WH[size_t(t * 7 + 3)] = 1.0f;
+    for (int j = 0; j < J; ++j) s.fused_angles[size_t(t * J + j)] = float(q[size_t(t * J + j)]);
+  }
+  for (int64_t t = 10; t < 15; ++t) {  // a gap the fusion could not solve
+    s.fused_valid[size_t(t)] = 0;
+    for (int j = 0; j < J; ++j) s.fused_angles[size_t(t * J + j)] = NAN;
+  }
+  return s;
+}
+
+TEST(Retarget, AFusedSessionOfAnotherLayoutGoesOntoThePavlloModel) {
+  TempDir dir;
+  const HandModel src = qualisys();
+  const int64_t T = 90;
+  const std::vector<double> q = known_angles(src, T);
+  write_session(dir.file("fused.h5"), session_of(src, q, T));
+  MotionImportOptions o;
+  o.input = dir.file("fused.h5");
+  o.hand_model_path = fingertrack::testing::config_path("hand/pavllo2018.toml");
+  o.output = dir.file("motion.h5");
+  const MotionImportSummary s = import_motion(o);
+  EXPECT_EQ(s.kind, "session");
+  EXPECT_EQ(s.retarget.frames, T - 5);  // invalid frames left out
+  EXPECT_FALSE(s.retarget.mirrored);    // both right-chirality geometries, whatever the labels say
+  const MotionClip clip = read_motion_file(o.output);
+  const HandModel m = pavllo();
+  EXPECT_EQ(clip.joint_names, m.joint_names());
+  EXPECT_EQ(clip.hand, m.hand_side());
+  ASSERT_EQ(clip.num_frames, T - 5);
+  EXPECT_NEAR(clip.time[10] - clip.time[9], 6.0 / 60.0, 1e-9);  // the gap stays in /time
+  const int J = m.num_dofs();
+  double worst = 0;
+  for (int64_t k = 0; k < clip.num_frames; ++k) {
+    const int64_t t = k < 10 ? k : k + 5;
+    for (int j = 0; j < J; ++j) {
+      const int sj = src.dof_index(m.dofs()[size_t(j)].name);
+      worst = std::max(worst, std::abs(clip.angles[size_t(k * J + j)] - q[size_t(t * J + sj)]) * kDegPerRad);
+    }
+  }
+  EXPECT_LT(worst, 0.5);
+  // The output exists now: not replaced without force.
+  EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr(o.output));
+}
+
+TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
+  const HandModel m = pavllo();
+  const std::vector<double> q = known_angles(m, 10);
+  const SourceMotion motion = source_motion_from_glove(bvh_of(m, q, 10));
+  BoneCorrespondence c = bvh_bones(m);
+  c.bones["indx1"] = "J_index1";
+  std::string msg = error_of([&] { retarget(motion, c, m, {}, nullptr); });
+  EXPECT_THAT(msg, HasSubstr("bones.toml"));
+  EXPECT_THAT(msg, HasSubstr("'indx1' is not a bone of hand model 'pavllo2018'"));
+  EXPECT_EQ(msg.find('\n'), std::string::npos);
+  c = bvh_bones(m);
+  c.bones["index2"] = "LeftHandIndex2";
+  msg = error_of([&] { retarget(motion, c, m, {}, nullptr); });
+  EXPECT_THAT(msg, HasSubstr("bones.toml: bones.index2: source joint 'LeftHandIndex2' is not in built.bvh"));
+  c = bvh_bones(m);
+  c.bones.erase("hand");
+  EXPECT_THAT(error_of([&] { retarget(motion, c, m, {}, nullptr); }), HasSubstr("root (wrist) must be mapped"));
+  c = bvh_bones(m);
+  c.bones.erase("pinky1");
+  c.bones.erase("ring1");
+  c.bones.erase("middle1");
+  EXPECT_THAT(error_of([&] { retarget(motion, c, m, {}, nullptr); }), HasSubstr("at least two fingers"));
+  // The file format.
+  EXPECT_THAT(error_of([] { parse_bone_correspondence("[bones]\nindex1 = 3\n", "b.toml"); }), HasSubstr("b.toml"));
+  EXPECT_THAT(error_of([] { parse_bone_correspondence("hand = \"both\"\n[bones]\nhand = \"H\"\n", "b.toml"); }),
+              HasSubstr("'hand'"));
+  EXPECT_THAT(error_of([] { parse_bone_correspondence("colour = 1\n[bones]\nhand = \"H\"\n", "b.toml"); }),
+              HasSubstr("colour"));
+  const BoneCorrespondence ok = parse_bone_correspondence(
+      "hand = \"left\"\n[bones]\nhand = \"LeftHand\"\nindex_tip = \"LeftHandIndex3/end\"\n", "b.toml");
+  EXPECT_EQ(ok.hand, "left");
+  EXPECT_EQ(ok.bones.at("index_tip"), "LeftHandIndex3/end");
+}
+
+TEST(Retarget, AStraightHandCannotTellItsSideUnlessTold) {
+  const HandModel m = pavllo();
+  const std::vector<double> q(size_t(10 * m.num_dofs()), 0.0);
+  const SourceMotion motion = source_motion_from_glove(bvh_of(m, q, 10));
+  EXPECT_THAT(error_of([&] { retarget(motion, bvh_bones(m), m, {}, nullptr); }),
+              HasSubstr("set hand = \"left\" or \"right\""));
+  BoneCorrespondence c = bvh_bones(m);
+  c.hand = "right";
+  const MotionClip clip = retarget(motion, c, m, {}, nullptr);
+  for (float v : clip.angles) EXPECT_NEAR(v, 0.0, 1e-3);
+}
+
+TEST(MotionSources, AMotionFileOfAnotherDofSetIsRefusedNamingFileAndDof) {
+  TempDir dir;
+  MotionClip c;
+  c.fps = 60;
+  c.hand = "left";
+  c.joint_names = {"index1.x", "index1.y"};
+  c.num_frames = 2;
+  c.angles = {0, 0, 0, 0};
+  write_motion_file(dir.file("other.h5"), c);
+  const std::string msg = error_of([&] { load_motion_clip(dir.file("other.h5"), pavllo()); });
+  EXPECT_THAT(msg, HasSubstr(dir.file("other.h5")));
+  EXPECT_THAT(msg, HasSubstr("no DoF 'index1.z'"));
+}
+
+TEST(MotionSources, SessionsDrawTheirSourceByWeightAndPlayTheClip) {
+  TempDir dir;
+  const HandModel m = pavllo();
+  // A clip holding one pose (with a gap in /time): sessions that play it hold that pose.
+  MotionClip c;
+  c.fps = 30;
+  c.hand = m.hand_side();
+  c.joint_names = m.joint_names();
+  c.num_frames = 20;
+  const std::vector<double> q = known_angles(m, 1);
+  for (int t = 0; t < 20; ++t)
+    for (double v : q) c.angles.push_back(float(v));
+  for (int t = 0; t < 20; ++t) c.time.push_back(t < 10 ? t / 30.0 : (t + 7) / 30.0);
+  write_motion_file(dir.file("pose.h5"), c);
+
+  SimOptions o = testing::default_options();
+  MotionSourceOptions gen, file;
+  file.kind = "file";
+  file.path = dir.file("pose.h5");
+  file.weight = 3.0;
+  file.time_warp = {0.8, 1.2};
+  o.motion.sources = {gen, file};
+  const Simulator sim(o);
+  int files = 0, generators = 0;
+  for (int i = 0; i < 40; ++i) {
+    const SessionPlan plan{"S1", "S1_01", "train", i, 240};
+    (sim.session_uses_generator(plan) ? generators : files)++;
+    if (i >= 4) continue;
+    const Session s = simulate_session(sim, plan, "t").session;
+    const bool gen_session = sim.session_uses_generator(plan);
+    EXPECT_EQ(s.has_calibration_pose(), gen_session);
+    if (gen_session) continue;
+    for (int64_t t = 0; t < s.num_frames; ++t)
+      for (int j = 0; j < m.num_dofs(); ++j)
+        ASSERT_NEAR(s.truth_angles[size_t(t * m.num_dofs() + j)], q[size_t(j)], 1e-5);
+  }
+  EXPECT_GT(files, 20);  // ~30 of 40 expected
+  EXPECT_GT(generators, 3);
+  // Without sources: the generator, as before.
+  EXPECT_EQ(Simulator(testing::default_options()).session_source({"S1", "S1_01", "train", 0, 60}), -1);
+}
+
+TEST(MotionSources, ConfigEntriesAreCheckedNamingTheField) {
+  const std::string base = read_text_file(testing::default_config());
+  auto error_with = [&](const std::string& extra) {
+    return error_of([&] { parse_sim_options(base + extra, "scenario.toml", "/tmp"); });
+  };
+  EXPECT_THAT(error_with("\n[[motion.sources]]\nkind = \"bvh\"\n"), HasSubstr("motion.sources[0].kind"));
+  EXPECT_THAT(error_with("\n[[motion.sources]]\nkind = \"file\"\n"), HasSubstr("motion.sources[0].path"));
+  EXPECT_THAT(error_with("\n[[motion.sources]]\nweight = 0\n"), HasSubstr("motion.sources[0].weight"));
+  EXPECT_THAT(error_with("\n[[motion.sources]]\nspeed = 2\n"), HasSubstr("speed"));
+  const SimOptions o = parse_sim_options(
+      base + "\n[[motion.sources]]\nweight = 2\n[[motion.sources]]\nkind = \"file\"\npath = \"m.h5\"\n"
+             "time_warp = [0.9, 1.1]\nnoise_deg = 1.5\n",
+      "scenario.toml", "/data");
+  ASSERT_EQ(o.motion.sources.size(), 2u);
+  EXPECT_EQ(o.motion.sources[0].kind, "generator");
+  EXPECT_EQ(o.motion.sources[1].path, "/data/m.h5");
+  EXPECT_EQ(o.motion.sources[1].noise_deg, 1.5);
+}
+
+}  // namespace
+}  // namespace fingertrack::sim
