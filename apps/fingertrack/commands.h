@@ -14,5 +14,8 @@ void add_train_command(CLI::App& app);
 
 void add_export_command(CLI::App& app);
 void add_track_command(CLI::App& app);
+// The `motion` group: returns the existing subcommand or creates it (for every cmd_motion*.cpp).
+CLI::App& motion_command(CLI::App& app);
+void add_motion_import_command(CLI::App& app);
 
 }  // namespace fingertrack::cli
