@@ -29,6 +29,8 @@ const std::vector<std::string> kFingerOrder{"index", "middle", "ring", "pinky"};
 // Regularization of every chain DoF toward 0 (radians): decides only DoFs the geometry
 // leaves free (a straight finger's twist); biases the others by ~1e-6 relative.
 constexpr double kRegularization = 1e-3;
+// A source at a limit (a fusion's bound) solves to within ~1e-4 rad of it: not a clamp.
+constexpr double kClampTolerance = 2e-4;
 
 int finger_rank(const std::string& f) {
   for (size_t i = 0; i < kFingerOrder.size(); ++i)
@@ -560,11 +562,11 @@ MotionClip retarget(const SourceMotion& motion, const BoneCorrespondence& corr, 
       for (size_t i = 0; i < c.dofs.size(); ++i) {
         const int d = c.dofs[i];
         double v = q[i];
-        if (v < lo[d] || v > hi[d]) {
+        if (v < lo[d] - kClampTolerance || v > hi[d] + kClampTolerance) {
           ++sum.clamped_values;
           ++sum.clamped_per_dof[size_t(d)];
-          v = std::clamp(v, lo[d], hi[d]);
         }
+        v = std::clamp(v, lo[d], hi[d]);
         out[d] = float(v);
       }
     }

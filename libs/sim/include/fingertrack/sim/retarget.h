@@ -87,7 +87,7 @@ struct RetargetSummary {
   int mapped_bones = 0;
   bool mirrored = false;          // source and model of other chiralities
   int source_chirality = 0;       // +1 right, -1 left
-  int64_t clamped_values = 0;     // samples outside a limit, clamped
+  int64_t clamped_values = 0;     // samples more than 2e-4 rad outside a limit (all are clamped)
   std::vector<int64_t> clamped_per_dof;  // [J]
   std::vector<std::string> unobserved_dofs;  // DoFs no mapped joint constrains (left at 0)
   double max_direction_error_deg = 0;  // worst segment direction mismatch after solving
