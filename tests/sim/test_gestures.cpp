@@ -101,3 +101,81 @@ TEST(Gestures, BadLibrariesNameTheProblem) {
 
 }  // namespace
 }  // namespace fingertrack::sim
+
+namespace fingertrack::sim {
+namespace {
+
+TEST(Gestures, RangesAndClosureDrawAFamilyOfPoses) {
+  const HandModel m = reference_model();
+  const MotionOptions mo;
+  const GestureLibrary lib = parse_gestures(
+      "[[gesture]]\nname = \"grip\"\nangles = [[\"index2.y\", 40, 60], [\"middle1.y\", 30]]\n"
+      "closure = { dofs = \"middle1.y\", range = [0.5, 1.5] }\n"
+      "[[gesture]]\nname = \"fixed\"\nangles = [[\"index2.y\", 20]]\n",
+      "g.toml", m, mo);
+  const Gesture* g = lib.find("grip");
+  ASSERT_NE(g, nullptr);
+  const int pip = m.dof_index("index2.y"), mcp = m.dof_index("middle1.y");
+  EXPECT_NEAR(g->angles[size_t(pip)], 50 * kRadPerDeg, 1e-12);  // the mid of the range
+  EXPECT_NEAR(g->half_range[size_t(pip)], 10 * kRadPerDeg, 1e-12);
+  Rng rng(3);
+  std::vector<double> q;
+  double lo = 1e9, hi = -1e9, clo = 1e9, chi = -1e9;
+  for (int i = 0; i < 500; ++i) {
+    g->draw(rng, &q);
+    lo = std::min(lo, q[size_t(pip)]), hi = std::max(hi, q[size_t(pip)]);
+    clo = std::min(clo, q[size_t(mcp)]), chi = std::max(chi, q[size_t(mcp)]);
+  }
+  EXPECT_GE(lo, 40 * kRadPerDeg - 1e-12);
+  EXPECT_LE(hi, 60 * kRadPerDeg + 1e-12);
+  EXPECT_GT(hi - lo, 15 * kRadPerDeg);          // the draws span the range
+  EXPECT_GE(clo, 15 * kRadPerDeg - 1e-12);      // 30 deg x [0.5, 1.5]
+  EXPECT_LE(chi, 45 * kRadPerDeg + 1e-12);
+  EXPECT_GT(chi - clo, 20 * kRadPerDeg);
+  // A gesture without ranges takes no draw: the stream is left as it was.
+  Rng a(5), b(5);
+  lib.find("fixed")->draw(a, &q);
+  EXPECT_EQ(a.next_u64(), b.next_u64());
+  EXPECT_NEAR(q[size_t(pip)], 20 * kRadPerDeg, 1e-12);
+}
+
+TEST(Gestures, DefaultLibraryHasTheGraspRepertoire) {
+  const HandModel m = reference_model();
+  const SimOptions o = testing::default_options();
+  const GestureLibrary lib = load_gestures(o.motion.gestures_path, m, o.motion);
+  for (const char* name : {"power_cylinder", "power_small_diameter", "power_sphere",
+                           "precision_sphere", "tip_pinch", "palmar_pinch", "lateral_pinch",
+                           "tripod", "hook", "parallel_extension", "index_point", "disk"})
+    EXPECT_NE(lib.find(name), nullptr) << name;
+  for (const char* name : {"tip_pinch", "palmar_pinch", "tripod"})
+    EXPECT_LT(lib.find(name)->touch_distance_m, 0.008) << name;
+  // The hook flexes the PIP far more than the MCP; the flat-finger grasp the reverse.
+  const int mcp = m.dof_index("ring1.y"), pip = m.dof_index("ring2.y");
+  EXPECT_GT(lib.find("hook")->angles[size_t(pip)] - lib.find("hook")->angles[size_t(mcp)], 50 * kRadPerDeg);
+  EXPECT_GT(lib.find("parallel_extension")->angles[size_t(mcp)] -
+                lib.find("parallel_extension")->angles[size_t(pip)], 40 * kRadPerDeg);
+}
+
+TEST(Gestures, BadRangesNameTheProblem) {
+  const HandModel m = reference_model();
+  const MotionOptions mo;
+  auto msg = [&](const std::string& text) {
+    try {
+      parse_gestures(text, "g.toml", m, mo);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::string e = msg("[[gesture]]\nname = \"a\"\nangles = [[\"index2.y\", 60, 40]]\n");
+  EXPECT_NE(e.find("low must not exceed high"), std::string::npos) << e;
+  e = msg("[[gesture]]\nname = \"a\"\nangles = [[\"index2.y\", 1, 2, 3]]\n");
+  EXPECT_NE(e.find("triples"), std::string::npos) << e;
+  e = msg("[[gesture]]\nname = \"a\"\nclosure = { dofs = \"elbow\", range = [0.5, 1] }\n");
+  EXPECT_NE(e.find("'elbow' matches no DoF"), std::string::npos) << e;
+  e = msg("[[gesture]]\nname = \"a\"\nclosure = { dofs = \"*.y\", range = [0.5, 3] }\n");
+  EXPECT_NE(e.find("gesture[0].closure.range"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace fingertrack::sim

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -57,6 +58,9 @@ TEST(Motion, AnglesStayInsideLimitsAndMoveSmoothly) {
 
 TEST(Motion, RandomPosesCoupleDistalToMiddleJoints) {
   Fixture f;
+  // Fixed neighbour coupling (the default scenario draws it per session).
+  f.options.motion.neighbour_coupling = {0.6, 0.6};
+  f.options.motion.joint_independence = {0.0, 0.0};
   MotionGenerator gen(f.model, f.options.motion, nullptr, 60.0, 11);
   const int J = f.model.num_dofs();
   std::vector<double> q(static_cast<size_t>(J));
@@ -66,9 +70,10 @@ TEST(Motion, RandomPosesCoupleDistalToMiddleJoints) {
   const int n = 2000;
   for (int i = 0; i < n; ++i) {
     gen.random_pose(q.data());
-    // DIP ~ 2/3 PIP within the noise (3 deg) and the limit clamp.
-    const double expect = std::min(0.67 * q[size_t(pip)], f.model.upper_limits()[dip]);
-    EXPECT_NEAR(q[size_t(dip)], expect, 12 * kRadPerDeg);
+    // DIP = this session's ratio x PIP within 5 std of the noise and the limit clamp.
+    const Coupling& c = gen.coupling();
+    const double expect = std::min(c.dip_pip_ratio * q[size_t(pip)], f.model.upper_limits()[dip]);
+    EXPECT_NEAR(q[size_t(dip)], expect, 5 * c.dip_noise_deg * kRadPerDeg);
     const double a = q[size_t(pip_i)], b = q[size_t(pip)];
     sx += a, sy += b, sxy += a * b, sxx += a * a, syy += b * b;
     (void)pip_r;
@@ -93,6 +98,91 @@ TEST(Motion, SameSeedSameMotion) {
     differs = differs || qa != qc;
   }
   EXPECT_TRUE(differs);
+}
+
+TEST(Motion, CouplingIsDrawnPerSessionInsideTheRanges) {
+  Fixture f;
+  const MotionOptions& o = f.options.motion;
+  ASSERT_LT(o.dip_pip_ratio.lo, o.dip_pip_ratio.hi);  // the default scenario randomizes
+  std::set<double> ratios;
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    const MotionGenerator gen(f.model, o, &f.lib, 60.0, seed);
+    const Coupling& c = gen.coupling();
+    EXPECT_GE(c.dip_pip_ratio, o.dip_pip_ratio.lo);
+    EXPECT_LE(c.dip_pip_ratio, o.dip_pip_ratio.hi);
+    EXPECT_GE(c.enslaving, o.enslaving.lo);
+    EXPECT_LE(c.enslaving, o.enslaving.hi);
+    EXPECT_GE(c.independent_finger, o.independent_finger.lo);
+    EXPECT_LE(c.independent_finger, o.independent_finger.hi);
+    ratios.insert(c.dip_pip_ratio);
+    // Same seed, same coupling.
+    EXPECT_EQ(MotionGenerator(f.model, o, &f.lib, 60.0, seed).coupling().dip_pip_ratio, c.dip_pip_ratio);
+  }
+  EXPECT_EQ(ratios.size(), 20u);
+  // A single number fixes the value for every session.
+  MotionOptions fixed;
+  const MotionGenerator gen(f.model, fixed, nullptr, 60.0, 4);
+  EXPECT_EQ(gen.coupling().dip_pip_ratio, 0.67);
+  EXPECT_EQ(gen.coupling().enslaving, 0.0);
+}
+
+// Frames of segments that move one finger alone; returns per segment the total
+// flexion change of every finger (by level), tremor off.
+std::vector<std::vector<double>> isolated_segments(const Fixture& f, double enslaving) {
+  MotionOptions o;
+  o.tremor_deg = 0.0;
+  o.gesture_fraction = 0.0;
+  o.independent_finger = {1.0, 1.0};
+  o.enslaving = {enslaving, enslaving};
+  MotionGenerator gen(f.model, o, nullptr, 60.0, 9);
+  const DofRoles roles = dof_roles(f.model, o);
+  const int J = f.model.num_dofs(), F = int(roles.fingers.size());
+  std::vector<double> q(static_cast<size_t>(J)), prev(static_cast<size_t>(J)), start(static_cast<size_t>(J));
+  std::vector<std::vector<double>> out;
+  gen.next(prev.data());
+  start = prev;
+  bool moving = false;
+  for (int t = 0; t < 60 * 60; ++t) {
+    gen.next(q.data());
+    bool now = q != prev;
+    if (moving && !now) {  // a segment ended: per finger, the largest flexion change
+      std::vector<double> change(size_t(F), 0.0);
+      for (int d = 0; d < J; ++d)
+        if (roles.finger[size_t(d)] >= 0 && roles.role[size_t(d)] == DofRoles::kFlexion)
+          change[size_t(roles.finger[size_t(d)])] =
+              std::max(change[size_t(roles.finger[size_t(d)])], std::abs(q[size_t(d)] - start[size_t(d)]));
+      out.push_back(change);
+    }
+    if (!moving && now) start = prev;
+    moving = now;
+    prev = q;
+  }
+  return out;
+}
+
+TEST(Motion, IndependentFingersMoveAloneOrDragTheirNeighbours) {
+  Fixture f;
+  const auto alone = isolated_segments(f, 0.0);
+  ASSERT_GT(alone.size(), 20u);
+  for (const auto& change : alone) {
+    int moved = 0;
+    for (double c : change) moved += c > 1e-12;
+    EXPECT_LE(moved, 1);
+  }
+  const auto dragged = isolated_segments(f, 0.3);
+  int with_neighbours = 0;
+  for (const auto& change : dragged) {
+    const double most = *std::max_element(change.begin(), change.end());
+    int followers = 0;
+    for (double c : change) {
+      if (c > 1e-12 && c < most) {
+        ++followers;
+        EXPECT_LE(c, 0.3 * most + 1e-9);  // neighbours follow by the enslaved share at most
+      }
+    }
+    with_neighbours += followers > 0;
+  }
+  EXPECT_GT(with_neighbours, int(dragged.size()) / 3);
 }
 
 }  // namespace

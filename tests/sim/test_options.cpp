@@ -84,6 +84,22 @@ TEST(SimOptions, BadValuesNameTheFieldAndRule) {
   EXPECT_NE(msg.find("TOML syntax error"), std::string::npos) << msg;
 }
 
+TEST(SimOptions, CouplingIsANumberOrARange) {
+  SimOptions o = parse_sim_options(
+      base_text() + "[motion]\ndip_pip_ratio = [0.5, 0.8]\nenslaving = 0.2\n", "scenario.toml", "/cfg");
+  EXPECT_EQ(o.motion.dip_pip_ratio.lo, 0.5);
+  EXPECT_EQ(o.motion.dip_pip_ratio.hi, 0.8);
+  EXPECT_EQ(o.motion.enslaving.lo, 0.2);
+  EXPECT_EQ(o.motion.enslaving.hi, 0.2);
+  EXPECT_EQ(o.motion.neighbour_coupling.lo, 0.6);  // absent: the fixed default
+  std::string msg = error_of(base_text() + "[motion]\nindependent_finger = [0.5, 1.5]\n");
+  EXPECT_NE(msg.find("motion.independent_finger = [0.5, 1.5]"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[motion]\ndip_pip_ratio = [0.8, 0.5]\n");
+  EXPECT_NE(msg.find("motion.dip_pip_ratio"), std::string::npos) << msg;
+  msg = error_of(base_text() + "[motion]\nhyperextension = \"a lot\"\n");
+  EXPECT_NE(msg.find("must be a number"), std::string::npos) << msg;
+}
+
 TEST(SimOptions, CountsAndDatasetSizesStayInRange) {
   // 2^32 + 1 once wrapped to 1 through an int cast and passed validation.
   std::string msg = error_of(base_text() + "[optics]\nmin_cameras = 4294967297\n");

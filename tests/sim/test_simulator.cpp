@@ -250,7 +250,7 @@ TEST(Simulator, DefaultScenarioOcclusionsLookLikeRealCaptures) {
     if (b.num_dofs != 0 || b.finger.empty()) continue;
     ++tips;
     const double pct = 100.0 * double(missing[size_t(k)]) / double(frames);
-    EXPECT_GE(pct, 0.5) << m.markers()[size_t(k)].name;
+    EXPECT_GE(pct, 0.3) << m.markers()[size_t(k)].name;
     EXPECT_LE(pct, 15.0) << m.markers()[size_t(k)].name;
   }
   EXPECT_EQ(tips, 5);

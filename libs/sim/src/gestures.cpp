@@ -81,6 +81,16 @@ bool glob_match(const std::string& pattern, const std::string& name) {
   return glob_at(pattern, 0, name, 0);
 }
 
+void Gesture::draw(Rng& rng, std::vector<double>* target) const {
+  *target = angles;
+  if (!closure_dofs.empty()) {
+    const double f = closure.hi > closure.lo ? rng.uniform(closure.lo, closure.hi) : closure.lo;
+    for (int d : closure_dofs) (*target)[size_t(d)] *= f;
+  }
+  for (size_t d = 0; d < half_range.size(); ++d)
+    if (half_range[d] > 0.0) (*target)[d] += rng.uniform(-half_range[d], half_range[d]);
+}
+
 const Gesture* GestureLibrary::find(const std::string& name) const {
   for (const Gesture& g : gestures)
     if (g.name == name) return &g;
@@ -194,23 +204,35 @@ GestureLibrary parse_gestures(const std::string& toml_text, const std::string& s
       const Gesture* b = lib.find(base);
       if (!b) g.fail("base", "'" + base + "' is not a gesture defined before this one");
       out.angles = b->angles;
+      out.half_range = b->half_range;
+      out.closure_dofs = b->closure_dofs;
+      out.closure = b->closure;
     } else {
       out.angles.assign(size_t(J), 0.0);
+      out.half_range.assign(size_t(J), 0.0);
     }
     if (const toml::array* a = g.array("angles")) {
       for (const toml::node& e : *a) {
         const toml::array* pair = e.as_array();
-        if (!pair || pair->size() != 2 || !(*pair)[0].is_string() || !(*pair)[1].is_number())
-          g.fail("angles", "must be a list of [\"dof pattern\", degrees] pairs");
+        if (!pair || pair->size() < 2 || pair->size() > 3 || !(*pair)[0].is_string() ||
+            !(*pair)[1].is_number() || (pair->size() == 3 && !(*pair)[2].is_number()))
+          g.fail("angles", "must be a list of [\"dof pattern\", degrees] pairs or "
+                           "[\"dof pattern\", low, high] triples");
+        auto number = [&](size_t k) {
+          const toml::node& v = (*pair)[k];
+          return v.is_integer() ? double(v.as_integer()->get()) : v.as_floating_point()->get();
+        };
         const std::string pat = (*pair)[0].as_string()->get();
-        const double deg = (*pair)[1].is_integer() ? double((*pair)[1].as_integer()->get())
-                                                   : (*pair)[1].as_floating_point()->get();
-        if (!std::isfinite(deg) || std::abs(deg) > 360.0)
-          g.fail("angles", "pattern '" + pat + "': degrees must be finite and within +-360");
+        const double lo = number(1), hi = pair->size() == 3 ? number(2) : lo;
+        for (double deg : {lo, hi})
+          if (!std::isfinite(deg) || std::abs(deg) > 360.0)
+            g.fail("angles", "pattern '" + pat + "': degrees must be finite and within +-360");
+        if (hi < lo) g.fail("angles", "pattern '" + pat + "': low must not exceed high");
         int hits = 0;
         for (int d = 0; d < J; ++d) {
           if (glob_match(pat, model.dofs()[size_t(d)].name)) {
-            out.angles[size_t(d)] = deg * kRadPerDeg;
+            out.angles[size_t(d)] = 0.5 * (lo + hi) * kRadPerDeg;
+            out.half_range[size_t(d)] = 0.5 * (hi - lo) * kRadPerDeg;
             ++hits;
           }
         }
@@ -230,6 +252,19 @@ GestureLibrary parse_gestures(const std::string& toml_text, const std::string& s
       out.touch_distance_m = solve_touch(model, finger_pad(model, motion, a),
                                          finger_pad(model, motion, b), touch_margin_mm / kMmPerM,
                                          &out.angles);
+    }
+    if (const toml::table* cl = g.table("closure")) {
+      TomlReader c(*cl, source, prefix + ".closure");
+      const std::string pat = c.get_string("dofs", "");
+      out.closure_dofs.clear();
+      for (int d = 0; d < J; ++d)
+        if (glob_match(pat, model.dofs()[size_t(d)].name)) out.closure_dofs.push_back(d);
+      if (out.closure_dofs.empty())
+        c.fail("dofs", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
+      out.closure = {1.0, 1.0};
+      c.get_range("range", &out.closure.lo, &out.closure.hi);
+      if (out.closure.lo < 0.0 || out.closure.hi > 2.0) c.fail("range", "must lie in [0, 2]");
+      c.finish();
     }
     if (const toml::table* osc = g.table("oscillate")) {
       TomlReader o(*osc, source, prefix + ".oscillate");

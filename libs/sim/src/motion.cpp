@@ -56,6 +56,19 @@ DofRoles dof_roles(const HandModel& model, const MotionOptions& options) {
   return r;
 }
 
+Coupling draw_coupling(const MotionOptions& o, Rng& rng) {
+  auto draw = [&rng](const Range& r) { return r.hi > r.lo ? rng.uniform(r.lo, r.hi) : r.lo; };
+  Coupling c;
+  c.dip_pip_ratio = draw(o.dip_pip_ratio);
+  c.dip_noise_deg = draw(o.dip_noise_deg);
+  c.neighbour_coupling = draw(o.neighbour_coupling);
+  c.joint_independence = draw(o.joint_independence);
+  c.independent_finger = draw(o.independent_finger);
+  c.enslaving = draw(o.enslaving);
+  c.hyperextension = draw(o.hyperextension);
+  return c;
+}
+
 MotionGenerator::MotionGenerator(const HandModel& model, const MotionOptions& options,
                                  const GestureLibrary* gestures, double fps, uint64_t seed)
     : model_(model),
@@ -65,6 +78,17 @@ MotionGenerator::MotionGenerator(const HandModel& model, const MotionOptions& op
       dt_(1.0 / fps),
       rng_(seed),
       J_(model.num_dofs()) {
+  // Its own stream: a fixed coupling leaves the motion stream exactly as it was.
+  Rng coupling_rng(derive_seed(seed, 0xC0C0u));
+  coupling_ = draw_coupling(options, coupling_rng);
+  finger_flexion_.assign(roles_.fingers.size(), {});
+  for (int d = 0; d < J_; ++d) {
+    const int f = roles_.finger[size_t(d)], l = roles_.level[size_t(d)];
+    if (f < 0 || l < 1 || roles_.role[size_t(d)] != DofRoles::kFlexion) continue;
+    std::vector<int>& v = finger_flexion_[size_t(f)];
+    if (int(v.size()) <= l) v.resize(size_t(l + 1), -1);
+    v[size_t(l)] = d;
+  }
   const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
   lower_.assign(lo.data(), lo.data() + J_);
   upper_.assign(hi.data(), hi.data() + J_);
@@ -101,7 +125,7 @@ void MotionGenerator::random_pose(double* q) {
   std::vector<double>& curl = curl_;
   curl.assign(size_t(F), 0.0);
   const double g = rng_.uniform();
-  const double rho = options_.neighbour_coupling;
+  const double rho = coupling_.neighbour_coupling;
   for (int f = 0; f < F; ++f) {
     const double u = rng_.uniform();
     curl[size_t(f)] = f == 0 ? rho * g + (1 - rho) * u : rho * curl[size_t(f - 1)] + (1 - rho) * u;
@@ -117,9 +141,13 @@ void MotionGenerator::random_pose(double* q) {
     switch (roles_.role[size_t(d)]) {
       case DofRoles::kPalm: v = 0.0; break;
       case DofRoles::kFlexion: {
-        const double c = curl[size_t(f)];
+        double c = curl[size_t(f)];
+        // Joints of one finger do not always curl alike (MCP vs PIP).
+        const double k = coupling_.joint_independence;
+        if (k > 0.0) c = (1.0 - k) * c + k * options_.random_curl_max * rng_.uniform();
         // Slightly stretched fingers (below 0) now and then, when the hand is open.
-        v = c > 0.08 ? c * hi * (1.0 + 0.15 * rng_.normal()) : rng_.uniform(0.5 * lo, 0.1 * hi);
+        v = c > 0.08 ? c * hi * (1.0 + 0.15 * rng_.normal())
+                     : rng_.uniform(coupling_.hyperextension * lo, 0.1 * hi);
         if (roles_.level[size_t(d)] == 2) level2[size_t(f)] = v;
         break;
       }
@@ -134,7 +162,8 @@ void MotionGenerator::random_pose(double* q) {
   for (int d = 0; d < J_; ++d) {
     if (roles_.role[size_t(d)] == DofRoles::kFlexion && roles_.level[size_t(d)] >= 3) {
       const int f = roles_.finger[size_t(d)];
-      q[d] = options_.dip_pip_ratio * level2[size_t(f)] + 3.0 * kRadPerDeg * rng_.normal();
+      q[d] = coupling_.dip_pip_ratio * level2[size_t(f)] +
+             coupling_.dip_noise_deg * kRadPerDeg * rng_.normal();
     }
   }
   model_.clamp_to_limits(q);
@@ -154,12 +183,17 @@ void MotionGenerator::start_segment() {
   if (gesture_) {
     label_ = gesture_->name;
     const double jitter = options_.gesture_jitter_deg * kRadPerDeg;
-    for (int d = 0; d < J_; ++d) to_[size_t(d)] = gesture_->angles[size_t(d)] + jitter * rng_.normal();
+    gesture_->draw(rng_, &to_);
+    for (int d = 0; d < J_; ++d) to_[size_t(d)] += jitter * rng_.normal();
     model_.clamp_to_limits(to_.data());
     hold_ = rng_.uniform(gesture_->hold_s.lo, gesture_->hold_s.hi);
   } else {
     label_ = "random";
     random_pose(to_.data());
+    if (coupling_.independent_finger > 0.0 && rng_.bernoulli(coupling_.independent_finger)) {
+      label_ = "random_finger";
+      isolate_finger();
+    }
     hold_ = rng_.uniform(options_.random_hold_s.lo, options_.random_hold_s.hi);
   }
   // Larger movements take longer (Fitts-like), within the configured range.
@@ -178,6 +212,28 @@ void MotionGenerator::start_segment() {
     delay_[size_t(d)] = f >= 0 ? finger_delay[size_t(f)] : 0.0;
   }
   seg_t_ = 0.0;
+}
+
+void MotionGenerator::isolate_finger() {
+  const int F = int(roles_.fingers.size());
+  if (F == 0) return;
+  const int f = rng_.uniform_int(F);
+  for (int d = 0; d < J_; ++d)
+    if (roles_.finger[size_t(d)] != f) to_[size_t(d)] = from_[size_t(d)];
+  // The thumb moves apart from the others (its own muscles); fingers drag their neighbours.
+  const double e = coupling_.enslaving;
+  if (e <= 0.0 || roles_.fingers[size_t(f)] == "thumb") return;
+  const std::vector<int>& moved = finger_flexion_[size_t(f)];
+  for (int g : {f - 1, f + 1}) {
+    if (g < 0 || g >= F || roles_.fingers[size_t(g)] == "thumb") continue;
+    const std::vector<int>& follow = finger_flexion_[size_t(g)];
+    for (size_t l = 1; l < follow.size() && l < moved.size(); ++l) {
+      const int d = follow[l], m = moved[l];
+      if (d < 0 || m < 0) continue;
+      to_[size_t(d)] = from_[size_t(d)] + e * (to_[size_t(m)] - from_[size_t(m)]);
+    }
+  }
+  model_.clamp_to_limits(to_.data());
 }
 
 void MotionGenerator::next(double* angles) {

@@ -36,7 +36,16 @@ void read_dataset(TomlReader& r, DatasetOptions& d) {
   r.finish();
 }
 
-void read_motion(TomlReader& r, MotionOptions& m, const std::string& base_dir) {
+// A coupling parameter: a number (fixed) or [lo, hi] (drawn per session).
+void read_number_or_range(TomlReader& r, const toml::table& t, const std::string& key, Range* out) {
+  if (t.get(key) && t.get(key)->is_array()) {
+    r.get_range(key, &out->lo, &out->hi);
+  } else if (r.has(key)) {
+    out->lo = out->hi = r.get_double(key, out->lo);
+  }
+}
+
+void read_motion(TomlReader& r, const toml::table& t, MotionOptions& m, const std::string& base_dir) {
   m.gestures_path = resolve(base_dir, r.get_string("gestures", m.gestures_path));
   for (const std::string& f : r.get_strings("replay_bvh", {})) m.replay_bvh.push_back(resolve(base_dir, f));
   m.replay_mapping = resolve(base_dir, r.get_string("replay_mapping", m.replay_mapping));
@@ -46,8 +55,14 @@ void read_motion(TomlReader& r, MotionOptions& m, const std::string& base_dir) {
   m.random_hold_s = read_range(r, "random_hold_s", m.random_hold_s);
   m.tremor_deg = r.get_double("tremor_deg", m.tremor_deg);
   m.tremor_hz = r.get_double("tremor_hz", m.tremor_hz);
-  m.dip_pip_ratio = r.get_double("dip_pip_ratio", m.dip_pip_ratio);
-  m.neighbour_coupling = r.get_double("neighbour_coupling", m.neighbour_coupling);
+  for (auto [key, range] : {std::pair{"dip_pip_ratio", &m.dip_pip_ratio},
+                            std::pair{"dip_noise_deg", &m.dip_noise_deg},
+                            std::pair{"neighbour_coupling", &m.neighbour_coupling},
+                            std::pair{"joint_independence", &m.joint_independence},
+                            std::pair{"independent_finger", &m.independent_finger},
+                            std::pair{"enslaving", &m.enslaving},
+                            std::pair{"hyperextension", &m.hyperextension}})
+    read_number_or_range(r, t, key, range);
   m.random_curl_max = r.get_double("random_curl_max", m.random_curl_max);
   m.random_spread = r.get_double("random_spread", m.random_spread);
   m.random_twist = r.get_double("random_twist", m.random_twist);
@@ -251,10 +266,14 @@ void SimOptions::validate() const {
             "must be in [0, 10]");
   c.require(m.tremor_hz > 0.0 && m.tremor_hz <= 20.0, "motion.tremor_hz", m.tremor_hz,
             "must be in (0, 20]");
-  c.require(m.dip_pip_ratio >= 0.0 && m.dip_pip_ratio <= 1.5, "motion.dip_pip_ratio",
-            m.dip_pip_ratio, "must be in [0, 1.5]");
-  for (auto [name, v] : {std::pair{"motion.neighbour_coupling", m.neighbour_coupling},
-                         std::pair{"motion.random_curl_max", m.random_curl_max},
+  c.range(m.dip_pip_ratio, "motion.dip_pip_ratio", 0.0, 1.5);
+  c.range(m.dip_noise_deg, "motion.dip_noise_deg", 0.0, 30.0);
+  c.range(m.neighbour_coupling, "motion.neighbour_coupling", 0.0, 1.0);
+  c.range(m.joint_independence, "motion.joint_independence", 0.0, 1.0);
+  c.range(m.independent_finger, "motion.independent_finger", 0.0, 1.0);
+  c.range(m.enslaving, "motion.enslaving", 0.0, 1.0);
+  c.range(m.hyperextension, "motion.hyperextension", 0.0, 1.0);
+  for (auto [name, v] : {std::pair{"motion.random_curl_max", m.random_curl_max},
                          std::pair{"motion.random_spread", m.random_spread},
                          std::pair{"motion.random_twist", m.random_twist}})
     c.require(v >= 0.0 && v <= 1.0, name, v, "must be in [0, 1]");
@@ -384,7 +403,10 @@ SimOptions parse_sim_options(const std::string& toml_text, const std::string& so
     }
   };
   section("dataset", [&](TomlReader& s) { read_dataset(s, o.dataset); });
-  section("motion", [&](TomlReader& s) { read_motion(s, o.motion, base_dir); });
+  if (const toml::table* t = r.table("motion")) {
+    TomlReader sr(*t, source, "motion");
+    read_motion(sr, *t, o.motion, base_dir);
+  }
   section("wrist", [&](TomlReader& s) { read_wrist(s, o.wrist); });
   section("cameras", [&](TomlReader& s) { read_cameras(s, o.cameras); });
   section("optics", [&](TomlReader& s) { read_optics(s, o.optics); });

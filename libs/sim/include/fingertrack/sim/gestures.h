@@ -4,13 +4,17 @@
 // entries override earlier ones, on top of an optional base gesture. A gesture may ask
 // for two end sites to touch (pinch, OK sign): the angles of both chains are then adjusted
 // at load time until the tips meet. A gesture may oscillate (finger wiggle).
+// Gestures are parametric: an angle may be a range [pattern, lo, hi] (each use draws
+// uniformly inside it), and `closure` scales a set of DoFs by one factor per use (the
+// size of the grasped object), so a grasp is a family of poses, not one pose.
 //
 //   [[gesture]]
 //   name = "pinch_index"
 //   base = "rest"                        # optional, defined earlier
 //   weight = 1.0                         # how often it is chosen
 //   hold_s = [0.3, 1.0]                  # optional, else [defaults] hold_s
-//   angles = [["index*.y", 40], ["thumb1.z", 30]]
+//   angles = [["index*.y", 40], ["thumb1.z", 20, 35]]   # degrees, or [lo, hi] degrees
+//   closure = { dofs = "[imrp]*.y", range = [0.8, 1.2] }  # optional: one factor per use
 //   touch = ["thumb_tip", "index_tip"]   # optional: bone names
 //   oscillate = { dofs = "*[12].y", amplitude_deg = 20, frequency_hz = 2.0, phase_step_deg = 90 }
 #include <Eigen/Core>
@@ -19,6 +23,7 @@
 
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/sim/options.h"
+#include "fingertrack/sim/random.h"
 
 namespace fingertrack::sim {
 
@@ -29,7 +34,13 @@ struct Gesture {
   std::string name;
   double weight = 1.0;
   Range hold_s{0.4, 1.2};
-  std::vector<double> angles;   // num_dofs, radians, inside the limits
+  std::vector<double> angles;   // num_dofs, radians, inside the limits (mid of a range)
+  std::vector<double> half_range;  // num_dofs, radians: each use draws angles +- this
+  std::vector<int> closure_dofs;   // DoFs scaled by one closure factor per use
+  Range closure{1.0, 1.0};
+  // One use's target (without the generator's jitter): ranges and closure drawn from rng,
+  // which is left untouched for a gesture without either.
+  void draw(Rng& rng, std::vector<double>* target) const;
   // Oscillation (empty dofs: none): angle += amplitude * sin(2 pi f t + phase(finger)),
   // the phase stepping by phase_step from finger to finger across the palm.
   std::vector<int> oscillate_dofs;

@@ -5,6 +5,8 @@
 // (distal flexion follows the middle joint, neighbouring fingers curl together, spread
 // shrinks as fingers curl). Fingers start each transition with small individual delays,
 // and a slow smooth motion on every DoF keeps holds alive. Output is clamped to limits.
+// The coupling is not one fixed law: each generator (one per session) draws its own from
+// the options' ranges (MotionOptions, configs/sim/README.md), so a dataset spans hands.
 #include <string>
 #include <vector>
 
@@ -35,23 +37,43 @@ struct DofRoles {
 // `overrides`, finger -> {flexion axis, abduction axis}) may use others.
 DofRoles dof_roles(const HandModel& model, const MotionOptions& options);
 
+// One session's coupling, drawn from the MotionOptions ranges (see there for meanings).
+struct Coupling {
+  double dip_pip_ratio = 0.67;
+  double dip_noise_deg = 3.0;
+  double neighbour_coupling = 0.6;
+  double joint_independence = 0.0;
+  double independent_finger = 0.0;
+  double enslaving = 0.0;
+  double hyperextension = 0.5;
+};
+// Uniform draws within each range; a fixed range (lo == hi) takes no draw.
+Coupling draw_coupling(const MotionOptions& options, Rng& rng);
+
 class MotionGenerator : public AngleSource {
  public:
   // gestures may be null (random motion only).
   MotionGenerator(const HandModel& model, const MotionOptions& options,
                   const GestureLibrary* gestures, double fps, uint64_t seed);
   void next(double* angles) override;
-  // Name of the current segment's target ("random" for random poses).
+  // Name of the current segment's target ("random" for random poses, "random_finger"
+  // when one finger moves alone).
   const std::string& label() const { return label_; }
+  const Coupling& coupling() const { return coupling_; }
   // A random coupled pose (exposed for tests).
   void random_pose(double* angles);
 
  private:
   void start_segment();
+  // Moves one finger to its place in a random pose (to_), the others stay (from_) but for
+  // the enslaved share of the moved finger's flexion change on its neighbours.
+  void isolate_finger();
   const HandModel& model_;
   MotionOptions options_;
   const GestureLibrary* gestures_;
   DofRoles roles_;
+  Coupling coupling_;
+  std::vector<std::vector<int>> finger_flexion_;  // per finger: flexion DoF per level (1-based, -1 none)
   double dt_;
   Rng rng_;
   int J_;

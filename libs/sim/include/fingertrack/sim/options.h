@@ -39,8 +39,16 @@ struct MotionOptions {
   Range random_hold_s{0.0, 0.6};    // hold after a random pose
   double tremor_deg = 0.7;          // smooth small motion on every DoF (amplitude)
   double tremor_hz = 1.5;           // its typical frequency
-  double dip_pip_ratio = 0.67;      // distal flexion follows middle flexion (real hands ~2/3)
-  double neighbour_coupling = 0.6;  // 0 = fingers independent, 1 = all fingers curl alike
+  // Coupling of the random poses, drawn once per session (per generator) uniformly from
+  // each [lo, hi]; lo == hi (a single number in the config) fixes it. The defaults are one
+  // fixed coupling; configs/sim/default.toml gives ranges (sources: configs/sim/README.md).
+  Range dip_pip_ratio{0.67, 0.67};      // distal flexion = ratio x middle flexion (~2/3)
+  Range dip_noise_deg{3.0, 3.0};        // std of distal flexion about that line
+  Range neighbour_coupling{0.6, 0.6};   // 0 = fingers independent, 1 = all fingers curl alike
+  Range joint_independence{0.0, 0.0};   // share of each joint's flexion drawn apart from its finger's curl
+  Range independent_finger{0.0, 0.0};   // probability that a random pose moves one finger alone
+  Range enslaving{0.0, 0.0};            // share of that finger's flexion change its neighbours make
+  Range hyperextension{0.5, 0.5};       // share of the extension (negative) limit an open finger reaches
   double random_curl_max = 0.85;    // random poses use at most this share of flexion range
   double random_spread = 0.5;       // share of abduction range used by random poses
   double random_twist = 0.2;        // share of the remaining axes' range used by random poses
