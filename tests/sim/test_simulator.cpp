@@ -258,5 +258,38 @@ TEST(Simulator, DefaultScenarioOcclusionsLookLikeRealCaptures) {
   EXPECT_GT(double(few) / double(frames), 0.95);
 }
 
+// A hand model without glove sensors (the 13-marker Qualisys layout) simulates
+// markers only: no orientations in memory or in the file, and the session is valid.
+TEST(Simulator, MarkersOnlyLayoutWritesNoImuData) {
+  TempDir dir;
+  const SimOptions o = load_sim_options(fingertrack::testing::config_path("sim/qualisys13.toml"));
+  const Simulator sim(o);
+  ASSERT_EQ(sim.base_model().num_sensors(), 0);
+  EXPECT_EQ(sim.base_model().num_markers(), 13);
+  const SimulatedSession out = simulate_session(sim, plan("S3", 2, 1500), "test");  // 3 s pose + 12 s
+  const Session& s = out.session;
+  EXPECT_EQ(s.num_sensors(), 0);
+  EXPECT_TRUE(s.imu_q_WS.empty());
+  EXPECT_EQ(s.num_markers(), 13);
+  EXPECT_EQ(s.fps, 100.0);
+  EXPECT_NO_THROW(validate_session(s, "sim"));
+  // The fingers move and most markers are seen.
+  const int J = s.num_joints(), pip = sim.base_model().dof_index("middle2.y");
+  float lo = 1e9f, hi = -1e9f;
+  for (int64_t t = 0; t < s.num_frames; ++t) {
+    lo = std::min(lo, s.truth_angles[size_t(t * J + pip)]);
+    hi = std::max(hi, s.truth_angles[size_t(t * J + pip)]);
+  }
+  EXPECT_GT(hi - lo, 0.3f);
+  int64_t seen = 0;
+  for (uint8_t v : s.markers_visible) seen += v;
+  EXPECT_GT(double(seen) / double(s.markers_visible.size()), 0.8);
+  write_session(dir.file("q.h5"), s);
+  const Session back = read_session(dir.file("q.h5"));
+  EXPECT_TRUE(back.sensor_names.empty());
+  EXPECT_TRUE(back.imu_q_WS.empty());
+  EXPECT_TRUE(same_bytes(back.truth_angles, s.truth_angles));
+}
+
 }  // namespace
 }  // namespace fingertrack::sim

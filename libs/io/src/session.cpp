@@ -173,8 +173,10 @@ void write_session(const std::string& path, const Session& s) {
     w.group("/markers");
     w.dataset("/markers/p_W", {T, M, 3}, s.markers_p_W.data());
     w.dataset("/markers/visible", {T, M}, s.markers_visible.data());
-    w.group("/imu");
-    w.dataset("/imu/q_WS", {T, S, 4}, s.imu_q_WS.data());
+    if (S > 0) {  // a markers-only session (no glove) leaves the group out
+      w.group("/imu");
+      w.dataset("/imu/q_WS", {T, S, 4}, s.imu_q_WS.data());
+    }
     if (s.has_truth()) {
       w.group("/truth");
       w.dataset("/truth/angles", {T, J}, s.truth_angles.data());
