@@ -14,5 +14,16 @@ void add_train_command(CLI::App& app);
 
 void add_export_command(CLI::App& app);
 void add_track_command(CLI::App& app);
+void add_motion_stats_command(CLI::App& app);
+
+// The `motion` subcommand group (motion import, motion stats, ...): the existing one, or a
+// new one the first time it is asked for.
+inline CLI::App& motion_command(CLI::App& app) {
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    if (sub->get_name() == "motion") return *sub;
+  CLI::App* motion = app.add_subcommand("motion", "Motion sources: import recorded motion, compare statistics");
+  motion->require_subcommand(1);
+  return *motion;
+}
 
 }  // namespace fingertrack::cli

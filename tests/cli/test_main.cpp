@@ -2,6 +2,7 @@
 // and options fail.
 #include <gmock/gmock.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -14,14 +15,15 @@ namespace {
 using ::testing::HasSubstr;
 using testing::run_cli;
 
-// apps/fingertrack/cmd_<name>.cpp: one command each.
+// apps/fingertrack/cmd_<name>.cpp: one command each; cmd_<group>_<sub>.cpp is a
+// subcommand of the group (cmd_motion_stats.cpp: `motion stats`).
 std::set<std::string> command_sources() {
   std::set<std::string> out;
   const std::string dir = testing::source_dir() + "/apps/fingertrack";
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     const std::string f = e.path().filename().string();
     if (f.rfind("cmd_", 0) == 0 && e.path().extension() == ".cpp")
-      out.insert(f.substr(4, f.size() - 8));
+      out.insert(f.substr(4, std::min(f.find('_', 4), f.size() - 4) - 4));
   }
   return out;
 }

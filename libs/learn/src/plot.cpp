@@ -1,14 +1,8 @@
 #include "fingertrack/learn/plot.h"
 
-#include <spawn.h>
-#include <sys/wait.h>
-
-#include <vector>
-
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
-
-extern char** environ;
+#include "fingertrack/core/process.h"
 
 namespace fingertrack {
 
@@ -27,20 +21,17 @@ bool plot_training_curve(const OutputOptions& options, const std::string& csv_pa
     return false;
   }
   AtomicOutput out(png_path);
-  std::vector<std::string> args = {options.python, script, csv_path, out.temp_path(), "--title", title};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
+  std::string output;
+  const int status =
+      run_program({options.python, script, csv_path, out.temp_path(), "--title", title}, &output);
+  if (status < 0) {
     log_warn("training curve not drawn: cannot start ", options.python);
     return false;
   }
-  int status = 0;
-  if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    log_warn("training curve not drawn: ", script, " failed (exit ",
-             WIFEXITED(status) ? WEXITSTATUS(status) : -1, "; is matplotlib installed for ",
-             options.python, "?)");
+  if (status != 0) {
+    log_warn("training curve not drawn: ", script, " failed (exit ", status,
+             "; is matplotlib installed for ", options.python, "?): ",
+             output.substr(0, output.find('\n')));
     return false;
   }
   if (!path_exists(out.temp_path())) {
