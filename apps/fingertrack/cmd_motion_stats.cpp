@@ -16,7 +16,7 @@ void add_motion_stats_command(CLI::App& app) {
   CLI::App* sub = motion_command(app).add_subcommand(
       "stats", "Motion statistics of one source, or of two with a distance per item (B vs A)");
   sub->add_option("sources", run->inputs,
-                  "A [B]: session files (.h5) or dataset folders (manifest.toml or .h5 files)")
+                  "A [B]: session or motion files (.h5), or dataset folders (manifest.toml or .h5 sessions)")
       ->required()
       ->expected(1, 2);
   sub->add_option("--out", run->out_dir, "Folder for stats.json, CSV tables and figures/ (optional)");

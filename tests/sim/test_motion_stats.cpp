@@ -8,6 +8,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/units.h"
+#include "fingertrack/io/motion_file.h"
 #include "fingertrack/io/session.h"
 #include "test_support.h"
 
@@ -158,6 +159,29 @@ TEST(MotionStats, SessionsAndFoldersAreSources) {
   const MotionSource capped = load_motion_source(dir.file("set"), o);
   EXPECT_NEAR(capped.duration_s(), 15.0, 0.2);
   EXPECT_EQ(capped.clips.size(), 4u);  // an even spread: every clip keeps its share
+}
+
+TEST(MotionStats, MotionFilesAreSources) {
+  TempDir dir;
+  const MotionSource src = synthetic();
+  MotionClip clip;
+  clip.source = "test";
+  clip.fps = 60.0;
+  clip.hand = "right";
+  clip.joint_names = src.joint_names;
+  clip.num_frames = src.clips[0].num_frames;
+  clip.angles = src.clips[0].angles;
+  write_motion_file(dir.file("m.h5"), clip);
+  const MotionSource m = load_motion_source(dir.file("m.h5"), MotionStatsOptions{});
+  EXPECT_EQ(m.angles, "motion");
+  EXPECT_EQ(m.num_frames(), 1200);
+  EXPECT_EQ(m.joint_names, src.joint_names);
+  // The same angles as a session: distance 0.
+  write_session(dir.file("s.h5"), session_of(src, "s"));
+  const MotionStatsOptions o;
+  const MotionComparison c = compare_motion(motion_stats(m, o),
+                                            motion_stats(load_motion_source(dir.file("s.h5"), o), o), o);
+  EXPECT_NEAR(c.w1_mean_deg, 0.0, 1e-9);
 }
 
 TEST(MotionStats, BadSourcesNameTheFileAndTheProblem) {

@@ -16,6 +16,7 @@
 #include "fingertrack/core/process.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/io/manifest.h"
+#include "fingertrack/io/motion_file.h"
 #include "fingertrack/io/session.h"
 
 namespace fingertrack::sim {
@@ -174,6 +175,26 @@ MotionSource load_motion_source(const std::string& path, const MotionStatsOption
   ro.markers = false;
   ro.imu = false;
   ro.pred = false;
+  // A single motion file (fingertrack-motion): its angles as one clip.
+  if (files.size() == 1 && !fs::is_directory(path, ec)) {
+    bool is_motion = false;
+    MotionClip clip;
+    try {
+      clip = read_motion_file(path);
+      is_motion = true;
+    } catch (const InputError&) {
+      // Not a motion file: read as a session below (whose error names what is wrong).
+    }
+    if (is_motion) {
+      src.angles = "motion";
+      src.joint_names = clip.joint_names;
+      add_runs(fs::path(path).filename().string(), clip.fps, clip.num_joints(), clip.angles, nullptr,
+               o.min_clip_frames, &src.clips);
+      if (src.clips.empty())
+        throw InputError(path, "no run of at least " + std::to_string(o.min_clip_frames) + " frames");
+      return src;
+    }
+  }
   for (const std::string& f : files) {
     const Session s = read_session(f, ro);
     if (src.angles.empty()) {

@@ -2,8 +2,8 @@
 // Realism report of finger motion (`fingertrack motion stats A [B]`): what the joint
 // angles of a source look like (per-DoF distributions, DoF correlations, velocity spectra,
 // pose-space coverage) and, for two sources, a distance per item. A source is a session
-// file (truth or fused angles), a dataset folder (its manifest's sessions, or the .h5
-// files in it), or a list of clips built in code. Angles in radians; the report converts
+// file (truth or fused angles), a motion file (io/motion_file.h), a dataset folder (its
+// manifest's sessions, or the .h5 session files in it), or clips built in code. Angles in radians; the report converts
 // to degrees.
 #include <Eigen/Core>
 #include <cstdint>
@@ -22,7 +22,7 @@ struct AngleClip {
 
 struct MotionSource {
   std::string path;                      // as given
-  std::string angles;                    // "truth" / "fused" (sessions)
+  std::string angles;                    // "truth" / "fused" (sessions), "motion" (motion file)
   std::vector<std::string> joint_names;  // shared by all clips
   std::vector<AngleClip> clips;
   int64_t num_frames() const;
