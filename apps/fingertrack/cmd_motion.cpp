@@ -10,14 +10,6 @@
 
 namespace fingertrack::cli {
 
-CLI::App& motion_command(CLI::App& app) {
-  for (CLI::App* sub : app.get_subcommands([](CLI::App* a) { return a->get_name() == "motion"; }))
-    return *sub;
-  CLI::App* motion = app.add_subcommand("motion", "Recorded finger motion: import (retarget), statistics");
-  motion->require_subcommand(1);
-  return *motion;
-}
-
 namespace {
 
 void print_summary(const sim::MotionImportOptions& o, const sim::MotionImportSummary& s) {

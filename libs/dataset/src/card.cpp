@@ -221,7 +221,7 @@ CardFiles write_card(const std::string& dir, const DatasetCard& card, const Card
     } else if (!path_exists(options.python)) {
       out.note = "figures not drawn: python interpreter " + options.python + " not found";
     } else {
-      const int status = run_process({options.python, script, dir});
+      const int status = run_program({options.python, script, dir});
       if (status != 0)
         out.note = "figures not drawn: " + script + " failed (exit " + std::to_string(status) + "; is matplotlib installed for " +
                    options.python + "?)";

@@ -1,10 +1,10 @@
-#include "fingertrack/core/units.h"
 #include "fingertrack/hand/model_toml.h"
 
 #include <cmath>
 #include <cstdio>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/units.h"
 #include "fingertrack/core/rotation.h"
 
 namespace fingertrack {

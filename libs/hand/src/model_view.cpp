@@ -1,4 +1,3 @@
-#include "fingertrack/core/units.h"
 #include "fingertrack/hand/model_view.h"
 
 #include <algorithm>
@@ -6,6 +5,7 @@
 #include <cstdio>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/units.h"
 
 namespace fingertrack {
 namespace {

@@ -21,10 +21,17 @@ bool plot_training_curve(const OutputOptions& options, const std::string& csv_pa
     return false;
   }
   AtomicOutput out(png_path);
-  const int status = run_process({options.python, script, csv_path, out.temp_path(), "--title", title});
+  std::string output;
+  const int status =
+      run_program({options.python, script, csv_path, out.temp_path(), "--title", title}, &output);
+  if (status < 0) {
+    log_warn("training curve not drawn: cannot start ", options.python);
+    return false;
+  }
   if (status != 0) {
-    log_warn("training curve not drawn: ", script, " failed (exit ", status, "; is matplotlib installed for ",
-             options.python, "?)");
+    log_warn("training curve not drawn: ", script, " failed (exit ", status,
+             "; is matplotlib installed for ", options.python, "?): ",
+             output.substr(0, output.find('\n')));
     return false;
   }
   if (!path_exists(out.temp_path())) {
