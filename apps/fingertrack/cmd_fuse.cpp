@@ -116,7 +116,7 @@ struct FuseCommand {
     po.enabled = log_level() <= LogLevel::kInfo;
     // The attributes do not say whether there is truth (which adds the IK pass): simulated
     // sessions have it.
-    const bool ik = o.compare && info.source == "simulated";
+    const bool ik = o.compare && info.source == SessionSource::kSimulated;
     Progress progress("fuse", info.num_frames * (ik ? 2 : 1), po);
     fusion::FuseFileOptions fo;
     fo.hand_config = hand;
@@ -133,7 +133,7 @@ struct FuseCommand {
     for (const ManifestEntry& e : manifest.sessions) {
       FT_CHECK_INPUT(path_exists(e.path), manifest.path, "session file ", e.path, " does not exist");
       const Session info = read_session_info(e.path);
-      total += info.num_frames * (o.compare && info.source == "simulated" ? 2 : 1);
+      total += info.num_frames * (o.compare && info.source == SessionSource::kSimulated ? 2 : 1);
     }
     const int n = int(manifest.sessions.size());
     const int workers = std::max(1, std::min(n, jobs > 0 ? jobs : int(std::thread::hardware_concurrency())));

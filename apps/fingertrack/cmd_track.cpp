@@ -297,7 +297,7 @@ struct TrackCommand {
     } else {
       s.subject = stem;
       s.session = stem;
-      s.source = "recorded";
+      s.source = SessionSource::kRecorded;
     }
     s.hand = b.hand;
     s.fps = in.fps;

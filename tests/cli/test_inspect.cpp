@@ -23,7 +23,7 @@ TEST(Inspect, SessionFile) {
   const auto r = run_cli("inspect " + dir.file("s.h5"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr(dir.file("s.h5")));
-  EXPECT_THAT(r.output, HasSubstr("format version   1"));
+  EXPECT_THAT(r.output, HasSubstr("format version   2"));
   EXPECT_THAT(r.output, HasSubstr("subject          S1"));
   EXPECT_THAT(r.output, HasSubstr("frames           2500"));
   EXPECT_THAT(r.output, HasSubstr("at 60 fps"));

@@ -74,7 +74,7 @@ TEST(Import, EstimatesTheOffsetAndResamplesBothStreams) {
   EXPECT_NEAR(res.offset_used_s, 0.8, 0.008) << res.offset.message;  // half a glove frame
   const Session& s = res.session;
   EXPECT_EQ(s.fps, 60.0);
-  EXPECT_EQ(s.source, "recorded");
+  EXPECT_EQ(s.source, SessionSource::kRecorded);
   EXPECT_EQ(s.marker_names, model.marker_names());
   EXPECT_EQ(s.sensor_names, model.sensor_names());
   // Overlap: glove 0.8 .. 10.78 s on the marker clock, markers 0 .. 11.99 s.

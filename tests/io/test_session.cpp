@@ -238,12 +238,19 @@ variant("q_WS_frames", replace("imu/q_WS", lambda a: a[1:].copy()))
 variant("truth_no_X_WH", delete("truth/X_WH"))
 variant("fused_no_residual", delete("fused/residual"))
 variant("pred_filled_cols", replace("pred/filled", lambda a: a[:, :2].copy()))
-variant("version_2", attr("format_version", 2))
+variant("version_3", attr("format_version", 3))
+variant("version_half", attr("format_version", 1.5))
+def huge_time(f):
+    # Metadata claiming 8 GB of values in a file of kilobytes (no storage allocated).
+    del f["time"]
+    f.create_dataset("time", shape=(10**9,), dtype="f8")
+variant("time_huge", huge_time)
 variant("no_version", del_attr("format_version"))
 variant("no_fps", del_attr("fps"))
 variant("fps_string", attr("fps", "60"))
 variant("subject_number", attr("subject", 5))
 variant("hand_up", attr("hand", "up"))
+variant("source_sim", attr("source", "sim"))
 variant("marker_names_2", attr("marker_names", ["LEHAR", "LMIF"]))
 variant("marker_names_dup", attr("marker_names", ["LEHAR", "LMIF", "LMIF"]))
 variant("joint_names_3", attr("joint_names", ["a", "b", "c"]))
@@ -275,12 +282,15 @@ TEST(SessionFile, EveryDamagedFileIsAnInputErrorNamingFileAndPath) {
       {"truth_no_X_WH", {"dataset /truth/X_WH", "missing"}},
       {"fused_no_residual", {"dataset /fused/residual", "missing"}},
       {"pred_filled_cols", {"/pred/filled", "marker_names lists 3"}},
-      {"version_2", {"format_version", "version 2", "reads version 1"}},
+      {"version_3", {"format_version", "version 3", "reads versions 1 to 2"}},
+      {"version_half", {"format_version", "version 1.5"}},
+      {"time_huge", {"dataset /time", "[1000000000]", "more values than a file of"}},
       {"no_version", {"not a fingertrack session", "format_version"}},
       {"no_fps", {"attribute fps", "missing"}},
       {"fps_string", {"attribute fps", "expected a number, found string"}},
       {"subject_number", {"attribute subject", "expected a string, found int64"}},
       {"hand_up", {"attribute hand", "'up'"}},
+      {"source_sim", {"attribute source", "'sim'", "expected 'simulated' or 'recorded'"}},
       {"marker_names_2", {"/markers/p_W", "marker_names lists 2"}},
       {"marker_names_dup", {"marker_names", "'LMIF' appears more than once"}},
       {"joint_names_3", {"/truth/angles", "joint_names lists 3"}},
@@ -369,21 +379,28 @@ TEST(SessionFile, ThreadsWriteAndReadConcurrently) {
   EXPECT_EQ(ok, std::vector<int>(4, 3));
 }
 
+// Version 2 strings are fixed length, which h5py hands back as bytes (numpy.bytes_ for a
+// scalar, an "S" array for a list): readers decode them as UTF-8.
 const char* kCheckScript = R"PY(
 import sys, h5py, numpy as np
 f = h5py.File(sys.argv[1], "r")
 a = f.attrs
-assert a["format_version"] == 1, a["format_version"]
+assert a["format_version"] == 2, a["format_version"]
+def text(k):
+    v = a[k]
+    assert isinstance(v, bytes), (k, type(v))
+    return v.decode("utf-8")
+def texts(k):
+    return [n.decode("utf-8") for n in a[k]]
 for k in ["subject", "session", "hand", "source", "hand_model", "created_by"]:
-    assert isinstance(a[k], str), (k, type(a[k]))
-assert a["subject"] == "S1" and a["session"] == "S1_01" and a["hand"] == "left"
-assert a["source"] == "simulated" and a["created_by"] == "fingertrack test"
-assert "\"quotes\"" in a["hand_model"] and "\u00b0" in a["hand_model"]
+    assert h5py.check_string_dtype(a.get_id(k).dtype).encoding == "utf-8", k
+assert text("subject") == "S1" and text("session") == "S1_01" and text("hand") == "left"
+assert text("source") == "simulated" and text("created_by") == "fingertrack test"
+assert "\"quotes\"" in text("hand_model") and "\u00b0" in text("hand_model")
 assert float(a["fps"]) == 60.0 and a["fps"].dtype == np.float64
-assert list(a["marker_names"]) == ["LEHAR", "LMIF", "LTHF"], a["marker_names"]
-assert list(a["sensor_names"]) == ["LeftHand", "LeftHandIndex1"]
-assert list(a["joint_names"]) == ["index1.x", "index1.y", "index1.z", "index2.y"]
-assert all(isinstance(n, str) for n in a["marker_names"])
+assert texts("marker_names") == ["LEHAR", "LMIF", "LTHF"], a["marker_names"]
+assert texts("sensor_names") == ["LeftHand", "LeftHandIndex1"]
+assert texts("joint_names") == ["index1.x", "index1.y", "index1.z", "index2.y"]
 T = 2500
 expect = {"time": ((T,), np.float64), "markers/p_W": ((T, 3, 3), np.float32),
           "markers/visible": ((T, 3), np.uint8), "imu/q_WS": ((T, 2, 4), np.float32),
@@ -396,7 +413,7 @@ for path, (shape, dtype) in expect.items():
     d = f[path]
     assert d.shape == shape and d.dtype == dtype, (path, d.shape, d.dtype)
     assert d.chunks is not None and d.chunks[0] == 1024, (path, d.chunks)
-    assert d.compression == "gzip" and d.compression_opts == 4 and d.shuffle, path
+    assert d.compression == "gzip" and d.compression_opts == 4 and d.shuffle and d.fletcher32, path
 p, v = f["markers/p_W"][()], f["markers/visible"][()]
 assert np.isnan(p[v == 0]).all() and np.isfinite(p[v == 1]).all()
 assert v[0, 0] == 0 and v[3, 0] == 1
@@ -458,6 +475,99 @@ TEST(SessionFile, ReadsAMinimalFileWrittenByH5py) {
   EXPECT_EQ(s.markers_p_W[3 * 6 + 1], 0.2f);
   EXPECT_TRUE(s.hand_model.empty() && s.created_by.empty());
   EXPECT_FALSE(s.has_truth());
+}
+
+// A version 1 file as fingertrack wrote it before version 2: the same datasets, strings
+// variable length (h5py stores str attributes that way), format_version 1.
+const char* kToVersion1Script = R"PY(
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r+") as f:
+    a = f.attrs
+    for k in ["subject", "session", "hand", "source", "hand_model", "created_by"]:
+        a[k] = a[k].decode("utf-8")
+    for k in ["marker_names", "sensor_names", "joint_names"]:
+        a.create(k, [n.decode("utf-8") for n in a[k]], dtype=h5py.string_dtype("utf-8"))
+    a["format_version"] = np.int64(1)
+    assert h5py.check_string_dtype(a.get_id("subject").dtype).length is None
+    assert h5py.check_string_dtype(a.get_id("marker_names").dtype).length is None
+print("ok")
+)PY";
+
+TEST(SessionFile, ReadsVersion1FilesWithVariableLengthStrings) {
+  TempDir dir;
+  Session s = testing::make_fixture_session();
+  write_session(dir.file("v1.h5"), s);
+  write_text_file_atomic(dir.file("to_v1.py"), kToVersion1Script);
+  const auto py = run_python(dir.file("to_v1.py"), dir.file("v1.h5"));
+  ASSERT_EQ(py.exit_code, 0) << py.output;
+  const Session r = read_session(dir.file("v1.h5"));
+  EXPECT_EQ(r.format_version, 1);
+  s.format_version = 1;
+  expect_same(s, r);
+  // Written again, it becomes version 2 with the same contents.
+  write_session(dir.file("v2.h5"), r);
+  const Session r2 = read_session(dir.file("v2.h5"));
+  Session upgraded = r;
+  upgraded.format_version = kSessionFormatVersion;
+  expect_same(upgraded, r2);
+}
+
+TEST(SessionFile, DamagedGlobalHeapOfAVersion1FileIsAnInputError) {
+  // libhdf5 1.10 loops forever on a zeroed heap object and reads out of bounds on a wrong
+  // object size; the reader checks the heap first.
+  TempDir dir;
+  write_session(dir.file("v1.h5"), testing::make_fixture_session());
+  write_text_file_atomic(dir.file("to_v1.py"), kToVersion1Script);
+  const auto py = run_python(dir.file("to_v1.py"), dir.file("v1.h5"));
+  ASSERT_EQ(py.exit_code, 0) << py.output;
+  const std::string good = read_bytes(dir.file("v1.h5"));
+  const size_t at = good.find("GCOL\x01");
+  ASSERT_NE(at, std::string::npos);
+  std::string zeroed = good;
+  std::fill(zeroed.begin() + long(at) + 16, zeroed.begin() + long(at) + 80, '\0');
+  write_bytes(dir.file("zeroed.h5"), zeroed);
+  expect_read_error(dir.file("zeroed.h5"), {"global heap at byte " + std::to_string(at), "format version 1", "overruns"});
+  std::string oversized = good;
+  oversized[at + 16 + 8 + 5] = '\x7f';  // the first object's size, little-endian byte 5
+  write_bytes(dir.file("oversized.h5"), oversized);
+  expect_read_error(dir.file("oversized.h5"), {"global heap at byte", "object size"});
+}
+
+TEST(SessionFile, LongTextAndEmptyStringsRoundTrip) {
+  // A hand model text beyond the 64 KB of a compact attribute; empty provenance strings.
+  TempDir dir;
+  Session s = testing::make_fixture_session();
+  s.hand_model = std::string(200000, 'x') + "\n# \u00b0 end";
+  s.created_by.clear();
+  write_session(dir.file("s.h5"), s);
+  const Session r = read_session(dir.file("s.h5"));
+  EXPECT_EQ(r.hand_model, s.hand_model);
+  EXPECT_EQ(r.created_by, "");
+}
+
+TEST(SessionSource, ParsesWhatToStringWrites) {
+  for (SessionSource s : {SessionSource::kSimulated, SessionSource::kRecorded})
+    EXPECT_EQ(parse_session_source(to_string(s), "x"), s);
+  EXPECT_STREQ(to_string(SessionSource::kRecorded), "recorded");
+  try {
+    parse_session_source("Simulated", "--source");
+    ADD_FAILURE() << "parsed";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "--source: 'Simulated', expected 'simulated' or 'recorded'");
+  }
+}
+
+TEST(SessionFile, StringWithNulIsRefusedBeforeWriting) {
+  TempDir dir;
+  Session s = testing::make_fixture_session();
+  s.subject = std::string("S1\0x", 4);
+  try {
+    write_session(dir.file("s.h5"), s);
+    ADD_FAILURE() << "NUL written";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("attribute subject holds a NUL byte"));
+  }
+  EXPECT_FALSE(fs::exists(dir.file("s.h5")));
 }
 
 }  // namespace

@@ -36,11 +36,11 @@ TEST(ValidateSession, FixtureIsValid) {
 }
 
 TEST(ValidateSession, Attributes) {
-  expect_invalid([](Session& s) { s.format_version = 2; }, {"format_version is 2"});
+  expect_invalid([](Session& s) { s.format_version = 3; }, {"format_version is 3", "versions 1 to 2"});
+  expect_invalid([](Session& s) { s.format_version = 0; }, {"format_version is 0"});
   expect_invalid([](Session& s) { s.subject.clear(); }, {"subject is empty"});
   expect_invalid([](Session& s) { s.session.clear(); }, {"session is empty"});
   expect_invalid([](Session& s) { s.hand = "Left"; }, {"hand is 'Left'"});
-  expect_invalid([](Session& s) { s.source = "sim"; }, {"source is 'sim'"});
   expect_invalid([](Session& s) { s.fps = 0; }, {"fps is 0"});
   expect_invalid([](Session& s) { s.fps = std::nan(""); }, {"fps is nan"});
   expect_invalid([](Session& s) { s.fps = 1e300; }, {"fps is 1e+300", "(0, 10000]"});

@@ -57,7 +57,7 @@ inline Session make_synth_session(const std::string& subject, const std::string&
   s.session = name;
   s.hand = model.hand_side();
   s.fps = 60.0;
-  s.source = "simulated";
+  s.source = SessionSource::kSimulated;
   s.marker_names = model.marker_names();
   s.joint_names = model.joint_names();
   s.hand_model = model.config_text();

@@ -62,7 +62,7 @@ TEST(Simulator, SessionAttributesAndTruth) {
   EXPECT_NO_THROW(validate_session(s, "simulated"));
   EXPECT_EQ(s.subject, "S2");
   EXPECT_EQ(s.session, "S2_01");
-  EXPECT_EQ(s.source, "simulated");
+  EXPECT_EQ(s.source, SessionSource::kSimulated);
   EXPECT_EQ(s.hand, sim.base_model().hand_side());
   EXPECT_EQ(s.created_by, "fingertrack 9.9");
   EXPECT_EQ(s.hand_model, sim.base_model().config_text());  // base, not the subject's

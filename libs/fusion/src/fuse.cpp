@@ -73,7 +73,7 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
   FusionSummary sum;
   sum.session = s.session;
   sum.subject = s.subject;
-  sum.source = s.source;
+  sum.source = to_string(s.source);
   sum.hand_model = model.name();
   sum.frames = s.num_frames;
   sum.fps = s.fps;

@@ -92,7 +92,7 @@ ImportResult import_recordings(const MarkerRecording& markers, const GloveRecord
   s.session = options.session.empty() ? std::filesystem::path(mwhere).stem().string() : options.session;
   s.hand = model.hand_side();
   s.fps = fps;
-  s.source = "recorded";
+  s.source = SessionSource::kRecorded;
   s.marker_names = model.marker_names();
   if (with_glove) s.sensor_names = model.sensor_names();
   s.joint_names = model.joint_names();

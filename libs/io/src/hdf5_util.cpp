@@ -1,5 +1,9 @@
 #include "hdf5_util.h"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -75,11 +79,26 @@ std::vector<hsize_t> dims_of(const H5::DataSpace& space) {
   return dims;
 }
 
-H5::StrType vlen_string_type() {
-  H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
-  t.setCset(H5T_CSET_UTF8);  // h5py then hands back str, not bytes
+// Fixed length, `len` bytes plus the NUL: no global heap (see the header).
+H5::StrType fixed_string_type(size_t len) {
+  H5::StrType t(H5::PredType::C_S1, len + 1);
+  t.setCset(H5T_CSET_UTF8);
+  t.setStrpad(H5T_STR_NULLTERM);
   return t;
 }
+
+// One fixed-length string of `len` bytes, as any padding rule stores it.
+std::string decode_fixed(const char* p, size_t len, H5T_str_t pad) {
+  std::string s(p, std::find(p, p + len, '\0'));
+  if (pad == H5T_STR_SPACEPAD) s.erase(s.find_last_not_of(' ') + 1);
+  return s;
+}
+
+// gzip stores at most ~1032 bytes of values per byte of file; anything claiming more than
+// this (plus a little room for small fill-value datasets) comes from damaged metadata.
+constexpr uintmax_t kMaxExpansion = 1100;
+constexpr uintmax_t kSlackBytes = uintmax_t(1) << 20;
+constexpr int kMaxRank = 32;  // H5S_MAX_RANK
 
 }  // namespace
 
@@ -128,6 +147,8 @@ Reader::Reader(const std::string& file) : file_(file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) fail("", "file not found");
   if (fs::is_directory(file, ec)) fail("", "is a directory, expected an HDF5 session file");
+  file_bytes_ = fs::file_size(file, ec);
+  if (ec) fail("", "cannot read the file size (" + ec.message() + ")");
   const htri_t is_h5 = H5Fis_hdf5(file.c_str());
   if (is_h5 <= 0) {
     const std::string why = capture_.last();
@@ -170,19 +191,106 @@ bool Reader::has_attribute(const std::string& name) const {
   }
 }
 
-std::string Reader::attr_string(const std::string& name) const {
+H5::Attribute Reader::open_attribute(const std::string& name, H5::DataSpace* space,
+                                     H5::DataType* type) const {
   const std::string object = "attribute " + name;
   if (!has_attribute(name)) fail(object, "is missing");
   try {
     H5::Attribute a = h5_.openAttribute(name);
-    H5::DataType t = a.getDataType();
+    *space = a.getSpace();
+    *type = a.getDataType();
+    // Attribute values are stored whole in the file: a bigger claim is damage.
+    const int rank = space->getSimpleExtentNdims();
+    const hssize_t n = space->getSimpleExtentNpoints();
+    const size_t elem = std::max<size_t>(type->getSize(), 1);
+    if (rank < 0 || rank > kMaxRank || n < 0 || uintmax_t(n) > file_bytes_ / elem)
+      fail(object, "claims more data than the file holds, the file may be truncated or corrupt");
+    return a;
+  } catch (const H5::Exception& e) {
+    fail_h5(object, e);
+  }
+}
+
+namespace {
+
+uint64_t little_endian(const unsigned char* p, int bytes) {
+  uint64_t v = 0;
+  for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+// One collection (HDF5 file format spec, "Global Heap"; 8-byte lengths, as every writer
+// uses by default) at `c`, `avail` bytes to the end of the file: "" when libhdf5's walk
+// over it (H5HG__cache_heap_deserialize) ends exactly at its end, else what is wrong.
+std::string check_collection(const unsigned char* c, uintmax_t avail) {
+  constexpr uint64_t kHeader = 16, kObjectHeader = 16, kMinSize = 4096;
+  const uint64_t size = little_endian(c + 8, 8);
+  if (size < kMinSize || size > avail) return "collection size " + std::to_string(size);
+  std::vector<bool> seen(65536, false);
+  uint64_t p = kHeader;
+  while (p < size) {
+    if (p + kObjectHeader > size) return "";  // a tail too small for an object: free space
+    const unsigned idx = unsigned(little_endian(c + p, 2));
+    const uint64_t obj = little_endian(c + p + 8, 8);
+    if (obj > size) return "object size " + std::to_string(obj);
+    // Object 0 (free space) counts its own header; the others are padded to 8 bytes.
+    const uint64_t need = idx == 0 ? obj : kObjectHeader + ((obj + 7) / 8) * 8;
+    if (need == 0 || need > size - p) return "object " + std::to_string(idx) + " overruns the collection";
+    if (idx != 0 && seen[idx]) return "object " + std::to_string(idx) + " appears twice";
+    seen[idx] = true;
+    p += need;
+  }
+  return "";
+}
+
+}  // namespace
+
+void Reader::check_global_heaps() const {
+  if (heaps_checked_ || file_bytes_ < 16) return;
+  // Mapped, not read: a version 1 file may be large.
+  const int fd = open(file_.c_str(), O_RDONLY);
+  if (fd < 0) fail("", "cannot open the file");
+  void* map = mmap(nullptr, size_t(file_bytes_), PROT_READ, MAP_PRIVATE, fd, 0);
+  close(fd);
+  if (map == MAP_FAILED) fail("", "cannot map the file");
+  const auto* bytes = static_cast<const unsigned char*>(map);
+  const size_t n = size_t(file_bytes_);
+  static const unsigned char kSig[8] = {'G', 'C', 'O', 'L', 1, 0, 0, 0};  // signature, version 1
+  std::string why;
+  size_t at = 0;
+  for (; at + 16 <= n; ++at) {
+    at = size_t(std::search(bytes + at, bytes + n, kSig, kSig + 8) - bytes);
+    if (at + 16 > n) break;
+    why = check_collection(bytes + at, n - at);
+    if (!why.empty()) break;
+  }
+  munmap(map, n);
+  if (!why.empty())
+    fail("", "the global heap at byte " + std::to_string(at) +
+                 " (variable-length strings of a format version 1 file) is damaged: " + why);
+  heaps_checked_ = true;
+}
+
+std::string Reader::attr_string(const std::string& name) const {
+  const std::string object = "attribute " + name;
+  H5::DataSpace space;
+  H5::DataType t;
+  H5::Attribute a = open_attribute(name, &space, &t);
+  try {
     if (t.getClass() != H5T_STRING) fail(object, "expected a string, found " + describe(t));
-    if (a.getSpace().getSimpleExtentNpoints() != 1)
+    if (space.getSimpleExtentNpoints() != 1)
       fail(object, "expected a single string, found " +
-                       std::to_string(a.getSpace().getSimpleExtentNpoints()) + " values");
-    std::string value;
-    a.read(a.getStrType(), value);
-    return value;
+                       std::to_string(space.getSimpleExtentNpoints()) + " values");
+    H5::StrType ft = a.getStrType();
+    if (ft.isVariableStr()) {
+      check_global_heaps();
+      std::string value;  // format version 1
+      a.read(ft, value);
+      return value;
+    }
+    std::vector<char> buf(ft.getSize());
+    a.read(ft, buf.data());
+    return decode_fixed(buf.data(), buf.size(), ft.getStrpad());
   } catch (const H5::Exception& e) {
     fail_h5(object, e);
   }
@@ -190,15 +298,15 @@ std::string Reader::attr_string(const std::string& name) const {
 
 double Reader::attr_number(const std::string& name) const {
   const std::string object = "attribute " + name;
-  if (!has_attribute(name)) fail(object, "is missing");
+  H5::DataSpace space;
+  H5::DataType t;
+  H5::Attribute a = open_attribute(name, &space, &t);
   try {
-    H5::Attribute a = h5_.openAttribute(name);
-    H5::DataType t = a.getDataType();
     if (t.getClass() != H5T_INTEGER && t.getClass() != H5T_FLOAT)
       fail(object, "expected a number, found " + describe(t));
-    if (a.getSpace().getSimpleExtentNpoints() != 1)
+    if (space.getSimpleExtentNpoints() != 1)
       fail(object, "expected a single number, found " +
-                       std::to_string(a.getSpace().getSimpleExtentNpoints()) + " values");
+                       std::to_string(space.getSimpleExtentNpoints()) + " values");
     double value = 0.0;
     a.read(H5::PredType::NATIVE_DOUBLE, &value);
     return value;
@@ -209,12 +317,11 @@ double Reader::attr_number(const std::string& name) const {
 
 std::vector<std::string> Reader::attr_strings(const std::string& name) const {
   const std::string object = "attribute " + name;
-  if (!has_attribute(name)) fail(object, "is missing");
+  H5::DataSpace space;
+  H5::DataType t;
+  H5::Attribute a = open_attribute(name, &space, &t);
   try {
-    H5::Attribute a = h5_.openAttribute(name);
-    H5::DataType t = a.getDataType();
     if (t.getClass() != H5T_STRING) fail(object, "expected a list of strings, found " + describe(t));
-    H5::DataSpace space = a.getSpace();
     if (space.getSimpleExtentType() == H5S_NULL) return {};
     if (space.getSimpleExtentNdims() != 1)
       fail(object, "expected a 1-D list of strings, found rank " +
@@ -224,7 +331,8 @@ std::vector<std::string> Reader::attr_strings(const std::string& name) const {
     out.reserve(n);
     if (n == 0) return out;
     H5::StrType ft = a.getStrType();
-    if (ft.isVariableStr()) {
+    if (ft.isVariableStr()) {  // format version 1
+      check_global_heaps();
       H5::StrType mt(H5::PredType::C_S1, H5T_VARIABLE);
       mt.setCset(ft.getCset());
       std::vector<char*> ptrs(n, nullptr);
@@ -235,13 +343,7 @@ std::vector<std::string> Reader::attr_strings(const std::string& name) const {
       const size_t len = ft.getSize();
       std::vector<char> buf(n * len);
       a.read(ft, buf.data());
-      const bool space_pad = ft.getStrpad() == H5T_STR_SPACEPAD;
-      for (size_t i = 0; i < n; ++i) {
-        const char* p = buf.data() + i * len;
-        std::string s(p, std::find(p, p + len, '\0'));
-        if (space_pad) s.erase(s.find_last_not_of(' ') + 1);
-        out.push_back(std::move(s));
-      }
+      for (size_t i = 0; i < n; ++i) out.push_back(decode_fixed(buf.data() + i * len, len, ft.getStrpad()));
     }
     return out;
   } catch (const H5::Exception& e) {
@@ -270,10 +372,28 @@ H5::DataSet Reader::open_dataset(const std::string& path, Elem elem) const {
   }
 }
 
+std::vector<hsize_t> Reader::checked_dims(const std::string& path, const H5::DataSet& ds, Elem elem) const {
+  const H5::DataSpace space = ds.getSpace();
+  const int rank = space.getSimpleExtentNdims();
+  if (rank < 0 || rank > kMaxRank) fail("dataset " + path, "has rank " + std::to_string(rank));
+  const std::vector<hsize_t> dims = dims_of(space);
+  // Overflow-safe: each factor is checked against the bound before multiplying.
+  const uintmax_t limit = kMaxExpansion * file_bytes_ + kSlackBytes;
+  uintmax_t bytes = H5Tget_size(mem_type(elem).getId());
+  for (hsize_t d : dims) {
+    if (d != 0 && bytes > limit / d)
+      fail("dataset " + path, "has shape " + shape_string(dims) +
+                                  ", more values than a file of " + std::to_string(file_bytes_) +
+                                  " bytes can hold; the file may be truncated or corrupt");
+    bytes *= d;
+  }
+  return dims;
+}
+
 std::vector<hsize_t> Reader::dataset_shape(const std::string& path, Elem elem, int rank) const {
   H5::DataSet ds = open_dataset(path, elem);
   try {
-    const std::vector<hsize_t> dims = dims_of(ds.getSpace());
+    const std::vector<hsize_t> dims = checked_dims(path, ds, elem);
     if (int(dims.size()) != rank)
       fail("dataset " + path, "has shape " + shape_string(dims) + ", expected " +
                                   std::to_string(rank) + " dimensions");
@@ -287,7 +407,7 @@ void Reader::read_raw(const std::string& path, Elem elem, const std::vector<hsiz
                       void* buf, size_t count) const {
   H5::DataSet ds = open_dataset(path, elem);
   try {
-    const std::vector<hsize_t> dims = dims_of(ds.getSpace());
+    const std::vector<hsize_t> dims = checked_dims(path, ds, elem);
     if (dims != expected)
       fail("dataset " + path, "has shape " + shape_string(dims) + ", expected " + shape_string(expected));
     if (count > 0) ds.read(buf, mem_type(elem));
@@ -325,7 +445,11 @@ void Reader::read(const std::string& path, const std::vector<hsize_t>& expected,
 
 Writer::Writer(const std::string& h5_path, const std::string& display_name) : display_(display_name) {
   try {
-    h5_ = H5::H5File(h5_path, H5F_ACC_TRUNC);
+    // The 1.8 format: checksummed superblock, object headers and attributes, still read by
+    // HDF5 1.8 and later.
+    H5::FileAccPropList fapl;
+    fapl.setLibverBounds(H5F_LIBVER_V18, H5F_LIBVER_V18);
+    h5_ = H5::H5File(h5_path, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, fapl);
   } catch (const H5::Exception& e) {
     throw InputError(display_, "cannot create the file (" + capture_.reason(e) + ")");
   }
@@ -349,11 +473,19 @@ void Writer::group(const std::string& path) {
   }
 }
 
+void Writer::check_text(const std::string& name, const std::string& value) const {
+  if (value.find('\0') != std::string::npos)
+    throw InputError(display_, "attribute " + name + " holds a NUL byte, which HDF5 strings cannot keep");
+}
+
 void Writer::attr_string(const std::string& name, const std::string& value) {
+  check_text(name, value);
   try {
-    const H5::StrType t = vlen_string_type();
+    const H5::StrType t = fixed_string_type(value.size());
     H5::Attribute a = h5_.createAttribute(name, t, H5::DataSpace(H5S_SCALAR));
-    a.write(t, value);
+    std::vector<char> buf(value.begin(), value.end());
+    buf.push_back('\0');
+    a.write(t, buf.data());
   } catch (const H5::Exception& e) {
     fail_h5("attribute " + name, e);
   }
@@ -378,15 +510,19 @@ void Writer::attr_double(const std::string& name, double value) {
 }
 
 void Writer::attr_strings(const std::string& name, const std::vector<std::string>& values) {
+  size_t len = 0;
+  for (const auto& v : values) {
+    check_text(name, v);
+    len = std::max(len, v.size());
+  }
   try {
-    const H5::StrType t = vlen_string_type();
+    const H5::StrType t = fixed_string_type(len);
     const hsize_t n = values.size();
     H5::Attribute a = h5_.createAttribute(name, t, H5::DataSpace(1, &n));
     if (n == 0) return;
-    std::vector<const char*> ptrs;
-    ptrs.reserve(values.size());
-    for (const auto& v : values) ptrs.push_back(v.c_str());
-    a.write(t, ptrs.data());
+    std::vector<char> buf(values.size() * (len + 1), '\0');
+    for (size_t i = 0; i < values.size(); ++i) std::copy(values[i].begin(), values[i].end(), &buf[i * (len + 1)]);
+    a.write(t, buf.data());
   } catch (const H5::Exception& e) {
     fail_h5("attribute " + name, e);
   }
@@ -405,6 +541,7 @@ void Writer::write_raw(const std::string& path, const std::vector<hsize_t>& dims
       props.setChunk(int(chunk.size()), chunk.data());
       props.setShuffle();
       props.setDeflate(kGzipLevel);
+      props.setFletcher32();  // last: checks the stored bytes before gzip sees them
     }
     H5::DataSpace space(int(dims.size()), dims.data());
     H5::DataSet ds = h5_.createDataSet(path, file_type(elem), space, props);

@@ -1,4 +1,4 @@
-// Session files: the HDF5 schema of DESIGN.md ("Session file (HDF5), format version 1").
+// Session files: the HDF5 schema of DESIGN.md ("Session file (HDF5), format version 2").
 #include "fingertrack/io/session.h"
 
 #include <cmath>
@@ -20,14 +20,16 @@ void read_attributes(const h5::Reader& r, Session* s) {
   if (!r.has_attribute("format_version"))
     throw InputError(file, "not a fingertrack session file: root attribute format_version is missing");
   const double version = r.attr_number("format_version");
-  FT_CHECK_INPUT(version == kSessionFormatVersion, file, "attribute format_version: this file has version ",
-                 version, ", this fingertrack reads version ", kSessionFormatVersion);
-  s->format_version = kSessionFormatVersion;
+  FT_CHECK_INPUT(version >= kOldestSessionFormatVersion && version <= kSessionFormatVersion &&
+                     version == std::floor(version),
+                 file, "attribute format_version: this file has version ", version,
+                 ", this fingertrack reads versions ", kOldestSessionFormatVersion, " to ", kSessionFormatVersion);
+  s->format_version = int(version);
   s->subject = r.attr_string("subject");
   s->session = r.attr_string("session");
   s->hand = r.attr_string("hand");
   s->fps = r.attr_number("fps");
-  s->source = r.attr_string("source");
+  s->source = parse_session_source(r.attr_string("source"), file + ": attribute source");
   s->marker_names = r.attr_strings("marker_names");
   s->sensor_names = r.attr_strings("sensor_names");
   s->joint_names = r.attr_strings("joint_names");
@@ -131,6 +133,20 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
 
 }  // namespace
 
+const char* to_string(SessionSource source) {
+  switch (source) {
+    case SessionSource::kSimulated: return "simulated";
+    case SessionSource::kRecorded: return "recorded";
+  }
+  return "?";
+}
+
+SessionSource parse_session_source(const std::string& text, const std::string& where) {
+  for (SessionSource s : {SessionSource::kSimulated, SessionSource::kRecorded})
+    if (text == to_string(s)) return s;
+  throw InputError(where, "'" + text + "', expected 'simulated' or 'recorded'");
+}
+
 Session read_session(const std::string& path, const SessionReadOptions& options) {
   h5::Reader r(path);
   Session s;
@@ -153,12 +169,12 @@ void write_session(const std::string& path, const Session& s) {
   AtomicOutput out(path);
   {
     h5::Writer w(out.temp_path(), path);
-    w.attr_int("format_version", s.format_version);
+    w.attr_int("format_version", kSessionFormatVersion);
     w.attr_string("subject", s.subject);
     w.attr_string("session", s.session);
     w.attr_string("hand", s.hand);
     w.attr_double("fps", s.fps);
-    w.attr_string("source", s.source);
+    w.attr_string("source", to_string(s.source));
     w.attr_strings("marker_names", s.marker_names);
     w.attr_strings("sensor_names", s.sensor_names);
     w.attr_strings("joint_names", s.joint_names);

@@ -175,14 +175,13 @@ void validate_pred(const Session& s, const std::string& where) {
 namespace detail {
 
 void validate_session_attributes(const Session& s, const std::string& where) {
-  FT_CHECK_INPUT(s.format_version == kSessionFormatVersion, where, "attribute format_version is ",
-                 s.format_version, ", this fingertrack reads version ", kSessionFormatVersion);
+  FT_CHECK_INPUT(s.format_version >= kOldestSessionFormatVersion && s.format_version <= kSessionFormatVersion,
+                 where, "attribute format_version is ", s.format_version, ", this fingertrack reads versions ",
+                 kOldestSessionFormatVersion, " to ", kSessionFormatVersion);
   FT_CHECK_INPUT(!s.subject.empty(), where, "attribute subject is empty");
   FT_CHECK_INPUT(!s.session.empty(), where, "attribute session is empty");
   FT_CHECK_INPUT(s.hand == "left" || s.hand == "right", where, "attribute hand is '", s.hand,
                  "', expected 'left' or 'right'");
-  FT_CHECK_INPUT(s.source == "simulated" || s.source == "recorded", where,
-                 "attribute source is '", s.source, "', expected 'simulated' or 'recorded'");
   FT_CHECK_INPUT(std::isfinite(s.fps) && s.fps > 0.0 && s.fps <= 10000.0, where, "attribute fps is ", s.fps,
                  ", expected a value in (0, 10000] Hz");
   if (s.has_calibration_pose())

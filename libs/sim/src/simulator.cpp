@@ -124,7 +124,7 @@ SimulatedSession simulate_session(const Simulator& sim, const SessionPlan& plan,
   s.session = plan.session;
   s.hand = base.hand_side();
   s.fps = sim.options().fps;
-  s.source = "simulated";
+  s.source = SessionSource::kSimulated;
   s.marker_names = base.marker_names();
   s.sensor_names = base.sensor_names();
   s.joint_names = base.joint_names();

@@ -1,5 +1,5 @@
 #pragma once
-// Session files (HDF5, format version 1; schema in DESIGN.md). One recording session:
+// Session files (HDF5, format version 2; schema in DESIGN.md; version 1 is still read). One recording session:
 // markers with visibility, glove orientations, time, and optional truth / fused / pred
 // groups. Arrays are row-major and flat, frame-major: markers_p_W[(t * M + m) * 3 + k].
 #include <cmath>
@@ -10,16 +10,27 @@
 
 namespace fingertrack {
 
-constexpr int kSessionFormatVersion = 1;
+// Version 2 stores strings fixed length (version 1: variable length, in HDF5's global
+// heap, which libhdf5 1.10 does not read safely from a damaged file) and checksums its
+// metadata and chunks; the schema is the same.
+constexpr int kSessionFormatVersion = 2;
+constexpr int kOldestSessionFormatVersion = 1;
+
+// Where a session's data came from: the simulator (it has /truth) or a recording.
+enum class SessionSource { kSimulated, kRecorded };
+const char* to_string(SessionSource source);  // "simulated" / "recorded", as in the file
+// Throws InputError(where, ...) naming the text and the choices.
+SessionSource parse_session_source(const std::string& text, const std::string& where);
 
 struct Session {
-  // Root attributes.
+  // Root attributes. format_version: the version of the file it was read from;
+  // write_session always writes kSessionFormatVersion.
   int format_version = kSessionFormatVersion;
   std::string subject;            // "S1"
   std::string session;            // "S1_03"
   std::string hand = "left";      // "left" / "right"
   double fps = 60.0;
-  std::string source = "simulated";  // "simulated" / "recorded"
+  SessionSource source = SessionSource::kSimulated;
   std::vector<std::string> marker_names;  // M
   std::vector<std::string> sensor_names;  // S (may be 0: markers-only recordings)
   std::vector<std::string> joint_names;   // J
@@ -69,8 +80,8 @@ struct Session {
 
 // Checks sizes and names against each other; throws InputError(where, ...) naming the
 // first inconsistent field. Called by read_session and write_session. Rules:
-//  - attributes: format_version == 1, subject and session non-empty, hand left/right,
-//    source simulated/recorded, fps in (0, 10000] Hz; names non-empty and unique per list;
+//  - attributes: format_version 1 or 2, subject and session non-empty, hand left/right,
+//    fps in (0, 10000] Hz; names non-empty and unique per list;
 //    a calibration pose, when present, has finite begin < end.
 //  - mandatory arrays sized for T, M, S (time [T], p_W [T,M,3], visible [T,M],
 //    q_WS [T,S,4]); time finite and non-decreasing.

@@ -1,0 +1,97 @@
+// describe_session / describe_manifest / describe_path: what `inspect` prints.
+#include <gmock/gmock.h>
+
+#include <sstream>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/io/describe.h"
+#include "fingertrack/io/manifest.h"
+#include "fingertrack/io/session.h"
+#include "session_fixture.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+std::string describe(const std::string& path, double short_s = 0.36) {
+  DescribeOptions o;
+  o.path = path;
+  o.short_threshold_s = short_s;
+  std::ostringstream os;
+  describe_path(o, os);
+  return os.str();
+}
+
+std::string error_of(const std::string& path) {
+  try {
+    describe(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Describe, SessionShowsAttributesGroupsAndStatistics) {
+  TempDir dir;
+  Session s = testing::make_fixture_session();
+  s.source = SessionSource::kRecorded;
+  write_session(dir.file("s.h5"), s);
+  const std::string text = describe(dir.file("s.h5"));
+  EXPECT_THAT(text, HasSubstr("format version   2\n"));
+  EXPECT_THAT(text, HasSubstr("source           recorded\n"));
+  EXPECT_THAT(text, HasSubstr("hand model       fixture ("));
+  EXPECT_THAT(text, HasSubstr("groups           markers imu truth fused pred\n"));
+  EXPECT_THAT(text, HasSubstr("valid 99.6 % (2490 / 2500 frames)"));
+}
+
+TEST(Describe, ManifestListsSessionsAndRefusesAnUnreadableOne) {
+  TempDir dir;
+  testing::FixtureOptions fo;
+  fo.frames = 100;
+  Manifest m;
+  m.name = "two";
+  for (const char* name : {"A", "B"}) {
+    Session s = testing::make_fixture_session(fo);
+    s.subject = name;
+    write_session(dir.file(std::string(name) + ".h5"), s);
+    m.sessions.push_back({std::string(name) + ".h5", "", name, name == std::string("A") ? "train" : "test"});
+  }
+  write_manifest(dir.path(), m);
+  EXPECT_THAT(describe(dir.path()), HasSubstr("all              2 sessions, 200 frames"));
+  write_text_file_atomic(dir.file("B.h5"), "x");
+  DescribeOptions o;
+  o.path = dir.file("manifest.toml");
+  std::ostringstream os;
+  EXPECT_THROW(describe_path(o, os), InputError);
+  EXPECT_THAT(os.str(), HasSubstr("B.h5"));
+  EXPECT_THAT(os.str(), HasSubstr("ERROR "));
+}
+
+TEST(Describe, HandModelIsNotReadAsAManifest) {
+  const std::string model = testing::config_path("hand/pavllo2018.toml");
+  const std::string e = error_of(model);
+  EXPECT_EQ(e, model + ": this is a hand model, not a dataset manifest; use `fingertrack model check` to check it");
+  TempDir dir;
+  write_text_file_atomic(dir.file("m.toml"), "[[bone]]\nname = \"wrist\"\n");
+  EXPECT_THAT(error_of(dir.file("m.toml")), HasSubstr("this is a hand model"));
+  // A manifest with a typo is still a manifest error.
+  write_text_file_atomic(dir.file("t.toml"), "name = \"x\"\nsesions = []\n");
+  EXPECT_THAT(error_of(dir.file("t.toml")), HasSubstr("sesions"));
+}
+
+TEST(Describe, OptionsAreValidated) {
+  EXPECT_EQ(error_of(""), "inspect: no file given");
+  try {
+    describe("x.h5", 0.0);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("--short is 0"));
+  }
+}
+
+}  // namespace
+}  // namespace fingertrack
