@@ -44,6 +44,7 @@ add_subdirectory(libs/learn)
 add_subdirectory(libs/eval)
 add_subdirectory(libs/runtime)
 add_subdirectory(apps/fingertrack)
+include(cmake/install.cmake)
 
 if(FT_BUILD_TESTS)
   enable_testing()

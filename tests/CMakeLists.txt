@@ -43,3 +43,15 @@ ft_add_test_suite(cli DEPS fingertrack::io fingertrack::sim)
 if(TARGET test_cli)
   add_dependencies(test_cli fingertrack)
 endif()
+
+# Damaged session files: `inspect` on 60 randomly damaged copies of simulated sessions
+# must neither crash nor hang (scripts/damaged_files.sh; the report runs 1000).
+add_executable(damaged_files ${CMAKE_CURRENT_SOURCE_DIR}/tools/damaged_files.cpp)
+target_link_libraries(damaged_files PRIVATE fingertrack::io ft_test_support CLI11::CLI11)
+add_test(NAME damaged_files
+         COMMAND ${CMAKE_SOURCE_DIR}/scripts/damaged_files.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/damaged_files_corpus 60)
+set_tests_properties(damaged_files PROPERTIES TIMEOUT 900)
+# `cmake --install` into a temporary prefix gives a toolkit that finds its data files.
+add_test(NAME install COMMAND ${CMAKE_SOURCE_DIR}/scripts/install_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install PROPERTIES TIMEOUT 600)

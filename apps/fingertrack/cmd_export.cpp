@@ -7,6 +7,7 @@
 #include <string>
 
 #include "commands.h"
+#include "fingertrack/core/data_files.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
@@ -22,7 +23,7 @@ struct ExportCommand {
   std::string from_reference;  // folder with marker_model.bin, joint_model.bin, hand.csv
   std::string out;             // model file to write (.pt)
   // Hand model stored with a reference conversion (post-processing and BVH need it).
-  std::string hand_model = "configs/hand/pavllo2018.toml";
+  std::string hand_model = data_file("configs/hand/pavllo2018.toml");
   bool no_hand_model = false;  // reference conversion without hand model
   bool force = false;          // replace an existing output file
 

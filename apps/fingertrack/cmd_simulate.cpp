@@ -4,6 +4,7 @@
 #include <string>
 
 #include "commands.h"
+#include "fingertrack/core/data_files.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/sim/dataset.h"
@@ -13,7 +14,7 @@ namespace fingertrack::cli {
 namespace {
 
 struct SimulateCommand {
-  std::string config = "configs/sim/default.toml";
+  std::string config = data_file("configs/sim/default.toml");
   std::string out;
   double minutes = std::numeric_limits<double>::quiet_NaN();  // unset: the config's train minutes
   int64_t seed = 0;

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "fingertrack/core/data_files.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
@@ -23,9 +24,6 @@
 #include "fingertrack/learn/export.h"
 #include "fingertrack/runtime/reference_model.h"
 
-#ifndef FT_EVAL_SOURCE_DIR
-#define FT_EVAL_SOURCE_DIR ""
-#endif
 
 namespace fingertrack::eval {
 
@@ -138,16 +136,11 @@ std::vector<std::string> default_scenarios() {
 }
 
 std::string default_reference_dir() {
-  const std::string src = FT_EVAL_SOURCE_DIR;
-  if (src.empty()) return "";
-  const std::string p = src + "/../shared/data/pavllo2018";
-  return is_reference_dir(p) ? fs::path(p).lexically_normal().string() : "";
+  const std::string p = data_file("reference/pavllo2018");
+  return is_reference_dir(p) ? p : "";
 }
 
-std::string default_plot_script() {
-  const std::string src = FT_EVAL_SOURCE_DIR;
-  return src.empty() ? "scripts/plot_report.py" : src + "/scripts/plot_report.py";
-}
+std::string default_plot_script() { return data_file("scripts/plot_report.py"); }
 
 EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();

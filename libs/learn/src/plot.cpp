@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "fingertrack/core/data_files.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
 
@@ -12,8 +13,8 @@ extern char** environ;
 
 namespace fingertrack {
 
-std::string default_plot_script() { return FT_LEARN_SOURCE_DIR "/scripts/plot_training.py"; }
-std::string default_train_config() { return FT_LEARN_SOURCE_DIR "/configs/train/reference.toml"; }
+std::string default_plot_script() { return data_file("scripts/plot_training.py"); }
+std::string default_train_config() { return data_file("configs/train/reference.toml"); }
 
 bool plot_training_curve(const OutputOptions& options, const std::string& csv_path,
                          const std::string& png_path, const std::string& title) {

@@ -117,7 +117,7 @@ std::vector<Field> fields_of(TrainOptions* o) {
   add("output.plot", Kind::kBool, &o->output.plot, "write the training-curve PNG");
   add("output.python", Kind::kString, &o->output.python, "python with matplotlib");
   add("output.plot_script", Kind::kString, &o->output.plot_script,
-      "plot script (empty: scripts/plot_training.py of the source tree)");
+      "plot script (empty: scripts/plot_training.py among the installed data files)");
   add("output.progress", Kind::kBool, &o->output.progress, "show a live progress line");
   return f;
 }

@@ -31,7 +31,7 @@ struct EvaluateOptions {
   bool ik = true;               // markers-only IK joint baseline
   bool ik_calibrate = true;
   bool figures = true;          // run the plotting script (PNG)
-  std::string plot_script;      // default: the source tree's scripts/plot_report.py
+  std::string plot_script;      // default: default_plot_script()
   std::string python = "/usr/bin/python3";
   // The runtime configuration being evaluated: the model row runs with it, the ablation rows
   // (no temporal offsets, no post-processing) and the reference row start from it.
@@ -47,9 +47,10 @@ struct EvaluateOptions {
 
 // reference-mix, per-frame-k1..k4, none, temporal-0-3s, recorded.
 std::vector<std::string> default_scenarios();
-// The reference folder compiled in (../shared/data/pavllo2018 beside the source tree), or ""
-// when it does not exist.
+// The reference models among the data files (data_file("reference/pavllo2018"), see
+// core/data_files.h), or "" when they are not there.
 std::string default_reference_dir();
+// data_file("scripts/plot_report.py").
 std::string default_plot_script();
 
 struct EvaluationSummary {

@@ -7,9 +7,9 @@
 
 namespace fingertrack {
 
-// The plot script of the source tree (scripts/plot_training.py).
+// scripts/plot_training.py among the data files (core/data_files.h).
 std::string default_plot_script();
-// configs/train/reference.toml of the source tree (the config used when none is given).
+// configs/train/reference.toml among the data files (the config used when none is given).
 std::string default_train_config();
 
 // Plots `csv_path` (a trainer log.csv) into `png_path` (written atomically). Returns true

@@ -104,7 +104,7 @@ struct TrainerOptions {
 struct OutputOptions {
   bool plot = true;                          // training-curve PNG via scripts/plot_training.py
   std::string python = "/usr/bin/python3";   // interpreter with matplotlib
-  std::string plot_script;                   // empty: the one in the source tree
+  std::string plot_script;                   // empty: default_plot_script() (plot.h)
   bool progress = true;                      // live progress line
 };
 
