@@ -533,6 +533,19 @@ TEST(SessionFile, DamagedGlobalHeapOfAVersion1FileIsAnInputError) {
   expect_read_error(dir.file("oversized.h5"), {"global heap at byte", "object size"});
 }
 
+TEST(SessionFile, ObjectHeadersCarryNoTimesSoSameSessionGivesSameBytes) {
+  // Version 2 object headers ("OHDR", version 2) store times when flag bit 5 is set.
+  TempDir dir;
+  write_session(dir.file("s.h5"), testing::make_fixture_session());
+  const std::string bytes = read_bytes(dir.file("s.h5"));
+  int headers = 0;
+  for (size_t at = bytes.find("OHDR\x02"); at != std::string::npos; at = bytes.find("OHDR\x02", at + 1)) {
+    ++headers;
+    EXPECT_EQ(uint8_t(bytes[at + 5]) & 0x20, 0) << "object header at byte " << at;
+  }
+  EXPECT_GE(headers, 5);  // root, groups, datasets
+}
+
 TEST(SessionFile, LongTextAndEmptyStringsRoundTrip) {
   // A hand model text beyond the 64 KB of a compact attribute; empty provenance strings.
   TempDir dir;

@@ -449,7 +449,10 @@ Writer::Writer(const std::string& h5_path, const std::string& display_name) : di
     // HDF5 1.8 and later.
     H5::FileAccPropList fapl;
     fapl.setLibverBounds(H5F_LIBVER_V18, H5F_LIBVER_V18);
-    h5_ = H5::H5File(h5_path, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, fapl);
+    // No times in the root group's (version 2) object header: same session, same bytes.
+    H5::FileCreatPropList fcpl;
+    H5Pset_obj_track_times(fcpl.getId(), false);
+    h5_ = H5::H5File(h5_path, H5F_ACC_TRUNC, fcpl, fapl);
   } catch (const H5::Exception& e) {
     throw InputError(display_, "cannot create the file (" + capture_.reason(e) + ")");
   }
