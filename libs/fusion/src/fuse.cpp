@@ -71,7 +71,7 @@ FusionInput prepare_fusion(const Session& s, const HandModel& model, const Fusio
   FusionSummary& sum = *summary;
   sum.session = s.session;
   sum.subject = s.subject;
-  sum.source = s.source;
+  sum.source = to_string(s.source);
   sum.hand_model = model.name();
   sum.frames = s.num_frames;
   sum.fps = s.fps;
