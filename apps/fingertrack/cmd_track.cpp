@@ -1,171 +1,24 @@
 // `fingertrack track`: replay a recording through exactly the runtime Tracker (the same code
 // path as the C API), writing a BVH animation of the hand and optionally a session file with
-// the filled markers and the predicted pose.
-#include <algorithm>
-#include <chrono>
+// the filled markers and the predicted pose. The work is eval/track_replay.h.
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <limits>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "commands.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
-#include "fingertrack/core/progress.h"
-#include "fingertrack/core/rotation.h"
-#include "fingertrack/eval/scenario.h"
-#include "fingertrack/hand/hand_model.h"
+#include "fingertrack/eval/track_replay.h"
 #include "fingertrack/io/bvh.h"
-#include "fingertrack/io/mapping.h"
-#include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/runtime/tracker.h"
+#include "import_options_cli.h"
 #include "tracker_options_cli.h"
-
-namespace fs = std::filesystem;
 
 namespace fingertrack::cli {
 namespace {
-
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-
-// The markers to replay, in the model's marker order.
-struct TrackInput {
-  int64_t T = 0;
-  int M = 0;
-  double fps = 0.0;
-  std::vector<double> time;
-  std::vector<float> p;        // [T, M, 3]
-  std::vector<uint8_t> vis;    // [T, M]
-  bool from_session = false;
-  Session session;             // the input session (markers dropped) when from_session
-};
-
-std::string ext_lower(const std::string& path) {
-  std::string e = fs::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return e;
-}
-
-// For each model marker, its index in `names`; InputError listing the missing ones.
-std::vector<int> match_names(const std::vector<std::string>& model,
-                             const std::vector<std::string>& names, const std::string& where) {
-  std::vector<int> idx(model.size(), -1);
-  std::string missing;
-  for (size_t m = 0; m < model.size(); ++m) {
-    for (size_t i = 0; i < names.size(); ++i)
-      if (names[i] == model[m]) idx[m] = int(i);
-    if (idx[m] < 0) missing += (missing.empty() ? "" : ", ") + model[m];
-  }
-  FT_CHECK_INPUT(missing.empty(), where, "lacks markers the model tracks: ", missing,
-                 " (rename them with --mapping MAP.toml)");
-  return idx;
-}
-
-void gather(TrackInput* in, const std::vector<int>& idx, int64_t T, int src_M, const float* p,
-            const uint8_t* vis) {
-  in->T = T;
-  in->M = int(idx.size());
-  in->p.resize(size_t(T) * in->M * 3);
-  in->vis.resize(size_t(T) * in->M);
-  for (int64_t t = 0; t < T; ++t)
-    for (int m = 0; m < in->M; ++m) {
-      const size_t s = size_t(t) * src_M + idx[m], d = size_t(t) * in->M + m;
-      in->vis[d] = vis[s];
-      for (int k = 0; k < 3; ++k) in->p[d * 3 + k] = p[s * 3 + k];
-    }
-}
-
-TrackInput read_input(const std::string& path, const std::string& mapping,
-                      const std::vector<std::string>& model_markers) {
-  TrackInput in;
-  if (ext_lower(path) == ".h5" || ext_lower(path) == ".hdf5") {
-    SessionReadOptions ro;
-    ro.imu = false;
-    ro.pred = false;
-    in.session = read_session(path, ro);
-    in.from_session = true;
-    FT_CHECK_INPUT(mapping.empty(), path, "--mapping applies to marker recordings, not sessions");
-    const std::vector<int> idx = match_names(model_markers, in.session.marker_names, path);
-    gather(&in, idx, in.session.num_frames, in.session.num_markers(),
-           in.session.markers_p_W.data(), in.session.markers_visible.data());
-    in.time = in.session.time;
-    in.fps = in.session.fps;
-    in.session.markers_p_W.clear();
-    in.session.markers_visible.clear();
-    return in;
-  }
-  MarkerRecording rec = read_marker_file(path);
-  if (!mapping.empty()) rec = apply_marker_mapping(rec, read_mapping(mapping), model_markers);
-  const std::vector<int> idx = match_names(model_markers, rec.names, path);
-  gather(&in, idx, rec.num_frames(), rec.num_markers(), rec.p.data(), rec.visible.data());
-  in.time = rec.time;
-  in.fps = rec.rate_hz;
-  return in;
-}
-
-struct TrackOutput {
-  std::vector<float> p_W;          // [T, M, 3] filled
-  std::vector<uint8_t> predicted;  // [T, M]
-  std::vector<float> angles;       // [T, J]
-  std::vector<float> X_WH;         // [T, 7]
-  std::vector<double> R_PB;        // [T, bones, 4] (w, x, y, z)
-  std::vector<uint8_t> status;     // [T] TrackStatus
-  int64_t tracked = 0, held = 0, no_pose = 0, predicted_samples = 0, corrections = 0;
-  std::vector<double> frame_us;
-};
-
-// The hand model as a BVH skeleton: every bone a joint with ZXY rotation channels (the root
-// also with positions), bones without children or angles as End Sites of their parent.
-GloveRecording bvh_animation(const HandModel& hand, const TrackInput& in, const TrackOutput& out) {
-  const auto& bones = hand.bones();
-  const int nb = hand.num_bones();
-  std::vector<int> children(nb, 0), joint_of_bone(nb, -1);
-  for (const BoneSpec& b : bones)
-    if (b.parent >= 0) ++children[b.parent];
-  GloveRecording g;
-  for (int b = 0; b < nb; ++b) {
-    const BoneSpec& bs = bones[b];
-    if (b > 0 && children[b] == 0 && bs.num_dofs == 0) {
-      g.joints[joint_of_bone[bs.parent]].end_sites_P.push_back(bs.offset_P);
-      continue;
-    }
-    GloveJoint j;
-    j.name = bs.name;
-    j.parent = bs.parent >= 0 ? joint_of_bone[bs.parent] : -1;
-    j.offset_P = bs.parent >= 0 ? bs.offset_P : Eigen::Vector3d::Zero();
-    if (bs.parent < 0)
-      j.channels = {BvhChannel::kXposition, BvhChannel::kYposition, BvhChannel::kZposition};
-    j.channels.insert(j.channels.end(),
-                      {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation});
-    joint_of_bone[b] = int(g.joints.size());
-    g.joints.push_back(std::move(j));
-  }
-  g.frame_time_s = 1.0 / in.fps;
-  g.resize(in.T);
-  const int J = g.num_joints();
-  for (int64_t t = 0; t < in.T; ++t) {
-    const Eigen::Isometry3d X_WH = pose_from_array7(&out.X_WH[size_t(t) * 7]);
-    for (int b = 0; b < nb; ++b) {
-      const int j = joint_of_bone[b];
-      if (j < 0) continue;
-      Eigen::Quaterniond q = quat_from_wxyz(&out.R_PB[(size_t(t) * nb + b) * 4]);
-      Eigen::Vector3d p = g.joints[j].offset_P;
-      if (bones[b].parent < 0) {
-        q = Eigen::Quaterniond(X_WH.linear()) * q;
-        p = X_WH.translation();
-      }
-      if (q.w() < 0) q.coeffs() = -q.coeffs();
-      quat_to_wxyz(q.normalized(), &g.q_PJ[(size_t(t) * J + j) * 4]);
-      for (int k = 0; k < 3; ++k) g.p_PJ[(size_t(t) * J + j) * 3 + k] = p[k];
-    }
-  }
-  return g;
-}
 
 struct TrackCommand {
   std::string model;
@@ -173,6 +26,7 @@ struct TrackCommand {
   std::string out;       // BVH
   std::string h5;        // session with the filled markers and predictions
   std::string mapping;   // recording -> model marker names
+  MarkerFileOptions file_options;
   std::string occlude;   // eval occlusion scenario applied on top of the recording
   uint64_t seed = 1;
   bool force = false;
@@ -190,153 +44,30 @@ struct TrackCommand {
     }
     FT_CHECK_INPUT(out.empty() || h5.empty() || !same_path(out, h5), out, "given as both --out and --h5");
     tracker.validate();
+    file_options.validate();
   }
 
   void execute() {
     validate();
     Tracker tr(model, tracker);
-    const ModelBundle& b = tr.bundle();
     FT_CHECK_INPUT(out.empty() || tr.hand_model(), model,
                    "has no hand model: cannot write a BVH (use --h5 only)");
-    TrackInput input = read_input(in_path, mapping, b.marker_names);
+    eval::TrackInput input = eval::read_track_input(in_path, tr.bundle().marker_names, mapping, file_options);
     FT_CHECK_INPUT(input.T > 0, in_path, "has no frames");
     FT_CHECK_INPUT(std::isfinite(input.fps) && input.fps > 0, in_path, "frame rate ", input.fps,
                    " is not usable");
-    if (!occlude.empty()) apply_occlusion(&input);
-    const TrackOutput result = run(tr, input);
-    report(tr, input, result);
+    if (!occlude.empty()) eval::apply_occlusion_scenario(&input, occlude, seed);
+    const eval::TrackOutput result = eval::replay(tr, input, log_level() <= LogLevel::kInfo);
+    std::fputs(eval::replay_report(tr, input, result).c_str(), stdout);
     if (!out.empty()) {
-      write_bvh(out, bvh_animation(*tr.hand_model(), input, result));
+      write_bvh(out, eval::bvh_animation(*tr.hand_model(), input, result));
       std::printf("wrote %s\n", out.c_str());
     }
     if (!h5.empty()) {
-      write_session(h5, prediction_session(tr, input, result));
+      const std::string by = "fingertrack " FT_VERSION " track --model " + model + " --in " + in_path;
+      write_session(h5, eval::prediction_session(tr.bundle(), input, result, by));
       std::printf("wrote %s\n", h5.c_str());
     }
-  }
-
-  void apply_occlusion(TrackInput* input) const {
-    const eval::ScenarioSpec spec = eval::parse_scenario(occlude, "--occlude");
-    eval::ScenarioOptions so;
-    so.seed = seed;
-    eval::MaskContext ctx;
-    ctx.num_frames = input->T;
-    ctx.num_markers = input->M;
-    ctx.time = input->time.data();
-    ctx.recorded_visible = input->vis.data();
-    const eval::OcclusionMask mask = eval::make_occlusion_mask(spec, so, ctx);
-    int64_t hidden = 0;
-    for (size_t i = 0; i < mask.occluded.size(); ++i) {
-      if (!mask.occluded[i] || !input->vis[i]) continue;
-      input->vis[i] = 0;
-      for (int k = 0; k < 3; ++k) input->p[i * 3 + k] = kNaN;
-      ++hidden;
-    }
-    log_info("occlusion scenario ", occlude, " (seed ", seed, "): ", hidden,
-             " marker samples hidden on top of the recording");
-  }
-
-  TrackOutput run(Tracker& tr, const TrackInput& in) const {
-    const int M = in.M, J = tr.num_joints(), nb = int(tr.bone_names().size());
-    TrackOutput o;
-    o.p_W.resize(size_t(in.T) * M * 3);
-    o.predicted.resize(size_t(in.T) * M);
-    o.angles.resize(size_t(in.T) * J);
-    o.X_WH.resize(size_t(in.T) * 7);
-    o.R_PB.resize(size_t(in.T) * nb * 4);
-    o.status.resize(size_t(in.T));
-    o.frame_us.resize(size_t(in.T));
-    Progress progress("track", in.T);
-    for (int64_t t = 0; t < in.T; ++t) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const TrackerFrame& f = tr.update(in.time[t], &in.p[size_t(t) * M * 3],
-                                        &in.vis[size_t(t) * M], M);
-      o.frame_us[t] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-      std::copy(f.p_W.begin(), f.p_W.end(), o.p_W.begin() + size_t(t) * M * 3);
-      std::copy(f.predicted.begin(), f.predicted.end(), o.predicted.begin() + size_t(t) * M);
-      std::copy(f.angles.begin(), f.angles.end(), o.angles.begin() + size_t(t) * J);
-      pose_to_array7(f.X_WH, &o.X_WH[size_t(t) * 7]);
-      for (int i = 0; i < nb; ++i) quat_to_wxyz(f.R_PB[i], &o.R_PB[(size_t(t) * nb + i) * 4]);
-      o.status[t] = uint8_t(f.status);
-      o.tracked += f.status == TrackStatus::kTracked;
-      o.held += f.status == TrackStatus::kHeld;
-      o.no_pose += f.status == TrackStatus::kNoPose;
-      o.predicted_samples += f.num_predicted;
-      o.corrections += f.fingers_corrected;
-      progress.add();
-    }
-    progress.finish();
-    return o;
-  }
-
-  void report(const Tracker& tr, const TrackInput& in, const TrackOutput& o) const {
-    std::vector<double> us = o.frame_us;
-    std::sort(us.begin(), us.end());
-    std::printf("%lld frames: %lld tracked, %lld held, %lld before the first pose\n",
-                (long long)in.T, (long long)o.tracked, (long long)o.held, (long long)o.no_pose);
-    std::printf("markers predicted: %.2f per frame (of %d); finger corrections: %.2f per frame\n",
-                double(o.predicted_samples) / double(in.T), in.M,
-                double(o.corrections) / double(in.T));
-    std::printf("tracker time per frame: median %.1f us, p99 %.1f us (%s)\n", us[us.size() / 2],
-                us[std::min(us.size() - 1, size_t(0.99 * double(us.size())))],
-                tr.hand_model() ? "with post-processing" : "no hand model");
-  }
-
-  // /markers/p_W holds the filled positions, /markers/visible the input visibility and
-  // /pred/filled marks the predicted ones (the schema allows a finite hidden position only
-  // there); markers without any estimate (no pose yet) stay NaN / 0.
-  Session prediction_session(const Tracker& tr, const TrackInput& in, const TrackOutput& o) const {
-    const ModelBundle& b = tr.bundle();
-    Session s;
-    const std::string stem = fs::path(in_path).stem().string();
-    if (in.from_session) {
-      const Session& src = in.session;
-      s.subject = src.subject;
-      s.session = src.session;
-      s.source = src.source;
-    } else {
-      s.subject = stem;
-      s.session = stem;
-      s.source = "recorded";
-    }
-    s.hand = b.hand;
-    s.fps = in.fps;
-    s.marker_names = b.marker_names;
-    s.joint_names = b.joint_names;
-    s.hand_model = b.hand_model;
-    s.created_by = "fingertrack " FT_VERSION " track --model " + model + " --in " + in_path;
-    s.resize(in.T);
-    s.time = in.time;
-    const int M = in.M, J = b.num_joints();
-    s.pred_angles.assign(size_t(in.T) * J, kNaN);
-    s.pred_X_WH.assign(size_t(in.T) * 7, kNaN);
-    s.pred_filled.assign(size_t(in.T) * M, 0);
-    for (int64_t t = 0; t < in.T; ++t) {
-      const bool pose = o.status[t] != uint8_t(TrackStatus::kNoPose);
-      for (int m = 0; m < M; ++m) {
-        const size_t i = size_t(t) * M + m;
-        const bool observed = in.vis[i] != 0 && o.predicted[i] == 0;
-        if (!observed && !pose) continue;  // nothing known: NaN / invisible
-        s.markers_visible[i] = in.vis[i] != 0 ? 1 : 0;  // the input visibility
-        s.pred_filled[i] = observed ? 0 : 1;
-        for (int k = 0; k < 3; ++k) s.markers_p_W[i * 3 + k] = o.p_W[i * 3 + k];
-      }
-      if (!pose) continue;
-      std::copy_n(&o.angles[size_t(t) * J], J, &s.pred_angles[size_t(t) * J]);
-      std::copy_n(&o.X_WH[size_t(t) * 7], 7, &s.pred_X_WH[size_t(t) * 7]);
-    }
-    // Keep the input's ground truth when it describes the same joints (for evaluation).
-    if (in.from_session && in.session.joint_names == b.joint_names) {
-      s.truth_angles = in.session.truth_angles;
-      s.truth_X_WH = in.session.truth_X_WH;
-      s.fused_angles = in.session.fused_angles;
-      s.fused_X_WH = in.session.fused_X_WH;
-      s.fused_valid = in.session.fused_valid;
-      s.fused_residual = in.session.fused_residual;
-    } else if (in.from_session && (in.session.has_truth() || in.session.has_fused())) {
-      log_warn(in_path, ": its truth / fused angles use other joints than the model; not copied");
-    }
-    return s;
   }
 };
 
@@ -353,7 +84,7 @@ void add_track_command(CLI::App& app) {
   sub->add_option("--out", cmd->out, "BVH animation to write (degrees, centimetres)");
   sub->add_option("--h5", cmd->h5,
                   "Session to write: /markers = filled positions, /pred/{angles,X_WH,filled}");
-  sub->add_option("--mapping", cmd->mapping, "Marker name mapping (TOML) for recordings");
+  add_import_options(sub, &cmd->mapping, &cmd->file_options);
   sub->add_option("--occlude", cmd->occlude,
                   "Occlusion scenario to apply on top of the recording (e.g. temporal-0-3s, "
                   "per-frame-k2, reference-mix)");

@@ -14,5 +14,6 @@ void add_train_command(CLI::App& app);
 
 void add_export_command(CLI::App& app);
 void add_track_command(CLI::App& app);
+void add_model_command(CLI::App& app);
 
 }  // namespace fingertrack::cli

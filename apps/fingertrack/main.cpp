@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   cli::add_train_command(app);
   cli::add_export_command(app);
   cli::add_track_command(app);
+  cli::add_model_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -52,7 +52,7 @@ TEST(FuseCommand, BadCalibrationPoseIsAOneLineErrorAndWritesNothing) {
   }
   const testing::CommandResult r = run_cli("-q fuse " + out + " --calibration-pose 0:1");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT(r.output, HasSubstr("--calibration-pose, --units and --marker-rate go with --markers"));
+  EXPECT_THAT(r.output, HasSubstr("--calibration-pose and the marker file options go with --markers"));
 }
 
 TEST(FuseCommand, ImportRefusesExistingSummaryMissingFolderAndUnusableFusion) {
@@ -79,6 +79,28 @@ TEST(FuseCommand, ImportRefusesExistingSummaryMissingFolderAndUnusableFusion) {
   r = run_cli(import_args(dir.file("tsv.h5")) + " --units mm");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("--units applies to CSV tables only"));
+}
+
+TEST(FuseCommand, ImportWithoutMapWhenTheNamesMatch) {
+  // The recording names its 13 hand markers as the model does; its other markers (arm,
+  // back, pillow) are left out without a mapping file.
+  TempDir dir;
+  const std::string out = dir.file("take.h5");
+  const testing::CommandResult r =
+      run_cli("-q fuse --markers " + testing::shared_data("qualisys-glove/recording.tsv") + " --hand " +
+              testing::config_path("hand/qualisys-glove13.toml") + " --out " + out + " --no-compare");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Session s = read_session_info(out);
+  EXPECT_EQ(s.num_markers(), 13);
+  // A model whose marker names the recording lacks: one line naming them and --map.
+  const std::string pavllo = testing::config_path("hand/pavllo2018.toml");
+  const testing::CommandResult bad = run_cli("-q fuse --markers " + testing::shared_data("qualisys-glove/recording.tsv") +
+                                             " --hand " + pavllo + " --out " + dir.file("b.h5") + " --no-compare");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_THAT(bad.output, HasSubstr("hand-model markers the recording lacks (9): LEHAR"));
+  EXPECT_THAT(bad.output, HasSubstr("--map MAP.toml"));
+  EXPECT_EQ(bad.output.find('\n'), bad.output.size() - 1) << bad.output;
+  EXPECT_FALSE(path_exists(dir.file("b.h5")));
 }
 
 }  // namespace

@@ -107,6 +107,35 @@ TEST_F(Track, OcclusionScenarioAndOptions) {
   EXPECT_GT(filled, 2 * 140);  // two extra hidden markers per frame
 }
 
+TEST_F(Track, TakesTheImportOptionsOfFuse) {
+  // The same recording as a CSV in mm with 'Name-X' headers, a frame column, no time and an
+  // extra column: --units, --marker-rate and --ignore-unknown-columns, as fuse takes them.
+  std::string text = "Frame";
+  for (const std::string& n : rec_.names) text += "," + n + "-X," + n + "-Y," + n + "-Z";
+  text += ",quality\n";
+  for (int t = 0; t < 150; ++t) {
+    text += std::to_string(t);
+    for (int m = 0; m < rec_.num_markers(); ++m)
+      for (int k = 0; k < 3; ++k)
+        text += rec_.is_visible(t, m) ? "," + std::to_string(1000.0 * rec_.position(t, m)[k]) : std::string(",nan");
+    text += ",1\n";
+  }
+  write_text_file_atomic(dir_.file("mm.csv"), text);
+  const std::string base = "track --model " + model() + " --in " + dir_.file("mm.csv") + " --h5 ";
+  auto r = run_cli(base + dir_.file("a.h5") + " --units mm --marker-rate 100");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--ignore-unknown-columns"));
+  r = run_cli(base + dir_.file("a.h5") + " --units mm --ignore-unknown-columns");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--marker-rate"));
+  r = run_cli(base + dir_.file("a.h5") + " --units mm --marker-rate 100 --ignore-unknown-columns");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("150 frames: 145 tracked, 5 held"));
+  const Session s = read_session(dir_.file("a.h5"));
+  EXPECT_NEAR(s.fps, 100.0, 1e-9);
+  EXPECT_NEAR(s.markers_p_W[0], rec_.p[0], 1e-6);
+}
+
 TEST_F(Track, BadInputIsAnError) {
   auto r = run_cli("track --model " + model() + " --in " + dir_.file("rec.csv"));
   EXPECT_EQ(r.exit_code, 1);

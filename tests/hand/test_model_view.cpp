@@ -77,6 +77,9 @@ TEST(CheckHandModel, ShippedModelsListEverythingAndPass) {
   EXPECT_NE(c.text.find("checks: ok"), std::string::npos);
   const HandModelCheck p = check_hand_model(HandModel::load(config_path("hand/pavllo2018.toml")));
   EXPECT_NE(p.text.find("sensors:"), std::string::npos);
+  // The reference's hand.csv geometry is mirrored against its 'left' (Unity's left-handed
+  // coordinates): the check says so rather than staying silent.
+  EXPECT_TRUE(has(p.warnings, "hand = \"left\" but the geometry is a right hand")) << p.text;
 }
 
 TEST(CheckHandModel, WarnsAboutWhatLoadsButCannotTrack) {

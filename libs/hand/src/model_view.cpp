@@ -121,6 +121,36 @@ HandModelCheck check_hand_model(const HandModel& m) {
                              " (radius " + fmt("%.1f", bs.radius * 1e3) + " mm)");
     }
   }
+  // Handedness: seen from the back of the hand (the alignment markers' side), fingers up, a
+  // right hand has its thumb on the left. A mismatch is a mirrored model, or coordinates
+  // that are left-handed (as Unity's).
+  if (!align.empty()) {
+    const Eigen::Vector3d L = m.length_axis_H(), W = m.width_axis_H();
+    Eigen::Vector3d B = L.cross(W), palm = Eigen::Vector3d::Zero(), thumb = Eigen::Vector3d::Zero(),
+                    marks = Eigen::Vector3d::Zero();
+    int np = 0, nt = 0;
+    for (int b = 1; b < m.num_bones(); ++b) {
+      if (m.bones()[size_t(b)].parent != 0) continue;
+      palm += rest.joint[size_t(b)];
+      ++np;
+      if (m.bones()[size_t(b)].finger == "thumb") {
+        thumb += rest.joint[size_t(b)];
+        ++nt;
+      }
+    }
+    for (int i : align) marks += rest.marker[size_t(i)] / double(align.size());
+    if (np > 1 && nt > 0) {
+      palm /= np;
+      thumb /= nt;
+      if ((marks - palm).dot(B) < 0) B = -B;
+      const bool thumb_left = (thumb - palm).dot(L.cross(B)) < 0;
+      const std::string geometry = thumb_left ? "right" : "left";
+      if (geometry != m.hand_side())
+        c.warnings.push_back("hand = \"" + m.hand_side() + "\" but the geometry is a " + geometry +
+                             " hand (thumb side seen from the alignment markers): mirrored, or left-handed "
+                             "coordinates");
+    }
+  }
   // A bone with DoFs is observed only through markers on it or below it.
   std::vector<int> below(size_t(m.num_bones()), 0);
   for (const MarkerSpec& mk : m.markers())
@@ -146,23 +176,35 @@ void RestPoseViewOptions::validate() const {
 Image render_rest_pose(const HandModel& m, const RestPoseViewOptions& o) {
   o.validate();
   const Rest rest = rest_pose(m);
-  const Eigen::Vector3d L = m.length_axis_H(), W = m.width_axis_H(), N = L.cross(W);
+  const Eigen::Vector3d L = m.length_axis_H(), W = m.width_axis_H();
+  // B: toward the back of the hand, the side of the alignment markers (L x W or its opposite).
+  Eigen::Vector3d B = L.cross(W);
+  {
+    Eigen::Vector3d joints = Eigen::Vector3d::Zero(), align = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& j : rest.joint) joints += j / double(rest.joint.size());
+    const std::vector<int> a = m.alignment_markers();
+    for (int i : a) align += rest.marker[size_t(i)] / double(a.size());
+    if (!a.empty() && (align - joints).dot(B) < 0) B = -B;
+  }
   struct View {
     const char* name;
-    Eigen::Vector3d right, up;
+    Eigen::Vector3d right, up;  // the viewer looks along -(right x up)
   };
-  const View views[3] = {{"top: width x length", W, L}, {"side: thickness x length", N, L},
-                         {"front: width x thickness", W, N}};
+  const Eigen::Vector3d back_right = -B.cross(L);  // right x L = B: seen from the back
+  const View views[3] = {{"top: the back of the hand", back_right, L},
+                         {"side: the back to the right", B, L},
+                         {"front: from the fingertips", B.cross(L), B}};
   // One scale for every view: the largest extent along any model axis.
   std::vector<Eigen::Vector3d> pts = rest.joint;
   pts.insert(pts.end(), rest.marker.begin(), rest.marker.end());
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
   for (const Eigen::Vector3d& p : pts) {
-    const Eigen::Vector3d q(p.dot(W), p.dot(L), p.dot(N));
+    const Eigen::Vector3d q(p.dot(W), p.dot(L), p.dot(B));
     lo = lo.cwiseMin(q);
     hi = hi.cwiseMax(q);
   }
   const Eigen::Vector3d mid = 0.5 * (lo + hi);
+  const Eigen::Vector3d centre = mid.x() * W + mid.y() * L + mid.z() * B;
   const double extent = std::max(0.02, (hi - lo).maxCoeff());
   const int P = o.panel_px, header = 24;
   const double ppm = 0.8 * P / extent;
@@ -174,11 +216,9 @@ Image render_rest_pose(const HandModel& m, const RestPoseViewOptions& o) {
     const int x0 = v * P, y0 = header;
     img.rect(x0 + 2, y0 + 2, x0 + P - 3, y0 + P - 3, grey);
     img.text(x0 + 8, y0 + 8, view.name, ink);
-    const Eigen::Vector3d c(view.right.dot(W) * mid.x() + view.right.dot(L) * mid.y() + view.right.dot(N) * mid.z(),
-                            view.up.dot(W) * mid.x() + view.up.dot(L) * mid.y() + view.up.dot(N) * mid.z(), 0);
     auto px = [&](const Eigen::Vector3d& p, double* x, double* y) {
-      *x = x0 + P / 2.0 + (p.dot(view.right) - c.x()) * ppm;
-      *y = y0 + P / 2.0 - (p.dot(view.up) - c.y()) * ppm;
+      *x = x0 + P / 2.0 + (p - centre).dot(view.right) * ppm;
+      *y = y0 + P / 2.0 - (p - centre).dot(view.up) * ppm;
     };
     for (int b = 1; b < m.num_bones(); ++b) {
       double ax, ay, bx, by;

@@ -29,9 +29,9 @@ struct RestPoseViewOptions {
 };
 
 // Three orthographic views of the rest pose in the model's axes (configs/hand/README.md
-// [shape]): top (looking at the back of the hand: width across, length up), side
-// (thickness across, length up) and front (from the fingertips: width across, thickness
-// up); bones as lines, joints as dots, markers as discs (alignment markers in another
+// [shape]; the back of the hand is the alignment markers' side): top (the back of the hand,
+// fingers up), side (fingers up, the back to the right) and front (from the fingertips, the
+// back up); bones as lines, joints as dots, markers as discs (alignment markers in another
 // colour) with their names; one scale for all three, with a 1 cm bar.
 Image render_rest_pose(const HandModel& model, const RestPoseViewOptions& options = {});
 

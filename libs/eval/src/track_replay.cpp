@@ -1,0 +1,271 @@
+#include "fingertrack/eval/track_replay.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/log.h"
+#include "fingertrack/core/progress.h"
+#include "fingertrack/core/rotation.h"
+#include "fingertrack/eval/scenario.h"
+#include "fingertrack/io/mapping.h"
+
+namespace fs = std::filesystem;
+
+namespace fingertrack::eval {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+std::string ext_lower(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return e;
+}
+
+// For each model marker, its index in `names`; InputError listing the missing ones.
+std::vector<int> match_names(const std::vector<std::string>& model,
+                             const std::vector<std::string>& names, const std::string& where) {
+  std::vector<int> idx(model.size(), -1);
+  std::string missing;
+  for (size_t m = 0; m < model.size(); ++m) {
+    for (size_t i = 0; i < names.size(); ++i)
+      if (names[i] == model[m]) idx[m] = int(i);
+    if (idx[m] < 0) missing += (missing.empty() ? "" : ", ") + model[m];
+  }
+  FT_CHECK_INPUT(missing.empty(), where, "lacks markers the model tracks: ", missing,
+                 " (rename them with a mapping file: --map MAP.toml)");
+  return idx;
+}
+
+void gather(TrackInput* in, const std::vector<int>& idx, int64_t T, int src_M, const float* p,
+            const uint8_t* vis) {
+  in->T = T;
+  in->M = int(idx.size());
+  in->p.resize(size_t(T) * in->M * 3);
+  in->vis.resize(size_t(T) * in->M);
+  for (int64_t t = 0; t < T; ++t)
+    for (int m = 0; m < in->M; ++m) {
+      const size_t s = size_t(t) * src_M + idx[m], d = size_t(t) * in->M + m;
+      in->vis[d] = vis[s];
+      for (int k = 0; k < 3; ++k) in->p[d * 3 + k] = p[s * 3 + k];
+    }
+}
+
+}  // namespace
+
+TrackInput read_track_input(const std::string& path, const std::vector<std::string>& model_markers,
+                            const std::string& mapping, const MarkerFileOptions& file_options) {
+  TrackInput in;
+  in.source = path;
+  if (ext_lower(path) == ".h5" || ext_lower(path) == ".hdf5") {
+    SessionReadOptions ro;
+    ro.imu = false;
+    ro.pred = false;
+    in.session = read_session(path, ro);
+    in.from_session = true;
+    FT_CHECK_INPUT(mapping.empty(), path, "--map applies to marker recordings, not sessions");
+    const std::vector<int> idx = match_names(model_markers, in.session.marker_names, path);
+    gather(&in, idx, in.session.num_frames, in.session.num_markers(),
+           in.session.markers_p_W.data(), in.session.markers_visible.data());
+    in.time = in.session.time;
+    in.fps = in.session.fps;
+    in.session.markers_p_W.clear();
+    in.session.markers_visible.clear();
+    return in;
+  }
+  MarkerRecording rec = read_marker_file(path, file_options);
+  if (!mapping.empty()) rec = apply_marker_mapping(rec, read_mapping(mapping), model_markers);
+  const std::vector<int> idx = match_names(model_markers, rec.names, path);
+  gather(&in, idx, rec.num_frames(), rec.num_markers(), rec.p.data(), rec.visible.data());
+  in.time = rec.time;
+  in.fps = rec.rate_hz;
+  return in;
+}
+
+
+int64_t apply_occlusion_scenario(TrackInput* input, const std::string& occlude, uint64_t seed) {
+  const ScenarioSpec spec = parse_scenario(occlude, "--occlude");
+  ScenarioOptions so;
+  so.seed = seed;
+  MaskContext ctx;
+  ctx.num_frames = input->T;
+  ctx.num_markers = input->M;
+  ctx.time = input->time.data();
+  ctx.recorded_visible = input->vis.data();
+  const OcclusionMask mask = make_occlusion_mask(spec, so, ctx);
+  int64_t hidden = 0;
+  for (size_t i = 0; i < mask.occluded.size(); ++i) {
+    if (!mask.occluded[i] || !input->vis[i]) continue;
+    input->vis[i] = 0;
+    for (int k = 0; k < 3; ++k) input->p[i * 3 + k] = kNaN;
+    ++hidden;
+  }
+  log_info("occlusion scenario ", occlude, " (seed ", seed, "): ", hidden,
+           " marker samples hidden on top of the recording");
+  return hidden;
+}
+
+TrackOutput replay(Tracker& tr, const TrackInput& in, bool show_progress) {
+  const int M = in.M, J = tr.num_joints(), nb = int(tr.bone_names().size());
+  TrackOutput o;
+  o.p_W.resize(size_t(in.T) * M * 3);
+  o.predicted.resize(size_t(in.T) * M);
+  o.angles.resize(size_t(in.T) * J);
+  o.X_WH.resize(size_t(in.T) * 7);
+  o.R_PB.resize(size_t(in.T) * nb * 4);
+  o.status.resize(size_t(in.T));
+  o.frame_us.resize(size_t(in.T));
+  Progress::Options po;
+  po.enabled = show_progress;
+  Progress progress("track", in.T, po);
+  for (int64_t t = 0; t < in.T; ++t) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const TrackerFrame& f = tr.update(in.time[t], &in.p[size_t(t) * M * 3],
+                                      &in.vis[size_t(t) * M], M);
+    o.frame_us[t] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    std::copy(f.p_W.begin(), f.p_W.end(), o.p_W.begin() + size_t(t) * M * 3);
+    std::copy(f.predicted.begin(), f.predicted.end(), o.predicted.begin() + size_t(t) * M);
+    std::copy(f.angles.begin(), f.angles.end(), o.angles.begin() + size_t(t) * J);
+    pose_to_array7(f.X_WH, &o.X_WH[size_t(t) * 7]);
+    for (int i = 0; i < nb; ++i) quat_to_wxyz(f.R_PB[i], &o.R_PB[(size_t(t) * nb + i) * 4]);
+    o.status[t] = uint8_t(f.status);
+    o.tracked += f.status == TrackStatus::kTracked;
+    o.held += f.status == TrackStatus::kHeld;
+    o.no_pose += f.status == TrackStatus::kNoPose;
+    o.predicted_samples += f.num_predicted;
+    o.corrections += f.fingers_corrected;
+    progress.add();
+  }
+  progress.finish();
+  return o;
+}
+
+std::string replay_report(const Tracker& tr, const TrackInput& in, const TrackOutput& o) {
+  std::vector<double> us = o.frame_us;
+  std::sort(us.begin(), us.end());
+  char buf[512];
+  std::string s;
+  std::snprintf(buf, sizeof buf, "%lld frames: %lld tracked, %lld held, %lld before the first pose\n",
+                (long long)in.T, (long long)o.tracked, (long long)o.held, (long long)o.no_pose);
+  s += buf;
+  const double T = double(std::max<int64_t>(in.T, 1));
+  std::snprintf(buf, sizeof buf, "markers predicted: %.2f per frame (of %d); finger corrections: %.2f per frame\n",
+                double(o.predicted_samples) / T, in.M, double(o.corrections) / T);
+  s += buf;
+  if (!us.empty()) {
+    std::snprintf(buf, sizeof buf, "tracker time per frame: median %.1f us, p99 %.1f us (%s)\n", us[us.size() / 2],
+                  us[std::min(us.size() - 1, size_t(0.99 * double(us.size())))],
+                  tr.hand_model() ? "with post-processing" : "no hand model");
+    s += buf;
+  }
+  return s;
+}
+
+// The hand model as a BVH skeleton: every bone a joint with ZXY rotation channels (the root
+// also with positions), bones without children or angles as End Sites of their parent.
+GloveRecording bvh_animation(const HandModel& hand, const TrackInput& in, const TrackOutput& out) {
+  const auto& bones = hand.bones();
+  const int nb = hand.num_bones();
+  std::vector<int> children(nb, 0), joint_of_bone(nb, -1);
+  for (const BoneSpec& b : bones)
+    if (b.parent >= 0) ++children[b.parent];
+  GloveRecording g;
+  for (int b = 0; b < nb; ++b) {
+    const BoneSpec& bs = bones[b];
+    if (b > 0 && children[b] == 0 && bs.num_dofs == 0) {
+      g.joints[joint_of_bone[bs.parent]].end_sites_P.push_back(bs.offset_P);
+      continue;
+    }
+    GloveJoint j;
+    j.name = bs.name;
+    j.parent = bs.parent >= 0 ? joint_of_bone[bs.parent] : -1;
+    j.offset_P = bs.parent >= 0 ? bs.offset_P : Eigen::Vector3d::Zero();
+    if (bs.parent < 0)
+      j.channels = {BvhChannel::kXposition, BvhChannel::kYposition, BvhChannel::kZposition};
+    j.channels.insert(j.channels.end(),
+                      {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation});
+    joint_of_bone[b] = int(g.joints.size());
+    g.joints.push_back(std::move(j));
+  }
+  g.frame_time_s = 1.0 / in.fps;
+  g.resize(in.T);
+  const int J = g.num_joints();
+  for (int64_t t = 0; t < in.T; ++t) {
+    const Eigen::Isometry3d X_WH = pose_from_array7(&out.X_WH[size_t(t) * 7]);
+    for (int b = 0; b < nb; ++b) {
+      const int j = joint_of_bone[b];
+      if (j < 0) continue;
+      Eigen::Quaterniond q = quat_from_wxyz(&out.R_PB[(size_t(t) * nb + b) * 4]);
+      Eigen::Vector3d p = g.joints[j].offset_P;
+      if (bones[b].parent < 0) {
+        q = Eigen::Quaterniond(X_WH.linear()) * q;
+        p = X_WH.translation();
+      }
+      if (q.w() < 0) q.coeffs() = -q.coeffs();
+      quat_to_wxyz(q.normalized(), &g.q_PJ[(size_t(t) * J + j) * 4]);
+      for (int k = 0; k < 3; ++k) g.p_PJ[(size_t(t) * J + j) * 3 + k] = p[k];
+    }
+  }
+  return g;
+}
+
+Session prediction_session(const ModelBundle& b, const TrackInput& in, const TrackOutput& o,
+                         const std::string& created_by) {
+  Session s;
+  const std::string stem = fs::path(in.source).stem().string();
+  if (in.from_session) {
+    const Session& src = in.session;
+    s.subject = src.subject;
+    s.session = src.session;
+    s.source = src.source;
+  } else {
+    s.subject = stem;
+    s.session = stem;
+    s.source = "recorded";
+  }
+  s.hand = b.hand;
+  s.fps = in.fps;
+  s.marker_names = b.marker_names;
+  s.joint_names = b.joint_names;
+  s.hand_model = b.hand_model;
+  s.created_by = created_by;
+  s.resize(in.T);
+  s.time = in.time;
+  const int M = in.M, J = b.num_joints();
+  s.pred_angles.assign(size_t(in.T) * J, kNaN);
+  s.pred_X_WH.assign(size_t(in.T) * 7, kNaN);
+  s.pred_filled.assign(size_t(in.T) * M, 0);
+  for (int64_t t = 0; t < in.T; ++t) {
+    const bool pose = o.status[t] != uint8_t(TrackStatus::kNoPose);
+    for (int m = 0; m < M; ++m) {
+      const size_t i = size_t(t) * M + m;
+      const bool observed = in.vis[i] != 0 && o.predicted[i] == 0;
+      if (!observed && !pose) continue;  // nothing known: NaN / invisible
+      s.markers_visible[i] = in.vis[i] != 0 ? 1 : 0;  // the input visibility
+      s.pred_filled[i] = observed ? 0 : 1;
+      for (int k = 0; k < 3; ++k) s.markers_p_W[i * 3 + k] = o.p_W[i * 3 + k];
+    }
+    if (!pose) continue;
+    std::copy_n(&o.angles[size_t(t) * J], J, &s.pred_angles[size_t(t) * J]);
+    std::copy_n(&o.X_WH[size_t(t) * 7], 7, &s.pred_X_WH[size_t(t) * 7]);
+  }
+  // Keep the input's ground truth when it describes the same joints (for evaluation).
+  if (in.from_session && in.session.joint_names == b.joint_names) {
+    s.truth_angles = in.session.truth_angles;
+    s.truth_X_WH = in.session.truth_X_WH;
+    s.fused_angles = in.session.fused_angles;
+    s.fused_X_WH = in.session.fused_X_WH;
+    s.fused_valid = in.session.fused_valid;
+    s.fused_residual = in.session.fused_residual;
+  } else if (in.from_session && (in.session.has_truth() || in.session.has_fused())) {
+    log_warn(in.source, ": its truth / fused angles use other joints than the model; not copied");
+  }
+  return s;
+}
+
+}  // namespace fingertrack::eval

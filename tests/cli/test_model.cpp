@@ -1,0 +1,63 @@
+// `fingertrack model check | show | fit`: a hand model listed, drawn and fitted to the real
+// Qualisys recording, the fitted model read back by the other commands.
+#include <gmock/gmock.h>
+
+#include "fingertrack/core/files.h"
+#include "fingertrack/hand/hand_model.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::run_cli;
+using testing::TempDir;
+
+TEST(ModelCommand, CheckListsTheModel) {
+  const auto r = run_cli("model check " + testing::config_path("hand/qualisys-glove13.toml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("model qualisys-glove13 (right hand): 21 bones, 26 DoFs, 13 markers"));
+  EXPECT_THAT(r.output, HasSubstr("little_middle"));
+  EXPECT_THAT(r.output, HasSubstr("checks: ok"));
+  TempDir dir;
+  write_text_file_atomic(dir.file("bad.toml"), "[model]\nname = \"x\"\nhand = \"left\"\n[[bone]]\nname = \"hand\"\nlength = 3\n");
+  const auto b = run_cli("model check " + dir.file("bad.toml"));
+  EXPECT_EQ(b.exit_code, 1);
+  EXPECT_THAT(b.output, HasSubstr("bad.toml"));
+  EXPECT_EQ(b.output.find('\n'), b.output.size() - 1) << b.output;
+}
+
+TEST(ModelCommand, ShowWritesAPng) {
+  TempDir dir;
+  const std::string out = dir.file("rest.png");
+  auto r = run_cli("model show " + testing::config_path("hand/pavllo2018.toml") + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string png = read_text_file(out);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  EXPECT_GT(png.size(), size_t(3 * 420 * 444 * 3));  // stored blocks: at least the raw pixels
+  r = run_cli("model show " + testing::config_path("hand/pavllo2018.toml") + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("exists"));
+}
+
+TEST(ModelCommand, FitTheRealRecordingAndUseTheResult) {
+  TempDir dir;
+  const std::string out = dir.file("S1.toml");
+  const auto r = run_cli("model fit --template " + testing::config_path("hand/qualisys-glove13.toml") + " --markers " +
+                         testing::shared_data("qualisys-glove/recording.tsv") + " --subject S1 --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::printf("%s", r.output.c_str());  // the fitted scales, for the record
+  EXPECT_THAT(r.output, HasSubstr("bone scales: index"));
+  const HandModel fitted = HandModel::load(out);
+  EXPECT_EQ(fitted.name(), "qualisys-glove13-S1");
+  EXPECT_EQ(fitted.num_dofs(), 26);
+  const auto c = run_cli("model check " + out);
+  EXPECT_EQ(c.exit_code, 0) << c.output;
+  // The fitted model fuses the recording it came from.
+  const auto f = run_cli("-q fuse --markers " + testing::shared_data("qualisys-glove/recording.tsv") + " --hand " + out +
+                         " --out " + dir.file("take.h5") + " --no-compare");
+  EXPECT_EQ(f.exit_code, 0) << f.output;
+}
+
+}  // namespace
+}  // namespace fingertrack
