@@ -1,0 +1,74 @@
+// track_replay: reading what `track` replays (marker files with the import options, the
+// mapping, missing names) and the BVH skeleton of the hand model.
+#include "fingertrack/eval/track_replay.h"
+
+#include <gtest/gtest.h>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/core/rotation.h"
+#include "test_support.h"
+
+namespace fingertrack::eval {
+namespace {
+
+TEST(TrackReplay, ReadsMarkerFilesWithTheImportOptions) {
+  fingertrack::testing::TempDir dir;
+  // Model order B, A; the file has A, B, an extra column and no time: rate from the options.
+  write_text_file_atomic(dir.file("r.csv"),
+                         "Frame,A-X,A-Y,A-Z,B-X,B-Y,B-Z,note\n1,1,2,3,4,5,6,x\n2,1,2,3,nan,nan,nan,y\n");
+  MarkerFileOptions o;
+  EXPECT_THROW(read_track_input(dir.file("r.csv"), {"B", "A"}, "", o), InputError);  // 'note'
+  o.ignore_unknown_columns = true;
+  EXPECT_THROW(read_track_input(dir.file("r.csv"), {"B", "A"}, "", o), InputError);  // no rate
+  o.rate_hz = 50;
+  o.units = "mm";
+  const TrackInput in = read_track_input(dir.file("r.csv"), {"B", "A"}, "", o);
+  EXPECT_EQ(in.T, 2);
+  EXPECT_EQ(in.M, 2);
+  EXPECT_EQ(in.fps, 50.0);
+  EXPECT_NEAR(in.p[0], 0.004, 1e-7);  // B first
+  EXPECT_EQ(in.vis, (std::vector<uint8_t>{1, 1, 0, 1}));
+  EXPECT_EQ(in.source, dir.file("r.csv"));
+  // A model marker the file lacks: named, with the way out.
+  try {
+    read_track_input(dir.file("r.csv"), {"B", "C"}, "", o);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lacks markers the model tracks: C (rename them with a mapping file: --map"),
+              std::string::npos)
+        << e.what();
+  }
+  write_text_file_atomic(dir.file("map.toml"), "[markers]\nA = \"C\"\nB = \"B\"\n");
+  const TrackInput mapped = read_track_input(dir.file("r.csv"), {"B", "C"}, dir.file("map.toml"), o);
+  EXPECT_NEAR(mapped.p[3], 0.001, 1e-7);  // C <- A
+}
+
+TEST(TrackReplay, BvhSkeletonFollowsTheRootPose) {
+  const HandModel hand = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  TrackInput in;
+  in.T = 2;
+  in.fps = 100;
+  TrackOutput out;
+  const int nb = hand.num_bones();
+  for (int64_t t = 0; t < in.T; ++t) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation() = Eigen::Vector3d(0.1 * double(t), 1.0, 0.0);
+    out.X_WH.resize(size_t(in.T) * 7);
+    pose_to_array7(X, &out.X_WH[size_t(t) * 7]);
+    for (int b = 0; b < nb; ++b) out.R_PB.insert(out.R_PB.end(), {1.0, 0.0, 0.0, 0.0});
+  }
+  const GloveRecording g = bvh_animation(hand, in, out);
+  validate_glove_recording(g, "bvh");
+  EXPECT_EQ(g.num_frames(), 2);
+  EXPECT_NEAR(g.frame_time_s, 0.01, 1e-12);
+  EXPECT_EQ(g.joints[0].name, hand.bones()[0].name);
+  EXPECT_TRUE(g.joints[0].has_position_channels());
+  EXPECT_NEAR(g.translation(1, 0).x(), 0.1, 1e-6);  // X_WH is stored as float
+  // Fingertip end sites are End Sites, not joints.
+  EXPECT_EQ(g.joint_index("index_tip"), -1);
+  EXPECT_LT(g.num_joints(), nb);
+}
+
+}  // namespace
+}  // namespace fingertrack::eval
