@@ -27,5 +27,6 @@ inline CLI::App& motion_command(CLI::App& app) {
   motion->require_subcommand(1);
   return *motion;
 }
+void add_model_command(CLI::App& app);
 
 }  // namespace fingertrack::cli

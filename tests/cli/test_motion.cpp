@@ -22,7 +22,7 @@ void write_fused_session(const std::string& path) {
   s.subject = "P1";
   s.session = "P1_01";
   s.hand = m.hand_side();
-  s.source = "recorded";
+  s.source = SessionSource::kRecorded;
   s.marker_names = m.marker_names();
   s.joint_names = m.joint_names();
   s.hand_model = m.config_text();
