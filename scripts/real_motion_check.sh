@@ -33,9 +33,9 @@ echo "== 2. retarget onto the default hand model"
 "$FT" motion import "$OUT/fused.h5" --hand "$ROOT/configs/hand/pavllo2018.toml" --out "$OUT/motion.h5"
 
 echo "== 3. simulate the default layout playing only that motion"
-# The default scenario with absolute paths, a token train split (the simulator needs one),
-# no val, the test subject S4, and the motion file as the only source (played as recorded:
-# no time warp, no angle noise; each session from a random start).
+# The default scenario with absolute paths, a token train split (the simulator needs one;
+# generator motion), no val, the test subject S4 playing only the motion file (as
+# recorded: no time warp, no angle noise; each session from a random start).
 sed -e "s|^hand_model = \"../hand/|hand_model = \"$ROOT/configs/hand/|" \
     -e "s|^gestures = \"gestures.toml\"|gestures = \"$ROOT/configs/sim/gestures.toml\"|" \
     -e "s|^seed = .*|seed = $SEED|" \
@@ -46,10 +46,12 @@ sed -e "s|^hand_model = \"../hand/|hand_model = \"$ROOT/configs/hand/|" \
     "$ROOT/configs/sim/default.toml" > "$OUT/real_motion.toml"
 cat >> "$OUT/real_motion.toml" <<TOML
 
-# Added by scripts/real_motion_check.sh: the real motion is the only source.
+# Added by scripts/real_motion_check.sh: the real motion is the only source of the test
+# split; the token train split stays synthetic (the PCA baseline fits on it).
 [[motion.sources]]
 kind = "file"
 path = "$OUT/motion.h5"
+splits = ["test"]
 TOML
 "$FT" simulate --config "$OUT/real_motion.toml" --out "$OUT/dataset" --jobs 2 ${FORCE:+--force}
 "$FT" inspect "$OUT/dataset"

@@ -371,6 +371,14 @@ TEST(MotionSources, SessionsDrawTheirSourceByWeightAndPlayTheClip) {
   }
   EXPECT_GT(files, 20);  // ~30 of 40 expected
   EXPECT_GT(generators, 3);
+  // A source kept to the test split: train sessions use the generator.
+  SimOptions ot = o;
+  ot.motion.sources = {file};
+  ot.motion.sources[0].splits = {"test"};
+  const Simulator test_only(ot);
+  EXPECT_EQ(test_only.session_source({"S1", "S1_01", "train", 0, 60}), -1);
+  EXPECT_TRUE(test_only.session_uses_generator({"S1", "S1_01", "train", 0, 60}));
+  EXPECT_EQ(test_only.session_source({"S4", "S4_01", "test", 1, 60}), 0);
   // Without sources: the generator, as before.
   EXPECT_EQ(Simulator(testing::default_options()).session_source({"S1", "S1_01", "train", 0, 60}), -1);
 }
@@ -384,6 +392,7 @@ TEST(MotionSources, ConfigEntriesAreCheckedNamingTheField) {
   EXPECT_THAT(error_with("\n[[motion.sources]]\nkind = \"file\"\n"), HasSubstr("motion.sources[0].path"));
   EXPECT_THAT(error_with("\n[[motion.sources]]\nweight = 0\n"), HasSubstr("motion.sources[0].weight"));
   EXPECT_THAT(error_with("\n[[motion.sources]]\nspeed = 2\n"), HasSubstr("speed"));
+  EXPECT_THAT(error_with("\n[[motion.sources]]\nsplits = [\"tset\"]\n"), HasSubstr("motion.sources[0].splits = tset"));
   const SimOptions o = parse_sim_options(
       base + "\n[[motion.sources]]\nweight = 2\n[[motion.sources]]\nkind = \"file\"\npath = \"m.h5\"\n"
              "time_warp = [0.9, 1.1]\nnoise_deg = 1.5\n",

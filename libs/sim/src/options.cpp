@@ -52,6 +52,7 @@ void read_motion_sources(TomlReader& r, MotionOptions& m, const std::string& bas
     o.time_warp = read_range(sr, "time_warp", o.time_warp);
     o.warp_wobble = sr.get_double("warp_wobble", o.warp_wobble);
     o.noise_deg = sr.get_double("noise_deg", o.noise_deg);
+    o.splits = sr.get_strings("splits", o.splits);
     sr.finish();
     m.sources.push_back(o);
   }
@@ -279,6 +280,8 @@ void SimOptions::validate() const {
     c.range(so.time_warp, k + "time_warp", 0.25, 4.0);
     c.require(so.warp_wobble >= 0.0 && so.warp_wobble <= 0.5, k + "warp_wobble", so.warp_wobble, "must be in [0, 0.5]");
     c.require(so.noise_deg >= 0.0 && so.noise_deg <= 10.0, k + "noise_deg", so.noise_deg, "must be in [0, 10]");
+    for (const std::string& sp : so.splits)
+      c.require(sp == "train" || sp == "val" || sp == "test", k + "splits", sp, "must be train, val or test");
   }
   c.range(m.transition_s, "motion.transition_s", 0.05, 10.0);
   c.range(m.random_hold_s, "motion.random_hold_s", 0.0, 30.0);

@@ -1,5 +1,6 @@
 #include "fingertrack/sim/simulator.h"
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 
@@ -58,15 +59,25 @@ Simulator::Simulator(SimOptions options)
 int Simulator::session_source(const SessionPlan& plan) const {
   const auto& sources = options_.motion.sources;
   if (sources.empty()) return -1;
+  auto eligible = [&](const MotionSourceOptions& so) {
+    return so.splits.empty() || std::find(so.splits.begin(), so.splits.end(), plan.split) != so.splits.end();
+  };
   double total = 0.0;
-  for (const MotionSourceOptions& so : sources) total += so.weight;
+  int last = -1;
+  for (size_t i = 0; i < sources.size(); ++i)
+    if (eligible(sources[i])) {
+      total += sources[i].weight;
+      last = int(i);
+    }
+  if (last < 0) return -1;
   Rng pick(derive_seed(session_seed(plan.index), kSource));
   double u = pick.uniform(0.0, total);
   for (size_t i = 0; i < sources.size(); ++i) {
+    if (!eligible(sources[i])) continue;
     u -= sources[i].weight;
     if (u < 0.0) return int(i);
   }
-  return int(sources.size()) - 1;
+  return last;
 }
 
 bool Simulator::session_uses_generator(const SessionPlan& plan) const {

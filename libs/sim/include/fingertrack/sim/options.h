@@ -36,6 +36,9 @@ struct MotionSourceOptions {
   Range time_warp{1.0, 1.0};       // file: playback speed factor, drawn per session
   double warp_wobble = 0.0;        // file: slow speed variation, share of the speed (sine, ~0.2 Hz)
   double noise_deg = 0.0;          // file: constant per-session offset per DoF, std
+  // Splits whose sessions may draw this source (empty = all). A session with no eligible
+  // source uses the generator: e.g. real motion only in the test split.
+  std::vector<std::string> splits;
 };
 
 struct MotionOptions {

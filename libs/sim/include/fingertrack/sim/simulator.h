@@ -46,8 +46,9 @@ class Simulator {
   const std::vector<MappedAngles>& replays() const { return replays_; }
   // Per [[motion.sources]] entry: its clip (empty for the generator).
   const std::vector<MappedAngles>& source_clips() const { return source_clips_; }
-  // The [[motion.sources]] entry a session plays (-1: no sources, the generator or the
-  // BVH replay as before). Drawn by weight from the session's own random stream.
+  // The [[motion.sources]] entry a session plays (-1: no source for its split, the
+  // generator or the BVH replay as before). Drawn by weight among the sources of the
+  // session's split, from the session's own random stream.
   int session_source(const SessionPlan& plan) const;
   // Whether a session's motion comes from the generator (the calibration pose, labels).
   bool session_uses_generator(const SessionPlan& plan) const;
