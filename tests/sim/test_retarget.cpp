@@ -273,6 +273,37 @@ TEST(Retarget, AFusedSessionOfAnotherLayoutGoesOntoThePavlloModel) {
   EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr(o.output));
 }
 
+TEST(Retarget, AnAngleTableOfAHandModelInDegrees) {
+  TempDir dir;
+  // Flexion of the index finger only; the other DoFs stay at rest (0).
+  write_text_file_atomic(dir.file("table.csv"), "time, index1.y, index2.y, index3.y\n0.0, 10, 20, 15\n"
+                                                "0.02, 20, 40, 30\n0.04, 30, 60, 45\n");
+  MotionImportOptions o;
+  o.input = dir.file("table.csv");
+  o.hand_model_path = fingertrack::testing::config_path("hand/pavllo2018.toml");
+  o.source_hand_model_path = fingertrack::testing::config_path("hand/qualisys-glove13.toml");
+  o.degrees = true;
+  o.output = dir.file("m.h5");
+  const MotionImportSummary s = import_motion(o);
+  EXPECT_EQ(s.kind, "angle table");
+  const MotionClip c = read_motion_file(o.output);
+  ASSERT_EQ(c.num_frames, 3);
+  EXPECT_NEAR(c.fps, 50.0, 1e-6);
+  const HandModel m = pavllo();
+  const int J = m.num_dofs();
+  EXPECT_NEAR(c.angles[size_t(2 * J + m.dof_index("index2.y"))] * kDegPerRad, 60.0, 0.05);
+  EXPECT_NEAR(c.angles[size_t(1 * J + m.dof_index("index1.y"))] * kDegPerRad, 20.0, 0.05);
+  EXPECT_NEAR(c.angles[size_t(1 * J + m.dof_index("middle2.y"))] * kDegPerRad, 0.0, 0.05);
+  // A column that is no DoF of the source model, a bad number: named with file and line.
+  write_text_file_atomic(dir.file("bad.csv"), "time, index9.y\n0, 1\n");
+  o.input = dir.file("bad.csv");
+  o.output = dir.file("m2.h5");
+  EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr("bad.csv:1: column 'index9.y'"));
+  write_text_file_atomic(dir.file("bad2.csv"), "time, index1.y\n0, 1\n0.1, x\n");
+  o.input = dir.file("bad2.csv");
+  EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr("bad2.csv:3: column 'index1.y' = 'x'"));
+}
+
 TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
   const HandModel m = pavllo();
   const std::vector<double> q = known_angles(m, 10);

@@ -335,10 +335,10 @@ SourceMotion source_motion_from_angle_table(const std::string& path, const HandM
   std::vector<int> dof_of_col(header.size(), -1);
   for (size_t c = has_time ? 1 : 0; c < header.size(); ++c) {
     dof_of_col[c] = model.dof_index(header[c]);
-    FT_CHECK_INPUT(dof_of_col[c] >= 0, path, ":1: column '", header[c], "' is not a DoF of hand model '",
+    FT_CHECK_INPUT(dof_of_col[c] >= 0, path + ":1", "column '", header[c], "' is not a DoF of hand model '",
                    model.name(), "'");
   }
-  FT_CHECK_INPUT(has_time || fps > 0, path, ": no 'time' column: give the frame rate");
+  FT_CHECK_INPUT(has_time || fps > 0, path, "no 'time' column: give the frame rate (--fps)");
   const size_t J = size_t(model.num_dofs());
   std::vector<double> time;
   std::vector<float> angles;
@@ -347,15 +347,15 @@ SourceMotion source_motion_from_angle_table(const std::string& path, const HandM
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const std::vector<std::string> cells = split(line);
-    FT_CHECK_INPUT(cells.size() == header.size(), path, ":", line_no, ": ", cells.size(), " values, the header has ",
+    FT_CHECK_INPUT(cells.size() == header.size(), path + ":" + std::to_string(line_no), cells.size(), " values, the header has ",
                    header.size());
     std::vector<float> q(J, 0.0f);
     double t = double(time.size()) / (fps > 0 ? fps : 1.0);
     for (size_t c = 0; c < cells.size(); ++c) {
       char* end = nullptr;
       const double v = std::strtod(cells[c].c_str(), &end);
-      FT_CHECK_INPUT(end && *end == '\0' && !cells[c].empty() && std::isfinite(v), path, ":", line_no,
-                     ": column '", header[c], "' = '", cells[c], "' is not a finite number");
+      FT_CHECK_INPUT(end && *end == '\0' && !cells[c].empty() && std::isfinite(v),
+                     path + ":" + std::to_string(line_no), "column '", header[c], "' = '", cells[c], "' is not a finite number");
       if (has_time && c == 0)
         t = v;
       else
@@ -364,7 +364,7 @@ SourceMotion source_motion_from_angle_table(const std::string& path, const HandM
     time.push_back(t);
     angles.insert(angles.end(), q.begin(), q.end());
   }
-  FT_CHECK_INPUT(!time.empty(), path, ": no rows");
+  FT_CHECK_INPUT(!time.empty(), path, "no rows after the header");
   SourceMotion s = source_motion_from_angles(model, time, angles, {}, path, flexion_axis);
   if (!has_time) s.fps = fps;
   return s;
