@@ -338,6 +338,13 @@ TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
   EXPECT_EQ(ok.bones.at("index_tip"), "LeftHandIndex3/end");
 }
 
+TEST(Retarget, TheShippedAxisNeuronCorrespondenceNamesEveryBoneOfTheModel) {
+  const HandModel m = pavllo();
+  const BoneCorrespondence c = load_bone_correspondence(fingertrack::testing::config_path("map/bones_axis_neuron.toml"));
+  EXPECT_EQ(int(c.bones.size()), m.num_bones());
+  for (const auto& [bone, joint] : c.bones) EXPECT_GE(m.bone_index(bone), 0) << bone;
+}
+
 TEST(Retarget, AStraightHandCannotTellItsSideUnlessTold) {
   const HandModel m = pavllo();
   const std::vector<double> q(size_t(10 * m.num_dofs()), 0.0);
