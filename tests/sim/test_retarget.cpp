@@ -273,6 +273,37 @@ TEST(Retarget, AFusedSessionOfAnotherLayoutGoesOntoThePavlloModel) {
   EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr(o.output));
 }
 
+TEST(Retarget, AnAngleTableOfAHandModelInDegrees) {
+  TempDir dir;
+  // Flexion of the index finger only; the other DoFs stay at rest (0).
+  write_text_file_atomic(dir.file("table.csv"), "time, index1.y, index2.y, index3.y\n0.0, 10, 20, 15\n"
+                                                "0.02, 20, 40, 30\n0.04, 30, 60, 45\n");
+  MotionImportOptions o;
+  o.input = dir.file("table.csv");
+  o.hand_model_path = fingertrack::testing::config_path("hand/pavllo2018.toml");
+  o.source_hand_model_path = fingertrack::testing::config_path("hand/qualisys-glove13.toml");
+  o.degrees = true;
+  o.output = dir.file("m.h5");
+  const MotionImportSummary s = import_motion(o);
+  EXPECT_EQ(s.kind, "angle table");
+  const MotionClip c = read_motion_file(o.output);
+  ASSERT_EQ(c.num_frames, 3);
+  EXPECT_NEAR(c.fps, 50.0, 1e-6);
+  const HandModel m = pavllo();
+  const int J = m.num_dofs();
+  EXPECT_NEAR(c.angles[size_t(2 * J + m.dof_index("index2.y"))] * kDegPerRad, 60.0, 0.05);
+  EXPECT_NEAR(c.angles[size_t(1 * J + m.dof_index("index1.y"))] * kDegPerRad, 20.0, 0.05);
+  EXPECT_NEAR(c.angles[size_t(1 * J + m.dof_index("middle2.y"))] * kDegPerRad, 0.0, 0.05);
+  // A column that is no DoF of the source model, a bad number: named with file and line.
+  write_text_file_atomic(dir.file("bad.csv"), "time, index9.y\n0, 1\n");
+  o.input = dir.file("bad.csv");
+  o.output = dir.file("m2.h5");
+  EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr("bad.csv:1: column 'index9.y'"));
+  write_text_file_atomic(dir.file("bad2.csv"), "time, index1.y\n0, 1\n0.1, x\n");
+  o.input = dir.file("bad2.csv");
+  EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr("bad2.csv:3: column 'index1.y' = 'x'"));
+}
+
 TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
   const HandModel m = pavllo();
   const std::vector<double> q = known_angles(m, 10);
@@ -305,6 +336,13 @@ TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
       "hand = \"left\"\n[bones]\nhand = \"LeftHand\"\nindex_tip = \"LeftHandIndex3/end\"\n", "b.toml");
   EXPECT_EQ(ok.hand, "left");
   EXPECT_EQ(ok.bones.at("index_tip"), "LeftHandIndex3/end");
+}
+
+TEST(Retarget, TheShippedAxisNeuronCorrespondenceNamesEveryBoneOfTheModel) {
+  const HandModel m = pavllo();
+  const BoneCorrespondence c = load_bone_correspondence(fingertrack::testing::config_path("map/bones_axis_neuron.toml"));
+  EXPECT_EQ(int(c.bones.size()), m.num_bones());
+  for (const auto& [bone, joint] : c.bones) EXPECT_GE(m.bone_index(bone), 0) << bone;
 }
 
 TEST(Retarget, AStraightHandCannotTellItsSideUnlessTold) {
@@ -371,6 +409,14 @@ TEST(MotionSources, SessionsDrawTheirSourceByWeightAndPlayTheClip) {
   }
   EXPECT_GT(files, 20);  // ~30 of 40 expected
   EXPECT_GT(generators, 3);
+  // A source kept to the test split: train sessions use the generator.
+  SimOptions ot = o;
+  ot.motion.sources = {file};
+  ot.motion.sources[0].splits = {"test"};
+  const Simulator test_only(ot);
+  EXPECT_EQ(test_only.session_source({"S1", "S1_01", "train", 0, 60}), -1);
+  EXPECT_TRUE(test_only.session_uses_generator({"S1", "S1_01", "train", 0, 60}));
+  EXPECT_EQ(test_only.session_source({"S4", "S4_01", "test", 1, 60}), 0);
   // Without sources: the generator, as before.
   EXPECT_EQ(Simulator(testing::default_options()).session_source({"S1", "S1_01", "train", 0, 60}), -1);
 }
@@ -384,6 +430,7 @@ TEST(MotionSources, ConfigEntriesAreCheckedNamingTheField) {
   EXPECT_THAT(error_with("\n[[motion.sources]]\nkind = \"file\"\n"), HasSubstr("motion.sources[0].path"));
   EXPECT_THAT(error_with("\n[[motion.sources]]\nweight = 0\n"), HasSubstr("motion.sources[0].weight"));
   EXPECT_THAT(error_with("\n[[motion.sources]]\nspeed = 2\n"), HasSubstr("speed"));
+  EXPECT_THAT(error_with("\n[[motion.sources]]\nsplits = [\"tset\"]\n"), HasSubstr("motion.sources[0].splits = tset"));
   const SimOptions o = parse_sim_options(
       base + "\n[[motion.sources]]\nweight = 2\n[[motion.sources]]\nkind = \"file\"\npath = \"m.h5\"\n"
              "time_warp = [0.9, 1.1]\nnoise_deg = 1.5\n",
