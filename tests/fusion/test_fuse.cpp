@@ -36,6 +36,27 @@ TEST(Fuse, FusedBeatsGloveOnlyAndIkOnASimulatedSession) {
   EXPECT_NO_THROW(validate_session(ss.session, "fused"));
 }
 
+// A layout without glove sensors (configs/sim/qualisys13.toml): simulate, then fuse
+// markers only against the truth.
+TEST(Fuse, MarkersOnlyLayoutFusesASimulatedSession) {
+  const sim::SimOptions o =
+      sim::load_sim_options(fingertrack::testing::config_path("sim/qualisys13.toml"));
+  const sim::Simulator simulator(o);
+  sim::SessionPlan plan{"S4", "S4_q1", "test", 5, int64_t(30.0 * o.fps)};
+  sim::SimulatedSession ss = sim::simulate_session(simulator, plan, "test");
+  ASSERT_EQ(ss.session.num_sensors(), 0);
+  const HandModel model = HandModel::load(fingertrack::testing::config_path("hand/qualisys-glove13.toml"));
+  const FusionSummary sum = fuse_session(&ss.session, model, FusionOptions{}, "sim");
+  std::printf("%s", sum.to_text().c_str());
+  EXPECT_FALSE(sum.glove);
+  EXPECT_EQ(sum.sensors, 0);
+  ASSERT_TRUE(sum.fused.available);
+  EXPECT_GT(sum.valid_frames, sum.frames * 8 / 10);
+  EXPECT_LT(sum.marker_rms_mm, 2.0);
+  EXPECT_LT(sum.fused.rmse_deg, 12.0);  // two markers per finger: PIP / DIP only through the tip
+  EXPECT_NO_THROW(validate_session(ss.session, "fused"));
+}
+
 TEST(Fuse, AGloveLatencyInsideASessionIsFoundAndRemoved) {
   sim::SimulatedSession ss = testing_util::simulate(30.0, "S2", 4);
   const HandModel model = testing_util::pavllo_model();
