@@ -23,6 +23,7 @@ install(FILES "${PROJECT_SOURCE_DIR}/libs/runtime/include/fingertrack/runtime/fi
         DESTINATION include/fingertrack/runtime)
 install(DIRECTORY "${PROJECT_SOURCE_DIR}/configs/" DESTINATION "${FT_DATA_SUBDIR}/configs")
 install(PROGRAMS "${PROJECT_SOURCE_DIR}/scripts/plot_report.py" "${PROJECT_SOURCE_DIR}/scripts/plot_training.py"
+        "${PROJECT_SOURCE_DIR}/scripts/plot_motion_stats.py" "${PROJECT_SOURCE_DIR}/scripts/plot_dataset.py"
         DESTINATION "${FT_DATA_SUBDIR}/scripts")
 if(EXISTS "${FT_REFERENCE_DATA}")
   install(DIRECTORY "${FT_REFERENCE_DATA}/" DESTINATION "${FT_DATA_SUBDIR}/reference/pavllo2018")

@@ -54,5 +54,9 @@ path = "$OUT/motion.h5"
 splits = ["test"]
 TOML
 "$FT" simulate --config "$OUT/real_motion.toml" --out "$OUT/dataset" --jobs 2 ${FORCE:+--force}
+echo "== 4. fuse the test sessions (the joint truth of evaluate --angles fused)"
+# Only the test split (subject S4): the token train sessions are 3 s of calibration pose,
+# too short for the glove clock-offset estimate.
+for f in "$OUT"/dataset/S4_*.h5; do "$FT" fuse "$f"; done
 "$FT" inspect "$OUT/dataset"
 echo "dataset: $OUT/dataset (test split: subject S4 playing the real take)"

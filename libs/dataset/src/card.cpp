@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "fingertrack/core/data_files.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
@@ -215,7 +216,7 @@ CardFiles write_card(const std::string& dir, const DatasetCard& card, const Card
   out.files.push_back("card.json");
   std::vector<std::string> figures;
   if (options.figures) {
-    const std::string script = options.plot_script.empty() ? FT_DATASET_SOURCE_DIR "/scripts/plot_dataset.py" : options.plot_script;
+    const std::string script = options.plot_script.empty() ? data_file("scripts/plot_dataset.py") : options.plot_script;
     if (!path_exists(script)) {
       out.note = "figures not drawn: plot script " + script + " not found";
     } else if (!path_exists(options.python)) {

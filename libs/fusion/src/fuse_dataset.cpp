@@ -90,7 +90,7 @@ DatasetFusionSummary fuse_dataset(const std::string& dir, const FusionOptions& o
   for (const ManifestEntry& e : manifest.sessions) {
     FT_CHECK_INPUT(path_exists(e.path), manifest.path, "session file ", e.path, " does not exist");
     const Session info = read_session_info(e.path);
-    total += info.num_frames * (o.compare && info.source == "simulated" ? 2 : 1);
+    total += info.num_frames * (o.compare && info.source == SessionSource::kSimulated ? 2 : 1);
   }
   const int n = int(manifest.sessions.size());
   const int jobs = dataset_options.jobs;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "fingertrack/core/data_files.h"
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
@@ -608,7 +609,7 @@ std::string correlation_csv(const MotionStats& s) {
   return o.str();
 }
 
-std::string default_plot_script() { return FT_SIM_SOURCE_DIR "/scripts/plot_motion_stats.py"; }
+std::string default_plot_script() { return data_file("scripts/plot_motion_stats.py"); }
 
 }  // namespace
 

@@ -56,7 +56,7 @@ DatasetCard compute_card(const Manifest& manifest);
 struct CardOptions {
   bool figures = true;
   std::string python = "/usr/bin/python3";
-  std::string plot_script;                // "" = scripts/plot_dataset.py of the source tree
+  std::string plot_script;                // "" = scripts/plot_dataset.py of the data files (core/data_files.h)
 };
 
 struct CardFiles {

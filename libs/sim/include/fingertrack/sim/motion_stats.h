@@ -126,7 +126,7 @@ struct MotionStatsRun {
   bool force = false;
   bool figures = true;
   std::string python = "/usr/bin/python3";
-  std::string plot_script;           // empty: scripts/plot_motion_stats.py of the source tree
+  std::string plot_script;           // empty: scripts/plot_motion_stats.py of the data files (core/data_files.h)
   MotionStatsOptions options;
 };
 
