@@ -65,7 +65,8 @@ struct ExportCommand {
     std::printf("  joint angles    %d\n", check.num_joints());
     std::printf("  marker network  %s%s\n", check.marker_net.describe().c_str(),
                 check.marker_options.marker_input_mask ? " (with visibility mask)" : "");
-    std::printf("  joint network   %s\n", check.joint_net.describe().c_str());
+    std::printf("  joint network   %s\n", check.has_joints() ? check.joint_net.describe().c_str()
+                                                             : "none (marker-only model: no angles)");
     std::printf("  hand model      %s\n",
                 check.hand_model.empty() ? "none (no finger post-processing, no BVH)" : "stored");
   }

@@ -196,6 +196,8 @@ struct TrackCommand {
     validate();
     Tracker tr(model, tracker);
     const ModelBundle& b = tr.bundle();
+    FT_CHECK_INPUT(out.empty() || b.has_joints(), model,
+                   "is a marker-only model (no joint angles): cannot write a BVH (use --h5 only)");
     FT_CHECK_INPUT(out.empty() || tr.hand_model(), model,
                    "has no hand model: cannot write a BVH (use --h5 only)");
     TrackInput input = read_input(in_path, mapping, b.marker_names);

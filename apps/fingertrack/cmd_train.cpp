@@ -89,6 +89,7 @@ struct TrainCommand {
   std::string config;  // empty: configs/train/reference.toml
   std::string out;
   std::string resume;
+  std::string init;      // config key fine_tune.init
   std::string search;
   int threads = 0;       // 0: the config's
   int max_epochs = 0;    // 0: the config's
@@ -121,6 +122,7 @@ struct TrainCommand {
       log_warn("reference config ", path, " not found; using the built-in reference defaults");
     }
     for (const std::string& a : overrides()) set_train_option_assignment(&o, a, "command line");
+    if (!init.empty()) o.fine_tune.init = init;
     o.validate(config.empty() ? "command line" : config);
     return o;
   }
@@ -133,6 +135,7 @@ struct TrainCommand {
     }
     if (!resume.empty()) {
       FT_CHECK_INPUT(search.empty(), "--resume", "cannot be combined with --search");
+      FT_CHECK_INPUT(init.empty(), "--resume", "a resumed run keeps its own --init; drop --init");
       FT_CHECK_INPUT(config.empty(), "--resume", "a resumed run uses its own config.toml; drop --config");
       TrainRequest r;
       r.resume = resume;
@@ -190,6 +193,9 @@ void add_train_command(CLI::App& app) {
                   "Training config (TOML); default: configs/train/reference.toml");
   sub->add_option("--out", cmd->out, "Run directory to create (or search directory)");
   sub->add_option("--resume", cmd->resume, "Continue the run in this directory");
+  sub->add_option("--init", cmd->init,
+                  "Fine-tune: start from this run's best weights and normalization (same layout "
+                  "and networks; config keys fine_tune.*)");
   sub->add_option("--threads", cmd->threads, "Torch threads (config key threads)");
   sub->add_option("--max-epochs", cmd->max_epochs, "Epoch limit (config key trainer.max_epochs)");
   sub->add_option("--seed", cmd->seed, "Random seed (config key seed)")->check(CLI::NonNegativeNumber);

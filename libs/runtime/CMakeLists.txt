@@ -44,7 +44,8 @@ if(FT_BUILD_TESTS)
            COMMAND ft_runtime_c_test_data ${CMAKE_SOURCE_DIR}/../shared/data/pavllo2018 ${_rt_data})
   set_tests_properties(runtime_c_api_data PROPERTIES FIXTURES_SETUP runtime_c_data TIMEOUT 120)
   add_test(NAME runtime_c_api
-           COMMAND test_runtime_c ${_rt_data}/reference.pt ${_rt_data}/session.csv)
+           COMMAND test_runtime_c ${_rt_data}/reference.pt ${_rt_data}/session.csv
+                   ${_rt_data}/markers_only.pt)
   set_tests_properties(runtime_c_api PROPERTIES FIXTURES_REQUIRED runtime_c_data TIMEOUT 120)
   add_test(NAME runtime_c_example
            COMMAND track_session ${_rt_data}/reference.pt ${_rt_data}/session.csv)

@@ -167,6 +167,37 @@ TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
   EXPECT_NE(md.find("last-known-position"), std::string::npos);
 }
 
+// A marker-only model (no joint net): its rows score markers only; the joint baselines stay.
+TEST_F(EvaluateTest, MarkerOnlyModelScoresMarkersOnly) {
+  fingertrack::testing::TempDir out;
+  ModelBundle b = load_reference_bundle(fingertrack::testing::shared_data("pavllo2018"), "", nullptr);
+  b.joint_net = Mlp();
+  b.joint_norm = Normalization();
+  b.joint_names.clear();
+  save_model_file(out.path() + "/markers.pt", b);
+  EvaluateOptions o = options(out.path() + "/report");
+  o.model = out.path() + "/markers.pt";
+  o.scenarios = {"none", "temporal-0-3s"};
+  const EvaluationSummary s = run_evaluation(o);
+  bool model_rows = false, ik_joints = false;
+  for (const auto& r : s.results) {
+    EXPECT_NE(r.method, "model (tracker, no finger post-processing)");
+    if (r.method.rfind("model (tracker", 0) == 0) {
+      model_rows = true;
+      EXPECT_FALSE(r.joints.has_value()) << r.method;
+      EXPECT_TRUE(r.has_markers) << r.method;
+      if (r.scenario == "temporal-0-3s") EXPECT_TRUE(std::isfinite(r.occluded.euclidean().rmse));
+    }
+    ik_joints = ik_joints || (r.method == "markers-only-ik" && r.joints.has_value());
+  }
+  EXPECT_TRUE(model_rows);
+  EXPECT_TRUE(ik_joints);
+  bool note = false;
+  for (const auto& n : s.notes) note = note || n.find("marker-only") != std::string::npos;
+  EXPECT_TRUE(note);
+  EXPECT_TRUE(fs::exists(out.path() + "/report/report.md"));
+}
+
 TEST_F(EvaluateTest, SameSeedSameFigures) {
   fingertrack::testing::TempDir out;
   EvaluateOptions o = options(out.path() + "/a");

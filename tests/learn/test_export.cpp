@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "fingertrack/core/files.h"
 #include "fingertrack/learn/train_run.h"
 #include "fingertrack/learn/trainer.h"
@@ -48,7 +50,9 @@ TEST(Export, BundleFromARunHoldsBothNetworksAndTheMetadata) {
   EXPECT_TRUE(mlp_forward(back.joint_net, back.joint_norm, x).isApprox(mlp_forward(b.joint_net, b.joint_norm, x)));
 }
 
-TEST(Export, RunWithoutAJointPredictorIsRefused) {
+// A marker-only run exports (test_marker_only.cpp); a run that has not finished a model it
+// trains does not.
+TEST(Export, RunWithAnUnfinishedModelIsRefused) {
   TempDir tmp;
   const std::string manifest = testing::write_small_dataset(tmp.file(""));
   TrainRequest r;
@@ -58,8 +62,10 @@ TEST(Export, RunWithoutAJointPredictorIsRefused) {
   r.options = testing::tiny_options();
   r.options.trainer.max_epochs = 1;
   run_training(r);
+  EXPECT_FALSE(bundle_from_run(r.out).has_joints());
+  std::filesystem::remove(r.out + "/marker/best.pt");
   const std::string msg = error_of([&] { bundle_from_run(r.out); });
-  EXPECT_NE(msg.find("no trained joint predictor"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("no trained marker predictor"), std::string::npos) << msg;
   EXPECT_NE(error_of([&] { bundle_from_run(tmp.path()); }).find("not a training run"),
             std::string::npos);
 }

@@ -1,6 +1,7 @@
 /* The fingertrack C API exercised from C: error codes and messages, a recorded session frame
  * by frame, held poses, getters, bad input.
- *   test_runtime_c MODEL.pt SESSION.csv   (written by ft_runtime_c_test_data)
+ *   test_runtime_c MODEL.pt SESSION.csv [MARKERS_ONLY.pt]   (written by ft_runtime_c_test_data)
+ * MARKERS_ONLY.pt: the same marker network without a joint net (no angles reported).
  */
 #include <math.h>
 #include <stdio.h>
@@ -34,8 +35,8 @@ int main(int argc, char** argv) {
   int M, J, B, t, tracked = 0, held = 0;
   float pose[7], angles[64], pos[3 * 64], quats[4 * 64];
   uint8_t predicted[64], visible[64];
-  if (argc != 3) {
-    fprintf(stderr, "usage: %s MODEL.pt SESSION.csv\n", argv[0]);
+  if (argc != 3 && argc != 4) {
+    fprintf(stderr, "usage: %s MODEL.pt SESSION.csv [MARKERS_ONLY.pt]\n", argv[0]);
     return 2;
   }
 
@@ -129,8 +130,44 @@ int main(int argc, char** argv) {
   CHECK(ft_tracker_update(tr, 0.0, csv.positions, csv.visible, M) == FT_OK);
   CHECK(ft_tracker_state(tr) == FT_STATE_TRACKED);
 
-  marker_csv_free(&csv);
+  CHECK(ft_tracker_has_angles(tr) == 1);
   ft_tracker_destroy(tr);
+  tr = NULL;
+
+  /* A marker-only model: markers filled and the wrist pose given, no angles (a status). */
+  if (argc == 4) {
+    float ref_pos[3 * 64];
+    ft_tracker* full = NULL;
+    CHECK(ft_tracker_create(argv[3], NULL, &tr) == FT_OK);
+    CHECK(ft_tracker_create(argv[1], NULL, &full) == FT_OK);
+    if (!tr || !full) return 1;
+    CHECK(ft_tracker_has_angles(tr) == 0 && ft_tracker_has_angles(NULL) == 0);
+    CHECK(ft_tracker_num_markers(tr) == M && ft_tracker_num_joints(tr) == 0 &&
+          ft_tracker_num_bones(tr) == 0);
+    CHECK(strcmp(ft_status_string(FT_NO_ANGLES), "no angles (marker-only model)") == 0);
+    for (t = 0; t < 40; ++t) {
+      const float* p = csv.positions + (size_t)t * (size_t)M * 3;
+      const uint8_t* v = csv.visible + (size_t)t * (size_t)M;
+      int i;
+      CHECK(ft_tracker_update(tr, csv.time[t], p, v, M) == FT_OK);
+      CHECK(ft_tracker_update(full, csv.time[t], p, v, M) == FT_OK);
+      CHECK(ft_tracker_state(tr) == FT_STATE_TRACKED);
+      CHECK(ft_tracker_get_markers(tr, pos, predicted, M) == FT_OK && all_finite(pos, 3 * M));
+      CHECK(ft_tracker_get_wrist_pose(tr, pose) == FT_OK && all_finite(pose, 7));
+      /* Same marker network, same filled markers as the full model. */
+      CHECK(ft_tracker_get_markers(full, ref_pos, NULL, M) == FT_OK);
+      for (i = 0; i < 3 * M; ++i) CHECK(fabsf(pos[i] - ref_pos[i]) < 1e-6f);
+      angles[0] = 42.0f;
+      CHECK(ft_tracker_get_angles(tr, angles, 0) == FT_NO_ANGLES);
+      CHECK(angles[0] == 42.0f);
+      CHECK(ft_tracker_get_bone_rotations(tr, quats, 0) == FT_NO_ANGLES);
+    }
+    CHECK(strstr(ft_last_error_message(tr), "marker-only") != NULL);
+    ft_tracker_destroy(full);
+    ft_tracker_destroy(tr);
+  }
+
+  marker_csv_free(&csv);
   ft_tracker_destroy(NULL);
   if (g_failures) {
     fprintf(stderr, "%d check(s) failed\n", g_failures);

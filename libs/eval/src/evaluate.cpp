@@ -185,7 +185,10 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
     const std::string m = compare_names(bundle.marker_names, first.marker_names, "markers");
     FT_CHECK_INPUT(m.empty(), opt.model, "marker layout does not match dataset ", opt.dataset,
                    " (session ", first.name, "): ", m);
-    if (first.has_angles()) {
+    if (!bundle.has_joints())
+      sum.notes.push_back("the model is marker-only (no joint predictor): its rows score the "
+                          "filled markers only");
+    if (first.has_angles() && bundle.has_joints()) {
       const std::string j = compare_names(bundle.joint_names, first.joint_names, "joint angles");
       FT_CHECK_INPUT(j.empty(), opt.model, "joint layout does not match dataset ", opt.dataset,
                      " (session ", first.name, "): ", j);
@@ -328,7 +331,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
                       return std::make_unique<TrackerMethod>("model (tracker, no temporal offsets)",
                                                              bundle, o);
                     }});
-    if (none)
+    if (none && bundle.has_joints())  // post-processing changes angles only
       jobs.push_back({si, "model (tracker, no finger post-processing)", [&bundle, base] {
                         TrackerOptions o = base;
                         o.postprocess_fingers = false;

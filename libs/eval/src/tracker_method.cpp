@@ -41,7 +41,7 @@ TrackerMethod::TrackerMethod(std::string label, const ModelBundle& bundle,
                              const TrackerOptions& options, bool score_joints)
     : label_(std::move(label)),
       tracker_(std::make_unique<Tracker>(bundle, options)),
-      score_joints_(score_joints) {
+      score_joints_(score_joints && tracker_->bundle().has_joints()) {
   in_.assign(3 * size_t(tracker_->num_markers()), 0.0f);
   vis_.assign(size_t(tracker_->num_markers()), 0);
 }

@@ -228,6 +228,27 @@ void load_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim
   }
 }
 
+void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, MlpNetImpl& net,
+                          NormTensors* norm) {
+  auto a = read_archive(path);
+  ReadMeta saved = read_meta(a, path);
+  FT_CHECK_INPUT(saved.meta.kind == meta.kind, path, "holds a ", to_string(saved.meta.kind),
+                 " predictor, expected a ", to_string(meta.kind), " predictor");
+  FT_CHECK_INPUT(saved.meta.spec.describe() == meta.spec.describe() &&
+                     saved.meta.spec.activation == meta.spec.activation,
+                 path, "fine-tuning needs the same network: the init run's ", to_string(meta.kind),
+                 " network is ", saved.meta.spec.describe(), " ",
+                 to_string(saved.meta.spec.activation), ", this config's ", meta.spec.describe(),
+                 " ", to_string(meta.spec.activation), " (train with --config RUN/config.toml)");
+  FT_CHECK_INPUT(saved.meta.align_on_all_visible == meta.align_on_all_visible, path,
+                 "fine-tuning needs the same alignment: the init run has "
+                 "marker.align_on_all_visible = ", saved.meta.align_on_all_visible ? "true" : "false");
+  *norm = saved.norm;
+  torch::serialize::InputArchive m;
+  FT_CHECK_INPUT(a.try_read("model", m), path, "checkpoint has no model weights");
+  net.load(m);
+}
+
 void load_checkpoint_weights(const std::string& path, MlpNetImpl& net, NormTensors* norm) {
   auto a = read_archive(path);
   ReadMeta saved = read_meta(a, path);

@@ -91,14 +91,16 @@ class DatasetBuilder {
     u.split = split;
     u.frames = s.num_frames;
     if (split == "train" || split == "val") {
+      const bool none = options_.targets == "none";
       const bool fused = options_.targets == "fused";
       const std::vector<float>& targets = fused ? s.fused_angles : s.truth_angles;
-      FT_CHECK_INPUT(!targets.empty(), path, "session '", s.session, "' has no ",
-                     fused ? "/fused group (run `fingertrack fuse` on it first, or set "
-                             "data.targets = \"truth\" for simulated sessions)"
+      FT_CHECK_INPUT(none || !targets.empty(), path, "session '", s.session, "' has no ",
+                     fused ? "/fused group (run `fingertrack fuse` on it first, set "
+                             "data.targets = \"truth\" for simulated sessions, or "
+                             "data.targets = \"none\" to train the marker predictor on markers only)"
                            : "/truth group (data.targets = \"truth\" needs simulated sessions)");
       SplitData& d = split == "train" ? ds_.train : ds_.val;
-      extract(s, targets, fused, int32_t(ds_.sessions.size()), &d, &u);
+      extract(s, none ? nullptr : &targets, fused, int32_t(ds_.sessions.size()), &d, &u);
       if (split == "train") count_patterns(s);
     }
     ds_.sessions.push_back(u);
@@ -114,7 +116,8 @@ class DatasetBuilder {
       if (d->frames > 0) continue;
       std::ostringstream os;
       os << "no usable frames in the " << d->name << " split (a usable frame has every marker "
-         << "visible, finite targets" << (options_.targets == "fused" ? ", /fused/valid = 1" : "")
+         << "visible" << (options_.targets == "none" ? "" : ", finite targets")
+         << (options_.targets == "fused" ? ", /fused/valid = 1" : "")
          << " and a non-degenerate alignment):";
       for (const SessionUsage& u : ds_.sessions)
         if (u.split == d->name)
@@ -126,7 +129,8 @@ class DatasetBuilder {
   }
 
  private:
-  void extract(const Session& s, const std::vector<float>& targets, bool fused, int32_t index,
+  // targets == nullptr (data.targets = "none"): markers only, no angles kept or required.
+  void extract(const Session& s, const std::vector<float>* targets, bool fused, int32_t index,
                SplitData* d, SessionUsage* u) {
     const int M = s.num_markers(), J = s.num_joints();
     FT_CHECK_INPUT(!fused || int64_t(s.fused_valid.size()) == s.num_frames, u->path,
@@ -144,9 +148,9 @@ class DatasetBuilder {
                    std::isfinite(p[3 * m + 2]);
       if (!complete) { ++u->occluded; continue; }
       if (fused && s.fused_valid[size_t(t)] == 0) { ++u->invalid; continue; }
-      const float* y = &targets[size_t(t) * J];
+      const float* y = targets ? &(*targets)[size_t(t) * J] : nullptr;
       bool finite = true;
-      for (int j = 0; j < J; ++j) finite = finite && std::isfinite(y[j]);
+      for (int j = 0; y && j < J; ++j) finite = finite && std::isfinite(y[j]);
       if (!finite) { ++u->bad_target; continue; }
       if (to_object_space(ds_.template_H, p, all_visible.data(), true, ds_.alignment_markers,
                           p_O.data(), nullptr) != AlignStatus::kOk) {
@@ -155,7 +159,7 @@ class DatasetBuilder {
       }
       if (usable++ % options_.stride != 0) continue;
       d->markers_O.insert(d->markers_O.end(), p_O.begin(), p_O.end());
-      d->angles.insert(d->angles.end(), y, y + J);
+      if (y) d->angles.insert(d->angles.end(), y, y + J);
       d->session.push_back(index);
       ++d->frames;
       ++u->used;

@@ -1,5 +1,6 @@
 #include "fingertrack/learn/export.h"
 
+#include <algorithm>
 #include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
@@ -53,10 +54,17 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
     }
   }
   const std::string fingerprint = run["fingerprint"].value_or(std::string());
-  for (const char* kind : {"marker", "joint"}) {
+  // A run trained with --model marker gives a marker-only model (no joint net, no angles).
+  std::vector<std::string> kinds = {"marker", "joint"};
+  if (run["models"].as_array()) kinds = strings_of(run, "models", run_path);
+  FT_CHECK_INPUT(std::find(kinds.begin(), kinds.end(), "marker") != kinds.end(), run_path,
+                 "the run trained no marker predictor: a model file needs one (train --model "
+                 "marker or both)");
+  if (std::find(kinds.begin(), kinds.end(), "joint") == kinds.end()) b.joint_names.clear();
+  for (const std::string& kind : kinds) {
     const std::string path = run_dir + "/" + kind + "/best.pt";
     FT_CHECK_INPUT(path_exists(path), run_dir, "has no trained ", kind, " predictor (", path,
-                   " is missing; the run must train both models, --model both)");
+                   " is missing: the run has not finished that model; --resume it)");
     ModelCheckpoint c = read_model_checkpoint(path);
     FT_CHECK_INPUT(c.kind == parse_model_kind(kind, path), path, "holds a ", to_string(c.kind),
                    " predictor");

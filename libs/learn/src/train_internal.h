@@ -103,6 +103,10 @@ void save_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim
 void load_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim::Adam& optimizer,
                           NormTensors* norm, const CheckpointMeta& meta, TrainState* state,
                           Rng* rng, at::Generator* dropout);
+// Fine-tuning: weights and normalization of an init run's best.pt into a new net; checks
+// that its kind and network match `meta` (InputError naming the file otherwise).
+void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, MlpNetImpl& net,
+                          NormTensors* norm);
 // Weights of a checkpoint into an existing net of the same spec.
 void load_checkpoint_weights(const std::string& path, MlpNetImpl& net, NormTensors* norm);
 

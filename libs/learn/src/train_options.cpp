@@ -46,7 +46,8 @@ std::vector<Field> fields_of(TrainOptions* o) {
   add("seed", Kind::kUInt64, &o->seed, "seed of weights, shuffling, augmentation and dropout");
   add("threads", Kind::kInt, &o->threads, "torch intra-op threads");
   add("data.targets", Kind::kString, &o->data.targets,
-      "\"fused\" (/fused/angles, gated by /fused/valid) or \"truth\" (/truth/angles, simulated)");
+      "\"fused\" (/fused/angles, gated by /fused/valid), \"truth\" (/truth/angles, simulated) or "
+      "\"none\" (markers only: the marker predictor alone)");
   add("data.stride", Kind::kInt, &o->data.stride, "use every n-th usable frame");
   add("data.hand_model", Kind::kString, &o->data.hand_model,
       "hand model config for the template (empty: the sessions' hand_model attribute)");
@@ -114,6 +115,13 @@ std::vector<Field> fields_of(TrainOptions* o) {
   add("trainer.parallel_min_batch", Kind::kInt, &o->trainer.parallel_min_batch,
       "training batches smaller than this run on one thread (threads is used above and for "
       "evaluation)");
+  add("fine_tune.init", Kind::kString, &o->fine_tune.init,
+      "run directory whose best weights (and normalization) the networks start from (empty: "
+      "random weights; same layout and network shapes; --init)");
+  add("fine_tune.lr", Kind::kDouble, &o->fine_tune.lr,
+      "initial learning rate when fine-tuning (0: trainer.lr)");
+  add("fine_tune.freeze_layers", Kind::kInt, &o->fine_tune.freeze_layers,
+      "fine-tuning: the first N dense layers (from the input) keep the init weights");
   add("output.plot", Kind::kBool, &o->output.plot, "write the training-curve PNG");
   add("output.python", Kind::kString, &o->output.python, "python with matplotlib");
   add("output.plot_script", Kind::kString, &o->output.plot_script,
@@ -379,8 +387,9 @@ void check_net(const NetOptions& n, const std::string& name, bool marker,
 void TrainOptions::validate(const std::string& where) const {
   FT_CHECK_INPUT(threads >= 1 && threads <= 256, where, "threads = ", threads,
                  ": must be in [1, 256]");
-  FT_CHECK_INPUT(data.targets == "fused" || data.targets == "truth", where,
-                 "data.targets = \"", data.targets, "\": expected \"fused\" or \"truth\"");
+  FT_CHECK_INPUT(data.targets == "fused" || data.targets == "truth" || data.targets == "none",
+                 where, "data.targets = \"", data.targets,
+                 "\": expected \"fused\", \"truth\" or \"none\"");
   FT_CHECK_INPUT(data.stride >= 1, where, "data.stride = ", data.stride, ": must be >= 1");
   check_net(marker, "marker", true, where);
   check_net(joint, "joint", false, where);
@@ -409,6 +418,21 @@ void TrainOptions::validate(const std::string& where) const {
                  t.parallel_min_batch, ": must be >= 1");
   FT_CHECK_INPUT(t.min_delta >= 0.0, where, "trainer.min_delta = ", t.min_delta,
                  ": must be >= 0");
+  const FineTuneOptions& f = fine_tune;
+  FT_CHECK_INPUT(std::isfinite(f.lr) && f.lr >= 0.0, where, "fine_tune.lr = ", f.lr,
+                 ": must be >= 0 (0 = trainer.lr)");
+  FT_CHECK_INPUT(f.lr == 0.0 || f.lr >= t.min_lr, where, "fine_tune.lr = ", f.lr,
+                 ": must be >= trainer.min_lr (", t.min_lr, ")");
+  FT_CHECK_INPUT(f.freeze_layers >= 0, where, "fine_tune.freeze_layers = ", f.freeze_layers,
+                 ": must be >= 0");
+  FT_CHECK_INPUT(!f.init.empty() || (f.lr == 0.0 && f.freeze_layers == 0), where,
+                 "fine_tune.lr / fine_tune.freeze_layers are set but fine_tune.init is empty "
+                 "(give the run to start from: --init RUN)");
+  for (const auto& [name, net] : {std::pair<const char*, const NetOptions*>{"marker", &marker},
+                                  {"joint", &joint}})
+    FT_CHECK_INPUT(f.freeze_layers <= int(net->hidden.size()), where,
+                   "fine_tune.freeze_layers = ", f.freeze_layers, ": the ", name, " network has ",
+                   net->hidden.size() + 1, " dense layers and at least its output layer must train");
   FT_CHECK_INPUT(!output.plot || !output.python.empty(), where,
                  "output.python is empty while output.plot = true");
 }

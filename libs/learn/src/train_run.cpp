@@ -121,6 +121,8 @@ std::string TrainRunSummary::report() const {
                   m.stop_reason.empty() ? "not finished" : m.stop_reason.c_str(), m.best_epoch,
                   m.best_val_loss, m.samples_per_second);
     os << buf;
+    if (!m.init.empty())
+      os << "  fine-tuned from " << m.init << " (" << m.frozen_layers << " dense layers frozen)\n";
     if (m.figures.count > 0) {
       std::snprintf(buf, sizeof buf, "  validation, %s (%lld values): RMSE %.3f %s, MAE %.3f %s\n",
                     m.figures.what.c_str(), static_cast<long long>(m.figures.count), m.figures.rmse,
@@ -159,11 +161,21 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   } else {
     FT_CHECK_INPUT(!request.out.empty(), "train", "no output directory (--out) given");
     FT_CHECK_INPUT(!dataset_path.empty(), "train", "no dataset (--dataset) given");
+    if (!options.fine_tune.init.empty()) {
+      // Stored absolute, so --resume finds it from any working directory.
+      options.fine_tune.init = std::filesystem::absolute(options.fine_tune.init).lexically_normal().string();
+      FT_CHECK_INPUT(!same_path(options.fine_tune.init, request.out), request.out,
+                     "is the run given to fine-tune from (--init): choose another --out");
+    }
     options.validate("training options");
     models = parse_model_selection(request.models, "--model");
     summary.run_dir = request.out;
   }
 
+  const bool joint = std::find(models.begin(), models.end(), ModelKind::kJoint) != models.end();
+  FT_CHECK_INPUT(!joint || options.data.targets != "none", "--model",
+                 "the joint predictor needs angles: data.targets = \"none\" (a marker-only "
+                 "dataset) trains the marker predictor only (--model marker)");
   Dataset ds = load_dataset(dataset_path, options.data);
   summary.dataset_description = ds.describe();
   log_info(summary.dataset_description.substr(0, summary.dataset_description.find('\n')));
@@ -179,6 +191,8 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
     const OcclusionSampler check(options.marker.occlusion, layout, ds.marker_names, ds.train_visibility,
                                  "training config");
   }
+  if (!resume && !options.fine_tune.init.empty())
+    check_init_run(options.fine_tune.init, ds, options, models);
   if (!resume) {
     prepare_output_dir(request.out, request.force);
     write_run_files(request.out, ds, options, models, request.created_by);

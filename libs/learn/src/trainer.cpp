@@ -34,8 +34,12 @@ ValidationFigures figures_of(const EvalResult& r, ModelKind kind) {
   return f;
 }
 
-torch::optim::Adam make_adam(MlpNetImpl& net, const TrainerOptions& t) {
-  return torch::optim::Adam(net.parameters(), torch::optim::AdamOptions(t.lr)
+// Over the trainable parameters only: a frozen layer gets no update and no weight decay.
+torch::optim::Adam make_adam(MlpNetImpl& net, const TrainerOptions& t, double lr) {
+  std::vector<torch::Tensor> trainable;
+  for (const torch::Tensor& p : net.parameters())
+    if (p.requires_grad()) trainable.push_back(p);
+  return torch::optim::Adam(trainable, torch::optim::AdamOptions(lr)
                                                   .betas({t.adam_beta1, t.adam_beta2})
                                                   .eps(t.adam_eps)
                                                   .weight_decay(t.weight_decay));
@@ -57,6 +61,8 @@ void set_lr(torch::optim::Adam& opt, double lr) {
 ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOptions& o,
                               const std::string& dir, bool resume, const TrainHooks& hooks) {
   o.validate("training options");
+  FT_CHECK_INPUT(kind == ModelKind::kMarker || ds.has_angles(), dir,
+                 "the joint predictor needs angles; the dataset has none (data.targets = \"none\")");
   const int step_threads = o.trainer.batch_size < o.trainer.parallel_min_batch ? 1 : o.threads;
   torch::set_num_threads(o.threads);
   std::error_code ec;
@@ -79,10 +85,22 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   MlpNet net(meta.spec, make_cpu_generator(derive_seed(o.seed, tag + 1)));
   at::Generator dropout_gen = make_cpu_generator(derive_seed(o.seed, tag + 2));
   Rng rng(derive_seed(o.seed, tag + 3));
-  torch::optim::Adam optimizer = make_adam(*net, o.trainer);
+  const bool continuing = resume && path_exists(last_path);
+  const bool fine_tune = !o.fine_tune.init.empty();
   NormTensors norm;
+  std::string init_path;
+  if (fine_tune) {
+    init_path = init_checkpoint_path(o.fine_tune.init, kind);
+    // Weights and normalization of the init run (train_options.h says why the statistics
+    // are kept); a resumed run has them in last.pt already.
+    if (!continuing) load_init_checkpoint(init_path, meta, *net, &norm);
+    const auto& layers = net->layers();
+    for (int i = 0; i < o.fine_tune.freeze_layers && i < int(layers.size()); ++i)
+      for (torch::Tensor& p : layers[size_t(i)]->parameters()) p.set_requires_grad(false);
+  }
   TrainState st;
-  st.lr = o.trainer.lr;
+  st.lr = fine_tune && o.fine_tune.lr > 0.0 ? o.fine_tune.lr : o.trainer.lr;
+  torch::optim::Adam optimizer = make_adam(*net, o.trainer, st.lr);
 
   ModelTrainSummary sum;
   sum.kind = kind;
@@ -91,7 +109,11 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   sum.parameters = meta.spec.num_parameters();
   sum.train_samples = data.train_size();
   sum.val_samples = data.val_size();
-  if (resume && path_exists(last_path)) {
+  if (fine_tune) {
+    sum.init = init_path;
+    sum.frozen_layers = o.fine_tune.freeze_layers;
+  }
+  if (continuing) {
     load_last_checkpoint(last_path, *net, optimizer, &norm, meta, &st, &rng, &dropout_gen);
     set_lr(optimizer, st.lr);
     if (st.finished && st.stop_reason == "max epochs" && o.trainer.max_epochs > st.epoch) {
@@ -101,7 +123,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     sum.resumed = true;
     log_info(to_string(kind), " predictor: resuming ", dir, " after epoch ", st.epoch,
              st.finished ? " (already finished)" : "");
-  } else {
+  } else if (!fine_tune) {
     norm = data.compute_norm(nopt.normalize, nopt.std_floor, nopt.shared_output_scale);
   }
   sum.start_epoch = st.epoch;

@@ -85,6 +85,7 @@ const char* ft_status_string(ft_status s) {
     case FT_ERROR_MODEL: return "model error";
     case FT_ERROR_INPUT: return "input error";
     case FT_ERROR_INTERNAL: return "internal error";
+    case FT_NO_ANGLES: return "no angles (marker-only model)";
   }
   return "unknown status";
 }
@@ -181,7 +182,13 @@ ft_status ft_tracker_get_wrist_pose(const ft_tracker* t, float pose7[7]) {
   return FT_OK;
 }
 
+int ft_tracker_has_angles(const ft_tracker* t) {
+  return t && t->tracker.bundle().has_joints() ? 1 : 0;
+}
+
 ft_status ft_tracker_get_angles(const ft_tracker* t, float* angles, int n) {
+  if (t && !t->tracker.bundle().has_joints())
+    return fail(t, FT_NO_ANGLES, "ft_tracker_get_angles: the model is marker-only (no joint angles)");
   const ft_status st = check_size(t, angles, n, t ? t->tracker.num_joints() : 0,
                                   "ft_tracker_get_angles: joint count");
   if (st != FT_OK) return st;
@@ -191,6 +198,9 @@ ft_status ft_tracker_get_angles(const ft_tracker* t, float* angles, int n) {
 }
 
 ft_status ft_tracker_get_bone_rotations(const ft_tracker* t, float* wxyz, int n) {
+  if (t && !t->tracker.bundle().has_joints())
+    return fail(t, FT_NO_ANGLES,
+                "ft_tracker_get_bone_rotations: the model is marker-only (no joint angles)");
   const ft_status st = check_size(t, wxyz, n, t ? int(t->bones.size()) : 0,
                                   "ft_tracker_get_bone_rotations: bone count");
   if (st != FT_OK) return st;

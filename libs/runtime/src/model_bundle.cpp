@@ -91,7 +91,9 @@ void ModelBundle::validate(const std::string& where) const {
                  "', expected 'rad'");
   const int M = num_markers(), J = num_joints();
   FT_CHECK_INPUT(M >= 3, where, "marker_names has ", M, " markers, need at least 3");
-  FT_CHECK_INPUT(J >= 1, where, "joint_names is empty");
+  FT_CHECK_INPUT(J >= 1 || !has_joints(), where, "joint_names is empty");
+  FT_CHECK_INPUT(J == 0 || has_joints(), where, "joint_names lists ", J,
+                 " joints but the model has no joint net (a marker-only model has no joint names)");
   check_unique(marker_names, "marker_names", where);
   check_unique(joint_names, "joint_names", where);
   FT_CHECK_INPUT(template_H.cols() == M, where, "template_H has ", template_H.cols(),
@@ -106,9 +108,14 @@ void ModelBundle::validate(const std::string& where) const {
     FT_CHECK_INPUT(seen.insert(a).second, where, "alignment marker index ", a, " is listed twice");
   }
   validate_mlp(marker_net, "marker_net", marker_net_inputs(), 3 * M, where);
-  validate_mlp(joint_net, "joint_net", 3 * M, J, where);
   validate_norm(marker_norm, "marker_net", marker_net_inputs(), 3 * M, where);
-  validate_norm(joint_norm, "joint_net", 3 * M, J, where);
+  if (has_joints()) {
+    validate_mlp(joint_net, "joint_net", 3 * M, J, where);
+    validate_norm(joint_norm, "joint_net", 3 * M, J, where);
+  } else {
+    FT_CHECK_INPUT(joint_norm.identity(), where,
+                   "joint_net normalization is set but the model has no joint net");
+  }
 }
 
 void mlp_forward(const Mlp& net, const Normalization& norm, const float* in, float* out,

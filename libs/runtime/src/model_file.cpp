@@ -115,14 +115,17 @@ json metadata_json(const ModelBundle& b) {
        {{"marker_input_mask", b.marker_options.marker_input_mask},
         {"align_on_all_visible", b.marker_options.align_on_all_visible}}},
       {"marker_net", net_json(b.marker_net)},
-      {"joint_net", net_json(b.joint_net)},
+      {"joint_net", b.has_joints() ? net_json(b.joint_net) : json(nullptr)},
       {"units", {{"length", b.length_unit}, {"angle", b.angle_unit}}},
       {"dataset", b.dataset},
       {"created_by", b.created_by},
       {"methods",
-       {{"predict_markers", "[B, 3M] (+ [B, M] mask) object space, occluded = 0 -> [B, 3M]"},
-        {"predict_joints", "[B, 3M] aligned on the alignment markers -> [B, J] radians"},
-        {"forward", "predict_joints(predict_markers(x))"}}},
+       b.has_joints()
+           ? json{{"predict_markers", "[B, 3M] (+ [B, M] mask) object space, occluded = 0 -> [B, 3M]"},
+                  {"predict_joints", "[B, 3M] aligned on the alignment markers -> [B, J] radians"},
+                  {"forward", "predict_joints(predict_markers(x))"}}
+           : json{{"predict_markers", "[B, 3M] (+ [B, M] mask) object space, occluded = 0 -> [B, 3M]"},
+                  {"forward", "predict_markers(x) (marker-only model: no joint net)"}}},
   };
 }
 
@@ -193,8 +196,9 @@ void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std:
     Eigen::VectorXf in;
   };
   Eigen::VectorXf xj = x.head(3 * b.num_markers());
-  for (const Check& c : {Check{"predict_markers", &b.marker_net, &b.marker_norm, x},
-                         Check{"predict_joints", &b.joint_net, &b.joint_norm, xj}}) {
+  std::vector<Check> checks = {Check{"predict_markers", &b.marker_net, &b.marker_norm, x}};
+  if (b.has_joints()) checks.push_back(Check{"predict_joints", &b.joint_net, &b.joint_norm, xj});
+  for (const Check& c : checks) {
     const Eigen::VectorXf expect = mlp_forward(*c.net, *c.norm, c.in);
     torch::Tensor t = to_tensor(Eigen::MatrixXf(c.in.transpose()));
     torch::Tensor y;
@@ -259,9 +263,11 @@ ModelBundle bundle_from_module(torch::jit::Module& m, torch::jit::ExtraFilesMap&
   FT_CHECK_INPUT(meta.contains("marker_net") && meta.contains("joint_net"), path,
                  "metadata.json lacks marker_net / joint_net");
   b.marker_net = load_net(m, meta["marker_net"], "marker", path);
-  b.joint_net = load_net(m, meta["joint_net"], "joint", path);
+  if (!meta["joint_net"].is_null()) {  // null: a marker-only model
+    b.joint_net = load_net(m, meta["joint_net"], "joint", path);
+    b.joint_norm = load_norm(m, "joint", path);
+  }
   b.marker_norm = load_norm(m, "marker", path);
-  b.joint_norm = load_norm(m, "joint", path);
   b.validate(path);
   check_methods_agree(m, b, path);
   return b;
@@ -273,7 +279,7 @@ void save_model_file(const std::string& path, const ModelBundle& b) {
   b.validate(path);
   torch::jit::Module m("FingertrackModel");
   register_net(m, "marker", b.marker_net, b.marker_norm);
-  register_net(m, "joint", b.joint_net, b.joint_norm);
+  if (b.has_joints()) register_net(m, "joint", b.joint_net, b.joint_norm);
   m.register_buffer("template_H", to_tensor(Eigen::MatrixXf(b.template_H)));
   m.register_attribute("training", c10::BoolType::get(), false);
   m.register_attribute("fingertrack_format_version", c10::IntType::get(),
@@ -288,10 +294,14 @@ void save_model_file(const std::string& path, const ModelBundle& b) {
                        b.marker_options.marker_input_mask);
   m.register_attribute("length_unit", c10::StringType::get(), b.length_unit);
   m.register_attribute("angle_unit", c10::StringType::get(), b.angle_unit);
-  const std::string src = net_source("predict_markers", "marker", b.marker_net) + "\n" +
-                          net_source("predict_joints", "joint", b.joint_net) + "\n" +
-                          "def forward(self, x: Tensor) -> Tensor:\n"
-                          "    return self.predict_joints(self.predict_markers(x))\n";
+  const std::string src =
+      b.has_joints() ? net_source("predict_markers", "marker", b.marker_net) + "\n" +
+                           net_source("predict_joints", "joint", b.joint_net) + "\n" +
+                           "def forward(self, x: Tensor) -> Tensor:\n"
+                           "    return self.predict_joints(self.predict_markers(x))\n"
+                     : net_source("predict_markers", "marker", b.marker_net) + "\n" +
+                           "def forward(self, x: Tensor) -> Tensor:\n"
+                           "    return self.predict_markers(x)\n";
   // A failed define() leaves the module unusable; it is discarded with the exception.
   try {
     m.define(src);

@@ -42,7 +42,9 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   J = b.num_joints();
   FT_CHECK_INPUT(M <= kMaxObjectSpaceMarkers, "model", M, " markers, the runtime supports up to ",
                  kMaxObjectSpaceMarkers);
-  if (!b.hand_model.empty()) {
+  // The hand model serves the angles (post-processing, bone rotations): a marker-only
+  // model (no joint net) fills markers and reports no angles, so it does not load one.
+  if (!b.hand_model.empty() && b.has_joints()) {
     hand.emplace(HandModel::parse(b.hand_model, "model file hand_model.toml"));
     joint_to_dof.resize(J);
     for (int j = 0; j < J; ++j) {
@@ -133,8 +135,9 @@ bool Tracker::Impl::joints_and_pose() {
   out.X_WH.setIdentity();
   out.X_WH.linear() = X_WH.R;
   out.X_WH.translation() = X_WH.t;
-  mlp_forward(b.joint_net, b.joint_norm, joint_in.data(), out.angles.data(), scratch_a.data(),
-              scratch_b.data());
+  if (b.has_joints())
+    mlp_forward(b.joint_net, b.joint_norm, joint_in.data(), out.angles.data(), scratch_a.data(),
+                scratch_b.data());
   out.fingers_corrected = 0;
   if (!hand) return true;
   for (int j = 0; j < J; ++j) q_model[joint_to_dof[j]] = out.angles[j];

@@ -25,6 +25,12 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(out);
     const ModelBundle b = load_reference_model(ref, read_text_file(hand_path), hand_path);
     save_model_file(out + "/reference.pt", b);
+    // The same marker network as a marker-only model (no joint net, no angles).
+    ModelBundle markers_only = b;
+    markers_only.joint_net = Mlp();
+    markers_only.joint_norm = Normalization();
+    markers_only.joint_names.clear();
+    save_model_file(out + "/markers_only.pt", markers_only);
 
     // 2 s at 60 fps: the template moving and turning, the index tip flexing; the index tip
     // hidden for 0.5 s and nearly everything hidden for a few frames (held pose).

@@ -21,7 +21,7 @@ std::string compare_names(const std::vector<std::string>& model,
 class TrackerMethod final : public StreamMethod {
  public:
   // score_joints = false: only the filled markers are scored (e.g. a model whose joint
-  // layout differs from the dataset's).
+  // layout differs from the dataset's); always so for a marker-only model.
   TrackerMethod(std::string label, const ModelBundle& bundle, const TrackerOptions& options,
                 bool score_joints = true);
   std::string name() const override { return label_; }

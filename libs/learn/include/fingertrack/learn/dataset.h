@@ -5,7 +5,9 @@
 //
 // A frame is usable when every marker is visible with finite coordinates, its target
 // angles are finite, its fused frame is valid (targets = "fused"), and the markers align
-// on the alignment markers. Stored per frame:
+// on the alignment markers. With targets = "none" (a marker-only dataset: no /fused or
+// /truth needed) only the markers count and no angles are kept: such a dataset trains the
+// marker predictor only. Stored per frame:
 //   markers_O: the complete markers aligned on the ALIGNMENT markers (the joint predictor
 //              input, DESIGN.md). The marker predictor re-aligns them on whichever markers
 //              its augmentation leaves visible (alignment is rigid, so re-aligning these
@@ -26,7 +28,7 @@ struct SplitData {
   std::string name;                // "train" / "val"
   int64_t frames = 0;
   std::vector<float> markers_O;    // [frames, 3M]
-  std::vector<float> angles;       // [frames, J]
+  std::vector<float> angles;       // [frames, J]; empty when targets = "none"
   std::vector<int32_t> session;    // [frames] index into Dataset::sessions
 };
 
@@ -53,7 +55,8 @@ struct Dataset {
   std::string name;                // manifest name
   std::string manifest_path;
   std::string manifest_text;
-  std::string targets;             // "fused" / "truth"
+  std::string targets;             // "fused" / "truth" / "none" (no angles)
+  bool has_angles() const { return targets != "none"; }
   // Layout (shared by every session).
   std::string hand = "left";
   std::vector<std::string> marker_names;

@@ -9,9 +9,11 @@
 namespace fingertrack {
 
 // Reads RUN/run.toml, RUN/config.toml, RUN/hand_model.toml, RUN/dataset_manifest.toml and
-// RUN/{marker,joint}/best.pt. Throws InputError naming the file for a missing or
-// inconsistent part (e.g. a run trained with --model marker has no joint predictor). The
-// result is validated (ModelBundle::validate); created_by is left for the caller.
+// the best.pt of every model the run trained. A run trained with --model marker gives a
+// marker-only bundle (no joint net, no joint names: ModelBundle::has_joints() is false); a
+// run without a marker predictor is refused. Throws InputError naming the file for a
+// missing or inconsistent part (e.g. a model the run has not finished). The result is
+// validated (ModelBundle::validate); created_by is left for the caller.
 ModelBundle bundle_from_run(const std::string& run_dir);
 
 }  // namespace fingertrack

@@ -14,6 +14,8 @@ namespace fingertrack {
 struct DataOptions {
   // "fused": targets from /fused/angles, frames gated by /fused/valid (recorded data).
   // "truth": /truth/angles (simulated sessions; every frame counts as valid).
+  // "none": no angles (marker-only datasets): every complete marker frame counts; only the
+  //         marker predictor can be trained (`--model marker`).
   std::string targets = "fused";
   // Use every n-th usable frame (1 = all). Neighbouring frames at 60 Hz are near copies.
   int stride = 1;
@@ -101,6 +103,24 @@ struct TrainerOptions {
   int parallel_min_batch = 256;
 };
 
+// Fine-tuning (`train --init RUN`): the networks start from the best weights of a previous
+// run instead of random ones. The run must have the same layout (marker names; joint names
+// for the joint predictor) and the same network shapes (hidden widths, activation, mask
+// inputs): train with the init run's config (--config RUN/config.toml) and change only
+// what fine-tuning needs.
+// Normalization policy: the init run's statistics are KEPT (this config's normalize,
+// std_floor and shared_output_scale are not used). The weights were learned on inputs and
+// outputs scaled by those statistics; statistics recomputed on the new data (often a few
+// minutes of real takes) would change the function the network computes before the first
+// step, and a frozen layer would see inputs it was never trained on.
+struct FineTuneOptions {
+  std::string init;       // run directory to start from; empty: random weights
+  double lr = 0.0;        // initial learning rate when fine-tuning; 0: trainer.lr
+  // The first N dense layers, counted from the input, keep their init weights (not
+  // trained, not decayed). Must leave at least the output layer to train.
+  int freeze_layers = 0;
+};
+
 struct OutputOptions {
   bool plot = true;                          // training-curve PNG via scripts/plot_training.py
   std::string python = "/usr/bin/python3";   // interpreter with matplotlib
@@ -115,6 +135,7 @@ struct TrainOptions {
   NetOptions marker;   // marker predictor (autoencoder)
   NetOptions joint;    // joint predictor
   TrainerOptions trainer;
+  FineTuneOptions fine_tune;
   OutputOptions output;
 
   TrainOptions();      // reference sizes for marker / joint

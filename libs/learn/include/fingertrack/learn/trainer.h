@@ -61,6 +61,8 @@ struct ModelTrainSummary {
   double samples_per_second = 0.0;  // training samples (forward + backward) per second
   ValidationFigures figures;   // of the best weights
   std::vector<EpochRecord> log;
+  std::string init;            // fine-tuning: the checkpoint the weights started from
+  int frozen_layers = 0;       // fine-tuning: dense layers kept at their init weights
 };
 
 struct TrainHooks {
@@ -75,6 +77,15 @@ struct TrainHooks {
 // good checkpoint is kept), a failed checkpoint write, or a resume that does not match.
 ModelTrainSummary train_model(ModelKind kind, const Dataset& dataset, const TrainOptions& options,
                               const std::string& dir, bool resume, const TrainHooks& hooks = {});
+
+// Fine-tuning (TrainOptions::fine_tune): RUN/<kind>/best.pt.
+std::string init_checkpoint_path(const std::string& run_dir, ModelKind kind);
+// Checks before anything is written that `run_dir` can start the `models` on `dataset` with
+// `options`: a training run holding each model, trained on the same marker names (and joint
+// names for the joint predictor), with the same network shapes. Throws a one-line InputError
+// naming the run and the first difference.
+void check_init_run(const std::string& run_dir, const Dataset& dataset, const TrainOptions& options,
+                    const std::vector<ModelKind>& models);
 
 // A model checkpoint (best.pt or last.pt) read back without torch in the caller.
 struct ModelCheckpoint {

@@ -33,7 +33,8 @@ typedef enum ft_status {
   FT_ERROR_INVALID_ARGUMENT = 1, /* NULL pointer, wrong array size, index out of range */
   FT_ERROR_MODEL = 2,            /* model file missing, unreadable or not a fingertrack export */
   FT_ERROR_INPUT = 3,            /* bad frame: wrong marker count, timestamp going backwards */
-  FT_ERROR_INTERNAL = 4          /* a bug in fingertrack (please report the message) */
+  FT_ERROR_INTERNAL = 4,         /* a bug in fingertrack (please report the message) */
+  FT_NO_ANGLES = 5               /* marker-only model: no joint angles or bone rotations */
 } ft_status;
 
 typedef enum ft_track_state {
@@ -87,9 +88,15 @@ FT_API ft_status ft_tracker_reset(ft_tracker* tracker);
 FT_API ft_track_state ft_tracker_state(const ft_tracker* tracker);
 /* Wrist pose X_WH: 7 floats. */
 FT_API ft_status ft_tracker_get_wrist_pose(const ft_tracker* tracker, float pose7[7]);
-/* n_joints angles, radians, joint order. */
+/* 1 when the model predicts joint angles; 0 for a marker-only model (trained with
+ * `fingertrack train --model marker`): it fills the markers and gives the wrist pose, has 0
+ * joints and 0 bones, and ft_tracker_get_angles / ft_tracker_get_bone_rotations return
+ * FT_NO_ANGLES (no output written). */
+FT_API int ft_tracker_has_angles(const ft_tracker* tracker);
+/* n_joints angles, radians, joint order. FT_NO_ANGLES for a marker-only model. */
 FT_API ft_status ft_tracker_get_angles(const ft_tracker* tracker, float* angles, int n_joints);
-/* n_bones local rotations R_PB (w, x, y, z), bone order. */
+/* n_bones local rotations R_PB (w, x, y, z), bone order. FT_NO_ANGLES for a marker-only
+ * model. */
 FT_API ft_status ft_tracker_get_bone_rotations(const ft_tracker* tracker, float* wxyz,
                                                int n_bones);
 /* Filled marker positions (3 * n_markers) and 1 = predicted flags (n_markers); either

@@ -10,6 +10,8 @@
 //                                             -> [B, J] radians
 //            forward(x, ...)                  -> predict_joints(predict_markers(x)) (no
 //            re-alignment between the two: that is the runtime's job)
+//   A marker-only model (trained with `train --model marker`) has no joint net: no
+//   predict_joints, forward = predict_markers, metadata "joint_net": null, no joint names.
 //   attributes fingertrack_format_version, hand, marker_names, joint_names, ...
 //   extra files "metadata.json" (all metadata), "hand_model.toml", "train_config.toml".
 // Normalization is applied inside the TorchScript methods; the Eigen runtime applies the same
@@ -72,7 +74,7 @@ struct ModelBundle {
   std::vector<std::string> joint_names;      // J, order of the joint outputs ("index1.x")
   MarkerNetOptions marker_options;
   Mlp marker_net;                            // 3M (or 4M) -> 3M
-  Mlp joint_net;                             // 3M -> J, radians
+  Mlp joint_net;                             // 3M -> J, radians; empty: marker-only model
   Normalization marker_norm, joint_norm;
   // Provenance.
   std::string train_config;                  // training config text (TOML)
@@ -84,6 +86,9 @@ struct ModelBundle {
 
   int num_markers() const { return int(marker_names.size()); }
   int num_joints() const { return int(joint_names.size()); }
+  // False for a marker-only model: it fills markers and predicts no angles (then
+  // joint_names is empty and joint_norm identity).
+  bool has_joints() const { return !joint_net.layers.empty(); }
   int marker_net_inputs() const {
     return marker_options.marker_input_mask ? 4 * num_markers() : 3 * num_markers();
   }

@@ -78,7 +78,9 @@ struct TrackerFrame {
   bool pose_held() const { return status != TrackStatus::kTracked; }
 
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();  // wrist (hand frame) in world
-  std::vector<float> angles;                 // J, radians, bundle joint order
+  // J, radians, bundle joint order; empty for a marker-only model (bundle().has_joints()
+  // false: markers and wrist pose only).
+  std::vector<float> angles;
   // Local rotation of every bone of the hand model (R_PB, rest rotation included), in the
   // model's bone order; empty when the model file has no hand model.
   std::vector<Eigen::Quaterniond> R_PB;
@@ -105,7 +107,8 @@ class Tracker {
   const TrackerOptions& options() const;
   int num_markers() const;
   int num_joints() const;
-  // The hand model of the file, or nullptr when it has none (no post-processing, no R_PB).
+  // The hand model of the file, or nullptr when it has none or the model predicts no
+  // angles (a marker-only model): no post-processing, no R_PB.
   const HandModel* hand_model() const;
   std::vector<std::string> bone_names() const;  // order of TrackerFrame::R_PB
 

@@ -1,0 +1,68 @@
+// Fine-tuning from a previous run: the checks made before a run directory is created
+// (the weights themselves are loaded by the trainer, checkpoint.cpp).
+#include <filesystem>
+#include <toml++/toml.h>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/learn/trainer.h"
+
+namespace fingertrack {
+
+namespace {
+
+std::vector<std::string> names_of(const toml::table& t, const char* key, const std::string& path) {
+  const toml::array* a = t[key].as_array();
+  FT_CHECK_INPUT(a, path, "has no '", key, "' array (not a training run?)");
+  std::vector<std::string> out;
+  for (const toml::node& n : *a) out.push_back(n.value_or(std::string()));
+  return out;
+}
+
+// "name 3 is 'X', expected 'Y'" / "12 names instead of 19", or "".
+std::string difference(const std::vector<std::string>& run, const std::vector<std::string>& data) {
+  if (run.size() != data.size())
+    return "the dataset has " + std::to_string(data.size()) + " names, the run " +
+           std::to_string(run.size());
+  for (size_t i = 0; i < run.size(); ++i)
+    if (run[i] != data[i])
+      return "name " + std::to_string(i) + " is '" + data[i] + "' in the dataset, '" + run[i] +
+             "' in the run";
+  return "";
+}
+
+}  // namespace
+
+std::string init_checkpoint_path(const std::string& run_dir, ModelKind kind) {
+  return run_dir + "/" + to_string(kind) + "/best.pt";
+}
+
+void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOptions& o,
+                    const std::vector<ModelKind>& models) {
+  const std::string where = "fine_tune.init " + run_dir;
+  FT_CHECK_INPUT(std::filesystem::is_directory(run_dir), where, "is not a run directory");
+  const std::string run_path = run_dir + "/run.toml";
+  FT_CHECK_INPUT(path_exists(run_path), where, "is not a training run (no run.toml)");
+  const toml::table run = parse_toml_file(run_path);
+  const std::string m = difference(names_of(run, "marker_names", run_path), ds.marker_names);
+  FT_CHECK_INPUT(m.empty(), where, "has another marker layout than dataset ", ds.name, ": ", m);
+  for (ModelKind kind : models) {
+    if (kind == ModelKind::kJoint) {
+      const std::string j = difference(names_of(run, "joint_names", run_path), ds.joint_names);
+      FT_CHECK_INPUT(j.empty(), where, "has other joint names than dataset ", ds.name, ": ", j);
+    }
+    const std::string path = init_checkpoint_path(run_dir, kind);
+    FT_CHECK_INPUT(path_exists(path), where, "has no trained ", to_string(kind), " predictor (",
+                   path, " is missing)");
+    const ModelCheckpoint c = read_model_checkpoint(path);
+    const NetSpec want = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
+    const Activation act = c.net.layers.size() > 1 ? c.net.layers.front().activation : want.activation;
+    FT_CHECK_INPUT(c.net.describe() == want.describe() && act == want.activation, where,
+                   "fine-tuning needs the same network: the run's ", to_string(kind), " network is ",
+                   c.net.describe(), " ", to_string(act), ", this config's ", want.describe(), " ",
+                   to_string(want.activation), " (train with --config ", run_dir, "/config.toml)");
+  }
+}
+
+}  // namespace fingertrack
