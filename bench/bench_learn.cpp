@@ -60,7 +60,7 @@ const Dataset& bench_dataset() {
     const HandModel model = HandModel::load((root / "configs/hand/pavllo2018.toml").string());
     const Session train = make_session(model, "S1", 20000, 1), val = make_session(model, "S2", 1000, 2);
     DataOptions d;
-    d.targets = "truth";
+    d.targets = TargetSource::kTruth;
     return make_dataset({&train, &val}, {"train", "val"}, d, "bench");
   }();
   return ds;
@@ -74,7 +74,7 @@ void BM_TrainEpoch(benchmark::State& state) {
   TrainOptions o;
   o.threads = int(state.range(1));
   o.trainer.parallel_min_batch = 1;  // the steps use `threads` too (measures both)
-  o.data.targets = "truth";
+  o.data.targets = TargetSource::kTruth;
   o.trainer.max_epochs = 1;
   o.output.plot = false;
   o.output.progress = false;

@@ -1,13 +1,7 @@
 // fingertrack train: the marker and joint predictors from a dataset manifest, into a run
 // directory; --resume continues a run; --search runs a hyperparameter search.
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <string>
 #include <thread>
@@ -15,73 +9,13 @@
 
 #include "commands.h"
 #include "fingertrack/core/error.h"
-#include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
-#include "fingertrack/learn/plot.h"
 #include "fingertrack/learn/search.h"
 #include "fingertrack/learn/train_options.h"
 #include "fingertrack/learn/train_run.h"
 
-extern char** environ;
-
 namespace fingertrack::cli {
 namespace {
-
-std::string self_executable() {
-  std::error_code ec;
-  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  FT_CHECK_INPUT(!ec, "train --search", "cannot find the fingertrack executable: ", ec.message());
-  return p.string();
-}
-
-std::string last_line(const std::string& text) {
-  std::string t = text;
-  while (!t.empty() && (t.back() == '\n' || t.back() == '\r')) t.pop_back();
-  const size_t nl = t.rfind('\n');
-  return nl == std::string::npos ? t : t.substr(nl + 1);
-}
-
-// One child process per trial, so trials can run in parallel (torch's thread settings are
-// process-wide). Its stderr goes to trials/<name>.log.
-TrialRunner subprocess_runner(const std::string& dataset, const std::string& models,
-                              const std::string& search_dir) {
-  const std::string exe = self_executable();
-  return [=](const SearchTrial& trial, const std::string& run_dir) {
-    const std::string config = search_dir + "/trials/" + trial.name + ".toml";
-    const std::string log = search_dir + "/trials/" + trial.name + ".log";
-    write_text_file_atomic(config, to_toml(trial.options));
-    const std::string data = trial.dataset.empty() ? dataset : trial.dataset;  // k-fold: the fold's
-    std::vector<std::string> args = {exe,      "--quiet", "train", "--dataset", data,    "--model",
-                                     models,   "--config", config, "--out",     run_dir};
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-    pid_t pid = 0;
-    const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    TrialOutcome o;
-    if (rc != 0) {
-      o.error = "cannot start " + exe;
-      return o;
-    }
-    int status = 0;
-    waitpid(pid, &status, 0);
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      std::string msg;
-      try {
-        msg = last_line(read_text_file(log));
-      } catch (const InputError&) {
-      }
-      o.error = msg.empty() ? "trial process failed (see " + log + ")" : msg;
-      return o;
-    }
-    return outcome_from_run(run_dir);
-  };
-}
 
 struct TrainCommand {
   std::string dataset;
@@ -112,18 +46,11 @@ struct TrainCommand {
   }
 
   TrainOptions options() const {
-    std::string path = config;
-    if (path.empty()) path = default_train_config();
-    TrainOptions o;
-    if (path_exists(path)) {
-      o = load_train_options(path);
-    } else {
-      FT_CHECK_INPUT(config.empty(), config, "config file does not exist");
-      log_warn("reference config ", path, " not found; using the built-in reference defaults");
+    TrainOptions o = resolve_train_options(config, overrides());
+    if (!init.empty()) {
+      o.fine_tune.init = init;
+      o.validate("--init");
     }
-    for (const std::string& a : overrides()) set_train_option_assignment(&o, a, "command line");
-    if (!init.empty()) o.fine_tune.init = init;
-    o.validate(config.empty() ? "command line" : config);
     return o;
   }
 
@@ -160,7 +87,7 @@ struct TrainCommand {
       const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
       FT_CHECK_INPUT(jobs >= 0, "--jobs", "must be >= 0 (0 = cores / threads), not ", jobs);
       so.jobs = jobs > 0 ? jobs : std::max(1, cores / o.threads);
-      const SearchSummary s = run_search(space, o, so, subprocess_runner(dataset, model, out));
+      const SearchSummary s = run_search(space, o, so, subprocess_trial_runner(dataset, model, out));
       if (!quiet) {
         std::fputs(s.table().c_str(), stdout);
         std::printf("ranked table: %s/search.csv; best run: %s\n", out.c_str(),

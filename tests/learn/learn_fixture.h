@@ -146,7 +146,7 @@ inline std::string write_small_dataset(const std::string& dir, int64_t frames = 
 inline TrainOptions tiny_options() {
   TrainOptions o;
   o.threads = 1;
-  o.data.targets = "truth";
+  o.data.targets = TargetSource::kTruth;
   o.marker.hidden = {16};
   o.marker.dropout = {0.0};
   o.joint.hidden = {16, 16};

@@ -23,7 +23,7 @@ const Dataset& dataset() {
   static const Dataset ds = [] {
     testing::write_small_dataset(dir->path());
     DataOptions d;
-    d.targets = "truth";
+    d.targets = TargetSource::kTruth;
     return load_dataset(dir->path(), d);
   }();
   return ds;
@@ -33,7 +33,7 @@ MarkerSampleLayout layout_of(const Dataset& ds, bool mask = false) {
   MarkerSampleLayout l;
   l.template_H = ds.template_H;
   l.alignment_markers = ds.alignment_markers;
-  l.mask_inputs = mask;
+  l.inputs.marker_input_mask = mask;
   return l;
 }
 
@@ -207,7 +207,7 @@ TEST(Augmentation, DegenerateAlignmentsAreNeverProduced) {
 TEST(Augmentation, RecordedModeDrawsRecordedOcclusions) {
   const Dataset& ds = dataset();
   OcclusionOptions opt;
-  opt.mode = "recorded";
+  opt.mode = OcclusionMode::kRecorded;
   const OcclusionSampler sampler(opt, layout_of(ds), ds.marker_names, ds.train_visibility, "test");
   std::set<std::vector<uint8_t>> recorded;
   for (const VisibilityPattern& p : ds.train_visibility) recorded.insert(p.visible);

@@ -16,7 +16,7 @@ using testing::TempDir;
 
 DataOptions truth() {
   DataOptions d;
-  d.targets = "truth";
+  d.targets = TargetSource::kTruth;
   return d;
 }
 

@@ -29,7 +29,7 @@ std::string write_marker_only_dataset(const std::string& dir) {
 
 DataOptions no_targets() {
   DataOptions d;
-  d.targets = "none";
+  d.targets = TargetSource::kNone;
   return d;
 }
 
@@ -63,7 +63,7 @@ TEST(MarkerOnly, TrainsTheMarkerPredictorExportsAndTracks) {
   r.out = tmp.file("run");
   r.models = "marker";
   r.options = testing::tiny_options();
-  r.options.data.targets = "none";
+  r.options.data.targets = TargetSource::kNone;
   r.options.trainer.max_epochs = 2;
   const TrainRunSummary s = run_training(r);
   ASSERT_EQ(s.models.size(), 1u);

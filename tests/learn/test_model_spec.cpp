@@ -20,8 +20,8 @@ TEST(ModelSpec, ReferenceSizes) {
 
 TEST(ModelSpec, MaskInputsAndOtherLayouts) {
   TrainOptions o;
-  o.marker.mask_inputs = true;
-  o.marker.activation = "linear";
+  o.marker.inputs.marker_input_mask = true;
+  o.marker.activation = Activation::kLinear;
   EXPECT_EQ(make_net_spec(ModelKind::kMarker, o, 9, 26).describe(), "36-200-150-200-27");
   EXPECT_EQ(make_net_spec(ModelKind::kMarker, o, 9, 26).activation, Activation::kLinear);
   // The joint predictor never takes the mask; a 13-marker glove with 20 angles.

@@ -24,7 +24,7 @@ TEST(TrainOptions, DefaultsAreTheReference) {
   EXPECT_EQ(o.marker.occlusion.counts.size(), 4u);
   EXPECT_DOUBLE_EQ(o.marker.occlusion.counts.at(1), 0.70);
   EXPECT_EQ(o.threads, 2);
-  EXPECT_EQ(o.data.targets, "fused");
+  EXPECT_EQ(o.data.targets, TargetSource::kFused);
   EXPECT_FALSE(o.joint.shape.enabled);  // shape augmentation is not in the reference
   EXPECT_TRUE(o.joint.shared_output_scale);  // the reference's angle / 180 deg
   EXPECT_FALSE(o.marker.shared_output_scale);
@@ -81,8 +81,8 @@ TEST(TrainOptions, BestConfigKeepsTheReferenceArchitecture) {
   EXPECT_EQ(b.marker.hidden, r.marker.hidden);
   EXPECT_EQ(b.joint.hidden, r.joint.hidden);
   EXPECT_EQ(b.joint.dropout, r.joint.dropout);
-  EXPECT_TRUE(b.marker.mask_inputs);
-  EXPECT_EQ(b.marker.occlusion.mode, "counts");
+  EXPECT_TRUE(b.marker.inputs.marker_input_mask);
+  EXPECT_EQ(b.marker.occlusion.mode, OcclusionMode::kCounts);
   EXPECT_EQ(b.marker.occlusion.counts.rbegin()->first, 6);
   EXPECT_DOUBLE_EQ(b.trainer.lr, r.trainer.lr);
   EXPECT_EQ(b.trainer.batch_size, r.trainer.batch_size);
@@ -143,7 +143,7 @@ TEST(TrainOptions, SetOptionUsesTheSameKeys) {
   set_train_option(&o, "trainer.lr", "3e-4", "cli");
   EXPECT_DOUBLE_EQ(o.trainer.lr, 3e-4);
   set_train_option_assignment(&o, "data.targets=truth", "cli");  // bare word = string
-  EXPECT_EQ(o.data.targets, "truth");
+  EXPECT_EQ(o.data.targets, TargetSource::kTruth);
   set_train_option_assignment(&o, "joint.hidden = [8, 8]", "cli");
   EXPECT_EQ(o.joint.hidden, (std::vector<int>{8, 8}));
   set_train_option(&o, "trainer.max_epochs", "7", "cli");

@@ -21,7 +21,7 @@ const Dataset& dataset() {
   static const Dataset ds = [] {
     testing::write_small_dataset(dir->path());
     DataOptions d;
-    d.targets = "truth";
+    d.targets = TargetSource::kTruth;
     return load_dataset(dir->path(), d);
   }();
   return ds;
@@ -92,7 +92,7 @@ TEST(Trainer, SharedOutputScaleWeighsEveryAngleAlike) {
 TEST(Trainer, MarkerFiguresAreOnTheOccludedMarkers) {
   TempDir dir;
   TrainOptions o = testing::tiny_options();
-  o.marker.mask_inputs = true;
+  o.marker.inputs.marker_input_mask = true;
   const ModelTrainSummary s = train_model(ModelKind::kMarker, dataset(), o, dir.path(), false);
   EXPECT_EQ(s.architecture, "36-16-27");
   EXPECT_EQ(s.figures.what, "occluded markers");
@@ -101,7 +101,7 @@ TEST(Trainer, MarkerFiguresAreOnTheOccludedMarkers) {
   EXPECT_GT(s.figures.count, dataset().val.frames);
   EXPECT_LT(s.figures.count, 2 * dataset().val.frames);
   const ModelCheckpoint c = read_model_checkpoint(dir.file("best.pt"));
-  EXPECT_TRUE(c.mask_inputs);
+  EXPECT_TRUE(c.marker_options.marker_input_mask);
   const ValidationFigures f = validate_checkpoint(c, dataset(), o);
   EXPECT_EQ(f.count, s.figures.count);
   EXPECT_NEAR(f.rmse, s.figures.rmse, 1e-4 * s.figures.rmse);

@@ -51,7 +51,7 @@ bool make_marker_sample(const MarkerSampleLayout& layout, const float* p_O, cons
   const int M = layout.num_markers();
   Alignment X;
   // Writes the visible markers of `input` in the new object space, 0 for the occluded ones.
-  if (to_object_space(layout.template_H, p_O, visible, !layout.align_on_all_visible,
+  if (to_object_space(layout.template_H, p_O, visible, !layout.inputs.align_on_all_visible,
                       layout.alignment_markers, input, &X) != AlignStatus::kOk)
     return false;
   const Eigen::Matrix3d R_OW = X.R.transpose();
@@ -60,7 +60,7 @@ bool make_marker_sample(const MarkerSampleLayout& layout, const float* p_O, cons
     const Eigen::Vector3d q = R_OW * (p - X.t);
     for (int k = 0; k < 3; ++k) target[3 * m + k] = float(q[k]);
   }
-  if (layout.mask_inputs)
+  if (layout.inputs.marker_input_mask)
     for (int m = 0; m < M; ++m) input[3 * M + m] = visible[m] ? 1.0f : 0.0f;
   return true;
 }
@@ -105,7 +105,7 @@ OcclusionSampler::OcclusionSampler(const OcclusionOptions& options,
     if (may_drop[m]) droppable_.push_back(m);
   max_dropped_ = std::min<int>(int(droppable_.size()), M - options.min_visible);
 
-  if (options.mode == "counts") {
+  if (options.mode == OcclusionMode::kCounts) {
     std::vector<double> weights;
     for (const auto& [k, w] : options.counts) {
       if (!(w > 0.0)) continue;
@@ -118,7 +118,7 @@ OcclusionSampler::OcclusionSampler(const OcclusionOptions& options,
     }
     FT_CHECK_INPUT(!weights.empty(), where, "marker.occlusion.counts has no positive weight");
     count_sampler_ = DiscreteSampler(weights);
-  } else if (options.mode == "recorded") {
+  } else if (options.mode == OcclusionMode::kRecorded) {
     // Markers that may not be dropped stay visible; patterns that then occlude nothing, or
     // leave too few markers, are left out.
     std::map<std::vector<uint8_t>, int64_t> merged;
@@ -146,9 +146,7 @@ OcclusionSampler::OcclusionSampler(const OcclusionOptions& options,
       max_dropped_ = std::max(max_dropped_, dropped);
     }
     pattern_sampler_ = DiscreteSampler(weights);
-  } else {
-    FT_CHECK_INPUT(options.mode == "none", where, "marker.occlusion.mode = \"", options.mode,
-                   "\": expected counts, recorded or none");
+  } else {  // OcclusionMode::kNone
     max_dropped_ = 0;
   }
 }
@@ -201,8 +199,8 @@ int OcclusionSampler::sample_recorded(const float* p_O, Rng& rng, uint8_t* visib
 
 int OcclusionSampler::sample(const float* p_O, Rng& rng, uint8_t* visible, float* in,
                              float* out) const {
-  if (options_.mode == "counts") return sample_counts(p_O, rng, visible, in, out);
-  if (options_.mode == "recorded") return sample_recorded(p_O, rng, visible, in, out);
+  if (options_.mode == OcclusionMode::kCounts) return sample_counts(p_O, rng, visible, in, out);
+  if (options_.mode == OcclusionMode::kRecorded) return sample_recorded(p_O, rng, visible, in, out);
   return keep_all(p_O, visible, in, out);
 }
 

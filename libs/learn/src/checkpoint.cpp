@@ -61,8 +61,8 @@ void write_meta(torch::serialize::OutputArchive& a, const CheckpointMeta& m, con
   a.write("hidden", c10::IValue(std::vector<int64_t>(m.spec.hidden.begin(), m.spec.hidden.end())));
   a.write("dropout", c10::IValue(m.spec.dropout));
   a.write("activation", c10::IValue(std::string(to_string(m.spec.activation))));
-  a.write("mask_inputs", c10::IValue(m.mask_inputs));
-  a.write("align_on_all_visible", c10::IValue(m.align_on_all_visible));
+  a.write("mask_inputs", c10::IValue(m.marker_options.marker_input_mask));
+  a.write("align_on_all_visible", c10::IValue(m.marker_options.align_on_all_visible));
   a.write("fingerprint", c10::IValue(m.fingerprint));
   a.write("config_toml", c10::IValue(m.config_toml));
   a.write("norm_enabled", c10::IValue(n.enabled));
@@ -88,9 +88,9 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
   for (int64_t h : read_value(a, "hidden", path).toIntVector()) r.meta.spec.hidden.push_back(int(h));
   r.meta.spec.dropout = read_value(a, "dropout", path).toDoubleVector();
   const std::string act = read_value(a, "activation", path).toStringRef();
-  r.meta.spec.activation = act == "linear" ? Activation::kLinear : Activation::kRelu;
-  r.meta.mask_inputs = read_value(a, "mask_inputs", path).toBool();
-  r.meta.align_on_all_visible = read_value(a, "align_on_all_visible", path).toBool();
+  r.meta.spec.activation = parse_activation(act, path);
+  r.meta.marker_options.marker_input_mask = read_value(a, "mask_inputs", path).toBool();
+  r.meta.marker_options.align_on_all_visible = read_value(a, "align_on_all_visible", path).toBool();
   r.meta.fingerprint = read_value(a, "fingerprint", path).toStringRef();
   r.meta.config_toml = read_value(a, "config_toml", path).toStringRef();
   r.norm.enabled = read_value(a, "norm_enabled", path).toBool();
@@ -240,9 +240,11 @@ void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, M
                  " network is ", saved.meta.spec.describe(), " ",
                  to_string(saved.meta.spec.activation), ", this config's ", meta.spec.describe(),
                  " ", to_string(meta.spec.activation), " (train with --config RUN/config.toml)");
-  FT_CHECK_INPUT(saved.meta.align_on_all_visible == meta.align_on_all_visible, path,
-                 "fine-tuning needs the same alignment: the init run has "
-                 "marker.align_on_all_visible = ", saved.meta.align_on_all_visible ? "true" : "false");
+  FT_CHECK_INPUT(saved.meta.marker_options.align_on_all_visible ==
+                     meta.marker_options.align_on_all_visible,
+                 path, "fine-tuning needs the same alignment: the init run has "
+                 "marker.align_on_all_visible = ",
+                 saved.meta.marker_options.align_on_all_visible ? "true" : "false");
   *norm = saved.norm;
   torch::serialize::InputArchive m;
   FT_CHECK_INPUT(a.try_read("model", m), path, "checkpoint has no model weights");
@@ -283,8 +285,7 @@ ModelCheckpoint read_model_checkpoint(const std::string& path) {
   c.val_loss = read_value(a, "val_loss", path).toDouble();
   c.net = to_runtime_mlp(net);
   c.norm = to_runtime_norm(saved.norm);
-  c.mask_inputs = saved.meta.mask_inputs;
-  c.align_on_all_visible = saved.meta.align_on_all_visible;
+  c.marker_options = saved.meta.marker_options;
   c.dataset_fingerprint = saved.meta.fingerprint;
   c.config_toml = saved.meta.config_toml;
   return c;

@@ -91,8 +91,8 @@ class DatasetBuilder {
     u.split = split;
     u.frames = s.num_frames;
     if (split == "train" || split == "val") {
-      const bool none = options_.targets == "none";
-      const bool fused = options_.targets == "fused";
+      const bool none = options_.targets == TargetSource::kNone;
+      const bool fused = options_.targets == TargetSource::kFused;
       const std::vector<float>& targets = fused ? s.fused_angles : s.truth_angles;
       FT_CHECK_INPUT(none || !targets.empty(), path, "session '", s.session, "' has no ",
                      fused ? "/fused group (run `fingertrack fuse` on it first, set "
@@ -116,8 +116,8 @@ class DatasetBuilder {
       if (d->frames > 0) continue;
       std::ostringstream os;
       os << "no usable frames in the " << d->name << " split (a usable frame has every marker "
-         << "visible" << (options_.targets == "none" ? "" : ", finite targets")
-         << (options_.targets == "fused" ? ", /fused/valid = 1" : "")
+         << "visible" << (options_.targets == TargetSource::kNone ? "" : ", finite targets")
+         << (options_.targets == TargetSource::kFused ? ", /fused/valid = 1" : "")
          << " and a non-degenerate alignment):";
       for (const SessionUsage& u : ds_.sessions)
         if (u.split == d->name)
@@ -191,7 +191,7 @@ class DatasetBuilder {
 
 std::string Dataset::fingerprint() const {
   std::ostringstream os;
-  os << "targets=" << targets << ";markers=" << join(marker_names) << ";joints="
+  os << "targets=" << to_string(targets) << ";markers=" << join(marker_names) << ";joints="
      << join(joint_names) << ";";
   for (const SessionUsage& u : sessions)
     os << u.name << ":" << u.split << ":" << u.frames << ":" << u.used << ";";
@@ -201,7 +201,7 @@ std::string Dataset::fingerprint() const {
 std::string Dataset::describe() const {
   std::ostringstream os;
   os << "dataset '" << name << "' (" << manifest_path << "): " << num_markers() << " markers, "
-     << num_joints() << " joint angles, targets " << targets << "\n";
+     << num_joints() << " joint angles, targets " << to_string(targets) << "\n";
   os << "  train " << train.frames << " frames, val " << val.frames << " frames\n";
   for (const SessionUsage& u : sessions) {
     os << "  " << u.split << " " << u.name << " (" << u.subject << "): " << u.frames << " frames";
@@ -227,8 +227,8 @@ Dataset load_dataset(const std::string& path, const DataOptions& options) {
       // Test sessions only take part in the layout check.
       const bool keep = split != "test";
       ro.markers = keep;
-      ro.truth = keep && options.targets == "truth";
-      ro.fused = keep && options.targets == "fused";
+      ro.truth = keep && options.targets == TargetSource::kTruth;
+      ro.fused = keep && options.targets == TargetSource::kFused;
       const Session s = keep ? read_session(e->path, ro) : read_session_info(e->path);
       builder.add(s, e->path, e->subject, split);
     }

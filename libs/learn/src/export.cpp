@@ -73,8 +73,7 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
     if (c.kind == ModelKind::kMarker) {
       b.marker_net = std::move(c.net);
       b.marker_norm = std::move(c.norm);
-      b.marker_options.marker_input_mask = c.mask_inputs;
-      b.marker_options.align_on_all_visible = c.align_on_all_visible;
+      b.marker_options = c.marker_options;
     } else {
       b.joint_net = std::move(c.net);
       b.joint_norm = std::move(c.norm);

@@ -28,18 +28,20 @@ int64_t NetSpec::num_parameters() const {
 }
 
 const NetOptions& net_options(ModelKind kind, const TrainOptions& options) {
-  return kind == ModelKind::kMarker ? options.marker : options.joint;
+  if (kind == ModelKind::kMarker) return options.marker;
+  return options.joint;
 }
 
 NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_markers,
                       int num_joints) {
   const NetOptions& n = net_options(kind, options);
   NetSpec s;
-  s.inputs = 3 * num_markers + (kind == ModelKind::kMarker && n.mask_inputs ? num_markers : 0);
+  const bool mask = kind == ModelKind::kMarker && options.marker.inputs.marker_input_mask;
+  s.inputs = 3 * num_markers + (mask ? num_markers : 0);
   s.outputs = kind == ModelKind::kMarker ? 3 * num_markers : num_joints;
   s.hidden = n.hidden;
   s.dropout = n.dropout;
-  s.activation = n.activation == "linear" ? Activation::kLinear : Activation::kRelu;
+  s.activation = n.activation;
   FT_ASSERT(s.dropout.size() == s.hidden.size(), "dropout / hidden size mismatch (validate first)");
   return s;
 }

@@ -75,9 +75,10 @@ TrainOptions apply_values(const TrainOptions& base,
   TrainOptions o = base;
   for (const auto& [key, value] : values)
     if (!is_shorthand(key)) set_train_option(&o, key, value, where);
-  for (NetOptions* net : {&o.marker, &o.joint}) {
-    const std::string p = net == &o.marker ? "marker." : "joint.";
-    const NetOptions& b = net == &o.marker ? base.marker : base.joint;
+  for (NetOptions* net : {static_cast<NetOptions*>(&o.marker), static_cast<NetOptions*>(&o.joint)}) {
+    const bool marker = net == &o.marker;
+    const std::string p = marker ? "marker." : "joint.";
+    const NetOptions& b = marker ? static_cast<const NetOptions&>(base.marker) : base.joint;
     std::string width, depth, rate;
     for (const auto& [key, value] : values) {
       if (key == p + "width") width = value;

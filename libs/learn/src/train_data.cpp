@@ -98,8 +98,7 @@ TrainData::TrainData(ModelKind kind, const Dataset& ds, const TrainOptions& opti
   }
   layout_.template_H = ds.template_H;
   layout_.alignment_markers = ds.alignment_markers;
-  layout_.mask_inputs = options.marker.mask_inputs;
-  layout_.align_on_all_visible = options.marker.align_on_all_visible;
+  layout_.inputs = options.marker.inputs;
   inputs_ = layout_.input_size();
   outputs_ = layout_.output_size();
   sampler_ = std::make_unique<OcclusionSampler>(options.marker.occlusion, layout_, ds.marker_names,

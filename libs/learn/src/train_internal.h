@@ -85,8 +85,7 @@ struct TrainState {
 struct CheckpointMeta {
   ModelKind kind = ModelKind::kMarker;
   NetSpec spec;
-  bool mask_inputs = false;
-  bool align_on_all_visible = true;
+  MarkerNetOptions marker_options;  // the joint predictor has marker_input_mask = false
   std::string fingerprint;
   std::string config_toml;
 };

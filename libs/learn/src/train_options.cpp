@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -12,7 +13,9 @@
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
 #include "fingertrack/io/toml_reader.h"
+#include "fingertrack/learn/plot.h"
 
 namespace fingertrack {
 
@@ -23,19 +26,52 @@ TrainOptions::TrainOptions() {
   joint.dropout = {0.1, 0.1, 0.0};
   // The reference scaled every angle by the same 180 degrees: one shared output scale.
   joint.shared_output_scale = true;
-  joint.occlusion.mode = "none";  // the joint predictor sees complete markers
 }
 
 namespace {
 
+// The names of each enum, in the order of its values.
+const std::vector<std::string>& target_names() {
+  static const std::vector<std::string> n = {"fused", "truth", "none"};
+  return n;
+}
+const std::vector<std::string>& occlusion_names() {
+  static const std::vector<std::string> n = {"counts", "recorded", "none"};
+  return n;
+}
+const std::vector<std::string>& activation_names() {
+  static const std::vector<std::string> n = {to_string(Activation::kRelu),
+                                             to_string(Activation::kLinear)};
+  return n;
+}
+
+// "\"a\", \"b\" or \"c\"".
+std::string choices(const std::vector<std::string>& names) {
+  std::string s;
+  for (size_t i = 0; i < names.size(); ++i)
+    s += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + ("\"" + names[i] + "\"");
+  return s;
+}
+
+int index_of(const std::vector<std::string>& names, const std::string& text, const std::string& what,
+             const std::string& where) {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == text) return int(i);
+  throw InputError(where, what + " \"" + text + "\": expected " + choices(names));
+}
+
 enum class Kind { kBool, kInt, kUInt64, kDouble, kString, kIntList, kDoubleList, kStringList,
-                  kCountMap };
+                  kCountMap, kEnum };
 
 struct Field {
   std::string key;
   std::string doc;
   Kind kind;
   void* ptr;
+  // kEnum: the names and the value as an index into them.
+  const std::vector<std::string>* names = nullptr;
+  std::function<int()> get_index;
+  std::function<void(int)> set_index;
 };
 
 std::vector<Field> fields_of(TrainOptions* o) {
@@ -43,20 +79,27 @@ std::vector<Field> fields_of(TrainOptions* o) {
   auto add = [&](std::string key, Kind kind, void* ptr, std::string doc) {
     f.push_back({std::move(key), std::move(doc), kind, ptr});
   };
+  auto add_enum = [&](std::string key, auto* ptr, const std::vector<std::string>& names,
+                      std::string doc) {
+    using E = std::remove_pointer_t<decltype(ptr)>;
+    Field field{std::move(key), std::move(doc), Kind::kEnum, ptr};
+    field.names = &names;
+    field.get_index = [ptr] { return int(*ptr); };
+    field.set_index = [ptr](int i) { *ptr = E(i); };
+    f.push_back(std::move(field));
+  };
   add("seed", Kind::kUInt64, &o->seed, "seed of weights, shuffling, augmentation and dropout");
   add("threads", Kind::kInt, &o->threads, "torch intra-op threads");
-  add("data.targets", Kind::kString, &o->data.targets,
-      "\"fused\" (/fused/angles, gated by /fused/valid), \"truth\" (/truth/angles, simulated) or "
-      "\"none\" (markers only: the marker predictor alone)");
+  add_enum("data.targets", &o->data.targets, target_names(),
+           "\"fused\" (/fused/angles, gated by /fused/valid), \"truth\" (/truth/angles, simulated) "
+           "or \"none\" (markers only: the marker predictor alone)");
   add("data.stride", Kind::kInt, &o->data.stride, "use every n-th usable frame");
   add("data.hand_model", Kind::kString, &o->data.hand_model,
       "hand model config for the template (empty: the sessions' hand_model attribute)");
-  for (int which = 0; which < 2; ++which) {
-    NetOptions& n = which == 0 ? o->marker : o->joint;
-    const std::string p = which == 0 ? "marker." : "joint.";
+  auto add_net = [&](const std::string& p, NetOptions& n) {
     add(p + "hidden", Kind::kIntList, &n.hidden, "hidden layer widths");
-    add(p + "activation", Kind::kString, &n.activation,
-        "hidden activation: \"relu\" or \"linear\" (the output layer is linear)");
+    add_enum(p + "activation", &n.activation, activation_names(),
+             "hidden activation: \"relu\" or \"linear\" (the output layer is linear)");
     add(p + "dropout", Kind::kDoubleList, &n.dropout,
         "dropout rate after each hidden layer (one per hidden layer, 0 = none)");
     add(p + "normalize", Kind::kBool, &n.normalize,
@@ -65,37 +108,38 @@ std::vector<Field> fields_of(TrainOptions* o) {
         "smallest standard deviation used for normalization (m or rad)");
     add(p + "shared_output_scale", Kind::kBool, &n.shared_output_scale,
         "one output scale for all outputs (loss = MSE in physical units) instead of one each");
-    if (which == 1) {
-      add(p + "shape_augment", Kind::kBool, &n.shape.enabled,
-          "random hand-shape scaling of the training inputs (per sample and epoch; never on "
-          "validation)");
-      add(p + "length_scale_sd", Kind::kDouble, &n.shape.length_scale_sd,
-          "shape_augment: sd of the length factor (along the fingers), in [0, 0.15]");
-      add(p + "width_scale_sd", Kind::kDouble, &n.shape.width_scale_sd,
-          "shape_augment: sd of the palm width factor, in [0, 0.15]");
-      add(p + "per_finger_scale_sd", Kind::kDouble, &n.shape.per_finger_scale_sd,
-          "shape_augment: sd of each finger's own length factor, in [0, 0.15]");
-      continue;
-    }
-    add(p + "mask_inputs", Kind::kBool, &n.mask_inputs,
-        "append the visibility mask to the marker predictor inputs");
-    add(p + "align_on_all_visible", Kind::kBool, &n.align_on_all_visible,
-        "align on all visible markers (true, reference) or the visible alignment markers");
-    add(p + "val_samples_per_frame", Kind::kInt, &n.val_samples_per_frame,
-        "seeded augmented copies of each validation frame");
-    add(p + "occlusion.mode", Kind::kString, &n.occlusion.mode,
-        "\"counts\", \"recorded\" (visibility patterns of the training sessions) or \"none\"");
-    add(p + "occlusion.counts", Kind::kCountMap, &n.occlusion.counts,
-        "number of dropped markers = relative weight");
-    add(p + "occlusion.min_visible", Kind::kInt, &n.occlusion.min_visible,
-        "never fewer visible markers than this (>= 3)");
-    add(p + "occlusion.protected_markers", Kind::kStringList, &n.occlusion.protected_markers,
-        "markers never dropped");
-    add(p + "occlusion.droppable", Kind::kStringList, &n.occlusion.droppable,
-        "when non-empty, only these markers may be dropped");
-    add(p + "occlusion.max_attempts", Kind::kInt, &n.occlusion.max_attempts,
-        "draws per sample before dropping fewer markers (degenerate alignments)");
-  }
+  };
+  MarkerPredictorOptions& m = o->marker;
+  add_net("marker.", m);
+  add("marker.mask_inputs", Kind::kBool, &m.inputs.marker_input_mask,
+      "append the visibility mask to the marker predictor inputs");
+  add("marker.align_on_all_visible", Kind::kBool, &m.inputs.align_on_all_visible,
+      "align on all visible markers (true, reference) or the visible alignment markers");
+  add("marker.val_samples_per_frame", Kind::kInt, &m.val_samples_per_frame,
+      "seeded augmented copies of each validation frame");
+  add_enum("marker.occlusion.mode", &m.occlusion.mode, occlusion_names(),
+           "\"counts\", \"recorded\" (visibility patterns of the training sessions) or \"none\"");
+  add("marker.occlusion.counts", Kind::kCountMap, &m.occlusion.counts,
+      "number of dropped markers = relative weight");
+  add("marker.occlusion.min_visible", Kind::kInt, &m.occlusion.min_visible,
+      "never fewer visible markers than this (>= 3)");
+  add("marker.occlusion.protected_markers", Kind::kStringList, &m.occlusion.protected_markers,
+      "markers never dropped");
+  add("marker.occlusion.droppable", Kind::kStringList, &m.occlusion.droppable,
+      "when non-empty, only these markers may be dropped");
+  add("marker.occlusion.max_attempts", Kind::kInt, &m.occlusion.max_attempts,
+      "draws per sample before dropping fewer markers (degenerate alignments)");
+  JointPredictorOptions& j = o->joint;
+  add_net("joint.", j);
+  add("joint.shape_augment", Kind::kBool, &j.shape.enabled,
+      "random hand-shape scaling of the training inputs (per sample and epoch; never on "
+      "validation)");
+  add("joint.length_scale_sd", Kind::kDouble, &j.shape.length_scale_sd,
+      "shape_augment: sd of the length factor (along the fingers), in [0, 0.15]");
+  add("joint.width_scale_sd", Kind::kDouble, &j.shape.width_scale_sd,
+      "shape_augment: sd of the palm width factor, in [0, 0.15]");
+  add("joint.per_finger_scale_sd", Kind::kDouble, &j.shape.per_finger_scale_sd,
+      "shape_augment: sd of each finger's own length factor, in [0, 0.15]");
   add("trainer.lr", Kind::kDouble, &o->trainer.lr, "Adam learning rate");
   add("trainer.adam_beta1", Kind::kDouble, &o->trainer.adam_beta1, "Adam beta1");
   add("trainer.adam_beta2", Kind::kDouble, &o->trainer.adam_beta2, "Adam beta2");
@@ -146,6 +190,7 @@ const char* kind_name(Kind k) {
     case Kind::kDoubleList: return "an array of numbers";
     case Kind::kStringList: return "an array of strings";
     case Kind::kCountMap: return "a table {count = weight}";
+    case Kind::kEnum: return "a string";
   }
   return "?";
 }
@@ -189,6 +234,10 @@ void set_field(const Field& f, const toml::node& n, const std::string& where) {
     case Kind::kString:
       if (!n.is_string()) bad();
       *static_cast<std::string*>(f.ptr) = n.as_string()->get();
+      break;
+    case Kind::kEnum:
+      if (!n.is_string()) bad();
+      f.set_index(index_of(*f.names, n.as_string()->get(), f.key + " =", where));
       break;
     case Kind::kIntList: {
       const toml::array* a = n.as_array();
@@ -277,6 +326,7 @@ std::string field_value(const Field& f) {
     case Kind::kUInt64: os << *static_cast<uint64_t*>(f.ptr); break;
     case Kind::kDouble: os << fmt_double(*static_cast<double*>(f.ptr)); break;
     case Kind::kString: os << quote(*static_cast<std::string*>(f.ptr)); break;
+    case Kind::kEnum: os << quote((*f.names)[size_t(f.get_index())]); break;
     case Kind::kIntList: {
       const auto& v = *static_cast<std::vector<int>*>(f.ptr);
       os << "[";
@@ -336,14 +386,11 @@ void apply_table(std::vector<Field>& fields, const toml::table& t, const std::st
   }
 }
 
-void check_net(const NetOptions& n, const std::string& name, bool marker,
-               const std::string& where) {
+void check_net(const NetOptions& n, const std::string& name, const std::string& where) {
   FT_CHECK_INPUT(!n.hidden.empty(), where, name, ".hidden is empty: need at least one hidden layer");
   for (size_t i = 0; i < n.hidden.size(); ++i)
     FT_CHECK_INPUT(n.hidden[i] >= 1 && n.hidden[i] <= 65536, where, name, ".hidden[", i, "] = ",
                    n.hidden[i], ": widths must be in [1, 65536]");
-  FT_CHECK_INPUT(n.activation == "relu" || n.activation == "linear", where, name,
-                 ".activation = \"", n.activation, "\": expected \"relu\" or \"linear\"");
   FT_CHECK_INPUT(n.dropout.size() == n.hidden.size(), where, name, ".dropout has ",
                  n.dropout.size(), " values: expected one per hidden layer (", n.hidden.size(),
                  ")");
@@ -352,25 +399,29 @@ void check_net(const NetOptions& n, const std::string& name, bool marker,
                    "] = ", n.dropout[i], ": must be in [0, 1)");
   FT_CHECK_INPUT(n.std_floor > 0.0 && std::isfinite(n.std_floor), where, name, ".std_floor = ",
                  n.std_floor, ": must be > 0");
-  if (!marker) {
-    // 3 sd (the truncation) stays inside HandShape's (0.5, 2) range.
-    for (auto [key, v] : {std::pair<const char*, double>{".length_scale_sd", n.shape.length_scale_sd},
-                          {".width_scale_sd", n.shape.width_scale_sd},
-                          {".per_finger_scale_sd", n.shape.per_finger_scale_sd}})
-      FT_CHECK_INPUT(std::isfinite(v) && v >= 0.0 && v <= 0.15, where, name, key, " = ", v,
-                     ": must be in [0, 0.15]");
-    return;
-  }
+}
+
+void check_joint(const JointPredictorOptions& n, const std::string& where) {
+  check_net(n, "joint", where);
+  // 3 sd (the truncation) stays inside HandShape's (0.5, 2) range.
+  for (auto [key, v] : {std::pair<const char*, double>{".length_scale_sd", n.shape.length_scale_sd},
+                        {".width_scale_sd", n.shape.width_scale_sd},
+                        {".per_finger_scale_sd", n.shape.per_finger_scale_sd}})
+    FT_CHECK_INPUT(std::isfinite(v) && v >= 0.0 && v <= 0.15, where, "joint", key, " = ", v,
+                   ": must be in [0, 0.15]");
+}
+
+void check_marker(const MarkerPredictorOptions& n, const std::string& where) {
+  const std::string name = "marker";
+  check_net(n, name, where);
   FT_CHECK_INPUT(n.val_samples_per_frame >= 1 && n.val_samples_per_frame <= 100, where, name,
                  ".val_samples_per_frame = ", n.val_samples_per_frame, ": must be in [1, 100]");
   const OcclusionOptions& o = n.occlusion;
-  FT_CHECK_INPUT(o.mode == "counts" || o.mode == "recorded" || o.mode == "none", where, name,
-                 ".occlusion.mode = \"", o.mode, "\": expected \"counts\", \"recorded\" or \"none\"");
   FT_CHECK_INPUT(o.min_visible >= 3, where, name, ".occlusion.min_visible = ", o.min_visible,
                  ": the alignment needs at least 3 visible markers");
   FT_CHECK_INPUT(o.max_attempts >= 1, where, name, ".occlusion.max_attempts = ", o.max_attempts,
                  ": must be >= 1");
-  if (o.mode == "counts") {
+  if (o.mode == OcclusionMode::kCounts) {
     double total = 0.0;
     for (const auto& [k, w] : o.counts) {
       FT_CHECK_INPUT(w >= 0.0 && std::isfinite(w), where, name, ".occlusion.counts[", k,
@@ -384,15 +435,21 @@ void check_net(const NetOptions& n, const std::string& name, bool marker,
 
 }  // namespace
 
+const char* to_string(TargetSource t) { return target_names()[size_t(t)].c_str(); }
+TargetSource parse_target_source(const std::string& text, const std::string& where) {
+  return TargetSource(index_of(target_names(), text, "data.targets =", where));
+}
+const char* to_string(OcclusionMode m) { return occlusion_names()[size_t(m)].c_str(); }
+OcclusionMode parse_occlusion_mode(const std::string& text, const std::string& where) {
+  return OcclusionMode(index_of(occlusion_names(), text, "marker.occlusion.mode =", where));
+}
+
 void TrainOptions::validate(const std::string& where) const {
   FT_CHECK_INPUT(threads >= 1 && threads <= 256, where, "threads = ", threads,
                  ": must be in [1, 256]");
-  FT_CHECK_INPUT(data.targets == "fused" || data.targets == "truth" || data.targets == "none",
-                 where, "data.targets = \"", data.targets,
-                 "\": expected \"fused\", \"truth\" or \"none\"");
   FT_CHECK_INPUT(data.stride >= 1, where, "data.stride = ", data.stride, ": must be >= 1");
-  check_net(marker, "marker", true, where);
-  check_net(joint, "joint", false, where);
+  check_marker(marker, where);
+  check_joint(joint, where);
   const TrainerOptions& t = trainer;
   FT_CHECK_INPUT(t.lr > 0.0 && std::isfinite(t.lr), where, "trainer.lr = ", t.lr, ": must be > 0");
   FT_CHECK_INPUT(t.adam_beta1 >= 0.0 && t.adam_beta1 < 1.0, where, "trainer.adam_beta1 = ",
@@ -468,7 +525,7 @@ void set_train_option(TrainOptions* options, const std::string& key, const std::
     t = toml::parse("v = " + value);
   } catch (const toml::parse_error&) {
     // A bare word is a string ("--set data.targets=truth").
-    if (it->kind != Kind::kString) throw InputError(where, "'" + key + "': cannot read '" +
+    if (it->kind != Kind::kString && it->kind != Kind::kEnum) throw InputError(where, "'" + key + "': cannot read '" +
                                                                 value + "' as a TOML value");
     t = toml::table{{"v", value}};
   }
@@ -485,6 +542,21 @@ void set_train_option_assignment(TrainOptions* options, const std::string& assig
     return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
   };
   set_train_option(options, trim(assignment.substr(0, eq)), trim(assignment.substr(eq + 1)), where);
+}
+
+TrainOptions resolve_train_options(const std::string& config,
+                                   const std::vector<std::string>& overrides) {
+  const std::string path = config.empty() ? default_train_config() : config;
+  TrainOptions o;
+  if (path_exists(path)) {
+    o = load_train_options(path);
+  } else {
+    FT_CHECK_INPUT(config.empty(), config, "config file does not exist");
+    log_warn("reference config ", path, " not found; using the built-in reference defaults");
+  }
+  for (const std::string& a : overrides) set_train_option_assignment(&o, a, "command line");
+  o.validate(config.empty() ? "command line" : config);
+  return o;
 }
 
 std::string get_train_option(const TrainOptions& options, const std::string& key) {

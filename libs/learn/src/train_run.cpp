@@ -173,7 +173,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   }
 
   const bool joint = std::find(models.begin(), models.end(), ModelKind::kJoint) != models.end();
-  FT_CHECK_INPUT(!joint || options.data.targets != "none", "--model",
+  FT_CHECK_INPUT(!joint || options.data.targets != TargetSource::kNone, "--model",
                  "the joint predictor needs angles: data.targets = \"none\" (a marker-only "
                  "dataset) trains the marker predictor only (--model marker)");
   Dataset ds = load_dataset(dataset_path, options.data);
@@ -186,8 +186,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
     MarkerSampleLayout layout;
     layout.template_H = ds.template_H;
     layout.alignment_markers = ds.alignment_markers;
-    layout.mask_inputs = options.marker.mask_inputs;
-    layout.align_on_all_visible = options.marker.align_on_all_visible;
+    layout.inputs = options.marker.inputs;
     const OcclusionSampler check(options.marker.occlusion, layout, ds.marker_names, ds.train_visibility,
                                  "training config");
   }

@@ -75,8 +75,8 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   CheckpointMeta meta;
   meta.kind = kind;
   meta.spec = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
-  meta.mask_inputs = kind == ModelKind::kMarker && o.marker.mask_inputs;
-  meta.align_on_all_visible = o.marker.align_on_all_visible;
+  meta.marker_options = o.marker.inputs;
+  if (kind == ModelKind::kJoint) meta.marker_options.marker_input_mask = false;
   meta.fingerprint = ds.fingerprint();
   meta.config_toml = to_toml(o);
 

@@ -40,8 +40,7 @@ ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& d
   MarkerSampleLayout layout;
   layout.template_H = ds.template_H;
   layout.alignment_markers = ds.alignment_markers;
-  layout.mask_inputs = c.mask_inputs;
-  layout.align_on_all_visible = c.align_on_all_visible;
+  layout.inputs = c.marker_options;
   FT_CHECK_INPUT(c.net.inputs() == layout.input_size() && c.net.outputs() == 3 * M, "validate",
                  "marker network ", c.net.describe(), " does not fit the dataset (", M, " markers)");
   const OcclusionSampler sampler(options.marker.occlusion, layout, ds.marker_names,

@@ -17,6 +17,12 @@ const char* to_string(Activation a) {
   return "unknown";
 }
 
+Activation parse_activation(const std::string& s, const std::string& where) {
+  if (s == "relu") return Activation::kRelu;
+  if (s == "linear") return Activation::kLinear;
+  throw InputError(where, "activation \"" + s + "\": expected \"relu\" or \"linear\"");
+}
+
 int Mlp::max_width() const {
   int w = inputs();
   for (const DenseLayer& l : layers) w = std::max(w, int(l.W.rows()));

@@ -145,12 +145,6 @@ T json_get(const json& j, const char* key, const std::string& where) {
   }
 }
 
-Activation parse_activation(const std::string& s, const std::string& where) {
-  if (s == "relu") return Activation::kRelu;
-  if (s == "linear") return Activation::kLinear;
-  throw InputError(where, "unknown activation '" + s + "' (expected relu or linear)");
-}
-
 Mlp load_net(const torch::jit::Module& m, const json& meta, const std::string& prefix,
              const std::string& where) {
   const auto acts = json_get<std::vector<std::string>>(meta, "activations", where);

@@ -41,17 +41,16 @@ class DiscreteSampler {
 struct MarkerSampleLayout {
   Eigen::Matrix3Xf template_H;
   std::vector<int> alignment_markers;
-  bool mask_inputs = false;
-  bool align_on_all_visible = true;
+  MarkerNetOptions inputs;  // mask inputs / alignment set (TrainOptions::marker.inputs)
   int num_markers() const { return int(template_H.cols()); }
-  int input_size() const { return (mask_inputs ? 4 : 3) * num_markers(); }
+  int input_size() const { return (inputs.marker_input_mask ? 4 : 3) * num_markers(); }
   int output_size() const { return 3 * num_markers(); }
 };
 
 // Builds the marker predictor's (input, target) for one complete frame `p_O` (3M floats)
 // under the visibility `visible` (M bytes): the visible markers are aligned to the template,
 // input = visible markers in that object space, 0 for the occluded ones (then the mask when
-// layout.mask_inputs), target = all markers in that object space. Returns false (outputs
+// layout.inputs.marker_input_mask), target = all markers in that object space. Returns false (outputs
 // untouched) when the visible markers do not give an alignment.
 bool make_marker_sample(const MarkerSampleLayout& layout, const float* p_O, const uint8_t* visible,
                         float* input, float* target);

@@ -5,7 +5,7 @@
 //
 // A frame is usable when every marker is visible with finite coordinates, its target
 // angles are finite, its fused frame is valid (targets = "fused"), and the markers align
-// on the alignment markers. With targets = "none" (a marker-only dataset: no /fused or
+// on the alignment markers. With targets = "none" (TargetSource::kNone, a marker-only dataset: no /fused or
 // /truth needed) only the markers count and no angles are kept: such a dataset trains the
 // marker predictor only. Stored per frame:
 //   markers_O: the complete markers aligned on the ALIGNMENT markers (the joint predictor
@@ -55,8 +55,8 @@ struct Dataset {
   std::string name;                // manifest name
   std::string manifest_path;
   std::string manifest_text;
-  std::string targets;             // "fused" / "truth" / "none" (no angles)
-  bool has_angles() const { return targets != "none"; }
+  TargetSource targets = TargetSource::kFused;
+  bool has_angles() const { return targets != TargetSource::kNone; }
   // Layout (shared by every session).
   std::string hand = "left";
   std::vector<std::string> marker_names;

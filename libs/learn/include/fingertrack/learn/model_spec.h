@@ -24,7 +24,7 @@ struct NetSpec {
   int64_t num_parameters() const;
 };
 
-// Marker predictor: 3M (+M with mask_inputs) -> 3M. Joint predictor: 3M -> J.
+// Marker predictor: 3M (+M with marker.mask_inputs) -> 3M. Joint predictor: 3M -> J.
 NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_markers,
                       int num_joints);
 const NetOptions& net_options(ModelKind kind, const TrainOptions& options);

@@ -97,6 +97,12 @@ using TrialRunner = std::function<TrialOutcome(const SearchTrial&, const std::st
 TrialRunner in_process_trial_runner(const std::string& dataset, const std::string& models);
 // Fills a TrialOutcome from a finished run directory (summary.toml).
 TrialOutcome outcome_from_run(const std::string& run_dir);
+// One child process per trial (`EXE --quiet train --dataset D --model MODELS --config
+// SEARCH/trials/<name>.toml --out RUN`), so trials can run in parallel (torch's thread
+// settings are process-wide); its stderr goes to SEARCH/trials/<name>.log, whose last line
+// is the trial's error when it fails. `exe` empty: this process's own executable.
+TrialRunner subprocess_trial_runner(const std::string& dataset, const std::string& models,
+                                    const std::string& search_dir, std::string exe = "");
 
 // The k-fold partition of a manifest's train and val sessions (test excluded).
 struct FoldPartition {

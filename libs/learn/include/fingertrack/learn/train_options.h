@@ -9,14 +9,32 @@
 #include <string>
 #include <vector>
 
+#include "fingertrack/runtime/model_bundle.h"
+
 namespace fingertrack {
 
+// String-coded choices of the config: parse / to_string use the one list of names each.
+enum class TargetSource {
+  kFused,  // "fused": targets from /fused/angles, frames gated by /fused/valid (recorded data)
+  kTruth,  // "truth": /truth/angles (simulated sessions; every frame counts as valid)
+  kNone,   // "none": no angles (marker-only datasets): every complete marker frame counts;
+           //         only the marker predictor can be trained (`--model marker`)
+};
+const char* to_string(TargetSource t);
+// Throws InputError(where, ...) naming the text and the expected names.
+TargetSource parse_target_source(const std::string& text, const std::string& where);
+
+enum class OcclusionMode {
+  kCounts,    // "counts": drop k whole markers, k drawn from `counts`
+  kRecorded,  // "recorded": a visibility pattern drawn from the recorded /markers/visible of
+              //             the training sessions (patterns that occlude nothing are left out)
+  kNone,      // "none": no augmentation (the marker predictor then only learns the identity)
+};
+const char* to_string(OcclusionMode m);
+OcclusionMode parse_occlusion_mode(const std::string& text, const std::string& where);
+
 struct DataOptions {
-  // "fused": targets from /fused/angles, frames gated by /fused/valid (recorded data).
-  // "truth": /truth/angles (simulated sessions; every frame counts as valid).
-  // "none": no angles (marker-only datasets): every complete marker frame counts; only the
-  //         marker predictor can be trained (`--model marker`).
-  std::string targets = "fused";
+  TargetSource targets = TargetSource::kFused;
   // Use every n-th usable frame (1 = all). Neighbouring frames at 60 Hz are near copies.
   int stride = 1;
   // Hand model config (template, alignment markers) when the sessions carry none in their
@@ -25,11 +43,7 @@ struct DataOptions {
 };
 
 struct OcclusionOptions {
-  // "counts": drop k whole markers, k drawn from `counts`.
-  // "recorded": apply a visibility pattern drawn from the recorded /markers/visible of the
-  //             training sessions (patterns that occlude nothing are left out).
-  // "none": no augmentation (the marker predictor then only learns the identity).
-  std::string mode = "counts";
+  OcclusionMode mode = OcclusionMode::kCounts;
   // Number of dropped markers -> relative weight (normalized when used).
   std::map<int, double> counts = {{1, 0.70}, {2, 0.17}, {3, 0.08}, {4, 0.05}};
   // Never leave fewer visible markers than this (the alignment needs 3 non-collinear).
@@ -60,9 +74,10 @@ struct ShapeAugmentOptions {
   double per_finger_scale_sd = 0.02;
 };
 
+// Layer settings, the same for both networks.
 struct NetOptions {
   std::vector<int> hidden;          // hidden layer widths
-  std::string activation = "relu";  // hidden activation: relu | linear; the output is linear
+  Activation activation = Activation::kRelu;  // hidden layers; the output is linear
   std::vector<double> dropout;      // per hidden layer, after its activation (0 = none)
   // Standardize inputs and outputs with train-split statistics (stored with the model).
   bool normalize = true;
@@ -75,12 +90,20 @@ struct NetOptions {
   // same 180 degrees). Per-output scales give small-range outputs (abduction, twist) a
   // larger share of the loss and of the early-stopping criterion.
   bool shared_output_scale = false;
-  // Marker predictor only.
-  bool mask_inputs = false;           // append the visibility mask (M extra inputs)
-  bool align_on_all_visible = true;   // false: align on the visible alignment markers only
+};
+
+// The marker predictor (autoencoder).
+struct MarkerPredictorOptions : NetOptions {
+  // Config keys marker.mask_inputs (append the visibility mask: M extra inputs) and
+  // marker.align_on_all_visible (false: align on the visible alignment markers only). The
+  // runtime's struct, carried unchanged into the checkpoints and the model file.
+  MarkerNetOptions inputs;
   OcclusionOptions occlusion;
   int val_samples_per_frame = 1;      // seeded augmented copies of each val frame
-  // Joint predictor only.
+};
+
+// The joint predictor.
+struct JointPredictorOptions : NetOptions {
   ShapeAugmentOptions shape;
 };
 
@@ -132,8 +155,8 @@ struct TrainOptions {
   uint64_t seed = 1;   // weights, shuffling, augmentation, dropout
   int threads = 2;     // torch intra-op threads (torch::set_num_threads)
   DataOptions data;
-  NetOptions marker;   // marker predictor (autoencoder)
-  NetOptions joint;    // joint predictor
+  MarkerPredictorOptions marker;
+  JointPredictorOptions joint;
   TrainerOptions trainer;
   FineTuneOptions fine_tune;
   OutputOptions output;
@@ -162,6 +185,11 @@ void set_train_option(TrainOptions* options, const std::string& key, const std::
 // "key=value" form of --set.
 void set_train_option_assignment(TrainOptions* options, const std::string& assignment,
                                  const std::string& where);
+// What `train` runs with: `config` (empty: configs/train/reference.toml, or the built-in
+// defaults with a warning when it is missing), then the "key=value" `overrides` in order,
+// validated. InputError names the file or "command line".
+TrainOptions resolve_train_options(const std::string& config,
+                                   const std::vector<std::string>& overrides);
 // The value of one key as TOML text (for tables of search results).
 std::string get_train_option(const TrainOptions& options, const std::string& key);
 // The complete resolved config as TOML, every key with its doc comment; parsing it gives

@@ -94,8 +94,7 @@ struct ModelCheckpoint {
   double val_loss = 0.0;
   Mlp net;                     // weights as Eigen float layers
   Normalization norm;          // empty vectors when the model was trained without it
-  bool mask_inputs = false;
-  bool align_on_all_visible = true;
+  MarkerNetOptions marker_options;  // marker predictor inputs (the model file's, unchanged)
   std::string dataset_fingerprint;
   std::string config_toml;     // the resolved training config
 };

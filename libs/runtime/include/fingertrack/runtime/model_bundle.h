@@ -28,6 +28,8 @@ constexpr int kModelFormatVersion = 1;
 
 enum class Activation { kRelu, kLinear };
 const char* to_string(Activation a);  // "relu" / "linear"
+// "relu" / "linear"; throws InputError(where, ...) naming the expected values otherwise.
+Activation parse_activation(const std::string& text, const std::string& where);
 
 struct DenseLayer {
   Eigen::MatrixXf W;  // out x in
