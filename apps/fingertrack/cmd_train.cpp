@@ -41,17 +41,17 @@ struct TrainCommand {
     if (max_epochs > 0) o.push_back("trainer.max_epochs=" + std::to_string(max_epochs));
     if (seed >= 0) o.push_back("seed=" + std::to_string(seed));
     if (log_level() > LogLevel::kInfo) o.push_back("output.progress=false");
+    if (!init.empty()) {  // as a TOML string, before the --set values that depend on it
+      std::string q;
+      for (char c : init) q += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+      o.push_back("fine_tune.init=\"" + q + "\"");
+    }
     o.insert(o.end(), sets.begin(), sets.end());
     return o;
   }
 
   TrainOptions options() const {
-    TrainOptions o = resolve_train_options(config, overrides());
-    if (!init.empty()) {
-      o.fine_tune.init = init;
-      o.validate("--init");
-    }
-    return o;
+    return resolve_train_options(config, overrides());
   }
 
   void run() const {
