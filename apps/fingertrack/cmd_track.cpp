@@ -50,6 +50,8 @@ struct TrackCommand {
   void execute() {
     validate();
     Tracker tr(model, tracker);
+    FT_CHECK_INPUT(out.empty() || tr.bundle().has_joints(), model,
+                   "is a marker-only model (no joint angles): cannot write a BVH (use --h5 only)");
     FT_CHECK_INPUT(out.empty() || tr.hand_model(), model,
                    "has no hand model: cannot write a BVH (use --h5 only)");
     eval::TrackInput input = eval::read_track_input(in_path, tr.bundle().marker_names, mapping, file_options);

@@ -61,6 +61,8 @@ struct ModelTrainSummary {
   double samples_per_second = 0.0;  // training samples (forward + backward) per second
   ValidationFigures figures;   // of the best weights
   std::vector<EpochRecord> log;
+  std::string init;            // fine-tuning: the checkpoint the weights started from
+  int frozen_layers = 0;       // fine-tuning: dense layers kept at their init weights
 };
 
 struct TrainHooks {
@@ -76,6 +78,15 @@ struct TrainHooks {
 ModelTrainSummary train_model(ModelKind kind, const Dataset& dataset, const TrainOptions& options,
                               const std::string& dir, bool resume, const TrainHooks& hooks = {});
 
+// Fine-tuning (TrainOptions::fine_tune): RUN/<kind>/best.pt.
+std::string init_checkpoint_path(const std::string& run_dir, ModelKind kind);
+// Checks before anything is written that `run_dir` can start the `models` on `dataset` with
+// `options`: a training run holding each model, trained on the same marker names (and joint
+// names for the joint predictor), with the same network shapes. Throws a one-line InputError
+// naming the run and the first difference.
+void check_init_run(const std::string& run_dir, const Dataset& dataset, const TrainOptions& options,
+                    const std::vector<ModelKind>& models);
+
 // A model checkpoint (best.pt or last.pt) read back without torch in the caller.
 struct ModelCheckpoint {
   ModelKind kind = ModelKind::kMarker;
@@ -83,8 +94,7 @@ struct ModelCheckpoint {
   double val_loss = 0.0;
   Mlp net;                     // weights as Eigen float layers
   Normalization norm;          // empty vectors when the model was trained without it
-  bool mask_inputs = false;
-  bool align_on_all_visible = true;
+  MarkerNetOptions marker_options;  // marker predictor inputs (the model file's, unchanged)
   std::string dataset_fingerprint;
   std::string config_toml;     // the resolved training config
 };
