@@ -294,6 +294,8 @@ TEST(Tracker, MarkersThatCannotBelongToTheHandCountAsOccluded) {
   EXPECT_EQ(h.status, TrackStatus::kHeld);
   EXPECT_TRUE(h.alignment_rejected);
   EXPECT_EQ(h.angles, angles);
+  EXPECT_EQ(h.num_outliers, 9);  // nothing of the frame is used
+  EXPECT_EQ(h.num_predicted, 9);
   // All markers at one point: no template fits either.
   for (int m = 1; m < 9; ++m)
     for (int k = 0; k < 3; ++k) p[3 * m + k] = p[k];

@@ -266,7 +266,7 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
     for (int k = 0; k < 3; ++k)
       s.out_O[3 * m + k] = s.vis[m] ? s.obs_O[3 * m + k] : s.pred_O[3 * m + k];
   s.apply_offsets(dt, X_WO);
-  s.limit_filled();
+  s.limit_filled(X_WO);
 
   // Back to world: the estimate (a visible marker keeps its raw coordinates exactly) and the
   // reported position (the estimate plus the re-entry blending).

@@ -97,6 +97,7 @@ void Tracker::Impl::init_gate() {
 bool Tracker::Impl::reject_outliers() {
   out.num_outliers = 0;
   out.alignment_rejected = false;
+  have_gate = false;
   if (!opt.reject_outliers) return true;
   auto drop = [&](int m) {
     vis[m] = 0;
@@ -127,24 +128,26 @@ bool Tracker::Impl::reject_outliers() {
     have_X = misfit <= tol &&
              fit_subset(b.template_H, p_in.data(), idx, na, skip, &X) == AlignStatus::kOk;
     if (have_X && skip >= 0) drop(idx[skip]);
-    // Rigid markers that fit no template (coincident, collinear, or one of three wrong).
+    // Rigid markers that fit no template (coincident, collinear, or one of three wrong):
+    // nothing of this frame can be trusted, every visible marker is rejected.
     if (!have_X) {
+      for (int m = 0; m < M; ++m)
+        if (vis[m]) drop(m);
       out.alignment_rejected = true;
       return false;
     }
   } else {
-    // Too few alignment markers to check them: the frame as the marker stage aligns it.
-    int n = 0;
-    for (int m = 0; m < M; ++m)
-      if (vis[m]) idx[n++] = m;
-    if (n < 3 || fit_subset(b.template_H, p_in.data(), idx, n, -1, &X) != AlignStatus::kOk)
-      return true;  // the marker stage fails on this frame too: it is held there
+    // Fewer than 3 alignment markers: no hand frame to test the others in (a fit on the
+    // finger markers moves with the fingers), so no reach test.
+    return true;
   }
+  X_gate = X;
+  have_gate = true;
   // 2. Every other visible marker within reach of its chain.
   const Eigen::Matrix3d R_OW = X.R.transpose();
   const float slack = float(opt.reach_tolerance_m);
   for (int m = 0; m < M; ++m) {
-    if (!vis[m] || reach_radius[m] < 0.0f || (na >= 3 && is_alignment[m])) continue;
+    if (!vis[m] || reach_radius[m] < 0.0f || is_alignment[m]) continue;
     const Eigen::Vector3d p(p_in[3 * m], p_in[3 * m + 1], p_in[3 * m + 2]);
     const Eigen::Vector3f p_O = (R_OW * (p - X.t)).cast<float>();
     if ((p_O - reach_center[m]).norm() > reach_radius[m] + slack) drop(m);
@@ -152,17 +155,24 @@ bool Tracker::Impl::reject_outliers() {
   return true;
 }
 
-void Tracker::Impl::limit_filled() {
+// out_O is in the marker stage's object frame X_WO (a fit on every visible marker when the
+// model aligns on all visible); the reach is tested in the hand frame of the alignment
+// markers' fit (X_gate), as for the observed markers.
+void Tracker::Impl::limit_filled(const Alignment& X_WO) {
   out.num_filled_limited = 0;
-  if (!opt.reject_outliers) return;
+  if (!opt.reject_outliers || !have_gate) return;
   const float slack = float(opt.reach_tolerance_m);
+  const Eigen::Matrix3d R_HO = X_gate.R.transpose() * X_WO.R;
+  const Eigen::Vector3d t_HO = X_gate.R.transpose() * (X_WO.t - X_gate.t);
   for (int m = 0; m < M; ++m) {
     if (vis[m] || reach_radius[m] < 0.0f) continue;
-    Eigen::Map<Eigen::Vector3f> p(out_O.data() + 3 * m);
-    const Eigen::Vector3f d = p - reach_center[m];
-    const float len = d.norm(), r = reach_radius[m] + slack;
+    Eigen::Map<Eigen::Vector3f> p_O(out_O.data() + 3 * m);
+    const Eigen::Vector3d p_H = R_HO * p_O.cast<double>() + t_HO;
+    const Eigen::Vector3d d = p_H - reach_center[m].cast<double>();
+    const double len = d.norm(), r = reach_radius[m] + slack;
     if (!(len > r)) continue;  // also skips NaN (caught by the finiteness check later)
-    p = reach_center[m] + d * (r / len);
+    const Eigen::Vector3d q_H = reach_center[m].cast<double>() + d * (r / len);
+    p_O = (R_HO.transpose() * (q_H - t_HO)).cast<float>();
     ++out.num_filled_limited;
   }
 }

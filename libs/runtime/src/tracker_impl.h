@@ -35,7 +35,7 @@ struct Tracker::Impl {
   // and the frame must be held. limit_filled: pulls hidden markers of out_O back within reach.
   void init_gate();
   bool reject_outliers();
-  void limit_filled();
+  void limit_filled(const Alignment& X_WO);
   // Wrist pose, joint angles, post-processing and bone rotations from est_W; false when the
   // filled markers cannot be aligned (out is then partly overwritten: the caller restores it).
   bool joints_and_pose();
@@ -55,6 +55,8 @@ struct Tracker::Impl {
   std::vector<Eigen::Vector3f> reach_center;
   std::vector<float> reach_radius;
   std::vector<uint8_t> is_alignment;  // M
+  Alignment X_gate;                   // this frame's fit of the alignment markers
+  bool have_gate = false;             // X_gate is valid (3 or more fit)
 
   // Per-frame buffers.
   std::vector<float> p_in;        // 3M sanitized input (0 where occluded)

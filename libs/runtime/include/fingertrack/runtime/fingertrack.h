@@ -17,7 +17,8 @@
  * than alignment_tolerance_m, or
  * another marker farther from its finger's first joint than the hand model's bone lengths
  * allow plus reach_tolerance_m. When the visible alignment markers do not fit and the wrong
- * one cannot be told (3 visible, or no single one explains the misfit), the last pose is held.
+ * one cannot be told (3 visible, or no single one explains the misfit), the whole frame is
+ * rejected: the last pose and the last filled marker positions are held.
  * When the model file has a hand model (exports from `fingertrack export` have one), every
  * angle is within its joint limits (ft_tracker_get_joint_limits): the joint predictor's
  * angles are clamped to them and the finger post-processing stays inside them; filled
@@ -66,7 +67,7 @@ typedef struct ft_tracker_options {
   double hidden_offset_time_constant_s; /* offset of a still-hidden marker fades (default 0.5; 0 holds) */
   int reject_outliers;              /* 1: markers inconsistent with the hand count as missing (default 1) */
   double alignment_tolerance_m;     /* distance change between alignment markers allowed (default 0.02) */
-  double reach_tolerance_m;         /* distance beyond a marker's reach allowed (default 0.03) */
+  double reach_tolerance_m;         /* distance beyond a marker's reach allowed (default 0.02) */
 } ft_tracker_options;
 
 /* What the last update did with its input (see Robustness above). */

@@ -68,15 +68,24 @@ struct TrackerOptions {
   //    template's distances between them within alignment_tolerance_m. With 4 or more
   //    visible, the one whose removal makes the others fit is the outlier; when no single
   //    removal fits (or only 3 are visible and they do not fit, or they are collinear) the
-  //    frame is held (TrackerFrame::alignment_rejected): which marker is wrong cannot be told.
+  //    frame is held (TrackerFrame::alignment_rejected): which marker is wrong cannot be
+  //    told, so every visible marker of the frame counts as an outlier (the last filled
+  //    positions are reported).
   //  - every other marker must lie within reach of its bone chain in the hand model: no
   //    farther from the chain's first joint (e.g. the MCP) than the bone lengths between
   //    them plus the marker's standoff allow, plus reach_tolerance_m (subject size, noise).
-  //    Needs the hand model of the model file; without one only the first test runs.
+  //    Needs the hand model of the model file and 3 fitting alignment markers (their fit
+  //    is the hand frame the reach is tested in); otherwise only the first test runs.
   // Filled (predicted) markers are pulled back within the same reach.
+  // Defaults: the smallest tolerances that leave the clean scenarios unchanged, on the
+  // validation split of `simulate --minutes 2` (subject 1.04 x the model's size) and on its
+  // training subjects (0.90 and 1.10 x, where 0.01 m of alignment tolerance raised the clean
+  // joint RMSE from 2.98 to 9.47 deg). On that validation split `evaluate --scenario ghosts`
+  // gives joint RMSE 14.0 deg without the rejection, 5.2 deg with it (hidden markers 158 ->
+  // 3.2 cm); none / reference-mix / temporal-0-3s unchanged (4.10 / 4.17 / 6.51 deg).
   bool reject_outliers = true;
   double alignment_tolerance_m = 0.02;
-  double reach_tolerance_m = 0.03;
+  double reach_tolerance_m = 0.02;
 
   // Throws InputError("tracker options", ...) naming the field, its value and the rule.
   void validate() const;
