@@ -1,8 +1,9 @@
 #pragma once
-// Small synthetic sessions and datasets for the evaluation tests: the reference glove's hand
-// model (configs/hand/pavllo2018.toml, the 9 markers of hand.csv and the reference's 26 angles)
-// moved through space by forward kinematics, angles oscillating inside their limits.
+// Small synthetic sessions and datasets for the evaluation tests: the shared kinematic
+// generator (tests/support/kinematic_session.h) on the reference glove's hand model, angles
+// oscillating inside their limits.
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -12,14 +13,12 @@
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/session.h"
+#include "kinematic_session.h"
 #include "test_support.h"
 
 namespace fingertrack::eval::testdata {
 
-inline const HandModel& reference_hand() {
-  static const HandModel model = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
-  return model;
-}
+using fingertrack::testing::reference_hand;
 
 // Angles of frame `time` (seconds): each angle oscillates around the middle of its limits.
 inline std::vector<double> angles_at(const HandModel& model, double time, double phase) {
@@ -37,41 +36,27 @@ template <typename Hide>
 Session make_session(const std::string& name, const std::string& subject, int64_t T, double fps,
                      Hide hide, double phase = 0.0) {
   const HandModel& model = reference_hand();
-  HandData data = model.make_data();
-  Session s;
-  s.subject = subject;
-  s.session = name;
-  s.fps = fps;
-  s.hand = model.hand_side();
-  s.marker_names = model.marker_names();
-  s.joint_names = model.joint_names();
-  s.hand_model = model.config_text();
-  s.created_by = "test";
-  s.resize(T);
-  const int M = s.num_markers(), J = s.num_joints();
-  s.truth_angles.assign(size_t(T) * J, 0.0f);
-  s.truth_X_WH.assign(size_t(T) * 7, 0.0f);
-  for (int64_t t = 0; t < T; ++t) {
-    const double time = double(t) / fps;
-    s.time[size_t(t)] = time;
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = (Eigen::AngleAxisd(0.5 * std::sin(0.7 * time + phase), Eigen::Vector3d::UnitZ()) *
-                  Eigen::AngleAxisd(0.3 * std::sin(0.5 * time), Eigen::Vector3d::UnitX()))
-                     .toRotationMatrix();
-    X.translation() = Eigen::Vector3d(0.2 * std::sin(0.3 * time), 0.05 * time, 1.0);
-    const std::vector<double> a = angles_at(model, time, phase);
-    model.forward_kinematics(X, a.data(), &data);
-    for (int m = 0; m < M; ++m) {
-      const size_t i = size_t(t) * M + m;
-      const bool hidden = hide(t, m);
-      s.markers_visible[i] = hidden ? 0 : 1;
-      for (int k = 0; k < 3; ++k)
-        s.markers_p_W[3 * i + k] = hidden ? std::nanf("") : float(data.p_WM(k, m));
-    }
-    for (int j = 0; j < J; ++j) s.truth_angles[size_t(t) * J + j] = float(a[size_t(j)]);
-    pose_to_array7(X, &s.truth_X_WH[size_t(t) * 7]);
-  }
-  return s;
+  fingertrack::testing::KinematicSessionOptions o;
+  o.subject = subject;
+  o.name = name;
+  o.frames = T;
+  o.fps = fps;
+  o.created_by = "test";
+  return fingertrack::testing::make_kinematic_session(
+      model, o,
+      [&](double time, double* q) {
+        const std::vector<double> a = angles_at(model, time, phase);
+        std::copy(a.begin(), a.end(), q);
+      },
+      [&](double time) {
+        Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+        X.linear() = (Eigen::AngleAxisd(0.5 * std::sin(0.7 * time + phase), Eigen::Vector3d::UnitZ()) *
+                      Eigen::AngleAxisd(0.3 * std::sin(0.5 * time), Eigen::Vector3d::UnitX()))
+                         .toRotationMatrix();
+        X.translation() = Eigen::Vector3d(0.2 * std::sin(0.3 * time), 0.05 * time, 1.0);
+        return X;
+      },
+      hide);
 }
 
 inline Session make_session(const std::string& name, const std::string& subject, int64_t T,

@@ -1,7 +1,7 @@
 #pragma once
-// Synthetic training data for the learn tests: sessions made with the reference hand
-// model's forward kinematics on smooth random angles and wrist poses, written as session
-// files with a manifest.
+// Synthetic training data for the learn tests: the shared kinematic generator
+// (tests/support/kinematic_session.h) on smooth random angles and wrist poses, written as
+// session files with a manifest.
 #include <Eigen/Geometry>
 #include <cmath>
 #include <functional>
@@ -17,6 +17,7 @@
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/learn/train_options.h"
+#include "kinematic_session.h"
 #include "test_support.h"
 
 namespace fingertrack::testing {
@@ -29,11 +30,6 @@ inline std::string error_of(const std::function<void()>& f) {
     return e.what();
   }
   return "(no error)";
-}
-
-inline const HandModel& reference_hand() {
-  static const HandModel model = HandModel::load(config_path("hand/pavllo2018.toml"));
-  return model;
 }
 
 struct SynthOptions {
@@ -49,20 +45,8 @@ inline Session make_synth_session(const std::string& subject, const std::string&
                                   const SynthOptions& o = {}) {
   const HandModel& model = reference_hand();
   const int M = model.num_markers(), J = model.num_dofs();
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  Session s;
-  s.subject = subject;
-  s.session = name;
-  s.hand = model.hand_side();
-  s.fps = 60.0;
-  s.source = "simulated";
-  s.marker_names = model.marker_names();
-  s.joint_names = model.joint_names();
-  s.hand_model = model.config_text();
-  s.created_by = "fingertrack test";
-  s.resize(o.frames);
   const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
   std::vector<double> phase(static_cast<size_t>(J)), freq(static_cast<size_t>(J));
   for (int j = 0; j < J; ++j) {
@@ -70,35 +54,31 @@ inline Session make_synth_session(const std::string& subject, const std::string&
     freq[size_t(j)] = 0.2 + 0.8 * u(rng);
   }
   const Eigen::Vector3d axis = Eigen::Vector3d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5).normalized();
-  HandData data = model.make_data();
-  std::vector<double> q(static_cast<size_t>(J));
-  if (o.truth) {
-    s.truth_angles.resize(size_t(o.frames * J));
-    s.truth_X_WH.resize(size_t(o.frames * 7));
-  }
-  for (int64_t t = 0; t < o.frames; ++t) {
-    const double time = double(t) / s.fps;
-    for (int j = 0; j < J; ++j) {
-      const double mid = 0.5 * (lo[j] + hi[j]), amp = 0.4 * (hi[j] - lo[j]);
-      q[size_t(j)] = mid + amp * std::sin(6.283 * freq[size_t(j)] * time + phase[size_t(j)]);
-    }
-    Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
-    X_WH.linear() =
-        Eigen::AngleAxisd(0.8 * std::sin(0.3 * time) + double(o.seed % 7), axis).toRotationMatrix();
-    X_WH.translation() = Eigen::Vector3d(0.2 * std::sin(0.5 * time), 0.1 * std::cos(0.4 * time), 1.0);
-    model.forward_kinematics(X_WH, q.data(), &data);
-    const int hidden = u(rng) < o.occlusion_rate ? int(u(rng) * M) % M : -1;
-    for (int m = 0; m < M; ++m) {
-      const bool vis = m != hidden;
-      s.markers_visible[size_t(t * M + m)] = vis;
-      for (int k = 0; k < 3; ++k)
-        s.markers_p_W[size_t((t * M + m) * 3 + k)] = vis ? float(data.p_WM(k, m)) : nan;
-    }
-    if (o.truth) {
-      for (int j = 0; j < J; ++j) s.truth_angles[size_t(t * J + j)] = float(q[size_t(j)]);
-      pose_to_array7(X_WH, &s.truth_X_WH[size_t(t * 7)]);
-    }
-  }
+  KinematicSessionOptions ko;
+  ko.subject = subject;
+  ko.name = name;
+  ko.frames = o.frames;
+  ko.truth = o.truth;
+  int hidden = -1;  // per frame: drawn when the generator asks about its first marker
+  Session s = make_kinematic_session(
+      model, ko,
+      [&](double time, double* q) {
+        for (int j = 0; j < J; ++j) {
+          const double mid = 0.5 * (lo[j] + hi[j]), amp = 0.4 * (hi[j] - lo[j]);
+          q[j] = mid + amp * std::sin(6.283 * freq[size_t(j)] * time + phase[size_t(j)]);
+        }
+      },
+      [&](double time) {
+        Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
+        X_WH.linear() =
+            Eigen::AngleAxisd(0.8 * std::sin(0.3 * time) + double(o.seed % 7), axis).toRotationMatrix();
+        X_WH.translation() = Eigen::Vector3d(0.2 * std::sin(0.5 * time), 0.1 * std::cos(0.4 * time), 1.0);
+        return X_WH;
+      },
+      [&](int64_t, int m) {
+        if (m == 0) hidden = u(rng) < o.occlusion_rate ? int(u(rng) * M) % M : -1;
+        return m == hidden;
+      });
   if (o.fused) {
     s.fused_angles = s.truth_angles;
     s.fused_X_WH = s.truth_X_WH;
