@@ -28,7 +28,7 @@ struct KinematicSessionOptions {
   std::string name = "S1_01";
   int64_t frames = 300;
   double fps = 60.0;
-  std::string source = "simulated";
+  SessionSource source = SessionSource::kSimulated;
   std::string created_by = "fingertrack test";
   bool truth = true;  // write /truth (the angles and wrist poses the markers come from)
 };

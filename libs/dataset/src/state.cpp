@@ -1,15 +1,13 @@
 #include <algorithm>
-#include <atomic>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <thread>
 #include <vector>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/job_runner.h"
 #include "fingertrack/dataset/build.h"
 #include "fingertrack/io/toml_reader.h"
 #include "internal.h"
@@ -110,31 +108,9 @@ bool read_state(const std::string& path, TakeState* state) {
 }
 
 void parallel_for(int n, int jobs, const std::function<void(int)>& fn) {
-  if (n <= 0) return;
-  const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
-  const int workers = std::max(1, std::min(n, jobs > 0 ? jobs : hw));
-  std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
-  std::atomic<int> next{0};
-  std::atomic<bool> failed{false};
-  auto work = [&] {
-    for (int i = next++; i < n && !failed; i = next++) {
-      try {
-        fn(i);
-      } catch (...) {
-        errors[size_t(i)] = std::current_exception();
-        failed = true;
-      }
-    }
-  };
-  if (workers == 1) {
-    work();
-  } else {
-    std::vector<std::thread> threads;
-    for (int w = 0; w < workers; ++w) threads.emplace_back(work);
-    for (std::thread& t : threads) t.join();
-  }
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
+  JobOptions jo;
+  jo.threads = jobs;  // 0 = hardware threads
+  run_jobs(n, jo, [&](int64_t i, JobContext&) { fn(int(i)); });
 }
 
 }  // namespace detail

@@ -1,15 +1,12 @@
 #include "fingertrack/fusion/fuse_dataset.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <exception>
-#include <mutex>
-#include <thread>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/job_runner.h"
 #include "fingertrack/core/progress.h"
 #include "fingertrack/io/manifest.h"
 
@@ -94,36 +91,20 @@ DatasetFusionSummary fuse_dataset(const std::string& dir, const FusionOptions& o
   }
   const int n = int(manifest.sessions.size());
   const int jobs = dataset_options.jobs;
-  const int workers = std::max(1, std::min(n, jobs > 0 ? jobs : int(std::thread::hardware_concurrency())));
   Progress::Options po;
   po.enabled = dataset_options.progress;
   Progress progress("fuse " + std::to_string(n) + " sessions", total, po);
-  std::mutex mu;
-  std::atomic<int> next{0};
   std::vector<FusionSummary> summaries(static_cast<size_t>(n));
-  std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
-  std::atomic<bool> failed{false};
   FuseFileOptions fo;
   fo.hand_config = dataset_options.hand_config;
-  auto work = [&] {
-    for (int i = next++; i < n && !failed; i = next++) {
-      try {
-        summaries[size_t(i)] = fuse_session_file(manifest.sessions[size_t(i)].path, o, fo, [&](int64_t k) {
-          std::lock_guard<std::mutex> lock(mu);
-          progress.add(k);
-        });
-      } catch (...) {
-        errors[size_t(i)] = std::current_exception();
-        failed = true;
-      }
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int w = 0; w < workers; ++w) threads.emplace_back(work);
-  for (std::thread& t : threads) t.join();
+  JobOptions jo;
+  jo.threads = jobs;  // 0 = hardware threads; capped at n
+  jo.progress = &progress;
+  run_jobs(n, jo, [&](int64_t i, JobContext& ctx) {
+    summaries[size_t(i)] = fuse_session_file(manifest.sessions[size_t(i)].path, o, fo,
+                                             [&](int64_t k) { ctx.add_progress(k); });
+  });
   progress.finish();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
   return summarize_dataset(manifest.name, std::move(summaries));
 }
 
