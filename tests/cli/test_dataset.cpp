@@ -87,7 +87,7 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   for (const ManifestEntry& e : m.sessions) {
     const Session s = read_session(e.path);
     EXPECT_TRUE(s.has_fused()) << e.file;
-    EXPECT_EQ(s.source, "recorded");
+    EXPECT_EQ(s.source, SessionSource::kRecorded);
   }
   // The TSV take holds 40 <= t < 48 s of the file: 800 frames at 100 Hz.
   EXPECT_EQ(read_session_info(m.sessions[2].path).num_frames, 800);
