@@ -1,6 +1,7 @@
 // `fingertrack dataset`: a recipe of takes the test writes itself (CSV, TSV, C3D cut from the
 // real Qualisys recording), built, rebuilt (nothing to do), sharded + merged (equal to one
-// build), verified, re-split; bad recipes are one-line errors that leave nothing behind.
+// build), verified, re-split, trained on, evaluated and exported; bad recipes are one-line
+// errors that leave nothing behind.
 #include <gmock/gmock.h>
 
 #include <cstring>
@@ -139,6 +140,50 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("the split leaks: subject 'A' is in train and test"));
   EXPECT_FALSE(path_exists(lab.dir.file("D/leak.toml")));
+}
+
+// The new-user path end to end: takes -> dataset -> a marker-only model and a two-network
+// model, each trained (small), evaluated and exported. The CSV take uses '-X' headers.
+TEST(DatasetCommand, TakesToTrainedEvaluatedAndExportedModels) {
+  Lab lab;
+  {
+    std::string text = read_file(lab.dir.file("raw/a1.csv"));
+    const size_t eol = text.find('\n');
+    std::string header = text.substr(0, eol);
+    const char* const from[] = {".x", ".y", ".z"};
+    const char* const to[] = {"-X", "-Y", "-Z"};
+    for (int k = 0; k < 3; ++k)
+      for (size_t at = header.find(from[k]); at != std::string::npos; at = header.find(from[k], at))
+        header.replace(at, 2, to[k]);
+    ASSERT_NE(header.find("-X"), std::string::npos) << header;
+    write_text_file_atomic(lab.dir.file("raw/a1.csv"), header + text.substr(eol));
+  }
+  const std::string data = lab.dir.file("D");
+  testing::CommandResult r = run_cli("dataset build " + lab.recipe() + " --out " + data + " --jobs 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string small = " --config " + testing::config_path("train/quick.toml") +
+                            " --set trainer.max_epochs=2 --threads 1";
+  struct Case {
+    std::string name, train_args;
+  };
+  for (const Case& c : {Case{"markers_only", "--model marker --set data.targets=none"},
+                        Case{"both", "--model both"}}) {
+    SCOPED_TRACE(c.name);
+    const std::string run = lab.dir.file("runs/" + c.name);
+    r = run_cli("train --dataset " + data + " " + c.train_args + small + " --out " + run);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const std::string report = lab.dir.file("reports/" + c.name);
+    r = run_cli("evaluate --model " + run + " --dataset " + data +
+                " --scenario per-frame-k1 --no-reference --no-ik --no-figures --out " + report);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_TRUE(path_exists(report + "/report.json"));
+    const std::string joints = read_file(report + "/joints.csv");
+    // A marker-only model scores markers only; the two-network model has joint rows too.
+    EXPECT_EQ(joints.find("model (tracker)") != std::string::npos, c.name == "both") << joints;
+    r = run_cli("export --run " + run + " --out " + run + ".pt");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_TRUE(path_exists(run + ".pt"));
+  }
 }
 
 TEST(DatasetCommand, ShardedBuildMergedEqualsSingleBuild) {
