@@ -14,6 +14,7 @@ namespace fingertrack {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::error_of;
 using testing::TempDir;
 
 MotionClip make_clip() {
@@ -26,15 +27,6 @@ MotionClip make_clip() {
   for (int t = 0; t < 50; ++t)
     for (int j = 0; j < 3; ++j) c.angles.push_back(0.1f * float(j + 1) * std::sin(0.1f * float(t)));
   return c;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(MotionFile, RoundTripKeepsEverythingAndDerivesTimeFromFps) {

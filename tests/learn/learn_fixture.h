@@ -22,16 +22,6 @@
 
 namespace fingertrack::testing {
 
-// The message of the InputError `f` throws, or "(no error)".
-inline std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 struct SynthOptions {
   int64_t frames = 300;
   uint64_t seed = 1;

@@ -16,6 +16,7 @@ namespace fingertrack {
 namespace {
 
 using testing::random_bundle;
+using testing::error_of;
 using testing::TempDir;
 
 ModelBundle marker_only(ModelBundle b) {
@@ -23,15 +24,6 @@ ModelBundle marker_only(ModelBundle b) {
   b.joint_norm = Normalization();
   b.joint_names.clear();
   return b;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(MarkerOnlyModel, FileRoundTripsWithoutAJointNet) {

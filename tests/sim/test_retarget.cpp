@@ -22,6 +22,7 @@ namespace fingertrack::sim {
 namespace {
 
 using ::testing::HasSubstr;
+using fingertrack::testing::error_of;
 using fingertrack::testing::TempDir;
 
 HandModel pavllo() { return HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml")); }
@@ -149,15 +150,6 @@ double max_error_deg(const MotionClip& clip, const std::vector<double>& q, const
       }
     }
   return e;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(Retarget, BvhWithRestRotationsAndEulerWrapComesBackWithinHalfADegree) {
