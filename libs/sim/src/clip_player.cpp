@@ -6,6 +6,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/io/motion_file.h"
+#include "fingertrack/sim/replay.h"
 
 namespace fingertrack::sim {
 
@@ -58,19 +59,7 @@ ClipPlayer::ClipPlayer(const MappedAngles& clip, const HandModel& model, const M
 }
 
 void ClipPlayer::next(double* q) {
-  const int64_t T = clip_.num_frames;
-  if (T == 1) {
-    for (int d = 0; d < J_; ++d) q[d] = clip_.angles[size_t(d)];
-  } else {
-    const double period = 2.0 * double(T - 1);
-    double x = std::fmod(pos_s_ * clip_.fps, period);
-    if (x > double(T - 1)) x = period - x;
-    const int64_t i = std::min<int64_t>(int64_t(x), T - 2);
-    const double a = x - double(i);
-    const double* q0 = clip_.angles.data() + size_t(i) * size_t(J_);
-    const double* q1 = q0 + J_;
-    for (int d = 0; d < J_; ++d) q[d] = (1.0 - a) * q0[d] + a * q1[d];
-  }
+  sample_ping_pong(clip_.angles.data(), clip_.num_frames, J_, clip_.fps, pos_s_, q);
   for (int d = 0; d < J_; ++d) q[d] = std::clamp(q[d] + offset_[size_t(d)], lower_[size_t(d)], upper_[size_t(d)]);
   const double speed = speed_ * (1.0 + wobble_ * std::sin(2.0 * kPi * wobble_hz_ * t_ + wobble_phase_));
   pos_s_ += speed * dt_;

@@ -149,21 +149,23 @@ ReplaySource::ReplaySource(const MappedAngles& angles, int num_dofs, double fps,
   FT_ASSERT(int64_t(angles.angles.size()) == angles.num_frames * num_dofs, "replay angle table size");
 }
 
-void ReplaySource::next(double* q) {
-  const int64_t T = data_.num_frames;
+void sample_ping_pong(const double* angles, int64_t T, int J, double fps, double t_s, double* q) {
   if (T == 1) {
-    for (int d = 0; d < J_; ++d) q[d] = data_.angles[size_t(d)];
+    for (int d = 0; d < J; ++d) q[d] = angles[d];
     return;
   }
-  // Ping-pong over [0, T - 1] frames.
   const double period = 2.0 * double(T - 1);
-  double x = std::fmod(t_ * data_.fps, period);
+  double x = std::fmod(t_s * fps, period);
   if (x > double(T - 1)) x = period - x;
   const int64_t i = std::min<int64_t>(int64_t(x), T - 2);
   const double a = x - double(i);
-  const double* q0 = data_.angles.data() + size_t(i) * size_t(J_);
-  const double* q1 = q0 + J_;
-  for (int d = 0; d < J_; ++d) q[d] = (1.0 - a) * q0[d] + a * q1[d];
+  const double* q0 = angles + size_t(i) * size_t(J);
+  const double* q1 = q0 + J;
+  for (int d = 0; d < J; ++d) q[d] = (1.0 - a) * q0[d] + a * q1[d];
+}
+
+void ReplaySource::next(double* q) {
+  sample_ping_pong(data_.angles.data(), data_.num_frames, J_, data_.fps, t_, q);
   t_ += dt_;
 }
 

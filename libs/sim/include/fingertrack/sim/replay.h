@@ -54,6 +54,11 @@ struct MappedAngles {
 MappedAngles map_angles(const AngleTable& table, const ReplayMapping& mapping,
                         const HandModel& model);
 
+// Samples [T, J] angles at `t_s` seconds of a clip at `fps`, played forward then backward
+// (ping-pong, so the motion never jumps), linearly interpolated; T >= 1. Shared by the
+// replay and the motion-file player.
+void sample_ping_pong(const double* angles, int64_t T, int J, double fps, double t_s, double* q);
+
 // Plays mapped angles at the simulator's rate (linear interpolation), forward then
 // backward so the motion never jumps, from a start offset in seconds.
 class ReplaySource : public AngleSource {
