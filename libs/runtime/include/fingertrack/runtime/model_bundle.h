@@ -24,7 +24,9 @@
 
 namespace fingertrack {
 
-constexpr int kModelFormatVersion = 1;
+// Version 2 adds the marker network's kind (NetKind) and the stateful step contract;
+// version 1 files (MLPs only) are still read.
+constexpr int kModelFormatVersion = 2;
 
 enum class Activation { kRelu, kLinear };
 const char* to_string(Activation a);  // "relu" / "linear"
@@ -37,6 +39,16 @@ struct DenseLayer {
   Activation activation = Activation::kRelu;
 };
 
+// Architecture of a network. New kinds: one runtime/src/net_<kind>.cpp plus a registry row
+// (runtime) and one learn/src/net_<kind>.cpp plus a registry row (learn).
+enum class NetKind {
+  kMlp,  // "mlp": stateless, x [B, in] -> y [B, out]
+  kGru,  // "gru": causal recurrent, step(x [B, in], state [B, S]) -> (y [B, out], state)
+};
+const char* to_string(NetKind k);  // "mlp" / "gru"
+// Throws InputError(where, ...) naming the text and the known kinds.
+NetKind parse_net_kind(const std::string& text, const std::string& where);
+
 struct Mlp {
   std::vector<DenseLayer> layers;
   int inputs() const { return layers.empty() ? 0 : int(layers.front().W.cols()); }
@@ -44,6 +56,34 @@ struct Mlp {
   // Widest layer output (the scratch size mlp_forward needs).
   int max_width() const;
   // "27-200-150-200-27".
+  std::string describe() const;
+};
+
+// One GRU layer with PyTorch's equations and gate order (r, z, n), H = hidden size:
+//   r = sigmoid(W_ir x + b_ir + W_hr h + b_hr)
+//   z = sigmoid(W_iz x + b_iz + W_hz h + b_hz)
+//   n = tanh(W_in x + b_in + r * (W_hn h + b_hn))
+//   h' = (1 - z) * n + z * h
+// The rows of W_ih / W_hh / b_ih / b_hh are [r; z; n] blocks of H (torch's weight_ih_l<k>...).
+struct GruLayer {
+  Eigen::MatrixXf W_ih;  // 3H x in
+  Eigen::MatrixXf W_hh;  // 3H x H
+  Eigen::VectorXf b_ih;  // 3H
+  Eigen::VectorXf b_hh;  // 3H
+  int inputs() const { return int(W_ih.cols()); }
+  int hidden() const { return int(W_hh.cols()); }
+};
+
+// A causal recurrent network: GRU layers in sequence, then a dense head on the last layer's
+// hidden state (its last layer linear). The state is the hidden states of every layer,
+// concatenated in layer order (state_size() floats; zeros = a fresh start).
+struct GruNet {
+  std::vector<GruLayer> layers;
+  Mlp head;
+  int inputs() const { return layers.empty() ? 0 : layers.front().inputs(); }
+  int outputs() const { return head.outputs(); }
+  int state_size() const;
+  // "gru(95: 128x2)-64-57"-style summary.
   std::string describe() const;
 };
 
@@ -65,6 +105,11 @@ struct MarkerNetOptions {
   // Markers are aligned to the template on all visible markers before the marker network
   // (reference behaviour); false: on the visible alignment markers only.
   bool align_on_all_visible = true;
+  // Time since each marker was last seen, in seconds, appended as M more inputs after the
+  // mask: 0 while visible, min(now - last seen, time_since_seen_cap_s) while hidden, the cap
+  // when it has not been seen since the start (or a reset). Recurrent marker nets use it.
+  bool time_since_seen_inputs = false;
+  float time_since_seen_cap_s = 2.0f;
 };
 
 struct ModelBundle {
@@ -75,7 +120,9 @@ struct ModelBundle {
   Eigen::Matrix3Xf template_H;               // 3 x M object-space template, metres
   std::vector<std::string> joint_names;      // J, order of the joint outputs ("index1.x")
   MarkerNetOptions marker_options;
-  Mlp marker_net;                            // 3M (or 4M) -> 3M
+  NetKind marker_kind = NetKind::kMlp;
+  Mlp marker_net;                            // kMlp: 3M (+M mask) (+M time) -> 3M
+  GruNet marker_gru;                         // kGru: same inputs and outputs, stateful
   Mlp joint_net;                             // 3M -> J, radians; empty: marker-only model
   Normalization marker_norm, joint_norm;
   // Provenance.
@@ -91,9 +138,15 @@ struct ModelBundle {
   // False for a marker-only model: it fills markers and predicts no angles (then
   // joint_names is empty and joint_norm identity).
   bool has_joints() const { return !joint_net.layers.empty(); }
+  // [3M object-space coordinates | M mask if marker_input_mask | M seconds if
+  // time_since_seen_inputs].
   int marker_net_inputs() const {
-    return marker_options.marker_input_mask ? 4 * num_markers() : 3 * num_markers();
+    return (3 + (marker_options.marker_input_mask ? 1 : 0) +
+            (marker_options.time_since_seen_inputs ? 1 : 0)) *
+           num_markers();
   }
+  // Floats of the marker net's state (0 for a stateless kind).
+  int marker_state_size() const { return marker_kind == NetKind::kGru ? marker_gru.state_size() : 0; }
   // Names, shapes, indices, units and finiteness against each other; throws
   // InputError(where, ...) naming the first broken field.
   void validate(const std::string& where) const;
@@ -113,5 +166,12 @@ void mlp_forward(const Mlp& net, const Normalization& norm, const float* in, flo
                  float* scratch_a, float* scratch_b);
 // Convenience (allocates): one sample.
 Eigen::VectorXf mlp_forward(const Mlp& net, const Normalization& norm, const Eigen::VectorXf& in);
+
+// One step of a GRU net for one sample with the bundle's normalization, no heap allocation:
+// `in` net.inputs() values, `state_in` / `state_out` net.state_size() (may be the same
+// buffer), `out` net.outputs(); `scratch` holds gru_scratch_size(net) floats.
+int gru_scratch_size(const GruNet& net);
+void gru_step(const GruNet& net, const Normalization& norm, const float* in, const float* state_in,
+              float* out, float* state_out, float* scratch);
 
 }  // namespace fingertrack
