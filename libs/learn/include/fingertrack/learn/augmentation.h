@@ -41,9 +41,12 @@ class DiscreteSampler {
 struct MarkerSampleLayout {
   Eigen::Matrix3Xf template_H;
   std::vector<int> alignment_markers;
-  MarkerNetOptions inputs;  // mask inputs / alignment set (TrainOptions::marker.inputs)
+  MarkerNetOptions inputs;  // mask / time inputs, alignment set (TrainOptions::marker.inputs)
   int num_markers() const { return int(template_H.cols()); }
-  int input_size() const { return (inputs.marker_input_mask ? 4 : 3) * num_markers(); }
+  int input_size() const {
+    return (3 + (inputs.marker_input_mask ? 1 : 0) + (inputs.time_since_seen_inputs ? 1 : 0)) *
+           num_markers();
+  }
   int output_size() const { return 3 * num_markers(); }
 };
 
