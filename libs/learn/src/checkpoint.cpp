@@ -63,6 +63,10 @@ void write_meta(torch::serialize::OutputArchive& a, const CheckpointMeta& m, con
   a.write("activation", c10::IValue(std::string(to_string(m.spec.activation))));
   a.write("mask_inputs", c10::IValue(m.marker_options.marker_input_mask));
   a.write("align_on_all_visible", c10::IValue(m.marker_options.align_on_all_visible));
+  a.write("net_kind", c10::IValue(std::string(to_string(m.spec.kind))));
+  a.write("head", c10::IValue(std::vector<int64_t>(m.spec.head.begin(), m.spec.head.end())));
+  a.write("time_inputs", c10::IValue(m.marker_options.time_since_seen_inputs));
+  a.write("time_cap_s", c10::IValue(double(m.marker_options.time_since_seen_cap_s)));
   a.write("fingerprint", c10::IValue(m.fingerprint));
   a.write("config_toml", c10::IValue(m.config_toml));
   a.write("norm_enabled", c10::IValue(n.enabled));
@@ -91,6 +95,13 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
   r.meta.spec.activation = parse_activation(act, path);
   r.meta.marker_options.marker_input_mask = read_value(a, "mask_inputs", path).toBool();
   r.meta.marker_options.align_on_all_visible = read_value(a, "align_on_all_visible", path).toBool();
+  // Written since the network kinds (checkpoints before them hold MLPs without time inputs).
+  c10::IValue v;
+  if (a.try_read("net_kind", v)) r.meta.spec.kind = parse_net_kind(v.toStringRef(), path);
+  if (a.try_read("head", v))
+    for (int64_t h : v.toIntVector()) r.meta.spec.head.push_back(int(h));
+  if (a.try_read("time_inputs", v)) r.meta.marker_options.time_since_seen_inputs = v.toBool();
+  if (a.try_read("time_cap_s", v)) r.meta.marker_options.time_since_seen_cap_s = float(v.toDouble());
   r.meta.fingerprint = read_value(a, "fingerprint", path).toStringRef();
   r.meta.config_toml = read_value(a, "config_toml", path).toStringRef();
   r.norm.enabled = read_value(a, "norm_enabled", path).toBool();
@@ -101,7 +112,7 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
   return r;
 }
 
-torch::serialize::OutputArchive model_archive(MlpNetImpl& net) {
+torch::serialize::OutputArchive model_archive(torch::nn::Module& net) {
   torch::serialize::OutputArchive a;
   net.save(a);
   return a;
@@ -137,7 +148,7 @@ std::string log_csv(ModelKind kind, const std::vector<EpochRecord>& log) {
   return os.str();
 }
 
-void save_best_checkpoint(const std::string& path, MlpNetImpl& net, const NormTensors& norm,
+void save_best_checkpoint(const std::string& path, torch::nn::Module& net, const NormTensors& norm,
                           const CheckpointMeta& meta, int epoch, double val_loss) {
   torch::serialize::OutputArchive a;
   write_meta(a, meta, norm);
@@ -148,7 +159,7 @@ void save_best_checkpoint(const std::string& path, MlpNetImpl& net, const NormTe
   write_archive(a, path);
 }
 
-void save_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim::Adam& optimizer,
+void save_last_checkpoint(const std::string& path, torch::nn::Module& net, torch::optim::Adam& optimizer,
                           const NormTensors& norm, const CheckpointMeta& meta,
                           const TrainState& s, const Rng& rng, const at::Generator& dropout) {
   torch::serialize::OutputArchive a;
@@ -184,7 +195,7 @@ void save_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim
   write_archive(a, path);
 }
 
-void load_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim::Adam& optimizer,
+void load_last_checkpoint(const std::string& path, torch::nn::Module& net, torch::optim::Adam& optimizer,
                           NormTensors* norm, const CheckpointMeta& meta, TrainState* s, Rng* rng,
                           at::Generator* dropout) {
   auto a = read_archive(path);
@@ -228,7 +239,7 @@ void load_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim
   }
 }
 
-void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, MlpNetImpl& net,
+void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, torch::nn::Module& net,
                           NormTensors* norm) {
   auto a = read_archive(path);
   ReadMeta saved = read_meta(a, path);
@@ -251,11 +262,12 @@ void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, M
   net.load(m);
 }
 
-void load_checkpoint_weights(const std::string& path, MlpNetImpl& net, NormTensors* norm) {
+void load_checkpoint_weights(const std::string& path, const NetSpec& spec, torch::nn::Module& net,
+                             NormTensors* norm) {
   auto a = read_archive(path);
   ReadMeta saved = read_meta(a, path);
-  FT_CHECK_INPUT(saved.meta.spec.describe() == net.spec().describe(), path, "checkpoint network ",
-                 saved.meta.spec.describe(), " differs from ", net.spec().describe());
+  FT_CHECK_INPUT(saved.meta.spec.describe() == spec.describe(), path, "checkpoint network ",
+                 saved.meta.spec.describe(), " differs from ", spec.describe());
   *norm = saved.norm;
   torch::serialize::InputArchive m;
   FT_CHECK_INPUT(a.try_read("model", m), path, "checkpoint has no model weights");
@@ -270,20 +282,32 @@ ModelCheckpoint read_model_checkpoint(const std::string& path) {
   using namespace detail;
   auto a = read_archive(path);
   ReadMeta saved = read_meta(a, path);
-  MlpNetImpl net(saved.meta.spec, make_cpu_generator(0));
+  const bool sequence = saved.meta.spec.kind != NetKind::kMlp;
+  std::shared_ptr<torch::nn::Module> net;
+  if (sequence)
+    net = make_sequence_net(saved.meta.spec, make_cpu_generator(0));
+  else
+    net = std::make_shared<MlpNetImpl>(saved.meta.spec, make_cpu_generator(0));
   torch::serialize::InputArchive m;
   FT_CHECK_INPUT(a.try_read("model", m), path, "checkpoint has no model weights");
   try {
-    net.load(m);
+    net->load(m);
   } catch (const c10::Error& e) {
     throw InputError(path, "checkpoint weights do not match its network " +
                                saved.meta.spec.describe());
   }
   ModelCheckpoint c;
+  c.net_kind = saved.meta.spec.kind;
+  if (sequence) {
+    ModelBundle weights;
+    static_cast<const SequenceNetImpl&>(*net).to_runtime(&weights);
+    c.gru = std::move(weights.marker_gru);
+  } else {
+    c.net = to_runtime_mlp(static_cast<const MlpNetImpl&>(*net));
+  }
   c.kind = saved.meta.kind;
   c.epoch = int(read_value(a, "epoch", path).toInt());
   c.val_loss = read_value(a, "val_loss", path).toDouble();
-  c.net = to_runtime_mlp(net);
   c.norm = to_runtime_norm(saved.norm);
   c.marker_options = saved.meta.marker_options;
   c.dataset_fingerprint = saved.meta.fingerprint;

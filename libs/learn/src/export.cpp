@@ -71,7 +71,9 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
     FT_CHECK_INPUT(fingerprint.empty() || c.dataset_fingerprint == fingerprint, path,
                    "was trained on another dataset than the run's run.toml describes");
     if (c.kind == ModelKind::kMarker) {
+      b.marker_kind = c.net_kind;
       b.marker_net = std::move(c.net);
+      b.marker_gru = std::move(c.gru);
       b.marker_norm = std::move(c.norm);
       b.marker_options = c.marker_options;
     } else {

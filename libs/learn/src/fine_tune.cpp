@@ -57,6 +57,10 @@ void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOp
                    path, " is missing)");
     const ModelCheckpoint c = read_model_checkpoint(path);
     const NetSpec want = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
+    FT_CHECK_INPUT(c.net_kind == want.kind, where, "fine-tuning needs the same network: the run's ",
+                   to_string(kind), " network is a ", to_string(c.net_kind), ", this config's a ",
+                   to_string(want.kind), " (train with --config ", run_dir, "/config.toml)");
+    if (want.kind != NetKind::kMlp) continue;  // load_init_checkpoint compares the whole spec
     const Activation act = c.net.layers.size() > 1 ? c.net.layers.front().activation : want.activation;
     FT_CHECK_INPUT(c.net.describe() == want.describe() && act == want.activation, where,
                    "fine-tuning needs the same network: the run's ", to_string(kind), " network is ",

@@ -13,18 +13,34 @@ ModelKind parse_model_kind(const std::string& text, const std::string& where) {
 }
 
 std::string NetSpec::describe() const {
-  std::string s = std::to_string(inputs);
+  std::string s = kind == NetKind::kMlp ? "" : std::string(to_string(kind)) + " ";
+  s += std::to_string(inputs);
   for (int h : hidden) s += "-" + std::to_string(h);
+  for (int h : head) s += "-" + std::to_string(h);
   return s + "-" + std::to_string(outputs);
 }
 
 int64_t NetSpec::num_parameters() const {
   int64_t n = 0, prev = inputs;
   for (int h : hidden) {
+    // A GRU layer: 3 gates, input and recurrent weights, two biases each.
+    n += kind == NetKind::kGru ? 3 * int64_t(h) * (prev + h + 2) : (prev + 1) * h;
+    prev = h;
+  }
+  for (int h : head) {
     n += (prev + 1) * h;
     prev = h;
   }
   return n + (prev + 1) * outputs;
+}
+
+MarkerNetOptions effective_marker_inputs(const TrainOptions& options) {
+  MarkerNetOptions m = options.marker.inputs;
+  if (options.marker.kind != NetKind::kMlp) {
+    m.marker_input_mask = true;
+    m.time_since_seen_inputs = true;
+  }
+  return m;
 }
 
 const NetOptions& net_options(ModelKind kind, const TrainOptions& options) {
@@ -36,8 +52,15 @@ NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_marke
                       int num_joints) {
   const NetOptions& n = net_options(kind, options);
   NetSpec s;
-  const bool mask = kind == ModelKind::kMarker && options.marker.inputs.marker_input_mask;
-  s.inputs = 3 * num_markers + (mask ? num_markers : 0);
+  s.kind = n.kind;
+  s.head = n.head;
+  if (kind == ModelKind::kMarker) {
+    const MarkerNetOptions in = effective_marker_inputs(options);
+    s.inputs = (3 + (in.marker_input_mask ? 1 : 0) + (in.time_since_seen_inputs ? 1 : 0)) *
+               num_markers;
+  } else {
+    s.inputs = 3 * num_markers;
+  }
   s.outputs = kind == ModelKind::kMarker ? 3 * num_markers : num_joints;
   s.hidden = n.hidden;
   s.dropout = n.dropout;

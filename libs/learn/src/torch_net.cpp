@@ -46,21 +46,25 @@ torch::Tensor MlpNetImpl::forward(const torch::Tensor& x, at::Generator* dropout
   return h;
 }
 
+DenseLayer to_runtime_dense(const torch::nn::Linear& layer, Activation activation) {
+  const torch::Tensor W = layer->weight.detach().to(torch::kFloat).contiguous();
+  const torch::Tensor b = layer->bias.detach().to(torch::kFloat).contiguous();
+  DenseLayer d;
+  const int rows = int(W.size(0)), cols = int(W.size(1));
+  // torch is row-major [out, in]; Eigen's default is column-major.
+  d.W = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      W.data_ptr<float>(), rows, cols);
+  d.b = Eigen::Map<const Eigen::VectorXf>(b.data_ptr<float>(), rows);
+  d.activation = activation;
+  return d;
+}
+
 Mlp to_runtime_mlp(const MlpNetImpl& net) {
   Mlp mlp;
   const auto& layers = net.layers();
-  for (size_t i = 0; i < layers.size(); ++i) {
-    const torch::Tensor W = layers[i]->weight.detach().to(torch::kFloat).contiguous();
-    const torch::Tensor b = layers[i]->bias.detach().to(torch::kFloat).contiguous();
-    DenseLayer d;
-    const int rows = int(W.size(0)), cols = int(W.size(1));
-    // torch is row-major [out, in]; Eigen's default is column-major.
-    d.W = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-        W.data_ptr<float>(), rows, cols);
-    d.b = Eigen::Map<const Eigen::VectorXf>(b.data_ptr<float>(), rows);
-    d.activation = i + 1 == layers.size() ? Activation::kLinear : net.spec().activation;
-    mlp.layers.push_back(std::move(d));
-  }
+  for (size_t i = 0; i < layers.size(); ++i)
+    mlp.layers.push_back(to_runtime_dense(
+        layers[i], i + 1 == layers.size() ? Activation::kLinear : net.spec().activation));
   return mlp;
 }
 

@@ -68,6 +68,29 @@ EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tenso
                     const torch::Tensor& y, const std::vector<uint8_t>& visible, ModelKind kind,
                     int num_markers);
 
+// The per-architecture part of training one network: its module, batches, loss and
+// validation. train_model() runs the same loop (Adam, plateau, early stop, checkpoints,
+// resume) over any task: the per-frame MLP task (trainer.cpp) or the sequence task
+// (sequence_trainer.cpp) of a recurrent marker predictor.
+class TrainTask {
+ public:
+  virtual ~TrainTask() = default;
+  virtual torch::nn::Module& module() = 0;
+  virtual int64_t train_size() const = 0;       // samples (frames or windows) per epoch
+  virtual int64_t val_size() const = 0;
+  virtual int64_t batches() const = 0;          // per epoch
+  virtual NormTensors compute_norm(const NetOptions& options) const = 0;
+  // Fine-tuning: the first `n` layers keep their init weights.
+  virtual void freeze(int n) = 0;
+  virtual void begin_epoch(Rng& rng) = 0;
+  // Loss of batch b of the epoch (graph attached, normalized units); *samples = its size.
+  virtual torch::Tensor batch_loss(int64_t b, const NormTensors& norm, Rng& rng,
+                                   at::Generator* dropout, int64_t* samples) = 0;
+  virtual EvalResult validate(const NormTensors& norm) = 0;
+};
+std::unique_ptr<TrainTask> make_sequence_task(const Dataset& dataset, const TrainOptions& options,
+                                              const NetSpec& spec, uint64_t seed);
+
 // What --resume needs besides the weights.
 struct TrainState {
   int epoch = 0;  // completed epochs
@@ -85,29 +108,30 @@ struct TrainState {
 struct CheckpointMeta {
   ModelKind kind = ModelKind::kMarker;
   NetSpec spec;
-  MarkerNetOptions marker_options;  // the joint predictor has marker_input_mask = false
+  MarkerNetOptions marker_options;  // the joint predictor has no mask or time inputs
   std::string fingerprint;
   std::string config_toml;
 };
 
 // Both write atomically (serialized in memory, then temp file + rename); a failed write
 // throws InputError and leaves the previous file intact.
-void save_best_checkpoint(const std::string& path, MlpNetImpl& net, const NormTensors& norm,
+void save_best_checkpoint(const std::string& path, torch::nn::Module& net, const NormTensors& norm,
                           const CheckpointMeta& meta, int epoch, double val_loss);
-void save_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim::Adam& optimizer,
+void save_last_checkpoint(const std::string& path, torch::nn::Module& net, torch::optim::Adam& optimizer,
                           const NormTensors& norm, const CheckpointMeta& meta,
                           const TrainState& state, const Rng& rng, const at::Generator& dropout);
 // Restores a last.pt into net / optimizer / norm / state / rng / dropout; checks that its
 // kind, network and dataset fingerprint match `meta` (InputError otherwise).
-void load_last_checkpoint(const std::string& path, MlpNetImpl& net, torch::optim::Adam& optimizer,
+void load_last_checkpoint(const std::string& path, torch::nn::Module& net, torch::optim::Adam& optimizer,
                           NormTensors* norm, const CheckpointMeta& meta, TrainState* state,
                           Rng* rng, at::Generator* dropout);
 // Fine-tuning: weights and normalization of an init run's best.pt into a new net; checks
 // that its kind and network match `meta` (InputError naming the file otherwise).
-void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, MlpNetImpl& net,
+void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, torch::nn::Module& net,
                           NormTensors* norm);
 // Weights of a checkpoint into an existing net of the same spec.
-void load_checkpoint_weights(const std::string& path, MlpNetImpl& net, NormTensors* norm);
+void load_checkpoint_weights(const std::string& path, const NetSpec& spec, torch::nn::Module& net,
+                             NormTensors* norm);
 
 std::string log_csv(ModelKind kind, const std::vector<EpochRecord>& log);
 

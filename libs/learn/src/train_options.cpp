@@ -39,6 +39,10 @@ const std::vector<std::string>& occlusion_names() {
   static const std::vector<std::string> n = {"counts", "recorded", "none"};
   return n;
 }
+const std::vector<std::string>& net_kind_names() {
+  static const std::vector<std::string> n = {"mlp", "gru"};  // NetKind order
+  return n;
+}
 const std::vector<std::string>& activation_names() {
   static const std::vector<std::string> n = {to_string(Activation::kRelu),
                                              to_string(Activation::kLinear)};
@@ -60,7 +64,7 @@ int index_of(const std::vector<std::string>& names, const std::string& text, con
   throw InputError(where, what + " \"" + text + "\": expected " + choices(names));
 }
 
-enum class Kind { kBool, kInt, kUInt64, kDouble, kString, kIntList, kDoubleList, kStringList,
+enum class Kind { kBool, kInt, kUInt64, kDouble, kFloat, kString, kIntList, kDoubleList, kStringList,
                   kCountMap, kEnum };
 
 struct Field {
@@ -110,11 +114,46 @@ std::vector<Field> fields_of(TrainOptions* o) {
         "one output scale for all outputs (loss = MSE in physical units) instead of one each");
   };
   MarkerPredictorOptions& m = o->marker;
+  add_enum("marker.kind", &m.kind, net_kind_names(),
+           "architecture: \"mlp\" (per-frame autoencoder, reference) or \"gru\" (causal "
+           "recurrent; hidden = GRU sizes, always with the mask and time-since-seen inputs)");
   add_net("marker.", m);
+  add("marker.head", Kind::kIntList, &m.head,
+      "gru: dense hidden widths between the last GRU layer and the linear output");
   add("marker.mask_inputs", Kind::kBool, &m.inputs.marker_input_mask,
       "append the visibility mask to the marker predictor inputs");
   add("marker.align_on_all_visible", Kind::kBool, &m.inputs.align_on_all_visible,
       "align on all visible markers (true, reference) or the visible alignment markers");
+  add("marker.time_since_seen_inputs", Kind::kBool, &m.inputs.time_since_seen_inputs,
+      "append each marker's time since it was last seen (s, capped) to the inputs (gru: always)");
+  add("marker.time_since_seen_cap_s", Kind::kFloat, &m.inputs.time_since_seen_cap_s,
+      "cap of the time-since-seen inputs (s)");
+  SequenceOptions& q = m.sequence;
+  add("marker.sequence.length", Kind::kInt, &q.length, "gru: frames per training window");
+  add("marker.sequence.burn_in", Kind::kInt, &q.burn_in,
+      "gru: first frames of a window without loss (the state warms up)");
+  add("marker.sequence.max_gap_s", Kind::kDouble, &q.max_gap_s,
+      "gru: a longer time gap between frames splits a run (s)");
+  add("marker.sequence.temporal_weight", Kind::kDouble, &q.temporal_weight,
+      "gru: share of windows with temporal occlusion events");
+  add("marker.sequence.recorded_weight", Kind::kDouble, &q.recorded_weight,
+      "gru: share of windows replaying recorded visibility");
+  add("marker.sequence.per_frame_weight", Kind::kDouble, &q.per_frame_weight,
+      "gru: share of windows with per-frame drops (marker.occlusion.counts)");
+  add("marker.sequence.none_weight", Kind::kDouble, &q.none_weight,
+      "gru: share of windows with only the data's own occlusions");
+  add("marker.sequence.max_duration_s", Kind::kDouble, &q.max_duration_s,
+      "gru: temporal occlusions last U(0, max) s");
+  add("marker.sequence.mean_visible_s", Kind::kDouble, &q.mean_visible_s,
+      "gru: mean visible time between a marker's temporal occlusions (s)");
+  add("marker.sequence.min_visible", Kind::kInt, &q.min_visible,
+      "gru: alignment-capable markers always left visible (>= 3)");
+  add("marker.sequence.visible_loss_weight", Kind::kDouble, &q.visible_loss_weight,
+      "gru: loss weight of visible markers (hidden markers weigh 1)");
+  add("marker.sequence.windows_per_epoch", Kind::kInt, &q.windows_per_epoch,
+      "gru: training windows per epoch (0: train frames / length)");
+  add("marker.sequence.val_windows", Kind::kInt, &q.val_windows,
+      "gru: fixed seeded validation windows");
   add("marker.val_samples_per_frame", Kind::kInt, &m.val_samples_per_frame,
       "seeded augmented copies of each validation frame");
   add_enum("marker.occlusion.mode", &m.occlusion.mode, occlusion_names(),
@@ -185,6 +224,7 @@ const char* kind_name(Kind k) {
     case Kind::kInt: return "an integer";
     case Kind::kUInt64: return "a non-negative integer";
     case Kind::kDouble: return "a number";
+    case Kind::kFloat: return "a number";
     case Kind::kString: return "a string";
     case Kind::kIntList: return "an array of integers";
     case Kind::kDoubleList: return "an array of numbers";
@@ -229,6 +269,12 @@ void set_field(const Field& f, const toml::node& n, const std::string& where) {
       double v;
       if (!number_of(n, &v)) bad();
       *static_cast<double*>(f.ptr) = v;
+      break;
+    }
+    case Kind::kFloat: {
+      double v;
+      if (!number_of(n, &v)) bad();
+      *static_cast<float*>(f.ptr) = float(v);
       break;
     }
     case Kind::kString:
@@ -325,6 +371,7 @@ std::string field_value(const Field& f) {
     case Kind::kInt: os << *static_cast<int*>(f.ptr); break;
     case Kind::kUInt64: os << *static_cast<uint64_t*>(f.ptr); break;
     case Kind::kDouble: os << fmt_double(*static_cast<double*>(f.ptr)); break;
+    case Kind::kFloat: os << fmt_double(double(*static_cast<float*>(f.ptr))); break;
     case Kind::kString: os << quote(*static_cast<std::string*>(f.ptr)); break;
     case Kind::kEnum: os << quote((*f.names)[size_t(f.get_index())]); break;
     case Kind::kIntList: {
@@ -414,6 +461,20 @@ void check_joint(const JointPredictorOptions& n, const std::string& where) {
 void check_marker(const MarkerPredictorOptions& n, const std::string& where) {
   const std::string name = "marker";
   check_net(n, name, where);
+  for (int h : n.head)
+    FT_CHECK_INPUT(h >= 1 && h <= 65536, where, "marker.head width ", h, ": must be in [1, 65536]");
+  FT_CHECK_INPUT(n.kind == NetKind::kGru || n.head.empty(), where,
+                 "marker.head is set but marker.kind = \"mlp\" (head is for gru)");
+  FT_CHECK_INPUT(n.kind != NetKind::kGru || !n.hidden.empty(), where,
+                 "marker.kind = \"gru\" needs at least one GRU layer (marker.hidden)");
+  FT_CHECK_INPUT(std::isfinite(n.inputs.time_since_seen_cap_s) &&
+                     n.inputs.time_since_seen_cap_s > 0.0f && n.inputs.time_since_seen_cap_s <= 60.0f,
+                 where, "marker.time_since_seen_cap_s = ", n.inputs.time_since_seen_cap_s,
+                 ": must be in (0, 60]");
+  FT_CHECK_INPUT(n.kind != NetKind::kMlp || !n.inputs.time_since_seen_inputs, where,
+                 "marker.time_since_seen_inputs = true needs a recurrent marker.kind (\"gru\"): "
+                 "the per-frame training samples have no history");
+  if (n.kind == NetKind::kGru) n.sequence.validate(where);
   FT_CHECK_INPUT(n.val_samples_per_frame >= 1 && n.val_samples_per_frame <= 100, where, name,
                  ".val_samples_per_frame = ", n.val_samples_per_frame, ": must be in [1, 100]");
   const OcclusionOptions& o = n.occlusion;
@@ -442,6 +503,38 @@ TargetSource parse_target_source(const std::string& text, const std::string& whe
 const char* to_string(OcclusionMode m) { return occlusion_names()[size_t(m)].c_str(); }
 OcclusionMode parse_occlusion_mode(const std::string& text, const std::string& where) {
   return OcclusionMode(index_of(occlusion_names(), text, "marker.occlusion.mode =", where));
+}
+
+void SequenceOptions::validate(const std::string& where) const {
+  const std::string p = "marker.sequence.";
+  FT_CHECK_INPUT(length >= 2 && length <= 100000, where, p, "length = ", length,
+                 ": must be in [2, 100000]");
+  FT_CHECK_INPUT(burn_in >= 0 && burn_in < length, where, p, "burn_in = ", burn_in,
+                 ": must be in [0, length)");
+  FT_CHECK_INPUT(std::isfinite(max_gap_s) && max_gap_s > 0.0, where, p, "max_gap_s = ", max_gap_s,
+                 ": must be > 0");
+  double total = 0.0;
+  for (auto [key, w] : {std::pair<const char*, double>{"temporal_weight", temporal_weight},
+                        {"recorded_weight", recorded_weight},
+                        {"per_frame_weight", per_frame_weight},
+                        {"none_weight", none_weight}}) {
+    FT_CHECK_INPUT(std::isfinite(w) && w >= 0.0, where, p, key, " = ", w, ": must be >= 0");
+    total += w;
+  }
+  FT_CHECK_INPUT(total > 0.0, where, p,
+                 "*_weight: the augmentation weights sum to 0, need at least one positive");
+  FT_CHECK_INPUT(std::isfinite(max_duration_s) && max_duration_s > 0.0, where, p,
+                 "max_duration_s = ", max_duration_s, ": must be > 0");
+  FT_CHECK_INPUT(std::isfinite(mean_visible_s) && mean_visible_s > 0.0, where, p,
+                 "mean_visible_s = ", mean_visible_s, ": must be > 0");
+  FT_CHECK_INPUT(min_visible >= 3, where, p, "min_visible = ", min_visible,
+                 ": the alignment needs at least 3 visible markers");
+  FT_CHECK_INPUT(std::isfinite(visible_loss_weight) && visible_loss_weight >= 0.0 &&
+                     visible_loss_weight <= 1.0,
+                 where, p, "visible_loss_weight = ", visible_loss_weight, ": must be in [0, 1]");
+  FT_CHECK_INPUT(windows_per_epoch >= 0, where, p, "windows_per_epoch = ", windows_per_epoch,
+                 ": must be >= 0 (0 = train frames / length)");
+  FT_CHECK_INPUT(val_windows >= 1, where, p, "val_windows = ", val_windows, ": must be >= 1");
 }
 
 void TrainOptions::validate(const std::string& where) const {

@@ -34,8 +34,51 @@ ValidationFigures figures_of(const EvalResult& r, ModelKind kind) {
   return f;
 }
 
+// The per-frame task: an MLP on independent frames (marker predictor with occlusion
+// augmentation, or joint predictor).
+class MlpTask : public TrainTask {
+ public:
+  MlpTask(ModelKind kind, const Dataset& ds, const TrainOptions& o, const NetSpec& spec,
+          uint64_t init_seed)
+      : kind_(kind), data_(kind, ds, o), net_(spec, make_cpu_generator(init_seed)),
+        batch_(o.trainer.batch_size) {}
+  torch::nn::Module& module() override { return *net_; }
+  int64_t train_size() const override { return data_.train_size(); }
+  int64_t val_size() const override { return data_.val_size(); }
+  int64_t batches() const override { return (train_size() + batch_ - 1) / batch_; }
+  NormTensors compute_norm(const NetOptions& n) const override {
+    return data_.compute_norm(n.normalize, n.std_floor, n.shared_output_scale);
+  }
+  void freeze(int n) override {
+    const auto& layers = net_->layers();
+    for (int i = 0; i < n && i < int(layers.size()); ++i)
+      for (torch::Tensor& p : layers[size_t(i)]->parameters()) p.set_requires_grad(false);
+  }
+  void begin_epoch(Rng& rng) override { shuffle_indices(rng, &order_, train_size()); }
+  torch::Tensor batch_loss(int64_t b, const NormTensors& norm, Rng& rng, at::Generator* dropout,
+                           int64_t* samples) override {
+    const int64_t begin = b * batch_, n = std::min(batch_, train_size() - begin);
+    torch::Tensor x, y;
+    data_.batch(order_.data() + begin, n, rng, &x, &y);
+    const torch::Tensor out = net_->forward((x - norm.in_mean) / norm.in_std, dropout);
+    *samples = n;
+    return torch::mse_loss(out, (y - norm.out_mean) / norm.out_std);
+  }
+  EvalResult validate(const NormTensors& norm) override {
+    return evaluate(*net_, norm, data_.val_x(), data_.val_y(), data_.val_visible(), kind_,
+                    data_.num_markers());
+  }
+
+ private:
+  ModelKind kind_;
+  TrainData data_;
+  MlpNet net_;
+  int64_t batch_;
+  std::vector<int64_t> order_;
+};
+
 // Over the trainable parameters only: a frozen layer gets no update and no weight decay.
-torch::optim::Adam make_adam(MlpNetImpl& net, const TrainerOptions& t, double lr) {
+torch::optim::Adam make_adam(torch::nn::Module& net, const TrainerOptions& t, double lr) {
   std::vector<torch::Tensor> trainable;
   for (const torch::Tensor& p : net.parameters())
     if (p.requires_grad()) trainable.push_back(p);
@@ -75,14 +118,21 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   CheckpointMeta meta;
   meta.kind = kind;
   meta.spec = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
-  meta.marker_options = o.marker.inputs;
-  if (kind == ModelKind::kJoint) meta.marker_options.marker_input_mask = false;
+  meta.marker_options = effective_marker_inputs(o);
+  if (kind == ModelKind::kJoint) {
+    meta.marker_options.marker_input_mask = false;
+    meta.marker_options.time_since_seen_inputs = false;
+  }
   meta.fingerprint = ds.fingerprint();
   meta.config_toml = to_toml(o);
 
   const uint64_t tag = kind == ModelKind::kMarker ? 0 : 1000;
-  TrainData data(kind, ds, o);
-  MlpNet net(meta.spec, make_cpu_generator(derive_seed(o.seed, tag + 1)));
+  std::unique_ptr<TrainTask> task;
+  if (meta.spec.kind == NetKind::kMlp)
+    task = std::make_unique<MlpTask>(kind, ds, o, meta.spec, derive_seed(o.seed, tag + 1));
+  else
+    task = make_sequence_task(ds, o, meta.spec, derive_seed(o.seed, tag + 1));
+  torch::nn::Module& net = task->module();
   at::Generator dropout_gen = make_cpu_generator(derive_seed(o.seed, tag + 2));
   Rng rng(derive_seed(o.seed, tag + 3));
   const bool continuing = resume && path_exists(last_path);
@@ -93,28 +143,26 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     init_path = init_checkpoint_path(o.fine_tune.init, kind);
     // Weights and normalization of the init run (train_options.h says why the statistics
     // are kept); a resumed run has them in last.pt already.
-    if (!continuing) load_init_checkpoint(init_path, meta, *net, &norm);
-    const auto& layers = net->layers();
-    for (int i = 0; i < o.fine_tune.freeze_layers && i < int(layers.size()); ++i)
-      for (torch::Tensor& p : layers[size_t(i)]->parameters()) p.set_requires_grad(false);
+    if (!continuing) load_init_checkpoint(init_path, meta, net, &norm);
+    task->freeze(o.fine_tune.freeze_layers);
   }
   TrainState st;
   st.lr = fine_tune && o.fine_tune.lr > 0.0 ? o.fine_tune.lr : o.trainer.lr;
-  torch::optim::Adam optimizer = make_adam(*net, o.trainer, st.lr);
+  torch::optim::Adam optimizer = make_adam(net, o.trainer, st.lr);
 
   ModelTrainSummary sum;
   sum.kind = kind;
   sum.dir = dir;
   sum.architecture = meta.spec.describe();
   sum.parameters = meta.spec.num_parameters();
-  sum.train_samples = data.train_size();
-  sum.val_samples = data.val_size();
+  sum.train_samples = task->train_size();
+  sum.val_samples = task->val_size();
   if (fine_tune) {
     sum.init = init_path;
     sum.frozen_layers = o.fine_tune.freeze_layers;
   }
   if (continuing) {
-    load_last_checkpoint(last_path, *net, optimizer, &norm, meta, &st, &rng, &dropout_gen);
+    load_last_checkpoint(last_path, net, optimizer, &norm, meta, &st, &rng, &dropout_gen);
     set_lr(optimizer, st.lr);
     if (st.finished && st.stop_reason == "max epochs" && o.trainer.max_epochs > st.epoch) {
       st.finished = false;  // a larger --max-epochs continues a run that hit the old limit
@@ -124,13 +172,12 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     log_info(to_string(kind), " predictor: resuming ", dir, " after epoch ", st.epoch,
              st.finished ? " (already finished)" : "");
   } else if (!fine_tune) {
-    norm = data.compute_norm(nopt.normalize, nopt.std_floor, nopt.shared_output_scale);
+    norm = task->compute_norm(nopt);
   }
   sum.start_epoch = st.epoch;
 
-  const int64_t N = data.train_size();
-  const int64_t B = o.trainer.batch_size;
-  const int64_t batches = (N + B - 1) / B;
+  const int64_t N = task->train_size();
+  const int64_t batches = task->batches();
   const int remaining = st.finished ? 0 : std::max(0, o.trainer.max_epochs - st.epoch);
   Progress::Options popt;
   popt.unit = "batches";
@@ -148,7 +195,6 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
                     o.trainer.early_stop_patience);
     return std::string(buf);
   };
-  std::vector<int64_t> order;
   const auto run_start = Clock::now();
   double train_seconds = 0.0;
   int64_t trained_samples = 0;
@@ -156,16 +202,14 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   while (!st.finished && st.epoch < o.trainer.max_epochs) {
     const int epoch = st.epoch + 1;
     const auto t0 = Clock::now();
-    net->train();
+    net.train();
     torch::set_num_threads(step_threads);
-    shuffle_indices(rng, &order, N);
+    task->begin_epoch(rng);
     double loss_sum = 0.0;
-    torch::Tensor x, y;
+    int64_t done = 0;
     for (int64_t b = 0; b < batches; ++b) {
-      const int64_t begin = b * B, n = std::min(B, N - begin);
-      data.batch(order.data() + begin, n, rng, &x, &y);
-      const torch::Tensor out = net->forward((x - norm.in_mean) / norm.in_std, &dropout_gen);
-      const torch::Tensor loss = torch::mse_loss(out, (y - norm.out_mean) / norm.out_std);
+      int64_t n = 0;
+      const torch::Tensor loss = task->batch_loss(b, norm, rng, &dropout_gen, &n);
       const double value = loss.item<double>();
       if (!std::isfinite(value)) {
         const std::string kept =
@@ -183,14 +227,14 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
       loss.backward();
       optimizer.step();
       loss_sum += value * double(n);
+      done += n;
       progress.add(1);
-      if (b % 64 == 0) progress.set_status(status(epoch, loss_sum / double(begin + n)));
+      if (b % 64 == 0) progress.set_status(status(epoch, loss_sum / double(done)));
     }
     train_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
-    trained_samples += N;
+    trained_samples += done;
     torch::set_num_threads(o.threads);
-    const EvalResult val =
-        evaluate(*net, norm, data.val_x(), data.val_y(), data.val_visible(), kind, data.num_markers());
+    const EvalResult val = task->validate(norm);
     if (!std::isfinite(val.loss))
       throw InputError(dir, std::string("training diverged: the ") + to_string(kind) +
                                 " predictor's validation loss is not finite after epoch " +
@@ -198,7 +242,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
                                 last_path);
     EpochRecord rec;
     rec.epoch = epoch;
-    rec.train_loss = loss_sum / double(N);
+    rec.train_loss = done ? loss_sum / double(done) : 0.0;
     rec.val_loss = val.loss;
     rec.val_rmse = val.rmse;
     rec.val_rmse_report = val.rmse * report_scale(kind);
@@ -210,7 +254,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
       st.best_val = val.loss;
       st.best_epoch = epoch;
       st.early_stop_wait = 0;
-      save_best_checkpoint(best_path, *net, norm, meta, epoch, val.loss);
+      save_best_checkpoint(best_path, net, norm, meta, epoch, val.loss);
     } else {
       ++st.early_stop_wait;
     }
@@ -236,7 +280,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     }
     rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     st.log.push_back(rec);
-    save_last_checkpoint(last_path, *net, optimizer, norm, meta, st, rng, dropout_gen);
+    save_last_checkpoint(last_path, net, optimizer, norm, meta, st, rng, dropout_gen);
     write_text_file_atomic(log_path, log_csv(kind, st.log));
     progress.set_status(status(epoch, rec.train_loss));
     log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
@@ -265,10 +309,8 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
                         std::string(to_string(kind)) + " predictor " + sum.architecture);
   if (st.best_epoch > 0) {
     NormTensors best_norm;
-    load_checkpoint_weights(best_path, *net, &best_norm);
-    sum.figures = figures_of(evaluate(*net, best_norm, data.val_x(), data.val_y(),
-                                      data.val_visible(), kind, data.num_markers()),
-                             kind);
+    load_checkpoint_weights(best_path, meta.spec, net, &best_norm);
+    sum.figures = figures_of(task->validate(best_norm), kind);
   }
   return sum;
 }

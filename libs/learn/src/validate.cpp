@@ -11,6 +11,9 @@ namespace fingertrack {
 
 ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& ds,
                                       const TrainOptions& options) {
+  FT_CHECK_INPUT(c.net_kind == NetKind::kMlp, "validate",
+                 "validating a checkpoint here needs a per-frame (mlp) network; this one is a ",
+                 to_string(c.net_kind), " (its validation figures are in the run's summary.toml)");
   const int M = ds.num_markers(), J = ds.num_joints();
   std::vector<float> a(size_t(c.net.max_width())), b(size_t(c.net.max_width()));
   double sq = 0.0, ab = 0.0;

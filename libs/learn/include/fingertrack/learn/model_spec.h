@@ -15,18 +15,23 @@ const char* to_string(ModelKind kind);  // "marker" / "joint"
 ModelKind parse_model_kind(const std::string& text, const std::string& where);
 
 struct NetSpec {
+  NetKind kind = NetKind::kMlp;
   int inputs = 0;
-  std::vector<int> hidden;
+  std::vector<int> hidden;            // mlp: dense widths; gru: GRU hidden sizes
+  std::vector<int> head;              // gru: dense widths after the GRU layers
   int outputs = 0;
   Activation activation = Activation::kRelu;  // hidden layers; the output layer is linear
   std::vector<double> dropout;                // per hidden layer
-  std::string describe() const;               // "27-200-150-200-27"
+  std::string describe() const;               // "27-200-150-200-27", "gru 45-128-27"
   int64_t num_parameters() const;
 };
 
-// Marker predictor: 3M (+M with marker.mask_inputs) -> 3M. Joint predictor: 3M -> J.
+// Marker predictor: 3M (+M mask) (+M time since seen) -> 3M. Joint predictor: 3M -> J.
 NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_markers,
                       int num_joints);
 const NetOptions& net_options(ModelKind kind, const TrainOptions& options);
+// The marker inputs a model is trained with: the config's, with the mask and the time since
+// seen always on for a recurrent kind.
+MarkerNetOptions effective_marker_inputs(const TrainOptions& options);
 
 }  // namespace fingertrack

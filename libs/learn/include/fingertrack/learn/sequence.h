@@ -48,18 +48,7 @@ enum class SequenceOcclusion {
 const char* to_string(SequenceOcclusion k);
 SequenceOcclusion parse_sequence_occlusion(const std::string& text, const std::string& where);
 
-struct SequenceOptions {
-  int length = 64;                   // frames per window, including burn-in
-  int burn_in = 8;                   // first frames of a window without loss
-  double max_gap_s = 1.0;            // a longer time gap splits a run (the runtime resets)
-  // Mixture of augmentations: each window draws one kind with these weights.
-  double temporal_weight = 0.6, recorded_weight = 0.0, per_frame_weight = 0.3, none_weight = 0.1;
-  double max_duration_s = 3.0;       // temporal: occlusion durations U(0, max)
-  double mean_visible_s = 1.0;       // temporal: mean visible gap between a marker's occlusions
-  int min_visible = 3;               // alignment-capable markers always left visible
-  // Throws InputError(where, ...) naming the field, its value and the rule.
-  void validate(const std::string& where) const;
-};
+// SequenceOptions: train_options.h (config keys marker.sequence.*).
 
 // Builds the sequence splits of a dataset (the sessions the dataset was loaded from, read
 // again with every frame). Throws InputError naming the session when a split has no run of

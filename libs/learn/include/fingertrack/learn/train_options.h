@@ -76,7 +76,12 @@ struct ShapeAugmentOptions {
 
 // Layer settings, the same for both networks.
 struct NetOptions {
-  std::vector<int> hidden;          // hidden layer widths
+  // Architecture ("mlp" or "gru"; the joint predictor is an mlp). gru: `hidden` are the GRU
+  // layers' hidden sizes, `head` the dense layers between the last GRU layer and the linear
+  // output, and the marker inputs always carry the mask and the time since seen.
+  NetKind kind = NetKind::kMlp;
+  std::vector<int> hidden;          // hidden layer widths (gru: GRU hidden sizes)
+  std::vector<int> head;            // gru only: dense hidden widths after the GRU layers
   Activation activation = Activation::kRelu;  // hidden layers; the output is linear
   std::vector<double> dropout;      // per hidden layer, after its activation (0 = none)
   // Standardize inputs and outputs with train-split statistics (stored with the model).
@@ -92,6 +97,26 @@ struct NetOptions {
   bool shared_output_scale = false;
 };
 
+// Training sequences of a recurrent marker predictor (learn/sequence.h builds them).
+struct SequenceOptions {
+  int length = 64;                   // frames per window, including burn-in
+  int burn_in = 8;                   // first frames of a window without loss
+  double max_gap_s = 1.0;            // a longer time gap splits a run (the runtime resets)
+  // Mixture of augmentations: each window draws one kind with these weights.
+  double temporal_weight = 0.6, recorded_weight = 0.0, per_frame_weight = 0.3, none_weight = 0.1;
+  double max_duration_s = 3.0;       // temporal: occlusion durations U(0, max)
+  double mean_visible_s = 1.0;       // temporal: mean visible gap between a marker's occlusions
+  int min_visible = 3;               // alignment-capable markers always left visible
+  // Loss weight of the markers the network sees (their output is not used by the runtime,
+  // which shows the observation; a small weight keeps the output near them), relative to 1
+  // for the hidden markers whose position is known.
+  double visible_loss_weight = 0.1;
+  int windows_per_epoch = 0;         // 0: train frames / length
+  int val_windows = 256;             // fixed, seeded validation windows
+  // Throws InputError(where, ...) naming the field, its value and the rule.
+  void validate(const std::string& where) const;
+};
+
 // The marker predictor (autoencoder).
 struct MarkerPredictorOptions : NetOptions {
   // Config keys marker.mask_inputs (append the visibility mask: M extra inputs) and
@@ -100,6 +125,7 @@ struct MarkerPredictorOptions : NetOptions {
   MarkerNetOptions inputs;
   OcclusionOptions occlusion;
   int val_samples_per_frame = 1;      // seeded augmented copies of each val frame
+  SequenceOptions sequence;           // kind = gru
 };
 
 // The joint predictor.

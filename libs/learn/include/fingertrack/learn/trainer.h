@@ -92,7 +92,9 @@ struct ModelCheckpoint {
   ModelKind kind = ModelKind::kMarker;
   int epoch = 0;
   double val_loss = 0.0;
-  Mlp net;                     // weights as Eigen float layers
+  NetKind net_kind = NetKind::kMlp;
+  Mlp net;                     // kMlp: weights as Eigen float layers
+  GruNet gru;                  // kGru
   Normalization norm;          // empty vectors when the model was trained without it
   MarkerNetOptions marker_options;  // marker predictor inputs (the model file's, unchanged)
   std::string dataset_fingerprint;

@@ -1,0 +1,151 @@
+// The recurrent marker predictor in learn: the torch GRU against the runtime's step, and the
+// training loop over sequences (learning, determinism, resume, checkpoints).
+#include <gtest/gtest.h>
+
+#include "fingertrack/learn/torch_net.h"
+#include "fingertrack/learn/trainer.h"
+#include "learn_fixture.h"
+
+namespace fingertrack {
+namespace {
+
+using testing::error_of;
+using testing::TempDir;
+
+const Dataset& dataset() {
+  static TempDir* dir = new TempDir();
+  static const Dataset ds = [] {
+    testing::write_small_dataset(dir->path());
+    DataOptions d;
+    d.targets = TargetSource::kTruth;
+    return load_dataset(dir->path(), d);
+  }();
+  return ds;
+}
+
+TrainOptions gru_options() {
+  TrainOptions o = testing::tiny_options();
+  o.marker.kind = NetKind::kGru;
+  o.marker.hidden = {16};
+  o.marker.dropout = {0.0};
+  o.marker.sequence.length = 16;
+  o.marker.sequence.burn_in = 4;
+  o.marker.sequence.windows_per_epoch = 64;
+  o.marker.sequence.val_windows = 16;
+  o.trainer.batch_size = 16;
+  o.validate("test");
+  return o;
+}
+
+bool same_weights(const GruNet& a, const GruNet& b) {
+  if (a.layers.size() != b.layers.size() || a.head.layers.size() != b.head.layers.size())
+    return false;
+  for (size_t i = 0; i < a.layers.size(); ++i)
+    if (a.layers[i].W_ih != b.layers[i].W_ih || a.layers[i].W_hh != b.layers[i].W_hh ||
+        a.layers[i].b_ih != b.layers[i].b_ih || a.layers[i].b_hh != b.layers[i].b_hh)
+      return false;
+  for (size_t i = 0; i < a.head.layers.size(); ++i)
+    if (a.head.layers[i].W != b.head.layers[i].W || a.head.layers[i].b != b.head.layers[i].b)
+      return false;
+  return true;
+}
+
+// The torch module over a whole sequence and the runtime's one-frame step on its exported
+// weights give the same outputs and states (two GRU layers of different sizes, a dense head).
+TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
+  NetSpec spec;
+  spec.kind = NetKind::kGru;
+  spec.inputs = 10;
+  spec.hidden = {8, 6};
+  spec.dropout = {0.0, 0.0};
+  spec.head = {5};
+  spec.outputs = 4;
+  auto net = make_sequence_net(spec, make_cpu_generator(3));
+  ASSERT_EQ(net->state_size(), 14);
+  net->eval();
+  const int64_t T = 7;
+  torch::manual_seed(0);
+  const torch::Tensor x = torch::randn({1, T, spec.inputs});
+  torch::Tensor y, state;
+  {
+    torch::NoGradGuard no_grad;
+    std::tie(y, state) = net->forward(x, torch::zeros({1, 14}), nullptr);
+  }
+  ModelBundle b;
+  net->to_runtime(&b);
+  ASSERT_EQ(b.marker_kind, NetKind::kGru);
+  ASSERT_EQ(b.marker_gru.state_size(), 14);
+  ASSERT_EQ(b.marker_gru.inputs(), 10);
+  ASSERT_EQ(b.marker_gru.outputs(), 4);
+  std::vector<float> h(14, 0.0f), out(4), scratch(size_t(gru_scratch_size(b.marker_gru)));
+  const torch::Tensor xc = x.contiguous(), yc = y.contiguous();
+  for (int64_t t = 0; t < T; ++t) {
+    gru_step(b.marker_gru, Normalization(), xc.data_ptr<float>() + t * spec.inputs, h.data(),
+             out.data(), h.data(), scratch.data());
+    for (int k = 0; k < 4; ++k)
+      EXPECT_NEAR(out[size_t(k)], yc.data_ptr<float>()[t * 4 + k], 1e-5) << "frame " << t;
+  }
+  const torch::Tensor sc = state.contiguous();
+  for (int k = 0; k < 14; ++k) EXPECT_NEAR(h[size_t(k)], sc.data_ptr<float>()[k], 1e-5) << k;
+}
+
+TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
+  TrainOptions o = gru_options();
+  o.trainer.max_epochs = 4;
+  TempDir full, again, split;
+  const ModelTrainSummary a = train_model(ModelKind::kMarker, dataset(), o, full.path(), false);
+  ASSERT_EQ(a.log.size(), 4u);
+  EXPECT_EQ(a.architecture, "gru " + std::to_string(5 * dataset().num_markers()) + "-16-" +
+                                std::to_string(3 * dataset().num_markers()));
+  EXPECT_EQ(a.figures.what, "hidden markers");
+  EXPECT_GT(a.figures.count, 0);
+  // It learns: the validation loss falls from the first epoch to the best one.
+  EXPECT_LT(a.best_val_loss, 0.8 * a.log.front().val_loss);
+  const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));
+  EXPECT_EQ(c.net_kind, NetKind::kGru);
+  EXPECT_TRUE(c.net.layers.empty());
+  EXPECT_EQ(c.gru.state_size(), 16);
+  EXPECT_TRUE(c.marker_options.marker_input_mask);
+  EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
+  EXPECT_EQ(c.norm.input_mean.size(), 5 * dataset().num_markers());
+
+  train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
+  EXPECT_TRUE(same_weights(c.gru, read_model_checkpoint(again.file("best.pt")).gru));
+
+  TrainHooks stop_after_2;
+  stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
+  train_model(ModelKind::kMarker, dataset(), o, split.path(), false, stop_after_2);
+  const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
+  EXPECT_TRUE(b.resumed);
+  EXPECT_EQ(b.epochs, 4);
+  EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).gru,
+                           read_model_checkpoint(split.file("last.pt")).gru));
+}
+
+TEST(SequenceTrainer, ConfigErrorsNameTheKey) {
+  TrainOptions o = testing::tiny_options();
+  o.marker.head = {8};
+  EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("marker.head"), std::string::npos);
+  o = testing::tiny_options();
+  o.marker.inputs.time_since_seen_inputs = true;
+  EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("marker.time_since_seen_inputs"),
+            std::string::npos);
+  o = gru_options();
+  o.marker.sequence.burn_in = 16;
+  EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("marker.sequence.burn_in"), std::string::npos);
+  o = gru_options();
+  o.marker.sequence.temporal_weight = o.marker.sequence.per_frame_weight =
+      o.marker.sequence.none_weight = 0.0;
+  EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("weights sum to 0"), std::string::npos);
+  // The keys exist in the config table and round-trip.
+  TrainOptions p = testing::tiny_options();
+  set_train_option(&p, "marker.kind", "\"gru\"", "cli");
+  set_train_option(&p, "marker.sequence.length", "32", "cli");
+  EXPECT_EQ(p.marker.kind, NetKind::kGru);
+  const TrainOptions q = parse_train_options(to_toml(p), "round trip");
+  EXPECT_EQ(q.marker.kind, NetKind::kGru);
+  EXPECT_EQ(q.marker.sequence.length, 32);
+}
+
+}  // namespace
+}  // namespace fingertrack
