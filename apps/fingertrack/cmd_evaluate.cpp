@@ -57,6 +57,9 @@ void add_evaluate_command(CLI::App& app) {
                 "Training run directory, exported model .pt, or a folder with the reference "
                 "marker_model.bin / joint_model.bin / hand.csv")
       ->required();
+  c->add_option("--compare", opt->compare,
+                "More models (run directory or .pt, same layout) scored side by side, e.g. a "
+                "recurrent marker predictor beside a per-frame one; repeat for several");
   c->add_option("--dataset", opt->dataset, "Dataset manifest (file or folder)")->required();
   c->add_option("--out", opt->out_dir, "Report folder (new or empty)")->required();
   c->add_option("--scenario", opt->scenarios,

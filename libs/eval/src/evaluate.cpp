@@ -191,6 +191,28 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
                      " (session ", first.name, "): ", j);
     }
   }
+  // Models compared side by side: same layout as the first.
+  std::vector<std::unique_ptr<ModelBundle>> others;
+  std::vector<std::string> other_labels;
+  for (size_t i = 0; i < opt.compare.size(); ++i) {
+    std::string kind;
+    auto b = std::make_unique<ModelBundle>(
+        load_bundle(opt.compare[i], first.hand_model_text, &kind, &sum.notes));
+    const std::string m = compare_names(b->marker_names, bundle.marker_names, "markers");
+    FT_CHECK_INPUT(m.empty(), opt.compare[i], "marker layout differs from --model ", opt.model,
+                   ": ", m);
+    if (b->has_joints() && bundle.has_joints()) {
+      const std::string j = compare_names(b->joint_names, bundle.joint_names, "joint angles");
+      FT_CHECK_INPUT(j.empty(), opt.compare[i], "joint layout differs from --model ", opt.model,
+                     ": ", j);
+    }
+    other_labels.push_back("model " + std::to_string(i + 2) + " (" + to_string(b->marker_kind));
+    sum.notes.push_back(other_labels.back() + "): " + opt.compare[i] + " (" + kind + ", marker net " +
+                        (b->marker_kind == NetKind::kMlp ? b->marker_net.describe()
+                                                         : b->marker_gru.describe()) +
+                        ")");
+    others.push_back(std::move(b));
+  }
   const int M = first.num_markers();
   const std::vector<int> align_idx = alignment_in_dataset(bundle, first.marker_names);
 
@@ -328,6 +350,19 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
                       return std::make_unique<TrackerMethod>("model (tracker, no temporal offsets)",
                                                              bundle, o);
                     }});
+    for (size_t i = 0; i < others.size(); ++i) {
+      const ModelBundle* other = others[i].get();
+      const std::string label = other_labels[i] + ", tracker)";
+      const std::string no_offsets = other_labels[i] + ", tracker, no temporal offsets)";
+      jobs.push_back({si, label, [other, base, label] {
+                        return std::make_unique<TrackerMethod>(label, *other, base);
+                      }});
+      jobs.push_back({si, no_offsets, [other, base, no_offsets] {
+                        TrackerOptions o = base;
+                        o.use_offsets = false;
+                        return std::make_unique<TrackerMethod>(no_offsets, *other, o);
+                      }});
+    }
     if (none && bundle.has_joints())  // post-processing changes angles only
       jobs.push_back({si, "model (tracker, no finger post-processing)", [&bundle, base] {
                         TrackerOptions o = base;

@@ -16,6 +16,9 @@ namespace fingertrack::eval {
 
 struct EvaluateOptions {
   std::string model;       // run directory, model .pt, or a folder with the reference .bin files
+  // More models (run directories or model .pt of the same layout) scored side by side as rows
+  // "model 2 (<marker net kind>, tracker)" and "... no temporal offsets)", numbered from 2.
+  std::vector<std::string> compare;
   std::string dataset;     // manifest file or its folder
   std::string out_dir;     // report folder: created, or existing and empty
   // Scenario names (scenario.h); empty = the default set (default_scenarios()).
