@@ -62,7 +62,7 @@ void add_evaluate_command(CLI::App& app) {
   c->add_option("--scenario", opt->scenarios,
                 "Occlusion scenario(s), repeat or comma-separate; default: " +
                     join(eval::default_scenarios()) +
-                    ". Valid: " + join(eval::scenario_names()));
+                    ". Valid: " + join(occlusion::scenario_names()));
   c->add_option("--seed", opt->seed, "Seed of the occlusion masks")->check(CLI::NonNegativeNumber)->capture_default_str();
   c->add_option("--split", opt->split, "Split to evaluate: train | val | test")
       ->capture_default_str();

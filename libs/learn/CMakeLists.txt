@@ -1,1 +1,1 @@
-ft_add_library(learn DEPS fingertrack::hand fingertrack::io fingertrack::runtime PRIVATE_DEPS "${TORCH_LIBRARIES}" tomlplusplus::tomlplusplus)
+ft_add_library(learn DEPS fingertrack::hand fingertrack::io fingertrack::runtime fingertrack::occlusion PRIVATE_DEPS "${TORCH_LIBRARIES}" tomlplusplus::tomlplusplus)

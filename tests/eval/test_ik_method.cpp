@@ -19,11 +19,11 @@ TEST(IkMethod, FollowsTheMotionWithEveryMarker) {
   IkMethodOptions o;
   o.calibrate = false;
   IkMethod ik(testdata::reference_hand(), o);
-  OcclusionMask none;
+  occlusion::OcclusionMask none;
   none.num_frames = q.num_frames;
   none.num_markers = q.num_markers();
   none.occluded.assign(size_t(q.num_frames) * q.num_markers(), 0);
-  compute_time_since_occlusion(q.time.data(), &none);
+  occlusion::compute_time_since_occlusion(q.time.data(), &none);
   const MethodResult r = run_method(ik, {q}, {none}, "none");
   ASSERT_TRUE(r.joints.has_value());
   EXPECT_EQ(r.unpredicted_joint_frames, 0);
@@ -43,14 +43,14 @@ TEST(IkMethod, NoRootPoseNoEstimate) {
   IkMethodOptions o;
   o.calibrate = false;
   IkMethod ik(testdata::reference_hand(), o);
-  OcclusionMask m;
+  occlusion::OcclusionMask m;
   m.num_frames = q.num_frames;
   m.num_markers = q.num_markers();
   m.occluded.assign(size_t(q.num_frames) * q.num_markers(), 0);
   const auto align = testdata::reference_hand().alignment_markers();
   for (int t = 0; t < 10; ++t)
     for (int a : align) m.occluded[size_t(t) * q.num_markers() + a] = 1;
-  compute_time_since_occlusion(q.time.data(), &m);
+  occlusion::compute_time_since_occlusion(q.time.data(), &m);
   const MethodResult r = run_method(ik, {q}, {m}, "custom");
   EXPECT_EQ(r.unpredicted_joint_frames, 10);
   EXPECT_EQ(r.joints->count(), 20 * 26);

@@ -35,12 +35,12 @@ EvalSequence tiny_sequence() {
   return q;
 }
 
-OcclusionMask hide_a_at_2_and_3(const EvalSequence& q) {
-  OcclusionMask m;
+occlusion::OcclusionMask hide_a_at_2_and_3(const EvalSequence& q) {
+  occlusion::OcclusionMask m;
   m.num_frames = 5;
   m.num_markers = 2;
   m.occluded = {0, 0, 0, 0, 1, 0, 1, 0, 0, 0};
-  compute_time_since_occlusion(q.time.data(), &m);
+  occlusion::compute_time_since_occlusion(q.time.data(), &m);
   return m;
 }
 
@@ -119,7 +119,7 @@ TEST(Runner, HiddenMarkersReachTheMethodAsNaN) {
 TEST(Runner, GhostsReachTheMethodAsVisibleAndAreScoredAsHidden) {
   // Frame 2: A and B swapped; frame 3: A spiked by 1 m in y.
   const EvalSequence q = tiny_sequence();
-  OcclusionMask mask = hide_a_at_2_and_3(q);
+  occlusion::OcclusionMask mask = hide_a_at_2_and_3(q);
   mask.occluded[2 * 2 + 1] = 1;
   mask.ghost_from.assign(10, -1);
   mask.ghost_offset.assign(30, 0.0f);
@@ -127,7 +127,7 @@ TEST(Runner, GhostsReachTheMethodAsVisibleAndAreScoredAsHidden) {
   mask.ghost_from[2 * 2 + 1] = 0;
   mask.ghost_from[3 * 2] = 0;
   mask.ghost_offset[3 * 2 * 3 + 1] = 1.0f;
-  compute_time_since_occlusion(q.time.data(), &mask);
+  occlusion::compute_time_since_occlusion(q.time.data(), &mask);
   struct Echo final : public MarkerFiller {  // passes its input through
     std::string name() const override { return "echo"; }
     int num_markers() const override { return 2; }

@@ -1,6 +1,6 @@
 // Occlusion scenarios: determinism, exact k, the reference mixture, uniform 0-3 s durations,
 // the min-visible rule, time since occlusion, and bad names.
-#include "fingertrack/eval/scenario.h"
+#include "fingertrack/occlusion/scenario.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack::eval {
+namespace fingertrack::occlusion {
 namespace {
 
 std::vector<double> times(int64_t T, double fps) {
@@ -252,6 +252,66 @@ TEST(Scenario, GhostsShowGarbageWhereTheTruthIsKnown) {
   EXPECT_THROW(o.validate(), InputError);
 }
 
+// Pins every scenario's mask (FNV-1a over the mask arrays) to the values the generators gave
+// when they moved from eval to the occlusion library: training windows and evaluate share
+// these generators, so a change of the streams must be deliberate.
+uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
+  return h;
+}
+
+uint64_t mask_hash(const OcclusionMask& m) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  h = fnv1a(h, m.occluded.data(), m.occluded.size());
+  h = fnv1a(h, m.ghost_from.data(), m.ghost_from.size());
+  h = fnv1a(h, m.ghost_offset.data(), m.ghost_offset.size() * sizeof(float));
+  for (const OcclusionEvent& e : m.events) {
+    h = fnv1a(h, &e.marker, sizeof e.marker);
+    h = fnv1a(h, &e.first_frame, sizeof e.first_frame);
+    h = fnv1a(h, &e.start_s, sizeof e.start_s);
+    h = fnv1a(h, &e.duration_s, sizeof e.duration_s);
+    h = fnv1a(h, &e.truncated, sizeof e.truncated);
+  }
+  h = fnv1a(h, &m.events_suppressed, sizeof m.events_suppressed);
+  h = fnv1a(h, &m.draws_short, sizeof m.draws_short);
+  return h;
+}
+
+TEST(Scenario, MasksArePinned) {
+  const int64_t T = 3000;
+  const int M = 9;
+  std::vector<double> t = times(T, 60);
+  for (int64_t f = 0; f < T; ++f) t[f] += 0.002 * double(f % 3);  // uneven frame times
+  std::vector<uint8_t> vis(size_t(T) * M, 1);
+  for (int64_t f = 0; f < T; ++f)
+    for (int i = 0; i < M; ++i) vis[size_t(f) * M + i] = (f / (11 + 3 * i)) % 5 != 4;
+  MaskContext c = context(T, M, t, 3);
+  c.recorded_visible = vis.data();
+  c.alignment_capable = {1, 1, 1, 1, 0, 0, 0, 0, 0};
+  ScenarioOptions o;
+  o.seed = 11;
+  o.temporal_mean_visible_s = 1.0;  // the min-visible rule binds
+  std::string got;
+  for (const std::string& name : scenario_names()) {
+    const OcclusionMask m = make_occlusion_mask(parse_scenario(name), o, c);
+    got += name + " " + std::to_string(mask_hash(m)) + "\n";
+  }
+  const std::string expected =
+      "none 131654172377774021\n"
+      "per-frame-k0 131654172377774021\n"
+      "per-frame-k1 165810972162964403\n"
+      "per-frame-k2 7419667465423214831\n"
+      "per-frame-k3 2852705954456854115\n"
+      "per-frame-k4 12206631041446603469\n"
+      "reference-mix 16975114137251675526\n"
+      "temporal-0-1s 17411388800022037373\n"
+      "temporal-0-3s 1471071842563793099\n"
+      "recorded 1875129174023375511\n"
+      "ghosts 6969579238308510658\n";
+  EXPECT_EQ(got, expected);
+}
+
 TEST(Scenario, BadOptionsNameTheField) {
   ScenarioOptions o;
   o.temporal_mean_visible_s = -1;
@@ -264,4 +324,4 @@ TEST(Scenario, BadOptionsNameTheField) {
 }
 
 }  // namespace
-}  // namespace fingertrack::eval
+}  // namespace fingertrack::occlusion

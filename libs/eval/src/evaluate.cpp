@@ -128,7 +128,7 @@ void EvaluateOptions::validate() const {
   parse_angle_source(angles, w + " angles");
   FT_CHECK_INPUT(threads >= 1 && threads <= 64, w, "threads = ", threads, ": must be in 1..64");
   FT_CHECK_INPUT(ma_window >= 1, w, "ma_window = ", ma_window, ": must be >= 1");
-  for (const auto& s : scenarios) parse_scenario(s);
+  for (const auto& s : scenarios) occlusion::parse_scenario(s);
   scenario.validate();
   run.validate();
   tracker.validate();
@@ -195,13 +195,13 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   const std::vector<int> align_idx = alignment_in_dataset(bundle, first.marker_names);
 
   // Scenarios and their masks (shared by every method).
-  std::vector<ScenarioSpec> specs;
-  std::vector<std::vector<OcclusionMask>> masks;
-  ScenarioOptions sopt = opt.scenario;
+  std::vector<occlusion::ScenarioSpec> specs;
+  std::vector<std::vector<occlusion::OcclusionMask>> masks;
+  occlusion::ScenarioOptions sopt = opt.scenario;
   sopt.seed = opt.seed;
   for (const auto& name : scenario_list) {
-    const ScenarioSpec spec = parse_scenario(name);
-    if (spec.kind == ScenarioKind::kRecorded) {
+    const occlusion::ScenarioSpec spec = occlusion::parse_scenario(name);
+    if (spec.kind == occlusion::ScenarioKind::kRecorded) {
       int64_t hidden = 0;
       for (const auto& q : seqs)
         hidden += int64_t(std::count(q.visible.begin(), q.visible.end(), uint8_t(0)));
@@ -213,9 +213,9 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
         continue;
       }
     }
-    std::vector<OcclusionMask> ms;
+    std::vector<occlusion::OcclusionMask> ms;
     for (size_t i = 0; i < seqs.size(); ++i) {
-      MaskContext c;
+      occlusion::MaskContext c;
       c.num_frames = seqs[i].num_frames;
       c.num_markers = M;
       c.time = seqs[i].time.data();
@@ -225,7 +225,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
         c.alignment_capable.assign(size_t(M), 0);
         for (int a : align_idx) c.alignment_capable[size_t(a)] = 1;
       }
-      ms.push_back(make_occlusion_mask(spec, sopt, c));
+      ms.push_back(occlusion::make_occlusion_mask(spec, sopt, c));
     }
     specs.push_back(spec);
     masks.push_back(std::move(ms));
@@ -243,7 +243,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
                         std::to_string(sopt.temporal_mean_visible_s).substr(0, 4) +
                         " s, occlusions U(0, max) s");
     for (size_t i = 0; i < specs.size(); ++i) {
-      if (specs[i].kind != ScenarioKind::kTemporal) continue;
+      if (specs[i].kind != occlusion::ScenarioKind::kTemporal) continue;
       int64_t events = 0, suppressed = 0;
       for (const auto& m : masks[i]) {
         events += int64_t(m.events.size());
@@ -317,7 +317,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   auto ik_cache = std::make_shared<IkCalibrationCache>();
   std::vector<Job> jobs;
   for (size_t si = 0; si < specs.size(); ++si) {
-    const bool none = specs[si].kind == ScenarioKind::kPerFrame && specs[si].k == 0;
+    const bool none = specs[si].kind == occlusion::ScenarioKind::kPerFrame && specs[si].k == 0;
     const TrackerOptions base = opt.tracker;
     jobs.push_back({si, kModelLabel, [&bundle, base] {
                       return std::make_unique<TrackerMethod>(kModelLabel, bundle, base);

@@ -38,8 +38,8 @@ void RunOptions::validate() const {
 }
 
 MethodResult run_method(StreamMethod& method, const std::vector<EvalSequence>& sequences,
-                        const std::vector<OcclusionMask>& masks, const std::string& scenario,
-                        const RunOptions& options) {
+                        const std::vector<occlusion::OcclusionMask>& masks,
+                        const std::string& scenario, const RunOptions& options) {
   options.validate();
   FT_ASSERT(sequences.size() == masks.size(), sequences.size(), " sequences but ", masks.size(),
             " masks");
@@ -68,7 +68,7 @@ MethodResult run_method(StreamMethod& method, const std::vector<EvalSequence>& s
   std::vector<uint8_t> vis(M);
   for (size_t s = 0; s < sequences.size(); ++s) {
     const EvalSequence& q = sequences[s];
-    const OcclusionMask& mask = masks[s];
+    const occlusion::OcclusionMask& mask = masks[s];
     FT_CHECK_INPUT(q.marker_names == first.marker_names, q.name,
                    "marker layout differs from ", first.name, " (sessions of one evaluation must "
                    "share one layout)");
@@ -88,7 +88,7 @@ MethodResult run_method(StreamMethod& method, const std::vector<EvalSequence>& s
         any_hidden = any_hidden || hidden;
         vis[m] = (rv[m] && !hidden) ? 1 : 0;
         for (int k = 0; k < 3; ++k) in[3 * m + k] = vis[m] ? p[3 * m + k] : kNaN;
-        if (hidden && ghost_position(mask, t, m, p, rv, &in[3 * m])) vis[m] = 1;
+        if (hidden && occlusion::ghost_position(mask, t, m, p, rv, &in[3 * m])) vis[m] = 1;
       }
       for (auto& v : out) v = kNaN;
       for (auto& a : angles) a = kNaN;

@@ -11,7 +11,7 @@
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/progress.h"
 #include "fingertrack/core/rotation.h"
-#include "fingertrack/eval/scenario.h"
+#include "fingertrack/occlusion/scenario.h"
 #include "fingertrack/io/mapping.h"
 
 namespace fs = std::filesystem;
@@ -89,15 +89,15 @@ TrackInput read_track_input(const std::string& path, const std::vector<std::stri
 
 
 int64_t apply_occlusion_scenario(TrackInput* input, const std::string& occlude, uint64_t seed) {
-  const ScenarioSpec spec = parse_scenario(occlude, "--occlude");
-  ScenarioOptions so;
+  const occlusion::ScenarioSpec spec = occlusion::parse_scenario(occlude, "--occlude");
+  occlusion::ScenarioOptions so;
   so.seed = seed;
-  MaskContext ctx;
+  occlusion::MaskContext ctx;
   ctx.num_frames = input->T;
   ctx.num_markers = input->M;
   ctx.time = input->time.data();
   ctx.recorded_visible = input->vis.data();
-  const OcclusionMask mask = make_occlusion_mask(spec, so, ctx);
+  const occlusion::OcclusionMask mask = occlusion::make_occlusion_mask(spec, so, ctx);
   int64_t hidden = 0;
   for (size_t i = 0; i < mask.occluded.size(); ++i) {
     if (!mask.occluded[i] || !input->vis[i]) continue;

@@ -8,7 +8,7 @@
 
 #include "fingertrack/eval/pca_filler.h"
 #include "fingertrack/eval/runner.h"
-#include "fingertrack/eval/scenario.h"
+#include "fingertrack/occlusion/scenario.h"
 #include "fingertrack/runtime/model_bundle.h"
 #include "fingertrack/runtime/tracker.h"
 
@@ -18,7 +18,7 @@ struct EvaluateOptions {
   std::string model;       // run directory, model .pt, or a folder with the reference .bin files
   std::string dataset;     // manifest file or its folder
   std::string out_dir;     // report folder: created, or existing and empty
-  // Scenario names (scenario.h); empty = the default set (default_scenarios()).
+  // Scenario names (occlusion/scenario.h); empty = the default set (default_scenarios()).
   std::vector<std::string> scenarios;
   uint64_t seed = 1;
   std::string split = "test";
@@ -37,7 +37,7 @@ struct EvaluateOptions {
   // (no temporal offsets, no post-processing) and the reference row start from it.
   TrackerOptions tracker;
   PcaOptions pca;               // alignment_markers are taken from the model
-  ScenarioOptions scenario;     // seed is overwritten by `seed`
+  occlusion::ScenarioOptions scenario;  // seed is overwritten by `seed`
   RunOptions run;
   bool quiet = false;           // no progress line
   bool force = false;           // write into an existing non-empty out_dir

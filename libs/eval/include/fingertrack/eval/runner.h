@@ -13,7 +13,7 @@
 
 #include "fingertrack/eval/baselines.h"
 #include "fingertrack/eval/metrics.h"
-#include "fingertrack/eval/scenario.h"
+#include "fingertrack/occlusion/scenario.h"
 #include "fingertrack/eval/sequence.h"
 
 namespace fingertrack::eval {
@@ -81,7 +81,7 @@ struct MethodResult {
 
 // `masks[i]` belongs to `sequences[i]`. All sequences must share one marker / joint layout.
 MethodResult run_method(StreamMethod& method, const std::vector<EvalSequence>& sequences,
-                        const std::vector<OcclusionMask>& masks, const std::string& scenario,
-                        const RunOptions& options = {});
+                        const std::vector<occlusion::OcclusionMask>& masks,
+                        const std::string& scenario, const RunOptions& options = {});
 
 }  // namespace fingertrack::eval

@@ -34,7 +34,7 @@ struct TrackInput {
 TrackInput read_track_input(const std::string& path, const std::vector<std::string>& model_markers,
                             const std::string& mapping_path = "", const MarkerFileOptions& file_options = {});
 
-// Hides marker samples by an evaluation occlusion scenario (eval/scenario.h, e.g.
+// Hides marker samples by an evaluation occlusion scenario (occlusion/scenario.h, e.g.
 // "temporal-0-3s") on top of the recording's own gaps; returns how many were hidden.
 int64_t apply_occlusion_scenario(TrackInput* input, const std::string& scenario, uint64_t seed);
 

@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack::eval {
+namespace fingertrack::occlusion {
 
 enum class ScenarioKind { kPerFrame, kReferenceMix, kTemporal, kRecorded, kGhosts };
 
@@ -135,4 +135,4 @@ class ScenarioRng {
   uint64_t s_[4];
 };
 
-}  // namespace fingertrack::eval
+}  // namespace fingertrack::occlusion

@@ -1,4 +1,4 @@
-#include "fingertrack/eval/scenario.h"
+#include "fingertrack/occlusion/scenario.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/strings.h"
 
-namespace fingertrack::eval {
+namespace fingertrack::occlusion {
 
 namespace {
 
@@ -358,4 +358,4 @@ void compute_time_since_occlusion(const double* time, OcclusionMask* mask) {
   }
 }
 
-}  // namespace fingertrack::eval
+}  // namespace fingertrack::occlusion

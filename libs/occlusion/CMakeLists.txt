@@ -1,0 +1,1 @@
+ft_add_library(occlusion DEPS fingertrack::core)
