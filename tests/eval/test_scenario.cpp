@@ -312,6 +312,38 @@ TEST(Scenario, MasksArePinned) {
   EXPECT_EQ(got, expected);
 }
 
+TEST(Scenario, TemporalGeneratorIsReusable) {
+  // The generator learn's training windows reuse: its state resets on every call, and a
+  // marker that may not be hidden never is (nor counts as hidden for the rule).
+  const int64_t T = 3000;
+  const auto t = times(T, 60);
+  ScenarioOptions o;
+  o.temporal_mean_visible_s = 0.5;
+  std::vector<uint8_t> occludable(9, 1);
+  occludable[8] = 0;
+  TemporalMaskGenerator reused(9, 3.0, o, {1, 1, 1, 1, 0, 0, 0, 0, 0}, occludable);
+  std::vector<uint8_t> a(size_t(T) * 9), b(size_t(T) * 9, 7), c(size_t(T) * 9);
+  ScenarioRng r1(5), r2(5), r3(5);
+  reused.generate(t.data(), T, r1, a.data());
+  ScenarioRng other(6);
+  reused.generate(t.data(), 100, other, c.data());  // a shorter mask in between
+  const int64_t suppressed = reused.generate(t.data(), T, r2, b.data());
+  EXPECT_EQ(a, b);
+  TemporalMaskGenerator fresh(9, 3.0, o, {1, 1, 1, 1, 0, 0, 0, 0, 0}, occludable);
+  EXPECT_EQ(fresh.generate(t.data(), T, r3, c.data()), suppressed);
+  EXPECT_EQ(a, c);
+  EXPECT_GT(suppressed, 0);
+  int64_t hidden = 0;
+  for (int64_t f = 0; f < T; ++f) {
+    ASSERT_EQ(a[size_t(f) * 9 + 8], 0);
+    int capable_visible = 0;
+    for (int i = 0; i < 4; ++i) capable_visible += !a[size_t(f) * 9 + i];
+    ASSERT_GE(capable_visible, 3);
+    for (int i = 0; i < 9; ++i) hidden += a[size_t(f) * 9 + i];
+  }
+  EXPECT_GT(hidden, T);
+}
+
 TEST(Scenario, BadOptionsNameTheField) {
   ScenarioOptions o;
   o.temporal_mean_visible_s = -1;

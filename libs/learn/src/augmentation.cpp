@@ -160,26 +160,10 @@ int OcclusionSampler::keep_all(const float* p_O, uint8_t* visible, float* in, fl
 
 int OcclusionSampler::sample_counts(const float* p_O, Rng& rng, uint8_t* visible, float* in,
                                     float* out) const {
-  const int M = layout_.num_markers();
-  const int D = int(droppable_.size());
-  int pick[kMaxObjectSpaceMarkers];
-  int k = 0;
-  for (int attempt = 0; attempt < options_.max_attempts + max_dropped_; ++attempt) {
-    // After max_attempts draws of the configured count, fall back to fewer markers.
-    if (attempt < options_.max_attempts) {
-      k = count_values_[size_t(count_sampler_.sample(rng))];
-    } else if (k > 0) {
-      --k;
-    }
-    if (k == 0) break;
-    for (int i = 0; i < D; ++i) pick[i] = droppable_[size_t(i)];
-    for (int i = 0; i < k; ++i)
-      std::swap(pick[i], pick[i + int(uniform_index(rng, uint64_t(D - i)))]);
-    for (int m = 0; m < M; ++m) visible[m] = 1;
-    for (int i = 0; i < k; ++i) visible[pick[i]] = 0;
-    if (make_marker_sample(layout_, p_O, visible, in, out)) return k;
-  }
-  return keep_all(p_O, visible, in, out);
+  const int k = draw_counts(rng, visible, [&](const uint8_t* v) {
+    return make_marker_sample(layout_, p_O, v, in, out);
+  });
+  return k > 0 ? k : keep_all(p_O, visible, in, out);
 }
 
 int OcclusionSampler::sample_recorded(const float* p_O, Rng& rng, uint8_t* visible, float* in,

@@ -101,48 +101,9 @@ void make_temporal(const ScenarioSpec& spec, const ScenarioOptions& opt, const M
                    ScenarioRng& rng, OcclusionMask* mask) {
   FT_CHECK_INPUT(c.time != nullptr || c.num_frames == 0, "scenario " + spec.name,
                  "needs the frame times");
-  const Capability cap = capability(c);
-  const int M = c.num_markers;
-  if (c.num_frames == 0) return;
-  const double t0 = c.time[0];
-  std::vector<double> next_start(M), end(M, 0.0);
-  std::vector<int> event_of(M, -1);
-  for (int m = 0; m < M; ++m) next_start[m] = t0 + rng.exponential(opt.temporal_mean_visible_s);
-  int capable_visible = cap.num_capable;
-  for (int64_t f = 0; f < c.num_frames; ++f) {
-    const double t = c.time[f];
-    for (int m = 0; m < M; ++m) {  // events that ended
-      if (event_of[m] >= 0 && t >= end[m]) {
-        event_of[m] = -1;
-        if (cap.capable[m]) ++capable_visible;
-        next_start[m] = end[m] + rng.exponential(opt.temporal_mean_visible_s);
-      }
-    }
-    for (int m = 0; m < M; ++m) {  // events that start
-      while (event_of[m] < 0 && t >= next_start[m]) {
-        if (cap.capable[m] && capable_visible - 1 < opt.min_visible) {
-          ++mask->events_suppressed;
-          next_start[m] = t + rng.exponential(opt.temporal_mean_visible_s);
-          continue;
-        }
-        const double duration = rng.uniform() * spec.max_duration_s;
-        const double start = next_start[m];
-        if (start + duration <= t) {
-          // Shorter than the time to this frame: it fell between two frames and hid nothing.
-          mask->events.push_back({m, f, start, duration, false});
-          next_start[m] = start + duration + rng.exponential(opt.temporal_mean_visible_s);
-          continue;
-        }
-        event_of[m] = int(mask->events.size());
-        mask->events.push_back({m, f, start, duration, false});
-        end[m] = start + duration;
-        if (cap.capable[m]) --capable_visible;
-      }
-      if (event_of[m] >= 0) mask->occluded[size_t(f) * M + m] = 1;
-    }
-  }
-  for (int m = 0; m < M; ++m)
-    if (event_of[m] >= 0) mask->events[event_of[m]].truncated = true;
+  TemporalMaskGenerator generator(c.num_markers, spec.max_duration_s, opt, c.alignment_capable);
+  mask->events_suppressed +=
+      generator.generate(c.time, c.num_frames, rng, mask->occluded.data(), &mask->events);
 }
 
 void make_recorded(const ScenarioSpec& spec, const ScenarioOptions& opt, const MaskContext& c,
@@ -230,6 +191,88 @@ int ScenarioRng::below(int n) {
 double ScenarioRng::exponential(double mean) {
   FT_ASSERT(mean > 0, "exponential mean ", mean);
   return -mean * std::log1p(-uniform());
+}
+
+TemporalMaskGenerator::TemporalMaskGenerator(int num_markers, double max_duration_s,
+                                             const ScenarioOptions& options,
+                                             std::vector<uint8_t> alignment_capable,
+                                             std::vector<uint8_t> occludable)
+    : num_markers_(num_markers),
+      max_duration_s_(max_duration_s),
+      mean_visible_s_(options.temporal_mean_visible_s),
+      min_visible_(options.min_visible),
+      capable_(std::move(alignment_capable)),
+      occludable_(std::move(occludable)) {
+  options.validate();
+  FT_CHECK_INPUT(std::isfinite(max_duration_s) && max_duration_s >= 0.0, "scenario options",
+                 "temporal max_duration_s = ", max_duration_s, ": must be finite and >= 0");
+  FT_ASSERT(num_markers >= 0, "temporal mask for ", num_markers, " markers");
+  if (capable_.empty()) capable_.assign(size_t(num_markers), 1);
+  if (occludable_.empty()) occludable_.assign(size_t(num_markers), 1);
+  FT_ASSERT(int(capable_.size()) == num_markers && int(occludable_.size()) == num_markers,
+            "temporal mask: ", capable_.size(), " capability and ", occludable_.size(),
+            " occludable flags for ", num_markers, " markers");
+  num_capable_ = int(std::count(capable_.begin(), capable_.end(), uint8_t(1)));
+  next_start_.assign(size_t(num_markers), 0.0);
+  end_.assign(size_t(num_markers), 0.0);
+  active_.assign(size_t(num_markers), 0);
+  event_of_.assign(size_t(num_markers), -1);
+}
+
+int64_t TemporalMaskGenerator::generate(const double* time, int64_t num_frames, ScenarioRng& rng,
+                                        uint8_t* occluded, std::vector<OcclusionEvent>* events) {
+  const int M = num_markers_;
+  std::fill(occluded, occluded + size_t(num_frames) * size_t(M), uint8_t(0));
+  if (num_frames == 0) return 0;
+  int64_t suppressed = 0;
+  const double t0 = time[0];
+  for (int m = 0; m < M; ++m) {
+    active_[m] = 0;
+    end_[m] = 0.0;
+    event_of_[m] = -1;
+    if (occludable_[m]) next_start_[m] = t0 + rng.exponential(mean_visible_s_);
+  }
+  int capable_visible = num_capable_;
+  for (int64_t f = 0; f < num_frames; ++f) {
+    const double t = time[f];
+    for (int m = 0; m < M; ++m) {  // events that ended
+      if (active_[m] && t >= end_[m]) {
+        active_[m] = 0;
+        event_of_[m] = -1;
+        if (capable_[m]) ++capable_visible;
+        next_start_[m] = end_[m] + rng.exponential(mean_visible_s_);
+      }
+    }
+    for (int m = 0; m < M; ++m) {  // events that start
+      if (!occludable_[m]) continue;
+      while (!active_[m] && t >= next_start_[m]) {
+        if (capable_[m] && capable_visible - 1 < min_visible_) {
+          ++suppressed;
+          next_start_[m] = t + rng.exponential(mean_visible_s_);
+          continue;
+        }
+        const double duration = rng.uniform() * max_duration_s_;
+        const double start = next_start_[m];
+        if (start + duration <= t) {
+          // Shorter than the time to this frame: it fell between two frames and hid nothing.
+          if (events) events->push_back({m, f, start, duration, false});
+          next_start_[m] = start + duration + rng.exponential(mean_visible_s_);
+          continue;
+        }
+        if (events) {
+          event_of_[m] = int64_t(events->size());
+          events->push_back({m, f, start, duration, false});
+        }
+        active_[m] = 1;
+        end_[m] = start + duration;
+        if (capable_[m]) --capable_visible;
+      }
+      if (active_[m]) occluded[size_t(f) * M + m] = 1;
+    }
+  }
+  for (int m = 0; m < M; ++m)
+    if (active_[m] && event_of_[m] >= 0) (*events)[size_t(event_of_[m])].truncated = true;
+  return suppressed;
 }
 
 std::vector<std::string> scenario_names() {

@@ -8,10 +8,13 @@
 #include <cstdint>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "fingertrack/core/error.h"
 #include "fingertrack/learn/dataset.h"
 #include "fingertrack/learn/train_options.h"
+#include "fingertrack/runtime/object_space.h"
 
 namespace fingertrack {
 
@@ -75,6 +78,13 @@ class OcclusionSampler {
   // `visible` (M bytes) and builds the sample (make_marker_sample) into `input` /
   // `target`; returns the number of dropped markers. Draws only from `rng`.
   int sample(const float* p_O, Rng& rng, uint8_t* visible, float* input, float* target) const;
+  // The count draw of mode "counts" on its own: k from `counts`, k droppable markers chosen
+  // uniformly, `visible` (M bytes) = 1 but for those; accept(visible) (it may narrow
+  // `visible`) says whether the sample is usable, else it is drawn again, and after
+  // max_attempts refusals with fewer markers. Returns the accepted k, or 0 with `visible`
+  // all 1 (then accept was not asked about it). Draws only from `rng`.
+  template <class Accept>
+  int draw_counts(Rng& rng, uint8_t* visible, Accept&& accept) const;
   // Largest number of markers a sample can lose.
   int max_dropped() const { return max_dropped_; }
   const std::vector<int>& droppable() const { return droppable_; }
@@ -93,6 +103,33 @@ class OcclusionSampler {
   DiscreteSampler pattern_sampler_;
   int max_dropped_ = 0;
 };
+
+template <class Accept>
+int OcclusionSampler::draw_counts(Rng& rng, uint8_t* visible, Accept&& accept) const {
+  FT_ASSERT(!count_values_.empty(), "draw_counts without counts (mode ", to_string(options_.mode),
+            ")");
+  const int M = layout_.num_markers();
+  const int D = int(droppable_.size());
+  int pick[kMaxObjectSpaceMarkers];
+  int k = 0;
+  for (int attempt = 0; attempt < options_.max_attempts + max_dropped_; ++attempt) {
+    // After max_attempts draws of the configured count, fall back to fewer markers.
+    if (attempt < options_.max_attempts) {
+      k = count_values_[size_t(count_sampler_.sample(rng))];
+    } else if (k > 0) {
+      --k;
+    }
+    if (k == 0) break;
+    for (int i = 0; i < D; ++i) pick[i] = droppable_[size_t(i)];
+    for (int i = 0; i < k; ++i)
+      std::swap(pick[i], pick[i + int(uniform_index(rng, uint64_t(D - i)))]);
+    for (int m = 0; m < M; ++m) visible[m] = 1;
+    for (int i = 0; i < k; ++i) visible[pick[i]] = 0;
+    if (accept(visible)) return k;
+  }
+  for (int m = 0; m < M; ++m) visible[m] = 1;
+  return 0;
+}
 
 // A whole augmented set: `copies` samples per frame of `split`, drawn from a generator
 // seeded with `seed` (the validation set: the same every epoch and every run).

@@ -15,12 +15,21 @@
 //                 since the window start) ]
 //   target_t  = X_t^-1 p_t for every seen marker (3M; 0 where not seen)
 //   weight_t  = per marker: 1 where seen (target known), 0 otherwise; 0 on burn-in frames
+// Augmentation never hides a marker that would leave fewer than min_visible seen
+// alignment-capable markers visible in a frame (alignment-capable as evaluate counts them: every
+// marker when layout.inputs.align_on_all_visible, else the alignment markers); a frame where
+// real and augmented occlusions together break the rule gets augmented capable markers back
+// (lowest index first); a frame that still does not align gets all of them back, then (a
+// per-frame draw refused max_attempts times) is used as recorded.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "fingertrack/core/alignment.h"
 #include "fingertrack/learn/augmentation.h"
 #include "fingertrack/learn/dataset.h"
+#include "fingertrack/occlusion/scenario.h"
 
 namespace fingertrack {
 
@@ -33,7 +42,8 @@ struct SequenceSplit {
   std::vector<uint8_t> seen;         // [frames, M] recorded visible with finite coordinates
   std::vector<double> time;          // [frames] seconds (session time)
   // Contiguous runs [begin, end) of frames of one session without a time gap above
-  // SequenceOptions::max_gap_s and with a valid alignment on the seen markers in every frame.
+  // SequenceOptions::max_gap_s and with a valid alignment on the seen markers in every frame
+  // (on all of them; see SequenceSampler::num_windows for the alignment markers).
   std::vector<int64_t> run_begin, run_end;
   std::vector<int32_t> run_session;  // index into Dataset::sessions
 };
@@ -41,7 +51,7 @@ struct SequenceSplit {
 enum class SequenceOcclusion {
   kTemporal,  // "temporal": per-marker events, visible gaps exponential (mean mean_visible_s),
               //             occlusions U(0, max_duration_s) s (evaluate's temporal scenario)
-  kRecorded,  // "recorded": a recorded visibility run of the training sessions, replayed
+  kRecorded,  // "recorded": the recorded visibility of another window of the split, replayed
   kPerFrame,  // "per-frame": k markers per frame drawn from OcclusionOptions::counts
   kNone,      // "none": only the real occlusions of the data
 };
@@ -62,14 +72,22 @@ struct SequenceOptions {
 };
 
 // Builds the sequence splits of a dataset (the sessions the dataset was loaded from, read
-// again with every frame). Throws InputError naming the session when a split has no run of
-// at least options.length frames.
+// again with every frame; the manifest has no per-session time range, so every frame of a
+// session counts). Throws InputError naming the sessions when a split has no run of at least
+// options.length frames, and naming the file when a session changed since the dataset was
+// loaded (other markers or frame count) or no session has that split.
 SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& split,
                                   const SequenceOptions& options);
 
+// Keeps a pointer to `split` (which must outlive it). sample() and window() write into
+// mutable scratch preallocated by the constructor: no allocation per window, but one sampler
+// per thread.
 class SequenceSampler {
  public:
-  // `droppable` marker rules come from occlusion (protected / droppable names).
+  // `droppable` marker rules come from occlusion (protected / droppable names), and so do the
+  // per-frame counts (OcclusionOptions::counts, max_attempts). Throws InputError(where, ...)
+  // for invalid options, a split without a window, min_visible above the number of
+  // alignment-capable markers, or recorded_weight > 0 with no recorded occlusion to replay.
   SequenceSampler(const SequenceSplit& split, const MarkerSampleLayout& layout,
                   const SequenceOptions& options, const OcclusionOptions& occlusion,
                   const std::vector<std::string>& marker_names, const std::string& where);
@@ -77,8 +95,12 @@ class SequenceSampler {
   int output_size() const { return 3 * num_markers_; }
   int num_markers() const { return num_markers_; }
   int length() const { return options_.length; }
-  // Windows available (start positions over all runs).
+  // Windows available (start positions over all runs, in order; with
+  // layout.inputs.align_on_all_visible = false, only windows whose every frame also aligns
+  // on its seen alignment markers).
   int64_t num_windows() const;
+  // The split frame where window `start` (< num_windows()) begins.
+  int64_t window_first_frame(int64_t start) const;
   // One window drawn from `rng`: x [T, input_size], y [T, 3M], w [T, M].
   void sample(Rng& rng, float* x, float* y, float* w) const;
   // The window starting at `start` (an index of the window positions, < num_windows())
@@ -86,12 +108,23 @@ class SequenceSampler {
   void window(int64_t start, Rng& rng, float* x, float* y, float* w) const;
 
  private:
+  bool align_frame(int64_t row, const uint8_t* visible, float* x, Alignment* X_WO) const;
+  bool keeps_min_visible(const uint8_t* visible, const uint8_t* seen) const;
+
   const SequenceSplit* split_;
   MarkerSampleLayout layout_;
   SequenceOptions options_;
   int num_markers_ = 0;
   std::vector<int> droppable_;
   std::vector<int64_t> window_starts_;
+  std::vector<uint8_t> may_drop_;              // [M] 1 = droppable
+  std::vector<uint8_t> capable_;               // [M] 1 = counts for min_visible
+  DiscreteSampler kind_sampler_;               // over SequenceOcclusion
+  std::optional<OcclusionSampler> per_frame_;  // the count draws (mode counts / none)
+  // Scratch.
+  mutable occlusion::TemporalMaskGenerator temporal_;
+  mutable std::vector<uint8_t> augmented_;     // [T, M]
+  mutable std::vector<double> last_seen_;      // [M] seconds, NaN = not since the start
 };
 
 }  // namespace fingertrack

@@ -118,6 +118,39 @@ bool ghost_position(const OcclusionMask& mask, int64_t t, int m, const Real* fra
   return true;
 }
 
+class ScenarioRng;
+
+// The temporal scenario's event process with its state allocated once, for callers that
+// draw many masks of one layout (the training windows of learn/sequence.h): make_occlusion_mask
+// runs kTemporal through it, so the same generator state gives the same mask.
+class TemporalMaskGenerator {
+ public:
+  TemporalMaskGenerator() = default;
+  // alignment_capable: [M] 1 = counts for min_visible, empty = all (MaskContext's rule).
+  // occludable: [M] 1 = may be hidden, empty = all; a marker that may not be hidden draws no
+  // events and never counts as hidden. Throws InputError for invalid options or a negative
+  // max_duration_s.
+  TemporalMaskGenerator(int num_markers, double max_duration_s, const ScenarioOptions& options,
+                        std::vector<uint8_t> alignment_capable = {},
+                        std::vector<uint8_t> occludable = {});
+  // Overwrites occluded [T, M] for the frames at `time` [T] (seconds, non-decreasing),
+  // drawing from `rng`; appends the events to `events` when given. Returns the number of
+  // starts refused by the min_visible rule. No allocation when `events` is null.
+  int64_t generate(const double* time, int64_t num_frames, ScenarioRng& rng, uint8_t* occluded,
+                   std::vector<OcclusionEvent>* events = nullptr);
+  int num_markers() const { return num_markers_; }
+
+ private:
+  int num_markers_ = 0;
+  double max_duration_s_ = 0.0, mean_visible_s_ = 1.0;
+  int min_visible_ = 0, num_capable_ = 0;
+  std::vector<uint8_t> capable_, occludable_;
+  // Per marker, reset by generate().
+  std::vector<double> next_start_, end_;
+  std::vector<uint8_t> active_;
+  std::vector<int64_t> event_of_;  // index into *events of the running event, -1 = none
+};
+
 // Recomputes time_since_occlusion from `occluded` (exposed for tests and custom masks).
 void compute_time_since_occlusion(const double* time, OcclusionMask* mask);
 

@@ -1,0 +1,312 @@
+#include "fingertrack/learn/sequence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <sstream>
+#include <utility>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/strings.h"
+#include "fingertrack/io/session.h"
+#include "fingertrack/runtime/object_space.h"
+
+namespace fingertrack {
+
+namespace {
+
+const std::vector<std::string>& sequence_occlusion_names() {
+  static const std::vector<std::string> n = {"temporal", "recorded", "per-frame", "none"};
+  return n;
+}
+
+bool finite3(const float* p) {
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+}
+
+}  // namespace
+
+const char* to_string(SequenceOcclusion k) { return sequence_occlusion_names()[size_t(k)].c_str(); }
+
+SequenceOcclusion parse_sequence_occlusion(const std::string& text, const std::string& where) {
+  const std::vector<std::string>& names = sequence_occlusion_names();
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == text) return SequenceOcclusion(i);
+  throw InputError(where, "sequence occlusion \"" + text + "\": expected " + join(names));
+}
+
+void SequenceOptions::validate(const std::string& where) const {
+  FT_CHECK_INPUT(length >= 1, where, "length = ", length, ": must be >= 1");
+  FT_CHECK_INPUT(burn_in >= 0 && burn_in < length, where, "burn_in = ", burn_in,
+                 ": must be in [0, length = ", length, ")");
+  FT_CHECK_INPUT(std::isfinite(max_gap_s) && max_gap_s > 0.0, where, "max_gap_s = ", max_gap_s,
+                 ": must be > 0");
+  double total = 0.0;
+  for (auto [field, v] : {std::pair{"temporal_weight", temporal_weight},
+                          std::pair{"recorded_weight", recorded_weight},
+                          std::pair{"per_frame_weight", per_frame_weight},
+                          std::pair{"none_weight", none_weight}}) {
+    FT_CHECK_INPUT(std::isfinite(v) && v >= 0.0, where, field, " = ", v, ": must be >= 0");
+    total += v;
+  }
+  FT_CHECK_INPUT(total > 0.0, where,
+                 "temporal_weight + recorded_weight + per_frame_weight + none_weight = 0: at "
+                 "least one kind of window needs a positive weight");
+  FT_CHECK_INPUT(std::isfinite(max_duration_s) && max_duration_s > 0.0, where,
+                 "max_duration_s = ", max_duration_s, ": must be > 0");
+  FT_CHECK_INPUT(std::isfinite(mean_visible_s) && mean_visible_s > 0.0, where,
+                 "mean_visible_s = ", mean_visible_s, ": must be > 0");
+  FT_CHECK_INPUT(min_visible >= 0, where, "min_visible = ", min_visible, ": must be >= 0");
+}
+
+SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& split,
+                                  const SequenceOptions& options) {
+  options.validate("sequence options");
+  const int M = dataset.num_markers();
+  FT_ASSERT(M > 0 && M <= kMaxObjectSpaceMarkers, "dataset with ", M, " markers");
+  SequenceSplit out;
+  out.name = split;
+  out.num_markers = M;
+  std::vector<float> scratch(size_t(3 * M));
+  std::ostringstream why;  // per session, for the error when no run is long enough
+  bool any_session = false;
+  int64_t longest = 0;
+  for (size_t i = 0; i < dataset.sessions.size(); ++i) {
+    const SessionUsage& u = dataset.sessions[i];
+    if (u.split != split) continue;
+    any_session = true;
+    SessionReadOptions ro;
+    ro.imu = ro.truth = ro.fused = ro.pred = false;
+    const Session s = read_session(u.path, ro);
+    FT_CHECK_INPUT(s.marker_names == dataset.marker_names, u.path, "session '", s.session,
+                   "' has markers ", join(s.marker_names), " but the dataset ", dataset.name,
+                   " has ", join(dataset.marker_names), " (the file changed since it was loaded)");
+    FT_CHECK_INPUT(s.num_frames == u.frames, u.path, "session '", s.session, "' has ",
+                   s.num_frames, " frames, the dataset counted ", u.frames,
+                   " (the file changed since it was loaded)");
+    const int64_t base = out.frames;
+    out.frames += s.num_frames;
+    out.p_W.insert(out.p_W.end(), s.markers_p_W.begin(), s.markers_p_W.end());
+    out.time.insert(out.time.end(), s.time.begin(), s.time.end());
+    out.seen.resize(size_t(out.frames) * M);
+    int64_t unaligned = 0, gaps = 0, session_longest = 0;
+    int64_t begin = -1;  // start of the open run, -1 = none
+    auto close = [&](int64_t end) {
+      if (begin < 0) return;
+      out.run_begin.push_back(base + begin);
+      out.run_end.push_back(base + end);
+      out.run_session.push_back(int32_t(i));
+      session_longest = std::max(session_longest, end - begin);
+      begin = -1;
+    };
+    for (int64_t t = 0; t < s.num_frames; ++t) {
+      const float* p = &s.markers_p_W[size_t(t) * 3 * M];
+      uint8_t* seen = &out.seen[size_t(base + t) * M];
+      for (int m = 0; m < M; ++m)
+        seen[m] = s.markers_visible[size_t(t) * M + m] != 0 && finite3(p + 3 * m);
+      // On all seen markers; a sampler aligning on the alignment markers only also leaves out
+      // the windows with a frame that does not align on those.
+      const bool aligns = to_object_space(dataset.template_H, p, seen, false,
+                                          dataset.alignment_markers, scratch.data(),
+                                          nullptr) == AlignStatus::kOk;
+      const bool gap = t > 0 && s.time[size_t(t)] - s.time[size_t(t - 1)] > options.max_gap_s;
+      gaps += gap;
+      if (gap) close(t);
+      if (!aligns) {
+        ++unaligned;
+        close(t);
+        continue;
+      }
+      if (begin < 0) begin = t;
+    }
+    close(s.num_frames);
+    longest = std::max(longest, session_longest);
+    why << " " << s.session << ": " << s.num_frames << " frames, longest run " << session_longest
+        << " (" << unaligned << " frames without an alignment on the seen markers, " << gaps
+        << " time gaps > max_gap_s = " << options.max_gap_s << " s);";
+  }
+  FT_CHECK_INPUT(any_session, dataset.manifest_path, "the dataset has no ", split, " session");
+  FT_CHECK_INPUT(longest >= options.length, dataset.manifest_path, "the ", split,
+                 " split has no run of at least length = ", options.length,
+                 " frames (a run: frames of one session without a time gap, each aligning on "
+                 "its seen markers):",
+                 why.str());
+  return out;
+}
+
+SequenceSampler::SequenceSampler(const SequenceSplit& split, const MarkerSampleLayout& layout,
+                                 const SequenceOptions& options,
+                                 const OcclusionOptions& occlusion,
+                                 const std::vector<std::string>& marker_names,
+                                 const std::string& where)
+    : split_(&split), layout_(layout), options_(options), num_markers_(layout.num_markers()) {
+  options.validate(where);
+  const int M = num_markers_;
+  FT_ASSERT(split.num_markers == M && int(marker_names.size()) == M,
+            "sequence split, layout and marker names disagree on the number of markers");
+  FT_ASSERT(M <= kMaxObjectSpaceMarkers, "too many markers: ", M);
+  // Same count draws and droppable rules as the per-frame sampler (mode "counts").
+  OcclusionOptions counts = occlusion;
+  counts.mode = options.per_frame_weight > 0.0 ? OcclusionMode::kCounts : OcclusionMode::kNone;
+  per_frame_.emplace(counts, layout, marker_names, std::vector<VisibilityPattern>{}, where);
+  droppable_ = per_frame_->droppable();
+  may_drop_.assign(size_t(M), 0);
+  for (int m : droppable_) may_drop_[size_t(m)] = 1;
+  // Alignment-capable markers as evaluate's scenarios count them: the markers the model
+  // aligns on.
+  capable_.assign(size_t(M), layout.inputs.align_on_all_visible ? 1 : 0);
+  if (!layout.inputs.align_on_all_visible)
+    for (int a : layout.alignment_markers) capable_[size_t(a)] = 1;
+  const int num_capable = int(std::count(capable_.begin(), capable_.end(), uint8_t(1)));
+  FT_CHECK_INPUT(options.min_visible <= num_capable, where, "min_visible = ", options.min_visible,
+                 ": more than the ", num_capable, " alignment-capable markers (",
+                 layout.inputs.align_on_all_visible ? "every marker: the model aligns on all "
+                                                      "visible markers"
+                                                    : "the alignment markers",
+                 ")");
+  // Windows: every start whose frames all align on their seen markers the way the layout
+  // aligns (the split's runs align on all seen markers).
+  std::vector<float> scratch(size_t(3 * M));
+  for (size_t r = 0; r < split.run_begin.size(); ++r) {
+    int64_t ok_from = split.run_begin[r];
+    for (int64_t f = split.run_begin[r]; f <= split.run_end[r]; ++f) {
+      const bool ok = f < split.run_end[r] &&
+                      align_frame(f, &split.seen[size_t(f) * M], scratch.data(), nullptr);
+      if (ok) continue;
+      for (int64_t s = ok_from; s + options.length <= f; ++s) window_starts_.push_back(s);
+      ok_from = f + 1;
+    }
+  }
+  FT_CHECK_INPUT(!window_starts_.empty(), where, "the ", split.name,
+                 " split has no run of at least length = ", options.length,
+                 " frames that align on their seen ",
+                 layout.inputs.align_on_all_visible ? "markers" : "alignment markers");
+  kind_sampler_ = DiscreteSampler({options.temporal_weight, options.recorded_weight,
+                                   options.per_frame_weight, options.none_weight});
+  if (options.recorded_weight > 0.0) {
+    bool any = false;
+    for (size_t i = 0; i < split.seen.size() && !any; ++i)
+      any = !split.seen[i] && may_drop_[i % size_t(M)];
+    FT_CHECK_INPUT(any, where, "recorded_weight = ", options.recorded_weight, ": the ",
+                   split.name, " split has no recorded occlusion of a droppable marker to replay");
+  }
+  occlusion::ScenarioOptions so;
+  so.min_visible = options.min_visible;
+  so.temporal_mean_visible_s = options.mean_visible_s;
+  temporal_ = occlusion::TemporalMaskGenerator(M, options.max_duration_s, so, capable_, may_drop_);
+  augmented_.assign(size_t(options.length) * M, 0);
+  last_seen_.assign(size_t(M), 0.0);
+}
+
+int64_t SequenceSampler::num_windows() const { return int64_t(window_starts_.size()); }
+
+int64_t SequenceSampler::window_first_frame(int64_t start) const {
+  FT_ASSERT(start >= 0 && start < num_windows(), "window ", start, " of ", num_windows());
+  return window_starts_[size_t(start)];
+}
+
+void SequenceSampler::sample(Rng& rng, float* x, float* y, float* w) const {
+  window(int64_t(uniform_index(rng, uint64_t(window_starts_.size()))), rng, x, y, w);
+}
+
+bool SequenceSampler::align_frame(int64_t row, const uint8_t* visible, float* x,
+                                  Alignment* X) const {
+  return to_object_space(layout_.template_H, &split_->p_W[size_t(row) * 3 * num_markers_],
+                         visible, !layout_.inputs.align_on_all_visible, layout_.alignment_markers,
+                         x, X) == AlignStatus::kOk;
+}
+
+bool SequenceSampler::keeps_min_visible(const uint8_t* visible, const uint8_t* seen) const {
+  int shown = 0, recorded = 0;
+  for (int m = 0; m < num_markers_; ++m) {
+    if (!capable_[size_t(m)]) continue;
+    shown += visible[m] != 0;
+    recorded += seen[m] != 0;
+  }
+  return shown >= std::min(options_.min_visible, recorded);
+}
+
+void SequenceSampler::window(int64_t start, Rng& rng, float* x, float* y, float* w) const {
+  FT_ASSERT(start >= 0 && start < num_windows(), "window ", start, " of ", num_windows());
+  const int M = num_markers_, T = options_.length, I = input_size();
+  const int64_t first = window_starts_[size_t(start)];
+  const SequenceOcclusion kind = SequenceOcclusion(kind_sampler_.sample(rng));
+  std::fill(augmented_.begin(), augmented_.end(), uint8_t(0));
+  if (kind == SequenceOcclusion::kTemporal) {
+    occlusion::ScenarioRng r(rng());
+    temporal_.generate(&split_->time[size_t(first)], T, r, augmented_.data());
+  } else if (kind == SequenceOcclusion::kRecorded) {
+    // The recorded visibility of another window (any run of the split), replayed.
+    const int64_t src = window_starts_[size_t(uniform_index(rng, uint64_t(window_starts_.size())))];
+    for (int64_t i = 0; i < int64_t(T) * M; ++i)
+      augmented_[size_t(i)] = !split_->seen[size_t(src * M + i)] && may_drop_[size_t(i % M)];
+  }
+  const float cap = layout_.inputs.time_since_seen_cap_s;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const int mask_at = 3 * M, time_at = 3 * M + (layout_.inputs.marker_input_mask ? M : 0);
+  uint8_t visible[kMaxObjectSpaceMarkers];
+  std::fill(last_seen_.begin(), last_seen_.end(), double(nan));
+  for (int t = 0; t < T; ++t) {
+    const int64_t row = first + t;
+    const uint8_t* seen = &split_->seen[size_t(row) * M];
+    const uint8_t* aug = &augmented_[size_t(t) * M];
+    float* xt = x + size_t(t) * I;
+    Alignment X;
+    bool aligned = false;
+    if (kind == SequenceOcclusion::kPerFrame) {
+      // OcclusionSampler's draw (k from `counts`, re-drawn on a refused frame, then fewer).
+      const int k = per_frame_->draw_counts(rng, visible, [&](uint8_t* v) {
+        for (int m = 0; m < M; ++m) v[m] = v[m] && seen[m];
+        return keeps_min_visible(v, seen) && align_frame(row, v, xt, &X);
+      });
+      aligned = k > 0;
+    } else {
+      for (int m = 0; m < M; ++m) visible[m] = seen[m] && !aug[m];
+      // Real and augmented occlusions together may break the rule: give back augmented
+      // alignment-capable markers, lowest index first.
+      if (!keeps_min_visible(visible, seen))
+        for (int m = 0; m < M && !keeps_min_visible(visible, seen); ++m)
+          if (capable_[size_t(m)] && seen[m]) visible[m] = 1;
+      aligned = align_frame(row, visible, xt, &X);
+    }
+    if (!aligned && kind != SequenceOcclusion::kPerFrame) {
+      // The augmented alignment-capable markers back, the others stay hidden.
+      for (int m = 0; m < M; ++m)
+        if (capable_[size_t(m)] && seen[m]) visible[m] = 1;
+      aligned = align_frame(row, visible, xt, &X);
+    }
+    if (!aligned) {  // the frame as recorded (every window frame aligns on its seen markers)
+      std::memcpy(visible, seen, size_t(M));
+      const bool ok = align_frame(row, visible, xt, &X);
+      FT_ASSERT(ok, "frame ", row, " of a sequence window does not align on its seen markers");
+    }
+    const double now = split_->time[size_t(row)];
+    for (int m = 0; m < M; ++m) {
+      if (visible[m]) last_seen_[size_t(m)] = now;
+      if (layout_.inputs.marker_input_mask) xt[mask_at + m] = visible[m] ? 1.0f : 0.0f;
+      if (layout_.inputs.time_since_seen_inputs) {
+        const double last = last_seen_[size_t(m)];
+        xt[time_at + m] = visible[m]        ? 0.0f
+                          : std::isnan(last) ? cap
+                                             : std::min(float(now - last), cap);
+      }
+    }
+    const Eigen::Matrix3d R_OW = X.R.transpose();
+    const float* p = &split_->p_W[size_t(row) * 3 * M];
+    float* yt = y + size_t(t) * 3 * M;
+    float* wt = w + size_t(t) * M;
+    for (int m = 0; m < M; ++m) {
+      wt[m] = (seen[m] && t >= options_.burn_in) ? 1.0f : 0.0f;
+      if (!seen[m]) {
+        yt[3 * m] = yt[3 * m + 1] = yt[3 * m + 2] = 0.0f;
+        continue;
+      }
+      const Eigen::Vector3d q =
+          R_OW * (Eigen::Vector3d(p[3 * m], p[3 * m + 1], p[3 * m + 2]) - X.t);
+      for (int k = 0; k < 3; ++k) yt[3 * m + k] = float(q[k]);
+    }
+  }
+}
+
+}  // namespace fingertrack
