@@ -1,6 +1,6 @@
 // Training throughput of the two reference-size networks (samples per second, one epoch of
-// forward + backward + Adam at batch 32), and the cost of one augmented marker-predictor
-// sample. Data: sessions made with the reference hand model's forward kinematics.
+// forward + backward + Adam at batch 32), the cost of one augmented marker-predictor
+// sample, and of one augmented sequence window (learn/sequence.h). Data: sessions made with the reference hand model's forward kinematics.
 // Check that torch's sgemm_ binds to OpenBLAS:
 //   LD_DEBUG=bindings bench_learn 2>&1 | grep "sgemm_'"
 #include <benchmark/benchmark.h>
@@ -9,12 +9,15 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <tuple>
 
 #include "fingertrack/core/log.h"
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/learn/augmentation.h"
+#include "fingertrack/core/files.h"
 #include "fingertrack/learn/dataset.h"
+#include "fingertrack/learn/sequence.h"
 #include "fingertrack/learn/trainer.h"
 
 namespace fingertrack {
@@ -121,6 +124,66 @@ void BM_MarkerSample(benchmark::State& state) {
   state.SetItemsProcessed(i);
 }
 BENCHMARK(BM_MarkerSample);
+
+// One window of 64 frames (inputs with mask and time since seen) per iteration, by kind
+// (0 temporal, 1 recorded, 2 per-frame, 3 none, 4 the default mixture); items = frames, to
+// compare with BM_MarkerSample. Data: the bench sessions written to files (sequences
+// re-read them), marker 5 really hidden one third of the time.
+void BM_SequenceWindow(benchmark::State& state) {
+  set_log_level(LogLevel::kWarn);
+  static const std::string dir =
+      (std::filesystem::temp_directory_path() / "ft_bench_sequences").string();
+  static const Dataset ds = [] {
+    const std::filesystem::path root = std::filesystem::path(__FILE__).parent_path().parent_path();
+    const HandModel model = HandModel::load((root / "configs/hand/pavllo2018.toml").string());
+    std::filesystem::create_directories(dir);
+    std::string manifest = "name = \"bench\"\n";
+    for (const auto& [subject, split, frames] : {std::tuple{"S1", "train", 20000},
+                                                 std::tuple{"S2", "val", 1000}}) {
+      Session s = make_session(model, subject, frames, 1);
+      const int M = s.num_markers();
+      for (int64_t t = 0; t < s.num_frames; ++t)
+        if ((t / 40) % 3 == 1) {
+          s.markers_visible[size_t(t * M + 5)] = 0;
+          for (int k = 0; k < 3; ++k) s.markers_p_W[size_t((t * M + 5) * 3 + k)] = NAN;
+        }
+      write_session(dir + "/" + subject + ".h5", s);
+      manifest += std::string("\n[[sessions]]\nfile = \"") + subject + ".h5\"\nsubject = \"" +
+                  subject + "\"\nsplit = \"" + split + "\"\n";
+    }
+    write_text_file_atomic(dir + "/manifest.toml", manifest);
+    DataOptions d;
+    d.targets = TargetSource::kTruth;
+    return load_dataset(dir, d);
+  }();
+  SequenceOptions o;
+  const int kind = int(state.range(0));
+  if (kind < 4) {
+    o.temporal_weight = kind == 0;
+    o.recorded_weight = kind == 1;
+    o.per_frame_weight = kind == 2;
+    o.none_weight = kind == 3;
+  }
+  const SequenceSplit split = load_sequence_split(ds, "train", o);
+  MarkerSampleLayout layout;
+  layout.template_H = ds.template_H;
+  layout.alignment_markers = ds.alignment_markers;
+  layout.inputs.marker_input_mask = true;
+  layout.inputs.time_since_seen_inputs = true;
+  const SequenceSampler sampler(split, layout, o, OcclusionOptions{}, ds.marker_names, "bench");
+  std::vector<float> x(size_t(o.length) * sampler.input_size()),
+      y(size_t(o.length) * sampler.output_size()), w(size_t(o.length) * sampler.num_markers());
+  Rng rng(1);
+  int64_t frames = 0;
+  for (auto _ : state) {
+    sampler.sample(rng, x.data(), y.data(), w.data());
+    benchmark::DoNotOptimize(y.data());
+    frames += o.length;
+  }
+  state.SetItemsProcessed(frames);
+  state.SetLabel(kind < 4 ? to_string(SequenceOcclusion(kind)) : "mixture");
+}
+BENCHMARK(BM_SequenceWindow)->DenseRange(0, 4)->ArgName("kind");
 
 }  // namespace
 }  // namespace fingertrack
