@@ -1,6 +1,7 @@
 // Training throughput of the two reference-size networks (samples per second, one epoch of
 // forward + backward + Adam at batch 32), the cost of one augmented marker-predictor
-// sample, and of one augmented sequence window (learn/sequence.h). Data: sessions made with the reference hand model's forward kinematics.
+// sample, and of one augmented sequence window (learn/sequence.h). Data: sessions made
+// with the reference hand model's forward kinematics.
 // Check that torch's sgemm_ binds to OpenBLAS:
 //   LD_DEBUG=bindings bench_learn 2>&1 | grep "sgemm_'"
 #include <benchmark/benchmark.h>

@@ -66,6 +66,10 @@ Session rest_pose_session(const std::string& name, int64_t frames, const Hidden&
       hidden);
 }
 
+Session clean_session(const std::string& name, int64_t frames) {
+  return rest_pose_session(name, frames, [](int64_t, int) { return false; });
+}
+
 // Writes train / val sessions and a manifest, loads the dataset (markers only).
 Dataset write_dataset(const TempDir& dir, const std::vector<Session>& train, const Session& val) {
   std::string text = "name = \"sequences\"\n";
@@ -132,9 +136,7 @@ Session train_session() {
 TEST(Sequence, LoadKeepsEveryFrameAndSplitsRuns) {
   TempDir dir;
   const Dataset ds =
-      write_dataset(dir, {train_session()}, rest_pose_session("S2_01", 100, [](int64_t, int) {
-                      return false;
-                    }));
+      write_dataset(dir, {train_session()}, clean_session("S2_01", 100));
   SequenceOptions o;
   o.length = 40;
   const SequenceSplit split = load_sequence_split(ds, "train", o);
@@ -171,9 +173,7 @@ TEST(Sequence, LoadKeepsEveryFrameAndSplitsRuns) {
 TEST(Sequence, InputsAreTheAlignedPositionsZeroWhereHidden) {
   TempDir dir;
   const Dataset ds =
-      write_dataset(dir, {train_session()}, rest_pose_session("S2_01", 100, [](int64_t, int) {
-                      return false;
-                    }));
+      write_dataset(dir, {train_session()}, clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kNone);
   o.length = 60;
   o.burn_in = 5;
@@ -220,7 +220,7 @@ TEST(Sequence, TimeSinceSeenOnAHandMadePattern) {
                            return (m == 4 && t >= 10 && t < 40) || (m == 6 && t < 20) ||
                                   (m == 7 && t >= 30 && t < 32);
                          })},
-      rest_pose_session("S2_01", 64, [](int64_t, int) { return false; }));
+      clean_session("S2_01", 64));
   SequenceOptions o = only(SequenceOcclusion::kNone);
   o.length = 64;
   o.burn_in = 3;
@@ -309,7 +309,7 @@ Session occluded_session() {
 TEST(Sequence, TemporalKeepsRealOcclusionsAndMinVisible) {
   TempDir dir;
   const Dataset ds = write_dataset(dir, {occluded_session()},
-                                   rest_pose_session("S2_01", 100, [](int64_t, int) { return false; }));
+                                   clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kTemporal);
   o.length = 90;
   o.mean_visible_s = 0.3;  // frequent events: the rule binds
@@ -344,10 +344,8 @@ TEST(Sequence, TemporalKeepsRealOcclusionsAndMinVisible) {
 
 TEST(Sequence, PerFrameCountsAndDroppableMarkers) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {rest_pose_session("S1_01", 300, [](int64_t, int) {
-                                     return false;
-                                   })},
-                                   rest_pose_session("S2_01", 100, [](int64_t, int) { return false; }));
+  const Dataset ds = write_dataset(dir, {clean_session("S1_01", 300)},
+                                   clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kPerFrame);
   o.length = 50;
   const SequenceSplit split = load_sequence_split(ds, "train", o);
@@ -355,7 +353,8 @@ TEST(Sequence, PerFrameCountsAndDroppableMarkers) {
   occ.counts = {{1, 0.5}, {2, 0.5}};
   occ.protected_markers = {"LTHF"};  // marker 8
   const SequenceSampler sampler(split, layout_of(ds, true, false), o, occ, ds.marker_names, "t");
-  const Tally r = check_windows(sampler, split, ds.template_H, o, {0, 1, 2, 3, 4, 5, 6, 7, 8}, 7, 100);
+  const std::vector<int> every = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+  const Tally r = check_windows(sampler, split, ds.template_H, o, every, 7, 100);
   EXPECT_EQ(r.per_frame[0], 0);
   EXPECT_NEAR(double(r.per_frame[1]) / double(r.frames), 0.5, 0.03);
   EXPECT_NEAR(double(r.per_frame[2]) / double(r.frames), 0.5, 0.03);
@@ -372,7 +371,7 @@ TEST(Sequence, PerFrameCountsAndDroppableMarkers) {
 TEST(Sequence, RecordedReplaysTheSplitsOcclusions) {
   TempDir dir;
   const Dataset ds = write_dataset(dir, {occluded_session()},
-                                   rest_pose_session("S2_01", 100, [](int64_t, int) { return false; }));
+                                   clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kRecorded);
   o.length = 80;
   o.min_visible = 0;
@@ -395,7 +394,7 @@ TEST(Sequence, RecordedReplaysTheSplitsOcclusions) {
 TEST(Sequence, SameSeedSameWindowsWithoutAllocating) {
   TempDir dir;
   const Dataset ds = write_dataset(dir, {occluded_session()},
-                                   rest_pose_session("S2_01", 100, [](int64_t, int) { return false; }));
+                                   clean_session("S2_01", 100));
   SequenceOptions o;  // the default mixture
   const SequenceSplit split = load_sequence_split(ds, "train", o);
   const SequenceSampler sampler(split, layout_of(ds, true, true), o, OcclusionOptions{},
@@ -421,7 +420,8 @@ TEST(Sequence, SameSeedSameWindowsWithoutAllocating) {
 TEST(Sequence, BadOptionsNameTheField) {
   SequenceOptions o;
   o.burn_in = 64;
-  EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("cfg: burn_in = 64: must be in [0, length = 64)"),
+  EXPECT_NE(error_of([&] { o.validate("cfg"); })
+                .find("cfg: burn_in = 64: must be in [0, length = 64)"),
             std::string::npos);
   o = SequenceOptions();
   o.temporal_weight = o.per_frame_weight = o.none_weight = 0.0;

@@ -10,9 +10,10 @@
 //               markers, or on the visible alignment markers: layout.inputs.align_on_all_visible)
 //   input_t   = [ X_t^-1 p_t for visible markers, 0 for hidden (3M)
 //               | visible mask (M)                        if layout.inputs.marker_input_mask
-//               | time since each marker was last visible (M) if layout.inputs.time_since_seen_inputs
+//               | time since each marker was last visible (M)
+//                                                          if layout.inputs.time_since_seen_inputs
 //                 (0 while visible, min(elapsed, cap) while hidden, the cap when not visible
-//                 since the window start) ]
+//                 since the window start; cap = layout.inputs.time_since_seen_cap_s) ]
 //   target_t  = X_t^-1 p_t for every seen marker (3M; 0 where not seen)
 //   weight_t  = per marker: 1 where seen (target known), 0 otherwise; 0 on burn-in frames
 // Augmentation never hides a marker that would leave fewer than min_visible seen
@@ -75,7 +76,8 @@ struct SequenceOptions {
 // again with every frame; the manifest has no per-session time range, so every frame of a
 // session counts). Throws InputError naming the sessions when a split has no run of at least
 // options.length frames, and naming the file when a session changed since the dataset was
-// loaded (other markers or frame count) or no session has that split.
+// loaded (other markers or frame count) or no session has that split. The sessions must be
+// files (load_dataset; a make_dataset Dataset has no paths to re-read).
 SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& split,
                                   const SequenceOptions& options);
 
