@@ -7,6 +7,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/runtime/model_bundle.h"
 #include "fingertrack/runtime/reference_model.h"
+#include "random_nets.h"
 #include "test_support.h"
 
 namespace fingertrack::testing {
@@ -16,22 +17,6 @@ inline std::string reference_dir() {
   return d;
 }
 inline std::string reference_hand_model_path() { return config_path("hand/pavllo2018.toml"); }
-
-inline Mlp random_mlp(const std::vector<int>& sizes, uint32_t seed, float scale = 0.3f) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> n(0.0f, 1.0f);
-  Mlp net;
-  for (size_t i = 0; i + 1 < sizes.size(); ++i) {
-    DenseLayer l;
-    l.W.resize(sizes[i + 1], sizes[i]);
-    l.b.resize(sizes[i + 1]);
-    for (int k = 0; k < l.W.size(); ++k) l.W.data()[k] = scale * n(rng) / std::sqrt(float(sizes[i]));
-    for (int k = 0; k < l.b.size(); ++k) l.b[k] = 0.1f * n(rng);
-    l.activation = i + 2 < sizes.size() ? Activation::kRelu : Activation::kLinear;
-    net.layers.push_back(std::move(l));
-  }
-  return net;
-}
 
 // A 5-marker bundle with random networks; markers 0..2 align. Template: a small hand-like
 // cloud (metres).
@@ -80,6 +65,11 @@ inline ModelBundle template_predictor_bundle() {
   j.activation = Activation::kLinear;
   b.joint_net.layers.push_back(j);
   return b;
+}
+
+// random_bundle() with a small GRU marker net (inputs 5M: coordinates, mask, seconds).
+inline ModelBundle random_gru_bundle(uint32_t seed = 1, const std::vector<int>& hidden = {12}) {
+  return with_random_gru(random_bundle(seed), hidden, seed + 50, 0.05f);
 }
 
 }  // namespace fingertrack::testing

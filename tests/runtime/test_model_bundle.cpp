@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <random>
+
 #include "fingertrack/core/error.h"
 #include "runtime_test_util.h"
 
@@ -67,8 +71,11 @@ void expect_invalid(const ModelBundle& b, const std::string& needle) {
 
 TEST(ModelBundle, ValidationNamesTheBrokenField) {
   ModelBundle b = random_bundle();
-  b.format_version = 2;
-  expect_invalid(b, "format version 2");
+  b.format_version = 3;
+  expect_invalid(b, "format version 3 is not supported (this build reads versions 1 to 2)");
+  b = random_bundle();
+  b.format_version = 1;  // MLP, no time inputs: still valid
+  EXPECT_NO_THROW(b.validate("x"));
   b = random_bundle();
   b.hand = "both";
   expect_invalid(b, "hand is 'both'");
@@ -105,6 +112,169 @@ TEST(ModelBundle, ValidationNamesTheBrokenField) {
   b = random_bundle();
   b.angle_unit = "deg";
   expect_invalid(b, "angle unit is 'deg'");
+}
+
+// One GRU step in double precision, written from torch's equations (gate order r, z, n).
+void reference_gru_step(const GruNet& net, const Normalization& norm, const Eigen::VectorXf& in,
+                        Eigen::VectorXd* state, Eigen::VectorXd* out) {
+  Eigen::VectorXd x = in.cast<double>();
+  if (norm.input_mean.size()) x -= norm.input_mean.cast<double>();
+  if (norm.input_std.size()) x = x.cwiseQuotient(norm.input_std.cast<double>());
+  auto sigmoid = [](double v) { return 1.0 / (1.0 + std::exp(-v)); };
+  int off = 0;
+  for (const GruLayer& l : net.layers) {
+    const int H = l.hidden();
+    const Eigen::VectorXd h = state->segment(off, H);
+    Eigen::VectorXd hn(H);
+    for (int i = 0; i < H; ++i) {
+      double a[3], c[3];  // W_i* x + b_i*, W_h* h + b_h*
+      for (int g = 0; g < 3; ++g) {
+        const int row = g * H + i;
+        a[g] = l.b_ih[row];
+        for (int j = 0; j < x.size(); ++j) a[g] += double(l.W_ih(row, j)) * x[j];
+        c[g] = l.b_hh[row];
+        for (int j = 0; j < H; ++j) c[g] += double(l.W_hh(row, j)) * h[j];
+      }
+      const double r = sigmoid(a[0] + c[0]), z = sigmoid(a[1] + c[1]);
+      const double n = std::tanh(a[2] + r * c[2]);
+      hn[i] = (1.0 - z) * n + z * h[i];
+    }
+    state->segment(off, H) = hn;
+    x = hn;
+    off += H;
+  }
+  for (const DenseLayer& l : net.head.layers) {
+    Eigen::VectorXd y = l.W.cast<double>() * x + l.b.cast<double>();
+    if (l.activation == Activation::kRelu) y = y.cwiseMax(0.0);
+    x = y;
+  }
+  if (norm.output_std.size()) x = x.cwiseProduct(norm.output_std.cast<double>());
+  if (norm.output_mean.size()) x += norm.output_mean.cast<double>();
+  *out = x;
+}
+
+TEST(ModelBundle, GruStepMatchesTheEquations) {
+  // Two layers of different widths (one not a multiple of 8: the kernels' remainder paths),
+  // a head with a hidden layer, non-identity normalization, 6 steps.
+  ModelBundle b = testing::random_gru_bundle(4, {13, 40});
+  b.marker_gru.head = testing::random_mlp({40, 9, 15}, 77);
+  const GruNet& net = b.marker_gru;
+  ASSERT_NO_THROW(b.validate("x"));
+  ASSERT_EQ(net.state_size(), 53);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> nd(0.0f, 1.0f);
+  Eigen::VectorXd ref_state = Eigen::VectorXd::Zero(53), ref_out;
+  std::vector<float> state(53, 0.0f), state2(53, 0.0f), next(53), out(15), out2(15);
+  std::vector<float> scratch(gru_scratch_size(net));
+  double worst_y = 0, worst_h = 0;
+  for (int t = 0; t < 6; ++t) {
+    Eigen::VectorXf x(25);
+    for (int i = 0; i < 25; ++i) x[i] = 0.05f * nd(rng);
+    x.tail(5).setConstant(0.3f * float(t));  // seconds
+    reference_gru_step(net, b.marker_norm, x, &ref_state, &ref_out);
+    // Separate buffers and in place must agree exactly.
+    gru_step(net, b.marker_norm, x.data(), state.data(), out.data(), next.data(), scratch.data());
+    state = next;
+    gru_step(net, b.marker_norm, x.data(), state2.data(), out2.data(), state2.data(),
+             scratch.data());
+    for (int i = 0; i < 15; ++i) {
+      worst_y = std::max(worst_y, std::abs(out[i] - ref_out[i]) / (1.0 + std::abs(ref_out[i])));
+      EXPECT_EQ(out[i], out2[i]);
+    }
+    for (int i = 0; i < 53; ++i) {
+      worst_h = std::max(worst_h, std::abs(state[i] - ref_state[i]));
+      EXPECT_EQ(state[i], state2[i]);
+    }
+  }
+  EXPECT_LT(worst_y, 1e-5);
+  EXPECT_LT(worst_h, 1e-5);
+  // The state moved (the test would pass on a net that ignores it otherwise).
+  EXPECT_GT(ref_state.cwiseAbs().maxCoeff(), 0.1);
+  // marker_net_step is the same step for a gru bundle, mlp_forward for an mlp one.
+  std::vector<float> s(53, 0.0f), y(15), yg(15), sg(53, 0.0f);
+  std::vector<float> sc(marker_net_scratch_size(b));
+  const Eigen::VectorXf x = Eigen::VectorXf::Constant(25, 0.02f);
+  marker_net_step(b, x.data(), s.data(), y.data(), s.data(), sc.data());
+  gru_step(net, b.marker_norm, x.data(), sg.data(), yg.data(), sg.data(), scratch.data());
+  EXPECT_EQ(y, yg);
+  EXPECT_EQ(s, sg);
+  const ModelBundle m = random_bundle(7);
+  std::vector<float> sm(marker_net_scratch_size(m)), ym(15);
+  const Eigen::VectorXf xm = Eigen::VectorXf::Constant(15, 0.02f);
+  marker_net_step(m, xm.data(), nullptr, ym.data(), nullptr, sm.data());
+  const Eigen::VectorXf em = mlp_forward(m.marker_net, m.marker_norm, xm);
+  for (int i = 0; i < 15; ++i) EXPECT_EQ(ym[i], em[i]);
+}
+
+TEST(ModelBundle, NetKindNamesAndSizes) {
+  EXPECT_STREQ(to_string(NetKind::kMlp), "mlp");
+  EXPECT_STREQ(to_string(NetKind::kGru), "gru");
+  EXPECT_EQ(parse_net_kind("gru", "x"), NetKind::kGru);
+  EXPECT_EQ(parse_net_kind("mlp", "x"), NetKind::kMlp);
+  const std::string e = testing::error_of([] { parse_net_kind("lstm", "model.pt"); });
+  EXPECT_NE(e.find("model.pt"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"lstm\" is not known (known: \"mlp\", \"gru\")"), std::string::npos) << e;
+
+  const ModelBundle g = testing::random_gru_bundle(1, {12});
+  EXPECT_EQ(g.marker_net_inputs(), 25);
+  EXPECT_EQ(g.marker_state_size(), 12);
+  EXPECT_EQ(g.marker_gru.describe(), "gru(25: 12)-15");
+  EXPECT_EQ(g.describe_marker_net(), "gru(25: 12)-15");
+  ModelBundle g2 = testing::random_gru_bundle(1, {8, 8});
+  g2.marker_gru.head = testing::random_mlp({8, 6, 15}, 3);
+  EXPECT_EQ(g2.marker_gru.describe(), "gru(25: 8x2)-6-15");
+  EXPECT_EQ(g2.marker_state_size(), 16);
+  EXPECT_EQ(testing::random_gru_bundle(1, {8, 5}).marker_gru.describe(), "gru(25: 8-5)-15");
+  EXPECT_EQ(GruNet{}.describe(), "(empty)");
+  EXPECT_EQ(random_bundle().marker_state_size(), 0);
+  EXPECT_EQ(random_bundle().describe_marker_net(), "15-16-12-15");
+}
+
+TEST(ModelBundle, GruValidationNamesTheBrokenField) {
+  const ModelBundle good = testing::random_gru_bundle(2, {12, 10});
+  ASSERT_NO_THROW(good.validate("x"));
+  ModelBundle b = good;
+  b.marker_gru.layers[1].W_hh.resize(30, 9);
+  expect_invalid(b, "marker_gru: layer 1 W_hh is 30 x 9, expected 3H x H");
+  b = good;
+  b.marker_options.time_since_seen_inputs = false;
+  expect_invalid(b, "marker_gru: layer 0 W_ih is 36 x 25, expected 36 x 20");
+  b = good;
+  b.marker_gru.layers[1].W_ih.resize(30, 11);
+  expect_invalid(b, "marker_gru: layer 1 W_ih is 30 x 11, expected 30 x 12");
+  b = good;
+  b.marker_gru.layers[0].b_hh.resize(35);
+  expect_invalid(b, "marker_gru: layer 0 biases have 36 / 35 values, expected 36");
+  b = good;
+  b.marker_gru.layers[1].W_hh(3, 4) = std::numeric_limits<float>::infinity();
+  expect_invalid(b, "marker_gru: layer 1 has non-finite weights");
+  b = good;
+  b.marker_gru.head = testing::random_mlp({12, 15}, 1);
+  expect_invalid(b, "marker_gru head: takes 12 inputs, expected 10");
+  b = good;
+  b.marker_gru.head = testing::random_mlp({10, 14}, 1);
+  expect_invalid(b, "marker_gru head: gives 14 outputs, expected 15");
+  b = good;
+  b.marker_gru.head.layers.back().activation = Activation::kRelu;
+  expect_invalid(b, "the last layer must be linear");
+  b = good;
+  b.marker_gru.layers.clear();
+  expect_invalid(b, "marker_gru: has no GRU layers");
+  b = good;
+  b.marker_net = random_bundle().marker_net;
+  expect_invalid(b, "holds a mlp marker net but marker_kind is gru");
+  b = random_bundle();
+  b.marker_gru = good.marker_gru;
+  expect_invalid(b, "holds a gru marker net but marker_kind is mlp");
+  b = good;
+  b.format_version = 1;
+  expect_invalid(b, "model format version 1 holds an mlp marker net without time inputs");
+  b = good;
+  b.marker_options.time_since_seen_cap_s = 0.0f;
+  expect_invalid(b, "time_since_seen_cap_s = 0: must be finite and > 0");
+  b = good;
+  b.marker_norm.input_std.resize(20);
+  expect_invalid(b, "input_std has 20 values, expected 25");
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <random>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/runtime/model_bundle.h"
@@ -92,6 +93,25 @@ TEST(ModelFile, TorchScriptMatchesEigen) {
   EXPECT_THROW(sm.run("no_such_method", x), InputError);
 }
 
+// Runs `script DIR` with the system Python (python3-torch); its exit status, output in *out.
+int run_python(const std::string& script, const std::string& dir, std::string* out) {
+  const std::string cmd = std::string(FT_PYTHON) + " " + script + " " + dir + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  char buf[512];
+  while (fgets(buf, sizeof buf, p)) *out += buf;
+  return pclose(p);
+}
+
+void write_rows(const std::string& path, const RowMatrixXf& a) {
+  std::ofstream f(path);
+  f.precision(9);
+  for (int r = 0; r < a.rows(); ++r) {
+    for (int c = 0; c < a.cols(); ++c) f << (c ? " " : "") << a(r, c);
+    f << "\n";
+  }
+}
+
 // Python's torch.jit.load must read the same file and reproduce the Eigen numbers (written
 // by this test) and the metadata.
 TEST(ModelFile, PythonLoadsTheExport) {
@@ -103,14 +123,7 @@ TEST(ModelFile, PythonLoadsTheExport) {
   const RowMatrixXf x = test_inputs(3, b.marker_net_inputs());
   const RowMatrixXf m = eigen_rows(b.marker_net, b.marker_norm, x);
   const RowMatrixXf j = eigen_rows(b.joint_net, b.joint_norm, m);
-  auto write = [&](const std::string& name, const RowMatrixXf& a) {
-    std::ofstream f(dir.file(name));
-    f.precision(9);
-    for (int r = 0; r < a.rows(); ++r) {
-      for (int c = 0; c < a.cols(); ++c) f << (c ? " " : "") << a(r, c);
-      f << "\n";
-    }
-  };
+  auto write = [&](const std::string& name, const RowMatrixXf& a) { write_rows(dir.file(name), a); };
   write("x.txt", x);
   write("m.txt", m);
   write("j.txt", j);
@@ -126,7 +139,8 @@ with torch.no_grad():
     pj = m.predict_joints(em)
     pf = m(x)
 meta = json.loads(extra["metadata.json"])
-assert meta["format"] == "fingertrack-model" and meta["format_version"] == 1, meta
+assert meta["format"] == "fingertrack-model" and meta["format_version"] == 2, meta
+assert meta["marker_kind"] == "mlp" and meta["marker_contract"] == "stateless", meta
 assert list(m.marker_names) == meta["marker_names"] == ["A0", "A1", "A2", "T0", "T1"]
 assert list(m.joint_names) == ["j0.x", "j0.y", "j1.y", "j2.x"]
 assert m.marker_input_mask and not m.training
@@ -135,13 +149,8 @@ hm = hm.decode() if isinstance(hm, bytes) else hm
 assert 'name = "x"' in hm, hm
 print("max_diff %.3g %.3g %.3g" % ((pm - em).abs().max(), (pj - ej).abs().max(), (pf - ej).abs().max()))
 )";
-  const std::string cmd = std::string(FT_PYTHON) + " " + script + " " + dir.path() + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  ASSERT_NE(p, nullptr);
   std::string out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, p)) out += buf;
-  ASSERT_EQ(pclose(p), 0) << out;
+  ASSERT_EQ(run_python(script, dir.path(), &out), 0) << out;
   double dm = 1, dj = 1, df = 1;
   ASSERT_EQ(std::sscanf(out.c_str() + out.find("max_diff"), "max_diff %lf %lf %lf", &dm, &dj, &df),
             3)
@@ -179,9 +188,10 @@ TEST(ModelFile, RefusesFilesThatAreNotExports) {
 
 // Rewrites metadata.json of a valid export (the module itself unchanged).
 std::string with_metadata(const TempDir& dir, const std::string& name,
-                          const std::function<void(std::string&)>& edit) {
-  const std::string src = dir.file("good.pt");
-  if (!path_exists(src)) save_model_file(src, random_bundle(2));
+                          const std::function<void(std::string&)>& edit, bool gru = false) {
+  const std::string src = dir.file(gru ? "good_gru.pt" : "good.pt");
+  if (!path_exists(src))
+    save_model_file(src, gru ? testing::random_gru_bundle(2) : random_bundle(2));
   torch::jit::ExtraFilesMap extra{{"metadata.json", ""}, {"hand_model.toml", ""},
                                   {"train_config.toml", ""}, {"dataset.txt", ""}};
   torch::jit::Module m = torch::jit::load(src, torch::kCPU, extra);
@@ -199,11 +209,11 @@ void replace(std::string& s, const std::string& from, const std::string& to) {
 
 TEST(ModelFile, RefusesUnknownVersionAndInconsistentShapes) {
   TempDir dir;
-  expect_load_error(with_metadata(dir, "v2.pt",
+  expect_load_error(with_metadata(dir, "v3.pt",
                                   [](std::string& s) {
-                                    replace(s, "\"format_version\": 1", "\"format_version\": 2");
+                                    replace(s, "\"format_version\": 2", "\"format_version\": 3");
                                   }),
-                    "format version 2 is not supported");
+                    "format version 3 is not supported");
   expect_load_error(with_metadata(dir, "names.pt",
                                   [](std::string& s) { replace(s, "\"T1\"", "\"T1\", \"T2\""); }),
                     "template_H has 5 markers, marker_names has 6");
@@ -263,6 +273,221 @@ TEST(ModelFile, SaveRefusesAnInvalidBundleAndLeavesNoFile) {
   EXPECT_THROW(save_model_file(dir.file("bad.pt"), b), InputError);
   EXPECT_FALSE(path_exists(dir.file("bad.pt")));
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+// ---- Recurrent (gru) marker nets -------------------------------------------------------
+
+// The Eigen step over the rows of x from the zero state: [T, 3M] outputs, final state.
+RowMatrixXf eigen_steps(const ModelBundle& b, const RowMatrixXf& x, Eigen::VectorXf* state) {
+  Eigen::VectorXf s = Eigen::VectorXf::Zero(b.marker_state_size());
+  std::vector<float> scratch(marker_net_scratch_size(b));
+  RowMatrixXf y(x.rows(), 3 * b.num_markers());
+  for (int t = 0; t < x.rows(); ++t)
+    marker_net_step(b, x.row(t).data(), s.data(), y.row(t).data(), s.data(), scratch.data());
+  if (state) *state = s;
+  return y;
+}
+
+void expect_same_gru(const GruNet& a, const GruNet& b) {
+  ASSERT_EQ(a.layers.size(), b.layers.size());
+  for (size_t k = 0; k < a.layers.size(); ++k) {
+    EXPECT_EQ(a.layers[k].W_ih, b.layers[k].W_ih) << "layer " << k;
+    EXPECT_EQ(a.layers[k].W_hh, b.layers[k].W_hh) << "layer " << k;
+    EXPECT_EQ(a.layers[k].b_ih, b.layers[k].b_ih) << "layer " << k;
+    EXPECT_EQ(a.layers[k].b_hh, b.layers[k].b_hh) << "layer " << k;
+  }
+  expect_same_mlp(a.head, b.head);
+}
+
+std::string metadata_of(const std::string& path) {
+  torch::jit::ExtraFilesMap extra{{"metadata.json", ""}};
+  torch::jit::load(path, torch::kCPU, extra);
+  return extra["metadata.json"];
+}
+
+TEST(ModelFile, GruRoundTripKeepsEverything) {
+  TempDir dir;
+  for (bool joints : {true, false}) {
+    ModelBundle b = testing::random_gru_bundle(21, {12, 7});
+    b.marker_options.time_since_seen_cap_s = 1.5f;
+    if (!joints) {
+      b.joint_net = Mlp();
+      b.joint_norm = Normalization();
+      b.joint_names.clear();
+    }
+    const std::string path = dir.file(joints ? "gru.pt" : "gru_markers.pt");
+    save_model_file(path, b);
+    const ModelBundle l = load_model_file(path);
+    EXPECT_EQ(l.format_version, 2);
+    EXPECT_EQ(l.marker_kind, NetKind::kGru);
+    EXPECT_TRUE(l.marker_net.layers.empty());
+    expect_same_gru(l.marker_gru, b.marker_gru);
+    EXPECT_EQ(l.marker_state_size(), 19);
+    EXPECT_TRUE(l.marker_options.marker_input_mask);
+    EXPECT_TRUE(l.marker_options.time_since_seen_inputs);
+    EXPECT_EQ(l.marker_options.time_since_seen_cap_s, 1.5f);
+    EXPECT_EQ(l.marker_norm.input_std, b.marker_norm.input_std);
+    EXPECT_EQ(l.marker_norm.output_mean, b.marker_norm.output_mean);
+    EXPECT_EQ(l.marker_norm.input_mean.size(), 0);
+    EXPECT_EQ(l.has_joints(), joints);
+    if (joints) expect_same_mlp(l.joint_net, b.joint_net);
+    const std::string meta = metadata_of(path);
+    EXPECT_NE(meta.find("\"marker_kind\": \"gru\""), std::string::npos) << meta;
+    EXPECT_NE(meta.find("\"marker_contract\": \"step\""), std::string::npos) << meta;
+    EXPECT_NE(meta.find("\"marker_state_size\": 19"), std::string::npos) << meta;
+    EXPECT_NE(meta.find("\"time_since_seen_inputs\": true"), std::string::npos) << meta;
+  }
+}
+
+TEST(ModelFile, GruTorchScriptStepMatchesEigen) {
+  TempDir dir;
+  const ModelBundle b = testing::random_gru_bundle(8, {12, 7});
+  const std::string path = dir.file("gru.pt");
+  save_model_file(path, b);
+  torch::jit::Module m = torch::jit::load(path);
+  torch::NoGradGuard no_grad;
+  const int T = 6, in = b.marker_net_inputs(), S = 19;
+  const RowMatrixXf x = test_inputs(T, in);
+  Eigen::VectorXf s_eig;
+  const RowMatrixXf y_eig = eigen_steps(b, x, &s_eig);
+  torch::Tensor s = m.get_method("initial_state")({int64_t(1)}).toTensor();
+  ASSERT_EQ(s.size(1), S);
+  float worst = 0.0f;
+  for (int t = 0; t < T; ++t) {
+    torch::Tensor xt = torch::from_blob(const_cast<float*>(x.row(t).data()), {1, in}).clone();
+    auto r = m.get_method("step")({xt, s}).toTuple();
+    const torch::Tensor y = r->elements()[0].toTensor().contiguous();
+    s = r->elements()[1].toTensor();
+    for (int i = 0; i < y.numel(); ++i)
+      worst = std::max(worst, std::abs(y.data_ptr<float>()[i] - y_eig(t, i)));
+  }
+  EXPECT_LT(worst, 1e-5f);
+  for (int i = 0; i < S; ++i) EXPECT_NEAR(s.contiguous().data_ptr<float>()[i], s_eig[i], 1e-5f);
+  // The sequence method from the zero state, batch 2 (the second sample: the same frames).
+  torch::Tensor seq = torch::from_blob(const_cast<float*>(x.data()), {1, T, in}).clone();
+  const torch::Tensor ys = m.get_method("predict_sequence")({torch::cat({seq, seq}, 0)}).toTensor();
+  ASSERT_EQ(ys.dim(), 3);
+  EXPECT_EQ(ys.size(0), 2);
+  EXPECT_EQ(ys.size(1), T);
+  const RowMatrixXf y_seq = RowMatrixXf(Eigen::Map<const RowMatrixXf>(
+      ys.select(0, 1).contiguous().data_ptr<float>(), T, 3 * b.num_markers()));
+  EXPECT_LT((y_seq - y_eig).cwiseAbs().maxCoeff(), 1e-5f);
+  const torch::Tensor q = m.forward({seq}).toTensor();
+  EXPECT_EQ(q.sizes(), (std::vector<int64_t>{1, T, b.num_joints()}));
+  // A state of the wrong size is a clear error, not a silent broadcast.
+  const torch::Tensor x0 = torch::zeros({1, in});
+  for (const torch::Tensor& bad : {torch::zeros({1, S + 1}), torch::zeros({2, S}), torch::zeros({S})}) {
+    try {
+      m.get_method("step")({x0, bad});
+      ADD_FAILURE() << "step accepted a state of shape " << bad.sizes();
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find("the state must be [B, 19] (initial_state(B))"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+// Python runs `step` frame by frame and must match the C++ runtime's gru_step within 1e-5.
+TEST(ModelFile, PythonStepsTheGruExport) {
+  TempDir dir;
+  const ModelBundle b = testing::random_gru_bundle(9, {12});
+  save_model_file(dir.file("model.pt"), b);
+  const RowMatrixXf x = test_inputs(8, b.marker_net_inputs());
+  write_rows(dir.file("x.txt"), x);
+  write_rows(dir.file("y.txt"), eigen_steps(b, x, nullptr));
+  const std::string script = dir.file("check.py");
+  std::ofstream(script) << R"(import json, sys, torch
+d = sys.argv[1]
+extra = {"metadata.json": ""}
+m = torch.jit.load(d + "/model.pt", _extra_files=extra)
+meta = json.loads(extra["metadata.json"])
+assert meta["format_version"] == 2 and meta["marker_kind"] == "gru", meta
+assert meta["marker_contract"] == "step" and meta["marker_state_size"] == 12, meta
+assert m.marker_kind == "gru" and m.marker_state_size == 12 and m.time_since_seen_inputs
+load = lambda n: torch.tensor([[float(v) for v in l.split()] for l in open(d + "/" + n)])
+x, ey = load("x.txt"), load("y.txt")
+diff = 0.0
+with torch.no_grad():
+    s = m.initial_state(1)
+    for t in range(x.shape[0]):
+        y, s = m.step(x[t:t + 1], s)
+        diff = max(diff, float((y[0] - ey[t]).abs().max()))
+    seq = float((m.predict_sequence(x.unsqueeze(0))[0] - ey).abs().max())
+    try:
+        m.step(x[0:1], torch.zeros(1, 13))
+        raise SystemExit("step accepted a state of 13 floats")
+    except Exception as e:
+        assert "the state must be [B, 12]" in str(e), str(e)
+print("max_diff %.3g %.3g" % (diff, seq))
+)";
+  std::string out;
+  ASSERT_EQ(run_python(script, dir.path(), &out), 0) << out;
+  double ds = 1, dq = 1;
+  ASSERT_EQ(std::sscanf(out.c_str() + out.find("max_diff"), "max_diff %lf %lf", &ds, &dq), 2) << out;
+  EXPECT_LT(ds, 1e-5) << out;
+  EXPECT_LT(dq, 1e-5) << out;
+}
+
+TEST(ModelFile, Version1FilesStillLoad) {
+  TempDir dir;
+  ModelBundle b = random_bundle(4, true);
+  b.format_version = 1;
+  const std::string path = dir.file("v1.pt");
+  save_model_file(path, b);
+  // The version-1 layout: none of the version-2 fields.
+  const std::string meta = metadata_of(path);
+  EXPECT_NE(meta.find("\"format_version\": 1"), std::string::npos) << meta;
+  for (const char* v2 : {"marker_kind", "marker_contract", "marker_state_size", "time_since_seen"})
+    EXPECT_EQ(meta.find(v2), std::string::npos) << v2;
+  const ModelBundle l = load_model_file(path);
+  EXPECT_EQ(l.format_version, 1);
+  EXPECT_EQ(l.marker_kind, NetKind::kMlp);
+  EXPECT_FALSE(l.marker_options.time_since_seen_inputs);
+  expect_same_mlp(l.marker_net, b.marker_net);
+  const RowMatrixXf x = test_inputs(4, l.marker_net_inputs());
+  EXPECT_LT((ScriptModel(path).predict_markers(x) - eigen_rows(b.marker_net, b.marker_norm, x))
+                .cwiseAbs()
+                .maxCoeff(),
+            2e-6f);
+  // A gru net cannot be written as version 1.
+  ModelBundle g = testing::random_gru_bundle(3);
+  g.format_version = 1;
+  EXPECT_NE(testing::error_of([&] { save_model_file(dir.file("g1.pt"), g); })
+                .find("model format version 1 holds an mlp marker net"),
+            std::string::npos);
+  EXPECT_FALSE(path_exists(dir.file("g1.pt")));
+}
+
+TEST(ModelFile, UnknownKindsAndWrongStateSizesAreOneLineErrors) {
+  TempDir dir;
+  auto edited = [&](const std::string& name, const std::string& from, const std::string& to) {
+    return with_metadata(dir, name, [&](std::string& s) { replace(s, from, to); }, true);
+  };
+  expect_load_error(edited("kind.pt", "\"marker_kind\": \"gru\"", "\"marker_kind\": \"lstm\""),
+                    "network kind \"lstm\" is not known (known: \"mlp\", \"gru\")");
+  expect_load_error(edited("state.pt", "\"marker_state_size\": 12", "\"marker_state_size\": 13"),
+                    "metadata.json marker_state_size is 13 but the gru marker net's state has 12 floats");
+  expect_load_error(edited("contract.pt", "\"marker_contract\": \"step\"",
+                           "\"marker_contract\": \"stateless\""),
+                    "marker_contract \"stateless\" does not match marker_kind \"gru\"");
+  expect_load_error(edited("hidden.pt", "\"hidden\": 12", "\"hidden\": 16"),
+                    "marker_net layer 0 hidden size 16 differs from its weights (12)");
+  // An mlp file claiming to be a gru: its parameters are not there.
+  expect_load_error(with_metadata(dir, "mlp_as_gru.pt",
+                                  [](std::string& s) {
+                                    replace(s, "\"marker_kind\": \"mlp\"", "\"marker_kind\": \"gru\"");
+                                    replace(s, "\"marker_contract\": \"stateless\"",
+                                            "\"marker_contract\": \"step\"");
+                                  }),
+                    "metadata.json has no 'layers'");
+  // One line each.
+  try {
+    load_model_file(edited("kind2.pt", "\"marker_kind\": \"gru\"", "\"marker_kind\": \"tcn\""));
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -395,14 +395,15 @@ TEST(Tracker, BadModelsAndOptionsAreInputErrors) {
   EXPECT_THROW(Tracker{b}, InputError);
 }
 
-TEST(Tracker, NoHeapAllocationPerFrame) {
-  if (!FT_COUNT_ALLOCS) GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
-  const ModelBundle b = reference_bundle();
-  Tracker tr(b);
+// Heap allocations in 230 frames of changing occlusions and holds, after a warm-up over
+// every path; *held / *tracked count the frames of each kind.
+long allocations_per_run(const ModelBundle& b, const TrackerOptions& opt, int* held, int* tracked) {
+  Tracker tr(b, opt);
   Capture c(b.hand_model);
-  // Warm-up over every path: full view, occlusions, hold.
   double t = 0.0;
-  auto frame = [&](int i) {
+  // Capture::pose allocates nothing once its vectors have their size, but keep it outside
+  // the counted region anyway by preparing frames first.
+  auto prepare = [&](int i) {
     c.pose(0.05 * i);
     const int pattern = i % 23;
     if (pattern >= 5 && pattern < 10) c.hide(5);
@@ -410,32 +411,44 @@ TEST(Tracker, NoHeapAllocationPerFrame) {
     if (pattern >= 11 && pattern < 13) c.hide(0);
     if (pattern == 17)
       for (int m = 0; m < 8; ++m) c.hide(m);  // hold
-    return tr.update(t += 0.01, c.p.data(), c.vis.data(), 9).status;
   };
-  for (int i = 0; i < 30; ++i) frame(i);
-  // Capture::pose allocates nothing once its vectors have their size, but keep it outside
-  // the counted region anyway by preparing frames first.
-  int held = 0, tracked = 0;
+  for (int i = 0; i < 30; ++i) {
+    prepare(i);
+    tr.update(t += 0.01, c.p.data(), c.vis.data(), 9);
+  }
+  *held = *tracked = 0;
   long allocs = 0;
   for (int i = 30; i < 260; ++i) {
-    c.pose(0.05 * i);
-    const int pattern = i % 23;
-    if (pattern >= 5 && pattern < 10) c.hide(5);
-    if (pattern >= 8 && pattern < 14) c.hide(8);
-    if (pattern >= 11 && pattern < 13) c.hide(0);
-    if (pattern == 17)
-      for (int m = 0; m < 8; ++m) c.hide(m);
+    prepare(i);
+    // A gap longer than max_gap_s now and then: the restart path too.
+    t += i % 97 == 0 ? 1.5 : 0.01;
     g_allocs = 0;
     g_count_allocs = true;
-    const TrackStatus st = tr.update(t += 0.01, c.p.data(), c.vis.data(), 9).status;
+    const TrackStatus st = tr.update(t, c.p.data(), c.vis.data(), 9).status;
     g_count_allocs = false;
     allocs += g_allocs;
-    held += st == TrackStatus::kHeld;
-    tracked += st == TrackStatus::kTracked;
+    *held += st == TrackStatus::kHeld;
+    *tracked += st == TrackStatus::kTracked;
   }
-  EXPECT_EQ(allocs, 0) << "heap allocations in " << (held + tracked) << " frames";
-  EXPECT_GT(held, 5);
-  EXPECT_GT(tracked, 200);
+  return allocs;
+}
+
+TEST(Tracker, NoHeapAllocationPerFrame) {
+  if (!FT_COUNT_ALLOCS) GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+  const ModelBundle mlp = reference_bundle();
+  // The recurrent marker net of the default size (one GRU layer of 128), offsets on and off.
+  const ModelBundle gru = testing::with_random_gru(mlp, {128}, 5);
+  for (const ModelBundle* b : {&mlp, &gru})
+    for (bool offsets : {true, false}) {
+      TrackerOptions opt;
+      opt.use_offsets = offsets;
+      int held = 0, tracked = 0;
+      EXPECT_EQ(allocations_per_run(*b, opt, &held, &tracked), 0)
+          << "heap allocations in " << (held + tracked) << " frames, " << to_string(b->marker_kind)
+          << " marker net, offsets " << offsets;
+      EXPECT_GT(held, 5);
+      EXPECT_GT(tracked, 200);
+    }
   // The counter itself works.
   g_allocs = 0;
   g_count_allocs = true;

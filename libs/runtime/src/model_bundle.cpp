@@ -2,10 +2,12 @@
 #include "fingertrack/runtime/model_bundle.h"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "dense_kernel.h"
 #include "fingertrack/core/error.h"
+#include "net_kind.h"
 
 namespace fingertrack {
 
@@ -36,7 +38,7 @@ std::string Mlp::describe() const {
   return s;
 }
 
-namespace {
+namespace detail {
 
 void validate_mlp(const Mlp& net, const std::string& name, int inputs, int outputs,
                   const std::string& where) {
@@ -57,6 +59,10 @@ void validate_mlp(const Mlp& net, const std::string& name, int inputs, int outpu
     prev = int(l.W.rows());
   }
 }
+
+}  // namespace detail
+
+namespace {
 
 void validate_norm(const Normalization& n, const std::string& name, int inputs, int outputs,
                    const std::string& where) {
@@ -86,10 +92,32 @@ void check_unique(const std::vector<std::string>& names, const char* field,
 
 }  // namespace
 
+int ModelBundle::marker_state_size() const {
+  return detail::marker_net_kind(marker_kind).state_size(*this);
+}
+
+std::string ModelBundle::describe_marker_net() const {
+  return detail::marker_net_kind(marker_kind).describe(*this);
+}
+
+int marker_net_scratch_size(const ModelBundle& b) {
+  return detail::marker_net_kind(b.marker_kind).scratch_size(b);
+}
+
+void marker_net_step(const ModelBundle& b, const float* in, const float* state_in, float* out,
+                     float* state_out, float* scratch) {
+  detail::marker_net_kind(b.marker_kind).step(b, in, state_in, out, state_out, scratch);
+}
+
 void ModelBundle::validate(const std::string& where) const {
-  FT_CHECK_INPUT(format_version == kModelFormatVersion, where, "model format version ",
-                 format_version, " is not supported (this build reads version ",
-                 kModelFormatVersion, ")");
+  FT_CHECK_INPUT(format_version >= 1 && format_version <= kModelFormatVersion, where,
+                 "model format version ", format_version,
+                 " is not supported (this build reads versions 1 to ", kModelFormatVersion, ")");
+  FT_CHECK_INPUT(format_version >= 2 || (marker_kind == NetKind::kMlp &&
+                                         !marker_options.time_since_seen_inputs),
+                 where, "model format version 1 holds an mlp marker net without time inputs (this one: ",
+                 to_string(marker_kind), marker_options.time_since_seen_inputs ? ", time inputs" : "",
+                 "); use version ", kModelFormatVersion);
   FT_CHECK_INPUT(hand == "left" || hand == "right", where, "hand is '", hand,
                  "', expected 'left' or 'right'");
   FT_CHECK_INPUT(length_unit == "m", where, "length unit is '", length_unit, "', expected 'm'");
@@ -113,10 +141,19 @@ void ModelBundle::validate(const std::string& where) const {
                    M, ")");
     FT_CHECK_INPUT(seen.insert(a).second, where, "alignment marker index ", a, " is listed twice");
   }
-  validate_mlp(marker_net, "marker_net", marker_net_inputs(), 3 * M, where);
+  if (marker_options.time_since_seen_inputs)
+    FT_CHECK_INPUT(std::isfinite(marker_options.time_since_seen_cap_s) &&
+                       marker_options.time_since_seen_cap_s > 0.0f,
+                   where, "marker_options.time_since_seen_cap_s = ",
+                   marker_options.time_since_seen_cap_s, ": must be finite and > 0");
+  const detail::MarkerNetKind& kind = detail::marker_net_kind(marker_kind);
+  for (const detail::MarkerNetKind* const* r = detail::marker_net_kinds(); *r; ++r)
+    FT_CHECK_INPUT(*r == &kind || (*r)->empty(*this), where, "the bundle holds a ", (*r)->name(),
+                   " marker net but marker_kind is ", kind.name());
+  kind.validate(*this, marker_net_inputs(), 3 * M, where);
   validate_norm(marker_norm, "marker_net", marker_net_inputs(), 3 * M, where);
   if (has_joints()) {
-    validate_mlp(joint_net, "joint_net", 3 * M, J, where);
+    detail::validate_mlp(joint_net, "joint_net", 3 * M, J, where);
     validate_norm(joint_norm, "joint_net", 3 * M, J, where);
   } else {
     FT_CHECK_INPUT(joint_norm.identity(), where,

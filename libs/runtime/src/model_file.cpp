@@ -10,12 +10,11 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/runtime/model_bundle.h"
+#include "model_file_util.h"
+#include "net_kind.h"
 
 namespace fingertrack {
-namespace {
-
-using json = nlohmann::json;
-constexpr const char* kFormatTag = "fingertrack-model";
+namespace detail {
 
 torch::Tensor to_tensor(const Eigen::MatrixXf& m) {  // row-major [rows, cols] copy
   torch::Tensor t = torch::empty({m.rows(), m.cols()}, torch::kFloat32);
@@ -28,10 +27,6 @@ torch::Tensor to_tensor(const Eigen::VectorXf& v) {
   torch::Tensor t = torch::empty({v.size()}, torch::kFloat32);
   std::copy(v.data(), v.data() + v.size(), t.data_ptr<float>());
   return t;
-}
-// Identity normalization is stored explicitly (0 / 1) so the TorchScript code has no branches.
-torch::Tensor norm_tensor(const Eigen::VectorXf& v, int n, float identity) {
-  return v.size() ? to_tensor(v) : torch::full({n}, identity, torch::kFloat32);
 }
 
 Eigen::MatrixXf matrix_from(const torch::Tensor& t0, const std::string& where,
@@ -52,6 +47,40 @@ Eigen::VectorXf vector_from(const torch::Tensor& t0, const std::string& where,
   std::copy(t.data_ptr<float>(), t.data_ptr<float>() + v.size(), v.data());
   return v;
 }
+
+torch::Tensor module_tensor(const torch::jit::Module& m, const std::string& name,
+                            const std::string& where) {
+  FT_CHECK_INPUT(m.hasattr(name), where, "the module has no parameter ", name);
+  return m.attr(name).toTensor();
+}
+
+void expect_close(const torch::Tensor& y0, const Eigen::VectorXf& expect, const std::string& what,
+                  const std::string& where) {
+  const torch::Tensor y = y0.to(torch::kFloat32).contiguous();
+  FT_CHECK_INPUT(y.numel() == expect.size(), where, what, " returns ", y.numel(),
+                 " values, the metadata says ", expect.size());
+  FT_CHECK_INPUT(expect.allFinite(), where, what,
+                 " gives non-finite outputs on a small test input: its weights or normalization overflow");
+  const float* yp = y.data_ptr<float>();
+  const float scale = 1.0f + expect.cwiseAbs().maxCoeff();
+  for (int i = 0; i < expect.size(); ++i)
+    FT_CHECK_INPUT(std::abs(yp[i] - expect[i]) <= 1e-4f * scale, where, what,
+                   " disagrees with the weights and activations in the metadata (output ", i,
+                   ": ", yp[i], " vs ", expect[i], ")");
+}
+
+}  // namespace detail
+
+namespace {
+
+using namespace detail;
+constexpr const char* kFormatTag = "fingertrack-model";
+
+// Identity normalization is stored explicitly (0 / 1) so the TorchScript code has no branches.
+torch::Tensor norm_tensor(const Eigen::VectorXf& v, int n, float identity) {
+  return v.size() ? to_tensor(v) : torch::full({n}, identity, torch::kFloat32);
+}
+
 // Loaded 0 / 1 vectors become "identity" again so that the round trip is exact.
 Eigen::VectorXf norm_from(const torch::Tensor& t, float identity, const std::string& where,
                           const std::string& name) {
@@ -60,106 +89,12 @@ Eigen::VectorXf norm_from(const torch::Tensor& t, float identity, const std::str
   return v;
 }
 
-std::string net_source(const std::string& method, const std::string& prefix, const Mlp& net) {
-  std::ostringstream s;
-  s << "def " << method << "(self, x: Tensor) -> Tensor:\n";
-  s << "    h = (x - self." << prefix << "_in_mean) / self." << prefix << "_in_std\n";
-  for (size_t i = 0; i < net.layers.size(); ++i) {
-    const std::string W = "self." + prefix + "_W" + std::to_string(i);
-    const std::string b = "self." + prefix + "_b" + std::to_string(i);
-    const std::string lin = "torch.addmm(" + b + ", h, " + W + ".t())";
-    if (net.layers[i].activation == Activation::kRelu)
-      s << "    h = torch.relu(" << lin << ")\n";
-    else
-      s << "    h = " << lin << "\n";
-  }
-  s << "    return h * self." << prefix << "_out_std + self." << prefix << "_out_mean\n";
-  return s.str();
-}
-
-void register_net(torch::jit::Module& m, const std::string& prefix, const Mlp& net,
-                  const Normalization& norm) {
-  for (size_t i = 0; i < net.layers.size(); ++i) {
-    m.register_parameter(prefix + "_W" + std::to_string(i), to_tensor(net.layers[i].W), false);
-    m.register_parameter(prefix + "_b" + std::to_string(i), to_tensor(net.layers[i].b), false);
-  }
-  m.register_buffer(prefix + "_in_mean", norm_tensor(norm.input_mean, net.inputs(), 0.0f));
-  m.register_buffer(prefix + "_in_std", norm_tensor(norm.input_std, net.inputs(), 1.0f));
-  m.register_buffer(prefix + "_out_mean", norm_tensor(norm.output_mean, net.outputs(), 0.0f));
-  m.register_buffer(prefix + "_out_std", norm_tensor(norm.output_std, net.outputs(), 1.0f));
-}
-
-json net_json(const Mlp& net) {
-  json sizes = json::array(), acts = json::array();
-  sizes.push_back(net.inputs());
-  for (const DenseLayer& l : net.layers) {
-    sizes.push_back(l.W.rows());
-    acts.push_back(to_string(l.activation));
-  }
-  return json{{"sizes", sizes}, {"activations", acts}, {"describe", net.describe()}};
-}
-
-json metadata_json(const ModelBundle& b) {
-  json tmpl = json::array();
-  for (int m = 0; m < b.template_H.cols(); ++m)
-    tmpl.push_back({b.template_H(0, m), b.template_H(1, m), b.template_H(2, m)});
-  return json{
-      {"format", kFormatTag},
-      {"format_version", b.format_version},
-      {"hand", b.hand},
-      {"marker_names", b.marker_names},
-      {"alignment_markers", b.alignment_markers},
-      {"template_H", tmpl},
-      {"joint_names", b.joint_names},
-      {"marker_options",
-       {{"marker_input_mask", b.marker_options.marker_input_mask},
-        {"align_on_all_visible", b.marker_options.align_on_all_visible}}},
-      {"marker_net", net_json(b.marker_net)},
-      {"joint_net", b.has_joints() ? net_json(b.joint_net) : json(nullptr)},
-      {"units", {{"length", b.length_unit}, {"angle", b.angle_unit}}},
-      {"dataset", b.dataset},
-      {"created_by", b.created_by},
-      {"methods",
-       b.has_joints()
-           ? json{{"predict_markers", "[B, 3M] (+ [B, M] mask) object space, occluded = 0 -> [B, 3M]"},
-                  {"predict_joints", "[B, 3M] aligned on the alignment markers -> [B, J] radians"},
-                  {"forward", "predict_joints(predict_markers(x))"}}
-           : json{{"predict_markers", "[B, 3M] (+ [B, M] mask) object space, occluded = 0 -> [B, 3M]"},
-                  {"forward", "predict_markers(x) (marker-only model: no joint net)"}}},
-  };
-}
-
-c10::List<std::string> string_list(const std::vector<std::string>& v) {
-  c10::List<std::string> l;
-  for (const std::string& s : v) l.push_back(s);
-  return l;
-}
-
-template <typename T>
-T json_get(const json& j, const char* key, const std::string& where) {
-  FT_CHECK_INPUT(j.contains(key), where, "metadata.json has no '", key, "'");
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception& e) {
-    throw InputError(where, std::string("metadata.json field '") + key + "': " + e.what());
-  }
-}
-
-Mlp load_net(const torch::jit::Module& m, const json& meta, const std::string& prefix,
-             const std::string& where) {
-  const auto acts = json_get<std::vector<std::string>>(meta, "activations", where);
-  Mlp net;
-  for (size_t i = 0; i < acts.size(); ++i) {
-    const std::string W = prefix + "_W" + std::to_string(i), b = prefix + "_b" + std::to_string(i);
-    FT_CHECK_INPUT(m.hasattr(W) && m.hasattr(b), where, "the module has no parameter ", W,
-                   " / ", b, " although the metadata lists ", acts.size(), " layers");
-    DenseLayer l;
-    l.W = matrix_from(m.attr(W).toTensor(), where, W);
-    l.b = vector_from(m.attr(b).toTensor(), where, b);
-    l.activation = parse_activation(acts[i], where);
-    net.layers.push_back(std::move(l));
-  }
-  return net;
+void register_norm(torch::jit::Module& m, const std::string& prefix, const Normalization& norm,
+                   int inputs, int outputs) {
+  m.register_buffer(prefix + "_in_mean", norm_tensor(norm.input_mean, inputs, 0.0f));
+  m.register_buffer(prefix + "_in_std", norm_tensor(norm.input_std, inputs, 1.0f));
+  m.register_buffer(prefix + "_out_mean", norm_tensor(norm.output_mean, outputs, 0.0f));
+  m.register_buffer(prefix + "_out_std", norm_tensor(norm.output_std, outputs, 1.0f));
 }
 
 Normalization load_norm(const torch::jit::Module& m, const std::string& prefix,
@@ -176,42 +111,92 @@ Normalization load_norm(const torch::jit::Module& m, const std::string& prefix,
   return n;
 }
 
+std::string joint_source(const Mlp& net) {
+  return "def predict_joints(self, x: Tensor) -> Tensor:\n"
+         "    h = (x - self.joint_in_mean) / self.joint_in_std\n" +
+         mlp_script_lines("joint", net, "h") +
+         "    return h * self.joint_out_std + self.joint_out_mean\n";
+}
+
+json methods_json(const ModelBundle& b, NetContract contract) {
+  const std::string x = b.format_version >= 2
+                            ? "[B, 3M] (+ [B, M] mask) (+ [B, M] time since seen) object space, occluded = 0"
+                            : "[B, 3M] (+ [B, M] mask) object space, occluded = 0";
+  json j;
+  if (contract == NetContract::kStateless) {
+    j["predict_markers"] = x + " -> [B, 3M]";
+    j["forward"] = b.has_joints() ? "predict_joints(predict_markers(x))"
+                                  : "predict_markers(x) (marker-only model: no joint net)";
+  } else {
+    j["step"] = "(x " + x + ", state [B, S]) -> (y [B, 3M], state [B, S])";
+    j["initial_state"] = "(batch: int) -> zeros [B, S]";
+    j["predict_sequence"] = "x [B, T, inputs] -> [B, T, 3M], from the initial state";
+    j["forward"] = b.has_joints() ? "x [B, T, inputs] -> predict_joints of every frame [B, T, J]"
+                                  : "predict_sequence(x) (marker-only model: no joint net)";
+  }
+  if (b.has_joints())
+    j["predict_joints"] = "[B, 3M] aligned on the alignment markers -> [B, J] radians";
+  return j;
+}
+
+// Version 1 is the layout of the MLP-only files (kept byte-compatible so that version-1
+// readers still open what this build writes with format_version = 1); version 2 adds the
+// marker net's kind, contract and state size and the time-since-seen options.
+json metadata_json(const ModelBundle& b) {
+  const MarkerNetKind& kind = marker_net_kind(b.marker_kind);
+  json tmpl = json::array();
+  for (int m = 0; m < b.template_H.cols(); ++m)
+    tmpl.push_back({b.template_H(0, m), b.template_H(1, m), b.template_H(2, m)});
+  json opts = {{"marker_input_mask", b.marker_options.marker_input_mask},
+               {"align_on_all_visible", b.marker_options.align_on_all_visible}};
+  json meta{
+      {"format", kFormatTag},
+      {"format_version", b.format_version},
+      {"hand", b.hand},
+      {"marker_names", b.marker_names},
+      {"alignment_markers", b.alignment_markers},
+      {"template_H", tmpl},
+      {"joint_names", b.joint_names},
+      {"marker_net", kind.metadata(b)},
+      {"joint_net", b.has_joints() ? mlp_json(b.joint_net) : json(nullptr)},
+      {"units", {{"length", b.length_unit}, {"angle", b.angle_unit}}},
+      {"dataset", b.dataset},
+      {"created_by", b.created_by},
+      {"methods", methods_json(b, kind.contract())},
+  };
+  if (b.format_version >= 2) {
+    opts["time_since_seen_inputs"] = b.marker_options.time_since_seen_inputs;
+    opts["time_since_seen_cap_s"] = b.marker_options.time_since_seen_cap_s;
+    meta["marker_kind"] = kind.name();
+    meta["marker_contract"] = to_string(kind.contract());
+    meta["marker_state_size"] = b.marker_state_size();
+  }
+  meta["marker_options"] = opts;
+  return meta;
+}
+
+c10::List<std::string> string_list(const std::vector<std::string>& v) {
+  c10::List<std::string> l;
+  for (const std::string& s : v) l.push_back(s);
+  return l;
+}
+
 // The generated TorchScript and the Eigen pass must agree; a file whose code does not match
 // its metadata (hand-edited, other tool) is refused instead of tracking differently.
 void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
+  marker_net_kind(b.marker_kind).check_script(m, b, where);
+  if (!b.has_joints()) return;
   torch::NoGradGuard no_grad;
-  const int n_in = b.marker_net_inputs();
-  Eigen::VectorXf x(n_in);
-  for (int i = 0; i < n_in; ++i) x[i] = 0.05f * std::sin(0.7f * float(i) + 0.3f);
-  struct Check {
-    const char* method;
-    const Mlp* net;
-    const Normalization* norm;
-    Eigen::VectorXf in;
-  };
-  Eigen::VectorXf xj = x.head(3 * b.num_markers());
-  std::vector<Check> checks = {Check{"predict_markers", &b.marker_net, &b.marker_norm, x}};
-  if (b.has_joints()) checks.push_back(Check{"predict_joints", &b.joint_net, &b.joint_norm, xj});
-  for (const Check& c : checks) {
-    const Eigen::VectorXf expect = mlp_forward(*c.net, *c.norm, c.in);
-    torch::Tensor t = to_tensor(Eigen::MatrixXf(c.in.transpose()));
-    torch::Tensor y;
-    try {
-      y = m.get_method(c.method)({t}).toTensor().contiguous();
-    } catch (const std::exception& e) {
-      throw InputError(where, std::string("method ") + c.method + " fails: " + e.what());
-    }
-    FT_CHECK_INPUT(y.numel() == expect.size(), where, c.method, " returns ", y.numel(),
-                   " values, the metadata says ", expect.size());
-    const float* yp = y.data_ptr<float>();
-    FT_CHECK_INPUT(expect.allFinite(), where, c.method,
-                   " gives non-finite outputs on a small test input: its weights or normalization overflow");
-    const float scale = 1.0f + expect.cwiseAbs().maxCoeff();
-    for (int i = 0; i < expect.size(); ++i)
-      FT_CHECK_INPUT(std::abs(yp[i] - expect[i]) <= 1e-4f * scale, where, c.method,
-                     " disagrees with the weights and activations in the metadata (output ",
-                     i, ": ", yp[i], " vs ", expect[i], ")");
+  Eigen::VectorXf x(3 * b.num_markers());
+  for (int i = 0; i < x.size(); ++i) x[i] = 0.05f * std::sin(0.7f * float(i) + 0.3f);
+  torch::Tensor y;
+  try {
+    y = m.get_method("predict_joints")({to_tensor(Eigen::MatrixXf(x.transpose()))}).toTensor();
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    throw InputError(where, "method predict_joints fails: " + what.substr(0, what.find('\n')));
   }
+  expect_close(y, mlp_forward(b.joint_net, b.joint_norm, x), "predict_joints", where);
 }
 
 // The bundle described by a loaded module and its extra files.
@@ -230,9 +215,9 @@ ModelBundle bundle_from_module(torch::jit::Module& m, torch::jit::ExtraFilesMap&
                  "not a fingertrack export (metadata.json format is not '", kFormatTag, "')");
   ModelBundle b;
   b.format_version = json_get<int>(meta, "format_version", path);
-  FT_CHECK_INPUT(b.format_version == kModelFormatVersion, path, "model format version ",
-                 b.format_version, " is not supported (this build reads version ",
-                 kModelFormatVersion, ")");
+  FT_CHECK_INPUT(b.format_version >= 1 && b.format_version <= kModelFormatVersion, path,
+                 "model format version ", b.format_version,
+                 " is not supported (this build reads versions 1 to ", kModelFormatVersion, ")");
   b.hand = json_get<std::string>(meta, "hand", path);
   b.marker_names = json_get<std::vector<std::string>>(meta, "marker_names", path);
   b.joint_names = json_get<std::vector<std::string>>(meta, "joint_names", path);
@@ -256,13 +241,30 @@ ModelBundle bundle_from_module(torch::jit::Module& m, torch::jit::ExtraFilesMap&
   b.train_config = extra["train_config.toml"];
   FT_CHECK_INPUT(meta.contains("marker_net") && meta.contains("joint_net"), path,
                  "metadata.json lacks marker_net / joint_net");
-  b.marker_net = load_net(m, meta["marker_net"], "marker", path);
+  int state_size = 0;
+  if (b.format_version >= 2) {
+    b.marker_options.time_since_seen_inputs = opts.value("time_since_seen_inputs", false);
+    b.marker_options.time_since_seen_cap_s =
+        opts.value("time_since_seen_cap_s", MarkerNetOptions{}.time_since_seen_cap_s);
+    b.marker_kind = parse_net_kind(json_get<std::string>(meta, "marker_kind", path), path);
+    const std::string contract = json_get<std::string>(meta, "marker_contract", path);
+    const MarkerNetKind& kind = marker_net_kind(b.marker_kind);
+    FT_CHECK_INPUT(contract == to_string(kind.contract()), path, "marker_contract \"", contract,
+                   "\" does not match marker_kind \"", kind.name(), "\" (its contract is \"",
+                   to_string(kind.contract()), "\")");
+    state_size = json_get<int>(meta, "marker_state_size", path);
+  }  // version 1: an MLP, stateless, no time inputs (the defaults)
+  const MarkerNetKind& kind = marker_net_kind(b.marker_kind);
+  kind.load(m, meta["marker_net"], &b, path);
+  b.marker_norm = load_norm(m, "marker", path);
   if (!meta["joint_net"].is_null()) {  // null: a marker-only model
-    b.joint_net = load_net(m, meta["joint_net"], "joint", path);
+    b.joint_net = load_mlp(m, meta["joint_net"], "joint", path);
     b.joint_norm = load_norm(m, "joint", path);
   }
-  b.marker_norm = load_norm(m, "marker", path);
   b.validate(path);
+  FT_CHECK_INPUT(state_size == b.marker_state_size(), path, "metadata.json marker_state_size is ",
+                 state_size, " but the ", kind.name(), " marker net's state has ",
+                 b.marker_state_size(), " floats");
   check_methods_agree(m, b, path);
   return b;
 }
@@ -271,9 +273,14 @@ ModelBundle bundle_from_module(torch::jit::Module& m, torch::jit::ExtraFilesMap&
 
 void save_model_file(const std::string& path, const ModelBundle& b) {
   b.validate(path);
+  const MarkerNetKind& kind = marker_net_kind(b.marker_kind);
   torch::jit::Module m("FingertrackModel");
-  register_net(m, "marker", b.marker_net, b.marker_norm);
-  if (b.has_joints()) register_net(m, "joint", b.joint_net, b.joint_norm);
+  kind.save_parameters(m, b);
+  register_norm(m, "marker", b.marker_norm, b.marker_net_inputs(), 3 * b.num_markers());
+  if (b.has_joints()) {
+    register_mlp(m, "joint", b.joint_net);
+    register_norm(m, "joint", b.joint_norm, 3 * b.num_markers(), b.num_joints());
+  }
   m.register_buffer("template_H", to_tensor(Eigen::MatrixXf(b.template_H)));
   m.register_attribute("training", c10::BoolType::get(), false);
   m.register_attribute("fingertrack_format_version", c10::IntType::get(),
@@ -286,16 +293,18 @@ void save_model_file(const std::string& path, const ModelBundle& b) {
   m.register_attribute("alignment_markers", c10::ListType::ofInts(), align);
   m.register_attribute("marker_input_mask", c10::BoolType::get(),
                        b.marker_options.marker_input_mask);
+  if (b.format_version >= 2) {
+    m.register_attribute("marker_kind", c10::StringType::get(), std::string(kind.name()));
+    m.register_attribute("marker_state_size", c10::IntType::get(), int64_t(b.marker_state_size()));
+    m.register_attribute("time_since_seen_inputs", c10::BoolType::get(),
+                         b.marker_options.time_since_seen_inputs);
+    m.register_attribute("time_since_seen_cap_s", c10::FloatType::get(),
+                         double(b.marker_options.time_since_seen_cap_s));
+  }
   m.register_attribute("length_unit", c10::StringType::get(), b.length_unit);
   m.register_attribute("angle_unit", c10::StringType::get(), b.angle_unit);
-  const std::string src =
-      b.has_joints() ? net_source("predict_markers", "marker", b.marker_net) + "\n" +
-                           net_source("predict_joints", "joint", b.joint_net) + "\n" +
-                           "def forward(self, x: Tensor) -> Tensor:\n"
-                           "    return self.predict_joints(self.predict_markers(x))\n"
-                     : net_source("predict_markers", "marker", b.marker_net) + "\n" +
-                           "def forward(self, x: Tensor) -> Tensor:\n"
-                           "    return self.predict_markers(x)\n";
+  std::string src = kind.script(b);
+  if (b.has_joints()) src += "\n" + joint_source(b.joint_net);
   // A failed define() leaves the module unusable; it is discarded with the exception.
   try {
     m.define(src);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/units.h"
@@ -81,9 +82,13 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   x_pred_O.assign(3 * M, 0.0f);
   est_W.assign(3 * M, 0.0f);
   joint_in.assign(3 * M, 0.0f);
-  const int width = std::max(b.marker_net.max_width(), b.joint_net.max_width());
-  scratch_a.assign(width, 0.0f);
-  scratch_b.assign(width, 0.0f);
+  scratch_a.assign(b.joint_net.max_width(), 0.0f);
+  scratch_b.assign(b.joint_net.max_width(), 0.0f);
+  net_scratch.assign(marker_net_scratch_size(b), 0.0f);
+  S = b.marker_state_size();
+  for (auto* v : {&state, &state_prev, &state_next, &state_scratch}) v->assign(S, 0.0f);
+  last_seen_t.assign(M, -std::numeric_limits<double>::infinity());
+  for (auto* v : {&tss, &tss_prev, &tss_x}) v->assign(M, 0.0f);
   all_visible.assign(M, 1);
   prev_p_W.assign(3 * M, 0.0f);
   prev_est_W.assign(3 * M, 0.0f);
@@ -98,16 +103,21 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
 }
 
 AlignStatus Tracker::Impl::predict_markers(const float* p_W, const uint8_t* v, bool run_net,
-                                           float* o_obs, float* o_pred, Alignment* X_WO) {
+                                           float* o_obs, float* o_pred, Alignment* X_WO,
+                                           const float* t_seen, const float* state_in,
+                                           float* state_out) {
   const AlignStatus st =
       to_object_space(b.template_H, p_W, v, !b.marker_options.align_on_all_visible,
                       b.alignment_markers, o_obs, X_WO);
   if (st != AlignStatus::kOk || !run_net) return st;
   std::copy(o_obs, o_obs + 3 * M, net_in.begin());
-  if (b.marker_options.marker_input_mask)
-    for (int m = 0; m < M; ++m) net_in[3 * M + m] = v[m] ? 1.0f : 0.0f;
-  mlp_forward(b.marker_net, b.marker_norm, net_in.data(), o_pred, scratch_a.data(),
-              scratch_b.data());
+  int at = 3 * M;
+  if (b.marker_options.marker_input_mask) {
+    for (int m = 0; m < M; ++m) net_in[at + m] = v[m] ? 1.0f : 0.0f;
+    at += M;
+  }
+  if (b.marker_options.time_since_seen_inputs) std::copy(t_seen, t_seen + M, net_in.begin() + at);
+  marker_net_step(b, net_in.data(), state_in, o_pred, state_out, net_scratch.data());
   return st;
 }
 
@@ -254,13 +264,21 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
 
   if (s.have_prev && s.opt.max_gap_s > 0.0 && t - s.prev_t > s.opt.max_gap_s) s.reset_temporal();
   const double dt = s.have_prev ? t - s.prev_t : 0.0;
+  // Time since seen: 0 while visible, the elapsed time (capped) while hidden; the cap when
+  // not seen since the start or a reset (last_seen_t = -inf).
+  const double cap = s.b.marker_options.time_since_seen_cap_s;
+  for (int m = 0; m < s.M; ++m)
+    s.tss[m] = s.vis[m] ? 0.0f : float(std::min(t - s.last_seen_t[m], cap));
 
   Alignment X_WO;
   const bool any_occluded = n_vis < s.M;
+  // A stateless net runs only when a marker needs filling; a recurrent one steps on every
+  // tracked frame, as in training (its state follows the whole sequence).
   const AlignStatus st =
       aligned_markers_fit
-          ? s.predict_markers(s.p_in.data(), s.vis.data(), any_occluded, s.obs_O.data(),
-                              s.pred_O.data(), &X_WO)
+          ? s.predict_markers(s.p_in.data(), s.vis.data(), any_occluded || s.S > 0,
+                              s.obs_O.data(), s.pred_O.data(), &X_WO, s.tss.data(),
+                              s.state.data(), s.state_next.data())
           : AlignStatus::kDegenerate;
   if (st != AlignStatus::kOk) {
     s.hold(t);
@@ -307,6 +325,7 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   for (int j = 0; j < s.J; ++j) finite = finite && std::isfinite(s.out.angles[j]);
   for (int i = 0; i < 3 * s.M; ++i)
     finite = finite && std::isfinite(s.out.p_W[i]) && std::isfinite(s.est_W[i]);
+  for (int i = 0; i < s.S; ++i) finite = finite && std::isfinite(s.state_next[i]);
   if (!finite) {
     // Only reachable with absurd (but finite) inputs or a network that overflows; never hand
     // NaN (or a pose computed from nothing) to the caller.
@@ -327,6 +346,12 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   std::copy(s.out.p_W.begin(), s.out.p_W.end(), s.prev_p_W.begin());
   std::copy(s.est_W.begin(), s.est_W.end(), s.prev_est_W.begin());
   std::copy(s.vis.begin(), s.vis.end(), s.prev_vis.begin());
+  // Commit the marker net's step and what it saw (pointer swaps: no allocation).
+  std::swap(s.state_prev, s.state);
+  std::swap(s.state, s.state_next);
+  std::swap(s.tss_prev, s.tss);
+  for (int m = 0; m < s.M; ++m)
+    if (s.vis[m]) s.last_seen_t[m] = t;
   return s.out;
 }
 

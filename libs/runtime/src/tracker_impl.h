@@ -19,10 +19,13 @@ struct Tracker::Impl {
   Impl(ModelBundle bundle, const TrackerOptions& options);
 
   // Aligns p_W (visible markers; the alignment set follows the marker options) into object
-  // space and runs the marker network: obs_O gets the aligned inputs (0 when occluded),
-  // pred_O the prediction of all markers (only when run_net). Returns the alignment status.
+  // space and runs the marker network (any kind, marker_net_step): obs_O gets the aligned
+  // inputs (0 when occluded), pred_O the prediction of all markers (only when run_net);
+  // tss: the M time-since-seen inputs (used when the model has them); state_in -> state_out
+  // (marker_state_size() floats; unused for a stateless net). Returns the alignment status.
   AlignStatus predict_markers(const float* p_W, const uint8_t* vis, bool run_net, float* obs_O,
-                              float* pred_O, Alignment* X_WO);
+                              float* pred_O, Alignment* X_WO, const float* tss,
+                              const float* state_in, float* state_out);
   // Temporal logic (tracker_temporal.cpp): updates the offsets for this frame, adds the
   // occlusion offsets to out_O (object space of this frame, X_WO) and leaves the re-entry
   // blending in `blend` (added to the reported positions only).
@@ -68,7 +71,8 @@ struct Tracker::Impl {
   std::vector<float> x_obs_O, x_pred_O;     // 3M: previous frame through the current set
   std::vector<float> est_W;       // 3M estimate in world: what the joint predictor sees
   std::vector<float> joint_in;    // 3M
-  std::vector<float> scratch_a, scratch_b;
+  std::vector<float> scratch_a, scratch_b;  // joint net
+  std::vector<float> net_scratch;           // marker net (marker_net_scratch_size)
   std::vector<uint8_t> all_visible;  // M ones
   std::vector<float> held_angles;    // J: last good angles while a frame is being computed
   std::vector<Eigen::Quaterniond> held_R_PB;
@@ -85,6 +89,19 @@ struct Tracker::Impl {
   std::vector<uint8_t> prev_vis;   // M
   std::vector<float> offsets;      // 3M occlusion offsets (non-zero on hidden markers only)
   std::vector<float> blend;        // 3M re-entry blending of the reported positions
+
+  // Recurrent marker net (S = marker_state_size() > 0; all empty for a stateless net). The
+  // net steps once per tracked frame: state_next = step(this frame, state), committed when
+  // the frame is tracked (state_prev <- state <- state_next). state_prev is the state before
+  // last frame's step: the offsets' re-run of last frame through this frame's set (see
+  // tracker_temporal.cpp) must start where last frame's step started.
+  int S = 0;
+  std::vector<float> state, state_prev, state_next, state_scratch;
+  // Time since seen (MarkerNetOptions::time_since_seen_inputs): the time of the last tracked
+  // frame in which each marker was visible (-inf: not since the start or a reset), this
+  // frame's inputs and last tracked frame's.
+  std::vector<double> last_seen_t;
+  std::vector<float> tss, tss_prev, tss_x;
 
   bool have_pose = false;
   bool any_update = false;

@@ -2,6 +2,7 @@
 // predicted markers continuous when the set of visible markers changes.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "tracker_impl.h"
 
@@ -30,6 +31,10 @@ void Tracker::Impl::reset_temporal() {
   have_prev = false;
   std::fill(offsets.begin(), offsets.end(), 0.0f);
   std::fill(blend.begin(), blend.end(), 0.0f);
+  // The recurrent net starts afresh, as at the start of a training window.
+  std::fill(state.begin(), state.end(), 0.0f);
+  std::fill(state_prev.begin(), state_prev.end(), 0.0f);
+  std::fill(last_seen_t.begin(), last_seen_t.end(), -std::numeric_limits<double>::infinity());
 }
 
 // Two offsets per marker, in object space:
@@ -46,7 +51,12 @@ void Tracker::Impl::reset_temporal() {
 //    every frame compounded a frame of lag at every change into centimetres of drift.
 // When the set changes, "last frame through this frame's set" is the marker predictor run on
 // last frame's estimates (observations where observed) with this frame's visibility, so
-// that a change of set alone moves no hidden marker.
+// that a change of set alone moves no hidden marker. For a recurrent net that re-run is last
+// frame's step again: from the state before last frame's step (state_prev), with the
+// time-since-seen inputs last frame would have had with this frame's set (0 for visible
+// markers, last frame's value for markers hidden in both, one frame for newly hidden ones);
+// its state output is discarded. The offset then carries only what the net's prediction did
+// between the two frames, as for the stateless net.
 void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
   if (!opt.use_offsets || !have_prev) return;
   bool changed = false, any_occluded = false;
@@ -57,9 +67,14 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
   if (changed) {
     Alignment X_WX;
     AlignStatus stx = AlignStatus::kTooFewPoints;
-    if (any_occluded)
+    if (any_occluded) {
+      const float cap = b.marker_options.time_since_seen_cap_s;
+      for (int m = 0; m < M; ++m)
+        tss_x[m] = vis[m] ? 0.0f : prev_vis[m] ? std::min(float(dt), cap) : tss_prev[m];
       stx = predict_markers(prev_est_W.data(), vis.data(), true, x_obs_O.data(),
-                            x_pred_O.data(), &X_WX);
+                            x_pred_O.data(), &X_WX, tss_x.data(), state_prev.data(),
+                            state_scratch.data());
+    }
     for (int m = 0; m < M; ++m) {
       if (vis[m] && prev_vis[m]) continue;  // continuing marker: its blend keeps decaying
       Eigen::Map<Eigen::Vector3f> off(offsets.data() + 3 * m);

@@ -3,13 +3,21 @@
 // the runtime needs to use them (marker order, template, alignment markers, joint order,
 // normalization, the hand model used for post-processing and BVH) and where it came from.
 //
-// On disk it is ONE TorchScript file (torch::jit::Module saved with extra files):
-//   methods  predict_markers(x [B, 3M] (+ [B, M] mask if marker_input_mask) object-space
-//            metres, occluded = 0)            -> [B, 3M] object-space metres
-//            predict_joints(x [B, 3M] markers aligned on the alignment markers)
+// On disk it is ONE TorchScript file (torch::jit::Module saved with extra files). The marker
+// net's methods follow its kind's contract (metadata "marker_contract"); x is [3M object-space
+// metres, occluded = 0 | M mask if marker_input_mask | M seconds if time_since_seen_inputs]:
+//   "stateless" (mlp):
+//            predict_markers(x [B, in])       -> [B, 3M] object-space metres
+//            forward(x)                       -> predict_joints(predict_markers(x))
+//   "step" (gru):
+//            step(x [B, in], state [B, S])    -> (y [B, 3M], state [B, S]); a state of another
+//                                                size raises
+//            initial_state(batch: int)        -> zeros [B, S]
+//            predict_sequence(x [B, T, in])   -> [B, T, 3M], from the initial state
+//            forward(x [B, T, in])            -> predict_joints of every frame [B, T, J]
+//   both:    predict_joints(x [B, 3M] markers aligned on the alignment markers)
 //                                             -> [B, J] radians
-//            forward(x, ...)                  -> predict_joints(predict_markers(x)) (no
-//            re-alignment between the two: that is the runtime's job)
+//   (no re-alignment between the two nets in forward: that is the runtime's job)
 //   A marker-only model (trained with `train --model marker`) has no joint net: no
 //   predict_joints, forward = predict_markers, metadata "joint_net": null, no joint names.
 //   attributes fingertrack_format_version, hand, marker_names, joint_names, ...
@@ -24,8 +32,9 @@
 
 namespace fingertrack {
 
-// Version 2 adds the marker network's kind (NetKind) and the stateful step contract;
-// version 1 files (MLPs only) are still read.
+// Version 2 adds the marker network's kind (NetKind), its method contract and state size, and
+// the time-since-seen inputs; version 1 files (MLP marker nets only) are still read, and
+// written when ModelBundle::format_version is 1.
 constexpr int kModelFormatVersion = 2;
 
 enum class Activation { kRelu, kLinear };
@@ -146,9 +155,12 @@ struct ModelBundle {
            num_markers();
   }
   // Floats of the marker net's state (0 for a stateless kind).
-  int marker_state_size() const { return marker_kind == NetKind::kGru ? marker_gru.state_size() : 0; }
-  // Names, shapes, indices, units and finiteness against each other; throws
-  // InputError(where, ...) naming the first broken field.
+  int marker_state_size() const;
+  // "27-200-150-200-27", "gru(45: 128)-27".
+  std::string describe_marker_net() const;
+  // Names, shapes, indices, units and finiteness against each other (format version 1 or 2;
+  // version 1 holds an MLP without time inputs); throws InputError(where, ...) naming the
+  // first broken field.
   void validate(const std::string& where) const;
 };
 
@@ -173,5 +185,13 @@ Eigen::VectorXf mlp_forward(const Mlp& net, const Normalization& norm, const Eig
 int gru_scratch_size(const GruNet& net);
 void gru_step(const GruNet& net, const Normalization& norm, const float* in, const float* state_in,
               float* out, float* state_out, float* scratch);
+
+// The marker net of any kind, one sample, with marker_norm, no heap allocation: what the
+// tracker runs. `in` marker_net_inputs() values, `out` 3M, `state_in` / `state_out`
+// marker_state_size() floats (may be the same buffer; unused, may be null, for a stateless
+// kind), `scratch` marker_net_scratch_size(b) floats.
+int marker_net_scratch_size(const ModelBundle& b);
+void marker_net_step(const ModelBundle& b, const float* in, const float* state_in, float* out,
+                     float* state_out, float* scratch);
 
 }  // namespace fingertrack

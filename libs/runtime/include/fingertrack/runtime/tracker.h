@@ -12,6 +12,14 @@
 // methods in the same file are the reference they are tested and benchmarked against).
 // After construction update() performs no heap allocation.
 //
+// Marker nets of any kind (NetKind) run through marker_net_step. A recurrent one (gru) steps
+// once per tracked frame on [object-space markers | mask | time since seen] with a state
+// preallocated here; the state restarts from zeros on reset() and when the time since the
+// last tracked frame exceeds max_gap_s. A held frame (no alignment: nothing to feed the net)
+// does not step: the state stays that of the last tracked frame and the time since seen
+// keeps counting in real time, so a short hold reads like a short frame drop and a long one
+// restarts the net (training sequences never contain an unaligned frame nor a longer gap).
+//
 // No torch in this header (pimpl): it is included by the C API and by applications.
 #include <Eigen/Core>
 #include <Eigen/Geometry>

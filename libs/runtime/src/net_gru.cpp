@@ -1,0 +1,294 @@
+// NetKind::kGru: a causal recurrent marker predictor (GRU layers + dense head), stepped once
+// per tracked frame with a preallocated state. torch's equations and gate order (r, z, n).
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "dense_kernel.h"
+#include "model_file_util.h"
+#include "net_kind.h"
+
+namespace fingertrack {
+
+int GruNet::state_size() const {
+  int s = 0;
+  for (const GruLayer& l : layers) s += l.hidden();
+  return s;
+}
+
+std::string GruNet::describe() const {
+  if (layers.empty()) return "(empty)";
+  std::string s = "gru(" + std::to_string(inputs()) + ": ";
+  bool same = true;
+  for (const GruLayer& l : layers) same = same && l.hidden() == layers.front().hidden();
+  if (same) {
+    s += std::to_string(layers.front().hidden());
+    if (layers.size() > 1) s += "x" + std::to_string(layers.size());
+  } else {
+    for (size_t i = 0; i < layers.size(); ++i)
+      s += (i ? "-" : "") + std::to_string(layers[i].hidden());
+  }
+  s += ")";
+  for (const DenseLayer& l : head.layers) s += "-" + std::to_string(l.W.rows());
+  return s;
+}
+
+namespace {
+
+int max_gates(const GruNet& net) {
+  int g = 0;
+  for (const GruLayer& l : net.layers) g = std::max(g, 3 * l.hidden());
+  return g;
+}
+
+const Normalization kIdentity{};
+
+}  // namespace
+
+int gru_scratch_size(const GruNet& net) {
+  return net.inputs() + 2 * max_gates(net) + 2 * net.head.max_width();
+}
+
+void gru_step(const GruNet& net, const Normalization& norm, const float* in, const float* state_in,
+              float* out, float* state_out, float* scratch) {
+  const int n_in = net.inputs(), g = max_gates(net);
+  float* x = scratch;
+  float* gi = x + n_in;  // W_ih x + b_ih, then r | z | n in place
+  float* gh = gi + g;    // W_hh h + b_hh
+  float* head_a = gh + g;
+  float* head_b = head_a + net.head.max_width();
+  Eigen::Map<Eigen::VectorXf> xn(x, n_in);
+  xn = Eigen::Map<const Eigen::VectorXf>(in, n_in);
+  if (norm.input_mean.size()) xn -= norm.input_mean;
+  if (norm.input_std.size()) xn.array() /= norm.input_std.array();
+  const float* layer_in = x;
+  int off = 0;
+  for (const GruLayer& l : net.layers) {
+    const int H = l.hidden();
+    // Both products before any write: state_out may be state_in.
+    detail::dense_forward(l.W_ih.data(), 3 * H, l.inputs(), layer_in, l.b_ih.data(), gi);
+    detail::dense_forward(l.W_hh.data(), 3 * H, H, state_in + off, l.b_hh.data(), gh);
+    Eigen::Map<Eigen::ArrayXf> r(gi, H), z(gi + H, H), n(gi + 2 * H, H);
+    const Eigen::Map<const Eigen::ArrayXf> hr(gh, H), hz(gh + H, H), hn(gh + 2 * H, H);
+    const Eigen::Map<const Eigen::ArrayXf> h(state_in + off, H);
+    r = (1.0f + (-(r + hr)).exp()).inverse();
+    z = (1.0f + (-(z + hz)).exp()).inverse();
+    n = (n + r * hn).tanh();
+    Eigen::Map<Eigen::ArrayXf>(state_out + off, H) = (1.0f - z) * n + z * h;
+    layer_in = state_out + off;
+    off += H;
+  }
+  mlp_forward(net.head, kIdentity, layer_in, out, head_a, head_b);
+  Eigen::Map<Eigen::VectorXf> y(out, net.outputs());
+  if (norm.output_std.size()) y.array() *= norm.output_std.array();
+  if (norm.output_mean.size()) y += norm.output_mean;
+}
+
+namespace detail {
+namespace {
+
+std::string layer_name(const char* field, size_t k) { return std::string(field) + std::to_string(k); }
+
+class GruKind final : public MarkerNetKind {
+ public:
+  NetKind kind() const override { return NetKind::kGru; }
+  const char* name() const override { return "gru"; }
+  NetContract contract() const override { return NetContract::kStep; }
+
+  int state_size(const ModelBundle& b) const override { return b.marker_gru.state_size(); }
+  int scratch_size(const ModelBundle& b) const override { return gru_scratch_size(b.marker_gru); }
+  void step(const ModelBundle& b, const float* in, const float* state_in, float* out,
+            float* state_out, float* scratch) const override {
+    gru_step(b.marker_gru, b.marker_norm, in, state_in, out, state_out, scratch);
+  }
+  std::string describe(const ModelBundle& b) const override { return b.marker_gru.describe(); }
+  bool empty(const ModelBundle& b) const override {
+    return b.marker_gru.layers.empty() && b.marker_gru.head.layers.empty();
+  }
+
+  void validate(const ModelBundle& b, int inputs, int outputs,
+                const std::string& where) const override {
+    const GruNet& net = b.marker_gru;
+    FT_CHECK_INPUT(!net.layers.empty(), where, "marker_gru: has no GRU layers");
+    int prev = inputs;
+    for (size_t k = 0; k < net.layers.size(); ++k) {
+      const GruLayer& l = net.layers[k];
+      const int H = l.hidden();
+      FT_CHECK_INPUT(H > 0 && l.W_hh.rows() == 3 * H, where, "marker_gru: layer ", k,
+                     " W_hh is ", l.W_hh.rows(), " x ", l.W_hh.cols(), ", expected 3H x H");
+      FT_CHECK_INPUT(l.W_ih.rows() == 3 * H && l.W_ih.cols() == prev, where, "marker_gru: layer ",
+                     k, " W_ih is ", l.W_ih.rows(), " x ", l.W_ih.cols(), ", expected ", 3 * H,
+                     " x ", prev);
+      FT_CHECK_INPUT(l.b_ih.size() == 3 * H && l.b_hh.size() == 3 * H, where, "marker_gru: layer ",
+                     k, " biases have ", l.b_ih.size(), " / ", l.b_hh.size(), " values, expected ",
+                     3 * H);
+      FT_CHECK_INPUT(l.W_ih.allFinite() && l.W_hh.allFinite() && l.b_ih.allFinite() &&
+                         l.b_hh.allFinite(),
+                     where, "marker_gru: layer ", k, " has non-finite weights");
+      prev = H;
+    }
+    validate_mlp(net.head, "marker_gru head", prev, outputs, where);
+    FT_CHECK_INPUT(net.head.layers.back().activation == Activation::kLinear, where,
+                   "marker_gru head: the last layer must be linear");
+  }
+
+  json metadata(const ModelBundle& b) const override {
+    json layers = json::array();
+    for (const GruLayer& l : b.marker_gru.layers)
+      layers.push_back({{"inputs", l.inputs()}, {"hidden", l.hidden()}});
+    return json{{"kind", name()},
+                {"layers", layers},
+                {"head", mlp_json(b.marker_gru.head)},
+                {"describe", describe(b)}};
+  }
+
+  void save_parameters(torch::jit::Module& m, const ModelBundle& b) const override {
+    for (size_t k = 0; k < b.marker_gru.layers.size(); ++k) {
+      const GruLayer& l = b.marker_gru.layers[k];
+      m.register_parameter(layer_name("marker_gru_W_ih", k), to_tensor(l.W_ih), false);
+      m.register_parameter(layer_name("marker_gru_W_hh", k), to_tensor(l.W_hh), false);
+      m.register_parameter(layer_name("marker_gru_b_ih", k), to_tensor(l.b_ih), false);
+      m.register_parameter(layer_name("marker_gru_b_hh", k), to_tensor(l.b_hh), false);
+    }
+    register_mlp(m, "marker_head", b.marker_gru.head);
+  }
+
+  std::string script(const ModelBundle& b) const override {
+    const GruNet& net = b.marker_gru;
+    const int S = net.state_size(), M3 = 3 * b.num_markers();
+    std::ostringstream s;
+    s << "def step(self, x: Tensor, state: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      // (`raise` does not resolve in define(): only assert raises.)
+      << "    assert state.dim() == 2 and state.size(1) == " << S << " and state.size(0) == x.size(0), "
+      << "\"fingertrack gru step: the state must be [B, " << S
+      << "] (initial_state(B)), got \" + str(state.shape) + \" for x \" + str(x.shape)\n"
+      << "    h = (x - self.marker_in_mean) / self.marker_in_std\n";
+    int off = 0;
+    std::string cat;
+    for (size_t k = 0; k < net.layers.size(); ++k) {
+      const int H = net.layers[k].hidden();
+      const std::string K = std::to_string(k), hk = "h" + K;
+      auto cols = [&](int a, int e) { return "[:, " + std::to_string(a) + ":" + std::to_string(e) + "]"; };
+      s << "    " << hk << " = state" << cols(off, off + H) << "\n"
+        << "    gi = torch.addmm(self.marker_gru_b_ih" << K << ", h, self.marker_gru_W_ih" << K << ".t())\n"
+        << "    gh = torch.addmm(self.marker_gru_b_hh" << K << ", " << hk << ", self.marker_gru_W_hh" << K << ".t())\n"
+        << "    r = torch.sigmoid(gi" << cols(0, H) << " + gh" << cols(0, H) << ")\n"
+        << "    z = torch.sigmoid(gi" << cols(H, 2 * H) << " + gh" << cols(H, 2 * H) << ")\n"
+        << "    n = torch.tanh(gi" << cols(2 * H, 3 * H) << " + r * gh" << cols(2 * H, 3 * H) << ")\n"
+        << "    " << hk << " = (1.0 - z) * n + z * " << hk << "\n"
+        << "    h = " << hk << "\n";
+      cat += (k ? ", " : "") + hk;
+      off += H;
+    }
+    s << mlp_script_lines("marker_head", net.head, "h")
+      << "    return h * self.marker_out_std + self.marker_out_mean, "
+      << (net.layers.size() == 1 ? std::string("h0") : "torch.cat([" + cat + "], 1)") << "\n\n"
+      << "def initial_state(self, batch: int) -> Tensor:\n"
+      << "    return torch.zeros(batch, " << S << ")\n\n"
+      << "def predict_sequence(self, x: Tensor) -> Tensor:\n"
+      << "    assert x.dim() == 3, \"fingertrack gru predict_sequence: x must be [B, T, inputs], got \" + str(x.shape)\n"
+      << "    state = self.initial_state(x.size(0))\n"
+      << "    ys: List[Tensor] = []\n"
+      << "    for t in range(x.size(1)):\n"
+      << "        y, state = self.step(x[:, t], state)\n"
+      << "        ys.append(y)\n"
+      << "    return torch.stack(ys, 1)\n\n"
+      << "def forward(self, x: Tensor) -> Tensor:\n"
+      << "    y = self.predict_sequence(x)\n";
+    if (b.has_joints())
+      s << "    return self.predict_joints(y.reshape(-1, " << M3 << ")).reshape(x.size(0), x.size(1), "
+        << b.num_joints() << ")\n";
+    else
+      s << "    return y\n";
+    return s.str();
+  }
+
+  void load(const torch::jit::Module& m, const json& meta, ModelBundle* b,
+            const std::string& where) const override {
+    const json layers = json_get<json>(meta, "layers", where);
+    FT_CHECK_INPUT(layers.is_array(), where, "metadata.json marker_net layers is not a list");
+    GruNet net;
+    for (size_t k = 0; k < layers.size(); ++k) {
+      GruLayer l;
+      l.W_ih = matrix_from(module_tensor(m, layer_name("marker_gru_W_ih", k), where), where,
+                           layer_name("marker_gru_W_ih", k));
+      l.W_hh = matrix_from(module_tensor(m, layer_name("marker_gru_W_hh", k), where), where,
+                           layer_name("marker_gru_W_hh", k));
+      l.b_ih = vector_from(module_tensor(m, layer_name("marker_gru_b_ih", k), where), where,
+                           layer_name("marker_gru_b_ih", k));
+      l.b_hh = vector_from(module_tensor(m, layer_name("marker_gru_b_hh", k), where), where,
+                           layer_name("marker_gru_b_hh", k));
+      FT_CHECK_INPUT(json_get<int>(layers[k], "hidden", where) == l.hidden(), where,
+                     "metadata.json marker_net layer ", k, " hidden size ",
+                     json_get<int>(layers[k], "hidden", where), " differs from its weights (",
+                     l.hidden(), ")");
+      net.layers.push_back(std::move(l));
+    }
+    net.head = load_mlp(m, json_get<json>(meta, "head", where), "marker_head", where);
+    b->marker_gru = std::move(net);
+  }
+
+  void check_script(torch::jit::Module& m, const ModelBundle& b,
+                    const std::string& where) const override {
+    torch::NoGradGuard no_grad;
+    const int n_in = b.marker_net_inputs(), S = state_size(b), M3 = 3 * b.num_markers();
+    Eigen::VectorXf x1(n_in), x2(n_in), s(S), y1(M3), y2(M3);
+    for (int i = 0; i < n_in; ++i) {
+      x1[i] = 0.05f * std::sin(0.7f * float(i) + 0.3f);
+      x2[i] = 0.04f * std::cos(0.5f * float(i) + 0.1f);
+    }
+    std::vector<float> scratch(scratch_size(b));
+    s.setZero();
+    step(b, x1.data(), s.data(), y1.data(), s.data(), scratch.data());
+    step(b, x2.data(), s.data(), y2.data(), s.data(), scratch.data());
+    auto fail = [&](const std::string& method, const std::exception& e) {
+      std::string what = e.what();
+      return InputError(where, "method " + method + " fails: " + what.substr(0, what.find('\n')));
+    };
+    const torch::Tensor t1 = to_tensor(Eigen::MatrixXf(x1.transpose()));
+    const torch::Tensor t2 = to_tensor(Eigen::MatrixXf(x2.transpose()));
+    torch::Tensor s0;
+    try {
+      s0 = m.get_method("initial_state")({int64_t(1)}).toTensor();
+    } catch (const std::exception& e) {
+      throw fail("initial_state", e);
+    }
+    FT_CHECK_INPUT(s0.dim() == 2 && s0.size(0) == 1 && s0.size(1) == S &&
+                       s0.abs().max().item<float>() == 0.0f,
+                   where, "initial_state(1) is not zeros [1, ", S, "] (the metadata's state size)");
+    try {
+      auto r1 = m.get_method("step")({t1, s0}).toTuple();
+      expect_close(r1->elements()[0].toTensor(), y1, "step", where);
+      auto r2 = m.get_method("step")({t2, r1->elements()[1].toTensor()}).toTuple();
+      expect_close(r2->elements()[0].toTensor(), y2, "step (second frame)", where);
+      expect_close(r2->elements()[1].toTensor(), s, "step's state", where);
+      const torch::Tensor seq = m.get_method("predict_sequence")({torch::stack({t1, t2}, 1)}).toTensor();
+      FT_CHECK_INPUT(seq.dim() == 3 && seq.size(1) == 2, where,
+                     "predict_sequence does not return [B, T, 3M]");
+      expect_close(seq.select(1, 1), y2, "predict_sequence", where);
+    } catch (const InputError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw fail("step / predict_sequence", e);
+    }
+    bool refused = false;
+    try {
+      m.get_method("step")({t1, torch::zeros({1, S + 1})});
+    } catch (const std::exception&) {
+      refused = true;
+    }
+    FT_CHECK_INPUT(refused, where, "method step accepts a state of ", S + 1,
+                   " floats (the metadata says ", S, ")");
+  }
+};
+
+}  // namespace
+
+const MarkerNetKind& gru_net_kind() {
+  static const GruKind k;
+  return k;
+}
+
+}  // namespace detail
+}  // namespace fingertrack

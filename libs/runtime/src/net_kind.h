@@ -1,0 +1,78 @@
+#pragma once
+// The seam between the runtime and the marker network's architecture (NetKind). Each kind is
+// one file, runtime/src/net_<kind>.cpp, implementing MarkerNetKind: its Eigen step, its
+// validation, its model-file parameters and metadata, and its TorchScript methods; the
+// registry (net_registry.cpp) has one row per kind. Everything else (ModelBundle::validate,
+// the model file, the tracker) goes through this interface. Private to the runtime.
+//
+// Torch-free: the model-file hooks take a forward-declared module and are only called from
+// model_file.cpp.
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+
+#include "fingertrack/runtime/model_bundle.h"
+
+namespace torch::jit {
+struct Module;
+}
+
+namespace fingertrack::detail {
+
+enum class NetContract {
+  kStateless,  // "stateless": predict_markers(x [B, in]) -> [B, 3M]
+  kStep,       // "step": step(x, state) -> (y, state), initial_state, predict_sequence
+};
+const char* to_string(NetContract c);
+
+class MarkerNetKind {
+ public:
+  virtual ~MarkerNetKind() = default;
+  virtual NetKind kind() const = 0;
+  virtual const char* name() const = 0;  // to_string(NetKind): metadata "marker_kind"
+  virtual NetContract contract() const = 0;
+
+  // Eigen (no allocation in step). state_size 0: stateless, step ignores the state pointers.
+  virtual int state_size(const ModelBundle& b) const = 0;
+  virtual int scratch_size(const ModelBundle& b) const = 0;
+  virtual void step(const ModelBundle& b, const float* in, const float* state_in, float* out,
+                    float* state_out, float* scratch) const = 0;
+  virtual std::string describe(const ModelBundle& b) const = 0;
+  // Whether the bundle holds no net of this kind (the fields of the kinds not selected by
+  // ModelBundle::marker_kind must be empty).
+  virtual bool empty(const ModelBundle& b) const = 0;
+  // Shapes and finiteness of this kind's net in b: `inputs` -> `outputs`.
+  virtual void validate(const ModelBundle& b, int inputs, int outputs,
+                        const std::string& where) const = 0;
+
+  // Model file: metadata.json "marker_net", the parameters (names "marker_*"; the marker
+  // normalization buffers marker_in_mean / _in_std / _out_mean / _out_std are registered by
+  // the caller for every kind), and the TorchScript source of the marker methods of the
+  // contract plus `forward`.
+  virtual nlohmann::json metadata(const ModelBundle& b) const = 0;
+  virtual void save_parameters(torch::jit::Module& m, const ModelBundle& b) const = 0;
+  virtual std::string script(const ModelBundle& b) const = 0;
+  // Reads this kind's net from a loaded module (meta: metadata.json "marker_net") into b.
+  virtual void load(const torch::jit::Module& m, const nlohmann::json& meta, ModelBundle* b,
+                    const std::string& where) const = 0;
+  // Runs the file's TorchScript methods on small inputs and compares them with step();
+  // InputError(where, ...) when they disagree (code that does not match its metadata).
+  virtual void check_script(torch::jit::Module& m, const ModelBundle& b,
+                            const std::string& where) const = 0;
+};
+
+// The registry (net_registry.cpp).
+const MarkerNetKind& marker_net_kind(NetKind k);
+const MarkerNetKind* find_marker_net_kind(const std::string& name);  // nullptr: unknown
+std::string known_marker_net_kinds();  // "\"mlp\", \"gru\""
+// Every registered kind, in registry order (nullptr-terminated).
+const MarkerNetKind* const* marker_net_kinds();
+
+// Rows (one line each, in net_<kind>.cpp).
+const MarkerNetKind& mlp_net_kind();
+const MarkerNetKind& gru_net_kind();
+
+// Shared by the kinds and the joint net: shapes / finiteness of an MLP (model_bundle.cpp).
+void validate_mlp(const Mlp& net, const std::string& name, int inputs, int outputs,
+                  const std::string& where);
+
+}  // namespace fingertrack::detail

@@ -1,0 +1,57 @@
+// The registry of marker network kinds: one row per kind (net_<kind>.cpp). A new kind is a
+// new NetKind value, its file and a row here.
+#include "fingertrack/core/error.h"
+#include "net_kind.h"
+
+namespace fingertrack {
+namespace detail {
+
+const MarkerNetKind* const* marker_net_kinds() {
+  static const MarkerNetKind* const rows[] = {
+      &mlp_net_kind(),
+      &gru_net_kind(),
+      nullptr,
+  };
+  return rows;
+}
+
+const MarkerNetKind& marker_net_kind(NetKind k) {
+  for (const MarkerNetKind* const* r = marker_net_kinds(); *r; ++r)
+    if ((*r)->kind() == k) return **r;
+  FT_ASSERT(false, "network kind ", int(k), " has no registry row");
+  return mlp_net_kind();
+}
+
+const MarkerNetKind* find_marker_net_kind(const std::string& name) {
+  for (const MarkerNetKind* const* r = marker_net_kinds(); *r; ++r)
+    if (name == (*r)->name()) return *r;
+  return nullptr;
+}
+
+std::string known_marker_net_kinds() {
+  std::string s;
+  for (const MarkerNetKind* const* r = marker_net_kinds(); *r; ++r)
+    s += std::string(s.empty() ? "" : ", ") + "\"" + (*r)->name() + "\"";
+  return s;
+}
+
+const char* to_string(NetContract c) {
+  switch (c) {
+    case NetContract::kStateless: return "stateless";
+    case NetContract::kStep: return "step";
+  }
+  return "unknown";
+}
+
+}  // namespace detail
+
+const char* to_string(NetKind k) { return detail::marker_net_kind(k).name(); }
+
+NetKind parse_net_kind(const std::string& text, const std::string& where) {
+  const detail::MarkerNetKind* k = detail::find_marker_net_kind(text);
+  FT_CHECK_INPUT(k != nullptr, where, "network kind \"", text, "\" is not known (known: ",
+                 detail::known_marker_net_kinds(), ")");
+  return k->kind();
+}
+
+}  // namespace fingertrack

@@ -1,0 +1,77 @@
+#pragma once
+// Random networks for the runtime tests and their data helper (support/make_c_test_data.cpp):
+// no gtest, no torch.
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "fingertrack/runtime/model_bundle.h"
+
+namespace fingertrack::testing {
+
+inline Mlp random_mlp(const std::vector<int>& sizes, uint32_t seed, float scale = 0.3f) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  Mlp net;
+  for (size_t i = 0; i + 1 < sizes.size(); ++i) {
+    DenseLayer l;
+    l.W.resize(sizes[i + 1], sizes[i]);
+    l.b.resize(sizes[i + 1]);
+    for (int k = 0; k < l.W.size(); ++k) l.W.data()[k] = scale * n(rng) / std::sqrt(float(sizes[i]));
+    for (int k = 0; k < l.b.size(); ++k) l.b[k] = 0.1f * n(rng);
+    l.activation = i + 2 < sizes.size() ? Activation::kRelu : Activation::kLinear;
+    net.layers.push_back(std::move(l));
+  }
+  return net;
+}
+
+// A random GRU net: `hidden` sizes of the layers, then a dense head of `head` sizes (the last
+// one linear). Recurrent weights small enough to keep the state away from saturation.
+inline GruNet random_gru(int inputs, const std::vector<int>& hidden, const std::vector<int>& head,
+                         uint32_t seed, float scale = 0.8f) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  auto fill = [&](auto& a, float s) {
+    for (int k = 0; k < a.size(); ++k) a.data()[k] = s * n(rng);
+  };
+  GruNet net;
+  int prev = inputs;
+  for (int H : hidden) {
+    GruLayer l;
+    l.W_ih.resize(3 * H, prev);
+    l.W_hh.resize(3 * H, H);
+    l.b_ih.resize(3 * H);
+    l.b_hh.resize(3 * H);
+    fill(l.W_ih, scale / std::sqrt(float(prev)));
+    fill(l.W_hh, scale / std::sqrt(float(H)));
+    fill(l.b_ih, 0.2f);
+    fill(l.b_hh, 0.2f);
+    net.layers.push_back(std::move(l));
+    prev = H;
+  }
+  std::vector<int> sizes = {prev};
+  sizes.insert(sizes.end(), head.begin(), head.end());
+  net.head = random_mlp(sizes, seed + 7);
+  return net;
+}
+
+// `b` with its marker net replaced by a random GRU (mask and time-since-seen inputs): the
+// predictions stay within a few centimetres of the template (output normalization), so the
+// tracker's gates and limits see plausible hands.
+inline ModelBundle with_random_gru(ModelBundle b, const std::vector<int>& hidden, uint32_t seed,
+                                   float output_std_m = 0.01f) {
+  const int M = b.num_markers();
+  b.marker_kind = NetKind::kGru;
+  b.marker_net = Mlp();
+  b.marker_options.marker_input_mask = true;
+  b.marker_options.time_since_seen_inputs = true;
+  b.marker_gru = random_gru(b.marker_net_inputs(), hidden, {3 * M}, seed);
+  b.marker_norm = Normalization();
+  b.marker_norm.input_std = Eigen::VectorXf::Constant(b.marker_net_inputs(), 0.05f);
+  b.marker_norm.input_std.tail(2 * M).setConstant(0.5f);  // mask and seconds
+  b.marker_norm.output_mean = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 3 * M);
+  b.marker_norm.output_std = Eigen::VectorXf::Constant(3 * M, output_std_m);
+  return b;
+}
+
+}  // namespace fingertrack::testing
