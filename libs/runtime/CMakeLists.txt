@@ -38,6 +38,7 @@ if(FT_BUILD_TESTS)
   set_target_properties(test_runtime_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
   add_executable(ft_runtime_c_test_data ${_rt_test_dir}/support/make_c_test_data.cpp)
   target_link_libraries(ft_runtime_c_test_data PRIVATE fingertrack::runtime)
+  target_include_directories(ft_runtime_c_test_data PRIVATE ${_rt_test_dir})
   target_compile_definitions(ft_runtime_c_test_data PRIVATE FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   set(_rt_data ${CMAKE_CURRENT_BINARY_DIR}/c_test_data)
   add_test(NAME runtime_c_api_data
@@ -56,6 +57,9 @@ if(FT_BUILD_TESTS)
   add_test(NAME runtime_c_api_fuzz
            COMMAND test_runtime_c_fuzz ${_rt_data}/reference.pt ${_rt_data}/session.csv 100000 1)
   set_tests_properties(runtime_c_api_fuzz PROPERTIES FIXTURES_REQUIRED runtime_c_data TIMEOUT 300)
+  add_test(NAME runtime_c_api_fuzz_gru
+           COMMAND test_runtime_c_fuzz ${_rt_data}/gru.pt ${_rt_data}/session.csv 100000 2)
+  set_tests_properties(runtime_c_api_fuzz_gru PROPERTIES FIXTURES_REQUIRED runtime_c_data TIMEOUT 300)
   add_test(NAME runtime_c_example
            COMMAND track_session ${_rt_data}/reference.pt ${_rt_data}/session.csv)
   set_tests_properties(runtime_c_example PROPERTIES FIXTURES_REQUIRED runtime_c_data TIMEOUT 120

@@ -1,5 +1,5 @@
 // Writes the data the C API test and the C example run on: the reference models converted to
-// a model file, and a short synthetic session as CSV ("time,<marker>.x,.y,.z,...", metres,
+// a model file (and the same with a random GRU marker net), and a short synthetic session as CSV ("time,<marker>.x,.y,.z,...", metres,
 // empty cells where a marker is missing: the layout `fingertrack` writes for marker tables).
 // Usage: ft_runtime_c_test_data REFERENCE_DIR OUT_DIR [HAND_MODEL.toml]
 #include <Eigen/Geometry>
@@ -11,6 +11,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/runtime/model_bundle.h"
 #include "fingertrack/runtime/reference_model.h"
+#include "random_nets.h"
 
 int main(int argc, char** argv) {
   using namespace fingertrack;
@@ -31,6 +32,9 @@ int main(int argc, char** argv) {
     markers_only.joint_norm = Normalization();
     markers_only.joint_names.clear();
     save_model_file(out + "/markers_only.pt", markers_only);
+    // The reference joint net behind a random recurrent marker net of the default size (one
+    // GRU layer of 128): the stateful path through the C API.
+    save_model_file(out + "/gru.pt", testing::with_random_gru(b, {128}, 12));
 
     // 2 s at 60 fps: the template moving and turning, the index tip flexing; the index tip
     // hidden for 0.5 s and nearly everything hidden for a few frames (held pose).
@@ -64,7 +68,7 @@ int main(int argc, char** argv) {
       csv << "\n";
     }
     write_text_file_atomic(out + "/session.csv", csv.str());
-    std::printf("wrote %s/reference.pt and %s/session.csv (%d frames)\n", out.c_str(), out.c_str(), T);
+    std::printf("wrote %s/reference.pt, markers_only.pt, gru.pt and session.csv (%d frames)\n", out.c_str(), T);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ft_runtime_c_test_data: error: %s\n", e.what());
