@@ -1,6 +1,9 @@
 // Per-frame latency of the real-time Tracker (one hand, batch 1, one thread) on the reference
 // models, beside the same two networks run through the TorchScript interpreter, measured in
 // the same run. Counters: median_us and p99_us of single frames; frames_per_s for two hands.
+// gru = 1: the recurrent marker net of the default size (one GRU layer of 128 hidden, head
+// straight to 3M, mask and time-since-seen inputs: 5M = 45 inputs) with random weights in
+// front of the reference joint net; its TorchScript counterpart is `step` + predict_joints.
 //
 // Data: ../shared/data/pavllo2018 and configs/hand/pavllo2018.toml relative to the source
 // tree (derived from this file's path; FT_SOURCE_DIR in the environment overrides).
@@ -23,6 +26,7 @@
 #include "fingertrack/runtime/model_bundle.h"
 #include "fingertrack/runtime/reference_model.h"
 #include "fingertrack/runtime/tracker.h"
+#include "../tests/runtime/random_nets.h"
 
 namespace fingertrack {
 namespace {
@@ -44,8 +48,8 @@ long rss_kb() {
 
 // Everything the benchmarks share, made once.
 struct Fixture {
-  ModelBundle bundle;
-  std::string model_path;
+  ModelBundle bundle, gru_bundle;
+  std::string model_path, gru_model_path;
   int M = 0;
   // Frames from the hand model's kinematics under a moving pose.
   std::vector<float> p;       // [T, M, 3]
@@ -61,6 +65,9 @@ struct Fixture {
                                   read_text_file(hand_path), hand_path);
     model_path = "/tmp/fingertrack_bench_reference.pt";
     save_model_file(model_path, bundle);
+    gru_bundle = testing::with_random_gru(bundle, {128}, 3);
+    gru_model_path = "/tmp/fingertrack_bench_gru.pt";
+    save_model_file(gru_model_path, gru_bundle);
     M = bundle.num_markers();
     const HandModel hand = HandModel::parse(bundle.hand_model, hand_path);
     HandData d = hand.make_data();
@@ -103,7 +110,7 @@ void report_percentiles(benchmark::State& state, std::vector<double>& us) {
 void BM_TrackerFrame(benchmark::State& state) {
   Fixture& f = fixture();
   const bool occluded = state.range(0) != 0;
-  Tracker tr(f.model_path);
+  Tracker tr(state.range(1) ? f.gru_model_path : f.model_path);
   f.rss_tracker_kb = rss_kb();
   const std::vector<uint8_t>& vis = occluded ? f.occl : f.full;
   std::vector<double> us;
@@ -130,59 +137,80 @@ void BM_TrackerFrame(benchmark::State& state) {
   state.counters["rss_after_tracker_MB"] = f.rss_tracker_kb / 1024.0;
   state.counters["rss_after_frames_MB"] = f.rss_frames_kb / 1024.0;
 }
-BENCHMARK(BM_TrackerFrame)->Arg(0)->Arg(1)->ArgName("occluded")->UseManualTime()->MinTime(2.0);
+BENCHMARK(BM_TrackerFrame)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"occluded", "gru"})
+    ->UseManualTime()
+    ->MinTime(2.0);
 
-// The two networks alone in plain Eigen (what the tracker runs), batch 1.
+// The two networks alone in plain Eigen (what the tracker runs), batch 1; gru: one step of
+// the recurrent marker net (its state carried from iteration to iteration).
 void BM_EigenNetworks(benchmark::State& state) {
   Fixture& f = fixture();
-  const ModelBundle& b = f.bundle;
-  const int w = std::max(b.marker_net.max_width(), b.joint_net.max_width());
-  std::vector<float> a(w), c(w), x(27), y(27), q(26);
+  const ModelBundle& b = state.range(0) ? f.gru_bundle : f.bundle;
+  const int w = b.joint_net.max_width();
+  std::vector<float> a(w), c(w), x(b.marker_net_inputs(), 0.0f), y(27), q(26);
+  std::vector<float> s(b.marker_state_size(), 0.0f), scratch(marker_net_scratch_size(b));
   for (int i = 0; i < 27; ++i) x[i] = b.template_H.data()[i];
   std::vector<double> us;
   us.reserve(1 << 20);
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    mlp_forward(b.marker_net, b.marker_norm, x.data(), y.data(), a.data(), c.data());
+    marker_net_step(b, x.data(), s.data(), y.data(), s.data(), scratch.data());
     mlp_forward(b.joint_net, b.joint_norm, y.data(), q.data(), a.data(), c.data());
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(q.data());
-    const double s = std::chrono::duration<double>(t1 - t0).count();
-    state.SetIterationTime(s);
-    if (us.size() < us.capacity()) us.push_back(s * 1e6);
+    const double sec = std::chrono::duration<double>(t1 - t0).count();
+    state.SetIterationTime(sec);
+    if (us.size() < us.capacity()) us.push_back(sec * 1e6);
   }
   report_percentiles(state, us);
 }
-BENCHMARK(BM_EigenNetworks)->UseManualTime()->MinTime(1.0);
+BENCHMARK(BM_EigenNetworks)->Arg(0)->Arg(1)->ArgName("gru")->UseManualTime()->MinTime(1.0);
 
 // The same two networks through the TorchScript interpreter: loaded module, InferenceMode,
-// one thread, batch 1 (predict_markers then predict_joints).
+// one thread, batch 1 (predict_markers, or gru: step with its state, then predict_joints).
 void BM_TorchScriptNetworks(benchmark::State& state) {
   Fixture& f = fixture();
   torch::set_num_threads(1);
-  torch::jit::Module m = torch::jit::load(f.model_path);
+  const bool gru = state.range(1) != 0;
+  torch::jit::Module m = torch::jit::load(gru ? f.gru_model_path : f.model_path);
   m.eval();
+  const std::string marker_method = gru ? "step" : "predict_markers";
   const bool frozen = state.range(0) != 0;
-  if (frozen) m = torch::jit::freeze(m, std::vector<std::string>{"predict_markers", "predict_joints"});
-  torch::jit::Method pm = m.get_method("predict_markers"), pj = m.get_method("predict_joints");
+  if (frozen) m = torch::jit::freeze(m, std::vector<std::string>{marker_method, "predict_joints"});
+  torch::jit::Method pm = m.get_method(marker_method), pj = m.get_method("predict_joints");
   torch::InferenceMode guard;
-  torch::Tensor x = torch::from_blob(f.bundle.template_H.data(), {1, 27}, torch::kFloat32).clone();
+  const ModelBundle& b = gru ? f.gru_bundle : f.bundle;
+  torch::Tensor x = torch::zeros({1, b.marker_net_inputs()});
+  x.narrow(1, 0, 27).copy_(torch::from_blob(f.bundle.template_H.data(), {1, 27}, torch::kFloat32));
+  torch::Tensor s = torch::zeros({1, b.marker_state_size()});
+  auto markers = [&]() {
+    if (!gru) return pm({x}).toTensor();
+    auto r = pm({x, s}).toTuple();
+    s = r->elements()[1].toTensor();
+    return r->elements()[0].toTensor();
+  };
   std::vector<double> us;
   us.reserve(1 << 20);
-  for (int i = 0; i < 100; ++i) pj({pm({x}).toTensor()});
+  for (int i = 0; i < 100; ++i) pj({markers()});
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    torch::Tensor q = pj({pm({x}).toTensor()}).toTensor();
+    torch::Tensor q = pj({markers()}).toTensor();
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(q.data_ptr<float>());
-    const double s = std::chrono::duration<double>(t1 - t0).count();
-    state.SetIterationTime(s);
-    if (us.size() < us.capacity()) us.push_back(s * 1e6);
+    const double sec = std::chrono::duration<double>(t1 - t0).count();
+    state.SetIterationTime(sec);
+    if (us.size() < us.capacity()) us.push_back(sec * 1e6);
   }
   report_percentiles(state, us);
   state.counters["torch_threads"] = torch::get_num_threads();
 }
-BENCHMARK(BM_TorchScriptNetworks)->Arg(0)->Arg(1)->ArgName("frozen")->UseManualTime()->MinTime(1.0);
+BENCHMARK(BM_TorchScriptNetworks)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"frozen", "gru"})
+    ->UseManualTime()
+    ->MinTime(1.0);
 
 // Resident memory of the runtime beyond libtorch: RSS growth per additional Tracker (the
 // first one also pays torch's one-time TorchScript initialisation, reported apart).
