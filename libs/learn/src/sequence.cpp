@@ -36,29 +36,7 @@ SequenceOcclusion parse_sequence_occlusion(const std::string& text, const std::s
   throw InputError(where, "sequence occlusion \"" + text + "\": expected " + join(names));
 }
 
-void SequenceOptions::validate(const std::string& where) const {
-  FT_CHECK_INPUT(length >= 1, where, "length = ", length, ": must be >= 1");
-  FT_CHECK_INPUT(burn_in >= 0 && burn_in < length, where, "burn_in = ", burn_in,
-                 ": must be in [0, length = ", length, ")");
-  FT_CHECK_INPUT(std::isfinite(max_gap_s) && max_gap_s > 0.0, where, "max_gap_s = ", max_gap_s,
-                 ": must be > 0");
-  double total = 0.0;
-  for (auto [field, v] : {std::pair{"temporal_weight", temporal_weight},
-                          std::pair{"recorded_weight", recorded_weight},
-                          std::pair{"per_frame_weight", per_frame_weight},
-                          std::pair{"none_weight", none_weight}}) {
-    FT_CHECK_INPUT(std::isfinite(v) && v >= 0.0, where, field, " = ", v, ": must be >= 0");
-    total += v;
-  }
-  FT_CHECK_INPUT(total > 0.0, where,
-                 "temporal_weight + recorded_weight + per_frame_weight + none_weight = 0: at "
-                 "least one kind of window needs a positive weight");
-  FT_CHECK_INPUT(std::isfinite(max_duration_s) && max_duration_s > 0.0, where,
-                 "max_duration_s = ", max_duration_s, ": must be > 0");
-  FT_CHECK_INPUT(std::isfinite(mean_visible_s) && mean_visible_s > 0.0, where,
-                 "mean_visible_s = ", mean_visible_s, ": must be > 0");
-  FT_CHECK_INPUT(min_visible >= 0, where, "min_visible = ", min_visible, ": must be >= 0");
-}
+// SequenceOptions::validate: train_options.cpp, with the other config checks.
 
 SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& split,
                                   const SequenceOptions& options) {

@@ -128,6 +128,20 @@ std::vector<Field> fields_of(TrainOptions* o) {
       "append each marker's time since it was last seen (s, capped) to the inputs (gru: always)");
   add("marker.time_since_seen_cap_s", Kind::kFloat, &m.inputs.time_since_seen_cap_s,
       "cap of the time-since-seen inputs (s)");
+  add("marker.val_samples_per_frame", Kind::kInt, &m.val_samples_per_frame,
+      "seeded augmented copies of each validation frame");
+  add_enum("marker.occlusion.mode", &m.occlusion.mode, occlusion_names(),
+           "\"counts\", \"recorded\" (visibility patterns of the training sessions) or \"none\"");
+  add("marker.occlusion.counts", Kind::kCountMap, &m.occlusion.counts,
+      "number of dropped markers = relative weight");
+  add("marker.occlusion.min_visible", Kind::kInt, &m.occlusion.min_visible,
+      "never fewer visible markers than this (>= 3)");
+  add("marker.occlusion.protected_markers", Kind::kStringList, &m.occlusion.protected_markers,
+      "markers never dropped");
+  add("marker.occlusion.droppable", Kind::kStringList, &m.occlusion.droppable,
+      "when non-empty, only these markers may be dropped");
+  add("marker.occlusion.max_attempts", Kind::kInt, &m.occlusion.max_attempts,
+      "draws per sample before dropping fewer markers (degenerate alignments)");
   SequenceOptions& q = m.sequence;
   add("marker.sequence.length", Kind::kInt, &q.length, "gru: frames per training window");
   add("marker.sequence.burn_in", Kind::kInt, &q.burn_in,
@@ -154,20 +168,6 @@ std::vector<Field> fields_of(TrainOptions* o) {
       "gru: training windows per epoch (0: train frames / length)");
   add("marker.sequence.val_windows", Kind::kInt, &q.val_windows,
       "gru: fixed seeded validation windows");
-  add("marker.val_samples_per_frame", Kind::kInt, &m.val_samples_per_frame,
-      "seeded augmented copies of each validation frame");
-  add_enum("marker.occlusion.mode", &m.occlusion.mode, occlusion_names(),
-           "\"counts\", \"recorded\" (visibility patterns of the training sessions) or \"none\"");
-  add("marker.occlusion.counts", Kind::kCountMap, &m.occlusion.counts,
-      "number of dropped markers = relative weight");
-  add("marker.occlusion.min_visible", Kind::kInt, &m.occlusion.min_visible,
-      "never fewer visible markers than this (>= 3)");
-  add("marker.occlusion.protected_markers", Kind::kStringList, &m.occlusion.protected_markers,
-      "markers never dropped");
-  add("marker.occlusion.droppable", Kind::kStringList, &m.occlusion.droppable,
-      "when non-empty, only these markers may be dropped");
-  add("marker.occlusion.max_attempts", Kind::kInt, &m.occlusion.max_attempts,
-      "draws per sample before dropping fewer markers (degenerate alignments)");
   JointPredictorOptions& j = o->joint;
   add_net("joint.", j);
   add("joint.shape_augment", Kind::kBool, &j.shape.enabled,
