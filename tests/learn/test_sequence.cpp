@@ -383,12 +383,16 @@ TEST(Sequence, RecordedReplaysTheSplitsOcclusions) {
   EXPECT_GT(r.per_marker[5], 0);
   EXPECT_GT(r.per_marker[0] + r.per_marker[1], 0);
   for (int m : {2, 3, 4, 6, 7, 8}) EXPECT_EQ(r.per_marker[size_t(m)], 0) << m;
-  // Nothing to replay in the val split.
+  // Nothing to replay in the val split itself; the train split's visibility replays there.
   const SequenceSplit val = load_sequence_split(ds, "val", o);
   EXPECT_NE(error_of([&] {
               SequenceSampler(val, layout, o, OcclusionOptions{}, ds.marker_names, "cfg");
-            }).find("no recorded occlusion"),
+            }).find("cfg: recorded_weight = 1: the val split has no recorded occlusion"),
             std::string::npos);
+  const SequenceSampler on_val(val, layout, o, OcclusionOptions{}, ds.marker_names, "cfg", &split);
+  const Tally v = check_windows(on_val, val, ds.template_H, o, {}, 9, 100);
+  EXPECT_GT(v.per_marker[5], 0);
+  for (int m : {2, 3, 4, 6, 7, 8}) EXPECT_EQ(v.per_marker[size_t(m)], 0) << m;
 }
 
 TEST(Sequence, SameSeedSameWindowsWithoutAllocating) {

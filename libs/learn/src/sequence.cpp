@@ -139,8 +139,12 @@ SequenceSampler::SequenceSampler(const SequenceSplit& split, const MarkerSampleL
                                  const SequenceOptions& options,
                                  const OcclusionOptions& occlusion,
                                  const std::vector<std::string>& marker_names,
-                                 const std::string& where)
-    : split_(&split), layout_(layout), options_(options), num_markers_(layout.num_markers()) {
+                                 const std::string& where, const SequenceSplit* recorded_from)
+    : split_(&split),
+      layout_(layout),
+      options_(options),
+      num_markers_(layout.num_markers()),
+      recorded_(recorded_from ? recorded_from : &split) {
   options.validate(where);
   const int M = num_markers_;
   FT_ASSERT(split.num_markers == M && int(marker_names.size()) == M,
@@ -185,11 +189,18 @@ SequenceSampler::SequenceSampler(const SequenceSplit& split, const MarkerSampleL
   kind_sampler_ = DiscreteSampler({options.temporal_weight, options.recorded_weight,
                                    options.per_frame_weight, options.none_weight});
   if (options.recorded_weight > 0.0) {
+    const SequenceSplit& r = *recorded_;
+    FT_ASSERT(r.num_markers == M, "recorded visibility of ", r.num_markers, " markers for ", M);
+    for (size_t k = 0; k < r.run_begin.size(); ++k)
+      for (int64_t s = r.run_begin[k]; s + options.length <= r.run_end[k]; ++s)
+        recorded_starts_.push_back(s);
     bool any = false;
-    for (size_t i = 0; i < split.seen.size() && !any; ++i)
-      any = !split.seen[i] && may_drop_[i % size_t(M)];
-    FT_CHECK_INPUT(any, where, "recorded_weight = ", options.recorded_weight, ": the ",
-                   split.name, " split has no recorded occlusion of a droppable marker to replay");
+    for (size_t i = 0; i < r.seen.size() && !any; ++i)
+      any = !r.seen[i] && may_drop_[i % size_t(M)];
+    FT_CHECK_INPUT(any && !recorded_starts_.empty(), where, "recorded_weight = ",
+                   options.recorded_weight, ": the ", r.name, " split has no ",
+                   any ? "run of length frames" : "recorded occlusion of a droppable marker",
+                   " to replay");
   }
   occlusion::ScenarioOptions so;
   so.min_visible = options.min_visible;
@@ -237,10 +248,11 @@ void SequenceSampler::window(int64_t start, Rng& rng, float* x, float* y, float*
     occlusion::ScenarioRng r(rng());
     temporal_.generate(&split_->time[size_t(first)], T, r, augmented_.data());
   } else if (kind == SequenceOcclusion::kRecorded) {
-    // The recorded visibility of another window (any run of the split), replayed.
-    const int64_t src = window_starts_[size_t(uniform_index(rng, uint64_t(window_starts_.size())))];
+    // The recorded visibility of a window of the source split, replayed.
+    const int64_t src =
+        recorded_starts_[size_t(uniform_index(rng, uint64_t(recorded_starts_.size())))];
     for (int64_t i = 0; i < int64_t(T) * M; ++i)
-      augmented_[size_t(i)] = !split_->seen[size_t(src * M + i)] && may_drop_[size_t(i % M)];
+      augmented_[size_t(i)] = !recorded_->seen[size_t(src * M + i)] && may_drop_[size_t(i % M)];
   }
   const float cap = layout_.inputs.time_since_seen_cap_s;
   const float nan = std::numeric_limits<float>::quiet_NaN();

@@ -52,7 +52,8 @@ struct SequenceSplit {
 enum class SequenceOcclusion {
   kTemporal,  // "temporal": per-marker events, visible gaps exponential (mean mean_visible_s),
               //             occlusions U(0, max_duration_s) s (evaluate's temporal scenario)
-  kRecorded,  // "recorded": the recorded visibility of another window of the split, replayed
+  kRecorded,  // "recorded": the recorded visibility of a window of the training split (or
+              //             of the split itself), replayed
   kPerFrame,  // "per-frame": k markers per frame drawn from OcclusionOptions::counts
   kNone,      // "none": only the real occlusions of the data
 };
@@ -90,9 +91,12 @@ class SequenceSampler {
   // per-frame counts (OcclusionOptions::counts, max_attempts). Throws InputError(where, ...)
   // for invalid options, a split without a window, min_visible above the number of
   // alignment-capable markers, or recorded_weight > 0 with no recorded occlusion to replay.
+  // `recorded_from`: the split whose recorded visibility "recorded" windows replay (the
+  // training split, for a validation sampler); null = `split` itself. Kept as a pointer too.
   SequenceSampler(const SequenceSplit& split, const MarkerSampleLayout& layout,
                   const SequenceOptions& options, const OcclusionOptions& occlusion,
-                  const std::vector<std::string>& marker_names, const std::string& where);
+                  const std::vector<std::string>& marker_names, const std::string& where,
+                  const SequenceSplit* recorded_from = nullptr);
   int input_size() const { return layout_.input_size(); }
   int output_size() const { return 3 * num_markers_; }
   int num_markers() const { return num_markers_; }
@@ -119,6 +123,8 @@ class SequenceSampler {
   int num_markers_ = 0;
   std::vector<int> droppable_;
   std::vector<int64_t> window_starts_;
+  const SequenceSplit* recorded_ = nullptr;    // visibility source of "recorded" windows
+  std::vector<int64_t> recorded_starts_;       // window starts in *recorded_
   std::vector<uint8_t> may_drop_;              // [M] 1 = droppable
   std::vector<uint8_t> capable_;               // [M] 1 = counts for min_visible
   DiscreteSampler kind_sampler_;               // over SequenceOcclusion
