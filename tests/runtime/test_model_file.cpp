@@ -11,6 +11,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/runtime/model_bundle.h"
 #include "fingertrack/runtime/script_model.h"
+#include "fingertrack/runtime/tracker.h"
 #include "runtime_test_util.h"
 
 namespace fingertrack {
@@ -450,6 +451,20 @@ TEST(ModelFile, Version1FilesStillLoad) {
                 .cwiseAbs()
                 .maxCoeff(),
             2e-6f);
+  // ... and tracks: the template with a hidden marker, the marker net predicting the template.
+  ModelBundle t = testing::template_predictor_bundle();
+  t.format_version = 1;
+  save_model_file(dir.file("v1_template.pt"), t);
+  Tracker tr(dir.file("v1_template.pt"));
+  EXPECT_EQ(tr.bundle().format_version, 1);
+  std::vector<float> p(t.template_H.data(), t.template_H.data() + 3 * t.num_markers());
+  std::vector<uint8_t> vis(t.num_markers(), 1);
+  for (int i = 0; i < 3; ++i) {
+    vis[5] = i > 0 ? 0 : 1;
+    const TrackerFrame& f = tr.update(0.01 * i, p.data(), vis.data(), t.num_markers());
+    ASSERT_EQ(f.status, TrackStatus::kTracked) << i;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(f.p_W[15 + k], t.template_H(k, 5), 1e-5f) << i;
+  }
   // A gru net cannot be written as version 1.
   ModelBundle g = testing::random_gru_bundle(3);
   g.format_version = 1;
