@@ -67,10 +67,6 @@ std::string known_marker_net_kinds();  // "\"mlp\", \"gru\""
 // Every registered kind, in registry order (nullptr-terminated).
 const MarkerNetKind* const* marker_net_kinds();
 
-// Rows (one line each, in net_<kind>.cpp).
-const MarkerNetKind& mlp_net_kind();
-const MarkerNetKind& gru_net_kind();
-
 // Shared by the kinds and the joint net: shapes / finiteness of an MLP (model_bundle.cpp).
 void validate_mlp(const Mlp& net, const std::string& name, int inputs, int outputs,
                   const std::string& where);

@@ -6,6 +6,10 @@
 namespace fingertrack {
 namespace detail {
 
+// The rows, each defined in its net_<kind>.cpp.
+const MarkerNetKind& mlp_net_kind();
+const MarkerNetKind& gru_net_kind();
+
 const MarkerNetKind* const* marker_net_kinds() {
   static const MarkerNetKind* const rows[] = {
       &mlp_net_kind(),
@@ -19,7 +23,7 @@ const MarkerNetKind& marker_net_kind(NetKind k) {
   for (const MarkerNetKind* const* r = marker_net_kinds(); *r; ++r)
     if ((*r)->kind() == k) return **r;
   FT_ASSERT(false, "network kind ", int(k), " has no registry row");
-  return mlp_net_kind();
+  return **marker_net_kinds();
 }
 
 const MarkerNetKind* find_marker_net_kind(const std::string& name) {
