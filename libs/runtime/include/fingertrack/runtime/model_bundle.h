@@ -19,8 +19,10 @@
 //                                             -> [B, J] radians
 //   (no re-alignment between the two nets in forward: that is the runtime's job)
 //   A marker-only model (trained with `train --model marker`) has no joint net: no
-//   predict_joints, forward = predict_markers, metadata "joint_net": null, no joint names.
-//   attributes fingertrack_format_version, hand, marker_names, joint_names, ...
+//   predict_joints, forward = predict_markers (gru: predict_sequence), metadata "joint_net":
+//   null, no joint names.
+//   attributes fingertrack_format_version, hand, marker_names, joint_names, ...; version 2
+//   also marker_kind, marker_state_size, time_since_seen_inputs, time_since_seen_cap_s.
 //   extra files "metadata.json" (all metadata), "hand_model.toml", "train_config.toml".
 // Normalization is applied inside the TorchScript methods; the Eigen runtime applies the same
 // vectors (mlp_forward below), so both give the same numbers.
