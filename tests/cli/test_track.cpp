@@ -2,13 +2,16 @@
 #include <gmock/gmock.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/io/bvh.h"
+#include "fingertrack/io/manifest.h"
 #include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
+#include "kinematic_session.h"
 #include "test_support.h"
 
 namespace fingertrack {
@@ -94,6 +97,75 @@ TEST_F(Track, CsvToBvhAndSession) {
   }
   EXPECT_EQ(s.pred_filled[size_t(10) * M + lmif], 0);
   EXPECT_EQ(s.markers_p_W[(size_t(10) * M) * 3], rec_.p[(size_t(10) * M) * 3]);
+}
+
+// A marker-only model (train --model marker, data.targets = none) fills markers and
+// predicts no angles: --h5 holds /pred without angles, and inspect reads it back.
+TEST_F(Track, MarkerOnlyModelWritesPredWithoutAngles) {
+  // Two complete-marker sessions of the same hand model (no truth, no fusion), trained small.
+  std::filesystem::create_directories(dir_.file("data"));
+  Manifest m;
+  m.name = "markers";
+  testing::KinematicSessionOptions ko;
+  ko.truth = false;
+  ko.source = SessionSource::kRecorded;
+  for (const char* split : {"train", "val"}) {
+    ko.subject = split == std::string("train") ? "S1" : "S2";
+    ko.name = ko.subject + "_01";
+    const double phase = ko.subject == "S1" ? 0.0 : 1.0;
+    const Session s = testing::make_kinematic_session(
+        testing::reference_hand(), ko,
+        [&](double t, double* q) {
+          for (int k = 0; k < testing::reference_hand().num_dofs(); ++k) q[k] = 0.2 + 0.15 * std::sin(3.0 * t + k + phase);
+        },
+        [](double t) {
+          Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+          X.linear() = Eigen::AngleAxisd(0.6 * t, Eigen::Vector3d::UnitY()).toRotationMatrix();
+          X.translation() = Eigen::Vector3d(0.06 * t, 1.0, 0.2);
+          return X;
+        },
+        [](int64_t, int) { return false; });
+    write_session(dir_.file("data/" + ko.name + ".h5"), s);
+    ManifestEntry e;
+    e.file = ko.name + ".h5";
+    e.subject = ko.subject;
+    e.split = split;
+    m.sessions.push_back(e);
+  }
+  write_manifest(dir_.file("data/manifest.toml"), m);
+  auto r = run_cli("-q train --dataset " + dir_.file("data") + " --model marker --set data.targets=none --config " +
+                   testing::config_path("train/quick.toml") + " --set trainer.max_epochs=2 --threads 1 --out " +
+                   dir_.file("run"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_cli("-q export --run " + dir_.file("run") + " --out " + dir_.file("markers.pt"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+
+  const std::string base = "track --model " + dir_.file("markers.pt") + " --in " + dir_.file("rec.csv");
+  r = run_cli(base + " --out " + dir_.file("anim.bvh"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("is a marker-only model (no joint angles): cannot write a BVH"));
+  r = run_cli(base + " --h5 " + dir_.file("pred.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("150 frames: "));
+  const Session s = read_session(dir_.file("pred.h5"));
+  ASSERT_TRUE(s.has_pred());
+  EXPECT_EQ(s.num_joints(), 0);
+  EXPECT_TRUE(s.pred_angles.empty());
+  EXPECT_EQ(s.pred_X_WH.size(), size_t(150) * 7);
+  // The hidden index tip is filled with a position, flagged, and left hidden in the mask.
+  const int lmif = 5, M = 9;
+  for (int t = 40; t < 70; ++t) {
+    const size_t i = size_t(t) * M + lmif;
+    EXPECT_EQ(s.pred_filled[i], 1) << t;
+    EXPECT_EQ(s.markers_visible[i], 0) << t;
+    EXPECT_TRUE(std::isfinite(s.markers_p_W[i * 3])) << t;
+  }
+  EXPECT_EQ(s.pred_filled[size_t(10) * M + lmif], 0);
+  r = run_cli("inspect " + dir_.file("pred.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("groups           markers pred"));
+  EXPECT_THAT(r.output, HasSubstr("joints           none"));
+  EXPECT_THAT(r.output, HasSubstr("filled by the predictor; no angles (a marker-only model)"));
 }
 
 TEST_F(Track, OcclusionScenarioAndOptions) {

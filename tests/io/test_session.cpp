@@ -4,10 +4,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/io/describe.h"
 #include "fingertrack/io/session.h"
 #include "session_fixture.h"
 #include "test_support.h"
@@ -131,6 +133,43 @@ TEST(SessionFile, RoundTripWithoutSensorsOrOptionalGroups) {
   expect_same(s, r);
   EXPECT_FALSE(r.has_truth() || r.has_fused() || r.has_pred());
   EXPECT_EQ(r.num_sensors(), 0);
+}
+
+// track --h5 with a marker-only model: /pred holds the filled markers and the pose but no
+// angles (J = 0); the filled hidden markers are finite, which only /pred/filled allows.
+TEST(SessionFile, RoundTripOfPredWithoutAngles) {
+  TempDir dir;
+  testing::FixtureOptions o;
+  o.truth = o.fused = false;
+  o.frames = 50;
+  Session s = testing::make_fixture_session(o);
+  s.joint_names.clear();
+  s.pred_angles.clear();
+  int64_t filled = 0;
+  for (size_t i = 0; i < s.pred_filled.size(); ++i) {
+    if (!s.pred_filled[i] || i % 2) continue;  // half filled with a position, half NaN
+    for (int k = 0; k < 3; ++k) s.markers_p_W[i * 3 + k] = 0.1f * float(k + 1);
+    ++filled;
+  }
+  ASSERT_GT(filled, 0);
+  ASSERT_TRUE(s.has_pred());
+  write_session(dir.file("pred.h5"), s);
+  const Session r = read_session(dir.file("pred.h5"));
+  expect_same(s, r);
+  EXPECT_TRUE(r.has_pred());
+  EXPECT_EQ(r.num_joints(), 0);
+  EXPECT_TRUE(r.pred_angles.empty());
+  std::ostringstream text;
+  DescribeOptions d;
+  d.path = dir.file("pred.h5");
+  describe_path(d, text);
+  EXPECT_THAT(text.str(), HasSubstr("groups           markers imu pred"));
+  EXPECT_THAT(text.str(), HasSubstr("no angles (a marker-only model)"));
+  // Without /pred the same finite hidden markers are refused: the group is what allows them.
+  s.pred_filled.clear();
+  s.pred_X_WH.clear();
+  EXPECT_THAT(testing::error_of([&] { write_session(dir.file("nopred.h5"), s); }),
+              HasSubstr("is not visible but its position is not NaN"));
 }
 
 TEST(SessionFile, RoundTripOfAnEmptySession) {

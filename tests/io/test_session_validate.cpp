@@ -140,6 +140,16 @@ TEST(ValidateSession, GroupNeedsJoints) {
         s.pred_angles.clear();
       },
       {"group /truth is present but attribute joint_names is empty"});
+  // /pred does not: a marker-only model fills markers and predicts no angles.
+  testing::FixtureOptions o;
+  o.truth = o.fused = false;
+  o.frames = 200;
+  Session s = testing::make_fixture_session(o);
+  s.joint_names.clear();
+  s.pred_angles.clear();
+  EXPECT_NO_THROW(validate_session(s, "x"));
+  s.pred_angles.assign(3, 0.0f);  // angles without joint names
+  EXPECT_THROW(validate_session(s, "x"), InputError);
 }
 
 TEST(SessionResize, AllocatesAValidEmptyRecording) {

@@ -219,8 +219,9 @@ void describe_session(const std::string& path, const DescribeOptions& opt, std::
   if (s.has_pred() && s.num_frames * s.num_markers() > 0) {
     int64_t filled = 0;
     for (uint8_t f : s.pred_filled) filled += f;
-    line("pred", fmt("%.2f %% of marker-frames filled by the predictor",
-                     100.0 * double(filled) / double(s.pred_filled.size())));
+    line("pred", fmt("%.2f %% of marker-frames filled by the predictor%s",
+                     100.0 * double(filled) / double(s.pred_filled.size()),
+                     s.pred_angles.empty() ? "; no angles (a marker-only model)" : ""));
   }
 }
 

@@ -65,14 +65,17 @@ void check_last_dim(const h5::Reader& r, const std::string& path, const Dims& di
                  ", its last dimension must be ", n);
 }
 
+// `angles_optional`: /pred of a marker-only model (J = 0) has no angles dataset.
 void read_angles_pose(const h5::Reader& r, const std::string& group, const Session& s,
-                      std::vector<float>* angles, std::vector<float>* X_WH) {
+                      std::vector<float>* angles, std::vector<float>* X_WH, bool angles_optional = false) {
   const int64_t T = s.num_frames;
   const std::string pa = group + "/angles", px = group + "/X_WH";
-  Dims da = r.dataset_shape(pa, Elem::kFloat32, 2);
-  check_frames_dim(r, pa, da, T);
-  check_names_dim(r, pa, da, 1, s.joint_names.size(), "joint_names");
-  r.read(pa, da, angles);
+  if (!angles_optional || !s.joint_names.empty() || r.exists(pa)) {
+    Dims da = r.dataset_shape(pa, Elem::kFloat32, 2);
+    check_frames_dim(r, pa, da, T);
+    check_names_dim(r, pa, da, 1, s.joint_names.size(), "joint_names");
+    r.read(pa, da, angles);
+  }
   Dims dx = r.dataset_shape(px, Elem::kFloat32, 2);
   check_frames_dim(r, px, dx, T);
   check_last_dim(r, px, dx, 7);
@@ -119,7 +122,7 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
     r.read("/fused/residual", dr, &s->fused_residual);
   }
   if (opt.pred && r.exists("/pred")) {
-    read_angles_pose(r, "/pred", *s, &s->pred_angles, &s->pred_X_WH);
+    read_angles_pose(r, "/pred", *s, &s->pred_angles, &s->pred_X_WH, /*angles_optional=*/true);
     read_flags(r, "/pred/filled", T, *s, 1, &s->pred_filled);
   }
   detail::SessionParts parts;
@@ -207,7 +210,7 @@ void write_session(const std::string& path, const Session& s) {
     }
     if (s.has_pred()) {
       w.group("/pred");
-      w.dataset("/pred/angles", {T, J}, s.pred_angles.data());
+      if (J > 0) w.dataset("/pred/angles", {T, J}, s.pred_angles.data());  // none from a marker-only model
       w.dataset("/pred/X_WH", {T, 7}, s.pred_X_WH.data());
       w.dataset("/pred/filled", {T, M}, s.pred_filled.data());
     }

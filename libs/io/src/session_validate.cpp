@@ -162,7 +162,7 @@ void validate_fused(const Session& s, const std::string& where) {
 
 void validate_pred(const Session& s, const std::string& where) {
   if (s.pred_angles.empty() && s.pred_X_WH.empty() && s.pred_filled.empty()) return;
-  check_group_needs_joints(s, "pred", where);
+  // No joint check: a marker-only model fills markers and predicts no angles (J = 0).
   const int64_t T = s.num_frames, J = s.num_joints(), M = s.num_markers();
   check_size(s.pred_angles, T * J, "/pred/angles", "T x J", where);
   check_size(s.pred_X_WH, T * 7, "/pred/X_WH", "T x 7", where);

@@ -57,7 +57,7 @@ struct Session {
   std::vector<float> fused_X_WH;          // [T, 7]
   std::vector<uint8_t> fused_valid;       // [T]
   std::vector<float> fused_residual;      // [T, 2] marker RMS (m), glove RMS (rad)
-  std::vector<float> pred_angles;         // [T, J] runtime output (track)
+  std::vector<float> pred_angles;         // [T, J] runtime output (track); empty when J = 0
   std::vector<float> pred_X_WH;           // [T, 7]
   std::vector<uint8_t> pred_filled;       // [T, M] 1 = predicted
 
@@ -66,7 +66,8 @@ struct Session {
   int num_joints() const { return int(joint_names.size()); }
   bool has_truth() const { return !truth_angles.empty(); }
   bool has_fused() const { return !fused_angles.empty(); }
-  bool has_pred() const { return !pred_angles.empty(); }
+  // /pred of a marker-only model (J = 0) has filled markers and a pose but no angles.
+  bool has_pred() const { return !pred_filled.empty() || !pred_X_WH.empty() || !pred_angles.empty(); }
   bool has_calibration_pose() const {
     return !std::isnan(calibration_pose_begin_s) || !std::isnan(calibration_pose_end_s);
   }
@@ -93,7 +94,8 @@ struct Session {
 //    must have their full size: truth = angles [T,J] + X_WH [T,7], finite, unit quaternion;
 //    fused = angles + X_WH + valid [T] 0/1 + residual [T,2], finite where valid = 1 (NaN
 //    allowed where valid = 0); pred = angles + X_WH + filled [T,M] 0/1 (NaN allowed: the
-//    runtime may have had too few markers). A group with angles needs J > 0.
+//    runtime may have had too few markers); /pred/angles is [T,0], absent in the file, when
+//    J = 0 (a marker-only model). /truth and /fused need J > 0.
 void validate_session(const Session& s, const std::string& where);
 
 // Which groups read_session loads; skipped groups stay empty, num_frames is always set
