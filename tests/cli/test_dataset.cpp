@@ -4,16 +4,21 @@
 // errors that leave nothing behind.
 #include <gmock/gmock.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "fingertrack/core/files.h"
+#include "fingertrack/io/bvh.h"
 #include "fingertrack/io/c3d.h"
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
+#include "kinematic_session.h"
 #include "test_support.h"
 
 namespace fingertrack {
@@ -183,6 +188,92 @@ TEST(DatasetCommand, TakesToTrainedEvaluatedAndExportedModels) {
     r = run_cli("export --run " + run + " --out " + run + ".pt");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_TRUE(path_exists(run + ".pt"));
+  }
+}
+
+// Takes with a BVH glove: markers (CSV) + the glove's orientations (BVH) of one simulated
+// hand, built with the reference glove's hand model; the build fuses markers and glove.
+TEST(DatasetCommand, GloveTakesAreFusedWithTheirBvh) {
+  TempDir dir;
+  fs::create_directories(dir.file("raw"));
+  const HandModel& hand = testing::reference_hand();
+  std::vector<Session> truth;
+  for (const char* take : {"g1", "g2"}) {
+    testing::KinematicSessionOptions ko;
+    ko.subject = "G";
+    ko.name = take;
+    ko.frames = 240;
+    ko.glove = true;
+    const double phase = take == std::string("g1") ? 0.0 : 0.7;
+    truth.push_back(testing::make_kinematic_session(
+        hand, ko,
+        [&](double t, double* q) {
+          for (int k = 0; k < hand.num_dofs(); ++k) q[k] = 0.25 + 0.2 * std::sin(2.0 * t + 0.5 * k + phase);
+        },
+        [](double t) {
+          Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+          X.linear() = Eigen::AngleAxisd(0.4 * t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+          X.translation() = Eigen::Vector3d(0.05 * t, 1.0, 0.3);
+          return X;
+        },
+        [](int64_t t, int m) { return m == 5 && t >= 100 && t < 120; }));  // the index tip hidden
+    write_marker_csv(dir.file(std::string("raw/") + take + ".csv"), testing::marker_recording_of(truth.back()));
+    write_bvh(dir.file(std::string("raw/") + take + ".bvh"), testing::glove_recording_of(truth.back()));
+  }
+  // The same takes with and without their glove files: the glove must come in and help.
+  const auto recipe = [&](bool glove) {
+    std::ostringstream o;
+    o << "name = \"glove\"\n[defaults]\nhand = \"" << testing::config_path("hand/pavllo2018.toml") << "\"\n"
+      << "[fusion]\ncalib_frames = 30\n[[subjects]]\nname = \"G\"\n";
+    for (const char* take : {"g1", "g2"}) {
+      o << "[[takes]]\nname = \"" << take << "\"\nmarkers = \"raw/" << take << ".csv\"\n";
+      if (glove) o << "glove = \"raw/" << take << ".bvh\"\noffset_ms = 0.0\n";
+      o << "subject = \"G\"\nsplit = \"" << (take == std::string("g1") ? "train" : "val") << "\"\n";
+    }
+    return o.str();
+  };
+  // Mean |fused - true angle| over valid frames and DoFs, degrees; worst glove residual.
+  struct Score {
+    double mean_err_deg = 0.0, worst_glove_deg = 0.0;
+  };
+  const auto score = [&](const Session& s, const Session& truth_s) {
+    Score sc;
+    const int J = s.num_joints();
+    int64_t valid = 0;
+    for (int64_t t = 0; t < s.num_frames; ++t) {
+      if (!s.fused_valid[size_t(t)]) continue;
+      ++valid;
+      sc.worst_glove_deg = std::max(sc.worst_glove_deg, double(s.fused_residual[size_t(t) * 2 + 1]) * 180.0 / M_PI);
+      for (int j = 0; j < J; ++j)
+        sc.mean_err_deg += std::abs(double(s.fused_angles[size_t(t) * J + j]) - double(truth_s.truth_angles[size_t(t) * J + j]));
+    }
+    EXPECT_GT(valid, s.num_frames * 9 / 10);
+    sc.mean_err_deg *= 180.0 / M_PI / double(std::max<int64_t>(valid, 1) * J);
+    return sc;
+  };
+  write_text_file_atomic(dir.file("glove.toml"), recipe(true));
+  write_text_file_atomic(dir.file("markers.toml"), recipe(false));
+  testing::CommandResult r = run_cli("dataset build " + dir.file("glove.toml") + " --out " + dir.file("G") + " --no-card");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("2 takes built, 0 up to date, 1 calibrations"));
+  r = run_cli("-q dataset build " + dir.file("markers.toml") + " --out " + dir.file("M") + " --no-card");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (int i = 0; i < 2; ++i) {
+    const std::string take = i == 0 ? "g1" : "g2";
+    SCOPED_TRACE(take);
+    const Session s = read_session(dir.file("G/sessions/" + take + ".h5"));
+    const Session m = read_session(dir.file("M/sessions/" + take + ".h5"));
+    EXPECT_EQ(s.sensor_names, hand.sensor_names());  // the glove came in
+    EXPECT_EQ(m.num_sensors(), 0);
+    ASSERT_TRUE(s.has_fused() && m.has_fused());
+    ASSERT_EQ(s.num_frames, truth[size_t(i)].num_frames);
+    ASSERT_EQ(m.num_frames, truth[size_t(i)].num_frames);
+    EXPECT_THAT(read_file(dir.file("G/sessions/" + take + ".fusion.json")), HasSubstr("\"glove\": true"));
+    const Score with = score(s, truth[size_t(i)]), without = score(m, truth[size_t(i)]);
+    std::printf("[ measured ] %s: mean |angle error| %.2f deg with the glove, %.2f deg markers only; worst glove residual %.2f deg\n",
+                take.c_str(), with.mean_err_deg, without.mean_err_deg, with.worst_glove_deg);
+    EXPECT_LT(with.worst_glove_deg, 3.0);
+    EXPECT_LT(with.mean_err_deg, without.mean_err_deg);
   }
 }
 

@@ -13,6 +13,7 @@
 
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/hand/hand_model.h"
+#include "fingertrack/io/recording.h"
 #include "fingertrack/io/session.h"
 #include "test_support.h"
 
@@ -31,6 +32,7 @@ struct KinematicSessionOptions {
   SessionSource source = SessionSource::kSimulated;
   std::string created_by = "fingertrack test";
   bool truth = true;  // write /truth (the angles and wrist poses the markers come from)
+  bool glove = false; // write /imu: the model's sensors, oriented as its bones (R_WS)
 };
 
 // angles(time, double* q) fills num_dofs() angles; wrist(time) is X_WH; hidden(t, m) says
@@ -49,6 +51,7 @@ Session make_kinematic_session(const HandModel& model, const KinematicSessionOpt
   s.joint_names = model.joint_names();
   s.hand_model = model.config_text();
   s.created_by = o.created_by;
+  if (o.glove) s.sensor_names = model.sensor_names();
   s.resize(o.frames);
   const int64_t T = o.frames;
   const int M = model.num_markers(), J = model.num_dofs();
@@ -70,12 +73,48 @@ Session make_kinematic_session(const HandModel& model, const KinematicSessionOpt
       s.markers_visible[i] = hide ? 0 : 1;
       for (int k = 0; k < 3; ++k) s.markers_p_W[3 * i + size_t(k)] = hide ? nan : float(data.p_WM(k, m));
     }
+    for (int k = 0; o.glove && k < model.num_sensors(); ++k) {
+      Eigen::Quaterniond q = data.R_WS[size_t(k)];
+      if (q.w() < 0) q.coeffs() = -q.coeffs();
+      quat_to_wxyz(q.normalized(), &s.imu_q_WS[size_t((t * model.num_sensors() + k) * 4)]);
+    }
     if (o.truth) {
       for (int j = 0; j < J; ++j) s.truth_angles[size_t(t * J + j)] = float(q[size_t(j)]);
       pose_to_array7(X_WH, &s.truth_X_WH[size_t(t * 7)]);
     }
   }
   return s;
+}
+
+// The /imu of a session as an inertial glove exports it: a BVH of one root joint per sensor
+// (ZXY rotation channels) whose rotation is the sensor's world orientation, at the session's
+// frame rate. With write_bvh it is a glove file for import (`fuse --glove`, recipe `glove`).
+inline GloveRecording glove_recording_of(const Session& s) {
+  GloveRecording g;
+  for (const std::string& n : s.sensor_names) {
+    GloveJoint j;
+    j.name = n;
+    j.channels = {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation};
+    g.joints.push_back(j);
+  }
+  g.frame_time_s = 1.0 / s.fps;
+  g.resize(s.num_frames);
+  for (size_t i = 0; i < s.imu_q_WS.size(); ++i) g.q_PJ[i] = double(s.imu_q_WS[i]);
+  g.source = s.session + ".bvh";
+  return g;
+}
+
+// The /markers of a session as a marker table (time, positions, visibility).
+inline MarkerRecording marker_recording_of(const Session& s) {
+  MarkerRecording r;
+  r.names = s.marker_names;
+  r.rate_hz = s.fps;
+  r.resize(s.num_frames);
+  r.time = s.time;
+  r.p = s.markers_p_W;
+  r.visible = s.markers_visible;
+  r.source = s.session + ".csv";
+  return r;
 }
 
 }  // namespace fingertrack::testing
