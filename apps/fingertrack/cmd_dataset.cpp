@@ -3,7 +3,7 @@
 //   dataset merge RECIPE --out DIR SHARD_DIR...                 gather a sharded build
 //   dataset verify DIR                                          schema, hashes, leakage, card
 //   dataset card DIR                                            (re)write card.md / card.json / figures
-//   dataset split DIR --by subject|session|kfold ... --out FILE another manifest of the sessions
+//   dataset split DIR --by subject|session|kfold|time ... --out FILE  another manifest of the sessions
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -97,9 +97,18 @@ void add_dataset_command(CLI::App& app) {
     for (const std::string& x : f.files) print("  " + cmd->dir + "/" + x + "\n");
   });
 
-  CLI::App* split = ds->add_subcommand("split", "Write another manifest of a dataset's sessions: by subject, by session or k-fold, leak-checked");
+  CLI::App* split = ds->add_subcommand(
+      "split", "Write another manifest of a dataset's sessions: by subject, by session, k-fold or by time range within "
+               "every take, leak-checked");
   split->add_option("dir", cmd->dir, "Dataset folder")->required();
-  split->add_option("--by", cmd->split.by, "subject | session | kfold")->capture_default_str();
+  split->add_option("--by", cmd->split.by,
+                    "subject | session | kfold | time (every take cut at fractions of its duration: "
+                    "--val-range / --test-range; train is the rest; entries get start_s / end_s in seconds)")
+      ->capture_default_str();
+  split->add_option("--val-range", cmd->split.val_range,
+                    "--by time: BEGIN:END fractions of each take for val, e.g. 0.6:0.7 (optional)");
+  split->add_option("--test-range", cmd->split.test_range,
+                    "--by time: BEGIN:END fractions of each take for test, e.g. 0.7:1.0; may not overlap --val-range");
   split->add_option("--val", cmd->split.val, "Subjects (--by subject) or sessions (--by session) of val")->delimiter(',');
   split->add_option("--test", cmd->split.test, "Subjects or sessions of test")->delimiter(',');
   split->add_option("--folds", cmd->split.folds, "kfold: number of folds");

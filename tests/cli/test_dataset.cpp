@@ -145,6 +145,40 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("the split leaks: subject 'A' is in train and test"));
   EXPECT_FALSE(path_exists(lab.dir.file("D/leak.toml")));
+
+  // By time within every take: train the first 60 %, val the next 10 %, test the rest; each
+  // piece an entry with start_s / end_s that the readers honour.
+  r = run_cli("-q dataset split " + out + " --by time --val-range 0.6:0.7 --test-range 0.7:1.0 --out " +
+              lab.dir.file("D/by_time.toml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Manifest bt = read_manifest(lab.dir.file("D/by_time.toml"));
+  EXPECT_TRUE(bt.allow_subject_overlap);  // every subject is in every split by construction
+  ASSERT_EQ(bt.sessions.size(), 9u);      // 3 takes x (train, val, test)
+  for (size_t i = 0; i < 3; ++i) {
+    const ManifestEntry &tr = bt.sessions[3 * i], &va = bt.sessions[3 * i + 1], &te = bt.sessions[3 * i + 2];
+    SCOPED_TRACE(tr.file);
+    EXPECT_EQ(tr.split + va.split + te.split, "trainvaltest");
+    EXPECT_EQ(tr.path, te.path);
+    EXPECT_TRUE(std::isnan(tr.start_s) && std::isnan(te.end_s));  // the ends stay open
+    EXPECT_EQ(tr.end_s, va.start_s);
+    EXPECT_EQ(va.end_s, te.start_s);
+    const int64_t all = read_session_info(tr.path).num_frames;
+    const int64_t a = read_entry_session(tr).num_frames, b = read_entry_session(va).num_frames,
+                  c = read_entry_session(te).num_frames;
+    EXPECT_EQ(a + b + c, all);  // every frame in exactly one piece
+    EXPECT_NEAR(double(b), 0.1 * double(all), 1.0);
+    EXPECT_NEAR(double(c), 0.3 * double(all), 1.0);
+  }
+  r = run_cli("inspect " + lab.dir.file("D/by_time.toml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("sessions/a1.h5 [start, "));
+  // Overlapping parts would put frames in two splits: one line, nothing written.
+  r = run_cli("dataset split " + out + " --by time --val-range 0.6:0.8 --test-range 0.7:1.0 --out " +
+              lab.dir.file("D/overlap.toml"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--test-range: 0.7:1.0 overlaps --val-range 0.6:0.8"));
+  EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
+  EXPECT_FALSE(path_exists(lab.dir.file("D/overlap.toml")));
 }
 
 // The new-user path end to end: takes -> dataset -> a marker-only model and a two-network

@@ -1,6 +1,7 @@
 // Dataset manifests: parsing, validation rules, writing, and the session cross-check.
 #include <gmock/gmock.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "fingertrack/core/error.h"
@@ -134,6 +135,76 @@ TEST(Manifest, WriteThenReadRoundTrips) {
   m.sessions[0].split = "holdout";
   EXPECT_THROW(write_manifest(dir.path(), m), InputError);
   EXPECT_EQ(read_text_file(dir.file("manifest.toml")), before);
+}
+
+// Time ranges (dataset split --by time): one file in several entries with disjoint
+// [start_s, end_s); overlapping ranges of one file are refused, naming both.
+TEST(Manifest, TimeRangesRoundTripAndMayNotOverlap) {
+  TempDir dir;
+  Manifest m;
+  m.name = "by time";
+  m.allow_subject_overlap = true;
+  ManifestEntry a{"a.h5", "", "S1", "train"}, b = a, c = a;
+  a.end_s = 0.1 * 3;  // not exactly representable: must read back bit-equal
+  b.split = "val";
+  b.start_s = a.end_s;
+  b.end_s = 7;
+  c.split = "test";
+  c.start_s = 7;
+  m.sessions = {a, b, c};
+  write_manifest(dir.path(), m);
+  const Manifest r = read_manifest(dir.path());
+  ASSERT_EQ(r.sessions.size(), 3u);
+  EXPECT_TRUE(std::isnan(r.sessions[0].start_s));
+  EXPECT_EQ(r.sessions[0].end_s, a.end_s);
+  EXPECT_EQ(r.sessions[1].start_s, a.end_s);
+  EXPECT_EQ(r.sessions[1].end_s, 7.0);
+  EXPECT_EQ(r.sessions[2].start_s, 7.0);
+  EXPECT_TRUE(std::isnan(r.sessions[2].end_s));
+  EXPECT_FALSE(ManifestEntry{}.has_range());
+  EXPECT_EQ(r.sessions[1].label(), "a.h5 [0.3, 7) s");
+
+  const std::string head = "allow_subject_overlap = true\n[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\nend_s = 5\n";
+  expect_bad(head + "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='test'\nstart_s = 4.5\n",
+             {":7", "'a.h5' is listed twice (also entry 1) with overlapping time ranges [start, 5) s (train) and [4.5, end) s (test)"});
+  expect_bad(head + "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='test'\n",
+             {"with overlapping time ranges [start, 5) s (train) and [start, end) s (test)"});
+  expect_bad("[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\nstart_s = 3\nend_s = 2\n",
+             {":1", "start_s = 3 is not before end_s = 2"});
+  expect_bad("[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\nstart_s = 'soon'\n",
+             {":5", "'start_s' must be a number of seconds"});
+  // Ranges that touch are disjoint ([0, 5) and [5, ...)).
+  TempDir ok;
+  write_text_file_atomic(ok.file("manifest.toml"), head + "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='test'\nstart_s = 5\n");
+  EXPECT_EQ(read_manifest(ok.path()).sessions.size(), 2u);
+}
+
+// read_entry_session keeps the frames of the entry's range, every group alike.
+TEST(Manifest, EntrySessionHoldsTheFramesOfItsRange) {
+  TempDir dir;
+  testing::FixtureOptions o;
+  o.frames = 120;  // 60 fps: 2 s
+  const Session s = testing::make_fixture_session(o);
+  write_session(dir.file("s.h5"), s);
+  ManifestEntry e{"s.h5", dir.file("s.h5"), "S1", "val"};
+  e.start_s = 0.5;
+  e.end_s = 1.0;
+  const Session r = read_entry_session(e);
+  // The fixture's frame times are t / 60 (+1e-9 on every third): frames 30 .. 59.
+  ASSERT_EQ(r.num_frames, 30);
+  EXPECT_EQ(r.session, "S1_01@0.5-1s");
+  EXPECT_EQ(r.time.front(), s.time[30]);
+  EXPECT_EQ(r.markers_visible, std::vector<uint8_t>(s.markers_visible.begin() + 30 * 3, s.markers_visible.begin() + 60 * 3));
+  EXPECT_EQ(r.truth_angles, std::vector<float>(s.truth_angles.begin() + 30 * 4, s.truth_angles.begin() + 60 * 4));
+  EXPECT_EQ(r.fused_valid.size(), 30u);
+  EXPECT_EQ(r.pred_filled.size(), 30u * 3);
+  EXPECT_EQ(r.imu_q_WS.size(), 30u * 2 * 4);
+  EXPECT_NO_THROW(validate_session(r, "slice"));
+  e.start_s = 1.0;
+  e.end_s = std::nan("");
+  EXPECT_EQ(read_entry_session(e).num_frames, 60);
+  e.start_s = 5.0;
+  EXPECT_THAT(testing::error_of([&] { read_entry_session(e); }), HasSubstr("holds no frame of the session (120 frames"));
 }
 
 class ManifestSessions : public ::testing::Test {

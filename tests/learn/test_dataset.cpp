@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "fingertrack/core/alignment.h"
+#include "fingertrack/core/files.h"
 #include "learn_fixture.h"
 
 namespace fingertrack {
@@ -161,6 +162,25 @@ TEST(Dataset, ASessionInTwoSplitsIsAnError) {
   const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
   EXPECT_NE(msg.find("S1_1.h5"), std::string::npos) << msg;
   EXPECT_NE(msg.find("listed twice"), std::string::npos) << msg;
+}
+
+// dataset split --by time: one file's first 3 s in train, the rest in val (start_s / end_s).
+TEST(Dataset, EntriesWithATimeRangeUseOnlyItsFrames) {
+  TempDir dir;
+  testing::write_small_dataset(dir.path());  // 300 frames at 60 fps = 5 s per session
+  write_text_file_atomic(dir.file("by_time.toml"),
+                         "name = \"by time\"\nallow_subject_overlap = true\n"
+                         "[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\nsplit = \"train\"\nend_s = 3.0\n"
+                         "[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\nsplit = \"val\"\nstart_s = 3.0\n");
+  const Dataset whole = load_dataset(dir.path(), truth());
+  const Dataset ds = load_dataset(dir.file("by_time.toml"), truth());
+  ASSERT_EQ(ds.sessions.size(), 2u);
+  EXPECT_EQ(ds.sessions[0].frames, 180);
+  EXPECT_EQ(ds.sessions[1].frames, 120);
+  EXPECT_EQ(ds.sessions[0].name, "S1_1@-3s");
+  EXPECT_EQ(ds.sessions[1].name, "S1_1@3-s");
+  // The pieces together use the frames the whole session uses, each once.
+  EXPECT_EQ(ds.train.frames + ds.val.frames, whole.sessions[0].used);
 }
 
 TEST(Dataset, DifferentLayoutNamesTheOddSession) {

@@ -47,7 +47,7 @@ DatasetCard compute_card(const Manifest& manifest) {
   ro.imu = false;
   ro.pred = false;
   for (const ManifestEntry& e : manifest.sessions) {
-    const Session s = read_session(e.path, ro);
+    const Session s = read_entry_session(e, ro);
     Accum& a = acc[e.split];
     a.card.split = e.split;
     const int M = s.num_markers();

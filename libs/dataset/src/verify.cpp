@@ -1,6 +1,8 @@
 #include "fingertrack/dataset/verify.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -41,8 +43,11 @@ std::vector<std::string> leakage_problems(const Manifest& m) {
         out.push_back(m.path + ": subject '" + subject + "' is in train and test (allow_subject_overlap = false)");
   }
   // Ranges of one source in two sessions, from the build states.
+  // An entry's own time range (on the session clock, which starts at the take's first frame)
+  // narrows the source range its build state records. Pieces of one session file are
+  // disjoint by the manifest's rules (read_manifest), so only other sessions are compared.
   struct Range {
-    std::string session, source, split;
+    std::string session, path, source, split;
     double a, b;
   };
   std::vector<Range> ranges;
@@ -50,12 +55,15 @@ std::vector<std::string> leakage_problems(const Manifest& m) {
     detail::TakeState st;
     const std::string sp = detail::state_path(manifest_dir(m), take_of(e));
     if (!detail::read_state(sp, &st) || st.source_hash.empty() || std::isnan(st.range_begin_s)) continue;
-    ranges.push_back({e.file, st.source_hash, e.split, st.range_begin_s, st.range_end_s});
+    double a = st.range_begin_s, b = st.range_end_s;
+    if (!std::isnan(e.start_s)) a = std::max(a, st.range_begin_s + e.start_s);
+    if (!std::isnan(e.end_s)) b = std::min(b, st.range_begin_s + e.end_s);
+    ranges.push_back({e.label(), e.path, st.source_hash, e.split, a, b});
   }
   for (size_t i = 0; i < ranges.size(); ++i)
     for (size_t j = 0; j < i; ++j) {
       const Range &x = ranges[i], &y = ranges[j];
-      if (x.source == y.source && x.a <= y.b && y.a <= x.b)
+      if (x.source == y.source && x.path != y.path && x.a <= y.b && y.a <= x.b)
         out.push_back(m.path + ": sessions " + y.session + " (" + y.split + ") and " + x.session + " (" + x.split +
                       ") hold overlapping time ranges of one source file");
     }
@@ -108,10 +116,36 @@ VerifyReport verify_dataset(const std::string& path) {
   return rep;
 }
 
+TimeRange parse_time_range(const std::string& text, const std::string& option) {
+  TimeRange r;
+  char tail = 0;
+  FT_CHECK_INPUT(std::sscanf(text.c_str(), "%lf:%lf%c", &r.begin, &r.end, &tail) == 2, option,
+                 "expected BEGIN:END as fractions of each take (e.g. 0.7:1.0), not '", text, "'");
+  FT_CHECK_INPUT(std::isfinite(r.begin) && std::isfinite(r.end) && 0.0 <= r.begin && r.begin < r.end && r.end <= 1.0,
+                 option, "'", text, "': expected 0 <= BEGIN < END <= 1 (fractions of each take)");
+  return r;
+}
+
 void SplitOptions::validate() const {
-  FT_CHECK_INPUT(by == "subject" || by == "session" || by == "kfold", "--by", "must be subject, session or kfold, not '", by, "'");
+  FT_CHECK_INPUT(by == "subject" || by == "session" || by == "kfold" || by == "time", "--by",
+                 "must be subject, session, kfold or time, not '", by, "'");
   FT_CHECK_INPUT(!out.empty(), "--out", "the manifest file to write is missing");
-  if (by == "kfold") {
+  FT_CHECK_INPUT(by == "time" || (val_range.empty() && test_range.empty()), "--test-range",
+                 "--val-range / --test-range go with --by time");
+  if (by == "time") {
+    FT_CHECK_INPUT(val.empty() && test.empty(), "--test", "--by time splits every take by --val-range / --test-range");
+    FT_CHECK_INPUT(!test_range.empty(), "--test-range", "--by time needs the test part of each take (e.g. 0.8:1.0)");
+    const TimeRange t = parse_time_range(test_range, "--test-range");
+    if (!val_range.empty()) {
+      const TimeRange v = parse_time_range(val_range, "--val-range");
+      FT_CHECK_INPUT(!(v.begin < t.end && t.begin < v.end), "--test-range", test_range, " overlaps --val-range ",
+                     val_range, ": those frames of every take would be in val and test");
+      FT_CHECK_INPUT((v.end - v.begin) + (t.end - t.begin) < 1.0 - 1e-9, "--val-range", val_range, " and --test-range ",
+                     test_range, " cover every take: nothing is left for train");
+    } else {
+      FT_CHECK_INPUT(!(t.begin == 0.0 && t.end == 1.0), "--test-range", "0:1 leaves nothing for train");
+    }
+  } else if (by == "kfold") {
     FT_CHECK_INPUT(folds >= 2, "--folds", "kfold needs at least 2 folds, not ", folds);
     FT_CHECK_INPUT(fold >= 1 && fold <= folds, "--fold", "must be in [1, ", folds, "], not ", fold);
     FT_CHECK_INPUT(group == "subject" || group == "session", "--group", "must be subject or session, not '", group, "'");
@@ -127,10 +161,69 @@ std::string SplitSummary::to_text() const {
   return o.str();
 }
 
+namespace {
+
+// --by time: every entry cut into pieces at the fractions of its time span (first frame to
+// one frame period past the last), val and test where asked, train around them.
+Manifest split_by_time(const Manifest& m, const SplitOptions& o, SplitSummary* sum) {
+  const TimeRange test = parse_time_range(o.test_range, "--test-range");
+  std::vector<std::pair<TimeRange, std::string>> parts = {{test, "test"}};
+  if (!o.val_range.empty()) parts.push_back({parse_time_range(o.val_range, "--val-range"), "val"});
+  std::sort(parts.begin(), parts.end(), [](const auto& a, const auto& b) { return a.first.begin < b.first.begin; });
+  std::vector<std::pair<TimeRange, std::string>> pieces;  // in time order, train filling the gaps
+  double at = 0.0;
+  for (const auto& p : parts) {
+    if (p.first.begin > at) pieces.push_back({TimeRange{at, p.first.begin}, "train"});
+    pieces.push_back(p);
+    at = p.first.end;
+  }
+  if (at < 1.0) pieces.push_back({TimeRange{at, 1.0}, "train"});
+  Manifest out;
+  SessionReadOptions ro;
+  ro.imu = ro.truth = ro.fused = ro.pred = false;
+  for (const ManifestEntry& e : m.sessions) {
+    const Session s = read_entry_session(e, ro);
+    FT_CHECK_INPUT(s.num_frames > 0, e.path, "has no frames to split by time");
+    const double t0 = s.time.front(), t1 = s.time.back() + 1.0 / s.fps, span = t1 - t0;
+    for (const auto& [r, split] : pieces) {
+      ManifestEntry x = e;
+      x.split = split;
+      // The ends of the take keep the entry's own bounds (open = the whole file).
+      x.start_s = r.begin == 0.0 ? e.start_s : t0 + r.begin * span;
+      x.end_s = r.end == 1.0 ? e.end_s : t0 + r.end * span;
+      int64_t frames = 0;
+      for (double t : s.time) frames += !(t < x.start_s) && !(t >= x.end_s);
+      FT_CHECK_INPUT(frames > 0, split == "train" ? "--test-range" : "--" + split + "-range", "the ", split, " part ",
+                     r.begin, ":", r.end, " of session ", e.label(), " (", s.num_frames, " frames) holds no frame");
+      (split == "train" ? sum->train : split == "val" ? sum->val : sum->test) += 1;
+      out.sessions.push_back(x);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 SplitSummary split_dataset(const std::string& dir, const SplitOptions& o) {
   o.validate();
   Manifest m = read_manifest(dir);
   check_output_file(o.out, o.force);
+  if (o.by == "time") {
+    SplitSummary sum;
+    sum.out = o.out;
+    Manifest out = split_by_time(m, o, &sum);
+    out.name = m.name;
+    // Every subject is in every split by construction; leakage is judged on the frames.
+    out.allow_subject_overlap = true;
+    const fs::path out_dir = fs::absolute(o.out).parent_path();
+    for (ManifestEntry& e : out.sessions) e.file = fs::relative(fs::absolute(e.path), out_dir).string();
+    Manifest probe = out;
+    probe.path = m.path;
+    const std::vector<std::string> leaks = leakage_problems(probe);
+    FT_CHECK_INPUT(leaks.empty(), "--by time", "the split leaks: ", leaks.front().substr(m.path.size() + 2));
+    write_manifest(o.out, out);
+    return sum;
+  }
   auto unit = [&](const ManifestEntry& e) { return (o.by == "subject" || (o.by == "kfold" && o.group == "subject")) ? e.subject : take_of(e); };
   std::set<std::string> units;
   for (const ManifestEntry& e : m.sessions) units.insert(unit(e));

@@ -24,7 +24,7 @@ LoadedSplit load_split(const std::string& dataset, const std::string& split, Ang
   ro.imu = false;
   ro.pred = false;
   for (const ManifestEntry* e : entries(m, split)) {
-    const Session s = read_session(e->path, ro);
+    const Session s = read_entry_session(*e, ro);
     out.sequences.push_back(sequence_from_session(s, angles, e->path));
     const EvalSequence& q = out.sequences.back();
     const EvalSequence& first = out.sequences.front();
@@ -46,7 +46,7 @@ std::vector<double> load_complete_frames(const std::string& dataset, const std::
   const int M = int(marker_names.size());
   std::vector<double> rows;
   for (const ManifestEntry* e : entries(m, split)) {
-    const Session s = read_session(e->path, ro);
+    const Session s = read_entry_session(*e, ro);
     std::vector<int> idx;
     for (const auto& n : marker_names) {
       const auto it = std::find(s.marker_names.begin(), s.marker_names.end(), n);

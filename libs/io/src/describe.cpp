@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 #include <vector>
 
@@ -240,19 +241,21 @@ void describe_manifest(const std::string& path, const DescribeOptions& opt, std:
   so.keep_events = false;
   SessionReadOptions ro;
   ro.imu = ro.truth = ro.fused = ro.pred = false;
+  std::set<std::string> counted;
   for (const auto& e : m.sessions) {
     try {
-      const Session s = read_session(e.path, ro);
+      const Session s = read_entry_session(e, ro);
       const OcclusionStats st = compute_occlusion_stats(s, so);
-      const uintmax_t b = file_bytes(e.path);
+      // A file listed with several time ranges counts its bytes once.
+      const uintmax_t b = counted.insert(e.path).second ? file_bytes(e.path) : 0;
       out << fmt("%-6s %-10s %-28s %9lld %10s %10.2f %11s\n", e.split.c_str(), e.subject.c_str(),
-                 e.file.c_str(), (long long)s.num_frames, Progress::format_duration(duration_s(s)).c_str(),
+                 e.label().c_str(), (long long)s.num_frames, Progress::format_duration(duration_s(s)).c_str(),
                  st.missing_percent, human_bytes(b).c_str());
       by_split[e.split].add(s, st, b);
       all.add(s, st, b);
     } catch (const InputError& err) {
       ++failed;
-      out << fmt("%-6s %-10s %-28s ERROR ", e.split.c_str(), e.subject.c_str(), e.file.c_str())
+      out << fmt("%-6s %-10s %-28s ERROR ", e.split.c_str(), e.subject.c_str(), e.label().c_str())
           << one_line_message(err.what()) << '\n';
     }
   }

@@ -1,7 +1,10 @@
 // Dataset manifests (TOML): which session belongs to which subject and split.
 #include "fingertrack/io/manifest.h"
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
+#include <optional>
 #include <map>
 #include <set>
 #include <sstream>
@@ -50,11 +53,33 @@ std::string required_string(const toml::table& t, const char* key, const std::st
   return s->get();
 }
 
-// The rules shared by reading and writing: known splits, one entry per file, no subject
-// in both train and test unless allowed. `where(i)` names entry i in messages.
+// [start_s, end_s) with NaN as -inf / +inf.
+bool ranges_overlap(const ManifestEntry& a, const ManifestEntry& b) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double a0 = std::isnan(a.start_s) ? -inf : a.start_s, a1 = std::isnan(a.end_s) ? inf : a.end_s;
+  const double b0 = std::isnan(b.start_s) ? -inf : b.start_s, b1 = std::isnan(b.end_s) ? inf : b.end_s;
+  return a0 < b1 && b0 < a1;
+}
+
+std::string range_text(const ManifestEntry& e) {
+  return concat("[", std::isnan(e.start_s) ? std::string("start") : concat(e.start_s), ", ",
+                std::isnan(e.end_s) ? std::string("end") : concat(e.end_s), ") s");
+}
+
+double optional_seconds(const toml::table& t, const char* key, const std::string& file) {
+  const toml::node* n = t.get(key);
+  if (n == nullptr) return std::numeric_limits<double>::quiet_NaN();
+  const std::optional<double> v = n->value<double>();  // integers too
+  FT_CHECK_INPUT(v.has_value() && std::isfinite(*v), at_line(file, *n), "'", key, "' must be a number of seconds");
+  return *v;
+}
+
+// The rules shared by reading and writing: known splits, ordered time ranges, a file in
+// several entries only with disjoint ranges, no subject in both train and test unless
+// allowed. `where(i)` names entry i in messages.
 template <typename Where>
 void check_entries(const Manifest& m, Where where) {
-  std::map<std::string, size_t> seen_file;
+  std::map<std::string, std::vector<size_t>> entries_of_file;
   std::map<std::string, std::set<std::string>> splits_of_subject;
   for (size_t i = 0; i < m.sessions.size(); ++i) {
     const ManifestEntry& e = m.sessions[i];
@@ -62,9 +87,22 @@ void check_entries(const Manifest& m, Where where) {
     FT_CHECK_INPUT(!e.subject.empty(), where(i), "session '", e.file, "' has an empty 'subject'");
     FT_CHECK_INPUT(known_split(e.split), where(i), "session '", e.file, "': split '", e.split,
                    "' is not one of train, val, test");
-    const auto [it, fresh] = seen_file.emplace(e.path, i);
-    FT_CHECK_INPUT(fresh, where(i), "session file '", e.file, "' is listed twice (also entry ",
-                   it->second + 1, "); a file belongs to exactly one split");
+    FT_CHECK_INPUT(!std::isinf(e.start_s) && !std::isinf(e.end_s), where(i), "session '", e.file,
+                   "': start_s / end_s must be finite seconds (leave one out for an open range)");
+    FT_CHECK_INPUT(std::isnan(e.start_s) || std::isnan(e.end_s) || e.start_s < e.end_s, where(i), "session '",
+                   e.file, "': start_s = ", e.start_s, " is not before end_s = ", e.end_s);
+    for (size_t j : entries_of_file[e.path]) {
+      const ManifestEntry& o = m.sessions[j];
+      if (!ranges_overlap(o, e)) continue;
+      if (!o.has_range() && !e.has_range())
+        throw InputError(where(i), concat("session file '", e.file, "' is listed twice (also entry ", j + 1,
+                                          "); a file belongs to exactly one split unless its entries hold "
+                                          "disjoint time ranges (start_s / end_s)"));
+      throw InputError(where(i), concat("session file '", e.file, "' is listed twice (also entry ", j + 1,
+                                        ") with overlapping time ranges ", range_text(o), " (", o.split, ") and ",
+                                        range_text(e), " (", e.split, "): the same frames would be used twice"));
+    }
+    entries_of_file[e.path].push_back(i);
     splits_of_subject[e.subject].insert(e.split);
   }
   if (m.allow_subject_overlap) return;
@@ -88,7 +126,40 @@ std::string toml_quote(const std::string& s) {
   return os.str();
 }
 
+// A TOML float (always with a point) that reads back to the same double, in the fewest
+// digits that do (2.4, not 2.3999999999999999).
+std::string seconds_text(double v) {
+  std::string t;
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::ostringstream os;
+    os.precision(digits);
+    os << v;
+    t = os.str();
+    if (std::stod(t) == v) break;
+  }
+  if (t.find_first_of(".eE") == std::string::npos) t += ".0";
+  return t;
+}
+
 }  // namespace
+
+std::string ManifestEntry::label() const {
+  if (!has_range()) return file;
+  return concat(file, " ", range_text(*this));
+}
+
+Session read_entry_session(const ManifestEntry& e, const SessionReadOptions& options) {
+  Session s = read_session(e.path, options);
+  if (!e.has_range()) return s;
+  const int64_t T = s.num_frames;
+  const double t0 = s.time.empty() ? 0.0 : s.time.front(), t1 = s.time.empty() ? 0.0 : s.time.back();
+  s = slice_session_time(s, e.start_s, e.end_s);
+  FT_CHECK_INPUT(s.num_frames > 0 || !options.markers, e.path, "the manifest entry's time range ", range_text(e),
+                 " holds no frame of the session (", T, " frames, ", t0, " to ", t1, " s)");
+  s.session += concat("@", std::isnan(e.start_s) ? std::string() : concat(e.start_s), "-",
+                      std::isnan(e.end_s) ? std::string() : concat(e.end_s), "s");
+  return s;
+}
 
 std::vector<const ManifestEntry*> Manifest::split(const std::string& which) const {
   std::vector<const ManifestEntry*> out;
@@ -125,13 +196,16 @@ Manifest read_manifest(const std::string& path) {
         const std::string where = at_line(file, item);
         for (const auto& [ek, ev] : t) {
           const std::string ks(ek.str());
-          FT_CHECK_INPUT(ks == "file" || ks == "subject" || ks == "split", at_line(file, ev),
-                         "unknown key '", ks, "' in [[sessions]] (known: file, subject, split)");
+          FT_CHECK_INPUT(ks == "file" || ks == "subject" || ks == "split" || ks == "start_s" || ks == "end_s",
+                         at_line(file, ev), "unknown key '", ks,
+                         "' in [[sessions]] (known: file, subject, split, start_s, end_s)");
         }
         ManifestEntry e;
         e.file = required_string(t, "file", file, where);
         e.subject = required_string(t, "subject", file, where);
         e.split = required_string(t, "split", file, where);
+        e.start_s = optional_seconds(t, "start_s", file);
+        e.end_s = optional_seconds(t, "end_s", file);
         e.path = resolve(file, e.file);
         m.sessions.push_back(std::move(e));
       }
@@ -169,6 +243,8 @@ void write_manifest(const std::string& path, const Manifest& manifest) {
     os << "file = " << toml_quote(e.file) << "\n";
     os << "subject = " << toml_quote(e.subject) << "\n";
     os << "split = " << toml_quote(e.split) << "\n";
+    if (!std::isnan(e.start_s)) os << "start_s = " << seconds_text(e.start_s) << "\n";
+    if (!std::isnan(e.end_s)) os << "end_s = " << seconds_text(e.end_s) << "\n";
   }
   write_text_file_atomic(file, os.str());
 }

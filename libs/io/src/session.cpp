@@ -165,6 +165,38 @@ Session read_session_info(const std::string& path) {
   return s;
 }
 
+Session slice_session_time(const Session& s, double start_s, double end_s) {
+  const auto inside = [&](double t) { return !(t < start_s) && !(t >= end_s); };  // NaN compares false: open
+  Session o = s;
+  int64_t n = 0;
+  for (int64_t t = 0; t < int64_t(s.time.size()); ++t) n += inside(s.time[size_t(t)]);
+  o.num_frames = s.time.empty() ? s.num_frames : n;
+  if (s.time.empty()) return o;  // only the attributes were read
+  // Keeps rows of `width` values of the frames inside; an unloaded (empty) group stays empty.
+  const auto keep = [&](auto* v, size_t width) {
+    if (v->empty()) return;
+    auto src = *v;
+    v->clear();
+    for (size_t t = 0; t < s.time.size(); ++t)
+      if (inside(s.time[t])) v->insert(v->end(), src.begin() + long(t * width), src.begin() + long((t + 1) * width));
+  };
+  const size_t M = size_t(s.num_markers()), S = size_t(s.num_sensors()), J = size_t(s.num_joints());
+  keep(&o.time, 1);
+  keep(&o.markers_p_W, M * 3);
+  keep(&o.markers_visible, M);
+  keep(&o.imu_q_WS, S * 4);
+  keep(&o.truth_angles, J);
+  keep(&o.truth_X_WH, 7);
+  keep(&o.fused_angles, J);
+  keep(&o.fused_X_WH, 7);
+  keep(&o.fused_valid, 1);
+  keep(&o.fused_residual, 2);
+  keep(&o.pred_angles, J);
+  keep(&o.pred_X_WH, 7);
+  keep(&o.pred_filled, M);
+  return o;
+}
+
 void write_session(const std::string& path, const Session& s) {
   validate_session(s, path);
   const hsize_t T = hsize_t(s.num_frames), M = hsize_t(s.num_markers()),

@@ -224,7 +224,7 @@ Dataset load_dataset(const std::string& path, const DataOptions& options) {
       ro.markers = keep;
       ro.truth = keep && options.targets == TargetSource::kTruth;
       ro.fused = keep && options.targets == TargetSource::kFused;
-      const Session s = keep ? read_session(e->path, ro) : read_session_info(e->path);
+      const Session s = keep ? read_entry_session(*e, ro) : read_session_info(e->path);
       builder.add(s, e->path, e->subject, split);
     }
   }

@@ -333,6 +333,9 @@ FoldPartition partition_folds(const std::string& manifest, int folds, uint64_t s
   for (const ManifestEntry& e : m.sessions) {
     if (e.split == "test") continue;  // never part of model selection
     FT_CHECK_INPUT(path_exists(e.path), m.path, "session file '", e.file, "' (", e.path, ") does not exist");
+    // Folds are made of whole sessions: pieces of one take would land in two folds.
+    FT_CHECK_INPUT(!e.has_range(), m.path, "session '", e.label(), "' has a time range (start_s / end_s); "
+                   "cross-validation folds need whole sessions: give the dataset's own manifest");
     FoldPartition::Session s;
     s.path = fs::absolute(e.path).lexically_normal().string();
     s.subject = e.subject;

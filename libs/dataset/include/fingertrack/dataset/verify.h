@@ -28,9 +28,21 @@ VerifyReport verify_dataset(const std::string& path);
 // problem.
 std::vector<std::string> leakage_problems(const Manifest& manifest);
 
+// A part of every take for `--by time`: fractions of its duration, [begin, end).
+struct TimeRange {
+  double begin = 0.0, end = 1.0;
+};
+// "0.7:1.0" -> {0.7, 1.0}; InputError(option, ...) unless 0 <= begin < end <= 1.
+TimeRange parse_time_range(const std::string& text, const std::string& option);
+
 struct SplitOptions {
-  std::string by = "subject";     // subject | session | kfold
+  std::string by = "subject";     // subject | session | kfold | time
   std::vector<std::string> val, test;  // subjects (by subject) or session names (by session)
+  // time: the val / test part of every take, "BEGIN:END" as fractions of its duration (val
+  // optional); train is the rest. The manifest's entries carry start_s / end_s (seconds on
+  // the session clock); every subject is in every split (allow_subject_overlap), and the
+  // leakage checked is that of frames: no two entries share a moment of one take.
+  std::string val_range, test_range;
   int folds = 0, fold = 0;        // kfold: K >= 2 folds, fold in [1, K] is test, the next is val (K >= 3)
   std::string group = "subject";  // kfold: what a fold holds: subject | session
   bool allow_subject_overlap = false;
@@ -45,7 +57,7 @@ struct SplitSummary {
   std::string to_text() const;
 };
 
-// Assigns the dataset's sessions to splits and writes the manifest `options.out` (paths
+// Assigns the dataset's sessions (or, by time, parts of them) to splits and writes the manifest `options.out` (paths
 // relative to its folder). Refuses (InputError, nothing written) a name that is not in the
 // dataset, a split that leaks, or an empty train split.
 SplitSummary split_dataset(const std::string& dir, const SplitOptions& options);

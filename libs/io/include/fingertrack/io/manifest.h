@@ -8,10 +8,19 @@
 //   file = "S1_01.h5"                  # relative to the manifest's folder
 //   subject = "S1"
 //   split = "train"                    # train | val | test
+//   start_s = 0.0                      # optional: only the frames start_s <= t < end_s
+//   end_s = 36.0                       #   of the session's /time (seconds); either may be left out
 //
+// A session file may be listed several times when its entries hold disjoint time ranges
+// (`dataset split --by time`: one take's first 60 % in train, the rest in val and test);
+// overlapping ranges of one file put the same frames in two places and are refused.
 // Unknown keys are rejected, naming the key and the file.
+#include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
+
+#include "fingertrack/io/session.h"
 
 namespace fingertrack {
 
@@ -20,6 +29,12 @@ struct ManifestEntry {
   std::string path;     // resolved against the manifest's folder
   std::string subject;
   std::string split;    // "train", "val" or "test"
+  // Time range on the session's /time, seconds, [start_s, end_s); NaN = open (the whole file).
+  double start_s = std::numeric_limits<double>::quiet_NaN();
+  double end_s = std::numeric_limits<double>::quiet_NaN();
+  bool has_range() const { return !std::isnan(start_s) || !std::isnan(end_s); }
+  // "sessions/a1.h5", or "sessions/a1.h5 [36, 48) s" for a range: for listings and messages.
+  std::string label() const;
 };
 
 struct Manifest {
@@ -37,6 +52,10 @@ struct Manifest {
 Manifest read_manifest(const std::string& path);
 // Writes atomically.
 void write_manifest(const std::string& path, const Manifest& manifest);
+// Reads the entry's session (read_session) and keeps the frames of its time range, every
+// group sliced alike; the session name gets the range ("a1@36-48s") so that two pieces of a
+// file stay apart in reports. InputError naming the manifest entry when the range holds no frame.
+Session read_entry_session(const ManifestEntry& entry, const SessionReadOptions& options = {});
 // Opens every session's attributes and checks the files exist and share one marker /
 // joint layout; throws InputError naming the odd session.
 void check_manifest_sessions(const Manifest& manifest);

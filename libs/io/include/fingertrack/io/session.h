@@ -119,6 +119,9 @@ Session read_session(const std::string& path, const SessionReadOptions& options 
 // Root attributes and num_frames only (the array vectors stay empty): cheap, for manifests
 // and listings. Same errors as read_session for the attributes and the /time shape.
 Session read_session_info(const std::string& path);
+// The frames with start_s <= time < end_s (NaN = open), every loaded group sliced alike;
+// times are kept (not shifted to 0). May hold 0 frames.
+Session slice_session_time(const Session& s, double start_s, double end_s);
 // Writes atomically (temporary name, then rename): chunked, shuffle + gzip. Validates
 // first; an invalid session or a failed write never touches an existing file at `path`.
 void write_session(const std::string& path, const Session& s);
