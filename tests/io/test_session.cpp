@@ -165,6 +165,12 @@ TEST(SessionFile, RoundTripOfPredWithoutAngles) {
   describe_path(d, text);
   EXPECT_THAT(text.str(), HasSubstr("groups           markers imu pred"));
   EXPECT_THAT(text.str(), HasSubstr("no angles (a marker-only model)"));
+  // Read without /pred (as train, evaluate and track --in do), the file is still valid.
+  SessionReadOptions no_pred;
+  no_pred.pred = false;
+  const Session m = read_session(dir.file("pred.h5"), no_pred);
+  EXPECT_FALSE(m.has_pred());
+  EXPECT_TRUE(bit_equal(m.markers_p_W, s.markers_p_W));
   // Without /pred the same finite hidden markers are refused: the group is what allows them.
   s.pred_filled.clear();
   s.pred_X_WH.clear();

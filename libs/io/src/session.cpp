@@ -125,6 +125,10 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
     read_angles_pose(r, "/pred", *s, &s->pred_angles, &s->pred_X_WH, /*angles_optional=*/true);
     read_flags(r, "/pred/filled", T, *s, 1, &s->pred_filled);
   }
+  // Markers without /pred: the filled hidden markers of a track output still need their
+  // flags to validate; they are dropped again below.
+  const bool filled_for_markers = opt.markers && !opt.pred && r.exists("/pred/filled");
+  if (filled_for_markers) read_flags(r, "/pred/filled", T, *s, 1, &s->pred_filled);
   detail::SessionParts parts;
   parts.markers = opt.markers;
   parts.imu = opt.imu;
@@ -132,6 +136,7 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
   parts.fused = opt.fused;
   parts.pred = opt.pred;
   detail::validate_session_parts(*s, file, parts);
+  if (filled_for_markers) s->pred_filled.clear();
 }
 
 }  // namespace

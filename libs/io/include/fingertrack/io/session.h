@@ -99,7 +99,9 @@ struct Session {
 void validate_session(const Session& s, const std::string& where);
 
 // Which groups read_session loads; skipped groups stay empty, num_frames is always set
-// (from the shape of /time). A group absent from the file is simply left empty.
+// (from the shape of /time). A group absent from the file is simply left empty. With pred
+// skipped, /pred/filled is still consulted to validate the filled hidden markers of a
+// track output.
 struct SessionReadOptions {
   bool markers = true;   // /markers, /time
   bool imu = true;
