@@ -65,14 +65,17 @@ void check_last_dim(const h5::Reader& r, const std::string& path, const Dims& di
                  ", its last dimension must be ", n);
 }
 
+// `angles_optional`: /pred of a marker-only model (J = 0) has no angles dataset.
 void read_angles_pose(const h5::Reader& r, const std::string& group, const Session& s,
-                      std::vector<float>* angles, std::vector<float>* X_WH) {
+                      std::vector<float>* angles, std::vector<float>* X_WH, bool angles_optional = false) {
   const int64_t T = s.num_frames;
   const std::string pa = group + "/angles", px = group + "/X_WH";
-  Dims da = r.dataset_shape(pa, Elem::kFloat32, 2);
-  check_frames_dim(r, pa, da, T);
-  check_names_dim(r, pa, da, 1, s.joint_names.size(), "joint_names");
-  r.read(pa, da, angles);
+  if (!angles_optional || !s.joint_names.empty() || r.exists(pa)) {
+    Dims da = r.dataset_shape(pa, Elem::kFloat32, 2);
+    check_frames_dim(r, pa, da, T);
+    check_names_dim(r, pa, da, 1, s.joint_names.size(), "joint_names");
+    r.read(pa, da, angles);
+  }
   Dims dx = r.dataset_shape(px, Elem::kFloat32, 2);
   check_frames_dim(r, px, dx, T);
   check_last_dim(r, px, dx, 7);
@@ -119,9 +122,13 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
     r.read("/fused/residual", dr, &s->fused_residual);
   }
   if (opt.pred && r.exists("/pred")) {
-    read_angles_pose(r, "/pred", *s, &s->pred_angles, &s->pred_X_WH);
+    read_angles_pose(r, "/pred", *s, &s->pred_angles, &s->pred_X_WH, /*angles_optional=*/true);
     read_flags(r, "/pred/filled", T, *s, 1, &s->pred_filled);
   }
+  // Markers without /pred: the filled hidden markers of a track output still need their
+  // flags to validate; they are dropped again below.
+  const bool filled_for_markers = opt.markers && !opt.pred && r.exists("/pred/filled");
+  if (filled_for_markers) read_flags(r, "/pred/filled", T, *s, 1, &s->pred_filled);
   detail::SessionParts parts;
   parts.markers = opt.markers;
   parts.imu = opt.imu;
@@ -129,6 +136,7 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
   parts.fused = opt.fused;
   parts.pred = opt.pred;
   detail::validate_session_parts(*s, file, parts);
+  if (filled_for_markers) s->pred_filled.clear();
 }
 
 }  // namespace
@@ -160,6 +168,38 @@ Session read_session_info(const std::string& path) {
   Session s;
   read_attributes(r, &s);
   return s;
+}
+
+Session slice_session_time(const Session& s, double start_s, double end_s) {
+  const auto inside = [&](double t) { return !(t < start_s) && !(t >= end_s); };  // NaN compares false: open
+  Session o = s;
+  int64_t n = 0;
+  for (int64_t t = 0; t < int64_t(s.time.size()); ++t) n += inside(s.time[size_t(t)]);
+  o.num_frames = s.time.empty() ? s.num_frames : n;
+  if (s.time.empty()) return o;  // only the attributes were read
+  // Keeps rows of `width` values of the frames inside; an unloaded (empty) group stays empty.
+  const auto keep = [&](auto* v, size_t width) {
+    if (v->empty()) return;
+    auto src = *v;
+    v->clear();
+    for (size_t t = 0; t < s.time.size(); ++t)
+      if (inside(s.time[t])) v->insert(v->end(), src.begin() + long(t * width), src.begin() + long((t + 1) * width));
+  };
+  const size_t M = size_t(s.num_markers()), S = size_t(s.num_sensors()), J = size_t(s.num_joints());
+  keep(&o.time, 1);
+  keep(&o.markers_p_W, M * 3);
+  keep(&o.markers_visible, M);
+  keep(&o.imu_q_WS, S * 4);
+  keep(&o.truth_angles, J);
+  keep(&o.truth_X_WH, 7);
+  keep(&o.fused_angles, J);
+  keep(&o.fused_X_WH, 7);
+  keep(&o.fused_valid, 1);
+  keep(&o.fused_residual, 2);
+  keep(&o.pred_angles, J);
+  keep(&o.pred_X_WH, 7);
+  keep(&o.pred_filled, M);
+  return o;
 }
 
 void write_session(const std::string& path, const Session& s) {
@@ -207,7 +247,7 @@ void write_session(const std::string& path, const Session& s) {
     }
     if (s.has_pred()) {
       w.group("/pred");
-      w.dataset("/pred/angles", {T, J}, s.pred_angles.data());
+      if (J > 0) w.dataset("/pred/angles", {T, J}, s.pred_angles.data());  // none from a marker-only model
       w.dataset("/pred/X_WH", {T, 7}, s.pred_X_WH.data());
       w.dataset("/pred/filled", {T, M}, s.pred_filled.data());
     }
