@@ -64,7 +64,7 @@ struct ExportCommand {
     std::printf("  markers         %d, aligned on %zu\n", check.num_markers(),
                 check.alignment_markers.size());
     std::printf("  joint angles    %d\n", check.num_joints());
-    std::printf("  marker network  %s%s\n", check.marker_net.describe().c_str(),
+    std::printf("  marker network  %s%s\n", check.describe_marker_net().c_str(),
                 check.marker_options.marker_input_mask ? " (with visibility mask)" : "");
     std::printf("  joint network   %s\n", check.has_joints() ? check.joint_net.describe().c_str()
                                                              : "none (marker-only model: no angles)");

@@ -425,11 +425,11 @@ TEST(Sequence, BadOptionsNameTheField) {
   SequenceOptions o;
   o.burn_in = 64;
   EXPECT_NE(error_of([&] { o.validate("cfg"); })
-                .find("cfg: burn_in = 64: must be in [0, length = 64)"),
+                .find("cfg: marker.sequence.burn_in = 64: must be in [0, length)"),
             std::string::npos);
   o = SequenceOptions();
   o.temporal_weight = o.per_frame_weight = o.none_weight = 0.0;
-  EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("at least one kind"), std::string::npos);
+  EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("weights sum to 0"), std::string::npos);
   EXPECT_EQ(parse_sequence_occlusion("per-frame", "k"), SequenceOcclusion::kPerFrame);
   EXPECT_STREQ(to_string(SequenceOcclusion::kRecorded), "recorded");
   EXPECT_NE(error_of([&] { parse_sequence_occlusion("sometimes", "k"); }).find("\"sometimes\""),

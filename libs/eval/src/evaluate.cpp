@@ -208,8 +208,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
     }
     other_labels.push_back("model " + std::to_string(i + 2) + " (" + to_string(b->marker_kind));
     sum.notes.push_back(other_labels.back() + "): " + opt.compare[i] + " (" + kind + ", marker net " +
-                        (b->marker_kind == NetKind::kMlp ? b->marker_net.describe()
-                                                         : b->marker_gru.describe()) +
+                        b->describe_marker_net() +
                         ")");
     others.push_back(std::move(b));
   }

@@ -226,6 +226,8 @@ Dataset load_dataset(const std::string& path, const DataOptions& options) {
       ro.fused = keep && options.targets == TargetSource::kFused;
       const Session s = keep ? read_entry_session(*e, ro) : read_session_info(e->path);
       builder.add(s, e->path, e->subject, split);
+      builder.dataset().sessions.back().start_s = e->start_s;
+      builder.dataset().sessions.back().end_s = e->end_s;
     }
   }
   builder.finish();

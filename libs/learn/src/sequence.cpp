@@ -1,5 +1,7 @@
 #include "fingertrack/learn/sequence.h"
 
+#include "fingertrack/io/manifest.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -56,7 +58,14 @@ SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& spl
     any_session = true;
     SessionReadOptions ro;
     ro.imu = ro.truth = ro.fused = ro.pred = false;
-    const Session s = read_session(u.path, ro);
+    // The same frames as the dataset: the manifest entry's time range.
+    ManifestEntry entry;
+    entry.file = entry.path = u.path;
+    entry.subject = u.subject;
+    entry.split = u.split;
+    entry.start_s = u.start_s;
+    entry.end_s = u.end_s;
+    const Session s = read_entry_session(entry, ro);
     FT_CHECK_INPUT(s.marker_names == dataset.marker_names, u.path, "session '", s.session,
                    "' has markers ", join(s.marker_names), " but the dataset ", dataset.name,
                    " has ", join(dataset.marker_names), " (the file changed since it was loaded)");

@@ -161,7 +161,7 @@ std::vector<Field> fields_of(TrainOptions* o) {
   add("marker.sequence.mean_visible_s", Kind::kDouble, &q.mean_visible_s,
       "gru: mean visible time between a marker's temporal occlusions (s)");
   add("marker.sequence.min_visible", Kind::kInt, &q.min_visible,
-      "gru: alignment-capable markers always left visible (>= 3)");
+      "gru: alignment-capable markers the augmentation always leaves visible (as evaluate's)");
   add("marker.sequence.visible_loss_weight", Kind::kDouble, &q.visible_loss_weight,
       "gru: loss weight of visible markers (hidden markers weigh 1)");
   add("marker.sequence.windows_per_epoch", Kind::kInt, &q.windows_per_epoch,
@@ -527,8 +527,7 @@ void SequenceOptions::validate(const std::string& where) const {
                  "max_duration_s = ", max_duration_s, ": must be > 0");
   FT_CHECK_INPUT(std::isfinite(mean_visible_s) && mean_visible_s > 0.0, where, p,
                  "mean_visible_s = ", mean_visible_s, ": must be > 0");
-  FT_CHECK_INPUT(min_visible >= 3, where, p, "min_visible = ", min_visible,
-                 ": the alignment needs at least 3 visible markers");
+  FT_CHECK_INPUT(min_visible >= 0, where, p, "min_visible = ", min_visible, ": must be >= 0");
   FT_CHECK_INPUT(std::isfinite(visible_loss_weight) && visible_loss_weight >= 0.0 &&
                      visible_loss_weight <= 1.0,
                  where, p, "visible_loss_weight = ", visible_loss_weight, ": must be in [0, 1]");

@@ -15,6 +15,7 @@
 //   angles:    the targets, radians.
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -43,7 +44,10 @@ struct SessionUsage {
   std::string path;
   std::string subject;
   std::string split;
-  int64_t frames = 0;              // in the file
+  // The manifest entry's time range on the session's /time ([start_s, end_s), NaN = open).
+  double start_s = std::numeric_limits<double>::quiet_NaN();
+  double end_s = std::numeric_limits<double>::quiet_NaN();
+  int64_t frames = 0;              // in the file (in its time range)
   int64_t used = 0;                // usable frames kept (after stride)
   int64_t occluded = 0;            // left out: a marker missing or non-finite
   int64_t invalid = 0;             // left out: /fused/valid = 0
