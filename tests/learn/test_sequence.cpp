@@ -245,6 +245,37 @@ TEST(Sequence, TimeSinceSeenOnAHandMadePattern) {
   }
 }
 
+// hold_hidden_inputs: a hidden marker's coordinates are its aligned position of the last
+// frame it was seen (rest pose: its template position), 0 when not seen since the start.
+TEST(Sequence, HeldInputsAreTheLastSeenPosition) {
+  TempDir dir;
+  const Dataset ds = write_dataset(
+      dir,
+      {rest_pose_session("S1_01", 64,
+                         [](int64_t t, int m) { return (m == 4 && t >= 10 && t < 40) || (m == 6 && t < 20); })},
+      clean_session("S2_01", 64));
+  SequenceOptions o = only(SequenceOcclusion::kNone);
+  o.length = 64;
+  o.burn_in = 3;
+  const SequenceSplit split = load_sequence_split(ds, "train", o);
+  MarkerSampleLayout layout = layout_of(ds, true, true);
+  layout.inputs.hold_hidden_inputs = true;
+  const SequenceSampler sampler(split, layout, o, OcclusionOptions{}, ds.marker_names, "test");
+  Window win(sampler);
+  Rng rng(3);
+  sampler.window(0, rng, win.x.data(), win.y.data(), win.w.data());
+  for (int t = 0; t < 64; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(win.in(t, 4)[k], ds.template_H(k, 4), 2e-5) << t;  // seen in frames 0-9
+      if (t < 20)
+        EXPECT_EQ(win.in(t, 6)[k], 0.0f) << t;
+      else
+        EXPECT_NEAR(win.in(t, 6)[k], ds.template_H(k, 6), 2e-5) << t;
+    }
+    EXPECT_EQ(win.mask(t, 4), (t >= 10 && t < 40) ? 0.0f : 1.0f);
+  }
+}
+
 // Many windows of one sampler, checked frame by frame against the split's recorded
 // visibility: a real occlusion is never shown and has weight 0; an augmented one has input
 // 0, a known target and weight 1 after burn-in; at least min(min_visible, seen) of the

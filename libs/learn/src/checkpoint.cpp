@@ -67,6 +67,7 @@ void write_meta(torch::serialize::OutputArchive& a, const CheckpointMeta& m, con
   a.write("head", c10::IValue(std::vector<int64_t>(m.spec.head.begin(), m.spec.head.end())));
   a.write("time_inputs", c10::IValue(m.marker_options.time_since_seen_inputs));
   a.write("time_cap_s", c10::IValue(double(m.marker_options.time_since_seen_cap_s)));
+  a.write("hold_inputs", c10::IValue(m.marker_options.hold_hidden_inputs));
   a.write("fingerprint", c10::IValue(m.fingerprint));
   a.write("config_toml", c10::IValue(m.config_toml));
   a.write("norm_enabled", c10::IValue(n.enabled));
@@ -102,6 +103,7 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
     for (int64_t h : v.toIntVector()) r.meta.spec.head.push_back(int(h));
   if (a.try_read("time_inputs", v)) r.meta.marker_options.time_since_seen_inputs = v.toBool();
   if (a.try_read("time_cap_s", v)) r.meta.marker_options.time_since_seen_cap_s = float(v.toDouble());
+  if (a.try_read("hold_inputs", v)) r.meta.marker_options.hold_hidden_inputs = v.toBool();
   r.meta.fingerprint = read_value(a, "fingerprint", path).toStringRef();
   r.meta.config_toml = read_value(a, "config_toml", path).toStringRef();
   r.norm.enabled = read_value(a, "norm_enabled", path).toBool();

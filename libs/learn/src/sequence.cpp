@@ -195,6 +195,7 @@ SequenceSampler::SequenceSampler(const SequenceSplit& split, const MarkerSampleL
   temporal_ = occlusion::TemporalMaskGenerator(M, options.max_duration_s, so, capable_, may_drop_);
   augmented_.assign(size_t(options.length) * M, 0);
   last_seen_.assign(size_t(M), 0.0);
+  held_.assign(size_t(3 * M), 0.0f);
 }
 
 int64_t SequenceSampler::num_windows() const { return int64_t(window_starts_.size()); }
@@ -246,6 +247,7 @@ void SequenceSampler::window(int64_t start, Rng& rng, float* x, float* y, float*
   const int mask_at = 3 * M, time_at = 3 * M + (layout_.inputs.marker_input_mask ? M : 0);
   uint8_t visible[kMaxObjectSpaceMarkers];
   std::fill(last_seen_.begin(), last_seen_.end(), double(nan));
+  std::fill(held_.begin(), held_.end(), 0.0f);
   for (int t = 0; t < T; ++t) {
     const int64_t row = first + t;
     const uint8_t* seen = &split_->seen[size_t(row) * M];
@@ -283,6 +285,15 @@ void SequenceSampler::window(int64_t start, Rng& rng, float* x, float* y, float*
     const double now = split_->time[size_t(row)];
     for (int m = 0; m < M; ++m) {
       if (visible[m]) last_seen_[size_t(m)] = now;
+      if (layout_.inputs.hold_hidden_inputs) {
+        // The runtime's rule: the object-space position of the last frame it was seen.
+        float* c = xt + 3 * m;
+        float* h = &held_[size_t(3 * m)];
+        if (visible[m])
+          std::copy(c, c + 3, h);
+        else
+          std::copy(h, h + 3, c);
+      }
       if (layout_.inputs.marker_input_mask) xt[mask_at + m] = visible[m] ? 1.0f : 0.0f;
       if (layout_.inputs.time_since_seen_inputs) {
         const double last = last_seen_[size_t(m)];

@@ -126,6 +126,8 @@ std::vector<Field> fields_of(TrainOptions* o) {
       "align on all visible markers (true, reference) or the visible alignment markers");
   add("marker.time_since_seen_inputs", Kind::kBool, &m.inputs.time_since_seen_inputs,
       "append each marker's time since it was last seen (s, capped) to the inputs (gru: always)");
+  add("marker.hold_hidden_inputs", Kind::kBool, &m.inputs.hold_hidden_inputs,
+      "gru: a hidden marker's inputs hold its object-space position when last seen (not 0)");
   add("marker.time_since_seen_cap_s", Kind::kFloat, &m.inputs.time_since_seen_cap_s,
       "cap of the time-since-seen inputs (s)");
   add("marker.val_samples_per_frame", Kind::kInt, &m.val_samples_per_frame,
@@ -474,6 +476,8 @@ void check_marker(const MarkerPredictorOptions& n, const std::string& where) {
   FT_CHECK_INPUT(n.kind != NetKind::kMlp || !n.inputs.time_since_seen_inputs, where,
                  "marker.time_since_seen_inputs = true needs a recurrent marker.kind (\"gru\"): "
                  "the per-frame training samples have no history");
+  FT_CHECK_INPUT(n.kind != NetKind::kMlp || !n.inputs.hold_hidden_inputs, where,
+                 "marker.hold_hidden_inputs = true needs a recurrent marker.kind (\"gru\")");
   if (n.kind == NetKind::kGru) n.sequence.validate(where);
   FT_CHECK_INPUT(n.val_samples_per_frame >= 1 && n.val_samples_per_frame <= 100, where, name,
                  ".val_samples_per_frame = ", n.val_samples_per_frame, ": must be in [1, 100]");

@@ -122,6 +122,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   if (kind == ModelKind::kJoint) {
     meta.marker_options.marker_input_mask = false;
     meta.marker_options.time_since_seen_inputs = false;
+    meta.marker_options.hold_hidden_inputs = false;
   }
   meta.fingerprint = ds.fingerprint();
   meta.config_toml = to_toml(o);

@@ -118,6 +118,9 @@ void ModelBundle::validate(const std::string& where) const {
                  where, "model format version 1 holds an mlp marker net without time inputs (this one: ",
                  to_string(marker_kind), marker_options.time_since_seen_inputs ? ", time inputs" : "",
                  "); use version ", kModelFormatVersion);
+  FT_CHECK_INPUT(!marker_options.hold_hidden_inputs || marker_kind != NetKind::kMlp, where,
+                 "marker_options.hold_hidden_inputs needs a recurrent marker net (this one: ",
+                 to_string(marker_kind), ")");
   FT_CHECK_INPUT(hand == "left" || hand == "right", where, "hand is '", hand,
                  "', expected 'left' or 'right'");
   FT_CHECK_INPUT(length_unit == "m", where, "length unit is '", length_unit, "', expected 'm'");

@@ -167,6 +167,7 @@ json metadata_json(const ModelBundle& b) {
   if (b.format_version >= 2) {
     opts["time_since_seen_inputs"] = b.marker_options.time_since_seen_inputs;
     opts["time_since_seen_cap_s"] = b.marker_options.time_since_seen_cap_s;
+    opts["hold_hidden_inputs"] = b.marker_options.hold_hidden_inputs;
     meta["marker_kind"] = kind.name();
     meta["marker_contract"] = to_string(kind.contract());
     meta["marker_state_size"] = b.marker_state_size();
@@ -246,6 +247,7 @@ ModelBundle bundle_from_module(torch::jit::Module& m, torch::jit::ExtraFilesMap&
     b.marker_options.time_since_seen_inputs = opts.value("time_since_seen_inputs", false);
     b.marker_options.time_since_seen_cap_s =
         opts.value("time_since_seen_cap_s", MarkerNetOptions{}.time_since_seen_cap_s);
+    b.marker_options.hold_hidden_inputs = opts.value("hold_hidden_inputs", false);
     b.marker_kind = parse_net_kind(json_get<std::string>(meta, "marker_kind", path), path);
     const std::string contract = json_get<std::string>(meta, "marker_contract", path);
     const MarkerNetKind& kind = marker_net_kind(b.marker_kind);
@@ -300,6 +302,8 @@ void save_model_file(const std::string& path, const ModelBundle& b) {
                          b.marker_options.time_since_seen_inputs);
     m.register_attribute("time_since_seen_cap_s", c10::FloatType::get(),
                          double(b.marker_options.time_since_seen_cap_s));
+    m.register_attribute("hold_hidden_inputs", c10::BoolType::get(),
+                         b.marker_options.hold_hidden_inputs);
   }
   m.register_attribute("length_unit", c10::StringType::get(), b.length_unit);
   m.register_attribute("angle_unit", c10::StringType::get(), b.angle_unit);

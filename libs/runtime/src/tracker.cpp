@@ -89,6 +89,7 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   for (auto* v : {&state, &state_prev, &state_next, &state_scratch}) v->assign(S, 0.0f);
   last_seen_t.assign(M, -std::numeric_limits<double>::infinity());
   for (auto* v : {&tss, &tss_prev, &tss_x}) v->assign(M, 0.0f);
+  held_O.assign(3 * M, 0.0f);
   all_visible.assign(M, 1);
   prev_p_W.assign(3 * M, 0.0f);
   prev_est_W.assign(3 * M, 0.0f);
@@ -111,6 +112,9 @@ AlignStatus Tracker::Impl::predict_markers(const float* p_W, const uint8_t* v, b
                       b.alignment_markers, o_obs, X_WO);
   if (st != AlignStatus::kOk || !run_net) return st;
   std::copy(o_obs, o_obs + 3 * M, net_in.begin());
+  if (b.marker_options.hold_hidden_inputs)
+    for (int m = 0; m < M; ++m)
+      if (!v[m]) std::copy(&held_O[3 * m], &held_O[3 * m] + 3, net_in.begin() + 3 * m);
   int at = 3 * M;
   if (b.marker_options.marker_input_mask) {
     for (int m = 0; m < M; ++m) net_in[at + m] = v[m] ? 1.0f : 0.0f;
@@ -352,6 +356,9 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   std::swap(s.tss_prev, s.tss);
   for (int m = 0; m < s.M; ++m)
     if (s.vis[m]) s.last_seen_t[m] = t;
+  if (s.b.marker_options.hold_hidden_inputs)
+    for (int m = 0; m < s.M; ++m)
+      if (s.vis[m]) std::copy(&s.obs_O[3 * m], &s.obs_O[3 * m] + 3, &s.held_O[3 * m]);
   return s.out;
 }
 

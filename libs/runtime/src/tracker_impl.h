@@ -102,6 +102,9 @@ struct Tracker::Impl {
   // frame's inputs and last tracked frame's.
   std::vector<double> last_seen_t;
   std::vector<float> tss, tss_prev, tss_x;
+  // MarkerNetOptions::hold_hidden_inputs: each marker's object-space position in the last
+  // tracked frame it was seen (3M; 0 = not since the start or a reset).
+  std::vector<float> held_O;
 
   bool have_pose = false;
   bool any_update = false;

@@ -35,6 +35,7 @@ void Tracker::Impl::reset_temporal() {
   std::fill(state.begin(), state.end(), 0.0f);
   std::fill(state_prev.begin(), state_prev.end(), 0.0f);
   std::fill(last_seen_t.begin(), last_seen_t.end(), -std::numeric_limits<double>::infinity());
+  std::fill(held_O.begin(), held_O.end(), 0.0f);
 }
 
 // Two offsets per marker, in object space:

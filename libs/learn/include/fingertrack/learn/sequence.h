@@ -8,7 +8,9 @@
 //   visible_t = seen_t & !augmented_t
 //   X_t       = rigid alignment of the visible markers to the template (on all visible
 //               markers, or on the visible alignment markers: layout.inputs.align_on_all_visible)
-//   input_t   = [ X_t^-1 p_t for visible markers, 0 for hidden (3M)
+//   input_t   = [ X_t^-1 p_t for visible markers, 0 for hidden (3M; with
+//                 layout.inputs.hold_hidden_inputs a hidden marker holds its X^-1 p of the last
+//                 window frame it was visible in, 0 when not since the window start)
 //               | visible mask (M)                        if layout.inputs.marker_input_mask
 //               | time since each marker was last visible (M)
 //                                                          if layout.inputs.time_since_seen_inputs
@@ -106,6 +108,7 @@ class SequenceSampler {
   bool align_frame(int64_t row, const uint8_t* visible, float* x, Alignment* X_WO) const;
   bool keeps_min_visible(const uint8_t* visible, const uint8_t* seen) const;
 
+  mutable std::vector<float> held_;  // hold_hidden_inputs: last seen object-space positions
   const SequenceSplit* split_;
   MarkerSampleLayout layout_;
   SequenceOptions options_;

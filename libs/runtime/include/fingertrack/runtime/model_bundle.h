@@ -121,6 +121,10 @@ struct MarkerNetOptions {
   // when it has not been seen since the start (or a reset). Recurrent marker nets use it.
   bool time_since_seen_inputs = false;
   float time_since_seen_cap_s = 2.0f;
+  // A hidden marker's coordinate inputs hold its object-space position from the last frame it
+  // was seen (0 when not seen since the start or a reset) instead of 0: the net corrects a
+  // hand-relative last known position rather than recalling it. Recurrent marker nets only.
+  bool hold_hidden_inputs = false;
 };
 
 struct ModelBundle {
