@@ -4,6 +4,9 @@
 // gru = 1: the recurrent marker net of the default size (one GRU layer of 128 hidden, head
 // straight to 3M, mask and time-since-seen inputs: 5M = 45 inputs) with random weights in
 // front of the reference joint net; its TorchScript counterpart is `step` + predict_joints.
+// net = 0 / 1 / 2 (BM_TrackerFrame, BM_EigenNetworks): the mlp, that gru, or a temporal
+// convolution (tcn) of 6 layers of 64 channels (kernel 2, dilations 1-32: 64 frames of
+// receptive field, 4013 floats of state), random weights, the same inputs.
 //
 // Data: ../shared/data/pavllo2018 and configs/hand/pavllo2018.toml relative to the source
 // tree (derived from this file's path; FT_SOURCE_DIR in the environment overrides).
@@ -48,8 +51,8 @@ long rss_kb() {
 
 // Everything the benchmarks share, made once.
 struct Fixture {
-  ModelBundle bundle, gru_bundle;
-  std::string model_path, gru_model_path;
+  ModelBundle bundle, gru_bundle, tcn_bundle;
+  std::string model_path, gru_model_path, tcn_model_path;
   int M = 0;
   // Frames from the hand model's kinematics under a moving pose.
   std::vector<float> p;       // [T, M, 3]
@@ -68,6 +71,9 @@ struct Fixture {
     gru_bundle = testing::with_random_gru(bundle, {128}, 3);
     gru_model_path = "/tmp/fingertrack_bench_gru.pt";
     save_model_file(gru_model_path, gru_bundle);
+    tcn_bundle = testing::with_random_tcn(bundle, {64, 64, 64, 64, 64, 64}, 3);
+    tcn_model_path = "/tmp/fingertrack_bench_tcn.pt";
+    save_model_file(tcn_model_path, tcn_bundle);
     M = bundle.num_markers();
     const HandModel hand = HandModel::parse(bundle.hand_model, hand_path);
     HandData d = hand.make_data();
@@ -110,7 +116,8 @@ void report_percentiles(benchmark::State& state, std::vector<double>& us) {
 void BM_TrackerFrame(benchmark::State& state) {
   Fixture& f = fixture();
   const bool occluded = state.range(0) != 0;
-  Tracker tr(state.range(1) ? f.gru_model_path : f.model_path);
+  const int64_t net = state.range(1);
+  Tracker tr(net == 2 ? f.tcn_model_path : net == 1 ? f.gru_model_path : f.model_path);
   f.rss_tracker_kb = rss_kb();
   const std::vector<uint8_t>& vis = occluded ? f.occl : f.full;
   std::vector<double> us;
@@ -138,16 +145,17 @@ void BM_TrackerFrame(benchmark::State& state) {
   state.counters["rss_after_frames_MB"] = f.rss_frames_kb / 1024.0;
 }
 BENCHMARK(BM_TrackerFrame)
-    ->ArgsProduct({{0, 1}, {0, 1}})
-    ->ArgNames({"occluded", "gru"})
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->ArgNames({"occluded", "net"})
     ->UseManualTime()
     ->MinTime(2.0);
 
-// The two networks alone in plain Eigen (what the tracker runs), batch 1; gru: one step of
-// the recurrent marker net (its state carried from iteration to iteration).
+// The two networks alone in plain Eigen (what the tracker runs), batch 1; gru / tcn: one step
+// of the marker net (its state carried from iteration to iteration).
 void BM_EigenNetworks(benchmark::State& state) {
   Fixture& f = fixture();
-  const ModelBundle& b = state.range(0) ? f.gru_bundle : f.bundle;
+  const int64_t net = state.range(0);
+  const ModelBundle& b = net == 2 ? f.tcn_bundle : net == 1 ? f.gru_bundle : f.bundle;
   const int w = b.joint_net.max_width();
   std::vector<float> a(w), c(w), x(b.marker_net_inputs(), 0.0f), y(27), q(26);
   std::vector<float> s(b.marker_state_size(), 0.0f), scratch(marker_net_scratch_size(b));
@@ -166,7 +174,7 @@ void BM_EigenNetworks(benchmark::State& state) {
   }
   report_percentiles(state, us);
 }
-BENCHMARK(BM_EigenNetworks)->Arg(0)->Arg(1)->ArgName("gru")->UseManualTime()->MinTime(1.0);
+BENCHMARK(BM_EigenNetworks)->Arg(0)->Arg(1)->Arg(2)->ArgName("net")->UseManualTime()->MinTime(1.0);
 
 // The same two networks through the TorchScript interpreter: loaded module, InferenceMode,
 // one thread, batch 1 (predict_markers, or gru: step with its state, then predict_joints).

@@ -50,6 +50,40 @@ TEST(Export, BundleFromARunHoldsBothNetworksAndTheMetadata) {
   EXPECT_TRUE(mlp_forward(back.joint_net, back.joint_norm, x).isApprox(mlp_forward(b.joint_net, b.joint_norm, x)));
 }
 
+// A run with a tcn marker net exports its checkpoint's weights, and the model file's
+// TorchScript methods agree with them (load_model_file checks them).
+TEST(Export, TcnRunExportsTheCheckpointsNet) {
+  TempDir tmp;
+  const std::string manifest = testing::write_small_dataset(tmp.file(""));
+  TrainRequest r;
+  r.dataset = manifest;
+  r.out = tmp.file("run");
+  r.models = "marker";
+  r.options = testing::tiny_options();
+  r.options.marker.kind = NetKind::kTcn;
+  r.options.marker.hidden = {8, 8};
+  r.options.marker.dropout = {0.0, 0.0};
+  r.options.marker.sequence.length = 16;
+  r.options.marker.sequence.burn_in = 4;
+  r.options.marker.sequence.windows_per_epoch = 32;
+  r.options.marker.sequence.val_windows = 8;
+  r.options.trainer.batch_size = 16;
+  r.options.trainer.max_epochs = 1;
+  run_training(r);
+  const ModelBundle b = bundle_from_run(r.out);
+  EXPECT_EQ(b.marker_kind, NetKind::kTcn);
+  EXPECT_TRUE(b.marker_net.layers.empty());
+  EXPECT_EQ(b.describe_marker_net(), "tcn(45: 8x2 k2 d1-2)-27");
+  const ModelCheckpoint c = read_model_checkpoint(r.out + "/marker/best.pt");
+  ASSERT_EQ(c.tcn.layers.size(), 2u);
+  EXPECT_EQ(b.marker_tcn.layers[1].W, c.tcn.layers[1].W);
+  EXPECT_EQ(b.marker_tcn.head.layers[0].W, c.tcn.head.layers[0].W);
+  save_model_file(tmp.file("model.pt"), b);
+  const ModelBundle back = load_model_file(tmp.file("model.pt"));
+  EXPECT_EQ(back.marker_state_size(), 45 + 2 * 8);
+  EXPECT_EQ(back.marker_tcn.layers[0].W, b.marker_tcn.layers[0].W);
+}
+
 // A marker-only run exports (test_marker_only.cpp); a run that has not finished a model it
 // trains does not.
 TEST(Export, RunWithAnUnfinishedModelIsRefused) {

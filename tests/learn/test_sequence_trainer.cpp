@@ -124,6 +124,111 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
                            read_model_checkpoint(split.file("last.pt")).gru));
 }
 
+bool same_weights(const TcnNet& a, const TcnNet& b) {
+  if (a.layers.size() != b.layers.size() || a.head.layers.size() != b.head.layers.size())
+    return false;
+  for (size_t i = 0; i < a.layers.size(); ++i)
+    if (a.layers[i].W != b.layers[i].W || a.layers[i].b != b.layers[i].b ||
+        a.layers[i].kernel != b.layers[i].kernel || a.layers[i].dilation != b.layers[i].dilation)
+      return false;
+  for (size_t i = 0; i < a.head.layers.size(); ++i)
+    if (a.head.layers[i].W != b.head.layers[i].W || a.head.layers[i].b != b.head.layers[i].b)
+      return false;
+  return true;
+}
+
+// The torch TCN over a whole sequence (zero state = zero left padding) and the runtime's
+// one-frame step on its exported weights give the same outputs and states, over more frames
+// than the receptive field; and a window continued from a carried state equals the whole.
+TEST(SequenceNet, TorchTcnMatchesTheRuntimeStepFrameByFrame) {
+  NetSpec spec;
+  spec.kind = NetKind::kTcn;
+  spec.inputs = 10;
+  spec.hidden = {8, 6, 7};
+  spec.dropout = {0.0, 0.0, 0.0};
+  spec.head = {5};
+  spec.outputs = 4;
+  auto net = make_sequence_net(spec, make_cpu_generator(3));
+  const int S = 10 + 2 * 8 + 4 * 6;
+  ASSERT_EQ(net->state_size(), S);
+  int64_t n = 0;
+  for (const auto& p : net->parameters()) n += p.numel();
+  EXPECT_EQ(n, spec.num_parameters());
+  net->eval();
+  const int64_t T = 13;
+  torch::manual_seed(0);
+  const torch::Tensor x = torch::randn({2, T, spec.inputs});
+  torch::Tensor y, state, y1, s1, y2, s2;
+  {
+    torch::NoGradGuard no_grad;
+    std::tie(y, state) = net->forward(x, torch::zeros({2, S}), nullptr);
+    std::tie(y1, s1) = net->forward(x.narrow(1, 0, 5), torch::zeros({2, S}), nullptr);
+    std::tie(y2, s2) = net->forward(x.narrow(1, 5, T - 5), s1, nullptr);
+  }
+  EXPECT_LT((torch::cat({y1, y2}, 1) - y).abs().max().item<float>(), 1e-5f);
+  EXPECT_LT((s2 - state).abs().max().item<float>(), 1e-6f);
+  ModelBundle b;
+  net->to_runtime(&b);
+  ASSERT_EQ(b.marker_kind, NetKind::kTcn);
+  const TcnNet& tcn = b.marker_tcn;
+  ASSERT_EQ(tcn.state_size(), S);
+  ASSERT_EQ(tcn.receptive_field(), 8);
+  ASSERT_EQ(tcn.inputs(), 10);
+  ASSERT_EQ(tcn.outputs(), 4);
+  EXPECT_EQ(tcn.layers[2].dilation, 4);
+  EXPECT_EQ(tcn.layers[2].kernel, kTcnKernel);
+  // Only the marker fields the step reads: the bundle's norm is identity.
+  std::vector<float> h(size_t(S), 0.0f), out(4), scratch(size_t(marker_net_scratch_size(b)));
+  const torch::Tensor xc = x.select(0, 1).contiguous(), yc = y.select(0, 1).contiguous();
+  float worst = 0.0f;
+  for (int64_t t = 0; t < T; ++t) {
+    marker_net_step(b, xc.data_ptr<float>() + t * spec.inputs, h.data(), out.data(), h.data(),
+                    scratch.data());
+    for (int k = 0; k < 4; ++k)
+      worst = std::max(worst, std::abs(out[size_t(k)] - yc.data_ptr<float>()[t * 4 + k]));
+  }
+  EXPECT_LT(worst, 1e-5f);
+  const torch::Tensor sc = state.select(0, 1).contiguous();
+  for (int k = 0; k < S; ++k) EXPECT_NEAR(h[size_t(k)], sc.data_ptr<float>()[k], 1e-5) << k;
+}
+
+TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
+  TrainOptions o = gru_options();
+  o.marker.kind = NetKind::kTcn;
+  o.marker.hidden = {16, 16, 16};
+  o.marker.dropout = {0.0, 0.0, 0.0};
+  o.validate("test");
+  o.trainer.max_epochs = 6;
+  o.trainer.lr = 3e-3;
+  o.marker.sequence.windows_per_epoch = 128;
+  TempDir full, again, split;
+  const ModelTrainSummary a = train_model(ModelKind::kMarker, dataset(), o, full.path(), false);
+  ASSERT_EQ(a.log.size(), 6u);
+  EXPECT_EQ(a.architecture, "tcn " + std::to_string(5 * dataset().num_markers()) + "-16-16-16-" +
+                                std::to_string(3 * dataset().num_markers()));
+  EXPECT_EQ(a.figures.what, "hidden markers");
+  EXPECT_GT(a.figures.count, 0);
+  EXPECT_LT(a.best_val_loss, 0.9 * a.log.front().val_loss) << a.log.front().val_loss;
+  const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));
+  EXPECT_EQ(c.net_kind, NetKind::kTcn);
+  EXPECT_TRUE(c.net.layers.empty());
+  EXPECT_TRUE(c.gru.layers.empty());
+  EXPECT_EQ(c.tcn.state_size(), 5 * dataset().num_markers() + 2 * 16 + 4 * 16);
+  EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
+
+  train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
+  EXPECT_TRUE(same_weights(c.tcn, read_model_checkpoint(again.file("best.pt")).tcn));
+
+  TrainHooks stop_after_2;
+  stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
+  train_model(ModelKind::kMarker, dataset(), o, split.path(), false, stop_after_2);
+  const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
+  EXPECT_TRUE(b.resumed);
+  EXPECT_EQ(b.epochs, 6);
+  EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).tcn,
+                           read_model_checkpoint(split.file("last.pt")).tcn));
+}
+
 TEST(SequenceTrainer, ConfigErrorsNameTheKey) {
   TrainOptions o = testing::tiny_options();
   o.marker.head = {8};
@@ -147,6 +252,13 @@ TEST(SequenceTrainer, ConfigErrorsNameTheKey) {
   const TrainOptions q = parse_train_options(to_toml(p), "round trip");
   EXPECT_EQ(q.marker.kind, NetKind::kGru);
   EXPECT_EQ(q.marker.sequence.length, 32);
+  set_train_option(&p, "marker.kind", "\"tcn\"", "cli");
+  EXPECT_EQ(parse_train_options(to_toml(p), "round trip").marker.kind, NetKind::kTcn);
+  o = gru_options();
+  o.marker.kind = NetKind::kTcn;
+  o.marker.hidden.assign(13, 8);
+  o.marker.dropout.assign(13, 0.0);
+  EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("at most 12"), std::string::npos);
 }
 
 }  // namespace

@@ -55,6 +55,31 @@ inline GruNet random_gru(int inputs, const std::vector<int>& hidden, const std::
   return net;
 }
 
+// A random TCN: conv layers of `channels` (layer i: `kernel` taps, dilation 2^i, relu), then
+// a dense head of `head` sizes (the last one linear).
+inline TcnNet random_tcn(int inputs, const std::vector<int>& channels, const std::vector<int>& head,
+                         uint32_t seed, int kernel = 2, float scale = 0.8f) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  TcnNet net;
+  int prev = inputs;
+  for (size_t i = 0; i < channels.size(); ++i) {
+    TcnLayer l;
+    l.kernel = kernel;
+    l.dilation = 1 << i;
+    l.W.resize(channels[i], kernel * prev);
+    l.b.resize(channels[i]);
+    for (int k = 0; k < l.W.size(); ++k) l.W.data()[k] = scale * n(rng) / std::sqrt(float(kernel * prev));
+    for (int k = 0; k < l.b.size(); ++k) l.b[k] = 0.1f * n(rng);
+    net.layers.push_back(std::move(l));
+    prev = channels[i];
+  }
+  std::vector<int> sizes = {prev};
+  sizes.insert(sizes.end(), head.begin(), head.end());
+  net.head = random_mlp(sizes, seed + 7);
+  return net;
+}
+
 // `b` with its marker net replaced by a random GRU (mask and time-since-seen inputs): the
 // predictions stay within a few centimetres of the template (output normalization), so the
 // tracker's gates and limits see plausible hands.
@@ -71,6 +96,17 @@ inline ModelBundle with_random_gru(ModelBundle b, const std::vector<int>& hidden
   b.marker_norm.input_std.tail(2 * M).setConstant(0.5f);  // mask and seconds
   b.marker_norm.output_mean = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 3 * M);
   b.marker_norm.output_std = Eigen::VectorXf::Constant(3 * M, output_std_m);
+  return b;
+}
+
+// The same with a random TCN marker net.
+inline ModelBundle with_random_tcn(ModelBundle b, const std::vector<int>& channels, uint32_t seed,
+                                   float output_std_m = 0.01f, int kernel = 2) {
+  const int M = b.num_markers();
+  b = with_random_gru(std::move(b), {1}, seed, output_std_m);  // inputs and normalization
+  b.marker_kind = NetKind::kTcn;
+  b.marker_gru = GruNet();
+  b.marker_tcn = random_tcn(b.marker_net_inputs(), channels, {3 * M}, seed, kernel);
   return b;
 }
 

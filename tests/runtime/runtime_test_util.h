@@ -72,4 +72,10 @@ inline ModelBundle random_gru_bundle(uint32_t seed = 1, const std::vector<int>& 
   return with_random_gru(random_bundle(seed), hidden, seed + 50, 0.05f);
 }
 
+// random_bundle() with a small TCN marker net (inputs 5M).
+inline ModelBundle random_tcn_bundle(uint32_t seed = 1, const std::vector<int>& channels = {12, 10},
+                                     int kernel = 2) {
+  return with_random_tcn(random_bundle(seed), channels, seed + 50, 0.05f, kernel);
+}
+
 }  // namespace fingertrack::testing

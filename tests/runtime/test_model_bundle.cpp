@@ -213,7 +213,9 @@ TEST(ModelBundle, NetKindNamesAndSizes) {
   EXPECT_EQ(parse_net_kind("mlp", "x"), NetKind::kMlp);
   const std::string e = testing::error_of([] { parse_net_kind("lstm", "model.pt"); });
   EXPECT_NE(e.find("model.pt"), std::string::npos) << e;
-  EXPECT_NE(e.find("\"lstm\" is not known (known: \"mlp\", \"gru\")"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"lstm\" is not known (known: \"mlp\", \"gru\", \"tcn\")"), std::string::npos) << e;
+  EXPECT_STREQ(to_string(NetKind::kTcn), "tcn");
+  EXPECT_EQ(parse_net_kind("tcn", "x"), NetKind::kTcn);
 
   const ModelBundle g = testing::random_gru_bundle(1, {12});
   EXPECT_EQ(g.marker_net_inputs(), 25);
@@ -275,6 +277,147 @@ TEST(ModelBundle, GruValidationNamesTheBrokenField) {
   b = good;
   b.marker_norm.input_std.resize(20);
   expect_invalid(b, "input_std has 20 values, expected 25");
+}
+
+// A TCN over a whole sequence written out the slow obvious way: every layer's output at every
+// frame from its inputs at t - (kernel - 1 - j) * dilation (zero before the first frame).
+// y: [T] outputs; *history: each layer's last history() inputs, oldest first (the state).
+void reference_tcn(const TcnNet& net, const Normalization& norm, const std::vector<Eigen::VectorXf>& xs,
+                   std::vector<Eigen::VectorXd>* y, Eigen::VectorXd* history) {
+  std::vector<Eigen::VectorXd> h;
+  for (const Eigen::VectorXf& in : xs) {
+    Eigen::VectorXd x = in.cast<double>();
+    if (norm.input_mean.size()) x -= norm.input_mean.cast<double>();
+    if (norm.input_std.size()) x = x.cwiseQuotient(norm.input_std.cast<double>());
+    h.push_back(x);
+  }
+  const int T = int(xs.size());
+  std::vector<double> state;
+  for (const TcnLayer& l : net.layers) {
+    const int n = l.inputs();
+    for (int t = T - l.history(); t < T; ++t)
+      for (int c = 0; c < n; ++c) state.push_back(t >= 0 ? h[size_t(t)][c] : 0.0);
+    std::vector<Eigen::VectorXd> next;
+    for (int t = 0; t < T; ++t) {
+      Eigen::VectorXd o = l.b.cast<double>();
+      for (int j = 0; j < l.kernel; ++j) {
+        const int src = t - (l.kernel - 1 - j) * l.dilation;
+        if (src < 0) continue;
+        for (int r = 0; r < l.outputs(); ++r)
+          for (int c = 0; c < n; ++c) o[r] += double(l.W(r, j * n + c)) * h[size_t(src)][c];
+      }
+      if (l.activation == Activation::kRelu) o = o.cwiseMax(0.0);
+      next.push_back(o);
+    }
+    h = next;
+  }
+  y->clear();
+  for (Eigen::VectorXd x : h) {
+    for (const DenseLayer& l : net.head.layers) {
+      Eigen::VectorXd o = l.W.cast<double>() * x + l.b.cast<double>();
+      if (l.activation == Activation::kRelu) o = o.cwiseMax(0.0);
+      x = o;
+    }
+    if (norm.output_std.size()) x = x.cwiseProduct(norm.output_std.cast<double>());
+    if (norm.output_mean.size()) x += norm.output_mean.cast<double>();
+    y->push_back(x);
+  }
+  *history = Eigen::Map<const Eigen::VectorXd>(state.data(), Eigen::Index(state.size()));
+}
+
+TEST(ModelBundle, TcnStepMatchesTheConvolutionOverTheSequence) {
+  // Three layers (dilations 1, 2, 4; widths not multiples of 8), kernel 2 and 3, a head with a
+  // hidden layer, non-identity normalization, more frames than the receptive field.
+  for (int kernel : {2, 3}) {
+    ModelBundle b = testing::random_tcn_bundle(4, {13, 9, 11}, kernel);
+    b.marker_tcn.head = testing::random_mlp({11, 7, 15}, 77);
+    const TcnNet& net = b.marker_tcn;
+    ASSERT_NO_THROW(b.validate("x"));
+    const int S = (kernel - 1) * (25 + 2 * 13 + 4 * 9);
+    ASSERT_EQ(net.state_size(), S);
+    ASSERT_EQ(b.marker_state_size(), S);
+    ASSERT_EQ(net.receptive_field(), 1 + (kernel - 1) * 7);
+    std::mt19937 rng(3);
+    std::normal_distribution<float> nd(0.0f, 1.0f);
+    std::vector<float> state(S, 0.0f), state2(S, 0.0f), next(S), out(15), out2(15);
+    std::vector<float> scratch(marker_net_scratch_size(b));
+    std::vector<Eigen::VectorXf> xs;
+    double worst_y = 0, worst_s = 0, moved = 0;
+    const int T = net.receptive_field() + 4;
+    for (int t = 0; t < T; ++t) {
+      Eigen::VectorXf x(25);
+      for (int i = 0; i < 25; ++i) x[i] = 0.05f * nd(rng);
+      x.tail(5).setConstant(0.3f * float(t));  // seconds
+      xs.push_back(x);
+      std::vector<Eigen::VectorXd> ref_y;
+      Eigen::VectorXd ref_state;
+      reference_tcn(net, b.marker_norm, xs, &ref_y, &ref_state);
+      // Separate buffers and in place must agree exactly.
+      marker_net_step(b, x.data(), state.data(), out.data(), next.data(), scratch.data());
+      state = next;
+      marker_net_step(b, x.data(), state2.data(), out2.data(), state2.data(), scratch.data());
+      ASSERT_EQ(ref_state.size(), S);
+      for (int i = 0; i < 15; ++i) {
+        const double r = ref_y.back()[i];
+        worst_y = std::max(worst_y, std::abs(out[i] - r) / (1.0 + std::abs(r)));
+        EXPECT_EQ(out[i], out2[i]);
+      }
+      for (int i = 0; i < S; ++i) {
+        worst_s = std::max(worst_s, std::abs(state[i] - ref_state[i]));
+        EXPECT_EQ(state[i], state2[i]);
+      }
+      // How much the history changes this frame's output (the test could not tell else).
+      std::vector<float> zeros(S, 0.0f), fresh(15);
+      marker_net_step(b, x.data(), zeros.data(), fresh.data(), zeros.data(), scratch.data());
+      for (int i = 0; i < 15; ++i) moved = std::max(moved, double(std::abs(fresh[i] - out[i])));
+    }
+    EXPECT_LT(worst_y, 1e-5) << "kernel " << kernel;
+    EXPECT_LT(worst_s, 1e-5) << "kernel " << kernel;
+    EXPECT_GT(moved, 1e-3) << "kernel " << kernel;
+  }
+}
+
+TEST(ModelBundle, TcnDescribeAndValidation) {
+  const ModelBundle good = testing::random_tcn_bundle(2, {12, 10});
+  ASSERT_NO_THROW(good.validate("x"));
+  EXPECT_EQ(good.describe_marker_net(), "tcn(25: 12-10 k2 d1-2)-15");
+  EXPECT_EQ(testing::random_tcn_bundle(2, {8, 8, 8}, 3).describe_marker_net(),
+            "tcn(25: 8x3 k3 d1-2-4)-15");
+  EXPECT_EQ(TcnNet{}.describe(), "(empty)");
+  EXPECT_EQ(good.marker_state_size(), 25 + 2 * 12);
+  ModelBundle b = good;
+  b.marker_tcn.layers[1].W.resize(10, 25);
+  expect_invalid(b, "marker_tcn: layer 1 W is 10 x 25, expected N x 24 (kernel 2 x 12 inputs)");
+  b = good;
+  b.marker_options.time_since_seen_inputs = false;
+  expect_invalid(b, "marker_tcn: layer 0 W is 12 x 50, expected N x 40");
+  b = good;
+  b.marker_tcn.layers[0].b.resize(11);
+  expect_invalid(b, "marker_tcn: layer 0 bias has 11 values, expected 12");
+  b = good;
+  b.marker_tcn.layers[1].dilation = 0;
+  expect_invalid(b, "marker_tcn: layer 1 kernel 2 / dilation 0: must be in [1, 16] / [1, 4096]");
+  b = good;
+  b.marker_tcn.layers[0].W(3, 4) = std::numeric_limits<float>::quiet_NaN();
+  expect_invalid(b, "marker_tcn: layer 0 has non-finite weights");
+  b = good;
+  b.marker_tcn.head = testing::random_mlp({12, 15}, 1);
+  expect_invalid(b, "marker_tcn head: takes 12 inputs, expected 10");
+  b = good;
+  b.marker_tcn.head.layers.back().activation = Activation::kRelu;
+  expect_invalid(b, "marker_tcn head: the last layer must be linear");
+  b = good;
+  b.marker_tcn.layers.clear();
+  expect_invalid(b, "marker_tcn: has no conv layers");
+  b = good;
+  b.marker_gru = testing::random_gru_bundle(2).marker_gru;
+  expect_invalid(b, "holds a gru marker net but marker_kind is tcn");
+  b = testing::random_gru_bundle(2);
+  b.marker_tcn = good.marker_tcn;
+  expect_invalid(b, "holds a tcn marker net but marker_kind is gru");
+  b = good;
+  b.format_version = 1;
+  expect_invalid(b, "model format version 1 holds an mlp marker net");
 }
 
 }  // namespace

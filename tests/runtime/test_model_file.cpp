@@ -480,7 +480,7 @@ TEST(ModelFile, UnknownKindsAndWrongStateSizesAreOneLineErrors) {
     return with_metadata(dir, name, [&](std::string& s) { replace(s, from, to); }, true);
   };
   expect_load_error(edited("kind.pt", "\"marker_kind\": \"gru\"", "\"marker_kind\": \"lstm\""),
-                    "network kind \"lstm\" is not known (known: \"mlp\", \"gru\")");
+                    "network kind \"lstm\" is not known (known: \"mlp\", \"gru\", \"tcn\")");
   expect_load_error(edited("state.pt", "\"marker_state_size\": 12", "\"marker_state_size\": 13"),
                     "metadata.json marker_state_size is 13 but the gru marker net's state has 12 floats");
   expect_load_error(edited("contract.pt", "\"marker_contract\": \"step\"",
@@ -503,6 +503,153 @@ TEST(ModelFile, UnknownKindsAndWrongStateSizesAreOneLineErrors) {
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
   }
+}
+
+void expect_same_tcn(const TcnNet& a, const TcnNet& b) {
+  ASSERT_EQ(a.layers.size(), b.layers.size());
+  for (size_t k = 0; k < a.layers.size(); ++k) {
+    EXPECT_EQ(a.layers[k].W, b.layers[k].W) << "layer " << k;
+    EXPECT_EQ(a.layers[k].b, b.layers[k].b) << "layer " << k;
+    EXPECT_EQ(a.layers[k].kernel, b.layers[k].kernel) << "layer " << k;
+    EXPECT_EQ(a.layers[k].dilation, b.layers[k].dilation) << "layer " << k;
+    EXPECT_EQ(a.layers[k].activation, b.layers[k].activation) << "layer " << k;
+  }
+  expect_same_mlp(a.head, b.head);
+}
+
+// Round trip, then the file's TorchScript step / predict_sequence / forward against the Eigen
+// step over more frames than the receptive field (kernel 2, the trainer's, and 3).
+TEST(ModelFile, TcnRoundTripAndTorchScriptStepMatchEigen) {
+  TempDir dir;
+  for (int kernel : {2, 3}) {
+    ModelBundle b = testing::random_tcn_bundle(21, {12, 7, 9}, kernel);
+    b.marker_tcn.head = testing::random_mlp({9, 6, 15}, 5);
+    b.marker_options.time_since_seen_cap_s = 1.5f;
+    const std::string path = dir.file("tcn" + std::to_string(kernel) + ".pt");
+    save_model_file(path, b);
+    const ModelBundle l = load_model_file(path);
+    EXPECT_EQ(l.format_version, 2);
+    EXPECT_EQ(l.marker_kind, NetKind::kTcn);
+    EXPECT_TRUE(l.marker_net.layers.empty());
+    EXPECT_TRUE(l.marker_gru.layers.empty());
+    expect_same_tcn(l.marker_tcn, b.marker_tcn);
+    const int S = (kernel - 1) * (25 + 2 * 12 + 4 * 7);
+    EXPECT_EQ(l.marker_state_size(), S);
+    EXPECT_EQ(l.marker_options.time_since_seen_cap_s, 1.5f);
+    EXPECT_EQ(l.marker_norm.input_std, b.marker_norm.input_std);
+    expect_same_mlp(l.joint_net, b.joint_net);
+    const std::string meta = metadata_of(path);
+    EXPECT_NE(meta.find("\"marker_kind\": \"tcn\""), std::string::npos) << meta;
+    EXPECT_NE(meta.find("\"marker_contract\": \"step\""), std::string::npos) << meta;
+    EXPECT_NE(meta.find("\"marker_state_size\": " + std::to_string(S)), std::string::npos) << meta;
+    EXPECT_NE(meta.find("\"receptive_field_frames\": " + std::to_string(1 + 7 * (kernel - 1))),
+              std::string::npos) << meta;
+
+    torch::jit::Module m = torch::jit::load(path);
+    torch::NoGradGuard no_grad;
+    const int T = 3 + 7 * (kernel - 1), in = b.marker_net_inputs();
+    const RowMatrixXf x = test_inputs(T, in);
+    Eigen::VectorXf s_eig;
+    const RowMatrixXf y_eig = eigen_steps(b, x, &s_eig);
+    torch::Tensor s = m.get_method("initial_state")({int64_t(1)}).toTensor();
+    ASSERT_EQ(s.size(1), S);
+    float worst = 0.0f;
+    for (int t = 0; t < T; ++t) {
+      torch::Tensor xt = torch::from_blob(const_cast<float*>(x.row(t).data()), {1, in}).clone();
+      auto r = m.get_method("step")({xt, s}).toTuple();
+      const torch::Tensor y = r->elements()[0].toTensor().contiguous();
+      s = r->elements()[1].toTensor();
+      for (int i = 0; i < y.numel(); ++i)
+        worst = std::max(worst, std::abs(y.data_ptr<float>()[i] - y_eig(t, i)));
+    }
+    EXPECT_LT(worst, 1e-5f) << "kernel " << kernel;
+    ASSERT_EQ(s.numel(), S);
+    for (int i = 0; i < S; ++i) EXPECT_NEAR(s.contiguous().data_ptr<float>()[i], s_eig[i], 1e-5f);
+    // The history matters: from the zero state, the last frame alone differs (by 7e-4 m for
+    // kernel 2, ten times the tolerance above and more).
+    const RowMatrixXf last = eigen_steps(b, x.bottomRows(1), nullptr);
+    EXPECT_GT((last.row(0) - y_eig.row(T - 1)).cwiseAbs().maxCoeff(), 1e-4f);
+    torch::Tensor seq = torch::from_blob(const_cast<float*>(x.data()), {1, T, in}).clone();
+    const torch::Tensor ys = m.get_method("predict_sequence")({torch::cat({seq, seq}, 0)}).toTensor();
+    ASSERT_EQ(ys.dim(), 3);
+    EXPECT_EQ(ys.size(0), 2);
+    const RowMatrixXf y_seq = RowMatrixXf(Eigen::Map<const RowMatrixXf>(
+        ys.select(0, 1).contiguous().data_ptr<float>(), T, 3 * b.num_markers()));
+    EXPECT_LT((y_seq - y_eig).cwiseAbs().maxCoeff(), 1e-5f);
+    EXPECT_EQ(m.forward({seq}).toTensor().sizes(), (std::vector<int64_t>{1, T, b.num_joints()}));
+    try {
+      m.get_method("step")({torch::zeros({1, in}), torch::zeros({1, S + 1})});
+      ADD_FAILURE() << "step accepted a state of " << S + 1;
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find("the state must be [B, " + std::to_string(S) + "]"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST(ModelFile, TcnMetadataThatDisagreesIsAOneLineError) {
+  TempDir dir;
+  const std::string src = dir.file("tcn.pt");
+  save_model_file(src, testing::random_tcn_bundle(2, {12, 10}));
+  auto edited = [&](const std::string& name, const std::string& from, const std::string& to) {
+    torch::jit::ExtraFilesMap extra{{"metadata.json", ""}, {"hand_model.toml", ""},
+                                    {"train_config.toml", ""}, {"dataset.txt", ""}};
+    torch::jit::Module m = torch::jit::load(src, torch::kCPU, extra);
+    replace(extra["metadata.json"], from, to);
+    const std::string out = dir.file(name);
+    m.save(out, extra);
+    return out;
+  };
+  expect_load_error(edited("channels.pt", "\"channels\": 10", "\"channels\": 11"),
+                    "marker_net layer 1 channels 11 differs from its weights (10)");
+  expect_load_error(edited("dilation.pt", "\"dilation\": 2", "\"dilation\": 3"),
+                    "marker_state_size is 49 but the tcn marker net's state has 61 floats");
+  // Same state size, other taps: only the method check can tell.
+  expect_load_error(edited("act.pt", "\"activation\": \"relu\"", "\"activation\": \"linear\""),
+                    "disagrees with the weights and activations");
+  for (const char* name : {"channels.pt", "dilation.pt", "act.pt"}) {
+    try {
+      load_model_file(dir.file(name));
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Python runs the tcn file's `step` frame by frame and must match the C++ runtime within 1e-5.
+TEST(ModelFile, PythonStepsTheTcnExport) {
+  TempDir dir;
+  const ModelBundle b = testing::random_tcn_bundle(9, {12, 8});
+  save_model_file(dir.file("model.pt"), b);
+  const RowMatrixXf x = test_inputs(8, b.marker_net_inputs());
+  write_rows(dir.file("x.txt"), x);
+  write_rows(dir.file("y.txt"), eigen_steps(b, x, nullptr));
+  const std::string script = dir.file("check.py");
+  std::ofstream(script) << R"(import json, sys, torch
+d = sys.argv[1]
+extra = {"metadata.json": ""}
+m = torch.jit.load(d + "/model.pt", _extra_files=extra)
+meta = json.loads(extra["metadata.json"])
+assert meta["marker_kind"] == "tcn" and meta["marker_contract"] == "step", meta
+assert meta["marker_state_size"] == 49 and m.marker_state_size == 49, meta
+load = lambda n: torch.tensor([[float(v) for v in l.split()] for l in open(d + "/" + n)])
+x, ey = load("x.txt"), load("y.txt")
+diff = 0.0
+with torch.no_grad():
+    s = m.initial_state(1)
+    for t in range(x.shape[0]):
+        y, s = m.step(x[t:t + 1], s)
+        diff = max(diff, float((y[0] - ey[t]).abs().max()))
+    seq = float((m.predict_sequence(x.unsqueeze(0))[0] - ey).abs().max())
+print("max_diff %.3g %.3g" % (diff, seq))
+)";
+  std::string out;
+  ASSERT_EQ(run_python(script, dir.path(), &out), 0) << out;
+  double ds = 1, dq = 1;
+  ASSERT_EQ(std::sscanf(out.c_str() + out.find("max_diff"), "max_diff %lf %lf", &ds, &dq), 2) << out;
+  EXPECT_LT(ds, 1e-5) << out;
+  EXPECT_LT(dq, 1e-5) << out;
 }
 
 }  // namespace

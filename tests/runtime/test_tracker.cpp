@@ -438,7 +438,9 @@ TEST(Tracker, NoHeapAllocationPerFrame) {
   const ModelBundle mlp = reference_bundle();
   // The recurrent marker net of the default size (one GRU layer of 128), offsets on and off.
   const ModelBundle gru = testing::with_random_gru(mlp, {128}, 5);
-  for (const ModelBundle* b : {&mlp, &gru})
+  // A temporal convolution of 6 layers of 64 (receptive field 64 frames).
+  const ModelBundle tcn = testing::with_random_tcn(mlp, {64, 64, 64, 64, 64, 64}, 6);
+  for (const ModelBundle* b : {&mlp, &gru, &tcn})
     for (bool offsets : {true, false}) {
       TrackerOptions opt;
       opt.use_offsets = offsets;

@@ -199,5 +199,60 @@ TEST(TrackerGru, OffsetsOnAndOffBothTrackWithoutNaN) {
   }
 }
 
+// The same tracker path with a tcn marker net (the state: each layer's recent inputs).
+struct TcnFixture : GruFixture {
+  TcnFixture() { b = testing::with_random_tcn(testing::template_predictor_bundle(), {16, 16, 16}, 41); }
+};
+
+TEST(TrackerTcn, StepsOnEveryTrackedFrameWithTheTimeSinceSeen) {
+  TcnFixture g;
+  TrackerOptions opt;
+  opt.use_offsets = false;
+  Tracker tr(g.b, opt);
+  const int S = g.b.marker_state_size();
+  ASSERT_EQ(S, 5 * g.M + 2 * 16 + 4 * 16);
+  Eigen::VectorXf state = Eigen::VectorXf::Zero(S);
+  float state_effect = 0.0f;
+  double last_seen = 0.0;
+  // The tip visible on frames 0-2 and 6, hidden otherwise: more frames than the receptive
+  // field (8).
+  for (int i = 0; i < 12; ++i) {
+    const double t = 0.01 * i;
+    const bool hide = !(i <= 2 || i == 6);
+    const std::vector<int> hidden = hide ? std::vector<int>{kTip} : std::vector<int>{};
+    const TrackerFrame& f = g.feed(tr, t, hidden);
+    ASSERT_EQ(f.status, TrackStatus::kTracked) << i;
+    const Eigen::VectorXf x = g.input(hidden, float(t - last_seen));
+    if (!hide) last_seen = t;
+    const Eigen::VectorXf y = g.step(x, &state);
+    if (!hide) continue;
+    EXPECT_LT((marker(f, kTip) - g.world(y.segment<3>(3 * kTip))).norm(), 1e-5f) << "frame " << i;
+    Eigen::VectorXf fresh = Eigen::VectorXf::Zero(S);
+    state_effect = std::max(state_effect, (g.step(x, &fresh) - y).segment<3>(3 * kTip).norm());
+  }
+  EXPECT_GT(state_effect, 1e-3f);
+}
+
+TEST(TrackerTcn, LongGapsAndResetRestartTheState) {
+  TcnFixture g;
+  TrackerOptions opt;
+  opt.max_gap_s = 0.5;
+  const double t_late = 0.04 + 0.6;
+  Tracker fresh(g.b, opt);
+  const std::vector<float> start = g.feed(fresh, t_late, {kTip, 7}).p_W;
+  Tracker gap(g.b, opt);
+  warm_up(g, gap);
+  EXPECT_EQ(g.feed(gap, t_late, {kTip, 7}).p_W, start);
+  Tracker reset(g.b, opt);
+  warm_up(g, reset);
+  reset.reset();
+  EXPECT_EQ(g.feed(reset, t_late, {kTip, 7}).p_W, start);
+  Tracker carry(g.b, opt);
+  warm_up(g, carry);
+  const TrackerFrame& c = g.feed(carry, 0.05, {kTip, 7});
+  Eigen::Map<const Eigen::VectorXf> a(c.p_W.data(), 3 * g.M), s(start.data(), 3 * g.M);
+  EXPECT_GT((a - s).cwiseAbs().maxCoeff(), 1e-4f);
+}
+
 }  // namespace
 }  // namespace fingertrack

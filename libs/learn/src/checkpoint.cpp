@@ -302,6 +302,7 @@ ModelCheckpoint read_model_checkpoint(const std::string& path) {
     ModelBundle weights;
     static_cast<const SequenceNetImpl&>(*net).to_runtime(&weights);
     c.gru = std::move(weights.marker_gru);
+    c.tcn = std::move(weights.marker_tcn);
   } else {
     c.net = to_runtime_mlp(static_cast<const MlpNetImpl&>(*net));
   }

@@ -23,8 +23,14 @@ std::string NetSpec::describe() const {
 int64_t NetSpec::num_parameters() const {
   int64_t n = 0, prev = inputs;
   for (int h : hidden) {
-    // A GRU layer: 3 gates, input and recurrent weights, two biases each.
-    n += kind == NetKind::kGru ? 3 * int64_t(h) * (prev + h + 2) : (prev + 1) * h;
+    // A GRU layer: 3 gates, input and recurrent weights, two biases each; a conv layer: one
+    // weight per tap and input.
+    if (kind == NetKind::kGru)
+      n += 3 * int64_t(h) * (prev + h + 2);
+    else if (kind == NetKind::kTcn)
+      n += (kTcnKernel * prev + 1) * h;
+    else
+      n += (prev + 1) * h;
     prev = h;
   }
   for (int h : head) {

@@ -5,5 +5,6 @@
 namespace fingertrack::detail {
 
 std::shared_ptr<SequenceNetImpl> make_gru_net(const NetSpec& spec, at::Generator init);
+std::shared_ptr<SequenceNetImpl> make_tcn_net(const NetSpec& spec, at::Generator init);
 
 }  // namespace fingertrack::detail

@@ -40,7 +40,7 @@ const std::vector<std::string>& occlusion_names() {
   return n;
 }
 const std::vector<std::string>& net_kind_names() {
-  static const std::vector<std::string> n = {"mlp", "gru"};  // NetKind order
+  static const std::vector<std::string> n = {"mlp", "gru", "tcn"};  // NetKind order
   return n;
 }
 const std::vector<std::string>& activation_names() {
@@ -115,11 +115,13 @@ std::vector<Field> fields_of(TrainOptions* o) {
   };
   MarkerPredictorOptions& m = o->marker;
   add_enum("marker.kind", &m.kind, net_kind_names(),
-           "architecture: \"mlp\" (per-frame autoencoder, reference) or \"gru\" (causal "
-           "recurrent; hidden = GRU sizes, always with the mask and time-since-seen inputs)");
+           "architecture: \"mlp\" (per-frame autoencoder, reference), \"gru\" (causal "
+           "recurrent; hidden = GRU sizes) or \"tcn\" (causal dilated temporal convolution; "
+           "hidden = channels, layer i kernel 2 dilation 2^i); gru and tcn always have the mask "
+           "and time-since-seen inputs");
   add_net("marker.", m);
   add("marker.head", Kind::kIntList, &m.head,
-      "gru: dense hidden widths between the last GRU layer and the linear output");
+      "gru / tcn: dense hidden widths between the last GRU / conv layer and the linear output");
   add("marker.mask_inputs", Kind::kBool, &m.inputs.marker_input_mask,
       "append the visibility mask to the marker predictor inputs");
   add("marker.align_on_all_visible", Kind::kBool, &m.inputs.align_on_all_visible,
@@ -463,18 +465,22 @@ void check_marker(const MarkerPredictorOptions& n, const std::string& where) {
   check_net(n, name, where);
   for (int h : n.head)
     FT_CHECK_INPUT(h >= 1 && h <= 65536, where, "marker.head width ", h, ": must be in [1, 65536]");
-  FT_CHECK_INPUT(n.kind == NetKind::kGru || n.head.empty(), where,
-                 "marker.head is set but marker.kind = \"mlp\" (head is for gru)");
-  FT_CHECK_INPUT(n.kind != NetKind::kGru || !n.hidden.empty(), where,
-                 "marker.kind = \"gru\" needs at least one GRU layer (marker.hidden)");
+  const bool sequence = n.kind != NetKind::kMlp;
+  FT_CHECK_INPUT(sequence || n.head.empty(), where,
+                 "marker.head is set but marker.kind = \"mlp\" (head is for gru / tcn)");
+  FT_CHECK_INPUT(!sequence || !n.hidden.empty(), where, "marker.kind = \"", to_string(n.kind),
+                 "\" needs at least one recurrent / conv layer (marker.hidden)");
+  // Dilations 2^i: 12 layers already see 4096 frames (41 s at 100 Hz).
+  FT_CHECK_INPUT(n.kind != NetKind::kTcn || n.hidden.size() <= 12, where, "marker.kind = \"tcn\" "
+                 "with ", n.hidden.size(), " layers (marker.hidden): at most 12 (dilation 2^i)");
   FT_CHECK_INPUT(std::isfinite(n.inputs.time_since_seen_cap_s) &&
                      n.inputs.time_since_seen_cap_s > 0.0f && n.inputs.time_since_seen_cap_s <= 60.0f,
                  where, "marker.time_since_seen_cap_s = ", n.inputs.time_since_seen_cap_s,
                  ": must be in (0, 60]");
   FT_CHECK_INPUT(n.kind != NetKind::kMlp || !n.inputs.time_since_seen_inputs, where,
-                 "marker.time_since_seen_inputs = true needs a recurrent marker.kind (\"gru\"): "
+                 "marker.time_since_seen_inputs = true needs a sequence marker.kind (\"gru\", \"tcn\"): "
                  "the per-frame training samples have no history");
-  if (n.kind == NetKind::kGru) n.sequence.validate(where);
+  if (sequence) n.sequence.validate(where);
   FT_CHECK_INPUT(n.val_samples_per_frame >= 1 && n.val_samples_per_frame <= 100, where, name,
                  ".val_samples_per_frame = ", n.val_samples_per_frame, ": must be in [1, 100]");
   const OcclusionOptions& o = n.occlusion;

@@ -9,11 +9,13 @@ namespace detail {
 // The rows, each defined in its net_<kind>.cpp.
 const MarkerNetKind& mlp_net_kind();
 const MarkerNetKind& gru_net_kind();
+const MarkerNetKind& tcn_net_kind();
 
 const MarkerNetKind* const* marker_net_kinds() {
   static const MarkerNetKind* const rows[] = {
       &mlp_net_kind(),
       &gru_net_kind(),
+      &tcn_net_kind(),
       nullptr,
   };
   return rows;

@@ -14,11 +14,14 @@ const char* to_string(ModelKind kind);  // "marker" / "joint"
 // "marker" / "joint"; throws InputError(where, ...) otherwise.
 ModelKind parse_model_kind(const std::string& text, const std::string& where);
 
+// tcn: the kernel size of every conv layer (layer i has dilation 2^i).
+constexpr int kTcnKernel = 2;
+
 struct NetSpec {
   NetKind kind = NetKind::kMlp;
   int inputs = 0;
-  std::vector<int> hidden;            // mlp: dense widths; gru: GRU hidden sizes
-  std::vector<int> head;              // gru: dense widths after the GRU layers
+  std::vector<int> hidden;            // mlp: dense widths; gru: GRU hidden sizes; tcn: channels
+  std::vector<int> head;              // gru / tcn: dense widths after the recurrent layers
   int outputs = 0;
   Activation activation = Activation::kRelu;  // hidden layers; the output layer is linear
   std::vector<double> dropout;                // per hidden layer

@@ -76,12 +76,13 @@ struct ShapeAugmentOptions {
 
 // Layer settings, the same for both networks.
 struct NetOptions {
-  // Architecture ("mlp" or "gru"; the joint predictor is an mlp). gru: `hidden` are the GRU
-  // layers' hidden sizes, `head` the dense layers between the last GRU layer and the linear
-  // output, and the marker inputs always carry the mask and the time since seen.
+  // Architecture ("mlp", "gru" or "tcn"; the joint predictor is an mlp). gru: `hidden` are the
+  // GRU layers' hidden sizes; tcn: the causal conv layers' channels (layer i: kernel
+  // kTcnKernel, dilation 2^i). Both: `head` the dense layers between the last GRU / conv layer
+  // and the linear output, and the marker inputs always carry the mask and the time since seen.
   NetKind kind = NetKind::kMlp;
-  std::vector<int> hidden;          // hidden layer widths (gru: GRU hidden sizes)
-  std::vector<int> head;            // gru only: dense hidden widths after the GRU layers
+  std::vector<int> hidden;          // hidden layer widths (gru: GRU hidden sizes; tcn: channels)
+  std::vector<int> head;            // gru / tcn only: dense hidden widths after those layers
   Activation activation = Activation::kRelu;  // hidden layers; the output is linear
   std::vector<double> dropout;      // per hidden layer, after its activation (0 = none)
   // Standardize inputs and outputs with train-split statistics (stored with the model).
@@ -125,7 +126,7 @@ struct MarkerPredictorOptions : NetOptions {
   MarkerNetOptions inputs;
   OcclusionOptions occlusion;
   int val_samples_per_frame = 1;      // seeded augmented copies of each val frame
-  SequenceOptions sequence;           // kind = gru
+  SequenceOptions sequence;           // kind = gru / tcn
 };
 
 // The joint predictor.

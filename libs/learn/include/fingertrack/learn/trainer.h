@@ -95,6 +95,7 @@ struct ModelCheckpoint {
   NetKind net_kind = NetKind::kMlp;
   Mlp net;                     // kMlp: weights as Eigen float layers
   GruNet gru;                  // kGru
+  TcnNet tcn;                  // kTcn
   Normalization norm;          // empty vectors when the model was trained without it
   MarkerNetOptions marker_options;  // marker predictor inputs (the model file's, unchanged)
   std::string dataset_fingerprint;

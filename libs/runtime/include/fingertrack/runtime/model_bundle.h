@@ -9,7 +9,7 @@
 //   "stateless" (mlp):
 //            predict_markers(x [B, in])       -> [B, 3M] object-space metres
 //            forward(x)                       -> predict_joints(predict_markers(x))
-//   "step" (gru):
+//   "step" (gru, tcn):
 //            step(x [B, in], state [B, S])    -> (y [B, 3M], state [B, S]); a state of another
 //                                                size raises
 //            initial_state(batch: int)        -> zeros [B, S]
@@ -55,8 +55,9 @@ struct DenseLayer {
 enum class NetKind {
   kMlp,  // "mlp": stateless, x [B, in] -> y [B, out]
   kGru,  // "gru": causal recurrent, step(x [B, in], state [B, S]) -> (y [B, out], state)
+  kTcn,  // "tcn": causal dilated temporal convolution, the same step contract as gru
 };
-const char* to_string(NetKind k);  // "mlp" / "gru"
+const char* to_string(NetKind k);  // "mlp" / "gru" / "tcn"
 // Throws InputError(where, ...) naming the text and the known kinds.
 NetKind parse_net_kind(const std::string& text, const std::string& where);
 
@@ -98,6 +99,39 @@ struct GruNet {
   std::string describe() const;
 };
 
+// One causal dilated convolution layer (torch's conv1d on the frames, left zero padding
+// (kernel - 1) * dilation): y_t = act(b + sum_j W_j x_{t - (kernel - 1 - j) * dilation}).
+// W is [W_0 | ... | W_{kernel-1}], the taps side by side, oldest first (torch's weight
+// [out, in, kernel] with the tap axis moved before the channels); the last tap is the current
+// frame.
+struct TcnLayer {
+  Eigen::MatrixXf W;  // out x (kernel * in)
+  Eigen::VectorXf b;  // out
+  int kernel = 2;
+  int dilation = 1;
+  Activation activation = Activation::kRelu;
+  int inputs() const { return kernel > 0 ? int(W.cols()) / kernel : 0; }
+  int outputs() const { return int(W.rows()); }
+  // Past input frames the layer remembers.
+  int history() const { return (kernel - 1) * dilation; }
+};
+
+// A causal temporal convolution network: conv layers in sequence, then a dense head on the
+// last layer's output (its last layer linear). The state is each layer's last history()
+// input frames, oldest first, the layers concatenated in order (state_size() floats; zeros =
+// a fresh start, the same as the zero padding of training).
+struct TcnNet {
+  std::vector<TcnLayer> layers;
+  Mlp head;
+  int inputs() const { return layers.empty() ? 0 : layers.front().inputs(); }
+  int outputs() const { return head.outputs(); }
+  int state_size() const;
+  // Frames an output depends on: 1 + the sum of the layers' history().
+  int receptive_field() const;
+  // "tcn(95: 64x3 k2 d1-2-4)-57"-style summary.
+  std::string describe() const;
+};
+
 // Affine maps around a network: x_net = (x - input_mean) / input_std and
 // y = y_net * output_std + output_mean. An empty vector means identity (mean 0 / std 1).
 struct Normalization {
@@ -134,6 +168,7 @@ struct ModelBundle {
   NetKind marker_kind = NetKind::kMlp;
   Mlp marker_net;                            // kMlp: 3M (+M mask) (+M time) -> 3M
   GruNet marker_gru;                         // kGru: same inputs and outputs, stateful
+  TcnNet marker_tcn;                         // kTcn: same inputs and outputs, stateful
   Mlp joint_net;                             // 3M -> J, radians; empty: marker-only model
   Normalization marker_norm, joint_norm;
   // Provenance.

@@ -1,0 +1,346 @@
+// NetKind::kTcn: a causal dilated temporal convolution marker predictor (conv layers + dense
+// head), stepped once per tracked frame. Each layer's state is its last history() input
+// frames, oldest first: a step reads its taps from there, then shifts the frame in.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <vector>
+
+#include "dense_kernel.h"
+#include "model_file_util.h"
+#include "net_kind.h"
+
+namespace fingertrack {
+
+int TcnNet::state_size() const {
+  int s = 0;
+  for (const TcnLayer& l : layers) s += l.history() * l.inputs();
+  return s;
+}
+
+int TcnNet::receptive_field() const {
+  int r = 1;
+  for (const TcnLayer& l : layers) r += l.history();
+  return r;
+}
+
+std::string TcnNet::describe() const {
+  if (layers.empty()) return "(empty)";
+  std::string s = "tcn(" + std::to_string(inputs()) + ": ";
+  bool same = true, same_k = true;
+  for (const TcnLayer& l : layers) {
+    same = same && l.outputs() == layers.front().outputs();
+    same_k = same_k && l.kernel == layers.front().kernel;
+  }
+  if (same) {
+    s += std::to_string(layers.front().outputs());
+    if (layers.size() > 1) s += "x" + std::to_string(layers.size());
+  } else {
+    for (size_t i = 0; i < layers.size(); ++i)
+      s += (i ? "-" : "") + std::to_string(layers[i].outputs());
+  }
+  if (same_k) {
+    s += " k" + std::to_string(layers.front().kernel);
+  } else {
+    s += " k";
+    for (size_t i = 0; i < layers.size(); ++i)
+      s += (i ? "-" : "") + std::to_string(layers[i].kernel);
+  }
+  s += " d";
+  for (size_t i = 0; i < layers.size(); ++i)
+    s += (i ? "-" : "") + std::to_string(layers[i].dilation);
+  s += ")";
+  for (const DenseLayer& l : head.layers) s += "-" + std::to_string(l.W.rows());
+  return s;
+}
+
+namespace detail {
+namespace {
+
+const Normalization kIdentity{};
+
+int max_taps(const TcnNet& net) {
+  int w = 0;
+  for (const TcnLayer& l : net.layers) w = std::max(w, int(l.W.cols()));
+  return w;
+}
+
+int max_channels(const TcnNet& net) {
+  int w = 0;
+  for (const TcnLayer& l : net.layers) w = std::max(w, l.outputs());
+  return w;
+}
+
+int tcn_scratch_size(const TcnNet& net) {
+  return net.inputs() + max_taps(net) + 2 * max_channels(net) + 2 * net.head.max_width();
+}
+
+// One frame; state_out may be state_in. No allocation.
+void tcn_step(const TcnNet& net, const Normalization& norm, const float* in, const float* state_in,
+              float* out, float* state_out, float* scratch) {
+  const int n_in = net.inputs(), C = max_channels(net);
+  float* x = scratch;
+  float* taps = x + n_in;
+  float* ping = taps + max_taps(net);
+  float* pong = ping + C;
+  float* head_a = pong + C;
+  float* head_b = head_a + net.head.max_width();
+  Eigen::Map<Eigen::VectorXf> xn(x, n_in);
+  xn = Eigen::Map<const Eigen::VectorXf>(in, n_in);
+  if (norm.input_mean.size()) xn -= norm.input_mean;
+  if (norm.input_std.size()) xn.array() /= norm.input_std.array();
+  const float* layer_in = x;
+  int off = 0;
+  for (size_t k = 0; k < net.layers.size(); ++k) {
+    const TcnLayer& l = net.layers[k];
+    const int n = l.inputs(), P = l.history();
+    // Tap j reads frame t - (kernel - 1 - j) * dilation: buffer slot j * dilation.
+    for (int j = 0; j + 1 < l.kernel; ++j)
+      std::memcpy(taps + j * n, state_in + off + j * l.dilation * n, sizeof(float) * size_t(n));
+    std::memcpy(taps + (l.kernel - 1) * n, layer_in, sizeof(float) * size_t(n));
+    float* y = k % 2 == 0 ? ping : pong;
+    detail::dense_forward(l.W.data(), l.outputs(), l.kernel * n, taps, l.b.data(), y);
+    if (l.activation == Activation::kRelu)
+      Eigen::Map<Eigen::ArrayXf>(y, l.outputs()) = Eigen::Map<Eigen::ArrayXf>(y, l.outputs()).max(0.0f);
+    // Shift this frame in (the taps are read: state_out may be state_in).
+    if (P > 0) {
+      std::memmove(state_out + off, state_in + off + n, sizeof(float) * size_t((P - 1) * n));
+      std::memcpy(state_out + off + (P - 1) * n, layer_in, sizeof(float) * size_t(n));
+    }
+    layer_in = y;
+    off += P * n;
+  }
+  mlp_forward(net.head, kIdentity, layer_in, out, head_a, head_b);
+  Eigen::Map<Eigen::VectorXf> yo(out, net.outputs());
+  if (norm.output_std.size()) yo.array() *= norm.output_std.array();
+  if (norm.output_mean.size()) yo += norm.output_mean;
+}
+
+std::string layer_name(const char* field, size_t k) { return std::string(field) + std::to_string(k); }
+
+class TcnKind final : public MarkerNetKind {
+ public:
+  NetKind kind() const override { return NetKind::kTcn; }
+  const char* name() const override { return "tcn"; }
+  NetContract contract() const override { return NetContract::kStep; }
+
+  int state_size(const ModelBundle& b) const override { return b.marker_tcn.state_size(); }
+  int scratch_size(const ModelBundle& b) const override { return tcn_scratch_size(b.marker_tcn); }
+  void step(const ModelBundle& b, const float* in, const float* state_in, float* out,
+            float* state_out, float* scratch) const override {
+    tcn_step(b.marker_tcn, b.marker_norm, in, state_in, out, state_out, scratch);
+  }
+  std::string describe(const ModelBundle& b) const override { return b.marker_tcn.describe(); }
+  bool empty(const ModelBundle& b) const override {
+    return b.marker_tcn.layers.empty() && b.marker_tcn.head.layers.empty();
+  }
+
+  void validate(const ModelBundle& b, int inputs, int outputs,
+                const std::string& where) const override {
+    const TcnNet& net = b.marker_tcn;
+    FT_CHECK_INPUT(!net.layers.empty(), where, "marker_tcn: has no conv layers");
+    int prev = inputs;
+    for (size_t k = 0; k < net.layers.size(); ++k) {
+      const TcnLayer& l = net.layers[k];
+      // Bounds keep the state size (history * inputs) far from int overflow.
+      FT_CHECK_INPUT(l.kernel >= 1 && l.kernel <= 16 && l.dilation >= 1 && l.dilation <= 4096,
+                     where, "marker_tcn: layer ", k, " kernel ", l.kernel, " / dilation ",
+                     l.dilation, ": must be in [1, 16] / [1, 4096]");
+      FT_CHECK_INPUT(l.W.rows() > 0 && l.W.cols() == int64_t(l.kernel) * prev, where,
+                     "marker_tcn: layer ", k, " W is ", l.W.rows(), " x ", l.W.cols(),
+                     ", expected N x ", int64_t(l.kernel) * prev, " (kernel ", l.kernel, " x ",
+                     prev, " inputs)");
+      FT_CHECK_INPUT(l.b.size() == l.W.rows(), where, "marker_tcn: layer ", k, " bias has ",
+                     l.b.size(), " values, expected ", l.W.rows());
+      FT_CHECK_INPUT(l.W.allFinite() && l.b.allFinite(), where, "marker_tcn: layer ", k,
+                     " has non-finite weights");
+      prev = l.outputs();
+    }
+    int64_t state = 0;
+    for (const TcnLayer& l : net.layers) state += int64_t(l.history()) * l.inputs();
+    FT_CHECK_INPUT(state <= (int64_t(1) << 24), where, "marker_tcn: the state would hold ", state,
+                   " floats (histories x widths), more than 2^24");
+    validate_mlp(net.head, "marker_tcn head", prev, outputs, where);
+    FT_CHECK_INPUT(net.head.layers.back().activation == Activation::kLinear, where,
+                   "marker_tcn head: the last layer must be linear");
+  }
+
+  json metadata(const ModelBundle& b) const override {
+    json layers = json::array();
+    for (const TcnLayer& l : b.marker_tcn.layers)
+      layers.push_back({{"inputs", l.inputs()},
+                        {"channels", l.outputs()},
+                        {"kernel", l.kernel},
+                        {"dilation", l.dilation},
+                        {"activation", to_string(l.activation)}});
+    return json{{"kind", name()},
+                {"layers", layers},
+                {"head", mlp_json(b.marker_tcn.head)},
+                {"receptive_field_frames", b.marker_tcn.receptive_field()},
+                {"describe", describe(b)}};
+  }
+
+  void save_parameters(torch::jit::Module& m, const ModelBundle& b) const override {
+    for (size_t k = 0; k < b.marker_tcn.layers.size(); ++k) {
+      const TcnLayer& l = b.marker_tcn.layers[k];
+      m.register_parameter(layer_name("marker_tcn_W", k), to_tensor(l.W), false);
+      m.register_parameter(layer_name("marker_tcn_b", k), to_tensor(l.b), false);
+    }
+    register_mlp(m, "marker_head", b.marker_tcn.head);
+  }
+
+  std::string script(const ModelBundle& b) const override {
+    const TcnNet& net = b.marker_tcn;
+    const int S = net.state_size(), M3 = 3 * b.num_markers();
+    auto cols = [](int a, int e) {
+      return "[:, " + std::to_string(a) + ":" + std::to_string(e) + "]";
+    };
+    std::ostringstream s;
+    s << "def step(self, x: Tensor, state: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    assert state.dim() == 2 and state.size(1) == " << S << " and state.size(0) == x.size(0), "
+      << "\"fingertrack tcn step: the state must be [B, " << S
+      << "] (initial_state(B)), got \" + str(state.shape) + \" for x \" + str(x.shape)\n"
+      << "    h = (x - self.marker_in_mean) / self.marker_in_std\n";
+    int off = 0;
+    std::string cat;
+    for (size_t k = 0; k < net.layers.size(); ++k) {
+      const TcnLayer& l = net.layers[k];
+      const int n = l.inputs(), P = l.history();
+      const std::string K = std::to_string(k), sk = "s" + K;
+      // Taps oldest first from the buffer (slot j * dilation), the current frame last.
+      std::string taps;
+      for (int j = 0; j + 1 < l.kernel; ++j) {
+        const int a = off + j * l.dilation * n;
+        taps += "state" + cols(a, a + n) + ", ";
+      }
+      taps += "h";
+      const std::string lin = "torch.addmm(self.marker_tcn_b" + K + ", " +
+                              (l.kernel > 1 ? "torch.cat([" + taps + "], 1)" : std::string("h")) +
+                              ", self.marker_tcn_W" + K + ".t())";
+      if (P > 0) {
+        s << "    " << sk << " = "
+          << (P > 1 ? "torch.cat([state" + cols(off + n, off + P * n) + ", h], 1)" : std::string("h"))
+          << "\n";
+        cat += (cat.empty() ? "" : ", ") + sk;
+      }
+      s << "    h = " << (l.activation == Activation::kRelu ? "torch.relu(" + lin + ")" : lin)
+        << "\n";
+      off += P * n;
+    }
+    s << mlp_script_lines("marker_head", net.head, "h")
+      << "    return h * self.marker_out_std + self.marker_out_mean, "
+      << (cat.empty() ? "state" : "torch.cat([" + cat + "], 1)") << "\n\n"
+      << "def initial_state(self, batch: int) -> Tensor:\n"
+      << "    return torch.zeros(batch, " << S << ")\n\n"
+      << "def predict_sequence(self, x: Tensor) -> Tensor:\n"
+      << "    assert x.dim() == 3, \"fingertrack tcn predict_sequence: x must be [B, T, inputs], got \" + str(x.shape)\n"
+      << "    state = self.initial_state(x.size(0))\n"
+      << "    ys: List[Tensor] = []\n"
+      << "    for t in range(x.size(1)):\n"
+      << "        y, state = self.step(x[:, t], state)\n"
+      << "        ys.append(y)\n"
+      << "    return torch.stack(ys, 1)\n\n"
+      << "def forward(self, x: Tensor) -> Tensor:\n"
+      << "    y = self.predict_sequence(x)\n";
+    if (b.has_joints())
+      s << "    return self.predict_joints(y.reshape(-1, " << M3 << ")).reshape(x.size(0), x.size(1), "
+        << b.num_joints() << ")\n";
+    else
+      s << "    return y\n";
+    return s.str();
+  }
+
+  void load(const torch::jit::Module& m, const json& meta, ModelBundle* b,
+            const std::string& where) const override {
+    const json layers = json_get<json>(meta, "layers", where);
+    FT_CHECK_INPUT(layers.is_array(), where, "metadata.json marker_net layers is not a list");
+    TcnNet net;
+    for (size_t k = 0; k < layers.size(); ++k) {
+      TcnLayer l;
+      l.W = matrix_from(module_tensor(m, layer_name("marker_tcn_W", k), where), where,
+                        layer_name("marker_tcn_W", k));
+      l.b = vector_from(module_tensor(m, layer_name("marker_tcn_b", k), where), where,
+                        layer_name("marker_tcn_b", k));
+      l.kernel = json_get<int>(layers[k], "kernel", where);
+      l.dilation = json_get<int>(layers[k], "dilation", where);
+      l.activation = parse_activation(json_get<std::string>(layers[k], "activation", where), where);
+      FT_CHECK_INPUT(json_get<int>(layers[k], "channels", where) == l.outputs(), where,
+                     "metadata.json marker_net layer ", k, " channels ",
+                     json_get<int>(layers[k], "channels", where), " differs from its weights (",
+                     l.outputs(), ")");
+      net.layers.push_back(std::move(l));
+    }
+    net.head = load_mlp(m, json_get<json>(meta, "head", where), "marker_head", where);
+    b->marker_tcn = std::move(net);
+  }
+
+  // Steps past the longest history so every tap of every layer reads a frame it was given.
+  void check_script(torch::jit::Module& m, const ModelBundle& b,
+                    const std::string& where) const override {
+    torch::NoGradGuard no_grad;
+    const int n_in = b.marker_net_inputs(), S = state_size(b), M3 = 3 * b.num_markers();
+    int longest = 0;
+    for (const TcnLayer& l : b.marker_tcn.layers) longest = std::max(longest, l.history());
+    const int T = std::min(longest + 2, 64);
+    Eigen::MatrixXf x(n_in, T), y(M3, T);
+    for (int t = 0; t < T; ++t)
+      for (int i = 0; i < n_in; ++i)
+        x(i, t) = 0.05f * std::sin(0.7f * float(i) + 0.3f + 0.9f * float(t));
+    Eigen::VectorXf s = Eigen::VectorXf::Zero(S);
+    std::vector<float> scratch(scratch_size(b));
+    for (int t = 0; t < T; ++t)
+      step(b, x.col(t).data(), s.data(), y.col(t).data(), s.data(), scratch.data());
+    auto fail = [&](const std::string& method, const std::exception& e) {
+      std::string what = e.what();
+      return InputError(where, "method " + method + " fails: " + what.substr(0, what.find('\n')));
+    };
+    auto frame = [&](int t) { return to_tensor(Eigen::MatrixXf(x.col(t).transpose())); };
+    torch::Tensor st;
+    try {
+      st = m.get_method("initial_state")({int64_t(1)}).toTensor();
+    } catch (const std::exception& e) {
+      throw fail("initial_state", e);
+    }
+    FT_CHECK_INPUT(st.dim() == 2 && st.size(0) == 1 && st.size(1) == S &&
+                       (S == 0 || st.abs().max().item<float>() == 0.0f),
+                   where, "initial_state(1) is not zeros [1, ", S, "] (the metadata's state size)");
+    try {
+      std::vector<torch::Tensor> frames;
+      for (int t = 0; t < T; ++t) {
+        frames.push_back(frame(t));
+        auto r = m.get_method("step")({frames.back(), st}).toTuple();
+        expect_close(r->elements()[0].toTensor(), y.col(t), "step (frame " + std::to_string(t) + ")",
+                     where);
+        st = r->elements()[1].toTensor();
+      }
+      expect_close(st, s, "step's state", where);
+      const torch::Tensor seq = m.get_method("predict_sequence")({torch::stack(frames, 1)}).toTensor();
+      FT_CHECK_INPUT(seq.dim() == 3 && seq.size(1) == T, where,
+                     "predict_sequence does not return [B, T, 3M]");
+      expect_close(seq.select(1, T - 1), y.col(T - 1), "predict_sequence", where);
+    } catch (const InputError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw fail("step / predict_sequence", e);
+    }
+    bool refused = false;
+    try {
+      m.get_method("step")({frame(0), torch::zeros({1, S + 1})});
+    } catch (const std::exception&) {
+      refused = true;
+    }
+    FT_CHECK_INPUT(refused, where, "method step accepts a state of ", S + 1,
+                   " floats (the metadata says ", S, ")");
+  }
+};
+
+}  // namespace
+
+const MarkerNetKind& tcn_net_kind() {
+  static const TcnKind k;
+  return k;
+}
+
+}  // namespace detail
+}  // namespace fingertrack
