@@ -156,7 +156,7 @@ class GruKind final : public MarkerNetKind {
 
   std::string script(const ModelBundle& b) const override {
     const GruNet& net = b.marker_gru;
-    const int S = net.state_size(), M3 = 3 * b.num_markers();
+    const int S = net.state_size();
     std::ostringstream s;
     s << "def step(self, x: Tensor, state: Tensor) -> Tuple[Tensor, Tensor]:\n"
       // (`raise` does not resolve in define(): only assert raises.)
@@ -183,24 +183,8 @@ class GruKind final : public MarkerNetKind {
     }
     s << mlp_script_lines("marker_head", net.head, "h")
       << "    return h * self.marker_out_std + self.marker_out_mean, "
-      << (net.layers.size() == 1 ? std::string("h0") : "torch.cat([" + cat + "], 1)") << "\n\n"
-      << "def initial_state(self, batch: int) -> Tensor:\n"
-      << "    return torch.zeros(batch, " << S << ")\n\n"
-      << "def predict_sequence(self, x: Tensor) -> Tensor:\n"
-      << "    assert x.dim() == 3, \"fingertrack gru predict_sequence: x must be [B, T, inputs], got \" + str(x.shape)\n"
-      << "    state = self.initial_state(x.size(0))\n"
-      << "    ys: List[Tensor] = []\n"
-      << "    for t in range(x.size(1)):\n"
-      << "        y, state = self.step(x[:, t], state)\n"
-      << "        ys.append(y)\n"
-      << "    return torch.stack(ys, 1)\n\n"
-      << "def forward(self, x: Tensor) -> Tensor:\n"
-      << "    y = self.predict_sequence(x)\n";
-    if (b.has_joints())
-      s << "    return self.predict_joints(y.reshape(-1, " << M3 << ")).reshape(x.size(0), x.size(1), "
-        << b.num_joints() << ")\n";
-    else
-      s << "    return y\n";
+      << (net.layers.size() == 1 ? std::string("h0") : "torch.cat([" + cat + "], 1)") << "\n\n";
+    s << stateful_methods_script(b, "gru", S);
     return s.str();
   }
 

@@ -24,6 +24,11 @@ enum class NetContract {
 };
 const char* to_string(NetContract c);
 
+// The TorchScript methods every stateful kind shares on top of its own step(x, state):
+// initial_state(batch), predict_sequence(x [B, T, in]) from the zero state, and forward
+// (the joint predictor on every frame of the sequence, or the markers of a marker-only model).
+std::string stateful_methods_script(const ModelBundle& b, const std::string& kind, int state_size);
+
 class MarkerNetKind {
  public:
   virtual ~MarkerNetKind() = default;

@@ -3,6 +3,8 @@
 #include "fingertrack/core/error.h"
 #include "net_kind.h"
 
+#include <sstream>
+
 namespace fingertrack {
 namespace detail {
 
@@ -47,6 +49,29 @@ const char* to_string(NetContract c) {
     case NetContract::kStep: return "step";
   }
   return "unknown";
+}
+
+std::string stateful_methods_script(const ModelBundle& b, const std::string& kind, int S) {
+  std::ostringstream s;
+  s << "def initial_state(self, batch: int) -> Tensor:\n"
+    << "    return torch.zeros(batch, " << S << ")\n\n"
+    << "def predict_sequence(self, x: Tensor) -> Tensor:\n"
+    << "    assert x.dim() == 3, \"fingertrack " << kind
+    << " predict_sequence: x must be [B, T, inputs], got \" + str(x.shape)\n"
+    << "    state = self.initial_state(x.size(0))\n"
+    << "    ys: List[Tensor] = []\n"
+    << "    for t in range(x.size(1)):\n"
+    << "        y, state = self.step(x[:, t], state)\n"
+    << "        ys.append(y)\n"
+    << "    return torch.stack(ys, 1)\n\n"
+    << "def forward(self, x: Tensor) -> Tensor:\n"
+    << "    y = self.predict_sequence(x)\n";
+  if (b.has_joints())
+    s << "    return self.predict_joints(y.reshape(-1, " << 3 * b.num_markers()
+      << ")).reshape(x.size(0), x.size(1), " << b.num_joints() << ")\n";
+  else
+    s << "    return y\n";
+  return s.str();
 }
 
 }  // namespace detail
