@@ -389,23 +389,24 @@ TEST(ModelFile, GruTorchScriptStepMatchesEigen) {
   }
 }
 
-// Python runs `step` frame by frame and must match the C++ runtime's gru_step within 1e-5.
-TEST(ModelFile, PythonStepsTheGruExport) {
+// Python runs a stateful export's `step` frame by frame (and `predict_sequence`) and must
+// match the C++ runtime within 1e-5; a state of the wrong size is refused with a clear message.
+void expect_python_steps_match(const ModelBundle& b, const std::string& kind) {
   TempDir dir;
-  const ModelBundle b = testing::random_gru_bundle(9, {12});
   save_model_file(dir.file("model.pt"), b);
   const RowMatrixXf x = test_inputs(8, b.marker_net_inputs());
   write_rows(dir.file("x.txt"), x);
   write_rows(dir.file("y.txt"), eigen_steps(b, x, nullptr));
+  const int S = b.marker_state_size();
   const std::string script = dir.file("check.py");
   std::ofstream(script) << R"(import json, sys, torch
-d = sys.argv[1]
+d, kind, S = sys.argv[1], ")" << kind << R"(", )" << S << R"(
 extra = {"metadata.json": ""}
 m = torch.jit.load(d + "/model.pt", _extra_files=extra)
 meta = json.loads(extra["metadata.json"])
-assert meta["format_version"] == 2 and meta["marker_kind"] == "gru", meta
-assert meta["marker_contract"] == "step" and meta["marker_state_size"] == 12, meta
-assert m.marker_kind == "gru" and m.marker_state_size == 12 and m.time_since_seen_inputs
+assert meta["format_version"] == 2 and meta["marker_kind"] == kind, meta
+assert meta["marker_contract"] == "step" and meta["marker_state_size"] == S, meta
+assert m.marker_kind == kind and m.marker_state_size == S and m.time_since_seen_inputs
 load = lambda n: torch.tensor([[float(v) for v in l.split()] for l in open(d + "/" + n)])
 x, ey = load("x.txt"), load("y.txt")
 diff = 0.0
@@ -416,18 +417,22 @@ with torch.no_grad():
         diff = max(diff, float((y[0] - ey[t]).abs().max()))
     seq = float((m.predict_sequence(x.unsqueeze(0))[0] - ey).abs().max())
     try:
-        m.step(x[0:1], torch.zeros(1, 13))
-        raise SystemExit("step accepted a state of 13 floats")
+        m.step(x[0:1], torch.zeros(1, S + 1))
+        raise SystemExit("step accepted a state of %d floats" % (S + 1))
     except Exception as e:
-        assert "the state must be [B, 12]" in str(e), str(e)
+        assert "the state must be [B, %d]" % S in str(e), str(e)
 print("max_diff %.3g %.3g" % (diff, seq))
 )";
   std::string out;
   ASSERT_EQ(run_python(script, dir.path(), &out), 0) << out;
   double ds = 1, dq = 1;
   ASSERT_EQ(std::sscanf(out.c_str() + out.find("max_diff"), "max_diff %lf %lf", &ds, &dq), 2) << out;
-  EXPECT_LT(ds, 1e-5) << out;
-  EXPECT_LT(dq, 1e-5) << out;
+  EXPECT_LT(ds, 1e-5) << kind << ": " << out;
+  EXPECT_LT(dq, 1e-5) << kind << ": " << out;
+}
+
+TEST(ModelFile, PythonStepsTheGruExport) {
+  expect_python_steps_match(testing::random_gru_bundle(9, {12}), "gru");
 }
 
 TEST(ModelFile, Version1FilesStillLoad) {
@@ -617,39 +622,8 @@ TEST(ModelFile, TcnMetadataThatDisagreesIsAOneLineError) {
   }
 }
 
-// Python runs the tcn file's `step` frame by frame and must match the C++ runtime within 1e-5.
 TEST(ModelFile, PythonStepsTheTcnExport) {
-  TempDir dir;
-  const ModelBundle b = testing::random_tcn_bundle(9, {12, 8});
-  save_model_file(dir.file("model.pt"), b);
-  const RowMatrixXf x = test_inputs(8, b.marker_net_inputs());
-  write_rows(dir.file("x.txt"), x);
-  write_rows(dir.file("y.txt"), eigen_steps(b, x, nullptr));
-  const std::string script = dir.file("check.py");
-  std::ofstream(script) << R"(import json, sys, torch
-d = sys.argv[1]
-extra = {"metadata.json": ""}
-m = torch.jit.load(d + "/model.pt", _extra_files=extra)
-meta = json.loads(extra["metadata.json"])
-assert meta["marker_kind"] == "tcn" and meta["marker_contract"] == "step", meta
-assert meta["marker_state_size"] == 49 and m.marker_state_size == 49, meta
-load = lambda n: torch.tensor([[float(v) for v in l.split()] for l in open(d + "/" + n)])
-x, ey = load("x.txt"), load("y.txt")
-diff = 0.0
-with torch.no_grad():
-    s = m.initial_state(1)
-    for t in range(x.shape[0]):
-        y, s = m.step(x[t:t + 1], s)
-        diff = max(diff, float((y[0] - ey[t]).abs().max()))
-    seq = float((m.predict_sequence(x.unsqueeze(0))[0] - ey).abs().max())
-print("max_diff %.3g %.3g" % (diff, seq))
-)";
-  std::string out;
-  ASSERT_EQ(run_python(script, dir.path(), &out), 0) << out;
-  double ds = 1, dq = 1;
-  ASSERT_EQ(std::sscanf(out.c_str() + out.find("max_diff"), "max_diff %lf %lf", &ds, &dq), 2) << out;
-  EXPECT_LT(ds, 1e-5) << out;
-  EXPECT_LT(dq, 1e-5) << out;
+  expect_python_steps_match(testing::random_tcn_bundle(9, {12, 8}), "tcn");
 }
 
 }  // namespace
