@@ -169,8 +169,7 @@ void mlp_forward(const Mlp& net, const Normalization& norm, const float* in, flo
   const int n_in = net.inputs();
   Eigen::Map<Eigen::VectorXf> a(scratch_a, n_in);
   a = Eigen::Map<const Eigen::VectorXf>(in, n_in);
-  if (norm.input_mean.size()) a -= norm.input_mean;
-  if (norm.input_std.size()) a.array() /= norm.input_std.array();
+  detail::normalize_input(norm, a);
   float* cur = scratch_a;
   float* nxt = scratch_b;
   int width = n_in;
@@ -184,8 +183,7 @@ void mlp_forward(const Mlp& net, const Normalization& norm, const float* in, flo
   }
   Eigen::Map<Eigen::VectorXf> y(out, width);
   y = Eigen::Map<const Eigen::VectorXf>(cur, width);
-  if (norm.output_std.size()) y.array() *= norm.output_std.array();
-  if (norm.output_mean.size()) y += norm.output_mean;
+  detail::denormalize_output(norm, y);
 }
 
 Eigen::VectorXf mlp_forward(const Mlp& net, const Normalization& norm, const Eigen::VectorXf& in) {

@@ -60,8 +60,7 @@ void gru_step(const GruNet& net, const Normalization& norm, const float* in, con
   float* head_b = head_a + net.head.max_width();
   Eigen::Map<Eigen::VectorXf> xn(x, n_in);
   xn = Eigen::Map<const Eigen::VectorXf>(in, n_in);
-  if (norm.input_mean.size()) xn -= norm.input_mean;
-  if (norm.input_std.size()) xn.array() /= norm.input_std.array();
+  detail::normalize_input(norm, xn);
   const float* layer_in = x;
   int off = 0;
   for (const GruLayer& l : net.layers) {
@@ -81,8 +80,7 @@ void gru_step(const GruNet& net, const Normalization& norm, const float* in, con
   }
   mlp_forward(net.head, kIdentity, layer_in, out, head_a, head_b);
   Eigen::Map<Eigen::VectorXf> y(out, net.outputs());
-  if (norm.output_std.size()) y.array() *= norm.output_std.array();
-  if (norm.output_mean.size()) y += norm.output_mean;
+  detail::denormalize_output(norm, y);
 }
 
 namespace detail {

@@ -29,6 +29,17 @@ const char* to_string(NetContract c);
 // (the joint predictor on every frame of the sequence, or the markers of a marker-only model).
 std::string stateful_methods_script(const ModelBundle& b, const std::string& kind, int state_size);
 
+// A network's normalization (ModelBundle: empty vectors = identity), in place: every kind's
+// step normalizes its input copy and denormalizes its output with these.
+inline void normalize_input(const Normalization& n, Eigen::Map<Eigen::VectorXf> x) {
+  if (n.input_mean.size()) x -= n.input_mean;
+  if (n.input_std.size()) x.array() /= n.input_std.array();
+}
+inline void denormalize_output(const Normalization& n, Eigen::Map<Eigen::VectorXf> y) {
+  if (n.output_std.size()) y.array() *= n.output_std.array();
+  if (n.output_mean.size()) y += n.output_mean;
+}
+
 class MarkerNetKind {
  public:
   virtual ~MarkerNetKind() = default;

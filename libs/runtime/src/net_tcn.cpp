@@ -88,8 +88,7 @@ void tcn_step(const TcnNet& net, const Normalization& norm, const float* in, con
   float* head_b = head_a + net.head.max_width();
   Eigen::Map<Eigen::VectorXf> xn(x, n_in);
   xn = Eigen::Map<const Eigen::VectorXf>(in, n_in);
-  if (norm.input_mean.size()) xn -= norm.input_mean;
-  if (norm.input_std.size()) xn.array() /= norm.input_std.array();
+  detail::normalize_input(norm, xn);
   const float* layer_in = x;
   int off = 0;
   for (size_t k = 0; k < net.layers.size(); ++k) {
@@ -113,8 +112,7 @@ void tcn_step(const TcnNet& net, const Normalization& norm, const float* in, con
   }
   mlp_forward(net.head, kIdentity, layer_in, out, head_a, head_b);
   Eigen::Map<Eigen::VectorXf> yo(out, net.outputs());
-  if (norm.output_std.size()) yo.array() *= norm.output_std.array();
-  if (norm.output_mean.size()) yo += norm.output_mean;
+  detail::denormalize_output(norm, yo);
 }
 
 std::string layer_name(const char* field, size_t k) { return std::string(field) + std::to_string(k); }
