@@ -60,16 +60,7 @@ struct ExportCommand {
     std::error_code ec;
     const auto bytes = std::filesystem::file_size(out, ec);
     std::printf("wrote %s (%.1f KiB)\n", out.c_str(), ec ? 0.0 : double(bytes) / 1024.0);
-    std::printf("  hand            %s\n", check.hand.c_str());
-    std::printf("  markers         %d, aligned on %zu\n", check.num_markers(),
-                check.alignment_markers.size());
-    std::printf("  joint angles    %d\n", check.num_joints());
-    std::printf("  marker network  %s%s\n", check.describe_marker_net().c_str(),
-                check.marker_options.marker_input_mask ? " (with visibility mask)" : "");
-    std::printf("  joint network   %s\n", check.has_joints() ? check.joint_net.describe().c_str()
-                                                             : "none (marker-only model: no angles)");
-    std::printf("  hand model      %s\n",
-                check.hand_model.empty() ? "none (no finger post-processing, no BVH)" : "stored");
+    std::fputs(check.describe().c_str(), stdout);
   }
 };
 

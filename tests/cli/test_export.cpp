@@ -23,10 +23,18 @@ TEST(Export, FromReference) {
   const auto r = run_cli("export --from-reference " + ref + " --hand-model " + hand + " --out " +
                          dir.file("ref.pt"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("marker network  27-200-150-200-27"));
-  EXPECT_THAT(r.output, HasSubstr("joint network   27-200-200-200-26"));
+  EXPECT_THAT(r.output, HasSubstr("marker network  27-200-150-200-27 (mlp, contract stateless)"));
+  EXPECT_THAT(r.output, HasSubstr("joint network   27-200-200-200-26, 26 angles (rad)"));
   EXPECT_THAT(r.output, HasSubstr("hand model      stored"));
   EXPECT_TRUE(path_exists(dir.file("ref.pt")));
+  // inspect reads the file back and prints the same description.
+  const auto inspected = run_cli("inspect " + dir.file("ref.pt"));
+  ASSERT_EQ(inspected.exit_code, 0) << inspected.output;
+  EXPECT_THAT(inspected.output, HasSubstr("fingertrack model file"));
+  EXPECT_THAT(inspected.output, HasSubstr("format version  2"));
+  EXPECT_THAT(inspected.output, HasSubstr("markers         9: LEHAR, LEHAL, WHARHAR,"));
+  EXPECT_THAT(inspected.output, HasSubstr("marker network  27-200-150-200-27 (mlp, contract stateless)"));
+  EXPECT_THAT(inspected.output, HasSubstr("created by      fingertrack"));
   // No overwrite without --force.
   const auto again = run_cli("export --from-reference " + ref + " --hand-model " + hand +
                              " --out " + dir.file("ref.pt"));
@@ -46,6 +54,11 @@ TEST(Export, FromReference) {
     names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
   EXPECT_EQ(names, (std::vector<std::string>{"bare.pt", "ref.pt"}));
+  // A file that is not a model: one line naming it.
+  write_text_file_atomic(dir.file("junk.pt"), "not a model");
+  const auto junk = run_cli("inspect " + dir.file("junk.pt"));
+  EXPECT_EQ(junk.exit_code, 1);
+  EXPECT_THAT(junk.output, HasSubstr(dir.file("junk.pt")));
 }
 
 TEST(Export, BadInvocationsAreOneLineErrors) {

@@ -337,6 +337,12 @@ TEST(ModelFile, GruRoundTripKeepsEverything) {
     EXPECT_NE(meta.find("\"marker_contract\": \"step\""), std::string::npos) << meta;
     EXPECT_NE(meta.find("\"marker_state_size\": 19"), std::string::npos) << meta;
     EXPECT_NE(meta.find("\"time_since_seen_inputs\": true"), std::string::npos) << meta;
+    // What `inspect` prints of it.
+    const std::string text = l.describe();
+    EXPECT_NE(text.find("(gru, contract step, state of 19 floats)"), std::string::npos) << text;
+    EXPECT_NE(text.find("visibility mask + time since seen (cap 1.5 s)"), std::string::npos) << text;
+    EXPECT_NE(text.find(joints ? "angles (rad)" : "none (marker-only model"), std::string::npos)
+        << text;
   }
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <sstream>
 
 #include "dense_kernel.h"
 #include "fingertrack/core/error.h"
@@ -98,6 +99,47 @@ int ModelBundle::marker_state_size() const {
 
 std::string ModelBundle::describe_marker_net() const {
   return detail::marker_net_kind(marker_kind).describe(*this);
+}
+
+std::string ModelBundle::describe() const {
+  const detail::MarkerNetKind& k = detail::marker_net_kind(marker_kind);
+  // export writes "# dataset 'name' (manifest path)\n<manifest text>".
+  auto first_line = [](const std::string& text) {
+    std::string line = text.substr(0, text.find('\n'));
+    const std::string prefix = "# dataset ";
+    return line.rfind(prefix, 0) == 0 ? line.substr(prefix.size()) : line;
+  };
+  std::string names, aligned;
+  for (int m = 0; m < num_markers(); ++m) names += (m ? ", " : "") + marker_names[size_t(m)];
+  for (size_t i = 0; i < alignment_markers.size(); ++i)
+    aligned += (i ? ", " : "") + marker_names[size_t(alignment_markers[i])];
+  std::string inputs = "positions";
+  if (marker_options.marker_input_mask) inputs += " + visibility mask";
+  if (marker_options.time_since_seen_inputs) {
+    std::ostringstream cap;
+    cap << marker_options.time_since_seen_cap_s;
+    inputs += " + time since seen (cap " + cap.str() + " s)";
+  }
+  if (marker_options.hold_hidden_inputs) inputs += "; hidden markers hold their last seen position";
+  std::string s;
+  s += "  format version  " + std::to_string(format_version) + "\n";
+  s += "  hand            " + hand + "\n";
+  s += "  markers         " + std::to_string(num_markers()) + ": " + names + "\n";
+  s += "  aligned on      " + aligned + (marker_options.align_on_all_visible ? " (and every visible marker)" : "") + "\n";
+  s += "  marker network  " + describe_marker_net() + " (" + k.name() + ", contract " +
+       to_string(k.contract()) +
+       (marker_state_size() > 0 ? ", state of " + std::to_string(marker_state_size()) + " floats" : "") +
+       ")\n";
+  s += "  marker inputs   " + inputs + " (" + std::to_string(marker_net_inputs()) + " values)\n";
+  s += "  joint network   " +
+       (has_joints() ? joint_net.describe() + ", " + std::to_string(num_joints()) + " angles (rad)"
+                     : std::string("none (marker-only model: no angles)")) +
+       "\n";
+  s += "  hand model      " +
+       std::string(hand_model.empty() ? "none (no finger post-processing, no BVH)" : "stored") + "\n";
+  if (!dataset.empty()) s += "  dataset         " + first_line(dataset) + "\n";
+  if (!created_by.empty()) s += "  created by      " + created_by + "\n";
+  return s;
 }
 
 int marker_net_scratch_size(const ModelBundle& b) {

@@ -199,6 +199,9 @@ struct ModelBundle {
   int marker_state_size() const;
   // "27-200-150-200-27", "gru(45: 128)-27".
   std::string describe_marker_net() const;
+  // What the file holds, a line per item (format, hand, markers, networks, their kind and
+  // contract, inputs, provenance), as `fingertrack inspect MODEL.pt` and `export` print it.
+  std::string describe() const;
   // Names, shapes, indices, units and finiteness against each other (format version 1 or 2;
   // version 1 holds an MLP without time inputs); throws InputError(where, ...) naming the
   // first broken field.
