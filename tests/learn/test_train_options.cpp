@@ -90,6 +90,17 @@ TEST(TrainOptions, BestConfigKeepsTheReferenceArchitecture) {
   EXPECT_NO_THROW(b.validate("best.toml"));
 }
 
+// gru.toml is the recurrent recipe the README measures: what its header says it is.
+TEST(TrainOptions, GruConfigIsTheDocumentedRecurrentRecipe) {
+  const TrainOptions g = load_train_options(config_path("train/gru.toml"));
+  EXPECT_EQ(g.marker.kind, NetKind::kGru);
+  EXPECT_EQ(g.marker.hidden, (std::vector<int>{128}));
+  EXPECT_EQ(g.marker.head, (std::vector<int>{200, 200}));
+  EXPECT_EQ(g.marker.sequence.length, 64);
+  EXPECT_EQ(g.trainer.batch_size, 32);
+  EXPECT_NO_THROW(g.validate("gru.toml"));
+}
+
 TEST(TrainOptions, ResolvedConfigRoundTrips) {
   TrainOptions o;
   o.seed = 77;
