@@ -26,6 +26,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 using testing::run_cli;
 using testing::TempDir;
@@ -290,6 +291,8 @@ TEST(DatasetCommand, GloveTakesAreFusedWithTheirBvh) {
   testing::CommandResult r = run_cli("dataset build " + dir.file("glove.toml") + " --out " + dir.file("G") + " --no-card");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("2 takes built, 0 up to date, 1 calibrations"));
+  // offset_ms is declared: no search for an offset inside the session (nor a warning of it).
+  EXPECT_THAT(r.output, Not(HasSubstr("time offset")));
   r = run_cli("-q dataset build " + dir.file("markers.toml") + " --out " + dir.file("M") + " --no-card");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (int i = 0; i < 2; ++i) {

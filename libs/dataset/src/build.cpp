@@ -202,7 +202,10 @@ void load_take(const Recipe& recipe, const BuildOptions& bo, Work* w) {
       w->session = fusion::import_recordings(rec, k.glove.empty() ? nullptr : &g, mapping, *w->model, io).session;
     }
     st.source_hash = file_hash(st.source);
-    w->input = fusion::prepare_fusion(w->session, *w->model, recipe.fusion, k.name, &w->summary);
+    // A declared offset_ms is the glove's clock offset: the session is not searched for another.
+    fusion::FusionOptions fo = recipe.fusion;
+    if (!std::isnan(k.offset_ms)) fo.estimate_offset = false;
+    w->input = fusion::prepare_fusion(w->session, *w->model, fo, k.name, &w->summary);
   } catch (const InputError& e) {
     throw InputError(k.where, "take '" + k.name + "': " + e.what());
   }
