@@ -7,10 +7,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <tuple>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/units.h"
+#include "fingertrack/fusion/fuse_dataset.h"
+#include "fingertrack/io/manifest.h"
 #include "sim_util.h"
 
 namespace fingertrack::fusion {
@@ -95,6 +98,37 @@ TEST(Fuse, SessionFileGetsFusedGroupAndSummary) {
   EXPECT_TRUE(j["calibration"]["ran"].get<bool>());
   EXPECT_TRUE(j["calibration"]["scales"].contains("index"));
   EXPECT_EQ(j["tracking"]["valid_frames"].get<int64_t>(), sum.valid_frames);
+}
+
+// A split by time lists one file several times, with ranges: it is fused once, as a whole.
+TEST(Fuse, DatasetFusesAFileListedTwiceOnce) {
+  testing::TempDir dir;
+  sim::SimulatedSession ss = testing_util::simulate(6.0, "S3", 7);
+  write_session(dir.file("S3_07.h5"), ss.session);
+  Manifest m;
+  m.name = "ranges";
+  m.allow_subject_overlap = true;  // a time split: one subject in train and test
+  for (const auto& [split, a, b] : {std::tuple{"train", 0.0, 4.0}, std::tuple{"test", 4.0, 6.5}}) {
+    ManifestEntry e;
+    e.file = "S3_07.h5";
+    e.subject = "S3";
+    e.split = split;
+    e.start_s = a;
+    e.end_s = b;
+    m.sessions.push_back(e);
+  }
+  write_manifest(dir.file("manifest.toml"), m);
+  FusionOptions o;
+  o.calibration.num_frames = 20;
+  DatasetFuseOptions d;
+  d.jobs = 2;  // two jobs on one file would race on its /fused group
+  d.progress = false;
+  const DatasetFusionSummary sum = fuse_dataset(dir.path(), o, d);
+  ASSERT_EQ(sum.sessions.size(), 1u);
+  EXPECT_EQ(sum.frames, ss.session.num_frames);
+  const Session back = read_session(dir.file("S3_07.h5"));
+  ASSERT_TRUE(back.has_fused());
+  EXPECT_EQ(back.fused_valid.size(), size_t(back.num_frames));
 }
 
 TEST(Fuse, BadInputLeavesTheFilesAsTheyWere) {
