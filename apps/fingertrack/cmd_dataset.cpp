@@ -109,6 +109,10 @@ void add_dataset_command(CLI::App& app) {
                     "--by time: BEGIN:END fractions of each take for val, e.g. 0.6:0.7 (optional)");
   split->add_option("--test-range", cmd->split.test_range,
                     "--by time: BEGIN:END fractions of each take for test, e.g. 0.7:1.0; may not overlap --val-range");
+  split->add_option("--gap-s", cmd->split.gap_s,
+                    "--by time: seconds at each boundary between pieces that go to no split (taken from the "
+                    "piece of lower rank: train < val < test), so no test frame neighbours a train frame")
+      ->capture_default_str();
   split->add_option("--val", cmd->split.val, "Subjects (--by subject) or sessions (--by session) of val")->delimiter(',');
   split->add_option("--test", cmd->split.test, "Subjects or sessions of test")->delimiter(',');
   split->add_option("--folds", cmd->split.folds, "kfold: number of folds");

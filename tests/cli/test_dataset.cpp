@@ -173,6 +173,30 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   r = run_cli("inspect " + lab.dir.file("D/by_time.toml"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("sessions/a1.h5 [start, "));
+  // --gap-s: half a second at each boundary in no split, taken from train (before val) and
+  // from val (before test).
+  r = run_cli("-q dataset split " + out + " --by time --val-range 0.6:0.7 --test-range 0.7:1.0 --gap-s 0.5 --out " +
+              lab.dir.file("D/by_time_gap.toml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Manifest bg = read_manifest(lab.dir.file("D/by_time_gap.toml"));
+  ASSERT_EQ(bg.sessions.size(), 9u);
+  for (size_t i = 0; i < 3; ++i) {
+    const ManifestEntry &tr = bg.sessions[3 * i], &va = bg.sessions[3 * i + 1], &te = bg.sessions[3 * i + 2];
+    EXPECT_NEAR(tr.end_s, bt.sessions[3 * i].end_s - 0.5, 1e-9);
+    EXPECT_EQ(va.start_s, bt.sessions[3 * i + 1].start_s);
+    EXPECT_NEAR(va.end_s, te.start_s - 0.5, 1e-9);
+    EXPECT_EQ(te.start_s, bt.sessions[3 * i + 2].start_s);  // test keeps its frames
+    const Session info = read_session_info(tr.path);
+    const int64_t kept = read_entry_session(tr).num_frames + read_entry_session(va).num_frames +
+                         read_entry_session(te).num_frames;
+    EXPECT_NEAR(double(info.num_frames - kept), 2 * 0.5 * info.fps, 2.0);
+  }
+  // A gap that swallows a piece: one line naming it.
+  r = run_cli("dataset split " + out + " --by time --val-range 0.6:0.7 --test-range 0.7:1.0 --gap-s 1000 --out " +
+              lab.dir.file("D/gap_too_long.toml"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("holds no frame after the --gap-s"));
+  EXPECT_FALSE(path_exists(lab.dir.file("D/gap_too_long.toml")));
   // Overlapping parts would put frames in two splits: one line, nothing written.
   r = run_cli("dataset split " + out + " --by time --val-range 0.6:0.8 --test-range 0.7:1.0 --out " +
               lab.dir.file("D/overlap.toml"));

@@ -132,6 +132,8 @@ void SplitOptions::validate() const {
   FT_CHECK_INPUT(!out.empty(), "--out", "the manifest file to write is missing");
   FT_CHECK_INPUT(by == "time" || (val_range.empty() && test_range.empty()), "--test-range",
                  "--val-range / --test-range go with --by time");
+  FT_CHECK_INPUT(std::isfinite(gap_s) && gap_s >= 0.0, "--gap-s", gap_s, ": must be finite and >= 0");
+  FT_CHECK_INPUT(by == "time" || gap_s == 0.0, "--gap-s", "goes with --by time");
   if (by == "time") {
     FT_CHECK_INPUT(val.empty() && test.empty(), "--test", "--by time splits every take by --val-range / --test-range");
     FT_CHECK_INPUT(!test_range.empty(), "--test-range", "--by time needs the test part of each take (e.g. 0.8:1.0)");
@@ -185,16 +187,31 @@ Manifest split_by_time(const Manifest& m, const SplitOptions& o, SplitSummary* s
     const Session s = read_entry_session(e, ro);
     FT_CHECK_INPUT(s.num_frames > 0, e.path, "has no frames to split by time");
     const double t0 = s.time.front(), t1 = s.time.back() + 1.0 / s.fps, span = t1 - t0;
+    std::vector<ManifestEntry> xs;
     for (const auto& [r, split] : pieces) {
       ManifestEntry x = e;
       x.split = split;
       // The ends of the take keep the entry's own bounds (open = the whole file).
       x.start_s = r.begin == 0.0 ? e.start_s : t0 + r.begin * span;
       x.end_s = r.end == 1.0 ? e.end_s : t0 + r.end * span;
+      xs.push_back(x);
+    }
+    auto rank = [](const std::string& split) { return split == "train" ? 0 : split == "val" ? 1 : 2; };
+    for (size_t i = 0; i + 1 < xs.size() && o.gap_s > 0.0; ++i) {
+      if (rank(xs[i].split) < rank(xs[i + 1].split))
+        xs[i].end_s -= o.gap_s;
+      else
+        xs[i + 1].start_s += o.gap_s;
+    }
+    for (size_t i = 0; i < xs.size(); ++i) {
+      const ManifestEntry& x = xs[i];
+      const TimeRange& r = pieces[i].first;
+      const std::string& split = x.split;
       int64_t frames = 0;
       for (double t : s.time) frames += !(t < x.start_s) && !(t >= x.end_s);
       FT_CHECK_INPUT(frames > 0, split == "train" ? "--test-range" : "--" + split + "-range", "the ", split, " part ",
-                     r.begin, ":", r.end, " of session ", e.label(), " (", s.num_frames, " frames) holds no frame");
+                     r.begin, ":", r.end, " of session ", e.label(), " (", s.num_frames, " frames) holds no frame",
+                     o.gap_s > 0.0 ? " after the --gap-s" : "");
       (split == "train" ? sum->train : split == "val" ? sum->val : sum->test) += 1;
       out.sessions.push_back(x);
     }

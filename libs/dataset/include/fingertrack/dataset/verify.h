@@ -43,6 +43,10 @@ struct SplitOptions {
   // the session clock); every subject is in every split (allow_subject_overlap), and the
   // leakage checked is that of frames: no two entries share a moment of one take.
   std::string val_range, test_range;
+  // time: seconds at every boundary between two pieces of a take that go to no split, so
+  // that no test frame sits next to a train frame (neighbouring frames are nearly equal).
+  // Taken from the piece of lower rank (train < val < test); 0 = pieces touch.
+  double gap_s = 0.0;
   int folds = 0, fold = 0;        // kfold: K >= 2 folds, fold in [1, K] is test, the next is val (K >= 3)
   std::string group = "subject";  // kfold: what a fold holds: subject | session
   bool allow_subject_overlap = false;
