@@ -101,7 +101,7 @@ TEST(TrackerGru, StepsOnEveryTrackedFrameWithTheTimeSinceSeen) {
   EXPECT_GT(state_effect, 1e-3f);
 }
 
-TEST(TrackerGru, OffsetsRerunLastFrameFromTheStateBeforeIt) {
+TEST(TrackerGru, OffsetsRerunLastFrameFromThisFramesState) {
   GruFixture g;
   TrackerOptions opt;
   opt.hidden_offset_time_constant_s = 0.0;  // held offsets: frame 2 is exact too
@@ -111,20 +111,19 @@ TEST(TrackerGru, OffsetsRerunLastFrameFromTheStateBeforeIt) {
   ASSERT_EQ(f1.status, TrackStatus::kTracked);
   EXPECT_EQ(f1.num_offsets_active, 1);
   // The hand did not move: the re-run of frame 0 through frame 1's set has frame 1's inputs
-  // exactly, from the state before frame 0's step (zeros). The offset is then the tip's last
-  // position minus that prediction.
+  // exactly and starts from frame 1's state (after frame 0's step), so it equals frame 1's
+  // prediction and the tip stays exactly where it was last seen.
   const Eigen::VectorXf x1 = g.input({kTip}, 0.01f);
   Eigen::VectorXf s0 = Eigen::VectorXf::Zero(16), s1 = Eigen::VectorXf::Zero(16);
   g.step(g.input({}, 0.0f), &s1);
-  Eigen::VectorXf s_rerun = s0;
-  const Eigen::Vector3f x_pred = g.step(x1, &s_rerun).segment<3>(3 * kTip);
   Eigen::VectorXf s2 = s1;
   const Eigen::Vector3f pred1 = g.step(x1, &s2).segment<3>(3 * kTip);
-  const Eigen::Vector3f offset = g.b.template_H.col(kTip) - x_pred;
-  EXPECT_LT((marker(f1, kTip) - g.world(pred1 + offset)).norm(), 1e-5f);
-  // Re-running from this frame's starting state instead would give the last position exactly;
-  // the two differ here by 20 times the tolerance.
-  EXPECT_GT((pred1 - x_pred).norm(), 2e-4f);
+  const Eigen::Vector3f offset = g.b.template_H.col(kTip) - pred1;
+  EXPECT_LT((marker(f1, kTip) - g.world(g.b.template_H.col(kTip))).norm(), 1e-5f);
+  // Re-running from the state before frame 0's step (zeros) would not: the two differ here
+  // by 20 times the tolerance, so this test tells which state the re-run used.
+  const Eigen::Vector3f from_zero = g.step(x1, &s0).segment<3>(3 * kTip);
+  EXPECT_GT((pred1 - from_zero).norm(), 2e-4f);
   // Still hidden, no change of set: the same offset on this frame's prediction.
   const TrackerFrame& f2 = g.feed(tr, 0.02, {kTip});
   const Eigen::Vector3f pred2 = g.step(g.input({kTip}, 0.02f), &s2).segment<3>(3 * kTip);

@@ -86,7 +86,7 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   scratch_b.assign(b.joint_net.max_width(), 0.0f);
   net_scratch.assign(marker_net_scratch_size(b), 0.0f);
   S = b.marker_state_size();
-  for (auto* v : {&state, &state_prev, &state_next, &state_scratch}) v->assign(S, 0.0f);
+  for (auto* v : {&state, &state_next, &state_scratch}) v->assign(S, 0.0f);
   last_seen_t.assign(M, -std::numeric_limits<double>::infinity());
   for (auto* v : {&tss, &tss_prev, &tss_x}) v->assign(M, 0.0f);
   held_O.assign(3 * M, 0.0f);
@@ -351,7 +351,6 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   std::copy(s.est_W.begin(), s.est_W.end(), s.prev_est_W.begin());
   std::copy(s.vis.begin(), s.vis.end(), s.prev_vis.begin());
   // Commit the marker net's step and what it saw (pointer swaps: no allocation).
-  std::swap(s.state_prev, s.state);
   std::swap(s.state, s.state_next);
   std::swap(s.tss_prev, s.tss);
   for (int m = 0; m < s.M; ++m)

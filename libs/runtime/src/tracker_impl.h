@@ -92,11 +92,10 @@ struct Tracker::Impl {
 
   // Recurrent marker net (S = marker_state_size() > 0; all empty for a stateless net). The
   // net steps once per tracked frame: state_next = step(this frame, state), committed when
-  // the frame is tracked (state_prev <- state <- state_next). state_prev is the state before
-  // last frame's step: the offsets' re-run of last frame through this frame's set (see
-  // tracker_temporal.cpp) must start where last frame's step started.
+  // the frame is tracked (state <- state_next). The offsets' re-run of last frame through
+  // this frame's set (tracker_temporal.cpp) starts from `state` too, into state_scratch.
   int S = 0;
-  std::vector<float> state, state_prev, state_next, state_scratch;
+  std::vector<float> state, state_next, state_scratch;
   // Time since seen (MarkerNetOptions::time_since_seen_inputs): the time of the last tracked
   // frame in which each marker was visible (-inf: not since the start or a reset), this
   // frame's inputs and last tracked frame's.

@@ -33,7 +33,6 @@ void Tracker::Impl::reset_temporal() {
   std::fill(blend.begin(), blend.end(), 0.0f);
   // The recurrent net starts afresh, as at the start of a training window.
   std::fill(state.begin(), state.end(), 0.0f);
-  std::fill(state_prev.begin(), state_prev.end(), 0.0f);
   std::fill(last_seen_t.begin(), last_seen_t.end(), -std::numeric_limits<double>::infinity());
   std::fill(held_O.begin(), held_O.end(), 0.0f);
 }
@@ -52,12 +51,14 @@ void Tracker::Impl::reset_temporal() {
 //    every frame compounded a frame of lag at every change into centimetres of drift.
 // When the set changes, "last frame through this frame's set" is the marker predictor run on
 // last frame's estimates (observations where observed) with this frame's visibility, so
-// that a change of set alone moves no hidden marker. For a recurrent net that re-run is last
-// frame's step again: from the state before last frame's step (state_prev), with the
+// that a change of set alone moves no hidden marker. For a recurrent net that re-run starts
+// from the same state as this frame's step (the state after last frame), with the
 // time-since-seen inputs last frame would have had with this frame's set (0 for visible
 // markers, last frame's value for markers hidden in both, one frame for newly hidden ones);
-// its state output is discarded. The offset then carries only what the net's prediction did
-// between the two frames, as for the stateless net.
+// its state output is discarded. The two predictions then differ only by their inputs, as
+// for the stateless net. (Re-running from the state before last frame's step instead adds
+// the state's own frame-to-frame change to the offset: on the default dataset's validation
+// split that gave 0.56 cm hidden RMSE under per-frame-k2, against 0.31 from the same state.)
 void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
   if (!opt.use_offsets || !have_prev) return;
   bool changed = false, any_occluded = false;
@@ -73,7 +74,7 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
       for (int m = 0; m < M; ++m)
         tss_x[m] = vis[m] ? 0.0f : prev_vis[m] ? std::min(float(dt), cap) : tss_prev[m];
       stx = predict_markers(prev_est_W.data(), vis.data(), true, x_obs_O.data(),
-                            x_pred_O.data(), &X_WX, tss_x.data(), state_prev.data(),
+                            x_pred_O.data(), &X_WX, tss_x.data(), state.data(),
                             state_scratch.data());
     }
     for (int m = 0; m < M; ++m) {
