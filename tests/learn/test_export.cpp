@@ -75,13 +75,13 @@ TEST(Export, TcnRunExportsTheCheckpointsNet) {
   EXPECT_TRUE(b.marker_net.layers.empty());
   EXPECT_EQ(b.describe_marker_net(), "tcn(45: 8x2 k2 d1-2)-27");
   const ModelCheckpoint c = read_model_checkpoint(r.out + "/marker/best.pt");
-  ASSERT_EQ(c.tcn.layers.size(), 2u);
-  EXPECT_EQ(b.marker_tcn.layers[1].W, c.tcn.layers[1].W);
-  EXPECT_EQ(b.marker_tcn.head.layers[0].W, c.tcn.head.layers[0].W);
+  ASSERT_EQ(c.seq.tcn.layers.size(), 2u);
+  EXPECT_EQ(b.marker_seq.tcn.layers[1].W, c.seq.tcn.layers[1].W);
+  EXPECT_EQ(b.marker_seq.tcn.head.layers[0].W, c.seq.tcn.head.layers[0].W);
   save_model_file(tmp.file("model.pt"), b);
   const ModelBundle back = load_model_file(tmp.file("model.pt"));
   EXPECT_EQ(back.marker_state_size(), 45 + 2 * 8);
-  EXPECT_EQ(back.marker_tcn.layers[0].W, b.marker_tcn.layers[0].W);
+  EXPECT_EQ(back.marker_seq.tcn.layers[0].W, b.marker_seq.tcn.layers[0].W);
 }
 
 // A marker-only run exports (test_marker_only.cpp); a run that has not finished a model it

@@ -74,13 +74,13 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
   ModelBundle b;
   net->to_runtime(&b);
   ASSERT_EQ(b.marker_kind, NetKind::kGru);
-  ASSERT_EQ(b.marker_gru.state_size(), 14);
-  ASSERT_EQ(b.marker_gru.inputs(), 10);
-  ASSERT_EQ(b.marker_gru.outputs(), 4);
-  std::vector<float> h(14, 0.0f), out(4), scratch(size_t(gru_scratch_size(b.marker_gru)));
+  ASSERT_EQ(b.marker_seq.gru.state_size(), 14);
+  ASSERT_EQ(b.marker_seq.gru.inputs(), 10);
+  ASSERT_EQ(b.marker_seq.gru.outputs(), 4);
+  std::vector<float> h(14, 0.0f), out(4), scratch(size_t(gru_scratch_size(b.marker_seq.gru)));
   const torch::Tensor xc = x.contiguous(), yc = y.contiguous();
   for (int64_t t = 0; t < T; ++t) {
-    gru_step(b.marker_gru, Normalization(), xc.data_ptr<float>() + t * spec.inputs, h.data(),
+    gru_step(b.marker_seq.gru, Normalization(), xc.data_ptr<float>() + t * spec.inputs, h.data(),
              out.data(), h.data(), scratch.data());
     for (int k = 0; k < 4; ++k)
       EXPECT_NEAR(out[size_t(k)], yc.data_ptr<float>()[t * 4 + k], 1e-5) << "frame " << t;
@@ -106,13 +106,13 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));
   EXPECT_EQ(c.net_kind, NetKind::kGru);
   EXPECT_TRUE(c.net.layers.empty());
-  EXPECT_EQ(c.gru.state_size(), 16);
+  EXPECT_EQ(c.seq.gru.state_size(), 16);
   EXPECT_TRUE(c.marker_options.marker_input_mask);
   EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
   EXPECT_EQ(c.norm.input_mean.size(), 5 * dataset().num_markers());
 
   train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
-  EXPECT_TRUE(same_weights(c.gru, read_model_checkpoint(again.file("best.pt")).gru));
+  EXPECT_TRUE(same_weights(c.seq.gru, read_model_checkpoint(again.file("best.pt")).seq.gru));
 
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
@@ -120,8 +120,8 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
   EXPECT_TRUE(b.resumed);
   EXPECT_EQ(b.epochs, 6);
-  EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).gru,
-                           read_model_checkpoint(split.file("last.pt")).gru));
+  EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).seq.gru,
+                           read_model_checkpoint(split.file("last.pt")).seq.gru));
 }
 
 bool same_weights(const TcnNet& a, const TcnNet& b) {
@@ -170,7 +170,7 @@ TEST(SequenceNet, TorchTcnMatchesTheRuntimeStepFrameByFrame) {
   ModelBundle b;
   net->to_runtime(&b);
   ASSERT_EQ(b.marker_kind, NetKind::kTcn);
-  const TcnNet& tcn = b.marker_tcn;
+  const TcnNet& tcn = b.marker_seq.tcn;
   ASSERT_EQ(tcn.state_size(), S);
   ASSERT_EQ(tcn.receptive_field(), 8);
   ASSERT_EQ(tcn.inputs(), 10);
@@ -212,12 +212,12 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));
   EXPECT_EQ(c.net_kind, NetKind::kTcn);
   EXPECT_TRUE(c.net.layers.empty());
-  EXPECT_TRUE(c.gru.layers.empty());
-  EXPECT_EQ(c.tcn.state_size(), 5 * dataset().num_markers() + 2 * 16 + 4 * 16);
+  EXPECT_TRUE(c.seq.gru.layers.empty());
+  EXPECT_EQ(c.seq.tcn.state_size(), 5 * dataset().num_markers() + 2 * 16 + 4 * 16);
   EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
 
   train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
-  EXPECT_TRUE(same_weights(c.tcn, read_model_checkpoint(again.file("best.pt")).tcn));
+  EXPECT_TRUE(same_weights(c.seq.tcn, read_model_checkpoint(again.file("best.pt")).seq.tcn));
 
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
@@ -225,8 +225,8 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
   EXPECT_TRUE(b.resumed);
   EXPECT_EQ(b.epochs, 6);
-  EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).tcn,
-                           read_model_checkpoint(split.file("last.pt")).tcn));
+  EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).seq.tcn,
+                           read_model_checkpoint(split.file("last.pt")).seq.tcn));
 }
 
 TEST(SequenceTrainer, ConfigErrorsNameTheKey) {

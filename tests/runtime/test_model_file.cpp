@@ -322,7 +322,7 @@ TEST(ModelFile, GruRoundTripKeepsEverything) {
     EXPECT_EQ(l.format_version, 2);
     EXPECT_EQ(l.marker_kind, NetKind::kGru);
     EXPECT_TRUE(l.marker_net.layers.empty());
-    expect_same_gru(l.marker_gru, b.marker_gru);
+    expect_same_gru(l.marker_seq.gru, b.marker_seq.gru);
     EXPECT_EQ(l.marker_state_size(), 19);
     EXPECT_TRUE(l.marker_options.marker_input_mask);
     EXPECT_TRUE(l.marker_options.time_since_seen_inputs);
@@ -534,7 +534,7 @@ TEST(ModelFile, TcnRoundTripAndTorchScriptStepMatchEigen) {
   TempDir dir;
   for (int kernel : {2, 3}) {
     ModelBundle b = testing::random_tcn_bundle(21, {12, 7, 9}, kernel);
-    b.marker_tcn.head = testing::random_mlp({9, 6, 15}, 5);
+    b.marker_seq.tcn.head = testing::random_mlp({9, 6, 15}, 5);
     b.marker_options.time_since_seen_cap_s = 1.5f;
     const std::string path = dir.file("tcn" + std::to_string(kernel) + ".pt");
     save_model_file(path, b);
@@ -542,8 +542,8 @@ TEST(ModelFile, TcnRoundTripAndTorchScriptStepMatchEigen) {
     EXPECT_EQ(l.format_version, 2);
     EXPECT_EQ(l.marker_kind, NetKind::kTcn);
     EXPECT_TRUE(l.marker_net.layers.empty());
-    EXPECT_TRUE(l.marker_gru.layers.empty());
-    expect_same_tcn(l.marker_tcn, b.marker_tcn);
+    EXPECT_TRUE(l.marker_seq.gru.layers.empty());
+    expect_same_tcn(l.marker_seq.tcn, b.marker_seq.tcn);
     const int S = (kernel - 1) * (25 + 2 * 12 + 4 * 7);
     EXPECT_EQ(l.marker_state_size(), S);
     EXPECT_EQ(l.marker_options.time_since_seen_cap_s, 1.5f);

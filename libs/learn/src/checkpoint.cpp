@@ -303,8 +303,7 @@ ModelCheckpoint read_model_checkpoint(const std::string& path) {
   if (sequence) {
     ModelBundle weights;
     static_cast<const SequenceNetImpl&>(*net).to_runtime(&weights);
-    c.gru = std::move(weights.marker_gru);
-    c.tcn = std::move(weights.marker_tcn);
+    c.seq = std::move(weights.marker_seq);
   } else {
     c.net = to_runtime_mlp(static_cast<const MlpNetImpl&>(*net));
   }

@@ -73,8 +73,7 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
     if (c.kind == ModelKind::kMarker) {
       b.marker_kind = c.net_kind;
       b.marker_net = std::move(c.net);
-      b.marker_gru = std::move(c.gru);
-      b.marker_tcn = std::move(c.tcn);
+      b.marker_seq = std::move(c.seq);
       b.marker_norm = std::move(c.norm);
       b.marker_options = c.marker_options;
     } else {

@@ -94,7 +94,7 @@ class GruSequenceNet : public SequenceNetImpl {
       net.head.layers.push_back(to_runtime_dense(
           head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
     b->marker_kind = NetKind::kGru;
-    b->marker_gru = std::move(net);
+    b->marker_seq.gru = std::move(net);
   }
 
  private:

@@ -97,7 +97,7 @@ class TcnSequenceNet : public SequenceNetImpl {
       net.head.layers.push_back(to_runtime_dense(
           head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
     b->marker_kind = NetKind::kTcn;
-    b->marker_tcn = std::move(net);
+    b->marker_seq.tcn = std::move(net);
   }
 
  private:

@@ -94,20 +94,20 @@ class GruKind final : public MarkerNetKind {
   const char* name() const override { return "gru"; }
   NetContract contract() const override { return NetContract::kStep; }
 
-  int state_size(const ModelBundle& b) const override { return b.marker_gru.state_size(); }
-  int scratch_size(const ModelBundle& b) const override { return gru_scratch_size(b.marker_gru); }
+  int state_size(const ModelBundle& b) const override { return b.marker_seq.gru.state_size(); }
+  int scratch_size(const ModelBundle& b) const override { return gru_scratch_size(b.marker_seq.gru); }
   void step(const ModelBundle& b, const float* in, const float* state_in, float* out,
             float* state_out, float* scratch) const override {
-    gru_step(b.marker_gru, b.marker_norm, in, state_in, out, state_out, scratch);
+    gru_step(b.marker_seq.gru, b.marker_norm, in, state_in, out, state_out, scratch);
   }
-  std::string describe(const ModelBundle& b) const override { return b.marker_gru.describe(); }
+  std::string describe(const ModelBundle& b) const override { return b.marker_seq.gru.describe(); }
   bool empty(const ModelBundle& b) const override {
-    return b.marker_gru.layers.empty() && b.marker_gru.head.layers.empty();
+    return b.marker_seq.gru.layers.empty() && b.marker_seq.gru.head.layers.empty();
   }
 
   void validate(const ModelBundle& b, int inputs, int outputs,
                 const std::string& where) const override {
-    const GruNet& net = b.marker_gru;
+    const GruNet& net = b.marker_seq.gru;
     FT_CHECK_INPUT(!net.layers.empty(), where, "marker_gru: has no GRU layers");
     int prev = inputs;
     for (size_t k = 0; k < net.layers.size(); ++k) {
@@ -133,27 +133,27 @@ class GruKind final : public MarkerNetKind {
 
   json metadata(const ModelBundle& b) const override {
     json layers = json::array();
-    for (const GruLayer& l : b.marker_gru.layers)
+    for (const GruLayer& l : b.marker_seq.gru.layers)
       layers.push_back({{"inputs", l.inputs()}, {"hidden", l.hidden()}});
     return json{{"kind", name()},
                 {"layers", layers},
-                {"head", mlp_json(b.marker_gru.head)},
+                {"head", mlp_json(b.marker_seq.gru.head)},
                 {"describe", describe(b)}};
   }
 
   void save_parameters(torch::jit::Module& m, const ModelBundle& b) const override {
-    for (size_t k = 0; k < b.marker_gru.layers.size(); ++k) {
-      const GruLayer& l = b.marker_gru.layers[k];
+    for (size_t k = 0; k < b.marker_seq.gru.layers.size(); ++k) {
+      const GruLayer& l = b.marker_seq.gru.layers[k];
       m.register_parameter(layer_name("marker_gru_W_ih", k), to_tensor(l.W_ih), false);
       m.register_parameter(layer_name("marker_gru_W_hh", k), to_tensor(l.W_hh), false);
       m.register_parameter(layer_name("marker_gru_b_ih", k), to_tensor(l.b_ih), false);
       m.register_parameter(layer_name("marker_gru_b_hh", k), to_tensor(l.b_hh), false);
     }
-    register_mlp(m, "marker_head", b.marker_gru.head);
+    register_mlp(m, "marker_head", b.marker_seq.gru.head);
   }
 
   std::string script(const ModelBundle& b) const override {
-    const GruNet& net = b.marker_gru;
+    const GruNet& net = b.marker_seq.gru;
     const int S = net.state_size();
     std::ostringstream s;
     s << "def step(self, x: Tensor, state: Tensor) -> Tuple[Tensor, Tensor]:\n"
@@ -208,7 +208,7 @@ class GruKind final : public MarkerNetKind {
       net.layers.push_back(std::move(l));
     }
     net.head = load_mlp(m, json_get<json>(meta, "head", where), "marker_head", where);
-    b->marker_gru = std::move(net);
+    b->marker_seq.gru = std::move(net);
   }
 
   void check_script(torch::jit::Module& m, const ModelBundle& b,

@@ -123,20 +123,20 @@ class TcnKind final : public MarkerNetKind {
   const char* name() const override { return "tcn"; }
   NetContract contract() const override { return NetContract::kStep; }
 
-  int state_size(const ModelBundle& b) const override { return b.marker_tcn.state_size(); }
-  int scratch_size(const ModelBundle& b) const override { return tcn_scratch_size(b.marker_tcn); }
+  int state_size(const ModelBundle& b) const override { return b.marker_seq.tcn.state_size(); }
+  int scratch_size(const ModelBundle& b) const override { return tcn_scratch_size(b.marker_seq.tcn); }
   void step(const ModelBundle& b, const float* in, const float* state_in, float* out,
             float* state_out, float* scratch) const override {
-    tcn_step(b.marker_tcn, b.marker_norm, in, state_in, out, state_out, scratch);
+    tcn_step(b.marker_seq.tcn, b.marker_norm, in, state_in, out, state_out, scratch);
   }
-  std::string describe(const ModelBundle& b) const override { return b.marker_tcn.describe(); }
+  std::string describe(const ModelBundle& b) const override { return b.marker_seq.tcn.describe(); }
   bool empty(const ModelBundle& b) const override {
-    return b.marker_tcn.layers.empty() && b.marker_tcn.head.layers.empty();
+    return b.marker_seq.tcn.layers.empty() && b.marker_seq.tcn.head.layers.empty();
   }
 
   void validate(const ModelBundle& b, int inputs, int outputs,
                 const std::string& where) const override {
-    const TcnNet& net = b.marker_tcn;
+    const TcnNet& net = b.marker_seq.tcn;
     FT_CHECK_INPUT(!net.layers.empty(), where, "marker_tcn: has no conv layers");
     int prev = inputs;
     for (size_t k = 0; k < net.layers.size(); ++k) {
@@ -166,7 +166,7 @@ class TcnKind final : public MarkerNetKind {
 
   json metadata(const ModelBundle& b) const override {
     json layers = json::array();
-    for (const TcnLayer& l : b.marker_tcn.layers)
+    for (const TcnLayer& l : b.marker_seq.tcn.layers)
       layers.push_back({{"inputs", l.inputs()},
                         {"channels", l.outputs()},
                         {"kernel", l.kernel},
@@ -174,22 +174,22 @@ class TcnKind final : public MarkerNetKind {
                         {"activation", to_string(l.activation)}});
     return json{{"kind", name()},
                 {"layers", layers},
-                {"head", mlp_json(b.marker_tcn.head)},
-                {"receptive_field_frames", b.marker_tcn.receptive_field()},
+                {"head", mlp_json(b.marker_seq.tcn.head)},
+                {"receptive_field_frames", b.marker_seq.tcn.receptive_field()},
                 {"describe", describe(b)}};
   }
 
   void save_parameters(torch::jit::Module& m, const ModelBundle& b) const override {
-    for (size_t k = 0; k < b.marker_tcn.layers.size(); ++k) {
-      const TcnLayer& l = b.marker_tcn.layers[k];
+    for (size_t k = 0; k < b.marker_seq.tcn.layers.size(); ++k) {
+      const TcnLayer& l = b.marker_seq.tcn.layers[k];
       m.register_parameter(layer_name("marker_tcn_W", k), to_tensor(l.W), false);
       m.register_parameter(layer_name("marker_tcn_b", k), to_tensor(l.b), false);
     }
-    register_mlp(m, "marker_head", b.marker_tcn.head);
+    register_mlp(m, "marker_head", b.marker_seq.tcn.head);
   }
 
   std::string script(const ModelBundle& b) const override {
-    const TcnNet& net = b.marker_tcn;
+    const TcnNet& net = b.marker_seq.tcn;
     const int S = net.state_size();
     auto cols = [](int a, int e) {
       return "[:, " + std::to_string(a) + ":" + std::to_string(e) + "]";
@@ -254,7 +254,7 @@ class TcnKind final : public MarkerNetKind {
       net.layers.push_back(std::move(l));
     }
     net.head = load_mlp(m, json_get<json>(meta, "head", where), "marker_head", where);
-    b->marker_tcn = std::move(net);
+    b->marker_seq.tcn = std::move(net);
   }
 
   // Steps past the longest history so every tap of every layer reads a frame it was given.
@@ -263,7 +263,7 @@ class TcnKind final : public MarkerNetKind {
     torch::NoGradGuard no_grad;
     const int n_in = b.marker_net_inputs(), S = state_size(b), M3 = 3 * b.num_markers();
     int longest = 0;
-    for (const TcnLayer& l : b.marker_tcn.layers) longest = std::max(longest, l.history());
+    for (const TcnLayer& l : b.marker_seq.tcn.layers) longest = std::max(longest, l.history());
     const int T = std::min(longest + 2, 64);
     Eigen::MatrixXf x(n_in, T), y(M3, T);
     for (int t = 0; t < T; ++t)

@@ -94,8 +94,7 @@ struct ModelCheckpoint {
   double val_loss = 0.0;
   NetKind net_kind = NetKind::kMlp;
   Mlp net;                     // kMlp: weights as Eigen float layers
-  GruNet gru;                  // kGru
-  TcnNet tcn;                  // kTcn
+  SequenceNets seq;            // the stateful kinds: net_kind's field
   Normalization norm;          // empty vectors when the model was trained without it
   MarkerNetOptions marker_options;  // marker predictor inputs (the model file's, unchanged)
   std::string dataset_fingerprint;

@@ -50,8 +50,9 @@ struct DenseLayer {
   Activation activation = Activation::kRelu;
 };
 
-// Architecture of a network. New kinds: one runtime/src/net_<kind>.cpp plus a registry row
-// (runtime) and one learn/src/net_<kind>.cpp plus a registry row (learn).
+// Architecture of a network. New kinds: the value here, one runtime/src/net_<kind>.cpp plus a
+// registry row (runtime), its weights in SequenceNets (a stateful kind) and one
+// learn/src/net_<kind>.cpp plus a registry row (learn).
 enum class NetKind {
   kMlp,  // "mlp": stateless, x [B, in] -> y [B, out]
   kGru,  // "gru": causal recurrent, step(x [B, in], state [B, S]) -> (y [B, out], state)
@@ -132,6 +133,14 @@ struct TcnNet {
   std::string describe() const;
 };
 
+// The weights of the stateful marker net kinds, one field per kind (only ModelBundle's
+// marker_kind's may be non-empty). ModelBundle and learn's checkpoints hold and move it whole,
+// so a new kind's weights are a field here and nothing outside its own files names them.
+struct SequenceNets {
+  GruNet gru;  // NetKind::kGru
+  TcnNet tcn;  // NetKind::kTcn
+};
+
 // Affine maps around a network: x_net = (x - input_mean) / input_std and
 // y = y_net * output_std + output_mean. An empty vector means identity (mean 0 / std 1).
 struct Normalization {
@@ -171,8 +180,7 @@ struct ModelBundle {
   MarkerNetOptions marker_options;
   NetKind marker_kind = NetKind::kMlp;
   Mlp marker_net;                            // kMlp: 3M (+M mask) (+M time) -> 3M
-  GruNet marker_gru;                         // kGru: same inputs and outputs, stateful
-  TcnNet marker_tcn;                         // kTcn: same inputs and outputs, stateful
+  SequenceNets marker_seq;                   // the other kinds: same inputs and outputs, stateful
   Mlp joint_net;                             // 3M -> J, radians; empty: marker-only model
   Normalization marker_norm, joint_norm;
   // Provenance.
