@@ -62,6 +62,9 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
   spec.outputs = 4;
   auto net = make_sequence_net(spec, make_cpu_generator(3));
   ASSERT_EQ(net->state_size(), 14);
+  int64_t n = 0;
+  for (const auto& p : net->parameters()) n += p.numel();
+  EXPECT_EQ(n, spec.num_parameters());
   net->eval();
   const int64_t T = 7;
   torch::manual_seed(0);

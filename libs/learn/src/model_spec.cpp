@@ -20,20 +20,9 @@ std::string NetSpec::describe() const {
   return s + "-" + std::to_string(outputs);
 }
 
-int64_t NetSpec::num_parameters() const {
+int64_t dense_parameters(int inputs, const std::vector<int>& widths, int outputs) {
   int64_t n = 0, prev = inputs;
-  for (int h : hidden) {
-    // A GRU layer: 3 gates, input and recurrent weights, two biases each; a conv layer: one
-    // weight per tap and input.
-    if (kind == NetKind::kGru)
-      n += 3 * int64_t(h) * (prev + h + 2);
-    else if (kind == NetKind::kTcn)
-      n += (kTcnKernel * prev + 1) * h;
-    else
-      n += (prev + 1) * h;
-    prev = h;
-  }
-  for (int h : head) {
+  for (int h : widths) {
     n += (prev + 1) * h;
     prev = h;
   }

@@ -115,4 +115,14 @@ std::shared_ptr<SequenceNetImpl> make_gru_net(const NetSpec& spec, at::Generator
   return std::make_shared<GruSequenceNet>(spec, std::move(init));
 }
 
+int64_t gru_parameters(const NetSpec& spec) {
+  // A GRU layer: 3 gates, input and recurrent weights, two biases each.
+  int64_t n = 0, prev = spec.inputs;
+  for (int h : spec.hidden) {
+    n += 3 * int64_t(h) * (prev + h + 2);
+    prev = h;
+  }
+  return n + dense_parameters(int(prev), spec.head, spec.outputs);
+}
+
 }  // namespace fingertrack::detail

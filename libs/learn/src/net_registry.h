@@ -1,10 +1,23 @@
 #pragma once
-// The sequence-net kinds of learn, one factory per kind (each in its net_<kind>.cpp).
+// The network kinds of learn: one row per NetKind (net_registry.cpp), built from the functions
+// each kind's learn/src/net_<kind>.cpp defines.
 #include "fingertrack/learn/torch_net.h"
 
 namespace fingertrack::detail {
 
+struct LearnNetKind {
+  NetKind kind;
+  // The sequence module of the spec; nullptr for the stateless kMlp (MlpNetImpl).
+  std::shared_ptr<SequenceNetImpl> (*make)(const NetSpec& spec, at::Generator init);
+  // Weights and biases of the spec's network (NetSpec::num_parameters).
+  int64_t (*parameters)(const NetSpec& spec);
+};
+// The row of `kind` (an internal error if it has none).
+const LearnNetKind& learn_net_kind(NetKind kind);
+
 std::shared_ptr<SequenceNetImpl> make_gru_net(const NetSpec& spec, at::Generator init);
+int64_t gru_parameters(const NetSpec& spec);
 std::shared_ptr<SequenceNetImpl> make_tcn_net(const NetSpec& spec, at::Generator init);
+int64_t tcn_parameters(const NetSpec& spec);
 
 }  // namespace fingertrack::detail

@@ -120,4 +120,14 @@ std::shared_ptr<SequenceNetImpl> make_tcn_net(const NetSpec& spec, at::Generator
   return std::make_shared<TcnSequenceNet>(spec, std::move(init));
 }
 
+int64_t tcn_parameters(const NetSpec& spec) {
+  // A conv layer: one weight per tap and input, one bias per channel.
+  int64_t n = 0, prev = spec.inputs;
+  for (int h : spec.hidden) {
+    n += (kTcnKernel * prev + 1) * h;
+    prev = h;
+  }
+  return n + dense_parameters(int(prev), spec.head, spec.outputs);
+}
+
 }  // namespace fingertrack::detail

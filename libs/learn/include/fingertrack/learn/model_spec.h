@@ -26,8 +26,12 @@ struct NetSpec {
   Activation activation = Activation::kRelu;  // hidden layers; the output layer is linear
   std::vector<double> dropout;                // per hidden layer
   std::string describe() const;               // "27-200-150-200-27", "gru 45-128-27"
+  // Weights and biases; each kind counts its own (learn/src/net_<kind>.cpp, via the registry).
   int64_t num_parameters() const;
 };
+
+// Weights and biases of dense layers inputs -> widths... -> outputs (an mlp, a kind's head).
+int64_t dense_parameters(int inputs, const std::vector<int>& widths, int outputs);
 
 // Marker predictor: 3M (+M mask) (+M time since seen) -> 3M. Joint predictor: 3M -> J.
 NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_markers,
