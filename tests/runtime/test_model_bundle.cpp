@@ -216,6 +216,10 @@ TEST(ModelBundle, NetKindNamesAndSizes) {
   EXPECT_NE(e.find("\"lstm\" is not known (known: \"mlp\", \"gru\", \"tcn\")"), std::string::npos) << e;
   EXPECT_STREQ(to_string(NetKind::kTcn), "tcn");
   EXPECT_EQ(parse_net_kind("tcn", "x"), NetKind::kTcn);
+  // The config's enum indexes this list: it must be in the order of the values.
+  EXPECT_EQ(net_kind_names(), (std::vector<std::string>{"mlp", "gru", "tcn"}));
+  for (size_t i = 0; i < net_kind_names().size(); ++i)
+    EXPECT_EQ(parse_net_kind(net_kind_names()[i], "x"), NetKind(i)) << net_kind_names()[i];
 
   const ModelBundle g = testing::random_gru_bundle(1, {12});
   EXPECT_EQ(g.marker_net_inputs(), 25);

@@ -39,10 +39,6 @@ const std::vector<std::string>& occlusion_names() {
   static const std::vector<std::string> n = {"counts", "recorded", "none"};
   return n;
 }
-const std::vector<std::string>& net_kind_names() {
-  static const std::vector<std::string> n = {"mlp", "gru", "tcn"};  // NetKind order
-  return n;
-}
 const std::vector<std::string>& activation_names() {
   static const std::vector<std::string> n = {to_string(Activation::kRelu),
                                              to_string(Activation::kLinear)};

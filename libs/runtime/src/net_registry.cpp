@@ -78,6 +78,22 @@ std::string stateful_methods_script(const ModelBundle& b, const std::string& kin
 
 const char* to_string(NetKind k) { return detail::marker_net_kind(k).name(); }
 
+const std::vector<std::string>& net_kind_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const detail::MarkerNetKind* const* r = detail::marker_net_kinds(); *r; ++r) {
+      const size_t i = size_t((*r)->kind());
+      if (n.size() <= i) n.resize(i + 1);
+      FT_ASSERT(n[i].empty(), "network kind ", i, " has two registry rows");
+      n[i] = (*r)->name();
+    }
+    for (size_t i = 0; i < n.size(); ++i)
+      FT_ASSERT(!n[i].empty(), "network kind ", i, " has no registry row");
+    return n;
+  }();
+  return names;
+}
+
 NetKind parse_net_kind(const std::string& text, const std::string& where) {
   const detail::MarkerNetKind* k = detail::find_marker_net_kind(text);
   FT_CHECK_INPUT(k != nullptr, where, "network kind \"", text, "\" is not known (known: ",

@@ -59,6 +59,8 @@ enum class NetKind {
   kTcn,  // "tcn": causal dilated temporal convolution, the same step contract as gru
 };
 const char* to_string(NetKind k);  // "mlp" / "gru" / "tcn"
+// to_string of every NetKind, in the order of the values (config enums index it).
+const std::vector<std::string>& net_kind_names();
 // Throws InputError(where, ...) naming the text and the known kinds.
 NetKind parse_net_kind(const std::string& text, const std::string& where);
 
