@@ -7,6 +7,12 @@ namespace fingertrack {
 
 namespace detail {
 
+// The rows' functions, each defined in its net_<kind>.cpp.
+std::shared_ptr<SequenceNetImpl> make_gru_net(const NetSpec& spec, at::Generator init);
+int64_t gru_parameters(const NetSpec& spec);
+std::shared_ptr<SequenceNetImpl> make_tcn_net(const NetSpec& spec, at::Generator init);
+int64_t tcn_parameters(const NetSpec& spec);
+
 namespace {
 
 // Dense layers inputs -> hidden -> outputs (MlpNetImpl).

@@ -1,6 +1,6 @@
 #pragma once
 // The network kinds of learn: one row per NetKind (net_registry.cpp), built from the functions
-// each kind's learn/src/net_<kind>.cpp defines.
+// each kind's learn/src/net_<kind>.cpp defines. A new kind is its file and a row there.
 #include "fingertrack/learn/torch_net.h"
 
 namespace fingertrack::detail {
@@ -14,10 +14,5 @@ struct LearnNetKind {
 };
 // The row of `kind` (an internal error if it has none).
 const LearnNetKind& learn_net_kind(NetKind kind);
-
-std::shared_ptr<SequenceNetImpl> make_gru_net(const NetSpec& spec, at::Generator init);
-int64_t gru_parameters(const NetSpec& spec);
-std::shared_ptr<SequenceNetImpl> make_tcn_net(const NetSpec& spec, at::Generator init);
-int64_t tcn_parameters(const NetSpec& spec);
 
 }  // namespace fingertrack::detail

@@ -32,8 +32,8 @@ Mlp to_runtime_mlp(const MlpNetImpl& net);
 DenseLayer to_runtime_dense(const torch::nn::Linear& layer, Activation activation);
 
 // A causal sequence network (the recurrent marker predictor's interface, used by the
-// sequence trainer). A new kind is one learn/src/net_<kind>.cpp with its module, plus a row in
-// make_sequence_net() (net_registry.cpp) and its runtime counterpart.
+// sequence trainer). A new kind is one learn/src/net_<kind>.cpp with its module and parameter
+// count, plus a row in net_registry.cpp, and its runtime counterpart.
 class SequenceNetImpl : public torch::nn::Module {
  public:
   ~SequenceNetImpl() override = default;
