@@ -94,7 +94,7 @@ class GruSequenceNet : public SequenceNetImpl {
       net.head.layers.push_back(to_runtime_dense(
           head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
     b->marker_kind = NetKind::kGru;
-    b->marker_gru = std::move(net);
+    b->marker_seq.gru = std::move(net);
   }
 
  private:
@@ -113,6 +113,16 @@ class GruSequenceNet : public SequenceNetImpl {
 
 std::shared_ptr<SequenceNetImpl> make_gru_net(const NetSpec& spec, at::Generator init) {
   return std::make_shared<GruSequenceNet>(spec, std::move(init));
+}
+
+int64_t gru_parameters(const NetSpec& spec) {
+  // A GRU layer: 3 gates, input and recurrent weights, two biases each.
+  int64_t n = 0, prev = spec.inputs;
+  for (int h : spec.hidden) {
+    n += 3 * int64_t(h) * (prev + h + 2);
+    prev = h;
+  }
+  return n + dense_parameters(int(prev), spec.head, spec.outputs);
 }
 
 }  // namespace fingertrack::detail

@@ -97,7 +97,7 @@ class TcnSequenceNet : public SequenceNetImpl {
       net.head.layers.push_back(to_runtime_dense(
           head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
     b->marker_kind = NetKind::kTcn;
-    b->marker_tcn = std::move(net);
+    b->marker_seq.tcn = std::move(net);
   }
 
  private:
@@ -118,6 +118,16 @@ class TcnSequenceNet : public SequenceNetImpl {
 
 std::shared_ptr<SequenceNetImpl> make_tcn_net(const NetSpec& spec, at::Generator init) {
   return std::make_shared<TcnSequenceNet>(spec, std::move(init));
+}
+
+int64_t tcn_parameters(const NetSpec& spec) {
+  // A conv layer: one weight per tap and input, one bias per channel.
+  int64_t n = 0, prev = spec.inputs;
+  for (int h : spec.hidden) {
+    n += (kTcnKernel * prev + 1) * h;
+    prev = h;
+  }
+  return n + dense_parameters(int(prev), spec.head, spec.outputs);
 }
 
 }  // namespace fingertrack::detail
