@@ -1,9 +1,10 @@
 // Per-frame latency of the real-time Tracker (one hand, batch 1, one thread) on the reference
 // models, beside the same two networks run through the TorchScript interpreter, measured in
 // the same run. Counters: median_us and p99_us of single frames; frames_per_s for two hands.
-// gru = 1: the recurrent marker net of the default size (one GRU layer of 128 hidden, head
-// straight to 3M, mask and time-since-seen inputs: 5M = 45 inputs) with random weights in
-// front of the reference joint net; its TorchScript counterpart is `step` + predict_joints.
+// gru = 1: the recurrent marker net of configs/train/gru.toml's size (one GRU layer of 128
+// hidden, a dense head of 200, 200, mask and time-since-seen inputs: 5M = 45 inputs) with
+// random weights in front of the reference joint net; its TorchScript counterpart is `step`
+// + predict_joints.
 // net = 0 / 1 / 2 (BM_TrackerFrame, BM_EigenNetworks): the mlp, that gru, or a temporal
 // convolution (tcn) of 6 layers of 64 channels (kernel 2, dilations 1-32: 64 frames of
 // receptive field, 4013 floats of state), random weights, the same inputs.
@@ -68,7 +69,7 @@ struct Fixture {
                                   read_text_file(hand_path), hand_path);
     model_path = "/tmp/fingertrack_bench_reference.pt";
     save_model_file(model_path, bundle);
-    gru_bundle = testing::with_random_gru(bundle, {128}, 3);
+    gru_bundle = testing::with_random_gru(bundle, {128}, 3, 0.01f, {200, 200});
     gru_model_path = "/tmp/fingertrack_bench_gru.pt";
     save_model_file(gru_model_path, gru_bundle);
     tcn_bundle = testing::with_random_tcn(bundle, {64, 64, 64, 64, 64, 64}, 3);

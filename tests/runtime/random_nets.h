@@ -82,15 +82,16 @@ inline TcnNet random_tcn(int inputs, const std::vector<int>& channels, const std
 
 // `b` with its marker net replaced by a random GRU (mask and time-since-seen inputs): the
 // predictions stay within a few centimetres of the template (output normalization), so the
-// tracker's gates and limits see plausible hands.
+// tracker's gates and limits see plausible hands. `head`: dense widths before the output.
 inline ModelBundle with_random_gru(ModelBundle b, const std::vector<int>& hidden, uint32_t seed,
-                                   float output_std_m = 0.01f) {
+                                   float output_std_m = 0.01f, std::vector<int> head = {}) {
   const int M = b.num_markers();
+  head.push_back(3 * M);
   b.marker_kind = NetKind::kGru;
   b.marker_net = Mlp();
   b.marker_options.marker_input_mask = true;
   b.marker_options.time_since_seen_inputs = true;
-  b.marker_seq.gru = random_gru(b.marker_net_inputs(), hidden, {3 * M}, seed);
+  b.marker_seq.gru = random_gru(b.marker_net_inputs(), hidden, head, seed);
   b.marker_norm = Normalization();
   b.marker_norm.input_std = Eigen::VectorXf::Constant(b.marker_net_inputs(), 0.05f);
   b.marker_norm.input_std.tail(2 * M).setConstant(0.5f);  // mask and seconds
