@@ -66,8 +66,8 @@ enum class Kind { kBool, kInt, kUInt64, kDouble, kFloat, kString, kIntList, kDou
 struct Field {
   std::string key;
   std::string doc;
-  Kind kind;
-  void* ptr;
+  Kind kind = Kind::kBool;
+  void* ptr = nullptr;
   // kEnum: the names and the value as an index into them.
   const std::vector<std::string>* names = nullptr;
   std::function<int()> get_index;
@@ -77,12 +77,21 @@ struct Field {
 std::vector<Field> fields_of(TrainOptions* o) {
   std::vector<Field> f;
   auto add = [&](std::string key, Kind kind, void* ptr, std::string doc) {
-    f.push_back({std::move(key), std::move(doc), kind, ptr});
+    Field field;
+    field.key = std::move(key);
+    field.doc = std::move(doc);
+    field.kind = kind;
+    field.ptr = ptr;
+    f.push_back(std::move(field));
   };
   auto add_enum = [&](std::string key, auto* ptr, const std::vector<std::string>& names,
                       std::string doc) {
     using E = std::remove_pointer_t<decltype(ptr)>;
-    Field field{std::move(key), std::move(doc), Kind::kEnum, ptr};
+    Field field;
+    field.key = std::move(key);
+    field.doc = std::move(doc);
+    field.kind = Kind::kEnum;
+    field.ptr = ptr;
     field.names = &names;
     field.get_index = [ptr] { return int(*ptr); };
     field.set_index = [ptr](int i) { *ptr = E(i); };

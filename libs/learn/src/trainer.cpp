@@ -177,7 +177,6 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   }
   sum.start_epoch = st.epoch;
 
-  const int64_t N = task->train_size();
   const int64_t batches = task->batches();
   const int remaining = st.finished ? 0 : std::max(0, o.trainer.max_epochs - st.epoch);
   Progress::Options popt;
