@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "fingertrack/core/data_files.h"
 #include "fingertrack/fusion/calibration.h"
 #include "fingertrack/fusion/input.h"
 #include "fingertrack/fusion/tracker.h"
@@ -13,12 +14,6 @@
 namespace {
 
 using namespace fingertrack;
-
-// The source tree from this file's path (the benchmarks get no build-time definitions).
-std::string source_dir() {
-  const std::string here = __FILE__;
-  return here.substr(0, here.rfind("/bench/"));
-}
 
 struct Fixture {
   HandModel model;
@@ -29,11 +24,11 @@ struct Fixture {
 
 const Fixture& fixture() {
   static const std::unique_ptr<Fixture> f = [] {
-    sim::SimOptions o = sim::load_sim_options(source_dir() + "/configs/sim/default.toml");
+    sim::SimOptions o = sim::load_sim_options(data_file("configs/sim/default.toml"));
     sim::Simulator simulator(o);
     sim::SessionPlan plan{"S4", "S4_bench", "test", 7, int64_t(60 * o.fps)};
     sim::SimulatedSession ss = sim::simulate_session(simulator, plan, "bench");
-    HandModel model = HandModel::load(source_dir() + "/configs/hand/pavllo2018.toml");
+    HandModel model = HandModel::load(data_file("configs/hand/pavllo2018.toml"));
     fusion::FusionInput in = fusion::make_fusion_input(ss.session, model, "bench");
     fusion::FusionOptions opt;
     fusion::CalibrationResult cal = fusion::calibrate(in, model, opt);

@@ -9,8 +9,8 @@
 // convolution (tcn) of 6 layers of 64 channels (kernel 2, dilations 1-32: 64 frames of
 // receptive field, 4013 floats of state), random weights, the same inputs.
 //
-// Data: ../shared/data/pavllo2018 and configs/hand/pavllo2018.toml relative to the source
-// tree (derived from this file's path; FT_SOURCE_DIR in the environment overrides).
+// Data: the reference models and configs/hand/pavllo2018.toml through the toolkit's data
+// folder (data_file: <bin>/../share/fingertrack in the build tree, or $FINGERTRACK_DATA_DIR).
 #include <benchmark/benchmark.h>
 #include <torch/script.h>
 #include <torch/utils.h>  // torch::set_num_threads
@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "fingertrack/core/data_files.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/runtime/model_bundle.h"
@@ -34,13 +35,6 @@
 
 namespace fingertrack {
 namespace {
-
-std::string source_dir() {
-  if (const char* env = std::getenv("FT_SOURCE_DIR")) return env;
-  std::string f = __FILE__;  // <src>/bench/bench_runtime.cpp
-  f = f.substr(0, f.rfind('/'));
-  return f.substr(0, f.rfind('/'));
-}
 
 long rss_kb() {
   std::ifstream f("/proc/self/status");
@@ -64,8 +58,8 @@ struct Fixture {
 
   Fixture() {
     rss_start_kb = rss_kb();
-    const std::string hand_path = source_dir() + "/configs/hand/pavllo2018.toml";
-    bundle = load_reference_model(source_dir() + "/../shared/data/pavllo2018",
+    const std::string hand_path = data_file("configs/hand/pavllo2018.toml");
+    bundle = load_reference_model(data_file("reference/pavllo2018"),
                                   read_text_file(hand_path), hand_path);
     model_path = "/tmp/fingertrack_bench_reference.pt";
     save_model_file(model_path, bundle);
