@@ -102,7 +102,7 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   ASSERT_EQ(a.log.size(), 6u);
   EXPECT_EQ(a.architecture, "gru " + std::to_string(5 * dataset().num_markers()) + "-16-" +
                                 std::to_string(3 * dataset().num_markers()));
-  EXPECT_EQ(a.figures.what, "hidden markers");
+  EXPECT_EQ(a.figures.what.rfind("hidden markers in ", 0), 0u) << a.figures.what;
   EXPECT_GT(a.figures.count, 0);
   // It learns: the validation loss falls from the first epoch to the best one (48 steps).
   EXPECT_LT(a.best_val_loss, 0.9 * a.log.front().val_loss) << a.log.front().val_loss;
@@ -209,7 +209,7 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   ASSERT_EQ(a.log.size(), 6u);
   EXPECT_EQ(a.architecture, "tcn " + std::to_string(5 * dataset().num_markers()) + "-16-16-16-" +
                                 std::to_string(3 * dataset().num_markers()));
-  EXPECT_EQ(a.figures.what, "hidden markers");
+  EXPECT_EQ(a.figures.what.rfind("hidden markers in ", 0), 0u) << a.figures.what;
   EXPECT_GT(a.figures.count, 0);
   EXPECT_LT(a.best_val_loss, 0.9 * a.log.front().val_loss) << a.log.front().val_loss;
   const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));

@@ -160,7 +160,9 @@ std::string replay_report(const Tracker& tr, const TrackInput& in, const TrackOu
   if (!us.empty()) {
     std::snprintf(buf, sizeof buf, "tracker time per frame: median %.1f us, p99 %.1f us (%s)\n", us[us.size() / 2],
                   us[std::min(us.size() - 1, size_t(0.99 * double(us.size())))],
-                  tr.hand_model() ? "with post-processing" : "no hand model");
+                  tr.hand_model()       ? "with post-processing"
+                  : tr.num_joints() == 0 ? "marker-only model: no post-processing"
+                                         : "no hand model: no post-processing");
     s += buf;
   }
   return s;
@@ -263,7 +265,10 @@ Session prediction_session(const ModelBundle& b, const TrackInput& in, const Tra
     s.fused_valid = in.session.fused_valid;
     s.fused_residual = in.session.fused_residual;
   } else if (in.from_session && (in.session.has_truth() || in.session.has_fused())) {
-    log_warn(in.source, ": its truth / fused angles use other joints than the model; not copied");
+    if (b.has_joints())
+      log_warn(in.source, ": its truth / fused angles use other joints than the model; not copied");
+    else
+      log_info(in.source, ": its truth / fused angles are not copied (the model is marker-only: no joint angles)");
   }
   return s;
 }

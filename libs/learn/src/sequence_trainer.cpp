@@ -166,7 +166,8 @@ class SequenceTask : public TrainTask {
     r.count = count;
     r.rmse = count ? std::sqrt(sq / double(count)) : std::numeric_limits<double>::quiet_NaN();
     r.mae = count ? ab / double(count) : std::numeric_limits<double>::quiet_NaN();
-    r.what = "hidden markers";
+    // Counted per window: the fixed validation windows may overlap on a short split.
+    r.what = "hidden markers in " + std::to_string(val_n_) + " windows of " + std::to_string(T_) + " frames";
     return r;
   }
 
