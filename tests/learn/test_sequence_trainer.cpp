@@ -51,8 +51,11 @@ bool same_weights(const GruNet& a, const GruNet& b) {
 }
 
 // The torch module over a whole sequence and the runtime's one-frame step on its exported
-// weights give the same outputs and states (two GRU layers of different sizes, a dense head).
+// weights give the same outputs and states (two GRU layers of different sizes, a dense head;
+// with and without the head seeing the inputs).
 TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
+  for (bool sees : {false, true}) {
+  SCOPED_TRACE(sees ? "head sees inputs" : "head sees the state");
   NetSpec spec;
   spec.kind = NetKind::kGru;
   spec.inputs = 10;
@@ -60,6 +63,7 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
   spec.dropout = {0.0, 0.0};
   spec.head = {5};
   spec.outputs = 4;
+  spec.head_sees_inputs = sees;
   auto net = make_sequence_net(spec, make_cpu_generator(3));
   ASSERT_EQ(net->state_size(), 14);
   int64_t n = 0;
@@ -80,6 +84,8 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
   ASSERT_EQ(b.marker_seq.gru.state_size(), 14);
   ASSERT_EQ(b.marker_seq.gru.inputs(), 10);
   ASSERT_EQ(b.marker_seq.gru.outputs(), 4);
+  ASSERT_EQ(b.marker_seq.gru.head_sees_inputs, sees);
+  ASSERT_EQ(b.marker_seq.gru.head.inputs(), sees ? 6 + 10 : 6);
   std::vector<float> h(14, 0.0f), out(4), scratch(size_t(gru_scratch_size(b.marker_seq.gru)));
   const torch::Tensor xc = x.contiguous(), yc = y.contiguous();
   for (int64_t t = 0; t < T; ++t) {
@@ -90,6 +96,7 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
   }
   const torch::Tensor sc = state.contiguous();
   for (int k = 0; k < 14; ++k) EXPECT_NEAR(h[size_t(k)], sc.data_ptr<float>()[k], 1e-5) << k;
+  }
 }
 
 TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {

@@ -27,8 +27,9 @@ inline Mlp random_mlp(const std::vector<int>& sizes, uint32_t seed, float scale 
 
 // A random GRU net: `hidden` sizes of the layers, then a dense head of `head` sizes (the last
 // one linear). Recurrent weights small enough to keep the state away from saturation.
+// head_sees_inputs: the head's input is [last state ; inputs].
 inline GruNet random_gru(int inputs, const std::vector<int>& hidden, const std::vector<int>& head,
-                         uint32_t seed, float scale = 0.8f) {
+                         uint32_t seed, float scale = 0.8f, bool head_sees_inputs = false) {
   std::mt19937 rng(seed);
   std::normal_distribution<float> n(0.0f, 1.0f);
   auto fill = [&](auto& a, float s) {
@@ -49,9 +50,10 @@ inline GruNet random_gru(int inputs, const std::vector<int>& hidden, const std::
     net.layers.push_back(std::move(l));
     prev = H;
   }
-  std::vector<int> sizes = {prev};
+  std::vector<int> sizes = {prev + (head_sees_inputs ? inputs : 0)};
   sizes.insert(sizes.end(), head.begin(), head.end());
   net.head = random_mlp(sizes, seed + 7);
+  net.head_sees_inputs = head_sees_inputs;
   return net;
 }
 
@@ -84,14 +86,15 @@ inline TcnNet random_tcn(int inputs, const std::vector<int>& channels, const std
 // predictions stay within a few centimetres of the template (output normalization), so the
 // tracker's gates and limits see plausible hands. `head`: dense widths before the output.
 inline ModelBundle with_random_gru(ModelBundle b, const std::vector<int>& hidden, uint32_t seed,
-                                   float output_std_m = 0.01f, std::vector<int> head = {}) {
+                                   float output_std_m = 0.01f, std::vector<int> head = {},
+                                   bool head_sees_inputs = false) {
   const int M = b.num_markers();
   head.push_back(3 * M);
   b.marker_kind = NetKind::kGru;
   b.marker_net = Mlp();
   b.marker_options.marker_input_mask = true;
   b.marker_options.time_since_seen_inputs = true;
-  b.marker_seq.gru = random_gru(b.marker_net_inputs(), hidden, head, seed);
+  b.marker_seq.gru = random_gru(b.marker_net_inputs(), hidden, head, seed, 0.8f, head_sees_inputs);
   b.marker_norm = Normalization();
   b.marker_norm.input_std = Eigen::VectorXf::Constant(b.marker_net_inputs(), 0.05f);
   b.marker_norm.input_std.tail(2 * M).setConstant(0.5f);  // mask and seconds

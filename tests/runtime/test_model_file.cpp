@@ -439,6 +439,18 @@ print("max_diff %.3g %.3g" % (diff, seq))
 
 TEST(ModelFile, PythonStepsTheGruExport) {
   expect_python_steps_match(testing::random_gru_bundle(9, {12}), "gru");
+  // A head that also sees the inputs: the file says so, loads (its TorchScript step is checked
+  // against Eigen at load) and Python steps it the same.
+  ModelBundle b = testing::random_gru_bundle(9, {12});
+  b.marker_seq.gru = testing::random_gru(b.marker_net_inputs(), {12}, {7, 3 * b.num_markers()}, 11,
+                                         0.8f, true);
+  TempDir dir;
+  save_model_file(dir.file("sees.pt"), b);
+  const ModelBundle l = load_model_file(dir.file("sees.pt"));
+  EXPECT_TRUE(l.marker_seq.gru.head_sees_inputs);
+  EXPECT_EQ(l.marker_seq.gru.head.inputs(), 12 + b.marker_net_inputs());
+  EXPECT_NE(l.describe_marker_net().find("+in"), std::string::npos) << l.describe_marker_net();
+  expect_python_steps_match(b, "gru");
 }
 
 TEST(ModelFile, Version1FilesStillLoad) {

@@ -65,6 +65,7 @@ void write_meta(torch::serialize::OutputArchive& a, const CheckpointMeta& m, con
   a.write("align_on_all_visible", c10::IValue(m.marker_options.align_on_all_visible));
   a.write("net_kind", c10::IValue(std::string(to_string(m.spec.kind))));
   a.write("head", c10::IValue(std::vector<int64_t>(m.spec.head.begin(), m.spec.head.end())));
+  a.write("head_sees_inputs", c10::IValue(m.spec.head_sees_inputs));
   a.write("time_inputs", c10::IValue(m.marker_options.time_since_seen_inputs));
   a.write("time_cap_s", c10::IValue(double(m.marker_options.time_since_seen_cap_s)));
   a.write("hold_inputs", c10::IValue(m.marker_options.hold_hidden_inputs));
@@ -101,6 +102,7 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
   if (a.try_read("net_kind", v)) r.meta.spec.kind = parse_net_kind(v.toStringRef(), path);
   if (a.try_read("head", v))
     for (int64_t h : v.toIntVector()) r.meta.spec.head.push_back(int(h));
+  if (a.try_read("head_sees_inputs", v)) r.meta.spec.head_sees_inputs = v.toBool();
   if (a.try_read("time_inputs", v)) r.meta.marker_options.time_since_seen_inputs = v.toBool();
   if (a.try_read("time_cap_s", v)) r.meta.marker_options.time_since_seen_cap_s = float(v.toDouble());
   if (a.try_read("hold_inputs", v)) r.meta.marker_options.hold_hidden_inputs = v.toBool();

@@ -16,6 +16,7 @@ std::string NetSpec::describe() const {
   std::string s = kind == NetKind::kMlp ? "" : std::string(to_string(kind)) + " ";
   s += std::to_string(inputs);
   for (int h : hidden) s += "-" + std::to_string(h);
+  if (head_sees_inputs) s += "+in";
   for (int h : head) s += "-" + std::to_string(h);
   return s + "-" + std::to_string(outputs);
 }
@@ -49,6 +50,7 @@ NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_marke
   NetSpec s;
   s.kind = n.kind;
   s.head = n.head;
+  s.head_sees_inputs = n.head_sees_inputs;
   if (kind == ModelKind::kMarker) {
     const MarkerNetOptions in = effective_marker_inputs(options);
     s.inputs = (3 + (in.marker_input_mask ? 1 : 0) + (in.time_since_seen_inputs ? 1 : 0)) *

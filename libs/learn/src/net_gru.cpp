@@ -32,6 +32,7 @@ class GruSequenceNet : public SequenceNetImpl {
       state_size_ += H;
       prev = H;
     }
+    if (spec.head_sees_inputs) prev += spec.inputs;  // [last state ; inputs]
     std::vector<int> widths = spec.head;
     widths.push_back(spec.outputs);
     for (size_t i = 0; i < widths.size(); ++i) {
@@ -61,6 +62,7 @@ class GruSequenceNet : public SequenceNetImpl {
       h = apply_dropout(y, spec_.dropout[i], dropout);
       offset += H;
     }
+    if (spec_.head_sees_inputs) h = torch::cat({h, x}, 2);
     for (size_t i = 0; i < head_.size(); ++i) {
       h = head_[i]->forward(h);
       if (i + 1 < head_.size() && spec_.activation == Activation::kRelu) h = torch::relu(h);
@@ -93,6 +95,7 @@ class GruSequenceNet : public SequenceNetImpl {
     for (size_t i = 0; i < head_.size(); ++i)
       net.head.layers.push_back(to_runtime_dense(
           head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
+    net.head_sees_inputs = spec_.head_sees_inputs;
     b->marker_kind = NetKind::kGru;
     b->marker_seq.gru = std::move(net);
   }
@@ -122,6 +125,7 @@ int64_t gru_parameters(const NetSpec& spec) {
     n += 3 * int64_t(h) * (prev + h + 2);
     prev = h;
   }
+  if (spec.head_sees_inputs) prev += spec.inputs;
   return n + dense_parameters(int(prev), spec.head, spec.outputs);
 }
 

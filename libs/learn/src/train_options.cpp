@@ -127,6 +127,8 @@ std::vector<Field> fields_of(TrainOptions* o) {
   add_net("marker.", m);
   add("marker.head", Kind::kIntList, &m.head,
       "gru / tcn: dense hidden widths between the last GRU / conv layer and the linear output");
+  add("marker.head_sees_inputs", Kind::kBool, &m.head_sees_inputs,
+      "gru: the head also sees the frame's inputs beside the GRU state (a per-frame path)");
   add("marker.mask_inputs", Kind::kBool, &m.inputs.marker_input_mask,
       "append the visibility mask to the marker predictor inputs");
   add("marker.align_on_all_visible", Kind::kBool, &m.inputs.align_on_all_visible,
@@ -475,6 +477,9 @@ void check_marker(const MarkerPredictorOptions& n, const std::string& where) {
   const bool sequence = n.kind != NetKind::kMlp;
   FT_CHECK_INPUT(sequence || n.head.empty(), where,
                  "marker.head is set but marker.kind = \"mlp\" (head is for gru / tcn)");
+  FT_CHECK_INPUT(!n.head_sees_inputs || n.kind == NetKind::kGru, where,
+                 "marker.head_sees_inputs = true needs marker.kind = \"gru\" (this one: \"",
+                 to_string(n.kind), "\")");
   FT_CHECK_INPUT(!sequence || !n.hidden.empty(), where, "marker.kind = \"", to_string(n.kind),
                  "\" needs at least one recurrent / conv layer (marker.hidden)");
   // Dilations 2^i: 12 layers already see 4096 frames (41 s at 100 Hz).

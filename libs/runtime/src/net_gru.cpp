@@ -30,6 +30,7 @@ std::string GruNet::describe() const {
       s += (i ? "-" : "") + std::to_string(layers[i].hidden());
   }
   s += ")";
+  if (head_sees_inputs) s += "+in";
   for (const DenseLayer& l : head.layers) s += "-" + std::to_string(l.W.rows());
   return s;
 }
@@ -47,7 +48,8 @@ const Normalization kIdentity{};
 }  // namespace
 
 int gru_scratch_size(const GruNet& net) {
-  return net.inputs() + 2 * max_gates(net) + 2 * net.head.max_width();
+  const int cat = net.head_sees_inputs && !net.layers.empty() ? net.layers.back().hidden() + net.inputs() : 0;
+  return net.inputs() + 2 * max_gates(net) + 2 * net.head.max_width() + cat;
 }
 
 void gru_step(const GruNet& net, const Normalization& norm, const float* in, const float* state_in,
@@ -58,6 +60,7 @@ void gru_step(const GruNet& net, const Normalization& norm, const float* in, con
   float* gh = gi + g;    // W_hh h + b_hh
   float* head_a = gh + g;
   float* head_b = head_a + net.head.max_width();
+  float* head_in = head_b + net.head.max_width();  // [state ; inputs] when head_sees_inputs
   Eigen::Map<Eigen::VectorXf> xn(x, n_in);
   xn = Eigen::Map<const Eigen::VectorXf>(in, n_in);
   detail::normalize_input(norm, xn);
@@ -77,6 +80,12 @@ void gru_step(const GruNet& net, const Normalization& norm, const float* in, con
     Eigen::Map<Eigen::ArrayXf>(state_out + off, H) = (1.0f - z) * n + z * h;
     layer_in = state_out + off;
     off += H;
+  }
+  if (net.head_sees_inputs) {
+    const int H = net.layers.back().hidden();
+    std::copy(layer_in, layer_in + H, head_in);
+    std::copy(x, x + n_in, head_in + H);
+    layer_in = head_in;
   }
   mlp_forward(net.head, kIdentity, layer_in, out, head_a, head_b);
   Eigen::Map<Eigen::VectorXf> y(out, net.outputs());
@@ -126,7 +135,8 @@ class GruKind final : public MarkerNetKind {
                      where, "marker_gru: layer ", k, " has non-finite weights");
       prev = H;
     }
-    validate_mlp(net.head, "marker_gru head", prev, outputs, where);
+    validate_mlp(net.head, "marker_gru head", prev + (net.head_sees_inputs ? inputs : 0), outputs,
+                 where);
     FT_CHECK_INPUT(net.head.layers.back().activation == Activation::kLinear, where,
                    "marker_gru head: the last layer must be linear");
   }
@@ -138,6 +148,7 @@ class GruKind final : public MarkerNetKind {
     return json{{"kind", name()},
                 {"layers", layers},
                 {"head", mlp_json(b.marker_seq.gru.head)},
+                {"head_sees_inputs", b.marker_seq.gru.head_sees_inputs},
                 {"describe", describe(b)}};
   }
 
@@ -161,7 +172,8 @@ class GruKind final : public MarkerNetKind {
       << "    assert state.dim() == 2 and state.size(1) == " << S << " and state.size(0) == x.size(0), "
       << "\"fingertrack gru step: the state must be [B, " << S
       << "] (initial_state(B)), got \" + str(state.shape) + \" for x \" + str(x.shape)\n"
-      << "    h = (x - self.marker_in_mean) / self.marker_in_std\n";
+      << "    xn = (x - self.marker_in_mean) / self.marker_in_std\n"
+      << "    h = xn\n";
     int off = 0;
     std::string cat;
     for (size_t k = 0; k < net.layers.size(); ++k) {
@@ -179,6 +191,7 @@ class GruKind final : public MarkerNetKind {
       cat += (k ? ", " : "") + hk;
       off += H;
     }
+    if (net.head_sees_inputs) s << "    h = torch.cat([h, xn], 1)\n";
     s << mlp_script_lines("marker_head", net.head, "h")
       << "    return h * self.marker_out_std + self.marker_out_mean, "
       << (net.layers.size() == 1 ? std::string("h0") : "torch.cat([" + cat + "], 1)") << "\n\n";
@@ -208,6 +221,8 @@ class GruKind final : public MarkerNetKind {
       net.layers.push_back(std::move(l));
     }
     net.head = load_mlp(m, json_get<json>(meta, "head", where), "marker_head", where);
+    // Written since the option exists; absent = the head sees the state only.
+    if (meta.contains("head_sees_inputs")) net.head_sees_inputs = json_get<bool>(meta, "head_sees_inputs", where);
     b->marker_seq.gru = std::move(net);
   }
 

@@ -22,6 +22,7 @@ struct NetSpec {
   int inputs = 0;
   std::vector<int> hidden;            // mlp: dense widths; gru: GRU hidden sizes; tcn: channels
   std::vector<int> head;              // gru / tcn: dense widths after the recurrent layers
+  bool head_sees_inputs = false;      // gru: the head's input is [last state ; inputs]
   int outputs = 0;
   Activation activation = Activation::kRelu;  // hidden layers; the output layer is linear
   std::vector<double> dropout;                // per hidden layer

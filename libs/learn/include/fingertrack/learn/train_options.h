@@ -83,6 +83,9 @@ struct NetOptions {
   NetKind kind = NetKind::kMlp;
   std::vector<int> hidden;          // hidden layer widths (gru: GRU hidden sizes; tcn: channels)
   std::vector<int> head;            // gru / tcn only: dense hidden widths after those layers
+  // gru only: the head's first layer also sees this frame's (normalized) inputs beside the
+  // last GRU layer's state: a per-frame path next to the recurrent one.
+  bool head_sees_inputs = false;
   Activation activation = Activation::kRelu;  // hidden layers; the output is linear
   std::vector<double> dropout;      // per hidden layer, after its activation (0 = none)
   // Standardize inputs and outputs with train-split statistics (stored with the model).

@@ -95,6 +95,9 @@ struct GruLayer {
 struct GruNet {
   std::vector<GruLayer> layers;
   Mlp head;
+  // The head's input is [last layer's state ; this frame's normalized inputs] (a per-frame
+  // path beside the recurrent one) instead of the state alone.
+  bool head_sees_inputs = false;
   int inputs() const { return layers.empty() ? 0 : layers.front().inputs(); }
   int outputs() const { return head.outputs(); }
   int state_size() const;
