@@ -56,9 +56,8 @@ void Tracker::Impl::reset_temporal() {
 // time-since-seen inputs last frame would have had with this frame's set (0 for visible
 // markers, last frame's value for markers hidden in both, one frame for newly hidden ones);
 // its state output is discarded. The two predictions then differ only by their inputs, as
-// for the stateless net. (Re-running from the state before last frame's step instead adds
-// the state's own frame-to-frame change to the offset: on the default dataset's validation
-// split that gave 0.56 cm hidden RMSE under per-frame-k2, against 0.31 from the same state.)
+// for the stateless net. (Re-running from the state before last frame's step would add the
+// state's own frame-to-frame change to the offset; figures in commit d212150.)
 void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
   if (!opt.use_offsets || !have_prev) return;
   bool changed = false, any_occluded = false;
