@@ -5,9 +5,10 @@
 // hidden, a dense head of 200, 200, mask and time-since-seen inputs: 5M = 45 inputs) with
 // random weights in front of the reference joint net; its TorchScript counterpart is `step`
 // + predict_joints.
-// net = 0 / 1 / 2 (BM_TrackerFrame, BM_EigenNetworks): the mlp, that gru, or a temporal
+// net = 0 / 1 / 2 / 3 (BM_TrackerFrame, BM_EigenNetworks): the mlp, that gru, a temporal
 // convolution (tcn) of 6 layers of 64 channels (kernel 2, dilations 1-32: 64 frames of
-// receptive field, 4013 floats of state), random weights, the same inputs.
+// receptive field, 4013 floats of state), or the gru with marker.head_sees_inputs (the head's
+// first layer also sees the 45 inputs); random weights, the same inputs.
 //
 // Data: the reference models and configs/hand/pavllo2018.toml through the toolkit's data
 // folder (data_file: <bin>/../share/fingertrack in the build tree, or $FINGERTRACK_DATA_DIR).
@@ -46,8 +47,8 @@ long rss_kb() {
 
 // Everything the benchmarks share, made once.
 struct Fixture {
-  ModelBundle bundle, gru_bundle, tcn_bundle;
-  std::string model_path, gru_model_path, tcn_model_path;
+  ModelBundle bundle, gru_bundle, tcn_bundle, gru_sees_bundle;
+  std::string model_path, gru_model_path, tcn_model_path, gru_sees_model_path;
   int M = 0;
   // Frames from the hand model's kinematics under a moving pose.
   std::vector<float> p;       // [T, M, 3]
@@ -66,6 +67,9 @@ struct Fixture {
     gru_bundle = testing::with_random_gru(bundle, {128}, 3, 0.01f, {200, 200});
     gru_model_path = "/tmp/fingertrack_bench_gru.pt";
     save_model_file(gru_model_path, gru_bundle);
+    gru_sees_bundle = testing::with_random_gru(bundle, {128}, 3, 0.01f, {200, 200}, true);
+    gru_sees_model_path = "/tmp/fingertrack_bench_gru_sees.pt";
+    save_model_file(gru_sees_model_path, gru_sees_bundle);
     tcn_bundle = testing::with_random_tcn(bundle, {64, 64, 64, 64, 64, 64}, 3);
     tcn_model_path = "/tmp/fingertrack_bench_tcn.pt";
     save_model_file(tcn_model_path, tcn_bundle);
@@ -100,6 +104,16 @@ Fixture& fixture() {
   return f;
 }
 
+const ModelBundle& net_bundle(const Fixture& f, int64_t net) {
+  return net == 3 ? f.gru_sees_bundle : net == 2 ? f.tcn_bundle : net == 1 ? f.gru_bundle : f.bundle;
+}
+const std::string& net_model_path(const Fixture& f, int64_t net) {
+  return net == 3   ? f.gru_sees_model_path
+         : net == 2 ? f.tcn_model_path
+         : net == 1 ? f.gru_model_path
+                    : f.model_path;
+}
+
 void report_percentiles(benchmark::State& state, std::vector<double>& us) {
   if (us.empty()) return;
   std::sort(us.begin(), us.end());
@@ -112,7 +126,7 @@ void BM_TrackerFrame(benchmark::State& state) {
   Fixture& f = fixture();
   const bool occluded = state.range(0) != 0;
   const int64_t net = state.range(1);
-  Tracker tr(net == 2 ? f.tcn_model_path : net == 1 ? f.gru_model_path : f.model_path);
+  Tracker tr(net_model_path(f, net));
   f.rss_tracker_kb = rss_kb();
   const std::vector<uint8_t>& vis = occluded ? f.occl : f.full;
   std::vector<double> us;
@@ -140,7 +154,7 @@ void BM_TrackerFrame(benchmark::State& state) {
   state.counters["rss_after_frames_MB"] = f.rss_frames_kb / 1024.0;
 }
 BENCHMARK(BM_TrackerFrame)
-    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}})
     ->ArgNames({"occluded", "net"})
     ->UseManualTime()
     ->MinTime(2.0);
@@ -150,7 +164,7 @@ BENCHMARK(BM_TrackerFrame)
 void BM_EigenNetworks(benchmark::State& state) {
   Fixture& f = fixture();
   const int64_t net = state.range(0);
-  const ModelBundle& b = net == 2 ? f.tcn_bundle : net == 1 ? f.gru_bundle : f.bundle;
+  const ModelBundle& b = net_bundle(f, net);
   const int w = b.joint_net.max_width();
   std::vector<float> a(w), c(w), x(b.marker_net_inputs(), 0.0f), y(27), q(26);
   std::vector<float> s(b.marker_state_size(), 0.0f), scratch(marker_net_scratch_size(b));
@@ -169,7 +183,7 @@ void BM_EigenNetworks(benchmark::State& state) {
   }
   report_percentiles(state, us);
 }
-BENCHMARK(BM_EigenNetworks)->Arg(0)->Arg(1)->Arg(2)->ArgName("net")->UseManualTime()->MinTime(1.0);
+BENCHMARK(BM_EigenNetworks)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->ArgName("net")->UseManualTime()->MinTime(1.0);
 
 // The same two networks through the TorchScript interpreter: loaded module, InferenceMode,
 // one thread, batch 1 (predict_markers, or gru: step with its state, then predict_joints).

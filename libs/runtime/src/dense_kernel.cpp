@@ -49,10 +49,17 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, in
       a = _mm256_fmadd_ps(_mm256_loadu_ps(w), _mm256_set1_ps(x[j]), a);
     _mm256_storeu_ps(y + r, a);
   }
-  for (; r < rows; ++r) {
-    float s = b[r];
-    for (int j = 0; j < cols; ++j) s += W[size_t(j) * size_t(rows) + size_t(r)] * x[j];
-    y[r] = s;
+  if (r < rows) {
+    // The last 1-7 rows (27 marker or 26 angle outputs) as one masked block: a scalar loop
+    // here walked each column at a stride of `rows` floats and cost as much as a 200-row layer.
+    alignas(32) int lanes[8];
+    for (int k = 0; k < 8; ++k) lanes[k] = k < rows - r ? -1 : 0;
+    const __m256i mask = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));
+    __m256 a = _mm256_maskload_ps(b + r, mask);
+    const float* w = W + r;
+    for (int j = 0; j < cols; ++j, w += rows)
+      a = _mm256_fmadd_ps(_mm256_maskload_ps(w, mask), _mm256_set1_ps(x[j]), a);
+    _mm256_maskstore_ps(y + r, mask, a);
   }
 }
 #endif
