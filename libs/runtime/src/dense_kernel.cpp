@@ -42,24 +42,30 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, in
     _mm256_storeu_ps(y + r + 16, a2);
     _mm256_storeu_ps(y + r + 24, a3);
   }
-  for (; r + 8 <= rows; r += 8) {
-    __m256 a = _mm256_loadu_ps(b + r);
-    const float* w = W + r;
-    for (int j = 0; j < cols; ++j, w += rows)
-      a = _mm256_fmadd_ps(_mm256_loadu_ps(w), _mm256_set1_ps(x[j]), a);
-    _mm256_storeu_ps(y + r, a);
-  }
   if (r < rows) {
-    // The last 1-7 rows (27 marker or 26 angle outputs) as one masked block: a scalar loop
-    // here walked each column at a stride of `rows` floats and cost as much as a 200-row layer.
-    alignas(32) int lanes[8];
-    for (int k = 0; k < 8; ++k) lanes[k] = k < rows - r ? -1 : 0;
-    const __m256i mask = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));
-    __m256 a = _mm256_maskload_ps(b + r, mask);
+    // The last 1-31 rows as one masked block of 4 registers. With a register per 8 rows, or a
+    // scalar loop, the 27 marker or 26 angle outputs were one serial chain of fused
+    // multiply-adds per register and cost as much as a 200-row layer.
+    alignas(32) int lanes[32];
+    for (int k = 0; k < 32; ++k) lanes[k] = k < rows - r ? -1 : 0;
+    const __m256i m0 = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));
+    const __m256i m1 = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes + 8));
+    const __m256i m2 = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes + 16));
+    const __m256i m3 = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes + 24));
+    __m256 a0 = _mm256_maskload_ps(b + r, m0), a1 = _mm256_maskload_ps(b + r + 8, m1);
+    __m256 a2 = _mm256_maskload_ps(b + r + 16, m2), a3 = _mm256_maskload_ps(b + r + 24, m3);
     const float* w = W + r;
-    for (int j = 0; j < cols; ++j, w += rows)
-      a = _mm256_fmadd_ps(_mm256_maskload_ps(w, mask), _mm256_set1_ps(x[j]), a);
-    _mm256_maskstore_ps(y + r, mask, a);
+    for (int j = 0; j < cols; ++j, w += rows) {  // masked-off lanes are never read
+      const __m256 xj = _mm256_set1_ps(x[j]);
+      a0 = _mm256_fmadd_ps(_mm256_maskload_ps(w, m0), xj, a0);
+      a1 = _mm256_fmadd_ps(_mm256_maskload_ps(w + 8, m1), xj, a1);
+      a2 = _mm256_fmadd_ps(_mm256_maskload_ps(w + 16, m2), xj, a2);
+      a3 = _mm256_fmadd_ps(_mm256_maskload_ps(w + 24, m3), xj, a3);
+    }
+    _mm256_maskstore_ps(y + r, m0, a0);
+    _mm256_maskstore_ps(y + r + 8, m1, a1);
+    _mm256_maskstore_ps(y + r + 16, m2, a2);
+    _mm256_maskstore_ps(y + r + 24, m3, a3);
   }
 }
 #endif
