@@ -160,11 +160,13 @@ BENCHMARK(BM_TrackerFrame)
     ->MinTime(2.0);
 
 // The two networks alone in plain Eigen (what the tracker runs), batch 1; gru / tcn: one step
-// of the marker net (its state carried from iteration to iteration).
+// of the marker net (its state carried from iteration to iteration). packed = 1: with the
+// layers' packed copies (pack_weights, as the Tracker runs them), 0: column-major only.
 void BM_EigenNetworks(benchmark::State& state) {
   Fixture& f = fixture();
   const int64_t net = state.range(0);
-  const ModelBundle& b = net_bundle(f, net);
+  ModelBundle b = net_bundle(f, net);
+  if (state.range(1) != 0) pack_weights(&b);
   const int w = b.joint_net.max_width();
   std::vector<float> a(w), c(w), x(b.marker_net_inputs(), 0.0f), y(27), q(26);
   std::vector<float> s(b.marker_state_size(), 0.0f), scratch(marker_net_scratch_size(b));
@@ -183,7 +185,11 @@ void BM_EigenNetworks(benchmark::State& state) {
   }
   report_percentiles(state, us);
 }
-BENCHMARK(BM_EigenNetworks)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->ArgName("net")->UseManualTime()->MinTime(1.0);
+BENCHMARK(BM_EigenNetworks)
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
+    ->ArgNames({"net", "packed"})
+    ->UseManualTime()
+    ->MinTime(1.0);
 
 // The same two networks through the TorchScript interpreter: loaded module, InferenceMode,
 // one thread, batch 1 (predict_markers, or gru: step with its state, then predict_joints).

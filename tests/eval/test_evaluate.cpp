@@ -187,7 +187,9 @@ TEST_F(EvaluateTest, MarkerOnlyModelScoresMarkersOnly) {
       model_rows = true;
       EXPECT_FALSE(r.joints.has_value()) << r.method;
       EXPECT_TRUE(r.has_markers) << r.method;
-      if (r.scenario == "temporal-0-3s") EXPECT_TRUE(std::isfinite(r.occluded.euclidean().rmse));
+      if (r.scenario == "temporal-0-3s") {
+        EXPECT_TRUE(std::isfinite(r.occluded.euclidean().rmse));
+      }
     }
     ik_joints = ik_joints || (r.method == "markers-only-ik" && r.joints.has_value());
   }

@@ -1,6 +1,7 @@
 #include "dense_kernel.h"
 
 #include <Eigen/Core>
+#include <algorithm>
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -68,6 +69,63 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, in
     _mm256_maskstore_ps(y + r + 24, m3, a3);
   }
 }
+
+// The last block of the packed layout: NR registers of 8 rows, the weights padded with zeros,
+// the bias and the outputs beyond `n` rows masked.
+template <int NR>
+__attribute__((target("avx2,fma"))) inline void packed_tail(const float* w, int n, int cols,
+                                                            const float* x, const float* b,
+                                                            float* y) {
+  alignas(32) int lanes[32];
+  for (int k = 0; k < 32; ++k) lanes[k] = k < n ? -1 : 0;
+  __m256i m[NR];
+  __m256 a[NR];
+#pragma GCC unroll 4
+  for (int k = 0; k < NR; ++k) {
+    m[k] = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes + 8 * k));
+    a[k] = _mm256_maskload_ps(b + 8 * k, m[k]);
+  }
+  for (int j = 0; j < cols; ++j, w += 8 * NR) {
+    const __m256 xj = _mm256_set1_ps(x[j]);
+#pragma GCC unroll 4
+    for (int k = 0; k < NR; ++k) a[k] = _mm256_fmadd_ps(_mm256_loadu_ps(w + 8 * k), xj, a[k]);
+  }
+#pragma GCC unroll 4
+  for (int k = 0; k < NR; ++k) _mm256_maskstore_ps(y + 8 * k, m[k], a[k]);
+}
+
+// dense_avx2 on pack_dense's layout: the same operations in the same order (bit-identical),
+// but the weights stream from memory in order. Column-major blocks of 32 rows read 128 bytes
+// every `rows` floats, across cache lines that the neighbouring block reads again.
+__attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int rows, int cols,
+                                                           const float* x, const float* b,
+                                                           float* y) {
+  int r = 0;
+  const float* w = P;
+  for (; r + 32 <= rows; r += 32) {
+    __m256 a0 = _mm256_loadu_ps(b + r), a1 = _mm256_loadu_ps(b + r + 8);
+    __m256 a2 = _mm256_loadu_ps(b + r + 16), a3 = _mm256_loadu_ps(b + r + 24);
+    for (int j = 0; j < cols; ++j, w += 32) {
+      const __m256 xj = _mm256_set1_ps(x[j]);
+      a0 = _mm256_fmadd_ps(_mm256_loadu_ps(w), xj, a0);
+      a1 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 8), xj, a1);
+      a2 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 16), xj, a2);
+      a3 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 24), xj, a3);
+    }
+    _mm256_storeu_ps(y + r, a0);
+    _mm256_storeu_ps(y + r + 8, a1);
+    _mm256_storeu_ps(y + r + 16, a2);
+    _mm256_storeu_ps(y + r + 24, a3);
+  }
+  const int n = rows - r;
+  switch ((n + 7) / 8) {
+    case 1: packed_tail<1>(w, n, cols, x, b + r, y + r); break;
+    case 2: packed_tail<2>(w, n, cols, x, b + r, y + r); break;
+    case 3: packed_tail<3>(w, n, cols, x, b + r, y + r); break;
+    case 4: packed_tail<4>(w, n, cols, x, b + r, y + r); break;
+    default: break;
+  }
+}
 #endif
 
 }  // namespace
@@ -91,6 +149,36 @@ void dense_forward(const float* W, int rows, int cols, const float* x, const flo
 #endif
   (void)kernel;
   dense_portable(W, rows, cols, x, b, y);
+}
+
+size_t packed_dense_size(int rows, int cols) {
+  const int tail = rows % 32;
+  return size_t(rows - tail + (tail + 7) / 8 * 8) * size_t(cols);
+}
+
+std::vector<float> pack_dense(const float* W, int rows, int cols) {
+  std::vector<float> P;
+  if (!dense_avx2_available()) return P;
+  P.assign(packed_dense_size(rows, cols), 0.0f);
+  float* p = P.data();
+  for (int r = 0; r < rows; r += 32) {
+    const int n = std::min(32, rows - r), width = r + 32 <= rows ? 32 : (n + 7) / 8 * 8;
+    for (int j = 0; j < cols; ++j, p += width)
+      for (int k = 0; k < n; ++k) p[k] = W[size_t(j) * size_t(rows) + size_t(r + k)];
+  }
+  return P;
+}
+
+void dense_forward(const Eigen::MatrixXf& W, const std::vector<float>& W_packed, const float* x,
+                   const float* b, float* y) {
+  const int rows = int(W.rows()), cols = int(W.cols());
+#ifdef FT_HAVE_AVX2_KERNEL
+  if (!W_packed.empty() && W_packed.size() == packed_dense_size(rows, cols)) {
+    dense_avx2_packed(W_packed.data(), rows, cols, x, b, y);
+    return;
+  }
+#endif
+  dense_forward(W.data(), rows, cols, x, b, y);
 }
 
 }  // namespace fingertrack::detail

@@ -151,6 +151,17 @@ void marker_net_step(const ModelBundle& b, const float* in, const float* state_i
   detail::marker_net_kind(b.marker_kind).step(b, in, state_in, out, state_out, scratch);
 }
 
+namespace detail {
+void pack_mlp(Mlp* net) {
+  for (DenseLayer& l : net->layers) l.W_packed = pack_dense(l.W.data(), int(l.W.rows()), int(l.W.cols()));
+}
+}  // namespace detail
+
+void pack_weights(ModelBundle* b) {
+  detail::pack_mlp(&b->joint_net);
+  detail::marker_net_kind(b->marker_kind).pack(b);
+}
+
 void ModelBundle::validate(const std::string& where) const {
   FT_CHECK_INPUT(format_version >= 1 && format_version <= kModelFormatVersion, where,
                  "model format version ", format_version,
@@ -218,7 +229,7 @@ void mlp_forward(const Mlp& net, const Normalization& norm, const float* in, flo
   for (const DenseLayer& l : net.layers) {
     const int n_out = int(l.W.rows());
     Eigen::Map<Eigen::VectorXf> y(nxt, n_out);
-    detail::dense_forward(l.W.data(), n_out, width, cur, l.b.data(), nxt);
+    detail::dense_forward(l.W, l.W_packed, cur, l.b.data(), nxt);
     if (l.activation == Activation::kRelu) y = y.cwiseMax(0.0f);
     std::swap(cur, nxt);
     width = n_out;

@@ -69,8 +69,8 @@ void gru_step(const GruNet& net, const Normalization& norm, const float* in, con
   for (const GruLayer& l : net.layers) {
     const int H = l.hidden();
     // Both products before any write: state_out may be state_in.
-    detail::dense_forward(l.W_ih.data(), 3 * H, l.inputs(), layer_in, l.b_ih.data(), gi);
-    detail::dense_forward(l.W_hh.data(), 3 * H, H, state_in + off, l.b_hh.data(), gh);
+    detail::dense_forward(l.W_ih, l.W_ih_packed, layer_in, l.b_ih.data(), gi);
+    detail::dense_forward(l.W_hh, l.W_hh_packed, state_in + off, l.b_hh.data(), gh);
     Eigen::Map<Eigen::ArrayXf> r(gi, H), z(gi + H, H), n(gi + 2 * H, H);
     const Eigen::Map<const Eigen::ArrayXf> hr(gh, H), hz(gh + H, H), hn(gh + 2 * H, H);
     const Eigen::Map<const Eigen::ArrayXf> h(state_in + off, H);
@@ -110,6 +110,13 @@ class GruKind final : public MarkerNetKind {
     gru_step(b.marker_seq.gru, b.marker_norm, in, state_in, out, state_out, scratch);
   }
   std::string describe(const ModelBundle& b) const override { return b.marker_seq.gru.describe(); }
+  void pack(ModelBundle* b) const override {
+    for (GruLayer& l : b->marker_seq.gru.layers) {
+      l.W_ih_packed = pack_dense(l.W_ih.data(), int(l.W_ih.rows()), int(l.W_ih.cols()));
+      l.W_hh_packed = pack_dense(l.W_hh.data(), int(l.W_hh.rows()), int(l.W_hh.cols()));
+    }
+    pack_mlp(&b->marker_seq.gru.head);
+  }
   bool empty(const ModelBundle& b) const override {
     return b.marker_seq.gru.layers.empty() && b.marker_seq.gru.head.layers.empty();
   }

@@ -56,6 +56,8 @@ class MarkerNetKind {
   // Whether the bundle holds no net of this kind (the fields of the kinds not selected by
   // ModelBundle::marker_kind must be empty).
   virtual bool empty(const ModelBundle& b) const = 0;
+  // Fills the packed copies of this kind's layers in b (pack_weights).
+  virtual void pack(ModelBundle* b) const = 0;
   // Shapes and finiteness of this kind's net in b: `inputs` -> `outputs`.
   virtual void validate(const ModelBundle& b, int inputs, int outputs,
                         const std::string& where) const = 0;
@@ -83,6 +85,9 @@ std::string known_marker_net_kinds();  // "\"mlp\", \"gru\""
 // Every registered kind, in registry order (nullptr-terminated).
 const MarkerNetKind* const* marker_net_kinds();
 
+// Shared by the kinds and the joint net (model_bundle.cpp): an MLP's packed copies
+// (pack_weights), its shapes and finiteness.
+void pack_mlp(Mlp* net);
 // Shared by the kinds and the joint net: shapes / finiteness of an MLP (model_bundle.cpp).
 void validate_mlp(const Mlp& net, const std::string& name, int inputs, int outputs,
                   const std::string& where);

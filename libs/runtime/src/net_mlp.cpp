@@ -73,6 +73,7 @@ class MlpKind final : public MarkerNetKind {
     mlp_forward(b.marker_net, b.marker_norm, in, out, scratch, scratch + w);
   }
   std::string describe(const ModelBundle& b) const override { return b.marker_net.describe(); }
+  void pack(ModelBundle* b) const override { pack_mlp(&b->marker_net); }
   bool empty(const ModelBundle& b) const override { return b.marker_net.layers.empty(); }
   void validate(const ModelBundle& b, int inputs, int outputs,
                 const std::string& where) const override {

@@ -99,7 +99,7 @@ void tcn_step(const TcnNet& net, const Normalization& norm, const float* in, con
       std::memcpy(taps + j * n, state_in + off + j * l.dilation * n, sizeof(float) * size_t(n));
     std::memcpy(taps + (l.kernel - 1) * n, layer_in, sizeof(float) * size_t(n));
     float* y = k % 2 == 0 ? ping : pong;
-    detail::dense_forward(l.W.data(), l.outputs(), l.kernel * n, taps, l.b.data(), y);
+    detail::dense_forward(l.W, l.W_packed, taps, l.b.data(), y);
     if (l.activation == Activation::kRelu)
       Eigen::Map<Eigen::ArrayXf>(y, l.outputs()) = Eigen::Map<Eigen::ArrayXf>(y, l.outputs()).max(0.0f);
     // Shift this frame in (the taps are read: state_out may be state_in).
@@ -130,6 +130,11 @@ class TcnKind final : public MarkerNetKind {
     tcn_step(b.marker_seq.tcn, b.marker_norm, in, state_in, out, state_out, scratch);
   }
   std::string describe(const ModelBundle& b) const override { return b.marker_seq.tcn.describe(); }
+  void pack(ModelBundle* b) const override {
+    for (TcnLayer& l : b->marker_seq.tcn.layers)
+      l.W_packed = pack_dense(l.W.data(), int(l.W.rows()), int(l.W.cols()));
+    pack_mlp(&b->marker_seq.tcn.head);
+  }
   bool empty(const ModelBundle& b) const override {
     return b.marker_seq.tcn.layers.empty() && b.marker_seq.tcn.head.layers.empty();
   }

@@ -44,6 +44,7 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
     : b(std::move(bundle)), opt(options) {
   opt.validate();
   b.validate("model");
+  pack_weights(&b);
   M = b.num_markers();
   J = b.num_joints();
   FT_CHECK_INPUT(M <= kMaxObjectSpaceMarkers, "model", M, " markers, the runtime supports up to ",

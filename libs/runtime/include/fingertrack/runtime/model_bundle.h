@@ -44,10 +44,14 @@ const char* to_string(Activation a);  // "relu" / "linear"
 // "relu" / "linear"; throws InputError(where, ...) naming the expected values otherwise.
 Activation parse_activation(const std::string& text, const std::string& where);
 
+// The `*_packed` members of the layers below are a runtime cache: the weight matrix beside it
+// in the order the AVX2 kernel reads it (pack_weights), or empty. They change no result, and
+// model files, checkpoints and the TorchScript never see them.
 struct DenseLayer {
   Eigen::MatrixXf W;  // out x in
   Eigen::VectorXf b;  // out
   Activation activation = Activation::kRelu;
+  std::vector<float> W_packed;
 };
 
 // Architecture of a network. New kinds: the value here, one runtime/src/net_<kind>.cpp plus a
@@ -85,6 +89,7 @@ struct GruLayer {
   Eigen::MatrixXf W_hh;  // 3H x H
   Eigen::VectorXf b_ih;  // 3H
   Eigen::VectorXf b_hh;  // 3H
+  std::vector<float> W_ih_packed, W_hh_packed;
   int inputs() const { return int(W_ih.cols()); }
   int hidden() const { return int(W_hh.cols()); }
 };
@@ -116,6 +121,7 @@ struct TcnLayer {
   int kernel = 2;
   int dilation = 1;
   Activation activation = Activation::kRelu;
+  std::vector<float> W_packed;
   int inputs() const { return kernel > 0 ? int(W.cols()) / kernel : 0; }
   int outputs() const { return int(W.rows()); }
   // Past input frames the layer remembers.
@@ -250,5 +256,12 @@ void gru_step(const GruNet& net, const Normalization& norm, const float* in, con
 int marker_net_scratch_size(const ModelBundle& b);
 void marker_net_step(const ModelBundle& b, const float* in, const float* state_in, float* out,
                      float* state_out, float* scratch);
+
+// Fills every layer's packed copy (the joint net and the marker net of any kind) on a CPU
+// with the AVX2 kernel; a no-op elsewhere. Results stay the same bit for bit; the per-frame
+// forward passes run faster (bench_runtime). Call it after the last change of the weights: a
+// packed copy does not follow later edits (one of another shape is ignored, one of the same
+// shape would be used). The Tracker packs its own copy of the bundle.
+void pack_weights(ModelBundle* b);
 
 }  // namespace fingertrack
