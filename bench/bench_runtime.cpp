@@ -2,13 +2,14 @@
 // models, beside the same two networks run through the TorchScript interpreter, measured in
 // the same run. Counters: median_us and p99_us of single frames; frames_per_s for two hands.
 // gru = 1: the recurrent marker net of configs/train/gru.toml's size (one GRU layer of 128
-// hidden, a dense head of 200, 200, mask and time-since-seen inputs: 5M = 45 inputs) with
-// random weights in front of the reference joint net; its TorchScript counterpart is `step`
-// + predict_joints.
-// net = 0 / 1 / 2 / 3 (BM_TrackerFrame, BM_EigenNetworks): the mlp, that gru, a temporal
-// convolution (tcn) of 6 layers of 64 channels (kernel 2, dilations 1-32: 64 frames of
-// receptive field, 4013 floats of state), or the gru with marker.head_sees_inputs (the head's
-// first layer also sees the 45 inputs); random weights, the same inputs.
+// hidden, a dense head of 200, 200 that also sees the inputs, mask and time-since-seen
+// inputs: 5M = 45 inputs) with random weights in front of the reference joint net; its
+// TorchScript counterpart is `step` + predict_joints.
+// net = 0 / 1 / 2 / 3 (BM_TrackerFrame, BM_EigenNetworks): the mlp, a gru of that size whose
+// head sees the state only, a temporal convolution (tcn) of 6 layers of 64 channels (kernel
+// 2, dilations 1-32: 64 frames of receptive field, 4013 floats of state), or gru.toml's net
+// (marker.head_sees_inputs: the head's first layer also sees the 45 inputs); random weights,
+// the same inputs.
 //
 // Data: the reference models and configs/hand/pavllo2018.toml through the toolkit's data
 // folder (data_file: <bin>/../share/fingertrack in the build tree, or $FINGERTRACK_DATA_DIR).
@@ -197,14 +198,14 @@ void BM_TorchScriptNetworks(benchmark::State& state) {
   Fixture& f = fixture();
   torch::set_num_threads(1);
   const bool gru = state.range(1) != 0;
-  torch::jit::Module m = torch::jit::load(gru ? f.gru_model_path : f.model_path);
+  torch::jit::Module m = torch::jit::load(gru ? f.gru_sees_model_path : f.model_path);
   m.eval();
   const std::string marker_method = gru ? "step" : "predict_markers";
   const bool frozen = state.range(0) != 0;
   if (frozen) m = torch::jit::freeze(m, std::vector<std::string>{marker_method, "predict_joints"});
   torch::jit::Method pm = m.get_method(marker_method), pj = m.get_method("predict_joints");
   torch::InferenceMode guard;
-  const ModelBundle& b = gru ? f.gru_bundle : f.bundle;
+  const ModelBundle& b = gru ? f.gru_sees_bundle : f.bundle;
   torch::Tensor x = torch::zeros({1, b.marker_net_inputs()});
   x.narrow(1, 0, 27).copy_(torch::from_blob(f.bundle.template_H.data(), {1, 27}, torch::kFloat32));
   torch::Tensor s = torch::zeros({1, b.marker_state_size()});

@@ -96,7 +96,10 @@ TEST(TrainOptions, GruConfigIsTheDocumentedRecurrentRecipe) {
   EXPECT_EQ(g.marker.kind, NetKind::kGru);
   EXPECT_EQ(g.marker.hidden, (std::vector<int>{128}));
   EXPECT_EQ(g.marker.head, (std::vector<int>{200, 200}));
-  EXPECT_EQ(g.marker.sequence.length, 64);
+  EXPECT_TRUE(g.marker.head_sees_inputs);
+  EXPECT_EQ(g.marker.sequence.length, 192);
+  EXPECT_EQ(g.marker.sequence.windows_per_epoch, 1696);
+  EXPECT_EQ(g.trainer.max_epochs, 130);
   EXPECT_EQ(g.trainer.batch_size, 32);
   EXPECT_NO_THROW(g.validate("gru.toml"));
 }
