@@ -20,29 +20,32 @@ void dense_portable(const float* W, int rows, int cols, const float* x, const fl
 }
 
 #ifdef FT_HAVE_AVX2_KERNEL
+// 32 outputs held in 4 registers while the columns stream past: column j of the block at
+// w + j * stride, each a broadcast of x[j] and 4 fused multiply-adds onto the bias.
+__attribute__((target("avx2,fma"))) inline void block32(const float* w, size_t stride, int cols,
+                                                       const float* x, const float* b, float* y) {
+  __m256 a0 = _mm256_loadu_ps(b), a1 = _mm256_loadu_ps(b + 8);
+  __m256 a2 = _mm256_loadu_ps(b + 16), a3 = _mm256_loadu_ps(b + 24);
+  for (int j = 0; j < cols; ++j, w += stride) {
+    const __m256 xj = _mm256_set1_ps(x[j]);
+    a0 = _mm256_fmadd_ps(_mm256_loadu_ps(w), xj, a0);
+    a1 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 8), xj, a1);
+    a2 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 16), xj, a2);
+    a3 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 24), xj, a3);
+  }
+  _mm256_storeu_ps(y, a0);
+  _mm256_storeu_ps(y + 8, a1);
+  _mm256_storeu_ps(y + 16, a2);
+  _mm256_storeu_ps(y + 24, a3);
+}
+
 // The build targets baseline x86-64 (SSE2: Debian's packages run everywhere), so Eigen's
 // kernels are 4 wide without FMA. This one is compiled for AVX2 + FMA alone and chosen at run
-// time: blocks of 32 outputs held in 4 registers while the columns stream past, each column
-// a broadcast of x[j] and 4 fused multiply-adds.
+// time: blocks of 32 outputs (block32) on W's columns, column-major.
 __attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, int cols,
                                                     const float* x, const float* b, float* y) {
   int r = 0;
-  for (; r + 32 <= rows; r += 32) {
-    __m256 a0 = _mm256_loadu_ps(b + r), a1 = _mm256_loadu_ps(b + r + 8);
-    __m256 a2 = _mm256_loadu_ps(b + r + 16), a3 = _mm256_loadu_ps(b + r + 24);
-    const float* w = W + r;
-    for (int j = 0; j < cols; ++j, w += rows) {
-      const __m256 xj = _mm256_set1_ps(x[j]);
-      a0 = _mm256_fmadd_ps(_mm256_loadu_ps(w), xj, a0);
-      a1 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 8), xj, a1);
-      a2 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 16), xj, a2);
-      a3 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 24), xj, a3);
-    }
-    _mm256_storeu_ps(y + r, a0);
-    _mm256_storeu_ps(y + r + 8, a1);
-    _mm256_storeu_ps(y + r + 16, a2);
-    _mm256_storeu_ps(y + r + 24, a3);
-  }
+  for (; r + 32 <= rows; r += 32) block32(W + r, size_t(rows), cols, x, b + r, y + r);
   if (r < rows) {
     // The last 1-31 rows as one masked block of 4 registers. With a register per 8 rows, or a
     // scalar loop, the 27 marker or 26 angle outputs were one serial chain of fused
@@ -102,21 +105,8 @@ __attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int r
                                                            float* y) {
   int r = 0;
   const float* w = P;
-  for (; r + 32 <= rows; r += 32) {
-    __m256 a0 = _mm256_loadu_ps(b + r), a1 = _mm256_loadu_ps(b + r + 8);
-    __m256 a2 = _mm256_loadu_ps(b + r + 16), a3 = _mm256_loadu_ps(b + r + 24);
-    for (int j = 0; j < cols; ++j, w += 32) {
-      const __m256 xj = _mm256_set1_ps(x[j]);
-      a0 = _mm256_fmadd_ps(_mm256_loadu_ps(w), xj, a0);
-      a1 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 8), xj, a1);
-      a2 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 16), xj, a2);
-      a3 = _mm256_fmadd_ps(_mm256_loadu_ps(w + 24), xj, a3);
-    }
-    _mm256_storeu_ps(y + r, a0);
-    _mm256_storeu_ps(y + r + 8, a1);
-    _mm256_storeu_ps(y + r + 16, a2);
-    _mm256_storeu_ps(y + r + 24, a3);
-  }
+  for (; r + 32 <= rows; r += 32, w += size_t(32) * size_t(cols))
+    block32(w, 32, cols, x, b + r, y + r);
   const int n = rows - r;
   switch ((n + 7) / 8) {
     case 1: packed_tail<1>(w, n, cols, x, b + r, y + r); break;
