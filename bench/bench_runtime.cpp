@@ -106,7 +106,10 @@ Fixture& fixture() {
 }
 
 const ModelBundle& net_bundle(const Fixture& f, int64_t net) {
-  return net == 3 ? f.gru_sees_bundle : net == 2 ? f.tcn_bundle : net == 1 ? f.gru_bundle : f.bundle;
+  return net == 3   ? f.gru_sees_bundle
+         : net == 2 ? f.tcn_bundle
+         : net == 1 ? f.gru_bundle
+                    : f.bundle;
 }
 const std::string& net_model_path(const Fixture& f, int64_t net) {
   return net == 3   ? f.gru_sees_model_path

@@ -49,7 +49,8 @@ TEST(DenseKernel, PackedLayoutIsBitIdentical) {
     dense_forward(W, P, x.data(), b.data(), y.data());
     EXPECT_EQ(y, ref) << rows << "x" << cols;
   }
-  const Eigen::MatrixXf W = Eigen::MatrixXf::Random(27, 20), other = Eigen::MatrixXf::Random(20, 20);
+  const Eigen::MatrixXf W = Eigen::MatrixXf::Random(27, 20);
+  const Eigen::MatrixXf other = Eigen::MatrixXf::Random(20, 20);
   const Eigen::VectorXf x = Eigen::VectorXf::Random(20), b = Eigen::VectorXf::Random(27);
   Eigen::VectorXf ref(27), y(27);
   dense_forward(W.data(), 27, 20, x.data(), b.data(), ref.data());
@@ -77,9 +78,9 @@ TEST(DenseKernel, PackWeightsChangesNoStep) {
       EXPECT_EQ(y0, y1) << to_string(b.marker_kind) << " frame " << t;
       EXPECT_EQ(s0, s1) << to_string(b.marker_kind) << " frame " << t;
     }
-    const Eigen::VectorXf q0 = mlp_forward(b.joint_net, b.joint_norm, Eigen::Map<Eigen::VectorXf>(y0.data(), Eigen::Index(y0.size())));
-    const Eigen::VectorXf q1 = mlp_forward(packed.joint_net, packed.joint_norm, Eigen::Map<Eigen::VectorXf>(y0.data(), Eigen::Index(y0.size())));
-    EXPECT_EQ(q0, q1);
+    const Eigen::VectorXf markers = Eigen::Map<Eigen::VectorXf>(y0.data(), Eigen::Index(y0.size()));
+    EXPECT_EQ(mlp_forward(b.joint_net, b.joint_norm, markers),
+              mlp_forward(packed.joint_net, packed.joint_norm, markers));
   }
 }
 

@@ -47,9 +47,9 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, in
   int r = 0;
   for (; r + 32 <= rows; r += 32) block32(W + r, size_t(rows), cols, x, b + r, y + r);
   if (r < rows) {
-    // The last 1-31 rows as one masked block of 4 registers. With a register per 8 rows, or a
-    // scalar loop, the 27 marker or 26 angle outputs were one serial chain of fused
-    // multiply-adds per register and cost as much as a 200-row layer.
+    // The last 1-31 rows as one masked block of 4 registers: 4 independent chains of fused
+    // multiply-adds. One register per 8 rows leaves the 27- or 26-row output layers
+    // latency-bound, as slow as a 200-row layer.
     alignas(32) int lanes[32];
     for (int k = 0; k < 32; ++k) lanes[k] = k < rows - r ? -1 : 0;
     const __m256i m0 = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));

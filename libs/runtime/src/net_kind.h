@@ -85,8 +85,8 @@ std::string known_marker_net_kinds();  // "\"mlp\", \"gru\""
 // Every registered kind, in registry order (nullptr-terminated).
 const MarkerNetKind* const* marker_net_kinds();
 
-// Shared by the kinds and the joint net (model_bundle.cpp): an MLP's packed copies
-// (pack_weights), its shapes and finiteness.
+// Shared by the kinds and the joint net: an MLP's packed copies (pack_weights;
+// model_bundle.cpp).
 void pack_mlp(Mlp* net);
 // Shared by the kinds and the joint net: shapes / finiteness of an MLP (model_bundle.cpp).
 void validate_mlp(const Mlp& net, const std::string& name, int inputs, int outputs,
