@@ -146,25 +146,30 @@ size_t packed_dense_size(int rows, int cols) {
   return size_t(rows - tail + (tail + 7) / 8 * 8) * size_t(cols);
 }
 
-std::vector<float> pack_dense(const float* W, int rows, int cols) {
-  std::vector<float> P;
-  if (!dense_avx2_available()) return P;
-  P.assign(packed_dense_size(rows, cols), 0.0f);
-  float* p = P.data();
+PackedMatrix pack_dense(const Eigen::MatrixXf& W) {
+  PackedMatrix P;
+  if (!dense_avx2_available() || W.size() == 0) return P;
+  const int rows = int(W.rows()), cols = int(W.cols());
+  P.rows = rows;
+  P.cols = cols;
+  P.data.assign(packed_dense_size(rows, cols), 0.0f);
+  float* p = P.data.data();
   for (int r = 0; r < rows; r += 32) {
     const int n = std::min(32, rows - r), width = r + 32 <= rows ? 32 : (n + 7) / 8 * 8;
     for (int j = 0; j < cols; ++j, p += width)
-      for (int k = 0; k < n; ++k) p[k] = W[size_t(j) * size_t(rows) + size_t(r + k)];
+      for (int k = 0; k < n; ++k) p[k] = W(r + k, j);
   }
   return P;
 }
 
-void dense_forward(const Eigen::MatrixXf& W, const std::vector<float>& W_packed, const float* x,
+void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const float* x,
                    const float* b, float* y) {
   const int rows = int(W.rows()), cols = int(W.cols());
 #ifdef FT_HAVE_AVX2_KERNEL
-  if (!W_packed.empty() && W_packed.size() == packed_dense_size(rows, cols)) {
-    dense_avx2_packed(W_packed.data(), rows, cols, x, b, y);
+  if (W_packed.rows == rows && W_packed.cols == cols &&
+      W_packed.data.size() == packed_dense_size(rows, cols) && !W_packed.data.empty() &&
+      dense_avx2_available()) {
+    dense_avx2_packed(W_packed.data.data(), rows, cols, x, b, y);
     return;
   }
 #endif

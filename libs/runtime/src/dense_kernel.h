@@ -3,7 +3,8 @@
 // spot. Private to the runtime.
 #include <Eigen/Core>
 #include <cstddef>
-#include <vector>
+
+#include "fingertrack/runtime/model_bundle.h"  // PackedMatrix
 
 namespace fingertrack::detail {
 
@@ -17,16 +18,16 @@ void dense_forward(const float* W, int rows, int cols, const float* x, const flo
 // Whether kAuto uses the AVX2 kernel on this machine.
 bool dense_avx2_available();
 
-// W (rows x cols, column-major) in the order the AVX2 kernel reads it: blocks of 32 rows, each
-// block's columns one after the other; the last block (1-31 rows) padded with zero rows to a
-// multiple of 8. packed_dense_size(rows, cols) floats; empty without the AVX2 kernel.
-std::vector<float> pack_dense(const float* W, int rows, int cols);
+// W in the order the AVX2 kernel reads it: blocks of 32 rows, each block's columns one after
+// the other; the last block (1-31 rows) padded with zero rows to a multiple of 8
+// (packed_dense_size floats). Empty without the AVX2 kernel.
+PackedMatrix pack_dense(const Eigen::MatrixXf& W);
 size_t packed_dense_size(int rows, int cols);
 
 // A layer with its packed copy (pack_dense of W, or empty): the same result as
-// dense_forward(W.data(), ...), bit for bit, faster when W_packed holds W's packed copy. A
-// packed copy of another size is ignored.
-void dense_forward(const Eigen::MatrixXf& W, const std::vector<float>& W_packed, const float* x,
+// dense_forward(W.data(), ...), bit for bit, faster with the copy. A copy packed from another
+// shape is ignored, and so is any copy on a CPU without the AVX2 kernel.
+void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const float* x,
                    const float* b, float* y);
 
 }  // namespace fingertrack::detail

@@ -153,8 +153,7 @@ void marker_net_step(const ModelBundle& b, const float* in, const float* state_i
 
 namespace detail {
 void pack_mlp(Mlp* net) {
-  for (DenseLayer& l : net->layers)
-    l.W_packed = pack_dense(l.W.data(), int(l.W.rows()), int(l.W.cols()));
+  for (DenseLayer& l : net->layers) l.W_packed = pack_dense(l.W);
 }
 }  // namespace detail
 

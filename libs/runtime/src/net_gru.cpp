@@ -112,8 +112,8 @@ class GruKind final : public MarkerNetKind {
   std::string describe(const ModelBundle& b) const override { return b.marker_seq.gru.describe(); }
   void pack(ModelBundle* b) const override {
     for (GruLayer& l : b->marker_seq.gru.layers) {
-      l.W_ih_packed = pack_dense(l.W_ih.data(), int(l.W_ih.rows()), int(l.W_ih.cols()));
-      l.W_hh_packed = pack_dense(l.W_hh.data(), int(l.W_hh.rows()), int(l.W_hh.cols()));
+      l.W_ih_packed = pack_dense(l.W_ih);
+      l.W_hh_packed = pack_dense(l.W_hh);
     }
     pack_mlp(&b->marker_seq.gru.head);
   }

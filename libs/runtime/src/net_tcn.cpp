@@ -131,8 +131,7 @@ class TcnKind final : public MarkerNetKind {
   }
   std::string describe(const ModelBundle& b) const override { return b.marker_seq.tcn.describe(); }
   void pack(ModelBundle* b) const override {
-    for (TcnLayer& l : b->marker_seq.tcn.layers)
-      l.W_packed = pack_dense(l.W.data(), int(l.W.rows()), int(l.W.cols()));
+    for (TcnLayer& l : b->marker_seq.tcn.layers) l.W_packed = pack_dense(l.W);
     pack_mlp(&b->marker_seq.tcn.head);
   }
   bool empty(const ModelBundle& b) const override {

@@ -44,14 +44,20 @@ const char* to_string(Activation a);  // "relu" / "linear"
 // "relu" / "linear"; throws InputError(where, ...) naming the expected values otherwise.
 Activation parse_activation(const std::string& text, const std::string& where);
 
-// The `*_packed` members of the layers below are a runtime cache: the weight matrix beside it
-// in the order the AVX2 kernel reads it (pack_weights), or empty. They change no result, and
-// model files, checkpoints and the TorchScript never see them.
+// A weight matrix in the order the runtime's AVX2 kernel reads it, with the shape it was
+// packed from (pack_weights); empty: not packed. The layers' `*_packed` members are a runtime
+// cache beside their W: they change no result, and model files, checkpoints and the
+// TorchScript never see them.
+struct PackedMatrix {
+  int rows = 0, cols = 0;
+  std::vector<float> data;
+};
+
 struct DenseLayer {
   Eigen::MatrixXf W;  // out x in
   Eigen::VectorXf b;  // out
   Activation activation = Activation::kRelu;
-  std::vector<float> W_packed;
+  PackedMatrix W_packed;
 };
 
 // Architecture of a network. New kinds: the value here, one runtime/src/net_<kind>.cpp plus a
@@ -89,7 +95,7 @@ struct GruLayer {
   Eigen::MatrixXf W_hh;  // 3H x H
   Eigen::VectorXf b_ih;  // 3H
   Eigen::VectorXf b_hh;  // 3H
-  std::vector<float> W_ih_packed, W_hh_packed;
+  PackedMatrix W_ih_packed, W_hh_packed;
   int inputs() const { return int(W_ih.cols()); }
   int hidden() const { return int(W_hh.cols()); }
 };
@@ -121,7 +127,7 @@ struct TcnLayer {
   int kernel = 2;
   int dilation = 1;
   Activation activation = Activation::kRelu;
-  std::vector<float> W_packed;
+  PackedMatrix W_packed;
   int inputs() const { return kernel > 0 ? int(W.cols()) / kernel : 0; }
   int outputs() const { return int(W.rows()); }
   // Past input frames the layer remembers.
@@ -260,8 +266,8 @@ void marker_net_step(const ModelBundle& b, const float* in, const float* state_i
 // Fills every layer's packed copy (the joint net and the marker net of any kind) on a CPU
 // with the AVX2 kernel; a no-op elsewhere. Results stay the same bit for bit; the per-frame
 // forward passes run faster (bench_runtime). Call it after the last change of the weights: a
-// packed copy does not follow later edits (one of another shape is ignored, one of the same
-// shape would be used). The Tracker packs its own copy of the bundle.
+// packed copy does not follow later edits of W (a copy packed from another shape is ignored;
+// one of the same shape is used as it is). The Tracker packs its own copy of the bundle.
 void pack_weights(ModelBundle* b);
 
 }  // namespace fingertrack
