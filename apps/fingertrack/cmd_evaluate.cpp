@@ -30,15 +30,10 @@ void run(eval::EvaluateOptions o, bool no_reference) {
            " complete), scenarios ", join(s.scenarios), ", ", s.results.size(), " runs in ",
            int(s.seconds * 10) / 10.0, " s");
   // The tracker rows of --model and of every --compare model ("model 2 (gru, tracker)").
-  auto is_model_row = [](const std::string& m) {
-    const std::string tail = "tracker)";
-    return m.rfind("model ", 0) == 0 && m.size() > tail.size() &&
-           m.compare(m.size() - tail.size(), tail.size(), tail) == 0;
-  };
   for (const auto& r : s.results) {
-    if (!is_model_row(r.method)) continue;
+    if (r.model == 0) continue;
     std::ostringstream line;
-    line << "  " << r.scenario << (r.method == "model (tracker)" ? "" : ", " + r.method) << ": ";
+    line << "  " << r.scenario << (r.model == 1 ? "" : ", " + r.method) << ": ";
     if (r.has_markers && r.occluded.count() > 0)
       line << "hidden markers RMSE " << r.occluded.euclidean(kCmPerM).rmse << " cm";
     if (r.joints && r.joints->count() > 0)

@@ -201,6 +201,41 @@ TEST_F(EvaluateTest, MarkerOnlyModelScoresMarkersOnly) {
   EXPECT_TRUE(fs::exists(out.path() + "/report/report.md"));
 }
 
+// --compare: each model gets its rows on the same masks; the same net compared with itself
+// scores the same, and the headline rows carry their model's number.
+TEST_F(EvaluateTest, CompareScoresEveryModelOnTheSameMasks) {
+  fingertrack::testing::TempDir out;
+  EvaluateOptions o = options(out.path() + "/report");
+  o.compare = {o.model};
+  o.scenarios = {"per-frame-k2", "temporal-0-3s"};
+  o.ik = false;
+  o.figures = false;
+  const EvaluationSummary s = run_evaluation(o);
+  for (const std::string scenario : {"per-frame-k2", "temporal-0-3s"}) {
+    const MethodResult *first = nullptr, *second = nullptr;
+    bool second_raw = false;
+    for (const auto& r : s.results) {
+      if (r.scenario != scenario) continue;
+      if (r.model == 1) first = &r;
+      if (r.model == 2) second = &r;
+      second_raw = second_raw || (r.method == "model 2 (mlp, tracker, no temporal offsets)" &&
+                                  r.model == 0);
+    }
+    ASSERT_TRUE(first && second) << scenario;
+    EXPECT_EQ(first->method, "model (tracker)");
+    EXPECT_EQ(second->method, "model 2 (mlp, tracker)");
+    EXPECT_TRUE(second_raw) << scenario;
+    ASSERT_GT(first->occluded.count(), 100) << scenario;
+    EXPECT_EQ(first->occluded.count(), second->occluded.count()) << scenario;
+    EXPECT_NEAR(first->occluded.euclidean().rmse, second->occluded.euclidean().rmse, 1e-9)
+        << scenario;
+    ASSERT_TRUE(first->joints && second->joints);
+    EXPECT_NEAR(first->joints->breakdown().overall.rmse, second->joints->breakdown().overall.rmse,
+                1e-9)
+        << scenario;
+  }
+}
+
 TEST_F(EvaluateTest, SameSeedSameFigures) {
   fingertrack::testing::TempDir out;
   EvaluateOptions o = options(out.path() + "/a");

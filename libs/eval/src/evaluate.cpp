@@ -67,6 +67,7 @@ struct Job {
   size_t scenario = 0;
   std::string label;
   std::function<std::unique_ptr<StreamMethod>()> make;
+  int model = 0;  // MethodResult::model
 };
 
 }  // namespace
@@ -340,9 +341,11 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   for (size_t si = 0; si < specs.size(); ++si) {
     const bool none = specs[si].kind == occlusion::ScenarioKind::kPerFrame && specs[si].k == 0;
     const TrackerOptions base = opt.tracker;
-    jobs.push_back({si, kModelLabel, [&bundle, base] {
+    jobs.push_back({si, kModelLabel,
+                    [&bundle, base] {
                       return std::make_unique<TrackerMethod>(kModelLabel, bundle, base);
-                    }});
+                    },
+                    1});
     jobs.push_back({si, "model (tracker, no temporal offsets)", [&bundle, base] {
                       TrackerOptions o = base;
                       o.use_offsets = false;
@@ -353,9 +356,11 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
       const ModelBundle* other = others[i].get();
       const std::string label = other_labels[i] + ", tracker)";
       const std::string no_offsets = other_labels[i] + ", tracker, no temporal offsets)";
-      jobs.push_back({si, label, [other, base, label] {
+      jobs.push_back({si, label,
+                      [other, base, label] {
                         return std::make_unique<TrackerMethod>(label, *other, base);
-                      }});
+                      },
+                      int(i) + 2});
       jobs.push_back({si, no_offsets, [other, base, no_offsets] {
                         TrackerOptions o = base;
                         o.use_offsets = false;
@@ -419,6 +424,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
     std::unique_ptr<StreamMethod> m = jobs[i].make();
     results[i] =
         run_method(*m, seqs, masks[jobs[i].scenario], specs[jobs[i].scenario].name, opt.run);
+    results[i].model = jobs[i].model;
     if (auto* ik = dynamic_cast<IkMethod*>(m.get()); ik && jobs[i].scenario == 0)
       ctx.locked([&] {
         for (const auto& n : ik->notes()) sum.notes.push_back("markers-only-ik " + n);

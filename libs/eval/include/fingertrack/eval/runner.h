@@ -61,6 +61,9 @@ struct RunOptions {
 struct MethodResult {
   std::string method;
   std::string scenario;
+  // evaluate: 1 on the --model's tracker row (with temporal offsets), N on the N-th model's
+  // (--compare: 2, 3, ...); 0 on every other row (baselines, variants).
+  int model = 0;
   bool has_markers = false, has_joints = false;
   int64_t frames = 0;             // frames stepped
   int64_t scored_frames = 0;      // complete frames scored for markers
