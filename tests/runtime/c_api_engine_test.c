@@ -200,7 +200,9 @@ static void test_skeleton(const char* model) {
   B = ft_tracker_num_bones(tr);
   J = ft_tracker_num_joints(tr);
   CHECK(B > 15 && B <= 64);
-  CHECK(ft_tracker_hand_side(tr) == FT_HAND_LEFT);
+  /* The reference template read in right-handed coordinates is a right hand
+   * (configs/hand/pavllo2018.toml). */
+  CHECK(ft_tracker_hand_side(tr) == FT_HAND_RIGHT);
   CHECK(ft_tracker_get_skeleton(tr, parents, offsets, rest, B) == FT_OK);
   CHECK(ft_tracker_get_skeleton(tr, parents, NULL, NULL, B) == FT_OK);
   CHECK(ft_tracker_get_skeleton(tr, parents, offsets, rest, B + 1) == FT_ERROR_INVALID_ARGUMENT);
@@ -227,7 +229,7 @@ static void test_skeleton(const char* model) {
   CHECK(ft_tracker_get_conventions(tr, &c) == FT_OK);
   CHECK(c.right_handed == 1 && c.up_axis == FT_AXIS_Z && c.metres_per_unit == 1.0 &&
         c.radians_per_unit == 1.0 && c.seconds_per_unit == 1.0 && c.quaternion_wxyz == 1 &&
-        c.hand_side == FT_HAND_LEFT);
+        c.hand_side == ft_tracker_hand_side(tr));
   CHECK(fabsf(c.finger_axis_H[0] * c.finger_axis_H[0] + c.finger_axis_H[1] * c.finger_axis_H[1] +
               c.finger_axis_H[2] * c.finger_axis_H[2] - 1.0f) < 1e-6f);
   ft_tracker_destroy(tr);

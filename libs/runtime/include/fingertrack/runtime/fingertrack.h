@@ -61,7 +61,9 @@
  *
  * Back-of-hand markers hidden: a frame is tracked when the visible markers (any of them, 3 or
  * more not on a line) can be aligned to the template, not only when the alignment markers are
- * seen. With all alignment markers hidden the marker predictor fills them from the other
+ * seen (models that align on every visible marker: the reference's and fingertrack's default;
+ * a model aligned on the alignment markers only holds the pose instead). With all alignment
+ * markers hidden the marker predictor fills them from the other
  * markers and the wrist pose rests on those filled positions: less accurate than an observed
  * back of the hand. ft_frame_info says so: num_alignment_visible < 3 and
  * pose_from_filled_alignment = 1.

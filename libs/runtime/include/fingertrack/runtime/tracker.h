@@ -35,6 +35,8 @@ namespace fingertrack {
 
 class HandModel;
 
+// Every field is also in the C API's ft_tracker_options (fingertrack.h; capi/c_api.cpp copies
+// them): a new field goes there too, appended after the last one (the struct grows by size).
 struct TrackerOptions {
   // Temporal offsets (reference behaviour, Pavllo et al.): when the set of visible markers
   // changes, a marker that becomes occluded continues from its last position and a marker
