@@ -35,6 +35,9 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
   app->add_flag("!--no-outlier-rejection", o->reject_outliers,
                 "Use every visible marker, even one that cannot belong to the hand");
   app->add_flag("!--no-offsets", o->use_offsets, "Disable the temporal offsets");
+  app->add_flag("!--no-classical-blend", o->use_classical_blend,
+                "Report the network's estimate of hidden markers alone, without the model's "
+                "calibrated blend with the affine combination");
   app->add_flag("!--no-postprocess", o->postprocess_fingers,
                 "Disable the finger-direction post-processing");
 }

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <random>
 
+#include "../runtime/random_nets.h"
+#include "fingertrack/runtime/tracker.h"
+
 namespace fingertrack::eval {
 namespace {
 
@@ -173,6 +176,64 @@ TEST(AffineCombination, NoCompleteFrameYetIsNaN) {
   f.step(0, p, vis, out);
   EXPECT_TRUE(std::isnan(out[9]));
   EXPECT_EQ(out[3], 1.0);
+}
+
+// The tracker's classical blend at alpha 0 fills the hidden markers with this baseline's
+// estimate, on a non-rigid motion with a visible set that changes often; at alpha 1 with its
+// network's estimate, as without a blend (the blend never feeds the network's side).
+TEST(AffineCombination, IsTheTrackersClassicalBlendAtAlphaZero) {
+  const Eigen::Matrix3Xd P = shape();
+  ModelBundle b;
+  for (int m = 0; m < kM; ++m) b.marker_names.push_back("M" + std::to_string(m));
+  b.alignment_markers = {0, 1, 2};
+  b.template_H = P.cast<float>();
+  b.marker_net = testing::random_mlp({3 * kM, 16, 3 * kM}, 3, 0.05f);
+  ModelBundle b0 = b, b1 = b;
+  b0.classical_blend.alpha.setZero(kM, b.classical_blend.bins());
+  b1.classical_blend.alpha.setOnes(kM, b.classical_blend.bins());
+  TrackerOptions o, no_smoothing;
+  no_smoothing.smooth_reentry = false;  // re-entry smoothing is added on top of either estimate
+  Tracker tracker(b0, no_smoothing), at_one(b1, o), unblended(b, o);
+  AffineCombination f(kM);
+  double p[3 * kM], out[3 * kM];
+  float pf[3 * kM];
+  uint8_t vis[kM];
+  std::mt19937 rng(5);
+  int compared = 0;
+  double worst = 0.0, worst_one = 0.0;
+  for (int t = 0; t < 200; ++t) {
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(0.02 * t, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    Eigen::Matrix3Xd Q = (R * P).colwise() + Eigen::Vector3d(0.01 * t, 0.3, 1.0);
+    for (int m = 3; m < kM; ++m)  // fingers that bend: not an affine motion
+      Q.col(m) += 0.02 * Eigen::Vector3d(std::sin(0.05 * t + m), std::cos(0.07 * t * m), 0.3 * std::sin(0.1 * t));
+    std::fill(vis, vis + kM, 1);
+    if (t > 0 && t % 25 < 15) vis[3 + int(rng() % 6)] = 0;   // the visible set changes often
+    if (t > 50 && t < 120) vis[8] = 0;                      // and one long occlusion
+    flatten(Q, p);
+    for (int m = 0; m < kM; ++m)
+      for (int k = 0; k < 3; ++k) {
+        if (!vis[m]) p[3 * m + k] = std::nan("");
+        pf[3 * m + k] = float(p[3 * m + k]);
+        p[3 * m + k] = vis[m] ? double(pf[3 * m + k]) : p[3 * m + k];  // the tracker's floats
+      }
+    f.step(t / 100.0, p, vis, out);
+    const TrackerFrame& fr = tracker.update(t / 100.0, pf, vis, kM);
+    const TrackerFrame& f1 = at_one.update(t / 100.0, pf, vis, kM);
+    const TrackerFrame& fu = unblended.update(t / 100.0, pf, vis, kM);
+    ASSERT_EQ(fr.status, TrackStatus::kTracked);
+    for (int m = 0; m < kM; ++m) {
+      if (vis[m] || !std::isfinite(out[3 * m])) continue;
+      ++compared;
+      for (int k = 0; k < 3; ++k) {
+        worst = std::max(worst, std::abs(fr.p_W[3 * m + k] - out[3 * m + k]));
+        worst_one = std::max(worst_one, double(std::abs(f1.p_W[3 * m + k] - fu.p_W[3 * m + k])));
+      }
+    }
+  }
+  EXPECT_GT(compared, 100);
+  EXPECT_LT(worst, 2e-5) << "metres";
+  EXPECT_LT(worst_one, 1e-6) << "metres";
 }
 
 }  // namespace

@@ -326,6 +326,19 @@ void add_jobs(const Methods& ms, const occlusion::ScenarioSpec& spec, size_t si,
   for (size_t i = 0; i < ms.models->others.size(); ++i)
     tracker_rows(ms.models->others[i].get(), ms.models->labels[i] + ", tracker)",
                  ms.models->labels[i] + ", tracker, no temporal offsets)", int(i) + 2);
+  // A blended model also without its blend: the network's own estimate ("direct").
+  auto unblended_row = [&](const ModelBundle* b, const std::string& label, int number) {
+    if (!b->classical_blend.enabled() || !base.use_classical_blend) return;
+    add(label, [b, base, label] {
+          TrackerOptions o = base;
+          o.use_classical_blend = false;
+          return std::make_unique<TrackerMethod>(label, *b, o);
+        }, 0, number);
+  };
+  unblended_row(bundle, "model (tracker, no classical blend)", 1);
+  for (size_t i = 0; i < ms.models->others.size(); ++i)
+    unblended_row(ms.models->others[i].get(), ms.models->labels[i] + ", tracker, no classical blend)",
+                  int(i) + 2);
   if (none && bundle->has_joints())  // post-processing changes angles only
     add("model (tracker, no finger post-processing)", [bundle, base] {
           TrackerOptions o = base;

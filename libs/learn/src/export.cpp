@@ -6,6 +6,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/learn/trainer.h"
+#include "fingertrack/learn/classical_blend.h"
 #include "fingertrack/io/toml_reader.h"
 
 namespace fingertrack {
@@ -88,6 +89,9 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
                                    ? read_text_file(run_dir + "/dataset_manifest.toml")
                                    : std::string();
   b.dataset = "# dataset '" + name + "' (" + run["dataset"].value_or(std::string()) + ")\n" + manifest;
+  // Older runs and marker.blend.enabled = false have none: hidden markers are the network's.
+  const std::string blend = run_dir + "/marker/classical_blend.toml";
+  if (path_exists(blend)) b.classical_blend = read_classical_blend(blend, M);
   b.validate(run_dir);
   return b;
 }

@@ -16,6 +16,7 @@
 #include "fingertrack/core/log.h"
 #include "fingertrack/io/toml_reader.h"
 #include "fingertrack/learn/plot.h"
+#include "fingertrack/occlusion/scenario.h"
 
 namespace fingertrack {
 
@@ -170,6 +171,20 @@ std::vector<Field> fields_of(TrainOptions* o) {
       "when non-empty, only these markers may be dropped");
   add("marker.occlusion.max_attempts", Kind::kInt, &m.occlusion.max_attempts,
       "draws per sample before dropping fewer markers (degenerate alignments)");
+  BlendCalibrationOptions& bl = m.blend;
+  add("marker.blend.enabled", Kind::kBool, &bl.enabled,
+      "after training, fit the blend of hidden markers with the affine combination on the val "
+      "split (false: the network's estimate alone)");
+  add("marker.blend.scenarios", Kind::kStringList, &bl.scenarios,
+      "occlusion scenarios (evaluate's names) the blend is fitted under");
+  add("marker.blend.seed", Kind::kUInt64, &bl.seed, "seed of the blend's occlusion masks");
+  add("marker.blend.min_samples", Kind::kInt, &bl.min_samples,
+      "a cell with fewer val samples keeps the affine combination (alpha 0)");
+  add("marker.blend.prior_samples", Kind::kDouble, &bl.prior_samples,
+      "pseudo-samples pulling a marker's alpha towards its cell's alpha over all markers");
+  add("marker.blend.shift_margin", Kind::kDouble, &bl.shift_margin,
+      "how many times the network's val squared error may grow on unfamiliar motion before a "
+      "cell's blend loses to the affine combination (1: none)");
   SequenceOptions& q = m.sequence;
   const size_t length_at = f.size();
   add("marker.sequence.length", Kind::kInt, &q.length,
@@ -532,6 +547,7 @@ void check_marker(const MarkerPredictorOptions& n, const std::string& where) {
   FT_CHECK_INPUT(sequence || !n.inputs.hold_hidden_inputs, where,
                  "marker.hold_hidden_inputs = true needs a recurrent marker.kind (\"gru\" or \"tcn\")");
   if (sequence) n.sequence.validate(where);
+  n.blend.validate(where);
   FT_CHECK_INPUT(n.val_samples_per_frame >= 1 && n.val_samples_per_frame <= 100, where, name,
                  ".val_samples_per_frame = ", n.val_samples_per_frame, ": must be in [1, 100]");
   const OcclusionOptions& o = n.occlusion;
@@ -560,6 +576,18 @@ TargetSource parse_target_source(const std::string& text, const std::string& whe
 const char* to_string(OcclusionMode m) { return occlusion_names()[size_t(m)].c_str(); }
 OcclusionMode parse_occlusion_mode(const std::string& text, const std::string& where) {
   return OcclusionMode(index_of(occlusion_names(), text, "marker.occlusion.mode =", where));
+}
+
+void BlendCalibrationOptions::validate(const std::string& where) const {
+  FT_CHECK_INPUT(!enabled || !scenarios.empty(), where,
+                 "marker.blend.scenarios is empty (set marker.blend.enabled = false instead)");
+  for (const std::string& s : scenarios) occlusion::parse_scenario(s, where + ": marker.blend.scenarios");
+  FT_CHECK_INPUT(min_samples >= 1, where, "marker.blend.min_samples = ", min_samples,
+                 ": must be >= 1");
+  FT_CHECK_INPUT(std::isfinite(prior_samples) && prior_samples >= 0.0, where,
+                 "marker.blend.prior_samples = ", prior_samples, ": must be finite and >= 0");
+  FT_CHECK_INPUT(std::isfinite(shift_margin) && shift_margin >= 1.0, where,
+                 "marker.blend.shift_margin = ", shift_margin, ": must be finite and >= 1");
 }
 
 void SequenceOptions::validate(const std::string& where) const {

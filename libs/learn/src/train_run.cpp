@@ -14,6 +14,9 @@
 #include "fingertrack/core/progress.h"
 #include "fingertrack/io/toml_reader.h"
 #include "fingertrack/learn/augmentation.h"
+#include "fingertrack/learn/classical_blend.h"
+#include "fingertrack/learn/export.h"
+#include "fingertrack/learn/sequence.h"
 
 namespace fingertrack {
 
@@ -96,6 +99,25 @@ void write_summary(const std::string& dir, const TrainRunSummary& s) {
   write_text_file_atomic(dir + "/summary.toml", toml_text(t));
 }
 
+// The classical blend of the run's marker predictor (learn/classical_blend.h), written to
+// RUN/marker/classical_blend.toml; with marker.blend.enabled = false any earlier one is removed.
+std::string fit_run_blend(const std::string& run_dir, const Dataset& ds, const TrainOptions& options) {
+  const std::string path = run_dir + "/marker/classical_blend.toml";
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
+  if (!options.marker.blend.enabled) return "";
+  ModelBundle b = bundle_from_run(run_dir);
+  SequenceOptions whole = options.marker.sequence;
+  whole.length = 2;
+  whole.burn_in = 0;
+  whole.length_s = whole.burn_in_s = 0.0;
+  const SequenceSplit val = load_sequence_split(ds, "val", whole);
+  BlendCalibrationSummary s;
+  write_classical_blend(path, calibrate_classical_blend(b, val, options.marker.blend, TrackerOptions{}, &s));
+  log_info(s.report());
+  return s.report();
+}
+
 bool resume_override_allowed(const std::string& assignment) {
   const std::string key = assignment.substr(0, assignment.find('='));
   auto trimmed = key.substr(0, key.find_last_not_of(" \t") + 1);
@@ -130,6 +152,7 @@ std::string TrainRunSummary::report() const {
       os << buf;
     }
   }
+  if (!blend_report.empty()) os << blend_report << "\n";
   os << "run " << run_dir << " (" << Progress::format_duration(seconds) << ")\n";
   return os.str();
 }
@@ -207,6 +230,10 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
     write_summary(summary.run_dir, summary);
     if (stop) break;  // interrupted: the next model starts on --resume
   }
+  const bool all_finished = std::all_of(summary.models.begin(), summary.models.end(),
+                                        [](const ModelTrainSummary& m) { return m.finished; });
+  if (all_finished && std::find(models.begin(), models.end(), ModelKind::kMarker) != models.end())
+    summary.blend_report = fit_run_blend(summary.run_dir, ds, options);
   return summary;
 }
 

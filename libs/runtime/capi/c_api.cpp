@@ -3,6 +3,7 @@
 #include "fingertrack/runtime/fingertrack.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -146,6 +147,9 @@ ft_status to_tracker_options(const ft_tracker_options* o, fingertrack::TrackerOp
   opt->reach_tolerance_m = o->reach_tolerance_m;
   opt->decay_while_occluded = o->decay_while_occluded != 0;
   opt->max_finger_correction_rad = o->max_finger_correction_rad;
+  // Fields appended after 0.2.0: read only when the caller's struct holds them.
+  if (o->struct_size >= offsetof(ft_tracker_options, use_classical_blend) + sizeof(int))
+    opt->use_classical_blend = o->use_classical_blend != 0;
   return FT_OK;
 }
 
@@ -246,6 +250,7 @@ void ft_tracker_options_init(ft_tracker_options* o) {
   o->reach_tolerance_m = d.reach_tolerance_m;
   o->decay_while_occluded = d.decay_while_occluded;
   o->max_finger_correction_rad = d.max_finger_correction_rad;
+  o->use_classical_blend = d.use_classical_blend;
 }
 
 void ft_frame_info_init(ft_frame_info* info) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <set>
 #include <sstream>
 
@@ -131,6 +132,7 @@ std::string ModelBundle::describe() const {
        (marker_state_size() > 0 ? ", state of " + std::to_string(marker_state_size()) + " floats" : "") +
        ")\n";
   s += "  marker inputs   " + inputs + " (" + std::to_string(marker_net_inputs()) + " values)\n";
+  s += "  classical blend " + classical_blend.describe() + "\n";
   s += "  joint network   " +
        (has_joints() ? joint_net.describe() + ", " + std::to_string(num_joints()) + " angles (rad)"
                      : std::string("none (marker-only model: no angles)")) +
@@ -140,6 +142,47 @@ std::string ModelBundle::describe() const {
   if (!dataset.empty()) s += "  dataset         " + first_line(dataset) + "\n";
   if (!created_by.empty()) s += "  created by      " + created_by + "\n";
   return s;
+}
+
+std::string ClassicalBlend::describe() const {
+  if (!enabled()) return "off (hidden markers are the network's estimate)";
+  std::ostringstream o;
+  auto list = [&](const auto& v) {
+    for (size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+  };
+  o << alpha.rows() << " markers x " << alpha.cols() << " cells (time since seen ";
+  list(edges_s);
+  o << " s; deformation ";
+  list(deformation_edges_m);
+  o << " m";
+  o << "; disagreement ";
+  list(disagreement_edges_m);
+  o << " m), mean alpha " << std::setprecision(2) << alpha.mean()
+    << " (0 = the affine combination, 1 = the network)";
+  return o.str();
+}
+
+void ClassicalBlend::validate(int M, const std::string& where) const {
+  for (size_t i = 0; i < edges_s.size(); ++i)
+    FT_CHECK_INPUT(std::isfinite(edges_s[i]) && edges_s[i] > 0.0f &&
+                       (i == 0 || edges_s[i] > edges_s[i - 1]),
+                   where, "classical_blend.edges_s[", i, "] = ", edges_s[i],
+                   ": the edges must be finite, > 0 and ascending");
+  auto lengths = [&](const std::vector<float>& e, const char* name) {
+    for (size_t i = 0; i < e.size(); ++i)
+      FT_CHECK_INPUT(std::isfinite(e[i]) && e[i] > 0.0f && (i == 0 || e[i] > e[i - 1]), where,
+                     "classical_blend.", name, "[", i, "] = ", e[i],
+                     ": the edges must be finite, > 0 and ascending");
+  };
+  lengths(deformation_edges_m, "deformation_edges_m");
+  lengths(disagreement_edges_m, "disagreement_edges_m");
+  if (!enabled()) return;
+  FT_CHECK_INPUT(alpha.rows() == M && alpha.cols() == bins(), where, "classical_blend.alpha is ",
+                 alpha.rows(), " x ", alpha.cols(), ", expected ", M, " x ", bins(),
+                 " (markers x cells)");
+  FT_CHECK_INPUT(alpha.allFinite() && (alpha.array() >= 0.0f).all() &&
+                     (alpha.array() <= 1.0f).all(),
+                 where, "classical_blend.alpha must lie in [0, 1]");
 }
 
 int marker_net_scratch_size(const ModelBundle& b) {
@@ -185,6 +228,7 @@ void ModelBundle::validate(const std::string& where) const {
   FT_CHECK_INPUT(J == 0 || has_joints(), where, "joint_names lists ", J,
                  " joints but the model has no joint net (a marker-only model has no joint names)");
   check_unique(marker_names, "marker_names", where);
+  classical_blend.validate(M, where);
   check_unique(joint_names, "joint_names", where);
   FT_CHECK_INPUT(template_H.cols() == M, where, "template_H has ", template_H.cols(),
                  " markers, marker_names has ", M);

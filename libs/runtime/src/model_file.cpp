@@ -179,6 +179,21 @@ json metadata_json(const ModelBundle& b) {
     meta["marker_state_size"] = b.marker_state_size();
   }
   meta["marker_options"] = opts;
+  if (b.classical_blend.enabled()) {
+    const ClassicalBlend& cb = b.classical_blend;
+    json alpha = json::array();
+    for (Eigen::Index m = 0; m < cb.alpha.rows(); ++m) {
+      json row = json::array();
+      for (Eigen::Index c = 0; c < cb.alpha.cols(); ++c) row.push_back(cb.alpha(m, c));
+      alpha.push_back(row);
+    }
+    meta["classical_blend"] = {{"edges_s", cb.edges_s},
+                               {"deformation_edges_m", cb.deformation_edges_m},
+                               {"disagreement_edges_m", cb.disagreement_edges_m},
+                               {"alpha", alpha},
+                               {"rule", "hidden marker = classical + alpha[marker][cell] * "
+                                        "(network - classical); see model_bundle.h"}};
+  }
   return meta;
 }
 
@@ -333,6 +348,23 @@ ModelBundle bundle_from_parts(const json& meta, const TensorSet& tensors,
   const json opts = meta.value("marker_options", json::object());
   b.marker_options.marker_input_mask = opts.value("marker_input_mask", false);
   b.marker_options.align_on_all_visible = opts.value("align_on_all_visible", true);
+  if (meta.contains("classical_blend")) {
+    const json& cb = meta["classical_blend"];
+    b.classical_blend.edges_s = json_get<std::vector<float>>(cb, "edges_s", path);
+    b.classical_blend.deformation_edges_m =
+        json_get<std::vector<float>>(cb, "deformation_edges_m", path);
+    b.classical_blend.disagreement_edges_m =
+        json_get<std::vector<float>>(cb, "disagreement_edges_m", path);
+    const auto alpha = json_get<std::vector<std::vector<float>>>(cb, "alpha", path);
+    const size_t cols = alpha.empty() ? 0 : alpha.front().size();
+    b.classical_blend.alpha.resize(Eigen::Index(alpha.size()), Eigen::Index(cols));
+    for (size_t m = 0; m < alpha.size(); ++m) {
+      FT_CHECK_INPUT(alpha[m].size() == cols, path, "classical_blend.alpha row ", m, " has ",
+                     alpha[m].size(), " values, row 0 has ", cols);
+      for (size_t c = 0; c < cols; ++c)
+        b.classical_blend.alpha(Eigen::Index(m), Eigen::Index(c)) = alpha[m][c];
+    }
+  }
   const json units = meta.value("units", json::object());
   b.length_unit = units.value("length", "");
   b.angle_unit = units.value("angle", "");

@@ -91,6 +91,15 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   last_seen_t.assign(M, -std::numeric_limits<double>::infinity());
   for (auto* v : {&tss, &tss_prev, &tss_x}) v->assign(M, 0.0f);
   held_O.assign(3 * M, 0.0f);
+  blend_on = opt.use_classical_blend && b.classical_blend.enabled();
+  if (blend_on) {
+    classical = AffineFiller(M);
+    blend_in.network_W.assign(3 * M, 0.0f);
+    blend_in.classical_W.assign(3 * M, 0.0f);
+    blend_in.cell.assign(M, -1);
+  }
+  classical_W.assign(3 * M, 0.0f);
+  net_est_W.assign(3 * M, 0.0f);
   all_visible.assign(M, 1);
   prev_p_W.assign(3 * M, 0.0f);
   prev_est_W.assign(3 * M, 0.0f);
@@ -210,6 +219,7 @@ Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
 const ModelBundle& Tracker::bundle() const { return impl_->b; }
 const TrackerOptions& Tracker::options() const { return impl_->opt; }
+const Tracker::BlendInputs& Tracker::blend_inputs() const { return impl_->blend_in; }
 int Tracker::num_markers() const { return impl_->M; }
 int Tracker::num_joints() const { return impl_->J; }
 const HandModel* Tracker::hand_model() const {
@@ -228,6 +238,7 @@ const TrackerFrame& Tracker::last() const { return impl_->out; }
 void Tracker::reset() {
   Impl& s = *impl_;
   s.reset_temporal();
+  if (s.blend_on) s.classical.reset();
   s.have_pose = false;
   s.any_update = false;
   s.frames = 0;
@@ -264,6 +275,12 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   }
   const bool aligned_markers_fit = s.reject_outliers();
   for (int m = 0; m < s.M; ++m) n_vis += s.vis[m];
+  // The affine combination follows every frame, tracked or not, as evaluate's baseline; its
+  // reference is its own output, never the network's.
+  if (s.blend_on) {
+    s.classical.predict(s.p_in.data(), s.vis.data(), s.classical_W.data());
+    s.classical.commit(s.classical_W.data());
+  }
   std::copy(s.vis.begin(), s.vis.end(), s.out.visible.begin());
   s.out.num_visible = n_vis;
   s.out.num_alignment_visible = 0;
@@ -301,6 +318,8 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   // reported position (the estimate plus the re-entry blending).
   s.out.num_predicted = 0;
   s.out.num_offsets_active = 0;
+  const ClassicalBlend& cb = s.b.classical_blend;
+  if (s.blend_on) std::fill(s.blend_in.cell.begin(), s.blend_in.cell.end(), -1);
   for (int m = 0; m < s.M; ++m) {
     const Eigen::Map<const Eigen::Vector3f> blend(s.blend.data() + 3 * m);
     const bool has_blend = blend.x() != 0.0f || blend.y() != 0.0f || blend.z() != 0.0f;
@@ -311,15 +330,26 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
     s.out.num_predicted += s.out.predicted[m];
     const Eigen::Map<const Eigen::Vector3f> est_O(s.out_O.data() + 3 * m);
     if (s.vis[m]) {
-      for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = s.p_in[3 * m + k];
+      for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = s.net_est_W[3 * m + k] = s.p_in[3 * m + k];
     } else {
-      const Eigen::Vector3d p = X_WO.R * est_O.cast<double>() + X_WO.t;
+      Eigen::Vector3d p = X_WO.R * est_O.cast<double>() + X_WO.t;
+      for (int k = 0; k < 3; ++k) s.net_est_W[3 * m + k] = float(p[k]);
+      const float* c = s.classical_W.data() + 3 * m;
+      if (s.blend_on && std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2])) {
+        const double dist = std::sqrt((p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) +
+                                      (p[2] - c[2]) * (p[2] - c[2]));
+        const int cell = cb.cell(s.tss[m], float(s.classical.deformation_m()), float(dist));
+        s.blend_in.cell[m] = cell;
+        const double g = cb.alpha(m, cell);
+        for (int k = 0; k < 3; ++k) p[k] = c[k] + g * (p[k] - c[k]);
+      }
       for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = float(p[k]);
     }
     if (!has_blend) {
       for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = s.est_W[3 * m + k];
     } else {
-      const Eigen::Vector3d p = X_WO.R * (est_O + blend).cast<double>() + X_WO.t;
+      const Eigen::Vector3d p = X_WO.R * blend.cast<double>() +
+                                Eigen::Map<const Eigen::Vector3f>(s.est_W.data() + 3 * m).cast<double>();
       for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = float(p[k]);
     }
   }
@@ -351,7 +381,11 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   s.have_prev = true;
   s.prev_t = t;
   std::copy(s.out.p_W.begin(), s.out.p_W.end(), s.prev_p_W.begin());
-  std::copy(s.est_W.begin(), s.est_W.end(), s.prev_est_W.begin());
+  std::copy(s.net_est_W.begin(), s.net_est_W.end(), s.prev_est_W.begin());
+  if (s.blend_on) {
+    std::copy(s.net_est_W.begin(), s.net_est_W.end(), s.blend_in.network_W.begin());
+    std::copy(s.classical_W.begin(), s.classical_W.end(), s.blend_in.classical_W.begin());
+  }
   std::copy(s.vis.begin(), s.vis.end(), s.prev_vis.begin());
   // Commit the marker net's step and what it saw (pointer swaps: no allocation).
   std::swap(s.state, s.state_next);

@@ -6,6 +6,7 @@
 
 #include "fingertrack/core/alignment.h"
 #include "fingertrack/hand/hand_model.h"
+#include "fingertrack/runtime/classical_estimate.h"
 #include "fingertrack/runtime/finger_directions.h"
 #include "fingertrack/runtime/tracker.h"
 
@@ -104,6 +105,15 @@ struct Tracker::Impl {
   // MarkerNetOptions::hold_hidden_inputs: each marker's object-space position in the last
   // tracked frame it was seen (3M; 0 = not since the start or a reset).
   std::vector<float> held_O;
+  // The classical blend (ModelBundle::classical_blend, TrackerOptions::use_classical_blend):
+  // the affine combination streamed on the sanitized world inputs of every frame, its
+  // estimate this frame (3M, NaN where it has none), and the network's estimate before the
+  // blend (3M world), which is what the offsets continue from (prev_est_W), so the blend
+  // never feeds back into the network's side.
+  bool blend_on = false;
+  AffineFiller classical;
+  std::vector<float> classical_W, net_est_W;
+  Tracker::BlendInputs blend_in;  // sized when blend_on: copies for blend_inputs()
 
   bool have_pose = false;
   bool any_update = false;

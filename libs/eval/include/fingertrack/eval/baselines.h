@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "fingertrack/runtime/classical_estimate.h"
+
 namespace fingertrack::eval {
 
 class MarkerFiller {
@@ -60,24 +62,15 @@ class MovingAverageVelocity final : public MarkerFiller {
   std::vector<int> ring_count_, ring_head_;
 };
 
-// Affine-combination filler (the reference demo's LinearOcclusionPredictor): when the visible
-// set changes, each occluded marker is expressed as an affine combination of the visible ones
-// on the reference frame, y = sum_j w_j x_j with sum_j w_j = 1, and those weights are applied
-// to the visible markers of the following frames. The reference frame is the previous frame's
-// output (observed or predicted; a marker without one keeps its latest), which is the last
-// complete frame when the occlusion begins after one, as in the reference demo. Predictions
-// thus feed later fits: exact chains stay exact, errors propagate (reference behaviour). The weights are the least-squares,
-// minimum-norm solution: w = 1/N + D^+ (y - c), with c the centroid and D the centred 3 x N
-// matrix of the visible markers (D's rows are orthogonal to the all-ones vector, so the sum
-// constraint holds exactly). Exact under any affine (so any rigid) motion when >= 4 visible
-// markers are not coplanar; with 3 it keeps the in-plane part. Until every marker has
-// been known once: NaN.
+// Affine-combination filler (the reference demo's LinearOcclusionPredictor): the runtime's
+// AffineFiller (fingertrack/runtime/classical_estimate.h, which documents the rule) on the
+// world positions. Until every marker has been known once: NaN.
 class AffineCombination final : public MarkerFiller {
  public:
   explicit AffineCombination(int num_markers);
   std::string name() const override { return "affine-combination"; }
-  int num_markers() const override { return M_; }
-  void reset() override;
+  int num_markers() const override { return filler_.num_markers(); }
+  void reset() override { filler_.reset(); }
   void step(double t, const double* p_W, const uint8_t* visible, double* out_p_W) override;
 
   // Weights of one target as an affine combination of N source points (3 x N): w (N) sums to
@@ -85,13 +78,8 @@ class AffineCombination final : public MarkerFiller {
   static Eigen::VectorXd affine_weights(const Eigen::Matrix3Xd& sources, const Eigen::Vector3d& target);
 
  private:
-  void refit(const uint8_t* visible);
-  int M_;
-  bool has_reference_ = false, weights_valid_ = false;
-  std::vector<double> reference_;     // 3M, the previous output with every marker known
-  std::vector<uint8_t> fitted_set_;   // visible set the weights were fitted for
-  Eigen::MatrixXd weights_;           // M x M: row = occluded marker, column = visible marker
-  Eigen::Matrix3Xd sources_;          // scratch 3 x M
+  AffineFiller filler_;
+  std::vector<uint8_t> vis_;  // M, visible with finite coordinates
 };
 
 }  // namespace fingertrack::eval

@@ -128,6 +128,23 @@ struct SequenceOptions {
   void validate(const std::string& where) const;
 };
 
+// The classical blend fitted after the marker predictor (learn/classical_blend.h; config
+// keys marker.blend.*).
+struct BlendCalibrationOptions {
+  // Off: the model file has no blend, hidden markers are the network's estimate ("direct").
+  bool enabled = true;
+  // Occlusion scenarios (evaluate's names) the tracker runs under on the val split.
+  std::vector<std::string> scenarios = {"reference-mix", "temporal-0-3s", "recorded"};
+  uint64_t seed = 1001;        // of the scenario masks (evaluate's default seed is 1)
+  int min_samples = 50;        // a cell pooled over markers with fewer samples gets alpha 0
+  double prior_samples = 50.0; // pseudo-samples pulling a marker's alpha to its cell's
+  // The network's squared error may grow this many times over its val figure (motion unlike
+  // the training data) before a cell's blend loses to the affine combination (1: no margin).
+  double shift_margin = 4.0;
+  // Throws InputError(where, ...) naming the field, its value and the rule.
+  void validate(const std::string& where) const;
+};
+
 // The marker predictor (autoencoder).
 struct MarkerPredictorOptions : NetOptions {
   // Config keys marker.mask_inputs (append the visibility mask: M extra inputs) and
@@ -137,6 +154,7 @@ struct MarkerPredictorOptions : NetOptions {
   OcclusionOptions occlusion;
   int val_samples_per_frame = 1;      // seeded augmented copies of each val frame
   SequenceOptions sequence;           // kind = gru / tcn
+  BlendCalibrationOptions blend;
 };
 
 // The joint predictor.

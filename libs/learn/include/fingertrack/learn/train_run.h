@@ -7,6 +7,7 @@
 //   RUN/hand_model.toml    hand model config text of the dataset
 //   RUN/dataset_manifest.toml  the manifest as it was when training started
 //   RUN/marker/, RUN/joint/    per model: log.csv, best.pt, last.pt, curve.png (trainer.h)
+//   RUN/marker/classical_blend.toml  the classical blend fitted on val (marker.blend.*)
 //   RUN/summary.toml       per model: epochs, stop reason, best val loss, validation figures
 // Torch-free header.
 #include <string>
@@ -38,6 +39,8 @@ struct TrainRunSummary {
   std::string dataset_description;
   std::vector<ModelTrainSummary> models;
   double seconds = 0.0;
+  // The classical blend fitted after the marker predictor (empty: none; classical_blend.h).
+  std::string blend_report;
   // Human summary: per model epochs, stop reason, throughput and the validation figures
   // (joint RMSE / MAE in degrees; marker RMSE / MAE in cm on the occluded markers).
   std::string report() const;

@@ -122,6 +122,8 @@ typedef struct ft_tracker_options {
   double reach_tolerance_m;         /* distance beyond a marker's reach allowed (default 0.02) */
   int decay_while_occluded;         /* 1: a hidden marker's offset also shrinks at offset_decay_m_per_s (default 0) */
   double max_finger_correction_rad; /* largest post-processing rotation of a finger (default 2 deg; pi: never clamps) */
+  int use_classical_blend;          /* 1: filled markers blended with the affine combination as the
+                                       model's classical_blend says (default 1; appended after 0.2.0) */
 } ft_tracker_options;
 
 /* What the last update did with its input (see Robustness and Back-of-hand markers above).

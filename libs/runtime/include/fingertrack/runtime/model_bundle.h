@@ -197,6 +197,49 @@ struct MarkerNetOptions {
   bool hold_hidden_inputs = false;
 };
 
+// The classical blend (metadata "classical_blend"; absent or alpha empty: off): each hidden
+// marker the tracker fills is reported as
+//   classical + alpha[m, cell] * (network estimate - classical)
+// with `classical` the affine combination of the visible markers (AffineFiller,
+// classical_estimate.h, on the world positions: evaluate's affine-combination baseline) and
+// the network estimate the tracker's own (marker net plus temporal offsets). alpha is fitted
+// on the validation split after training (learn/classical_blend.h): least squares per marker
+// and cell, clamped to [0, 1], so on those samples no cell is worse than the classical
+// estimate, and with alpha = 0 the tracker reports the baseline. A cell is a bin of the
+// marker's time since seen (the number of edges_s below it), of how far the visible markers
+// have deformed non-affinely since the affine weights were fitted (AffineFiller::
+// deformation_m, deformation_edges_m) and of the distance between the two estimates
+// (disagreement_edges_m): the affine combination is nearly exact for a marker dropped a frame
+// ago or while the hand holds its shape, whatever the motion, and fails with heavy tails when
+// the fingers move during a long occlusion, while the network's error stays bounded; where
+// the two disagree by centimetres one of them is that far off. Where the affine combination has no estimate yet
+// (a marker not known since the start), the network's estimate is kept.
+struct ClassicalBlend {
+  std::vector<float> edges_s = {0.025f, 0.1f, 0.3f, 1.0f};        // ascending, > 0
+  std::vector<float> deformation_edges_m = {0.0005f, 0.002f, 0.005f};  // ascending, > 0
+  std::vector<float> disagreement_edges_m = {0.003f, 0.01f, 0.03f};  // ascending, > 0
+  Eigen::MatrixXf alpha;  // M x bins(), each in [0, 1]; empty: off (the network's estimate)
+  bool enabled() const { return alpha.size() > 0; }
+  int time_bins() const { return int(edges_s.size()) + 1; }
+  int deformation_bins() const { return int(deformation_edges_m.size()) + 1; }
+  int disagreement_bins() const { return int(disagreement_edges_m.size()) + 1; }
+  int bins() const { return time_bins() * deformation_bins() * disagreement_bins(); }
+  // Column of alpha: (time bin * deformation_bins() + deformation bin) * disagreement_bins()
+  // + disagreement bin.
+  int cell(float time_since_seen_s, float deformation_m, float disagreement_m) const {
+    int t = 0, f = 0, d = 0;
+    for (float e : edges_s) t += time_since_seen_s > e ? 1 : 0;
+    for (float e : deformation_edges_m) f += deformation_m > e ? 1 : 0;
+    for (float e : disagreement_edges_m) d += disagreement_m > e ? 1 : 0;
+    return (t * deformation_bins() + f) * disagreement_bins() + d;
+  }
+  // "off" or "13 markers x 80 cells (time since seen 0.025, 0.1, 0.3, 1 s; deformation
+  // 0.0005, 0.002, 0.005 m; disagreement 0.003, 0.01, 0.03 m), mean alpha 0.62 ...".
+  std::string describe() const;
+  // InputError(where, ...) naming the field and the rule; M markers.
+  void validate(int num_markers, const std::string& where) const;
+};
+
 struct ModelBundle {
   int format_version = kModelFormatVersion;
   std::string hand = "left";                 // "left" / "right"
@@ -210,6 +253,7 @@ struct ModelBundle {
   SequenceNets marker_seq;                   // the other kinds: same inputs and outputs, stateful
   Mlp joint_net;                             // 3M -> J, radians; empty: marker-only model
   Normalization marker_norm, joint_norm;
+  ClassicalBlend classical_blend;            // hidden markers vs the affine combination
   // Provenance.
   std::string train_config;                  // training config text (TOML)
   std::string dataset;                       // dataset name / manifest text

@@ -97,6 +97,10 @@ struct TrackerOptions {
   bool reject_outliers = true;
   double alignment_tolerance_m = 0.02;
   double reach_tolerance_m = 0.02;
+  // Blend each filled marker with the affine combination of the visible markers as the model
+  // file's classical_blend says (ModelBundle::classical_blend; no effect on a model without
+  // one). false: the network's estimate alone (the "direct" filler).
+  bool use_classical_blend = true;
 
   // Throws InputError("tracker options", ...) naming the field, its value and the rule.
   void validate() const;
@@ -174,6 +178,17 @@ class Tracker {
   const TrackerFrame& last() const;
   // Forgets the temporal state and the held pose (a new take).
   void reset();
+
+  // The classical blend's inputs in the last tracked frame (empty vectors when the blend is
+  // off): per marker the network's estimate (marker net plus offsets) and the affine
+  // combination (3M world each; NaN where it has no estimate) and the column of
+  // ClassicalBlend::alpha that weighed them (-1: visible, or no affine estimate). For
+  // calibrating and inspecting the blend (learn/classical_blend.h).
+  struct BlendInputs {
+    std::vector<float> network_W, classical_W;
+    std::vector<int> cell;
+  };
+  const BlendInputs& blend_inputs() const;
 
  private:
   struct Impl;
