@@ -55,12 +55,15 @@ ft_add_test_suite(hand DEPS fingertrack::hand)
 ft_add_test_suite(io DEPS fingertrack::io)
 ft_add_test_suite(sim DEPS fingertrack::sim)
 ft_add_test_suite(fusion DEPS fingertrack::fusion fingertrack::sim)
+ft_add_test_suite(occlusion DEPS fingertrack::occlusion)
 ft_add_test_suite(dataset DEPS fingertrack::dataset)
 # The viewer: scenes, the page, and the page in headless Chromium (skipped without chromium).
 ft_add_test_suite(view DEPS fingertrack::view nlohmann_json::nlohmann_json)
-ft_add_test_suite(learn WHOLE DEPS fingertrack::learn fingertrack::runtime_script fingertrack::sim "${TORCH_LIBRARIES}")
-ft_add_test_suite(eval WHOLE DEPS fingertrack::eval fingertrack::runtime_script fingertrack::sim "${TORCH_LIBRARIES}")
-ft_add_test_suite(runtime WHOLE DEPS fingertrack::runtime_script fingertrack::learn fingertrack::sim "${TORCH_LIBRARIES}")
+# Each suite links the libraries its tests include, nothing more (the runtime suite makes
+# its models with random_nets.h and zip_test_writer.h, not with learn).
+ft_add_test_suite(learn WHOLE DEPS fingertrack::learn fingertrack::runtime_script "${TORCH_LIBRARIES}")
+ft_add_test_suite(eval WHOLE DEPS fingertrack::eval fingertrack::runtime_script "${TORCH_LIBRARIES}")
+ft_add_test_suite(runtime WHOLE DEPS fingertrack::runtime_script "${TORCH_LIBRARIES}")
 # Live streaming: the wire formats, the listener in-process, and stream -> track --listen ->
 # a Python (pyliblo) receiver over loopback.
 # WHOLE: one entry per suite, so a fixture exports its model and replays its sessions once.
@@ -69,7 +72,7 @@ if(TARGET test_stream)
   add_dependencies(test_stream fingertrack)
 endif()
 # Runs the fingertrack command line: exit codes and one-line messages for bad input.
-ft_add_test_suite(cli DEPS fingertrack::io fingertrack::sim fingertrack::view nlohmann_json::nlohmann_json)
+ft_add_test_suite(cli DEPS fingertrack::io nlohmann_json::nlohmann_json)
 if(TARGET test_cli)
   add_dependencies(test_cli fingertrack)
 endif()

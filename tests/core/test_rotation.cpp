@@ -2,6 +2,7 @@
 // exp/log, quaternion and pose storage.
 #include <gmock/gmock.h>
 
+#include <cmath>
 #include <random>
 
 #include "fingertrack/core/error.h"
@@ -194,6 +195,15 @@ TEST(PoseStorage, RoundTripsWithCanonicalSign) {
   // Slightly unnormalized stored quaternions are normalized on load.
   const float g[7] = {0, 0, 0, 2, 0, 0, 0};
   EXPECT_TRUE(pose_from_array7(g).isApprox(Eigen::Isometry3d::Identity()));
+}
+
+TEST(WrapAngle, IntoMinusPiPi) {
+  EXPECT_NEAR(wrap_angle(6.2), 6.2 - 2 * kPi, 1e-12);
+  EXPECT_NEAR(wrap_angle(-0.5), -0.5, 1e-15);
+  EXPECT_NEAR(wrap_angle(kPi), kPi, 1e-12);
+  EXPECT_EQ(wrap_angle(-kPi), kPi);  // (-pi, pi]
+  EXPECT_NEAR(wrap_angle(-3 * kPi - 0.25), kPi - 0.25, 1e-12);
+  EXPECT_TRUE(std::isnan(wrap_angle(std::nan(""))));
 }
 
 }  // namespace

@@ -22,12 +22,7 @@ struct RecipeDir {
                         dir.file("dataset.toml"));
   }
   std::string error(const std::string& body) const {
-    try {
-      parse(body);
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    return "(no error)";
+    return fingertrack::testing::error_of([&] { parse(body); });
   }
 };
 

@@ -41,13 +41,6 @@ TEST(ErrorAccumulator, MergeEqualsAddingAll) {
   EXPECT_NEAR(a.stats().p95, all.stats().p95, 1e-6);
 }
 
-TEST(Metrics, WrapAngle) {
-  EXPECT_NEAR(wrap_angle(6.2), 6.2 - 2 * kPi, 1e-12);
-  EXPECT_NEAR(wrap_angle(-0.5), -0.5, 1e-15);
-  EXPECT_NEAR(wrap_angle(kPi), kPi, 1e-12);
-  EXPECT_NEAR(wrap_angle(-kPi), kPi, 1e-12);  // (-pi, pi]
-}
-
 TEST(Metrics, JointAndFingerNames) {
   EXPECT_EQ(joint_of_dof("index1.x"), "index1");
   EXPECT_EQ(joint_of_dof("wrist"), "wrist");

@@ -6,6 +6,7 @@
 
 #include "fingertrack/core/error.h"
 #include "sim_util.h"
+#include "test_support.h"
 
 namespace fingertrack::fusion {
 namespace {
@@ -28,12 +29,7 @@ Session small_session(const HandModel& model, int frames) {
 }
 
 std::string error_of(const Session& s, const HandModel& model) {
-  try {
-    make_fusion_input(s, model, "S1_01.h5");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return fingertrack::testing::error_of([&] { make_fusion_input(s, model, "S1_01.h5"); });
 }
 
 TEST(FusionInput, ReordersNamesOntoTheModel) {

@@ -3,17 +3,13 @@
 #include <gtest/gtest.h>
 
 #include "fingertrack/core/error.h"
+#include "test_support.h"
 
 namespace fingertrack::fusion {
 namespace {
 
 std::string error_of(const FusionOptions& o) {
-  try {
-    o.validate();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return fingertrack::testing::error_of([&] { o.validate(); });
 }
 
 TEST(FusionOptions, DefaultsAreValid) { EXPECT_NO_THROW(FusionOptions{}.validate()); }

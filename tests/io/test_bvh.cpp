@@ -50,12 +50,7 @@ Eigen::Matrix3d rot(int axis, double deg) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    bvh_from_string(text, "test.bvh");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return fingertrack::testing::error_of([&] { bvh_from_string(text, "test.bvh"); });
 }
 
 std::string replace(std::string s, const std::string& from, const std::string& to) {

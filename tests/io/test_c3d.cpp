@@ -43,12 +43,7 @@ C3dRecording parse(const std::vector<uint8_t>& bytes, const std::string& name = 
 }
 
 std::string error_of(const std::vector<uint8_t>& bytes) {
-  try {
-    parse(bytes);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return fingertrack::testing::error_of([&] { parse(bytes); });
 }
 
 class C3dEveryFormat : public ::testing::TestWithParam<std::tuple<Proc, bool>> {};

@@ -27,12 +27,7 @@ std::string describe(const std::string& path, double short_s = 0.36) {
 }
 
 std::string error_of(const std::string& path) {
-  try {
-    describe(path);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return fingertrack::testing::error_of([&] { describe(path); });
 }
 
 TEST(Describe, SessionShowsAttributesGroupsAndStatistics) {

@@ -22,12 +22,7 @@ MarkerRecording recording(const std::vector<std::string>& names) {
 
 std::string error_of_apply(const MarkerRecording& r, const std::string& toml,
                            const std::vector<std::string>& model) {
-  try {
-    apply_marker_mapping(r, parse_mapping(toml, "map.toml"), model);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return fingertrack::testing::error_of([&] { apply_marker_mapping(r, parse_mapping(toml, "map.toml"), model); });
 }
 
 TEST(Mapping, RenamesReordersAndIgnores) {
@@ -69,14 +64,7 @@ TEST(Mapping, IdentityWhenThereIsNoTable) {
 }
 
 TEST(Mapping, ConfigErrorsNameFileAndLine) {
-  auto err = [](const std::string& t) {
-    try {
-      parse_mapping(t, "m.toml");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("(no error)");
-  };
+  auto err = [](const std::string& t) { return fingertrack::testing::error_of([&] { parse_mapping(t, "m.toml"); }); };
   EXPECT_NE(err("[markers]\na = 3\n").find("m.toml:2: [markers] a must be a model name"), std::string::npos);
   EXPECT_NE(err("[markers]\nignore = \"x\"\n").find("m.toml:2: [markers] ignore must be an array"),
             std::string::npos);

@@ -12,12 +12,7 @@ namespace fingertrack {
 namespace {
 
 std::string error_of(const std::string& text, const CsvReadOptions& o = {}) {
-  try {
-    marker_csv_from_string(text, "test.csv", o);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return fingertrack::testing::error_of([&] { marker_csv_from_string(text, "test.csv", o); });
 }
 
 TEST(MarkerCsv, HeaderStylesAndMissingCells) {

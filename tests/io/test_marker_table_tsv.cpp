@@ -10,12 +10,7 @@ namespace fingertrack {
 namespace {
 
 std::string error_of(const std::string& text, const QualisysTsvOptions& o = {}) {
-  try {
-    qualisys_tsv_from_string(text, "test.tsv", o);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return fingertrack::testing::error_of([&] { qualisys_tsv_from_string(text, "test.tsv", o); });
 }
 
 const std::string kHeader =

@@ -19,12 +19,7 @@ MarkerRecording two_markers() {
 }
 
 std::string marker_error(const MarkerRecording& r) {
-  try {
-    validate_marker_recording(r, "rec");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return fingertrack::testing::error_of([&] { validate_marker_recording(r, "rec"); });
 }
 
 TEST(MarkerRecording, ResizeSetAndMissing) {

@@ -14,14 +14,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+using fingertrack::testing::error_of;
 
 TEST(TomlReader, SyntaxErrorsNameFileAndLine) {
   EXPECT_THAT(error_of([] { parse_toml_text("a = 1\nb = \n", "cfg.toml"); }),

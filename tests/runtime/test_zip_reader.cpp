@@ -12,6 +12,7 @@
 #include "fingertrack/runtime/model_bundle.h"
 #include "runtime_test_util.h"
 #include "zip_test_writer.h"
+#include "test_support.h"
 
 namespace fingertrack {
 namespace {
@@ -24,15 +25,14 @@ using testing::make_zip;
 const uint8_t* bytes(const std::string& s) { return reinterpret_cast<const uint8_t*>(s.data()); }
 
 std::string error_reading(const std::string& zip, const std::string& entry) {
-  try {
+  std::string missing;
+  const std::string error = fingertrack::testing::error_of([&] {
     const ZipReader r(bytes(zip), zip.size(), "test.zip");
     const auto* e = r.find(entry);
-    if (!e) return "no entry " + entry;
-    r.read(*e);
-    return "";
-  } catch (const InputError& e) {
-    return e.what();
-  }
+    if (e) r.read(*e);
+    else missing = "no entry " + entry;
+  });
+  return missing.empty() ? error : missing;
 }
 
 const std::vector<Item> kItems = {{"arch/version", "3\n"},

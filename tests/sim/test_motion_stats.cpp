@@ -188,12 +188,7 @@ TEST(MotionStats, BadSourcesNameTheFileAndTheProblem) {
   TempDir dir;
   const MotionStatsOptions o;
   auto error_of = [&](const std::string& path, const MotionStatsOptions& opt) {
-    try {
-      load_motion_source(path, opt);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
+    return fingertrack::testing::error_of([&] { load_motion_source(path, opt); });
   };
   std::string e = error_of(dir.file("missing.h5"), o);
   EXPECT_NE(e.find("missing.h5"), std::string::npos) << e;

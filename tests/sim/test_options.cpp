@@ -6,6 +6,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/sim/options.h"
 #include "sim_test_util.h"
+#include "test_support.h"
 
 namespace fingertrack::sim {
 namespace {
@@ -26,12 +27,7 @@ name = "S4"
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_sim_options(text, "scenario.toml", "/cfg");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return fingertrack::testing::error_of([&] { parse_sim_options(text, "scenario.toml", "/cfg"); });
 }
 
 TEST(SimOptions, DefaultConfigLoadsAndValidates) {

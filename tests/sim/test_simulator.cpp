@@ -55,6 +55,22 @@ TEST(Simulator, SameSeedGivesBitIdenticalSessionsDifferentSeedDiffers) {
   EXPECT_FALSE(same_bytes(s1.truth_angles, s4.truth_angles));
 }
 
+// The seeds every simulated session and subject is drawn from, computed by the code before
+// its splitmix64 and FNV-1a moved to core/hash.h: a change here changes every dataset.
+TEST(Simulator, SessionAndSubjectSeedsArePinned) {
+  SimOptions o = testing::default_options();
+  o.seed = 1;
+  const Simulator a(o);
+  EXPECT_EQ(a.session_seed(3), 0xead4a6f94c61a530ull);
+  EXPECT_EQ(a.subject_seed("S1"), 0xba2cf77b0bc2a02aull);
+  EXPECT_EQ(a.subject_seed("S4"), 0x523177c3c6b7d808ull);
+  o.seed = 7;
+  const Simulator b(o);
+  EXPECT_EQ(b.session_seed(3), 0xcb64210618f5bb70ull);
+  EXPECT_EQ(b.subject_seed("S1"), 0x35e5fb7ba1d53a25ull);
+  EXPECT_EQ(b.subject_seed("S4"), 0x03788affeedf2a04ull);
+}
+
 TEST(Simulator, SessionAttributesAndTruth) {
   const Simulator sim(testing::default_options());
   const SimulatedSession out = simulate_session(sim, plan("S2", 3, 1200), "fingertrack 9.9");

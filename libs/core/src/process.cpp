@@ -4,7 +4,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <filesystem>
 
 extern char** environ;
 
@@ -44,6 +46,40 @@ int run_program(const std::vector<std::string>& args, std::string* output) {
   while (waitpid(pid, &status, 0) < 0)
     if (errno != EINTR) return -1;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+PlotRun run_plot_script(const std::string& python, const std::string& script,
+                        const std::vector<std::string>& args, const std::string& figures_dir) {
+  namespace fs = std::filesystem;
+  PlotRun r;
+  std::error_code ec;
+  if (!fs::exists(script, ec)) {
+    r.problem = "plot script " + script + " not found";
+    return r;
+  }
+  if (!fs::exists(python, ec)) {
+    r.problem = "python interpreter " + python + " not found";
+    return r;
+  }
+  std::vector<std::string> argv = {python, script};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::string output;
+  const int status = run_program(argv, &output);
+  if (status < 0) {
+    r.problem = "cannot run " + python + " " + script;
+    return r;
+  }
+  if (status != 0) {
+    r.problem = script + " failed (exit " + std::to_string(status) + "; is matplotlib installed for " + python +
+                "?): " + output.substr(0, std::min(output.find('\n'), size_t(200)));
+    return r;
+  }
+  r.ok = true;
+  if (!figures_dir.empty())
+    for (const auto& e : fs::directory_iterator(figures_dir, ec))
+      if (e.path().extension() == ".png") r.figures.push_back(e.path().filename().string());
+  std::sort(r.figures.begin(), r.figures.end());
+  return r;
 }
 
 }  // namespace fingertrack

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/units.h"
 
 namespace fingertrack {
 
@@ -83,6 +85,13 @@ Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
   if (sin_half < 1e-12) return 2.0 * v;  // first order near identity
   const double angle = 2.0 * std::atan2(sin_half, q.w());
   return v * (angle / sin_half);
+}
+
+double wrap_angle(double a) {
+  if (!std::isfinite(a)) return a;
+  double r = std::remainder(a, 2.0 * kPi);  // in [-pi, pi]
+  if (r <= -kPi) r += 2.0 * kPi;
+  return r;
 }
 
 double rotation_angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {

@@ -218,22 +218,9 @@ CardFiles write_card(const std::string& dir, const DatasetCard& card, const Card
   std::vector<std::string> figures;
   if (options.figures) {
     const std::string script = options.plot_script.empty() ? data_file("scripts/plot_dataset.py") : options.plot_script;
-    if (!path_exists(script)) {
-      out.note = "figures not drawn: plot script " + script + " not found";
-    } else if (!path_exists(options.python)) {
-      out.note = "figures not drawn: python interpreter " + options.python + " not found";
-    } else {
-      const int status = run_program({options.python, script, dir});
-      if (status != 0)
-        out.note = "figures not drawn: " + script + " failed (exit " + std::to_string(status) + "; is matplotlib installed for " +
-                   options.python + "?)";
-    }
-    std::error_code ec;
-    const fs::path fig = fs::path(dir) / "figures";
-    if (fs::is_directory(fig, ec))
-      for (const auto& e : fs::directory_iterator(fig, ec))
-        if (e.path().extension() == ".png") figures.push_back("figures/" + e.path().filename().string());
-    std::sort(figures.begin(), figures.end());
+    const PlotRun plot = run_plot_script(options.python, script, {dir}, (fs::path(dir) / "figures").string());
+    if (!plot.ok) out.note = "figures not drawn: " + plot.problem;
+    for (const std::string& f : plot.figures) figures.push_back("figures/" + f);
     if (!out.note.empty()) log_warn("dataset card: ", out.note);
   }
   std::string md = card.to_markdown(figures), view_note;

@@ -7,6 +7,7 @@
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/hash.h"
 #include "fingertrack/core/job_runner.h"
 #include "fingertrack/dataset/build.h"
 #include "fingertrack/io/toml_reader.h"
@@ -15,8 +16,6 @@
 namespace fingertrack::dataset {
 
 namespace {
-
-constexpr uint64_t kFnvOffset = 14695981039346656037ull, kFnvPrime = 1099511628211ull;
 
 std::string hex(uint64_t h) {
   char buf[17];
@@ -27,20 +26,18 @@ std::string hex(uint64_t h) {
 }  // namespace
 
 std::string text_hash(const std::string& text) {
-  uint64_t h = kFnvOffset;
-  for (unsigned char c : text) h = (h ^ c) * kFnvPrime;
-  return hex(h);
+  return hex(fnv1a64(text));
 }
 
 std::string file_hash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   FT_CHECK_INPUT(in, path, "cannot be read");
-  uint64_t h = kFnvOffset;
+  uint64_t h = kFnv1aOffset;
   std::vector<char> buf(1 << 16);
   while (in) {
     in.read(buf.data(), std::streamsize(buf.size()));
     const std::streamsize n = in.gcount();
-    for (std::streamsize i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(buf[size_t(i)])) * kFnvPrime;
+    h = fnv1a64_bytes(buf.data(), size_t(n), h);
   }
   FT_CHECK_INPUT(in.eof(), path, "read failed");
   return hex(h);

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
 
 namespace fingertrack::eval {
@@ -71,13 +72,6 @@ void MarkerErrorAccumulator::add(const double* e) {
 void MarkerErrorAccumulator::merge(const MarkerErrorAccumulator& other) {
   euclid_.merge(other.euclid_);
   coord_.merge(other.coord_);
-}
-
-double wrap_angle(double a) {
-  if (!std::isfinite(a)) return a;
-  double r = std::remainder(a, 2.0 * kPi);  // in [-pi, pi]
-  if (r <= -kPi) r += 2.0 * kPi;
-  return r;
 }
 
 std::string joint_of_dof(const std::string& dof_name) {

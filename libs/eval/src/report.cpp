@@ -13,6 +13,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
+#include "fingertrack/core/process.h"
 #include "fingertrack/core/units.h"
 
 namespace fingertrack::eval {
@@ -551,33 +552,13 @@ void write_report(EvaluationSummary* s, const std::string& out_dir, bool figures
   if (s->datasets.size() > 1) put("shift.csv", shift_csv(*s));
   std::vector<std::string> pngs;
   if (figures) {
-    if (!path_exists(plot_script)) {
-      s->notes.push_back("figures not drawn: plot script " + plot_script + " not found");
-    } else {
-      const std::string cmd = "'" + python + "' '" + plot_script + "' '" + out_dir + "' 2>&1";
-      std::string output;
-      FILE* pipe = popen(cmd.c_str(), "r");
-      int status = -1;
-      if (pipe) {
-        char buf[4096];
-        size_t n;
-        while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) output.append(buf, n);
-        status = pclose(pipe);
-      }
-      if (status != 0) {
-        log_warn("evaluate: the plot script failed: ", output);
-        s->notes.push_back("figures not drawn: " + plot_script + " failed (" +
-                           output.substr(0, 300) + ")");
-      }
-      const fs::path dir = fs::path(out_dir) / "figures";
-      std::error_code ec;
-      if (fs::is_directory(dir, ec)) {
-        for (const auto& e : fs::directory_iterator(dir, ec))
-          if (e.path().extension() == ".png") pngs.push_back(e.path().filename().string());
-        std::sort(pngs.begin(), pngs.end());
-        for (const auto& f : pngs) s->files.push_back("figures/" + f);
-      }
+    PlotRun plot = run_plot_script(python, plot_script, {out_dir}, (fs::path(out_dir) / "figures").string());
+    if (!plot.ok) {
+      log_warn("evaluate: figures not drawn: ", plot.problem);
+      s->notes.push_back("figures not drawn: " + plot.problem);
     }
+    pngs = std::move(plot.figures);
+    for (const auto& f : pngs) s->files.push_back("figures/" + f);
   }
   s->files.push_back("report.json");
   s->files.push_back("report.md");

@@ -11,6 +11,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
+#include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/eval/track_replay.h"
 #include "fingertrack/io/manifest.h"
@@ -58,8 +59,6 @@ TrackInput masked_input(const ModelBundle& b, const EvalSequence& q, const occlu
     }
   return in;
 }
-
-double wrap_pi(double a) { return std::remainder(a, 2.0 * kPi); }
 
 struct Window {
   int session = -1;
@@ -236,7 +235,7 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
         }
         if (score_joints && q.angles_valid[size_t(t)] && res->status[size_t(t)] != uint8_t(TrackStatus::kNoPose))
           for (const auto& [dj, bj] : joints) {
-            const double e = wrap_pi(double(res->angles[size_t(t) * J + bj]) - q.angles[size_t(t) * q.num_joints() + dj]);
+            const double e = wrap_angle(double(res->angles[size_t(t) * J + bj]) - q.angles[size_t(t) * q.num_joints() + dj]);
             if (!std::isfinite(e)) continue;
             ej[size_t(t)] += e * e;
             ++nj[size_t(t)];

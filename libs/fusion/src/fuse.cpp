@@ -7,6 +7,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
+#include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/fusion/glove_angles.h"
 #include "fingertrack/fusion/input.h"
@@ -25,8 +26,7 @@ AngleError angle_error(const std::vector<float>& est, const std::vector<float>& 
   for (size_t t = 0; t < T; ++t) {
     if (mask && !(*mask)[t]) continue;
     for (int j = 0; j < J; ++j) {
-      const double d = std::remainder(double(est[t * size_t(J) + size_t(j)]) -
-                                          double(truth[t * size_t(J) + size_t(j)]), 2.0 * kPi);
+      const double d = wrap_angle(double(est[t * size_t(J) + size_t(j)]) - double(truth[t * size_t(J) + size_t(j)]));
       se += d * d;
       joint_se[size_t(j)] += d * d;
       ae += std::abs(d);

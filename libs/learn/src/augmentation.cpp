@@ -11,13 +11,6 @@
 
 namespace fingertrack {
 
-uint64_t derive_seed(uint64_t seed, uint64_t tag) {
-  uint64_t z = seed + 0x9E3779B97F4A7C15ull * (tag + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
 void shuffle_indices(Rng& rng, std::vector<int64_t>* order, int64_t n) {
   order->resize(size_t(n));
   for (int64_t i = 0; i < n; ++i) (*order)[size_t(i)] = i;

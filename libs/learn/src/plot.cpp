@@ -13,26 +13,10 @@ std::string default_train_config() { return data_file("configs/train/reference.t
 bool plot_training_curve(const OutputOptions& options, const std::string& csv_path,
                          const std::string& png_path, const std::string& title) {
   const std::string script = options.plot_script.empty() ? default_plot_script() : options.plot_script;
-  if (!path_exists(script)) {
-    log_warn("training curve not drawn: plot script ", script, " not found");
-    return false;
-  }
-  if (!path_exists(options.python)) {
-    log_warn("training curve not drawn: python interpreter ", options.python, " not found");
-    return false;
-  }
   AtomicOutput out(png_path);
-  std::string output;
-  const int status =
-      run_program({options.python, script, csv_path, out.temp_path(), "--title", title}, &output);
-  if (status < 0) {
-    log_warn("training curve not drawn: cannot start ", options.python);
-    return false;
-  }
-  if (status != 0) {
-    log_warn("training curve not drawn: ", script, " failed (exit ", status,
-             "; is matplotlib installed for ", options.python, "?): ",
-             output.substr(0, output.find('\n')));
+  const PlotRun plot = run_plot_script(options.python, script, {csv_path, out.temp_path(), "--title", title});
+  if (!plot.ok) {
+    log_warn("training curve not drawn: ", plot.problem);
     return false;
   }
   if (!path_exists(out.temp_path())) {

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/hash.h"
 #include "fingertrack/core/strings.h"
 
 namespace fingertrack::occlusion {
@@ -19,13 +20,6 @@ namespace {
 constexpr int kMaxPerFrameK = 4;
 // Reference augmentation: P(k) for k = 1..4.
 constexpr double kReferenceMix[4] = {0.70, 0.17, 0.08, 0.05};
-
-uint64_t splitmix64(uint64_t& x) {
-  uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 

@@ -80,7 +80,7 @@ MotionGenerator::MotionGenerator(const HandModel& model, const MotionOptions& op
       rng_(seed),
       J_(model.num_dofs()) {
   // Its own stream: a fixed coupling leaves the motion stream exactly as it was.
-  Rng coupling_rng(derive_seed(seed, 0xC0C0u));
+  Rng coupling_rng(mix_seeds(seed, 0xC0C0u));
   coupling_ = draw_coupling(options, coupling_rng);
   finger_flexion_.assign(roles_.fingers.size(), {});
   for (int d = 0; d < J_; ++d) {

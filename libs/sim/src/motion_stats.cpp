@@ -636,23 +636,10 @@ MotionStatsReport run_motion_stats(const MotionStatsRun& run) {
     put(std::string("correlation_") + char('A' + k) + ".csv", correlation_csv(r.stats[k]));
   if (run.figures) {
     const std::string script = run.plot_script.empty() ? default_plot_script() : run.plot_script;
-    std::string output;
-    const int status = !path_exists(script) || !path_exists(run.python)
-                           ? -2
-                           : run_program({run.python, script, run.out_dir}, &output);
-    if (status == -2) {
-      r.notes.push_back("figures not drawn: " + (path_exists(script) ? run.python : script) + " not found");
-    } else if (status != 0) {
-      r.notes.push_back("figures not drawn: " + script + " failed (exit " + std::to_string(status) +
-                        "): " + output.substr(0, std::min(output.find('\n'), size_t(200))));
-    } else {
-      std::vector<std::string> pngs;
-      std::error_code ec;
-      for (const auto& e : fs::directory_iterator(fs::path(run.out_dir) / "figures", ec))
-        if (e.path().extension() == ".png") pngs.push_back("figures/" + e.path().filename().string());
-      std::sort(pngs.begin(), pngs.end());
-      r.files.insert(r.files.end(), pngs.begin(), pngs.end());
-    }
+    const PlotRun plot =
+        run_plot_script(run.python, script, {run.out_dir}, (fs::path(run.out_dir) / "figures").string());
+    if (!plot.ok) r.notes.push_back("figures not drawn: " + plot.problem);
+    for (const std::string& f : plot.figures) r.files.push_back("figures/" + f);
     for (const std::string& n : r.notes) log_warn("motion stats: ", n);
   }
   r.files.push_back("stats.json");

@@ -7,6 +7,7 @@
 #include <time.h>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/hash.h"
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/io/bvh.h"
 
@@ -75,7 +76,7 @@ int Simulator::session_source(const SessionPlan& plan) const {
       last = int(i);
     }
   if (last < 0) return -1;
-  Rng pick(derive_seed(session_seed(plan.index), kSource));
+  Rng pick(mix_seeds(session_seed(plan.index), kSource));
   double u = pick.uniform(0.0, total);
   for (size_t i = 0; i < sources.size(); ++i) {
     if (!eligible(sources[i])) continue;
@@ -92,9 +93,10 @@ bool Simulator::session_uses_generator(const SessionPlan& plan) const {
 }
 
 uint64_t Simulator::subject_seed(const std::string& subject) const {
-  uint64_t h = 1469598103934665603ull;  // FNV-1a of the name: stable across runs
-  for (unsigned char c : subject) h = (h ^ c) * 1099511628211ull;
-  return derive_seed(mix_seed(options_.seed) ^ 0xA5A5A5A5u, h);
+  // FNV-1a of the name: stable across runs. Its start value is the standard offset basis
+  // without its last digit; kept, since it fixes every simulated subject's seed.
+  constexpr uint64_t kStart = 1469598103934665603ull;
+  return mix_seeds(mix_seed(options_.seed) ^ 0xA5A5A5A5u, fnv1a64(subject, kStart));
 }
 
 SessionSimulator::SessionSimulator(const Simulator& sim, const SessionPlan& plan)
@@ -102,11 +104,11 @@ SessionSimulator::SessionSimulator(const Simulator& sim, const SessionPlan& plan
       subject_([&] {
         const SubjectOptions* s = sim.options().subject(plan.subject);
         if (!s) throw InputError(sim.options().source, "subject '" + plan.subject + "' is not defined");
-        Rng placement(derive_seed(sim.session_seed(plan.index), kPlacement));
+        Rng placement(mix_seeds(sim.session_seed(plan.index), kPlacement));
         return make_subject_session(sim.base_model(), *s, placement, sim.options().source);
       }()),
-      optics_rng_(derive_seed(sim.session_seed(plan.index), kOptics)),
-      imu_rng_(derive_seed(sim.session_seed(plan.index), kImu)),
+      optics_rng_(mix_seeds(sim.session_seed(plan.index), kOptics)),
+      imu_rng_(mix_seeds(sim.session_seed(plan.index), kImu)),
       hand_data_(subject_.hand.make_data()),
       glove_data_(subject_.glove.make_data()),
       dt_(1.0 / sim.options().fps) {
@@ -115,19 +117,19 @@ SessionSimulator::SessionSimulator(const Simulator& sim, const SessionPlan& plan
   const int source = sim.session_source(plan);
   if (source >= 0 && !sim.session_uses_generator(plan)) {
     motion_ = std::make_unique<ClipPlayer>(sim.source_clips()[size_t(source)], subject_.hand,
-                                           o.motion.sources[size_t(source)], o.fps, derive_seed(seed, kReplay));
+                                           o.motion.sources[size_t(source)], o.fps, mix_seeds(seed, kReplay));
   } else if (!sim.replays().empty()) {
     const MappedAngles& r = sim.replays()[size_t(plan.index) % sim.replays().size()];
-    Rng start(derive_seed(seed, kReplay));
+    Rng start(mix_seeds(seed, kReplay));
     motion_ = std::make_unique<ReplaySource>(r, subject_.hand.num_dofs(), o.fps,
                                              start.uniform(0.0, double(r.num_frames) / r.fps));
   } else {
     auto gen = std::make_unique<MotionGenerator>(subject_.hand, o.motion, sim.gestures(), o.fps,
-                                                 derive_seed(seed, kMotion));
+                                                 mix_seeds(seed, kMotion));
     generator_ = gen.get();
     motion_ = std::move(gen);
   }
-  wrist_ = std::make_unique<WristTrajectory>(o.wrist, sim.axes(), derive_seed(seed, kWrist));
+  wrist_ = std::make_unique<WristTrajectory>(o.wrist, sim.axes(), mix_seeds(seed, kWrist));
   optics_ = std::make_unique<OpticalModel>(subject_.hand, sim.axes(), o.optics, o.cameras, o.fps,
                                            subject_.marker_offsets_B);
   Rng subject_rng(sim.subject_seed(plan.subject));

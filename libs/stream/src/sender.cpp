@@ -13,22 +13,17 @@
 #include <thread>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/hash.h"
 #include "fingertrack/core/log.h"
 #include "udp.h"
 
 namespace fingertrack::stream {
 namespace {
 
-// splitmix64: the same faults for a seed on every platform (std distributions are not).
+// splitmix64 (core/hash.h): the same faults for a seed on every platform (std distributions are not).
 struct Rng {
   uint64_t s;
-  double uniform() {
-    uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return double(z >> 11) * (1.0 / 9007199254740992.0);
-  }
+  double uniform() { return splitmix64_uniform(s); }
 };
 
 struct Item {

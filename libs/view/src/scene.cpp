@@ -354,7 +354,7 @@ ViewClip clip_from_session(const Session& base_in, const Session* pred_in, const
       if (!s.ok || !r.ok) continue;
       if (!p.dofs.empty()) {
         double sq = 0;
-        for (const auto& [d, rd] : p.dofs) sq += std::pow(std::remainder(s.q[size_t(d)] - r.q[size_t(rd)], 2.0 * kPi), 2);
+        for (const auto& [d, rd] : p.dofs) sq += std::pow(wrap_angle(s.q[size_t(d)] - r.q[size_t(rd)]), 2);
         pool(&c.series[p.angle_series].values, t, st, std::sqrt(sq / double(p.dofs.size())) * kDegPerRad);
       }
       double sum = 0;

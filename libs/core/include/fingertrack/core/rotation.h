@@ -56,6 +56,8 @@ Eigen::Vector3d matrix_to_euler(const Eigen::Matrix3d& R, EulerOrder order);
 // SO(3) exponential and logarithm: rotation vector (axis * angle, |angle| <= pi) <-> matrix.
 Eigen::Matrix3d exp_so3(const Eigen::Vector3d& rotvec);
 Eigen::Vector3d log_so3(const Eigen::Matrix3d& R);
+// Angle (a difference of joint angles, radians) wrapped to (-pi, pi]; non-finite stays.
+double wrap_angle(double a);
 // Geodesic angle between two rotations, radians in [0, pi].
 double rotation_angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
 

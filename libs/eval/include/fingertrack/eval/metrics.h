@@ -70,9 +70,6 @@ class MarkerErrorAccumulator {
   ErrorAccumulator coord_;   // three samples per marker: e_x, e_y, e_z
 };
 
-// Angle difference wrapped to (-pi, pi].
-double wrap_angle(double a);
-
 // "index1.x" -> "index1"; a name without '.' is its own joint.
 std::string joint_of_dof(const std::string& dof_name);
 // Finger of a joint name by its prefix: the leading letters, lower-cased, after an optional

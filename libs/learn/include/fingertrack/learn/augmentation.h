@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/hash.h"
 #include "fingertrack/learn/dataset.h"
 #include "fingertrack/learn/train_options.h"
 #include "fingertrack/runtime/object_space.h"
@@ -24,8 +25,7 @@ namespace fingertrack {
 using Rng = std::mt19937_64;
 inline double uniform01(Rng& rng) { return double(rng() >> 11) * (1.0 / 9007199254740992.0); }
 inline uint64_t uniform_index(Rng& rng, uint64_t n) { return uint64_t(uniform01(rng) * double(n)) % n; }
-// Independent streams from one seed (splitmix64 of seed and a tag).
-uint64_t derive_seed(uint64_t seed, uint64_t tag);
+// Independent streams from one seed: derive_seed(seed, tag) in core/hash.h.
 // Fisher-Yates permutation of 0..n-1 into `order`.
 void shuffle_indices(Rng& rng, std::vector<int64_t>* order, int64_t n);
 

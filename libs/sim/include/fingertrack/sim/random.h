@@ -8,19 +8,11 @@
 #include <cstdint>
 #include <random>
 
-namespace fingertrack::sim {
+// Sub-stream seeds (session i, stream k) come from mix_seeds, so results never depend on
+// how sessions are spread over threads.
+#include "fingertrack/core/hash.h"
 
-// splitmix64 finaliser: independent-looking seeds for sub-streams (session i, stream k),
-// so results never depend on how sessions are spread over threads.
-inline uint64_t mix_seed(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-inline uint64_t derive_seed(uint64_t seed, uint64_t stream) {
-  return mix_seed(mix_seed(seed) ^ mix_seed(stream + 0x632BE59BD9B4E019ull));
-}
+namespace fingertrack::sim {
 
 class Rng {
  public:

@@ -54,7 +54,7 @@ class Simulator {
   bool session_uses_generator(const SessionPlan& plan) const;
   // Seed of a subject's constant traits (glove fit), independent of the sessions.
   uint64_t subject_seed(const std::string& subject) const;
-  uint64_t session_seed(int index) const { return derive_seed(options_.seed, uint64_t(index)); }
+  uint64_t session_seed(int index) const { return mix_seeds(options_.seed, uint64_t(index)); }
 
  private:
   SimOptions options_;

@@ -1,5 +1,6 @@
-// Occlusion scenarios: determinism, exact k, the reference mixture, uniform 0-3 s durations,
-// the min-visible rule, time since occlusion, and bad names.
+// Occlusion scenarios: every scenario's mask properties, determinism per seed and stream id,
+// exact k, the reference mixture, uniform 0-3 s durations, the min-visible rule, the
+// recorded shift, time since occlusion, and bad names.
 #include "fingertrack/occlusion/scenario.h"
 
 #include <gtest/gtest.h>
@@ -11,6 +12,8 @@
 #include <sstream>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/hash.h"
+#include "test_support.h"
 
 namespace fingertrack::occlusion {
 namespace {
@@ -40,16 +43,11 @@ TEST(Scenario, NamesParseAndUnknownListsValid) {
   for (const auto& n : scenario_names()) EXPECT_EQ(parse_scenario(n).name, n);
   EXPECT_EQ(parse_scenario("per-frame-k2").k, 2);
   EXPECT_EQ(parse_scenario("temporal-0-3s").max_duration_s, 3.0);
-  try {
-    parse_scenario("sometimes");
-    FAIL() << "no error";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("unknown scenario 'sometimes'"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("reference-mix"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("temporal-0-3s"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("--scenario"), std::string::npos) << msg;
-  }
+  const std::string msg = fingertrack::testing::error_of([] { parse_scenario("sometimes"); });
+  EXPECT_NE(msg.find("unknown scenario 'sometimes'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("reference-mix"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("temporal-0-3s"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--scenario"), std::string::npos) << msg;
 }
 
 // Every scenario is defined for people from the same list the code parses, with the numbers
@@ -72,6 +70,144 @@ TEST(Scenario, EveryScenarioIsDefinedAndTheReadmeSaysTheSame) {
   readme << in.rdbuf();
   EXPECT_NE(readme.str().find(table), std::string::npos)
       << "README.md should hold the scenario table exactly as the code defines it:\n" << table;
+}
+
+// A [T, M] recorded visibility with gaps of every marker, 4 of 9 markers alignment-capable.
+struct Layout {
+  static constexpr int64_t T = 1200;
+  static constexpr int M = 9;
+  std::vector<double> t = times(T, 60);
+  std::vector<uint8_t> vis = std::vector<uint8_t>(size_t(T) * M, 1);
+  Layout() {
+    for (int64_t f = 0; f < T; ++f)
+      for (int i = 0; i < M; ++i) vis[size_t(f) * M + i] = (f / (7 + 5 * i)) % 6 != 5;
+  }
+  MaskContext context(uint64_t stream = 0) const {
+    MaskContext c = occlusion::context(T, M, t, stream);
+    c.recorded_visible = vis.data();
+    c.alignment_capable = {1, 1, 1, 1, 0, 0, 0, 0, 0};
+    return c;
+  }
+};
+
+bool same_floats(const std::vector<float>& a, const std::vector<float>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (!(a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i])))) return false;
+  return true;
+}
+
+// What every scenario's mask guarantees: its shape, 0/1 entries, the min-visible rule (all
+// but recorded, which replays a capture, and ghosts, whose scattered frames show every
+// marker as garbage), events only for the temporal kind, ghosts only for ghosts, and a
+// time_since_occlusion equal to the one recomputed from the mask alone.
+TEST(Scenario, EveryMaskHasTheGuaranteedProperties) {
+  const Layout L;
+  const MaskContext c = L.context();
+  ScenarioOptions o;
+  o.temporal_mean_visible_s = 1.0;
+  for (const std::string& name : scenario_names()) {
+    SCOPED_TRACE(name);
+    const ScenarioSpec spec = parse_scenario(name);
+    const OcclusionMask m = make_occlusion_mask(spec, o, c);
+    ASSERT_EQ(m.num_frames, L.T);
+    ASSERT_EQ(m.num_markers, L.M);
+    ASSERT_EQ(m.occluded.size(), size_t(L.T) * L.M);
+    ASSERT_EQ(m.time_since_occlusion.size(), size_t(L.T) * L.M);
+    int64_t hidden = 0;
+    for (int64_t f = 0; f < L.T; ++f) {
+      int capable_visible = 0;
+      for (int i = 0; i < L.M; ++i) {
+        const uint8_t v = m.occluded[size_t(f) * L.M + i];
+        ASSERT_LE(v, 1);
+        hidden += v;
+        if (i < 4) capable_visible += !v;
+      }
+      if (spec.kind != ScenarioKind::kRecorded && spec.kind != ScenarioKind::kGhosts) {
+        ASSERT_GE(capable_visible, o.min_visible) << "frame " << f;
+      }
+    }
+    if (name == "none" || name == "per-frame-k0") EXPECT_EQ(hidden, 0);
+    else EXPECT_GT(hidden, 0);
+    EXPECT_EQ(!m.events.empty(), spec.kind == ScenarioKind::kTemporal);
+    EXPECT_EQ(!m.ghost_from.empty(), spec.kind == ScenarioKind::kGhosts);
+    for (size_t s = 0; s < m.ghost_from.size(); ++s)
+      if (m.ghost_from[s] >= 0) {
+        EXPECT_TRUE(m.occluded[s]);
+      }
+    for (const OcclusionEvent& e : m.events) {
+      EXPECT_GE(e.duration_s, 0.0);
+      EXPECT_LT(e.duration_s, spec.max_duration_s);
+      if (e.start_s + e.duration_s > L.t[size_t(e.first_frame)]) {
+        EXPECT_TRUE(m.is_occluded(e.first_frame, e.marker));
+      }
+    }
+    OcclusionMask again = m;
+    again.time_since_occlusion.clear();
+    compute_time_since_occlusion(L.t.data(), &again);
+    EXPECT_TRUE(same_floats(again.time_since_occlusion, m.time_since_occlusion));
+  }
+}
+
+// A mask is a pure function of (scenario, seed, stream id): each of the three changes it,
+// repeating them does not, and a stream's mask does not depend on the other streams drawn.
+TEST(Scenario, DeterministicPerSeedAndStreamId) {
+  const Layout L;
+  for (const std::string& name : scenario_names()) {
+    if (name == "none" || name == "per-frame-k0") continue;
+    SCOPED_TRACE(name);
+    const ScenarioSpec spec = parse_scenario(name);
+    ScenarioOptions o;
+    o.seed = 5;
+    const OcclusionMask a = make_occlusion_mask(spec, o, L.context(2));
+    (void)make_occlusion_mask(spec, o, L.context(3));
+    const OcclusionMask b = make_occlusion_mask(spec, o, L.context(2));
+    EXPECT_EQ(a.occluded, b.occluded);
+    EXPECT_EQ(a.ghost_from, b.ghost_from);
+    EXPECT_TRUE(same_floats(a.ghost_offset, b.ghost_offset));
+    EXPECT_NE(a.occluded, make_occlusion_mask(spec, o, L.context(4)).occluded) << "stream id";
+    o.seed = 6;
+    EXPECT_NE(a.occluded, make_occlusion_mask(spec, o, L.context(2)).occluded) << "seed";
+  }
+}
+
+// The recorded scenario replays the recording's own gaps shifted by a fraction of the
+// length drawn in [recorded_min_shift, recorded_max_shift], ignoring min_visible.
+TEST(Scenario, RecordedShiftFollowsTheOptions) {
+  const int64_t T = 200;
+  const auto t = times(T, 60);
+  std::vector<uint8_t> vis(size_t(T), 1);
+  for (int64_t f = 40; f < 45; ++f) vis[size_t(f)] = 0;  // one marker, hidden 5 frames
+  MaskContext c = context(T, 1, t);
+  c.recorded_visible = vis.data();
+  auto shift_of = [&](const ScenarioOptions& o) {
+    const OcclusionMask m = make_occlusion_mask(parse_scenario("recorded"), o, c);
+    int64_t first = -1, hidden = 0;
+    for (int64_t f = 0; f < T; ++f) {
+      if (m.is_occluded(f, 0) && first < 0 && !m.is_occluded((f + T - 1) % T, 0)) first = f;
+      hidden += m.is_occluded(f, 0);
+    }
+    EXPECT_EQ(hidden, 5);  // the single marker is hidden although min_visible is 3
+    return (40 - first + T) % T;
+  };
+  ScenarioOptions o;
+  o.recorded_min_shift = o.recorded_max_shift = 0.5;
+  EXPECT_EQ(shift_of(o), 100);
+  o.recorded_min_shift = o.recorded_max_shift = 0.1;
+  EXPECT_EQ(shift_of(o), 20);
+  o = ScenarioOptions();
+  std::vector<int64_t> shifts;
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    o.seed = seed;
+    shifts.push_back(shift_of(o));
+    EXPECT_GE(shifts.back(), 50);
+    EXPECT_LE(shifts.back(), 150);
+  }
+  std::sort(shifts.begin(), shifts.end());
+  EXPECT_GT(std::unique(shifts.begin(), shifts.end()) - shifts.begin(), 10) << "the shift is drawn";
+  o.recorded_min_shift = 0.8;
+  o.recorded_max_shift = 0.7;
+  EXPECT_THROW(o.validate(), InputError);
 }
 
 TEST(Scenario, SameSeedSameMaskOtherSeedOtherMask) {
@@ -279,14 +415,10 @@ TEST(Scenario, GhostsShowGarbageWhereTheTruthIsKnown) {
 // Pins every scenario's mask (FNV-1a over the mask arrays) to the values the generators gave
 // when they moved from eval to the occlusion library: training windows and evaluate share
 // these generators, so a change of the streams must be deliberate.
-uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
-  return h;
-}
+uint64_t fnv1a(uint64_t h, const void* data, size_t n) { return fnv1a64_bytes(data, n, h); }
 
 uint64_t mask_hash(const OcclusionMask& m) {
-  uint64_t h = 0xcbf29ce484222325ULL;
+  uint64_t h = kFnv1aOffset;
   h = fnv1a(h, m.occluded.data(), m.occluded.size());
   h = fnv1a(h, m.ghost_from.data(), m.ghost_from.size());
   h = fnv1a(h, m.ghost_offset.data(), m.ghost_offset.size() * sizeof(float));
@@ -371,12 +503,8 @@ TEST(Scenario, TemporalGeneratorIsReusable) {
 TEST(Scenario, BadOptionsNameTheField) {
   ScenarioOptions o;
   o.temporal_mean_visible_s = -1;
-  try {
-    o.validate();
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("temporal_mean_visible_s = -1"), std::string::npos);
-  }
+  const std::string msg = fingertrack::testing::error_of([&] { o.validate(); });
+  EXPECT_NE(msg.find("temporal_mean_visible_s = -1"), std::string::npos) << msg;
 }
 
 }  // namespace
