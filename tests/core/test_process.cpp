@@ -35,13 +35,14 @@ TEST(Process, PlotScriptRunsAndListsItsFigures) {
   r = run_plot_script("/bin/sh", script, {dir.file("o $HOME")}, dir.file("o $HOME/figures"));
   EXPECT_EQ(r.figures.size(), 2u) << r.problem;
 
-  std::ofstream(script) << "echo 'No module named matplotlib'; echo more; exit 2\n";
+  std::ofstream(script) << "echo 'Traceback (most recent call last):'; echo '  File plot.py'; "
+                           "echo 'ModuleNotFoundError: No module named matplotlib'; echo; exit 2\n";
   r = run_plot_script("/bin/sh", script, {dir.file("out")}, figs);
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.figures.empty());  // stale figures of an earlier run are not reported
   EXPECT_NE(r.problem.find("exit 2"), std::string::npos) << r.problem;
-  EXPECT_NE(r.problem.find("No module named matplotlib"), std::string::npos) << r.problem;
-  EXPECT_EQ(r.problem.find("more"), std::string::npos) << r.problem;
+  EXPECT_NE(r.problem.find("): ModuleNotFoundError: No module named matplotlib"), std::string::npos) << r.problem;
+  EXPECT_EQ(r.problem.find("Traceback"), std::string::npos) << r.problem;
 
   r = run_plot_script("/bin/sh", dir.file("missing.py"), {});
   EXPECT_NE(r.problem.find("plot script " + dir.file("missing.py") + " not found"), std::string::npos) << r.problem;

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <filesystem>
 
@@ -70,8 +71,12 @@ PlotRun run_plot_script(const std::string& python, const std::string& script,
     return r;
   }
   if (status != 0) {
+    // The last line a Python script prints before failing names the error.
+    while (!output.empty() && std::isspace(static_cast<unsigned char>(output.back()))) output.pop_back();
+    const size_t eol = output.rfind('\n');
+    const std::string last = output.substr(eol == std::string::npos ? 0 : eol + 1, 200);
     r.problem = script + " failed (exit " + std::to_string(status) + "; is matplotlib installed for " + python +
-                "?): " + output.substr(0, std::min(output.find('\n'), size_t(200)));
+                "?): " + last;
     return r;
   }
   r.ok = true;

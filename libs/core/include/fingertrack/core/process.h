@@ -17,7 +17,7 @@ struct PlotRun {
   std::vector<std::string> figures;  // when ok: the *.png names in figures_dir, sorted
 };
 // Figures are optional, so this never throws: a missing script or interpreter, a failed
-// start or a non-zero exit (with the first line the script printed, which names e.g. a
+// start or a non-zero exit (with the last line the script printed, which names e.g. a
 // missing matplotlib) is in `problem`. figures_dir "" lists nothing.
 PlotRun run_plot_script(const std::string& python, const std::string& script,
                         const std::vector<std::string>& args, const std::string& figures_dir = "");
