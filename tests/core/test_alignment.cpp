@@ -1,6 +1,7 @@
 // Rigid / similarity alignment (Kabsch / Umeyama) on known transforms.
 #include <gmock/gmock.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -47,7 +48,9 @@ TEST(Alignment, ExactTransformIsRecovered) {
     const Truth tr = random_transform(rng);
     const Eigen::Matrix3Xd src = random_points(rng, 9);
     const Alignment a = align_points(src, apply(tr, src));
-    EXPECT_LT(angle_between(a.R, tr.R), 1e-9);
+    // (Not angle_between: its acos reads one rounding of the quaternions' dot product as
+    // 3e-8 rad.)
+    EXPECT_LT((a.R - tr.R).cwiseAbs().maxCoeff(), 1e-12);
     EXPECT_LT((a.t - tr.t).norm(), 1e-10);
     EXPECT_EQ(a.scale, 1.0);
     EXPECT_LT(a.rms, 1e-10);
@@ -200,6 +203,77 @@ TEST(Alignment, NonFinitePointsAreRefusedNotTurnedIntoNaN) {
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("frame 3: a point to align on has a NaN"));
   }
+}
+
+// The default solver (Horn's quaternion, Newton on the characteristic polynomial, the cheap
+// collinearity test) against the reference (Kabsch's SVD, the eigensolver's collinearity
+// test) on exact, noisy, weighted, scaled, mirrored and coplanar sets of 3 to 12 points.
+TEST(Alignment, QuaternionSolverAgreesWithSvd) {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> n01(0, 1);
+  std::uniform_real_distribution<double> u01(0, 1);
+  AlignOptions fast, ref;
+  ref.solver = AlignSolver::kSvd;
+  int compared = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int n = 3 + trial % 10;
+    const double noise = std::array<double, 4>{0.0, 1e-4, 3e-3, 0.05}[(trial / 10) % 4];
+    const Truth tr = random_transform(rng, (trial / 40) % 3 == 2 ? 1.3 : 1.0);
+    Eigen::Matrix3Xd src = random_points(rng, n);
+    if ((trial / 120) % 4 == 1) src.row(2).setZero();  // coplanar: H has rank 2
+    Eigen::Matrix3Xd dst = apply(tr, src);
+    for (int i = 0; i < n; ++i) dst.col(i) += noise * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    if ((trial / 120) % 4 == 2) dst.row(0) *= -1.0;  // mirror image: the optimum is a reflection
+    Eigen::VectorXd w = Eigen::VectorXd::Ones(n);
+    if (trial % 3 == 1)
+      for (int i = 0; i < n; ++i) w[i] = 0.2 + u01(rng);
+    fast.with_scale = ref.with_scale = trial % 5 == 4;
+    Alignment a, b;
+    const AlignStatus sa = align_points(src.data(), dst.data(), w.data(), n, fast, &a);
+    const AlignStatus sb = align_points(src.data(), dst.data(), w.data(), n, ref, &b);
+    ASSERT_EQ(sa, sb) << "trial " << trial;
+    if (sa != AlignStatus::kOk) continue;
+    ++compared;
+    EXPECT_LT((a.R - b.R).cwiseAbs().maxCoeff(), 1e-10) << "trial " << trial;
+    EXPECT_LT((a.t - b.t).norm(), 1e-10) << "trial " << trial;
+    EXPECT_NEAR(a.scale, b.scale, 1e-10) << "trial " << trial;
+    EXPECT_NEAR(a.rms, b.rms, 1e-12 + 1e-9 * b.rms) << "trial " << trial;
+    EXPECT_NEAR(a.R.determinant(), 1.0, 1e-12);
+    // Kabsch's reflection flag is decided by rounding for a singular H (coplanar sets, and
+    // every set of 3).
+    if ((trial / 120) % 4 != 1 && n > 3) {
+      EXPECT_EQ(a.reflection_corrected, b.reflection_corrected) << "trial " << trial;
+    }
+  }
+  EXPECT_EQ(compared, 3000);
+}
+
+// The collinearity verdict is the reference's on both sides of the tolerance, and a nearly
+// ambiguous fit (two singular values of H nearly equal, mirrored) falls back to the SVD.
+TEST(Alignment, QuaternionSolverKeepsTheDegeneracyVerdict) {
+  AlignOptions fast, ref;
+  ref.solver = AlignSolver::kSvd;
+  for (double off : {0.0, 1e-9, 1e-6, 5e-5, 1e-4, 2e-4, 1e-3, 1e-2}) {
+    Eigen::Matrix3Xd line(3, 5);
+    for (int i = 0; i < 5; ++i) line.col(i) = Eigen::Vector3d(0.1, 0.2, 0.3) * (i - 2);
+    line(0, 1) += off;
+    line(2, 3) -= off;
+    Alignment a, b;
+    EXPECT_EQ(align_points(line.data(), line.data(), nullptr, 5, fast, &a),
+              align_points(line.data(), line.data(), nullptr, 5, ref, &b))
+        << "off-line " << off;
+  }
+  // A regular tetrahedron against its mirror image: H's singular values are equal, the best
+  // rotation is not unique (each solver returns one of them, at the same residual).
+  Eigen::Matrix3Xd tet(3, 4);
+  tet << 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1, 1;
+  Eigen::Matrix3Xd mirror = tet;
+  mirror.row(1) *= -1.0;
+  Alignment a, b;
+  ASSERT_EQ(align_points(tet.data(), mirror.data(), nullptr, 4, fast, &a), AlignStatus::kOk);
+  ASSERT_EQ(align_points(tet.data(), mirror.data(), nullptr, 4, ref, &b), AlignStatus::kOk);
+  EXPECT_NEAR(a.rms, b.rms, 1e-12);
+  EXPECT_NEAR(a.R.determinant(), 1.0, 1e-12);
 }
 
 TEST(Alignment, StatusStrings) {

@@ -1,6 +1,7 @@
 #include "fingertrack/core/alignment.h"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -17,6 +18,101 @@ const char* to_string(AlignStatus status) {
   }
   return "unknown";
 }
+
+namespace {
+
+// Whether the scatter S (3 x 3, positive semi-definite) certainly passes the degeneracy test
+// lambda_1 > tau lambda_2 (ascending eigenvalues), without an eigensolver: c1, the sum of the
+// principal 2 x 2 minors, is lambda_0 lambda_1 + lambda_0 lambda_2 + lambda_1 lambda_2, at
+// most 3 lambda_1 lambda_2, and lambda_2 <= trace, so lambda_1 / lambda_2 >= c1 / (3 trace^2).
+// The factor 2 absorbs rounding (c1 is exact to ~1e-15 trace^2). False: not certain (the
+// caller runs the eigensolver, whose verdict is the reference), also for NaN / overflow.
+bool clearly_not_collinear(const Eigen::Matrix3d& S, double tau) {
+  const double tr = S.trace();
+  const double c1 = S(0, 0) * S(1, 1) - S(0, 1) * S(0, 1) + S(0, 0) * S(2, 2) -
+                    S(0, 2) * S(0, 2) + S(1, 1) * S(2, 2) - S(1, 2) * S(1, 2);
+  return tr > 0.0 && c1 > 6.0 * tau * tr * tr;
+}
+
+// Kabsch: H = U S V^T, R = V diag(1, 1, d) U^T with d = det(V U^T) (a proper rotation).
+// *sd: trace(D Sigma), Umeyama's scale numerator.
+void rotation_svd(const Eigen::Matrix3d& H, Eigen::Matrix3d* R, bool* reflected, double* sd) {
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d U = svd.matrixU(), V = svd.matrixV();
+  Eigen::Vector3d d(1.0, 1.0, 1.0);
+  if ((V * U.transpose()).determinant() < 0.0) d[2] = -1.0;
+  *reflected = d[2] < 0.0;
+  *R = V * d.asDiagonal() * U.transpose();
+  *sd = svd.singularValues().dot(d);
+}
+
+// Determinant of the 3 x 3 matrix left of A when row r and column c are removed.
+double minor3(const Eigen::Matrix4d& A, int r, int c) {
+  int rows[3], cols[3];
+  for (int i = 0, k = 0; i < 4; ++i) if (i != r) rows[k++] = i;
+  for (int i = 0, k = 0; i < 4; ++i) if (i != c) cols[k++] = i;
+  auto a = [&](int i, int j) { return A(rows[i], cols[j]); };
+  return a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) -
+         a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) +
+         a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
+}
+
+// Horn (1987): R maximises sum b . R a = q^T N q over unit quaternions q, N (4 x 4, traceless,
+// symmetric) built from H = sum a b^T; q is the eigenvector of N's largest eigenvalue
+// lambda = s1 + s2 + d s3 (the singular values of H, d as in Kabsch). lambda: Newton's method
+// on det(N - x I) = x^4 + c2 x^2 + c1 x + c0 from above (the bound sqrt(3) |H|_F; beyond its
+// largest root a polynomial with real roots is increasing and convex, so the iterates
+// decrease to it). q: the column of adj(N - lambda I) = prod_{i != max} (lambda_i - lambda)
+// q q^T with the largest diagonal entry (|q_j| >= 1/2). False when that entry is small against
+// |H|^3 (the two largest eigenvalues nearly equal: the SVD is no better conditioned, but it is
+// the reference) or anything is not finite.
+bool rotation_quaternion(const Eigen::Matrix3d& H, Eigen::Matrix3d* R, bool* reflected) {
+  const double xx = H(0, 0), xy = H(0, 1), xz = H(0, 2), yx = H(1, 0), yy = H(1, 1),
+               yz = H(1, 2), zx = H(2, 0), zy = H(2, 1), zz = H(2, 2);
+  Eigen::Matrix4d N;
+  N << xx + yy + zz, yz - zy, zx - xz, xy - yx,
+       yz - zy, xx - yy - zz, xy + yx, zx + xz,
+       zx - xz, xy + yx, -xx + yy - zz, yz + zy,
+       xy - yx, zx + xz, yz + zy, -xx - yy + zz;
+  const double h2 = H.squaredNorm(), detH = H.determinant();
+  const double c2 = -2.0 * h2, c1 = -8.0 * detH, c0 = N.determinant();
+  const double scale = std::sqrt(h2);
+  if (!(scale > 0.0) || !std::isfinite(scale) || !std::isfinite(c0)) return false;
+  double lambda = std::sqrt(3.0) * scale;
+  for (int it = 0; it < 60; ++it) {
+    const double l2 = lambda * lambda;
+    const double p = (l2 + c2) * l2 + c1 * lambda + c0;
+    const double dp = (4.0 * l2 + 2.0 * c2) * lambda + c1;
+    if (!(dp > 0.0)) break;  // at the root to rounding (or a double root)
+    const double step = p / dp;
+    lambda -= step;
+    if (!(std::abs(step) > 1e-15 * scale)) break;
+  }
+  Eigen::Matrix4d A = N;
+  A.diagonal().array() -= lambda;
+  int j = 0;
+  double best = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const double m = std::abs(minor3(A, k, k));
+    if (m > best) {
+      best = m;
+      j = k;
+    }
+  }
+  // |adj_jj| ~ gap * 4 s1^2 * q_j^2 (gap: the distance to the second eigenvalue): below
+  // 1e-6 |H|^3 the rotation's error (~1e-16 |H| / gap) would exceed ~1e-10.
+  if (!(best > 1e-6 * scale * scale * scale)) return false;
+  Eigen::Vector4d q;
+  for (int i = 0; i < 4; ++i) q[i] = ((i + j) % 2 ? -1.0 : 1.0) * minor3(A, j, i);
+  q.normalize();
+  if (!q.allFinite()) return false;
+  *R = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix();
+  // As Kabsch's d: det(V U^T) = sign(det H) (rounding decides for a singular H in both).
+  *reflected = detH < 0.0;
+  return true;
+}
+
+}  // namespace
 
 AlignStatus align_points(const double* src_xyz, const double* dst_xyz, const double* weights,
                          int n, const AlignOptions& options, Alignment* out) {
@@ -51,19 +147,22 @@ AlignStatus align_points(const double* src_xyz, const double* dst_xyz, const dou
     S += w * a * a.transpose();
     var_src += w * a.squaredNorm();
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S, Eigen::EigenvaluesOnly);
-  const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
   const double tol = options.collinear_tolerance;
-  if (!(lambda[2] > 0.0) || lambda[1] <= tol * tol * lambda[2]) return AlignStatus::kDegenerate;
+  if (options.solver == AlignSolver::kSvd || !clearly_not_collinear(S, tol * tol)) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S, Eigen::EigenvaluesOnly);
+    const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+    if (!(lambda[2] > 0.0) || lambda[1] <= tol * tol * lambda[2]) return AlignStatus::kDegenerate;
+  }
 
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix3d U = svd.matrixU(), V = svd.matrixV();
-  Eigen::Vector3d d(1.0, 1.0, 1.0);
-  if ((V * U.transpose()).determinant() < 0.0) d[2] = -1.0;
   Alignment res;
-  res.reflection_corrected = d[2] < 0.0;
-  res.R = V * d.asDiagonal() * U.transpose();
-  res.scale = options.with_scale ? svd.singularValues().dot(d) / var_src : 1.0;
+  // Umeyama's scale: trace(D Sigma) = trace(R H), the maximised correlation.
+  double sd = 0.0;
+  if (options.solver == AlignSolver::kQuaternion &&
+      rotation_quaternion(H, &res.R, &res.reflection_corrected))
+    sd = (res.R * H).trace();
+  else
+    rotation_svd(H, &res.R, &res.reflection_corrected, &sd);
+  res.scale = options.with_scale ? sd / var_src : 1.0;
   res.t = cd - res.scale * res.R * cs;
 
   double err = 0.0;

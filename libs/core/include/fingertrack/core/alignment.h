@@ -14,9 +14,17 @@ enum class AlignStatus {
 };
 const char* to_string(AlignStatus status);
 
+// How the rotation is solved. kQuaternion (default): Horn's quaternion, the largest eigenvalue
+// of his 4 x 4 matrix by Newton's method on its characteristic polynomial (a few hundred
+// flops, no iteration over matrices); it falls back to kSvd when that eigenvalue is nearly
+// double (a nearly ambiguous fit) or the sums are not finite. kSvd: Kabsch's SVD, the
+// reference. The two agree to ~1e-12 (tests/core/test_alignment.cpp).
+enum class AlignSolver { kQuaternion, kSvd };
+
 struct AlignOptions {
   // Estimate a uniform scale as well (Umeyama); default rigid.
   bool with_scale = false;
+  AlignSolver solver = AlignSolver::kQuaternion;
   // Points whose spread perpendicular to their main direction is below this fraction of
   // the spread along it count as collinear.
   double collinear_tolerance = 1e-4;
