@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 
+#include "fast_trig.h"
 #include "fingertrack/core/error.h"
 
 namespace fingertrack {
@@ -14,6 +15,12 @@ int depth_of(const HandModel& model, int bone) {
   int d = 0;
   for (int b = bone; b >= 0; b = model.bones()[b].parent) ++d;
   return d;
+}
+
+// core's euler_to_matrix with detail::sin_cos.
+Eigen::Matrix3d euler_to_matrix_fast(const Eigen::Vector3d& q, const std::array<int, 3>& ax) {
+  return detail::axis_rotation_fast(ax[0], q[0]) * detail::axis_rotation_fast(ax[1], q[1]) *
+         detail::axis_rotation_fast(ax[2], q[2]);
 }
 
 }  // namespace
@@ -121,7 +128,8 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     const Eigen::Vector3d u_B = tip_B.normalized();
     const Eigen::Vector3d q_net(angles[base.first_dof], angles[base.first_dof + 1],
                                 angles[base.first_dof + 2]);
-    const Eigen::Vector3d dir_net = euler_to_matrix(q_net, f.order) * u_B;
+    const Eigen::Vector3d dir_net =
+        euler_to_matrix_fast(q_net, euler_axes(f.order)) * u_B;
     Eigen::Vector3d v = to_target_F.normalized();
     const double need = std::atan2(dir_net.cross(v).norm(), dir_net.dot(v));
     if (!(need > 1e-9)) continue;
@@ -147,9 +155,9 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     };
     auto evaluate = [&](const Eigen::Vector3d& q, Point* e) {
       e->q = q;
-      e->A0 = axis_rotation(ax[0], q[0]);
-      e->A01 = e->A0 * axis_rotation(ax[1], q[1]);
-      e->w = e->A01 * (axis_rotation(ax[2], q[2]) * u_B);
+      e->A0 = detail::axis_rotation_fast(ax[0], q[0]);
+      e->A01 = e->A0 * detail::axis_rotation_fast(ax[1], q[1]);
+      e->w = e->A01 * (detail::axis_rotation_fast(ax[2], q[2]) * u_B);
       e->c = (e->w - v).squaredNorm() + kLambda * (q - q_net).squaredNorm();
     };
     Point cur, trial;
