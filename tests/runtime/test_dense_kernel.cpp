@@ -34,9 +34,12 @@ TEST(DenseKernel, AllKernelsMatchEigen) {
 // size (tails of 1-8, 9-16, 17-24 and 25-31 rows); a copy packed from another shape is ignored,
 // even one of the same size.
 TEST(DenseKernel, PackedLayoutIsBitIdentical) {
+  // 128-416 rows: the AVX-512 kernel's groups of 4, 3, 2 and 1 blocks, with and without tails.
+  std::printf("AVX-512 packed kernel: %s\n", dense_avx512_available() ? "yes" : "no");
   const std::pair<int, int> shapes[] = {{384, 45}, {200, 173}, {27, 200}, {26, 200}, {1, 1},
                                         {7, 3},    {33, 5},    {40, 1},   {63, 7},   {24, 3},
-                                        {16, 5},   {9, 3},     {45, 4},   {64, 2}};
+                                        {16, 5},   {9, 3},     {45, 4},   {64, 2},   {128, 6},
+                                        {150, 200}, {224, 9},  {256, 3},  {416, 5},  {96, 31}};
   for (const auto& [rows, cols] : shapes) {
     const Eigen::MatrixXf W = Eigen::MatrixXf::Random(rows, cols);
     const Eigen::VectorXf x = Eigen::VectorXf::Random(cols), b = Eigen::VectorXf::Random(rows);
@@ -50,6 +53,9 @@ TEST(DenseKernel, PackedLayoutIsBitIdentical) {
     dense_forward(W.data(), rows, cols, x.data(), b.data(), ref.data(), DenseKernel::kAvx2);
     dense_forward(W, P, x.data(), b.data(), y.data());
     EXPECT_EQ(y, ref) << rows << "x" << cols;
+    y.setConstant(1e30f);
+    dense_forward(W, P, x.data(), b.data(), y.data(), DenseKernel::kAvx2);  // no AVX-512
+    EXPECT_EQ(y, ref) << rows << "x" << cols << " AVX2 only";
   }
   // 30 x 10 and 32 x 10 both pack to 320 floats.
   const Eigen::MatrixXf W = Eigen::MatrixXf::Random(30, 10);

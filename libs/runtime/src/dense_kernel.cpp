@@ -73,6 +73,29 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, in
   }
 }
 
+// NB consecutive packed blocks of 32 rows (`next` floats apart) with AVX-512: 2 NB chains of
+// 16 lanes. Per output the operations and their order are block32's (bit-identical); with
+// NB = 4 (8 chains) a 200 x 200 layer ran 1.3x faster than block32 on this machine (Zen 5),
+// a lone block (2 chains) waits on the FMA latency.
+template <int NB>
+__attribute__((target("avx512f"))) inline void blocks32_avx512(const float* w, size_t next,
+                                                              int cols, const float* x,
+                                                              const float* b, float* y) {
+  __m512 a[2 * NB];
+#pragma GCC unroll 8
+  for (int k = 0; k < 2 * NB; ++k) a[k] = _mm512_loadu_ps(b + 16 * k);
+  for (int j = 0; j < cols; ++j, w += 32) {
+    const __m512 xj = _mm512_set1_ps(x[j]);
+#pragma GCC unroll 4
+    for (int k = 0; k < NB; ++k) {
+      a[2 * k] = _mm512_fmadd_ps(_mm512_loadu_ps(w + k * next), xj, a[2 * k]);
+      a[2 * k + 1] = _mm512_fmadd_ps(_mm512_loadu_ps(w + k * next + 16), xj, a[2 * k + 1]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int k = 0; k < 2 * NB; ++k) _mm512_storeu_ps(y + 16 * k, a[k]);
+}
+
 // The last block of the packed layout: NR registers of 8 rows, the weights padded with zeros,
 // the bias and the outputs beyond `n` rows masked.
 template <int NR>
@@ -100,13 +123,26 @@ __attribute__((target("avx2,fma"))) inline void packed_tail(const float* w, int 
 // dense_avx2 on pack_dense's layout: the same operations in the same order (bit-identical),
 // but the weights stream from memory in order. Column-major blocks of 32 rows read 128 bytes
 // every `rows` floats, across cache lines that the neighbouring block reads again.
+// avx512: the full blocks 4 at a time (blocks32_avx512), the rest as without.
 __attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int rows, int cols,
                                                            const float* x, const float* b,
-                                                           float* y) {
+                                                           float* y, bool avx512) {
   int r = 0;
   const float* w = P;
-  for (; r + 32 <= rows; r += 32, w += size_t(32) * size_t(cols))
-    block32(w, 32, cols, x, b + r, y + r);
+  const size_t block = size_t(32) * size_t(cols);
+  if (avx512) {
+    for (; r + 128 <= rows; r += 128, w += 4 * block) blocks32_avx512<4>(w, block, cols, x, b + r, y + r);
+    switch ((rows - r) / 32) {
+      case 3: blocks32_avx512<3>(w, block, cols, x, b + r, y + r); break;
+      case 2: blocks32_avx512<2>(w, block, cols, x, b + r, y + r); break;
+      case 1: blocks32_avx512<1>(w, block, cols, x, b + r, y + r); break;
+      default: break;
+    }
+    const int full = (rows - r) / 32;
+    r += 32 * full;
+    w += full * block;
+  }
+  for (; r + 32 <= rows; r += 32, w += block) block32(w, 32, cols, x, b + r, y + r);
   const int n = rows - r;
   switch ((n + 7) / 8) {
     case 1: packed_tail<1>(w, n, cols, x, b + r, y + r); break;
@@ -119,6 +155,15 @@ __attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int r
 #endif
 
 }  // namespace
+
+bool dense_avx512_available() {
+#ifdef FT_HAVE_AVX2_KERNEL
+  static const bool available = dense_avx2_available() && __builtin_cpu_supports("avx512f");
+  return available;
+#else
+  return false;
+#endif
+}
 
 bool dense_avx2_available() {
 #ifdef FT_HAVE_AVX2_KERNEL
@@ -163,13 +208,14 @@ PackedMatrix pack_dense(const Eigen::MatrixXf& W) {
 }
 
 void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const float* x,
-                   const float* b, float* y) {
+                   const float* b, float* y, DenseKernel kernel) {
   const int rows = int(W.rows()), cols = int(W.cols());
 #ifdef FT_HAVE_AVX2_KERNEL
   if (W_packed.rows == rows && W_packed.cols == cols &&
       W_packed.data.size() == packed_dense_size(rows, cols) && !W_packed.data.empty() &&
       dense_avx2_available()) {
-    dense_avx2_packed(W_packed.data.data(), rows, cols, x, b, y);
+    dense_avx2_packed(W_packed.data.data(), rows, cols, x, b, y,
+                      kernel == DenseKernel::kAuto && dense_avx512_available());
     return;
   }
 #endif

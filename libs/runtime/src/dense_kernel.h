@@ -15,8 +15,10 @@ enum class DenseKernel { kAuto, kPortable, kAvx2 };
 void dense_forward(const float* W, int rows, int cols, const float* x, const float* b, float* y,
                    DenseKernel kernel = DenseKernel::kAuto);
 
-// Whether kAuto uses the AVX2 kernel on this machine.
+// Whether kAuto uses the AVX2 kernel on this machine; whether the packed kernel's kAuto also
+// runs its full blocks with AVX-512 (avx512f, checked once).
 bool dense_avx2_available();
+bool dense_avx512_available();
 
 // W in the order the AVX2 kernel reads it: blocks of 32 rows, each block's columns one after
 // the other; the last block (1-31 rows) padded with zero rows to a multiple of 8
@@ -26,8 +28,9 @@ size_t packed_dense_size(int rows, int cols);
 
 // A layer with its packed copy (pack_dense of W, or empty): the same result as
 // dense_forward(W.data(), ...), bit for bit, faster with the copy. A copy packed from another
-// shape is ignored, and so is any copy on a CPU without the AVX2 kernel.
+// shape is ignored, and so is any copy on a CPU without the AVX2 kernel. kernel: kAuto uses
+// AVX-512 where the CPU has it (the same operations per output, so the same bits), kAvx2 not.
 void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const float* x,
-                   const float* b, float* y);
+                   const float* b, float* y, DenseKernel kernel = DenseKernel::kAuto);
 
 }  // namespace fingertrack::detail
