@@ -11,6 +11,13 @@
 namespace fingertrack::detail {
 namespace {
 
+bool avx512_available();
+
+// Blocks of 32 rows per chunk of the packed layout (pack_dense): 4 for the AVX-512 kernel, 1
+// (the AVX2 kernel's own layout) without: block32 on a chunk of 4 reads 4 pieces of 128 bytes
+// per column and ran a 384 x 128 layer 1.6x slower than on its own layout.
+int chunk_blocks() { return avx512_available() ? 4 : 1; }
+
 void dense_portable(const float* W, int rows, int cols, const float* x, const float* b,
                     float* y) {
   Eigen::Map<Eigen::VectorXf> out(y, rows);
@@ -73,24 +80,22 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, in
   }
 }
 
-// NB consecutive packed blocks of 32 rows (`next` floats apart) with AVX-512: 2 NB chains of
-// 16 lanes. Per output the operations and their order are block32's (bit-identical); with
-// NB = 4 (8 chains) a 200 x 200 layer ran 1.3x faster than block32 on this machine (Zen 5),
-// a lone block (2 chains) waits on the FMA latency.
+// One chunk of NB blocks of 32 rows (pack_dense: per column its 32 NB rows contiguous) with
+// AVX-512: 2 NB chains of 16 lanes. Per output the operations and their order are block32's
+// (bit-identical); with NB = 4 (8 chains) a 200 x 200 layer ran 1.4x faster than block32 on
+// this machine (Zen 5: scratch microbench), a lone block (2 chains) waits on the FMA latency.
+// (Reading 4 separate 32-row blocks, 4 streams, was slower than block32 on 384-row layers.)
 template <int NB>
-__attribute__((target("avx512f"))) inline void blocks32_avx512(const float* w, size_t next,
-                                                              int cols, const float* x,
-                                                              const float* b, float* y) {
+__attribute__((target("avx512f"))) inline void chunk_avx512(const float* w, int cols,
+                                                           const float* x, const float* b,
+                                                           float* y) {
   __m512 a[2 * NB];
 #pragma GCC unroll 8
   for (int k = 0; k < 2 * NB; ++k) a[k] = _mm512_loadu_ps(b + 16 * k);
-  for (int j = 0; j < cols; ++j, w += 32) {
+  for (int j = 0; j < cols; ++j, w += 32 * NB) {
     const __m512 xj = _mm512_set1_ps(x[j]);
-#pragma GCC unroll 4
-    for (int k = 0; k < NB; ++k) {
-      a[2 * k] = _mm512_fmadd_ps(_mm512_loadu_ps(w + k * next), xj, a[2 * k]);
-      a[2 * k + 1] = _mm512_fmadd_ps(_mm512_loadu_ps(w + k * next + 16), xj, a[2 * k + 1]);
-    }
+#pragma GCC unroll 8
+    for (int k = 0; k < 2 * NB; ++k) a[k] = _mm512_fmadd_ps(_mm512_loadu_ps(w + 16 * k), xj, a[k]);
   }
 #pragma GCC unroll 8
   for (int k = 0; k < 2 * NB; ++k) _mm512_storeu_ps(y + 16 * k, a[k]);
@@ -123,26 +128,29 @@ __attribute__((target("avx2,fma"))) inline void packed_tail(const float* w, int 
 // dense_avx2 on pack_dense's layout: the same operations in the same order (bit-identical),
 // but the weights stream from memory in order. Column-major blocks of 32 rows read 128 bytes
 // every `rows` floats, across cache lines that the neighbouring block reads again.
-// avx512: the full blocks 4 at a time (blocks32_avx512), the rest as without.
+// avx512: each chunk with chunk_avx512, else block by block (block32 at the chunk's stride).
 __attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int rows, int cols,
                                                            const float* x, const float* b,
                                                            float* y, bool avx512) {
   int r = 0;
   const float* w = P;
-  const size_t block = size_t(32) * size_t(cols);
-  if (avx512) {
-    for (; r + 128 <= rows; r += 128, w += 4 * block) blocks32_avx512<4>(w, block, cols, x, b + r, y + r);
-    switch ((rows - r) / 32) {
-      case 3: blocks32_avx512<3>(w, block, cols, x, b + r, y + r); break;
-      case 2: blocks32_avx512<2>(w, block, cols, x, b + r, y + r); break;
-      case 1: blocks32_avx512<1>(w, block, cols, x, b + r, y + r); break;
-      default: break;
+  const int chunk = chunk_blocks();
+  while (r + 32 <= rows) {
+    const int nb = std::min(chunk, (rows - r) / 32), h = 32 * nb;
+    if (avx512) {
+      switch (nb) {
+        case 4: chunk_avx512<4>(w, cols, x, b + r, y + r); break;
+        case 3: chunk_avx512<3>(w, cols, x, b + r, y + r); break;
+        case 2: chunk_avx512<2>(w, cols, x, b + r, y + r); break;
+        default: chunk_avx512<1>(w, cols, x, b + r, y + r); break;
+      }
+    } else {
+      for (int k = 0; k < nb; ++k)
+        block32(w + 32 * k, size_t(h), cols, x, b + r + 32 * k, y + r + 32 * k);
     }
-    const int full = (rows - r) / 32;
-    r += 32 * full;
-    w += full * block;
+    w += size_t(h) * size_t(cols);
+    r += h;
   }
-  for (; r + 32 <= rows; r += 32, w += block) block32(w, 32, cols, x, b + r, y + r);
   const int n = rows - r;
   switch ((n + 7) / 8) {
     case 1: packed_tail<1>(w, n, cols, x, b + r, y + r); break;
@@ -154,9 +162,7 @@ __attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int r
 }
 #endif
 
-}  // namespace
-
-bool dense_avx512_available() {
+bool avx512_available() {
 #ifdef FT_HAVE_AVX2_KERNEL
   static const bool available = dense_avx2_available() && __builtin_cpu_supports("avx512f");
   return available;
@@ -164,6 +170,10 @@ bool dense_avx512_available() {
   return false;
 #endif
 }
+
+}  // namespace
+
+bool dense_avx512_available() { return avx512_available(); }
 
 bool dense_avx2_available() {
 #ifdef FT_HAVE_AVX2_KERNEL
@@ -199,10 +209,14 @@ PackedMatrix pack_dense(const Eigen::MatrixXf& W) {
   P.cols = cols;
   P.data.assign(packed_dense_size(rows, cols), 0.0f);
   float* p = P.data.data();
-  for (int r = 0; r < rows; r += 32) {
-    const int n = std::min(32, rows - r), width = r + 32 <= rows ? 32 : (n + 7) / 8 * 8;
+  for (int r = 0; r < rows;) {
+    const int full = (rows - r) / 32;
+    // A chunk of up to chunk_blocks() blocks of 32 rows, or the tail padded to a multiple of 8.
+    const int n = full > 0 ? 32 * std::min(chunk_blocks(), full) : rows - r;
+    const int width = full > 0 ? n : (n + 7) / 8 * 8;
     for (int j = 0; j < cols; ++j, p += width)
       for (int k = 0; k < n; ++k) p[k] = W(r + k, j);
+    r += n;
   }
   return P;
 }

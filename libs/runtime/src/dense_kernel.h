@@ -20,9 +20,11 @@ void dense_forward(const float* W, int rows, int cols, const float* x, const flo
 bool dense_avx2_available();
 bool dense_avx512_available();
 
-// W in the order the AVX2 kernel reads it: blocks of 32 rows, each block's columns one after
-// the other; the last block (1-31 rows) padded with zero rows to a multiple of 8
-// (packed_dense_size floats). Empty without the AVX2 kernel.
+// W in the order the packed kernels read it: chunks of up to 4 blocks of 32 rows (h = 32,
+// 64, 96 or 128 rows; blocks of 32 alone on a CPU without AVX-512), each chunk column after
+// column (h floats each); then the last 1-31 rows, column after column, padded with zero
+// rows to a multiple of 8 (packed_dense_size floats). Empty without the AVX2 kernel. The
+// layout follows the CPU: a copy is for the process that packed it.
 PackedMatrix pack_dense(const Eigen::MatrixXf& W);
 size_t packed_dense_size(int rows, int cols);
 
