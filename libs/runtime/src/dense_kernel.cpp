@@ -126,9 +126,9 @@ __attribute__((target("avx2,fma"))) inline void packed_tail(const float* w, int 
 }
 
 // dense_avx2 on pack_dense's layout: the same operations in the same order (bit-identical),
-// but the weights stream from memory in order. Column-major blocks of 32 rows read 128 bytes
-// every `rows` floats, across cache lines that the neighbouring block reads again.
-// avx512: each chunk with chunk_avx512, else block by block (block32 at the chunk's stride).
+// but the weights stream from memory in order (column-major blocks of 32 rows read 128 bytes
+// every `rows` floats, across cache lines that the neighbouring block reads again). avx512:
+// each chunk with chunk_avx512; else block by block (block32 at the chunk's stride).
 __attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int rows, int cols,
                                                            const float* x, const float* b,
                                                            float* y, bool avx512) {
