@@ -130,7 +130,11 @@ void BM_TrackerFrame(benchmark::State& state) {
   Fixture& f = fixture();
   const bool occluded = state.range(0) != 0;
   const int64_t net = state.range(1);
-  Tracker tr(net_model_path(f, net));
+  // blend = 1: the same model with a classical blend (every alpha 0.5): the affine
+  // combination streamed and mixed in, its added cost per frame.
+  ModelBundle b = load_model_file(net_model_path(f, net));
+  if (state.range(2) != 0) b.classical_blend.alpha.setConstant(b.num_markers(), b.classical_blend.bins(), 0.5f);
+  Tracker tr(std::move(b));
   f.rss_tracker_kb = rss_kb();
   const std::vector<uint8_t>& vis = occluded ? f.occl : f.full;
   std::vector<double> us;
@@ -158,8 +162,8 @@ void BM_TrackerFrame(benchmark::State& state) {
   state.counters["rss_after_frames_MB"] = f.rss_frames_kb / 1024.0;
 }
 BENCHMARK(BM_TrackerFrame)
-    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}})
-    ->ArgNames({"occluded", "net"})
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}, {0, 1}})
+    ->ArgNames({"occluded", "net", "blend"})
     ->UseManualTime()
     ->MinTime(2.0);
 
