@@ -15,16 +15,41 @@ bool finite3(const double* p) {
   return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
 }
 
-// z = S^+ r for a symmetric positive semi-definite 3 x 3 S; eigenvalues below a relative
-// tolerance count as zero (directions the points do not span).
-Eigen::Vector3d pinv_solve(const Eigen::Matrix3d& S, const Eigen::Vector3d& r) {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S);
-  const Eigen::Vector3d lambda = eig.eigenvalues();
-  const double tol = 1e-12 * std::max(lambda.cwiseAbs().maxCoeff(), 1e-300);
-  const Eigen::Matrix3d V = eig.eigenvectors();
-  Eigen::Vector3d c = V.transpose() * r;
-  for (int i = 0; i < 3; ++i) c[i] = lambda[i] > tol ? c[i] / lambda[i] : 0.0;
-  return V * c;
+// S^+ for a symmetric positive semi-definite 3 x 3 S, factored once for several right-hand
+// sides; eigenvalues below a relative tolerance count as zero (directions the points do not
+// span).
+struct Pinv3 {
+  Eigen::Matrix3d V;
+  Eigen::Vector3d inv_lambda;
+  explicit Pinv3(const Eigen::Matrix3d& S) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S);
+    const Eigen::Vector3d lambda = eig.eigenvalues();
+    const double tol = 1e-12 * std::max(lambda.cwiseAbs().maxCoeff(), 1e-300);
+    V = eig.eigenvectors();
+    for (int i = 0; i < 3; ++i) inv_lambda[i] = lambda[i] > tol ? 1.0 / lambda[i] : 0.0;
+  }
+  Eigen::Vector3d solve(const Eigen::Vector3d& r) const {
+    Eigen::Vector3d c = V.transpose() * r;
+    for (int i = 0; i < 3; ++i) c[i] *= inv_lambda[i];
+    return V * c;
+  }
+};
+
+// Centroid and scatter matrix of the source points.
+void scatter(const Eigen::Ref<const Eigen::Matrix3Xd>& X, Eigen::Vector3d* c, Eigen::Matrix3d* S) {
+  *c = X.rowwise().mean();
+  S->setZero();
+  for (Eigen::Index j = 0; j < X.cols(); ++j) {
+    const Eigen::Vector3d d = X.col(j) - *c;
+    *S += d * d.transpose();
+  }
+}
+
+void weights_from(const Eigen::Ref<const Eigen::Matrix3Xd>& X, const Eigen::Vector3d& c,
+                  const Pinv3& P, const Eigen::Vector3d& y, double* w) {
+  const Eigen::Index N = X.cols();
+  const Eigen::Vector3d z = P.solve(y - c);
+  for (Eigen::Index j = 0; j < N; ++j) w[j] = 1.0 / double(N) + (X.col(j) - c).dot(z);
 }
 
 }  // namespace
@@ -50,16 +75,11 @@ void AffineFiller::reset() {
 
 void AffineFiller::affine_weights(const Eigen::Ref<const Eigen::Matrix3Xd>& X,
                                   const Eigen::Vector3d& y, double* w) {
-  const int N = int(X.cols());
-  FT_ASSERT(N > 0, "affine weights need at least one source point");
-  const Eigen::Vector3d c = X.rowwise().mean();
-  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-  for (int j = 0; j < N; ++j) {
-    const Eigen::Vector3d d = X.col(j) - c;
-    S += d * d.transpose();
-  }
-  const Eigen::Vector3d z = pinv_solve(S, y - c);
-  for (int j = 0; j < N; ++j) w[j] = 1.0 / N + (X.col(j) - c).dot(z);
+  FT_ASSERT(X.cols() > 0, "affine weights need at least one source point");
+  Eigen::Vector3d c;
+  Eigen::Matrix3d S;
+  scatter(X, &c, &S);
+  weights_from(X, c, Pinv3(S), y, w);
 }
 
 void AffineFiller::refit(const uint8_t* vis) {
@@ -72,10 +92,15 @@ void AffineFiller::refit(const uint8_t* vis) {
   weights_valid_ = N > 0;
   n_sources_ = N;
   if (N > 0) {
+    // One factorization for every hidden target (the same sources).
+    Eigen::Vector3d c;
+    Eigen::Matrix3d S;
+    scatter(sources_.leftCols(N), &c, &S);
+    const Pinv3 P(S);
     for (int o = 0; o < M_; ++o) {
       if (vis[o]) continue;
-      affine_weights(sources_.leftCols(N),
-                     Eigen::Map<const Eigen::Vector3d>(reference_.data() + 3 * o), w_.data());
+      weights_from(sources_.leftCols(N), c, P,
+                   Eigen::Map<const Eigen::Vector3d>(reference_.data() + 3 * o), w_.data());
       int j = 0;
       for (int m = 0; m < M_; ++m)
         if (vis[m]) weights_(o, m) = w_[size_t(j++)];
@@ -112,8 +137,9 @@ void AffineFiller::predict(const double* p, const uint8_t* vis, double* out) {
         SS += ds * ds.transpose();
         YS += (Y.col(i) - cy) * ds.transpose();
       }
+      const Pinv3 P(SS);
       Eigen::Matrix3d B;
-      for (int r = 0; r < 3; ++r) B.row(r) = pinv_solve(SS, YS.row(r).transpose()).transpose();
+      for (int r = 0; r < 3; ++r) B.row(r) = P.solve(YS.row(r).transpose()).transpose();
       double se = 0.0;
       for (int i = 0; i < N; ++i) se += ((Y.col(i) - cy) - B * (S.col(i) - cs)).squaredNorm();
       deformation_m_ = std::sqrt(se / N);
