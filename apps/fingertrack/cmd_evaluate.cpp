@@ -8,6 +8,7 @@
 #include "fingertrack/core/strings.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/eval/evaluate.h"
+#include "fingertrack/learn/export.h"
 #include "fingertrack/view/page.h"
 #include "tracker_options_cli.h"
 
@@ -102,6 +103,7 @@ void add_evaluate_command(CLI::App& app) {
   add_tracker_options(c, &opt->tracker);
   c->callback([opt, no_reference] {
     eval::EvaluateOptions o = *opt;
+    o.load_model = load_model_path;  // --model / --compare may be training run folders
     o.quiet = log_level() > LogLevel::kInfo;
     run(o, *no_reference);
   });

@@ -20,7 +20,6 @@
 #include "fingertrack/eval/tracker_method.h"
 #include "fingertrack/eval/view.h"
 #include "fingertrack/hand/hand_model.h"
-#include "fingertrack/learn/export.h"
 #include "fingertrack/runtime/reference_model.h"
 
 
@@ -36,22 +35,6 @@ const char* kReferenceLabel = "reference .bin (tracker)";
 bool is_reference_dir(const std::string& p) {
   return fs::is_directory(p) && fs::exists(fs::path(p) / "marker_model.bin") &&
          fs::exists(fs::path(p) / "joint_model.bin") && fs::exists(fs::path(p) / "hand.csv");
-}
-
-// Loads --model: a reference folder, a run directory or a model file.
-ModelBundle load_bundle(const std::string& path, const std::string& hand_model_text,
-                        std::string* kind, std::vector<std::string>* notes) {
-  FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
-  if (is_reference_dir(path)) {
-    *kind = "reference pretrained .bin models";
-    return load_reference_bundle(path, hand_model_text, notes);
-  }
-  if (fs::is_directory(path)) {
-    *kind = "training run";
-    return bundle_from_run(path);
-  }
-  *kind = "model file";
-  return load_model_file(path);
 }
 
 // Dataset-order indices of the bundle's alignment markers (the markers the model aligns on).
@@ -127,7 +110,7 @@ EvalData load_eval_data(const std::string& path, bool shifted, const std::string
 
 Models load_models(const EvaluateOptions& opt, const EvalSequence& first, EvaluationSummary* sum) {
   Models ms;
-  ms.bundle = load_bundle(opt.model, first.hand_model_text, &sum->model_kind, &sum->notes);
+  ms.bundle = load_any_model(opt.model, opt.load_model, first.hand_model_text, &sum->model_kind, &sum->notes);
   const ModelBundle& bundle = ms.bundle;
   const std::string m = compare_names(bundle.marker_names, first.marker_names, "markers");
   FT_CHECK_INPUT(m.empty(), opt.model, "marker layout does not match dataset ", opt.dataset,
@@ -145,7 +128,7 @@ Models load_models(const EvaluateOptions& opt, const EvalSequence& first, Evalua
   for (size_t i = 0; i < opt.compare.size(); ++i) {
     std::string kind;
     auto b = std::make_unique<ModelBundle>(
-        load_bundle(opt.compare[i], first.hand_model_text, &kind, &sum->notes));
+        load_any_model(opt.compare[i], opt.load_model, first.hand_model_text, &kind, &sum->notes));
     const std::string mm = compare_names(b->marker_names, bundle.marker_names, "markers");
     FT_CHECK_INPUT(mm.empty(), opt.compare[i], "marker layout differs from --model ", opt.model, ": ", mm);
     if (b->has_joints() && bundle.has_joints()) {
@@ -418,6 +401,22 @@ std::vector<MethodResult> run_all(const std::vector<Job>& jobs, const std::vecto
 }
 
 }  // namespace
+
+ModelBundle load_any_model(const std::string& path, const ModelLoader& load, const std::string& hand_model_text,
+                           std::string* kind, std::vector<std::string>* notes) {
+  FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
+  std::string k = "model file";
+  ModelBundle b;
+  if (is_reference_dir(path)) {
+    k = "reference pretrained .bin models";
+    b = load_reference_bundle(path, hand_model_text, notes);
+  } else {
+    if (fs::is_directory(path)) k = "training run";
+    b = load ? load(path) : load_model_file(path);
+  }
+  if (kind) *kind = k;
+  return b;
+}
 
 ModelBundle load_reference_bundle(const std::string& dir, const std::string& hand_model_text,
                                   std::vector<std::string>* notes) {

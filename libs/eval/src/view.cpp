@@ -15,8 +15,6 @@
 #include "fingertrack/core/units.h"
 #include "fingertrack/eval/track_replay.h"
 #include "fingertrack/io/manifest.h"
-#include "fingertrack/learn/export.h"
-#include "fingertrack/runtime/reference_model.h"
 
 namespace fingertrack::eval {
 namespace fs = std::filesystem;
@@ -100,14 +98,6 @@ std::vector<int> dataset_index(const std::vector<std::string>& model, const std:
   return idx;
 }
 
-ModelBundle load_any_model(const std::string& path, const std::string& hand_model_text, std::vector<std::string>* notes) {
-  FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
-  if (fs::is_directory(path) && fs::exists(fs::path(path) / "marker_model.bin"))
-    return load_reference_bundle(path, hand_model_text, notes);
-  if (fs::is_directory(path)) return bundle_from_run(path);
-  return load_model_file(path);
-}
-
 // The masks of evaluate (evaluate.cpp builds the same MaskContext) for a report re-run.
 std::vector<occlusion::OcclusionMask> scenario_masks(const ModelBundle& b, const std::vector<EvalSequence>& seqs,
                                                      const occlusion::ScenarioSpec& spec,
@@ -164,7 +154,7 @@ WorstWindows report_clips(const std::string& dir, const ViewOptions& o, std::vec
   const AngleSource angles = angle_source == "truth" ? AngleSource::kTruth
                              : angle_source == "fused" ? AngleSource::kFused : AngleSource::kAuto;
   const LoadedSplit data = load_split(dataset, split, angles);
-  const ModelBundle bundle = load_any_model(model, data.sequences.front().hand_model_text, notes);
+  const ModelBundle bundle = load_any_model(model, o.load_model, data.sequences.front().hand_model_text, nullptr, notes);
   occlusion::ScenarioOptions sopt = o.scenario;
   sopt.seed = seed;
   std::vector<std::vector<occlusion::OcclusionMask>> masks;

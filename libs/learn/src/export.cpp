@@ -1,6 +1,7 @@
 #include "fingertrack/learn/export.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
@@ -94,6 +95,12 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
   if (path_exists(blend)) b.classical_blend = read_classical_blend(blend, M);
   b.validate(run_dir);
   return b;
+}
+
+ModelBundle load_model_path(const std::string& path) {
+  FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
+  if (std::filesystem::is_directory(path)) return bundle_from_run(path);
+  return load_model_file(path);
 }
 
 }  // namespace fingertrack

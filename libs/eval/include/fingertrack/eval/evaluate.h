@@ -3,6 +3,7 @@
 // and, when the dataset has the reference layout, the reference's own pretrained models, all
 // through the same seeded occlusion scenarios on a dataset split; then a report.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -14,8 +15,23 @@
 
 namespace fingertrack::eval {
 
+// Reads a model path that is not a reference folder. eval does not train, so it reads model
+// files only (load_model_file) unless its caller gives more: the CLI gives learn's
+// load_model_path, which also reads a training run folder.
+using ModelLoader = std::function<ModelBundle(const std::string& path)>;
+
+// --model, --compare and a report's model: a folder with the reference's .bin files (read
+// with the dataset's hand model, load_reference_bundle), else load(path) (empty: model files
+// only). kind (may be null): "reference pretrained .bin models", "training run" (a folder) or
+// "model file". Throws InputError for a path that is not there.
+ModelBundle load_any_model(const std::string& path, const ModelLoader& load, const std::string& hand_model_text,
+                           std::string* kind, std::vector<std::string>* notes);
+
 struct EvaluateOptions {
   std::string model;       // run directory, model .pt, or a folder with the reference .bin files
+  // How model and compare are read (load_any_model); empty = model files and reference
+  // folders only, the CLI adds training run folders.
+  ModelLoader load_model;
   // More models (run directories or model .pt of the same layout) scored side by side as rows
   // "<name> (<marker net kind>, tracker)" and "... no temporal offsets)", named by their run
   // folder or file (compare_label); MethodResult::model numbers them from 2.

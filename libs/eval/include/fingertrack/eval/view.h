@@ -57,6 +57,7 @@ struct ViewOptions {
   // Report folders: the report's model replayed on its dataset split (worst windows).
   std::vector<std::string> scenarios;     // empty = every scenario of the report
   WorstWindowOptions windows;
+  ModelLoader load_model;                 // reads the report's model (EvaluateOptions::load_model)
   TrackerOptions tracker;                 // the tracker settings to re-run with
   occlusion::ScenarioOptions scenario;    // mask options (seed: the report's)
   // Throws InputError("view", ...) naming the field, its value and the rule.

@@ -16,4 +16,8 @@ namespace fingertrack {
 // validated (ModelBundle::validate); created_by is left for the caller.
 ModelBundle bundle_from_run(const std::string& run_dir);
 
+// A model from a path the user gives: a training run folder (bundle_from_run) or a model
+// file (load_model_file). What the CLI hands eval as its ModelLoader (eval/evaluate.h).
+ModelBundle load_model_path(const std::string& path);
+
 }  // namespace fingertrack
