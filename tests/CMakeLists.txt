@@ -62,6 +62,8 @@ ft_add_test_suite(view DEPS fingertrack::view nlohmann_json::nlohmann_json)
 # Each suite links the libraries its tests include, nothing more (the runtime suite makes
 # its models with random_nets.h and zip_test_writer.h, not with learn).
 ft_add_test_suite(learn WHOLE DEPS fingertrack::learn fingertrack::runtime_script "${TORCH_LIBRARIES}")
+# `track`'s replay (torch-free: each case its own ctest entry).
+ft_add_test_suite(replay DEPS fingertrack::replay)
 ft_add_test_suite(eval WHOLE DEPS fingertrack::eval fingertrack::runtime_script "${TORCH_LIBRARIES}")
 ft_add_test_suite(runtime WHOLE DEPS fingertrack::runtime_script "${TORCH_LIBRARIES}")
 # Live streaming: the wire formats, the listener in-process, and stream -> track --listen ->

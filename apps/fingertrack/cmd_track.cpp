@@ -1,6 +1,6 @@
 // `fingertrack track`: replay a recording through exactly the runtime Tracker (the same code
 // path as the C API), writing a BVH animation of the hand and optionally a session file with
-// the filled markers and the predicted pose. The work is eval/track_replay.h.
+// the filled markers and the predicted pose. The work is replay/track_replay.h.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -10,10 +10,10 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
-#include "fingertrack/eval/track_replay.h"
 #include "fingertrack/io/bvh.h"
 #include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
+#include "fingertrack/replay/track_replay.h"
 #include "fingertrack/runtime/tracker.h"
 #include "fingertrack/stream/listener.h"
 #include "import_options_cli.h"
@@ -75,24 +75,24 @@ struct TrackCommand {
                    "is a marker-only model (no joint angles): cannot write a BVH (use --h5 only)");
     FT_CHECK_INPUT(out.empty() || tr.hand_model(), model,
                    "has no hand model: cannot write a BVH (use --h5 only)");
-    eval::TrackInput input = eval::read_track_input(in_path, tr.bundle().marker_names, mapping, file_options);
+    replay::TrackInput input = replay::read_track_input(in_path, tr.bundle().marker_names, mapping, file_options);
     FT_CHECK_INPUT(input.T > 0, in_path, "has no frames");
     FT_CHECK_INPUT(std::isfinite(input.fps) && input.fps > 0, in_path, "frame rate ", input.fps,
                    " is not usable");
-    if (!occlude.empty()) eval::apply_occlusion_scenario(&input, occlude, seed);
-    const eval::TrackOutput result = eval::replay(tr, input, log_level() <= LogLevel::kInfo);
-    std::fputs(eval::replay_report(tr, input, result).c_str(), stdout);
+    if (!occlude.empty()) replay::apply_occlusion_scenario(&input, occlude, seed);
+    const replay::TrackOutput result = replay::replay(tr, input, log_level() <= LogLevel::kInfo);
+    std::fputs(replay::replay_report(tr, input, result).c_str(), stdout);
     if (!out.empty()) {
-      write_bvh(out, eval::bvh_animation(*tr.hand_model(), input, result));
+      write_bvh(out, replay::bvh_animation(*tr.hand_model(), input, result));
       std::printf("wrote %s\n", out.c_str());
     }
     if (!csv.empty()) {
-      write_marker_csv(csv, eval::track_input_recording(input, tr.bundle().marker_names));
+      write_marker_csv(csv, replay::track_input_recording(input, tr.bundle().marker_names));
       std::printf("wrote %s\n", csv.c_str());
     }
     if (!h5.empty()) {
       const std::string by = "fingertrack " FT_VERSION " track --model " + model + " --in " + in_path;
-      write_session(h5, eval::prediction_session(tr.bundle(), input, result, by));
+      write_session(h5, replay::prediction_session(tr.bundle(), input, result, by));
       std::printf("wrote %s\n", h5.c_str());
     }
   }

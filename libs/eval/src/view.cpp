@@ -13,12 +13,15 @@
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
-#include "fingertrack/eval/track_replay.h"
 #include "fingertrack/io/manifest.h"
+#include "fingertrack/replay/track_replay.h"
 
 namespace fingertrack::eval {
 namespace fs = std::filesystem;
 namespace {
+
+using replay::TrackInput;
+using replay::TrackOutput;
 
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 
@@ -210,7 +213,7 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
       const int64_t T = q.num_frames;
       const TrackInput in = masked_input(bundle, q, masks[si][i], from_dataset);
       tr.reset();
-      auto res = std::make_shared<const TrackOutput>(replay(tr, in, false));
+      auto res = std::make_shared<const TrackOutput>(replay::replay(tr, in, false));
       std::vector<double> em(size_t(T), 0.0), ej(size_t(T), 0.0);
       std::vector<int64_t> nm(size_t(T), 0), nj(size_t(T), 0);
       for (int64_t t = 0; t < T; ++t) {
@@ -250,7 +253,7 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
       in.session.markers_p_W.clear();
       in.session.markers_visible.clear();
       in.from_session = true;
-      const Session pred = prediction_session(bundle, in, *w.out, "fingertrack evaluate --view");
+      const Session pred = replay::prediction_session(bundle, in, *w.out, "fingertrack evaluate --view");
       view::ClipOptions co;
       co.start_s = q.time[size_t(w.begin)];
       if (w.end < q.num_frames) co.end_s = q.time[size_t(w.end)];

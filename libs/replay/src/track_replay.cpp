@@ -1,4 +1,4 @@
-#include "fingertrack/eval/track_replay.h"
+#include "fingertrack/replay/track_replay.h"
 
 #include <algorithm>
 #include <chrono>
@@ -16,7 +16,7 @@
 
 namespace fs = std::filesystem;
 
-namespace fingertrack::eval {
+namespace fingertrack::replay {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
@@ -292,4 +292,4 @@ Session prediction_session(const ModelBundle& b, const TrackInput& in, const Tra
   return s;
 }
 
-}  // namespace fingertrack::eval
+}  // namespace fingertrack::replay

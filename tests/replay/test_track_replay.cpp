@@ -1,6 +1,6 @@
 // track_replay: reading what `track` replays (marker files with the import options, the
 // mapping, missing names) and the BVH skeleton of the hand model.
-#include "fingertrack/eval/track_replay.h"
+#include "fingertrack/replay/track_replay.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include "fingertrack/core/rotation.h"
 #include "test_support.h"
 
-namespace fingertrack::eval {
+namespace fingertrack::replay {
 namespace {
 
 TEST(TrackReplay, ReadsMarkerFilesWithTheImportOptions) {
@@ -71,4 +71,4 @@ TEST(TrackReplay, BvhSkeletonFollowsTheRootPose) {
 }
 
 }  // namespace
-}  // namespace fingertrack::eval
+}  // namespace fingertrack::replay

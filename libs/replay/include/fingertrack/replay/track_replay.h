@@ -13,7 +13,7 @@
 #include "fingertrack/io/session.h"
 #include "fingertrack/runtime/tracker.h"
 
-namespace fingertrack::eval {
+namespace fingertrack::replay {
 
 // The markers to replay, in the model's marker order.
 struct TrackInput {
@@ -73,4 +73,4 @@ GloveRecording bvh_animation(const HandModel& hand, const TrackInput& in, const 
 Session prediction_session(const ModelBundle& bundle, const TrackInput& in, const TrackOutput& out,
                            const std::string& created_by);
 
-}  // namespace fingertrack::eval
+}  // namespace fingertrack::replay
