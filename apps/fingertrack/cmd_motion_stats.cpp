@@ -6,13 +6,13 @@
 #include <vector>
 
 #include "commands.h"
+#include "fingertrack/analysis/motion_stats.h"
 #include "fingertrack/core/log.h"
-#include "fingertrack/sim/motion_stats.h"
 
 namespace fingertrack::cli {
 
 void add_motion_stats_command(CLI::App& app) {
-  auto run = std::make_shared<sim::MotionStatsRun>();
+  auto run = std::make_shared<analysis::MotionStatsRun>();
   CLI::App* sub = motion_command(app).add_subcommand(
       "stats", "Motion statistics of one source, or of two with a distance per item (B vs A)");
   sub->add_option("sources", run->inputs,
@@ -35,8 +35,8 @@ void add_motion_stats_command(CLI::App& app) {
   sub->add_option("--python", run->python, "Interpreter with matplotlib for the figures")
       ->capture_default_str();
   sub->callback([run] {
-    const sim::MotionStatsReport report = sim::run_motion_stats(*run);
-    if (log_level() <= LogLevel::kInfo) std::fputs(sim::format_motion_stats(report).c_str(), stdout);
+    const analysis::MotionStatsReport report = analysis::run_motion_stats(*run);
+    if (log_level() <= LogLevel::kInfo) std::fputs(analysis::format_motion_stats(report).c_str(), stdout);
   });
 }
 

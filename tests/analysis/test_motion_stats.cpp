@@ -1,4 +1,4 @@
-#include "fingertrack/sim/motion_stats.h"
+#include "fingertrack/analysis/motion_stats.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include "fingertrack/io/session.h"
 #include "test_support.h"
 
-namespace fingertrack::sim {
+namespace fingertrack::analysis {
 namespace {
 
 using fingertrack::testing::TempDir;
@@ -248,4 +248,4 @@ TEST(MotionStats, RunWritesTablesAndNotesMissingFigures) {
 }
 
 }  // namespace
-}  // namespace fingertrack::sim
+}  // namespace fingertrack::analysis

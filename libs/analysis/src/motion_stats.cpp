@@ -1,4 +1,4 @@
-#include "fingertrack/sim/motion_stats.h"
+#include "fingertrack/analysis/motion_stats.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -20,7 +20,7 @@
 #include "fingertrack/io/motion_file.h"
 #include "fingertrack/io/session.h"
 
-namespace fingertrack::sim {
+namespace fingertrack::analysis {
 namespace fs = std::filesystem;
 namespace {
 
@@ -694,4 +694,4 @@ std::string format_motion_stats(const MotionStatsReport& r) {
   return o.str();
 }
 
-}  // namespace fingertrack::sim
+}  // namespace fingertrack::analysis

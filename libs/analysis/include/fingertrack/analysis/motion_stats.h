@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack::sim {
+namespace fingertrack::analysis {
 
 // A contiguous run of frames (T x J row-major, radians) at one rate.
 struct AngleClip {
@@ -136,4 +136,4 @@ MotionStatsReport run_motion_stats(const MotionStatsRun& run);
 std::string format_motion_stats(const MotionStatsReport& report);
 std::string motion_stats_json(const MotionStatsReport& report);
 
-}  // namespace fingertrack::sim
+}  // namespace fingertrack::analysis
