@@ -1,26 +1,19 @@
 #pragma once
-// The real-time tracker: one hand, one frame at a time, batch 1, on one thread.
+// The real-time tracker: one hand, one frame at a time, on one thread. Internal C++ class
+// behind the C API (fingertrack.h, the installed interface); not installed.
 //
-// Per frame: validate the input (non-finite coordinates count as occluded), reject visible
-// markers that cannot belong to the hand (TrackerOptions::reject_outliers), rigidly align the
-// visible markers to the template (object space), fill the occluded markers with the marker
-// predictor, keep them continuous with per-marker offsets in object space (reference temporal
-// logic), predict the joint angles from the completed markers aligned on the alignment
-// markers, clamp them to the hand model's joint limits, then rotate each finger (within the
-// limits) so that its tip points at its observed fingertip marker.
-// The networks run in plain Eigen float from the weights of the model file (the TorchScript
-// methods in the same file are the reference they are tested and benchmarked against).
-// After construction update() performs no heap allocation.
+// Per frame: invalid coordinates count as occluded, visible markers that cannot belong to the
+// hand are rejected (TrackerOptions::reject_outliers), the visible markers are aligned to the
+// template, the occluded ones filled by the marker predictor and kept continuous with offsets,
+// the joint angles predicted, clamped to the hand model's limits, and each finger rotated
+// (within them) to point at its observed fingertip marker. The networks run in Eigen from the
+// model file's weights; after construction update() allocates nothing.
 //
-// Marker nets of any kind (NetKind) run through marker_net_step. A recurrent one (gru) steps
-// once per tracked frame on [object-space markers | mask | time since seen] with a state
-// preallocated here; the state restarts from zeros on reset() and when the time since the
-// last tracked frame exceeds max_gap_s. A held frame (no alignment: nothing to feed the net)
-// does not step: the state stays that of the last tracked frame and the time since seen
-// keeps counting in real time, so a short hold reads like a short frame drop and a long one
-// restarts the net (training sequences never contain an unaligned frame nor a longer gap).
+// A recurrent marker net steps once per tracked frame; its state restarts on reset() and
+// after a gap longer than max_gap_s. A held frame does not step it (time since seen keeps
+// counting). How the defaults below were chosen: docs/results/tracker-defaults.md.
 //
-// No torch in this header (pimpl): it is included by the C API and by applications.
+// No torch in this header (pimpl).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -52,12 +45,7 @@ struct TrackerOptions {
   // at offset_decay_m_per_s.
   bool decay_while_occluded = false;
   // > 0: the offset of a marker that stays hidden also fades exponentially with this time
-  // constant (s). An offset carries the marker's position at the start of its occlusion;
-  // the longer the gap, the more the finger has moved since, and the network's prediction
-  // alone becomes the better estimate. 0: held (the reference). The default 0.5 s was chosen
-  // on the validation split of the default simulated dataset (fingertrack evaluate --split val
-  // --hidden-offset-tau 0|0.25|0.5|1|2): 0-3 s occlusions 3.03 -> 2.33 cm hidden RMSE,
-  // recorded occlusions 2.81 -> 1.55 cm, per-frame scenarios unchanged (0.45 cm).
+  // constant (s), so the prediction takes over during a long gap. 0: held (the reference).
   double hidden_offset_time_constant_s = 0.5;
   // A gap between frames longer than this (s) restarts the temporal logic: the last
   // positions are too old to continue from. 0 disables the check.
@@ -65,11 +53,8 @@ struct TrackerOptions {
   // Finger-direction post-processing (needs the hand model stored in the model file).
   bool postprocess_fingers = true;
   // Largest rotation (rad) the post-processing applies to one finger; larger corrections
-  // are clamped to it (pi never clamps, as in the reference). The runtime points fingers
-  // with the model's default skeleton, not the subject's, so a large correction mostly
-  // moves the error elsewhere. The default 2 deg was chosen on the validation split of the
-  // default dataset (fused targets, no occlusion, joint RMSE): unclamped 4.48, none 4.43,
-  // 1 deg 4.36, 2 deg 4.33, 3 deg 4.36, 5 deg 4.42.
+  // are clamped to it (pi never clamps, as in the reference). Small because fingers are
+  // pointed with the model's default skeleton, not the subject's.
   double max_finger_correction_rad = 2.0 * kRadPerDeg;
   // Outlier markers: a visible marker that cannot belong to the hand (a ghost, a swapped
   // label, a spike) is treated as occluded for that frame and counted in
@@ -87,13 +72,9 @@ struct TrackerOptions {
   //    them plus the marker's standoff allow, plus reach_tolerance_m (subject size, noise).
   //    Needs the hand model of the model file and 3 fitting alignment markers (their fit
   //    is the hand frame the reach is tested in); otherwise only the first test runs.
-  // Filled (predicted) markers are pulled back within the same reach.
-  // Defaults: the smallest tolerances that leave the clean scenarios unchanged, on the
-  // validation split of `simulate --minutes 2` (subject 1.04 x the model's size) and on its
-  // training subjects (0.90 and 1.10 x, where 0.01 m of alignment tolerance raised the clean
-  // joint RMSE from 2.98 to 9.47 deg). On that validation split `evaluate --scenario ghosts`
-  // gives joint RMSE 14.0 deg without the rejection, 5.2 deg with it (hidden markers 158 ->
-  // 3.2 cm); none / reference-mix / temporal-0-3s unchanged (4.10 / 4.17 / 6.51 deg).
+  // Filled (predicted) markers are pulled back within the same reach. The tolerances must
+  // cover the subject's size against the model's (0.01 m is too tight for a hand 10 %
+  // smaller or larger).
   bool reject_outliers = true;
   double alignment_tolerance_m = 0.02;
   double reach_tolerance_m = 0.02;
