@@ -7,10 +7,12 @@
 # against the prefix with find_package(fingertrack) and with pkg-config, shared and static,
 # and tracks a marker table `track --csv` wrote with the same angles in every build, mapping
 # no forbidden library while it runs (LD_DEBUG=libs); a plugin-style dlopen / dlclose
-# unloads it (ft_load_probe, which also prints its load time and memory).
+# unloads it (ft_load_probe, which also prints its load time and memory). README.md's
+# embedding snippets build and run against the prefix (scripts/readme_snippets.sh).
 #   scripts/install_test.sh BUILD_DIR
 set -euo pipefail
 BUILD=$(cd "$1" && pwd)
+SRC=$(cd "$(dirname "$0")/.." && pwd)
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 PREFIX=$TMP/prefix
@@ -83,6 +85,8 @@ for f in "$TMP"/run_*.txt; do
   cmp -s "$f" "$TMP/run_build-shared_track_session.txt" || fail "the example's results differ between builds ($f)"
 done
 case $(grep -c libfingertrack "$TMP/libs.txt") in 0) ;; *) fail "the static example loads libfingertrack.so" ;; esac
+# README.md's C and C++ embedding snippets, built and run against the prefix.
+"$SRC/scripts/readme_snippets.sh" "$PREFIX" "$TMP/model.pt" || fail "README.md's embedding snippets"
 PROBE=$BUILD/bin/ft_load_probe
 if [ -x "$PROBE" ]; then
   "$PROBE" "$LIB" "$TMP/model.pt" torch c10 hdf5 ceres tomlplusplus blas >"$TMP/probe.txt" ||

@@ -53,7 +53,7 @@ TEST(Scenario, NamesParseAndUnknownListsValid) {
 }
 
 // Every scenario is defined for people from the same list the code parses, with the numbers
-// of the options; the README's table is that text for the default options.
+// of the options; docs/scenarios.md's table is that text for the default options.
 TEST(Scenario, EveryScenarioIsDefinedAndTheReadmeSaysTheSame) {
   ScenarioOptions o;
   for (const auto& n : scenario_names()) {
@@ -67,11 +67,11 @@ TEST(Scenario, EveryScenarioIsDefinedAndTheReadmeSaysTheSame) {
   EXPECT_NE(define_scenario(parse_scenario("temporal-0-1s"), o).process.find("mean 1.5 s"), std::string::npos);
   const std::string table = scenario_table_markdown(scenario_names(), ScenarioOptions{});
   EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), int(scenario_names().size()) + 2);
-  std::ifstream in(std::string(FT_SOURCE_DIR) + "/README.md");
+  std::ifstream in(std::string(FT_SOURCE_DIR) + "/docs/scenarios.md");
   std::stringstream readme;
   readme << in.rdbuf();
   EXPECT_NE(readme.str().find(table), std::string::npos)
-      << "README.md should hold the scenario table exactly as the code defines it:\n" << table;
+      << "docs/scenarios.md should hold the scenario table exactly as the code defines it:\n" << table;
 }
 
 TEST(Scenario, SameSeedSameMaskOtherSeedOtherMask) {

@@ -156,7 +156,7 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
     const std::string hint = mapping.present ? std::string()
                                              : "; name the recording's " + kind +
                                                    "s for the model with a mapping file (--map MAP.toml, "
-                                                   "see 'Mapping files' in the README)";
+                                                   "see 'Mapping files' in docs/data.md)";
     throw InputError(where, "the " + how + " does not fit: " + msg.str() + hint);
   }
   return source_of;
