@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the C and C++ snippets of README.md's "Embedding the runtime" section against an
-# install prefix (pkg-config, shared library, warnings as errors) and, given a model file,
+# install prefix (pkg-config, shared library, warnings as errors; the C++ one also with
+# find_package(fingertrack) and fingertrack::runtime) and, given a model file,
 # runs them: each must exit 0 and the C one print its summary line. scripts/install_test.sh
 # calls it; by hand:
 #   scripts/readme_snippets.sh PREFIX [MODEL.pt]
@@ -29,7 +30,22 @@ cc -std=c99 -Wall -Wextra -Werror "$TMP/snippet.c" $FLAGS -Wl,-rpath,"$PREFIX/li
 # shellcheck disable=SC2086
 c++ -std=c++17 -Wall -Wextra -Werror "$TMP/snippet.cpp" $FLAGS -Wl,-rpath,"$PREFIX/lib" -o "$TMP/app_cpp" \
   2>"$TMP/cxx.log" || fail "the C++ snippet does not build: $(head -5 "$TMP/cxx.log")"
+# The README's CMake line: find_package + fingertrack::runtime, for the C++ snippet.
+mkdir -p "$TMP/cmake"
+cp "$TMP/snippet.cpp" "$TMP/cmake/app.cpp"
+cat >"$TMP/cmake/CMakeLists.txt" <<'CMAKE'
+cmake_minimum_required(VERSION 3.16)
+project(readme_snippet CXX)
+find_package(fingertrack 0.2 REQUIRED)
+add_executable(app app.cpp)
+target_compile_features(app PRIVATE cxx_std_17)
+target_link_libraries(app PRIVATE fingertrack::runtime)
+CMAKE
+cmake -S "$TMP/cmake" -B "$TMP/cmake/build" -DCMAKE_PREFIX_PATH="$PREFIX" >"$TMP/cmake.log" 2>&1 &&
+  cmake --build "$TMP/cmake/build" >>"$TMP/cmake.log" 2>&1 ||
+  fail "the C++ snippet does not build with find_package(fingertrack): $(tail -5 "$TMP/cmake.log")"
 if [ -n "$MODEL" ]; then
+  "$TMP/cmake/build/app" "$MODEL" >/dev/null 2>&1 || fail "the C++ snippet built with CMake failed on $MODEL"
   "$TMP/app_c" "$MODEL" >"$TMP/c.txt" 2>&1 || fail "the C snippet failed: $(cat "$TMP/c.txt")"
   grep -Eq "^fingertrack [0-9.]+: [1-9][0-9]* markers, [0-9]+ joints$" "$TMP/c.txt" ||
     fail "the C snippet printed: $(cat "$TMP/c.txt")"
@@ -37,4 +53,4 @@ if [ -n "$MODEL" ]; then
   "$TMP/app_c" "$TMP/no-such-model.pt" >/dev/null 2>&1 && fail "the C snippet accepted a missing model"
   "$TMP/app_cpp" "$TMP/no-such-model.pt" >/dev/null 2>&1 && fail "the C++ snippet accepted a missing model"
 fi
-echo "readme_snippets: ok (C and C++ built against $PREFIX${MODEL:+, run on $(basename "$MODEL")}: $(cat "$TMP/c.txt" 2>/dev/null))"
+echo "readme_snippets: ok (C and C++ built against $PREFIX (pkg-config, CMake)${MODEL:+, run on $(basename "$MODEL")}: $(cat "$TMP/c.txt" 2>/dev/null))"
