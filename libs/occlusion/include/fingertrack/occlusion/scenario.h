@@ -49,7 +49,7 @@ ScenarioSpec parse_scenario(const std::string& name, const std::string& where = 
 
 struct ScenarioOptions;
 
-// What a scenario does, for people: the report's "Scenarios" section and the README's table
+// What a scenario does, for people: the report's "Scenarios" section and docs/scenarios.md's table
 // come from here, with the numbers of the options it runs with.
 struct ScenarioDefinition {
   std::string name;
