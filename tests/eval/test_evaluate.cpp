@@ -96,6 +96,35 @@ TEST(ReferenceModels, LoaderMatchesAPlainForwardPass) {
   }
 }
 
+// eval reads a reference folder itself and hands every other path to the loader its caller
+// gives (the CLI: run folders too); without one, model files only.
+TEST(ReferenceModels, AnyModelPathGoesToTheGivenLoaderUnlessAReferenceFolder) {
+  const std::string ref = fingertrack::testing::shared_data("pavllo2018");
+  fingertrack::testing::TempDir dir;
+  std::vector<std::string> asked;
+  const ModelLoader loader = [&](const std::string& p) {
+    asked.push_back(p);
+    return load_reference_bundle(ref, "", nullptr);
+  };
+  std::string kind;
+  std::vector<std::string> notes;
+  const ModelBundle r = load_any_model(ref, loader, "", &kind, &notes);
+  EXPECT_EQ(kind, "reference pretrained .bin models");
+  EXPECT_TRUE(asked.empty());
+  EXPECT_EQ(r.marker_net.describe(), "27-200-150-200-27");
+  load_any_model(dir.path(), loader, "", &kind, &notes);
+  EXPECT_EQ(kind, "training run");
+  EXPECT_EQ(asked, std::vector<std::string>{dir.path()});
+  write_text_file_atomic(dir.file("m.pt"), "not a model");
+  EXPECT_THROW(load_any_model(dir.file("m.pt"), nullptr, "", &kind, &notes), InputError);  // load_model_file's
+  EXPECT_EQ(kind, "model file");
+  EXPECT_THROW(load_any_model(dir.path(), nullptr, "", nullptr, &notes), InputError);
+  EXPECT_NE(fingertrack::testing::error_of([&] { load_any_model(dir.file("gone"), loader, "", nullptr, &notes); })
+                .find("no such model file or run directory"),
+            std::string::npos);
+  EXPECT_EQ(asked.size(), 1u);
+}
+
 void expect_input_error(const EvaluateOptions& o, const std::string& needle);
 
 // ---- End to end.

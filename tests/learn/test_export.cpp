@@ -27,6 +27,10 @@ TEST(Export, BundleFromARunHoldsBothNetworksAndTheMetadata) {
   run_training(r);
   const ModelBundle b = bundle_from_run(r.out);
   EXPECT_NO_THROW(b.validate("bundle"));
+  // load_model_path (what the CLI gives eval): a run folder is bundle_from_run.
+  EXPECT_EQ(load_model_path(r.out).joint_net.describe(), b.joint_net.describe());
+  EXPECT_NE(error_of([&] { load_model_path(tmp.file("gone")); }).find("no such model file or run directory"),
+            std::string::npos);
   const HandModel& model = testing::reference_hand();
   EXPECT_EQ(b.marker_names, model.marker_names());
   EXPECT_EQ(b.joint_names, model.joint_names());
@@ -49,6 +53,9 @@ TEST(Export, BundleFromARunHoldsBothNetworksAndTheMetadata) {
   save_model_file(tmp.file("model.pt"), b);
   const ModelBundle back = load_model_file(tmp.file("model.pt"));
   EXPECT_TRUE(mlp_forward(back.joint_net, back.joint_norm, x).isApprox(mlp_forward(b.joint_net, b.joint_norm, x)));
+  // A file path is load_model_file.
+  EXPECT_TRUE(mlp_forward(load_model_path(tmp.file("model.pt")).joint_net, back.joint_norm, x)
+                  .isApprox(mlp_forward(back.joint_net, back.joint_norm, x)));
 }
 
 // A run with a tcn marker net exports its checkpoint's weights, and the model file's

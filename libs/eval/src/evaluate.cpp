@@ -405,17 +405,11 @@ std::vector<MethodResult> run_all(const std::vector<Job>& jobs, const std::vecto
 ModelBundle load_any_model(const std::string& path, const ModelLoader& load, const std::string& hand_model_text,
                            std::string* kind, std::vector<std::string>* notes) {
   FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
-  std::string k = "model file";
-  ModelBundle b;
-  if (is_reference_dir(path)) {
-    k = "reference pretrained .bin models";
-    b = load_reference_bundle(path, hand_model_text, notes);
-  } else {
-    if (fs::is_directory(path)) k = "training run";
-    b = load ? load(path) : load_model_file(path);
-  }
-  if (kind) *kind = k;
-  return b;
+  const bool reference = is_reference_dir(path);
+  if (kind)
+    *kind = reference ? "reference pretrained .bin models" : fs::is_directory(path) ? "training run" : "model file";
+  if (reference) return load_reference_bundle(path, hand_model_text, notes);
+  return load ? load(path) : load_model_file(path);
 }
 
 ModelBundle load_reference_bundle(const std::string& dir, const std::string& hand_model_text,
