@@ -6,6 +6,7 @@
  */
 #include <math.h>
 #include <pthread.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -84,6 +85,16 @@ static void test_versions_and_options(const char* model) {
   CHECK(ft_tracker_create(model, &bigger.o, &tr) == FT_OK);
   ft_tracker_destroy(tr);
   tr = NULL;
+  /* A caller built against 0.2.0 passes the struct without use_classical_blend: accepted,
+   * the field taken as its default. */
+  ft_tracker_options_init(&opt);
+  CHECK(opt.use_classical_blend == 1);
+  opt.struct_size = offsetof(ft_tracker_options, use_classical_blend);
+  CHECK(ft_tracker_create(model, &opt, &tr) == FT_OK);
+  ft_tracker_destroy(tr);
+  tr = NULL;
+  opt.struct_size = offsetof(ft_tracker_options, use_classical_blend) - 1;
+  CHECK(ft_tracker_create(model, &opt, &tr) == FT_ERROR_INVALID_ARGUMENT && tr == NULL);
   /* The options that were not reachable before 0.2. */
   ft_tracker_options_init(&opt);
   opt.max_finger_correction_rad = 4.0;

@@ -107,7 +107,8 @@ ft_status check_size(const ft_tracker* t, const void* p, int n, int expected,
 
 // The first layouts with struct_size (0.2): the smallest sizes ever accepted. Later versions
 // append fields; a caller built against 0.2 then passes these sizes and gets these fields.
-constexpr size_t kOptionsSizeV0_2 = sizeof(ft_tracker_options);
+// ft_tracker_options of 0.2.0 ended at max_finger_correction_rad (use_classical_blend came after).
+constexpr size_t kOptionsSizeV0_2 = offsetof(ft_tracker_options, use_classical_blend);
 constexpr size_t kFrameInfoSizeV0_2 = sizeof(ft_frame_info);
 constexpr size_t kConventionsSizeV0_2 = sizeof(ft_conventions);
 
