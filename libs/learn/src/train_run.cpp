@@ -106,16 +106,25 @@ std::string fit_run_blend(const std::string& run_dir, const Dataset& ds, const T
   std::error_code ec;
   std::filesystem::remove(path, ec);
   if (!options.marker.blend.enabled) return "";
-  ModelBundle b = bundle_from_run(run_dir);
-  SequenceOptions whole = options.marker.sequence;
-  whole.length = 2;
-  whole.burn_in = 0;
-  whole.length_s = whole.burn_in_s = 0.0;
-  const SequenceSplit val = load_sequence_split(ds, "val", whole);
-  BlendCalibrationSummary s;
-  write_classical_blend(path, calibrate_classical_blend(b, val, options.marker.blend, TrackerOptions{}, &s));
-  log_info(s.report());
-  return s.report();
+  // The networks are trained and saved by now: a blend that cannot be fitted (a val split
+  // too short for it) leaves a model without one, said loudly, rather than a failed run.
+  try {
+    ModelBundle b = bundle_from_run(run_dir);
+    SequenceOptions whole = options.marker.sequence;
+    whole.length = 2;
+    whole.burn_in = 0;
+    whole.length_s = whole.burn_in_s = 0.0;
+    const SequenceSplit val = load_sequence_split(ds, "val", whole);
+    BlendCalibrationSummary s;
+    write_classical_blend(path, calibrate_classical_blend(b, val, options.marker.blend, TrackerOptions{}, &s));
+    log_info(s.report());
+    return s.report();
+  } catch (const InputError& e) {
+    const std::string note = std::string("classical blend NOT fitted (hidden markers are the network's "
+                                         "estimate alone): ") + e.what();
+    log_warn(note);
+    return note;
+  }
 }
 
 bool resume_override_allowed(const std::string& assignment) {
