@@ -117,12 +117,10 @@ std::string fit_run_blend(const std::string& run_dir, const Dataset& ds, const T
     const SequenceSplit val = load_sequence_split(ds, "val", whole);
     BlendCalibrationSummary s;
     write_classical_blend(path, calibrate_classical_blend(b, val, options.marker.blend, TrackerOptions{}, &s));
-    log_info(s.report());
-    return s.report();
+    return s.report();  // printed with the run's summary (TrainRunSummary::report)
   } catch (const InputError& e) {
     const std::string note = std::string("classical blend NOT fitted (hidden markers are the network's "
                                          "estimate alone): ") + e.what();
-    log_warn(note);
     return note;
   }
 }
