@@ -55,16 +55,6 @@ int64_t fusion_work_frames(const Session& session, const FusionOptions& options)
   return session.num_frames * (ik ? 2 : 1);
 }
 
-namespace {
-
-int root_sensor(const HandModel& model) {
-  for (int s = 0; s < model.num_sensors(); ++s)
-    if (model.bones()[size_t(model.sensors()[size_t(s)].bone)].parent < 0) return s;
-  return -1;
-}
-
-}  // namespace
-
 FusionInput prepare_fusion(const Session& s, const HandModel& model, const FusionOptions& options,
                            const std::string& where, FusionSummary* summary) {
   options.validate();
@@ -93,7 +83,7 @@ FusionInput prepare_fusion(const Session& s, const HandModel& model, const Fusio
   sum.glove = in.has_glove();
 
   // Time offset inside the session (a glove latency the recording did not remove).
-  const int hand_sensor = root_sensor(model);
+  const int hand_sensor = model.root_sensor();
   if (options.estimate_offset && in.has_glove() && hand_sensor >= 0 &&
       model.alignment_markers().size() >= 3) {
     MarkerStream ms;

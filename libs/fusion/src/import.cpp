@@ -30,16 +30,6 @@ void ImportOptions::validate() const {
   marker_file.validate();
 }
 
-namespace {
-
-int root_sensor(const HandModel& model) {
-  for (int s = 0; s < model.num_sensors(); ++s)
-    if (model.bones()[size_t(model.sensors()[size_t(s)].bone)].parent < 0) return s;
-  return -1;
-}
-
-}  // namespace
-
 ImportResult import_recordings(const MarkerRecording& markers, const GloveRecording* glove,
                                const RecordingMapping& mapping, const HandModel& model,
                                const ImportOptions& options) {
@@ -73,7 +63,7 @@ ImportResult import_recordings(const MarkerRecording& markers, const GloveRecord
     validate_stream(gs, gwhere);
     res.glove_rate_hz = mean_rate_hz(gs.time);
     if (std::isnan(options.offset_s)) {
-      const int hs = root_sensor(model);
+      const int hs = model.root_sensor();
       FT_CHECK_INPUT(hs >= 0 && model.alignment_markers().size() >= 3, gwhere,
                      "the time offset cannot be estimated: the model needs a sensor on the hand "
                      "and 3 alignment markers; give the offset explicitly");

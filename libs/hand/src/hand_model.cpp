@@ -92,6 +92,11 @@ int HandModel::marker_index(const std::string& name) const {
   return find_by_name(markers_, name);
 }
 int HandModel::dof_index(const std::string& name) const { return find_by_name(dofs_, name); }
+int HandModel::root_sensor() const {
+  for (int s = 0; s < num_sensors(); ++s)
+    if (bones_[size_t(sensors_[size_t(s)].bone)].parent < 0) return s;
+  return -1;
+}
 int HandModel::sensor_index(const std::string& name) const {
   return find_by_name(sensors_, name);
 }

@@ -102,6 +102,7 @@ class HandModel {
   std::vector<std::string> sensor_names() const;
   std::vector<int> alignment_markers() const;     // indices of alignment markers
   std::vector<int> sensor_bones() const;          // bone of each sensor
+  int root_sensor() const;                         // the sensor on the root bone (-1: none)
   int bone_index(const std::string& name) const;  // -1 when absent
   int marker_index(const std::string& name) const;
   int dof_index(const std::string& name) const;
