@@ -214,75 +214,79 @@ Eigen::MatrixXd point_jacobian_H(const HandModel& m, const double* q, const std:
   return J;
 }
 
-ObservabilitySummary layout_observability(const HandModel& m, const ObservabilityOptions& o) {
-  o.validate();
-  ObservabilitySummary out;
-  out.options = o;
-  const int D = m.num_dofs(), M = m.num_markers();
-  out.num_dofs = D;
+namespace {
 
-  // Points of the layout and the DoFs that move each.
-  std::vector<Point> pts;
-  std::vector<std::vector<int>> moving;
-  for (const MarkerSpec& mk : m.markers()) {
-    pts.push_back({mk.bone, mk.p_BM});
-    moving.push_back(moving_dofs(m, mk.bone));
-  }
-  // Groups of DoFs that share markers (their columns are orthogonal to all others).
+// DoFs that share markers form a group (their columns are orthogonal to all others): fills
+// `groups` (each with its DoFs) and returns each DoF's group and each group's markers.
+struct DofGrouping {
+  std::vector<int> group;                     // per DoF
+  std::vector<std::vector<int>> group_points;  // per group: the markers that move with it
+};
+DofGrouping group_dofs(int D, const std::vector<std::vector<int>>& moving,
+                       std::vector<DofGroupRank>* groups) {
+  const int M = int(moving.size());
   std::vector<int> uf(static_cast<size_t>(D));
   std::iota(uf.begin(), uf.end(), 0);
   for (const auto& mv : moving)
     for (size_t k = 1; k < mv.size(); ++k) uf[size_t(find(uf, mv[k]))] = find(uf, mv[0]);
   std::map<int, int> group_of_root;
-  std::vector<int> group(static_cast<size_t>(D));
+  DofGrouping out;
+  out.group.assign(size_t(D), 0);
   for (int j = 0; j < D; ++j) {
     const int r = find(uf, j);
     if (!group_of_root.count(r)) {
-      group_of_root[r] = int(out.groups.size());
-      out.groups.emplace_back();
+      group_of_root[r] = int(groups->size());
+      groups->emplace_back();
     }
-    group[size_t(j)] = group_of_root[r];
-    out.groups[size_t(group[size_t(j)])].dofs.push_back(j);
+    out.group[size_t(j)] = group_of_root[r];
+    (*groups)[size_t(out.group[size_t(j)])].dofs.push_back(j);
   }
-  const int G = int(out.groups.size());
-  std::vector<std::vector<int>> group_points(static_cast<size_t>(G));
+  out.group_points.assign(groups->size(), {});
   for (int i = 0; i < M; ++i)
-    if (!moving[size_t(i)].empty()) group_points[size_t(group[size_t(moving[size_t(i)][0])])].push_back(i);
+    if (!moving[size_t(i)].empty()) out.group_points[size_t(out.group[size_t(moving[size_t(i)][0])])].push_back(i);
+  return out;
+}
 
-  // Candidate places for one more marker.
-  HandData rest = m.make_data();
-  const std::vector<double> zero(size_t(D), 0.0);
-  m.forward_kinematics(Eigen::Isometry3d::Identity(), zero.data(), &rest);
-  std::vector<std::vector<int>> children(static_cast<size_t>(m.num_bones()));
-  for (int b = 1; b < m.num_bones(); ++b) children[size_t(m.bones()[size_t(b)].parent)].push_back(b);
-  {
-    std::vector<double> standoffs;
-    for (const MarkerSpec& mk : m.markers()) {
-      if (mk.bone <= 0) continue;
-      const Eigen::Vector3d p = rest.X_WB[size_t(mk.bone)] * mk.p_BM;
-      double best = std::numeric_limits<double>::infinity();
-      const int par = m.bones()[size_t(mk.bone)].parent;
-      if (par >= 0) best = point_segment_distance(p, rest.X_WB[size_t(par)].translation(),
-                                                   rest.X_WB[size_t(mk.bone)].translation());
-      for (int c : children[size_t(mk.bone)])
-        best = std::min(best, point_segment_distance(p, rest.X_WB[size_t(mk.bone)].translation(),
-                                                     rest.X_WB[size_t(c)].translation()));
-      standoffs.push_back(best);
-    }
-    out.standoff_m = standoffs.empty() ? 0.010 : quantile(standoffs, 0.5);
+// The layout's median distance of a finger marker from its bone's segment (the candidates'
+// standoff); 1 cm without finger markers.
+double median_standoff_m(const HandModel& m, const HandData& rest,
+                         const std::vector<std::vector<int>>& children) {
+  std::vector<double> standoffs;
+  for (const MarkerSpec& mk : m.markers()) {
+    if (mk.bone <= 0) continue;
+    const Eigen::Vector3d p = rest.X_WB[size_t(mk.bone)] * mk.p_BM;
+    double best = std::numeric_limits<double>::infinity();
+    const int par = m.bones()[size_t(mk.bone)].parent;
+    if (par >= 0) best = point_segment_distance(p, rest.X_WB[size_t(par)].translation(),
+                                                 rest.X_WB[size_t(mk.bone)].translation());
+    for (int c : children[size_t(mk.bone)])
+      best = std::min(best, point_segment_distance(p, rest.X_WB[size_t(mk.bone)].translation(),
+                                                   rest.X_WB[size_t(c)].translation()));
+    standoffs.push_back(best);
   }
-  struct Candidate {
-    MarkerCandidate info;
-    Point pt;
-    std::vector<int> moving;
-    std::vector<int> dofs;     // DoFs whose figures it changes (the merged groups)
-    std::vector<int> groups;
-    std::vector<std::vector<double>> sens;  // per entry of dofs: samples
-  };
+  return standoffs.empty() ? 0.010 : quantile(standoffs, 0.5);
+}
+
+struct Candidate {
+  MarkerCandidate info;
+  Point pt;
+  std::vector<int> moving;
+  std::vector<int> dofs;     // DoFs whose figures it changes (the merged groups)
+  std::vector<int> groups;
+  std::vector<std::vector<double>> sens;  // per entry of dofs: samples
+};
+
+// One more marker at the midpoint and at the distal end of every moving segment, on its
+// dorsal side, where no marker of the layout already is.
+std::vector<Candidate> candidate_markers(const HandModel& m, const HandData& rest,
+                                         const std::vector<std::vector<int>>& children,
+                                         const std::vector<int>& group,
+                                         const ObservabilitySummary& out) {
+  const int M = m.num_markers();
   std::vector<Candidate> cands;
   const Eigen::Vector3d back_H = back_of_hand_H(m);
   const Eigen::Matrix3Xd rest_markers = rest.p_WM;
-  if (o.candidates > 0) {
+  {
     for (int b = 1; b < m.num_bones(); ++b) {
       const BoneSpec& bs = m.bones()[size_t(b)];
       if (bs.num_dofs == 0) continue;
@@ -330,6 +334,65 @@ ObservabilitySummary layout_observability(const HandModel& m, const Observabilit
       }
     }
   }
+  return cands;
+}
+
+// Each candidate's score gain over the layout; the best o.candidates into out->best.
+void rank_candidates(const HandModel& m, const ObservabilityOptions& o, std::vector<Candidate>* candidates,
+                     ObservabilitySummary* out_) {
+  ObservabilitySummary& out = *out_;
+  std::vector<Candidate>& cands = *candidates;
+  for (Candidate& cd : cands) {
+    double before = 0.0, after = 0.0;
+    for (size_t k = 0; k < cd.dofs.size(); ++k) {
+      const int j = cd.dofs[k];
+      const DofObservability now = summarize(m, o, j, cd.sens[k], {});
+      before += dof_score(o, out.dofs[size_t(j)].median_m_per_rad);
+      after += dof_score(o, now.median_m_per_rad);
+      if (grade_rank(now.grade) > grade_rank(out.dofs[size_t(j)].grade) ||
+          (now.grade != "good" && now.median_m_per_rad > 1.5 * out.dofs[size_t(j)].median_m_per_rad + kZero))
+        cd.info.changed.push_back(now);
+    }
+    cd.info.score_gain = after - before;
+  }
+  std::stable_sort(cands.begin(), cands.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.info.score_gain > b.info.score_gain + 1e-12; });
+  for (const Candidate& cd : cands) {
+    if (int(out.best.size()) >= o.candidates || cd.info.score_gain <= 1e-6) break;
+    out.best.push_back(cd.info);
+  }
+}
+
+}  // namespace
+
+ObservabilitySummary layout_observability(const HandModel& m, const ObservabilityOptions& o) {
+  o.validate();
+  ObservabilitySummary out;
+  out.options = o;
+  const int D = m.num_dofs();
+  out.num_dofs = D;
+
+  // Points of the layout and the DoFs that move each.
+  std::vector<Point> pts;
+  std::vector<std::vector<int>> moving;
+  for (const MarkerSpec& mk : m.markers()) {
+    pts.push_back({mk.bone, mk.p_BM});
+    moving.push_back(moving_dofs(m, mk.bone));
+  }
+  const DofGrouping grouping = group_dofs(D, moving, &out.groups);
+  const std::vector<int>& group = grouping.group;
+  const std::vector<std::vector<int>>& group_points = grouping.group_points;
+  const int G = int(out.groups.size());
+
+  // Candidate places for one more marker.
+  HandData rest = m.make_data();
+  const std::vector<double> zero(size_t(D), 0.0);
+  m.forward_kinematics(Eigen::Isometry3d::Identity(), zero.data(), &rest);
+  std::vector<std::vector<int>> children(static_cast<size_t>(m.num_bones()));
+  for (int b = 1; b < m.num_bones(); ++b) children[size_t(m.bones()[size_t(b)].parent)].push_back(b);
+  out.standoff_m = median_standoff_m(m, rest, children);
+  std::vector<Candidate> cands;
+  if (o.candidates > 0) cands = candidate_markers(m, rest, children, group, out);
   out.num_candidates = int(cands.size());
 
   // The pose sample.
@@ -406,26 +469,7 @@ ObservabilitySummary layout_observability(const HandModel& m, const Observabilit
     out.median_min_singular_m_per_rad = quantile(min_singular, 0.5);
   }
 
-  // Rank the candidates by the score they add.
-  for (Candidate& cd : cands) {
-    double before = 0.0, after = 0.0;
-    for (size_t k = 0; k < cd.dofs.size(); ++k) {
-      const int j = cd.dofs[k];
-      const DofObservability now = summarize(m, o, j, cd.sens[k], {});
-      before += dof_score(o, out.dofs[size_t(j)].median_m_per_rad);
-      after += dof_score(o, now.median_m_per_rad);
-      if (grade_rank(now.grade) > grade_rank(out.dofs[size_t(j)].grade) ||
-          (now.grade != "good" && now.median_m_per_rad > 1.5 * out.dofs[size_t(j)].median_m_per_rad + kZero))
-        cd.info.changed.push_back(now);
-    }
-    cd.info.score_gain = after - before;
-  }
-  std::stable_sort(cands.begin(), cands.end(),
-                   [](const Candidate& a, const Candidate& b) { return a.info.score_gain > b.info.score_gain + 1e-12; });
-  for (const Candidate& cd : cands) {
-    if (int(out.best.size()) >= o.candidates || cd.info.score_gain <= 1e-6) break;
-    out.best.push_back(cd.info);
-  }
+  rank_candidates(m, o, &cands, &out);
   return out;
 }
 
