@@ -94,12 +94,10 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   blend_on = opt.use_classical_blend && b.classical_blend.enabled();
   if (blend_on) {
     classical = AffineFiller(M);
-    blend_in.network_W.assign(3 * M, 0.0f);
-    blend_in.classical_W.assign(3 * M, 0.0f);
     blend_in.cell.assign(M, -1);
   }
-  classical_W.assign(3 * M, 0.0f);
-  net_est_W.assign(3 * M, 0.0f);
+  blend_in.network_W.assign(3 * M, 0.0f);
+  blend_in.classical_W.assign(3 * M, std::numeric_limits<float>::quiet_NaN());
   all_visible.assign(M, 1);
   prev_p_W.assign(3 * M, 0.0f);
   prev_est_W.assign(3 * M, 0.0f);
@@ -278,8 +276,8 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   // The affine combination follows every frame, tracked or not, as evaluate's baseline; its
   // reference is its own output, never the network's.
   if (s.blend_on) {
-    s.classical.predict(s.p_in.data(), s.vis.data(), s.classical_W.data());
-    s.classical.commit(s.classical_W.data());
+    s.classical.predict(s.p_in.data(), s.vis.data(), s.blend_in.classical_W.data());
+    s.classical.commit(s.blend_in.classical_W.data());
   }
   std::copy(s.vis.begin(), s.vis.end(), s.out.visible.begin());
   s.out.num_visible = n_vis;
@@ -330,11 +328,11 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
     s.out.num_predicted += s.out.predicted[m];
     const Eigen::Map<const Eigen::Vector3f> est_O(s.out_O.data() + 3 * m);
     if (s.vis[m]) {
-      for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = s.net_est_W[3 * m + k] = s.p_in[3 * m + k];
+      for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = s.blend_in.network_W[3 * m + k] = s.p_in[3 * m + k];
     } else {
       Eigen::Vector3d p = X_WO.R * est_O.cast<double>() + X_WO.t;
-      for (int k = 0; k < 3; ++k) s.net_est_W[3 * m + k] = float(p[k]);
-      const float* c = s.classical_W.data() + 3 * m;
+      for (int k = 0; k < 3; ++k) s.blend_in.network_W[3 * m + k] = float(p[k]);
+      const float* c = s.blend_in.classical_W.data() + 3 * m;
       if (s.blend_on && std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2])) {
         const double dist = std::sqrt((p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) +
                                       (p[2] - c[2]) * (p[2] - c[2]));
@@ -381,11 +379,7 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   s.have_prev = true;
   s.prev_t = t;
   std::copy(s.out.p_W.begin(), s.out.p_W.end(), s.prev_p_W.begin());
-  std::copy(s.net_est_W.begin(), s.net_est_W.end(), s.prev_est_W.begin());
-  if (s.blend_on) {
-    std::copy(s.net_est_W.begin(), s.net_est_W.end(), s.blend_in.network_W.begin());
-    std::copy(s.classical_W.begin(), s.classical_W.end(), s.blend_in.classical_W.begin());
-  }
+  std::copy(s.blend_in.network_W.begin(), s.blend_in.network_W.end(), s.prev_est_W.begin());
   std::copy(s.vis.begin(), s.vis.end(), s.prev_vis.begin());
   // Commit the marker net's step and what it saw (pointer swaps: no allocation).
   std::swap(s.state, s.state_next);

@@ -106,14 +106,14 @@ struct Tracker::Impl {
   // tracked frame it was seen (3M; 0 = not since the start or a reset).
   std::vector<float> held_O;
   // The classical blend (ModelBundle::classical_blend, TrackerOptions::use_classical_blend):
-  // the affine combination streamed on the sanitized world inputs of every frame, its
-  // estimate this frame (3M, NaN where it has none), and the network's estimate before the
-  // blend (3M world), which is what the offsets continue from (prev_est_W), so the blend
-  // never feeds back into the network's side.
+  // the affine combination streamed on the sanitized world inputs of every frame. blend_in
+  // holds, for blend_inputs(), this frame's affine estimate (3M, NaN where it has none), the
+  // network's estimate before the blend (3M world: what the offsets continue from,
+  // prev_est_W, so the blend never feeds back into the network's side; kept with the blend
+  // off too) and each hidden marker's cell (empty with the blend off).
   bool blend_on = false;
   AffineFiller classical;
-  std::vector<float> classical_W, net_est_W;
-  Tracker::BlendInputs blend_in;  // sized when blend_on: copies for blend_inputs()
+  Tracker::BlendInputs blend_in;
 
   bool have_pose = false;
   bool any_update = false;

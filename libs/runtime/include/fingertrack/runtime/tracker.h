@@ -160,11 +160,12 @@ class Tracker {
   // Forgets the temporal state and the held pose (a new take).
   void reset();
 
-  // The classical blend's inputs in the last tracked frame (empty vectors when the blend is
-  // off): per marker the network's estimate (marker net plus offsets) and the affine
-  // combination (3M world each; NaN where it has no estimate) and the column of
-  // ClassicalBlend::alpha that weighed them (-1: visible, or no affine estimate). For
-  // calibrating and inspecting the blend (learn/classical_blend.h).
+  // The classical blend's inputs after a tracked frame: per marker the network's estimate
+  // (marker net plus offsets) and the affine combination (3M world each; NaN where it has no
+  // estimate, or the blend is off) and the column of ClassicalBlend::alpha that weighed them
+  // (-1: visible, or no affine estimate; `cell` is empty when the blend is off). The
+  // tracker's own buffers, no copies. For calibrating and inspecting the blend
+  // (learn/classical_blend.h).
   struct BlendInputs {
     std::vector<float> network_W, classical_W;
     std::vector<int> cell;
