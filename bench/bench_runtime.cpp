@@ -134,17 +134,22 @@ void BM_TrackerFrame(benchmark::State& state) {
   // combination streamed and mixed in, its added cost per frame.
   ModelBundle b = load_model_file(net_model_path(f, net));
   if (state.range(2) != 0) b.classical_blend.alpha.setConstant(b.num_markers(), b.classical_blend.bins(), 0.5f);
-  Tracker tr(std::move(b));
+  // half = 1: TrackerOptions::weight_precision = kHalf, 0: float.
+  TrackerOptions opt;
+  opt.weight_precision = state.range(3) != 0 ? WeightPrecision::kHalf : WeightPrecision::kFloat;
+  Tracker tr(std::move(b), opt);
   f.rss_tracker_kb = rss_kb();
   const std::vector<uint8_t>& vis = occluded ? f.occl : f.full;
-  std::vector<double> us;
+  std::vector<double> us, us_change, us_same;  // all frames; visible set changed or not
   us.reserve(1 << 20);
+  us_change.reserve(1 << 18);
+  us_same.reserve(1 << 20);
   int t = 0;
   double time = 0.0;
   for (int i = 0; i < 200; ++i, ++t, time += 0.01)  // warm-up
     tr.update(time, &f.p[size_t(t % f.T) * f.M * 3], &vis[size_t(t % f.T) * f.M], f.M);
   for (auto _ : state) {
-    const size_t k = size_t(t % f.T);
+    const size_t k = size_t(t % f.T), prev = size_t((t + f.T - 1) % f.T);
     const auto t0 = std::chrono::steady_clock::now();
     const TrackerFrame& out = tr.update(time, &f.p[k * f.M * 3], &vis[k * f.M], f.M);
     const auto t1 = std::chrono::steady_clock::now();
@@ -152,29 +157,45 @@ void BM_TrackerFrame(benchmark::State& state) {
     const double s = std::chrono::duration<double>(t1 - t0).count();
     state.SetIterationTime(s);
     if (us.size() < us.capacity()) us.push_back(s * 1e6);
+    const bool change = !std::equal(&vis[k * f.M], &vis[k * f.M] + f.M, &vis[prev * f.M]);
+    std::vector<double>& split = change ? us_change : us_same;
+    if (split.size() < split.capacity()) split.push_back(s * 1e6);
     ++t;
     time += 0.01;
   }
   f.rss_frames_kb = rss_kb();
   report_percentiles(state, us);
+  // The tail's source: frames whose visible set changed (the AffineFiller and the offsets
+  // start over for the changed markers) against the others.
+  if (!us_change.empty()) {
+    std::sort(us_change.begin(), us_change.end());
+    std::sort(us_same.begin(), us_same.end());
+    state.counters["change_frac"] = double(us_change.size()) / double(us.size());
+    state.counters["change_median_us"] = us_change[us_change.size() / 2];
+    state.counters["same_median_us"] = us_same[us_same.size() / 2];
+    state.counters["same_p99_us"] =
+        us_same[std::min(us_same.size() - 1, size_t(0.99 * double(us_same.size())))];
+  }
   state.counters["rss_start_MB"] = f.rss_start_kb / 1024.0;
   state.counters["rss_after_tracker_MB"] = f.rss_tracker_kb / 1024.0;
   state.counters["rss_after_frames_MB"] = f.rss_frames_kb / 1024.0;
 }
 BENCHMARK(BM_TrackerFrame)
-    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}, {0, 1}})
-    ->ArgNames({"occluded", "net", "blend"})
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}, {0, 1}, {0, 1}})
+    ->ArgNames({"occluded", "net", "blend", "half"})
     ->UseManualTime()
     ->MinTime(2.0);
 
 // The two networks alone in plain Eigen (what the tracker runs), batch 1; gru / tcn: one step
 // of the marker net (its state carried from iteration to iteration). packed = 1: with the
-// layers' packed copies (pack_weights, as the Tracker runs them), 0: column-major only.
+// layers' packed copies (pack_weights, as the Tracker runs them), 2: packed in half
+// precision, 0: column-major only.
 void BM_EigenNetworks(benchmark::State& state) {
   Fixture& f = fixture();
   const int64_t net = state.range(0);
   ModelBundle b = net_bundle(f, net);
-  if (state.range(1) != 0) pack_weights(&b);
+  if (state.range(1) != 0)
+    pack_weights(&b, state.range(1) == 2 ? WeightPrecision::kHalf : WeightPrecision::kFloat);
   const int w = b.joint_net.max_width();
   std::vector<float> a(w), c(w), x(b.marker_net_inputs(), 0.0f), y(27), q(26);
   std::vector<float> s(b.marker_state_size(), 0.0f), scratch(marker_net_scratch_size(b));
@@ -194,7 +215,7 @@ void BM_EigenNetworks(benchmark::State& state) {
   report_percentiles(state, us);
 }
 BENCHMARK(BM_EigenNetworks)
-    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1, 2}})
     ->ArgNames({"net", "packed"})
     ->UseManualTime()
     ->MinTime(1.0);

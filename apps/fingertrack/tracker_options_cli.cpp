@@ -40,6 +40,14 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
                 "calibrated blend with the affine combination");
   app->add_flag("!--no-postprocess", o->postprocess_fingers,
                 "Disable the finger-direction post-processing");
+  app->add_option_function<std::string>(
+         "--weight-precision",
+         [o](const std::string& text) {
+           o->weight_precision = parse_weight_precision(text, "--weight-precision");
+         },
+         std::string("Precision of the networks' weights per frame: float or half (IEEE half, "
+                     "float accumulation: faster, outputs move ~1e-4 relative; default ") +
+             to_string(o->weight_precision) + ")");
 }
 
 }  // namespace fingertrack::cli

@@ -8,8 +8,9 @@
 namespace fingertrack::cli {
 
 // Adds --offset-decay, --offset-cap, --max-gap, --decay-while-occluded, --no-offsets,
-// --no-postprocess and the outlier options (--alignment-tolerance, --reach-tolerance,
-// --no-outlier-rejection), writing straight into *options (which must outlive the parse).
+// --no-postprocess, the outlier options (--alignment-tolerance, --reach-tolerance,
+// --no-outlier-rejection) and --weight-precision, writing straight into *options (which must
+// outlive the parse).
 void add_tracker_options(CLI::App* app, TrackerOptions* options);
 
 }  // namespace fingertrack::cli

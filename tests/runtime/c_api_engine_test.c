@@ -107,6 +107,44 @@ static void test_versions_and_options(const char* model) {
   ft_tracker_destroy(tr);
 }
 
+/* weight_precision: the default is the C++ one, an older (smaller) struct gets it, a value out of
+ * range is refused naming the field, and half precision tracks the same session as float
+ * within 2e-3 rad per angle (the weights move by <= 2^-11 relative; measured here: see the
+ * printed figure). */
+static void test_weight_precision(const char* model) {
+  ft_tracker *f = NULL, *h = NULL;
+  ft_tracker_options opt;
+  int J, i;
+  float *qf, *qh;
+  double worst = 0.0;
+  ft_tracker_options_init(&opt);
+  CHECK(opt.weight_precision == FT_WEIGHTS_FLOAT);
+  opt.weight_precision = 7;
+  CHECK(ft_tracker_create(model, &opt, &f) == FT_ERROR_INVALID_ARGUMENT && f == NULL);
+  CHECK(strstr(ft_last_error_message(NULL), "weight_precision is 7") != NULL);
+  /* A struct that ends before the field (a caller built against an older header): not read. */
+  opt.struct_size = offsetof(ft_tracker_options, weight_precision);
+  CHECK(ft_tracker_create(model, &opt, &f) == FT_OK);
+  ft_tracker_destroy(f);
+  f = NULL;
+  ft_tracker_options_init(&opt);
+  CHECK(ft_tracker_create(model, &opt, &f) == FT_OK);
+  opt.weight_precision = FT_WEIGHTS_HALF;
+  CHECK(ft_tracker_create(model, &opt, &h) == FT_OK);
+  if (!f || !h) return;
+  J = ft_tracker_num_joints(f);
+  qf = (float*)malloc(sizeof(float) * (size_t)J * (size_t)g_csv.n_frames);
+  qh = (float*)malloc(sizeof(float) * (size_t)J * (size_t)g_csv.n_frames);
+  CHECK(run_session(f, qf) && run_session(h, qh));
+  for (i = 0; i < J * g_csv.n_frames; ++i) worst = fmax(worst, fabs((double)qf[i] - qh[i]));
+  printf("weight precision: half vs float, largest angle difference %.3g rad\n", worst);
+  CHECK(worst < 2e-3);
+  free(qf);
+  free(qh);
+  ft_tracker_destroy(f);
+  ft_tracker_destroy(h);
+}
+
 /* The bytes of the file in memory give the same tracker; bad bytes are a model error. */
 static void test_memory(const char* model) {
   size_t size = 0;
@@ -363,6 +401,7 @@ int main(int argc, char** argv) {
   }
   test_versions_and_options(argv[1]);
   test_memory(argv[1]);
+  test_weight_precision(argv[1]);
   test_frame_info(argv[1]);
   test_skeleton(argv[1]);
   test_conversions();

@@ -151,6 +151,16 @@ ft_status to_tracker_options(const ft_tracker_options* o, fingertrack::TrackerOp
   // Fields appended after 0.2.0: read only when the caller's struct holds them.
   if (o->struct_size >= offsetof(ft_tracker_options, use_classical_blend) + sizeof(int))
     opt->use_classical_blend = o->use_classical_blend != 0;
+  if (o->struct_size >= offsetof(ft_tracker_options, weight_precision) + sizeof(int)) {
+    if (o->weight_precision != FT_WEIGHTS_FLOAT && o->weight_precision != FT_WEIGHTS_HALF)
+      return fail_with(nullptr, FT_ERROR_INVALID_ARGUMENT, [&] {
+        return "ft_tracker_create: options->weight_precision is " +
+               std::to_string(o->weight_precision) + ", expected FT_WEIGHTS_FLOAT (0) or FT_WEIGHTS_HALF (1)";
+      });
+    opt->weight_precision = o->weight_precision == FT_WEIGHTS_HALF
+                                ? fingertrack::WeightPrecision::kHalf
+                                : fingertrack::WeightPrecision::kFloat;
+  }
   return FT_OK;
 }
 
@@ -252,6 +262,8 @@ void ft_tracker_options_init(ft_tracker_options* o) {
   o->decay_while_occluded = d.decay_while_occluded;
   o->max_finger_correction_rad = d.max_finger_correction_rad;
   o->use_classical_blend = d.use_classical_blend;
+  o->weight_precision =
+      d.weight_precision == fingertrack::WeightPrecision::kHalf ? FT_WEIGHTS_HALF : FT_WEIGHTS_FLOAT;
 }
 
 void ft_frame_info_init(ft_frame_info* info) {

@@ -2,6 +2,8 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -160,7 +162,125 @@ __attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int r
     default: break;
   }
 }
+
+// Half-precision weights (PackedMatrix::half, the same layout): the float kernels above with
+// each load converted exactly (vcvtph2ps), the same operations in the same order per output,
+// so the result is theirs on round_to_half(W), bit for bit. Accumulation stays float.
+template <int NB>
+__attribute__((target("avx512f"))) inline void chunk_avx512_half(const uint16_t* w, int cols,
+                                                                const float* x, const float* b,
+                                                                float* y) {
+  __m512 a[2 * NB];
+#pragma GCC unroll 8
+  for (int k = 0; k < 2 * NB; ++k) a[k] = _mm512_loadu_ps(b + 16 * k);
+  for (int j = 0; j < cols; ++j, w += 32 * NB) {
+    const __m512 xj = _mm512_set1_ps(x[j]);
+#pragma GCC unroll 8
+    for (int k = 0; k < 2 * NB; ++k)
+      a[k] = _mm512_fmadd_ps(
+          _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(w + 16 * k))), xj,
+          a[k]);
+  }
+#pragma GCC unroll 8
+  for (int k = 0; k < 2 * NB; ++k) _mm512_storeu_ps(y + 16 * k, a[k]);
+}
+
+__attribute__((target("avx2,fma,f16c"))) inline __m256 load8_half(const uint16_t* w) {
+  return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(w)));
+}
+
+__attribute__((target("avx2,fma,f16c"))) inline void block32_half(const uint16_t* w,
+                                                                 size_t stride, int cols,
+                                                                 const float* x, const float* b,
+                                                                 float* y) {
+  __m256 a0 = _mm256_loadu_ps(b), a1 = _mm256_loadu_ps(b + 8);
+  __m256 a2 = _mm256_loadu_ps(b + 16), a3 = _mm256_loadu_ps(b + 24);
+  for (int j = 0; j < cols; ++j, w += stride) {
+    const __m256 xj = _mm256_set1_ps(x[j]);
+    a0 = _mm256_fmadd_ps(load8_half(w), xj, a0);
+    a1 = _mm256_fmadd_ps(load8_half(w + 8), xj, a1);
+    a2 = _mm256_fmadd_ps(load8_half(w + 16), xj, a2);
+    a3 = _mm256_fmadd_ps(load8_half(w + 24), xj, a3);
+  }
+  _mm256_storeu_ps(y, a0);
+  _mm256_storeu_ps(y + 8, a1);
+  _mm256_storeu_ps(y + 16, a2);
+  _mm256_storeu_ps(y + 24, a3);
+}
+
+template <int NR>
+__attribute__((target("avx2,fma,f16c"))) inline void packed_tail_half(const uint16_t* w, int n,
+                                                                     int cols, const float* x,
+                                                                     const float* b, float* y) {
+  alignas(32) int lanes[32];
+  for (int k = 0; k < 32; ++k) lanes[k] = k < n ? -1 : 0;
+  __m256i m[NR];
+  __m256 a[NR];
+#pragma GCC unroll 4
+  for (int k = 0; k < NR; ++k) {
+    m[k] = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes + 8 * k));
+    a[k] = _mm256_maskload_ps(b + 8 * k, m[k]);
+  }
+  for (int j = 0; j < cols; ++j, w += 8 * NR) {
+    const __m256 xj = _mm256_set1_ps(x[j]);
+#pragma GCC unroll 4
+    for (int k = 0; k < NR; ++k) a[k] = _mm256_fmadd_ps(load8_half(w + 8 * k), xj, a[k]);
+  }
+#pragma GCC unroll 4
+  for (int k = 0; k < NR; ++k) _mm256_maskstore_ps(y + 8 * k, m[k], a[k]);
+}
+
+// dense_avx2_packed on half weights.
+__attribute__((target("avx2,fma,f16c"))) void dense_half_packed(const uint16_t* P, int rows,
+                                                                int cols, const float* x,
+                                                                const float* b, float* y,
+                                                                bool avx512) {
+  int r = 0;
+  const uint16_t* w = P;
+  const int chunk = chunk_blocks();
+  while (r + 32 <= rows) {
+    const int nb = std::min(chunk, (rows - r) / 32), h = 32 * nb;
+    if (avx512) {
+      switch (nb) {
+        case 4: chunk_avx512_half<4>(w, cols, x, b + r, y + r); break;
+        case 3: chunk_avx512_half<3>(w, cols, x, b + r, y + r); break;
+        case 2: chunk_avx512_half<2>(w, cols, x, b + r, y + r); break;
+        default: chunk_avx512_half<1>(w, cols, x, b + r, y + r); break;
+      }
+    } else {
+      for (int k = 0; k < nb; ++k)
+        block32_half(w + 32 * k, size_t(h), cols, x, b + r + 32 * k, y + r + 32 * k);
+    }
+    w += size_t(h) * size_t(cols);
+    r += h;
+  }
+  const int n = rows - r;
+  switch ((n + 7) / 8) {
+    case 1: packed_tail_half<1>(w, n, cols, x, b + r, y + r); break;
+    case 2: packed_tail_half<2>(w, n, cols, x, b + r, y + r); break;
+    case 3: packed_tail_half<3>(w, n, cols, x, b + r, y + r); break;
+    case 4: packed_tail_half<4>(w, n, cols, x, b + r, y + r); break;
+    default: break;
+  }
+}
 #endif
+
+thread_local WeightPrecision g_pack_precision = WeightPrecision::kFloat;
+
+// Fills `out` (packed_dense_size values) with W in the packed layout.
+template <typename T, typename Convert>
+void pack_layout(const Eigen::MatrixXf& W, T* p, Convert convert) {
+  const int rows = int(W.rows()), cols = int(W.cols());
+  for (int r = 0; r < rows;) {
+    const int full = (rows - r) / 32;
+    // A chunk of up to chunk_blocks() blocks of 32 rows, or the tail padded to a multiple of 8.
+    const int n = full > 0 ? 32 * std::min(chunk_blocks(), full) : rows - r;
+    const int width = full > 0 ? n : (n + 7) / 8 * 8;
+    for (int j = 0; j < cols; ++j, p += width)
+      for (int k = 0; k < n; ++k) p[k] = convert(W(r + k, j));
+    r += n;
+  }
+}
 
 bool avx512_available() {
 #ifdef FT_HAVE_AVX2_KERNEL
@@ -184,6 +304,54 @@ bool dense_avx2_available() {
 #endif
 }
 
+bool dense_f16c_available() {
+#ifdef FT_HAVE_AVX2_KERNEL
+  static const bool available = dense_avx2_available() && __builtin_cpu_supports("f16c");
+  return available;
+#else
+  return false;
+#endif
+}
+
+uint16_t float_to_half(float x) {
+  uint32_t u;
+  std::memcpy(&u, &x, sizeof u);
+  const uint16_t sign = uint16_t((u >> 16) & 0x8000u);
+  const uint32_t a = u & 0x7fffffffu;
+  if (a >= 0x7f800000u) return uint16_t(sign | 0x7c00u | (a > 0x7f800000u ? 0x200u : 0u));
+  if (a >= 0x477ff000u) return uint16_t(sign | 0x7c00u);  // >= 65520 rounds to infinity
+  if (a < 0x38800000u) {
+    // Below 2^-14: a multiple of the smallest subnormal 2^-24 (x * 2^24 is exact; nearbyint
+    // rounds to even in the default rounding mode).
+    float m;
+    std::memcpy(&m, &a, sizeof m);
+    return uint16_t(sign | uint16_t(std::nearbyint(m * 0x1p24f)));
+  }
+  // Normal: round the 23-bit mantissa to 10 bits, to nearest even (a carry moves into the
+  // exponent correctly), then rebias the exponent from 127 to 15.
+  const uint32_t rounded = a + 0xfffu + ((a >> 13) & 1u);
+  return uint16_t(sign | uint16_t((rounded - (112u << 23)) >> 13));
+}
+
+float half_to_float(uint16_t h) {
+  const uint32_t sign = uint32_t(h & 0x8000u) << 16, e = (h >> 10) & 0x1fu, m = h & 0x3ffu;
+  if (e == 0) {
+    const float v = float(m) * 0x1p-24f;  // zero or subnormal, exact
+    return sign ? -v : v;
+  }
+  const uint32_t u = sign | (e == 31 ? (0xffu << 23) | (m << 13) : ((e + 112u) << 23) | (m << 13));
+  float f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
+}
+
+float round_to_half(float x) { return half_to_float(float_to_half(x)); }
+
+PackPrecisionScope::PackPrecisionScope(WeightPrecision p) : saved_(g_pack_precision) {
+  g_pack_precision = p;
+}
+PackPrecisionScope::~PackPrecisionScope() { g_pack_precision = saved_; }
+
 void dense_forward(const float* W, int rows, int cols, const float* x, const float* b, float* y,
                    DenseKernel kernel) {
 #ifdef FT_HAVE_AVX2_KERNEL
@@ -201,30 +369,37 @@ size_t packed_dense_size(int rows, int cols) {
   return size_t(rows - tail + (tail + 7) / 8 * 8) * size_t(cols);
 }
 
-PackedMatrix pack_dense(const Eigen::MatrixXf& W) {
+PackedMatrix pack_dense(const Eigen::MatrixXf& W, WeightPrecision precision) {
   PackedMatrix P;
   if (!dense_avx2_available() || W.size() == 0) return P;
   const int rows = int(W.rows()), cols = int(W.cols());
   P.rows = rows;
   P.cols = cols;
-  P.data.assign(packed_dense_size(rows, cols), 0.0f);
-  float* p = P.data.data();
-  for (int r = 0; r < rows;) {
-    const int full = (rows - r) / 32;
-    // A chunk of up to chunk_blocks() blocks of 32 rows, or the tail padded to a multiple of 8.
-    const int n = full > 0 ? 32 * std::min(chunk_blocks(), full) : rows - r;
-    const int width = full > 0 ? n : (n + 7) / 8 * 8;
-    for (int j = 0; j < cols; ++j, p += width)
-      for (int k = 0; k < n; ++k) p[k] = W(r + k, j);
-    r += n;
+  const size_t size = packed_dense_size(rows, cols);
+  if (precision == WeightPrecision::kHalf && dense_f16c_available() &&
+      W.cwiseAbs().maxCoeff() <= 65504.0f) {
+    P.half.assign(size, 0);
+    pack_layout(W, P.half.data(), float_to_half);
+  } else {
+    P.data.assign(size, 0.0f);
+    pack_layout(W, P.data.data(), [](float w) { return w; });
   }
   return P;
 }
+
+PackedMatrix pack_dense(const Eigen::MatrixXf& W) { return pack_dense(W, g_pack_precision); }
 
 void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const float* x,
                    const float* b, float* y, DenseKernel kernel) {
   const int rows = int(W.rows()), cols = int(W.cols());
 #ifdef FT_HAVE_AVX2_KERNEL
+  if (W_packed.rows == rows && W_packed.cols == cols &&
+      W_packed.half.size() == packed_dense_size(rows, cols) && !W_packed.half.empty() &&
+      dense_f16c_available()) {
+    dense_half_packed(W_packed.half.data(), rows, cols, x, b, y,
+                      kernel == DenseKernel::kAuto && dense_avx512_available());
+    return;
+  }
   if (W_packed.rows == rows && W_packed.cols == cols &&
       W_packed.data.size() == packed_dense_size(rows, cols) && !W_packed.data.empty() &&
       dense_avx2_available()) {

@@ -3,6 +3,7 @@
 // spot. Private to the runtime.
 #include <Eigen/Core>
 #include <cstddef>
+#include <cstdint>
 
 #include "fingertrack/runtime/model_bundle.h"  // PackedMatrix
 
@@ -20,18 +21,46 @@ void dense_forward(const float* W, int rows, int cols, const float* x, const flo
 bool dense_avx2_available();
 bool dense_avx512_available();
 
+// Whether the CPU converts half precision (F16C, with the AVX2 kernel): what kHalf needs.
+bool dense_f16c_available();
+
+// IEEE half precision, round to nearest even (software; the same as F16C's conversion):
+// overflow gives infinity, values below 2^-14 the half's subnormals. round_to_half(x) =
+// half_to_float(float_to_half(x)), what the half kernels multiply by in place of x.
+uint16_t float_to_half(float x);
+float half_to_float(uint16_t h);
+float round_to_half(float x);
+
 // W in the order the packed kernels read it: chunks of up to 4 blocks of 32 rows (h = 32,
 // 64, 96 or 128 rows; blocks of 32 alone on a CPU without AVX-512), each chunk column after
 // column (h floats each); then the last 1-31 rows, column after column, padded with zero
-// rows to a multiple of 8 (packed_dense_size floats). Empty without the AVX2 kernel. The
-// layout follows the CPU: a copy is for the process that packed it.
+// rows to a multiple of 8 (packed_dense_size values). Empty without the AVX2 kernel. The
+// layout follows the CPU: a copy is for the process that packed it. kHalf: the same layout
+// in PackedMatrix::half (data empty) where the CPU has F16C and every |w| <= 65504 (the
+// largest half), else float.
+PackedMatrix pack_dense(const Eigen::MatrixXf& W, WeightPrecision precision);
+// In the precision of the innermost PackPrecisionScope alive on this thread (float outside
+// any): how pack_weights reaches the kinds' pack functions without a parameter each.
 PackedMatrix pack_dense(const Eigen::MatrixXf& W);
 size_t packed_dense_size(int rows, int cols);
 
+class PackPrecisionScope {
+ public:
+  explicit PackPrecisionScope(WeightPrecision p);
+  ~PackPrecisionScope();
+  PackPrecisionScope(const PackPrecisionScope&) = delete;
+  PackPrecisionScope& operator=(const PackPrecisionScope&) = delete;
+
+ private:
+  WeightPrecision saved_;
+};
+
 // A layer with its packed copy (pack_dense of W, or empty): the same result as
 // dense_forward(W.data(), ...), bit for bit, faster with the copy. A copy packed from another
-// shape is ignored, and so is any copy on a CPU without the AVX2 kernel. kernel: kAuto uses
-// AVX-512 where the CPU has it (the same operations per output, so the same bits), kAvx2 not.
+// shape is ignored, and so is any copy on a CPU without the AVX2 kernel (or, in half, F16C).
+// kernel: kAuto uses AVX-512 where the CPU has it (the same operations per output, so the
+// same bits), kAvx2 not. A half copy: bit for bit the float kernels' result on W with every
+// weight rounded (round_to_half).
 void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const float* x,
                    const float* b, float* y, DenseKernel kernel = DenseKernel::kAuto);
 

@@ -200,7 +200,17 @@ void pack_mlp(Mlp* net) {
 }
 }  // namespace detail
 
-void pack_weights(ModelBundle* b) {
+const char* to_string(WeightPrecision p) { return p == WeightPrecision::kHalf ? "half" : "float"; }
+
+WeightPrecision parse_weight_precision(const std::string& text, const std::string& where) {
+  if (text == "float") return WeightPrecision::kFloat;
+  if (text == "half") return WeightPrecision::kHalf;
+  throw InputError(where, "weight precision \"" + text + "\": expected \"float\" or \"half\"");
+}
+
+void pack_weights(ModelBundle* b, WeightPrecision precision) {
+  // The kinds pack their layers with pack_dense, which reads the scope's precision.
+  const detail::PackPrecisionScope scope(precision);
   detail::pack_mlp(&b->joint_net);
   detail::marker_net_kind(b->marker_kind).pack(b);
 }

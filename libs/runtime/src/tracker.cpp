@@ -38,13 +38,16 @@ void TrackerOptions::validate() const {
                  "alignment_tolerance_m = ", alignment_tolerance_m, ": must be finite and > 0");
   FT_CHECK_INPUT(std::isfinite(reach_tolerance_m) && reach_tolerance_m >= 0.0, where,
                  "reach_tolerance_m = ", reach_tolerance_m, ": must be finite and >= 0");
+  FT_CHECK_INPUT(weight_precision == WeightPrecision::kFloat ||
+                     weight_precision == WeightPrecision::kHalf,
+                 where, "weight_precision = ", int(weight_precision), ": must be float or half");
 }
 
 Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
     : b(std::move(bundle)), opt(options) {
   opt.validate();
   b.validate("model");
-  pack_weights(&b);
+  pack_weights(&b, opt.weight_precision);
   M = b.num_markers();
   J = b.num_joints();
   FT_CHECK_INPUT(M <= kMaxObjectSpaceMarkers, "model", M, " markers, the runtime supports up to ",

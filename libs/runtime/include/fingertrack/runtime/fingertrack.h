@@ -76,7 +76,7 @@
 
 #define FT_VERSION_MAJOR 0
 #define FT_VERSION_MINOR 2
-#define FT_VERSION_PATCH 0
+#define FT_VERSION_PATCH 1
 /* MAJOR * 10000 + MINOR * 100 + PATCH, comparable with ft_version_number(). */
 #define FT_VERSION_NUMBER (FT_VERSION_MAJOR * 10000 + FT_VERSION_MINOR * 100 + FT_VERSION_PATCH)
 
@@ -123,8 +123,16 @@ typedef struct ft_tracker_options {
   int decay_while_occluded;         /* 1: a hidden marker's offset also shrinks at offset_decay_m_per_s (default 0) */
   double max_finger_correction_rad; /* largest post-processing rotation of a finger (default 2 deg; pi: never clamps) */
   int use_classical_blend;          /* 1: filled markers blended with the affine combination as the
-                                       model's classical_blend says (default 1; appended after 0.2.0) */
+                                       model's classical_blend says (default 1; since 0.2.1) */
+  int weight_precision;             /* FT_WEIGHTS_FLOAT or FT_WEIGHTS_HALF: the networks' weights
+                                       in IEEE half, float accumulation (faster; outputs move
+                                       ~1e-4 relative; float without F16C). Default: the C++
+                                       TrackerOptions' (since 0.2.1) */
 } ft_tracker_options;
+
+/* ft_tracker_options.weight_precision */
+#define FT_WEIGHTS_FLOAT 0
+#define FT_WEIGHTS_HALF 1
 
 /* What the last update did with its input (see Robustness and Back-of-hand markers above).
  * Set struct_size (ft_frame_info_init) before ft_tracker_get_frame_info. */
@@ -170,7 +178,7 @@ typedef enum ft_engine {
   FT_ENGINE_UNREAL = 2  /* left-handed, +Z up, centimetres */
 } ft_engine;
 
-/* "0.2.0", and 200 (MAJOR * 10000 + MINOR * 100 + PATCH) for this library. */
+/* "0.2.1", and 201 (MAJOR * 10000 + MINOR * 100 + PATCH) for this library. */
 FT_API const char* ft_version(void);
 FT_API int ft_version_number(void);
 FT_API const char* ft_status_string(ft_status status);

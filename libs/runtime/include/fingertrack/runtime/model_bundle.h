@@ -39,6 +39,7 @@
 // This header is torch-free on purpose: learn, eval and the runtime include it widely.
 #include <Eigen/Core>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -56,11 +57,14 @@ Activation parse_activation(const std::string& text, const std::string& where);
 
 // A weight matrix in the order the runtime's AVX2 kernel reads it, with the shape it was
 // packed from (pack_weights); empty: not packed. The layers' `*_packed` members are a runtime
-// cache beside their W: they change no result, and model files, checkpoints and the
-// TorchScript never see them.
+// cache beside their W: in float they change no result, and model files, checkpoints and the
+// TorchScript never see them. `half` holds the same layout in IEEE half precision instead of
+// `data` (pack_weights with WeightPrecision::kHalf): each weight rounded to the nearest half,
+// converted back exactly and accumulated in float.
 struct PackedMatrix {
   int rows = 0, cols = 0;
   std::vector<float> data;
+  std::vector<uint16_t> half;
 };
 
 struct DenseLayer {
@@ -323,11 +327,23 @@ int marker_net_scratch_size(const ModelBundle& b);
 void marker_net_step(const ModelBundle& b, const float* in, const float* state_in, float* out,
                      float* state_out, float* scratch);
 
+// Precision of the packed weights the per-frame forward passes multiply by (accumulation is
+// float either way). kHalf: each weight rounded to IEEE half (relative change <= 2^-11), half
+// the memory traffic; needs F16C (else packed in float). Measured in
+// docs/results/runtime-speed.md.
+enum class WeightPrecision { kFloat, kHalf };
+const char* to_string(WeightPrecision p);  // "float" / "half"
+// "float" / "half"; throws InputError(where, ...) naming the expected values otherwise.
+WeightPrecision parse_weight_precision(const std::string& text, const std::string& where);
+
 // Fills every layer's packed copy (the joint net and the marker net of any kind) on a CPU
-// with the AVX2 kernel; a no-op elsewhere. Results stay the same bit for bit; the per-frame
-// forward passes run faster (bench_runtime). Call it after the last change of the weights: a
-// packed copy does not follow later edits of W (a copy packed from another shape is ignored;
-// one of the same shape is used as it is). The Tracker packs its own copy of the bundle.
-void pack_weights(ModelBundle* b);
+// with the AVX2 kernel; a no-op elsewhere. In float, results stay the same bit for bit; the
+// per-frame forward passes run faster (bench_runtime). kHalf: the copies in half precision
+// where the CPU has F16C and every weight of the matrix fits in a half (|w| <= 65504), float
+// otherwise; results move by the weights' rounding. Call it after the last change of the
+// weights: a packed copy does not follow later edits of W (a copy packed from another shape is
+// ignored; one of the same shape is used as it is). The Tracker packs its own copy of the
+// bundle (TrackerOptions::weight_precision).
+void pack_weights(ModelBundle* b, WeightPrecision precision = WeightPrecision::kFloat);
 
 }  // namespace fingertrack

@@ -82,6 +82,11 @@ struct TrackerOptions {
   // file's classical_blend says (ModelBundle::classical_blend; no effect on a model without
   // one). false: the network's estimate alone (the "direct" filler).
   bool use_classical_blend = true;
+  // Precision of the networks' weights in the per-frame products (pack_weights; float
+  // accumulation either way). kHalf rounds each weight to IEEE half: faster (the weights
+  // stream at half the bytes), outputs move by ~1e-4 relative; float where the CPU lacks F16C.
+  // Speed and the evaluate figures of both: docs/results/runtime-speed.md.
+  WeightPrecision weight_precision = WeightPrecision::kFloat;
 
   // Throws InputError("tracker options", ...) naming the field, its value and the rule.
   void validate() const;
