@@ -1,6 +1,9 @@
 // Per-frame latency of the real-time Tracker (one hand, batch 1, one thread) on the reference
 // models, beside the same two networks run through the TorchScript interpreter, measured in
-// the same run. Counters: median_us and p99_us of single frames; frames_per_s for two hands.
+// the same run. Counters: median_us and p99_us of single frames (BM_TrackerFrame also the
+// floor_* of each frame's fastest pass and the frames whose visible set changed, to tell the
+// pipeline's tail from the machine's); frames_per_s for two hands. half = 1: half-precision
+// weights (TrackerOptions::weight_precision).
 // gru = 1: the recurrent marker net of configs/train/gru.toml's size (one GRU layer of 128
 // hidden, a dense head of 200, 200 that also sees the inputs, mask and time-since-seen
 // inputs: 5M = 45 inputs) with random weights in front of the reference joint net; its
@@ -141,6 +144,10 @@ void BM_TrackerFrame(benchmark::State& state) {
   f.rss_tracker_kb = rss_kb();
   const std::vector<uint8_t>& vis = occluded ? f.occl : f.full;
   std::vector<double> us, us_change, us_same;  // all frames; visible set changed or not
+  // Per frame of the fixture, the fastest of its passes (the loop replays the T frames ~50
+  // times): the frame's own cost without preemption. Its p99 is the pipeline's tail; the
+  // rest of p99_us is the machine's (interrupts, the other processes on the core).
+  std::vector<double> floor_us(size_t(f.T), 1e30);
   us.reserve(1 << 20);
   us_change.reserve(1 << 18);
   us_same.reserve(1 << 20);
@@ -157,6 +164,7 @@ void BM_TrackerFrame(benchmark::State& state) {
     const double s = std::chrono::duration<double>(t1 - t0).count();
     state.SetIterationTime(s);
     if (us.size() < us.capacity()) us.push_back(s * 1e6);
+    floor_us[k] = std::min(floor_us[k], s * 1e6);
     const bool change = !std::equal(&vis[k * f.M], &vis[k * f.M] + f.M, &vis[prev * f.M]);
     std::vector<double>& split = change ? us_change : us_same;
     if (split.size() < split.capacity()) split.push_back(s * 1e6);
@@ -175,6 +183,14 @@ void BM_TrackerFrame(benchmark::State& state) {
     state.counters["same_median_us"] = us_same[us_same.size() / 2];
     state.counters["same_p99_us"] =
         us_same[std::min(us_same.size() - 1, size_t(0.99 * double(us_same.size())))];
+  }
+  floor_us.erase(std::remove(floor_us.begin(), floor_us.end(), 1e30), floor_us.end());
+  if (!floor_us.empty()) {
+    std::sort(floor_us.begin(), floor_us.end());
+    state.counters["floor_median_us"] = floor_us[floor_us.size() / 2];
+    state.counters["floor_p99_us"] =
+        floor_us[std::min(floor_us.size() - 1, size_t(0.99 * double(floor_us.size())))];
+    state.counters["floor_max_us"] = floor_us.back();
   }
   state.counters["rss_start_MB"] = f.rss_start_kb / 1024.0;
   state.counters["rss_after_tracker_MB"] = f.rss_tracker_kb / 1024.0;

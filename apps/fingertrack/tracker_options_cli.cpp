@@ -46,7 +46,7 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
            o->weight_precision = parse_weight_precision(text, "--weight-precision");
          },
          std::string("Precision of the networks' weights per frame: float or half (IEEE half, "
-                     "float accumulation: faster, outputs move ~1e-4 relative; default ") +
+                     "float accumulation: faster, the outputs move a little; default ") +
              to_string(o->weight_precision) + ")");
 }
 

@@ -1,6 +1,7 @@
 // `fingertrack track`: a recording replayed through the runtime into a BVH and a session file.
 #include <gmock/gmock.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -215,6 +216,33 @@ TEST_F(Track, OcclusionScenarioAndOptions) {
   int64_t filled = 0;
   for (uint8_t f : s.pred_filled) filled += f;
   EXPECT_GT(filled, 2 * 140);  // two extra hidden markers per frame
+}
+
+// --weight-precision half: the same session within 2e-3 rad per angle (the C API test's
+// bound; the weights move by <= 2^-11 relative), not the same bits; a bad value names the flag.
+TEST_F(Track, WeightPrecision) {
+  const std::string base = "track --model " + model() + " --in " + dir_.file("rec.csv") +
+                           " --occlude per-frame-k2 --seed 3 --h5 ";
+  auto r = run_cli(base + dir_.file("float.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_cli(base + dir_.file("half.h5") + " --weight-precision half");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Session a = read_session(dir_.file("float.h5")), b = read_session(dir_.file("half.h5"));
+  ASSERT_EQ(a.pred_angles.size(), b.pred_angles.size());
+  ASSERT_FALSE(a.pred_angles.empty());
+  float worst = 0.0f;
+  for (size_t i = 0; i < a.pred_angles.size(); ++i)
+    worst = std::max(worst, std::fabs(a.pred_angles[i] - b.pred_angles[i]));
+  EXPECT_LT(worst, 2e-3f);
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+      __builtin_cpu_supports("f16c"))
+    EXPECT_NE(a.pred_angles, b.pred_angles);  // the half kernels ran
+#endif
+  r = run_cli(base + dir_.file("x.h5") + " --weight-precision int8");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--weight-precision"));
+  EXPECT_THAT(r.output, HasSubstr("\"half\""));
 }
 
 TEST_F(Track, TakesTheImportOptionsOfFuse) {

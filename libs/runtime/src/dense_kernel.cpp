@@ -265,9 +265,10 @@ __attribute__((target("avx2,fma,f16c"))) void dense_half_packed(const uint16_t* 
 }
 #endif
 
+// What pack_dense(W) packs in: the innermost PackPrecisionScope's precision on this thread.
 thread_local WeightPrecision g_pack_precision = WeightPrecision::kFloat;
 
-// Fills `out` (packed_dense_size values) with W in the packed layout.
+// Writes W in the packed layout into p (packed_dense_size values, zeros for the padding).
 template <typename T, typename Convert>
 void pack_layout(const Eigen::MatrixXf& W, T* p, Convert convert) {
   const int rows = int(W.rows()), cols = int(W.cols());

@@ -125,9 +125,9 @@ typedef struct ft_tracker_options {
   int use_classical_blend;          /* 1: filled markers blended with the affine combination as the
                                        model's classical_blend says (default 1; since 0.2.1) */
   int weight_precision;             /* FT_WEIGHTS_FLOAT or FT_WEIGHTS_HALF: the networks' weights
-                                       in IEEE half, float accumulation (faster; outputs move
-                                       ~1e-4 relative; float without F16C). Default: the C++
-                                       TrackerOptions' (since 0.2.1) */
+                                       in IEEE half, float accumulation (faster; the outputs
+                                       move a little; float without F16C). Default
+                                       FT_WEIGHTS_FLOAT (since 0.2.1) */
 } ft_tracker_options;
 
 /* ft_tracker_options.weight_precision */

@@ -84,8 +84,9 @@ struct TrackerOptions {
   bool use_classical_blend = true;
   // Precision of the networks' weights in the per-frame products (pack_weights; float
   // accumulation either way). kHalf rounds each weight to IEEE half: faster (the weights
-  // stream at half the bytes), outputs move by ~1e-4 relative; float where the CPU lacks F16C.
-  // Speed and the evaluate figures of both: docs/results/runtime-speed.md.
+  // stream at half the bytes), the outputs move a little (evaluate: every RMSE by < 0.1 %, one
+  // worst-frame joint maximum by 1.1 %, hence not the default); float where the CPU lacks
+  // F16C. Speed and the evaluate figures of both: docs/results/runtime-speed.md.
   WeightPrecision weight_precision = WeightPrecision::kFloat;
 
   // Throws InputError("tracker options", ...) naming the field, its value and the rule.
