@@ -166,6 +166,10 @@ __attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int r
 // Half-precision weights (PackedMatrix::half, the same layout): the float kernels above with
 // each load converted exactly (vcvtph2ps), the same operations in the same order per output,
 // so the result is theirs on round_to_half(W), bit for bit. Accumulation stays float.
+// (g++ 12 warns about the _mm512_undefined_ps inside _mm512_cvtph_ps: a false positive, the
+// mask keeps every lane.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 template <int NB>
 __attribute__((target("avx512f"))) inline void chunk_avx512_half(const uint16_t* w, int cols,
                                                                 const float* x, const float* b,
@@ -184,6 +188,7 @@ __attribute__((target("avx512f"))) inline void chunk_avx512_half(const uint16_t*
 #pragma GCC unroll 8
   for (int k = 0; k < 2 * NB; ++k) _mm512_storeu_ps(y + 16 * k, a[k]);
 }
+#pragma GCC diagnostic pop
 
 __attribute__((target("avx2,fma,f16c"))) inline __m256 load8_half(const uint16_t* w) {
   return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(w)));
