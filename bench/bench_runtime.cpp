@@ -330,6 +330,32 @@ void BM_TwoHands(benchmark::State& state) {
 }
 BENCHMARK(BM_TwoHands)->UseManualTime()->MinTime(2.0);
 
+// The machine's own tail, for reading the p99 figures above: a fixed chain of dependent
+// multiply-adds in registers (no memory, no allocation, nothing of the tracker), timed like
+// BM_TrackerFrame. 2500 / 6200 steps take ~10 / ~25 us on the project's VM: their p99 is
+// what any computation of that length gets on that core (interrupts, the hypervisor, other
+// processes).
+void BM_MachineControl(benchmark::State& state) {
+  const int n = int(state.range(0));
+  std::vector<double> us;
+  us.reserve(1 << 20);
+  double x = 1.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < n; ++i) {
+      x = x * 0.9999999 + 1e-7;
+      asm volatile("" : "+x"(x));  // one dependent step each: not folded or vectorized
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    const double sec = std::chrono::duration<double>(t1 - t0).count();
+    state.SetIterationTime(sec);
+    if (us.size() < us.capacity()) us.push_back(sec * 1e6);
+  }
+  benchmark::DoNotOptimize(x);
+  report_percentiles(state, us);
+}
+BENCHMARK(BM_MachineControl)->Arg(2500)->Arg(6200)->ArgName("steps")->UseManualTime()->MinTime(2.0);
+
 }  // namespace
 }  // namespace fingertrack
 
