@@ -1,0 +1,28 @@
+#pragma once
+// One finger chain of a hand model and the least squares that points its segments along
+// given directions (retargeting by geometry, see retarget.h). Few DoFs per chain: its own
+// small dense Levenberg-Marquardt, not fusion's Ceres problem.
+#include <Eigen/Geometry>
+#include <utility>
+#include <vector>
+
+#include "fingertrack/hand/hand_model.h"
+
+namespace fingertrack::sim::detail {
+
+struct Chain {
+  std::vector<int> bones;        // model bones from the first joint (level 1) to the leaf
+  std::vector<int> src;          // per chain bone: source joint index, -1 unmapped
+  std::vector<int> dofs;         // model DoF indices of the chain, in order
+  std::vector<std::pair<int, int>> segments;  // chain positions (a, c) of consecutive mapped joints
+  Eigen::Isometry3d X_H_base = Eigen::Isometry3d::Identity();  // parent of the first bone, rest
+};
+
+// Chain FK: joint positions in H of every chain bone for chain angles q.
+void chain_positions(const HandModel& m, const Chain& c, const double* q, std::vector<Eigen::Vector3d>* p);
+
+// Levenberg-Marquardt on the chain angles q (warm start in, solution out) so that the
+// segments point along `target` (unit vectors in H, one per segment).
+void solve_chain(const HandModel& m, const Chain& c, const std::vector<Eigen::Vector3d>& target, double* q);
+
+}  // namespace fingertrack::sim::detail
