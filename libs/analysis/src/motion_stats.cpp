@@ -232,24 +232,31 @@ MotionSource load_motion_source(const std::string& path, const MotionStatsOption
   return src;
 }
 
-MotionStats motion_stats(const MotionSource& src, const MotionStatsOptions& o) {
-  o.validate();
-  const int J = int(src.joint_names.size());
-  FT_CHECK_INPUT(J > 0 && src.num_frames() > 1, src.path, "has no angles to describe");
-  MotionStats st;
-  st.source = src.path;
-  st.angles = src.angles;
-  st.frames = src.num_frames();
-  st.duration_s = src.duration_s();
-  st.clips = int(src.clips.size());
-  st.joint_names = src.joint_names;
-  st.dofs.resize(size_t(J));
+namespace {
 
-  // Moments, correlation, PCA.
-  Eigen::VectorXd sum = Eigen::VectorXd::Zero(J);
-  Eigen::MatrixXd sxx = Eigen::MatrixXd::Zero(J, J);
-  std::vector<std::vector<float>> values(static_cast<size_t>(J)), speeds(static_cast<size_t>(J));
-  for (int j = 0; j < J; ++j) values[size_t(j)].reserve(size_t(st.frames));
+// Velocity spectrum windows: clip, first frame, length.
+struct Window {
+  size_t clip;
+  int64_t start;
+  int n;
+};
+
+// Per DoF: every usable frame's value and its speed (finite difference), and the sums of
+// the moments.
+struct Samples {
+  Eigen::VectorXd sum;
+  Eigen::MatrixXd sxx;
+  std::vector<std::vector<float>> values, speeds;
+};
+
+Samples collect_samples(const MotionSource& src, int J, int64_t frames) {
+  Samples smp{Eigen::VectorXd::Zero(J), Eigen::MatrixXd::Zero(J, J), std::vector<std::vector<float>>(size_t(J)),
+              std::vector<std::vector<float>>(size_t(J))};
+  Eigen::VectorXd& sum = smp.sum;
+  Eigen::MatrixXd& sxx = smp.sxx;
+  std::vector<std::vector<float>>& values = smp.values;
+  std::vector<std::vector<float>>& speeds = smp.speeds;
+  for (int j = 0; j < J; ++j) values[size_t(j)].reserve(size_t(frames));
   Eigen::VectorXd x(J);
   for (const AngleClip& c : src.clips) {
     for (int64_t t = 0; t < c.num_frames; ++t) {
@@ -264,9 +271,20 @@ MotionStats motion_stats(const MotionSource& src, const MotionStatsOptions& o) {
       sxx.noalias() += x * x.transpose();
     }
   }
+  return smp;
+}
+
+struct Moments {
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd cov;
+};
+
+// Mean and covariance of the angles, their correlation and PCA.
+Moments correlation_and_pca(const Samples& smp, int J, MotionStats* out) {
+  MotionStats& st = *out;
   const double n = double(st.frames);
-  const Eigen::VectorXd mean = sum / n;
-  const Eigen::MatrixXd cov = sxx / n - mean * mean.transpose();
+  const Eigen::VectorXd mean = smp.sum / n;
+  const Eigen::MatrixXd cov = smp.sxx / n - mean * mean.transpose();
   st.correlation = Eigen::MatrixXd::Zero(J, J);
   for (int a = 0; a < J; ++a)
     for (int b = 0; b < J; ++b) {
@@ -291,7 +309,17 @@ MotionStats motion_stats(const MotionSource& src, const MotionStatsOptions& o) {
       break;
     }
   }
+  return {mean, cov};
+}
 
+// Per DoF: moments, range, quantiles of the values and the speeds.
+void dof_distributions(const MotionSource& src, const Moments& mo, Samples* smp, MotionStats* out) {
+  MotionStats& st = *out;
+  const Eigen::VectorXd& mean = mo.mean;
+  const Eigen::MatrixXd& cov = mo.cov;
+  const int J = int(src.joint_names.size());
+  std::vector<std::vector<float>>& values = smp->values;
+  std::vector<std::vector<float>>& speeds = smp->speeds;
   for (int j = 0; j < J; ++j) {
     DofStats& d = st.dofs[size_t(j)];
     d.name = src.joint_names[size_t(j)];
@@ -309,14 +337,10 @@ MotionStats motion_stats(const MotionSource& src, const MotionStatsOptions& o) {
     d.speed_rms = speeds[size_t(j)].empty() ? 0.0 : std::sqrt(s2 / double(speeds[size_t(j)].size()));
     d.speed_quantiles = quantiles_of(std::move(speeds[size_t(j)]));
   }
+}
 
-  // Velocity spectra: Hann windows of kWindowS seconds (half overlap) of the first
-  // difference, so the bins are the same in Hz whatever the rate.
-  struct Window {
-    size_t clip;
-    int64_t start;
-    int n;
-  };
+// Windows of kWindowS seconds (half overlap), at most kMaxWindows evenly spread.
+std::vector<Window> spectrum_windows(const MotionSource& src) {
   std::vector<Window> windows;
   for (size_t c = 0; c < src.clips.size(); ++c) {
     const int n = std::max(8, int(std::lround(kWindowS * src.clips[c].fps)));
@@ -328,6 +352,15 @@ MotionStats motion_stats(const MotionSource& src, const MotionStatsOptions& o) {
       kept.push_back(windows[size_t(double(k) * double(windows.size()) / kMaxWindows)]);
     windows = std::move(kept);
   }
+  return windows;
+}
+
+// Velocity spectra: Hann windows of the first difference, so the bins are the same in Hz
+// whatever the rate.
+void velocity_spectra(const MotionSource& src, MotionStats* out) {
+  MotionStats& st = *out;
+  const int J = int(src.joint_names.size());
+  const std::vector<Window> windows = spectrum_windows(src);
   struct Tables {
     std::vector<double> cosv, sinv, hann;
   };
@@ -384,14 +417,13 @@ MotionStats motion_stats(const MotionSource& src, const MotionStatsOptions& o) {
       d.spectrum[b] = power_sum[size_t(j)] > 0 ? band[size_t(j)][size_t(b)] / power_sum[size_t(j)] : 0.0;
     d.spectrum_centroid_hz = power_sum[size_t(j)] > 0 ? centroid_num[size_t(j)] / power_sum[size_t(j)] : 0.0;
   }
+}
 
-  for (const auto& [group, ab] : physiology_pairs()) {
-    const int a = find_dof(st.joint_names, ab.first), b = find_dof(st.joint_names, ab.second);
-    if (a >= 0 && b >= 0) st.pairs.push_back({group, ab.first, ab.second, st.correlation(a, b)});
-  }
-
-  // Even subsample of the poses for coverage.
-  const int64_t K = std::min<int64_t>(o.coverage_samples, st.frames);
+// Even subsample of the poses for coverage.
+void coverage_sample(const MotionSource& src, int64_t samples, MotionStats* out) {
+  MotionStats& st = *out;
+  const int J = int(src.joint_names.size());
+  const int64_t K = std::min<int64_t>(samples, st.frames);
   st.sample.reserve(size_t(K * J));
   int64_t next = 0, seen = 0, taken = 0;
   for (const AngleClip& c : src.clips) {
@@ -402,6 +434,32 @@ MotionStats motion_stats(const MotionSource& src, const MotionStatsOptions& o) {
       next = int64_t(double(taken) * double(st.frames) / double(K));
     }
   }
+}
+
+}  // namespace
+
+MotionStats motion_stats(const MotionSource& src, const MotionStatsOptions& o) {
+  o.validate();
+  const int J = int(src.joint_names.size());
+  FT_CHECK_INPUT(J > 0 && src.num_frames() > 1, src.path, "has no angles to describe");
+  MotionStats st;
+  st.source = src.path;
+  st.angles = src.angles;
+  st.frames = src.num_frames();
+  st.duration_s = src.duration_s();
+  st.clips = int(src.clips.size());
+  st.joint_names = src.joint_names;
+  st.dofs.resize(size_t(J));
+  Samples smp = collect_samples(src, J, st.frames);
+  const Moments mo = correlation_and_pca(smp, J, &st);
+  dof_distributions(src, mo, &smp, &st);
+  velocity_spectra(src, &st);
+  for (const auto& [group, ab] : physiology_pairs()) {
+    const int a = find_dof(st.joint_names, ab.first), b = find_dof(st.joint_names, ab.second);
+    if (a >= 0 && b >= 0) st.pairs.push_back({group, ab.first, ab.second, st.correlation(a, b)});
+  }
+
+  coverage_sample(src, o.coverage_samples, &st);
   return st;
 }
 

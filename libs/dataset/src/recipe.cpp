@@ -74,6 +74,154 @@ void read_fusion(TomlReader& r, Recipe* rec) {
   rec->fusion_key = key.str();
 }
 
+// The recipe-wide keys: calibration scope and [fusion].
+void read_scope_and_fusion(TomlReader& r, const std::string& path, Recipe* out) {
+  Recipe& rec = *out;
+  const std::string scope = r.get_string("calibration", "subject");
+  bool known_scope = false;
+  for (CalibrationScope c : {CalibrationScope::kSubject, CalibrationScope::kTake, CalibrationScope::kSubjectTrain})
+    if (scope == to_string(c)) {
+      rec.calibration = c;
+      known_scope = true;
+    }
+  if (!known_scope) r.fail("calibration", "must be \"subject\", \"subject-train\" or \"take\", not '" + scope + "'");
+  if (const toml::table* t = r.table("fusion")) {
+    TomlReader fr(*t, path, "fusion");
+    read_fusion(fr, &rec);
+  } else {
+    const toml::table none;
+    TomlReader fr(none, path, "fusion");
+    read_fusion(fr, &rec);
+  }
+}
+
+Defaults read_defaults(TomlReader& r, const std::string& path, const std::string& dir) {
+  Defaults d;
+  if (const toml::table* t = r.table("defaults")) {
+    TomlReader dr(*t, path, "defaults");
+    d.hand = read_path(dr, "hand", dir, "");
+    d.map = read_path(dr, "map", dir, "");
+    d.units = dr.get_string("units", "");
+    d.marker_rate = dr.get_double("marker_rate", 0.0);
+    d.fps = dr.get_double("fps", 0.0);
+    dr.finish();
+  }
+  return d;
+}
+
+void read_simulate(TomlReader& r, const std::string& path, Recipe* out) {
+  Recipe& rec = *out;
+  if (const toml::table* t = r.table("simulate")) {
+    TomlReader sr(*t, path, "simulate");
+    rec.simulated = true;
+    FT_CHECK_INPUT(sr.has("scenario"), sr.where(), "'simulate.scenario' is missing (the simulator scenario config)");
+    rec.simulate.scenario = read_path(sr, "scenario", rec.dir, "");
+    rec.simulate.minutes = sr.get_double("minutes", kNaN);
+    rec.simulate.seed = sr.get_int("seed", -1);
+    if (!std::isnan(rec.simulate.minutes) && !(rec.simulate.minutes > 0)) sr.fail("minutes", "must be > 0");
+    if (rec.simulate.seed < -1) sr.fail("seed", "must be >= 0");
+    sr.finish();
+  }
+}
+
+void read_subjects(TomlReader& r, const std::string& path, const Defaults& d, Recipe* out) {
+  Recipe& rec = *out;
+  if (const toml::array* a = r.array("subjects")) {
+    for (size_t i = 0; i < a->size(); ++i) {
+      const toml::table* t = (*a)[i].as_table();
+      const std::string prefix = "subjects[" + std::to_string(i) + "]";
+      FT_CHECK_INPUT(t, toml_where(path, &(*a)[i]), "'", prefix, "' must be a table ([[subjects]])");
+      TomlReader sr(*t, path, prefix);
+      SubjectSpec s;
+      s.name = sr.get_string("name", "");
+      if (s.name.empty()) sr.fail("name", "is missing or empty");
+      if (rec.subject(s.name)) sr.fail("name", "'" + s.name + "' is declared twice");
+      s.hand = read_path(sr, "hand", rec.dir, d.hand);
+      sr.finish();
+      rec.subjects.push_back(s);
+    }
+  }
+}
+
+// One [[takes]] entry; `names` holds the names of the takes before it.
+TakeSpec read_take(const toml::table* t, const std::string& path, const std::string& prefix, const Defaults& d,
+                   const Recipe& rec, std::set<std::string>* names_out) {
+  std::set<std::string>& names = *names_out;
+  TomlReader tr(*t, path, prefix);
+  TakeSpec k;
+  k.where = tr.where();
+  k.key = prefix;
+  FT_CHECK_INPUT(tr.has("markers"), k.where, "'", prefix, ".markers' is missing (the take's marker file)");
+  k.markers = read_path(tr, "markers", rec.dir, "");
+  k.glove = read_path(tr, "glove", rec.dir, "");
+  k.name = tr.get_string("name", fs::path(k.markers).stem().string());
+  if (k.name.empty() || k.name.find_first_of("/\\ \t") != std::string::npos || k.name[0] == '.')
+    tr.fail("name", "'" + k.name + "' must be a plain file name (no '/', spaces or leading '.')");
+  if (!names.insert(k.name).second)
+    tr.fail("name", "'" + k.name + "' is used by another take (give each take its own name)");
+  k.subject = tr.get_string("subject", "");
+  if (k.subject.empty()) tr.fail("subject", "is missing (a subject declared in [[subjects]])");
+  const SubjectSpec* subj = rec.subject(k.subject);
+  if (!subj) tr.fail("subject", "'" + k.subject + "' is not declared in [[subjects]]");
+  k.split = tr.get_string("split", "");
+  if (!known_split(k.split)) tr.fail("split", "must be train, val or test, not '" + k.split + "'");
+  k.hand = read_path(tr, "hand", rec.dir, subj->hand.empty() ? d.hand : subj->hand);
+  if (k.hand.empty()) tr.fail("hand", "is missing (the hand model config; also settable in [defaults] or [[subjects]])");
+  k.map = read_path(tr, "map", rec.dir, d.map);
+  k.units = tr.get_string("units", d.units);
+  k.marker_rate = tr.get_double("marker_rate", d.marker_rate);
+  k.fps = tr.get_double("fps", d.fps);
+  k.offset_ms = tr.get_double("offset_ms", kNaN);
+  if (k.marker_rate < 0) tr.fail("marker_rate", "must be >= 0");
+  if (k.fps < 0 || k.fps > 10000) tr.fail("fps", "must be in [0, 10000] Hz");
+  k.start_s = tr.get_double("start_s", kNaN);
+  k.end_s = tr.get_double("end_s", kNaN);
+  if (!std::isnan(k.start_s) && !std::isnan(k.end_s) && !(k.start_s < k.end_s))
+    tr.fail("end_s", "must be after start_s (" + std::to_string(k.start_s) + " s)");
+  if (tr.has("calibration_pose")) {
+    double lo = kNaN, hi = kNaN;
+    tr.get_range("calibration_pose", &lo, &hi);
+    if (!(lo < hi)) tr.fail("calibration_pose", "must be [begin_s, end_s] with begin < end");
+    k.pose_begin_s = lo;
+    k.pose_end_s = hi;
+  }
+  tr.finish();
+  return k;
+}
+
+// Time ranges of one marker file may not overlap: the same frames in two sessions would
+// be in two splits (or twice in one).
+void check_take_overlaps(const Recipe& rec) {
+  std::map<std::string, std::vector<const TakeSpec*>> by_file;
+  for (const TakeSpec& k : rec.takes) by_file[canonical_or_self(k.markers)].push_back(&k);
+  for (auto& [file, list] : by_file) {
+    for (size_t i = 0; i < list.size(); ++i) {
+      for (size_t j = 0; j < i; ++j) {
+        const TakeSpec& a = *list[j];
+        const TakeSpec& b = *list[i];
+        const double a0 = std::isnan(a.start_s) ? -INFINITY : a.start_s, a1 = std::isnan(a.end_s) ? INFINITY : a.end_s;
+        const double b0 = std::isnan(b.start_s) ? -INFINITY : b.start_s, b1 = std::isnan(b.end_s) ? INFINITY : b.end_s;
+        if (a0 < b1 && b0 < a1)
+          throw InputError(b.where, "'" + b.key + ".start_s' / end_s: take '" + b.name + "' overlaps take '" + a.name + "' of the same marker file " +
+                                        fs::path(file).filename().string() + " (give disjoint start_s / end_s)");
+      }
+    }
+  }
+}
+
+// Leakage: a subject in train and test.
+void check_subject_leakage(const Recipe& rec) {
+  if (!rec.allow_subject_overlap) {
+    for (const TakeSpec& k : rec.takes) {
+      if (k.split != "test") continue;
+      for (const TakeSpec& o : rec.takes)
+        if (o.split == "train" && o.subject == k.subject)
+          throw InputError(k.where, "'" + k.key + ".split' = test leaks: subject '" + k.subject +
+                                        "' is also in train (take '" + o.name + "'); set allow_subject_overlap = true to allow it");
+    }
+  }
+}
+
 }  // namespace
 
 const char* to_string(CalibrationScope scope) {
@@ -110,61 +258,10 @@ Recipe parse_recipe(const std::string& text, const std::string& path) {
   if (rec.name.empty()) rec.name = fs::path(rec.dir).filename().string();
   rec.description = r.get_string("description", "");
   rec.allow_subject_overlap = r.get_bool("allow_subject_overlap", false);
-  const std::string scope = r.get_string("calibration", "subject");
-  bool known_scope = false;
-  for (CalibrationScope c : {CalibrationScope::kSubject, CalibrationScope::kTake, CalibrationScope::kSubjectTrain})
-    if (scope == to_string(c)) {
-      rec.calibration = c;
-      known_scope = true;
-    }
-  if (!known_scope) r.fail("calibration", "must be \"subject\", \"subject-train\" or \"take\", not '" + scope + "'");
-  if (const toml::table* t = r.table("fusion")) {
-    TomlReader fr(*t, path, "fusion");
-    read_fusion(fr, &rec);
-  } else {
-    const toml::table none;
-    TomlReader fr(none, path, "fusion");
-    read_fusion(fr, &rec);
-  }
-
-  Defaults d;
-  if (const toml::table* t = r.table("defaults")) {
-    TomlReader dr(*t, path, "defaults");
-    d.hand = read_path(dr, "hand", rec.dir, "");
-    d.map = read_path(dr, "map", rec.dir, "");
-    d.units = dr.get_string("units", "");
-    d.marker_rate = dr.get_double("marker_rate", 0.0);
-    d.fps = dr.get_double("fps", 0.0);
-    dr.finish();
-  }
-
-  if (const toml::table* t = r.table("simulate")) {
-    TomlReader sr(*t, path, "simulate");
-    rec.simulated = true;
-    FT_CHECK_INPUT(sr.has("scenario"), sr.where(), "'simulate.scenario' is missing (the simulator scenario config)");
-    rec.simulate.scenario = read_path(sr, "scenario", rec.dir, "");
-    rec.simulate.minutes = sr.get_double("minutes", kNaN);
-    rec.simulate.seed = sr.get_int("seed", -1);
-    if (!std::isnan(rec.simulate.minutes) && !(rec.simulate.minutes > 0)) sr.fail("minutes", "must be > 0");
-    if (rec.simulate.seed < -1) sr.fail("seed", "must be >= 0");
-    sr.finish();
-  }
-
-  if (const toml::array* a = r.array("subjects")) {
-    for (size_t i = 0; i < a->size(); ++i) {
-      const toml::table* t = (*a)[i].as_table();
-      const std::string prefix = "subjects[" + std::to_string(i) + "]";
-      FT_CHECK_INPUT(t, toml_where(path, &(*a)[i]), "'", prefix, "' must be a table ([[subjects]])");
-      TomlReader sr(*t, path, prefix);
-      SubjectSpec s;
-      s.name = sr.get_string("name", "");
-      if (s.name.empty()) sr.fail("name", "is missing or empty");
-      if (rec.subject(s.name)) sr.fail("name", "'" + s.name + "' is declared twice");
-      s.hand = read_path(sr, "hand", rec.dir, d.hand);
-      sr.finish();
-      rec.subjects.push_back(s);
-    }
-  }
+  read_scope_and_fusion(r, path, &rec);
+  const Defaults d = read_defaults(r, path, rec.dir);
+  read_simulate(r, path, &rec);
+  read_subjects(r, path, d, &rec);
 
   const toml::array* takes = r.array("takes");
   if (rec.simulated) {
@@ -177,76 +274,11 @@ Recipe parse_recipe(const std::string& text, const std::string& path) {
     const toml::table* t = (*takes)[i].as_table();
     const std::string prefix = "takes[" + std::to_string(i) + "]";
     FT_CHECK_INPUT(t, toml_where(path, &(*takes)[i]), "'", prefix, "' must be a table ([[takes]])");
-    TomlReader tr(*t, path, prefix);
-    TakeSpec k;
-    k.where = tr.where();
-    k.key = prefix;
-    FT_CHECK_INPUT(tr.has("markers"), k.where, "'", prefix, ".markers' is missing (the take's marker file)");
-    k.markers = read_path(tr, "markers", rec.dir, "");
-    k.glove = read_path(tr, "glove", rec.dir, "");
-    k.name = tr.get_string("name", fs::path(k.markers).stem().string());
-    if (k.name.empty() || k.name.find_first_of("/\\ \t") != std::string::npos || k.name[0] == '.')
-      tr.fail("name", "'" + k.name + "' must be a plain file name (no '/', spaces or leading '.')");
-    if (!names.insert(k.name).second)
-      tr.fail("name", "'" + k.name + "' is used by another take (give each take its own name)");
-    k.subject = tr.get_string("subject", "");
-    if (k.subject.empty()) tr.fail("subject", "is missing (a subject declared in [[subjects]])");
-    const SubjectSpec* subj = rec.subject(k.subject);
-    if (!subj) tr.fail("subject", "'" + k.subject + "' is not declared in [[subjects]]");
-    k.split = tr.get_string("split", "");
-    if (!known_split(k.split)) tr.fail("split", "must be train, val or test, not '" + k.split + "'");
-    k.hand = read_path(tr, "hand", rec.dir, subj->hand.empty() ? d.hand : subj->hand);
-    if (k.hand.empty()) tr.fail("hand", "is missing (the hand model config; also settable in [defaults] or [[subjects]])");
-    k.map = read_path(tr, "map", rec.dir, d.map);
-    k.units = tr.get_string("units", d.units);
-    k.marker_rate = tr.get_double("marker_rate", d.marker_rate);
-    k.fps = tr.get_double("fps", d.fps);
-    k.offset_ms = tr.get_double("offset_ms", kNaN);
-    if (k.marker_rate < 0) tr.fail("marker_rate", "must be >= 0");
-    if (k.fps < 0 || k.fps > 10000) tr.fail("fps", "must be in [0, 10000] Hz");
-    k.start_s = tr.get_double("start_s", kNaN);
-    k.end_s = tr.get_double("end_s", kNaN);
-    if (!std::isnan(k.start_s) && !std::isnan(k.end_s) && !(k.start_s < k.end_s))
-      tr.fail("end_s", "must be after start_s (" + std::to_string(k.start_s) + " s)");
-    if (tr.has("calibration_pose")) {
-      double lo = kNaN, hi = kNaN;
-      tr.get_range("calibration_pose", &lo, &hi);
-      if (!(lo < hi)) tr.fail("calibration_pose", "must be [begin_s, end_s] with begin < end");
-      k.pose_begin_s = lo;
-      k.pose_end_s = hi;
-    }
-    tr.finish();
-    rec.takes.push_back(k);
+    rec.takes.push_back(read_take(t, path, prefix, d, rec, &names));
   }
   r.finish();
-
-  // Time ranges of one marker file may not overlap: the same frames in two sessions would
-  // be in two splits (or twice in one).
-  std::map<std::string, std::vector<const TakeSpec*>> by_file;
-  for (const TakeSpec& k : rec.takes) by_file[canonical_or_self(k.markers)].push_back(&k);
-  for (auto& [file, list] : by_file) {
-    for (size_t i = 0; i < list.size(); ++i) {
-      for (size_t j = 0; j < i; ++j) {
-        const TakeSpec& a = *list[j];
-        const TakeSpec& b = *list[i];
-        const double a0 = std::isnan(a.start_s) ? -INFINITY : a.start_s, a1 = std::isnan(a.end_s) ? INFINITY : a.end_s;
-        const double b0 = std::isnan(b.start_s) ? -INFINITY : b.start_s, b1 = std::isnan(b.end_s) ? INFINITY : b.end_s;
-        if (a0 < b1 && b0 < a1)
-          throw InputError(b.where, "'" + b.key + ".start_s' / end_s: take '" + b.name + "' overlaps take '" + a.name + "' of the same marker file " +
-                                        fs::path(file).filename().string() + " (give disjoint start_s / end_s)");
-      }
-    }
-  }
-  // Leakage: a subject in train and test.
-  if (!rec.allow_subject_overlap) {
-    for (const TakeSpec& k : rec.takes) {
-      if (k.split != "test") continue;
-      for (const TakeSpec& o : rec.takes)
-        if (o.split == "train" && o.subject == k.subject)
-          throw InputError(k.where, "'" + k.key + ".split' = test leaks: subject '" + k.subject +
-                                        "' is also in train (take '" + o.name + "'); set allow_subject_overlap = true to allow it");
-    }
-  }
+  check_take_overlaps(rec);
+  check_subject_leakage(rec);
   return rec;
 }
 

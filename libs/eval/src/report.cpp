@@ -400,11 +400,8 @@ void shift_markdown(const EvaluationSummary& s, std::ostringstream& o) {
   }
 }
 
-}  // namespace
-
-std::string report_markdown(const EvaluationSummary& s, const std::vector<std::string>& figures) {
-  std::ostringstream o;
-  const PaperFigures p;
+// The run: model, data, seed, tracker settings, and the scenarios' table.
+void header_markdown(const EvaluationSummary& s, std::ostringstream& o) {
   o << "# Evaluation report\n\n";
   o << "- model: `" << s.model << "` (" << s.model_kind << ")\n";
   o << "- dataset: `" << s.dataset << "`, split `" << s.split << "`: " << s.sessions.size()
@@ -422,7 +419,11 @@ std::string report_markdown(const EvaluationSummary& s, const std::vector<std::s
        "method (seed " << s.seed << "); errors are scored on complete frames (every marker recorded, so "
        "its truth is known).\n\n"
     << occlusion::scenario_table_markdown(s.scenarios, s.scenario_options) << "\n";
+}
 
+// Our figures beside the paper's (Pavllo et al. 2018), per method.
+void paper_markdown(const EvaluationSummary& s, std::ostringstream& o) {
+  const PaperFigures p;
   o << "## The paper beside ours\n\n";
   o << "Marker errors in cm, joint errors in degrees. *Occluded, 3D* = Euclidean distance over "
        "the hidden markers only (the honest figure). *All, per coord.* = per-coordinate error "
@@ -470,58 +471,57 @@ std::string report_markdown(const EvaluationSummary& s, const std::vector<std::s
        "left-handed convention (angles about y and z negated), but its rest pose, skeleton "
        "and thumb axes are those of the authors' Perception Neuron glove, not of this hand "
        "model, so its joint row measures that mismatch as much as the network.\n\n";
+}
 
-  for (const auto& scen : s.scenarios) {
-    o << "## Scenario `" << scen << "`\n\n";
-    bool any_markers = false, any_joints = false;
-    int64_t common = -1, hidden = 0;
+// One scenario's marker and joint tables (in-distribution data).
+void scenario_markdown(const EvaluationSummary& s, const std::string& scen, std::ostringstream& o) {
+  o << "## Scenario `" << scen << "`\n\n";
+  bool any_markers = false, any_joints = false;
+  int64_t common = -1, hidden = 0;
+  for (const auto& r : s.results) {
+    if (r.scenario != scen || r.dataset != 0) continue;
+    any_markers = any_markers || r.has_markers;
+    any_joints = any_joints || bool(r.joints);
+    if (r.has_markers && common < 0) {
+      common = r.common.count();
+      hidden = r.common_of;
+    }
+  }
+  if (any_markers) {
+    if (hidden > 0)
+      o << "Common sample set: " << common << " of the " << hidden << " hidden samples ("
+        << fmt(100.0 * double(common) / double(hidden), 1)
+        << " %), those every method below predicted; the *common* columns score each method on "
+           "them, so methods that leave samples unpredicted compare on equal terms.\n\n";
+    o << "| method | hidden samples | occluded 3D RMSE | MAE | p95 | max | all per-coord. RMSE | "
+         "MAE | unpredicted | common: RMSE | MAE |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : s.results) {
-      if (r.scenario != scen || r.dataset != 0) continue;
-      any_markers = any_markers || r.has_markers;
-      any_joints = any_joints || bool(r.joints);
-      if (r.has_markers && common < 0) {
-        common = r.common.count();
-        hidden = r.common_of;
-      }
+      if (r.scenario != scen || !r.has_markers || r.dataset != 0) continue;
+      const ErrorStats oe = r.occluded.euclidean(kCmPerM), ac = r.all.per_coordinate(kCmPerM);
+      const ErrorStats cs = r.common.stats(kCmPerM);
+      o << "| " << r.method << " | " << oe.count << " | " << fmt(oe.rmse) << " | " << fmt(oe.mae)
+        << " | " << fmt(oe.p95) << " | " << fmt(oe.max) << " | " << fmt(ac.rmse, 3) << " | "
+        << fmt(ac.mae, 3) << " | " << r.unpredicted_markers << " | " << fmt(cs.rmse) << " | "
+        << fmt(cs.mae) << " |\n";
     }
-    if (any_markers) {
-      if (hidden > 0)
-        o << "Common sample set: " << common << " of the " << hidden << " hidden samples ("
-          << fmt(100.0 * double(common) / double(hidden), 1)
-          << " %), those every method below predicted; the *common* columns score each method on "
-             "them, so methods that leave samples unpredicted compare on equal terms.\n\n";
-      o << "| method | hidden samples | occluded 3D RMSE | MAE | p95 | max | all per-coord. RMSE | "
-           "MAE | unpredicted | common: RMSE | MAE |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
-      for (const auto& r : s.results) {
-        if (r.scenario != scen || !r.has_markers || r.dataset != 0) continue;
-        const ErrorStats oe = r.occluded.euclidean(kCmPerM), ac = r.all.per_coordinate(kCmPerM);
-        const ErrorStats cs = r.common.stats(kCmPerM);
-        o << "| " << r.method << " | " << oe.count << " | " << fmt(oe.rmse) << " | " << fmt(oe.mae)
-          << " | " << fmt(oe.p95) << " | " << fmt(oe.max) << " | " << fmt(ac.rmse, 3) << " | "
-          << fmt(ac.mae, 3) << " | " << r.unpredicted_markers << " | " << fmt(cs.rmse) << " | "
-          << fmt(cs.mae) << " |\n";
-      }
-      o << "\n";
-    }
-    if (any_joints) {
-      o << "| method | frames | joint RMSE | MAE | max | on frames with hidden markers: RMSE | "
-           "MAE | unpredicted frames |\n|---|---|---|---|---|---|---|---|\n";
-      for (const auto& r : s.results) {
-        if (r.scenario != scen || !r.joints || r.dataset != 0) continue;
-        const ErrorStats a = r.joints->breakdown().overall;
-        const ErrorStats b = r.joints_occluded_frames->breakdown().overall;
-        o << "| " << r.method << " | " << a.count / std::max(1, r.joints->num_dofs()) << " | "
-          << fmt(a.rmse) << " | " << fmt(a.mae) << " | " << fmt(a.max) << " | " << fmt(b.rmse)
-          << " | " << fmt(b.mae) << " | " << r.unpredicted_joint_frames << " |\n";
-      }
-      o << "\n";
-    }
+    o << "\n";
   }
-  shift_markdown(s, o);
-  if (!figures.empty()) {
-    o << "## Figures\n\n";
-    for (const auto& f : figures) o << "![" << f << "](figures/" << f << ")\n\n";
+  if (any_joints) {
+    o << "| method | frames | joint RMSE | MAE | max | on frames with hidden markers: RMSE | "
+         "MAE | unpredicted frames |\n|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : s.results) {
+      if (r.scenario != scen || !r.joints || r.dataset != 0) continue;
+      const ErrorStats a = r.joints->breakdown().overall;
+      const ErrorStats b = r.joints_occluded_frames->breakdown().overall;
+      o << "| " << r.method << " | " << a.count / std::max(1, r.joints->num_dofs()) << " | "
+        << fmt(a.rmse) << " | " << fmt(a.mae) << " | " << fmt(a.max) << " | " << fmt(b.rmse)
+        << " | " << fmt(b.mae) << " | " << r.unpredicted_joint_frames << " |\n";
+    }
+    o << "\n";
   }
+}
+
+void definitions_markdown(std::ostringstream& o) {
   o << "## Definitions\n\n"
        "- Scored frames are complete frames (all markers recorded); a scenario hides markers on "
        "top of the recorded visibility, causally, in time order.\n"
@@ -530,6 +530,21 @@ std::string report_markdown(const EvaluationSummary& s, const std::vector<std::s
        "- Joint errors: per angle, wrapped to (-180, 180], pooled over angles and frames.\n"
        "- Unpredicted: hidden samples a method could not fill (no history yet); not scored. The "
        "common sample set holds the hidden samples every method predicted.\n\n";
+}
+
+}  // namespace
+
+std::string report_markdown(const EvaluationSummary& s, const std::vector<std::string>& figures) {
+  std::ostringstream o;
+  header_markdown(s, o);
+  paper_markdown(s, o);
+  for (const auto& scen : s.scenarios) scenario_markdown(s, scen, o);
+  shift_markdown(s, o);
+  if (!figures.empty()) {
+    o << "## Figures\n\n";
+    for (const auto& f : figures) o << "![" << f << "](figures/" << f << ")\n\n";
+  }
+  definitions_markdown(o);
   if (!s.notes.empty()) {
     o << "## Notes\n\n";
     for (const auto& n : s.notes) o << "- " << n << "\n";

@@ -66,6 +66,10 @@ class ConfigReader {
   void read_model(const toml::table& root, HandModelBuilder* b) const;
   void read_shape(const toml::table& root, HandModelBuilder* b) const;
   void read_bones(const toml::table& root, HandModelBuilder* b);
+  // A bone's 'dofs' axes (0 = x), and their 'limits' / 'limits_deg' appended to b->dofs.
+  std::vector<int> read_dof_axes(const toml::table& t, const std::string& ctx) const;
+  void read_dof_limits(const toml::table& t, const std::string& ctx, const BoneSpec& bone, int b_idx,
+                       const std::vector<int>& axes, HandModelBuilder* b) const;
   void read_markers(const toml::table& root, HandModelBuilder* b) const;
   void read_sensors(const toml::table& root, HandModelBuilder* b) const;
   const toml::array* entries(const toml::table& root, std::string_view key) const;
@@ -233,6 +237,61 @@ void ConfigReader::read_shape(const toml::table& root, HandModelBuilder* b) cons
     fail(t, ctx, "keys 'length_axis' and 'width_axis' must be perpendicular");
 }
 
+std::vector<int> ConfigReader::read_dof_axes(const toml::table& t, const std::string& ctx) const {
+  std::vector<int> axes;
+  if (const toml::node* v = t.get("dofs")) {
+    for (const toml::node& a : array(*v, "dofs", ctx)) {
+      const std::string ax = string_value(a, "dofs", ctx);
+      if (ax != "x" && ax != "y" && ax != "z")
+        fail(&a, ctx, "key 'dofs': axis '" + ax + "' is not one of x, y, z");
+      const int axis = ax[0] - 'x';
+      for (int prev : axes)
+        if (prev == axis) fail(&a, ctx, "key 'dofs': axis '" + ax + "' is listed twice");
+      axes.push_back(axis);
+    }
+  }
+  return axes;
+}
+
+void ConfigReader::read_dof_limits(const toml::table& t, const std::string& ctx, const BoneSpec& bone, int b_idx,
+                                   const std::vector<int>& axes, HandModelBuilder* b) const {
+  bool degrees = false;
+  const toml::node* lim = angle_key(t, "limits", "limits_deg", ctx, &degrees);
+  const std::string lim_key = degrees ? "limits_deg" : "limits";
+  if (!axes.empty() && !lim)
+    fail(&t, ctx, "missing required key 'limits_deg' (or 'limits'): one [min, max] per dof");
+  if (axes.empty() && lim) fail(lim, ctx, "key '" + lim_key + "' given but the bone has no dofs");
+  if (lim) {
+    const toml::array& la = array(*lim, lim_key, ctx);
+    if (la.size() != axes.size())
+      fail(lim, ctx, "key '" + lim_key + "' has " + std::to_string(la.size()) +
+                         " entries, expected one [min, max] per dof (" +
+                         std::to_string(axes.size()) + ")");
+    for (size_t d = 0; d < axes.size(); ++d) {
+      const toml::node& pair_node = *la.get(d);
+      const toml::array* pr = pair_node.as_array();
+      if (!pr || pr->size() != 2)
+        fail(&pair_node, ctx, "key '" + lim_key + "' entry " + std::to_string(d + 1) +
+                                  " must be [min, max]");
+      DofSpec dof;
+      dof.name = bone.name + "." + char('x' + axes[d]);
+      dof.bone = b_idx;
+      dof.axis = axes[d];
+      const double lo = number(*pr->get(0), lim_key, ctx);
+      const double hi = number(*pr->get(1), lim_key, ctx);
+      const std::string what = "key '" + lim_key + "' for " + dof.name + ": [" +
+                               detail::concat(lo) + ", " + detail::concat(hi) + "]";
+      if (lo > hi) fail(&pair_node, ctx, what + " has min > max (a limit needs min <= max)");
+      if (lo > 0 || hi < 0)
+        fail(&pair_node, ctx, what + " excludes 0, the rest pose (a limit needs min <= 0 <= max)");
+      const double f = degrees ? kRadPerDeg : 1.0;
+      dof.lower = lo * f;
+      dof.upper = hi * f;
+      b->dofs.push_back(dof);
+    }
+  }
+}
+
 void ConfigReader::read_bones(const toml::table& root, HandModelBuilder* b) {
   const toml::array* bones = entries(root, "bone");
   if (!bones || bones->empty()) fail(&root, "[[bone]]", "the model needs at least one [[bone]]");
@@ -305,53 +364,8 @@ void ConfigReader::read_bones(const toml::table& root, HandModelBuilder* b) {
     }
 
     bone.first_dof = int(b->dofs.size());
-    std::vector<int> axes;
-    if (const toml::node* v = t.get("dofs")) {
-      for (const toml::node& a : array(*v, "dofs", ctx)) {
-        const std::string ax = string_value(a, "dofs", ctx);
-        if (ax != "x" && ax != "y" && ax != "z")
-          fail(&a, ctx, "key 'dofs': axis '" + ax + "' is not one of x, y, z");
-        const int axis = ax[0] - 'x';
-        for (int prev : axes)
-          if (prev == axis) fail(&a, ctx, "key 'dofs': axis '" + ax + "' is listed twice");
-        axes.push_back(axis);
-      }
-    }
-    bool degrees = false;
-    const toml::node* lim = angle_key(t, "limits", "limits_deg", ctx, &degrees);
-    const std::string lim_key = degrees ? "limits_deg" : "limits";
-    if (!axes.empty() && !lim)
-      fail(&t, ctx, "missing required key 'limits_deg' (or 'limits'): one [min, max] per dof");
-    if (axes.empty() && lim) fail(lim, ctx, "key '" + lim_key + "' given but the bone has no dofs");
-    if (lim) {
-      const toml::array& la = array(*lim, lim_key, ctx);
-      if (la.size() != axes.size())
-        fail(lim, ctx, "key '" + lim_key + "' has " + std::to_string(la.size()) +
-                           " entries, expected one [min, max] per dof (" +
-                           std::to_string(axes.size()) + ")");
-      for (size_t d = 0; d < axes.size(); ++d) {
-        const toml::node& pair_node = *la.get(d);
-        const toml::array* pr = pair_node.as_array();
-        if (!pr || pr->size() != 2)
-          fail(&pair_node, ctx, "key '" + lim_key + "' entry " + std::to_string(d + 1) +
-                                    " must be [min, max]");
-        DofSpec dof;
-        dof.name = bone.name + "." + char('x' + axes[d]);
-        dof.bone = b_idx;
-        dof.axis = axes[d];
-        const double lo = number(*pr->get(0), lim_key, ctx);
-        const double hi = number(*pr->get(1), lim_key, ctx);
-        const std::string what = "key '" + lim_key + "' for " + dof.name + ": [" +
-                                 detail::concat(lo) + ", " + detail::concat(hi) + "]";
-        if (lo > hi) fail(&pair_node, ctx, what + " has min > max (a limit needs min <= max)");
-        if (lo > 0 || hi < 0)
-          fail(&pair_node, ctx, what + " excludes 0, the rest pose (a limit needs min <= 0 <= max)");
-        const double f = degrees ? kRadPerDeg : 1.0;
-        dof.lower = lo * f;
-        dof.upper = hi * f;
-        b->dofs.push_back(dof);
-      }
-    }
+    const std::vector<int> axes = read_dof_axes(t, ctx);
+    read_dof_limits(t, ctx, bone, b_idx, axes, b);
     bone.num_dofs = int(axes.size());
     // Evaluated before push_back: R_HP and p_HP refer into the vectors being grown.
     const Eigen::Matrix3d R_HB = R_HP * bone.R_PB_rest.toRotationMatrix();

@@ -64,11 +64,11 @@ Eigen::Vector3d back_of_hand_H(const HandModel& m) {
   return (marks - palm).dot(B) < 0 ? Eigen::Vector3d(-B) : B;
 }
 
-HandModelCheck check_hand_model(const HandModel& m) {
-  HandModelCheck c;
-  const Rest rest = rest_pose(m);
-  const std::vector<int> align = m.alignment_markers();
-  std::string& t = c.text;
+namespace {
+
+// The model as text: bones with their DoF limits, markers at rest, sensors.
+std::string describe(const HandModel& m, const Rest& rest, const std::vector<int>& align) {
+  std::string t;
   t += "model " + m.name() + " (" + m.hand_side() + " hand): " + std::to_string(m.num_bones()) + " bones, " +
        std::to_string(m.num_dofs()) + " DoFs, " + std::to_string(m.num_markers()) + " markers (" +
        std::to_string(align.size()) + " alignment), " + std::to_string(m.num_sensors()) + " sensors\n";
@@ -103,9 +103,12 @@ HandModelCheck check_hand_model(const HandModel& m) {
     for (const SensorSpec& s : m.sensors()) t += "  " + pad(s.name, 22) + "on " + m.bones()[size_t(s.bone)].name + "\n";
   }
 
-  // Plausibility.
+  return t;
+}
+
+void check_alignment_markers(const Rest& rest, const std::vector<int>& align, std::vector<std::string>* warnings) {
   if (align.size() < 3) {
-    c.warnings.push_back(std::to_string(align.size()) +
+    warnings->push_back(std::to_string(align.size()) +
                          " alignment markers: at least 3 rigid back-of-hand markers are needed for the hand pose");
   } else {
     double best = 0;  // largest triangle among the alignment markers
@@ -117,16 +120,23 @@ HandModelCheck check_hand_model(const HandModel& m) {
           best = std::max(best, 0.5 * (q - p).cross(r - p).norm());
         }
     if (best < 2e-4)  // 2 cm^2: e.g. 4 cm x 1 cm
-      c.warnings.push_back("the alignment markers span at most " + fmt("%.1f", best * 1e4) +
+      warnings->push_back("the alignment markers span at most " + fmt("%.1f", best * 1e4) +
                            " cm^2: (nearly) collinear, the hand orientation is poorly defined");
   }
+}
+
+void check_marker_spacing(const HandModel& m, const Rest& rest, std::vector<std::string>* warnings) {
   for (int i = 0; i < m.num_markers(); ++i)
     for (int j = i + 1; j < m.num_markers(); ++j) {
       const double d = (rest.marker[size_t(i)] - rest.marker[size_t(j)]).norm();
       if (d < 0.005)
-        c.warnings.push_back("markers " + m.markers()[size_t(i)].name + " and " + m.markers()[size_t(j)].name +
+        warnings->push_back("markers " + m.markers()[size_t(i)].name + " and " + m.markers()[size_t(j)].name +
                              " are " + fmt("%.1f", d * 1e3) + " mm apart at rest (easily swapped)");
     }
+}
+
+// Markers inside a bone capsule.
+void check_capsules(const HandModel& m, const Rest& rest, std::vector<std::string>* warnings) {
   for (int b = 1; b < m.num_bones(); ++b) {
     const BoneSpec& bs = m.bones()[size_t(b)];
     if (bs.radius <= 0 || bs.parent < 0) continue;
@@ -150,10 +160,13 @@ HandModelCheck check_hand_model(const HandModel& m) {
         remedy = "; it only matters to the simulator (occlusion test, grasp contacts): set radius = " +
                  fmt("%.4f", std::floor((dist - 0.0005) * 1e4) / 1e4) + " in [[bone]] " + bs.name +
                  " (the marker is " + fmt("%.1f", dist * 1e3) + " mm from the axis), or move the marker out";
-      c.warnings.push_back("marker " + m.markers()[size_t(i)].name + " lies inside the capsule of " + bs.name +
+      warnings->push_back("marker " + m.markers()[size_t(i)].name + " lies inside the capsule of " + bs.name +
                            " (radius " + fmt("%.1f", bs.radius * 1e3) + " mm)" + remedy);
     }
   }
+}
+
+void check_handedness(const HandModel& m, const Rest& rest, const std::vector<int>& align, std::vector<std::string>* warnings) {
   // Handedness: seen from the back of the hand (the alignment markers' side), fingers up, a
   // right hand has its thumb on the left. Coordinates are right-handed everywhere in this
   // toolkit, so a mismatch is a mislabelled model, or numbers taken from left-handed
@@ -177,20 +190,39 @@ HandModelCheck check_hand_model(const HandModel& m) {
       const bool thumb_left = (thumb - palm).dot(L.cross(B)) < 0;
       const std::string geometry = thumb_left ? "right" : "left";
       if (geometry != m.hand_side())
-        c.warnings.push_back("hand = \"" + m.hand_side() + "\" but the geometry is a " + geometry +
+        warnings->push_back("hand = \"" + m.hand_side() + "\" but the geometry is a " + geometry +
                              " hand (thumb side seen from the alignment markers): set hand = \"" + geometry +
                              "\" if the numbers are right; numbers from left-handed coordinates (as Unity's) show "
                              "the mirror image, and `fingertrack model mirror` gives the other hand");
     }
   }
+}
+
+void check_observed_bones(const HandModel& m, std::vector<std::string>* warnings) {
   // A bone with DoFs is observed only through markers on it or below it.
   std::vector<int> below(size_t(m.num_bones()), 0);
   for (const MarkerSpec& mk : m.markers())
     for (int b = mk.bone; b >= 0; b = m.bones()[size_t(b)].parent) ++below[size_t(b)];
   for (int b = 1; b < m.num_bones(); ++b)
     if (m.bones()[size_t(b)].num_dofs > 0 && below[size_t(b)] == 0)
-      c.warnings.push_back("no marker on or below bone " + m.bones()[size_t(b)].name +
+      warnings->push_back("no marker on or below bone " + m.bones()[size_t(b)].name +
                            ": its angles are not observed by the markers");
+}
+
+}  // namespace
+
+HandModelCheck check_hand_model(const HandModel& m) {
+  HandModelCheck c;
+  const Rest rest = rest_pose(m);
+  const std::vector<int> align = m.alignment_markers();
+  std::string& t = c.text;
+  t += describe(m, rest, align);
+  // Plausibility.
+  check_alignment_markers(rest, align, &c.warnings);
+  check_marker_spacing(m, rest, &c.warnings);
+  check_capsules(m, rest, &c.warnings);
+  check_handedness(m, rest, align, &c.warnings);
+  check_observed_bones(m, &c.warnings);
   if (c.warnings.empty()) {
     t += "checks: ok\n";
   } else {

@@ -157,11 +157,13 @@ void read_points(const Bytes& b, const Layout& L, const C3dReadOptions& opt, C3d
   }
 }
 
-}  // namespace
+// Where the parameter section lies, from the header's pointer and its own preamble.
+struct ParameterSection {
+  int first_block = 0, blocks = 0, processor = 0;
+  size_t start = 0, end = 0;  // bytes
+};
 
-C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string& source,
-                            const C3dReadOptions& options) {
-  options.validate();
+ParameterSection locate_parameters(const uint8_t* data, size_t size, const std::string& source) {
   const Bytes probe(data, size, source, C3dProcessor::kIntel);
   probe.require(0, kBlock, "the 512-byte C3D header block");
   const int param_block = probe.u8(0, "parameter block pointer");
@@ -188,17 +190,13 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
                                " blocks (bytes " + std::to_string(pstart) + " to " +
                                std::to_string(pend) + "), beyond the end of the file (" +
                                std::to_string(size) + " bytes)");
+  return {param_block, nblocks, ptype, pstart, pend};
+}
 
-  C3dRecording out;
-  C3dInfo& info = out.info;
-  info.processor = C3dProcessor(ptype);
-  info.parameter_block = param_block;
-  info.parameter_blocks = nblocks;
-  const Bytes b(data, size, source, info.processor);
-  const ParameterTable table = c3d::parse_parameters(b, pstart + 4, pend);
-  for (const Parameter& p : table.params) info.parameters.push_back(p.group + ":" + p.name);
-
-  Layout L;
+// Point count and scale (the scale's sign tells float storage).
+void point_format(const Bytes& b, const ParameterTable& table, Layout* out, C3dInfo* info_out) {
+  Layout& L = *out;
+  C3dInfo& info = *info_out;
   L.points = b.u16(word(2), "header word 2 (point count)");
   if (const Parameter* p = table.find("POINT", "USED")) {
     const int used = int(c3d::param_number(b, *p, 0, true));
@@ -216,12 +214,18 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
   L.is_float = L.scale < 0;
   info.point_scale = L.scale;
   info.float_storage = L.is_float;
+}
 
+double point_rate(const Bytes& b, const ParameterTable& table) {
   double rate = b.f32(word(11), "header words 11-12 (frame rate)");
   if (const Parameter* p = table.find("POINT", "RATE")) rate = c3d::param_number(b, *p, 0, false);
   if (!std::isfinite(rate) || rate < 1e-6 || rate > 1e7)
     b.fail(word(11), "POINT:RATE is " + std::to_string(rate) + "; expected a positive frame rate");
+  return rate;
+}
 
+void point_units(const Bytes& b, const ParameterTable& table, C3dInfo* info_out) {
+  C3dInfo& info = *info_out;
   info.units = "mm";
   info.units_assumed = true;
   if (const Parameter* p = table.find("POINT", "UNITS")) {
@@ -244,7 +248,12 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
   if (info.metres_per_unit == 0.0)
     b.fail(table.find("POINT", "UNITS")->record_offset,
            "POINT:UNITS is '" + info.units + "'; expected mm, cm or m");
+}
 
+void analog_format(const Bytes& b, const ParameterTable& table, const std::string& source, Layout* out,
+                   C3dInfo* info_out) {
+  Layout& L = *out;
+  C3dInfo& info = *info_out;
   // Analog samples follow each frame's points; only their size matters here.
   const int header_analog_total = b.u16(word(3), "header word 3 (analog values per frame)");
   const int samples_per_channel = b.u16(word(10), "header word 10 (analog samples per frame)");
@@ -262,7 +271,13 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
   }
   if (const Parameter* p = table.find("ANALOG", "RATE"))
     if (p->type != -1 && p->count() >= 1) info.analog_rate_hz = c3d::param_number(b, *p, 0, false);
+}
 
+void data_start(const Bytes& b, const ParameterTable& table, const std::string& source,
+                const ParameterSection& ps, Layout* out, C3dInfo* info_out) {
+  Layout& L = *out;
+  C3dInfo& info = *info_out;
+  const int param_block = ps.first_block, nblocks = ps.blocks;
   // Data start: header word 9, or POINT:DATA_START when the header's is unusable.
   int data_block = b.u16(word(9), "header word 9 (data start block)");
   const int first_free = param_block + nblocks;
@@ -279,7 +294,14 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
                         std::to_string(first_free - 1) + ")");
   info.data_start_block = data_block;
   L.data_start = size_t(data_block - 1) * kBlock;
+}
 
+// The frame count, checked against the data the file holds (truncated files are read up
+// to their last complete frame unless strict).
+void frames_in_file(const Bytes& b, const ParameterTable& table, const std::string& source, size_t size,
+                    const C3dReadOptions& options, Layout* out, C3dInfo* info_out) {
+  Layout& L = *out;
+  C3dInfo& info = *info_out;
   frame_range(b, table, &L);
   info.first_frame = L.first_frame;
   const size_t elem = L.is_float ? 4 : 2;
@@ -307,6 +329,30 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
     L.frames = complete;
     info.truncated = true;
   }
+}
+
+}  // namespace
+
+C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string& source,
+                            const C3dReadOptions& options) {
+  options.validate();
+  const ParameterSection ps = locate_parameters(data, size, source);
+  C3dRecording out;
+  C3dInfo& info = out.info;
+  info.processor = C3dProcessor(ps.processor);
+  info.parameter_block = ps.first_block;
+  info.parameter_blocks = ps.blocks;
+  const Bytes b(data, size, source, info.processor);
+  const ParameterTable table = c3d::parse_parameters(b, ps.start + 4, ps.end);
+  for (const Parameter& p : table.params) info.parameters.push_back(p.group + ":" + p.name);
+
+  Layout L;
+  point_format(b, table, &L, &info);
+  const double rate = point_rate(b, table);
+  point_units(b, table, &info);
+  analog_format(b, table, source, &L, &info);
+  data_start(b, table, source, ps, &L, &info);
+  frames_in_file(b, table, source, size, options, &L, &info);
 
   MarkerRecording& rec = out.markers;
   rec.names = point_labels(b, table, L.points);

@@ -299,20 +299,9 @@ class Checker {
 
 int axis_index(const std::string& a) { return a == "x" ? 0 : a == "y" ? 1 : a == "z" ? 2 : -1; }
 
-}  // namespace
-
-const SubjectOptions* SimOptions::subject(const std::string& name) const {
-  for (const SubjectOptions& s : subjects)
-    if (s.name == name) return &s;
-  return nullptr;
-}
-
-void SimOptions::validate() const {
-  const Checker c(source.empty() ? "simulator options" : source);
-  c.require(fps >= 10.0 && fps <= 1000.0, "fps", fps, "must be in [10, 1000]");
-  c.require(!hand_model_path.empty(), "hand_model", "\"\"", "must name a hand model config");
-
-  const DatasetOptions& d = dataset;
+// SimOptions::validate by section, in the order of the file (the first failure is reported).
+void validate_dataset(const Checker& c, const SimOptions& o) {
+  const DatasetOptions& d = o.dataset;
   // Upper bounds keep the session count (minutes / session_minutes) inside an int.
   constexpr double kMaxMinutes = 1e5;  // about 70 days of capture per split
   c.require(d.train_minutes >= 0.0 && d.train_minutes <= kMaxMinutes, "dataset.train_minutes",
@@ -337,22 +326,13 @@ void SimOptions::validate() const {
   std::set<std::string> seen;
   for (const auto* list : {&d.train_subjects, &d.val_subjects, &d.test_subjects}) {
     for (const std::string& s : *list) {
-      c.require(subject(s) != nullptr, "dataset subject", s, "is not defined in [[subjects]]");
+      c.require(o.subject(s) != nullptr, "dataset subject", s, "is not defined in [[subjects]]");
       c.require(seen.insert(s).second, "dataset subject", s, "appears in more than one split");
     }
   }
+}
 
-  const MotionOptions& m = motion;
-  c.require(m.gesture_fraction >= 0.0 && m.gesture_fraction <= 1.0, "motion.gesture_fraction",
-            m.gesture_fraction, "must be in [0, 1]");
-  c.require(m.gesture_fraction == 0.0 || !m.gestures_path.empty() || !m.replay_bvh.empty(),
-            "motion.gestures", "\"\"", "must name a gesture library when gesture_fraction > 0");
-  c.require(m.replay_bvh.empty() || !m.replay_mapping.empty(), "motion.replay_mapping", "\"\"",
-            "must name a channel mapping when replay_bvh is set");
-  c.require(m.replay_metres_per_unit > 0.0, "motion.replay_metres_per_unit",
-            m.replay_metres_per_unit, "must be > 0");
-  c.require(m.sources.empty() || m.replay_bvh.empty(), "motion.sources", m.sources.size(),
-            "cannot be combined with replay_bvh (give the BVH as a motion file: fingertrack motion import)");
+void validate_motion_sources(const Checker& c, const MotionOptions& m) {
   for (size_t i = 0; i < m.sources.size(); ++i) {
     const MotionSourceOptions& so = m.sources[i];
     const std::string k = "motion.sources[" + std::to_string(i) + "].";
@@ -366,6 +346,20 @@ void SimOptions::validate() const {
     for (const std::string& sp : so.splits)
       c.require(sp == "train" || sp == "val" || sp == "test", k + "splits", sp, "must be train, val or test");
   }
+}
+
+void validate_motion(const Checker& c, const MotionOptions& m) {
+  c.require(m.gesture_fraction >= 0.0 && m.gesture_fraction <= 1.0, "motion.gesture_fraction",
+            m.gesture_fraction, "must be in [0, 1]");
+  c.require(m.gesture_fraction == 0.0 || !m.gestures_path.empty() || !m.replay_bvh.empty(),
+            "motion.gestures", "\"\"", "must name a gesture library when gesture_fraction > 0");
+  c.require(m.replay_bvh.empty() || !m.replay_mapping.empty(), "motion.replay_mapping", "\"\"",
+            "must name a channel mapping when replay_bvh is set");
+  c.require(m.replay_metres_per_unit > 0.0, "motion.replay_metres_per_unit",
+            m.replay_metres_per_unit, "must be > 0");
+  c.require(m.sources.empty() || m.replay_bvh.empty(), "motion.sources", m.sources.size(),
+            "cannot be combined with replay_bvh (give the BVH as a motion file: fingertrack motion import)");
+  validate_motion_sources(c, m);
   c.range(m.transition_s, "motion.transition_s", 0.05, 10.0);
   c.range(m.random_hold_s, "motion.random_hold_s", 0.0, 30.0);
   c.require(m.tremor_deg >= 0.0 && m.tremor_deg <= 10.0, "motion.tremor_deg", m.tremor_deg,
@@ -406,8 +400,9 @@ void SimOptions::validate() const {
             m.calibration_pose_s, "must be in [0, 60]");
   c.require(m.calibration_pose_jitter_deg >= 0.0 && m.calibration_pose_jitter_deg <= 30.0,
             "motion.calibration_pose_jitter_deg", m.calibration_pose_jitter_deg, "must be in [0, 30]");
+}
 
-  const WristOptions& w = wrist;
+void validate_wrist(const Checker& c, const WristOptions& w) {
   for (int k = 0; k < 3; ++k)
     c.require(w.volume_size[k] >= 0.0 && w.volume_size[k] <= 10.0, "wrist.volume_size",
               w.volume_size.transpose(), "must be in [0, 10] m per axis");
@@ -419,8 +414,9 @@ void SimOptions::validate() const {
             "must be in [0, 200]");
   c.require(w.wobble_deg >= 0.0 && w.wobble_deg <= 45.0, "wrist.wobble_deg", w.wobble_deg,
             "must be in [0, 45]");
+}
 
-  const CameraOptions& cam = cameras;
+void validate_cameras(const Checker& c, const CameraOptions& cam, const OpticsOptions& optics) {
   int count = int(cam.cameras.size());
   for (size_t i = 0; i < cam.rings.size(); ++i) {
     const CameraRing& r = cam.rings[i];
@@ -439,8 +435,9 @@ void SimOptions::validate() const {
   c.require(cam.fov_deg > 1.0 && cam.fov_deg < 179.0, "cameras.fov_deg", cam.fov_deg,
             "must be in (1, 179)");
   c.require(cam.range_m > 0.0, "cameras.range_m", cam.range_m, "must be > 0");
+}
 
-  const OpticsOptions& o = optics;
+void validate_optics(const Checker& c, const OpticsOptions& o, double fps) {
   c.require(o.min_cameras >= 1 && o.min_cameras <= 64, "optics.min_cameras", o.min_cameras,
             "must be in [1, 64]");
   c.require(o.noise_mm >= 0.0 && o.noise_mm <= 50.0, "optics.noise_mm", o.noise_mm,
@@ -459,8 +456,9 @@ void SimOptions::validate() const {
             o.dropout_rate_hz, "must be in [0, fps)");
   c.require(o.dropout_mean_s > 0.0 && o.dropout_mean_s <= 60.0, "optics.dropout_mean_s",
             o.dropout_mean_s, "must be in (0, 60]");
+}
 
-  const ImuOptions& i = imu;
+void validate_imu(const Checker& c, const ImuOptions& i) {
   for (auto [name, v] : {std::pair{"imu.noise_deg", i.noise_deg},
                          std::pair{"imu.misalignment_deg", i.misalignment_deg},
                          std::pair{"imu.drift_deg_per_min", i.drift_deg_per_min},
@@ -474,7 +472,9 @@ void SimOptions::validate() const {
   c.range(i.disturbance_recover_s, "imu.disturbance_recover_s", 0.01, 600.0);
   c.require(i.heading_offset_deg >= -180.0 && i.heading_offset_deg <= 180.0,
             "imu.heading_offset_deg", i.heading_offset_deg, "must be in [-180, 180]");
+}
 
+void validate_subjects(const Checker& c, const std::vector<SubjectOptions>& subjects) {
   c.require(!subjects.empty(), "subjects", "[]", "must define at least one subject");
   std::set<std::string> names;
   for (size_t k = 0; k < subjects.size(); ++k) {
@@ -496,6 +496,27 @@ void SimOptions::validate() const {
     c.require(s.glove_misalignment_deg >= 0.0 && s.glove_misalignment_deg <= 45.0,
               f + ".glove_misalignment_deg", s.glove_misalignment_deg, "must be in [0, 45]");
   }
+}
+
+}  // namespace
+
+const SubjectOptions* SimOptions::subject(const std::string& name) const {
+  for (const SubjectOptions& s : subjects)
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+void SimOptions::validate() const {
+  const Checker c(source.empty() ? "simulator options" : source);
+  c.require(fps >= 10.0 && fps <= 1000.0, "fps", fps, "must be in [10, 1000]");
+  c.require(!hand_model_path.empty(), "hand_model", "\"\"", "must name a hand model config");
+  validate_dataset(c, *this);
+  validate_motion(c, motion);
+  validate_wrist(c, wrist);
+  validate_cameras(c, cameras, optics);
+  validate_optics(c, optics, fps);
+  validate_imu(c, imu);
+  validate_subjects(c, subjects);
 }
 
 SimOptions parse_sim_options(const std::string& toml_text, const std::string& source,
