@@ -59,6 +59,10 @@ TEST(Recipe, BadRecipesNameLineAndKey) {
   EXPECT_THAT(d.error(std::string(kTake) + "color = 1\n"), HasSubstr("takes[0].color"));
   EXPECT_THAT(d.error("[fusion]\ncalib_frames = 0\n" + std::string(kTake)), HasSubstr("[fusion]: "));
   EXPECT_THAT(d.error(""), HasSubstr("the recipe has no [[takes]]"));
+  EXPECT_THAT(d.error("[[subjects]]\nname = \"A\"\n" + std::string(kTake)), HasSubstr("'A' is declared twice"));
+  EXPECT_THAT(d.error(std::string(kTake) + "start_s = 2.0\nend_s = 1.0\n"), HasSubstr("'takes[0].end_s' must be after start_s"));
+  EXPECT_THAT(d.error("[simulate]\nscenario = \"a.csv\"\n" + std::string(kTake)),
+              HasSubstr("'takes' and 'simulate' exclude each other"));
   // Disjoint ranges of one file, one subject in train and test, allowed explicitly.
   const Recipe ok = d.parse(std::string(kTake) + "end_s = 5.0\n" +
                                 "[[takes]]\nname = \"b\"\nmarkers = \"a.csv\"\nsubject = \"A\"\nsplit = \"test\"\nstart_s = 5.0\n",

@@ -83,6 +83,22 @@ TEST(SimOptions, BadValuesNameTheFieldAndRule) {
   EXPECT_NE(msg.find("TOML syntax error"), std::string::npos) << msg;
 }
 
+// validate() checks section by section: a rule of each still fires, naming field and rule.
+TEST(SimOptions, EverySectionIsValidated) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"[[motion.sources]]\nkind = \"generator\"\nweight = 0\n", "motion.sources[0].weight = 0: must be > 0"},
+      {"[motion]\ngesture_jitter_deg = 40\n", "motion.gesture_jitter_deg = 40: must be in [0, 30]"},
+      {"[wrist]\nwobble_mm = 500\n", "wrist.wobble_mm = 500: must be in [0, 200]"},
+      {"[cameras]\nfov_deg = 200\n", "cameras.fov_deg = 200: must be in (1, 179)"},
+      {"[optics]\ndropout_rate_hz = 5000\n", "optics.dropout_rate_hz = 5000: must be in [0, fps)"},
+      {"[imu]\nnoise_deg = 100\n", "imu.noise_deg = 100: must be in [0, 90]"},
+  };
+  for (const auto& [extra, expected] : cases) {
+    const std::string msg = error_of(base_text() + extra);
+    EXPECT_NE(msg.find(expected), std::string::npos) << extra << " -> " << msg;
+  }
+}
+
 TEST(SimOptions, CouplingIsANumberOrARange) {
   SimOptions o = parse_sim_options(
       base_text() + "[motion]\ndip_pip_ratio = [0.5, 0.8]\nenslaving = 0.2\n", "scenario.toml", "/cfg");

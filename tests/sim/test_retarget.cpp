@@ -410,6 +410,16 @@ TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
   c.bones.erase("ring1");
   c.bones.erase("middle1");
   EXPECT_THAT(error_of([&] { retarget(motion, c, m, {}, nullptr); }), HasSubstr("at least two fingers"));
+  c = bvh_bones(m);
+  c.bones["index2"] = c.bones.at("index1");
+  EXPECT_THAT(error_of([&] { retarget(motion, c, m, {}, nullptr); }),
+              HasSubstr("bones.index2: source joint '" + c.bones.at("index1") + "' is already mapped to bone 'index1'"));
+  // A frame whose mapped wrist and knuckles coincide has no hand frame.
+  SourceMotion flat = motion;
+  const size_t N = size_t(flat.num_joints());
+  std::fill(flat.p.begin() + long(3 * N * 3), flat.p.begin() + long(4 * N * 3), 0.0);
+  EXPECT_THAT(error_of([&] { retarget(flat, bvh_bones(m), m, {}, nullptr); }),
+              HasSubstr("frame 3: the mapped wrist and knuckles coincide or are collinear"));
   // The file format.
   EXPECT_THAT(error_of([] { parse_bone_correspondence("[bones]\nindex1 = 3\n", "b.toml"); }), HasSubstr("b.toml"));
   EXPECT_THAT(error_of([] { parse_bone_correspondence("hand = \"both\"\n[bones]\nhand = \"H\"\n", "b.toml"); }),
