@@ -99,28 +99,6 @@ void check_out_dir(const std::string& dir, const std::string& name) {
   FT_CHECK_INPUT(fs::is_empty(dir, ec), dir, "holds files that no dataset build wrote (give an empty or new folder)");
 }
 
-// The frames of `rec` with start_s <= t < end_s (NaN = open).
-MarkerRecording slice_recording(const MarkerRecording& rec, double start_s, double end_s, const TakeSpec& take) {
-  if (std::isnan(start_s) && std::isnan(end_s)) return rec;
-  MarkerRecording out = rec;
-  out.time.clear();
-  out.p.clear();
-  out.visible.clear();
-  const size_t M = size_t(rec.num_markers());
-  for (int64_t t = 0; t < rec.num_frames(); ++t) {
-    const double x = rec.time[size_t(t)];
-    if ((!std::isnan(start_s) && x < start_s) || (!std::isnan(end_s) && x >= end_s)) continue;
-    out.time.push_back(x);
-    out.p.insert(out.p.end(), rec.p.begin() + long(size_t(t) * M * 3), rec.p.begin() + long(size_t(t + 1) * M * 3));
-    out.visible.insert(out.visible.end(), rec.visible.begin() + long(size_t(t) * M), rec.visible.begin() + long(size_t(t + 1) * M));
-  }
-  FT_CHECK_INPUT(out.time.size() >= 2, take.where,
-                 "'", take.key, ".start_s' / end_s: ", std::isnan(start_s) ? 0.0 : start_s, " to ", std::isnan(end_s) ? INFINITY : end_s,
-                 " s holds ", out.time.size(), " frames of ", rec.source, " (it spans ", rec.time.empty() ? 0.0 : rec.time.front(),
-                 " to ", rec.time.empty() ? 0.0 : rec.time.back(), " s)");
-  return out;
-}
-
 struct Work {
   TakeSpec spec;
   std::string key, input_key;
@@ -187,18 +165,16 @@ void load_take(const Recipe& recipe, const BuildOptions& bo, Work* w) {
       }
     } else {
       w->model = std::make_unique<HandModel>(HandModel::load(k.hand));
-      MarkerFileOptions mo;
-      mo.units = k.units;
-      mo.rate_hz = k.marker_rate;
-      const MarkerRecording full = read_marker_file(k.markers, mo);
-      const MarkerRecording rec = slice_recording(full, k.start_s, k.end_s, k);
-      st.source = k.markers;
-      st.range_begin_s = rec.time.front();
-      st.range_end_s = rec.time.back();
-      GloveRecording g;
-      if (!k.glove.empty()) g = read_bvh(k.glove);
-      const RecordingMapping mapping = k.map.empty() ? RecordingMapping{} : read_mapping(k.map);
+      fusion::RecordingFiles files;
+      files.markers = k.markers;
+      files.glove = k.glove;
+      files.mapping = k.map;
       fusion::ImportOptions io;
+      io.marker_file.units = k.units;
+      io.marker_file.rate_hz = k.marker_rate;
+      io.start_s = k.start_s;
+      io.end_s = k.end_s;
+      io.range_name = "'" + k.key + ".start_s' / end_s";
       io.fps = k.fps;
       if (!std::isnan(k.offset_ms)) io.offset_s = k.offset_ms / 1000.0;
       io.subject = k.subject;
@@ -206,7 +182,11 @@ void load_take(const Recipe& recipe, const BuildOptions& bo, Work* w) {
       io.created_by = bo.created_by;
       io.calibration_pose_begin_s = k.pose_begin_s;
       io.calibration_pose_end_s = k.pose_end_s;
-      w->session = fusion::import_recordings(rec, k.glove.empty() ? nullptr : &g, mapping, *w->model, io).session;
+      fusion::ImportResult imp = fusion::import_files(files, *w->model, io);
+      st.source = k.markers;
+      st.range_begin_s = imp.markers_begin_s;
+      st.range_end_s = imp.markers_end_s;
+      w->session = std::move(imp.session);
     }
     st.source_hash = file_hash(st.source);
     // A declared offset_ms is the glove's clock offset: the session is not searched for another.

@@ -10,9 +10,21 @@
 #include "fingertrack/core/log.h"
 #include "fingertrack/io/bvh.h"
 #include "fingertrack/io/c3d.h"
-#include "fingertrack/io/marker_table.h"
+#include "fingertrack/io/marker_stream.h"
 
 namespace fingertrack::fusion {
+
+namespace {
+MarkerStreamOptions stream_options(const ImportOptions& o, const std::string& mapping) {
+  MarkerStreamOptions so;
+  so.file = o.marker_file;
+  so.mapping = mapping;
+  so.start_s = o.start_s;
+  so.end_s = o.end_s;
+  so.range_name = o.range_name;
+  return so;
+}
+}  // namespace
 
 void ImportOptions::validate() const {
   const std::string where = "import options";
@@ -27,16 +39,17 @@ void ImportOptions::validate() const {
                    where, "calibration pose ", calibration_pose_begin_s, " to ", calibration_pose_end_s,
                    " s: expected finite times with begin < end");
   offset.validate();
-  marker_file.validate();
+  stream_options(*this, "").validate();
 }
 
-ImportResult import_recordings(const MarkerRecording& markers, const GloveRecording* glove,
-                               const RecordingMapping& mapping, const HandModel& model,
-                               const ImportOptions& options) {
-  options.validate();
-  const std::string mwhere = markers.source.empty() ? "markers" : markers.source;
-  validate_marker_recording(markers, mwhere);
-  const MarkerRecording mapped = apply_marker_mapping(markers, mapping, model.marker_names());
+namespace {
+
+// `mapped`: the markers in the model's order (apply_marker_mapping / read_marker_stream);
+// `mapping` still names the glove joints.
+ImportResult import_stream(const MarkerRecording& mapped, const GloveRecording* glove,
+                           const RecordingMapping& mapping, const HandModel& model,
+                           const ImportOptions& options) {
+  const std::string mwhere = mapped.source.empty() ? "markers" : mapped.source;
   MarkerStream ms;
   ms.time = mapped.time;
   ms.num_markers = mapped.num_markers();
@@ -47,6 +60,10 @@ ImportResult import_recordings(const MarkerRecording& markers, const GloveRecord
 
   ImportResult res;
   res.marker_rate_hz = mapped.rate_hz > 0 ? mapped.rate_hz : mean_rate_hz(ms.time);
+  if (!ms.time.empty()) {
+    res.markers_begin_s = ms.time.front();
+    res.markers_end_s = ms.time.back();
+  }
   const double fps = options.fps > 0 ? options.fps : res.marker_rate_hz;
   OrientationStream gs;
   const bool with_glove = glove != nullptr && model.num_sensors() > 0;
@@ -114,6 +131,16 @@ ImportResult import_recordings(const MarkerRecording& markers, const GloveRecord
   return res;
 }
 
+}  // namespace
+
+ImportResult import_recordings(const MarkerRecording& markers, const GloveRecording* glove,
+                               const RecordingMapping& mapping, const HandModel& model,
+                               const ImportOptions& options) {
+  options.validate();
+  validate_marker_recording(markers, markers.source.empty() ? "markers" : markers.source);
+  return import_stream(apply_marker_mapping(markers, mapping, model.marker_names()), glove, mapping, model, options);
+}
+
 void parse_time_interval(const std::string& text, const std::string& where, double* begin, double* end) {
   const size_t colon = text.find(':');
   const std::string a = text.substr(0, colon);
@@ -132,10 +159,11 @@ ImportResult import_files(const RecordingFiles& files, const HandModel& model, c
   options.validate();
   FT_CHECK_INPUT(!files.markers.empty(), "import", "no marker file given");
   const RecordingMapping mapping = files.mapping.empty() ? RecordingMapping{} : read_mapping(files.mapping);
-  const MarkerRecording rec = read_marker_file(files.markers, options.marker_file);
+  const MarkerRecording markers =
+      read_marker_stream(files.markers, model.marker_names(), stream_options(options, files.mapping));
   GloveRecording glove;
   if (!files.glove.empty()) glove = read_bvh(files.glove);
-  return import_recordings(rec, files.glove.empty() ? nullptr : &glove, mapping, model, options);
+  return import_stream(markers, files.glove.empty() ? nullptr : &glove, mapping, model, options);
 }
 
 std::string ImportResult::to_text() const {

@@ -1,5 +1,6 @@
 #include "fingertrack/io/mapping.h"
 
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -162,26 +163,33 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
   return source_of;
 }
 
-MarkerRecording apply_marker_mapping(const MarkerRecording& rec, const RecordingMapping& mapping,
-                                     const std::vector<std::string>& model_marker_names) {
-  const std::string where = rec.source + (mapping.source.empty() ? "" : " with " + mapping.source);
-  const std::vector<int> src = resolve_mapping(mapping.markers, rec.names, model_marker_names, "marker", where);
+MarkerRecording select_markers(const MarkerRecording& rec, const std::vector<int>& source_of,
+                               const std::vector<std::string>& names) {
+  FT_ASSERT(source_of.size() == names.size(), source_of.size(), " sources for ", names.size(), " names");
   MarkerRecording out;
-  out.names = model_marker_names;
+  out.names = names;
   out.rate_hz = rec.rate_hz;
   out.time = rec.time;
   out.source = rec.source;
-  const size_t T = rec.time.size(), M = rec.names.size(), K = model_marker_names.size();
-  out.p.resize(T * K * 3);
-  out.visible.resize(T * K);
+  const size_t T = rec.time.size(), M = rec.names.size(), K = names.size();
+  out.p.assign(T * K * 3, std::numeric_limits<float>::quiet_NaN());
+  out.visible.assign(T * K, 0);
   for (size_t t = 0; t < T; ++t) {
     for (size_t k = 0; k < K; ++k) {
-      const size_t from = t * M + size_t(src[k]), to = t * K + k;
+      if (source_of[k] < 0) continue;
+      const size_t from = t * M + size_t(source_of[k]), to = t * K + k;
       out.visible[to] = rec.visible[from];
       for (int c = 0; c < 3; ++c) out.p[to * 3 + size_t(c)] = rec.p[from * 3 + size_t(c)];
     }
   }
   return out;
+}
+
+MarkerRecording apply_marker_mapping(const MarkerRecording& rec, const RecordingMapping& mapping,
+                                     const std::vector<std::string>& model_marker_names) {
+  const std::string where = rec.source + (mapping.source.empty() ? "" : " with " + mapping.source);
+  return select_markers(rec, resolve_mapping(mapping.markers, rec.names, model_marker_names, "marker", where),
+                        model_marker_names);
 }
 
 std::vector<float> glove_sensor_orientations(const GloveRecording& glove, const RecordingMapping& mapping,

@@ -81,6 +81,29 @@ void validate_marker_recording(const MarkerRecording& r, const std::string& wher
   }
 }
 
+MarkerRecording slice_recording(const MarkerRecording& rec, double start_s, double end_s,
+                                const std::string& where, const std::string& range) {
+  if (std::isnan(start_s) && std::isnan(end_s)) return rec;
+  MarkerRecording out = rec;
+  out.time.clear();
+  out.p.clear();
+  out.visible.clear();
+  const size_t M = size_t(rec.num_markers());
+  for (int64_t t = 0; t < rec.num_frames(); ++t) {
+    const double x = rec.time[size_t(t)];
+    if ((!std::isnan(start_s) && x < start_s) || (!std::isnan(end_s) && x >= end_s)) continue;
+    out.time.push_back(x);
+    out.p.insert(out.p.end(), rec.p.begin() + long(size_t(t) * M * 3), rec.p.begin() + long(size_t(t + 1) * M * 3));
+    out.visible.insert(out.visible.end(), rec.visible.begin() + long(size_t(t) * M),
+                       rec.visible.begin() + long(size_t(t + 1) * M));
+  }
+  FT_CHECK_INPUT(out.time.size() >= 2, where, range, ": ", std::isnan(start_s) ? 0.0 : start_s, " to ",
+                 std::isnan(end_s) ? INFINITY : end_s, " s holds ", out.time.size(), " frames of ", rec.source,
+                 " (it spans ", rec.time.empty() ? 0.0 : rec.time.front(), " to ",
+                 rec.time.empty() ? 0.0 : rec.time.back(), " s)");
+  return out;
+}
+
 const char* to_string(BvhChannel c) {
   switch (c) {
     case BvhChannel::kXposition: return "Xposition";

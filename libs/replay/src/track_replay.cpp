@@ -12,7 +12,8 @@
 #include "fingertrack/core/progress.h"
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/occlusion/scenario.h"
-#include "fingertrack/io/mapping.h"
+#include "fingertrack/core/strings.h"
+#include "fingertrack/io/marker_stream.h"
 
 namespace fs = std::filesystem;
 
@@ -27,41 +28,17 @@ std::string ext_lower(const std::string& path) {
   return e;
 }
 
-// For each model marker, its index in `names`; InputError listing the missing ones.
-std::vector<int> match_names(const std::vector<std::string>& model,
-                             const std::vector<std::string>& names, const std::string& where) {
-  std::vector<int> idx(model.size(), -1);
-  std::string missing;
-  for (size_t m = 0; m < model.size(); ++m) {
-    for (size_t i = 0; i < names.size(); ++i)
-      if (names[i] == model[m]) idx[m] = int(i);
-    if (idx[m] < 0) missing += (missing.empty() ? "" : ", ") + model[m];
-  }
-  FT_CHECK_INPUT(missing.empty(), where, "lacks markers the model tracks: ", missing,
-                 " (rename them with a mapping file: --map MAP.toml)");
-  return idx;
-}
-
-void gather(TrackInput* in, const std::vector<int>& idx, int64_t T, int src_M, const float* p,
-            const uint8_t* vis) {
-  in->T = T;
-  in->M = int(idx.size());
-  in->p.resize(size_t(T) * in->M * 3);
-  in->vis.resize(size_t(T) * in->M);
-  for (int64_t t = 0; t < T; ++t)
-    for (int m = 0; m < in->M; ++m) {
-      const size_t s = size_t(t) * src_M + idx[m], d = size_t(t) * in->M + m;
-      in->vis[d] = vis[s];
-      for (int k = 0; k < 3; ++k) in->p[d * 3 + k] = p[s * 3 + k];
-    }
-}
-
 }  // namespace
 
 TrackInput read_track_input(const std::string& path, const std::vector<std::string>& model_markers,
                             const std::string& mapping, const MarkerFileOptions& file_options) {
   TrackInput in;
   in.source = path;
+  MarkerStreamOptions so;
+  so.file = file_options;
+  so.mapping = mapping;
+  std::vector<std::string> missing;
+  MarkerRecording rec;
   if (ext_lower(path) == ".h5" || ext_lower(path) == ".hdf5") {
     SessionReadOptions ro;
     ro.imu = false;
@@ -69,24 +46,22 @@ TrackInput read_track_input(const std::string& path, const std::vector<std::stri
     in.session = read_session(path, ro);
     in.from_session = true;
     FT_CHECK_INPUT(mapping.empty(), path, "--map applies to marker recordings, not sessions");
-    const std::vector<int> idx = match_names(model_markers, in.session.marker_names, path);
-    gather(&in, idx, in.session.num_frames, in.session.num_markers(),
-           in.session.markers_p_W.data(), in.session.markers_visible.data());
-    in.time = in.session.time;
-    in.fps = in.session.fps;
+    rec = marker_stream(session_markers(in.session, path), model_markers, so, &missing);
     in.session.markers_p_W.clear();
     in.session.markers_visible.clear();
-    return in;
+  } else {
+    rec = read_marker_stream(path, model_markers, so, &missing);
   }
-  MarkerRecording rec = read_marker_file(path, file_options);
-  if (!mapping.empty()) rec = apply_marker_mapping(rec, read_mapping(mapping), model_markers);
-  const std::vector<int> idx = match_names(model_markers, rec.names, path);
-  gather(&in, idx, rec.num_frames(), rec.num_markers(), rec.p.data(), rec.visible.data());
-  in.time = rec.time;
+  FT_CHECK_INPUT(missing.empty(), path, "lacks markers the model tracks: ", join(missing),
+                 " (rename them with a mapping file: --map MAP.toml)");
+  in.T = rec.num_frames();
+  in.M = rec.num_markers();
+  in.time = std::move(rec.time);
   in.fps = rec.rate_hz;
+  in.p = std::move(rec.p);
+  in.vis = std::move(rec.visible);
   return in;
 }
-
 
 int64_t apply_occlusion_scenario(TrackInput* input, const std::string& occlude, uint64_t seed) {
   const occlusion::ScenarioSpec spec = occlusion::parse_scenario(occlude, "--occlude");

@@ -37,6 +37,11 @@ struct ImportOptions {
   std::string created_by = "fingertrack";
   // How marker files are read (units, rate, unknown CSV columns, strict C3D): import_files.
   MarkerFileOptions marker_file;
+  // import_files: the marker file's frames start_s <= t < end_s on its clock (NaN = open),
+  // e.g. a recipe take's range; range_name names the bounds in messages.
+  double start_s = std::numeric_limits<double>::quiet_NaN();
+  double end_s = std::numeric_limits<double>::quiet_NaN();
+  std::string range_name = "start_s / end_s";
   void validate() const;     // throws InputError("import options", ...)
 };
 
@@ -55,17 +60,19 @@ struct ImportResult {
   OffsetEstimate offset;     // when estimated
   double offset_used_s = 0.0;
   double marker_rate_hz = 0.0, glove_rate_hz = 0.0;
+  // First and last marker frame read, on the marker file's clock (before the overlap with
+  // the glove): what of the file the take holds.
+  double markers_begin_s = 0.0, markers_end_s = 0.0;
   // "imported X: T frames at F Hz (markers R Hz, glove G Hz, offset ...)", one line.
   std::string to_text() const;
 };
-
-// Marker files are read with fingertrack::read_marker_file (io/marker_table.h).
 
 // "BEGIN:END" in seconds (finite, BEGIN < END), e.g. a calibration pose; InputError(where,
 // ...) otherwise.
 void parse_time_interval(const std::string& text, const std::string& where, double* begin, double* end);
 
-// Reads the files (markers with options.marker_file) and imports them.
+// Reads the files (markers through read_marker_stream, io/marker_stream.h, with
+// options.marker_file and the range) and imports them.
 ImportResult import_files(const RecordingFiles& files, const HandModel& model, const ImportOptions& options);
 
 // markers / glove: as read; mapping: recording names -> model names (every model marker

@@ -51,6 +51,11 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
 MarkerRecording apply_marker_mapping(const MarkerRecording& rec, const RecordingMapping& mapping,
                                      const std::vector<std::string>& model_marker_names);
 
+// The recording's markers source_of[k] as markers names[k] (names.size() == source_of.size());
+// source_of[k] < 0 gives a marker never visible (NaN, 0).
+MarkerRecording select_markers(const MarkerRecording& rec, const std::vector<int>& source_of,
+                               const std::vector<std::string>& names);
+
 // World orientations q_WS of the model's glove sensors, [T, S, 4] (w, x, y, z), from the
 // BVH joints the mapping assigns to them (forward through the BVH hierarchy).
 std::vector<float> glove_sensor_orientations(const GloveRecording& glove, const RecordingMapping& mapping,

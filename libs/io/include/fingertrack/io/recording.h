@@ -36,6 +36,13 @@ struct MarkerRecording {
 // visibility agree; throws InputError(where, ...) naming the first broken rule.
 void validate_marker_recording(const MarkerRecording& r, const std::string& where);
 
+// The frames with start_s <= time < end_s (NaN = open; both NaN: the recording as it is),
+// times kept; the recording's counterpart of slice_session_time (io/session.h). Unlike a
+// session, a piece of a recording must hold at least 2 frames: InputError(where, range ...)
+// otherwise, where `range` names the fields that set the bounds ("start_s / end_s").
+MarkerRecording slice_recording(const MarkerRecording& rec, double start_s, double end_s,
+                                const std::string& where, const std::string& range = "start_s / end_s");
+
 // BVH channels as the file names them.
 enum class BvhChannel { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
 const char* to_string(BvhChannel c);

@@ -1,0 +1,149 @@
+// read_marker_stream: a marker file in a model's marker order (by name or by a mapping
+// config), a time range of it, and the refusals naming the file.
+#include <cmath>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/io/marker_stream.h"
+#include "test_support.h"
+
+namespace fingertrack {
+namespace {
+
+using testing::error_of;
+using testing::TempDir;
+
+// Markers b, a, extra over 4 frames at 10 Hz; marker b hidden in frame 1. Coordinates in
+// metres: x = marker index + 1, y = frame, z = 0.
+const char* kCsv =
+    "time,b.x,b.y,b.z,a.x,a.y,a.z,extra.x,extra.y,extra.z\n"
+    "0.0,1,0,0,2,0,0,3,0,0\n"
+    "0.1,,,,2,1,0,3,1,0\n"
+    "0.2,1,2,0,2,2,0,3,2,0\n"
+    "0.3,1,3,0,2,3,0,3,3,0\n";
+
+TEST(MarkerStream, OrdersByNameAndLeavesOutWhatTheModelLacks) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  const MarkerRecording r = read_marker_stream(dir.file("r.csv"), {"a", "b"});
+  EXPECT_EQ(r.names, (std::vector<std::string>{"a", "b"}));
+  ASSERT_EQ(r.num_frames(), 4);
+  EXPECT_FLOAT_EQ(r.position(2, 0).x(), 2.0f);  // a
+  EXPECT_FLOAT_EQ(r.position(2, 1).x(), 1.0f);  // b
+  EXPECT_FALSE(r.is_visible(1, 1));
+  EXPECT_TRUE(std::isnan(r.position(1, 1).y()));
+  EXPECT_TRUE(r.is_visible(1, 0));
+  EXPECT_EQ(r.source, dir.file("r.csv"));
+  validate_marker_recording(r, "stream");
+}
+
+TEST(MarkerStream, MappingConfigRenamesAndRangeKeepsFrames) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  write_text_file_atomic(dir.file("map.toml"), "[markers]\nextra = \"tip\"\nb = \"base\"\nignore = [\"a\"]\n");
+  MarkerStreamOptions o;
+  o.mapping = dir.file("map.toml");
+  o.start_s = 0.1;
+  o.end_s = 0.3;  // frames 1 and 2
+  const MarkerRecording r = read_marker_stream(dir.file("r.csv"), {"tip", "base"}, o);
+  EXPECT_EQ(r.names, (std::vector<std::string>{"tip", "base"}));
+  ASSERT_EQ(r.num_frames(), 2);
+  EXPECT_DOUBLE_EQ(r.time[0], 0.1);  // the file's clock, not shifted
+  EXPECT_FLOAT_EQ(r.position(0, 0).x(), 3.0f);
+  EXPECT_FLOAT_EQ(r.position(1, 0).y(), 2.0f);
+  EXPECT_FALSE(r.is_visible(0, 1));
+  // A mapping that leaves a file marker unaccounted for lists it, naming file and config.
+  write_text_file_atomic(dir.file("bad.toml"), "[markers]\nextra = \"tip\"\nb = \"base\"\n");
+  o.mapping = dir.file("bad.toml");
+  const std::string e = error_of([&] { read_marker_stream(dir.file("r.csv"), {"tip", "base"}, o); });
+  EXPECT_NE(e.find(dir.file("r.csv") + " with " + dir.file("bad.toml")), std::string::npos) << e;
+  EXPECT_NE(e.find("neither mapped nor ignored (1): a"), std::string::npos) << e;
+}
+
+TEST(MarkerStream, RangeOutsideTheRecordingNamesItsFields) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  MarkerStreamOptions o;
+  o.start_s = 5.0;
+  o.range_name = "'takes[0].start_s' / end_s";
+  const std::string e = error_of([&] { read_marker_stream(dir.file("r.csv"), {"a"}, o); });
+  EXPECT_NE(e.find(dir.file("r.csv") + ": 'takes[0].start_s' / end_s: 5 to inf s holds 0 frames"), std::string::npos)
+      << e;
+  o.start_s = 0.2;
+  o.end_s = 0.1;
+  EXPECT_NE(error_of([&] { read_marker_stream(dir.file("r.csv"), {"a"}, o); }).find("expected start_s < end_s"),
+            std::string::npos);
+}
+
+TEST(MarkerStream, AMissingMarkerIsRefusedOrReportedAsNeverVisible) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  const std::string e = error_of([&] { read_marker_stream(dir.file("r.csv"), {"a", "z"}); });
+  EXPECT_EQ(e.rfind(dir.file("r.csv"), 0), 0u) << e;
+  EXPECT_NE(e.find("hand-model markers the recording lacks (1): z"), std::string::npos) << e;
+  EXPECT_NE(e.find("--map MAP.toml"), std::string::npos) << e;
+  // The caller that words its own refusal gets the names and a column never visible.
+  std::vector<std::string> missing = {"stale"};
+  const MarkerRecording r = read_marker_stream(dir.file("r.csv"), {"z", "a"}, {}, &missing);
+  EXPECT_EQ(missing, (std::vector<std::string>{"z"}));
+  for (int64_t t = 0; t < r.num_frames(); ++t) {
+    EXPECT_FALSE(r.is_visible(t, 0));
+    EXPECT_TRUE(std::isnan(r.position(t, 0).x()));
+  }
+  EXPECT_FLOAT_EQ(r.position(3, 1).y(), 3.0f);
+  validate_marker_recording(r, "stream");
+}
+
+TEST(MarkerStream, UnitsApplyToTablesAndAWrongUnitIsRefused) {
+  TempDir dir;
+  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  MarkerStreamOptions o;
+  o.file.units = "mm";
+  const MarkerRecording r = read_marker_stream(dir.file("r.csv"), {"a"}, o);
+  EXPECT_NEAR(r.position(3, 0).y(), 0.003, 1e-9);
+  o.file.units = "furlong";
+  EXPECT_THROW(read_marker_stream(dir.file("r.csv"), {"a"}, o), InputError);
+  // Qualisys TSV and C3D state their own units: a unit for them names the file.
+  write_text_file_atomic(dir.file("r.tsv"), "NO_OF_FRAMES\t1\n");
+  o.file.units = "mm";
+  const std::string e = error_of([&] { read_marker_stream(dir.file("r.tsv"), {"a"}, o); });
+  EXPECT_EQ(e.rfind(dir.file("r.tsv"), 0), 0u) << e;
+  EXPECT_NE(e.find("--units applies to CSV tables only"), std::string::npos) << e;
+}
+
+TEST(MarkerStream, ADamagedFileNamesTheFile) {
+  TempDir dir;
+  std::string text = kCsv;
+  text.replace(text.find("0.2,1,2"), 7, "0.2,1,x");  // a cell that is not a number
+  write_text_file_atomic(dir.file("bad.csv"), text);
+  std::string e = error_of([&] { read_marker_stream(dir.file("bad.csv"), {"a", "b"}); });
+  EXPECT_EQ(e.rfind(dir.file("bad.csv"), 0), 0u) << e;
+  write_text_file_atomic(dir.file("cut.tsv"),
+                         "NO_OF_FRAMES\t3\nNO_OF_MARKERS\t1\nFREQUENCY\t100\nMARKER_NAMES\ta\n1\t2\t3\n");
+  e = error_of([&] { read_marker_stream(dir.file("cut.tsv"), {"a"}); });
+  EXPECT_EQ(e.rfind(dir.file("cut.tsv"), 0), 0u) << e;
+  EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+  write_text_file_atomic(dir.file("junk.c3d"), "not a c3d file at all");
+  e = error_of([&] { read_marker_stream(dir.file("junk.c3d"), {"a"}); });
+  EXPECT_EQ(e.rfind(dir.file("junk.c3d"), 0), 0u) << e;
+  e = error_of([&] { read_marker_stream(dir.file("none.csv"), {"a"}); });
+  EXPECT_NE(e.find(dir.file("none.csv")), std::string::npos) << e;
+}
+
+TEST(MarkerStream, SessionMarkersTakeTheSameRoute) {
+  Session s;
+  s.marker_names = {"b", "a"};
+  s.fps = 10;
+  s.resize(2);
+  s.markers_p_W = {1, 0, 0, 2, 0, 0, 1, 1, 0, 2, 1, 0};
+  s.markers_visible = {1, 1, 1, 1};
+  std::vector<std::string> missing;
+  const MarkerRecording r = marker_stream(session_markers(s, "s.h5"), {"a", "c"}, {}, &missing);
+  EXPECT_EQ(missing, (std::vector<std::string>{"c"}));
+  EXPECT_EQ(r.source, "s.h5");
+  EXPECT_FLOAT_EQ(r.position(1, 0).x(), 2.0f);
+  EXPECT_EQ(r.time, s.time);
+}
+
+}  // namespace
+}  // namespace fingertrack
