@@ -91,7 +91,7 @@ struct FuseCommand {
     fusion::ImportResult imp = fusion::import_files(files, model, import);
     if (show) std::fputs(imp.to_text().c_str(), stdout);
     Progress progress("fuse", fusion::fusion_work_frames(imp.session, o), progress_options(show));
-    fusion::FusionSummary s = fusion::fuse_session(&imp.session, model, o, out, [&](int64_t n) { progress.add(n); });
+    fusion::FusionSummary s = fusion::fuse_session(&imp.session, model, o, out, [&](int64_t n) { progress.add(n); }, &imp);
     progress.finish();
     fusion::write_fused_session(out, imp.session, &s);
     if (show) std::fputs(s.to_text().c_str(), stdout);

@@ -10,6 +10,7 @@
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/fusion/glove_angles.h"
+#include "fingertrack/fusion/import.h"
 #include "fingertrack/fusion/input.h"
 
 namespace fingertrack::fusion {
@@ -56,7 +57,7 @@ int64_t fusion_work_frames(const Session& session, const FusionOptions& options)
 }
 
 FusionInput prepare_fusion(const Session& s, const HandModel& model, const FusionOptions& options,
-                           const std::string& where, FusionSummary* summary) {
+                           const std::string& where, FusionSummary* summary, const ImportResult* imported) {
   options.validate();
   FusionSummary& sum = *summary;
   sum.session = s.session;
@@ -82,9 +83,14 @@ FusionInput prepare_fusion(const Session& s, const HandModel& model, const Fusio
   sum.sensors = in.num_sensors;
   sum.glove = in.has_glove();
 
-  // Time offset inside the session (a glove latency the recording did not remove).
+  // The glove offset is estimated once per take: an import has put the glove on the marker
+  // clock already. Otherwise the session may hold a glove latency its recording did not remove.
   const int hand_sensor = model.root_sensor();
-  if (options.estimate_offset && in.has_glove() && hand_sensor >= 0 &&
+  if (imported && in.has_glove()) {
+    sum.offset_estimated = imported->offset_estimated;
+    sum.offset_applied = imported->offset_estimated;
+    sum.offset = imported->offset;
+  } else if (options.estimate_offset && in.has_glove() && hand_sensor >= 0 &&
       model.alignment_markers().size() >= 3) {
     MarkerStream ms;
     ms.time = in.time;
@@ -161,10 +167,10 @@ void finish_fusion(Session* session, const FusionInput& in, const HandModel& mod
 }
 
 FusionSummary fuse_session(Session* session, const HandModel& model, const FusionOptions& options,
-                           const std::string& where, const ProgressFn& progress) {
+                           const std::string& where, const ProgressFn& progress, const ImportResult* imported) {
   const auto clock0 = std::chrono::steady_clock::now();
   FusionSummary sum;
-  const FusionInput in = prepare_fusion(*session, model, options, where, &sum);
+  const FusionInput in = prepare_fusion(*session, model, options, where, &sum, imported);
   CalibrationResult calibration = calibrate(in, model, options);
   sum.total_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
   finish_fusion(session, in, model, options, where, std::move(calibration), &sum, progress);

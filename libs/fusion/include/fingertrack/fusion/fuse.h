@@ -19,6 +19,8 @@
 
 namespace fingertrack::fusion {
 
+struct ImportResult;  // fusion/import.h
+
 struct AngleError {
   bool available = false;  // the session has truth and the method ran
   int64_t frames = 0;      // frames compared (the fused valid frames)
@@ -59,8 +61,13 @@ struct FusionSummary {
 // session's markers (and sensors, unless the session has none). Throws InputError(where,
 // ...) for unusable input. progress: as track_session's, counting tracked frames (fused
 // and, with the comparison, IK: fusion_work_frames in all).
+// imported: the import that made the session (import_files / import_recordings), or null.
+// An import with a glove has already put the glove on the marker clock by its offset
+// (estimated or given): that offset is the take's, and the session is not searched for
+// another (the summary reports the import's).
 FusionSummary fuse_session(Session* session, const HandModel& model, const FusionOptions& options,
-                           const std::string& where, const ProgressFn& progress = {});
+                           const std::string& where, const ProgressFn& progress = {},
+                           const ImportResult* imported = nullptr);
 
 // fuse_session in its steps, for callers that calibrate several sessions of one subject
 // together (dataset build): prepare_fusion maps the session onto the model and applies the
@@ -68,7 +75,8 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
 // finish_fusion tracks with a given calibration (refused when a scale is on its bound) and
 // fills the session's fused group and the rest of the summary.
 FusionInput prepare_fusion(const Session& session, const HandModel& model, const FusionOptions& options,
-                           const std::string& where, FusionSummary* summary);
+                           const std::string& where, FusionSummary* summary,
+                           const ImportResult* imported = nullptr);
 void finish_fusion(Session* session, const FusionInput& input, const HandModel& model,
                    const FusionOptions& options, const std::string& where, CalibrationResult calibration,
                    FusionSummary* summary, const ProgressFn& progress = {});
