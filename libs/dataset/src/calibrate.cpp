@@ -1,4 +1,5 @@
-// The calibrations of a build: one per subject (or take), solved over its source takes and applied to the others.
+// The calibrations of a build: one per subject (or take), solved over its source takes and
+// applied to the others.
 #include "build_steps.h"
 
 #include <filesystem>

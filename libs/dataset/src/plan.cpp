@@ -1,4 +1,5 @@
-// The incremental plan: every take's key (its inputs' content, its recipe fields, its calibration's takes) and whether its outputs are up to date.
+// The incremental plan: every take's key (its inputs' content, its recipe fields, its
+// calibration's takes) and whether its outputs are up to date.
 #include "build_steps.h"
 
 #include <filesystem>

@@ -1,4 +1,5 @@
-// The takes of a simulated recipe: the simulator's sessions, simulated again only when their inputs changed.
+// The takes of a simulated recipe: the simulator's sessions, simulated again only when their
+// inputs changed.
 #include "build_steps.h"
 
 #include <filesystem>
