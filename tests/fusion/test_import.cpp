@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
@@ -90,6 +91,32 @@ TEST(Import, EstimatesTheOffsetAndResamplesBothStreams) {
   const FusionSummary sum = fuse_session(&fused, model, fo, "import");
   EXPECT_LT(sum.glove_rms_deg, 1.0);
   EXPECT_LT(sum.marker_rms_mm, 1.0);
+}
+
+// The glove offset is estimated once per take: fusing an import with its ImportResult takes
+// the import's offset instead of searching the aligned session again, to the same fusion.
+TEST(Import, TheImportsOffsetIsTheTakesOffset) {
+  const HandModel model = testing_util::pavllo_model();
+  const Recorded r = record(model, 0.8);
+  ImportOptions o;
+  o.fps = 60.0;
+  const ImportResult res = import_recordings(r.markers, &r.glove, identity_mapping(), model, o);
+  ASSERT_TRUE(res.offset_estimated);
+  FusionOptions fo;
+  fo.compare = false;
+  Session searched = res.session, once = res.session;
+  const FusionSummary a = fuse_session(&searched, model, fo, "import");
+  const FusionSummary b = fuse_session(&once, model, fo, "import", {}, &res);
+  // Searched again, the aligned session holds no offset worth applying...
+  EXPECT_TRUE(a.offset_estimated);
+  EXPECT_FALSE(a.offset_applied) << a.offset.offset_s;
+  // ... and passed on, the import's estimate is the one reported.
+  EXPECT_TRUE(b.offset_estimated && b.offset_applied);
+  EXPECT_DOUBLE_EQ(b.offset.offset_s, res.offset.offset_s);
+  ASSERT_EQ(searched.fused_angles.size(), once.fused_angles.size());
+  EXPECT_EQ(0, std::memcmp(searched.fused_angles.data(), once.fused_angles.data(),
+                           once.fused_angles.size() * sizeof(float)));
+  EXPECT_EQ(searched.fused_valid, once.fused_valid);
 }
 
 TEST(Import, GivenOffsetIsUsedAndMarkersOnlyWorks) {
