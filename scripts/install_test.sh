@@ -23,12 +23,14 @@ cd "$TMP"
 unset FINGERTRACK_DATA_DIR
 
 fail() { echo "install_test: $*" >&2; exit 1; }
+# grep without -q below: -q stops reading at the first match, and with pipefail the help's
+# later writes then fail with SIGPIPE once the help is longer than one stdio buffer (4 KB).
 "$FT" --help >"$TMP/help.txt" || fail "fingertrack --help failed"
 grep -q "simulate" "$TMP/help.txt" || fail "--help does not list the commands"
-"$FT" simulate --help | grep -qF "$DATA/configs/sim/default.toml" || fail "simulate's default config is not in $DATA"
-"$FT" export --help | grep -qF "$DATA/configs/hand/pavllo2018.toml" || fail "export's default hand model is not in $DATA"
+"$FT" simulate --help | grep -F "$DATA/configs/sim/default.toml" >/dev/null || fail "simulate's default config is not in $DATA"
+"$FT" export --help | grep -F "$DATA/configs/hand/pavllo2018.toml" >/dev/null || fail "export's default hand model is not in $DATA"
 if [ -d "$DATA/reference/pavllo2018" ]; then
-  "$FT" evaluate --help | grep -qF "$DATA/reference/pavllo2018" || fail "evaluate's default --reference is not in $DATA"
+  "$FT" evaluate --help | grep -F "$DATA/reference/pavllo2018" >/dev/null || fail "evaluate's default --reference is not in $DATA"
 fi
 "$FT" -q simulate --out "$TMP/sim" --minutes 0.05 --seed 3 --jobs 1 || fail "simulate with the installed config failed"
 "$FT" inspect "$TMP/sim" >"$TMP/inspect.txt" || fail "inspect of the simulated dataset failed"
