@@ -23,12 +23,14 @@ cd "$TMP"
 unset FINGERTRACK_DATA_DIR
 
 fail() { echo "install_test: $*" >&2; exit 1; }
+# Help text goes through a here-string, not a pipe into grep -q: grep exits at the first match
+# and the writer's next line then dies of SIGPIPE, which pipefail turns into a failure.
 "$FT" --help >"$TMP/help.txt" || fail "fingertrack --help failed"
 grep -q "simulate" "$TMP/help.txt" || fail "--help does not list the commands"
-"$FT" simulate --help | grep -qF "$DATA/configs/sim/default.toml" || fail "simulate's default config is not in $DATA"
-"$FT" export --help | grep -qF "$DATA/configs/hand/pavllo2018.toml" || fail "export's default hand model is not in $DATA"
+grep -qF "$DATA/configs/sim/default.toml" <<<"$("$FT" simulate --help)" || fail "simulate's default config is not in $DATA"
+grep -qF "$DATA/configs/hand/pavllo2018.toml" <<<"$("$FT" export --help)" || fail "export's default hand model is not in $DATA"
 if [ -d "$DATA/reference/pavllo2018" ]; then
-  "$FT" evaluate --help | grep -qF "$DATA/reference/pavllo2018" || fail "evaluate's default --reference is not in $DATA"
+  grep -qF "$DATA/reference/pavllo2018" <<<"$("$FT" evaluate --help)" || fail "evaluate's default --reference is not in $DATA"
 fi
 "$FT" -q simulate --out "$TMP/sim" --minutes 0.05 --seed 3 --jobs 1 || fail "simulate with the installed config failed"
 "$FT" inspect "$TMP/sim" >"$TMP/inspect.txt" || fail "inspect of the simulated dataset failed"

@@ -19,6 +19,10 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
                   "Temporal offsets: time constant (s) with which the offset of a marker that "
                   "stays hidden fades (0 = held, the reference)")
       ->capture_default_str();
+  app->add_option("--hidden-offset-motion", o->hidden_offset_motion_scale_m,
+                  "Temporal offsets: the offset of a marker that stays hidden also fades with "
+                  "the marker net's motion of it, by exp(-motion / this), m (0 = off)")
+      ->capture_default_str();
   app->add_option_function<double>(
          "--max-finger-correction-deg",
          [o](double deg) { o->max_finger_correction_rad = deg * kRadPerDeg; },

@@ -105,6 +105,7 @@ TEST(TrackerGru, OffsetsRerunLastFrameFromThisFramesState) {
   GruFixture g;
   TrackerOptions opt;
   opt.hidden_offset_time_constant_s = 0.0;  // held offsets: frame 2 is exact too
+  opt.hidden_offset_motion_scale_m = 0.0;
   Tracker tr(g.b, opt);
   g.feed(tr, 0.0, {});
   const TrackerFrame& f1 = g.feed(tr, 0.01, {kTip});

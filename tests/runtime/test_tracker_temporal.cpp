@@ -54,6 +54,7 @@ struct Sequence {
 TrackerOptions held_offsets() {
   TrackerOptions o;
   o.hidden_offset_time_constant_s = 0.0;
+  o.hidden_offset_motion_scale_m = 0.0;
   return o;
 }
 
@@ -187,6 +188,45 @@ TEST(TrackerTemporal, OptionsSwitchTheReferenceBehaviours) {
   TrackerOptions gap = held_offsets();
   gap.max_gap_s = 0.005;
   EXPECT_LT(run(gap, 1, false), 1e-5f);
+}
+
+// The motion fade: a hidden marker's offset fades by exp(-d / scale) with d the largest
+// distance the network's prediction has moved from the one the offset was based on; while
+// the prediction holds (a still hand), so does the offset.
+TEST(TrackerTemporal, HiddenOffsetFadesWithThePredictionsMotion) {
+  ModelBundle b = testing::random_bundle(21);
+  b.marker_options.align_on_all_visible = false;  // the pose rests on A0-A2 alone
+  TrackerOptions opt = held_offsets();
+  opt.offset_cap_m = 10.0;
+  opt.hidden_offset_motion_scale_m = 0.05;
+  TrackerOptions bare = opt;
+  bare.use_offsets = false;
+  Tracker tr(b, opt), ref(b, bare);
+  Sequence s(b.template_H);
+  double t = 0.0;
+  auto step = [&](float x4, bool hide3) {
+    s.frame({{4, Eigen::Vector3f(x4, 0.0f, 0.0f)}}, hide3 ? std::vector<int>{3} : std::vector<int>{});
+    tr.update(t, s.p.data(), s.vis.data(), s.M());
+    ref.update(t, s.p.data(), s.vis.data(), s.M());
+    t += kDt;
+  };
+  step(0.0f, false);
+  const Eigen::Vector3f seen = marker(tr.last(), 3);
+  step(0.0f, true);  // hidden: continues from where it was seen
+  const Eigen::Vector3f off0 = seen - marker(ref.last(), 3), base = marker(ref.last(), 3);
+  ASSERT_GT(off0.norm(), 0.01f);
+  for (int i = 0; i < 20; ++i) step(0.0f, true);  // the hand holds: so does the offset
+  EXPECT_LT((marker(tr.last(), 3) - seen).norm(), 1e-5f);
+  // T1 moves away and back: the prediction of T0 moves with it, the offset fades by the
+  // largest distance reached and does not grow back.
+  float largest = 0.0f;
+  for (int i = 1; i <= 30; ++i) {
+    step(0.002f * float(i <= 15 ? i : 30 - i), true);
+    largest = std::max(largest, (marker(ref.last(), 3) - base).norm());
+    const Eigen::Vector3f off = marker(tr.last(), 3) - marker(ref.last(), 3);
+    EXPECT_LT((off - off0 * std::exp(-largest / 0.05f)).norm(), 2e-5f) << "frame " << i;
+  }
+  EXPECT_GT(largest, 0.002f);  // the prediction did move
 }
 
 // With a real (random) network the prediction depends on which markers are visible: a marker

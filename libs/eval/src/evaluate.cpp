@@ -439,7 +439,12 @@ std::string describe(const TrackerOptions& o) {
     if (o.decay_while_occluded) d << "decayed linearly";
     if (o.hidden_offset_time_constant_s > 0.0)
       d << (o.decay_while_occluded ? ", " : "") << "fading with tau " << o.hidden_offset_time_constant_s << " s";
-    if (!o.decay_while_occluded && !(o.hidden_offset_time_constant_s > 0.0)) d << "held";
+    if (o.hidden_offset_motion_scale_m > 0.0)
+      d << (o.decay_while_occluded || o.hidden_offset_time_constant_s > 0.0 ? ", " : "")
+        << "fading with the prediction's motion over " << o.hidden_offset_motion_scale_m << " m";
+    if (!o.decay_while_occluded && !(o.hidden_offset_time_constant_s > 0.0) &&
+        !(o.hidden_offset_motion_scale_m > 0.0))
+      d << "held";
     d << ")";
   } else {
     d << "off";

@@ -151,6 +151,8 @@ ft_status to_tracker_options(const ft_tracker_options* o, fingertrack::TrackerOp
   // Fields appended after 0.2.0: read only when the caller's struct holds them.
   if (o->struct_size >= offsetof(ft_tracker_options, use_classical_blend) + sizeof(int))
     opt->use_classical_blend = o->use_classical_blend != 0;
+  if (o->struct_size >= offsetof(ft_tracker_options, hidden_offset_motion_scale_m) + sizeof(double))
+    opt->hidden_offset_motion_scale_m = o->hidden_offset_motion_scale_m;
   return FT_OK;
 }
 
@@ -252,6 +254,7 @@ void ft_tracker_options_init(ft_tracker_options* o) {
   o->decay_while_occluded = d.decay_while_occluded;
   o->max_finger_correction_rad = d.max_finger_correction_rad;
   o->use_classical_blend = d.use_classical_blend;
+  o->hidden_offset_motion_scale_m = d.hidden_offset_motion_scale_m;
 }
 
 void ft_frame_info_init(ft_frame_info* info) {

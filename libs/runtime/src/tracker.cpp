@@ -29,6 +29,9 @@ void TrackerOptions::validate() const {
   FT_CHECK_INPUT(std::isfinite(hidden_offset_time_constant_s) && hidden_offset_time_constant_s >= 0.0,
                  where, "hidden_offset_time_constant_s = ", hidden_offset_time_constant_s,
                  ": must be finite and >= 0 (0 holds the offset)");
+  FT_CHECK_INPUT(std::isfinite(hidden_offset_motion_scale_m) && hidden_offset_motion_scale_m >= 0.0,
+                 where, "hidden_offset_motion_scale_m = ", hidden_offset_motion_scale_m,
+                 ": must be finite and >= 0 (0 disables)");
   FT_CHECK_INPUT(std::isfinite(max_gap_s) && max_gap_s >= 0.0, where, "max_gap_s = ", max_gap_s,
                  ": must be finite and >= 0 (0 disables)");
   FT_CHECK_INPUT(max_finger_correction_rad >= 0.0 && max_finger_correction_rad <= kPi,
@@ -80,6 +83,8 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   pred_O.assign(3 * M, 0.0f);
   out_O.assign(3 * M, 0.0f);
   x_obs_O.assign(3 * M, 0.0f);
+  motion_ref_O.assign(3 * M, 0.0f);
+  motion_max_m.assign(M, 0.0f);
   x_pred_O.assign(3 * M, 0.0f);
   est_W.assign(3 * M, 0.0f);
   joint_in.assign(3 * M, 0.0f);

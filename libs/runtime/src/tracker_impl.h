@@ -70,6 +70,9 @@ struct Tracker::Impl {
   // estimate (observation where visible, prediction + occlusion offset where hidden).
   std::vector<float> obs_O, pred_O, out_O;
   std::vector<float> x_obs_O, x_pred_O;     // 3M: previous frame through the current set
+  // TrackerOptions::hidden_offset_motion_scale_m: per hidden marker, the prediction its
+  // offset was based on (3M) and the largest distance of later predictions from it (M).
+  std::vector<float> motion_ref_O, motion_max_m;
   std::vector<float> est_W;       // 3M estimate in world: what the joint predictor sees
   std::vector<float> joint_in;    // 3M
   std::vector<float> scratch_a, scratch_b;  // joint net

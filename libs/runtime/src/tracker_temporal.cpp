@@ -97,6 +97,9 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
       }
       // Occluded now (newly or still): continue from the last estimate. A blend still
       // running from an earlier re-entry is kept, so the reported position does not jump.
+      const float* ref = stx == AlignStatus::kOk ? x_pred_O.data() : pred_O.data();
+      std::copy(ref + 3 * m, ref + 3 * m + 3, motion_ref_O.begin() + 3 * m);
+      motion_max_m[m] = 0.0f;
       if (stx == AlignStatus::kOk) {
         off = to_object(X_WX, prev_est) -
               Eigen::Map<const Eigen::Vector3f>(x_pred_O.data() + 3 * m);
@@ -113,6 +116,7 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
                          ? float(std::exp(-dt / opt.hidden_offset_time_constant_s))
                          : 1.0f;
   const float cap = float(opt.offset_cap_m);
+  const double motion_scale = opt.hidden_offset_motion_scale_m;
   for (int m = 0; m < M; ++m) {
     float* o = offsets.data() + 3 * m;
     float* bl = blend.data() + 3 * m;
@@ -125,8 +129,21 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
     } else {
       if (opt.decay_while_occluded) shrink(o, step);
       // Not in the frame the marker disappears: there the offset is exact continuity.
-      if (!prev_vis[m])
-        for (int k = 0; k < 3; ++k) o[k] *= fade;
+      if (!prev_vis[m]) {
+        float f = fade;
+        if (motion_scale > 0.0) {
+          // How far the prediction has moved from the one the offset was based on; only a
+          // new largest distance fades it (the net's frame-to-frame jitter then counts once,
+          // not once per frame).
+          const float d = (Eigen::Map<const Eigen::Vector3f>(pred_O.data() + 3 * m) -
+                           Eigen::Map<const Eigen::Vector3f>(motion_ref_O.data() + 3 * m)).norm();
+          if (std::isfinite(d) && d > motion_max_m[m]) {
+            f *= float(std::exp(-double(d - motion_max_m[m]) / motion_scale));
+            motion_max_m[m] = d;
+          }
+        }
+        for (int k = 0; k < 3; ++k) o[k] *= f;
+      }
     }
     for (float* v : {o, bl}) {
       Eigen::Map<Eigen::Vector3f> x(v);

@@ -116,7 +116,7 @@ typedef struct ft_tracker_options {
   double offset_cap_m;              /* default 0.1 */
   double max_gap_s;                 /* restart temporal logic after a gap (default 1.0; 0 off) */
   int postprocess_fingers;          /* 1: point fingers at observed tips (default 1) */
-  double hidden_offset_time_constant_s; /* offset of a still-hidden marker fades (default 0.5; 0 holds) */
+  double hidden_offset_time_constant_s; /* offset of a still-hidden marker fades (default 1; 0 holds) */
   int reject_outliers;              /* 1: markers inconsistent with the hand count as missing (default 1) */
   double alignment_tolerance_m;     /* distance change between alignment markers allowed (default 0.02) */
   double reach_tolerance_m;         /* distance beyond a marker's reach allowed (default 0.02) */
@@ -124,6 +124,9 @@ typedef struct ft_tracker_options {
   double max_finger_correction_rad; /* largest post-processing rotation of a finger (default 2 deg; pi: never clamps) */
   int use_classical_blend;          /* 1: filled markers blended with the affine combination as the
                                        model's classical_blend says (default 1; appended after 0.2.0) */
+  double hidden_offset_motion_scale_m; /* offset of a still-hidden marker also fades by
+                                       exp(-d / this) as the net's prediction moves d away
+                                       from the one it was based on (default 0.1; 0 off) */
 } ft_tracker_options;
 
 /* What the last update did with its input (see Robustness and Back-of-hand markers above).

@@ -46,7 +46,12 @@ struct TrackerOptions {
   bool decay_while_occluded = false;
   // > 0: the offset of a marker that stays hidden also fades exponentially with this time
   // constant (s), so the prediction takes over during a long gap. 0: held (the reference).
-  double hidden_offset_time_constant_s = 0.5;
+  double hidden_offset_time_constant_s = 1.0;
+  // > 0: the offset of a marker that stays hidden also fades with the marker net's own
+  // motion of that marker, by exp(-d / scale) for a frame in which the prediction moved d
+  // (m, hand frame): the offset corrects the net's miss at one pose, which is still right
+  // while the pose holds and stale once the net sees the finger move. 0: off.
+  double hidden_offset_motion_scale_m = 0.1;
   // A gap between frames longer than this (s) restarts the temporal logic: the last
   // positions are too old to continue from. 0 disables the check.
   double max_gap_s = 1.0;
