@@ -61,7 +61,7 @@ TEST(Dataset, SessionsOfOneSplitShareALayout) {
     load_split(m, "test", AngleSource::kAuto);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("S1_02.h5: markers differ"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("session 'S1_02.h5' has another marker layout than 'S1_01.h5': attribute marker_names has name 0 is"), std::string::npos) << e.what();
   }
 }
 

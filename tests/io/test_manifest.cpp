@@ -275,6 +275,60 @@ TEST_F(ManifestSessions, OtherMarkerOrJointLayoutIsNamed) {
   EXPECT_THROW(check_manifest_sessions(m_), InputError);
 }
 
+// for_each_session: a split's sessions in manifest order, each read once, checked against the
+// manifest's first entry whatever the split.
+TEST_F(ManifestSessions, ForEachSessionVisitsASplitInManifestOrder) {
+  Session s3 = read_session(m_.sessions[1].path);
+  s3.session = "S3_01";
+  s3.subject = "S3";
+  write_session(dir_.file("S3_01.h5"), s3);
+  m_.sessions.push_back({"S3_01.h5", dir_.file("S3_01.h5"), "S3", "test"});
+  m_.sessions[1].start_s = 0.1;  // frames 6.. of 20 at 60 fps
+  std::vector<std::string> names;
+  for_each_session(m_, "test", [&](const ManifestEntry& e, const Session& s) {
+    names.push_back(e.file + ":" + s.session + ":" + std::to_string(s.num_frames));
+    EXPECT_EQ(s.markers_p_W.size(), size_t(s.num_frames) * 3 * 3);
+  });
+  EXPECT_EQ(names, (std::vector<std::string>{"S2_01.h5:S2_01@0.1-s:14", "S3_01.h5:S3_01:20"}));
+  // Attributes only: no arrays, the whole file and its own name (what a layout check needs).
+  names.clear();
+  SessionVisitOptions info;
+  info.attributes_only = true;
+  for_each_session(m_, "test", [&](const ManifestEntry& e, const Session& s) {
+    names.push_back(e.file + ":" + s.session + ":" + std::to_string(s.num_frames));
+    EXPECT_TRUE(s.markers_p_W.empty());
+  }, info);
+  EXPECT_EQ(names, (std::vector<std::string>{"S2_01.h5:S2_01:20", "S3_01.h5:S3_01:20"}));
+  int visits = 0;
+  for_each_session(m_, "val", [&](const ManifestEntry&, const Session&) { ++visits; });
+  EXPECT_EQ(visits, 0);
+}
+
+TEST_F(ManifestSessions, ForEachSessionRefusesAnotherLayoutThanTheFirstEntry) {
+  Session s = read_session(m_.sessions[1].path);
+  s.marker_names[2] = "LRIF";
+  write_session(m_.sessions[1].path, s);
+  int visits = 0;
+  const auto count = [&](const ManifestEntry&, const Session&) { ++visits; };
+  EXPECT_NO_THROW(for_each_session(m_, "train", count));
+  EXPECT_EQ(visits, 1);
+  // The test split alone holds one layout, but not the manifest's (entry 1, S1_01.h5).
+  for (const bool attributes_only : {false, true}) {
+    SessionVisitOptions o;
+    o.attributes_only = attributes_only;
+    EXPECT_THAT(testing::error_of([&] { for_each_session(m_, "test", count, o); }),
+                HasSubstr("manifest.toml: session 'S2_01.h5' has another marker layout than 'S1_01.h5': "
+                          "attribute marker_names has name 2 is 'LRIF' instead of 'LTHF'"));
+  }
+  EXPECT_EQ(visits, 1);
+}
+
+TEST_F(ManifestSessions, ForEachSessionNamesAMissingFile) {
+  m_.sessions.push_back({"S9_01.h5", dir_.file("S9_01.h5"), "S9", "val"});
+  EXPECT_THAT(testing::error_of([&] { for_each_session(m_, "val", [](const ManifestEntry&, const Session&) {}); }),
+              HasSubstr("session file 'S9_01.h5' (subject S9, split val) does not exist"));
+}
+
 TEST_F(ManifestSessions, BrokenSessionFileIsNamed) {
   write_text_file_atomic(m_.sessions[0].path, "not hdf5");
   try {

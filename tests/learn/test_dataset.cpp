@@ -192,7 +192,7 @@ TEST(Dataset, DifferentLayoutNamesTheOddSession) {
   write_session(dir.file("S3_3.h5"), s);
   const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
   EXPECT_NE(msg.find("S3_3"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("different marker layout"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("session 'S3_3.h5' has another marker layout than 'S1_1.h5'"), std::string::npos) << msg;
   EXPECT_NE(msg.find("EXTRA"), std::string::npos) << msg;
 }
 

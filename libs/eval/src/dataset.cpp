@@ -9,10 +9,8 @@
 namespace fingertrack::eval {
 
 namespace {
-std::vector<const ManifestEntry*> entries(const Manifest& m, const std::string& split) {
-  std::vector<const ManifestEntry*> e = m.split(split);
-  FT_CHECK_INPUT(!e.empty(), m.path, "no session in split '", split, "'");
-  return e;
+void check_not_empty(const Manifest& m, const std::string& split) {
+  FT_CHECK_INPUT(!m.split(split).empty(), m.path, "no session in split '", split, "'");
 }
 }  // namespace
 
@@ -20,20 +18,17 @@ LoadedSplit load_split(const std::string& dataset, const std::string& split, Ang
   const Manifest m = read_manifest(dataset);
   LoadedSplit out;
   out.manifest_path = m.path;
-  SessionReadOptions ro;
-  ro.imu = false;
-  ro.pred = false;
-  for (const ManifestEntry* e : entries(m, split)) {
-    const Session s = read_entry_session(*e, ro);
-    out.sequences.push_back(sequence_from_session(s, angles, e->path));
-    const EvalSequence& q = out.sequences.back();
-    const EvalSequence& first = out.sequences.front();
-    FT_CHECK_INPUT(q.marker_names == first.marker_names, e->path,
-                   "markers differ from the split's first session ", first.name,
-                   " (one layout per evaluation)");
-    FT_CHECK_INPUT(q.joint_names == first.joint_names, e->path,
-                   "joint angles differ from the split's first session ", first.name);
-  }
+  SessionVisitOptions vo;
+  vo.read.imu = false;
+  vo.read.pred = false;
+  check_not_empty(m, split);
+  for_each_session(m, split, [&](const ManifestEntry& e, const Session& s) {
+    out.sequences.push_back(sequence_from_session(s, angles, e.path));
+    // for_each_session guarantees one joint layout; the angles may still be missing in one.
+    const EvalSequence &q = out.sequences.back(), &first = out.sequences.front();
+    FT_CHECK_INPUT(q.has_angles() == first.has_angles(), e.path, "joint angles differ from the split's first session ",
+                   first.name, ": one has /truth or /fused angles, the other none");
+  }, vo);
   return out;
 }
 
@@ -41,16 +36,16 @@ std::vector<double> load_complete_frames(const std::string& dataset, const std::
                                          const std::vector<std::string>& marker_names,
                                          int64_t max_frames) {
   const Manifest m = read_manifest(dataset);
-  SessionReadOptions ro;
-  ro.imu = ro.truth = ro.fused = ro.pred = false;
   const int M = int(marker_names.size());
   std::vector<double> rows;
-  for (const ManifestEntry* e : entries(m, split)) {
-    const Session s = read_entry_session(*e, ro);
+  SessionVisitOptions vo;
+  vo.read.imu = vo.read.truth = vo.read.fused = vo.read.pred = false;
+  check_not_empty(m, split);
+  for_each_session(m, split, [&](const ManifestEntry& e, const Session& s) {
     std::vector<int> idx;
     for (const auto& n : marker_names) {
       const auto it = std::find(s.marker_names.begin(), s.marker_names.end(), n);
-      FT_CHECK_INPUT(it != s.marker_names.end(), e->path, "has no marker ", n);
+      FT_CHECK_INPUT(it != s.marker_names.end(), e.path, "has no marker ", n);
       idx.push_back(int(it - s.marker_names.begin()));
     }
     const int SM = s.num_markers();
@@ -63,7 +58,7 @@ std::vector<double> load_complete_frames(const std::string& dataset, const std::
         for (int k = 0; k < 3; ++k)
           rows.push_back(double(s.markers_p_W[(size_t(t) * SM + idx[i]) * 3 + k]));
     }
-  }
+  }, vo);
   const int64_t n = int64_t(rows.size() / (3 * size_t(M)));
   if (n <= max_frames) return rows;
   std::vector<double> sub;

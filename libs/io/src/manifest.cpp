@@ -113,11 +113,9 @@ void check_entries(const Manifest& m, Where where) {
   }
 }
 
-std::string first_difference(const std::vector<std::string>& a, const std::vector<std::string>& b) {
-  if (a.size() != b.size()) return concat(b.size(), " names instead of ", a.size());
-  for (size_t i = 0; i < a.size(); ++i)
-    if (a[i] != b[i]) return concat("name ", i, " is '", b[i], "' instead of '", a[i], "'");
-  return {};
+void check_exists(const Manifest& m, const ManifestEntry& e) {
+  FT_CHECK_INPUT(path_exists(e.path), m.path, "session file '", e.file, "' (subject ", e.subject, ", split ",
+                 e.split, ") does not exist: ", e.path);
 }
 
 std::string toml_quote(const std::string& s) {
@@ -249,29 +247,51 @@ void write_manifest(const std::string& path, const Manifest& manifest) {
   write_text_file_atomic(file, os.str());
 }
 
+std::string first_name_difference(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  if (a.size() != b.size()) return concat(b.size(), " names instead of ", a.size());
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i] != b[i]) return concat("name ", i, " is '", b[i], "' instead of '", a[i], "'");
+  return {};
+}
+
+void check_same_layout(const Session& first, const std::string& first_label, const Session& s,
+                       const std::string& label, const std::string& where) {
+  const std::string dm = first_name_difference(first.marker_names, s.marker_names);
+  FT_CHECK_INPUT(dm.empty(), where, "session '", label, "' has another marker layout than '", first_label,
+                 "': attribute marker_names has ", dm);
+  const std::string dj = first_name_difference(first.joint_names, s.joint_names);
+  FT_CHECK_INPUT(dj.empty(), where, "session '", label, "' has another joint layout than '", first_label,
+                 "': attribute joint_names has ", dj);
+}
+
 void check_manifest_sessions(const Manifest& manifest) {
-  const Session* first = nullptr;
-  std::string first_file;
-  Session first_info;
+  Session first;
   for (const auto& e : manifest.sessions) {
-    FT_CHECK_INPUT(path_exists(e.path), manifest.path, "session file '", e.file, "' (", e.path,
-                   ") does not exist");
+    check_exists(manifest, e);
     Session info = read_session_info(e.path);
     FT_CHECK_INPUT(info.subject == e.subject, manifest.path, "session '", e.file,
                    "': the manifest says subject '", e.subject, "' but the file says '",
                    info.subject, "'");
-    if (!first) {
-      first_info = std::move(info);
-      first = &first_info;
-      first_file = e.file;
-      continue;
-    }
-    const std::string dm = first_difference(first->marker_names, info.marker_names);
-    FT_CHECK_INPUT(dm.empty(), manifest.path, "session '", e.file, "' has another marker layout than '",
-                   first_file, "': attribute marker_names has ", dm);
-    const std::string dj = first_difference(first->joint_names, info.joint_names);
-    FT_CHECK_INPUT(dj.empty(), manifest.path, "session '", e.file, "' has another joint layout than '",
-                   first_file, "': attribute joint_names has ", dj);
+    if (&e == &manifest.sessions.front())
+      first = std::move(info);
+    else
+      check_same_layout(first, manifest.sessions.front().file, info, e.file, manifest.path);
+  }
+}
+
+void for_each_session(const Manifest& manifest, const std::string& split, const SessionVisitor& fn,
+                      const SessionVisitOptions& options) {
+  const std::vector<const ManifestEntry*> entries = manifest.split(split);
+  if (entries.empty()) return;
+  // The reference is the manifest's first entry, whatever the split: one layout per dataset.
+  const ManifestEntry& ref = manifest.sessions.front();
+  check_exists(manifest, ref);
+  const Session first = read_session_info(ref.path);
+  for (const ManifestEntry* e : entries) {
+    check_exists(manifest, *e);
+    const Session s = options.attributes_only ? read_session_info(e->path) : read_entry_session(*e, options.read);
+    check_same_layout(first, ref.file, s, e->file, manifest.path);
+    fn(*e, s);
   }
 }
 

@@ -18,15 +18,6 @@ namespace fingertrack {
 
 namespace {
 
-// The first difference between two name lists, for error messages.
-std::string first_difference(const std::vector<std::string>& a, const std::vector<std::string>& b) {
-  if (a.size() != b.size())
-    return std::to_string(b.size()) + " names instead of " + std::to_string(a.size());
-  for (size_t i = 0; i < a.size(); ++i)
-    if (a[i] != b[i]) return "name " + std::to_string(i) + " is '" + b[i] + "', expected '" + a[i] + "'";
-  return "";
-}
-
 // Accumulates sessions one at a time, so only one session's raw arrays live in memory.
 class DatasetBuilder {
  public:
@@ -39,46 +30,35 @@ class DatasetBuilder {
 
   Dataset& dataset() { return ds_; }
 
-  // First session: sets the layout from its hand model; later ones must match it.
-  void check_layout(const Session& s, const std::string& path) {
-    const std::string who = "session '" + s.session + "' (" + path + ")";
-    if (!have_layout_) {
-      FT_CHECK_INPUT(!s.hand_model.empty() || !options_.hand_model.empty(), path,
-                     "the session has no hand_model attribute: cannot build the template (set "
-                     "data.hand_model to the hand model config it was recorded with)");
-      const HandModel model = options_.hand_model.empty()
-                                  ? HandModel::parse(s.hand_model, path + " attribute hand_model")
-                                  : HandModel::load(options_.hand_model);
-      FT_CHECK_INPUT(model.marker_names() == s.marker_names, path,
-                     "the session's marker_names do not match its hand model (",
-                     first_difference(model.marker_names(), s.marker_names), ")");
-      FT_CHECK_INPUT(model.joint_names() == s.joint_names, path,
-                     "the session's joint_names do not match its hand model (",
-                     first_difference(model.joint_names(), s.joint_names), ")");
-      ds_.marker_names = s.marker_names;
-      ds_.joint_names = s.joint_names;
-      ds_.alignment_markers = model.alignment_markers();
-      FT_CHECK_INPUT(ds_.alignment_markers.size() >= 3, path, "the hand model has ",
-                     ds_.alignment_markers.size(), " alignment markers, need at least 3");
-      ds_.template_H = model.rest_markers_H().cast<float>();
-      ds_.hand = model.hand_side();
-      ds_.hand_model_text = model.config_text();
-      layout_source_ = who;
-      have_layout_ = true;
-      return;
-    }
-    FT_CHECK_INPUT(s.marker_names == ds_.marker_names, where_, who,
-                   " has a different marker layout than ", layout_source_, ": ",
-                   first_difference(ds_.marker_names, s.marker_names), " (markers ",
-                   join(s.marker_names), ")");
-    FT_CHECK_INPUT(s.joint_names == ds_.joint_names, where_, who,
-                   " has a different joint layout than ", layout_source_, ": ",
-                   first_difference(ds_.joint_names, s.joint_names));
+  // The first session sets the layout from its hand model; the callers check that later ones
+  // share it (for_each_session, check_same_layout).
+  void set_layout(const Session& s, const std::string& path) {
+    FT_CHECK_INPUT(!s.hand_model.empty() || !options_.hand_model.empty(), path,
+                   "the session has no hand_model attribute: cannot build the template (set "
+                   "data.hand_model to the hand model config it was recorded with)");
+    const HandModel model = options_.hand_model.empty()
+                                ? HandModel::parse(s.hand_model, path + " attribute hand_model")
+                                : HandModel::load(options_.hand_model);
+    FT_CHECK_INPUT(model.marker_names() == s.marker_names, path,
+                   "the session's marker_names do not match its hand model (",
+                   first_name_difference(model.marker_names(), s.marker_names), ")");
+    FT_CHECK_INPUT(model.joint_names() == s.joint_names, path,
+                   "the session's joint_names do not match its hand model (",
+                   first_name_difference(model.joint_names(), s.joint_names), ")");
+    ds_.marker_names = s.marker_names;
+    ds_.joint_names = s.joint_names;
+    ds_.alignment_markers = model.alignment_markers();
+    FT_CHECK_INPUT(ds_.alignment_markers.size() >= 3, path, "the hand model has ",
+                   ds_.alignment_markers.size(), " alignment markers, need at least 3");
+    ds_.template_H = model.rest_markers_H().cast<float>();
+    ds_.hand = model.hand_side();
+    ds_.hand_model_text = model.config_text();
+    have_layout_ = true;
   }
 
   void add(const Session& s, const std::string& path, const std::string& subject,
            const std::string& split) {
-    check_layout(s, path);
+    if (!have_layout_) set_layout(s, path);
     SessionUsage u;
     u.name = s.session;
     u.path = path;
@@ -178,7 +158,6 @@ class DatasetBuilder {
   std::string where_;
   Dataset ds_;
   bool have_layout_ = false;
-  std::string layout_source_;
   std::map<std::vector<uint8_t>, int64_t> patterns_;
 };
 
@@ -213,22 +192,19 @@ Dataset load_dataset(const std::string& path, const DataOptions& options) {
   const Manifest manifest = read_manifest(path);
   DatasetBuilder builder(options, manifest.path);
   for (const std::string split : {"train", "val", "test"}) {
-    for (const ManifestEntry* e : manifest.split(split)) {
-      FT_CHECK_INPUT(path_exists(e->path), manifest.path, "session file '", e->file,
-                     "' (subject ", e->subject, ", split ", split, ") does not exist: ", e->path);
-      SessionReadOptions ro;
-      ro.imu = false;
-      ro.pred = false;
-      // Test sessions only take part in the layout check.
-      const bool keep = split != "test";
-      ro.markers = keep;
-      ro.truth = keep && options.targets == TargetSource::kTruth;
-      ro.fused = keep && options.targets == TargetSource::kFused;
-      const Session s = keep ? read_entry_session(*e, ro) : read_session_info(e->path);
-      builder.add(s, e->path, e->subject, split);
-      builder.dataset().sessions.back().start_s = e->start_s;
-      builder.dataset().sessions.back().end_s = e->end_s;
-    }
+    SessionVisitOptions vo;
+    vo.read.imu = false;
+    vo.read.pred = false;
+    // Test sessions only take part in the layout check.
+    const bool keep = split != "test";
+    vo.attributes_only = !keep;
+    vo.read.truth = options.targets == TargetSource::kTruth;
+    vo.read.fused = options.targets == TargetSource::kFused;
+    for_each_session(manifest, split, [&](const ManifestEntry& e, const Session& s) {
+      builder.add(s, e.path, e.subject, split);
+      builder.dataset().sessions.back().start_s = e.start_s;
+      builder.dataset().sessions.back().end_s = e.end_s;
+    }, vo);
   }
   builder.finish();
   Dataset ds = std::move(builder.dataset());
@@ -247,8 +223,9 @@ Dataset make_dataset(const std::vector<const Session*>& sessions,
   for (size_t i = 0; i < sessions.size(); ++i) {
     FT_CHECK_INPUT(splits[i] == "train" || splits[i] == "val" || splits[i] == "test", where,
                    "split '", splits[i], "' of session ", i, ": expected train, val or test");
-    builder.add(*sessions[i], where + "[" + std::to_string(i) + "]", sessions[i]->subject,
-                splits[i]);
+    const std::string label = where + "[" + std::to_string(i) + "]";
+    if (i > 0) check_same_layout(*sessions[0], where + "[0]", *sessions[i], label, where);
+    builder.add(*sessions[i], label, sessions[i]->subject, splits[i]);
   }
   builder.finish();
   Dataset ds = std::move(builder.dataset());

@@ -16,6 +16,7 @@
 // overlapping ranges of one file put the same frames in two places and are refused.
 // Unknown keys are rejected, naming the key and the file.
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -56,8 +57,31 @@ void write_manifest(const std::string& path, const Manifest& manifest);
 // group sliced alike; the session name gets the range ("a1@36-48s") so that two pieces of a
 // file stay apart in reports. InputError naming the manifest entry when the range holds no frame.
 Session read_entry_session(const ManifestEntry& entry, const SessionReadOptions& options = {});
-// Opens every session's attributes and checks the files exist and share one marker /
-// joint layout; throws InputError naming the odd session.
+// Opens every session's attributes and checks the files exist, their subject attribute is the
+// manifest's and they share one marker / joint layout; throws InputError naming the odd session.
 void check_manifest_sessions(const Manifest& manifest);
+
+// What for_each_session reads of each session.
+struct SessionVisitOptions {
+  SessionReadOptions read;        // the groups loaded (read_entry_session: the entry's time range)
+  // Only the root attributes (read_session_info): no arrays, the file's whole num_frames and
+  // its own session name even for an entry with a time range. Enough for a layout check.
+  bool attributes_only = false;
+};
+using SessionVisitor = std::function<void(const ManifestEntry& entry, const Session& session)>;
+// The sessions of `split`, one at a time in manifest order (one session's arrays in memory at
+// once). Every session handed to `fn` exists and has the layout of the manifest's first entry
+// (check_same_layout), so sessions from separate calls, any split, share one layout. InputError
+// naming the manifest and the odd file otherwise; an empty split visits nothing.
+void for_each_session(const Manifest& manifest, const std::string& split, const SessionVisitor& fn,
+                      const SessionVisitOptions& options = {});
+
+// The dataset layout rule: InputError at `where` when `s` (called `label`) has other marker_names
+// or joint_names than `first` (called `first_label`), naming both and the first difference.
+void check_same_layout(const Session& first, const std::string& first_label, const Session& s,
+                       const std::string& label, const std::string& where);
+// The first difference of `got` from `expected` ("name 2 is 'X' instead of 'Y'", "8 names
+// instead of 9"), "" when equal: for layout messages.
+std::string first_name_difference(const std::vector<std::string>& expected, const std::vector<std::string>& got);
 
 }  // namespace fingertrack
