@@ -261,8 +261,9 @@ void BM_TrackerMemory(benchmark::State& state) {
     state.counters["per_tracker_KB"] = double(after_more - after_first) / 10.0;
     const ModelBundle& b = trackers[0]->bundle();
     size_t weights = 0;
-    for (const Mlp* net : {&b.marker_net, &b.joint_net})
-      for (const DenseLayer& l : net->layers) weights += size_t(l.W.size() + l.b.size());
+    for (const Mlp* net : {std::get_if<Mlp>(&b.marker_net), &b.joint_net})
+      if (net)
+        for (const DenseLayer& l : net->layers) weights += size_t(l.W.size() + l.b.size());
     state.counters["weights_KB"] = double(weights * sizeof(float)) / 1024.0;
   }
 }

@@ -111,7 +111,7 @@ TEST(ReferenceModels, AnyModelPathGoesToTheGivenLoaderUnlessAReferenceFolder) {
   const ModelBundle r = load_any_model(ref, loader, "", &kind, &notes);
   EXPECT_EQ(kind, "reference pretrained .bin models");
   EXPECT_TRUE(asked.empty());
-  EXPECT_EQ(r.marker_net.describe(), "27-200-150-200-27");
+  EXPECT_EQ(std::get<Mlp>(r.marker_net).describe(), "27-200-150-200-27");
   load_any_model(dir.path(), loader, "", &kind, &notes);
   EXPECT_EQ(kind, "training run");
   EXPECT_EQ(asked, std::vector<std::string>{dir.path()});

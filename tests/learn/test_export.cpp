@@ -37,7 +37,7 @@ TEST(Export, BundleFromARunHoldsBothNetworksAndTheMetadata) {
   EXPECT_EQ(b.alignment_markers, model.alignment_markers());
   EXPECT_EQ(b.hand, model.hand_side());
   EXPECT_LT((b.template_H - model.rest_markers_H().cast<float>()).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_EQ(b.marker_net.describe(), "27-16-27");
+  EXPECT_EQ(std::get<Mlp>(b.marker_net).describe(), "27-16-27");
   EXPECT_EQ(b.joint_net.describe(), "27-16-16-26");
   EXPECT_EQ(b.marker_norm.input_std.size(), 27);
   EXPECT_EQ(b.joint_norm.output_mean.size(), 26);
@@ -48,7 +48,7 @@ TEST(Export, BundleFromARunHoldsBothNetworksAndTheMetadata) {
   const ModelCheckpoint c = read_model_checkpoint(r.out + "/joint/best.pt");
   Eigen::VectorXf x(27);
   for (int i = 0; i < 27; ++i) x[i] = 0.01f * float(i % 7) - 0.03f;
-  EXPECT_TRUE(mlp_forward(b.joint_net, b.joint_norm, x).isApprox(mlp_forward(c.net, c.norm, x)));
+  EXPECT_TRUE(mlp_forward(b.joint_net, b.joint_norm, x).isApprox(mlp_forward(std::get<Mlp>(c.net), c.norm, x)));
   // And the runtime can write and read it back.
   save_model_file(tmp.file("model.pt"), b);
   const ModelBundle back = load_model_file(tmp.file("model.pt"));
@@ -79,17 +79,16 @@ TEST(Export, TcnRunExportsTheCheckpointsNet) {
   r.options.trainer.max_epochs = 1;
   run_training(r);
   const ModelBundle b = bundle_from_run(r.out);
-  EXPECT_EQ(b.marker_kind, NetKind::kTcn);
-  EXPECT_TRUE(b.marker_net.layers.empty());
+  EXPECT_EQ(b.marker_kind(), NetKind::kTcn);
   EXPECT_EQ(b.describe_marker_net(), "tcn(45: 8x2 k2 d1-2)-27");
   const ModelCheckpoint c = read_model_checkpoint(r.out + "/marker/best.pt");
-  ASSERT_EQ(c.seq.tcn.layers.size(), 2u);
-  EXPECT_EQ(b.marker_seq.tcn.layers[1].W, c.seq.tcn.layers[1].W);
-  EXPECT_EQ(b.marker_seq.tcn.head.layers[0].W, c.seq.tcn.head.layers[0].W);
+  ASSERT_EQ(std::get<TcnNet>(c.net).layers.size(), 2u);
+  EXPECT_EQ(std::get<TcnNet>(b.marker_net).layers[1].W, std::get<TcnNet>(c.net).layers[1].W);
+  EXPECT_EQ(std::get<TcnNet>(b.marker_net).head.layers[0].W, std::get<TcnNet>(c.net).head.layers[0].W);
   save_model_file(tmp.file("model.pt"), b);
   const ModelBundle back = check_model_file(tmp.file("model.pt"));
   EXPECT_EQ(back.marker_state_size(), 45 + 2 * 8);
-  EXPECT_EQ(back.marker_seq.tcn.layers[0].W, b.marker_seq.tcn.layers[0].W);
+  EXPECT_EQ(std::get<TcnNet>(back.marker_net).layers[0].W, std::get<TcnNet>(b.marker_net).layers[0].W);
 }
 
 // A marker-only run exports (test_marker_only.cpp); a run that has not finished a model it

@@ -73,12 +73,12 @@ TEST(FineTune, StartsFromTheRunKeepsItsNormalizationAndFreezesLayers) {
     const ModelCheckpoint before = read_model_checkpoint(pretrained().run + "/" + kind + "/best.pt");
     const ModelCheckpoint after = read_model_checkpoint(r.out + "/" + kind + "/best.pt");
     EXPECT_TRUE(same_norm(before.norm, after.norm));
-    ASSERT_EQ(before.net.layers.size(), after.net.layers.size());
+    ASSERT_EQ(std::get<Mlp>(before.net).layers.size(), std::get<Mlp>(after.net).layers.size());
     // Layer 0 frozen: bit-identical; the others trained.
-    EXPECT_TRUE(same(before.net.layers[0].W, after.net.layers[0].W));
-    EXPECT_TRUE(same(before.net.layers[0].b, after.net.layers[0].b));
-    for (size_t i = 1; i < after.net.layers.size(); ++i)
-      EXPECT_FALSE(same(before.net.layers[i].W, after.net.layers[i].W)) << "layer " << i;
+    EXPECT_TRUE(same(std::get<Mlp>(before.net).layers[0].W, std::get<Mlp>(after.net).layers[0].W));
+    EXPECT_TRUE(same(std::get<Mlp>(before.net).layers[0].b, std::get<Mlp>(after.net).layers[0].b));
+    for (size_t i = 1; i < std::get<Mlp>(after.net).layers.size(); ++i)
+      EXPECT_FALSE(same(std::get<Mlp>(before.net).layers[i].W, std::get<Mlp>(after.net).layers[i].W)) << "layer " << i;
   }
   EXPECT_NE(s.report().find("fine-tuned from"), std::string::npos) << s.report();
   // The run's config says where it started (absolute), and parses back.
@@ -97,8 +97,8 @@ TEST(FineTune, WithoutFreezingEveryLayerMovesAndTheStartIsNotRandom) {
   EXPECT_DOUBLE_EQ(s.models[0].log.front().lr, r.options.trainer.lr);  // fine_tune.lr = 0
   const ModelCheckpoint before = read_model_checkpoint(pretrained().run + "/joint/best.pt");
   const ModelCheckpoint after = read_model_checkpoint(r.out + "/joint/best.pt");
-  for (size_t i = 0; i < after.net.layers.size(); ++i)
-    EXPECT_FALSE(same(before.net.layers[i].W, after.net.layers[i].W)) << "layer " << i;
+  for (size_t i = 0; i < std::get<Mlp>(after.net).layers.size(); ++i)
+    EXPECT_FALSE(same(std::get<Mlp>(before.net).layers[i].W, std::get<Mlp>(after.net).layers[i].W)) << "layer " << i;
   // One epoch from the pre-trained weights stays far closer to them than a scratch run of
   // another seed: the start was the run, not a random draw.
   TrainRequest scratch = r;
@@ -106,8 +106,8 @@ TEST(FineTune, WithoutFreezingEveryLayerMovesAndTheStartIsNotRandom) {
   scratch.options.fine_tune.init.clear();
   run_training(scratch);
   const ModelCheckpoint fresh = read_model_checkpoint(scratch.out + "/joint/best.pt");
-  const float moved = (after.net.layers[0].W - before.net.layers[0].W).norm();
-  const float random = (fresh.net.layers[0].W - before.net.layers[0].W).norm();
+  const float moved = (std::get<Mlp>(after.net).layers[0].W - std::get<Mlp>(before.net).layers[0].W).norm();
+  const float random = (std::get<Mlp>(fresh.net).layers[0].W - std::get<Mlp>(before.net).layers[0].W).norm();
   EXPECT_LT(moved, 0.5f * random);
 }
 

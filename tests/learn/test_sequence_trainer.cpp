@@ -57,13 +57,11 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
   for (bool sees : {false, true}) {
   SCOPED_TRACE(sees ? "head sees inputs" : "head sees the state");
   NetSpec spec;
-  spec.kind = NetKind::kGru;
+  spec.arch = GruSpec{{5}, sees};
   spec.inputs = 10;
   spec.hidden = {8, 6};
   spec.dropout = {0.0, 0.0};
-  spec.head = {5};
   spec.outputs = 4;
-  spec.head_sees_inputs = sees;
   auto net = make_sequence_net(spec, make_cpu_generator(3));
   ASSERT_EQ(net->state_size(), 14);
   int64_t n = 0;
@@ -79,17 +77,17 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
     std::tie(y, state) = net->forward(x, torch::zeros({1, 14}), nullptr);
   }
   ModelBundle b;
-  net->to_runtime(&b);
-  ASSERT_EQ(b.marker_kind, NetKind::kGru);
-  ASSERT_EQ(b.marker_seq.gru.state_size(), 14);
-  ASSERT_EQ(b.marker_seq.gru.inputs(), 10);
-  ASSERT_EQ(b.marker_seq.gru.outputs(), 4);
-  ASSERT_EQ(b.marker_seq.gru.head_sees_inputs, sees);
-  ASSERT_EQ(b.marker_seq.gru.head.inputs(), sees ? 6 + 10 : 6);
-  std::vector<float> h(14, 0.0f), out(4), scratch(size_t(gru_scratch_size(b.marker_seq.gru)));
+  b.marker_net = net->to_runtime();
+  ASSERT_EQ(b.marker_kind(), NetKind::kGru);
+  ASSERT_EQ(std::get<GruNet>(b.marker_net).state_size(), 14);
+  ASSERT_EQ(std::get<GruNet>(b.marker_net).inputs(), 10);
+  ASSERT_EQ(std::get<GruNet>(b.marker_net).outputs(), 4);
+  ASSERT_EQ(std::get<GruNet>(b.marker_net).head_sees_inputs, sees);
+  ASSERT_EQ(std::get<GruNet>(b.marker_net).head.inputs(), sees ? 6 + 10 : 6);
+  std::vector<float> h(14, 0.0f), out(4), scratch(size_t(gru_scratch_size(std::get<GruNet>(b.marker_net))));
   const torch::Tensor xc = x.contiguous(), yc = y.contiguous();
   for (int64_t t = 0; t < T; ++t) {
-    gru_step(b.marker_seq.gru, Normalization(), xc.data_ptr<float>() + t * spec.inputs, h.data(),
+    gru_step(std::get<GruNet>(b.marker_net), Normalization(), xc.data_ptr<float>() + t * spec.inputs, h.data(),
              out.data(), h.data(), scratch.data());
     for (int k = 0; k < 4; ++k)
       EXPECT_NEAR(out[size_t(k)], yc.data_ptr<float>()[t * 4 + k], 1e-5) << "frame " << t;
@@ -114,15 +112,14 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   // It learns: the validation loss falls from the first epoch to the best one (48 steps).
   EXPECT_LT(a.best_val_loss, 0.9 * a.log.front().val_loss) << a.log.front().val_loss;
   const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));
-  EXPECT_EQ(c.net_kind, NetKind::kGru);
-  EXPECT_TRUE(c.net.layers.empty());
-  EXPECT_EQ(c.seq.gru.state_size(), 16);
+  EXPECT_EQ(c.spec.kind(), NetKind::kGru);
+  EXPECT_EQ(std::get<GruNet>(c.net).state_size(), 16);
   EXPECT_TRUE(c.marker_options.marker_input_mask);
   EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
   EXPECT_EQ(c.norm.input_mean.size(), 5 * dataset().num_markers());
 
   train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
-  EXPECT_TRUE(same_weights(c.seq.gru, read_model_checkpoint(again.file("best.pt")).seq.gru));
+  EXPECT_TRUE(same_weights(std::get<GruNet>(c.net), std::get<GruNet>(read_model_checkpoint(again.file("best.pt")).net)));
 
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
@@ -130,8 +127,8 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
   EXPECT_TRUE(b.resumed);
   EXPECT_EQ(b.epochs, 6);
-  EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).seq.gru,
-                           read_model_checkpoint(split.file("last.pt")).seq.gru));
+  EXPECT_TRUE(same_weights(std::get<GruNet>(read_model_checkpoint(full.file("last.pt")).net),
+                           std::get<GruNet>(read_model_checkpoint(split.file("last.pt")).net)));
 }
 
 bool same_weights(const TcnNet& a, const TcnNet& b) {
@@ -152,11 +149,10 @@ bool same_weights(const TcnNet& a, const TcnNet& b) {
 // than the receptive field; and a window continued from a carried state equals the whole.
 TEST(SequenceNet, TorchTcnMatchesTheRuntimeStepFrameByFrame) {
   NetSpec spec;
-  spec.kind = NetKind::kTcn;
+  spec.arch = TcnSpec{{5}};
   spec.inputs = 10;
   spec.hidden = {8, 6, 7};
   spec.dropout = {0.0, 0.0, 0.0};
-  spec.head = {5};
   spec.outputs = 4;
   auto net = make_sequence_net(spec, make_cpu_generator(3));
   const int S = 10 + 2 * 8 + 4 * 6;
@@ -178,9 +174,9 @@ TEST(SequenceNet, TorchTcnMatchesTheRuntimeStepFrameByFrame) {
   EXPECT_LT((torch::cat({y1, y2}, 1) - y).abs().max().item<float>(), 1e-5f);
   EXPECT_LT((s2 - state).abs().max().item<float>(), 1e-6f);
   ModelBundle b;
-  net->to_runtime(&b);
-  ASSERT_EQ(b.marker_kind, NetKind::kTcn);
-  const TcnNet& tcn = b.marker_seq.tcn;
+  b.marker_net = net->to_runtime();
+  ASSERT_EQ(b.marker_kind(), NetKind::kTcn);
+  const TcnNet& tcn = std::get<TcnNet>(b.marker_net);
   ASSERT_EQ(tcn.state_size(), S);
   ASSERT_EQ(tcn.receptive_field(), 8);
   ASSERT_EQ(tcn.inputs(), 10);
@@ -220,14 +216,12 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   EXPECT_GT(a.figures.count, 0);
   EXPECT_LT(a.best_val_loss, 0.9 * a.log.front().val_loss) << a.log.front().val_loss;
   const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));
-  EXPECT_EQ(c.net_kind, NetKind::kTcn);
-  EXPECT_TRUE(c.net.layers.empty());
-  EXPECT_TRUE(c.seq.gru.layers.empty());
-  EXPECT_EQ(c.seq.tcn.state_size(), 5 * dataset().num_markers() + 2 * 16 + 4 * 16);
+  EXPECT_EQ(c.spec.kind(), NetKind::kTcn);
+  EXPECT_EQ(std::get<TcnNet>(c.net).state_size(), 5 * dataset().num_markers() + 2 * 16 + 4 * 16);
   EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
 
   train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
-  EXPECT_TRUE(same_weights(c.seq.tcn, read_model_checkpoint(again.file("best.pt")).seq.tcn));
+  EXPECT_TRUE(same_weights(std::get<TcnNet>(c.net), std::get<TcnNet>(read_model_checkpoint(again.file("best.pt")).net)));
 
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
@@ -235,8 +229,8 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
   EXPECT_TRUE(b.resumed);
   EXPECT_EQ(b.epochs, 6);
-  EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).seq.tcn,
-                           read_model_checkpoint(split.file("last.pt")).seq.tcn));
+  EXPECT_TRUE(same_weights(std::get<TcnNet>(read_model_checkpoint(full.file("last.pt")).net),
+                           std::get<TcnNet>(read_model_checkpoint(split.file("last.pt")).net)));
 }
 
 TEST(SequenceTrainer, ConfigErrorsNameTheKey) {

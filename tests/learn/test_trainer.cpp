@@ -118,9 +118,9 @@ TEST(Trainer, SameConfigAndSeedGiveTheSameWeights) {
     TrainOptions other = o;
     other.seed = 2;
     train_model(kind, dataset(), other, c.file(k), false);
-    const Mlp wa = read_model_checkpoint(a.file(k + "/last.pt")).net;
-    EXPECT_TRUE(same_weights(wa, read_model_checkpoint(b.file(k + "/last.pt")).net)) << k;
-    EXPECT_FALSE(same_weights(wa, read_model_checkpoint(c.file(k + "/last.pt")).net)) << k;
+    const Mlp wa = std::get<Mlp>(read_model_checkpoint(a.file(k + "/last.pt")).net);
+    EXPECT_TRUE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(b.file(k + "/last.pt")).net))) << k;
+    EXPECT_FALSE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(c.file(k + "/last.pt")).net))) << k;
   }
 }
 
@@ -143,11 +143,11 @@ TEST(Trainer, ResumeEndsWithTheSameWeightsAsAnUninterruptedRun) {
     EXPECT_EQ(b2.start_epoch, 3);
     EXPECT_EQ(b2.epochs, a.epochs);
     EXPECT_EQ(b2.stop_reason, a.stop_reason);
-    EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("last.pt")).net,
-                             read_model_checkpoint(split.file("last.pt")).net))
+    EXPECT_TRUE(same_weights(std::get<Mlp>(read_model_checkpoint(full.file("last.pt")).net),
+                             std::get<Mlp>(read_model_checkpoint(split.file("last.pt")).net)))
         << to_string(kind);
-    EXPECT_TRUE(same_weights(read_model_checkpoint(full.file("best.pt")).net,
-                             read_model_checkpoint(split.file("best.pt")).net));
+    EXPECT_TRUE(same_weights(std::get<Mlp>(read_model_checkpoint(full.file("best.pt")).net),
+                             std::get<Mlp>(read_model_checkpoint(split.file("best.pt")).net)));
     ASSERT_EQ(b2.log.size(), a.log.size());
     for (size_t i = 0; i < a.log.size(); ++i) {
       EXPECT_EQ(a.log[i].train_loss, b2.log[i].train_loss) << i;
@@ -177,9 +177,9 @@ TEST(Trainer, ShapeAugmentTrainsOnScaledHandsAndValidatesOnTheRecordedOnes) {
   ASSERT_EQ(p.log.size(), ra.log.size());
   EXPECT_NE(p.log[0].train_loss, ra.log[0].train_loss);  // the batches were augmented
   EXPECT_EQ(p.val_samples, ra.val_samples);
-  const Mlp wa = read_model_checkpoint(a.file("last.pt")).net;
-  EXPECT_TRUE(same_weights(wa, read_model_checkpoint(b.file("last.pt")).net));
-  EXPECT_FALSE(same_weights(wa, read_model_checkpoint(plain.file("last.pt")).net));
+  const Mlp wa = std::get<Mlp>(read_model_checkpoint(a.file("last.pt")).net);
+  EXPECT_TRUE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(b.file("last.pt")).net)));
+  EXPECT_FALSE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(plain.file("last.pt")).net)));
   // The trainer's validation figures are those of the unaugmented val split.
   const ModelCheckpoint c = read_model_checkpoint(a.file("best.pt"));
   const ValidationFigures f = validate_checkpoint(c, dataset(), s);
@@ -192,7 +192,7 @@ TEST(Trainer, ShapeAugmentTrainsOnScaledHandsAndValidatesOnTheRecordedOnes) {
   train_model(ModelKind::kJoint, dataset(), s, split.path(), false, stop_after_2);
   const ModelTrainSummary r2 = train_model(ModelKind::kJoint, dataset(), s, split.path(), true);
   EXPECT_TRUE(r2.resumed);
-  EXPECT_TRUE(same_weights(wa, read_model_checkpoint(split.file("last.pt")).net));
+  EXPECT_TRUE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(split.file("last.pt")).net)));
   ASSERT_EQ(r2.log.size(), ra.log.size());
   for (size_t i = 0; i < ra.log.size(); ++i) EXPECT_EQ(r2.log[i].train_loss, ra.log[i].train_loss);
 }

@@ -90,11 +90,9 @@ inline ModelBundle with_random_gru(ModelBundle b, const std::vector<int>& hidden
                                    bool head_sees_inputs = false) {
   const int M = b.num_markers();
   head.push_back(3 * M);
-  b.marker_kind = NetKind::kGru;
-  b.marker_net = Mlp();
   b.marker_options.marker_input_mask = true;
   b.marker_options.time_since_seen_inputs = true;
-  b.marker_seq.gru = random_gru(b.marker_net_inputs(), hidden, head, seed, 0.8f, head_sees_inputs);
+  b.marker_net = random_gru(b.marker_net_inputs(), hidden, head, seed, 0.8f, head_sees_inputs);
   b.marker_norm = Normalization();
   b.marker_norm.input_std = Eigen::VectorXf::Constant(b.marker_net_inputs(), 0.05f);
   b.marker_norm.input_std.tail(2 * M).setConstant(0.5f);  // mask and seconds
@@ -108,9 +106,7 @@ inline ModelBundle with_random_tcn(ModelBundle b, const std::vector<int>& channe
                                    float output_std_m = 0.01f, int kernel = 2) {
   const int M = b.num_markers();
   b = with_random_gru(std::move(b), {1}, seed, output_std_m);  // inputs and normalization
-  b.marker_kind = NetKind::kTcn;
-  b.marker_seq.gru = GruNet();
-  b.marker_seq.tcn = random_tcn(b.marker_net_inputs(), channels, {3 * M}, seed, kernel);
+  b.marker_net = random_tcn(b.marker_net_inputs(), channels, {3 * M}, seed, kernel);
   return b;
 }
 

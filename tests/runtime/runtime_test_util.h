@@ -58,7 +58,7 @@ inline ModelBundle template_predictor_bundle() {
   l.W = Eigen::MatrixXf::Zero(3 * M, 3 * M);
   l.b = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 3 * M);
   l.activation = Activation::kLinear;
-  b.marker_net.layers.push_back(l);
+  std::get<Mlp>(b.marker_net).layers.push_back(l);
   DenseLayer j;
   j.W = Eigen::MatrixXf::Zero(b.num_joints(), 3 * M);
   j.b = Eigen::VectorXf::Zero(b.num_joints());

@@ -37,7 +37,7 @@ TEST(MarkerOnlyModel, FileRoundTripsWithoutAJointNet) {
   EXPECT_FALSE(l.has_joints());
   EXPECT_TRUE(l.joint_names.empty());
   EXPECT_TRUE(l.joint_norm.identity());
-  EXPECT_EQ(l.marker_net.describe(), b.marker_net.describe());
+  EXPECT_EQ(std::get<Mlp>(l.marker_net).describe(), std::get<Mlp>(b.marker_net).describe());
   EXPECT_EQ(l.marker_norm.input_std, b.marker_norm.input_std);
   // forward() is the marker network; there is no predict_joints.
   const ScriptModel sm(path);

@@ -34,9 +34,9 @@ Eigen::VectorXf naive_forward(const Mlp& net, const Normalization& n, Eigen::Vec
 
 TEST(ModelBundle, EigenForwardMatchesNaive) {
   const ModelBundle b = random_bundle(7);
-  Eigen::VectorXf x = Eigen::VectorXf::Random(b.marker_net.inputs()) * 0.1f;
-  const Eigen::VectorXf y = mlp_forward(b.marker_net, b.marker_norm, x);
-  const Eigen::VectorXf e = naive_forward(b.marker_net, b.marker_norm, x);
+  Eigen::VectorXf x = Eigen::VectorXf::Random(std::get<Mlp>(b.marker_net).inputs()) * 0.1f;
+  const Eigen::VectorXf y = mlp_forward(std::get<Mlp>(b.marker_net), b.marker_norm, x);
+  const Eigen::VectorXf e = naive_forward(std::get<Mlp>(b.marker_net), b.marker_norm, x);
   ASSERT_EQ(y.size(), 15);
   EXPECT_LT((y - e).cwiseAbs().maxCoeff(), 1e-5f);
   const Eigen::VectorXf yj = mlp_forward(b.joint_net, b.joint_norm, y);
@@ -45,8 +45,8 @@ TEST(ModelBundle, EigenForwardMatchesNaive) {
 
 TEST(ModelBundle, DescribeAndWidth) {
   const ModelBundle b = random_bundle();
-  EXPECT_EQ(b.marker_net.describe(), "15-16-12-15");
-  EXPECT_EQ(b.marker_net.max_width(), 16);
+  EXPECT_EQ(std::get<Mlp>(b.marker_net).describe(), "15-16-12-15");
+  EXPECT_EQ(std::get<Mlp>(b.marker_net).max_width(), 16);
   EXPECT_EQ(b.joint_net.inputs(), 15);
   EXPECT_EQ(b.joint_net.outputs(), 4);
   EXPECT_EQ(Mlp{}.describe(), "(empty)");
@@ -98,7 +98,7 @@ TEST(ModelBundle, ValidationNamesTheBrokenField) {
   b.marker_options.marker_input_mask = true;
   expect_invalid(b, "marker_net: takes 15 inputs, expected 20");
   b = random_bundle();
-  b.marker_net.layers[1].b.resize(3);
+  std::get<Mlp>(b.marker_net).layers[1].b.resize(3);
   expect_invalid(b, "layer 1 bias has 3 values");
   b = random_bundle();
   b.joint_net.layers[0].W(0, 0) = std::numeric_limits<float>::quiet_NaN();
@@ -157,8 +157,8 @@ TEST(ModelBundle, GruStepMatchesTheEquations) {
   // Two layers of different widths (one not a multiple of 8: the kernels' remainder paths),
   // a head with a hidden layer, non-identity normalization, 6 steps.
   ModelBundle b = testing::random_gru_bundle(4, {13, 40});
-  b.marker_seq.gru.head = testing::random_mlp({40, 9, 15}, 77);
-  const GruNet& net = b.marker_seq.gru;
+  std::get<GruNet>(b.marker_net).head = testing::random_mlp({40, 9, 15}, 77);
+  const GruNet& net = std::get<GruNet>(b.marker_net);
   ASSERT_NO_THROW(b.validate("x"));
   ASSERT_EQ(net.state_size(), 53);
   std::mt19937 rng(3);
@@ -202,7 +202,7 @@ TEST(ModelBundle, GruStepMatchesTheEquations) {
   std::vector<float> sm(marker_net_scratch_size(m)), ym(15);
   const Eigen::VectorXf xm = Eigen::VectorXf::Constant(15, 0.02f);
   marker_net_step(m, xm.data(), nullptr, ym.data(), nullptr, sm.data());
-  const Eigen::VectorXf em = mlp_forward(m.marker_net, m.marker_norm, xm);
+  const Eigen::VectorXf em = mlp_forward(std::get<Mlp>(m.marker_net), m.marker_norm, xm);
   for (int i = 0; i < 15; ++i) EXPECT_EQ(ym[i], em[i]);
 }
 
@@ -224,13 +224,13 @@ TEST(ModelBundle, NetKindNamesAndSizes) {
   const ModelBundle g = testing::random_gru_bundle(1, {12});
   EXPECT_EQ(g.marker_net_inputs(), 25);
   EXPECT_EQ(g.marker_state_size(), 12);
-  EXPECT_EQ(g.marker_seq.gru.describe(), "gru(25: 12)-15");
+  EXPECT_EQ(std::get<GruNet>(g.marker_net).describe(), "gru(25: 12)-15");
   EXPECT_EQ(g.describe_marker_net(), "gru(25: 12)-15");
   ModelBundle g2 = testing::random_gru_bundle(1, {8, 8});
-  g2.marker_seq.gru.head = testing::random_mlp({8, 6, 15}, 3);
-  EXPECT_EQ(g2.marker_seq.gru.describe(), "gru(25: 8x2)-6-15");
+  std::get<GruNet>(g2.marker_net).head = testing::random_mlp({8, 6, 15}, 3);
+  EXPECT_EQ(std::get<GruNet>(g2.marker_net).describe(), "gru(25: 8x2)-6-15");
   EXPECT_EQ(g2.marker_state_size(), 16);
-  EXPECT_EQ(testing::random_gru_bundle(1, {8, 5}).marker_seq.gru.describe(), "gru(25: 8-5)-15");
+  EXPECT_EQ(std::get<GruNet>(testing::random_gru_bundle(1, {8, 5}).marker_net).describe(), "gru(25: 8-5)-15");
   EXPECT_EQ(GruNet{}.describe(), "(empty)");
   EXPECT_EQ(random_bundle().marker_state_size(), 0);
   EXPECT_EQ(random_bundle().describe_marker_net(), "15-16-12-15");
@@ -240,38 +240,39 @@ TEST(ModelBundle, GruValidationNamesTheBrokenField) {
   const ModelBundle good = testing::random_gru_bundle(2, {12, 10});
   ASSERT_NO_THROW(good.validate("x"));
   ModelBundle b = good;
-  b.marker_seq.gru.layers[1].W_hh.resize(30, 9);
+  std::get<GruNet>(b.marker_net).layers[1].W_hh.resize(30, 9);
   expect_invalid(b, "marker_gru: layer 1 W_hh is 30 x 9, expected 3H x H");
   b = good;
   b.marker_options.time_since_seen_inputs = false;
   expect_invalid(b, "marker_gru: layer 0 W_ih is 36 x 25, expected 36 x 20");
   b = good;
-  b.marker_seq.gru.layers[1].W_ih.resize(30, 11);
+  std::get<GruNet>(b.marker_net).layers[1].W_ih.resize(30, 11);
   expect_invalid(b, "marker_gru: layer 1 W_ih is 30 x 11, expected 30 x 12");
   b = good;
-  b.marker_seq.gru.layers[0].b_hh.resize(35);
+  std::get<GruNet>(b.marker_net).layers[0].b_hh.resize(35);
   expect_invalid(b, "marker_gru: layer 0 biases have 36 / 35 values, expected 36");
   b = good;
-  b.marker_seq.gru.layers[1].W_hh(3, 4) = std::numeric_limits<float>::infinity();
+  std::get<GruNet>(b.marker_net).layers[1].W_hh(3, 4) = std::numeric_limits<float>::infinity();
   expect_invalid(b, "marker_gru: layer 1 has non-finite weights");
   b = good;
-  b.marker_seq.gru.head = testing::random_mlp({12, 15}, 1);
+  std::get<GruNet>(b.marker_net).head = testing::random_mlp({12, 15}, 1);
   expect_invalid(b, "marker_gru head: takes 12 inputs, expected 10");
   b = good;
-  b.marker_seq.gru.head = testing::random_mlp({10, 14}, 1);
+  std::get<GruNet>(b.marker_net).head = testing::random_mlp({10, 14}, 1);
   expect_invalid(b, "marker_gru head: gives 14 outputs, expected 15");
   b = good;
-  b.marker_seq.gru.head.layers.back().activation = Activation::kRelu;
+  std::get<GruNet>(b.marker_net).head.layers.back().activation = Activation::kRelu;
   expect_invalid(b, "the last layer must be linear");
   b = good;
-  b.marker_seq.gru.layers.clear();
+  std::get<GruNet>(b.marker_net).layers.clear();
   expect_invalid(b, "marker_gru: has no GRU layers");
+  // The net is its kind (MarkerNet): another kind's weights replace it, never sit beside it.
   b = good;
   b.marker_net = random_bundle().marker_net;
-  expect_invalid(b, "holds a mlp marker net but marker_kind is gru");
+  EXPECT_EQ(b.marker_kind(), NetKind::kMlp);
   b = random_bundle();
-  b.marker_seq.gru = good.marker_seq.gru;
-  expect_invalid(b, "holds a gru marker net but marker_kind is mlp");
+  b.marker_net = std::get<GruNet>(good.marker_net);
+  EXPECT_EQ(b.marker_kind(), NetKind::kGru);
   b = good;
   b.format_version = 1;
   expect_invalid(b, "model format version 1 holds an mlp marker net without time inputs");
@@ -334,8 +335,8 @@ TEST(ModelBundle, TcnStepMatchesTheConvolutionOverTheSequence) {
   // hidden layer, non-identity normalization, more frames than the receptive field.
   for (int kernel : {2, 3}) {
     ModelBundle b = testing::random_tcn_bundle(4, {13, 9, 11}, kernel);
-    b.marker_seq.tcn.head = testing::random_mlp({11, 7, 15}, 77);
-    const TcnNet& net = b.marker_seq.tcn;
+    std::get<TcnNet>(b.marker_net).head = testing::random_mlp({11, 7, 15}, 77);
+    const TcnNet& net = std::get<TcnNet>(b.marker_net);
     ASSERT_NO_THROW(b.validate("x"));
     const int S = (kernel - 1) * (25 + 2 * 13 + 4 * 9);
     ASSERT_EQ(net.state_size(), S);
@@ -390,35 +391,35 @@ TEST(ModelBundle, TcnDescribeAndValidation) {
   EXPECT_EQ(TcnNet{}.describe(), "(empty)");
   EXPECT_EQ(good.marker_state_size(), 25 + 2 * 12);
   ModelBundle b = good;
-  b.marker_seq.tcn.layers[1].W.resize(10, 25);
+  std::get<TcnNet>(b.marker_net).layers[1].W.resize(10, 25);
   expect_invalid(b, "marker_tcn: layer 1 W is 10 x 25, expected N x 24 (kernel 2 x 12 inputs)");
   b = good;
   b.marker_options.time_since_seen_inputs = false;
   expect_invalid(b, "marker_tcn: layer 0 W is 12 x 50, expected N x 40");
   b = good;
-  b.marker_seq.tcn.layers[0].b.resize(11);
+  std::get<TcnNet>(b.marker_net).layers[0].b.resize(11);
   expect_invalid(b, "marker_tcn: layer 0 bias has 11 values, expected 12");
   b = good;
-  b.marker_seq.tcn.layers[1].dilation = 0;
+  std::get<TcnNet>(b.marker_net).layers[1].dilation = 0;
   expect_invalid(b, "marker_tcn: layer 1 kernel 2 / dilation 0: must be in [1, 16] / [1, 4096]");
   b = good;
-  b.marker_seq.tcn.layers[0].W(3, 4) = std::numeric_limits<float>::quiet_NaN();
+  std::get<TcnNet>(b.marker_net).layers[0].W(3, 4) = std::numeric_limits<float>::quiet_NaN();
   expect_invalid(b, "marker_tcn: layer 0 has non-finite weights");
   b = good;
-  b.marker_seq.tcn.head = testing::random_mlp({12, 15}, 1);
+  std::get<TcnNet>(b.marker_net).head = testing::random_mlp({12, 15}, 1);
   expect_invalid(b, "marker_tcn head: takes 12 inputs, expected 10");
   b = good;
-  b.marker_seq.tcn.head.layers.back().activation = Activation::kRelu;
+  std::get<TcnNet>(b.marker_net).head.layers.back().activation = Activation::kRelu;
   expect_invalid(b, "marker_tcn head: the last layer must be linear");
   b = good;
-  b.marker_seq.tcn.layers.clear();
+  std::get<TcnNet>(b.marker_net).layers.clear();
   expect_invalid(b, "marker_tcn: has no conv layers");
   b = good;
-  b.marker_seq.gru = testing::random_gru_bundle(2).marker_seq.gru;
-  expect_invalid(b, "holds a gru marker net but marker_kind is tcn");
+  b.marker_net = std::get<GruNet>(testing::random_gru_bundle(2).marker_net);
+  EXPECT_EQ(b.marker_kind(), NetKind::kGru);
   b = testing::random_gru_bundle(2);
-  b.marker_seq.tcn = good.marker_seq.tcn;
-  expect_invalid(b, "holds a tcn marker net but marker_kind is gru");
+  b.marker_net = std::get<TcnNet>(good.marker_net);
+  EXPECT_EQ(b.marker_kind(), NetKind::kTcn);
   b = good;
   b.format_version = 1;
   expect_invalid(b, "model format version 1 holds an mlp marker net");

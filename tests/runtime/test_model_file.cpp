@@ -60,7 +60,7 @@ TEST(ModelFile, RoundTripKeepsEverything) {
     EXPECT_EQ(l.alignment_markers, b.alignment_markers);
     EXPECT_EQ(l.template_H, b.template_H);
     EXPECT_EQ(l.marker_options.marker_input_mask, mask);
-    expect_same_mlp(l.marker_net, b.marker_net);
+    expect_same_mlp(std::get<Mlp>(l.marker_net), std::get<Mlp>(b.marker_net));
     expect_same_mlp(l.joint_net, b.joint_net);
     EXPECT_EQ(l.marker_norm.input_mean, b.marker_norm.input_mean);
     EXPECT_EQ(l.marker_norm.input_std, b.marker_norm.input_std);
@@ -84,7 +84,7 @@ TEST(ModelFile, TorchScriptMatchesEigen) {
   const ScriptModel sm(path);
   const RowMatrixXf x = test_inputs(8, b.marker_net_inputs());
   const RowMatrixXf m_ts = sm.predict_markers(x);
-  const RowMatrixXf m_eig = eigen_rows(b.marker_net, b.marker_norm, x);
+  const RowMatrixXf m_eig = eigen_rows(std::get<Mlp>(b.marker_net), b.marker_norm, x);
   EXPECT_LT((m_ts - m_eig).cwiseAbs().maxCoeff(), 2e-6f);
   const RowMatrixXf j_ts = sm.predict_joints(m_eig);
   const RowMatrixXf j_eig = eigen_rows(b.joint_net, b.joint_norm, m_eig);
@@ -124,7 +124,7 @@ TEST(ModelFile, PythonLoadsTheExport) {
   const std::string path = dir.file("model.pt");
   save_model_file(path, b);
   const RowMatrixXf x = test_inputs(3, b.marker_net_inputs());
-  const RowMatrixXf m = eigen_rows(b.marker_net, b.marker_norm, x);
+  const RowMatrixXf m = eigen_rows(std::get<Mlp>(b.marker_net), b.marker_norm, x);
   const RowMatrixXf j = eigen_rows(b.joint_net, b.joint_norm, m);
   auto write = [&](const std::string& name, const RowMatrixXf& a) { write_rows(dir.file(name), a); };
   write("x.txt", x);
@@ -267,7 +267,7 @@ TEST(ModelFile, RefusesUnknownVersionAndInconsistentShapes) {
 TEST(ModelFile, OverflowingWeightsAreNamedAsSuch) {
   TempDir dir;
   ModelBundle b = random_bundle(2);
-  for (Mlp* net : {&b.marker_net, &b.joint_net})
+  for (Mlp* net : {&std::get<Mlp>(b.marker_net), &b.joint_net})
     for (DenseLayer& l : net->layers) {
       l.W.setConstant(1e30f);
       l.b.setConstant(1e30f);
@@ -314,7 +314,7 @@ TEST(ModelFile, FilesWithoutPlainWeightsAreRefusedWithARemedy) {
   expect_same_mlp(old.joint_net, b.joint_net);
   save_model_file(dir.file("upgraded.pt"), old);
   const ModelBundle up = check_model_file(dir.file("upgraded.pt"));
-  EXPECT_EQ(up.marker_seq.gru.layers[0].W_hh, b.marker_seq.gru.layers[0].W_hh);
+  EXPECT_EQ(std::get<GruNet>(up.marker_net).layers[0].W_hh, std::get<GruNet>(b.marker_net).layers[0].W_hh);
   EXPECT_EQ(up.marker_norm.input_std, b.marker_norm.input_std);
 }
 
@@ -326,7 +326,7 @@ TEST(ModelFile, LoadsFromMemoryAndRefusesDamagedBytes) {
   save_model_file(dir.file("m.pt"), b);
   const std::string bytes = read_text_file(dir.file("m.pt"));
   const ModelBundle l = load_model_bytes(bytes.data(), bytes.size(), "asset m.pt");
-  expect_same_mlp(l.marker_net, b.marker_net);
+  expect_same_mlp(std::get<Mlp>(l.marker_net), std::get<Mlp>(b.marker_net));
   EXPECT_EQ(l.template_H, b.template_H);
   // Flip one byte inside weights.bin's data: its CRC-32 no longer matches.
   const size_t at = bytes.find("extra/weights.bin");
@@ -420,9 +420,8 @@ TEST(ModelFile, GruRoundTripKeepsEverything) {
     save_model_file(path, b);
     const ModelBundle l = load_model_file(path);
     EXPECT_EQ(l.format_version, 2);
-    EXPECT_EQ(l.marker_kind, NetKind::kGru);
-    EXPECT_TRUE(l.marker_net.layers.empty());
-    expect_same_gru(l.marker_seq.gru, b.marker_seq.gru);
+    EXPECT_EQ(l.marker_kind(), NetKind::kGru);
+    expect_same_gru(std::get<GruNet>(l.marker_net), std::get<GruNet>(b.marker_net));
     EXPECT_EQ(l.marker_state_size(), 19);
     EXPECT_TRUE(l.marker_options.marker_input_mask);
     EXPECT_TRUE(l.marker_options.time_since_seen_inputs);
@@ -542,13 +541,13 @@ TEST(ModelFile, PythonStepsTheGruExport) {
   // A head that also sees the inputs: the file says so, loads (its TorchScript step is checked
   // against Eigen at load) and Python steps it the same.
   ModelBundle b = testing::random_gru_bundle(9, {12});
-  b.marker_seq.gru = testing::random_gru(b.marker_net_inputs(), {12}, {7, 3 * b.num_markers()}, 11,
+  b.marker_net = testing::random_gru(b.marker_net_inputs(), {12}, {7, 3 * b.num_markers()}, 11,
                                          0.8f, true);
   TempDir dir;
   save_model_file(dir.file("sees.pt"), b);
   const ModelBundle l = load_model_file(dir.file("sees.pt"));
-  EXPECT_TRUE(l.marker_seq.gru.head_sees_inputs);
-  EXPECT_EQ(l.marker_seq.gru.head.inputs(), 12 + b.marker_net_inputs());
+  EXPECT_TRUE(std::get<GruNet>(l.marker_net).head_sees_inputs);
+  EXPECT_EQ(std::get<GruNet>(l.marker_net).head.inputs(), 12 + b.marker_net_inputs());
   EXPECT_NE(l.describe_marker_net().find("+in"), std::string::npos) << l.describe_marker_net();
   expect_python_steps_match(b, "gru");
 }
@@ -566,11 +565,11 @@ TEST(ModelFile, Version1FilesStillLoad) {
     EXPECT_EQ(meta.find(v2), std::string::npos) << v2;
   const ModelBundle l = load_model_file(path);
   EXPECT_EQ(l.format_version, 1);
-  EXPECT_EQ(l.marker_kind, NetKind::kMlp);
+  EXPECT_EQ(l.marker_kind(), NetKind::kMlp);
   EXPECT_FALSE(l.marker_options.time_since_seen_inputs);
-  expect_same_mlp(l.marker_net, b.marker_net);
+  expect_same_mlp(std::get<Mlp>(l.marker_net), std::get<Mlp>(b.marker_net));
   const RowMatrixXf x = test_inputs(4, l.marker_net_inputs());
-  EXPECT_LT((ScriptModel(path).predict_markers(x) - eigen_rows(b.marker_net, b.marker_norm, x))
+  EXPECT_LT((ScriptModel(path).predict_markers(x) - eigen_rows(std::get<Mlp>(b.marker_net), b.marker_norm, x))
                 .cwiseAbs()
                 .maxCoeff(),
             2e-6f);
@@ -646,16 +645,14 @@ TEST(ModelFile, TcnRoundTripAndTorchScriptStepMatchEigen) {
   TempDir dir;
   for (int kernel : {2, 3}) {
     ModelBundle b = testing::random_tcn_bundle(21, {12, 7, 9}, kernel);
-    b.marker_seq.tcn.head = testing::random_mlp({9, 6, 15}, 5);
+    std::get<TcnNet>(b.marker_net).head = testing::random_mlp({9, 6, 15}, 5);
     b.marker_options.time_since_seen_cap_s = 1.5f;
     const std::string path = dir.file("tcn" + std::to_string(kernel) + ".pt");
     save_model_file(path, b);
     const ModelBundle l = load_model_file(path);
     EXPECT_EQ(l.format_version, 2);
-    EXPECT_EQ(l.marker_kind, NetKind::kTcn);
-    EXPECT_TRUE(l.marker_net.layers.empty());
-    EXPECT_TRUE(l.marker_seq.gru.layers.empty());
-    expect_same_tcn(l.marker_seq.tcn, b.marker_seq.tcn);
+    EXPECT_EQ(l.marker_kind(), NetKind::kTcn);
+    expect_same_tcn(std::get<TcnNet>(l.marker_net), std::get<TcnNet>(b.marker_net));
     const int S = (kernel - 1) * (25 + 2 * 12 + 4 * 7);
     EXPECT_EQ(l.marker_state_size(), S);
     EXPECT_EQ(l.marker_options.time_since_seen_cap_s, 1.5f);

@@ -85,12 +85,12 @@ TEST(ReferenceModel, JointModelGivesPlausibleAnglesAtRest) {
   EXPECT_LT(q.cwiseAbs().maxCoeff(), 60.0 * kRadPerDeg) << q.transpose() * kDegPerRad;
   EXPECT_LT(q.cwiseAbs().mean(), 20.0 * kRadPerDeg) << q.transpose() * kDegPerRad;
   // The marker model, given all markers, returns them (autoencoder) to within a few cm.
-  const Eigen::VectorXf y = mlp_forward(b.marker_net, b.marker_norm, x);
+  const Eigen::VectorXf y = mlp_forward(std::get<Mlp>(b.marker_net), b.marker_norm, x);
   EXPECT_LT((y - x).cwiseAbs().maxCoeff(), 0.03f) << (y - x).transpose();
   // Occluding the index fingertip (LMIF): the prediction stays near the template.
   Eigen::VectorXf xo = x;
   xo.segment<3>(3 * 5).setZero();
-  const Eigen::VectorXf yo = mlp_forward(b.marker_net, b.marker_norm, xo);
+  const Eigen::VectorXf yo = mlp_forward(std::get<Mlp>(b.marker_net), b.marker_norm, xo);
   EXPECT_LT((yo.segment<3>(15) - x.segment<3>(15)).norm(), 0.05f);
 }
 
@@ -108,7 +108,7 @@ TEST(ReferenceModel, ExportedTorchScriptMatchesEigen) {
   const RowMatrixXf m = sm.predict_markers(x), j = sm.predict_joints(x);
   for (int r = 0; r < 4; ++r) {
     const Eigen::VectorXf xr = x.row(r).transpose();
-    const Eigen::VectorXf em = mlp_forward(b.marker_net, b.marker_norm, xr);
+    const Eigen::VectorXf em = mlp_forward(std::get<Mlp>(b.marker_net), b.marker_norm, xr);
     const Eigen::VectorXf ej = mlp_forward(b.joint_net, b.joint_norm, xr);
     EXPECT_LT((m.row(r).transpose() - em).cwiseAbs().maxCoeff(), 1e-5f);
     EXPECT_LT((j.row(r).transpose() - ej).cwiseAbs().maxCoeff(), 1e-5f);

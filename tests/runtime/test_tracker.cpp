@@ -446,7 +446,7 @@ TEST(Tracker, NoHeapAllocationPerFrame) {
       opt.use_offsets = offsets;
       int held = 0, tracked = 0;
       EXPECT_EQ(allocations_per_run(*b, opt, &held, &tracked), 0)
-          << "heap allocations in " << (held + tracked) << " frames, " << to_string(b->marker_kind)
+          << "heap allocations in " << (held + tracked) << " frames, " << to_string(b->marker_kind())
           << " marker net, offsets " << offsets;
       EXPECT_GT(held, 5);
       EXPECT_GT(tracked, 200);

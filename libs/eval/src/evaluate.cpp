@@ -138,7 +138,7 @@ Models load_models(const EvaluateOptions& opt, const EvalSequence& first, Evalua
     // Two runs of one name (runs/a/gru, runs/b/gru) are told apart by the path given.
     const std::string name =
         std::count(names.begin(), names.end(), names[i]) > 1 ? opt.compare[i] : names[i];
-    ms.labels.push_back(name + " (" + to_string(b->marker_kind));
+    ms.labels.push_back(name + " (" + to_string(b->marker_kind()));
     sum->notes.push_back("model " + std::to_string(i + 2) + ", rows '" + ms.labels.back() + ", tracker)': " +
                          opt.compare[i] + " (" + kind + ", marker net " + b->describe_marker_net() + ")");
     ms.others.push_back(std::move(b));

@@ -7,7 +7,7 @@
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
-#include "train_internal.h"
+#include "net_registry.h"
 
 namespace fingertrack::detail {
 
@@ -63,9 +63,8 @@ void write_meta(torch::serialize::OutputArchive& a, const CheckpointMeta& m, con
   a.write("activation", c10::IValue(std::string(to_string(m.spec.activation))));
   a.write("mask_inputs", c10::IValue(m.marker_options.marker_input_mask));
   a.write("align_on_all_visible", c10::IValue(m.marker_options.align_on_all_visible));
-  a.write("net_kind", c10::IValue(std::string(to_string(m.spec.kind))));
-  a.write("head", c10::IValue(std::vector<int64_t>(m.spec.head.begin(), m.spec.head.end())));
-  a.write("head_sees_inputs", c10::IValue(m.spec.head_sees_inputs));
+  a.write("net_kind", c10::IValue(std::string(to_string(m.spec.kind()))));
+  learn_net_kind(m.spec.kind()).save_spec(m.spec, a);
   a.write("time_inputs", c10::IValue(m.marker_options.time_since_seen_inputs));
   a.write("time_cap_s", c10::IValue(double(m.marker_options.time_since_seen_cap_s)));
   a.write("hold_inputs", c10::IValue(m.marker_options.hold_hidden_inputs));
@@ -99,10 +98,9 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
   r.meta.marker_options.align_on_all_visible = read_value(a, "align_on_all_visible", path).toBool();
   // Written since the network kinds (checkpoints before them hold MLPs without time inputs).
   c10::IValue v;
-  if (a.try_read("net_kind", v)) r.meta.spec.kind = parse_net_kind(v.toStringRef(), path);
-  if (a.try_read("head", v))
-    for (int64_t h : v.toIntVector()) r.meta.spec.head.push_back(int(h));
-  if (a.try_read("head_sees_inputs", v)) r.meta.spec.head_sees_inputs = v.toBool();
+  const NetKind net_kind =
+      a.try_read("net_kind", v) ? parse_net_kind(v.toStringRef(), path) : NetKind::kMlp;
+  learn_net_kind(net_kind).load_spec(a, &r.meta.spec);
   if (a.try_read("time_inputs", v)) r.meta.marker_options.time_since_seen_inputs = v.toBool();
   if (a.try_read("time_cap_s", v)) r.meta.marker_options.time_since_seen_cap_s = float(v.toDouble());
   if (a.try_read("hold_inputs", v)) r.meta.marker_options.hold_hidden_inputs = v.toBool();
@@ -286,12 +284,7 @@ ModelCheckpoint read_model_checkpoint(const std::string& path) {
   using namespace detail;
   auto a = read_archive(path);
   ReadMeta saved = read_meta(a, path);
-  const bool sequence = saved.meta.spec.kind != NetKind::kMlp;
-  std::shared_ptr<torch::nn::Module> net;
-  if (sequence)
-    net = make_sequence_net(saved.meta.spec, make_cpu_generator(0));
-  else
-    net = std::make_shared<MlpNetImpl>(saved.meta.spec, make_cpu_generator(0));
+  const std::shared_ptr<NetModuleImpl> net = make_net_module(saved.meta.spec, make_cpu_generator(0));
   torch::serialize::InputArchive m;
   FT_CHECK_INPUT(a.try_read("model", m), path, "checkpoint has no model weights");
   try {
@@ -301,14 +294,8 @@ ModelCheckpoint read_model_checkpoint(const std::string& path) {
                                saved.meta.spec.describe());
   }
   ModelCheckpoint c;
-  c.net_kind = saved.meta.spec.kind;
-  if (sequence) {
-    ModelBundle weights;
-    static_cast<const SequenceNetImpl&>(*net).to_runtime(&weights);
-    c.seq = std::move(weights.marker_seq);
-  } else {
-    c.net = to_runtime_mlp(static_cast<const MlpNetImpl&>(*net));
-  }
+  c.spec = saved.meta.spec;
+  c.net = net->to_runtime();
   c.kind = saved.meta.kind;
   c.epoch = int(read_value(a, "epoch", path).toInt());
   c.val_loss = read_value(a, "val_loss", path).toDouble();

@@ -73,13 +73,14 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
     FT_CHECK_INPUT(fingerprint.empty() || c.dataset_fingerprint == fingerprint, path,
                    "was trained on another dataset than the run's run.toml describes");
     if (c.kind == ModelKind::kMarker) {
-      b.marker_kind = c.net_kind;
       b.marker_net = std::move(c.net);
-      b.marker_seq = std::move(c.seq);
       b.marker_norm = std::move(c.norm);
       b.marker_options = c.marker_options;
     } else {
-      b.joint_net = std::move(c.net);
+      Mlp* joint = std::get_if<Mlp>(&c.net);
+      FT_CHECK_INPUT(joint, path, "holds a ", to_string(kind_of(c.net)),
+                     " joint predictor (the joint predictor is an mlp)");
+      b.joint_net = std::move(*joint);
       b.joint_norm = std::move(c.norm);
     }
   }

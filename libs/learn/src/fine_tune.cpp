@@ -57,14 +57,14 @@ void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOp
                    path, " is missing)");
     const ModelCheckpoint c = read_model_checkpoint(path);
     const NetSpec want = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
-    FT_CHECK_INPUT(c.net_kind == want.kind, where, "fine-tuning needs the same network: the run's ",
-                   to_string(kind), " network is a ", to_string(c.net_kind), ", this config's a ",
-                   to_string(want.kind), " (train with --config ", run_dir, "/config.toml)");
-    if (want.kind != NetKind::kMlp) continue;  // load_init_checkpoint compares the whole spec
-    const Activation act = c.net.layers.size() > 1 ? c.net.layers.front().activation : want.activation;
-    FT_CHECK_INPUT(c.net.describe() == want.describe() && act == want.activation, where,
+    FT_CHECK_INPUT(c.spec.kind() == want.kind(), where, "fine-tuning needs the same network: the run's ",
+                   to_string(kind), " network is a ", to_string(c.spec.kind()), ", this config's a ",
+                   to_string(want.kind()), " (train with --config ", run_dir, "/config.toml)");
+    // The activation matters only between layers (a net without hidden layers has none).
+    const Activation act = c.spec.hidden.empty() ? want.activation : c.spec.activation;
+    FT_CHECK_INPUT(c.spec.describe() == want.describe() && act == want.activation, where,
                    "fine-tuning needs the same network: the run's ", to_string(kind), " network is ",
-                   c.net.describe(), " ", to_string(act), ", this config's ", want.describe(), " ",
+                   c.spec.describe(), " ", to_string(act), ", this config's ", want.describe(), " ",
                    to_string(want.activation), " (train with --config ", run_dir, "/config.toml)");
   }
 }

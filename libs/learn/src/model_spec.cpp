@@ -1,6 +1,7 @@
 #include "fingertrack/learn/model_spec.h"
 
 #include "fingertrack/core/error.h"
+#include "net_registry.h"
 
 namespace fingertrack {
 
@@ -12,13 +13,14 @@ ModelKind parse_model_kind(const std::string& text, const std::string& where) {
   throw InputError(where, "model '" + text + "': expected marker or joint");
 }
 
-std::string NetSpec::describe() const {
+std::string describe_layers(const NetSpec& spec, const std::vector<int>& head, bool plus_inputs) {
+  const NetKind kind = spec.kind();
   std::string s = kind == NetKind::kMlp ? "" : std::string(to_string(kind)) + " ";
-  s += std::to_string(inputs);
-  for (int h : hidden) s += "-" + std::to_string(h);
-  if (head_sees_inputs) s += "+in";
+  s += std::to_string(spec.inputs);
+  for (int h : spec.hidden) s += "-" + std::to_string(h);
+  if (plus_inputs) s += "+in";
   for (int h : head) s += "-" + std::to_string(h);
-  return s + "-" + std::to_string(outputs);
+  return s + "-" + std::to_string(spec.outputs);
 }
 
 int64_t dense_parameters(int inputs, const std::vector<int>& widths, int outputs) {
@@ -48,10 +50,8 @@ NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_marke
                       int num_joints) {
   const NetOptions& n = net_options(kind, options);
   NetSpec s;
-  s.kind = n.kind;
-  s.head = n.head;
-  s.head_sees_inputs = n.head_sees_inputs;
   if (kind == ModelKind::kMarker) {
+    s.arch = detail::learn_net_kind(options.marker.kind).spec_of(options.marker);
     const MarkerNetOptions in = effective_marker_inputs(options);
     s.inputs = (3 + (in.marker_input_mask ? 1 : 0) + (in.time_since_seen_inputs ? 1 : 0)) *
                num_markers;

@@ -13,9 +13,12 @@ namespace fingertrack::detail {
 
 namespace {
 
+const GruSpec& gru_spec(const NetSpec& spec) { return std::get<GruSpec>(spec.arch); }
+
 class GruSequenceNet : public SequenceNetImpl {
  public:
-  GruSequenceNet(const NetSpec& spec, at::Generator init) : SequenceNetImpl(spec) {
+  GruSequenceNet(const NetSpec& spec, at::Generator init)
+      : SequenceNetImpl(spec), own_(gru_spec(spec)) {
     FT_ASSERT(spec.inputs > 0 && spec.outputs > 0 && !spec.hidden.empty(), "empty GRU spec ",
               spec.describe());
     FT_ASSERT(spec.dropout.size() == spec.hidden.size(), "one dropout rate per GRU layer");
@@ -32,8 +35,8 @@ class GruSequenceNet : public SequenceNetImpl {
       state_size_ += H;
       prev = H;
     }
-    if (spec.head_sees_inputs) prev += spec.inputs;  // [last state ; inputs]
-    std::vector<int> widths = spec.head;
+    if (own_.head_sees_inputs) prev += spec.inputs;  // [last state ; inputs]
+    std::vector<int> widths = own_.head;
     widths.push_back(spec.outputs);
     for (size_t i = 0; i < widths.size(); ++i) {
       auto layer = register_module("fc" + std::to_string(i),
@@ -62,7 +65,7 @@ class GruSequenceNet : public SequenceNetImpl {
       h = apply_dropout(y, spec_.dropout[i], dropout);
       offset += H;
     }
-    if (spec_.head_sees_inputs) h = torch::cat({h, x}, 2);
+    if (own_.head_sees_inputs) h = torch::cat({h, x}, 2);
     for (size_t i = 0; i < head_.size(); ++i) {
       h = head_[i]->forward(h);
       if (i + 1 < head_.size() && spec_.activation == Activation::kRelu) h = torch::relu(h);
@@ -72,7 +75,7 @@ class GruSequenceNet : public SequenceNetImpl {
 
   int state_size() const override { return state_size_; }
 
-  void to_runtime(ModelBundle* b) const override {
+  MarkerNet to_runtime() const override {
     GruNet net;
     for (size_t i = 0; i < grus_.size(); ++i) {
       auto get = [&](const char* name) {
@@ -95,9 +98,8 @@ class GruSequenceNet : public SequenceNetImpl {
     for (size_t i = 0; i < head_.size(); ++i)
       net.head.layers.push_back(to_runtime_dense(
           head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
-    net.head_sees_inputs = spec_.head_sees_inputs;
-    b->marker_kind = NetKind::kGru;
-    b->marker_seq.gru = std::move(net);
+    net.head_sees_inputs = own_.head_sees_inputs;
+    return net;
   }
 
  private:
@@ -107,26 +109,52 @@ class GruSequenceNet : public SequenceNetImpl {
     return h * keep * float(1.0 / (1.0 - p));
   }
 
+  GruSpec own_;
   std::vector<torch::nn::GRU> grus_;
   std::vector<torch::nn::Linear> head_;
   int state_size_ = 0;
 };
 
-}  // namespace
+KindSpec spec_of(const MarkerPredictorOptions& o) { return GruSpec{o.head, o.head_sees_inputs}; }
 
-std::shared_ptr<SequenceNetImpl> make_gru_net(const NetSpec& spec, at::Generator init) {
+std::shared_ptr<NetModuleImpl> make(const NetSpec& spec, at::Generator init) {
   return std::make_shared<GruSequenceNet>(spec, std::move(init));
 }
 
-int64_t gru_parameters(const NetSpec& spec) {
+int64_t parameters(const NetSpec& spec) {
   // A GRU layer: 3 gates, input and recurrent weights, two biases each.
   int64_t n = 0, prev = spec.inputs;
   for (int h : spec.hidden) {
     n += 3 * int64_t(h) * (prev + h + 2);
     prev = h;
   }
-  if (spec.head_sees_inputs) prev += spec.inputs;
-  return n + dense_parameters(int(prev), spec.head, spec.outputs);
+  if (gru_spec(spec).head_sees_inputs) prev += spec.inputs;
+  return n + dense_parameters(int(prev), gru_spec(spec).head, spec.outputs);
+}
+
+std::string describe(const NetSpec& spec) {
+  return describe_layers(spec, gru_spec(spec).head, gru_spec(spec).head_sees_inputs);
+}
+
+void save_spec(const NetSpec& spec, torch::serialize::OutputArchive& a) {
+  a.write("head", int_list_value(gru_spec(spec).head));
+  a.write("head_sees_inputs", c10::IValue(gru_spec(spec).head_sees_inputs));
+}
+
+void load_spec(torch::serialize::InputArchive& a, NetSpec* spec) {
+  GruSpec g;
+  c10::IValue v;
+  if (a.try_read("head", v)) g.head = int_list_of(v);
+  if (a.try_read("head_sees_inputs", v)) g.head_sees_inputs = v.toBool();
+  spec->arch = g;
+}
+
+}  // namespace
+
+const LearnNetKind& gru_learn_kind() {
+  static const LearnNetKind k{NetKind::kGru, spec_of, make, parameters, describe,
+                              save_spec, load_spec, make_sequence_task};
+  return k;
 }
 
 }  // namespace fingertrack::detail

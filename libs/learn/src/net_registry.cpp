@@ -1,4 +1,4 @@
-// The registry of learn's network kinds: one row per kind.
+// The registry of learn's network kinds: one row per kind (net_<kind>.cpp).
 #include "net_registry.h"
 
 #include "fingertrack/core/error.h"
@@ -7,44 +7,55 @@ namespace fingertrack {
 
 namespace detail {
 
-// The rows' functions, each defined in its net_<kind>.cpp.
-std::shared_ptr<SequenceNetImpl> make_gru_net(const NetSpec& spec, at::Generator init);
-int64_t gru_parameters(const NetSpec& spec);
-std::shared_ptr<SequenceNetImpl> make_tcn_net(const NetSpec& spec, at::Generator init);
-int64_t tcn_parameters(const NetSpec& spec);
+// The rows, each defined in its net_<kind>.cpp.
+const LearnNetKind& mlp_learn_kind();
+const LearnNetKind& gru_learn_kind();
+const LearnNetKind& tcn_learn_kind();
 
 namespace {
 
-// Dense layers inputs -> hidden -> outputs (MlpNetImpl).
-int64_t mlp_parameters(const NetSpec& spec) {
-  return dense_parameters(spec.inputs, spec.hidden, spec.outputs);
+const LearnNetKind* const* rows() {
+  static const LearnNetKind* const r[] = {&mlp_learn_kind(), &gru_learn_kind(), &tcn_learn_kind(),
+                                          nullptr};
+  return r;
 }
-
-const LearnNetKind kRows[] = {
-    {NetKind::kMlp, nullptr, mlp_parameters},
-    {NetKind::kGru, make_gru_net, gru_parameters},
-    {NetKind::kTcn, make_tcn_net, tcn_parameters},
-};
 
 }  // namespace
 
 const LearnNetKind& learn_net_kind(NetKind kind) {
-  for (const LearnNetKind& r : kRows)
-    if (r.kind == kind) return r;
+  static_assert(std::variant_size_v<KindSpec> == std::variant_size_v<MarkerNet>,
+                "one KindSpec alternative per MarkerNet alternative");
+  for (const LearnNetKind* const* r = rows(); *r; ++r)
+    if ((*r)->kind == kind) return **r;
   FT_ASSERT(false, "network kind ", to_string(kind), " has no learn registry row");
-  return kRows[0];
+  return **rows();
+}
+
+c10::IValue int_list_value(const std::vector<int>& v) {
+  return c10::IValue(std::vector<int64_t>(v.begin(), v.end()));
+}
+
+std::vector<int> int_list_of(const c10::IValue& v) {
+  std::vector<int> out;
+  for (int64_t x : v.toIntVector()) out.push_back(int(x));
+  return out;
 }
 
 }  // namespace detail
 
-std::shared_ptr<SequenceNetImpl> make_sequence_net(const NetSpec& spec, at::Generator init) {
-  const detail::LearnNetKind& k = detail::learn_net_kind(spec.kind);
-  FT_ASSERT(k.make != nullptr, "make_sequence_net: ", to_string(spec.kind),
-            " is not a sequence kind");
-  return k.make(spec, std::move(init));
+std::shared_ptr<NetModuleImpl> make_net_module(const NetSpec& spec, at::Generator init) {
+  return detail::learn_net_kind(spec.kind()).make(spec, std::move(init));
 }
 
-// Here rather than in model_spec.cpp: each kind counts its own layers.
-int64_t NetSpec::num_parameters() const { return detail::learn_net_kind(kind).parameters(*this); }
+std::shared_ptr<SequenceNetImpl> make_sequence_net(const NetSpec& spec, at::Generator init) {
+  auto net = std::dynamic_pointer_cast<SequenceNetImpl>(make_net_module(spec, std::move(init)));
+  FT_ASSERT(net != nullptr, "make_sequence_net: ", to_string(spec.kind()),
+            " is not a sequence kind");
+  return net;
+}
+
+// Here rather than in model_spec.cpp: each kind counts and names its own layers.
+int64_t NetSpec::num_parameters() const { return detail::learn_net_kind(kind()).parameters(*this); }
+std::string NetSpec::describe() const { return detail::learn_net_kind(kind()).describe(*this); }
 
 }  // namespace fingertrack

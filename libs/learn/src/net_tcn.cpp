@@ -36,7 +36,7 @@ class TcnSequenceNet : public SequenceNetImpl {
       state_size_ += history_.back() * prev;
       prev = C;
     }
-    std::vector<int> widths = spec.head;
+    std::vector<int> widths = std::get<TcnSpec>(spec.arch).head;
     widths.push_back(spec.outputs);
     for (size_t i = 0; i < widths.size(); ++i) {
       auto layer = register_module("fc" + std::to_string(i),
@@ -77,7 +77,7 @@ class TcnSequenceNet : public SequenceNetImpl {
 
   int state_size() const override { return int(state_size_); }
 
-  void to_runtime(ModelBundle* b) const override {
+  MarkerNet to_runtime() const override {
     using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     TcnNet net;
     for (size_t i = 0; i < convs_.size(); ++i) {
@@ -96,8 +96,7 @@ class TcnSequenceNet : public SequenceNetImpl {
     for (size_t i = 0; i < head_.size(); ++i)
       net.head.layers.push_back(to_runtime_dense(
           head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
-    b->marker_kind = NetKind::kTcn;
-    b->marker_seq.tcn = std::move(net);
+    return net;
   }
 
  private:
@@ -114,20 +113,43 @@ class TcnSequenceNet : public SequenceNetImpl {
   int64_t state_size_ = 0;
 };
 
-}  // namespace
+KindSpec spec_of(const MarkerPredictorOptions& o) { return TcnSpec{o.head}; }
 
-std::shared_ptr<SequenceNetImpl> make_tcn_net(const NetSpec& spec, at::Generator init) {
+std::shared_ptr<NetModuleImpl> make(const NetSpec& spec, at::Generator init) {
   return std::make_shared<TcnSequenceNet>(spec, std::move(init));
 }
 
-int64_t tcn_parameters(const NetSpec& spec) {
+int64_t parameters(const NetSpec& spec) {
   // A conv layer: one weight per tap and input, one bias per channel.
   int64_t n = 0, prev = spec.inputs;
   for (int h : spec.hidden) {
     n += (kTcnKernel * prev + 1) * h;
     prev = h;
   }
-  return n + dense_parameters(int(prev), spec.head, spec.outputs);
+  return n + dense_parameters(int(prev), std::get<TcnSpec>(spec.arch).head, spec.outputs);
+}
+
+std::string describe(const NetSpec& spec) {
+  return describe_layers(spec, std::get<TcnSpec>(spec.arch).head, false);
+}
+
+void save_spec(const NetSpec& spec, torch::serialize::OutputArchive& a) {
+  a.write("head", int_list_value(std::get<TcnSpec>(spec.arch).head));
+}
+
+void load_spec(torch::serialize::InputArchive& a, NetSpec* spec) {
+  TcnSpec t;
+  c10::IValue v;
+  if (a.try_read("head", v)) t.head = int_list_of(v);
+  spec->arch = t;
+}
+
+}  // namespace
+
+const LearnNetKind& tcn_learn_kind() {
+  static const LearnNetKind k{NetKind::kTcn, spec_of, make, parameters, describe,
+                              save_spec, load_spec, make_sequence_task};
+  return k;
 }
 
 }  // namespace fingertrack::detail

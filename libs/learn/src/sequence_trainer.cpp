@@ -207,8 +207,11 @@ class SequenceTask : public TrainTask {
 
 }  // namespace
 
-std::unique_ptr<TrainTask> make_sequence_task(const Dataset& dataset, const TrainOptions& options,
-                                              const NetSpec& spec, uint64_t seed) {
+std::unique_ptr<TrainTask> make_sequence_task(ModelKind model, const Dataset& dataset,
+                                              const TrainOptions& options, const NetSpec& spec,
+                                              uint64_t seed) {
+  FT_ASSERT(model == ModelKind::kMarker, "a ", to_string(spec.kind()),
+            " network is a marker predictor only");
   return std::make_unique<SequenceTask>(dataset, options, spec, seed);
 }
 

@@ -12,7 +12,7 @@ at::Generator make_cpu_generator(uint64_t seed) {
   return at::make_generator<at::CPUGeneratorImpl>(seed);
 }
 
-MlpNetImpl::MlpNetImpl(const NetSpec& spec, at::Generator init_generator) : spec_(spec) {
+MlpNetImpl::MlpNetImpl(const NetSpec& spec, at::Generator init_generator) : NetModuleImpl(spec) {
   FT_ASSERT(spec.inputs > 0 && spec.outputs > 0, "empty network spec ", spec.describe());
   FT_ASSERT(spec.dropout.size() == spec.hidden.size(), "one dropout rate per hidden layer");
   torch::NoGradGuard no_grad;
@@ -67,5 +67,7 @@ Mlp to_runtime_mlp(const MlpNetImpl& net) {
         layers[i], i + 1 == layers.size() ? Activation::kLinear : net.spec().activation));
   return mlp;
 }
+
+MarkerNet MlpNetImpl::to_runtime() const { return to_runtime_mlp(*this); }
 
 }  // namespace fingertrack

@@ -71,7 +71,8 @@ EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tenso
 // The per-architecture part of training one network: its module, batches, loss and
 // validation. train_model() runs the same loop (Adam, plateau, early stop, checkpoints,
 // resume) over any task: the per-frame MLP task (trainer.cpp) or the sequence task
-// (sequence_trainer.cpp) of a recurrent marker predictor.
+// (sequence_trainer.cpp) of a stateful marker predictor; the kind's registry row
+// (net_registry.h) names which.
 class TrainTask {
  public:
   virtual ~TrainTask() = default;
@@ -88,8 +89,13 @@ class TrainTask {
                                    at::Generator* dropout, int64_t* samples) = 0;
   virtual EvalResult validate(const NormTensors& norm) = 0;
 };
-std::unique_ptr<TrainTask> make_sequence_task(const Dataset& dataset, const TrainOptions& options,
-                                              const NetSpec& spec, uint64_t seed);
+// `model` is the marker or the joint predictor; the sequence task trains marker predictors only.
+std::unique_ptr<TrainTask> make_frame_task(ModelKind model, const Dataset& dataset,
+                                           const TrainOptions& options, const NetSpec& spec,
+                                           uint64_t seed);
+std::unique_ptr<TrainTask> make_sequence_task(ModelKind model, const Dataset& dataset,
+                                              const TrainOptions& options, const NetSpec& spec,
+                                              uint64_t seed);
 
 // What --resume needs besides the weights.
 struct TrainState {

@@ -13,7 +13,7 @@
 #include "fingertrack/core/progress.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/learn/plot.h"
-#include "train_internal.h"
+#include "net_registry.h"
 
 namespace fingertrack {
 
@@ -99,22 +99,8 @@ void set_lr(torch::optim::Adam& opt, double lr) {
     static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
 }
 
-}  // namespace
-
-ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOptions& o,
-                              const std::string& dir, bool resume, const TrainHooks& hooks) {
-  o.validate("training options");
-  FT_CHECK_INPUT(kind == ModelKind::kMarker || ds.has_angles(), dir,
-                 "the joint predictor needs angles; the dataset has none (data.targets = \"none\")");
-  const int step_threads = o.trainer.batch_size < o.trainer.parallel_min_batch ? 1 : o.threads;
-  torch::set_num_threads(o.threads);
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  FT_CHECK_INPUT(!ec, dir, "cannot create the model directory: ", ec.message());
-  const std::string best_path = dir + "/best.pt", last_path = dir + "/last.pt";
-  const std::string log_path = dir + "/log.csv";
-
-  const NetOptions& nopt = net_options(kind, o);
+// The checkpoints' description of the network: which model, its spec, its inputs, the data.
+CheckpointMeta checkpoint_meta(ModelKind kind, const Dataset& ds, const TrainOptions& o) {
   CheckpointMeta meta;
   meta.kind = kind;
   meta.spec = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
@@ -126,17 +112,151 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   }
   meta.fingerprint = ds.fingerprint();
   meta.config_toml = to_toml(o);
+  return meta;
+}
+
+struct RunPaths {
+  std::string dir, best, last, log;
+};
+
+RunPaths make_run_dir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  FT_CHECK_INPUT(!ec, dir, "cannot create the model directory: ", ec.message());
+  return {dir, dir + "/best.pt", dir + "/last.pt", dir + "/log.csv"};
+}
+
+// "epoch 12/300 loss 0.0678, val 0.0712 (3.05 cm), no val improvement 3/11": the ETA counts
+// to max_epochs; the patience says how close early stopping is.
+std::string epoch_status(ModelKind kind, const TrainState& st, const TrainerOptions& t, int epoch,
+                         double loss) {
+  char buf[256];
+  int n = std::snprintf(buf, sizeof buf, "epoch %d/%d loss %.4g", epoch, t.max_epochs, loss);
+  if (!st.log.empty())
+    std::snprintf(buf + n, sizeof buf - size_t(n), ", val %.4g (%.3g %s), no val improvement %d/%d",
+                  st.log.back().val_loss, st.log.back().val_rmse_report,
+                  kind == ModelKind::kMarker ? "cm" : "deg", st.early_stop_wait,
+                  t.early_stop_patience);
+  return std::string(buf);
+}
+
+// One epoch's batches (forward, backward, Adam step). Returns the summed loss (times each
+// batch's samples); *samples = the samples trained. A non-finite loss throws, naming where.
+double train_epoch(ModelKind kind, TrainTask& task, torch::optim::Adam& optimizer,
+                   const NormTensors& norm, Rng& rng, at::Generator& dropout, const TrainState& st,
+                   const TrainerOptions& t, const RunPaths& paths, Progress& progress,
+                   int64_t* samples) {
+  const int epoch = st.epoch + 1;
+  const int64_t batches = task.batches();
+  task.begin_epoch(rng);
+  double loss_sum = 0.0;
+  int64_t done = 0;
+  for (int64_t b = 0; b < batches; ++b) {
+    int64_t n = 0;
+    const torch::Tensor loss = task.batch_loss(b, norm, rng, &dropout, &n);
+    const double value = loss.item<double>();
+    if (!std::isfinite(value)) {
+      const std::string kept =
+          st.epoch > 0 ? "the last good checkpoint (epoch " + std::to_string(st.epoch) +
+                             ") is kept in " + paths.last
+                       : std::string("no checkpoint was written yet");
+      throw InputError(paths.dir, std::string("training diverged: the ") + to_string(kind) +
+                                      " predictor's loss is " + (std::isnan(value) ? "NaN" : "infinite") +
+                                      " at epoch " + std::to_string(epoch) + ", batch " +
+                                      std::to_string(b + 1) + " of " + std::to_string(batches) +
+                                      " (lr " + format_number(st.lr) + "); " + kept +
+                                      "; lower trainer.lr or check the data");
+    }
+    optimizer.zero_grad();
+    loss.backward();
+    optimizer.step();
+    loss_sum += value * double(n);
+    done += n;
+    progress.add(1);
+    if (b % 64 == 0) progress.set_status(epoch_status(kind, st, t, epoch, loss_sum / double(done)));
+  }
+  *samples = done;
+  return loss_sum;
+}
+
+// Early stopping (Keras EarlyStopping semantics) and the learning rate on a plateau (Keras
+// ReduceLROnPlateau semantics, for the next epoch) after epoch st->epoch's validation loss.
+// Returns whether it is the best epoch so far (its weights become best.pt).
+bool update_schedule(ModelKind kind, double val_loss, const TrainerOptions& t,
+                     torch::optim::Adam& optimizer, TrainState* st) {
+  bool best = false;
+  if (val_loss < st->best_val - t.min_delta) {
+    st->best_val = val_loss;
+    st->best_epoch = st->epoch;
+    st->early_stop_wait = 0;
+    best = true;
+  } else {
+    ++st->early_stop_wait;
+  }
+  if (val_loss < st->plateau_best - t.min_delta) {
+    st->plateau_best = val_loss;
+    st->plateau_wait = 0;
+  } else if (++st->plateau_wait >= t.lr_patience) {
+    const double next = std::max(st->lr * t.lr_factor, t.min_lr);
+    if (next < st->lr) {
+      log_debug(to_string(kind), " predictor: epoch ", st->epoch, ": learning rate ", st->lr, " -> ", next);
+      st->lr = next;
+      set_lr(optimizer, st->lr);
+    }
+    st->plateau_wait = 0;
+  }
+  if (st->early_stop_wait >= t.early_stop_patience) {
+    st->finished = true;
+    st->stop_reason = "early stop";
+  } else if (st->epoch >= t.max_epochs) {
+    st->finished = true;
+    st->stop_reason = "max epochs";
+  }
+  return best;
+}
+
+// Continues last.pt (resume) into the net, optimizer, normalization, state and random states.
+void resume_run(ModelKind kind, const RunPaths& paths, const CheckpointMeta& meta,
+                const TrainOptions& o, torch::nn::Module& net, torch::optim::Adam& optimizer,
+                NormTensors* norm, TrainState* st, Rng* rng, at::Generator* dropout) {
+  load_last_checkpoint(paths.last, net, optimizer, norm, meta, st, rng, dropout);
+  set_lr(optimizer, st->lr);
+  if (st->finished && st->stop_reason == "max epochs" && o.trainer.max_epochs > st->epoch) {
+    st->finished = false;  // a larger --max-epochs continues a run that hit the old limit
+    st->stop_reason.clear();
+  }
+  log_info(to_string(kind), " predictor: resuming ", paths.dir, " after epoch ", st->epoch,
+           st->finished ? " (already finished)" : "");
+}
+
+}  // namespace
+
+namespace detail {
+
+std::unique_ptr<TrainTask> make_frame_task(ModelKind model, const Dataset& ds, const TrainOptions& o,
+                                           const NetSpec& spec, uint64_t seed) {
+  return std::make_unique<MlpTask>(model, ds, o, spec, seed);
+}
+
+}  // namespace detail
+
+ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOptions& o,
+                              const std::string& dir, bool resume, const TrainHooks& hooks) {
+  o.validate("training options");
+  FT_CHECK_INPUT(kind == ModelKind::kMarker || ds.has_angles(), dir,
+                 "the joint predictor needs angles; the dataset has none (data.targets = \"none\")");
+  const int step_threads = o.trainer.batch_size < o.trainer.parallel_min_batch ? 1 : o.threads;
+  torch::set_num_threads(o.threads);
+  const RunPaths paths = make_run_dir(dir);
+  const CheckpointMeta meta = checkpoint_meta(kind, ds, o);
 
   const uint64_t tag = kind == ModelKind::kMarker ? 0 : 1000;
-  std::unique_ptr<TrainTask> task;
-  if (meta.spec.kind == NetKind::kMlp)
-    task = std::make_unique<MlpTask>(kind, ds, o, meta.spec, derive_seed(o.seed, tag + 1));
-  else
-    task = make_sequence_task(ds, o, meta.spec, derive_seed(o.seed, tag + 1));
+  const std::unique_ptr<TrainTask> task = learn_net_kind(meta.spec.kind())
+      .make_task(kind, ds, o, meta.spec, derive_seed(o.seed, tag + 1));
   torch::nn::Module& net = task->module();
   at::Generator dropout_gen = make_cpu_generator(derive_seed(o.seed, tag + 2));
   Rng rng(derive_seed(o.seed, tag + 3));
-  const bool continuing = resume && path_exists(last_path);
+  const bool continuing = resume && path_exists(paths.last);
   const bool fine_tune = !o.fine_tune.init.empty();
   NormTensors norm;
   std::string init_path;
@@ -163,38 +283,18 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     sum.frozen_layers = o.fine_tune.freeze_layers;
   }
   if (continuing) {
-    load_last_checkpoint(last_path, net, optimizer, &norm, meta, &st, &rng, &dropout_gen);
-    set_lr(optimizer, st.lr);
-    if (st.finished && st.stop_reason == "max epochs" && o.trainer.max_epochs > st.epoch) {
-      st.finished = false;  // a larger --max-epochs continues a run that hit the old limit
-      st.stop_reason.clear();
-    }
+    resume_run(kind, paths, meta, o, net, optimizer, &norm, &st, &rng, &dropout_gen);
     sum.resumed = true;
-    log_info(to_string(kind), " predictor: resuming ", dir, " after epoch ", st.epoch,
-             st.finished ? " (already finished)" : "");
   } else if (!fine_tune) {
-    norm = task->compute_norm(nopt);
+    norm = task->compute_norm(net_options(kind, o));
   }
   sum.start_epoch = st.epoch;
 
-  const int64_t batches = task->batches();
   const int remaining = st.finished ? 0 : std::max(0, o.trainer.max_epochs - st.epoch);
   Progress::Options popt;
   popt.unit = "batches";
   popt.enabled = o.output.progress && remaining > 0;
-  Progress progress(std::string("train ") + to_string(kind), int64_t(remaining) * batches, popt);
-  // "epoch 12/300 loss 0.0678, val 0.0712 (3.05 cm), no val improvement 3/11": the ETA
-  // counts to max_epochs; the patience says how close early stopping is.
-  auto status = [&](int epoch, double loss) {
-    char buf[256];
-    int n = std::snprintf(buf, sizeof buf, "epoch %d/%d loss %.4g", epoch, o.trainer.max_epochs, loss);
-    if (!st.log.empty())
-      std::snprintf(buf + n, sizeof buf - size_t(n), ", val %.4g (%.3g %s), no val improvement %d/%d",
-                    st.log.back().val_loss, st.log.back().val_rmse_report,
-                    kind == ModelKind::kMarker ? "cm" : "deg", st.early_stop_wait,
-                    o.trainer.early_stop_patience);
-    return std::string(buf);
-  };
+  Progress progress(std::string("train ") + to_string(kind), int64_t(remaining) * task->batches(), popt);
   const auto run_start = Clock::now();
   double train_seconds = 0.0;
   int64_t trained_samples = 0;
@@ -204,33 +304,9 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     const auto t0 = Clock::now();
     net.train();
     torch::set_num_threads(step_threads);
-    task->begin_epoch(rng);
-    double loss_sum = 0.0;
     int64_t done = 0;
-    for (int64_t b = 0; b < batches; ++b) {
-      int64_t n = 0;
-      const torch::Tensor loss = task->batch_loss(b, norm, rng, &dropout_gen, &n);
-      const double value = loss.item<double>();
-      if (!std::isfinite(value)) {
-        const std::string kept =
-            st.epoch > 0 ? "the last good checkpoint (epoch " + std::to_string(st.epoch) +
-                               ") is kept in " + last_path
-                         : std::string("no checkpoint was written yet");
-        throw InputError(dir, std::string("training diverged: the ") + to_string(kind) +
-                                  " predictor's loss is " + (std::isnan(value) ? "NaN" : "infinite") +
-                                  " at epoch " + std::to_string(epoch) + ", batch " +
-                                  std::to_string(b + 1) + " of " + std::to_string(batches) +
-                                  " (lr " + format_number(st.lr) + "); " + kept +
-                                  "; lower trainer.lr or check the data");
-      }
-      optimizer.zero_grad();
-      loss.backward();
-      optimizer.step();
-      loss_sum += value * double(n);
-      done += n;
-      progress.add(1);
-      if (b % 64 == 0) progress.set_status(status(epoch, loss_sum / double(done)));
-    }
+    const double loss_sum = train_epoch(kind, *task, optimizer, norm, rng, dropout_gen, st,
+                                        o.trainer, paths, progress, &done);
     train_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     trained_samples += done;
     torch::set_num_threads(o.threads);
@@ -239,7 +315,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
       throw InputError(dir, std::string("training diverged: the ") + to_string(kind) +
                                 " predictor's validation loss is not finite after epoch " +
                                 std::to_string(epoch) + "; the last good checkpoint is kept in " +
-                                last_path);
+                                paths.last);
     EpochRecord rec;
     rec.epoch = epoch;
     rec.train_loss = done ? loss_sum / double(done) : 0.0;
@@ -248,41 +324,13 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     rec.val_rmse_report = val.rmse * report_scale(kind);
     rec.lr = st.lr;
     st.epoch = epoch;
-
-    // Early stopping and the best checkpoint (Keras EarlyStopping semantics).
-    if (val.loss < st.best_val - o.trainer.min_delta) {
-      st.best_val = val.loss;
-      st.best_epoch = epoch;
-      st.early_stop_wait = 0;
-      save_best_checkpoint(best_path, net, norm, meta, epoch, val.loss);
-    } else {
-      ++st.early_stop_wait;
-    }
-    // Learning rate on plateau (Keras ReduceLROnPlateau semantics), for the next epoch.
-    if (val.loss < st.plateau_best - o.trainer.min_delta) {
-      st.plateau_best = val.loss;
-      st.plateau_wait = 0;
-    } else if (++st.plateau_wait >= o.trainer.lr_patience) {
-      const double next = std::max(st.lr * o.trainer.lr_factor, o.trainer.min_lr);
-      if (next < st.lr) {
-        log_debug(to_string(kind), " predictor: epoch ", epoch, ": learning rate ", st.lr, " -> ", next);
-        st.lr = next;
-        set_lr(optimizer, st.lr);
-      }
-      st.plateau_wait = 0;
-    }
-    if (st.early_stop_wait >= o.trainer.early_stop_patience) {
-      st.finished = true;
-      st.stop_reason = "early stop";
-    } else if (st.epoch >= o.trainer.max_epochs) {
-      st.finished = true;
-      st.stop_reason = "max epochs";
-    }
+    if (update_schedule(kind, val.loss, o.trainer, optimizer, &st))
+      save_best_checkpoint(paths.best, net, norm, meta, epoch, val.loss);
     rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     st.log.push_back(rec);
-    save_last_checkpoint(last_path, net, optimizer, norm, meta, st, rng, dropout_gen);
-    write_text_file_atomic(log_path, log_csv(kind, st.log));
-    progress.set_status(status(epoch, rec.train_loss));
+    save_last_checkpoint(paths.last, net, optimizer, norm, meta, st, rng, dropout_gen);
+    write_text_file_atomic(paths.log, log_csv(kind, st.log));
+    progress.set_status(epoch_status(kind, st, o.trainer, epoch, rec.train_loss));
     log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
               " rmse ", rec.val_rmse_report, (kind == ModelKind::kMarker ? " cm" : " deg"));
     if (hooks.after_epoch && !hooks.after_epoch(rec)) {
@@ -303,13 +351,13 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   sum.finished = st.finished;
   sum.stop_reason = st.stop_reason;
   sum.log = st.log;
-  if (!path_exists(log_path)) write_text_file_atomic(log_path, log_csv(kind, st.log));
+  if (!path_exists(paths.log)) write_text_file_atomic(paths.log, log_csv(kind, st.log));
   if (o.output.plot && !st.log.empty())
-    plot_training_curve(o.output, log_path, dir + "/curve.png",
+    plot_training_curve(o.output, paths.log, dir + "/curve.png",
                         std::string(to_string(kind)) + " predictor " + sum.architecture);
   if (st.best_epoch > 0) {
     NormTensors best_norm;
-    load_checkpoint_weights(best_path, meta.spec, net, &best_norm);
+    load_checkpoint_weights(paths.best, meta.spec, net, &best_norm);
     sum.figures = figures_of(task->validate(best_norm), kind);
   }
   return sum;

@@ -11,21 +11,22 @@ namespace fingertrack {
 
 ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& ds,
                                       const TrainOptions& options) {
-  FT_CHECK_INPUT(c.net_kind == NetKind::kMlp, "validate",
+  const Mlp* net = std::get_if<Mlp>(&c.net);
+  FT_CHECK_INPUT(net, "validate",
                  "validating a checkpoint here needs a per-frame (mlp) network; this one is a ",
-                 to_string(c.net_kind), " (its validation figures are in the run's summary.toml)");
+                 to_string(kind_of(c.net)), " (its validation figures are in the run's summary.toml)");
   const int M = ds.num_markers(), J = ds.num_joints();
-  std::vector<float> a(size_t(c.net.max_width())), b(size_t(c.net.max_width()));
+  std::vector<float> a(size_t(net->max_width())), b(size_t(net->max_width()));
   double sq = 0.0, ab = 0.0;
   int64_t count = 0;
   ValidationFigures f;
   if (c.kind == ModelKind::kJoint) {
-    FT_CHECK_INPUT(c.net.inputs() == 3 * M && c.net.outputs() == J, "validate",
-                   "joint network ", c.net.describe(), " does not fit the dataset (", M,
+    FT_CHECK_INPUT(net->inputs() == 3 * M && net->outputs() == J, "validate",
+                   "joint network ", net->describe(), " does not fit the dataset (", M,
                    " markers, ", J, " angles)");
     std::vector<float> out(static_cast<size_t>(J));
     for (int64_t t = 0; t < ds.val.frames; ++t) {
-      mlp_forward(c.net, c.norm, &ds.val.markers_O[size_t(t) * 3 * M], out.data(), a.data(), b.data());
+      mlp_forward(*net, c.norm, &ds.val.markers_O[size_t(t) * 3 * M], out.data(), a.data(), b.data());
       for (int j = 0; j < J; ++j) {
         const double e = double(out[size_t(j)]) - ds.val.angles[size_t(t) * J + j];
         sq += e * e;
@@ -44,8 +45,8 @@ ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& d
   layout.template_H = ds.template_H;
   layout.alignment_markers = ds.alignment_markers;
   layout.inputs = c.marker_options;
-  FT_CHECK_INPUT(c.net.inputs() == layout.input_size() && c.net.outputs() == 3 * M, "validate",
-                 "marker network ", c.net.describe(), " does not fit the dataset (", M, " markers)");
+  FT_CHECK_INPUT(net->inputs() == layout.input_size() && net->outputs() == 3 * M, "validate",
+                 "marker network ", net->describe(), " does not fit the dataset (", M, " markers)");
   const OcclusionSampler sampler(options.marker.occlusion, layout, ds.marker_names,
                                  ds.train_visibility, "training config");
   const MarkerSampleSet set = make_marker_sample_set(layout, &sampler, ds.val,
@@ -55,7 +56,7 @@ ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& d
   for (uint8_t v : set.visible) any_occluded |= v == 0;
   std::vector<float> out(static_cast<size_t>(3 * M));
   for (int64_t i = 0; i < set.samples; ++i) {
-    mlp_forward(c.net, c.norm, &set.inputs[size_t(i) * set.input_size], out.data(), a.data(), b.data());
+    mlp_forward(*net, c.norm, &set.inputs[size_t(i) * set.input_size], out.data(), a.data(), b.data());
     for (int m = 0; m < M; ++m) {
       if (any_occluded && set.visible[size_t(i) * M + m]) continue;
       double d2 = 0.0;

@@ -95,15 +95,15 @@ void check_unique(const std::vector<std::string>& names, const char* field,
 }  // namespace
 
 int ModelBundle::marker_state_size() const {
-  return detail::marker_net_kind(marker_kind).state_size(*this);
+  return detail::marker_net_kind(marker_kind()).state_size(*this);
 }
 
 std::string ModelBundle::describe_marker_net() const {
-  return detail::marker_net_kind(marker_kind).describe(*this);
+  return detail::marker_net_kind(marker_kind()).describe(*this);
 }
 
 std::string ModelBundle::describe() const {
-  const detail::MarkerNetKind& k = detail::marker_net_kind(marker_kind);
+  const detail::MarkerNetKind& k = detail::marker_net_kind(marker_kind());
   // export writes "# dataset 'name' (manifest path)\n<manifest text>".
   auto first_line = [](const std::string& text) {
     std::string line = text.substr(0, text.find('\n'));
@@ -186,12 +186,12 @@ void ClassicalBlend::validate(int M, const std::string& where) const {
 }
 
 int marker_net_scratch_size(const ModelBundle& b) {
-  return detail::marker_net_kind(b.marker_kind).scratch_size(b);
+  return detail::marker_net_kind(b.marker_kind()).scratch_size(b);
 }
 
 void marker_net_step(const ModelBundle& b, const float* in, const float* state_in, float* out,
                      float* state_out, float* scratch) {
-  detail::marker_net_kind(b.marker_kind).step(b, in, state_in, out, state_out, scratch);
+  detail::marker_net_kind(b.marker_kind()).step(b, in, state_in, out, state_out, scratch);
 }
 
 namespace detail {
@@ -202,21 +202,21 @@ void pack_mlp(Mlp* net) {
 
 void pack_weights(ModelBundle* b) {
   detail::pack_mlp(&b->joint_net);
-  detail::marker_net_kind(b->marker_kind).pack(b);
+  detail::marker_net_kind(b->marker_kind()).pack(b);
 }
 
 void ModelBundle::validate(const std::string& where) const {
   FT_CHECK_INPUT(format_version >= 1 && format_version <= kModelFormatVersion, where,
                  "model format version ", format_version,
                  " is not supported (this build reads versions 1 to ", kModelFormatVersion, ")");
-  FT_CHECK_INPUT(format_version >= 2 || (marker_kind == NetKind::kMlp &&
+  FT_CHECK_INPUT(format_version >= 2 || (marker_kind() == NetKind::kMlp &&
                                          !marker_options.time_since_seen_inputs),
                  where, "model format version 1 holds an mlp marker net without time inputs (this one: ",
-                 to_string(marker_kind), marker_options.time_since_seen_inputs ? ", time inputs" : "",
+                 to_string(marker_kind()), marker_options.time_since_seen_inputs ? ", time inputs" : "",
                  "); use version ", kModelFormatVersion);
-  FT_CHECK_INPUT(!marker_options.hold_hidden_inputs || marker_kind != NetKind::kMlp, where,
+  FT_CHECK_INPUT(!marker_options.hold_hidden_inputs || marker_kind() != NetKind::kMlp, where,
                  "marker_options.hold_hidden_inputs needs a recurrent marker net (this one: ",
-                 to_string(marker_kind), ")");
+                 to_string(marker_kind()), ")");
   FT_CHECK_INPUT(hand == "left" || hand == "right", where, "hand is '", hand,
                  "', expected 'left' or 'right'");
   FT_CHECK_INPUT(length_unit == "m", where, "length unit is '", length_unit, "', expected 'm'");
@@ -246,10 +246,7 @@ void ModelBundle::validate(const std::string& where) const {
                        marker_options.time_since_seen_cap_s > 0.0f,
                    where, "marker_options.time_since_seen_cap_s = ",
                    marker_options.time_since_seen_cap_s, ": must be finite and > 0");
-  const detail::MarkerNetKind& kind = detail::marker_net_kind(marker_kind);
-  for (const detail::MarkerNetKind* const* r = detail::marker_net_kinds(); *r; ++r)
-    FT_CHECK_INPUT(*r == &kind || (*r)->empty(*this), where, "the bundle holds a ", (*r)->name(),
-                   " marker net but marker_kind is ", kind.name());
+  const detail::MarkerNetKind& kind = detail::marker_net_kind(marker_kind());
   kind.validate(*this, marker_net_inputs(), 3 * M, where);
   validate_norm(marker_norm, "marker_net", marker_net_inputs(), 3 * M, where);
   if (has_joints()) {

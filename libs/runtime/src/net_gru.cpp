@@ -103,27 +103,24 @@ class GruKind final : public MarkerNetKind {
   const char* name() const override { return "gru"; }
   NetContract contract() const override { return NetContract::kStep; }
 
-  int state_size(const ModelBundle& b) const override { return b.marker_seq.gru.state_size(); }
-  int scratch_size(const ModelBundle& b) const override { return gru_scratch_size(b.marker_seq.gru); }
+  int state_size(const ModelBundle& b) const override { return std::get<GruNet>(b.marker_net).state_size(); }
+  int scratch_size(const ModelBundle& b) const override { return gru_scratch_size(std::get<GruNet>(b.marker_net)); }
   void step(const ModelBundle& b, const float* in, const float* state_in, float* out,
             float* state_out, float* scratch) const override {
-    gru_step(b.marker_seq.gru, b.marker_norm, in, state_in, out, state_out, scratch);
+    gru_step(std::get<GruNet>(b.marker_net), b.marker_norm, in, state_in, out, state_out, scratch);
   }
-  std::string describe(const ModelBundle& b) const override { return b.marker_seq.gru.describe(); }
+  std::string describe(const ModelBundle& b) const override { return std::get<GruNet>(b.marker_net).describe(); }
   void pack(ModelBundle* b) const override {
-    for (GruLayer& l : b->marker_seq.gru.layers) {
+    for (GruLayer& l : std::get<GruNet>(b->marker_net).layers) {
       l.W_ih_packed = pack_dense(l.W_ih);
       l.W_hh_packed = pack_dense(l.W_hh);
     }
-    pack_mlp(&b->marker_seq.gru.head);
-  }
-  bool empty(const ModelBundle& b) const override {
-    return b.marker_seq.gru.layers.empty() && b.marker_seq.gru.head.layers.empty();
+    pack_mlp(&std::get<GruNet>(b->marker_net).head);
   }
 
   void validate(const ModelBundle& b, int inputs, int outputs,
                 const std::string& where) const override {
-    const GruNet& net = b.marker_seq.gru;
+    const GruNet& net = std::get<GruNet>(b.marker_net);
     FT_CHECK_INPUT(!net.layers.empty(), where, "marker_gru: has no GRU layers");
     int prev = inputs;
     for (size_t k = 0; k < net.layers.size(); ++k) {
@@ -150,28 +147,28 @@ class GruKind final : public MarkerNetKind {
 
   json metadata(const ModelBundle& b) const override {
     json layers = json::array();
-    for (const GruLayer& l : b.marker_seq.gru.layers)
+    for (const GruLayer& l : std::get<GruNet>(b.marker_net).layers)
       layers.push_back({{"inputs", l.inputs()}, {"hidden", l.hidden()}});
     return json{{"kind", name()},
                 {"layers", layers},
-                {"head", mlp_json(b.marker_seq.gru.head)},
-                {"head_sees_inputs", b.marker_seq.gru.head_sees_inputs},
+                {"head", mlp_json(std::get<GruNet>(b.marker_net).head)},
+                {"head_sees_inputs", std::get<GruNet>(b.marker_net).head_sees_inputs},
                 {"describe", describe(b)}};
   }
 
   void save_parameters(TensorSet& m, const ModelBundle& b) const override {
-    for (size_t k = 0; k < b.marker_seq.gru.layers.size(); ++k) {
-      const GruLayer& l = b.marker_seq.gru.layers[k];
+    for (size_t k = 0; k < std::get<GruNet>(b.marker_net).layers.size(); ++k) {
+      const GruLayer& l = std::get<GruNet>(b.marker_net).layers[k];
       m.register_parameter(layer_name("marker_gru_W_ih", k), to_tensor(l.W_ih), false);
       m.register_parameter(layer_name("marker_gru_W_hh", k), to_tensor(l.W_hh), false);
       m.register_parameter(layer_name("marker_gru_b_ih", k), to_tensor(l.b_ih), false);
       m.register_parameter(layer_name("marker_gru_b_hh", k), to_tensor(l.b_hh), false);
     }
-    register_mlp(m, "marker_head", b.marker_seq.gru.head);
+    register_mlp(m, "marker_head", std::get<GruNet>(b.marker_net).head);
   }
 
   std::string script(const ModelBundle& b) const override {
-    const GruNet& net = b.marker_seq.gru;
+    const GruNet& net = std::get<GruNet>(b.marker_net);
     const int S = net.state_size();
     std::ostringstream s;
     s << "def step(self, x: Tensor, state: Tensor) -> Tuple[Tensor, Tensor]:\n"
@@ -230,7 +227,7 @@ class GruKind final : public MarkerNetKind {
     net.head = load_mlp(m, json_get<json>(meta, "head", where), "marker_head", where);
     // Written since the option exists; absent = the head sees the state only.
     if (meta.contains("head_sees_inputs")) net.head_sees_inputs = json_get<bool>(meta, "head_sees_inputs", where);
-    b->marker_seq.gru = std::move(net);
+    b->marker_net = std::move(net);
   }
 };
 

@@ -8,7 +8,7 @@
 // Torch-free: the model-file hooks write and read a TensorSet (model_file_util.h), which the
 // runtime's reader fills from weights.bin and the TorchScript writer registers as the module's
 // parameters. The check of a kind's TorchScript methods against its step() runs the
-// interpreter, so it lives with the writer (script/net_checks.cpp, one function per kind).
+// interpreter, so it lives with the writer (script/net_checks.cpp, one function per contract).
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 
@@ -53,9 +53,9 @@ class MarkerNetKind {
   virtual void step(const ModelBundle& b, const float* in, const float* state_in, float* out,
                     float* state_out, float* scratch) const = 0;
   virtual std::string describe(const ModelBundle& b) const = 0;
-  // Whether the bundle holds no net of this kind (the fields of the kinds not selected by
-  // ModelBundle::marker_kind must be empty).
-  virtual bool empty(const ModelBundle& b) const = 0;
+  // Frames the TorchScript check (script/net_checks.cpp) steps a stateful kind through: enough
+  // that every part of the state is read back at least once.
+  virtual int check_frames(const ModelBundle&) const { return 2; }
   // Fills the packed copies of this kind's layers in b (pack_weights).
   virtual void pack(ModelBundle* b) const = 0;
   // Shapes and finiteness of this kind's net in b: `inputs` -> `outputs`.

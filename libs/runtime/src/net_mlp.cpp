@@ -1,6 +1,6 @@
 // NetKind::kMlp: the stateless marker autoencoder (reference behaviour), plus the MLP
-// model-file helpers every kind and the joint net use. (Its TorchScript check:
-// script/net_checks.cpp.)
+// model-file helpers every kind and the joint net use. (The stateless contract's TorchScript
+// check: script/net_checks.cpp.)
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -67,29 +67,28 @@ class MlpKind final : public MarkerNetKind {
   NetContract contract() const override { return NetContract::kStateless; }
 
   int state_size(const ModelBundle&) const override { return 0; }
-  int scratch_size(const ModelBundle& b) const override { return 2 * b.marker_net.max_width(); }
+  int scratch_size(const ModelBundle& b) const override { return 2 * std::get<Mlp>(b.marker_net).max_width(); }
   void step(const ModelBundle& b, const float* in, const float*, float* out, float*,
             float* scratch) const override {
-    const int w = b.marker_net.max_width();
-    mlp_forward(b.marker_net, b.marker_norm, in, out, scratch, scratch + w);
+    const int w = std::get<Mlp>(b.marker_net).max_width();
+    mlp_forward(std::get<Mlp>(b.marker_net), b.marker_norm, in, out, scratch, scratch + w);
   }
-  std::string describe(const ModelBundle& b) const override { return b.marker_net.describe(); }
-  void pack(ModelBundle* b) const override { pack_mlp(&b->marker_net); }
-  bool empty(const ModelBundle& b) const override { return b.marker_net.layers.empty(); }
+  std::string describe(const ModelBundle& b) const override { return std::get<Mlp>(b.marker_net).describe(); }
+  void pack(ModelBundle* b) const override { pack_mlp(&std::get<Mlp>(b->marker_net)); }
   void validate(const ModelBundle& b, int inputs, int outputs,
                 const std::string& where) const override {
-    validate_mlp(b.marker_net, "marker_net", inputs, outputs, where);
+    validate_mlp(std::get<Mlp>(b.marker_net), "marker_net", inputs, outputs, where);
   }
 
-  json metadata(const ModelBundle& b) const override { return mlp_json(b.marker_net); }
+  json metadata(const ModelBundle& b) const override { return mlp_json(std::get<Mlp>(b.marker_net)); }
   void save_parameters(TensorSet& m, const ModelBundle& b) const override {
-    register_mlp(m, "marker", b.marker_net);
+    register_mlp(m, "marker", std::get<Mlp>(b.marker_net));
   }
   std::string script(const ModelBundle& b) const override {
     std::ostringstream s;
     s << "def predict_markers(self, x: Tensor) -> Tensor:\n"
          "    h = (x - self.marker_in_mean) / self.marker_in_std\n"
-      << mlp_script_lines("marker", b.marker_net, "h")
+      << mlp_script_lines("marker", std::get<Mlp>(b.marker_net), "h")
       << "    return h * self.marker_out_std + self.marker_out_mean\n\n"
          "def forward(self, x: Tensor) -> Tensor:\n"
       << (b.has_joints() ? "    return self.predict_joints(self.predict_markers(x))\n"

@@ -1,5 +1,5 @@
 // The registry of marker network kinds: one row per kind (net_<kind>.cpp). A new kind is a
-// new NetKind value, its file and a row here.
+// new NetKind value with its MarkerNet alternative (model_bundle.h), its file and a row here.
 #include "fingertrack/core/error.h"
 #include "net_kind.h"
 
@@ -87,6 +87,8 @@ const std::vector<std::string>& net_kind_names() {
       FT_ASSERT(n[i].empty(), "network kind ", i, " has two registry rows");
       n[i] = (*r)->name();
     }
+    FT_ASSERT(n.size() == std::variant_size_v<MarkerNet>, "MarkerNet has ",
+              std::variant_size_v<MarkerNet>, " kinds, the registry ", n.size());
     for (size_t i = 0; i < n.size(); ++i)
       FT_ASSERT(!n[i].empty(), "network kind ", i, " has no registry row");
     return n;

@@ -123,24 +123,27 @@ class TcnKind final : public MarkerNetKind {
   const char* name() const override { return "tcn"; }
   NetContract contract() const override { return NetContract::kStep; }
 
-  int state_size(const ModelBundle& b) const override { return b.marker_seq.tcn.state_size(); }
-  int scratch_size(const ModelBundle& b) const override { return tcn_scratch_size(b.marker_seq.tcn); }
+  int state_size(const ModelBundle& b) const override { return std::get<TcnNet>(b.marker_net).state_size(); }
+  int scratch_size(const ModelBundle& b) const override { return tcn_scratch_size(std::get<TcnNet>(b.marker_net)); }
   void step(const ModelBundle& b, const float* in, const float* state_in, float* out,
             float* state_out, float* scratch) const override {
-    tcn_step(b.marker_seq.tcn, b.marker_norm, in, state_in, out, state_out, scratch);
+    tcn_step(std::get<TcnNet>(b.marker_net), b.marker_norm, in, state_in, out, state_out, scratch);
   }
-  std::string describe(const ModelBundle& b) const override { return b.marker_seq.tcn.describe(); }
+  std::string describe(const ModelBundle& b) const override { return std::get<TcnNet>(b.marker_net).describe(); }
+  // Past the longest history, so every tap of every layer reads a frame it was given.
+  int check_frames(const ModelBundle& b) const override {
+    int longest = 0;
+    for (const TcnLayer& l : std::get<TcnNet>(b.marker_net).layers) longest = std::max(longest, l.history());
+    return std::min(longest + 2, 64);
+  }
   void pack(ModelBundle* b) const override {
-    for (TcnLayer& l : b->marker_seq.tcn.layers) l.W_packed = pack_dense(l.W);
-    pack_mlp(&b->marker_seq.tcn.head);
-  }
-  bool empty(const ModelBundle& b) const override {
-    return b.marker_seq.tcn.layers.empty() && b.marker_seq.tcn.head.layers.empty();
+    for (TcnLayer& l : std::get<TcnNet>(b->marker_net).layers) l.W_packed = pack_dense(l.W);
+    pack_mlp(&std::get<TcnNet>(b->marker_net).head);
   }
 
   void validate(const ModelBundle& b, int inputs, int outputs,
                 const std::string& where) const override {
-    const TcnNet& net = b.marker_seq.tcn;
+    const TcnNet& net = std::get<TcnNet>(b.marker_net);
     FT_CHECK_INPUT(!net.layers.empty(), where, "marker_tcn: has no conv layers");
     int prev = inputs;
     for (size_t k = 0; k < net.layers.size(); ++k) {
@@ -170,7 +173,7 @@ class TcnKind final : public MarkerNetKind {
 
   json metadata(const ModelBundle& b) const override {
     json layers = json::array();
-    for (const TcnLayer& l : b.marker_seq.tcn.layers)
+    for (const TcnLayer& l : std::get<TcnNet>(b.marker_net).layers)
       layers.push_back({{"inputs", l.inputs()},
                         {"channels", l.outputs()},
                         {"kernel", l.kernel},
@@ -178,22 +181,22 @@ class TcnKind final : public MarkerNetKind {
                         {"activation", to_string(l.activation)}});
     return json{{"kind", name()},
                 {"layers", layers},
-                {"head", mlp_json(b.marker_seq.tcn.head)},
-                {"receptive_field_frames", b.marker_seq.tcn.receptive_field()},
+                {"head", mlp_json(std::get<TcnNet>(b.marker_net).head)},
+                {"receptive_field_frames", std::get<TcnNet>(b.marker_net).receptive_field()},
                 {"describe", describe(b)}};
   }
 
   void save_parameters(TensorSet& m, const ModelBundle& b) const override {
-    for (size_t k = 0; k < b.marker_seq.tcn.layers.size(); ++k) {
-      const TcnLayer& l = b.marker_seq.tcn.layers[k];
+    for (size_t k = 0; k < std::get<TcnNet>(b.marker_net).layers.size(); ++k) {
+      const TcnLayer& l = std::get<TcnNet>(b.marker_net).layers[k];
       m.register_parameter(layer_name("marker_tcn_W", k), to_tensor(l.W), false);
       m.register_parameter(layer_name("marker_tcn_b", k), to_tensor(l.b), false);
     }
-    register_mlp(m, "marker_head", b.marker_seq.tcn.head);
+    register_mlp(m, "marker_head", std::get<TcnNet>(b.marker_net).head);
   }
 
   std::string script(const ModelBundle& b) const override {
-    const TcnNet& net = b.marker_seq.tcn;
+    const TcnNet& net = std::get<TcnNet>(b.marker_net);
     const int S = net.state_size();
     auto cols = [](int a, int e) {
       return "[:, " + std::to_string(a) + ":" + std::to_string(e) + "]";
@@ -258,7 +261,7 @@ class TcnKind final : public MarkerNetKind {
       net.layers.push_back(std::move(l));
     }
     net.head = load_mlp(m, json_get<json>(meta, "head", where), "marker_head", where);
-    b->marker_seq.tcn = std::move(net);
+    b->marker_net = std::move(net);
   }
 };
 

@@ -1,7 +1,8 @@
-// The TorchScript check of each marker net kind (moved here from runtime/src/net_<kind>.cpp,
-// which stay torch-free): the file's methods of the kind's contract run through the
-// interpreter on small inputs and compared with the kind's Eigen step (marker_net_step). A new
-// kind adds its function and a row to kChecks. predict_joints is checked for every kind.
+// The TorchScript check of the marker net, one per contract (here rather than in
+// runtime/src/net_<kind>.cpp, which stay torch-free): the file's methods of the kind's contract
+// run through the interpreter on small inputs and are compared with the kind's Eigen step
+// (marker_net_step), so a new kind of an existing contract adds nothing here. predict_joints is
+// checked for every kind.
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -12,12 +13,13 @@
 namespace fingertrack::detail {
 namespace {
 
-void check_mlp_script(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
+void check_stateless_script(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
   torch::NoGradGuard no_grad;
-  const int n_in = b.marker_net_inputs();
-  Eigen::VectorXf x(n_in);
+  const int n_in = b.marker_net_inputs(), M3 = 3 * b.num_markers();
+  Eigen::VectorXf x(n_in), expect(M3);
   for (int i = 0; i < n_in; ++i) x[i] = 0.05f * std::sin(0.7f * float(i) + 0.3f);
-  const Eigen::VectorXf expect = mlp_forward(b.marker_net, b.marker_norm, x);
+  std::vector<float> scratch(marker_net_scratch_size(b));
+  marker_net_step(b, x.data(), nullptr, expect.data(), nullptr, scratch.data());
   torch::Tensor y;
   try {
     y = m.get_method("predict_markers")({torch_tensor(Eigen::MatrixXf(x.transpose()))}).toTensor();
@@ -28,65 +30,11 @@ void check_mlp_script(torch::jit::Module& m, const ModelBundle& b, const std::st
   expect_close(y, expect, "predict_markers", where);
 }
 
-void check_gru_script(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
+// Steps the kind's check_frames() so every part of the state is read back at least once.
+void check_step_script(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
   torch::NoGradGuard no_grad;
   const int n_in = b.marker_net_inputs(), S = b.marker_state_size(), M3 = 3 * b.num_markers();
-  Eigen::VectorXf x1(n_in), x2(n_in), s(S), y1(M3), y2(M3);
-  for (int i = 0; i < n_in; ++i) {
-    x1[i] = 0.05f * std::sin(0.7f * float(i) + 0.3f);
-    x2[i] = 0.04f * std::cos(0.5f * float(i) + 0.1f);
-  }
-  std::vector<float> scratch(marker_net_scratch_size(b));
-  s.setZero();
-  marker_net_step(b, x1.data(), s.data(), y1.data(), s.data(), scratch.data());
-  marker_net_step(b, x2.data(), s.data(), y2.data(), s.data(), scratch.data());
-  auto fail = [&](const std::string& method, const std::exception& e) {
-    std::string what = e.what();
-    return InputError(where, "method " + method + " fails: " + what.substr(0, what.find('\n')));
-  };
-  const torch::Tensor t1 = torch_tensor(Eigen::MatrixXf(x1.transpose()));
-  const torch::Tensor t2 = torch_tensor(Eigen::MatrixXf(x2.transpose()));
-  torch::Tensor s0;
-  try {
-    s0 = m.get_method("initial_state")({int64_t(1)}).toTensor();
-  } catch (const std::exception& e) {
-    throw fail("initial_state", e);
-  }
-  FT_CHECK_INPUT(s0.dim() == 2 && s0.size(0) == 1 && s0.size(1) == S &&
-                     s0.abs().max().item<float>() == 0.0f,
-                 where, "initial_state(1) is not zeros [1, ", S, "] (the metadata's state size)");
-  try {
-    auto r1 = m.get_method("step")({t1, s0}).toTuple();
-    expect_close(r1->elements()[0].toTensor(), y1, "step", where);
-    auto r2 = m.get_method("step")({t2, r1->elements()[1].toTensor()}).toTuple();
-    expect_close(r2->elements()[0].toTensor(), y2, "step (second frame)", where);
-    expect_close(r2->elements()[1].toTensor(), s, "step's state", where);
-    const torch::Tensor seq = m.get_method("predict_sequence")({torch::stack({t1, t2}, 1)}).toTensor();
-    FT_CHECK_INPUT(seq.dim() == 3 && seq.size(1) == 2, where,
-                   "predict_sequence does not return [B, T, 3M]");
-    expect_close(seq.select(1, 1), y2, "predict_sequence", where);
-  } catch (const InputError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw fail("step / predict_sequence", e);
-  }
-  bool refused = false;
-  try {
-    m.get_method("step")({t1, torch::zeros({1, S + 1})});
-  } catch (const std::exception&) {
-    refused = true;
-  }
-  FT_CHECK_INPUT(refused, where, "method step accepts a state of ", S + 1,
-                 " floats (the metadata says ", S, ")");
-}
-
-// Steps past the longest history so every tap of every layer reads a frame it was given.
-void check_tcn_script(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
-  torch::NoGradGuard no_grad;
-  const int n_in = b.marker_net_inputs(), S = b.marker_state_size(), M3 = 3 * b.num_markers();
-  int longest = 0;
-  for (const TcnLayer& l : b.marker_seq.tcn.layers) longest = std::max(longest, l.history());
-  const int T = std::min(longest + 2, 64);
+  const int T = marker_net_kind(b.marker_kind()).check_frames(b);
   Eigen::MatrixXf x(n_in, T), y(M3, T);
   for (int t = 0; t < T; ++t)
     for (int i = 0; i < n_in; ++i)
@@ -138,23 +86,15 @@ void check_tcn_script(torch::jit::Module& m, const ModelBundle& b, const std::st
                  " floats (the metadata says ", S, ")");
 }
 
-using CheckFn = void (*)(torch::jit::Module&, const ModelBundle&, const std::string&);
-constexpr std::pair<NetKind, CheckFn> kChecks[] = {
-    {NetKind::kMlp, check_mlp_script},
-    {NetKind::kGru, check_gru_script},
-    {NetKind::kTcn, check_tcn_script},
-};
-
 }  // namespace
 
 // The generated TorchScript and the Eigen pass must agree; a file whose code does not match
 // its metadata (hand-edited, other tool) is refused instead of tracking differently.
 void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
-  const CheckFn* fn = nullptr;
-  for (const auto& [kind, f] : kChecks)
-    if (kind == b.marker_kind) fn = &f;
-  FT_ASSERT(fn != nullptr, "network kind ", to_string(b.marker_kind), " has no TorchScript check");
-  (*fn)(m, b, where);
+  if (marker_net_kind(b.marker_kind()).contract() == NetContract::kStep)
+    check_step_script(m, b, where);
+  else
+    check_stateless_script(m, b, where);
   if (!b.has_joints()) return;
   torch::NoGradGuard no_grad;
   Eigen::VectorXf x(3 * b.num_markers());

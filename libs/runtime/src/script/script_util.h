@@ -17,8 +17,8 @@ NamedTensor named_tensor(const torch::Tensor& t);       // float32, contiguous c
 void expect_close(const torch::Tensor& y, const Eigen::VectorXf& expect, const std::string& what,
                   const std::string& where);
 
-// Runs the file's marker-net TorchScript methods of b's kind (net_checks.cpp, one function per
-// kind) and predict_joints on small inputs and compares them with the Eigen steps;
+// Runs the file's marker-net TorchScript methods of b's contract (net_checks.cpp, one function per
+// contract) and predict_joints on small inputs and compares them with the Eigen steps;
 // InputError(where, ...) when they disagree (code that does not match its metadata).
 void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std::string& where);
 

@@ -2,6 +2,7 @@
 // The two networks as data: which model, its layer sizes, activation and dropout, from the
 // training options and the dataset layout. Torch-free (the torch module is torch_net.h).
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "fingertrack/learn/train_options.h"
@@ -17,19 +18,35 @@ ModelKind parse_model_kind(const std::string& text, const std::string& where);
 // tcn: the kernel size of every conv layer (layer i has dilation 2^i).
 constexpr int kTcnKernel = 2;
 
+// Each kind's own hyperparameters (beside NetSpec's shared ones), one struct per NetKind: the
+// alternatives of KindSpec, in NetKind's order. The kind's learn/src/net_<kind>.cpp fills its
+// struct from the options and writes it to / reads it from checkpoints.
+struct MlpSpec {};                    // hidden: the dense widths
+struct GruSpec {                      // hidden: the GRU layers' hidden sizes
+  std::vector<int> head;              // dense widths after the last GRU layer
+  bool head_sees_inputs = false;      // the head's input is [last state ; inputs]
+};
+struct TcnSpec {                      // hidden: the conv layers' channels
+  std::vector<int> head;              // dense widths after the last conv layer
+};
+using KindSpec = std::variant<MlpSpec, GruSpec, TcnSpec>;
+
 struct NetSpec {
-  NetKind kind = NetKind::kMlp;
+  KindSpec arch;                      // the kind and its own hyperparameters
   int inputs = 0;
   std::vector<int> hidden;            // mlp: dense widths; gru: GRU hidden sizes; tcn: channels
-  std::vector<int> head;              // gru / tcn: dense widths after the recurrent layers
-  bool head_sees_inputs = false;      // gru: the head's input is [last state ; inputs]
   int outputs = 0;
   Activation activation = Activation::kRelu;  // hidden layers; the output layer is linear
   std::vector<double> dropout;                // per hidden layer
-  std::string describe() const;               // "27-200-150-200-27", "gru 45-128-27"
+  NetKind kind() const { return NetKind(arch.index()); }
+  // "27-200-150-200-27", "gru 45-128-27"; each kind writes its own (via the registry).
+  std::string describe() const;
   // Weights and biases; each kind counts its own (learn/src/net_<kind>.cpp, via the registry).
   int64_t num_parameters() const;
 };
+// "45-128+in-200-27" (the kind's name in front unless it is an mlp): what describe() gives
+// for layers inputs -> hidden (then "+in" when `plus_inputs`) -> head -> outputs.
+std::string describe_layers(const NetSpec& spec, const std::vector<int>& head, bool plus_inputs);
 
 // Weights and biases of dense layers inputs -> widths... -> outputs (an mlp, a kind's head).
 int64_t dense_parameters(int inputs, const std::vector<int>& widths, int outputs);

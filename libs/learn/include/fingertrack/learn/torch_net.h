@@ -8,21 +8,37 @@
 
 namespace fingertrack {
 
+// The torch module of any kind (learn's side of MarkerNet): its spec, and its weights in the
+// runtime's form. The registry (learn/src/net_registry.cpp) makes the module of a spec's kind.
+class NetModuleImpl : public torch::nn::Module {
+ public:
+  ~NetModuleImpl() override = default;
+  const NetSpec& spec() const { return spec_; }
+  // The weights as the runtime's MarkerNet alternative of spec().kind() (an Mlp for the
+  // joint predictor).
+  virtual MarkerNet to_runtime() const = 0;
+
+ protected:
+  explicit NetModuleImpl(NetSpec spec) : spec_(std::move(spec)) {}
+  NetSpec spec_;
+};
+// The module of spec.kind(); weights drawn from `init_generator`.
+std::shared_ptr<NetModuleImpl> make_net_module(const NetSpec& spec, at::Generator init_generator);
+
 // Dense layers with the spec's activation, dropout after each hidden layer's activation
 // and a linear output. Weights are drawn from an explicit generator (Glorot uniform, zero
 // biases: Keras' defaults, as the reference), and dropout masks from another one, so a run
 // never touches torch's global generator: same seed, same weights, and a resumed run can
 // restore every random state.
-class MlpNetImpl : public torch::nn::Module {
+class MlpNetImpl : public NetModuleImpl {
  public:
   MlpNetImpl(const NetSpec& spec, at::Generator init_generator);
   // Dropout is active in training mode when `dropout_generator` is given.
   torch::Tensor forward(const torch::Tensor& x, at::Generator* dropout_generator = nullptr);
-  const NetSpec& spec() const { return spec_; }
   const std::vector<torch::nn::Linear>& layers() const { return layers_; }
+  MarkerNet to_runtime() const override;
 
  private:
-  NetSpec spec_;
   std::vector<torch::nn::Linear> layers_;
 };
 TORCH_MODULE(MlpNet);
@@ -31,10 +47,10 @@ TORCH_MODULE(MlpNet);
 Mlp to_runtime_mlp(const MlpNetImpl& net);
 DenseLayer to_runtime_dense(const torch::nn::Linear& layer, Activation activation);
 
-// A causal sequence network (the recurrent marker predictor's interface, used by the
-// sequence trainer). A new kind is one learn/src/net_<kind>.cpp with its module and parameter
-// count, plus a row in net_registry.cpp, and its runtime counterpart.
-class SequenceNetImpl : public torch::nn::Module {
+// A causal sequence network (the stateful marker predictors' interface, used by the
+// sequence trainer). A new kind is one learn/src/net_<kind>.cpp with its module, spec and
+// parameter count, plus a row in net_registry.cpp, and its runtime counterpart.
+class SequenceNetImpl : public NetModuleImpl {
  public:
   ~SequenceNetImpl() override = default;
   // x [B, T, inputs] normalized, state [B, state_size()] (zeros: a fresh start) ->
@@ -44,15 +60,11 @@ class SequenceNetImpl : public torch::nn::Module {
                                                           const torch::Tensor& state,
                                                           at::Generator* dropout_generator) = 0;
   virtual int state_size() const = 0;
-  // The weights in the runtime's form: sets bundle->marker_kind and that kind's net.
-  virtual void to_runtime(ModelBundle* bundle) const = 0;
-  const NetSpec& spec() const { return spec_; }
 
  protected:
-  explicit SequenceNetImpl(NetSpec spec) : spec_(std::move(spec)) {}
-  NetSpec spec_;
+  explicit SequenceNetImpl(NetSpec spec) : NetModuleImpl(std::move(spec)) {}
 };
-// The module of spec.kind (not kMlp); weights drawn from `init_generator`.
+// The module of a stateful spec.kind() (make_net_module); weights drawn from `init_generator`.
 std::shared_ptr<SequenceNetImpl> make_sequence_net(const NetSpec& spec, at::Generator init_generator);
 // A CPU generator with `seed`.
 at::Generator make_cpu_generator(uint64_t seed);

@@ -74,18 +74,10 @@ struct ShapeAugmentOptions {
   double per_finger_scale_sd = 0.02;
 };
 
-// Layer settings, the same for both networks.
+// Layer settings, the same for both networks (the marker net's kind and its own
+// hyperparameters: MarkerPredictorOptions).
 struct NetOptions {
-  // Architecture ("mlp", "gru" or "tcn"; the joint predictor is an mlp). gru: `hidden` are the
-  // GRU layers' hidden sizes; tcn: the causal conv layers' channels (layer i: kernel
-  // kTcnKernel, dilation 2^i). Both: `head` the dense layers between the last GRU / conv layer
-  // and the linear output, and the marker inputs always carry the mask and the time since seen.
-  NetKind kind = NetKind::kMlp;
   std::vector<int> hidden;          // hidden layer widths (gru: GRU hidden sizes; tcn: channels)
-  std::vector<int> head;            // gru / tcn only: dense hidden widths after those layers
-  // gru only: the head's first layer also sees this frame's (normalized) inputs beside the
-  // last GRU layer's state: a per-frame path next to the recurrent one.
-  bool head_sees_inputs = false;
   Activation activation = Activation::kRelu;  // hidden layers; the output is linear
   std::vector<double> dropout;      // per hidden layer, after its activation (0 = none)
   // Standardize inputs and outputs with train-split statistics (stored with the model).
@@ -147,6 +139,16 @@ struct BlendCalibrationOptions {
 
 // The marker predictor (autoencoder).
 struct MarkerPredictorOptions : NetOptions {
+  // Architecture ("mlp", "gru" or "tcn"; the joint predictor is an mlp). gru: `hidden` are the
+  // GRU layers' hidden sizes; tcn: the causal conv layers' channels (layer i: kernel
+  // kTcnKernel, dilation 2^i). Both: `head` the dense layers between the last GRU / conv layer
+  // and the linear output, and the marker inputs always carry the mask and the time since seen.
+  // Each kind reads its own hyperparameters from here into its spec (model_spec.h, KindSpec).
+  NetKind kind = NetKind::kMlp;
+  std::vector<int> head;            // gru / tcn only: dense hidden widths after those layers
+  // gru only: the head's first layer also sees this frame's (normalized) inputs beside the
+  // last GRU layer's state: a per-frame path next to the recurrent one.
+  bool head_sees_inputs = false;
   // Config keys marker.mask_inputs (append the visibility mask: M extra inputs) and
   // marker.align_on_all_visible (false: align on the visible alignment markers only). The
   // runtime's struct, carried unchanged into the checkpoints and the model file.

@@ -92,9 +92,8 @@ struct ModelCheckpoint {
   ModelKind kind = ModelKind::kMarker;
   int epoch = 0;
   double val_loss = 0.0;
-  NetKind net_kind = NetKind::kMlp;
-  Mlp net;                     // kMlp: weights as Eigen float layers
-  SequenceNets seq;            // the stateful kinds: net_kind's field
+  NetSpec spec;                // the network as trained (its kind: spec.kind())
+  MarkerNet net;               // the weights in the runtime's form (the joint predictor: an Mlp)
   Normalization norm;          // empty vectors when the model was trained without it
   MarkerNetOptions marker_options;  // marker predictor inputs (the model file's, unchanged)
   std::string dataset_fingerprint;

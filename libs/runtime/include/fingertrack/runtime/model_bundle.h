@@ -40,6 +40,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <string>
+#include <variant>
 #include <vector>
 
 namespace fingertrack {
@@ -70,9 +71,10 @@ struct DenseLayer {
   PackedMatrix W_packed;
 };
 
-// Architecture of a network. New kinds: the value here, one runtime/src/net_<kind>.cpp plus a
-// registry row (runtime), its weights in SequenceNets (a stateful kind) and one
-// learn/src/net_<kind>.cpp plus a registry row (learn).
+// The marker network's architecture: which alternative a MarkerNet holds (its index, in this
+// order). A new kind: the value here and its weights in MarkerNet (below), one
+// runtime/src/net_<kind>.cpp plus a registry row (runtime) and one learn/src/net_<kind>.cpp
+// plus a registry row (learn): docs/contributing.md, "Adding a network kind".
 enum class NetKind {
   kMlp,  // "mlp": stateless, x [B, in] -> y [B, out]
   kGru,  // "gru": causal recurrent, step(x [B, in], state [B, S]) -> (y [B, out], state)
@@ -160,13 +162,11 @@ struct TcnNet {
   std::string describe() const;
 };
 
-// The weights of the stateful marker net kinds, one field per kind (only ModelBundle's
-// marker_kind's may be non-empty). ModelBundle and learn's checkpoints hold and move it whole,
-// so a new kind's weights are a field here and nothing outside its own files names them.
-struct SequenceNets {
-  GruNet gru;  // NetKind::kGru
-  TcnNet tcn;  // NetKind::kTcn
-};
+// The marker network: the weights of exactly one kind (a closed sum type, alternatives in
+// NetKind's order). ModelBundle and learn's checkpoints hold and move it whole; only the
+// kind's own files (runtime and learn net_<kind>.cpp) look inside an alternative.
+using MarkerNet = std::variant<Mlp, GruNet, TcnNet>;
+inline NetKind kind_of(const MarkerNet& net) { return NetKind(net.index()); }
 
 // Affine maps around a network: x_net = (x - input_mean) / input_std and
 // y = y_net * output_std + output_mean. An empty vector means identity (mean 0 / std 1).
@@ -248,9 +248,7 @@ struct ModelBundle {
   Eigen::Matrix3Xf template_H;               // 3 x M object-space template, metres
   std::vector<std::string> joint_names;      // J, order of the joint outputs ("index1.x")
   MarkerNetOptions marker_options;
-  NetKind marker_kind = NetKind::kMlp;
-  Mlp marker_net;                            // kMlp: 3M (+M mask) (+M time) -> 3M
-  SequenceNets marker_seq;                   // the other kinds: same inputs and outputs, stateful
+  MarkerNet marker_net;                      // 3M (+M mask) (+M time) -> 3M, of any kind
   Mlp joint_net;                             // 3M -> J, radians; empty: marker-only model
   Normalization marker_norm, joint_norm;
   ClassicalBlend classical_blend;            // hidden markers vs the affine combination
@@ -262,6 +260,7 @@ struct ModelBundle {
   std::string length_unit = "m";
   std::string angle_unit = "rad";
 
+  NetKind marker_kind() const { return kind_of(marker_net); }
   int num_markers() const { return int(marker_names.size()); }
   int num_joints() const { return int(joint_names.size()); }
   // False for a marker-only model: it fills markers and predicts no angles (then
