@@ -229,6 +229,15 @@ void resume_run(ModelKind kind, const RunPaths& paths, const CheckpointMeta& met
            st->finished ? " (already finished)" : "");
 }
 
+void summarize_state(const TrainState& st, ModelTrainSummary* sum) {
+  sum->epochs = st.epoch;
+  sum->best_epoch = st.best_epoch;
+  sum->best_val_loss = st.best_val;
+  sum->finished = st.finished;
+  sum->stop_reason = st.stop_reason;
+  sum->log = st.log;
+}
+
 }  // namespace
 
 namespace detail {
@@ -345,12 +354,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   }
   sum.seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
   sum.samples_per_second = train_seconds > 0 ? double(trained_samples) / train_seconds : 0.0;
-  sum.epochs = st.epoch;
-  sum.best_epoch = st.best_epoch;
-  sum.best_val_loss = st.best_val;
-  sum.finished = st.finished;
-  sum.stop_reason = st.stop_reason;
-  sum.log = st.log;
+  summarize_state(st, &sum);
   if (!path_exists(paths.log)) write_text_file_atomic(paths.log, log_csv(kind, st.log));
   if (o.output.plot && !st.log.empty())
     plot_training_curve(o.output, paths.log, dir + "/curve.png",
