@@ -72,7 +72,7 @@ TEST(ReferenceModels, LoaderMatchesAPlainForwardPass) {
   const ModelBundle b = load_reference_bundle(dir, "", &notes);
   for (const std::string which : {"marker", "joint"}) {
     const auto plain = read_bin(dir + "/" + which + "_model.bin");
-    const Mlp& net = which == "marker" ? b.marker_net : b.joint_net;
+    const Mlp& net = which == "marker" ? std::get<Mlp>(b.marker_net) : b.joint_net;
     const Normalization& norm = which == "marker" ? b.marker_norm : b.joint_norm;
     ASSERT_EQ(net.layers.size(), plain.size()) << which;
     EXPECT_EQ(net.describe(), which == "marker" ? "27-200-150-200-27" : "27-200-200-200-26");

@@ -97,6 +97,26 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
   }
 }
 
+// The kind's own hyperparameters (GruSpec) go into the checkpoint through its registry row
+// and come back: spec, weights and the exported net agree.
+TEST(SequenceTrainer, CheckpointKeepsTheKindsOwnHyperparameters) {
+  TrainOptions o = gru_options();
+  o.marker.head = {5};
+  o.marker.head_sees_inputs = true;
+  o.trainer.max_epochs = 1;
+  TempDir dir;
+  train_model(ModelKind::kMarker, dataset(), o, dir.path(), false);
+  const ModelCheckpoint c = read_model_checkpoint(dir.file("best.pt"));
+  const GruSpec& g = std::get<GruSpec>(c.spec.arch);
+  EXPECT_EQ(g.head, (std::vector<int>{5}));
+  EXPECT_TRUE(g.head_sees_inputs);
+  EXPECT_EQ(c.spec.describe(), make_net_spec(ModelKind::kMarker, o, dataset().num_markers(), 0).describe());
+  EXPECT_NE(c.spec.describe().find("-16+in-5-"), std::string::npos) << c.spec.describe();
+  const GruNet& net = std::get<GruNet>(c.net);
+  EXPECT_TRUE(net.head_sees_inputs);
+  EXPECT_EQ(net.head.inputs(), 16 + 5 * dataset().num_markers());
+}
+
 TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   TrainOptions o = gru_options();
   o.trainer.max_epochs = 6;

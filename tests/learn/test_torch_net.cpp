@@ -29,6 +29,43 @@ TEST(TorchNet, ShapesAndLayers) {
   EXPECT_EQ(n, make_net_spec(ModelKind::kJoint, o, 9, 26).num_parameters());
 }
 
+// mlp is a kind like the others: every kind's spec comes from the options through its registry
+// row, its module converts to that kind's MarkerNet alternative, and counts its own weights.
+TEST(TorchNet, EveryKindMakesItsModuleAndItsMarkerNet) {
+  for (size_t i = 0; i < std::variant_size_v<MarkerNet>; ++i) {
+    const NetKind kind = NetKind(i);
+    SCOPED_TRACE(to_string(kind));
+    TrainOptions o;
+    o.marker.kind = kind;
+    o.marker.hidden = {6, 5};
+    o.marker.dropout = {0.0, 0.0};
+    if (kind != NetKind::kMlp) o.marker.head = {7};
+    o.marker.head_sees_inputs = kind == NetKind::kGru;
+    const NetSpec spec = make_net_spec(ModelKind::kMarker, o, 4, 0);
+    EXPECT_EQ(spec.kind(), kind);
+    EXPECT_EQ(spec.inputs, kind == NetKind::kMlp ? 12 : 20);  // mask and time for a stateful kind
+    const std::shared_ptr<NetModuleImpl> net = make_net_module(spec, make_cpu_generator(1));
+    int64_t n = 0;
+    for (const auto& p : net->parameters()) n += p.numel();
+    EXPECT_EQ(n, spec.num_parameters());
+    const MarkerNet weights = net->to_runtime();
+    EXPECT_EQ(kind_of(weights), kind);
+    EXPECT_EQ(std::visit([](const auto& w) { return w.inputs(); }, weights), spec.inputs);
+    EXPECT_EQ(std::visit([](const auto& w) { return w.outputs(); }, weights), 12);
+  }
+  TrainOptions o;
+  o.marker.kind = NetKind::kGru;
+  o.marker.hidden = {6};
+  o.marker.dropout = {0.0};
+  o.marker.head = {7};
+  o.marker.head_sees_inputs = true;
+  EXPECT_EQ(make_net_spec(ModelKind::kMarker, o, 4, 0).describe(), "gru 20-6+in-7-12");
+  EXPECT_EQ(std::get<GruSpec>(make_net_spec(ModelKind::kMarker, o, 4, 0).arch).head,
+            (std::vector<int>{7}));
+  // The joint predictor is an mlp whatever the marker net's kind.
+  EXPECT_EQ(make_net_spec(ModelKind::kJoint, o, 4, 3).kind(), NetKind::kMlp);
+}
+
 TEST(TorchNet, SameSeedSameWeightsAndGlorotInit) {
   MlpNet a(small_spec(), make_cpu_generator(7)), b(small_spec(), make_cpu_generator(7)),
       c(small_spec(), make_cpu_generator(8));

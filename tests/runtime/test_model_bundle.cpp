@@ -218,6 +218,11 @@ TEST(ModelBundle, NetKindNamesAndSizes) {
   EXPECT_EQ(parse_net_kind("tcn", "x"), NetKind::kTcn);
   // The config's enum indexes this list: it must be in the order of the values.
   EXPECT_EQ(net_kind_names(), (std::vector<std::string>{"mlp", "gru", "tcn"}));
+  // A NetKind is the alternative a MarkerNet holds: one registry row per alternative.
+  EXPECT_EQ(net_kind_names().size(), std::variant_size_v<MarkerNet>);
+  EXPECT_EQ(kind_of(MarkerNet(Mlp())), NetKind::kMlp);
+  EXPECT_EQ(kind_of(MarkerNet(GruNet())), NetKind::kGru);
+  EXPECT_EQ(kind_of(MarkerNet(TcnNet())), NetKind::kTcn);
   for (size_t i = 0; i < net_kind_names().size(); ++i)
     EXPECT_EQ(parse_net_kind(net_kind_names()[i], "x"), NetKind(i)) << net_kind_names()[i];
 
