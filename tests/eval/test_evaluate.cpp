@@ -72,7 +72,7 @@ TEST(ReferenceModels, LoaderMatchesAPlainForwardPass) {
   const ModelBundle b = load_reference_bundle(dir, "", &notes);
   for (const std::string which : {"marker", "joint"}) {
     const auto plain = read_bin(dir + "/" + which + "_model.bin");
-    const Mlp& net = which == "marker" ? b.marker_net : b.joint_net;
+    const Mlp& net = which == "marker" ? std::get<Mlp>(b.marker_net) : b.joint_net;
     const Normalization& norm = which == "marker" ? b.marker_norm : b.joint_norm;
     ASSERT_EQ(net.layers.size(), plain.size()) << which;
     EXPECT_EQ(net.describe(), which == "marker" ? "27-200-150-200-27" : "27-200-200-200-26");
@@ -111,7 +111,7 @@ TEST(ReferenceModels, AnyModelPathGoesToTheGivenLoaderUnlessAReferenceFolder) {
   const ModelBundle r = load_any_model(ref, loader, "", &kind, &notes);
   EXPECT_EQ(kind, "reference pretrained .bin models");
   EXPECT_TRUE(asked.empty());
-  EXPECT_EQ(r.marker_net.describe(), "27-200-150-200-27");
+  EXPECT_EQ(std::get<Mlp>(r.marker_net).describe(), "27-200-150-200-27");
   load_any_model(dir.path(), loader, "", &kind, &notes);
   EXPECT_EQ(kind, "training run");
   EXPECT_EQ(asked, std::vector<std::string>{dir.path()});
