@@ -275,11 +275,15 @@ std::vector<Eigen::MatrixXf*> weight_matrices(ModelBundle* b) {
     for (DenseLayer& l : net.layers) out.push_back(&l.W);
   };
   mlp(b->joint_net);
-  mlp(b->marker_net);
-  for (GruLayer& l : b->marker_seq.gru.layers) out.insert(out.end(), {&l.W_ih, &l.W_hh});
-  mlp(b->marker_seq.gru.head);
-  for (TcnLayer& l : b->marker_seq.tcn.layers) out.push_back(&l.W);
-  mlp(b->marker_seq.tcn.head);
+  if (Mlp* m = std::get_if<Mlp>(&b->marker_net)) mlp(*m);
+  if (GruNet* g = std::get_if<GruNet>(&b->marker_net)) {
+    for (GruLayer& l : g->layers) out.insert(out.end(), {&l.W_ih, &l.W_hh});
+    mlp(g->head);
+  }
+  if (TcnNet* t = std::get_if<TcnNet>(&b->marker_net)) {
+    for (TcnLayer& l : t->layers) out.push_back(&l.W);
+    mlp(t->head);
+  }
   return out;
 }
 
@@ -291,7 +295,7 @@ TEST(HalfPrecision, PackWeightsHalfIsTheRoundedBundle) {
   const ModelBundle bundles[] = {mlp, testing::with_random_gru(mlp, {40}, 4, 0.01f, {30, 20}, true),
                                  testing::random_tcn_bundle(5)};
   for (const ModelBundle& b : bundles) {
-    const std::string kind = to_string(b.marker_kind);
+    const std::string kind = to_string(b.marker_kind());
     ModelBundle half = b, rounded = b, full = b;
     pack_weights(&half, WeightPrecision::kHalf);
     for (Eigen::MatrixXf* W : weight_matrices(&rounded))
