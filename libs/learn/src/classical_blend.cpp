@@ -54,29 +54,19 @@ std::string BlendCalibrationSummary::report() const {
   return os.str();
 }
 
-ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const SequenceSplit& val,
-                                         const BlendCalibrationOptions& options,
-                                         const TrackerOptions& tracker_options,
-                                         BlendCalibrationSummary* summary) {
-  const int M = bundle.num_markers();
-  FT_CHECK_INPUT(val.num_markers == M, "classical blend", "the ", val.name, " split has ",
-                 val.num_markers, " markers, the model ", M);
-  // alpha = 0 everywhere: the tracker reports the affine combination where it has one and
-  // exposes the network's estimate beside it (Tracker::blend_inputs); the network's side
-  // never depends on alpha, so one pass gives every cell's sums.
-  ModelBundle b = bundle;
-  b.classical_blend.alpha.setZero(M, b.classical_blend.bins());
-  TrackerOptions topt = tracker_options;
-  topt.use_classical_blend = true;
-  Tracker tracker(std::move(b), topt);
-  const ClassicalBlend& edges = tracker.bundle().classical_blend;
-  const int C = edges.bins();
+namespace {
 
+// The samples of every scenario: the tracker (alpha 0 everywhere) over each val run under the
+// scenario's masks.
+std::vector<std::vector<Sample>> collect_samples(Tracker& tracker, const ModelBundle& bundle,
+                                                 const SequenceSplit& val,
+                                                 const BlendCalibrationOptions& options,
+                                                 BlendCalibrationSummary* sum) {
+  const int M = bundle.num_markers();
   occlusion::ScenarioOptions sopt;
   sopt.seed = options.seed;
   std::vector<std::vector<Sample>> per_scenario(options.scenarios.size());
   std::vector<uint8_t> vis(static_cast<size_t>(M));
-  BlendCalibrationSummary sum;
   for (size_t si = 0; si < options.scenarios.size(); ++si) {
     const occlusion::ScenarioSpec spec = occlusion::parse_scenario(options.scenarios[si], "marker.blend.scenarios");
     for (size_t run = 0; run < val.run_begin.size(); ++run) {
@@ -106,26 +96,33 @@ ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const Sequen
         const uint8_t* seen = val.seen.data() + f * size_t(M);
         for (int m = 0; m < M; ++m) vis[size_t(m)] = seen[m] && !mask.is_occluded(t, m) ? 1 : 0;
         const TrackerFrame& out = tracker.update(val.time[f], p, vis.data(), M);
-        ++sum.frames;
+        ++sum->frames;
         if (out.status != TrackStatus::kTracked) continue;
         const Tracker::BlendInputs& in = tracker.blend_inputs();
         for (int m = 0; m < M; ++m) {
           const int cell = in.cell[size_t(m)];
           if (cell < 0 || !seen[m] || !mask.is_occluded(t, m)) continue;
-          Sample s;
-          s.marker = m;
-          s.cell = cell;
+          Sample smp;
+          smp.marker = m;
+          smp.cell = cell;
           for (int k = 0; k < 3; ++k) {
             const size_t i = size_t(3 * m + k);
-            s.d[k] = in.network_W[i] - in.classical_W[i];
-            s.r[k] = p[i] - out.p_W[i];
+            smp.d[k] = in.network_W[i] - in.classical_W[i];
+            smp.r[k] = p[i] - out.p_W[i];
           }
-          per_scenario[si].push_back(s);
+          per_scenario[si].push_back(smp);
         }
       }
     }
   }
+  return per_scenario;
+}
 
+// alpha per marker and cell from the samples' sums (see the header and the comments below).
+void fit_alpha(const std::vector<std::vector<Sample>>& per_scenario, const BlendCalibrationOptions& options,
+               int M, ClassicalBlend* blend, BlendCalibrationSummary* sum) {
+  const ClassicalBlend& edges = *blend;
+  const int C = edges.bins();
   std::vector<Sums> pooled(static_cast<size_t>(C)), own(static_cast<size_t>(M) * static_cast<size_t>(C));
   for (const auto& samples : per_scenario)
     for (const Sample& s : samples) {
@@ -137,9 +134,9 @@ ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const Sequen
         }
         ++x->n;
       }
-      ++sum.samples;
+      ++sum->samples;
     }
-  FT_CHECK_INPUT(sum.samples > 0, "classical blend",
+  FT_CHECK_INPUT(sum->samples > 0, "classical blend",
                  "no hidden val marker with a known position and an affine estimate under ",
                  "marker.blend.scenarios: the val split is too short to fit the blend "
                  "(marker.blend.enabled = false trains without it)");
@@ -155,9 +152,8 @@ ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const Sequen
       x->rr += pooled[size_t(c)].rr;
       x->n += pooled[size_t(c)].n;
     }
-  ClassicalBlend blend = edges;
-  blend.alpha.setZero(M, C);
-  sum.cells = C;
+  blend->alpha.setZero(M, C);
+  sum->cells = C;
   for (int c = 0; c < C; ++c) {
     // A disagreement larger than any seen on val takes the largest seen below it (at the
     // same time and hidden bins first): such gaps are where the affine combination's heavy
@@ -169,7 +165,7 @@ ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const Sequen
         if (!p && x->n >= options.min_samples && x->dd > 0.0) p = x;
     }
     if (!p) continue;
-    sum.cells_used += p == &pooled[size_t(c)] ? 1 : 0;
+    sum->cells_used += p == &pooled[size_t(c)] ? 1 : 0;
     const double a_c = clamp01(p->dr / p->dd);
     const double prior_dd = options.prior_samples * p->dd / double(p->n);
     // Room for unfamiliar motion: with independent errors, a weight g stays no worse than the
@@ -181,11 +177,14 @@ ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const Sequen
       const Sums& o = own[size_t(m) * size_t(C) + size_t(c)];
       const double den = o.dd + prior_dd;
       const double a = den > 0.0 ? clamp01((o.dr + a_c * prior_dd) / den) : a_c;
-      blend.alpha(m, c) = float(std::min(a, cap));
+      blend->alpha(m, c) = float(std::min(a, cap));
     }
   }
+}
 
-  // In-sample figures: error of alpha = 1 (network), 0 (affine), fitted.
+// In-sample figures: error of alpha = 1 (network), 0 (affine), fitted; per scenario, then "all".
+void in_sample_rows(const std::vector<std::vector<Sample>>& per_scenario, const BlendCalibrationOptions& options,
+                    const ClassicalBlend& blend, BlendCalibrationSummary* sum) {
   BlendCalibrationSummary::Row all;
   all.scenario = "all";
   double se_all[3] = {0, 0, 0};
@@ -206,7 +205,7 @@ ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const Sequen
     row.network_m = std::sqrt(se[0] / n);
     row.classical_m = std::sqrt(se[1] / n);
     row.blend_m = std::sqrt(se[2] / n);
-    sum.rows.push_back(row);
+    sum->rows.push_back(row);
     for (int j = 0; j < 3; ++j) se_all[j] += se[j];
     all.samples += row.samples;
   }
@@ -214,7 +213,31 @@ ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const Sequen
   all.network_m = std::sqrt(se_all[0] / n);
   all.classical_m = std::sqrt(se_all[1] / n);
   all.blend_m = std::sqrt(se_all[2] / n);
-  sum.rows.push_back(all);
+  sum->rows.push_back(all);
+}
+
+}  // namespace
+
+ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const SequenceSplit& val,
+                                         const BlendCalibrationOptions& options,
+                                         const TrackerOptions& tracker_options,
+                                         BlendCalibrationSummary* summary) {
+  const int M = bundle.num_markers();
+  FT_CHECK_INPUT(val.num_markers == M, "classical blend", "the ", val.name, " split has ",
+                 val.num_markers, " markers, the model ", M);
+  // alpha = 0 everywhere: the tracker reports the affine combination where it has one and
+  // exposes the network's estimate beside it (Tracker::blend_inputs); the network's side
+  // never depends on alpha, so one pass gives every cell's sums.
+  ModelBundle b = bundle;
+  b.classical_blend.alpha.setZero(M, b.classical_blend.bins());
+  TrackerOptions topt = tracker_options;
+  topt.use_classical_blend = true;
+  Tracker tracker(std::move(b), topt);
+  BlendCalibrationSummary sum;
+  const std::vector<std::vector<Sample>> per_scenario = collect_samples(tracker, bundle, val, options, &sum);
+  ClassicalBlend blend = tracker.bundle().classical_blend;  // the bundle's edges
+  fit_alpha(per_scenario, options, M, &blend, &sum);
+  in_sample_rows(per_scenario, options, blend, &sum);
   if (summary) *summary = sum;
   return blend;
 }
