@@ -255,6 +255,69 @@ void Tracker::reset() {
   std::fill(s.out.R_PB.begin(), s.out.R_PB.end(), Eigen::Quaterniond::Identity());
 }
 
+// Back to world: the estimate (a visible marker keeps its raw coordinates exactly) and the
+// reported position (the estimate plus the re-entry blending).
+void Tracker::Impl::to_world(const Alignment& X_WO) {
+  out.num_predicted = 0;
+  out.num_offsets_active = 0;
+  const ClassicalBlend& cb = b.classical_blend;
+  if (blend_on) std::fill(blend_in.cell.begin(), blend_in.cell.end(), -1);
+  for (int m = 0; m < M; ++m) {
+    const Eigen::Map<const Eigen::Vector3f> reentry(blend.data() + 3 * m);
+    const bool has_blend = reentry.x() != 0.0f || reentry.y() != 0.0f || reentry.z() != 0.0f;
+    const bool has_offset = has_blend || offsets[3 * m] != 0.0f ||
+                            offsets[3 * m + 1] != 0.0f || offsets[3 * m + 2] != 0.0f;
+    out.num_offsets_active += has_offset;
+    out.predicted[m] = vis[m] ? 0 : 1;
+    out.num_predicted += out.predicted[m];
+    const Eigen::Map<const Eigen::Vector3f> est_O(out_O.data() + 3 * m);
+    if (vis[m]) {
+      for (int k = 0; k < 3; ++k) est_W[3 * m + k] = blend_in.network_W[3 * m + k] = p_in[3 * m + k];
+    } else {
+      Eigen::Vector3d p = X_WO.R * est_O.cast<double>() + X_WO.t;
+      for (int k = 0; k < 3; ++k) blend_in.network_W[3 * m + k] = float(p[k]);
+      const float* c = blend_in.classical_W.data() + 3 * m;
+      if (blend_on && std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2])) {
+        const double dist = std::sqrt((p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) +
+                                      (p[2] - c[2]) * (p[2] - c[2]));
+        const int cell = cb.cell(tss[m], float(classical.deformation_m()), float(dist));
+        blend_in.cell[m] = cell;
+        const double g = cb.alpha(m, cell);
+        for (int k = 0; k < 3; ++k) p[k] = c[k] + g * (p[k] - c[k]);
+      }
+      for (int k = 0; k < 3; ++k) est_W[3 * m + k] = float(p[k]);
+    }
+    if (!has_blend) {
+      for (int k = 0; k < 3; ++k) out.p_W[3 * m + k] = est_W[3 * m + k];
+    } else {
+      const Eigen::Vector3d p = X_WO.R * reentry.cast<double>() +
+                                Eigen::Map<const Eigen::Vector3f>(est_W.data() + 3 * m).cast<double>();
+      for (int k = 0; k < 3; ++k) out.p_W[3 * m + k] = float(p[k]);
+    }
+  }
+}
+
+// A tracked frame becomes the previous one of the next update.
+void Tracker::Impl::commit(double t, const Alignment& X_WO) {
+  out.status = TrackStatus::kTracked;
+  out.timestamp_s = t;
+  out.alignment_rms_m = X_WO.rms;
+  have_pose = true;
+  have_prev = true;
+  prev_t = t;
+  std::copy(out.p_W.begin(), out.p_W.end(), prev_p_W.begin());
+  std::copy(blend_in.network_W.begin(), blend_in.network_W.end(), prev_est_W.begin());
+  std::copy(vis.begin(), vis.end(), prev_vis.begin());
+  // Commit the marker net's step and what it saw (pointer swaps: no allocation).
+  std::swap(state, state_next);
+  std::swap(tss_prev, tss);
+  for (int m = 0; m < M; ++m)
+    if (vis[m]) last_seen_t[m] = t;
+  if (b.marker_options.hold_hidden_inputs)
+    for (int m = 0; m < M; ++m)
+      if (vis[m]) std::copy(&obs_O[3 * m], &obs_O[3 * m] + 3, &held_O[3 * m]);
+}
+
 const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* visible,
                                     int n_markers) {
   Impl& s = *impl_;
@@ -320,45 +383,7 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   s.apply_offsets(dt, X_WO);
   s.limit_filled(X_WO);
 
-  // Back to world: the estimate (a visible marker keeps its raw coordinates exactly) and the
-  // reported position (the estimate plus the re-entry blending).
-  s.out.num_predicted = 0;
-  s.out.num_offsets_active = 0;
-  const ClassicalBlend& cb = s.b.classical_blend;
-  if (s.blend_on) std::fill(s.blend_in.cell.begin(), s.blend_in.cell.end(), -1);
-  for (int m = 0; m < s.M; ++m) {
-    const Eigen::Map<const Eigen::Vector3f> blend(s.blend.data() + 3 * m);
-    const bool has_blend = blend.x() != 0.0f || blend.y() != 0.0f || blend.z() != 0.0f;
-    const bool has_offset = has_blend || s.offsets[3 * m] != 0.0f ||
-                            s.offsets[3 * m + 1] != 0.0f || s.offsets[3 * m + 2] != 0.0f;
-    s.out.num_offsets_active += has_offset;
-    s.out.predicted[m] = s.vis[m] ? 0 : 1;
-    s.out.num_predicted += s.out.predicted[m];
-    const Eigen::Map<const Eigen::Vector3f> est_O(s.out_O.data() + 3 * m);
-    if (s.vis[m]) {
-      for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = s.blend_in.network_W[3 * m + k] = s.p_in[3 * m + k];
-    } else {
-      Eigen::Vector3d p = X_WO.R * est_O.cast<double>() + X_WO.t;
-      for (int k = 0; k < 3; ++k) s.blend_in.network_W[3 * m + k] = float(p[k]);
-      const float* c = s.blend_in.classical_W.data() + 3 * m;
-      if (s.blend_on && std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2])) {
-        const double dist = std::sqrt((p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) +
-                                      (p[2] - c[2]) * (p[2] - c[2]));
-        const int cell = cb.cell(s.tss[m], float(s.classical.deformation_m()), float(dist));
-        s.blend_in.cell[m] = cell;
-        const double g = cb.alpha(m, cell);
-        for (int k = 0; k < 3; ++k) p[k] = c[k] + g * (p[k] - c[k]);
-      }
-      for (int k = 0; k < 3; ++k) s.est_W[3 * m + k] = float(p[k]);
-    }
-    if (!has_blend) {
-      for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = s.est_W[3 * m + k];
-    } else {
-      const Eigen::Vector3d p = X_WO.R * blend.cast<double>() +
-                                Eigen::Map<const Eigen::Vector3f>(s.est_W.data() + 3 * m).cast<double>();
-      for (int k = 0; k < 3; ++k) s.out.p_W[3 * m + k] = float(p[k]);
-    }
-  }
+  s.to_world(X_WO);
   // The state must stay usable if a later stage produced garbage: keep the copy of the
   // previous pose until this frame is known to be finite.
   const Eigen::Isometry3d held_X_WH = s.out.X_WH;
@@ -380,23 +405,7 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
     s.hold(t);
     return s.out;
   }
-  s.out.status = TrackStatus::kTracked;
-  s.out.timestamp_s = t;
-  s.out.alignment_rms_m = X_WO.rms;
-  s.have_pose = true;
-  s.have_prev = true;
-  s.prev_t = t;
-  std::copy(s.out.p_W.begin(), s.out.p_W.end(), s.prev_p_W.begin());
-  std::copy(s.blend_in.network_W.begin(), s.blend_in.network_W.end(), s.prev_est_W.begin());
-  std::copy(s.vis.begin(), s.vis.end(), s.prev_vis.begin());
-  // Commit the marker net's step and what it saw (pointer swaps: no allocation).
-  std::swap(s.state, s.state_next);
-  std::swap(s.tss_prev, s.tss);
-  for (int m = 0; m < s.M; ++m)
-    if (s.vis[m]) s.last_seen_t[m] = t;
-  if (s.b.marker_options.hold_hidden_inputs)
-    for (int m = 0; m < s.M; ++m)
-      if (s.vis[m]) std::copy(&s.obs_O[3 * m], &s.obs_O[3 * m] + 3, &s.held_O[3 * m]);
+  s.commit(t, X_WO);
   return s.out;
 }
 

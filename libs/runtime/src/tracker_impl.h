@@ -33,6 +33,10 @@ struct Tracker::Impl {
   void apply_offsets(double dt, const Alignment& X_WO);
   void reset_temporal();
   void hold(double t);
+  // The steps of update() after the marker net and the offsets: this frame's estimates and
+  // reported positions in world (and the classical blend), then the frame as the previous one.
+  void to_world(const Alignment& X_WO);
+  void commit(double t, const Alignment& X_WO);
   // Outlier gate (tracker_gate.cpp). init_gate: the reach of every marker from the hand
   // model. reject_outliers: marks visible markers inconsistent with the hand as occluded in
   // vis / p_in (counted in out.num_outliers); false when the alignment markers do not fit
