@@ -78,21 +78,31 @@ TEST(DenseKernel, PackedLayoutIsBitIdentical) {
 }
 
 // Every packed copy a bundle of this kind holds (the joint net's and the marker net's).
-std::vector<PackedMatrix*> packed_copies(ModelBundle* b) {
-  std::vector<PackedMatrix*> out;
+// Calls f(W, packed copy of W) for every weight matrix of the bundle: the joint net's and the
+// marker net's, whatever its kind.
+template <typename F>
+void for_each_weight(ModelBundle* b, F f) {
   auto mlp = [&](Mlp& net) {
-    for (DenseLayer& l : net.layers) out.push_back(&l.W_packed);
+    for (DenseLayer& l : net.layers) f(l.W, l.W_packed);
   };
   mlp(b->joint_net);
   if (Mlp* m = std::get_if<Mlp>(&b->marker_net)) mlp(*m);
   if (GruNet* g = std::get_if<GruNet>(&b->marker_net)) {
-    for (GruLayer& l : g->layers) out.insert(out.end(), {&l.W_ih_packed, &l.W_hh_packed});
+    for (GruLayer& l : g->layers) {
+      f(l.W_ih, l.W_ih_packed);
+      f(l.W_hh, l.W_hh_packed);
+    }
     mlp(g->head);
   }
   if (TcnNet* t = std::get_if<TcnNet>(&b->marker_net)) {
-    for (TcnLayer& l : t->layers) out.push_back(&l.W_packed);
+    for (TcnLayer& l : t->layers) f(l.W, l.W_packed);
     mlp(t->head);
   }
+}
+
+std::vector<PackedMatrix*> packed_copies(ModelBundle* b) {
+  std::vector<PackedMatrix*> out;
+  for_each_weight(b, [&](Eigen::MatrixXf&, PackedMatrix& P) { out.push_back(&P); });
   return out;
 }
 
@@ -271,19 +281,7 @@ TEST(HalfPrecision, PackPrecisionScopeNestsAndRestores) {
 // Every weight matrix of the bundle (the ones packed_copies' copies are packed from).
 std::vector<Eigen::MatrixXf*> weight_matrices(ModelBundle* b) {
   std::vector<Eigen::MatrixXf*> out;
-  auto mlp = [&](Mlp& net) {
-    for (DenseLayer& l : net.layers) out.push_back(&l.W);
-  };
-  mlp(b->joint_net);
-  if (Mlp* m = std::get_if<Mlp>(&b->marker_net)) mlp(*m);
-  if (GruNet* g = std::get_if<GruNet>(&b->marker_net)) {
-    for (GruLayer& l : g->layers) out.insert(out.end(), {&l.W_ih, &l.W_hh});
-    mlp(g->head);
-  }
-  if (TcnNet* t = std::get_if<TcnNet>(&b->marker_net)) {
-    for (TcnLayer& l : t->layers) out.push_back(&l.W);
-    mlp(t->head);
-  }
+  for_each_weight(b, [&](Eigen::MatrixXf& W, PackedMatrix&) { out.push_back(&W); });
   return out;
 }
 
