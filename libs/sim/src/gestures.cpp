@@ -191,6 +191,87 @@ double solve_touch(const HandModel& model, const ContactPoint& ca, const Contact
   return gap(q).norm();
 }
 
+namespace {
+
+// A gesture's "angles" list: [pattern, degrees] or [pattern, low, high] onto the DoFs whose
+// names match.
+void read_gesture_angles(TomlReader& g, const HandModel& model, Gesture* out) {
+  const int J = model.num_dofs();
+  if (const toml::array* a = g.array("angles")) {
+    for (const toml::node& e : *a) {
+      const toml::array* pair = e.as_array();
+      if (!pair || pair->size() < 2 || pair->size() > 3 || !(*pair)[0].is_string() ||
+          !(*pair)[1].is_number() || (pair->size() == 3 && !(*pair)[2].is_number()))
+        g.fail("angles", "must be a list of [\"dof pattern\", degrees] pairs or "
+                         "[\"dof pattern\", low, high] triples");
+      auto number = [&](size_t k) {
+        const toml::node& v = (*pair)[k];
+        return v.is_integer() ? double(v.as_integer()->get()) : v.as_floating_point()->get();
+      };
+      const std::string pat = (*pair)[0].as_string()->get();
+      const double lo = number(1), hi = pair->size() == 3 ? number(2) : lo;
+      for (double deg : {lo, hi})
+        if (!std::isfinite(deg) || std::abs(deg) > 360.0)
+          g.fail("angles", "pattern '" + pat + "': degrees must be finite and within +-360");
+      if (hi < lo) g.fail("angles", "pattern '" + pat + "': low must not exceed high");
+      int hits = 0;
+      for (int d = 0; d < J; ++d) {
+        if (glob_match(pat, model.dofs()[size_t(d)].name)) {
+          out->angles[size_t(d)] = 0.5 * (lo + hi) * kRadPerDeg;
+          out->half_range[size_t(d)] = 0.5 * (hi - lo) * kRadPerDeg;
+          ++hits;
+        }
+      }
+      if (hits == 0)
+        g.fail("angles", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
+    }
+  }
+}
+
+// A gesture's [closure] table.
+void read_gesture_closure(TomlReader& g, const std::string& source, const std::string& prefix,
+                          const HandModel& model, Gesture* out) {
+  const int J = model.num_dofs();
+  if (const toml::table* cl = g.table("closure")) {
+    TomlReader c(*cl, source, prefix + ".closure");
+    const std::string pat = c.get_string("dofs", "");
+    out->closure_dofs.clear();
+    for (int d = 0; d < J; ++d)
+      if (glob_match(pat, model.dofs()[size_t(d)].name)) out->closure_dofs.push_back(d);
+    if (out->closure_dofs.empty())
+      c.fail("dofs", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
+    out->closure = {1.0, 1.0};
+    c.get_range("range", &out->closure.lo, &out->closure.hi);
+    if (out->closure.lo < 0.0 || out->closure.hi > 2.0) c.fail("range", "must lie in [0, 2]");
+    c.finish();
+  }
+}
+
+// A gesture's [oscillate] table.
+void read_gesture_oscillate(TomlReader& g, const std::string& source, const std::string& prefix,
+                            const HandModel& model, const MotionOptions& motion, Gesture* out) {
+  const int J = model.num_dofs();
+  if (const toml::table* osc = g.table("oscillate")) {
+    TomlReader o(*osc, source, prefix + ".oscillate");
+    const std::string pat = o.get_string("dofs", "");
+    for (int d = 0; d < J; ++d)
+      if (glob_match(pat, model.dofs()[size_t(d)].name)) out->oscillate_dofs.push_back(d);
+    if (out->oscillate_dofs.empty())
+      o.fail("dofs", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
+    out->amplitude_rad = o.get_double("amplitude_deg", 15.0) * kRadPerDeg;
+    out->frequency_hz = o.get_double("frequency_hz", 2.0);
+    out->phase_step_rad = o.get_double("phase_step_deg", 60.0) * kRadPerDeg;
+    if (out->amplitude_rad < 0.0 || out->amplitude_rad > kPi / 2)
+      o.fail("amplitude_deg", "must be in [0, 90]");
+    if (out->frequency_hz <= 0.0 || out->frequency_hz > 10.0)
+      o.fail("frequency_hz", "must be in (0, 10]");
+    o.finish();
+    out->dof_phase = finger_order_phase(model, motion, out->phase_step_rad);
+  }
+}
+
+}  // namespace
+
 GestureLibrary parse_gestures(const std::string& toml_text, const std::string& source,
                               const HandModel& model, const MotionOptions& motion) {
   const toml::table root = parse_toml_text(toml_text, source);
@@ -239,35 +320,7 @@ GestureLibrary parse_gestures(const std::string& toml_text, const std::string& s
       out.angles.assign(size_t(J), 0.0);
       out.half_range.assign(size_t(J), 0.0);
     }
-    if (const toml::array* a = g.array("angles")) {
-      for (const toml::node& e : *a) {
-        const toml::array* pair = e.as_array();
-        if (!pair || pair->size() < 2 || pair->size() > 3 || !(*pair)[0].is_string() ||
-            !(*pair)[1].is_number() || (pair->size() == 3 && !(*pair)[2].is_number()))
-          g.fail("angles", "must be a list of [\"dof pattern\", degrees] pairs or "
-                           "[\"dof pattern\", low, high] triples");
-        auto number = [&](size_t k) {
-          const toml::node& v = (*pair)[k];
-          return v.is_integer() ? double(v.as_integer()->get()) : v.as_floating_point()->get();
-        };
-        const std::string pat = (*pair)[0].as_string()->get();
-        const double lo = number(1), hi = pair->size() == 3 ? number(2) : lo;
-        for (double deg : {lo, hi})
-          if (!std::isfinite(deg) || std::abs(deg) > 360.0)
-            g.fail("angles", "pattern '" + pat + "': degrees must be finite and within +-360");
-        if (hi < lo) g.fail("angles", "pattern '" + pat + "': low must not exceed high");
-        int hits = 0;
-        for (int d = 0; d < J; ++d) {
-          if (glob_match(pat, model.dofs()[size_t(d)].name)) {
-            out.angles[size_t(d)] = 0.5 * (lo + hi) * kRadPerDeg;
-            out.half_range[size_t(d)] = 0.5 * (hi - lo) * kRadPerDeg;
-            ++hits;
-          }
-        }
-        if (hits == 0)
-          g.fail("angles", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
-      }
-    }
+    read_gesture_angles(g, model, &out);
     limits.clamp(out.angles.data());
     const std::vector<std::string> touch = g.get_strings("touch", {});
     if (!touch.empty()) {
@@ -281,36 +334,8 @@ GestureLibrary parse_gestures(const std::string& toml_text, const std::string& s
                                          finger_pad(model, motion, b), touch_margin_mm / kMmPerM,
                                          &out.angles, &limits);
     }
-    if (const toml::table* cl = g.table("closure")) {
-      TomlReader c(*cl, source, prefix + ".closure");
-      const std::string pat = c.get_string("dofs", "");
-      out.closure_dofs.clear();
-      for (int d = 0; d < J; ++d)
-        if (glob_match(pat, model.dofs()[size_t(d)].name)) out.closure_dofs.push_back(d);
-      if (out.closure_dofs.empty())
-        c.fail("dofs", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
-      out.closure = {1.0, 1.0};
-      c.get_range("range", &out.closure.lo, &out.closure.hi);
-      if (out.closure.lo < 0.0 || out.closure.hi > 2.0) c.fail("range", "must lie in [0, 2]");
-      c.finish();
-    }
-    if (const toml::table* osc = g.table("oscillate")) {
-      TomlReader o(*osc, source, prefix + ".oscillate");
-      const std::string pat = o.get_string("dofs", "");
-      for (int d = 0; d < J; ++d)
-        if (glob_match(pat, model.dofs()[size_t(d)].name)) out.oscillate_dofs.push_back(d);
-      if (out.oscillate_dofs.empty())
-        o.fail("dofs", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
-      out.amplitude_rad = o.get_double("amplitude_deg", 15.0) * kRadPerDeg;
-      out.frequency_hz = o.get_double("frequency_hz", 2.0);
-      out.phase_step_rad = o.get_double("phase_step_deg", 60.0) * kRadPerDeg;
-      if (out.amplitude_rad < 0.0 || out.amplitude_rad > kPi / 2)
-        o.fail("amplitude_deg", "must be in [0, 90]");
-      if (out.frequency_hz <= 0.0 || out.frequency_hz > 10.0)
-        o.fail("frequency_hz", "must be in (0, 10]");
-      o.finish();
-      out.dof_phase = finger_order_phase(model, motion, out.phase_step_rad);
-    }
+    read_gesture_closure(g, source, prefix, model, &out);
+    read_gesture_oscillate(g, source, prefix, model, motion, &out);
     g.finish();
     lib.gestures.push_back(std::move(out));
   }
