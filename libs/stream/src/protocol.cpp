@@ -179,6 +179,12 @@ void PacketDecoder::decode_element(const uint8_t* data, size_t n, int depth) {
   }
 }
 
+struct PacketDecoder::OscArgs {
+  int argc;
+  const char* types;
+  lo_arg** argv;
+};
+
 void PacketDecoder::decode_message(const uint8_t* data, size_t n) {
   std::memcpy(scratch_.data(), data, n);
   int result = 0;
@@ -219,43 +225,57 @@ void PacketDecoder::decode_message(const uint8_t* data, size_t n) {
     return;
   }
 
-  if (is_names) {
-    std::vector<int> map(size_t(std::min(argc - 1, kMaxMarkerIds)), -1);
-    if (argc - 1 > kMaxMarkerIds) {
-      issue(PacketIssue::kBadArguments, "/ft/names with more than 1024 names");
-      return;
-    }
-    std::vector<uint8_t> used(names_[size_t(hand)].size(), 0);
-    for (int a = 1; a < argc; ++a) {
-      if (types[a] != LO_STRING) {
-        issue(PacketIssue::kBadArguments, "/ft/names: names must be strings");
-        return;
-      }
-      const std::string name(&argv[a]->s);
-      for (size_t m = 0; m < names_[size_t(hand)].size(); ++m) {
-        if (names_[size_t(hand)][m] != name) continue;
-        if (used[m]) {
-          issue(PacketIssue::kBadArguments, "/ft/names names " + name + " twice");
-          return;
-        }
-        used[m] = 1;
-        map[size_t(a - 1)] = int(m);
-      }
-    }
-    const bool changed = !has_names_[size_t(hand)] || id_to_marker_[size_t(hand)] != map;
-    if (changed) {
-      std::string missing;
-      for (size_t m = 0; m < used.size(); ++m)
-        if (!used[m]) missing += (missing.empty() ? "" : ", ") + names_[size_t(hand)][m];
-      log_info("listen: ", hand_name(hand), " hand marker names received (", argc - 1, " ids)",
-               missing.empty() ? std::string() : "; never sent, so never seen: " + missing);
-    }
-    id_to_marker_[size_t(hand)] = std::move(map);
-    has_names_[size_t(hand)] = true;
-    ++counts_.names;
+  const OscArgs args{argc, types, argv};
+  if (is_names)
+    decode_names(hand, args);
+  else
+    decode_frame(hand, args);
+}
+
+// /ft/names hand name...: the ids of the following frames are the names' positions.
+void PacketDecoder::decode_names(int hand, const OscArgs& args) {
+  const int argc = args.argc;
+  const char* types = args.types;
+  lo_arg** argv = args.argv;
+  std::vector<int> map(size_t(std::min(argc - 1, kMaxMarkerIds)), -1);
+  if (argc - 1 > kMaxMarkerIds) {
+    issue(PacketIssue::kBadArguments, "/ft/names with more than 1024 names");
     return;
   }
+  std::vector<uint8_t> used(names_[size_t(hand)].size(), 0);
+  for (int a = 1; a < argc; ++a) {
+    if (types[a] != LO_STRING) {
+      issue(PacketIssue::kBadArguments, "/ft/names: names must be strings");
+      return;
+    }
+    const std::string name(&argv[a]->s);
+    for (size_t m = 0; m < names_[size_t(hand)].size(); ++m) {
+      if (names_[size_t(hand)][m] != name) continue;
+      if (used[m]) {
+        issue(PacketIssue::kBadArguments, "/ft/names names " + name + " twice");
+        return;
+      }
+      used[m] = 1;
+      map[size_t(a - 1)] = int(m);
+    }
+  }
+  const bool changed = !has_names_[size_t(hand)] || id_to_marker_[size_t(hand)] != map;
+  if (changed) {
+    std::string missing;
+    for (size_t m = 0; m < used.size(); ++m)
+      if (!used[m]) missing += (missing.empty() ? "" : ", ") + names_[size_t(hand)][m];
+    log_info("listen: ", hand_name(hand), " hand marker names received (", argc - 1, " ids)",
+             missing.empty() ? std::string() : "; never sent, so never seen: " + missing);
+  }
+  id_to_marker_[size_t(hand)] = std::move(map);
+  has_names_[size_t(hand)] = true;
+  ++counts_.names;
+}
 
+void PacketDecoder::decode_frame(int hand, const OscArgs& args) {
+  const int argc = args.argc;
+  const char* types = args.types;
+  lo_arg** argv = args.argv;
   // /ft/frame hand seq time [id (f f f | d d d | N)]...
   if (argc < 3) {
     issue(PacketIssue::kBadArguments, "/ft/frame needs hand, seq and time");

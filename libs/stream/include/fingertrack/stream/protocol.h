@@ -103,6 +103,9 @@ class PacketDecoder {
  private:
   void decode_element(const uint8_t* data, size_t n, int depth);
   void decode_message(const uint8_t* data, size_t n);
+  struct OscArgs;  // a decoded message's arguments (liblo's types stay in the .cpp)
+  void decode_names(int hand, const OscArgs& a);
+  void decode_frame(int hand, const OscArgs& a);
   void decode_binary(const uint8_t* data, size_t n);
   bool begin_frame(int hand, uint32_t seq, double time_s);
   // false: frame dropped (issue counted).
