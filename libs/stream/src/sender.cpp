@@ -55,13 +55,18 @@ std::string StreamSummary::line(const std::string& to_url, int hands) const {
                         " packets, ", send_errors, " send errors");
 }
 
-StreamSummary stream_sessions(const std::vector<Session>& sessions, const StreamOptions& options) {
-  options.validate();
+namespace {
+
+// The sessions' frames in time order (checked: one or two sessions of different hands, sizes
+// that match, finite times); hands[k] is session k's hand.
+std::vector<Item> schedule(const std::vector<Session>& sessions, const StreamOptions& options,
+                           std::vector<int>* hands) {
   FT_CHECK_INPUT(!sessions.empty() && sessions.size() <= size_t(kNumHands), "stream", "give one or two sessions (",
                  sessions.size(), " given)");
   FT_CHECK_INPUT(options.hands.empty() || options.hands.size() == sessions.size(), "stream", options.hands.size(),
                  " hands given for ", sessions.size(), " sessions");
-  std::vector<int> hand(sessions.size());
+  std::vector<int>& hand = *hands;
+  hand.assign(sessions.size(), 0);
   std::vector<Item> items;
   for (size_t k = 0; k < sessions.size(); ++k) {
     const Session& s = sessions[k];
@@ -82,6 +87,15 @@ StreamSummary stream_sessions(const std::vector<Session>& sessions, const Stream
     }
   }
   std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.time_s < b.time_s; });
+  return items;
+}
+
+}  // namespace
+
+StreamSummary stream_sessions(const std::vector<Session>& sessions, const StreamOptions& options) {
+  options.validate();
+  std::vector<int> hand;
+  const std::vector<Item> items = schedule(sessions, options, &hand);
 
   const UdpEndpoint dest = resolve_osc_udp_url(options.to_url, "--to");
   const int fd = open_udp_socket(nullptr, dest, "--to");
