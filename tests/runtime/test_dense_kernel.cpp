@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -278,6 +279,13 @@ TEST(HalfPrecision, PackPrecisionScopeNestsAndRestores) {
   EXPECT_STREQ(to_string(WeightPrecision::kHalf), "half");
 }
 
+// The weight matrices of one dense net.
+std::vector<Eigen::MatrixXf*> weight_matrices_of(Mlp* net) {
+  std::vector<Eigen::MatrixXf*> out;
+  for (DenseLayer& l : net->layers) out.push_back(&l.W);
+  return out;
+}
+
 // Every weight matrix of the bundle (the ones packed_copies' copies are packed from).
 std::vector<Eigen::MatrixXf*> weight_matrices(ModelBundle* b) {
   std::vector<Eigen::MatrixXf*> out;
@@ -285,9 +293,9 @@ std::vector<Eigen::MatrixXf*> weight_matrices(ModelBundle* b) {
   return out;
 }
 
-// pack_weights(kHalf) packs every layer of every kind in half, and each step is the float
-// step of the bundle whose weights are rounded to half, bit for bit (state too); the outputs
-// differ from the float bundle's, by little.
+// pack_weights(kHalf) packs every layer of the marker net of every kind in half (the joint
+// net stays float), and each step is the float step of the bundle whose marker-net weights are
+// rounded to half, bit for bit (state too); the outputs differ from the float bundle's, by little.
 TEST(HalfPrecision, PackWeightsHalfIsTheRoundedBundle) {
   const ModelBundle mlp = testing::random_bundle(3, true);
   const ModelBundle bundles[] = {mlp, testing::with_random_gru(mlp, {40}, 4, 0.01f, {30, 20}, true),
@@ -296,15 +304,20 @@ TEST(HalfPrecision, PackWeightsHalfIsTheRoundedBundle) {
     const std::string kind = to_string(b.marker_kind());
     ModelBundle half = b, rounded = b, full = b;
     pack_weights(&half, WeightPrecision::kHalf);
+    // The marker net's weights in half; the joint net stays float.
+    const std::vector<Eigen::MatrixXf*> joint_W = weight_matrices_of(&rounded.joint_net);
     for (Eigen::MatrixXf* W : weight_matrices(&rounded))
-      *W = W->unaryExpr([](float w) { return round_to_half(w); });
+      if (std::find(joint_W.begin(), joint_W.end(), W) == joint_W.end())
+        *W = W->unaryExpr([](float w) { return round_to_half(w); });
     pack_weights(&rounded);
     pack_weights(&full);
     const std::vector<PackedMatrix*> copies = packed_copies(&half);
     ASSERT_GE(copies.size(), 3u) << kind;
-    for (const PackedMatrix* P : copies) {
-      EXPECT_EQ(!P->half.empty(), dense_f16c_available()) << kind;
-      EXPECT_EQ(!P->data.empty(), dense_avx2_available() && !dense_f16c_available()) << kind;
+    const size_t n_joint = joint_W.size();  // for_each_weight visits the joint net first
+    for (size_t i = 0; i < copies.size(); ++i) {
+      const bool is_half = i >= n_joint && dense_f16c_available();
+      EXPECT_EQ(!copies[i]->half.empty(), is_half) << kind << " matrix " << i;
+      EXPECT_EQ(!copies[i]->data.empty(), dense_avx2_available() && !is_half) << kind << " matrix " << i;
     }
     if (!dense_f16c_available()) continue;
     std::vector<float> x(size_t(b.marker_net_inputs())), s0(size_t(b.marker_state_size()), 0.0f),
@@ -323,7 +336,7 @@ TEST(HalfPrecision, PackWeightsHalfIsTheRoundedBundle) {
     }
     const Eigen::VectorXf markers = Eigen::Map<Eigen::VectorXf>(y2.data(), Eigen::Index(y2.size()));
     EXPECT_EQ(mlp_forward(half.joint_net, half.joint_norm, markers),
-              mlp_forward(rounded.joint_net, rounded.joint_norm, markers));
+              mlp_forward(full.joint_net, full.joint_norm, markers));  // float: unchanged
   }
 }
 

@@ -210,8 +210,13 @@ WeightPrecision parse_weight_precision(const std::string& text, const std::strin
 
 void pack_weights(ModelBundle* b, WeightPrecision precision) {
   // The kinds pack their layers with pack_dense, which reads the scope's precision.
+  // The joint net stays float: in half its weights moved a worst-frame joint maximum by 1.1 %,
+  // the marker net's move every evaluate figure by < 0.3 % (docs/results/runtime-speed.md).
+  {
+    const detail::PackPrecisionScope joint(WeightPrecision::kFloat);
+    detail::pack_mlp(&b->joint_net);
+  }
   const detail::PackPrecisionScope scope(precision);
-  detail::pack_mlp(&b->joint_net);
   detail::marker_net_kind(b->marker_kind()).pack(b);
 }
 

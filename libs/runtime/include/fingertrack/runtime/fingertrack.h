@@ -127,9 +127,10 @@ typedef struct ft_tracker_options {
   double hidden_offset_motion_scale_m; /* offset of a still-hidden marker also fades by
                                        exp(-d / this) as the net's prediction moves d away
                                        from the one it was based on (default 0.1; 0 off; since 0.2.1) */
-  int weight_precision;             /* FT_WEIGHTS_FLOAT or FT_WEIGHTS_HALF: the networks' weights
-                                       in IEEE half, float accumulation (faster; the outputs
-                                       move a little; float without F16C). Default
+  int weight_precision;             /* FT_WEIGHTS_FLOAT or FT_WEIGHTS_HALF: the marker net's
+                                       weights in IEEE half (the joint net's stay float), float
+                                       accumulation (faster; the outputs move a little; float
+                                       without F16C). Default
                                        FT_WEIGHTS_FLOAT (since 0.2.1) */
 } ft_tracker_options;
 

@@ -327,9 +327,9 @@ void marker_net_step(const ModelBundle& b, const float* in, const float* state_i
                      float* state_out, float* scratch);
 
 // Precision of the packed weights the per-frame forward passes multiply by (accumulation is
-// float either way). kHalf: each weight rounded to IEEE half (relative change <= 2^-11), half
-// the memory traffic; needs F16C (else packed in float). Measured in
-// docs/results/runtime-speed.md.
+// float either way). kHalf: each weight of the marker net rounded to IEEE half (relative
+// change <= 2^-11), half the memory traffic; the joint net stays float; needs F16C (else packed
+// in float). Measured in docs/results/runtime-speed.md.
 enum class WeightPrecision { kFloat, kHalf };
 const char* to_string(WeightPrecision p);  // "float" / "half"
 // "float" / "half"; throws InputError(where, ...) naming the expected values otherwise.
@@ -337,8 +337,8 @@ WeightPrecision parse_weight_precision(const std::string& text, const std::strin
 
 // Fills every layer's packed copy (the joint net and the marker net of any kind) on a CPU
 // with the AVX2 kernel; a no-op elsewhere. In float, results stay the same bit for bit; the
-// per-frame forward passes run faster (bench_runtime). kHalf: the copies in half precision
-// where the CPU has F16C and every weight of the matrix fits in a half (|w| <= 65504), float
+// per-frame forward passes run faster (bench_runtime). kHalf: the marker net's copies in half
+// precision (the joint net's in float) where the CPU has F16C and every weight of the matrix fits in a half (|w| <= 65504), float
 // otherwise; results move by the weights' rounding. Call it after the last change of the
 // weights: a packed copy does not follow later edits of W (a copy packed from another shape is
 // ignored; one of the same shape is used as it is). The Tracker packs its own copy of the

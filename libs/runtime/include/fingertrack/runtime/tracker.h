@@ -88,10 +88,10 @@ struct TrackerOptions {
   // one). false: the network's estimate alone (the "direct" filler).
   bool use_classical_blend = true;
   // Precision of the networks' weights in the per-frame products (pack_weights; float
-  // accumulation either way). kHalf rounds each weight to IEEE half: faster (the weights
-  // stream at half the bytes), the outputs move a little (evaluate: every RMSE by < 0.1 %, one
-  // worst-frame joint maximum by 1.1 %, hence not the default); float where the CPU lacks
-  // F16C. Speed and the evaluate figures of both: docs/results/runtime-speed.md.
+  // accumulation either way). kHalf rounds each weight of the marker net to IEEE half (the
+  // joint net stays float: in half it moved a worst-frame joint maximum by 1.1 %): faster (the
+  // weights stream at half the bytes), every evaluate figure moves by < 0.3 %; float where the
+  // CPU lacks F16C. Speed and the evaluate figures: docs/results/runtime-speed.md.
   WeightPrecision weight_precision = WeightPrecision::kFloat;
 
   // Throws InputError("tracker options", ...) naming the field, its value and the rule.
