@@ -49,8 +49,9 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
          [o](const std::string& text) {
            o->weight_precision = parse_weight_precision(text, "--weight-precision");
          },
-         std::string("Precision of the networks' weights per frame: float or half (IEEE half, "
-                     "float accumulation: faster, the outputs move a little; default ") +
+         std::string("Precision of the networks' weights per frame: float or half (the marker "
+                     "net's in IEEE half, float accumulation: faster, the outputs move a little; "
+                     "default ") +
              to_string(o->weight_precision) + ")");
 }
 

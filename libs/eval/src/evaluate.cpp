@@ -461,7 +461,7 @@ std::string describe(const TrackerOptions& o) {
       << o.reach_tolerance_m << " m)";
   else
     d << "kept";
-  if (o.weight_precision == WeightPrecision::kHalf) d << ", network weights in half precision";
+  if (o.weight_precision == WeightPrecision::kHalf) d << ", marker net weights in half precision";
   return d.str();
 }
 
