@@ -16,7 +16,7 @@ namespace {
 using namespace fingertrack;
 
 struct Fixture {
-  HandModel model;
+  hand::HandModel model;
   fusion::FusionInput input;
   fusion::CalibrationResult calibration;
   fusion::FusionOptions options;
@@ -24,11 +24,11 @@ struct Fixture {
 
 const Fixture& fixture() {
   static const std::unique_ptr<Fixture> f = [] {
-    sim::SimOptions o = sim::load_sim_options(data_file("configs/sim/default.toml"));
+    sim::SimOptions o = sim::load_sim_options(core::data_file("configs/sim/default.toml"));
     sim::Simulator simulator(o);
     sim::SessionPlan plan{"S4", "S4_bench", "test", 7, int64_t(60 * o.fps)};
     sim::SimulatedSession ss = sim::simulate_session(simulator, plan, "bench");
-    HandModel model = HandModel::load(data_file("configs/hand/pavllo2018.toml"));
+    hand::HandModel model = hand::HandModel::load(core::data_file("configs/hand/pavllo2018.toml"));
     fusion::FusionInput in = fusion::make_fusion_input(ss.session, model, "bench");
     fusion::FusionOptions opt;
     fusion::CalibrationResult cal = fusion::calibrate(in, model, opt);

@@ -22,21 +22,21 @@ std::string config() {
 }
 
 struct Fixture {
-  HandModel model = HandModel::load(config());
+  hand::HandModel model = hand::HandModel::load(config());
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
   std::vector<double> q;
   Fixture() {
     std::mt19937 rng(1);
-    for (const DofSpec& d : model.dofs())
+    for (const hand::DofSpec& d : model.dofs())
       q.push_back(std::uniform_real_distribution<double>(d.lower, d.upper)(rng));
-    X_WH.linear() = exp_so3(Eigen::Vector3d(0.3, -0.2, 0.5));
+    X_WH.linear() = core::exp_so3(Eigen::Vector3d(0.3, -0.2, 0.5));
     X_WH.translation() = Eigen::Vector3d(0.1, 0.2, 1.0);
   }
 };
 
 void BM_ForwardKinematics(benchmark::State& state) {
   Fixture f;
-  HandData d = f.model.make_data();
+  hand::HandData d = f.model.make_data();
   for (auto _ : state) {
     f.model.forward_kinematics(f.X_WH, f.q.data(), &d);
     benchmark::DoNotOptimize(d.p_WM.data());
@@ -51,7 +51,7 @@ void BM_TemplatedMarkerPositionsDouble(benchmark::State& state) {
   const Eigen::Matrix3d R_WH = f.X_WH.linear();
   const Eigen::Vector3d p_WH = f.X_WH.translation();
   for (auto _ : state) {
-    marker_positions<double>(f.model, R_WH, p_WH, f.q.data(), nullptr, nullptr, p.data());
+    hand::marker_positions<double>(f.model, R_WH, p_WH, f.q.data(), nullptr, nullptr, p.data());
     benchmark::DoNotOptimize(p.data());
     benchmark::ClobberMemory();
   }
@@ -63,7 +63,7 @@ void BM_TemplatedSensorOrientationsDouble(benchmark::State& state) {
   std::vector<Eigen::Matrix3d> R_WS(f.model.num_sensors());
   const Eigen::Matrix3d R_WH = f.X_WH.linear();
   for (auto _ : state) {
-    sensor_orientations<double>(f.model, R_WH, f.q.data(), nullptr, R_WS.data());
+    hand::sensor_orientations<double>(f.model, R_WH, f.q.data(), nullptr, R_WS.data());
     benchmark::DoNotOptimize(R_WS.data());
     benchmark::ClobberMemory();
   }

@@ -24,11 +24,11 @@
 namespace fingertrack {
 namespace {
 
-Session make_session(const HandModel& model, const std::string& subject, int64_t frames, uint64_t seed) {
+io::Session make_session(const hand::HandModel& model, const std::string& subject, int64_t frames, uint64_t seed) {
   const int M = model.num_markers(), J = model.num_dofs();
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  Session s;
+  io::Session s;
   s.subject = subject;
   s.session = subject + "_bench";
   s.marker_names = model.marker_names();
@@ -40,7 +40,7 @@ Session make_session(const HandModel& model, const std::string& subject, int64_t
   const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
   std::vector<double> phase(static_cast<size_t>(J)), q(static_cast<size_t>(J));
   for (double& p : phase) p = 6.283 * u(rng);
-  HandData data = model.make_data();
+  hand::HandData data = model.make_data();
   for (int64_t t = 0; t < frames; ++t) {
     for (int j = 0; j < J; ++j)
       q[size_t(j)] = 0.5 * (lo[j] + hi[j]) + 0.4 * (hi[j] - lo[j]) * std::sin(0.05 * t * (1 + j % 5) + phase[size_t(j)]);
@@ -57,15 +57,15 @@ Session make_session(const HandModel& model, const std::string& subject, int64_t
   return s;
 }
 
-const Dataset& bench_dataset() {
-  static const Dataset ds = [] {
+const learn::Dataset& bench_dataset() {
+  static const learn::Dataset ds = [] {
     // CMake compiles this file by its absolute path: the source tree is two levels up.
     const std::filesystem::path root = std::filesystem::path(__FILE__).parent_path().parent_path();
-    const HandModel model = HandModel::load((root / "configs/hand/pavllo2018.toml").string());
-    const Session train = make_session(model, "S1", 20000, 1), val = make_session(model, "S2", 1000, 2);
-    DataOptions d;
-    d.targets = TargetSource::kTruth;
-    return make_dataset({&train, &val}, {"train", "val"}, d, "bench");
+    const hand::HandModel model = hand::HandModel::load((root / "configs/hand/pavllo2018.toml").string());
+    const io::Session train = make_session(model, "S1", 20000, 1), val = make_session(model, "S2", 1000, 2);
+    learn::DataOptions d;
+    d.targets = learn::TargetSource::kTruth;
+    return learn::make_dataset({&train, &val}, {"train", "val"}, d, "bench");
   }();
   return ds;
 }
@@ -73,22 +73,22 @@ const Dataset& bench_dataset() {
 // One epoch on 20000 frames with `threads` torch threads for the steps; reports the trainer's own training throughput (excluding the
 // validation pass and checkpoint writing) and the whole epoch's rate.
 void BM_TrainEpoch(benchmark::State& state) {
-  set_log_level(LogLevel::kWarn);
-  const ModelKind kind = state.range(0) == 0 ? ModelKind::kMarker : ModelKind::kJoint;
-  TrainOptions o;
+  core::set_log_level(core::LogLevel::kWarn);
+  const learn::ModelKind kind = state.range(0) == 0 ? learn::ModelKind::kMarker : learn::ModelKind::kJoint;
+  learn::TrainOptions o;
   o.threads = int(state.range(1));
   o.trainer.parallel_min_batch = 1;  // the steps use `threads` too (measures both)
-  o.data.targets = TargetSource::kTruth;
+  o.data.targets = learn::TargetSource::kTruth;
   o.trainer.max_epochs = 1;
   o.output.plot = false;
   o.output.progress = false;
-  const Dataset& ds = bench_dataset();
+  const learn::Dataset& ds = bench_dataset();
   const std::string dir = (std::filesystem::temp_directory_path() / "ft_bench_learn").string();
   double train_rate = 0.0;
   int64_t samples = 0;
   for (auto _ : state) {
     std::filesystem::remove_all(dir);
-    const ModelTrainSummary s = train_model(kind, ds, o, dir, false);
+    const learn::ModelTrainSummary s = learn::train_model(kind, ds, o, dir, false);
     train_rate = s.samples_per_second;
     samples += s.train_samples;
   }
@@ -96,7 +96,7 @@ void BM_TrainEpoch(benchmark::State& state) {
   state.counters["train_samples_per_s"] = train_rate;
   state.counters["epoch_samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
   state.SetLabel(std::string(to_string(kind)) + " " +
-                 make_net_spec(kind, o, ds.num_markers(), ds.num_joints()).describe() + ", " +
+                 learn::make_net_spec(kind, o, ds.num_markers(), ds.num_joints()).describe() + ", " +
                  std::to_string(o.threads) + " threads");
 }
 BENCHMARK(BM_TrainEpoch)
@@ -108,12 +108,12 @@ BENCHMARK(BM_TrainEpoch)
 
 // Draw an occlusion, re-align on the visible markers, write input and target.
 void BM_MarkerSample(benchmark::State& state) {
-  const Dataset& ds = bench_dataset();
-  MarkerSampleLayout layout;
+  const learn::Dataset& ds = bench_dataset();
+  learn::MarkerSampleLayout layout;
   layout.template_H = ds.template_H;
   layout.alignment_markers = ds.alignment_markers;
-  const OcclusionSampler sampler(OcclusionOptions{}, layout, ds.marker_names, {}, "bench");
-  Rng rng(1);
+  const learn::OcclusionSampler sampler(learn::OcclusionOptions{}, layout, ds.marker_names, {}, "bench");
+  learn::Rng rng(1);
   std::vector<uint8_t> vis(9);
   std::vector<float> in(27), out(27);
   int64_t i = 0;
@@ -131,33 +131,33 @@ BENCHMARK(BM_MarkerSample);
 // compare with BM_MarkerSample. Data: the bench sessions written to files (sequences
 // re-read them), marker 5 really hidden one third of the time.
 void BM_SequenceWindow(benchmark::State& state) {
-  set_log_level(LogLevel::kWarn);
+  core::set_log_level(core::LogLevel::kWarn);
   static const std::string dir =
       (std::filesystem::temp_directory_path() / "ft_bench_sequences").string();
-  static const Dataset ds = [] {
+  static const learn::Dataset ds = [] {
     const std::filesystem::path root = std::filesystem::path(__FILE__).parent_path().parent_path();
-    const HandModel model = HandModel::load((root / "configs/hand/pavllo2018.toml").string());
+    const hand::HandModel model = hand::HandModel::load((root / "configs/hand/pavllo2018.toml").string());
     std::filesystem::create_directories(dir);
     std::string manifest = "name = \"bench\"\n";
     for (const auto& [subject, split, frames] : {std::tuple{"S1", "train", 20000},
                                                  std::tuple{"S2", "val", 1000}}) {
-      Session s = make_session(model, subject, frames, 1);
+      io::Session s = make_session(model, subject, frames, 1);
       const int M = s.num_markers();
       for (int64_t t = 0; t < s.num_frames; ++t)
         if ((t / 40) % 3 == 1) {
           s.markers_visible[size_t(t * M + 5)] = 0;
           for (int k = 0; k < 3; ++k) s.markers_p_W[size_t((t * M + 5) * 3 + k)] = NAN;
         }
-      write_session(dir + "/" + subject + ".h5", s);
+      io::write_session(dir + "/" + subject + ".h5", s);
       manifest += std::string("\n[[sessions]]\nfile = \"") + subject + ".h5\"\nsubject = \"" +
                   subject + "\"\nsplit = \"" + split + "\"\n";
     }
-    write_text_file_atomic(dir + "/manifest.toml", manifest);
-    DataOptions d;
-    d.targets = TargetSource::kTruth;
-    return load_dataset(dir, d);
+    core::write_text_file_atomic(dir + "/manifest.toml", manifest);
+    learn::DataOptions d;
+    d.targets = learn::TargetSource::kTruth;
+    return learn::load_dataset(dir, d);
   }();
-  SequenceOptions o;
+  learn::SequenceOptions o;
   const int kind = int(state.range(0));
   if (kind < 4) {
     o.temporal_weight = kind == 0;
@@ -165,16 +165,16 @@ void BM_SequenceWindow(benchmark::State& state) {
     o.per_frame_weight = kind == 2;
     o.none_weight = kind == 3;
   }
-  const SequenceSplit split = load_sequence_split(ds, "train", o);
-  MarkerSampleLayout layout;
+  const learn::SequenceSplit split = learn::load_sequence_split(ds, "train", o);
+  learn::MarkerSampleLayout layout;
   layout.template_H = ds.template_H;
   layout.alignment_markers = ds.alignment_markers;
   layout.inputs.marker_input_mask = true;
   layout.inputs.time_since_seen_inputs = true;
-  const SequenceSampler sampler(split, layout, o, OcclusionOptions{}, ds.marker_names, "bench");
+  const learn::SequenceSampler sampler(split, layout, o, learn::OcclusionOptions{}, ds.marker_names, "bench");
   std::vector<float> x(size_t(o.length) * sampler.input_size()),
       y(size_t(o.length) * sampler.output_size()), w(size_t(o.length) * sampler.num_markers());
-  Rng rng(1);
+  learn::Rng rng(1);
   int64_t frames = 0;
   for (auto _ : state) {
     sampler.sample(rng, x.data(), y.data(), w.data());
@@ -182,7 +182,7 @@ void BM_SequenceWindow(benchmark::State& state) {
     frames += o.length;
   }
   state.SetItemsProcessed(frames);
-  state.SetLabel(kind < 4 ? to_string(SequenceOcclusion(kind)) : "mixture");
+  state.SetLabel(kind < 4 ? to_string(learn::SequenceOcclusion(kind)) : "mixture");
 }
 BENCHMARK(BM_SequenceWindow)->DenseRange(0, 4)->ArgName("kind");
 

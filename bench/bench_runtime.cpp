@@ -51,7 +51,7 @@ long rss_kb() {
 
 // Everything the benchmarks share, made once.
 struct Fixture {
-  ModelBundle bundle, gru_bundle, tcn_bundle, gru_sees_bundle;
+  runtime::ModelBundle bundle, gru_bundle, tcn_bundle, gru_sees_bundle;
   std::string model_path, gru_model_path, tcn_model_path, gru_sees_model_path;
   int M = 0;
   // Frames from the hand model's kinematics under a moving pose.
@@ -63,23 +63,23 @@ struct Fixture {
 
   Fixture() {
     rss_start_kb = rss_kb();
-    const std::string hand_path = data_file("configs/hand/pavllo2018.toml");
-    bundle = load_reference_model(data_file("reference/pavllo2018"),
-                                  read_text_file(hand_path), hand_path);
+    const std::string hand_path = core::data_file("configs/hand/pavllo2018.toml");
+    bundle = runtime::load_reference_model(core::data_file("reference/pavllo2018"),
+                                  core::read_text_file(hand_path), hand_path);
     model_path = "/tmp/fingertrack_bench_reference.pt";
-    save_model_file(model_path, bundle);
+    runtime::save_model_file(model_path, bundle);
     gru_bundle = testing::with_random_gru(bundle, {128}, 3, 0.01f, {200, 200});
     gru_model_path = "/tmp/fingertrack_bench_gru.pt";
-    save_model_file(gru_model_path, gru_bundle);
+    runtime::save_model_file(gru_model_path, gru_bundle);
     gru_sees_bundle = testing::with_random_gru(bundle, {128}, 3, 0.01f, {200, 200}, true);
     gru_sees_model_path = "/tmp/fingertrack_bench_gru_sees.pt";
-    save_model_file(gru_sees_model_path, gru_sees_bundle);
+    runtime::save_model_file(gru_sees_model_path, gru_sees_bundle);
     tcn_bundle = testing::with_random_tcn(bundle, {64, 64, 64, 64, 64, 64}, 3);
     tcn_model_path = "/tmp/fingertrack_bench_tcn.pt";
-    save_model_file(tcn_model_path, tcn_bundle);
+    runtime::save_model_file(tcn_model_path, tcn_bundle);
     M = bundle.num_markers();
-    const HandModel hand = HandModel::parse(bundle.hand_model, hand_path);
-    HandData d = hand.make_data();
+    const hand::HandModel hand = hand::HandModel::parse(bundle.hand_model, hand_path);
+    hand::HandData d = hand.make_data();
     std::vector<double> q(hand.num_dofs());
     p.resize(size_t(T) * M * 3);
     full.assign(size_t(T) * M, 1);
@@ -108,7 +108,7 @@ Fixture& fixture() {
   return f;
 }
 
-const ModelBundle& net_bundle(const Fixture& f, int64_t net) {
+const runtime::ModelBundle& net_bundle(const Fixture& f, int64_t net) {
   return net == 3   ? f.gru_sees_bundle
          : net == 2 ? f.tcn_bundle
          : net == 1 ? f.gru_bundle
@@ -135,12 +135,12 @@ void BM_TrackerFrame(benchmark::State& state) {
   const int64_t net = state.range(1);
   // blend = 1: the same model with a classical blend (every alpha 0.5): the affine
   // combination streamed and mixed in, its added cost per frame.
-  ModelBundle b = load_model_file(net_model_path(f, net));
+  runtime::ModelBundle b = runtime::load_model_file(net_model_path(f, net));
   if (state.range(2) != 0) b.classical_blend.alpha.setConstant(b.num_markers(), b.classical_blend.bins(), 0.5f);
   // half = 1: TrackerOptions::weight_precision = kHalf, 0: float.
-  TrackerOptions opt;
-  opt.weight_precision = state.range(3) != 0 ? WeightPrecision::kHalf : WeightPrecision::kFloat;
-  Tracker tr(std::move(b), opt);
+  runtime::TrackerOptions opt;
+  opt.weight_precision = state.range(3) != 0 ? runtime::WeightPrecision::kHalf : runtime::WeightPrecision::kFloat;
+  runtime::Tracker tr(std::move(b), opt);
   f.rss_tracker_kb = rss_kb();
   const std::vector<uint8_t>& vis = occluded ? f.occl : f.full;
   std::vector<double> us, us_change, us_same;  // all frames; visible set changed or not
@@ -158,7 +158,7 @@ void BM_TrackerFrame(benchmark::State& state) {
   for (auto _ : state) {
     const size_t k = size_t(t % f.T), prev = size_t((t + f.T - 1) % f.T);
     const auto t0 = std::chrono::steady_clock::now();
-    const TrackerFrame& out = tr.update(time, &f.p[k * f.M * 3], &vis[k * f.M], f.M);
+    const runtime::TrackerFrame& out = tr.update(time, &f.p[k * f.M * 3], &vis[k * f.M], f.M);
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(out.angles.data());
     const double s = std::chrono::duration<double>(t1 - t0).count();
@@ -209,19 +209,19 @@ BENCHMARK(BM_TrackerFrame)
 void BM_EigenNetworks(benchmark::State& state) {
   Fixture& f = fixture();
   const int64_t net = state.range(0);
-  ModelBundle b = net_bundle(f, net);
+  runtime::ModelBundle b = net_bundle(f, net);
   if (state.range(1) != 0)
-    pack_weights(&b, state.range(1) == 2 ? WeightPrecision::kHalf : WeightPrecision::kFloat);
+    runtime::pack_weights(&b, state.range(1) == 2 ? runtime::WeightPrecision::kHalf : runtime::WeightPrecision::kFloat);
   const int w = b.joint_net.max_width();
   std::vector<float> a(w), c(w), x(b.marker_net_inputs(), 0.0f), y(27), q(26);
-  std::vector<float> s(b.marker_state_size(), 0.0f), scratch(marker_net_scratch_size(b));
+  std::vector<float> s(b.marker_state_size(), 0.0f), scratch(runtime::marker_net_scratch_size(b));
   for (int i = 0; i < 27; ++i) x[i] = b.template_H.data()[i];
   std::vector<double> us;
   us.reserve(1 << 20);
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    marker_net_step(b, x.data(), s.data(), y.data(), s.data(), scratch.data());
-    mlp_forward(b.joint_net, b.joint_norm, y.data(), q.data(), a.data(), c.data());
+    runtime::marker_net_step(b, x.data(), s.data(), y.data(), s.data(), scratch.data());
+    runtime::mlp_forward(b.joint_net, b.joint_norm, y.data(), q.data(), a.data(), c.data());
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(q.data());
     const double sec = std::chrono::duration<double>(t1 - t0).count();
@@ -249,7 +249,7 @@ void BM_TorchScriptNetworks(benchmark::State& state) {
   if (frozen) m = torch::jit::freeze(m, std::vector<std::string>{marker_method, "predict_joints"});
   torch::jit::Method pm = m.get_method(marker_method), pj = m.get_method("predict_joints");
   torch::InferenceMode guard;
-  const ModelBundle& b = gru ? f.gru_sees_bundle : f.bundle;
+  const runtime::ModelBundle& b = gru ? f.gru_sees_bundle : f.bundle;
   torch::Tensor x = torch::zeros({1, b.marker_net_inputs()});
   x.narrow(1, 0, 27).copy_(torch::from_blob(f.bundle.template_H.data(), {1, 27}, torch::kFloat32));
   torch::Tensor s = torch::zeros({1, b.marker_state_size()});
@@ -286,21 +286,21 @@ void BM_TrackerMemory(benchmark::State& state) {
   Fixture& f = fixture();
   for (auto _ : state) {
     const long before_first = rss_kb();
-    std::vector<std::unique_ptr<Tracker>> trackers;
-    trackers.push_back(std::make_unique<Tracker>(f.model_path));
+    std::vector<std::unique_ptr<runtime::Tracker>> trackers;
+    trackers.push_back(std::make_unique<runtime::Tracker>(f.model_path));
     const long after_first = rss_kb();
-    for (int i = 0; i < 10; ++i) trackers.push_back(std::make_unique<Tracker>(f.model_path));
+    for (int i = 0; i < 10; ++i) trackers.push_back(std::make_unique<runtime::Tracker>(f.model_path));
     for (auto& tr : trackers)
       for (int t = 0; t < 50; ++t)
         tr->update(0.01 * t, &f.p[size_t(t) * f.M * 3], &f.occl[size_t(t) * f.M], f.M);
     const long after_more = rss_kb();
     state.counters["first_tracker_MB"] = double(after_first - before_first) / 1024.0;
     state.counters["per_tracker_KB"] = double(after_more - after_first) / 10.0;
-    const ModelBundle& b = trackers[0]->bundle();
+    const runtime::ModelBundle& b = trackers[0]->bundle();
     size_t weights = 0;
-    for (const Mlp* net : {std::get_if<Mlp>(&b.marker_net), &b.joint_net})
+    for (const runtime::Mlp* net : {std::get_if<runtime::Mlp>(&b.marker_net), &b.joint_net})
       if (net)
-        for (const DenseLayer& l : net->layers) weights += size_t(l.W.size() + l.b.size());
+        for (const runtime::DenseLayer& l : net->layers) weights += size_t(l.W.size() + l.b.size());
     state.counters["weights_KB"] = double(weights * sizeof(float)) / 1024.0;
   }
 }
@@ -310,7 +310,7 @@ BENCHMARK(BM_TrackerMemory)->Iterations(1);
 // frame (both trackers updated); frames_per_s_median = 1 / median two-hand frame time.
 void BM_TwoHands(benchmark::State& state) {
   Fixture& f = fixture();
-  Tracker left(f.model_path), right(f.model_path);
+  runtime::Tracker left(f.model_path), right(f.model_path);
   std::vector<double> us;
   us.reserve(1 << 20);
   int t = 0;

@@ -52,7 +52,7 @@ void BM_OpticsObserve(benchmark::State& state) {
   const int M = frames.num_markers();
   std::vector<float> p(size_t(3 * M)), q(size_t(4 * frames.num_sensors()));
   std::vector<uint8_t> vis(static_cast<size_t>(M));
-  std::vector<HandData> poses;
+  std::vector<hand::HandData> poses;
   for (int t = 0; t < 3000; ++t) {
     frames.step(p.data(), vis.data(), q.data(), nullptr, nullptr);
     poses.push_back(frames.hand_data());

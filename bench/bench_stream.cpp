@@ -73,11 +73,11 @@ struct Result {
 // Frames t = 0..T-1 of each hand (index t * hands + h), as OSC packets and as frames.
 void make_frames(double rate, int T, int hands, std::vector<std::vector<uint8_t>>* packets,
                  std::vector<stream::MarkerFrame>* frames) {
-  const HandModel hand = HandModel::load(data_file("configs/hand/pavllo2018.toml"));
+  const hand::HandModel hand = hand::HandModel::load(core::data_file("configs/hand/pavllo2018.toml"));
   const int M = hand.num_markers();
   packets->assign(size_t(T) * size_t(hands), {});
   frames->assign(size_t(T) * size_t(hands), {});
-  HandData d = hand.make_data();
+  hand::HandData d = hand.make_data();
   std::vector<double> q(size_t(hand.num_dofs()));
   for (int t = 0; t < T; ++t) {
     const double s = t / rate;
@@ -112,7 +112,7 @@ void pieces(const std::string& model) {
   std::vector<stream::MarkerFrame> frames;
   const int T = 4000;
   make_frames(1000, T, 1, &packets, &frames);
-  Tracker tr(model);
+  runtime::Tracker tr(model);
   std::array<std::vector<std::string>, stream::kNumHands> names = {tr.bundle().marker_names, {}};
   stream::PacketDecoder dec(names, 1.0);
   stream::ResultEncoder enc(0, tr.bundle().joint_names, tr.bone_names(), tr.bundle().marker_names);
@@ -125,7 +125,7 @@ void pieces(const std::string& model) {
     const int64_t a = now_ns();
     dec.decode(packets[size_t(t)].data(), packets[size_t(t)].size(), false, sink);
     const int64_t b = now_ns();
-    const TrackerFrame& r = tr.update(got.time_s, got.p_W.data(), got.visible.data(), int(got.visible.size()));
+    const runtime::TrackerFrame& r = tr.update(got.time_s, got.p_W.data(), got.visible.data(), int(got.visible.size()));
     const int64_t c = now_ns();
     enc.encode(r, got.seq, &out, &len);
     const int64_t d = now_ns();
@@ -259,7 +259,7 @@ int main(int argc, char** argv) {
                  "  (a model: fingertrack export --from-reference DIR --out M.pt)\n");
     return 2;
   }
-  set_log_level(LogLevel::kError);
+  core::set_log_level(core::LogLevel::kError);
   pieces(model);
   std::printf("%-8s %-6s %-9s %-9s %-22s %-22s %s\n", "rate/s", "hands", "frames", "results",
               "e2e p50 / p99 (us)", "listener p50 / p99", "dropped (late, dup, overflow)");

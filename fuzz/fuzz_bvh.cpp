@@ -8,26 +8,26 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace fingertrack;
   const std::string text(reinterpret_cast<const char*>(data), size);
-  GloveRecording g;
+  io::GloveRecording g;
   try {
-    g = bvh_from_string(text, "fuzz.bvh");
-  } catch (const InputError& e) {
+    g = io::bvh_from_string(text, "fuzz.bvh");
+  } catch (const core::InputError& e) {
     FT_FUZZ_REQUIRE(e.what()[0] != '\0');
     return 0;
   }
   try {
-    validate_glove_recording(g, "fuzz");
-  } catch (const InputError& e) {
+    io::validate_glove_recording(g, "fuzz");
+  } catch (const core::InputError& e) {
     std::fprintf(stderr, "reader produced an invalid recording: %s\n", e.what());
     std::abort();
   }
   std::string out;
   try {
-    out = bvh_to_string(g);
-  } catch (const InputError&) {
+    out = io::bvh_to_string(g);
+  } catch (const core::InputError&) {
     return 0;  // e.g. a joint name BVH cannot store again
   }
-  const GloveRecording back = bvh_from_string(out, "rt.bvh");  // must not throw
+  const io::GloveRecording back = io::bvh_from_string(out, "rt.bvh");  // must not throw
   FT_FUZZ_REQUIRE(back.joint_names() == g.joint_names());
   FT_FUZZ_REQUIRE(back.num_frames() == g.num_frames());
   return 0;

@@ -21,13 +21,13 @@ template <typename F>
 void fuzz_guard(F&& f) {
   try {
     f();
-  } catch (const fingertrack::InputError& e) {
+  } catch (const fingertrack::core::InputError& e) {
     FT_FUZZ_REQUIRE(e.what()[0] != '\0');
   }
 }
 
 // libFuzzer's start-up hook: the readers' warnings would flood the log and slow the run.
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  fingertrack::set_log_level(fingertrack::LogLevel::kQuiet);
+  fingertrack::core::set_log_level(fingertrack::core::LogLevel::kQuiet);
   return 0;
 }

@@ -7,24 +7,24 @@
 
 namespace {
 
-void check(const fingertrack::MarkerRecording& r) {
+void check(const fingertrack::io::MarkerRecording& r) {
   using namespace fingertrack;
   try {
-    validate_marker_recording(r, "fuzz");
-  } catch (const InputError& e) {
+    io::validate_marker_recording(r, "fuzz");
+  } catch (const core::InputError& e) {
     std::fprintf(stderr, "reader produced an invalid recording: %s\n", e.what());
     std::abort();
   }
   std::string csv;
   try {
-    csv = marker_csv_to_string(r);
-  } catch (const InputError&) {
+    csv = io::marker_csv_to_string(r);
+  } catch (const core::InputError&) {
     return;  // names CSV cannot hold
   }
-  MarkerRecording back;
+  io::MarkerRecording back;
   try {
-    back = marker_csv_from_string(csv, "rt.csv");
-  } catch (const InputError& e) {
+    back = io::marker_csv_from_string(csv, "rt.csv");
+  } catch (const core::InputError& e) {
     // A single frame or a degenerate time span gives no rate: the only allowed failure.
     FT_FUZZ_REQUIRE(r.num_frames() < 2 || std::string(e.what()).find("frame rate") != std::string::npos);
     return;
@@ -40,12 +40,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   const std::string text(reinterpret_cast<const char*>(data) + 1, size - 1);
   const uint8_t sel = data[0];
-  fuzz_guard([&] { check(qualisys_tsv_from_string(text, "fuzz.tsv")); });
-  CsvReadOptions o;
+  fuzz_guard([&] { check(io::qualisys_tsv_from_string(text, "fuzz.tsv")); });
+  io::CsvReadOptions o;
   o.zero_is_missing = sel & 1;
   o.ignore_unknown_columns = sel & 2;
   o.rate_hz = (sel & 4) ? 30.0 : 0.0;
   o.units = (sel & 8) ? "mm" : "m";
-  fuzz_guard([&] { check(marker_csv_from_string(text, "fuzz.csv", o)); });
+  fuzz_guard([&] { check(io::marker_csv_from_string(text, "fuzz.csv", o)); });
   return 0;
 }

@@ -16,8 +16,8 @@ using namespace fingertrack;
 
 namespace {
 
-ModelBundle small_bundle(uint32_t seed) {
-  ModelBundle b;
+runtime::ModelBundle small_bundle(uint32_t seed) {
+  runtime::ModelBundle b;
   b.marker_names = {"A0", "A1", "A2", "T0", "T1"};
   b.alignment_markers = {0, 1, 2};
   b.template_H.resize(3, 5);
@@ -30,8 +30,8 @@ ModelBundle small_bundle(uint32_t seed) {
   return b;
 }
 
-std::string model_zip(const ModelBundle& b, bool zip64) {
-  const detail::ModelFileParts p = detail::model_file_parts(b);
+std::string model_zip(const runtime::ModelBundle& b, bool zip64) {
+  const runtime::detail::ModelFileParts p = runtime::detail::model_file_parts(b);
   std::vector<testing::Item> items = {{"m/version", "3\n"},
                                       {"m/extra/metadata.json", p.metadata.dump(2)},
                                       {"m/extra/weights.bin", p.weights_bin}};
@@ -52,14 +52,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path out = argv[1];
-  ModelBundle mlp = small_bundle(1);
-  ModelBundle markers_only = mlp;
-  markers_only.joint_net = Mlp();
+  runtime::ModelBundle mlp = small_bundle(1);
+  runtime::ModelBundle markers_only = mlp;
+  markers_only.joint_net = runtime::Mlp();
   markers_only.joint_names.clear();
-  ModelBundle gru = testing::with_random_gru(small_bundle(2), {6}, 3);
-  ModelBundle tcn = testing::with_random_tcn(small_bundle(4), {6, 5}, 5);
+  runtime::ModelBundle gru = testing::with_random_gru(small_bundle(2), {6}, 3);
+  runtime::ModelBundle tcn = testing::with_random_tcn(small_bundle(4), {6, 5}, 5);
   int n = 0;
-  for (const ModelBundle* b : {&mlp, &markers_only, &gru, &tcn})
+  for (const runtime::ModelBundle* b : {&mlp, &markers_only, &gru, &tcn})
     for (bool zip64 : {false, true}) put(out / ("synthetic_" + std::to_string(n++) + ".pt"), model_zip(*b, zip64));
   for (int i = 2; i < argc; ++i) {
     std::ifstream f(argv[i], std::ios::binary);

@@ -23,8 +23,8 @@ void put(const fs::path& p, const std::vector<uint8_t>& b) {
   put(p, std::string(b.begin(), b.end()));
 }
 
-MarkerRecording small_recording(int markers, int frames) {
-  MarkerRecording r;
+io::MarkerRecording small_recording(int markers, int frames) {
+  io::MarkerRecording r;
   for (int m = 0; m < markers; ++m) r.names.push_back("m" + std::to_string(m));
   r.rate_hz = 100;
   r.resize(frames);
@@ -52,11 +52,11 @@ int main(int argc, char** argv) {
   }
   const fs::path out = argv[1];
   // C3D: the writer's two storages, and hand-built files for every processor.
-  put(out / "c3d/writer_float.c3d", c3d_to_bytes(small_recording(3, 4), {}));
-  C3dWriteOptions io;
-  io.storage = C3dStorage::kInteger;
+  put(out / "c3d/writer_float.c3d", io::c3d_to_bytes(small_recording(3, 4), {}));
+  io::C3dWriteOptions io;
+  io.storage = io::C3dStorage::kInteger;
   io.units = "m";
-  put(out / "c3d/writer_int.c3d", c3d_to_bytes(small_recording(2, 3), io));
+  put(out / "c3d/writer_int.c3d", io::c3d_to_bytes(small_recording(2, 3), io));
   int n = 0;
   for (auto proc : {testing::Proc::kIntel, testing::Proc::kDec, testing::Proc::kMips}) {
     for (bool is_float : {true, false}) {
@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
   }
   // BVH: a hand skeleton, and the writer's rendering of it.
   put(out / "bvh/hand.bvh", std::string(kBvh));
-  put(out / "bvh/written.bvh", bvh_to_string(bvh_from_string(kBvh, "seed")));
+  put(out / "bvh/written.bvh", io::bvh_to_string(io::bvh_from_string(kBvh, "seed")));
   // Marker tables (the first byte selects CSV options in the fuzz target).
   std::ifstream tsv(argv[2], std::ios::binary);
   std::string line, head;
@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   put(out / "marker_table/qualisys_head.tsv", std::string(1, '\0') + head);
-  put(out / "marker_table/written.csv", std::string(1, '\0') + marker_csv_to_string(small_recording(3, 5)));
+  put(out / "marker_table/written.csv", std::string(1, '\0') + io::marker_csv_to_string(small_recording(3, 5)));
   put(out / "marker_table/semicolon.csv", std::string(1, '\x08') + "Frame;Time;a_x;a_y;a_z\n1;0;1;2;3\n2;0.1;;2;3\n");
   // Mapping configs.
   std::ifstream map(argv[3], std::ios::binary);

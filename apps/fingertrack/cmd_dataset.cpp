@@ -28,7 +28,7 @@ void parse_shard(const std::string& text, dataset::BuildOptions* o) {
 }
 
 void print(const std::string& text) {
-  if (log_level() <= LogLevel::kInfo) std::fputs(text.c_str(), stdout);
+  if (core::log_level() <= core::LogLevel::kInfo) std::fputs(text.c_str(), stdout);
 }
 
 struct DatasetCommand {
@@ -43,7 +43,7 @@ struct DatasetCommand {
     o.out_dir = out;
     o.jobs = jobs;
     o.card = !no_card;
-    o.progress = log_level() <= LogLevel::kInfo;
+    o.progress = core::log_level() <= core::LogLevel::kInfo;
     o.created_by = "fingertrack " FT_VERSION;
     parse_shard(shard, &o);
     o.validate();

@@ -29,8 +29,8 @@ void run(eval::EvaluateOptions o, bool no_reference) {
   o.scenarios = split;
   if (o.view) view::check_page_assets();  // before the work, not after it
   const eval::EvaluationSummary s = eval::run_evaluation(o);
-  log_info("evaluate: ", s.sessions.size(), " sessions, ", s.frames, " frames (", s.complete_frames,
-           " complete), scenarios ", join(s.scenarios), ", ", s.results.size(), " runs in ",
+  core::log_info("evaluate: ", s.sessions.size(), " sessions, ", s.frames, " frames (", s.complete_frames,
+           " complete), scenarios ", core::join(s.scenarios), ", ", s.results.size(), " runs in ",
            int(s.seconds * 10) / 10.0, " s");
   // The tracker rows of --model and of every --compare model ("gru (gru, tracker)"), on every
   // dataset.
@@ -40,14 +40,14 @@ void run(eval::EvaluateOptions o, bool no_reference) {
     line << "  " << r.scenario << (r.dataset == 0 ? "" : " on " + s.datasets[size_t(r.dataset)].name)
          << (r.model == 1 ? "" : ", " + r.method) << ": ";
     if (r.has_markers && r.occluded.count() > 0)
-      line << "hidden markers RMSE " << r.occluded.euclidean(kCmPerM).rmse << " cm";
+      line << "hidden markers RMSE " << r.occluded.euclidean(core::kCmPerM).rmse << " cm";
     if (r.joints && r.joints->count() > 0)
       line << (r.occluded.count() > 0 ? ", " : "") << "joints RMSE "
            << r.joints->breakdown().overall.rmse << " deg";
-    log_info(line.str());
+    core::log_info(line.str());
   }
-  for (const auto& n : s.notes) log_info("  note: ", n);
-  log_info("evaluate: report in ", o.out_dir, "/report.md");
+  for (const auto& n : s.notes) core::log_info("  note: ", n);
+  core::log_info("evaluate: report in ", o.out_dir, "/report.md");
 }
 
 }  // namespace
@@ -73,8 +73,8 @@ void add_evaluate_command(CLI::App& app) {
   c->add_option("--out", opt->out_dir, "Report folder (new or empty)")->required();
   c->add_option("--scenario", opt->scenarios,
                 "Occlusion scenario(s), repeat or comma-separate; default: " +
-                    join(eval::default_scenarios()) +
-                    ". Valid: " + join(occlusion::scenario_names()));
+                    core::join(eval::default_scenarios()) +
+                    ". Valid: " + core::join(occlusion::scenario_names()));
   c->add_option("--seed", opt->seed, "Seed of the occlusion masks")->check(CLI::NonNegativeNumber)->capture_default_str();
   c->add_option("--split", opt->split, "Split to evaluate: train | val | test")
       ->capture_default_str();
@@ -103,8 +103,8 @@ void add_evaluate_command(CLI::App& app) {
   add_tracker_options(c, &opt->tracker);
   c->callback([opt, no_reference] {
     eval::EvaluateOptions o = *opt;
-    o.load_model = load_model_path;  // --model / --compare may be training run folders
-    o.quiet = log_level() > LogLevel::kInfo;
+    o.load_model = learn::load_model_path;  // --model / --compare may be training run folders
+    o.quiet = core::log_level() > core::LogLevel::kInfo;
     run(o, *no_reference);
   });
 }

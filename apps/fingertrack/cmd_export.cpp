@@ -24,7 +24,7 @@ struct ExportCommand {
   std::string from_reference;  // folder with marker_model.bin, joint_model.bin, hand.csv
   std::string out;             // model file to write (.pt)
   // Hand model stored with a reference conversion (post-processing and BVH need it).
-  std::string hand_model = data_file("configs/hand/pavllo2018.toml");
+  std::string hand_model = core::data_file("configs/hand/pavllo2018.toml");
   bool no_hand_model = false;  // reference conversion without hand model
   bool force = false;          // replace an existing output file
 
@@ -32,32 +32,32 @@ struct ExportCommand {
     FT_CHECK_INPUT(run.empty() != from_reference.empty(), "export",
                    "give exactly one of --run RUN or --from-reference DIR");
     FT_CHECK_INPUT(!out.empty(), "export", "--out MODEL.pt is required");
-    check_output_file(out, force);
+    core::check_output_file(out, force);
   }
 
   void execute() const {
     validate();
-    ModelBundle b;
+    runtime::ModelBundle b;
     if (!run.empty()) {
-      b = bundle_from_run(run);
+      b = learn::bundle_from_run(run);
       b.created_by = "fingertrack " FT_VERSION " export --run " + run;
     } else {
       std::string text;
       if (!no_hand_model) {
-        FT_CHECK_INPUT(path_exists(hand_model), hand_model,
+        FT_CHECK_INPUT(core::path_exists(hand_model), hand_model,
                        "hand model config not found (run from the project root, pass "
                        "--hand-model PATH, or --no-hand-model)");
-        text = read_text_file(hand_model);
+        text = core::read_text_file(hand_model);
       }
-      b = load_reference_model(from_reference, text, hand_model);
+      b = runtime::load_reference_model(from_reference, text, hand_model);
       b.created_by = "fingertrack " FT_VERSION " export --from-reference " + from_reference;
     }
     // Read it back the way the runtime will, and run its TorchScript methods against the
     // weights, before it takes the final name: a file that does not load or whose script
     // disagrees is not an export, and an existing model stays untouched.
-    AtomicOutput staged(out);
-    save_model_file(staged.temp_path(), b);
-    const ModelBundle check = check_model_file(staged.temp_path());
+    core::AtomicOutput staged(out);
+    runtime::save_model_file(staged.temp_path(), b);
+    const runtime::ModelBundle check = runtime::check_model_file(staged.temp_path());
     staged.commit();
     std::error_code ec;
     const auto bytes = std::filesystem::file_size(out, ec);

@@ -38,7 +38,7 @@ struct FuseCommand {
   void run() {
     const fusion::FusionOptions o = fusion_cli.options();
     FT_CHECK_INPUT(jobs >= 0, "--jobs", "must be >= 0 (0 = all cores), not ", jobs);
-    const bool show = log_level() <= LogLevel::kInfo;
+    const bool show = core::log_level() <= core::LogLevel::kInfo;
     if (!files.markers.empty()) {
       FT_CHECK_INPUT(input.empty(), input, "give either a session / dataset or --markers, not both");
       run_import(o, show);
@@ -57,12 +57,12 @@ struct FuseCommand {
       if (show) std::fputs(s.to_text().c_str(), stdout);
       return;
     }
-    FT_CHECK_INPUT(path_exists(input), input, "no such session file");
-    const Session info = read_session_info(input);
+    FT_CHECK_INPUT(core::path_exists(input), input, "no such session file");
+    const io::Session info = io::read_session_info(input);
     // The attributes do not say whether there is truth (which adds the IK pass): simulated
     // sessions have it.
-    const bool ik = o.compare && info.source == SessionSource::kSimulated;
-    Progress progress("fuse", info.num_frames * (ik ? 2 : 1), progress_options(show));
+    const bool ik = o.compare && info.source == io::SessionSource::kSimulated;
+    core::Progress progress("fuse", info.num_frames * (ik ? 2 : 1), progress_options(show));
     fusion::FuseFileOptions fo;
     fo.hand_config = hand;
     const fusion::FusionSummary s = fusion::fuse_session_file(input, o, fo, [&](int64_t n) { progress.add(n); });
@@ -70,8 +70,8 @@ struct FuseCommand {
     if (show) std::fputs(s.to_text().c_str(), stdout);
   }
 
-  static Progress::Options progress_options(bool show) {
-    Progress::Options po;
+  static core::Progress::Options progress_options(bool show) {
+    core::Progress::Options po;
     po.enabled = show;
     return po;
   }
@@ -79,18 +79,18 @@ struct FuseCommand {
   void run_import(const fusion::FusionOptions& o, bool show) {
     FT_CHECK_INPUT(!hand.empty(), "--hand", "importing --markers needs the hand model config");
     FT_CHECK_INPUT(!out.empty(), "--out", "importing --markers needs the output session path");
-    check_output_file(out, force);
-    check_output_file(fusion::summary_path(out), force);
+    core::check_output_file(out, force);
+    core::check_output_file(fusion::summary_path(out), force);
     FT_CHECK_INPUT(std::isnan(offset_ms) || std::isfinite(offset_ms), "--offset-ms", "must be finite, not ", offset_ms);
     if (!calibration_pose.empty())
       fusion::parse_time_interval(calibration_pose, "--calibration-pose", &import.calibration_pose_begin_s,
                                   &import.calibration_pose_end_s);
     if (!std::isnan(offset_ms)) import.offset_s = offset_ms / 1000.0;
     import.created_by = "fingertrack " FT_VERSION;
-    const HandModel model = HandModel::load(hand);
+    const hand::HandModel model = hand::HandModel::load(hand);
     fusion::ImportResult imp = fusion::import_files(files, model, import);
     if (show) std::fputs(imp.to_text().c_str(), stdout);
-    Progress progress("fuse", fusion::fusion_work_frames(imp.session, o), progress_options(show));
+    core::Progress progress("fuse", fusion::fusion_work_frames(imp.session, o), progress_options(show));
     fusion::FusionSummary s = fusion::fuse_session(&imp.session, model, o, out, [&](int64_t n) { progress.add(n); }, &imp);
     progress.finish();
     fusion::write_fused_session(out, imp.session, &s);

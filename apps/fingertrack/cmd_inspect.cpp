@@ -18,24 +18,24 @@ namespace {
 // A model file: the runtime's reading plus the TorchScript check; a file written before
 // weights.bin existed is read through torch and said so. --upgrade writes it again.
 void inspect_model(const std::string& path, const std::string& upgrade) {
-  const bool plain = model_file_has_plain_weights(path);
-  const ModelBundle b = plain ? check_model_file(path) : load_model_file_torch(path);
+  const bool plain = runtime::model_file_has_plain_weights(path);
+  const runtime::ModelBundle b = plain ? runtime::check_model_file(path) : runtime::load_model_file_torch(path);
   std::cout << path << ": fingertrack model file\n" << b.describe();
   std::cout << (plain ? "  runtime         reads it without libtorch; its TorchScript agrees with the weights\n"
                       : "  runtime         cannot read it: written by an older fingertrack (no weights.bin); "
                         "re-export it or use --upgrade NEW.pt\n");
   if (upgrade.empty()) return;
-  check_output_file(upgrade, false);
-  FT_CHECK_INPUT(!same_path(upgrade, path), upgrade, "is the input of this command");
-  save_model_file(upgrade, b);
-  check_model_file(upgrade);
+  core::check_output_file(upgrade, false);
+  FT_CHECK_INPUT(!core::same_path(upgrade, path), upgrade, "is the input of this command");
+  runtime::save_model_file(upgrade, b);
+  runtime::check_model_file(upgrade);
   std::cout << "wrote " << upgrade << "\n";
 }
 
 }  // namespace
 
 void add_inspect_command(CLI::App& app) {
-  auto opt = std::make_shared<DescribeOptions>();
+  auto opt = std::make_shared<io::DescribeOptions>();
   auto upgrade = std::make_shared<std::string>();
   CLI::App* sub = app.add_subcommand(
       "inspect", "Describe a session file (groups, markers, occlusions), a dataset manifest or a "
@@ -52,7 +52,7 @@ void add_inspect_command(CLI::App& app) {
       inspect_model(opt->path, *upgrade);
     } else {
       FT_CHECK_INPUT(upgrade->empty(), "inspect", "--upgrade applies to model files (.pt) only");
-      describe_path(*opt, std::cout);
+      io::describe_path(*opt, std::cout);
     }
   });
 }

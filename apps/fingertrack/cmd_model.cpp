@@ -26,11 +26,11 @@ namespace {
 struct ModelCommand {
   std::string model_path, out;
   bool force = false;
-  RestPoseViewOptions view;
-  ObservabilityOptions observability;
+  hand::RestPoseViewOptions view;
+  hand::ObservabilityOptions observability;
   bool no_observability = false;
   double noise_mm = 1.0;
-  MirrorOptions mirror_options;
+  hand::MirrorOptions mirror_options;
   // fit
   fusion::RecordingFiles files;
   fusion::ImportOptions import;
@@ -38,47 +38,47 @@ struct ModelCommand {
   std::string calibration_pose, name;
 
   void check() {
-    const HandModel model = HandModel::load(model_path);
+    const hand::HandModel model = hand::HandModel::load(model_path);
     observability.marker_noise_m = noise_mm * 1e-3;
     if (!no_observability) observability.validate();  // before any output
-    const HandModelCheck c = check_hand_model(model);
+    const hand::HandModelCheck c = hand::check_hand_model(model);
     std::fputs(c.text.c_str(), stdout);
-    if (!no_observability) std::fputs(layout_observability(model, observability).to_text(model).c_str(), stdout);
+    if (!no_observability) std::fputs(hand::layout_observability(model, observability).to_text(model).c_str(), stdout);
   }
 
   void mirror() {
-    check_output_file(out, force);
+    core::check_output_file(out, force);
     mirror_options.source = model_path;
-    const MirroredModel mm = mirror_hand_model(HandModel::load(model_path), mirror_options);
-    write_text_file_atomic(out, mm.toml);
-    if (log_level() <= LogLevel::kInfo) std::fputs(mm.to_text().c_str(), stdout);
-    log_info("wrote ", out);
+    const hand::MirroredModel mm = hand::mirror_hand_model(hand::HandModel::load(model_path), mirror_options);
+    core::write_text_file_atomic(out, mm.toml);
+    if (core::log_level() <= core::LogLevel::kInfo) std::fputs(mm.to_text().c_str(), stdout);
+    core::log_info("wrote ", out);
   }
 
   void show() const {
-    check_output_file(out, force);
-    write_png(out, render_rest_pose(HandModel::load(model_path), view));
-    log_info("wrote ", out);
+    core::check_output_file(out, force);
+    core::write_png(out, hand::render_rest_pose(hand::HandModel::load(model_path), view));
+    core::log_info("wrote ", out);
   }
 
   void fit() {
     FT_CHECK_INPUT(!files.markers.empty(), "--markers", "model fit needs a marker recording");
-    check_output_file(out, force);
+    core::check_output_file(out, force);
     if (!calibration_pose.empty())
       fusion::parse_time_interval(calibration_pose, "--calibration-pose", &import.calibration_pose_begin_s,
                                   &import.calibration_pose_end_s);
-    const HandModel tmpl = HandModel::load(model_path);
+    const hand::HandModel tmpl = hand::HandModel::load(model_path);
     const fusion::ImportResult imp = fusion::import_files(files, tmpl, import);
     fusion::ModelFitOptions fo;
     fo.fusion = fusion_cli.options();
     fo.name = name;
     fo.source = files.markers;
     const fusion::ModelFit fit = fusion::fit_hand_model(imp.session, tmpl, fo, files.markers);
-    write_text_file_atomic(out, fit.toml);
-    if (log_level() <= LogLevel::kInfo) std::fputs(fit.to_text().c_str(), stdout);
+    core::write_text_file_atomic(out, fit.toml);
+    if (core::log_level() <= core::LogLevel::kInfo) std::fputs(fit.to_text().c_str(), stdout);
     std::fflush(stdout);
-    for (const std::string& w : fit.warnings) log_warn(w);
-    log_info("wrote ", out);
+    for (const std::string& w : fit.warnings) core::log_warn(w);
+    core::log_info("wrote ", out);
   }
 };
 

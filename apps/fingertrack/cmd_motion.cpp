@@ -35,8 +35,8 @@ void print_summary(const sim::MotionImportOptions& o, const sim::MotionImportSum
   }
   std::printf("  DoF range (deg)\n");
   for (size_t j = 0; j < s.joint_names.size(); ++j)
-    std::printf("    %-12s %7.1f .. %6.1f%s\n", s.joint_names[j].c_str(), s.min_angles[j] * kDegPerRad,
-                s.max_angles[j] * kDegPerRad,
+    std::printf("    %-12s %7.1f .. %6.1f%s\n", s.joint_names[j].c_str(), s.min_angles[j] * core::kDegPerRad,
+                s.max_angles[j] * core::kDegPerRad,
                 r.clamped_per_dof[j] ? (" (" + std::to_string(r.clamped_per_dof[j]) + " clamped)").c_str() : "");
 }
 

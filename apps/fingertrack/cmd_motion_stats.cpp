@@ -36,7 +36,7 @@ void add_motion_stats_command(CLI::App& app) {
       ->capture_default_str();
   sub->callback([run] {
     const analysis::MotionStatsReport report = analysis::run_motion_stats(*run);
-    if (log_level() <= LogLevel::kInfo) std::fputs(analysis::format_motion_stats(report).c_str(), stdout);
+    if (core::log_level() <= core::LogLevel::kInfo) std::fputs(analysis::format_motion_stats(report).c_str(), stdout);
   });
 }
 

@@ -14,7 +14,7 @@ namespace fingertrack::cli {
 namespace {
 
 struct SimulateCommand {
-  std::string config = data_file("configs/sim/default.toml");
+  std::string config = core::data_file("configs/sim/default.toml");
   std::string out;
   double minutes = std::numeric_limits<double>::quiet_NaN();  // unset: the config's train minutes
   int64_t seed = 0;
@@ -36,10 +36,10 @@ struct SimulateCommand {
     run.out_dir = out;
     run.force = force;
     run.jobs = jobs;
-    run.progress = log_level() <= LogLevel::kInfo;
+    run.progress = core::log_level() <= core::LogLevel::kInfo;
     run.created_by = "fingertrack " FT_VERSION;
     const sim::SimSummary summary = sim::run_simulation(options, run);
-    if (log_level() <= LogLevel::kInfo) std::fputs(sim::format_summary(summary).c_str(), stdout);
+    if (core::log_level() <= core::LogLevel::kInfo) std::fputs(sim::format_summary(summary).c_str(), stdout);
   }
 };
 

@@ -29,11 +29,11 @@ struct TrackCommand {
   std::string h5;        // session with the filled markers and predictions
   std::string csv;       // marker table of the frames fed to the tracker
   std::string mapping;   // recording -> model marker names
-  MarkerFileOptions file_options;
+  io::MarkerFileOptions file_options;
   std::string occlude;   // eval occlusion scenario applied on top of the recording
   uint64_t seed = 1;
   bool force = false;
-  TrackerOptions tracker;
+  runtime::TrackerOptions tracker;
   stream::ListenOptions listen;  // --listen: live instead of a replay
   std::string unit = "m";
 
@@ -44,11 +44,11 @@ struct TrackCommand {
     // Outputs never replace the input or each other, and replace other files only on request.
     for (const std::string* o : {&out, &h5, &csv}) {
       if (o->empty()) continue;
-      FT_CHECK_INPUT(!same_path(*o, in_path) && !same_path(*o, model), *o, "is an input of this command");
-      check_output_file(*o, force);
+      FT_CHECK_INPUT(!core::same_path(*o, in_path) && !core::same_path(*o, model), *o, "is an input of this command");
+      core::check_output_file(*o, force);
     }
-    FT_CHECK_INPUT(out.empty() || h5.empty() || !same_path(out, h5), out, "given as both --out and --h5");
-    FT_CHECK_INPUT(csv.empty() || ((out.empty() || !same_path(out, csv)) && (h5.empty() || !same_path(h5, csv))),
+    FT_CHECK_INPUT(out.empty() || h5.empty() || !core::same_path(out, h5), out, "given as both --out and --h5");
+    FT_CHECK_INPUT(csv.empty() || ((out.empty() || !core::same_path(out, csv)) && (h5.empty() || !core::same_path(h5, csv))),
                    csv, "given as --csv and as another output");
     tracker.validate();
     file_options.validate();
@@ -70,7 +70,7 @@ struct TrackCommand {
   void execute() {
     if (!listen.listen_url.empty()) return execute_listen();
     validate();
-    Tracker tr(model, tracker);
+    runtime::Tracker tr(model, tracker);
     FT_CHECK_INPUT(out.empty() || tr.bundle().has_joints(), model,
                    "is a marker-only model (no joint angles): cannot write a BVH (use --h5 only)");
     FT_CHECK_INPUT(out.empty() || tr.hand_model(), model,
@@ -80,19 +80,19 @@ struct TrackCommand {
     FT_CHECK_INPUT(std::isfinite(input.fps) && input.fps > 0, in_path, "frame rate ", input.fps,
                    " is not usable");
     if (!occlude.empty()) replay::apply_occlusion_scenario(&input, occlude, seed);
-    const replay::TrackOutput result = replay::replay(tr, input, log_level() <= LogLevel::kInfo);
+    const replay::TrackOutput result = replay::replay(tr, input, core::log_level() <= core::LogLevel::kInfo);
     std::fputs(replay::replay_report(tr, input, result).c_str(), stdout);
     if (!out.empty()) {
-      write_bvh(out, replay::bvh_animation(*tr.hand_model(), input, result));
+      io::write_bvh(out, replay::bvh_animation(*tr.hand_model(), input, result));
       std::printf("wrote %s\n", out.c_str());
     }
     if (!csv.empty()) {
-      write_marker_csv(csv, replay::track_input_recording(input, tr.bundle().marker_names));
+      io::write_marker_csv(csv, replay::track_input_recording(input, tr.bundle().marker_names));
       std::printf("wrote %s\n", csv.c_str());
     }
     if (!h5.empty()) {
       const std::string by = "fingertrack " FT_VERSION " track --model " + model + " --in " + in_path;
-      write_session(h5, replay::prediction_session(tr.bundle(), input, result, by));
+      io::write_session(h5, replay::prediction_session(tr.bundle(), input, result, by));
       std::printf("wrote %s\n", h5.c_str());
     }
   }

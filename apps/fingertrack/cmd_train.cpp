@@ -40,7 +40,7 @@ struct TrainCommand {
     if (threads > 0) o.push_back("threads=" + std::to_string(threads));
     if (max_epochs > 0) o.push_back("trainer.max_epochs=" + std::to_string(max_epochs));
     if (seed >= 0) o.push_back("seed=" + std::to_string(seed));
-    if (log_level() > LogLevel::kInfo) o.push_back("output.progress=false");
+    if (core::log_level() > core::LogLevel::kInfo) o.push_back("output.progress=false");
     if (!init.empty()) {  // as a TOML string, before the --set values that depend on it
       std::string q;
       for (char c : init) q += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
@@ -50,35 +50,35 @@ struct TrainCommand {
     return o;
   }
 
-  TrainOptions options() const {
-    return resolve_train_options(config, overrides());
+  learn::TrainOptions options() const {
+    return learn::resolve_train_options(config, overrides());
   }
 
   void run() const {
-    const bool quiet = log_level() > LogLevel::kInfo;
+    const bool quiet = core::log_level() > core::LogLevel::kInfo;
     if (show_config) {
-      std::fputs(to_toml(options()).c_str(), stdout);
+      std::fputs(learn::to_toml(options()).c_str(), stdout);
       return;
     }
     if (!resume.empty()) {
       FT_CHECK_INPUT(search.empty(), "--resume", "cannot be combined with --search");
       FT_CHECK_INPUT(init.empty(), "--resume", "a resumed run keeps its own --init; drop --init");
       FT_CHECK_INPUT(config.empty(), "--resume", "a resumed run uses its own config.toml; drop --config");
-      TrainRequest r;
+      learn::TrainRequest r;
       r.resume = resume;
       r.dataset = dataset;
       r.resume_overrides = overrides();
-      const TrainRunSummary s = run_training(r);
+      const learn::TrainRunSummary s = learn::run_training(r);
       if (!quiet) std::fputs(s.report().c_str(), stdout);
       return;
     }
     FT_CHECK_INPUT(!dataset.empty(), "train", "--dataset is required (a manifest or its folder)");
     FT_CHECK_INPUT(!out.empty(), "train", "--out is required (the run directory)");
-    parse_model_selection(model, "--model");
-    const TrainOptions o = options();
+    learn::parse_model_selection(model, "--model");
+    const learn::TrainOptions o = options();
     if (!search.empty()) {
-      const SearchSpace space = load_search_space(search);
-      SearchOptions so;
+      const learn::SearchSpace space = learn::load_search_space(search);
+      learn::SearchOptions so;
       so.out = out;
       so.dataset = dataset;
       so.force = force;
@@ -87,7 +87,7 @@ struct TrainCommand {
       const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
       FT_CHECK_INPUT(jobs >= 0, "--jobs", "must be >= 0 (0 = cores / threads), not ", jobs);
       so.jobs = jobs > 0 ? jobs : std::max(1, cores / o.threads);
-      const SearchSummary s = run_search(space, o, so, subprocess_trial_runner(dataset, model, out));
+      const learn::SearchSummary s = learn::run_search(space, o, so, learn::subprocess_trial_runner(dataset, model, out));
       if (!quiet) {
         std::fputs(s.table().c_str(), stdout);
         std::printf("ranked table: %s/search.csv; best run: %s\n", out.c_str(),
@@ -96,14 +96,14 @@ struct TrainCommand {
       FT_CHECK_INPUT(!s.best_dir.empty(), out, "every trial of the search failed (see search.csv)");
       return;
     }
-    TrainRequest r;
+    learn::TrainRequest r;
     r.dataset = dataset;
     r.models = model;
     r.out = out;
     r.options = o;
     r.force = force;
     r.created_by = "fingertrack " FT_VERSION " train";
-    const TrainRunSummary s = run_training(r);
+    const learn::TrainRunSummary s = learn::run_training(r);
     if (!quiet) std::fputs(s.report().c_str(), stdout);
   }
 };

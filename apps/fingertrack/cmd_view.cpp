@@ -12,7 +12,7 @@ namespace fingertrack::cli {
 
 void add_view_command(CLI::App& app) {
   auto o = std::make_shared<eval::ViewOptions>();
-  o->load_model = load_model_path;  // a report's model may be a training run folder
+  o->load_model = learn::load_model_path;  // a report's model may be a training run folder
   CLI::App* c = app.add_subcommand(
       "view", "Write one offline HTML page showing sessions, track outputs or an evaluate report in 3D");
   c->add_option("inputs", o->inputs,

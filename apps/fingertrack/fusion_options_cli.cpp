@@ -8,9 +8,9 @@ namespace fingertrack::cli {
 
 FusionOptionsCli::FusionOptionsCli() {
   const fusion::FusionOptions d;
-  marker_sigma_mm = d.marker_sigma_m * kMmPerM;
-  glove_sigma_deg = d.glove_sigma_rad * kDegPerRad;
-  marker_loss_mm = d.marker_loss_scale_m * kMmPerM;
+  marker_sigma_mm = d.marker_sigma_m * core::kMmPerM;
+  glove_sigma_deg = d.glove_sigma_rad * core::kDegPerRad;
+  marker_loss_mm = d.marker_loss_scale_m * core::kMmPerM;
   solver = fusion::to_string(d.linear_solver);
   scale_mode = fusion::to_string(d.calibration.scale_mode);
   iterations = d.max_iterations;
@@ -19,9 +19,9 @@ FusionOptionsCli::FusionOptionsCli() {
 
 fusion::FusionOptions FusionOptionsCli::options() const {
   fusion::FusionOptions o;
-  o.marker_sigma_m = marker_sigma_mm / kMmPerM;
-  o.glove_sigma_rad = glove_sigma_deg * kRadPerDeg;
-  o.marker_loss_scale_m = marker_loss_mm / kMmPerM;
+  o.marker_sigma_m = marker_sigma_mm / core::kMmPerM;
+  o.glove_sigma_rad = glove_sigma_deg * core::kRadPerDeg;
+  o.marker_loss_scale_m = marker_loss_mm / core::kMmPerM;
   o.linear_solver = fusion::parse_linear_solver(solver, "--solver");
   o.calibration.scale_mode = fusion::parse_scale_mode(scale_mode, "--scale-mode");
   o.max_iterations = iterations;

@@ -2,7 +2,7 @@
 
 namespace fingertrack::cli {
 
-void add_import_options(CLI::App* app, std::string* mapping_path, MarkerFileOptions* o) {
+void add_import_options(CLI::App* app, std::string* mapping_path, io::MarkerFileOptions* o) {
   app->add_option("--map,--mapping", *mapping_path,
                   "Mapping config (TOML) naming which recording marker feeds each model marker "
                   "(default: the recording's names are the model's)");
@@ -12,13 +12,13 @@ void add_import_options(CLI::App* app, std::string* mapping_path, MarkerFileOpti
   app->add_flag("--ignore-unknown-columns", o->ignore_unknown_columns,
                 std::string("CSV: skip columns that are neither time, frame nor a marker coordinate; "
                             "coordinate columns are ") +
-                    kCsvColumnForms);
+                    io::kCsvColumnForms);
   app->add_flag("--strict", o->strict,
                 "C3D: refuse a file holding fewer frames than its header announces (default: read "
                 "the complete frames, with a warning)");
 }
 
-bool import_options_given(const std::string& mapping_path, const MarkerFileOptions& o) {
+bool import_options_given(const std::string& mapping_path, const io::MarkerFileOptions& o) {
   return !mapping_path.empty() || !o.units.empty() || o.rate_hz != 0.0 || o.ignore_unknown_columns ||
          o.strict;
 }

@@ -11,10 +11,10 @@ namespace fingertrack::cli {
 
 // Adds --map (alias --mapping), --units, --marker-rate, --ignore-unknown-columns and
 // --strict, writing straight into *mapping_path and *options (which must outlive the parse).
-void add_import_options(CLI::App* app, std::string* mapping_path, MarkerFileOptions* options);
+void add_import_options(CLI::App* app, std::string* mapping_path, io::MarkerFileOptions* options);
 
 // Whether any of those options was given (commands refuse them for inputs that are not
 // marker recordings).
-bool import_options_given(const std::string& mapping_path, const MarkerFileOptions& options);
+bool import_options_given(const std::string& mapping_path, const io::MarkerFileOptions& options);
 
 }  // namespace fingertrack::cli

@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "Only print errors");
   app.add_flag("-v,--verbose", verbose, "Print debug messages");
   app.parse_complete_callback([&] {
-    set_log_level(quiet ? LogLevel::kError : verbose ? LogLevel::kDebug : LogLevel::kInfo);
+    core::set_log_level(quiet ? core::LogLevel::kError : verbose ? core::LogLevel::kDebug : core::LogLevel::kInfo);
   });
   cli::add_simulate_command(app);
   cli::add_inspect_command(app);
@@ -34,11 +34,11 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "fingertrack: error: %s\n", one_line_message(e.what()).c_str());
+  } catch (const core::InputError& e) {
+    std::fprintf(stderr, "fingertrack: error: %s\n", core::one_line_message(e.what()).c_str());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fingertrack: error: %s\n", one_line_message(e.what()).c_str());
+    std::fprintf(stderr, "fingertrack: error: %s\n", core::one_line_message(e.what()).c_str());
     return 2;
   }
   return 0;

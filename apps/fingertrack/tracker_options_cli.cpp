@@ -4,7 +4,7 @@
 
 namespace fingertrack::cli {
 
-void add_tracker_options(CLI::App* app, TrackerOptions* o) {
+void add_tracker_options(CLI::App* app, runtime::TrackerOptions* o) {
   app->add_option("--offset-decay", o->offset_decay_m_per_s,
                   "Temporal offsets: re-entry blend decay, m/s")
       ->capture_default_str();
@@ -25,7 +25,7 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
       ->capture_default_str();
   app->add_option_function<double>(
          "--max-finger-correction-deg",
-         [o](double deg) { o->max_finger_correction_rad = deg * kRadPerDeg; },
+         [o](double deg) { o->max_finger_correction_rad = deg * core::kRadPerDeg; },
          "Finger-direction post-processing: largest rotation applied to one finger, degrees "
          "(default 2; 180 never clamps, as the reference)");
   app->add_option("--alignment-tolerance", o->alignment_tolerance_m,
@@ -47,7 +47,7 @@ void add_tracker_options(CLI::App* app, TrackerOptions* o) {
   app->add_option_function<std::string>(
          "--weight-precision",
          [o](const std::string& text) {
-           o->weight_precision = parse_weight_precision(text, "--weight-precision");
+           o->weight_precision = runtime::parse_weight_precision(text, "--weight-precision");
          },
          std::string("Precision of the networks' weights per frame: float or half (the marker "
                      "net's in IEEE half, float accumulation: faster, the outputs move a little; "

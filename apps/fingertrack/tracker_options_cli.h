@@ -11,6 +11,6 @@ namespace fingertrack::cli {
 // --no-postprocess, the outlier options (--alignment-tolerance, --reach-tolerance,
 // --no-outlier-rejection) and --weight-precision, writing straight into *options (which must
 // outlive the parse).
-void add_tracker_options(CLI::App* app, TrackerOptions* options);
+void add_tracker_options(CLI::App* app, runtime::TrackerOptions* options);
 
 }  // namespace fingertrack::cli

@@ -29,11 +29,11 @@ MotionSource synthetic(double offset_deg = 0.0, double fps = 60.0, int frames = 
   c.num_frames = frames;
   for (int t = 0; t < frames; ++t) {
     const double time = t / fps;
-    const double pip = 0.6 + 0.5 * std::sin(2 * kPi * 0.2 * time);
+    const double pip = 0.6 + 0.5 * std::sin(2 * core::kPi * 0.2 * time);
     c.angles.push_back(float(pip));
     c.angles.push_back(float(0.67 * pip));
-    c.angles.push_back(float(0.5 + 0.3 * std::sin(2 * kPi * 3.0 * time)));
-    c.angles.push_back(float((10.0 + offset_deg) * kRadPerDeg + 0.01 * std::sin(2 * kPi * 0.1 * time)));
+    c.angles.push_back(float(0.5 + 0.3 * std::sin(2 * core::kPi * 3.0 * time)));
+    c.angles.push_back(float((10.0 + offset_deg) * core::kRadPerDeg + 0.01 * std::sin(2 * core::kPi * 0.1 * time)));
   }
   s.clips.push_back(c);
   return s;
@@ -52,7 +52,7 @@ TEST(MotionStats, DistributionsCorrelationsAndSpectraOfAKnownSource) {
   EXPECT_NEAR(st.dofs[0].max, 1.1, 0.01);
   EXPECT_NEAR(st.dofs[0].p50, 0.6, 0.05);
   // Speed of a sine: rms = A w / sqrt 2.
-  EXPECT_NEAR(st.dofs[2].speed_rms, 0.3 * 2 * kPi * 3.0 / std::sqrt(2.0), 0.05);
+  EXPECT_NEAR(st.dofs[2].speed_rms, 0.3 * 2 * core::kPi * 3.0 / std::sqrt(2.0), 0.05);
   // DIP follows PIP: correlation 1, and the named PIP-DIP pair says so.
   EXPECT_NEAR(st.correlation(0, 1), 1.0, 1e-6);
   bool pip_dip = false;
@@ -111,15 +111,15 @@ TEST(MotionStats, SourcesWithoutCommonDoFsAreRefused) {
   try {
     compare_motion(a, b, o);
     FAIL() << "no error";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("shares no joint name"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("other"), std::string::npos) << e.what();
   }
 }
 
 // A small session: truth = the synthetic source (4 DoFs), fused = truth with an invalid gap.
-Session session_of(const MotionSource& src, const std::string& name) {
-  Session s;
+io::Session session_of(const MotionSource& src, const std::string& name) {
+  io::Session s;
   s.subject = "S1";
   s.session = name;
   s.fps = src.clips[0].fps;
@@ -141,8 +141,8 @@ TEST(MotionStats, SessionsAndFoldersAreSources) {
   TempDir dir;
   const MotionSource src = synthetic();
   std::filesystem::create_directory(dir.file("set"));
-  write_session(dir.file("set/a.h5"), session_of(src, "a"));
-  write_session(dir.file("set/b.h5"), session_of(src, "b"));
+  io::write_session(dir.file("set/a.h5"), session_of(src, "a"));
+  io::write_session(dir.file("set/b.h5"), session_of(src, "b"));
   MotionStatsOptions o;
   const MotionSource one = load_motion_source(dir.file("set/a.h5"), o);
   EXPECT_EQ(one.angles, "truth");  // auto: truth when present
@@ -164,20 +164,20 @@ TEST(MotionStats, SessionsAndFoldersAreSources) {
 TEST(MotionStats, MotionFilesAreSources) {
   TempDir dir;
   const MotionSource src = synthetic();
-  MotionClip clip;
+  io::MotionClip clip;
   clip.source = "test";
   clip.fps = 60.0;
   clip.hand = "right";
   clip.joint_names = src.joint_names;
   clip.num_frames = src.clips[0].num_frames;
   clip.angles = src.clips[0].angles;
-  write_motion_file(dir.file("m.h5"), clip);
+  io::write_motion_file(dir.file("m.h5"), clip);
   const MotionSource m = load_motion_source(dir.file("m.h5"), MotionStatsOptions{});
   EXPECT_EQ(m.angles, "motion");
   EXPECT_EQ(m.num_frames(), 1200);
   EXPECT_EQ(m.joint_names, src.joint_names);
   // The same angles as a session: distance 0.
-  write_session(dir.file("s.h5"), session_of(src, "s"));
+  io::write_session(dir.file("s.h5"), session_of(src, "s"));
   const MotionStatsOptions o;
   const MotionComparison c = compare_motion(motion_stats(m, o),
                                             motion_stats(load_motion_source(dir.file("s.h5"), o), o), o);
@@ -198,9 +198,9 @@ TEST(MotionStats, BadSourcesNameTheFileAndTheProblem) {
   // Two sessions with other joint sets in one folder.
   std::filesystem::create_directory(dir.file("mixed"));
   MotionSource src = synthetic();
-  write_session(dir.file("mixed/a.h5"), session_of(src, "a"));
+  io::write_session(dir.file("mixed/a.h5"), session_of(src, "a"));
   src.joint_names[3] = "thumb9.x";
-  write_session(dir.file("mixed/b.h5"), session_of(src, "b"));
+  io::write_session(dir.file("mixed/b.h5"), session_of(src, "b"));
   e = error_of(dir.file("mixed"), o);
   EXPECT_NE(e.find("b.h5"), std::string::npos) << e;
   EXPECT_NE(e.find("joint names differ"), std::string::npos) << e;
@@ -209,12 +209,12 @@ TEST(MotionStats, BadSourcesNameTheFileAndTheProblem) {
   e = error_of(dir.file("mixed/a.h5"), bad);
   EXPECT_NE(e.find("angles = pred"), std::string::npos) << e;
   // A session without the asked angles.
-  Session s = session_of(synthetic(), "c");
+  io::Session s = session_of(synthetic(), "c");
   s.fused_angles.clear();
   s.fused_X_WH.clear();
   s.fused_valid.clear();
   s.fused_residual.clear();
-  write_session(dir.file("c.h5"), s);
+  io::write_session(dir.file("c.h5"), s);
   MotionStatsOptions fused;
   fused.angles = "fused";
   e = error_of(dir.file("c.h5"), fused);
@@ -223,8 +223,8 @@ TEST(MotionStats, BadSourcesNameTheFileAndTheProblem) {
 
 TEST(MotionStats, RunWritesTablesAndNotesMissingFigures) {
   TempDir dir;
-  write_session(dir.file("a.h5"), session_of(synthetic(), "a"));
-  write_session(dir.file("b.h5"), session_of(synthetic(20.0), "b"));
+  io::write_session(dir.file("a.h5"), session_of(synthetic(), "a"));
+  io::write_session(dir.file("b.h5"), session_of(synthetic(20.0), "b"));
   MotionStatsRun run;
   run.inputs = {dir.file("a.h5"), dir.file("b.h5")};
   run.out_dir = dir.file("out");
@@ -233,16 +233,16 @@ TEST(MotionStats, RunWritesTablesAndNotesMissingFigures) {
   ASSERT_TRUE(r.compared);
   EXPECT_NEAR(r.comparison.dofs[3].w1_deg, 20.0, 0.01);
   for (const char* f : {"dofs.csv", "quantiles.csv", "correlation_A.csv", "correlation_B.csv", "stats.json"})
-    EXPECT_TRUE(path_exists(dir.file("out/") + f)) << f;
+    EXPECT_TRUE(core::path_exists(dir.file("out/") + f)) << f;
   ASSERT_EQ(r.notes.size(), 1u);
   EXPECT_NE(r.notes[0].find("figures not drawn"), std::string::npos);
-  const std::string json = read_text_file(dir.file("out/stats.json"));
+  const std::string json = core::read_text_file(dir.file("out/stats.json"));
   EXPECT_NE(json.find("\"correlation_cmd\""), std::string::npos);
   const std::string text = format_motion_stats(r);
   EXPECT_NE(text.find("thumb1.x"), std::string::npos) << text;
   EXPECT_NE(text.find("coverage of A by B"), std::string::npos) << text;
   // The output folder holds files now: refused unless forced.
-  EXPECT_THROW(run_motion_stats(run), InputError);
+  EXPECT_THROW(run_motion_stats(run), core::InputError);
   run.force = true;
   EXPECT_NO_THROW(run_motion_stats(run));
 }

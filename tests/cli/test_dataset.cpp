@@ -32,8 +32,8 @@ using testing::run_cli;
 using testing::TempDir;
 
 // Frames [a, b) of a recording, time kept.
-MarkerRecording cut(const MarkerRecording& r, int64_t a, int64_t b) {
-  MarkerRecording o = r;
+io::MarkerRecording cut(const io::MarkerRecording& r, int64_t a, int64_t b) {
+  io::MarkerRecording o = r;
   const size_t M = size_t(r.num_markers());
   o.time.assign(r.time.begin() + a, r.time.begin() + b);
   o.p.assign(r.p.begin() + long(size_t(a) * M * 3), r.p.begin() + long(size_t(b) * M * 3));
@@ -47,10 +47,10 @@ struct Lab {
   TempDir dir;
   std::string tsv = testing::shared_data("qualisys-glove/recording.tsv");
   Lab() {
-    const MarkerRecording rec = read_marker_file(tsv);
+    const io::MarkerRecording rec = io::read_marker_file(tsv);
     fs::create_directories(dir.file("raw"));
-    write_marker_csv(dir.file("raw/a1.csv"), cut(rec, 0, 800));
-    write_c3d(dir.file("raw/a2.c3d"), cut(rec, 800, 1400));
+    io::write_marker_csv(dir.file("raw/a1.csv"), cut(rec, 0, 800));
+    io::write_c3d(dir.file("raw/a2.c3d"), cut(rec, 800, 1400));
     write_recipe(recipe_text());
   }
   std::string recipe_text(const std::string& extra_take = "") const {
@@ -69,7 +69,7 @@ struct Lab {
       << extra_take;
     return o.str();
   }
-  void write_recipe(const std::string& text) const { write_text_file_atomic(dir.file("dataset.toml"), text); }
+  void write_recipe(const std::string& text) const { core::write_text_file_atomic(dir.file("dataset.toml"), text); }
   std::string recipe() const { return dir.file("dataset.toml"); }
 };
 
@@ -86,22 +86,22 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   testing::CommandResult r = run_cli("dataset build " + lab.recipe() + " --out " + out + " --jobs 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("3 takes built, 0 up to date, 2 calibrations"));
-  const Manifest m = read_manifest(out);
+  const io::Manifest m = io::read_manifest(out);
   ASSERT_EQ(m.sessions.size(), 3u);
   EXPECT_EQ(m.sessions[0].file, "sessions/a1.h5");
   EXPECT_EQ(m.sessions[1].split, "val");
   EXPECT_EQ(m.sessions[2].subject, "B");
-  for (const ManifestEntry& e : m.sessions) {
-    const Session s = read_session(e.path);
+  for (const io::ManifestEntry& e : m.sessions) {
+    const io::Session s = io::read_session(e.path);
     EXPECT_TRUE(s.has_fused()) << e.file;
-    EXPECT_EQ(s.source, SessionSource::kRecorded);
+    EXPECT_EQ(s.source, io::SessionSource::kRecorded);
   }
   // The TSV take holds 40 <= t < 48 s of the file: 800 frames at 100 Hz.
-  EXPECT_EQ(read_session_info(m.sessions[2].path).num_frames, 800);
-  EXPECT_TRUE(path_exists(lab.dir.file("D/card.md")));
+  EXPECT_EQ(io::read_session_info(m.sessions[2].path).num_frames, 800);
+  EXPECT_TRUE(core::path_exists(lab.dir.file("D/card.md")));
   EXPECT_THAT(read_file(lab.dir.file("D/card.json")), HasSubstr("\"gap_p90_s\""));
   // The card links a page with a sample of each split (view/dataset_view.h).
-  EXPECT_TRUE(path_exists(lab.dir.file("D/view.html")));
+  EXPECT_TRUE(core::path_exists(lab.dir.file("D/view.html")));
   EXPECT_THAT(read_file(lab.dir.file("D/card.md")), HasSubstr("[test](view.html#test)"));
 
   // Nothing changed: nothing is redone, the manifest stays.
@@ -116,24 +116,24 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   // Another recipe may not build into (and clean up) this one's folder.
   std::string other = lab.recipe_text();
   other.replace(other.find("name = \"lab\""), 12, "name = \"xyz\"");
-  write_text_file_atomic(lab.dir.file("other.toml"), other);
+  core::write_text_file_atomic(lab.dir.file("other.toml"), other);
   r = run_cli("-q dataset build " + lab.dir.file("other.toml") + " --out " + out);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("holds dataset 'lab', built from another recipe than 'xyz'"));
 
   // A changed input of subject A redoes A's takes (one calibration over both), not B's.
-  const MarkerRecording rec = read_marker_file(lab.dir.file("raw/a1.csv"));
-  write_marker_csv(lab.dir.file("raw/a1.csv"), cut(rec, 0, 790));
+  const io::MarkerRecording rec = io::read_marker_file(lab.dir.file("raw/a1.csv"));
+  io::write_marker_csv(lab.dir.file("raw/a1.csv"), cut(rec, 0, 790));
   r = run_cli("dataset build " + lab.recipe() + " --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("2 takes built, 1 up to date, 1 calibrations"));
 
   // A session changed behind the build's back fails verify.
   {
-    Session s = read_session(m.sessions[2].path);
+    io::Session s = io::read_session(m.sessions[2].path);
     s.subject = "B";
     s.created_by = "someone else";
-    write_session(m.sessions[2].path, s);
+    io::write_session(m.sessions[2].path, s);
   }
   r = run_cli("dataset verify " + out);
   EXPECT_EQ(r.exit_code, 1);
@@ -142,25 +142,25 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   // Splits: by subject; by session with A in train and test leaks.
   r = run_cli("-q dataset split " + out + " --by subject --test A --out " + lab.dir.file("D/by_subject.toml"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Manifest bs = read_manifest(lab.dir.file("D/by_subject.toml"));
+  const io::Manifest bs = io::read_manifest(lab.dir.file("D/by_subject.toml"));
   EXPECT_EQ(bs.sessions[0].split, "test");
   EXPECT_EQ(bs.sessions[2].split, "train");
   r = run_cli("-q dataset split " + out + " --by session --test a2 --out " + lab.dir.file("D/leak.toml"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("the split leaks: subject 'A' is in train and test"));
-  EXPECT_FALSE(path_exists(lab.dir.file("D/leak.toml")));
+  EXPECT_FALSE(core::path_exists(lab.dir.file("D/leak.toml")));
   // ... unless the dataset's manifest allows it: then the re-split does too.
   {
     std::string text = read_file(lab.dir.file("D/manifest.toml"));
     const std::string no = "allow_subject_overlap = false";
     ASSERT_NE(text.find(no), std::string::npos) << text;
     text.replace(text.find(no), no.size(), "allow_subject_overlap = true");
-    write_text_file_atomic(lab.dir.file("D/allows_overlap.toml"), text);
+    core::write_text_file_atomic(lab.dir.file("D/allows_overlap.toml"), text);
   }
   r = run_cli("-q dataset split " + lab.dir.file("D/allows_overlap.toml") + " --by session --test a2 --out " +
               lab.dir.file("D/overlap_split.toml"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Manifest ov = read_manifest(lab.dir.file("D/overlap_split.toml"));
+  const io::Manifest ov = io::read_manifest(lab.dir.file("D/overlap_split.toml"));
   EXPECT_TRUE(ov.allow_subject_overlap);
   EXPECT_EQ(ov.sessions[1].split, "test");
   EXPECT_EQ(ov.sessions[0].split, "train");
@@ -170,20 +170,20 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   r = run_cli("-q dataset split " + out + " --by time --val-range 0.6:0.7 --test-range 0.7:1.0 --out " +
               lab.dir.file("D/by_time.toml"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Manifest bt = read_manifest(lab.dir.file("D/by_time.toml"));
+  const io::Manifest bt = io::read_manifest(lab.dir.file("D/by_time.toml"));
   EXPECT_TRUE(bt.allow_subject_overlap);  // every subject is in every split by construction
   ASSERT_EQ(bt.sessions.size(), 9u);      // 3 takes x (train, val, test)
   for (size_t i = 0; i < 3; ++i) {
-    const ManifestEntry &tr = bt.sessions[3 * i], &va = bt.sessions[3 * i + 1], &te = bt.sessions[3 * i + 2];
+    const io::ManifestEntry &tr = bt.sessions[3 * i], &va = bt.sessions[3 * i + 1], &te = bt.sessions[3 * i + 2];
     SCOPED_TRACE(tr.file);
     EXPECT_EQ(tr.split + va.split + te.split, "trainvaltest");
     EXPECT_EQ(tr.path, te.path);
     EXPECT_TRUE(std::isnan(tr.start_s) && std::isnan(te.end_s));  // the ends stay open
     EXPECT_EQ(tr.end_s, va.start_s);
     EXPECT_EQ(va.end_s, te.start_s);
-    const int64_t all = read_session_info(tr.path).num_frames;
-    const int64_t a = read_entry_session(tr).num_frames, b = read_entry_session(va).num_frames,
-                  c = read_entry_session(te).num_frames;
+    const int64_t all = io::read_session_info(tr.path).num_frames;
+    const int64_t a = io::read_entry_session(tr).num_frames, b = io::read_entry_session(va).num_frames,
+                  c = io::read_entry_session(te).num_frames;
     EXPECT_EQ(a + b + c, all);  // every frame in exactly one piece
     EXPECT_NEAR(double(b), 0.1 * double(all), 1.0);
     EXPECT_NEAR(double(c), 0.3 * double(all), 1.0);
@@ -196,17 +196,17 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
   r = run_cli("-q dataset split " + out + " --by time --val-range 0.6:0.7 --test-range 0.7:1.0 --gap-s 0.5 --out " +
               lab.dir.file("D/by_time_gap.toml"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Manifest bg = read_manifest(lab.dir.file("D/by_time_gap.toml"));
+  const io::Manifest bg = io::read_manifest(lab.dir.file("D/by_time_gap.toml"));
   ASSERT_EQ(bg.sessions.size(), 9u);
   for (size_t i = 0; i < 3; ++i) {
-    const ManifestEntry &tr = bg.sessions[3 * i], &va = bg.sessions[3 * i + 1], &te = bg.sessions[3 * i + 2];
+    const io::ManifestEntry &tr = bg.sessions[3 * i], &va = bg.sessions[3 * i + 1], &te = bg.sessions[3 * i + 2];
     EXPECT_NEAR(tr.end_s, bt.sessions[3 * i].end_s - 0.5, 1e-9);
     EXPECT_EQ(va.start_s, bt.sessions[3 * i + 1].start_s);
     EXPECT_NEAR(va.end_s, te.start_s - 0.5, 1e-9);
     EXPECT_EQ(te.start_s, bt.sessions[3 * i + 2].start_s);  // test keeps its frames
-    const Session info = read_session_info(tr.path);
-    const int64_t kept = read_entry_session(tr).num_frames + read_entry_session(va).num_frames +
-                         read_entry_session(te).num_frames;
+    const io::Session info = io::read_session_info(tr.path);
+    const int64_t kept = io::read_entry_session(tr).num_frames + io::read_entry_session(va).num_frames +
+                         io::read_entry_session(te).num_frames;
     EXPECT_NEAR(double(info.num_frames - kept), 2 * 0.5 * info.fps, 2.0);
   }
   // A gap that swallows a piece: one line naming it.
@@ -214,14 +214,14 @@ TEST(DatasetCommand, BuildsRebuildsNothingVerifiesAndSplits) {
               lab.dir.file("D/gap_too_long.toml"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("holds no frame after the --gap-s"));
-  EXPECT_FALSE(path_exists(lab.dir.file("D/gap_too_long.toml")));
+  EXPECT_FALSE(core::path_exists(lab.dir.file("D/gap_too_long.toml")));
   // Overlapping parts would put frames in two splits: one line, nothing written.
   r = run_cli("dataset split " + out + " --by time --val-range 0.6:0.8 --test-range 0.7:1.0 --out " +
               lab.dir.file("D/overlap.toml"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("--test-range: 0.7:1.0 overlaps --val-range 0.6:0.8"));
   EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
-  EXPECT_FALSE(path_exists(lab.dir.file("D/overlap.toml")));
+  EXPECT_FALSE(core::path_exists(lab.dir.file("D/overlap.toml")));
 }
 
 // The new-user path end to end: takes -> dataset -> a marker-only model and a two-network
@@ -238,7 +238,7 @@ TEST(DatasetCommand, TakesToTrainedEvaluatedAndExportedModels) {
       for (size_t at = header.find(from[k]); at != std::string::npos; at = header.find(from[k], at))
         header.replace(at, 2, to[k]);
     ASSERT_NE(header.find("-X"), std::string::npos) << header;
-    write_text_file_atomic(lab.dir.file("raw/a1.csv"), header + text.substr(eol));
+    core::write_text_file_atomic(lab.dir.file("raw/a1.csv"), header + text.substr(eol));
   }
   const std::string data = lab.dir.file("D");
   testing::CommandResult r = run_cli("dataset build " + lab.recipe() + " --out " + data + " --jobs 2");
@@ -258,13 +258,13 @@ TEST(DatasetCommand, TakesToTrainedEvaluatedAndExportedModels) {
     r = run_cli("evaluate --model " + run + " --dataset " + data +
                 " --scenario per-frame-k1 --no-reference --no-ik --no-figures --out " + report);
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    EXPECT_TRUE(path_exists(report + "/report.json"));
+    EXPECT_TRUE(core::path_exists(report + "/report.json"));
     const std::string joints = read_file(report + "/joints.csv");
     // A marker-only model scores markers only; the two-network model has joint rows too.
     EXPECT_EQ(joints.find("model (tracker)") != std::string::npos, c.name == "both") << joints;
     r = run_cli("export --run " + run + " --out " + run + ".pt");
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    EXPECT_TRUE(path_exists(run + ".pt"));
+    EXPECT_TRUE(core::path_exists(run + ".pt"));
   }
 }
 
@@ -273,8 +273,8 @@ TEST(DatasetCommand, TakesToTrainedEvaluatedAndExportedModels) {
 TEST(DatasetCommand, GloveTakesAreFusedWithTheirBvh) {
   TempDir dir;
   fs::create_directories(dir.file("raw"));
-  const HandModel& hand = testing::reference_hand();
-  std::vector<Session> truth;
+  const hand::HandModel& hand = testing::reference_hand();
+  std::vector<io::Session> truth;
   for (const char* take : {"g1", "g2"}) {
     testing::KinematicSessionOptions ko;
     ko.subject = "G";
@@ -294,8 +294,8 @@ TEST(DatasetCommand, GloveTakesAreFusedWithTheirBvh) {
           return X;
         },
         [](int64_t t, int m) { return m == 5 && t >= 100 && t < 120; }));  // the index tip hidden
-    write_marker_csv(dir.file(std::string("raw/") + take + ".csv"), testing::marker_recording_of(truth.back()));
-    write_bvh(dir.file(std::string("raw/") + take + ".bvh"), testing::glove_recording_of(truth.back()));
+    io::write_marker_csv(dir.file(std::string("raw/") + take + ".csv"), testing::marker_recording_of(truth.back()));
+    io::write_bvh(dir.file(std::string("raw/") + take + ".bvh"), testing::glove_recording_of(truth.back()));
   }
   // The same takes with and without their glove files: the glove must come in and help.
   const auto recipe = [&](bool glove) {
@@ -313,7 +313,7 @@ TEST(DatasetCommand, GloveTakesAreFusedWithTheirBvh) {
   struct Score {
     double mean_err_deg = 0.0, worst_glove_deg = 0.0;
   };
-  const auto score = [&](const Session& s, const Session& truth_s) {
+  const auto score = [&](const io::Session& s, const io::Session& truth_s) {
     Score sc;
     const int J = s.num_joints();
     int64_t valid = 0;
@@ -328,8 +328,8 @@ TEST(DatasetCommand, GloveTakesAreFusedWithTheirBvh) {
     sc.mean_err_deg *= 180.0 / M_PI / double(std::max<int64_t>(valid, 1) * J);
     return sc;
   };
-  write_text_file_atomic(dir.file("glove.toml"), recipe(true));
-  write_text_file_atomic(dir.file("markers.toml"), recipe(false));
+  core::write_text_file_atomic(dir.file("glove.toml"), recipe(true));
+  core::write_text_file_atomic(dir.file("markers.toml"), recipe(false));
   testing::CommandResult r = run_cli("dataset build " + dir.file("glove.toml") + " --out " + dir.file("G") + " --no-card");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("2 takes built, 0 up to date, 1 calibrations"));
@@ -340,8 +340,8 @@ TEST(DatasetCommand, GloveTakesAreFusedWithTheirBvh) {
   for (int i = 0; i < 2; ++i) {
     const std::string take = i == 0 ? "g1" : "g2";
     SCOPED_TRACE(take);
-    const Session s = read_session(dir.file("G/sessions/" + take + ".h5"));
-    const Session m = read_session(dir.file("M/sessions/" + take + ".h5"));
+    const io::Session s = io::read_session(dir.file("G/sessions/" + take + ".h5"));
+    const io::Session m = io::read_session(dir.file("M/sessions/" + take + ".h5"));
     EXPECT_EQ(s.sensor_names, hand.sensor_names());  // the glove came in
     EXPECT_EQ(m.num_sensors(), 0);
     ASSERT_TRUE(s.has_fused() && m.has_fused());
@@ -365,20 +365,20 @@ TEST(DatasetCommand, ShardedBuildMergedEqualsSingleBuild) {
   testing::CommandResult r = run_cli("dataset build " + lab.recipe() + " --out " + a + " --shard 1/2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("dataset merge"));
-  EXPECT_FALSE(path_exists(a + "/manifest.toml"));
+  EXPECT_FALSE(core::path_exists(a + "/manifest.toml"));
   // Merging before every shard ran names the missing take and writes nothing.
   r = run_cli("-q dataset merge " + lab.recipe() + " " + a + " --out " + merged);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("take 'a2' is not built"));
-  EXPECT_FALSE(path_exists(lab.dir.file("merged")));
+  EXPECT_FALSE(core::path_exists(lab.dir.file("merged")));
   ASSERT_EQ(run_cli("-q dataset build " + lab.recipe() + " --out " + b + " --shard 2/2").exit_code, 0);
   r = run_cli("-q dataset merge " + lab.recipe() + " " + a + " " + b + " --out " + merged);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(read_file(merged + "/manifest.toml"), read_file(single + "/manifest.toml"));
   EXPECT_EQ(read_file(merged + "/card.json"), read_file(single + "/card.json"));
   for (const char* take : {"a1", "a2", "b1"}) {
-    const Session x = read_session(single + "/sessions/" + take + ".h5");
-    const Session y = read_session(merged + "/sessions/" + take + ".h5");
+    const io::Session x = io::read_session(single + "/sessions/" + take + ".h5");
+    const io::Session y = io::read_session(merged + "/sessions/" + take + ".h5");
     EXPECT_EQ(x.fused_angles, y.fused_angles) << take;
     EXPECT_EQ(x.fused_valid, y.fused_valid) << take;
     EXPECT_EQ(x.markers_visible, y.markers_visible) << take;  // (p_W holds NaN: compare bytes)
@@ -451,18 +451,18 @@ TEST(DatasetCommand, BadRecipesAreOneLineErrorsThatWriteNothing) {
     EXPECT_THAT(r.output, StartsWith("fingertrack: error: " + lab.recipe() + ":")) << r.output;
     EXPECT_THAT(r.output, HasSubstr(c.message));
     EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
-    EXPECT_FALSE(path_exists(out)) << c.message;
+    EXPECT_FALSE(core::path_exists(out)) << c.message;
   }
   // A take whose markers do not fit the model fails at import: the recipe line is named and
   // no folder is left.
-  write_text_file_atomic(lab.dir.file("raw/bad.csv"), "time,foo X,foo Y,foo Z\n0,1,2,3\n0.01,1,2,3\n0.02,1,2,3\n");
+  core::write_text_file_atomic(lab.dir.file("raw/bad.csv"), "time,foo X,foo Y,foo Z\n0,1,2,3\n0.01,1,2,3\n0.02,1,2,3\n");
   lab.write_recipe(good + "[[takes]]\nname = \"x\"\nmarkers = \"raw/bad.csv\"\nsubject = \"A\"\nsplit = \"train\"\n");
   const testing::CommandResult r = run_cli("-q dataset build " + lab.recipe() + " --out " + out);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, StartsWith("fingertrack: error: " + lab.recipe() + ":"));
   EXPECT_THAT(r.output, HasSubstr("take 'x': "));
   EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
-  EXPECT_FALSE(path_exists(out));
+  EXPECT_FALSE(core::path_exists(out));
 }
 
 TEST(DatasetCommand, ShippedRecipesParse) {
@@ -478,22 +478,22 @@ TEST(DatasetCommand, ATestOnlySimulatedRecipeRebuildsWhenABaseChanges) {
   // test-only scenario; fusion without calibration keeps it quick.
   TempDir dir;
   auto write_mid = [&](double tremor) {
-    write_text_file_atomic(dir.file("mid.toml"), "base = \"" + testing::config_path("sim/shift/fast.toml") +
+    core::write_text_file_atomic(dir.file("mid.toml"), "base = \"" + testing::config_path("sim/shift/fast.toml") +
                                                      "\"\n[motion]\ntremor_deg = " + std::to_string(tremor) + "\n");
   };
   write_mid(0.5);
-  write_text_file_atomic(dir.file("child.toml"),
+  core::write_text_file_atomic(dir.file("child.toml"),
                          "base = \"mid.toml\"\n[dataset]\ntest_minutes = 0.2\nsession_minutes = 0.1\n");
-  write_text_file_atomic(dir.file("dataset.toml"),
+  core::write_text_file_atomic(dir.file("dataset.toml"),
                          "name = \"tiny-shift\"\n[simulate]\nscenario = \"child.toml\"\n"
                          "[fusion]\ncalibrate = false\ncompare = false\nestimate_offset = false\n");
   const std::string out = dir.file("D");
   testing::CommandResult r = run_cli("dataset build " + dir.file("dataset.toml") + " --out " + out + " --jobs 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("2 takes built, 0 up to date"));
-  const Manifest m = read_manifest(out);
+  const io::Manifest m = io::read_manifest(out);
   ASSERT_EQ(m.sessions.size(), 2u);
-  for (const ManifestEntry& e : m.sessions) {
+  for (const io::ManifestEntry& e : m.sessions) {
     EXPECT_EQ(e.split, "test") << e.file;
     EXPECT_EQ(e.subject, "S4") << e.file;
   }

@@ -27,7 +27,7 @@ TEST(Export, FromReference) {
   EXPECT_THAT(r.output, HasSubstr("marker network  27-200-150-200-27 (mlp, contract stateless)"));
   EXPECT_THAT(r.output, HasSubstr("joint network   27-200-200-200-26, 26 angles (rad)"));
   EXPECT_THAT(r.output, HasSubstr("hand model      stored"));
-  EXPECT_TRUE(path_exists(dir.file("ref.pt")));
+  EXPECT_TRUE(core::path_exists(dir.file("ref.pt")));
   // inspect reads the file back and prints the same description.
   const auto inspected = run_cli("inspect " + dir.file("ref.pt"));
   ASSERT_EQ(inspected.exit_code, 0) << inspected.output;
@@ -57,7 +57,7 @@ TEST(Export, FromReference) {
   std::sort(names.begin(), names.end());
   EXPECT_EQ(names, (std::vector<std::string>{"bare.pt", "ref.pt"}));
   // A file that is not a model: one line naming it.
-  write_text_file_atomic(dir.file("junk.pt"), "not a model");
+  core::write_text_file_atomic(dir.file("junk.pt"), "not a model");
   const auto junk = run_cli("inspect " + dir.file("junk.pt"));
   EXPECT_EQ(junk.exit_code, 1);
   EXPECT_THAT(junk.output, HasSubstr(dir.file("junk.pt")));
@@ -71,7 +71,7 @@ TEST(Export, InspectUpgradesAFileWithoutPlainWeights) {
   auto r = run_cli("-q export --from-reference " + testing::shared_data("pavllo2018") + " --out " + dir.file("new.pt"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string script = dir.file("strip.py");
-  write_text_file_atomic(script, R"(import json, sys, zipfile
+  core::write_text_file_atomic(script, R"(import json, sys, zipfile
 src, dst = sys.argv[1], sys.argv[2]
 with zipfile.ZipFile(src) as zi, zipfile.ZipFile(dst, "w") as zo:
     for info in zi.infolist():
@@ -117,7 +117,7 @@ TEST(Export, BadInvocationsAreOneLineErrors) {
   r = run_cli("export --run " + dir.path() + " --out " + dir.file("m.pt"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("fingertrack: error: "));
-  EXPECT_FALSE(path_exists(dir.file("m.pt")));
+  EXPECT_FALSE(core::path_exists(dir.file("m.pt")));
 }
 
 }  // namespace

@@ -29,7 +29,7 @@ TEST(FuseCommand, ImportStoresTheDeclaredCalibrationPose) {
   const std::string out = dir.file("take.h5");
   const testing::CommandResult r = run_cli(import_args(out) + " --calibration-pose 0.5:2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Session s = read_session_info(out);
+  const io::Session s = io::read_session_info(out);
   ASSERT_TRUE(s.has_calibration_pose());
   EXPECT_EQ(s.calibration_pose_begin_s, 0.5);
   EXPECT_EQ(s.calibration_pose_end_s, 2.0);
@@ -48,7 +48,7 @@ TEST(FuseCommand, BadCalibrationPoseIsAOneLineErrorAndWritesNothing) {
     EXPECT_EQ(r.exit_code, 1) << bad;
     EXPECT_THAT(r.output, StartsWith("fingertrack: error: --calibration-pose: expected BEGIN:END"));
     EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
-    EXPECT_FALSE(path_exists(out)) << bad;
+    EXPECT_FALSE(core::path_exists(out)) << bad;
   }
   const testing::CommandResult r = run_cli("-q fuse " + out + " --calibration-pose 0:1");
   EXPECT_EQ(r.exit_code, 1);
@@ -58,24 +58,24 @@ TEST(FuseCommand, BadCalibrationPoseIsAOneLineErrorAndWritesNothing) {
 TEST(FuseCommand, ImportRefusesExistingSummaryMissingFolderAndUnusableFusion) {
   TempDir dir;
   const std::string out = dir.file("take.h5");
-  write_text_file_atomic(dir.file("take.fusion.json"), "precious");
+  core::write_text_file_atomic(dir.file("take.fusion.json"), "precious");
   testing::CommandResult r = run_cli(import_args(out));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("take.fusion.json: exists already"));
-  EXPECT_EQ(read_text_file(dir.file("take.fusion.json")), "precious");
+  EXPECT_EQ(core::read_text_file(dir.file("take.fusion.json")), "precious");
   r = run_cli(import_args(dir.file("nodir/take.h5")));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("does not exist"));
   // The real recording as a CSV in metres, read as mm: a hand 1000x too small, which the
   // calibration can only fit with scales on their bounds: refused, nothing written.
-  write_marker_csv(dir.file("take.csv"), read_qualisys_tsv(testing::shared_data("qualisys-glove/recording.tsv")));
+  io::write_marker_csv(dir.file("take.csv"), io::read_qualisys_tsv(testing::shared_data("qualisys-glove/recording.tsv")));
   const std::string csv_args = "-q fuse --markers " + dir.file("take.csv") + " --hand " +
                                testing::config_path("hand/qualisys-glove13.toml") + " --map " +
                                testing::config_path("map/qualisys-glove13.toml") + " --no-compare --out ";
   r = run_cli(csv_args + dir.file("mm.h5") + " --units mm");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("calibration put a bone scale on its bound"));
-  EXPECT_FALSE(path_exists(dir.file("mm.h5")));
+  EXPECT_FALSE(core::path_exists(dir.file("mm.h5")));
   r = run_cli(import_args(dir.file("tsv.h5")) + " --units mm");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("--units applies to CSV tables only"));
@@ -90,7 +90,7 @@ TEST(FuseCommand, ImportWithoutMapWhenTheNamesMatch) {
       run_cli("-q fuse --markers " + testing::shared_data("qualisys-glove/recording.tsv") + " --hand " +
               testing::config_path("hand/qualisys-glove13.toml") + " --out " + out + " --no-compare");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Session s = read_session_info(out);
+  const io::Session s = io::read_session_info(out);
   EXPECT_EQ(s.num_markers(), 13);
   // A model whose marker names the recording lacks: one line naming them and --map.
   const std::string pavllo = testing::config_path("hand/pavllo2018.toml");
@@ -100,7 +100,7 @@ TEST(FuseCommand, ImportWithoutMapWhenTheNamesMatch) {
   EXPECT_THAT(bad.output, HasSubstr("hand-model markers the recording lacks (9): LEHAR"));
   EXPECT_THAT(bad.output, HasSubstr("--map MAP.toml"));
   EXPECT_EQ(bad.output.find('\n'), bad.output.size() - 1) << bad.output;
-  EXPECT_FALSE(path_exists(dir.file("b.h5")));
+  EXPECT_FALSE(core::path_exists(dir.file("b.h5")));
 }
 
 }  // namespace

@@ -19,7 +19,7 @@ using testing::TempDir;
 
 TEST(Inspect, SessionFile) {
   TempDir dir;
-  write_session(dir.file("s.h5"), testing::make_fixture_session());
+  io::write_session(dir.file("s.h5"), testing::make_fixture_session());
   const auto r = run_cli("inspect " + dir.file("s.h5"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr(dir.file("s.h5")));
@@ -40,10 +40,10 @@ TEST(Inspect, SessionFile) {
 
 TEST(Inspect, DeclaredCalibrationPoseIsShown) {
   TempDir dir;
-  Session s = testing::make_fixture_session();
+  io::Session s = testing::make_fixture_session();
   s.calibration_pose_begin_s = 0.5;
   s.calibration_pose_end_s = 3.0;
-  write_session(dir.file("s.h5"), s);
+  io::write_session(dir.file("s.h5"), s);
   const auto r = run_cli("inspect " + dir.file("s.h5"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("calibration pose 0.500 .. 3.000 s"));
@@ -51,10 +51,10 @@ TEST(Inspect, DeclaredCalibrationPoseIsShown) {
 
 TEST(Inspect, HandModelNameComesFromTheModelTable) {
   TempDir dir;
-  Session s = testing::make_fixture_session();
+  io::Session s = testing::make_fixture_session();
   // A bone's name earlier in the text is not the model's name.
   s.hand_model = "# names = \"no\"\n[[bone]]\nname = \"wrist\"\n[model]\nnames = 1\nname = \"mine\"\n";
-  write_session(dir.file("s.h5"), s);
+  io::write_session(dir.file("s.h5"), s);
   const auto r = run_cli("inspect " + dir.file("s.h5"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("hand model       mine ("));
@@ -65,7 +65,7 @@ TEST(Inspect, MarkersOnlySessionListsOnlyItsGroups) {
   testing::FixtureOptions o;
   o.sensors = o.truth = o.fused = o.pred = false;
   o.frames = 50;
-  write_session(dir.file("s.h5"), testing::make_fixture_session(o));
+  io::write_session(dir.file("s.h5"), testing::make_fixture_session(o));
   const auto r = run_cli("inspect " + dir.file("s.h5") + " --short 0.1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("groups           markers\n"));
@@ -79,17 +79,17 @@ class InspectDataset : public ::testing::Test {
   void SetUp() override {
     testing::FixtureOptions o;
     o.frames = 120;
-    Manifest m;
+    io::Manifest m;
     m.name = "tiny";
     const char* splits[] = {"train", "val", "test"};
     for (int i = 0; i < 3; ++i) {
-      Session s = testing::make_fixture_session(o);
+      io::Session s = testing::make_fixture_session(o);
       s.subject = "S" + std::to_string(i + 1);
       s.session = s.subject + "_01";
-      write_session(dir_.file(s.session + ".h5"), s);
+      io::write_session(dir_.file(s.session + ".h5"), s);
       m.sessions.push_back({s.session + ".h5", "", s.subject, splits[i]});
     }
-    write_manifest(dir_.path(), m);
+    io::write_manifest(dir_.path(), m);
   }
   TempDir dir_;
 };
@@ -109,7 +109,7 @@ TEST_F(InspectDataset, FolderAndManifestFile) {
 }
 
 TEST_F(InspectDataset, BrokenSessionIsListedAndFailsTheCommand) {
-  write_text_file_atomic(dir_.file("S2_01.h5"), "garbage");
+  core::write_text_file_atomic(dir_.file("S2_01.h5"), "garbage");
   const auto r = run_cli("inspect " + dir_.path());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_THAT(r.output, HasSubstr("ERROR " + dir_.file("S2_01.h5") + ": not an HDF5 file"));
@@ -123,7 +123,7 @@ TEST(Inspect, BadInputIsAOneLineError) {
   auto r = run_cli("inspect " + dir.file("missing.h5"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.output, "fingertrack: error: " + dir.file("missing.h5") + ": file not found\n");
-  write_text_file_atomic(dir.file("x.h5"), "not hdf5");
+  core::write_text_file_atomic(dir.file("x.h5"), "not hdf5");
   r = run_cli("inspect " + dir.file("x.h5"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("not an HDF5 file"));

@@ -39,7 +39,7 @@ TEST(ModelCommand, CheckListsTheModel) {
   EXPECT_THAT(bad.output, HasSubstr("num_poses = 0"));
   EXPECT_EQ(bad.output.find('\n'), bad.output.size() - 1) << bad.output;
   TempDir dir;
-  write_text_file_atomic(dir.file("bad.toml"), "[model]\nname = \"x\"\nhand = \"left\"\n[[bone]]\nname = \"hand\"\nlength = 3\n");
+  core::write_text_file_atomic(dir.file("bad.toml"), "[model]\nname = \"x\"\nhand = \"left\"\n[[bone]]\nname = \"hand\"\nlength = 3\n");
   const auto b = run_cli("model check " + dir.file("bad.toml"));
   EXPECT_EQ(b.exit_code, 1);
   EXPECT_THAT(b.output, HasSubstr("bad.toml"));
@@ -52,7 +52,7 @@ TEST(ModelCommand, MirrorWritesTheOtherHand) {
   auto r = run_cli("model mirror " + testing::config_path("hand/qualisys-glove13.toml") + " --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("mirrored into qualisys-glove13-left (left hand)"));
-  const HandModel left = HandModel::load(out);
+  const hand::HandModel left = hand::HandModel::load(out);
   EXPECT_EQ(left.hand_side(), "left");
   const auto c = run_cli("model check " + out + " --no-observability");
   EXPECT_THAT(c.output, HasSubstr("checks: ok"));
@@ -61,7 +61,7 @@ TEST(ModelCommand, MirrorWritesTheOtherHand) {
   EXPECT_THAT(r.output, HasSubstr("exists"));
   r = run_cli("model mirror " + out + " --out " + dir.file("right.toml") + " --name back");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(HandModel::load(dir.file("right.toml")).name(), "back");
+  EXPECT_EQ(hand::HandModel::load(dir.file("right.toml")).name(), "back");
 }
 
 TEST(ModelCommand, ShowWritesAPng) {
@@ -69,7 +69,7 @@ TEST(ModelCommand, ShowWritesAPng) {
   const std::string out = dir.file("rest.png");
   auto r = run_cli("model show " + testing::config_path("hand/pavllo2018.toml") + " --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const std::string png = read_text_file(out);
+  const std::string png = core::read_text_file(out);
   EXPECT_EQ(png.substr(1, 3), "PNG");
   EXPECT_GT(png.size(), size_t(3 * 420 * 444 * 3));  // stored blocks: at least the raw pixels
   r = run_cli("model show " + testing::config_path("hand/pavllo2018.toml") + " --out " + out);
@@ -89,7 +89,7 @@ TEST(ModelCommand, FitTheRealRecordingAndUseTheResult) {
   // The take holds no flat hand and no calibration pose is given: said, with what to do.
   EXPECT_THAT(r.output, HasSubstr("warning: no flat-hand frame in "));
   EXPECT_THAT(r.output, HasSubstr("--calibration-pose BEGIN:END"));
-  const HandModel fitted = HandModel::load(out);
+  const hand::HandModel fitted = hand::HandModel::load(out);
   EXPECT_EQ(fitted.name(), "qualisys-glove13-S1");
   EXPECT_EQ(fitted.num_dofs(), 26);
   const auto c = run_cli("model check " + out);

@@ -24,7 +24,7 @@ TEST(MotionStatsCommand, ComparesTwoSimulatedDatasets) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("correlation matrix distance"));
   EXPECT_THAT(r.output, HasSubstr("index2.y~index3.y"));
-  EXPECT_TRUE(path_exists(dir.file("out/stats.json")));
+  EXPECT_TRUE(core::path_exists(dir.file("out/stats.json")));
   // One source: its own table.
   const auto one = run_cli("motion stats " + dir.file("a"));
   ASSERT_EQ(one.exit_code, 0) << one.output;

@@ -66,11 +66,11 @@ TEST(Simulate, BadConfigsAreOneLineErrorsNamingFileKeyAndRule) {
       "\"S3\"\n[[subjects]]\nname = \"S4\"\n";
   const std::string head = "hand_model = \"" + testing::config_path("hand/pavllo2018.toml") +
                            "\"\n[motion]\ngestures = \"\"\ngesture_fraction = 0.0\n";
-  write_text_file_atomic(dir.file("key.toml"), head + "colour = 3\n" + subjects);
+  core::write_text_file_atomic(dir.file("key.toml"), head + "colour = 3\n" + subjects);
   expect_one_line_error(run_cli("simulate --config " + dir.file("key.toml") + " --out " +
                                 dir.file("out")),
                         dir.file("key.toml") + ":5: unknown key 'motion.colour'");
-  write_text_file_atomic(dir.file("rule.toml"), head + "[optics]\nnoise_mm = -1\n" + subjects);
+  core::write_text_file_atomic(dir.file("rule.toml"), head + "[optics]\nnoise_mm = -1\n" + subjects);
   expect_one_line_error(run_cli("simulate --config " + dir.file("rule.toml") + " --out " +
                                 dir.file("out")),
                         dir.file("rule.toml") + ": optics.noise_mm = -1: must be in [0, 50]");
@@ -80,21 +80,21 @@ TEST(Simulate, BadConfigsAreOneLineErrorsNamingFileKeyAndRule) {
   expect_one_line_error(run_cli("simulate --config " + testing::config_path("sim/default.toml") +
                                 " --minutes 0 --out " + dir.file("out")),
                         "--minutes: must be > 0");
-  EXPECT_FALSE(path_exists(dir.file("out")));  // nothing was created for a refused run
+  EXPECT_FALSE(core::path_exists(dir.file("out")));  // nothing was created for a refused run
 }
 
 TEST(Simulate, OutputFolderHoldingFilesIsRefusedUnlessForced) {
   TempDir dir;
   const std::string out = dir.file("out");
   fs::create_directories(out);
-  write_text_file_atomic(out + "/notes.txt", "mine");
+  core::write_text_file_atomic(out + "/notes.txt", "mine");
   const std::string cmd =
       "-q simulate --config " + testing::config_path("sim/default.toml") + " --out " + out + kSmall;
   expect_one_line_error(run_cli(cmd), "output directory holds other files; use --force");
   EXPECT_EQ(files_in(out), (std::set<std::string>{"notes.txt"}));
   const auto forced = run_cli(cmd + " --force");
   ASSERT_EQ(forced.exit_code, 0) << forced.output;
-  EXPECT_TRUE(path_exists(out + "/manifest.toml"));
+  EXPECT_TRUE(core::path_exists(out + "/manifest.toml"));
   EXPECT_EQ(bytes_of(out + "/notes.txt"), "mine");
   // An empty existing folder is fine without --force.
   fs::create_directories(dir.file("empty"));

@@ -31,8 +31,8 @@ class Track : public ::testing::Test {
     ASSERT_EQ(r.exit_code, 0) << r.output;
     // 1.5 s at 100 Hz of the hand model moving, the index tip (LMIF) hidden for 0.3 s and
     // all but two markers hidden for 5 frames.
-    const HandModel hand = HandModel::load(hand_path);
-    HandData d = hand.make_data();
+    const hand::HandModel hand = hand::HandModel::load(hand_path);
+    hand::HandData d = hand.make_data();
     rec_.names = hand.marker_names();
     rec_.rate_hz = 100.0;
     rec_.resize(150);
@@ -53,12 +53,12 @@ class Track : public ::testing::Test {
           rec_.set(t, m, d.p_WM.col(m).cast<float>());
       }
     }
-    write_marker_csv(dir_.file("rec.csv"), rec_);
+    io::write_marker_csv(dir_.file("rec.csv"), rec_);
   }
   std::string model() const { return dir_.file("ref.pt"); }
 
   TempDir dir_;
-  MarkerRecording rec_;
+  io::MarkerRecording rec_;
   std::vector<Eigen::Isometry3d> truth_X_;
 };
 
@@ -69,23 +69,23 @@ TEST_F(Track, CsvToBvhAndSession) {
   EXPECT_THAT(r.output, HasSubstr("150 frames: 145 tracked, 5 held, 0 before the first pose"));
   EXPECT_THAT(r.output, HasSubstr("tracker time per frame: median"));
 
-  const GloveRecording bvh = read_bvh(dir_.file("anim.bvh"));
+  const io::GloveRecording bvh = io::read_bvh(dir_.file("anim.bvh"));
   ASSERT_EQ(bvh.num_frames(), 150);
   EXPECT_NEAR(bvh.frame_time_s, 0.01, 1e-9);
   EXPECT_EQ(bvh.joints[0].name, "hand");
   EXPECT_GE(bvh.joint_index("index3"), 0);
   EXPECT_GE(bvh.joint_index("thumb3"), 0);
-  const Session s = read_session(dir_.file("pred.h5"));
+  const io::Session s = io::read_session(dir_.file("pred.h5"));
   ASSERT_EQ(s.num_frames, 150);
   ASSERT_TRUE(s.has_pred());
   EXPECT_EQ(s.num_joints(), 26);
   EXPECT_EQ(s.marker_names, rec_.names);
   for (int t : {0, 50, 120}) {
     // Wrist pose: the BVH root, the session's /pred/X_WH and the truth agree.
-    const Eigen::Isometry3d X = pose_from_array7(&s.pred_X_WH[size_t(t) * 7]);
+    const Eigen::Isometry3d X = core::pose_from_array7(&s.pred_X_WH[size_t(t) * 7]);
     EXPECT_LT((X.translation() - truth_X_[t].translation()).norm(), 0.003) << t;
     EXPECT_LT((bvh.translation(t, 0) - X.translation()).norm(), 1e-5) << t;
-    EXPECT_LT(rotation_angle_between(bvh.rotation(t, 0), Eigen::Quaterniond(X.linear())), 1e-4) << t;
+    EXPECT_LT(core::rotation_angle_between(bvh.rotation(t, 0), Eigen::Quaterniond(X.linear())), 1e-4) << t;
     for (int j = 0; j < 26; ++j) EXPECT_TRUE(std::isfinite(s.pred_angles[size_t(t) * 26 + j]));
   }
   // The hidden index tip is filled (hidden in /markers/visible, flagged as predicted) and close
@@ -109,7 +109,7 @@ TEST_F(Track, CsvOutputIsTheTrackerInput) {
                    dir_.file("a.h5"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("wrote " + dir_.file("fed.csv")));
-  const MarkerRecording fed = read_marker_csv(dir_.file("fed.csv"));
+  const io::MarkerRecording fed = io::read_marker_csv(dir_.file("fed.csv"));
   EXPECT_EQ(fed.names, rec_.names);  // the model's order (the reference glove's)
   ASSERT_EQ(fed.num_frames(), rec_.num_frames());
   int64_t hidden_more = 0;
@@ -122,7 +122,7 @@ TEST_F(Track, CsvOutputIsTheTrackerInput) {
   EXPECT_GT(hidden_more, 0);
   r = run_cli("track --model " + model() + " --in " + dir_.file("fed.csv") + " --h5 " + dir_.file("b.h5"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Session a = read_session(dir_.file("a.h5")), b = read_session(dir_.file("b.h5"));
+  const io::Session a = io::read_session(dir_.file("a.h5")), b = io::read_session(dir_.file("b.h5"));
   ASSERT_EQ(a.pred_angles.size(), b.pred_angles.size());
   for (size_t i = 0; i < a.pred_angles.size(); ++i)
     ASSERT_TRUE(a.pred_angles[i] == b.pred_angles[i] || (std::isnan(a.pred_angles[i]) && std::isnan(b.pred_angles[i]))) << i;
@@ -143,16 +143,16 @@ TEST_F(Track, CsvOutputIsTheTrackerInput) {
 TEST_F(Track, MarkerOnlyModelWritesPredWithoutAngles) {
   // Two complete-marker sessions of the same hand model (no truth, no fusion), trained small.
   std::filesystem::create_directories(dir_.file("data"));
-  Manifest m;
+  io::Manifest m;
   m.name = "markers";
   testing::KinematicSessionOptions ko;
   ko.truth = false;
-  ko.source = SessionSource::kRecorded;
+  ko.source = io::SessionSource::kRecorded;
   for (const char* split : {"train", "val"}) {
     ko.subject = split == std::string("train") ? "S1" : "S2";
     ko.name = ko.subject + "_01";
     const double phase = ko.subject == "S1" ? 0.0 : 1.0;
-    const Session s = testing::make_kinematic_session(
+    const io::Session s = testing::make_kinematic_session(
         testing::reference_hand(), ko,
         [&](double t, double* q) {
           for (int k = 0; k < testing::reference_hand().num_dofs(); ++k) q[k] = 0.2 + 0.15 * std::sin(3.0 * t + k + phase);
@@ -164,14 +164,14 @@ TEST_F(Track, MarkerOnlyModelWritesPredWithoutAngles) {
           return X;
         },
         [](int64_t, int) { return false; });
-    write_session(dir_.file("data/" + ko.name + ".h5"), s);
-    ManifestEntry e;
+    io::write_session(dir_.file("data/" + ko.name + ".h5"), s);
+    io::ManifestEntry e;
     e.file = ko.name + ".h5";
     e.subject = ko.subject;
     e.split = split;
     m.sessions.push_back(e);
   }
-  write_manifest(dir_.file("data/manifest.toml"), m);
+  io::write_manifest(dir_.file("data/manifest.toml"), m);
   auto r = run_cli("-q train --dataset " + dir_.file("data") + " --model marker --set data.targets=none --config " +
                    testing::config_path("train/quick.toml") + " --set trainer.max_epochs=2 --threads 1 --out " +
                    dir_.file("run"));
@@ -186,7 +186,7 @@ TEST_F(Track, MarkerOnlyModelWritesPredWithoutAngles) {
   r = run_cli(base + " --h5 " + dir_.file("pred.h5"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("150 frames: "));
-  const Session s = read_session(dir_.file("pred.h5"));
+  const io::Session s = io::read_session(dir_.file("pred.h5"));
   ASSERT_TRUE(s.has_pred());
   EXPECT_EQ(s.num_joints(), 0);
   EXPECT_TRUE(s.pred_angles.empty());
@@ -212,7 +212,7 @@ TEST_F(Track, OcclusionScenarioAndOptions) {
                          dir_.file("occ.h5") + " --occlude per-frame-k2 --seed 3 --no-postprocess");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("finger corrections: 0.00 per frame"));
-  const Session s = read_session(dir_.file("occ.h5"));
+  const io::Session s = io::read_session(dir_.file("occ.h5"));
   int64_t filled = 0;
   for (uint8_t f : s.pred_filled) filled += f;
   EXPECT_GT(filled, 2 * 140);  // two extra hidden markers per frame
@@ -227,7 +227,7 @@ TEST_F(Track, WeightPrecision) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   r = run_cli(base + dir_.file("half.h5") + " --weight-precision half");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Session a = read_session(dir_.file("float.h5")), b = read_session(dir_.file("half.h5"));
+  const io::Session a = io::read_session(dir_.file("float.h5")), b = io::read_session(dir_.file("half.h5"));
   ASSERT_EQ(a.pred_angles.size(), b.pred_angles.size());
   ASSERT_FALSE(a.pred_angles.empty());
   float worst = 0.0f;
@@ -258,7 +258,7 @@ TEST_F(Track, TakesTheImportOptionsOfFuse) {
         text += rec_.is_visible(t, m) ? "," + std::to_string(1000.0 * rec_.position(t, m)[k]) : std::string(",nan");
     text += ",1\n";
   }
-  write_text_file_atomic(dir_.file("mm.csv"), text);
+  core::write_text_file_atomic(dir_.file("mm.csv"), text);
   const std::string base = "track --model " + model() + " --in " + dir_.file("mm.csv") + " --h5 ";
   auto r = run_cli(base + dir_.file("a.h5") + " --units mm --marker-rate 100");
   EXPECT_EQ(r.exit_code, 1);
@@ -269,7 +269,7 @@ TEST_F(Track, TakesTheImportOptionsOfFuse) {
   r = run_cli(base + dir_.file("a.h5") + " --units mm --marker-rate 100 --ignore-unknown-columns");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("150 frames: 145 tracked, 5 held"));
-  const Session s = read_session(dir_.file("a.h5"));
+  const io::Session s = io::read_session(dir_.file("a.h5"));
   EXPECT_NEAR(s.fps, 100.0, 1e-9);
   EXPECT_NEAR(s.markers_p_W[0], rec_.p[0], 1e-6);
 }
@@ -282,34 +282,34 @@ TEST_F(Track, BadInputIsAnError) {
               " --out " + dir_.file("a.bvh"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("not a TorchScript model file"));
-  MarkerRecording few = rec_;
+  io::MarkerRecording few = rec_;
   few.names[3] = "SOMETHING";
-  write_marker_csv(dir_.file("few.csv"), few);
+  io::write_marker_csv(dir_.file("few.csv"), few);
   r = run_cli("track --model " + model() + " --in " + dir_.file("few.csv") + " --out " +
               dir_.file("a.bvh"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("lacks markers the model tracks: LRIF"));
-  EXPECT_FALSE(path_exists(dir_.file("a.bvh")));
+  EXPECT_FALSE(core::path_exists(dir_.file("a.bvh")));
 }
 
 TEST_F(Track, OutputsNeverReplaceInputsOrExistingFilesUnlessForced) {
   const std::string in = " --model " + model() + " --in " + dir_.file("rec.csv");
-  const std::string before = read_text_file(dir_.file("rec.csv"));
+  const std::string before = core::read_text_file(dir_.file("rec.csv"));
   auto r = run_cli("track" + in + " --h5 " + dir_.file("rec.csv"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("is an input of this command"));
-  EXPECT_EQ(read_text_file(dir_.file("rec.csv")), before);
+  EXPECT_EQ(core::read_text_file(dir_.file("rec.csv")), before);
   r = run_cli("track" + in + " --out " + dir_.file("x.bvh") + " --h5 " + dir_.file("x.bvh"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("given as both --out and --h5"));
-  write_text_file_atomic(dir_.file("keep.bvh"), "precious");
+  core::write_text_file_atomic(dir_.file("keep.bvh"), "precious");
   r = run_cli("track" + in + " --out " + dir_.file("keep.bvh"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("exists already (use --force to replace it)"));
-  EXPECT_EQ(read_text_file(dir_.file("keep.bvh")), "precious");
+  EXPECT_EQ(core::read_text_file(dir_.file("keep.bvh")), "precious");
   r = run_cli("track" + in + " --out " + dir_.file("keep.bvh") + " --force");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(read_text_file(dir_.file("keep.bvh")), "precious");
+  EXPECT_NE(core::read_text_file(dir_.file("keep.bvh")), "precious");
 }
 
 }  // namespace

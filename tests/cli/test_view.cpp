@@ -22,11 +22,11 @@ namespace fs = std::filesystem;
 class View : public ::testing::Test {
  protected:
   void SetUp() override {
-    const HandModel& hand = testing::reference_hand();
+    const hand::HandModel& hand = testing::reference_hand();
     testing::KinematicSessionOptions o;
     o.frames = 300;
     o.glove = true;
-    const Session s = testing::make_kinematic_session(
+    const io::Session s = testing::make_kinematic_session(
         hand, o,
         [&](double t, double* q) {
           for (int k = 0; k < hand.num_dofs(); ++k) q[k] = 0.3 + 0.2 * std::sin(t + k);
@@ -37,7 +37,7 @@ class View : public ::testing::Test {
           return X;
         },
         [](int64_t t, int m) { return m == 5 && t >= 40 && t < 90; });
-    write_session(session(), s);
+    io::write_session(session(), s);
     const auto r = run_cli("export --from-reference " + testing::shared_data("pavllo2018") + " --hand-model " +
                            testing::config_path("hand/pavllo2018.toml") + " --out " + dir_.file("ref.pt"));
     ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -54,7 +54,7 @@ TEST_F(View, SessionAndItsTrackOutputInOneClip) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("wrote " + dir_.file("v.html") + ": 1 clip, 300 frames"));
   EXPECT_THAT(r.output, HasSubstr("MB per minute"));
-  const std::string h = read_text_file(dir_.file("v.html"));
+  const std::string h = core::read_text_file(dir_.file("v.html"));
   EXPECT_THAT(h, HasSubstr("\"name\":\"predicted\""));
   EXPECT_THAT(h, HasSubstr("\"name\":\"glove-only\""));
   // An existing page is kept unless --force.
@@ -86,7 +86,7 @@ TEST(ViewRecording, SharedQualisysTake) {
          << "[fusion]\ncalib_frames = 30\n[[subjects]]\nname = \"A\"\n"
          << "[[takes]]\nname = \"t\"\nmarkers = \"" << testing::shared_data("qualisys-glove/recording.tsv") << "\"\n"
          << "subject = \"A\"\nsplit = \"test\"\nstart_s = 40.0\nend_s = 46.0\n";
-  write_text_file_atomic(dir.file("dataset.toml"), recipe.str());
+  core::write_text_file_atomic(dir.file("dataset.toml"), recipe.str());
   auto r = run_cli("-q dataset build " + dir.file("dataset.toml") + " --out " + dir.file("D") + " --no-card");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   r = run_cli("view " + dir.file("D/sessions/t.h5") + " --out " + dir.file("t.html"));
@@ -107,7 +107,7 @@ TEST(ViewRecording, SharedQualisysTake) {
 
 TEST_F(View, BadInputIsOneLineAndNoPage) {
   // A damaged session file.
-  std::string bytes = read_text_file(session());
+  std::string bytes = core::read_text_file(session());
   bytes.resize(bytes.size() / 2);
   {
     std::ofstream f(dir_.file("cut.h5"), std::ios::binary);

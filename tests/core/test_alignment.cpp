@@ -9,7 +9,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/rotation.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 struct Truth {
@@ -282,4 +282,4 @@ TEST(Alignment, StatusStrings) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

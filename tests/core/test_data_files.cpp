@@ -6,7 +6,7 @@
 
 #include "fingertrack/core/data_files.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 namespace fs = std::filesystem;
@@ -37,4 +37,4 @@ TEST(DataFiles, TheBuildTreeHasTheDefaultConfigs) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -3,7 +3,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 using ::testing::HasSubstr;
@@ -59,4 +59,4 @@ TEST(FtAssert, IsAnInternalErrorWithExpressionAndPlace) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

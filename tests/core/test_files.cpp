@@ -9,7 +9,7 @@
 #include "fingertrack/core/files.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 namespace fs = std::filesystem;
@@ -159,4 +159,4 @@ TEST(PathExists, FilesAndDirectories) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -8,7 +8,7 @@
 
 #include <string>
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 TEST(Hash, DeriveSeedIsTheTrainingStreamSeed) {
@@ -54,4 +54,4 @@ TEST(Hash, Fnv1aKnownValues) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -11,7 +11,7 @@
 #include "fingertrack/core/image.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 uint32_t be32(const uint8_t* p) { return uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | p[3]; }
@@ -112,4 +112,4 @@ TEST(Image, DrawingLandsWhereAsked) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

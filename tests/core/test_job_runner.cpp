@@ -11,7 +11,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 using ::testing::HasSubstr;
@@ -141,4 +141,4 @@ TEST(JobRunner, LockedSerialisesSharedResults) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

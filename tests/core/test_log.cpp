@@ -3,7 +3,7 @@
 
 #include "fingertrack/core/log.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 class Log : public ::testing::Test {
@@ -37,4 +37,4 @@ TEST_F(Log, LevelFiltersAndPrefixes) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

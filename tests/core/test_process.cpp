@@ -7,7 +7,7 @@
 
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 TEST(Process, ExitCodeAndOutputOfAProgram) {
@@ -52,4 +52,4 @@ TEST(Process, PlotScriptRunsAndListsItsFigures) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -8,7 +8,7 @@
 
 #include "fingertrack/core/progress.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 using ::testing::HasSubstr;
@@ -143,4 +143,4 @@ TEST(Progress, LiveModeRedrawsOneLine) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

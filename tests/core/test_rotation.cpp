@@ -9,7 +9,7 @@
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 const EulerOrder kOrders[] = {EulerOrder::XYZ, EulerOrder::XZY, EulerOrder::YXZ,
@@ -207,4 +207,4 @@ TEST(WrapAngle, IntoMinusPiPi) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -39,8 +39,8 @@ struct Takes {
       ko.name = take;
       ko.frames = 180;
       const double phase = 0.6 * n++;
-      const HandModel& hand = testing::reference_hand();
-      const Session s = testing::make_kinematic_session(
+      const hand::HandModel& hand = testing::reference_hand();
+      const io::Session s = testing::make_kinematic_session(
           hand, ko,
           [&](double t, double* q) {
             for (int k = 0; k < hand.num_dofs(); ++k) q[k] = 0.2 + 0.2 * std::sin(1.5 * t + 0.4 * k + phase);
@@ -51,7 +51,7 @@ struct Takes {
             return X;
           },
           [](int64_t t, int m) { return m == 4 && t >= 60 && t < 70; });
-      write_marker_csv(dir.file(std::string("raw/") + take + ".csv"), testing::marker_recording_of(s));
+      io::write_marker_csv(dir.file(std::string("raw/") + take + ".csv"), testing::marker_recording_of(s));
     }
   }
   std::string recipe(const std::string& extra = "") const {
@@ -65,7 +65,7 @@ struct Takes {
         << (take[0] == 'a' ? "A" : "B") << "\"\nsplit = \"" << split[i++] << "\"\n";
     o << extra;
     const std::string path = dir.file("dataset.toml");
-    write_text_file_atomic(path, o.str());
+    core::write_text_file_atomic(path, o.str());
     return path;
   }
 };
@@ -113,61 +113,61 @@ TEST(BuildDataset, BuildsSplitsAndManifestThenRebuildsNothing) {
   }
   EXPECT_EQ(sum.manifest_path, (fs::path(out) / "manifest.toml").string());
 
-  const Manifest m = read_manifest(out);
+  const io::Manifest m = io::read_manifest(out);
   EXPECT_EQ(m.name, "tiny");
   ASSERT_EQ(m.sessions.size(), 3u);
   const char* const names[] = {"a1", "a2", "b1"};
   const char* const splits[] = {"train", "val", "test"};
   for (size_t i = 0; i < 3; ++i) {
-    const ManifestEntry& e = m.sessions[i];
+    const io::ManifestEntry& e = m.sessions[i];
     SCOPED_TRACE(names[i]);
     EXPECT_EQ(e.file, std::string("sessions/") + names[i] + ".h5");
     EXPECT_EQ(e.split, splits[i]);
     EXPECT_EQ(e.subject, i < 2 ? "A" : "B");
-    const Session s = read_session(e.path);
+    const io::Session s = io::read_session(e.path);
     EXPECT_TRUE(s.has_fused());
     EXPECT_EQ(s.num_frames, 180);
-    EXPECT_TRUE(path_exists(out + "/.build/takes/" + names[i] + ".toml"));
-    EXPECT_TRUE(path_exists(out + "/sessions/" + names[i] + ".fusion.json"));
+    EXPECT_TRUE(core::path_exists(out + "/.build/takes/" + names[i] + ".toml"));
+    EXPECT_TRUE(core::path_exists(out + "/sessions/" + names[i] + ".fusion.json"));
   }
-  EXPECT_FALSE(path_exists(out + "/card.md"));  // card = false
+  EXPECT_FALSE(core::path_exists(out + "/card.md"));  // card = false
   EXPECT_TRUE(temp_files(out).empty());
   const CardFiles card = card_without_figures(out);
   EXPECT_THAT(card.note, HasSubstr("figures not drawn: python interpreter")) << card.note;
-  EXPECT_TRUE(path_exists(out + "/card.json") && path_exists(out + "/card.md"));
+  EXPECT_TRUE(core::path_exists(out + "/card.json") && core::path_exists(out + "/card.md"));
   const VerifyReport v = verify_dataset(out);
   EXPECT_TRUE(v.ok()) << v.to_text();
   EXPECT_EQ(v.hashed, 3);
 
   // Nothing changed: nothing is redone and the manifest stays byte for byte.
-  const std::string manifest = read_text_file(sum.manifest_path);
+  const std::string manifest = core::read_text_file(sum.manifest_path);
   sum = build_dataset(read_recipe(takes.recipe()), options(out));
   EXPECT_EQ(sum.built, 0);
   EXPECT_EQ(sum.skipped, 3);
   EXPECT_EQ(sum.calibrations, 0);
   EXPECT_TRUE(sum.finalized);
-  EXPECT_EQ(read_text_file(sum.manifest_path), manifest);
+  EXPECT_EQ(core::read_text_file(sum.manifest_path), manifest);
 }
 
 // A take that cannot be imported fails the build with its name, before anything is
 // written: a new folder is not created, an existing dataset keeps its manifest and sessions.
 TEST(BuildDataset, ABadTakeIsRefusedAndLeavesNothingBehind) {
   Takes takes;
-  write_text_file_atomic(takes.dir.file("raw/c1.csv"), "time,x X,x Y,x Z\n0,0,0,0\n");  // one frame
+  core::write_text_file_atomic(takes.dir.file("raw/c1.csv"), "time,x X,x Y,x Z\n0,0,0,0\n");  // one frame
   const std::string bad = "[[takes]]\nname = \"c1\"\nmarkers = \"raw/c1.csv\"\nsubject = \"B\"\nsplit = \"test\"\n";
   const std::string fresh = takes.dir.file("E");
   const std::string msg = fingertrack::testing::error_of([&] { build_dataset(read_recipe(takes.recipe(bad)), options(fresh)); });
   EXPECT_THAT(msg, HasSubstr("take 'c1': ")) << msg;
-  EXPECT_TRUE(!path_exists(fresh) || fs::is_empty(fresh)) << "a refused build wrote into " << fresh;
+  EXPECT_TRUE(!core::path_exists(fresh) || fs::is_empty(fresh)) << "a refused build wrote into " << fresh;
 
   const std::string out = takes.dir.file("D");
   build_dataset(read_recipe(takes.recipe()), options(out));
   card_without_figures(out);
-  const std::string manifest = read_text_file(out + "/manifest.toml");
+  const std::string manifest = core::read_text_file(out + "/manifest.toml");
   EXPECT_NE(fingertrack::testing::error_of([&] { build_dataset(read_recipe(takes.recipe(bad)), options(out)); }), "(no error)");
-  EXPECT_EQ(read_text_file(out + "/manifest.toml"), manifest);
-  EXPECT_FALSE(path_exists(out + "/sessions/c1.h5"));
-  EXPECT_FALSE(path_exists(out + "/.build/takes/c1.toml"));
+  EXPECT_EQ(core::read_text_file(out + "/manifest.toml"), manifest);
+  EXPECT_FALSE(core::path_exists(out + "/sessions/c1.h5"));
+  EXPECT_FALSE(core::path_exists(out + "/.build/takes/c1.toml"));
   EXPECT_TRUE(temp_files(out).empty());
   EXPECT_TRUE(verify_dataset(out).ok());
 }

@@ -14,8 +14,8 @@ using ::testing::HasSubstr;
 struct RecipeDir {
   testing::TempDir dir;
   RecipeDir() {
-    write_text_file_atomic(dir.file("a.csv"), "time,m X,m Y,m Z\n0,0,0,0\n");
-    write_text_file_atomic(dir.file("hand.toml"), "# not read by the recipe parser\n");
+    core::write_text_file_atomic(dir.file("a.csv"), "time,m X,m Y,m Z\n0,0,0,0\n");
+    core::write_text_file_atomic(dir.file("hand.toml"), "# not read by the recipe parser\n");
   }
   Recipe parse(const std::string& body, const std::string& root = "") const {
     return parse_recipe(root + "[defaults]\nhand = \"hand.toml\"\n[[subjects]]\nname = \"A\"\n[[subjects]]\nname = \"B\"\n" + body,

@@ -21,10 +21,10 @@ namespace fingertrack::eval::testdata {
 using fingertrack::testing::reference_hand;
 
 // Angles of frame `time` (seconds): each angle oscillates around the middle of its limits.
-inline std::vector<double> angles_at(const HandModel& model, double time, double phase) {
+inline std::vector<double> angles_at(const hand::HandModel& model, double time, double phase) {
   std::vector<double> a(size_t(model.num_dofs()));
   for (int j = 0; j < model.num_dofs(); ++j) {
-    const DofSpec& d = model.dofs()[size_t(j)];
+    const hand::DofSpec& d = model.dofs()[size_t(j)];
     const double mid = 0.5 * (d.lower + d.upper), half = 0.5 * (d.upper - d.lower);
     a[size_t(j)] = mid + 0.5 * half * std::sin(1.3 * time + 0.7 * j + phase);
   }
@@ -33,9 +33,9 @@ inline std::vector<double> angles_at(const HandModel& model, double time, double
 
 // T frames at fps; markers hidden where hide(t, m) is true.
 template <typename Hide>
-Session make_session(const std::string& name, const std::string& subject, int64_t T, double fps,
+io::Session make_session(const std::string& name, const std::string& subject, int64_t T, double fps,
                      Hide hide, double phase = 0.0) {
-  const HandModel& model = reference_hand();
+  const hand::HandModel& model = reference_hand();
   fingertrack::testing::KinematicSessionOptions o;
   o.subject = subject;
   o.name = name;
@@ -59,28 +59,28 @@ Session make_session(const std::string& name, const std::string& subject, int64_
       hide);
 }
 
-inline Session make_session(const std::string& name, const std::string& subject, int64_t T,
+inline io::Session make_session(const std::string& name, const std::string& subject, int64_t T,
                             double fps = 60.0, double phase = 0.0) {
   return make_session(name, subject, T, fps, [](int64_t, int) { return false; }, phase);
 }
 
 // Writes sessions + manifest.toml into dir; `splits` names each session's split.
-inline std::string write_dataset(const std::string& dir, const std::vector<Session>& sessions,
+inline std::string write_dataset(const std::string& dir, const std::vector<io::Session>& sessions,
                                  const std::vector<std::string>& splits) {
-  Manifest m;
+  io::Manifest m;
   m.name = "evaltest";
   m.path = dir + "/manifest.toml";
   for (size_t i = 0; i < sessions.size(); ++i) {
     const std::string file = sessions[i].session + ".h5";
-    write_session(dir + "/" + file, sessions[i]);
-    ManifestEntry e;
+    io::write_session(dir + "/" + file, sessions[i]);
+    io::ManifestEntry e;
     e.file = file;
     e.path = dir + "/" + file;
     e.subject = sessions[i].subject;
     e.split = splits[i];
     m.sessions.push_back(e);
   }
-  write_manifest(m.path, m);
+  io::write_manifest(m.path, m);
   return m.path;
 }
 

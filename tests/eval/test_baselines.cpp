@@ -183,17 +183,17 @@ TEST(AffineCombination, NoCompleteFrameYetIsNaN) {
 // network's estimate, as without a blend (the blend never feeds the network's side).
 TEST(AffineCombination, IsTheTrackersClassicalBlendAtAlphaZero) {
   const Eigen::Matrix3Xd P = shape();
-  ModelBundle b;
+  runtime::ModelBundle b;
   for (int m = 0; m < kM; ++m) b.marker_names.push_back("M" + std::to_string(m));
   b.alignment_markers = {0, 1, 2};
   b.template_H = P.cast<float>();
   b.marker_net = testing::random_mlp({3 * kM, 16, 3 * kM}, 3, 0.05f);
-  ModelBundle b0 = b, b1 = b;
+  runtime::ModelBundle b0 = b, b1 = b;
   b0.classical_blend.alpha.setZero(kM, b.classical_blend.bins());
   b1.classical_blend.alpha.setOnes(kM, b.classical_blend.bins());
-  TrackerOptions o, no_smoothing;
+  runtime::TrackerOptions o, no_smoothing;
   no_smoothing.smooth_reentry = false;  // re-entry smoothing is added on top of either estimate
-  Tracker tracker(b0, no_smoothing), at_one(b1, o), unblended(b, o);
+  runtime::Tracker tracker(b0, no_smoothing), at_one(b1, o), unblended(b, o);
   AffineCombination f(kM);
   double p[3 * kM], out[3 * kM];
   float pf[3 * kM];
@@ -218,10 +218,10 @@ TEST(AffineCombination, IsTheTrackersClassicalBlendAtAlphaZero) {
         p[3 * m + k] = vis[m] ? double(pf[3 * m + k]) : p[3 * m + k];  // the tracker's floats
       }
     f.step(t / 100.0, p, vis, out);
-    const TrackerFrame& fr = tracker.update(t / 100.0, pf, vis, kM);
-    const TrackerFrame& f1 = at_one.update(t / 100.0, pf, vis, kM);
-    const TrackerFrame& fu = unblended.update(t / 100.0, pf, vis, kM);
-    ASSERT_EQ(fr.status, TrackStatus::kTracked);
+    const runtime::TrackerFrame& fr = tracker.update(t / 100.0, pf, vis, kM);
+    const runtime::TrackerFrame& f1 = at_one.update(t / 100.0, pf, vis, kM);
+    const runtime::TrackerFrame& fu = unblended.update(t / 100.0, pf, vis, kM);
+    ASSERT_EQ(fr.status, runtime::TrackStatus::kTracked);
     for (int m = 0; m < kM; ++m) {
       if (vis[m] || !std::isfinite(out[3 * m])) continue;
       ++compared;

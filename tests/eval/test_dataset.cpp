@@ -25,10 +25,10 @@ TEST(Dataset, LoadsTheSplitAndCompleteFrames) {
   const std::vector<double> rows = load_complete_frames(m, "train", names, 1000);
   EXPECT_EQ(rows.size(), size_t(30 * 9 * 3));  // frames 10..39
   EXPECT_EQ(load_complete_frames(m, "train", names, 5).size(), size_t(5 * 27));
-  EXPECT_THROW(load_split(m, "val", AngleSource::kAuto), InputError);
+  EXPECT_THROW(load_split(m, "val", AngleSource::kAuto), core::InputError);
   std::vector<std::string> other = names;
   other[0] = "NOPE";
-  EXPECT_THROW(load_complete_frames(m, "train", other, 10), InputError);
+  EXPECT_THROW(load_complete_frames(m, "train", other, 10), core::InputError);
 }
 
 // A manifest entry's time range (dataset split --by time) is honoured: the sequence holds
@@ -39,7 +39,7 @@ TEST(Dataset, EntriesWithATimeRangeHoldOnlyItsFrames) {
                             return t < 10 && k == 2;
                           })},
                           {"train"});
-  write_text_file_atomic(d.file("by_time.toml"),
+  core::write_text_file_atomic(d.file("by_time.toml"),
                          "allow_subject_overlap = true\n"
                          "[[sessions]]\nfile = 'S1_01.h5'\nsubject = 'S1'\nsplit = 'train'\nend_s = 0.25\n"
                          "[[sessions]]\nfile = 'S1_01.h5'\nsubject = 'S1'\nsplit = 'test'\nstart_s = 0.25\n");
@@ -54,13 +54,13 @@ TEST(Dataset, EntriesWithATimeRangeHoldOnlyItsFrames) {
 
 TEST(Dataset, SessionsOfOneSplitShareALayout) {
   fingertrack::testing::TempDir d;
-  Session a = testdata::make_session("S1_01", "S1", 10), b = testdata::make_session("S1_02", "S1", 10);
+  io::Session a = testdata::make_session("S1_01", "S1", 10), b = testdata::make_session("S1_02", "S1", 10);
   std::swap(b.marker_names[0], b.marker_names[1]);
   const std::string m = testdata::write_dataset(d.path(), {a, b}, {"test", "test"});
   try {
     load_split(m, "test", AngleSource::kAuto);
     FAIL();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("session 'S1_02.h5' has another marker layout than 'S1_01.h5': attribute marker_names has name 0 is"), std::string::npos) << e.what();
   }
 }

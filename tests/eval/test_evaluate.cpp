@@ -69,16 +69,16 @@ std::vector<double> plain_forward(const std::vector<PlainLayer>& layers, std::ve
 TEST(ReferenceModels, LoaderMatchesAPlainForwardPass) {
   const std::string dir = fingertrack::testing::shared_data("pavllo2018");
   std::vector<std::string> notes;
-  const ModelBundle b = load_reference_bundle(dir, "", &notes);
+  const runtime::ModelBundle b = load_reference_bundle(dir, "", &notes);
   for (const std::string which : {"marker", "joint"}) {
     const auto plain = read_bin(dir + "/" + which + "_model.bin");
-    const Mlp& net = which == "marker" ? std::get<Mlp>(b.marker_net) : b.joint_net;
-    const Normalization& norm = which == "marker" ? b.marker_norm : b.joint_norm;
+    const runtime::Mlp& net = which == "marker" ? std::get<runtime::Mlp>(b.marker_net) : b.joint_net;
+    const runtime::Normalization& norm = which == "marker" ? b.marker_norm : b.joint_norm;
     ASSERT_EQ(net.layers.size(), plain.size()) << which;
     EXPECT_EQ(net.describe(), which == "marker" ? "27-200-150-200-27" : "27-200-200-200-26");
     Eigen::VectorXf x(27);
     for (int i = 0; i < 27; ++i) x[i] = 0.05f * std::sin(1.7f * i) * (i % 5 == 0 ? 0.0f : 1.0f);
-    const Eigen::VectorXf y = mlp_forward(net, norm, x);
+    const Eigen::VectorXf y = runtime::mlp_forward(net, norm, x);
     std::vector<double> xd(x.data(), x.data() + 27);
     const std::vector<double> yp = plain_forward(plain, xd);
     ASSERT_EQ(int(yp.size()), int(y.size()));
@@ -88,7 +88,7 @@ TEST(ReferenceModels, LoaderMatchesAPlainForwardPass) {
       double scale = 1.0;
       if (which == "joint") {
         const char axis = b.joint_names[o].back();
-        scale = (axis == 'x' ? 1.0 : -1.0) * kPi;
+        scale = (axis == 'x' ? 1.0 : -1.0) * core::kPi;
       }
       EXPECT_NEAR(y[Eigen::Index(o)], yp[o] * scale, 2e-5 * std::max(1.0, std::abs(yp[o] * scale)))
           << which << " output " << o;
@@ -108,17 +108,17 @@ TEST(ReferenceModels, AnyModelPathGoesToTheGivenLoaderUnlessAReferenceFolder) {
   };
   std::string kind;
   std::vector<std::string> notes;
-  const ModelBundle r = load_any_model(ref, loader, "", &kind, &notes);
+  const runtime::ModelBundle r = load_any_model(ref, loader, "", &kind, &notes);
   EXPECT_EQ(kind, "reference pretrained .bin models");
   EXPECT_TRUE(asked.empty());
-  EXPECT_EQ(std::get<Mlp>(r.marker_net).describe(), "27-200-150-200-27");
+  EXPECT_EQ(std::get<runtime::Mlp>(r.marker_net).describe(), "27-200-150-200-27");
   load_any_model(dir.path(), loader, "", &kind, &notes);
   EXPECT_EQ(kind, "training run");
   EXPECT_EQ(asked, std::vector<std::string>{dir.path()});
-  write_text_file_atomic(dir.file("m.pt"), "not a model");
-  EXPECT_THROW(load_any_model(dir.file("m.pt"), nullptr, "", &kind, &notes), InputError);  // load_model_file's
+  core::write_text_file_atomic(dir.file("m.pt"), "not a model");
+  EXPECT_THROW(load_any_model(dir.file("m.pt"), nullptr, "", &kind, &notes), core::InputError);  // load_model_file's
   EXPECT_EQ(kind, "model file");
-  EXPECT_THROW(load_any_model(dir.path(), nullptr, "", nullptr, &notes), InputError);
+  EXPECT_THROW(load_any_model(dir.path(), nullptr, "", nullptr, &notes), core::InputError);
   EXPECT_NE(fingertrack::testing::error_of([&] { load_any_model(dir.file("gone"), loader, "", nullptr, &notes); })
                 .find("no such model file or run directory"),
             std::string::npos);
@@ -132,8 +132,8 @@ class EvaluateTest : public ::testing::Test {
  protected:
   void SetUp() override {
     // Train: complete. Test: one recorded gap of marker 4 (for the recorded scenario).
-    Session train = testdata::make_session("S1_01", "S1", 600, 60.0, 0.3);
-    Session test = testdata::make_session(
+    io::Session train = testdata::make_session("S1_01", "S1", 600, 60.0, 0.3);
+    io::Session test = testdata::make_session(
         "S2_01", "S2", 600, 60.0, [](int64_t t, int m) { return m == 4 && t >= 100 && t < 160; },
         1.1);
     manifest_ = testdata::write_dataset(dir_.path(), {train, test}, {"train", "test"});
@@ -192,11 +192,11 @@ TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
   for (const char* f : {"report.json", "report.md", "markers.csv", "joints.csv", "cdf.csv",
                         "time_since_occlusion.csv", "markers_per_marker.csv"})
     EXPECT_TRUE(fs::exists(out.path() + "/report/" + f)) << f;
-  const auto j = nlohmann::json::parse(read_text_file(out.path() + "/report/report.json"));
+  const auto j = nlohmann::json::parse(core::read_text_file(out.path() + "/report/report.json"));
   EXPECT_EQ(j["seed"], 1);
   EXPECT_EQ(j["results"][0]["dataset"], manifest_);
   EXPECT_DOUBLE_EQ(j["paper"]["joint_rmse_deg"].get<double>(), 5.55);
-  const std::string md = read_text_file(out.path() + "/report/report.md");
+  const std::string md = core::read_text_file(out.path() + "/report/report.md");
   EXPECT_NE(md.find("12.88"), std::string::npos);
   EXPECT_NE(md.find("last-known-position"), std::string::npos);
 }
@@ -204,11 +204,11 @@ TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
 // A marker-only model (no joint net): its rows score markers only; the joint baselines stay.
 TEST_F(EvaluateTest, MarkerOnlyModelScoresMarkersOnly) {
   fingertrack::testing::TempDir out;
-  ModelBundle b = load_reference_bundle(fingertrack::testing::shared_data("pavllo2018"), "", nullptr);
-  b.joint_net = Mlp();
-  b.joint_norm = Normalization();
+  runtime::ModelBundle b = load_reference_bundle(fingertrack::testing::shared_data("pavllo2018"), "", nullptr);
+  b.joint_net = runtime::Mlp();
+  b.joint_norm = runtime::Normalization();
   b.joint_names.clear();
-  save_model_file(out.path() + "/markers.pt", b);
+  runtime::save_model_file(out.path() + "/markers.pt", b);
   EvaluateOptions o = options(out.path() + "/report");
   o.model = out.path() + "/markers.pt";
   o.scenarios = {"none", "temporal-0-3s"};
@@ -297,16 +297,16 @@ TEST_F(EvaluateTest, BaselinesAreAlsoScoredOnTheCommonSamples) {
     EXPECT_EQ(r.common.count(), common);  // one set for every method
   }
   EXPECT_GT(common, 100);
-  const std::string md = read_text_file(out.path() + "/report/report.md");
+  const std::string md = core::read_text_file(out.path() + "/report/report.md");
   EXPECT_NE(md.find("Common sample set: " + std::to_string(common) + " of the "), std::string::npos) << md;
   EXPECT_NE(md.find("common samples, `temporal-0-3s`"), std::string::npos);
-  EXPECT_NE(read_text_file(out.path() + "/report/markers.csv").find(",temporal-0-3s,affine-combination,common,euclidean," +
+  EXPECT_NE(core::read_text_file(out.path() + "/report/markers.csv").find(",temporal-0-3s,affine-combination,common,euclidean," +
                                                                     std::to_string(common) + ","),
             std::string::npos);
   // Each scenario that ran is defined in the report.
   EXPECT_NE(md.find("## Scenarios"), std::string::npos);
   EXPECT_NE(md.find("| `temporal-0-3s` | each marker on its own"), std::string::npos) << md;
-  const auto j = nlohmann::json::parse(read_text_file(out.path() + "/report/report.json"));
+  const auto j = nlohmann::json::parse(core::read_text_file(out.path() + "/report/report.json"));
   EXPECT_EQ(j["scenario_definitions"][0]["name"], "temporal-0-3s");
   EXPECT_EQ(j["results"][0]["markers"]["common"]["euclidean"]["count"], common);
 }
@@ -359,17 +359,17 @@ TEST_F(EvaluateTest, ShiftedSetsAreComparedWithTheInDistributionSplit) {
     EXPECT_NEAR(got[3]->rmse, pooled, 1e-6);
     EXPECT_NE(got[1]->rmse, got[0]->rmse);
   }
-  const std::string md = read_text_file(out.path() + "/report/report.md");
+  const std::string md = core::read_text_file(out.path() + "/report/report.md");
   EXPECT_NE(md.find("## In distribution vs shifted"), std::string::npos);
   EXPECT_NE(md.find("| shifted: " + s.datasets[1].name + " |"), std::string::npos) << md;
   EXPECT_NE(md.find("| shifted, pooled / in distribution |"), std::string::npos);
   EXPECT_NE(md.find("`none`, joints, RMSE (deg)"), std::string::npos);
   EXPECT_EQ(md.find("`none`, hidden markers"), std::string::npos);  // nothing hidden there
-  const std::string csv = read_text_file(out.path() + "/report/shift.csv");
+  const std::string csv = core::read_text_file(out.path() + "/report/shift.csv");
   EXPECT_NE(csv.find(",temporal-0-3s,model (tracker),hidden_markers_cm,shifted_pooled,\"shifted, pooled\","),
             std::string::npos) << csv;
-  EXPECT_NE(read_text_file(out.path() + "/report/markers.csv").find(sa + ",") , std::string::npos);
-  const auto j = nlohmann::json::parse(read_text_file(out.path() + "/report/report.json"));
+  EXPECT_NE(core::read_text_file(out.path() + "/report/markers.csv").find(sa + ",") , std::string::npos);
+  const auto j = nlohmann::json::parse(core::read_text_file(out.path() + "/report/report.json"));
   EXPECT_EQ(j["datasets"][1]["role"], "shifted");
   EXPECT_EQ(j["shift"].size(), shift.size());
   // Two sets in folders of one name are told apart by their paths.
@@ -391,7 +391,7 @@ TEST_F(EvaluateTest, ShiftedSetsAreComparedWithTheInDistributionSplit) {
   }
   // A shifted set of another layout is refused before anything is written.
   fingertrack::testing::TempDir c;
-  Session other = testdata::make_session("S9_01", "S9", 50);
+  io::Session other = testdata::make_session("S9_01", "S9", 50);
   other.marker_names[4] = "LBAF_renamed";
   o.shifted = {testdata::write_dataset(c.path(), {other}, {"test"})};
   o.out_dir = out.path() + "/other";
@@ -408,18 +408,18 @@ TEST_F(EvaluateTest, SameSeedSameFigures) {
   run_evaluation(o);
   o.out_dir = out.path() + "/b";
   run_evaluation(o);
-  EXPECT_EQ(read_text_file(out.path() + "/a/markers.csv"), read_text_file(out.path() + "/b/markers.csv"));
+  EXPECT_EQ(core::read_text_file(out.path() + "/a/markers.csv"), core::read_text_file(out.path() + "/b/markers.csv"));
   o.out_dir = out.path() + "/c";
   o.seed = 2;
   run_evaluation(o);
-  EXPECT_NE(read_text_file(out.path() + "/a/markers.csv"), read_text_file(out.path() + "/c/markers.csv"));
+  EXPECT_NE(core::read_text_file(out.path() + "/a/markers.csv"), core::read_text_file(out.path() + "/c/markers.csv"));
 }
 
 void expect_input_error(const EvaluateOptions& o, const std::string& needle) {
   try {
     run_evaluation(o);
     ADD_FAILURE() << "no error; expected one containing: " << needle;
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
   }
 }
@@ -432,10 +432,10 @@ TEST_F(EvaluateTest, BadInputsAreClearErrors) {
 
   // A non-empty output folder is refused and left as it was.
   fs::create_directories(out.path() + "/r");
-  write_text_file_atomic(out.path() + "/r/keep.txt", "mine");
+  core::write_text_file_atomic(out.path() + "/r/keep.txt", "mine");
   o.scenarios = {"none"};
   expect_input_error(o, "holds other files");
-  EXPECT_EQ(read_text_file(out.path() + "/r/keep.txt"), "mine");
+  EXPECT_EQ(core::read_text_file(out.path() + "/r/keep.txt"), "mine");
   EXPECT_FALSE(fs::exists(out.path() + "/r/report.json"));
 
   // Recorded scenario asked for on a dataset without recorded occlusions.
@@ -451,7 +451,7 @@ TEST_F(EvaluateTest, BadInputsAreClearErrors) {
   // Marker names that do not match the model.
   {
     fingertrack::testing::TempDir d;
-    Session s = testdata::make_session("S3_01", "S3", 50);
+    io::Session s = testdata::make_session("S3_01", "S3", 50);
     s.marker_names[4] = "LBAF_renamed";
     const std::string m = testdata::write_dataset(d.path(), {s}, {"test"});
     EvaluateOptions r = options(out.path() + "/names");
@@ -462,7 +462,7 @@ TEST_F(EvaluateTest, BadInputsAreClearErrors) {
   // No complete frame in the split.
   {
     fingertrack::testing::TempDir d;
-    Session s = testdata::make_session("S3_01", "S3", 50, 60.0,
+    io::Session s = testdata::make_session("S3_01", "S3", 50, 60.0,
                                        [](int64_t t, int m) { return m == int(t % 9); });
     const std::string m = testdata::write_dataset(d.path(), {s}, {"test"});
     EvaluateOptions r = options(out.path() + "/empty");

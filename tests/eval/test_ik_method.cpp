@@ -14,7 +14,7 @@ namespace fingertrack::eval {
 namespace {
 
 TEST(IkMethod, FollowsTheMotionWithEveryMarker) {
-  const Session s = testdata::make_session("S1_01", "S1", 120);
+  const io::Session s = testdata::make_session("S1_01", "S1", 120);
   const EvalSequence q = sequence_from_session(s, AngleSource::kAuto, "mem");
   IkMethodOptions o;
   o.calibrate = false;
@@ -38,7 +38,7 @@ TEST(IkMethod, FollowsTheMotionWithEveryMarker) {
 
 TEST(IkMethod, NoRootPoseNoEstimate) {
   // The alignment markers (first three) hidden on the first 10 frames: no estimate there.
-  const Session s = testdata::make_session("S1_01", "S1", 30);
+  const io::Session s = testdata::make_session("S1_01", "S1", 30);
   const EvalSequence q = sequence_from_session(s, AngleSource::kAuto, "mem");
   IkMethodOptions o;
   o.calibrate = false;
@@ -57,11 +57,11 @@ TEST(IkMethod, NoRootPoseNoEstimate) {
 }
 
 TEST(IkMethod, LayoutMismatch) {
-  Session s = testdata::make_session("S1_01", "S1", 5);
+  io::Session s = testdata::make_session("S1_01", "S1", 5);
   s.marker_names[8] = "OTHER";
   const EvalSequence q = sequence_from_session(s, AngleSource::kAuto, "mem");
   IkMethod ik(testdata::reference_hand(), IkMethodOptions{});
-  EXPECT_THROW(ik.reset(q), InputError);
+  EXPECT_THROW(ik.reset(q), core::InputError);
 }
 
 }  // namespace

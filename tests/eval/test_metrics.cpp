@@ -56,21 +56,21 @@ TEST(Metrics, JointBreakdownByHand) {
   std::vector<double> pred = {1.1, 1.8, -0.7, 0.5, 0.7, 0.4};
   const JointErrorBreakdown b = joint_errors(pred, truth, names);
   EXPECT_EQ(b.overall.count, 6);
-  EXPECT_NEAR(b.overall.rmse, std::sqrt(0.19 / 6) * kDegPerRad, 1e-9);
-  EXPECT_NEAR(b.overall.mae, 0.9 / 6 * kDegPerRad, 1e-9);
+  EXPECT_NEAR(b.overall.rmse, std::sqrt(0.19 / 6) * core::kDegPerRad, 1e-9);
+  EXPECT_NEAR(b.overall.mae, 0.9 / 6 * core::kDegPerRad, 1e-9);
   ASSERT_EQ(b.per_dof.size(), 3u);
-  EXPECT_NEAR(b.per_dof[1].rmse, 0.2 * kDegPerRad, 1e-9);
-  EXPECT_NEAR(b.per_dof[2].mae, 0.2 * kDegPerRad, 1e-9);
+  EXPECT_NEAR(b.per_dof[1].rmse, 0.2 * core::kDegPerRad, 1e-9);
+  EXPECT_NEAR(b.per_dof[2].mae, 0.2 * core::kDegPerRad, 1e-9);
   ASSERT_EQ(b.joint_names, (std::vector<std::string>{"index1", "thumb2"}));
-  EXPECT_NEAR(b.per_joint[0].rmse, std::sqrt(0.09 / 4) * kDegPerRad, 1e-9);
-  EXPECT_NEAR(b.per_joint[1].rmse, std::sqrt(0.10 / 2) * kDegPerRad, 1e-9);
+  EXPECT_NEAR(b.per_joint[0].rmse, std::sqrt(0.09 / 4) * core::kDegPerRad, 1e-9);
+  EXPECT_NEAR(b.per_joint[1].rmse, std::sqrt(0.10 / 2) * core::kDegPerRad, 1e-9);
   ASSERT_EQ(b.finger_names, (std::vector<std::string>{"index", "thumb"}));
-  EXPECT_NEAR(b.per_finger[0].mae, 0.5 / 4 * kDegPerRad, 1e-9);
+  EXPECT_NEAR(b.per_finger[0].mae, 0.5 / 4 * core::kDegPerRad, 1e-9);
 }
 
 TEST(Metrics, JointErrorsWrapAround) {
   const JointErrorBreakdown b = joint_errors({3.1}, {-3.1}, {"thumb1.x"});
-  EXPECT_NEAR(b.overall.rmse, (2 * kPi - 6.2) * kDegPerRad, 1e-9);
+  EXPECT_NEAR(b.overall.rmse, (2 * core::kPi - 6.2) * core::kDegPerRad, 1e-9);
 }
 
 TEST(Metrics, JointFingerFromHandModel) {
@@ -87,7 +87,7 @@ TEST(Metrics, JointValidMaskSkipsAngles) {
   const uint8_t valid[2] = {1, 0};
   acc.add_frame(pred, truth, valid);
   EXPECT_EQ(acc.count(), 1);
-  EXPECT_NEAR(acc.breakdown().overall.rmse, 0.1 * kDegPerRad, 1e-9);
+  EXPECT_NEAR(acc.breakdown().overall.rmse, 0.1 * core::kDegPerRad, 1e-9);
 }
 
 TEST(Metrics, MarkerErrorsBothFamiliesBothSets) {
@@ -117,8 +117,8 @@ TEST(Metrics, MarkerErrorsCountUnpredicted) {
 }
 
 TEST(Metrics, MarkerErrorsRejectBadShapes) {
-  EXPECT_THROW(marker_errors({0, 0, 0}, {0, 0, 0}, {1, 1}, 2), InputError);
-  EXPECT_THROW(joint_errors({0, 0}, {0}, {"a.x"}), InputError);
+  EXPECT_THROW(marker_errors({0, 0, 0}, {0, 0, 0}, {1, 1}, 2), core::InputError);
+  EXPECT_THROW(joint_errors({0, 0}, {0}, {"a.x"}), core::InputError);
 }
 
 TEST(Metrics, EmpiricalCdf) {

@@ -94,13 +94,13 @@ TEST(PcaGapFiller, RankFollowsVarianceAndCap) {
 
 TEST(PcaGapFiller, BadInput) {
   PcaOptions o;
-  EXPECT_THROW(PcaGapFiller::fit(std::vector<double>(27, 0.0), kM, o), InputError);  // 1 frame
-  EXPECT_THROW(PcaGapFiller::fit(std::vector<double>(28, 0.0), kM, o), InputError);
+  EXPECT_THROW(PcaGapFiller::fit(std::vector<double>(27, 0.0), kM, o), core::InputError);  // 1 frame
+  EXPECT_THROW(PcaGapFiller::fit(std::vector<double>(28, 0.0), kM, o), core::InputError);
   o.variance_kept = 1.5;
-  EXPECT_THROW(PcaGapFiller::fit(make_data(10, 1).world, kM, o), InputError);
+  EXPECT_THROW(PcaGapFiller::fit(make_data(10, 1).world, kM, o), core::InputError);
   PcaOptions bad_index;
   bad_index.alignment_markers = {0, 1, 12};
-  EXPECT_THROW(PcaGapFiller::fit(make_data(10, 1).world, kM, bad_index), InputError);
+  EXPECT_THROW(PcaGapFiller::fit(make_data(10, 1).world, kM, bad_index), core::InputError);
 }
 
 }  // namespace

@@ -63,7 +63,7 @@ TEST(Report, JsonHasEveryFigureWithItsContext) {
   EXPECT_EQ(j["results"][0]["dataset"], "ds/manifest.toml");
   EXPECT_NEAR(j["results"][0]["markers"]["occluded"]["euclidean"]["rmse"].get<double>(), 5.0, 1e-9);
   EXPECT_NEAR(j["results"][1]["joints"]["all_frames"]["overall"]["rmse"].get<double>(),
-              0.1 * kDegPerRad, 1e-9);
+              0.1 * core::kDegPerRad, 1e-9);
   EXPECT_TRUE(j["definitions"].contains("marker_per_coordinate"));
 }
 

@@ -52,19 +52,19 @@ TEST(Runner, LastKnownPositionFiguresByHand) {
   EXPECT_EQ(r.scored_frames, 4);
   EXPECT_EQ(r.occluded_frames, 2);
   // Hidden A at frames 2 and 3 held at x = 0.01: errors 1 cm and 2 cm.
-  const ErrorStats e = r.occluded.euclidean(kCmPerM);
+  const ErrorStats e = r.occluded.euclidean(core::kCmPerM);
   EXPECT_EQ(e.count, 2);
   EXPECT_NEAR(e.rmse, std::sqrt((1.0 + 4.0) / 2), 1e-9);
   EXPECT_NEAR(e.mae, 1.5, 1e-9);
   // All markers of the 4 scored frames: 8 samples, 6 exact.
   EXPECT_EQ(r.all.count(), 8);
-  EXPECT_NEAR(r.all.euclidean(kCmPerM).rmse, std::sqrt(5.0 / 8), 1e-9);
+  EXPECT_NEAR(r.all.euclidean(core::kCmPerM).rmse, std::sqrt(5.0 / 8), 1e-9);
   EXPECT_EQ(r.per_marker[0].count(), 2);
   EXPECT_EQ(r.per_marker[1].count(), 0);
   // Time since occlusion: 0 s at frame 2 (bin 0), 0.1 s at frame 3 (bin 1).
   EXPECT_EQ(r.by_time_since_occlusion[0].count(), 1);
   EXPECT_EQ(r.by_time_since_occlusion[1].count(), 1);
-  EXPECT_NEAR(r.by_time_since_occlusion[1].euclidean(kCmPerM).rmse, 2.0, 1e-6);
+  EXPECT_NEAR(r.by_time_since_occlusion[1].euclidean(core::kCmPerM).rmse, 2.0, 1e-6);
   EXPECT_FALSE(r.joints.has_value());
 }
 
@@ -95,7 +95,7 @@ TEST(Runner, JointsScoredWithUnpredictedCounted) {
   ASSERT_TRUE(r.joints.has_value());
   EXPECT_EQ(r.unpredicted_joint_frames, 1);
   EXPECT_EQ(r.joints->count(), 4);
-  EXPECT_NEAR(r.joints->breakdown().overall.rmse, 0.1 * kDegPerRad, 1e-9);
+  EXPECT_NEAR(r.joints->breakdown().overall.rmse, 0.1 * core::kDegPerRad, 1e-9);
   EXPECT_EQ(r.joints_occluded_frames->count(), 2);
 }
 
@@ -184,8 +184,8 @@ TEST(Runner, CommonSamplesAreThoseEveryMethodPredicted) {
   // Frame 3 only: last known x = 0.02 (1 cm off), the origin 3 cm off.
   EXPECT_EQ(rs[0].common.count(), 1);
   EXPECT_EQ(rs[1].common.count(), 1);
-  EXPECT_NEAR(rs[0].common.stats(kCmPerM).rmse, 1.0, 1e-6);
-  EXPECT_NEAR(rs[1].common.stats(kCmPerM).rmse, 3.0, 1e-6);
+  EXPECT_NEAR(rs[0].common.stats(core::kCmPerM).rmse, 1.0, 1e-6);
+  EXPECT_NEAR(rs[1].common.stats(core::kCmPerM).rmse, 3.0, 1e-6);
   // Alone in its scenario, a method's common set is everything it predicted.
   EXPECT_EQ(rs[2].common.count(), 3);
 }
@@ -193,7 +193,7 @@ TEST(Runner, CommonSamplesAreThoseEveryMethodPredicted) {
 TEST(Runner, BadOptions) {
   RunOptions o;
   o.tso_bin_s = 0;
-  EXPECT_THROW(o.validate(), InputError);
+  EXPECT_THROW(o.validate(), core::InputError);
 }
 
 }  // namespace

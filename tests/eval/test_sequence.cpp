@@ -10,7 +10,7 @@ namespace fingertrack::eval {
 namespace {
 
 TEST(Sequence, CompleteFramesAndTruth) {
-  Session s = testdata::make_session("S1_01", "S1", 10, 60.0,
+  io::Session s = testdata::make_session("S1_01", "S1", 10, 60.0,
                                      [](int64_t t, int m) { return t == 3 && m == 5; });
   const EvalSequence q = sequence_from_session(s, AngleSource::kAuto, "mem");
   EXPECT_EQ(q.num_frames, 10);
@@ -28,7 +28,7 @@ TEST(Sequence, CompleteFramesAndTruth) {
 }
 
 TEST(Sequence, FusedAnglesNeedValidFrames) {
-  Session s = testdata::make_session("S1_01", "S1", 4);
+  io::Session s = testdata::make_session("S1_01", "S1", 4);
   s.fused_angles = s.truth_angles;
   s.fused_X_WH = s.truth_X_WH;
   s.fused_valid = {1, 0, 1, 1};
@@ -36,23 +36,23 @@ TEST(Sequence, FusedAnglesNeedValidFrames) {
   EXPECT_EQ(q.angle_source, "fused");
   EXPECT_EQ(q.angles_valid, (std::vector<uint8_t>{1, 0, 1, 1}));
   s.fused_angles.clear();
-  EXPECT_THROW(sequence_from_session(s, AngleSource::kFused, "mem"), InputError);
+  EXPECT_THROW(sequence_from_session(s, AngleSource::kFused, "mem"), core::InputError);
 }
 
 TEST(Sequence, VisibleNaNIsAnError) {
-  Session s = testdata::make_session("S1_01", "S1", 4);
+  io::Session s = testdata::make_session("S1_01", "S1", 4);
   s.markers_p_W[7] = std::nanf("");
   try {
     sequence_from_session(s, AngleSource::kAuto, "file.h5");
     FAIL();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("file.h5: frame 0 marker"), std::string::npos) << e.what();
   }
 }
 
 TEST(Sequence, AngleSourceNames) {
   EXPECT_EQ(parse_angle_source("truth", "x"), AngleSource::kTruth);
-  EXPECT_THROW(parse_angle_source("guess", "x"), InputError);
+  EXPECT_THROW(parse_angle_source("guess", "x"), core::InputError);
 }
 
 }  // namespace

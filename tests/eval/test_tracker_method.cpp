@@ -19,9 +19,9 @@ TEST(CompareNames, SaysWhatDiffers) {
 
 TEST(TrackerMethod, DatasetOrderDoesNotMatter) {
   std::vector<std::string> notes;
-  const ModelBundle b =
+  const runtime::ModelBundle b =
       load_reference_bundle(fingertrack::testing::shared_data("pavllo2018"), "", &notes);
-  Session s = testdata::make_session("S1_01", "S1", 30);
+  io::Session s = testdata::make_session("S1_01", "S1", 30);
   const EvalSequence q = sequence_from_session(s, AngleSource::kAuto, "mem");
   // The same session with markers and joints listed in reverse order.
   EvalSequence r = q;
@@ -33,7 +33,7 @@ TEST(TrackerMethod, DatasetOrderDoesNotMatter) {
       for (int k = 0; k < 3; ++k) r.p_W[(t * M + m) * 3 + k] = q.p_W[(t * M + (M - 1 - m)) * 3 + k];
     for (int j = 0; j < J; ++j) r.angles[t * J + j] = q.angles[t * J + (J - 1 - j)];
   }
-  TrackerMethod a("a", b, TrackerOptions{}), c("c", b, TrackerOptions{});
+  TrackerMethod a("a", b, runtime::TrackerOptions{}), c("c", b, runtime::TrackerOptions{});
   a.reset(q);
   c.reset(r);
   std::vector<double> pa(3 * M), pc(3 * M), ja(J), jc(J);
@@ -54,16 +54,16 @@ TEST(TrackerMethod, DatasetOrderDoesNotMatter) {
 
 TEST(TrackerMethod, LayoutMismatchNamesTheMarker) {
   std::vector<std::string> notes;
-  const ModelBundle b =
+  const runtime::ModelBundle b =
       load_reference_bundle(fingertrack::testing::shared_data("pavllo2018"), "", &notes);
-  Session s = testdata::make_session("S1_01", "S1", 5);
+  io::Session s = testdata::make_session("S1_01", "S1", 5);
   s.marker_names[2] = "XTRA";
   const EvalSequence q = sequence_from_session(s, AngleSource::kAuto, "mem");
-  TrackerMethod a("a", b, TrackerOptions{});
+  TrackerMethod a("a", b, runtime::TrackerOptions{});
   try {
     a.reset(q);
     FAIL();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("lacks: WHARHAR"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("does not know: XTRA"), std::string::npos) << e.what();
   }

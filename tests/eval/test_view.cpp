@@ -19,7 +19,7 @@ using ::testing::StartsWith;
 namespace fs = std::filesystem;
 
 nlohmann::json page_meta(const std::string& html_path) {
-  const std::string h = read_text_file(html_path);
+  const std::string h = core::read_text_file(html_path);
   std::smatch m;
   EXPECT_TRUE(std::regex_search(h, m, std::regex("<script type=\"application/json\" id=\"ft-meta\">([^<]*)</script>")));
   return nlohmann::json::parse(m[1].str());
@@ -27,7 +27,7 @@ nlohmann::json page_meta(const std::string& html_path) {
 
 // The bytes of a data element of the page (view/page.h encodings).
 std::vector<uint8_t> page_blob(const std::string& html_path, const std::string& id) {
-  const std::string h = read_text_file(html_path);
+  const std::string h = core::read_text_file(html_path);
   std::smatch m;
   EXPECT_TRUE(std::regex_search(h, m, std::regex("id=\"" + id + "\" data-enc=\"gzip\" data-width=\"0\">([^<]*)<")));
   return view::gunzip(view::base64_decode(m[1].str()));
@@ -36,8 +36,8 @@ std::vector<uint8_t> page_blob(const std::string& html_path, const std::string& 
 class EvaluateView : public ::testing::Test {
  protected:
   void SetUp() override {
-    Session train = testdata::make_session("S1_01", "S1", 600, 60.0, 0.3);
-    Session test = testdata::make_session(
+    io::Session train = testdata::make_session("S1_01", "S1", 600, 60.0, 0.3);
+    io::Session test = testdata::make_session(
         "S2_01", "S2", 900, 60.0, [](int64_t t, int m) { return m == 4 && t >= 100 && t < 160; }, 1.1);
     manifest_ = testdata::write_dataset(dir_.path(), {train, test}, {"train", "test"});
   }
@@ -66,7 +66,7 @@ TEST_F(EvaluateView, WorstWindowsBesideTheReport) {
   ASSERT_FALSE(s.notes.empty());
   EXPECT_THAT(s.notes.front(), StartsWith("[view.html](view.html): the worst 4 s windows"));
   EXPECT_THAT(s.notes.front(), HasSubstr("opens on temporal-0-3s: worst markers"));
-  EXPECT_THAT(read_text_file(report + "/report.md"), HasSubstr("[view.html](view.html)"));
+  EXPECT_THAT(core::read_text_file(report + "/report.md"), HasSubstr("[view.html](view.html)"));
 
   const nlohmann::json meta = page_meta(report + "/view.html");
   std::vector<std::string> names;
@@ -134,7 +134,7 @@ TEST_F(EvaluateView, AReportWhoseDataIsGoneIsOneLine) {
   const std::string e = fingertrack::testing::error_of([&] { make_view(vo); });
   EXPECT_THAT(e, HasSubstr("S2_01.h5"));
   EXPECT_FALSE(fs::exists(vo.out));
-  write_text_file_atomic(report + "/report.json", "{ not json");
+  core::write_text_file_atomic(report + "/report.json", "{ not json");
   EXPECT_THAT(fingertrack::testing::error_of([&] { make_view(vo); }), HasSubstr("not a readable report"));
 }
 

@@ -21,8 +21,8 @@ inline sim::SimulatedSession simulate(double seconds, const std::string& subject
   return sim::simulate_session(simulator, plan, "test");
 }
 
-inline HandModel pavllo_model() {
-  return HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+inline hand::HandModel pavllo_model() {
+  return hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
 }
 
 }  // namespace fingertrack::fusion::testing_util

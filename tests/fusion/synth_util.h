@@ -19,7 +19,7 @@ struct Synthetic {
   std::vector<Eigen::Isometry3d> X_WH;
 };
 
-inline Synthetic make_synthetic(const HandModel& model, const HandGeometry& g, int frames, double fps,
+inline Synthetic make_synthetic(const hand::HandModel& model, const HandGeometry& g, int frames, double fps,
                                 double heading_rad = 0.0, double marker_noise_m = 0.0, uint32_t seed = 1,
                                 double motion_t0 = 0.0) {
   std::mt19937 rng(seed);
@@ -39,13 +39,13 @@ inline Synthetic make_synthetic(const HandModel& model, const HandGeometry& g, i
     in.time.push_back(t / fps);
     const double time = motion_t0 + t / fps;
     for (int k = 0; k < J; ++k) {
-      const DofSpec& d = model.dofs()[size_t(k)];
+      const hand::DofSpec& d = model.dofs()[size_t(k)];
       const double mid = 0.5 * (d.lower + d.upper), amp = 0.35 * (d.upper - d.lower);
       q[size_t(k)] = mid + amp * std::sin(1.3 * time + 0.7 * k) * std::cos(0.4 * time + 0.3 * k);
       s.truth.push_back(float(q[size_t(k)]));
     }
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = exp_so3(Eigen::Vector3d(0.6 * std::sin(0.5 * time), 0.4 * std::cos(0.7 * time), 1.0 + 0.5 * std::sin(0.3 * time)));
+    X.linear() = core::exp_so3(Eigen::Vector3d(0.6 * std::sin(0.5 * time), 0.4 * std::cos(0.7 * time), 1.0 + 0.5 * std::sin(0.3 * time)));
     X.translation() = Eigen::Vector3d(0.1 * std::sin(0.6 * time), 0.05 * std::cos(0.9 * time), 1.1);
     s.X_WH.push_back(X);
     geometry_fk(model, g, X, q.data(), nullptr, &p, &R_WS);

@@ -20,7 +20,7 @@ double rms(const std::vector<double>& v) {
 }
 
 TEST(Calibration, RecoversBoneScalesAndMountingRotations) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   // S1: a small hand (length 0.90, width 0.92, thumb 1.03, pinky 0.97).
   sim::SimulatedSession ss = testing_util::simulate(60.0, "S1", 31);
   const FusionInput in = make_fusion_input(ss.session, model, "sim");
@@ -38,9 +38,9 @@ TEST(Calibration, RecoversBoneScalesAndMountingRotations) {
   std::vector<double> before, after;
   for (int s = 0; s < model.num_sensors(); ++s) {
     const Eigen::Quaterniond truth = ss.mount_error[size_t(s)];
-    const Eigen::Quaterniond est(exp_so3(c.mount_rotvec[size_t(s)]));
-    before.push_back(rotation_angle_between(truth, Eigen::Quaterniond::Identity()) * kDegPerRad);
-    after.push_back(rotation_angle_between(truth, est) * kDegPerRad);
+    const Eigen::Quaterniond est(core::exp_so3(c.mount_rotvec[size_t(s)]));
+    before.push_back(core::rotation_angle_between(truth, Eigen::Quaterniond::Identity()) * core::kDegPerRad);
+    after.push_back(core::rotation_angle_between(truth, est) * core::kDegPerRad);
   }
   std::printf("mounting error RMS: %.2f deg before, %.2f deg after calibration\n", rms(before), rms(after));
   // About the DIP axis a distal sensor's mounting and its tip marker's offset are one
@@ -58,7 +58,7 @@ TEST(Calibration, RecoversBoneScalesAndMountingRotations) {
 }
 
 TEST(Calibration, CalibrationPoseSplitsDistalMountingFromTipOffset) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(60.0, "S4", 34);
   const FusionInput in = make_fusion_input(ss.session, model, "sim");
   ASSERT_TRUE(in.has_pose());
@@ -68,9 +68,9 @@ TEST(Calibration, CalibrationPoseSplitsDistalMountingFromTipOffset) {
     for (int s = 0; s < model.num_sensors(); ++s) {
       const std::string& n = model.sensors()[size_t(s)].name;
       if (n.back() != '3') continue;
-      e.push_back(rotation_angle_between(ss.mount_error[size_t(s)],
-                                         Eigen::Quaterniond(exp_so3(c.mount_rotvec[size_t(s)]))) *
-                  kDegPerRad);
+      e.push_back(core::rotation_angle_between(ss.mount_error[size_t(s)],
+                                         Eigen::Quaterniond(core::exp_so3(c.mount_rotvec[size_t(s)]))) *
+                  core::kDegPerRad);
     }
     return rms(e);
   };
@@ -87,9 +87,9 @@ TEST(Calibration, CalibrationPoseSplitsDistalMountingFromTipOffset) {
 }
 
 TEST(Calibration, MarkersOnlySessionCalibratesTheHandsShape) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(40.0, "S2", 32);
-  Session s = ss.session;
+  io::Session s = ss.session;
   s.sensor_names.clear();
   s.imu_q_WS.clear();
   const FusionInput in = make_fusion_input(s, model, "sim");
@@ -100,7 +100,7 @@ TEST(Calibration, MarkersOnlySessionCalibratesTheHandsShape) {
   // Nine markers do not pin 26 angles per frame: without the glove the palm length trades
   // against the finger lengths (measured 1.24 palm for a true 1.10 on this take). What the
   // markers do pin is where they sit on the flat hand: compare the rest-pose markers in H.
-  const HandModel truth_model = model.with_shape(ss.shape);
+  const hand::HandModel truth_model = model.with_shape(ss.shape);
   HandGeometry truth = HandGeometry::from_model(truth_model);
   truth.p_BM = ss.marker_offsets_B;
   const std::vector<double> rest(size_t(model.num_dofs()), 0.0);
@@ -118,7 +118,7 @@ TEST(Calibration, MarkersOnlySessionCalibratesTheHandsShape) {
 }
 
 TEST(Calibration, MarkersInTheWrongUnitsPutAScaleOnItsBound) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(20.0, "S2", 35);
   FusionInput in = make_fusion_input(ss.session, model, "sim");
   EXPECT_EQ(calibrate(in, model, FusionOptions{}).scale_on_bound, 0.0);
@@ -129,7 +129,7 @@ TEST(Calibration, MarkersInTheWrongUnitsPutAScaleOnItsBound) {
 }
 
 TEST(Calibration, DisabledOrImpossibleKeepsTheModel) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(3.0, "S2", 33);
   FusionInput in = make_fusion_input(ss.session, model, "sim");
   FusionOptions o;

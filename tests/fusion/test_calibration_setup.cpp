@@ -9,7 +9,7 @@ namespace fingertrack::fusion {
 namespace {
 
 TEST(ScaleLayout, GroupsPerFingerAndPerSegment) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const ScaleLayout none = ScaleLayout::make(model, ScaleMode::kNone);
   EXPECT_EQ(none.num_groups(), 0);
   EXPECT_FALSE(none.palm);
@@ -26,12 +26,12 @@ TEST(ScaleLayout, GroupsPerFingerAndPerSegment) {
 }
 
 TEST(ScaleLayout, GeometryFollowsTheHandShapeRule) {
-  const HandModel model = testing_util::pavllo_model();
-  HandShape shape;
+  const hand::HandModel model = testing_util::pavllo_model();
+  hand::HandShape shape;
   shape.length_scale = 0.93;
   shape.width_scale = 1.06;
   shape.finger_scale = {{"thumb", 1.04}, {"ring", 0.97}};
-  const HandModel shaped = model.with_shape(shape);
+  const hand::HandModel shaped = model.with_shape(shape);
   const ScaleLayout layout = ScaleLayout::make(model, ScaleMode::kPerFinger);
   std::vector<double> scales;
   for (const std::string& f : layout.group_names) {
@@ -46,7 +46,7 @@ TEST(ScaleLayout, GeometryFollowsTheHandShapeRule) {
 }
 
 TEST(CalibrationFrames, AreFullyObservedAndSpreadOut) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(40.0, "S2", 21);
   const FusionInput in = make_fusion_input(ss.session, model, "sim");
   CalibrationOptions o;
@@ -66,7 +66,7 @@ TEST(CalibrationFrames, AreFullyObservedAndSpreadOut) {
 }
 
 TEST(CalibrationFrames, NoneWithoutAlignmentMarkers) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(5.0, "S2", 22);
   FusionInput in = make_fusion_input(ss.session, model, "sim");
   for (int64_t t = 0; t < in.num_frames; ++t) in.visible[size_t(t * in.num_markers + model.alignment_markers()[0])] = 0;

@@ -8,7 +8,7 @@ namespace fingertrack::fusion {
 namespace {
 
 TEST(CalibrationTakes, OneResultSharedByTheTakesWithTheirOwnFrames) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   // Two takes of S1 (its hand: length 0.90, width 0.92, ...), the second without the glove
   // pose at its start mattering: both join one solve.
   sim::SimulatedSession a = testing_util::simulate(20.0, "S1", 41);

@@ -21,20 +21,20 @@ struct Pose {
   std::vector<double> t, q, angles;
 };
 
-Pose random_pose(const HandModel& model, uint32_t seed) {
+Pose random_pose(const hand::HandModel& model, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   Pose p;
   p.t = {0.1, -0.2, 1.1};
-  const Eigen::Quaterniond q(exp_so3(Eigen::Vector3d(u(rng), u(rng) - 0.5, 2 * u(rng))));
+  const Eigen::Quaterniond q(core::exp_so3(Eigen::Vector3d(u(rng), u(rng) - 0.5, 2 * u(rng))));
   p.q = {q.w(), q.x(), q.y(), q.z()};
-  for (const DofSpec& d : model.dofs()) p.angles.push_back(d.lower + (d.upper - d.lower) * (0.2 + 0.6 * u(rng)));
+  for (const hand::DofSpec& d : model.dofs()) p.angles.push_back(d.lower + (d.upper - d.lower) * (0.2 + 0.6 * u(rng)));
   return p;
 }
 
 class ChainCostTest : public ::testing::Test {
  protected:
-  HandModel model = HandModel::load(testing::config_path("hand/pavllo2018.toml"));
+  hand::HandModel model = hand::HandModel::load(testing::config_path("hand/pavllo2018.toml"));
 };
 
 TEST_F(ChainCostTest, MarkerResidualAndJacobianWithCalibrationUnknowns) {
@@ -102,8 +102,8 @@ TEST_F(ChainCostTest, SensorResidualIsTheOrientationErrorAndItsJacobianIsRight) 
     // Observed: heading 0.2 + mounting correction c + a small error e.
     const Eigen::Vector3d c(0.03, -0.02, 0.04), err(0.01, 0.02, -0.015);
     const Eigen::Quaterniond obs = Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitZ())) *
-                                   R_WS[size_t(s)] * Eigen::Quaterniond(exp_so3(c)) *
-                                   Eigen::Quaterniond(exp_so3(err));
+                                   R_WS[size_t(s)] * Eigen::Quaterniond(core::exp_so3(c)) *
+                                   Eigen::Quaterniond(core::exp_so3(err));
     const double obs4[4] = {obs.w(), obs.x(), obs.y(), obs.z()};
     detail::SensorCost cost(chain, base.R_BS[size_t(s)], 2, true, 2, obs4, 1.0);
     std::vector<std::vector<double>> blocks = {pose.q};

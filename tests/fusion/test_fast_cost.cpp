@@ -15,18 +15,18 @@ using testing_util::evaluate;
 using testing_util::tangent;
 
 TEST(FastCost, MarkerAndSensorMatchAutodiff) {
-  const HandModel model = HandModel::load(testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel model = hand::HandModel::load(testing::config_path("hand/pavllo2018.toml"));
   const HandGeometry g = HandGeometry::from_model(model);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 4; ++trial) {
-    const Eigen::Quaterniond q(exp_so3(Eigen::Vector3d(3 * u(rng), u(rng), -u(rng))));
+    const Eigen::Quaterniond q(core::exp_so3(Eigen::Vector3d(3 * u(rng), u(rng), -u(rng))));
     const std::vector<double> t = {u(rng), u(rng), 1.0}, qv = {q.w(), q.x(), q.y(), q.z()};
     std::vector<double> angles;
-    for (const DofSpec& d : model.dofs()) angles.push_back(d.lower + (d.upper - d.lower) * u(rng));
+    for (const hand::DofSpec& d : model.dofs()) angles.push_back(d.lower + (d.upper - d.lower) * u(rng));
     const double observed[3] = {0.2, 0.1, 1.2};
     const uint8_t visible = 1;
-    const Eigen::Quaterniond o(exp_so3(Eigen::Vector3d(u(rng), u(rng), u(rng))));
+    const Eigen::Quaterniond o(core::exp_so3(Eigen::Vector3d(u(rng), u(rng), u(rng))));
     const double obs4[4] = {o.w(), o.x(), o.y(), o.z()};
     for (int m = 0; m < model.num_markers(); ++m) {
       const detail::Chain chain = detail::make_chain(model, g, model.markers()[size_t(m)].bone);
@@ -65,7 +65,7 @@ TEST(FastCost, MarkerAndSensorMatchAutodiff) {
 }
 
 TEST(FastCost, InvisibleMarkerIsInert) {
-  const HandModel model = HandModel::load(testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel model = hand::HandModel::load(testing::config_path("hand/pavllo2018.toml"));
   const HandGeometry g = HandGeometry::from_model(model);
   const double observed[3] = {1, 2, 3};
   const uint8_t hidden = 0;

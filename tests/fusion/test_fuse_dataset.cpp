@@ -49,9 +49,9 @@ TEST(SummarizeDataset, PoolsBySquaredErrorAndFrames) {
 TEST(FuseDataset, RefusesBadOptionsAndMissingManifests) {
   DatasetFuseOptions o;
   o.jobs = -1;
-  EXPECT_THROW(o.validate(), InputError);
+  EXPECT_THROW(o.validate(), core::InputError);
   o.jobs = 1;
-  EXPECT_THROW(fuse_dataset("/nonexistent-dir-for-test", FusionOptions{}, o), InputError);
+  EXPECT_THROW(fuse_dataset("/nonexistent-dir-for-test", FusionOptions{}, o), core::InputError);
 }
 
 }  // namespace

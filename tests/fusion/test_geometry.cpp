@@ -11,19 +11,19 @@ namespace fingertrack::fusion {
 namespace {
 
 TEST(Geometry, MatchesHandModelForwardKinematics) {
-  const HandModel model = HandModel::load(testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel model = hand::HandModel::load(testing::config_path("hand/pavllo2018.toml"));
   const HandGeometry g = HandGeometry::from_model(model);
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  HandData data = model.make_data();
+  hand::HandData data = model.make_data();
   for (int trial = 0; trial < 5; ++trial) {
     std::vector<double> q(size_t(model.num_dofs()));
     for (int k = 0; k < model.num_dofs(); ++k) {
-      const DofSpec& d = model.dofs()[size_t(k)];
+      const hand::DofSpec& d = model.dofs()[size_t(k)];
       q[size_t(k)] = d.lower + (d.upper - d.lower) * u(rng);
     }
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = exp_so3(Eigen::Vector3d(u(rng), -u(rng), 2 * u(rng)));
+    X.linear() = core::exp_so3(Eigen::Vector3d(u(rng), -u(rng), 2 * u(rng)));
     X.translation() = Eigen::Vector3d(u(rng), u(rng), 1.0);
     model.forward_kinematics(X, q.data(), &data);
     Eigen::Matrix3Xd p;
@@ -32,7 +32,7 @@ TEST(Geometry, MatchesHandModelForwardKinematics) {
     geometry_fk(model, g, X, q.data(), &R_WB, &p, &R_WS);
     EXPECT_LT((p - data.p_WM).cwiseAbs().maxCoeff(), 1e-12);
     for (int s = 0; s < model.num_sensors(); ++s)
-      EXPECT_LT(rotation_angle_between(R_WS[size_t(s)], data.R_WS[size_t(s)]), 1e-9);
+      EXPECT_LT(core::rotation_angle_between(R_WS[size_t(s)], data.R_WS[size_t(s)]), 1e-9);
     for (int b = 0; b < model.num_bones(); ++b)
       EXPECT_LT((R_WB[size_t(b)] - data.X_WB[size_t(b)].linear()).cwiseAbs().maxCoeff(), 1e-12);
   }
@@ -49,7 +49,7 @@ TEST(Geometry, HeadingIsTheTwistAboutUp) {
 }
 
 TEST(Geometry, EstimatedHeadingsUndoAKnownHeadingPerSensor) {
-  const HandModel model = HandModel::load(testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel model = hand::HandModel::load(testing::config_path("hand/pavllo2018.toml"));
   const HandGeometry g = HandGeometry::from_model(model);
   const std::vector<double> q(size_t(model.num_dofs()), 0.1);
   const Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -59,7 +59,7 @@ TEST(Geometry, EstimatedHeadingsUndoAKnownHeadingPerSensor) {
   std::vector<double> obs(size_t(4 * S));
   for (int s = 0; s < S; ++s) {
     const Eigen::Quaterniond h(Eigen::AngleAxisd(0.3 + 0.01 * s, Eigen::Vector3d::UnitZ()));
-    quat_to_wxyz(h * R_WS[size_t(s)], &obs[size_t(4 * s)]);
+    core::quat_to_wxyz(h * R_WS[size_t(s)], &obs[size_t(4 * s)]);
   }
   double shared = 0;
   std::vector<double> head(static_cast<size_t>(S));

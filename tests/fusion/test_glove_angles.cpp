@@ -20,7 +20,7 @@ TEST(GloveAngles, DecomposesOneTwoAndThreeAxes) {
       if (n == 3 && ax[2] == ax[0]) continue;
       double q[3] = {u(rng), u(rng), u(rng)};
       Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-      for (int i = 0; i < n; ++i) R = R * axis_rotation(ax[i], q[i]);
+      for (int i = 0; i < n; ++i) R = R * core::axis_rotation(ax[i], q[i]);
       double out[3] = {0, 0, 0};
       GloveAngleSolver::decompose(R, ax, n, out);
       for (int i = 0; i < n; ++i) EXPECT_NEAR(out[i], q[i], 1e-9) << "axes " << ax[0] << ax[1] << ax[2] << " n " << n;
@@ -29,19 +29,19 @@ TEST(GloveAngles, DecomposesOneTwoAndThreeAxes) {
   // Repeated axes fall back to least squares: x then x sums.
   const int xx[2] = {0, 0};
   double out[2];
-  GloveAngleSolver::decompose(axis_rotation(0, 0.9), xx, 2, out);
+  GloveAngleSolver::decompose(core::axis_rotation(0, 0.9), xx, 2, out);
   EXPECT_NEAR(out[0] + out[1], 0.9, 1e-9);
 }
 
 TEST(GloveAngles, PerfectGloveGivesTheAngles) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<double> q;
-  for (const DofSpec& d : model.dofs()) q.push_back(d.lower + (d.upper - d.lower) * (0.1 + 0.5 * u(rng)));
+  for (const hand::DofSpec& d : model.dofs()) q.push_back(d.lower + (d.upper - d.lower) * (0.1 + 0.5 * u(rng)));
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = exp_so3(Eigen::Vector3d(0.3, 1.0, -0.4));
+  X.linear() = core::exp_so3(Eigen::Vector3d(0.3, 1.0, -0.4));
   std::vector<Eigen::Quaterniond> R_WS;
   geometry_fk(model, g, X, q.data(), nullptr, nullptr, &R_WS);
   std::vector<double> obs;
@@ -53,7 +53,7 @@ TEST(GloveAngles, PerfectGloveGivesTheAngles) {
 }
 
 TEST(GloveAngles, ACommonHeadingDoesNotChangeTheAngles) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   std::vector<double> q(size_t(model.num_dofs()), 0.2);
   std::vector<Eigen::Quaterniond> R_WS;

@@ -15,8 +15,8 @@
 namespace fingertrack::fusion {
 namespace {
 
-MarkerRecording to_recording(const HandModel& model, const FusionInput& in, double rate) {
-  MarkerRecording r;
+io::MarkerRecording to_recording(const hand::HandModel& model, const FusionInput& in, double rate) {
+  io::MarkerRecording r;
   r.names = model.marker_names();
   r.rate_hz = rate;
   r.resize(in.num_frames);
@@ -30,12 +30,12 @@ MarkerRecording to_recording(const HandModel& model, const FusionInput& in, doub
 }
 
 // Every sensor a root joint whose local rotation is its world orientation.
-GloveRecording to_glove(const HandModel& model, const FusionInput& in, double rate) {
-  GloveRecording g;
+io::GloveRecording to_glove(const hand::HandModel& model, const FusionInput& in, double rate) {
+  io::GloveRecording g;
   for (const std::string& n : model.sensor_names()) {
-    GloveJoint j;
+    io::GloveJoint j;
     j.name = n;
-    j.channels = {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation};
+    j.channels = {io::BvhChannel::kZrotation, io::BvhChannel::kXrotation, io::BvhChannel::kYrotation};
     g.joints.push_back(j);
   }
   g.frame_time_s = 1.0 / rate;
@@ -43,41 +43,41 @@ GloveRecording to_glove(const HandModel& model, const FusionInput& in, double ra
   const int S = model.num_sensors();
   for (int64_t t = 0; t < in.num_frames; ++t)
     for (int s = 0; s < S; ++s) {
-      Eigen::Quaterniond q = quat_from_wxyz(in.glove(t) + 4 * s);
+      Eigen::Quaterniond q = core::quat_from_wxyz(in.glove(t) + 4 * s);
       if (q.w() < 0) q.coeffs() = -q.coeffs();
-      quat_to_wxyz(q, &g.q_PJ[size_t((t * S + s) * 4)]);
+      core::quat_to_wxyz(q, &g.q_PJ[size_t((t * S + s) * 4)]);
     }
   g.source = "rec.bvh";
   return g;
 }
 
 struct Recorded {
-  MarkerRecording markers;
-  GloveRecording glove;
+  io::MarkerRecording markers;
+  io::GloveRecording glove;
 };
 
 // Markers at 100 Hz for 12 s; the glove at 60 Hz for 10 s, its clock started `offset`
 // after the markers' (t_marker = t_glove + offset).
-Recorded record(const HandModel& model, double offset) {
+Recorded record(const hand::HandModel& model, double offset) {
   const HandGeometry g = HandGeometry::from_model(model);
   const auto m = testing_util::make_synthetic(model, g, 1200, 100.0, 0.0, 0.0003, 1, 0.0);
   const auto gl = testing_util::make_synthetic(model, g, 600, 60.0, 0.0, 0.0, 2, offset);
   return {to_recording(model, m.input, 100.0), to_glove(model, gl.input, 60.0)};
 }
 
-RecordingMapping identity_mapping() { return parse_mapping("", "map.toml"); }
+io::RecordingMapping identity_mapping() { return io::parse_mapping("", "map.toml"); }
 
 TEST(Import, EstimatesTheOffsetAndResamplesBothStreams) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const Recorded r = record(model, 0.8);
   ImportOptions o;
   o.fps = 60.0;
   const ImportResult res = import_recordings(r.markers, &r.glove, identity_mapping(), model, o);
   ASSERT_TRUE(res.offset_estimated);
   EXPECT_NEAR(res.offset_used_s, 0.8, 0.008) << res.offset.message;  // half a glove frame
-  const Session& s = res.session;
+  const io::Session& s = res.session;
   EXPECT_EQ(s.fps, 60.0);
-  EXPECT_EQ(s.source, SessionSource::kRecorded);
+  EXPECT_EQ(s.source, io::SessionSource::kRecorded);
   EXPECT_EQ(s.marker_names, model.marker_names());
   EXPECT_EQ(s.sensor_names, model.sensor_names());
   // Overlap: glove 0.8 .. 10.78 s on the marker clock, markers 0 .. 11.99 s.
@@ -87,7 +87,7 @@ TEST(Import, EstimatesTheOffsetAndResamplesBothStreams) {
   // hand at marker time 0.8 + t / 60, which the markers show at the same frame.
   FusionOptions fo;
   fo.compare = false;
-  Session fused = s;
+  io::Session fused = s;
   const FusionSummary sum = fuse_session(&fused, model, fo, "import");
   EXPECT_LT(sum.glove_rms_deg, 1.0);
   EXPECT_LT(sum.marker_rms_mm, 1.0);
@@ -96,7 +96,7 @@ TEST(Import, EstimatesTheOffsetAndResamplesBothStreams) {
 // The glove offset is estimated once per take: fusing an import with its ImportResult takes
 // the import's offset instead of searching the aligned session again, to the same fusion.
 TEST(Import, TheImportsOffsetIsTheTakesOffset) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const Recorded r = record(model, 0.8);
   ImportOptions o;
   o.fps = 60.0;
@@ -104,7 +104,7 @@ TEST(Import, TheImportsOffsetIsTheTakesOffset) {
   ASSERT_TRUE(res.offset_estimated);
   FusionOptions fo;
   fo.compare = false;
-  Session searched = res.session, once = res.session;
+  io::Session searched = res.session, once = res.session;
   const FusionSummary a = fuse_session(&searched, model, fo, "import");
   const FusionSummary b = fuse_session(&once, model, fo, "import", {}, &res);
   // Searched again, the aligned session holds no offset worth applying...
@@ -120,7 +120,7 @@ TEST(Import, TheImportsOffsetIsTheTakesOffset) {
 }
 
 TEST(Import, GivenOffsetIsUsedAndMarkersOnlyWorks) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const Recorded r = record(model, 0.5);
   ImportOptions o;
   o.offset_s = 0.5;
@@ -133,13 +133,13 @@ TEST(Import, GivenOffsetIsUsedAndMarkersOnlyWorks) {
 }
 
 TEST(Import, CalibrationPoseIsShiftedOntoTheSessionClock) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const Recorded r = record(model, 0.8);  // the session starts at 0.8 s on the marker clock
   ImportOptions o;
   o.offset_s = 0.8;
   o.calibration_pose_begin_s = 1.3;
   o.calibration_pose_end_s = 2.8;
-  const Session s = import_recordings(r.markers, &r.glove, identity_mapping(), model, o).session;
+  const io::Session s = import_recordings(r.markers, &r.glove, identity_mapping(), model, o).session;
   ASSERT_TRUE(s.has_calibration_pose());
   EXPECT_NEAR(s.calibration_pose_begin_s, 0.5, 1e-9);
   EXPECT_NEAR(s.calibration_pose_end_s, 2.0, 1e-9);
@@ -148,49 +148,49 @@ TEST(Import, CalibrationPoseIsShiftedOntoTheSessionClock) {
   try {
     import_recordings(r.markers, &r.glove, identity_mapping(), model, o);
     ADD_FAILURE() << "a pose outside the recording was accepted";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("lies outside the imported time span"), std::string::npos) << e.what();
   }
   o.calibration_pose_end_s = NAN;
-  EXPECT_THROW(o.validate(), InputError);
+  EXPECT_THROW(o.validate(), core::InputError);
 }
 
 TEST(Import, StreamsThatDoNotOverlapAreRefused) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const Recorded r = record(model, 0.0);
   ImportOptions o;
   o.offset_s = 30.0;
   try {
     import_recordings(r.markers, &r.glove, identity_mapping(), model, o);
     FAIL() << "expected InputError";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("do not overlap"), std::string::npos) << e.what();
   }
 }
 
 TEST(Import, UnmappedModelMarkerAndNonFiniteDataAreRefused) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   Recorded r = record(model, 0.0);
-  const RecordingMapping bad =
-      parse_mapping("[markers]\nLEHAR = \"LEHAR\"\nLEHAL = \"LEHAL\"\n", "map.toml");
+  const io::RecordingMapping bad =
+      io::parse_mapping("[markers]\nLEHAR = \"LEHAR\"\nLEHAL = \"LEHAL\"\n", "map.toml");
   try {
     import_recordings(r.markers, nullptr, bad, model, ImportOptions{});
     FAIL() << "expected InputError";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("WHARHAR"), std::string::npos) << e.what();
   }
   r.markers.p[30] = INFINITY;  // visible but not finite
-  EXPECT_THROW(import_recordings(r.markers, nullptr, identity_mapping(), model, ImportOptions{}), InputError);
+  EXPECT_THROW(import_recordings(r.markers, nullptr, identity_mapping(), model, ImportOptions{}), core::InputError);
   Recorded r2 = record(model, 0.0);
   r2.glove.q_PJ[40] = NAN;
-  EXPECT_THROW(import_recordings(r2.markers, &r2.glove, identity_mapping(), model, ImportOptions{}), InputError);
+  EXPECT_THROW(import_recordings(r2.markers, &r2.glove, identity_mapping(), model, ImportOptions{}), core::InputError);
 }
 
 TEST(Import, ReadMarkerFileRejectsUnknownTypes) {
   try {
-    read_marker_file("take.xyz");
+    io::read_marker_file("take.xyz");
     FAIL();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(".xyz"), std::string::npos);
   }
 }
@@ -199,7 +199,7 @@ TEST(Import, FilesWithDashHeadersAndNoMappingWhenNamesMatch) {
   // A CSV in mm with 'Name-X' headers and a frame column only: the options say the units and
   // the rate; the names are the model's, so no mapping file is needed.
   testing::TempDir dir;
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const Recorded r = record(model, 0.0);
   std::string header = "Frame";
   for (const std::string& n : model.marker_names())
@@ -211,7 +211,7 @@ TEST(Import, FilesWithDashHeadersAndNoMappingWhenNamesMatch) {
       for (int k = 0; k < 3; ++k) text += "," + std::to_string(1000.0 * r.markers.position(t, m)[k]);
     text += "\n";
   }
-  write_text_file_atomic(dir.file("take.csv"), text);
+  core::write_text_file_atomic(dir.file("take.csv"), text);
   RecordingFiles files;
   files.markers = dir.file("take.csv");
   ImportOptions o;
@@ -227,25 +227,25 @@ TEST(Import, FilesWithDashHeadersAndNoMappingWhenNamesMatch) {
   const std::string first = model.marker_names()[0];
   for (size_t p = renamed.find(first + "-"); p != std::string::npos && p < header.size(); p = renamed.find(first + "-", p + 1))
     renamed.replace(p, first.size(), "Marker1");
-  write_text_file_atomic(dir.file("other.csv"), renamed);
+  core::write_text_file_atomic(dir.file("other.csv"), renamed);
   files.markers = dir.file("other.csv");
   try {
     import_files(files, model, o);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("hand-model markers the recording lacks (1): " + first), std::string::npos) << m;
     EXPECT_NE(m.find("--map MAP.toml"), std::string::npos) << m;
     EXPECT_EQ(m.find('\n'), std::string::npos);
   }
   // A mapping file renames it.
-  write_text_file_atomic(dir.file("map.toml"), "[markers]\nMarker1 = \"" + first + "\"\n");
+  core::write_text_file_atomic(dir.file("map.toml"), "[markers]\nMarker1 = \"" + first + "\"\n");
   files.mapping = dir.file("map.toml");
-  EXPECT_THROW(import_files(files, model, o), InputError);  // the other names are not listed
+  EXPECT_THROW(import_files(files, model, o), core::InputError);  // the other names are not listed
   std::string map = "[markers]\nMarker1 = \"" + first + "\"\n";
   for (size_t m = 1; m < model.marker_names().size(); ++m)
     map += model.marker_names()[m] + " = \"" + model.marker_names()[m] + "\"\n";
-  write_text_file_atomic(dir.file("map.toml"), map);
+  core::write_text_file_atomic(dir.file("map.toml"), map);
   EXPECT_EQ(import_files(files, model, o).session.num_frames, 50);
 }
 
@@ -254,7 +254,7 @@ TEST(Import, TimeIntervals) {
   parse_time_interval("0.5:2", "--x", &a, &b);
   EXPECT_EQ(a, 0.5);
   EXPECT_EQ(b, 2.0);
-  for (const char* bad : {"2:1", "1", "a:2", "1:2x", "0:inf", "1:2:3", ""}) EXPECT_THROW(parse_time_interval(bad, "--x", &a, &b), InputError) << bad;
+  for (const char* bad : {"2:1", "1", "a:2", "1:2x", "0:inf", "1:2:3", ""}) EXPECT_THROW(parse_time_interval(bad, "--x", &a, &b), core::InputError) << bad;
 }
 
 }  // namespace

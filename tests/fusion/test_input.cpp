@@ -11,8 +11,8 @@
 namespace fingertrack::fusion {
 namespace {
 
-Session small_session(const HandModel& model, int frames) {
-  Session s;
+io::Session small_session(const hand::HandModel& model, int frames) {
+  io::Session s;
   s.subject = "S1";
   s.session = "S1_01";
   s.fps = 60;
@@ -28,13 +28,13 @@ Session small_session(const HandModel& model, int frames) {
   return s;
 }
 
-std::string error_of(const Session& s, const HandModel& model) {
+std::string error_of(const io::Session& s, const hand::HandModel& model) {
   return fingertrack::testing::error_of([&] { make_fusion_input(s, model, "S1_01.h5"); });
 }
 
 TEST(FusionInput, ReordersNamesOntoTheModel) {
-  const HandModel model = testing_util::pavllo_model();
-  Session s = small_session(model, 3);
+  const hand::HandModel model = testing_util::pavllo_model();
+  io::Session s = small_session(model, 3);
   std::reverse(s.marker_names.begin(), s.marker_names.end());
   const FusionInput in = make_fusion_input(s, model, "x");
   EXPECT_EQ(in.num_markers, model.num_markers());
@@ -45,8 +45,8 @@ TEST(FusionInput, ReordersNamesOntoTheModel) {
 }
 
 TEST(FusionInput, MissingMarkerIsNamed) {
-  const HandModel model = testing_util::pavllo_model();
-  Session s = small_session(model, 3);
+  const hand::HandModel model = testing_util::pavllo_model();
+  io::Session s = small_session(model, 3);
   s.marker_names[4] = "SOMETHING_ELSE";
   const std::string msg = error_of(s, model);
   EXPECT_NE(msg.find(model.marker_names()[4]), std::string::npos) << msg;
@@ -54,12 +54,12 @@ TEST(FusionInput, MissingMarkerIsNamed) {
 }
 
 TEST(FusionInput, MissingSensorIsNamedButNoSensorsMeansMarkersOnly) {
-  const HandModel model = testing_util::pavllo_model();
-  Session s = small_session(model, 3);
+  const hand::HandModel model = testing_util::pavllo_model();
+  io::Session s = small_session(model, 3);
   s.sensor_names[2] = "Other";
   const std::string msg = error_of(s, model);
   EXPECT_NE(msg.find(model.sensor_names()[2]), std::string::npos) << msg;
-  Session m = small_session(model, 3);
+  io::Session m = small_session(model, 3);
   m.sensor_names.clear();
   m.resize(3);
   for (size_t i = 0; i < m.markers_visible.size(); ++i) m.markers_visible[i] = 1;
@@ -69,12 +69,12 @@ TEST(FusionInput, MissingSensorIsNamedButNoSensorsMeansMarkersOnly) {
 }
 
 TEST(FusionInput, NonFiniteValuesAreRejectedWithTheFrame) {
-  const HandModel model = testing_util::pavllo_model();
-  Session s = small_session(model, 3);
+  const hand::HandModel model = testing_util::pavllo_model();
+  io::Session s = small_session(model, 3);
   s.markers_p_W[size_t((2 * s.num_markers() + 1) * 3)] = INFINITY;
   std::string msg = error_of(s, model);
   EXPECT_NE(msg.find("frame 2"), std::string::npos) << msg;
-  Session q = small_session(model, 3);
+  io::Session q = small_session(model, 3);
   q.imu_q_WS[4 * 5] = NAN;
   msg = error_of(q, model);
   EXPECT_NE(msg.find("frame 0"), std::string::npos) << msg;
@@ -82,8 +82,8 @@ TEST(FusionInput, NonFiniteValuesAreRejectedWithTheFrame) {
 }
 
 TEST(FusionInput, CalibrationPoseBecomesAFrameRangeAndMustCoverFrames) {
-  const HandModel model = testing_util::pavllo_model();
-  Session s = small_session(model, 120);  // 0 .. 1.983 s at 60 Hz
+  const hand::HandModel model = testing_util::pavllo_model();
+  io::Session s = small_session(model, 120);  // 0 .. 1.983 s at 60 Hz
   EXPECT_FALSE(make_fusion_input(s, model, "x").has_pose());
   s.calibration_pose_begin_s = 0.5;
   s.calibration_pose_end_s = 1.0;

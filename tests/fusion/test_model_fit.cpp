@@ -16,7 +16,7 @@ namespace fingertrack::fusion {
 namespace {
 
 TEST(ModelFit, WritesTheCalibratedGeometryAsAModelThatLoadsBack) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   // S1: a small hand (length 0.90, width 0.92, thumb 1.03, pinky 0.97).
   const sim::SimulatedSession ss = testing_util::simulate(30.0, "S1", 31);
   ModelFitOptions o;
@@ -35,13 +35,13 @@ TEST(ModelFit, WritesTheCalibratedGeometryAsAModelThatLoadsBack) {
     EXPECT_LT(g.R_BS[size_t(s)].angularDistance(c.R_BS[size_t(s)]), 1e-9);
   EXPECT_EQ(fit.model.joint_names(), model.joint_names());
   // The fitted hand is the subject's size: its middle finger is shorter than the template's.
-  auto chain = [](const HandModel& m, const char* tip) {
+  auto chain = [](const hand::HandModel& m, const char* tip) {
     double len = 0;
     for (int b = m.bone_index(tip); m.bones()[size_t(b)].parent > 0; b = m.bones()[size_t(b)].parent)
       len += m.bones()[size_t(b)].offset_P.norm();
     return len;
   };
-  const HandModel truth = model.with_shape(ss.shape);
+  const hand::HandModel truth = model.with_shape(ss.shape);
   const double fitted = chain(fit.model, "middle_tip"), tmpl = chain(model, "middle_tip"),
                subject = chain(truth, "middle_tip");
   EXPECT_LT(std::abs(fitted - subject), 0.5 * std::abs(tmpl - subject)) << fitted << " " << tmpl << " " << subject;
@@ -51,14 +51,14 @@ TEST(ModelFit, WritesTheCalibratedGeometryAsAModelThatLoadsBack) {
 }
 
 TEST(ModelFit, RefusesWhatCannotBeFitted) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   sim::SimulatedSession ss = testing_util::simulate(20.0, "S2", 35);
   ModelFitOptions o;
   o.fusion.calibration.enabled = false;
-  EXPECT_THROW(fit_hand_model(ss.session, model, o, "sim"), InputError);
+  EXPECT_THROW(fit_hand_model(ss.session, model, o, "sim"), core::InputError);
   o = {};
   o.name = "bad\"name";
-  EXPECT_THROW(fit_hand_model(ss.session, model, o, "sim"), InputError);
+  EXPECT_THROW(fit_hand_model(ss.session, model, o, "sim"), core::InputError);
   // Markers in decimetres: the calibration ends on a bound; refused, naming the units.
   for (float& v : ss.session.markers_p_W) v *= 0.1f;
   o = {};
@@ -66,14 +66,14 @@ TEST(ModelFit, RefusesWhatCannotBeFitted) {
   try {
     fit_hand_model(ss.session, model, o, "sim");
     ADD_FAILURE() << "fitted a hand 10x too small";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("check the units"), std::string::npos) << e.what();
   }
 }
 
 // The session without its glove (markers only) and, with `mirror`, through the world's
 // mirror x -> -x: the other hand.
-Session markers_only(Session s, bool mirror) {
+io::Session markers_only(io::Session s, bool mirror) {
   s.sensor_names.clear();
   s.imu_q_WS.clear();
   if (mirror)
@@ -82,8 +82,8 @@ Session markers_only(Session s, bool mirror) {
 }
 
 TEST(ModelFit, RefusesATemplateOfTheOtherHand) {
-  const HandModel right = testing_util::pavllo_model();
-  const HandModel left = mirror_hand_model(right).model;
+  const hand::HandModel right = testing_util::pavllo_model();
+  const hand::HandModel left = hand::mirror_hand_model(right).model;
   const sim::SimulatedSession ss = testing_util::simulate(20.0, "S1", 31);
   ModelFitOptions o;
   o.fusion.calibration.num_frames = 30;
@@ -96,11 +96,11 @@ TEST(ModelFit, RefusesATemplateOfTheOtherHand) {
               fit.handedness.mirror_rms_m * 1e3);
   // Mirrored: the right-hand template is refused in one line that names the cure; the
   // left-hand model fits.
-  const Session other = markers_only(ss.session, true);
+  const io::Session other = markers_only(ss.session, true);
   try {
     fit_hand_model(other, right, o, "left.tsv");
     ADD_FAILURE() << "fitted a right-hand template to a left hand";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("left.tsv: the markers show a left hand, template 'pavllo2018' is a right hand"),
               std::string::npos) << msg;
@@ -116,7 +116,7 @@ TEST(ModelFit, RefusesATemplateOfTheOtherHand) {
 }
 
 TEST(ModelFit, WarnsWithoutFlatHandFrames) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const sim::SimulatedSession ss = testing_util::simulate(30.0, "S1", 31);
   ASSERT_TRUE(ss.session.has_calibration_pose());
   ModelFitOptions o;
@@ -132,7 +132,7 @@ TEST(ModelFit, WarnsWithoutFlatHandFrames) {
   EXPECT_GT(with_pose.flat_hand_frames, 0) << with_pose.to_text();
   EXPECT_FALSE(has_flat_warning(with_pose));
   // Undeclared, but the flat frames are there: still no warning.
-  Session s = ss.session;
+  io::Session s = ss.session;
   s.calibration_pose_begin_s = s.calibration_pose_end_s = NAN;
   const ModelFit undeclared = fit_hand_model(s, model, o, "sim");
   EXPECT_GT(undeclared.flat_hand_frames, 0) << undeclared.to_text();

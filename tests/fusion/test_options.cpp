@@ -58,12 +58,12 @@ TEST(FusionOptions, ParsesEnumsAndRejectsUnknownWords) {
   try {
     parse_linear_solver("lu", "--solver");
     FAIL();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("--solver"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("lu"), std::string::npos);
   }
-  EXPECT_THROW(parse_loss_type("l1", "x"), InputError);
-  EXPECT_THROW(parse_scale_mode("bone", "x"), InputError);
+  EXPECT_THROW(parse_loss_type("l1", "x"), core::InputError);
+  EXPECT_THROW(parse_scale_mode("bone", "x"), core::InputError);
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ Eigen::Quaterniond hand_rotation(double t) {
   const Eigen::Vector3d w(0.9 * std::sin(1.3 * t) + 0.4 * std::sin(3.7 * t + 0.5),
                           0.7 * std::sin(0.8 * t + 1.0) + 0.3 * std::sin(5.1 * t),
                           0.6 * std::sin(2.2 * t + 2.0) + 0.2 * std::sin(7.3 * t + 0.3));
-  return Eigen::Quaterniond(exp_so3(w));
+  return Eigen::Quaterniond(core::exp_so3(w));
 }
 
 const Eigen::Vector3d kBody[3] = {{0.0, -0.08, -0.03}, {-0.03, 0.0, 0.0}, {-0.015, -0.087, 0.032}};
@@ -50,7 +50,7 @@ OrientationStream make_glove(double rate, double duration, double offset, double
                              uint32_t seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, noise_rad);
-  const Eigen::Quaterniond mount(exp_so3(Eigen::Vector3d(0.2, -0.1, 0.3)));
+  const Eigen::Quaterniond mount(core::exp_so3(Eigen::Vector3d(0.2, -0.1, 0.3)));
   OrientationStream s;
   s.num_sensors = 1;
   const int count = int(duration * rate);
@@ -58,7 +58,7 @@ OrientationStream make_glove(double rate, double duration, double offset, double
     const double tg = i / rate;
     s.time.push_back(tg);
     const Eigen::Quaterniond q =
-        hand_rotation(tg + offset) * mount * Eigen::Quaterniond(exp_so3({n(rng), n(rng), n(rng)}));
+        hand_rotation(tg + offset) * mount * Eigen::Quaterniond(core::exp_so3({n(rng), n(rng), n(rng)}));
     s.q_WS.insert(s.q_WS.end(), {q.w(), q.x(), q.y(), q.z()});
   }
   return s;
@@ -109,10 +109,10 @@ TEST(StreamAlignment, ResampleOrientationsSlerps) {
   const ResampledOrientations r = resample_orientations(s, {0.025, 0.05, 0.2});
   EXPECT_EQ(r.covered[0], 1);
   EXPECT_EQ(r.covered[2], 0);
-  const Eigen::Quaterniond q1 = quat_from_wxyz(&r.stream.q_WS[0]);
-  const Eigen::Quaterniond q2 = quat_from_wxyz(&r.stream.q_WS[4]);
-  EXPECT_NEAR(rotation_angle_between(q1, Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitZ()))), 0, 1e-9);
-  EXPECT_NEAR(rotation_angle_between(q2, Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()))), 0, 1e-9);
+  const Eigen::Quaterniond q1 = core::quat_from_wxyz(&r.stream.q_WS[0]);
+  const Eigen::Quaterniond q2 = core::quat_from_wxyz(&r.stream.q_WS[4]);
+  EXPECT_NEAR(core::rotation_angle_between(q1, Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitZ()))), 0, 1e-9);
+  EXPECT_NEAR(core::rotation_angle_between(q2, Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()))), 0, 1e-9);
   EXPECT_NEAR(r.stream.q_WS[8], 1.0, 0.0);  // identity where not covered
 }
 
@@ -171,7 +171,7 @@ TEST(StreamAlignment, UnrelatedMotionCorrelatesWeakly) {
   std::normal_distribution<double> n(0.0, 0.02);
   for (int i = 0; i < 1800; ++i) {
     g.time.push_back(i / 60.0);
-    const Eigen::Quaterniond q(exp_so3({0.1 * i / 60.0 + n(rng), n(rng), n(rng)}));
+    const Eigen::Quaterniond q(core::exp_so3({0.1 * i / 60.0 + n(rng), n(rng), n(rng)}));
     g.q_WS.insert(g.q_WS.end(), {q.w(), q.x(), q.y(), q.z()});
   }
   const OffsetEstimate est = estimate_time_offset(m, {0, 1, 2}, g, 0);
@@ -189,7 +189,7 @@ TEST(StreamAlignment, OverlapTimeline) {
   try {
     overlap_timeline(tm, tg, 5.0, 10.0, "rec.bvh");
     FAIL() << "expected InputError";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("do not overlap"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("rec.bvh"), std::string::npos);
   }
@@ -201,13 +201,13 @@ TEST(StreamAlignment, ValidationNamesTheBrokenSample) {
   s.time = {0.0, 0.01, 0.01};
   s.p_W.assign(9, 0.0);
   s.visible.assign(3, 1);
-  EXPECT_THROW(validate_stream(s, "x.c3d"), InputError);
+  EXPECT_THROW(validate_stream(s, "x.c3d"), core::InputError);
   s.time = {0.0, 0.01, 0.02};
   s.p_W[4] = INFINITY;
   try {
     validate_stream(s, "x.c3d");
     FAIL();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("sample 1"), std::string::npos) << e.what();
   }
   s.visible[1] = 0;
@@ -217,7 +217,7 @@ TEST(StreamAlignment, ValidationNamesTheBrokenSample) {
   g.num_sensors = 1;
   g.time = {0.0, 0.01};
   g.q_WS = {1, 0, 0, 0, NAN, 0, 0, 0};
-  EXPECT_THROW(validate_stream(g, "x.bvh"), InputError);
+  EXPECT_THROW(validate_stream(g, "x.bvh"), core::InputError);
 }
 
 }  // namespace

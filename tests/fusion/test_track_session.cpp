@@ -11,7 +11,7 @@ namespace fingertrack::fusion {
 namespace {
 
 TEST(TrackSession, StartsWhereTheAlignmentMarkersAreAndRunsBackToFrameZero) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   CalibrationResult cal;
   cal.geometry = HandGeometry::from_model(model);
   testing_util::Synthetic s = testing_util::make_synthetic(model, cal.geometry, 180, 60.0);
@@ -36,16 +36,16 @@ TEST(TrackSession, StartsWhereTheAlignmentMarkersAreAndRunsBackToFrameZero) {
 }
 
 TEST(TrackSession, RefusesASessionWithoutAlignmentMarkers) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   CalibrationResult cal;
   cal.geometry = HandGeometry::from_model(model);
   testing_util::Synthetic s = testing_util::make_synthetic(model, cal.geometry, 10, 60.0);
   for (int t = 0; t < 10; ++t) s.input.visible[size_t(t * model.num_markers() + model.alignment_markers()[1])] = 0;
-  EXPECT_THROW(track_session(s.input, model, cal, FusionOptions{}, true), InputError);
+  EXPECT_THROW(track_session(s.input, model, cal, FusionOptions{}, true), core::InputError);
 }
 
 TEST(TrackSession, ValidFrameRuleCountsVisibleMarkers) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   CalibrationResult cal;
   cal.geometry = HandGeometry::from_model(model);
   testing_util::Synthetic s = testing_util::make_synthetic(model, cal.geometry, 60, 60.0);

@@ -11,7 +11,7 @@
 namespace fingertrack::fusion {
 namespace {
 
-TrackState start_state(const HandModel& model, const testing_util::Synthetic& s) {
+TrackState start_state(const hand::HandModel& model, const testing_util::Synthetic& s) {
   TrackState st;
   st.X_WH = s.X_WH[0];
   st.angles.assign(s.truth.begin(), s.truth.begin() + model.num_dofs());
@@ -26,7 +26,7 @@ double max_angle_error(const std::vector<double>& a, const float* truth) {
 }
 
 TEST(FrameSolver, FollowsExactDataClosely) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   const testing_util::Synthetic s = testing_util::make_synthetic(model, g, 240, 60.0);
   FrameSolver tracker(model, g, FusionOptions{}, true, 60.0);
@@ -44,11 +44,11 @@ TEST(FrameSolver, FollowsExactDataClosely) {
     EXPECT_LT(r.glove_rms_rad, 0.01) << "frame " << t;
     worst = std::max(worst, max_angle_error(tracker.state().angles, &s.truth[size_t(t * J)]));
   }
-  EXPECT_LT(worst * kDegPerRad, 1.0);
+  EXPECT_LT(worst * core::kDegPerRad, 1.0);
 }
 
 TEST(FrameSolver, EstimatesAGloveHeadingBias) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   const testing_util::Synthetic s = testing_util::make_synthetic(model, g, 120, 60.0, 0.2);
   FrameSolver tracker(model, g, FusionOptions{}, true, 60.0);
@@ -62,7 +62,7 @@ TEST(FrameSolver, EstimatesAGloveHeadingBias) {
 }
 
 TEST(FrameSolver, RobustLossKeepsAMislabelledMarkerFromDraggingThePose) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   testing_util::Synthetic s = testing_util::make_synthetic(model, g, 60, 60.0);
   const int64_t bad = 40;
@@ -72,11 +72,11 @@ TEST(FrameSolver, RobustLossKeepsAMislabelledMarkerFromDraggingThePose) {
   FrameReport r;
   for (int64_t t = 0; t <= bad; ++t) r = tracker.solve(s.input.markers(t), s.input.visibility(t), s.input.glove(t));
   EXPECT_GT(r.marker_rms_m, 0.01);  // the outlier stays an outlier
-  EXPECT_LT(max_angle_error(tracker.state().angles, &s.truth[size_t(bad * model.num_dofs())]) * kDegPerRad, 3.0);
+  EXPECT_LT(max_angle_error(tracker.state().angles, &s.truth[size_t(bad * model.num_dofs())]) * core::kDegPerRad, 3.0);
 }
 
 TEST(FrameSolver, MarkersOnlyIkFitsTheMarkers) {
-  const HandModel model = testing_util::pavllo_model();
+  const hand::HandModel model = testing_util::pavllo_model();
   const HandGeometry g = HandGeometry::from_model(model);
   const testing_util::Synthetic s = testing_util::make_synthetic(model, g, 120, 60.0);
   FrameSolver tracker(model, g, FusionOptions{}, false, 60.0);

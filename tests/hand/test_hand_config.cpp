@@ -11,7 +11,7 @@
 #include "fingertrack/hand/hand_model.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 using fingertrack::testing::config_path;
@@ -92,7 +92,7 @@ void expect_error(const std::string& text, const std::vector<std::string>& parts
   try {
     HandModel::parse(text, "bad.toml");
     ADD_FAILURE() << "expected an InputError mentioning " << parts.at(0);
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     const std::string msg = e.what();
     EXPECT_EQ(msg.rfind("bad.toml", 0), 0u) << msg;
     EXPECT_EQ(msg.find('\n'), std::string::npos) << "not one line: " << msg;
@@ -110,14 +110,14 @@ TEST(HandConfig, MiniModelParses) {
   EXPECT_EQ(m.bones()[2].finger, "index");  // inherited from f1
   EXPECT_EQ(m.bones()[3].num_dofs, 0);
   EXPECT_DOUBLE_EQ(m.bones()[1].radius, 0.008);
-  EXPECT_NEAR(m.dofs()[1].upper, 90 * kRadPerDeg, 1e-12);
-  EXPECT_NEAR(m.dofs()[0].lower, -20 * kRadPerDeg, 1e-12);
+  EXPECT_NEAR(m.dofs()[1].upper, 90 * core::kRadPerDeg, 1e-12);
+  EXPECT_NEAR(m.dofs()[0].lower, -20 * core::kRadPerDeg, 1e-12);
   EXPECT_DOUBLE_EQ(m.dofs()[2].upper, 1.5);  // radians key: no conversion
   EXPECT_EQ(m.alignment_markers(), (std::vector<int>{0, 1, 2}));
   EXPECT_EQ(m.sensor_names(), std::vector<std::string>{"S"});
   EXPECT_EQ(m.sensor_bones(), std::vector<int>{1});
   EXPECT_NEAR(m.sensors()[0].R_BS.angularDistance(Eigen::Quaterniond::Identity()),
-              5 * kRadPerDeg, 1e-9);
+              5 * core::kRadPerDeg, 1e-9);
   // position_H is the rest position in H, converted into the bone frame.
   const Eigen::Matrix3Xd rest = m.rest_markers_H();
   EXPECT_LT((rest.col(0) - Eigen::Vector3d(-0.01, -0.05, 0.02)).norm(), 1e-12);
@@ -232,11 +232,11 @@ TEST(HandConfig, LoadNamesTheFile) {
   try {
     HandModel::load(path);
     ADD_FAILURE() << "expected an InputError";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("raduis"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(HandModel::load(dir.file("absent.toml")), InputError);
+  EXPECT_THROW(HandModel::load(dir.file("absent.toml")), core::InputError);
   const std::string good = dir.file("good.toml");
   std::ofstream(good) << kMini;
   EXPECT_EQ(HandModel::load(good).config_text(), kMini);
@@ -271,10 +271,10 @@ TEST(HandConfig, ReferenceModelHasTheReferenceAngleOrder) {
   for (const DofSpec& d : m.dofs()) {
     EXPECT_LE(d.lower, 0.0) << d.name;
     EXPECT_GE(d.upper, 0.0) << d.name;
-    EXPECT_LT(d.upper - d.lower, 150 * kRadPerDeg) << d.name;
+    EXPECT_LT(d.upper - d.lower, 150 * core::kRadPerDeg) << d.name;
   }
-  EXPECT_NEAR(m.upper_limits()[m.dof_index("index2.y")], 110 * kRadPerDeg, 1e-12);
-  EXPECT_NEAR(m.lower_limits()[m.dof_index("index1.y")], -20 * kRadPerDeg, 1e-12);
+  EXPECT_NEAR(m.upper_limits()[m.dof_index("index2.y")], 110 * core::kRadPerDeg, 1e-12);
+  EXPECT_NEAR(m.lower_limits()[m.dof_index("index1.y")], -20 * core::kRadPerDeg, 1e-12);
 }
 
 TEST(HandConfig, QualisysGloveModelLoads) {
@@ -291,4 +291,4 @@ TEST(HandConfig, QualisysGloveModelLoads) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

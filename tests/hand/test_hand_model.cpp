@@ -35,7 +35,7 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 #pragma GCC diagnostic pop
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 using fingertrack::testing::config_path;
@@ -81,7 +81,7 @@ std::vector<double> random_angles(const HandModel& m, std::mt19937& rng) {
 Eigen::Isometry3d random_pose(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = exp_so3(Eigen::Vector3d(n(rng), n(rng), n(rng)));
+  X.linear() = core::exp_so3(Eigen::Vector3d(n(rng), n(rng), n(rng)));
   X.translation() = Eigen::Vector3d(n(rng), n(rng), n(rng));
   return X;
 }
@@ -97,10 +97,10 @@ TEST(HandModel, RestPoseReproducesReferenceTemplate) {
     EXPECT_EQ(m.markers()[i].name, csv[i].name);  // same order as the template
     EXPECT_EQ(m.markers()[i].alignment, csv[i].alignment) << csv[i].name;
     const double err = (rest.col(i) - csv[i].p).norm();
-    EXPECT_LT(err, 0.002) << csv[i].name << " is " << err * kMmPerM << " mm off";
+    EXPECT_LT(err, 0.002) << csv[i].name << " is " << err * core::kMmPerM << " mm off";
     worst = std::max(worst, err);
   }
-  RecordProperty("worst_rest_error_mm", std::to_string(worst * kMmPerM));
+  RecordProperty("worst_rest_error_mm", std::to_string(worst * core::kMmPerM));
 }
 
 TEST(HandModel, QualisysRestPoseIsAPlausibleHand) {
@@ -265,8 +265,8 @@ TEST(HandModel, MismatchedDataIsAnInternalError) {
   const HandModel other = HandModel::load(config_path("hand/qualisys-glove13.toml"));
   HandData d = other.make_data();
   const std::vector<double> q(m.num_dofs(), 0.0);
-  EXPECT_THROW(m.forward_kinematics(Eigen::Isometry3d::Identity(), q.data(), &d), InternalError);
+  EXPECT_THROW(m.forward_kinematics(Eigen::Isometry3d::Identity(), q.data(), &d), core::InternalError);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

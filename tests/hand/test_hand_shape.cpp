@@ -5,7 +5,7 @@
 #include "fingertrack/hand/hand_model.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 using fingertrack::testing::config_path;
@@ -104,20 +104,20 @@ TEST(HandShape, BadShapesAreInputErrors) {
   const HandModel base = reference_model();
   HandShape s;
   s.length_scale = 0.0;
-  EXPECT_THROW(base.with_shape(s), InputError);
+  EXPECT_THROW(base.with_shape(s), core::InputError);
   s = HandShape{};
   s.finger_scale["toe"] = 1.0;
   try {
     base.with_shape(s);
     ADD_FAILURE() << "expected InputError";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("toe"), std::string::npos) << e.what();
   }
   s = HandShape{};
   s.width_scale = std::nan("");
-  EXPECT_THROW(s.validate("test"), InputError);
+  EXPECT_THROW(s.validate("test"), core::InputError);
   EXPECT_NO_THROW(HandShape{}.validate("test"));
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

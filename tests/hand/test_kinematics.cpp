@@ -10,7 +10,7 @@
 #include "fingertrack/hand/kinematics.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 using fingertrack::testing::config_path;
@@ -44,7 +44,7 @@ Case random_case(const HandModel& m, std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   Case c;
   c.X_WH = Eigen::Isometry3d::Identity();
-  c.X_WH.linear() = exp_so3(Eigen::Vector3d(n(rng), n(rng), n(rng)));
+  c.X_WH.linear() = core::exp_so3(Eigen::Vector3d(n(rng), n(rng), n(rng)));
   c.X_WH.translation() = Eigen::Vector3d(n(rng), n(rng), n(rng));
   for (const DofSpec& d : m.dofs())
     c.q.push_back(std::uniform_real_distribution<double>(d.lower, d.upper)(rng));
@@ -168,7 +168,7 @@ TEST(Kinematics, MountCorrectionsRotateInTheSensorFrame) {
   sensor_orientations<double>(m, c.X_WH.linear(), c.q.data(), nullptr, plain.data());
   sensor_orientations<double>(m, c.X_WH.linear(), c.q.data(), corr.data(), fixed.data());
   for (int s = 0; s < m.num_sensors(); ++s) {
-    const Eigen::Matrix3d C = exp_so3(Eigen::Vector3d(corr[3 * s], corr[3 * s + 1], corr[3 * s + 2]));
+    const Eigen::Matrix3d C = core::exp_so3(Eigen::Vector3d(corr[3 * s], corr[3 * s + 1], corr[3 * s + 2]));
     EXPECT_LT((fixed[s] - plain[s] * C).norm(), 1e-12);
   }
 }
@@ -178,7 +178,7 @@ TEST(Kinematics, RotvecToMatrixValuesAndDerivativeAtZero) {
   std::normal_distribution<double> n(0.0, 1.0);
   for (int t = 0; t < 10; ++t) {
     const Eigen::Vector3d w(n(rng), n(rng), n(rng));
-    EXPECT_LT((rotvec_to_matrix(w.data()) - exp_so3(w)).norm(), 1e-12);
+    EXPECT_LT((rotvec_to_matrix(w.data()) - core::exp_so3(w)).norm(), 1e-12);
   }
   // At w = 0 the derivative along axis a is the generator [e_a]x.
   for (int a = 0; a < 3; ++a) {
@@ -201,4 +201,4 @@ TEST(Kinematics, FitsTheStackBound) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -11,7 +11,7 @@
 #include "fingertrack/hand/hand_model.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 using testing::config_path;
@@ -143,7 +143,7 @@ TEST(MirrorHandModel, NamesAndBadOptions) {
   o.name = "my-left";
   EXPECT_EQ(mirror_hand_model(m, o).model.name(), "my-left");
   o.name = "bad\"name";
-  EXPECT_THROW(mirror_hand_model(m, o), InputError);
+  EXPECT_THROW(mirror_hand_model(m, o), core::InputError);
   // A name ending in the old side loses it.
   const MirroredModel a = mirror_hand_model(m);  // qualisys-glove13 (right) -> qualisys-glove13-left
   const MirroredModel b = mirror_hand_model(a.model);
@@ -152,4 +152,4 @@ TEST(MirrorHandModel, NamesAndBadOptions) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -7,7 +7,7 @@
 #include "fingertrack/hand/model_toml.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 using testing::config_path;
@@ -73,8 +73,8 @@ TEST(HandModelToml, ReplacedNumbersCommentAndName) {
   for (int s = 0; s < m.num_sensors(); ++s)
     EXPECT_LT(r.sensors()[size_t(s)].R_BS.angularDistance(o.R_BS[size_t(s)]), 1e-10);
   o.p_BM.pop_back();
-  EXPECT_THROW(hand_model_to_toml(m, o), InputError);
+  EXPECT_THROW(hand_model_to_toml(m, o), core::InputError);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -10,7 +10,7 @@
 #include "fingertrack/hand/model_view.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 using testing::config_path;
@@ -88,7 +88,7 @@ TEST(CheckHandModel, ShippedModelsListEverythingAndPass) {
 
 TEST(CheckHandModel, TheHandednessWarningFiresOnAMislabelledModel) {
   // The left hand's geometry labelled "right" (what reading Unity's numbers right-handed gave).
-  std::string text = read_text_file(config_path("hand/pavllo2018-left.toml"));
+  std::string text = core::read_text_file(config_path("hand/pavllo2018-left.toml"));
   const size_t at = text.find("hand = \"left\"");
   ASSERT_NE(at, std::string::npos);
   text.replace(at, 13, "hand = \"right\"");
@@ -100,7 +100,7 @@ TEST(CheckHandModel, TheHandednessWarningFiresOnAMislabelledModel) {
 TEST(CheckHandModel, CapsuleWarningsSayWhatToDo) {
   // A fitted model whose index_middle marker (on index1) ended 6 mm from the proximal
   // phalanx's axis, inside its capsule (index2's radius, 8.5 mm).
-  std::string text = read_text_file(config_path("hand/qualisys-glove13.toml"));
+  std::string text = core::read_text_file(config_path("hand/qualisys-glove13.toml"));
   const HandModel m = HandModel::parse(text, "q.toml");
   const int mk = m.marker_index("index_middle");
   ASSERT_GE(mk, 0);
@@ -144,7 +144,7 @@ TEST(RenderRestPose, DrawsThreeViewsWithMarkers) {
   const HandModel m = HandModel::load(config_path("hand/qualisys-glove13.toml"));
   RestPoseViewOptions o;
   o.panel_px = 200;
-  const Image img = render_rest_pose(m, o);
+  const core::Image img = render_rest_pose(m, o);
   EXPECT_EQ(img.width(), 600);
   EXPECT_EQ(img.height(), 224);
   // Marker discs (red) and alignment discs (blue) appear in every one of the three panels.
@@ -152,7 +152,7 @@ TEST(RenderRestPose, DrawsThreeViewsWithMarkers) {
     int red = 0, blue = 0;
     for (int y = 24; y < img.height(); ++y)
       for (int x = v * 200; x < (v + 1) * 200; ++x) {
-        const Rgb c = img.at(x, y);
+        const core::Rgb c = img.at(x, y);
         red += c.r == 200 && c.g == 40 && c.b == 40;
         blue += c.r == 30 && c.g == 90 && c.b == 200;
       }
@@ -160,8 +160,8 @@ TEST(RenderRestPose, DrawsThreeViewsWithMarkers) {
     EXPECT_GT(blue, 20) << v;
   }
   o.panel_px = 10;
-  EXPECT_THROW(render_rest_pose(m, o), InputError);
+  EXPECT_THROW(render_rest_pose(m, o), core::InputError);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

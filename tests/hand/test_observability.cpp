@@ -13,7 +13,7 @@
 #include "fingertrack/hand/hand_model.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 using testing::config_path;
@@ -193,14 +193,14 @@ TEST(Observability, SeededAndValidated) {
   EXPECT_NE(layout_observability(m, o).dofs[0].median_m_per_rad, a.dofs[0].median_m_per_rad);
   o = {};
   o.num_poses = 0;
-  EXPECT_THROW(layout_observability(m, o), InputError);
+  EXPECT_THROW(layout_observability(m, o), core::InputError);
   o = {};
   o.good_deg = 20;  // above poor_deg
-  EXPECT_THROW(layout_observability(m, o), InputError);
+  EXPECT_THROW(layout_observability(m, o), core::InputError);
   o = {};
   o.marker_noise_m = 0;
-  EXPECT_THROW(layout_observability(m, o), InputError);
+  EXPECT_THROW(layout_observability(m, o), core::InputError);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -8,7 +8,7 @@
 #include "fingertrack/io/bvh.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 // Perception Neuron naming; root with positions, a hand joint with Y X Z rotations, a
@@ -46,7 +46,7 @@ const char* kBvh =
     "10 102 -5 30 -20 10 5 15 -25 40 -10 20 10 20 30 2.5 -1 3.5\n";  // 30
 
 Eigen::Matrix3d rot(int axis, double deg) {
-  return Eigen::AngleAxisd(deg * kRadPerDeg, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+  return Eigen::AngleAxisd(deg * core::kRadPerDeg, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
 }
 
 std::string error_of(const std::string& text) {
@@ -110,7 +110,7 @@ TEST(BvhReader, UnitsOption) {
   const GloveRecording g = bvh_from_string(kBvh, "test.bvh", o);
   EXPECT_NEAR(g.joints[0].offset_P.y(), 100.0, 1e-12);
   o.metres_per_unit = -1;
-  EXPECT_THROW(bvh_from_string(kBvh, "test.bvh", o), InputError);
+  EXPECT_THROW(bvh_from_string(kBvh, "test.bvh", o), core::InputError);
 }
 
 TEST(BvhReader, FewerRotationChannelsAndLooseFormatting) {
@@ -128,9 +128,9 @@ TEST(BvhReader, FewerRotationChannelsAndLooseFormatting) {
 
 TEST(BvhReader, ReadsFromFile) {
   testing::TempDir dir;
-  write_text_file_atomic(dir.file("a.bvh"), kBvh);
+  core::write_text_file_atomic(dir.file("a.bvh"), kBvh);
   EXPECT_EQ(read_bvh(dir.file("a.bvh")).num_frames(), 2);
-  EXPECT_THROW(read_bvh(dir.file("none.bvh")), InputError);
+  EXPECT_THROW(read_bvh(dir.file("none.bvh")), core::InputError);
 }
 
 TEST(BvhReaderErrors, WrongNumberOfValuesNamesLineAndCount) {
@@ -165,7 +165,7 @@ TEST(BvhReaderErrors, TruncatedFiles) {
   for (size_t n = 0; n <= text.size(); ++n) {
     try {
       bvh_from_string(text.substr(0, n), "cut.bvh");
-    } catch (const InputError&) {
+    } catch (const core::InputError&) {
     }
   }
 }
@@ -216,4 +216,4 @@ TEST(BvhReaderErrors, DeepNestingDoesNotExhaustTheStack) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

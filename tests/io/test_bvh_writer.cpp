@@ -8,7 +8,7 @@
 #include "fingertrack/io/bvh.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 // Root with positions, then one joint per rotation order (each a child of the previous),
@@ -51,7 +51,7 @@ GloveRecording make_glove(int frames, unsigned seed) {
       q.normalize();
       if (q.w() < 0) q.coeffs() = -q.coeffs();
       double* qo = &g.q_PJ[(size_t(t) * size_t(g.num_joints()) + size_t(j)) * 4];
-      quat_to_wxyz(q, qo);
+      core::quat_to_wxyz(q, qo);
       if (g.joints[size_t(j)].has_position_channels()) {
         double* po = &g.p_PJ[(size_t(t) * size_t(g.num_joints()) + size_t(j)) * 3];
         for (int k = 0; k < 3; ++k) po[k] = 0.5 * u(rng);
@@ -74,7 +74,7 @@ void expect_same(const GloveRecording& a, const GloveRecording& b, double rot_to
   double worst_rot = 0, worst_pos = 0;
   for (int64_t t = 0; t < a.num_frames(); ++t)
     for (int j = 0; j < a.num_joints(); ++j) {
-      worst_rot = std::max(worst_rot, rotation_angle_between(a.rotation(t, j), b.rotation(t, j)));
+      worst_rot = std::max(worst_rot, core::rotation_angle_between(a.rotation(t, j), b.rotation(t, j)));
       worst_pos = std::max(worst_pos, (a.translation(t, j) - b.translation(t, j)).cwiseAbs().maxCoeff());
     }
   EXPECT_LE(worst_rot, rot_tol);
@@ -109,7 +109,7 @@ TEST(BvhWriter, OptionsUnitsAndFile) {
   const std::string text = bvh_to_string(g, wo);
   EXPECT_NE(text.find("OFFSET 0.000000000 1.000000000 0.000000000"), std::string::npos);
   wo.decimals = 0;
-  EXPECT_THROW(bvh_to_string(g, wo), InputError);
+  EXPECT_THROW(bvh_to_string(g, wo), core::InputError);
 }
 
 TEST(BvhWriter, TwoRotationChannelsWhenTheRotationFits) {
@@ -121,16 +121,16 @@ TEST(BvhWriter, TwoRotationChannelsWhenTheRotationFits) {
   g.joints.push_back(j);
   g.resize(2);
   const double a[3] = {0.7, -0.3, 0.0};
-  Eigen::Quaterniond q(euler_to_matrix(a, EulerOrder::ZXY));
-  quat_to_wxyz(q, &g.q_PJ[4]);  // frame 1
+  Eigen::Quaterniond q(core::euler_to_matrix(a, core::EulerOrder::ZXY));
+  core::quat_to_wxyz(q, &g.q_PJ[4]);  // frame 1
   const GloveRecording back = bvh_from_string(bvh_to_string(g), "two.bvh");
-  EXPECT_LT(rotation_angle_between(back.rotation(1, 0), q), 1e-7);
+  EXPECT_LT(core::rotation_angle_between(back.rotation(1, 0), q), 1e-7);
   // A rotation about Y cannot be written with Z and X channels: refused, not dropped.
-  quat_to_wxyz(Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY())), &g.q_PJ[4]);
+  core::quat_to_wxyz(Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY())), &g.q_PJ[4]);
   try {
     bvh_to_string(g);
     FAIL() << "no error";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("frame 1 joint 'root'"), std::string::npos) << e.what();
   }
 }
@@ -138,10 +138,10 @@ TEST(BvhWriter, TwoRotationChannelsWhenTheRotationFits) {
 TEST(BvhWriter, RefusesTranslationWithoutPositionChannels) {
   GloveRecording g = make_glove(2, 4);
   g.p_PJ[(1 * size_t(g.num_joints()) + 2) * 3] += 0.01;  // joint 2 has rotations only
-  EXPECT_THROW(bvh_to_string(g), InputError);
+  EXPECT_THROW(bvh_to_string(g), core::InputError);
   GloveRecording h = make_glove(2, 4);
   h.joints[3].name = "bad\nname";
-  EXPECT_THROW(bvh_to_string(h), InputError);
+  EXPECT_THROW(bvh_to_string(h), core::InputError);
 }
 
 TEST(BvhWriter, WorldRotationsComposeDownTheChain) {
@@ -152,7 +152,7 @@ TEST(BvhWriter, WorldRotationsComposeDownTheChain) {
     Eigen::Quaterniond chain = Eigen::Quaterniond::Identity();
     for (int j = 0; j <= 6; ++j) {  // Hips -> LeftHandIndex6 is a single chain
       chain = chain * g.rotation(t, j);
-      const Eigen::Quaterniond got = quat_from_wxyz(&q_WJ[(size_t(t) * J + size_t(j)) * 4]);
+      const Eigen::Quaterniond got = core::quat_from_wxyz(&q_WJ[(size_t(t) * J + size_t(j)) * 4]);
       // Coefficients, not the angle: acos near 1 only resolves ~1e-8 rad.
       const double d = std::min((got.coeffs() - chain.coeffs()).norm(), (got.coeffs() + chain.coeffs()).norm());
       EXPECT_LT(d, 1e-12);
@@ -161,4 +161,4 @@ TEST(BvhWriter, WorldRotationsComposeDownTheChain) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -9,7 +9,7 @@
 #include "fingertrack/io/c3d.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using testing::C3dBuilder;
@@ -100,8 +100,8 @@ TEST(C3dReader, MoreThan255LabelsUseLabels2) {
 }
 
 TEST(C3dReader, MissingBlankAndRepeatedLabels) {
-  const LogLevel level = log_level();
-  set_log_level(LogLevel::kQuiet);
+  const core::LogLevel level = core::log_level();
+  core::set_log_level(core::LogLevel::kQuiet);
   C3dBuilder b = small_file(Proc::kIntel, true);
   b.labels = {"A", "A", "unused"};
   b.labels_written = 2;  // the third point has no label
@@ -125,7 +125,7 @@ TEST(C3dReader, MissingBlankAndRepeatedLabels) {
   b.extra = {p};
   r = parse(b.build());
   EXPECT_EQ(r.markers.names, (std::vector<std::string>{"A", "B", "POINT3"}));
-  set_log_level(level);
+  core::set_log_level(level);
 }
 
 TEST(C3dReader, SkipsInterleavedAnalogSamples) {
@@ -210,7 +210,7 @@ TEST(C3dReader, ReadsFromFile) {
   const C3dRecording r = read_c3d(path);
   EXPECT_EQ(r.markers.source, path);
   EXPECT_EQ(r.markers.num_frames(), 4);
-  EXPECT_THROW(read_c3d(dir.file("missing.c3d")), InputError);
+  EXPECT_THROW(read_c3d(dir.file("missing.c3d")), core::InputError);
 }
 
 TEST(C3dReaderErrors, TruncatedFileNamesFileAndOffset) {
@@ -227,8 +227,8 @@ TEST(C3dReaderErrors, TruncatedFileNamesFileAndOffset) {
 
 // Frames of 3 float points are 48 bytes from byte 1024: a cut after 2.5 frames holds 2.
 TEST(C3dReader, TruncatedDataSectionReadsTheCompleteFrames) {
-  const LogLevel level = log_level();
-  set_log_level(LogLevel::kError);
+  const core::LogLevel level = core::log_level();
+  core::set_log_level(core::LogLevel::kError);
   const std::vector<uint8_t> full = small_file(Proc::kIntel, true).build();
   const C3dRecording whole = parse(full);
   const std::vector<uint8_t> cut(full.begin(), full.begin() + 1024 + 48 * 2 + 24);
@@ -250,11 +250,11 @@ TEST(C3dReader, TruncatedDataSectionReadsTheCompleteFrames) {
   try {
     parse(cut, "test.c3d", strict);
     ADD_FAILURE() << "strict read a truncated file";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("holds 2 complete frames"), std::string::npos) << e.what();
   }
   EXPECT_EQ(parse(full, "test.c3d", strict).markers.num_frames(), 4);
-  set_log_level(level);
+  core::set_log_level(level);
 }
 
 TEST(C3dReader, UnitsOnePerPoint) {
@@ -274,8 +274,8 @@ TEST(C3dReader, UnitsOnePerPoint) {
 TEST(C3dReaderErrors, EveryTruncationIsAnInputErrorOrItsCompleteFrames) {
   // Runs under ASan in the sanitizer build: no cut may read out of bounds. Integer frames of
   // 3 points are 24 bytes from byte 1024.
-  const LogLevel level = log_level();
-  set_log_level(LogLevel::kError);
+  const core::LogLevel level = core::log_level();
+  core::set_log_level(core::LogLevel::kError);
   const std::vector<uint8_t> full = small_file(Proc::kMips, false).build();
   const C3dRecording whole = parse(full);
   ASSERT_EQ(whole.info.data_start_block, 3);
@@ -295,15 +295,15 @@ TEST(C3dReaderErrors, EveryTruncationIsAnInputErrorOrItsCompleteFrames) {
                                                       whole.markers.visible.begin() + complete * 3))
         << cut;
     if (complete < 4) {
-      EXPECT_THROW(parse(b, "test.c3d", strict), InputError) << cut;
+      EXPECT_THROW(parse(b, "test.c3d", strict), core::InputError) << cut;
     }
   }
-  set_log_level(level);
+  core::set_log_level(level);
 }
 
 TEST(C3dReaderErrors, EveryCorruptedByteIsHandled) {
-  const LogLevel level = log_level();
-  set_log_level(LogLevel::kQuiet);  // corrupt counts make the reader warn a lot
+  const core::LogLevel level = core::log_level();
+  core::set_log_level(core::LogLevel::kQuiet);  // corrupt counts make the reader warn a lot
   const std::vector<uint8_t> full = small_file(Proc::kIntel, true).build();
   int refused = 0, read = 0;
   for (size_t i = 0; i < 512 + 512; ++i) {
@@ -313,7 +313,7 @@ TEST(C3dReaderErrors, EveryCorruptedByteIsHandled) {
       C3dRecording r;
       try {
         r = parse(b);
-      } catch (const InputError& e) {
+      } catch (const core::InputError& e) {
         // Every refusal names the file in one line.
         EXPECT_EQ(std::string(e.what()).rfind("test.c3d", 0), 0u) << i << ": " << e.what();
         EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << i;
@@ -330,7 +330,7 @@ TEST(C3dReaderErrors, EveryCorruptedByteIsHandled) {
   // Both outcomes occur: the header key / processor bytes are refused, label bytes are not.
   EXPECT_GT(refused, 0);
   EXPECT_GT(read, 0);
-  set_log_level(level);
+  core::set_log_level(level);
 }
 
 TEST(C3dReaderErrors, ParameterSectionOutsideTheFile) {
@@ -351,17 +351,17 @@ TEST(C3dReaderErrors, FrameCountBeyondTheFile) {
   std::string e;
   try {
     parse(b.build(), "test.c3d", strict);
-  } catch (const InputError& x) {
+  } catch (const core::InputError& x) {
     e = x.what();
   }
   EXPECT_NE(e.find("500 frames"), std::string::npos) << e;
   EXPECT_NE(e.find("exceeds the file"), std::string::npos) << e;
-  const LogLevel level = log_level();
-  set_log_level(LogLevel::kError);
+  const core::LogLevel level = core::log_level();
+  core::set_log_level(core::LogLevel::kError);
   // The data block is padded to 512 bytes: 10 complete 48-byte frames of the 500 (the last
   // six all zeros, as a reference reader reads them too).
   const C3dRecording r = parse(b.build());
-  set_log_level(level);
+  core::set_log_level(level);
   EXPECT_EQ(r.info.declared_frames, 500);
   EXPECT_TRUE(r.info.truncated);
   EXPECT_EQ(r.markers.num_frames(), 10);  // 512 bytes of the data block / 48 per frame
@@ -370,8 +370,8 @@ TEST(C3dReaderErrors, FrameCountBeyondTheFile) {
 TEST(C3dReaderErrors, HugeFrameAndAnalogCountsDoNotOverflow) {
   // 2^32 - 1 frames (TRIAL fields) x 65535 channels x 65535 samples: the data size does
   // not fit 64 bits; it must still be refused, not wrapped into a small number.
-  const LogLevel level = log_level();
-  set_log_level(LogLevel::kQuiet);
+  const core::LogLevel level = core::log_level();
+  core::set_log_level(core::LogLevel::kQuiet);
   C3dBuilder b;
   b.labels = {"A"};
   b.frames = 0;
@@ -389,7 +389,7 @@ TEST(C3dReaderErrors, HugeFrameAndAnalogCountsDoNotOverflow) {
   const std::string e = error_of(b.build());
   EXPECT_NE(e.find("4294967295 frames"), std::string::npos) << e;
   EXPECT_NE(e.find("exceeds the file"), std::string::npos) << e;
-  set_log_level(level);
+  core::set_log_level(level);
 }
 
 TEST(C3dReaderErrors, NanAndInfCoordinates) {
@@ -438,4 +438,4 @@ TEST(C3dReaderErrors, ScaleAndRateMustBeUsable) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

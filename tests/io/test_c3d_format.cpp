@@ -5,7 +5,7 @@
 #include "fingertrack/io/c3d.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 float decode(std::initializer_list<int> bytes, C3dProcessor p) {
@@ -89,4 +89,4 @@ TEST(C3dFormat, EncodeMatchesHandComputedBytesAndRoundTrips) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

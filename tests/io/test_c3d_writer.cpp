@@ -8,7 +8,7 @@
 #include "fingertrack/io/c3d.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 MarkerRecording random_recording(int markers, int frames, double rate, unsigned seed) {
@@ -124,8 +124,8 @@ TEST(C3dWriter, FileRoundTripAndNothingLeftOnError) {
   MarkerRecording bad = r;
   bad.p[0] = 1.0f;
   bad.visible[0] = 0;  // invisible but not NaN: rejected before anything is written
-  EXPECT_THROW(write_c3d(dir.file("bad.c3d"), bad), InputError);
-  EXPECT_FALSE(path_exists(dir.file("bad.c3d")));
+  EXPECT_THROW(write_c3d(dir.file("bad.c3d"), bad), core::InputError);
+  EXPECT_FALSE(core::path_exists(dir.file("bad.c3d")));
 }
 
 TEST(C3dWriter, TinyCoordinatesKeepAUsableScale) {
@@ -151,19 +151,19 @@ TEST(C3dWriter, RejectsBadOptionsAndUnwritableRecordings) {
   try {
     c3d_to_bytes(r, o);
     FAIL() << "no error";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("units is 'inch'"), std::string::npos);
   }
   MarkerRecording longname = r;
   longname.names[0] = std::string(300, 'a');
-  EXPECT_THROW(c3d_to_bytes(longname, {}), InputError);
+  EXPECT_THROW(c3d_to_bytes(longname, {}), core::InputError);
   MarkerRecording none;
   none.rate_hz = 30;
-  EXPECT_THROW(c3d_to_bytes(none, {}), InputError);
+  EXPECT_THROW(c3d_to_bytes(none, {}), core::InputError);
   MarkerRecording huge = r;
   huge.set(0, 0, Eigen::Vector3f(1e36f, 0, 0));  // 1e39 mm does not fit a float
-  EXPECT_THROW(c3d_to_bytes(huge, {}), InputError);
+  EXPECT_THROW(c3d_to_bytes(huge, {}), core::InputError);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -11,7 +11,7 @@
 #include "session_fixture.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using ::testing::HasSubstr;
@@ -57,11 +57,11 @@ TEST(Describe, ManifestListsSessionsAndRefusesAnUnreadableOne) {
   }
   write_manifest(dir.path(), m);
   EXPECT_THAT(describe(dir.path()), HasSubstr("all              2 sessions, 200 frames"));
-  write_text_file_atomic(dir.file("B.h5"), "x");
+  core::write_text_file_atomic(dir.file("B.h5"), "x");
   DescribeOptions o;
   o.path = dir.file("manifest.toml");
   std::ostringstream os;
-  EXPECT_THROW(describe_path(o, os), InputError);
+  EXPECT_THROW(describe_path(o, os), core::InputError);
   EXPECT_THAT(os.str(), HasSubstr("B.h5"));
   EXPECT_THAT(os.str(), HasSubstr("ERROR "));
 }
@@ -71,10 +71,10 @@ TEST(Describe, HandModelIsNotReadAsAManifest) {
   const std::string e = error_of(model);
   EXPECT_EQ(e, model + ": this is a hand model, not a dataset manifest; use `fingertrack model check` to check it");
   TempDir dir;
-  write_text_file_atomic(dir.file("m.toml"), "[[bone]]\nname = \"wrist\"\n");
+  core::write_text_file_atomic(dir.file("m.toml"), "[[bone]]\nname = \"wrist\"\n");
   EXPECT_THAT(error_of(dir.file("m.toml")), HasSubstr("this is a hand model"));
   // A manifest with a typo is still a manifest error.
-  write_text_file_atomic(dir.file("t.toml"), "name = \"x\"\nsesions = []\n");
+  core::write_text_file_atomic(dir.file("t.toml"), "name = \"x\"\nsesions = []\n");
   EXPECT_THAT(error_of(dir.file("t.toml")), HasSubstr("sesions"));
 }
 
@@ -83,10 +83,10 @@ TEST(Describe, OptionsAreValidated) {
   try {
     describe("x.h5", 0.0);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("--short is 0"));
   }
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

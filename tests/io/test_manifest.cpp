@@ -11,7 +11,7 @@
 #include "session_fixture.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using ::testing::HasSubstr;
@@ -37,11 +37,11 @@ split = "test"
 // Writes `text` as DIR/manifest.toml and expects read_manifest to fail naming `parts`.
 void expect_bad(const std::string& text, const std::vector<std::string>& parts) {
   TempDir dir;
-  write_text_file_atomic(dir.file("manifest.toml"), text);
+  core::write_text_file_atomic(dir.file("manifest.toml"), text);
   try {
     read_manifest(dir.path());
     ADD_FAILURE() << "accepted:\n" << text;
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr(dir.file("manifest.toml")));
     for (const auto& p : parts) EXPECT_THAT(e.what(), HasSubstr(p));
   }
@@ -49,7 +49,7 @@ void expect_bad(const std::string& text, const std::vector<std::string>& parts) 
 
 TEST(Manifest, ReadsEntriesAndResolvesPaths) {
   TempDir dir;
-  write_text_file_atomic(dir.file("manifest.toml"), kGood);
+  core::write_text_file_atomic(dir.file("manifest.toml"), kGood);
   for (const std::string& p : {dir.path(), dir.file("manifest.toml")}) {
     const Manifest m = read_manifest(p);
     EXPECT_EQ(m.name, "tiny");
@@ -69,7 +69,7 @@ TEST(Manifest, ReadsEntriesAndResolvesPaths) {
 TEST(Manifest, NameDefaultsToTheFolder) {
   TempDir dir;
   std::filesystem::create_directories(dir.file("mydata"));
-  write_text_file_atomic(dir.file("mydata/manifest.toml"), "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\n");
+  core::write_text_file_atomic(dir.file("mydata/manifest.toml"), "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\n");
   EXPECT_EQ(read_manifest(dir.file("mydata")).name, "mydata");
 }
 
@@ -98,7 +98,7 @@ TEST(Manifest, RejectsBadContentNamingFileAndLine) {
 
 TEST(Manifest, SubjectOverlapCanBeAllowed) {
   TempDir dir;
-  write_text_file_atomic(dir.file("manifest.toml"),
+  core::write_text_file_atomic(dir.file("manifest.toml"),
                          "allow_subject_overlap = true\n"
                          "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='train'\n"
                          "[[sessions]]\nfile='b.h5'\nsubject='A'\nsplit='test'\n");
@@ -109,8 +109,8 @@ TEST(Manifest, SubjectOverlapCanBeAllowed) {
 
 TEST(Manifest, MissingManifestIsAnInputError) {
   TempDir dir;
-  EXPECT_THROW(read_manifest(dir.path()), InputError);
-  EXPECT_THROW(read_manifest(dir.file("none.toml")), InputError);
+  EXPECT_THROW(read_manifest(dir.path()), core::InputError);
+  EXPECT_THROW(read_manifest(dir.file("none.toml")), core::InputError);
 }
 
 TEST(Manifest, WriteThenReadRoundTrips) {
@@ -131,10 +131,10 @@ TEST(Manifest, WriteThenReadRoundTrips) {
   EXPECT_EQ(r.sessions[1].split, "test");
 
   // An invalid manifest is refused and leaves the existing file alone.
-  const std::string before = read_text_file(dir.file("manifest.toml"));
+  const std::string before = core::read_text_file(dir.file("manifest.toml"));
   m.sessions[0].split = "holdout";
-  EXPECT_THROW(write_manifest(dir.path(), m), InputError);
-  EXPECT_EQ(read_text_file(dir.file("manifest.toml")), before);
+  EXPECT_THROW(write_manifest(dir.path(), m), core::InputError);
+  EXPECT_EQ(core::read_text_file(dir.file("manifest.toml")), before);
 }
 
 // Time ranges (dataset split --by time): one file in several entries with disjoint
@@ -175,7 +175,7 @@ TEST(Manifest, TimeRangesRoundTripAndMayNotOverlap) {
              {":5", "'start_s' must be a number of seconds"});
   // Ranges that touch are disjoint ([0, 5) and [5, ...)).
   TempDir ok;
-  write_text_file_atomic(ok.file("manifest.toml"), head + "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='test'\nstart_s = 5\n");
+  core::write_text_file_atomic(ok.file("manifest.toml"), head + "[[sessions]]\nfile='a.h5'\nsubject='A'\nsplit='test'\nstart_s = 5\n");
   EXPECT_EQ(read_manifest(ok.path()).sessions.size(), 2u);
 }
 
@@ -233,7 +233,7 @@ TEST_F(ManifestSessions, MissingFileIsNamed) {
   try {
     check_manifest_sessions(m_);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("S9_01.h5"));
     EXPECT_THAT(e.what(), HasSubstr("does not exist"));
   }
@@ -244,7 +244,7 @@ TEST_F(ManifestSessions, SubjectMismatchIsNamed) {
   try {
     check_manifest_sessions(m_);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("manifest says subject 'S7' but the file says 'S2'"));
   }
 }
@@ -256,7 +256,7 @@ TEST_F(ManifestSessions, OtherMarkerOrJointLayoutIsNamed) {
   try {
     check_manifest_sessions(m_);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("S2_01.h5' has another marker layout"));
     EXPECT_THAT(e.what(), HasSubstr("name 2 is 'LRIF' instead of 'LTHF'"));
   }
@@ -272,7 +272,7 @@ TEST_F(ManifestSessions, OtherMarkerOrJointLayoutIsNamed) {
   s.pred_X_WH.clear();
   s.pred_filled.clear();
   write_session(m_.sessions[1].path, s);
-  EXPECT_THROW(check_manifest_sessions(m_), InputError);
+  EXPECT_THROW(check_manifest_sessions(m_), core::InputError);
 }
 
 // for_each_session: a split's sessions in manifest order, each read once, checked against the
@@ -330,14 +330,14 @@ TEST_F(ManifestSessions, ForEachSessionNamesAMissingFile) {
 }
 
 TEST_F(ManifestSessions, BrokenSessionFileIsNamed) {
-  write_text_file_atomic(m_.sessions[0].path, "not hdf5");
+  core::write_text_file_atomic(m_.sessions[0].path, "not hdf5");
   try {
     check_manifest_sessions(m_);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr(m_.sessions[0].path));
   }
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -7,7 +7,7 @@
 #include "fingertrack/io/marker_table.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 MarkerRecording recording(const std::vector<std::string>& names) {
@@ -71,7 +71,7 @@ TEST(Mapping, ConfigErrorsNameFileAndLine) {
   EXPECT_NE(err("[marker]\na = \"b\"\n").find("unknown key 'marker'"), std::string::npos);
   EXPECT_NE(err("[markers]\na = \"b\"\na = \"c\"\n").find("m.toml:3"), std::string::npos);
   EXPECT_NE(err("[markers\n").find("m.toml:1"), std::string::npos);
-  EXPECT_THROW(read_mapping("/nonexistent/map.toml"), InputError);
+  EXPECT_THROW(read_mapping("/nonexistent/map.toml"), core::InputError);
 }
 
 TEST(Mapping, GlobPatterns) {
@@ -112,7 +112,7 @@ TEST(Mapping, ShippedQualisysConfigOnTheRealRecording) {
   try {
     apply_marker_mapping(rec, m, more);
     FAIL() << "no error";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("nothing maps to (1): wrist"), std::string::npos) << e.what();
   }
 }
@@ -129,9 +129,9 @@ TEST(Mapping, GloveJointsToSensorOrientations) {
       "[glove]\nLeftHand = \"hand\"\nLeftHandIndex1 = \"index1\"\nignore = [\"Hips\"]\n", "g.toml");
   const std::vector<float> q = glove_sensor_orientations(g, m, {"index1", "hand"});
   ASSERT_EQ(q.size(), 2u * 2u * 4u);
-  const Eigen::Quaterniond hips(Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()));
-  const Eigen::Quaterniond hand = hips * Eigen::Quaterniond(Eigen::AngleAxisd(kPi / 6, Eigen::Vector3d::UnitX()));
-  const Eigen::Quaterniond index = hand * Eigen::Quaterniond(Eigen::AngleAxisd(kPi / 4, Eigen::Vector3d::UnitY()));
+  const Eigen::Quaterniond hips(Eigen::AngleAxisd(core::kPi / 2, Eigen::Vector3d::UnitZ()));
+  const Eigen::Quaterniond hand = hips * Eigen::Quaterniond(Eigen::AngleAxisd(core::kPi / 6, Eigen::Vector3d::UnitX()));
+  const Eigen::Quaterniond index = hand * Eigen::Quaterniond(Eigen::AngleAxisd(core::kPi / 4, Eigen::Vector3d::UnitY()));
   auto at = [&](int t, int s) {
     const float* p = &q[size_t((t * 2 + s) * 4)];
     return Eigen::Quaterniond(p[0], p[1], p[2], p[3]);
@@ -142,11 +142,11 @@ TEST(Mapping, GloveJointsToSensorOrientations) {
   try {
     glove_sensor_orientations(g, parse_mapping("[glove]\nLeftHand = \"hand\"\n", "g.toml"), {"hand"});
     FAIL() << "no error";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("glove joints neither mapped nor ignored (2): Hips, LeftHandIndex1"),
               std::string::npos) << e.what();
   }
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -7,7 +7,7 @@
 #include "fingertrack/io/marker_stream.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using testing::error_of;
@@ -24,7 +24,7 @@ const char* kCsv =
 
 TEST(MarkerStream, OrdersByNameAndLeavesOutWhatTheModelLacks) {
   TempDir dir;
-  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  core::write_text_file_atomic(dir.file("r.csv"), kCsv);
   const MarkerRecording r = read_marker_stream(dir.file("r.csv"), {"a", "b"});
   EXPECT_EQ(r.names, (std::vector<std::string>{"a", "b"}));
   ASSERT_EQ(r.num_frames(), 4);
@@ -39,8 +39,8 @@ TEST(MarkerStream, OrdersByNameAndLeavesOutWhatTheModelLacks) {
 
 TEST(MarkerStream, MappingConfigRenamesAndRangeKeepsFrames) {
   TempDir dir;
-  write_text_file_atomic(dir.file("r.csv"), kCsv);
-  write_text_file_atomic(dir.file("map.toml"), "[markers]\nextra = \"tip\"\nb = \"base\"\nignore = [\"a\"]\n");
+  core::write_text_file_atomic(dir.file("r.csv"), kCsv);
+  core::write_text_file_atomic(dir.file("map.toml"), "[markers]\nextra = \"tip\"\nb = \"base\"\nignore = [\"a\"]\n");
   MarkerStreamOptions o;
   o.mapping = dir.file("map.toml");
   o.start_s = 0.1;
@@ -53,7 +53,7 @@ TEST(MarkerStream, MappingConfigRenamesAndRangeKeepsFrames) {
   EXPECT_FLOAT_EQ(r.position(1, 0).y(), 2.0f);
   EXPECT_FALSE(r.is_visible(0, 1));
   // A mapping that leaves a file marker unaccounted for lists it, naming file and config.
-  write_text_file_atomic(dir.file("bad.toml"), "[markers]\nextra = \"tip\"\nb = \"base\"\n");
+  core::write_text_file_atomic(dir.file("bad.toml"), "[markers]\nextra = \"tip\"\nb = \"base\"\n");
   o.mapping = dir.file("bad.toml");
   const std::string e = error_of([&] { read_marker_stream(dir.file("r.csv"), {"tip", "base"}, o); });
   EXPECT_NE(e.find(dir.file("r.csv") + " with " + dir.file("bad.toml")), std::string::npos) << e;
@@ -62,7 +62,7 @@ TEST(MarkerStream, MappingConfigRenamesAndRangeKeepsFrames) {
 
 TEST(MarkerStream, RangeOutsideTheRecordingNamesItsFields) {
   TempDir dir;
-  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  core::write_text_file_atomic(dir.file("r.csv"), kCsv);
   MarkerStreamOptions o;
   o.start_s = 5.0;
   o.range_name = "'takes[0].start_s' / end_s";
@@ -77,7 +77,7 @@ TEST(MarkerStream, RangeOutsideTheRecordingNamesItsFields) {
 
 TEST(MarkerStream, AMissingMarkerIsRefusedOrReportedAsNeverVisible) {
   TempDir dir;
-  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  core::write_text_file_atomic(dir.file("r.csv"), kCsv);
   const std::string e = error_of([&] { read_marker_stream(dir.file("r.csv"), {"a", "z"}); });
   EXPECT_EQ(e.rfind(dir.file("r.csv"), 0), 0u) << e;
   EXPECT_NE(e.find("hand-model markers the recording lacks (1): z"), std::string::npos) << e;
@@ -96,15 +96,15 @@ TEST(MarkerStream, AMissingMarkerIsRefusedOrReportedAsNeverVisible) {
 
 TEST(MarkerStream, UnitsApplyToTablesAndAWrongUnitIsRefused) {
   TempDir dir;
-  write_text_file_atomic(dir.file("r.csv"), kCsv);
+  core::write_text_file_atomic(dir.file("r.csv"), kCsv);
   MarkerStreamOptions o;
   o.file.units = "mm";
   const MarkerRecording r = read_marker_stream(dir.file("r.csv"), {"a"}, o);
   EXPECT_NEAR(r.position(3, 0).y(), 0.003, 1e-9);
   o.file.units = "furlong";
-  EXPECT_THROW(read_marker_stream(dir.file("r.csv"), {"a"}, o), InputError);
+  EXPECT_THROW(read_marker_stream(dir.file("r.csv"), {"a"}, o), core::InputError);
   // Qualisys TSV and C3D state their own units: a unit for them names the file.
-  write_text_file_atomic(dir.file("r.tsv"), "NO_OF_FRAMES\t1\n");
+  core::write_text_file_atomic(dir.file("r.tsv"), "NO_OF_FRAMES\t1\n");
   o.file.units = "mm";
   const std::string e = error_of([&] { read_marker_stream(dir.file("r.tsv"), {"a"}, o); });
   EXPECT_EQ(e.rfind(dir.file("r.tsv"), 0), 0u) << e;
@@ -115,15 +115,15 @@ TEST(MarkerStream, ADamagedFileNamesTheFile) {
   TempDir dir;
   std::string text = kCsv;
   text.replace(text.find("0.2,1,2"), 7, "0.2,1,x");  // a cell that is not a number
-  write_text_file_atomic(dir.file("bad.csv"), text);
+  core::write_text_file_atomic(dir.file("bad.csv"), text);
   std::string e = error_of([&] { read_marker_stream(dir.file("bad.csv"), {"a", "b"}); });
   EXPECT_EQ(e.rfind(dir.file("bad.csv"), 0), 0u) << e;
-  write_text_file_atomic(dir.file("cut.tsv"),
+  core::write_text_file_atomic(dir.file("cut.tsv"),
                          "NO_OF_FRAMES\t3\nNO_OF_MARKERS\t1\nFREQUENCY\t100\nMARKER_NAMES\ta\n1\t2\t3\n");
   e = error_of([&] { read_marker_stream(dir.file("cut.tsv"), {"a"}); });
   EXPECT_EQ(e.rfind(dir.file("cut.tsv"), 0), 0u) << e;
   EXPECT_NE(e.find("truncated"), std::string::npos) << e;
-  write_text_file_atomic(dir.file("junk.c3d"), "not a c3d file at all");
+  core::write_text_file_atomic(dir.file("junk.c3d"), "not a c3d file at all");
   e = error_of([&] { read_marker_stream(dir.file("junk.c3d"), {"a"}); });
   EXPECT_EQ(e.rfind(dir.file("junk.c3d"), 0), 0u) << e;
   e = error_of([&] { read_marker_stream(dir.file("none.csv"), {"a"}); });
@@ -146,4 +146,4 @@ TEST(MarkerStream, SessionMarkersTakeTheSameRoute) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -4,7 +4,7 @@
 #include "fingertrack/io/marker_table.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 TEST(MarkerTable, ByteOrderMarkLineEndingsAndBlankLines) {
@@ -22,7 +22,7 @@ TEST(MarkerTable, LineNumbersCountBlankAndCommentLines) {
   try {
     marker_csv_from_string("# c\n\ntime,a.x,a.y,a.z\n\n0,1,2,3\n1,1,2,3,4,5\n", "n.csv");
     FAIL() << "no error";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("n.csv:6: row has 6 fields"), std::string::npos) << e.what();
   }
 }
@@ -35,7 +35,7 @@ TEST(MarkerTable, CellsOutOfRangeAreNotFinite) {
       return o;
     }());
     FAIL() << "no error";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("'1e999' is not a finite number"), std::string::npos) << e.what();
   }
 }
@@ -54,10 +54,10 @@ TEST(MarkerFile, ChoosesTheReaderByExtension) {
   try {
     read_marker_file(dir.file("x.trc"));
     FAIL() << "no error";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("unknown marker file type '.trc'"), std::string::npos);
   }
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -8,7 +8,7 @@
 #include "fingertrack/io/marker_table.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 std::string error_of(const std::string& text, const CsvReadOptions& o = {}) {
@@ -106,11 +106,11 @@ TEST(MarkerCsv, EveryCoordinateColumnForm) {
 
 TEST(MarkerFile, OptionsReachTheReaders) {
   testing::TempDir dir;
-  write_text_file_atomic(dir.file("a.csv"), "frame,Marker1-X,Marker1-Y,Marker1-Z,quality\n1,10,20,30,1\n2,11,21,31,1\n");
+  core::write_text_file_atomic(dir.file("a.csv"), "frame,Marker1-X,Marker1-Y,Marker1-Z,quality\n1,10,20,30,1\n2,11,21,31,1\n");
   MarkerFileOptions o;
   o.units = "mm";
   o.rate_hz = 120;
-  EXPECT_THROW(read_marker_file(dir.file("a.csv"), o), InputError);  // 'quality'
+  EXPECT_THROW(read_marker_file(dir.file("a.csv"), o), core::InputError);  // 'quality'
   o.ignore_unknown_columns = true;
   const MarkerRecording r = read_marker_file(dir.file("a.csv"), o);
   EXPECT_EQ(r.names, std::vector<std::string>{"Marker1"});
@@ -118,17 +118,17 @@ TEST(MarkerFile, OptionsReachTheReaders) {
   EXPECT_NEAR(r.time[1], 1.0 / 120, 1e-12);
   MarkerFileOptions bad;
   bad.units = "inch";
-  EXPECT_THROW(read_marker_file(dir.file("a.csv"), bad), InputError);
+  EXPECT_THROW(read_marker_file(dir.file("a.csv"), bad), core::InputError);
   bad = {};
   bad.rate_hz = -1;
-  EXPECT_THROW(bad.validate(), InputError);
+  EXPECT_THROW(bad.validate(), core::InputError);
   MarkerFileOptions tsv;
   tsv.ignore_unknown_columns = true;
-  write_text_file_atomic(dir.file("a.tsv"), "NO_OF_FRAMES\t1\n");
+  core::write_text_file_atomic(dir.file("a.tsv"), "NO_OF_FRAMES\t1\n");
   try {
     read_marker_file(dir.file("a.tsv"), tsv);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("CSV tables only"), std::string::npos) << e.what();
   }
 }
@@ -162,7 +162,7 @@ TEST(MarkerCsv, WriterRoundTripIsExact) {
   EXPECT_EQ(read_marker_csv(dir.file("m.csv")).visible, r.visible);
   MarkerRecording bad = r;
   bad.names[0] = "a,b";
-  EXPECT_THROW(marker_csv_to_string(bad), InputError);
+  EXPECT_THROW(marker_csv_to_string(bad), core::InputError);
 }
 
 TEST(MarkerCsvErrors, NameLineAndColumn) {
@@ -193,4 +193,4 @@ TEST(MarkerCsvErrors, NameLineAndColumn) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -6,7 +6,7 @@
 #include "fingertrack/io/marker_table.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 std::string error_of(const std::string& text, const QualisysTsvOptions& o = {}) {
@@ -137,4 +137,4 @@ TEST(QualisysTsvErrors, HeaderProblems) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

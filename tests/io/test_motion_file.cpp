@@ -10,7 +10,7 @@
 #include "fingertrack/io/session.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using ::testing::HasSubstr;
@@ -51,7 +51,7 @@ TEST(MotionFile, InvalidClipsAreRefusedNamingTheItem) {
     const std::string msg = error_of([&] { write_motion_file(path, c); });
     EXPECT_THAT(msg, HasSubstr(path));
     EXPECT_THAT(msg, HasSubstr(item));
-    EXPECT_FALSE(path_exists(path)) << "an invalid clip was written";
+    EXPECT_FALSE(core::path_exists(path)) << "an invalid clip was written";
   };
   MotionClip c = make_clip();
   c.fps = 0;
@@ -76,7 +76,7 @@ TEST(MotionFile, InvalidClipsAreRefusedNamingTheItem) {
 TEST(MotionFile, OtherFilesAreOneLineInputErrors) {
   TempDir dir;
   EXPECT_THAT(error_of([&] { read_motion_file(dir.file("none.h5")); }), HasSubstr("not found"));
-  write_text_file_atomic(dir.file("text.h5"), "hello\n");
+  core::write_text_file_atomic(dir.file("text.h5"), "hello\n");
   EXPECT_THAT(error_of([&] { read_motion_file(dir.file("text.h5")); }), HasSubstr("not an HDF5 file"));
   // A session file is HDF5 but not a motion file.
   Session s;
@@ -107,9 +107,9 @@ TEST(MotionFile, AFailedWriteLeavesTheOldFile) {
   write_motion_file(path, make_clip());
   MotionClip bad = make_clip();
   bad.hand = "";
-  EXPECT_THROW(write_motion_file(path, bad), InputError);
+  EXPECT_THROW(write_motion_file(path, bad), core::InputError);
   EXPECT_EQ(read_motion_file(path).num_frames, 50);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

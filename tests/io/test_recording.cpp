@@ -6,7 +6,7 @@
 #include "fingertrack/io/recording.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 MarkerRecording two_markers() {
@@ -86,17 +86,17 @@ TEST(GloveRecording, ResizeAndValidation) {
 
   GloveRecording bad = g;
   bad.joints[1].parent = 1;
-  EXPECT_THROW(validate_glove_recording(bad, "g"), InputError);
+  EXPECT_THROW(validate_glove_recording(bad, "g"), core::InputError);
   bad = g;
   bad.q_PJ[0] = 2.0;
-  EXPECT_THROW(validate_glove_recording(bad, "g"), InputError);
+  EXPECT_THROW(validate_glove_recording(bad, "g"), core::InputError);
   bad = g;
   bad.joints[0].channels.push_back(BvhChannel::kZrotation);
-  EXPECT_THROW(validate_glove_recording(bad, "g"), InputError);
+  EXPECT_THROW(validate_glove_recording(bad, "g"), core::InputError);
   bad = g;
   bad.frame_time_s = 0;
-  EXPECT_THROW(validate_glove_recording(bad, "g"), InputError);
+  EXPECT_THROW(validate_glove_recording(bad, "g"), core::InputError);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

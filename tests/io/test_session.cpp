@@ -14,7 +14,7 @@
 #include "session_fixture.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 namespace fs = std::filesystem;
@@ -88,7 +88,7 @@ void expect_read_error(const std::string& path, const std::vector<std::string>& 
   try {
     read_session(path);
     ADD_FAILURE() << "no error reading " << path;
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr(path));
     for (const auto& p : parts) EXPECT_THAT(e.what(), HasSubstr(p)) << "reading " << path;
   }
@@ -231,7 +231,7 @@ TEST(SessionFile, MissingGarbageEmptyAndTruncatedFilesAreInputErrors) {
   std::string corrupt = bytes;
   for (size_t i = 2048; i < corrupt.size(); i += 7) corrupt[i] = char(0x5a);
   write_bytes(dir.file("corrupt.h5"), corrupt);
-  EXPECT_THROW(read_session(dir.file("corrupt.h5")), InputError);
+  EXPECT_THROW(read_session(dir.file("corrupt.h5")), core::InputError);
 }
 
 // Variants of a good file damaged by h5py, one per rule, with what the message must say.
@@ -308,7 +308,7 @@ print("ok")
 TEST(SessionFile, EveryDamagedFileIsAnInputErrorNamingFileAndPath) {
   TempDir dir;
   write_session(dir.file("good.h5"), testing::make_fixture_session());
-  write_text_file_atomic(dir.file("damage.py"), kDamageScript);
+  core::write_text_file_atomic(dir.file("damage.py"), kDamageScript);
   const auto py = run_python(dir.file("damage.py"), dir.file("good.h5") + " " + dir.path());
   ASSERT_EQ(py.exit_code, 0) << py.output;
 
@@ -354,7 +354,7 @@ TEST(SessionFile, InvalidSessionIsRefusedBeforeTouchingTheFile) {
   const std::string path = dir.file("s.h5");
   Session bad = testing::make_fixture_session();
   bad.markers_visible[7] = 2;
-  EXPECT_THROW(write_session(path, bad), InputError);
+  EXPECT_THROW(write_session(path, bad), core::InputError);
   EXPECT_FALSE(fs::exists(path));
 
   write_session(path, testing::make_fixture_session());
@@ -362,7 +362,7 @@ TEST(SessionFile, InvalidSessionIsRefusedBeforeTouchingTheFile) {
   try {
     write_session(path, bad);
     ADD_FAILURE() << "bad session written";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr(path));
     EXPECT_THAT(e.what(), HasSubstr("/markers/visible"));
   }
@@ -378,7 +378,7 @@ TEST(SessionFile, FailedWriteLeavesNothingUnderTheFinalName) {
   try {
     write_session(missing, s);
     ADD_FAILURE() << "wrote into a missing folder";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr(missing));
     EXPECT_THAT(e.what(), HasSubstr("cannot create"));
   }
@@ -386,10 +386,10 @@ TEST(SessionFile, FailedWriteLeavesNothingUnderTheFinalName) {
   // The final name is a non-empty folder: the file is complete but the rename fails; the
   // temporary file is removed and the folder untouched.
   fs::create_directories(dir.file("taken"));
-  write_text_file_atomic(dir.file("taken/keep.txt"), "x");
-  EXPECT_THROW(write_session(dir.file("taken"), s), InputError);
+  core::write_text_file_atomic(dir.file("taken/keep.txt"), "x");
+  EXPECT_THROW(write_session(dir.file("taken"), s), core::InputError);
   EXPECT_TRUE(fs::is_directory(dir.file("taken")));
-  EXPECT_EQ(read_text_file(dir.file("taken/keep.txt")), "x");
+  EXPECT_EQ(core::read_text_file(dir.file("taken/keep.txt")), "x");
   EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
 }
 
@@ -413,7 +413,7 @@ TEST(SessionFile, ThreadsWriteAndReadConcurrently) {
         bool thrown = false;
         try {
           read_session(dir.file("cut.h5"));
-        } catch (const InputError& e) {
+        } catch (const core::InputError& e) {
           thrown = std::string(e.what()).find("truncated file") != std::string::npos;
         }
         ok[k] += bit_equal(r.markers_p_W, s.markers_p_W) && bit_equal(r.fused_angles, s.fused_angles) && thrown;
@@ -473,7 +473,7 @@ TEST(SessionFile, PythonH5pyReadsWhatWeWrite) {
   TempDir dir;
   const Session s = testing::make_fixture_session();
   write_session(dir.file("s.h5"), s);
-  write_text_file_atomic(dir.file("check.py"), kCheckScript);
+  core::write_text_file_atomic(dir.file("check.py"), kCheckScript);
   const auto py = run_python(dir.file("check.py"), dir.file("s.h5"));
   ASSERT_EQ(py.exit_code, 0) << py.output;
   // Python prints values with repr (shortest round-trip), so parse and compare exactly.
@@ -507,7 +507,7 @@ with h5py.File(sys.argv[1], "w") as f:
 
 TEST(SessionFile, ReadsAMinimalFileWrittenByH5py) {
   TempDir dir;
-  write_text_file_atomic(dir.file("write.py"), kWriteScript);
+  core::write_text_file_atomic(dir.file("write.py"), kWriteScript);
   const auto py = run_python(dir.file("write.py"), dir.file("py.h5"));
   ASSERT_EQ(py.exit_code, 0) << py.output;
   const Session s = read_session(dir.file("py.h5"));
@@ -542,7 +542,7 @@ TEST(SessionFile, ReadsVersion1FilesWithVariableLengthStrings) {
   TempDir dir;
   Session s = testing::make_fixture_session();
   write_session(dir.file("v1.h5"), s);
-  write_text_file_atomic(dir.file("to_v1.py"), kToVersion1Script);
+  core::write_text_file_atomic(dir.file("to_v1.py"), kToVersion1Script);
   const auto py = run_python(dir.file("to_v1.py"), dir.file("v1.h5"));
   ASSERT_EQ(py.exit_code, 0) << py.output;
   const Session r = read_session(dir.file("v1.h5"));
@@ -562,7 +562,7 @@ TEST(SessionFile, DamagedGlobalHeapOfAVersion1FileIsAnInputError) {
   // object size; the reader checks the heap first.
   TempDir dir;
   write_session(dir.file("v1.h5"), testing::make_fixture_session());
-  write_text_file_atomic(dir.file("to_v1.py"), kToVersion1Script);
+  core::write_text_file_atomic(dir.file("to_v1.py"), kToVersion1Script);
   const auto py = run_python(dir.file("to_v1.py"), dir.file("v1.h5"));
   ASSERT_EQ(py.exit_code, 0) << py.output;
   const std::string good = read_bytes(dir.file("v1.h5"));
@@ -610,7 +610,7 @@ TEST(SessionSource, ParsesWhatToStringWrites) {
   try {
     parse_session_source("Simulated", "--source");
     ADD_FAILURE() << "parsed";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_STREQ(e.what(), "--source: 'Simulated', expected 'simulated' or 'recorded'");
   }
 }
@@ -622,11 +622,11 @@ TEST(SessionFile, StringWithNulIsRefusedBeforeWriting) {
   try {
     write_session(dir.file("s.h5"), s);
     ADD_FAILURE() << "NUL written";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("attribute subject holds a NUL byte"));
   }
   EXPECT_FALSE(fs::exists(dir.file("s.h5")));
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -5,7 +5,7 @@
 #include "fingertrack/io/session_stats.h"
 #include "session_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 // A session whose mask is given as one string per marker, '1' = visible, '0' = hidden.
@@ -117,7 +117,7 @@ TEST(OcclusionStats, UsesTheMaskNotNaN) {
   // A mask-less session (read without markers) is refused rather than guessed from NaN.
   Session s = mask_session({"1010"});
   s.markers_visible.clear();
-  EXPECT_THROW(compute_occlusion_stats(s), InputError);
+  EXPECT_THROW(compute_occlusion_stats(s), core::InputError);
 }
 
 TEST(OcclusionStats, FixtureRunsHaveTheirBuiltInLength) {
@@ -137,7 +137,7 @@ TEST(OcclusionStatsOptions, ValidateNamesTheField) {
   try {
     o.validate();
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("short_threshold_s is -1"));
   }
 }
@@ -150,4 +150,4 @@ TEST(SummarizeDurations, ShortIsStrict) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -9,7 +9,7 @@
 #include "fingertrack/io/session.h"
 #include "session_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using ::testing::HasSubstr;
@@ -25,7 +25,7 @@ void expect_invalid(const std::function<void(Session&)>& damage, const std::vect
   try {
     validate_session(s, "mem.h5");
     ADD_FAILURE() << "accepted; expected an error with " << parts.front();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_EQ(e.where(), "mem.h5");
     for (const auto& p : parts) EXPECT_THAT(e.what(), HasSubstr(p));
   }
@@ -101,10 +101,10 @@ TEST(ValidateSession, PredictionSessionsMayHoldFilledHiddenMarkers) {
   s.pred_filled[0] = 1;
   EXPECT_NO_THROW(validate_session(s, "mem.h5"));
   s.markers_p_W[1] = kNaN;  // half filled
-  EXPECT_THROW(validate_session(s, "mem.h5"), InputError);
+  EXPECT_THROW(validate_session(s, "mem.h5"), core::InputError);
   s.markers_p_W[1] = 0.1f;
   s.pred_filled[0] = 0;
-  EXPECT_THROW(validate_session(s, "mem.h5"), InputError);
+  EXPECT_THROW(validate_session(s, "mem.h5"), core::InputError);
 }
 
 TEST(ValidateSession, Quaternions) {
@@ -149,7 +149,7 @@ TEST(ValidateSession, GroupNeedsJoints) {
   s.pred_angles.clear();
   EXPECT_NO_THROW(validate_session(s, "x"));
   s.pred_angles.assign(3, 0.0f);  // angles without joint names
-  EXPECT_THROW(validate_session(s, "x"), InputError);
+  EXPECT_THROW(validate_session(s, "x"), core::InputError);
 }
 
 TEST(SessionResize, AllocatesAValidEmptyRecording) {
@@ -177,4 +177,4 @@ TEST(SessionResize, AllocatesAValidEmptyRecording) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

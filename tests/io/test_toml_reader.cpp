@@ -9,7 +9,7 @@
 #include "fingertrack/core/files.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using ::testing::HasSubstr;
@@ -22,7 +22,7 @@ TEST(TomlReader, SyntaxErrorsNameFileAndLine) {
   testing::TempDir dir;
   EXPECT_THAT(error_of([&] { parse_toml_file(dir.file("none.toml")); }),
               HasSubstr(dir.file("none.toml")));
-  write_text_file_atomic(dir.file("ok.toml"), "x = 2\n");
+  core::write_text_file_atomic(dir.file("ok.toml"), "x = 2\n");
   EXPECT_EQ(parse_toml_file(dir.file("ok.toml"))["x"].value<int64_t>(), 2);
 }
 
@@ -76,4 +76,4 @@ TEST(TomlReader, UnknownKeysAndBadValuesNameKeyFileAndLine) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::io

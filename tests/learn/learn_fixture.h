@@ -31,9 +31,9 @@ struct SynthOptions {
   int invalid_every = 25;        // every n-th frame has /fused/valid = 0 (0 = none)
 };
 
-inline Session make_synth_session(const std::string& subject, const std::string& name,
+inline io::Session make_synth_session(const std::string& subject, const std::string& name,
                                   const SynthOptions& o = {}) {
-  const HandModel& model = reference_hand();
+  const hand::HandModel& model = reference_hand();
   const int M = model.num_markers(), J = model.num_dofs();
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -50,7 +50,7 @@ inline Session make_synth_session(const std::string& subject, const std::string&
   ko.frames = o.frames;
   ko.truth = o.truth;
   int hidden = -1;  // per frame: drawn when the generator asks about its first marker
-  Session s = make_kinematic_session(
+  io::Session s = make_kinematic_session(
       model, ko,
       [&](double time, double* q) {
         for (int j = 0; j < J; ++j) {
@@ -95,12 +95,12 @@ inline std::string write_synth_dataset(const std::string& dir, const std::vector
     const std::string name = entries[i].subject + "_" + std::to_string(i + 1);
     SynthOptions o = entries[i].options;
     if (o.seed == 1) o.seed = 100 + i;
-    write_session(dir + "/" + name + ".h5", make_synth_session(entries[i].subject, name, o));
+    io::write_session(dir + "/" + name + ".h5", make_synth_session(entries[i].subject, name, o));
     text += "\n[[sessions]]\nfile = \"" + name + ".h5\"\nsubject = \"" + entries[i].subject +
             "\"\nsplit = \"" + entries[i].split + "\"\n";
   }
   const std::string path = dir + "/manifest.toml";
-  write_text_file_atomic(path, text);
+  core::write_text_file_atomic(path, text);
   return path;
 }
 
@@ -113,10 +113,10 @@ inline std::string write_small_dataset(const std::string& dir, int64_t frames = 
 }
 
 // Tiny, fast training options for tests.
-inline TrainOptions tiny_options() {
-  TrainOptions o;
+inline learn::TrainOptions tiny_options() {
+  learn::TrainOptions o;
   o.threads = 1;
-  o.data.targets = TargetSource::kTruth;
+  o.data.targets = learn::TargetSource::kTruth;
   o.marker.hidden = {16};
   o.marker.dropout = {0.0};
   o.joint.hidden = {16, 16};

@@ -11,7 +11,7 @@
 #include "fingertrack/runtime/object_space.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -90,7 +90,7 @@ TEST(Augmentation, SampleIsRealignedOnTheVisibleMarkers) {
     for (int k = 0; k < 3; ++k) dst(k, c) = s.input[size_t(3 * m + k)];
     ++c;
   }
-  const Alignment X = align_points(src, dst);
+  const core::Alignment X = core::align_points(src, dst);
   EXPECT_LT((X.R - Eigen::Matrix3d::Identity()).norm(), 1e-5);
   EXPECT_LT(X.t.norm(), 1e-6);
   // Different from the stored frame, which was aligned on the alignment markers.
@@ -241,8 +241,8 @@ TEST(Augmentation, ShuffleIsASeededPermutation) {
   std::vector<int64_t> sorted = x;
   std::sort(sorted.begin(), sorted.end());
   for (int64_t i = 0; i < 1000; ++i) ASSERT_EQ(sorted[size_t(i)], i);
-  EXPECT_NE(derive_seed(1, 1), derive_seed(1, 2));
-  EXPECT_NE(derive_seed(1, 1), derive_seed(2, 1));
+  EXPECT_NE(core::derive_seed(1, 1), core::derive_seed(1, 2));
+  EXPECT_NE(core::derive_seed(1, 1), core::derive_seed(2, 1));
 }
 
 TEST(Augmentation, ValidationSetIsSeeded) {
@@ -324,9 +324,9 @@ TEST(ShapeAugment, ScalesAboutTheWristWithTheDrawnFactors) {
   std::vector<float> aligned(size_t(3 * M)), expect(size_t(3 * M));
   aug.apply(f, p, aligned.data());
   const std::vector<uint8_t> all(size_t(M), 1);
-  ASSERT_EQ(to_object_space(ds.template_H, out.data(), all.data(), true, ds.alignment_markers,
+  ASSERT_EQ(runtime::to_object_space(ds.template_H, out.data(), all.data(), true, ds.alignment_markers,
                             expect.data(), nullptr),
-            AlignStatus::kOk);
+            core::AlignStatus::kOk);
   for (int i = 0; i < 3 * M; ++i) EXPECT_NEAR(aligned[size_t(i)], expect[size_t(i)], 1e-6f) << i;
   for (int a = 0; a < M; ++a)
     for (int b = a + 1; b < M; ++b)
@@ -373,4 +373,4 @@ TEST(ShapeAugment, FactorsAreSeededTruncatedNormals) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -12,7 +12,7 @@
 #include "../runtime/runtime_test_util.h"
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 // A rigid hand moving for `frames` at 60 Hz: the affine combination is exact, a random
@@ -40,13 +40,13 @@ SequenceSplit rigid_split(const Eigen::Matrix3Xf& T, int frames) {
 }
 
 TEST(ClassicalBlendFit, AWorseNetworkGivesWayToTheAffineCombination) {
-  const ModelBundle b = testing::random_bundle(4);
+  const runtime::ModelBundle b = testing::random_bundle(4);
   const SequenceSplit val = rigid_split(b.template_H, 1200);
   BlendCalibrationOptions o;
   o.scenarios = {"per-frame-k1", "temporal-0-1s"};
   o.min_samples = 20;
   BlendCalibrationSummary s;
-  const ClassicalBlend blend = calibrate_classical_blend(b, val, o, TrackerOptions{}, &s);
+  const runtime::ClassicalBlend blend = calibrate_classical_blend(b, val, o, runtime::TrackerOptions{}, &s);
   ASSERT_TRUE(blend.enabled());
   EXPECT_EQ(blend.alpha.rows(), 5);
   EXPECT_EQ(blend.alpha.cols(), blend.bins());
@@ -65,22 +65,22 @@ TEST(ClassicalBlendFit, AWorseNetworkGivesWayToTheAffineCombination) {
 
 TEST(ClassicalBlendFit, FileRoundTripAndRefusals) {
   testing::TempDir dir;
-  ClassicalBlend b;
+  runtime::ClassicalBlend b;
   b.alpha = Eigen::MatrixXf::Constant(5, b.bins(), 0.5f);
   b.alpha(2, 3) = 0.0f;
   const std::string path = dir.file("classical_blend.toml");
   write_classical_blend(path, b);
-  const ClassicalBlend r = read_classical_blend(path, 5);
+  const runtime::ClassicalBlend r = read_classical_blend(path, 5);
   EXPECT_EQ(r.alpha, b.alpha);
   EXPECT_EQ(r.edges_s, b.edges_s);
   EXPECT_NE(testing::error_of([&] { read_classical_blend(path, 6); }).find("6 rows"), std::string::npos);
 
   // A val split too short for any hidden sample with an affine estimate.
-  const ModelBundle m = testing::random_bundle(4);
+  const runtime::ModelBundle m = testing::random_bundle(4);
   const SequenceSplit tiny = rigid_split(m.template_H, 2);
   BlendCalibrationOptions o;
   o.scenarios = {"per-frame-k1"};
-  EXPECT_NE(testing::error_of([&] { calibrate_classical_blend(m, tiny, o, TrackerOptions{}); })
+  EXPECT_NE(testing::error_of([&] { calibrate_classical_blend(m, tiny, o, runtime::TrackerOptions{}); })
                 .find("too short to fit the blend"),
             std::string::npos);
   o.scenarios = {"per-frame-k9"};
@@ -89,4 +89,4 @@ TEST(ClassicalBlendFit, FileRoundTripAndRefusals) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

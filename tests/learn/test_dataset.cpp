@@ -8,7 +8,7 @@
 #include "fingertrack/core/files.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -67,7 +67,7 @@ TEST(Dataset, MarkersAreInObjectSpaceAlignedOnTheAlignmentMarkers) {
         EXPECT_NEAR(ds.train.markers_O[size_t(t * 27 + 3 * a + k)], ds.template_H(k, a), 1e-5);
   }
   // The angles are the truth of the frame: all within the model's limits.
-  const HandModel& model = testing::reference_hand();
+  const hand::HandModel& model = testing::reference_hand();
   for (int64_t t = 0; t < ds.train.frames; t += 50)
     for (int j = 0; j < 26; ++j) {
       EXPECT_GE(ds.train.angles[size_t(t * 26 + j)], model.lower_limits()[j] - 1e-5);
@@ -112,9 +112,9 @@ TEST(Dataset, HandModelFromTheConfigWhenSessionsCarryNone) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
   for (const char* f : {"S1_1.h5", "S2_2.h5"}) {
-    Session s = read_session(dir.file(f));
+    io::Session s = io::read_session(dir.file(f));
     s.hand_model.clear();
-    write_session(dir.file(f), s);
+    io::write_session(dir.file(f), s);
   }
   const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
   EXPECT_NE(msg.find("data.hand_model"), std::string::npos) << msg;
@@ -155,7 +155,7 @@ TEST(Dataset, SubjectInTrainAndTestIsAnErrorUnlessAllowed) {
 TEST(Dataset, ASessionInTwoSplitsIsAnError) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
-  write_text_file_atomic(dir.file("manifest.toml"),
+  core::write_text_file_atomic(dir.file("manifest.toml"),
                          "name = \"dup\"\n[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\n"
                          "split = \"train\"\n[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\n"
                          "split = \"val\"\n");
@@ -168,7 +168,7 @@ TEST(Dataset, ASessionInTwoSplitsIsAnError) {
 TEST(Dataset, EntriesWithATimeRangeUseOnlyItsFrames) {
   TempDir dir;
   testing::write_small_dataset(dir.path());  // 300 frames at 60 fps = 5 s per session
-  write_text_file_atomic(dir.file("by_time.toml"),
+  core::write_text_file_atomic(dir.file("by_time.toml"),
                          "name = \"by time\"\nallow_subject_overlap = true\n"
                          "[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\nsplit = \"train\"\nend_s = 3.0\n"
                          "[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\nsplit = \"val\"\nstart_s = 3.0\n");
@@ -187,9 +187,9 @@ TEST(Dataset, DifferentLayoutNamesTheOddSession) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
   // Rewrite the val session with a renamed marker.
-  Session s = read_session(dir.file("S3_3.h5"));
+  io::Session s = io::read_session(dir.file("S3_3.h5"));
   s.marker_names[4] = "EXTRA";
-  write_session(dir.file("S3_3.h5"), s);
+  io::write_session(dir.file("S3_3.h5"), s);
   const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
   EXPECT_NE(msg.find("S3_3"), std::string::npos) << msg;
   EXPECT_NE(msg.find("session 'S3_3.h5' has another marker layout than 'S1_1.h5'"), std::string::npos) << msg;
@@ -199,9 +199,9 @@ TEST(Dataset, DifferentLayoutNamesTheOddSession) {
 TEST(Dataset, DifferentJointLayoutInATestSessionIsCaught) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
-  Session s = read_session(dir.file("S4_4.h5"));
+  io::Session s = io::read_session(dir.file("S4_4.h5"));
   s.joint_names[0] = "index1.w";
-  write_session(dir.file("S4_4.h5"), s);
+  io::write_session(dir.file("S4_4.h5"), s);
   const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
   EXPECT_NE(msg.find("S4_4"), std::string::npos) << msg;
   EXPECT_NE(msg.find("joint layout"), std::string::npos) << msg;
@@ -221,8 +221,8 @@ TEST(Dataset, MakeDatasetFromMemoryMatchesFiles) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
   const Dataset files = load_dataset(dir.path(), truth());
-  const Session a = read_session(dir.file("S1_1.h5")), b = read_session(dir.file("S2_2.h5")),
-                c = read_session(dir.file("S3_3.h5"));
+  const io::Session a = io::read_session(dir.file("S1_1.h5")), b = io::read_session(dir.file("S2_2.h5")),
+                c = io::read_session(dir.file("S3_3.h5"));
   const Dataset mem = make_dataset({&a, &b, &c}, {"train", "train", "val"}, truth(), "memory");
   EXPECT_EQ(mem.train.markers_O, files.train.markers_O);
   EXPECT_EQ(mem.val.angles, files.val.angles);
@@ -241,4 +241,4 @@ TEST(Dataset, FingerprintChangesWithTheData) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -10,7 +10,7 @@
 #include "fingertrack/learn/trainer.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -25,37 +25,37 @@ TEST(Export, BundleFromARunHoldsBothNetworksAndTheMetadata) {
   r.options = testing::tiny_options();
   r.options.trainer.max_epochs = 2;
   run_training(r);
-  const ModelBundle b = bundle_from_run(r.out);
+  const runtime::ModelBundle b = bundle_from_run(r.out);
   EXPECT_NO_THROW(b.validate("bundle"));
   // load_model_path (what the CLI gives eval): a run folder is bundle_from_run.
   EXPECT_EQ(load_model_path(r.out).joint_net.describe(), b.joint_net.describe());
   EXPECT_NE(error_of([&] { load_model_path(tmp.file("gone")); }).find("no such model file or run directory"),
             std::string::npos);
-  const HandModel& model = testing::reference_hand();
+  const hand::HandModel& model = testing::reference_hand();
   EXPECT_EQ(b.marker_names, model.marker_names());
   EXPECT_EQ(b.joint_names, model.joint_names());
   EXPECT_EQ(b.alignment_markers, model.alignment_markers());
   EXPECT_EQ(b.hand, model.hand_side());
   EXPECT_LT((b.template_H - model.rest_markers_H().cast<float>()).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_EQ(std::get<Mlp>(b.marker_net).describe(), "27-16-27");
+  EXPECT_EQ(std::get<runtime::Mlp>(b.marker_net).describe(), "27-16-27");
   EXPECT_EQ(b.joint_net.describe(), "27-16-16-26");
   EXPECT_EQ(b.marker_norm.input_std.size(), 27);
   EXPECT_EQ(b.joint_norm.output_mean.size(), 26);
   EXPECT_EQ(b.hand_model, model.config_text());
-  EXPECT_EQ(b.train_config, read_text_file(r.out + "/config.toml"));
+  EXPECT_EQ(b.train_config, core::read_text_file(r.out + "/config.toml"));
   EXPECT_NE(b.dataset.find("synthetic"), std::string::npos);
   // The bundle's networks are the best checkpoints.
   const ModelCheckpoint c = read_model_checkpoint(r.out + "/joint/best.pt");
   Eigen::VectorXf x(27);
   for (int i = 0; i < 27; ++i) x[i] = 0.01f * float(i % 7) - 0.03f;
-  EXPECT_TRUE(mlp_forward(b.joint_net, b.joint_norm, x).isApprox(mlp_forward(std::get<Mlp>(c.net), c.norm, x)));
+  EXPECT_TRUE(runtime::mlp_forward(b.joint_net, b.joint_norm, x).isApprox(runtime::mlp_forward(std::get<runtime::Mlp>(c.net), c.norm, x)));
   // And the runtime can write and read it back.
-  save_model_file(tmp.file("model.pt"), b);
-  const ModelBundle back = load_model_file(tmp.file("model.pt"));
-  EXPECT_TRUE(mlp_forward(back.joint_net, back.joint_norm, x).isApprox(mlp_forward(b.joint_net, b.joint_norm, x)));
+  runtime::save_model_file(tmp.file("model.pt"), b);
+  const runtime::ModelBundle back = runtime::load_model_file(tmp.file("model.pt"));
+  EXPECT_TRUE(runtime::mlp_forward(back.joint_net, back.joint_norm, x).isApprox(runtime::mlp_forward(b.joint_net, b.joint_norm, x)));
   // A file path is load_model_file.
-  EXPECT_TRUE(mlp_forward(load_model_path(tmp.file("model.pt")).joint_net, back.joint_norm, x)
-                  .isApprox(mlp_forward(back.joint_net, back.joint_norm, x)));
+  EXPECT_TRUE(runtime::mlp_forward(load_model_path(tmp.file("model.pt")).joint_net, back.joint_norm, x)
+                  .isApprox(runtime::mlp_forward(back.joint_net, back.joint_norm, x)));
 }
 
 // A run with a tcn marker net exports its checkpoint's weights, and the model file's
@@ -68,7 +68,7 @@ TEST(Export, TcnRunExportsTheCheckpointsNet) {
   r.out = tmp.file("run");
   r.models = "marker";
   r.options = testing::tiny_options();
-  r.options.marker.kind = NetKind::kTcn;
+  r.options.marker.kind = runtime::NetKind::kTcn;
   r.options.marker.hidden = {8, 8};
   r.options.marker.dropout = {0.0, 0.0};
   r.options.marker.sequence.length = 16;
@@ -78,17 +78,17 @@ TEST(Export, TcnRunExportsTheCheckpointsNet) {
   r.options.trainer.batch_size = 16;
   r.options.trainer.max_epochs = 1;
   run_training(r);
-  const ModelBundle b = bundle_from_run(r.out);
-  EXPECT_EQ(b.marker_kind(), NetKind::kTcn);
+  const runtime::ModelBundle b = bundle_from_run(r.out);
+  EXPECT_EQ(b.marker_kind(), runtime::NetKind::kTcn);
   EXPECT_EQ(b.describe_marker_net(), "tcn(45: 8x2 k2 d1-2)-27");
   const ModelCheckpoint c = read_model_checkpoint(r.out + "/marker/best.pt");
-  ASSERT_EQ(std::get<TcnNet>(c.net).layers.size(), 2u);
-  EXPECT_EQ(std::get<TcnNet>(b.marker_net).layers[1].W, std::get<TcnNet>(c.net).layers[1].W);
-  EXPECT_EQ(std::get<TcnNet>(b.marker_net).head.layers[0].W, std::get<TcnNet>(c.net).head.layers[0].W);
-  save_model_file(tmp.file("model.pt"), b);
-  const ModelBundle back = check_model_file(tmp.file("model.pt"));
+  ASSERT_EQ(std::get<runtime::TcnNet>(c.net).layers.size(), 2u);
+  EXPECT_EQ(std::get<runtime::TcnNet>(b.marker_net).layers[1].W, std::get<runtime::TcnNet>(c.net).layers[1].W);
+  EXPECT_EQ(std::get<runtime::TcnNet>(b.marker_net).head.layers[0].W, std::get<runtime::TcnNet>(c.net).head.layers[0].W);
+  runtime::save_model_file(tmp.file("model.pt"), b);
+  const runtime::ModelBundle back = runtime::check_model_file(tmp.file("model.pt"));
   EXPECT_EQ(back.marker_state_size(), 45 + 2 * 8);
-  EXPECT_EQ(std::get<TcnNet>(back.marker_net).layers[0].W, std::get<TcnNet>(b.marker_net).layers[0].W);
+  EXPECT_EQ(std::get<runtime::TcnNet>(back.marker_net).layers[0].W, std::get<runtime::TcnNet>(b.marker_net).layers[0].W);
 }
 
 // A marker-only run exports (test_marker_only.cpp); a run that has not finished a model it
@@ -112,4 +112,4 @@ TEST(Export, RunWithAnUnfinishedModelIsRefused) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

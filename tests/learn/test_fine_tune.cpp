@@ -9,7 +9,7 @@
 #include "fingertrack/learn/trainer.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -50,7 +50,7 @@ bool same(const Eigen::MatrixXf& a, const Eigen::MatrixXf& b) {
   return a.rows() == b.rows() && a.cols() == b.cols() && (a.array() == b.array()).all();
 }
 
-bool same_norm(const Normalization& a, const Normalization& b) {
+bool same_norm(const runtime::Normalization& a, const runtime::Normalization& b) {
   return same(a.input_mean, b.input_mean) && same(a.input_std, b.input_std) &&
          same(a.output_mean, b.output_mean) && same(a.output_std, b.output_std);
 }
@@ -73,12 +73,12 @@ TEST(FineTune, StartsFromTheRunKeepsItsNormalizationAndFreezesLayers) {
     const ModelCheckpoint before = read_model_checkpoint(pretrained().run + "/" + kind + "/best.pt");
     const ModelCheckpoint after = read_model_checkpoint(r.out + "/" + kind + "/best.pt");
     EXPECT_TRUE(same_norm(before.norm, after.norm));
-    ASSERT_EQ(std::get<Mlp>(before.net).layers.size(), std::get<Mlp>(after.net).layers.size());
+    ASSERT_EQ(std::get<runtime::Mlp>(before.net).layers.size(), std::get<runtime::Mlp>(after.net).layers.size());
     // Layer 0 frozen: bit-identical; the others trained.
-    EXPECT_TRUE(same(std::get<Mlp>(before.net).layers[0].W, std::get<Mlp>(after.net).layers[0].W));
-    EXPECT_TRUE(same(std::get<Mlp>(before.net).layers[0].b, std::get<Mlp>(after.net).layers[0].b));
-    for (size_t i = 1; i < std::get<Mlp>(after.net).layers.size(); ++i)
-      EXPECT_FALSE(same(std::get<Mlp>(before.net).layers[i].W, std::get<Mlp>(after.net).layers[i].W)) << "layer " << i;
+    EXPECT_TRUE(same(std::get<runtime::Mlp>(before.net).layers[0].W, std::get<runtime::Mlp>(after.net).layers[0].W));
+    EXPECT_TRUE(same(std::get<runtime::Mlp>(before.net).layers[0].b, std::get<runtime::Mlp>(after.net).layers[0].b));
+    for (size_t i = 1; i < std::get<runtime::Mlp>(after.net).layers.size(); ++i)
+      EXPECT_FALSE(same(std::get<runtime::Mlp>(before.net).layers[i].W, std::get<runtime::Mlp>(after.net).layers[i].W)) << "layer " << i;
   }
   EXPECT_NE(s.report().find("fine-tuned from"), std::string::npos) << s.report();
   // The run's config says where it started (absolute), and parses back.
@@ -97,8 +97,8 @@ TEST(FineTune, WithoutFreezingEveryLayerMovesAndTheStartIsNotRandom) {
   EXPECT_DOUBLE_EQ(s.models[0].log.front().lr, r.options.trainer.lr);  // fine_tune.lr = 0
   const ModelCheckpoint before = read_model_checkpoint(pretrained().run + "/joint/best.pt");
   const ModelCheckpoint after = read_model_checkpoint(r.out + "/joint/best.pt");
-  for (size_t i = 0; i < std::get<Mlp>(after.net).layers.size(); ++i)
-    EXPECT_FALSE(same(std::get<Mlp>(before.net).layers[i].W, std::get<Mlp>(after.net).layers[i].W)) << "layer " << i;
+  for (size_t i = 0; i < std::get<runtime::Mlp>(after.net).layers.size(); ++i)
+    EXPECT_FALSE(same(std::get<runtime::Mlp>(before.net).layers[i].W, std::get<runtime::Mlp>(after.net).layers[i].W)) << "layer " << i;
   // One epoch from the pre-trained weights stays far closer to them than a scratch run of
   // another seed: the start was the run, not a random draw.
   TrainRequest scratch = r;
@@ -106,8 +106,8 @@ TEST(FineTune, WithoutFreezingEveryLayerMovesAndTheStartIsNotRandom) {
   scratch.options.fine_tune.init.clear();
   run_training(scratch);
   const ModelCheckpoint fresh = read_model_checkpoint(scratch.out + "/joint/best.pt");
-  const float moved = (std::get<Mlp>(after.net).layers[0].W - std::get<Mlp>(before.net).layers[0].W).norm();
-  const float random = (std::get<Mlp>(fresh.net).layers[0].W - std::get<Mlp>(before.net).layers[0].W).norm();
+  const float moved = (std::get<runtime::Mlp>(after.net).layers[0].W - std::get<runtime::Mlp>(before.net).layers[0].W).norm();
+  const float random = (std::get<runtime::Mlp>(fresh.net).layers[0].W - std::get<runtime::Mlp>(before.net).layers[0].W).norm();
   EXPECT_LT(moved, 0.5f * random);
 }
 
@@ -120,21 +120,21 @@ TEST(FineTune, RefusesAnotherLayoutOrNetworkBeforeWritingAnything) {
   EXPECT_NE(e.find("same network"), std::string::npos) << e;
   EXPECT_NE(e.find("27-16-16-26"), std::string::npos) << e;
   EXPECT_EQ(e.find('\n'), std::string::npos) << e;
-  EXPECT_FALSE(path_exists(r.out));
+  EXPECT_FALSE(core::path_exists(r.out));
   // Another marker layout: a copy of the run whose run.toml names another first marker.
   const std::string copy = tmp.file("renamed");
   std::filesystem::copy(pretrained().run, copy, std::filesystem::copy_options::recursive);
   const std::string first = testing::reference_hand().marker_names().front();
-  std::string run_toml = read_text_file(copy + "/run.toml");
+  std::string run_toml = core::read_text_file(copy + "/run.toml");
   run_toml = std::regex_replace(run_toml, std::regex("'" + first + "'|\"" + first + "\""),
                                 "\"OTHER\"", std::regex_constants::format_first_only);
-  write_text_file_atomic(copy + "/run.toml", run_toml);
+  core::write_text_file_atomic(copy + "/run.toml", run_toml);
   r = fine_tune_request(tmp.file("tuned"));
   r.options.fine_tune.init = copy;
   e = error_of([&] { run_training(r); });
   EXPECT_NE(e.find("another marker layout"), std::string::npos) << e;
   EXPECT_NE(e.find("OTHER"), std::string::npos) << e;
-  EXPECT_FALSE(path_exists(r.out));
+  EXPECT_FALSE(core::path_exists(r.out));
   // A run without the requested model; not a run at all; the init run as output.
   std::filesystem::remove_all(copy + "/joint");
   std::filesystem::copy_file(pretrained().run + "/run.toml", copy + "/run.toml",
@@ -170,4 +170,4 @@ TEST(FineTune, OptionsAreCheckedAndBoundToTheConfig) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -11,7 +11,7 @@
 #include "fingertrack/runtime/tracker.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -70,19 +70,19 @@ TEST(MarkerOnly, TrainsTheMarkerPredictorExportsAndTracks) {
   EXPECT_EQ(s.models[0].figures.unit, "cm");
   EXPECT_GT(s.models[0].figures.count, 0);
 
-  const ModelBundle b = bundle_from_run(r.out);
+  const runtime::ModelBundle b = bundle_from_run(r.out);
   EXPECT_FALSE(b.has_joints());
   EXPECT_TRUE(b.joint_names.empty());
   EXPECT_EQ(b.marker_names, testing::reference_hand().marker_names());
-  save_model_file(tmp.file("markers.pt"), b);
-  Tracker tr(tmp.file("markers.pt"));
+  runtime::save_model_file(tmp.file("markers.pt"), b);
+  runtime::Tracker tr(tmp.file("markers.pt"));
   EXPECT_EQ(tr.num_joints(), 0);
-  const Session test = read_session(tmp.file("S4_4.h5"));
+  const io::Session test = io::read_session(tmp.file("S4_4.h5"));
   const int M = test.num_markers();
   std::vector<uint8_t> vis(test.markers_visible.begin(), test.markers_visible.begin() + M);
   vis[3] = 0;  // hide one marker: filled by the network
-  const TrackerFrame& f = tr.update(0.0, test.markers_p_W.data(), vis.data(), M);
-  EXPECT_EQ(f.status, TrackStatus::kTracked);
+  const runtime::TrackerFrame& f = tr.update(0.0, test.markers_p_W.data(), vis.data(), M);
+  EXPECT_EQ(f.status, runtime::TrackStatus::kTracked);
   EXPECT_TRUE(f.angles.empty());
   EXPECT_EQ(f.predicted[3], 1);
   for (float v : f.p_W) EXPECT_TRUE(std::isfinite(v));
@@ -92,7 +92,7 @@ TEST(MarkerOnly, TrainsTheMarkerPredictorExportsAndTracks) {
   r.out = tmp.file("both");
   const std::string e = error_of([&] { run_training(r); });
   EXPECT_NE(e.find("--model marker"), std::string::npos) << e;
-  EXPECT_FALSE(path_exists(r.out));
+  EXPECT_FALSE(core::path_exists(r.out));
 }
 
 TEST(MarkerOnly, ARunWithoutAMarkerPredictorDoesNotExport) {
@@ -109,4 +109,4 @@ TEST(MarkerOnly, ARunWithoutAMarkerPredictorDoesNotExport) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -4,7 +4,7 @@
 
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 TEST(ModelSpec, ReferenceSizes) {
@@ -15,15 +15,15 @@ TEST(ModelSpec, ReferenceSizes) {
   EXPECT_EQ(joint.describe(), "27-200-200-200-26");
   EXPECT_EQ(marker.num_parameters(), 27 * 200 + 200 + 200 * 150 + 150 + 150 * 200 + 200 + 200 * 27 + 27);
   EXPECT_EQ(joint.dropout, (std::vector<double>{0.1, 0.1, 0.0}));
-  EXPECT_EQ(marker.activation, Activation::kRelu);
+  EXPECT_EQ(marker.activation, runtime::Activation::kRelu);
 }
 
 TEST(ModelSpec, MaskInputsAndOtherLayouts) {
   TrainOptions o;
   o.marker.inputs.marker_input_mask = true;
-  o.marker.activation = Activation::kLinear;
+  o.marker.activation = runtime::Activation::kLinear;
   EXPECT_EQ(make_net_spec(ModelKind::kMarker, o, 9, 26).describe(), "36-200-150-200-27");
-  EXPECT_EQ(make_net_spec(ModelKind::kMarker, o, 9, 26).activation, Activation::kLinear);
+  EXPECT_EQ(make_net_spec(ModelKind::kMarker, o, 9, 26).activation, runtime::Activation::kLinear);
   // The joint predictor never takes the mask; a 13-marker glove with 20 angles.
   EXPECT_EQ(make_net_spec(ModelKind::kJoint, o, 13, 20).describe(), "39-200-200-200-20");
 }
@@ -37,4 +37,4 @@ TEST(ModelSpec, ModelNames) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

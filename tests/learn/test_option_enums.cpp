@@ -8,7 +8,7 @@
 #include "fingertrack/learn/train_options.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -18,14 +18,14 @@ TEST(OptionEnums, ParseAndToStringRoundTrip) {
     EXPECT_EQ(parse_target_source(to_string(t), "x"), t);
   for (OcclusionMode m : {OcclusionMode::kCounts, OcclusionMode::kRecorded, OcclusionMode::kNone})
     EXPECT_EQ(parse_occlusion_mode(to_string(m), "x"), m);
-  for (Activation a : {Activation::kRelu, Activation::kLinear})
-    EXPECT_EQ(parse_activation(to_string(a), "x"), a);
+  for (runtime::Activation a : {runtime::Activation::kRelu, runtime::Activation::kLinear})
+    EXPECT_EQ(runtime::parse_activation(to_string(a), "x"), a);
   EXPECT_STREQ(to_string(TargetSource::kNone), "none");
   const std::string e = error_of([] { parse_target_source("fusd", "f.toml"); });
   EXPECT_NE(e.find("\"fusd\": expected \"fused\", \"truth\" or \"none\""), std::string::npos) << e;
   EXPECT_NE(error_of([] { parse_occlusion_mode("some", "f"); }).find("\"counts\", \"recorded\""),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse_activation("tanh", "f"); }).find("\"relu\" or \"linear\""),
+  EXPECT_NE(error_of([] { runtime::parse_activation("tanh", "f"); }).find("\"relu\" or \"linear\""),
             std::string::npos);
 }
 
@@ -34,7 +34,7 @@ TEST(OptionEnums, ConfigAndSetReadTheSameNames) {
       "[data]\ntargets = \"none\"\n[marker]\nactivation = \"linear\"\n"
       "[marker.occlusion]\nmode = \"recorded\"\n", "f.toml");
   EXPECT_EQ(o.data.targets, TargetSource::kNone);
-  EXPECT_EQ(o.marker.activation, Activation::kLinear);
+  EXPECT_EQ(o.marker.activation, runtime::Activation::kLinear);
   EXPECT_EQ(o.marker.occlusion.mode, OcclusionMode::kRecorded);
   const std::string text = to_toml(o);
   EXPECT_NE(text.find("targets = \"none\""), std::string::npos);
@@ -42,7 +42,7 @@ TEST(OptionEnums, ConfigAndSetReadTheSameNames) {
   EXPECT_EQ(to_toml(parse_train_options(text, "round trip")), text);
   TrainOptions s;
   set_train_option_assignment(&s, "joint.activation=linear", "cli");  // bare word
-  EXPECT_EQ(s.joint.activation, Activation::kLinear);
+  EXPECT_EQ(s.joint.activation, runtime::Activation::kLinear);
   EXPECT_EQ(get_train_option(s, "joint.activation"), "\"linear\"");
   std::string e = error_of([] { parse_train_options("[marker]\nactivation = \"tanh\"\n", "f.toml"); });
   EXPECT_NE(e.find("f.toml:2"), std::string::npos) << e;
@@ -71,4 +71,4 @@ TEST(OptionEnums, ShippedConfigsLoadUnchanged) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

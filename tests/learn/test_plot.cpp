@@ -6,7 +6,7 @@
 #include "fingertrack/core/log.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::TempDir;
@@ -19,32 +19,32 @@ const char* kLog =
 
 TEST(Plot, WritesAPngFromATrainingLog) {
   TempDir dir;
-  write_text_file_atomic(dir.file("log.csv"), kLog);
+  core::write_text_file_atomic(dir.file("log.csv"), kLog);
   OutputOptions o;
-  ASSERT_TRUE(path_exists(default_plot_script()));
+  ASSERT_TRUE(core::path_exists(default_plot_script()));
   EXPECT_TRUE(plot_training_curve(o, dir.file("log.csv"), dir.file("curve.png"), "test"));
-  const std::string png = read_text_file(dir.file("curve.png"));
+  const std::string png = core::read_text_file(dir.file("curve.png"));
   EXPECT_EQ(png.substr(0, 4), "\x89PNG");
 }
 
 TEST(Plot, FailsSoftWithoutPythonOrWithABadLog) {
   TempDir dir;
-  write_text_file_atomic(dir.file("log.csv"), kLog);
-  const LogLevel level = log_level();
-  set_log_level(LogLevel::kError);  // the warnings are expected
+  core::write_text_file_atomic(dir.file("log.csv"), kLog);
+  const core::LogLevel level = core::log_level();
+  core::set_log_level(core::LogLevel::kError);  // the warnings are expected
   OutputOptions o;
   o.python = "/nonexistent/python3";
   EXPECT_FALSE(plot_training_curve(o, dir.file("log.csv"), dir.file("a.png"), "t"));
   o = OutputOptions();
-  write_text_file_atomic(dir.file("bad.csv"), "epoch\n");
+  core::write_text_file_atomic(dir.file("bad.csv"), "epoch\n");
   EXPECT_FALSE(plot_training_curve(o, dir.file("bad.csv"), dir.file("b.png"), "t"));
   o.plot_script = dir.file("missing.py");
   EXPECT_FALSE(plot_training_curve(o, dir.file("log.csv"), dir.file("c.png"), "t"));
-  set_log_level(level);
-  for (const char* f : {"a.png", "b.png", "c.png"}) EXPECT_FALSE(path_exists(dir.file(f))) << f;
+  core::set_log_level(level);
+  for (const char* f : {"a.png", "b.png", "c.png"}) EXPECT_FALSE(core::path_exists(dir.file(f))) << f;
 }
 
-TEST(Plot, DefaultConfigExists) { EXPECT_TRUE(path_exists(default_train_config())); }
+TEST(Plot, DefaultConfigExists) { EXPECT_TRUE(core::path_exists(default_train_config())); }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -10,14 +10,14 @@
 #include "fingertrack/io/manifest.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
 using testing::TempDir;
 
 SearchSpace space_from(const TempDir& dir, const std::string& text) {
-  write_text_file_atomic(dir.file("space.toml"), text);
+  core::write_text_file_atomic(dir.file("space.toml"), text);
   return load_search_space(dir.file("space.toml"));
 }
 
@@ -120,13 +120,13 @@ TEST(Search, RunsRanksAndKeepsTheBestRun) {
   // lr 1e-5 for 3 epochs barely moves: a 3e-3 trial wins.
   EXPECT_DOUBLE_EQ(s.trials[size_t(s.ranking.front())].options.trainer.lr, 3e-3);
   EXPECT_EQ(s.best_dir, so.out + "/trials/" + s.trials[size_t(s.ranking.front())].name);
-  EXPECT_TRUE(path_exists(so.out + "/best/joint/best.pt"));
-  EXPECT_TRUE(path_exists(so.out + "/search.csv"));
-  const std::string csv = read_text_file(so.out + "/search.csv");
+  EXPECT_TRUE(core::path_exists(so.out + "/best/joint/best.pt"));
+  EXPECT_TRUE(core::path_exists(so.out + "/search.csv"));
+  const std::string csv = core::read_text_file(so.out + "/search.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
   EXPECT_EQ(csv.rfind("rank,trial,score,status,joint.width,trainer.lr,", 0), 0u) << csv;
   int checkpoints = 0;
-  for (const SearchTrial& t : s.trials) checkpoints += path_exists(so.out + "/trials/" + t.name + "/joint/best.pt");
+  for (const SearchTrial& t : s.trials) checkpoints += core::path_exists(so.out + "/trials/" + t.name + "/joint/best.pt");
   EXPECT_EQ(checkpoints, 1);  // only the best trial keeps its checkpoints
   EXPECT_NE(s.table().find("trial_00"), std::string::npos);
 }
@@ -140,7 +140,7 @@ TEST(Search, FailedTrialsAreRankedLast) {
   int calls = 0;
   const TrialRunner runner = [&](const SearchTrial& t, const std::string&) {
     ++calls;
-    if (t.id == 1) throw InputError("trial", "diverged");
+    if (t.id == 1) throw core::InputError("trial", "diverged");
     TrialOutcome o;
     o.ok = true;
     o.score = 0.5;
@@ -228,14 +228,14 @@ TEST(SearchFolds, FoldManifestsLeaveTheTestSplitOut) {
   for (int k = 0; k < 2; ++k) {
     const std::string path = tmp.file("fold_" + std::to_string(k) + ".manifest.toml");
     write_fold_manifest(p, k, "f", path);
-    const Manifest m = read_manifest(path);
+    const io::Manifest m = io::read_manifest(path);
     EXPECT_TRUE(m.split("test").empty());
     ASSERT_EQ(m.sessions.size(), p.sessions.size());
     std::set<std::string> train_subjects;
-    for (const ManifestEntry* e : m.split("train")) train_subjects.insert(e->subject);
+    for (const io::ManifestEntry* e : m.split("train")) train_subjects.insert(e->subject);
     EXPECT_FALSE(m.split("val").empty());
     EXPECT_FALSE(m.split("train").empty());
-    for (const ManifestEntry* e : m.split("val")) {
+    for (const io::ManifestEntry* e : m.split("val")) {
       EXPECT_EQ(train_subjects.count(e->subject), 0u) << e->subject;
       for (size_t i = 0; i < p.sessions.size(); ++i) seen[i] += p.sessions[i].path == e->path;
     }
@@ -262,22 +262,22 @@ TEST(SearchFolds, TwoFoldSearchScoresTheMeanOfItsFolds) {
   EXPECT_NEAR(o.score_std, std::abs(o.fold_scores[0] - o.fold_scores[1]) / std::sqrt(2.0), 1e-12);
   const std::string trial = so.out + "/trials/trial_001";
   EXPECT_EQ(s.best_dir, trial + "/fold_0");
-  EXPECT_TRUE(path_exists(so.out + "/best/joint/best.pt"));
-  EXPECT_FALSE(path_exists(trial + "/fold_1/joint/best.pt"));  // only fold 0 keeps checkpoints
-  EXPECT_TRUE(path_exists(trial + "/fold_1/summary.toml"));
+  EXPECT_TRUE(core::path_exists(so.out + "/best/joint/best.pt"));
+  EXPECT_FALSE(core::path_exists(trial + "/fold_1/joint/best.pt"));  // only fold 0 keeps checkpoints
+  EXPECT_TRUE(core::path_exists(trial + "/fold_1/summary.toml"));
   for (int k = 0; k < 2; ++k) {
-    const Manifest m = read_manifest(trial + "/fold_" + std::to_string(k) + ".manifest.toml");
+    const io::Manifest m = io::read_manifest(trial + "/fold_" + std::to_string(k) + ".manifest.toml");
     EXPECT_TRUE(m.split("test").empty());
     EXPECT_EQ(m.sessions.size(), 3u);
   }
-  const std::string csv = read_text_file(so.out + "/search.csv");
+  const std::string csv = core::read_text_file(so.out + "/search.csv");
   EXPECT_EQ(csv.rfind("rank,trial,score,status,trainer.lr,score_std,fold_scores,", 0), 0u) << csv;
   EXPECT_NE(csv.find(std::to_string(o.fold_scores[0]) + ";" + std::to_string(o.fold_scores[1])),
             std::string::npos)
       << csv;
-  EXPECT_TRUE(path_exists(so.out + "/folds.csv"));
+  EXPECT_TRUE(core::path_exists(so.out + "/folds.csv"));
   EXPECT_NE(s.table().find("over 2 folds"), std::string::npos);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

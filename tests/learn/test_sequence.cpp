@@ -35,7 +35,7 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 #pragma GCC diagnostic pop
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -47,12 +47,12 @@ using Hidden = std::function<bool(int64_t, int)>;
 
 // A session of the reference hand: rest pose (all angles 0) carried by a moving wrist, so
 // every marker's aligned position is its template position.
-Session rest_pose_session(const std::string& name, int64_t frames, const Hidden& hidden) {
+io::Session rest_pose_session(const std::string& name, int64_t frames, const Hidden& hidden) {
   testing::KinematicSessionOptions o;
   o.subject = name.substr(0, 2);
   o.name = name;
   o.frames = frames;
-  const HandModel& model = testing::reference_hand();
+  const hand::HandModel& model = testing::reference_hand();
   return testing::make_kinematic_session(
       model, o, [&](double, double* q) { std::fill(q, q + model.num_dofs(), 0.0); },
       [](double time) {
@@ -66,21 +66,21 @@ Session rest_pose_session(const std::string& name, int64_t frames, const Hidden&
       hidden);
 }
 
-Session clean_session(const std::string& name, int64_t frames) {
+io::Session clean_session(const std::string& name, int64_t frames) {
   return rest_pose_session(name, frames, [](int64_t, int) { return false; });
 }
 
 // Writes train / val sessions and a manifest, loads the dataset (markers only).
-Dataset write_dataset(const TempDir& dir, const std::vector<Session>& train, const Session& val) {
+Dataset write_dataset(const TempDir& dir, const std::vector<io::Session>& train, const io::Session& val) {
   std::string text = "name = \"sequences\"\n";
-  auto add = [&](const Session& s, const char* split) {
-    write_session(dir.file(s.session + ".h5"), s);
+  auto add = [&](const io::Session& s, const char* split) {
+    io::write_session(dir.file(s.session + ".h5"), s);
     text += "\n[[sessions]]\nfile = \"" + s.session + ".h5\"\nsubject = \"" + s.subject +
             "\"\nsplit = \"" + split + "\"\n";
   };
-  for (const Session& s : train) add(s, "train");
+  for (const io::Session& s : train) add(s, "train");
   add(val, "val");
-  write_text_file_atomic(dir.file("manifest.toml"), text);
+  core::write_text_file_atomic(dir.file("manifest.toml"), text);
   DataOptions d;
   d.targets = TargetSource::kNone;
   return load_dataset(dir.path(), d);
@@ -127,8 +127,8 @@ struct Window {
 bool train_hidden(int64_t t, int m) {
   return (m == 4 && t >= 50 && t < 80) || (m != 3 && m != 4 && t >= 120 && t < 122);
 }
-Session train_session() {
-  Session s = rest_pose_session("S1_01", 300, train_hidden);
+io::Session train_session() {
+  io::Session s = rest_pose_session("S1_01", 300, train_hidden);
   for (int64_t t = 200; t < 300; ++t) s.time[size_t(t)] += 2.0;
   return s;
 }
@@ -331,7 +331,7 @@ Tally check_windows(const SequenceSampler& sampler, const SequenceSplit& split,
 
 // A train session with real occlusions of one fingertip (marker 5) and, briefly, of two
 // alignment markers, so that real and augmented occlusions meet.
-Session occluded_session() {
+io::Session occluded_session() {
   return rest_pose_session("S1_01", 600, [](int64_t t, int m) {
     return (m == 5 && (t / 40) % 3 == 1) || ((m == 0 || m == 1) && t >= 300 && t < 330);
   });
@@ -462,7 +462,7 @@ TEST(Sequence, SecondsAreConvertedWithTheFrameRate) {
     o.name = name;
     o.frames = frames;
     o.fps = fps;
-    const HandModel& model = testing::reference_hand();
+    const hand::HandModel& model = testing::reference_hand();
     return testing::make_kinematic_session(
         model, o, [&](double, double* q) { std::fill(q, q + model.num_dofs(), 0.0); },
         [](double time) {
@@ -524,15 +524,15 @@ TEST(Sequence, SecondsAreConvertedWithTheFrameRate) {
 TEST(Sequence, PiecesWithoutAWindowAreNamed) {
   TempDir dir;
   std::string text = "name = \"sequences\"\n";
-  const std::vector<std::pair<Session, const char*>> sessions = {
+  const std::vector<std::pair<io::Session, const char*>> sessions = {
       {clean_session("S1_01", 300), "train"}, {clean_session("S2_01", 200), "val"},
       {clean_session("S3_01", 90), "val"}};
   for (const auto& [s, split] : sessions) {
-    write_session(dir.file(s.session + ".h5"), s);
+    io::write_session(dir.file(s.session + ".h5"), s);
     text += "\n[[sessions]]\nfile = \"" + s.session + ".h5\"\nsubject = \"" + s.subject +
             "\"\nsplit = \"" + split + "\"\n";
   }
-  write_text_file_atomic(dir.file("manifest.toml"), text);
+  core::write_text_file_atomic(dir.file("manifest.toml"), text);
   DataOptions d;
   d.targets = TargetSource::kNone;
   const Dataset ds = load_dataset(dir.path(), d);
@@ -585,4 +585,4 @@ TEST(Sequence, BadOptionsNameTheField) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

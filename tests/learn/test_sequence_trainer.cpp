@@ -6,7 +6,7 @@
 #include "fingertrack/learn/trainer.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -25,7 +25,7 @@ const Dataset& dataset() {
 
 TrainOptions gru_options() {
   TrainOptions o = testing::tiny_options();
-  o.marker.kind = NetKind::kGru;
+  o.marker.kind = runtime::NetKind::kGru;
   o.marker.hidden = {16};
   o.marker.dropout = {0.0};
   o.marker.sequence.length = 16;
@@ -37,7 +37,7 @@ TrainOptions gru_options() {
   return o;
 }
 
-bool same_weights(const GruNet& a, const GruNet& b) {
+bool same_weights(const runtime::GruNet& a, const runtime::GruNet& b) {
   if (a.layers.size() != b.layers.size() || a.head.layers.size() != b.head.layers.size())
     return false;
   for (size_t i = 0; i < a.layers.size(); ++i)
@@ -76,18 +76,18 @@ TEST(SequenceNet, TorchGruMatchesTheRuntimeStepFrameByFrame) {
     torch::NoGradGuard no_grad;
     std::tie(y, state) = net->forward(x, torch::zeros({1, 14}), nullptr);
   }
-  ModelBundle b;
+  runtime::ModelBundle b;
   b.marker_net = net->to_runtime();
-  ASSERT_EQ(b.marker_kind(), NetKind::kGru);
-  ASSERT_EQ(std::get<GruNet>(b.marker_net).state_size(), 14);
-  ASSERT_EQ(std::get<GruNet>(b.marker_net).inputs(), 10);
-  ASSERT_EQ(std::get<GruNet>(b.marker_net).outputs(), 4);
-  ASSERT_EQ(std::get<GruNet>(b.marker_net).head_sees_inputs, sees);
-  ASSERT_EQ(std::get<GruNet>(b.marker_net).head.inputs(), sees ? 6 + 10 : 6);
-  std::vector<float> h(14, 0.0f), out(4), scratch(size_t(gru_scratch_size(std::get<GruNet>(b.marker_net))));
+  ASSERT_EQ(b.marker_kind(), runtime::NetKind::kGru);
+  ASSERT_EQ(std::get<runtime::GruNet>(b.marker_net).state_size(), 14);
+  ASSERT_EQ(std::get<runtime::GruNet>(b.marker_net).inputs(), 10);
+  ASSERT_EQ(std::get<runtime::GruNet>(b.marker_net).outputs(), 4);
+  ASSERT_EQ(std::get<runtime::GruNet>(b.marker_net).head_sees_inputs, sees);
+  ASSERT_EQ(std::get<runtime::GruNet>(b.marker_net).head.inputs(), sees ? 6 + 10 : 6);
+  std::vector<float> h(14, 0.0f), out(4), scratch(size_t(runtime::gru_scratch_size(std::get<runtime::GruNet>(b.marker_net))));
   const torch::Tensor xc = x.contiguous(), yc = y.contiguous();
   for (int64_t t = 0; t < T; ++t) {
-    gru_step(std::get<GruNet>(b.marker_net), Normalization(), xc.data_ptr<float>() + t * spec.inputs, h.data(),
+    runtime::gru_step(std::get<runtime::GruNet>(b.marker_net), runtime::Normalization(), xc.data_ptr<float>() + t * spec.inputs, h.data(),
              out.data(), h.data(), scratch.data());
     for (int k = 0; k < 4; ++k)
       EXPECT_NEAR(out[size_t(k)], yc.data_ptr<float>()[t * 4 + k], 1e-5) << "frame " << t;
@@ -112,7 +112,7 @@ TEST(SequenceTrainer, CheckpointKeepsTheKindsOwnHyperparameters) {
   EXPECT_TRUE(g.head_sees_inputs);
   EXPECT_EQ(c.spec.describe(), make_net_spec(ModelKind::kMarker, o, dataset().num_markers(), 0).describe());
   EXPECT_NE(c.spec.describe().find("-16+in-5-"), std::string::npos) << c.spec.describe();
-  const GruNet& net = std::get<GruNet>(c.net);
+  const runtime::GruNet& net = std::get<runtime::GruNet>(c.net);
   EXPECT_TRUE(net.head_sees_inputs);
   EXPECT_EQ(net.head.inputs(), 16 + 5 * dataset().num_markers());
 }
@@ -132,14 +132,14 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   // It learns: the validation loss falls from the first epoch to the best one (48 steps).
   EXPECT_LT(a.best_val_loss, 0.9 * a.log.front().val_loss) << a.log.front().val_loss;
   const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));
-  EXPECT_EQ(c.spec.kind(), NetKind::kGru);
-  EXPECT_EQ(std::get<GruNet>(c.net).state_size(), 16);
+  EXPECT_EQ(c.spec.kind(), runtime::NetKind::kGru);
+  EXPECT_EQ(std::get<runtime::GruNet>(c.net).state_size(), 16);
   EXPECT_TRUE(c.marker_options.marker_input_mask);
   EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
   EXPECT_EQ(c.norm.input_mean.size(), 5 * dataset().num_markers());
 
   train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
-  EXPECT_TRUE(same_weights(std::get<GruNet>(c.net), std::get<GruNet>(read_model_checkpoint(again.file("best.pt")).net)));
+  EXPECT_TRUE(same_weights(std::get<runtime::GruNet>(c.net), std::get<runtime::GruNet>(read_model_checkpoint(again.file("best.pt")).net)));
 
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
@@ -147,11 +147,11 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
   EXPECT_TRUE(b.resumed);
   EXPECT_EQ(b.epochs, 6);
-  EXPECT_TRUE(same_weights(std::get<GruNet>(read_model_checkpoint(full.file("last.pt")).net),
-                           std::get<GruNet>(read_model_checkpoint(split.file("last.pt")).net)));
+  EXPECT_TRUE(same_weights(std::get<runtime::GruNet>(read_model_checkpoint(full.file("last.pt")).net),
+                           std::get<runtime::GruNet>(read_model_checkpoint(split.file("last.pt")).net)));
 }
 
-bool same_weights(const TcnNet& a, const TcnNet& b) {
+bool same_weights(const runtime::TcnNet& a, const runtime::TcnNet& b) {
   if (a.layers.size() != b.layers.size() || a.head.layers.size() != b.head.layers.size())
     return false;
   for (size_t i = 0; i < a.layers.size(); ++i)
@@ -193,10 +193,10 @@ TEST(SequenceNet, TorchTcnMatchesTheRuntimeStepFrameByFrame) {
   }
   EXPECT_LT((torch::cat({y1, y2}, 1) - y).abs().max().item<float>(), 1e-5f);
   EXPECT_LT((s2 - state).abs().max().item<float>(), 1e-6f);
-  ModelBundle b;
+  runtime::ModelBundle b;
   b.marker_net = net->to_runtime();
-  ASSERT_EQ(b.marker_kind(), NetKind::kTcn);
-  const TcnNet& tcn = std::get<TcnNet>(b.marker_net);
+  ASSERT_EQ(b.marker_kind(), runtime::NetKind::kTcn);
+  const runtime::TcnNet& tcn = std::get<runtime::TcnNet>(b.marker_net);
   ASSERT_EQ(tcn.state_size(), S);
   ASSERT_EQ(tcn.receptive_field(), 8);
   ASSERT_EQ(tcn.inputs(), 10);
@@ -204,11 +204,11 @@ TEST(SequenceNet, TorchTcnMatchesTheRuntimeStepFrameByFrame) {
   EXPECT_EQ(tcn.layers[2].dilation, 4);
   EXPECT_EQ(tcn.layers[2].kernel, kTcnKernel);
   // Only the marker fields the step reads: the bundle's norm is identity.
-  std::vector<float> h(size_t(S), 0.0f), out(4), scratch(size_t(marker_net_scratch_size(b)));
+  std::vector<float> h(size_t(S), 0.0f), out(4), scratch(size_t(runtime::marker_net_scratch_size(b)));
   const torch::Tensor xc = x.select(0, 1).contiguous(), yc = y.select(0, 1).contiguous();
   float worst = 0.0f;
   for (int64_t t = 0; t < T; ++t) {
-    marker_net_step(b, xc.data_ptr<float>() + t * spec.inputs, h.data(), out.data(), h.data(),
+    runtime::marker_net_step(b, xc.data_ptr<float>() + t * spec.inputs, h.data(), out.data(), h.data(),
                     scratch.data());
     for (int k = 0; k < 4; ++k)
       worst = std::max(worst, std::abs(out[size_t(k)] - yc.data_ptr<float>()[t * 4 + k]));
@@ -220,7 +220,7 @@ TEST(SequenceNet, TorchTcnMatchesTheRuntimeStepFrameByFrame) {
 
 TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   TrainOptions o = gru_options();
-  o.marker.kind = NetKind::kTcn;
+  o.marker.kind = runtime::NetKind::kTcn;
   o.marker.hidden = {16, 16, 16};
   o.marker.dropout = {0.0, 0.0, 0.0};
   o.validate("test");
@@ -236,12 +236,12 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   EXPECT_GT(a.figures.count, 0);
   EXPECT_LT(a.best_val_loss, 0.9 * a.log.front().val_loss) << a.log.front().val_loss;
   const ModelCheckpoint c = read_model_checkpoint(full.file("best.pt"));
-  EXPECT_EQ(c.spec.kind(), NetKind::kTcn);
-  EXPECT_EQ(std::get<TcnNet>(c.net).state_size(), 5 * dataset().num_markers() + 2 * 16 + 4 * 16);
+  EXPECT_EQ(c.spec.kind(), runtime::NetKind::kTcn);
+  EXPECT_EQ(std::get<runtime::TcnNet>(c.net).state_size(), 5 * dataset().num_markers() + 2 * 16 + 4 * 16);
   EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
 
   train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
-  EXPECT_TRUE(same_weights(std::get<TcnNet>(c.net), std::get<TcnNet>(read_model_checkpoint(again.file("best.pt")).net)));
+  EXPECT_TRUE(same_weights(std::get<runtime::TcnNet>(c.net), std::get<runtime::TcnNet>(read_model_checkpoint(again.file("best.pt")).net)));
 
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
@@ -249,8 +249,8 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
   EXPECT_TRUE(b.resumed);
   EXPECT_EQ(b.epochs, 6);
-  EXPECT_TRUE(same_weights(std::get<TcnNet>(read_model_checkpoint(full.file("last.pt")).net),
-                           std::get<TcnNet>(read_model_checkpoint(split.file("last.pt")).net)));
+  EXPECT_TRUE(same_weights(std::get<runtime::TcnNet>(read_model_checkpoint(full.file("last.pt")).net),
+                           std::get<runtime::TcnNet>(read_model_checkpoint(split.file("last.pt")).net)));
 }
 
 TEST(SequenceTrainer, ConfigErrorsNameTheKey) {
@@ -272,18 +272,18 @@ TEST(SequenceTrainer, ConfigErrorsNameTheKey) {
   TrainOptions p = testing::tiny_options();
   set_train_option(&p, "marker.kind", "\"gru\"", "cli");
   set_train_option(&p, "marker.sequence.length", "32", "cli");
-  EXPECT_EQ(p.marker.kind, NetKind::kGru);
+  EXPECT_EQ(p.marker.kind, runtime::NetKind::kGru);
   const TrainOptions q = parse_train_options(to_toml(p), "round trip");
-  EXPECT_EQ(q.marker.kind, NetKind::kGru);
+  EXPECT_EQ(q.marker.kind, runtime::NetKind::kGru);
   EXPECT_EQ(q.marker.sequence.length, 32);
   set_train_option(&p, "marker.kind", "\"tcn\"", "cli");
-  EXPECT_EQ(parse_train_options(to_toml(p), "round trip").marker.kind, NetKind::kTcn);
+  EXPECT_EQ(parse_train_options(to_toml(p), "round trip").marker.kind, runtime::NetKind::kTcn);
   o = gru_options();
-  o.marker.kind = NetKind::kTcn;
+  o.marker.kind = runtime::NetKind::kTcn;
   o.marker.hidden.assign(13, 8);
   o.marker.dropout.assign(13, 0.0);
   EXPECT_NE(error_of([&] { o.validate("cfg"); }).find("at most 12"), std::string::npos);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -4,7 +4,7 @@
 
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 NetSpec small_spec() {
@@ -32,29 +32,29 @@ TEST(TorchNet, ShapesAndLayers) {
 // mlp is a kind like the others: every kind's spec comes from the options through its registry
 // row, its module converts to that kind's MarkerNet alternative, and counts its own weights.
 TEST(TorchNet, EveryKindMakesItsModuleAndItsMarkerNet) {
-  for (size_t i = 0; i < std::variant_size_v<MarkerNet>; ++i) {
-    const NetKind kind = NetKind(i);
+  for (size_t i = 0; i < std::variant_size_v<runtime::MarkerNet>; ++i) {
+    const runtime::NetKind kind = runtime::NetKind(i);
     SCOPED_TRACE(to_string(kind));
     TrainOptions o;
     o.marker.kind = kind;
     o.marker.hidden = {6, 5};
     o.marker.dropout = {0.0, 0.0};
-    if (kind != NetKind::kMlp) o.marker.head = {7};
-    o.marker.head_sees_inputs = kind == NetKind::kGru;
+    if (kind != runtime::NetKind::kMlp) o.marker.head = {7};
+    o.marker.head_sees_inputs = kind == runtime::NetKind::kGru;
     const NetSpec spec = make_net_spec(ModelKind::kMarker, o, 4, 0);
     EXPECT_EQ(spec.kind(), kind);
-    EXPECT_EQ(spec.inputs, kind == NetKind::kMlp ? 12 : 20);  // mask and time for a stateful kind
+    EXPECT_EQ(spec.inputs, kind == runtime::NetKind::kMlp ? 12 : 20);  // mask and time for a stateful kind
     const std::shared_ptr<NetModuleImpl> net = make_net_module(spec, make_cpu_generator(1));
     int64_t n = 0;
     for (const auto& p : net->parameters()) n += p.numel();
     EXPECT_EQ(n, spec.num_parameters());
-    const MarkerNet weights = net->to_runtime();
-    EXPECT_EQ(kind_of(weights), kind);
+    const runtime::MarkerNet weights = net->to_runtime();
+    EXPECT_EQ(runtime::kind_of(weights), kind);
     EXPECT_EQ(std::visit([](const auto& w) { return w.inputs(); }, weights), spec.inputs);
     EXPECT_EQ(std::visit([](const auto& w) { return w.outputs(); }, weights), 12);
   }
   TrainOptions o;
-  o.marker.kind = NetKind::kGru;
+  o.marker.kind = runtime::NetKind::kGru;
   o.marker.hidden = {6};
   o.marker.dropout = {0.0};
   o.marker.head = {7};
@@ -63,7 +63,7 @@ TEST(TorchNet, EveryKindMakesItsModuleAndItsMarkerNet) {
   EXPECT_EQ(std::get<GruSpec>(make_net_spec(ModelKind::kMarker, o, 4, 0).arch).head,
             (std::vector<int>{7}));
   // The joint predictor is an mlp whatever the marker net's kind.
-  EXPECT_EQ(make_net_spec(ModelKind::kJoint, o, 4, 3).kind(), NetKind::kMlp);
+  EXPECT_EQ(make_net_spec(ModelKind::kJoint, o, 4, 3).kind(), runtime::NetKind::kMlp);
 }
 
 TEST(TorchNet, SameSeedSameWeightsAndGlorotInit) {
@@ -95,16 +95,16 @@ TEST(TorchNet, DropoutOnlyInTrainingWithAGenerator) {
 TEST(TorchNet, RuntimeMlpGivesTheSameOutputs) {
   MlpNet net(small_spec(), make_cpu_generator(2));
   net->eval();
-  const Mlp mlp = to_runtime_mlp(*net);
+  const runtime::Mlp mlp = to_runtime_mlp(*net);
   EXPECT_EQ(mlp.describe(), "6-10-8-4");
-  EXPECT_EQ(mlp.layers.back().activation, Activation::kLinear);
-  EXPECT_EQ(mlp.layers.front().activation, Activation::kRelu);
+  EXPECT_EQ(mlp.layers.back().activation, runtime::Activation::kLinear);
+  EXPECT_EQ(mlp.layers.front().activation, runtime::Activation::kRelu);
   const torch::Tensor x = torch::randn({1, 6}, make_cpu_generator(5));
   const torch::Tensor y = net->forward(x).contiguous();
   Eigen::VectorXf in = Eigen::Map<const Eigen::VectorXf>(x.data_ptr<float>(), 6);
-  const Eigen::VectorXf out = mlp_forward(mlp, Normalization{}, in);
+  const Eigen::VectorXf out = runtime::mlp_forward(mlp, runtime::Normalization{}, in);
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(out[i], y[0][i].item<float>(), 1e-5);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

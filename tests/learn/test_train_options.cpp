@@ -4,7 +4,7 @@
 
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::config_path;
@@ -93,7 +93,7 @@ TEST(TrainOptions, BestConfigKeepsTheReferenceArchitecture) {
 // gru.toml is the recurrent recipe the README measures: what its header says it is.
 TEST(TrainOptions, GruConfigIsTheDocumentedRecurrentRecipe) {
   const TrainOptions g = load_train_options(config_path("train/gru.toml"));
-  EXPECT_EQ(g.marker.kind, NetKind::kGru);
+  EXPECT_EQ(g.marker.kind, runtime::NetKind::kGru);
   EXPECT_EQ(g.marker.hidden, (std::vector<int>{128}));
   EXPECT_EQ(g.marker.head, (std::vector<int>{200, 200}));
   EXPECT_TRUE(g.marker.head_sees_inputs);
@@ -210,4 +210,4 @@ TEST(TrainOptions, EveryKeyIsDocumentedAndInTheResolvedConfig) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

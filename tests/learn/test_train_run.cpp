@@ -7,7 +7,7 @@
 #include "fingertrack/core/files.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -38,10 +38,10 @@ TEST(TrainRun, TrainsBothModelsIntoOneRunDirectory) {
   for (const char* f : {"config.toml", "run.toml", "hand_model.toml", "dataset_manifest.toml",
                         "summary.toml", "marker/best.pt", "marker/last.pt", "marker/log.csv",
                         "joint/best.pt", "joint/log.csv"})
-    EXPECT_TRUE(path_exists(out + "/" + f)) << f;
+    EXPECT_TRUE(core::path_exists(out + "/" + f)) << f;
   // The resolved config is the one that was used.
-  EXPECT_EQ(read_text_file(out + "/config.toml"), to_toml(request(out).options));
-  EXPECT_EQ(read_text_file(out + "/hand_model.toml"), testing::reference_hand().config_text());
+  EXPECT_EQ(core::read_text_file(out + "/config.toml"), to_toml(request(out).options));
+  EXPECT_EQ(core::read_text_file(out + "/hand_model.toml"), testing::reference_hand().config_text());
   const RunResult r = read_run_summary(out);
   ASSERT_EQ(r.models.size(), 2u);
   EXPECT_EQ(r.models[1].epochs, 3);
@@ -60,7 +60,7 @@ TEST(TrainRun, SingleModelAndRefusedOutput) {
   r.models = "joint";
   const TrainRunSummary s = run_training(r);
   ASSERT_EQ(s.models.size(), 1u);
-  EXPECT_FALSE(path_exists(tmp.file("joint_only/marker")));
+  EXPECT_FALSE(core::path_exists(tmp.file("joint_only/marker")));
   // The directory now holds files: refused without force.
   EXPECT_NE(error_of([&] { run_training(r); }).find("--force"), std::string::npos);
   r.models = "hand";
@@ -76,7 +76,7 @@ TEST(TrainRun, SettingsTheDatasetRefutesLeaveNoRunDirectory) {
   r.options = request("").options;
   r.options.marker.occlusion.protected_markers = {"NOPE"};
   EXPECT_NE(error_of([&] { run_training(r); }).find("NOPE"), std::string::npos);
-  EXPECT_FALSE(path_exists(tmp.file("run")));
+  EXPECT_FALSE(core::path_exists(tmp.file("run")));
 }
 
 TEST(TrainRun, ResumeContinuesTheInterruptedModelThenTheNext) {
@@ -95,7 +95,7 @@ TEST(TrainRun, ResumeContinuesTheInterruptedModelThenTheNext) {
   EXPECT_EQ(second.models[0].start_epoch, 2);
   EXPECT_EQ(second.models[0].epochs, 4);
   EXPECT_EQ(second.models[1].epochs, 4);
-  EXPECT_NE(read_text_file(out + "/config.toml").find("max_epochs = 4"), std::string::npos);
+  EXPECT_NE(core::read_text_file(out + "/config.toml").find("max_epochs = 4"), std::string::npos);
   // Overrides that would change the result are refused.
   resume.resume_overrides = {"trainer.lr=0.1"};
   EXPECT_NE(error_of([&] { run_training(resume); }).find("only threads"), std::string::npos);
@@ -110,7 +110,7 @@ TEST(TrainRun, TrainingCurveFigureIsWritten) {
   r.models = "joint";
   r.options.output.plot = true;
   run_training(r);
-  const std::string png = read_text_file(tmp.file("run/joint/curve.png"));
+  const std::string png = core::read_text_file(tmp.file("run/joint/curve.png"));
   ASSERT_GT(png.size(), 8u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
 }
@@ -122,4 +122,4 @@ TEST(TrainRun, ModelSelection) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -10,7 +10,7 @@
 #include "fingertrack/core/files.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -27,7 +27,7 @@ const Dataset& dataset() {
   return ds;
 }
 
-bool same_weights(const Mlp& a, const Mlp& b) {
+bool same_weights(const runtime::Mlp& a, const runtime::Mlp& b) {
   if (a.layers.size() != b.layers.size()) return false;
   for (size_t i = 0; i < a.layers.size(); ++i)
     if (a.layers[i].W != b.layers[i].W || a.layers[i].b != b.layers[i].b) return false;
@@ -46,8 +46,8 @@ TEST(Trainer, WritesCheckpointsLogAndFigures) {
   EXPECT_GT(s.samples_per_second, 0.0);
   ASSERT_EQ(s.log.size(), 4u);
   EXPECT_LT(s.log.back().train_loss, s.log.front().train_loss);  // it learns
-  for (const char* f : {"best.pt", "last.pt", "log.csv"}) EXPECT_TRUE(path_exists(dir.file("joint/") + f)) << f;
-  const std::string csv = read_text_file(dir.file("joint/log.csv"));
+  for (const char* f : {"best.pt", "last.pt", "log.csv"}) EXPECT_TRUE(core::path_exists(dir.file("joint/") + f)) << f;
+  const std::string csv = core::read_text_file(dir.file("joint/log.csv"));
   EXPECT_EQ(csv.rfind("epoch,train_loss,val_loss,val_rmse_rad,val_rmse_deg,lr,seconds\n", 0), 0u);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
   EXPECT_EQ(s.figures.unit, "deg");
@@ -118,9 +118,9 @@ TEST(Trainer, SameConfigAndSeedGiveTheSameWeights) {
     TrainOptions other = o;
     other.seed = 2;
     train_model(kind, dataset(), other, c.file(k), false);
-    const Mlp wa = std::get<Mlp>(read_model_checkpoint(a.file(k + "/last.pt")).net);
-    EXPECT_TRUE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(b.file(k + "/last.pt")).net))) << k;
-    EXPECT_FALSE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(c.file(k + "/last.pt")).net))) << k;
+    const runtime::Mlp wa = std::get<runtime::Mlp>(read_model_checkpoint(a.file(k + "/last.pt")).net);
+    EXPECT_TRUE(same_weights(wa, std::get<runtime::Mlp>(read_model_checkpoint(b.file(k + "/last.pt")).net))) << k;
+    EXPECT_FALSE(same_weights(wa, std::get<runtime::Mlp>(read_model_checkpoint(c.file(k + "/last.pt")).net))) << k;
   }
 }
 
@@ -143,11 +143,11 @@ TEST(Trainer, ResumeEndsWithTheSameWeightsAsAnUninterruptedRun) {
     EXPECT_EQ(b2.start_epoch, 3);
     EXPECT_EQ(b2.epochs, a.epochs);
     EXPECT_EQ(b2.stop_reason, a.stop_reason);
-    EXPECT_TRUE(same_weights(std::get<Mlp>(read_model_checkpoint(full.file("last.pt")).net),
-                             std::get<Mlp>(read_model_checkpoint(split.file("last.pt")).net)))
+    EXPECT_TRUE(same_weights(std::get<runtime::Mlp>(read_model_checkpoint(full.file("last.pt")).net),
+                             std::get<runtime::Mlp>(read_model_checkpoint(split.file("last.pt")).net)))
         << to_string(kind);
-    EXPECT_TRUE(same_weights(std::get<Mlp>(read_model_checkpoint(full.file("best.pt")).net),
-                             std::get<Mlp>(read_model_checkpoint(split.file("best.pt")).net)));
+    EXPECT_TRUE(same_weights(std::get<runtime::Mlp>(read_model_checkpoint(full.file("best.pt")).net),
+                             std::get<runtime::Mlp>(read_model_checkpoint(split.file("best.pt")).net)));
     ASSERT_EQ(b2.log.size(), a.log.size());
     for (size_t i = 0; i < a.log.size(); ++i) {
       EXPECT_EQ(a.log[i].train_loss, b2.log[i].train_loss) << i;
@@ -177,9 +177,9 @@ TEST(Trainer, ShapeAugmentTrainsOnScaledHandsAndValidatesOnTheRecordedOnes) {
   ASSERT_EQ(p.log.size(), ra.log.size());
   EXPECT_NE(p.log[0].train_loss, ra.log[0].train_loss);  // the batches were augmented
   EXPECT_EQ(p.val_samples, ra.val_samples);
-  const Mlp wa = std::get<Mlp>(read_model_checkpoint(a.file("last.pt")).net);
-  EXPECT_TRUE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(b.file("last.pt")).net)));
-  EXPECT_FALSE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(plain.file("last.pt")).net)));
+  const runtime::Mlp wa = std::get<runtime::Mlp>(read_model_checkpoint(a.file("last.pt")).net);
+  EXPECT_TRUE(same_weights(wa, std::get<runtime::Mlp>(read_model_checkpoint(b.file("last.pt")).net)));
+  EXPECT_FALSE(same_weights(wa, std::get<runtime::Mlp>(read_model_checkpoint(plain.file("last.pt")).net)));
   // The trainer's validation figures are those of the unaugmented val split.
   const ModelCheckpoint c = read_model_checkpoint(a.file("best.pt"));
   const ValidationFigures f = validate_checkpoint(c, dataset(), s);
@@ -192,7 +192,7 @@ TEST(Trainer, ShapeAugmentTrainsOnScaledHandsAndValidatesOnTheRecordedOnes) {
   train_model(ModelKind::kJoint, dataset(), s, split.path(), false, stop_after_2);
   const ModelTrainSummary r2 = train_model(ModelKind::kJoint, dataset(), s, split.path(), true);
   EXPECT_TRUE(r2.resumed);
-  EXPECT_TRUE(same_weights(wa, std::get<Mlp>(read_model_checkpoint(split.file("last.pt")).net)));
+  EXPECT_TRUE(same_weights(wa, std::get<runtime::Mlp>(read_model_checkpoint(split.file("last.pt")).net)));
   ASSERT_EQ(r2.log.size(), ra.log.size());
   for (size_t i = 0; i < ra.log.size(); ++i) EXPECT_EQ(r2.log[i].train_loss, ra.log[i].train_loss);
 }
@@ -237,14 +237,14 @@ TEST(Trainer, NanLossStopsNamingEpochAndBatchAndKeepsTheCheckpoint) {
   TrainOptions o = testing::tiny_options();
   o.trainer.max_epochs = 2;
   train_model(ModelKind::kJoint, dataset(), o, dir.path(), false);
-  const std::string before = read_text_file(dir.file("last.pt"));
+  const std::string before = core::read_text_file(dir.file("last.pt"));
   Dataset bad = dataset();
   bad.train.angles[size_t(5 * 26 + 3)] = std::numeric_limits<float>::quiet_NaN();
   o.trainer.max_epochs = 4;
   const std::string msg = error_of([&] { train_model(ModelKind::kJoint, bad, o, dir.path(), true); });
   EXPECT_NE(msg.find("NaN at epoch 3, batch "), std::string::npos) << msg;
   EXPECT_NE(msg.find("epoch 2) is kept"), std::string::npos) << msg;
-  EXPECT_EQ(read_text_file(dir.file("last.pt")), before);
+  EXPECT_EQ(core::read_text_file(dir.file("last.pt")), before);
   EXPECT_EQ(read_model_checkpoint(dir.file("last.pt")).epoch, 2);
   // From scratch: nothing to keep, and it says so.
   TempDir fresh;
@@ -258,8 +258,8 @@ TEST(Trainer, FailedCheckpointWriteKeepsThePreviousOne) {
   TrainOptions o = testing::tiny_options();
   o.trainer.max_epochs = 1;
   train_model(ModelKind::kJoint, dataset(), o, dir.path(), false);
-  const std::string before = read_text_file(dir.file("last.pt"));
-  const std::string best_before = read_text_file(dir.file("best.pt"));
+  const std::string before = core::read_text_file(dir.file("last.pt"));
+  const std::string best_before = core::read_text_file(dir.file("best.pt"));
   ASSERT_GT(best_before.size(), 4096u);
   // A file size limit makes every write past 4 KiB fail, as a full disk would.
   struct rlimit old_limit;
@@ -280,8 +280,8 @@ TEST(Trainer, FailedCheckpointWriteKeepsThePreviousOne) {
   signal(SIGXFSZ, old_handler);
   EXPECT_NE(msg.find("checkpoint not written"), std::string::npos) << msg;
   EXPECT_NE(msg.find("previous checkpoint is kept"), std::string::npos) << msg;
-  EXPECT_EQ(read_text_file(dir.file("last.pt")), before);
-  EXPECT_EQ(read_text_file(dir.file("best.pt")), best_before);
+  EXPECT_EQ(core::read_text_file(dir.file("last.pt")), before);
+  EXPECT_EQ(core::read_text_file(dir.file("best.pt")), best_before);
   EXPECT_EQ(read_model_checkpoint(dir.file("last.pt")).epoch, 1);
   for (const auto& e : std::filesystem::directory_iterator(dir.path()))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
@@ -289,7 +289,7 @@ TEST(Trainer, FailedCheckpointWriteKeepsThePreviousOne) {
 
 TEST(Trainer, BadCheckpointFilesAreInputErrors) {
   TempDir dir;
-  write_text_file_atomic(dir.file("junk.pt"), "not a torch archive");
+  core::write_text_file_atomic(dir.file("junk.pt"), "not a torch archive");
   EXPECT_NE(error_of([&] { read_model_checkpoint(dir.file("junk.pt")); }).find("not a fingertrack checkpoint"),
             std::string::npos);
   EXPECT_NE(error_of([&] { read_model_checkpoint(dir.file("none.pt")); }).find("does not exist"),
@@ -297,4 +297,4 @@ TEST(Trainer, BadCheckpointFilesAreInputErrors) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

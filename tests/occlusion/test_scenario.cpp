@@ -207,7 +207,7 @@ TEST(Scenario, RecordedShiftFollowsTheOptions) {
   EXPECT_GT(std::unique(shifts.begin(), shifts.end()) - shifts.begin(), 10) << "the shift is drawn";
   o.recorded_min_shift = 0.8;
   o.recorded_max_shift = 0.7;
-  EXPECT_THROW(o.validate(), InputError);
+  EXPECT_THROW(o.validate(), core::InputError);
 }
 
 TEST(Scenario, SameSeedSameMaskOtherSeedOtherMask) {
@@ -268,7 +268,7 @@ TEST(Scenario, PerFrameRespectsAlignmentCapableMinimum) {
     for (int i = 0; i < 4; ++i) capable_visible += !m.is_occluded(f, i);
     ASSERT_GE(capable_visible, 3);
   }
-  EXPECT_THROW(make_occlusion_mask(parse_scenario("per-frame-k4"), {}, c), InputError);
+  EXPECT_THROW(make_occlusion_mask(parse_scenario("per-frame-k4"), {}, c), core::InputError);
   ScenarioOptions none;
   none.min_visible = 0;
   EXPECT_NO_THROW(make_occlusion_mask(parse_scenario("per-frame-k4"), none, c));
@@ -409,16 +409,16 @@ TEST(Scenario, GhostsShowGarbageWhereTheTruthIsKnown) {
   // Other scenarios have no ghosts.
   EXPECT_TRUE(make_occlusion_mask(parse_scenario("per-frame-k1"), o, context(T, M, t)).ghost_from.empty());
   o.ghost_swap_frames = 0.99;
-  EXPECT_THROW(o.validate(), InputError);
+  EXPECT_THROW(o.validate(), core::InputError);
 }
 
 // Pins every scenario's mask (FNV-1a over the mask arrays) to the values the generators gave
 // when they moved from eval to the occlusion library: training windows and evaluate share
 // these generators, so a change of the streams must be deliberate.
-uint64_t fnv1a(uint64_t h, const void* data, size_t n) { return fnv1a64_bytes(data, n, h); }
+uint64_t fnv1a(uint64_t h, const void* data, size_t n) { return core::fnv1a64_bytes(data, n, h); }
 
 uint64_t mask_hash(const OcclusionMask& m) {
-  uint64_t h = kFnv1aOffset;
+  uint64_t h = core::kFnv1aOffset;
   h = fnv1a(h, m.occluded.data(), m.occluded.size());
   h = fnv1a(h, m.ghost_from.data(), m.ghost_from.size());
   h = fnv1a(h, m.ghost_offset.data(), m.ghost_offset.size() * sizeof(float));

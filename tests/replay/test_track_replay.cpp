@@ -15,12 +15,12 @@ namespace {
 TEST(TrackReplay, ReadsMarkerFilesWithTheImportOptions) {
   fingertrack::testing::TempDir dir;
   // Model order B, A; the file has A, B, an extra column and no time: rate from the options.
-  write_text_file_atomic(dir.file("r.csv"),
+  core::write_text_file_atomic(dir.file("r.csv"),
                          "Frame,A-X,A-Y,A-Z,B-X,B-Y,B-Z,note\n1,1,2,3,4,5,6,x\n2,1,2,3,nan,nan,nan,y\n");
-  MarkerFileOptions o;
-  EXPECT_THROW(read_track_input(dir.file("r.csv"), {"B", "A"}, "", o), InputError);  // 'note'
+  io::MarkerFileOptions o;
+  EXPECT_THROW(read_track_input(dir.file("r.csv"), {"B", "A"}, "", o), core::InputError);  // 'note'
   o.ignore_unknown_columns = true;
-  EXPECT_THROW(read_track_input(dir.file("r.csv"), {"B", "A"}, "", o), InputError);  // no rate
+  EXPECT_THROW(read_track_input(dir.file("r.csv"), {"B", "A"}, "", o), core::InputError);  // no rate
   o.rate_hz = 50;
   o.units = "mm";
   const TrackInput in = read_track_input(dir.file("r.csv"), {"B", "A"}, "", o);
@@ -34,18 +34,18 @@ TEST(TrackReplay, ReadsMarkerFilesWithTheImportOptions) {
   try {
     read_track_input(dir.file("r.csv"), {"B", "C"}, "", o);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("lacks markers the model tracks: C (rename them with a mapping file: --map"),
               std::string::npos)
         << e.what();
   }
-  write_text_file_atomic(dir.file("map.toml"), "[markers]\nA = \"C\"\nB = \"B\"\n");
+  core::write_text_file_atomic(dir.file("map.toml"), "[markers]\nA = \"C\"\nB = \"B\"\n");
   const TrackInput mapped = read_track_input(dir.file("r.csv"), {"B", "C"}, dir.file("map.toml"), o);
   EXPECT_NEAR(mapped.p[3], 0.001, 1e-7);  // C <- A
 }
 
 TEST(TrackReplay, BvhSkeletonFollowsTheRootPose) {
-  const HandModel hand = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel hand = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
   TrackInput in;
   in.T = 2;
   in.fps = 100;
@@ -55,11 +55,11 @@ TEST(TrackReplay, BvhSkeletonFollowsTheRootPose) {
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.translation() = Eigen::Vector3d(0.1 * double(t), 1.0, 0.0);
     out.X_WH.resize(size_t(in.T) * 7);
-    pose_to_array7(X, &out.X_WH[size_t(t) * 7]);
+    core::pose_to_array7(X, &out.X_WH[size_t(t) * 7]);
     for (int b = 0; b < nb; ++b) out.R_PB.insert(out.R_PB.end(), {1.0, 0.0, 0.0, 0.0});
   }
-  const GloveRecording g = bvh_animation(hand, in, out);
-  validate_glove_recording(g, "bvh");
+  const io::GloveRecording g = bvh_animation(hand, in, out);
+  io::validate_glove_recording(g, "bvh");
   EXPECT_EQ(g.num_frames(), 2);
   EXPECT_NEAR(g.frame_time_s, 0.01, 1e-12);
   EXPECT_EQ(g.joints[0].name, hand.bones()[0].name);

@@ -9,17 +9,17 @@
 
 namespace fingertrack::testing {
 
-inline Mlp random_mlp(const std::vector<int>& sizes, uint32_t seed, float scale = 0.3f) {
+inline runtime::Mlp random_mlp(const std::vector<int>& sizes, uint32_t seed, float scale = 0.3f) {
   std::mt19937 rng(seed);
   std::normal_distribution<float> n(0.0f, 1.0f);
-  Mlp net;
+  runtime::Mlp net;
   for (size_t i = 0; i + 1 < sizes.size(); ++i) {
-    DenseLayer l;
+    runtime::DenseLayer l;
     l.W.resize(sizes[i + 1], sizes[i]);
     l.b.resize(sizes[i + 1]);
     for (int k = 0; k < l.W.size(); ++k) l.W.data()[k] = scale * n(rng) / std::sqrt(float(sizes[i]));
     for (int k = 0; k < l.b.size(); ++k) l.b[k] = 0.1f * n(rng);
-    l.activation = i + 2 < sizes.size() ? Activation::kRelu : Activation::kLinear;
+    l.activation = i + 2 < sizes.size() ? runtime::Activation::kRelu : runtime::Activation::kLinear;
     net.layers.push_back(std::move(l));
   }
   return net;
@@ -28,17 +28,17 @@ inline Mlp random_mlp(const std::vector<int>& sizes, uint32_t seed, float scale 
 // A random GRU net: `hidden` sizes of the layers, then a dense head of `head` sizes (the last
 // one linear). Recurrent weights small enough to keep the state away from saturation.
 // head_sees_inputs: the head's input is [last state ; inputs].
-inline GruNet random_gru(int inputs, const std::vector<int>& hidden, const std::vector<int>& head,
+inline runtime::GruNet random_gru(int inputs, const std::vector<int>& hidden, const std::vector<int>& head,
                          uint32_t seed, float scale = 0.8f, bool head_sees_inputs = false) {
   std::mt19937 rng(seed);
   std::normal_distribution<float> n(0.0f, 1.0f);
   auto fill = [&](auto& a, float s) {
     for (int k = 0; k < a.size(); ++k) a.data()[k] = s * n(rng);
   };
-  GruNet net;
+  runtime::GruNet net;
   int prev = inputs;
   for (int H : hidden) {
-    GruLayer l;
+    runtime::GruLayer l;
     l.W_ih.resize(3 * H, prev);
     l.W_hh.resize(3 * H, H);
     l.b_ih.resize(3 * H);
@@ -59,14 +59,14 @@ inline GruNet random_gru(int inputs, const std::vector<int>& hidden, const std::
 
 // A random TCN: conv layers of `channels` (layer i: `kernel` taps, dilation 2^i, relu), then
 // a dense head of `head` sizes (the last one linear).
-inline TcnNet random_tcn(int inputs, const std::vector<int>& channels, const std::vector<int>& head,
+inline runtime::TcnNet random_tcn(int inputs, const std::vector<int>& channels, const std::vector<int>& head,
                          uint32_t seed, int kernel = 2, float scale = 0.8f) {
   std::mt19937 rng(seed);
   std::normal_distribution<float> n(0.0f, 1.0f);
-  TcnNet net;
+  runtime::TcnNet net;
   int prev = inputs;
   for (size_t i = 0; i < channels.size(); ++i) {
-    TcnLayer l;
+    runtime::TcnLayer l;
     l.kernel = kernel;
     l.dilation = 1 << i;
     l.W.resize(channels[i], kernel * prev);
@@ -85,7 +85,7 @@ inline TcnNet random_tcn(int inputs, const std::vector<int>& channels, const std
 // `b` with its marker net replaced by a random GRU (mask and time-since-seen inputs): the
 // predictions stay within a few centimetres of the template (output normalization), so the
 // tracker's gates and limits see plausible hands. `head`: dense widths before the output.
-inline ModelBundle with_random_gru(ModelBundle b, const std::vector<int>& hidden, uint32_t seed,
+inline runtime::ModelBundle with_random_gru(runtime::ModelBundle b, const std::vector<int>& hidden, uint32_t seed,
                                    float output_std_m = 0.01f, std::vector<int> head = {},
                                    bool head_sees_inputs = false) {
   const int M = b.num_markers();
@@ -93,7 +93,7 @@ inline ModelBundle with_random_gru(ModelBundle b, const std::vector<int>& hidden
   b.marker_options.marker_input_mask = true;
   b.marker_options.time_since_seen_inputs = true;
   b.marker_net = random_gru(b.marker_net_inputs(), hidden, head, seed, 0.8f, head_sees_inputs);
-  b.marker_norm = Normalization();
+  b.marker_norm = runtime::Normalization();
   b.marker_norm.input_std = Eigen::VectorXf::Constant(b.marker_net_inputs(), 0.05f);
   b.marker_norm.input_std.tail(2 * M).setConstant(0.5f);  // mask and seconds
   b.marker_norm.output_mean = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 3 * M);
@@ -102,7 +102,7 @@ inline ModelBundle with_random_gru(ModelBundle b, const std::vector<int>& hidden
 }
 
 // The same with a random TCN marker net.
-inline ModelBundle with_random_tcn(ModelBundle b, const std::vector<int>& channels, uint32_t seed,
+inline runtime::ModelBundle with_random_tcn(runtime::ModelBundle b, const std::vector<int>& channels, uint32_t seed,
                                    float output_std_m = 0.01f, int kernel = 2) {
   const int M = b.num_markers();
   b = with_random_gru(std::move(b), {1}, seed, output_std_m);  // inputs and normalization

@@ -20,8 +20,8 @@ inline std::string reference_hand_model_path() { return config_path("hand/pavllo
 
 // A 5-marker bundle with random networks; markers 0..2 align. Template: a small hand-like
 // cloud (metres).
-inline ModelBundle random_bundle(uint32_t seed = 1, bool mask = false) {
-  ModelBundle b;
+inline runtime::ModelBundle random_bundle(uint32_t seed = 1, bool mask = false) {
+  runtime::ModelBundle b;
   b.marker_names = {"A0", "A1", "A2", "T0", "T1"};
   b.alignment_markers = {0, 1, 2};
   b.template_H.resize(3, 5);
@@ -46,34 +46,34 @@ inline ModelBundle random_bundle(uint32_t seed = 1, bool mask = false) {
 // The reference template with a marker network that always predicts the template (linear,
 // W = 0, b = template) and a joint network that outputs zeros: makes the temporal logic's
 // arithmetic predictable.
-inline ModelBundle template_predictor_bundle() {
-  const ReferenceTemplate t = read_reference_template(reference_dir() + "/hand.csv");
-  ModelBundle b;
+inline runtime::ModelBundle template_predictor_bundle() {
+  const runtime::ReferenceTemplate t = runtime::read_reference_template(reference_dir() + "/hand.csv");
+  runtime::ModelBundle b;
   b.marker_names = t.marker_names;
   b.template_H = t.p_H;
   b.alignment_markers = t.alignment_markers;
-  b.joint_names = reference_joint_names();
+  b.joint_names = runtime::reference_joint_names();
   const int M = b.num_markers();
-  DenseLayer l;
+  runtime::DenseLayer l;
   l.W = Eigen::MatrixXf::Zero(3 * M, 3 * M);
   l.b = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 3 * M);
-  l.activation = Activation::kLinear;
-  std::get<Mlp>(b.marker_net).layers.push_back(l);
-  DenseLayer j;
+  l.activation = runtime::Activation::kLinear;
+  std::get<runtime::Mlp>(b.marker_net).layers.push_back(l);
+  runtime::DenseLayer j;
   j.W = Eigen::MatrixXf::Zero(b.num_joints(), 3 * M);
   j.b = Eigen::VectorXf::Zero(b.num_joints());
-  j.activation = Activation::kLinear;
+  j.activation = runtime::Activation::kLinear;
   b.joint_net.layers.push_back(j);
   return b;
 }
 
 // random_bundle() with a small GRU marker net (inputs 5M: coordinates, mask, seconds).
-inline ModelBundle random_gru_bundle(uint32_t seed = 1, const std::vector<int>& hidden = {12}) {
+inline runtime::ModelBundle random_gru_bundle(uint32_t seed = 1, const std::vector<int>& hidden = {12}) {
   return with_random_gru(random_bundle(seed), hidden, seed + 50, 0.05f);
 }
 
 // random_bundle() with a small TCN marker net (inputs 5M).
-inline ModelBundle random_tcn_bundle(uint32_t seed = 1, const std::vector<int>& channels = {12, 10},
+inline runtime::ModelBundle random_tcn_bundle(uint32_t seed = 1, const std::vector<int>& channels = {12, 10},
                                      int kernel = 2) {
   return with_random_tcn(random_bundle(seed), channels, seed + 50, 0.05f, kernel);
 }

@@ -12,7 +12,7 @@
 #include "fingertrack/runtime/tracker.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 using testing::TempDir;
@@ -154,4 +154,4 @@ TEST(ClassicalBlend, TrackerBlendsPerCellAndNeverFeedsTheNetworkSide) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -17,7 +17,7 @@
 #include "fingertrack/core/error.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 namespace {
 
 // Every block size of the AVX2 kernel (blocks of 32 rows and the masked tail of 1-31) against
@@ -275,7 +275,7 @@ TEST(HalfPrecision, PackPrecisionScopeNestsAndRestores) {
   EXPECT_FALSE(is_half());
   EXPECT_EQ(parse_weight_precision("half", "test"), WeightPrecision::kHalf);
   EXPECT_EQ(parse_weight_precision("float", "test"), WeightPrecision::kFloat);
-  EXPECT_THROW(parse_weight_precision("int8", "test"), InputError);
+  EXPECT_THROW(parse_weight_precision("int8", "test"), core::InputError);
   EXPECT_STREQ(to_string(WeightPrecision::kHalf), "half");
 }
 
@@ -341,4 +341,4 @@ TEST(HalfPrecision, PackWeightsHalfIsTheRoundedBundle) {
 }
 
 }  // namespace
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -7,7 +7,7 @@
 #include "../../libs/runtime/src/fast_trig.h"
 #include "fingertrack/core/rotation.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 namespace {
 
 // Within 2 ulp of libm (of 1 for the result's magnitude near 0: an absolute 2.3e-16) over
@@ -48,10 +48,10 @@ TEST(FastTrig, SinCosAgreesWithLibm) {
 TEST(FastTrig, AxisRotationMatchesCore) {
   for (int axis = 0; axis < 3; ++axis)
     for (double a : {-3.0, -1.2, 0.0, 0.4, 1.5707963267948966, 2.9}) {
-      EXPECT_LT((axis_rotation_fast(axis, a) - axis_rotation(axis, a)).cwiseAbs().maxCoeff(), 5e-16)
+      EXPECT_LT((axis_rotation_fast(axis, a) - core::axis_rotation(axis, a)).cwiseAbs().maxCoeff(), 5e-16)
           << axis << " " << a;
     }
 }
 
 }  // namespace
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -6,12 +6,12 @@
 #include "fingertrack/core/units.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
-HandModel reference_hand() {
+hand::HandModel reference_hand() {
   const std::string path = testing::reference_hand_model_path();
-  return HandModel::parse(read_text_file(path), path);
+  return hand::HandModel::parse(core::read_text_file(path), path);
 }
 
 double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -19,7 +19,7 @@ double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 TEST(FingerAligner, FindsTheFingersOfTheReferenceHand) {
-  const HandModel h = reference_hand();
+  const hand::HandModel h = reference_hand();
   const FingerAligner fa(h, h.marker_names());
   ASSERT_EQ(fa.fingers().size(), 5u);
   EXPECT_EQ(fa.num_correctable(), 5);
@@ -44,7 +44,7 @@ TEST(FingerAligner, FindsTheFingersOfTheReferenceHand) {
 }
 
 TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
-  const HandModel h = reference_hand();
+  const hand::HandModel h = reference_hand();
   const FingerAligner fa(h, h.marker_names());
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
   X_WH.linear() = Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 0, 1).normalized()).toRotationMatrix();
@@ -52,7 +52,7 @@ TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
   // Truth: a flexed hand. Estimate: the same with wrong MCP angles.
   std::vector<double> q_true(h.num_dofs(), 0.0);
   for (int d = 0; d < h.num_dofs(); ++d) q_true[d] = 0.15 + 0.02 * d;
-  HandData truth = h.make_data();
+  hand::HandData truth = h.make_data();
   h.forward_kinematics(X_WH, q_true.data(), &truth);
   std::vector<float> obs(3 * h.num_markers());
   for (int m = 0; m < h.num_markers(); ++m)
@@ -64,7 +64,7 @@ TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
   for (const char* dof : {"index1.x", "index1.y", "thumb1.x", "thumb1.y"})
     q[h.dof_index(dof)] += 0.25;
   const std::vector<double> q_before = q;
-  HandData est = h.make_data();
+  hand::HandData est = h.make_data();
   h.forward_kinematics(X_WH, q.data(), &est);
   const int index1 = h.bone_index("index1");
   const Eigen::Vector3d base = est.X_WB[index1].translation();
@@ -72,13 +72,13 @@ TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
   const double before = angle_between(est.p_WM.col(lmif) - base, target - base);
   ASSERT_GT(before, 0.05);
 
-  const int n = fa.apply(X_WH, obs.data(), seen.data(), kPi, q.data(), &est);
+  const int n = fa.apply(X_WH, obs.data(), seen.data(), core::kPi, q.data(), &est);
   // index for sure; the others point right already up to float rounding of the targets.
   EXPECT_GE(n, 1);
   EXPECT_LE(n, 4);
   EXPECT_LT(angle_between(est.p_WM.col(lmif) - base, target - base), 1e-6);
   // data was refreshed with the new angles.
-  HandData check = h.make_data();
+  hand::HandData check = h.make_data();
   h.forward_kinematics(X_WH, q.data(), &check);
   EXPECT_LT((check.p_WM - est.p_WM).norm(), 1e-12);
   // Only base joints moved; the unobserved thumb kept its angles.
@@ -94,10 +94,10 @@ TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
 }
 
 TEST(FingerAligner, ClampsLargeCorrections) {
-  const HandModel h = reference_hand();
+  const hand::HandModel h = reference_hand();
   const FingerAligner fa(h, h.marker_names());
   std::vector<double> q(h.num_dofs(), 0.0);
-  HandData d = h.make_data();
+  hand::HandData d = h.make_data();
   const Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   h.forward_kinematics(X, q.data(), &d);
   const int lmif = h.marker_index("LMIF");
@@ -105,13 +105,13 @@ TEST(FingerAligner, ClampsLargeCorrections) {
   // Target 60 degrees away about an axis perpendicular to the finger.
   const Eigen::Vector3d u = d.p_WM.col(lmif) - base;
   const Eigen::Vector3d axis = u.unitOrthogonal();
-  const Eigen::Vector3d target = base + Eigen::AngleAxisd(60 * kRadPerDeg, axis) * u;
+  const Eigen::Vector3d target = base + Eigen::AngleAxisd(60 * core::kRadPerDeg, axis) * u;
   std::vector<float> obs(3 * h.num_markers(), 0.0f);
   std::vector<uint8_t> seen(h.num_markers(), 0);
   seen[lmif] = 1;
   for (int k = 0; k < 3; ++k) obs[3 * lmif + k] = float(target[k]);
-  EXPECT_EQ(fa.apply(X, obs.data(), seen.data(), 20 * kRadPerDeg, q.data(), &d), 1);
-  EXPECT_NEAR(angle_between(d.p_WM.col(lmif) - base, target - base), 40 * kRadPerDeg, 1e-3);
+  EXPECT_EQ(fa.apply(X, obs.data(), seen.data(), 20 * core::kRadPerDeg, q.data(), &d), 1);
+  EXPECT_NEAR(angle_between(d.p_WM.col(lmif) - base, target - base), 40 * core::kRadPerDeg, 1e-3);
 }
 
 // Near 90 degrees of MCP flexion the base joint's Euler angles (abduction x, flexion y, twist
@@ -121,7 +121,7 @@ TEST(FingerAligner, ClampsLargeCorrections) {
 // gimbal lock abduction and twist turn about nearly the same axis, so the smallest change
 // of angles legitimately shares a correction between them (a few degrees), a flip does not.
 TEST(FingerAligner, DoesNotFlipNearNinetyDegreesOfFlexion) {
-  const HandModel h = reference_hand();
+  const hand::HandModel h = reference_hand();
   const FingerAligner fa(h, h.marker_names());
   const Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
   const int lmif = h.marker_index("LMIF");
@@ -135,10 +135,10 @@ TEST(FingerAligner, DoesNotFlipNearNinetyDegreesOfFlexion) {
       if (flex_deg > 90.0 && net_err_deg < 0.0) continue;
       std::vector<double> q_true(h.num_dofs(), 0.0);
       for (int d = 0; d < h.num_dofs(); ++d) q_true[d] = 0.1;  // a mildly flexed hand
-      q_true[dx] = 5 * kRadPerDeg;
-      q_true[dy] = flex_deg * kRadPerDeg;
-      q_true[dz] = 2 * kRadPerDeg;
-      HandData truth = h.make_data();
+      q_true[dx] = 5 * core::kRadPerDeg;
+      q_true[dy] = flex_deg * core::kRadPerDeg;
+      q_true[dz] = 2 * core::kRadPerDeg;
+      hand::HandData truth = h.make_data();
       h.forward_kinematics(X_WH, q_true.data(), &truth);
       std::vector<float> obs(3 * h.num_markers(), 0.0f);
       std::vector<uint8_t> seen(h.num_markers(), 0);
@@ -147,23 +147,23 @@ TEST(FingerAligner, DoesNotFlipNearNinetyDegreesOfFlexion) {
       // The network: flexion off by net_err (possibly past the 90 degree limit), abduction
       // and twist off by a few degrees.
       std::vector<double> q = q_true;
-      q[dx] += 4 * kRadPerDeg;
-      q[dy] += net_err_deg * kRadPerDeg;
-      q[dz] -= 3 * kRadPerDeg;
+      q[dx] += 4 * core::kRadPerDeg;
+      q[dy] += net_err_deg * core::kRadPerDeg;
+      q[dz] -= 3 * core::kRadPerDeg;
       const std::vector<double> q_net = q;
-      HandData est = h.make_data();
+      hand::HandData est = h.make_data();
       h.forward_kinematics(X_WH, q.data(), &est);
-      ASSERT_EQ(fa.apply(X_WH, obs.data(), seen.data(), kPi, q.data(), &est), 1);
+      ASSERT_EQ(fa.apply(X_WH, obs.data(), seen.data(), core::kPi, q.data(), &est), 1);
       const Eigen::Vector3d base = est.X_WB[index1].translation();
       const Eigen::Vector3d target(obs[3 * lmif], obs[3 * lmif + 1], obs[3 * lmif + 2]);
       EXPECT_LT(angle_between(est.p_WM.col(lmif) - base, target - base), 1e-5)
           << "flexion " << flex_deg << ", network error " << net_err_deg;
       for (int d : {dx, dy, dz}) {
         const double net_off = std::abs(q_net[d] - q_true[d]);
-        EXPECT_LE(std::abs(q[d] - q_true[d]), net_off + 3.0 * kRadPerDeg)
+        EXPECT_LE(std::abs(q[d] - q_true[d]), net_off + 3.0 * core::kRadPerDeg)
             << h.dofs()[d].name << " at flexion " << flex_deg << ", network error "
-            << net_err_deg << ": " << q[d] / kRadPerDeg << " deg, truth "
-            << q_true[d] / kRadPerDeg;
+            << net_err_deg << ": " << q[d] / core::kRadPerDeg << " deg, truth "
+            << q_true[d] / core::kRadPerDeg;
       }
       ++cases;
     }
@@ -172,4 +172,4 @@ TEST(FingerAligner, DoesNotFlipNearNinetyDegreesOfFlexion) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

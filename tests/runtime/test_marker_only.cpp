@@ -12,7 +12,7 @@
 #include "fingertrack/runtime/tracker.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 using testing::random_bundle;
@@ -44,7 +44,7 @@ TEST(MarkerOnlyModel, FileRoundTripsWithoutAJointNet) {
   RowMatrixXf x(2, b.marker_net_inputs());
   for (int i = 0; i < x.size(); ++i) x.data()[i] = 0.02f * std::sin(0.3f * float(i));
   EXPECT_LT((sm.forward(x) - sm.predict_markers(x)).cwiseAbs().maxCoeff(), 1e-7f);
-  EXPECT_THROW(sm.run("predict_joints", x), InputError);
+  EXPECT_THROW(sm.run("predict_joints", x), core::InputError);
 }
 
 TEST(MarkerOnlyModel, InconsistentBundlesAreRefused) {
@@ -84,4 +84,4 @@ TEST(MarkerOnlyModel, TrackerFillsTheSameMarkersAndReportsNoAngles) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -9,7 +9,7 @@
 #include "fingertrack/core/error.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 using testing::random_bundle;
@@ -63,7 +63,7 @@ void expect_invalid(const ModelBundle& b, const std::string& needle) {
   try {
     b.validate("model.pt");
     ADD_FAILURE() << "accepted a bundle that should fail with '" << needle << "'";
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("model.pt"), std::string::npos) << e.what();
   }
@@ -431,4 +431,4 @@ TEST(ModelBundle, TcnDescribeAndValidation) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

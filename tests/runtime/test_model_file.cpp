@@ -15,7 +15,7 @@
 #include "fingertrack/runtime/tracker.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 using json = nlohmann::json;
@@ -93,7 +93,7 @@ TEST(ModelFile, TorchScriptMatchesEigen) {
   float one[4];
   sm.run1("predict_joints", m_eig.row(0).data(), 15, one, 4);
   for (int j = 0; j < 4; ++j) EXPECT_NEAR(one[j], j_eig(0, j), 2e-6f);
-  EXPECT_THROW(sm.run("no_such_method", x), InputError);
+  EXPECT_THROW(sm.run("no_such_method", x), core::InputError);
 }
 
 // Runs `script DIR` with the system Python (python3-torch); its exit status, output in *out.
@@ -192,7 +192,7 @@ void expect_error(const std::function<void()>& f, const std::string& path, const
   try {
     f();
     ADD_FAILURE() << "loaded " << path;
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find(needle), std::string::npos) << what;
     EXPECT_NE(what.find(path), std::string::npos) << what;
@@ -226,7 +226,7 @@ TEST(ModelFile, RefusesFilesThatAreNotExports) {
 std::string with_metadata(const TempDir& dir, const std::string& name,
                           const std::function<void(std::string&)>& edit, bool gru = false) {
   const std::string src = dir.file(gru ? "good_gru.pt" : "good.pt");
-  if (!path_exists(src))
+  if (!core::path_exists(src))
     save_model_file(src, gru ? testing::random_gru_bundle(2) : random_bundle(2));
   torch::jit::ExtraFilesMap extra = all_extra_files();
   torch::jit::Module m = torch::jit::load(src, torch::kCPU, extra);
@@ -324,7 +324,7 @@ TEST(ModelFile, LoadsFromMemoryAndRefusesDamagedBytes) {
   TempDir dir;
   const ModelBundle b = random_bundle(6, true);
   save_model_file(dir.file("m.pt"), b);
-  const std::string bytes = read_text_file(dir.file("m.pt"));
+  const std::string bytes = core::read_text_file(dir.file("m.pt"));
   const ModelBundle l = load_model_bytes(bytes.data(), bytes.size(), "asset m.pt");
   expect_same_mlp(std::get<Mlp>(l.marker_net), std::get<Mlp>(b.marker_net));
   EXPECT_EQ(l.template_H, b.template_H);
@@ -338,7 +338,7 @@ TEST(ModelFile, LoadsFromMemoryAndRefusesDamagedBytes) {
   // Truncations: every prefix length class gives a one-line InputError.
   for (size_t n : {size_t(0), size_t(10), size_t(100), bytes.size() / 2, bytes.size() - 30, bytes.size() - 1}) {
     const std::string cut = bytes.substr(0, n);
-    EXPECT_THROW(load_model_bytes(cut.data(), cut.size(), "cut"), InputError) << n;
+    EXPECT_THROW(load_model_bytes(cut.data(), cut.size(), "cut"), core::InputError) << n;
   }
   expect_error([&] { load_model_bytes(nullptr, 0, "empty asset"); }, "empty asset",
                "not a TorchScript model file");
@@ -371,8 +371,8 @@ TEST(ModelFile, SaveRefusesAnInvalidBundleAndLeavesNoFile) {
   TempDir dir;
   ModelBundle b = random_bundle();
   b.joint_names.pop_back();
-  EXPECT_THROW(save_model_file(dir.file("bad.pt"), b), InputError);
-  EXPECT_FALSE(path_exists(dir.file("bad.pt")));
+  EXPECT_THROW(save_model_file(dir.file("bad.pt"), b), core::InputError);
+  EXPECT_FALSE(core::path_exists(dir.file("bad.pt")));
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
 }
 
@@ -593,7 +593,7 @@ TEST(ModelFile, Version1FilesStillLoad) {
   EXPECT_NE(testing::error_of([&] { save_model_file(dir.file("g1.pt"), g); })
                 .find("model format version 1 holds an mlp marker net"),
             std::string::npos);
-  EXPECT_FALSE(path_exists(dir.file("g1.pt")));
+  EXPECT_FALSE(core::path_exists(dir.file("g1.pt")));
 }
 
 TEST(ModelFile, UnknownKindsAndWrongStateSizesAreOneLineErrors) {
@@ -622,7 +622,7 @@ TEST(ModelFile, UnknownKindsAndWrongStateSizesAreOneLineErrors) {
   try {
     load_model_file(edited("kind2.pt", "\"marker_kind\": \"gru\"", "\"marker_kind\": \"tcn\""));
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
   }
 }
@@ -734,4 +734,4 @@ TEST(ModelFile, PythonStepsTheTcnExport) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -9,7 +9,7 @@
 
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 struct Scene {
@@ -36,9 +36,9 @@ Scene make_scene() {
 TEST(ObjectSpace, RecoversTheTemplateAndPose) {
   Scene s = make_scene();
   std::vector<float> out(15, -1.0f);
-  Alignment X;
+  core::Alignment X;
   ASSERT_EQ(to_object_space(s.tmpl, s.p_W.data(), s.vis.data(), false, {0, 1, 2}, out.data(), &X),
-            AlignStatus::kOk);
+            core::AlignStatus::kOk);
   for (int m = 0; m < 5; ++m)
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(out[3 * m + k], s.tmpl(k, m), 1e-6);
   EXPECT_LT((X.R - s.R).norm(), 1e-6);
@@ -53,7 +53,7 @@ TEST(ObjectSpace, OccludedAndNonFiniteMarkersAreZero) {
   std::vector<float> out(15, -1.0f);
   ASSERT_EQ(to_object_space(s.tmpl, s.p_W.data(), s.vis.data(), false, {0, 1, 2}, out.data(),
                             nullptr),
-            AlignStatus::kOk);
+            core::AlignStatus::kOk);
   for (int k = 0; k < 3; ++k) {
     EXPECT_EQ(out[9 + k], 0.0f);
     EXPECT_EQ(out[12 + k], 0.0f);
@@ -76,15 +76,15 @@ TEST(ObjectSpace, TooFewPointsGivesZerosAndKeepsThePose) {
   Scene s = make_scene();
   s.vis = {1, 0, 0, 1, 0};
   std::vector<float> out(15, -1.0f);
-  Alignment X;
+  core::Alignment X;
   X.t = Eigen::Vector3d(9, 9, 9);
   EXPECT_EQ(to_object_space(s.tmpl, s.p_W.data(), s.vis.data(), false, {0, 1, 2}, out.data(), &X),
-            AlignStatus::kTooFewPoints);
+            core::AlignStatus::kTooFewPoints);
   for (float v : out) EXPECT_EQ(v, 0.0f);
   EXPECT_EQ(X.t, Eigen::Vector3d(9, 9, 9));
   s.vis = {1, 0, 0, 1, 1};
   EXPECT_EQ(to_object_space(s.tmpl, s.p_W.data(), s.vis.data(), true, {0, 1, 2}, out.data(), &X),
-            AlignStatus::kTooFewPoints);
+            core::AlignStatus::kTooFewPoints);
 }
 
 TEST(ObjectSpace, FramesVariantCountsAlignedFrames) {
@@ -94,13 +94,13 @@ TEST(ObjectSpace, FramesVariantCountsAlignedFrames) {
   std::vector<uint8_t> v = s.vis;
   v.insert(v.end(), {0, 0, 1, 1, 0});
   std::vector<float> out(30);
-  AlignStatus st[2];
+  core::AlignStatus st[2];
   EXPECT_EQ(to_object_space_frames(s.tmpl, p.data(), v.data(), 2, false, {0, 1, 2}, out.data(), st),
             1);
-  EXPECT_EQ(st[0], AlignStatus::kOk);
-  EXPECT_EQ(st[1], AlignStatus::kTooFewPoints);
+  EXPECT_EQ(st[0], core::AlignStatus::kOk);
+  EXPECT_EQ(st[1], core::AlignStatus::kTooFewPoints);
   EXPECT_NEAR(out[14], s.tmpl(2, 4), 1e-6);
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

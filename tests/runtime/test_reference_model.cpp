@@ -14,7 +14,7 @@
 #include "fingertrack/runtime/script_model.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 using testing::reference_dir;
@@ -44,30 +44,30 @@ TEST(ReferenceModel, ReadsTheTemplate) {
 
 TEST(ReferenceModel, RefusesBrokenFiles) {
   TempDir dir;
-  const std::string bin = read_text_file(reference_dir() + "/joint_model.bin");
-  write_text_file_atomic(dir.file("short.bin"), bin.substr(0, bin.size() - 10));
+  const std::string bin = core::read_text_file(reference_dir() + "/joint_model.bin");
+  core::write_text_file_atomic(dir.file("short.bin"), bin.substr(0, bin.size() - 10));
   try {
     read_reference_mlp(dir.file("short.bin"));
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("layer 3 bias"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("short.bin"), std::string::npos) << e.what();
   }
   std::string bad_act = bin;
   bad_act[8] = 7;  // layer 0 activation
-  write_text_file_atomic(dir.file("act.bin"), bad_act);
-  EXPECT_THROW(read_reference_mlp(dir.file("act.bin")), InputError);
-  write_text_file_atomic(dir.file("long.bin"), bin + "xx");
-  EXPECT_THROW(read_reference_mlp(dir.file("long.bin")), InputError);
-  write_text_file_atomic(dir.file("hand.csv"), "marker,marker.pos.x,marker.pos.y\nA,1,2\n");
-  EXPECT_THROW(read_reference_template(dir.file("hand.csv")), InputError);
-  write_text_file_atomic(dir.file("hand2.csv"),
+  core::write_text_file_atomic(dir.file("act.bin"), bad_act);
+  EXPECT_THROW(read_reference_mlp(dir.file("act.bin")), core::InputError);
+  core::write_text_file_atomic(dir.file("long.bin"), bin + "xx");
+  EXPECT_THROW(read_reference_mlp(dir.file("long.bin")), core::InputError);
+  core::write_text_file_atomic(dir.file("hand.csv"), "marker,marker.pos.x,marker.pos.y\nA,1,2\n");
+  EXPECT_THROW(read_reference_template(dir.file("hand.csv")), core::InputError);
+  core::write_text_file_atomic(dir.file("hand2.csv"),
                          "marker,marker.pos.x,marker.pos.y,marker.pos.z,alignment\n"
                          "A,1,2,x,1\n");
   try {
     read_reference_template(dir.file("hand2.csv"));
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("hand2.csv:2"), std::string::npos) << e.what();
   }
 }
@@ -82,8 +82,8 @@ TEST(ReferenceModel, JointModelGivesPlausibleAnglesAtRest) {
   const Eigen::VectorXf x = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 27);
   const Eigen::VectorXf q = mlp_forward(b.joint_net, b.joint_norm, x);
   ASSERT_TRUE(q.allFinite());
-  EXPECT_LT(q.cwiseAbs().maxCoeff(), 60.0 * kRadPerDeg) << q.transpose() * kDegPerRad;
-  EXPECT_LT(q.cwiseAbs().mean(), 20.0 * kRadPerDeg) << q.transpose() * kDegPerRad;
+  EXPECT_LT(q.cwiseAbs().maxCoeff(), 60.0 * core::kRadPerDeg) << q.transpose() * core::kDegPerRad;
+  EXPECT_LT(q.cwiseAbs().mean(), 20.0 * core::kRadPerDeg) << q.transpose() * core::kDegPerRad;
   // The marker model, given all markers, returns them (autoencoder) to within a few cm.
   const Eigen::VectorXf y = mlp_forward(std::get<Mlp>(b.marker_net), b.marker_norm, x);
   EXPECT_LT((y - x).cwiseAbs().maxCoeff(), 0.03f) << (y - x).transpose();
@@ -122,7 +122,7 @@ TEST(ReferenceModel, JointOutputsAreConvertedToRightHandedAngles) {
   const Mlp raw = read_reference_mlp(reference_dir() + "/joint_model.bin");
   const Eigen::VectorXf x = Eigen::Map<const Eigen::VectorXf>(b.template_H.data(), 27);
   const Eigen::VectorXf ours = mlp_forward(b.joint_net, b.joint_norm, x);
-  const Eigen::VectorXf theirs = mlp_forward(raw, Normalization{}, x) * float(kPi);
+  const Eigen::VectorXf theirs = mlp_forward(raw, Normalization{}, x) * float(core::kPi);
   ASSERT_EQ(ours.size(), 26);
   int flipped = 0;
   for (int k = 0; k < 26; ++k) {
@@ -136,22 +136,22 @@ TEST(ReferenceModel, JointOutputsAreConvertedToRightHandedAngles) {
 
 TEST(ReferenceModel, HandModelConfigMustMatch) {
   const std::string path = testing::reference_hand_model_path();
-  const std::string text = read_text_file(path);
+  const std::string text = core::read_text_file(path);
   const ModelBundle b = load_reference_model(reference_dir(), text, path);
   EXPECT_EQ(b.hand_model, text);
-  const HandModel h = HandModel::parse(text, path);
+  const hand::HandModel h = hand::HandModel::parse(text, path);
   // The template and the hand model's rest markers agree (DESIGN: within 2 mm).
   const Eigen::Matrix3Xd rest = h.rest_markers_H();
   EXPECT_LT((rest - b.template_H.cast<double>()).colwise().norm().maxCoeff(), 0.002);
   // A hand model with other joints is refused, naming the config.
-  const std::string other = read_text_file(testing::config_path("hand/qualisys-glove13.toml"));
+  const std::string other = core::read_text_file(testing::config_path("hand/qualisys-glove13.toml"));
   try {
     load_reference_model(reference_dir(), other, "glove13.toml");
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("glove13.toml"), std::string::npos) << e.what();
   }
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -71,33 +71,33 @@ std::atomic<long> g_allocs{0};
 }  // namespace
 #endif
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 using testing::reference_dir;
 
 ModelBundle reference_bundle() {
   const std::string path = testing::reference_hand_model_path();
-  return load_reference_model(reference_dir(), read_text_file(path), path);
+  return load_reference_model(reference_dir(), core::read_text_file(path), path);
 }
 
 // Markers of the hand model at a pose: the input a perfect capture would give.
 struct Capture {
-  HandModel hand;
-  HandData data;
+  hand::HandModel hand;
+  hand::HandData data;
   std::vector<double> q;
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
   std::vector<float> p;
   std::vector<uint8_t> vis;
 
   explicit Capture(const std::string& hand_text)
-      : hand(HandModel::parse(hand_text, "test")), data(hand.make_data()), q(hand.num_dofs(), 0.0) {
+      : hand(hand::HandModel::parse(hand_text, "test")), data(hand.make_data()), q(hand.num_dofs(), 0.0) {
     X_WH.linear() = Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.2, 1, -0.3).normalized()).toRotationMatrix();
     X_WH.translation() = Eigen::Vector3d(0.1, 1.3, 0.4);
   }
   void pose(double phase) {
     for (int d = 0; d < hand.num_dofs(); ++d) {
-      const DofSpec& s = hand.dofs()[d];
+      const hand::DofSpec& s = hand.dofs()[d];
       const double mid = 0.5 * (std::max(s.lower, -0.3) + std::min(s.upper, 0.8));
       q[d] = mid + 0.3 * std::sin(phase + d) * (std::min(s.upper, 0.8) - std::max(s.lower, -0.3));
     }
@@ -217,7 +217,7 @@ TEST(Tracker, RejectsBadInputAndNeverReturnsNaN) {
   try {
     tr.update(0.0, c.p.data(), c.vis.data(), 8);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("frame 0: 8 markers given, the model tracks 9"),
               std::string::npos)
         << e.what();
@@ -226,11 +226,11 @@ TEST(Tracker, RejectsBadInputAndNeverReturnsNaN) {
   try {
     tr.update(0.5, c.p.data(), c.vis.data(), 9);
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("goes backwards"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(tr.update(std::nan(""), c.p.data(), c.vis.data(), 9), InputError);
-  EXPECT_THROW(tr.update(2.0, nullptr, c.vis.data(), 9), InputError);
+  EXPECT_THROW(tr.update(std::nan(""), c.p.data(), c.vis.data(), 9), core::InputError);
+  EXPECT_THROW(tr.update(2.0, nullptr, c.vis.data(), 9), core::InputError);
   // The failed calls left the state alone: same timestamp is fine, frame count continues.
   EXPECT_EQ(tr.update(1.0, c.p.data(), c.vis.data(), 9).frame_index, 1);
 
@@ -379,20 +379,20 @@ TEST(Tracker, AnglesStayWithinTheHandModelLimits) {
 
 TEST(Tracker, BadModelsAndOptionsAreInputErrors) {
   testing::TempDir dir;
-  EXPECT_THROW(Tracker(dir.file("nope.pt")), InputError);
+  EXPECT_THROW(Tracker(dir.file("nope.pt")), core::InputError);
   TrackerOptions o;
   o.offset_cap_m = -1;
   try {
     o.validate();
     ADD_FAILURE();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("offset_cap_m = -1"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(Tracker(testing::random_bundle(), o), InputError);
+  EXPECT_THROW(Tracker(testing::random_bundle(), o), core::InputError);
   // A hand model without the predicted joints.
   ModelBundle b = reference_bundle();
   b.joint_names[0] = "elbow.x";
-  EXPECT_THROW(Tracker{b}, InputError);
+  EXPECT_THROW(Tracker{b}, core::InputError);
 }
 
 // Heap allocations in 230 frames of changing occlusions and holds, after a warm-up over
@@ -461,4 +461,4 @@ TEST(Tracker, NoHeapAllocationPerFrame) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -11,7 +11,7 @@
 #include "fingertrack/runtime/tracker.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 constexpr int kTip = 5;  // LMIF
@@ -255,4 +255,4 @@ TEST(TrackerTcn, LongGapsAndResetRestartTheState) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -9,7 +9,7 @@
 #include "fingertrack/runtime/tracker.h"
 #include "runtime_test_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 constexpr double kDt = 1.0 / 100.0;
@@ -268,7 +268,7 @@ TEST(TrackerTemporal, FlickeringVisibleSetDoesNotDrift) {
   constexpr double kPeriod_s = 0.4;
   constexpr float kAmp_m = 0.03f;  // peak speed 2 pi A / T = 0.47 m/s > 0.25 m/s decay
   auto flex = [&](double t) {
-    const float a = float(2.0 * kPi * t / kPeriod_s);
+    const float a = float(2.0 * core::kPi * t / kPeriod_s);
     return Eigen::Vector3f(0.0f, kAmp_m * std::sin(a), 0.5f * kAmp_m * (1.0f - std::cos(a)));
   };
   float max_step = 0.0f;  // largest motion of the tip in one frame
@@ -321,4 +321,4 @@ TEST(TrackerTemporal, StillHiddenMarkerDoesNotDriftWhileAnotherFlickers) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -14,7 +14,7 @@
 #include "zip_test_writer.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 using detail::crc32;
@@ -103,7 +103,7 @@ TEST(ZipReader, DamageIsANamedInputError) {
 TEST(ZipReader, ReadsWhatTorchWrites) {
   testing::TempDir dir;
   save_model_file(dir.file("m.pt"), testing::random_bundle(3));
-  const std::string file = read_text_file(dir.file("m.pt"));
+  const std::string file = core::read_text_file(dir.file("m.pt"));
   const ZipReader r(bytes(file), file.size(), "m.pt");
   EXPECT_FALSE(r.torch_prefix().empty());
   for (const char* name : {"metadata.json", "weights.bin", "hand_model.toml", "train_config.toml", "dataset.txt"}) {
@@ -118,4 +118,4 @@ TEST(ZipReader, ReadsWhatTorchWrites) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

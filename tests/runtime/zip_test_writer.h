@@ -9,7 +9,7 @@
 
 namespace fingertrack::testing {
 
-using detail::crc32;
+using runtime::detail::crc32;
 
 struct Item {
   std::string name, data;

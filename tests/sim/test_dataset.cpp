@@ -47,7 +47,7 @@ TEST(Dataset, MinutesScaleTheWholeDataset) {
   EXPECT_NEAR(o.dataset.val_minutes, 0.6, 1e-12);
   EXPECT_NEAR(o.dataset.test_minutes, 0.6, 1e-12);
   EXPECT_EQ(plan_dataset(o).size(), 8u);  // at least 2 sessions per subject
-  EXPECT_THROW(scale_dataset(&o, 0.0), InputError);
+  EXPECT_THROW(scale_dataset(&o, 0.0), core::InputError);
 }
 
 template <typename T>
@@ -72,14 +72,14 @@ TEST(Dataset, RunWritesSessionsAndManifestIndependentOfJobs) {
   EXPECT_EQ(a.frames, b.frames);
   EXPECT_GT(a.bytes_on_disk, 0u);
   ASSERT_EQ(a.markers.size(), 9u);
-  const Manifest m = read_manifest(a.manifest_path);
+  const io::Manifest m = io::read_manifest(a.manifest_path);
   ASSERT_EQ(m.sessions.size(), 8u);
-  EXPECT_NO_THROW(check_manifest_sessions(m));
+  EXPECT_NO_THROW(io::check_manifest_sessions(m));
   EXPECT_EQ(m.split("train").size(), 4u);
   EXPECT_EQ(m.split("test").front()->subject, "S4");
-  for (const ManifestEntry& e : m.sessions) {
-    const Session sa = read_session(e.path);
-    const Session sb = read_session(two.path() + "/out/" + e.file);
+  for (const io::ManifestEntry& e : m.sessions) {
+    const io::Session sa = io::read_session(e.path);
+    const io::Session sb = io::read_session(two.path() + "/out/" + e.file);
     EXPECT_EQ(sa.created_by, "fingertrack test");
     EXPECT_TRUE(sa.has_truth());
     EXPECT_TRUE(same(sa.markers_p_W, sb.markers_p_W)) << e.file;
@@ -95,15 +95,15 @@ TEST(Dataset, RefusesAFolderWithFilesUnlessForced) {
   SimOptions o = testing::default_options();
   scale_dataset(&o, 0.05);
   TempDir dir;
-  write_text_file_atomic(dir.file("notes.txt"), "mine");
+  core::write_text_file_atomic(dir.file("notes.txt"), "mine");
   SimRunOptions run;
   run.progress = false;
   run.out_dir = dir.path();
-  EXPECT_THROW(run_simulation(o, run), InputError);
-  EXPECT_FALSE(path_exists(dir.file("manifest.toml")));
+  EXPECT_THROW(run_simulation(o, run), core::InputError);
+  EXPECT_FALSE(core::path_exists(dir.file("manifest.toml")));
   run.force = true;
   EXPECT_NO_THROW(run_simulation(o, run));
-  EXPECT_TRUE(path_exists(dir.file("manifest.toml")));
+  EXPECT_TRUE(core::path_exists(dir.file("manifest.toml")));
 }
 
 }  // namespace

@@ -8,8 +8,8 @@
 namespace fingertrack::sim {
 namespace {
 
-HandModel reference_model() {
-  return HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+hand::HandModel reference_model() {
+  return hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
 }
 
 TEST(Glob, MatchesWholeNames) {
@@ -26,7 +26,7 @@ TEST(Glob, MatchesWholeNames) {
 }
 
 TEST(Gestures, DefaultLibraryResolvesInsideLimits) {
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const SimOptions o = testing::default_options();
   const GestureLibrary lib = load_gestures(o.motion.gestures_path, m, o.motion);
   for (const char* name : {"rest", "open", "fist", "point", "thumbs_up", "ok_sign", "spread",
@@ -44,17 +44,17 @@ TEST(Gestures, DefaultLibraryResolvesInsideLimits) {
   }
   // The fist curls every finger far more than the open hand.
   const int pip = m.dof_index("middle2.y");
-  EXPECT_GT(lib.find("fist")->angles[size_t(pip)], 80 * kRadPerDeg);
+  EXPECT_GT(lib.find("fist")->angles[size_t(pip)], 80 * core::kRadPerDeg);
   EXPECT_NEAR(lib.find("open")->angles[size_t(pip)], 0.0, 1e-12);
   // Bases chain: count2 keeps count1's straight index and straightens the middle finger.
   EXPECT_NEAR(lib.find("count2")->angles[size_t(m.dof_index("index2.y"))], 0.0, 1e-12);
   EXPECT_NEAR(lib.find("count2")->angles[size_t(pip)], 0.0, 1e-12);
-  EXPECT_GT(lib.find("count1")->angles[size_t(pip)], 80 * kRadPerDeg);
+  EXPECT_GT(lib.find("count1")->angles[size_t(pip)], 80 * core::kRadPerDeg);
   EXPECT_FALSE(lib.find("wiggle")->oscillate_dofs.empty());
 }
 
 TEST(Gestures, TouchGesturesBringThePadsTogether) {
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const SimOptions o = testing::default_options();
   const GestureLibrary lib = load_gestures(o.motion.gestures_path, m, o.motion);
   for (const char* name : {"pinch_index", "pinch_middle", "pinch_ring", "pinch_pinky", "ok_sign"}) {
@@ -72,12 +72,12 @@ TEST(Gestures, TouchGesturesBringThePadsTogether) {
 }
 
 TEST(Gestures, BadLibrariesNameTheProblem) {
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const MotionOptions mo;
   auto msg = [&](const std::string& text) {
     try {
       parse_gestures(text, "g.toml", m, mo);
-    } catch (const InputError& e) {
+    } catch (const core::InputError& e) {
       return std::string(e.what());
     }
     return std::string();
@@ -106,7 +106,7 @@ namespace fingertrack::sim {
 namespace {
 
 TEST(Gestures, RangesAndClosureDrawAFamilyOfPoses) {
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const MotionOptions mo;
   const GestureLibrary lib = parse_gestures(
       "[[gesture]]\nname = \"grip\"\nangles = [[\"index2.y\", 40, 60], [\"middle1.y\", 30]]\n"
@@ -116,8 +116,8 @@ TEST(Gestures, RangesAndClosureDrawAFamilyOfPoses) {
   const Gesture* g = lib.find("grip");
   ASSERT_NE(g, nullptr);
   const int pip = m.dof_index("index2.y"), mcp = m.dof_index("middle1.y");
-  EXPECT_NEAR(g->angles[size_t(pip)], 50 * kRadPerDeg, 1e-12);  // the mid of the range
-  EXPECT_NEAR(g->half_range[size_t(pip)], 10 * kRadPerDeg, 1e-12);
+  EXPECT_NEAR(g->angles[size_t(pip)], 50 * core::kRadPerDeg, 1e-12);  // the mid of the range
+  EXPECT_NEAR(g->half_range[size_t(pip)], 10 * core::kRadPerDeg, 1e-12);
   Rng rng(3);
   std::vector<double> q;
   double lo = 1e9, hi = -1e9, clo = 1e9, chi = -1e9;
@@ -126,21 +126,21 @@ TEST(Gestures, RangesAndClosureDrawAFamilyOfPoses) {
     lo = std::min(lo, q[size_t(pip)]), hi = std::max(hi, q[size_t(pip)]);
     clo = std::min(clo, q[size_t(mcp)]), chi = std::max(chi, q[size_t(mcp)]);
   }
-  EXPECT_GE(lo, 40 * kRadPerDeg - 1e-12);
-  EXPECT_LE(hi, 60 * kRadPerDeg + 1e-12);
-  EXPECT_GT(hi - lo, 15 * kRadPerDeg);          // the draws span the range
-  EXPECT_GE(clo, 15 * kRadPerDeg - 1e-12);      // 30 deg x [0.5, 1.5]
-  EXPECT_LE(chi, 45 * kRadPerDeg + 1e-12);
-  EXPECT_GT(chi - clo, 20 * kRadPerDeg);
+  EXPECT_GE(lo, 40 * core::kRadPerDeg - 1e-12);
+  EXPECT_LE(hi, 60 * core::kRadPerDeg + 1e-12);
+  EXPECT_GT(hi - lo, 15 * core::kRadPerDeg);          // the draws span the range
+  EXPECT_GE(clo, 15 * core::kRadPerDeg - 1e-12);      // 30 deg x [0.5, 1.5]
+  EXPECT_LE(chi, 45 * core::kRadPerDeg + 1e-12);
+  EXPECT_GT(chi - clo, 20 * core::kRadPerDeg);
   // A gesture without ranges takes no draw: the stream is left as it was.
   Rng a(5), b(5);
   lib.find("fixed")->draw(a, &q);
   EXPECT_EQ(a.next_u64(), b.next_u64());
-  EXPECT_NEAR(q[size_t(pip)], 20 * kRadPerDeg, 1e-12);
+  EXPECT_NEAR(q[size_t(pip)], 20 * core::kRadPerDeg, 1e-12);
 }
 
 TEST(Gestures, DefaultLibraryHasTheGraspRepertoire) {
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const SimOptions o = testing::default_options();
   const GestureLibrary lib = load_gestures(o.motion.gestures_path, m, o.motion);
   for (const char* name : {"power_cylinder", "power_small_diameter", "power_sphere",
@@ -151,18 +151,18 @@ TEST(Gestures, DefaultLibraryHasTheGraspRepertoire) {
     EXPECT_LT(lib.find(name)->touch_distance_m, 0.008) << name;
   // The hook flexes the PIP far more than the MCP; the flat-finger grasp the reverse.
   const int mcp = m.dof_index("ring1.y"), pip = m.dof_index("ring2.y");
-  EXPECT_GT(lib.find("hook")->angles[size_t(pip)] - lib.find("hook")->angles[size_t(mcp)], 50 * kRadPerDeg);
+  EXPECT_GT(lib.find("hook")->angles[size_t(pip)] - lib.find("hook")->angles[size_t(mcp)], 50 * core::kRadPerDeg);
   EXPECT_GT(lib.find("parallel_extension")->angles[size_t(mcp)] -
-                lib.find("parallel_extension")->angles[size_t(pip)], 40 * kRadPerDeg);
+                lib.find("parallel_extension")->angles[size_t(pip)], 40 * core::kRadPerDeg);
 }
 
 TEST(Gestures, BadRangesNameTheProblem) {
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const MotionOptions mo;
   auto msg = [&](const std::string& text) {
     try {
       parse_gestures(text, "g.toml", m, mo);
-    } catch (const InputError& e) {
+    } catch (const core::InputError& e) {
       return std::string(e.what());
     }
     return std::string();

@@ -8,7 +8,7 @@ namespace fingertrack::sim {
 namespace {
 
 TEST(HandAxes, ReferenceModelBackOfHandIsMinusX) {
-  const HandModel m = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel m = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
   const HandAxes a = hand_axes(m, axis_from_name("y"));
   // hand.csv: fingers along -y, back of the hand -x, thumb toward +z.
   EXPECT_NEAR(a.dorsal_H.dot(-Eigen::Vector3d::UnitX()), 1.0, 1e-9);
@@ -20,7 +20,7 @@ TEST(HandAxes, ReferenceModelBackOfHandIsMinusX) {
 }
 
 TEST(HandAxes, FingerLevelsCountJointsFromThePalm) {
-  const HandModel m = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel m = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
   const std::vector<int> level = finger_levels(m);
   EXPECT_EQ(level[size_t(m.bone_index("hand"))], 0);
   EXPECT_EQ(level[size_t(m.bone_index("index1"))], 1);
@@ -29,7 +29,7 @@ TEST(HandAxes, FingerLevelsCountJointsFromThePalm) {
 }
 
 TEST(HandAxes, OrientationAnglesMeanPalmDownSideUp) {
-  const HandModel m = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel m = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
   const HandAxes a = hand_axes(m, 1);
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   // Palm down: the back of the hand faces up, fingers forward (+x).

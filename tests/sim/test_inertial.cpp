@@ -11,12 +11,12 @@ namespace fingertrack::sim {
 namespace {
 
 struct Fixture {
-  HandModel model = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
-  HandData data = model.make_data();
+  hand::HandModel model = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  hand::HandData data = model.make_data();
   Fixture() {
     const std::vector<double> q(size_t(model.num_dofs()), 0.1);
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = exp_so3(Eigen::Vector3d(0.3, -0.2, 1.0));
+    X.linear() = core::exp_so3(Eigen::Vector3d(0.3, -0.2, 1.0));
     model.forward_kinematics(X, q.data(), &data);
   }
 };
@@ -35,7 +35,7 @@ TEST(Inertial, NoiseFreeGloveReportsTheBoneOrientations) {
   std::vector<float> q(size_t(4 * f.model.num_sensors()));
   imu.observe(f.data, rng, q.data());
   for (int s = 0; s < f.model.num_sensors(); ++s) {
-    EXPECT_LT(rotation_angle_between(quat_from_wxyz(q.data() + 4 * s), f.data.R_WS[size_t(s)]), 1e-6);
+    EXPECT_LT(core::rotation_angle_between(core::quat_from_wxyz(q.data() + 4 * s), f.data.R_WS[size_t(s)]), 1e-6);
     EXPECT_GE(q[size_t(4 * s)], 0.0f);
   }
 }
@@ -54,12 +54,12 @@ TEST(Inertial, MisalignmentIsConstantWithTheConfiguredSpread) {
     imu.observe(f.data, rng, q1.data());
     EXPECT_EQ(q0, q1);  // constant over the session
     for (int s = 0; s < f.model.num_sensors(); ++s) {
-      const double a = rotation_angle_between(quat_from_wxyz(q0.data() + 4 * s), f.data.R_WS[size_t(s)]);
+      const double a = core::rotation_angle_between(core::quat_from_wxyz(q0.data() + 4 * s), f.data.R_WS[size_t(s)]);
       sum2 += a * a;
       ++n;
     }
   }
-  EXPECT_NEAR(std::sqrt(sum2 / n) * kDegPerRad, std::sqrt(3.0) * 3.0, 0.6);
+  EXPECT_NEAR(std::sqrt(sum2 / n) * core::kDegPerRad, std::sqrt(3.0) * 3.0, 0.6);
 }
 
 TEST(Inertial, MagneticDisturbanceBuildsUpAndRecovers) {
@@ -82,13 +82,13 @@ TEST(Inertial, MagneticDisturbanceBuildsUpAndRecovers) {
     active = d > 0 ? active + 1 : 0;
     longest = std::max(longest, active);
     // Disturbances rotate about the vertical only.
-    const Eigen::Quaterniond err = quat_from_wxyz(q.data()) * f.data.R_WS[0].inverse();
+    const Eigen::Quaterniond err = core::quat_from_wxyz(q.data()) * f.data.R_WS[0].inverse();
     const Eigen::AngleAxisd aa(err);
     if (aa.angle() > 1e-3) {
       ASSERT_GT(std::abs(aa.axis().z()), 0.999);
     }
   }
-  EXPECT_NEAR(peak * kDegPerRad, 10.0, 0.01);
+  EXPECT_NEAR(peak * core::kDegPerRad, 10.0, 0.01);
   EXPECT_NEAR(longest / 100.0, 3.5, 0.05);  // rise + hold + recover
 }
 

@@ -12,7 +12,7 @@ namespace fingertrack::sim {
 namespace {
 
 struct Fixture {
-  HandModel model = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  hand::HandModel model = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
   SimOptions options = testing::default_options();
   GestureLibrary lib = load_gestures(options.motion.gestures_path, model, options.motion);
 };
@@ -51,7 +51,7 @@ TEST(Motion, AnglesStayInsideLimitsAndMoveSmoothly) {
     prev = q;
   }
   // Human-like speeds: no joint jumps more than ~15 deg in one 1/60 s frame.
-  EXPECT_LT(max_step, 15.0 * kRadPerDeg);
+  EXPECT_LT(max_step, 15.0 * core::kRadPerDeg);
   EXPECT_GT(labels.size(), 8u);  // gestures and random poses are mixed
   EXPECT_TRUE(labels.count("random"));
 }
@@ -73,7 +73,7 @@ TEST(Motion, RandomPosesCoupleDistalToMiddleJoints) {
     // DIP = this session's ratio x PIP within 5 std of the noise and the limit clamp.
     const Coupling& c = gen.coupling();
     const double expect = std::min(c.dip_pip_ratio * q[size_t(pip)], f.model.upper_limits()[dip]);
-    EXPECT_NEAR(q[size_t(dip)], expect, 5 * c.dip_noise_deg * kRadPerDeg);
+    EXPECT_NEAR(q[size_t(dip)], expect, 5 * c.dip_noise_deg * core::kRadPerDeg);
     const double a = q[size_t(pip_i)], b = q[size_t(pip)];
     sx += a, sy += b, sxy += a * b, sxx += a * a, syy += b * b;
     (void)pip_r;
@@ -229,9 +229,9 @@ TEST(Motion, MotionLimitsReplaceTheModelsForMatchingDofs) {
   const JointLimits l = motion_limits(f.model, o);
   const size_t index_dip = size_t(f.model.dof_index("index3.y")), middle_dip = size_t(f.model.dof_index("middle3.y"));
   const size_t ring_dip = size_t(f.model.dof_index("ring3.y")), pip = size_t(f.model.dof_index("index2.y"));
-  EXPECT_NEAR(l.lower[index_dip], -10.0 * kRadPerDeg, 1e-12);  // the later "*3.y" wins
-  EXPECT_NEAR(l.lower[middle_dip], -25.0 * kRadPerDeg, 1e-12);
-  EXPECT_NEAR(l.upper[ring_dip], 70.0 * kRadPerDeg, 1e-12);
+  EXPECT_NEAR(l.lower[index_dip], -10.0 * core::kRadPerDeg, 1e-12);  // the later "*3.y" wins
+  EXPECT_NEAR(l.lower[middle_dip], -25.0 * core::kRadPerDeg, 1e-12);
+  EXPECT_NEAR(l.upper[ring_dip], 70.0 * core::kRadPerDeg, 1e-12);
   EXPECT_EQ(l.lower[pip], f.model.lower_limits()[Eigen::Index(pip)]);  // untouched
   o.limits_deg = {{"index9.y", -30.0, 80.0}};
   const std::string msg = fingertrack::testing::error_of([&] { motion_limits(f.model, o); });
@@ -264,7 +264,7 @@ angles = [["index2.y", 50], ["index3.y", -20]]
   };
   EXPECT_NEAR(lowest_dip(o), 0.0, 1e-12);  // the model's DIP limit is 0
   o.limits_deg = {{"index3.y", -30.0, 80.0}};
-  EXPECT_NEAR(lowest_dip(o), -20.0 * kRadPerDeg, 1e-9);
+  EXPECT_NEAR(lowest_dip(o), -20.0 * core::kRadPerDeg, 1e-9);
 }
 
 }  // namespace

@@ -11,10 +11,10 @@ namespace fingertrack::sim {
 namespace {
 
 struct Fixture {
-  HandModel model = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  hand::HandModel model = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
   SimOptions options = testing::default_options();
   HandAxes axes = hand_axes(model, 1);
-  HandData data = model.make_data();
+  hand::HandData data = model.make_data();
   std::vector<double> q = std::vector<double>(size_t(model.num_dofs()), 0.0);
   void pose(double yaw, double pitch, double roll, const Eigen::Vector3d& p = {0, 0, 1.1}) {
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();

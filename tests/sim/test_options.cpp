@@ -135,7 +135,7 @@ TEST(SimOptions, CountsAndDatasetSizesStayInRange) {
 }
 
 TEST(SimOptions, MissingFileIsAnInputError) {
-  EXPECT_THROW(load_sim_options("/nonexistent/scenario.toml"), InputError);
+  EXPECT_THROW(load_sim_options("/nonexistent/scenario.toml"), core::InputError);
 }
 
 
@@ -143,7 +143,7 @@ TEST(SimOptions, ABaseScenarioIsInheritedKeyByKey) {
   fingertrack::testing::TempDir dir;
   std::filesystem::create_directories(dir.file("base"));
   std::filesystem::create_directories(dir.file("child"));
-  write_text_file_atomic(dir.file("base/base.toml"), base_text() + R"(
+  core::write_text_file_atomic(dir.file("base/base.toml"), base_text() + R"(
 [motion]
 gestures = "lib.toml"
 tremor_deg = 0.5
@@ -152,7 +152,7 @@ transition_s = [0.3, 0.8]
 train_minutes = 4.0
 test_minutes = 2.0
 )");
-  write_text_file_atomic(dir.file("child/child.toml"), R"(
+  core::write_text_file_atomic(dir.file("child/child.toml"), R"(
 base = "../base/base.toml"
 seed = 7
 [motion]
@@ -166,7 +166,7 @@ length_scale = 0.84
   // The child's [[subjects]] replace the base's, so its splits must name its own subjects.
   std::string msg = fingertrack::testing::error_of([&] { load_sim_options(dir.file("child/child.toml")); });
   EXPECT_NE(msg.find("dataset subject = S1: is not defined"), std::string::npos) << msg;
-  write_text_file_atomic(dir.file("child/child.toml"), R"(
+  core::write_text_file_atomic(dir.file("child/child.toml"), R"(
 base = "../base/base.toml"
 seed = 7
 [motion]
@@ -197,11 +197,11 @@ length_scale = 0.84
 
 TEST(SimOptions, BadBasesAreInputErrors) {
   fingertrack::testing::TempDir dir;
-  write_text_file_atomic(dir.file("a.toml"), "base = \"b.toml\"\n" + base_text());
-  write_text_file_atomic(dir.file("b.toml"), "base = \"a.toml\"\n");
+  core::write_text_file_atomic(dir.file("a.toml"), "base = \"b.toml\"\n" + base_text());
+  core::write_text_file_atomic(dir.file("b.toml"), "base = \"a.toml\"\n");
   std::string msg = fingertrack::testing::error_of([&] { load_sim_options(dir.file("a.toml")); });
   EXPECT_NE(msg.find("more than 8"), std::string::npos) << msg;
-  write_text_file_atomic(dir.file("c.toml"), "base = \"missing.toml\"\n" + base_text());
+  core::write_text_file_atomic(dir.file("c.toml"), "base = \"missing.toml\"\n" + base_text());
   msg = fingertrack::testing::error_of([&] { load_sim_options(dir.file("c.toml")); });
   EXPECT_NE(msg.find("c.toml:1"), std::string::npos) << msg;
   EXPECT_NE(msg.find("no such file"), std::string::npos) << msg;

@@ -53,12 +53,12 @@ dof = "index1.x"
 offset_deg = 2.0
 )";
 
-HandModel reference_model() {
-  return HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+hand::HandModel reference_model() {
+  return hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
 }
 
 TEST(Replay, ChannelsDecomposeAndMapWithSignAndOffset) {
-  const GloveRecording g = bvh_from_string(bvh_text(), "test.bvh");
+  const io::GloveRecording g = io::bvh_from_string(bvh_text(), "test.bvh");
   const AngleTable t = angle_table_from_glove(g);
   EXPECT_NEAR(t.fps, 10.0, 1e-9);
   ASSERT_EQ(t.num_frames, 3);
@@ -72,14 +72,14 @@ TEST(Replay, ChannelsDecomposeAndMapWithSignAndOffset) {
   EXPECT_NEAR(t.values_deg[1 * C + size_t(y)], -4.0, 1e-6);
   EXPECT_NEAR(t.values_deg[1 * C + size_t(col("LeftHandIndex1.Xrotation"))], 3.0, 1e-6);
 
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const MappedAngles a = map_angles(t, parse_replay_mapping(kMapping, "map.toml"), m);
   const int J = m.num_dofs();
   const int flex = m.dof_index("index1.y"), abd = m.dof_index("index1.x");
-  EXPECT_NEAR(a.angles[size_t(0 * J + flex)], 20.0 * kRadPerDeg, 1e-9);
-  EXPECT_NEAR(a.angles[size_t(1 * J + flex)], 40.0 * kRadPerDeg, 1e-9);
-  EXPECT_NEAR(a.angles[size_t(0 * J + abd)], 7.0 * kRadPerDeg, 1e-9);   // 5 + 2
-  EXPECT_NEAR(a.angles[size_t(1 * J + abd)], -2.0 * kRadPerDeg, 1e-9);  // -4 + 2
+  EXPECT_NEAR(a.angles[size_t(0 * J + flex)], 20.0 * core::kRadPerDeg, 1e-9);
+  EXPECT_NEAR(a.angles[size_t(1 * J + flex)], 40.0 * core::kRadPerDeg, 1e-9);
+  EXPECT_NEAR(a.angles[size_t(0 * J + abd)], 7.0 * core::kRadPerDeg, 1e-9);   // 5 + 2
+  EXPECT_NEAR(a.angles[size_t(1 * J + abd)], -2.0 * core::kRadPerDeg, 1e-9);  // -4 + 2
   EXPECT_EQ(a.angles[size_t(0 * J + m.dof_index("middle2.y"))], 0.0);   // unmapped: rest
   EXPECT_EQ(a.clamped_values, 0);
 }
@@ -90,7 +90,7 @@ TEST(Replay, ValuesOutsideTheLimitsAreClampedAndCounted) {
   t.columns = {"J.Zrotation"};
   t.num_frames = 2;
   t.values_deg = {-130.0, 10.0};
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const MappedAngles a = map_angles(
       t, parse_replay_mapping("[[channel]]\njoint = \"J\"\nchannel = \"Zrotation\"\ndof = \"index2.y\"\nsign = -1\n", "m"), m);
   EXPECT_EQ(a.clamped_values, 2);
@@ -99,12 +99,12 @@ TEST(Replay, ValuesOutsideTheLimitsAreClampedAndCounted) {
 }
 
 TEST(Replay, MappingErrorsNameTheEntry) {
-  const HandModel m = reference_model();
-  const AngleTable t = angle_table_from_glove(bvh_from_string(bvh_text(), "test.bvh"));
+  const hand::HandModel m = reference_model();
+  const AngleTable t = angle_table_from_glove(io::bvh_from_string(bvh_text(), "test.bvh"));
   auto msg = [&](const std::string& text) {
     try {
       map_angles(t, parse_replay_mapping(text, "map.toml"), m);
-    } catch (const InputError& e) {
+    } catch (const core::InputError& e) {
       return std::string(e.what());
     }
     return std::string();
@@ -124,7 +124,7 @@ TEST(Replay, MappingErrorsNameTheEntry) {
 }
 
 TEST(Replay, AxisNeuronMappingFeedsEveryDofOfTheReferenceModel) {
-  const HandModel m = reference_model();
+  const hand::HandModel m = reference_model();
   const ReplayMapping map = load_replay_mapping(fingertrack::testing::config_path("sim/replay_axis_neuron.toml"));
   AngleTable t;
   t.fps = 60;
@@ -137,7 +137,7 @@ TEST(Replay, AxisNeuronMappingFeedsEveryDofOfTheReferenceModel) {
   const MappedAngles a = map_angles(t, map, m);
   EXPECT_EQ(int(map.channels.size()), m.num_dofs());  // one channel per DoF, none twice
   // Flexion channels of -10 deg flex the fingers by +10 deg.
-  EXPECT_NEAR(a.angles[size_t(m.dof_index("middle2.y"))], 10.0 * kRadPerDeg, 1e-9);
+  EXPECT_NEAR(a.angles[size_t(m.dof_index("middle2.y"))], 10.0 * core::kRadPerDeg, 1e-9);
 }
 
 TEST(Replay, SourcePlaysForwardThenBackwardWithInterpolation) {
@@ -158,8 +158,8 @@ TEST(Replay, SourcePlaysForwardThenBackwardWithInterpolation) {
 
 TEST(Replay, ABvhFileDrivesTheSimulator) {
   fingertrack::testing::TempDir dir;
-  write_text_file_atomic(dir.file("take.bvh"), bvh_text());
-  write_text_file_atomic(dir.file("map.toml"), kMapping);
+  core::write_text_file_atomic(dir.file("take.bvh"), bvh_text());
+  core::write_text_file_atomic(dir.file("map.toml"), kMapping);
   SimOptions o = testing::default_options();
   o.motion.replay_bvh = {dir.file("take.bvh")};
   o.motion.replay_mapping = dir.file("map.toml");
@@ -175,8 +175,8 @@ TEST(Replay, ABvhFileDrivesTheSimulator) {
     EXPECT_EQ(out.session.truth_angles[size_t(t * J + sim.base_model().dof_index("ring2.y"))], 0.0f);
   }
   // Sampled at 60 Hz from a random start: within one sample of the extremes (20 deg/0.1 s).
-  EXPECT_NEAR(lo, 20.0 * kRadPerDeg, 3.5 * kRadPerDeg);
-  EXPECT_NEAR(hi, 60.0 * kRadPerDeg, 3.5 * kRadPerDeg);
+  EXPECT_NEAR(lo, 20.0 * core::kRadPerDeg, 3.5 * core::kRadPerDeg);
+  EXPECT_NEAR(hi, 60.0 * core::kRadPerDeg, 3.5 * core::kRadPerDeg);
 }
 
 }  // namespace

@@ -27,25 +27,25 @@ using ::testing::HasSubstr;
 using fingertrack::testing::error_of;
 using fingertrack::testing::TempDir;
 
-HandModel pavllo() { return HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml")); }
-HandModel qualisys() { return HandModel::load(fingertrack::testing::config_path("hand/qualisys-glove13.toml")); }
+hand::HandModel pavllo() { return hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml")); }
+hand::HandModel qualisys() { return hand::HandModel::load(fingertrack::testing::config_path("hand/qualisys-glove13.toml")); }
 
 // Known angles: smooth, every DoF in 30..80 % of its range (fingers bent enough that the
 // chain tells the twist), no clamps.
-std::vector<double> known_angles(const HandModel& m, int64_t T) {
+std::vector<double> known_angles(const hand::HandModel& m, int64_t T) {
   const int J = m.num_dofs();
   std::vector<double> q(static_cast<size_t>(T * J));
   for (int64_t t = 0; t < T; ++t)
     for (int j = 0; j < J; ++j) {
-      const DofSpec& d = m.dofs()[size_t(j)];
+      const hand::DofSpec& d = m.dofs()[size_t(j)];
       const double u = 0.55 + 0.25 * std::sin(0.07 * double(t) * (1.0 + 0.13 * j) + 0.9 * j);
       q[size_t(t * J + j)] = d.lower + u * (d.upper - d.lower);
     }
   return q;
 }
 
-bool is_leaf(const HandModel& m, int b) {
-  for (const BoneSpec& x : m.bones())
+bool is_leaf(const hand::HandModel& m, int b) {
+  for (const hand::BoneSpec& x : m.bones())
     if (x.parent == b) return false;
   return true;
 }
@@ -61,35 +61,35 @@ struct BvhStyle {
 // A BVH skeleton of the model in which every joint frame is the model's bone frame times an
 // arbitrary constant rotation Q_b, chosen so that each joint's first channel sits at 180 deg
 // (it wraps +-180 as the joint moves); channel orders vary per joint; tips are End Sites.
-GloveRecording bvh_of(const HandModel& m, const std::vector<double>& q, int64_t T, BvhStyle style = {}) {
-  const std::vector<BvhChannel> rot{BvhChannel::kXrotation, BvhChannel::kYrotation, BvhChannel::kZrotation};
+io::GloveRecording bvh_of(const hand::HandModel& m, const std::vector<double>& q, int64_t T, BvhStyle style = {}) {
+  const std::vector<io::BvhChannel> rot{io::BvhChannel::kXrotation, io::BvhChannel::kYrotation, io::BvhChannel::kZrotation};
   const int orders[6][3] = {{2, 0, 1}, {0, 1, 2}, {1, 2, 0}, {2, 1, 0}, {0, 2, 1}, {1, 0, 2}};
-  GloveRecording g;
+  io::GloveRecording g;
   g.source = "built.bvh";
   g.frame_time_s = 1.0 / 60.0;
   std::vector<int> joint_of(size_t(m.num_bones()), -1);
   std::vector<Eigen::Matrix3d> Q(static_cast<size_t>(m.num_bones()));
   for (int b = 0; b < m.num_bones(); ++b) {
-    const BoneSpec& bs = m.bones()[size_t(b)];
+    const hand::BoneSpec& bs = m.bones()[size_t(b)];
     if (is_leaf(m, b)) {
-      GloveJoint& pj = g.joints[size_t(joint_of[size_t(bs.parent)])];
+      io::GloveJoint& pj = g.joints[size_t(joint_of[size_t(bs.parent)])];
       pj.end_sites_P.push_back(style.zero_length_tips ? Eigen::Vector3d::Zero()
                                                       : Eigen::Vector3d(Q[size_t(bs.parent)].transpose() * bs.offset_P));
       continue;
     }
-    GloveJoint j;
+    io::GloveJoint j;
     j.name = "J_" + bs.name;
     j.parent = bs.parent < 0 ? -1 : joint_of[size_t(bs.parent)];
     const int* o = orders[b % 6];
     if (bs.parent < 0) {
-      j.channels = {BvhChannel::kXposition, BvhChannel::kYposition, BvhChannel::kZposition};
-      Q[size_t(b)] = exp_so3(Eigen::Vector3d(1.1, -2.0, 0.7));
+      j.channels = {io::BvhChannel::kXposition, io::BvhChannel::kYposition, io::BvhChannel::kZposition};
+      Q[size_t(b)] = core::exp_so3(Eigen::Vector3d(1.1, -2.0, 0.7));
     } else {
-      const Eigen::Vector3d e(180.0 * kRadPerDeg, (25.0 + 5 * (b % 4)) * kRadPerDeg, (-40.0 + 7 * b) * kRadPerDeg);
-      const Eigen::Matrix3d W = euler_to_matrix(e, euler_order_from_axes(o[0], o[1], o[2]));
+      const Eigen::Vector3d e(180.0 * core::kRadPerDeg, (25.0 + 5 * (b % 4)) * core::kRadPerDeg, (-40.0 + 7 * b) * core::kRadPerDeg);
+      const Eigen::Matrix3d W = core::euler_to_matrix(e, core::euler_order_from_axes(o[0], o[1], o[2]));
       Q[size_t(b)] = bs.R_PB_rest.toRotationMatrix().transpose() * Q[size_t(bs.parent)] * W;
       // Local +X onto the model bone's z (distal), rolled about it.
-      if (style.bones_along_x) Q[size_t(b)] = axis_rotation(2, 0.3 * b + 0.2) * axis_rotation(1, -kPi / 2);
+      if (style.bones_along_x) Q[size_t(b)] = core::axis_rotation(2, 0.3 * b + 0.2) * core::axis_rotation(1, -core::kPi / 2);
       j.offset_P = Q[size_t(bs.parent)].transpose() * bs.offset_P;
     }
     for (int k = 0; k < 3; ++k) j.channels.push_back(rot[size_t(o[k])]);
@@ -97,11 +97,11 @@ GloveRecording bvh_of(const HandModel& m, const std::vector<double>& q, int64_t 
     g.joints.push_back(j);
   }
   g.resize(T);
-  HandData d = m.make_data();
+  hand::HandData d = m.make_data();
   const int J = m.num_dofs();
   for (int64_t t = 0; t < T; ++t) {
     Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
-    X_WH.linear() = exp_so3(Eigen::Vector3d(0.3 * std::sin(0.05 * t), 2.0 + 0.01 * t, -0.4));
+    X_WH.linear() = core::exp_so3(Eigen::Vector3d(0.3 * std::sin(0.05 * t), 2.0 + 0.01 * t, -0.4));
     X_WH.translation() = Eigen::Vector3d(0.1 * t / T, 1.0, -0.2);
     m.forward_kinematics(X_WH, q.data() + t * J, &d);
     for (int b = 0; b < m.num_bones(); ++b) {
@@ -119,7 +119,7 @@ GloveRecording bvh_of(const HandModel& m, const std::vector<double>& q, int64_t 
       Eigen::Quaterniond qq(L);
       if (qq.w() < 0) qq.coeffs() *= -1.0;
       double* qo = g.q_PJ.data() + (size_t(t) * size_t(g.num_joints()) + size_t(j)) * 4;
-      quat_to_wxyz(qq, qo);
+      core::quat_to_wxyz(qq, qo);
       double* po = g.p_PJ.data() + (size_t(t) * size_t(g.num_joints()) + size_t(j)) * 3;
       for (int k = 0; k < 3; ++k) po[k] = tr[k];
     }
@@ -128,8 +128,8 @@ GloveRecording bvh_of(const HandModel& m, const std::vector<double>& q, int64_t 
 }
 
 // The BVH through the world's mirror x -> -x: a hand of the other chirality.
-GloveRecording mirrored(GloveRecording g) {
-  for (GloveJoint& j : g.joints) {
+io::GloveRecording mirrored(io::GloveRecording g) {
+  for (io::GloveJoint& j : g.joints) {
     j.offset_P.x() *= -1;
     for (auto& e : j.end_sites_P) e.x() *= -1;
   }
@@ -141,22 +141,22 @@ GloveRecording mirrored(GloveRecording g) {
   return g;
 }
 
-BoneCorrespondence bvh_bones(const HandModel& m) {
+BoneCorrespondence bvh_bones(const hand::HandModel& m) {
   BoneCorrespondence c;
   c.source = "bones.toml";
   for (int b = 0; b < m.num_bones(); ++b) {
-    const BoneSpec& bs = m.bones()[size_t(b)];
+    const hand::BoneSpec& bs = m.bones()[size_t(b)];
     c.bones[bs.name] = is_leaf(m, b) ? "J_" + m.bones()[size_t(bs.parent)].name + "/end" : "J_" + bs.name;
   }
   return c;
 }
 
-double max_error_deg(const MotionClip& clip, const std::vector<double>& q, const HandModel& m, std::string* worst) {
+double max_error_deg(const io::MotionClip& clip, const std::vector<double>& q, const hand::HandModel& m, std::string* worst) {
   double e = 0;
   const int J = m.num_dofs();
   for (int64_t t = 0; t < clip.num_frames; ++t)
     for (int j = 0; j < J; ++j) {
-      const double d = std::abs(clip.angles[size_t(t * J + j)] - q[size_t(t * J + j)]) * kDegPerRad;
+      const double d = std::abs(clip.angles[size_t(t * J + j)] - q[size_t(t * J + j)]) * core::kDegPerRad;
       if (d > e) {
         e = d;
         *worst = m.dofs()[size_t(j)].name + " frame " + std::to_string(t);
@@ -166,17 +166,17 @@ double max_error_deg(const MotionClip& clip, const std::vector<double>& q, const
 }
 
 TEST(Retarget, BvhWithRestRotationsAndEulerWrapComesBackWithinHalfADegree) {
-  const HandModel m = pavllo();
+  const hand::HandModel m = pavllo();
   const int64_t T = 120;
   const std::vector<double> q = known_angles(m, T);
   // Through the BVH text (channel values in each joint's order, degrees), read back in
   // another length unit: only directions matter.
-  BvhWriteOptions wo;
+  io::BvhWriteOptions wo;
   wo.decimals = 6;
-  const std::string text = bvh_to_string(bvh_of(m, q, T), wo);
-  BvhReadOptions ro;
+  const std::string text = io::bvh_to_string(bvh_of(m, q, T), wo);
+  io::BvhReadOptions ro;
   ro.metres_per_unit = 0.0254;
-  const GloveRecording g = bvh_from_string(text, "built.bvh", ro);
+  const io::GloveRecording g = io::bvh_from_string(text, "built.bvh", ro);
   // The file does wrap: some channel jumps by more than 300 deg between frames.
   const AngleTable table = angle_table_from_glove(g);
   double jump = 0;
@@ -187,7 +187,7 @@ TEST(Retarget, BvhWithRestRotationsAndEulerWrapComesBackWithinHalfADegree) {
   EXPECT_GT(jump, 300.0);
 
   RetargetSummary s;
-  const MotionClip clip = retarget(source_motion_from_glove(g), bvh_bones(m), m, {}, &s);
+  const io::MotionClip clip = retarget(source_motion_from_glove(g), bvh_bones(m), m, {}, &s);
   ASSERT_EQ(clip.num_frames, T);
   EXPECT_EQ(clip.joint_names, m.joint_names());
   std::string worst;
@@ -202,7 +202,7 @@ void write_bones(const BoneCorrespondence& c, const std::string& path) {
   std::string t = c.hand.empty() ? "" : "hand = \"" + c.hand + "\"\n";
   t += "[bones]\n";
   for (const auto& [bone, joint] : c.bones) t += bone + " = \"" + joint + "\"\n";
-  write_text_file_atomic(path, t);
+  core::write_text_file_atomic(path, t);
 }
 
 TEST(Retarget, ZeroLengthEndSitesTakeTheJointsOwnRotation) {
@@ -210,15 +210,15 @@ TEST(Retarget, ZeroLengthEndSitesTakeTheJointsOwnRotation) {
   // Sites of zero length. The tips then say nothing by their offset; their joint's own
   // rotation gives the DIPs and the thumb IP.
   TempDir dir;
-  const HandModel m = pavllo();
+  const hand::HandModel m = pavllo();
   const int64_t T = 90;
   const std::vector<double> q = known_angles(m, T);
   BvhStyle style;
   style.bones_along_x = true;
   style.zero_length_tips = true;
-  BvhWriteOptions wo;
+  io::BvhWriteOptions wo;
   wo.decimals = 6;
-  write_text_file_atomic(dir.file("engine.bvh"), bvh_to_string(bvh_of(m, q, T, style), wo));
+  core::write_text_file_atomic(dir.file("engine.bvh"), io::bvh_to_string(bvh_of(m, q, T, style), wo));
   write_bones(bvh_bones(m), dir.file("bones.toml"));
   MotionImportOptions o;
   o.input = dir.file("engine.bvh");
@@ -231,7 +231,7 @@ TEST(Retarget, ZeroLengthEndSitesTakeTheJointsOwnRotation) {
   EXPECT_EQ(s.zero_length_end_sites.size(), 5u);
   EXPECT_LT(s.retarget.rms_direction_error_deg, 0.1);
   EXPECT_LT(s.retarget.worst_segment_rms_deg, 0.1);
-  const MotionClip clip = read_motion_file(o.output);
+  const io::MotionClip clip = io::read_motion_file(o.output);
   std::string worst;
   EXPECT_LT(max_error_deg(clip, q, m, &worst), 0.5) << worst;
   const int J = m.num_dofs();
@@ -239,13 +239,13 @@ TEST(Retarget, ZeroLengthEndSitesTakeTheJointsOwnRotation) {
     const int j = m.dof_index(dof);
     double lo = 1e9;
     for (int64_t t = 0; t < T; ++t) lo = std::min(lo, double(clip.angles[size_t(t * J + j)]));
-    EXPECT_GT(lo * kDegPerRad, 5.0) << dof;
+    EXPECT_GT(lo * core::kDegPerRad, 5.0) << dof;
   }
 
   // The same zero-length tips on a skeleton whose bones do not run along the joints' frames
   // (arbitrary rest rotations): the tips cannot be placed, the fit is poor, and the import is
   // refused in one line naming the file; nothing is written.
-  write_text_file_atomic(dir.file("odd.bvh"), bvh_to_string(bvh_of(m, q, T, {false, true}), wo));
+  core::write_text_file_atomic(dir.file("odd.bvh"), io::bvh_to_string(bvh_of(m, q, T, {false, true}), wo));
   BoneCorrespondence right = bvh_bones(m);
   right.hand = "right";  // the garbled tips hide the side the fingers bend to
   write_bones(right, dir.file("bones.toml"));
@@ -256,7 +256,7 @@ TEST(Retarget, ZeroLengthEndSitesTakeTheJointsOwnRotation) {
     probe.max_rms_direction_error_deg = 180;
     probe.output = dir.file("probe.h5");
     const MotionImportSummary ps = import_motion(probe);
-    const MotionClip pc = read_motion_file(probe.output);
+    const io::MotionClip pc = io::read_motion_file(probe.output);
     std::string w;
     const double e = max_error_deg(pc, q, m, &w);
     std::printf("odd skeleton: rms %.2f deg, worst segment %s %.2f deg; angles off by up to %.1f deg (%s)\n",
@@ -278,12 +278,12 @@ TEST(Retarget, ZeroLengthEndSitesTakeTheJointsOwnRotation) {
 }
 
 TEST(Retarget, TheMirroredBvhIsALeftHandAndComesBackMirrored) {
-  const HandModel m = pavllo();
+  const hand::HandModel m = pavllo();
   const int64_t T = 80;
   const std::vector<double> q = known_angles(m, T);
-  const GloveRecording g = mirrored(bvh_of(m, q, T));
+  const io::GloveRecording g = mirrored(bvh_of(m, q, T));
   RetargetSummary s;
-  const MotionClip clip = retarget(source_motion_from_glove(g), bvh_bones(m), m, {}, &s);
+  const io::MotionClip clip = retarget(source_motion_from_glove(g), bvh_bones(m), m, {}, &s);
   EXPECT_TRUE(s.mirrored);
   EXPECT_EQ(s.source_chirality, -1);  // told from the motion: the fingers flex to the palm
   std::string worst;
@@ -292,17 +292,17 @@ TEST(Retarget, TheMirroredBvhIsALeftHandAndComesBackMirrored) {
   BoneCorrespondence c = bvh_bones(m);
   c.hand = "right";
   RetargetSummary s2;
-  const MotionClip wrong = retarget(source_motion_from_glove(g), c, m, {}, &s2);
+  const io::MotionClip wrong = retarget(source_motion_from_glove(g), c, m, {}, &s2);
   EXPECT_FALSE(s2.mirrored);
   EXPECT_GT(max_error_deg(wrong, q, m, &worst), 5.0);
 }
 
-Session session_of(const HandModel& m, const std::vector<double>& q, int64_t T) {
-  Session s;
+io::Session session_of(const hand::HandModel& m, const std::vector<double>& q, int64_t T) {
+  io::Session s;
   s.subject = "P1";
   s.session = "P1_01";
   s.hand = m.hand_side();
-  s.source = SessionSource::kRecorded;
+  s.source = io::SessionSource::kRecorded;
   s.marker_names = m.marker_names();
   s.joint_names = m.joint_names();
   s.hand_model = m.config_text();
@@ -325,10 +325,10 @@ Session session_of(const HandModel& m, const std::vector<double>& q, int64_t T) 
 
 TEST(Retarget, AFusedSessionOfAnotherLayoutGoesOntoThePavlloModel) {
   TempDir dir;
-  const HandModel src = qualisys();
+  const hand::HandModel src = qualisys();
   const int64_t T = 90;
   const std::vector<double> q = known_angles(src, T);
-  write_session(dir.file("fused.h5"), session_of(src, q, T));
+  io::write_session(dir.file("fused.h5"), session_of(src, q, T));
   MotionImportOptions o;
   o.input = dir.file("fused.h5");
   o.hand_model_path = fingertrack::testing::config_path("hand/pavllo2018.toml");
@@ -337,8 +337,8 @@ TEST(Retarget, AFusedSessionOfAnotherLayoutGoesOntoThePavlloModel) {
   EXPECT_EQ(s.kind, "session");
   EXPECT_EQ(s.retarget.frames, T - 5);  // invalid frames left out
   EXPECT_FALSE(s.retarget.mirrored);    // both right-chirality geometries, whatever the labels say
-  const MotionClip clip = read_motion_file(o.output);
-  const HandModel m = pavllo();
+  const io::MotionClip clip = io::read_motion_file(o.output);
+  const hand::HandModel m = pavllo();
   EXPECT_EQ(clip.joint_names, m.joint_names());
   EXPECT_EQ(clip.hand, m.hand_side());
   ASSERT_EQ(clip.num_frames, T - 5);
@@ -349,7 +349,7 @@ TEST(Retarget, AFusedSessionOfAnotherLayoutGoesOntoThePavlloModel) {
     const int64_t t = k < 10 ? k : k + 5;
     for (int j = 0; j < J; ++j) {
       const int sj = src.dof_index(m.dofs()[size_t(j)].name);
-      worst = std::max(worst, std::abs(clip.angles[size_t(k * J + j)] - q[size_t(t * J + sj)]) * kDegPerRad);
+      worst = std::max(worst, std::abs(clip.angles[size_t(k * J + j)] - q[size_t(t * J + sj)]) * core::kDegPerRad);
     }
   }
   EXPECT_LT(worst, 0.5);
@@ -360,7 +360,7 @@ TEST(Retarget, AFusedSessionOfAnotherLayoutGoesOntoThePavlloModel) {
 TEST(Retarget, AnAngleTableOfAHandModelInDegrees) {
   TempDir dir;
   // Flexion of the index finger only; the other DoFs stay at rest (0).
-  write_text_file_atomic(dir.file("table.csv"), "time, index1.y, index2.y, index3.y\n0.0, 10, 20, 15\n"
+  core::write_text_file_atomic(dir.file("table.csv"), "time, index1.y, index2.y, index3.y\n0.0, 10, 20, 15\n"
                                                 "0.02, 20, 40, 30\n0.04, 30, 60, 45\n");
   MotionImportOptions o;
   o.input = dir.file("table.csv");
@@ -370,26 +370,26 @@ TEST(Retarget, AnAngleTableOfAHandModelInDegrees) {
   o.output = dir.file("m.h5");
   const MotionImportSummary s = import_motion(o);
   EXPECT_EQ(s.kind, "angle table");
-  const MotionClip c = read_motion_file(o.output);
+  const io::MotionClip c = io::read_motion_file(o.output);
   ASSERT_EQ(c.num_frames, 3);
   EXPECT_NEAR(c.fps, 50.0, 1e-6);
-  const HandModel m = pavllo();
+  const hand::HandModel m = pavllo();
   const int J = m.num_dofs();
-  EXPECT_NEAR(c.angles[size_t(2 * J + m.dof_index("index2.y"))] * kDegPerRad, 60.0, 0.05);
-  EXPECT_NEAR(c.angles[size_t(1 * J + m.dof_index("index1.y"))] * kDegPerRad, 20.0, 0.05);
-  EXPECT_NEAR(c.angles[size_t(1 * J + m.dof_index("middle2.y"))] * kDegPerRad, 0.0, 0.05);
+  EXPECT_NEAR(c.angles[size_t(2 * J + m.dof_index("index2.y"))] * core::kDegPerRad, 60.0, 0.05);
+  EXPECT_NEAR(c.angles[size_t(1 * J + m.dof_index("index1.y"))] * core::kDegPerRad, 20.0, 0.05);
+  EXPECT_NEAR(c.angles[size_t(1 * J + m.dof_index("middle2.y"))] * core::kDegPerRad, 0.0, 0.05);
   // A column that is no DoF of the source model, a bad number: named with file and line.
-  write_text_file_atomic(dir.file("bad.csv"), "time, index9.y\n0, 1\n");
+  core::write_text_file_atomic(dir.file("bad.csv"), "time, index9.y\n0, 1\n");
   o.input = dir.file("bad.csv");
   o.output = dir.file("m2.h5");
   EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr("bad.csv:1: column 'index9.y'"));
-  write_text_file_atomic(dir.file("bad2.csv"), "time, index1.y\n0, 1\n0.1, x\n");
+  core::write_text_file_atomic(dir.file("bad2.csv"), "time, index1.y\n0, 1\n0.1, x\n");
   o.input = dir.file("bad2.csv");
   EXPECT_THAT(error_of([&] { import_motion(o); }), HasSubstr("bad2.csv:3: column 'index1.y' = 'x'"));
 }
 
 TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
-  const HandModel m = pavllo();
+  const hand::HandModel m = pavllo();
   const std::vector<double> q = known_angles(m, 10);
   const SourceMotion motion = source_motion_from_glove(bvh_of(m, q, 10));
   BoneCorrespondence c = bvh_bones(m);
@@ -433,33 +433,33 @@ TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
 }
 
 TEST(Retarget, TheShippedAxisNeuronCorrespondenceNamesEveryBoneOfTheModel) {
-  const HandModel m = pavllo();
+  const hand::HandModel m = pavllo();
   const BoneCorrespondence c = load_bone_correspondence(fingertrack::testing::config_path("map/bones_axis_neuron.toml"));
   EXPECT_EQ(int(c.bones.size()), m.num_bones());
   for (const auto& [bone, joint] : c.bones) EXPECT_GE(m.bone_index(bone), 0) << bone;
 }
 
 TEST(Retarget, AStraightHandCannotTellItsSideUnlessTold) {
-  const HandModel m = pavllo();
+  const hand::HandModel m = pavllo();
   const std::vector<double> q(size_t(10 * m.num_dofs()), 0.0);
   const SourceMotion motion = source_motion_from_glove(bvh_of(m, q, 10));
   EXPECT_THAT(error_of([&] { retarget(motion, bvh_bones(m), m, {}, nullptr); }),
               HasSubstr("set hand = \"left\" or \"right\""));
   BoneCorrespondence c = bvh_bones(m);
   c.hand = "right";
-  const MotionClip clip = retarget(motion, c, m, {}, nullptr);
+  const io::MotionClip clip = retarget(motion, c, m, {}, nullptr);
   for (float v : clip.angles) EXPECT_NEAR(v, 0.0, 1e-3);
 }
 
 TEST(MotionSources, AMotionFileOfAnotherDofSetIsRefusedNamingFileAndDof) {
   TempDir dir;
-  MotionClip c;
+  io::MotionClip c;
   c.fps = 60;
   c.hand = "left";
   c.joint_names = {"index1.x", "index1.y"};
   c.num_frames = 2;
   c.angles = {0, 0, 0, 0};
-  write_motion_file(dir.file("other.h5"), c);
+  io::write_motion_file(dir.file("other.h5"), c);
   const std::string msg = error_of([&] { load_motion_clip(dir.file("other.h5"), pavllo()); });
   EXPECT_THAT(msg, HasSubstr(dir.file("other.h5")));
   EXPECT_THAT(msg, HasSubstr("no DoF 'index1.z'"));
@@ -467,9 +467,9 @@ TEST(MotionSources, AMotionFileOfAnotherDofSetIsRefusedNamingFileAndDof) {
 
 TEST(MotionSources, SessionsDrawTheirSourceByWeightAndPlayTheClip) {
   TempDir dir;
-  const HandModel m = pavllo();
+  const hand::HandModel m = pavllo();
   // A clip holding one pose (with a gap in /time): sessions that play it hold that pose.
-  MotionClip c;
+  io::MotionClip c;
   c.fps = 30;
   c.hand = m.hand_side();
   c.joint_names = m.joint_names();
@@ -478,7 +478,7 @@ TEST(MotionSources, SessionsDrawTheirSourceByWeightAndPlayTheClip) {
   for (int t = 0; t < 20; ++t)
     for (double v : q) c.angles.push_back(float(v));
   for (int t = 0; t < 20; ++t) c.time.push_back(t < 10 ? t / 30.0 : (t + 7) / 30.0);
-  write_motion_file(dir.file("pose.h5"), c);
+  io::write_motion_file(dir.file("pose.h5"), c);
 
   SimOptions o = testing::default_options();
   MotionSourceOptions gen, file;
@@ -493,7 +493,7 @@ TEST(MotionSources, SessionsDrawTheirSourceByWeightAndPlayTheClip) {
     const SessionPlan plan{"S1", "S1_01", "train", i, 240};
     (sim.session_uses_generator(plan) ? generators : files)++;
     if (i >= 4) continue;
-    const Session s = simulate_session(sim, plan, "t").session;
+    const io::Session s = simulate_session(sim, plan, "t").session;
     const bool gen_session = sim.session_uses_generator(plan);
     EXPECT_EQ(s.has_calibration_pose(), gen_session);
     if (gen_session) continue;
@@ -516,7 +516,7 @@ TEST(MotionSources, SessionsDrawTheirSourceByWeightAndPlayTheClip) {
 }
 
 TEST(MotionSources, ConfigEntriesAreCheckedNamingTheField) {
-  const std::string base = read_text_file(testing::default_config());
+  const std::string base = core::read_text_file(testing::default_config());
   auto error_with = [&](const std::string& extra) {
     return error_of([&] { parse_sim_options(base + extra, "scenario.toml", "/tmp"); });
   };

@@ -57,14 +57,14 @@ TEST(ShiftSets, AreTestOnlyRecipesOfTheOldGenerator) {
     // Its recipe: datasets/shift-<name>, simulating exactly this scenario, and saying it
     // is test only.
     const std::string dir = fingertrack::testing::source_dir() + "/datasets/shift-" + name;
-    const std::string recipe = read_text_file(dir + "/dataset.toml");
+    const std::string recipe = core::read_text_file(dir + "/dataset.toml");
     EXPECT_NE(recipe.find("scenario = \"../../configs/sim/shift/" + name + ".toml\""), std::string::npos);
-    EXPECT_NE(read_text_file(dir + "/README.md").find("Test only"), std::string::npos);
+    EXPECT_NE(core::read_text_file(dir + "/README.md").find("Test only"), std::string::npos);
   }
 }
 
 // Frames of `seconds` of one session's finger motion (angles, radians).
-std::vector<std::vector<double>> motion_of(const SimOptions& o, const HandModel& model, double seconds,
+std::vector<std::vector<double>> motion_of(const SimOptions& o, const hand::HandModel& model, double seconds,
                                            uint64_t seed) {
   const GestureLibrary lib = load_gestures(o.motion.gestures_path, model, o.motion);
   MotionGenerator gen(model, o.motion, &lib, o.fps, seed);
@@ -75,7 +75,7 @@ std::vector<std::vector<double>> motion_of(const SimOptions& o, const HandModel&
 
 // Share of frames (several sessions of the generator) where `pred` holds.
 double share(const SimOptions& o, const std::function<bool(const std::vector<double>&)>& pred) {
-  const HandModel model = HandModel::load(o.hand_model_path);
+  const hand::HandModel model = hand::HandModel::load(o.hand_model_path);
   int64_t hits = 0, n = 0;
   for (uint64_t seed = 1; seed <= 6; ++seed)
     for (const auto& q : motion_of(o, model, 90.0, seed)) {
@@ -88,7 +88,7 @@ double share(const SimOptions& o, const std::function<bool(const std::vector<dou
 struct Finger {
   size_t mcp, pip, dip;
 };
-std::vector<Finger> fingers(const HandModel& m) {
+std::vector<Finger> fingers(const hand::HandModel& m) {
   std::vector<Finger> out;
   for (const char* f : {"index", "middle", "ring", "pinky"}) {
     const std::string s(f);
@@ -98,9 +98,9 @@ std::vector<Finger> fingers(const HandModel& m) {
 }
 
 TEST(ShiftSets, HookAndClawPosturesLieOutsideTheTrainingMotion) {
-  const HandModel model = HandModel::load(new_default().hand_model_path);
+  const hand::HandModel model = hand::HandModel::load(new_default().hand_model_path);
   const std::vector<Finger> F = fingers(model);
-  const double deg = kRadPerDeg;
+  const double deg = core::kRadPerDeg;
   // A finger clawed (MCP hyperextended, PIP flexed), hooked at the PIP limit with a
   // straight MCP, or in the intrinsic-plus table top (MCP flexed, fingers straight).
   auto extreme = [&](const std::vector<double>& q) {
@@ -118,13 +118,13 @@ TEST(ShiftSets, HookAndClawPosturesLieOutsideTheTrainingMotion) {
 }
 
 TEST(ShiftSets, DistalHyperextensionLiesOutsideTheTrainingMotion) {
-  const HandModel model = HandModel::load(new_default().hand_model_path);
+  const hand::HandModel model = hand::HandModel::load(new_default().hand_model_path);
   const std::vector<Finger> F = fingers(model);
   const size_t ip = size_t(model.dof_index("thumb3.x"));
   auto hyper = [&](const std::vector<double>& q) {
     for (const Finger& f : F)
-      if (q[f.dip] < -5 * kRadPerDeg) return true;
-    return q[ip] < -16 * kRadPerDeg;  // beyond the model's thumb IP limit (-15)
+      if (q[f.dip] < -5 * core::kRadPerDeg) return true;
+    return q[ip] < -16 * core::kRadPerDeg;  // beyond the model's thumb IP limit (-15)
   };
   EXPECT_GT(share(shift_options("dip-hyperextension"), hyper), 0.35);
   EXPECT_EQ(share(old_default(), hyper), 0.0);
@@ -133,7 +133,7 @@ TEST(ShiftSets, DistalHyperextensionLiesOutsideTheTrainingMotion) {
 
 // Correlation of MCP and PIP flexion over frames, pooled over the four fingers.
 double mcp_pip_correlation(const SimOptions& o) {
-  const HandModel model = HandModel::load(o.hand_model_path);
+  const hand::HandModel model = hand::HandModel::load(o.hand_model_path);
   const std::vector<Finger> F = fingers(model);
   double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, n = 0;
   for (uint64_t seed = 1; seed <= 6; ++seed)
@@ -155,7 +155,7 @@ TEST(ShiftSets, IndependentMcpAndPipDecorrelate) {
 
 // The longest hold of a scenario's motion: after a random pose or any gesture.
 double longest_hold(const SimOptions& o) {
-  const HandModel model = HandModel::load(o.hand_model_path);
+  const hand::HandModel model = hand::HandModel::load(o.hand_model_path);
   double hold = o.motion.gesture_fraction < 1.0 ? o.motion.random_hold_s.hi : 0.0;
   if (o.motion.gesture_fraction > 0.0)
     for (const Gesture& g : load_gestures(o.motion.gestures_path, model, o.motion).gestures)

@@ -10,14 +10,14 @@
 namespace fingertrack::sim {
 namespace {
 
-double hand_length(const HandModel& m) {
+double hand_length(const hand::HandModel& m) {
   const Eigen::Matrix3Xd p = m.rest_markers_H();
   return p.col(m.marker_index("LINF")).norm();  // wrist to the middle fingertip marker
 }
 
 TEST(Subjects, DefaultSubjectsSpanSmallToLargeHands) {
   const SimOptions o = testing::default_options();
-  const HandModel base = HandModel::load(o.hand_model_path);
+  const hand::HandModel base = hand::HandModel::load(o.hand_model_path);
   std::map<std::string, double> length;
   for (const SubjectOptions& s : o.subjects) {
     Rng rng(1);
@@ -35,7 +35,7 @@ TEST(Subjects, DefaultSubjectsSpanSmallToLargeHands) {
 
 TEST(Subjects, MarkersAreReplacedWithJitterEverySession) {
   const SimOptions o = testing::default_options();
-  const HandModel base = HandModel::load(o.hand_model_path);
+  const hand::HandModel base = hand::HandModel::load(o.hand_model_path);
   SubjectOptions s = o.subjects[0];
   s.marker_jitter_mm = 3.0;
   Rng a(1), b(2);
@@ -53,12 +53,12 @@ TEST(Subjects, MarkersAreReplacedWithJitterEverySession) {
 }
 
 TEST(Subjects, InvalidShapeIsAnInputError) {
-  const HandModel base = HandModel::load(testing::default_options().hand_model_path);
+  const hand::HandModel base = hand::HandModel::load(testing::default_options().hand_model_path);
   SubjectOptions s;
   s.name = "SX";
   s.finger_scale["elbow"] = 1.1;
   Rng rng(1);
-  EXPECT_THROW(make_subject_session(base, s, rng, "scenario.toml"), InputError);
+  EXPECT_THROW(make_subject_session(base, s, rng, "scenario.toml"), core::InputError);
 }
 
 }  // namespace

@@ -10,7 +10,7 @@ namespace fingertrack::sim {
 namespace {
 
 TEST(Wrist, StaysInTheVolumeMovesSmoothlyAndTurnsThePalm) {
-  const HandModel m = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel m = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
   const HandAxes axes = hand_axes(m, 1);
   WristOptions o = testing::default_options().wrist;
   WristTrajectory traj(o, axes, 42);
@@ -32,7 +32,7 @@ TEST(Wrist, StaysInTheVolumeMovesSmoothlyAndTurnsThePalm) {
     prev = X;
   }
   EXPECT_LT(max_speed, 2.0);                 // m/s: a moving hand, no teleports
-  EXPECT_LT(max_rot, 400.0 * kRadPerDeg);    // rad/s
+  EXPECT_LT(max_rot, 400.0 * core::kRadPerDeg);    // rad/s
   EXPECT_GT(max_speed, 0.2);
   EXPECT_GT(palm_down, T / 20);
   EXPECT_GT(palm_up, T / 50);
@@ -40,7 +40,7 @@ TEST(Wrist, StaysInTheVolumeMovesSmoothlyAndTurnsThePalm) {
 }
 
 TEST(Wrist, SameSeedSameTrajectory) {
-  const HandModel m = HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
+  const hand::HandModel m = hand::HandModel::load(fingertrack::testing::config_path("hand/pavllo2018.toml"));
   const HandAxes axes = hand_axes(m, 1);
   const WristOptions o;
   WristTrajectory a(o, axes, 5), b(o, axes, 5), c(o, axes, 6);

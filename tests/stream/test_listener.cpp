@@ -105,8 +105,8 @@ class ListenerTest : public ::testing::Test {
 
   // A moving hand's frame t of the reference glove (9 markers, model order), all visible.
   MarkerFrame frame(uint32_t seq) const {
-    const HandModel& hand = fingertrack::testing::reference_hand();
-    HandData d = hand.make_data();
+    const hand::HandModel& hand = fingertrack::testing::reference_hand();
+    hand::HandData d = hand.make_data();
     std::vector<double> q(size_t(hand.num_dofs()));
     for (int k = 0; k < hand.num_dofs(); ++k) q[size_t(k)] = 0.2 + 0.15 * std::sin(0.05 * seq + k);
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();

@@ -80,7 +80,7 @@ class Live : public ::testing::Test {
       o.frames = kFrames;
       o.fps = 100;
       o.name = k == 0 ? "S1_left" : "S1_right";
-      Session s = testing::make_kinematic_session(
+      io::Session s = testing::make_kinematic_session(
           testing::reference_hand(), o,
           [&](double t, double* q) {
             for (int j = 0; j < testing::reference_hand().num_dofs(); ++j)
@@ -96,11 +96,11 @@ class Live : public ::testing::Test {
             return (m == 5 + k && t >= 40 && t < 70) || (t >= 100 && t < 105 && m >= 2);
           });
       s.hand = k == 0 ? own() : other();
-      write_session(session(k), s);
+      io::write_session(session(k), s);
       r = run_cli("-q track --model " + model() + " --in " + session(k) + " --h5 " + pred_path(k));
       ASSERT_EQ(r.exit_code, 0) << r.output;
-      sessions_[k] = read_session(session(k));
-      preds_[k] = read_session(pred_path(k));
+      sessions_[k] = io::read_session(session(k));
+      preds_[k] = io::read_session(pred_path(k));
       ASSERT_EQ(preds_[k].pred_angles.size(), size_t(kFrames * kJoints));
     }
   }
@@ -173,7 +173,7 @@ class Live : public ::testing::Test {
 
   // Received results [from, from + n) of a hand equal `track --h5` of session k, frame by seq.
   static void expect_matches_replay(const HandResults& h, int k, size_t from, size_t n) {
-    const Session& p = preds_[k];
+    const io::Session& p = preds_[k];
     ASSERT_GE(h.seqs.size(), from + n);
     ASSERT_EQ(h.angles.size(), h.seqs.size());
     ASSERT_EQ(h.wrist.size(), h.seqs.size());
@@ -202,10 +202,10 @@ class Live : public ::testing::Test {
   }
 
   static testing::TempDir* dir_;
-  static Session sessions_[2], preds_[2];
+  static io::Session sessions_[2], preds_[2];
 };
 testing::TempDir* Live::dir_ = nullptr;
-Session Live::sessions_[2], Live::preds_[2];
+io::Session Live::sessions_[2], Live::preds_[2];
 
 TEST_F(Live, TwoHandsMatchTheReplay) {
   const LiveRun r = run({session(0) + " " + session(1) + " --speed 2"}, {"--model-right", model()}, 2 * kFrames);
@@ -274,8 +274,8 @@ TEST_F(Live, FaultsAreCountedAndTrackedFramesValid) {
   ASSERT_EQ(int64_t(h.seqs.size()), c.tracked);
   ASSERT_EQ(h.angles.size(), h.seqs.size());
   // The Tracker in-process on the frames the listener tracked, in its order.
-  Tracker tr(model());
-  const Session& s = sessions_[0];
+  runtime::Tracker tr(model());
+  const io::Session& s = sessions_[0];
   double worst = 0;
   for (size_t i = 0; i < h.seqs.size(); ++i) {
     const size_t t = h.seqs[i];
@@ -283,9 +283,9 @@ TEST_F(Live, FaultsAreCountedAndTrackedFramesValid) {
     if (i > 0) {
       ASSERT_GT(t, h.seqs[i - 1]) << "tracked frames go forward";
     }
-    const TrackerFrame& f = tr.update(s.time[t], &s.markers_p_W[t * kMarkers * 3], &s.markers_visible[t * kMarkers],
+    const runtime::TrackerFrame& f = tr.update(s.time[t], &s.markers_p_W[t * kMarkers * 3], &s.markers_visible[t * kMarkers],
                                       kMarkers);
-    EXPECT_EQ(h.status[i], f.status == TrackStatus::kTracked ? 0 : f.status == TrackStatus::kHeld ? 1 : 2);
+    EXPECT_EQ(h.status[i], f.status == runtime::TrackStatus::kTracked ? 0 : f.status == runtime::TrackStatus::kHeld ? 1 : 2);
     for (int j = 0; j < kJoints; ++j) {
       const float a = h.angles[i][size_t(j)];
       ASSERT_TRUE(std::isfinite(a));

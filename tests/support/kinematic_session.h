@@ -19,8 +19,8 @@
 
 namespace fingertrack::testing {
 
-inline const HandModel& reference_hand() {
-  static const HandModel model = HandModel::load(config_path("hand/pavllo2018.toml"));
+inline const hand::HandModel& reference_hand() {
+  static const hand::HandModel model = hand::HandModel::load(config_path("hand/pavllo2018.toml"));
   return model;
 }
 
@@ -29,7 +29,7 @@ struct KinematicSessionOptions {
   std::string name = "S1_01";
   int64_t frames = 300;
   double fps = 60.0;
-  SessionSource source = SessionSource::kSimulated;
+  io::SessionSource source = io::SessionSource::kSimulated;
   std::string created_by = "fingertrack test";
   bool truth = true;  // write /truth (the angles and wrist poses the markers come from)
   bool glove = false; // write /imu: the model's sensors, oriented as its bones (R_WS)
@@ -38,10 +38,10 @@ struct KinematicSessionOptions {
 // angles(time, double* q) fills num_dofs() angles; wrist(time) is X_WH; hidden(t, m) says
 // whether marker m is hidden in frame t (called for every frame and marker, in that order).
 template <class Angles, class Wrist, class Hidden>
-Session make_kinematic_session(const HandModel& model, const KinematicSessionOptions& o,
+io::Session make_kinematic_session(const hand::HandModel& model, const KinematicSessionOptions& o,
                                Angles angles, Wrist wrist, Hidden hidden) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  Session s;
+  io::Session s;
   s.subject = o.subject;
   s.session = o.name;
   s.hand = model.hand_side();
@@ -59,7 +59,7 @@ Session make_kinematic_session(const HandModel& model, const KinematicSessionOpt
     s.truth_angles.assign(size_t(T * J), 0.0f);
     s.truth_X_WH.assign(size_t(T * 7), 0.0f);
   }
-  HandData data = model.make_data();
+  hand::HandData data = model.make_data();
   std::vector<double> q(static_cast<size_t>(J));
   for (int64_t t = 0; t < T; ++t) {
     const double time = double(t) / o.fps;
@@ -76,11 +76,11 @@ Session make_kinematic_session(const HandModel& model, const KinematicSessionOpt
     for (int k = 0; o.glove && k < model.num_sensors(); ++k) {
       Eigen::Quaterniond q = data.R_WS[size_t(k)];
       if (q.w() < 0) q.coeffs() = -q.coeffs();
-      quat_to_wxyz(q.normalized(), &s.imu_q_WS[size_t((t * model.num_sensors() + k) * 4)]);
+      core::quat_to_wxyz(q.normalized(), &s.imu_q_WS[size_t((t * model.num_sensors() + k) * 4)]);
     }
     if (o.truth) {
       for (int j = 0; j < J; ++j) s.truth_angles[size_t(t * J + j)] = float(q[size_t(j)]);
-      pose_to_array7(X_WH, &s.truth_X_WH[size_t(t * 7)]);
+      core::pose_to_array7(X_WH, &s.truth_X_WH[size_t(t * 7)]);
     }
   }
   return s;
@@ -89,12 +89,12 @@ Session make_kinematic_session(const HandModel& model, const KinematicSessionOpt
 // The /imu of a session as an inertial glove exports it: a BVH of one root joint per sensor
 // (ZXY rotation channels) whose rotation is the sensor's world orientation, at the session's
 // frame rate. With write_bvh it is a glove file for import (`fuse --glove`, recipe `glove`).
-inline GloveRecording glove_recording_of(const Session& s) {
-  GloveRecording g;
+inline io::GloveRecording glove_recording_of(const io::Session& s) {
+  io::GloveRecording g;
   for (const std::string& n : s.sensor_names) {
-    GloveJoint j;
+    io::GloveJoint j;
     j.name = n;
-    j.channels = {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation};
+    j.channels = {io::BvhChannel::kZrotation, io::BvhChannel::kXrotation, io::BvhChannel::kYrotation};
     g.joints.push_back(j);
   }
   g.frame_time_s = 1.0 / s.fps;
@@ -105,8 +105,8 @@ inline GloveRecording glove_recording_of(const Session& s) {
 }
 
 // The /markers of a session as a marker table (time, positions, visibility).
-inline MarkerRecording marker_recording_of(const Session& s) {
-  MarkerRecording r;
+inline io::MarkerRecording marker_recording_of(const io::Session& s) {
+  io::MarkerRecording r;
   r.names = s.marker_names;
   r.rate_hz = s.fps;
   r.resize(s.num_frames);

@@ -32,16 +32,16 @@ inline void set_unit_quat(std::mt19937& rng, float* q) {
 // frames; marker 0 is also hidden in the first 3 frames.
 inline bool fixture_hidden(int64_t t, int m) { return (t / (7 + 5 * m)) % 4 == 3 || (m == 0 && t < 3); }
 
-inline Session make_fixture_session(const FixtureOptions& o = {}) {
+inline io::Session make_fixture_session(const FixtureOptions& o = {}) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   std::mt19937 rng(42);
   std::uniform_real_distribution<float> u(-0.5f, 0.5f);
-  Session s;
+  io::Session s;
   s.subject = "S1";
   s.session = "S1_01";
   s.hand = "left";
   s.fps = 60.0;
-  s.source = SessionSource::kSimulated;
+  s.source = io::SessionSource::kSimulated;
   s.marker_names = {"LEHAR", "LMIF", "LTHF"};
   if (o.sensors) s.sensor_names = {"LeftHand", "LeftHandIndex1"};
   s.joint_names = {"index1.x", "index1.y", "index1.z", "index2.y"};

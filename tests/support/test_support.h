@@ -68,7 +68,7 @@ inline CommandResult run_cli(const std::string& args) {
 inline std::string error_of(const std::function<void()>& f) {
   try {
     f();
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     return e.what();
   }
   return "(no error)";

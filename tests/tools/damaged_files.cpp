@@ -114,16 +114,16 @@ Outcome run_in_process(const std::string& file, double timeout_s) {
     int code = 0;
     std::string msg;
     try {
-      DescribeOptions o;
+      io::DescribeOptions o;
       o.path = file;
       std::ostringstream sink;
-      describe_path(o, sink);
-    } catch (const InputError& e) {
+      io::describe_path(o, sink);
+    } catch (const core::InputError& e) {
       code = 1;
-      msg = "fingertrack: error: " + one_line_message(e.what()) + "\n";
+      msg = "fingertrack: error: " + core::one_line_message(e.what()) + "\n";
     } catch (const std::exception& e) {
       code = 2;
-      msg = "fingertrack: error: " + one_line_message(e.what()) + "\n";
+      msg = "fingertrack: error: " + core::one_line_message(e.what()) + "\n";
     }
     if (!msg.empty() && write(fds[1], msg.data(), msg.size()) < 0) code = 3;
     _exit(code);
@@ -223,7 +223,7 @@ int main(int argc, char** argv) {
     if (fixture) {
       testing::FixtureOptions fo;
       fo.frames = 1500;
-      write_session(out + "/fixture_all_groups.h5", testing::make_fixture_session(fo));
+      io::write_session(out + "/fixture_all_groups.h5", testing::make_fixture_session(fo));
       sources.push_back(out + "/fixture_all_groups.h5");
     }
     if (sources.empty() || count <= 0 || cli_every <= 0 || !(timeout_s > 0)) {

@@ -27,7 +27,7 @@ testing::PageCheckOptions evals(std::vector<std::string> e) {
   return o;
 }
 
-std::string write(const testing::TempDir& dir, const std::string& name, const Session& base, const Session* pred,
+std::string write(const testing::TempDir& dir, const std::string& name, const io::Session& base, const io::Session* pred,
                   view::ViewClip* clip_out = nullptr) {
   view::ViewPage page;
   page.title = name;
@@ -43,8 +43,8 @@ std::string write(const testing::TempDir& dir, const std::string& name, const Se
 TEST(ViewBrowser, SessionWithPredictions) {
   FT_REQUIRE_CHROMIUM();
   testing::TempDir dir;
-  const Session s = testing::demo_session();
-  const Session p = testing::demo_prediction(s);
+  const io::Session s = testing::demo_session();
+  const io::Session p = testing::demo_prediction(s);
   view::ViewClip clip;
   const std::string html = write(dir, "demo", s, &p, &clip);
   const int B = clip.num_bones(), M = clip.num_markers();
@@ -136,8 +136,8 @@ TEST(ViewBrowser, PartialInputShowsWhatItHas) {
     EXPECT_EQ(r["eval"][1], 120);
   }
   {  // a marker-only model's output: filled markers and its wrist frame, no predicted skeleton
-    const Session s = testing::demo_session(120);
-    const Session p = testing::demo_prediction(s, true);
+    const io::Session s = testing::demo_session(120);
+    const io::Session p = testing::demo_prediction(s, true);
     const json r = testing::check_page(write(dir, "markeronly", s, &p), evals({v + ".counts()", v + ".sources()"}));
     testing::expect_healthy(r);
     EXPECT_EQ(r["eval"][0]["wrist_frames"], 4);
@@ -163,13 +163,13 @@ TEST(ViewBrowser, DamagedPageOrNoWebGlIsAOneLineMessage) {
     EXPECT_THAT(r["eval"][1].get<std::string>(), HasSubstr("frame 8 / 120"));
   }
   {  // a damaged data element (a file cut or edited): a message on the page, no exception
-    std::string text = read_text_file(html);
+    std::string text = core::read_text_file(html);
     const size_t at = text.find("data-enc=\"i16-delta-shuffle-gzip\"");
     ASSERT_NE(at, std::string::npos);
     const size_t open = text.find('>', at) + 1;
     text.replace(open, 40, std::string(40, 'A'));
     const std::string damaged = dir.file("damaged.html");
-    write_text_file_atomic(damaged, text);
+    core::write_text_file_atomic(damaged, text);
     const json r = testing::check_page(damaged);
     EXPECT_TRUE(r.value("ready", false)) << r.dump();
     EXPECT_TRUE(r["problems"].empty()) << r.dump();

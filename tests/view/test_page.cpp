@@ -93,7 +93,7 @@ TEST(ViewPage, WritesAtomicallyAndSays) {
   EXPECT_EQ(s.frames, 120);
   EXPECT_NEAR(s.minutes, 2.0 / 60.0, 1e-9);
   EXPECT_GT(s.data_bytes, 1000);
-  EXPECT_EQ(int64_t(read_text_file(dir.file("v.html")).size()), s.bytes);
+  EXPECT_EQ(int64_t(core::read_text_file(dir.file("v.html")).size()), s.bytes);
 }
 
 TEST(ViewPage, MissingThreeJsIsOneLine) {

@@ -37,7 +37,7 @@ std::string all_notes(const ViewClip& c) {
 }
 
 TEST(ViewScene, SkeletonsAreTheHandModelsKinematics) {
-  const Session s = demo_session();
+  const io::Session s = demo_session();
   const ViewClip c = view::clip_from_session(s, nullptr, "demo");
   ASSERT_EQ(c.num_frames(), s.num_frames);
   EXPECT_EQ(c.stride, 1);
@@ -45,13 +45,13 @@ TEST(ViewScene, SkeletonsAreTheHandModelsKinematics) {
   EXPECT_EQ(c.sources[0].name, "truth");
   EXPECT_EQ(c.sources[1].name, "fused");
   EXPECT_EQ(c.sources[2].name, "glove-only");
-  const HandModel& hand = reference_hand();
+  const hand::HandModel& hand = reference_hand();
   ASSERT_EQ(c.num_bones(), hand.num_bones());
-  HandData d = hand.make_data();
+  hand::HandData d = hand.make_data();
   std::vector<double> q(size_t(hand.num_dofs()));
   for (int64_t t : {0, 37, 199}) {
     for (int k = 0; k < hand.num_dofs(); ++k) q[size_t(k)] = s.truth_angles[size_t(t) * s.num_joints() + k];
-    hand.forward_kinematics(pose_from_array7(&s.truth_X_WH[size_t(t) * 7]), q.data(), &d);
+    hand.forward_kinematics(core::pose_from_array7(&s.truth_X_WH[size_t(t) * 7]), q.data(), &d);
     for (int b = 0; b < hand.num_bones(); ++b)
       for (int k = 0; k < 3; ++k)
         EXPECT_NEAR(joint(c, "truth", t, hand.bones()[size_t(b)].name)[k], d.X_WB[size_t(b)].translation()[k], 1e-6);
@@ -68,7 +68,7 @@ TEST(ViewScene, SkeletonsAreTheHandModelsKinematics) {
 }
 
 TEST(ViewScene, MarkerFlagsAndFilledMarkers) {
-  const Session s = demo_session();
+  const io::Session s = demo_session();
   const int lmif = int(std::find(s.marker_names.begin(), s.marker_names.end(), "LMIF") - s.marker_names.begin());
   const int linf = int(std::find(s.marker_names.begin(), s.marker_names.end(), "LINF") - s.marker_names.begin());
   const int M = s.num_markers();
@@ -79,7 +79,7 @@ TEST(ViewScene, MarkerFlagsAndFilledMarkers) {
     EXPECT_TRUE(std::isnan(c.p_W[(size_t(60) * M + lmif) * 3]));
     EXPECT_EQ(c.marker_flags[size_t(120) * M + linf], view::kSeen);
   }
-  const Session p = demo_prediction(s);
+  const io::Session p = demo_prediction(s);
   const ViewClip c = view::clip_from_session(s, &p, "demo");
   ASSERT_EQ(c.filled_p_W.size(), c.p_W.size());
   // Hidden from the tracker though recorded: the recording and the estimate 1 cm beside it.
@@ -92,7 +92,7 @@ TEST(ViewScene, MarkerFlagsAndFilledMarkers) {
   EXPECT_EQ(c.marker_flags[size_t(10) * M + linf], view::kSeen);
   const view::ErrorSeries* e = series(c, "filled markers vs recorded (RMS over hidden)");
   ASSERT_NE(e, nullptr);
-  EXPECT_NEAR(e->values[120], testing::kFillOffset * kCmPerM, 1e-4);
+  EXPECT_NEAR(e->values[120], testing::kFillOffset * core::kCmPerM, 1e-4);
   EXPECT_TRUE(std::isnan(e->values[60]));  // LMIF was not recorded: nothing to compare with
 
   // A track output alone: its filled markers are estimates, not recordings.
@@ -103,15 +103,15 @@ TEST(ViewScene, MarkerFlagsAndFilledMarkers) {
 }
 
 TEST(ViewScene, ErrorSeriesAgainstTheTruth) {
-  const Session s = demo_session();
-  const Session p = demo_prediction(s);
+  const io::Session s = demo_session();
+  const io::Session p = demo_prediction(s);
   const ViewClip c = view::clip_from_session(s, &p, "demo");
   EXPECT_EQ(c.source_index("predicted"), 3);
   const view::ErrorSeries* pred = series(c, "predicted vs truth: joint angles (RMS)");
   const view::ErrorSeries* fused = series(c, "fused vs truth: joint angles (RMS)");
   ASSERT_TRUE(pred && fused);
-  EXPECT_NEAR(pred->values[77], testing::kPredOffset * kDegPerRad, 1e-3);
-  EXPECT_NEAR(fused->values[77], testing::kFusedOffset * kDegPerRad, 1e-3);
+  EXPECT_NEAR(pred->values[77], testing::kPredOffset * core::kDegPerRad, 1e-3);
+  EXPECT_NEAR(fused->values[77], testing::kFusedOffset * core::kDegPerRad, 1e-3);
   EXPECT_TRUE(std::isnan(fused->values[11]));
   EXPECT_EQ(pred->unit, "deg");
   // The page opens on the prediction's joint error.
@@ -126,8 +126,8 @@ TEST(ViewScene, ErrorSeriesAgainstTheTruth) {
 }
 
 TEST(ViewScene, DecimationKeepsEveryNthFrameAndTheLargestError) {
-  const Session s = demo_session();
-  Session p = demo_prediction(s);
+  const io::Session s = demo_session();
+  io::Session p = demo_prediction(s);
   const int J = s.num_joints();
   p.pred_angles[size_t(121) * J + 4] += 1.0f;  // a spike on a frame decimation drops
   view::ClipOptions o;
@@ -141,14 +141,14 @@ TEST(ViewScene, DecimationKeepsEveryNthFrameAndTheLargestError) {
                                                                                   size_t(c.bone_index("index_tip"))) * 3],
               1e-7);
   const double d = testing::kPredOffset;
-  const double spike = std::sqrt(((J - 1) * d * d + (d + 1.0) * (d + 1.0)) / J) * kDegPerRad;
+  const double spike = std::sqrt(((J - 1) * d * d + (d + 1.0) * (d + 1.0)) / J) * core::kDegPerRad;
   EXPECT_NEAR(series(c, "predicted vs truth: joint angles (RMS)")->values[40], spike, 1e-3);
-  EXPECT_NEAR(series(c, "predicted vs truth: joint angles (RMS)")->values[39], d * kDegPerRad, 1e-3);
+  EXPECT_NEAR(series(c, "predicted vs truth: joint angles (RMS)")->values[39], d * core::kDegPerRad, 1e-3);
   EXPECT_THAT(all_notes(c), HasSubstr("1 frame in 3 of 240"));
 }
 
 TEST(ViewScene, TimeRange) {
-  const Session s = demo_session();
+  const io::Session s = demo_session();
   view::ClipOptions o;
   o.start_s = 1.0;
   o.end_s = 2.0;
@@ -165,7 +165,7 @@ TEST(ViewScene, TimeRange) {
 
 TEST(ViewScene, WhatIsMissingIsSaid) {
   // Markers only: no skeleton source, a note; the clip still has its markers.
-  const Session bare = demo_session(120, false, false, false);
+  const io::Session bare = demo_session(120, false, false, false);
   const ViewClip c = view::clip_from_session(bare, nullptr, "bare");
   EXPECT_TRUE(c.sources.empty());
   EXPECT_TRUE(c.series.empty());
@@ -173,8 +173,8 @@ TEST(ViewScene, WhatIsMissingIsSaid) {
   EXPECT_EQ(c.marker_flags[0], view::kSeen);
 
   // A marker-only model's output: the wrist frame, no skeleton.
-  const Session s = demo_session(120);
-  const Session p = demo_prediction(s, true);
+  const io::Session s = demo_session(120);
+  const io::Session p = demo_prediction(s, true);
   const ViewClip m = view::clip_from_session(s, &p, "demo");
   const int pi = m.source_index("predicted");
   ASSERT_GE(pi, 0);
@@ -184,7 +184,7 @@ TEST(ViewScene, WhatIsMissingIsSaid) {
   EXPECT_EQ(m.series[size_t(m.default_series)].source, "markers");
 
   // No hand model stored: wrist frames only.
-  Session nomodel = s;
+  io::Session nomodel = s;
   nomodel.hand_model.clear();
   const ViewClip n = view::clip_from_session(nomodel, nullptr, "nomodel");
   EXPECT_TRUE(n.bone_names.empty());
@@ -194,9 +194,9 @@ TEST(ViewScene, WhatIsMissingIsSaid) {
 }
 
 TEST(ViewScene, APredictionMustBeOfTheSameRecording) {
-  const Session s = demo_session(120);
-  Session p = demo_prediction(s);
-  Session shorter = slice_session_time(p, 0.0, 1.0);
+  const io::Session s = demo_session(120);
+  io::Session p = demo_prediction(s);
+  io::Session shorter = io::slice_session_time(p, 0.0, 1.0);
   EXPECT_THAT(testing::error_of([&] { view::clip_from_session(s, &shorter, "demo"); }),
               HasSubstr("not a track output of this recording"));
   for (auto& t : p.time) t += 0.5;

@@ -18,13 +18,13 @@ inline bool demo_hidden(int64_t t, int m) {
   return reference_hand().marker_names()[size_t(m)] == "LMIF" && t >= 50 && t < 80;
 }
 
-inline Session demo_session(int64_t frames = 240, bool truth = true, bool glove = true, bool fused = true) {
-  const HandModel& hand = reference_hand();
+inline io::Session demo_session(int64_t frames = 240, bool truth = true, bool glove = true, bool fused = true) {
+  const hand::HandModel& hand = reference_hand();
   KinematicSessionOptions o;
   o.frames = frames;
   o.truth = truth;
   o.glove = glove;
-  Session s = make_kinematic_session(
+  io::Session s = make_kinematic_session(
       hand, o,
       [&](double t, double* q) {
         for (int k = 0; k < hand.num_dofs(); ++k) q[k] = 0.25 + 0.2 * std::sin(1.3 * t + 0.7 * k);
@@ -52,8 +52,8 @@ inline Session demo_session(int64_t frames = 240, bool truth = true, bool glove 
 }
 
 // A track output of `base` (which must have truth): joint_names empty = a marker-only model.
-inline Session demo_prediction(const Session& base, bool marker_only = false) {
-  Session p;
+inline io::Session demo_prediction(const io::Session& base, bool marker_only = false) {
+  io::Session p;
   p.subject = base.subject;
   p.session = base.session;
   p.hand = base.hand;
@@ -74,7 +74,7 @@ inline Session demo_prediction(const Session& base, bool marker_only = false) {
     p.pred_angles = base.truth_angles;
     for (auto& a : p.pred_angles) a += float(kPredOffset);
   }
-  HandData d = reference_hand().make_data();
+  hand::HandData d = reference_hand().make_data();
   std::vector<double> q(size_t(reference_hand().num_dofs()));
   for (int64_t t = 0; t < T; ++t) {
     for (int m = 0; m < M; ++m) {
@@ -88,7 +88,7 @@ inline Session demo_prediction(const Session& base, bool marker_only = false) {
         for (int k = 0; k < 3; ++k) p.markers_p_W[3 * i + k] = base.markers_p_W[3 * i + k] + (k == 0 ? float(kFillOffset) : 0.f);
       } else {  // not recorded: filled where the true hand puts it
         for (int k = 0; k < reference_hand().num_dofs(); ++k) q[size_t(k)] = base.truth_angles[size_t(t) * base.num_joints() + k];
-        reference_hand().forward_kinematics(pose_from_array7(&base.truth_X_WH[size_t(t) * 7]), q.data(), &d);
+        reference_hand().forward_kinematics(core::pose_from_array7(&base.truth_X_WH[size_t(t) * 7]), q.data(), &d);
         p.pred_filled[i] = 1;
         for (int k = 0; k < 3; ++k) p.markers_p_W[3 * i + k] = float(d.p_WM(k, m));
       }

@@ -31,19 +31,19 @@ constexpr int kMaxWindows = 400;   // per source, evenly spread
 // Session files of a folder: its manifest's (of the split), else every .h5 in it.
 std::vector<std::string> folder_sessions(const std::string& dir, const std::string& split) {
   std::vector<std::string> files;
-  if (path_exists((fs::path(dir) / "manifest.toml").string())) {
-    const Manifest m = read_manifest(dir);
-    for (const ManifestEntry& e : m.sessions)
+  if (core::path_exists((fs::path(dir) / "manifest.toml").string())) {
+    const io::Manifest m = io::read_manifest(dir);
+    for (const io::ManifestEntry& e : m.sessions)
       if (split == "all" || e.split == split) files.push_back(e.path);
     if (files.empty())
-      throw InputError(m.path, "no session in split '" + split + "'");
+      throw core::InputError(m.path, "no session in split '" + split + "'");
     return files;
   }
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec))
     if (e.path().extension() == ".h5") files.push_back(e.path().string());
   std::sort(files.begin(), files.end());
-  if (files.empty()) throw InputError(dir, "no manifest.toml and no .h5 session files in the folder");
+  if (files.empty()) throw core::InputError(dir, "no manifest.toml and no .h5 session files in the folder");
   return files;
 }
 
@@ -150,7 +150,7 @@ double MotionSource::duration_s() const {
 
 void MotionStatsOptions::validate() const {
   auto fail = [](const std::string& field, const std::string& value, const std::string& rule) {
-    throw InputError("motion stats", field + " = " + value + ": " + rule);
+    throw core::InputError("motion stats", field + " = " + value + ": " + rule);
   };
   if (angles != "auto" && angles != "truth" && angles != "fused")
     fail("angles", angles, "must be auto, truth or fused");
@@ -169,21 +169,21 @@ MotionSource load_motion_source(const std::string& path, const MotionStatsOption
   MotionSource src;
   src.path = path;
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path, "no such file or folder");
+  if (!fs::exists(path, ec)) throw core::InputError(path, "no such file or folder");
   const std::vector<std::string> files =
       fs::is_directory(path, ec) ? folder_sessions(path, o.split) : std::vector<std::string>{path};
-  SessionReadOptions ro;
+  io::SessionReadOptions ro;
   ro.markers = false;
   ro.imu = false;
   ro.pred = false;
   // A single motion file (fingertrack-motion): its angles as one clip.
   if (files.size() == 1 && !fs::is_directory(path, ec)) {
     bool is_motion = false;
-    MotionClip clip;
+    io::MotionClip clip;
     try {
-      clip = read_motion_file(path);
+      clip = io::read_motion_file(path);
       is_motion = true;
-    } catch (const InputError&) {
+    } catch (const core::InputError&) {
       // Not a motion file: read as a session below (whose error names what is wrong).
     }
     if (is_motion) {
@@ -192,30 +192,30 @@ MotionSource load_motion_source(const std::string& path, const MotionStatsOption
       add_runs(fs::path(path).filename().string(), clip.fps, clip.num_joints(), clip.angles, nullptr,
                o.min_clip_frames, &src.clips);
       if (src.clips.empty())
-        throw InputError(path, "no run of at least " + std::to_string(o.min_clip_frames) + " frames");
+        throw core::InputError(path, "no run of at least " + std::to_string(o.min_clip_frames) + " frames");
       return src;
     }
   }
   for (const std::string& f : files) {
-    const Session s = read_session(f, ro);
+    const io::Session s = io::read_session(f, ro);
     if (src.angles.empty()) {
       src.angles = o.angles != "auto" ? o.angles : s.has_truth() ? "truth" : "fused";
       src.joint_names = s.joint_names;
     }
     if (s.joint_names != src.joint_names)
-      throw InputError(f, "joint names differ from the first session of " + path + " (" +
+      throw core::InputError(f, "joint names differ from the first session of " + path + " (" +
                               std::to_string(s.joint_names.size()) + " vs " +
                               std::to_string(src.joint_names.size()) + " angles)");
     const bool truth = src.angles == "truth";
     if (truth ? !s.has_truth() : !s.has_fused())
-      throw InputError(f, std::string("has no ") + (truth ? "/truth/angles" : "/fused/angles") +
+      throw core::InputError(f, std::string("has no ") + (truth ? "/truth/angles" : "/fused/angles") +
                               (o.angles == "auto" ? " (as the first session of the source)" : ""));
     const std::string name = fs::path(f).filename().string();
     add_runs(name, s.fps, s.num_joints(), truth ? s.truth_angles : s.fused_angles,
              truth ? nullptr : &s.fused_valid, o.min_clip_frames, &src.clips);
   }
   if (src.clips.empty())
-    throw InputError(path, "no run of at least " + std::to_string(o.min_clip_frames) +
+    throw core::InputError(path, "no run of at least " + std::to_string(o.min_clip_frames) +
                                " usable frames (finite" + (src.angles == "fused" ? ", valid" : "") +
                                " angles)");
   // Long sources: every clip keeps the same share from its start (an even spread).
@@ -377,10 +377,10 @@ void velocity_spectra(const MotionSource& src, MotionStats* out) {
       tb.cosv.resize(size_t(N * (N / 2 + 1)));
       tb.sinv.resize(tb.cosv.size());
       for (int t = 0; t < N; ++t) {
-        tb.hann[size_t(t)] = 0.5 - 0.5 * std::cos(2.0 * kPi * t / (N - 1));
+        tb.hann[size_t(t)] = 0.5 - 0.5 * std::cos(2.0 * core::kPi * t / (N - 1));
         for (int k = 0; k <= N / 2; ++k) {
-          tb.cosv[size_t(k * N + t)] = std::cos(2.0 * kPi * k * t / N);
-          tb.sinv[size_t(k * N + t)] = std::sin(2.0 * kPi * k * t / N);
+          tb.cosv[size_t(k * N + t)] = std::cos(2.0 * core::kPi * k * t / N);
+          tb.sinv[size_t(k * N + t)] = std::sin(2.0 * core::kPi * k * t / N);
         }
       }
     }
@@ -510,7 +510,7 @@ MotionComparison compare_motion(const MotionStats& a, const MotionStats& b,
   for (const std::string& n : b.joint_names)
     if (find_dof(a.joint_names, n) < 0) c.only_b.push_back(n);
   if (idx.empty())
-    throw InputError(b.source, "shares no joint name with " + a.source + " (first: '" +
+    throw core::InputError(b.source, "shares no joint name with " + a.source + " (first: '" +
                                    (b.joint_names.empty() ? "" : b.joint_names[0]) + "' vs '" +
                                    (a.joint_names.empty() ? "" : a.joint_names[0]) + "')");
   const int n = int(idx.size());
@@ -521,12 +521,12 @@ MotionComparison compare_motion(const MotionStats& a, const MotionStats& b,
     const DofStats& db = b.dofs[size_t(idx[size_t(i)].second)];
     DofDistance d;
     d.name = da.name;
-    d.w1_deg = w1(da.quantiles, db.quantiles) * kDegPerRad;
-    d.speed_w1_deg_s = w1(da.speed_quantiles, db.speed_quantiles) * kDegPerRad;
+    d.w1_deg = w1(da.quantiles, db.quantiles) * core::kDegPerRad;
+    d.speed_w1_deg_s = w1(da.speed_quantiles, db.speed_quantiles) * core::kDegPerRad;
     double tv = 0.0;
     for (int k = 0; k < kSpectrumBands; ++k) tv += std::abs(da.spectrum[k] - db.spectrum[k]);
     d.spectrum_tv = 0.5 * tv;
-    d.mean_diff_deg = (db.mean - da.mean) * kDegPerRad;
+    d.mean_diff_deg = (db.mean - da.mean) * core::kDegPerRad;
     d.std_ratio = da.std > 1e-12 ? db.std / da.std : 0.0;
     sum_w += d.w1_deg;
     sum_tv += d.spectrum_tv;
@@ -548,7 +548,7 @@ MotionComparison compare_motion(const MotionStats& a, const MotionStats& b,
   }
   c.pca90_a = a.pcs_for_90;
   c.pca90_b = b.pcs_for_90;
-  const double limit = o.coverage_deg * kRadPerDeg;
+  const double limit = o.coverage_deg * core::kRadPerDeg;
   c.coverage_a_by_b = coverage(a, b, idx, limit);
   std::vector<std::pair<int, int>> rev;
   for (const auto& [i, k] : idx) rev.push_back({k, i});
@@ -573,14 +573,14 @@ std::string motion_stats_json(const MotionStatsReport& r) {
     for (const DofStats& d : s.dofs) {
       ordered_json e;
       e["name"] = d.name;
-      e["mean_deg"] = d.mean * kDegPerRad;
-      e["std_deg"] = d.std * kDegPerRad;
-      e["min_deg"] = d.min * kDegPerRad;
-      e["p05_deg"] = d.p05 * kDegPerRad;
-      e["p50_deg"] = d.p50 * kDegPerRad;
-      e["p95_deg"] = d.p95 * kDegPerRad;
-      e["max_deg"] = d.max * kDegPerRad;
-      e["speed_rms_deg_s"] = d.speed_rms * kDegPerRad;
+      e["mean_deg"] = d.mean * core::kDegPerRad;
+      e["std_deg"] = d.std * core::kDegPerRad;
+      e["min_deg"] = d.min * core::kDegPerRad;
+      e["p05_deg"] = d.p05 * core::kDegPerRad;
+      e["p50_deg"] = d.p50 * core::kDegPerRad;
+      e["p95_deg"] = d.p95 * core::kDegPerRad;
+      e["max_deg"] = d.max * core::kDegPerRad;
+      e["speed_rms_deg_s"] = d.speed_rms * core::kDegPerRad;
       e["spectrum_band_share"] = std::vector<double>(d.spectrum, d.spectrum + kSpectrumBands);
       e["spectrum_centroid_hz"] = d.spectrum_centroid_hz;
       o["dofs"].push_back(e);
@@ -630,9 +630,9 @@ std::string dofs_csv(const MotionStatsReport& r) {
   o << "\n";
   for (size_t k = 0; k < r.stats.size(); ++k)
     for (const DofStats& d : r.stats[k].dofs) {
-      o << char('A' + k) << "," << d.name << "," << d.mean * kDegPerRad << "," << d.std * kDegPerRad
-        << "," << d.p05 * kDegPerRad << "," << d.p50 * kDegPerRad << "," << d.p95 * kDegPerRad << ","
-        << d.speed_rms * kDegPerRad << "," << d.spectrum_centroid_hz;
+      o << char('A' + k) << "," << d.name << "," << d.mean * core::kDegPerRad << "," << d.std * core::kDegPerRad
+        << "," << d.p05 * core::kDegPerRad << "," << d.p50 * core::kDegPerRad << "," << d.p95 * core::kDegPerRad << ","
+        << d.speed_rms * core::kDegPerRad << "," << d.spectrum_centroid_hz;
       for (int b = 0; b < kSpectrumBands; ++b) o << "," << d.spectrum[b];
       o << "\n";
     }
@@ -648,7 +648,7 @@ std::string quantiles_csv(const MotionStatsReport& r) {
     for (const DofStats& d : r.stats[k].dofs)
       for (int kind = 0; kind < 2; ++kind) {
         o << char('A' + k) << "," << d.name << "," << (kind == 0 ? "angle_deg" : "speed_deg_s");
-        for (float q : kind == 0 ? d.quantiles : d.speed_quantiles) o << "," << q * kDegPerRad;
+        for (float q : kind == 0 ? d.quantiles : d.speed_quantiles) o << "," << q * core::kDegPerRad;
         o << "\n";
       }
   return o.str();
@@ -667,7 +667,7 @@ std::string correlation_csv(const MotionStats& s) {
   return o.str();
 }
 
-std::string default_plot_script() { return data_file("scripts/plot_motion_stats.py"); }
+std::string default_plot_script() { return core::data_file("scripts/plot_motion_stats.py"); }
 
 }  // namespace
 
@@ -675,7 +675,7 @@ MotionStatsReport run_motion_stats(const MotionStatsRun& run) {
   FT_CHECK_INPUT(run.inputs.size() == 1 || run.inputs.size() == 2, "motion stats",
                  "needs one or two sources, not ", run.inputs.size());
   run.options.validate();
-  if (!run.out_dir.empty()) prepare_output_dir(run.out_dir, run.force);
+  if (!run.out_dir.empty()) core::prepare_output_dir(run.out_dir, run.force);
   MotionStatsReport r;
   for (const std::string& in : run.inputs)
     r.stats.push_back(motion_stats(load_motion_source(in, run.options), run.options));
@@ -685,7 +685,7 @@ MotionStatsReport run_motion_stats(const MotionStatsRun& run) {
   }
   if (run.out_dir.empty()) return r;
   auto put = [&](const std::string& name, const std::string& text) {
-    write_text_file_atomic((fs::path(run.out_dir) / name).string(), text);
+    core::write_text_file_atomic((fs::path(run.out_dir) / name).string(), text);
     r.files.push_back(name);
   };
   put("dofs.csv", dofs_csv(r));
@@ -694,14 +694,14 @@ MotionStatsReport run_motion_stats(const MotionStatsRun& run) {
     put(std::string("correlation_") + char('A' + k) + ".csv", correlation_csv(r.stats[k]));
   if (run.figures) {
     const std::string script = run.plot_script.empty() ? default_plot_script() : run.plot_script;
-    const PlotRun plot =
-        run_plot_script(run.python, script, {run.out_dir}, (fs::path(run.out_dir) / "figures").string());
+    const core::PlotRun plot =
+        core::run_plot_script(run.python, script, {run.out_dir}, (fs::path(run.out_dir) / "figures").string());
     if (!plot.ok) r.notes.push_back("figures not drawn: " + plot.problem);
     for (const std::string& f : plot.figures) r.files.push_back("figures/" + f);
-    for (const std::string& n : r.notes) log_warn("motion stats: ", n);
+    for (const std::string& n : r.notes) core::log_warn("motion stats: ", n);
   }
   r.files.push_back("stats.json");
-  write_text_file_atomic((fs::path(run.out_dir) / "stats.json").string(), motion_stats_json(r));
+  core::write_text_file_atomic((fs::path(run.out_dir) / "stats.json").string(), motion_stats_json(r));
   return r;
 }
 
@@ -738,9 +738,9 @@ std::string format_motion_stats(const MotionStatsReport& r) {
     o << "\nper DoF              mean deg  std deg  p05..p95 deg     speed rms deg/s  centroid Hz\n";
     for (const DofStats& d : s.dofs)
       o << "  " << std::left << std::setw(18) << d.name << std::right << std::setw(9)
-        << fmt(d.mean * kDegPerRad, 1) << std::setw(9) << fmt(d.std * kDegPerRad, 1) << std::setw(9)
-        << fmt(d.p05 * kDegPerRad, 1) << ".." << std::left << std::setw(8) << fmt(d.p95 * kDegPerRad, 1)
-        << std::right << std::setw(14) << fmt(d.speed_rms * kDegPerRad, 1) << std::setw(13)
+        << fmt(d.mean * core::kDegPerRad, 1) << std::setw(9) << fmt(d.std * core::kDegPerRad, 1) << std::setw(9)
+        << fmt(d.p05 * core::kDegPerRad, 1) << ".." << std::left << std::setw(8) << fmt(d.p95 * core::kDegPerRad, 1)
+        << std::right << std::setw(14) << fmt(d.speed_rms * core::kDegPerRad, 1) << std::setw(13)
         << fmt(d.spectrum_centroid_hz) << "\n";
     o << "\ncorrelations\n";
     for (const NamedCorrelation& p : s.pairs)

@@ -7,7 +7,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 const char* to_string(AlignStatus status) {
   switch (status) {
@@ -194,4 +194,4 @@ Alignment align_points(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& dst,
   return out;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -3,7 +3,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 namespace fs = std::filesystem;
 
@@ -23,4 +23,4 @@ std::string data_dir() {
 
 std::string data_file(const std::string& relative) { return data_dir() + "/" + relative; }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-namespace fingertrack::detail {
+namespace fingertrack::core::detail {
 
 void throw_internal(const char* expr, const char* file, int line, const std::string& msg) {
   std::ostringstream os;
@@ -10,9 +10,9 @@ void throw_internal(const char* expr, const char* file, int line, const std::str
   throw InternalError(os.str());
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::core::detail
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 std::string one_line_message(const std::string& message) {
   const size_t nl = message.find('\n');
@@ -37,4 +37,4 @@ std::string one_line_message(const std::string& message) {
   return out;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

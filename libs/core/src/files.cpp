@@ -12,7 +12,7 @@
 
 namespace fs = std::filesystem;
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 AtomicOutput::AtomicOutput(std::string final_path) : final_path_(std::move(final_path)) {
   const fs::path p(final_path_);
@@ -94,4 +94,4 @@ bool path_exists(const std::string& path) {
   return fs::exists(path, ec);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

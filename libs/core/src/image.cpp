@@ -6,7 +6,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 // 5x7 font for ASCII 32..126: five column bytes per glyph, bit 0 the top row (the classic
@@ -201,4 +201,4 @@ void write_png(const std::string& path, const Image& image) {
   write_text_file_atomic(path, std::string(bytes.begin(), bytes.end()));
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

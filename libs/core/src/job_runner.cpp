@@ -4,7 +4,7 @@
 #include <thread>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 void JobContext::add_progress(int64_t n) {
   if (!progress_) return;
@@ -73,4 +73,4 @@ void run_jobs(int64_t n, const JobOptions& options,
   if (state.error) std::rethrow_exception(state.error);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

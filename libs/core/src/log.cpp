@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <mutex>
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 std::atomic<int>& level_storage() {
   static std::atomic<int> level{int(LogLevel::kInfo)};
@@ -26,4 +26,4 @@ void log_message(LogLevel level, const std::string& message) {
   std::fflush(stderr);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -11,7 +11,7 @@
 
 extern char** environ;
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 int run_program(const std::vector<std::string>& args, std::string* output) {
   if (args.empty()) return -1;
@@ -87,4 +87,4 @@ PlotRun run_plot_script(const std::string& python, const std::string& script,
   return r;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

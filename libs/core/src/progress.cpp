@@ -5,7 +5,7 @@
 #include <chrono>
 #include <cmath>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 Progress::Progress(std::string label, int64_t total, Options options, std::FILE* out)
     : label_(std::move(label)), total_(total), options_(std::move(options)), out_(out) {
@@ -80,4 +80,4 @@ void Progress::print(bool final_line) {
   std::fflush(out_);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -7,7 +7,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/units.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 std::array<int, 3> euler_axes(EulerOrder order) {
   switch (order) {
@@ -99,4 +99,4 @@ double rotation_angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterni
   return 2.0 * std::acos(std::min(1.0, d));
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

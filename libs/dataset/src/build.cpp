@@ -92,8 +92,8 @@ BuildSummary build_dataset(const Recipe& input_recipe, const BuildOptions& bo) {
     try {
       fusion::finish_fusion(&w.session, w.input, *w.model, recipe.fusion, w.spec.name, w.calibration, &w.summary);
       fusion::write_fused_session(out, w.session, &w.summary);
-    } catch (const InputError& e) {
-      throw InputError(w.spec.where, "take '" + w.spec.name + "': " + e.what());
+    } catch (const core::InputError& e) {
+      throw core::InputError(w.spec.where, "take '" + w.spec.name + "': " + e.what());
     }
     w.seconds += seconds_since(c0);
     w.state.key = w.key;
@@ -102,7 +102,7 @@ BuildSummary build_dataset(const Recipe& input_recipe, const BuildOptions& bo) {
     w.state.valid_frames = w.summary.valid_frames;
     w.state.seconds = w.seconds;
     detail::write_state(detail::state_path(bo.out_dir, w.spec.name), w.state);  // last: the take is done
-    log_info("take '", w.spec.name, "': ", w.summary.frames, " frames, ", w.summary.valid_frames, " valid, ", w.seconds, " s");
+    core::log_info("take '", w.spec.name, "': ", w.summary.frames, " frames, ", w.summary.valid_frames, " valid, ", w.seconds, " s");
   });
 
   std::set<std::string> names;
@@ -129,7 +129,7 @@ BuildSummary build_dataset(const Recipe& input_recipe, const BuildOptions& bo) {
     remove_stale(bo.out_dir, names);
     // A rebuild that changed nothing leaves manifest and card as they are.
     const bool same = sum.built == 0 && manifest_matches(recipe, takes, bo.out_dir) &&
-                      (!bo.card || path_exists((fs::path(bo.out_dir) / "card.json").string()));
+                      (!bo.card || core::path_exists((fs::path(bo.out_dir) / "card.json").string()));
     if (same) {
       sum.manifest_path = (fs::path(bo.out_dir) / "manifest.toml").string();
       sum.finalized = true;

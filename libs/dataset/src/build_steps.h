@@ -40,8 +40,8 @@ struct Work {
   bool mine = false, todo = false;
   bool source = false;  // its frames calibrate its subject (always with "subject")
   // Filled when loaded.
-  std::unique_ptr<HandModel> model;
-  Session session;
+  std::unique_ptr<hand::HandModel> model;
+  io::Session session;
   std::unique_ptr<fusion::ImportResult> imported;  // a recorded take's import (its session moved out)
   fusion::FusionInput input;
   fusion::FusionSummary summary;

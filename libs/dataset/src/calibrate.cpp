@@ -37,7 +37,7 @@ std::vector<CalibrationGroup> calibration_groups(const Recipe& recipe, const std
     std::vector<Work*> train, held_out;
     for (Work* w : g.sources) (w->spec.split == "train" ? train : held_out).push_back(w);
     if (!train.empty() && !held_out.empty())
-      log_warn("dataset build: subject '", s, "' is calibrated over its train take(s) ", take_list(train, false),
+      core::log_warn("dataset build: subject '", s, "' is calibrated over its train take(s) ", take_list(train, false),
                " and held-out take(s) ", take_list(held_out, true),
                ", whose frames then shape the train takes' ground truth; calibration = \"subject-train\" calibrates "
                "on the train takes only");
@@ -65,8 +65,8 @@ double calibrate_group(const Recipe& recipe, const CalibrationGroup& g) {
   std::vector<fusion::CalibrationResult> res;
   try {
     res = fusion::calibrate_takes(inputs, *first.model, recipe.fusion);
-  } catch (const InputError& e) {
-    throw InputError(first.spec.where, "calibration of subject '" + first.spec.subject + "': " + e.what());
+  } catch (const core::InputError& e) {
+    throw core::InputError(first.spec.where, "calibration of subject '" + first.spec.subject + "': " + e.what());
   }
   for (Work* w : g.applied) {  // the geometry and scales, none of the source takes' frames
     w->calibration = res.front();
@@ -74,7 +74,7 @@ double calibrate_group(const Recipe& recipe, const CalibrationGroup& g) {
     w->calibration.message += " (from the subject's train takes " + take_list(g.sources, false) + ")";
   }
   for (size_t i = 0; i < g.sources.size(); ++i) g.sources[i]->calibration = std::move(res[i]);
-  log_info("calibrated ",
+  core::log_info("calibrated ",
            recipe.calibration == CalibrationScope::kTake ? "take '" + first.spec.name + "'" : "subject '" + first.spec.subject + "'",
            " over ", g.sources.size(), " take(s)", g.applied.empty() ? "" : ", applied to " + take_list(g.applied, true),
            ": ", first.calibration.message);

@@ -39,16 +39,16 @@ struct Accum {
 
 }  // namespace
 
-DatasetCard compute_card(const Manifest& manifest) {
-  check_manifest_sessions(manifest);
+DatasetCard compute_card(const io::Manifest& manifest) {
+  io::check_manifest_sessions(manifest);
   DatasetCard card;
   card.name = manifest.name;
   std::map<std::string, Accum> acc;
-  SessionReadOptions ro;
+  io::SessionReadOptions ro;
   ro.imu = false;
   ro.pred = false;
-  for (const ManifestEntry& e : manifest.sessions) {
-    const Session s = read_entry_session(e, ro);
+  for (const io::ManifestEntry& e : manifest.sessions) {
+    const io::Session s = io::read_entry_session(e, ro);
     Accum& a = acc[e.split];
     a.card.split = e.split;
     const int M = s.num_markers();
@@ -62,7 +62,7 @@ DatasetCard compute_card(const Manifest& manifest) {
     a.card.frames += s.num_frames;
     a.card.duration_s += s.num_frames / s.fps;
     a.subjects.insert(s.subject);
-    const OcclusionStats st = compute_occlusion_stats(s);
+    const io::OcclusionStats st = io::compute_occlusion_stats(s);
     for (int m = 0; m < M; ++m) a.missing[size_t(m)] += st.markers[size_t(m)].missing_frames;
     for (size_t i = 0; i < st.events.size(); ++i) a.gaps[size_t(st.events[i].marker)].push_back(st.event_durations_s[i]);
     for (size_t k = 0; k < st.occluded_at_once.size() && k < a.card.hidden_at_once.size(); ++k)
@@ -75,15 +75,15 @@ DatasetCard compute_card(const Manifest& manifest) {
     }
     if (a.angles.empty()) {
       a.angles.assign(size_t(J), {});
-      const HandModel model = HandModel::parse(s.hand_model, e.path + " (attribute hand_model)");
+      const hand::HandModel model = hand::HandModel::parse(s.hand_model, e.path + " (attribute hand_model)");
       const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
       for (int j = 0; j < J; ++j) {
-        a.lo.push_back(j < lo.size() ? lo[j] : -kPi);
-        a.hi.push_back(j < hi.size() ? hi[j] : kPi);
+        a.lo.push_back(j < lo.size() ? lo[j] : -core::kPi);
+        a.hi.push_back(j < hi.size() ? hi[j] : core::kPi);
         DofCoverage d;
         d.name = s.joint_names[size_t(j)];
-        d.limit_lo_deg = a.lo.back() * kDegPerRad;
-        d.limit_hi_deg = a.hi.back() * kDegPerRad;
+        d.limit_lo_deg = a.lo.back() * core::kDegPerRad;
+        d.limit_hi_deg = a.hi.back() * core::kDegPerRad;
         a.card.dofs.push_back(d);
       }
     }
@@ -108,8 +108,8 @@ DatasetCard compute_card(const Manifest& manifest) {
       missing += a.missing[m];
       o.missing_percent = c.frames ? 100.0 * double(a.missing[m]) / double(c.frames) : 0.0;
       o.gaps = int64_t(a.gaps[m].size());
-      o.gap_p50_s = percentile(a.gaps[m], 50);
-      o.gap_p90_s = percentile(a.gaps[m], 90);
+      o.gap_p50_s = io::percentile(a.gaps[m], 50);
+      o.gap_p90_s = io::percentile(a.gaps[m], 90);
       o.gap_max_s = a.gaps[m].empty() ? 0.0 : *std::max_element(a.gaps[m].begin(), a.gaps[m].end());
     }
     c.missing_percent = c.frames && !c.markers.empty() ? 100.0 * double(missing) / double(c.frames * int64_t(c.markers.size())) : 0.0;
@@ -118,11 +118,11 @@ DatasetCard compute_card(const Manifest& manifest) {
       DofCoverage& d = c.dofs[j];
       std::vector<double>& v = a.angles[j];
       if (v.empty()) continue;
-      d.min_deg = *std::min_element(v.begin(), v.end()) * kDegPerRad;
-      d.max_deg = *std::max_element(v.begin(), v.end()) * kDegPerRad;
-      d.p5_deg = percentile(v, 5) * kDegPerRad;
-      d.p50_deg = percentile(v, 50) * kDegPerRad;
-      d.p95_deg = percentile(v, 95) * kDegPerRad;
+      d.min_deg = *std::min_element(v.begin(), v.end()) * core::kDegPerRad;
+      d.max_deg = *std::max_element(v.begin(), v.end()) * core::kDegPerRad;
+      d.p5_deg = io::percentile(v, 5) * core::kDegPerRad;
+      d.p50_deg = io::percentile(v, 50) * core::kDegPerRad;
+      d.p95_deg = io::percentile(v, 95) * core::kDegPerRad;
       std::vector<bool> hit(kCoverageBins, false);
       const double range = a.hi[j] - a.lo[j];
       if (range > 0) {
@@ -213,15 +213,15 @@ std::string DatasetCard::to_markdown(const std::vector<std::string>& figures) co
 
 CardFiles write_card(const std::string& dir, const DatasetCard& card, const CardOptions& options) {
   CardFiles out;
-  write_text_file_atomic((fs::path(dir) / "card.json").string(), card.to_json());
+  core::write_text_file_atomic((fs::path(dir) / "card.json").string(), card.to_json());
   out.files.push_back("card.json");
   std::vector<std::string> figures;
   if (options.figures) {
-    const std::string script = options.plot_script.empty() ? data_file("scripts/plot_dataset.py") : options.plot_script;
-    const PlotRun plot = run_plot_script(options.python, script, {dir}, (fs::path(dir) / "figures").string());
+    const std::string script = options.plot_script.empty() ? core::data_file("scripts/plot_dataset.py") : options.plot_script;
+    const core::PlotRun plot = core::run_plot_script(options.python, script, {dir}, (fs::path(dir) / "figures").string());
     if (!plot.ok) out.note = "figures not drawn: " + plot.problem;
     for (const std::string& f : plot.figures) figures.push_back("figures/" + f);
-    if (!out.note.empty()) log_warn("dataset card: ", out.note);
+    if (!out.note.empty()) core::log_warn("dataset card: ", out.note);
   }
   std::string md = card.to_markdown(figures), view_note;
   if (options.view && view::write_dataset_view(dir, &view_note)) {
@@ -231,16 +231,16 @@ CardFiles write_card(const std::string& dir, const DatasetCard& card, const Card
     out.files.push_back("view.html");
   } else if (options.view) {
     out.note += (out.note.empty() ? "" : "; ") + view_note;
-    log_warn("dataset card: ", view_note);
+    core::log_warn("dataset card: ", view_note);
   }
-  write_text_file_atomic((fs::path(dir) / "card.md").string(), md);
+  core::write_text_file_atomic((fs::path(dir) / "card.md").string(), md);
   out.files.push_back("card.md");
   out.files.insert(out.files.end(), figures.begin(), figures.end());
   return out;
 }
 
 CardFiles make_card(const std::string& dir, const CardOptions& options) {
-  return write_card(dir, compute_card(read_manifest(dir)), options);
+  return write_card(dir, compute_card(io::read_manifest(dir)), options);
 }
 
 }  // namespace fingertrack::dataset

@@ -14,12 +14,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-Manifest make_manifest(const Recipe& recipe, const std::vector<TakeSpec>& takes) {
-  Manifest m;
+io::Manifest make_manifest(const Recipe& recipe, const std::vector<TakeSpec>& takes) {
+  io::Manifest m;
   m.name = recipe.name;
   m.allow_subject_overlap = recipe.allow_subject_overlap;
   for (const TakeSpec& t : takes) {
-    ManifestEntry e;
+    io::ManifestEntry e;
     e.file = detail::session_rel(t.name);
     e.subject = t.subject;
     e.split = t.split;
@@ -32,32 +32,32 @@ Manifest make_manifest(const Recipe& recipe, const std::vector<TakeSpec>& takes)
 
 bool manifest_matches(const Recipe& recipe, const std::vector<TakeSpec>& takes, const std::string& out_dir) {
   const std::string path = (fs::path(out_dir) / "manifest.toml").string();
-  if (!path_exists(path)) return false;
-  const Manifest want = make_manifest(recipe, takes);
-  Manifest have;
+  if (!core::path_exists(path)) return false;
+  const io::Manifest want = make_manifest(recipe, takes);
+  io::Manifest have;
   try {
-    have = read_manifest(path);
-  } catch (const InputError&) {
+    have = io::read_manifest(path);
+  } catch (const core::InputError&) {
     return false;
   }
   if (have.name != want.name || have.allow_subject_overlap != want.allow_subject_overlap ||
       have.sessions.size() != want.sessions.size())
     return false;
   for (size_t i = 0; i < want.sessions.size(); ++i) {
-    const ManifestEntry &a = want.sessions[i], &b = have.sessions[i];
+    const io::ManifestEntry &a = want.sessions[i], &b = have.sessions[i];
     if (a.file != b.file || a.subject != b.subject || a.split != b.split) return false;
   }
   return true;
 }
 
 void finalize(const Recipe& recipe, const std::vector<TakeSpec>& takes, const BuildOptions& bo, BuildSummary* sum) {
-  const Manifest m = make_manifest(recipe, takes);
+  const io::Manifest m = make_manifest(recipe, takes);
   sum->manifest_path = (fs::path(bo.out_dir) / "manifest.toml").string();
-  write_manifest(sum->manifest_path, m);
+  io::write_manifest(sum->manifest_path, m);
   if (bo.card) {
     CardOptions co;
     co.figures = true;
-    write_card(bo.out_dir, compute_card(read_manifest(sum->manifest_path)), co);
+    write_card(bo.out_dir, compute_card(io::read_manifest(sum->manifest_path)), co);
   }
   sum->finalized = true;
   sum->card = bo.card;

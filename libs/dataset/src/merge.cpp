@@ -30,7 +30,7 @@ BuildSummary merge_dataset(const Recipe& input_recipe, const std::vector<std::st
     const Work& w = *work[i];
     if (up_to_date(o.out_dir, w.spec.name, w.key, &states[i])) continue;
     for (const std::string& d : shard_dirs) {
-      if (same_path(d, o.out_dir) || !up_to_date(d, w.spec.name, w.key, &states[i])) continue;
+      if (core::same_path(d, o.out_dir) || !up_to_date(d, w.spec.name, w.key, &states[i])) continue;
       from_dir[i] = d;
       break;
     }
@@ -58,7 +58,7 @@ BuildSummary merge_dataset(const Recipe& input_recipe, const std::vector<std::st
     const std::vector<std::pair<std::string, std::string>> files = {
         {from.string(), to.string()}, {fusion::summary_path(from.string()), fusion::summary_path(to.string())}};
     for (const auto& [a, b] : files) {
-      AtomicOutput out(b);
+      core::AtomicOutput out(b);
       fs::copy_file(a, out.temp_path(), fs::copy_options::overwrite_existing, ec);
       FT_CHECK_INPUT(!ec, a, "cannot copy to ", b, ": ", ec.message());
       out.commit();

@@ -22,7 +22,7 @@ void claim_out_dir(const std::string& dir, const std::string& name) {
   std::error_code ec;
   fs::create_directories(fs::path(dir) / ".build", ec);
   FT_CHECK_INPUT(!ec, dir, "cannot create the output folder: ", ec.message());
-  if (!path_exists(owner_file(dir).string())) write_text_file_atomic(owner_file(dir).string(), name);
+  if (!core::path_exists(owner_file(dir).string())) core::write_text_file_atomic(owner_file(dir).string(), name);
 }
 
 // The output folder: new, empty, or a previous build of the same recipe (it holds .build).
@@ -41,7 +41,7 @@ void check_out_dir(const std::string& dir, const std::string& name) {
   }
   FT_CHECK_INPUT(fs::is_directory(dir, ec), dir, "is not a folder");
   if (fs::exists(fs::path(dir) / ".build", ec)) {
-    const std::string owner = path_exists(owner_file(dir).string()) ? read_text_file(owner_file(dir).string()) : name;
+    const std::string owner = core::path_exists(owner_file(dir).string()) ? core::read_text_file(owner_file(dir).string()) : name;
     FT_CHECK_INPUT(owner == name, dir, "holds dataset '", owner, "', built from another recipe than '", name,
                    "' (give each dataset its own folder)");
     return;
@@ -61,7 +61,7 @@ void remove_stale(const std::string& out_dir, const std::set<std::string>& names
     fs::remove(session, ec);
     fs::remove(fusion::summary_path(session.string()), ec);
     fs::remove(e.path(), ec);
-    log_info("removed take '", take, "' (no longer in the recipe)");
+    core::log_info("removed take '", take, "' (no longer in the recipe)");
   }
 }
 

@@ -16,8 +16,8 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string hand_text(const TakeSpec& k) {
-  if (!k.hand.empty()) return read_text_file(k.hand);
-  return read_session_info(k.session).hand_model;
+  if (!k.hand.empty()) return core::read_text_file(k.hand);
+  return io::read_session_info(k.session).hand_model;
 }
 
 std::string input_key(const Recipe& r, const TakeSpec& k) {
@@ -67,7 +67,7 @@ std::vector<std::unique_ptr<Work>> plan(const Recipe& recipe, const std::vector<
 bool up_to_date(const std::string& out_dir, const std::string& take, const std::string& key, TakeState* st) {
   if (!detail::read_state(detail::state_path(out_dir, take), st) || st->key != key) return false;
   const fs::path session = fs::path(out_dir) / st->session;
-  return path_exists(session.string()) && path_exists(fusion::summary_path(session.string()));
+  return core::path_exists(session.string()) && core::path_exists(fusion::summary_path(session.string()));
 }
 
 }  // namespace fingertrack::dataset::detail

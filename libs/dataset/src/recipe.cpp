@@ -23,7 +23,7 @@ bool known_split(const std::string& s) {
 }
 
 // A path key: resolved against the recipe's folder; the file must exist.
-std::string read_path(TomlReader& r, const std::string& key, const std::string& dir, const std::string& fallback) {
+std::string read_path(io::TomlReader& r, const std::string& key, const std::string& dir, const std::string& fallback) {
   if (!r.has(key)) return fallback;
   const std::string v = r.get_string(key, "");
   if (v.empty()) return "";
@@ -45,7 +45,7 @@ struct Defaults {
   double marker_rate = 0.0, fps = 0.0;
 };
 
-void read_fusion(TomlReader& r, Recipe* rec) {
+void read_fusion(io::TomlReader& r, Recipe* rec) {
   fusion::FusionOptions& o = rec->fusion;
   std::ostringstream key;
   key.precision(17);
@@ -56,16 +56,16 @@ void read_fusion(TomlReader& r, Recipe* rec) {
   o.calibration.enabled = r.get_bool("calibrate", o.calibration.enabled);
   o.calibration.use_pose = r.get_bool("use_calibration_pose", o.calibration.use_pose);
   o.max_iterations = r.get_int32("iterations", o.max_iterations);
-  o.marker_sigma_m = r.get_double("marker_sigma_mm", o.marker_sigma_m * kMmPerM) / kMmPerM;
-  o.marker_loss_scale_m = r.get_double("marker_loss_mm", o.marker_loss_scale_m * kMmPerM) / kMmPerM;
-  o.glove_sigma_rad = r.get_double("glove_sigma_deg", o.glove_sigma_rad * kDegPerRad) * kRadPerDeg;
+  o.marker_sigma_m = r.get_double("marker_sigma_mm", o.marker_sigma_m * core::kMmPerM) / core::kMmPerM;
+  o.marker_loss_scale_m = r.get_double("marker_loss_mm", o.marker_loss_scale_m * core::kMmPerM) / core::kMmPerM;
+  o.glove_sigma_rad = r.get_double("glove_sigma_deg", o.glove_sigma_rad * core::kDegPerRad) * core::kRadPerDeg;
   o.compare = r.get_bool("compare", o.compare);
   o.estimate_offset = r.get_bool("estimate_offset", o.estimate_offset);
   r.finish();
   try {
     o.validate();
-  } catch (const InputError& e) {
-    throw InputError(r.where(), std::string("[fusion]: ") + e.what());
+  } catch (const core::InputError& e) {
+    throw core::InputError(r.where(), std::string("[fusion]: ") + e.what());
   }
   key << "scale_mode=" << fusion::to_string(o.calibration.scale_mode) << ";calib_frames=" << o.calibration.num_frames
       << ";calibrate=" << o.calibration.enabled << ";pose=" << o.calibration.use_pose << ";iterations=" << o.max_iterations
@@ -75,7 +75,7 @@ void read_fusion(TomlReader& r, Recipe* rec) {
 }
 
 // The recipe-wide keys: calibration scope and [fusion].
-void read_scope_and_fusion(TomlReader& r, const std::string& path, Recipe* out) {
+void read_scope_and_fusion(io::TomlReader& r, const std::string& path, Recipe* out) {
   Recipe& rec = *out;
   const std::string scope = r.get_string("calibration", "subject");
   bool known_scope = false;
@@ -86,19 +86,19 @@ void read_scope_and_fusion(TomlReader& r, const std::string& path, Recipe* out) 
     }
   if (!known_scope) r.fail("calibration", "must be \"subject\", \"subject-train\" or \"take\", not '" + scope + "'");
   if (const toml::table* t = r.table("fusion")) {
-    TomlReader fr(*t, path, "fusion");
+    io::TomlReader fr(*t, path, "fusion");
     read_fusion(fr, &rec);
   } else {
     const toml::table none;
-    TomlReader fr(none, path, "fusion");
+    io::TomlReader fr(none, path, "fusion");
     read_fusion(fr, &rec);
   }
 }
 
-Defaults read_defaults(TomlReader& r, const std::string& path, const std::string& dir) {
+Defaults read_defaults(io::TomlReader& r, const std::string& path, const std::string& dir) {
   Defaults d;
   if (const toml::table* t = r.table("defaults")) {
-    TomlReader dr(*t, path, "defaults");
+    io::TomlReader dr(*t, path, "defaults");
     d.hand = read_path(dr, "hand", dir, "");
     d.map = read_path(dr, "map", dir, "");
     d.units = dr.get_string("units", "");
@@ -109,10 +109,10 @@ Defaults read_defaults(TomlReader& r, const std::string& path, const std::string
   return d;
 }
 
-void read_simulate(TomlReader& r, const std::string& path, Recipe* out) {
+void read_simulate(io::TomlReader& r, const std::string& path, Recipe* out) {
   Recipe& rec = *out;
   if (const toml::table* t = r.table("simulate")) {
-    TomlReader sr(*t, path, "simulate");
+    io::TomlReader sr(*t, path, "simulate");
     rec.simulated = true;
     FT_CHECK_INPUT(sr.has("scenario"), sr.where(), "'simulate.scenario' is missing (the simulator scenario config)");
     rec.simulate.scenario = read_path(sr, "scenario", rec.dir, "");
@@ -124,14 +124,14 @@ void read_simulate(TomlReader& r, const std::string& path, Recipe* out) {
   }
 }
 
-void read_subjects(TomlReader& r, const std::string& path, const Defaults& d, Recipe* out) {
+void read_subjects(io::TomlReader& r, const std::string& path, const Defaults& d, Recipe* out) {
   Recipe& rec = *out;
   if (const toml::array* a = r.array("subjects")) {
     for (size_t i = 0; i < a->size(); ++i) {
       const toml::table* t = (*a)[i].as_table();
       const std::string prefix = "subjects[" + std::to_string(i) + "]";
-      FT_CHECK_INPUT(t, toml_where(path, &(*a)[i]), "'", prefix, "' must be a table ([[subjects]])");
-      TomlReader sr(*t, path, prefix);
+      FT_CHECK_INPUT(t, io::toml_where(path, &(*a)[i]), "'", prefix, "' must be a table ([[subjects]])");
+      io::TomlReader sr(*t, path, prefix);
       SubjectSpec s;
       s.name = sr.get_string("name", "");
       if (s.name.empty()) sr.fail("name", "is missing or empty");
@@ -147,7 +147,7 @@ void read_subjects(TomlReader& r, const std::string& path, const Defaults& d, Re
 TakeSpec read_take(const toml::table* t, const std::string& path, const std::string& prefix, const Defaults& d,
                    const Recipe& rec, std::set<std::string>* names_out) {
   std::set<std::string>& names = *names_out;
-  TomlReader tr(*t, path, prefix);
+  io::TomlReader tr(*t, path, prefix);
   TakeSpec k;
   k.where = tr.where();
   k.key = prefix;
@@ -202,7 +202,7 @@ void check_take_overlaps(const Recipe& rec) {
         const double a0 = std::isnan(a.start_s) ? -INFINITY : a.start_s, a1 = std::isnan(a.end_s) ? INFINITY : a.end_s;
         const double b0 = std::isnan(b.start_s) ? -INFINITY : b.start_s, b1 = std::isnan(b.end_s) ? INFINITY : b.end_s;
         if (a0 < b1 && b0 < a1)
-          throw InputError(b.where, "'" + b.key + ".start_s' / end_s: take '" + b.name + "' overlaps take '" + a.name + "' of the same marker file " +
+          throw core::InputError(b.where, "'" + b.key + ".start_s' / end_s: take '" + b.name + "' overlaps take '" + a.name + "' of the same marker file " +
                                         fs::path(file).filename().string() + " (give disjoint start_s / end_s)");
       }
     }
@@ -216,7 +216,7 @@ void check_subject_leakage(const Recipe& rec) {
       if (k.split != "test") continue;
       for (const TakeSpec& o : rec.takes)
         if (o.split == "train" && o.subject == k.subject)
-          throw InputError(k.where, "'" + k.key + ".split' = test leaks: subject '" + k.subject +
+          throw core::InputError(k.where, "'" + k.key + ".split' = test leaks: subject '" + k.subject +
                                         "' is also in train (take '" + o.name + "'); set allow_subject_overlap = true to allow it");
     }
   }
@@ -244,16 +244,16 @@ Recipe read_recipe(const std::string& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) file = (fs::path(path) / "dataset.toml").string();
   FT_CHECK_INPUT(fs::is_regular_file(file, ec), file, "no such recipe (expected a dataset.toml or its folder)");
-  return parse_recipe(read_text_file(file), file);
+  return parse_recipe(core::read_text_file(file), file);
 }
 
 Recipe parse_recipe(const std::string& text, const std::string& path) {
-  const toml::table root = parse_toml_text(text, path);
+  const toml::table root = io::parse_toml_text(text, path);
   Recipe rec;
   rec.path = path;
   rec.dir = fs::path(path).parent_path().string();
   if (rec.dir.empty()) rec.dir = ".";
-  TomlReader r(root, path, "");
+  io::TomlReader r(root, path, "");
   rec.name = r.get_string("name", "");
   if (rec.name.empty()) rec.name = fs::path(rec.dir).filename().string();
   rec.description = r.get_string("description", "");
@@ -273,7 +273,7 @@ Recipe parse_recipe(const std::string& text, const std::string& path) {
   for (size_t i = 0; takes && i < takes->size(); ++i) {
     const toml::table* t = (*takes)[i].as_table();
     const std::string prefix = "takes[" + std::to_string(i) + "]";
-    FT_CHECK_INPUT(t, toml_where(path, &(*takes)[i]), "'", prefix, "' must be a table ([[takes]])");
+    FT_CHECK_INPUT(t, io::toml_where(path, &(*takes)[i]), "'", prefix, "' must be a table ([[takes]])");
     rec.takes.push_back(read_take(t, path, prefix, d, rec, &names));
   }
   r.finish();

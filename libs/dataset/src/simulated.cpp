@@ -28,14 +28,14 @@ std::vector<TakeSpec> simulated_takes(const Recipe& recipe, const BuildOptions& 
       << "|hand:" << file_hash(so.hand_model_path);
   // The files the scenario reads besides itself (its bases, the gesture library).
   for (const std::string& b : so.bases) key << "|base:" << file_hash(b);
-  if (!so.motion.gestures_path.empty() && path_exists(so.motion.gestures_path))
+  if (!so.motion.gestures_path.empty() && core::path_exists(so.motion.gestures_path))
     key << "|gestures:" << file_hash(so.motion.gestures_path);
   const std::string k = text_hash(key.str());
   const fs::path raw = fs::path(bo.out_dir) / "raw";
   const fs::path key_file = fs::path(bo.out_dir) / ".build" / "simulation.key";
   std::error_code ec;
-  const bool fresh = path_exists(key_file.string()) && read_text_file(key_file.string()) == k &&
-                     path_exists((raw / "manifest.toml").string());
+  const bool fresh = core::path_exists(key_file.string()) && core::read_text_file(key_file.string()) == k &&
+                     core::path_exists((raw / "manifest.toml").string());
   if (!fresh) {
     claim_out_dir(bo.out_dir, recipe.name);
     const fs::path tmp = fs::path(bo.out_dir) / ".build" / "raw.tmp";
@@ -50,11 +50,11 @@ std::vector<TakeSpec> simulated_takes(const Recipe& recipe, const BuildOptions& 
     fs::remove_all(raw, ec);
     fs::rename(tmp, raw, ec);
     FT_CHECK_INPUT(!ec, raw.string(), "cannot move the simulated sessions into place: ", ec.message());
-    write_text_file_atomic(key_file.string(), k);
+    core::write_text_file_atomic(key_file.string(), k);
   }
-  const Manifest m = read_manifest(raw.string());
+  const io::Manifest m = io::read_manifest(raw.string());
   std::vector<TakeSpec> takes;
-  for (const ManifestEntry& e : m.sessions) {
+  for (const io::ManifestEntry& e : m.sessions) {
     TakeSpec t;
     t.name = fs::path(e.file).stem().string();
     t.session = e.path;

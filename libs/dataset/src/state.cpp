@@ -26,18 +26,18 @@ std::string hex(uint64_t h) {
 }  // namespace
 
 std::string text_hash(const std::string& text) {
-  return hex(fnv1a64(text));
+  return hex(core::fnv1a64(text));
 }
 
 std::string file_hash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   FT_CHECK_INPUT(in, path, "cannot be read");
-  uint64_t h = kFnv1aOffset;
+  uint64_t h = core::kFnv1aOffset;
   std::vector<char> buf(1 << 16);
   while (in) {
     in.read(buf.data(), std::streamsize(buf.size()));
     const std::streamsize n = in.gcount();
-    h = fnv1a64_bytes(buf.data(), size_t(n), h);
+    h = core::fnv1a64_bytes(buf.data(), size_t(n), h);
   }
   FT_CHECK_INPUT(in.eof(), path, "read failed");
   return hex(h);
@@ -73,12 +73,12 @@ void write_state(const std::string& path, const TakeState& s) {
     << "\nsource = " << quote(s.source) << "\nsource_hash = " << quote(s.source_hash) << "\n";
   if (!std::isnan(s.range_begin_s)) o << "range_begin_s = " << s.range_begin_s << "\nrange_end_s = " << s.range_end_s << "\n";
   o << "frames = " << s.frames << "\nvalid_frames = " << s.valid_frames << "\nseconds = " << s.seconds << "\n";
-  write_text_file_atomic(path, o.str());
+  core::write_text_file_atomic(path, o.str());
 }
 
 TakeState load_state(const std::string& path) {
-  const toml::table t = parse_toml_file(path);
-  TomlReader r(t, path, "");
+  const toml::table t = io::parse_toml_file(path);
+  io::TomlReader r(t, path, "");
   TakeState s;
   s.take = r.get_string("take", "");
   s.key = r.get_string("key", "");
@@ -99,15 +99,15 @@ TakeState load_state(const std::string& path) {
 }
 
 bool read_state(const std::string& path, TakeState* state) {
-  if (!path_exists(path)) return false;
+  if (!core::path_exists(path)) return false;
   *state = load_state(path);
   return true;
 }
 
 void parallel_for(int n, int jobs, const std::function<void(int)>& fn) {
-  JobOptions jo;
+  core::JobOptions jo;
   jo.threads = jobs;  // 0 = hardware threads
-  run_jobs(n, jo, [&](int64_t i, JobContext&) { fn(int(i)); });
+  core::run_jobs(n, jo, [&](int64_t i, core::JobContext&) { fn(int(i)); });
 }
 
 }  // namespace detail

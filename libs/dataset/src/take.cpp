@@ -21,8 +21,8 @@ void load_take(const Recipe& recipe, const BuildOptions& bo, Work* w) {
     st.split = k.split;
     st.session = detail::session_rel(k.name);
     if (!k.session.empty()) {
-      w->session = read_session(k.session);
-      Session& s = w->session;
+      w->session = io::read_session(k.session);
+      io::Session& s = w->session;
       s.fused_angles.clear();
       s.fused_X_WH.clear();
       s.fused_valid.clear();
@@ -32,15 +32,15 @@ void load_take(const Recipe& recipe, const BuildOptions& bo, Work* w) {
       s.pred_filled.clear();
       s.session = k.name;
       s.subject = k.subject;
-      w->model = std::make_unique<HandModel>(
-          k.hand.empty() ? HandModel::parse(s.hand_model, k.session + " (attribute hand_model)") : HandModel::load(k.hand));
+      w->model = std::make_unique<hand::HandModel>(
+          k.hand.empty() ? hand::HandModel::parse(s.hand_model, k.session + " (attribute hand_model)") : hand::HandModel::load(k.hand));
       st.source = k.session;
       if (!s.time.empty()) {
         st.range_begin_s = s.time.front();
         st.range_end_s = s.time.back();
       }
     } else {
-      w->model = std::make_unique<HandModel>(HandModel::load(k.hand));
+      w->model = std::make_unique<hand::HandModel>(hand::HandModel::load(k.hand));
       fusion::RecordingFiles files;
       files.markers = k.markers;
       files.glove = k.glove;
@@ -70,8 +70,8 @@ void load_take(const Recipe& recipe, const BuildOptions& bo, Work* w) {
     fusion::FusionOptions fo = recipe.fusion;
     if (!std::isnan(k.offset_ms)) fo.estimate_offset = false;
     w->input = fusion::prepare_fusion(w->session, *w->model, fo, k.name, &w->summary, w->imported.get());
-  } catch (const InputError& e) {
-    throw InputError(k.where, "take '" + k.name + "': " + e.what());
+  } catch (const core::InputError& e) {
+    throw core::InputError(k.where, "take '" + k.name + "': " + e.what());
   }
   w->loaded = true;
   w->seconds += seconds_since(t0);

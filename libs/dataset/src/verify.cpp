@@ -20,8 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string take_of(const ManifestEntry& e) { return fs::path(e.file).stem().string(); }
-std::string manifest_dir(const Manifest& m) { return fs::path(m.path).parent_path().string(); }
+std::string take_of(const io::ManifestEntry& e) { return fs::path(e.file).stem().string(); }
+std::string manifest_dir(const io::Manifest& m) { return fs::path(m.path).parent_path().string(); }
 
 }  // namespace
 
@@ -33,11 +33,11 @@ std::string VerifyReport::to_text() const {
   return o.str();
 }
 
-std::vector<std::string> leakage_problems(const Manifest& m) {
+std::vector<std::string> leakage_problems(const io::Manifest& m) {
   std::vector<std::string> out;
   if (!m.allow_subject_overlap) {
     std::map<std::string, std::set<std::string>> splits;
-    for (const ManifestEntry& e : m.sessions) splits[e.subject].insert(e.split);
+    for (const io::ManifestEntry& e : m.sessions) splits[e.subject].insert(e.split);
     for (const auto& [subject, s] : splits)
       if (s.count("train") && s.count("test"))
         out.push_back(m.path + ": subject '" + subject + "' is in train and test (allow_subject_overlap = false)");
@@ -51,7 +51,7 @@ std::vector<std::string> leakage_problems(const Manifest& m) {
     double a, b;
   };
   std::vector<Range> ranges;
-  for (const ManifestEntry& e : m.sessions) {
+  for (const io::ManifestEntry& e : m.sessions) {
     detail::TakeState st;
     const std::string sp = detail::state_path(manifest_dir(m), take_of(e));
     if (!detail::read_state(sp, &st) || st.source_hash.empty() || std::isnan(st.range_begin_s)) continue;
@@ -73,24 +73,24 @@ std::vector<std::string> leakage_problems(const Manifest& m) {
 VerifyReport verify_dataset(const std::string& path) {
   VerifyReport rep;
   rep.dir = path;
-  const Manifest m = read_manifest(path);  // schema, splits, subject overlap (throws)
+  const io::Manifest m = io::read_manifest(path);  // schema, splits, subject overlap (throws)
   const std::string dir = manifest_dir(m);
   rep.sessions = int(m.sessions.size());
   try {
-    check_manifest_sessions(m);
-  } catch (const InputError& e) {
+    io::check_manifest_sessions(m);
+  } catch (const core::InputError& e) {
     rep.problems.push_back(e.what());
   }
-  for (const ManifestEntry& e : m.sessions) {
-    if (!path_exists(e.path)) {
+  for (const io::ManifestEntry& e : m.sessions) {
+    if (!core::path_exists(e.path)) {
       rep.problems.push_back(m.path + ": session " + e.file + " does not exist");
       continue;
     }
     try {
-      const Session s = read_session(e.path);
+      const io::Session s = io::read_session(e.path);
       if (s.subject != e.subject)
         rep.problems.push_back(e.path + ": subject attribute '" + s.subject + "' differs from the manifest's '" + e.subject + "'");
-    } catch (const InputError& x) {
+    } catch (const core::InputError& x) {
       rep.problems.push_back(x.what());
       continue;
     }
@@ -106,12 +106,12 @@ VerifyReport verify_dataset(const std::string& path) {
           if (st.subject != e.subject) rep.problems.push_back(e.path + ": subject differs from its build state");
         }
       }
-    } catch (const InputError& x) {
+    } catch (const core::InputError& x) {
       rep.problems.push_back(x.what());
     }
   }
   for (const std::string& p : leakage_problems(m)) rep.problems.push_back(p);
-  if (!path_exists((fs::path(dir) / "card.md").string()) || !path_exists((fs::path(dir) / "card.json").string()))
+  if (!core::path_exists((fs::path(dir) / "card.md").string()) || !core::path_exists((fs::path(dir) / "card.json").string()))
     rep.problems.push_back(dir + ": the dataset card (card.md, card.json) is missing (run `fingertrack dataset card`)");
   return rep;
 }
@@ -167,7 +167,7 @@ namespace {
 
 // --by time: every entry cut into pieces at the fractions of its time span (first frame to
 // one frame period past the last), val and test where asked, train around them.
-Manifest split_by_time(const Manifest& m, const SplitOptions& o, SplitSummary* sum) {
+io::Manifest split_by_time(const io::Manifest& m, const SplitOptions& o, SplitSummary* sum) {
   const TimeRange test = parse_time_range(o.test_range, "--test-range");
   std::vector<std::pair<TimeRange, std::string>> parts = {{test, "test"}};
   if (!o.val_range.empty()) parts.push_back({parse_time_range(o.val_range, "--val-range"), "val"});
@@ -180,16 +180,16 @@ Manifest split_by_time(const Manifest& m, const SplitOptions& o, SplitSummary* s
     at = p.first.end;
   }
   if (at < 1.0) pieces.push_back({TimeRange{at, 1.0}, "train"});
-  Manifest out;
-  SessionReadOptions ro;
+  io::Manifest out;
+  io::SessionReadOptions ro;
   ro.imu = ro.truth = ro.fused = ro.pred = false;
-  for (const ManifestEntry& e : m.sessions) {
-    const Session s = read_entry_session(e, ro);
+  for (const io::ManifestEntry& e : m.sessions) {
+    const io::Session s = io::read_entry_session(e, ro);
     FT_CHECK_INPUT(s.num_frames > 0, e.path, "has no frames to split by time");
     const double t0 = s.time.front(), t1 = s.time.back() + 1.0 / s.fps, span = t1 - t0;
-    std::vector<ManifestEntry> xs;
+    std::vector<io::ManifestEntry> xs;
     for (const auto& [r, split] : pieces) {
-      ManifestEntry x = e;
+      io::ManifestEntry x = e;
       x.split = split;
       // The ends of the take keep the entry's own bounds (open = the whole file).
       x.start_s = r.begin == 0.0 ? e.start_s : t0 + r.begin * span;
@@ -204,7 +204,7 @@ Manifest split_by_time(const Manifest& m, const SplitOptions& o, SplitSummary* s
         xs[i + 1].start_s += o.gap_s;
     }
     for (size_t i = 0; i < xs.size(); ++i) {
-      const ManifestEntry& x = xs[i];
+      const io::ManifestEntry& x = xs[i];
       const TimeRange& r = pieces[i].first;
       const std::string& split = x.split;
       int64_t frames = 0;
@@ -223,27 +223,27 @@ Manifest split_by_time(const Manifest& m, const SplitOptions& o, SplitSummary* s
 
 SplitSummary split_dataset(const std::string& dir, const SplitOptions& o) {
   o.validate();
-  Manifest m = read_manifest(dir);
-  check_output_file(o.out, o.force);
+  io::Manifest m = io::read_manifest(dir);
+  core::check_output_file(o.out, o.force);
   if (o.by == "time") {
     SplitSummary sum;
     sum.out = o.out;
-    Manifest out = split_by_time(m, o, &sum);
+    io::Manifest out = split_by_time(m, o, &sum);
     out.name = m.name;
     // Every subject is in every split by construction; leakage is judged on the frames.
     out.allow_subject_overlap = true;
     const fs::path out_dir = fs::absolute(o.out).parent_path();
-    for (ManifestEntry& e : out.sessions) e.file = fs::relative(fs::absolute(e.path), out_dir).string();
-    Manifest probe = out;
+    for (io::ManifestEntry& e : out.sessions) e.file = fs::relative(fs::absolute(e.path), out_dir).string();
+    io::Manifest probe = out;
     probe.path = m.path;
     const std::vector<std::string> leaks = leakage_problems(probe);
     FT_CHECK_INPUT(leaks.empty(), "--by time", "the split leaks: ", leaks.front().substr(m.path.size() + 2));
-    write_manifest(o.out, out);
+    io::write_manifest(o.out, out);
     return sum;
   }
-  auto unit = [&](const ManifestEntry& e) { return (o.by == "subject" || (o.by == "kfold" && o.group == "subject")) ? e.subject : take_of(e); };
+  auto unit = [&](const io::ManifestEntry& e) { return (o.by == "subject" || (o.by == "kfold" && o.group == "subject")) ? e.subject : take_of(e); };
   std::set<std::string> units;
-  for (const ManifestEntry& e : m.sessions) units.insert(unit(e));
+  for (const io::ManifestEntry& e : m.sessions) units.insert(unit(e));
   std::map<std::string, std::string> split_of;
   if (o.by == "kfold") {
     const std::vector<std::string> u(units.begin(), units.end());
@@ -266,13 +266,13 @@ SplitSummary split_dataset(const std::string& dir, const SplitOptions& o) {
   }
   SplitSummary sum;
   sum.out = o.out;
-  Manifest out;
+  io::Manifest out;
   out.name = m.name;
   // What the dataset's own manifest allows, a re-split of it allows too.
   out.allow_subject_overlap = o.allow_subject_overlap || m.allow_subject_overlap;
   out.path = o.out;
   const fs::path out_dir = fs::absolute(o.out).parent_path();
-  for (ManifestEntry e : m.sessions) {
+  for (io::ManifestEntry e : m.sessions) {
     e.split = split_of[unit(e)];
     (e.split == "train" ? sum.train : e.split == "val" ? sum.val : sum.test) += 1;
     e.file = fs::relative(fs::absolute(e.path), out_dir).string();
@@ -280,12 +280,12 @@ SplitSummary split_dataset(const std::string& dir, const SplitOptions& o) {
   }
   FT_CHECK_INPUT(sum.train > 0, "--test", "the split leaves no session for train");
   // Leakage is judged on the states beside the dataset, so check with the original folder.
-  Manifest probe = out;
+  io::Manifest probe = out;
   probe.path = m.path;
   const std::vector<std::string> leaks = leakage_problems(probe);
   FT_CHECK_INPUT(leaks.empty(), "--by " + o.by, "the split leaks: ", leaks.front().substr(m.path.size() + 2),
                  o.by == "session" ? " (split --by subject, or pass --allow-subject-overlap)" : "");
-  write_manifest(o.out, out);
+  io::write_manifest(o.out, out);
   return sum;
 }
 

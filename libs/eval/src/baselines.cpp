@@ -96,7 +96,7 @@ AffineCombination::AffineCombination(int num_markers) : filler_(num_markers) {
 Eigen::VectorXd AffineCombination::affine_weights(const Eigen::Matrix3Xd& sources,
                                                   const Eigen::Vector3d& target) {
   Eigen::VectorXd w(sources.cols());
-  AffineFiller::affine_weights(sources, target, w.data());
+  runtime::AffineFiller::affine_weights(sources, target, w.data());
   return w;
 }
 

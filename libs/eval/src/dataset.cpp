@@ -9,20 +9,20 @@
 namespace fingertrack::eval {
 
 namespace {
-void check_not_empty(const Manifest& m, const std::string& split) {
+void check_not_empty(const io::Manifest& m, const std::string& split) {
   FT_CHECK_INPUT(!m.split(split).empty(), m.path, "no session in split '", split, "'");
 }
 }  // namespace
 
 LoadedSplit load_split(const std::string& dataset, const std::string& split, AngleSource angles) {
-  const Manifest m = read_manifest(dataset);
+  const io::Manifest m = io::read_manifest(dataset);
   LoadedSplit out;
   out.manifest_path = m.path;
-  SessionVisitOptions vo;
+  io::SessionVisitOptions vo;
   vo.read.imu = false;
   vo.read.pred = false;
   check_not_empty(m, split);
-  for_each_session(m, split, [&](const ManifestEntry& e, const Session& s) {
+  io::for_each_session(m, split, [&](const io::ManifestEntry& e, const io::Session& s) {
     out.sequences.push_back(sequence_from_session(s, angles, e.path));
     // for_each_session guarantees one joint layout; the angles may still be missing in one.
     const EvalSequence &q = out.sequences.back(), &first = out.sequences.front();
@@ -35,13 +35,13 @@ LoadedSplit load_split(const std::string& dataset, const std::string& split, Ang
 std::vector<double> load_complete_frames(const std::string& dataset, const std::string& split,
                                          const std::vector<std::string>& marker_names,
                                          int64_t max_frames) {
-  const Manifest m = read_manifest(dataset);
+  const io::Manifest m = io::read_manifest(dataset);
   const int M = int(marker_names.size());
   std::vector<double> rows;
-  SessionVisitOptions vo;
+  io::SessionVisitOptions vo;
   vo.read.imu = vo.read.truth = vo.read.fused = vo.read.pred = false;
   check_not_empty(m, split);
-  for_each_session(m, split, [&](const ManifestEntry& e, const Session& s) {
+  io::for_each_session(m, split, [&](const io::ManifestEntry& e, const io::Session& s) {
     std::vector<int> idx;
     for (const auto& n : marker_names) {
       const auto it = std::find(s.marker_names.begin(), s.marker_names.end(), n);

@@ -38,7 +38,7 @@ bool is_reference_dir(const std::string& p) {
 }
 
 // Dataset-order indices of the bundle's alignment markers (the markers the model aligns on).
-std::vector<int> alignment_in_dataset(const ModelBundle& b, const std::vector<std::string>& names) {
+std::vector<int> alignment_in_dataset(const runtime::ModelBundle& b, const std::vector<std::string>& names) {
   std::vector<int> out;
   for (int i : b.alignment_markers) {
     const auto it = std::find(names.begin(), names.end(), b.marker_names[size_t(i)]);
@@ -61,14 +61,14 @@ struct Job {
 struct EvalData {
   LoadedSplit split;
   std::vector<std::vector<occlusion::OcclusionMask>> masks;
-  std::shared_ptr<const HandModel> hand;  // the markers-only IK row's; null = no IK row
+  std::shared_ptr<const hand::HandModel> hand;  // the markers-only IK row's; null = no IK row
   std::shared_ptr<IkCalibrationCache> ik_cache = std::make_shared<IkCalibrationCache>();
 };
 
 // The models scored: --model and the --compare models (same layout as the first).
 struct Models {
-  ModelBundle bundle;
-  std::vector<std::unique_ptr<ModelBundle>> others;
+  runtime::ModelBundle bundle;
+  std::vector<std::unique_ptr<runtime::ModelBundle>> others;
   std::vector<std::string> labels;  // per other: "gru (gru", the jobs close the parenthesis
 };
 
@@ -111,7 +111,7 @@ EvalData load_eval_data(const std::string& path, bool shifted, const std::string
 Models load_models(const EvaluateOptions& opt, const EvalSequence& first, EvaluationSummary* sum) {
   Models ms;
   ms.bundle = load_any_model(opt.model, opt.load_model, first.hand_model_text, &sum->model_kind, &sum->notes);
-  const ModelBundle& bundle = ms.bundle;
+  const runtime::ModelBundle& bundle = ms.bundle;
   const std::string m = compare_names(bundle.marker_names, first.marker_names, "markers");
   FT_CHECK_INPUT(m.empty(), opt.model, "marker layout does not match dataset ", opt.dataset,
                  " (session ", first.name, "): ", m);
@@ -126,9 +126,9 @@ Models load_models(const EvaluateOptions& opt, const EvalSequence& first, Evalua
   std::vector<std::string> names;
   for (const std::string& c : opt.compare) names.push_back(compare_label(c));
   for (size_t i = 0; i < opt.compare.size(); ++i) {
-    std::string kind;
-    auto b = std::make_unique<ModelBundle>(
-        load_any_model(opt.compare[i], opt.load_model, first.hand_model_text, &kind, &sum->notes));
+    std::string source;
+    auto b = std::make_unique<runtime::ModelBundle>(
+        load_any_model(opt.compare[i], opt.load_model, first.hand_model_text, &source, &sum->notes));
     const std::string mm = compare_names(b->marker_names, bundle.marker_names, "markers");
     FT_CHECK_INPUT(mm.empty(), opt.compare[i], "marker layout differs from --model ", opt.model, ": ", mm);
     if (b->has_joints() && bundle.has_joints()) {
@@ -140,7 +140,7 @@ Models load_models(const EvaluateOptions& opt, const EvalSequence& first, Evalua
         std::count(names.begin(), names.end(), names[i]) > 1 ? opt.compare[i] : names[i];
     ms.labels.push_back(name + " (" + to_string(b->marker_kind()));
     sum->notes.push_back("model " + std::to_string(i + 2) + ", rows '" + ms.labels.back() + ", tracker)': " +
-                         opt.compare[i] + " (" + kind + ", marker net " + b->describe_marker_net() + ")");
+                         opt.compare[i] + " (" + source + ", marker net " + b->describe_marker_net() + ")");
     ms.others.push_back(std::move(b));
   }
   return ms;
@@ -170,7 +170,7 @@ std::vector<occlusion::ScenarioSpec> scenario_specs(const EvaluateOptions& opt, 
 // The masks of every scenario on one dataset's sessions. Stream ids carry the dataset index
 // (sets draw their own masks; the first dataset's are those of an evaluation without sets).
 void make_masks(const std::vector<occlusion::ScenarioSpec>& specs, const occlusion::ScenarioOptions& sopt,
-                const ModelBundle& bundle, const std::vector<int>& align_idx, size_t data_index,
+                const runtime::ModelBundle& bundle, const std::vector<int>& align_idx, size_t data_index,
                 const std::string& name, EvalData* d, std::vector<std::string>* notes) {
   const std::vector<EvalSequence>& seqs = d->split.sequences;
   const int M = seqs.front().num_markers();
@@ -198,7 +198,7 @@ void make_masks(const std::vector<occlusion::ScenarioSpec>& specs, const occlusi
 }
 
 void add_scenario_notes(const EvaluateOptions& opt, const occlusion::ScenarioOptions& sopt,
-                        const ModelBundle& bundle, size_t alignment_markers,
+                        const runtime::ModelBundle& bundle, size_t alignment_markers,
                         const std::vector<occlusion::ScenarioSpec>& specs, const EvalData& d,
                         std::vector<std::string>* notes) {
   const std::string capable = bundle.marker_options.align_on_all_visible
@@ -231,7 +231,7 @@ std::shared_ptr<const PcaGapFiller> fit_pca(const EvaluateOptions& opt, const st
   std::string why;
   try {
     frames = load_complete_frames(opt.dataset, "train", names, po.max_fit_frames);
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     why = e.what();
   }
   if (frames.size() < size_t(6 * M)) {
@@ -248,41 +248,41 @@ std::shared_ptr<const PcaGapFiller> fit_pca(const EvaluateOptions& opt, const st
 }
 
 // The reference .bin row, when the dataset has its layout (else null and a note).
-std::shared_ptr<ModelBundle> load_reference_row(const EvaluateOptions& opt, const EvalSequence& first,
+std::shared_ptr<runtime::ModelBundle> load_reference_row(const EvaluateOptions& opt, const EvalSequence& first,
                                                 EvaluationSummary* sum) {
   if (opt.reference_dir.empty() || sum->model_kind.rfind("reference", 0) == 0) return nullptr;
   try {
-    auto ref = std::make_shared<ModelBundle>(
+    auto ref = std::make_shared<runtime::ModelBundle>(
         load_reference_bundle(opt.reference_dir, first.hand_model_text, &sum->notes));
     const std::string m = compare_names(ref->marker_names, first.marker_names, "markers");
     if (m.empty()) return ref;
     sum->notes.push_back("reference .bin row skipped: the dataset is not of the reference "
                          "layout (" + m + ")");
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     sum->notes.push_back(std::string("reference .bin row skipped: ") + e.what());
   }
   return nullptr;
 }
 
 // The markers-only IK row's hand model: the dataset's own (its first session's).
-std::shared_ptr<const HandModel> ik_hand(const EvaluateOptions& opt, const EvalSequence& first,
+std::shared_ptr<const hand::HandModel> ik_hand(const EvaluateOptions& opt, const EvalSequence& first,
                                          std::vector<std::string>* notes) {
   if (!opt.ik || !first.has_angles()) return nullptr;
   if (first.hand_model_text.empty()) {
     notes->push_back("markers-only-ik skipped: the sessions carry no hand model");
     return nullptr;
   }
-  return std::make_shared<HandModel>(
-      HandModel::parse(first.hand_model_text, first.name + " hand_model attribute"));
+  return std::make_shared<hand::HandModel>(
+      hand::HandModel::parse(first.hand_model_text, first.name + " hand_model attribute"));
 }
 
 // What every job is made of.
 struct Methods {
   const Models* models = nullptr;
-  std::shared_ptr<ModelBundle> reference;
+  std::shared_ptr<runtime::ModelBundle> reference;
   bool reference_joints = false;
   std::shared_ptr<const PcaGapFiller> pca;
-  TrackerOptions tracker;
+  runtime::TrackerOptions tracker;
   int num_markers = 0, ma_window = 20;
   bool ik_calibrate = true;
 };
@@ -292,15 +292,15 @@ void add_jobs(const Methods& ms, const occlusion::ScenarioSpec& spec, size_t si,
               const EvalData& d, std::vector<Job>* jobs) {
   if (d.masks[si].empty()) return;  // skipped on this dataset
   const bool none = spec.kind == occlusion::ScenarioKind::kPerFrame && spec.k == 0;
-  const TrackerOptions base = ms.tracker;
-  const ModelBundle* bundle = &ms.models->bundle;
+  const runtime::TrackerOptions base = ms.tracker;
+  const runtime::ModelBundle* bundle = &ms.models->bundle;
   auto add = [&](const std::string& label, std::function<std::unique_ptr<StreamMethod>()> make, int model,
                  int run) { jobs->push_back({si, label, std::move(make), model, run, di}); };
-  auto tracker_rows = [&](const ModelBundle* b, const std::string& label, const std::string& no_offsets,
+  auto tracker_rows = [&](const runtime::ModelBundle* b, const std::string& label, const std::string& no_offsets,
                           int number) {
     add(label, [b, base, label] { return std::make_unique<TrackerMethod>(label, *b, base); }, number, number);
     add(no_offsets, [b, base, no_offsets] {
-          TrackerOptions o = base;
+          runtime::TrackerOptions o = base;
           o.use_offsets = false;
           return std::make_unique<TrackerMethod>(no_offsets, *b, o);
         }, 0, number);
@@ -310,10 +310,10 @@ void add_jobs(const Methods& ms, const occlusion::ScenarioSpec& spec, size_t si,
     tracker_rows(ms.models->others[i].get(), ms.models->labels[i] + ", tracker)",
                  ms.models->labels[i] + ", tracker, no temporal offsets)", int(i) + 2);
   // A blended model also without its blend: the network's own estimate ("direct").
-  auto unblended_row = [&](const ModelBundle* b, const std::string& label, int number) {
+  auto unblended_row = [&](const runtime::ModelBundle* b, const std::string& label, int number) {
     if (!b->classical_blend.enabled() || !base.use_classical_blend) return;
     add(label, [b, base, label] {
-          TrackerOptions o = base;
+          runtime::TrackerOptions o = base;
           o.use_classical_blend = false;
           return std::make_unique<TrackerMethod>(label, *b, o);
         }, 0, number);
@@ -324,12 +324,12 @@ void add_jobs(const Methods& ms, const occlusion::ScenarioSpec& spec, size_t si,
                   int(i) + 2);
   if (none && bundle->has_joints())  // post-processing changes angles only
     add("model (tracker, no finger post-processing)", [bundle, base] {
-          TrackerOptions o = base;
+          runtime::TrackerOptions o = base;
           o.postprocess_fingers = false;
           return std::make_unique<TrackerMethod>("model (tracker, no finger post-processing)", *bundle, o);
         }, 0, 1);
   if (ms.reference) {
-    const std::shared_ptr<ModelBundle> reference = ms.reference;
+    const std::shared_ptr<runtime::ModelBundle> reference = ms.reference;
     const bool joints = ms.reference_joints;
     add(kReferenceLabel, [reference, joints, base] {
           return std::make_unique<TrackerMethod>(kReferenceLabel, *reference, base, joints);
@@ -337,7 +337,7 @@ void add_jobs(const Methods& ms, const occlusion::ScenarioSpec& spec, size_t si,
   }
   if (d.hand) {
     const bool cal = ms.ik_calibrate;
-    const std::shared_ptr<const HandModel> hand = d.hand;
+    const std::shared_ptr<const hand::HandModel> hand = d.hand;
     const std::shared_ptr<IkCalibrationCache> cache = d.ik_cache;
     add("markers-only-ik", [hand, cal, cache] {
           IkMethodOptions io;
@@ -372,15 +372,15 @@ std::vector<MethodResult> run_all(const std::vector<Job>& jobs, const std::vecto
                                   const std::vector<occlusion::ScenarioSpec>& specs,
                                   const EvaluateOptions& opt, EvaluationSummary* sum) {
   std::vector<MethodResult> results(jobs.size());
-  Progress::Options po;
+  core::Progress::Options po;
   po.unit = "runs";
   po.enabled = !opt.quiet;
-  Progress progress("evaluate", int64_t(jobs.size()), po);
-  JobOptions jo;
+  core::Progress progress("evaluate", int64_t(jobs.size()), po);
+  core::JobOptions jo;
   jo.threads = opt.threads;
   jo.progress = &progress;
   jo.count_jobs = true;
-  run_jobs(int64_t(jobs.size()), jo, [&](int64_t j, JobContext& ctx) {
+  core::run_jobs(int64_t(jobs.size()), jo, [&](int64_t j, core::JobContext& ctx) {
     const Job& job = jobs[size_t(j)];
     std::unique_ptr<StreamMethod> m = job.make();
     MethodResult& r = results[size_t(j)];
@@ -402,31 +402,31 @@ std::vector<MethodResult> run_all(const std::vector<Job>& jobs, const std::vecto
 
 }  // namespace
 
-ModelBundle load_any_model(const std::string& path, const ModelLoader& load, const std::string& hand_model_text,
-                           std::string* kind, std::vector<std::string>* notes) {
-  FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
+runtime::ModelBundle load_any_model(const std::string& path, const ModelLoader& load, const std::string& hand_model_text,
+                           std::string* source, std::vector<std::string>* notes) {
+  FT_CHECK_INPUT(core::path_exists(path), path, "no such model file or run directory");
   const bool reference = is_reference_dir(path);
-  if (kind)
-    *kind = reference ? "reference pretrained .bin models" : fs::is_directory(path) ? "training run" : "model file";
+  if (source)
+    *source = reference ? "reference pretrained .bin models" : fs::is_directory(path) ? "training run" : "model file";
   if (reference) return load_reference_bundle(path, hand_model_text, notes);
-  return load ? load(path) : load_model_file(path);
+  return load ? load(path) : runtime::load_model_file(path);
 }
 
-ModelBundle load_reference_bundle(const std::string& dir, const std::string& hand_model_text,
+runtime::ModelBundle load_reference_bundle(const std::string& dir, const std::string& hand_model_text,
                                   std::vector<std::string>* notes) {
   if (!hand_model_text.empty()) {
     try {
-      return load_reference_model(dir, hand_model_text, "the dataset's hand model");
-    } catch (const InputError& e) {
+      return runtime::load_reference_model(dir, hand_model_text, "the dataset's hand model");
+    } catch (const core::InputError& e) {
       if (notes)
         notes->push_back(std::string("reference models loaded without a hand model (no finger "
                                      "post-processing): ") + e.what());
     }
   }
-  return load_reference_model(dir);
+  return runtime::load_reference_model(dir);
 }
 
-std::string describe(const TrackerOptions& o) {
+std::string describe(const runtime::TrackerOptions& o) {
   std::ostringstream d;
   d << "temporal offsets ";
   if (o.use_offsets) {
@@ -451,7 +451,7 @@ std::string describe(const TrackerOptions& o) {
   }
   d << ", finger post-processing ";
   if (o.postprocess_fingers)
-    d << "on (at most " << o.max_finger_correction_rad * kDegPerRad
+    d << "on (at most " << o.max_finger_correction_rad * core::kDegPerRad
       << " deg per finger)";
   else
     d << "off";
@@ -461,7 +461,7 @@ std::string describe(const TrackerOptions& o) {
       << o.reach_tolerance_m << " m)";
   else
     d << "kept";
-  if (o.weight_precision == WeightPrecision::kHalf) d << ", marker net weights in half precision";
+  if (o.weight_precision == runtime::WeightPrecision::kHalf) d << ", marker net weights in half precision";
   return d.str();
 }
 
@@ -490,11 +490,11 @@ std::vector<std::string> default_scenarios() {
 }
 
 std::string default_reference_dir() {
-  const std::string p = data_file("reference/pavllo2018");
+  const std::string p = core::data_file("reference/pavllo2018");
   return is_reference_dir(p) ? p : "";
 }
 
-std::string default_plot_script() { return data_file("scripts/plot_report.py"); }
+std::string default_plot_script() { return core::data_file("scripts/plot_report.py"); }
 
 std::string compare_label(const std::string& path) {
   fs::path p = fs::path(path).lexically_normal();
@@ -507,7 +507,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   opt.validate();
   // Refuse a non-empty output folder before any work.
-  if (path_exists(opt.out_dir)) prepare_output_dir(opt.out_dir, opt.force);
+  if (core::path_exists(opt.out_dir)) core::prepare_output_dir(opt.out_dir, opt.force);
 
   EvaluationSummary sum;
   sum.model = opt.model;
@@ -574,7 +574,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   score_common_samples(&sum.results);
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  prepare_output_dir(opt.out_dir, opt.force);
+  core::prepare_output_dir(opt.out_dir, opt.force);
   if (opt.view) write_evaluation_view(opt, models.bundle, data[0].split, data[0].masks, &sum);
   write_report(&sum, opt.out_dir, opt.figures, opt.python,
                opt.plot_script.empty() ? default_plot_script() : opt.plot_script);

@@ -17,7 +17,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }
 
-IkMethod::IkMethod(HandModel model, IkMethodOptions options, std::string label)
+IkMethod::IkMethod(hand::HandModel model, IkMethodOptions options, std::string label)
     : model_(std::move(model)), options_(std::move(options)), label_(std::move(label)) {
   options_.fusion.validate();
 }

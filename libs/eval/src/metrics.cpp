@@ -122,7 +122,7 @@ void JointErrorAccumulator::add_frame(const double* pred, const double* truth,
                                       const uint8_t* valid) {
   for (int j = 0; j < num_dofs(); ++j) {
     if (valid && !valid[j]) continue;
-    const double e = wrap_angle(pred[j] - truth[j]);
+    const double e = core::wrap_angle(pred[j] - truth[j]);
     FT_ASSERT(std::isfinite(e), "non-finite joint angle error at angle ", dof_names_[j]);
     overall_.add(e);
     per_dof_[j].add(e);
@@ -141,13 +141,13 @@ void JointErrorAccumulator::merge(const JointErrorAccumulator& other) {
 
 JointErrorBreakdown JointErrorAccumulator::breakdown() const {
   JointErrorBreakdown b;
-  b.overall = overall_.stats(kDegPerRad);
+  b.overall = overall_.stats(core::kDegPerRad);
   b.dof_names = dof_names_;
-  for (const auto& a : per_dof_) b.per_dof.push_back(a.stats(kDegPerRad));
+  for (const auto& a : per_dof_) b.per_dof.push_back(a.stats(core::kDegPerRad));
   b.joint_names = joints_;
-  for (const auto& a : per_joint_) b.per_joint.push_back(a.stats(kDegPerRad));
+  for (const auto& a : per_joint_) b.per_joint.push_back(a.stats(core::kDegPerRad));
   b.finger_names = fingers_;
-  for (const auto& a : per_finger_) b.per_finger.push_back(a.stats(kDegPerRad));
+  for (const auto& a : per_finger_) b.per_finger.push_back(a.stats(core::kDegPerRad));
   return b;
 }
 
@@ -186,10 +186,10 @@ MarkerErrorSummary marker_errors(const std::vector<double>& pred, const std::vec
     all.add(e);
     if (occluded[i]) occ.add(e);
   }
-  s.occluded_euclidean = occ.euclidean(kCmPerM);
-  s.occluded_per_coordinate = occ.per_coordinate(kCmPerM);
-  s.all_euclidean = all.euclidean(kCmPerM);
-  s.all_per_coordinate = all.per_coordinate(kCmPerM);
+  s.occluded_euclidean = occ.euclidean(core::kCmPerM);
+  s.occluded_per_coordinate = occ.per_coordinate(core::kCmPerM);
+  s.all_euclidean = all.euclidean(core::kCmPerM);
+  s.all_per_coordinate = all.per_coordinate(core::kCmPerM);
   return s;
 }
 

@@ -17,9 +17,9 @@ const char* kWhere = "pca baseline";
 // Aligns one frame (3M) to the template (3M) on the weighted markers; returns false when the
 // alignment fails. out: 3M object-space positions.
 bool align_frame(const double* frame, const double* templ, const double* weights, int M,
-                 double* out, Alignment* X) {
-  Alignment a;
-  if (align_points(frame, templ, weights, M, AlignOptions{}, &a) != AlignStatus::kOk) return false;
+                 double* out, core::Alignment* X) {
+  core::Alignment a;
+  if (core::align_points(frame, templ, weights, M, core::AlignOptions{}, &a) != core::AlignStatus::kOk) return false;
   for (int m = 0; m < M; ++m) {
     const Eigen::Vector3d o = a.apply(Eigen::Map<const Eigen::Vector3d>(frame + 3 * m));
     for (int k = 0; k < 3; ++k) out[3 * m + k] = o[k];
@@ -133,12 +133,12 @@ void PcaGapFiller::step(double, const double* p_W, const uint8_t* visible, doubl
   double wbuf[512];
   FT_ASSERT(M <= 512, "too many markers for the PCA baseline: ", M);
   for (int m = 0; m < M; ++m) wbuf[m] = weights_[m] * ((n_align >= 3 && !is_alignment_[m]) ? 0.0 : 1.0);
-  Alignment X;
+  core::Alignment X;
   // Invisible markers carry weight 0, so their NaN coordinates never enter the sums; copy
   // them out anyway because align_points reads every point.
   double frame[3 * 512];
   for (int i = 0; i < 3 * M; ++i) frame[i] = weights_[i / 3] > 0 ? p_W[i] : 0.0;
-  if (align_points(frame, mu_.data(), wbuf, M, AlignOptions{}, &X) != AlignStatus::kOk) return;
+  if (core::align_points(frame, mu_.data(), wbuf, M, core::AlignOptions{}, &X) != core::AlignStatus::kOk) return;
   const int r = rank();
   A_.setZero();
   b_.setZero();

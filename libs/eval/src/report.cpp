@@ -160,17 +160,17 @@ std::string report_json(const EvaluationSummary& s) {
       m["frames_with_hidden_markers"] = r.occluded_frames;
       m["unpredicted_hidden"] = r.unpredicted_markers;
       m["unpredicted_visible"] = r.unpredicted_visible;
-      m["occluded"] = {{"euclidean", stats_json(r.occluded.euclidean(kCmPerM))},
-                       {"per_coordinate", stats_json(r.occluded.per_coordinate(kCmPerM))}};
-      m["all"] = {{"euclidean", stats_json(r.all.euclidean(kCmPerM))},
-                  {"per_coordinate", stats_json(r.all.per_coordinate(kCmPerM))}};
-      m["common"] = {{"euclidean", stats_json(r.common.stats(kCmPerM))}, {"of", r.common_of}};
+      m["occluded"] = {{"euclidean", stats_json(r.occluded.euclidean(core::kCmPerM))},
+                       {"per_coordinate", stats_json(r.occluded.per_coordinate(core::kCmPerM))}};
+      m["all"] = {{"euclidean", stats_json(r.all.euclidean(core::kCmPerM))},
+                  {"per_coordinate", stats_json(r.all.per_coordinate(core::kCmPerM))}};
+      m["common"] = {{"euclidean", stats_json(r.common.stats(core::kCmPerM))}, {"of", r.common_of}};
       for (size_t i = 0; i < r.per_marker.size(); ++i)
         m["per_marker_occluded_euclidean"][r.marker_names[i]] =
-            stats_json(r.per_marker[i].euclidean(kCmPerM));
+            stats_json(r.per_marker[i].euclidean(core::kCmPerM));
       json bins = json::array();
       for (size_t b = 0; b < r.by_time_since_occlusion.size(); ++b) {
-        const ErrorStats st = r.by_time_since_occlusion[b].euclidean(kCmPerM);
+        const ErrorStats st = r.by_time_since_occlusion[b].euclidean(core::kCmPerM);
         const bool last = b + 1 == r.by_time_since_occlusion.size();
         bins.push_back({{"from_s", b * r.tso_bin_s},
                         {"to_s", last ? json(nullptr) : json((b + 1) * r.tso_bin_s)},
@@ -211,12 +211,12 @@ std::string markers_csv(const EvaluationSummary& s) {
         << csv_num(st.median) << ',' << csv_num(st.p95) << ',' << csv_num(st.max) << ','
         << unpred << '\n';
     };
-    row("occluded", "euclidean", r.occluded.euclidean(kCmPerM), r.unpredicted_markers);
-    row("occluded", "per_coordinate", r.occluded.per_coordinate(kCmPerM), r.unpredicted_markers);
-    row("all", "euclidean", r.all.euclidean(kCmPerM), r.unpredicted_markers + r.unpredicted_visible);
-    row("all", "per_coordinate", r.all.per_coordinate(kCmPerM),
+    row("occluded", "euclidean", r.occluded.euclidean(core::kCmPerM), r.unpredicted_markers);
+    row("occluded", "per_coordinate", r.occluded.per_coordinate(core::kCmPerM), r.unpredicted_markers);
+    row("all", "euclidean", r.all.euclidean(core::kCmPerM), r.unpredicted_markers + r.unpredicted_visible);
+    row("all", "per_coordinate", r.all.per_coordinate(core::kCmPerM),
         r.unpredicted_markers + r.unpredicted_visible);
-    row("common", "euclidean", r.common.stats(kCmPerM), r.common_of - r.common.count());
+    row("common", "euclidean", r.common.stats(core::kCmPerM), r.common_of - r.common.count());
   }
   return o.str();
 }
@@ -227,7 +227,7 @@ std::string markers_per_marker_csv(const EvaluationSummary& s) {
   for (const auto& r : s.results) {
     if (!r.has_markers) continue;
     for (size_t i = 0; i < r.per_marker.size(); ++i) {
-      const ErrorStats st = r.per_marker[i].euclidean(kCmPerM);
+      const ErrorStats st = r.per_marker[i].euclidean(core::kCmPerM);
       o << csv_field(dataset_of(s, r)) << ',' << csv_field(s.model) << ',' << s.seed << ','
         << csv_field(r.scenario) << ',' << csv_field(r.method) << ',' << csv_field(r.marker_names[i])
         << ',' << st.count << ',' << csv_num(st.rmse) << ',' << csv_num(st.mae) << ','
@@ -269,7 +269,7 @@ std::string time_since_occlusion_csv(const EvaluationSummary& s) {
   for (const auto& r : s.results) {
     if (!r.has_markers) continue;
     for (size_t b = 0; b < r.by_time_since_occlusion.size(); ++b) {
-      const ErrorStats st = r.by_time_since_occlusion[b].euclidean(kCmPerM);
+      const ErrorStats st = r.by_time_since_occlusion[b].euclidean(core::kCmPerM);
       const bool last = b + 1 == r.by_time_since_occlusion.size();
       o << csv_field(dataset_of(s, r)) << ',' << csv_field(s.model) << ',' << s.seed << ','
         << csv_field(r.scenario) << ',' << csv_field(r.method) << ',' << csv_num(b * r.tso_bin_s)
@@ -296,8 +296,8 @@ std::string cdf_csv(const EvaluationSummary& s) {
     }
   };
   for (const auto& r : s.results) {
-    if (r.has_markers) emit(r, "marker_cm", r.occluded.distance_samples(), kCmPerM);
-    if (r.joints) emit(r, "joint_deg", r.joints->overall().samples(), kDegPerRad);
+    if (r.has_markers) emit(r, "marker_cm", r.occluded.distance_samples(), core::kCmPerM);
+    if (r.joints) emit(r, "joint_deg", r.joints->overall().samples(), core::kDegPerRad);
   }
   return o.str();
 }
@@ -311,7 +311,7 @@ std::vector<ShiftRow> shift_rows(const EvaluationSummary& s) {
       for (const bool markers : {true, false}) {
         if (markers ? !base.has_markers : !base.joints) continue;
         auto stats = [&](const MethodResult& r) {
-          return markers ? r.occluded.euclidean(kCmPerM) : r.joints->overall().stats(kDegPerRad);
+          return markers ? r.occluded.euclidean(core::kCmPerM) : r.joints->overall().stats(core::kDegPerRad);
         };
         auto row = [&](const char* role, const std::string& data, const ErrorStats& st) {
           out.push_back({scen, base.method, markers ? "hidden_markers_cm" : "joints_deg", role, data, st.count,
@@ -333,7 +333,7 @@ std::vector<ShiftRow> shift_rows(const EvaluationSummary& s) {
         }
         if (any)
           row("shifted_pooled", "shifted, pooled",
-              markers ? pooled_markers.euclidean(kCmPerM) : pooled_joints.stats(kDegPerRad));
+              markers ? pooled_markers.euclidean(core::kCmPerM) : pooled_joints.stats(core::kDegPerRad));
       }
     }
   }
@@ -438,11 +438,11 @@ void paper_markdown(const EvaluationSummary& s, std::ostringstream& o) {
     switch (which) {
       case 0: return r->joints ? fmt(r->joints->breakdown().overall.rmse) : "-";
       case 1: return r->joints ? fmt(r->joints->breakdown().overall.mae) : "-";
-      case 2: return r->has_markers ? fmt(r->occluded.euclidean(kCmPerM).rmse) : "-";
-      case 3: return r->has_markers ? fmt(r->occluded.euclidean(kCmPerM).mae) : "-";
-      case 4: return r->has_markers ? fmt(r->all.per_coordinate(kCmPerM).rmse) : "-";
-      case 5: return r->has_markers ? fmt(r->all.per_coordinate(kCmPerM).mae) : "-";
-      default: return r->has_markers ? fmt(r->common.stats(kCmPerM).rmse) : "-";
+      case 2: return r->has_markers ? fmt(r->occluded.euclidean(core::kCmPerM).rmse) : "-";
+      case 3: return r->has_markers ? fmt(r->occluded.euclidean(core::kCmPerM).mae) : "-";
+      case 4: return r->has_markers ? fmt(r->all.per_coordinate(core::kCmPerM).rmse) : "-";
+      case 5: return r->has_markers ? fmt(r->all.per_coordinate(core::kCmPerM).mae) : "-";
+      default: return r->has_markers ? fmt(r->common.stats(core::kCmPerM).rmse) : "-";
     }
   };
   const std::vector<std::string> cols = {"model (tracker)", "reference", "last-known",
@@ -497,8 +497,8 @@ void scenario_markdown(const EvaluationSummary& s, const std::string& scen, std:
          "MAE | unpredicted | common: RMSE | MAE |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : s.results) {
       if (r.scenario != scen || !r.has_markers || r.dataset != 0) continue;
-      const ErrorStats oe = r.occluded.euclidean(kCmPerM), ac = r.all.per_coordinate(kCmPerM);
-      const ErrorStats cs = r.common.stats(kCmPerM);
+      const ErrorStats oe = r.occluded.euclidean(core::kCmPerM), ac = r.all.per_coordinate(core::kCmPerM);
+      const ErrorStats cs = r.common.stats(core::kCmPerM);
       o << "| " << r.method << " | " << oe.count << " | " << fmt(oe.rmse) << " | " << fmt(oe.mae)
         << " | " << fmt(oe.p95) << " | " << fmt(oe.max) << " | " << fmt(ac.rmse, 3) << " | "
         << fmt(ac.mae, 3) << " | " << r.unpredicted_markers << " | " << fmt(cs.rmse) << " | "
@@ -556,7 +556,7 @@ void write_report(EvaluationSummary* s, const std::string& out_dir, bool figures
                   const std::string& python, const std::string& plot_script) {
   namespace fs = std::filesystem;
   auto put = [&](const std::string& name, const std::string& text) {
-    write_text_file_atomic((fs::path(out_dir) / name).string(), text);
+    core::write_text_file_atomic((fs::path(out_dir) / name).string(), text);
     s->files.push_back(name);
   };
   put("markers.csv", markers_csv(*s));
@@ -567,9 +567,9 @@ void write_report(EvaluationSummary* s, const std::string& out_dir, bool figures
   if (s->datasets.size() > 1) put("shift.csv", shift_csv(*s));
   std::vector<std::string> pngs;
   if (figures) {
-    PlotRun plot = run_plot_script(python, plot_script, {out_dir}, (fs::path(out_dir) / "figures").string());
+    core::PlotRun plot = core::run_plot_script(python, plot_script, {out_dir}, (fs::path(out_dir) / "figures").string());
     if (!plot.ok) {
-      log_warn("evaluate: figures not drawn: ", plot.problem);
+      core::log_warn("evaluate: figures not drawn: ", plot.problem);
       s->notes.push_back("figures not drawn: " + plot.problem);
     }
     pngs = std::move(plot.figures);
@@ -577,8 +577,8 @@ void write_report(EvaluationSummary* s, const std::string& out_dir, bool figures
   }
   s->files.push_back("report.json");
   s->files.push_back("report.md");
-  write_text_file_atomic((fs::path(out_dir) / "report.json").string(), report_json(*s));
-  write_text_file_atomic((fs::path(out_dir) / "report.md").string(), report_markdown(*s, pngs));
+  core::write_text_file_atomic((fs::path(out_dir) / "report.json").string(), report_json(*s));
+  core::write_text_file_atomic((fs::path(out_dir) / "report.md").string(), report_markdown(*s, pngs));
 }
 
 }  // namespace fingertrack::eval

@@ -14,7 +14,7 @@ AngleSource parse_angle_source(const std::string& text, const std::string& where
   if (text == "auto") return AngleSource::kAuto;
   if (text == "truth") return AngleSource::kTruth;
   if (text == "fused") return AngleSource::kFused;
-  throw InputError(where, "unknown angle source '" + text + "'; valid: auto, truth, fused");
+  throw core::InputError(where, "unknown angle source '" + text + "'; valid: auto, truth, fused");
 }
 
 const char* to_string(AngleSource source) {
@@ -32,7 +32,7 @@ int64_t EvalSequence::num_complete() const {
   return n;
 }
 
-EvalSequence sequence_from_session(const Session& s, AngleSource angles, const std::string& where) {
+EvalSequence sequence_from_session(const io::Session& s, AngleSource angles, const std::string& where) {
   const int64_t T = s.num_frames;
   const int M = s.num_markers(), J = s.num_joints();
   FT_CHECK_INPUT(M > 0, where, "the session has no markers");
@@ -93,7 +93,7 @@ EvalSequence sequence_from_session(const Session& s, AngleSource angles, const s
     }
     if (!s.hand_model.empty()) {
       try {
-        const HandModel model = HandModel::parse(s.hand_model, where + " hand_model attribute");
+        const hand::HandModel model = hand::HandModel::parse(s.hand_model, where + " hand_model attribute");
         std::vector<std::string> fingers;
         for (const auto& n : q.joint_names) {
           const int d = model.dof_index(n);
@@ -101,8 +101,8 @@ EvalSequence sequence_from_session(const Session& s, AngleSource angles, const s
           fingers.push_back(model.bones()[size_t(model.dofs()[size_t(d)].bone)].finger);
         }
         if (fingers.size() == q.joint_names.size()) q.joint_fingers = fingers;
-      } catch (const InputError& e) {
-        log_warn(where, ": hand model not used for per-finger errors: ", e.what());
+      } catch (const core::InputError& e) {
+        core::log_warn(where, ": hand model not used for per-finger errors: ", e.what());
       }
     }
   }

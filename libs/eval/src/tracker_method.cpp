@@ -22,10 +22,10 @@ std::string compare_names(const std::vector<std::string>& model,
   for (const auto& n : dataset)
     if (std::find(model.begin(), model.end(), n) == model.end()) extra.push_back(n);
   std::string msg;
-  if (!missing.empty()) msg += "model expects " + what + " the dataset lacks: " + join(missing);
+  if (!missing.empty()) msg += "model expects " + what + " the dataset lacks: " + core::join(missing);
   if (!extra.empty()) {
     if (!msg.empty()) msg += "; ";
-    msg += "dataset " + what + " the model does not know: " + join(extra);
+    msg += "dataset " + what + " the model does not know: " + core::join(extra);
   }
   if (msg.empty() && model.size() != dataset.size())
     msg = "model has " + std::to_string(model.size()) + " " + what + ", dataset " +
@@ -33,17 +33,17 @@ std::string compare_names(const std::vector<std::string>& model,
   return msg;
 }
 
-TrackerMethod::TrackerMethod(std::string label, const ModelBundle& bundle,
-                             const TrackerOptions& options, bool score_joints)
+TrackerMethod::TrackerMethod(std::string label, const runtime::ModelBundle& bundle,
+                             const runtime::TrackerOptions& options, bool score_joints)
     : label_(std::move(label)),
-      tracker_(std::make_unique<Tracker>(bundle, options)),
+      tracker_(std::make_unique<runtime::Tracker>(bundle, options)),
       score_joints_(score_joints && tracker_->bundle().has_joints()) {
   in_.assign(3 * size_t(tracker_->num_markers()), 0.0f);
   vis_.assign(size_t(tracker_->num_markers()), 0);
 }
 
 void TrackerMethod::reset(const EvalSequence& q) {
-  const ModelBundle& b = tracker_->bundle();
+  const runtime::ModelBundle& b = tracker_->bundle();
   const std::string m = compare_names(b.marker_names, q.marker_names, "markers");
   FT_CHECK_INPUT(m.empty(), q.name, label_, ": marker layout does not match: ", m);
   marker_from_model_.clear();
@@ -69,9 +69,9 @@ void TrackerMethod::step(double t, const double* p_W, const uint8_t* visible, do
     vis_[i] = visible[d];
     for (int k = 0; k < 3; ++k) in_[3 * i + k] = visible[d] ? float(p_W[3 * d + k]) : 0.0f;
   }
-  const TrackerFrame& f = tracker_->update(t, in_.data(), vis_.data(), M);
-  if (f.status == TrackStatus::kHeld) ++held_;
-  const bool no_pose = f.status == TrackStatus::kNoPose;
+  const runtime::TrackerFrame& f = tracker_->update(t, in_.data(), vis_.data(), M);
+  if (f.status == runtime::TrackStatus::kHeld) ++held_;
+  const bool no_pose = f.status == runtime::TrackStatus::kNoPose;
   if (no_pose) ++no_pose_;
   if (out_p_W) {
     for (int i = 0; i < M; ++i) {

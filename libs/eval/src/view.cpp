@@ -33,7 +33,7 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0) {
 
 // The tracker's input for one sequence under a scenario mask, in the bundle's marker order:
 // what run_method feeds a method (hidden = NaN and 0; a ghost shows as visible).
-TrackInput masked_input(const ModelBundle& b, const EvalSequence& q, const occlusion::OcclusionMask& mask,
+TrackInput masked_input(const runtime::ModelBundle& b, const EvalSequence& q, const occlusion::OcclusionMask& mask,
                         const std::vector<int>& from_dataset) {
   TrackInput in;
   in.T = q.num_frames;
@@ -102,7 +102,7 @@ std::vector<int> dataset_index(const std::vector<std::string>& model, const std:
 }
 
 // The masks of evaluate (evaluate.cpp builds the same MaskContext) for a report re-run.
-std::vector<occlusion::OcclusionMask> scenario_masks(const ModelBundle& b, const std::vector<EvalSequence>& seqs,
+std::vector<occlusion::OcclusionMask> scenario_masks(const runtime::ModelBundle& b, const std::vector<EvalSequence>& seqs,
                                                      const occlusion::ScenarioSpec& spec,
                                                      const occlusion::ScenarioOptions& sopt) {
   const std::vector<std::string>& names = seqs.front().marker_names;
@@ -130,9 +130,9 @@ WorstWindows report_clips(const std::string& dir, const ViewOptions& o, std::vec
   const std::string path = (fs::path(dir) / "report.json").string();
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(read_text_file(path));
+    j = nlohmann::json::parse(core::read_text_file(path));
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(path, std::string("not a readable report (") + e.what() + ")");
+    throw core::InputError(path, std::string("not a readable report (") + e.what() + ")");
   }
   FT_CHECK_INPUT(j.is_object() && j.value("format", "") == "fingertrack-evaluation-report", path,
                  "not an evaluate report (format is not fingertrack-evaluation-report)");
@@ -148,16 +148,16 @@ WorstWindows report_clips(const std::string& dir, const ViewOptions& o, std::vec
     angle_source = j.value("angle_source", "");
     settings = j.value("tracker_settings", "");
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(path, std::string("field missing or of the wrong type: ") + e.what());
+    throw core::InputError(path, std::string("field missing or of the wrong type: ") + e.what());
   }
-  FT_CHECK_INPUT(path_exists(dataset), path, "its dataset ", dataset,
+  FT_CHECK_INPUT(core::path_exists(dataset), path, "its dataset ", dataset,
                  " is not there (the report's paths are as evaluate was given them: run from the same folder)");
-  FT_CHECK_INPUT(path_exists(model), path, "its model ", model, " is not there");
+  FT_CHECK_INPUT(core::path_exists(model), path, "its model ", model, " is not there");
   if (!o.scenarios.empty()) scenarios = o.scenarios;
   const AngleSource angles = angle_source == "truth" ? AngleSource::kTruth
                              : angle_source == "fused" ? AngleSource::kFused : AngleSource::kAuto;
   const LoadedSplit data = load_split(dataset, split, angles);
-  const ModelBundle bundle = load_any_model(model, o.load_model, data.sequences.front().hand_model_text, nullptr, notes);
+  const runtime::ModelBundle bundle = load_any_model(model, o.load_model, data.sequences.front().hand_model_text, nullptr, notes);
   occlusion::ScenarioOptions sopt = o.scenario;
   sopt.seed = seed;
   std::vector<std::vector<occlusion::OcclusionMask>> masks;
@@ -177,7 +177,7 @@ void WorstWindowOptions::validate() const {
   FT_CHECK_INPUT(window_s >= 0.1 && window_s <= 600.0, "view options", "window_s = ", window_s, ": must be in [0.1, 600]");
 }
 
-WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions& tracker, const LoadedSplit& split,
+WorstWindows worst_window_clips(const runtime::ModelBundle& bundle, const runtime::TrackerOptions& tracker, const LoadedSplit& split,
                                 const std::string& split_name, const std::vector<std::string>& scenario_names,
                                 const std::vector<std::vector<occlusion::OcclusionMask>>& masks,
                                 const WorstWindowOptions& options, std::vector<std::string>* notes) {
@@ -185,8 +185,8 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
   FT_ASSERT(scenario_names.size() == masks.size(), "one mask set per scenario");
   const std::vector<EvalSequence>& seqs = split.sequences;
   FT_ASSERT(!seqs.empty(), "an empty split");
-  const Manifest manifest = read_manifest(split.manifest_path);
-  const std::vector<const ManifestEntry*> entries = manifest.split(split_name);
+  const io::Manifest manifest = io::read_manifest(split.manifest_path);
+  const std::vector<const io::ManifestEntry*> entries = manifest.split(split_name);
   FT_ASSERT(entries.size() == seqs.size(), "the split's manifest entries changed");
   const EvalSequence& first = seqs.front();
   const std::vector<int> from_dataset = dataset_index(bundle.marker_names, first.marker_names, first.name);
@@ -200,7 +200,7 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
 
   WorstWindows out;
   double best_rms = -1.0;
-  Tracker tr(bundle, tracker);
+  runtime::Tracker tr(bundle, tracker);
   for (size_t si = 0; si < scenario_names.size(); ++si) {
     const std::string& sc = scenario_names[si];
     if (masks[si].size() != seqs.size()) {  // skipped on this split (evaluate says why)
@@ -226,9 +226,9 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
           em[size_t(t)] += e;
           ++nm[size_t(t)];
         }
-        if (score_joints && q.angles_valid[size_t(t)] && res->status[size_t(t)] != uint8_t(TrackStatus::kNoPose))
+        if (score_joints && q.angles_valid[size_t(t)] && res->status[size_t(t)] != uint8_t(runtime::TrackStatus::kNoPose))
           for (const auto& [dj, bj] : joints) {
-            const double e = wrap_angle(double(res->angles[size_t(t) * J + bj]) - q.angles[size_t(t) * q.num_joints() + dj]);
+            const double e = core::wrap_angle(double(res->angles[size_t(t) * J + bj]) - q.angles[size_t(t) * q.num_joints() + dj]);
             if (!std::isfinite(e)) continue;
             ej[size_t(t)] += e * e;
             ++nj[size_t(t)];
@@ -246,14 +246,14 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
       const Window& w = kind == 0 ? wm : wj;
       if (w.session < 0) continue;
       const EvalSequence& q = seqs[size_t(w.session)];
-      const Session base = read_entry_session(*entries[size_t(w.session)]);
+      const io::Session base = io::read_entry_session(*entries[size_t(w.session)]);
       FT_ASSERT(base.num_frames == q.num_frames, "session ", q.name, " changed since it was loaded");
       TrackInput in = masked_input(bundle, q, masks[si][size_t(w.session)], from_dataset);
       in.session = base;
       in.session.markers_p_W.clear();
       in.session.markers_visible.clear();
       in.from_session = true;
-      const Session pred = replay::prediction_session(bundle, in, *w.out, "fingertrack evaluate --view");
+      const io::Session pred = replay::prediction_session(bundle, in, *w.out, "fingertrack evaluate --view");
       view::ClipOptions co;
       co.start_s = q.time[size_t(w.begin)];
       if (w.end < q.num_frames) co.end_s = q.time[size_t(w.end)];
@@ -262,8 +262,8 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
       const std::string what = kind == 0 ? "markers" : "joints";
       c.name = sc + ": worst " + what + " (" + q.name + fmt(", %.1f-%.1f s)", co.start_s, q.time[size_t(w.end - 1)]);
       c.anchor = sc + "/" + what;
-      c.description = kind == 0 ? fmt("hidden-marker RMSE %.2f cm over %.0f hidden samples", rms * kCmPerM, double(w.count))
-                                : fmt("joint RMSE %.2f deg over %.0f angles", rms * kDegPerRad, double(w.count));
+      c.description = kind == 0 ? fmt("hidden-marker RMSE %.2f cm over %.0f hidden samples", rms * core::kCmPerM, double(w.count))
+                                : fmt("joint RMSE %.2f deg over %.0f angles", rms * core::kDegPerRad, double(w.count));
       c.description += ": the " + fmt("%.1f s", options.window_s) + " window of the " + split_name + " split with the largest " +
                        (kind == 0 ? "sum of squared hidden-marker errors" : "sum of squared joint errors");
       if (kind == 0)
@@ -287,7 +287,7 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
   return out;
 }
 
-void write_evaluation_view(const EvaluateOptions& opt, const ModelBundle& bundle, const LoadedSplit& split,
+void write_evaluation_view(const EvaluateOptions& opt, const runtime::ModelBundle& bundle, const LoadedSplit& split,
                            const std::vector<std::vector<occlusion::OcclusionMask>>& masks, EvaluationSummary* sum) {
   view::ViewPage page;
   page.title = "evaluate: " + opt.model + " on " + opt.dataset + " (" + opt.split + ")";
@@ -307,9 +307,9 @@ void write_evaluation_view(const EvaluateOptions& opt, const ModelBundle& bundle
                                               std::to_string(page.clips.size()) + " clips, " + mb(ps.bytes) +
                                               "), the markers the scenario hid marked beside the model's estimates; it "
                                               "opens on " + page.clips[size_t(page.first_clip)].name);
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     sum->notes.insert(sum->notes.begin(), std::string("view.html not written: ") + e.what());
-    log_warn("evaluate --view: ", e.what());
+    core::log_warn("evaluate --view: ", e.what());
   }
 }
 
@@ -335,16 +335,16 @@ std::string ViewSummary::text() const {
 
 ViewSummary make_view(const ViewOptions& o) {
   o.validate();
-  for (const std::string& in : o.inputs) FT_CHECK_INPUT(!same_path(in, o.out), o.out, "is an input of this command");
-  check_output_file(o.out, o.force);
+  for (const std::string& in : o.inputs) FT_CHECK_INPUT(!core::same_path(in, o.out), o.out, "is an input of this command");
+  core::check_output_file(o.out, o.force);
   view::check_page_assets(o.page);
   view::ViewPage page;
   page.created_by = "fingertrack view";
   // A track output right after the session it was made from joins that session's clip.
   struct Item {
     std::string path;
-    Session base;
-    std::optional<Session> pred;
+    io::Session base;
+    std::optional<io::Session> pred;
     std::string pred_path;
   };
   std::vector<Item> items;
@@ -357,7 +357,7 @@ ViewSummary make_view(const ViewOptions& o) {
       for (auto& c : w.clips) page.clips.push_back(std::move(c));
       continue;
     }
-    Session s = read_session(in);
+    io::Session s = io::read_session(in);
     if (!items.empty() && s.has_pred() && !items.back().pred && !items.back().base.has_pred() &&
         items.back().base.num_frames == s.num_frames && items.back().base.time == s.time) {
       items.back().pred = std::move(s);

@@ -34,7 +34,7 @@ struct GlobalVars {
 // What every step of the problem reads.
 struct Setup {
   const FusionInput& in;
-  const HandModel& model;
+  const hand::HandModel& model;
   const FusionOptions& options;
   const CalibrationOptions& co;
   const HandGeometry base;
@@ -123,7 +123,7 @@ void add_data_terms(const Setup& u, const std::vector<MarkerPlan>& plans, ceres:
   for (FrameVars& f : *fv) {
     problem->AddParameterBlock(f.t, 3);
     problem->AddParameterBlock(f.q, 4, new ceres::QuaternionManifold);
-    for (const BoneSpec& b : u.model.bones()) {
+    for (const hand::BoneSpec& b : u.model.bones()) {
       if (b.num_dofs == 0) continue;
       double* a = f.angles.data() + b.first_dof;
       problem->AddParameterBlock(a, b.num_dofs);
@@ -192,7 +192,7 @@ void add_frame_priors(const Setup& u, const std::vector<int64_t>& pose, const Pr
   for (size_t k = 0; k < fv->size(); ++k) {
     FrameVars& f = (*fv)[k];
     const bool in_pose = std::binary_search(pose.begin(), pose.end(), f.frame);
-    for (const BoneSpec& b : u.model.bones()) {
+    for (const hand::BoneSpec& b : u.model.bones()) {
       if (b.num_dofs == 0) continue;
       if (u.S == 0)
         problem->AddResidualBlock(new detail::DiagonalPrior(b.num_dofs, w.zeros_j.data(), w.angle_w.data()),
@@ -331,7 +331,7 @@ void store_results(const Setup& u, const GlobalVars& gv, const std::vector<Frame
     }
     for (int s = 0; s < S; ++s) {
       const Eigen::Quaterniond h(Eigen::AngleAxisd(f.shared + f.head[size_t(s)], Eigen::Vector3d::Unit(u.options.up_axis)));
-      const double a = rotation_angle_between(h * R_WS[size_t(s)], quat_from_wxyz(u.in.glove(f.frame) + 4 * s));
+      const double a = core::rotation_angle_between(h * R_WS[size_t(s)], core::quat_from_wxyz(u.in.glove(f.frame) + 4 * s));
       se_g += a * a;
       ++ng;
     }
@@ -343,7 +343,7 @@ void store_results(const Setup& u, const GlobalVars& gv, const std::vector<Frame
 
 }  // namespace
 
-CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
+CalibrationResult calibrate(const FusionInput& in, const hand::HandModel& model,
                             const FusionOptions& options) {
   options.validate();
   const CalibrationOptions& co = options.calibration;

@@ -12,14 +12,14 @@
 
 namespace fingertrack::fusion {
 
-ScaleLayout ScaleLayout::make(const HandModel& model, ScaleMode mode) {
+ScaleLayout ScaleLayout::make(const hand::HandModel& model, ScaleMode mode) {
   ScaleLayout l;
   l.mode = mode;
   l.bone_group.assign(size_t(model.num_bones()), -1);
   if (mode == ScaleMode::kNone) return l;
   std::map<std::string, int> index;
   for (int b = 0; b < model.num_bones(); ++b) {
-    const BoneSpec& bone = model.bones()[size_t(b)];
+    const hand::BoneSpec& bone = model.bones()[size_t(b)];
     if (bone.parent < 0) continue;
     if (model.bones()[size_t(bone.parent)].parent < 0) {
       l.palm = true;
@@ -37,14 +37,14 @@ ScaleLayout ScaleLayout::make(const HandModel& model, ScaleMode mode) {
   return l;
 }
 
-HandGeometry make_geometry(const HandModel& model, const ScaleLayout& layout, double palm_length,
+HandGeometry make_geometry(const hand::HandModel& model, const ScaleLayout& layout, double palm_length,
                            double palm_width, const std::vector<double>& group_scales,
                            const std::vector<Eigen::Vector3d>& marker_offsets,
                            const std::vector<Eigen::Vector3d>& mount_corrections) {
   HandGeometry g = HandGeometry::from_model(model);
   detail::PalmAxes axes{model.length_axis_H(), model.width_axis_H()};
   for (int b = 0; b < model.num_bones(); ++b) {
-    const BoneSpec& bone = model.bones()[size_t(b)];
+    const hand::BoneSpec& bone = model.bones()[size_t(b)];
     if (bone.parent < 0) continue;
     if (model.bones()[size_t(bone.parent)].parent < 0) {
       if (layout.palm) g.offset_P[size_t(b)] = detail::palm_scaled(bone.offset_P, axes, palm_length, palm_width);
@@ -53,7 +53,7 @@ HandGeometry make_geometry(const HandModel& model, const ScaleLayout& layout, do
     }
   }
   for (int m = 0; m < model.num_markers(); ++m) {
-    const MarkerSpec& mk = model.markers()[size_t(m)];
+    const hand::MarkerSpec& mk = model.markers()[size_t(m)];
     Eigen::Vector3d p = mk.p_BM;
     if (layout.palm && model.bones()[size_t(mk.bone)].parent < 0)
       p = detail::palm_scaled(mk.p_BM, axes, palm_length, palm_width);
@@ -63,13 +63,13 @@ HandGeometry make_geometry(const HandModel& model, const ScaleLayout& layout, do
   if (!mount_corrections.empty()) {
     for (int s = 0; s < model.num_sensors(); ++s) {
       const Eigen::Vector3d& c = mount_corrections[size_t(s)];
-      g.R_BS[size_t(s)] = (g.R_BS[size_t(s)] * Eigen::Quaterniond(exp_so3(c))).normalized();
+      g.R_BS[size_t(s)] = (g.R_BS[size_t(s)] * Eigen::Quaterniond(core::exp_so3(c))).normalized();
     }
   }
   return g;
 }
 
-bool root_from_alignment(const HandModel& model, const HandGeometry& g, const double* p_W,
+bool root_from_alignment(const hand::HandModel& model, const HandGeometry& g, const double* p_W,
                          const uint8_t* visible, Eigen::Isometry3d* X_WH) {
   Eigen::Matrix3Xd rest;
   const std::vector<double> zeros(size_t(model.num_dofs()), 0.0);
@@ -84,8 +84,8 @@ bool root_from_alignment(const HandModel& model, const HandGeometry& g, const do
   }
   const int n = int(src.size() / 3);
   if (n < 3) return false;
-  Alignment al;
-  if (align_points(src.data(), dst.data(), nullptr, n, AlignOptions{}, &al) != AlignStatus::kOk)
+  core::Alignment al;
+  if (core::align_points(src.data(), dst.data(), nullptr, n, core::AlignOptions{}, &al) != core::AlignStatus::kOk)
     return false;
   X_WH->setIdentity();
   X_WH->linear() = al.R;
@@ -93,7 +93,7 @@ bool root_from_alignment(const HandModel& model, const HandGeometry& g, const do
   return true;
 }
 
-std::vector<int64_t> select_pose_frames(const FusionInput& in, const HandModel& model, int count) {
+std::vector<int64_t> select_pose_frames(const FusionInput& in, const hand::HandModel& model, int count) {
   const std::vector<int> align = model.alignment_markers();
   const HandGeometry g = HandGeometry::from_model(model);
   std::vector<int64_t> cand;
@@ -110,7 +110,7 @@ std::vector<int64_t> select_pose_frames(const FusionInput& in, const HandModel& 
   return out;
 }
 
-std::vector<int64_t> select_calibration_frames(const FusionInput& in, const HandModel& model,
+std::vector<int64_t> select_calibration_frames(const FusionInput& in, const hand::HandModel& model,
                                                const CalibrationOptions& options,
                                                int* min_visible, std::string* note) {
   const int M = in.num_markers;

@@ -15,7 +15,7 @@ constexpr double kTakeGapS = 1e4;
 }  // namespace
 
 std::vector<CalibrationResult> calibrate_takes(const std::vector<const FusionInput*>& takes,
-                                               const HandModel& model, const FusionOptions& options) {
+                                               const hand::HandModel& model, const FusionOptions& options) {
   FT_ASSERT(!takes.empty(), "calibrate_takes without takes");
   if (takes.size() == 1) return {calibrate(*takes[0], model, options)};
   FusionInput pooled;

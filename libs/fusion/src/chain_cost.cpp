@@ -11,14 +11,14 @@ std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale) {
   return nullptr;
 }
 
-Chain make_chain(const HandModel& model, const HandGeometry& g, int bone) {
+Chain make_chain(const hand::HandModel& model, const HandGeometry& g, int bone) {
   FT_ASSERT(bone >= 0 && bone < model.num_bones(), "bone ", bone, " out of range");
   std::vector<int> path;
   for (int b = bone; b >= 0 && model.bones()[size_t(b)].parent >= 0; b = model.bones()[size_t(b)].parent)
     path.push_back(b);
   Chain c;
   for (auto it = path.rbegin(); it != path.rend(); ++it) {
-    const BoneSpec& spec = model.bones()[size_t(*it)];
+    const hand::BoneSpec& spec = model.bones()[size_t(*it)];
     ChainLink l;
     l.bone = *it;
     l.palm = model.bones()[size_t(spec.parent)].parent < 0;

@@ -54,7 +54,7 @@ struct Chain {
 std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale);
 
 // Chain from the root to `bone` (the root itself has no link). Blocks are left unassigned.
-Chain make_chain(const HandModel& model, const HandGeometry& g, int bone);
+Chain make_chain(const hand::HandModel& model, const HandGeometry& g, int bone);
 
 // Palm scaling (HandShape rule): the components of a palm offset along the length and
 // width axes are multiplied by the two palm scales; the thickness component is kept.
@@ -118,8 +118,8 @@ void walk_chain(const Chain& c, const Mat3<T>& R_WH, const Vec3<T>* p_WH, T cons
       }
       p = p + mul_vec(R, o);
     }
-    if (!l.rest_identity) R = mul_const(R, l.R_rest);
-    for (int d = 0; d < l.num_dofs; ++d) rotate_columns(R, l.axes[size_t(d)], blocks[l.angle_block][d]);
+    if (!l.rest_identity) R = hand::mul_const(R, l.R_rest);
+    for (int d = 0; d < l.num_dofs; ++d) hand::rotate_columns(R, l.axes[size_t(d)], blocks[l.angle_block][d]);
   }
   *R_out = R;
   if (p_WH) *p_out = p;
@@ -303,7 +303,7 @@ class SensorCost : public JetCost<SensorCost> {
   }
   // Re-reads the observed quaternion (call after the buffer changed).
   void refresh() {
-    R_obs_T_ = quat_from_wxyz(observed_).normalized().toRotationMatrix().transpose();
+    R_obs_T_ = core::quat_from_wxyz(observed_).normalized().toRotationMatrix().transpose();
     Q_ = R_BS_ * R_obs_T_;
   }
   int first_heading_block() const { return first_heading_block_; }

@@ -147,7 +147,7 @@ FastSensorCost::FastSensorCost(Chain chain, const Eigen::Quaterniond& R_BS, int 
 }
 
 void FastSensorCost::refresh() {
-  Q_ = R_BS_ * quat_from_wxyz(observed_).normalized().toRotationMatrix().transpose();
+  Q_ = R_BS_ * core::quat_from_wxyz(observed_).normalized().toRotationMatrix().transpose();
 }
 
 bool FastSensorCost::Evaluate(double const* const* p, double* r, double** J) const {
@@ -155,7 +155,7 @@ bool FastSensorCost::Evaluate(double const* const* p, double* r, double** J) con
   ChainWalk w;
   walk(chain_, R_WH, Eigen::Vector3d::Zero(), p, &w);
   const double h = p[first_heading_block_][0] + p[first_heading_block_ + 1][0];
-  const Eigen::Matrix3d A = Q_ * axis_rotation(up_axis_, h);
+  const Eigen::Matrix3d A = Q_ * core::axis_rotation(up_axis_, h);
   const Eigen::Matrix3d E = A * w.R;
   const double s = 0.5 * inv_sigma_;
   r[0] = (E(2, 1) - E(1, 2)) * s;

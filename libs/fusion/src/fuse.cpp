@@ -27,7 +27,7 @@ AngleError angle_error(const std::vector<float>& est, const std::vector<float>& 
   for (size_t t = 0; t < T; ++t) {
     if (mask && !(*mask)[t]) continue;
     for (int j = 0; j < J; ++j) {
-      const double d = wrap_angle(double(est[t * size_t(J) + size_t(j)]) - double(truth[t * size_t(J) + size_t(j)]));
+      const double d = core::wrap_angle(double(est[t * size_t(J) + size_t(j)]) - double(truth[t * size_t(J) + size_t(j)]));
       se += d * d;
       joint_se[size_t(j)] += d * d;
       ae += std::abs(d);
@@ -38,10 +38,10 @@ AngleError angle_error(const std::vector<float>& est, const std::vector<float>& 
   }
   if (n == 0) return e;
   e.available = true;
-  e.rmse_deg = std::sqrt(se / double(n)) * kDegPerRad;
-  e.mae_deg = ae / double(n) * kDegPerRad;
-  e.max_deg = mx * kDegPerRad;
-  for (double v : joint_se) e.joint_rmse_deg.push_back(std::sqrt(v / double(e.frames)) * kDegPerRad);
+  e.rmse_deg = std::sqrt(se / double(n)) * core::kDegPerRad;
+  e.mae_deg = ae / double(n) * core::kDegPerRad;
+  e.max_deg = mx * core::kDegPerRad;
+  for (double v : joint_se) e.joint_rmse_deg.push_back(std::sqrt(v / double(e.frames)) * core::kDegPerRad);
   return e;
 }
 
@@ -51,12 +51,12 @@ std::string summary_path(const std::string& session_path) {
   return p.string() + ".fusion.json";
 }
 
-int64_t fusion_work_frames(const Session& session, const FusionOptions& options) {
+int64_t fusion_work_frames(const io::Session& session, const FusionOptions& options) {
   const bool ik = options.compare && session.has_truth() && session.num_sensors() > 0;
   return session.num_frames * (ik ? 2 : 1);
 }
 
-FusionInput prepare_fusion(const Session& s, const HandModel& model, const FusionOptions& options,
+FusionInput prepare_fusion(const io::Session& s, const hand::HandModel& model, const FusionOptions& options,
                            const std::string& where, FusionSummary* summary, const ImportResult* imported) {
   options.validate();
   FusionSummary& sum = *summary;
@@ -71,7 +71,7 @@ FusionInput prepare_fusion(const Session& s, const HandModel& model, const Fusio
     const std::vector<std::string> m = model.joint_names();
     size_t i = 0;
     while (i < m.size() && i < s.joint_names.size() && m[i] == s.joint_names[i]) ++i;
-    throw InputError(where, "the session's joint names (" + std::to_string(s.joint_names.size()) +
+    throw core::InputError(where, "the session's joint names (" + std::to_string(s.joint_names.size()) +
                                 ") differ from hand model '" + model.name() + "' (" + std::to_string(m.size()) +
                                 ") at angle " + std::to_string(i) + ": '" +
                                 (i < s.joint_names.size() ? s.joint_names[i] : std::string("(none)")) + "' vs '" +
@@ -106,22 +106,22 @@ FusionInput prepare_fusion(const Session& s, const HandModel& model, const Fusio
     if (sum.offset.ok && std::abs(sum.offset.offset_s) > options.apply_offset_above_s) {
       shift_glove(&in, sum.offset.offset_s);
       sum.offset_applied = true;
-      log_info(where, ": glove stream shifted by ", sum.offset.offset_s * 1000.0, " ms");
+      core::log_info(where, ": glove stream shifted by ", sum.offset.offset_s * 1000.0, " ms");
     } else if (!sum.offset.ok) {
-      log_warn(where, ": time offset not estimated: ", sum.offset.message);
+      core::log_warn(where, ": time offset not estimated: ", sum.offset.message);
     }
   }
   return in;
 }
 
-void finish_fusion(Session* session, const FusionInput& in, const HandModel& model,
+void finish_fusion(io::Session* session, const FusionInput& in, const hand::HandModel& model,
                    const FusionOptions& options, const std::string& where, CalibrationResult calibration,
                    FusionSummary* summary, const ProgressFn& progress) {
   const auto clock0 = std::chrono::steady_clock::now();
-  Session& s = *session;
+  io::Session& s = *session;
   FusionSummary& sum = *summary;
   sum.calibration = std::move(calibration);
-  log_debug(where, ": ", sum.calibration.message);
+  core::log_debug(where, ": ", sum.calibration.message);
   FT_CHECK_INPUT(sum.calibration.scale_on_bound == 0.0, where, "calibration put a bone scale on its bound (",
                  sum.calibration.scale_on_bound, "): the markers do not fit hand model '", model.name(),
                  "'; check the marker units, the mapping and the hand model");
@@ -129,8 +129,8 @@ void finish_fusion(Session* session, const FusionInput& in, const HandModel& mod
   sum.valid_frames = tr.valid_frames;
   sum.invalid = tr.reason_counts;
   sum.invalid[0] = 0;
-  sum.marker_rms_mm = tr.marker_rms_m * kMmPerM;
-  sum.glove_rms_deg = tr.glove_rms_rad * kDegPerRad;
+  sum.marker_rms_mm = tr.marker_rms_m * core::kMmPerM;
+  sum.glove_rms_deg = tr.glove_rms_rad * core::kDegPerRad;
   sum.mean_iterations = s.num_frames > 0 ? double(tr.iterations) / double(s.num_frames) : 0.0;
   sum.tracking_time_s = tr.time_s;
   sum.frames_per_s = tr.time_s > 0 ? double(s.num_frames) / tr.time_s : 0.0;
@@ -143,7 +143,7 @@ void finish_fusion(Session* session, const FusionInput& in, const HandModel& mod
     sum.fused = angle_error(tr.angles, s.truth_angles, J, &tr.valid);
     if (in.has_glove()) {
       std::vector<Eigen::Quaterniond> nominal;
-      for (const SensorSpec& sp : model.sensors()) nominal.push_back(sp.R_BS);
+      for (const hand::SensorSpec& sp : model.sensors()) nominal.push_back(sp.R_BS);
       GloveAngleSolver gs(model, nominal);
       std::vector<float> glove(s.truth_angles.size());
       std::vector<double> a(static_cast<size_t>(J));
@@ -166,7 +166,7 @@ void finish_fusion(Session* session, const FusionInput& in, const HandModel& mod
   sum.total_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
 }
 
-FusionSummary fuse_session(Session* session, const HandModel& model, const FusionOptions& options,
+FusionSummary fuse_session(io::Session* session, const hand::HandModel& model, const FusionOptions& options,
                            const std::string& where, const ProgressFn& progress, const ImportResult* imported) {
   const auto clock0 = std::chrono::steady_clock::now();
   FusionSummary sum;
@@ -177,7 +177,7 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
   return sum;
 }
 
-void write_fused_session(const std::string& path, const Session& session, FusionSummary* summary) {
+void write_fused_session(const std::string& path, const io::Session& session, FusionSummary* summary) {
   // A fusion with no usable frame is a wrong input (units, mapping, hand model), not a
   // result: it must not replace what the file holds.
   FT_CHECK_INPUT(summary->frames == 0 || summary->valid_frames > 0, path, "no frame passed the validity rule (RMS marker residual ",
@@ -186,18 +186,18 @@ void write_fused_session(const std::string& path, const Session& session, Fusion
   const std::string json = summary->to_json();
   // Both writes are atomic renames; the session goes first, so a summary never describes
   // a fusion that is not in the file.
-  write_session(path, session);
-  write_text_file_atomic(summary_path(path), json);
+  io::write_session(path, session);
+  core::write_text_file_atomic(summary_path(path), json);
 }
 
 FusionSummary fuse_session_file(const std::string& path, const FusionOptions& options,
                                 const FuseFileOptions& fo, const ProgressFn& progress) {
   options.validate();
-  Session s = read_session(path);
-  HandModel model = [&] {
-    if (!fo.hand_config.empty()) return HandModel::load(fo.hand_config);
+  io::Session s = io::read_session(path);
+  hand::HandModel model = [&] {
+    if (!fo.hand_config.empty()) return hand::HandModel::load(fo.hand_config);
     FT_CHECK_INPUT(!s.hand_model.empty(), path, "the session stores no hand model; give one with --hand");
-    return HandModel::parse(s.hand_model, path + " (attribute hand_model)");
+    return hand::HandModel::parse(s.hand_model, path + " (attribute hand_model)");
   }();
   FusionSummary sum = fuse_session(&s, model, options, path, progress);
   if (s.hand_model.empty()) s.hand_model = model.config_text();

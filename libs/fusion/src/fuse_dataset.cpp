@@ -81,30 +81,30 @@ DatasetFusionSummary fuse_dataset(const std::string& dir, const FusionOptions& o
                                   const DatasetFuseOptions& dataset_options) {
   o.validate();
   dataset_options.validate();
-  const Manifest manifest = read_manifest(dir);
+  const io::Manifest manifest = io::read_manifest(dir);
   FT_CHECK_INPUT(!manifest.sessions.empty(), manifest.path, "the manifest lists no sessions");
   int64_t total = 0;
   // A file listed with several time ranges (a split by time) is fused once, as a whole.
   std::vector<std::string> files;
-  for (const ManifestEntry& e : manifest.sessions) {
+  for (const io::ManifestEntry& e : manifest.sessions) {
     if (std::find(files.begin(), files.end(), e.path) != files.end()) continue;
-    FT_CHECK_INPUT(path_exists(e.path), manifest.path, "session file ", e.path, " does not exist");
-    const Session info = read_session_info(e.path);
-    total += info.num_frames * (o.compare && info.source == SessionSource::kSimulated ? 2 : 1);
+    FT_CHECK_INPUT(core::path_exists(e.path), manifest.path, "session file ", e.path, " does not exist");
+    const io::Session info = io::read_session_info(e.path);
+    total += info.num_frames * (o.compare && info.source == io::SessionSource::kSimulated ? 2 : 1);
     files.push_back(e.path);
   }
   const int n = int(files.size());
   const int jobs = dataset_options.jobs;
-  Progress::Options po;
+  core::Progress::Options po;
   po.enabled = dataset_options.progress;
-  Progress progress("fuse " + std::to_string(n) + " sessions", total, po);
+  core::Progress progress("fuse " + std::to_string(n) + " sessions", total, po);
   std::vector<FusionSummary> summaries(static_cast<size_t>(n));
   FuseFileOptions fo;
   fo.hand_config = dataset_options.hand_config;
-  JobOptions jo;
+  core::JobOptions jo;
   jo.threads = jobs;  // 0 = hardware threads; capped at n
   jo.progress = &progress;
-  run_jobs(n, jo, [&](int64_t i, JobContext& ctx) {
+  core::run_jobs(n, jo, [&](int64_t i, core::JobContext& ctx) {
     summaries[size_t(i)] = fuse_session_file(files[size_t(i)], o, fo,
                                              [&](int64_t k) { ctx.add_progress(k); });
   });

@@ -8,15 +8,15 @@
 
 namespace fingertrack::fusion {
 
-HandGeometry HandGeometry::from_model(const HandModel& model) {
+HandGeometry HandGeometry::from_model(const hand::HandModel& model) {
   HandGeometry g;
-  for (const BoneSpec& b : model.bones()) g.offset_P.push_back(b.offset_P);
-  for (const MarkerSpec& m : model.markers()) g.p_BM.push_back(m.p_BM);
-  for (const SensorSpec& s : model.sensors()) g.R_BS.push_back(s.R_BS.normalized());
+  for (const hand::BoneSpec& b : model.bones()) g.offset_P.push_back(b.offset_P);
+  for (const hand::MarkerSpec& m : model.markers()) g.p_BM.push_back(m.p_BM);
+  for (const hand::SensorSpec& s : model.sensors()) g.R_BS.push_back(s.R_BS.normalized());
   return g;
 }
 
-void geometry_fk(const HandModel& model, const HandGeometry& g, const Eigen::Isometry3d& X_WH,
+void geometry_fk(const hand::HandModel& model, const HandGeometry& g, const Eigen::Isometry3d& X_WH,
                  const double* angles, std::vector<Eigen::Matrix3d>* R_WB_out,
                  Eigen::Matrix3Xd* p_WM, std::vector<Eigen::Quaterniond>* R_WS) {
   const int nb = model.num_bones();
@@ -31,7 +31,7 @@ void geometry_fk(const HandModel& model, const HandGeometry& g, const Eigen::Iso
   const auto& bones = model.bones();
   const auto& dofs = model.dofs();
   for (int b = 0; b < nb; ++b) {
-    const BoneSpec& bone = bones[size_t(b)];
+    const hand::BoneSpec& bone = bones[size_t(b)];
     if (bone.parent < 0) {
       R[b] = X_WH.linear();
       p[b] = X_WH.translation();
@@ -42,7 +42,7 @@ void geometry_fk(const HandModel& model, const HandGeometry& g, const Eigen::Iso
     Eigen::Matrix3d Rb = R_WP * bone.R_PB_rest.toRotationMatrix();
     for (int d = 0; d < bone.num_dofs; ++d) {
       const int k = bone.first_dof + d;
-      Rb = Rb * axis_rotation(dofs[size_t(k)].axis, angles[k]);
+      Rb = Rb * core::axis_rotation(dofs[size_t(k)].axis, angles[k]);
     }
     R[b] = Rb;
   }
@@ -71,12 +71,12 @@ double heading_of(const Eigen::Quaterniond& R, int up_axis) {
   const Eigen::Quaterniond q = R.normalized();
   const double va = q.vec()[up_axis];
   double angle = 2.0 * std::atan2(va, q.w());
-  if (angle > kPi) angle -= 2.0 * kPi;
-  if (angle <= -kPi) angle += 2.0 * kPi;
+  if (angle > core::kPi) angle -= 2.0 * core::kPi;
+  if (angle <= -core::kPi) angle += 2.0 * core::kPi;
   return angle;
 }
 
-void estimate_headings(const HandModel& model, const HandGeometry& g, int up_axis,
+void estimate_headings(const hand::HandModel& model, const HandGeometry& g, int up_axis,
                        const Eigen::Isometry3d& X_WH, const double* angles, const double* q_obs,
                        double* shared, double* head) {
   std::vector<Eigen::Quaterniond> R_WS;
@@ -94,11 +94,11 @@ void estimate_headings(const HandModel& model, const HandGeometry& g, int up_axi
     }
   }
   auto heading = [&](int s) {
-    const Eigen::Quaterniond obs = quat_from_wxyz(q_obs + 4 * s).normalized();
+    const Eigen::Quaterniond obs = core::quat_from_wxyz(q_obs + 4 * s).normalized();
     return heading_of(obs * R_WS[size_t(s)].conjugate(), up_axis);
   };
   *shared = heading(ref);
-  for (int s = 0; s < S; ++s) head[s] = std::remainder(heading(s) - *shared, 2.0 * kPi);
+  for (int s = 0; s < S; ++s) head[s] = std::remainder(heading(s) - *shared, 2.0 * core::kPi);
 }
 
 }  // namespace fingertrack::fusion

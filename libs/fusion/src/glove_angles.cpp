@@ -8,13 +8,13 @@
 
 namespace fingertrack::fusion {
 
-GloveAngleSolver::GloveAngleSolver(const HandModel& model, std::vector<Eigen::Quaterniond> R_BS)
+GloveAngleSolver::GloveAngleSolver(const hand::HandModel& model, std::vector<Eigen::Quaterniond> R_BS)
     : model_(model), R_BS_(std::move(R_BS)) {
   FT_ASSERT(int(R_BS_.size()) == model.num_sensors(), "one mounting per sensor expected");
   std::vector<int> bone_sensor(size_t(model.num_bones()), -1);
   for (int s = model.num_sensors() - 1; s >= 0; --s) bone_sensor[size_t(model.sensors()[size_t(s)].bone)] = s;
   for (int b = 0; b < model.num_bones(); ++b) {
-    const BoneSpec& bone = model.bones()[size_t(b)];
+    const hand::BoneSpec& bone = model.bones()[size_t(b)];
     if (bone.num_dofs == 0 || bone_sensor[size_t(b)] < 0) continue;
     Item it;
     it.bone = b;
@@ -41,15 +41,15 @@ void GloveAngleSolver::decompose(const Eigen::Matrix3d& R, const int* axes, int 
   if (n == 1) {
     const Eigen::Quaterniond qr(R);
     double a = 2.0 * std::atan2(qr.vec()[axes[0]], qr.w());
-    if (a > kPi) a -= 2 * kPi;
-    if (a <= -kPi) a += 2 * kPi;
+    if (a > core::kPi) a -= 2 * core::kPi;
+    if (a <= -core::kPi) a += 2 * core::kPi;
     q[0] = a;
     return;
   }
   int third = 3 - axes[0] - axes[1];
   if (n == 3) third = axes[2];
   if (axes[0] != axes[1] && axes[0] != third && axes[1] != third) {
-    const Eigen::Vector3d e = matrix_to_euler(R, euler_order_from_axes(axes[0], axes[1], third));
+    const Eigen::Vector3d e = core::matrix_to_euler(R, core::euler_order_from_axes(axes[0], axes[1], third));
     for (int i = 0; i < n; ++i) q[i] = e[i];
     return;
   }
@@ -60,9 +60,9 @@ void GloveAngleSolver::decompose(const Eigen::Matrix3d& R, const int* axes, int 
     Eigen::Matrix<double, 3, 3> Jm = Eigen::Matrix3d::Zero();
     for (int i = 0; i < n; ++i) {
       Jm.col(i) = Rq.col(axes[i]);  // world axis of dof i (in the bone's parent frame)
-      Rq = Rq * axis_rotation(axes[i], q[i]);
+      Rq = Rq * core::axis_rotation(axes[i], q[i]);
     }
-    const Eigen::Vector3d err = log_so3(R * Rq.transpose());
+    const Eigen::Vector3d err = core::log_so3(R * Rq.transpose());
     const Eigen::MatrixXd J = Jm.leftCols(n);
     const Eigen::VectorXd dq = (J.transpose() * J + 1e-9 * Eigen::MatrixXd::Identity(n, n))
                                    .ldlt().solve(J.transpose() * err);
@@ -75,9 +75,9 @@ void GloveAngleSolver::solve(const double* q_WS, double* angles) const {
   for (int k = 0; k < model_.num_dofs(); ++k) angles[k] = 0.0;
   for (const Item& it : items_) {
     const Eigen::Quaterniond R_Wa =
-        quat_from_wxyz(q_WS + 4 * it.ancestor_sensor).normalized() * R_BS_[size_t(it.ancestor_sensor)].conjugate();
+        core::quat_from_wxyz(q_WS + 4 * it.ancestor_sensor).normalized() * R_BS_[size_t(it.ancestor_sensor)].conjugate();
     const Eigen::Quaterniond R_Wb =
-        quat_from_wxyz(q_WS + 4 * it.sensor).normalized() * R_BS_[size_t(it.sensor)].conjugate();
+        core::quat_from_wxyz(q_WS + 4 * it.sensor).normalized() * R_BS_[size_t(it.sensor)].conjugate();
     const Eigen::Matrix3d R_dofs =
         it.R_rest_chain.transpose() * (R_Wa.conjugate() * R_Wb).toRotationMatrix();
     decompose(R_dofs, it.axes, it.num_dofs, angles + it.first_dof);

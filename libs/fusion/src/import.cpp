@@ -15,8 +15,8 @@
 namespace fingertrack::fusion {
 
 namespace {
-MarkerStreamOptions stream_options(const ImportOptions& o, const std::string& mapping) {
-  MarkerStreamOptions so;
+io::MarkerStreamOptions stream_options(const ImportOptions& o, const std::string& mapping) {
+  io::MarkerStreamOptions so;
   so.file = o.marker_file;
   so.mapping = mapping;
   so.start_s = o.start_s;
@@ -46,8 +46,8 @@ namespace {
 
 // `mapped`: the markers in the model's order (apply_marker_mapping / read_marker_stream);
 // `mapping` still names the glove joints.
-ImportResult import_stream(const MarkerRecording& mapped, const GloveRecording* glove,
-                           const RecordingMapping& mapping, const HandModel& model,
+ImportResult import_stream(const io::MarkerRecording& mapped, const io::GloveRecording* glove,
+                           const io::RecordingMapping& mapping, const hand::HandModel& model,
                            const ImportOptions& options) {
   const std::string mwhere = mapped.source.empty() ? "markers" : mapped.source;
   MarkerStream ms;
@@ -69,11 +69,11 @@ ImportResult import_stream(const MarkerRecording& mapped, const GloveRecording* 
   const bool with_glove = glove != nullptr && model.num_sensors() > 0;
   std::string gwhere = "glove";
   if (glove && model.num_sensors() == 0)
-    log_warn("hand model '", model.name(), "' has no glove sensors: the glove recording is not used");
+    core::log_warn("hand model '", model.name(), "' has no glove sensors: the glove recording is not used");
   if (with_glove) {
     gwhere = glove->source.empty() ? "glove" : glove->source;
-    validate_glove_recording(*glove, gwhere);
-    const std::vector<float> q = glove_sensor_orientations(*glove, mapping, model.sensor_names());
+    io::validate_glove_recording(*glove, gwhere);
+    const std::vector<float> q = io::glove_sensor_orientations(*glove, mapping, model.sensor_names());
     gs.time = glove->time;
     gs.num_sensors = model.num_sensors();
     gs.q_WS.assign(q.begin(), q.end());
@@ -98,12 +98,12 @@ ImportResult import_stream(const MarkerRecording& mapped, const GloveRecording* 
       overlap_timeline(ms.time, with_glove ? gs.time : std::vector<double>{}, res.offset_used_s, fps,
                        mwhere + (with_glove ? " + " + gwhere : std::string()));
   const MarkerStream rm = resample_markers(ms, t);
-  Session& s = res.session;
+  io::Session& s = res.session;
   s.subject = options.subject;
   s.session = options.session.empty() ? std::filesystem::path(mwhere).stem().string() : options.session;
   s.hand = model.hand_side();
   s.fps = fps;
-  s.source = SessionSource::kRecorded;
+  s.source = io::SessionSource::kRecorded;
   s.marker_names = model.marker_names();
   if (with_glove) s.sensor_names = model.sensor_names();
   s.joint_names = model.joint_names();
@@ -127,18 +127,18 @@ ImportResult import_stream(const MarkerRecording& mapped, const GloveRecording* 
     const size_t S = size_t(gs.num_sensors);
     for (size_t i = 0; i < T * S * 4; ++i) s.imu_q_WS[i] = float(ro.stream.q_WS[i]);
   }
-  validate_session(s, mwhere);
+  io::validate_session(s, mwhere);
   return res;
 }
 
 }  // namespace
 
-ImportResult import_recordings(const MarkerRecording& markers, const GloveRecording* glove,
-                               const RecordingMapping& mapping, const HandModel& model,
+ImportResult import_recordings(const io::MarkerRecording& markers, const io::GloveRecording* glove,
+                               const io::RecordingMapping& mapping, const hand::HandModel& model,
                                const ImportOptions& options) {
   options.validate();
-  validate_marker_recording(markers, markers.source.empty() ? "markers" : markers.source);
-  return import_stream(apply_marker_mapping(markers, mapping, model.marker_names()), glove, mapping, model, options);
+  io::validate_marker_recording(markers, markers.source.empty() ? "markers" : markers.source);
+  return import_stream(io::apply_marker_mapping(markers, mapping, model.marker_names()), glove, mapping, model, options);
 }
 
 void parse_time_interval(const std::string& text, const std::string& where, double* begin, double* end) {
@@ -155,14 +155,14 @@ void parse_time_interval(const std::string& text, const std::string& where, doub
                  where, "expected BEGIN:END in seconds with BEGIN < END, not '", text, "'");
 }
 
-ImportResult import_files(const RecordingFiles& files, const HandModel& model, const ImportOptions& options) {
+ImportResult import_files(const RecordingFiles& files, const hand::HandModel& model, const ImportOptions& options) {
   options.validate();
   FT_CHECK_INPUT(!files.markers.empty(), "import", "no marker file given");
-  const RecordingMapping mapping = files.mapping.empty() ? RecordingMapping{} : read_mapping(files.mapping);
-  const MarkerRecording markers =
-      read_marker_stream(files.markers, model.marker_names(), stream_options(options, files.mapping));
-  GloveRecording glove;
-  if (!files.glove.empty()) glove = read_bvh(files.glove);
+  const io::RecordingMapping mapping = files.mapping.empty() ? io::RecordingMapping{} : io::read_mapping(files.mapping);
+  const io::MarkerRecording markers =
+      io::read_marker_stream(files.markers, model.marker_names(), stream_options(options, files.mapping));
+  io::GloveRecording glove;
+  if (!files.glove.empty()) glove = io::read_bvh(files.glove);
   return import_stream(markers, files.glove.empty() ? nullptr : &glove, mapping, model, options);
 }
 

@@ -19,7 +19,7 @@ int find(const std::vector<std::string>& names, const std::string& n) {
 
 }  // namespace
 
-FusionInput make_fusion_input(const Session& s, const HandModel& model, const std::string& where,
+FusionInput make_fusion_input(const io::Session& s, const hand::HandModel& model, const std::string& where,
                               bool with_pose) {
   FT_CHECK_INPUT(s.num_frames >= 2, where, "the session has ", s.num_frames,
                  " frames; fusion needs at least 2");
@@ -36,8 +36,8 @@ FusionInput make_fusion_input(const Session& s, const HandModel& model, const st
     if (marker_src[size_t(m)] < 0) missing.push_back(model.markers()[size_t(m)].name);
   }
   FT_CHECK_INPUT(missing.empty(), where, "model '", model.name(), "' marker(s) ",
-                 join(missing), " are not in the session (its markers: ",
-                 join(s.marker_names), "); check the mapping");
+                 core::join(missing), " are not in the session (its markers: ",
+                 core::join(s.marker_names), "); check the mapping");
   std::vector<int> sensor_src;
   if (s.num_sensors() > 0 && model.num_sensors() > 0) {
     for (int j = 0; j < model.num_sensors(); ++j) {
@@ -46,8 +46,8 @@ FusionInput make_fusion_input(const Session& s, const HandModel& model, const st
       sensor_src.push_back(k);
     }
     FT_CHECK_INPUT(missing.empty(), where, "model '", model.name(), "' glove sensor(s) ",
-                   join(missing), " are not in the session (its sensors: ",
-                   join(s.sensor_names), "); check the mapping");
+                   core::join(missing), " are not in the session (its sensors: ",
+                   core::join(s.sensor_names), "); check the mapping");
     in.num_sensors = model.num_sensors();
   }
   const size_t T = size_t(s.num_frames);

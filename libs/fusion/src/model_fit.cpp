@@ -17,7 +17,7 @@ namespace {
 
 // Marker RMS of markers-only IK per frame (each alone, from the rest pose at the alignment
 // markers' root pose); frames without a root pose are left out.
-std::vector<double> ik_rms(const FusionInput& in, const HandModel& model, const FusionOptions& options,
+std::vector<double> ik_rms(const FusionInput& in, const hand::HandModel& model, const FusionOptions& options,
                            const std::vector<int64_t>& frames) {
   const HandGeometry g = HandGeometry::from_model(model);
   FrameSolver solver(model, g, options, /*use_glove=*/false, in.fps);
@@ -40,7 +40,7 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-HandednessTest test_handedness(const FusionInput& in, const HandModel& tmpl, const FusionOptions& options) {
+HandednessTest test_handedness(const FusionInput& in, const hand::HandModel& tmpl, const FusionOptions& options) {
   HandednessTest h;
   std::vector<int64_t> frames = select_calibration_frames(in, tmpl, options.calibration, nullptr, nullptr);
   if (frames.empty()) return h;
@@ -51,7 +51,7 @@ HandednessTest test_handedness(const FusionInput& in, const HandModel& tmpl, con
     frames = some;
   }
   const std::vector<double> a = ik_rms(in, tmpl, options, frames);
-  const std::vector<double> b = ik_rms(in, mirror_hand_model(tmpl).model, options, frames);
+  const std::vector<double> b = ik_rms(in, hand::mirror_hand_model(tmpl).model, options, frames);
   if (a.empty() || a.size() != b.size()) return h;
   h.frames = int(a.size());
   h.template_rms_m = median(a);
@@ -59,11 +59,11 @@ HandednessTest test_handedness(const FusionInput& in, const HandModel& tmpl, con
   return h;
 }
 
-int64_t count_flat_hand_frames(const FusionInput& in, const HandModel& model, const HandGeometry& g,
+int64_t count_flat_hand_frames(const FusionInput& in, const hand::HandModel& model, const HandGeometry& g,
                                int64_t* evaluable, double* closest_rms_m) {
   std::vector<int> fingers, others;
   for (int i = 0; i < model.num_markers(); ++i) {
-    const MarkerSpec& mk = model.markers()[size_t(i)];
+    const hand::MarkerSpec& mk = model.markers()[size_t(i)];
     if (mk.bone <= 0) continue;
     const std::string& f = model.bones()[size_t(mk.bone)].finger;
     (f.empty() || f == "thumb" ? others : fingers).push_back(i);
@@ -103,7 +103,7 @@ void ModelFitOptions::validate() const {
                  "' holds a quote, backslash or line break");
 }
 
-ModelFit fit_hand_model(const Session& session, const HandModel& tmpl, const ModelFitOptions& options,
+ModelFit fit_hand_model(const io::Session& session, const hand::HandModel& tmpl, const ModelFitOptions& options,
                         const std::string& where) {
   options.validate();
   const FusionInput in = make_fusion_input(session, tmpl, where, options.fusion.calibration.use_pose);
@@ -114,7 +114,7 @@ ModelFit fit_hand_model(const Session& session, const HandModel& tmpl, const Mod
     std::snprintf(buf, sizeof buf, "median marker RMS %.1f mm vs %.1f mm over %d frames", fit.handedness.mirror_rms_m * 1e3,
                   fit.handedness.template_rms_m * 1e3, fit.handedness.frames);
     const std::string other = tmpl.hand_side() == "left" ? "right" : "left";
-    throw InputError(where, "the markers show a " + other + " hand, template '" + tmpl.name() + "' is a " +
+    throw core::InputError(where, "the markers show a " + other + " hand, template '" + tmpl.name() + "' is a " +
                                 tmpl.hand_side() + " hand (its mirror image fits far better: " + buf +
                                 "): use a " + other + "-hand model (fingertrack model mirror TEMPLATE --out OTHER.toml)");
   }
@@ -131,7 +131,7 @@ ModelFit fit_hand_model(const Session& session, const HandModel& tmpl, const Mod
   FT_CHECK_INPUT(c.ran, where, "the calibration did not run: ", c.message);
   FT_CHECK_INPUT(c.scale_on_bound == 0.0, where, "the calibration put a bone scale on its bound (", c.scale_on_bound,
                  "): the markers do not look like the template model (check the units, the mapping and the model)");
-  HandModelTomlOptions to;
+  hand::HandModelTomlOptions to;
   to.name = options.name.empty() ? tmpl.name() + "-" + session.subject : options.name;
   to.description = "fitted to subject " + session.subject + " from template " + tmpl.name();
   char buf[160];
@@ -143,8 +143,8 @@ ModelFit fit_hand_model(const Session& session, const HandModel& tmpl, const Mod
   to.offset_P = c.geometry.offset_P;
   to.p_BM = c.geometry.p_BM;
   if (in.has_glove()) to.R_BS = c.geometry.R_BS;
-  fit.toml = hand_model_to_toml(tmpl, to);
-  fit.model = HandModel::parse(fit.toml, "fitted model");
+  fit.toml = hand::hand_model_to_toml(tmpl, to);
+  fit.model = hand::HandModel::parse(fit.toml, "fitted model");
   // Without a flat hand nothing pins the markers' places on their bones against the joint
   // angles: a marker moved along its phalanx and a joint bent a little fit alike.
   fit.declared_pose = in.has_pose();
@@ -159,7 +159,7 @@ ModelFit fit_hand_model(const Session& session, const HandModel& tmpl, const Mod
                            "seconds of a flat hand (the model's rest pose) and pass them with --calibration-pose "
                            "BEGIN:END");
   }
-  for (const std::string& w : check_hand_model(fit.model).warnings) fit.warnings.push_back("fitted model: " + w);
+  for (const std::string& w : hand::check_hand_model(fit.model).warnings) fit.warnings.push_back("fitted model: " + w);
   return fit;
 }
 

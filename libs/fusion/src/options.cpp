@@ -32,11 +32,11 @@ const char* to_string(LossType t) {
 }
 
 LossType parse_loss_type(const std::string& text, const std::string& where) {
-  const std::string s = to_lower(text);
+  const std::string s = core::to_lower(text);
   if (s == "none") return LossType::kNone;
   if (s == "huber") return LossType::kHuber;
   if (s == "cauchy") return LossType::kCauchy;
-  throw InputError(where, "loss '" + text + "' is not one of none, huber, cauchy");
+  throw core::InputError(where, "loss '" + text + "' is not one of none, huber, cauchy");
 }
 
 const char* to_string(LinearSolver s) {
@@ -49,11 +49,11 @@ const char* to_string(LinearSolver s) {
 }
 
 LinearSolver parse_linear_solver(const std::string& text, const std::string& where) {
-  const std::string s = to_lower(text);
+  const std::string s = core::to_lower(text);
   if (s == "sparse" || s == "sparse_normal_cholesky") return LinearSolver::kSparseNormalCholesky;
   if (s == "cholesky" || s == "dense_normal_cholesky") return LinearSolver::kDenseNormalCholesky;
   if (s == "qr" || s == "dense_qr") return LinearSolver::kDenseQr;
-  throw InputError(where, "solver '" + text + "' is not one of sparse, cholesky, qr");
+  throw core::InputError(where, "solver '" + text + "' is not one of sparse, cholesky, qr");
 }
 
 const char* to_string(ScaleMode m) {
@@ -66,11 +66,11 @@ const char* to_string(ScaleMode m) {
 }
 
 ScaleMode parse_scale_mode(const std::string& text, const std::string& where) {
-  const std::string s = to_lower(text);
+  const std::string s = core::to_lower(text);
   if (s == "none") return ScaleMode::kNone;
   if (s == "finger") return ScaleMode::kPerFinger;
   if (s == "segment") return ScaleMode::kPerSegment;
-  throw InputError(where, "scale mode '" + text + "' is not one of none, finger, segment");
+  throw core::InputError(where, "scale mode '" + text + "' is not one of none, finger, segment");
 }
 
 void CalibrationOptions::validate() const {

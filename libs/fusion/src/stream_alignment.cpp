@@ -39,7 +39,7 @@ size_t bracket(const std::vector<double>& t, double x, size_t hint) {
 }
 
 Eigen::Quaterniond quat_at(const OrientationStream& s, int64_t i, int sensor) {
-  return quat_from_wxyz(&s.q_WS[(size_t(i) * s.num_sensors + sensor) * 4]).normalized();
+  return core::quat_from_wxyz(&s.q_WS[(size_t(i) * s.num_sensors + sensor) * 4]).normalized();
 }
 
 double linear_at(const TimeSignal& sig, double x, size_t* hint) {
@@ -183,7 +183,7 @@ ResampledOrientations resample_orientations(const OrientationStream& s,
       // Eigen's slerp takes the short way round (it flips the sign of qb when needed).
       Eigen::Quaterniond q = qa.slerp(a, qb).normalized();
       if (q.w() < 0) q.coeffs() = -q.coeffs();
-      quat_to_wxyz(q, &r.stream.q_WS[(k * m + j) * 4]);
+      core::quat_to_wxyz(q, &r.stream.q_WS[(k * m + j) * 4]);
     }
     r.covered[k] = 1;
   }
@@ -209,7 +209,7 @@ TimeSignal speed_from_orientations(const std::vector<double>& t,
   for (int64_t i = k; i + k < n; ++i) {
     if (!ok[size_t(i - k)] || !ok[size_t(i + k)]) continue;
     const double dt = t[size_t(i + k)] - t[size_t(i - k)];
-    sig.value[size_t(i)] = rotation_angle_between(q[size_t(i - k)], q[size_t(i + k)]) / dt;
+    sig.value[size_t(i)] = core::rotation_angle_between(q[size_t(i - k)], q[size_t(i + k)]) / dt;
   }
   return sig;
 }
@@ -225,7 +225,7 @@ TimeSignal marker_angular_speed(const MarkerStream& s, const std::vector<int>& m
   std::vector<Eigen::Quaterniond> q(size_t(n), Eigen::Quaterniond::Identity());
   std::vector<uint8_t> ok(size_t(n), 0);
   std::vector<double> ref, cur(size_t(nb) * 3);
-  AlignOptions align_options;
+  core::AlignOptions align_options;
   for (int64_t i = 0; i < n; ++i) {
     bool all = true;
     for (int b = 0; b < nb; ++b) {
@@ -236,8 +236,8 @@ TimeSignal marker_angular_speed(const MarkerStream& s, const std::vector<int>& m
     }
     if (!all) continue;
     if (ref.empty()) ref = cur;
-    Alignment al;
-    if (align_points(ref.data(), cur.data(), nullptr, nb, align_options, &al) != AlignStatus::kOk)
+    core::Alignment al;
+    if (core::align_points(ref.data(), cur.data(), nullptr, nb, align_options, &al) != core::AlignStatus::kOk)
       continue;
     q[size_t(i)] = Eigen::Quaterniond(al.R);
     ok[size_t(i)] = 1;

@@ -23,9 +23,9 @@ nlohmann::json calibration_json(const CalibrationResult& c, const FusionSummary&
   j["frames"] = c.frames.size();
   j["min_visible_markers"] = c.min_visible_used;
   j["calibration_pose_frames"] = c.pose_frames_used;
-  j["marker_rms_mm"] = c.marker_rms_m * kMmPerM;
-  j["marker_rms_mm_model_geometry"] = c.initial_marker_rms_m * kMmPerM;
-  if (s.glove) j["glove_rms_deg"] = c.glove_rms_rad * kDegPerRad;
+  j["marker_rms_mm"] = c.marker_rms_m * core::kMmPerM;
+  j["marker_rms_mm_model_geometry"] = c.initial_marker_rms_m * core::kMmPerM;
+  if (s.glove) j["glove_rms_deg"] = c.glove_rms_rad * core::kDegPerRad;
   j["iterations"] = c.iterations;
   j["time_s"] = c.time_s;
   if (c.layout.palm) j["palm_scale"] = {{"length", c.palm_length_scale}, {"width", c.palm_width_scale}};
@@ -34,12 +34,12 @@ nlohmann::json calibration_json(const CalibrationResult& c, const FusionSummary&
   j["scales"] = scales;
   nlohmann::json offsets = nlohmann::json::array();
   for (const Eigen::Vector3d& d : c.marker_offsets_m)
-    offsets.push_back({d.x() * kMmPerM, d.y() * kMmPerM, d.z() * kMmPerM});
+    offsets.push_back({d.x() * core::kMmPerM, d.y() * core::kMmPerM, d.z() * core::kMmPerM});
   j["marker_offsets_mm"] = offsets;
   if (s.glove) {
     nlohmann::json mounts = nlohmann::json::array();
     for (const Eigen::Vector3d& m : c.mount_rotvec)
-      mounts.push_back({m.x() * kDegPerRad, m.y() * kDegPerRad, m.z() * kDegPerRad});
+      mounts.push_back({m.x() * core::kDegPerRad, m.y() * core::kDegPerRad, m.z() * core::kDegPerRad});
     j["mount_rotvec_deg"] = mounts;
   }
   return j;
@@ -99,7 +99,7 @@ std::string FusionSummary::to_text() const {
   out += "  " + calibration.message + "\n";
   if (calibration.ran) {
     std::snprintf(buf, sizeof buf, "  calibration: marker RMS %.2f mm (model geometry %.2f mm), %.1f s",
-                  calibration.marker_rms_m * kMmPerM, calibration.initial_marker_rms_m * kMmPerM,
+                  calibration.marker_rms_m * core::kMmPerM, calibration.initial_marker_rms_m * core::kMmPerM,
                   calibration.time_s);
     out += buf;
     if (calibration.layout.palm) {

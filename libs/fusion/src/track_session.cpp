@@ -33,7 +33,7 @@ InvalidReason judge(const FrameReport& r, const uint8_t* visible, const std::vec
 
 }  // namespace
 
-TrackResult track_session(const FusionInput& in, const HandModel& model,
+TrackResult track_session(const FusionInput& in, const hand::HandModel& model,
                           const CalibrationResult& calibration, const FusionOptions& options,
                           bool use_glove, const ProgressFn& progress) {
   options.validate();

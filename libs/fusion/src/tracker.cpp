@@ -31,7 +31,7 @@ constexpr int kFirstFrameIterations = 50;
 }  // namespace
 
 struct FrameSolver::Impl {
-  const HandModel& model;
+  const hand::HandModel& model;
   HandGeometry geometry;
   FusionOptions options;
   bool use_glove;
@@ -72,7 +72,7 @@ struct FrameSolver::Impl {
   Eigen::Matrix3Xd p_WM;
   std::vector<Eigen::Quaterniond> R_WS;
 
-  Impl(const HandModel& m, const HandGeometry& g, const FusionOptions& o, bool glove, double fps)
+  Impl(const hand::HandModel& m, const HandGeometry& g, const FusionOptions& o, bool glove, double fps)
       : model(m), geometry(g), options(o), use_glove(glove) {
     J = m.num_dofs();
     M = m.num_markers();
@@ -89,7 +89,7 @@ struct FrameSolver::Impl {
     for (double& w : w_t) w = 1.0 / (o.root_accel_sigma_m_s2 * dt2);
     w_q = 1.0 / (o.root_rot_accel_sigma_rad_s2 * dt2);
     w_smooth_normal = 1.0 / (o.angle_accel_sigma_rad_s2 * dt2);
-    for (const DofSpec& d : m.dofs()) {
+    for (const hand::DofSpec& d : m.dofs()) {
       // Narrow DoFs (a finger's twist) get a proportionally firmer pull: near full flexion
       // abduction and twist turn about nearly the same axis and only this prior splits them.
       // With the glove only: there the sensors measure the angles and the prior just
@@ -151,7 +151,7 @@ struct FrameSolver::Impl {
     const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
     std::vector<int> angle_sizes;
     std::vector<double*> angle_blocks;
-    for (const BoneSpec& b : model.bones()) {
+    for (const hand::BoneSpec& b : model.bones()) {
       if (b.num_dofs == 0) continue;
       double* a = angles.data() + b.first_dof;
       problem->AddParameterBlock(a, b.num_dofs);
@@ -224,7 +224,7 @@ struct FrameSolver::Impl {
       std::copy(t_pred, t_pred + 3, t);
       std::copy(q_pred, q_pred + 4, q);
       for (int k = 0; k < J; ++k) {
-        const DofSpec& d = model.dofs()[size_t(k)];
+        const hand::DofSpec& d = model.dofs()[size_t(k)];
         angles[size_t(k)] = std::clamp(angles_pred[size_t(k)], d.lower, d.upper);
       }
       heading_prev = heading;
@@ -247,7 +247,7 @@ struct FrameSolver::Impl {
   }
 };
 
-FrameSolver::FrameSolver(const HandModel& model, const HandGeometry& geometry,
+FrameSolver::FrameSolver(const hand::HandModel& model, const HandGeometry& geometry,
                          const FusionOptions& options, bool use_glove, double fps)
     : impl_(std::make_unique<Impl>(model, geometry, options, use_glove, fps)) {}
 
@@ -264,7 +264,7 @@ void FrameSolver::reset(const TrackState& s) {
   I.q[2] = I.q_pred[2] = q.y();
   I.q[3] = I.q_pred[3] = q.z();
   for (int k = 0; k < I.J; ++k) {
-    const DofSpec& d = I.model.dofs()[size_t(k)];
+    const hand::DofSpec& d = I.model.dofs()[size_t(k)];
     I.angles[size_t(k)] = std::clamp(s.angles[size_t(k)], d.lower, d.upper);
   }
   I.angles_pred = I.angles;
@@ -330,7 +330,7 @@ FrameReport FrameSolver::solve(const double* p_W, const uint8_t* visible, const 
   for (int s = 0; s < I.S; ++s) {
     const Eigen::Quaterniond h(
         Eigen::AngleAxisd(I.heading[0] + I.heading[size_t(1 + s)], Eigen::Vector3d::Unit(I.options.up_axis)));
-    const double a = rotation_angle_between(h * I.R_WS[size_t(s)], quat_from_wxyz(q_WS + 4 * s));
+    const double a = core::rotation_angle_between(h * I.R_WS[size_t(s)], core::quat_from_wxyz(q_WS + 4 * s));
     sg += a * a;
   }
   rep.glove_rms_rad = I.S > 0 ? std::sqrt(sg / I.S) : 0.0;

@@ -7,7 +7,7 @@
 
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 
 class HandModelBuilder {
  public:
@@ -24,4 +24,4 @@ class HandModelBuilder {
   HandModel build();
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

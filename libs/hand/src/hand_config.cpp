@@ -18,7 +18,7 @@
 #include "fingertrack/hand/kinematics.h"
 #include "hand_builder.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 constexpr int kFormatVersion = 1;
@@ -39,7 +39,7 @@ class ConfigReader {
   }
   [[noreturn]] void fail(const toml::node* n, const std::string& ctx,
                          const std::string& what) const {
-    throw InputError(at(n), ctx + ": " + what);
+    throw core::InputError(at(n), ctx + ": " + what);
   }
 
   void check_keys(const toml::table& t, const std::string& ctx,
@@ -87,7 +87,7 @@ void ConfigReader::check_keys(const toml::table& t, const std::string& ctx,
     for (std::string_view a : allowed) ok = ok || key.str() == a;
     if (!ok)
       fail(&value, ctx,
-           "unknown key '" + std::string(key.str()) + "' (allowed: " + join(allowed) + ")");
+           "unknown key '" + std::string(key.str()) + "' (allowed: " + core::join(allowed) + ")");
   }
 }
 
@@ -166,13 +166,13 @@ Eigen::Quaterniond ConfigReader::rotation(const toml::table& t, const std::strin
     if (order_node) fail(order_node, ctx, "key '" + order_key + "' needs '" + deg_key + "'");
     return Eigen::Quaterniond::Identity();
   }
-  EulerOrder order = EulerOrder::XYZ;
+  core::EulerOrder order = core::EulerOrder::XYZ;
   if (order_node)
-    order = parse_euler_order(string_value(*order_node, order_key, ctx),
+    order = core::parse_euler_order(string_value(*order_node, order_key, ctx),
                               at(order_node) + ": " + ctx + ": key '" + order_key + "'");
   Eigen::Vector3d e = vec3(*n, degrees ? deg_key : base, ctx);
-  if (degrees) e *= kRadPerDeg;
-  return Eigen::Quaterniond(euler_to_matrix(e, order)).normalized();
+  if (degrees) e *= core::kRadPerDeg;
+  return Eigen::Quaterniond(core::euler_to_matrix(e, order)).normalized();
 }
 
 void ConfigReader::check_name(const toml::node& n, const std::string& name,
@@ -280,11 +280,11 @@ void ConfigReader::read_dof_limits(const toml::table& t, const std::string& ctx,
       const double lo = number(*pr->get(0), lim_key, ctx);
       const double hi = number(*pr->get(1), lim_key, ctx);
       const std::string what = "key '" + lim_key + "' for " + dof.name + ": [" +
-                               detail::concat(lo) + ", " + detail::concat(hi) + "]";
+                               core::detail::concat(lo) + ", " + core::detail::concat(hi) + "]";
       if (lo > hi) fail(&pair_node, ctx, what + " has min > max (a limit needs min <= max)");
       if (lo > 0 || hi < 0)
         fail(&pair_node, ctx, what + " excludes 0, the rest pose (a limit needs min <= 0 <= max)");
-      const double f = degrees ? kRadPerDeg : 1.0;
+      const double f = degrees ? core::kRadPerDeg : 1.0;
       dof.lower = lo * f;
       dof.upper = hi * f;
       b->dofs.push_back(dof);
@@ -447,7 +447,7 @@ HandModel ConfigReader::read(const std::string& text) {
   try {
     root = toml::parse(text, source_);
   } catch (const toml::parse_error& e) {
-    throw InputError(source_ + ":" + std::to_string(e.source().begin.line),
+    throw core::InputError(source_ + ":" + std::to_string(e.source().begin.line),
                      std::string("TOML syntax error: ") + std::string(e.description()));
   }
   check_keys(root, "top level", {"model", "shape", "bone", "marker", "sensor"});
@@ -469,7 +469,7 @@ HandModel HandModel::parse(const std::string& toml_text, const std::string& sour
 }
 
 HandModel HandModel::load(const std::string& path) {
-  return parse(read_text_file(path), path);
+  return parse(core::read_text_file(path), path);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -8,7 +8,7 @@
 #include "fingertrack/hand/kinematics.h"
 #include "hand_builder.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 
 HandModel HandModelBuilder::build() {
   HandModel m;
@@ -163,4 +163,4 @@ void HandModel::forward_kinematics(const Eigen::Isometry3d& X_WH, const double* 
   }
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -6,7 +6,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 constexpr double kMinScale = 0.5, kMaxScale = 2.0;
@@ -68,4 +68,4 @@ HandModel HandModel::with_shape(const HandShape& shape) const {
   return out;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -6,7 +6,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/hand/model_toml.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 bool ends_with(const std::string& s, const std::string& suffix) {
@@ -103,4 +103,4 @@ std::string MirroredModel::to_text() const {
   return s;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

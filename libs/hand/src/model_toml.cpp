@@ -7,10 +7,10 @@
 #include "fingertrack/core/units.h"
 #include "fingertrack/core/rotation.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
-constexpr double kDeg = kDegPerRad;
+constexpr double kDeg = core::kDegPerRad;
 
 std::string num(double v) {
   char buf[40];
@@ -36,7 +36,7 @@ std::string quoted(const std::string& s) {
 }
 
 std::string euler_deg(const Eigen::Quaterniond& q) {
-  return vec(matrix_to_euler(q.normalized().toRotationMatrix(), EulerOrder::XYZ), kDeg);
+  return vec(core::matrix_to_euler(q.normalized().toRotationMatrix(), core::EulerOrder::XYZ), kDeg);
 }
 
 }  // namespace
@@ -109,4 +109,4 @@ std::string hand_model_to_toml(const HandModel& m, const HandModelTomlOptions& o
   return s;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

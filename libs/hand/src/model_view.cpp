@@ -7,10 +7,10 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/units.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
-constexpr double kDeg = kDegPerRad;
+constexpr double kDeg = core::kDegPerRad;
 
 std::string fmt(const char* f, double a) {
   char buf[64];
@@ -237,7 +237,7 @@ void RestPoseViewOptions::validate() const {
                  ": must be in [120, 4000]");
 }
 
-Image render_rest_pose(const HandModel& m, const RestPoseViewOptions& o) {
+core::Image render_rest_pose(const HandModel& m, const RestPoseViewOptions& o) {
   o.validate();
   const Rest rest = rest_pose(m);
   const Eigen::Vector3d L = m.length_axis_H(), W = m.width_axis_H();
@@ -264,8 +264,8 @@ Image render_rest_pose(const HandModel& m, const RestPoseViewOptions& o) {
   const double extent = std::max(0.02, (hi - lo).maxCoeff());
   const int P = o.panel_px, header = 24;
   const double ppm = 0.8 * P / extent;
-  Image img(3 * P, P + header);
-  const Rgb ink{40, 40, 40}, bone{120, 120, 120}, marker{200, 40, 40}, align{30, 90, 200}, grey{190, 190, 190};
+  core::Image img(3 * P, P + header);
+  const core::Rgb ink{40, 40, 40}, bone{120, 120, 120}, marker{200, 40, 40}, align{30, 90, 200}, grey{190, 190, 190};
   img.text(6, 6, o.title.empty() ? m.name() + " (" + m.hand_side() + " hand), rest pose" : o.title, ink, 2);
   for (int v = 0; v < 3; ++v) {
     const View& view = views[v];
@@ -301,4 +301,4 @@ Image render_rest_pose(const HandModel& m, const RestPoseViewOptions& o) {
   return img;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -17,7 +17,7 @@
 #include "fingertrack/core/units.h"
 #include "fingertrack/hand/model_view.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 // Sensitivities and singular values below this (metres per radian, 1.7e-5 mm/deg) are
@@ -62,7 +62,7 @@ void dof_axes(const HandModel& m, const HandData& d, const double* q, DofAxes* o
       const int a = m.dofs()[size_t(j)].axis;
       out->axis[size_t(j)] = R.col(a);
       out->centre[size_t(j)] = d.X_WB[size_t(b)].translation();
-      R = R * axis_rotation(a, q[j]).transpose();
+      R = R * core::axis_rotation(a, q[j]).transpose();
     }
   }
 }
@@ -159,7 +159,7 @@ DofObservability summarize(const HandModel& m, const ObservabilityOptions& o, in
   for (double v : s) zero += v < kZero;
   d.unobserved_fraction = s.empty() ? 1.0 : double(zero) / double(s.size());
   d.precision_deg = d.median_m_per_rad < kZero ? std::numeric_limits<double>::infinity()
-                                               : o.marker_noise_m / d.median_m_per_rad * kDegPerRad;
+                                               : o.marker_noise_m / d.median_m_per_rad * core::kDegPerRad;
   d.grade = grade_of(o, d.unobserved_fraction, d.precision_deg);
   if (d.grade != "good") {
     std::vector<std::pair<int, int>> p;
@@ -172,7 +172,7 @@ DofObservability summarize(const HandModel& m, const ObservabilityOptions& o, in
 }
 
 double dof_score(const ObservabilityOptions& o, double median_m_per_rad) {
-  const double good = o.marker_noise_m / (o.good_deg * kRadPerDeg);
+  const double good = o.marker_noise_m / (o.good_deg * core::kRadPerDeg);
   return std::min(1.0, median_m_per_rad / good);
 }
 
@@ -475,7 +475,7 @@ ObservabilitySummary layout_observability(const HandModel& m, const Observabilit
 
 std::string ObservabilitySummary::to_text(const HandModel& m) const {
   const ObservabilityOptions& o = options;
-  auto mmdeg = [](double m_per_rad) { return m_per_rad * 1e3 * kRadPerDeg; };
+  auto mmdeg = [](double m_per_rad) { return m_per_rad * 1e3 * core::kRadPerDeg; };
   auto precision = [](double deg) { return std::isfinite(deg) ? fmt("%.1f deg", deg) : std::string("-"); };
   std::string t;
   char buf[256];
@@ -541,4 +541,4 @@ std::string ObservabilitySummary::to_text(const HandModel& m) const {
   return t;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

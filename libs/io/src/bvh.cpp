@@ -13,7 +13,7 @@
 #include "fingertrack/io/bvh.h"
 #include "marker_table_text.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 namespace {
 
@@ -33,7 +33,7 @@ class Cursor {
   }
   int line() const { return line_; }
   std::string where(int line) const { return source_ + ":" + std::to_string(line); }
-  [[noreturn]] void fail(int line, const std::string& msg) const { throw InputError(where(line), msg); }
+  [[noreturn]] void fail(int line, const std::string& msg) const { throw core::InputError(where(line), msg); }
 
   // Next whitespace-separated token; false at the end of the text.
   bool next(std::string_view* tok, int* tok_line) {
@@ -240,15 +240,15 @@ void store_frame(const GloveRecording& g, const double* values, double mpu, doub
       const double x = values[v++];
       if (is_rotation(ch)) {
         axes[nrot] = channel_axis(ch);
-        angles[nrot++] = x * kRadPerDeg;
+        angles[nrot++] = x * core::kRadPerDeg;
       } else {
         p[channel_axis(ch)] = x * mpu;
       }
     }
     if (nrot == 3) {
-      R = euler_to_matrix(angles, euler_order_from_axes(axes[0], axes[1], axes[2]));
+      R = core::euler_to_matrix(angles, core::euler_order_from_axes(axes[0], axes[1], axes[2]));
     } else {
-      for (int i = 0; i < nrot; ++i) R = R * axis_rotation(axes[i], angles[i]);
+      for (int i = 0; i < nrot; ++i) R = R * core::axis_rotation(axes[i], angles[i]);
     }
     Eigen::Quaterniond q(R);
     q.normalize();
@@ -354,7 +354,7 @@ GloveRecording bvh_from_string(const std::string& text, const std::string& sourc
 }
 
 GloveRecording read_bvh(const std::string& path, const BvhReadOptions& options) {
-  return bvh_from_string(read_text_file(path), path, options);
+  return bvh_from_string(core::read_text_file(path), path, options);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

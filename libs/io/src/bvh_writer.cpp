@@ -10,7 +10,7 @@
 #include "fingertrack/core/units.h"
 #include "fingertrack/io/bvh.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 namespace {
 
@@ -87,12 +87,12 @@ bool rotation_to_channels(const Eigen::Matrix3d& R, const GloveJoint& jt, double
     for (int i = 0; i < n; ++i) used = used || axes[i] == a;
     if (!used) axes[n++] = a;
   }
-  const Eigen::Vector3d e = matrix_to_euler(R, euler_order_from_axes(axes[0], axes[1], axes[2]));
+  const Eigen::Vector3d e = core::matrix_to_euler(R, core::euler_order_from_axes(axes[0], axes[1], axes[2]));
   for (int i = 0; i < listed; ++i) angles[i] = e[i];
   if (listed == 3) return true;
   // Check the whole rotation is reproduced (robust at gimbal lock too).
   Eigen::Matrix3d Rc = Eigen::Matrix3d::Identity();
-  for (int i = 0; i < listed; ++i) Rc = Rc * axis_rotation(axes[i], e[i]);
+  for (int i = 0; i < listed; ++i) Rc = Rc * core::axis_rotation(axes[i], e[i]);
   return (Rc - R).cwiseAbs().maxCoeff() < 1e-6;
 }
 
@@ -144,7 +144,7 @@ std::string bvh_to_string(const GloveRecording& g, const BvhWriteOptions& option
       for (BvhChannel c : jt.channels) {
         if (!first) w.out += ' ';
         first = false;
-        const double v = is_rotation(c) ? angles[r++] * kDegPerRad
+        const double v = is_rotation(c) ? angles[r++] * core::kDegPerRad
                                         : p[channel_axis(c)] / options.metres_per_unit;
         append_fixed(w.out, v, options.decimals);
       }
@@ -164,7 +164,7 @@ std::string bvh_to_string(const GloveRecording& g, const BvhWriteOptions& option
 }
 
 void write_bvh(const std::string& path, const GloveRecording& g, const BvhWriteOptions& options) {
-  write_text_file_atomic(path, bvh_to_string(g, options, path));
+  core::write_text_file_atomic(path, bvh_to_string(g, options, path));
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -13,7 +13,7 @@
 #include "fingertrack/core/log.h"
 #include "fingertrack/io/c3d.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 using c3d::Bytes;
 using c3d::kBlock;
@@ -93,9 +93,9 @@ std::vector<std::string> point_labels(const Bytes& b, const ParameterTable& t, i
     }
     names[size_t(i)] = n;
   }
-  if (renamed > 0) log_warn(b.source(), ": ", renamed, " repeated point labels renamed with #k");
+  if (renamed > 0) core::log_warn(b.source(), ": ", renamed, " repeated point labels renamed with #k");
   if (int(labels.size()) < points)
-    log_warn(b.source(), ": POINT:LABELS names ", labels.size(), " of ", points,
+    core::log_warn(b.source(), ": POINT:LABELS names ", labels.size(), " of ", points,
              " points; the others are called POINT<n>");
   return names;
 }
@@ -264,7 +264,7 @@ void analog_format(const Bytes& b, const ParameterTable& table, const std::strin
     info.analog_channels = int(c3d::param_number(b, *p, 0, true));
     const int64_t values = int64_t(info.analog_channels) * samples_per_channel;
     if (values != header_analog_total)
-      log_warn(source, ": ANALOG:USED (", info.analog_channels, ") x header word 10 (",
+      core::log_warn(source, ": ANALOG:USED (", info.analog_channels, ") x header word 10 (",
                samples_per_channel, ") != header word 3 (", header_analog_total,
                "); using ANALOG:USED x word 10");
     L.analog_values = values;
@@ -285,7 +285,7 @@ void data_start(const Bytes& b, const ParameterTable& table, const std::string& 
     const int pblock = int(c3d::param_number(b, *p, 0, true));
     if (data_block < first_free && pblock >= first_free) data_block = pblock;
     else if (pblock != data_block)
-      log_warn(source, ": POINT:DATA_START (", pblock, ") differs from header word 9 (",
+      core::log_warn(source, ": POINT:DATA_START (", pblock, ") differs from header word 9 (",
                data_block, "); using ", data_block);
   }
   if (data_block < first_free)
@@ -324,7 +324,7 @@ void frames_in_file(const Bytes& b, const ParameterTable& table, const std::stri
                                         " complete frames; without strict they are read)"
                                   : std::string()));
   if (!fits) {
-    log_warn(source, ": the header announces ", L.frames, " frames but the data section holds ",
+    core::log_warn(source, ": the header announces ", L.frames, " frames but the data section holds ",
              complete, " complete ones; reading those (strict refuses such a file)");
     L.frames = complete;
     info.truncated = true;
@@ -364,10 +364,10 @@ C3dRecording c3d_from_bytes(const uint8_t* data, size_t size, const std::string&
 
 C3dRecording read_c3d(const std::string& path, const C3dReadOptions& options) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw InputError(path, "cannot open the C3D file");
+  if (!f) throw core::InputError(path, "cannot open the C3D file");
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  if (f.bad()) throw InputError(path, "read error");
+  if (f.bad()) throw core::InputError(path, "read error");
   return c3d_from_bytes(bytes.data(), bytes.size(), path, options);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

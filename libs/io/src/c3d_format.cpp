@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstring>
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 const char* to_string(C3dProcessor p) {
   switch (p) {
@@ -100,7 +100,7 @@ void c3d_encode_int16(int16_t value, C3dProcessor p, uint8_t* b) {
 namespace c3d {
 
 void Bytes::fail(size_t offset, const std::string& message) const {
-  throw InputError(source_, "byte " + std::to_string(offset) + ": " + message);
+  throw core::InputError(source_, "byte " + std::to_string(offset) + ": " + message);
 }
 
 void Bytes::require(size_t offset, size_t n, const std::string& what) const {
@@ -269,4 +269,4 @@ std::vector<std::string> param_strings(const Bytes& bytes, const Parameter& p) {
 }
 
 }  // namespace c3d
-}  // namespace fingertrack
+}  // namespace fingertrack::io

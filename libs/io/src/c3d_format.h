@@ -9,7 +9,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/io/c3d.h"
 
-namespace fingertrack::c3d {
+namespace fingertrack::io::c3d {
 
 constexpr size_t kBlock = 512;
 
@@ -78,4 +78,4 @@ std::vector<std::string> param_strings(const Bytes& bytes, const Parameter& p);
 
 std::string upper_trim(const std::string& s);
 
-}  // namespace fingertrack::c3d
+}  // namespace fingertrack::io::c3d

@@ -9,7 +9,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/io/c3d.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 namespace {
 
@@ -226,15 +226,15 @@ std::vector<uint8_t> c3d_to_bytes(const MarkerRecording& rec, const C3dWriteOpti
 
 void write_c3d(const std::string& path, const MarkerRecording& rec, const C3dWriteOptions& options) {
   const std::vector<uint8_t> bytes = c3d_to_bytes(rec, options, path);
-  AtomicOutput out(path);
+  core::AtomicOutput out(path);
   {
     std::ofstream f(out.temp_path(), std::ios::binary);
-    if (!f) throw InputError(path, "cannot open for writing");
+    if (!f) throw core::InputError(path, "cannot open for writing");
     f.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
     f.flush();
-    if (!f) throw InputError(path, "write failed (disk full?)");
+    if (!f) throw core::InputError(path, "write failed (disk full?)");
   }
   out.commit();
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -20,7 +20,7 @@
 
 namespace fs = std::filesystem;
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
@@ -128,8 +128,8 @@ void print_fused(const Session& s, Lines& line) {
   for (int64_t t = 0; t < s.num_frames; ++t) {
     if (!s.fused_valid[t]) continue;
     ++valid;
-    marker_mm.push_back(double(s.fused_residual[t * 2]) * kMmPerM);
-    glove_deg.push_back(double(s.fused_residual[t * 2 + 1]) * kDegPerRad);
+    marker_mm.push_back(double(s.fused_residual[t * 2]) * core::kMmPerM);
+    glove_deg.push_back(double(s.fused_residual[t * 2 + 1]) * core::kDegPerRad);
   }
   std::string v = fmt("valid %.1f %% (%lld / %lld frames)", 100.0 * double(valid) / double(s.num_frames),
                       (long long)valid, (long long)s.num_frames);
@@ -155,7 +155,7 @@ struct Totals {
   }
   std::string describe() const {
     return fmt("%lld sessions, %lld frames, %s, %.2f %% missing, %s", (long long)sessions,
-               (long long)frames, Progress::format_duration(seconds).c_str(),
+               (long long)frames, core::Progress::format_duration(seconds).c_str(),
                marker_frames ? 100.0 * double(missing) / double(marker_frames) : 0.0,
                human_bytes(bytes).c_str());
   }
@@ -194,7 +194,7 @@ void describe_session(const std::string& path, const DescribeOptions& opt, std::
                                                 s.hand_model.size()));
   line("frames", std::to_string(s.num_frames));
   std::string dur = fmt("%.2f s (%s) at %g fps", duration_s(s),
-                        Progress::format_duration(duration_s(s)).c_str(), s.fps);
+                        core::Progress::format_duration(duration_s(s)).c_str(), s.fps);
   if (s.num_frames > 0) dur += fmt(", time %.3f .. %.3f s", s.time.front(), s.time.back());
   line("duration", dur);
   line("calibration pose", s.has_calibration_pose()
@@ -249,14 +249,14 @@ void describe_manifest(const std::string& path, const DescribeOptions& opt, std:
       // A file listed with several time ranges counts its bytes once.
       const uintmax_t b = counted.insert(e.path).second ? file_bytes(e.path) : 0;
       out << fmt("%-6s %-10s %-28s %9lld %10s %10.2f %11s\n", e.split.c_str(), e.subject.c_str(),
-                 e.label().c_str(), (long long)s.num_frames, Progress::format_duration(duration_s(s)).c_str(),
+                 e.label().c_str(), (long long)s.num_frames, core::Progress::format_duration(duration_s(s)).c_str(),
                  st.missing_percent, human_bytes(b).c_str());
       by_split[e.split].add(s, st, b);
       all.add(s, st, b);
-    } catch (const InputError& err) {
+    } catch (const core::InputError& err) {
       ++failed;
       out << fmt("%-6s %-10s %-28s ERROR ", e.split.c_str(), e.subject.c_str(), e.label().c_str())
-          << one_line_message(err.what()) << '\n';
+          << core::one_line_message(err.what()) << '\n';
     }
   }
   out << '\n';
@@ -296,4 +296,4 @@ void describe_path(const DescribeOptions& opt, std::ostream& out) {
   out.flush();
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

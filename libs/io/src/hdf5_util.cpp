@@ -11,7 +11,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack::h5 {
+namespace fingertrack::io::h5 {
 namespace {
 
 herr_t keep_innermost(unsigned, const H5E_error2_t* err, void* data) {
@@ -162,7 +162,7 @@ Reader::Reader(const std::string& file) : file_(file) {
 }
 
 void Reader::fail(const std::string& object, const std::string& what) const {
-  throw InputError(file_, object.empty() ? what : object + ": " + what);
+  throw core::InputError(file_, object.empty() ? what : object + ": " + what);
 }
 
 void Reader::fail_h5(const std::string& object, const H5::Exception& e) const {
@@ -454,12 +454,12 @@ Writer::Writer(const std::string& h5_path, const std::string& display_name) : di
     H5Pset_obj_track_times(fcpl.getId(), false);
     h5_ = H5::H5File(h5_path, H5F_ACC_TRUNC, fcpl, fapl);
   } catch (const H5::Exception& e) {
-    throw InputError(display_, "cannot create the file (" + capture_.reason(e) + ")");
+    throw core::InputError(display_, "cannot create the file (" + capture_.reason(e) + ")");
   }
 }
 
 void Writer::fail_h5(const std::string& object, const H5::Exception& e) const {
-  throw InputError(display_, "writing " + object + " failed (" + capture_.reason(e) + ")");
+  throw core::InputError(display_, "writing " + object + " failed (" + capture_.reason(e) + ")");
 }
 
 void Writer::group(const std::string& path) {
@@ -469,7 +469,7 @@ void Writer::group(const std::string& path) {
     H5Pset_obj_track_times(gcpl, false);
     const hid_t g = H5Gcreate2(h5_.getId(), path.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
     H5Pclose(gcpl);
-    if (g < 0) throw InputError(display_, "writing group " + path + " failed");
+    if (g < 0) throw core::InputError(display_, "writing group " + path + " failed");
     H5Gclose(g);
   } catch (const H5::Exception& e) {
     fail_h5("group " + path, e);
@@ -478,7 +478,7 @@ void Writer::group(const std::string& path) {
 
 void Writer::check_text(const std::string& name, const std::string& value) const {
   if (value.find('\0') != std::string::npos)
-    throw InputError(display_, "attribute " + name + " holds a NUL byte, which HDF5 strings cannot keep");
+    throw core::InputError(display_, "attribute " + name + " holds a NUL byte, which HDF5 strings cannot keep");
 }
 
 void Writer::attr_string(const std::string& name, const std::string& value) {
@@ -572,4 +572,4 @@ void Writer::close() {
   }
 }
 
-}  // namespace fingertrack::h5
+}  // namespace fingertrack::io::h5

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack::h5 {
+namespace fingertrack::io::h5 {
 
 // While alive: HDF5 prints nothing and the innermost message of the last failure is kept.
 class ErrorCapture {
@@ -119,4 +119,4 @@ class Writer {
   H5::H5File h5_;
 };
 
-}  // namespace fingertrack::h5
+}  // namespace fingertrack::io::h5

@@ -16,10 +16,10 @@
 
 namespace fs = std::filesystem;
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
-using detail::concat;
+using core::detail::concat;
 
 const char* const kSplits[] = {"train", "val", "test"};
 
@@ -95,10 +95,10 @@ void check_entries(const Manifest& m, Where where) {
       const ManifestEntry& o = m.sessions[j];
       if (!ranges_overlap(o, e)) continue;
       if (!o.has_range() && !e.has_range())
-        throw InputError(where(i), concat("session file '", e.file, "' is listed twice (also entry ", j + 1,
+        throw core::InputError(where(i), concat("session file '", e.file, "' is listed twice (also entry ", j + 1,
                                           "); a file belongs to exactly one split unless its entries hold "
                                           "disjoint time ranges (start_s / end_s)"));
-      throw InputError(where(i), concat("session file '", e.file, "' is listed twice (also entry ", j + 1,
+      throw core::InputError(where(i), concat("session file '", e.file, "' is listed twice (also entry ", j + 1,
                                         ") with overlapping time ranges ", range_text(o), " (", o.split, ") and ",
                                         range_text(e), " (", e.split, "): the same frames would be used twice"));
     }
@@ -114,7 +114,7 @@ void check_entries(const Manifest& m, Where where) {
 }
 
 void check_exists(const Manifest& m, const ManifestEntry& e) {
-  FT_CHECK_INPUT(path_exists(e.path), m.path, "session file '", e.file, "' (subject ", e.subject, ", split ",
+  FT_CHECK_INPUT(core::path_exists(e.path), m.path, "session file '", e.file, "' (subject ", e.subject, ", split ",
                  e.split, ") does not exist: ", e.path);
 }
 
@@ -168,7 +168,7 @@ std::vector<const ManifestEntry*> Manifest::split(const std::string& which) cons
 
 Manifest read_manifest(const std::string& path) {
   const std::string file = manifest_file_of(path);
-  FT_CHECK_INPUT(path_exists(file), file, "manifest not found");
+  FT_CHECK_INPUT(core::path_exists(file), file, "manifest not found");
   const toml::table root = parse_toml_file(file);
   Manifest m;
   m.path = file;
@@ -208,7 +208,7 @@ Manifest read_manifest(const std::string& path) {
         m.sessions.push_back(std::move(e));
       }
     } else {
-      throw InputError(at_line(file, node), "unknown key '" + k +
+      throw core::InputError(at_line(file, node), "unknown key '" + k +
                                                 "' (known: name, allow_subject_overlap, sessions)");
     }
   }
@@ -244,7 +244,7 @@ void write_manifest(const std::string& path, const Manifest& manifest) {
     if (!std::isnan(e.start_s)) os << "start_s = " << seconds_text(e.start_s) << "\n";
     if (!std::isnan(e.end_s)) os << "end_s = " << seconds_text(e.end_s) << "\n";
   }
-  write_text_file_atomic(file, os.str());
+  core::write_text_file_atomic(file, os.str());
 }
 
 std::string first_name_difference(const std::vector<std::string>& a, const std::vector<std::string>& b) {
@@ -295,4 +295,4 @@ void for_each_session(const Manifest& manifest, const std::string& split, const 
   }
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -11,7 +11,7 @@
 #include "fingertrack/core/strings.h"
 #include "fingertrack/io/toml_reader.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 namespace {
 
@@ -84,7 +84,7 @@ RecordingMapping parse_mapping(const std::string& toml_text, const std::string& 
       FT_CHECK_INPUT(t, at_line(source, node), k, " must be a table ([", k, "])");
       (k == "markers" ? m.markers : m.glove) = parse_section(*t, k, source);
     } else {
-      throw InputError(at_line(source, node),
+      throw core::InputError(at_line(source, node),
                        "unknown key '" + k + "'; expected [markers], [glove] or description");
     }
   }
@@ -92,7 +92,7 @@ RecordingMapping parse_mapping(const std::string& toml_text, const std::string& 
 }
 
 RecordingMapping read_mapping(const std::string& path) {
-  return parse_mapping(read_text_file(path), path);
+  return parse_mapping(core::read_text_file(path), path);
 }
 
 std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<std::string>& recording_names,
@@ -128,19 +128,19 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
     if (!mapped_from.count(n) && !mapping.ignores(n)) unmapped_recording.push_back(n);
   if (!mapping.present && !unmapped_recording.empty()) {
     // Without a table there is nowhere to list what to leave out: extra names are skipped.
-    log_info(where, ": ", unmapped_recording.size(), " recording ", kind,
-             "s not in the hand model are left out: ", join(unmapped_recording));
+    core::log_info(where, ": ", unmapped_recording.size(), " recording ", kind,
+             "s not in the hand model are left out: ", core::join(unmapped_recording));
     unmapped_recording.clear();
   }
   for (size_t i = 0; i < model_names.size(); ++i) {
-    if (feeders[i].size() > 1) twice.push_back(model_names[i] + " (from " + join(feeders[i]) + ")");
+    if (feeders[i].size() > 1) twice.push_back(model_names[i] + " (from " + core::join(feeders[i]) + ")");
     else if (source_of[i] < 0 && feeders[i].empty()) unfed_model.push_back(model_names[i]);
   }
   std::ostringstream msg;
   int problems = 0;
   auto add = [&](const std::vector<std::string>& v, const std::string& what) {
     if (v.empty()) return;
-    msg << (problems++ ? "; " : "") << what << " (" << v.size() << "): " << join(v);
+    msg << (problems++ ? "; " : "") << what << " (" << v.size() << "): " << core::join(v);
   };
   add(unmapped_recording, "recording " + kind + "s neither mapped nor ignored");
   // Without a table the "mapped" names are the model's own.
@@ -158,7 +158,7 @@ std::vector<int> resolve_mapping(const NameMapping& mapping, const std::vector<s
                                              : "; name the recording's " + kind +
                                                    "s for the model with a mapping file (--map MAP.toml, "
                                                    "see 'Mapping files' in docs/data.md)";
-    throw InputError(where, "the " + how + " does not fit: " + msg.str() + hint);
+    throw core::InputError(where, "the " + how + " does not fit: " + msg.str() + hint);
   }
   return source_of;
 }
@@ -207,4 +207,4 @@ std::vector<float> glove_sensor_orientations(const GloveRecording& glove, const 
   return out;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -2,7 +2,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 void MarkerStreamOptions::validate() const {
   const std::string where = "marker stream options";
@@ -50,4 +50,4 @@ MarkerRecording session_markers(const Session& s, const std::string& where) {
   return r;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -10,7 +10,7 @@
 #include "fingertrack/io/marker_table.h"
 #include "marker_table_text.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace table {
 
 std::vector<Line> split_lines(std::string_view text) {
@@ -151,7 +151,7 @@ void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layou
     return s;
   };
   auto fail = [&](const Line& l, const std::string& msg) {
-    throw InputError(source + ":" + std::to_string(l.number), msg);
+    throw core::InputError(source + ":" + std::to_string(l.number), msg);
   };
   auto cell_error = [&](const Line& l, int c, std::string_view text, Cell kind) {
     fail(l, column(c) + ": '" + std::string(text.substr(0, 40)) + "' " +
@@ -241,7 +241,7 @@ MarkerRecording read_marker_file(const std::string& path, const MarkerFileOption
     o.ignore_unknown_columns = options.ignore_unknown_columns;
     return read_marker_csv(path, o);
   }
-  throw InputError(path, "unknown marker file type '." + ext + "'; expected .c3d, .tsv (Qualisys) or .csv");
+  throw core::InputError(path, "unknown marker file type '." + ext + "'; expected .c3d, .tsv (Qualisys) or .csv");
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

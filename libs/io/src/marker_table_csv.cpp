@@ -9,7 +9,7 @@
 #include "fingertrack/io/marker_table.h"
 #include "marker_table_text.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 namespace {
 
@@ -93,7 +93,7 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
     } else if (table::split_coordinate_column(col, &name, &axis)) {
       layout.add_coordinate(name, axis, int(c), hwhere);
     } else if (!options.ignore_unknown_columns) {
-      throw InputError(hwhere, cname + " is neither a time, frame nor marker coordinate column (" +
+      throw core::InputError(hwhere, cname + " is neither a time, frame nor marker coordinate column (" +
                                    kCsvColumnForms + "); skip such columns with --ignore-unknown-columns");
     }
   }
@@ -123,7 +123,7 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
 }
 
 MarkerRecording read_marker_csv(const std::string& path, const CsvReadOptions& options) {
-  return marker_csv_from_string(read_text_file(path), path, options);
+  return marker_csv_from_string(core::read_text_file(path), path, options);
 }
 
 std::string marker_csv_to_string(const MarkerRecording& rec, const CsvWriteOptions& options,
@@ -166,7 +166,7 @@ std::string marker_csv_to_string(const MarkerRecording& rec, const CsvWriteOptio
 }
 
 void write_marker_csv(const std::string& path, const MarkerRecording& rec, const CsvWriteOptions& options) {
-  write_text_file_atomic(path, marker_csv_to_string(rec, options, path));
+  core::write_text_file_atomic(path, marker_csv_to_string(rec, options, path));
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -7,7 +7,7 @@
 
 #include "fingertrack/io/recording.h"
 
-namespace fingertrack::table {
+namespace fingertrack::io::table {
 
 struct Line {
   std::string_view text;  // without the line terminator ('\r' removed)
@@ -63,4 +63,4 @@ struct RowOptions {
 void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layout,
                const RowOptions& options, const std::string& source, MarkerRecording* rec);
 
-}  // namespace fingertrack::table
+}  // namespace fingertrack::io::table

@@ -9,7 +9,7 @@
 #include "fingertrack/io/marker_table.h"
 #include "marker_table_text.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 namespace {
 
@@ -126,7 +126,7 @@ table::Layout layout_from_column_header(const Line& hl, const Header& h, const s
     } else if (table::split_coordinate_column(col, &name, &axis)) {
       layout.add_coordinate(name, axis, int(c), hwhere);
     } else {
-      throw InputError(hwhere, "column " + std::to_string(c + 1) + " ('" + std::string(col) +
+      throw core::InputError(hwhere, "column " + std::to_string(c + 1) + " ('" + std::string(col) +
                                    "') is neither Frame, Time nor '<marker> X/Y/Z'");
     }
   }
@@ -155,7 +155,7 @@ table::Layout layout_from_first_row(const std::vector<Line>& lines, size_t i, co
     layout.frame_col = 0;
     layout.time_col = 1;
   } else if (w != 3 * M && i < lines.size()) {
-    throw InputError(source + ":" + std::to_string(lines[i].number),
+    throw core::InputError(source + ":" + std::to_string(lines[i].number),
                      "first data row has " + std::to_string(w) + " fields; expected " +
                          std::to_string(3 * M) + " (X, Y, Z of " + std::to_string(M) +
                          " markers) or " + std::to_string(3 * M + 2) + " (with Frame and Time)");
@@ -212,7 +212,7 @@ MarkerRecording qualisys_tsv_from_string(const std::string& text, const std::str
 }
 
 MarkerRecording read_qualisys_tsv(const std::string& path, const QualisysTsvOptions& options) {
-  return qualisys_tsv_from_string(read_text_file(path), path, options);
+  return qualisys_tsv_from_string(core::read_text_file(path), path, options);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -8,7 +8,7 @@
 #include "fingertrack/core/files.h"
 #include "hdf5_util.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using h5::Elem;
@@ -79,7 +79,7 @@ void write_motion_file(const std::string& path, const MotionClip& clip) {
     time.resize(T);
     for (hsize_t t = 0; t < T; ++t) time[t] = double(t) / clip.fps;
   }
-  AtomicOutput out(path);
+  core::AtomicOutput out(path);
   {
     h5::Writer w(out.temp_path(), path);
     w.attr_string("format", kMotionFormat);
@@ -116,4 +116,4 @@ std::vector<int> motion_joint_columns(const MotionClip& clip, const std::vector<
   return cols;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

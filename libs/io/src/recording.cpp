@@ -6,7 +6,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
@@ -228,4 +228,4 @@ std::vector<double> glove_world_rotations(const GloveRecording& g) {
   return out;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

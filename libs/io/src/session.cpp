@@ -8,7 +8,7 @@
 #include "hdf5_util.h"
 #include "session_internal.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using h5::Elem;
@@ -18,7 +18,7 @@ using Dims = std::vector<hsize_t>;
 void read_attributes(const h5::Reader& r, Session* s) {
   const std::string& file = r.file();
   if (!r.has_attribute("format_version"))
-    throw InputError(file, "not a fingertrack session file: root attribute format_version is missing");
+    throw core::InputError(file, "not a fingertrack session file: root attribute format_version is missing");
   const double version = r.attr_number("format_version");
   FT_CHECK_INPUT(version >= kOldestSessionFormatVersion && version <= kSessionFormatVersion &&
                      version == std::floor(version),
@@ -152,7 +152,7 @@ const char* to_string(SessionSource source) {
 SessionSource parse_session_source(const std::string& text, const std::string& where) {
   for (SessionSource s : {SessionSource::kSimulated, SessionSource::kRecorded})
     if (text == to_string(s)) return s;
-  throw InputError(where, "'" + text + "', expected 'simulated' or 'recorded'");
+  throw core::InputError(where, "'" + text + "', expected 'simulated' or 'recorded'");
 }
 
 Session read_session(const std::string& path, const SessionReadOptions& options) {
@@ -206,7 +206,7 @@ void write_session(const std::string& path, const Session& s) {
   validate_session(s, path);
   const hsize_t T = hsize_t(s.num_frames), M = hsize_t(s.num_markers()),
                 S = hsize_t(s.num_sensors()), J = hsize_t(s.num_joints());
-  AtomicOutput out(path);
+  core::AtomicOutput out(path);
   {
     h5::Writer w(out.temp_path(), path);
     w.attr_int("format_version", kSessionFormatVersion);
@@ -256,4 +256,4 @@ void write_session(const std::string& path, const Session& s) {
   out.commit();
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -4,7 +4,7 @@
 
 #include "fingertrack/io/session.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::io::detail {
 
 // Which parts of a Session were loaded: a partial read validates only what it read.
 struct SessionParts {
@@ -20,4 +20,4 @@ void validate_session_attributes(const Session& s, const std::string& where);
 // Attributes plus the listed parts.
 void validate_session_parts(const Session& s, const std::string& where, const SessionParts& parts);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::io::detail

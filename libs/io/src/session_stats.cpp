@@ -5,7 +5,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 void check_mask(const Session& s) {
@@ -131,4 +131,4 @@ OcclusionStats compute_occlusion_stats(const Session& s, const OcclusionStatsOpt
   return st;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -6,10 +6,10 @@
 #include "fingertrack/core/error.h"
 #include "session_internal.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
-using detail::concat;
+using core::detail::concat;
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr double kUnitQuatTolerance = 1e-3;
@@ -228,4 +228,4 @@ void Session::resize(int64_t frames) {
   pred_filled.clear();
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

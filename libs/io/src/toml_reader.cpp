@@ -6,7 +6,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 TomlReader::TomlReader(const toml::table& table, std::string file, std::string prefix)
     : table_(table), file_(std::move(file)), prefix_(std::move(prefix)) {}
@@ -24,7 +24,7 @@ std::string TomlReader::where(const std::string& key) const {
 }
 
 void TomlReader::fail(const std::string& key, const std::string& what) const {
-  throw InputError(where(key), "'" + path(key) + "' " + what);
+  throw core::InputError(where(key), "'" + path(key) + "' " + what);
 }
 
 const toml::node* TomlReader::node(const std::string& key) {
@@ -146,7 +146,7 @@ const toml::array* TomlReader::array(const std::string& key) {
 void TomlReader::finish() const {
   for (auto&& [k, v] : table_) {
     const std::string key(k.str());
-    if (!used_.count(key)) throw InputError(toml_where(file_, &v), "unknown key '" + path(key) + "'");
+    if (!used_.count(key)) throw core::InputError(toml_where(file_, &v), "unknown key '" + path(key) + "'");
   }
 }
 
@@ -154,13 +154,13 @@ toml::table parse_toml_text(const std::string& text, const std::string& source) 
   try {
     return toml::parse(text, source);
   } catch (const toml::parse_error& e) {
-    throw InputError(source + ":" + std::to_string(e.source().begin.line),
+    throw core::InputError(source + ":" + std::to_string(e.source().begin.line),
                      std::string("TOML syntax error: ") + std::string(e.description()));
   }
 }
 
 toml::table parse_toml_file(const std::string& path) {
-  return parse_toml_text(read_text_file(path), path);
+  return parse_toml_text(core::read_text_file(path), path);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

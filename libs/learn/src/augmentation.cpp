@@ -9,7 +9,7 @@
 #include "fingertrack/hand/hand_model.h"
 #include "fingertrack/runtime/object_space.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 void shuffle_indices(Rng& rng, std::vector<int64_t>* order, int64_t n) {
   order->resize(size_t(n));
@@ -42,10 +42,10 @@ int DiscreteSampler::sample(Rng& rng) const {
 bool make_marker_sample(const MarkerSampleLayout& layout, const float* p_O, const uint8_t* visible,
                         float* input, float* target) {
   const int M = layout.num_markers();
-  Alignment X;
+  core::Alignment X;
   // Writes the visible markers of `input` in the new object space, 0 for the occluded ones.
-  if (to_object_space(layout.template_H, p_O, visible, !layout.inputs.align_on_all_visible,
-                      layout.alignment_markers, input, &X) != AlignStatus::kOk)
+  if (runtime::to_object_space(layout.template_H, p_O, visible, !layout.inputs.align_on_all_visible,
+                      layout.alignment_markers, input, &X) != core::AlignStatus::kOk)
     return false;
   const Eigen::Matrix3d R_OW = X.R.transpose();
   for (int m = 0; m < M; ++m) {
@@ -83,7 +83,7 @@ OcclusionSampler::OcclusionSampler(const OcclusionOptions& options,
     : options_(options), layout_(layout) {
   const int M = layout.num_markers();
   FT_ASSERT(int(marker_names.size()) == M, "marker names do not match the template");
-  FT_ASSERT(M <= kMaxObjectSpaceMarkers, "too many markers: ", M);
+  FT_ASSERT(M <= runtime::kMaxObjectSpaceMarkers, "too many markers: ", M);
   FT_CHECK_INPUT(options.min_visible <= M, where, "marker.occlusion.min_visible = ",
                  options.min_visible, " exceeds the ", M, " markers of the layout");
   const std::vector<int> protect =
@@ -217,19 +217,19 @@ ShapeAugmentLayout make_shape_layout(const Dataset& ds) {
   l.finger.assign(size_t(M), -1);
   l.root_H = Eigen::Matrix3Xf::Zero(3, M);
   if (ds.hand_model_text.empty()) return l;
-  const HandModel model = HandModel::parse(ds.hand_model_text, ds.name + " hand model");
+  const hand::HandModel model = hand::HandModel::parse(ds.hand_model_text, ds.name + " hand model");
   l.length_axis = model.length_axis_H().cast<float>();
   l.width_axis = model.width_axis_H().cast<float>();
   static const char* kFingers[5] = {"thumb", "index", "middle", "ring", "pinky"};
   // Rest pose at the identity: joint frames in H.
-  HandData data = model.make_data();
+  hand::HandData data = model.make_data();
   const std::vector<double> zeros(size_t(model.num_dofs()), 0.0);
   model.forward_kinematics(Eigen::Isometry3d::Identity(), zeros.data(), &data);
   for (int m = 0; m < M; ++m) {
     const int k = model.marker_index(ds.marker_names[size_t(m)]);
     if (k < 0) continue;
     int b = model.markers()[size_t(k)].bone;
-    const std::vector<BoneSpec>& bones = model.bones();
+    const std::vector<hand::BoneSpec>& bones = model.bones();
     if (bones[size_t(b)].parent < 0) continue;  // on the palm
     while (bones[size_t(bones[size_t(b)].parent)].parent >= 0) b = bones[size_t(b)].parent;
     const std::string& finger = bones[size_t(b)].finger;
@@ -245,7 +245,7 @@ ShapeAugmenter::ShapeAugmenter(const ShapeAugmentOptions& options, ShapeAugmentL
   FT_ASSERT(int(layout_.finger.size()) == layout_.num_markers() &&
                 layout_.root_H.cols() == layout_.num_markers(),
             "shape layout of the wrong size");
-  FT_ASSERT(layout_.num_markers() <= kMaxObjectSpaceMarkers, "too many markers");
+  FT_ASSERT(layout_.num_markers() <= runtime::kMaxObjectSpaceMarkers, "too many markers");
 }
 
 ShapeFactors ShapeAugmenter::draw(Rng& rng) const {
@@ -286,13 +286,13 @@ void ShapeAugmenter::scale(const ShapeFactors& f, const float* p, float* out) co
 
 void ShapeAugmenter::apply(const ShapeFactors& f, const float* p, float* out) const {
   const int M = layout_.num_markers();
-  float scaled[3 * kMaxObjectSpaceMarkers];
-  uint8_t visible[kMaxObjectSpaceMarkers];
+  float scaled[3 * runtime::kMaxObjectSpaceMarkers];
+  uint8_t visible[runtime::kMaxObjectSpaceMarkers];
   scale(f, p, scaled);
   for (int m = 0; m < M; ++m) visible[m] = 1;
-  const AlignStatus s = to_object_space(layout_.template_H, scaled, visible, true,
+  const core::AlignStatus s = runtime::to_object_space(layout_.template_H, scaled, visible, true,
                                         layout_.alignment_markers, out, nullptr);
-  FT_ASSERT(s == AlignStatus::kOk, "a scaled frame does not align");
+  FT_ASSERT(s == core::AlignStatus::kOk, "a scaled frame does not align");
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

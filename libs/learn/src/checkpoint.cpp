@@ -9,7 +9,7 @@
 #include "fingertrack/core/files.h"
 #include "net_registry.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 namespace {
 
@@ -18,22 +18,22 @@ constexpr int64_t kCheckpointVersion = 1;
 void write_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
   std::ostringstream os;
   archive.save_to(os);
-  if (!os) throw InputError(path, "cannot serialize the checkpoint");
+  if (!os) throw core::InputError(path, "cannot serialize the checkpoint");
   try {
-    write_text_file_atomic(path, os.str());
-  } catch (const InputError& e) {
-    throw InputError(path, std::string("checkpoint not written (") + e.what() +
+    core::write_text_file_atomic(path, os.str());
+  } catch (const core::InputError& e) {
+    throw core::InputError(path, std::string("checkpoint not written (") + e.what() +
                                "); the previous checkpoint is kept");
   }
 }
 
 torch::serialize::InputArchive read_archive(const std::string& path) {
-  FT_CHECK_INPUT(path_exists(path), path, "checkpoint does not exist");
+  FT_CHECK_INPUT(core::path_exists(path), path, "checkpoint does not exist");
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(path);
   } catch (const c10::Error& e) {
-    throw InputError(path, "not a fingertrack checkpoint (cannot read the torch archive)");
+    throw core::InputError(path, "not a fingertrack checkpoint (cannot read the torch archive)");
   }
   return archive;
 }
@@ -93,13 +93,13 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
   for (int64_t h : read_value(a, "hidden", path).toIntVector()) r.meta.spec.hidden.push_back(int(h));
   r.meta.spec.dropout = read_value(a, "dropout", path).toDoubleVector();
   const std::string act = read_value(a, "activation", path).toStringRef();
-  r.meta.spec.activation = parse_activation(act, path);
+  r.meta.spec.activation = runtime::parse_activation(act, path);
   r.meta.marker_options.marker_input_mask = read_value(a, "mask_inputs", path).toBool();
   r.meta.marker_options.align_on_all_visible = read_value(a, "align_on_all_visible", path).toBool();
   // Written since the network kinds (checkpoints before them hold MLPs without time inputs).
   c10::IValue v;
-  const NetKind net_kind =
-      a.try_read("net_kind", v) ? parse_net_kind(v.toStringRef(), path) : NetKind::kMlp;
+  const runtime::NetKind net_kind =
+      a.try_read("net_kind", v) ? runtime::parse_net_kind(v.toStringRef(), path) : runtime::NetKind::kMlp;
   learn_net_kind(net_kind).load_spec(a, &r.meta.spec);
   if (a.try_read("time_inputs", v)) r.meta.marker_options.time_since_seen_inputs = v.toBool();
   if (a.try_read("time_cap_s", v)) r.meta.marker_options.time_since_seen_cap_s = float(v.toDouble());
@@ -276,9 +276,9 @@ void load_checkpoint_weights(const std::string& path, const NetSpec& spec, torch
   net.load(m);
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 ModelCheckpoint read_model_checkpoint(const std::string& path) {
   using namespace detail;
@@ -290,7 +290,7 @@ ModelCheckpoint read_model_checkpoint(const std::string& path) {
   try {
     net->load(m);
   } catch (const c10::Error& e) {
-    throw InputError(path, "checkpoint weights do not match its network " +
+    throw core::InputError(path, "checkpoint weights do not match its network " +
                                saved.meta.spec.describe());
   }
   ModelCheckpoint c;
@@ -306,4 +306,4 @@ ModelCheckpoint read_model_checkpoint(const std::string& path) {
   return c;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

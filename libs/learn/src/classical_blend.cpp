@@ -12,7 +12,7 @@
 #include "fingertrack/io/toml_reader.h"
 #include "fingertrack/occlusion/scenario.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -58,7 +58,7 @@ namespace {
 
 // The samples of every scenario: the tracker (alpha 0 everywhere) over each val run under the
 // scenario's masks.
-std::vector<std::vector<Sample>> collect_samples(Tracker& tracker, const ModelBundle& bundle,
+std::vector<std::vector<Sample>> collect_samples(runtime::Tracker& tracker, const runtime::ModelBundle& bundle,
                                                  const SequenceSplit& val,
                                                  const BlendCalibrationOptions& options,
                                                  BlendCalibrationSummary* sum) {
@@ -85,8 +85,8 @@ std::vector<std::vector<Sample>> collect_samples(Tracker& tracker, const ModelBu
       occlusion::OcclusionMask mask;
       try {
         mask = occlusion::make_occlusion_mask(spec, sopt, c);
-      } catch (const InputError& e) {
-        log_warn(std::string("classical blend: scenario ") + spec.name + " skipped on a val run: " + e.what());
+      } catch (const core::InputError& e) {
+        core::log_warn(std::string("classical blend: scenario ") + spec.name + " skipped on a val run: " + e.what());
         continue;
       }
       tracker.reset();
@@ -95,10 +95,10 @@ std::vector<std::vector<Sample>> collect_samples(Tracker& tracker, const ModelBu
         const float* p = val.p_W.data() + f * 3 * size_t(M);
         const uint8_t* seen = val.seen.data() + f * size_t(M);
         for (int m = 0; m < M; ++m) vis[size_t(m)] = seen[m] && !mask.is_occluded(t, m) ? 1 : 0;
-        const TrackerFrame& out = tracker.update(val.time[f], p, vis.data(), M);
+        const runtime::TrackerFrame& out = tracker.update(val.time[f], p, vis.data(), M);
         ++sum->frames;
-        if (out.status != TrackStatus::kTracked) continue;
-        const Tracker::BlendInputs& in = tracker.blend_inputs();
+        if (out.status != runtime::TrackStatus::kTracked) continue;
+        const runtime::Tracker::BlendInputs& in = tracker.blend_inputs();
         for (int m = 0; m < M; ++m) {
           const int cell = in.cell[size_t(m)];
           if (cell < 0 || !seen[m] || !mask.is_occluded(t, m)) continue;
@@ -120,8 +120,8 @@ std::vector<std::vector<Sample>> collect_samples(Tracker& tracker, const ModelBu
 
 // alpha per marker and cell from the samples' sums (see the header and the comments below).
 void fit_alpha(const std::vector<std::vector<Sample>>& per_scenario, const BlendCalibrationOptions& options,
-               int M, ClassicalBlend* blend, BlendCalibrationSummary* sum) {
-  const ClassicalBlend& edges = *blend;
+               int M, runtime::ClassicalBlend* blend, BlendCalibrationSummary* sum) {
+  const runtime::ClassicalBlend& edges = *blend;
   const int C = edges.bins();
   std::vector<Sums> pooled(static_cast<size_t>(C)), own(static_cast<size_t>(M) * static_cast<size_t>(C));
   for (const auto& samples : per_scenario)
@@ -184,7 +184,7 @@ void fit_alpha(const std::vector<std::vector<Sample>>& per_scenario, const Blend
 
 // In-sample figures: error of alpha = 1 (network), 0 (affine), fitted; per scenario, then "all".
 void in_sample_rows(const std::vector<std::vector<Sample>>& per_scenario, const BlendCalibrationOptions& options,
-                    const ClassicalBlend& blend, BlendCalibrationSummary* sum) {
+                    const runtime::ClassicalBlend& blend, BlendCalibrationSummary* sum) {
   BlendCalibrationSummary::Row all;
   all.scenario = "all";
   double se_all[3] = {0, 0, 0};
@@ -218,9 +218,9 @@ void in_sample_rows(const std::vector<std::vector<Sample>>& per_scenario, const 
 
 }  // namespace
 
-ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const SequenceSplit& val,
+runtime::ClassicalBlend calibrate_classical_blend(const runtime::ModelBundle& bundle, const SequenceSplit& val,
                                          const BlendCalibrationOptions& options,
-                                         const TrackerOptions& tracker_options,
+                                         const runtime::TrackerOptions& tracker_options,
                                          BlendCalibrationSummary* summary) {
   const int M = bundle.num_markers();
   FT_CHECK_INPUT(val.num_markers == M, "classical blend", "the ", val.name, " split has ",
@@ -228,21 +228,21 @@ ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const Sequen
   // alpha = 0 everywhere: the tracker reports the affine combination where it has one and
   // exposes the network's estimate beside it (Tracker::blend_inputs); the network's side
   // never depends on alpha, so one pass gives every cell's sums.
-  ModelBundle b = bundle;
+  runtime::ModelBundle b = bundle;
   b.classical_blend.alpha.setZero(M, b.classical_blend.bins());
-  TrackerOptions topt = tracker_options;
+  runtime::TrackerOptions topt = tracker_options;
   topt.use_classical_blend = true;
-  Tracker tracker(std::move(b), topt);
+  runtime::Tracker tracker(std::move(b), topt);
   BlendCalibrationSummary sum;
   const std::vector<std::vector<Sample>> per_scenario = collect_samples(tracker, bundle, val, options, &sum);
-  ClassicalBlend blend = tracker.bundle().classical_blend;  // the bundle's edges
+  runtime::ClassicalBlend blend = tracker.bundle().classical_blend;  // the bundle's edges
   fit_alpha(per_scenario, options, M, &blend, &sum);
   in_sample_rows(per_scenario, options, blend, &sum);
   if (summary) *summary = sum;
   return blend;
 }
 
-void write_classical_blend(const std::string& path, const ClassicalBlend& blend) {
+void write_classical_blend(const std::string& path, const runtime::ClassicalBlend& blend) {
   toml::table t;
   toml::array edges, deformation, disagreement, alpha;
   for (float e : blend.edges_s) edges.push_back(double(e));
@@ -261,12 +261,12 @@ void write_classical_blend(const std::string& path, const ClassicalBlend& blend)
   os << "# The classical blend of this run's marker predictor (model_bundle.h ClassicalBlend):\n"
      << "# alpha[marker][cell], 0 = the affine combination, 1 = the network's estimate.\n"
      << t << "\n";
-  write_text_file_atomic(path, os.str());
+  core::write_text_file_atomic(path, os.str());
 }
 
-ClassicalBlend read_classical_blend(const std::string& path, int M) {
-  const toml::table t = parse_toml_file(path);
-  ClassicalBlend b;
+runtime::ClassicalBlend read_classical_blend(const std::string& path, int M) {
+  const toml::table t = io::parse_toml_file(path);
+  runtime::ClassicalBlend b;
   auto numbers = [&](const char* key) {
     const toml::array* a = t[key].as_array();
     FT_CHECK_INPUT(a, path, "has no '", key, "' array");
@@ -301,4 +301,4 @@ ClassicalBlend read_classical_blend(const std::string& path, int M) {
   return b;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -14,7 +14,7 @@
 #include "fingertrack/io/session.h"
 #include "fingertrack/runtime/object_space.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -32,19 +32,19 @@ class DatasetBuilder {
 
   // The first session sets the layout from its hand model; the callers check that later ones
   // share it (for_each_session, check_same_layout).
-  void set_layout(const Session& s, const std::string& path) {
+  void set_layout(const io::Session& s, const std::string& path) {
     FT_CHECK_INPUT(!s.hand_model.empty() || !options_.hand_model.empty(), path,
                    "the session has no hand_model attribute: cannot build the template (set "
                    "data.hand_model to the hand model config it was recorded with)");
-    const HandModel model = options_.hand_model.empty()
-                                ? HandModel::parse(s.hand_model, path + " attribute hand_model")
-                                : HandModel::load(options_.hand_model);
+    const hand::HandModel model = options_.hand_model.empty()
+                                ? hand::HandModel::parse(s.hand_model, path + " attribute hand_model")
+                                : hand::HandModel::load(options_.hand_model);
     FT_CHECK_INPUT(model.marker_names() == s.marker_names, path,
                    "the session's marker_names do not match its hand model (",
-                   first_name_difference(model.marker_names(), s.marker_names), ")");
+                   io::first_name_difference(model.marker_names(), s.marker_names), ")");
     FT_CHECK_INPUT(model.joint_names() == s.joint_names, path,
                    "the session's joint_names do not match its hand model (",
-                   first_name_difference(model.joint_names(), s.joint_names), ")");
+                   io::first_name_difference(model.joint_names(), s.joint_names), ")");
     ds_.marker_names = s.marker_names;
     ds_.joint_names = s.joint_names;
     ds_.alignment_markers = model.alignment_markers();
@@ -56,7 +56,7 @@ class DatasetBuilder {
     have_layout_ = true;
   }
 
-  void add(const Session& s, const std::string& path, const std::string& subject,
+  void add(const io::Session& s, const std::string& path, const std::string& subject,
            const std::string& split) {
     if (!have_layout_) set_layout(s, path);
     SessionUsage u;
@@ -99,13 +99,13 @@ class DatasetBuilder {
           os << " " << u.name << ": " << u.frames << " frames, " << u.occluded << " with missing markers, "
              << u.invalid << " not valid, " << u.bad_target << " with bad targets, "
              << u.bad_alignment << " with a degenerate alignment;";
-      throw InputError(where_, os.str());
+      throw core::InputError(where_, os.str());
     }
   }
 
  private:
   // targets == nullptr (data.targets = "none"): markers only, no angles kept or required.
-  void extract(const Session& s, const std::vector<float>* targets, bool fused, int32_t index,
+  void extract(const io::Session& s, const std::vector<float>* targets, bool fused, int32_t index,
                SplitData* d, SessionUsage* u) {
     const int M = s.num_markers(), J = s.num_joints();
     FT_CHECK_INPUT(!fused || int64_t(s.fused_valid.size()) == s.num_frames, u->path,
@@ -127,8 +127,8 @@ class DatasetBuilder {
       bool finite = true;
       for (int j = 0; y && j < J; ++j) finite = finite && std::isfinite(y[j]);
       if (!finite) { ++u->bad_target; continue; }
-      if (to_object_space(ds_.template_H, p, all_visible.data(), true, ds_.alignment_markers,
-                          p_O.data(), nullptr) != AlignStatus::kOk) {
+      if (runtime::to_object_space(ds_.template_H, p, all_visible.data(), true, ds_.alignment_markers,
+                          p_O.data(), nullptr) != core::AlignStatus::kOk) {
         ++u->bad_alignment;
         continue;
       }
@@ -141,7 +141,7 @@ class DatasetBuilder {
     }
   }
 
-  void count_patterns(const Session& s) {
+  void count_patterns(const io::Session& s) {
     const int M = s.num_markers();
     std::vector<uint8_t> pattern(M);
     for (int64_t t = 0; t < s.num_frames; ++t) {
@@ -165,8 +165,8 @@ class DatasetBuilder {
 
 std::string Dataset::fingerprint() const {
   std::ostringstream os;
-  os << "targets=" << to_string(targets) << ";markers=" << join(marker_names) << ";joints="
-     << join(joint_names) << ";";
+  os << "targets=" << to_string(targets) << ";markers=" << core::join(marker_names) << ";joints="
+     << core::join(joint_names) << ";";
   for (const SessionUsage& u : sessions)
     os << u.name << ":" << u.split << ":" << u.frames << ":" << u.used << ";";
   return os.str();
@@ -189,10 +189,10 @@ std::string Dataset::describe() const {
 }
 
 Dataset load_dataset(const std::string& path, const DataOptions& options) {
-  const Manifest manifest = read_manifest(path);
+  const io::Manifest manifest = io::read_manifest(path);
   DatasetBuilder builder(options, manifest.path);
   for (const std::string split : {"train", "val", "test"}) {
-    SessionVisitOptions vo;
+    io::SessionVisitOptions vo;
     vo.read.imu = false;
     vo.read.pred = false;
     // Test sessions only take part in the layout check.
@@ -200,7 +200,7 @@ Dataset load_dataset(const std::string& path, const DataOptions& options) {
     vo.attributes_only = !keep;
     vo.read.truth = options.targets == TargetSource::kTruth;
     vo.read.fused = options.targets == TargetSource::kFused;
-    for_each_session(manifest, split, [&](const ManifestEntry& e, const Session& s) {
+    io::for_each_session(manifest, split, [&](const io::ManifestEntry& e, const io::Session& s) {
       builder.add(s, e.path, e.subject, split);
       builder.dataset().sessions.back().start_s = e.start_s;
       builder.dataset().sessions.back().end_s = e.end_s;
@@ -210,11 +210,11 @@ Dataset load_dataset(const std::string& path, const DataOptions& options) {
   Dataset ds = std::move(builder.dataset());
   ds.name = manifest.name;
   ds.manifest_path = manifest.path;
-  ds.manifest_text = read_text_file(manifest.path);
+  ds.manifest_text = core::read_text_file(manifest.path);
   return ds;
 }
 
-Dataset make_dataset(const std::vector<const Session*>& sessions,
+Dataset make_dataset(const std::vector<const io::Session*>& sessions,
                      const std::vector<std::string>& splits, const DataOptions& options,
                      const std::string& where) {
   FT_ASSERT(sessions.size() == splits.size(), "make_dataset: ", sessions.size(), " sessions, ",
@@ -224,7 +224,7 @@ Dataset make_dataset(const std::vector<const Session*>& sessions,
     FT_CHECK_INPUT(splits[i] == "train" || splits[i] == "val" || splits[i] == "test", where,
                    "split '", splits[i], "' of session ", i, ": expected train, val or test");
     const std::string label = where + "[" + std::to_string(i) + "]";
-    if (i > 0) check_same_layout(*sessions[0], where + "[0]", *sessions[i], label, where);
+    if (i > 0) io::check_same_layout(*sessions[0], where + "[0]", *sessions[i], label, where);
     builder.add(*sessions[i], label, sessions[i]->subject, splits[i]);
   }
   builder.finish();
@@ -234,4 +234,4 @@ Dataset make_dataset(const std::vector<const Session*>& sessions,
   return ds;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

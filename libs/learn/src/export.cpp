@@ -10,7 +10,7 @@
 #include "fingertrack/learn/classical_blend.h"
 #include "fingertrack/io/toml_reader.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -27,11 +27,11 @@ std::vector<std::string> strings_of(const toml::table& t, const char* key, const
 
 }  // namespace
 
-ModelBundle bundle_from_run(const std::string& run_dir) {
+runtime::ModelBundle bundle_from_run(const std::string& run_dir) {
   const std::string run_path = run_dir + "/run.toml";
-  FT_CHECK_INPUT(path_exists(run_path), run_dir, "not a training run (no run.toml)");
-  toml::table run = parse_toml_file(run_path);
-  ModelBundle b;
+  FT_CHECK_INPUT(core::path_exists(run_path), run_dir, "not a training run (no run.toml)");
+  toml::table run = io::parse_toml_file(run_path);
+  runtime::ModelBundle b;
   b.hand = run["hand"].value_or(std::string("left"));
   b.marker_names = strings_of(run, "marker_names", run_path);
   b.joint_names = strings_of(run, "joint_names", run_path);
@@ -65,7 +65,7 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
   if (std::find(kinds.begin(), kinds.end(), "joint") == kinds.end()) b.joint_names.clear();
   for (const std::string& kind : kinds) {
     const std::string path = run_dir + "/" + kind + "/best.pt";
-    FT_CHECK_INPUT(path_exists(path), run_dir, "has no trained ", kind, " predictor (", path,
+    FT_CHECK_INPUT(core::path_exists(path), run_dir, "has no trained ", kind, " predictor (", path,
                    " is missing: the run has not finished that model; --resume it)");
     ModelCheckpoint c = read_model_checkpoint(path);
     FT_CHECK_INPUT(c.kind == parse_model_kind(kind, path), path, "holds a ", to_string(c.kind),
@@ -77,31 +77,31 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
       b.marker_norm = std::move(c.norm);
       b.marker_options = c.marker_options;
     } else {
-      Mlp* joint = std::get_if<Mlp>(&c.net);
-      FT_CHECK_INPUT(joint, path, "holds a ", to_string(kind_of(c.net)),
+      runtime::Mlp* joint = std::get_if<runtime::Mlp>(&c.net);
+      FT_CHECK_INPUT(joint, path, "holds a ", to_string(runtime::kind_of(c.net)),
                      " joint predictor (the joint predictor is an mlp)");
       b.joint_net = std::move(*joint);
       b.joint_norm = std::move(c.norm);
     }
   }
-  b.train_config = read_text_file(run_dir + "/config.toml");
-  b.hand_model = read_text_file(run_dir + "/hand_model.toml");
+  b.train_config = core::read_text_file(run_dir + "/config.toml");
+  b.hand_model = core::read_text_file(run_dir + "/hand_model.toml");
   const std::string name = run["dataset_name"].value_or(std::string());
-  const std::string manifest = path_exists(run_dir + "/dataset_manifest.toml")
-                                   ? read_text_file(run_dir + "/dataset_manifest.toml")
+  const std::string manifest = core::path_exists(run_dir + "/dataset_manifest.toml")
+                                   ? core::read_text_file(run_dir + "/dataset_manifest.toml")
                                    : std::string();
   b.dataset = "# dataset '" + name + "' (" + run["dataset"].value_or(std::string()) + ")\n" + manifest;
   // Older runs and marker.blend.enabled = false have none: hidden markers are the network's.
   const std::string blend = run_dir + "/marker/classical_blend.toml";
-  if (path_exists(blend)) b.classical_blend = read_classical_blend(blend, M);
+  if (core::path_exists(blend)) b.classical_blend = read_classical_blend(blend, M);
   b.validate(run_dir);
   return b;
 }
 
-ModelBundle load_model_path(const std::string& path) {
-  FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
+runtime::ModelBundle load_model_path(const std::string& path) {
+  FT_CHECK_INPUT(core::path_exists(path), path, "no such model file or run directory");
   if (std::filesystem::is_directory(path)) return bundle_from_run(path);
-  return load_model_file(path);
+  return runtime::load_model_file(path);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

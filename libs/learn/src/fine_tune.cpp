@@ -8,7 +8,7 @@
 #include "fingertrack/io/toml_reader.h"
 #include "fingertrack/learn/trainer.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -43,8 +43,8 @@ void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOp
   const std::string where = "fine_tune.init " + run_dir;
   FT_CHECK_INPUT(std::filesystem::is_directory(run_dir), where, "is not a run directory");
   const std::string run_path = run_dir + "/run.toml";
-  FT_CHECK_INPUT(path_exists(run_path), where, "is not a training run (no run.toml)");
-  const toml::table run = parse_toml_file(run_path);
+  FT_CHECK_INPUT(core::path_exists(run_path), where, "is not a training run (no run.toml)");
+  const toml::table run = io::parse_toml_file(run_path);
   const std::string m = difference(names_of(run, "marker_names", run_path), ds.marker_names);
   FT_CHECK_INPUT(m.empty(), where, "has another marker layout than dataset ", ds.name, ": ", m);
   for (ModelKind kind : models) {
@@ -53,7 +53,7 @@ void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOp
       FT_CHECK_INPUT(j.empty(), where, "has other joint names than dataset ", ds.name, ": ", j);
     }
     const std::string path = init_checkpoint_path(run_dir, kind);
-    FT_CHECK_INPUT(path_exists(path), where, "has no trained ", to_string(kind), " predictor (",
+    FT_CHECK_INPUT(core::path_exists(path), where, "has no trained ", to_string(kind), " predictor (",
                    path, " is missing)");
     const ModelCheckpoint c = read_model_checkpoint(path);
     const NetSpec want = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
@@ -61,7 +61,7 @@ void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOp
                    to_string(kind), " network is a ", to_string(c.spec.kind()), ", this config's a ",
                    to_string(want.kind()), " (train with --config ", run_dir, "/config.toml)");
     // The activation matters only between layers (a net without hidden layers has none).
-    const Activation act = c.spec.hidden.empty() ? want.activation : c.spec.activation;
+    const runtime::Activation act = c.spec.hidden.empty() ? want.activation : c.spec.activation;
     FT_CHECK_INPUT(c.spec.describe() == want.describe() && act == want.activation, where,
                    "fine-tuning needs the same network: the run's ", to_string(kind), " network is ",
                    c.spec.describe(), " ", to_string(act), ", this config's ", want.describe(), " ",
@@ -69,4 +69,4 @@ void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOp
   }
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -3,19 +3,19 @@
 #include "fingertrack/core/error.h"
 #include "net_registry.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 const char* to_string(ModelKind kind) { return kind == ModelKind::kMarker ? "marker" : "joint"; }
 
 ModelKind parse_model_kind(const std::string& text, const std::string& where) {
   if (text == "marker") return ModelKind::kMarker;
   if (text == "joint") return ModelKind::kJoint;
-  throw InputError(where, "model '" + text + "': expected marker or joint");
+  throw core::InputError(where, "model '" + text + "': expected marker or joint");
 }
 
 std::string describe_layers(const NetSpec& spec, const std::vector<int>& head, bool plus_inputs) {
-  const NetKind kind = spec.kind();
-  std::string s = kind == NetKind::kMlp ? "" : std::string(to_string(kind)) + " ";
+  const runtime::NetKind kind = spec.kind();
+  std::string s = kind == runtime::NetKind::kMlp ? "" : std::string(to_string(kind)) + " ";
   s += std::to_string(spec.inputs);
   for (int h : spec.hidden) s += "-" + std::to_string(h);
   if (plus_inputs) s += "+in";
@@ -32,9 +32,9 @@ int64_t dense_parameters(int inputs, const std::vector<int>& widths, int outputs
   return n + (prev + 1) * outputs;
 }
 
-MarkerNetOptions effective_marker_inputs(const TrainOptions& options) {
-  MarkerNetOptions m = options.marker.inputs;
-  if (options.marker.kind != NetKind::kMlp) {
+runtime::MarkerNetOptions effective_marker_inputs(const TrainOptions& options) {
+  runtime::MarkerNetOptions m = options.marker.inputs;
+  if (options.marker.kind != runtime::NetKind::kMlp) {
     m.marker_input_mask = true;
     m.time_since_seen_inputs = true;
   }
@@ -52,7 +52,7 @@ NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_marke
   NetSpec s;
   if (kind == ModelKind::kMarker) {
     s.arch = detail::learn_net_kind(options.marker.kind).spec_of(options.marker);
-    const MarkerNetOptions in = effective_marker_inputs(options);
+    const runtime::MarkerNetOptions in = effective_marker_inputs(options);
     s.inputs = (3 + (in.marker_input_mask ? 1 : 0) + (in.time_since_seen_inputs ? 1 : 0)) *
                num_markers;
   } else {
@@ -66,4 +66,4 @@ NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_marke
   return s;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

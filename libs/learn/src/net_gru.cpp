@@ -9,7 +9,7 @@
 #include "fingertrack/learn/torch_net.h"
 #include "net_registry.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 namespace {
 
@@ -68,15 +68,15 @@ class GruSequenceNet : public SequenceNetImpl {
     if (own_.head_sees_inputs) h = torch::cat({h, x}, 2);
     for (size_t i = 0; i < head_.size(); ++i) {
       h = head_[i]->forward(h);
-      if (i + 1 < head_.size() && spec_.activation == Activation::kRelu) h = torch::relu(h);
+      if (i + 1 < head_.size() && spec_.activation == runtime::Activation::kRelu) h = torch::relu(h);
     }
     return {h, torch::cat(out_states, 1)};
   }
 
   int state_size() const override { return state_size_; }
 
-  MarkerNet to_runtime() const override {
-    GruNet net;
+  runtime::MarkerNet to_runtime() const override {
+    runtime::GruNet net;
     for (size_t i = 0; i < grus_.size(); ++i) {
       auto get = [&](const char* name) {
         return grus_[i]->named_parameters()[name].detach().to(torch::kFloat).contiguous();
@@ -88,7 +88,7 @@ class GruSequenceNet : public SequenceNetImpl {
       auto vector = [](const torch::Tensor& t) {
         return Eigen::VectorXf(Eigen::Map<const Eigen::VectorXf>(t.data_ptr<float>(), t.numel()));
       };
-      GruLayer layer;
+      runtime::GruLayer layer;
       layer.W_ih = matrix(get("weight_ih_l0"));
       layer.W_hh = matrix(get("weight_hh_l0"));
       layer.b_ih = vector(get("bias_ih_l0"));
@@ -97,7 +97,7 @@ class GruSequenceNet : public SequenceNetImpl {
     }
     for (size_t i = 0; i < head_.size(); ++i)
       net.head.layers.push_back(to_runtime_dense(
-          head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
+          head_[i], i + 1 == head_.size() ? runtime::Activation::kLinear : spec_.activation));
     net.head_sees_inputs = own_.head_sees_inputs;
     return net;
   }
@@ -152,9 +152,9 @@ void load_spec(torch::serialize::InputArchive& a, NetSpec* spec) {
 }  // namespace
 
 const LearnNetKind& gru_learn_kind() {
-  static const LearnNetKind k{NetKind::kGru, spec_of, make, parameters, describe,
+  static const LearnNetKind k{runtime::NetKind::kGru, spec_of, make, parameters, describe,
                               save_spec, load_spec, make_sequence_task};
   return k;
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

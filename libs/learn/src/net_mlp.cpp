@@ -2,7 +2,7 @@
 // MlpNetImpl (torch_net.h) trained on independent frames (make_frame_task, trainer.cpp).
 #include "net_registry.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 namespace {
 
@@ -26,9 +26,9 @@ void load_spec(torch::serialize::InputArchive&, NetSpec*) {}
 }  // namespace
 
 const LearnNetKind& mlp_learn_kind() {
-  static const LearnNetKind k{NetKind::kMlp, spec_of, make, parameters, describe,
+  static const LearnNetKind k{runtime::NetKind::kMlp, spec_of, make, parameters, describe,
                               save_spec, load_spec, make_frame_task};
   return k;
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

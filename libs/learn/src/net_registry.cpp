@@ -3,7 +3,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace detail {
 
@@ -22,8 +22,8 @@ const LearnNetKind* const* rows() {
 
 }  // namespace
 
-const LearnNetKind& learn_net_kind(NetKind kind) {
-  static_assert(std::variant_size_v<KindSpec> == std::variant_size_v<MarkerNet>,
+const LearnNetKind& learn_net_kind(runtime::NetKind kind) {
+  static_assert(std::variant_size_v<KindSpec> == std::variant_size_v<runtime::MarkerNet>,
                 "one KindSpec alternative per MarkerNet alternative");
   for (const LearnNetKind* const* r = rows(); *r; ++r)
     if ((*r)->kind == kind) return **r;
@@ -58,4 +58,4 @@ std::shared_ptr<SequenceNetImpl> make_sequence_net(const NetSpec& spec, at::Gene
 int64_t NetSpec::num_parameters() const { return detail::learn_net_kind(kind()).parameters(*this); }
 std::string NetSpec::describe() const { return detail::learn_net_kind(kind()).describe(*this); }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

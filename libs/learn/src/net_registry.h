@@ -5,10 +5,10 @@
 // hyperparameters and the training task. A new kind is its file and a row there.
 #include "train_internal.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 struct LearnNetKind {
-  NetKind kind;
+  runtime::NetKind kind;
   // The kind's own hyperparameters (its KindSpec alternative) from the marker options.
   KindSpec (*spec_of)(const MarkerPredictorOptions& options);
   // The torch module of the spec (its weights drawn from `init`).
@@ -28,10 +28,10 @@ struct LearnNetKind {
                                           uint64_t init_seed);
 };
 // The row of `kind` (an internal error if it has none).
-const LearnNetKind& learn_net_kind(NetKind kind);
+const LearnNetKind& learn_net_kind(runtime::NetKind kind);
 
 // Helpers the rows share (net_registry.cpp): a list of ints as a checkpoint value and back.
 c10::IValue int_list_value(const std::vector<int>& v);
 std::vector<int> int_list_of(const c10::IValue& v);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

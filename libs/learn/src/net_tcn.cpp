@@ -9,7 +9,7 @@
 #include "fingertrack/learn/torch_net.h"
 #include "net_registry.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 namespace {
 
@@ -64,28 +64,28 @@ class TcnSequenceNet : public SequenceNetImpl {
       const torch::Tensor padded = torch::cat({past, h}, 1);  // [B, P + T, C]
       out_states.push_back(padded.narrow(1, T, P).reshape({B, P * C}));
       h = convs_[i]->forward(padded.transpose(1, 2)).transpose(1, 2);  // [B, T, out]
-      if (spec_.activation == Activation::kRelu) h = torch::relu(h);
+      if (spec_.activation == runtime::Activation::kRelu) h = torch::relu(h);
       h = apply_dropout(h, spec_.dropout[i], dropout);
       offset += P * C;
     }
     for (size_t i = 0; i < head_.size(); ++i) {
       h = head_[i]->forward(h);
-      if (i + 1 < head_.size() && spec_.activation == Activation::kRelu) h = torch::relu(h);
+      if (i + 1 < head_.size() && spec_.activation == runtime::Activation::kRelu) h = torch::relu(h);
     }
     return {h, torch::cat(out_states, 1)};
   }
 
   int state_size() const override { return int(state_size_); }
 
-  MarkerNet to_runtime() const override {
+  runtime::MarkerNet to_runtime() const override {
     using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-    TcnNet net;
+    runtime::TcnNet net;
     for (size_t i = 0; i < convs_.size(); ++i) {
       // [out, in, k] -> [out, k, in]: the taps side by side, oldest first.
       const torch::Tensor w = convs_[i]->weight.detach().to(torch::kFloat);
       const torch::Tensor W = w.permute({0, 2, 1}).reshape({w.size(0), w.size(1) * w.size(2)}).contiguous();
       const torch::Tensor bias = convs_[i]->bias.detach().to(torch::kFloat).contiguous();
-      TcnLayer layer;
+      runtime::TcnLayer layer;
       layer.W = Eigen::Map<const RowMajor>(W.data_ptr<float>(), W.size(0), W.size(1));
       layer.b = Eigen::Map<const Eigen::VectorXf>(bias.data_ptr<float>(), bias.numel());
       layer.kernel = int(w.size(2));
@@ -95,7 +95,7 @@ class TcnSequenceNet : public SequenceNetImpl {
     }
     for (size_t i = 0; i < head_.size(); ++i)
       net.head.layers.push_back(to_runtime_dense(
-          head_[i], i + 1 == head_.size() ? Activation::kLinear : spec_.activation));
+          head_[i], i + 1 == head_.size() ? runtime::Activation::kLinear : spec_.activation));
     return net;
   }
 
@@ -147,9 +147,9 @@ void load_spec(torch::serialize::InputArchive& a, NetSpec* spec) {
 }  // namespace
 
 const LearnNetKind& tcn_learn_kind() {
-  static const LearnNetKind k{NetKind::kTcn, spec_of, make, parameters, describe,
+  static const LearnNetKind k{runtime::NetKind::kTcn, spec_of, make, parameters, describe,
                               save_spec, load_spec, make_sequence_task};
   return k;
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

@@ -8,7 +8,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 // "\"a\", \"b\" or \"c\"".
 std::string choices(const std::vector<std::string>& names) {
@@ -22,7 +22,7 @@ int index_of(const std::vector<std::string>& names, const std::string& text, con
              const std::string& where) {
   for (size_t i = 0; i < names.size(); ++i)
     if (names[i] == text) return int(i);
-  throw InputError(where, what + " \"" + text + "\": expected " + choices(names));
+  throw core::InputError(where, what + " \"" + text + "\": expected " + choices(names));
 }
 
 namespace {
@@ -92,7 +92,7 @@ void set_field(const Field& f, const toml::node& n, const std::string& where) {
   auto bad = [&]() {
     std::ostringstream os;
     n.visit([&](auto&& v) { os << v; });
-    throw InputError(where, "'" + f.key + "' must be " + kind_name(f.kind) + ", got " + os.str());
+    throw core::InputError(where, "'" + f.key + "' must be " + kind_name(f.kind) + ", got " + os.str());
   };
   switch (f.kind) {
     case Kind::kBool:
@@ -263,9 +263,9 @@ void apply_table(std::vector<Field>& fields, const toml::table& t, const std::st
       apply_table(fields, *node.as_table(), key + ".", source, set);
       continue;
     }
-    throw InputError(where, "unknown key '" + key + "' (see configs/train/reference.toml for " +
+    throw core::InputError(where, "unknown key '" + key + "' (see configs/train/reference.toml for " +
                                 "the known keys)");
   }
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

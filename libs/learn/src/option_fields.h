@@ -10,7 +10,7 @@
 
 #include "fingertrack/learn/train_options.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 enum class Kind { kBool, kInt, kUInt64, kDouble, kFloat, kString, kIntList, kDoubleList, kStringList,
                   kCountMap, kEnum };
@@ -56,4 +56,4 @@ std::string field_value(const Field& f);
 void apply_table(std::vector<Field>& fields, const toml::table& t, const std::string& prefix,
                  const std::string& source, std::set<std::string>* set);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

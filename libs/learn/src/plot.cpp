@@ -5,31 +5,31 @@
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/process.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
-std::string default_plot_script() { return data_file("scripts/plot_training.py"); }
-std::string default_train_config() { return data_file("configs/train/reference.toml"); }
+std::string default_plot_script() { return core::data_file("scripts/plot_training.py"); }
+std::string default_train_config() { return core::data_file("configs/train/reference.toml"); }
 
 bool plot_training_curve(const OutputOptions& options, const std::string& csv_path,
                          const std::string& png_path, const std::string& title) {
   const std::string script = options.plot_script.empty() ? default_plot_script() : options.plot_script;
-  AtomicOutput out(png_path);
-  const PlotRun plot = run_plot_script(options.python, script, {csv_path, out.temp_path(), "--title", title});
+  core::AtomicOutput out(png_path);
+  const core::PlotRun plot = core::run_plot_script(options.python, script, {csv_path, out.temp_path(), "--title", title});
   if (!plot.ok) {
-    log_warn("training curve not drawn: ", plot.problem);
+    core::log_warn("training curve not drawn: ", plot.problem);
     return false;
   }
-  if (!path_exists(out.temp_path())) {
-    log_warn("training curve not drawn: ", script, " wrote no figure");
+  if (!core::path_exists(out.temp_path())) {
+    core::log_warn("training curve not drawn: ", script, " wrote no figure");
     return false;
   }
   try {
     out.commit();
-  } catch (const InputError& e) {
-    log_warn("training curve not drawn: ", e.what());
+  } catch (const core::InputError& e) {
+    core::log_warn("training curve not drawn: ", e.what());
     return false;
   }
   return true;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

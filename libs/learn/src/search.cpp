@@ -21,7 +21,7 @@
 
 namespace fs = std::filesystem;
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -97,7 +97,7 @@ TrainOptions apply_values(const TrainOptions& base,
         net->dropout = dropout_pattern(r, net->hidden.size());
       }
     } catch (const std::logic_error&) {  // stoi / stod
-      throw InputError(where, p + "width / depth / dropout_rate must be numbers");
+      throw core::InputError(where, p + "width / depth / dropout_rate must be numbers");
     }
   }
   o.validate(where);
@@ -154,7 +154,7 @@ std::string csv_field(const std::string& s) {
 }  // namespace
 
 SearchSpace load_search_space(const std::string& path) {
-  const toml::table t = parse_toml_file(path);
+  const toml::table t = io::parse_toml_file(path);
   SearchSpace s;
   s.path = path;
   for (const auto& [k, node] : t) {
@@ -212,7 +212,7 @@ SearchSpace load_search_space(const std::string& path) {
         s.params.push_back(std::move(p));
       }
     } else {
-      throw InputError(where, "unknown key '" + key + "' (mode, trials, seed, folds, params)");
+      throw core::InputError(where, "unknown key '" + key + "' (mode, trials, seed, folds, params)");
     }
   }
   FT_CHECK_INPUT(!s.params.empty(), path, "no [params] to search over");
@@ -328,18 +328,18 @@ FoldPartition partition_folds(std::vector<FoldPartition::Session> sessions, int 
 }
 
 FoldPartition partition_folds(const std::string& manifest, int folds, uint64_t seed) {
-  const Manifest m = read_manifest(manifest);
+  const io::Manifest m = io::read_manifest(manifest);
   std::vector<FoldPartition::Session> sessions;
-  for (const ManifestEntry& e : m.sessions) {
+  for (const io::ManifestEntry& e : m.sessions) {
     if (e.split == "test") continue;  // never part of model selection
-    FT_CHECK_INPUT(path_exists(e.path), m.path, "session file '", e.file, "' (", e.path, ") does not exist");
+    FT_CHECK_INPUT(core::path_exists(e.path), m.path, "session file '", e.file, "' (", e.path, ") does not exist");
     // Folds are made of whole sessions: pieces of one take would land in two folds.
     FT_CHECK_INPUT(!e.has_range(), m.path, "session '", e.label(), "' has a time range (start_s / end_s); "
                    "cross-validation folds need whole sessions: give the dataset's own manifest");
     FoldPartition::Session s;
     s.path = fs::absolute(e.path).lexically_normal().string();
     s.subject = e.subject;
-    s.frames = read_session_info(e.path).num_frames;
+    s.frames = io::read_session_info(e.path).num_frames;
     sessions.push_back(std::move(s));
   }
   return partition_folds(std::move(sessions), folds, seed);
@@ -347,19 +347,19 @@ FoldPartition partition_folds(const std::string& manifest, int folds, uint64_t s
 
 void write_fold_manifest(const FoldPartition& p, int k, const std::string& name, const std::string& path) {
   FT_ASSERT(k >= 0 && k < p.folds(), "write_fold_manifest: fold ", k, " of ", p.folds());
-  Manifest m;
+  io::Manifest m;
   m.name = name;
   // Session-level folds may put one subject's sessions in both train and val; there is no
   // test split here, so the manifest's train / test rule has nothing to check.
   m.allow_subject_overlap = !p.by_subject;
   for (size_t i = 0; i < p.sessions.size(); ++i) {
-    ManifestEntry e;
+    io::ManifestEntry e;
     e.file = e.path = p.sessions[i].path;
     e.subject = p.sessions[i].subject;
     e.split = p.fold_of[i] == k ? "val" : "train";
     m.sessions.push_back(std::move(e));
   }
-  write_manifest(path, m);
+  io::write_manifest(path, m);
 }
 
 TrialOutcome outcome_from_run(const std::string& run_dir) {
@@ -426,10 +426,10 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
   s.out = options.out;
   s.trials = expand_search(space, base);
   s.outcomes.resize(s.trials.size());
-  prepare_output_dir(options.out, options.force);
-  write_text_file_atomic(options.out + "/search_space.toml", read_text_file(space.path));
-  write_text_file_atomic(options.out + "/base_config.toml", to_toml(base));
-  log_info("search: ", s.trials.size(), " trials, ", options.jobs, " at a time");
+  core::prepare_output_dir(options.out, options.force);
+  core::write_text_file_atomic(options.out + "/search_space.toml", core::read_text_file(space.path));
+  core::write_text_file_atomic(options.out + "/base_config.toml", to_toml(base));
+  core::log_info("search: ", s.trials.size(), " trials, ", options.jobs, " at a time");
   const bool kfold = space.folds >= 2;
   FoldPartition folds;
   if (kfold) {
@@ -441,25 +441,25 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
     for (size_t i = 0; i < folds.sessions.size(); ++i)
       fc << folds.fold_of[i] << "," << csv_field(folds.sessions[i].subject) << "," << folds.sessions[i].frames
          << "," << csv_field(folds.sessions[i].path) << "\n";
-    write_text_file_atomic(options.out + "/folds.csv", fc.str());
-    log_info("search: ", folds.folds(), "-fold cross-validation over ", folds.sessions.size(), " sessions, by ",
+    core::write_text_file_atomic(options.out + "/folds.csv", fc.str());
+    core::log_info("search: ", folds.folds(), "-fold cross-validation over ", folds.sessions.size(), " sessions, by ",
              folds.by_subject ? "subject" : "session", " (OUT/folds.csv)");
   }
 
-  Progress::Options popt;
+  core::Progress::Options popt;
   popt.unit = "trials";
   popt.enabled = options.progress;
-  Progress progress("search", int64_t(s.trials.size()), popt);
+  core::Progress progress("search", int64_t(s.trials.size()), popt);
   std::error_code ec;
   fs::create_directories(options.out + "/trials", ec);
   FT_CHECK_INPUT(!ec, options.out, "cannot create trials/: ", ec.message());
   // A failed trial is a result (ranked last, its error in the table), not an error of the
   // search: the job catches it, and the other trials go on.
-  JobOptions jo;
+  core::JobOptions jo;
   jo.threads = std::max(1, options.jobs);
   jo.progress = &progress;
   jo.count_jobs = true;
-  run_jobs(int64_t(s.trials.size()), jo, [&](int64_t j, JobContext&) {
+  core::run_jobs(int64_t(s.trials.size()), jo, [&](int64_t j, core::JobContext&) {
     const size_t i = size_t(j);
     const SearchTrial& t = s.trials[i];
     const std::string dir = options.out + "/trials/" + t.name;
@@ -472,7 +472,7 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
       o.error = e.what();
     }
     o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!o.ok) log_warn("search: ", t.name, " failed: ", o.error);
+    if (!o.ok) core::log_warn("search: ", t.name, " failed: ", o.error);
     s.outcomes[i] = std::move(o);  // one slot per job: no lock needed
   });
   progress.finish();
@@ -513,7 +513,7 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
     csv << "," << kinds << "," << epochs << "," << rmse << "," << mae << "," << unit << ","
         << o.seconds << "," << csv_field(o.error) << "\n";
   }
-  write_text_file_atomic(options.out + "/search.csv", csv.str());
+  core::write_text_file_atomic(options.out + "/search.csv", csv.str());
 
   if (!s.ranking.empty() && s.outcomes[size_t(s.ranking.front())].ok) {
     const SearchTrial& best = s.trials[size_t(s.ranking.front())];
@@ -523,7 +523,7 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
     const std::string link = options.out + "/best";
     fs::remove(link, ec);
     fs::create_directory_symlink(best_rel, link, ec);
-    if (ec) log_warn("search: cannot link ", link, " to the best trial: ", ec.message());
+    if (ec) core::log_warn("search: cannot link ", link, " to the best trial: ", ec.message());
     if (!options.keep_all) {
       for (const SearchTrial& t : s.trials) {
         const std::string dir = options.out + "/trials/" + t.name;
@@ -541,4 +541,4 @@ SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
   return s;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -13,7 +13,7 @@
 
 extern char** environ;
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -39,7 +39,7 @@ TrialRunner subprocess_trial_runner(const std::string& dataset, const std::strin
   return [=](const SearchTrial& trial, const std::string& run_dir) {
     const std::string config = search_dir + "/trials/" + trial.name + ".toml";
     const std::string log = search_dir + "/trials/" + trial.name + ".log";
-    write_text_file_atomic(config, to_toml(trial.options));
+    core::write_text_file_atomic(config, to_toml(trial.options));
     const std::string data = trial.dataset.empty() ? dataset : trial.dataset;  // k-fold: the fold's
     std::vector<std::string> args = {exe,      "--quiet", "train", "--dataset", data,    "--model",
                                      models,   "--config", config, "--out",     run_dir};
@@ -63,8 +63,8 @@ TrialRunner subprocess_trial_runner(const std::string& dataset, const std::strin
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
       std::string msg;
       try {
-        msg = last_line(read_text_file(log));
-      } catch (const InputError&) {
+        msg = last_line(core::read_text_file(log));
+      } catch (const core::InputError&) {
       }
       o.error = msg.empty() ? "trial process failed (see " + log + ")" : msg;
       return o;
@@ -73,4 +73,4 @@ TrialRunner subprocess_trial_runner(const std::string& dataset, const std::strin
   };
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -16,7 +16,7 @@
 #include "fingertrack/io/session.h"
 #include "fingertrack/runtime/object_space.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -47,7 +47,7 @@ std::string piece_label(const std::string& session, const SessionUsage& u) {
 std::string SequenceSplit::left_out_note() const {
   if (left_out.empty()) return "";
   return "; " + name + ": " + std::to_string(left_out.size()) + " of " + std::to_string(pieces) +
-         " pieces give no window of " + std::to_string(length) + " frames (" + join(left_out, ", ") +
+         " pieces give no window of " + std::to_string(length) + " frames (" + core::join(left_out, ", ") +
          "); " + std::to_string(frames_in_no_window) + " of " + std::to_string(frames) +
          " frames in no window";
 }
@@ -60,7 +60,7 @@ SequenceOptions sequence_options_in_frames(const SequenceOptions& options, const
   std::string first;
   for (const SessionUsage& u : dataset.sessions) {
     if (u.split != "train" && u.split != "val") continue;
-    const double f = read_session_info(u.path).fps;
+    const double f = io::read_session_info(u.path).fps;
     if (first.empty()) {
       fps = f;
       first = u.path;
@@ -83,7 +83,7 @@ SequenceOptions sequence_options_in_frames(const SequenceOptions& options, const
   }
   FT_CHECK_INPUT(out.burn_in < out.length, "training config", p, "burn-in of ", out.burn_in,
                  " frames is not shorter than the window of ", out.length, " frames at ", fps, " Hz");
-  log_info("marker.sequence: windows of ", out.length, " frames (", fixed(out.length / fps, 3), " s at ", fps,
+  core::log_info("marker.sequence: windows of ", out.length, " frames (", fixed(out.length / fps, 3), " s at ", fps,
            " Hz), the first ", out.burn_in, " (", fixed(out.burn_in / fps, 3), " s) without loss");
   out.validate("sequence options");
   return out;
@@ -95,7 +95,7 @@ SequenceOcclusion parse_sequence_occlusion(const std::string& text, const std::s
   const std::vector<std::string>& names = sequence_occlusion_names();
   for (size_t i = 0; i < names.size(); ++i)
     if (names[i] == text) return SequenceOcclusion(i);
-  throw InputError(where, "sequence occlusion \"" + text + "\": expected " + join(names));
+  throw core::InputError(where, "sequence occlusion \"" + text + "\": expected " + core::join(names));
 }
 
 // SequenceOptions::validate: train_options.cpp, with the other config checks.
@@ -106,7 +106,7 @@ SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& spl
   FT_ASSERT(options.length_s == 0.0 && options.burn_in_s == 0.0,
             "load_sequence_split needs the window in frames (sequence_options_in_frames)");
   const int M = dataset.num_markers();
-  FT_ASSERT(M > 0 && M <= kMaxObjectSpaceMarkers, "dataset with ", M, " markers");
+  FT_ASSERT(M > 0 && M <= runtime::kMaxObjectSpaceMarkers, "dataset with ", M, " markers");
   SequenceSplit out;
   out.name = split;
   out.num_markers = M;
@@ -119,19 +119,19 @@ SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& spl
     const SessionUsage& u = dataset.sessions[i];
     if (u.split != split) continue;
     any_session = true;
-    SessionReadOptions ro;
+    io::SessionReadOptions ro;
     ro.imu = ro.truth = ro.fused = ro.pred = false;
     // The same frames as the dataset: the manifest entry's time range.
-    ManifestEntry entry;
+    io::ManifestEntry entry;
     entry.file = entry.path = u.path;
     entry.subject = u.subject;
     entry.split = u.split;
     entry.start_s = u.start_s;
     entry.end_s = u.end_s;
-    const Session s = read_entry_session(entry, ro);
+    const io::Session s = io::read_entry_session(entry, ro);
     FT_CHECK_INPUT(s.marker_names == dataset.marker_names, u.path, "session '", s.session,
-                   "' has markers ", join(s.marker_names), " but the dataset ", dataset.name,
-                   " has ", join(dataset.marker_names), " (the file changed since it was loaded)");
+                   "' has markers ", core::join(s.marker_names), " but the dataset ", dataset.name,
+                   " has ", core::join(dataset.marker_names), " (the file changed since it was loaded)");
     FT_CHECK_INPUT(s.num_frames == u.frames, u.path, "session '", s.session, "' has ",
                    s.num_frames, " frames, the dataset counted ", u.frames,
                    " (the file changed since it was loaded)");
@@ -158,9 +158,9 @@ SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& spl
         seen[m] = s.markers_visible[size_t(t) * M + m] != 0 && finite3(p + 3 * m);
       // On all seen markers; a sampler aligning on the alignment markers only also leaves out
       // the windows with a frame that does not align on those.
-      const bool aligns = to_object_space(dataset.template_H, p, seen, false,
+      const bool aligns = runtime::to_object_space(dataset.template_H, p, seen, false,
                                           dataset.alignment_markers, scratch.data(),
-                                          nullptr) == AlignStatus::kOk;
+                                          nullptr) == core::AlignStatus::kOk;
       const bool gap = t > 0 && s.time[size_t(t)] - s.time[size_t(t - 1)] > options.max_gap_s;
       gaps += gap;
       if (gap) close(t);
@@ -189,8 +189,8 @@ SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& spl
                  "its seen markers):",
                  why.str());
   if (!out.left_out.empty())
-    log_warn("sequence windows: the ", split, " split's ", out.left_out.size(), " of ", out.pieces,
-             " pieces without a run of ", options.length, " frames give no window: ", join(out.left_out, ", "),
+    core::log_warn("sequence windows: the ", split, " split's ", out.left_out.size(), " of ", out.pieces,
+             " pieces without a run of ", options.length, " frames give no window: ", core::join(out.left_out, ", "),
              " (", out.frames_in_no_window, " of ", out.frames, " frames in no window)");
   return out;
 }
@@ -209,7 +209,7 @@ SequenceSampler::SequenceSampler(const SequenceSplit& split, const MarkerSampleL
   const int M = num_markers_;
   FT_ASSERT(split.num_markers == M && int(marker_names.size()) == M,
             "sequence split, layout and marker names disagree on the number of markers");
-  FT_ASSERT(M <= kMaxObjectSpaceMarkers, "too many markers: ", M);
+  FT_ASSERT(M <= runtime::kMaxObjectSpaceMarkers, "too many markers: ", M);
   // Same count draws and droppable rules as the per-frame sampler (mode "counts").
   OcclusionOptions counts = occlusion;
   counts.mode = options.per_frame_weight > 0.0 ? OcclusionMode::kCounts : OcclusionMode::kNone;
@@ -283,10 +283,10 @@ void SequenceSampler::sample(Rng& rng, float* x, float* y, float* w) const {
 }
 
 bool SequenceSampler::align_frame(int64_t row, const uint8_t* visible, float* x,
-                                  Alignment* X) const {
-  return to_object_space(layout_.template_H, &split_->p_W[size_t(row) * 3 * num_markers_],
+                                  core::Alignment* X) const {
+  return runtime::to_object_space(layout_.template_H, &split_->p_W[size_t(row) * 3 * num_markers_],
                          visible, !layout_.inputs.align_on_all_visible, layout_.alignment_markers,
-                         x, X) == AlignStatus::kOk;
+                         x, X) == core::AlignStatus::kOk;
 }
 
 bool SequenceSampler::keeps_min_visible(const uint8_t* visible, const uint8_t* seen) const {
@@ -318,7 +318,7 @@ void SequenceSampler::window(int64_t start, Rng& rng, float* x, float* y, float*
   const float cap = layout_.inputs.time_since_seen_cap_s;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const int mask_at = 3 * M, time_at = 3 * M + (layout_.inputs.marker_input_mask ? M : 0);
-  uint8_t visible[kMaxObjectSpaceMarkers];
+  uint8_t visible[runtime::kMaxObjectSpaceMarkers];
   std::fill(last_seen_.begin(), last_seen_.end(), double(nan));
   std::fill(held_.begin(), held_.end(), 0.0f);
   for (int t = 0; t < T; ++t) {
@@ -326,7 +326,7 @@ void SequenceSampler::window(int64_t start, Rng& rng, float* x, float* y, float*
     const uint8_t* seen = &split_->seen[size_t(row) * M];
     const uint8_t* aug = &augmented_[size_t(t) * M];
     float* xt = x + size_t(t) * I;
-    Alignment X;
+    core::Alignment X;
     bool aligned = false;
     if (kind == SequenceOcclusion::kPerFrame) {
       // OcclusionSampler's draw (k from `counts`, re-drawn on a refused frame, then fewer).
@@ -392,4 +392,4 @@ void SequenceSampler::window(int64_t start, Rng& rng, float* x, float* y, float*
   }
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -9,7 +9,7 @@
 #include "fingertrack/learn/sequence.h"
 #include "train_internal.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 namespace {
 
@@ -42,7 +42,7 @@ class SequenceTask : public TrainTask {
     val_x_.resize(size_t(val_n_ * T_ * in_));
     val_y_.resize(size_t(val_n_ * T_ * 3 * M_));
     val_w_.resize(size_t(val_n_ * T_ * M_));
-    Rng vr(derive_seed(seed_, 202));
+    Rng vr(core::derive_seed(seed_, 202));
     for (int64_t i = 0; i < val_n_; ++i)
       val_sampler_->window(i * available / val_n_, vr, &val_x_[size_t(i * T_ * in_)],
                            &val_y_[size_t(i * T_ * 3 * M_)], &val_w_[size_t(i * T_ * M_)]);
@@ -71,7 +71,7 @@ class SequenceTask : public TrainTask {
     std::vector<double> s_in(size_t(3 * M_)), q_in(size_t(3 * M_)), s_out(size_t(3 * M_)),
         q_out(size_t(3 * M_)), c_out(size_t(3 * M_));
     double c_in = 0.0;
-    Rng rng(derive_seed(seed_, 303));
+    Rng rng(core::derive_seed(seed_, 303));
     for (int64_t k = 0; k < K; ++k) {
       train_sampler_->sample(rng, x.data(), y.data(), w.data());
       for (int t = 0; t < T_; ++t) {
@@ -215,4 +215,4 @@ std::unique_ptr<TrainTask> make_sequence_task(ModelKind model, const Dataset& da
   return std::make_unique<SequenceTask>(dataset, options, spec, seed);
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

@@ -6,7 +6,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 at::Generator make_cpu_generator(uint64_t seed) {
   return at::make_generator<at::CPUGeneratorImpl>(seed);
@@ -36,7 +36,7 @@ torch::Tensor MlpNetImpl::forward(const torch::Tensor& x, at::Generator* dropout
   for (size_t i = 0; i < layers_.size(); ++i) {
     h = layers_[i]->forward(h);
     if (i == n_hidden) break;  // linear output
-    if (spec_.activation == Activation::kRelu) h = torch::relu(h);
+    if (spec_.activation == runtime::Activation::kRelu) h = torch::relu(h);
     const double p = spec_.dropout[i];
     if (p > 0.0 && is_training() && dropout_generator) {
       const torch::Tensor keep = torch::empty_like(h).bernoulli_(1.0 - p, *dropout_generator);
@@ -46,10 +46,10 @@ torch::Tensor MlpNetImpl::forward(const torch::Tensor& x, at::Generator* dropout
   return h;
 }
 
-DenseLayer to_runtime_dense(const torch::nn::Linear& layer, Activation activation) {
+runtime::DenseLayer to_runtime_dense(const torch::nn::Linear& layer, runtime::Activation activation) {
   const torch::Tensor W = layer->weight.detach().to(torch::kFloat).contiguous();
   const torch::Tensor b = layer->bias.detach().to(torch::kFloat).contiguous();
-  DenseLayer d;
+  runtime::DenseLayer d;
   const int rows = int(W.size(0)), cols = int(W.size(1));
   // torch is row-major [out, in]; Eigen's default is column-major.
   d.W = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
@@ -59,15 +59,15 @@ DenseLayer to_runtime_dense(const torch::nn::Linear& layer, Activation activatio
   return d;
 }
 
-Mlp to_runtime_mlp(const MlpNetImpl& net) {
-  Mlp mlp;
+runtime::Mlp to_runtime_mlp(const MlpNetImpl& net) {
+  runtime::Mlp mlp;
   const auto& layers = net.layers();
   for (size_t i = 0; i < layers.size(); ++i)
     mlp.layers.push_back(to_runtime_dense(
-        layers[i], i + 1 == layers.size() ? Activation::kLinear : net.spec().activation));
+        layers[i], i + 1 == layers.size() ? runtime::Activation::kLinear : net.spec().activation));
   return mlp;
 }
 
-MarkerNet MlpNetImpl::to_runtime() const { return to_runtime_mlp(*this); }
+runtime::MarkerNet MlpNetImpl::to_runtime() const { return to_runtime_mlp(*this); }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

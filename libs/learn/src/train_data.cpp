@@ -4,7 +4,7 @@
 #include "fingertrack/core/error.h"
 #include "train_internal.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 namespace {
 
@@ -59,8 +59,8 @@ class ColumnStats {
 
 }  // namespace
 
-Normalization to_runtime_norm(const NormTensors& n) {
-  Normalization out;
+runtime::Normalization to_runtime_norm(const NormTensors& n) {
+  runtime::Normalization out;
   if (!n.enabled) return out;
   out.input_mean = tensor_vec(n.in_mean);
   out.input_std = tensor_vec(n.in_std);
@@ -69,7 +69,7 @@ Normalization to_runtime_norm(const NormTensors& n) {
   return out;
 }
 
-NormTensors from_runtime_norm(const Normalization& n, int inputs, int outputs) {
+NormTensors from_runtime_norm(const runtime::Normalization& n, int inputs, int outputs) {
   NormTensors t;
   t.enabled = !n.identity();
   t.in_mean = vec_tensor(n.input_mean, inputs, 0.0f);
@@ -105,7 +105,7 @@ TrainData::TrainData(ModelKind kind, const Dataset& ds, const TrainOptions& opti
                                                 ds.train_visibility, "training config");
   val_set_ = make_marker_sample_set(layout_, sampler_.get(), ds.val,
                                     options.marker.val_samples_per_frame,
-                                    derive_seed(options.seed, 101));
+                                    core::derive_seed(options.seed, 101));
   val_x_ = view_of(val_set_.inputs, val_set_.samples, inputs_);
   val_y_ = view_of(val_set_.targets, val_set_.samples, outputs_);
   x_buf_.resize(size_t(options.trainer.batch_size) * inputs_);
@@ -128,7 +128,7 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor, bool shared_
   if (kind_ == ModelKind::kJoint) {
     // With shape_augment, like the marker predictor: statistics of one seeded augmented
     // pass (own stream, so the training stream is the same with normalize on or off).
-    Rng rng(derive_seed(seed_, 103));
+    Rng rng(core::derive_seed(seed_, 103));
     std::vector<float> x(static_cast<size_t>(inputs_));
     for (int64_t t = 0; t < T; ++t) {
       const float* p = &train_->markers_O[size_t(t) * inputs_];
@@ -141,7 +141,7 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor, bool shared_
     }
   } else {
     // What the network will see: one seeded augmented pass over the training frames.
-    Rng rng(derive_seed(seed_, 102));
+    Rng rng(core::derive_seed(seed_, 102));
     std::vector<float> x(static_cast<size_t>(inputs_)), y(static_cast<size_t>(outputs_));
     std::vector<uint8_t> vis(static_cast<size_t>(M_));
     for (int64_t t = 0; t < T; ++t) {
@@ -228,4 +228,4 @@ EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tenso
   return r;
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

@@ -10,15 +10,15 @@
 #include "fingertrack/learn/torch_net.h"
 #include "fingertrack/learn/trainer.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 // Per-feature normalization as 1-D float tensors (mean 0 / std 1 when disabled).
 struct NormTensors {
   torch::Tensor in_mean, in_std, out_mean, out_std;
   bool enabled = true;
 };
-Normalization to_runtime_norm(const NormTensors& n);
-NormTensors from_runtime_norm(const Normalization& n, int inputs, int outputs);
+runtime::Normalization to_runtime_norm(const NormTensors& n);
+NormTensors from_runtime_norm(const runtime::Normalization& n, int inputs, int outputs);
 
 // Everything the loop needs for one model: the training batches and the validation set.
 class TrainData {
@@ -114,7 +114,7 @@ struct TrainState {
 struct CheckpointMeta {
   ModelKind kind = ModelKind::kMarker;
   NetSpec spec;
-  MarkerNetOptions marker_options;  // the joint predictor has no mask or time inputs
+  runtime::MarkerNetOptions marker_options;  // the joint predictor has no mask or time inputs
   std::string fingerprint;
   std::string config_toml;
 };
@@ -141,4 +141,4 @@ void load_checkpoint_weights(const std::string& path, const NetSpec& spec, torch
 
 std::string log_csv(ModelKind kind, const std::vector<EpochRecord>& log);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

@@ -6,7 +6,7 @@
 
 #include "option_fields.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 // The names of each enum, in the order of its values.
 const std::vector<std::string>& target_names() {
@@ -18,8 +18,8 @@ const std::vector<std::string>& occlusion_names() {
   return n;
 }
 const std::vector<std::string>& activation_names() {
-  static const std::vector<std::string> n = {to_string(Activation::kRelu),
-                                             to_string(Activation::kLinear)};
+  static const std::vector<std::string> n = {to_string(runtime::Activation::kRelu),
+                                             to_string(runtime::Activation::kLinear)};
   return n;
 }
 
@@ -76,7 +76,7 @@ void add_top_fields(FieldTable& t, TrainOptions* o) {
 }
 
 void add_marker_fields(FieldTable& t, MarkerPredictorOptions& m) {
-  t.add_enum("marker.kind", &m.kind, net_kind_names(),
+  t.add_enum("marker.kind", &m.kind, runtime::net_kind_names(),
              "architecture: \"mlp\" (per-frame autoencoder, reference), \"gru\" (causal "
              "recurrent; hidden = GRU sizes) or \"tcn\" (causal dilated temporal convolution; "
              "hidden = channels, layer i kernel 2 dilation 2^i); gru and tcn always have the mask "
@@ -234,4 +234,4 @@ std::vector<Field> fields_of(TrainOptions* o) {
   return std::move(t.f);
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

@@ -20,7 +20,7 @@
 #include "fingertrack/occlusion/scenario.h"
 #include "option_fields.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 TrainOptions::TrainOptions() {
   marker.hidden = {200, 150, 200};
@@ -63,22 +63,22 @@ void check_marker(const MarkerPredictorOptions& n, const std::string& where) {
   check_net(n, name, where);
   for (int h : n.head)
     FT_CHECK_INPUT(h >= 1 && h <= 65536, where, "marker.head width ", h, ": must be in [1, 65536]");
-  const bool sequence = n.kind != NetKind::kMlp;
+  const bool sequence = n.kind != runtime::NetKind::kMlp;
   FT_CHECK_INPUT(sequence || n.head.empty(), where,
                  "marker.head is set but marker.kind = \"mlp\" (head is for gru / tcn)");
-  FT_CHECK_INPUT(!n.head_sees_inputs || n.kind == NetKind::kGru, where,
+  FT_CHECK_INPUT(!n.head_sees_inputs || n.kind == runtime::NetKind::kGru, where,
                  "marker.head_sees_inputs = true needs marker.kind = \"gru\" (this one: \"",
                  to_string(n.kind), "\")");
   FT_CHECK_INPUT(!sequence || !n.hidden.empty(), where, "marker.kind = \"", to_string(n.kind),
                  "\" needs at least one recurrent / conv layer (marker.hidden)");
   // Dilations 2^i: 12 layers already see 4096 frames (41 s at 100 Hz).
-  FT_CHECK_INPUT(n.kind != NetKind::kTcn || n.hidden.size() <= 12, where, "marker.kind = \"tcn\" "
+  FT_CHECK_INPUT(n.kind != runtime::NetKind::kTcn || n.hidden.size() <= 12, where, "marker.kind = \"tcn\" "
                  "with ", n.hidden.size(), " layers (marker.hidden): at most 12 (dilation 2^i)");
   FT_CHECK_INPUT(std::isfinite(n.inputs.time_since_seen_cap_s) &&
                      n.inputs.time_since_seen_cap_s > 0.0f && n.inputs.time_since_seen_cap_s <= 60.0f,
                  where, "marker.time_since_seen_cap_s = ", n.inputs.time_since_seen_cap_s,
                  ": must be in (0, 60]");
-  FT_CHECK_INPUT(n.kind != NetKind::kMlp || !n.inputs.time_since_seen_inputs, where,
+  FT_CHECK_INPUT(n.kind != runtime::NetKind::kMlp || !n.inputs.time_since_seen_inputs, where,
                  "marker.time_since_seen_inputs = true needs a sequence marker.kind (\"gru\", \"tcn\"): "
                  "the per-frame training samples have no history");
   FT_CHECK_INPUT(sequence || !n.inputs.hold_hidden_inputs, where,
@@ -240,7 +240,7 @@ std::vector<OptionKey> train_option_keys() {
 }
 
 TrainOptions parse_train_options(const std::string& toml_text, const std::string& source) {
-  const toml::table t = parse_toml_text(toml_text, source);
+  const toml::table t = io::parse_toml_text(toml_text, source);
   TrainOptions o;
   std::vector<Field> fields = fields_of(&o);
   std::set<std::string> set;
@@ -250,7 +250,7 @@ TrainOptions parse_train_options(const std::string& toml_text, const std::string
 }
 
 TrainOptions load_train_options(const std::string& path) {
-  return parse_train_options(read_text_file(path), path);
+  return parse_train_options(core::read_text_file(path), path);
 }
 
 void set_train_option(TrainOptions* options, const std::string& key, const std::string& value,
@@ -264,7 +264,7 @@ void set_train_option(TrainOptions* options, const std::string& key, const std::
     t = toml::parse("v = " + value);
   } catch (const toml::parse_error&) {
     // A bare word is a string ("--set data.targets=truth").
-    if (it->kind != Kind::kString && it->kind != Kind::kEnum) throw InputError(where, "'" + key + "': cannot read '" +
+    if (it->kind != Kind::kString && it->kind != Kind::kEnum) throw core::InputError(where, "'" + key + "': cannot read '" +
                                                                 value + "' as a TOML value");
     t = toml::table{{"v", value}};
   }
@@ -287,11 +287,11 @@ TrainOptions resolve_train_options(const std::string& config,
                                    const std::vector<std::string>& overrides) {
   const std::string path = config.empty() ? default_train_config() : config;
   TrainOptions o;
-  if (path_exists(path)) {
+  if (core::path_exists(path)) {
     o = load_train_options(path);
   } else {
     FT_CHECK_INPUT(config.empty(), config, "config file does not exist");
-    log_warn("reference config ", path, " not found; using the built-in reference defaults");
+    core::log_warn("reference config ", path, " not found; using the built-in reference defaults");
   }
   // A frames / seconds pair both given on one command line is refused, as in one file.
   std::set<std::string> keys;
@@ -314,7 +314,7 @@ std::string get_train_option(const TrainOptions& options, const std::string& key
   TrainOptions copy = options;
   for (const Field& f : fields_of(&copy))
     if (f.key == key) return field_value(f);
-  throw InputError("", "unknown option key '" + key + "'");
+  throw core::InputError("", "unknown option key '" + key + "'");
 }
 
 std::string to_toml(const TrainOptions& options) {
@@ -336,4 +336,4 @@ std::string to_toml(const TrainOptions& options) {
   return os.str();
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -18,7 +18,7 @@
 #include "fingertrack/learn/export.h"
 #include "fingertrack/learn/sequence.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -37,13 +37,13 @@ std::string toml_text(const toml::table& t) {
 }
 
 toml::table read_toml(const std::string& path) {
-  FT_CHECK_INPUT(path_exists(path), path, "does not exist (not a training run directory?)");
-  return parse_toml_file(path);
+  FT_CHECK_INPUT(core::path_exists(path), path, "does not exist (not a training run directory?)");
+  return io::parse_toml_file(path);
 }
 
 void write_run_files(const std::string& dir, const Dataset& ds, const TrainOptions& o,
                      const std::vector<ModelKind>& models, const std::string& created_by) {
-  write_text_file_atomic(dir + "/config.toml", to_toml(o));
+  core::write_text_file_atomic(dir + "/config.toml", to_toml(o));
   toml::table t;
   t.insert("format_version", kRunFormatVersion);
   t.insert("created_by", created_by);
@@ -64,9 +64,9 @@ void write_run_files(const std::string& dir, const Dataset& ds, const TrainOptio
     tmpl.push_back(toml::array{double(ds.template_H(0, i)), double(ds.template_H(1, i)),
                                double(ds.template_H(2, i))});
   t.insert("template_H", tmpl);
-  write_text_file_atomic(dir + "/run.toml", toml_text(t));
-  write_text_file_atomic(dir + "/hand_model.toml", ds.hand_model_text);
-  write_text_file_atomic(dir + "/dataset_manifest.toml", ds.manifest_text);
+  core::write_text_file_atomic(dir + "/run.toml", toml_text(t));
+  core::write_text_file_atomic(dir + "/hand_model.toml", ds.hand_model_text);
+  core::write_text_file_atomic(dir + "/dataset_manifest.toml", ds.manifest_text);
 }
 
 void write_summary(const std::string& dir, const TrainRunSummary& s) {
@@ -96,7 +96,7 @@ void write_summary(const std::string& dir, const TrainRunSummary& s) {
     models.push_back(e);
   }
   t.insert("models", models);
-  write_text_file_atomic(dir + "/summary.toml", toml_text(t));
+  core::write_text_file_atomic(dir + "/summary.toml", toml_text(t));
 }
 
 // The classical blend of the run's marker predictor (learn/classical_blend.h), written to
@@ -109,16 +109,16 @@ std::string fit_run_blend(const std::string& run_dir, const Dataset& ds, const T
   // The networks are trained and saved by now: a blend that cannot be fitted (a val split
   // too short for it) leaves a model without one, said loudly, rather than a failed run.
   try {
-    ModelBundle b = bundle_from_run(run_dir);
+    runtime::ModelBundle b = bundle_from_run(run_dir);
     SequenceOptions whole = options.marker.sequence;
     whole.length = 2;
     whole.burn_in = 0;
     whole.length_s = whole.burn_in_s = 0.0;
     const SequenceSplit val = load_sequence_split(ds, "val", whole);
     BlendCalibrationSummary s;
-    write_classical_blend(path, calibrate_classical_blend(b, val, options.marker.blend, TrackerOptions{}, &s));
+    write_classical_blend(path, calibrate_classical_blend(b, val, options.marker.blend, runtime::TrackerOptions{}, &s));
     return s.report();  // printed with the run's summary (TrainRunSummary::report)
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     const std::string note = std::string("classical blend NOT fitted (hidden markers are the network's "
                                          "estimate alone): ") + e.what();
     return note;
@@ -137,7 +137,7 @@ std::vector<ModelKind> parse_model_selection(const std::string& text, const std:
   if (text == "both") return {ModelKind::kMarker, ModelKind::kJoint};
   if (text == "marker") return {ModelKind::kMarker};
   if (text == "joint") return {ModelKind::kJoint};
-  throw InputError(where, "model '" + text + "': expected marker, joint or both");
+  throw core::InputError(where, "model '" + text + "': expected marker, joint or both");
 }
 
 std::string TrainRunSummary::report() const {
@@ -160,7 +160,7 @@ std::string TrainRunSummary::report() const {
     }
   }
   if (!blend_report.empty()) os << blend_report << "\n";
-  os << "run " << run_dir << " (" << Progress::format_duration(seconds) << ")\n";
+  os << "run " << run_dir << " (" << core::Progress::format_duration(seconds) << ")\n";
   return os.str();
 }
 
@@ -194,7 +194,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
     if (!options.fine_tune.init.empty()) {
       // Stored absolute, so --resume finds it from any working directory.
       options.fine_tune.init = std::filesystem::absolute(options.fine_tune.init).lexically_normal().string();
-      FT_CHECK_INPUT(!same_path(options.fine_tune.init, request.out), request.out,
+      FT_CHECK_INPUT(!core::same_path(options.fine_tune.init, request.out), request.out,
                      "is the run given to fine-tune from (--init): choose another --out");
     }
     options.validate("training options");
@@ -208,8 +208,8 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
                  "dataset) trains the marker predictor only (--model marker)");
   Dataset ds = load_dataset(dataset_path, options.data);
   summary.dataset_description = ds.describe();
-  log_info(summary.dataset_description.substr(0, summary.dataset_description.find('\n')));
-  log_debug(summary.dataset_description);
+  core::log_info(summary.dataset_description.substr(0, summary.dataset_description.find('\n')));
+  core::log_debug(summary.dataset_description);
   // Settings that only the dataset can refute (occlusion counts, named markers) are checked
   // before the run directory exists, so a refused run leaves nothing behind.
   if (std::find(models.begin(), models.end(), ModelKind::kMarker) != models.end()) {
@@ -223,10 +223,10 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   if (!resume && !options.fine_tune.init.empty())
     check_init_run(options.fine_tune.init, ds, options, models);
   if (!resume) {
-    prepare_output_dir(request.out, request.force);
+    core::prepare_output_dir(request.out, request.force);
     write_run_files(request.out, ds, options, models, request.created_by);
   } else {
-    write_text_file_atomic(summary.run_dir + "/config.toml", to_toml(options));
+    core::write_text_file_atomic(summary.run_dir + "/config.toml", to_toml(options));
   }
   for (ModelKind kind : models) {
     ModelTrainSummary m =
@@ -271,4 +271,4 @@ RunResult read_run_summary(const std::string& run_dir) {
   return r;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -15,14 +15,14 @@
 #include "fingertrack/learn/plot.h"
 #include "net_registry.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using namespace detail;
 
-double report_scale(ModelKind kind) { return kind == ModelKind::kMarker ? kCmPerM : kDegPerRad; }
+double report_scale(ModelKind kind) { return kind == ModelKind::kMarker ? core::kCmPerM : core::kDegPerRad; }
 
 ValidationFigures figures_of(const EvalResult& r, ModelKind kind) {
   ValidationFigures f;
@@ -144,7 +144,7 @@ std::string epoch_status(ModelKind kind, const TrainState& st, const TrainerOpti
 // batch's samples); *samples = the samples trained. A non-finite loss throws, naming where.
 double train_epoch(ModelKind kind, TrainTask& task, torch::optim::Adam& optimizer,
                    const NormTensors& norm, Rng& rng, at::Generator& dropout, const TrainState& st,
-                   const TrainerOptions& t, const RunPaths& paths, Progress& progress,
+                   const TrainerOptions& t, const RunPaths& paths, core::Progress& progress,
                    int64_t* samples) {
   const int epoch = st.epoch + 1;
   const int64_t batches = task.batches();
@@ -160,7 +160,7 @@ double train_epoch(ModelKind kind, TrainTask& task, torch::optim::Adam& optimize
           st.epoch > 0 ? "the last good checkpoint (epoch " + std::to_string(st.epoch) +
                              ") is kept in " + paths.last
                        : std::string("no checkpoint was written yet");
-      throw InputError(paths.dir, std::string("training diverged: the ") + to_string(kind) +
+      throw core::InputError(paths.dir, std::string("training diverged: the ") + to_string(kind) +
                                       " predictor's loss is " + (std::isnan(value) ? "NaN" : "infinite") +
                                       " at epoch " + std::to_string(epoch) + ", batch " +
                                       std::to_string(b + 1) + " of " + std::to_string(batches) +
@@ -199,7 +199,7 @@ bool update_schedule(ModelKind kind, double val_loss, const TrainerOptions& t,
   } else if (++st->plateau_wait >= t.lr_patience) {
     const double next = std::max(st->lr * t.lr_factor, t.min_lr);
     if (next < st->lr) {
-      log_debug(to_string(kind), " predictor: epoch ", st->epoch, ": learning rate ", st->lr, " -> ", next);
+      core::log_debug(to_string(kind), " predictor: epoch ", st->epoch, ": learning rate ", st->lr, " -> ", next);
       st->lr = next;
       set_lr(optimizer, st->lr);
     }
@@ -225,7 +225,7 @@ void resume_run(ModelKind kind, const RunPaths& paths, const CheckpointMeta& met
     st->finished = false;  // a larger --max-epochs continues a run that hit the old limit
     st->stop_reason.clear();
   }
-  log_info(to_string(kind), " predictor: resuming ", paths.dir, " after epoch ", st->epoch,
+  core::log_info(to_string(kind), " predictor: resuming ", paths.dir, " after epoch ", st->epoch,
            st->finished ? " (already finished)" : "");
 }
 
@@ -261,11 +261,11 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
 
   const uint64_t tag = kind == ModelKind::kMarker ? 0 : 1000;
   const std::unique_ptr<TrainTask> task = learn_net_kind(meta.spec.kind())
-      .make_task(kind, ds, o, meta.spec, derive_seed(o.seed, tag + 1));
+      .make_task(kind, ds, o, meta.spec, core::derive_seed(o.seed, tag + 1));
   torch::nn::Module& net = task->module();
-  at::Generator dropout_gen = make_cpu_generator(derive_seed(o.seed, tag + 2));
-  Rng rng(derive_seed(o.seed, tag + 3));
-  const bool continuing = resume && path_exists(paths.last);
+  at::Generator dropout_gen = make_cpu_generator(core::derive_seed(o.seed, tag + 2));
+  Rng rng(core::derive_seed(o.seed, tag + 3));
+  const bool continuing = resume && core::path_exists(paths.last);
   const bool fine_tune = !o.fine_tune.init.empty();
   NormTensors norm;
   std::string init_path;
@@ -300,10 +300,10 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   sum.start_epoch = st.epoch;
 
   const int remaining = st.finished ? 0 : std::max(0, o.trainer.max_epochs - st.epoch);
-  Progress::Options popt;
+  core::Progress::Options popt;
   popt.unit = "batches";
   popt.enabled = o.output.progress && remaining > 0;
-  Progress progress(std::string("train ") + to_string(kind), int64_t(remaining) * task->batches(), popt);
+  core::Progress progress(std::string("train ") + to_string(kind), int64_t(remaining) * task->batches(), popt);
   const auto run_start = Clock::now();
   double train_seconds = 0.0;
   int64_t trained_samples = 0;
@@ -321,7 +321,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     torch::set_num_threads(o.threads);
     const EvalResult val = task->validate(norm);
     if (!std::isfinite(val.loss))
-      throw InputError(dir, std::string("training diverged: the ") + to_string(kind) +
+      throw core::InputError(dir, std::string("training diverged: the ") + to_string(kind) +
                                 " predictor's validation loss is not finite after epoch " +
                                 std::to_string(epoch) + "; the last good checkpoint is kept in " +
                                 paths.last);
@@ -338,9 +338,9 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     st.log.push_back(rec);
     save_last_checkpoint(paths.last, net, optimizer, norm, meta, st, rng, dropout_gen);
-    write_text_file_atomic(paths.log, log_csv(kind, st.log));
+    core::write_text_file_atomic(paths.log, log_csv(kind, st.log));
     progress.set_status(epoch_status(kind, st, o.trainer, epoch, rec.train_loss));
-    log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
+    core::log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
               " rmse ", rec.val_rmse_report, (kind == ModelKind::kMarker ? " cm" : " deg"));
     if (hooks.after_epoch && !hooks.after_epoch(rec)) {
       st.stop_reason = "interrupted";
@@ -355,7 +355,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   sum.seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
   sum.samples_per_second = train_seconds > 0 ? double(trained_samples) / train_seconds : 0.0;
   summarize_state(st, &sum);
-  if (!path_exists(paths.log)) write_text_file_atomic(paths.log, log_csv(kind, st.log));
+  if (!core::path_exists(paths.log)) core::write_text_file_atomic(paths.log, log_csv(kind, st.log));
   if (o.output.plot && !st.log.empty())
     plot_training_curve(o.output, paths.log, dir + "/curve.png",
                         std::string(to_string(kind)) + " predictor " + sum.architecture);
@@ -367,4 +367,4 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   return sum;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

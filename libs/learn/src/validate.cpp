@@ -7,14 +7,14 @@
 #include "fingertrack/learn/augmentation.h"
 #include "fingertrack/learn/trainer.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& ds,
                                       const TrainOptions& options) {
-  const Mlp* net = std::get_if<Mlp>(&c.net);
+  const runtime::Mlp* net = std::get_if<runtime::Mlp>(&c.net);
   FT_CHECK_INPUT(net, "validate",
                  "validating a checkpoint here needs a per-frame (mlp) network; this one is a ",
-                 to_string(kind_of(c.net)), " (its validation figures are in the run's summary.toml)");
+                 to_string(runtime::kind_of(c.net)), " (its validation figures are in the run's summary.toml)");
   const int M = ds.num_markers(), J = ds.num_joints();
   std::vector<float> a(size_t(net->max_width())), b(size_t(net->max_width()));
   double sq = 0.0, ab = 0.0;
@@ -26,7 +26,7 @@ ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& d
                    " markers, ", J, " angles)");
     std::vector<float> out(static_cast<size_t>(J));
     for (int64_t t = 0; t < ds.val.frames; ++t) {
-      mlp_forward(*net, c.norm, &ds.val.markers_O[size_t(t) * 3 * M], out.data(), a.data(), b.data());
+      runtime::mlp_forward(*net, c.norm, &ds.val.markers_O[size_t(t) * 3 * M], out.data(), a.data(), b.data());
       for (int j = 0; j < J; ++j) {
         const double e = double(out[size_t(j)]) - ds.val.angles[size_t(t) * J + j];
         sq += e * e;
@@ -37,8 +37,8 @@ ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& d
     f.what = "joint angles";
     f.unit = "deg";
     f.count = count;
-    f.rmse = std::sqrt(sq / double(count)) * kDegPerRad;
-    f.mae = ab / double(count) * kDegPerRad;
+    f.rmse = std::sqrt(sq / double(count)) * core::kDegPerRad;
+    f.mae = ab / double(count) * core::kDegPerRad;
     return f;
   }
   MarkerSampleLayout layout;
@@ -51,12 +51,12 @@ ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& d
                                  ds.train_visibility, "training config");
   const MarkerSampleSet set = make_marker_sample_set(layout, &sampler, ds.val,
                                                      options.marker.val_samples_per_frame,
-                                                     derive_seed(options.seed, 101));
+                                                     core::derive_seed(options.seed, 101));
   bool any_occluded = false;
   for (uint8_t v : set.visible) any_occluded |= v == 0;
   std::vector<float> out(static_cast<size_t>(3 * M));
   for (int64_t i = 0; i < set.samples; ++i) {
-    mlp_forward(*net, c.norm, &set.inputs[size_t(i) * set.input_size], out.data(), a.data(), b.data());
+    runtime::mlp_forward(*net, c.norm, &set.inputs[size_t(i) * set.input_size], out.data(), a.data(), b.data());
     for (int m = 0; m < M; ++m) {
       if (any_occluded && set.visible[size_t(i) * M + m]) continue;
       double d2 = 0.0;
@@ -72,9 +72,9 @@ ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& d
   f.what = any_occluded ? "occluded markers" : "all markers";
   f.unit = "cm";
   f.count = count;
-  f.rmse = std::sqrt(sq / double(count)) * kCmPerM;
-  f.mae = ab / double(count) * kCmPerM;
+  f.rmse = std::sqrt(sq / double(count)) * core::kCmPerM;
+  f.mae = ab / double(count) * core::kCmPerM;
   return f;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

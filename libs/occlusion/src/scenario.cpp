@@ -161,7 +161,7 @@ void make_ghosts(const ScenarioOptions& opt, const MaskContext& c, ScenarioRng& 
 
 ScenarioRng::ScenarioRng(uint64_t seed) {
   uint64_t x = seed;
-  for (auto& s : s_) s = splitmix64(x);
+  for (auto& s : s_) s = core::splitmix64(x);
 }
 
 uint64_t ScenarioRng::next() {
@@ -312,7 +312,7 @@ std::vector<std::string> scenario_names() {
 ScenarioSpec parse_scenario(const std::string& name, const std::string& where) {
   for (const ScenarioSpec& s : scenario_table())
     if (s.name == name) return s;
-  throw InputError(where, "unknown scenario '" + name + "'; valid: " + join(scenario_names()));
+  throw core::InputError(where, "unknown scenario '" + name + "'; valid: " + core::join(scenario_names()));
 }
 
 ScenarioDefinition define_scenario(const ScenarioSpec& spec, const ScenarioOptions& o) {
@@ -413,10 +413,10 @@ OcclusionMask make_occlusion_mask(const ScenarioSpec& spec, const ScenarioOption
   // One generator per (seed, stream, scenario kind): adding a session leaves the others' masks
   // unchanged.
   uint64_t mix = options.seed;
-  const uint64_t a = splitmix64(mix);
+  const uint64_t a = core::splitmix64(mix);
   uint64_t mix2 = a ^ (context.stream_id * 0xd1b54a32d192ed03ULL) ^ uint64_t(spec.kind) << 56 ^
                   uint64_t(spec.k) << 48;
-  ScenarioRng rng(splitmix64(mix2));
+  ScenarioRng rng(core::splitmix64(mix2));
   switch (spec.kind) {
     case ScenarioKind::kPerFrame:
     case ScenarioKind::kReferenceMix: make_per_frame(spec, options, context, rng, &mask); break;

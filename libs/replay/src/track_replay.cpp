@@ -31,28 +31,28 @@ std::string ext_lower(const std::string& path) {
 }  // namespace
 
 TrackInput read_track_input(const std::string& path, const std::vector<std::string>& model_markers,
-                            const std::string& mapping, const MarkerFileOptions& file_options) {
+                            const std::string& mapping, const io::MarkerFileOptions& file_options) {
   TrackInput in;
   in.source = path;
-  MarkerStreamOptions so;
+  io::MarkerStreamOptions so;
   so.file = file_options;
   so.mapping = mapping;
   std::vector<std::string> missing;
-  MarkerRecording rec;
+  io::MarkerRecording rec;
   if (ext_lower(path) == ".h5" || ext_lower(path) == ".hdf5") {
-    SessionReadOptions ro;
+    io::SessionReadOptions ro;
     ro.imu = false;
     ro.pred = false;
-    in.session = read_session(path, ro);
+    in.session = io::read_session(path, ro);
     in.from_session = true;
     FT_CHECK_INPUT(mapping.empty(), path, "--map applies to marker recordings, not sessions");
-    rec = marker_stream(session_markers(in.session, path), model_markers, so, &missing);
+    rec = io::marker_stream(io::session_markers(in.session, path), model_markers, so, &missing);
     in.session.markers_p_W.clear();
     in.session.markers_visible.clear();
   } else {
-    rec = read_marker_stream(path, model_markers, so, &missing);
+    rec = io::read_marker_stream(path, model_markers, so, &missing);
   }
-  FT_CHECK_INPUT(missing.empty(), path, "lacks markers the model tracks: ", join(missing),
+  FT_CHECK_INPUT(missing.empty(), path, "lacks markers the model tracks: ", core::join(missing),
                  " (rename them with a mapping file: --map MAP.toml)");
   in.T = rec.num_frames();
   in.M = rec.num_markers();
@@ -80,14 +80,14 @@ int64_t apply_occlusion_scenario(TrackInput* input, const std::string& occlude, 
     for (int k = 0; k < 3; ++k) input->p[i * 3 + k] = kNaN;
     ++hidden;
   }
-  log_info("occlusion scenario ", occlude, " (seed ", seed, "): ", hidden,
+  core::log_info("occlusion scenario ", occlude, " (seed ", seed, "): ", hidden,
            " marker samples hidden on top of the recording");
   return hidden;
 }
 
-MarkerRecording track_input_recording(const TrackInput& in, const std::vector<std::string>& names) {
+io::MarkerRecording track_input_recording(const TrackInput& in, const std::vector<std::string>& names) {
   FT_ASSERT(int(names.size()) == in.M, names.size(), " names for ", in.M, " markers");
-  MarkerRecording r;
+  io::MarkerRecording r;
   r.names = names;
   r.rate_hz = in.fps;
   r.time = in.time;
@@ -104,7 +104,7 @@ MarkerRecording track_input_recording(const TrackInput& in, const std::vector<st
   return r;
 }
 
-TrackOutput replay(Tracker& tr, const TrackInput& in, bool show_progress) {
+TrackOutput replay(runtime::Tracker& tr, const TrackInput& in, bool show_progress) {
   const int M = in.M, J = tr.num_joints(), nb = int(tr.bone_names().size());
   TrackOutput o;
   o.p_W.resize(size_t(in.T) * M * 3);
@@ -114,23 +114,23 @@ TrackOutput replay(Tracker& tr, const TrackInput& in, bool show_progress) {
   o.R_PB.resize(size_t(in.T) * nb * 4);
   o.status.resize(size_t(in.T));
   o.frame_us.resize(size_t(in.T));
-  Progress::Options po;
+  core::Progress::Options po;
   po.enabled = show_progress;
-  Progress progress("track", in.T, po);
+  core::Progress progress("track", in.T, po);
   for (int64_t t = 0; t < in.T; ++t) {
     const auto t0 = std::chrono::steady_clock::now();
-    const TrackerFrame& f = tr.update(in.time[t], &in.p[size_t(t) * M * 3],
+    const runtime::TrackerFrame& f = tr.update(in.time[t], &in.p[size_t(t) * M * 3],
                                       &in.vis[size_t(t) * M], M);
     o.frame_us[t] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     std::copy(f.p_W.begin(), f.p_W.end(), o.p_W.begin() + size_t(t) * M * 3);
     std::copy(f.predicted.begin(), f.predicted.end(), o.predicted.begin() + size_t(t) * M);
     std::copy(f.angles.begin(), f.angles.end(), o.angles.begin() + size_t(t) * J);
-    pose_to_array7(f.X_WH, &o.X_WH[size_t(t) * 7]);
-    for (int i = 0; i < nb; ++i) quat_to_wxyz(f.R_PB[i], &o.R_PB[(size_t(t) * nb + i) * 4]);
+    core::pose_to_array7(f.X_WH, &o.X_WH[size_t(t) * 7]);
+    for (int i = 0; i < nb; ++i) core::quat_to_wxyz(f.R_PB[i], &o.R_PB[(size_t(t) * nb + i) * 4]);
     o.status[t] = uint8_t(f.status);
-    o.tracked += f.status == TrackStatus::kTracked;
-    o.held += f.status == TrackStatus::kHeld;
-    o.no_pose += f.status == TrackStatus::kNoPose;
+    o.tracked += f.status == runtime::TrackStatus::kTracked;
+    o.held += f.status == runtime::TrackStatus::kHeld;
+    o.no_pose += f.status == runtime::TrackStatus::kNoPose;
     o.predicted_samples += f.num_predicted;
     o.corrections += f.fingers_corrected;
     progress.add();
@@ -139,7 +139,7 @@ TrackOutput replay(Tracker& tr, const TrackInput& in, bool show_progress) {
   return o;
 }
 
-std::string replay_report(const Tracker& tr, const TrackInput& in, const TrackOutput& o) {
+std::string replay_report(const runtime::Tracker& tr, const TrackInput& in, const TrackOutput& o) {
   std::vector<double> us = o.frame_us;
   std::sort(us.begin(), us.end());
   char buf[512];
@@ -164,27 +164,27 @@ std::string replay_report(const Tracker& tr, const TrackInput& in, const TrackOu
 
 // The hand model as a BVH skeleton: every bone a joint with ZXY rotation channels (the root
 // also with positions), bones without children or angles as End Sites of their parent.
-GloveRecording bvh_animation(const HandModel& hand, const TrackInput& in, const TrackOutput& out) {
+io::GloveRecording bvh_animation(const hand::HandModel& hand, const TrackInput& in, const TrackOutput& out) {
   const auto& bones = hand.bones();
   const int nb = hand.num_bones();
   std::vector<int> children(nb, 0), joint_of_bone(nb, -1);
-  for (const BoneSpec& b : bones)
+  for (const hand::BoneSpec& b : bones)
     if (b.parent >= 0) ++children[b.parent];
-  GloveRecording g;
+  io::GloveRecording g;
   for (int b = 0; b < nb; ++b) {
-    const BoneSpec& bs = bones[b];
+    const hand::BoneSpec& bs = bones[b];
     if (b > 0 && children[b] == 0 && bs.num_dofs == 0) {
       g.joints[joint_of_bone[bs.parent]].end_sites_P.push_back(bs.offset_P);
       continue;
     }
-    GloveJoint j;
+    io::GloveJoint j;
     j.name = bs.name;
     j.parent = bs.parent >= 0 ? joint_of_bone[bs.parent] : -1;
     j.offset_P = bs.parent >= 0 ? bs.offset_P : Eigen::Vector3d::Zero();
     if (bs.parent < 0)
-      j.channels = {BvhChannel::kXposition, BvhChannel::kYposition, BvhChannel::kZposition};
+      j.channels = {io::BvhChannel::kXposition, io::BvhChannel::kYposition, io::BvhChannel::kZposition};
     j.channels.insert(j.channels.end(),
-                      {BvhChannel::kZrotation, BvhChannel::kXrotation, BvhChannel::kYrotation});
+                      {io::BvhChannel::kZrotation, io::BvhChannel::kXrotation, io::BvhChannel::kYrotation});
     joint_of_bone[b] = int(g.joints.size());
     g.joints.push_back(std::move(j));
   }
@@ -192,37 +192,37 @@ GloveRecording bvh_animation(const HandModel& hand, const TrackInput& in, const 
   g.resize(in.T);
   const int J = g.num_joints();
   for (int64_t t = 0; t < in.T; ++t) {
-    const Eigen::Isometry3d X_WH = pose_from_array7(&out.X_WH[size_t(t) * 7]);
+    const Eigen::Isometry3d X_WH = core::pose_from_array7(&out.X_WH[size_t(t) * 7]);
     for (int b = 0; b < nb; ++b) {
       const int j = joint_of_bone[b];
       if (j < 0) continue;
-      Eigen::Quaterniond q = quat_from_wxyz(&out.R_PB[(size_t(t) * nb + b) * 4]);
+      Eigen::Quaterniond q = core::quat_from_wxyz(&out.R_PB[(size_t(t) * nb + b) * 4]);
       Eigen::Vector3d p = g.joints[j].offset_P;
       if (bones[b].parent < 0) {
         q = Eigen::Quaterniond(X_WH.linear()) * q;
         p = X_WH.translation();
       }
       if (q.w() < 0) q.coeffs() = -q.coeffs();
-      quat_to_wxyz(q.normalized(), &g.q_PJ[(size_t(t) * J + j) * 4]);
+      core::quat_to_wxyz(q.normalized(), &g.q_PJ[(size_t(t) * J + j) * 4]);
       for (int k = 0; k < 3; ++k) g.p_PJ[(size_t(t) * J + j) * 3 + k] = p[k];
     }
   }
   return g;
 }
 
-Session prediction_session(const ModelBundle& b, const TrackInput& in, const TrackOutput& o,
+io::Session prediction_session(const runtime::ModelBundle& b, const TrackInput& in, const TrackOutput& o,
                          const std::string& created_by) {
-  Session s;
+  io::Session s;
   const std::string stem = fs::path(in.source).stem().string();
   if (in.from_session) {
-    const Session& src = in.session;
+    const io::Session& src = in.session;
     s.subject = src.subject;
     s.session = src.session;
     s.source = src.source;
   } else {
     s.subject = stem;
     s.session = stem;
-    s.source = SessionSource::kRecorded;
+    s.source = io::SessionSource::kRecorded;
   }
   s.hand = b.hand;
   s.fps = in.fps;
@@ -237,7 +237,7 @@ Session prediction_session(const ModelBundle& b, const TrackInput& in, const Tra
   s.pred_X_WH.assign(size_t(in.T) * 7, kNaN);
   s.pred_filled.assign(size_t(in.T) * M, 0);
   for (int64_t t = 0; t < in.T; ++t) {
-    const bool pose = o.status[t] != uint8_t(TrackStatus::kNoPose);
+    const bool pose = o.status[t] != uint8_t(runtime::TrackStatus::kNoPose);
     for (int m = 0; m < M; ++m) {
       const size_t i = size_t(t) * M + m;
       const bool observed = in.vis[i] != 0 && o.predicted[i] == 0;
@@ -260,9 +260,9 @@ Session prediction_session(const ModelBundle& b, const TrackInput& in, const Tra
     s.fused_residual = in.session.fused_residual;
   } else if (in.from_session && (in.session.has_truth() || in.session.has_fused())) {
     if (b.has_joints())
-      log_warn(in.source, ": its truth / fused angles use other joints than the model; not copied");
+      core::log_warn(in.source, ": its truth / fused angles use other joints than the model; not copied");
     else
-      log_info(in.source, ": its truth / fused angles are not copied (the model is marker-only: no joint angles)");
+      core::log_info(in.source, ": its truth / fused angles are not copied (the model is marker-only: no joint angles)");
   }
   return s;
 }

@@ -19,8 +19,8 @@
 static_assert(FT_VERSION_NUMBER > 0, "version macros");
 
 struct ft_tracker {
-  explicit ft_tracker(fingertrack::Tracker t) : tracker(std::move(t)), bones(tracker.bone_names()) {
-    const fingertrack::HandModel* hand = tracker.hand_model();
+  explicit ft_tracker(fingertrack::runtime::Tracker t) : tracker(std::move(t)), bones(tracker.bone_names()) {
+    const fingertrack::hand::HandModel* hand = tracker.hand_model();
     const auto& joints = tracker.bundle().joint_names;
     joint_bone.assign(joints.size(), -1);
     joint_axis.assign(joints.size(), -1);
@@ -32,7 +32,7 @@ struct ft_tracker {
         joint_axis[j] = hand->dofs()[size_t(d)].axis;
       }
   }
-  fingertrack::Tracker tracker;
+  fingertrack::runtime::Tracker tracker;
   std::vector<std::string> bones;
   std::vector<int> joint_bone, joint_axis;
   mutable std::string error;
@@ -78,9 +78,9 @@ ft_status guarded(const ft_tracker* t, F&& f) noexcept {
     f();
     if (t) t->error.clear();
     return FT_OK;
-  } catch (const fingertrack::InputError& e) {
+  } catch (const fingertrack::core::InputError& e) {
     return fail(t, FT_ERROR_INPUT, e.what());
-  } catch (const fingertrack::InternalError& e) {
+  } catch (const fingertrack::core::InternalError& e) {
     return fail(t, FT_ERROR_INTERNAL, e.what());
   } catch (const std::bad_alloc&) {
     return fail(t, FT_ERROR_INTERNAL, "out of memory");
@@ -130,7 +130,7 @@ void copy_fitting(const T& full, T* out) {
   out->struct_size = size;
 }
 
-ft_status to_tracker_options(const ft_tracker_options* o, fingertrack::TrackerOptions* opt) {
+ft_status to_tracker_options(const ft_tracker_options* o, fingertrack::runtime::TrackerOptions* opt) {
   if (!o) return FT_OK;
   const ft_status st = check_struct_size(nullptr, o->struct_size, kOptionsSizeV0_2,
                                          "ft_tracker_create: options",
@@ -160,19 +160,19 @@ ft_status to_tracker_options(const ft_tracker_options* o, fingertrack::TrackerOp
                std::to_string(o->weight_precision) + ", expected FT_WEIGHTS_FLOAT (0) or FT_WEIGHTS_HALF (1)";
       });
     opt->weight_precision = o->weight_precision == FT_WEIGHTS_HALF
-                                ? fingertrack::WeightPrecision::kHalf
-                                : fingertrack::WeightPrecision::kFloat;
+                                ? fingertrack::runtime::WeightPrecision::kHalf
+                                : fingertrack::runtime::WeightPrecision::kFloat;
   }
   return FT_OK;
 }
 
 template <typename Load>
 ft_status create(const ft_tracker_options* options, ft_tracker** out, Load&& load) {
-  fingertrack::TrackerOptions opt;
+  fingertrack::runtime::TrackerOptions opt;
   ft_status st = to_tracker_options(options, &opt);
   if (st != FT_OK) return st;
   if (guarded(nullptr, [&] { opt.validate(); }) != FT_OK) return FT_ERROR_INVALID_ARGUMENT;
-  st = guarded(nullptr, [&] { *out = new ft_tracker(fingertrack::Tracker(load(), opt)); });
+  st = guarded(nullptr, [&] { *out = new ft_tracker(fingertrack::runtime::Tracker(load(), opt)); });
   if (st == FT_OK) {
     g_thread_error[0] = '\0';
     return FT_OK;
@@ -248,7 +248,7 @@ const char* ft_status_string(ft_status s) {
 
 void ft_tracker_options_init(ft_tracker_options* o) {
   if (!o) return;
-  const fingertrack::TrackerOptions d;
+  const fingertrack::runtime::TrackerOptions d;
   std::memset(static_cast<void*>(o), 0, sizeof *o);
   o->struct_size = sizeof *o;
   o->use_offsets = d.use_offsets;
@@ -266,7 +266,7 @@ void ft_tracker_options_init(ft_tracker_options* o) {
   o->use_classical_blend = d.use_classical_blend;
   o->hidden_offset_motion_scale_m = d.hidden_offset_motion_scale_m;
   o->weight_precision =
-      d.weight_precision == fingertrack::WeightPrecision::kHalf ? FT_WEIGHTS_HALF : FT_WEIGHTS_FLOAT;
+      d.weight_precision == fingertrack::runtime::WeightPrecision::kHalf ? FT_WEIGHTS_HALF : FT_WEIGHTS_FLOAT;
 }
 
 void ft_frame_info_init(ft_frame_info* info) {
@@ -281,7 +281,7 @@ ft_status ft_tracker_create(const char* model_path, const ft_tracker_options* op
   *out = nullptr;
   if (!model_path)
     return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_create: model_path is NULL");
-  return create(options, out, [&] { return fingertrack::load_model_file(model_path); });
+  return create(options, out, [&] { return fingertrack::runtime::load_model_file(model_path); });
 }
 
 ft_status ft_tracker_create_from_memory(const void* data, size_t size,
@@ -292,7 +292,7 @@ ft_status ft_tracker_create_from_memory(const void* data, size_t size,
   if (!data && size > 0)
     return fail(nullptr, FT_ERROR_INVALID_ARGUMENT, "ft_tracker_create_from_memory: data is NULL");
   return create(options, out, [&] {
-    return fingertrack::load_model_bytes(data, size,
+    return fingertrack::runtime::load_model_bytes(data, size,
                                          "model in memory (" + std::to_string(size) + " bytes)");
   });
 }
@@ -343,13 +343,13 @@ ft_status ft_tracker_get_skeleton(const ft_tracker* t, int* parents, float* rest
       return "ft_tracker_get_skeleton: " + std::to_string(n) + " bones given, the model has " +
              std::to_string(t->bones.size());
     });
-  const fingertrack::HandModel* hand = t->tracker.hand_model();
+  const fingertrack::hand::HandModel* hand = t->tracker.hand_model();
   for (int b = 0; b < n; ++b) {
-    const fingertrack::BoneSpec& bs = hand->bones()[size_t(b)];
+    const fingertrack::hand::BoneSpec& bs = hand->bones()[size_t(b)];
     if (parents) parents[b] = bs.parent;
     if (rest_offsets)
       for (int k = 0; k < 3; ++k) rest_offsets[3 * b + k] = float(bs.offset_P[k]);
-    if (rest_rotations_wxyz) fingertrack::quat_to_wxyz(bs.R_PB_rest, rest_rotations_wxyz + 4 * b);
+    if (rest_rotations_wxyz) fingertrack::core::quat_to_wxyz(bs.R_PB_rest, rest_rotations_wxyz + 4 * b);
   }
   return FT_OK;
 }
@@ -376,7 +376,7 @@ ft_status ft_tracker_get_conventions(const ft_tracker* t, ft_conventions* out) {
   c.seconds_per_unit = 1.0;
   c.quaternion_wxyz = 1;
   c.hand_side = ft_tracker_hand_side(t);
-  if (const fingertrack::HandModel* hand = t->tracker.hand_model()) {
+  if (const fingertrack::hand::HandModel* hand = t->tracker.hand_model()) {
     for (int k = 0; k < 3; ++k) {
       c.finger_axis_H[k] = float(hand->length_axis_H()[k]);
       c.across_palm_axis_H[k] = float(hand->width_axis_H()[k]);
@@ -403,8 +403,8 @@ ft_status ft_tracker_reset(ft_tracker* t) {
 ft_track_state ft_tracker_state(const ft_tracker* t) {
   if (!t) return FT_STATE_NO_POSE;
   switch (t->tracker.last().status) {
-    case fingertrack::TrackStatus::kTracked: return FT_STATE_TRACKED;
-    case fingertrack::TrackStatus::kHeld: return FT_STATE_HELD;
+    case fingertrack::runtime::TrackStatus::kTracked: return FT_STATE_TRACKED;
+    case fingertrack::runtime::TrackStatus::kHeld: return FT_STATE_HELD;
     default: return FT_STATE_NO_POSE;
   }
 }
@@ -412,7 +412,7 @@ ft_track_state ft_tracker_state(const ft_tracker* t) {
 ft_status ft_tracker_get_wrist_pose(const ft_tracker* t, float pose7[7]) {
   const ft_status st = check_size(t, pose7, 7, 7, "ft_tracker_get_wrist_pose");
   if (st != FT_OK) return st;
-  fingertrack::pose_to_array7(t->tracker.last().X_WH, pose7);
+  fingertrack::core::pose_to_array7(t->tracker.last().X_WH, pose7);
   return FT_OK;
 }
 
@@ -439,7 +439,7 @@ ft_status ft_tracker_get_bone_rotations(const ft_tracker* t, float* wxyz, int n)
                                   "ft_tracker_get_bone_rotations: bone count");
   if (st != FT_OK) return st;
   const auto& R = t->tracker.last().R_PB;
-  for (int b = 0; b < n; ++b) fingertrack::quat_to_wxyz(R[b], wxyz + 4 * b);
+  for (int b = 0; b < n; ++b) fingertrack::core::quat_to_wxyz(R[b], wxyz + 4 * b);
   return FT_OK;
 }
 
@@ -451,7 +451,7 @@ ft_status ft_tracker_get_markers(const ft_tracker* t, float* positions, uint8_t*
       return "ft_tracker_get_markers: " + std::to_string(n) + " markers given, the model has " +
              std::to_string(t->tracker.num_markers());
     });
-  const fingertrack::TrackerFrame& f = t->tracker.last();
+  const fingertrack::runtime::TrackerFrame& f = t->tracker.last();
   if (positions)
     for (int i = 0; i < 3 * n; ++i) positions[i] = f.p_W[i];
   if (predicted)
@@ -465,7 +465,7 @@ ft_status ft_tracker_get_frame_info(const ft_tracker* t, ft_frame_info* info) {
   if (check_struct_size(t, info->struct_size, kFrameInfoSizeV0_2, "ft_tracker_get_frame_info: info",
                         "fill it with ft_frame_info_init first") != FT_OK)
     return FT_ERROR_INVALID_ARGUMENT;
-  const fingertrack::TrackerFrame& f = t->tracker.last();
+  const fingertrack::runtime::TrackerFrame& f = t->tracker.last();
   ft_frame_info full;
   std::memset(static_cast<void*>(&full), 0, sizeof full);
   full.num_visible = f.num_visible;
@@ -480,7 +480,7 @@ ft_status ft_tracker_get_frame_info(const ft_tracker* t, ft_frame_info* info) {
   full.num_predicted = f.num_predicted;
   full.num_alignment_visible = f.num_alignment_visible;
   full.pose_from_filled_alignment =
-      f.status == fingertrack::TrackStatus::kTracked && f.num_alignment_visible < 3 ? 1 : 0;
+      f.status == fingertrack::runtime::TrackStatus::kTracked && f.num_alignment_visible < 3 ? 1 : 0;
   copy_fitting(full, info);
   t->error.clear();
   return FT_OK;

@@ -6,7 +6,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -185,4 +185,4 @@ void AffineFiller::commit(const float* out) {
   commit(out_.data());
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

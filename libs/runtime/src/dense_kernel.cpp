@@ -10,7 +10,7 @@
 #define FT_HAVE_AVX2_KERNEL 1
 #endif
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 namespace {
 
 bool avx512_available();
@@ -417,4 +417,4 @@ void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const
   dense_forward(W.data(), rows, cols, x, b, y);
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -7,7 +7,7 @@
 
 #include "fingertrack/runtime/model_bundle.h"  // PackedMatrix
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 
 enum class DenseKernel { kAuto, kPortable, kAvx2 };
 
@@ -64,4 +64,4 @@ class PackPrecisionScope {
 void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const float* x,
                    const float* b, float* y, DenseKernel kernel = DenseKernel::kAuto);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

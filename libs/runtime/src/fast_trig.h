@@ -8,7 +8,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 
 inline void sin_cos(double x, double* s, double* c) {
   if (!(std::abs(x) < 1e5)) {
@@ -58,4 +58,4 @@ inline Eigen::Matrix3d axis_rotation_fast(int axis, double angle) {
   return R;
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -8,10 +8,10 @@
 #include "fast_trig.h"
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
-int depth_of(const HandModel& model, int bone) {
+int depth_of(const hand::HandModel& model, int bone) {
   int d = 0;
   for (int b = bone; b >= 0; b = model.bones()[b].parent) ++d;
   return d;
@@ -25,14 +25,14 @@ Eigen::Matrix3d euler_to_matrix_fast(const Eigen::Vector3d& q, const std::array<
 
 }  // namespace
 
-FingerAligner::FingerAligner(const HandModel& model, const std::vector<std::string>& input_markers)
+FingerAligner::FingerAligner(const hand::HandModel& model, const std::vector<std::string>& input_markers)
     : model_(&model) {
   const auto& bones = model.bones();
   // finger -> (deepest marker, its depth); a tie means no single tip.
   std::map<std::string, std::pair<int, int>> tip;
   std::map<std::string, bool> tie;
   for (int m = 0; m < model.num_markers(); ++m) {
-    const MarkerSpec& ms = model.markers()[m];
+    const hand::MarkerSpec& ms = model.markers()[m];
     if (ms.alignment || ms.bone < 0) continue;
     const std::string& finger = bones[ms.bone].finger;
     if (finger.empty()) continue;
@@ -56,7 +56,7 @@ FingerAligner::FingerAligner(const HandModel& model, const std::vector<std::stri
     int b = model.markers()[md.first].bone;
     while (bones[b].parent >= 0 && bones[bones[b].parent].finger == finger) b = bones[b].parent;
     f.base_bone = b;
-    const BoneSpec& base = bones[b];
+    const hand::BoneSpec& base = bones[b];
     if (base.parent < 0) {
       f.why_not = "the finger's first bone " + base.name + " is the root";
     } else if (tie[finger]) {
@@ -72,7 +72,7 @@ FingerAligner::FingerAligner(const HandModel& model, const std::vector<std::stri
       if (a0 == a1 || a1 == a2 || a0 == a2) {
         f.why_not = "base bone " + base.name + " repeats a rotation axis";
       } else {
-        f.order = euler_order_from_axes(a0, a1, a2);
+        f.order = core::euler_order_from_axes(a0, a1, a2);
         f.correctable = true;
       }
     }
@@ -95,7 +95,7 @@ int FingerAligner::num_correctable() const {
 // at gimbal lock. Projected Gauss-Newton with backtracking from the network's angles.
 int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
                          const uint8_t* observed, double max_angle_rad, double* angles,
-                         HandData* data) const {
+                         hand::HandData* data) const {
   // Weight of the angle change against the squared direction error. Its size hardly matters:
   // along the free twist the step pulls back to the network's angles whatever its value; it
   // only has to be small enough to leave no visible pointing error (~1e-9 rad here).
@@ -115,7 +115,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     const Eigen::Vector3d target(p_W_obs[3 * f.tip_marker], p_W_obs[3 * f.tip_marker + 1],
                                  p_W_obs[3 * f.tip_marker + 2]);
     if (!target.allFinite()) continue;
-    const BoneSpec& base = bones[f.base_bone];
+    const hand::BoneSpec& base = bones[f.base_bone];
     const Eigen::Isometry3d& X_WB = data->X_WB[f.base_bone];
     // F: the base joint's frame before its own angles (R_WB = R_WF * R(q)). The joint's
     // position does not depend on its own angles, nor does u_B on them (distal angles fixed).
@@ -129,7 +129,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     const Eigen::Vector3d q_net(angles[base.first_dof], angles[base.first_dof + 1],
                                 angles[base.first_dof + 2]);
     const Eigen::Vector3d dir_net =
-        euler_to_matrix_fast(q_net, euler_axes(f.order)) * u_B;
+        euler_to_matrix_fast(q_net, core::euler_axes(f.order)) * u_B;
     Eigen::Vector3d v = to_target_F.normalized();
     const double need = std::atan2(dir_net.cross(v).norm(), dir_net.dot(v));
     if (!(need > 1e-9)) continue;
@@ -145,7 +145,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
       lo[k] = std::min(dofs[base.first_dof + k].lower, q_net[k]);
       hi[k] = std::max(dofs[base.first_dof + k].upper, q_net[k]);
     }
-    const std::array<int, 3> ax = euler_axes(f.order);
+    const std::array<int, 3> ax = core::euler_axes(f.order);
     // One evaluation: the pointing w = R(q) u_B, the cost, and the partial products of R(q)
     // that the Jacobian needs (kept so each iteration pays 3 sincos, not 5).
     struct Point {
@@ -201,4 +201,4 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
   return rotated;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -11,7 +11,7 @@
 #include "fingertrack/core/error.h"
 #include "net_kind.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 const char* to_string(Activation a) {
   switch (a) {
@@ -24,7 +24,7 @@ const char* to_string(Activation a) {
 Activation parse_activation(const std::string& s, const std::string& where) {
   if (s == "relu") return Activation::kRelu;
   if (s == "linear") return Activation::kLinear;
-  throw InputError(where, "activation \"" + s + "\": expected \"relu\" or \"linear\"");
+  throw core::InputError(where, "activation \"" + s + "\": expected \"relu\" or \"linear\"");
 }
 
 int Mlp::max_width() const {
@@ -205,7 +205,7 @@ const char* to_string(WeightPrecision p) { return p == WeightPrecision::kHalf ? 
 WeightPrecision parse_weight_precision(const std::string& text, const std::string& where) {
   if (text == "float") return WeightPrecision::kFloat;
   if (text == "half") return WeightPrecision::kHalf;
-  throw InputError(where, "weight precision \"" + text + "\": expected \"float\" or \"half\"");
+  throw core::InputError(where, "weight precision \"" + text + "\": expected \"float\" or \"half\"");
 }
 
 void pack_weights(ModelBundle* b, WeightPrecision precision) {
@@ -304,4 +304,4 @@ Eigen::VectorXf mlp_forward(const Mlp& net, const Normalization& norm, const Eig
   return out;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

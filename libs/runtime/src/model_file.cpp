@@ -20,7 +20,7 @@
 #include "net_kind.h"
 #include "zip_reader.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace detail {
 
 int64_t NamedTensor::numel() const {
@@ -271,7 +271,7 @@ json parse_metadata(const std::string& text, const std::string& where) {
   try {
     meta = json::parse(text);
   } catch (const json::exception& e) {
-    throw InputError(where, std::string("metadata.json is not valid JSON: ") + e.what());
+    throw core::InputError(where, std::string("metadata.json is not valid JSON: ") + e.what());
   }
   FT_CHECK_INPUT(meta.is_object() && meta.value("format", "") == kFormatTag, where,
                  "not a fingertrack export (metadata.json format is not '", kFormatTag, "')");
@@ -416,9 +416,9 @@ ModelBundle load_model_bytes(const void* data, size_t size, const std::string& w
     std::optional<ZipReader> zip;
     try {
       zip.emplace(static_cast<const uint8_t*>(data), size, where);
-    } catch (const InputError& e) {
+    } catch (const core::InputError& e) {
       const std::string what = e.what();
-      throw InputError(where, "not a TorchScript model file (expected a fingertrack export): " +
+      throw core::InputError(where, "not a TorchScript model file (expected a fingertrack export): " +
                                   what.substr(std::min(what.size(), where.size() + 2)));
     }
     FT_CHECK_INPUT(!zip->torch_prefix().empty(), where,
@@ -438,12 +438,12 @@ ModelBundle load_model_bytes(const void* data, size_t size, const std::string& w
     for (const char* name : kExtraTextFiles) extra[name] = std::string(entry(name));
     return bundle_from_parts(meta, tensors, extra, where);
   } catch (const json::exception& e) {
-    throw InputError(where, std::string("metadata.json has a field of the wrong type: ") + e.what());
+    throw core::InputError(where, std::string("metadata.json has a field of the wrong type: ") + e.what());
   }
 }
 
 ModelBundle load_model_file(const std::string& path) {
-  FT_CHECK_INPUT(path_exists(path), path, "model file does not exist");
+  FT_CHECK_INPUT(core::path_exists(path), path, "model file does not exist");
   // One read into one buffer of the file's size (read_text_file's stream copies it twice).
   std::ifstream f(path, std::ios::binary | std::ios::ate);
   FT_CHECK_INPUT(f && std::filesystem::is_regular_file(path), path, "cannot open the model file");
@@ -457,4 +457,4 @@ ModelBundle load_model_file(const std::string& path) {
   return load_model_bytes(bytes.get(), size_t(size), path);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

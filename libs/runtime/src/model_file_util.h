@@ -19,7 +19,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 
 using json = nlohmann::json;
 
@@ -60,7 +60,7 @@ T json_get(const json& j, const char* key, const std::string& where) {
   try {
     return j.at(key).get<T>();
   } catch (const json::exception& e) {
-    throw InputError(where, std::string("metadata.json field '") + key + "': " + e.what());
+    throw core::InputError(where, std::string("metadata.json field '") + key + "': " + e.what());
   }
 }
 
@@ -98,4 +98,4 @@ json parse_metadata(const std::string& text, const std::string& where);
 // weights.bin decoded with metadata.json's "weights" index (bounds, sizes and names checked).
 TensorSet decode_weights(const json& meta, std::string_view bytes, const std::string& where);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -9,7 +9,7 @@
 #include "model_file_util.h"
 #include "net_kind.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 int GruNet::state_size() const {
   int s = 0;
@@ -239,4 +239,4 @@ const MarkerNetKind& gru_net_kind() {
 }
 
 }  // namespace detail
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -14,7 +14,7 @@
 
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 
 class TensorSet;
 
@@ -88,4 +88,4 @@ void pack_mlp(Mlp* net);
 void validate_mlp(const Mlp& net, const std::string& name, int inputs, int outputs,
                   const std::string& where);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -8,7 +8,7 @@
 #include "model_file_util.h"
 #include "net_kind.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 
 void register_mlp(TensorSet& m, const std::string& prefix, const Mlp& net) {
   for (size_t i = 0; i < net.layers.size(); ++i) {
@@ -108,4 +108,4 @@ const MarkerNetKind& mlp_net_kind() {
   return k;
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -5,7 +5,7 @@
 
 #include <sstream>
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace detail {
 
 // The rows, each defined in its net_<kind>.cpp.
@@ -103,4 +103,4 @@ NetKind parse_net_kind(const std::string& text, const std::string& where) {
   return k->kind();
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -11,7 +11,7 @@
 #include "model_file_util.h"
 #include "net_kind.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 int TcnNet::state_size() const {
   int s = 0;
@@ -273,4 +273,4 @@ const MarkerNetKind& tcn_net_kind() {
 }
 
 }  // namespace detail
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

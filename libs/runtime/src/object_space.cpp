@@ -4,12 +4,12 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
-AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const float* p_W,
+core::AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const float* p_W,
                             const uint8_t* visible, bool align_on_alignment_markers_only,
                             const std::vector<int>& alignment_markers, float* out,
-                            Alignment* X_WO) {
+                            core::Alignment* X_WO) {
   const int M = int(template_H.cols());
   FT_ASSERT(M <= kMaxObjectSpaceMarkers, "to_object_space supports up to ",
             kMaxObjectSpaceMarkers, " markers, got ", M);
@@ -33,9 +33,9 @@ AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const float* p_W
       if (usable[a]) w[a] = 1.0;
     }
   }
-  Alignment X;
-  const AlignStatus st = align_points(src, dst, w, M, AlignOptions{}, &X);
-  if (st != AlignStatus::kOk) {
+  core::Alignment X;
+  const core::AlignStatus st = core::align_points(src, dst, w, M, core::AlignOptions{}, &X);
+  if (st != core::AlignStatus::kOk) {
     for (int i = 0; i < 3 * M; ++i) out[i] = 0.0f;
     return st;
   }
@@ -49,25 +49,25 @@ AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const float* p_W
     for (int k = 0; k < 3; ++k) out[3 * m + k] = float(p_O[k]);
   }
   if (X_WO) *X_WO = X;
-  return AlignStatus::kOk;
+  return core::AlignStatus::kOk;
 }
 
 int64_t to_object_space_frames(const Eigen::Matrix3Xf& template_H, const float* p_W,
                                const uint8_t* visible, int64_t frames,
                                bool align_on_alignment_markers_only,
                                const std::vector<int>& alignment_markers, float* out,
-                               AlignStatus* status) {
+                               core::AlignStatus* status) {
   const int64_t M = template_H.cols();
   int64_t ok = 0;
   for (int64_t t = 0; t < frames; ++t) {
-    const AlignStatus st =
+    const core::AlignStatus st =
         to_object_space(template_H, p_W + t * M * 3, visible + t * M,
                         align_on_alignment_markers_only, alignment_markers, out + t * M * 3,
                         nullptr);
     if (status) status[t] = st;
-    if (st == AlignStatus::kOk) ++ok;
+    if (st == core::AlignStatus::kOk) ++ok;
   }
   return ok;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -11,7 +11,7 @@
 #include "fingertrack/core/units.h"
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 class BinReader {
@@ -44,7 +44,7 @@ class BinReader {
 }  // namespace
 
 Mlp read_reference_mlp(const std::string& path) {
-  BinReader r(read_text_file(path), path);
+  BinReader r(core::read_text_file(path), path);
   const int32_t n_layers = r.i32("the layer count");
   FT_CHECK_INPUT(n_layers >= 1 && n_layers <= 64, path, "layer count ", n_layers,
                  " is not plausible (expected 1..64)");
@@ -79,7 +79,7 @@ Mlp read_reference_mlp(const std::string& path) {
 }
 
 ReferenceTemplate read_reference_template(const std::string& path) {
-  std::istringstream in(read_text_file(path));
+  std::istringstream in(core::read_text_file(path));
   std::string line;
   FT_CHECK_INPUT(std::getline(in, line), path, "empty file, expected a header line");
   if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -95,7 +95,7 @@ ReferenceTemplate read_reference_template(const std::string& path) {
   auto col = [&](const std::string& name) {
     for (size_t i = 0; i < header.size(); ++i)
       if (header[i] == name) return int(i);
-    throw InputError(path + ":1", "no column '" + name + "' in the header");
+    throw core::InputError(path + ":1", "no column '" + name + "' in the header");
   };
   const int c_name = col("marker"), c_x = col("marker.pos.x"), c_y = col("marker.pos.y"),
             c_z = col("marker.pos.z"), c_align = col("alignment");
@@ -177,7 +177,7 @@ ModelBundle load_reference_model(const std::string& dir, const std::string& hand
     }
   }
   // The joint model outputs angle / 180 degrees = angle / pi radians.
-  b.joint_norm.output_std = Eigen::VectorXf::Constant(b.joint_net.outputs(), float(kPi));
+  b.joint_norm.output_std = Eigen::VectorXf::Constant(b.joint_net.outputs(), float(core::kPi));
   b.dataset = "pavllo2018 pretrained (PhaseSpace + Perception Neuron; "
               "dariopavllo/robust-finger-tracking 39a7ace)";
   b.train_config =
@@ -186,7 +186,7 @@ ModelBundle load_reference_model(const std::string& dir, const std::string& hand
       "# {1: 0.70, 2: 0.17, 3: 0.08, 4: 0.05} markers; joint model dropout 0.1.\n";
   b.created_by = "fingertrack reference conversion of " + dir;
   if (!hand_model_text.empty()) {
-    const HandModel hand = HandModel::parse(hand_model_text, hand_model_source);
+    const hand::HandModel hand = hand::HandModel::parse(hand_model_text, hand_model_source);
     FT_CHECK_INPUT(hand.marker_names() == b.marker_names, hand_model_source,
                    "the hand model's markers differ from hand.csv (names or order)");
     FT_CHECK_INPUT(hand.joint_names() == b.joint_names, hand_model_source,
@@ -201,4 +201,4 @@ ModelBundle load_reference_model(const std::string& dir, const std::string& hand
   return b;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

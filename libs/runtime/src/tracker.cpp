@@ -9,7 +9,7 @@
 #include "fingertrack/runtime/object_space.h"
 #include "tracker_impl.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 const char* to_string(TrackStatus s) {
   switch (s) {
@@ -34,7 +34,7 @@ void TrackerOptions::validate() const {
                  ": must be finite and >= 0 (0 disables)");
   FT_CHECK_INPUT(std::isfinite(max_gap_s) && max_gap_s >= 0.0, where, "max_gap_s = ", max_gap_s,
                  ": must be finite and >= 0 (0 disables)");
-  FT_CHECK_INPUT(max_finger_correction_rad >= 0.0 && max_finger_correction_rad <= kPi,
+  FT_CHECK_INPUT(max_finger_correction_rad >= 0.0 && max_finger_correction_rad <= core::kPi,
                  where, "max_finger_correction_rad = ", max_finger_correction_rad,
                  ": must be in [0, pi]");
   FT_CHECK_INPUT(std::isfinite(alignment_tolerance_m) && alignment_tolerance_m > 0.0, where,
@@ -58,7 +58,7 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   // The hand model serves the angles (post-processing, bone rotations): a marker-only
   // model (no joint net) fills markers and reports no angles, so it does not load one.
   if (!b.hand_model.empty() && b.has_joints()) {
-    hand.emplace(HandModel::parse(b.hand_model, "model file hand_model.toml"));
+    hand.emplace(hand::HandModel::parse(b.hand_model, "model file hand_model.toml"));
     joint_to_dof.resize(J);
     for (int j = 0; j < J; ++j) {
       joint_to_dof[j] = hand->dof_index(b.joint_names[j]);
@@ -119,14 +119,14 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   out.predicted.assign(M, 1);
 }
 
-AlignStatus Tracker::Impl::predict_markers(const float* p_W, const uint8_t* v, bool run_net,
-                                           float* o_obs, float* o_pred, Alignment* X_WO,
+core::AlignStatus Tracker::Impl::predict_markers(const float* p_W, const uint8_t* v, bool run_net,
+                                           float* o_obs, float* o_pred, core::Alignment* X_WO,
                                            const float* t_seen, const float* state_in,
                                            float* state_out) {
-  const AlignStatus st =
+  const core::AlignStatus st =
       to_object_space(b.template_H, p_W, v, !b.marker_options.align_on_all_visible,
                       b.alignment_markers, o_obs, X_WO);
-  if (st != AlignStatus::kOk || !run_net) return st;
+  if (st != core::AlignStatus::kOk || !run_net) return st;
   std::copy(o_obs, o_obs + 3 * M, net_in.begin());
   if (b.marker_options.hold_hidden_inputs)
     for (int m = 0; m < M; ++m)
@@ -165,17 +165,17 @@ void Tracker::Impl::hold(double t) {
 }
 
 bool Tracker::Impl::joints_and_pose() {
-  Alignment X_WH;
-  AlignStatus st = to_object_space(b.template_H, est_W.data(), all_visible.data(), true,
+  core::Alignment X_WH;
+  core::AlignStatus st = to_object_space(b.template_H, est_W.data(), all_visible.data(), true,
                                    b.alignment_markers, joint_in.data(), &X_WH);
-  if (st != AlignStatus::kOk) {
+  if (st != core::AlignStatus::kOk) {
     // The completed alignment markers are collinear: fall back on all completed markers.
     st = to_object_space(b.template_H, est_W.data(), all_visible.data(), false,
                          b.alignment_markers, joint_in.data(), &X_WH);
   }
   // Both failed (the filled markers are degenerate or not finite): no pose from this frame,
   // rather than the joint network run on zeros at the identity pose.
-  if (st != AlignStatus::kOk) return false;
+  if (st != core::AlignStatus::kOk) return false;
   out.X_WH.setIdentity();
   out.X_WH.linear() = X_WH.R;
   out.X_WH.translation() = X_WH.t;
@@ -228,13 +228,13 @@ const TrackerOptions& Tracker::options() const { return impl_->opt; }
 const Tracker::BlendInputs& Tracker::blend_inputs() const { return impl_->blend_in; }
 int Tracker::num_markers() const { return impl_->M; }
 int Tracker::num_joints() const { return impl_->J; }
-const HandModel* Tracker::hand_model() const {
+const hand::HandModel* Tracker::hand_model() const {
   return impl_->hand ? &*impl_->hand : nullptr;
 }
 std::vector<std::string> Tracker::bone_names() const {
   std::vector<std::string> names;
   if (impl_->hand)
-    for (const BoneSpec& bs : impl_->hand->bones()) names.push_back(bs.name);
+    for (const hand::BoneSpec& bs : impl_->hand->bones()) names.push_back(bs.name);
   return names;
 }
 const std::vector<float>& Tracker::joint_lower() const { return impl_->joint_lo; }
@@ -257,7 +257,7 @@ void Tracker::reset() {
 
 // Back to world: the estimate (a visible marker keeps its raw coordinates exactly) and the
 // reported position (the estimate plus the re-entry blending).
-void Tracker::Impl::to_world(const Alignment& X_WO) {
+void Tracker::Impl::to_world(const core::Alignment& X_WO) {
   out.num_predicted = 0;
   out.num_offsets_active = 0;
   const ClassicalBlend& cb = b.classical_blend;
@@ -298,7 +298,7 @@ void Tracker::Impl::to_world(const Alignment& X_WO) {
 }
 
 // A tracked frame becomes the previous one of the next update.
-void Tracker::Impl::commit(double t, const Alignment& X_WO) {
+void Tracker::Impl::commit(double t, const core::Alignment& X_WO) {
   out.status = TrackStatus::kTracked;
   out.timestamp_s = t;
   out.alignment_rms_m = X_WO.rms;
@@ -363,17 +363,17 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   for (int m = 0; m < s.M; ++m)
     s.tss[m] = s.vis[m] ? 0.0f : float(std::min(t - s.last_seen_t[m], cap));
 
-  Alignment X_WO;
+  core::Alignment X_WO;
   const bool any_occluded = n_vis < s.M;
   // A stateless net runs only when a marker needs filling; a recurrent one steps on every
   // tracked frame, as in training (its state follows the whole sequence).
-  const AlignStatus st =
+  const core::AlignStatus st =
       aligned_markers_fit
           ? s.predict_markers(s.p_in.data(), s.vis.data(), any_occluded || s.S > 0,
                               s.obs_O.data(), s.pred_O.data(), &X_WO, s.tss.data(),
                               s.state.data(), s.state_next.data())
-          : AlignStatus::kDegenerate;
-  if (st != AlignStatus::kOk) {
+          : core::AlignStatus::kDegenerate;
+  if (st != core::AlignStatus::kOk) {
     s.hold(t);
     return s.out;
   }
@@ -409,4 +409,4 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
   return s.out;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

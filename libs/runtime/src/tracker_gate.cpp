@@ -6,12 +6,12 @@
 #include "fingertrack/runtime/object_space.h"
 #include "tracker_impl.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
 // Rigid fit of the template columns `idx[0..n)` (skipping `skip`) to the world points.
-AlignStatus fit_subset(const Eigen::Matrix3Xf& template_H, const float* p_W, const int* idx,
-                       int n, int skip, Alignment* X) {
+core::AlignStatus fit_subset(const Eigen::Matrix3Xf& template_H, const float* p_W, const int* idx,
+                       int n, int skip, core::Alignment* X) {
   double src[3 * kMaxObjectSpaceMarkers], dst[3 * kMaxObjectSpaceMarkers];
   int k = 0;
   for (int i = 0; i < n; ++i) {
@@ -22,7 +22,7 @@ AlignStatus fit_subset(const Eigen::Matrix3Xf& template_H, const float* p_W, con
     }
     ++k;
   }
-  return align_points(src, dst, nullptr, k, AlignOptions{}, X);
+  return core::align_points(src, dst, nullptr, k, core::AlignOptions{}, X);
 }
 
 // Largest change, from the template to the observation, of a distance between two of the
@@ -70,14 +70,14 @@ void Tracker::Impl::init_gate() {
       dst.push_back(b.template_H(k, m));
     }
   }
-  Alignment X_OH;
-  if (align_points(src.data(), dst.data(), nullptr, int(src.size() / 3), AlignOptions{}, &X_OH) !=
-      AlignStatus::kOk)
+  core::Alignment X_OH;
+  if (core::align_points(src.data(), dst.data(), nullptr, int(src.size() / 3), core::AlignOptions{}, &X_OH) !=
+      core::AlignStatus::kOk)
     return;
   const auto& bones = hand->bones();
   for (int m = 0; m < M; ++m) {
     if (hm[m] < 0) continue;
-    const MarkerSpec& ms = hand->markers()[hm[m]];
+    const hand::MarkerSpec& ms = hand->markers()[hm[m]];
     Eigen::Vector3d center_H = rest_H.col(hm[m]);
     double radius = 0.0;
     int bone = ms.bone;
@@ -109,7 +109,7 @@ bool Tracker::Impl::reject_outliers() {
   int na = 0;
   for (int a : b.alignment_markers)
     if (vis[a]) idx[na++] = a;
-  Alignment X;
+  core::Alignment X;
   bool have_X = false;
   const double tol = opt.alignment_tolerance_m;
   if (na >= 3) {
@@ -126,7 +126,7 @@ bool Tracker::Impl::reject_outliers() {
       }
     }
     have_X = misfit <= tol &&
-             fit_subset(b.template_H, p_in.data(), idx, na, skip, &X) == AlignStatus::kOk;
+             fit_subset(b.template_H, p_in.data(), idx, na, skip, &X) == core::AlignStatus::kOk;
     if (have_X && skip >= 0) drop(idx[skip]);
     // Rigid markers that fit no template (coincident, collinear, or one of three wrong):
     // nothing of this frame can be trusted, every visible marker is rejected.
@@ -158,7 +158,7 @@ bool Tracker::Impl::reject_outliers() {
 // out_O is in the marker stage's object frame X_WO (a fit on every visible marker when the
 // model aligns on all visible); the reach is tested in the hand frame of the alignment
 // markers' fit (X_gate), as for the observed markers.
-void Tracker::Impl::limit_filled(const Alignment& X_WO) {
+void Tracker::Impl::limit_filled(const core::Alignment& X_WO) {
   out.num_filled_limited = 0;
   if (!opt.reject_outliers || !have_gate) return;
   const float slack = float(opt.reach_tolerance_m);
@@ -177,4 +177,4 @@ void Tracker::Impl::limit_filled(const Alignment& X_WO) {
   }
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -10,7 +10,7 @@
 #include "fingertrack/runtime/finger_directions.h"
 #include "fingertrack/runtime/tracker.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 // Coordinates beyond this (metres) are treated as occluded: a capture volume is never
 // kilometres wide, and such values would overflow the float networks.
@@ -24,26 +24,26 @@ struct Tracker::Impl {
   // inputs (0 when occluded), pred_O the prediction of all markers (only when run_net);
   // tss: the M time-since-seen inputs (used when the model has them); state_in -> state_out
   // (marker_state_size() floats; unused for a stateless net). Returns the alignment status.
-  AlignStatus predict_markers(const float* p_W, const uint8_t* vis, bool run_net, float* obs_O,
-                              float* pred_O, Alignment* X_WO, const float* tss,
+  core::AlignStatus predict_markers(const float* p_W, const uint8_t* vis, bool run_net, float* obs_O,
+                              float* pred_O, core::Alignment* X_WO, const float* tss,
                               const float* state_in, float* state_out);
   // Temporal logic (tracker_temporal.cpp): updates the offsets for this frame, adds the
   // occlusion offsets to out_O (object space of this frame, X_WO) and leaves the re-entry
   // blending in `blend` (added to the reported positions only).
-  void apply_offsets(double dt, const Alignment& X_WO);
+  void apply_offsets(double dt, const core::Alignment& X_WO);
   void reset_temporal();
   void hold(double t);
   // The steps of update() after the marker net and the offsets: this frame's estimates and
   // reported positions in world (and the classical blend), then the frame as the previous one.
-  void to_world(const Alignment& X_WO);
-  void commit(double t, const Alignment& X_WO);
+  void to_world(const core::Alignment& X_WO);
+  void commit(double t, const core::Alignment& X_WO);
   // Outlier gate (tracker_gate.cpp). init_gate: the reach of every marker from the hand
   // model. reject_outliers: marks visible markers inconsistent with the hand as occluded in
   // vis / p_in (counted in out.num_outliers); false when the alignment markers do not fit
   // and the frame must be held. limit_filled: pulls hidden markers of out_O back within reach.
   void init_gate();
   bool reject_outliers();
-  void limit_filled(const Alignment& X_WO);
+  void limit_filled(const core::Alignment& X_WO);
   // Wrist pose, joint angles, post-processing and bone rotations from est_W; false when the
   // filled markers cannot be aligned (out is then partly overwritten: the caller restores it).
   bool joints_and_pose();
@@ -51,9 +51,9 @@ struct Tracker::Impl {
   ModelBundle b;
   TrackerOptions opt;
   int M = 0, J = 0;
-  std::optional<HandModel> hand;
+  std::optional<hand::HandModel> hand;
   std::optional<FingerAligner> aligner;
-  HandData hdata;
+  hand::HandData hdata;
   std::vector<int> joint_to_dof;  // bundle joint -> hand model dof
   std::vector<double> q_model;    // hand model dof order
   std::vector<float> joint_lo, joint_hi;  // J: limits of each bundle joint (hand model)
@@ -63,7 +63,7 @@ struct Tracker::Impl {
   std::vector<Eigen::Vector3f> reach_center;
   std::vector<float> reach_radius;
   std::vector<uint8_t> is_alignment;  // M
-  Alignment X_gate;                   // this frame's fit of the alignment markers
+  core::Alignment X_gate;                   // this frame's fit of the alignment markers
   bool have_gate = false;             // X_gate is valid (3 or more fit)
 
   // Per-frame buffers.
@@ -129,4 +129,4 @@ struct Tracker::Impl {
   TrackerFrame out;
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

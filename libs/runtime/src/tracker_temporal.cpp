@@ -6,10 +6,10 @@
 
 #include "tracker_impl.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
-Eigen::Vector3f to_object(const Alignment& X_WO, const float* p_W) {
+Eigen::Vector3f to_object(const core::Alignment& X_WO, const float* p_W) {
   const Eigen::Vector3d p(p_W[0], p_W[1], p_W[2]);
   return (X_WO.R.transpose() * (p - X_WO.t)).cast<float>();
 }
@@ -58,7 +58,7 @@ void Tracker::Impl::reset_temporal() {
 // its state output is discarded. The two predictions then differ only by their inputs, as
 // for the stateless net. (Re-running from the state before last frame's step would add the
 // state's own frame-to-frame change to the offset; figures in commit d212150.)
-void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
+void Tracker::Impl::apply_offsets(double dt, const core::Alignment& X_WO) {
   if (!opt.use_offsets || !have_prev) return;
   bool changed = false, any_occluded = false;
   for (int m = 0; m < M; ++m) {
@@ -66,8 +66,8 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
     any_occluded |= vis[m] == 0;
   }
   if (changed) {
-    Alignment X_WX;
-    AlignStatus stx = AlignStatus::kTooFewPoints;
+    core::Alignment X_WX;
+    core::AlignStatus stx = core::AlignStatus::kTooFewPoints;
     if (any_occluded) {
       const float cap = b.marker_options.time_since_seen_cap_s;
       for (int m = 0; m < M; ++m)
@@ -97,10 +97,10 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
       }
       // Occluded now (newly or still): continue from the last estimate. A blend still
       // running from an earlier re-entry is kept, so the reported position does not jump.
-      const float* ref = stx == AlignStatus::kOk ? x_pred_O.data() : pred_O.data();
+      const float* ref = stx == core::AlignStatus::kOk ? x_pred_O.data() : pred_O.data();
       std::copy(ref + 3 * m, ref + 3 * m + 3, motion_ref_O.begin() + 3 * m);
       motion_max_m[m] = 0.0f;
-      if (stx == AlignStatus::kOk) {
+      if (stx == core::AlignStatus::kOk) {
         off = to_object(X_WX, prev_est) -
               Eigen::Map<const Eigen::Vector3f>(x_pred_O.data() + 3 * m);
       } else {
@@ -154,4 +154,4 @@ void Tracker::Impl::apply_offsets(double dt, const Alignment& X_WO) {
   }
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -5,7 +5,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 namespace {
 
 constexpr uint32_t kLocalHeader = 0x04034b50, kCentralHeader = 0x02014b50,
@@ -200,4 +200,4 @@ std::string_view ZipReader::read(const ZipEntry& z) const {
   return std::string_view(reinterpret_cast<const char*>(d), size_t(z.size));
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

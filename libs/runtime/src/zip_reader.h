@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 
 struct ZipEntry {
   std::string name;
@@ -49,4 +49,4 @@ class ZipReader {
 // CRC-32 (ISO-HDLC, as zip uses), continued from `crc` (0 to start).
 uint32_t crc32(const uint8_t* data, size_t n, uint32_t crc = 0);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

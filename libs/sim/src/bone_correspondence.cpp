@@ -7,8 +7,8 @@
 namespace fingertrack::sim {
 
 BoneCorrespondence parse_bone_correspondence(const std::string& toml_text, const std::string& source) {
-  const toml::table root = parse_toml_text(toml_text, source);
-  TomlReader r(root, source, "");
+  const toml::table root = io::parse_toml_text(toml_text, source);
+  io::TomlReader r(root, source, "");
   BoneCorrespondence c;
   c.source = source;
   c.hand = r.get_string("hand", "");
@@ -16,8 +16,8 @@ BoneCorrespondence parse_bone_correspondence(const std::string& toml_text, const
     r.fail("hand", "must be \"left\" or \"right\" (the source skeleton's chirality), not '" + c.hand + "'");
   const toml::table* bones = r.table("bones");
   r.finish();
-  if (!bones || bones->empty()) throw InputError(source, "no [bones] table (model bone = \"source joint\")");
-  TomlReader br(*bones, source, "bones");
+  if (!bones || bones->empty()) throw core::InputError(source, "no [bones] table (model bone = \"source joint\")");
+  io::TomlReader br(*bones, source, "bones");
   for (auto&& [k, v] : *bones) {
     const std::string key(k.str());
     const std::string joint = br.get_string(key, "");
@@ -29,13 +29,13 @@ BoneCorrespondence parse_bone_correspondence(const std::string& toml_text, const
 }
 
 BoneCorrespondence load_bone_correspondence(const std::string& path) {
-  return parse_bone_correspondence(read_text_file(path), path);
+  return parse_bone_correspondence(core::read_text_file(path), path);
 }
 
-BoneCorrespondence same_name_correspondence(const HandModel& model, const HandModel& source_model) {
+BoneCorrespondence same_name_correspondence(const hand::HandModel& model, const hand::HandModel& source_model) {
   BoneCorrespondence c;
   c.source = "same bone names as the source model '" + source_model.name() + "'";
-  for (const BoneSpec& b : model.bones())
+  for (const hand::BoneSpec& b : model.bones())
     if (source_model.bone_index(b.name) >= 0) c.bones[b.name] = b.name;
   return c;
 }

@@ -12,14 +12,14 @@ namespace {
 // leaves free (a straight finger's twist); biases the others by ~1e-6 relative.
 constexpr double kRegularization = 1e-3;
 
-Eigen::Matrix3d dof_rotation(const HandModel& m, const BoneSpec& b, const double* q) {
+Eigen::Matrix3d dof_rotation(const hand::HandModel& m, const hand::BoneSpec& b, const double* q) {
   Eigen::Matrix3d R = b.R_PB_rest.toRotationMatrix();
-  for (int i = 0; i < b.num_dofs; ++i) R = R * axis_rotation(m.dofs()[size_t(b.first_dof + i)].axis, q[i]);
+  for (int i = 0; i < b.num_dofs; ++i) R = R * core::axis_rotation(m.dofs()[size_t(b.first_dof + i)].axis, q[i]);
   return R;
 }
 
 // Residuals: model segment direction minus source segment direction, then regularization.
-void residuals(const HandModel& m, const Chain& c, const double* q, const std::vector<Eigen::Vector3d>& target,
+void residuals(const hand::HandModel& m, const Chain& c, const double* q, const std::vector<Eigen::Vector3d>& target,
                std::vector<Eigen::Vector3d>* scratch, Eigen::VectorXd* r) {
   chain_positions(m, c, q, scratch);
   const size_t S = c.segments.size(), n = c.dofs.size();
@@ -34,12 +34,12 @@ void residuals(const HandModel& m, const Chain& c, const double* q, const std::v
 
 }  // namespace
 
-void chain_positions(const HandModel& m, const Chain& c, const double* q, std::vector<Eigen::Vector3d>* p) {
+void chain_positions(const hand::HandModel& m, const Chain& c, const double* q, std::vector<Eigen::Vector3d>* p) {
   Eigen::Isometry3d X = c.X_H_base;
   int k = 0;
   p->resize(c.bones.size());
   for (size_t i = 0; i < c.bones.size(); ++i) {
-    const BoneSpec& b = m.bones()[size_t(c.bones[i])];
+    const hand::BoneSpec& b = m.bones()[size_t(c.bones[i])];
     X.translate(b.offset_P);
     (*p)[i] = X.translation();
     X.linear() = X.linear() * dof_rotation(m, b, q + k);
@@ -48,7 +48,7 @@ void chain_positions(const HandModel& m, const Chain& c, const double* q, std::v
 }
 
 // Few DoFs: a dense numeric Jacobian is enough.
-void solve_chain(const HandModel& m, const Chain& c, const std::vector<Eigen::Vector3d>& target, double* q) {
+void solve_chain(const hand::HandModel& m, const Chain& c, const std::vector<Eigen::Vector3d>& target, double* q) {
   const int n = int(c.dofs.size());
   std::vector<Eigen::Vector3d> scratch;
   Eigen::VectorXd r, r1;

@@ -19,10 +19,10 @@ struct Chain {
 };
 
 // Chain FK: joint positions in H of every chain bone for chain angles q.
-void chain_positions(const HandModel& m, const Chain& c, const double* q, std::vector<Eigen::Vector3d>* p);
+void chain_positions(const hand::HandModel& m, const Chain& c, const double* q, std::vector<Eigen::Vector3d>* p);
 
 // Levenberg-Marquardt on the chain angles q (warm start in, solution out) so that the
 // segments point along `target` (unit vectors in H, one per segment).
-void solve_chain(const HandModel& m, const Chain& c, const std::vector<Eigen::Vector3d>& target, double* q);
+void solve_chain(const hand::HandModel& m, const Chain& c, const std::vector<Eigen::Vector3d>& target, double* q);
 
 }  // namespace fingertrack::sim::detail

@@ -10,9 +10,9 @@
 
 namespace fingertrack::sim {
 
-MappedAngles load_motion_clip(const std::string& path, const HandModel& model) {
-  const MotionClip c = read_motion_file(path);
-  const std::vector<int> cols = motion_joint_columns(c, model.joint_names(), path);
+MappedAngles load_motion_clip(const std::string& path, const hand::HandModel& model) {
+  const io::MotionClip c = io::read_motion_file(path);
+  const std::vector<int> cols = io::motion_joint_columns(c, model.joint_names(), path);
   FT_CHECK_INPUT(c.num_frames >= 1, path, "dataset /angles: no frames to play");
   const size_t Jc = size_t(c.num_joints()), J = size_t(model.num_dofs());
   MappedAngles out;
@@ -40,7 +40,7 @@ MappedAngles load_motion_clip(const std::string& path, const HandModel& model) {
   return out;
 }
 
-ClipPlayer::ClipPlayer(const MappedAngles& clip, const HandModel& model, const MotionSourceOptions& o, double fps,
+ClipPlayer::ClipPlayer(const MappedAngles& clip, const hand::HandModel& model, const MotionSourceOptions& o, double fps,
                        uint64_t seed)
     : clip_(clip), J_(model.num_dofs()), dt_(1.0 / fps) {
   FT_ASSERT(clip.num_frames >= 1 && clip.fps > 0.0, "clip needs frames and a rate");
@@ -50,9 +50,9 @@ ClipPlayer::ClipPlayer(const MappedAngles& clip, const HandModel& model, const M
   speed_ = rng.uniform(o.time_warp.lo, o.time_warp.hi);
   wobble_ = o.warp_wobble;
   wobble_hz_ = rng.uniform(0.1, 0.3);
-  wobble_phase_ = rng.uniform(0.0, 2.0 * kPi);
+  wobble_phase_ = rng.uniform(0.0, 2.0 * core::kPi);
   offset_.resize(size_t(J_));
-  for (double& v : offset_) v = rng.normal(0.0, o.noise_deg * kRadPerDeg);
+  for (double& v : offset_) v = rng.normal(0.0, o.noise_deg * core::kRadPerDeg);
   const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
   lower_.assign(lo.data(), lo.data() + J_);
   upper_.assign(hi.data(), hi.data() + J_);
@@ -61,7 +61,7 @@ ClipPlayer::ClipPlayer(const MappedAngles& clip, const HandModel& model, const M
 void ClipPlayer::next(double* q) {
   sample_ping_pong(clip_.angles.data(), clip_.num_frames, J_, clip_.fps, pos_s_, q);
   for (int d = 0; d < J_; ++d) q[d] = std::clamp(q[d] + offset_[size_t(d)], lower_[size_t(d)], upper_[size_t(d)]);
-  const double speed = speed_ * (1.0 + wobble_ * std::sin(2.0 * kPi * wobble_hz_ * t_ + wobble_phase_));
+  const double speed = speed_ * (1.0 + wobble_ * std::sin(2.0 * core::kPi * wobble_hz_ * t_ + wobble_phase_));
   pos_s_ += speed * dt_;
   t_ += dt_;
 }

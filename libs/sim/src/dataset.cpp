@@ -66,22 +66,22 @@ SimSummary run_simulation(const SimOptions& options, const SimRunOptions& run) {
   const Simulator sim(options);  // loads and checks everything before touching the disk
   const std::vector<SessionPlan> plans = plan_dataset(sim.options());
   FT_CHECK_INPUT(!plans.empty(), options.source, "the dataset plans no sessions");
-  prepare_output_dir(run.out_dir, run.force);
+  core::prepare_output_dir(run.out_dir, run.force);
 
   int64_t total = 0;
   for (const SessionPlan& p : plans) total += p.num_frames;
 
-  Progress::Options popt;
+  core::Progress::Options popt;
   popt.enabled = run.progress;
-  Progress progress("simulate", total, popt);
+  core::Progress progress("simulate", total, popt);
   std::mutex write_mutex;
-  std::vector<OcclusionStats> stats(plans.size());
+  std::vector<io::OcclusionStats> stats(plans.size());
   std::vector<double> loop_s(plans.size(), 0.0);
-  JobOptions jo;
+  core::JobOptions jo;
   jo.threads = run.jobs;
-  JobStats job_stats;
+  core::JobStats job_stats;
   jo.progress = &progress;
-  run_jobs(int64_t(plans.size()), jo, [&](int64_t j, JobContext& ctx) {
+  core::run_jobs(int64_t(plans.size()), jo, [&](int64_t j, core::JobContext& ctx) {
     const size_t i = size_t(j);
     SimulatedSession s = simulate_session(sim, plans[i], run.created_by,
                                           [&](int64_t n) { ctx.add_progress(n); });
@@ -89,19 +89,19 @@ SimSummary run_simulation(const SimOptions& options, const SimRunOptions& run) {
       // HDF5 serialises calls internally anyway; the C++ wrappers are not meant to be
       // used from several threads at once.
       std::lock_guard<std::mutex> lock(write_mutex);
-      write_session(run.out_dir + "/" + plans[i].session + ".h5", s.session);
+      io::write_session(run.out_dir + "/" + plans[i].session + ".h5", s.session);
     }
-    OcclusionStatsOptions so;
+    io::OcclusionStatsOptions so;
     so.keep_events = false;
-    stats[i] = compute_occlusion_stats(s.session, so);
+    stats[i] = io::compute_occlusion_stats(s.session, so);
     loop_s[i] = s.frame_loop_s;
   }, &job_stats);
   progress.finish();
 
-  Manifest manifest;
+  io::Manifest manifest;
   manifest.name = run.manifest_name;
   for (const SessionPlan& p : plans) {
-    ManifestEntry e;
+    io::ManifestEntry e;
     e.file = p.session + ".h5";
     e.subject = p.subject;
     e.split = p.split;
@@ -110,7 +110,7 @@ SimSummary run_simulation(const SimOptions& options, const SimRunOptions& run) {
   SimSummary sum;
   sum.out_dir = run.out_dir;
   sum.manifest_path = run.out_dir + "/manifest.toml";
-  write_manifest(sum.manifest_path, manifest);
+  io::write_manifest(sum.manifest_path, manifest);
 
   sum.jobs = job_stats.threads;
   std::vector<double> durations;
@@ -130,10 +130,10 @@ SimSummary run_simulation(const SimOptions& options, const SimRunOptions& run) {
     sum.frames += p.num_frames;
     sum.duration_s += double(p.num_frames) / sim.options().fps;
     sum.frame_loop_cpu_s += loop_s[i];
-    const OcclusionStats& st = stats[i];
+    const io::OcclusionStats& st = stats[i];
     if (sum.markers.empty()) {
       sum.markers = st.markers;
-      for (MarkerMissing& m : sum.markers) m = MarkerMissing{m.name, 0, 0.0, 0, 0.0};
+      for (io::MarkerMissing& m : sum.markers) m = io::MarkerMissing{m.name, 0, 0.0, 0, 0.0};
       sum.occluded_at_once.assign(st.occluded_at_once.size(), 0);
     }
     for (size_t m = 0; m < st.markers.size(); ++m) {
@@ -145,9 +145,9 @@ SimSummary run_simulation(const SimOptions& options, const SimRunOptions& run) {
       sum.occluded_at_once[k] += st.occluded_at_once[k];
     durations.insert(durations.end(), st.event_durations_s.begin(), st.event_durations_s.end());
   }
-  for (MarkerMissing& m : sum.markers)
+  for (io::MarkerMissing& m : sum.markers)
     m.missing_percent = sum.frames > 0 ? 100.0 * double(m.missing_frames) / double(sum.frames) : 0.0;
-  sum.durations = summarize_durations(durations, 0.36);
+  sum.durations = io::summarize_durations(durations, 0.36);
   for (const auto& entry : std::filesystem::directory_iterator(run.out_dir))
     if (entry.is_regular_file()) sum.bytes_on_disk += entry.file_size();
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -167,12 +167,12 @@ std::string format_summary(const SimSummary& s) {
   std::snprintf(buf, sizeof buf, "  total %2d sessions, %lld frames, %.1f min\n", s.sessions,
                 (long long)s.frames, s.duration_s / 60.0);
   os << buf << "missing per marker (% of frames, occlusions, longest):\n";
-  for (const MarkerMissing& m : s.markers) {
+  for (const io::MarkerMissing& m : s.markers) {
     std::snprintf(buf, sizeof buf, "  %-10s %6.2f %%  %7lld  %6.2f s\n", m.name.c_str(),
                   m.missing_percent, (long long)m.num_events, m.longest_s);
     os << buf;
   }
-  const DurationSummary& d = s.durations;
+  const io::DurationSummary& d = s.durations;
   std::snprintf(buf, sizeof buf,
                 "occlusion durations: %lld occlusions, p50 %.3f s, p90 %.3f s, p99 %.3f s, "
                 "%.1f %% shorter than %.2f s\n",

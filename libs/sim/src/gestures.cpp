@@ -57,7 +57,7 @@ bool glob_at(const std::string& p, size_t i, const std::string& s, size_t k) {
 }
 
 // Phase of each DoF for oscillations: fingers in their order across the palm.
-std::vector<double> finger_order_phase(const HandModel& model, const MotionOptions& motion,
+std::vector<double> finger_order_phase(const hand::HandModel& model, const MotionOptions& motion,
                                        double step) {
   const DofRoles roles = dof_roles(model, motion);
   std::vector<double> phase(size_t(model.num_dofs()), 0.0);
@@ -66,10 +66,10 @@ std::vector<double> finger_order_phase(const HandModel& model, const MotionOptio
   return phase;
 }
 
-std::vector<int> chain_dofs(const HandModel& model, int bone) {
+std::vector<int> chain_dofs(const hand::HandModel& model, int bone) {
   std::vector<int> out;
   for (int b = bone; b >= 0; b = model.bones()[size_t(b)].parent) {
-    const BoneSpec& s = model.bones()[size_t(b)];
+    const hand::BoneSpec& s = model.bones()[size_t(b)];
     for (int k = 0; k < s.num_dofs; ++k) out.push_back(s.first_dof + k);
   }
   return out;
@@ -85,7 +85,7 @@ void JointLimits::clamp(double* q) const {
   for (size_t d = 0; d < lower.size(); ++d) q[d] = std::clamp(q[d], lower[d], upper[d]);
 }
 
-JointLimits motion_limits(const HandModel& model, const MotionOptions& motion) {
+JointLimits motion_limits(const hand::HandModel& model, const MotionOptions& motion) {
   JointLimits l;
   const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
   l.lower.assign(lo.data(), lo.data() + lo.size());
@@ -94,12 +94,12 @@ JointLimits motion_limits(const HandModel& model, const MotionOptions& motion) {
     int hits = 0;
     for (int d = 0; d < model.num_dofs(); ++d) {
       if (!glob_match(o.pattern, model.dofs()[size_t(d)].name)) continue;
-      l.lower[size_t(d)] = o.lo_deg * kRadPerDeg;
-      l.upper[size_t(d)] = o.hi_deg * kRadPerDeg;
+      l.lower[size_t(d)] = o.lo_deg * core::kRadPerDeg;
+      l.upper[size_t(d)] = o.hi_deg * core::kRadPerDeg;
       ++hits;
     }
     if (hits == 0)
-      throw InputError("motion.limits_deg", "pattern '" + o.pattern + "' matches no DoF of hand model '" +
+      throw core::InputError("motion.limits_deg", "pattern '" + o.pattern + "' matches no DoF of hand model '" +
                                                 model.name() + "'");
   }
   return l;
@@ -121,10 +121,10 @@ const Gesture* GestureLibrary::find(const std::string& name) const {
   return nullptr;
 }
 
-ContactPoint finger_pad(const HandModel& model, const MotionOptions& motion, int bone) {
+ContactPoint finger_pad(const hand::HandModel& model, const MotionOptions& motion, int bone) {
   ContactPoint c{bone, Eigen::Vector3d::Zero()};
   const DofRoles roles = dof_roles(model, motion);
-  HandData rest = model.make_data();
+  hand::HandData rest = model.make_data();
   const std::vector<double> zeros(size_t(model.num_dofs()), 0.0);
   model.forward_kinematics(Eigen::Isometry3d::Identity(), zeros.data(), &rest);
   const auto& bones = model.bones();
@@ -146,13 +146,13 @@ ContactPoint finger_pad(const HandModel& model, const MotionOptions& motion, int
   return c;
 }
 
-double solve_touch(const HandModel& model, const ContactPoint& ca, const ContactPoint& cb,
+double solve_touch(const hand::HandModel& model, const ContactPoint& ca, const ContactPoint& cb,
                    double target_m, std::vector<double>* angles, const JointLimits* limits) {
   const int bone_a = ca.bone, bone_b = cb.bone;
   std::vector<int> dofs = chain_dofs(model, bone_a);
   for (int d : chain_dofs(model, bone_b))
     if (std::find(dofs.begin(), dofs.end(), d) == dofs.end()) dofs.push_back(d);
-  HandData data = model.make_data();
+  hand::HandData data = model.make_data();
   std::vector<double>& q = *angles;
   const std::vector<double> q0 = q;
   auto gap = [&](const std::vector<double>& x) {
@@ -195,7 +195,7 @@ namespace {
 
 // A gesture's "angles" list: [pattern, degrees] or [pattern, low, high] onto the DoFs whose
 // names match.
-void read_gesture_angles(TomlReader& g, const HandModel& model, Gesture* out) {
+void read_gesture_angles(io::TomlReader& g, const hand::HandModel& model, Gesture* out) {
   const int J = model.num_dofs();
   if (const toml::array* a = g.array("angles")) {
     for (const toml::node& e : *a) {
@@ -217,8 +217,8 @@ void read_gesture_angles(TomlReader& g, const HandModel& model, Gesture* out) {
       int hits = 0;
       for (int d = 0; d < J; ++d) {
         if (glob_match(pat, model.dofs()[size_t(d)].name)) {
-          out->angles[size_t(d)] = 0.5 * (lo + hi) * kRadPerDeg;
-          out->half_range[size_t(d)] = 0.5 * (hi - lo) * kRadPerDeg;
+          out->angles[size_t(d)] = 0.5 * (lo + hi) * core::kRadPerDeg;
+          out->half_range[size_t(d)] = 0.5 * (hi - lo) * core::kRadPerDeg;
           ++hits;
         }
       }
@@ -229,11 +229,11 @@ void read_gesture_angles(TomlReader& g, const HandModel& model, Gesture* out) {
 }
 
 // A gesture's [closure] table.
-void read_gesture_closure(TomlReader& g, const std::string& source, const std::string& prefix,
-                          const HandModel& model, Gesture* out) {
+void read_gesture_closure(io::TomlReader& g, const std::string& source, const std::string& prefix,
+                          const hand::HandModel& model, Gesture* out) {
   const int J = model.num_dofs();
   if (const toml::table* cl = g.table("closure")) {
-    TomlReader c(*cl, source, prefix + ".closure");
+    io::TomlReader c(*cl, source, prefix + ".closure");
     const std::string pat = c.get_string("dofs", "");
     out->closure_dofs.clear();
     for (int d = 0; d < J; ++d)
@@ -248,20 +248,20 @@ void read_gesture_closure(TomlReader& g, const std::string& source, const std::s
 }
 
 // A gesture's [oscillate] table.
-void read_gesture_oscillate(TomlReader& g, const std::string& source, const std::string& prefix,
-                            const HandModel& model, const MotionOptions& motion, Gesture* out) {
+void read_gesture_oscillate(io::TomlReader& g, const std::string& source, const std::string& prefix,
+                            const hand::HandModel& model, const MotionOptions& motion, Gesture* out) {
   const int J = model.num_dofs();
   if (const toml::table* osc = g.table("oscillate")) {
-    TomlReader o(*osc, source, prefix + ".oscillate");
+    io::TomlReader o(*osc, source, prefix + ".oscillate");
     const std::string pat = o.get_string("dofs", "");
     for (int d = 0; d < J; ++d)
       if (glob_match(pat, model.dofs()[size_t(d)].name)) out->oscillate_dofs.push_back(d);
     if (out->oscillate_dofs.empty())
       o.fail("dofs", "pattern '" + pat + "' matches no DoF of hand model '" + model.name() + "'");
-    out->amplitude_rad = o.get_double("amplitude_deg", 15.0) * kRadPerDeg;
+    out->amplitude_rad = o.get_double("amplitude_deg", 15.0) * core::kRadPerDeg;
     out->frequency_hz = o.get_double("frequency_hz", 2.0);
-    out->phase_step_rad = o.get_double("phase_step_deg", 60.0) * kRadPerDeg;
-    if (out->amplitude_rad < 0.0 || out->amplitude_rad > kPi / 2)
+    out->phase_step_rad = o.get_double("phase_step_deg", 60.0) * core::kRadPerDeg;
+    if (out->amplitude_rad < 0.0 || out->amplitude_rad > core::kPi / 2)
       o.fail("amplitude_deg", "must be in [0, 90]");
     if (out->frequency_hz <= 0.0 || out->frequency_hz > 10.0)
       o.fail("frequency_hz", "must be in (0, 10]");
@@ -273,15 +273,15 @@ void read_gesture_oscillate(TomlReader& g, const std::string& source, const std:
 }  // namespace
 
 GestureLibrary parse_gestures(const std::string& toml_text, const std::string& source,
-                              const HandModel& model, const MotionOptions& motion) {
-  const toml::table root = parse_toml_text(toml_text, source);
-  TomlReader r(root, source, "");
+                              const hand::HandModel& model, const MotionOptions& motion) {
+  const toml::table root = io::parse_toml_text(toml_text, source);
+  io::TomlReader r(root, source, "");
   GestureLibrary lib;
   lib.source = source;
   Range default_hold{0.4, 1.2};
   double touch_margin_mm = 2.0;
   if (const toml::table* d = r.table("defaults")) {
-    TomlReader dr(*d, source, "defaults");
+    io::TomlReader dr(*d, source, "defaults");
     dr.get_range("hold_s", &default_hold.lo, &default_hold.hi);
     touch_margin_mm = dr.get_double("touch_margin_mm", touch_margin_mm);
     if (touch_margin_mm < 0.0 || touch_margin_mm > 50.0)
@@ -290,15 +290,15 @@ GestureLibrary parse_gestures(const std::string& toml_text, const std::string& s
   }
   const toml::array* arr = r.array("gesture");
   r.finish();
-  if (!arr || arr->empty()) throw InputError(source, "no [[gesture]] defined");
+  if (!arr || arr->empty()) throw core::InputError(source, "no [[gesture]] defined");
   const int J = model.num_dofs();
   const JointLimits limits = motion_limits(model, motion);
   int index = 0;
   for (const toml::node& n : *arr) {
     const toml::table* t = n.as_table();
     const std::string prefix = "gesture[" + std::to_string(index++) + "]";
-    if (!t) throw InputError(source, "'" + prefix + "' must be a table ([[gesture]])");
-    TomlReader g(*t, source, prefix);
+    if (!t) throw core::InputError(source, "'" + prefix + "' must be a table ([[gesture]])");
+    io::TomlReader g(*t, source, prefix);
     Gesture out;
     out.name = g.get_string("name", "");
     if (out.name.empty()) g.fail("name", "must be set");
@@ -331,7 +331,7 @@ GestureLibrary parse_gestures(const std::string& toml_text, const std::string& s
         g.fail("touch", "bone '" + (a < 0 ? touch[0] : touch[1]) + "' is not in hand model '" +
                             model.name() + "'");
       out.touch_distance_m = solve_touch(model, finger_pad(model, motion, a),
-                                         finger_pad(model, motion, b), touch_margin_mm / kMmPerM,
+                                         finger_pad(model, motion, b), touch_margin_mm / core::kMmPerM,
                                          &out.angles, &limits);
     }
     read_gesture_closure(g, source, prefix, model, &out);
@@ -341,13 +341,13 @@ GestureLibrary parse_gestures(const std::string& toml_text, const std::string& s
   }
   double total = 0.0;
   for (const Gesture& g : lib.gestures) total += g.weight;
-  if (total <= 0.0) throw InputError(source, "every gesture has weight 0");
+  if (total <= 0.0) throw core::InputError(source, "every gesture has weight 0");
   return lib;
 }
 
-GestureLibrary load_gestures(const std::string& path, const HandModel& model,
+GestureLibrary load_gestures(const std::string& path, const hand::HandModel& model,
                              const MotionOptions& motion) {
-  return parse_gestures(read_text_file(path), path, model, motion);
+  return parse_gestures(core::read_text_file(path), path, model, motion);
 }
 
 }  // namespace fingertrack::sim

@@ -21,7 +21,7 @@ int axis_from_name(const std::string& axis) {
   return -1;
 }
 
-std::vector<int> finger_levels(const HandModel& model) {
+std::vector<int> finger_levels(const hand::HandModel& model) {
   const auto& bones = model.bones();
   std::vector<int> level(bones.size(), 0);
   for (size_t b = 0; b < bones.size(); ++b) {
@@ -31,7 +31,7 @@ std::vector<int> finger_levels(const HandModel& model) {
   return level;
 }
 
-HandAxes hand_axes(const HandModel& model, int flexion_axis) {
+HandAxes hand_axes(const hand::HandModel& model, int flexion_axis) {
   HandAxes a;
   a.length_H = model.length_axis_H().normalized();
   a.width_H = model.width_axis_H().normalized();
@@ -39,13 +39,13 @@ HandAxes hand_axes(const HandModel& model, int flexion_axis) {
 
   // Rest pose in H: the sign of the palm normal comes from the fingertips' motion under
   // a small positive flexion of every flexion DoF outside the thumb.
-  HandData rest = model.make_data();
+  hand::HandData rest = model.make_data();
   std::vector<double> q(size_t(model.num_dofs()), 0.0);
   model.forward_kinematics(Eigen::Isometry3d::Identity(), q.data(), &rest);
-  for (const DofSpec& d : model.dofs())
+  for (const hand::DofSpec& d : model.dofs())
     if (d.axis == flexion_axis && bones[size_t(d.bone)].finger != "thumb")
       q[size_t(&d - model.dofs().data())] = std::min(0.2, d.upper);
-  HandData bent = model.make_data();
+  hand::HandData bent = model.make_data();
   model.forward_kinematics(Eigen::Isometry3d::Identity(), q.data(), &bent);
   Eigen::Vector3d palmar = Eigen::Vector3d::Zero();
   Eigen::Vector3d thumb = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();

@@ -35,7 +35,7 @@ bool anatomical_frame(const Eigen::Vector3d& wrist, const std::vector<Eigen::Vec
   return true;
 }
 
-int chirality_of_model(const HandModel& model, int flexion_axis, const Eigen::Matrix3d& R_HA) {
+int chirality_of_model(const hand::HandModel& model, int flexion_axis, const Eigen::Matrix3d& R_HA) {
   const HandAxes axes = hand_axes(model, flexion_axis);
   return axes.dorsal_H.dot(R_HA.col(2)) >= 0 ? 1 : -1;
 }

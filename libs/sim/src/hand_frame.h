@@ -21,6 +21,6 @@ bool anatomical_frame(const Eigen::Vector3d& wrist, const std::vector<Eigen::Vec
 
 // +1 right, -1 left (SourceMotion::chirality): the side the model's back of the hand
 // (hand_axes) faces in its anatomical frame R_HA.
-int chirality_of_model(const HandModel& model, int flexion_axis, const Eigen::Matrix3d& R_HA);
+int chirality_of_model(const hand::HandModel& model, int flexion_axis, const Eigen::Matrix3d& R_HA);
 
 }  // namespace fingertrack::sim::detail

@@ -10,12 +10,12 @@
 
 namespace fingertrack::sim {
 
-DofRoles dof_roles(const HandModel& model, const MotionOptions& options) {
+DofRoles dof_roles(const hand::HandModel& model, const MotionOptions& options) {
   DofRoles r;
   const auto& bones = model.bones();
   const std::vector<int> level = finger_levels(model);
   // Fingers across the palm by the lateral position of their first joint.
-  HandData rest = model.make_data();
+  hand::HandData rest = model.make_data();
   const std::vector<double> zeros(size_t(model.num_dofs()), 0.0);
   model.forward_kinematics(Eigen::Isometry3d::Identity(), zeros.data(), &rest);
   // Mean over the finger's joints: a thumb's base (CMC) may lie inside the index's line.
@@ -34,8 +34,8 @@ DofRoles dof_roles(const HandModel& model, const MotionOptions& options) {
     index[f] = int(r.fingers.size());
     r.fingers.push_back(f);
   }
-  for (const DofSpec& d : model.dofs()) {
-    const BoneSpec& bone = bones[size_t(d.bone)];
+  for (const hand::DofSpec& d : model.dofs()) {
+    const hand::BoneSpec& bone = bones[size_t(d.bone)];
     r.level.push_back(level[size_t(d.bone)]);
     if (bone.finger.empty()) {
       r.role.push_back(DofRoles::kPalm);
@@ -70,7 +70,7 @@ Coupling draw_coupling(const MotionOptions& o, Rng& rng) {
   return c;
 }
 
-MotionGenerator::MotionGenerator(const HandModel& model, const MotionOptions& options,
+MotionGenerator::MotionGenerator(const hand::HandModel& model, const MotionOptions& options,
                                  const GestureLibrary* gestures, double fps, uint64_t seed)
     : model_(model),
       options_(options),
@@ -80,7 +80,7 @@ MotionGenerator::MotionGenerator(const HandModel& model, const MotionOptions& op
       rng_(seed),
       J_(model.num_dofs()) {
   // Its own stream: a fixed coupling leaves the motion stream exactly as it was.
-  Rng coupling_rng(mix_seeds(seed, 0xC0C0u));
+  Rng coupling_rng(core::mix_seeds(seed, 0xC0C0u));
   coupling_ = draw_coupling(options, coupling_rng);
   finger_flexion_.assign(roles_.fingers.size(), {});
   for (int d = 0; d < J_; ++d) {
@@ -103,14 +103,14 @@ MotionGenerator::MotionGenerator(const HandModel& model, const MotionOptions& op
   tremor_p_.resize(size_t(2 * J_));
   for (int k = 0; k < 2 * J_; ++k) {
     tremor_f_[size_t(k)] = options.tremor_hz * rng_.uniform(0.4, 1.6);
-    tremor_p_[size_t(k)] = rng_.uniform(0.0, 2.0 * kPi);
+    tremor_p_[size_t(k)] = rng_.uniform(0.0, 2.0 * core::kPi);
   }
   if (gestures_)
     for (const Gesture& g : gestures_->gestures) gesture_total_weight_ += g.weight;
   clamp(current_.data());
   if (options.calibration_pose_s > 0.0) {
     // The held calibration pose as a first segment with nothing to travel.
-    const double jitter = options.calibration_pose_jitter_deg * kRadPerDeg;
+    const double jitter = options.calibration_pose_jitter_deg * core::kRadPerDeg;
     for (int d = 0; d < J_; ++d) current_[size_t(d)] = jitter * rng_.normal();
     clamp(current_.data());
     from_ = to_ = current_;
@@ -166,7 +166,7 @@ void MotionGenerator::random_pose(double* q) {
     if (roles_.role[size_t(d)] == DofRoles::kFlexion && roles_.level[size_t(d)] >= 3) {
       const int f = roles_.finger[size_t(d)];
       q[d] = coupling_.dip_pip_ratio * level2[size_t(f)] +
-             coupling_.dip_noise_deg * kRadPerDeg * rng_.normal();
+             coupling_.dip_noise_deg * core::kRadPerDeg * rng_.normal();
     }
   }
   clamp(q);
@@ -185,7 +185,7 @@ void MotionGenerator::start_segment() {
   }
   if (gesture_) {
     label_ = gesture_->name;
-    const double jitter = options_.gesture_jitter_deg * kRadPerDeg;
+    const double jitter = options_.gesture_jitter_deg * core::kRadPerDeg;
     gesture_->draw(rng_, &to_);
     for (int d = 0; d < J_; ++d) to_[size_t(d)] += jitter * rng_.normal();
     clamp(to_.data());
@@ -202,7 +202,7 @@ void MotionGenerator::start_segment() {
   // Larger movements take longer (Fitts-like), within the configured range.
   double largest = 0.0;
   for (int d = 0; d < J_; ++d) largest = std::max(largest, std::abs(to_[size_t(d)] - from_[size_t(d)]));
-  const double size = std::min(1.0, largest / (80.0 * kRadPerDeg));
+  const double size = std::min(1.0, largest / (80.0 * core::kRadPerDeg));
   transition_ = options_.transition_s.lo +
                 (options_.transition_s.hi - options_.transition_s.lo) *
                     std::clamp(0.3 * rng_.uniform() + 0.7 * size, 0.0, 1.0);
@@ -259,7 +259,7 @@ void MotionGenerator::clamp(double* q) const {
 void MotionGenerator::next(double* angles) {
   const double end_of_transition = transition_ + 0.08 + lag_total_;
   if (seg_t_ >= end_of_transition + hold_) start_segment();
-  const double amp = 0.5 * options_.tremor_deg * kRadPerDeg;
+  const double amp = 0.5 * options_.tremor_deg * core::kRadPerDeg;
   // Oscillating gestures (wiggle) fade in over 0.3 s of their hold.
   const double osc_env =
       gesture_ && !gesture_->oscillate_dofs.empty()
@@ -273,12 +273,12 @@ void MotionGenerator::next(double* angles) {
     const double tt = seg_t_ - end_of_transition;
     for (int d : gesture_->oscillate_dofs)
       current_[size_t(d)] += osc_env * gesture_->amplitude_rad *
-                             std::sin(2 * kPi * gesture_->frequency_hz * tt - gesture_->dof_phase[size_t(d)]);
+                             std::sin(2 * core::kPi * gesture_->frequency_hz * tt - gesture_->dof_phase[size_t(d)]);
   }
   for (int d = 0; d < J_; ++d) {
     const double tremor =
-        amp * (std::sin(2 * kPi * tremor_f_[size_t(2 * d)] * t_ + tremor_p_[size_t(2 * d)]) +
-               std::sin(2 * kPi * tremor_f_[size_t(2 * d + 1)] * t_ + tremor_p_[size_t(2 * d + 1)]));
+        amp * (std::sin(2 * core::kPi * tremor_f_[size_t(2 * d)] * t_ + tremor_p_[size_t(2 * d)]) +
+               std::sin(2 * core::kPi * tremor_f_[size_t(2 * d + 1)] * t_ + tremor_p_[size_t(2 * d + 1)]));
     angles[d] = std::clamp(current_[size_t(d)] + tremor, lower_[size_t(d)], upper_[size_t(d)]);
   }
   // Keep the pose within limits for the next segment's start (no tremor in it).

@@ -24,14 +24,14 @@ void MotionImportOptions::validate() const {
   FT_CHECK_INPUT(std::isfinite(max_rms_direction_error_deg) && max_rms_direction_error_deg > 0 &&
                      max_rms_direction_error_deg <= 180,
                  w, "--max-direction-error-deg ", max_rms_direction_error_deg, ": must be in (0, 180]");
-  FT_CHECK_INPUT(!same_path(input, output), w, "--out ", output, " names the input");
+  FT_CHECK_INPUT(!core::same_path(input, output), w, "--out ", output, " names the input");
   retarget.validate();
 }
 
 MotionImportSummary import_motion(const MotionImportOptions& o) {
   o.validate();
-  check_output_file(o.output, o.force);
-  const HandModel model = HandModel::load(o.hand_model_path);
+  core::check_output_file(o.output, o.force);
+  const hand::HandModel model = hand::HandModel::load(o.hand_model_path);
   const int flexion = axis_from_name(o.retarget.flexion_axis);
   auto ends_with = [&](const std::string& ext) {
     std::string lower = o.input;
@@ -44,34 +44,34 @@ MotionImportSummary import_motion(const MotionImportOptions& o) {
   if (ends_with(".bvh")) {
     out.kind = "bvh";
     FT_CHECK_INPUT(!o.bones_path.empty(), "motion import", "--bones: a BVH needs a bone correspondence file");
-    BvhReadOptions bvh;
+    io::BvhReadOptions bvh;
     bvh.metres_per_unit = o.metres_per_unit;
-    motion = source_motion_from_glove(read_bvh(o.input, bvh));
+    motion = source_motion_from_glove(io::read_bvh(o.input, bvh));
     corr = load_bone_correspondence(o.bones_path);
   } else if (ends_with(".h5") || ends_with(".hdf5")) {
     out.kind = "session";
-    HandModel source_model;
-    motion = source_motion_from_session(read_session(o.input), o.input, flexion, &source_model);
+    hand::HandModel source_model;
+    motion = source_motion_from_session(io::read_session(o.input), o.input, flexion, &source_model);
     corr = o.bones_path.empty() ? same_name_correspondence(model, source_model) : load_bone_correspondence(o.bones_path);
   } else if (ends_with(".csv")) {
     out.kind = "angle table";
     FT_CHECK_INPUT(!o.source_hand_model_path.empty(), "motion import",
                    "--source-hand: an angle table needs the hand model whose DoFs its columns name");
-    const HandModel source_model = HandModel::load(o.source_hand_model_path);
+    const hand::HandModel source_model = hand::HandModel::load(o.source_hand_model_path);
     motion = source_motion_from_angle_table(o.input, source_model, o.fps, o.degrees, flexion);
     corr = o.bones_path.empty() ? same_name_correspondence(model, source_model) : load_bone_correspondence(o.bones_path);
   } else {
-    throw InputError(o.input, "unknown kind of recording: expected .bvh, a session .h5 or an angle table .csv");
+    throw core::InputError(o.input, "unknown kind of recording: expected .bvh, a session .h5 or an angle table .csv");
   }
   FT_CHECK_INPUT(motion.fps > 0, o.input, "cannot tell the frame rate (fewer than 2 frames?)");
-  MotionClip clip = retarget(motion, corr, model, o.retarget, &out.retarget);
+  io::MotionClip clip = retarget(motion, corr, model, o.retarget, &out.retarget);
   out.zero_length_end_sites = motion.zero_length_end_sites;
   if (out.retarget.worst_segment_rms_deg > o.max_rms_direction_error_deg) {
     char buf[160];
     std::snprintf(buf, sizeof buf, " %.1f deg RMS over the frames (all segments %.1f deg), above the %.1f deg limit",
                   out.retarget.worst_segment_rms_deg, out.retarget.rms_direction_error_deg,
                   o.max_rms_direction_error_deg);
-    throw InputError(o.input, "the model's segments cannot follow the recording's: " + out.retarget.worst_segment +
+    throw core::InputError(o.input, "the model's segments cannot follow the recording's: " + out.retarget.worst_segment +
                                   buf +
                                   (motion.zero_length_end_sites.empty()
                                        ? std::string()
@@ -79,7 +79,7 @@ MotionImportSummary import_motion(const MotionImportOptions& o) {
                                              " End Sites have zero length and were placed along their joint's offset") +
                                   "; check the bone correspondence (" + corr.source + ")");
   }
-  write_motion_file(o.output, clip);
+  io::write_motion_file(o.output, clip);
   const size_t J = size_t(clip.num_joints());
   out.joint_names = clip.joint_names;
   out.duration_s = clip.time.empty() ? 0.0 : clip.time.back() - clip.time.front();

@@ -59,7 +59,7 @@ bool segment_hits_box(const Eigen::Vector3d& p, const Eigen::Vector3d& d,
 
 std::vector<Camera> make_cameras(const CameraOptions& o) {
   std::vector<Camera> cams;
-  const double cos_half = std::cos(0.5 * o.fov_deg * kRadPerDeg);
+  const double cos_half = std::cos(0.5 * o.fov_deg * core::kRadPerDeg);
   auto add = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& look_at) {
     Camera c;
     c.p_W = p;
@@ -70,7 +70,7 @@ std::vector<Camera> make_cameras(const CameraOptions& o) {
   };
   for (const CameraRing& r : o.rings) {
     for (int i = 0; i < r.count; ++i) {
-      const double az = (r.phase_deg + 360.0 * i / r.count) * kRadPerDeg;
+      const double az = (r.phase_deg + 360.0 * i / r.count) * core::kRadPerDeg;
       add(Eigen::Vector3d(r.look_at.x() + r.radius * std::cos(az),
                           r.look_at.y() + r.radius * std::sin(az), r.height),
           r.look_at);
@@ -80,11 +80,11 @@ std::vector<Camera> make_cameras(const CameraOptions& o) {
   return cams;
 }
 
-OcclusionGeometry make_occlusion_geometry(const HandModel& model, const HandAxes& axes,
+OcclusionGeometry make_occlusion_geometry(const hand::HandModel& model, const HandAxes& axes,
                                           const OpticsOptions& o) {
   OcclusionGeometry g;
   const auto& bones = model.bones();
-  HandData rest = model.make_data();
+  hand::HandData rest = model.make_data();
   const std::vector<double> zeros(size_t(model.num_dofs()), 0.0);
   model.forward_kinematics(Eigen::Isometry3d::Identity(), zeros.data(), &rest);
 
@@ -108,12 +108,12 @@ OcclusionGeometry make_occlusion_geometry(const HandModel& model, const HandAxes
       lo = lo.cwiseMin(l);
       hi = hi.cwiseMax(l);
     }
-    const double margin = o.palm_margin_mm / kMmPerM;
+    const double margin = o.palm_margin_mm / core::kMmPerM;
     const double mid_n = 0.5 * (lo.z() + hi.z());
     Eigen::Vector3d c_P(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), mid_n);
     g.half_extent = Eigen::Vector3d(0.5 * (hi.x() - lo.x()) + margin,
                                     0.5 * (hi.y() - lo.y()) + margin,
-                                    0.5 * o.palm_thickness_mm / kMmPerM);
+                                    0.5 * o.palm_thickness_mm / core::kMmPerM);
     g.R_BP = R_HP;  // the root frame is H
     g.c_BP = R_HP * c_P;
   } else {
@@ -126,7 +126,7 @@ OcclusionGeometry make_occlusion_geometry(const HandModel& model, const HandAxes
   };
 
   for (size_t b = 0; b < bones.size(); ++b) {
-    const BoneSpec& bone = bones[b];
+    const hand::BoneSpec& bone = bones[b];
     if (bone.parent < 0 || bone.radius <= 0.0) continue;
     // Links that lie wholly inside the slab (metacarpals) add nothing to it.
     if (inside_slab(rest.X_WB[size_t(bone.parent)].translation()) &&
@@ -141,10 +141,10 @@ OcclusionGeometry make_occlusion_geometry(const HandModel& model, const HandAxes
   FT_ASSERT(g.capsules.size() <= 64, "occlusion model supports at most 64 capsules, the model has ",
             g.capsules.size());
 
-  const double cos_palm = o.facing_max_deg >= 180.0 ? -2.0 : std::cos(o.facing_max_deg * kRadPerDeg);
+  const double cos_palm = o.facing_max_deg >= 180.0 ? -2.0 : std::cos(o.facing_max_deg * core::kRadPerDeg);
   const double cos_finger =
-      o.finger_facing_max_deg >= 180.0 ? -2.0 : std::cos(o.finger_facing_max_deg * kRadPerDeg);
-  for (const MarkerSpec& m : model.markers()) {
+      o.finger_facing_max_deg >= 180.0 ? -2.0 : std::cos(o.finger_facing_max_deg * core::kRadPerDeg);
+  for (const hand::MarkerSpec& m : model.markers()) {
     uint64_t mask = 0;
     for (size_t i = 0; i < g.capsules.size(); ++i)
       if (g.capsules[i].to_bone == m.bone || g.capsules[i].from_bone == m.bone)
@@ -158,7 +158,7 @@ OcclusionGeometry make_occlusion_geometry(const HandModel& model, const HandAxes
   return g;
 }
 
-OpticalModel::OpticalModel(const HandModel& model, const HandAxes& axes,
+OpticalModel::OpticalModel(const hand::HandModel& model, const HandAxes& axes,
                            const OpticsOptions& options, const CameraOptions& cameras, double fps,
                            std::vector<Eigen::Vector3d> marker_offsets_B)
     : model_(model),
@@ -167,7 +167,7 @@ OpticalModel::OpticalModel(const HandModel& model, const HandAxes& axes,
       geom_(make_occlusion_geometry(model, axes, options)),
       offsets_B_(std::move(marker_offsets_B)) {
   if (offsets_B_.empty())
-    for (const MarkerSpec& m : model.markers()) offsets_B_.push_back(m.p_BM);
+    for (const hand::MarkerSpec& m : model.markers()) offsets_B_.push_back(m.p_BM);
   FT_ASSERT(int(offsets_B_.size()) == model.num_markers(), "marker offsets: ", offsets_B_.size(),
             " for ", model.num_markers(), " markers");
   p_drop_start_ = options.dropout_rate_hz / fps;
@@ -185,13 +185,13 @@ OpticalModel::OpticalModel(const HandModel& model, const HandAxes& axes,
   dropout_.assign(offsets_B_.size(), 0);
 }
 
-void OpticalModel::true_markers(const HandData& data, Eigen::Matrix3Xd* p_WM) const {
+void OpticalModel::true_markers(const hand::HandData& data, Eigen::Matrix3Xd* p_WM) const {
   const auto& markers = model_.markers();
   for (size_t m = 0; m < markers.size(); ++m)
     p_WM->col(Eigen::Index(m)) = data.X_WB[size_t(markers[m].bone)] * offsets_B_[m];
 }
 
-void OpticalModel::set_pose(const HandData& data) {
+void OpticalModel::set_pose(const hand::HandData& data) {
   for (size_t i = 0; i < geom_.capsules.size(); ++i) {
     const auto& c = geom_.capsules[i];
     const Eigen::Vector3d a = data.X_WB[size_t(c.from_bone)].translation();
@@ -266,11 +266,11 @@ int OpticalModel::camera_count(int m, const Eigen::Vector3d& p_W, int limit) con
   return count;
 }
 
-void OpticalModel::observe(const HandData& data, Rng& rng, float* p_out, uint8_t* visible_out,
+void OpticalModel::observe(const hand::HandData& data, Rng& rng, float* p_out, uint8_t* visible_out,
                            Eigen::Matrix3Xd* p_true) {
   true_markers(data, &p_true_);
   if (options_.occlusion) set_pose(data);
-  const double noise = options_.noise_mm / kMmPerM;
+  const double noise = options_.noise_mm / core::kMmPerM;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int m = 0; m < int(offsets_B_.size()); ++m) {
     const Eigen::Vector3d p = p_true_.col(m);

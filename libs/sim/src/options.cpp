@@ -51,29 +51,29 @@ void merge_over(toml::table& base, const toml::table& over) {
 // One scenario's table with its base chain merged under it.
 toml::table scenario_table(const std::string& text, const std::string& source, const std::string& dir,
                            int depth, std::vector<std::string>* bases) {
-  toml::table t = parse_toml_text(text, source);
+  toml::table t = io::parse_toml_text(text, source);
   resolve_paths(t, dir);
   const toml::node* b = t.get("base");
   if (!b) return t;
-  const std::string where = toml_where(source, b);
-  if (!b->is_string()) throw InputError(where, "'base' must be a string (the scenario file this one inherits)");
+  const std::string where = io::toml_where(source, b);
+  if (!b->is_string()) throw core::InputError(where, "'base' must be a string (the scenario file this one inherits)");
   const std::string path = resolve(dir, b->as_string()->get());
-  if (depth >= 8) throw InputError(where, "'base' chains more than 8 scenarios (a cycle?)");
-  if (!path_exists(path)) throw InputError(where, "base = '" + b->as_string()->get() + "': no such file (" + path + ")");
+  if (depth >= 8) throw core::InputError(where, "'base' chains more than 8 scenarios (a cycle?)");
+  if (!core::path_exists(path)) throw core::InputError(where, "base = '" + b->as_string()->get() + "': no such file (" + path + ")");
   bases->push_back(path);
-  toml::table merged = scenario_table(read_text_file(path), path,
+  toml::table merged = scenario_table(core::read_text_file(path), path,
                                       std::filesystem::path(path).parent_path().string(), depth + 1, bases);
   t.erase("base");
   merge_over(merged, t);
   return merged;
 }
 
-Range read_range(TomlReader& r, const std::string& key, Range fallback) {
+Range read_range(io::TomlReader& r, const std::string& key, Range fallback) {
   r.get_range(key, &fallback.lo, &fallback.hi);
   return fallback;
 }
 
-void read_dataset(TomlReader& r, DatasetOptions& d) {
+void read_dataset(io::TomlReader& r, DatasetOptions& d) {
   d.train_minutes = r.get_double("train_minutes", d.train_minutes);
   d.val_minutes = r.get_double("val_minutes", d.val_minutes);
   d.test_minutes = r.get_double("test_minutes", d.test_minutes);
@@ -85,15 +85,15 @@ void read_dataset(TomlReader& r, DatasetOptions& d) {
   r.finish();
 }
 
-void read_motion_sources(TomlReader& r, MotionOptions& m) {
+void read_motion_sources(io::TomlReader& r, MotionOptions& m) {
   const toml::array* arr = r.array("sources");
   if (!arr) return;
   int i = 0;
   for (const toml::node& n : *arr) {
     const std::string prefix = r.path("sources[" + std::to_string(i++) + "]");
     const toml::table* t = n.as_table();
-    if (!t) throw InputError(r.file(), "'" + prefix + "' must be a table ([[motion.sources]])");
-    TomlReader sr(*t, r.file(), prefix);
+    if (!t) throw core::InputError(r.file(), "'" + prefix + "' must be a table ([[motion.sources]])");
+    io::TomlReader sr(*t, r.file(), prefix);
     MotionSourceOptions o;
     o.kind = sr.get_string("kind", o.kind);
     o.weight = sr.get_double("weight", o.weight);
@@ -108,7 +108,7 @@ void read_motion_sources(TomlReader& r, MotionOptions& m) {
 }
 
 // A coupling parameter: a number (fixed) or [lo, hi] (drawn per session).
-void read_number_or_range(TomlReader& r, const toml::table& t, const std::string& key, Range* out) {
+void read_number_or_range(io::TomlReader& r, const toml::table& t, const std::string& key, Range* out) {
   if (t.get(key) && t.get(key)->is_array()) {
     r.get_range(key, &out->lo, &out->hi);
   } else if (r.has(key)) {
@@ -118,7 +118,7 @@ void read_number_or_range(TomlReader& r, const toml::table& t, const std::string
 
 // Paths given in the file were resolved against their own file's folder (resolve_paths);
 // the default gesture library lies beside the scenario (base_dir).
-void read_motion(TomlReader& r, const toml::table& t, MotionOptions& m, const std::string& base_dir) {
+void read_motion(io::TomlReader& r, const toml::table& t, MotionOptions& m, const std::string& base_dir) {
   m.gestures_path = r.has("gestures") ? r.get_string("gestures", "") : resolve(base_dir, m.gestures_path);
   m.replay_bvh = r.get_strings("replay_bvh", {});
   m.replay_mapping = r.get_string("replay_mapping", m.replay_mapping);
@@ -142,7 +142,7 @@ void read_motion(TomlReader& r, const toml::table& t, MotionOptions& m, const st
     for (const toml::node& e : *lim) {
       const toml::array* a = e.as_array();
       if (!a || a->size() != 3 || !(*a)[0].is_string() || !(*a)[1].is_number() || !(*a)[2].is_number())
-        throw InputError(toml_where(r.file(), &e),
+        throw core::InputError(io::toml_where(r.file(), &e),
                          "'" + r.path("limits_deg") + "' must be a list of [\"dof pattern\", low, high] (degrees)");
       auto number = [&](size_t k) {
         const toml::node& v = (*a)[k];
@@ -161,7 +161,7 @@ void read_motion(TomlReader& r, const toml::table& t, MotionOptions& m, const st
   m.calibration_pose_jitter_deg = r.get_double("calibration_pose_jitter_deg", m.calibration_pose_jitter_deg);
   if (const toml::table* f = r.table("finger_axes")) {
     m.finger_axes.clear();
-    TomlReader fr(*f, r.file(), r.path("finger_axes"));
+    io::TomlReader fr(*f, r.file(), r.path("finger_axes"));
     for (auto&& [k, v] : *f) {
       const std::string key(k.str());
       const std::vector<std::string> axes = fr.get_strings(key, {});
@@ -173,7 +173,7 @@ void read_motion(TomlReader& r, const toml::table& t, MotionOptions& m, const st
   r.finish();
 }
 
-void read_wrist(TomlReader& r, WristOptions& w) {
+void read_wrist(io::TomlReader& r, WristOptions& w) {
   w.volume_center = r.get_vec3("volume_center", w.volume_center);
   w.volume_size = r.get_vec3("volume_size", w.volume_size);
   w.waypoint_interval_s = read_range(r, "waypoint_interval_s", w.waypoint_interval_s);
@@ -185,7 +185,7 @@ void read_wrist(TomlReader& r, WristOptions& w) {
   r.finish();
 }
 
-void read_cameras(TomlReader& r, CameraOptions& c) {
+void read_cameras(io::TomlReader& r, CameraOptions& c) {
   c.fov_deg = r.get_double("fov_deg", c.fov_deg);
   c.range_m = r.get_double("range_m", c.range_m);
   if (const toml::array* rings = r.array("ring")) {
@@ -194,7 +194,7 @@ void read_cameras(TomlReader& r, CameraOptions& c) {
     for (const toml::node& n : *rings) {
       const toml::table* t = n.as_table();
       if (!t) r.fail("ring", "must be an array of tables ([[cameras.ring]])");
-      TomlReader rr(*t, r.file(), r.path("ring[" + std::to_string(i++) + "]"));
+      io::TomlReader rr(*t, r.file(), r.path("ring[" + std::to_string(i++) + "]"));
       CameraRing ring;
       ring.count = rr.get_int32("count", ring.count);
       ring.radius = rr.get_double("radius", ring.radius);
@@ -210,7 +210,7 @@ void read_cameras(TomlReader& r, CameraOptions& c) {
     for (const toml::node& n : *cams) {
       const toml::table* t = n.as_table();
       if (!t) r.fail("camera", "must be an array of tables ([[cameras.camera]])");
-      TomlReader cr(*t, r.file(), r.path("camera[" + std::to_string(i++) + "]"));
+      io::TomlReader cr(*t, r.file(), r.path("camera[" + std::to_string(i++) + "]"));
       CameraSpec cam;
       cam.position = cr.get_vec3("position", cam.position);
       cam.look_at = cr.get_vec3("look_at", cam.look_at);
@@ -221,7 +221,7 @@ void read_cameras(TomlReader& r, CameraOptions& c) {
   r.finish();
 }
 
-void read_optics(TomlReader& r, OpticsOptions& o) {
+void read_optics(io::TomlReader& r, OpticsOptions& o) {
   o.occlusion = r.get_bool("occlusion", o.occlusion);
   o.min_cameras = r.get_int32("min_cameras", o.min_cameras);
   o.noise_mm = r.get_double("noise_mm", o.noise_mm);
@@ -235,7 +235,7 @@ void read_optics(TomlReader& r, OpticsOptions& o) {
   r.finish();
 }
 
-void read_imu(TomlReader& r, ImuOptions& m) {
+void read_imu(io::TomlReader& r, ImuOptions& m) {
   m.noise_deg = r.get_double("noise_deg", m.noise_deg);
   m.misalignment_deg = r.get_double("misalignment_deg", m.misalignment_deg);
   m.drift_deg_per_min = r.get_double("drift_deg_per_min", m.drift_deg_per_min);
@@ -249,13 +249,13 @@ void read_imu(TomlReader& r, ImuOptions& m) {
   r.finish();
 }
 
-SubjectOptions read_subject(TomlReader& r) {
+SubjectOptions read_subject(io::TomlReader& r) {
   SubjectOptions s;
   s.name = r.get_string("name", "");
   s.length_scale = r.get_double("length_scale", s.length_scale);
   s.width_scale = r.get_double("width_scale", s.width_scale);
   if (const toml::table* f = r.table("finger_scale")) {
-    TomlReader fr(*f, r.file(), r.path("finger_scale"));
+    io::TomlReader fr(*f, r.file(), r.path("finger_scale"));
     for (auto&& [k, v] : *f) {
       const std::string key(k.str());
       s.finger_scale[key] = fr.get_double(key, 1.0);
@@ -279,7 +279,7 @@ class Checker {
     if (ok) return;
     std::ostringstream os;
     os << field << " = " << value << ": " << rule;
-    throw InputError(where_, os.str());
+    throw core::InputError(where_, os.str());
   }
   void range(const Range& r, const std::string& field, double lo, double hi) const {
     std::ostringstream v;
@@ -523,7 +523,7 @@ SimOptions parse_sim_options(const std::string& toml_text, const std::string& so
                              const std::string& base_dir) {
   SimOptions o;
   const toml::table root = scenario_table(toml_text, source, base_dir, 0, &o.bases);
-  TomlReader r(root, source, "");
+  io::TomlReader r(root, source, "");
   o.source = source;
   const int64_t seed = r.get_int("seed", int64_t(o.seed));
   if (seed < 0) r.fail("seed", "must be >= 0");
@@ -532,25 +532,25 @@ SimOptions parse_sim_options(const std::string& toml_text, const std::string& so
   o.hand_model_path = r.get_string("hand_model", o.hand_model_path);  // resolved in resolve_paths
   auto section = [&](const char* key, auto&& fn) {
     if (const toml::table* t = r.table(key)) {
-      TomlReader sr(*t, source, key);
+      io::TomlReader sr(*t, source, key);
       fn(sr);
     }
   };
-  section("dataset", [&](TomlReader& s) { read_dataset(s, o.dataset); });
+  section("dataset", [&](io::TomlReader& s) { read_dataset(s, o.dataset); });
   if (const toml::table* t = r.table("motion")) {
-    TomlReader sr(*t, source, "motion");
+    io::TomlReader sr(*t, source, "motion");
     read_motion(sr, *t, o.motion, base_dir);
   }
-  section("wrist", [&](TomlReader& s) { read_wrist(s, o.wrist); });
-  section("cameras", [&](TomlReader& s) { read_cameras(s, o.cameras); });
-  section("optics", [&](TomlReader& s) { read_optics(s, o.optics); });
-  section("imu", [&](TomlReader& s) { read_imu(s, o.imu); });
+  section("wrist", [&](io::TomlReader& s) { read_wrist(s, o.wrist); });
+  section("cameras", [&](io::TomlReader& s) { read_cameras(s, o.cameras); });
+  section("optics", [&](io::TomlReader& s) { read_optics(s, o.optics); });
+  section("imu", [&](io::TomlReader& s) { read_imu(s, o.imu); });
   if (const toml::array* subs = r.array("subjects")) {
     int i = 0;
     for (const toml::node& n : *subs) {
       const toml::table* t = n.as_table();
       if (!t) r.fail("subjects", "must be an array of tables ([[subjects]])");
-      TomlReader sr(*t, source, "subjects[" + std::to_string(i++) + "]");
+      io::TomlReader sr(*t, source, "subjects[" + std::to_string(i++) + "]");
       o.subjects.push_back(read_subject(sr));
     }
   }
@@ -561,7 +561,7 @@ SimOptions parse_sim_options(const std::string& toml_text, const std::string& so
 
 SimOptions load_sim_options(const std::string& path) {
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return parse_sim_options(read_text_file(path), path, dir);
+  return parse_sim_options(core::read_text_file(path), path, dir);
 }
 
 }  // namespace fingertrack::sim

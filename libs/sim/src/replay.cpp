@@ -13,19 +13,19 @@
 namespace fingertrack::sim {
 
 ReplayMapping parse_replay_mapping(const std::string& toml_text, const std::string& source) {
-  const toml::table root = parse_toml_text(toml_text, source);
-  TomlReader r(root, source, "");
+  const toml::table root = io::parse_toml_text(toml_text, source);
+  io::TomlReader r(root, source, "");
   ReplayMapping m;
   m.source = source;
   const toml::array* arr = r.array("channel");
   r.finish();
-  if (!arr || arr->empty()) throw InputError(source, "no [[channel]] entries");
+  if (!arr || arr->empty()) throw core::InputError(source, "no [[channel]] entries");
   int i = 0;
   for (const toml::node& n : *arr) {
     const std::string prefix = "channel[" + std::to_string(i++) + "]";
     const toml::table* t = n.as_table();
-    if (!t) throw InputError(source, "'" + prefix + "' must be a table ([[channel]])");
-    TomlReader c(*t, source, prefix);
+    if (!t) throw core::InputError(source, "'" + prefix + "' must be a table ([[channel]])");
+    io::TomlReader c(*t, source, prefix);
     ChannelMap e;
     e.joint = c.get_string("joint", "");
     e.channel = c.get_string("channel", "");
@@ -44,34 +44,34 @@ ReplayMapping parse_replay_mapping(const std::string& toml_text, const std::stri
 }
 
 ReplayMapping load_replay_mapping(const std::string& path) {
-  return parse_replay_mapping(read_text_file(path), path);
+  return parse_replay_mapping(core::read_text_file(path), path);
 }
 
-AngleTable angle_table_from_glove(const GloveRecording& g) {
+AngleTable angle_table_from_glove(const io::GloveRecording& g) {
   AngleTable t;
   t.source = g.source;
   t.fps = g.rate_hz();
   t.num_frames = g.num_frames();
   struct Col {
     int joint;
-    EulerOrder order;
+    core::EulerOrder order;
     int slot[3];  // column of each decomposed angle, -1 if the joint lacks that channel
   };
   std::vector<Col> cols;
   for (int j = 0; j < g.num_joints(); ++j) {
-    const GloveJoint& joint = g.joints[size_t(j)];
+    const io::GloveJoint& joint = g.joints[size_t(j)];
     std::vector<int> axes;
-    for (BvhChannel c : joint.channels)
-      if (is_rotation(c)) axes.push_back(channel_axis(c));
+    for (io::BvhChannel c : joint.channels)
+      if (io::is_rotation(c)) axes.push_back(io::channel_axis(c));
     if (axes.empty()) continue;
     // Joints with fewer than three rotation channels: complete the order with the missing
     // axes (their angles are ~0 for rotations such a joint can hold).
     for (int a = 0; a < 3 && axes.size() < 3; ++a)
       if (std::find(axes.begin(), axes.end(), a) == axes.end()) axes.push_back(a);
-    Col col{j, euler_order_from_axes(axes[0], axes[1], axes[2]), {-1, -1, -1}};
+    Col col{j, core::euler_order_from_axes(axes[0], axes[1], axes[2]), {-1, -1, -1}};
     int k = 0;
-    for (BvhChannel c : joint.channels) {
-      if (!is_rotation(c)) continue;
+    for (io::BvhChannel c : joint.channels) {
+      if (!io::is_rotation(c)) continue;
       col.slot[k++] = int(t.columns.size());
       t.columns.push_back(joint.name + "." + to_string(c));
     }
@@ -82,16 +82,16 @@ AngleTable angle_table_from_glove(const GloveRecording& g) {
   for (int64_t f = 0; f < t.num_frames; ++f) {
     for (const Col& c : cols) {
       const Eigen::Vector3d e =
-          matrix_to_euler(g.rotation(f, c.joint).toRotationMatrix(), c.order);
+          core::matrix_to_euler(g.rotation(f, c.joint).toRotationMatrix(), c.order);
       for (int k = 0; k < 3; ++k)
-        if (c.slot[k] >= 0) t.values_deg[size_t(f) * C + size_t(c.slot[k])] = e[k] * kDegPerRad;
+        if (c.slot[k] >= 0) t.values_deg[size_t(f) * C + size_t(c.slot[k])] = e[k] * core::kDegPerRad;
     }
   }
   return t;
 }
 
 MappedAngles map_angles(const AngleTable& table, const ReplayMapping& mapping,
-                        const HandModel& model) {
+                        const hand::HandModel& model) {
   std::map<std::string, int> column;
   for (size_t c = 0; c < table.columns.size(); ++c) column[table.columns[c]] = int(c);
   struct Link {
@@ -106,17 +106,17 @@ MappedAngles map_angles(const AngleTable& table, const ReplayMapping& mapping,
     const std::string entry = "channel[" + std::to_string(i) + "] ";
     const int dof = model.dof_index(e.dof);
     if (dof < 0)
-      throw InputError(where, entry + "dof '" + e.dof + "' is not a DoF of hand model '" +
+      throw core::InputError(where, entry + "dof '" + e.dof + "' is not a DoF of hand model '" +
                                   model.name() + "'");
     const auto it = column.find(e.joint + "." + e.channel);
     if (it == column.end())
-      throw InputError(where, entry + "'" + e.joint + "." + e.channel + "' is not a channel of " +
+      throw core::InputError(where, entry + "'" + e.joint + "." + e.channel + "' is not a channel of " +
                                   (table.source.empty() ? std::string("the recording") : table.source));
     if (used[size_t(dof)] >= 0)
-      throw InputError(where, entry + "dof '" + e.dof + "' is already fed by channel[" +
+      throw core::InputError(where, entry + "dof '" + e.dof + "' is already fed by channel[" +
                                   std::to_string(used[size_t(dof)]) + "]");
     used[size_t(dof)] = int(i);
-    links.push_back({it->second, dof, e.sign, e.offset_deg * kRadPerDeg});
+    links.push_back({it->second, dof, e.sign, e.offset_deg * core::kRadPerDeg});
   }
   MappedAngles out;
   out.fps = table.fps;
@@ -128,9 +128,9 @@ MappedAngles map_angles(const AngleTable& table, const ReplayMapping& mapping,
   for (int64_t f = 0; f < table.num_frames; ++f) {
     double* q = out.angles.data() + size_t(f) * size_t(J);
     for (const Link& l : links) {
-      double v = l.sign * table.values_deg[size_t(f) * C + size_t(l.col)] * kRadPerDeg + l.offset_rad;
+      double v = l.sign * table.values_deg[size_t(f) * C + size_t(l.col)] * core::kRadPerDeg + l.offset_rad;
       if (!std::isfinite(v))
-        throw InputError(table.source, "frame " + std::to_string(f) + ": channel '" +
+        throw core::InputError(table.source, "frame " + std::to_string(f) + ": channel '" +
                                            table.columns[size_t(l.col)] + "' is not finite");
       if (v < lo[l.dof] || v > hi[l.dof]) {
         ++out.clamped_values;

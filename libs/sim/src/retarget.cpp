@@ -43,7 +43,7 @@ Eigen::Vector3d source_point(const SourceMotion& motion, int64_t t, int j) {
 }
 
 // Correspondence -> source joint per model bone (-1 unmapped); each joint feeds one bone.
-std::vector<int> source_of_bones(const SourceMotion& motion, const BoneCorrespondence& corr, const HandModel& model) {
+std::vector<int> source_of_bones(const SourceMotion& motion, const BoneCorrespondence& corr, const hand::HandModel& model) {
   const std::string& where = corr.source;
   std::vector<int> src(size_t(model.num_bones()), -1);
   std::map<int, std::string> used;
@@ -70,10 +70,10 @@ struct Knuckles {
   int near = -1, far = -1;
 };
 
-Knuckles mapped_knuckles(const HandModel& model, const std::vector<int>& src, const std::string& where) {
+Knuckles mapped_knuckles(const hand::HandModel& model, const std::vector<int>& src, const std::string& where) {
   Knuckles kn;
   for (int b = 0; b < model.num_bones(); ++b) {
-    const BoneSpec& bs = model.bones()[size_t(b)];
+    const hand::BoneSpec& bs = model.bones()[size_t(b)];
     const int rank = finger_rank(bs.finger);
     if (rank < 0 || bs.parent < 0 || !model.bones()[size_t(bs.parent)].finger.empty() || src[size_t(b)] < 0) continue;
     kn.bones.push_back(b);
@@ -105,7 +105,7 @@ std::vector<Eigen::Matrix3d> source_frames(const SourceMotion& motion, const std
 
 // One chain per finger: from its first bone down the single-child bones, with the
 // segments between consecutive mapped joints; based at the rest pose's parent frame.
-std::vector<Chain> finger_chains(const HandModel& model, const std::vector<int>& src, const HandData& rest) {
+std::vector<Chain> finger_chains(const hand::HandModel& model, const std::vector<int>& src, const hand::HandData& rest) {
   const int B = model.num_bones();
   std::vector<Chain> chains;
   std::vector<int> children(size_t(B), 0), only_child(size_t(B), -1);
@@ -115,13 +115,13 @@ std::vector<Chain> finger_chains(const HandModel& model, const std::vector<int>&
     only_child[size_t(p)] = b;
   }
   for (int b = 1; b < B; ++b) {
-    const BoneSpec& bs = model.bones()[size_t(b)];
+    const hand::BoneSpec& bs = model.bones()[size_t(b)];
     if (bs.finger.empty() || !model.bones()[size_t(bs.parent)].finger.empty()) continue;
     Chain c;
     for (int x = b; x >= 0; x = children[size_t(x)] == 1 ? only_child[size_t(x)] : -1) {
       c.bones.push_back(x);
       c.src.push_back(src[size_t(x)]);
-      const BoneSpec& xs = model.bones()[size_t(x)];
+      const hand::BoneSpec& xs = model.bones()[size_t(x)];
       for (int i = 0; i < xs.num_dofs; ++i) c.dofs.push_back(xs.first_dof + i);
     }
     int last = -1;
@@ -137,7 +137,7 @@ std::vector<Chain> finger_chains(const HandModel& model, const std::vector<int>&
 }
 
 // Chirality of the source: its model's, the file's word, or the motion's bending side.
-int source_chirality(const SourceMotion& motion, const BoneCorrespondence& corr, const HandModel& model,
+int source_chirality(const SourceMotion& motion, const BoneCorrespondence& corr, const hand::HandModel& model,
                      const std::vector<Chain>& chains, const std::vector<Eigen::Matrix3d>& R_src) {
   int src_chirality = motion.chirality;
   if (src_chirality == 0 && !corr.hand.empty()) src_chirality = corr.hand == "right" ? 1 : -1;
@@ -172,7 +172,7 @@ int source_chirality(const SourceMotion& motion, const BoneCorrespondence& corr,
 }
 
 // DoFs no mapped joint constrains: those of bones beyond a chain's last mapped joint.
-std::vector<std::string> unobserved_dofs(const HandModel& model, const std::vector<Chain>& chains) {
+std::vector<std::string> unobserved_dofs(const hand::HandModel& model, const std::vector<Chain>& chains) {
   const int J = model.num_dofs();
   std::vector<bool> observed(size_t(J), false);
   for (const Chain& c : chains) {
@@ -180,7 +180,7 @@ std::vector<std::string> unobserved_dofs(const HandModel& model, const std::vect
     const int last = c.segments.back().second;
     int k = 0;
     for (int i = 0; i < last; ++i) {
-      const BoneSpec& bs = model.bones()[size_t(c.bones[size_t(i)])];
+      const hand::BoneSpec& bs = model.bones()[size_t(c.bones[size_t(i)])];
       for (int d = 0; d < bs.num_dofs; ++d) observed[size_t(c.dofs[size_t(k + d)])] = true;
       k += bs.num_dofs;
     }
@@ -194,8 +194,8 @@ std::vector<std::string> unobserved_dofs(const HandModel& model, const std::vect
 // Solves every frame's chains (warm-started from the previous frame) into clip->angles,
 // clamped into the limits; direction errors and clamps go to the summary, each segment's
 // summed squared error to seg_sq.
-void solve_frames(const SourceMotion& motion, const HandModel& model, const std::vector<Chain>& chains,
-                  const std::vector<Eigen::Matrix3d>& R_src, const Eigen::Matrix3d& M, MotionClip* clip,
+void solve_frames(const SourceMotion& motion, const hand::HandModel& model, const std::vector<Chain>& chains,
+                  const std::vector<Eigen::Matrix3d>& R_src, const Eigen::Matrix3d& M, io::MotionClip* clip,
                   RetargetSummary* sum, std::vector<std::vector<double>>* seg_sq) {
   const int J = model.num_dofs();
   const int64_t T = motion.num_frames();
@@ -223,7 +223,7 @@ void solve_frames(const SourceMotion& motion, const HandModel& model, const std:
       for (size_t s = 0; s < c.segments.size(); ++s) {
         const auto [a, b] = c.segments[s];
         const Eigen::Vector3d d = (scratch[size_t(b)] - scratch[size_t(a)]).normalized();
-        const double e = std::acos(std::clamp(d.dot(target[s]), -1.0, 1.0)) * kDegPerRad;
+        const double e = std::acos(std::clamp(d.dot(target[s]), -1.0, 1.0)) * core::kDegPerRad;
         sum->max_direction_error_deg = std::max(sum->max_direction_error_deg, e);
         err_sq += e * e;
         (*seg_sq)[ci][s] += e * e;
@@ -245,7 +245,7 @@ void solve_frames(const SourceMotion& motion, const HandModel& model, const std:
 }
 
 // The segment with the largest RMS direction error over the frames.
-void find_worst_segment(const HandModel& model, const std::vector<Chain>& chains,
+void find_worst_segment(const hand::HandModel& model, const std::vector<Chain>& chains,
                         const std::vector<std::vector<double>>& seg_sq, int64_t T, RetargetSummary* sum) {
   for (size_t ci = 0; ci < chains.size(); ++ci)
     for (size_t s = 0; s < chains[ci].segments.size(); ++s) {
@@ -265,7 +265,7 @@ void RetargetOptions::validate() const {
                  "flexion_axis = '" + flexion_axis + "': must be x, y or z");
 }
 
-MotionClip retarget(const SourceMotion& motion, const BoneCorrespondence& corr, const HandModel& model,
+io::MotionClip retarget(const SourceMotion& motion, const BoneCorrespondence& corr, const hand::HandModel& model,
                     const RetargetOptions& options, RetargetSummary* summary) {
   options.validate();
   const std::string& where = corr.source;
@@ -277,7 +277,7 @@ MotionClip retarget(const SourceMotion& motion, const BoneCorrespondence& corr, 
   const Knuckles kn = mapped_knuckles(model, src, where);
 
   // The model's frame at rest.
-  HandData rest = model.make_data();
+  hand::HandData rest = model.make_data();
   std::vector<double> zero(size_t(J), 0.0);
   model.forward_kinematics(Eigen::Isometry3d::Identity(), zero.data(), &rest);
   auto rest_p = [&](int b) { return Eigen::Vector3d(rest.X_WB[size_t(b)].translation()); };
@@ -293,7 +293,7 @@ MotionClip retarget(const SourceMotion& motion, const BoneCorrespondence& corr, 
   const double flip = src_chirality == model_chirality ? 1.0 : -1.0;
   const Eigen::Matrix3d M = R_HA * Eigen::Vector3d(1, 1, flip).asDiagonal();
 
-  MotionClip clip;
+  io::MotionClip clip;
   clip.source = "retargeted from " + motion.source + " (bones: " + where + ")";
   clip.fps = motion.fps;
   clip.hand = model.hand_side();

@@ -34,13 +34,13 @@ double cpu_seconds() {
 
 Simulator::Simulator(SimOptions options)
     : options_(validated(std::move(options))),
-      base_(HandModel::load(options_.hand_model_path)),
+      base_(hand::HandModel::load(options_.hand_model_path)),
       axes_(hand_axes(base_, axis_from_name(options_.motion.flexion_axis))) {
   const MotionOptions& m = options_.motion;
   try {
     motion_limits(base_, m);  // the patterns, checked before any session runs
-  } catch (const InputError& e) {
-    throw InputError(options_.source, e.what());
+  } catch (const core::InputError& e) {
+    throw core::InputError(options_.source, e.what());
   }
   if (m.replay_bvh.empty()) {
     if (!m.gestures_path.empty()) gestures_ = load_gestures(m.gestures_path, base_, m);
@@ -48,11 +48,11 @@ Simulator::Simulator(SimOptions options)
       source_clips_.push_back(so.kind == "file" ? load_motion_clip(so.path, base_) : MappedAngles{});
   } else {
     const ReplayMapping mapping = load_replay_mapping(m.replay_mapping);
-    BvhReadOptions bvh;
+    io::BvhReadOptions bvh;
     bvh.metres_per_unit = m.replay_metres_per_unit;
     for (const std::string& f : m.replay_bvh) {
-      MappedAngles a = map_angles(angle_table_from_glove(read_bvh(f, bvh)), mapping, base_);
-      if (a.num_frames < 1) throw InputError(f, "BVH file has no frames to replay");
+      MappedAngles a = map_angles(angle_table_from_glove(io::read_bvh(f, bvh)), mapping, base_);
+      if (a.num_frames < 1) throw core::InputError(f, "BVH file has no frames to replay");
       replays_.push_back(std::move(a));
     }
   }
@@ -76,7 +76,7 @@ int Simulator::session_source(const SessionPlan& plan) const {
       last = int(i);
     }
   if (last < 0) return -1;
-  Rng pick(mix_seeds(session_seed(plan.index), kSource));
+  Rng pick(core::mix_seeds(session_seed(plan.index), kSource));
   double u = pick.uniform(0.0, total);
   for (size_t i = 0; i < sources.size(); ++i) {
     if (!eligible(sources[i])) continue;
@@ -96,19 +96,19 @@ uint64_t Simulator::subject_seed(const std::string& subject) const {
   // FNV-1a of the name: stable across runs. Its start value is the standard offset basis
   // without its last digit; kept, since it fixes every simulated subject's seed.
   constexpr uint64_t kStart = 1469598103934665603ull;
-  return mix_seeds(mix_seed(options_.seed) ^ 0xA5A5A5A5u, fnv1a64(subject, kStart));
+  return core::mix_seeds(core::mix_seed(options_.seed) ^ 0xA5A5A5A5u, core::fnv1a64(subject, kStart));
 }
 
 SessionSimulator::SessionSimulator(const Simulator& sim, const SessionPlan& plan)
     : sim_(sim),
       subject_([&] {
         const SubjectOptions* s = sim.options().subject(plan.subject);
-        if (!s) throw InputError(sim.options().source, "subject '" + plan.subject + "' is not defined");
-        Rng placement(mix_seeds(sim.session_seed(plan.index), kPlacement));
+        if (!s) throw core::InputError(sim.options().source, "subject '" + plan.subject + "' is not defined");
+        Rng placement(core::mix_seeds(sim.session_seed(plan.index), kPlacement));
         return make_subject_session(sim.base_model(), *s, placement, sim.options().source);
       }()),
-      optics_rng_(mix_seeds(sim.session_seed(plan.index), kOptics)),
-      imu_rng_(mix_seeds(sim.session_seed(plan.index), kImu)),
+      optics_rng_(core::mix_seeds(sim.session_seed(plan.index), kOptics)),
+      imu_rng_(core::mix_seeds(sim.session_seed(plan.index), kImu)),
       hand_data_(subject_.hand.make_data()),
       glove_data_(subject_.glove.make_data()),
       dt_(1.0 / sim.options().fps) {
@@ -117,19 +117,19 @@ SessionSimulator::SessionSimulator(const Simulator& sim, const SessionPlan& plan
   const int source = sim.session_source(plan);
   if (source >= 0 && !sim.session_uses_generator(plan)) {
     motion_ = std::make_unique<ClipPlayer>(sim.source_clips()[size_t(source)], subject_.hand,
-                                           o.motion.sources[size_t(source)], o.fps, mix_seeds(seed, kReplay));
+                                           o.motion.sources[size_t(source)], o.fps, core::mix_seeds(seed, kReplay));
   } else if (!sim.replays().empty()) {
     const MappedAngles& r = sim.replays()[size_t(plan.index) % sim.replays().size()];
-    Rng start(mix_seeds(seed, kReplay));
+    Rng start(core::mix_seeds(seed, kReplay));
     motion_ = std::make_unique<ReplaySource>(r, subject_.hand.num_dofs(), o.fps,
                                              start.uniform(0.0, double(r.num_frames) / r.fps));
   } else {
     auto gen = std::make_unique<MotionGenerator>(subject_.hand, o.motion, sim.gestures(), o.fps,
-                                                 mix_seeds(seed, kMotion));
+                                                 core::mix_seeds(seed, kMotion));
     generator_ = gen.get();
     motion_ = std::move(gen);
   }
-  wrist_ = std::make_unique<WristTrajectory>(o.wrist, sim.axes(), mix_seeds(seed, kWrist));
+  wrist_ = std::make_unique<WristTrajectory>(o.wrist, sim.axes(), core::mix_seeds(seed, kWrist));
   optics_ = std::make_unique<OpticalModel>(subject_.hand, sim.axes(), o.optics, o.cameras, o.fps,
                                            subject_.marker_offsets_B);
   Rng subject_rng(sim.subject_seed(plan.subject));
@@ -162,14 +162,14 @@ SimulatedSession simulate_session(const Simulator& sim, const SessionPlan& plan,
                                   const std::string& created_by,
                                   const std::function<void(int64_t)>& progress) {
   FT_ASSERT(plan.num_frames > 0, "session ", plan.session, " has no frames");
-  const HandModel& base = sim.base_model();
+  const hand::HandModel& base = sim.base_model();
   SimulatedSession out;
-  Session& s = out.session;
+  io::Session& s = out.session;
   s.subject = plan.subject;
   s.session = plan.session;
   s.hand = base.hand_side();
   s.fps = sim.options().fps;
-  s.source = SessionSource::kSimulated;
+  s.source = io::SessionSource::kSimulated;
   s.marker_names = base.marker_names();
   s.sensor_names = base.sensor_names();
   s.joint_names = base.joint_names();
@@ -201,7 +201,7 @@ SimulatedSession simulate_session(const Simulator& sim, const SessionPlan& plan,
     frames.step(s.markers_p_W.data() + t * M * 3, s.markers_visible.data() + t * M,
                 s.imu_q_WS.data() + t * S * 4, q.data(), &X);
     for (int j = 0; j < J; ++j) s.truth_angles[size_t(t * J + j)] = float(q[size_t(j)]);
-    pose_to_array7(X, s.truth_X_WH.data() + t * 7);
+    core::pose_to_array7(X, s.truth_X_WH.data() + t * 7);
     for (int k = 0; k < S; ++k) out.heading_rad[size_t(t * S + k)] = float(frames.inertial().heading_rad(k));
     if (progress && (t + 1 - reported >= 4096 || t + 1 == T)) {
       progress(t + 1 - reported);

@@ -29,7 +29,7 @@ int SourceMotion::joint_index(const std::string& name) const {
   return -1;
 }
 
-SourceMotion source_motion_from_glove(const GloveRecording& g) {
+SourceMotion source_motion_from_glove(const io::GloveRecording& g) {
   SourceMotion s;
   s.source = g.source;
   s.fps = g.rate_hz();
@@ -77,7 +77,7 @@ SourceMotion source_motion_from_glove(const GloveRecording& g) {
   return s;
 }
 
-SourceMotion source_motion_from_angles(const HandModel& model, const std::vector<double>& time,
+SourceMotion source_motion_from_angles(const hand::HandModel& model, const std::vector<double>& time,
                                        const std::vector<float>& angles, const std::vector<uint8_t>& valid,
                                        const std::string& source, int flexion_axis) {
   SourceMotion s;
@@ -86,8 +86,8 @@ SourceMotion source_motion_from_angles(const HandModel& model, const std::vector
   const size_t J = size_t(model.num_dofs()), B = size_t(model.num_bones());
   const int64_t T = int64_t(time.size());
   FT_ASSERT(angles.size() == size_t(T) * J, "angle table size");
-  for (const BoneSpec& b : model.bones()) s.joint_names.push_back(b.name);
-  HandData d = model.make_data();
+  for (const hand::BoneSpec& b : model.bones()) s.joint_names.push_back(b.name);
+  hand::HandData d = model.make_data();
   std::vector<double> q(J);
   for (int64_t t = 0; t < T; ++t) {
     if (!valid.empty() && !valid[size_t(t)]) continue;
@@ -111,13 +111,13 @@ SourceMotion source_motion_from_angles(const HandModel& model, const std::vector
     s.fps = 1.0 / dt[dt.size() / 2];
   }
   // A model knows its chirality: the side its fingers flex to.
-  HandData rest = model.make_data();
+  hand::HandData rest = model.make_data();
   std::vector<double> zero(J, 0.0);
   model.forward_kinematics(Eigen::Isometry3d::Identity(), zero.data(), &rest);
   std::vector<Eigen::Vector3d> knuckles;
   int near = -1, far = -1;
   for (size_t b = 0; b < B; ++b) {
-    const BoneSpec& bs = model.bones()[b];
+    const hand::BoneSpec& bs = model.bones()[b];
     const int rank = finger_rank(bs.finger);
     if (rank < 0 || bs.parent < 0 || !model.bones()[size_t(bs.parent)].finger.empty()) continue;
     knuckles.push_back(rest.X_WB[b].translation());
@@ -132,11 +132,11 @@ SourceMotion source_motion_from_angles(const HandModel& model, const std::vector
   return s;
 }
 
-SourceMotion source_motion_from_session(const Session& session, const std::string& path, int flexion_axis,
-                                        HandModel* source_model) {
+SourceMotion source_motion_from_session(const io::Session& session, const std::string& path, int flexion_axis,
+                                        hand::HandModel* source_model) {
   FT_CHECK_INPUT(!session.hand_model.empty(), path,
                  "attribute hand_model is empty: the session does not say which hand model its angles are of");
-  const HandModel model = HandModel::parse(session.hand_model, path + " attribute hand_model");
+  const hand::HandModel model = hand::HandModel::parse(session.hand_model, path + " attribute hand_model");
   FT_CHECK_INPUT(model.joint_names() == session.joint_names, path,
                  "attribute joint_names differs from the DoFs of its own hand_model '", model.name(), "'");
   const bool fused = session.has_fused();
@@ -150,9 +150,9 @@ SourceMotion source_motion_from_session(const Session& session, const std::strin
   return s;
 }
 
-SourceMotion source_motion_from_angle_table(const std::string& path, const HandModel& model, double fps,
+SourceMotion source_motion_from_angle_table(const std::string& path, const hand::HandModel& model, double fps,
                                             bool degrees, int flexion_axis) {
-  const std::string text = read_text_file(path);
+  const std::string text = core::read_text_file(path);
   std::istringstream in(text);
   std::string line;
   auto split = [](const std::string& l) {
@@ -195,7 +195,7 @@ SourceMotion source_motion_from_angle_table(const std::string& path, const HandM
       if (has_time && c == 0)
         t = v;
       else
-        q[size_t(dof_of_col[c])] = float(degrees ? v * kRadPerDeg : v);
+        q[size_t(dof_of_col[c])] = float(degrees ? v * core::kRadPerDeg : v);
     }
     time.push_back(t);
     angles.insert(angles.end(), q.begin(), q.end());

@@ -12,8 +12,8 @@ Eigen::Matrix3d hand_orientation(const HandAxes& axes, double yaw_deg, double pi
   // R_WA maps the anatomical frame (x fingers, z dorsal) to the world; at zero angles the
   // fingers point along +x with the back of the hand up. Positive roll lifts the thumb.
   const Eigen::Matrix3d R_WA =
-      axis_rotation(2, yaw_deg * kRadPerDeg) * axis_rotation(1, -pitch_deg * kRadPerDeg) *
-      axis_rotation(0, axes.thumb_side * roll_deg * kRadPerDeg);
+      core::axis_rotation(2, yaw_deg * core::kRadPerDeg) * core::axis_rotation(1, -pitch_deg * core::kRadPerDeg) *
+      core::axis_rotation(0, axes.thumb_side * roll_deg * core::kRadPerDeg);
   return R_WA * axes.R_HA().transpose();
 }
 
@@ -22,7 +22,7 @@ WristTrajectory::WristTrajectory(const WristOptions& options, const HandAxes& ax
     : options_(options), axes_(axes), rng_(seed) {
   for (int i = 0; i < 12; ++i) {
     freq_[i] = rng_.uniform(0.08, 0.45);
-    phase_[i] = rng_.uniform(0.0, 2.0 * kPi);
+    phase_[i] = rng_.uniform(0.0, 2.0 * core::kPi);
   }
   new_waypoint();
   p0_ = p1_;
@@ -61,17 +61,17 @@ Eigen::Isometry3d WristTrajectory::next(double dt) {
   const double s = min_jerk(seg_t_ / seg_len_);
   Eigen::Vector3d p = p0_ + s * (p1_ - p0_);
   Eigen::Quaterniond q = q0_.slerp(s, q1_);
-  const double amp_p = 0.5 * options_.wobble_mm / kMmPerM;
-  const double amp_r = 0.5 * options_.wobble_deg * kRadPerDeg;
+  const double amp_p = 0.5 * options_.wobble_mm / core::kMmPerM;
+  const double amp_r = 0.5 * options_.wobble_deg * core::kRadPerDeg;
   Eigen::Vector3d w;
   for (int k = 0; k < 3; ++k) {
-    p[k] += amp_p * (std::sin(2 * kPi * freq_[k] * t_ + phase_[k]) +
-                     std::sin(2 * kPi * freq_[k + 3] * t_ + phase_[k + 3]));
-    w[k] = amp_r * (std::sin(2 * kPi * freq_[k + 6] * t_ + phase_[k + 6]) +
-                    std::sin(2 * kPi * freq_[k + 9] * t_ + phase_[k + 9]));
+    p[k] += amp_p * (std::sin(2 * core::kPi * freq_[k] * t_ + phase_[k]) +
+                     std::sin(2 * core::kPi * freq_[k + 3] * t_ + phase_[k + 3]));
+    w[k] = amp_r * (std::sin(2 * core::kPi * freq_[k + 6] * t_ + phase_[k + 6]) +
+                    std::sin(2 * core::kPi * freq_[k + 9] * t_ + phase_[k + 9]));
   }
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = exp_so3(w) * q.normalized().toRotationMatrix();
+  X.linear() = core::exp_so3(w) * q.normalized().toRotationMatrix();
   X.translation() = p;
   return X;
 }

@@ -151,12 +151,12 @@ namespace {
 int64_t marker_issues(const DecodeCounts& d) {
   return d.issues[size_t(PacketIssue::kNonFinite)] + d.issues[size_t(PacketIssue::kOutOfRange)];
 }
-std::string us(double v) { return detail::concat(std::round(v * 10) / 10); }
+std::string us(double v) { return core::detail::concat(std::round(v * 10) / 10); }
 }  // namespace
 
 std::string ListenSummary::line() const {
   const HandCounts t = total();
-  return detail::concat("listen: ", decode.frames, " frames in, ", t.tracked + t.held + t.no_pose,
+  return core::detail::concat("listen: ", decode.frames, " frames in, ", t.tracked + t.held + t.no_pose,
                         " tracked (", t.held, " held, ", t.no_pose, " no pose), dropped ", t.late, " late, ",
                         t.duplicate, " duplicate, ", overflow, " overflow, ", t.tracker_errors,
                         " rejected; ", decode.total_issues() - marker_issues(decode), " bad packets, ",
@@ -166,24 +166,24 @@ std::string ListenSummary::line() const {
 }
 
 std::string ListenSummary::details() const {
-  std::string s = detail::concat("received on ", listen_url, ", sent to ", send_url, ", ", decode.packets,
+  std::string s = core::detail::concat("received on ", listen_url, ", sent to ", send_url, ", ", decode.packets,
                                  " packets in ", us(duration_s), " s\n");
   for (int h = 0; h < kNumHands; ++h) {
     const HandCounts& c = hands[size_t(h)];
     if (c.frames_in == 0) continue;
-    s += detail::concat(hand_name(h), " hand: ", c.frames_in, " frames taken, ", c.tracked, " tracked, ",
+    s += core::detail::concat(hand_name(h), " hand: ", c.frames_in, " frames taken, ", c.tracked, " tracked, ",
                         c.held, " held, ", c.no_pose, " no pose, ", c.late, " late, ", c.duplicate,
                         " duplicate, ", c.lost, " lost, ", c.resets, " resets\n");
   }
   s += "packet issues: " + decode.describe() + "\n";
-  s += detail::concat("latency (packet in -> result out, ", latency_count, " frames): p50 ", us(latency_p50_us),
+  s += core::detail::concat("latency (packet in -> result out, ", latency_count, " frames): p50 ", us(latency_p50_us),
                       " us, p99 ", us(latency_p99_us), " us, max ", us(latency_max_us), " us\n");
   return s;
 }
 
 struct Listener::Impl {
   ListenOptions options;
-  std::array<std::unique_ptr<Tracker>, kNumHands> trackers;
+  std::array<std::unique_ptr<runtime::Tracker>, kNumHands> trackers;
   std::array<std::unique_ptr<ResultEncoder>, kNumHands> encoders;
   std::array<FrameSequencer, kNumHands> sequencers;
   std::unique_ptr<PacketDecoder> decoder;
@@ -204,19 +204,19 @@ Listener::Listener(const ListenOptions& options) : impl_(std::make_unique<Impl>(
   s.options = options;
   // --model takes the side its file says unless --model-right is given too (then it is the left).
   if (!options.model.empty()) {
-    auto tr = std::make_unique<Tracker>(options.model, options.tracker);
+    auto tr = std::make_unique<runtime::Tracker>(options.model, options.tracker);
     int hand = options.model_right.empty() ? parse_hand(tr->bundle().hand) : 0;
     if (hand < 0) hand = 0;
     if (!options.model_right.empty() && tr->bundle().hand != "left")
-      log_warn("listen: ", options.model, " is a ", tr->bundle().hand, " hand model, used for the left hand");
+      core::log_warn("listen: ", options.model, " is a ", tr->bundle().hand, " hand model, used for the left hand");
     s.trackers[size_t(hand)] = std::move(tr);
   }
   if (!options.model_right.empty()) {
     FT_CHECK_INPUT(!s.trackers[1], options.model_right, "given for the right hand, but ", options.model,
                    " is a right hand model too");
-    s.trackers[1] = std::make_unique<Tracker>(options.model_right, options.tracker);
+    s.trackers[1] = std::make_unique<runtime::Tracker>(options.model_right, options.tracker);
     if (s.trackers[1]->bundle().hand != "right")
-      log_warn("listen: ", options.model_right, " is a ", s.trackers[1]->bundle().hand,
+      core::log_warn("listen: ", options.model_right, " is a ", s.trackers[1]->bundle().hand,
                " hand model, used for the right hand");
   }
   std::array<std::vector<std::string>, kNumHands> names;
@@ -225,7 +225,7 @@ Listener::Listener(const ListenOptions& options) : impl_(std::make_unique<Impl>(
     if (!s.trackers[size_t(h)]) continue;
     names[size_t(h)] = s.trackers[size_t(h)]->bundle().marker_names;
     max_m = std::max(max_m, names[size_t(h)].size());
-    const Tracker& tr = *s.trackers[size_t(h)];
+    const runtime::Tracker& tr = *s.trackers[size_t(h)];
     s.encoders[size_t(h)] =
         std::make_unique<ResultEncoder>(h, tr.bundle().joint_names, tr.bone_names(), tr.bundle().marker_names);
     s.sequencers[size_t(h)] = FrameSequencer(options.sequencer);
@@ -246,7 +246,7 @@ std::string Listener::listen_url() const { return osc_udp_url(impl_->bound); }
 std::string Listener::describe() const {
   std::string s;
   for (int h = 0; h < kNumHands; ++h) {
-    const Tracker* tr = impl_->trackers[size_t(h)].get();
+    const runtime::Tracker* tr = impl_->trackers[size_t(h)].get();
     if (!tr) continue;
     const std::string& path =
         h == 1 && !impl_->options.model_right.empty() ? impl_->options.model_right : impl_->options.model;
@@ -254,8 +254,8 @@ std::string Listener::describe() const {
     for (size_t m = 0; m < tr->bundle().marker_names.size(); ++m)
       ids.push_back(std::to_string(m) + " " + tr->bundle().marker_names[m]);
     if (!s.empty()) s += "\n";
-    s += detail::concat(hand_name(h), " hand: ", path, ", ", tr->num_joints(), " angles, marker ids ",
-                        join(ids));
+    s += core::detail::concat(hand_name(h), " hand: ", path, ", ", tr->num_joints(), " angles, marker ids ",
+                        core::join(ids));
   }
   return s;
 }
@@ -299,7 +299,7 @@ ListenSummary Listener::run(const std::atomic<bool>& stop) {
     ++sum.send_errors;
     if (!logged_send_error) {
       logged_send_error = true;
-      log_warn("listen: cannot send to ", sum.send_url, ": ", std::strerror(errno),
+      core::log_warn("listen: cannot send to ", sum.send_url, ": ", std::strerror(errno),
                "; further send errors are only counted");
     }
   };
@@ -320,7 +320,7 @@ ListenSummary Listener::run(const std::atomic<bool>& stop) {
     const MarkerFrame& f = slot.frame;
     const int h = f.hand;
     HandCounts& c = sum.hands[size_t(h)];
-    Tracker& tr = *s.trackers[size_t(h)];  // the decoder passes frames of tracked hands only
+    runtime::Tracker& tr = *s.trackers[size_t(h)];  // the decoder passes frames of tracked hands only
     ++c.frames_in;
     const Verdict v = s.sequencers[size_t(h)].classify(f.seq, f.time_s, double(slot.arrival_ns) * 1e-9);
     if (v == Verdict::kDuplicate) {
@@ -334,23 +334,23 @@ ListenSummary Listener::run(const std::atomic<bool>& stop) {
     if (v == Verdict::kReset) {
       ++c.resets;
       tr.reset();
-      log_info("listen: ", hand_name(h), " hand: the sender restarted (time ", f.time_s,
+      core::log_info("listen: ", hand_name(h), " hand: the sender restarted (time ", f.time_s,
                " s), tracker reset");
     }
-    const TrackerFrame* r = nullptr;
+    const runtime::TrackerFrame* r = nullptr;
     try {
       r = &tr.update(f.time_s, f.p_W.data(), f.visible.data(), int(f.visible.size()));
-    } catch (const InputError& e) {
+    } catch (const core::InputError& e) {
       ++c.tracker_errors;
       if (!logged_tracker_error) {
         logged_tracker_error = true;
-        log_warn("listen: frame rejected by the tracker (", e.what(), "); further ones are only counted");
+        core::log_warn("listen: frame rejected by the tracker (", e.what(), "); further ones are only counted");
       }
       continue;
     }
-    if (r->status == TrackStatus::kTracked)
+    if (r->status == runtime::TrackStatus::kTracked)
       ++c.tracked;
-    else if (r->status == TrackStatus::kHeld)
+    else if (r->status == runtime::TrackStatus::kHeld)
       ++c.held;
     else
       ++c.no_pose;
@@ -387,8 +387,8 @@ ListenSummary listen_until_signalled(const ListenOptions& options) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
-  log_info(listener.describe());
-  log_info("listening on ", listener.listen_url(), ", sending to ", options.send_url,
+  core::log_info(listener.describe());
+  core::log_info("listening on ", listener.listen_url(), ", sending to ", options.send_url,
            " (Ctrl-C or SIGTERM stops)");
   ListenSummary sum = listener.run(g_stop);
   sigaction(SIGINT, &old_int, nullptr);

@@ -126,7 +126,7 @@ void PacketDecoder::issue(PacketIssue kind, const std::string& detail) {
   ++counts_.issues[size_t(kind)];
   if (logged_[size_t(kind)]) return;
   logged_[size_t(kind)] = true;
-  log_warn("listen: ", to_string(kind), " (", detail, "); further ones are only counted");
+  core::log_warn("listen: ", to_string(kind), " (", detail, "); further ones are only counted");
 }
 
 void PacketDecoder::decode(const uint8_t* data, size_t n, bool truncated, const Sink& sink) {
@@ -264,7 +264,7 @@ void PacketDecoder::decode_names(int hand, const OscArgs& args) {
     std::string missing;
     for (size_t m = 0; m < used.size(); ++m)
       if (!used[m]) missing += (missing.empty() ? "" : ", ") + names_[size_t(hand)][m];
-    log_info("listen: ", hand_name(hand), " hand marker names received (", argc - 1, " ids)",
+    core::log_info("listen: ", hand_name(hand), " hand marker names received (", argc - 1, " ids)",
              missing.empty() ? std::string() : "; never sent, so never seen: " + missing);
   }
   id_to_marker_[size_t(hand)] = std::move(map);
@@ -428,13 +428,13 @@ ResultEncoder::ResultEncoder(int hand, std::vector<std::string> joint_names, std
     paths_.push_back(p + a);
 }
 
-bool ResultEncoder::encode(const TrackerFrame& f, uint32_t seq, std::vector<uint8_t>* out, size_t* len) const {
+bool ResultEncoder::encode(const runtime::TrackerFrame& f, uint32_t seq, std::vector<uint8_t>* out, size_t* len) const {
   BundlePtr b(lo_bundle_new(LO_TT_IMMEDIATE));
   const int32_t s = int32_t(seq);
   lo_message m = lo_message_new();
   lo_message_add_int32(m, s);
   lo_message_add_double(m, f.timestamp_s);
-  lo_message_add_int32(m, f.status == TrackStatus::kTracked ? 0 : f.status == TrackStatus::kHeld ? 1 : 2);
+  lo_message_add_int32(m, f.status == runtime::TrackStatus::kTracked ? 0 : f.status == runtime::TrackStatus::kHeld ? 1 : 2);
   lo_message_add_int32(m, f.num_visible);
   lo_message_add_int32(m, f.num_predicted);
   lo_message_add_float(m, float(f.alignment_rms_m));

@@ -23,7 +23,7 @@ namespace {
 // splitmix64 (core/hash.h): the same faults for a seed on every platform (std distributions are not).
 struct Rng {
   uint64_t s;
-  double uniform() { return splitmix64_uniform(s); }
+  double uniform() { return core::splitmix64_uniform(s); }
 };
 
 struct Item {
@@ -49,7 +49,7 @@ void StreamOptions::validate() const {
 }
 
 std::string StreamSummary::line(const std::string& to_url, int hands) const {
-  return detail::concat("stream: ", frames, " frames of ", hands, hands == 1 ? " hand" : " hands", " in ",
+  return core::detail::concat("stream: ", frames, " frames of ", hands, hands == 1 ? " hand" : " hands", " in ",
                         std::round(duration_s * 100) / 100, " s to ", to_url, ": ", sent, " sent, ", dropped,
                         " dropped, ", reordered, " reordered, ", duplicated, " duplicated, ", packets,
                         " packets, ", send_errors, " send errors");
@@ -59,7 +59,7 @@ namespace {
 
 // The sessions' frames in time order (checked: one or two sessions of different hands, sizes
 // that match, finite times); hands[k] is session k's hand.
-std::vector<Item> schedule(const std::vector<Session>& sessions, const StreamOptions& options,
+std::vector<Item> schedule(const std::vector<io::Session>& sessions, const StreamOptions& options,
                            std::vector<int>* hands) {
   FT_CHECK_INPUT(!sessions.empty() && sessions.size() <= size_t(kNumHands), "stream", "give one or two sessions (",
                  sessions.size(), " given)");
@@ -69,7 +69,7 @@ std::vector<Item> schedule(const std::vector<Session>& sessions, const StreamOpt
   hand.assign(sessions.size(), 0);
   std::vector<Item> items;
   for (size_t k = 0; k < sessions.size(); ++k) {
-    const Session& s = sessions[k];
+    const io::Session& s = sessions[k];
     const std::string where = "session " + (s.session.empty() ? std::to_string(k) : s.session);
     hand[k] = parse_hand(options.hands.empty() ? s.hand : options.hands[k]);
     FT_CHECK_INPUT(hand[k] >= 0, where, "hand '", s.hand, "' is not left or right");
@@ -92,7 +92,7 @@ std::vector<Item> schedule(const std::vector<Session>& sessions, const StreamOpt
 
 }  // namespace
 
-StreamSummary stream_sessions(const std::vector<Session>& sessions, const StreamOptions& options) {
+StreamSummary stream_sessions(const std::vector<io::Session>& sessions, const StreamOptions& options) {
   options.validate();
   std::vector<int> hand;
   const std::vector<Item> items = schedule(sessions, options, &hand);
@@ -119,14 +119,14 @@ StreamSummary stream_sessions(const std::vector<Session>& sessions, const Stream
     ++sum.send_errors;
     if (!logged_error) {
       logged_error = true;
-      log_warn("stream: cannot send to ", options.to_url, ": ", std::strerror(errno));
+      core::log_warn("stream: cannot send to ", options.to_url, ": ", std::strerror(errno));
     }
   };
 
   std::vector<uint8_t> buf;
   MarkerFrame frame;
   auto send_frame = [&](const Item& it) {
-    const Session& s = sessions[size_t(it.session)];
+    const io::Session& s = sessions[size_t(it.session)];
     const size_t M = size_t(s.num_markers());
     frame.hand = hand[size_t(it.session)];
     frame.seq = options.first_seq + uint32_t(it.frame);
@@ -199,8 +199,8 @@ StreamSummary stream_sessions(const std::vector<Session>& sessions, const Stream
 
 StreamSummary stream_session_files(const std::vector<std::string>& paths, const StreamOptions& options) {
   options.validate();
-  std::vector<Session> sessions;
-  for (const std::string& p : paths) sessions.push_back(read_session(p));
+  std::vector<io::Session> sessions;
+  for (const std::string& p : paths) sessions.push_back(io::read_session(p));
   return stream_sessions(sessions, options);
 }
 

@@ -70,7 +70,7 @@ int open_udp_socket(const UdpEndpoint* bind_to, const UdpEndpoint& family_of, co
   if (bind_to && bind(fd, reinterpret_cast<const sockaddr*>(&bind_to->addr), bind_to->len) != 0) {
     const int err = errno;
     close(fd);
-    throw InputError(where, "cannot listen on " + osc_udp_url(*bind_to) + ": " + std::strerror(err));
+    throw core::InputError(where, "cannot listen on " + osc_udp_url(*bind_to) + ": " + std::strerror(err));
   }
   return fd;
 }

@@ -7,14 +7,14 @@
 
 namespace fingertrack::view {
 
-ViewPage dataset_sample_page(const Manifest& manifest, double sample_s) {
+ViewPage dataset_sample_page(const io::Manifest& manifest, double sample_s) {
   ViewPage page;
   page.title = "dataset " + manifest.name + ": a sample of each split";
   page.created_by = "fingertrack dataset card";
   for (const char* split : {"train", "val", "test"}) {
-    const std::vector<const ManifestEntry*> entries = manifest.split(split);
+    const std::vector<const io::ManifestEntry*> entries = manifest.split(split);
     if (entries.empty()) continue;
-    const Session s = read_entry_session(*entries.front());
+    const io::Session s = io::read_entry_session(*entries.front());
     ClipOptions o;
     if (s.num_frames > 0 && s.time.back() - s.time.front() > sample_s) {
       const double mid = 0.5 * (s.time.front() + s.time.back());
@@ -36,14 +36,14 @@ ViewPage dataset_sample_page(const Manifest& manifest, double sample_s) {
 bool write_dataset_view(const std::string& dir, std::string* note, const PageOptions& options) {
   try {
     check_page_assets(options);
-    const ViewPage page = dataset_sample_page(read_manifest(dir));
+    const ViewPage page = dataset_sample_page(io::read_manifest(dir));
     if (page.clips.empty()) {
       *note = "no view: no split has a session";
       return false;
     }
     write_page((std::filesystem::path(dir) / "view.html").string(), page, options);
     return true;
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     *note = std::string("no view.html: ") + e.what();
     return false;
   }

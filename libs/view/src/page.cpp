@@ -20,11 +20,11 @@ struct Assets {
   std::string three, controls, viewer_js, viewer_css, license;
 };
 
-std::string viewer_dir(const PageOptions& o) { return o.viewer_dir.empty() ? data_file("viewer") : o.viewer_dir; }
+std::string viewer_dir(const PageOptions& o) { return o.viewer_dir.empty() ? core::data_file("viewer") : o.viewer_dir; }
 
 std::string read_asset(const std::string& path, const std::string& hint) {
   FT_CHECK_INPUT(fs::is_regular_file(path), path, "not found", hint);
-  std::string text = read_text_file(path);
+  std::string text = core::read_text_file(path);
   std::string lower = text;
   std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
   // Inlined into <script> / <style>: a closing tag inside would end the element early.
@@ -383,7 +383,7 @@ std::string page_html(const ViewPage& page, const PageOptions& options, int64_t*
 PageSummary write_page(const std::string& path, const ViewPage& page, const PageOptions& options) {
   PageSummary s;
   const std::string html = page_html(page, options, &s.data_bytes);
-  write_text_file_atomic(path, html);
+  core::write_text_file_atomic(path, html);
   s.bytes = int64_t(html.size());
   for (const ViewClip& c : page.clips) {
     s.frames += c.num_frames();

@@ -30,7 +30,7 @@ bool finite_pose(const float* X) {
 // One angle source as the frame loop reads it.
 struct Source {
   std::string name, kind;
-  std::shared_ptr<const HandModel> model;   // null: wrist frame only
+  std::shared_ptr<const hand::HandModel> model;   // null: wrist frame only
   std::vector<int> dof_from_file;           // per model dof: column of `angles`, -1 = absent (0)
   const float* angles = nullptr;            // [T, J] in the session's joint order
   int J = 0;
@@ -42,21 +42,21 @@ struct Source {
   std::vector<double> q_WS_frame;           // one frame of q_WS (glove scratch)
   std::vector<int> clip_bone;               // per clip bone: model bone index, -1 = absent
   // Per frame (scratch).
-  std::optional<HandData> data;
+  std::optional<hand::HandData> data;
   std::vector<double> q;                    // model dof order
   std::vector<uint8_t> q_known;             // model dof: angle given by the file
   bool ok = false;
 };
 
-std::shared_ptr<const HandModel> parse_model(const Session& s, const std::string& where,
+std::shared_ptr<const hand::HandModel> parse_model(const io::Session& s, const std::string& where,
                                              std::vector<std::string>* notes) {
   if (s.hand_model.empty()) {
     notes->push_back(where + " stores no hand model: no skeleton, wrist frames only");
     return nullptr;
   }
   try {
-    return std::make_shared<const HandModel>(HandModel::parse(s.hand_model, where + " hand_model attribute"));
-  } catch (const InputError& e) {
+    return std::make_shared<const hand::HandModel>(hand::HandModel::parse(s.hand_model, where + " hand_model attribute"));
+  } catch (const core::InputError& e) {
     notes->push_back(std::string("no skeleton: ") + e.what());
     return nullptr;
   }
@@ -64,7 +64,7 @@ std::shared_ptr<const HandModel> parse_model(const Session& s, const std::string
 
 void map_dofs(Source* src, const std::vector<std::string>& joint_names, std::vector<std::string>* notes) {
   if (!src->model) return;
-  const HandModel& m = *src->model;
+  const hand::HandModel& m = *src->model;
   src->dof_from_file.assign(size_t(m.num_dofs()), -1);
   src->q_known.assign(size_t(m.num_dofs()), 0);
   int missing = 0;
@@ -82,7 +82,7 @@ bool eval_source(Source* s, int64_t t, Eigen::Isometry3d* X) {
   s->ok = false;
   if (!s->X_WH || !finite_pose(s->X_WH + 7 * t)) return false;
   if (s->valid && !s->valid[t]) return false;
-  *X = pose_from_array7(s->X_WH + 7 * t);
+  *X = core::pose_from_array7(s->X_WH + 7 * t);
   if (!s->model) return s->ok = true;
   if (s->glove) {
     s->q_WS_frame.resize(size_t(4 * s->S));
@@ -115,8 +115,8 @@ struct Pair {
 
 // What the steps of clip_from_session share: the (sliced) inputs, the decimation, the clip.
 struct ClipBuild {
-  const Session& base;
-  const Session* pred;  // null: no prediction file
+  const io::Session& base;
+  const io::Session* pred;  // null: no prediction file
   const std::string& where;
   ViewClip& c;
   int64_t T, Tk;
@@ -138,8 +138,8 @@ struct ClipBuild {
 // The prediction must be a track output of this recording: same frames, same times, and
 // some of its markers; fills b->pm.
 void match_prediction(ClipBuild* b) {
-  const Session& base = b->base;
-  const Session* pred = b->pred;
+  const io::Session& base = b->base;
+  const io::Session* pred = b->pred;
   const std::string& where = b->where;
   const int64_t T = b->T;
   FT_CHECK_INPUT(pred->num_frames == T, where, "the prediction has ", pred->num_frames, " frames, the session ", T,
@@ -158,8 +158,8 @@ void match_prediction(ClipBuild* b) {
 
 // The kept frames' marker positions and flags (seen / hidden truth / filled).
 void copy_markers(ClipBuild* b) {
-  const Session& base = b->base;
-  const Session* pred = b->pred;
+  const io::Session& base = b->base;
+  const io::Session* pred = b->pred;
   ViewClip& c = b->c;
   const int M = b->M, st = b->st;
   c.p_W.assign(size_t(b->Tk) * M * 3, kNaNf);
@@ -199,22 +199,22 @@ void copy_markers(ClipBuild* b) {
 
 // The skeleton sources (truth, fused, glove-only, predictions) and the clip's bones.
 void add_sources(ClipBuild* b, const ClipOptions& opt) {
-  const Session& base = b->base;
-  const Session* pred = b->pred;
+  const io::Session& base = b->base;
+  const io::Session* pred = b->pred;
   const std::string& where = b->where;
   ViewClip& c = b->c;
   const auto base_model = parse_model(base, where, &c.notes);
-  std::shared_ptr<const HandModel> pred_model;
+  std::shared_ptr<const hand::HandModel> pred_model;
   if (pred && pred->has_pred()) pred_model = pred->pred_angles.empty() ? nullptr : parse_model(*pred, where + " (prediction)", &c.notes);
-  const HandModel* topo = base_model ? base_model.get() : pred_model.get();
+  const hand::HandModel* topo = base_model ? base_model.get() : pred_model.get();
   if (topo)
-    for (const BoneSpec& bs : topo->bones()) {
+    for (const hand::BoneSpec& bs : topo->bones()) {
       c.bone_names.push_back(bs.name);
       c.bone_parent.push_back(bs.parent);
     }
   std::vector<std::unique_ptr<Source>>& srcs = b->srcs;
-  auto add = [&](const std::string& name, const std::string& kind, std::shared_ptr<const HandModel> model,
-                 const Session& s, const std::vector<float>& angles, const std::vector<float>& X, const uint8_t* valid) {
+  auto add = [&](const std::string& name, const std::string& kind, std::shared_ptr<const hand::HandModel> model,
+                 const io::Session& s, const std::vector<float>& angles, const std::vector<float>& X, const uint8_t* valid) {
     auto src = std::make_unique<Source>();
     src->name = name;
     src->kind = kind;
@@ -239,7 +239,7 @@ void add_sources(ClipBuild* b, const ClipOptions& opt) {
       Source* g = add("glove-only", "glove", base_model, base, base.truth_angles.empty() ? base.fused_angles : base.truth_angles,
                       X, base.has_fused() ? base.fused_valid.data() : nullptr);
       std::vector<Eigen::Quaterniond> R_BS;
-      for (const SensorSpec& sp : base_model->sensors()) R_BS.push_back(sp.R_BS);
+      for (const hand::SensorSpec& sp : base_model->sensors()) R_BS.push_back(sp.R_BS);
       g->glove.emplace(*base_model, R_BS);
       g->q_WS = base.imu_q_WS.data();
       g->S = base.num_sensors();
@@ -320,8 +320,8 @@ void pool_joint_errors(ClipBuild* b, int64_t t) {
     if (!s.ok || !r.ok) continue;
     if (!p.dofs.empty()) {
       double sq = 0;
-      for (const auto& [d, rd] : p.dofs) sq += std::pow(wrap_angle(s.q[size_t(d)] - r.q[size_t(rd)]), 2);
-      pool(&b->c.series[p.angle_series].values, t, b->st, std::sqrt(sq / double(p.dofs.size())) * kDegPerRad);
+      for (const auto& [d, rd] : p.dofs) sq += std::pow(core::wrap_angle(s.q[size_t(d)] - r.q[size_t(rd)]), 2);
+      pool(&b->c.series[p.angle_series].values, t, b->st, std::sqrt(sq / double(p.dofs.size())) * core::kDegPerRad);
     }
     double sum = 0;
     int n = 0;
@@ -331,14 +331,14 @@ void pool_joint_errors(ClipBuild* b, int64_t t) {
       sum += (s.data->X_WB[size_t(sb)].translation() - r.data->X_WB[size_t(rb)].translation()).norm();
       ++n;
     }
-    if (n > 0) pool(&b->c.series[p.position_series].values, t, b->st, sum / n * kCmPerM);
+    if (n > 0) pool(&b->c.series[p.position_series].values, t, b->st, sum / n * core::kCmPerM);
   }
 }
 
 // Frame t's error of the prediction's filled markers against the recorded ones it hid.
 void pool_marker_error(ClipBuild* b, int64_t t) {
-  const Session& base = b->base;
-  const Session* pred = b->pred;
+  const io::Session& base = b->base;
+  const io::Session* pred = b->pred;
   double sq = 0;
   int n = 0;
   for (int m = 0; m < b->M; ++m) {
@@ -352,7 +352,7 @@ void pool_marker_error(ClipBuild* b, int64_t t) {
     sq += e;
     ++n;
   }
-  if (n > 0) pool(&b->c.series[size_t(b->ms)].values, t, b->st, std::sqrt(sq / n) * kCmPerM);
+  if (n > 0) pool(&b->c.series[size_t(b->ms)].values, t, b->st, std::sqrt(sq / n) * core::kCmPerM);
 }
 
 // One pass over the full-rate frames: kinematics, errors, the kept frames' joints.
@@ -366,7 +366,7 @@ void frame_pass(ClipBuild* b) {
     for (size_t i = 0; i < b->srcs.size(); ++i) {
       Source& s = *b->srcs[i];
       if (!eval_source(&s, t, &X[i]) || !keep) continue;
-      pose_to_array7(X[i], &c.sources[i].X_WH[size_t(k) * 7]);
+      core::pose_to_array7(X[i], &c.sources[i].X_WH[size_t(k) * 7]);
       if (!s.model || c.sources[i].joints_p_W.empty()) continue;
       for (int bi = 0; bi < B; ++bi) {
         const int mb = s.clip_bone[size_t(bi)];
@@ -378,7 +378,7 @@ void frame_pass(ClipBuild* b) {
     pool_joint_errors(b, t);
     if (b->ms >= 0 && b->pred) pool_marker_error(b, t);
     if (b->rs >= 0 && b->base.fused_valid[size_t(t)])
-      pool(&c.series[size_t(b->rs)].values, t, st, double(b->base.fused_residual[size_t(t) * 2]) * kCmPerM);
+      pool(&c.series[size_t(b->rs)].values, t, st, double(b->base.fused_residual[size_t(t) * 2]) * core::kCmPerM);
   }
 }
 
@@ -410,14 +410,14 @@ void ClipOptions::validate() const {
   FT_CHECK_INPUT(up_axis == "y" || up_axis == "z", w, "up_axis = '", up_axis, "': must be y or z");
 }
 
-ViewClip clip_from_session(const Session& base_in, const Session* pred_in, const std::string& where,
+ViewClip clip_from_session(const io::Session& base_in, const io::Session* pred_in, const std::string& where,
                            const ClipOptions& opt) {
   opt.validate();
   const bool ranged = !std::isnan(opt.start_s) || !std::isnan(opt.end_s);
-  const Session base = ranged ? slice_session_time(base_in, opt.start_s, opt.end_s) : base_in;
-  std::optional<Session> pred_slice;
-  if (pred_in && ranged) pred_slice = slice_session_time(*pred_in, opt.start_s, opt.end_s);
-  const Session* pred = pred_in ? (ranged ? &*pred_slice : pred_in) : nullptr;
+  const io::Session base = ranged ? io::slice_session_time(base_in, opt.start_s, opt.end_s) : base_in;
+  std::optional<io::Session> pred_slice;
+  if (pred_in && ranged) pred_slice = io::slice_session_time(*pred_in, opt.start_s, opt.end_s);
+  const io::Session* pred = pred_in ? (ranged ? &*pred_slice : pred_in) : nullptr;
   const int64_t T = base.num_frames;
   FT_CHECK_INPUT(T > 0, where, ranged ? "the time range holds no frame" : "has no frames");
 

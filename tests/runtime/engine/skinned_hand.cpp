@@ -71,11 +71,11 @@ int main(int argc, char** argv) {
     CHECK(ft_tracker_get_skeleton(tr, parents.data(), offsets.data(), rest.data(), B) == FT_OK, "skeleton");
 
     // The bone chain is the model's hand model.
-    const ModelBundle bundle = load_model_file(argv[1]);
-    const HandModel hand = HandModel::parse(bundle.hand_model, "model file hand_model.toml");
+    const runtime::ModelBundle bundle = runtime::load_model_file(argv[1]);
+    const hand::HandModel hand = hand::HandModel::parse(bundle.hand_model, "model file hand_model.toml");
     CHECK(hand.num_bones() == B, "%d bones, the hand model has %d", B, hand.num_bones());
     for (int b = 0; b < B && b < hand.num_bones(); ++b) {
-      const BoneSpec& bs = hand.bones()[size_t(b)];
+      const hand::BoneSpec& bs = hand.bones()[size_t(b)];
       CHECK(bs.name == ft_tracker_bone_name(tr, b), "bone %d name", b);
       CHECK(bs.parent == parents[size_t(b)], "bone %d parent", b);
       CHECK((bs.offset_P.cast<float>() - Eigen::Vector3f(&offsets[3 * b])).norm() < 1e-7f, "bone %d offset", b);
@@ -83,8 +83,8 @@ int main(int argc, char** argv) {
     }
     CHECK((ft_tracker_hand_side(tr) == FT_HAND_LEFT) == (hand.hand_side() == "left"), "hand side");
 
-    const MarkerRecording rec = read_marker_csv(argv[2]);
-    const Session pred = read_session(argv[3]);
+    const io::MarkerRecording rec = io::read_marker_csv(argv[2]);
+    const io::Session pred = io::read_session(argv[3]);
     CHECK(rec.num_frames() == pred.num_frames && rec.num_frames() > 0, "frames %lld vs %lld",
           (long long)rec.num_frames(), (long long)pred.num_frames);
     CHECK(pred.joint_names == bundle.joint_names, "joint order");
@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
 
     std::vector<float> p(3 * M), angles(J), R(4 * B);
     std::vector<uint8_t> vis(M);
-    HandData fk = hand.make_data();
+    hand::HandData fk = hand.make_data();
     std::vector<double> q_model(hand.num_dofs(), 0.0);
     int compared = 0, hidden_frames = 0;
     double worst_angle = 0, worst_bone_m = 0, worst_engine = 0;

@@ -24,17 +24,17 @@ int main(int argc, char** argv) {
     const std::string hand_path =
         argc > 3 ? argv[3] : std::string(FT_SOURCE_DIR) + "/configs/hand/pavllo2018.toml";
     std::filesystem::create_directories(out);
-    const ModelBundle b = load_reference_model(ref, read_text_file(hand_path), hand_path);
-    save_model_file(out + "/reference.pt", b);
+    const runtime::ModelBundle b = runtime::load_reference_model(ref, core::read_text_file(hand_path), hand_path);
+    runtime::save_model_file(out + "/reference.pt", b);
     // The same marker network as a marker-only model (no joint net, no angles).
-    ModelBundle markers_only = b;
-    markers_only.joint_net = Mlp();
-    markers_only.joint_norm = Normalization();
+    runtime::ModelBundle markers_only = b;
+    markers_only.joint_net = runtime::Mlp();
+    markers_only.joint_norm = runtime::Normalization();
     markers_only.joint_names.clear();
-    save_model_file(out + "/markers_only.pt", markers_only);
+    runtime::save_model_file(out + "/markers_only.pt", markers_only);
     // The reference joint net behind a random recurrent marker net of the default size (one
     // GRU layer of 128): the stateful path through the C API.
-    save_model_file(out + "/gru.pt", testing::with_random_gru(b, {128}, 12));
+    runtime::save_model_file(out + "/gru.pt", testing::with_random_gru(b, {128}, 12));
 
     // 2 s at 60 fps: the template moving and turning, the index tip flexing; the index tip
     // hidden for 0.5 s and nearly everything hidden for a few frames (held pose).
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
       }
       csv << "\n";
     }
-    write_text_file_atomic(out + "/session.csv", csv.str());
+    core::write_text_file_atomic(out + "/session.csv", csv.str());
     std::printf("wrote %s/reference.pt, markers_only.pt, gru.pt and session.csv (%d frames)\n", out.c_str(), T);
     return 0;
   } catch (const std::exception& e) {

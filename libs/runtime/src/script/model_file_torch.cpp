@@ -15,7 +15,7 @@
 #include "../zip_reader.h"
 #include "script_util.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace detail {
 
 torch::Tensor torch_tensor(const Eigen::MatrixXf& m) {
@@ -73,12 +73,12 @@ std::string first_line(const std::exception& e) {
 // torch::jit::load with the extra text files; InputError naming the file when it is no
 // TorchScript archive.
 torch::jit::Module load_module(const std::string& path, torch::jit::ExtraFilesMap* extra) {
-  FT_CHECK_INPUT(path_exists(path), path, "model file does not exist");
+  FT_CHECK_INPUT(core::path_exists(path), path, "model file does not exist");
   torch::jit::Module m;
   try {
     m = torch::jit::load(path, torch::kCPU, *extra);
   } catch (const std::exception& e) {
-    throw InputError(path, "not a TorchScript model file (expected a fingertrack export): " +
+    throw core::InputError(path, "not a TorchScript model file (expected a fingertrack export): " +
                                first_line(e));
   }
   m.eval();
@@ -92,9 +92,9 @@ auto as_input_errors(const std::string& path, F&& f) {
   try {
     return f();
   } catch (const json::exception& e) {
-    throw InputError(path, std::string("metadata.json has a field of the wrong type: ") + e.what());
+    throw core::InputError(path, std::string("metadata.json has a field of the wrong type: ") + e.what());
   } catch (const c10::Error& e) {
-    throw InputError(path, "unexpected module content: " + first_line(e));
+    throw core::InputError(path, "unexpected module content: " + first_line(e));
   }
 }
 
@@ -139,11 +139,11 @@ void save_model_file(const std::string& path, const ModelBundle& b) {
   torch::jit::ExtraFilesMap extra{{"metadata.json", parts.metadata.dump(2)},
                                   {kWeightsEntry, parts.weights_bin}};
   for (const auto& [name, text] : parts.extra) extra[name] = text;
-  AtomicOutput out(path);
+  core::AtomicOutput out(path);
   try {
     m.save(out.temp_path(), extra);
   } catch (const std::exception& e) {
-    throw InputError(path, std::string("cannot write the model: ") + e.what());
+    throw core::InputError(path, std::string("cannot write the model: ") + e.what());
   }
   out.commit();
 }
@@ -166,14 +166,14 @@ ModelBundle load_model_file_torch(const std::string& path) {
 }
 
 bool model_file_has_plain_weights(const std::string& path) {
-  FT_CHECK_INPUT(path_exists(path), path, "model file does not exist");
-  const std::string bytes = read_text_file(path);
+  FT_CHECK_INPUT(core::path_exists(path), path, "model file does not exist");
+  const std::string bytes = core::read_text_file(path);
   try {
     const ZipReader zip(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), path);
     return zip.find_torch_extra(kWeightsEntry) != nullptr;
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     const std::string what = e.what();
-    throw InputError(path, "not a TorchScript model file (expected a fingertrack export): " +
+    throw core::InputError(path, "not a TorchScript model file (expected a fingertrack export): " +
                                what.substr(std::min(what.size(), path.size() + 2)));
   }
 }
@@ -198,4 +198,4 @@ ModelBundle check_model_file(const std::string& path) {
   return b;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

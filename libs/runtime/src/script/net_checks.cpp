@@ -10,7 +10,7 @@
 #include "../net_kind.h"
 #include "script_util.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 namespace {
 
 void check_stateless_script(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
@@ -25,7 +25,7 @@ void check_stateless_script(torch::jit::Module& m, const ModelBundle& b, const s
     y = m.get_method("predict_markers")({torch_tensor(Eigen::MatrixXf(x.transpose()))}).toTensor();
   } catch (const std::exception& e) {
     std::string what = e.what();
-    throw InputError(where, "method predict_markers fails: " + what.substr(0, what.find('\n')));
+    throw core::InputError(where, "method predict_markers fails: " + what.substr(0, what.find('\n')));
   }
   expect_close(y, expect, "predict_markers", where);
 }
@@ -45,7 +45,7 @@ void check_step_script(torch::jit::Module& m, const ModelBundle& b, const std::s
     marker_net_step(b, x.col(t).data(), s.data(), y.col(t).data(), s.data(), scratch.data());
   auto fail = [&](const std::string& method, const std::exception& e) {
     std::string what = e.what();
-    return InputError(where, "method " + method + " fails: " + what.substr(0, what.find('\n')));
+    return core::InputError(where, "method " + method + " fails: " + what.substr(0, what.find('\n')));
   };
   auto frame = [&](int t) { return torch_tensor(Eigen::MatrixXf(x.col(t).transpose())); };
   torch::Tensor st;
@@ -71,7 +71,7 @@ void check_step_script(torch::jit::Module& m, const ModelBundle& b, const std::s
     FT_CHECK_INPUT(seq.dim() == 3 && seq.size(1) == T, where,
                    "predict_sequence does not return [B, T, 3M]");
     expect_close(seq.select(1, T - 1), y.col(T - 1), "predict_sequence", where);
-  } catch (const InputError&) {
+  } catch (const core::InputError&) {
     throw;
   } catch (const std::exception& e) {
     throw fail("step / predict_sequence", e);
@@ -104,9 +104,9 @@ void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std:
     y = m.get_method("predict_joints")({torch_tensor(Eigen::MatrixXf(x.transpose()))}).toTensor();
   } catch (const std::exception& e) {
     std::string what = e.what();
-    throw InputError(where, "method predict_joints fails: " + what.substr(0, what.find('\n')));
+    throw core::InputError(where, "method predict_joints fails: " + what.substr(0, what.find('\n')));
   }
   expect_close(y, mlp_forward(b.joint_net, b.joint_norm, x), "predict_joints", where);
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

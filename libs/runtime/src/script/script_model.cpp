@@ -5,7 +5,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 struct ScriptModel::Impl {
   std::string path;
@@ -14,12 +14,12 @@ struct ScriptModel::Impl {
 
 ScriptModel::ScriptModel(const std::string& path) : impl_(std::make_unique<Impl>()) {
   impl_->path = path;
-  FT_CHECK_INPUT(path_exists(path), path, "model file does not exist");
+  FT_CHECK_INPUT(core::path_exists(path), path, "model file does not exist");
   try {
     impl_->module = torch::jit::load(path, torch::kCPU);
   } catch (const std::exception& e) {
     std::string what = e.what();
-    throw InputError(path, "not a TorchScript file: " + what.substr(0, what.find('\n')));
+    throw core::InputError(path, "not a TorchScript file: " + what.substr(0, what.find('\n')));
   }
   impl_->module.eval();
 }
@@ -39,7 +39,7 @@ RowMatrixXf ScriptModel::run(const std::string& method, const RowMatrixXf& x) co
     y = (*m)({in}).toTensor().contiguous();
   } catch (const std::exception& e) {
     std::string what = e.what();
-    throw InputError(impl_->path, "method " + method + " failed on a [" +
+    throw core::InputError(impl_->path, "method " + method + " failed on a [" +
                                       std::to_string(x.rows()) + ", " + std::to_string(x.cols()) +
                                       "] input: " + what.substr(0, what.find('\n')));
   }
@@ -67,4 +67,4 @@ RowMatrixXf ScriptModel::predict_joints(const RowMatrixXf& x) const {
 }
 RowMatrixXf ScriptModel::forward(const RowMatrixXf& x) const { return run("forward", x); }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

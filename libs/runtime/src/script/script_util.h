@@ -7,7 +7,7 @@
 
 #include "../model_file_util.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 
 torch::Tensor torch_tensor(const Eigen::MatrixXf& m);  // row-major [rows, cols] copy
 torch::Tensor torch_tensor(const NamedTensor& t);
@@ -22,4 +22,4 @@ void expect_close(const torch::Tensor& y, const Eigen::VectorXf& expect, const s
 // InputError(where, ...) when they disagree (code that does not match its metadata).
 void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std::string& where);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -4,7 +4,7 @@
 #include <Eigen/Core>
 #include <string>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 enum class AlignStatus {
   kOk,
@@ -51,4 +51,4 @@ Alignment align_points(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& dst,
                        const Eigen::VectorXd* weights = nullptr,
                        const AlignOptions& options = {}, const std::string& where = "alignment");
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -6,7 +6,7 @@
 // folders, made by CMake), so a build and an install behave alike.
 #include <string>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 // The folder of data files: $FINGERTRACK_DATA_DIR when set (and non-empty), else
 // <folder of the executable>/../share/fingertrack. Not checked for existence.
@@ -16,4 +16,4 @@ std::string data_file(const std::string& relative);
 // The running executable (/proc/self/exe), or "" when it cannot be read.
 std::string executable_path();
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 class Error : public std::runtime_error {
  public:
@@ -47,19 +47,19 @@ std::string concat(const Args&... args) {
 }
 }  // namespace detail
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core
 
 // Internal invariant; failing it is a bug in fingertrack, not in the user's data.
 #define FT_ASSERT(cond, ...)                                                        \
   do {                                                                              \
     if (!(cond))                                                                    \
-      ::fingertrack::detail::throw_internal(#cond, __FILE__, __LINE__,              \
-                                            ::fingertrack::detail::concat(__VA_ARGS__)); \
+      ::fingertrack::core::detail::throw_internal(#cond, __FILE__, __LINE__,              \
+                                            ::fingertrack::core::detail::concat(__VA_ARGS__)); \
   } while (0)
 
 // User-input check: throws InputError(where, message) when cond is false.
 #define FT_CHECK_INPUT(cond, where, ...)                                            \
   do {                                                                              \
     if (!(cond))                                                                    \
-      throw ::fingertrack::InputError((where), ::fingertrack::detail::concat(__VA_ARGS__)); \
+      throw ::fingertrack::core::InputError((where), ::fingertrack::core::detail::concat(__VA_ARGS__)); \
   } while (0)

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 class AtomicOutput {
  public:
@@ -40,4 +40,4 @@ void check_output_file(const std::string& path, bool force);
 // Whether two paths name the same file (symlinks and ./.. resolved; the file need not exist).
 bool same_path(const std::string& a, const std::string& b);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

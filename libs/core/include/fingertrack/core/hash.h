@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 // splitmix64 (Steele, Lea & Flood 2014): a 64-bit state advanced by a constant, each
 // output the state through a bijective mixer.
@@ -47,4 +47,4 @@ inline uint64_t fnv1a64(std::string_view s, uint64_t h = kFnv1aOffset) {
   return fnv1a64_bytes(s.data(), s.size(), h);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 struct Rgb {
   uint8_t r = 0, g = 0, b = 0;
@@ -46,4 +46,4 @@ void write_png(const std::string& path, const Image& image);
 uint32_t crc32(const uint8_t* data, size_t n, uint32_t crc = 0);
 uint32_t adler32(const uint8_t* data, size_t n);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

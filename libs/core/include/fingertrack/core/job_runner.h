@@ -14,7 +14,7 @@
 
 #include "fingertrack/core/progress.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 struct JobOptions {
   int threads = 0;               // at most this many at a time; 0 = one per hardware thread
@@ -61,4 +61,4 @@ int resolve_job_threads(int threads, int64_t n);
 void run_jobs(int64_t n, const JobOptions& options,
               const std::function<void(int64_t, JobContext&)>& job, JobStats* stats = nullptr);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

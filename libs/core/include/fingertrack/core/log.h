@@ -4,7 +4,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 enum class LogLevel { kDebug = 0, kInfo = 1, kWarn = 2, kError = 3, kQuiet = 4 };
 
@@ -25,4 +25,4 @@ void log_debug(const Args&... args) {
   if (log_level() <= LogLevel::kDebug) log_message(LogLevel::kDebug, detail::concat(args...));
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

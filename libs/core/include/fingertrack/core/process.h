@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 // Runs argv[0] (a path) with its arguments and waits. Returns its exit code, or -1 when it
 // could not be started or did not exit normally. `output` (may be null) receives what it
@@ -22,4 +22,4 @@ struct PlotRun {
 PlotRun run_plot_script(const std::string& python, const std::string& script,
                         const std::vector<std::string>& args, const std::string& figures_dir = "");
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -8,7 +8,7 @@
 #include <functional>
 #include <string>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 class Progress {
  public:
@@ -49,4 +49,4 @@ class Progress {
   double start_ = 0.0, last_print_ = 0.0;  // now() seconds
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <string>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 // Order of the three rotation axes. EulerOrder::ZXY means R = Rz(a0) * Rx(a1) * Ry(a2),
 // which is what the BVH channel list "Zrotation Xrotation Yrotation" means.
@@ -90,4 +90,4 @@ void pose_to_array7(const Eigen::Isometry3d& X, S* a) {
   quat_to_wxyz(q, a + 3);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

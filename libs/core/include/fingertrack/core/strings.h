@@ -3,7 +3,7 @@
 #include <string>
 #include <string_view>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 // "a, b, c": the items (std::string, std::string_view or const char*) with sep between them.
 template <class Range>
@@ -25,4 +25,4 @@ inline std::string to_lower(std::string s) {
   return s;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -51,7 +51,7 @@ struct DatasetCard {
 };
 
 // Reads every session of the manifest (markers, truth, fused).
-DatasetCard compute_card(const Manifest& manifest);
+DatasetCard compute_card(const io::Manifest& manifest);
 
 struct CardOptions {
   bool figures = true;

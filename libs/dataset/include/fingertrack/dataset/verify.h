@@ -26,7 +26,7 @@ VerifyReport verify_dataset(const std::string& path);
 // Leakage of a manifest: a subject in train and test (unless allowed) and, from the build
 // states beside it, overlapping time ranges of one source file in two sessions. One line per
 // problem.
-std::vector<std::string> leakage_problems(const Manifest& manifest);
+std::vector<std::string> leakage_problems(const io::Manifest& manifest);
 
 // A part of every take for `--by time`: fractions of its duration, [begin, end).
 struct TimeRange {

@@ -78,7 +78,7 @@ class AffineCombination final : public MarkerFiller {
   static Eigen::VectorXd affine_weights(const Eigen::Matrix3Xd& sources, const Eigen::Vector3d& target);
 
  private:
-  AffineFiller filler_;
+  runtime::AffineFiller filler_;
   std::vector<uint8_t> vis_;  // M, visible with finite coordinates
 };
 

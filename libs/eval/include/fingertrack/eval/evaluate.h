@@ -18,14 +18,14 @@ namespace fingertrack::eval {
 // Reads a model path that is not a reference folder. eval does not train, so it reads model
 // files only (load_model_file) unless its caller gives more: the CLI gives learn's
 // load_model_path, which also reads a training run folder.
-using ModelLoader = std::function<ModelBundle(const std::string& path)>;
+using ModelLoader = std::function<runtime::ModelBundle(const std::string& path)>;
 
 // --model, --compare and a report's model: a folder with the reference's .bin files (read
 // with the dataset's hand model, load_reference_bundle), else load(path) (empty: model files
-// only). kind (may be null): "reference pretrained .bin models", "training run" (a folder) or
+// only). source (may be null): "reference pretrained .bin models", "training run" (a folder) or
 // "model file". Throws InputError for a path that is not there.
-ModelBundle load_any_model(const std::string& path, const ModelLoader& load, const std::string& hand_model_text,
-                           std::string* kind, std::vector<std::string>* notes);
+runtime::ModelBundle load_any_model(const std::string& path, const ModelLoader& load, const std::string& hand_model_text,
+                           std::string* source, std::vector<std::string>* notes);
 
 struct EvaluateOptions {
   std::string model;       // run directory, model .pt, or a folder with the reference .bin files
@@ -60,7 +60,7 @@ struct EvaluateOptions {
   std::string python = "/usr/bin/python3";
   // The runtime configuration being evaluated: the model row runs with it, the ablation rows
   // (no temporal offsets, no post-processing) and the reference row start from it.
-  TrackerOptions tracker;
+  runtime::TrackerOptions tracker;
   PcaOptions pca;               // alignment_markers are taken from the model
   occlusion::ScenarioOptions scenario;  // seed is overwritten by `seed`
   RunOptions run;
@@ -110,7 +110,7 @@ struct EvaluationSummary {
 
 // The reference's pretrained models with the dataset's hand model for post-processing when
 // it fits (markers and joints in the reference order), else without one (a note says why).
-ModelBundle load_reference_bundle(const std::string& dir, const std::string& hand_model_text,
+runtime::ModelBundle load_reference_bundle(const std::string& dir, const std::string& hand_model_text,
                                   std::vector<std::string>* notes);
 
 // Runs the evaluation and writes the report. Throws InputError for bad input (model and
@@ -120,6 +120,6 @@ EvaluationSummary run_evaluation(const EvaluateOptions& options);
 
 // "temporal offsets on (re-entry decay 0.25 m/s, cap 0.1 m, held while hidden), finger
 // post-processing on": what the model row ran with, for the report.
-std::string describe(const TrackerOptions& o);
+std::string describe(const runtime::TrackerOptions& o);
 
 }  // namespace fingertrack::eval

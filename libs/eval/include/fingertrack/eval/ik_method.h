@@ -38,7 +38,7 @@ struct IkMethodOptions {
 class IkMethod final : public StreamMethod {
  public:
   // The hand model must list the sequences' markers and joint angles.
-  IkMethod(HandModel model, IkMethodOptions options, std::string label = "markers-only-ik");
+  IkMethod(hand::HandModel model, IkMethodOptions options, std::string label = "markers-only-ik");
   ~IkMethod() override;
   std::string name() const override { return label_; }
   bool outputs_markers() const override { return false; }
@@ -51,7 +51,7 @@ class IkMethod final : public StreamMethod {
   const std::vector<std::string>& notes() const { return notes_; }
 
  private:
-  HandModel model_;
+  hand::HandModel model_;
   IkMethodOptions options_;
   std::string label_;
   std::unique_ptr<fusion::HandGeometry> geometry_;

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::io {
 struct Session;
 }
 
@@ -52,7 +52,7 @@ struct EvalSequence {
 // Converts a session (already validated by read_session). `where` names it in errors.
 // A marker counts as visible only when its flag is 1 AND its position is finite: a file
 // claiming a NaN marker is visible is an error.
-EvalSequence sequence_from_session(const Session& session, AngleSource angles,
+EvalSequence sequence_from_session(const io::Session& session, AngleSource angles,
                                    const std::string& where);
 
 }  // namespace fingertrack::eval

@@ -22,7 +22,7 @@ class TrackerMethod final : public StreamMethod {
  public:
   // score_joints = false: only the filled markers are scored (e.g. a model whose joint
   // layout differs from the dataset's); always so for a marker-only model.
-  TrackerMethod(std::string label, const ModelBundle& bundle, const TrackerOptions& options,
+  TrackerMethod(std::string label, const runtime::ModelBundle& bundle, const runtime::TrackerOptions& options,
                 bool score_joints = true);
   std::string name() const override { return label_; }
   bool outputs_markers() const override { return true; }
@@ -32,13 +32,13 @@ class TrackerMethod final : public StreamMethod {
   void step(double t, const double* p_W, const uint8_t* visible, double* out_p_W,
             double* out_angles) override;
 
-  const Tracker& tracker() const { return *tracker_; }
+  const runtime::Tracker& tracker() const { return *tracker_; }
   int64_t frames_without_pose() const { return no_pose_; }
   int64_t frames_held() const { return held_; }
 
  private:
   std::string label_;
-  std::unique_ptr<Tracker> tracker_;
+  std::unique_ptr<runtime::Tracker> tracker_;
   bool score_joints_;
   std::vector<int> marker_from_model_;  // dataset marker index of each model marker
   std::vector<int> joint_to_model_;     // model joint index of each dataset joint

@@ -35,7 +35,7 @@ struct WorstWindows {
   std::vector<view::ViewClip> clips;  // per scenario: its marker window, then its joint window
   int first = 0;                      // the marker window with the largest RMSE (the page opens on it)
 };
-WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions& tracker, const LoadedSplit& split,
+WorstWindows worst_window_clips(const runtime::ModelBundle& bundle, const runtime::TrackerOptions& tracker, const LoadedSplit& split,
                                 const std::string& split_name, const std::vector<std::string>& scenario_names,
                                 const std::vector<std::vector<occlusion::OcclusionMask>>& masks,
                                 const WorstWindowOptions& options, std::vector<std::string>* notes);
@@ -43,7 +43,7 @@ WorstWindows worst_window_clips(const ModelBundle& bundle, const TrackerOptions&
 // The `evaluate --view` hook: worst_window_clips of the evaluation written as
 // out_dir/view.html; adds the file and a note linking it to *sum. A page that cannot be made
 // (three.js missing) is a note, not a failed evaluation.
-void write_evaluation_view(const EvaluateOptions& options, const ModelBundle& bundle, const LoadedSplit& split,
+void write_evaluation_view(const EvaluateOptions& options, const runtime::ModelBundle& bundle, const LoadedSplit& split,
                            const std::vector<std::vector<occlusion::OcclusionMask>>& masks, EvaluationSummary* sum);
 
 struct ViewOptions {
@@ -58,7 +58,7 @@ struct ViewOptions {
   std::vector<std::string> scenarios;     // empty = every scenario of the report
   WorstWindowOptions windows;
   ModelLoader load_model;                 // reads the report's model (EvaluateOptions::load_model)
-  TrackerOptions tracker;                 // the tracker settings to re-run with
+  runtime::TrackerOptions tracker;                 // the tracker settings to re-run with
   occlusion::ScenarioOptions scenario;    // mask options (seed: the report's)
   // Throws InputError("view", ...) naming the field, its value and the rule.
   void validate() const;

@@ -29,13 +29,13 @@ struct ScaleLayout {
   std::vector<int> bone_group;          // per bone: group scaling its offset_P, or -1
   std::vector<std::string> group_names; // "index" (per finger) or "index2" (per segment)
   int num_groups() const { return int(group_names.size()); }
-  static ScaleLayout make(const HandModel& model, ScaleMode mode);
+  static ScaleLayout make(const hand::HandModel& model, ScaleMode mode);
 };
 
 // The geometry for given scales (palm length, width; one per group), marker offsets
 // (added to the scaled model positions, bone frame) and mounting corrections (rotation
 // vectors in the sensor frame, R_BS = R_BS(model) * exp(c)).
-HandGeometry make_geometry(const HandModel& model, const ScaleLayout& layout, double palm_length,
+HandGeometry make_geometry(const hand::HandModel& model, const ScaleLayout& layout, double palm_length,
                            double palm_width, const std::vector<double>& group_scales,
                            const std::vector<Eigen::Vector3d>& marker_offsets,
                            const std::vector<Eigen::Vector3d>& mount_corrections);
@@ -79,16 +79,16 @@ struct CalibrationResult {
 // farthest-point selection over marker shape in the hand frame and hand orientation, at
 // least min_frame_spacing_s apart. Sorted by time; empty when too few qualify (*note
 // says why).
-std::vector<int64_t> select_calibration_frames(const FusionInput& in, const HandModel& model,
+std::vector<int64_t> select_calibration_frames(const FusionInput& in, const hand::HandModel& model,
                                                const CalibrationOptions& options,
                                                int* min_visible, std::string* note);
 
 // Frames of the declared calibration pose usable for calibration (every alignment marker
 // visible), at most `count`, evenly spread over it, sorted; empty without a pose.
-std::vector<int64_t> select_pose_frames(const FusionInput& in, const HandModel& model, int count);
+std::vector<int64_t> select_pose_frames(const FusionInput& in, const hand::HandModel& model, int count);
 
 // Runs the calibration (or returns the model geometry with ran = false and a message).
-CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
+CalibrationResult calibrate(const FusionInput& in, const hand::HandModel& model,
                             const FusionOptions& options);
 
 // One calibration of a subject over several takes (sessions) of it: the takes' frames are
@@ -98,11 +98,11 @@ CalibrationResult calibrate(const FusionInput& in, const HandModel& model,
 // its own frame numbers. Of the takes' calibration poses, the first declared one is used.
 // All takes must have the model's markers and the same sensors (all or none).
 std::vector<CalibrationResult> calibrate_takes(const std::vector<const FusionInput*>& takes,
-                                               const HandModel& model, const FusionOptions& options);
+                                               const hand::HandModel& model, const FusionOptions& options);
 
 // Root pose from the alignment markers of one frame (Kabsch onto their positions in the
 // geometry's rest pose); false when fewer than 3 are visible.
-bool root_from_alignment(const HandModel& model, const HandGeometry& g, const double* p_W,
+bool root_from_alignment(const hand::HandModel& model, const HandGeometry& g, const double* p_W,
                          const uint8_t* visible, Eigen::Isometry3d* X_WH);
 
 }  // namespace fingertrack::fusion

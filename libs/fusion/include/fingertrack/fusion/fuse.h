@@ -65,7 +65,7 @@ struct FusionSummary {
 // An import with a glove has already put the glove on the marker clock by its offset
 // (estimated or given): that offset is the take's, and the session is not searched for
 // another (the summary reports the import's).
-FusionSummary fuse_session(Session* session, const HandModel& model, const FusionOptions& options,
+FusionSummary fuse_session(io::Session* session, const hand::HandModel& model, const FusionOptions& options,
                            const std::string& where, const ProgressFn& progress = {},
                            const ImportResult* imported = nullptr);
 
@@ -74,15 +74,15 @@ FusionSummary fuse_session(Session* session, const HandModel& model, const Fusio
 // glove offset found inside it (filling the summary's header and offset fields);
 // finish_fusion tracks with a given calibration (refused when a scale is on its bound) and
 // fills the session's fused group and the rest of the summary.
-FusionInput prepare_fusion(const Session& session, const HandModel& model, const FusionOptions& options,
+FusionInput prepare_fusion(const io::Session& session, const hand::HandModel& model, const FusionOptions& options,
                            const std::string& where, FusionSummary* summary,
                            const ImportResult* imported = nullptr);
-void finish_fusion(Session* session, const FusionInput& input, const HandModel& model,
+void finish_fusion(io::Session* session, const FusionInput& input, const hand::HandModel& model,
                    const FusionOptions& options, const std::string& where, CalibrationResult calibration,
                    FusionSummary* summary, const ProgressFn& progress = {});
 
 // Frames fuse_session will track (for progress totals): T, or 2 T with the IK comparison.
-int64_t fusion_work_frames(const Session& session, const FusionOptions& options);
+int64_t fusion_work_frames(const io::Session& session, const FusionOptions& options);
 
 // Angle error of est against truth ([T, J] each) over frames with mask = 1 (all when
 // mask is null); differences wrapped to (-pi, pi].
@@ -103,6 +103,6 @@ FusionSummary fuse_session_file(const std::string& path, const FusionOptions& op
 
 // Writes a fused session and its summary (atomically, session first). Refuses (InputError,
 // nothing written) a fusion in which no frame is valid.
-void write_fused_session(const std::string& path, const Session& session, FusionSummary* summary);
+void write_fused_session(const std::string& path, const io::Session& session, FusionSummary* summary);
 
 }  // namespace fingertrack::fusion

@@ -16,13 +16,13 @@ struct HandGeometry {
   std::vector<Eigen::Vector3d> p_BM;       // per marker: position in its bone frame
   std::vector<Eigen::Quaterniond> R_BS;    // per sensor: mounting rotation
 
-  static HandGeometry from_model(const HandModel& model);
+  static HandGeometry from_model(const hand::HandModel& model);
 };
 
 // Forward kinematics with a geometry (no heap allocation once the outputs are sized).
 // Any output may be nullptr. R_WB: num_bones entries; p_WM: 3 x num_markers;
 // R_WS: num_sensors entries.
-void geometry_fk(const HandModel& model, const HandGeometry& g, const Eigen::Isometry3d& X_WH,
+void geometry_fk(const hand::HandModel& model, const HandGeometry& g, const Eigen::Isometry3d& X_WH,
                  const double* angles, std::vector<Eigen::Matrix3d>* R_WB,
                  Eigen::Matrix3Xd* p_WM, std::vector<Eigen::Quaterniond>* R_WS);
 
@@ -32,7 +32,7 @@ double heading_of(const Eigen::Quaterniond& R, int up_axis);
 // Glove headings that bring the predicted sensor orientations (pose X_WH, angles) onto
 // the observed ones q_obs (num_sensors x (w, x, y, z)) about world up: *shared from the
 // root's sensor (the first sensor when none is on the root), head[s] the rest per sensor.
-void estimate_headings(const HandModel& model, const HandGeometry& g, int up_axis,
+void estimate_headings(const hand::HandModel& model, const HandGeometry& g, int up_axis,
                        const Eigen::Isometry3d& X_WH, const double* angles, const double* q_obs,
                        double* shared, double* head);
 

@@ -16,7 +16,7 @@ namespace fingertrack::fusion {
 class GloveAngleSolver {
  public:
   // R_BS: one mounting per model sensor (the model's own, or calibrated ones).
-  GloveAngleSolver(const HandModel& model, std::vector<Eigen::Quaterniond> R_BS);
+  GloveAngleSolver(const hand::HandModel& model, std::vector<Eigen::Quaterniond> R_BS);
   // q_WS: num_sensors quaternions (w, x, y, z); angles: num_dofs values written.
   void solve(const double* q_WS, double* angles) const;
   // Angles of one bone from its rotation relative to the parent frame with the rest
@@ -30,7 +30,7 @@ class GloveAngleSolver {
     int sensor, ancestor_sensor;
     Eigen::Matrix3d R_rest_chain;  // rest rotations from the ancestor's frame to this bone's
   };
-  const HandModel& model_;
+  const hand::HandModel& model_;
   std::vector<Eigen::Quaterniond> R_BS_;
   std::vector<Item> items_;
 };

@@ -36,7 +36,7 @@ struct ImportOptions {
   std::string session;       // "" = the marker file's stem
   std::string created_by = "fingertrack";
   // How marker files are read (units, rate, unknown CSV columns, strict C3D): import_files.
-  MarkerFileOptions marker_file;
+  io::MarkerFileOptions marker_file;
   // import_files: the marker file's frames start_s <= t < end_s on its clock (NaN = open),
   // e.g. a recipe take's range; range_name names the bounds in messages.
   double start_s = std::numeric_limits<double>::quiet_NaN();
@@ -55,7 +55,7 @@ struct RecordingFiles {
 };
 
 struct ImportResult {
-  Session session;
+  io::Session session;
   bool offset_estimated = false;
   OffsetEstimate offset;     // when estimated
   double offset_used_s = 0.0;
@@ -73,12 +73,12 @@ void parse_time_interval(const std::string& text, const std::string& where, doub
 
 // Reads the files (markers through read_marker_stream, io/marker_stream.h, with
 // options.marker_file and the range) and imports them.
-ImportResult import_files(const RecordingFiles& files, const HandModel& model, const ImportOptions& options);
+ImportResult import_files(const RecordingFiles& files, const hand::HandModel& model, const ImportOptions& options);
 
 // markers / glove: as read; mapping: recording names -> model names (every model marker
 // must be fed; with a glove, every model sensor). glove may be null (markers only).
-ImportResult import_recordings(const MarkerRecording& markers, const GloveRecording* glove,
-                               const RecordingMapping& mapping, const HandModel& model,
+ImportResult import_recordings(const io::MarkerRecording& markers, const io::GloveRecording* glove,
+                               const io::RecordingMapping& mapping, const hand::HandModel& model,
                                const ImportOptions& options);
 
 }  // namespace fingertrack::fusion

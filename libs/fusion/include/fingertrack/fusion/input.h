@@ -38,7 +38,7 @@ struct FusionInput {
 // missing, or the first frame with a visible non-finite marker / a non-finite quaternion,
 // or a declared calibration pose that covers no frame.
 // with_pose = false ignores the session's calibration pose (and any error in it).
-FusionInput make_fusion_input(const Session& s, const HandModel& model, const std::string& where,
+FusionInput make_fusion_input(const io::Session& s, const hand::HandModel& model, const std::string& where,
                               bool with_pose = true);
 
 // Frames with the glove stream shifted by `shift_s` (t_marker = t_glove + shift_s),

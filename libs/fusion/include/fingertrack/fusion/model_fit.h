@@ -42,7 +42,7 @@ struct HandednessTest {
 };
 constexpr int kHandednessFrames = 12;
 
-HandednessTest test_handedness(const FusionInput& in, const HandModel& template_model, const FusionOptions& options);
+HandednessTest test_handedness(const FusionInput& in, const hand::HandModel& template_model, const FusionOptions& options);
 
 // Frames that show a flat hand (the model's rest pose): the alignment markers give the root
 // pose, and the markers on the fingers other than the thumb (every non-root marker when there
@@ -51,13 +51,13 @@ HandednessTest test_handedness(const FusionInput& in, const HandModel& template_
 // *evaluable: frames where those markers and the alignment markers are all visible;
 // *closest_rms_m: the smallest of those frames' RMS (infinity without any).
 constexpr double kFlatHandRmsM = 0.010;
-int64_t count_flat_hand_frames(const FusionInput& in, const HandModel& model, const HandGeometry& geometry,
+int64_t count_flat_hand_frames(const FusionInput& in, const hand::HandModel& model, const HandGeometry& geometry,
                                int64_t* evaluable = nullptr, double* closest_rms_m = nullptr);
 
 struct ModelFit {
   CalibrationResult calibration;
   std::string toml;         // the fitted model
-  HandModel model;          // toml loaded back
+  hand::HandModel model;          // toml loaded back
   HandednessTest handedness;
   bool declared_pose = false;     // the recording declared a calibration pose (--calibration-pose)
   int64_t flat_hand_frames = 0;   // count_flat_hand_frames with the fitted geometry
@@ -72,7 +72,7 @@ struct ModelFit {
 // Throws InputError(where, ...) when the calibration cannot run (too few good frames), puts a
 // scale on its bound (markers that do not fit the template: units, mapping, model), or when
 // the recording is of the other hand than the template (HandednessTest::other_hand).
-ModelFit fit_hand_model(const Session& session, const HandModel& template_model, const ModelFitOptions& options,
+ModelFit fit_hand_model(const io::Session& session, const hand::HandModel& template_model, const ModelFitOptions& options,
                         const std::string& where);
 
 }  // namespace fingertrack::fusion

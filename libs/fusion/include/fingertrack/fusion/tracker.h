@@ -51,7 +51,7 @@ struct FrameReport {
 class FrameSolver {
  public:
   // use_glove = false: markers-only IK (no glove residuals, no heading states).
-  FrameSolver(const HandModel& model, const HandGeometry& geometry, const FusionOptions& options,
+  FrameSolver(const hand::HandModel& model, const HandGeometry& geometry, const FusionOptions& options,
               bool use_glove, double fps);
   ~FrameSolver();
   FrameSolver(const FrameSolver&) = delete;
@@ -94,7 +94,7 @@ struct TrackResult {
 // headings from the nearest calibration frame. progress (may be empty) is called with the
 // number of frames done since its last call, every few hundred frames.
 using ProgressFn = std::function<void(int64_t)>;
-TrackResult track_session(const FusionInput& in, const HandModel& model,
+TrackResult track_session(const FusionInput& in, const hand::HandModel& model,
                           const CalibrationResult& calibration, const FusionOptions& options,
                           bool use_glove, const ProgressFn& progress = {});
 

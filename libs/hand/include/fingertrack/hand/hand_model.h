@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::hand {
 
 struct DofSpec {
   std::string name;     // "index1.x"
@@ -150,4 +150,4 @@ struct HandData {
   std::vector<Eigen::Quaterniond> R_WS;     // per sensor
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -21,7 +21,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 
 // Most bones the templated kinematics accept (a hand with metacarpal bones has 26).
 constexpr int kMaxKinematicBones = 32;
@@ -240,4 +240,4 @@ void sensor_orientations(const HandModel& m, const Mat3T<T>& R_WH, const T* angl
   }
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

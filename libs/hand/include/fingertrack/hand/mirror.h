@@ -21,7 +21,7 @@
 
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 
 struct MirrorOptions {
   // Name of the mirrored model; "" = the model's name with "-left" / "-right" appended for
@@ -42,4 +42,4 @@ struct MirroredModel {
 
 MirroredModel mirror_hand_model(const HandModel& model, const MirrorOptions& options = {});
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

@@ -12,7 +12,7 @@
 
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 
 struct HandModelTomlOptions {
   std::string name;         // "" = the model's
@@ -34,4 +34,4 @@ struct HandModelTomlOptions {
 // Throws InputError("hand model TOML", ...) when a replacement has the wrong size.
 std::string hand_model_to_toml(const HandModel& model, const HandModelTomlOptions& options = {});
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

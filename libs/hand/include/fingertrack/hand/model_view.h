@@ -8,7 +8,7 @@
 #include "fingertrack/core/image.h"
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 
 struct HandModelCheck {
   std::string text;                   // bones, DoFs with limits, markers, sensors; then warnings
@@ -38,6 +38,6 @@ struct RestPoseViewOptions {
 // fingers up), side (fingers up, the back to the right) and front (from the fingertips, the
 // back up); bones as lines, joints as dots, markers as discs (alignment markers in another
 // colour) with their names; one scale for all three, with a 1 cm bar.
-Image render_rest_pose(const HandModel& model, const RestPoseViewOptions& options = {});
+core::Image render_rest_pose(const HandModel& model, const RestPoseViewOptions& options = {});
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

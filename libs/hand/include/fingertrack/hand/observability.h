@@ -25,7 +25,7 @@
 
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 
 struct ObservabilityOptions {
   int num_poses = 200;           // poses drawn uniformly within the limits
@@ -87,4 +87,4 @@ ObservabilitySummary layout_observability(const HandModel& model, const Observab
 Eigen::MatrixXd point_jacobian_H(const HandModel& model, const double* angles, const std::vector<int>& bones,
                                  const std::vector<Eigen::Vector3d>& p_B);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

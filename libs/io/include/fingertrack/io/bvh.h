@@ -12,7 +12,7 @@
 
 #include "fingertrack/io/recording.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 struct BvhReadOptions {
   double metres_per_unit = 0.01;  // length unit of OFFSET and position channels (cm)
@@ -39,4 +39,4 @@ void write_bvh(const std::string& path, const GloveRecording& g, const BvhWriteO
 std::string bvh_to_string(const GloveRecording& g, const BvhWriteOptions& options = {},
                           const std::string& where = "bvh");
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

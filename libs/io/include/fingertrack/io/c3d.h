@@ -22,7 +22,7 @@
 
 #include "fingertrack/io/recording.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 enum class C3dProcessor { kIntel = 84, kDec = 85, kMips = 86 };
 const char* to_string(C3dProcessor p);
@@ -95,4 +95,4 @@ void c3d_encode_float(float value, C3dProcessor p, uint8_t* bytes);
 int16_t c3d_decode_int16(const uint8_t* bytes, C3dProcessor p);
 void c3d_encode_int16(int16_t value, C3dProcessor p, uint8_t* bytes);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

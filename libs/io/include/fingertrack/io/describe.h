@@ -5,7 +5,7 @@
 #include <ostream>
 #include <string>
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 struct DescribeOptions {
   std::string path;                 // a session .h5, a manifest .toml or a dataset folder
@@ -26,4 +26,4 @@ void describe_manifest(const std::string& path, const DescribeOptions& options, 
 // [[sensor]]) is refused with a pointer to `fingertrack model check`.
 void describe_path(const DescribeOptions& options, std::ostream& out);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

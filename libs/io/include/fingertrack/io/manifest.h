@@ -23,7 +23,7 @@
 
 #include "fingertrack/io/session.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 struct ManifestEntry {
   std::string file;     // as written in the manifest
@@ -84,4 +84,4 @@ void check_same_layout(const Session& first, const std::string& first_label, con
 // instead of 9"), "" when equal: for layout messages.
 std::string first_name_difference(const std::vector<std::string>& expected, const std::vector<std::string>& got);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -23,7 +23,7 @@
 
 #include "fingertrack/io/recording.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 struct NameMapping {
   bool present = false;  // the config had this table; absent = identity by name
@@ -64,4 +64,4 @@ std::vector<float> glove_sensor_orientations(const GloveRecording& glove, const 
 // Simple glob: '*' matches any run of characters (also empty); everything else literally.
 bool glob_match(const std::string& pattern, const std::string& text);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -14,7 +14,7 @@
 #include "fingertrack/io/recording.h"
 #include "fingertrack/io/session.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 struct MarkerStreamOptions {
   MarkerFileOptions file;  // units, rate, unknown CSV columns, strict C3D
@@ -48,4 +48,4 @@ MarkerRecording marker_stream(const MarkerRecording& rec, const std::vector<std:
 // source `where`; a session read without its markers gives 0 values per frame.
 MarkerRecording session_markers(const Session& session, const std::string& where);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -21,7 +21,7 @@
 
 #include "fingertrack/io/recording.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 // The accepted coordinate-column forms, for messages and --help.
 inline constexpr const char* kCsvColumnForms =
@@ -85,4 +85,4 @@ struct MarkerFileOptions {
 // ignore_unknown_columns to CSV only.
 MarkerRecording read_marker_file(const std::string& path, const MarkerFileOptions& options = {});
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 constexpr int kMotionFormatVersion = 1;
 inline constexpr const char* kMotionFormat = "fingertrack-motion";
@@ -42,4 +42,4 @@ void write_motion_file(const std::string& path, const MotionClip& clip);
 std::vector<int> motion_joint_columns(const MotionClip& clip, const std::vector<std::string>& expected,
                                       const std::string& where);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

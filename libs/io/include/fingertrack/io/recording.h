@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 struct MarkerRecording {
   std::vector<std::string> names;  // M, unique
@@ -90,4 +90,4 @@ void validate_glove_recording(const GloveRecording& g, const std::string& where)
 // World orientation of every joint, q_WJ = q_W(root) ... q_PJ, (w, x, y, z): [T, J, 4].
 std::vector<double> glove_world_rotations(const GloveRecording& g);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 // Version 2 stores strings fixed length (version 1: variable length, in HDF5's global
 // heap, which libhdf5 1.10 does not read safely from a damaged file) and checksums its
@@ -128,4 +128,4 @@ Session slice_session_time(const Session& s, double start_s, double end_s);
 // first; an invalid session or a failed write never touches an existing file at `path`.
 void write_session(const std::string& path, const Session& s);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

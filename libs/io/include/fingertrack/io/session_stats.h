@@ -8,7 +8,7 @@
 
 #include "fingertrack/io/session.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 // One occlusion: a maximal run of frames in which a marker is not visible.
 struct OcclusionEvent {
@@ -72,4 +72,4 @@ OcclusionStats compute_occlusion_stats(const Session& s, const OcclusionStatsOpt
 double percentile(std::vector<double> values, double q);
 DurationSummary summarize_durations(const std::vector<double>& durations_s, double short_threshold_s);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

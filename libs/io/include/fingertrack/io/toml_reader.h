@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::io {
 
 // Parses a file (or text, `source` naming it in messages); a syntax error becomes
 // InputError("<source>:<line>", "TOML syntax error: <description>").
@@ -65,4 +65,4 @@ class TomlReader {
   std::set<std::string> used_;
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

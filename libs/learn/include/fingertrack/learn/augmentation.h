@@ -17,7 +17,7 @@
 #include "fingertrack/learn/train_options.h"
 #include "fingertrack/runtime/object_space.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 // The trainer's random source: std::mt19937_64 (its state is written to checkpoints as
 // text), with distributions written out here so results do not depend on the standard
@@ -44,7 +44,7 @@ class DiscreteSampler {
 struct MarkerSampleLayout {
   Eigen::Matrix3Xf template_H;
   std::vector<int> alignment_markers;
-  MarkerNetOptions inputs;  // mask / time inputs, alignment set (TrainOptions::marker.inputs)
+  runtime::MarkerNetOptions inputs;  // mask / time inputs, alignment set (TrainOptions::marker.inputs)
   int num_markers() const { return int(template_H.cols()); }
   int input_size() const {
     return (3 + (inputs.marker_input_mask ? 1 : 0) + (inputs.time_since_seen_inputs ? 1 : 0)) *
@@ -110,7 +110,7 @@ int OcclusionSampler::draw_counts(Rng& rng, uint8_t* visible, Accept&& accept) c
             ")");
   const int M = layout_.num_markers();
   const int D = int(droppable_.size());
-  int pick[kMaxObjectSpaceMarkers];
+  int pick[runtime::kMaxObjectSpaceMarkers];
   int k = 0;
   for (int attempt = 0; attempt < options_.max_attempts + max_dropped_; ++attempt) {
     // After max_attempts draws of the configured count, fall back to fewer markers.
@@ -185,4 +185,4 @@ class ShapeAugmenter {
   ShapeAugmentLayout layout_;
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -16,7 +16,7 @@
 #include "fingertrack/runtime/model_bundle.h"
 #include "fingertrack/runtime/tracker.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 struct BlendCalibrationSummary {
   int64_t frames = 0;           // val frames streamed per scenario (summed)
@@ -39,13 +39,13 @@ struct BlendCalibrationSummary {
 // `bundle`'s blend is ignored (refitted); the returned blend has the bundle's edges and a
 // fitted alpha. `val` holds the val split's every frame (load_sequence_split). Throws
 // InputError when the split's markers differ from the model's or no sample was found.
-ClassicalBlend calibrate_classical_blend(const ModelBundle& bundle, const SequenceSplit& val,
+runtime::ClassicalBlend calibrate_classical_blend(const runtime::ModelBundle& bundle, const SequenceSplit& val,
                                          const BlendCalibrationOptions& options,
-                                         const TrackerOptions& tracker,
+                                         const runtime::TrackerOptions& tracker,
                                          BlendCalibrationSummary* summary = nullptr);
 
 // RUN/marker/classical_blend.toml (written by `train`, read by bundle_from_run).
-void write_classical_blend(const std::string& path, const ClassicalBlend& blend);
-ClassicalBlend read_classical_blend(const std::string& path, int num_markers);
+void write_classical_blend(const std::string& path, const runtime::ClassicalBlend& blend);
+runtime::ClassicalBlend read_classical_blend(const std::string& path, int num_markers);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

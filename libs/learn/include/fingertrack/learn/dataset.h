@@ -21,9 +21,11 @@
 
 #include "fingertrack/learn/train_options.h"
 
-namespace fingertrack {
-
+namespace fingertrack::io {
 struct Session;
+}
+
+namespace fingertrack::learn {
 
 struct SplitData {
   std::string name;                // "train" / "val"
@@ -89,8 +91,8 @@ Dataset load_dataset(const std::string& path, const DataOptions& options);
 
 // The same from sessions in memory (tests, benchmarks): `splits[i]` is "train", "val" or
 // "test" (test sessions are checked but not kept). `where` names the source in errors.
-Dataset make_dataset(const std::vector<const Session*>& sessions,
+Dataset make_dataset(const std::vector<const io::Session*>& sessions,
                      const std::vector<std::string>& splits, const DataOptions& options,
                      const std::string& where);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

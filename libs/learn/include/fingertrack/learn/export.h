@@ -6,7 +6,7 @@
 
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 // Reads RUN/run.toml, RUN/config.toml, RUN/hand_model.toml, RUN/dataset_manifest.toml and
 // the best.pt of every model the run trained. A run trained with --model marker gives a
@@ -14,10 +14,10 @@ namespace fingertrack {
 // run without a marker predictor is refused. Throws InputError naming the file for a
 // missing or inconsistent part (e.g. a model the run has not finished). The result is
 // validated (ModelBundle::validate); created_by is left for the caller.
-ModelBundle bundle_from_run(const std::string& run_dir);
+runtime::ModelBundle bundle_from_run(const std::string& run_dir);
 
 // A model from a path the user gives: a training run folder (bundle_from_run) or a model
 // file (load_model_file). What the CLI hands eval as its ModelLoader (eval/evaluate.h).
-ModelBundle load_model_path(const std::string& path);
+runtime::ModelBundle load_model_path(const std::string& path);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

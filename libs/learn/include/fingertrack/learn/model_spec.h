@@ -8,7 +8,7 @@
 #include "fingertrack/learn/train_options.h"
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 enum class ModelKind { kMarker, kJoint };
 const char* to_string(ModelKind kind);  // "marker" / "joint"
@@ -36,9 +36,9 @@ struct NetSpec {
   int inputs = 0;
   std::vector<int> hidden;            // mlp: dense widths; gru: GRU hidden sizes; tcn: channels
   int outputs = 0;
-  Activation activation = Activation::kRelu;  // hidden layers; the output layer is linear
+  runtime::Activation activation = runtime::Activation::kRelu;  // hidden layers; the output layer is linear
   std::vector<double> dropout;                // per hidden layer
-  NetKind kind() const { return NetKind(arch.index()); }
+  runtime::NetKind kind() const { return runtime::NetKind(arch.index()); }
   // "27-200-150-200-27", "gru 45-128-27"; each kind writes its own (via the registry).
   std::string describe() const;
   // Weights and biases; each kind counts its own (learn/src/net_<kind>.cpp, via the registry).
@@ -57,6 +57,6 @@ NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_marke
 const NetOptions& net_options(ModelKind kind, const TrainOptions& options);
 // The marker inputs a model is trained with: the config's, with the mask and the time since
 // seen always on for a recurrent kind.
-MarkerNetOptions effective_marker_inputs(const TrainOptions& options);
+runtime::MarkerNetOptions effective_marker_inputs(const TrainOptions& options);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -5,7 +5,7 @@
 
 #include "fingertrack/learn/train_options.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 // scripts/plot_training.py among the data files (core/data_files.h).
 std::string default_plot_script();
@@ -17,4 +17,4 @@ std::string default_train_config();
 bool plot_training_curve(const OutputOptions& options, const std::string& csv_path,
                          const std::string& png_path, const std::string& title);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -45,7 +45,7 @@
 #include "fingertrack/learn/train_options.h"
 #include "fingertrack/learn/train_run.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 struct SearchParam {
   std::string key;
@@ -149,4 +149,4 @@ struct SearchSummary {
 SearchSummary run_search(const SearchSpace& space, const TrainOptions& base,
                          const SearchOptions& options, const TrialRunner& runner);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -34,7 +34,7 @@
 #include "fingertrack/learn/dataset.h"
 #include "fingertrack/occlusion/scenario.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 // Every frame of a split's sessions (not only the complete ones), world frame.
 struct SequenceSplit {
@@ -123,7 +123,7 @@ class SequenceSampler {
   void window(int64_t start, Rng& rng, float* x, float* y, float* w) const;
 
  private:
-  bool align_frame(int64_t row, const uint8_t* visible, float* x, Alignment* X_WO) const;
+  bool align_frame(int64_t row, const uint8_t* visible, float* x, core::Alignment* X_WO) const;
   bool keeps_min_visible(const uint8_t* visible, const uint8_t* seen) const;
 
   mutable std::vector<float> held_;  // hold_hidden_inputs: last seen object-space positions
@@ -145,4 +145,4 @@ class SequenceSampler {
   mutable std::vector<double> last_seen_;      // [M] seconds, NaN = not since the start
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -6,7 +6,7 @@
 #include "fingertrack/learn/model_spec.h"
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 // The torch module of any kind (learn's side of MarkerNet): its spec, and its weights in the
 // runtime's form. The registry (learn/src/net_registry.cpp) makes the module of a spec's kind.
@@ -16,7 +16,7 @@ class NetModuleImpl : public torch::nn::Module {
   const NetSpec& spec() const { return spec_; }
   // The weights as the runtime's MarkerNet alternative of spec().kind() (an Mlp for the
   // joint predictor).
-  virtual MarkerNet to_runtime() const = 0;
+  virtual runtime::MarkerNet to_runtime() const = 0;
 
  protected:
   explicit NetModuleImpl(NetSpec spec) : spec_(std::move(spec)) {}
@@ -36,7 +36,7 @@ class MlpNetImpl : public NetModuleImpl {
   // Dropout is active in training mode when `dropout_generator` is given.
   torch::Tensor forward(const torch::Tensor& x, at::Generator* dropout_generator = nullptr);
   const std::vector<torch::nn::Linear>& layers() const { return layers_; }
-  MarkerNet to_runtime() const override;
+  runtime::MarkerNet to_runtime() const override;
 
  private:
   std::vector<torch::nn::Linear> layers_;
@@ -44,8 +44,8 @@ class MlpNetImpl : public NetModuleImpl {
 TORCH_MODULE(MlpNet);
 
 // Weights to the runtime's representation (W out x in, activation per layer).
-Mlp to_runtime_mlp(const MlpNetImpl& net);
-DenseLayer to_runtime_dense(const torch::nn::Linear& layer, Activation activation);
+runtime::Mlp to_runtime_mlp(const MlpNetImpl& net);
+runtime::DenseLayer to_runtime_dense(const torch::nn::Linear& layer, runtime::Activation activation);
 
 // A causal sequence network (the stateful marker predictors' interface, used by the
 // sequence trainer). A new kind is one learn/src/net_<kind>.cpp with its module, spec and
@@ -69,4 +69,4 @@ std::shared_ptr<SequenceNetImpl> make_sequence_net(const NetSpec& spec, at::Gene
 // A CPU generator with `seed`.
 at::Generator make_cpu_generator(uint64_t seed);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -11,7 +11,7 @@
 
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 // String-coded choices of the config: parse / to_string use the one list of names each.
 enum class TargetSource {
@@ -78,7 +78,7 @@ struct ShapeAugmentOptions {
 // hyperparameters: MarkerPredictorOptions).
 struct NetOptions {
   std::vector<int> hidden;          // hidden layer widths (gru: GRU hidden sizes; tcn: channels)
-  Activation activation = Activation::kRelu;  // hidden layers; the output is linear
+  runtime::Activation activation = runtime::Activation::kRelu;  // hidden layers; the output is linear
   std::vector<double> dropout;      // per hidden layer, after its activation (0 = none)
   // Standardize inputs and outputs with train-split statistics (stored with the model).
   bool normalize = true;
@@ -144,7 +144,7 @@ struct MarkerPredictorOptions : NetOptions {
   // kTcnKernel, dilation 2^i). Both: `head` the dense layers between the last GRU / conv layer
   // and the linear output, and the marker inputs always carry the mask and the time since seen.
   // Each kind reads its own hyperparameters from here into its spec (model_spec.h, KindSpec).
-  NetKind kind = NetKind::kMlp;
+  runtime::NetKind kind = runtime::NetKind::kMlp;
   std::vector<int> head;            // gru / tcn only: dense hidden widths after those layers
   // gru only: the head's first layer also sees this frame's (normalized) inputs beside the
   // last GRU layer's state: a per-frame path next to the recurrent one.
@@ -152,7 +152,7 @@ struct MarkerPredictorOptions : NetOptions {
   // Config keys marker.mask_inputs (append the visibility mask: M extra inputs) and
   // marker.align_on_all_visible (false: align on the visible alignment markers only). The
   // runtime's struct, carried unchanged into the checkpoints and the model file.
-  MarkerNetOptions inputs;
+  runtime::MarkerNetOptions inputs;
   OcclusionOptions occlusion;
   int val_samples_per_frame = 1;      // seeded augmented copies of each val frame
   SequenceOptions sequence;           // kind = gru / tcn
@@ -253,4 +253,4 @@ std::string get_train_option(const TrainOptions& options, const std::string& key
 // back the same options.
 std::string to_toml(const TrainOptions& options);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

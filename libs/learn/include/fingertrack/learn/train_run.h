@@ -17,7 +17,7 @@
 #include "fingertrack/learn/train_options.h"
 #include "fingertrack/learn/trainer.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 struct TrainRequest {
   std::string dataset;          // manifest file or folder; on resume, empty = the run's own
@@ -68,4 +68,4 @@ struct RunResult {
 };
 RunResult read_run_summary(const std::string& run_dir);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -23,7 +23,7 @@
 #include "fingertrack/learn/train_options.h"
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 struct EpochRecord {
   int epoch = 0;               // 1-based
@@ -93,9 +93,9 @@ struct ModelCheckpoint {
   int epoch = 0;
   double val_loss = 0.0;
   NetSpec spec;                // the network as trained (its kind: spec.kind())
-  MarkerNet net;               // the weights in the runtime's form (the joint predictor: an Mlp)
-  Normalization norm;          // empty vectors when the model was trained without it
-  MarkerNetOptions marker_options;  // marker predictor inputs (the model file's, unchanged)
+  runtime::MarkerNet net;               // the weights in the runtime's form (the joint predictor: an Mlp)
+  runtime::Normalization norm;          // empty vectors when the model was trained without it
+  runtime::MarkerNetOptions marker_options;  // marker predictor inputs (the model file's, unchanged)
   std::string dataset_fingerprint;
   std::string config_toml;     // the resolved training config
 };
@@ -106,4 +106,4 @@ ModelCheckpoint read_model_checkpoint(const std::string& path);
 ValidationFigures validate_checkpoint(const ModelCheckpoint& checkpoint, const Dataset& dataset,
                                       const TrainOptions& options);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

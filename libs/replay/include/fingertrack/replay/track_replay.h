@@ -24,7 +24,7 @@ struct TrackInput {
   std::vector<float> p;        // [T, M, 3]
   std::vector<uint8_t> vis;    // [T, M]
   bool from_session = false;
-  Session session;             // the input session (markers dropped) when from_session
+  io::Session session;             // the input session (markers dropped) when from_session
   std::string source;          // the file it came from
 };
 
@@ -32,7 +32,7 @@ struct TrackInput {
 // the mapping config when one is given) in the order of `model_markers`. InputError naming
 // the model markers the input lacks; mapping and file options apply to marker files only.
 TrackInput read_track_input(const std::string& path, const std::vector<std::string>& model_markers,
-                            const std::string& mapping_path = "", const MarkerFileOptions& file_options = {});
+                            const std::string& mapping_path = "", const io::MarkerFileOptions& file_options = {});
 
 // Hides marker samples by an evaluation occlusion scenario (occlusion/scenario.h, e.g.
 // "temporal-0-3s") on top of the recording's own gaps; returns how many were hidden.
@@ -42,7 +42,7 @@ int64_t apply_occlusion_scenario(TrackInput* input, const std::string& scenario,
 // order: what `track --csv` writes (write_marker_csv: "time,<marker>.x,..." in metres, an
 // empty cell where a marker is hidden), the input of examples/track_session.c, which tracks
 // it through the C API to the same results as `track --h5`.
-MarkerRecording track_input_recording(const TrackInput& in, const std::vector<std::string>& marker_names);
+io::MarkerRecording track_input_recording(const TrackInput& in, const std::vector<std::string>& marker_names);
 
 struct TrackOutput {
   std::vector<float> p_W;          // [T, M, 3] filled
@@ -56,21 +56,21 @@ struct TrackOutput {
 };
 
 // Feeds every frame to tr.update (progress on stderr when `progress`).
-TrackOutput replay(Tracker& tr, const TrackInput& in, bool progress = true);
+TrackOutput replay(runtime::Tracker& tr, const TrackInput& in, bool progress = true);
 
 // Frames per status, markers predicted, corrections and time per frame, a few lines.
-std::string replay_report(const Tracker& tr, const TrackInput& in, const TrackOutput& out);
+std::string replay_report(const runtime::Tracker& tr, const TrackInput& in, const TrackOutput& out);
 
 // The hand model as a BVH skeleton: every bone a joint with ZXY rotation channels (the root
 // also with positions), bones without children or angles as End Sites of their parent;
 // one frame per replayed frame.
-GloveRecording bvh_animation(const HandModel& hand, const TrackInput& in, const TrackOutput& out);
+io::GloveRecording bvh_animation(const hand::HandModel& hand, const TrackInput& in, const TrackOutput& out);
 
 // /markers/p_W holds the filled positions, /markers/visible the input visibility and
 // /pred/filled marks the predicted ones (the schema allows a finite hidden position only
 // there); markers without any estimate (no pose yet) stay NaN / 0. The input's truth and
 // fused angles are kept when they describe the model's joints.
-Session prediction_session(const ModelBundle& bundle, const TrackInput& in, const TrackOutput& out,
+io::Session prediction_session(const runtime::ModelBundle& bundle, const TrackInput& in, const TrackOutput& out,
                            const std::string& created_by);
 
 }  // namespace fingertrack::replay

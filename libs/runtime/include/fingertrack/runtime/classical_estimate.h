@@ -29,7 +29,7 @@
 #include <vector>
 
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 class AffineFiller {
  public:
@@ -78,4 +78,4 @@ class AffineFiller {
   Eigen::Matrix3Xd current_;          // scratch 3 x M: the visible markers of this frame
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -12,7 +12,7 @@
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/hand/hand_model.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 class FingerAligner {
  public:
@@ -23,14 +23,14 @@ class FingerAligner {
     int tip_marker_model = -1;  // index into the hand model's markers
     bool correctable = false;
     std::string why_not;     // when not correctable
-    EulerOrder order = EulerOrder::XYZ;  // of the base bone's 3 angles
+    core::EulerOrder order = core::EulerOrder::XYZ;  // of the base bone's 3 angles
   };
 
   // input_markers: marker order of the positions passed to apply(). The model must outlive
   // the aligner. Fingers are found from the bone tree: for each finger the marker on its
   // deepest bone is the tip marker; the finger's first bone must have 3 angles about distinct
   // axes to take an arbitrary rotation (otherwise the finger is listed as not correctable).
-  FingerAligner(const HandModel& model, const std::vector<std::string>& input_markers);
+  FingerAligner(const hand::HandModel& model, const std::vector<std::string>& input_markers);
 
   const std::vector<Finger>& fingers() const { return fingers_; }
   int num_correctable() const;
@@ -39,11 +39,11 @@ class FingerAligner {
   // updated on return. p_W_obs: 3 floats per input marker; observed: 1 per input marker.
   // max_angle_rad clamps each rotation. Returns the number of fingers rotated. No allocation.
   int apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs, const uint8_t* observed,
-            double max_angle_rad, double* angles, HandData* data) const;
+            double max_angle_rad, double* angles, hand::HandData* data) const;
 
  private:
-  const HandModel* model_;
+  const hand::HandModel* model_;
   std::vector<Finger> fingers_;
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -44,7 +44,7 @@
 #include <variant>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 // Version 2 adds the marker network's kind (NetKind), its method contract and state size, and
 // the time-since-seen inputs; version 1 files (MLP marker nets only) are still read, and
@@ -345,4 +345,4 @@ WeightPrecision parse_weight_precision(const std::string& text, const std::strin
 // bundle (TrackerOptions::weight_precision).
 void pack_weights(ModelBundle* b, WeightPrecision precision = WeightPrecision::kFloat);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -11,7 +11,7 @@
 
 #include "fingertrack/core/alignment.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 // template_H: 3 x M template (metres). p_W: 3M floats (x, y, z per marker; occluded values
 // are ignored, NaN allowed). visible: M bytes (non-zero = observed).
@@ -22,10 +22,10 @@ namespace fingertrack {
 // untouched. A visible marker with a non-finite coordinate counts as occluded. No allocation
 // (M up to kMaxObjectSpaceMarkers).
 constexpr int kMaxObjectSpaceMarkers = 128;
-AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const float* p_W,
+core::AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const float* p_W,
                             const uint8_t* visible, bool align_on_alignment_markers_only,
                             const std::vector<int>& alignment_markers, float* out,
-                            Alignment* X_WO);
+                            core::Alignment* X_WO);
 
 // The same for T frames of a session-like array (p_W [T, M, 3], visible [T, M]); out
 // [T, M, 3]; status per frame in `status` (optional, T entries). Returns the number of
@@ -34,6 +34,6 @@ int64_t to_object_space_frames(const Eigen::Matrix3Xf& template_H, const float* 
                                const uint8_t* visible, int64_t frames,
                                bool align_on_alignment_markers_only,
                                const std::vector<int>& alignment_markers, float* out,
-                               AlignStatus* status = nullptr);
+                               core::AlignStatus* status = nullptr);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -7,7 +7,7 @@
 
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 // One network file: int32 layer count; per layer int32 type (0 = Dense), int32 activation
 // (0 = relu, 1 = linear), weights int32 [in, out] + float32 row-major, bias int32 [out] +
@@ -35,4 +35,4 @@ std::vector<std::string> reference_joint_names();
 ModelBundle load_reference_model(const std::string& dir, const std::string& hand_model_text = "",
                                  const std::string& hand_model_source = "hand model");
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -10,7 +10,7 @@
 
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 // load_model_file (the runtime's reading), then what needs the TorchScript interpreter: every
 // tensor of weights.bin equals the module's, and the module's methods (its kind's contract and
@@ -52,4 +52,4 @@ class ScriptModel {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

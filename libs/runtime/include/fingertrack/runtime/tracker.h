@@ -24,9 +24,11 @@
 #include "fingertrack/core/units.h"
 #include "fingertrack/runtime/model_bundle.h"
 
-namespace fingertrack {
-
+namespace fingertrack::hand {
 class HandModel;
+}
+
+namespace fingertrack::runtime {
 
 // Every field is also in the C API's ft_tracker_options (fingertrack.h; capi/c_api.cpp copies
 // them): a new field goes there too, appended after the last one (the struct grows by size).
@@ -60,7 +62,7 @@ struct TrackerOptions {
   // Largest rotation (rad) the post-processing applies to one finger; larger corrections
   // are clamped to it (pi never clamps, as in the reference). Small because fingers are
   // pointed with the model's default skeleton, not the subject's.
-  double max_finger_correction_rad = 2.0 * kRadPerDeg;
+  double max_finger_correction_rad = 2.0 * core::kRadPerDeg;
   // Outlier markers: a visible marker that cannot belong to the hand (a ghost, a swapped
   // label, a spike) is treated as occluded for that frame and counted in
   // TrackerFrame::num_outliers. Two tests, after the input check (non-finite or beyond
@@ -154,7 +156,7 @@ class Tracker {
   int num_joints() const;
   // The hand model of the file, or nullptr when it has none or the model predicts no
   // angles (a marker-only model): no post-processing, no R_PB.
-  const HandModel* hand_model() const;
+  const hand::HandModel* hand_model() const;
   std::vector<std::string> bone_names() const;  // order of TrackerFrame::R_PB
   // Limits (radians, bundle joint order) that every reported angle lies within, from the
   // hand model; empty when the model file has none (the angles are then not limited).
@@ -188,4 +190,4 @@ class Tracker {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

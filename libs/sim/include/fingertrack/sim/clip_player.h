@@ -19,12 +19,12 @@ namespace fingertrack::sim {
 // Reads a motion file for `model`: InputError naming the file for another DoF set (see
 // motion_joint_columns), angles reordered to the model's DoFs, resampled at the clip's fps
 // and clamped (clamped_values counts).
-MappedAngles load_motion_clip(const std::string& path, const HandModel& model);
+MappedAngles load_motion_clip(const std::string& path, const hand::HandModel& model);
 
 class ClipPlayer : public AngleSource {
  public:
   // `clip` must outlive the player (the Simulator keeps it).
-  ClipPlayer(const MappedAngles& clip, const HandModel& model, const MotionSourceOptions& options, double fps,
+  ClipPlayer(const MappedAngles& clip, const hand::HandModel& model, const MotionSourceOptions& options, double fps,
              uint64_t seed);
   void next(double* angles) override;
 

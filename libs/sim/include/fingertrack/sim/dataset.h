@@ -42,8 +42,8 @@ struct SimSummary {
   int sessions = 0;
   int64_t frames = 0;
   double duration_s = 0.0;
-  std::vector<MarkerMissing> markers;  // over all sessions
-  DurationSummary durations;           // occlusion durations over all sessions
+  std::vector<io::MarkerMissing> markers;  // over all sessions
+  io::DurationSummary durations;           // occlusion durations over all sessions
   std::vector<int64_t> occluded_at_once;
   uint64_t bytes_on_disk = 0;
   double wall_s = 0.0;                 // whole run, including writing

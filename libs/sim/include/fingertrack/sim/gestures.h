@@ -36,7 +36,7 @@ struct JointLimits {
   std::vector<double> lower, upper;  // num_dofs, radians
   void clamp(double* angles) const;
 };
-JointLimits motion_limits(const HandModel& model, const MotionOptions& motion);
+JointLimits motion_limits(const hand::HandModel& model, const MotionOptions& motion);
 
 struct Gesture {
   std::string name;
@@ -66,10 +66,10 @@ struct GestureLibrary {
 // Reads and resolves a library against a model; InputError names the file, line and key
 // (unknown keys, a pattern matching no DoF, an unknown base or bone, bad ranges).
 // `motion` supplies the flexion axes (touch contacts are finger pads, on the palmar side).
-GestureLibrary load_gestures(const std::string& path, const HandModel& model,
+GestureLibrary load_gestures(const std::string& path, const hand::HandModel& model,
                              const MotionOptions& motion);
 GestureLibrary parse_gestures(const std::string& toml_text, const std::string& source,
-                              const HandModel& model, const MotionOptions& motion);
+                              const hand::HandModel& model, const MotionOptions& motion);
 
 // A contact point: bone joint + offset in the bone frame (e.g. a fingertip's pad).
 struct ContactPoint {
@@ -78,12 +78,12 @@ struct ContactPoint {
 };
 // The pad of an end site: `radius` of its link toward the palmar side, the side its
 // nearest flexion DoF moves it to.
-ContactPoint finger_pad(const HandModel& model, const MotionOptions& motion, int bone);
+ContactPoint finger_pad(const hand::HandModel& model, const MotionOptions& motion, int bone);
 
 // Moves the DoFs of both chains (up to the palm) so that the two contact points come
 // within `target_m` of each other, staying near `angles` and inside limits (`limits`, or
 // the model's when null). Returns the distance reached.
-double solve_touch(const HandModel& model, const ContactPoint& a, const ContactPoint& b,
+double solve_touch(const hand::HandModel& model, const ContactPoint& a, const ContactPoint& b,
                    double target_m, std::vector<double>* angles, const JointLimits* limits = nullptr);
 
 }  // namespace fingertrack::sim

@@ -24,10 +24,10 @@ struct HandAxes {
 int axis_from_name(const std::string& axis);
 
 // flexion_axis: the joint axis of finger flexion (0, 1, 2).
-HandAxes hand_axes(const HandModel& model, int flexion_axis);
+HandAxes hand_axes(const hand::HandModel& model, int flexion_axis);
 
 // Joints in a chain from the palm: 1 for bones whose parent is a palm bone (finger == ""),
 // 2 for their children, ...; 0 for palm bones.
-std::vector<int> finger_levels(const HandModel& model);
+std::vector<int> finger_levels(const hand::HandModel& model);
 
 }  // namespace fingertrack::sim

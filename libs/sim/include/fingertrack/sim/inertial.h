@@ -20,13 +20,13 @@ class InertialModel {
  public:
   // subject_mount_deg: std (per axis) of the subject's constant glove-fit misalignment,
   // drawn from subject_rng; the per-session part and everything else from session_rng.
-  InertialModel(const HandModel& glove, const ImuOptions& options, double fps,
+  InertialModel(const hand::HandModel& glove, const ImuOptions& options, double fps,
                 double subject_mount_deg, Rng& subject_rng, Rng& session_rng);
 
   int num_sensors() const { return int(mount_.size()); }
   // One frame: `glove_data` is forward kinematics of the glove skeleton at the true root
   // pose and angles. Writes S quaternions (w, x, y, z), w >= 0, to q_out.
-  void observe(const HandData& glove_data, Rng& rng, float* q_out);
+  void observe(const hand::HandData& glove_data, Rng& rng, float* q_out);
 
   // Hidden truth, for tests and diagnostics.
   const std::vector<Eigen::Quaterniond>& mount_error() const { return mount_; }  // M_s

@@ -35,7 +35,7 @@ struct DofRoles {
 };
 // flexion/abduction axes: the options' axes; the thumb (or any finger named in
 // `overrides`, finger -> {flexion axis, abduction axis}) may use others.
-DofRoles dof_roles(const HandModel& model, const MotionOptions& options);
+DofRoles dof_roles(const hand::HandModel& model, const MotionOptions& options);
 
 // One session's coupling, drawn from the MotionOptions ranges (see there for meanings).
 struct Coupling {
@@ -54,7 +54,7 @@ Coupling draw_coupling(const MotionOptions& options, Rng& rng);
 class MotionGenerator : public AngleSource {
  public:
   // gestures may be null (random motion only).
-  MotionGenerator(const HandModel& model, const MotionOptions& options,
+  MotionGenerator(const hand::HandModel& model, const MotionOptions& options,
                   const GestureLibrary* gestures, double fps, uint64_t seed);
   void next(double* angles) override;
   // Name of the current segment's target ("random" for random poses, "random_finger"
@@ -70,7 +70,7 @@ class MotionGenerator : public AngleSource {
   // the enslaved share of the moved finger's flexion change on its neighbours.
   void isolate_finger();
   void clamp(double* q) const;  // into the motion's limits (lower_, upper_)
-  const HandModel& model_;
+  const hand::HandModel& model_;
   MotionOptions options_;
   const GestureLibrary* gestures_;
   DofRoles roles_;

@@ -47,14 +47,14 @@ struct OcclusionGeometry {
   std::vector<Eigen::Vector3d> normal_B;  // per marker, LED direction in its bone frame
   std::vector<double> cos_facing;         // per marker; <= -1 means no facing test
 };
-OcclusionGeometry make_occlusion_geometry(const HandModel& model, const HandAxes& axes,
+OcclusionGeometry make_occlusion_geometry(const hand::HandModel& model, const HandAxes& axes,
                                           const OpticsOptions& options);
 
 class OpticalModel {
  public:
   // marker_offsets_B: each marker's position in its bone frame as placed this session
   // (the model's p_BM plus placement jitter); empty = the model's p_BM.
-  OpticalModel(const HandModel& model, const HandAxes& axes, const OpticsOptions& options,
+  OpticalModel(const hand::HandModel& model, const HandAxes& axes, const OpticsOptions& options,
                const CameraOptions& cameras, double fps,
                std::vector<Eigen::Vector3d> marker_offsets_B = {});
 
@@ -64,9 +64,9 @@ class OpticalModel {
   const std::vector<Eigen::Vector3d>& marker_offsets_B() const { return offsets_B_; }
 
   // True marker positions (3 x M) from the bone poses of a forward-kinematics pass.
-  void true_markers(const HandData& data, Eigen::Matrix3Xd* p_WM) const;
+  void true_markers(const hand::HandData& data, Eigen::Matrix3Xd* p_WM) const;
   // Places the occluders for this frame's bone poses; call before camera_count/visible.
-  void set_pose(const HandData& data);
+  void set_pose(const hand::HandData& data);
   // Cameras with a clear view of marker m at p_W, counting up to `limit` (early out).
   int camera_count(int m, const Eigen::Vector3d& p_W, int limit) const;
   bool segment_blocked(int m, const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
@@ -74,11 +74,11 @@ class OpticalModel {
   // One frame: geometric visibility (when the occlusion model is on), dropouts, noise.
   // p_out: 3 M floats (NaN where missing), visible_out: M flags. Also returns the noise-
   // free positions in p_true when non-null.
-  void observe(const HandData& data, Rng& rng, float* p_out, uint8_t* visible_out,
+  void observe(const hand::HandData& data, Rng& rng, float* p_out, uint8_t* visible_out,
                Eigen::Matrix3Xd* p_true = nullptr);
 
  private:
-  const HandModel& model_;
+  const hand::HandModel& model_;
   OpticsOptions options_;
   std::vector<Camera> cameras_;
   OcclusionGeometry geom_;

@@ -41,7 +41,7 @@ struct AngleTable {
   std::vector<double> values_deg;  // [T, C]
 };
 // The rotation channels of every joint, decomposed from the recording's rotations.
-AngleTable angle_table_from_glove(const GloveRecording& glove);
+AngleTable angle_table_from_glove(const io::GloveRecording& glove);
 
 struct MappedAngles {
   double fps = 0.0;
@@ -52,7 +52,7 @@ struct MappedAngles {
 // Throws InputError(mapping.source, ...) naming the entry: unknown DoF, a column the
 // table lacks, a DoF mapped twice.
 MappedAngles map_angles(const AngleTable& table, const ReplayMapping& mapping,
-                        const HandModel& model);
+                        const hand::HandModel& model);
 
 // Samples [T, J] angles at `t_s` seconds of a clip at `fps`, played forward then backward
 // (ping-pong, so the motion never jumps), linearly interpolated; T >= 1. Shared by the

@@ -41,7 +41,7 @@ BoneCorrespondence load_bone_correspondence(const std::string& path);
 BoneCorrespondence parse_bone_correspondence(const std::string& toml_text, const std::string& source);
 // Model bone name -> the same name, for every bone both models have (sessions of a hand
 // model with the same bone names need no file).
-BoneCorrespondence same_name_correspondence(const HandModel& model, const HandModel& source_model);
+BoneCorrespondence same_name_correspondence(const hand::HandModel& model, const hand::HandModel& source_model);
 
 // Recorded motion as joint positions (any unit, any frame).
 struct SourceMotion {
@@ -69,19 +69,19 @@ struct SourceMotion {
 // segment when that rotation is zero (the skeleton's offset pose, or exporters whose bones
 // run along one local axis).
 constexpr double kZeroEndSiteM = 1e-6;
-SourceMotion source_motion_from_glove(const GloveRecording& glove);
+SourceMotion source_motion_from_glove(const io::GloveRecording& glove);
 // Bone positions of `model` (root at the origin) for angles [T, J]; frames where
 // valid[t] == 0 are left out (empty valid: all frames).
-SourceMotion source_motion_from_angles(const HandModel& model, const std::vector<double>& time,
+SourceMotion source_motion_from_angles(const hand::HandModel& model, const std::vector<double>& time,
                                        const std::vector<float>& angles, const std::vector<uint8_t>& valid,
                                        const std::string& source, int flexion_axis);
 // A session's fused angles (truth when it has no fused group) through its own hand model
 // (attribute hand_model); InputError naming the file and attribute when it has neither.
-SourceMotion source_motion_from_session(const Session& session, const std::string& path, int flexion_axis,
-                                        HandModel* source_model = nullptr);
+SourceMotion source_motion_from_session(const io::Session& session, const std::string& path, int flexion_axis,
+                                        hand::HandModel* source_model = nullptr);
 // An angle table (CSV: a header of DoF names of `model`, optional first column "time" in
 // seconds, one row per frame, radians unless `degrees`).
-SourceMotion source_motion_from_angle_table(const std::string& path, const HandModel& model, double fps,
+SourceMotion source_motion_from_angle_table(const std::string& path, const hand::HandModel& model, double fps,
                                             bool degrees, int flexion_axis);
 
 struct RetargetOptions {
@@ -109,8 +109,8 @@ struct RetargetSummary {
 // Throws InputError(correspondence.source, ...) naming the bone for an unknown model bone
 // or a source joint the recording lacks, and when the mapping cannot define the hand frame
 // (the root and the first joints of two fingers other than the thumb must be mapped).
-MotionClip retarget(const SourceMotion& motion, const BoneCorrespondence& correspondence,
-                    const HandModel& model, const RetargetOptions& options, RetargetSummary* summary);
+io::MotionClip retarget(const SourceMotion& motion, const BoneCorrespondence& correspondence,
+                    const hand::HandModel& model, const RetargetOptions& options, RetargetSummary* summary);
 
 }  // namespace fingertrack::sim
 

@@ -40,7 +40,7 @@ class Simulator {
  public:
   explicit Simulator(SimOptions options);
   const SimOptions& options() const { return options_; }
-  const HandModel& base_model() const { return base_; }
+  const hand::HandModel& base_model() const { return base_; }
   const HandAxes& axes() const { return axes_; }
   const GestureLibrary* gestures() const { return gestures_.gestures.empty() ? nullptr : &gestures_; }
   const std::vector<MappedAngles>& replays() const { return replays_; }
@@ -54,11 +54,11 @@ class Simulator {
   bool session_uses_generator(const SessionPlan& plan) const;
   // Seed of a subject's constant traits (glove fit), independent of the sessions.
   uint64_t subject_seed(const std::string& subject) const;
-  uint64_t session_seed(int index) const { return mix_seeds(options_.seed, uint64_t(index)); }
+  uint64_t session_seed(int index) const { return core::mix_seeds(options_.seed, uint64_t(index)); }
 
  private:
   SimOptions options_;
-  HandModel base_;
+  hand::HandModel base_;
   HandAxes axes_;
   GestureLibrary gestures_;
   std::vector<MappedAngles> replays_;
@@ -78,7 +78,7 @@ class SessionSimulator {
   void step(float* p_W, uint8_t* visible, float* q_WS, double* angles, Eigen::Isometry3d* X_WH);
 
   const SubjectSession& subject() const { return subject_; }
-  const HandData& hand_data() const { return hand_data_; }   // last frame's FK
+  const hand::HandData& hand_data() const { return hand_data_; }   // last frame's FK
   const OpticalModel& optics() const { return *optics_; }
   const InertialModel& inertial() const { return *inertial_; }
   const std::string& motion_label() const;
@@ -92,16 +92,16 @@ class SessionSimulator {
   std::unique_ptr<WristTrajectory> wrist_;
   std::unique_ptr<OpticalModel> optics_;
   std::unique_ptr<InertialModel> inertial_;
-  HandData hand_data_, glove_data_;
+  hand::HandData hand_data_, glove_data_;
   std::vector<double> angles_;
   std::vector<float> p_scratch_, q_scratch_;
   double dt_;
 };
 
 struct SimulatedSession {
-  Session session;
+  io::Session session;
   // Hidden truth for tests / diagnostics (not in the file).
-  HandShape shape;
+  hand::HandShape shape;
   std::vector<Eigen::Vector3d> marker_offsets_B;
   std::vector<Eigen::Quaterniond> mount_error;  // per sensor
   std::vector<float> heading_rad;               // [T, S] heading error of each sensor

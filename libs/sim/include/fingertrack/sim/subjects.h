@@ -12,18 +12,18 @@
 
 namespace fingertrack::sim {
 
-HandShape subject_shape(const SubjectOptions& subject);
-HandShape glove_shape(const SubjectOptions& subject);
+hand::HandShape subject_shape(const SubjectOptions& subject);
+hand::HandShape glove_shape(const SubjectOptions& subject);
 
 struct SubjectSession {
   std::string name;
-  HandModel hand;    // true proportions (hidden from the session file)
-  HandModel glove;   // the glove's skeleton
+  hand::HandModel hand;    // true proportions (hidden from the session file)
+  hand::HandModel glove;   // the glove's skeleton
   std::vector<Eigen::Vector3d> marker_offsets_B;  // this session's marker placement
 };
 
 // Throws InputError(where, ...) when the shape is invalid for the model.
-SubjectSession make_subject_session(const HandModel& base, const SubjectOptions& subject,
+SubjectSession make_subject_session(const hand::HandModel& base, const SubjectOptions& subject,
                                     Rng& placement_rng, const std::string& where);
 
 }  // namespace fingertrack::sim

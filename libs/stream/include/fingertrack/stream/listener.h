@@ -33,7 +33,7 @@ struct ListenOptions {
   // Model files; at least one. `model` tracks the hand its file says (left or right), or the
   // left hand when model_right is given too; model_right tracks the right hand.
   std::string model, model_right;
-  TrackerOptions tracker;
+  runtime::TrackerOptions tracker;
   // Frames waiting for the tracker, at most (the ring between the two threads).
   int queue_frames = 16;
   // Unit of incoming positions, in metres (0.001: the capture software sends millimetres).

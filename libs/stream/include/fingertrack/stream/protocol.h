@@ -132,7 +132,7 @@ class ResultEncoder {
                 std::vector<std::string> marker_names);
   // Writes the bundle to out[0, *len) (out grows when needed); false when it would not fit
   // one datagram.
-  bool encode(const TrackerFrame& frame, uint32_t seq, std::vector<uint8_t>* out, size_t* len) const;
+  bool encode(const runtime::TrackerFrame& frame, uint32_t seq, std::vector<uint8_t>* out, size_t* len) const;
   bool encode_info(std::vector<uint8_t>* out, size_t* len) const;
 
  private:

@@ -45,7 +45,7 @@ struct StreamSummary {
 // (with /ft/names in the OSC form, so the listener maps them by name; the binary form has no
 // names: the session's marker order must be the model's). A reordered frame counts only when
 // a later frame was sent before it.
-StreamSummary stream_sessions(const std::vector<Session>& sessions, const StreamOptions& options);
+StreamSummary stream_sessions(const std::vector<io::Session>& sessions, const StreamOptions& options);
 // Reads the session files, then stream_sessions.
 StreamSummary stream_session_files(const std::vector<std::string>& paths, const StreamOptions& options);
 

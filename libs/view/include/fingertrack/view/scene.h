@@ -97,7 +97,7 @@ struct ClipOptions {
 // ones (cm RMS over the hidden samples), and the fusion's marker residual when present.
 // Throws InputError naming `where` when the prediction does not fit the base (frames, times,
 // markers) or the time range holds no frame.
-ViewClip clip_from_session(const Session& base, const Session* prediction, const std::string& where,
+ViewClip clip_from_session(const io::Session& base, const io::Session* prediction, const std::string& where,
                            const ClipOptions& options = {});
 
 }  // namespace fingertrack::view
