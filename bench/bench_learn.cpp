@@ -57,15 +57,15 @@ io::Session make_session(const hand::HandModel& model, const std::string& subjec
   return s;
 }
 
-const learn::Dataset& bench_dataset() {
-  static const learn::Dataset ds = [] {
+const learn::TrainingSet& bench_dataset() {
+  static const learn::TrainingSet ds = [] {
     // CMake compiles this file by its absolute path: the source tree is two levels up.
     const std::filesystem::path root = std::filesystem::path(__FILE__).parent_path().parent_path();
     const hand::HandModel model = hand::HandModel::load((root / "configs/hand/pavllo2018.toml").string());
     const io::Session train = make_session(model, "S1", 20000, 1), val = make_session(model, "S2", 1000, 2);
     learn::DataOptions d;
     d.targets = learn::TargetSource::kTruth;
-    return learn::make_dataset({&train, &val}, {"train", "val"}, d, "bench");
+    return learn::make_training_set({&train, &val}, {"train", "val"}, d, "bench");
   }();
   return ds;
 }
@@ -74,7 +74,7 @@ const learn::Dataset& bench_dataset() {
 // validation pass and checkpoint writing) and the whole epoch's rate.
 void BM_TrainEpoch(benchmark::State& state) {
   core::set_log_level(core::LogLevel::kWarn);
-  const learn::ModelKind kind = state.range(0) == 0 ? learn::ModelKind::kMarker : learn::ModelKind::kJoint;
+  const learn::ModelRole kind = state.range(0) == 0 ? learn::ModelRole::kMarker : learn::ModelRole::kJoint;
   learn::TrainOptions o;
   o.threads = int(state.range(1));
   o.trainer.parallel_min_batch = 1;  // the steps use `threads` too (measures both)
@@ -82,7 +82,7 @@ void BM_TrainEpoch(benchmark::State& state) {
   o.trainer.max_epochs = 1;
   o.output.plot = false;
   o.output.progress = false;
-  const learn::Dataset& ds = bench_dataset();
+  const learn::TrainingSet& ds = bench_dataset();
   const std::string dir = (std::filesystem::temp_directory_path() / "ft_bench_learn").string();
   double train_rate = 0.0;
   int64_t samples = 0;
@@ -108,7 +108,7 @@ BENCHMARK(BM_TrainEpoch)
 
 // Draw an occlusion, re-align on the visible markers, write input and target.
 void BM_MarkerSample(benchmark::State& state) {
-  const learn::Dataset& ds = bench_dataset();
+  const learn::TrainingSet& ds = bench_dataset();
   learn::MarkerSampleLayout layout;
   layout.template_H = ds.template_H;
   layout.alignment_markers = ds.alignment_markers;
@@ -134,7 +134,7 @@ void BM_SequenceWindow(benchmark::State& state) {
   core::set_log_level(core::LogLevel::kWarn);
   static const std::string dir =
       (std::filesystem::temp_directory_path() / "ft_bench_sequences").string();
-  static const learn::Dataset ds = [] {
+  static const learn::TrainingSet ds = [] {
     const std::filesystem::path root = std::filesystem::path(__FILE__).parent_path().parent_path();
     const hand::HandModel model = hand::HandModel::load((root / "configs/hand/pavllo2018.toml").string());
     std::filesystem::create_directories(dir);
@@ -155,7 +155,7 @@ void BM_SequenceWindow(benchmark::State& state) {
     core::write_text_file_atomic(dir + "/manifest.toml", manifest);
     learn::DataOptions d;
     d.targets = learn::TargetSource::kTruth;
-    return learn::load_dataset(dir, d);
+    return learn::load_training_set(dir, d);
   }();
   learn::SequenceOptions o;
   const int kind = int(state.range(0));

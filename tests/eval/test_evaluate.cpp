@@ -159,7 +159,7 @@ TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
   EXPECT_EQ(s.sessions, (std::vector<std::string>{"S2_01"}));
   EXPECT_EQ(s.frames, 600);
   EXPECT_EQ(s.complete_frames, 540);
-  EXPECT_EQ(s.model_kind, "reference pretrained .bin models");
+  EXPECT_EQ(s.model_source, "reference pretrained .bin models");
   std::set<std::string> methods;
   for (const auto& r : s.results) methods.insert(r.scenario + " | " + r.method);
   for (const std::string m :

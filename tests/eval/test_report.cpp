@@ -14,7 +14,7 @@ namespace {
 EvaluationSummary summary() {
   EvaluationSummary s;
   s.model = "run1";
-  s.model_kind = "training run";
+  s.model_source = "training run";
   s.dataset = "ds/manifest.toml";
   s.split = "test";
   s.seed = 7;

@@ -18,18 +18,18 @@ using testing::error_of;
 using testing::TempDir;
 
 // The small dataset, loaded once for every test here.
-const Dataset& dataset() {
+const TrainingSet& dataset() {
   static TempDir* dir = new TempDir();
-  static const Dataset ds = [] {
+  static const TrainingSet ds = [] {
     testing::write_small_dataset(dir->path());
     DataOptions d;
     d.targets = TargetSource::kTruth;
-    return load_dataset(dir->path(), d);
+    return load_training_set(dir->path(), d);
   }();
   return ds;
 }
 
-MarkerSampleLayout layout_of(const Dataset& ds, bool mask = false) {
+MarkerSampleLayout layout_of(const TrainingSet& ds, bool mask = false) {
   MarkerSampleLayout l;
   l.template_H = ds.template_H;
   l.alignment_markers = ds.alignment_markers;
@@ -43,7 +43,7 @@ struct Sample {
 };
 
 TEST(Augmentation, DroppedCountsFollowTheConfiguredDistribution) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const OcclusionOptions opt;  // reference {1: .70, 2: .17, 3: .08, 4: .05}
   const OcclusionSampler sampler(opt, layout_of(ds), ds.marker_names, {}, "test");
   Rng rng(5);
@@ -66,7 +66,7 @@ TEST(Augmentation, DroppedCountsFollowTheConfiguredDistribution) {
 }
 
 TEST(Augmentation, SampleIsRealignedOnTheVisibleMarkers) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const MarkerSampleLayout layout = layout_of(ds);
   const float* p = &ds.train.markers_O[size_t(17) * 27];
   std::vector<uint8_t> vis(9, 1);
@@ -100,7 +100,7 @@ TEST(Augmentation, SampleIsRealignedOnTheVisibleMarkers) {
 }
 
 TEST(Augmentation, SampleDoesNotDependOnWhereTheHandWas) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const MarkerSampleLayout layout = layout_of(ds);
   const float* p = &ds.train.markers_O[size_t(40) * 27];
   const Eigen::Isometry3d X = Eigen::Translation3d(0.3, -1.0, 2.0) *
@@ -122,7 +122,7 @@ TEST(Augmentation, SampleDoesNotDependOnWhereTheHandWas) {
 }
 
 TEST(Augmentation, MaskInputsAreAppended) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const MarkerSampleLayout layout = layout_of(ds, true);
   EXPECT_EQ(layout.input_size(), 36);
   std::vector<uint8_t> vis(9, 1);
@@ -134,7 +134,7 @@ TEST(Augmentation, MaskInputsAreAppended) {
 }
 
 TEST(Augmentation, NeverBelowMinimumNorProtectedOrUndroppable) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   OcclusionOptions opt;
   opt.counts = {{6, 1.0}};  // as many as 9 - min_visible allows
   opt.min_visible = 3;
@@ -162,7 +162,7 @@ TEST(Augmentation, NeverBelowMinimumNorProtectedOrUndroppable) {
 }
 
 TEST(Augmentation, CountsTheLayoutCannotHonourAreRejected) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   OcclusionOptions opt;
   opt.counts = {{7, 1.0}};
   std::string msg = error_of([&] { OcclusionSampler(opt, layout_of(ds), ds.marker_names, {}, "cfg"); });
@@ -205,7 +205,7 @@ TEST(Augmentation, DegenerateAlignmentsAreNeverProduced) {
 }
 
 TEST(Augmentation, RecordedModeDrawsRecordedOcclusions) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   OcclusionOptions opt;
   opt.mode = OcclusionMode::kRecorded;
   const OcclusionSampler sampler(opt, layout_of(ds), ds.marker_names, ds.train_visibility, "test");
@@ -246,7 +246,7 @@ TEST(Augmentation, ShuffleIsASeededPermutation) {
 }
 
 TEST(Augmentation, ValidationSetIsSeeded) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const MarkerSampleLayout layout = layout_of(ds);
   const OcclusionSampler sampler(OcclusionOptions{}, layout, ds.marker_names, {}, "test");
   const MarkerSampleSet a = make_marker_sample_set(layout, &sampler, ds.val, 2, 7);
@@ -288,7 +288,7 @@ TEST(ShapeAugment, LayoutComesFromTheHandModel) {
 }
 
 TEST(ShapeAugment, ScalesAboutTheWristWithTheDrawnFactors) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const ShapeAugmenter aug(shape_options(0.05, 0.04, 0.02), make_shape_layout(ds));
   const ShapeAugmentLayout& l = aug.layout();
   const int M = ds.num_markers();

@@ -24,7 +24,7 @@ DataOptions truth() {
 TEST(Dataset, LoadsUsableFramesOfTrainAndVal) {
   TempDir dir;
   const std::string manifest = testing::write_small_dataset(dir.path());
-  const Dataset ds = load_dataset(dir.path(), DataOptions{});  // the folder form, fused targets
+  const TrainingSet ds = load_training_set(dir.path(), DataOptions{});  // the folder form, fused targets
   EXPECT_EQ(ds.name, "synthetic");
   EXPECT_EQ(ds.num_markers(), 9);
   EXPECT_EQ(ds.num_joints(), 26);
@@ -59,7 +59,7 @@ TEST(Dataset, LoadsUsableFramesOfTrainAndVal) {
 TEST(Dataset, MarkersAreInObjectSpaceAlignedOnTheAlignmentMarkers) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
-  const Dataset ds = load_dataset(dir.path() + "/manifest.toml", truth());
+  const TrainingSet ds = load_training_set(dir.path() + "/manifest.toml", truth());
   // Rigid FK: the alignment markers sit on the template exactly, wherever the wrist was.
   for (int64_t t = 0; t < ds.train.frames; t += 37) {
     for (int a : ds.alignment_markers)
@@ -78,8 +78,8 @@ TEST(Dataset, MarkersAreInObjectSpaceAlignedOnTheAlignmentMarkers) {
 TEST(Dataset, TruthTargetsIgnoreFusedValidity) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
-  const Dataset fused = load_dataset(dir.path(), DataOptions{});
-  const Dataset tr = load_dataset(dir.path(), truth());
+  const TrainingSet fused = load_training_set(dir.path(), DataOptions{});
+  const TrainingSet tr = load_training_set(dir.path(), truth());
   EXPECT_GT(tr.train.frames, fused.train.frames);
   for (const SessionUsage& u : tr.sessions) EXPECT_EQ(u.invalid, 0);
 }
@@ -88,9 +88,9 @@ TEST(Dataset, StrideKeepsEveryNthUsableFrame) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
   DataOptions d = truth();
-  const Dataset all = load_dataset(dir.path(), d);
+  const TrainingSet all = load_training_set(dir.path(), d);
   d.stride = 3;
-  const Dataset third = load_dataset(dir.path(), d);
+  const TrainingSet third = load_training_set(dir.path(), d);
   int64_t expected = 0;
   for (const SessionUsage& u : all.sessions)
     if (u.split == "train") expected += (u.used + 2) / 3;
@@ -102,10 +102,10 @@ TEST(Dataset, MissingFusedGroupNamesTheSession) {
   SynthOptions no_fused;
   no_fused.fused = false;
   testing::write_synth_dataset(dir.path(), {{"S1", "train", {}}, {"S2", "val", no_fused}});
-  const std::string msg = error_of([&] { load_dataset(dir.path(), DataOptions{}); });
+  const std::string msg = error_of([&] { load_training_set(dir.path(), DataOptions{}); });
   EXPECT_NE(msg.find("S2_2"), std::string::npos) << msg;
   EXPECT_NE(msg.find("/fused"), std::string::npos) << msg;
-  EXPECT_NO_THROW(load_dataset(dir.path(), truth()));  // the fallback for simulated data
+  EXPECT_NO_THROW(load_training_set(dir.path(), truth()));  // the fallback for simulated data
 }
 
 TEST(Dataset, HandModelFromTheConfigWhenSessionsCarryNone) {
@@ -116,11 +116,11 @@ TEST(Dataset, HandModelFromTheConfigWhenSessionsCarryNone) {
     s.hand_model.clear();
     io::write_session(dir.file(f), s);
   }
-  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  const std::string msg = error_of([&] { load_training_set(dir.path(), truth()); });
   EXPECT_NE(msg.find("data.hand_model"), std::string::npos) << msg;
   DataOptions d = truth();
   d.hand_model = testing::config_path("hand/pavllo2018.toml");
-  const Dataset ds = load_dataset(dir.path(), d);
+  const TrainingSet ds = load_training_set(dir.path(), d);
   EXPECT_EQ(ds.hand_model_text, testing::reference_hand().config_text());
   EXPECT_EQ(ds.alignment_markers, testing::reference_hand().alignment_markers());
 }
@@ -129,7 +129,7 @@ TEST(Dataset, MissingSessionFileIsNamed) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
   std::filesystem::remove(dir.file("S3_3.h5"));
-  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  const std::string msg = error_of([&] { load_training_set(dir.path(), truth()); });
   EXPECT_NE(msg.find("S3_3.h5"), std::string::npos) << msg;
   EXPECT_NE(msg.find("does not exist"), std::string::npos) << msg;
 }
@@ -137,19 +137,19 @@ TEST(Dataset, MissingSessionFileIsNamed) {
 TEST(Dataset, EmptySplitIsAnError) {
   TempDir dir;
   testing::write_synth_dataset(dir.path(), {{"S1", "train", {}}, {"S4", "test", {}}});
-  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  const std::string msg = error_of([&] { load_training_set(dir.path(), truth()); });
   EXPECT_NE(msg.find("val split is empty"), std::string::npos) << msg;
 }
 
 TEST(Dataset, SubjectInTrainAndTestIsAnErrorUnlessAllowed) {
   TempDir a, b;
   testing::write_synth_dataset(a.path(), {{"S1", "train", {}}, {"S2", "val", {}}, {"S1", "test", {}}});
-  const std::string msg = error_of([&] { load_dataset(a.path(), truth()); });
+  const std::string msg = error_of([&] { load_training_set(a.path(), truth()); });
   EXPECT_NE(msg.find("S1"), std::string::npos) << msg;
   EXPECT_NE(msg.find("allow_subject_overlap"), std::string::npos) << msg;
   testing::write_synth_dataset(b.path(), {{"S1", "train", {}}, {"S2", "val", {}}, {"S1", "test", {}}},
                                /*allow_subject_overlap=*/true);
-  EXPECT_NO_THROW(load_dataset(b.path(), truth()));
+  EXPECT_NO_THROW(load_training_set(b.path(), truth()));
 }
 
 TEST(Dataset, ASessionInTwoSplitsIsAnError) {
@@ -159,7 +159,7 @@ TEST(Dataset, ASessionInTwoSplitsIsAnError) {
                          "name = \"dup\"\n[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\n"
                          "split = \"train\"\n[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\n"
                          "split = \"val\"\n");
-  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  const std::string msg = error_of([&] { load_training_set(dir.path(), truth()); });
   EXPECT_NE(msg.find("S1_1.h5"), std::string::npos) << msg;
   EXPECT_NE(msg.find("listed twice"), std::string::npos) << msg;
 }
@@ -172,8 +172,8 @@ TEST(Dataset, EntriesWithATimeRangeUseOnlyItsFrames) {
                          "name = \"by time\"\nallow_subject_overlap = true\n"
                          "[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\nsplit = \"train\"\nend_s = 3.0\n"
                          "[[sessions]]\nfile = \"S1_1.h5\"\nsubject = \"S1\"\nsplit = \"val\"\nstart_s = 3.0\n");
-  const Dataset whole = load_dataset(dir.path(), truth());
-  const Dataset ds = load_dataset(dir.file("by_time.toml"), truth());
+  const TrainingSet whole = load_training_set(dir.path(), truth());
+  const TrainingSet ds = load_training_set(dir.file("by_time.toml"), truth());
   ASSERT_EQ(ds.sessions.size(), 2u);
   EXPECT_EQ(ds.sessions[0].frames, 180);
   EXPECT_EQ(ds.sessions[1].frames, 120);
@@ -190,7 +190,7 @@ TEST(Dataset, DifferentLayoutNamesTheOddSession) {
   io::Session s = io::read_session(dir.file("S3_3.h5"));
   s.marker_names[4] = "EXTRA";
   io::write_session(dir.file("S3_3.h5"), s);
-  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  const std::string msg = error_of([&] { load_training_set(dir.path(), truth()); });
   EXPECT_NE(msg.find("S3_3"), std::string::npos) << msg;
   EXPECT_NE(msg.find("session 'S3_3.h5' has another marker layout than 'S1_1.h5'"), std::string::npos) << msg;
   EXPECT_NE(msg.find("EXTRA"), std::string::npos) << msg;
@@ -202,7 +202,7 @@ TEST(Dataset, DifferentJointLayoutInATestSessionIsCaught) {
   io::Session s = io::read_session(dir.file("S4_4.h5"));
   s.joint_names[0] = "index1.w";
   io::write_session(dir.file("S4_4.h5"), s);
-  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  const std::string msg = error_of([&] { load_training_set(dir.path(), truth()); });
   EXPECT_NE(msg.find("S4_4"), std::string::npos) << msg;
   EXPECT_NE(msg.find("joint layout"), std::string::npos) << msg;
 }
@@ -212,7 +212,7 @@ TEST(Dataset, NoUsableFramesSaysWhy) {
   SynthOptions always;
   always.occlusion_rate = 1.0;  // one marker hidden in every frame
   testing::write_synth_dataset(dir.path(), {{"S1", "train", {}}, {"S2", "val", always}});
-  const std::string msg = error_of([&] { load_dataset(dir.path(), truth()); });
+  const std::string msg = error_of([&] { load_training_set(dir.path(), truth()); });
   EXPECT_NE(msg.find("no usable frames in the val split"), std::string::npos) << msg;
   EXPECT_NE(msg.find("300 with missing markers"), std::string::npos) << msg;
 }
@@ -220,24 +220,24 @@ TEST(Dataset, NoUsableFramesSaysWhy) {
 TEST(Dataset, MakeDatasetFromMemoryMatchesFiles) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
-  const Dataset files = load_dataset(dir.path(), truth());
+  const TrainingSet files = load_training_set(dir.path(), truth());
   const io::Session a = io::read_session(dir.file("S1_1.h5")), b = io::read_session(dir.file("S2_2.h5")),
                 c = io::read_session(dir.file("S3_3.h5"));
-  const Dataset mem = make_dataset({&a, &b, &c}, {"train", "train", "val"}, truth(), "memory");
+  const TrainingSet mem = make_training_set({&a, &b, &c}, {"train", "train", "val"}, truth(), "memory");
   EXPECT_EQ(mem.train.markers_O, files.train.markers_O);
   EXPECT_EQ(mem.val.angles, files.val.angles);
-  EXPECT_NE(error_of([&] { make_dataset({&a}, {"train"}, truth(), "memory"); }).find("val split is empty"),
+  EXPECT_NE(error_of([&] { make_training_set({&a}, {"train"}, truth(), "memory"); }).find("val split is empty"),
             std::string::npos);
 }
 
 TEST(Dataset, FingerprintChangesWithTheData) {
   TempDir dir;
   testing::write_small_dataset(dir.path());
-  const Dataset a = load_dataset(dir.path(), truth());
-  EXPECT_EQ(a.fingerprint(), load_dataset(dir.path(), truth()).fingerprint());
+  const TrainingSet a = load_training_set(dir.path(), truth());
+  EXPECT_EQ(a.fingerprint(), load_training_set(dir.path(), truth()).fingerprint());
   DataOptions d = truth();
   d.stride = 2;
-  EXPECT_NE(a.fingerprint(), load_dataset(dir.path(), d).fingerprint());
+  EXPECT_NE(a.fingerprint(), load_training_set(dir.path(), d).fingerprint());
 }
 
 }  // namespace

@@ -36,7 +36,7 @@ DataOptions no_targets() {
 TEST(MarkerOnly, DatasetKeepsEveryCompleteMarkerFrameAndNoAngles) {
   TempDir tmp;
   const std::string manifest = write_marker_only_dataset(tmp.path());
-  const Dataset ds = load_dataset(manifest, no_targets());
+  const TrainingSet ds = load_training_set(manifest, no_targets());
   EXPECT_FALSE(ds.has_angles());
   EXPECT_GT(ds.train.frames, 0);
   EXPECT_TRUE(ds.train.angles.empty());
@@ -47,13 +47,13 @@ TEST(MarkerOnly, DatasetKeepsEveryCompleteMarkerFrameAndNoAngles) {
     EXPECT_EQ(u.invalid + u.bad_target, 0) << u.name;
   }
   // The default targets need /fused: the error names the marker-only way out.
-  const std::string e = error_of([&] { load_dataset(manifest, DataOptions()); });
+  const std::string e = error_of([&] { load_training_set(manifest, DataOptions()); });
   EXPECT_NE(e.find("data.targets = \"none\""), std::string::npos) << e;
   // On a fused dataset, "none" also ignores /fused/valid: more frames than "fused" keeps.
   TempDir fused_dir;
   const std::string fused = testing::write_small_dataset(fused_dir.path(), 200);
-  EXPECT_GT(load_dataset(fused, no_targets()).train.frames,
-            load_dataset(fused, DataOptions()).train.frames);
+  EXPECT_GT(load_training_set(fused, no_targets()).train.frames,
+            load_training_set(fused, DataOptions()).train.frames);
 }
 
 TEST(MarkerOnly, TrainsTheMarkerPredictorExportsAndTracks) {

@@ -71,7 +71,7 @@ io::Session clean_session(const std::string& name, int64_t frames) {
 }
 
 // Writes train / val sessions and a manifest, loads the dataset (markers only).
-Dataset write_dataset(const TempDir& dir, const std::vector<io::Session>& train, const io::Session& val) {
+TrainingSet write_dataset(const TempDir& dir, const std::vector<io::Session>& train, const io::Session& val) {
   std::string text = "name = \"sequences\"\n";
   auto add = [&](const io::Session& s, const char* split) {
     io::write_session(dir.file(s.session + ".h5"), s);
@@ -83,10 +83,10 @@ Dataset write_dataset(const TempDir& dir, const std::vector<io::Session>& train,
   core::write_text_file_atomic(dir.file("manifest.toml"), text);
   DataOptions d;
   d.targets = TargetSource::kNone;
-  return load_dataset(dir.path(), d);
+  return load_training_set(dir.path(), d);
 }
 
-MarkerSampleLayout layout_of(const Dataset& ds, bool mask, bool time) {
+MarkerSampleLayout layout_of(const TrainingSet& ds, bool mask, bool time) {
   MarkerSampleLayout l;
   l.template_H = ds.template_H;
   l.alignment_markers = ds.alignment_markers;
@@ -135,7 +135,7 @@ io::Session train_session() {
 
 TEST(Sequence, LoadKeepsEveryFrameAndSplitsRuns) {
   TempDir dir;
-  const Dataset ds =
+  const TrainingSet ds =
       write_dataset(dir, {train_session()}, clean_session("S2_01", 100));
   SequenceOptions o;
   o.length = 40;
@@ -172,7 +172,7 @@ TEST(Sequence, LoadKeepsEveryFrameAndSplitsRuns) {
 
 TEST(Sequence, InputsAreTheAlignedPositionsZeroWhereHidden) {
   TempDir dir;
-  const Dataset ds =
+  const TrainingSet ds =
       write_dataset(dir, {train_session()}, clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kNone);
   o.length = 60;
@@ -213,7 +213,7 @@ TEST(Sequence, TimeSinceSeenOnAHandMadePattern) {
   // Marker 4 hidden in frames 10-39, marker 6 hidden from the start to frame 19, marker 7
   // hidden in frames 30-31 only.
   TempDir dir;
-  const Dataset ds = write_dataset(
+  const TrainingSet ds = write_dataset(
       dir,
       {rest_pose_session("S1_01", 64,
                          [](int64_t t, int m) {
@@ -249,7 +249,7 @@ TEST(Sequence, TimeSinceSeenOnAHandMadePattern) {
 // frame it was seen (rest pose: its template position), 0 when not seen since the start.
 TEST(Sequence, HeldInputsAreTheLastSeenPosition) {
   TempDir dir;
-  const Dataset ds = write_dataset(
+  const TrainingSet ds = write_dataset(
       dir,
       {rest_pose_session("S1_01", 64,
                          [](int64_t t, int m) { return (m == 4 && t >= 10 && t < 40) || (m == 6 && t < 20); })},
@@ -339,7 +339,7 @@ io::Session occluded_session() {
 
 TEST(Sequence, TemporalKeepsRealOcclusionsAndMinVisible) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {occluded_session()},
+  const TrainingSet ds = write_dataset(dir, {occluded_session()},
                                    clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kTemporal);
   o.length = 90;
@@ -375,7 +375,7 @@ TEST(Sequence, TemporalKeepsRealOcclusionsAndMinVisible) {
 
 TEST(Sequence, PerFrameCountsAndDroppableMarkers) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {clean_session("S1_01", 300)},
+  const TrainingSet ds = write_dataset(dir, {clean_session("S1_01", 300)},
                                    clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kPerFrame);
   o.length = 50;
@@ -401,7 +401,7 @@ TEST(Sequence, PerFrameCountsAndDroppableMarkers) {
 
 TEST(Sequence, RecordedReplaysTheSplitsOcclusions) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {occluded_session()},
+  const TrainingSet ds = write_dataset(dir, {occluded_session()},
                                    clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kRecorded);
   o.length = 80;
@@ -428,7 +428,7 @@ TEST(Sequence, RecordedReplaysTheSplitsOcclusions) {
 
 TEST(Sequence, SameSeedSameWindowsWithoutAllocating) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {occluded_session()},
+  const TrainingSet ds = write_dataset(dir, {occluded_session()},
                                    clean_session("S2_01", 100));
   SequenceOptions o;  // the default mixture
   const SequenceSplit split = load_sequence_split(ds, "train", o);
@@ -477,7 +477,7 @@ TEST(Sequence, SecondsAreConvertedWithTheFrameRate) {
   EXPECT_DOUBLE_EQ(gru.length_s, 3.2);
   for (const double fps : {60.0, 100.0, 120.0}) {
     TempDir dir;
-    const Dataset ds = write_dataset(dir, {at_rate("S1_01", 400, fps)}, at_rate("S2_01", 400, fps));
+    const TrainingSet ds = write_dataset(dir, {at_rate("S1_01", 400, fps)}, at_rate("S2_01", 400, fps));
     const SequenceOptions f = sequence_options_in_frames(gru, ds);
     SCOPED_TRACE(fps);
     EXPECT_EQ(f.length, fps == 60.0 ? 192 : fps == 100.0 ? 320 : 384);
@@ -501,11 +501,11 @@ TEST(Sequence, SecondsAreConvertedWithTheFrameRate) {
     EXPECT_EQ(sequence_options_in_frames(frames, ds).burn_in, 4);
   }
   TempDir dir;
-  const Dataset mixed = write_dataset(dir, {at_rate("S1_01", 400, 60.0)}, at_rate("S2_01", 400, 120.0));
+  const TrainingSet mixed = write_dataset(dir, {at_rate("S1_01", 400, 60.0)}, at_rate("S2_01", 400, 120.0));
   const std::string e = error_of([&] { sequence_options_in_frames(gru, mixed); });
   EXPECT_NE(e.find("need one frame rate"), std::string::npos) << e;
   TempDir dir60;
-  const Dataset ds60 = write_dataset(dir60, {at_rate("S1_01", 400, 60.0)}, at_rate("S2_01", 400, 60.0));
+  const TrainingSet ds60 = write_dataset(dir60, {at_rate("S1_01", 400, 60.0)}, at_rate("S2_01", 400, 60.0));
   SequenceOptions tiny;
   tiny.length = 0;
   tiny.length_s = 0.01;
@@ -535,7 +535,7 @@ TEST(Sequence, PiecesWithoutAWindowAreNamed) {
   core::write_text_file_atomic(dir.file("manifest.toml"), text);
   DataOptions d;
   d.targets = TargetSource::kNone;
-  const Dataset ds = load_dataset(dir.path(), d);
+  const TrainingSet ds = load_training_set(dir.path(), d);
   SequenceOptions o;
   o.length = 120;
   const SequenceSplit train = load_sequence_split(ds, "train", o);

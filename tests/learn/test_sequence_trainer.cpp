@@ -12,13 +12,13 @@ namespace {
 using testing::error_of;
 using testing::TempDir;
 
-const Dataset& dataset() {
+const TrainingSet& dataset() {
   static TempDir* dir = new TempDir();
-  static const Dataset ds = [] {
+  static const TrainingSet ds = [] {
     testing::write_small_dataset(dir->path());
     DataOptions d;
     d.targets = TargetSource::kTruth;
-    return load_dataset(dir->path(), d);
+    return load_training_set(dir->path(), d);
   }();
   return ds;
 }
@@ -105,12 +105,12 @@ TEST(SequenceTrainer, CheckpointKeepsTheKindsOwnHyperparameters) {
   o.marker.head_sees_inputs = true;
   o.trainer.max_epochs = 1;
   TempDir dir;
-  train_model(ModelKind::kMarker, dataset(), o, dir.path(), false);
+  train_model(ModelRole::kMarker, dataset(), o, dir.path(), false);
   const ModelCheckpoint c = read_model_checkpoint(dir.file("best.pt"));
   const GruSpec& g = std::get<GruSpec>(c.spec.arch);
   EXPECT_EQ(g.head, (std::vector<int>{5}));
   EXPECT_TRUE(g.head_sees_inputs);
-  EXPECT_EQ(c.spec.describe(), make_net_spec(ModelKind::kMarker, o, dataset().num_markers(), 0).describe());
+  EXPECT_EQ(c.spec.describe(), make_net_spec(ModelRole::kMarker, o, dataset().num_markers(), 0).describe());
   EXPECT_NE(c.spec.describe().find("-16+in-5-"), std::string::npos) << c.spec.describe();
   const runtime::GruNet& net = std::get<runtime::GruNet>(c.net);
   EXPECT_TRUE(net.head_sees_inputs);
@@ -123,7 +123,7 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   o.trainer.lr = 3e-3;
   o.marker.sequence.windows_per_epoch = 128;
   TempDir full, again, split;
-  const ModelTrainSummary a = train_model(ModelKind::kMarker, dataset(), o, full.path(), false);
+  const ModelTrainSummary a = train_model(ModelRole::kMarker, dataset(), o, full.path(), false);
   ASSERT_EQ(a.log.size(), 6u);
   EXPECT_EQ(a.architecture, "gru " + std::to_string(5 * dataset().num_markers()) + "-16-" +
                                 std::to_string(3 * dataset().num_markers()));
@@ -138,13 +138,13 @@ TEST(SequenceTrainer, LearnsIsDeterministicAndResumesToTheSameWeights) {
   EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
   EXPECT_EQ(c.norm.input_mean.size(), 5 * dataset().num_markers());
 
-  train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
+  train_model(ModelRole::kMarker, dataset(), o, again.path(), false);
   EXPECT_TRUE(same_weights(std::get<runtime::GruNet>(c.net), std::get<runtime::GruNet>(read_model_checkpoint(again.file("best.pt")).net)));
 
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
-  train_model(ModelKind::kMarker, dataset(), o, split.path(), false, stop_after_2);
-  const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
+  train_model(ModelRole::kMarker, dataset(), o, split.path(), false, stop_after_2);
+  const ModelTrainSummary b = train_model(ModelRole::kMarker, dataset(), o, split.path(), true);
   EXPECT_TRUE(b.resumed);
   EXPECT_EQ(b.epochs, 6);
   EXPECT_TRUE(same_weights(std::get<runtime::GruNet>(read_model_checkpoint(full.file("last.pt")).net),
@@ -228,7 +228,7 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   o.trainer.lr = 3e-3;
   o.marker.sequence.windows_per_epoch = 128;
   TempDir full, again, split;
-  const ModelTrainSummary a = train_model(ModelKind::kMarker, dataset(), o, full.path(), false);
+  const ModelTrainSummary a = train_model(ModelRole::kMarker, dataset(), o, full.path(), false);
   ASSERT_EQ(a.log.size(), 6u);
   EXPECT_EQ(a.architecture, "tcn " + std::to_string(5 * dataset().num_markers()) + "-16-16-16-" +
                                 std::to_string(3 * dataset().num_markers()));
@@ -240,13 +240,13 @@ TEST(SequenceTrainer, TcnLearnsIsDeterministicAndResumesToTheSameWeights) {
   EXPECT_EQ(std::get<runtime::TcnNet>(c.net).state_size(), 5 * dataset().num_markers() + 2 * 16 + 4 * 16);
   EXPECT_TRUE(c.marker_options.time_since_seen_inputs);
 
-  train_model(ModelKind::kMarker, dataset(), o, again.path(), false);
+  train_model(ModelRole::kMarker, dataset(), o, again.path(), false);
   EXPECT_TRUE(same_weights(std::get<runtime::TcnNet>(c.net), std::get<runtime::TcnNet>(read_model_checkpoint(again.file("best.pt")).net)));
 
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
-  train_model(ModelKind::kMarker, dataset(), o, split.path(), false, stop_after_2);
-  const ModelTrainSummary b = train_model(ModelKind::kMarker, dataset(), o, split.path(), true);
+  train_model(ModelRole::kMarker, dataset(), o, split.path(), false, stop_after_2);
+  const ModelTrainSummary b = train_model(ModelRole::kMarker, dataset(), o, split.path(), true);
   EXPECT_TRUE(b.resumed);
   EXPECT_EQ(b.epochs, 6);
   EXPECT_TRUE(same_weights(std::get<runtime::TcnNet>(read_model_checkpoint(full.file("last.pt")).net),

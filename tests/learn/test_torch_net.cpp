@@ -18,15 +18,15 @@ NetSpec small_spec() {
 
 TEST(TorchNet, ShapesAndLayers) {
   const TrainOptions o;
-  MlpNet marker(make_net_spec(ModelKind::kMarker, o, 9, 26), make_cpu_generator(1));
-  MlpNet joint(make_net_spec(ModelKind::kJoint, o, 9, 26), make_cpu_generator(1));
+  MlpNet marker(make_net_spec(ModelRole::kMarker, o, 9, 26), make_cpu_generator(1));
+  MlpNet joint(make_net_spec(ModelRole::kJoint, o, 9, 26), make_cpu_generator(1));
   EXPECT_EQ(marker->forward(torch::zeros({5, 27})).sizes(), (std::vector<int64_t>{5, 27}));
   EXPECT_EQ(joint->forward(torch::zeros({3, 27})).sizes(), (std::vector<int64_t>{3, 26}));
   ASSERT_EQ(marker->layers().size(), 4u);
   EXPECT_EQ(marker->layers()[1]->weight.sizes(), (std::vector<int64_t>{150, 200}));
   int64_t n = 0;
   for (const auto& p : joint->parameters()) n += p.numel();
-  EXPECT_EQ(n, make_net_spec(ModelKind::kJoint, o, 9, 26).num_parameters());
+  EXPECT_EQ(n, make_net_spec(ModelRole::kJoint, o, 9, 26).num_parameters());
 }
 
 // mlp is a kind like the others: every kind's spec comes from the options through its registry
@@ -41,7 +41,7 @@ TEST(TorchNet, EveryKindMakesItsModuleAndItsMarkerNet) {
     o.marker.dropout = {0.0, 0.0};
     if (kind != runtime::NetKind::kMlp) o.marker.head = {7};
     o.marker.head_sees_inputs = kind == runtime::NetKind::kGru;
-    const NetSpec spec = make_net_spec(ModelKind::kMarker, o, 4, 0);
+    const NetSpec spec = make_net_spec(ModelRole::kMarker, o, 4, 0);
     EXPECT_EQ(spec.kind(), kind);
     EXPECT_EQ(spec.inputs, kind == runtime::NetKind::kMlp ? 12 : 20);  // mask and time for a stateful kind
     const std::shared_ptr<NetModuleImpl> net = make_net_module(spec, make_cpu_generator(1));
@@ -59,11 +59,11 @@ TEST(TorchNet, EveryKindMakesItsModuleAndItsMarkerNet) {
   o.marker.dropout = {0.0};
   o.marker.head = {7};
   o.marker.head_sees_inputs = true;
-  EXPECT_EQ(make_net_spec(ModelKind::kMarker, o, 4, 0).describe(), "gru 20-6+in-7-12");
-  EXPECT_EQ(std::get<GruSpec>(make_net_spec(ModelKind::kMarker, o, 4, 0).arch).head,
+  EXPECT_EQ(make_net_spec(ModelRole::kMarker, o, 4, 0).describe(), "gru 20-6+in-7-12");
+  EXPECT_EQ(std::get<GruSpec>(make_net_spec(ModelRole::kMarker, o, 4, 0).arch).head,
             (std::vector<int>{7}));
   // The joint predictor is an mlp whatever the marker net's kind.
-  EXPECT_EQ(make_net_spec(ModelKind::kJoint, o, 4, 3).kind(), runtime::NetKind::kMlp);
+  EXPECT_EQ(make_net_spec(ModelRole::kJoint, o, 4, 3).kind(), runtime::NetKind::kMlp);
 }
 
 TEST(TorchNet, SameSeedSameWeightsAndGlorotInit) {

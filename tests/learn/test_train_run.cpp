@@ -33,8 +33,8 @@ TEST(TrainRun, TrainsBothModelsIntoOneRunDirectory) {
   const std::string out = tmp.file("run");
   const TrainRunSummary s = run_training(request(out));
   ASSERT_EQ(s.models.size(), 2u);
-  EXPECT_EQ(s.models[0].kind, ModelKind::kMarker);
-  EXPECT_EQ(s.models[1].kind, ModelKind::kJoint);
+  EXPECT_EQ(s.models[0].kind, ModelRole::kMarker);
+  EXPECT_EQ(s.models[1].kind, ModelRole::kJoint);
   for (const char* f : {"config.toml", "run.toml", "hand_model.toml", "dataset_manifest.toml",
                         "summary.toml", "marker/best.pt", "marker/last.pt", "marker/log.csv",
                         "joint/best.pt", "joint/log.csv"})
@@ -117,7 +117,7 @@ TEST(TrainRun, TrainingCurveFigureIsWritten) {
 
 TEST(TrainRun, ModelSelection) {
   EXPECT_EQ(parse_model_selection("both", "x").size(), 2u);
-  EXPECT_EQ(parse_model_selection("marker", "x").front(), ModelKind::kMarker);
+  EXPECT_EQ(parse_model_selection("marker", "x").front(), ModelRole::kMarker);
   EXPECT_NE(error_of([] { parse_model_selection("all", "--model"); }).find("--model"), std::string::npos);
 }
 

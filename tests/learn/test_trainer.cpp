@@ -16,13 +16,13 @@ namespace {
 using testing::error_of;
 using testing::TempDir;
 
-const Dataset& dataset() {
+const TrainingSet& dataset() {
   static TempDir* dir = new TempDir();
-  static const Dataset ds = [] {
+  static const TrainingSet ds = [] {
     testing::write_small_dataset(dir->path());
     DataOptions d;
     d.targets = TargetSource::kTruth;
-    return load_dataset(dir->path(), d);
+    return load_training_set(dir->path(), d);
   }();
   return ds;
 }
@@ -37,7 +37,7 @@ bool same_weights(const runtime::Mlp& a, const runtime::Mlp& b) {
 TEST(Trainer, WritesCheckpointsLogAndFigures) {
   TempDir dir;
   TrainOptions o = testing::tiny_options();
-  const ModelTrainSummary s = train_model(ModelKind::kJoint, dataset(), o, dir.file("joint"), false);
+  const ModelTrainSummary s = train_model(ModelRole::kJoint, dataset(), o, dir.file("joint"), false);
   EXPECT_EQ(s.epochs, 4);
   EXPECT_EQ(s.stop_reason, "max epochs");
   EXPECT_TRUE(s.finished);
@@ -60,7 +60,7 @@ TEST(Trainer, WritesCheckpointsLogAndFigures) {
   // The Eigen (export) path gives the same figures as torch.
   const ModelCheckpoint c = read_model_checkpoint(dir.file("joint/best.pt"));
   EXPECT_EQ(c.epoch, s.best_epoch);
-  EXPECT_EQ(c.kind, ModelKind::kJoint);
+  EXPECT_EQ(c.kind, ModelRole::kJoint);
   EXPECT_EQ(c.norm.input_mean.size(), 27);
   const ValidationFigures f = validate_checkpoint(c, dataset(), o);
   EXPECT_NEAR(f.rmse, s.figures.rmse, 1e-4 * s.figures.rmse);
@@ -73,9 +73,9 @@ TEST(Trainer, SharedOutputScaleWeighsEveryAngleAlike) {
   TempDir per, shared;
   TrainOptions o = testing::tiny_options();
   o.joint.shared_output_scale = false;
-  train_model(ModelKind::kJoint, dataset(), o, per.path(), false);
+  train_model(ModelRole::kJoint, dataset(), o, per.path(), false);
   o.joint.shared_output_scale = true;
-  const ModelTrainSummary s = train_model(ModelKind::kJoint, dataset(), o, shared.path(), false);
+  const ModelTrainSummary s = train_model(ModelRole::kJoint, dataset(), o, shared.path(), false);
   const ModelCheckpoint a = read_model_checkpoint(per.file("best.pt"));
   const ModelCheckpoint b = read_model_checkpoint(shared.file("best.pt"));
   ASSERT_EQ(a.norm.output_std.size(), 26);
@@ -93,7 +93,7 @@ TEST(Trainer, MarkerFiguresAreOnTheOccludedMarkers) {
   TempDir dir;
   TrainOptions o = testing::tiny_options();
   o.marker.inputs.marker_input_mask = true;
-  const ModelTrainSummary s = train_model(ModelKind::kMarker, dataset(), o, dir.path(), false);
+  const ModelTrainSummary s = train_model(ModelRole::kMarker, dataset(), o, dir.path(), false);
   EXPECT_EQ(s.architecture, "36-16-27");
   EXPECT_EQ(s.figures.what, "occluded markers");
   EXPECT_EQ(s.figures.unit, "cm");
@@ -111,7 +111,7 @@ TEST(Trainer, SameConfigAndSeedGiveTheSameWeights) {
   TempDir a, b, c;
   TrainOptions o = testing::tiny_options();
   o.trainer.max_epochs = 2;
-  for (ModelKind kind : {ModelKind::kMarker, ModelKind::kJoint}) {
+  for (ModelRole kind : {ModelRole::kMarker, ModelRole::kJoint}) {
     const std::string k = to_string(kind);
     train_model(kind, dataset(), o, a.file(k), false);
     train_model(kind, dataset(), o, b.file(k), false);
@@ -129,7 +129,7 @@ TEST(Trainer, ResumeEndsWithTheSameWeightsAsAnUninterruptedRun) {
   o.trainer.max_epochs = 6;
   o.trainer.lr_patience = 1;  // exercise the plateau counter across the interruption
   o.trainer.min_delta = 1e-3;
-  for (ModelKind kind : {ModelKind::kMarker, ModelKind::kJoint}) {
+  for (ModelRole kind : {ModelRole::kMarker, ModelRole::kJoint}) {
     TempDir full, split;
     const ModelTrainSummary a = train_model(kind, dataset(), o, full.path(), false);
     TrainHooks stop_after_3;
@@ -171,9 +171,9 @@ TEST(Trainer, ShapeAugmentTrainsOnScaledHandsAndValidatesOnTheRecordedOnes) {
   s.joint.shape.enabled = true;
   s.joint.shape.length_scale_sd = 0.08;
   TempDir plain, a, b, split;
-  const ModelTrainSummary p = train_model(ModelKind::kJoint, dataset(), o, plain.path(), false);
-  const ModelTrainSummary ra = train_model(ModelKind::kJoint, dataset(), s, a.path(), false);
-  const ModelTrainSummary rb = train_model(ModelKind::kJoint, dataset(), s, b.path(), false);
+  const ModelTrainSummary p = train_model(ModelRole::kJoint, dataset(), o, plain.path(), false);
+  const ModelTrainSummary ra = train_model(ModelRole::kJoint, dataset(), s, a.path(), false);
+  const ModelTrainSummary rb = train_model(ModelRole::kJoint, dataset(), s, b.path(), false);
   ASSERT_EQ(p.log.size(), ra.log.size());
   EXPECT_NE(p.log[0].train_loss, ra.log[0].train_loss);  // the batches were augmented
   EXPECT_EQ(p.val_samples, ra.val_samples);
@@ -189,8 +189,8 @@ TEST(Trainer, ShapeAugmentTrainsOnScaledHandsAndValidatesOnTheRecordedOnes) {
   // Resume equivalence.
   TrainHooks stop_after_2;
   stop_after_2.after_epoch = [](const EpochRecord& r) { return r.epoch < 2; };
-  train_model(ModelKind::kJoint, dataset(), s, split.path(), false, stop_after_2);
-  const ModelTrainSummary r2 = train_model(ModelKind::kJoint, dataset(), s, split.path(), true);
+  train_model(ModelRole::kJoint, dataset(), s, split.path(), false, stop_after_2);
+  const ModelTrainSummary r2 = train_model(ModelRole::kJoint, dataset(), s, split.path(), true);
   EXPECT_TRUE(r2.resumed);
   EXPECT_TRUE(same_weights(wa, std::get<runtime::Mlp>(read_model_checkpoint(split.file("last.pt")).net)));
   ASSERT_EQ(r2.log.size(), ra.log.size());
@@ -201,15 +201,15 @@ TEST(Trainer, ResumeRefusesAnotherNetworkOrDataset) {
   TempDir dir;
   TrainOptions o = testing::tiny_options();
   o.trainer.max_epochs = 1;
-  train_model(ModelKind::kJoint, dataset(), o, dir.path(), false);
+  train_model(ModelRole::kJoint, dataset(), o, dir.path(), false);
   o.trainer.max_epochs = 2;
   TrainOptions wider = o;
   wider.joint.hidden = {32, 16};
-  std::string msg = error_of([&] { train_model(ModelKind::kJoint, dataset(), wider, dir.path(), true); });
+  std::string msg = error_of([&] { train_model(ModelRole::kJoint, dataset(), wider, dir.path(), true); });
   EXPECT_NE(msg.find("27-16-16-26"), std::string::npos) << msg;
-  Dataset fewer = dataset();
+  TrainingSet fewer = dataset();
   fewer.sessions[0].used -= 1;
-  msg = error_of([&] { train_model(ModelKind::kJoint, fewer, o, dir.path(), true); });
+  msg = error_of([&] { train_model(ModelRole::kJoint, fewer, o, dir.path(), true); });
   EXPECT_NE(msg.find("dataset changed"), std::string::npos) << msg;
 }
 
@@ -220,7 +220,7 @@ TEST(Trainer, EarlyStopAndLearningRateOnPlateau) {
   o.trainer.min_delta = 1e9;  // nothing counts as an improvement after the first epoch
   o.trainer.lr_patience = 2;
   o.trainer.early_stop_patience = 5;
-  const ModelTrainSummary s = train_model(ModelKind::kJoint, dataset(), o, dir.path(), false);
+  const ModelTrainSummary s = train_model(ModelRole::kJoint, dataset(), o, dir.path(), false);
   EXPECT_EQ(s.stop_reason, "early stop");
   EXPECT_EQ(s.epochs, 1 + 5);
   EXPECT_EQ(s.best_epoch, 1);
@@ -236,19 +236,19 @@ TEST(Trainer, NanLossStopsNamingEpochAndBatchAndKeepsTheCheckpoint) {
   TempDir dir;
   TrainOptions o = testing::tiny_options();
   o.trainer.max_epochs = 2;
-  train_model(ModelKind::kJoint, dataset(), o, dir.path(), false);
+  train_model(ModelRole::kJoint, dataset(), o, dir.path(), false);
   const std::string before = core::read_text_file(dir.file("last.pt"));
-  Dataset bad = dataset();
+  TrainingSet bad = dataset();
   bad.train.angles[size_t(5 * 26 + 3)] = std::numeric_limits<float>::quiet_NaN();
   o.trainer.max_epochs = 4;
-  const std::string msg = error_of([&] { train_model(ModelKind::kJoint, bad, o, dir.path(), true); });
+  const std::string msg = error_of([&] { train_model(ModelRole::kJoint, bad, o, dir.path(), true); });
   EXPECT_NE(msg.find("NaN at epoch 3, batch "), std::string::npos) << msg;
   EXPECT_NE(msg.find("epoch 2) is kept"), std::string::npos) << msg;
   EXPECT_EQ(core::read_text_file(dir.file("last.pt")), before);
   EXPECT_EQ(read_model_checkpoint(dir.file("last.pt")).epoch, 2);
   // From scratch: nothing to keep, and it says so.
   TempDir fresh;
-  const std::string msg1 = error_of([&] { train_model(ModelKind::kJoint, bad, o, fresh.path(), false); });
+  const std::string msg1 = error_of([&] { train_model(ModelRole::kJoint, bad, o, fresh.path(), false); });
   EXPECT_NE(msg1.find("NaN at epoch 1"), std::string::npos) << msg1;
   EXPECT_NE(msg1.find("no checkpoint was written"), std::string::npos) << msg1;
 }
@@ -257,7 +257,7 @@ TEST(Trainer, FailedCheckpointWriteKeepsThePreviousOne) {
   TempDir dir;
   TrainOptions o = testing::tiny_options();
   o.trainer.max_epochs = 1;
-  train_model(ModelKind::kJoint, dataset(), o, dir.path(), false);
+  train_model(ModelRole::kJoint, dataset(), o, dir.path(), false);
   const std::string before = core::read_text_file(dir.file("last.pt"));
   const std::string best_before = core::read_text_file(dir.file("best.pt"));
   ASSERT_GT(best_before.size(), 4096u);
@@ -271,7 +271,7 @@ TEST(Trainer, FailedCheckpointWriteKeepsThePreviousOne) {
   ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
   std::string msg;
   try {
-    train_model(ModelKind::kJoint, dataset(), o, dir.path(), true);
+    train_model(ModelRole::kJoint, dataset(), o, dir.path(), true);
     msg = "(no error)";
   } catch (const std::exception& e) {
     msg = e.what();

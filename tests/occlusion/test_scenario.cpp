@@ -123,14 +123,14 @@ TEST(Scenario, EveryMaskHasTheGuaranteedProperties) {
         hidden += v;
         if (i < 4) capable_visible += !v;
       }
-      if (spec.kind != ScenarioKind::kRecorded && spec.kind != ScenarioKind::kGhosts) {
+      if (spec.family != ScenarioFamily::kRecorded && spec.family != ScenarioFamily::kGhosts) {
         ASSERT_GE(capable_visible, o.min_visible) << "frame " << f;
       }
     }
     if (name == "none" || name == "per-frame-k0") EXPECT_EQ(hidden, 0);
     else EXPECT_GT(hidden, 0);
-    EXPECT_EQ(!m.events.empty(), spec.kind == ScenarioKind::kTemporal);
-    EXPECT_EQ(!m.ghost_from.empty(), spec.kind == ScenarioKind::kGhosts);
+    EXPECT_EQ(!m.events.empty(), spec.family == ScenarioFamily::kTemporal);
+    EXPECT_EQ(!m.ghost_from.empty(), spec.family == ScenarioFamily::kGhosts);
     for (size_t s = 0; s < m.ghost_from.size(); ++s)
       if (m.ghost_from[s] >= 0) {
         EXPECT_TRUE(m.occluded[s]);

@@ -110,7 +110,7 @@ EvalData load_eval_data(const std::string& path, bool shifted, const std::string
 
 Models load_models(const EvaluateOptions& opt, const EvalSequence& first, EvaluationSummary* sum) {
   Models ms;
-  ms.bundle = load_any_model(opt.model, opt.load_model, first.hand_model_text, &sum->model_kind, &sum->notes);
+  ms.bundle = load_any_model(opt.model, opt.load_model, first.hand_model_text, &sum->model_source, &sum->notes);
   const runtime::ModelBundle& bundle = ms.bundle;
   const std::string m = compare_names(bundle.marker_names, first.marker_names, "markers");
   FT_CHECK_INPUT(m.empty(), opt.model, "marker layout does not match dataset ", opt.dataset,
@@ -154,7 +154,7 @@ std::vector<occlusion::ScenarioSpec> scenario_specs(const EvaluateOptions& opt, 
   std::vector<occlusion::ScenarioSpec> specs;
   for (const auto& name : explicit_scenarios ? opt.scenarios : default_scenarios()) {
     const occlusion::ScenarioSpec spec = occlusion::parse_scenario(name);
-    if (spec.kind == occlusion::ScenarioKind::kRecorded && !has_recorded_occlusion(first)) {
+    if (spec.family == occlusion::ScenarioFamily::kRecorded && !has_recorded_occlusion(first)) {
       const std::string why = "scenario 'recorded': the sessions' recorded visibility has no "
                               "occlusion to replay";
       FT_CHECK_INPUT(!explicit_scenarios, opt.dataset, why, "; use temporal-0-3s instead");
@@ -177,7 +177,7 @@ void make_masks(const std::vector<occlusion::ScenarioSpec>& specs, const occlusi
   const bool recorded = has_recorded_occlusion(d->split);
   for (const occlusion::ScenarioSpec& spec : specs) {
     d->masks.emplace_back();
-    if (spec.kind == occlusion::ScenarioKind::kRecorded && !recorded) {
+    if (spec.family == occlusion::ScenarioFamily::kRecorded && !recorded) {
       notes->push_back("scenario 'recorded' skipped on " + name + ": no recorded occlusion to replay");
       continue;
     }
@@ -211,7 +211,7 @@ void add_scenario_notes(const EvaluateOptions& opt, const occlusion::ScenarioOpt
                    std::to_string(sopt.temporal_mean_visible_s).substr(0, 4) +
                    " s, occlusions U(0, max) s");
   for (size_t i = 0; i < specs.size(); ++i) {
-    if (specs[i].kind != occlusion::ScenarioKind::kTemporal) continue;
+    if (specs[i].family != occlusion::ScenarioFamily::kTemporal) continue;
     int64_t events = 0, suppressed = 0;
     for (const auto& m : d.masks[i]) {
       events += int64_t(m.events.size());
@@ -250,7 +250,7 @@ std::shared_ptr<const PcaGapFiller> fit_pca(const EvaluateOptions& opt, const st
 // The reference .bin row, when the dataset has its layout (else null and a note).
 std::shared_ptr<runtime::ModelBundle> load_reference_row(const EvaluateOptions& opt, const EvalSequence& first,
                                                 EvaluationSummary* sum) {
-  if (opt.reference_dir.empty() || sum->model_kind.rfind("reference", 0) == 0) return nullptr;
+  if (opt.reference_dir.empty() || sum->model_source.rfind("reference", 0) == 0) return nullptr;
   try {
     auto ref = std::make_shared<runtime::ModelBundle>(
         load_reference_bundle(opt.reference_dir, first.hand_model_text, &sum->notes));
@@ -291,7 +291,7 @@ struct Methods {
 void add_jobs(const Methods& ms, const occlusion::ScenarioSpec& spec, size_t si, size_t di,
               const EvalData& d, std::vector<Job>* jobs) {
   if (d.masks[si].empty()) return;  // skipped on this dataset
-  const bool none = spec.kind == occlusion::ScenarioKind::kPerFrame && spec.k == 0;
+  const bool none = spec.family == occlusion::ScenarioFamily::kPerFrame && spec.k == 0;
   const runtime::TrackerOptions base = ms.tracker;
   const runtime::ModelBundle* bundle = &ms.models->bundle;
   auto add = [&](const std::string& label, std::function<std::unique_ptr<StreamMethod>()> make, int model,

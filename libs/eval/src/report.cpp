@@ -94,7 +94,7 @@ std::string report_json(const EvaluationSummary& s) {
   j["format"] = "fingertrack-evaluation-report";
   j["version"] = 1;
   j["model"] = s.model;
-  j["model_kind"] = s.model_kind;
+  j["model_kind"] = s.model_source;
   j["dataset"] = s.dataset;
   j["split"] = s.split;
   j["seed"] = s.seed;
@@ -403,7 +403,7 @@ void shift_markdown(const EvaluationSummary& s, std::ostringstream& o) {
 // The run: model, data, seed, tracker settings, and the scenarios' table.
 void header_markdown(const EvaluationSummary& s, std::ostringstream& o) {
   o << "# Evaluation report\n\n";
-  o << "- model: `" << s.model << "` (" << s.model_kind << ")\n";
+  o << "- model: `" << s.model << "` (" << s.model_source << ")\n";
   o << "- dataset: `" << s.dataset << "`, split `" << s.split << "`: " << s.sessions.size()
     << " sessions, " << s.frames << " frames, " << s.complete_frames
     << " complete (scored for markers)\n";

@@ -351,7 +351,7 @@ std::vector<std::string> Reader::attr_strings(const std::string& name) const {
   }
 }
 
-H5::DataSet Reader::open_dataset(const std::string& path, Elem elem) const {
+H5::DataSet Reader::open_array(const std::string& path, Elem elem) const {
   const std::string object = "dataset " + path;
   if (!exists(path)) {
     // Name the first missing component: a missing group says more than a missing dataset.
@@ -390,8 +390,8 @@ std::vector<hsize_t> Reader::checked_dims(const std::string& path, const H5::Dat
   return dims;
 }
 
-std::vector<hsize_t> Reader::dataset_shape(const std::string& path, Elem elem, int rank) const {
-  H5::DataSet ds = open_dataset(path, elem);
+std::vector<hsize_t> Reader::array_shape(const std::string& path, Elem elem, int rank) const {
+  H5::DataSet ds = open_array(path, elem);
   try {
     const std::vector<hsize_t> dims = checked_dims(path, ds, elem);
     if (int(dims.size()) != rank)
@@ -405,7 +405,7 @@ std::vector<hsize_t> Reader::dataset_shape(const std::string& path, Elem elem, i
 
 void Reader::read_raw(const std::string& path, Elem elem, const std::vector<hsize_t>& expected,
                       void* buf, size_t count) const {
-  H5::DataSet ds = open_dataset(path, elem);
+  H5::DataSet ds = open_array(path, elem);
   try {
     const std::vector<hsize_t> dims = checked_dims(path, ds, elem);
     if (dims != expected)
@@ -554,13 +554,13 @@ void Writer::write_raw(const std::string& path, const std::vector<hsize_t>& dims
   }
 }
 
-void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const float* data) {
+void Writer::array(const std::string& path, const std::vector<hsize_t>& dims, const float* data) {
   write_raw(path, dims, Elem::kFloat32, data);
 }
-void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const double* data) {
+void Writer::array(const std::string& path, const std::vector<hsize_t>& dims, const double* data) {
   write_raw(path, dims, Elem::kFloat64, data);
 }
-void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const uint8_t* data) {
+void Writer::array(const std::string& path, const std::vector<hsize_t>& dims, const uint8_t* data) {
   write_raw(path, dims, Elem::kUInt8, data);
 }
 

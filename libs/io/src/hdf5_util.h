@@ -62,9 +62,9 @@ class Reader {
 
   // Shape of a dataset that must exist and hold `elem`; `rank` is checked too, and the
   // values must fit what a file of this size can hold (gzip expands at most ~1032:1).
-  std::vector<hsize_t> dataset_shape(const std::string& path, Elem elem, int rank) const;
+  std::vector<hsize_t> array_shape(const std::string& path, Elem elem, int rank) const;
   // Reads a whole dataset whose shape must be `expected` (already checked by the caller
-  // with dataset_shape, re-checked here) into `out`.
+  // with array_shape, re-checked here) into `out`.
   void read(const std::string& path, const std::vector<hsize_t>& expected, std::vector<float>* out) const;
   void read(const std::string& path, const std::vector<hsize_t>& expected, std::vector<double>* out) const;
   void read(const std::string& path, const std::vector<hsize_t>& expected, std::vector<uint8_t>* out) const;
@@ -72,7 +72,7 @@ class Reader {
  private:
   [[noreturn]] void fail(const std::string& object, const std::string& what) const;
   [[noreturn]] void fail_h5(const std::string& object, const H5::Exception& e) const;
-  H5::DataSet open_dataset(const std::string& path, Elem elem) const;
+  H5::DataSet open_array(const std::string& path, Elem elem) const;
   std::vector<hsize_t> checked_dims(const std::string& path, const H5::DataSet& ds, Elem elem) const;
   H5::Attribute open_attribute(const std::string& name, H5::DataSpace* space, H5::DataType* type) const;
   // Before the first variable-length string (files of format version 1): checks every
@@ -101,9 +101,9 @@ class Writer {
   void attr_strings(const std::string& name, const std::vector<std::string>& values);
   // Chunked along the first dimension (up to `kChunkFrames` rows), shuffle + gzip +
   // Fletcher-32.
-  void dataset(const std::string& path, const std::vector<hsize_t>& dims, const float* data);
-  void dataset(const std::string& path, const std::vector<hsize_t>& dims, const double* data);
-  void dataset(const std::string& path, const std::vector<hsize_t>& dims, const uint8_t* data);
+  void array(const std::string& path, const std::vector<hsize_t>& dims, const float* data);
+  void array(const std::string& path, const std::vector<hsize_t>& dims, const double* data);
+  void array(const std::string& path, const std::vector<hsize_t>& dims, const uint8_t* data);
   void close();
 
   static constexpr hsize_t kChunkFrames = 1024;

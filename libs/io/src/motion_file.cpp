@@ -58,9 +58,9 @@ MotionClip read_motion_file(const std::string& path) {
   c.hand = r.attr_string("hand");
   c.joint_names = r.attr_strings("joint_names");
   c.source = r.has_attribute("source") ? r.attr_string("source") : std::string();
-  const Dims dt = r.dataset_shape("/time", Elem::kFloat64, 1);
+  const Dims dt = r.array_shape("/time", Elem::kFloat64, 1);
   c.num_frames = int64_t(dt[0]);
-  const Dims da = r.dataset_shape("/angles", Elem::kFloat32, 2);
+  const Dims da = r.array_shape("/angles", Elem::kFloat32, 2);
   FT_CHECK_INPUT(da[0] == dt[0], path, "dataset /angles has ", da[0], " frames (shape ", h5::shape_string(da),
                  ") but /time has ", dt[0]);
   FT_CHECK_INPUT(da[1] == c.joint_names.size(), path, "dataset /angles has ", da[1], " DoFs (shape ",
@@ -88,8 +88,8 @@ void write_motion_file(const std::string& path, const MotionClip& clip) {
     w.attr_string("hand", clip.hand);
     w.attr_strings("joint_names", clip.joint_names);
     w.attr_string("source", clip.source);
-    w.dataset("/time", {T}, time.data());
-    w.dataset("/angles", {T, J}, clip.angles.data());
+    w.array("/time", {T}, time.data());
+    w.array("/angles", {T, J}, clip.angles.data());
     w.close();
   }
   out.commit();

@@ -42,7 +42,7 @@ void read_attributes(const h5::Reader& r, Session* s) {
     s->calibration_pose_begin_s = r.attr_number("calibration_pose_begin_s");
     s->calibration_pose_end_s = r.attr_number("calibration_pose_end_s");
   }
-  s->num_frames = int64_t(r.dataset_shape("/time", Elem::kFloat64, 1)[0]);
+  s->num_frames = int64_t(r.array_shape("/time", Elem::kFloat64, 1)[0]);
   detail::validate_session_attributes(*s, file);
 }
 
@@ -71,12 +71,12 @@ void read_angles_pose(const h5::Reader& r, const std::string& group, const Sessi
   const int64_t T = s.num_frames;
   const std::string pa = group + "/angles", px = group + "/X_WH";
   if (!angles_optional || !s.joint_names.empty() || r.exists(pa)) {
-    Dims da = r.dataset_shape(pa, Elem::kFloat32, 2);
+    Dims da = r.array_shape(pa, Elem::kFloat32, 2);
     check_frames_dim(r, pa, da, T);
     check_names_dim(r, pa, da, 1, s.joint_names.size(), "joint_names");
     r.read(pa, da, angles);
   }
-  Dims dx = r.dataset_shape(px, Elem::kFloat32, 2);
+  Dims dx = r.array_shape(px, Elem::kFloat32, 2);
   check_frames_dim(r, px, dx, T);
   check_last_dim(r, px, dx, 7);
   r.read(px, dx, X_WH);
@@ -84,7 +84,7 @@ void read_angles_pose(const h5::Reader& r, const std::string& group, const Sessi
 
 void read_flags(const h5::Reader& r, const std::string& path, int64_t T, const Session& s,
                 int width_names, std::vector<uint8_t>* out) {
-  Dims d = r.dataset_shape(path, Elem::kUInt8, width_names ? 2 : 1);
+  Dims d = r.array_shape(path, Elem::kUInt8, width_names ? 2 : 1);
   check_frames_dim(r, path, d, T);
   if (width_names) check_names_dim(r, path, d, 1, s.marker_names.size(), "marker_names");
   r.read(path, d, out);
@@ -95,7 +95,7 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
   const std::string& file = r.file();
   if (opt.markers) {
     r.read("/time", {hsize_t(T)}, &s->time);
-    Dims dp = r.dataset_shape("/markers/p_W", Elem::kFloat32, 3);
+    Dims dp = r.array_shape("/markers/p_W", Elem::kFloat32, 3);
     check_frames_dim(r, "/markers/p_W", dp, T);
     check_names_dim(r, "/markers/p_W", dp, 1, s->marker_names.size(), "marker_names");
     check_last_dim(r, "/markers/p_W", dp, 3);
@@ -105,7 +105,7 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
   if (opt.imu) {
     // A markers-only recording (S = 0) may leave the group out.
     if (r.exists("/imu/q_WS") || !s->sensor_names.empty()) {
-      Dims dq = r.dataset_shape("/imu/q_WS", Elem::kFloat32, 3);
+      Dims dq = r.array_shape("/imu/q_WS", Elem::kFloat32, 3);
       check_frames_dim(r, "/imu/q_WS", dq, T);
       check_names_dim(r, "/imu/q_WS", dq, 1, s->sensor_names.size(), "sensor_names");
       check_last_dim(r, "/imu/q_WS", dq, 4);
@@ -116,7 +116,7 @@ void read_arrays(const h5::Reader& r, const SessionReadOptions& opt, Session* s)
   if (opt.fused && r.exists("/fused")) {
     read_angles_pose(r, "/fused", *s, &s->fused_angles, &s->fused_X_WH);
     read_flags(r, "/fused/valid", T, *s, 0, &s->fused_valid);
-    Dims dr = r.dataset_shape("/fused/residual", Elem::kFloat32, 2);
+    Dims dr = r.array_shape("/fused/residual", Elem::kFloat32, 2);
     check_frames_dim(r, "/fused/residual", dr, T);
     check_last_dim(r, "/fused/residual", dr, 2);
     r.read("/fused/residual", dr, &s->fused_residual);
@@ -225,31 +225,31 @@ void write_session(const std::string& path, const Session& s) {
       w.attr_double("calibration_pose_end_s", s.calibration_pose_end_s);
     }
 
-    w.dataset("/time", {T}, s.time.data());
+    w.array("/time", {T}, s.time.data());
     w.group("/markers");
-    w.dataset("/markers/p_W", {T, M, 3}, s.markers_p_W.data());
-    w.dataset("/markers/visible", {T, M}, s.markers_visible.data());
+    w.array("/markers/p_W", {T, M, 3}, s.markers_p_W.data());
+    w.array("/markers/visible", {T, M}, s.markers_visible.data());
     if (S > 0) {  // a markers-only session (no glove) leaves the group out
       w.group("/imu");
-      w.dataset("/imu/q_WS", {T, S, 4}, s.imu_q_WS.data());
+      w.array("/imu/q_WS", {T, S, 4}, s.imu_q_WS.data());
     }
     if (s.has_truth()) {
       w.group("/truth");
-      w.dataset("/truth/angles", {T, J}, s.truth_angles.data());
-      w.dataset("/truth/X_WH", {T, 7}, s.truth_X_WH.data());
+      w.array("/truth/angles", {T, J}, s.truth_angles.data());
+      w.array("/truth/X_WH", {T, 7}, s.truth_X_WH.data());
     }
     if (s.has_fused()) {
       w.group("/fused");
-      w.dataset("/fused/angles", {T, J}, s.fused_angles.data());
-      w.dataset("/fused/X_WH", {T, 7}, s.fused_X_WH.data());
-      w.dataset("/fused/valid", {T}, s.fused_valid.data());
-      w.dataset("/fused/residual", {T, 2}, s.fused_residual.data());
+      w.array("/fused/angles", {T, J}, s.fused_angles.data());
+      w.array("/fused/X_WH", {T, 7}, s.fused_X_WH.data());
+      w.array("/fused/valid", {T}, s.fused_valid.data());
+      w.array("/fused/residual", {T, 2}, s.fused_residual.data());
     }
     if (s.has_pred()) {
       w.group("/pred");
-      if (J > 0) w.dataset("/pred/angles", {T, J}, s.pred_angles.data());  // none from a marker-only model
-      w.dataset("/pred/X_WH", {T, 7}, s.pred_X_WH.data());
-      w.dataset("/pred/filled", {T, M}, s.pred_filled.data());
+      if (J > 0) w.array("/pred/angles", {T, J}, s.pred_angles.data());  // none from a marker-only model
+      w.array("/pred/X_WH", {T, 7}, s.pred_X_WH.data());
+      w.array("/pred/filled", {T, M}, s.pred_filled.data());
     }
     w.close();
   }

@@ -209,7 +209,7 @@ MarkerSampleSet make_marker_sample_set(const MarkerSampleLayout& layout,
   return set;
 }
 
-ShapeAugmentLayout make_shape_layout(const Dataset& ds) {
+ShapeAugmentLayout make_shape_layout(const TrainingSet& ds) {
   ShapeAugmentLayout l;
   const int M = ds.num_markers();
   l.template_H = ds.template_H;

@@ -64,7 +64,7 @@ void write_meta(torch::serialize::OutputArchive& a, const CheckpointMeta& m, con
   a.write("mask_inputs", c10::IValue(m.marker_options.marker_input_mask));
   a.write("align_on_all_visible", c10::IValue(m.marker_options.align_on_all_visible));
   a.write("net_kind", c10::IValue(std::string(to_string(m.spec.kind()))));
-  learn_net_kind(m.spec.kind()).save_spec(m.spec, a);
+  learn_net_ops(m.spec.kind()).save_spec(m.spec, a);
   a.write("time_inputs", c10::IValue(m.marker_options.time_since_seen_inputs));
   a.write("time_cap_s", c10::IValue(double(m.marker_options.time_since_seen_cap_s)));
   a.write("hold_inputs", c10::IValue(m.marker_options.hold_hidden_inputs));
@@ -87,7 +87,7 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
   const int64_t version = read_value(a, "format_version", path).toInt();
   FT_CHECK_INPUT(version == kCheckpointVersion, path, "checkpoint format version ", version,
                  " is not supported (this build reads ", kCheckpointVersion, ")");
-  r.meta.kind = parse_model_kind(read_value(a, "kind", path).toStringRef(), path);
+  r.meta.kind = parse_model_role(read_value(a, "kind", path).toStringRef(), path);
   r.meta.spec.inputs = int(read_value(a, "inputs", path).toInt());
   r.meta.spec.outputs = int(read_value(a, "outputs", path).toInt());
   for (int64_t h : read_value(a, "hidden", path).toIntVector()) r.meta.spec.hidden.push_back(int(h));
@@ -100,7 +100,7 @@ ReadMeta read_meta(torch::serialize::InputArchive& a, const std::string& path) {
   c10::IValue v;
   const runtime::NetKind net_kind =
       a.try_read("net_kind", v) ? runtime::parse_net_kind(v.toStringRef(), path) : runtime::NetKind::kMlp;
-  learn_net_kind(net_kind).load_spec(a, &r.meta.spec);
+  learn_net_ops(net_kind).load_spec(a, &r.meta.spec);
   if (a.try_read("time_inputs", v)) r.meta.marker_options.time_since_seen_inputs = v.toBool();
   if (a.try_read("time_cap_s", v)) r.meta.marker_options.time_since_seen_cap_s = float(v.toDouble());
   if (a.try_read("hold_inputs", v)) r.meta.marker_options.hold_hidden_inputs = v.toBool();
@@ -136,10 +136,10 @@ void check_meta(const CheckpointMeta& saved, const CheckpointMeta& now, const st
 
 }  // namespace
 
-std::string log_csv(ModelKind kind, const std::vector<EpochRecord>& log) {
+std::string log_csv(ModelRole kind, const std::vector<EpochRecord>& log) {
   std::ostringstream os;
   os << "epoch,train_loss,val_loss,"
-     << (kind == ModelKind::kMarker ? "val_rmse_m,val_rmse_cm" : "val_rmse_rad,val_rmse_deg")
+     << (kind == ModelRole::kMarker ? "val_rmse_m,val_rmse_cm" : "val_rmse_rad,val_rmse_deg")
      << ",lr,seconds\n";
   char buf[256];
   for (const EpochRecord& r : log) {

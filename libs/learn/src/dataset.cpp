@@ -28,7 +28,7 @@ class DatasetBuilder {
     ds_.val.name = "val";
   }
 
-  Dataset& dataset() { return ds_; }
+  TrainingSet& dataset() { return ds_; }
 
   // The first session sets the layout from its hand model; the callers check that later ones
   // share it (for_each_session, check_same_layout).
@@ -156,14 +156,14 @@ class DatasetBuilder {
 
   DataOptions options_;
   std::string where_;
-  Dataset ds_;
+  TrainingSet ds_;
   bool have_layout_ = false;
   std::map<std::vector<uint8_t>, int64_t> patterns_;
 };
 
 }  // namespace
 
-std::string Dataset::fingerprint() const {
+std::string TrainingSet::fingerprint() const {
   std::ostringstream os;
   os << "targets=" << to_string(targets) << ";markers=" << core::join(marker_names) << ";joints="
      << core::join(joint_names) << ";";
@@ -172,7 +172,7 @@ std::string Dataset::fingerprint() const {
   return os.str();
 }
 
-std::string Dataset::describe() const {
+std::string TrainingSet::describe() const {
   std::ostringstream os;
   os << "dataset '" << name << "' (" << manifest_path << "): " << num_markers() << " markers, "
      << num_joints() << " joint angles, targets " << to_string(targets) << "\n";
@@ -188,7 +188,7 @@ std::string Dataset::describe() const {
   return os.str();
 }
 
-Dataset load_dataset(const std::string& path, const DataOptions& options) {
+TrainingSet load_training_set(const std::string& path, const DataOptions& options) {
   const io::Manifest manifest = io::read_manifest(path);
   DatasetBuilder builder(options, manifest.path);
   for (const std::string split : {"train", "val", "test"}) {
@@ -207,14 +207,14 @@ Dataset load_dataset(const std::string& path, const DataOptions& options) {
     }, vo);
   }
   builder.finish();
-  Dataset ds = std::move(builder.dataset());
+  TrainingSet ds = std::move(builder.dataset());
   ds.name = manifest.name;
   ds.manifest_path = manifest.path;
   ds.manifest_text = core::read_text_file(manifest.path);
   return ds;
 }
 
-Dataset make_dataset(const std::vector<const io::Session*>& sessions,
+TrainingSet make_training_set(const std::vector<const io::Session*>& sessions,
                      const std::vector<std::string>& splits, const DataOptions& options,
                      const std::string& where) {
   FT_ASSERT(sessions.size() == splits.size(), "make_dataset: ", sessions.size(), " sessions, ",
@@ -228,7 +228,7 @@ Dataset make_dataset(const std::vector<const io::Session*>& sessions,
     builder.add(*sessions[i], label, sessions[i]->subject, splits[i]);
   }
   builder.finish();
-  Dataset ds = std::move(builder.dataset());
+  TrainingSet ds = std::move(builder.dataset());
   ds.name = where;
   ds.manifest_path = where;
   return ds;

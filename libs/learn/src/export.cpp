@@ -68,11 +68,11 @@ runtime::ModelBundle bundle_from_run(const std::string& run_dir) {
     FT_CHECK_INPUT(core::path_exists(path), run_dir, "has no trained ", kind, " predictor (", path,
                    " is missing: the run has not finished that model; --resume it)");
     ModelCheckpoint c = read_model_checkpoint(path);
-    FT_CHECK_INPUT(c.kind == parse_model_kind(kind, path), path, "holds a ", to_string(c.kind),
+    FT_CHECK_INPUT(c.kind == parse_model_role(kind, path), path, "holds a ", to_string(c.kind),
                    " predictor");
     FT_CHECK_INPUT(fingerprint.empty() || c.dataset_fingerprint == fingerprint, path,
                    "was trained on another dataset than the run's run.toml describes");
-    if (c.kind == ModelKind::kMarker) {
+    if (c.kind == ModelRole::kMarker) {
       b.marker_net = std::move(c.net);
       b.marker_norm = std::move(c.norm);
       b.marker_options = c.marker_options;

@@ -34,12 +34,12 @@ std::string difference(const std::vector<std::string>& run, const std::vector<st
 
 }  // namespace
 
-std::string init_checkpoint_path(const std::string& run_dir, ModelKind kind) {
+std::string init_checkpoint_path(const std::string& run_dir, ModelRole kind) {
   return run_dir + "/" + to_string(kind) + "/best.pt";
 }
 
-void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOptions& o,
-                    const std::vector<ModelKind>& models) {
+void check_init_run(const std::string& run_dir, const TrainingSet& ds, const TrainOptions& o,
+                    const std::vector<ModelRole>& models) {
   const std::string where = "fine_tune.init " + run_dir;
   FT_CHECK_INPUT(std::filesystem::is_directory(run_dir), where, "is not a run directory");
   const std::string run_path = run_dir + "/run.toml";
@@ -47,8 +47,8 @@ void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOp
   const toml::table run = io::parse_toml_file(run_path);
   const std::string m = difference(names_of(run, "marker_names", run_path), ds.marker_names);
   FT_CHECK_INPUT(m.empty(), where, "has another marker layout than dataset ", ds.name, ": ", m);
-  for (ModelKind kind : models) {
-    if (kind == ModelKind::kJoint) {
+  for (ModelRole kind : models) {
+    if (kind == ModelRole::kJoint) {
       const std::string j = difference(names_of(run, "joint_names", run_path), ds.joint_names);
       FT_CHECK_INPUT(j.empty(), where, "has other joint names than dataset ", ds.name, ": ", j);
     }

@@ -5,11 +5,11 @@
 
 namespace fingertrack::learn {
 
-const char* to_string(ModelKind kind) { return kind == ModelKind::kMarker ? "marker" : "joint"; }
+const char* to_string(ModelRole kind) { return kind == ModelRole::kMarker ? "marker" : "joint"; }
 
-ModelKind parse_model_kind(const std::string& text, const std::string& where) {
-  if (text == "marker") return ModelKind::kMarker;
-  if (text == "joint") return ModelKind::kJoint;
+ModelRole parse_model_role(const std::string& text, const std::string& where) {
+  if (text == "marker") return ModelRole::kMarker;
+  if (text == "joint") return ModelRole::kJoint;
   throw core::InputError(where, "model '" + text + "': expected marker or joint");
 }
 
@@ -41,24 +41,24 @@ runtime::MarkerNetOptions effective_marker_inputs(const TrainOptions& options) {
   return m;
 }
 
-const NetOptions& net_options(ModelKind kind, const TrainOptions& options) {
-  if (kind == ModelKind::kMarker) return options.marker;
+const NetOptions& net_options(ModelRole kind, const TrainOptions& options) {
+  if (kind == ModelRole::kMarker) return options.marker;
   return options.joint;
 }
 
-NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_markers,
+NetSpec make_net_spec(ModelRole kind, const TrainOptions& options, int num_markers,
                       int num_joints) {
   const NetOptions& n = net_options(kind, options);
   NetSpec s;
-  if (kind == ModelKind::kMarker) {
-    s.arch = detail::learn_net_kind(options.marker.kind).spec_of(options.marker);
+  if (kind == ModelRole::kMarker) {
+    s.arch = detail::learn_net_ops(options.marker.kind).spec_of(options.marker);
     const runtime::MarkerNetOptions in = effective_marker_inputs(options);
     s.inputs = (3 + (in.marker_input_mask ? 1 : 0) + (in.time_since_seen_inputs ? 1 : 0)) *
                num_markers;
   } else {
     s.inputs = 3 * num_markers;
   }
-  s.outputs = kind == ModelKind::kMarker ? 3 * num_markers : num_joints;
+  s.outputs = kind == ModelRole::kMarker ? 3 * num_markers : num_joints;
   s.hidden = n.hidden;
   s.dropout = n.dropout;
   s.activation = n.activation;

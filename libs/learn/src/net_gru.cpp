@@ -151,8 +151,8 @@ void load_spec(torch::serialize::InputArchive& a, NetSpec* spec) {
 
 }  // namespace
 
-const LearnNetKind& gru_learn_kind() {
-  static const LearnNetKind k{runtime::NetKind::kGru, spec_of, make, parameters, describe,
+const LearnNetOps& gru_learn_ops() {
+  static const LearnNetOps k{runtime::NetKind::kGru, spec_of, make, parameters, describe,
                               save_spec, load_spec, make_sequence_task};
   return k;
 }

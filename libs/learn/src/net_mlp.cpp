@@ -25,8 +25,8 @@ void load_spec(torch::serialize::InputArchive&, NetSpec*) {}
 
 }  // namespace
 
-const LearnNetKind& mlp_learn_kind() {
-  static const LearnNetKind k{runtime::NetKind::kMlp, spec_of, make, parameters, describe,
+const LearnNetOps& mlp_learn_ops() {
+  static const LearnNetOps k{runtime::NetKind::kMlp, spec_of, make, parameters, describe,
                               save_spec, load_spec, make_frame_task};
   return k;
 }

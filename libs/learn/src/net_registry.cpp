@@ -8,24 +8,24 @@ namespace fingertrack::learn {
 namespace detail {
 
 // The rows, each defined in its net_<kind>.cpp.
-const LearnNetKind& mlp_learn_kind();
-const LearnNetKind& gru_learn_kind();
-const LearnNetKind& tcn_learn_kind();
+const LearnNetOps& mlp_learn_ops();
+const LearnNetOps& gru_learn_ops();
+const LearnNetOps& tcn_learn_ops();
 
 namespace {
 
-const LearnNetKind* const* rows() {
-  static const LearnNetKind* const r[] = {&mlp_learn_kind(), &gru_learn_kind(), &tcn_learn_kind(),
+const LearnNetOps* const* rows() {
+  static const LearnNetOps* const r[] = {&mlp_learn_ops(), &gru_learn_ops(), &tcn_learn_ops(),
                                           nullptr};
   return r;
 }
 
 }  // namespace
 
-const LearnNetKind& learn_net_kind(runtime::NetKind kind) {
+const LearnNetOps& learn_net_ops(runtime::NetKind kind) {
   static_assert(std::variant_size_v<KindSpec> == std::variant_size_v<runtime::MarkerNet>,
                 "one KindSpec alternative per MarkerNet alternative");
-  for (const LearnNetKind* const* r = rows(); *r; ++r)
+  for (const LearnNetOps* const* r = rows(); *r; ++r)
     if ((*r)->kind == kind) return **r;
   FT_ASSERT(false, "network kind ", to_string(kind), " has no learn registry row");
   return **rows();
@@ -44,7 +44,7 @@ std::vector<int> int_list_of(const c10::IValue& v) {
 }  // namespace detail
 
 std::shared_ptr<NetModuleImpl> make_net_module(const NetSpec& spec, at::Generator init) {
-  return detail::learn_net_kind(spec.kind()).make(spec, std::move(init));
+  return detail::learn_net_ops(spec.kind()).make(spec, std::move(init));
 }
 
 std::shared_ptr<SequenceNetImpl> make_sequence_net(const NetSpec& spec, at::Generator init) {
@@ -55,7 +55,7 @@ std::shared_ptr<SequenceNetImpl> make_sequence_net(const NetSpec& spec, at::Gene
 }
 
 // Here rather than in model_spec.cpp: each kind counts and names its own layers.
-int64_t NetSpec::num_parameters() const { return detail::learn_net_kind(kind()).parameters(*this); }
-std::string NetSpec::describe() const { return detail::learn_net_kind(kind()).describe(*this); }
+int64_t NetSpec::num_parameters() const { return detail::learn_net_ops(kind()).parameters(*this); }
+std::string NetSpec::describe() const { return detail::learn_net_ops(kind()).describe(*this); }
 
 }  // namespace fingertrack::learn

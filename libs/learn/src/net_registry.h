@@ -7,7 +7,7 @@
 
 namespace fingertrack::learn::detail {
 
-struct LearnNetKind {
+struct LearnNetOps {
   runtime::NetKind kind;
   // The kind's own hyperparameters (its KindSpec alternative) from the marker options.
   KindSpec (*spec_of)(const MarkerPredictorOptions& options);
@@ -23,12 +23,12 @@ struct LearnNetKind {
   void (*load_spec)(torch::serialize::InputArchive& archive, NetSpec* spec);
   // The training task: per-frame samples (mlp, also the joint predictor) or windows of
   // consecutive frames (the stateful kinds).
-  std::unique_ptr<TrainTask> (*make_task)(ModelKind model, const Dataset& dataset,
+  std::unique_ptr<TrainTask> (*make_task)(ModelRole model, const TrainingSet& dataset,
                                           const TrainOptions& options, const NetSpec& spec,
                                           uint64_t init_seed);
 };
 // The row of `kind` (an internal error if it has none).
-const LearnNetKind& learn_net_kind(runtime::NetKind kind);
+const LearnNetOps& learn_net_ops(runtime::NetKind kind);
 
 // Helpers the rows share (net_registry.cpp): a list of ints as a checkpoint value and back.
 c10::IValue int_list_value(const std::vector<int>& v);

@@ -146,8 +146,8 @@ void load_spec(torch::serialize::InputArchive& a, NetSpec* spec) {
 
 }  // namespace
 
-const LearnNetKind& tcn_learn_kind() {
-  static const LearnNetKind k{runtime::NetKind::kTcn, spec_of, make, parameters, describe,
+const LearnNetOps& tcn_learn_ops() {
+  static const LearnNetOps k{runtime::NetKind::kTcn, spec_of, make, parameters, describe,
                               save_spec, load_spec, make_sequence_task};
   return k;
 }

@@ -52,7 +52,7 @@ std::string SequenceSplit::left_out_note() const {
          " frames in no window";
 }
 
-SequenceOptions sequence_options_in_frames(const SequenceOptions& options, const Dataset& dataset) {
+SequenceOptions sequence_options_in_frames(const SequenceOptions& options, const TrainingSet& dataset) {
   options.validate("sequence options");
   SequenceOptions out = options;
   if (options.length_s == 0.0 && options.burn_in_s == 0.0) return out;
@@ -100,7 +100,7 @@ SequenceOcclusion parse_sequence_occlusion(const std::string& text, const std::s
 
 // SequenceOptions::validate: train_options.cpp, with the other config checks.
 
-SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& split,
+SequenceSplit load_sequence_split(const TrainingSet& dataset, const std::string& split,
                                   const SequenceOptions& options) {
   options.validate("sequence options");
   FT_ASSERT(options.length_s == 0.0 && options.burn_in_s == 0.0,

@@ -15,7 +15,7 @@ namespace {
 
 class SequenceTask : public TrainTask {
  public:
-  SequenceTask(const Dataset& ds, const TrainOptions& o, const NetSpec& spec, uint64_t init_seed)
+  SequenceTask(const TrainingSet& ds, const TrainOptions& o, const NetSpec& spec, uint64_t init_seed)
       : options_(sequence_options_in_frames(o.marker.sequence, ds)), seed_(o.seed), batch_(o.trainer.batch_size),
         net_(make_sequence_net(spec, make_cpu_generator(init_seed))) {
     layout_.template_H = ds.template_H;
@@ -207,10 +207,10 @@ class SequenceTask : public TrainTask {
 
 }  // namespace
 
-std::unique_ptr<TrainTask> make_sequence_task(ModelKind model, const Dataset& dataset,
+std::unique_ptr<TrainTask> make_sequence_task(ModelRole model, const TrainingSet& dataset,
                                               const TrainOptions& options, const NetSpec& spec,
                                               uint64_t seed) {
-  FT_ASSERT(model == ModelKind::kMarker, "a ", to_string(spec.kind()),
+  FT_ASSERT(model == ModelRole::kMarker, "a ", to_string(spec.kind()),
             " network is a marker predictor only");
   return std::make_unique<SequenceTask>(dataset, options, spec, seed);
 }

@@ -79,10 +79,10 @@ NormTensors from_runtime_norm(const runtime::Normalization& n, int inputs, int o
   return t;
 }
 
-TrainData::TrainData(ModelKind kind, const Dataset& ds, const TrainOptions& options)
+TrainData::TrainData(ModelRole kind, const TrainingSet& ds, const TrainOptions& options)
     : kind_(kind), train_(&ds.train), M_(ds.num_markers()), seed_(options.seed) {
   const int J = ds.num_joints();
-  if (kind == ModelKind::kJoint) {
+  if (kind == ModelRole::kJoint) {
     inputs_ = 3 * M_;
     outputs_ = J;
     train_x_ = view_of(ds.train.markers_O, ds.train.frames, 3 * M_);
@@ -125,7 +125,7 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor, bool shared_
   }
   ColumnStats in(inputs_), out(outputs_);
   const int64_t T = train_->frames;
-  if (kind_ == ModelKind::kJoint) {
+  if (kind_ == ModelRole::kJoint) {
     // With shape_augment, like the marker predictor: statistics of one seeded augmented
     // pass (own stream, so the training stream is the same with normalize on or off).
     Rng rng(core::derive_seed(seed_, 103));
@@ -157,7 +157,7 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor, bool shared_
 }
 
 void TrainData::batch(const int64_t* idx, int64_t n, Rng& rng, torch::Tensor* x, torch::Tensor* y) {
-  if (kind_ == ModelKind::kJoint) {
+  if (kind_ == ModelRole::kJoint) {
     const torch::Tensor i = torch::from_blob(const_cast<int64_t*>(idx), {n}, torch::kLong);
     *y = train_y_.index_select(0, i);
     if (!shape_) {
@@ -181,7 +181,7 @@ void TrainData::batch(const int64_t* idx, int64_t n, Rng& rng, torch::Tensor* x,
 }
 
 EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tensor& x,
-                    const torch::Tensor& y, const std::vector<uint8_t>& visible, ModelKind kind,
+                    const torch::Tensor& y, const std::vector<uint8_t>& visible, ModelRole kind,
                     int num_markers) {
   torch::NoGradGuard no_grad;
   const bool was_training = net.is_training();
@@ -200,7 +200,7 @@ EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tenso
     const torch::Tensor out = net.forward((xb - norm.in_mean) / norm.in_std);
     loss_sum += (out - (yb - norm.out_mean) / norm.out_std).pow(2).sum().item<double>();
     const torch::Tensor err = (out * norm.out_std + norm.out_mean - yb).contiguous();
-    if (kind == ModelKind::kJoint) {
+    if (kind == ModelRole::kJoint) {
       sq += err.pow(2).sum().item<double>();
       ab += err.abs().sum().item<double>();
       count += err.numel();
@@ -224,7 +224,7 @@ EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tenso
   r.count = count;
   r.rmse = count ? std::sqrt(sq / double(count)) : std::numeric_limits<double>::quiet_NaN();
   r.mae = count ? ab / double(count) : std::numeric_limits<double>::quiet_NaN();
-  r.what = kind == ModelKind::kJoint ? "joint angles" : any_occluded ? "occluded markers" : "all markers";
+  r.what = kind == ModelRole::kJoint ? "joint angles" : any_occluded ? "occluded markers" : "all markers";
   return r;
 }
 

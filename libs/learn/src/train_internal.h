@@ -23,8 +23,8 @@ NormTensors from_runtime_norm(const runtime::Normalization& n, int inputs, int o
 // Everything the loop needs for one model: the training batches and the validation set.
 class TrainData {
  public:
-  TrainData(ModelKind kind, const Dataset& dataset, const TrainOptions& options);
-  ModelKind kind() const { return kind_; }
+  TrainData(ModelRole kind, const TrainingSet& dataset, const TrainOptions& options);
+  ModelRole kind() const { return kind_; }
   int64_t train_size() const { return train_->frames; }
   int64_t val_size() const { return val_x_.size(0); }
   int inputs() const { return inputs_; }
@@ -43,7 +43,7 @@ class TrainData {
   int num_markers() const { return M_; }
 
  private:
-  ModelKind kind_;
+  ModelRole kind_;
   const SplitData* train_;
   int M_, inputs_, outputs_;
   uint64_t seed_;
@@ -65,7 +65,7 @@ struct EvalResult {
 };
 // Evaluates in eval mode without gradients, in chunks.
 EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tensor& x,
-                    const torch::Tensor& y, const std::vector<uint8_t>& visible, ModelKind kind,
+                    const torch::Tensor& y, const std::vector<uint8_t>& visible, ModelRole kind,
                     int num_markers);
 
 // The per-architecture part of training one network: its module, batches, loss and
@@ -90,10 +90,10 @@ class TrainTask {
   virtual EvalResult validate(const NormTensors& norm) = 0;
 };
 // `model` is the marker or the joint predictor; the sequence task trains marker predictors only.
-std::unique_ptr<TrainTask> make_frame_task(ModelKind model, const Dataset& dataset,
+std::unique_ptr<TrainTask> make_frame_task(ModelRole model, const TrainingSet& dataset,
                                            const TrainOptions& options, const NetSpec& spec,
                                            uint64_t seed);
-std::unique_ptr<TrainTask> make_sequence_task(ModelKind model, const Dataset& dataset,
+std::unique_ptr<TrainTask> make_sequence_task(ModelRole model, const TrainingSet& dataset,
                                               const TrainOptions& options, const NetSpec& spec,
                                               uint64_t seed);
 
@@ -112,7 +112,7 @@ struct TrainState {
 };
 
 struct CheckpointMeta {
-  ModelKind kind = ModelKind::kMarker;
+  ModelRole kind = ModelRole::kMarker;
   NetSpec spec;
   runtime::MarkerNetOptions marker_options;  // the joint predictor has no mask or time inputs
   std::string fingerprint;
@@ -139,6 +139,6 @@ void load_init_checkpoint(const std::string& path, const CheckpointMeta& meta, t
 void load_checkpoint_weights(const std::string& path, const NetSpec& spec, torch::nn::Module& net,
                              NormTensors* norm);
 
-std::string log_csv(ModelKind kind, const std::vector<EpochRecord>& log);
+std::string log_csv(ModelRole kind, const std::vector<EpochRecord>& log);
 
 }  // namespace fingertrack::learn::detail

@@ -41,8 +41,8 @@ toml::table read_toml(const std::string& path) {
   return io::parse_toml_file(path);
 }
 
-void write_run_files(const std::string& dir, const Dataset& ds, const TrainOptions& o,
-                     const std::vector<ModelKind>& models, const std::string& created_by) {
+void write_run_files(const std::string& dir, const TrainingSet& ds, const TrainOptions& o,
+                     const std::vector<ModelRole>& models, const std::string& created_by) {
   core::write_text_file_atomic(dir + "/config.toml", to_toml(o));
   toml::table t;
   t.insert("format_version", kRunFormatVersion);
@@ -50,7 +50,7 @@ void write_run_files(const std::string& dir, const Dataset& ds, const TrainOptio
   t.insert("dataset", std::filesystem::absolute(ds.manifest_path).string());
   t.insert("dataset_name", ds.name);
   toml::array m;
-  for (ModelKind k : models) m.push_back(std::string(to_string(k)));
+  for (ModelRole k : models) m.push_back(std::string(to_string(k)));
   t.insert("models", m);
   t.insert("fingerprint", ds.fingerprint());
   t.insert("hand", ds.hand);
@@ -101,7 +101,7 @@ void write_summary(const std::string& dir, const TrainRunSummary& s) {
 
 // The classical blend of the run's marker predictor (learn/classical_blend.h), written to
 // RUN/marker/classical_blend.toml; with marker.blend.enabled = false any earlier one is removed.
-std::string fit_run_blend(const std::string& run_dir, const Dataset& ds, const TrainOptions& options) {
+std::string fit_run_blend(const std::string& run_dir, const TrainingSet& ds, const TrainOptions& options) {
   const std::string path = run_dir + "/marker/classical_blend.toml";
   std::error_code ec;
   std::filesystem::remove(path, ec);
@@ -133,10 +133,10 @@ bool resume_override_allowed(const std::string& assignment) {
 
 }  // namespace
 
-std::vector<ModelKind> parse_model_selection(const std::string& text, const std::string& where) {
-  if (text == "both") return {ModelKind::kMarker, ModelKind::kJoint};
-  if (text == "marker") return {ModelKind::kMarker};
-  if (text == "joint") return {ModelKind::kJoint};
+std::vector<ModelRole> parse_model_selection(const std::string& text, const std::string& where) {
+  if (text == "both") return {ModelRole::kMarker, ModelRole::kJoint};
+  if (text == "marker") return {ModelRole::kMarker};
+  if (text == "joint") return {ModelRole::kJoint};
   throw core::InputError(where, "model '" + text + "': expected marker, joint or both");
 }
 
@@ -169,7 +169,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   TrainRunSummary summary;
   TrainOptions options = request.options;
   std::string dataset_path = request.dataset;
-  std::vector<ModelKind> models;
+  std::vector<ModelRole> models;
   const bool resume = !request.resume.empty();
   if (resume) {
     summary.run_dir = request.resume;
@@ -187,7 +187,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
     const toml::array* m = run["models"].as_array();
     FT_CHECK_INPUT(m && !m->empty(), request.resume + "/run.toml", "has no models entry");
     for (const toml::node& n : *m)
-      models.push_back(parse_model_kind(n.value_or(std::string()), request.resume + "/run.toml"));
+      models.push_back(parse_model_role(n.value_or(std::string()), request.resume + "/run.toml"));
   } else {
     FT_CHECK_INPUT(!request.out.empty(), "train", "no output directory (--out) given");
     FT_CHECK_INPUT(!dataset_path.empty(), "train", "no dataset (--dataset) given");
@@ -202,17 +202,17 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
     summary.run_dir = request.out;
   }
 
-  const bool joint = std::find(models.begin(), models.end(), ModelKind::kJoint) != models.end();
+  const bool joint = std::find(models.begin(), models.end(), ModelRole::kJoint) != models.end();
   FT_CHECK_INPUT(!joint || options.data.targets != TargetSource::kNone, "--model",
                  "the joint predictor needs angles: data.targets = \"none\" (a marker-only "
                  "dataset) trains the marker predictor only (--model marker)");
-  Dataset ds = load_dataset(dataset_path, options.data);
+  TrainingSet ds = load_training_set(dataset_path, options.data);
   summary.dataset_description = ds.describe();
   core::log_info(summary.dataset_description.substr(0, summary.dataset_description.find('\n')));
   core::log_debug(summary.dataset_description);
   // Settings that only the dataset can refute (occlusion counts, named markers) are checked
   // before the run directory exists, so a refused run leaves nothing behind.
-  if (std::find(models.begin(), models.end(), ModelKind::kMarker) != models.end()) {
+  if (std::find(models.begin(), models.end(), ModelRole::kMarker) != models.end()) {
     MarkerSampleLayout layout;
     layout.template_H = ds.template_H;
     layout.alignment_markers = ds.alignment_markers;
@@ -228,7 +228,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   } else {
     core::write_text_file_atomic(summary.run_dir + "/config.toml", to_toml(options));
   }
-  for (ModelKind kind : models) {
+  for (ModelRole kind : models) {
     ModelTrainSummary m =
         train_model(kind, ds, options, summary.run_dir + "/" + to_string(kind), resume, hooks);
     const bool stop = !m.finished;
@@ -239,7 +239,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   }
   const bool all_finished = std::all_of(summary.models.begin(), summary.models.end(),
                                         [](const ModelTrainSummary& m) { return m.finished; });
-  if (all_finished && std::find(models.begin(), models.end(), ModelKind::kMarker) != models.end())
+  if (all_finished && std::find(models.begin(), models.end(), ModelRole::kMarker) != models.end())
     summary.blend_report = fit_run_blend(summary.run_dir, ds, options);
   return summary;
 }
@@ -255,7 +255,7 @@ RunResult read_run_summary(const std::string& run_dir) {
     const toml::table* e = n.as_table();
     FT_CHECK_INPUT(e, path, "models entries must be tables");
     RunResult::Model m;
-    m.kind = parse_model_kind((*e)["kind"].value_or(std::string()), path);
+    m.kind = parse_model_role((*e)["kind"].value_or(std::string()), path);
     m.epochs = int((*e)["epochs"].value_or(int64_t(0)));
     m.best_epoch = int((*e)["best_epoch"].value_or(int64_t(0)));
     m.best_val_loss = (*e)["best_val_loss"].value_or(0.0);

@@ -22,12 +22,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace detail;
 
-double report_scale(ModelKind kind) { return kind == ModelKind::kMarker ? core::kCmPerM : core::kDegPerRad; }
+double report_scale(ModelRole kind) { return kind == ModelRole::kMarker ? core::kCmPerM : core::kDegPerRad; }
 
-ValidationFigures figures_of(const EvalResult& r, ModelKind kind) {
+ValidationFigures figures_of(const EvalResult& r, ModelRole kind) {
   ValidationFigures f;
   f.what = r.what;
-  f.unit = kind == ModelKind::kMarker ? "cm" : "deg";
+  f.unit = kind == ModelRole::kMarker ? "cm" : "deg";
   f.count = r.count;
   f.rmse = r.rmse * report_scale(kind);
   f.mae = r.mae * report_scale(kind);
@@ -38,7 +38,7 @@ ValidationFigures figures_of(const EvalResult& r, ModelKind kind) {
 // augmentation, or joint predictor).
 class MlpTask : public TrainTask {
  public:
-  MlpTask(ModelKind kind, const Dataset& ds, const TrainOptions& o, const NetSpec& spec,
+  MlpTask(ModelRole kind, const TrainingSet& ds, const TrainOptions& o, const NetSpec& spec,
           uint64_t init_seed)
       : kind_(kind), data_(kind, ds, o), net_(spec, make_cpu_generator(init_seed)),
         batch_(o.trainer.batch_size) {}
@@ -70,7 +70,7 @@ class MlpTask : public TrainTask {
   }
 
  private:
-  ModelKind kind_;
+  ModelRole kind_;
   TrainData data_;
   MlpNet net_;
   int64_t batch_;
@@ -100,12 +100,12 @@ void set_lr(torch::optim::Adam& opt, double lr) {
 }
 
 // The checkpoints' description of the network: which model, its spec, its inputs, the data.
-CheckpointMeta checkpoint_meta(ModelKind kind, const Dataset& ds, const TrainOptions& o) {
+CheckpointMeta checkpoint_meta(ModelRole kind, const TrainingSet& ds, const TrainOptions& o) {
   CheckpointMeta meta;
   meta.kind = kind;
   meta.spec = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
   meta.marker_options = effective_marker_inputs(o);
-  if (kind == ModelKind::kJoint) {
+  if (kind == ModelRole::kJoint) {
     meta.marker_options.marker_input_mask = false;
     meta.marker_options.time_since_seen_inputs = false;
     meta.marker_options.hold_hidden_inputs = false;
@@ -128,21 +128,21 @@ RunPaths make_run_dir(const std::string& dir) {
 
 // "epoch 12/300 loss 0.0678, val 0.0712 (3.05 cm), no val improvement 3/11": the ETA counts
 // to max_epochs; the patience says how close early stopping is.
-std::string epoch_status(ModelKind kind, const TrainState& st, const TrainerOptions& t, int epoch,
+std::string epoch_status(ModelRole kind, const TrainState& st, const TrainerOptions& t, int epoch,
                          double loss) {
   char buf[256];
   int n = std::snprintf(buf, sizeof buf, "epoch %d/%d loss %.4g", epoch, t.max_epochs, loss);
   if (!st.log.empty())
     std::snprintf(buf + n, sizeof buf - size_t(n), ", val %.4g (%.3g %s), no val improvement %d/%d",
                   st.log.back().val_loss, st.log.back().val_rmse_report,
-                  kind == ModelKind::kMarker ? "cm" : "deg", st.early_stop_wait,
+                  kind == ModelRole::kMarker ? "cm" : "deg", st.early_stop_wait,
                   t.early_stop_patience);
   return std::string(buf);
 }
 
 // One epoch's batches (forward, backward, Adam step). Returns the summed loss (times each
 // batch's samples); *samples = the samples trained. A non-finite loss throws, naming where.
-double train_epoch(ModelKind kind, TrainTask& task, torch::optim::Adam& optimizer,
+double train_epoch(ModelRole kind, TrainTask& task, torch::optim::Adam& optimizer,
                    const NormTensors& norm, Rng& rng, at::Generator& dropout, const TrainState& st,
                    const TrainerOptions& t, const RunPaths& paths, core::Progress& progress,
                    int64_t* samples) {
@@ -182,7 +182,7 @@ double train_epoch(ModelKind kind, TrainTask& task, torch::optim::Adam& optimize
 // Early stopping (Keras EarlyStopping semantics) and the learning rate on a plateau (Keras
 // ReduceLROnPlateau semantics, for the next epoch) after epoch st->epoch's validation loss.
 // Returns whether it is the best epoch so far (its weights become best.pt).
-bool update_schedule(ModelKind kind, double val_loss, const TrainerOptions& t,
+bool update_schedule(ModelRole kind, double val_loss, const TrainerOptions& t,
                      torch::optim::Adam& optimizer, TrainState* st) {
   bool best = false;
   if (val_loss < st->best_val - t.min_delta) {
@@ -216,7 +216,7 @@ bool update_schedule(ModelKind kind, double val_loss, const TrainerOptions& t,
 }
 
 // Continues last.pt (resume) into the net, optimizer, normalization, state and random states.
-void resume_run(ModelKind kind, const RunPaths& paths, const CheckpointMeta& meta,
+void resume_run(ModelRole kind, const RunPaths& paths, const CheckpointMeta& meta,
                 const TrainOptions& o, torch::nn::Module& net, torch::optim::Adam& optimizer,
                 NormTensors* norm, TrainState* st, Rng* rng, at::Generator* dropout) {
   load_last_checkpoint(paths.last, net, optimizer, norm, meta, st, rng, dropout);
@@ -242,25 +242,25 @@ void summarize_state(const TrainState& st, ModelTrainSummary* sum) {
 
 namespace detail {
 
-std::unique_ptr<TrainTask> make_frame_task(ModelKind model, const Dataset& ds, const TrainOptions& o,
+std::unique_ptr<TrainTask> make_frame_task(ModelRole model, const TrainingSet& ds, const TrainOptions& o,
                                            const NetSpec& spec, uint64_t seed) {
   return std::make_unique<MlpTask>(model, ds, o, spec, seed);
 }
 
 }  // namespace detail
 
-ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOptions& o,
+ModelTrainSummary train_model(ModelRole kind, const TrainingSet& ds, const TrainOptions& o,
                               const std::string& dir, bool resume, const TrainHooks& hooks) {
   o.validate("training options");
-  FT_CHECK_INPUT(kind == ModelKind::kMarker || ds.has_angles(), dir,
+  FT_CHECK_INPUT(kind == ModelRole::kMarker || ds.has_angles(), dir,
                  "the joint predictor needs angles; the dataset has none (data.targets = \"none\")");
   const int step_threads = o.trainer.batch_size < o.trainer.parallel_min_batch ? 1 : o.threads;
   torch::set_num_threads(o.threads);
   const RunPaths paths = make_run_dir(dir);
   const CheckpointMeta meta = checkpoint_meta(kind, ds, o);
 
-  const uint64_t tag = kind == ModelKind::kMarker ? 0 : 1000;
-  const std::unique_ptr<TrainTask> task = learn_net_kind(meta.spec.kind())
+  const uint64_t tag = kind == ModelRole::kMarker ? 0 : 1000;
+  const std::unique_ptr<TrainTask> task = learn_net_ops(meta.spec.kind())
       .make_task(kind, ds, o, meta.spec, core::derive_seed(o.seed, tag + 1));
   torch::nn::Module& net = task->module();
   at::Generator dropout_gen = make_cpu_generator(core::derive_seed(o.seed, tag + 2));
@@ -341,7 +341,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     core::write_text_file_atomic(paths.log, log_csv(kind, st.log));
     progress.set_status(epoch_status(kind, st, o.trainer, epoch, rec.train_loss));
     core::log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
-              " rmse ", rec.val_rmse_report, (kind == ModelKind::kMarker ? " cm" : " deg"));
+              " rmse ", rec.val_rmse_report, (kind == ModelRole::kMarker ? " cm" : " deg"));
     if (hooks.after_epoch && !hooks.after_epoch(rec)) {
       st.stop_reason = "interrupted";
       break;

@@ -9,7 +9,7 @@
 
 namespace fingertrack::learn {
 
-ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& ds,
+ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const TrainingSet& ds,
                                       const TrainOptions& options) {
   const runtime::Mlp* net = std::get_if<runtime::Mlp>(&c.net);
   FT_CHECK_INPUT(net, "validate",
@@ -20,7 +20,7 @@ ValidationFigures validate_checkpoint(const ModelCheckpoint& c, const Dataset& d
   double sq = 0.0, ab = 0.0;
   int64_t count = 0;
   ValidationFigures f;
-  if (c.kind == ModelKind::kJoint) {
+  if (c.kind == ModelRole::kJoint) {
     FT_CHECK_INPUT(net->inputs() == 3 * M && net->outputs() == J, "validate",
                    "joint network ", net->describe(), " does not fit the dataset (", M,
                    " markers, ", J, " angles)");

@@ -65,7 +65,7 @@ void make_per_frame(const ScenarioSpec& spec, const ScenarioOptions& opt, const 
   const Capability cap = capability(c);
   const int M = c.num_markers;
   const int occludable = (M - cap.num_capable) + std::max(0, cap.num_capable - opt.min_visible);
-  const int max_k = spec.kind == ScenarioKind::kReferenceMix ? 4 : spec.k;
+  const int max_k = spec.family == ScenarioFamily::kReferenceMix ? 4 : spec.k;
   FT_CHECK_INPUT(max_k <= occludable, "scenario " + spec.name,
                  "needs up to ", max_k, " hidden markers per frame, but the layout has ", M,
                  " markers of which ", cap.num_capable, " are alignment-capable and ",
@@ -74,7 +74,7 @@ void make_per_frame(const ScenarioSpec& spec, const ScenarioOptions& opt, const 
   std::vector<int> order(M);
   for (int64_t t = 0; t < c.num_frames; ++t) {
     int k = spec.k;
-    if (spec.kind == ScenarioKind::kReferenceMix) {
+    if (spec.family == ScenarioFamily::kReferenceMix) {
       const double u = rng.uniform();
       double acc = 0.0;
       k = 4;
@@ -275,21 +275,21 @@ namespace {
 // Every scenario: the one list scenario_names(), parse_scenario() and the definitions read.
 std::vector<ScenarioSpec> scenario_table() {
   std::vector<ScenarioSpec> t;
-  auto add = [&](std::string name, ScenarioKind kind, int k = 0, double max_s = 0.0) {
+  auto add = [&](std::string name, ScenarioFamily family, int k = 0, double max_s = 0.0) {
     ScenarioSpec s;
     s.name = std::move(name);
-    s.kind = kind;
+    s.family = family;
     s.k = k;
     s.max_duration_s = max_s;
     t.push_back(s);
   };
-  add("none", ScenarioKind::kPerFrame, 0);
-  for (int k = 0; k <= kMaxPerFrameK; ++k) add("per-frame-k" + std::to_string(k), ScenarioKind::kPerFrame, k);
-  add("reference-mix", ScenarioKind::kReferenceMix);
-  add("temporal-0-1s", ScenarioKind::kTemporal, 0, 1.0);
-  add("temporal-0-3s", ScenarioKind::kTemporal, 0, 3.0);
-  add("recorded", ScenarioKind::kRecorded);
-  add("ghosts", ScenarioKind::kGhosts);
+  add("none", ScenarioFamily::kPerFrame, 0);
+  for (int k = 0; k <= kMaxPerFrameK; ++k) add("per-frame-k" + std::to_string(k), ScenarioFamily::kPerFrame, k);
+  add("reference-mix", ScenarioFamily::kReferenceMix);
+  add("temporal-0-1s", ScenarioFamily::kTemporal, 0, 1.0);
+  add("temporal-0-3s", ScenarioFamily::kTemporal, 0, 3.0);
+  add("recorded", ScenarioFamily::kRecorded);
+  add("ghosts", ScenarioFamily::kGhosts);
   return t;
 }
 
@@ -319,8 +319,8 @@ ScenarioDefinition define_scenario(const ScenarioSpec& spec, const ScenarioOptio
   ScenarioDefinition d;
   d.name = spec.name;
   const std::string rule = "never below " + std::to_string(o.min_visible) + " visible alignment-capable markers";
-  switch (spec.kind) {
-    case ScenarioKind::kPerFrame:
+  switch (spec.family) {
+    case ScenarioFamily::kPerFrame:
       if (spec.k == 0) {
         d.hidden = "nothing (the recording's own gaps only; no hidden sample is scored)";
         d.duration = "-";
@@ -331,7 +331,7 @@ ScenarioDefinition define_scenario(const ScenarioSpec& spec, const ScenarioOptio
       d.duration = "one frame";
       d.process = "drawn anew each frame, uniformly among the markers that may be hidden (" + rule + ")";
       break;
-    case ScenarioKind::kReferenceMix: {
+    case ScenarioFamily::kReferenceMix: {
       std::string mix;
       for (int i = 0; i < 4; ++i) mix += (i ? ", " : "") + std::to_string(i + 1) + ": " + percent(kReferenceMix[i]);
       d.hidden = "1 to 4 markers in every frame (" + mix + " of the frames)";
@@ -340,14 +340,14 @@ ScenarioDefinition define_scenario(const ScenarioSpec& spec, const ScenarioOptio
                   rule + ")";
       break;
     }
-    case ScenarioKind::kTemporal:
+    case ScenarioFamily::kTemporal:
       d.hidden = "each marker on its own, several at once";
       d.duration = "U(0, " + num(spec.max_duration_s) + ") s per occlusion";
       d.process = "per marker, visible for an exponential time (mean " + num(o.temporal_mean_visible_s) +
                   " s), then hidden; an occlusion that would leave fewer than " + std::to_string(o.min_visible) +
                   " alignment-capable markers visible is not started (the pessimistic scenario of the paper)";
       break;
-    case ScenarioKind::kRecorded:
+    case ScenarioFamily::kRecorded:
       d.hidden = "the markers the capture itself lost, where it lost them";
       d.duration = "as recorded";
       d.process = "the session's own visibility, shifted in time by U(" + percent(o.recorded_min_shift) + ", " +
@@ -355,7 +355,7 @@ ScenarioDefinition define_scenario(const ScenarioSpec& spec, const ScenarioOptio
                   ") of its length (circularly) so its gaps fall on complete frames whose truth is known; "
                   "ignores the visible-marker rule";
       break;
-    case ScenarioKind::kGhosts:
+    case ScenarioFamily::kGhosts:
       d.hidden = "nothing, but wrong markers shown as visible (scored as hidden)";
       d.duration = "one frame";
       d.process = percent(o.ghost_scatter_frames) + " of the frames with every marker scattered over a " +
@@ -410,19 +410,19 @@ OcclusionMask make_occlusion_mask(const ScenarioSpec& spec, const ScenarioOption
   mask.num_frames = context.num_frames;
   mask.num_markers = context.num_markers;
   mask.occluded.assign(size_t(context.num_frames) * context.num_markers, 0);
-  // One generator per (seed, stream, scenario kind): adding a session leaves the others' masks
+  // One generator per (seed, stream, scenario family): adding a session leaves the others' masks
   // unchanged.
   uint64_t mix = options.seed;
   const uint64_t a = core::splitmix64(mix);
-  uint64_t mix2 = a ^ (context.stream_id * 0xd1b54a32d192ed03ULL) ^ uint64_t(spec.kind) << 56 ^
+  uint64_t mix2 = a ^ (context.stream_id * 0xd1b54a32d192ed03ULL) ^ uint64_t(spec.family) << 56 ^
                   uint64_t(spec.k) << 48;
   ScenarioRng rng(core::splitmix64(mix2));
-  switch (spec.kind) {
-    case ScenarioKind::kPerFrame:
-    case ScenarioKind::kReferenceMix: make_per_frame(spec, options, context, rng, &mask); break;
-    case ScenarioKind::kTemporal: make_temporal(spec, options, context, rng, &mask); break;
-    case ScenarioKind::kRecorded: make_recorded(spec, options, context, rng, &mask); break;
-    case ScenarioKind::kGhosts: make_ghosts(options, context, rng, &mask); break;
+  switch (spec.family) {
+    case ScenarioFamily::kPerFrame:
+    case ScenarioFamily::kReferenceMix: make_per_frame(spec, options, context, rng, &mask); break;
+    case ScenarioFamily::kTemporal: make_temporal(spec, options, context, rng, &mask); break;
+    case ScenarioFamily::kRecorded: make_recorded(spec, options, context, rng, &mask); break;
+    case ScenarioFamily::kGhosts: make_ghosts(options, context, rng, &mask); break;
   }
   if (context.time) {
     compute_time_since_occlusion(context.time, &mask);

@@ -92,7 +92,7 @@ struct EvaluatedDataset {
 };
 
 struct EvaluationSummary {
-  std::string model, model_kind, dataset, split;
+  std::string model, model_source, dataset, split;
   uint64_t seed = 1;
   std::vector<std::string> scenarios;       // evaluated
   occlusion::ScenarioOptions scenario_options;  // what their masks were drawn with

@@ -158,7 +158,7 @@ struct ShapeAugmentLayout {
 // From the dataset's hand model (hand_model_text; markers matched by name): axes, finger
 // of each marker and its finger's root joint at rest. Without a hand model text every
 // marker counts as a palm marker (length / width scaling only).
-ShapeAugmentLayout make_shape_layout(const Dataset& ds);
+ShapeAugmentLayout make_shape_layout(const TrainingSet& ds);
 
 struct ShapeFactors {
   double length = 1.0, width = 1.0;

@@ -32,7 +32,7 @@ struct SplitData {
   int64_t frames = 0;
   std::vector<float> markers_O;    // [frames, 3M]
   std::vector<float> angles;       // [frames, J]; empty when targets = "none"
-  std::vector<int32_t> session;    // [frames] index into Dataset::sessions
+  std::vector<int32_t> session;    // [frames] index into TrainingSet::sessions
 };
 
 // A recorded visibility pattern (M bytes, 1 = visible) and how many frames had it.
@@ -57,7 +57,7 @@ struct SessionUsage {
   int64_t bad_alignment = 0;       // left out: degenerate alignment markers
 };
 
-struct Dataset {
+struct TrainingSet {
   std::string name;                // manifest name
   std::string manifest_path;
   std::string manifest_text;
@@ -87,11 +87,11 @@ struct Dataset {
 // missing file; an empty train or val split; sessions with different marker / joint
 // layouts (naming the odd session); a session without /fused (targets = "fused"; naming
 // it); a split without usable frames.
-Dataset load_dataset(const std::string& path, const DataOptions& options);
+TrainingSet load_training_set(const std::string& path, const DataOptions& options);
 
 // The same from sessions in memory (tests, benchmarks): `splits[i]` is "train", "val" or
 // "test" (test sessions are checked but not kept). `where` names the source in errors.
-Dataset make_dataset(const std::vector<const io::Session*>& sessions,
+TrainingSet make_training_set(const std::vector<const io::Session*>& sessions,
                      const std::vector<std::string>& splits, const DataOptions& options,
                      const std::string& where);
 

@@ -10,10 +10,10 @@
 
 namespace fingertrack::learn {
 
-enum class ModelKind { kMarker, kJoint };
-const char* to_string(ModelKind kind);  // "marker" / "joint"
+enum class ModelRole { kMarker, kJoint };
+const char* to_string(ModelRole kind);  // "marker" / "joint"
 // "marker" / "joint"; throws InputError(where, ...) otherwise.
-ModelKind parse_model_kind(const std::string& text, const std::string& where);
+ModelRole parse_model_role(const std::string& text, const std::string& where);
 
 // tcn: the kernel size of every conv layer (layer i has dilation 2^i).
 constexpr int kTcnKernel = 2;
@@ -52,9 +52,9 @@ std::string describe_layers(const NetSpec& spec, const std::vector<int>& head, b
 int64_t dense_parameters(int inputs, const std::vector<int>& widths, int outputs);
 
 // Marker predictor: 3M (+M mask) (+M time since seen) -> 3M. Joint predictor: 3M -> J.
-NetSpec make_net_spec(ModelKind kind, const TrainOptions& options, int num_markers,
+NetSpec make_net_spec(ModelRole kind, const TrainOptions& options, int num_markers,
                       int num_joints);
-const NetOptions& net_options(ModelKind kind, const TrainOptions& options);
+const NetOptions& net_options(ModelRole kind, const TrainOptions& options);
 // The marker inputs a model is trained with: the config's, with the mask and the time since
 // seen always on for a recurrent kind.
 runtime::MarkerNetOptions effective_marker_inputs(const TrainOptions& options);

@@ -48,7 +48,7 @@ struct SequenceSplit {
   // SequenceOptions::max_gap_s and with a valid alignment on the seen markers in every frame
   // (on all of them; see SequenceSampler::num_windows for the alignment markers).
   std::vector<int64_t> run_begin, run_end;
-  std::vector<int32_t> run_session;  // index into Dataset::sessions
+  std::vector<int32_t> run_session;  // index into TrainingSet::sessions
   // What gives no window: the split's sessions (manifest entries) without a run of `length`
   // frames ("S2_01 [36, 42) s: 90 frames, 1.50 s"), and every frame outside such runs.
   int pieces = 0;                    // sessions of the split
@@ -78,7 +78,7 @@ SequenceOcclusion parse_sequence_occlusion(const std::string& text, const std::s
 // Logs the conversion. Throws InputError when seconds are given and the sessions have
 // different rates (naming two), or the converted window is shorter than 2 frames or not longer
 // than its burn-in.
-SequenceOptions sequence_options_in_frames(const SequenceOptions& options, const Dataset& dataset);
+SequenceOptions sequence_options_in_frames(const SequenceOptions& options, const TrainingSet& dataset);
 
 // Builds the sequence splits of a dataset (the sessions the dataset was loaded from, read
 // again with every frame; the manifest has no per-session time range, so every frame of a
@@ -87,8 +87,8 @@ SequenceOptions sequence_options_in_frames(const SequenceOptions& options, const
 // SequenceSplit::left_out). Throws InputError naming the sessions when a split has no run of
 // at least options.length frames, and naming the file when a session changed since the dataset was
 // loaded (other markers or frame count) or no session has that split. The sessions must be
-// files (load_dataset; a make_dataset Dataset has no paths to re-read).
-SequenceSplit load_sequence_split(const Dataset& dataset, const std::string& split,
+// files (load_training_set; a make_training_set TrainingSet has no paths to re-read).
+SequenceSplit load_sequence_split(const TrainingSet& dataset, const std::string& split,
                                   const SequenceOptions& options);
 
 // Keeps a pointer to `split` (which must outlive it). sample() and window() write into

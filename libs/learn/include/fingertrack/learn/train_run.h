@@ -51,12 +51,12 @@ struct TrainRunSummary {
 TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hooks = {});
 
 // "marker" / "joint" / "both" -> the models to train, in order.
-std::vector<ModelKind> parse_model_selection(const std::string& text, const std::string& where);
+std::vector<ModelRole> parse_model_selection(const std::string& text, const std::string& where);
 
 // What summary.toml says (used by the search to collect results of child processes).
 struct RunResult {
   struct Model {
-    ModelKind kind = ModelKind::kMarker;
+    ModelRole kind = ModelRole::kMarker;
     int epochs = 0, best_epoch = 0;
     double best_val_loss = 0.0;
     std::string stop_reason;

@@ -45,7 +45,7 @@ struct ValidationFigures {
 };
 
 struct ModelTrainSummary {
-  ModelKind kind = ModelKind::kMarker;
+  ModelRole kind = ModelRole::kMarker;
   std::string dir;
   std::string architecture;    // "27-200-150-200-27"
   int64_t parameters = 0;
@@ -75,21 +75,21 @@ struct TrainHooks {
 // DIR/last.pt (a finished model is not trained again); the dataset fingerprint and network
 // must match. Throws InputError for a NaN / infinite loss (naming epoch and batch; the last
 // good checkpoint is kept), a failed checkpoint write, or a resume that does not match.
-ModelTrainSummary train_model(ModelKind kind, const Dataset& dataset, const TrainOptions& options,
+ModelTrainSummary train_model(ModelRole kind, const TrainingSet& dataset, const TrainOptions& options,
                               const std::string& dir, bool resume, const TrainHooks& hooks = {});
 
 // Fine-tuning (TrainOptions::fine_tune): RUN/<kind>/best.pt.
-std::string init_checkpoint_path(const std::string& run_dir, ModelKind kind);
+std::string init_checkpoint_path(const std::string& run_dir, ModelRole kind);
 // Checks before anything is written that `run_dir` can start the `models` on `dataset` with
 // `options`: a training run holding each model, trained on the same marker names (and joint
 // names for the joint predictor), with the same network shapes. Throws a one-line InputError
 // naming the run and the first difference.
-void check_init_run(const std::string& run_dir, const Dataset& dataset, const TrainOptions& options,
-                    const std::vector<ModelKind>& models);
+void check_init_run(const std::string& run_dir, const TrainingSet& dataset, const TrainOptions& options,
+                    const std::vector<ModelRole>& models);
 
 // A model checkpoint (best.pt or last.pt) read back without torch in the caller.
 struct ModelCheckpoint {
-  ModelKind kind = ModelKind::kMarker;
+  ModelRole kind = ModelRole::kMarker;
   int epoch = 0;
   double val_loss = 0.0;
   NetSpec spec;                // the network as trained (its kind: spec.kind())
@@ -103,7 +103,7 @@ ModelCheckpoint read_model_checkpoint(const std::string& path);
 
 // Validation figures of a checkpoint's weights on `dataset` (the marker predictor under
 // the config's augmentation of the val split, seeded as in training).
-ValidationFigures validate_checkpoint(const ModelCheckpoint& checkpoint, const Dataset& dataset,
+ValidationFigures validate_checkpoint(const ModelCheckpoint& checkpoint, const TrainingSet& dataset,
                                       const TrainOptions& options);
 
 }  // namespace fingertrack::learn

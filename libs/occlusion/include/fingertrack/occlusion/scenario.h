@@ -32,14 +32,14 @@
 
 namespace fingertrack::occlusion {
 
-enum class ScenarioKind { kPerFrame, kReferenceMix, kTemporal, kRecorded, kGhosts };
+enum class ScenarioFamily { kPerFrame, kReferenceMix, kTemporal, kRecorded, kGhosts };
 
 struct ScenarioSpec {
   std::string name;
-  ScenarioKind kind = ScenarioKind::kPerFrame;
+  ScenarioFamily family = ScenarioFamily::kPerFrame;
   int k = 0;                    // kPerFrame: markers hidden per frame
   double max_duration_s = 0.0;  // kTemporal: occlusion durations U(0, max_duration_s)
-  bool temporal() const { return kind == ScenarioKind::kTemporal || kind == ScenarioKind::kRecorded; }
+  bool temporal() const { return family == ScenarioFamily::kTemporal || family == ScenarioFamily::kRecorded; }
 };
 
 // Every valid scenario name, in a stable order.

@@ -21,7 +21,7 @@ namespace fingertrack::sim {
 // and clamped (clamped_values counts).
 MappedAngles load_motion_clip(const std::string& path, const hand::HandModel& model);
 
-class ClipPlayer : public AngleSource {
+class ClipPlayer : public AngleGenerator {
  public:
   // `clip` must outlive the player (the Simulator keeps it).
   ClipPlayer(const MappedAngles& clip, const hand::HandModel& model, const MotionSourceOptions& options, double fps,

@@ -18,9 +18,9 @@
 namespace fingertrack::sim {
 
 // Something that produces joint angles frame after frame (synthetic motion or a replay).
-class AngleSource {
+class AngleGenerator {
  public:
-  virtual ~AngleSource() = default;
+  virtual ~AngleGenerator() = default;
   // Writes num_dofs angles (radians) of the next frame.
   virtual void next(double* angles) = 0;
 };
@@ -51,7 +51,7 @@ struct Coupling {
 // Uniform draws within each range; a fixed range (lo == hi) takes no draw.
 Coupling draw_coupling(const MotionOptions& options, Rng& rng);
 
-class MotionGenerator : public AngleSource {
+class MotionGenerator : public AngleGenerator {
  public:
   // gestures may be null (random motion only).
   MotionGenerator(const hand::HandModel& model, const MotionOptions& options,

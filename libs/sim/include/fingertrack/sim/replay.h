@@ -61,7 +61,7 @@ void sample_ping_pong(const double* angles, int64_t T, int J, double fps, double
 
 // Plays mapped angles at the simulator's rate (linear interpolation), forward then
 // backward so the motion never jumps, from a start offset in seconds.
-class ReplaySource : public AngleSource {
+class ReplaySource : public AngleGenerator {
  public:
   ReplaySource(const MappedAngles& angles, int num_dofs, double fps, double start_s);
   void next(double* angles) override;

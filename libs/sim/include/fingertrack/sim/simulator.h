@@ -87,7 +87,7 @@ class SessionSimulator {
   const Simulator& sim_;
   SubjectSession subject_;
   Rng optics_rng_, imu_rng_;
-  std::unique_ptr<AngleSource> motion_;
+  std::unique_ptr<AngleGenerator> motion_;
   MotionGenerator* generator_ = nullptr;  // motion_ when synthetic
   std::unique_ptr<WristTrajectory> wrist_;
   std::unique_ptr<OpticalModel> optics_;
