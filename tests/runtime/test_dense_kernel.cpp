@@ -44,12 +44,14 @@ TEST(DenseKernel, AllKernelsMatchEigen) {
 // size (tails of 1-8, 9-16, 17-24 and 25-31 rows); a copy packed from another shape is ignored,
 // even one of the same size.
 TEST(DenseKernel, PackedLayoutIsBitIdentical) {
-  // 128-416 rows: the AVX-512 kernel's groups of 4, 3, 2 and 1 blocks, with and without tails.
+  // The AVX-512 kernel's chunks of 1-16 registers, the last one full or masked, one chunk or
+  // several (257, 416, 513 rows); the same copies run without AVX-512 at the chunks' stride.
   std::printf("AVX-512 packed kernel: %s\n", dense_avx512_available() ? "yes" : "no");
   const std::pair<int, int> shapes[] = {{384, 45}, {200, 173}, {27, 200}, {26, 200}, {1, 1},
                                         {7, 3},    {33, 5},    {40, 1},   {63, 7},   {24, 3},
                                         {16, 5},   {9, 3},     {45, 4},   {64, 2},   {128, 6},
-                                        {150, 200}, {224, 9},  {256, 3},  {416, 5},  {96, 31}};
+                                        {150, 200}, {224, 9},  {256, 3},  {416, 5},  {96, 31},
+                                        {257, 3},  {241, 4},   {255, 2},  {513, 2},  {136, 5}};
   for (const auto& [rows, cols] : shapes) {
     const Eigen::MatrixXf W = Eigen::MatrixXf::Random(rows, cols);
     const Eigen::VectorXf x = Eigen::VectorXf::Random(cols), b = Eigen::VectorXf::Random(rows);
@@ -207,7 +209,8 @@ TEST(HalfPrecision, PackedHalfIsTheFloatKernelOnRoundedWeights) {
   const std::pair<int, int> shapes[] = {{384, 45}, {200, 173}, {27, 200}, {26, 200}, {1, 1},
                                         {7, 3},    {33, 5},    {40, 1},   {63, 7},   {24, 3},
                                         {16, 5},   {9, 3},     {45, 4},   {64, 2},   {128, 6},
-                                        {150, 200}, {224, 9},  {256, 3},  {416, 5},  {96, 31}};
+                                        {150, 200}, {224, 9},  {256, 3},  {416, 5},  {96, 31},
+                                        {257, 3},  {241, 4},   {255, 2},  {513, 2},  {136, 5}};
   for (const auto& [rows, cols] : shapes) {
     const Eigen::MatrixXf W = Eigen::MatrixXf::Random(rows, cols);
     const Eigen::MatrixXf Wr = W.unaryExpr([](float w) { return round_to_half(w); });

@@ -2,8 +2,10 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -15,10 +17,28 @@ namespace {
 
 bool avx512_available();
 
-// Blocks of 32 rows per chunk of the packed layout (pack_dense): 4 for the AVX-512 kernel, 1
-// (the AVX2 kernel's own layout) without: block32 on a chunk of 4 reads 4 pieces of 128 bytes
-// per column and ran a 384 x 128 layer 1.6x slower than on its own layout.
-int chunk_blocks() { return avx512_available() ? 4 : 1; }
+// The packed layout (pack_dense) in chunks of rows, each stored column after column: per
+// column the chunk's `rows` weights, padded with zeros to `stride`. With AVX-512: chunks of up
+// to 16 registers of 16 rows, the registers shared evenly among as few chunks as possible (200
+// rows: one chunk of 13 registers, the last one 8 rows wide; 384: 12 + 12), so that a layer
+// of 128 rows or more runs as 8-16 chains of fused multiply-adds at once: the chunks of 4 x 32
+// rows and the separate tail of round 1 ran a 200-row layer as 8, then 4, then 1 chain, the
+// last two waiting on the FMA latency. Without AVX-512 (the AVX2 kernel's own layout): blocks of 32
+// rows, then the last 1-31 rows padded to a multiple of 8 (block32 on wider chunks reads
+// pieces of 128 bytes per column: a 384 x 128 layer ran 1.6x slower than on this layout).
+struct Chunk {
+  int rows, stride;
+};
+Chunk chunk_at(int rows, int r) {
+  const int left = rows - r;
+  if (avx512_available()) {
+    const int regs = (left + 15) / 16, chunks = (regs + 15) / 16;
+    const int here = (regs + chunks - 1) / chunks;
+    return {std::min(left, 16 * here), 16 * here};
+  }
+  if (left >= 32) return {32, 32};
+  return {left, (left + 7) / 8 * 8};
+}
 
 void dense_portable(const float* W, int rows, int cols, const float* x, const float* b,
                     float* y) {
@@ -82,141 +102,71 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const float* W, int rows, in
   }
 }
 
-// One chunk of NB blocks of 32 rows (pack_dense: per column its 32 NB rows contiguous) with
-// AVX-512: 2 NB chains of 16 lanes. Per output the operations and their order are block32's
-// (bit-identical); with NB = 4 (8 chains) a 200 x 200 layer ran 1.4x faster than block32 on
-// this machine (Zen 5: scratch microbench), a lone block (2 chains) waits on the FMA latency.
-// (Reading 4 separate 32-row blocks, 4 streams, was slower than block32 on 384-row layers.)
-template <int NB>
-__attribute__((target("avx512f"))) inline void chunk_avx512(const float* w, int cols,
-                                                           const float* x, const float* b,
-                                                           float* y) {
-  __m512 a[2 * NB];
-#pragma GCC unroll 8
-  for (int k = 0; k < 2 * NB; ++k) a[k] = _mm512_loadu_ps(b + 16 * k);
-  for (int j = 0; j < cols; ++j, w += 32 * NB) {
-    const __m512 xj = _mm512_set1_ps(x[j]);
-#pragma GCC unroll 8
-    for (int k = 0; k < 2 * NB; ++k) a[k] = _mm512_fmadd_ps(_mm512_loadu_ps(w + 16 * k), xj, a[k]);
-  }
-#pragma GCC unroll 8
-  for (int k = 0; k < 2 * NB; ++k) _mm512_storeu_ps(y + 16 * k, a[k]);
-}
-
-// The last block of the packed layout: NR registers of 8 rows, the weights padded with zeros,
-// the bias and the outputs beyond `n` rows masked.
-template <int NR>
-__attribute__((target("avx2,fma"))) inline void packed_tail(const float* w, int n, int cols,
-                                                            const float* x, const float* b,
-                                                            float* y) {
-  alignas(32) int lanes[32];
-  for (int k = 0; k < 32; ++k) lanes[k] = k < n ? -1 : 0;
-  __m256i m[NR];
-  __m256 a[NR];
-#pragma GCC unroll 4
-  for (int k = 0; k < NR; ++k) {
-    m[k] = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes + 8 * k));
-    a[k] = _mm256_maskload_ps(b + 8 * k, m[k]);
-  }
-  for (int j = 0; j < cols; ++j, w += 8 * NR) {
-    const __m256 xj = _mm256_set1_ps(x[j]);
-#pragma GCC unroll 4
-    for (int k = 0; k < NR; ++k) a[k] = _mm256_fmadd_ps(_mm256_loadu_ps(w + 8 * k), xj, a[k]);
-  }
-#pragma GCC unroll 4
-  for (int k = 0; k < NR; ++k) _mm256_maskstore_ps(y + 8 * k, m[k], a[k]);
-}
-
-// dense_avx2 on pack_dense's layout: the same operations in the same order (bit-identical),
-// but the weights stream from memory in order (column-major blocks of 32 rows read 128 bytes
-// every `rows` floats, across cache lines that the neighbouring block reads again). avx512:
-// each chunk with chunk_avx512; else block by block (block32 at the chunk's stride).
-__attribute__((target("avx2,fma"))) void dense_avx2_packed(const float* P, int rows, int cols,
-                                                           const float* x, const float* b,
-                                                           float* y, bool avx512) {
-  int r = 0;
-  const float* w = P;
-  const int chunk = chunk_blocks();
-  while (r + 32 <= rows) {
-    const int nb = std::min(chunk, (rows - r) / 32), h = 32 * nb;
-    if (avx512) {
-      switch (nb) {
-        case 4: chunk_avx512<4>(w, cols, x, b + r, y + r); break;
-        case 3: chunk_avx512<3>(w, cols, x, b + r, y + r); break;
-        case 2: chunk_avx512<2>(w, cols, x, b + r, y + r); break;
-        default: chunk_avx512<1>(w, cols, x, b + r, y + r); break;
-      }
-    } else {
-      for (int k = 0; k < nb; ++k)
-        block32(w + 32 * k, size_t(h), cols, x, b + r + 32 * k, y + r + 32 * k);
-    }
-    w += size_t(h) * size_t(cols);
-    r += h;
-  }
-  const int n = rows - r;
-  switch ((n + 7) / 8) {
-    case 1: packed_tail<1>(w, n, cols, x, b + r, y + r); break;
-    case 2: packed_tail<2>(w, n, cols, x, b + r, y + r); break;
-    case 3: packed_tail<3>(w, n, cols, x, b + r, y + r); break;
-    case 4: packed_tail<4>(w, n, cols, x, b + r, y + r); break;
-    default: break;
-  }
-}
-
-// Half-precision weights (PackedMatrix::half, the same layout): the float kernels above with
-// each load converted exactly (vcvtph2ps), the same operations in the same order per output,
-// so the result is theirs on round_to_half(W), bit for bit. Accumulation stays float.
+// One chunk of the AVX-512 layout (chunk_at: `n` rows of NR registers, the last one masked
+// beyond n): NR chains of 16 lanes. Per output the operations and their order are block32's
+// (bit-identical). Float and half weights (each load converted exactly, vcvtph2ps: the
+// result is the float kernel's on round_to_half(W), bit for bit); accumulation in float.
 // (g++ 12 warns about the _mm512_undefined_ps inside _mm512_cvtph_ps: a false positive, the
 // mask keeps every lane.)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-template <int NB>
-__attribute__((target("avx512f"))) inline void chunk_avx512_half(const uint16_t* w, int cols,
-                                                                const float* x, const float* b,
-                                                                float* y) {
-  __m512 a[2 * NB];
-#pragma GCC unroll 8
-  for (int k = 0; k < 2 * NB; ++k) a[k] = _mm512_loadu_ps(b + 16 * k);
-  for (int j = 0; j < cols; ++j, w += 32 * NB) {
+__attribute__((target("avx512f"))) inline __m512 load16(const float* w) {
+  return _mm512_loadu_ps(w);
+}
+__attribute__((target("avx512f"))) inline __m512 load16(const uint16_t* w) {
+  return _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(w)));
+}
+template <int NR, typename T>
+__attribute__((target("avx512f"))) void chunk_avx512(const T* w, int n, int cols, const float* x,
+                                                    const float* b, float* y) {
+  const __mmask16 last = __mmask16((1u << (n - 16 * (NR - 1))) - 1u);
+  __m512 a[NR];
+#pragma GCC unroll 16
+  for (int k = 0; k < NR - 1; ++k) a[k] = _mm512_loadu_ps(b + 16 * k);
+  a[NR - 1] = _mm512_maskz_loadu_ps(last, b + 16 * (NR - 1));
+  for (int j = 0; j < cols; ++j, w += 16 * NR) {
     const __m512 xj = _mm512_set1_ps(x[j]);
-#pragma GCC unroll 8
-    for (int k = 0; k < 2 * NB; ++k)
-      a[k] = _mm512_fmadd_ps(
-          _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(w + 16 * k))), xj,
-          a[k]);
+#pragma GCC unroll 16
+    for (int k = 0; k < NR; ++k) a[k] = _mm512_fmadd_ps(load16(w + 16 * k), xj, a[k]);
   }
-#pragma GCC unroll 8
-  for (int k = 0; k < 2 * NB; ++k) _mm512_storeu_ps(y + 16 * k, a[k]);
+#pragma GCC unroll 16
+  for (int k = 0; k < NR - 1; ++k) _mm512_storeu_ps(y + 16 * k, a[k]);
+  _mm512_mask_storeu_ps(y + 16 * (NR - 1), last, a[NR - 1]);
 }
 #pragma GCC diagnostic pop
 
-__attribute__((target("avx2,fma,f16c"))) inline __m256 load8_half(const uint16_t* w) {
+__attribute__((target("avx2,fma"))) inline __m256 load8(const float* w) {
+  return _mm256_loadu_ps(w);
+}
+__attribute__((target("avx2,fma,f16c"))) inline __m256 load8(const uint16_t* w) {
   return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(w)));
 }
 
-__attribute__((target("avx2,fma,f16c"))) inline void block32_half(const uint16_t* w,
-                                                                 size_t stride, int cols,
-                                                                 const float* x, const float* b,
-                                                                 float* y) {
+// Rows of a packed chunk without AVX-512 (on either layout: the chunk's column stride apart):
+// blocks of 32 as block32, the last 1-31 rows in NR registers of 8, the bias and the outputs
+// beyond `n` masked (the weights are padded with zeros).
+template <typename T>
+__attribute__((target("avx2,fma,f16c"))) void block32_packed(const T* w, size_t stride, int cols,
+                                                            const float* x, const float* b,
+                                                            float* y) {
   __m256 a0 = _mm256_loadu_ps(b), a1 = _mm256_loadu_ps(b + 8);
   __m256 a2 = _mm256_loadu_ps(b + 16), a3 = _mm256_loadu_ps(b + 24);
   for (int j = 0; j < cols; ++j, w += stride) {
     const __m256 xj = _mm256_set1_ps(x[j]);
-    a0 = _mm256_fmadd_ps(load8_half(w), xj, a0);
-    a1 = _mm256_fmadd_ps(load8_half(w + 8), xj, a1);
-    a2 = _mm256_fmadd_ps(load8_half(w + 16), xj, a2);
-    a3 = _mm256_fmadd_ps(load8_half(w + 24), xj, a3);
+    a0 = _mm256_fmadd_ps(load8(w), xj, a0);
+    a1 = _mm256_fmadd_ps(load8(w + 8), xj, a1);
+    a2 = _mm256_fmadd_ps(load8(w + 16), xj, a2);
+    a3 = _mm256_fmadd_ps(load8(w + 24), xj, a3);
   }
   _mm256_storeu_ps(y, a0);
   _mm256_storeu_ps(y + 8, a1);
   _mm256_storeu_ps(y + 16, a2);
   _mm256_storeu_ps(y + 24, a3);
 }
-
-template <int NR>
-__attribute__((target("avx2,fma,f16c"))) inline void packed_tail_half(const uint16_t* w, int n,
-                                                                     int cols, const float* x,
-                                                                     const float* b, float* y) {
+template <int NR, typename T>
+__attribute__((target("avx2,fma,f16c"))) void packed_tail(const T* w, size_t stride, int n,
+                                                         int cols, const float* x, const float* b,
+                                                         float* y) {
   alignas(32) int lanes[32];
   for (int k = 0; k < 32; ++k) lanes[k] = k < n ? -1 : 0;
   __m256i m[NR];
@@ -226,46 +176,54 @@ __attribute__((target("avx2,fma,f16c"))) inline void packed_tail_half(const uint
     m[k] = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes + 8 * k));
     a[k] = _mm256_maskload_ps(b + 8 * k, m[k]);
   }
-  for (int j = 0; j < cols; ++j, w += 8 * NR) {
+  for (int j = 0; j < cols; ++j, w += stride) {
     const __m256 xj = _mm256_set1_ps(x[j]);
 #pragma GCC unroll 4
-    for (int k = 0; k < NR; ++k) a[k] = _mm256_fmadd_ps(load8_half(w + 8 * k), xj, a[k]);
+    for (int k = 0; k < NR; ++k) a[k] = _mm256_fmadd_ps(load8(w + 8 * k), xj, a[k]);
   }
 #pragma GCC unroll 4
   for (int k = 0; k < NR; ++k) _mm256_maskstore_ps(y + 8 * k, m[k], a[k]);
 }
 
-// dense_avx2_packed on half weights.
-__attribute__((target("avx2,fma,f16c"))) void dense_half_packed(const uint16_t* P, int rows,
-                                                                int cols, const float* x,
-                                                                const float* b, float* y,
-                                                                bool avx512) {
-  int r = 0;
-  const uint16_t* w = P;
-  const int chunk = chunk_blocks();
-  while (r + 32 <= rows) {
-    const int nb = std::min(chunk, (rows - r) / 32), h = 32 * nb;
+template <typename T, int... I>
+constexpr auto chunk_kernels(std::integer_sequence<int, I...>) {
+  return std::array<void (*)(const T*, int, int, const float*, const float*, float*),
+                    sizeof...(I)>{&chunk_avx512<I + 1, T>...};
+}
+
+// dense_avx2 on pack_dense's layout, float or half weights: the same operations in the same
+// order per output (bit-identical), the weights streaming from memory in order (column-major
+// blocks of 32 rows read 128 bytes every `rows` floats, across cache lines that the
+// neighbouring block reads again). avx512: each chunk with chunk_avx512; else the chunk's
+// blocks of 32 and its last rows with the AVX2 kernels at the chunk's stride. The half
+// instantiation runs only where the CPU has F16C (dense_forward), the float one never
+// executes an F16C instruction.
+template <typename T>
+__attribute__((target("avx2,fma,f16c"))) void dense_packed(const T* P, int rows, int cols,
+                                                          const float* x, const float* b,
+                                                          float* y, bool avx512) {
+  static constexpr auto kChunk = chunk_kernels<T>(std::make_integer_sequence<int, 16>());
+  const T* w = P;
+  for (int r = 0; r < rows;) {
+    const Chunk c = chunk_at(rows, r);
     if (avx512) {
-      switch (nb) {
-        case 4: chunk_avx512_half<4>(w, cols, x, b + r, y + r); break;
-        case 3: chunk_avx512_half<3>(w, cols, x, b + r, y + r); break;
-        case 2: chunk_avx512_half<2>(w, cols, x, b + r, y + r); break;
-        default: chunk_avx512_half<1>(w, cols, x, b + r, y + r); break;
-      }
+      kChunk[c.stride / 16 - 1](w, c.rows, cols, x, b + r, y + r);
     } else {
-      for (int k = 0; k < nb; ++k)
-        block32_half(w + 32 * k, size_t(h), cols, x, b + r + 32 * k, y + r + 32 * k);
+      int k = 0;
+      for (; k + 32 <= c.rows; k += 32)
+        block32_packed(w + k, size_t(c.stride), cols, x, b + r + k, y + r + k);
+      const int n = c.rows - k;
+      const size_t s = size_t(c.stride);
+      switch ((n + 7) / 8) {
+        case 1: packed_tail<1>(w + k, s, n, cols, x, b + r + k, y + r + k); break;
+        case 2: packed_tail<2>(w + k, s, n, cols, x, b + r + k, y + r + k); break;
+        case 3: packed_tail<3>(w + k, s, n, cols, x, b + r + k, y + r + k); break;
+        case 4: packed_tail<4>(w + k, s, n, cols, x, b + r + k, y + r + k); break;
+        default: break;
+      }
     }
-    w += size_t(h) * size_t(cols);
-    r += h;
-  }
-  const int n = rows - r;
-  switch ((n + 7) / 8) {
-    case 1: packed_tail_half<1>(w, n, cols, x, b + r, y + r); break;
-    case 2: packed_tail_half<2>(w, n, cols, x, b + r, y + r); break;
-    case 3: packed_tail_half<3>(w, n, cols, x, b + r, y + r); break;
-    case 4: packed_tail_half<4>(w, n, cols, x, b + r, y + r); break;
-    default: break;
+    w += size_t(c.stride) * size_t(cols);
+    r += c.rows;
   }
 }
 #endif
@@ -278,13 +236,10 @@ template <typename T, typename Convert>
 void pack_layout(const Eigen::MatrixXf& W, T* p, Convert convert) {
   const int rows = int(W.rows()), cols = int(W.cols());
   for (int r = 0; r < rows;) {
-    const int full = (rows - r) / 32;
-    // A chunk of up to chunk_blocks() blocks of 32 rows, or the tail padded to a multiple of 8.
-    const int n = full > 0 ? 32 * std::min(chunk_blocks(), full) : rows - r;
-    const int width = full > 0 ? n : (n + 7) / 8 * 8;
-    for (int j = 0; j < cols; ++j, p += width)
-      for (int k = 0; k < n; ++k) p[k] = convert(W(r + k, j));
-    r += n;
+    const Chunk c = chunk_at(rows, r);
+    for (int j = 0; j < cols; ++j, p += c.stride)
+      for (int k = 0; k < c.rows; ++k) p[k] = convert(W(r + k, j));
+    r += c.rows;
   }
 }
 
@@ -371,8 +326,13 @@ void dense_forward(const float* W, int rows, int cols, const float* x, const flo
 }
 
 size_t packed_dense_size(int rows, int cols) {
-  const int tail = rows % 32;
-  return size_t(rows - tail + (tail + 7) / 8 * 8) * size_t(cols);
+  size_t size = 0;
+  for (int r = 0; r < rows;) {
+    const Chunk c = chunk_at(rows, r);
+    size += size_t(c.stride) * size_t(cols);
+    r += c.rows;
+  }
+  return size;
 }
 
 PackedMatrix pack_dense(const Eigen::MatrixXf& W, WeightPrecision precision) {
@@ -402,15 +362,15 @@ void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const
   if (W_packed.rows == rows && W_packed.cols == cols &&
       W_packed.half.size() == packed_dense_size(rows, cols) && !W_packed.half.empty() &&
       dense_f16c_available()) {
-    dense_half_packed(W_packed.half.data(), rows, cols, x, b, y,
-                      kernel == DenseKernel::kAuto && dense_avx512_available());
+    dense_packed(W_packed.half.data(), rows, cols, x, b, y,
+                 kernel == DenseKernel::kAuto && dense_avx512_available());
     return;
   }
   if (W_packed.rows == rows && W_packed.cols == cols &&
       W_packed.data.size() == packed_dense_size(rows, cols) && !W_packed.data.empty() &&
       dense_avx2_available()) {
-    dense_avx2_packed(W_packed.data.data(), rows, cols, x, b, y,
-                      kernel == DenseKernel::kAuto && dense_avx512_available());
+    dense_packed(W_packed.data.data(), rows, cols, x, b, y,
+                 kernel == DenseKernel::kAuto && dense_avx512_available());
     return;
   }
 #endif

@@ -31,10 +31,10 @@ uint16_t float_to_half(float x);
 float half_to_float(uint16_t h);
 float round_to_half(float x);
 
-// W in the order the packed kernels read it: chunks of up to 4 blocks of 32 rows (h = 32,
-// 64, 96 or 128 rows; blocks of 32 alone on a CPU without AVX-512), each chunk column after
-// column (h floats each); then the last 1-31 rows, column after column, padded with zero
-// rows to a multiple of 8 (packed_dense_size values). Empty without the AVX2 kernel. The
+// W in the order the packed kernels read it: chunks of rows, each column after column, padded
+// with zero rows (packed_dense_size values). With AVX-512: chunks of up to 256 rows, the
+// layer's 16-row registers shared evenly among the fewest chunks, each padded to a multiple
+// of 16; without: blocks of 32 rows, then the last 1-31 rows padded to a multiple of 8. Empty without the AVX2 kernel. The
 // layout follows the CPU: a copy is for the process that packed it. kHalf: the same layout
 // in PackedMatrix::half (data empty) where the CPU has F16C and every |w| <= 65504 (the
 // largest half), else float.
