@@ -77,10 +77,15 @@ TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
   EXPECT_GE(n, 1);
   EXPECT_LE(n, 4);
   EXPECT_LT(angle_between(est.p_WM.col(lmif) - base, target - base), 1e-6);
-  // data was refreshed with the new angles.
+  // data was refreshed with the new angles: the rotated fingers' bones, markers and sensors
+  // only, and bit for bit what forward_kinematics gives.
   HandData check = h.make_data();
   h.forward_kinematics(X_WH, q.data(), &check);
-  EXPECT_LT((check.p_WM - est.p_WM).norm(), 1e-12);
+  EXPECT_EQ(check.p_WM, est.p_WM);
+  for (int b = 0; b < h.num_bones(); ++b)
+    EXPECT_EQ(check.X_WB[b].matrix(), est.X_WB[b].matrix()) << h.bones()[b].name;
+  for (int i = 0; i < h.num_sensors(); ++i)
+    EXPECT_EQ(check.R_WS[i].coeffs(), est.R_WS[i].coeffs()) << h.sensors()[i].name;
   // Only base joints moved; the unobserved thumb kept its angles.
   for (int d = 0; d < h.num_dofs(); ++d) {
     const std::string& bone = h.bones()[h.dofs()[d].bone].name;

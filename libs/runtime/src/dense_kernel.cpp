@@ -326,13 +326,11 @@ void dense_forward(const float* W, int rows, int cols, const float* x, const flo
 }
 
 size_t packed_dense_size(int rows, int cols) {
-  size_t size = 0;
-  for (int r = 0; r < rows;) {
-    const Chunk c = chunk_at(rows, r);
-    size += size_t(c.stride) * size_t(cols);
-    r += c.rows;
-  }
-  return size;
+  // chunk_at's strides summed: every 16-row register (AVX-512), or the blocks of 32 and the
+  // tail padded to 8.
+  if (avx512_available()) return size_t((rows + 15) / 16 * 16) * size_t(cols);
+  const int tail = rows % 32;
+  return size_t(rows - tail + (tail + 7) / 8 * 8) * size_t(cols);
 }
 
 PackedMatrix pack_dense(const Eigen::MatrixXf& W, WeightPrecision precision) {

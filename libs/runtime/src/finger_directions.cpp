@@ -7,6 +7,7 @@
 
 #include "fast_trig.h"
 #include "fingertrack/core/error.h"
+#include "fingertrack/hand/kinematics.h"
 
 namespace fingertrack {
 namespace {
@@ -110,6 +111,9 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
   const auto& bones = model_->bones();
   const auto& dofs = model_->dofs();
   int rotated = 0;
+  // The bones whose pose this call changes: the rotated fingers' (see the end).
+  constexpr int kMaxBones = 64;
+  bool moved[kMaxBones] = {};
   for (const Finger& f : fingers_) {
     if (!f.correctable || !observed[f.tip_marker]) continue;
     const Eigen::Vector3d target(p_W_obs[3 * f.tip_marker], p_W_obs[3 * f.tip_marker + 1],
@@ -195,9 +199,38 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     const Eigen::Vector3d q = cur.q;
     if (!q.allFinite() || q == q_net) continue;
     for (int k = 0; k < 3; ++k) angles[base.first_dof + k] = q[k];
+    if (f.base_bone < kMaxBones) moved[f.base_bone] = true;
     ++rotated;
   }
-  if (rotated) model_->forward_kinematics(X_WH, angles, data);
+  if (!rotated) return rotated;
+  const int nb = model_->num_bones();
+  if (nb > kMaxBones) {
+    model_->forward_kinematics(X_WH, angles, data);
+    return rotated;
+  }
+  // Only the rotated fingers' bones, markers and sensors move: each recomputed as
+  // forward_kinematics does (parents first), the rest kept, which is forward_kinematics on
+  // the new angles bit for bit at a fraction of it (it ran the whole hand a second time).
+  for (int b = 0; b < nb; ++b) {
+    const BoneSpec& bone = bones[b];
+    if (bone.parent < 0 || !(moved[b] || moved[bone.parent])) continue;
+    moved[b] = true;
+    const Eigen::Isometry3d& X_WP = data->X_WB[bone.parent];
+    Eigen::Isometry3d& X_WB = data->X_WB[b];
+    X_WB.translation() = X_WP * bone.offset_P;
+    Eigen::Matrix3d R_WB;
+    kin_detail::bone_rotation(*model_, b, Eigen::Matrix3d(X_WP.linear()), angles, &R_WB);
+    X_WB.linear() = R_WB;
+  }
+  for (int i = 0; i < model_->num_markers(); ++i) {
+    const MarkerSpec& mk = model_->markers()[i];
+    if (moved[mk.bone]) data->p_WM.col(i) = data->X_WB[mk.bone] * mk.p_BM;
+  }
+  for (int i = 0; i < model_->num_sensors(); ++i) {
+    const SensorSpec& sensor = model_->sensors()[i];
+    if (moved[sensor.bone])
+      data->R_WS[i] = Eigen::Quaterniond(data->X_WB[sensor.bone].linear()) * sensor.R_BS;
+  }
   return rotated;
 }
 
