@@ -50,6 +50,21 @@ TEST(AffineFiller, DeformationIsZeroForRigidMotionAndGrowsWithBending) {
       EXPECT_LT(f.deformation_m(), 3.0 * bend);
     }
   }
+  // The fit's factorization is kept from refit to refit: frames of one visible set reuse it,
+  // a new set refits it (a stale one would leave a residual on rigid motion).
+  {
+    AffineFiller g(7);
+    std::vector<double> out(21);
+    uint8_t all[7] = {1, 1, 1, 1, 1, 1, 1}, a[7] = {0, 1, 1, 1, 1, 1, 1},
+            b[7] = {1, 1, 0, 1, 1, 1, 0};
+    g.step(frame(0, 0.0).data(), all, out.data());
+    for (int t = 1; t < 8; ++t) {
+      g.step(frame(t, 0.0).data(), t < 4 ? a : b, out.data());
+      EXPECT_LT(g.deformation_m(), 1e-9) << "frame " << t;
+    }
+    g.step(frame(8, 0.01).data(), b, out.data());  // marker 5 bends, seen by the fit of b
+    EXPECT_GT(g.deformation_m(), 0.001);
+  }
   // With 4 visible markers any affine map fits them: no evidence, counted as deformed.
   AffineFiller f(7);
   std::vector<double> out(21);

@@ -21,6 +21,8 @@ bool finite3(const double* p) {
 struct Pinv3 {
   Eigen::Matrix3d V;
   Eigen::Vector3d inv_lambda;
+  Pinv3(const Eigen::Matrix3d& V_, const Eigen::Vector3d& inv_lambda_)
+      : V(V_), inv_lambda(inv_lambda_) {}
   explicit Pinv3(const Eigen::Matrix3d& S) {
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S);
     const Eigen::Vector3d lambda = eig.eigenvalues();
@@ -97,6 +99,11 @@ void AffineFiller::refit(const uint8_t* vis) {
     Eigen::Matrix3d S;
     scatter(sources_.leftCols(N), &c, &S);
     const Pinv3 P(S);
+    // predict()'s deformation fit has the same sources, centroid and scatter every frame
+    // until the next refit: its factorization is this one.
+    fit_c_ = c;
+    fit_V_ = P.V;
+    fit_inv_lambda_ = P.inv_lambda;
     for (int o = 0; o < M_; ++o) {
       if (vis[o]) continue;
       weights_from(sources_.leftCols(N), c, P,
@@ -130,14 +137,12 @@ void AffineFiller::predict(const double* p, const uint8_t* vis, double* out) {
       // Centred least squares: current - c_y ~ B (reference - c_s).
       const auto S = sources_.leftCols(N);
       const auto Y = current_.leftCols(N);
-      const Eigen::Vector3d cs = S.rowwise().mean(), cy = Y.rowwise().mean();
-      Eigen::Matrix3d SS = Eigen::Matrix3d::Zero(), YS = Eigen::Matrix3d::Zero();
-      for (int i = 0; i < N; ++i) {
-        const Eigen::Vector3d ds = S.col(i) - cs;
-        SS += ds * ds.transpose();
-        YS += (Y.col(i) - cy) * ds.transpose();
-      }
-      const Pinv3 P(SS);
+      // The sources' centroid and the pseudo-inverse of their scatter from the refit.
+      const Eigen::Vector3d& cs = fit_c_;
+      const Eigen::Vector3d cy = Y.rowwise().mean();
+      Eigen::Matrix3d YS = Eigen::Matrix3d::Zero();
+      for (int i = 0; i < N; ++i) YS += (Y.col(i) - cy) * (S.col(i) - cs).transpose();
+      const Pinv3 P(fit_V_, fit_inv_lambda_);
       Eigen::Matrix3d B;
       for (int r = 0; r < 3; ++r) B.row(r) = P.solve(YS.row(r).transpose()).transpose();
       double se = 0.0;

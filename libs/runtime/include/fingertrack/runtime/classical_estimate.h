@@ -76,6 +76,11 @@ class AffineFiller {
   int n_sources_ = 0;                 // visible markers of the fit (columns of sources_)
   double deformation_m_ = 0.0;
   Eigen::Matrix3Xd current_;          // scratch 3 x M: the visible markers of this frame
+  // The fit's sources: centroid and the eigenvectors and inverted eigenvalues of their
+  // scatter (refit), reused by every predict() until the next refit.
+  Eigen::Vector3d fit_c_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d fit_V_ = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d fit_inv_lambda_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace fingertrack
