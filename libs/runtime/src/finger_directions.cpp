@@ -24,31 +24,6 @@ Eigen::Matrix3d euler_to_matrix_fast(const Eigen::Vector3d& q, const std::array<
          detail::axis_rotation_fast(ax[2], q[2]);
 }
 
-// A * axis_rotation_fast(axis, angle) and axis_rotation_fast(axis, angle) * u with the
-// rotation's zeros and ones left out: each value the same sum of the same two products as
-// Eigen's 3 x 3 product (up to the sign of an exact zero), at a third of its operations (the
-// Gauss-Newton evaluations below run ~25 times a frame).
-Eigen::Matrix3d times_axis_rotation(const Eigen::Matrix3d& A, int axis, double angle) {
-  double s, c;
-  detail::sin_cos(angle, &s, &c);
-  const int i = (axis + 1) % 3, j = (axis + 2) % 3;
-  Eigen::Matrix3d out;
-  out.col(axis) = A.col(axis);
-  out.col(i) = c * A.col(i) + s * A.col(j);
-  out.col(j) = c * A.col(j) - s * A.col(i);
-  return out;
-}
-Eigen::Vector3d axis_rotate(int axis, double angle, const Eigen::Vector3d& u) {
-  double s, c;
-  detail::sin_cos(angle, &s, &c);
-  const int i = (axis + 1) % 3, j = (axis + 2) % 3;
-  Eigen::Vector3d v;
-  v[axis] = u[axis];
-  v[i] = c * u[i] - s * u[j];
-  v[j] = s * u[i] + c * u[j];
-  return v;
-}
-
 }  // namespace
 
 FingerAligner::FingerAligner(const HandModel& model, const std::vector<std::string>& input_markers)
@@ -185,8 +160,8 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     auto evaluate = [&](const Eigen::Vector3d& q, Point* e) {
       e->q = q;
       e->A0 = detail::axis_rotation_fast(ax[0], q[0]);
-      e->A01 = times_axis_rotation(e->A0, ax[1], q[1]);
-      e->w = e->A01 * axis_rotate(ax[2], q[2], u_B);
+      e->A01 = e->A0 * detail::axis_rotation_fast(ax[1], q[1]);
+      e->w = e->A01 * (detail::axis_rotation_fast(ax[2], q[2]) * u_B);
       e->c = (e->w - v).squaredNorm() + kLambda * (q - q_net).squaredNorm();
     };
     Point cur, trial;
