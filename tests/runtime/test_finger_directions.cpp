@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <random>
+
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/units.h"
 #include "runtime_test_util.h"
@@ -77,15 +80,23 @@ TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
   EXPECT_GE(n, 1);
   EXPECT_LE(n, 4);
   EXPECT_LT(angle_between(est.p_WM.col(lmif) - base, target - base), 1e-6);
-  // data was refreshed with the new angles: the rotated fingers' bones, markers and sensors
-  // only, and bit for bit what forward_kinematics gives.
-  HandData check = h.make_data();
+  // data was refreshed with the new angles (the rotated fingers' bones, markers and sensors
+  // only): bit for bit the aligner's forward kinematics from scratch, the hand model's within
+  // rounding. (est came from the hand model's: the bones apply() keeps are its.)
+  HandData check = h.make_data(), fast = h.make_data();
   h.forward_kinematics(X_WH, q.data(), &check);
-  EXPECT_EQ(check.p_WM, est.p_WM);
+  EXPECT_LT((check.p_WM - est.p_WM).cwiseAbs().maxCoeff(), 1e-14);
+  std::vector<double> q_again = q_before;
+  HandData refreshed = h.make_data();
+  fa.forward_kinematics(X_WH, q_again.data(), &refreshed);
+  fa.apply(X_WH, obs.data(), seen.data(), kPi, q_again.data(), &refreshed);
+  for (int d = 0; d < h.num_dofs(); ++d) EXPECT_NEAR(q_again[d], q[d], 1e-12) << d;
+  fa.forward_kinematics(X_WH, q_again.data(), &fast);
+  EXPECT_EQ(fast.p_WM, refreshed.p_WM);
   for (int b = 0; b < h.num_bones(); ++b)
-    EXPECT_EQ(check.X_WB[b].matrix(), est.X_WB[b].matrix()) << h.bones()[b].name;
+    EXPECT_EQ(fast.X_WB[b].matrix(), refreshed.X_WB[b].matrix()) << h.bones()[b].name;
   for (int i = 0; i < h.num_sensors(); ++i)
-    EXPECT_EQ(check.R_WS[i].coeffs(), est.R_WS[i].coeffs()) << h.sensors()[i].name;
+    EXPECT_EQ(fast.R_WS[i].coeffs(), refreshed.R_WS[i].coeffs()) << h.sensors()[i].name;
   // Only base joints moved; the unobserved thumb kept its angles.
   for (int d = 0; d < h.num_dofs(); ++d) {
     const std::string& bone = h.bones()[h.dofs()[d].bone].name;
@@ -96,6 +107,35 @@ TEST(FingerAligner, PointsEachObservedFingerAtItsMarker) {
   // Fingers already pointing right (middle: estimate = truth) barely move.
   for (const char* dof : {"middle1.x", "middle1.y", "middle1.z"})
     EXPECT_NEAR(q[h.dof_index(dof)], q_true[h.dof_index(dof)], 1e-6) << dof;
+}
+
+// The aligner's forward kinematics (fast sin / cos, rest rotations as matrices) against the
+// hand model's: every bone, marker and sensor within rounding, over random poses.
+TEST(FingerAligner, ForwardKinematicsMatchesTheHandModel) {
+  const HandModel h = reference_hand();
+  const FingerAligner fa(h, h.marker_names());
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  HandData ref = h.make_data(), fast = h.make_data();
+  double worst = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = Eigen::AngleAxisd(3.0 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+                     .toRotationMatrix();
+    X.translation() = Eigen::Vector3d(u(rng), u(rng), 1.0 + u(rng));
+    std::vector<double> q(h.num_dofs());
+    for (double& a : q) a = 1.5 * u(rng);
+    h.forward_kinematics(X, q.data(), &ref);
+    fa.forward_kinematics(X, q.data(), &fast);
+    for (int b = 0; b < h.num_bones(); ++b)
+      worst = std::max(worst, (ref.X_WB[b].matrix() - fast.X_WB[b].matrix()).cwiseAbs().maxCoeff());
+    worst = std::max(worst, (ref.p_WM - fast.p_WM).cwiseAbs().maxCoeff());
+    for (int i = 0; i < h.num_sensors(); ++i)
+      worst = std::max(worst, (ref.R_WS[i].coeffs() - fast.R_WS[i].coeffs()).cwiseAbs().maxCoeff());
+  }
+  std::printf("largest difference from HandModel::forward_kinematics: %.3g\n", worst);
+  EXPECT_LT(worst, 1e-14);
+  EXPECT_GT(h.num_bones(), 10);
 }
 
 TEST(FingerAligner, ClampsLargeCorrections) {

@@ -29,6 +29,10 @@ Eigen::Matrix3d euler_to_matrix_fast(const Eigen::Vector3d& q, const std::array<
 FingerAligner::FingerAligner(const HandModel& model, const std::vector<std::string>& input_markers)
     : model_(&model) {
   const auto& bones = model.bones();
+  for (const BoneSpec& b : bones) {
+    R_PB_rest_.push_back(b.R_PB_rest.toRotationMatrix());
+    rest_is_identity_.push_back(kin_detail::is_identity(b.R_PB_rest) ? 1 : 0);
+  }
   // finger -> (deepest marker, its depth); a tie means no single tip.
   std::map<std::string, std::pair<int, int>> tip;
   std::map<std::string, bool> tie;
@@ -203,35 +207,68 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     ++rotated;
   }
   if (!rotated) return rotated;
-  const int nb = model_->num_bones();
-  if (nb > kMaxBones) {
-    model_->forward_kinematics(X_WH, angles, data);
+  // Only the rotated fingers' bones, markers and sensors move: forward_kinematics on the new
+  // angles bit for bit, at a fraction of it (the whole hand ran a second time before).
+  if (model_->num_bones() > kMaxBones) {
+    forward_kinematics(X_WH, angles, data);
     return rotated;
   }
-  // Only the rotated fingers' bones, markers and sensors move: each recomputed as
-  // forward_kinematics does (parents first), the rest kept, which is forward_kinematics on
-  // the new angles bit for bit at a fraction of it (it ran the whole hand a second time).
-  for (int b = 0; b < nb; ++b) {
+  const int nb = model_->num_bones();
+  for (int b = 0; b < nb; ++b)
+    if (bones[b].parent >= 0 && moved[bones[b].parent]) moved[b] = true;
+  update_poses(X_WH, angles, moved, data);
+  return rotated;
+}
+
+void FingerAligner::forward_kinematics(const Eigen::Isometry3d& X_WH, const double* angles,
+                                       HandData* data) const {
+  FT_ASSERT(data != nullptr && data->X_WB.size() == size_t(model_->num_bones()) &&
+                data->p_WM.cols() == model_->num_markers() &&
+                data->R_WS.size() == size_t(model_->num_sensors()),
+            "FingerAligner::forward_kinematics: HandData was not made by the model's make_data()");
+  update_poses(X_WH, angles, nullptr, data);
+}
+
+void FingerAligner::update_poses(const Eigen::Isometry3d& X_WH, const double* angles,
+                                 const bool* moved, HandData* data) const {
+  const auto& bones = model_->bones();
+  const auto& dofs = model_->dofs();
+  for (int b = 0; b < model_->num_bones(); ++b) {
+    if (moved && !moved[b]) continue;
     const BoneSpec& bone = bones[b];
-    if (bone.parent < 0 || !(moved[b] || moved[bone.parent])) continue;
-    moved[b] = true;
-    const Eigen::Isometry3d& X_WP = data->X_WB[bone.parent];
     Eigen::Isometry3d& X_WB = data->X_WB[b];
+    if (bone.parent < 0) {
+      X_WB = X_WH;
+      continue;
+    }
+    const Eigen::Isometry3d& X_WP = data->X_WB[bone.parent];
     X_WB.translation() = X_WP * bone.offset_P;
-    Eigen::Matrix3d R_WB;
-    kin_detail::bone_rotation(*model_, b, Eigen::Matrix3d(X_WP.linear()), angles, &R_WB);
-    X_WB.linear() = R_WB;
+    // kin_detail::bone_rotation's steps: the rest rotation, then each angle's rotation of two
+    // columns (rotate_columns), with detail::sin_cos.
+    Eigen::Matrix3d R = rest_is_identity_[b] ? Eigen::Matrix3d(X_WP.linear())
+                                             : mul_const<double>(X_WP.linear(), R_PB_rest_[b]);
+    for (int d = 0; d < bone.num_dofs; ++d) {
+      const int k = bone.first_dof + d;
+      double s, c;
+      detail::sin_cos(angles[k], &s, &c);
+      const int i = (dofs[k].axis + 1) % 3, j = (dofs[k].axis + 2) % 3;
+      for (int r = 0; r < 3; ++r) {
+        const double a = R(r, i), e = R(r, j);
+        R(r, i) = c * a + s * e;
+        R(r, j) = c * e - s * a;
+      }
+    }
+    X_WB.linear() = R;
   }
   for (int i = 0; i < model_->num_markers(); ++i) {
     const MarkerSpec& mk = model_->markers()[i];
-    if (moved[mk.bone]) data->p_WM.col(i) = data->X_WB[mk.bone] * mk.p_BM;
+    if (!moved || moved[mk.bone]) data->p_WM.col(i) = data->X_WB[mk.bone] * mk.p_BM;
   }
   for (int i = 0; i < model_->num_sensors(); ++i) {
     const SensorSpec& sensor = model_->sensors()[i];
-    if (moved[sensor.bone])
+    if (!moved || moved[sensor.bone])
       data->R_WS[i] = Eigen::Quaterniond(data->X_WB[sensor.bone].linear()) * sensor.R_BS;
   }
-  return rotated;
 }
 
 }  // namespace fingertrack

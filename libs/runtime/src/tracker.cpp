@@ -195,7 +195,7 @@ bool Tracker::Impl::joints_and_pose() {
     }
     q_model[joint_to_dof[j]] = a;
   }
-  hand->forward_kinematics(out.X_WH, q_model.data(), &hdata);
+  aligner->forward_kinematics(out.X_WH, q_model.data(), &hdata);
   if (opt.postprocess_fingers && aligner) {
     out.fingers_corrected = aligner->apply(out.X_WH, p_in.data(), vis.data(),
                                            opt.max_finger_correction_rad, q_model.data(), &hdata);

@@ -41,9 +41,21 @@ class FingerAligner {
   int apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs, const uint8_t* observed,
             double max_angle_rad, double* angles, HandData* data) const;
 
+  // The model's forward kinematics (HandModel::forward_kinematics) as the runtime runs it per
+  // frame: the same steps with fast_trig.h's sin / cos (within 2 ulp of libm's: the poses
+  // agree to ~1e-15) and the rest rotations as matrices. apply() refreshes `data` with it.
+  void forward_kinematics(const Eigen::Isometry3d& X_WH, const double* angles,
+                          HandData* data) const;
+
  private:
+  // forward_kinematics of the bones with moved[b] (nullptr: all) and their markers and
+  // sensors; the other bones are kept (a moved bone's parent must be current).
+  void update_poses(const Eigen::Isometry3d& X_WH, const double* angles, const bool* moved,
+                    HandData* data) const;
   const HandModel* model_;
   std::vector<Finger> fingers_;
+  std::vector<Eigen::Matrix3d> R_PB_rest_;  // per bone
+  std::vector<uint8_t> rest_is_identity_;   // per bone
 };
 
 }  // namespace fingertrack
