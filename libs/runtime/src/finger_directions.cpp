@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "fast_trig.h"
@@ -22,6 +23,23 @@ int depth_of(const HandModel& model, int bone) {
 Eigen::Matrix3d euler_to_matrix_fast(const Eigen::Vector3d& q, const std::array<int, 3>& ax) {
   return detail::axis_rotation_fast(ax[0], q[0]) * detail::axis_rotation_fast(ax[1], q[1]) *
          detail::axis_rotation_fast(ax[2], q[2]);
+}
+
+// H x = g for a symmetric positive definite 3 x 3 H: its LDL^T written out (no pivoting,
+// which a positive definite matrix does not need). A zero or negative pivot (H not positive
+// definite, or not finite) gives a non-finite x. Eigen's pivoted LDLT took ~5 % of a frame
+// for the ~14 solves of the Gauss-Newton steps.
+Eigen::Vector3d solve_spd3(const Eigen::Matrix3d& H, const Eigen::Vector3d& g) {
+  const double d0 = H(0, 0);
+  const double l10 = H(1, 0) / d0, l20 = H(2, 0) / d0;
+  const double d1 = H(1, 1) - l10 * H(1, 0);
+  const double l21 = (H(2, 1) - l20 * H(1, 0)) / d1;
+  const double d2 = H(2, 2) - l20 * H(2, 0) - l21 * l21 * d1;
+  if (!(d0 > 0.0 && d1 > 0.0 && d2 > 0.0))
+    return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const double y0 = g[0], y1 = g[1] - l10 * y0, y2 = g[2] - l20 * y0 - l21 * y1;
+  const double x2 = y2 / d2, x1 = y1 / d1 - l21 * x2, x0 = y0 / d0 - l10 * x1 - l20 * x2;
+  return Eigen::Vector3d(x0, x1, x2);
 }
 
 }  // namespace
@@ -187,7 +205,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
           g[k] = 0.0;
         }
       }
-      const Eigen::Vector3d step = -H.ldlt().solve(g);
+      const Eigen::Vector3d step = -solve_spd3(H, g);
       if (!step.allFinite()) break;
       double t = 1.0;
       bool better = false;
