@@ -81,6 +81,40 @@ TEST(Kinematics, TemplatedDoubleEqualsForwardKinematics) {
   }
 }
 
+// The chain form: a finger from its first joint, based at its parent's pose, walks to the
+// same joint positions as the whole hand.
+TEST(Kinematics, ChainPositionsEqualForwardKinematics) {
+  for (const char* cfg : {"hand/pavllo2018.toml", "hand/qualisys-glove13.toml"}) {
+    const HandModel m = HandModel::load(config_path(cfg));
+    HandData d = m.make_data();
+    std::mt19937 rng(12);
+    int chains = 0;
+    for (int trial = 0; trial < 10; ++trial) {
+      const Case c = random_case(m, rng);
+      m.forward_kinematics(c.X_WH, c.q.data(), &d);
+      for (int first = 1; first < m.num_bones(); ++first) {
+        if (m.bones()[first].parent != 0) continue;
+        std::vector<int> bones{first};
+        std::vector<double> q_chain;
+        for (int b = 1; b < m.num_bones(); ++b)
+          if (m.bones()[b].parent == bones.back()) bones.push_back(b);
+        for (int b : bones)
+          for (int k = 0; k < m.bones()[b].num_dofs; ++k)
+            q_chain.push_back(c.q[m.bones()[b].first_dof + k]);
+        const Eigen::Isometry3d& X_WP = d.X_WB[0];
+        std::vector<Eigen::Vector3d> p(bones.size());
+        chain_positions<double>(m, bones.data(), int(bones.size()), X_WP.linear(),
+                                X_WP.translation(), q_chain.data(), p.data());
+        for (size_t i = 0; i < bones.size(); ++i)
+          EXPECT_LT((p[i] - d.X_WB[bones[i]].translation()).norm(), 1e-12)
+              << cfg << " bone " << m.bones()[bones[i]].name;
+        ++chains;
+      }
+    }
+    EXPECT_EQ(chains, 50) << cfg;  // five fingers
+  }
+}
+
 // d p_WM / d q_k through the dual number == central finite differences of the double FK.
 TEST(Kinematics, DualNumberDerivativesMatchFiniteDifferences) {
   const HandModel m = reference_model();

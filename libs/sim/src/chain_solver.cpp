@@ -1,93 +1,90 @@
 #include "chain_solver.h"
 
-#include <Eigen/Dense>
-#include <algorithm>
+#include <ceres/tiny_solver.h>
+#include <ceres/tiny_solver_autodiff_function.h>
 
-#include "fingertrack/core/rotation.h"
+#include <cmath>
+
+#include "fingertrack/core/error.h"
+#include "fingertrack/hand/kinematics.h"
 
 namespace fingertrack::sim::detail {
 namespace {
 
-// Regularization of every chain DoF toward 0 (radians): decides only DoFs the geometry
-// leaves free (a straight finger's twist); biases the others by ~1e-6 relative.
-constexpr double kRegularization = 1e-3;
-
-Eigen::Matrix3d dof_rotation(const HandModel& m, const BoneSpec& b, const double* q) {
-  Eigen::Matrix3d R = b.R_PB_rest.toRotationMatrix();
-  for (int i = 0; i < b.num_dofs; ++i) R = R * axis_rotation(m.dofs()[size_t(b.first_dof + i)].axis, q[i]);
-  return R;
+template <typename T>
+void positions(const HandModel& m, const Chain& c, const T* q, Vec3T<T>* p) {
+  Mat3T<T> R;
+  Vec3T<T> o;
+  for (int r = 0; r < 3; ++r) {
+    o(r) = T(c.X_H_base.translation()(r));
+    for (int k = 0; k < 3; ++k) R(r, k) = T(c.X_H_base.linear()(r, k));
+  }
+  chain_positions(m, c.bones.data(), int(c.bones.size()), R, o, q, p);
 }
 
 // Residuals: model segment direction minus source segment direction, then regularization.
-void residuals(const HandModel& m, const Chain& c, const double* q, const std::vector<Eigen::Vector3d>& target,
-               std::vector<Eigen::Vector3d>* scratch, Eigen::VectorXd* r) {
-  chain_positions(m, c, q, scratch);
-  const size_t S = c.segments.size(), n = c.dofs.size();
-  r->resize(Eigen::Index(3 * S + n));
-  for (size_t s = 0; s < S; ++s) {
-    const auto [a, b] = c.segments[s];
-    const Eigen::Vector3d d = ((*scratch)[size_t(b)] - (*scratch)[size_t(a)]).normalized();
-    r->segment<3>(Eigen::Index(3 * s)) = d - target[s];
+struct DirectionResiduals {
+  const HandModel& m;
+  const Chain& c;
+  const std::vector<Eigen::Vector3d>& target;
+
+  int NumResiduals() const { return int(3 * c.segments.size() + c.dofs.size()); }
+
+  template <typename T>
+  bool operator()(const T* q, T* r) const {
+    using std::sqrt;
+    kin_detail::StackArray<Vec3T<T>, kMaxKinematicBones> p(int(c.bones.size()));
+    positions(m, c, q, p.data());
+    const size_t S = c.segments.size();
+    for (size_t s = 0; s < S; ++s) {
+      const auto [a, b] = c.segments[s];
+      const Vec3T<T> d = p.data()[b] - p.data()[a];
+      const T len = sqrt(d(0) * d(0) + d(1) * d(1) + d(2) * d(2));
+      for (int k = 0; k < 3; ++k) r[3 * s + size_t(k)] = d(k) / len - target[s](k);
+    }
+    for (size_t i = 0; i < c.dofs.size(); ++i) r[3 * S + i] = kChainRegularization * q[i];
+    return true;
   }
-  for (size_t i = 0; i < n; ++i) (*r)[Eigen::Index(3 * S + i)] = kRegularization * q[i];
+};
+
+template <int N>
+void solve_fixed(const DirectionResiduals& f, double* q) {
+  using Function = ceres::TinySolverAutoDiffFunction<DirectionResiduals, Eigen::Dynamic, N>;
+  const Function function(f);
+  ceres::TinySolver<Function> solver;
+  // Converge to the minimum, not to a cost level: the regularization leaves curvatures of
+  // ~1e-6 on the DoFs the geometry hardly decides, where the default gradient (1e-10) and
+  // absolute cost change (1e-6) tests stop up to 2e-5 rad short (test_chain_solver).
+  solver.options.gradient_tolerance = 1e-16;
+  solver.options.function_tolerance = 1e-20;
+  solver.options.parameter_tolerance = 1e-10;
+  solver.options.cost_threshold = 0.0;
+  Eigen::Map<Eigen::Matrix<double, N, 1>> q_chain(q);
+  Eigen::Matrix<double, N, 1> x = q_chain;
+  solver.Solve(function, &x);
+  q_chain = x;
+}
+
+template <int N>
+void solve_sized(int n, const DirectionResiduals& f, double* q) {
+  if constexpr (N <= kMaxChainDofs) {
+    if (n == N) return solve_fixed<N>(f, q);
+    solve_sized<N + 1>(n, f, q);
+  }
 }
 
 }  // namespace
 
 void chain_positions(const HandModel& m, const Chain& c, const double* q, std::vector<Eigen::Vector3d>* p) {
-  Eigen::Isometry3d X = c.X_H_base;
-  int k = 0;
   p->resize(c.bones.size());
-  for (size_t i = 0; i < c.bones.size(); ++i) {
-    const BoneSpec& b = m.bones()[size_t(c.bones[i])];
-    X.translate(b.offset_P);
-    (*p)[i] = X.translation();
-    X.linear() = X.linear() * dof_rotation(m, b, q + k);
-    k += b.num_dofs;
-  }
+  positions(m, c, q, p->data());
 }
 
-// Few DoFs: a dense numeric Jacobian is enough.
 void solve_chain(const HandModel& m, const Chain& c, const std::vector<Eigen::Vector3d>& target, double* q) {
   const int n = int(c.dofs.size());
-  std::vector<Eigen::Vector3d> scratch;
-  Eigen::VectorXd r, r1;
-  residuals(m, c, q, target, &scratch, &r);
-  double cost = r.squaredNorm(), mu = 1e-4;
-  Eigen::MatrixXd Jm(r.size(), n);
-  std::vector<double> qt(q, q + n);
-  for (int it = 0; it < 50; ++it) {
-    constexpr double h = 1e-7;
-    for (int i = 0; i < n; ++i) {
-      qt.assign(q, q + n);
-      qt[size_t(i)] += h;
-      residuals(m, c, qt.data(), target, &scratch, &r1);
-      Jm.col(i) = (r1 - r) / h;
-    }
-    const Eigen::MatrixXd A = Jm.transpose() * Jm;
-    const Eigen::VectorXd g = Jm.transpose() * r;
-    bool improved = false;
-    for (int tries = 0; tries < 10 && !improved; ++tries) {
-      Eigen::MatrixXd Ad = A;
-      Ad.diagonal().array() += mu * (1.0 + A.diagonal().array());
-      const Eigen::VectorXd step = -Ad.ldlt().solve(g);
-      for (int i = 0; i < n; ++i) qt[size_t(i)] = q[i] + step[i];
-      residuals(m, c, qt.data(), target, &scratch, &r1);
-      const double c1 = r1.squaredNorm();
-      if (c1 < cost) {
-        improved = true;
-        std::copy(qt.begin(), qt.end(), q);
-        const bool done = step.norm() < 1e-10 || cost - c1 < 1e-20;
-        cost = c1;
-        r = r1;
-        mu = std::max(mu * 0.3, 1e-9);
-        if (done) return;
-      } else {
-        mu *= 10.0;
-      }
-    }
-    if (!improved) return;
-  }
+  FT_ASSERT(n <= kMaxChainDofs, "solve_chain: ", n, " chain DoFs, at most ", kMaxChainDofs);
+  FT_ASSERT(target.size() == c.segments.size(), "solve_chain: one target per segment");
+  if (n > 0) solve_sized<1>(n, DirectionResiduals{m, c, target}, q);
 }
 
 }  // namespace fingertrack::sim::detail

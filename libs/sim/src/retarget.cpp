@@ -130,6 +130,9 @@ std::vector<Chain> finger_chains(const HandModel& model, const std::vector<int>&
       if (last >= 0) c.segments.push_back({last, int(i)});
       last = int(i);
     }
+    FT_CHECK_INPUT(int(c.dofs.size()) <= detail::kMaxChainDofs, "hand model '" + model.name() + "'",
+                   "the finger chain from bone '", bs.name, "' has ", c.dofs.size(),
+                   " DoFs: retargeting solves at most ", detail::kMaxChainDofs, " per chain");
     c.X_H_base = rest.X_WB[size_t(bs.parent)];
     chains.push_back(std::move(c));
   }

@@ -131,22 +131,42 @@ inline bool is_identity(const Eigen::Quaterniond& q) {
   return q.w() == 1.0 && q.x() == 0.0 && q.y() == 0.0 && q.z() == 0.0;
 }
 
+// R_WB from R_WP and q_B, the bone's own num_dofs angles.
 template <typename T>
-void bone_rotation(const HandModel& m, int b, const Mat3T<T>& R_WP, const T* angles,
-                   Mat3T<T>* R_WB) {
+void own_bone_rotation(const HandModel& m, int b, const Mat3T<T>& R_WP, const T* q_B,
+                       Mat3T<T>* R_WB) {
   const BoneSpec& bone = m.bones()[b];
   if (is_identity(bone.R_PB_rest)) {
     *R_WB = R_WP;
   } else {
     *R_WB = mul_const(R_WP, bone.R_PB_rest.toRotationMatrix());
   }
-  for (int d = 0; d < bone.num_dofs; ++d) {
-    const int k = bone.first_dof + d;
-    rotate_columns(*R_WB, m.dofs()[k].axis, angles[k]);
-  }
+  for (int d = 0; d < bone.num_dofs; ++d)
+    rotate_columns(*R_WB, m.dofs()[bone.first_dof + d].axis, q_B[d]);
+}
+
+// The same with the model's whole angle vector.
+template <typename T>
+void bone_rotation(const HandModel& m, int b, const Mat3T<T>& R_WP, const T* angles,
+                   Mat3T<T>* R_WB) {
+  own_bone_rotation(m, b, R_WP, angles + m.bones()[b].first_dof, R_WB);
 }
 
 }  // namespace kin_detail
+
+// One bone's pose from its parent's (R_WP, p_WP), the step of bone_poses and
+// chain_positions: p_WB = p_WP + R_WP * (scale * offset_P), R_WB as in the header comment.
+// q_B: the bone's own num_dofs angles; scale: nullptr (1) or the factor on offset_P.
+template <typename T>
+void child_pose(const HandModel& m, int b, const Mat3T<T>& R_WP, const Vec3T<T>& p_WP,
+                const T* q_B, const T* scale, Mat3T<T>* R_WB, Vec3T<T>* p_WB) {
+  const Eigen::Vector3d& o = m.bones()[b].offset_P;
+  for (int r = 0; r < 3; ++r) {
+    const T d = R_WP(r, 0) * o.x() + R_WP(r, 1) * o.y() + R_WP(r, 2) * o.z();
+    (*p_WB)(r) = scale ? p_WP(r) + d * *scale : p_WP(r) + d;
+  }
+  kin_detail::own_bone_rotation(m, b, R_WP, q_B, R_WB);
+}
 
 // World rotation of every bone (num_bones() entries in R_WB). angles: num_dofs() values.
 template <typename T>
@@ -174,14 +194,26 @@ void bone_poses(const HandModel& m, const Mat3T<T>& R_WH, const Vec3T<T>& p_WH, 
       p_WB[b] = p_WH;
       continue;
     }
-    const Mat3T<T>& R_WP = R_WB[bone.parent];
-    const Vec3T<T>& p_WP = p_WB[bone.parent];
-    const Eigen::Vector3d& o = bone.offset_P;
-    for (int r = 0; r < 3; ++r) {
-      const T d = R_WP(r, 0) * o.x() + R_WP(r, 1) * o.y() + R_WP(r, 2) * o.z();
-      p_WB[b](r) = bone_scales ? p_WP(r) + d * bone_scales[b] : p_WP(r) + d;
-    }
-    kin_detail::bone_rotation(m, b, R_WP, angles, &R_WB[b]);
+    child_pose(m, b, R_WB[bone.parent], p_WB[bone.parent], angles + bone.first_dof,
+               bone_scales ? bone_scales + b : nullptr, &R_WB[b], &p_WB[b]);
+  }
+}
+
+// Joint positions p_WB (n entries) along a chain of n bones, each the parent of the next
+// (a finger from its first joint to the tip), from the pose of the first one's parent.
+// q: the chain bones' own angles one after the other (num_dofs of each, in chain order).
+template <typename T>
+void chain_positions(const HandModel& m, const int* bones, int n, const Mat3T<T>& R_WP,
+                     const Vec3T<T>& p_WP, const T* q, Vec3T<T>* p_WB) {
+  Mat3T<T> R = R_WP, R_next;
+  for (int i = 0; i < n; ++i) {
+    const int b = bones[i];
+    FT_ASSERT(i == 0 || m.bones()[b].parent == bones[i - 1], "chain_positions: bone ",
+              m.bones()[b].name, " is not a child of the one before it");
+    child_pose(m, b, R, i ? p_WB[i - 1] : p_WP, q, static_cast<const T*>(nullptr), &R_next,
+               &p_WB[i]);
+    q += m.bones()[b].num_dofs;
+    R = R_next;
   }
 }
 
