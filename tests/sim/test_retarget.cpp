@@ -432,6 +432,24 @@ TEST(Retarget, BadCorrespondencesAreOneLineErrorsNamingFileAndItem) {
   EXPECT_EQ(ok.bones.at("index_tip"), "LeftHandIndex3/end");
 }
 
+// The chain solve is sized at compile time (chain_solver.h): a longer finger is refused.
+TEST(Retarget, AFingerChainLongerThanTheSolverTakesIsRefusedNamingTheModel) {
+  const HandModel m = pavllo();
+  std::string text = m.config_text();
+  for (const char* bone : {"name = \"index2\"", "name = \"index3\""}) {
+    const size_t at = text.find("dofs = [\"y\"]", text.find(bone));
+    ASSERT_NE(at, std::string::npos) << bone;
+    const size_t end = text.find('\n', text.find("limits_deg", at));
+    text.replace(at, end - at, "dofs = [\"x\", \"y\", \"z\"]\nlimits_deg = [[-5, 5], [0, 90], [-5, 5]]");
+  }
+  const HandModel longer = HandModel::parse(text, "long.toml");
+  const SourceMotion motion = source_motion_from_glove(bvh_of(m, known_angles(m, 5), 5));
+  const std::string msg = error_of([&] { retarget(motion, bvh_bones(m), longer, {}, nullptr); });
+  EXPECT_THAT(msg, HasSubstr("hand model 'pavllo2018'"));
+  EXPECT_THAT(msg, HasSubstr("chain from bone 'index1' has 9 DoFs"));
+  EXPECT_THAT(msg, HasSubstr("at most 8"));
+}
+
 TEST(Retarget, TheShippedAxisNeuronCorrespondenceNamesEveryBoneOfTheModel) {
   const HandModel m = pavllo();
   const BoneCorrespondence c = load_bone_correspondence(fingertrack::testing::config_path("map/bones_axis_neuron.toml"));
