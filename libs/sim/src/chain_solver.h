@@ -16,7 +16,8 @@ namespace fingertrack::sim::detail {
 constexpr int kMaxChainDofs = 8;
 
 // Regularization of every chain DoF toward 0 (residual weight per radian): decides only
-// DoFs the geometry leaves free (a straight finger's twist); biases the others slightly.
+// DoFs the geometry leaves free (a straight finger's twist); biases the others, by up to
+// ~1e-4 rad on bent fingers (test_chain_solver).
 constexpr double kChainRegularization = 1e-3;
 
 struct Chain {
