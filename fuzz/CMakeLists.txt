@@ -25,7 +25,7 @@ file(GLOB _core_srcs ${FT_ROOT}/libs/core/src/*.cpp)
 file(GLOB _io_srcs
   ${FT_ROOT}/libs/io/src/c3d*.cpp ${FT_ROOT}/libs/io/src/bvh*.cpp
   ${FT_ROOT}/libs/io/src/marker_table*.cpp ${FT_ROOT}/libs/io/src/mapping*.cpp
-  ${FT_ROOT}/libs/io/src/recording.cpp ${FT_ROOT}/libs/io/src/toml_reader.cpp)
+  ${FT_ROOT}/libs/io/src/recording.cpp)
 
 # Sanitizers without the fuzzer main in the library; UB aborts instead of printing.
 set(_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)

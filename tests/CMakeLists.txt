@@ -50,7 +50,7 @@ target_compile_definitions(ft_test_support INTERFACE
   FT_PYTHON="/usr/bin/python3")
 target_link_libraries(ft_test_support INTERFACE GTest::gtest)
 
-ft_add_test_suite(core DEPS fingertrack::core)
+ft_add_test_suite(core DEPS fingertrack::core tomlplusplus::tomlplusplus)
 ft_add_test_suite(hand DEPS fingertrack::hand)
 ft_add_test_suite(io DEPS fingertrack::io)
 ft_add_test_suite(sim DEPS fingertrack::sim)

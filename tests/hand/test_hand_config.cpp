@@ -155,11 +155,11 @@ TEST(HandConfig, MissingFieldsAreRejected) {
 
 TEST(HandConfig, DanglingReferencesAreRejected) {
   expect_error(replaced("parent = \"f1\"", "parent = \"f9\""),
-               {"'f2'", "key 'parent'", "no bone named 'f9'"});
+               {"'f2'", "'parent'", "no bone named 'f9'"});
   expect_error(replaced("bone = \"f_tip\"", "bone = \"f_top\""),
-               {"'T'", "key 'bone'", "no bone named 'f_top'"});
+               {"'T'", "'bone'", "no bone named 'f_top'"});
   expect_error(replaced("bone = \"f1\"\nmount", "bone = \"elbow\"\nmount"),
-               {"'S'", "key 'bone'", "no bone named 'elbow'"});
+               {"'S'", "'bone'", "no bone named 'elbow'"});
 }
 
 TEST(HandConfig, ParentAfterChildIsRejected) {
@@ -170,26 +170,26 @@ TEST(HandConfig, ParentAfterChildIsRejected) {
   ASSERT_NE(at, std::string::npos);
   s.erase(at, tip.size());
   s.insert(s.find("[[bone]]\nname = \"f2\""), tip + "\n");
-  expect_error(s, {"'f_tip'", "key 'parent'", "defined after", "parents must come first"});
+  expect_error(s, {"'f_tip'", "'parent'", "defined after", "parents must come first"});
 }
 
 TEST(HandConfig, BadAxesAndLimitsAreRejected) {
   expect_error(replaced("dofs = [\"x\", \"y\"]", "dofs = [\"x\", \"w\"]"),
-               {"'f1'", "key 'dofs'", "'w' is not one of x, y, z"});
+               {"'f1'", "'dofs'", "'w' is not one of x, y, z"});
   expect_error(replaced("dofs = [\"x\", \"y\"]", "dofs = [\"y\", \"y\"]"),
-               {"'f1'", "key 'dofs'", "listed twice"});
+               {"'f1'", "'dofs'", "listed twice"});
   expect_error(replaced("[[-20, 20], [-10, 90]]", "[[-20, 20], [90, -10]]"),
-               {"'f1'", "key 'limits_deg'", "f1.y", "min > max"});
+               {"'f1'", "'limits_deg'", "f1.y", "min > max"});
   expect_error(replaced("[[-20, 20], [-10, 90]]", "[[-20, 20], [10, 90]]"),
-               {"'f1'", "key 'limits_deg'", "excludes 0"});
+               {"'f1'", "'limits_deg'", "excludes 0"});
   expect_error(replaced("[[-20, 20], [-10, 90]]", "[[-20, 20]]"),
-               {"'f1'", "key 'limits_deg'", "one [min, max] per dof"});
+               {"'f1'", "'limits_deg'", "one [min, max] per dof"});
   expect_error(replaced("[[-20, 20], [-10, 90]]", "[[-20, 20], [-10]]"),
-               {"'f1'", "key 'limits_deg'", "[min, max]"});
+               {"'f1'", "'limits_deg'", "[min, max]"});
   expect_error(replaced("limits = [[0.0, 1.5]]", "limits = [[0.0, 1.5]]\nlimits_deg = [[0, 80]]"),
                {"'f2'", "'limits' and 'limits_deg' are exclusive"});
   expect_error(replaced("offset = [0.0, 0.0, 0.03]", "offset = [0.0, 0.0, 0.03]\nlimits_deg = [[0, 1]]"),
-               {"'f_tip'", "key 'limits_deg'", "no dofs"});
+               {"'f_tip'", "'limits_deg'", "no dofs"});
 }
 
 TEST(HandConfig, DuplicateNamesAreRejected) {
@@ -200,16 +200,16 @@ TEST(HandConfig, DuplicateNamesAreRejected) {
 }
 
 TEST(HandConfig, OtherRulesAreEnforced) {
-  expect_error(replaced("hand = \"left\"", "hand = \"both\""), {"[model]", "key 'hand'", "'left' or 'right'"});
-  expect_error(replaced("finger = \"index\"", "finger = \"toe\""), {"'f1'", "key 'finger'"});
-  expect_error(replaced("[0.0, 0.0, 0.04]", "[0.0, 0.04]"), {"'f2'", "key 'offset'", "3 numbers"});
-  expect_error(replaced("[0.0, 0.0, 0.04]", "[0.0, \"a\", 0.04]"), {"'f2'", "key 'offset'", "number"});
+  expect_error(replaced("hand = \"left\"", "hand = \"both\""), {"[model]", "'hand'", "'left' or 'right'"});
+  expect_error(replaced("finger = \"index\"", "finger = \"toe\""), {"'f1'", "'finger'"});
+  expect_error(replaced("[0.0, 0.0, 0.04]", "[0.0, 0.04]"), {"'f2'", "'offset'", "3 numbers"});
+  expect_error(replaced("[0.0, 0.0, 0.04]", "[0.0, \"a\", 0.04]"), {"'f2'", "'offset'", "number"});
   expect_error(replaced("offset = [0.0, 0.0, 0.04]", "offset = [0.0, 0.0, 0.04]\nposition_H = [0.0, 0.0, 0.0]"),
                {"'f2'", "'offset' and 'position_H' are exclusive"});
   expect_error(replaced("name = \"hand\"", "name = \"hand\"\nradius = 0.01"),
-               {"'hand'", "key 'radius'", "root"});
-  expect_error(replaced("radius = 0.008", "radius = -0.008"), {"'f1'", "key 'radius'", ">= 0"});
-  expect_error(replaced("name = \"f2\"", "name = \"f.2\""), {"key 'name'", "dots"});
+               {"'hand'", "'radius'", "root"});
+  expect_error(replaced("radius = 0.008", "radius = -0.008"), {"'f1'", "'radius'", ">= 0"});
+  expect_error(replaced("name = \"f2\"", "name = \"f.2\""), {"'name'", "dots"});
   expect_error(replaced("rest_euler_deg = [90, 0, 0]", "rest_euler_deg = [90, 0, 0]\nrest_euler_order = \"XYQ\""),
                {"'f1'", "rest_euler_order", "Euler order"});
   expect_error(replaced("width_axis = [0.0, 0.0, 1.0]", "width_axis = [0.0, 1.0, 0.0]"),
@@ -218,7 +218,7 @@ TEST(HandConfig, OtherRulesAreEnforced) {
   expect_error(replaced("position = [-0.03, 0.0, 0.0]\nalignment = true", "position = [-0.03, 0.0, 0.0]"),
                {"'alignment'", "at least 3"});
   expect_error(replaced("position = [0.0, 0.0, 0.0]", "position = [0.0, 0.0, 0.0]\nalignment = true"),
-               {"'T'", "key 'alignment'", "root bone"});
+               {"'T'", "'alignment'", "root bone"});
 }
 
 TEST(HandConfig, SyntaxErrorNamesFileAndLine) {

@@ -10,7 +10,7 @@
 #include "fingertrack/core/hash.h"
 #include "fingertrack/core/job_runner.h"
 #include "fingertrack/dataset/build.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "internal.h"
 
 namespace fingertrack::dataset {

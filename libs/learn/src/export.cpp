@@ -8,7 +8,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/learn/trainer.h"
 #include "fingertrack/learn/classical_blend.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fingertrack {
 

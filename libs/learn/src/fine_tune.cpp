@@ -5,7 +5,7 @@
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/learn/trainer.h"
 
 namespace fingertrack {

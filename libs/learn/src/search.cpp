@@ -17,7 +17,7 @@
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/learn/augmentation.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fs = std::filesystem;
 

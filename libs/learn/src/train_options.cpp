@@ -15,7 +15,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/learn/plot.h"
 #include "fingertrack/occlusion/scenario.h"
 #include "option_fields.h"

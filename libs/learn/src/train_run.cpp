@@ -12,7 +12,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/progress.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/learn/augmentation.h"
 #include "fingertrack/learn/classical_blend.h"
 #include "fingertrack/learn/export.h"

@@ -1,7 +1,7 @@
 // The bone correspondence of retargeting (model bone <- source joint), see retarget.h.
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/sim/retarget.h"
 
 namespace fingertrack::sim {

@@ -8,7 +8,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fingertrack::sim {
 

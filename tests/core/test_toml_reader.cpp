@@ -1,5 +1,5 @@
 // Strict TOML reading: positions, type errors, unknown keys, ranges.
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 #include <gmock/gmock.h>
 
