@@ -266,17 +266,11 @@ void write_classical_blend(const std::string& path, const ClassicalBlend& blend)
 
 ClassicalBlend read_classical_blend(const std::string& path, int M) {
   const toml::table t = parse_toml_file(path);
+  TomlReader r(t, path, "");
   ClassicalBlend b;
   auto numbers = [&](const char* key) {
-    const toml::array* a = t[key].as_array();
-    FT_CHECK_INPUT(a, path, "has no '", key, "' array");
-    std::vector<double> v;
-    for (const toml::node& n : *a) {
-      const auto x = n.value<double>();
-      FT_CHECK_INPUT(x.has_value(), path, "'", key, "' must hold numbers");
-      v.push_back(*x);
-    }
-    return v;
+    r.require(key);
+    return r.get_doubles(key, {});
   };
   b.edges_s.clear();
   for (double e : numbers("edges_s")) b.edges_s.push_back(float(e));
@@ -284,18 +278,16 @@ ClassicalBlend read_classical_blend(const std::string& path, int M) {
   for (double e : numbers("deformation_edges_m")) b.deformation_edges_m.push_back(float(e));
   b.disagreement_edges_m.clear();
   for (double e : numbers("disagreement_edges_m")) b.disagreement_edges_m.push_back(float(e));
-  const toml::array* rows = t["alpha"].as_array();
-  FT_CHECK_INPUT(rows && int(rows->size()) == M, path, "'alpha' must hold ", M, " rows (one per marker)");
+  r.require("alpha");
+  const toml::array* rows = r.array("alpha");
+  if (int(rows->size()) != M) r.fail("alpha", "must hold " + std::to_string(M) + " rows (one per marker)");
   b.alpha.resize(M, b.bins());
   for (int m = 0; m < M; ++m) {
-    const toml::array* r = (*rows)[size_t(m)].as_array();
-    FT_CHECK_INPUT(r && int(r->size()) == b.bins(), path, "'alpha' row ", m, " must hold ", b.bins(),
-                   " values (one per cell)");
-    for (int c = 0; c < b.bins(); ++c) {
-      const auto x = (*r)[size_t(c)].value<double>();
-      FT_CHECK_INPUT(x.has_value(), path, "'alpha' row ", m, " must hold numbers");
-      b.alpha(m, c) = float(*x);
-    }
+    const toml::array* row = (*rows)[size_t(m)].as_array();
+    if (!row || int(row->size()) != b.bins())
+      r.fail_at(rows->get(size_t(m)), "alpha", "row " + std::to_string(m) + " must hold " +
+                                                   std::to_string(b.bins()) + " values (one per cell)");
+    for (int c = 0; c < b.bins(); ++c) b.alpha(m, c) = float(r.element_double(*row->get(size_t(c)), "alpha"));
   }
   b.validate(M, path);
   return b;

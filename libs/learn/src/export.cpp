@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
@@ -14,15 +13,10 @@ namespace fingertrack {
 
 namespace {
 
-std::vector<std::string> strings_of(const toml::table& t, const char* key, const std::string& path) {
-  const toml::array* a = t[key].as_array();
-  FT_CHECK_INPUT(a, path, "has no '", key, "' array");
-  std::vector<std::string> out;
-  for (const toml::node& n : *a) {
-    FT_CHECK_INPUT(n.is_string(), path, "'", key, "' must hold strings");
-    out.push_back(n.as_string()->get());
-  }
-  return out;
+// A key run.toml must have ("missing required key '<key>'" otherwise).
+std::vector<std::string> strings_of(TomlReader& r, const char* key) {
+  r.require(key);
+  return r.get_strings(key, {});
 }
 
 }  // namespace
@@ -30,35 +24,30 @@ std::vector<std::string> strings_of(const toml::table& t, const char* key, const
 ModelBundle bundle_from_run(const std::string& run_dir) {
   const std::string run_path = run_dir + "/run.toml";
   FT_CHECK_INPUT(path_exists(run_path), run_dir, "not a training run (no run.toml)");
-  toml::table run = parse_toml_file(run_path);
+  const toml::table run_table = parse_toml_file(run_path);
+  TomlReader run(run_table, run_path, "");
   ModelBundle b;
-  b.hand = run["hand"].value_or(std::string("left"));
-  b.marker_names = strings_of(run, "marker_names", run_path);
-  b.joint_names = strings_of(run, "joint_names", run_path);
+  b.hand = run.get_string("hand", "left");
+  b.marker_names = strings_of(run, "marker_names");
+  b.joint_names = strings_of(run, "joint_names");
   const int M = b.num_markers();
-  const toml::array* align = run["alignment_markers"].as_array();
-  FT_CHECK_INPUT(align, run_path, "has no 'alignment_markers' array");
-  for (const toml::node& n : *align) {
-    FT_CHECK_INPUT(n.is_integer(), run_path, "'alignment_markers' must hold integers");
-    b.alignment_markers.push_back(int(n.as_integer()->get()));
-  }
-  const toml::array* tmpl = run["template_H"].as_array();
-  FT_CHECK_INPUT(tmpl && int(tmpl->size()) == M, run_path, "'template_H' must hold ", M,
-                 " [x, y, z] entries (one per marker)");
+  run.require("alignment_markers");
+  b.alignment_markers = run.get_ints("alignment_markers", {});
+  run.require("template_H");
+  const toml::array* tmpl = run.array("template_H");
+  if (int(tmpl->size()) != M)
+    run.fail("template_H", "must hold " + std::to_string(M) + " [x, y, z] entries (one per marker)");
   b.template_H.resize(3, M);
   for (int m = 0; m < M; ++m) {
     const toml::array* p = (*tmpl)[size_t(m)].as_array();
-    FT_CHECK_INPUT(p && p->size() == 3, run_path, "'template_H' entry ", m, " is not [x, y, z]");
-    for (int k = 0; k < 3; ++k) {
-      const auto v = (*p)[size_t(k)].value<double>();
-      FT_CHECK_INPUT(v.has_value(), run_path, "'template_H' entry ", m, " is not numeric");
-      b.template_H(k, m) = float(*v);
-    }
+    if (!p || p->size() != 3)
+      run.fail_at(tmpl->get(size_t(m)), "template_H", "entry " + std::to_string(m) + " is not [x, y, z]");
+    for (int k = 0; k < 3; ++k) b.template_H(k, m) = float(run.element_double(*p->get(size_t(k)), "template_H"));
   }
-  const std::string fingerprint = run["fingerprint"].value_or(std::string());
+  const std::string fingerprint = run.get_string("fingerprint", "");
   // A run trained with --model marker gives a marker-only model (no joint net, no angles).
   std::vector<std::string> kinds = {"marker", "joint"};
-  if (run["models"].as_array()) kinds = strings_of(run, "models", run_path);
+  if (run.has("models")) kinds = strings_of(run, "models");
   FT_CHECK_INPUT(std::find(kinds.begin(), kinds.end(), "marker") != kinds.end(), run_path,
                  "the run trained no marker predictor: a model file needs one (train --model "
                  "marker or both)");
@@ -86,11 +75,11 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
   }
   b.train_config = read_text_file(run_dir + "/config.toml");
   b.hand_model = read_text_file(run_dir + "/hand_model.toml");
-  const std::string name = run["dataset_name"].value_or(std::string());
+  const std::string name = run.get_string("dataset_name", "");
   const std::string manifest = path_exists(run_dir + "/dataset_manifest.toml")
                                    ? read_text_file(run_dir + "/dataset_manifest.toml")
                                    : std::string();
-  b.dataset = "# dataset '" + name + "' (" + run["dataset"].value_or(std::string()) + ")\n" + manifest;
+  b.dataset = "# dataset '" + name + "' (" + run.get_string("dataset", "") + ")\n" + manifest;
   // Older runs and marker.blend.enabled = false have none: hidden markers are the network's.
   const std::string blend = run_dir + "/marker/classical_blend.toml";
   if (path_exists(blend)) b.classical_blend = read_classical_blend(blend, M);

@@ -1,7 +1,6 @@
 // Fine-tuning from a previous run: the checks made before a run directory is created
 // (the weights themselves are loaded by the trainer, checkpoint.cpp).
 #include <filesystem>
-#include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
@@ -12,12 +11,10 @@ namespace fingertrack {
 
 namespace {
 
-std::vector<std::string> names_of(const toml::table& t, const char* key, const std::string& path) {
-  const toml::array* a = t[key].as_array();
-  FT_CHECK_INPUT(a, path, "has no '", key, "' array (not a training run?)");
-  std::vector<std::string> out;
-  for (const toml::node& n : *a) out.push_back(n.value_or(std::string()));
-  return out;
+// A names array of run.toml ("missing required key '<key>'" otherwise).
+std::vector<std::string> names_of(TomlReader& r, const char* key) {
+  r.require(key);
+  return r.get_strings(key, {});
 }
 
 // "name 3 is 'X', expected 'Y'" / "12 names instead of 19", or "".
@@ -44,12 +41,13 @@ void check_init_run(const std::string& run_dir, const Dataset& ds, const TrainOp
   FT_CHECK_INPUT(std::filesystem::is_directory(run_dir), where, "is not a run directory");
   const std::string run_path = run_dir + "/run.toml";
   FT_CHECK_INPUT(path_exists(run_path), where, "is not a training run (no run.toml)");
-  const toml::table run = parse_toml_file(run_path);
-  const std::string m = difference(names_of(run, "marker_names", run_path), ds.marker_names);
+  const toml::table run_table = parse_toml_file(run_path);
+  TomlReader run(run_table, run_path, "");
+  const std::string m = difference(names_of(run, "marker_names"), ds.marker_names);
   FT_CHECK_INPUT(m.empty(), where, "has another marker layout than dataset ", ds.name, ": ", m);
   for (ModelKind kind : models) {
     if (kind == ModelKind::kJoint) {
-      const std::string j = difference(names_of(run, "joint_names", run_path), ds.joint_names);
+      const std::string j = difference(names_of(run, "joint_names"), ds.joint_names);
       FT_CHECK_INPUT(j.empty(), where, "has other joint names than dataset ", ds.name, ": ", j);
     }
     const std::string path = init_checkpoint_path(run_dir, kind);

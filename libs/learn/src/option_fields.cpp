@@ -1,9 +1,9 @@
 // The typed-field engine (option_fields.h): reading, printing and applying fields.
 #include "option_fields.h"
 
-#include <cmath>
+#include <algorithm>
 #include <cstdint>
-#include <limits>
+#include <map>
 #include <sstream>
 
 #include "fingertrack/core/error.h"
@@ -39,29 +39,6 @@ void clear_value(Kind kind, void* ptr) {
   if (kind == Kind::kDouble) *static_cast<double*>(ptr) = 0.0;
 }
 
-const char* kind_name(Kind k) {
-  switch (k) {
-    case Kind::kBool: return "true or false";
-    case Kind::kInt: return "an integer";
-    case Kind::kUInt64: return "a non-negative integer";
-    case Kind::kDouble: return "a number";
-    case Kind::kFloat: return "a number";
-    case Kind::kString: return "a string";
-    case Kind::kIntList: return "an array of integers";
-    case Kind::kDoubleList: return "an array of numbers";
-    case Kind::kStringList: return "an array of strings";
-    case Kind::kCountMap: return "a table {count = weight}";
-    case Kind::kEnum: return "a string";
-  }
-  return "?";
-}
-
-bool number_of(const toml::node& n, double* out) {
-  if (auto v = n.as_floating_point()) { *out = v->get(); return true; }
-  if (auto v = n.as_integer()) { *out = double(v->get()); return true; }
-  return false;
-}
-
 std::string fmt_double(double v) {
   std::ostringstream os;
   os.precision(17);
@@ -83,94 +60,34 @@ std::string quote(const std::string& s) {
 
 }  // namespace
 
-std::string where_of(const std::string& source, const toml::node& node) {
-  const auto line = node.source().begin.line;
-  return line > 0 ? source + ":" + std::to_string(line) : source;
-}
-
-void set_field(const Field& f, const toml::node& n, const std::string& where) {
-  auto bad = [&]() {
-    std::ostringstream os;
-    n.visit([&](auto&& v) { os << v; });
-    throw InputError(where, "'" + f.key + "' must be " + kind_name(f.kind) + ", got " + os.str());
-  };
+void set_field(const Field& f, TomlReader& r, const std::string& key) {
+  const std::string where = r.where(key);
   switch (f.kind) {
-    case Kind::kBool:
-      if (!n.is_boolean()) bad();
-      *static_cast<bool*>(f.ptr) = n.as_boolean()->get();
-      break;
-    case Kind::kInt: {
-      if (!n.is_integer()) bad();
-      const int64_t v = n.as_integer()->get();
-      FT_CHECK_INPUT(v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max(),
-                     where, "'", f.key, "' = ", v, " is out of range");
-      *static_cast<int*>(f.ptr) = int(v);
-      break;
-    }
+    case Kind::kBool: *static_cast<bool*>(f.ptr) = r.get_bool(key, false); break;
+    case Kind::kInt: *static_cast<int*>(f.ptr) = r.get_int32(key, 0); break;
     case Kind::kUInt64: {
-      if (!n.is_integer() || n.as_integer()->get() < 0) bad();
-      *static_cast<uint64_t*>(f.ptr) = uint64_t(n.as_integer()->get());
+      const int64_t v = r.get_int(key, 0);
+      if (v < 0) r.fail(key, "must be a non-negative integer, got " + std::to_string(v));
+      *static_cast<uint64_t*>(f.ptr) = uint64_t(v);
       break;
     }
-    case Kind::kDouble: {
-      double v;
-      if (!number_of(n, &v)) bad();
-      *static_cast<double*>(f.ptr) = v;
-      break;
-    }
-    case Kind::kFloat: {
-      double v;
-      if (!number_of(n, &v)) bad();
-      *static_cast<float*>(f.ptr) = float(v);
-      break;
-    }
-    case Kind::kString:
-      if (!n.is_string()) bad();
-      *static_cast<std::string*>(f.ptr) = n.as_string()->get();
-      break;
+    case Kind::kDouble: *static_cast<double*>(f.ptr) = r.get_double(key, 0.0); break;
+    case Kind::kFloat: *static_cast<float*>(f.ptr) = float(r.get_double(key, 0.0)); break;
+    case Kind::kString: *static_cast<std::string*>(f.ptr) = r.get_string(key, ""); break;
     case Kind::kEnum:
-      if (!n.is_string()) bad();
-      f.set_index(index_of(*f.names, n.as_string()->get(), f.key + " =", where));
+      f.set_index(index_of(*f.names, r.get_string(key, ""), "'" + f.key + "' =", where));
       break;
-    case Kind::kIntList: {
-      const toml::array* a = n.as_array();
-      if (!a) bad();
-      std::vector<int> v;
-      for (const toml::node& e : *a) {
-        if (!e.is_integer()) bad();
-        v.push_back(int(e.as_integer()->get()));
-      }
-      *static_cast<std::vector<int>*>(f.ptr) = v;
+    case Kind::kIntList: *static_cast<std::vector<int>*>(f.ptr) = r.get_ints(key, {}); break;
+    case Kind::kDoubleList: *static_cast<std::vector<double>*>(f.ptr) = r.get_doubles(key, {}); break;
+    case Kind::kStringList:
+      *static_cast<std::vector<std::string>*>(f.ptr) = r.get_strings(key, {});
       break;
-    }
-    case Kind::kDoubleList: {
-      const toml::array* a = n.as_array();
-      if (!a) bad();
-      std::vector<double> v;
-      for (const toml::node& e : *a) {
-        double x;
-        if (!number_of(e, &x)) bad();
-        v.push_back(x);
-      }
-      *static_cast<std::vector<double>*>(f.ptr) = v;
-      break;
-    }
-    case Kind::kStringList: {
-      const toml::array* a = n.as_array();
-      if (!a) bad();
-      std::vector<std::string> v;
-      for (const toml::node& e : *a) {
-        if (!e.is_string()) bad();
-        v.push_back(e.as_string()->get());
-      }
-      *static_cast<std::vector<std::string>*>(f.ptr) = v;
-      break;
-    }
     case Kind::kCountMap: {
-      const toml::table* t = n.as_table();
-      if (!t) bad();
+      if (const toml::node* n = r.node().get(key); n && !n->is_table())
+        r.fail(key, "must be a table {count = weight}, got " + toml_text_of(*n));
+      TomlReader counts(*r.table(key), r.file(), f.key);
       std::map<int, double> m;
-      for (const auto& [k, v] : *t) {
+      for (const auto& [k, v] : counts.node()) {
         const std::string ks(k.str());
         int count = -1;
         try {
@@ -180,11 +97,8 @@ void set_field(const Field& f, const toml::node& n, const std::string& where) {
         } catch (const std::exception&) {
           count = -1;
         }
-        FT_CHECK_INPUT(count >= 0, where, "'", f.key, "' key '", ks,
-                       "' must be a number of dropped markers (0, 1, 2, ...)");
-        double w;
-        if (!number_of(v, &w)) bad();
-        m[count] = w;
+        if (count < 0) counts.fail(ks, "must be a number of dropped markers (0, 1, 2, ...)");
+        m[count] = counts.get_double(ks, 0.0);
       }
       *static_cast<std::map<int, double>*>(f.ptr) = m;
       break;
@@ -242,15 +156,16 @@ std::string field_value(const Field& f) {
 // `set`: keys of frames / seconds pairs given a non-zero value in this file so far.
 void apply_table(std::vector<Field>& fields, const toml::table& t, const std::string& prefix,
                  const std::string& source, std::set<std::string>* set) {
+  TomlReader r(t, source, prefix.empty() ? "" : prefix.substr(0, prefix.size() - 1));
   for (const auto& [k, node] : t) {
-    const std::string key = prefix + std::string(k.str());
-    const std::string where = where_of(source, node);
+    const std::string leaf(k.str());
+    const std::string key = prefix + leaf;
     auto it = std::find_if(fields.begin(), fields.end(),
                            [&](const Field& f) { return f.key == key; });
     if (it != fields.end()) {
-      set_field(*it, node, where + " (" + key + ")");
+      set_field(*it, r, leaf);
       if (!it->partner.empty() && nonzero(it->kind, it->ptr)) {
-        FT_CHECK_INPUT(!set->count(it->partner), where, "'", key, "' and '", it->partner,
+        FT_CHECK_INPUT(!set->count(it->partner), r.where(leaf), "'", key, "' and '", it->partner,
                        "' are both set: give the one in frames or the one in seconds");
         set->insert(key);
       }
@@ -260,11 +175,10 @@ void apply_table(std::vector<Field>& fields, const toml::table& t, const std::st
         std::any_of(fields.begin(), fields.end(),
                     [&](const Field& f) { return f.key.rfind(key + ".", 0) == 0; });
     if (is_section && node.is_table()) {
-      apply_table(fields, *node.as_table(), key + ".", source, set);
+      apply_table(fields, *r.table(leaf), key + ".", source, set);
       continue;
     }
-    throw InputError(where, "unknown key '" + key + "' (see configs/train/reference.toml for " +
-                                "the known keys)");
+    r.fail_unknown(leaf, "(see configs/train/reference.toml for the known keys)");
   }
 }
 

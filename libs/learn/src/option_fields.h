@@ -1,13 +1,14 @@
 #pragma once
 // The typed-field engine behind TrainOptions (train_options.cpp): a Field names one setting
-// (key, doc, type, where it lives); the engine reads one from TOML, prints it back, and
+// (key, doc, type, where it lives); the engine reads one from TOML (through core's
+// TomlReader, which names file:line, key and value in every message), prints it back, and
 // applies a table of them. The key table itself is train_option_table.cpp. Private to learn.
 #include <functional>
 #include <set>
 #include <string>
-#include <toml++/toml.h>
 #include <vector>
 
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/learn/train_options.h"
 
 namespace fingertrack::detail {
@@ -44,11 +45,10 @@ int index_of(const std::vector<std::string>& names, const std::string& text, con
 // Every setting of *o, in the order the resolved config lists them (train_option_table.cpp).
 std::vector<Field> fields_of(TrainOptions* o);
 
-// "source:line" of a node (source alone when the node has no line).
-std::string where_of(const std::string& source, const toml::node& node);
-// Sets the field from a TOML value (InputError(where, ...) naming its type otherwise); a
-// non-zero frames / seconds value clears its partner.
-void set_field(const Field& f, const toml::node& n, const std::string& where);
+// Sets the field from the value at `key` of r's table, whose path r.path(key) is f.key
+// (InputError "file:line: '<f.key>' must be <type>, got <value>" otherwise); a non-zero
+// frames / seconds value clears its partner.
+void set_field(const Field& f, TomlReader& r, const std::string& key);
 // The field's value as TOML text.
 std::string field_value(const Field& f);
 // Applies every key of t (under prefix) to its field; unknown keys are an InputError. `set`:

@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
@@ -24,12 +23,6 @@ namespace fs = std::filesystem;
 namespace fingertrack {
 
 namespace {
-
-std::string node_text(const toml::node& n) {
-  std::ostringstream os;
-  n.visit([&](auto&& v) { os << v; });
-  return os.str();
-}
 
 bool is_shorthand(const std::string& key) {
   for (const char* net : {"marker.", "joint."})
@@ -54,7 +47,7 @@ void collect(const toml::table& t, const std::string& prefix, const std::string&
       collect(*node.as_table(), key + ".", path, out);
       continue;
     }
-    FT_CHECK_INPUT(known, path + ":" + std::to_string(node.source().begin.line),
+    FT_CHECK_INPUT(known, toml_where(path, &node),
                    "unknown search parameter '", key,
                    "' (a training option key, or <net>.width / depth / dropout_rate)");
     out->push_back({key, &node});
@@ -155,64 +148,57 @@ std::string csv_field(const std::string& s) {
 
 SearchSpace load_search_space(const std::string& path) {
   const toml::table t = parse_toml_file(path);
+  TomlReader r(t, path, "");
+  r.expect_keys({"mode", "trials", "seed", "folds", "params"});
   SearchSpace s;
   s.path = path;
-  for (const auto& [k, node] : t) {
-    const std::string key(k.str());
-    const std::string where = path + ":" + std::to_string(node.source().begin.line);
-    if (key == "mode") {
-      s.mode = node.value_or(std::string());
-      FT_CHECK_INPUT(s.mode == "grid" || s.mode == "random", where, "mode = \"", s.mode,
-                     "\": expected \"grid\" or \"random\"");
-    } else if (key == "trials") {
-      FT_CHECK_INPUT(node.is_integer() && node.as_integer()->get() >= 1, where,
-                     "trials must be an integer >= 1");
-      s.trials = int(node.as_integer()->get());
-    } else if (key == "seed") {
-      FT_CHECK_INPUT(node.is_integer() && node.as_integer()->get() >= 0, where,
-                     "seed must be a non-negative integer");
-      s.seed = uint64_t(node.as_integer()->get());
-    } else if (key == "folds") {
-      FT_CHECK_INPUT(node.is_integer() && (node.as_integer()->get() == 0 || node.as_integer()->get() >= 2),
-                     where, "folds must be 0 (use the manifest's val split) or an integer >= 2");
-      s.folds = int(node.as_integer()->get());
-    } else if (key == "params") {
-      FT_CHECK_INPUT(node.is_table(), where, "params must be a table");
-      std::vector<std::pair<std::string, const toml::node*>> params;
-      collect(*node.as_table(), "", path, &params);
-      for (const auto& [pkey, pnode] : params) {
-        const std::string pw = path + ":" + std::to_string(pnode->source().begin.line) + " (" + pkey + ")";
-        SearchParam p;
-        p.key = pkey;
-        if (const toml::table* r = pnode->as_table()) {
-          for (const auto& [rk, rv] : *r) {
-            const std::string rks(rk.str());
-            FT_CHECK_INPUT(rks == "min" || rks == "max" || rks == "log" || rks == "integer", pw,
-                           "unknown range key '", rks, "' (min, max, log, integer)");
-          }
-          p.is_range = true;
-          const auto mn = (*r)["min"].value<double>(), mx = (*r)["max"].value<double>();
-          FT_CHECK_INPUT(mn && mx && *mn <= *mx, pw, "a range needs numbers min <= max");
-          p.min = *mn;
-          p.max = *mx;
-          p.log = (*r)["log"].value_or(false);
-          p.integer = (*r)["integer"].value_or(false);
-          FT_CHECK_INPUT(!p.log || p.min > 0, pw, "a log range needs min > 0");
-        } else if (const toml::array* a = pnode->as_array()) {
-          for (const toml::node& v : *a) p.values.push_back(node_text(v));
-          FT_CHECK_INPUT(!p.values.empty(), pw, "the list of values is empty");
-        } else {
-          p.values.push_back(node_text(*pnode));
-        }
-        // Each value must be acceptable on its own (the whole trial is validated later).
-        for (const std::string& v : p.values) {
-          TrainOptions probe;
-          if (!is_shorthand(pkey)) set_train_option(&probe, pkey, v, pw);
-        }
-        s.params.push_back(std::move(p));
+  s.mode = r.get_string("mode", s.mode);
+  if (s.mode != "grid" && s.mode != "random")
+    r.fail("mode", "= \"" + s.mode + "\": expected \"grid\" or \"random\"");
+  if (r.has("trials")) {
+    s.trials = r.get_int32("trials", s.trials);
+    if (s.trials < 1) r.fail("trials", "= " + std::to_string(s.trials) + ": must be an integer >= 1");
+  }
+  if (r.has("seed")) {
+    const int64_t seed = r.get_int("seed", 0);
+    if (seed < 0) r.fail("seed", "must be a non-negative integer, got " + std::to_string(seed));
+    s.seed = uint64_t(seed);
+  }
+  s.folds = r.get_int32("folds", s.folds);
+  if (s.folds != 0 && s.folds < 2)
+    r.fail("folds", "= " + std::to_string(s.folds) +
+                        ": must be 0 (use the manifest's val split) or an integer >= 2");
+  if (const toml::table* params_table = r.table("params")) {
+    std::vector<std::pair<std::string, const toml::node*>> params;
+    collect(*params_table, "", path, &params);
+    for (const auto& [pkey, pnode] : params) {
+      const std::string pw = toml_where(path, pnode);
+      SearchParam p;
+      p.key = pkey;
+      if (const toml::table* range = pnode->as_table()) {
+        TomlReader rr(*range, path, pkey);
+        rr.expect_keys({"min", "max", "log", "integer"});
+        rr.require("min");
+        rr.require("max");
+        p.is_range = true;
+        p.min = rr.get_double("min", 0.0);
+        p.max = rr.get_double("max", 0.0);
+        if (p.min > p.max) rr.fail_rule("'" + pkey + "': a range needs min <= max");
+        p.log = rr.get_bool("log", false);
+        p.integer = rr.get_bool("integer", false);
+        if (p.log && p.min <= 0) rr.fail("min", "must be > 0 in a log range");
+      } else if (const toml::array* a = pnode->as_array()) {
+        for (const toml::node& v : *a) p.values.push_back(toml_text_of(v));
+        FT_CHECK_INPUT(!p.values.empty(), pw, "'", pkey, "': the list of values is empty");
+      } else {
+        p.values.push_back(toml_text_of(*pnode));
       }
-    } else {
-      throw InputError(where, "unknown key '" + key + "' (mode, trials, seed, folds, params)");
+      // Each value must be acceptable on its own (the whole trial is validated later).
+      for (const std::string& v : p.values) {
+        TrainOptions probe;
+        if (!is_shorthand(pkey)) set_train_option(&probe, pkey, v, pw);
+      }
+      s.params.push_back(std::move(p));
     }
   }
   FT_CHECK_INPUT(!s.params.empty(), path, "no [params] to search over");

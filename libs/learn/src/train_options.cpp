@@ -10,7 +10,6 @@
 #include <set>
 #include <sstream>
 #include <utility>
-#include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
@@ -261,14 +260,18 @@ void set_train_option(TrainOptions* options, const std::string& key, const std::
                  "' (see configs/train/reference.toml for the known keys)");
   toml::table t;
   try {
-    t = toml::parse("v = " + value);
-  } catch (const toml::parse_error&) {
+    t = parse_toml_text("v = " + value, where);
+  } catch (const InputError&) {
     // A bare word is a string ("--set data.targets=truth").
     if (it->kind != Kind::kString && it->kind != Kind::kEnum) throw InputError(where, "'" + key + "': cannot read '" +
                                                                 value + "' as a TOML value");
     t = toml::table{{"v", value}};
   }
-  set_field(*it, *t.get("v"), where + " (" + key + ")");
+  // The value under its own key: the reader names it, and `where` (the copy has no line).
+  toml::table one;
+  one.insert(key, *t.get("v"));
+  TomlReader r(one, where, "");
+  set_field(*it, r, key);
 }
 
 void set_train_option_assignment(TrainOptions* options, const std::string& assignment,

@@ -173,7 +173,8 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   const bool resume = !request.resume.empty();
   if (resume) {
     summary.run_dir = request.resume;
-    const toml::table run = read_toml(request.resume + "/run.toml");
+    const toml::table run_table = read_toml(request.resume + "/run.toml");
+    TomlReader run(run_table, request.resume + "/run.toml", "");
     options = load_train_options(request.resume + "/config.toml");
     for (const std::string& a : request.resume_overrides) {
       FT_CHECK_INPUT(resume_override_allowed(a), "--resume",
@@ -182,12 +183,11 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
       set_train_option_assignment(&options, a, "--resume");
     }
     options.validate(request.resume + "/config.toml");
-    if (dataset_path.empty()) dataset_path = run["dataset"].value_or(std::string());
+    if (dataset_path.empty()) dataset_path = run.get_string("dataset", "");
     FT_CHECK_INPUT(!dataset_path.empty(), request.resume + "/run.toml", "has no dataset entry");
-    const toml::array* m = run["models"].as_array();
-    FT_CHECK_INPUT(m && !m->empty(), request.resume + "/run.toml", "has no models entry");
-    for (const toml::node& n : *m)
-      models.push_back(parse_model_kind(n.value_or(std::string()), request.resume + "/run.toml"));
+    const std::vector<std::string> kinds = run.get_strings("models", {});
+    FT_CHECK_INPUT(!kinds.empty(), request.resume + "/run.toml", "has no models entry");
+    for (const std::string& k : kinds) models.push_back(parse_model_kind(k, run.where("models")));
   } else {
     FT_CHECK_INPUT(!request.out.empty(), "train", "no output directory (--out) given");
     FT_CHECK_INPUT(!dataset_path.empty(), "train", "no dataset (--dataset) given");
@@ -247,25 +247,30 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
 RunResult read_run_summary(const std::string& run_dir) {
   const std::string path = run_dir + "/summary.toml";
   const toml::table t = read_toml(path);
+  TomlReader file(t, path, "");
   RunResult r;
-  r.seconds = t["seconds"].value_or(0.0);
-  const toml::array* models = t["models"].as_array();
+  r.seconds = file.get_double("seconds", 0.0);
+  const toml::array* models = file.array("models");
   FT_CHECK_INPUT(models, path, "has no models");
   for (const toml::node& n : *models) {
     const toml::table* e = n.as_table();
-    FT_CHECK_INPUT(e, path, "models entries must be tables");
+    if (!e) file.fail_at(&n, "models", "entries must be tables");
+    TomlReader entry(*e, path, "models");
     RunResult::Model m;
-    m.kind = parse_model_kind((*e)["kind"].value_or(std::string()), path);
-    m.epochs = int((*e)["epochs"].value_or(int64_t(0)));
-    m.best_epoch = int((*e)["best_epoch"].value_or(int64_t(0)));
-    m.best_val_loss = (*e)["best_val_loss"].value_or(0.0);
-    m.stop_reason = (*e)["stop_reason"].value_or(std::string());
-    m.samples_per_second = (*e)["samples_per_second"].value_or(0.0);
-    m.figures.what = (*e)["figures"]["what"].value_or(std::string());
-    m.figures.unit = (*e)["figures"]["unit"].value_or(std::string());
-    m.figures.count = (*e)["figures"]["count"].value_or(int64_t(0));
-    m.figures.rmse = (*e)["figures"]["rmse"].value_or(-1.0);
-    m.figures.mae = (*e)["figures"]["mae"].value_or(-1.0);
+    m.kind = parse_model_kind(entry.get_string("kind", ""), entry.where("kind"));
+    m.epochs = entry.get_int32("epochs", 0);
+    m.best_epoch = entry.get_int32("best_epoch", 0);
+    m.best_val_loss = entry.get_double("best_val_loss", 0.0);
+    m.stop_reason = entry.get_string("stop_reason", "");
+    m.samples_per_second = entry.get_double("samples_per_second", 0.0);
+    if (const toml::table* f = entry.table("figures")) {
+      TomlReader figures(*f, path, "models.figures");
+      m.figures.what = figures.get_string("what", "");
+      m.figures.unit = figures.get_string("unit", "");
+      m.figures.count = figures.get_int("count", 0);
+      m.figures.rmse = figures.get_double("rmse", -1.0);
+      m.figures.mae = figures.get_double("mae", -1.0);
+    }
     r.models.push_back(m);
   }
   return r;
