@@ -97,7 +97,8 @@ void set_field(const Field& f, TomlReader& r, const std::string& key) {
         } catch (const std::exception&) {
           count = -1;
         }
-        if (count < 0) counts.fail(ks, "must be a number of dropped markers (0, 1, 2, ...)");
+        if (count < 0)
+          counts.fail_rule("'" + f.key + "' key '" + ks + "' must be a number of dropped markers (0, 1, 2, ...)", ks);
         m[count] = counts.get_double(ks, 0.0);
       }
       *static_cast<std::map<int, double>*>(f.ptr) = m;
