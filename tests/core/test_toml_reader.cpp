@@ -75,5 +75,43 @@ TEST(TomlReader, UnknownKeysAndBadValuesNameKeyFileAndLine) {
   EXPECT_EQ(toml_where("f", nullptr), "f");
 }
 
+TEST(TomlReader, TypeErrorsNameTheValueGiven) {
+  const toml::table root =
+      parse_toml_text("n = \"x\"\nb = 3\nl = [1,\n  \"two\"]\nq = [1, 2.5]\n", "cfg.toml");
+  TomlReader r(root, "cfg.toml", "");
+  EXPECT_EQ(error_of([&] { r.get_double("n", 0); }), "cfg.toml:1: 'n' must be a number, got 'x'");
+  EXPECT_EQ(error_of([&] { r.get_bool("b", false); }), "cfg.toml:2: 'b' must be true or false, got 3");
+  // An element's own line, not the key's.
+  EXPECT_THAT(error_of([&] { r.get_doubles("l", {}); }),
+              HasSubstr("cfg.toml:4: 'l' must be an array of numbers, got [ 1, 'two' ]"));
+  EXPECT_THAT(error_of([&] { r.get_ints("q", {}); }), HasSubstr("'q' must be an array of integers"));
+  EXPECT_EQ(r.get_ints("absent", {7}), std::vector<int>{7});
+  EXPECT_EQ(toml_text_of(*root.get("n")), "'x'");
+}
+
+TEST(TomlReader, ContextSchemaAndRequiredKeys) {
+  const toml::table root =
+      parse_toml_text("[[bone]]\nname = \"f1\"\noffset = [0, 1]\nradus = 1\n", "hand.toml");
+  const toml::table& bone = *root["bone"].as_array()->get(0)->as_table();
+  TomlReader r(bone, "hand.toml", "", "[[bone]] 'f1'");
+  EXPECT_EQ(error_of([&] { r.expect_keys({"name", "offset", "radius"}); }),
+            "hand.toml:4: [[bone]] 'f1': unknown key 'radus' (allowed: name, offset, radius)");
+  EXPECT_EQ(error_of([&] { r.require("parent"); }),
+            "hand.toml:1: [[bone]] 'f1': missing required key 'parent'");
+  EXPECT_EQ(error_of([&] { r.get_vec3("offset", Eigen::Vector3d::Zero()); }),
+            "hand.toml:3: [[bone]] 'f1': 'offset' must hold 3 numbers, not 2");
+  EXPECT_EQ(error_of([&] { r.fail("name", ": no bone named 'f9'"); }),
+            "hand.toml:2: [[bone]] 'f1': 'name': no bone named 'f9'");
+  EXPECT_EQ(error_of([&] { r.fail_rule("keys 'a' and 'b' are exclusive", "offset"); }),
+            "hand.toml:3: [[bone]] 'f1': keys 'a' and 'b' are exclusive");
+  const toml::array& off = *r.array("offset");
+  EXPECT_EQ(r.element_double(*off.get(1), "offset"), 1.0);
+  TomlReader all(bone, "hand.toml", "");
+  all.expect_keys({"name", "offset", "radus"});
+  EXPECT_NO_THROW(all.finish());  // the schema's keys count as accounted for
+  EXPECT_EQ(error_of([&] { TomlReader(bone, "hand.toml", "").finish("(see the docs)"); }),
+            "hand.toml:2: unknown key 'name' (see the docs)");
+}
+
 }  // namespace
 }  // namespace fingertrack
