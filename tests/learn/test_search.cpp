@@ -37,6 +37,28 @@ TEST(Search, GridExpandsEveryCombination) {
   EXPECT_EQ(trials[0].options.joint.hidden, (std::vector<int>{64, 64}));
 }
 
+TEST(Search, ShippedSpacesLoad) {
+  const std::string dir = std::string(FT_SOURCE_DIR) + "/configs/train/search/";
+  const SearchSpace grid = load_search_space(dir + "joint_grid.toml");
+  EXPECT_EQ(grid.mode, "grid");
+  EXPECT_EQ(grid.folds, 0);
+  EXPECT_EQ(expand_search(grid, TrainOptions()).size(), 12u);
+  const SearchSpace kfold = load_search_space(dir + "joint_kfold.toml");
+  EXPECT_EQ(kfold.folds, 4);
+  EXPECT_EQ(kfold.seed, 1u);
+  ASSERT_EQ(kfold.params.size(), 3u);
+  EXPECT_EQ(kfold.params[2].key, "trainer.lr");
+  EXPECT_EQ(kfold.params[2].values, (std::vector<std::string>{"0.001", "0.00029999999999999997"}));
+  EXPECT_EQ(expand_search(kfold, TrainOptions()).size(), 8u);
+  // Type errors name the key and the value.
+  TempDir tmp;
+  EXPECT_NE(error_of([&] { space_from(tmp, "trials = \"many\"\n"); }).find("'trials' must be an integer, got 'many'"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { space_from(tmp, "[params]\n\"trainer.lr\" = { min = 1 }\n"); })
+                .find("missing required key 'trainer.lr.max'"),
+            std::string::npos);
+}
+
 TEST(Search, NestedTablesListsAndDropoutShorthand) {
   TempDir dir;
   const SearchSpace s = space_from(dir,
