@@ -9,7 +9,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/units.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fingertrack::dataset {
 namespace {
@@ -23,7 +23,7 @@ bool known_split(const std::string& s) {
 }
 
 // A path key: resolved against the recipe's folder; the file must exist.
-std::string read_path(io::TomlReader& r, const std::string& key, const std::string& dir, const std::string& fallback) {
+std::string read_path(core::TomlReader& r, const std::string& key, const std::string& dir, const std::string& fallback) {
   if (!r.has(key)) return fallback;
   const std::string v = r.get_string(key, "");
   if (v.empty()) return "";
@@ -45,7 +45,7 @@ struct Defaults {
   double marker_rate = 0.0, fps = 0.0;
 };
 
-void read_fusion(io::TomlReader& r, Recipe* rec) {
+void read_fusion(core::TomlReader& r, Recipe* rec) {
   fusion::FusionOptions& o = rec->fusion;
   std::ostringstream key;
   key.precision(17);
@@ -75,7 +75,7 @@ void read_fusion(io::TomlReader& r, Recipe* rec) {
 }
 
 // The recipe-wide keys: calibration scope and [fusion].
-void read_scope_and_fusion(io::TomlReader& r, const std::string& path, Recipe* out) {
+void read_scope_and_fusion(core::TomlReader& r, const std::string& path, Recipe* out) {
   Recipe& rec = *out;
   const std::string scope = r.get_string("calibration", "subject");
   bool known_scope = false;
@@ -86,19 +86,19 @@ void read_scope_and_fusion(io::TomlReader& r, const std::string& path, Recipe* o
     }
   if (!known_scope) r.fail("calibration", "must be \"subject\", \"subject-train\" or \"take\", not '" + scope + "'");
   if (const toml::table* t = r.table("fusion")) {
-    io::TomlReader fr(*t, path, "fusion");
+    core::TomlReader fr(*t, path, "fusion");
     read_fusion(fr, &rec);
   } else {
     const toml::table none;
-    io::TomlReader fr(none, path, "fusion");
+    core::TomlReader fr(none, path, "fusion");
     read_fusion(fr, &rec);
   }
 }
 
-Defaults read_defaults(io::TomlReader& r, const std::string& path, const std::string& dir) {
+Defaults read_defaults(core::TomlReader& r, const std::string& path, const std::string& dir) {
   Defaults d;
   if (const toml::table* t = r.table("defaults")) {
-    io::TomlReader dr(*t, path, "defaults");
+    core::TomlReader dr(*t, path, "defaults");
     d.hand = read_path(dr, "hand", dir, "");
     d.map = read_path(dr, "map", dir, "");
     d.units = dr.get_string("units", "");
@@ -109,10 +109,10 @@ Defaults read_defaults(io::TomlReader& r, const std::string& path, const std::st
   return d;
 }
 
-void read_simulate(io::TomlReader& r, const std::string& path, Recipe* out) {
+void read_simulate(core::TomlReader& r, const std::string& path, Recipe* out) {
   Recipe& rec = *out;
   if (const toml::table* t = r.table("simulate")) {
-    io::TomlReader sr(*t, path, "simulate");
+    core::TomlReader sr(*t, path, "simulate");
     rec.simulated = true;
     FT_CHECK_INPUT(sr.has("scenario"), sr.where(), "'simulate.scenario' is missing (the simulator scenario config)");
     rec.simulate.scenario = read_path(sr, "scenario", rec.dir, "");
@@ -124,14 +124,14 @@ void read_simulate(io::TomlReader& r, const std::string& path, Recipe* out) {
   }
 }
 
-void read_subjects(io::TomlReader& r, const std::string& path, const Defaults& d, Recipe* out) {
+void read_subjects(core::TomlReader& r, const std::string& path, const Defaults& d, Recipe* out) {
   Recipe& rec = *out;
   if (const toml::array* a = r.array("subjects")) {
     for (size_t i = 0; i < a->size(); ++i) {
       const toml::table* t = (*a)[i].as_table();
       const std::string prefix = "subjects[" + std::to_string(i) + "]";
-      FT_CHECK_INPUT(t, io::toml_where(path, &(*a)[i]), "'", prefix, "' must be a table ([[subjects]])");
-      io::TomlReader sr(*t, path, prefix);
+      FT_CHECK_INPUT(t, core::toml_where(path, &(*a)[i]), "'", prefix, "' must be a table ([[subjects]])");
+      core::TomlReader sr(*t, path, prefix);
       SubjectSpec s;
       s.name = sr.get_string("name", "");
       if (s.name.empty()) sr.fail("name", "is missing or empty");
@@ -147,7 +147,7 @@ void read_subjects(io::TomlReader& r, const std::string& path, const Defaults& d
 TakeSpec read_take(const toml::table* t, const std::string& path, const std::string& prefix, const Defaults& d,
                    const Recipe& rec, std::set<std::string>* names_out) {
   std::set<std::string>& names = *names_out;
-  io::TomlReader tr(*t, path, prefix);
+  core::TomlReader tr(*t, path, prefix);
   TakeSpec k;
   k.where = tr.where();
   k.key = prefix;
@@ -248,12 +248,12 @@ Recipe read_recipe(const std::string& path) {
 }
 
 Recipe parse_recipe(const std::string& text, const std::string& path) {
-  const toml::table root = io::parse_toml_text(text, path);
+  const toml::table root = core::parse_toml_text(text, path);
   Recipe rec;
   rec.path = path;
   rec.dir = fs::path(path).parent_path().string();
   if (rec.dir.empty()) rec.dir = ".";
-  io::TomlReader r(root, path, "");
+  core::TomlReader r(root, path, "");
   rec.name = r.get_string("name", "");
   if (rec.name.empty()) rec.name = fs::path(rec.dir).filename().string();
   rec.description = r.get_string("description", "");
@@ -273,7 +273,7 @@ Recipe parse_recipe(const std::string& text, const std::string& path) {
   for (size_t i = 0; takes && i < takes->size(); ++i) {
     const toml::table* t = (*takes)[i].as_table();
     const std::string prefix = "takes[" + std::to_string(i) + "]";
-    FT_CHECK_INPUT(t, io::toml_where(path, &(*takes)[i]), "'", prefix, "' must be a table ([[takes]])");
+    FT_CHECK_INPUT(t, core::toml_where(path, &(*takes)[i]), "'", prefix, "' must be a table ([[takes]])");
     rec.takes.push_back(read_take(t, path, prefix, d, rec, &names));
   }
   r.finish();

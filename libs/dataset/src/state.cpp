@@ -10,7 +10,7 @@
 #include "fingertrack/core/hash.h"
 #include "fingertrack/core/job_runner.h"
 #include "fingertrack/dataset/build.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "internal.h"
 
 namespace fingertrack::dataset {
@@ -77,8 +77,8 @@ void write_state(const std::string& path, const TakeState& s) {
 }
 
 TakeState load_state(const std::string& path) {
-  const toml::table t = io::parse_toml_file(path);
-  io::TomlReader r(t, path, "");
+  const toml::table t = core::parse_toml_file(path);
+  core::TomlReader r(t, path, "");
   TakeState s;
   s.take = r.get_string("take", "");
   s.key = r.get_string("key", "");

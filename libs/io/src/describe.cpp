@@ -16,7 +16,7 @@
 #include "fingertrack/io/manifest.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/io/session_stats.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fs = std::filesystem;
 
@@ -163,7 +163,7 @@ struct Totals {
 
 // A hand model config has these tables; a manifest none of them.
 bool looks_like_hand_model(const std::string& path) {
-  const toml::table t = parse_toml_file(path);
+  const toml::table t = core::parse_toml_file(path);
   for (const char* key : {"model", "bone", "marker", "sensor"})
     if (t.contains(key)) return true;
   return false;

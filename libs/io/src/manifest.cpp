@@ -12,7 +12,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/io/session.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fs = std::filesystem;
 
@@ -29,7 +29,7 @@ bool known_split(const std::string& s) {
   return false;
 }
 
-std::string at_line(const std::string& file, const toml::node& node) { return toml_where(file, &node); }
+std::string at_line(const std::string& file, const toml::node& node) { return core::toml_where(file, &node); }
 
 std::string manifest_file_of(const std::string& path) {
   std::error_code ec;
@@ -169,7 +169,7 @@ std::vector<const ManifestEntry*> Manifest::split(const std::string& which) cons
 Manifest read_manifest(const std::string& path) {
   const std::string file = manifest_file_of(path);
   FT_CHECK_INPUT(core::path_exists(file), file, "manifest not found");
-  const toml::table root = parse_toml_file(file);
+  const toml::table root = core::parse_toml_file(file);
   Manifest m;
   m.path = file;
   m.name = fs::path(file).parent_path().filename().string();

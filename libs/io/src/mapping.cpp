@@ -9,13 +9,13 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/core/strings.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fingertrack::io {
 
 namespace {
 
-std::string at_line(const std::string& source, const toml::node& n) { return toml_where(source, &n); }
+std::string at_line(const std::string& source, const toml::node& n) { return core::toml_where(source, &n); }
 
 NameMapping parse_section(const toml::table& t, const std::string& section, const std::string& source) {
   NameMapping m;
@@ -72,7 +72,7 @@ bool NameMapping::ignores(const std::string& recording_name) const {
 }
 
 RecordingMapping parse_mapping(const std::string& toml_text, const std::string& source) {
-  const toml::table root = parse_toml_text(toml_text, source);
+  const toml::table root = core::parse_toml_text(toml_text, source);
   RecordingMapping m;
   m.source = source;
   for (const auto& [key, node] : root) {

@@ -1,23 +1,20 @@
 // Fine-tuning from a previous run: the checks made before a run directory is created
 // (the weights themselves are loaded by the trainer, checkpoint.cpp).
 #include <filesystem>
-#include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/learn/trainer.h"
 
 namespace fingertrack::learn {
 
 namespace {
 
-std::vector<std::string> names_of(const toml::table& t, const char* key, const std::string& path) {
-  const toml::array* a = t[key].as_array();
-  FT_CHECK_INPUT(a, path, "has no '", key, "' array (not a training run?)");
-  std::vector<std::string> out;
-  for (const toml::node& n : *a) out.push_back(n.value_or(std::string()));
-  return out;
+// A names array of run.toml ("missing required key '<key>'" otherwise).
+std::vector<std::string> names_of(core::TomlReader& r, const char* key) {
+  r.require(key);
+  return r.get_strings(key, {});
 }
 
 // "name 3 is 'X', expected 'Y'" / "12 names instead of 19", or "".
@@ -44,12 +41,13 @@ void check_init_run(const std::string& run_dir, const TrainingSet& ds, const Tra
   FT_CHECK_INPUT(std::filesystem::is_directory(run_dir), where, "is not a run directory");
   const std::string run_path = run_dir + "/run.toml";
   FT_CHECK_INPUT(core::path_exists(run_path), where, "is not a training run (no run.toml)");
-  const toml::table run = io::parse_toml_file(run_path);
-  const std::string m = difference(names_of(run, "marker_names", run_path), ds.marker_names);
+  const toml::table run_table = core::parse_toml_file(run_path);
+  core::TomlReader run(run_table, run_path, "");
+  const std::string m = difference(names_of(run, "marker_names"), ds.marker_names);
   FT_CHECK_INPUT(m.empty(), where, "has another marker layout than dataset ", ds.name, ": ", m);
   for (ModelRole kind : models) {
     if (kind == ModelRole::kJoint) {
-      const std::string j = difference(names_of(run, "joint_names", run_path), ds.joint_names);
+      const std::string j = difference(names_of(run, "joint_names"), ds.joint_names);
       FT_CHECK_INPUT(j.empty(), where, "has other joint names than dataset ", ds.name, ": ", j);
     }
     const std::string path = init_checkpoint_path(run_dir, kind);

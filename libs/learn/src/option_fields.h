@@ -1,24 +1,25 @@
 #pragma once
 // The typed-field engine behind TrainOptions (train_options.cpp): a Field names one setting
-// (key, doc, type, where it lives); the engine reads one from TOML, prints it back, and
+// (key, doc, type, where it lives); the engine reads one from TOML (through core's
+// TomlReader, which names file:line, key and value in every message), prints it back, and
 // applies a table of them. The key table itself is train_option_table.cpp. Private to learn.
 #include <functional>
 #include <set>
 #include <string>
-#include <toml++/toml.h>
 #include <vector>
 
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/learn/train_options.h"
 
 namespace fingertrack::learn::detail {
 
-enum class Kind { kBool, kInt, kUInt64, kDouble, kFloat, kString, kIntList, kDoubleList, kStringList,
+enum class FieldType { kBool, kInt, kUInt64, kDouble, kFloat, kString, kIntList, kDoubleList, kStringList,
                   kCountMap, kEnum };
 
 struct Field {
   std::string key;
   std::string doc;
-  Kind kind = Kind::kBool;
+  FieldType type = FieldType::kBool;
   void* ptr = nullptr;
   // kEnum: the names and the value as an index into them.
   const std::vector<std::string>* names = nullptr;
@@ -27,7 +28,7 @@ struct Field {
   // The other key of a frames / seconds pair (marker.sequence.length / length_s): a non-zero
   // value set here clears it.
   std::string partner;
-  Kind partner_kind = Kind::kBool;
+  FieldType partner_type = FieldType::kBool;
   void* partner_ptr = nullptr;
 };
 
@@ -44,11 +45,10 @@ int index_of(const std::vector<std::string>& names, const std::string& text, con
 // Every setting of *o, in the order the resolved config lists them (train_option_table.cpp).
 std::vector<Field> fields_of(TrainOptions* o);
 
-// "source:line" of a node (source alone when the node has no line).
-std::string where_of(const std::string& source, const toml::node& node);
-// Sets the field from a TOML value (InputError(where, ...) naming its type otherwise); a
-// non-zero frames / seconds value clears its partner.
-void set_field(const Field& f, const toml::node& n, const std::string& where);
+// Sets the field from the value at `key` of r's table, whose path r.path(key) is f.key
+// (InputError "file:line: '<f.key>' must be <type>, got <value>" otherwise); a non-zero
+// frames / seconds value clears its partner.
+void set_field(const Field& f, core::TomlReader& r, const std::string& key);
 // The field's value as TOML text.
 std::string field_value(const Field& f);
 // Applies every key of t (under prefix) to its field; unknown keys are an InputError. `set`:

@@ -10,12 +10,11 @@
 #include <set>
 #include <sstream>
 #include <utility>
-#include <toml++/toml.h>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/log.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/learn/plot.h"
 #include "fingertrack/occlusion/scenario.h"
 #include "option_fields.h"
@@ -107,7 +106,7 @@ void check_marker(const MarkerPredictorOptions& n, const std::string& where) {
 }  // namespace
 
 using detail::Field;
-using detail::Kind;
+using detail::FieldType;
 using detail::apply_table;
 using detail::field_value;
 using detail::fields_of;
@@ -240,7 +239,7 @@ std::vector<OptionKey> train_option_keys() {
 }
 
 TrainOptions parse_train_options(const std::string& toml_text, const std::string& source) {
-  const toml::table t = io::parse_toml_text(toml_text, source);
+  const toml::table t = core::parse_toml_text(toml_text, source);
   TrainOptions o;
   std::vector<Field> fields = fields_of(&o);
   std::set<std::string> set;
@@ -261,14 +260,18 @@ void set_train_option(TrainOptions* options, const std::string& key, const std::
                  "' (see configs/train/reference.toml for the known keys)");
   toml::table t;
   try {
-    t = toml::parse("v = " + value);
-  } catch (const toml::parse_error&) {
+    t = core::parse_toml_text("v = " + value, where);
+  } catch (const core::InputError&) {
     // A bare word is a string ("--set data.targets=truth").
-    if (it->kind != Kind::kString && it->kind != Kind::kEnum) throw core::InputError(where, "'" + key + "': cannot read '" +
+    if (it->type != FieldType::kString && it->type != FieldType::kEnum) throw core::InputError(where, "'" + key + "': cannot read '" +
                                                                 value + "' as a TOML value");
     t = toml::table{{"v", value}};
   }
-  set_field(*it, *t.get("v"), where + " (" + key + ")");
+  // The value under its own key: the reader names it, and `where` (the copy has no line).
+  toml::table one;
+  one.insert(key, *t.get("v"));
+  core::TomlReader r(one, where, "");
+  set_field(*it, r, key);
 }
 
 void set_train_option_assignment(TrainOptions* options, const std::string& assignment,

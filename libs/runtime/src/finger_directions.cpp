@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "fast_trig.h"
 #include "fingertrack/core/error.h"
+#include "fingertrack/hand/kinematics.h"
 
 namespace fingertrack::runtime {
 namespace {
@@ -23,11 +25,32 @@ Eigen::Matrix3d euler_to_matrix_fast(const Eigen::Vector3d& q, const std::array<
          detail::axis_rotation_fast(ax[2], q[2]);
 }
 
+// H x = g for a symmetric positive definite 3 x 3 H: its LDL^T written out (no pivoting,
+// which a positive definite matrix does not need). A zero or negative pivot (H not positive
+// definite, or not finite) gives a non-finite x. Eigen's pivoted LDLT took ~5 % of a frame
+// for the ~14 solves of the Gauss-Newton steps.
+Eigen::Vector3d solve_spd3(const Eigen::Matrix3d& H, const Eigen::Vector3d& g) {
+  const double d0 = H(0, 0);
+  const double l10 = H(1, 0) / d0, l20 = H(2, 0) / d0;
+  const double d1 = H(1, 1) - l10 * H(1, 0);
+  const double l21 = (H(2, 1) - l20 * H(1, 0)) / d1;
+  const double d2 = H(2, 2) - l20 * H(2, 0) - l21 * l21 * d1;
+  if (!(d0 > 0.0 && d1 > 0.0 && d2 > 0.0))
+    return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const double y0 = g[0], y1 = g[1] - l10 * y0, y2 = g[2] - l20 * y0 - l21 * y1;
+  const double x2 = y2 / d2, x1 = y1 / d1 - l21 * x2, x0 = y0 / d0 - l10 * x1 - l20 * x2;
+  return Eigen::Vector3d(x0, x1, x2);
+}
+
 }  // namespace
 
 FingerAligner::FingerAligner(const hand::HandModel& model, const std::vector<std::string>& input_markers)
     : model_(&model) {
   const auto& bones = model.bones();
+  for (const hand::BoneSpec& b : bones) {
+    R_PB_rest_.push_back(b.R_PB_rest.toRotationMatrix());
+    rest_is_identity_.push_back(hand::kin_detail::is_identity(b.R_PB_rest) ? 1 : 0);
+  }
   // finger -> (deepest marker, its depth); a tie means no single tip.
   std::map<std::string, std::pair<int, int>> tip;
   std::map<std::string, bool> tie;
@@ -110,6 +133,9 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
   const auto& bones = model_->bones();
   const auto& dofs = model_->dofs();
   int rotated = 0;
+  // The bones whose pose this call changes: the rotated fingers' (see the end).
+  constexpr int kMaxBones = 64;
+  bool moved[kMaxBones] = {};
   for (const Finger& f : fingers_) {
     if (!f.correctable || !observed[f.tip_marker]) continue;
     const Eigen::Vector3d target(p_W_obs[3 * f.tip_marker], p_W_obs[3 * f.tip_marker + 1],
@@ -179,7 +205,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
           g[k] = 0.0;
         }
       }
-      const Eigen::Vector3d step = -H.ldlt().solve(g);
+      const Eigen::Vector3d step = -solve_spd3(H, g);
       if (!step.allFinite()) break;
       double t = 1.0;
       bool better = false;
@@ -195,10 +221,72 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     const Eigen::Vector3d q = cur.q;
     if (!q.allFinite() || q == q_net) continue;
     for (int k = 0; k < 3; ++k) angles[base.first_dof + k] = q[k];
+    if (f.base_bone < kMaxBones) moved[f.base_bone] = true;
     ++rotated;
   }
-  if (rotated) model_->forward_kinematics(X_WH, angles, data);
+  if (!rotated) return rotated;
+  // Only the rotated fingers' bones, markers and sensors move: forward_kinematics on the new
+  // angles bit for bit, at a fraction of it (the whole hand ran a second time before).
+  if (model_->num_bones() > kMaxBones) {
+    forward_kinematics(X_WH, angles, data);
+    return rotated;
+  }
+  const int nb = model_->num_bones();
+  for (int b = 0; b < nb; ++b)
+    if (bones[b].parent >= 0 && moved[bones[b].parent]) moved[b] = true;
+  update_poses(X_WH, angles, moved, data);
   return rotated;
+}
+
+void FingerAligner::forward_kinematics(const Eigen::Isometry3d& X_WH, const double* angles,
+                                       hand::HandData* data) const {
+  FT_ASSERT(data != nullptr && data->X_WB.size() == size_t(model_->num_bones()) &&
+                data->p_WM.cols() == model_->num_markers() &&
+                data->R_WS.size() == size_t(model_->num_sensors()),
+            "FingerAligner::forward_kinematics: HandData was not made by the model's make_data()");
+  update_poses(X_WH, angles, nullptr, data);
+}
+
+void FingerAligner::update_poses(const Eigen::Isometry3d& X_WH, const double* angles,
+                                 const bool* moved, hand::HandData* data) const {
+  const auto& bones = model_->bones();
+  const auto& dofs = model_->dofs();
+  for (int b = 0; b < model_->num_bones(); ++b) {
+    if (moved && !moved[b]) continue;
+    const hand::BoneSpec& bone = bones[b];
+    Eigen::Isometry3d& X_WB = data->X_WB[b];
+    if (bone.parent < 0) {
+      X_WB = X_WH;
+      continue;
+    }
+    const Eigen::Isometry3d& X_WP = data->X_WB[bone.parent];
+    X_WB.translation() = X_WP * bone.offset_P;
+    // kin_detail::bone_rotation's steps: the rest rotation, then each angle's rotation of two
+    // columns (rotate_columns), with detail::sin_cos.
+    Eigen::Matrix3d R = rest_is_identity_[b] ? Eigen::Matrix3d(X_WP.linear())
+                                             : hand::mul_const<double>(X_WP.linear(), R_PB_rest_[b]);
+    for (int d = 0; d < bone.num_dofs; ++d) {
+      const int k = bone.first_dof + d;
+      double s, c;
+      detail::sin_cos(angles[k], &s, &c);
+      const int i = (dofs[k].axis + 1) % 3, j = (dofs[k].axis + 2) % 3;
+      for (int r = 0; r < 3; ++r) {
+        const double a = R(r, i), e = R(r, j);
+        R(r, i) = c * a + s * e;
+        R(r, j) = c * e - s * a;
+      }
+    }
+    X_WB.linear() = R;
+  }
+  for (int i = 0; i < model_->num_markers(); ++i) {
+    const hand::MarkerSpec& mk = model_->markers()[i];
+    if (!moved || moved[mk.bone]) data->p_WM.col(i) = data->X_WB[mk.bone] * mk.p_BM;
+  }
+  for (int i = 0; i < model_->num_sensors(); ++i) {
+    const hand::SensorSpec& sensor = model_->sensors()[i];
+    if (!moved || moved[sensor.bone])
+      data->R_WS[i] = Eigen::Quaterniond(data->X_WB[sensor.bone].linear()) * sensor.R_BS;
+  }
 }
 
 }  // namespace fingertrack::runtime

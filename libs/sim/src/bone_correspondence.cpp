@@ -1,14 +1,14 @@
 // The bone correspondence of retargeting (model bone <- source joint), see retarget.h.
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 #include "fingertrack/sim/retarget.h"
 
 namespace fingertrack::sim {
 
 BoneCorrespondence parse_bone_correspondence(const std::string& toml_text, const std::string& source) {
-  const toml::table root = io::parse_toml_text(toml_text, source);
-  io::TomlReader r(root, source, "");
+  const toml::table root = core::parse_toml_text(toml_text, source);
+  core::TomlReader r(root, source, "");
   BoneCorrespondence c;
   c.source = source;
   c.hand = r.get_string("hand", "");
@@ -17,7 +17,7 @@ BoneCorrespondence parse_bone_correspondence(const std::string& toml_text, const
   const toml::table* bones = r.table("bones");
   r.finish();
   if (!bones || bones->empty()) throw core::InputError(source, "no [bones] table (model bone = \"source joint\")");
-  io::TomlReader br(*bones, source, "bones");
+  core::TomlReader br(*bones, source, "bones");
   for (auto&& [k, v] : *bones) {
     const std::string key(k.str());
     const std::string joint = br.get_string(key, "");

@@ -9,7 +9,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/sim/motion.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fingertrack::sim {
 namespace {
@@ -195,7 +195,7 @@ namespace {
 
 // A gesture's "angles" list: [pattern, degrees] or [pattern, low, high] onto the DoFs whose
 // names match.
-void read_gesture_angles(io::TomlReader& g, const hand::HandModel& model, Gesture* out) {
+void read_gesture_angles(core::TomlReader& g, const hand::HandModel& model, Gesture* out) {
   const int J = model.num_dofs();
   if (const toml::array* a = g.array("angles")) {
     for (const toml::node& e : *a) {
@@ -229,11 +229,11 @@ void read_gesture_angles(io::TomlReader& g, const hand::HandModel& model, Gestur
 }
 
 // A gesture's [closure] table.
-void read_gesture_closure(io::TomlReader& g, const std::string& source, const std::string& prefix,
+void read_gesture_closure(core::TomlReader& g, const std::string& source, const std::string& prefix,
                           const hand::HandModel& model, Gesture* out) {
   const int J = model.num_dofs();
   if (const toml::table* cl = g.table("closure")) {
-    io::TomlReader c(*cl, source, prefix + ".closure");
+    core::TomlReader c(*cl, source, prefix + ".closure");
     const std::string pat = c.get_string("dofs", "");
     out->closure_dofs.clear();
     for (int d = 0; d < J; ++d)
@@ -248,11 +248,11 @@ void read_gesture_closure(io::TomlReader& g, const std::string& source, const st
 }
 
 // A gesture's [oscillate] table.
-void read_gesture_oscillate(io::TomlReader& g, const std::string& source, const std::string& prefix,
+void read_gesture_oscillate(core::TomlReader& g, const std::string& source, const std::string& prefix,
                             const hand::HandModel& model, const MotionOptions& motion, Gesture* out) {
   const int J = model.num_dofs();
   if (const toml::table* osc = g.table("oscillate")) {
-    io::TomlReader o(*osc, source, prefix + ".oscillate");
+    core::TomlReader o(*osc, source, prefix + ".oscillate");
     const std::string pat = o.get_string("dofs", "");
     for (int d = 0; d < J; ++d)
       if (glob_match(pat, model.dofs()[size_t(d)].name)) out->oscillate_dofs.push_back(d);
@@ -274,14 +274,14 @@ void read_gesture_oscillate(io::TomlReader& g, const std::string& source, const 
 
 GestureLibrary parse_gestures(const std::string& toml_text, const std::string& source,
                               const hand::HandModel& model, const MotionOptions& motion) {
-  const toml::table root = io::parse_toml_text(toml_text, source);
-  io::TomlReader r(root, source, "");
+  const toml::table root = core::parse_toml_text(toml_text, source);
+  core::TomlReader r(root, source, "");
   GestureLibrary lib;
   lib.source = source;
   Range default_hold{0.4, 1.2};
   double touch_margin_mm = 2.0;
   if (const toml::table* d = r.table("defaults")) {
-    io::TomlReader dr(*d, source, "defaults");
+    core::TomlReader dr(*d, source, "defaults");
     dr.get_range("hold_s", &default_hold.lo, &default_hold.hi);
     touch_margin_mm = dr.get_double("touch_margin_mm", touch_margin_mm);
     if (touch_margin_mm < 0.0 || touch_margin_mm > 50.0)
@@ -298,7 +298,7 @@ GestureLibrary parse_gestures(const std::string& toml_text, const std::string& s
     const toml::table* t = n.as_table();
     const std::string prefix = "gesture[" + std::to_string(index++) + "]";
     if (!t) throw core::InputError(source, "'" + prefix + "' must be a table ([[gesture]])");
-    io::TomlReader g(*t, source, prefix);
+    core::TomlReader g(*t, source, prefix);
     Gesture out;
     out.name = g.get_string("name", "");
     if (out.name.empty()) g.fail("name", "must be set");

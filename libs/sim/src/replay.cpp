@@ -8,13 +8,13 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/rotation.h"
 #include "fingertrack/core/units.h"
-#include "fingertrack/io/toml_reader.h"
+#include "fingertrack/core/toml_reader.h"
 
 namespace fingertrack::sim {
 
 ReplayMapping parse_replay_mapping(const std::string& toml_text, const std::string& source) {
-  const toml::table root = io::parse_toml_text(toml_text, source);
-  io::TomlReader r(root, source, "");
+  const toml::table root = core::parse_toml_text(toml_text, source);
+  core::TomlReader r(root, source, "");
   ReplayMapping m;
   m.source = source;
   const toml::array* arr = r.array("channel");
@@ -25,7 +25,7 @@ ReplayMapping parse_replay_mapping(const std::string& toml_text, const std::stri
     const std::string prefix = "channel[" + std::to_string(i++) + "]";
     const toml::table* t = n.as_table();
     if (!t) throw core::InputError(source, "'" + prefix + "' must be a table ([[channel]])");
-    io::TomlReader c(*t, source, prefix);
+    core::TomlReader c(*t, source, prefix);
     ChannelMap e;
     e.joint = c.get_string("joint", "");
     e.channel = c.get_string("channel", "");
