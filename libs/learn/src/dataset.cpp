@@ -217,7 +217,7 @@ TrainingSet load_training_set(const std::string& path, const DataOptions& option
 TrainingSet make_training_set(const std::vector<const io::Session*>& sessions,
                      const std::vector<std::string>& splits, const DataOptions& options,
                      const std::string& where) {
-  FT_ASSERT(sessions.size() == splits.size(), "make_dataset: ", sessions.size(), " sessions, ",
+  FT_ASSERT(sessions.size() == splits.size(), "make_training_set: ", sessions.size(), " sessions, ",
             splits.size(), " splits");
   DatasetBuilder builder(options, where);
   for (size_t i = 0; i < sessions.size(); ++i) {

@@ -1,4 +1,4 @@
-// The C API over fingertrack::Tracker. Every entry point catches everything: no exception
+// The C API over fingertrack::runtime::Tracker. Every entry point catches everything: no exception
 // crosses into C.
 #include "fingertrack/runtime/fingertrack.h"
 
