@@ -95,15 +95,15 @@ void check_unique(const std::vector<std::string>& names, const char* field,
 }  // namespace
 
 int ModelBundle::marker_state_size() const {
-  return detail::marker_net_kind(marker_kind()).state_size(*this);
+  return detail::marker_net_ops(marker_kind()).state_size(*this);
 }
 
 std::string ModelBundle::describe_marker_net() const {
-  return detail::marker_net_kind(marker_kind()).describe(*this);
+  return detail::marker_net_ops(marker_kind()).describe(*this);
 }
 
 std::string ModelBundle::describe() const {
-  const detail::MarkerNetKind& k = detail::marker_net_kind(marker_kind());
+  const detail::MarkerNetOps& k = detail::marker_net_ops(marker_kind());
   // export writes "# dataset 'name' (manifest path)\n<manifest text>".
   auto first_line = [](const std::string& text) {
     std::string line = text.substr(0, text.find('\n'));
@@ -186,12 +186,12 @@ void ClassicalBlend::validate(int M, const std::string& where) const {
 }
 
 int marker_net_scratch_size(const ModelBundle& b) {
-  return detail::marker_net_kind(b.marker_kind()).scratch_size(b);
+  return detail::marker_net_ops(b.marker_kind()).scratch_size(b);
 }
 
 void marker_net_step(const ModelBundle& b, const float* in, const float* state_in, float* out,
                      float* state_out, float* scratch) {
-  detail::marker_net_kind(b.marker_kind()).step(b, in, state_in, out, state_out, scratch);
+  detail::marker_net_ops(b.marker_kind()).step(b, in, state_in, out, state_out, scratch);
 }
 
 namespace detail {
@@ -217,7 +217,7 @@ void pack_weights(ModelBundle* b, WeightPrecision precision) {
     detail::pack_mlp(&b->joint_net);
   }
   const detail::PackPrecisionScope scope(precision);
-  detail::marker_net_kind(b->marker_kind()).pack(b);
+  detail::marker_net_ops(b->marker_kind()).pack(b);
 }
 
 void ModelBundle::validate(const std::string& where) const {
@@ -261,7 +261,7 @@ void ModelBundle::validate(const std::string& where) const {
                        marker_options.time_since_seen_cap_s > 0.0f,
                    where, "marker_options.time_since_seen_cap_s = ",
                    marker_options.time_since_seen_cap_s, ": must be finite and > 0");
-  const detail::MarkerNetKind& kind = detail::marker_net_kind(marker_kind());
+  const detail::MarkerNetOps& kind = detail::marker_net_ops(marker_kind());
   kind.validate(*this, marker_net_inputs(), 3 * M, where);
   validate_norm(marker_norm, "marker_net", marker_net_inputs(), 3 * M, where);
   if (has_joints()) {

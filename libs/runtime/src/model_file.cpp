@@ -149,7 +149,7 @@ json methods_json(const ModelBundle& b, NetContract contract) {
 // readers still open what this build writes with format_version = 1); version 2 adds the
 // marker net's kind, contract and state size and the time-since-seen options.
 json metadata_json(const ModelBundle& b) {
-  const MarkerNetKind& kind = marker_net_kind(b.marker_kind());
+  const MarkerNetOps& kind = marker_net_ops(b.marker_kind());
   json tmpl = json::array();
   for (int m = 0; m < b.template_H.cols(); ++m)
     tmpl.push_back({b.template_H(0, m), b.template_H(1, m), b.template_H(2, m)});
@@ -244,7 +244,7 @@ void encode_weights(const TensorSet& t, std::string* bin, json* index) {
 namespace detail {
 
 ModelFileParts model_file_parts(const ModelBundle& b) {
-  const MarkerNetKind& kind = marker_net_kind(b.marker_kind());
+  const MarkerNetOps& kind = marker_net_ops(b.marker_kind());
   ModelFileParts p;
   TensorSet& m = p.tensors;
   kind.save_parameters(m, b);
@@ -383,14 +383,14 @@ ModelBundle bundle_from_parts(const json& meta, const TensorSet& tensors,
     b.marker_options.hold_hidden_inputs = opts.value("hold_hidden_inputs", false);
     marker_kind = parse_net_kind(json_get<std::string>(meta, "marker_kind", path), path);
     const std::string contract = json_get<std::string>(meta, "marker_contract", path);
-    const MarkerNetKind& kind = marker_net_kind(marker_kind);
+    const MarkerNetOps& kind = marker_net_ops(marker_kind);
     FT_CHECK_INPUT(contract == to_string(kind.contract()), path, "marker_contract \"", contract,
                    "\" does not match marker_kind \"", kind.name(), "\" (its contract is \"",
                    to_string(kind.contract()), "\")");
     state_size = json_get<int>(meta, "marker_state_size", path);
   }  // version 1: an MLP, stateless, no time inputs (the defaults)
   // Sets b.marker_net to this kind's alternative.
-  const MarkerNetKind& kind = marker_net_kind(marker_kind);
+  const MarkerNetOps& kind = marker_net_ops(marker_kind);
   kind.load(tensors, meta["marker_net"], &b, path);
   b.marker_norm = load_norm(tensors, "marker", path);
   if (!meta["joint_net"].is_null()) {  // null: a marker-only model

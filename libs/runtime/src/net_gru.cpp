@@ -97,7 +97,7 @@ namespace {
 
 std::string layer_name(const char* field, size_t k) { return std::string(field) + std::to_string(k); }
 
-class GruKind final : public MarkerNetKind {
+class GruOps final : public MarkerNetOps {
  public:
   NetKind kind() const override { return NetKind::kGru; }
   const char* name() const override { return "gru"; }
@@ -233,8 +233,8 @@ class GruKind final : public MarkerNetKind {
 
 }  // namespace
 
-const MarkerNetKind& gru_net_kind() {
-  static const GruKind k;
+const MarkerNetOps& gru_net_ops() {
+  static const GruOps k;
   return k;
 }
 

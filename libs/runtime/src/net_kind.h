@@ -1,6 +1,6 @@
 #pragma once
 // The seam between the runtime and the marker network's architecture (NetKind). Each kind is
-// one file, runtime/src/net_<kind>.cpp, implementing MarkerNetKind: its Eigen step, its
+// one file, runtime/src/net_<kind>.cpp, implementing MarkerNetOps: its Eigen step, its
 // validation, its model-file parameters and metadata, and its TorchScript methods; the
 // registry (net_registry.cpp) has one row per kind. Everything else (ModelBundle::validate,
 // the model file, the tracker) goes through this interface. Private to the runtime.
@@ -40,9 +40,9 @@ inline void denormalize_output(const Normalization& n, Eigen::Map<Eigen::VectorX
   if (n.output_mean.size()) y += n.output_mean;
 }
 
-class MarkerNetKind {
+class MarkerNetOps {
  public:
-  virtual ~MarkerNetKind() = default;
+  virtual ~MarkerNetOps() = default;
   virtual NetKind kind() const = 0;
   virtual const char* name() const = 0;  // to_string(NetKind): metadata "marker_kind"
   virtual NetContract contract() const = 0;
@@ -75,11 +75,11 @@ class MarkerNetKind {
 };
 
 // The registry (net_registry.cpp).
-const MarkerNetKind& marker_net_kind(NetKind k);
-const MarkerNetKind* find_marker_net_kind(const std::string& name);  // nullptr: unknown
+const MarkerNetOps& marker_net_ops(NetKind k);
+const MarkerNetOps* find_marker_net_ops(const std::string& name);  // nullptr: unknown
 std::string known_marker_net_kinds();  // "\"mlp\", \"gru\""
 // Every registered kind, in registry order (nullptr-terminated).
-const MarkerNetKind* const* marker_net_kinds();
+const MarkerNetOps* const* all_marker_net_ops();
 
 // Shared by the kinds and the joint net: an MLP's packed copies (pack_weights;
 // model_bundle.cpp).

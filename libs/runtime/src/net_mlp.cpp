@@ -60,7 +60,7 @@ std::string mlp_script_lines(const std::string& prefix, const Mlp& net, const st
 
 namespace {
 
-class MlpKind final : public MarkerNetKind {
+class MlpOps final : public MarkerNetOps {
  public:
   NetKind kind() const override { return NetKind::kMlp; }
   const char* name() const override { return "mlp"; }
@@ -103,8 +103,8 @@ class MlpKind final : public MarkerNetKind {
 
 }  // namespace
 
-const MarkerNetKind& mlp_net_kind() {
-  static const MlpKind k;
+const MarkerNetOps& mlp_net_ops() {
+  static const MlpOps k;
   return k;
 }
 

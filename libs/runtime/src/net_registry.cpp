@@ -9,36 +9,36 @@ namespace fingertrack::runtime {
 namespace detail {
 
 // The rows, each defined in its net_<kind>.cpp.
-const MarkerNetKind& mlp_net_kind();
-const MarkerNetKind& gru_net_kind();
-const MarkerNetKind& tcn_net_kind();
+const MarkerNetOps& mlp_net_ops();
+const MarkerNetOps& gru_net_ops();
+const MarkerNetOps& tcn_net_ops();
 
-const MarkerNetKind* const* marker_net_kinds() {
-  static const MarkerNetKind* const rows[] = {
-      &mlp_net_kind(),
-      &gru_net_kind(),
-      &tcn_net_kind(),
+const MarkerNetOps* const* all_marker_net_ops() {
+  static const MarkerNetOps* const rows[] = {
+      &mlp_net_ops(),
+      &gru_net_ops(),
+      &tcn_net_ops(),
       nullptr,
   };
   return rows;
 }
 
-const MarkerNetKind& marker_net_kind(NetKind k) {
-  for (const MarkerNetKind* const* r = marker_net_kinds(); *r; ++r)
+const MarkerNetOps& marker_net_ops(NetKind k) {
+  for (const MarkerNetOps* const* r = all_marker_net_ops(); *r; ++r)
     if ((*r)->kind() == k) return **r;
   FT_ASSERT(false, "network kind ", int(k), " has no registry row");
-  return **marker_net_kinds();
+  return **all_marker_net_ops();
 }
 
-const MarkerNetKind* find_marker_net_kind(const std::string& name) {
-  for (const MarkerNetKind* const* r = marker_net_kinds(); *r; ++r)
+const MarkerNetOps* find_marker_net_ops(const std::string& name) {
+  for (const MarkerNetOps* const* r = all_marker_net_ops(); *r; ++r)
     if (name == (*r)->name()) return *r;
   return nullptr;
 }
 
 std::string known_marker_net_kinds() {
   std::string s;
-  for (const MarkerNetKind* const* r = marker_net_kinds(); *r; ++r)
+  for (const MarkerNetOps* const* r = all_marker_net_ops(); *r; ++r)
     s += std::string(s.empty() ? "" : ", ") + "\"" + (*r)->name() + "\"";
   return s;
 }
@@ -76,12 +76,12 @@ std::string stateful_methods_script(const ModelBundle& b, const std::string& kin
 
 }  // namespace detail
 
-const char* to_string(NetKind k) { return detail::marker_net_kind(k).name(); }
+const char* to_string(NetKind k) { return detail::marker_net_ops(k).name(); }
 
 const std::vector<std::string>& net_kind_names() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n;
-    for (const detail::MarkerNetKind* const* r = detail::marker_net_kinds(); *r; ++r) {
+    for (const detail::MarkerNetOps* const* r = detail::all_marker_net_ops(); *r; ++r) {
       const size_t i = size_t((*r)->kind());
       if (n.size() <= i) n.resize(i + 1);
       FT_ASSERT(n[i].empty(), "network kind ", i, " has two registry rows");
@@ -97,7 +97,7 @@ const std::vector<std::string>& net_kind_names() {
 }
 
 NetKind parse_net_kind(const std::string& text, const std::string& where) {
-  const detail::MarkerNetKind* k = detail::find_marker_net_kind(text);
+  const detail::MarkerNetOps* k = detail::find_marker_net_ops(text);
   FT_CHECK_INPUT(k != nullptr, where, "network kind \"", text, "\" is not known (known: ",
                  detail::known_marker_net_kinds(), ")");
   return k->kind();

@@ -117,7 +117,7 @@ void tcn_step(const TcnNet& net, const Normalization& norm, const float* in, con
 
 std::string layer_name(const char* field, size_t k) { return std::string(field) + std::to_string(k); }
 
-class TcnKind final : public MarkerNetKind {
+class TcnOps final : public MarkerNetOps {
  public:
   NetKind kind() const override { return NetKind::kTcn; }
   const char* name() const override { return "tcn"; }
@@ -267,8 +267,8 @@ class TcnKind final : public MarkerNetKind {
 
 }  // namespace
 
-const MarkerNetKind& tcn_net_kind() {
-  static const TcnKind k;
+const MarkerNetOps& tcn_net_ops() {
+  static const TcnOps k;
   return k;
 }
 

@@ -102,7 +102,7 @@ auto as_input_errors(const std::string& path, F&& f) {
 
 void save_model_file(const std::string& path, const ModelBundle& b) {
   b.validate(path);
-  const MarkerNetKind& kind = marker_net_kind(b.marker_kind());
+  const MarkerNetOps& kind = marker_net_ops(b.marker_kind());
   const ModelFileParts parts = model_file_parts(b);
   torch::jit::Module m("FingertrackModel");
   for (const auto& [name, t] : parts.tensors.items())

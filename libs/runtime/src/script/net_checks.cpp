@@ -34,7 +34,7 @@ void check_stateless_script(torch::jit::Module& m, const ModelBundle& b, const s
 void check_step_script(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
   torch::NoGradGuard no_grad;
   const int n_in = b.marker_net_inputs(), S = b.marker_state_size(), M3 = 3 * b.num_markers();
-  const int T = marker_net_kind(b.marker_kind()).check_frames(b);
+  const int T = marker_net_ops(b.marker_kind()).check_frames(b);
   Eigen::MatrixXf x(n_in, T), y(M3, T);
   for (int t = 0; t < T; ++t)
     for (int i = 0; i < n_in; ++i)
@@ -91,7 +91,7 @@ void check_step_script(torch::jit::Module& m, const ModelBundle& b, const std::s
 // The generated TorchScript and the Eigen pass must agree; a file whose code does not match
 // its metadata (hand-edited, other tool) is refused instead of tracking differently.
 void check_methods_agree(torch::jit::Module& m, const ModelBundle& b, const std::string& where) {
-  if (marker_net_kind(b.marker_kind()).contract() == NetContract::kStep)
+  if (marker_net_ops(b.marker_kind()).contract() == NetContract::kStep)
     check_step_script(m, b, where);
   else
     check_stateless_script(m, b, where);
