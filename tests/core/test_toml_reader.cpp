@@ -9,7 +9,7 @@
 #include "fingertrack/core/files.h"
 #include "test_support.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 namespace {
 
 using ::testing::HasSubstr;
@@ -114,4 +114,4 @@ TEST(TomlReader, ContextSchemaAndRequiredKeys) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -11,25 +11,25 @@
 #include "fingertrack/runtime/object_space.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
 using testing::TempDir;
 
 // The small dataset, loaded once for every test here.
-const Dataset& dataset() {
+const TrainingSet& dataset() {
   static TempDir* dir = new TempDir();
-  static const Dataset ds = [] {
+  static const TrainingSet ds = [] {
     testing::write_small_dataset(dir->path());
     DataOptions d;
     d.targets = TargetSource::kTruth;
-    return load_dataset(dir->path(), d);
+    return load_training_set(dir->path(), d);
   }();
   return ds;
 }
 
-MarkerSampleLayout layout_of(const Dataset& ds, bool mask = false) {
+MarkerSampleLayout layout_of(const TrainingSet& ds, bool mask = false) {
   MarkerSampleLayout l;
   l.template_H = ds.template_H;
   l.alignment_markers = ds.alignment_markers;
@@ -43,7 +43,7 @@ struct Sample {
 };
 
 TEST(Augmentation, DroppedCountsFollowTheConfiguredDistribution) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const OcclusionOptions opt;  // reference {1: .70, 2: .17, 3: .08, 4: .05}
   const OcclusionSampler sampler(opt, layout_of(ds), ds.marker_names, {}, "test");
   Rng rng(5);
@@ -66,7 +66,7 @@ TEST(Augmentation, DroppedCountsFollowTheConfiguredDistribution) {
 }
 
 TEST(Augmentation, SampleIsRealignedOnTheVisibleMarkers) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const MarkerSampleLayout layout = layout_of(ds);
   const float* p = &ds.train.markers_O[size_t(17) * 27];
   std::vector<uint8_t> vis(9, 1);
@@ -90,7 +90,7 @@ TEST(Augmentation, SampleIsRealignedOnTheVisibleMarkers) {
     for (int k = 0; k < 3; ++k) dst(k, c) = s.input[size_t(3 * m + k)];
     ++c;
   }
-  const Alignment X = align_points(src, dst);
+  const core::Alignment X = core::align_points(src, dst);
   EXPECT_LT((X.R - Eigen::Matrix3d::Identity()).norm(), 1e-5);
   EXPECT_LT(X.t.norm(), 1e-6);
   // Different from the stored frame, which was aligned on the alignment markers.
@@ -100,7 +100,7 @@ TEST(Augmentation, SampleIsRealignedOnTheVisibleMarkers) {
 }
 
 TEST(Augmentation, SampleDoesNotDependOnWhereTheHandWas) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const MarkerSampleLayout layout = layout_of(ds);
   const float* p = &ds.train.markers_O[size_t(40) * 27];
   const Eigen::Isometry3d X = Eigen::Translation3d(0.3, -1.0, 2.0) *
@@ -122,7 +122,7 @@ TEST(Augmentation, SampleDoesNotDependOnWhereTheHandWas) {
 }
 
 TEST(Augmentation, MaskInputsAreAppended) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const MarkerSampleLayout layout = layout_of(ds, true);
   EXPECT_EQ(layout.input_size(), 36);
   std::vector<uint8_t> vis(9, 1);
@@ -134,7 +134,7 @@ TEST(Augmentation, MaskInputsAreAppended) {
 }
 
 TEST(Augmentation, NeverBelowMinimumNorProtectedOrUndroppable) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   OcclusionOptions opt;
   opt.counts = {{6, 1.0}};  // as many as 9 - min_visible allows
   opt.min_visible = 3;
@@ -162,7 +162,7 @@ TEST(Augmentation, NeverBelowMinimumNorProtectedOrUndroppable) {
 }
 
 TEST(Augmentation, CountsTheLayoutCannotHonourAreRejected) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   OcclusionOptions opt;
   opt.counts = {{7, 1.0}};
   std::string msg = error_of([&] { OcclusionSampler(opt, layout_of(ds), ds.marker_names, {}, "cfg"); });
@@ -205,7 +205,7 @@ TEST(Augmentation, DegenerateAlignmentsAreNeverProduced) {
 }
 
 TEST(Augmentation, RecordedModeDrawsRecordedOcclusions) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   OcclusionOptions opt;
   opt.mode = OcclusionMode::kRecorded;
   const OcclusionSampler sampler(opt, layout_of(ds), ds.marker_names, ds.train_visibility, "test");
@@ -241,12 +241,12 @@ TEST(Augmentation, ShuffleIsASeededPermutation) {
   std::vector<int64_t> sorted = x;
   std::sort(sorted.begin(), sorted.end());
   for (int64_t i = 0; i < 1000; ++i) ASSERT_EQ(sorted[size_t(i)], i);
-  EXPECT_NE(derive_seed(1, 1), derive_seed(1, 2));
-  EXPECT_NE(derive_seed(1, 1), derive_seed(2, 1));
+  EXPECT_NE(core::derive_seed(1, 1), core::derive_seed(1, 2));
+  EXPECT_NE(core::derive_seed(1, 1), core::derive_seed(2, 1));
 }
 
 TEST(Augmentation, ValidationSetIsSeeded) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const MarkerSampleLayout layout = layout_of(ds);
   const OcclusionSampler sampler(OcclusionOptions{}, layout, ds.marker_names, {}, "test");
   const MarkerSampleSet a = make_marker_sample_set(layout, &sampler, ds.val, 2, 7);
@@ -288,7 +288,7 @@ TEST(ShapeAugment, LayoutComesFromTheHandModel) {
 }
 
 TEST(ShapeAugment, ScalesAboutTheWristWithTheDrawnFactors) {
-  const Dataset& ds = dataset();
+  const TrainingSet& ds = dataset();
   const ShapeAugmenter aug(shape_options(0.05, 0.04, 0.02), make_shape_layout(ds));
   const ShapeAugmentLayout& l = aug.layout();
   const int M = ds.num_markers();
@@ -324,9 +324,9 @@ TEST(ShapeAugment, ScalesAboutTheWristWithTheDrawnFactors) {
   std::vector<float> aligned(size_t(3 * M)), expect(size_t(3 * M));
   aug.apply(f, p, aligned.data());
   const std::vector<uint8_t> all(size_t(M), 1);
-  ASSERT_EQ(to_object_space(ds.template_H, out.data(), all.data(), true, ds.alignment_markers,
+  ASSERT_EQ(runtime::to_object_space(ds.template_H, out.data(), all.data(), true, ds.alignment_markers,
                             expect.data(), nullptr),
-            AlignStatus::kOk);
+            core::AlignStatus::kOk);
   for (int i = 0; i < 3 * M; ++i) EXPECT_NEAR(aligned[size_t(i)], expect[size_t(i)], 1e-6f) << i;
   for (int a = 0; a < M; ++a)
     for (int b = a + 1; b < M; ++b)
@@ -373,4 +373,4 @@ TEST(ShapeAugment, FactorsAreSeededTruncatedNormals) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -11,7 +11,7 @@
 #include "fingertrack/runtime/tracker.h"
 #include "learn_fixture.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -36,7 +36,7 @@ DataOptions no_targets() {
 TEST(MarkerOnly, DatasetKeepsEveryCompleteMarkerFrameAndNoAngles) {
   TempDir tmp;
   const std::string manifest = write_marker_only_dataset(tmp.path());
-  const Dataset ds = load_dataset(manifest, no_targets());
+  const TrainingSet ds = load_training_set(manifest, no_targets());
   EXPECT_FALSE(ds.has_angles());
   EXPECT_GT(ds.train.frames, 0);
   EXPECT_TRUE(ds.train.angles.empty());
@@ -47,13 +47,13 @@ TEST(MarkerOnly, DatasetKeepsEveryCompleteMarkerFrameAndNoAngles) {
     EXPECT_EQ(u.invalid + u.bad_target, 0) << u.name;
   }
   // The default targets need /fused: the error names the marker-only way out.
-  const std::string e = error_of([&] { load_dataset(manifest, DataOptions()); });
+  const std::string e = error_of([&] { load_training_set(manifest, DataOptions()); });
   EXPECT_NE(e.find("data.targets = \"none\""), std::string::npos) << e;
   // On a fused dataset, "none" also ignores /fused/valid: more frames than "fused" keeps.
   TempDir fused_dir;
   const std::string fused = testing::write_small_dataset(fused_dir.path(), 200);
-  EXPECT_GT(load_dataset(fused, no_targets()).train.frames,
-            load_dataset(fused, DataOptions()).train.frames);
+  EXPECT_GT(load_training_set(fused, no_targets()).train.frames,
+            load_training_set(fused, DataOptions()).train.frames);
 }
 
 TEST(MarkerOnly, TrainsTheMarkerPredictorExportsAndTracks) {
@@ -70,19 +70,19 @@ TEST(MarkerOnly, TrainsTheMarkerPredictorExportsAndTracks) {
   EXPECT_EQ(s.models[0].figures.unit, "cm");
   EXPECT_GT(s.models[0].figures.count, 0);
 
-  const ModelBundle b = bundle_from_run(r.out);
+  const runtime::ModelBundle b = bundle_from_run(r.out);
   EXPECT_FALSE(b.has_joints());
   EXPECT_TRUE(b.joint_names.empty());
   EXPECT_EQ(b.marker_names, testing::reference_hand().marker_names());
-  save_model_file(tmp.file("markers.pt"), b);
-  Tracker tr(tmp.file("markers.pt"));
+  runtime::save_model_file(tmp.file("markers.pt"), b);
+  runtime::Tracker tr(tmp.file("markers.pt"));
   EXPECT_EQ(tr.num_joints(), 0);
-  const Session test = read_session(tmp.file("S4_4.h5"));
+  const io::Session test = io::read_session(tmp.file("S4_4.h5"));
   const int M = test.num_markers();
   std::vector<uint8_t> vis(test.markers_visible.begin(), test.markers_visible.begin() + M);
   vis[3] = 0;  // hide one marker: filled by the network
-  const TrackerFrame& f = tr.update(0.0, test.markers_p_W.data(), vis.data(), M);
-  EXPECT_EQ(f.status, TrackStatus::kTracked);
+  const runtime::TrackerFrame& f = tr.update(0.0, test.markers_p_W.data(), vis.data(), M);
+  EXPECT_EQ(f.status, runtime::TrackStatus::kTracked);
   EXPECT_TRUE(f.angles.empty());
   EXPECT_EQ(f.predicted[3], 1);
   for (float v : f.p_W) EXPECT_TRUE(std::isfinite(v));
@@ -92,7 +92,7 @@ TEST(MarkerOnly, TrainsTheMarkerPredictorExportsAndTracks) {
   r.out = tmp.file("both");
   const std::string e = error_of([&] { run_training(r); });
   EXPECT_NE(e.find("--model marker"), std::string::npos) << e;
-  EXPECT_FALSE(path_exists(r.out));
+  EXPECT_FALSE(core::path_exists(r.out));
 }
 
 TEST(MarkerOnly, ARunWithoutAMarkerPredictorDoesNotExport) {
@@ -109,4 +109,4 @@ TEST(MarkerOnly, ARunWithoutAMarkerPredictorDoesNotExport) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -35,7 +35,7 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 #pragma GCC diagnostic pop
 
-namespace fingertrack {
+namespace fingertrack::learn {
 namespace {
 
 using testing::error_of;
@@ -47,12 +47,12 @@ using Hidden = std::function<bool(int64_t, int)>;
 
 // A session of the reference hand: rest pose (all angles 0) carried by a moving wrist, so
 // every marker's aligned position is its template position.
-Session rest_pose_session(const std::string& name, int64_t frames, const Hidden& hidden) {
+io::Session rest_pose_session(const std::string& name, int64_t frames, const Hidden& hidden) {
   testing::KinematicSessionOptions o;
   o.subject = name.substr(0, 2);
   o.name = name;
   o.frames = frames;
-  const HandModel& model = testing::reference_hand();
+  const hand::HandModel& model = testing::reference_hand();
   return testing::make_kinematic_session(
       model, o, [&](double, double* q) { std::fill(q, q + model.num_dofs(), 0.0); },
       [](double time) {
@@ -66,27 +66,27 @@ Session rest_pose_session(const std::string& name, int64_t frames, const Hidden&
       hidden);
 }
 
-Session clean_session(const std::string& name, int64_t frames) {
+io::Session clean_session(const std::string& name, int64_t frames) {
   return rest_pose_session(name, frames, [](int64_t, int) { return false; });
 }
 
 // Writes train / val sessions and a manifest, loads the dataset (markers only).
-Dataset write_dataset(const TempDir& dir, const std::vector<Session>& train, const Session& val) {
+TrainingSet write_dataset(const TempDir& dir, const std::vector<io::Session>& train, const io::Session& val) {
   std::string text = "name = \"sequences\"\n";
-  auto add = [&](const Session& s, const char* split) {
-    write_session(dir.file(s.session + ".h5"), s);
+  auto add = [&](const io::Session& s, const char* split) {
+    io::write_session(dir.file(s.session + ".h5"), s);
     text += "\n[[sessions]]\nfile = \"" + s.session + ".h5\"\nsubject = \"" + s.subject +
             "\"\nsplit = \"" + split + "\"\n";
   };
-  for (const Session& s : train) add(s, "train");
+  for (const io::Session& s : train) add(s, "train");
   add(val, "val");
-  write_text_file_atomic(dir.file("manifest.toml"), text);
+  core::write_text_file_atomic(dir.file("manifest.toml"), text);
   DataOptions d;
   d.targets = TargetSource::kNone;
-  return load_dataset(dir.path(), d);
+  return load_training_set(dir.path(), d);
 }
 
-MarkerSampleLayout layout_of(const Dataset& ds, bool mask, bool time) {
+MarkerSampleLayout layout_of(const TrainingSet& ds, bool mask, bool time) {
   MarkerSampleLayout l;
   l.template_H = ds.template_H;
   l.alignment_markers = ds.alignment_markers;
@@ -127,15 +127,15 @@ struct Window {
 bool train_hidden(int64_t t, int m) {
   return (m == 4 && t >= 50 && t < 80) || (m != 3 && m != 4 && t >= 120 && t < 122);
 }
-Session train_session() {
-  Session s = rest_pose_session("S1_01", 300, train_hidden);
+io::Session train_session() {
+  io::Session s = rest_pose_session("S1_01", 300, train_hidden);
   for (int64_t t = 200; t < 300; ++t) s.time[size_t(t)] += 2.0;
   return s;
 }
 
 TEST(Sequence, LoadKeepsEveryFrameAndSplitsRuns) {
   TempDir dir;
-  const Dataset ds =
+  const TrainingSet ds =
       write_dataset(dir, {train_session()}, clean_session("S2_01", 100));
   SequenceOptions o;
   o.length = 40;
@@ -172,7 +172,7 @@ TEST(Sequence, LoadKeepsEveryFrameAndSplitsRuns) {
 
 TEST(Sequence, InputsAreTheAlignedPositionsZeroWhereHidden) {
   TempDir dir;
-  const Dataset ds =
+  const TrainingSet ds =
       write_dataset(dir, {train_session()}, clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kNone);
   o.length = 60;
@@ -213,7 +213,7 @@ TEST(Sequence, TimeSinceSeenOnAHandMadePattern) {
   // Marker 4 hidden in frames 10-39, marker 6 hidden from the start to frame 19, marker 7
   // hidden in frames 30-31 only.
   TempDir dir;
-  const Dataset ds = write_dataset(
+  const TrainingSet ds = write_dataset(
       dir,
       {rest_pose_session("S1_01", 64,
                          [](int64_t t, int m) {
@@ -249,7 +249,7 @@ TEST(Sequence, TimeSinceSeenOnAHandMadePattern) {
 // frame it was seen (rest pose: its template position), 0 when not seen since the start.
 TEST(Sequence, HeldInputsAreTheLastSeenPosition) {
   TempDir dir;
-  const Dataset ds = write_dataset(
+  const TrainingSet ds = write_dataset(
       dir,
       {rest_pose_session("S1_01", 64,
                          [](int64_t t, int m) { return (m == 4 && t >= 10 && t < 40) || (m == 6 && t < 20); })},
@@ -331,7 +331,7 @@ Tally check_windows(const SequenceSampler& sampler, const SequenceSplit& split,
 
 // A train session with real occlusions of one fingertip (marker 5) and, briefly, of two
 // alignment markers, so that real and augmented occlusions meet.
-Session occluded_session() {
+io::Session occluded_session() {
   return rest_pose_session("S1_01", 600, [](int64_t t, int m) {
     return (m == 5 && (t / 40) % 3 == 1) || ((m == 0 || m == 1) && t >= 300 && t < 330);
   });
@@ -339,7 +339,7 @@ Session occluded_session() {
 
 TEST(Sequence, TemporalKeepsRealOcclusionsAndMinVisible) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {occluded_session()},
+  const TrainingSet ds = write_dataset(dir, {occluded_session()},
                                    clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kTemporal);
   o.length = 90;
@@ -375,7 +375,7 @@ TEST(Sequence, TemporalKeepsRealOcclusionsAndMinVisible) {
 
 TEST(Sequence, PerFrameCountsAndDroppableMarkers) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {clean_session("S1_01", 300)},
+  const TrainingSet ds = write_dataset(dir, {clean_session("S1_01", 300)},
                                    clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kPerFrame);
   o.length = 50;
@@ -401,7 +401,7 @@ TEST(Sequence, PerFrameCountsAndDroppableMarkers) {
 
 TEST(Sequence, RecordedReplaysTheSplitsOcclusions) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {occluded_session()},
+  const TrainingSet ds = write_dataset(dir, {occluded_session()},
                                    clean_session("S2_01", 100));
   SequenceOptions o = only(SequenceOcclusion::kRecorded);
   o.length = 80;
@@ -428,7 +428,7 @@ TEST(Sequence, RecordedReplaysTheSplitsOcclusions) {
 
 TEST(Sequence, SameSeedSameWindowsWithoutAllocating) {
   TempDir dir;
-  const Dataset ds = write_dataset(dir, {occluded_session()},
+  const TrainingSet ds = write_dataset(dir, {occluded_session()},
                                    clean_session("S2_01", 100));
   SequenceOptions o;  // the default mixture
   const SequenceSplit split = load_sequence_split(ds, "train", o);
@@ -462,7 +462,7 @@ TEST(Sequence, SecondsAreConvertedWithTheFrameRate) {
     o.name = name;
     o.frames = frames;
     o.fps = fps;
-    const HandModel& model = testing::reference_hand();
+    const hand::HandModel& model = testing::reference_hand();
     return testing::make_kinematic_session(
         model, o, [&](double, double* q) { std::fill(q, q + model.num_dofs(), 0.0); },
         [](double time) {
@@ -477,7 +477,7 @@ TEST(Sequence, SecondsAreConvertedWithTheFrameRate) {
   EXPECT_DOUBLE_EQ(gru.length_s, 3.2);
   for (const double fps : {60.0, 100.0, 120.0}) {
     TempDir dir;
-    const Dataset ds = write_dataset(dir, {at_rate("S1_01", 400, fps)}, at_rate("S2_01", 400, fps));
+    const TrainingSet ds = write_dataset(dir, {at_rate("S1_01", 400, fps)}, at_rate("S2_01", 400, fps));
     const SequenceOptions f = sequence_options_in_frames(gru, ds);
     SCOPED_TRACE(fps);
     EXPECT_EQ(f.length, fps == 60.0 ? 192 : fps == 100.0 ? 320 : 384);
@@ -501,11 +501,11 @@ TEST(Sequence, SecondsAreConvertedWithTheFrameRate) {
     EXPECT_EQ(sequence_options_in_frames(frames, ds).burn_in, 4);
   }
   TempDir dir;
-  const Dataset mixed = write_dataset(dir, {at_rate("S1_01", 400, 60.0)}, at_rate("S2_01", 400, 120.0));
+  const TrainingSet mixed = write_dataset(dir, {at_rate("S1_01", 400, 60.0)}, at_rate("S2_01", 400, 120.0));
   const std::string e = error_of([&] { sequence_options_in_frames(gru, mixed); });
   EXPECT_NE(e.find("need one frame rate"), std::string::npos) << e;
   TempDir dir60;
-  const Dataset ds60 = write_dataset(dir60, {at_rate("S1_01", 400, 60.0)}, at_rate("S2_01", 400, 60.0));
+  const TrainingSet ds60 = write_dataset(dir60, {at_rate("S1_01", 400, 60.0)}, at_rate("S2_01", 400, 60.0));
   SequenceOptions tiny;
   tiny.length = 0;
   tiny.length_s = 0.01;
@@ -524,18 +524,18 @@ TEST(Sequence, SecondsAreConvertedWithTheFrameRate) {
 TEST(Sequence, PiecesWithoutAWindowAreNamed) {
   TempDir dir;
   std::string text = "name = \"sequences\"\n";
-  const std::vector<std::pair<Session, const char*>> sessions = {
+  const std::vector<std::pair<io::Session, const char*>> sessions = {
       {clean_session("S1_01", 300), "train"}, {clean_session("S2_01", 200), "val"},
       {clean_session("S3_01", 90), "val"}};
   for (const auto& [s, split] : sessions) {
-    write_session(dir.file(s.session + ".h5"), s);
+    io::write_session(dir.file(s.session + ".h5"), s);
     text += "\n[[sessions]]\nfile = \"" + s.session + ".h5\"\nsubject = \"" + s.subject +
             "\"\nsplit = \"" + split + "\"\n";
   }
-  write_text_file_atomic(dir.file("manifest.toml"), text);
+  core::write_text_file_atomic(dir.file("manifest.toml"), text);
   DataOptions d;
   d.targets = TargetSource::kNone;
-  const Dataset ds = load_dataset(dir.path(), d);
+  const TrainingSet ds = load_training_set(dir.path(), d);
   SequenceOptions o;
   o.length = 120;
   const SequenceSplit train = load_sequence_split(ds, "train", o);
@@ -585,4 +585,4 @@ TEST(Sequence, BadOptionsNameTheField) {
 }
 
 }  // namespace
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

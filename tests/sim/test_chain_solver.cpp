@@ -17,7 +17,7 @@ namespace {
 using detail::Chain;
 
 // Every finger of the model as retarget() builds it, all joints mapped.
-std::vector<Chain> all_fingers(const HandModel& m, const HandData& rest) {
+std::vector<Chain> all_fingers(const hand::HandModel& m, const hand::HandData& rest) {
   std::vector<Chain> out;
   for (int first = 1; first < m.num_bones(); ++first) {
     if (m.bones()[size_t(first)].parent != 0) continue;
@@ -26,7 +26,7 @@ std::vector<Chain> all_fingers(const HandModel& m, const HandData& rest) {
     for (int b = first + 1; b < m.num_bones(); ++b)
       if (m.bones()[size_t(b)].parent == c.bones.back()) c.bones.push_back(b);
     for (size_t i = 0; i < c.bones.size(); ++i) {
-      const BoneSpec& bs = m.bones()[size_t(c.bones[i])];
+      const hand::BoneSpec& bs = m.bones()[size_t(c.bones[i])];
       for (int k = 0; k < bs.num_dofs; ++k) c.dofs.push_back(bs.first_dof + k);
       c.src.push_back(int(i));
       if (i > 0) c.segments.push_back({int(i) - 1, int(i)});
@@ -44,7 +44,7 @@ Eigen::VectorXd chain_angles(const Chain& c, const std::vector<double>& q) {
 }
 
 // The chain's unit segment directions, stacked.
-Eigen::VectorXd directions(const HandModel& m, const Chain& c, const Eigen::VectorXd& q) {
+Eigen::VectorXd directions(const hand::HandModel& m, const Chain& c, const Eigen::VectorXd& q) {
   std::vector<Eigen::Vector3d> p;
   detail::chain_positions(m, c, q.data(), &p);
   Eigen::VectorXd out(Eigen::Index(3 * c.segments.size()));
@@ -54,7 +54,7 @@ Eigen::VectorXd directions(const HandModel& m, const Chain& c, const Eigen::Vect
 }
 
 // Central differences: truncation ~1e-12 at h = 1e-6.
-Eigen::MatrixXd direction_jacobian(const HandModel& m, const Chain& c, const Eigen::VectorXd& q) {
+Eigen::MatrixXd direction_jacobian(const hand::HandModel& m, const Chain& c, const Eigen::VectorXd& q) {
   constexpr double h = 1e-6;
   Eigen::MatrixXd J(Eigen::Index(3 * c.segments.size()), q.size());
   for (Eigen::Index k = 0; k < q.size(); ++k) {
@@ -68,8 +68,8 @@ Eigen::MatrixXd direction_jacobian(const HandModel& m, const Chain& c, const Eig
 
 TEST(ChainSolver, ReachesTheAnglesOfAChainPosedByForwardKinematics) {
   for (const char* cfg : {"hand/pavllo2018.toml", "hand/qualisys-glove13.toml"}) {
-    const HandModel m = HandModel::load(fingertrack::testing::config_path(cfg));
-    HandData rest = m.make_data(), posed = m.make_data();
+    const hand::HandModel m = hand::HandModel::load(fingertrack::testing::config_path(cfg));
+    hand::HandData rest = m.make_data(), posed = m.make_data();
     const std::vector<double> zero(size_t(m.num_dofs()), 0.0);
     m.forward_kinematics(Eigen::Isometry3d::Identity(), zero.data(), &rest);
     const std::vector<Chain> fingers = all_fingers(m, rest);
@@ -80,7 +80,7 @@ TEST(ChainSolver, ReachesTheAnglesOfAChainPosedByForwardKinematics) {
       // Bent (20..80 % of each range) so that the geometry decides every DoF.
       std::vector<double> q(size_t(m.num_dofs()));
       for (int j = 0; j < m.num_dofs(); ++j) {
-        const DofSpec& d = m.dofs()[size_t(j)];
+        const hand::DofSpec& d = m.dofs()[size_t(j)];
         q[size_t(j)] = d.lower + std::uniform_real_distribution<double>(0.2, 0.8)(rng) * (d.upper - d.lower);
       }
       m.forward_kinematics(Eigen::Isometry3d::Identity(), q.data(), &posed);

@@ -8,7 +8,7 @@
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/strings.h"
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 TomlReader::TomlReader(const toml::table& table, std::string file, std::string prefix,
                        std::string context)
@@ -243,4 +243,4 @@ toml::table parse_toml_file(const std::string& path) {
   return parse_toml_text(read_text_file(path), path);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

@@ -14,7 +14,7 @@
 #include "fingertrack/hand/kinematics.h"
 #include "hand_builder.h"
 
-namespace fingertrack {
+namespace fingertrack::hand {
 namespace {
 
 constexpr int kFormatVersion = 1;
@@ -31,34 +31,34 @@ class ConfigReader {
   HandModel read(const std::string& text);
 
  private:
-  TomlReader reader(const toml::table& t, const std::string& ctx) const {
-    return TomlReader(t, source_, "", ctx);
+  core::TomlReader reader(const toml::table& t, const std::string& ctx) const {
+    return core::TomlReader(t, source_, "", ctx);
   }
-  static std::string required_string(TomlReader& r, const std::string& key) {
+  static std::string required_string(core::TomlReader& r, const std::string& key) {
     r.require(key);
     return r.get_string(key, "");
   }
   // One of `rad_key` / `deg_key` (or neither); returns the key given ("" for neither) and
   // whether it is degrees.
-  static std::string angle_key(TomlReader& r, const std::string& rad_key, const std::string& deg_key,
+  static std::string angle_key(core::TomlReader& r, const std::string& rad_key, const std::string& deg_key,
                                bool* degrees);
   // Optional Euler rotation: <base>_deg or <base> (radians) with <base>_order.
-  static Eigen::Quaterniond rotation(TomlReader& r, const std::string& base);
-  static void check_name(const TomlReader& r, const std::string& name, bool allow_dot);
+  static Eigen::Quaterniond rotation(core::TomlReader& r, const std::string& base);
+  static void check_name(const core::TomlReader& r, const std::string& name, bool allow_dot);
   // The [[<key>]] entries of the root; nullptr when absent.
-  static const toml::array* entries(TomlReader& root, const std::string& key);
+  static const toml::array* entries(core::TomlReader& root, const std::string& key);
   // The index of the bone named by `key`; "'<key>': no bone named ..." otherwise.
-  static int bone_of(TomlReader& r, const std::string& key, const HandModelBuilder& b);
+  static int bone_of(core::TomlReader& r, const std::string& key, const HandModelBuilder& b);
 
-  void read_model(TomlReader& root, HandModelBuilder* b) const;
-  void read_shape(TomlReader& root, HandModelBuilder* b) const;
-  void read_bones(TomlReader& root, HandModelBuilder* b);
+  void read_model(core::TomlReader& root, HandModelBuilder* b) const;
+  void read_shape(core::TomlReader& root, HandModelBuilder* b) const;
+  void read_bones(core::TomlReader& root, HandModelBuilder* b);
   // A bone's 'dofs' axes (0 = x), and their 'limits' / 'limits_deg' appended to b->dofs.
-  static std::vector<int> read_dof_axes(TomlReader& r);
-  static void read_dof_limits(TomlReader& r, const BoneSpec& bone, int b_idx,
+  static std::vector<int> read_dof_axes(core::TomlReader& r);
+  static void read_dof_limits(core::TomlReader& r, const BoneSpec& bone, int b_idx,
                               const std::vector<int>& axes, HandModelBuilder* b);
-  void read_markers(TomlReader& root, HandModelBuilder* b) const;
-  void read_sensors(TomlReader& root, HandModelBuilder* b) const;
+  void read_markers(core::TomlReader& root, HandModelBuilder* b) const;
+  void read_sensors(core::TomlReader& root, HandModelBuilder* b) const;
 
   std::string source_;
   // Rest pose of every bone in H, filled while reading bones (for position_H keys).
@@ -66,7 +66,7 @@ class ConfigReader {
   std::vector<Eigen::Vector3d> p_HB_;
 };
 
-std::string ConfigReader::angle_key(TomlReader& r, const std::string& rad_key,
+std::string ConfigReader::angle_key(core::TomlReader& r, const std::string& rad_key,
                                     const std::string& deg_key, bool* degrees) {
   const bool rad = r.has(rad_key), deg = r.has(deg_key);
   if (rad && deg)
@@ -75,7 +75,7 @@ std::string ConfigReader::angle_key(TomlReader& r, const std::string& rad_key,
   return deg ? deg_key : rad ? rad_key : "";
 }
 
-Eigen::Quaterniond ConfigReader::rotation(TomlReader& r, const std::string& base) {
+Eigen::Quaterniond ConfigReader::rotation(core::TomlReader& r, const std::string& base) {
   bool degrees = false;
   const std::string deg_key = base + "_deg", order_key = base + "_order";
   const std::string key = angle_key(r, base, deg_key, &degrees);
@@ -83,21 +83,21 @@ Eigen::Quaterniond ConfigReader::rotation(TomlReader& r, const std::string& base
     if (r.has(order_key)) r.fail(order_key, "needs '" + deg_key + "'");
     return Eigen::Quaterniond::Identity();
   }
-  EulerOrder order = EulerOrder::XYZ;
+  core::EulerOrder order = core::EulerOrder::XYZ;
   if (r.has(order_key)) {
     const std::string text = r.get_string(order_key, "");
     try {
-      order = parse_euler_order(text, "");
-    } catch (const InputError& e) {
+      order = core::parse_euler_order(text, "");
+    } catch (const core::InputError& e) {
       r.fail(order_key, std::string(": ") + e.what());
     }
   }
   Eigen::Vector3d e = r.get_vec3(key, Eigen::Vector3d::Zero());
-  if (degrees) e *= kRadPerDeg;
-  return Eigen::Quaterniond(euler_to_matrix(e, order)).normalized();
+  if (degrees) e *= core::kRadPerDeg;
+  return Eigen::Quaterniond(core::euler_to_matrix(e, order)).normalized();
 }
 
-void ConfigReader::check_name(const TomlReader& r, const std::string& name, bool allow_dot) {
+void ConfigReader::check_name(const core::TomlReader& r, const std::string& name, bool allow_dot) {
   if (name.empty()) r.fail("name", "must not be empty");
   for (unsigned char c : name) {
     if (std::isspace(c) || std::iscntrl(c) || c == ',' || (!allow_dot && c == '.'))
@@ -106,7 +106,7 @@ void ConfigReader::check_name(const TomlReader& r, const std::string& name, bool
   }
 }
 
-const toml::array* ConfigReader::entries(TomlReader& root, const std::string& key) {
+const toml::array* ConfigReader::entries(core::TomlReader& root, const std::string& key) {
   if (!root.has(key)) return nullptr;
   const toml::array* a = root.require(key).as_array();
   if (!a || !a->is_array_of_tables())
@@ -114,16 +114,16 @@ const toml::array* ConfigReader::entries(TomlReader& root, const std::string& ke
   return a;
 }
 
-int ConfigReader::bone_of(TomlReader& r, const std::string& key, const HandModelBuilder& b) {
+int ConfigReader::bone_of(core::TomlReader& r, const std::string& key, const HandModelBuilder& b) {
   const std::string bone = required_string(r, key);
   for (int k = 0; k < int(b.bones.size()); ++k)
     if (b.bones[k].name == bone) return k;
   r.fail(key, ": no bone named '" + bone + "'");
 }
 
-void ConfigReader::read_model(TomlReader& root, HandModelBuilder* b) const {
-  if (!root.has("model")) throw InputError(root.where(), "[model]: missing required table [model]");
-  TomlReader r = reader(*root.table("model"), "[model]");
+void ConfigReader::read_model(core::TomlReader& root, HandModelBuilder* b) const {
+  if (!root.has("model")) throw core::InputError(root.where(), "[model]: missing required table [model]");
+  core::TomlReader r = reader(*root.table("model"), "[model]");
   r.expect_keys({"name", "hand", "format_version", "description"});
   b->name = required_string(r, "name");
   check_name(r, b->name, true);
@@ -139,10 +139,10 @@ void ConfigReader::read_model(TomlReader& root, HandModelBuilder* b) const {
   r.get_string("description", "");
 }
 
-void ConfigReader::read_shape(TomlReader& root, HandModelBuilder* b) const {
+void ConfigReader::read_shape(core::TomlReader& root, HandModelBuilder* b) const {
   const toml::table* t = root.table("shape");
   if (!t) return;
-  TomlReader r = reader(*t, "[shape]");
+  core::TomlReader r = reader(*t, "[shape]");
   r.expect_keys({"length_axis", "width_axis"});
   for (auto [key, axis] : {std::pair<const char*, Eigen::Vector3d*>{"length_axis",
                                                                     &b->length_axis_H},
@@ -157,7 +157,7 @@ void ConfigReader::read_shape(TomlReader& root, HandModelBuilder* b) const {
     r.fail_rule("keys 'length_axis' and 'width_axis' must be perpendicular");
 }
 
-std::vector<int> ConfigReader::read_dof_axes(TomlReader& r) {
+std::vector<int> ConfigReader::read_dof_axes(core::TomlReader& r) {
   std::vector<int> axes;
   const std::vector<std::string> names = r.get_strings("dofs", {});
   const toml::array* a = r.array("dofs");
@@ -173,7 +173,7 @@ std::vector<int> ConfigReader::read_dof_axes(TomlReader& r) {
   return axes;
 }
 
-void ConfigReader::read_dof_limits(TomlReader& r, const BoneSpec& bone, int b_idx,
+void ConfigReader::read_dof_limits(core::TomlReader& r, const BoneSpec& bone, int b_idx,
                                    const std::vector<int>& axes, HandModelBuilder* b) {
   bool degrees = false;
   const std::string lim_key = angle_key(r, "limits", "limits_deg", &degrees);
@@ -197,24 +197,24 @@ void ConfigReader::read_dof_limits(TomlReader& r, const BoneSpec& bone, int b_id
     dof.axis = axes[d];
     const double lo = r.element_double(*pr->get(0), lim_key);
     const double hi = r.element_double(*pr->get(1), lim_key);
-    const std::string what = "for " + dof.name + ": [" + detail::concat(lo) + ", " +
-                             detail::concat(hi) + "]";
+    const std::string what = "for " + dof.name + ": [" + core::detail::concat(lo) + ", " +
+                             core::detail::concat(hi) + "]";
     if (lo > hi) r.fail_at(&pair_node, lim_key, what + " has min > max (a limit needs min <= max)");
     if (lo > 0 || hi < 0)
       r.fail_at(&pair_node, lim_key, what + " excludes 0, the rest pose (a limit needs min <= 0 <= max)");
-    const double f = degrees ? kRadPerDeg : 1.0;
+    const double f = degrees ? core::kRadPerDeg : 1.0;
     dof.lower = lo * f;
     dof.upper = hi * f;
     b->dofs.push_back(dof);
   }
 }
 
-void ConfigReader::read_bones(TomlReader& root, HandModelBuilder* b) {
+void ConfigReader::read_bones(core::TomlReader& root, HandModelBuilder* b) {
   const toml::array* bones = entries(root, "bone");
   if (!bones || bones->empty())
-    throw InputError(root.where(), "[[bone]]: the model needs at least one [[bone]]");
+    throw core::InputError(root.where(), "[[bone]]: the model needs at least one [[bone]]");
   if (int(bones->size()) > kMaxKinematicBones)
-    throw InputError(toml_where(source_, bones),
+    throw core::InputError(core::toml_where(source_, bones),
                      "[[bone]]: the model has " + std::to_string(bones->size()) + " bones, at most " +
                          std::to_string(kMaxKinematicBones) +
                          " are supported (kinematics.h kMaxKinematicBones)");
@@ -228,10 +228,10 @@ void ConfigReader::read_bones(TomlReader& root, HandModelBuilder* b) {
     const toml::table& t = *bones->get(i)->as_table();
     BoneSpec bone;
     {
-      TomlReader unnamed = reader(t, "[[bone]] #" + std::to_string(i + 1));
+      core::TomlReader unnamed = reader(t, "[[bone]] #" + std::to_string(i + 1));
       bone.name = required_string(unnamed, "name");
     }
-    TomlReader r = reader(t, "[[bone]] '" + bone.name + "'");
+    core::TomlReader r = reader(t, "[[bone]] '" + bone.name + "'");
     check_name(r, bone.name, false);
     if (index.count(bone.name)) r.fail("name", ": duplicate bone name '" + bone.name + "'");
     r.expect_keys({"name", "parent", "finger", "offset", "position_H", "rest_euler",
@@ -294,7 +294,7 @@ void ConfigReader::read_bones(TomlReader& root, HandModelBuilder* b) {
   }
 }
 
-void ConfigReader::read_markers(TomlReader& root, HandModelBuilder* b) const {
+void ConfigReader::read_markers(core::TomlReader& root, HandModelBuilder* b) const {
   const toml::array* markers = entries(root, "marker");
   if (!markers) return;
   std::set<std::string> seen;
@@ -302,10 +302,10 @@ void ConfigReader::read_markers(TomlReader& root, HandModelBuilder* b) const {
     const toml::table& t = *markers->get(i)->as_table();
     MarkerSpec m;
     {
-      TomlReader unnamed = reader(t, "[[marker]] #" + std::to_string(i + 1));
+      core::TomlReader unnamed = reader(t, "[[marker]] #" + std::to_string(i + 1));
       m.name = required_string(unnamed, "name");
     }
-    TomlReader r = reader(t, "[[marker]] '" + m.name + "'");
+    core::TomlReader r = reader(t, "[[marker]] '" + m.name + "'");
     check_name(r, m.name, true);
     if (!seen.insert(m.name).second) r.fail("name", ": duplicate marker name '" + m.name + "'");
     r.expect_keys({"name", "bone", "position", "position_H", "alignment"});
@@ -325,12 +325,12 @@ void ConfigReader::read_markers(TomlReader& root, HandModelBuilder* b) const {
   int n_align = 0;
   for (const MarkerSpec& m : b->markers) n_align += m.alignment;
   if (n_align > 0 && n_align < 3)
-    throw InputError(toml_where(source_, markers),
+    throw core::InputError(core::toml_where(source_, markers),
                      "[[marker]]: 'alignment': " + std::to_string(n_align) +
                          " alignment markers, a rigid alignment needs at least 3");
 }
 
-void ConfigReader::read_sensors(TomlReader& root, HandModelBuilder* b) const {
+void ConfigReader::read_sensors(core::TomlReader& root, HandModelBuilder* b) const {
   const toml::array* sensors = entries(root, "sensor");
   if (!sensors) return;
   std::set<std::string> seen;
@@ -338,10 +338,10 @@ void ConfigReader::read_sensors(TomlReader& root, HandModelBuilder* b) const {
     const toml::table& t = *sensors->get(i)->as_table();
     SensorSpec s;
     {
-      TomlReader unnamed = reader(t, "[[sensor]] #" + std::to_string(i + 1));
+      core::TomlReader unnamed = reader(t, "[[sensor]] #" + std::to_string(i + 1));
       s.name = required_string(unnamed, "name");
     }
-    TomlReader r = reader(t, "[[sensor]] '" + s.name + "'");
+    core::TomlReader r = reader(t, "[[sensor]] '" + s.name + "'");
     check_name(r, s.name, true);
     if (!seen.insert(s.name).second) r.fail("name", ": duplicate sensor name '" + s.name + "'");
     r.expect_keys({"name", "bone", "mount_euler", "mount_euler_deg", "mount_euler_order"});
@@ -352,8 +352,8 @@ void ConfigReader::read_sensors(TomlReader& root, HandModelBuilder* b) const {
 }
 
 HandModel ConfigReader::read(const std::string& text) {
-  const toml::table t = parse_toml_text(text, source_);
-  TomlReader root = reader(t, "top level");
+  const toml::table t = core::parse_toml_text(text, source_);
+  core::TomlReader root = reader(t, "top level");
   root.expect_keys({"model", "shape", "bone", "marker", "sensor"});
   HandModelBuilder b;
   b.config_text = text;
@@ -362,7 +362,7 @@ HandModel ConfigReader::read(const std::string& text) {
   read_bones(root, &b);
   read_markers(root, &b);
   read_sensors(root, &b);
-  if (b.markers.empty()) throw InputError(root.where(), "[[marker]]: the model needs at least one [[marker]]");
+  if (b.markers.empty()) throw core::InputError(root.where(), "[[marker]]: the model needs at least one [[marker]]");
   return b.build();
 }
 
@@ -373,7 +373,7 @@ HandModel HandModel::parse(const std::string& toml_text, const std::string& sour
 }
 
 HandModel HandModel::load(const std::string& path) {
-  return parse(read_text_file(path), path);
+  return parse(core::read_text_file(path), path);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::hand

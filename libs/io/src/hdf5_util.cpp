@@ -11,7 +11,7 @@
 
 #include "fingertrack/core/error.h"
 
-namespace fingertrack::h5 {
+namespace fingertrack::io::h5 {
 namespace {
 
 herr_t keep_innermost(unsigned, const H5E_error2_t* err, void* data) {
@@ -162,7 +162,7 @@ Reader::Reader(const std::string& file) : file_(file) {
 }
 
 void Reader::fail(const std::string& object, const std::string& what) const {
-  throw InputError(file_, object.empty() ? what : object + ": " + what);
+  throw core::InputError(file_, object.empty() ? what : object + ": " + what);
 }
 
 void Reader::fail_h5(const std::string& object, const H5::Exception& e) const {
@@ -351,7 +351,7 @@ std::vector<std::string> Reader::attr_strings(const std::string& name) const {
   }
 }
 
-H5::DataSet Reader::open_dataset(const std::string& path, Elem elem) const {
+H5::DataSet Reader::open_array(const std::string& path, Elem elem) const {
   const std::string object = "dataset " + path;
   if (!exists(path)) {
     // Name the first missing component: a missing group says more than a missing dataset.
@@ -390,8 +390,8 @@ std::vector<hsize_t> Reader::checked_dims(const std::string& path, const H5::Dat
   return dims;
 }
 
-std::vector<hsize_t> Reader::dataset_shape(const std::string& path, Elem elem, int rank) const {
-  H5::DataSet ds = open_dataset(path, elem);
+std::vector<hsize_t> Reader::array_shape(const std::string& path, Elem elem, int rank) const {
+  H5::DataSet ds = open_array(path, elem);
   try {
     const std::vector<hsize_t> dims = checked_dims(path, ds, elem);
     if (int(dims.size()) != rank)
@@ -405,7 +405,7 @@ std::vector<hsize_t> Reader::dataset_shape(const std::string& path, Elem elem, i
 
 void Reader::read_raw(const std::string& path, Elem elem, const std::vector<hsize_t>& expected,
                       void* buf, size_t count) const {
-  H5::DataSet ds = open_dataset(path, elem);
+  H5::DataSet ds = open_array(path, elem);
   try {
     const std::vector<hsize_t> dims = checked_dims(path, ds, elem);
     if (dims != expected)
@@ -454,12 +454,12 @@ Writer::Writer(const std::string& h5_path, const std::string& display_name) : di
     H5Pset_obj_track_times(fcpl.getId(), false);
     h5_ = H5::H5File(h5_path, H5F_ACC_TRUNC, fcpl, fapl);
   } catch (const H5::Exception& e) {
-    throw InputError(display_, "cannot create the file (" + capture_.reason(e) + ")");
+    throw core::InputError(display_, "cannot create the file (" + capture_.reason(e) + ")");
   }
 }
 
 void Writer::fail_h5(const std::string& object, const H5::Exception& e) const {
-  throw InputError(display_, "writing " + object + " failed (" + capture_.reason(e) + ")");
+  throw core::InputError(display_, "writing " + object + " failed (" + capture_.reason(e) + ")");
 }
 
 void Writer::group(const std::string& path) {
@@ -469,7 +469,7 @@ void Writer::group(const std::string& path) {
     H5Pset_obj_track_times(gcpl, false);
     const hid_t g = H5Gcreate2(h5_.getId(), path.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
     H5Pclose(gcpl);
-    if (g < 0) throw InputError(display_, "writing group " + path + " failed");
+    if (g < 0) throw core::InputError(display_, "writing group " + path + " failed");
     H5Gclose(g);
   } catch (const H5::Exception& e) {
     fail_h5("group " + path, e);
@@ -478,7 +478,7 @@ void Writer::group(const std::string& path) {
 
 void Writer::check_text(const std::string& name, const std::string& value) const {
   if (value.find('\0') != std::string::npos)
-    throw InputError(display_, "attribute " + name + " holds a NUL byte, which HDF5 strings cannot keep");
+    throw core::InputError(display_, "attribute " + name + " holds a NUL byte, which HDF5 strings cannot keep");
 }
 
 void Writer::attr_string(const std::string& name, const std::string& value) {
@@ -554,13 +554,13 @@ void Writer::write_raw(const std::string& path, const std::vector<hsize_t>& dims
   }
 }
 
-void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const float* data) {
+void Writer::array(const std::string& path, const std::vector<hsize_t>& dims, const float* data) {
   write_raw(path, dims, Elem::kFloat32, data);
 }
-void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const double* data) {
+void Writer::array(const std::string& path, const std::vector<hsize_t>& dims, const double* data) {
   write_raw(path, dims, Elem::kFloat64, data);
 }
-void Writer::dataset(const std::string& path, const std::vector<hsize_t>& dims, const uint8_t* data) {
+void Writer::array(const std::string& path, const std::vector<hsize_t>& dims, const uint8_t* data) {
   write_raw(path, dims, Elem::kUInt8, data);
 }
 
@@ -572,4 +572,4 @@ void Writer::close() {
   }
 }
 
-}  // namespace fingertrack::h5
+}  // namespace fingertrack::io::h5

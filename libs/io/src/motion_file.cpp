@@ -8,7 +8,7 @@
 #include "fingertrack/core/files.h"
 #include "hdf5_util.h"
 
-namespace fingertrack {
+namespace fingertrack::io {
 namespace {
 
 using h5::Elem;
@@ -58,9 +58,9 @@ MotionClip read_motion_file(const std::string& path) {
   c.hand = r.attr_string("hand");
   c.joint_names = r.attr_strings("joint_names");
   c.source = r.has_attribute("source") ? r.attr_string("source") : std::string();
-  const Dims dt = r.dataset_shape("/time", Elem::kFloat64, 1);
+  const Dims dt = r.array_shape("/time", Elem::kFloat64, 1);
   c.num_frames = int64_t(dt[0]);
-  const Dims da = r.dataset_shape("/angles", Elem::kFloat32, 2);
+  const Dims da = r.array_shape("/angles", Elem::kFloat32, 2);
   FT_CHECK_INPUT(da[0] == dt[0], path, "dataset /angles has ", da[0], " frames (shape ", h5::shape_string(da),
                  ") but /time has ", dt[0]);
   FT_CHECK_INPUT(da[1] == c.joint_names.size(), path, "dataset /angles has ", da[1], " DoFs (shape ",
@@ -79,7 +79,7 @@ void write_motion_file(const std::string& path, const MotionClip& clip) {
     time.resize(T);
     for (hsize_t t = 0; t < T; ++t) time[t] = double(t) / clip.fps;
   }
-  AtomicOutput out(path);
+  core::AtomicOutput out(path);
   {
     h5::Writer w(out.temp_path(), path);
     w.attr_string("format", kMotionFormat);
@@ -88,8 +88,8 @@ void write_motion_file(const std::string& path, const MotionClip& clip) {
     w.attr_string("hand", clip.hand);
     w.attr_strings("joint_names", clip.joint_names);
     w.attr_string("source", clip.source);
-    w.dataset("/time", {T}, time.data());
-    w.dataset("/angles", {T, J}, clip.angles.data());
+    w.array("/time", {T}, time.data());
+    w.array("/angles", {T, J}, clip.angles.data());
     w.close();
   }
   out.commit();
@@ -116,4 +116,4 @@ std::vector<int> motion_joint_columns(const MotionClip& clip, const std::vector<
   return cols;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::io

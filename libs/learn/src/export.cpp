@@ -9,24 +9,24 @@
 #include "fingertrack/learn/classical_blend.h"
 #include "fingertrack/core/toml_reader.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
 // A key run.toml must have ("missing required key '<key>'" otherwise).
-std::vector<std::string> strings_of(TomlReader& r, const char* key) {
+std::vector<std::string> strings_of(core::TomlReader& r, const char* key) {
   r.require(key);
   return r.get_strings(key, {});
 }
 
 }  // namespace
 
-ModelBundle bundle_from_run(const std::string& run_dir) {
+runtime::ModelBundle bundle_from_run(const std::string& run_dir) {
   const std::string run_path = run_dir + "/run.toml";
-  FT_CHECK_INPUT(path_exists(run_path), run_dir, "not a training run (no run.toml)");
-  const toml::table run_table = parse_toml_file(run_path);
-  TomlReader run(run_table, run_path, "");
-  ModelBundle b;
+  FT_CHECK_INPUT(core::path_exists(run_path), run_dir, "not a training run (no run.toml)");
+  const toml::table run_table = core::parse_toml_file(run_path);
+  core::TomlReader run(run_table, run_path, "");
+  runtime::ModelBundle b;
   b.hand = run.get_string("hand", "left");
   b.marker_names = strings_of(run, "marker_names");
   b.joint_names = strings_of(run, "joint_names");
@@ -54,43 +54,43 @@ ModelBundle bundle_from_run(const std::string& run_dir) {
   if (std::find(kinds.begin(), kinds.end(), "joint") == kinds.end()) b.joint_names.clear();
   for (const std::string& kind : kinds) {
     const std::string path = run_dir + "/" + kind + "/best.pt";
-    FT_CHECK_INPUT(path_exists(path), run_dir, "has no trained ", kind, " predictor (", path,
+    FT_CHECK_INPUT(core::path_exists(path), run_dir, "has no trained ", kind, " predictor (", path,
                    " is missing: the run has not finished that model; --resume it)");
     ModelCheckpoint c = read_model_checkpoint(path);
-    FT_CHECK_INPUT(c.kind == parse_model_kind(kind, path), path, "holds a ", to_string(c.kind),
+    FT_CHECK_INPUT(c.kind == parse_model_role(kind, path), path, "holds a ", to_string(c.kind),
                    " predictor");
     FT_CHECK_INPUT(fingerprint.empty() || c.dataset_fingerprint == fingerprint, path,
                    "was trained on another dataset than the run's run.toml describes");
-    if (c.kind == ModelKind::kMarker) {
+    if (c.kind == ModelRole::kMarker) {
       b.marker_net = std::move(c.net);
       b.marker_norm = std::move(c.norm);
       b.marker_options = c.marker_options;
     } else {
-      Mlp* joint = std::get_if<Mlp>(&c.net);
-      FT_CHECK_INPUT(joint, path, "holds a ", to_string(kind_of(c.net)),
+      runtime::Mlp* joint = std::get_if<runtime::Mlp>(&c.net);
+      FT_CHECK_INPUT(joint, path, "holds a ", to_string(runtime::kind_of(c.net)),
                      " joint predictor (the joint predictor is an mlp)");
       b.joint_net = std::move(*joint);
       b.joint_norm = std::move(c.norm);
     }
   }
-  b.train_config = read_text_file(run_dir + "/config.toml");
-  b.hand_model = read_text_file(run_dir + "/hand_model.toml");
+  b.train_config = core::read_text_file(run_dir + "/config.toml");
+  b.hand_model = core::read_text_file(run_dir + "/hand_model.toml");
   const std::string name = run.get_string("dataset_name", "");
-  const std::string manifest = path_exists(run_dir + "/dataset_manifest.toml")
-                                   ? read_text_file(run_dir + "/dataset_manifest.toml")
+  const std::string manifest = core::path_exists(run_dir + "/dataset_manifest.toml")
+                                   ? core::read_text_file(run_dir + "/dataset_manifest.toml")
                                    : std::string();
   b.dataset = "# dataset '" + name + "' (" + run.get_string("dataset", "") + ")\n" + manifest;
   // Older runs and marker.blend.enabled = false have none: hidden markers are the network's.
   const std::string blend = run_dir + "/marker/classical_blend.toml";
-  if (path_exists(blend)) b.classical_blend = read_classical_blend(blend, M);
+  if (core::path_exists(blend)) b.classical_blend = read_classical_blend(blend, M);
   b.validate(run_dir);
   return b;
 }
 
-ModelBundle load_model_path(const std::string& path) {
-  FT_CHECK_INPUT(path_exists(path), path, "no such model file or run directory");
+runtime::ModelBundle load_model_path(const std::string& path) {
+  FT_CHECK_INPUT(core::path_exists(path), path, "no such model file or run directory");
   if (std::filesystem::is_directory(path)) return bundle_from_run(path);
-  return load_model_file(path);
+  return runtime::load_model_file(path);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

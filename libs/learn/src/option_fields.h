@@ -11,15 +11,15 @@
 #include "fingertrack/core/toml_reader.h"
 #include "fingertrack/learn/train_options.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
-enum class Kind { kBool, kInt, kUInt64, kDouble, kFloat, kString, kIntList, kDoubleList, kStringList,
+enum class FieldType { kBool, kInt, kUInt64, kDouble, kFloat, kString, kIntList, kDoubleList, kStringList,
                   kCountMap, kEnum };
 
 struct Field {
   std::string key;
   std::string doc;
-  Kind kind = Kind::kBool;
+  FieldType type = FieldType::kBool;
   void* ptr = nullptr;
   // kEnum: the names and the value as an index into them.
   const std::vector<std::string>* names = nullptr;
@@ -28,7 +28,7 @@ struct Field {
   // The other key of a frames / seconds pair (marker.sequence.length / length_s): a non-zero
   // value set here clears it.
   std::string partner;
-  Kind partner_kind = Kind::kBool;
+  FieldType partner_type = FieldType::kBool;
   void* partner_ptr = nullptr;
 };
 
@@ -48,7 +48,7 @@ std::vector<Field> fields_of(TrainOptions* o);
 // Sets the field from the value at `key` of r's table, whose path r.path(key) is f.key
 // (InputError "file:line: '<f.key>' must be <type>, got <value>" otherwise); a non-zero
 // frames / seconds value clears its partner.
-void set_field(const Field& f, TomlReader& r, const std::string& key);
+void set_field(const Field& f, core::TomlReader& r, const std::string& key);
 // The field's value as TOML text.
 std::string field_value(const Field& f);
 // Applies every key of t (under prefix) to its field; unknown keys are an InputError. `set`:
@@ -56,4 +56,4 @@ std::string field_value(const Field& f);
 void apply_table(std::vector<Field>& fields, const toml::table& t, const std::string& prefix,
                  const std::string& source, std::set<std::string>* set);
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

@@ -4,7 +4,7 @@
 #include "fingertrack/core/error.h"
 #include "train_internal.h"
 
-namespace fingertrack::detail {
+namespace fingertrack::learn::detail {
 
 namespace {
 
@@ -59,8 +59,8 @@ class ColumnStats {
 
 }  // namespace
 
-Normalization to_runtime_norm(const NormTensors& n) {
-  Normalization out;
+runtime::Normalization to_runtime_norm(const NormTensors& n) {
+  runtime::Normalization out;
   if (!n.enabled) return out;
   out.input_mean = tensor_vec(n.in_mean);
   out.input_std = tensor_vec(n.in_std);
@@ -69,7 +69,7 @@ Normalization to_runtime_norm(const NormTensors& n) {
   return out;
 }
 
-NormTensors from_runtime_norm(const Normalization& n, int inputs, int outputs) {
+NormTensors from_runtime_norm(const runtime::Normalization& n, int inputs, int outputs) {
   NormTensors t;
   t.enabled = !n.identity();
   t.in_mean = vec_tensor(n.input_mean, inputs, 0.0f);
@@ -79,10 +79,10 @@ NormTensors from_runtime_norm(const Normalization& n, int inputs, int outputs) {
   return t;
 }
 
-TrainData::TrainData(ModelKind kind, const Dataset& ds, const TrainOptions& options)
+TrainData::TrainData(ModelRole kind, const TrainingSet& ds, const TrainOptions& options)
     : kind_(kind), train_(&ds.train), M_(ds.num_markers()), seed_(options.seed) {
   const int J = ds.num_joints();
-  if (kind == ModelKind::kJoint) {
+  if (kind == ModelRole::kJoint) {
     inputs_ = 3 * M_;
     outputs_ = J;
     train_x_ = view_of(ds.train.markers_O, ds.train.frames, 3 * M_);
@@ -105,7 +105,7 @@ TrainData::TrainData(ModelKind kind, const Dataset& ds, const TrainOptions& opti
                                                 ds.train_visibility, "training config");
   val_set_ = make_marker_sample_set(layout_, sampler_.get(), ds.val,
                                     options.marker.val_samples_per_frame,
-                                    derive_seed(options.seed, 101));
+                                    core::derive_seed(options.seed, 101));
   val_x_ = view_of(val_set_.inputs, val_set_.samples, inputs_);
   val_y_ = view_of(val_set_.targets, val_set_.samples, outputs_);
   x_buf_.resize(size_t(options.trainer.batch_size) * inputs_);
@@ -125,10 +125,10 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor, bool shared_
   }
   ColumnStats in(inputs_), out(outputs_);
   const int64_t T = train_->frames;
-  if (kind_ == ModelKind::kJoint) {
+  if (kind_ == ModelRole::kJoint) {
     // With shape_augment, like the marker predictor: statistics of one seeded augmented
     // pass (own stream, so the training stream is the same with normalize on or off).
-    Rng rng(derive_seed(seed_, 103));
+    Rng rng(core::derive_seed(seed_, 103));
     std::vector<float> x(static_cast<size_t>(inputs_));
     for (int64_t t = 0; t < T; ++t) {
       const float* p = &train_->markers_O[size_t(t) * inputs_];
@@ -141,7 +141,7 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor, bool shared_
     }
   } else {
     // What the network will see: one seeded augmented pass over the training frames.
-    Rng rng(derive_seed(seed_, 102));
+    Rng rng(core::derive_seed(seed_, 102));
     std::vector<float> x(static_cast<size_t>(inputs_)), y(static_cast<size_t>(outputs_));
     std::vector<uint8_t> vis(static_cast<size_t>(M_));
     for (int64_t t = 0; t < T; ++t) {
@@ -157,7 +157,7 @@ NormTensors TrainData::compute_norm(bool enabled, double std_floor, bool shared_
 }
 
 void TrainData::batch(const int64_t* idx, int64_t n, Rng& rng, torch::Tensor* x, torch::Tensor* y) {
-  if (kind_ == ModelKind::kJoint) {
+  if (kind_ == ModelRole::kJoint) {
     const torch::Tensor i = torch::from_blob(const_cast<int64_t*>(idx), {n}, torch::kLong);
     *y = train_y_.index_select(0, i);
     if (!shape_) {
@@ -181,7 +181,7 @@ void TrainData::batch(const int64_t* idx, int64_t n, Rng& rng, torch::Tensor* x,
 }
 
 EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tensor& x,
-                    const torch::Tensor& y, const std::vector<uint8_t>& visible, ModelKind kind,
+                    const torch::Tensor& y, const std::vector<uint8_t>& visible, ModelRole kind,
                     int num_markers) {
   torch::NoGradGuard no_grad;
   const bool was_training = net.is_training();
@@ -200,7 +200,7 @@ EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tenso
     const torch::Tensor out = net.forward((xb - norm.in_mean) / norm.in_std);
     loss_sum += (out - (yb - norm.out_mean) / norm.out_std).pow(2).sum().item<double>();
     const torch::Tensor err = (out * norm.out_std + norm.out_mean - yb).contiguous();
-    if (kind == ModelKind::kJoint) {
+    if (kind == ModelRole::kJoint) {
       sq += err.pow(2).sum().item<double>();
       ab += err.abs().sum().item<double>();
       count += err.numel();
@@ -224,8 +224,8 @@ EvalResult evaluate(MlpNetImpl& net, const NormTensors& norm, const torch::Tenso
   r.count = count;
   r.rmse = count ? std::sqrt(sq / double(count)) : std::numeric_limits<double>::quiet_NaN();
   r.mae = count ? ab / double(count) : std::numeric_limits<double>::quiet_NaN();
-  r.what = kind == ModelKind::kJoint ? "joint angles" : any_occluded ? "occluded markers" : "all markers";
+  r.what = kind == ModelRole::kJoint ? "joint angles" : any_occluded ? "occluded markers" : "all markers";
   return r;
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::learn::detail

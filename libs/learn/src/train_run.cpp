@@ -18,7 +18,7 @@
 #include "fingertrack/learn/export.h"
 #include "fingertrack/learn/sequence.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
@@ -37,20 +37,20 @@ std::string toml_text(const toml::table& t) {
 }
 
 toml::table read_toml(const std::string& path) {
-  FT_CHECK_INPUT(path_exists(path), path, "does not exist (not a training run directory?)");
-  return parse_toml_file(path);
+  FT_CHECK_INPUT(core::path_exists(path), path, "does not exist (not a training run directory?)");
+  return core::parse_toml_file(path);
 }
 
-void write_run_files(const std::string& dir, const Dataset& ds, const TrainOptions& o,
-                     const std::vector<ModelKind>& models, const std::string& created_by) {
-  write_text_file_atomic(dir + "/config.toml", to_toml(o));
+void write_run_files(const std::string& dir, const TrainingSet& ds, const TrainOptions& o,
+                     const std::vector<ModelRole>& models, const std::string& created_by) {
+  core::write_text_file_atomic(dir + "/config.toml", to_toml(o));
   toml::table t;
   t.insert("format_version", kRunFormatVersion);
   t.insert("created_by", created_by);
   t.insert("dataset", std::filesystem::absolute(ds.manifest_path).string());
   t.insert("dataset_name", ds.name);
   toml::array m;
-  for (ModelKind k : models) m.push_back(std::string(to_string(k)));
+  for (ModelRole k : models) m.push_back(std::string(to_string(k)));
   t.insert("models", m);
   t.insert("fingerprint", ds.fingerprint());
   t.insert("hand", ds.hand);
@@ -64,9 +64,9 @@ void write_run_files(const std::string& dir, const Dataset& ds, const TrainOptio
     tmpl.push_back(toml::array{double(ds.template_H(0, i)), double(ds.template_H(1, i)),
                                double(ds.template_H(2, i))});
   t.insert("template_H", tmpl);
-  write_text_file_atomic(dir + "/run.toml", toml_text(t));
-  write_text_file_atomic(dir + "/hand_model.toml", ds.hand_model_text);
-  write_text_file_atomic(dir + "/dataset_manifest.toml", ds.manifest_text);
+  core::write_text_file_atomic(dir + "/run.toml", toml_text(t));
+  core::write_text_file_atomic(dir + "/hand_model.toml", ds.hand_model_text);
+  core::write_text_file_atomic(dir + "/dataset_manifest.toml", ds.manifest_text);
 }
 
 void write_summary(const std::string& dir, const TrainRunSummary& s) {
@@ -96,12 +96,12 @@ void write_summary(const std::string& dir, const TrainRunSummary& s) {
     models.push_back(e);
   }
   t.insert("models", models);
-  write_text_file_atomic(dir + "/summary.toml", toml_text(t));
+  core::write_text_file_atomic(dir + "/summary.toml", toml_text(t));
 }
 
 // The classical blend of the run's marker predictor (learn/classical_blend.h), written to
 // RUN/marker/classical_blend.toml; with marker.blend.enabled = false any earlier one is removed.
-std::string fit_run_blend(const std::string& run_dir, const Dataset& ds, const TrainOptions& options) {
+std::string fit_run_blend(const std::string& run_dir, const TrainingSet& ds, const TrainOptions& options) {
   const std::string path = run_dir + "/marker/classical_blend.toml";
   std::error_code ec;
   std::filesystem::remove(path, ec);
@@ -109,16 +109,16 @@ std::string fit_run_blend(const std::string& run_dir, const Dataset& ds, const T
   // The networks are trained and saved by now: a blend that cannot be fitted (a val split
   // too short for it) leaves a model without one, said loudly, rather than a failed run.
   try {
-    ModelBundle b = bundle_from_run(run_dir);
+    runtime::ModelBundle b = bundle_from_run(run_dir);
     SequenceOptions whole = options.marker.sequence;
     whole.length = 2;
     whole.burn_in = 0;
     whole.length_s = whole.burn_in_s = 0.0;
     const SequenceSplit val = load_sequence_split(ds, "val", whole);
     BlendCalibrationSummary s;
-    write_classical_blend(path, calibrate_classical_blend(b, val, options.marker.blend, TrackerOptions{}, &s));
+    write_classical_blend(path, calibrate_classical_blend(b, val, options.marker.blend, runtime::TrackerOptions{}, &s));
     return s.report();  // printed with the run's summary (TrainRunSummary::report)
-  } catch (const InputError& e) {
+  } catch (const core::InputError& e) {
     const std::string note = std::string("classical blend NOT fitted (hidden markers are the network's "
                                          "estimate alone): ") + e.what();
     return note;
@@ -133,11 +133,11 @@ bool resume_override_allowed(const std::string& assignment) {
 
 }  // namespace
 
-std::vector<ModelKind> parse_model_selection(const std::string& text, const std::string& where) {
-  if (text == "both") return {ModelKind::kMarker, ModelKind::kJoint};
-  if (text == "marker") return {ModelKind::kMarker};
-  if (text == "joint") return {ModelKind::kJoint};
-  throw InputError(where, "model '" + text + "': expected marker, joint or both");
+std::vector<ModelRole> parse_model_selection(const std::string& text, const std::string& where) {
+  if (text == "both") return {ModelRole::kMarker, ModelRole::kJoint};
+  if (text == "marker") return {ModelRole::kMarker};
+  if (text == "joint") return {ModelRole::kJoint};
+  throw core::InputError(where, "model '" + text + "': expected marker, joint or both");
 }
 
 std::string TrainRunSummary::report() const {
@@ -160,7 +160,7 @@ std::string TrainRunSummary::report() const {
     }
   }
   if (!blend_report.empty()) os << blend_report << "\n";
-  os << "run " << run_dir << " (" << Progress::format_duration(seconds) << ")\n";
+  os << "run " << run_dir << " (" << core::Progress::format_duration(seconds) << ")\n";
   return os.str();
 }
 
@@ -169,12 +169,12 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   TrainRunSummary summary;
   TrainOptions options = request.options;
   std::string dataset_path = request.dataset;
-  std::vector<ModelKind> models;
+  std::vector<ModelRole> models;
   const bool resume = !request.resume.empty();
   if (resume) {
     summary.run_dir = request.resume;
     const toml::table run_table = read_toml(request.resume + "/run.toml");
-    TomlReader run(run_table, request.resume + "/run.toml", "");
+    core::TomlReader run(run_table, request.resume + "/run.toml", "");
     options = load_train_options(request.resume + "/config.toml");
     for (const std::string& a : request.resume_overrides) {
       FT_CHECK_INPUT(resume_override_allowed(a), "--resume",
@@ -187,14 +187,14 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
     FT_CHECK_INPUT(!dataset_path.empty(), request.resume + "/run.toml", "has no dataset entry");
     const std::vector<std::string> kinds = run.get_strings("models", {});
     FT_CHECK_INPUT(!kinds.empty(), request.resume + "/run.toml", "has no models entry");
-    for (const std::string& k : kinds) models.push_back(parse_model_kind(k, run.where("models")));
+    for (const std::string& k : kinds) models.push_back(parse_model_role(k, run.where("models")));
   } else {
     FT_CHECK_INPUT(!request.out.empty(), "train", "no output directory (--out) given");
     FT_CHECK_INPUT(!dataset_path.empty(), "train", "no dataset (--dataset) given");
     if (!options.fine_tune.init.empty()) {
       // Stored absolute, so --resume finds it from any working directory.
       options.fine_tune.init = std::filesystem::absolute(options.fine_tune.init).lexically_normal().string();
-      FT_CHECK_INPUT(!same_path(options.fine_tune.init, request.out), request.out,
+      FT_CHECK_INPUT(!core::same_path(options.fine_tune.init, request.out), request.out,
                      "is the run given to fine-tune from (--init): choose another --out");
     }
     options.validate("training options");
@@ -202,17 +202,17 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
     summary.run_dir = request.out;
   }
 
-  const bool joint = std::find(models.begin(), models.end(), ModelKind::kJoint) != models.end();
+  const bool joint = std::find(models.begin(), models.end(), ModelRole::kJoint) != models.end();
   FT_CHECK_INPUT(!joint || options.data.targets != TargetSource::kNone, "--model",
                  "the joint predictor needs angles: data.targets = \"none\" (a marker-only "
                  "dataset) trains the marker predictor only (--model marker)");
-  Dataset ds = load_dataset(dataset_path, options.data);
+  TrainingSet ds = load_training_set(dataset_path, options.data);
   summary.dataset_description = ds.describe();
-  log_info(summary.dataset_description.substr(0, summary.dataset_description.find('\n')));
-  log_debug(summary.dataset_description);
+  core::log_info(summary.dataset_description.substr(0, summary.dataset_description.find('\n')));
+  core::log_debug(summary.dataset_description);
   // Settings that only the dataset can refute (occlusion counts, named markers) are checked
   // before the run directory exists, so a refused run leaves nothing behind.
-  if (std::find(models.begin(), models.end(), ModelKind::kMarker) != models.end()) {
+  if (std::find(models.begin(), models.end(), ModelRole::kMarker) != models.end()) {
     MarkerSampleLayout layout;
     layout.template_H = ds.template_H;
     layout.alignment_markers = ds.alignment_markers;
@@ -223,12 +223,12 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   if (!resume && !options.fine_tune.init.empty())
     check_init_run(options.fine_tune.init, ds, options, models);
   if (!resume) {
-    prepare_output_dir(request.out, request.force);
+    core::prepare_output_dir(request.out, request.force);
     write_run_files(request.out, ds, options, models, request.created_by);
   } else {
-    write_text_file_atomic(summary.run_dir + "/config.toml", to_toml(options));
+    core::write_text_file_atomic(summary.run_dir + "/config.toml", to_toml(options));
   }
-  for (ModelKind kind : models) {
+  for (ModelRole kind : models) {
     ModelTrainSummary m =
         train_model(kind, ds, options, summary.run_dir + "/" + to_string(kind), resume, hooks);
     const bool stop = !m.finished;
@@ -239,7 +239,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   }
   const bool all_finished = std::all_of(summary.models.begin(), summary.models.end(),
                                         [](const ModelTrainSummary& m) { return m.finished; });
-  if (all_finished && std::find(models.begin(), models.end(), ModelKind::kMarker) != models.end())
+  if (all_finished && std::find(models.begin(), models.end(), ModelRole::kMarker) != models.end())
     summary.blend_report = fit_run_blend(summary.run_dir, ds, options);
   return summary;
 }
@@ -247,7 +247,7 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
 RunResult read_run_summary(const std::string& run_dir) {
   const std::string path = run_dir + "/summary.toml";
   const toml::table t = read_toml(path);
-  TomlReader file(t, path, "");
+  core::TomlReader file(t, path, "");
   RunResult r;
   r.seconds = file.get_double("seconds", 0.0);
   const toml::array* models = file.array("models");
@@ -255,16 +255,16 @@ RunResult read_run_summary(const std::string& run_dir) {
   for (const toml::node& n : *models) {
     const toml::table* e = n.as_table();
     if (!e) file.fail_at(&n, "models", "entries must be tables");
-    TomlReader entry(*e, path, "models");
+    core::TomlReader entry(*e, path, "models");
     RunResult::Model m;
-    m.kind = parse_model_kind(entry.get_string("kind", ""), entry.where("kind"));
+    m.kind = parse_model_role(entry.get_string("kind", ""), entry.where("kind"));
     m.epochs = entry.get_int32("epochs", 0);
     m.best_epoch = entry.get_int32("best_epoch", 0);
     m.best_val_loss = entry.get_double("best_val_loss", 0.0);
     m.stop_reason = entry.get_string("stop_reason", "");
     m.samples_per_second = entry.get_double("samples_per_second", 0.0);
     if (const toml::table* f = entry.table("figures")) {
-      TomlReader figures(*f, path, "models.figures");
+      core::TomlReader figures(*f, path, "models.figures");
       m.figures.what = figures.get_string("what", "");
       m.figures.unit = figures.get_string("unit", "");
       m.figures.count = figures.get_int("count", 0);
@@ -276,4 +276,4 @@ RunResult read_run_summary(const std::string& run_dir) {
   return r;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

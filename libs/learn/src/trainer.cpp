@@ -15,19 +15,19 @@
 #include "fingertrack/learn/plot.h"
 #include "net_registry.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using namespace detail;
 
-double report_scale(ModelKind kind) { return kind == ModelKind::kMarker ? kCmPerM : kDegPerRad; }
+double report_scale(ModelRole kind) { return kind == ModelRole::kMarker ? core::kCmPerM : core::kDegPerRad; }
 
-ValidationFigures figures_of(const EvalResult& r, ModelKind kind) {
+ValidationFigures figures_of(const EvalResult& r, ModelRole kind) {
   ValidationFigures f;
   f.what = r.what;
-  f.unit = kind == ModelKind::kMarker ? "cm" : "deg";
+  f.unit = kind == ModelRole::kMarker ? "cm" : "deg";
   f.count = r.count;
   f.rmse = r.rmse * report_scale(kind);
   f.mae = r.mae * report_scale(kind);
@@ -38,7 +38,7 @@ ValidationFigures figures_of(const EvalResult& r, ModelKind kind) {
 // augmentation, or joint predictor).
 class MlpTask : public TrainTask {
  public:
-  MlpTask(ModelKind kind, const Dataset& ds, const TrainOptions& o, const NetSpec& spec,
+  MlpTask(ModelRole kind, const TrainingSet& ds, const TrainOptions& o, const NetSpec& spec,
           uint64_t init_seed)
       : kind_(kind), data_(kind, ds, o), net_(spec, make_cpu_generator(init_seed)),
         batch_(o.trainer.batch_size) {}
@@ -70,7 +70,7 @@ class MlpTask : public TrainTask {
   }
 
  private:
-  ModelKind kind_;
+  ModelRole kind_;
   TrainData data_;
   MlpNet net_;
   int64_t batch_;
@@ -100,12 +100,12 @@ void set_lr(torch::optim::Adam& opt, double lr) {
 }
 
 // The checkpoints' description of the network: which model, its spec, its inputs, the data.
-CheckpointMeta checkpoint_meta(ModelKind kind, const Dataset& ds, const TrainOptions& o) {
+CheckpointMeta checkpoint_meta(ModelRole kind, const TrainingSet& ds, const TrainOptions& o) {
   CheckpointMeta meta;
   meta.kind = kind;
   meta.spec = make_net_spec(kind, o, ds.num_markers(), ds.num_joints());
   meta.marker_options = effective_marker_inputs(o);
-  if (kind == ModelKind::kJoint) {
+  if (kind == ModelRole::kJoint) {
     meta.marker_options.marker_input_mask = false;
     meta.marker_options.time_since_seen_inputs = false;
     meta.marker_options.hold_hidden_inputs = false;
@@ -128,23 +128,23 @@ RunPaths make_run_dir(const std::string& dir) {
 
 // "epoch 12/300 loss 0.0678, val 0.0712 (3.05 cm), no val improvement 3/11": the ETA counts
 // to max_epochs; the patience says how close early stopping is.
-std::string epoch_status(ModelKind kind, const TrainState& st, const TrainerOptions& t, int epoch,
+std::string epoch_status(ModelRole kind, const TrainState& st, const TrainerOptions& t, int epoch,
                          double loss) {
   char buf[256];
   int n = std::snprintf(buf, sizeof buf, "epoch %d/%d loss %.4g", epoch, t.max_epochs, loss);
   if (!st.log.empty())
     std::snprintf(buf + n, sizeof buf - size_t(n), ", val %.4g (%.3g %s), no val improvement %d/%d",
                   st.log.back().val_loss, st.log.back().val_rmse_report,
-                  kind == ModelKind::kMarker ? "cm" : "deg", st.early_stop_wait,
+                  kind == ModelRole::kMarker ? "cm" : "deg", st.early_stop_wait,
                   t.early_stop_patience);
   return std::string(buf);
 }
 
 // One epoch's batches (forward, backward, Adam step). Returns the summed loss (times each
 // batch's samples); *samples = the samples trained. A non-finite loss throws, naming where.
-double train_epoch(ModelKind kind, TrainTask& task, torch::optim::Adam& optimizer,
+double train_epoch(ModelRole kind, TrainTask& task, torch::optim::Adam& optimizer,
                    const NormTensors& norm, Rng& rng, at::Generator& dropout, const TrainState& st,
-                   const TrainerOptions& t, const RunPaths& paths, Progress& progress,
+                   const TrainerOptions& t, const RunPaths& paths, core::Progress& progress,
                    int64_t* samples) {
   const int epoch = st.epoch + 1;
   const int64_t batches = task.batches();
@@ -160,7 +160,7 @@ double train_epoch(ModelKind kind, TrainTask& task, torch::optim::Adam& optimize
           st.epoch > 0 ? "the last good checkpoint (epoch " + std::to_string(st.epoch) +
                              ") is kept in " + paths.last
                        : std::string("no checkpoint was written yet");
-      throw InputError(paths.dir, std::string("training diverged: the ") + to_string(kind) +
+      throw core::InputError(paths.dir, std::string("training diverged: the ") + to_string(kind) +
                                       " predictor's loss is " + (std::isnan(value) ? "NaN" : "infinite") +
                                       " at epoch " + std::to_string(epoch) + ", batch " +
                                       std::to_string(b + 1) + " of " + std::to_string(batches) +
@@ -182,7 +182,7 @@ double train_epoch(ModelKind kind, TrainTask& task, torch::optim::Adam& optimize
 // Early stopping (Keras EarlyStopping semantics) and the learning rate on a plateau (Keras
 // ReduceLROnPlateau semantics, for the next epoch) after epoch st->epoch's validation loss.
 // Returns whether it is the best epoch so far (its weights become best.pt).
-bool update_schedule(ModelKind kind, double val_loss, const TrainerOptions& t,
+bool update_schedule(ModelRole kind, double val_loss, const TrainerOptions& t,
                      torch::optim::Adam& optimizer, TrainState* st) {
   bool best = false;
   if (val_loss < st->best_val - t.min_delta) {
@@ -199,7 +199,7 @@ bool update_schedule(ModelKind kind, double val_loss, const TrainerOptions& t,
   } else if (++st->plateau_wait >= t.lr_patience) {
     const double next = std::max(st->lr * t.lr_factor, t.min_lr);
     if (next < st->lr) {
-      log_debug(to_string(kind), " predictor: epoch ", st->epoch, ": learning rate ", st->lr, " -> ", next);
+      core::log_debug(to_string(kind), " predictor: epoch ", st->epoch, ": learning rate ", st->lr, " -> ", next);
       st->lr = next;
       set_lr(optimizer, st->lr);
     }
@@ -216,7 +216,7 @@ bool update_schedule(ModelKind kind, double val_loss, const TrainerOptions& t,
 }
 
 // Continues last.pt (resume) into the net, optimizer, normalization, state and random states.
-void resume_run(ModelKind kind, const RunPaths& paths, const CheckpointMeta& meta,
+void resume_run(ModelRole kind, const RunPaths& paths, const CheckpointMeta& meta,
                 const TrainOptions& o, torch::nn::Module& net, torch::optim::Adam& optimizer,
                 NormTensors* norm, TrainState* st, Rng* rng, at::Generator* dropout) {
   load_last_checkpoint(paths.last, net, optimizer, norm, meta, st, rng, dropout);
@@ -225,7 +225,7 @@ void resume_run(ModelKind kind, const RunPaths& paths, const CheckpointMeta& met
     st->finished = false;  // a larger --max-epochs continues a run that hit the old limit
     st->stop_reason.clear();
   }
-  log_info(to_string(kind), " predictor: resuming ", paths.dir, " after epoch ", st->epoch,
+  core::log_info(to_string(kind), " predictor: resuming ", paths.dir, " after epoch ", st->epoch,
            st->finished ? " (already finished)" : "");
 }
 
@@ -242,30 +242,30 @@ void summarize_state(const TrainState& st, ModelTrainSummary* sum) {
 
 namespace detail {
 
-std::unique_ptr<TrainTask> make_frame_task(ModelKind model, const Dataset& ds, const TrainOptions& o,
+std::unique_ptr<TrainTask> make_frame_task(ModelRole model, const TrainingSet& ds, const TrainOptions& o,
                                            const NetSpec& spec, uint64_t seed) {
   return std::make_unique<MlpTask>(model, ds, o, spec, seed);
 }
 
 }  // namespace detail
 
-ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOptions& o,
+ModelTrainSummary train_model(ModelRole kind, const TrainingSet& ds, const TrainOptions& o,
                               const std::string& dir, bool resume, const TrainHooks& hooks) {
   o.validate("training options");
-  FT_CHECK_INPUT(kind == ModelKind::kMarker || ds.has_angles(), dir,
+  FT_CHECK_INPUT(kind == ModelRole::kMarker || ds.has_angles(), dir,
                  "the joint predictor needs angles; the dataset has none (data.targets = \"none\")");
   const int step_threads = o.trainer.batch_size < o.trainer.parallel_min_batch ? 1 : o.threads;
   torch::set_num_threads(o.threads);
   const RunPaths paths = make_run_dir(dir);
   const CheckpointMeta meta = checkpoint_meta(kind, ds, o);
 
-  const uint64_t tag = kind == ModelKind::kMarker ? 0 : 1000;
-  const std::unique_ptr<TrainTask> task = learn_net_kind(meta.spec.kind())
-      .make_task(kind, ds, o, meta.spec, derive_seed(o.seed, tag + 1));
+  const uint64_t tag = kind == ModelRole::kMarker ? 0 : 1000;
+  const std::unique_ptr<TrainTask> task = learn_net_ops(meta.spec.kind())
+      .make_task(kind, ds, o, meta.spec, core::derive_seed(o.seed, tag + 1));
   torch::nn::Module& net = task->module();
-  at::Generator dropout_gen = make_cpu_generator(derive_seed(o.seed, tag + 2));
-  Rng rng(derive_seed(o.seed, tag + 3));
-  const bool continuing = resume && path_exists(paths.last);
+  at::Generator dropout_gen = make_cpu_generator(core::derive_seed(o.seed, tag + 2));
+  Rng rng(core::derive_seed(o.seed, tag + 3));
+  const bool continuing = resume && core::path_exists(paths.last);
   const bool fine_tune = !o.fine_tune.init.empty();
   NormTensors norm;
   std::string init_path;
@@ -300,10 +300,10 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   sum.start_epoch = st.epoch;
 
   const int remaining = st.finished ? 0 : std::max(0, o.trainer.max_epochs - st.epoch);
-  Progress::Options popt;
+  core::Progress::Options popt;
   popt.unit = "batches";
   popt.enabled = o.output.progress && remaining > 0;
-  Progress progress(std::string("train ") + to_string(kind), int64_t(remaining) * task->batches(), popt);
+  core::Progress progress(std::string("train ") + to_string(kind), int64_t(remaining) * task->batches(), popt);
   const auto run_start = Clock::now();
   double train_seconds = 0.0;
   int64_t trained_samples = 0;
@@ -321,7 +321,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     torch::set_num_threads(o.threads);
     const EvalResult val = task->validate(norm);
     if (!std::isfinite(val.loss))
-      throw InputError(dir, std::string("training diverged: the ") + to_string(kind) +
+      throw core::InputError(dir, std::string("training diverged: the ") + to_string(kind) +
                                 " predictor's validation loss is not finite after epoch " +
                                 std::to_string(epoch) + "; the last good checkpoint is kept in " +
                                 paths.last);
@@ -338,10 +338,10 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
     rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     st.log.push_back(rec);
     save_last_checkpoint(paths.last, net, optimizer, norm, meta, st, rng, dropout_gen);
-    write_text_file_atomic(paths.log, log_csv(kind, st.log));
+    core::write_text_file_atomic(paths.log, log_csv(kind, st.log));
     progress.set_status(epoch_status(kind, st, o.trainer, epoch, rec.train_loss));
-    log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
-              " rmse ", rec.val_rmse_report, (kind == ModelKind::kMarker ? " cm" : " deg"));
+    core::log_debug(to_string(kind), " epoch ", epoch, ": train ", rec.train_loss, " val ", rec.val_loss,
+              " rmse ", rec.val_rmse_report, (kind == ModelRole::kMarker ? " cm" : " deg"));
     if (hooks.after_epoch && !hooks.after_epoch(rec)) {
       st.stop_reason = "interrupted";
       break;
@@ -355,7 +355,7 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   sum.seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
   sum.samples_per_second = train_seconds > 0 ? double(trained_samples) / train_seconds : 0.0;
   summarize_state(st, &sum);
-  if (!path_exists(paths.log)) write_text_file_atomic(paths.log, log_csv(kind, st.log));
+  if (!core::path_exists(paths.log)) core::write_text_file_atomic(paths.log, log_csv(kind, st.log));
   if (o.output.plot && !st.log.empty())
     plot_training_curve(o.output, paths.log, dir + "/curve.png",
                         std::string(to_string(kind)) + " predictor " + sum.architecture);
@@ -367,4 +367,4 @@ ModelTrainSummary train_model(ModelKind kind, const Dataset& ds, const TrainOpti
   return sum;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -12,7 +12,7 @@
 #define FT_HAVE_AVX2_KERNEL 1
 #endif
 
-namespace fingertrack::detail {
+namespace fingertrack::runtime::detail {
 namespace {
 
 bool avx512_available();
@@ -375,4 +375,4 @@ void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const
   dense_forward(W.data(), rows, cols, x, b, y);
 }
 
-}  // namespace fingertrack::detail
+}  // namespace fingertrack::runtime::detail

@@ -10,10 +10,10 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/hand/kinematics.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace {
 
-int depth_of(const HandModel& model, int bone) {
+int depth_of(const hand::HandModel& model, int bone) {
   int d = 0;
   for (int b = bone; b >= 0; b = model.bones()[b].parent) ++d;
   return d;
@@ -44,18 +44,18 @@ Eigen::Vector3d solve_spd3(const Eigen::Matrix3d& H, const Eigen::Vector3d& g) {
 
 }  // namespace
 
-FingerAligner::FingerAligner(const HandModel& model, const std::vector<std::string>& input_markers)
+FingerAligner::FingerAligner(const hand::HandModel& model, const std::vector<std::string>& input_markers)
     : model_(&model) {
   const auto& bones = model.bones();
-  for (const BoneSpec& b : bones) {
+  for (const hand::BoneSpec& b : bones) {
     R_PB_rest_.push_back(b.R_PB_rest.toRotationMatrix());
-    rest_is_identity_.push_back(kin_detail::is_identity(b.R_PB_rest) ? 1 : 0);
+    rest_is_identity_.push_back(hand::kin_detail::is_identity(b.R_PB_rest) ? 1 : 0);
   }
   // finger -> (deepest marker, its depth); a tie means no single tip.
   std::map<std::string, std::pair<int, int>> tip;
   std::map<std::string, bool> tie;
   for (int m = 0; m < model.num_markers(); ++m) {
-    const MarkerSpec& ms = model.markers()[m];
+    const hand::MarkerSpec& ms = model.markers()[m];
     if (ms.alignment || ms.bone < 0) continue;
     const std::string& finger = bones[ms.bone].finger;
     if (finger.empty()) continue;
@@ -79,7 +79,7 @@ FingerAligner::FingerAligner(const HandModel& model, const std::vector<std::stri
     int b = model.markers()[md.first].bone;
     while (bones[b].parent >= 0 && bones[bones[b].parent].finger == finger) b = bones[b].parent;
     f.base_bone = b;
-    const BoneSpec& base = bones[b];
+    const hand::BoneSpec& base = bones[b];
     if (base.parent < 0) {
       f.why_not = "the finger's first bone " + base.name + " is the root";
     } else if (tie[finger]) {
@@ -95,7 +95,7 @@ FingerAligner::FingerAligner(const HandModel& model, const std::vector<std::stri
       if (a0 == a1 || a1 == a2 || a0 == a2) {
         f.why_not = "base bone " + base.name + " repeats a rotation axis";
       } else {
-        f.order = euler_order_from_axes(a0, a1, a2);
+        f.order = core::euler_order_from_axes(a0, a1, a2);
         f.correctable = true;
       }
     }
@@ -118,7 +118,7 @@ int FingerAligner::num_correctable() const {
 // at gimbal lock. Projected Gauss-Newton with backtracking from the network's angles.
 int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
                          const uint8_t* observed, double max_angle_rad, double* angles,
-                         HandData* data) const {
+                         hand::HandData* data) const {
   // Weight of the angle change against the squared direction error. Its size hardly matters:
   // along the free twist the step pulls back to the network's angles whatever its value; it
   // only has to be small enough to leave no visible pointing error (~1e-9 rad here).
@@ -141,7 +141,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     const Eigen::Vector3d target(p_W_obs[3 * f.tip_marker], p_W_obs[3 * f.tip_marker + 1],
                                  p_W_obs[3 * f.tip_marker + 2]);
     if (!target.allFinite()) continue;
-    const BoneSpec& base = bones[f.base_bone];
+    const hand::BoneSpec& base = bones[f.base_bone];
     const Eigen::Isometry3d& X_WB = data->X_WB[f.base_bone];
     // F: the base joint's frame before its own angles (R_WB = R_WF * R(q)). The joint's
     // position does not depend on its own angles, nor does u_B on them (distal angles fixed).
@@ -155,7 +155,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
     const Eigen::Vector3d q_net(angles[base.first_dof], angles[base.first_dof + 1],
                                 angles[base.first_dof + 2]);
     const Eigen::Vector3d dir_net =
-        euler_to_matrix_fast(q_net, euler_axes(f.order)) * u_B;
+        euler_to_matrix_fast(q_net, core::euler_axes(f.order)) * u_B;
     Eigen::Vector3d v = to_target_F.normalized();
     const double need = std::atan2(dir_net.cross(v).norm(), dir_net.dot(v));
     if (!(need > 1e-9)) continue;
@@ -171,7 +171,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
       lo[k] = std::min(dofs[base.first_dof + k].lower, q_net[k]);
       hi[k] = std::max(dofs[base.first_dof + k].upper, q_net[k]);
     }
-    const std::array<int, 3> ax = euler_axes(f.order);
+    const std::array<int, 3> ax = core::euler_axes(f.order);
     // One evaluation: the pointing w = R(q) u_B, the cost, and the partial products of R(q)
     // that the Jacobian needs (kept so each iteration pays 3 sincos, not 5).
     struct Point {
@@ -239,7 +239,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
 }
 
 void FingerAligner::forward_kinematics(const Eigen::Isometry3d& X_WH, const double* angles,
-                                       HandData* data) const {
+                                       hand::HandData* data) const {
   FT_ASSERT(data != nullptr && data->X_WB.size() == size_t(model_->num_bones()) &&
                 data->p_WM.cols() == model_->num_markers() &&
                 data->R_WS.size() == size_t(model_->num_sensors()),
@@ -248,12 +248,12 @@ void FingerAligner::forward_kinematics(const Eigen::Isometry3d& X_WH, const doub
 }
 
 void FingerAligner::update_poses(const Eigen::Isometry3d& X_WH, const double* angles,
-                                 const bool* moved, HandData* data) const {
+                                 const bool* moved, hand::HandData* data) const {
   const auto& bones = model_->bones();
   const auto& dofs = model_->dofs();
   for (int b = 0; b < model_->num_bones(); ++b) {
     if (moved && !moved[b]) continue;
-    const BoneSpec& bone = bones[b];
+    const hand::BoneSpec& bone = bones[b];
     Eigen::Isometry3d& X_WB = data->X_WB[b];
     if (bone.parent < 0) {
       X_WB = X_WH;
@@ -264,7 +264,7 @@ void FingerAligner::update_poses(const Eigen::Isometry3d& X_WH, const double* an
     // kin_detail::bone_rotation's steps: the rest rotation, then each angle's rotation of two
     // columns (rotate_columns), with detail::sin_cos.
     Eigen::Matrix3d R = rest_is_identity_[b] ? Eigen::Matrix3d(X_WP.linear())
-                                             : mul_const<double>(X_WP.linear(), R_PB_rest_[b]);
+                                             : hand::mul_const<double>(X_WP.linear(), R_PB_rest_[b]);
     for (int d = 0; d < bone.num_dofs; ++d) {
       const int k = bone.first_dof + d;
       double s, c;
@@ -279,14 +279,14 @@ void FingerAligner::update_poses(const Eigen::Isometry3d& X_WH, const double* an
     X_WB.linear() = R;
   }
   for (int i = 0; i < model_->num_markers(); ++i) {
-    const MarkerSpec& mk = model_->markers()[i];
+    const hand::MarkerSpec& mk = model_->markers()[i];
     if (!moved || moved[mk.bone]) data->p_WM.col(i) = data->X_WB[mk.bone] * mk.p_BM;
   }
   for (int i = 0; i < model_->num_sensors(); ++i) {
-    const SensorSpec& sensor = model_->sensors()[i];
+    const hand::SensorSpec& sensor = model_->sensors()[i];
     if (!moved || moved[sensor.bone])
       data->R_WS[i] = Eigen::Quaterniond(data->X_WB[sensor.bone].linear()) * sensor.R_BS;
   }
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

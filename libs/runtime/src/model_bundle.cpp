@@ -11,7 +11,7 @@
 #include "fingertrack/core/error.h"
 #include "net_kind.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 const char* to_string(Activation a) {
   switch (a) {
@@ -24,7 +24,7 @@ const char* to_string(Activation a) {
 Activation parse_activation(const std::string& s, const std::string& where) {
   if (s == "relu") return Activation::kRelu;
   if (s == "linear") return Activation::kLinear;
-  throw InputError(where, "activation \"" + s + "\": expected \"relu\" or \"linear\"");
+  throw core::InputError(where, "activation \"" + s + "\": expected \"relu\" or \"linear\"");
 }
 
 int Mlp::max_width() const {
@@ -95,15 +95,15 @@ void check_unique(const std::vector<std::string>& names, const char* field,
 }  // namespace
 
 int ModelBundle::marker_state_size() const {
-  return detail::marker_net_kind(marker_kind()).state_size(*this);
+  return detail::marker_net_ops(marker_kind()).state_size(*this);
 }
 
 std::string ModelBundle::describe_marker_net() const {
-  return detail::marker_net_kind(marker_kind()).describe(*this);
+  return detail::marker_net_ops(marker_kind()).describe(*this);
 }
 
 std::string ModelBundle::describe() const {
-  const detail::MarkerNetKind& k = detail::marker_net_kind(marker_kind());
+  const detail::MarkerNetOps& k = detail::marker_net_ops(marker_kind());
   // export writes "# dataset 'name' (manifest path)\n<manifest text>".
   auto first_line = [](const std::string& text) {
     std::string line = text.substr(0, text.find('\n'));
@@ -186,12 +186,12 @@ void ClassicalBlend::validate(int M, const std::string& where) const {
 }
 
 int marker_net_scratch_size(const ModelBundle& b) {
-  return detail::marker_net_kind(b.marker_kind()).scratch_size(b);
+  return detail::marker_net_ops(b.marker_kind()).scratch_size(b);
 }
 
 void marker_net_step(const ModelBundle& b, const float* in, const float* state_in, float* out,
                      float* state_out, float* scratch) {
-  detail::marker_net_kind(b.marker_kind()).step(b, in, state_in, out, state_out, scratch);
+  detail::marker_net_ops(b.marker_kind()).step(b, in, state_in, out, state_out, scratch);
 }
 
 namespace detail {
@@ -205,7 +205,7 @@ const char* to_string(WeightPrecision p) { return p == WeightPrecision::kHalf ? 
 WeightPrecision parse_weight_precision(const std::string& text, const std::string& where) {
   if (text == "float") return WeightPrecision::kFloat;
   if (text == "half") return WeightPrecision::kHalf;
-  throw InputError(where, "weight precision \"" + text + "\": expected \"float\" or \"half\"");
+  throw core::InputError(where, "weight precision \"" + text + "\": expected \"float\" or \"half\"");
 }
 
 void pack_weights(ModelBundle* b, WeightPrecision precision) {
@@ -217,7 +217,7 @@ void pack_weights(ModelBundle* b, WeightPrecision precision) {
     detail::pack_mlp(&b->joint_net);
   }
   const detail::PackPrecisionScope scope(precision);
-  detail::marker_net_kind(b->marker_kind()).pack(b);
+  detail::marker_net_ops(b->marker_kind()).pack(b);
 }
 
 void ModelBundle::validate(const std::string& where) const {
@@ -261,7 +261,7 @@ void ModelBundle::validate(const std::string& where) const {
                        marker_options.time_since_seen_cap_s > 0.0f,
                    where, "marker_options.time_since_seen_cap_s = ",
                    marker_options.time_since_seen_cap_s, ": must be finite and > 0");
-  const detail::MarkerNetKind& kind = detail::marker_net_kind(marker_kind());
+  const detail::MarkerNetOps& kind = detail::marker_net_ops(marker_kind());
   kind.validate(*this, marker_net_inputs(), 3 * M, where);
   validate_norm(marker_norm, "marker_net", marker_net_inputs(), 3 * M, where);
   if (has_joints()) {
@@ -304,4 +304,4 @@ Eigen::VectorXf mlp_forward(const Mlp& net, const Normalization& norm, const Eig
   return out;
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

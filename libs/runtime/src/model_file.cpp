@@ -20,7 +20,7 @@
 #include "net_kind.h"
 #include "zip_reader.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 namespace detail {
 
 int64_t NamedTensor::numel() const {
@@ -149,7 +149,7 @@ json methods_json(const ModelBundle& b, NetContract contract) {
 // readers still open what this build writes with format_version = 1); version 2 adds the
 // marker net's kind, contract and state size and the time-since-seen options.
 json metadata_json(const ModelBundle& b) {
-  const MarkerNetKind& kind = marker_net_kind(b.marker_kind());
+  const MarkerNetOps& kind = marker_net_ops(b.marker_kind());
   json tmpl = json::array();
   for (int m = 0; m < b.template_H.cols(); ++m)
     tmpl.push_back({b.template_H(0, m), b.template_H(1, m), b.template_H(2, m)});
@@ -244,7 +244,7 @@ void encode_weights(const TensorSet& t, std::string* bin, json* index) {
 namespace detail {
 
 ModelFileParts model_file_parts(const ModelBundle& b) {
-  const MarkerNetKind& kind = marker_net_kind(b.marker_kind());
+  const MarkerNetOps& kind = marker_net_ops(b.marker_kind());
   ModelFileParts p;
   TensorSet& m = p.tensors;
   kind.save_parameters(m, b);
@@ -271,7 +271,7 @@ json parse_metadata(const std::string& text, const std::string& where) {
   try {
     meta = json::parse(text);
   } catch (const json::exception& e) {
-    throw InputError(where, std::string("metadata.json is not valid JSON: ") + e.what());
+    throw core::InputError(where, std::string("metadata.json is not valid JSON: ") + e.what());
   }
   FT_CHECK_INPUT(meta.is_object() && meta.value("format", "") == kFormatTag, where,
                  "not a fingertrack export (metadata.json format is not '", kFormatTag, "')");
@@ -383,14 +383,14 @@ ModelBundle bundle_from_parts(const json& meta, const TensorSet& tensors,
     b.marker_options.hold_hidden_inputs = opts.value("hold_hidden_inputs", false);
     marker_kind = parse_net_kind(json_get<std::string>(meta, "marker_kind", path), path);
     const std::string contract = json_get<std::string>(meta, "marker_contract", path);
-    const MarkerNetKind& kind = marker_net_kind(marker_kind);
+    const MarkerNetOps& kind = marker_net_ops(marker_kind);
     FT_CHECK_INPUT(contract == to_string(kind.contract()), path, "marker_contract \"", contract,
                    "\" does not match marker_kind \"", kind.name(), "\" (its contract is \"",
                    to_string(kind.contract()), "\")");
     state_size = json_get<int>(meta, "marker_state_size", path);
   }  // version 1: an MLP, stateless, no time inputs (the defaults)
   // Sets b.marker_net to this kind's alternative.
-  const MarkerNetKind& kind = marker_net_kind(marker_kind);
+  const MarkerNetOps& kind = marker_net_ops(marker_kind);
   kind.load(tensors, meta["marker_net"], &b, path);
   b.marker_norm = load_norm(tensors, "marker", path);
   if (!meta["joint_net"].is_null()) {  // null: a marker-only model
@@ -416,9 +416,9 @@ ModelBundle load_model_bytes(const void* data, size_t size, const std::string& w
     std::optional<ZipReader> zip;
     try {
       zip.emplace(static_cast<const uint8_t*>(data), size, where);
-    } catch (const InputError& e) {
+    } catch (const core::InputError& e) {
       const std::string what = e.what();
-      throw InputError(where, "not a TorchScript model file (expected a fingertrack export): " +
+      throw core::InputError(where, "not a TorchScript model file (expected a fingertrack export): " +
                                   what.substr(std::min(what.size(), where.size() + 2)));
     }
     FT_CHECK_INPUT(!zip->torch_prefix().empty(), where,
@@ -438,12 +438,12 @@ ModelBundle load_model_bytes(const void* data, size_t size, const std::string& w
     for (const char* name : kExtraTextFiles) extra[name] = std::string(entry(name));
     return bundle_from_parts(meta, tensors, extra, where);
   } catch (const json::exception& e) {
-    throw InputError(where, std::string("metadata.json has a field of the wrong type: ") + e.what());
+    throw core::InputError(where, std::string("metadata.json has a field of the wrong type: ") + e.what());
   }
 }
 
 ModelBundle load_model_file(const std::string& path) {
-  FT_CHECK_INPUT(path_exists(path), path, "model file does not exist");
+  FT_CHECK_INPUT(core::path_exists(path), path, "model file does not exist");
   // One read into one buffer of the file's size (read_text_file's stream copies it twice).
   std::ifstream f(path, std::ios::binary | std::ios::ate);
   FT_CHECK_INPUT(f && std::filesystem::is_regular_file(path), path, "cannot open the model file");
@@ -457,4 +457,4 @@ ModelBundle load_model_file(const std::string& path) {
   return load_model_bytes(bytes.get(), size_t(size), path);
 }
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

@@ -9,7 +9,7 @@
 #include "model_file_util.h"
 #include "net_kind.h"
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 int GruNet::state_size() const {
   int s = 0;
@@ -97,7 +97,7 @@ namespace {
 
 std::string layer_name(const char* field, size_t k) { return std::string(field) + std::to_string(k); }
 
-class GruKind final : public MarkerNetKind {
+class GruOps final : public MarkerNetOps {
  public:
   NetKind kind() const override { return NetKind::kGru; }
   const char* name() const override { return "gru"; }
@@ -233,10 +233,10 @@ class GruKind final : public MarkerNetKind {
 
 }  // namespace
 
-const MarkerNetKind& gru_net_kind() {
-  static const GruKind k;
+const MarkerNetOps& gru_net_ops() {
+  static const GruOps k;
   return k;
 }
 
 }  // namespace detail
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime

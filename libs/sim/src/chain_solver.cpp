@@ -12,9 +12,9 @@ namespace fingertrack::sim::detail {
 namespace {
 
 template <typename T>
-void positions(const HandModel& m, const Chain& c, const T* q, Vec3T<T>* p) {
-  Mat3T<T> R;
-  Vec3T<T> o;
+void positions(const hand::HandModel& m, const Chain& c, const T* q, hand::Vec3T<T>* p) {
+  hand::Mat3T<T> R;
+  hand::Vec3T<T> o;
   for (int r = 0; r < 3; ++r) {
     o(r) = T(c.X_H_base.translation()(r));
     for (int k = 0; k < 3; ++k) R(r, k) = T(c.X_H_base.linear()(r, k));
@@ -24,7 +24,7 @@ void positions(const HandModel& m, const Chain& c, const T* q, Vec3T<T>* p) {
 
 // Residuals: model segment direction minus source segment direction, then regularization.
 struct DirectionResiduals {
-  const HandModel& m;
+  const hand::HandModel& m;
   const Chain& c;
   const std::vector<Eigen::Vector3d>& target;
 
@@ -33,12 +33,12 @@ struct DirectionResiduals {
   template <typename T>
   bool operator()(const T* q, T* r) const {
     using std::sqrt;
-    kin_detail::StackArray<Vec3T<T>, kMaxKinematicBones> p(int(c.bones.size()));
+    hand::kin_detail::StackArray<hand::Vec3T<T>, hand::kMaxKinematicBones> p(int(c.bones.size()));
     positions(m, c, q, p.data());
     const size_t S = c.segments.size();
     for (size_t s = 0; s < S; ++s) {
       const auto [a, b] = c.segments[s];
-      const Vec3T<T> d = p.data()[b] - p.data()[a];
+      const hand::Vec3T<T> d = p.data()[b] - p.data()[a];
       const T len = sqrt(d(0) * d(0) + d(1) * d(1) + d(2) * d(2));
       for (int k = 0; k < 3; ++k) r[3 * s + size_t(k)] = d(k) / len - target[s](k);
     }
@@ -75,12 +75,12 @@ void solve_sized(int n, const DirectionResiduals& f, double* q) {
 
 }  // namespace
 
-void chain_positions(const HandModel& m, const Chain& c, const double* q, std::vector<Eigen::Vector3d>* p) {
+void chain_positions(const hand::HandModel& m, const Chain& c, const double* q, std::vector<Eigen::Vector3d>* p) {
   p->resize(c.bones.size());
   positions(m, c, q, p->data());
 }
 
-void solve_chain(const HandModel& m, const Chain& c, const std::vector<Eigen::Vector3d>& target, double* q) {
+void solve_chain(const hand::HandModel& m, const Chain& c, const std::vector<Eigen::Vector3d>& target, double* q) {
   const int n = int(c.dofs.size());
   FT_ASSERT(n <= kMaxChainDofs, "solve_chain: ", n, " chain DoFs, at most ", kMaxChainDofs);
   FT_ASSERT(target.size() == c.segments.size(), "solve_chain: one target per segment");

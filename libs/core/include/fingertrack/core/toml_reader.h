@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-namespace fingertrack {
+namespace fingertrack::core {
 
 // Parses a file (or text, `source` naming it in messages); a syntax error becomes
 // InputError("<source>:<line>", "TOML syntax error: <description>").
@@ -93,4 +93,4 @@ class TomlReader {
   std::set<std::string> used_;
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::core

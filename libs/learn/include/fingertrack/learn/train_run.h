@@ -17,7 +17,7 @@
 #include "fingertrack/learn/train_options.h"
 #include "fingertrack/learn/trainer.h"
 
-namespace fingertrack {
+namespace fingertrack::learn {
 
 struct TrainRequest {
   std::string dataset;          // manifest file or folder; on resume, empty = the run's own
@@ -51,12 +51,12 @@ struct TrainRunSummary {
 TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hooks = {});
 
 // "marker" / "joint" / "both" -> the models to train, in order.
-std::vector<ModelKind> parse_model_selection(const std::string& text, const std::string& where);
+std::vector<ModelRole> parse_model_selection(const std::string& text, const std::string& where);
 
 // What summary.toml says (used by the search to collect results of child processes).
 struct RunResult {
   struct Model {
-    ModelKind kind = ModelKind::kMarker;
+    ModelRole kind = ModelRole::kMarker;
     int epochs = 0, best_epoch = 0;
     double best_val_loss = 0.0;
     std::string stop_reason;
@@ -68,4 +68,4 @@ struct RunResult {
 };
 RunResult read_run_summary(const std::string& run_dir);
 
-}  // namespace fingertrack
+}  // namespace fingertrack::learn

@@ -29,7 +29,7 @@
 #include <vector>
 
 
-namespace fingertrack {
+namespace fingertrack::runtime {
 
 class AffineFiller {
  public:
@@ -83,4 +83,4 @@ class AffineFiller {
   Eigen::Vector3d fit_inv_lambda_ = Eigen::Vector3d::Zero();
 };
 
-}  // namespace fingertrack
+}  // namespace fingertrack::runtime
