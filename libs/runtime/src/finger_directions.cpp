@@ -42,6 +42,71 @@ Eigen::Vector3d solve_spd3(const Eigen::Matrix3d& H, const Eigen::Vector3d& g) {
   return Eigen::Vector3d(x0, x1, x2);
 }
 
+// Gauss-Newton on the base joint's three angles q (from q_net, within [lo, hi]) so that
+// R(q) u_B points along v, with the Euler axes `ax`; returns the last accepted q.
+Eigen::Vector3d point_along(const Eigen::Vector3d& u_B, const Eigen::Vector3d& v,
+                            const Eigen::Vector3d& q_net, const Eigen::Vector3d& lo,
+                            const Eigen::Vector3d& hi, const std::array<int, 3>& ax) {
+  // Weight of the angle change against the squared direction error. Its size hardly matters:
+  // along the free twist the step pulls back to the network's angles whatever its value; it
+  // only has to be small enough to leave no visible pointing error (~1e-9 rad here).
+  constexpr double kLambda = 1e-9;
+  constexpr int kMaxIterations = 20;
+  // Stop once the finger points at the target within kPointing_rad and no angle moved more
+  // than kStep_rad: the pointing converges quadratically, but the drift back along the free
+  // twist only linearly, and chasing it below 1e-5 rad (0.0006 deg) doubled the iterations
+  // (measured on bench_runtime's frames) for no visible change.
+  constexpr double kPointing_rad = 1e-8;
+  constexpr double kStep_rad = 1e-5;
+  // One evaluation: the pointing w = R(q) u_B, the cost, and the partial products of R(q)
+  // that the Jacobian needs (kept so each iteration pays 3 sincos, not 5).
+  struct Point {
+    Eigen::Vector3d q, w;
+    Eigen::Matrix3d A0, A01;
+    double c;
+  };
+  auto evaluate = [&](const Eigen::Vector3d& q, Point* e) {
+    e->q = q;
+    e->A0 = detail::axis_rotation_fast(ax[0], q[0]);
+    e->A01 = e->A0 * detail::axis_rotation_fast(ax[1], q[1]);
+    e->w = e->A01 * (detail::axis_rotation_fast(ax[2], q[2]) * u_B);
+    e->c = (e->w - v).squaredNorm() + kLambda * (q - q_net).squaredNorm();
+  };
+  Point cur, trial;
+  evaluate(q_net, &cur);
+  for (int it = 0; it < kMaxIterations; ++it) {
+    // d(R(q) u)/dq_k = n_k x (R(q) u), n_k the k-th joint axis carried by the earlier ones.
+    Eigen::Matrix3d Jd;
+    Jd.col(0) = Eigen::Vector3d::Unit(ax[0]).cross(cur.w);
+    Jd.col(1) = cur.A0.col(ax[1]).cross(cur.w);
+    Jd.col(2) = cur.A01.col(ax[2]).cross(cur.w);
+    Eigen::Matrix3d H = Jd.transpose() * Jd + kLambda * Eigen::Matrix3d::Identity();
+    Eigen::Vector3d g = Jd.transpose() * (cur.w - v) + kLambda * (cur.q - q_net);
+    // Active set: an angle at a limit that the gradient pushes further out stays there.
+    for (int k = 0; k < 3; ++k) {
+      if ((cur.q[k] <= lo[k] && g[k] > 0.0) || (cur.q[k] >= hi[k] && g[k] < 0.0)) {
+        H.row(k).setZero();
+        H.col(k).setZero();
+        H(k, k) = 1.0;
+        g[k] = 0.0;
+      }
+    }
+    const Eigen::Vector3d step = -solve_spd3(H, g);
+    if (!step.allFinite()) break;
+    double t = 1.0;
+    bool better = false;
+    for (int ls = 0; ls < 10 && !better; ++ls, t *= 0.5) {
+      evaluate((cur.q + t * step).cwiseMax(lo).cwiseMin(hi), &trial);
+      better = trial.c < cur.c;
+    }
+    if (!better) break;
+    const double moved = (trial.q - cur.q).lpNorm<Eigen::Infinity>();
+    cur = trial;
+    if (moved < kStep_rad && (cur.w - v).squaredNorm() < kPointing_rad * kPointing_rad) break;
+  }
+  return cur.q;
+}
+
 }  // namespace
 
 FingerAligner::FingerAligner(const hand::HandModel& model, const std::vector<std::string>& input_markers)
@@ -119,17 +184,6 @@ int FingerAligner::num_correctable() const {
 int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
                          const uint8_t* observed, double max_angle_rad, double* angles,
                          hand::HandData* data) const {
-  // Weight of the angle change against the squared direction error. Its size hardly matters:
-  // along the free twist the step pulls back to the network's angles whatever its value; it
-  // only has to be small enough to leave no visible pointing error (~1e-9 rad here).
-  constexpr double kLambda = 1e-9;
-  constexpr int kMaxIterations = 20;
-  // Stop once the finger points at the target within kPointing_rad and no angle moved more
-  // than kStep_rad: the pointing converges quadratically, but the drift back along the free
-  // twist only linearly, and chasing it below 1e-5 rad (0.0006 deg) doubled the iterations
-  // (measured on bench_runtime's frames) for no visible change.
-  constexpr double kPointing_rad = 1e-8;
-  constexpr double kStep_rad = 1e-5;
   const auto& bones = model_->bones();
   const auto& dofs = model_->dofs();
   int rotated = 0;
@@ -171,54 +225,7 @@ int FingerAligner::apply(const Eigen::Isometry3d& X_WH, const float* p_W_obs,
       lo[k] = std::min(dofs[base.first_dof + k].lower, q_net[k]);
       hi[k] = std::max(dofs[base.first_dof + k].upper, q_net[k]);
     }
-    const std::array<int, 3> ax = core::euler_axes(f.order);
-    // One evaluation: the pointing w = R(q) u_B, the cost, and the partial products of R(q)
-    // that the Jacobian needs (kept so each iteration pays 3 sincos, not 5).
-    struct Point {
-      Eigen::Vector3d q, w;
-      Eigen::Matrix3d A0, A01;
-      double c;
-    };
-    auto evaluate = [&](const Eigen::Vector3d& q, Point* e) {
-      e->q = q;
-      e->A0 = detail::axis_rotation_fast(ax[0], q[0]);
-      e->A01 = e->A0 * detail::axis_rotation_fast(ax[1], q[1]);
-      e->w = e->A01 * (detail::axis_rotation_fast(ax[2], q[2]) * u_B);
-      e->c = (e->w - v).squaredNorm() + kLambda * (q - q_net).squaredNorm();
-    };
-    Point cur, trial;
-    evaluate(q_net, &cur);
-    for (int it = 0; it < kMaxIterations; ++it) {
-      // d(R(q) u)/dq_k = n_k x (R(q) u), n_k the k-th joint axis carried by the earlier ones.
-      Eigen::Matrix3d Jd;
-      Jd.col(0) = Eigen::Vector3d::Unit(ax[0]).cross(cur.w);
-      Jd.col(1) = cur.A0.col(ax[1]).cross(cur.w);
-      Jd.col(2) = cur.A01.col(ax[2]).cross(cur.w);
-      Eigen::Matrix3d H = Jd.transpose() * Jd + kLambda * Eigen::Matrix3d::Identity();
-      Eigen::Vector3d g = Jd.transpose() * (cur.w - v) + kLambda * (cur.q - q_net);
-      // Active set: an angle at a limit that the gradient pushes further out stays there.
-      for (int k = 0; k < 3; ++k) {
-        if ((cur.q[k] <= lo[k] && g[k] > 0.0) || (cur.q[k] >= hi[k] && g[k] < 0.0)) {
-          H.row(k).setZero();
-          H.col(k).setZero();
-          H(k, k) = 1.0;
-          g[k] = 0.0;
-        }
-      }
-      const Eigen::Vector3d step = -solve_spd3(H, g);
-      if (!step.allFinite()) break;
-      double t = 1.0;
-      bool better = false;
-      for (int ls = 0; ls < 10 && !better; ++ls, t *= 0.5) {
-        evaluate((cur.q + t * step).cwiseMax(lo).cwiseMin(hi), &trial);
-        better = trial.c < cur.c;
-      }
-      if (!better) break;
-      const double moved = (trial.q - cur.q).lpNorm<Eigen::Infinity>();
-      cur = trial;
-      if (moved < kStep_rad && (cur.w - v).squaredNorm() < kPointing_rad * kPointing_rad) break;
-    }
-    const Eigen::Vector3d q = cur.q;
+    const Eigen::Vector3d q = point_along(u_B, v, q_net, lo, hi, core::euler_axes(f.order));
     if (!q.allFinite() || q == q_net) continue;
     for (int k = 0; k < 3; ++k) angles[base.first_dof + k] = q[k];
     if (f.base_bone < kMaxBones) moved[f.base_bone] = true;
