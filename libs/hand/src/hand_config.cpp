@@ -38,6 +38,18 @@ class ConfigReader {
     r.require(key);
     return r.get_string(key, "");
   }
+  // Entry i of [[<key>]]: its required, checked 'name' (read with the context "[[key]] #<i+1>"),
+  // and a reader of the entry whose messages start "[[key]] '<name>'".
+  core::TomlReader named_entry(const toml::table& t, const std::string& key, size_t i,
+                               bool allow_dot, std::string* name) const {
+    {
+      core::TomlReader unnamed = reader(t, "[[" + key + "]] #" + std::to_string(i + 1));
+      *name = required_string(unnamed, "name");
+    }
+    core::TomlReader r = reader(t, "[[" + key + "]] '" + *name + "'");
+    check_name(r, *name, allow_dot);
+    return r;
+  }
   // One of `rad_key` / `deg_key` (or neither); returns the key given ("" for neither) and
   // whether it is degrees.
   static std::string angle_key(core::TomlReader& r, const std::string& rad_key, const std::string& deg_key,
@@ -227,12 +239,7 @@ void ConfigReader::read_bones(core::TomlReader& root, HandModelBuilder* b) {
   for (size_t i = 0; i < bones->size(); ++i) {
     const toml::table& t = *bones->get(i)->as_table();
     BoneSpec bone;
-    {
-      core::TomlReader unnamed = reader(t, "[[bone]] #" + std::to_string(i + 1));
-      bone.name = required_string(unnamed, "name");
-    }
-    core::TomlReader r = reader(t, "[[bone]] '" + bone.name + "'");
-    check_name(r, bone.name, false);
+    core::TomlReader r = named_entry(t, "bone", i, false, &bone.name);
     if (index.count(bone.name)) r.fail("name", ": duplicate bone name '" + bone.name + "'");
     r.expect_keys({"name", "parent", "finger", "offset", "position_H", "rest_euler",
                    "rest_euler_deg", "rest_euler_order", "dofs", "limits", "limits_deg",
@@ -301,12 +308,7 @@ void ConfigReader::read_markers(core::TomlReader& root, HandModelBuilder* b) con
   for (size_t i = 0; i < markers->size(); ++i) {
     const toml::table& t = *markers->get(i)->as_table();
     MarkerSpec m;
-    {
-      core::TomlReader unnamed = reader(t, "[[marker]] #" + std::to_string(i + 1));
-      m.name = required_string(unnamed, "name");
-    }
-    core::TomlReader r = reader(t, "[[marker]] '" + m.name + "'");
-    check_name(r, m.name, true);
+    core::TomlReader r = named_entry(t, "marker", i, true, &m.name);
     if (!seen.insert(m.name).second) r.fail("name", ": duplicate marker name '" + m.name + "'");
     r.expect_keys({"name", "bone", "position", "position_H", "alignment"});
     m.bone = bone_of(r, "bone", *b);
@@ -337,12 +339,7 @@ void ConfigReader::read_sensors(core::TomlReader& root, HandModelBuilder* b) con
   for (size_t i = 0; i < sensors->size(); ++i) {
     const toml::table& t = *sensors->get(i)->as_table();
     SensorSpec s;
-    {
-      core::TomlReader unnamed = reader(t, "[[sensor]] #" + std::to_string(i + 1));
-      s.name = required_string(unnamed, "name");
-    }
-    core::TomlReader r = reader(t, "[[sensor]] '" + s.name + "'");
-    check_name(r, s.name, true);
+    core::TomlReader r = named_entry(t, "sensor", i, true, &s.name);
     if (!seen.insert(s.name).second) r.fail("name", ": duplicate sensor name '" + s.name + "'");
     r.expect_keys({"name", "bone", "mount_euler", "mount_euler_deg", "mount_euler_order"});
     s.bone = bone_of(r, "bone", *b);

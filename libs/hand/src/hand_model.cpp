@@ -3,6 +3,7 @@
 #include "fingertrack/hand/hand_model.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/hand/kinematics.h"
@@ -140,27 +141,12 @@ void HandModel::forward_kinematics(const Eigen::Isometry3d& X_WH, const double* 
                 data->R_WS.size() == sensors_.size(),
             "forward_kinematics: HandData was not made by this model's make_data()");
   FT_ASSERT(angles != nullptr || dofs_.empty(), "forward_kinematics: no angles");
-  for (int b = 0; b < num_bones(); ++b) {
-    const BoneSpec& bone = bones_[b];
-    Eigen::Isometry3d& X_WB = data->X_WB[b];
-    if (bone.parent < 0) {
-      X_WB = X_WH;
-      continue;
-    }
-    const Eigen::Isometry3d& X_WP = data->X_WB[bone.parent];
-    X_WB.translation() = X_WP * bone.offset_P;
-    Eigen::Matrix3d R_WB;  // the same step as the templated kinematics (kinematics.h)
-    kin_detail::bone_rotation(*this, b, Eigen::Matrix3d(X_WP.linear()), angles, &R_WB);
-    X_WB.linear() = R_WB;
-  }
-  for (int i = 0; i < num_markers(); ++i) {
-    const MarkerSpec& mk = markers_[i];
-    data->p_WM.col(i) = data->X_WB[mk.bone] * mk.p_BM;
-  }
-  for (int s = 0; s < num_sensors(); ++s) {
-    const SensorSpec& sensor = sensors_[s];
-    data->R_WS[s] = Eigen::Quaterniond(data->X_WB[sensor.bone].linear()) * sensor.R_BS;
-  }
+  forward_kinematics_with(*this, X_WH, angles, nullptr, nullptr,
+                          [](double q, double* sn, double* cs) {
+                            *cs = std::cos(q);
+                            *sn = std::sin(q);
+                          },
+                          data);
 }
 
 }  // namespace fingertrack::hand

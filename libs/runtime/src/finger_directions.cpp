@@ -114,7 +114,6 @@ FingerAligner::FingerAligner(const hand::HandModel& model, const std::vector<std
   const auto& bones = model.bones();
   for (const hand::BoneSpec& b : bones) {
     R_PB_rest_.push_back(b.R_PB_rest.toRotationMatrix());
-    rest_is_identity_.push_back(hand::kin_detail::is_identity(b.R_PB_rest) ? 1 : 0);
   }
   // finger -> (deepest marker, its depth); a tie means no single tip.
   std::map<std::string, std::pair<int, int>> tip;
@@ -256,44 +255,8 @@ void FingerAligner::forward_kinematics(const Eigen::Isometry3d& X_WH, const doub
 
 void FingerAligner::update_poses(const Eigen::Isometry3d& X_WH, const double* angles,
                                  const bool* moved, hand::HandData* data) const {
-  const auto& bones = model_->bones();
-  const auto& dofs = model_->dofs();
-  for (int b = 0; b < model_->num_bones(); ++b) {
-    if (moved && !moved[b]) continue;
-    const hand::BoneSpec& bone = bones[b];
-    Eigen::Isometry3d& X_WB = data->X_WB[b];
-    if (bone.parent < 0) {
-      X_WB = X_WH;
-      continue;
-    }
-    const Eigen::Isometry3d& X_WP = data->X_WB[bone.parent];
-    X_WB.translation() = X_WP * bone.offset_P;
-    // kin_detail::bone_rotation's steps: the rest rotation, then each angle's rotation of two
-    // columns (rotate_columns), with detail::sin_cos.
-    Eigen::Matrix3d R = rest_is_identity_[b] ? Eigen::Matrix3d(X_WP.linear())
-                                             : hand::mul_const<double>(X_WP.linear(), R_PB_rest_[b]);
-    for (int d = 0; d < bone.num_dofs; ++d) {
-      const int k = bone.first_dof + d;
-      double s, c;
-      detail::sin_cos(angles[k], &s, &c);
-      const int i = (dofs[k].axis + 1) % 3, j = (dofs[k].axis + 2) % 3;
-      for (int r = 0; r < 3; ++r) {
-        const double a = R(r, i), e = R(r, j);
-        R(r, i) = c * a + s * e;
-        R(r, j) = c * e - s * a;
-      }
-    }
-    X_WB.linear() = R;
-  }
-  for (int i = 0; i < model_->num_markers(); ++i) {
-    const hand::MarkerSpec& mk = model_->markers()[i];
-    if (!moved || moved[mk.bone]) data->p_WM.col(i) = data->X_WB[mk.bone] * mk.p_BM;
-  }
-  for (int i = 0; i < model_->num_sensors(); ++i) {
-    const hand::SensorSpec& sensor = model_->sensors()[i];
-    if (!moved || moved[sensor.bone])
-      data->R_WS[i] = Eigen::Quaterniond(data->X_WB[sensor.bone].linear()) * sensor.R_BS;
-  }
+  hand::forward_kinematics_with(*model_, X_WH, angles, moved, R_PB_rest_.data(), detail::sin_cos,
+                                data);
 }
 
 }  // namespace fingertrack::runtime

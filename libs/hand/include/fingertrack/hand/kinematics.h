@@ -272,4 +272,57 @@ void sensor_orientations(const HandModel& m, const Mat3T<T>& R_WH, const T* angl
   }
 }
 
+// HandModel::forward_kinematics in double, for the bones with moved[b] set (nullptr: every
+// bone) and the markers and sensors riding on them, with the caller's sine and cosine
+// (sin_cos(q, &s, &c)) and rest rotations as matrices (R_PB_rest[b] per bone; nullptr: each
+// converted from the model's quaternion). HandModel::forward_kinematics is this with
+// std::sin / std::cos; the runtime passes its faster sine and matrices converted once. The
+// caller keeps moved[] closed under children (a moved parent moves its children).
+template <class SinCos>
+void forward_kinematics_with(const HandModel& m, const Eigen::Isometry3d& X_WH,
+                             const double* angles, const bool* moved,
+                             const Eigen::Matrix3d* R_PB_rest, SinCos&& sin_cos, HandData* data) {
+  const auto& bones = m.bones();
+  const auto& dofs = m.dofs();
+  for (int b = 0; b < m.num_bones(); ++b) {
+    if (moved && !moved[b]) continue;
+    const BoneSpec& bone = bones[b];
+    Eigen::Isometry3d& X_WB = data->X_WB[b];
+    if (bone.parent < 0) {
+      X_WB = X_WH;
+      continue;
+    }
+    const Eigen::Isometry3d& X_WP = data->X_WB[bone.parent];
+    X_WB.translation() = X_WP * bone.offset_P;
+    // kin_detail::own_bone_rotation's steps: the rest rotation, then each angle's rotation of
+    // two columns (rotate_columns).
+    Eigen::Matrix3d R =
+        kin_detail::is_identity(bone.R_PB_rest)
+            ? Eigen::Matrix3d(X_WP.linear())
+            : mul_const<double>(X_WP.linear(), R_PB_rest ? R_PB_rest[b]
+                                                          : bone.R_PB_rest.toRotationMatrix());
+    for (int d = 0; d < bone.num_dofs; ++d) {
+      const int k = bone.first_dof + d;
+      double sn, cs;
+      sin_cos(angles[k], &sn, &cs);
+      const int i = (dofs[k].axis + 1) % 3, j = (dofs[k].axis + 2) % 3;
+      for (int r = 0; r < 3; ++r) {
+        const double a = R(r, i), e = R(r, j);
+        R(r, i) = cs * a + sn * e;
+        R(r, j) = cs * e - sn * a;
+      }
+    }
+    X_WB.linear() = R;
+  }
+  for (int i = 0; i < m.num_markers(); ++i) {
+    const MarkerSpec& mk = m.markers()[i];
+    if (!moved || moved[mk.bone]) data->p_WM.col(i) = data->X_WB[mk.bone] * mk.p_BM;
+  }
+  for (int i = 0; i < m.num_sensors(); ++i) {
+    const SensorSpec& sensor = m.sensors()[i];
+    if (!moved || moved[sensor.bone])
+      data->R_WS[i] = Eigen::Quaterniond(data->X_WB[sensor.bone].linear()) * sensor.R_BS;
+  }
+}
+
 }  // namespace fingertrack::hand

@@ -55,7 +55,6 @@ class FingerAligner {
   const hand::HandModel* model_;
   std::vector<Finger> fingers_;
   std::vector<Eigen::Matrix3d> R_PB_rest_;  // per bone
-  std::vector<uint8_t> rest_is_identity_;   // per bone
 };
 
 }  // namespace fingertrack::runtime
