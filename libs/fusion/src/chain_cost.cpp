@@ -2,6 +2,20 @@
 
 namespace fingertrack::fusion::detail {
 
+int add_angle_blocks(Chain* chain, int first, std::vector<int32_t>* sizes, int* dofs) {
+  int idx = first, n = 0;
+  for (ChainLink& l : chain->links) {
+    l.scale_block = -1;
+    n += l.num_dofs;
+    if (l.num_dofs > 0) {
+      l.angle_block = idx++;
+      sizes->push_back(l.num_dofs);
+    }
+  }
+  if (dofs) *dofs = n;
+  return idx;
+}
+
 std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale) {
   switch (type) {
     case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
@@ -82,14 +96,7 @@ SensorCost::SensorCost(Chain chain, const Eigen::Quaterniond& R_BS, int num_head
   FT_ASSERT(num_heading_blocks >= 1, "a sensor residual needs a heading block");
   auto* sizes = mutable_parameter_block_sizes();
   sizes->push_back(4);
-  int idx = 1;
-  for (ChainLink& l : chain_.links) {
-    l.scale_block = -1;
-    if (l.num_dofs > 0) {
-      l.angle_block = idx++;
-      sizes->push_back(l.num_dofs);
-    }
-  }
+  int idx = add_angle_blocks(&chain_, 1, sizes);
   first_heading_block_ = idx;
   for (int h = 0; h < num_heading_blocks; ++h) sizes->push_back(1);
   idx += num_heading_blocks;

@@ -56,6 +56,11 @@ std::unique_ptr<ceres::LossFunction> make_loss(LossType type, double scale);
 // Chain from the root to `bone` (the root itself has no link). Blocks are left unassigned.
 Chain make_chain(const hand::HandModel& model, const HandGeometry& g, int bone);
 
+// Gives each link with DoFs the next parameter block (its angles) from block `first` on and
+// appends the blocks' sizes; no scale blocks. Returns the next free block; the chain's DoF
+// count in *dofs when given.
+int add_angle_blocks(Chain* chain, int first, std::vector<int32_t>* sizes, int* dofs = nullptr);
+
 // Palm scaling (HandShape rule): the components of a palm offset along the length and
 // width axes are multiplied by the two palm scales; the thickness component is kept.
 struct PalmAxes {

@@ -68,15 +68,8 @@ FastMarkerCost::FastMarkerCost(Chain chain, const Eigen::Vector3d& p_BM, const d
   auto* sizes = mutable_parameter_block_sizes();
   sizes->push_back(3);
   sizes->push_back(4);
-  int idx = 2, dofs = 0;
-  for (ChainLink& l : chain_.links) {
-    l.scale_block = -1;
-    dofs += l.num_dofs;
-    if (l.num_dofs > 0) {
-      l.angle_block = idx++;
-      sizes->push_back(l.num_dofs);
-    }
-  }
+  int dofs = 0;
+  add_angle_blocks(&chain_, 2, sizes, &dofs);
   FT_ASSERT(dofs <= kMaxDofs, "chain with ", dofs, " DoFs exceeds ", kMaxDofs);
   set_num_residuals(3);
 }
@@ -129,15 +122,8 @@ FastSensorCost::FastSensorCost(Chain chain, const Eigen::Quaterniond& R_BS, int 
       observed_(observed_wxyz), inv_sigma_(inv_sigma) {
   auto* sizes = mutable_parameter_block_sizes();
   sizes->push_back(4);
-  int idx = 1, dofs = 0;
-  for (ChainLink& l : chain_.links) {
-    l.scale_block = -1;
-    dofs += l.num_dofs;
-    if (l.num_dofs > 0) {
-      l.angle_block = idx++;
-      sizes->push_back(l.num_dofs);
-    }
-  }
+  int dofs = 0;
+  int idx = add_angle_blocks(&chain_, 1, sizes, &dofs);
   FT_ASSERT(dofs <= kMaxDofs, "chain with ", dofs, " DoFs exceeds ", kMaxDofs);
   first_heading_block_ = idx;
   sizes->push_back(1);

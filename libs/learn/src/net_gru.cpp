@@ -38,15 +38,7 @@ class GruSequenceNet : public SequenceNetImpl {
     if (own_.head_sees_inputs) prev += spec.inputs;  // [last state ; inputs]
     std::vector<int> widths = own_.head;
     widths.push_back(spec.outputs);
-    for (size_t i = 0; i < widths.size(); ++i) {
-      auto layer = register_module("fc" + std::to_string(i),
-                                   torch::nn::Linear(torch::nn::LinearOptions(prev, widths[i])));
-      const double limit = std::sqrt(6.0 / double(prev + widths[i]));
-      layer->weight.uniform_(-limit, limit, init);
-      layer->bias.zero_();
-      head_.push_back(layer);
-      prev = widths[i];
-    }
+    head_ = make_dense_layers(*this, int(prev), widths, init);
   }
 
   std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x, const torch::Tensor& state,

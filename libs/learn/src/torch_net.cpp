@@ -15,19 +15,27 @@ at::Generator make_cpu_generator(uint64_t seed) {
 MlpNetImpl::MlpNetImpl(const NetSpec& spec, at::Generator init_generator) : NetModuleImpl(spec) {
   FT_ASSERT(spec.inputs > 0 && spec.outputs > 0, "empty network spec ", spec.describe());
   FT_ASSERT(spec.dropout.size() == spec.hidden.size(), "one dropout rate per hidden layer");
-  torch::NoGradGuard no_grad;
-  int prev = spec.inputs;
   std::vector<int> widths = spec.hidden;
   widths.push_back(spec.outputs);
+  layers_ = make_dense_layers(*this, spec.inputs, widths, init_generator);
+}
+
+std::vector<torch::nn::Linear> make_dense_layers(torch::nn::Module& module, int inputs,
+                                                 const std::vector<int>& widths,
+                                                 at::Generator& init) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::nn::Linear> layers;
+  int prev = inputs;
   for (size_t i = 0; i < widths.size(); ++i) {
-    auto layer = register_module("fc" + std::to_string(i),
-                                 torch::nn::Linear(torch::nn::LinearOptions(prev, widths[i])));
+    auto layer = module.register_module(
+        "fc" + std::to_string(i), torch::nn::Linear(torch::nn::LinearOptions(prev, widths[i])));
     const double limit = std::sqrt(6.0 / double(prev + widths[i]));
-    layer->weight.uniform_(-limit, limit, init_generator);
+    layer->weight.uniform_(-limit, limit, init);
     layer->bias.zero_();
-    layers_.push_back(layer);
+    layers.push_back(layer);
     prev = widths[i];
   }
+  return layers;
 }
 
 torch::Tensor MlpNetImpl::forward(const torch::Tensor& x, at::Generator* dropout_generator) {

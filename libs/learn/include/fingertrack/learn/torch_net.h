@@ -43,6 +43,13 @@ class MlpNetImpl : public NetModuleImpl {
 };
 TORCH_MODULE(MlpNet);
 
+// Linear layers inputs -> widths[0] -> widths[1] ... registered on `module` as "fc0", "fc1",
+// ...: Glorot-uniform weights drawn from `init` in that order, zero biases (Keras' defaults,
+// as the reference). The dense part of every network kind.
+std::vector<torch::nn::Linear> make_dense_layers(torch::nn::Module& module, int inputs,
+                                                 const std::vector<int>& widths,
+                                                 at::Generator& init);
+
 // Weights to the runtime's representation (W out x in, activation per layer).
 runtime::Mlp to_runtime_mlp(const MlpNetImpl& net);
 runtime::DenseLayer to_runtime_dense(const torch::nn::Linear& layer, runtime::Activation activation);
