@@ -92,7 +92,7 @@ TEST(ReadTextFile, MissingFileNamesIt) {
 
 TEST(ReadTextFile, DevicesAndDirectoriesAreRefused) {
   TempDir dir;
-  for (const std::string p : {std::string("/dev/zero"), dir.path()}) {
+  for (const std::string& p : {std::string("/dev/zero"), dir.path()}) {
     try {
       read_text_file(p);
       ADD_FAILURE() << p;
