@@ -115,3 +115,27 @@ TEST(TomlReader, ContextSchemaAndRequiredKeys) {
 
 }  // namespace
 }  // namespace fingertrack::core
+
+namespace fingertrack::core {
+namespace {
+
+// Every string, written as a TOML value and read back, is itself; ordinary strings keep the
+// forms the written files have always had (basic "..." in configs, literal '...' in manifests).
+TEST(TomlQuote, RoundTripsAndKeepsTheFilesForms) {
+  EXPECT_EQ(toml_quote("gru"), "\"gru\"");
+  EXPECT_EQ(toml_quote("S1_01.h5", true), "'S1_01.h5'");
+  for (const std::string s : {std::string("plain"), std::string("a \"quoted\" \\ back"),
+                              std::string("line\nbreak\ttab"), std::string("it's"),
+                              std::string("caf\xc3\xa9"), std::string("")}) {
+    for (bool literal_ok : {false, true}) {
+      const std::string text = "v = " + toml_quote(s, literal_ok) + "\n";
+      const toml::table t = parse_toml_text(text, "q.toml");
+      ASSERT_TRUE(t["v"].is_string()) << text;
+      EXPECT_EQ(t["v"].value<std::string>().value(), s) << text;
+      EXPECT_EQ(text.find('\n'), text.size() - 1) << "one line: " << text;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace fingertrack::core

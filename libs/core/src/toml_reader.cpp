@@ -1,5 +1,6 @@
 #include "fingertrack/core/toml_reader.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -25,6 +26,23 @@ std::string toml_where(const std::string& source, const toml::node* node) {
 std::string toml_text_of(const toml::node& node) {
   std::ostringstream os;
   node.visit([&](auto&& v) { os << v; });
+  return os.str();
+}
+
+std::string toml_quote(const std::string& s, bool literal_ok) {
+  // A literal string holds neither its quote nor a control character (toml++ would still
+  // write one with a newline in it when multi-line strings are off).
+  const bool literal = literal_ok && std::none_of(s.begin(), s.end(), [](char c) {
+    return c == '\'' || (static_cast<unsigned char>(c) < 0x20) || c == 0x7f;
+  });
+  if (literal) return "'" + s + "'";
+  // One line (no multi-line strings): a value sits on its key's line.
+  constexpr auto basic = toml::toml_formatter::default_flags &
+                         ~(toml::format_flags::allow_literal_strings |
+                           toml::format_flags::allow_multi_line_strings);
+  std::ostringstream os;
+  const toml::value<std::string> v(s);
+  os << toml::toml_formatter(v, basic);
   return os.str();
 }
 

@@ -53,24 +53,13 @@ std::string state_path(const std::string& out_dir, const std::string& take) {
 }
 std::string session_rel(const std::string& take) { return "sessions/" + take + ".h5"; }
 
-namespace {
-std::string quote(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
-  }
-  return o + "\"";
-}
-}  // namespace
-
 void write_state(const std::string& path, const TakeState& s) {
   std::ostringstream o;
   o.precision(17);
   o << "# Written by `fingertrack dataset build`: what made this take's session.\n";
-  o << "take = " << quote(s.take) << "\nkey = " << quote(s.key) << "\nsubject = " << quote(s.subject)
-    << "\nsplit = " << quote(s.split) << "\nsession = " << quote(s.session) << "\nsession_hash = " << quote(s.session_hash)
-    << "\nsource = " << quote(s.source) << "\nsource_hash = " << quote(s.source_hash) << "\n";
+  o << "take = " << core::toml_quote(s.take) << "\nkey = " << core::toml_quote(s.key) << "\nsubject = " << core::toml_quote(s.subject)
+    << "\nsplit = " << core::toml_quote(s.split) << "\nsession = " << core::toml_quote(s.session) << "\nsession_hash = " << core::toml_quote(s.session_hash)
+    << "\nsource = " << core::toml_quote(s.source) << "\nsource_hash = " << core::toml_quote(s.source_hash) << "\n";
   if (!std::isnan(s.range_begin_s)) o << "range_begin_s = " << s.range_begin_s << "\nrange_end_s = " << s.range_end_s << "\n";
   o << "frames = " << s.frames << "\nvalid_frames = " << s.valid_frames << "\nseconds = " << s.seconds << "\n";
   core::write_text_file_atomic(path, o.str());

@@ -118,12 +118,6 @@ void check_exists(const Manifest& m, const ManifestEntry& e) {
                  e.split, ") does not exist: ", e.path);
 }
 
-std::string toml_quote(const std::string& s) {
-  std::ostringstream os;
-  os << toml::value<std::string>(s);
-  return os.str();
-}
-
 // A TOML float (always with a point) that reads back to the same double, in the fewest
 // digits that do (2.4, not 2.3999999999999999).
 std::string seconds_text(double v) {
@@ -234,13 +228,13 @@ void write_manifest(const std::string& path, const Manifest& manifest) {
 
   std::ostringstream os;
   os << "# fingertrack dataset manifest: session files (relative to this folder), subjects, splits.\n";
-  os << "name = " << toml_quote(m.name) << "\n";
+  os << "name = " << core::toml_quote(m.name, true) << "\n";
   os << "allow_subject_overlap = " << (m.allow_subject_overlap ? "true" : "false") << "\n";
   for (const auto& e : m.sessions) {
     os << "\n[[sessions]]\n";
-    os << "file = " << toml_quote(e.file) << "\n";
-    os << "subject = " << toml_quote(e.subject) << "\n";
-    os << "split = " << toml_quote(e.split) << "\n";
+    os << "file = " << core::toml_quote(e.file, true) << "\n";
+    os << "subject = " << core::toml_quote(e.subject, true) << "\n";
+    os << "split = " << core::toml_quote(e.split, true) << "\n";
     if (!std::isnan(e.start_s)) os << "start_s = " << seconds_text(e.start_s) << "\n";
     if (!std::isnan(e.end_s)) os << "end_s = " << seconds_text(e.end_s) << "\n";
   }

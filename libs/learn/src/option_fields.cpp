@@ -49,15 +49,6 @@ std::string fmt_double(double v) {
   return s;
 }
 
-std::string quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
 }  // namespace
 
 void set_field(const Field& f, core::TomlReader& r, const std::string& key) {
@@ -116,8 +107,8 @@ std::string field_value(const Field& f) {
     case FieldType::kUInt64: os << *static_cast<uint64_t*>(f.ptr); break;
     case FieldType::kDouble: os << fmt_double(*static_cast<double*>(f.ptr)); break;
     case FieldType::kFloat: os << fmt_double(double(*static_cast<float*>(f.ptr))); break;
-    case FieldType::kString: os << quote(*static_cast<std::string*>(f.ptr)); break;
-    case FieldType::kEnum: os << quote((*f.names)[size_t(f.get_index())]); break;
+    case FieldType::kString: os << core::toml_quote(*static_cast<std::string*>(f.ptr)); break;
+    case FieldType::kEnum: os << core::toml_quote((*f.names)[size_t(f.get_index())]); break;
     case FieldType::kIntList: {
       const auto& v = *static_cast<std::vector<int>*>(f.ptr);
       os << "[";
@@ -135,7 +126,7 @@ std::string field_value(const Field& f) {
     case FieldType::kStringList: {
       const auto& v = *static_cast<std::vector<std::string>*>(f.ptr);
       os << "[";
-      for (size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << quote(v[i]);
+      for (size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << core::toml_quote(v[i]);
       os << "]";
       break;
     }

@@ -24,6 +24,9 @@ toml::table parse_toml_text(const std::string& text, const std::string& source);
 std::string toml_where(const std::string& source, const toml::node* node);
 // A value as TOML text for messages ("abc" quoted, [1, 2], a table as {...}).
 std::string toml_text_of(const toml::node& node);
+// A string as a one-line TOML string value, escaped by toml++: a basic string ("a \"b\"\n"), or
+// with `literal_ok` a literal one ('a') where nothing needs escaping (the manifests' style).
+std::string toml_quote(const std::string& s, bool literal_ok = false);
 
 class TomlReader {
  public:
