@@ -3,6 +3,9 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
 #include <random>
 
 #include "fingertrack/core/alignment.h"
@@ -207,7 +210,8 @@ TEST(Alignment, NonFinitePointsAreRefusedNotTurnedIntoNaN) {
 
 // The default solver (Horn's quaternion, Newton on the characteristic polynomial, the cheap
 // collinearity test) against the reference (Kabsch's SVD, the eigensolver's collinearity
-// test) on exact, noisy, weighted, scaled, mirrored and coplanar sets of 3 to 12 points.
+// test) on exact, noisy, weighted, scaled, mirrored and coplanar sets of 3 to 12 points; with
+// Newton's default start and with AlignOptions::tight_start (every other trial).
 TEST(Alignment, QuaternionSolverAgreesWithSvd) {
   std::mt19937 rng(8);
   std::normal_distribution<double> n01(0, 1);
@@ -228,6 +232,7 @@ TEST(Alignment, QuaternionSolverAgreesWithSvd) {
     if (trial % 3 == 1)
       for (int i = 0; i < n; ++i) w[i] = 0.2 + u01(rng);
     fast.with_scale = ref.with_scale = trial % 5 == 4;
+    fast.tight_start = trial % 2 == 1;
     Alignment a, b;
     const AlignStatus sa = align_points(src.data(), dst.data(), w.data(), n, fast, &a);
     const AlignStatus sb = align_points(src.data(), dst.data(), w.data(), n, ref, &b);
@@ -274,6 +279,65 @@ TEST(Alignment, QuaternionSolverKeepsTheDegeneracyVerdict) {
   ASSERT_EQ(align_points(tet.data(), mirror.data(), nullptr, 4, ref, &b), AlignStatus::kOk);
   EXPECT_NEAR(a.rms, b.rms, 1e-12);
   EXPECT_NEAR(a.R.determinant(), 1.0, 1e-12);
+}
+
+// AlignCache: align_points's result and status bit for bit, whether the source side is kept
+// (same src, weights, options; another dst) or computed again (any of them changed, also in
+// place in the same buffer).
+TEST(Alignment, CacheGivesAlignPointsResultBitForBit) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto same_bits = [](const Alignment& a, const Alignment& b) {
+    return std::memcmp(a.R.data(), b.R.data(), sizeof(double) * 9) == 0 &&
+           std::memcmp(a.t.data(), b.t.data(), sizeof(double) * 3) == 0 &&
+           std::memcmp(&a.scale, &b.scale, sizeof(double)) == 0 &&
+           std::memcmp(&a.rms, &b.rms, sizeof(double)) == 0 &&
+           a.reflection_corrected == b.reflection_corrected;
+  };
+  AlignCache cache;
+  std::vector<double> src, w;
+  int n = 0;
+  AlignOptions options;
+  int kept = 0, statuses[4] = {};
+  for (int trial = 0; trial < 3000; ++trial) {
+    const double r = u(rng);
+    if (trial == 0 || r < 0.2) {  // a new source set (sometimes collinear, NaN, too few)
+      n = 1 + int(u(rng) * 10);
+      const Eigen::Matrix3Xd p = random_points(rng, n);
+      src.assign(p.data(), p.data() + 3 * n);
+      if (u(rng) < 0.1)
+        for (int i = 0; i < n; ++i) src[3 * i + 1] = src[3 * i + 2] = 2.0 * src[3 * i];
+      if (u(rng) < 0.05) src[3 * int(u(rng) * n)] = std::nan("");
+      w.assign(n, 1.0);
+      for (double& x : w) x = u(rng) < 0.2 ? 0.0 : u(rng);
+    } else if (r < 0.3) {
+      src[3 * int(u(rng) * n) + 1] += 1e-3;  // in place: the cache must see it
+    } else if (r < 0.4) {
+      w[int(u(rng) * n)] = u(rng) < 0.5 ? 0.0 : 1.0;
+    } else if (r < 0.45) {
+      options.with_scale = !options.with_scale;
+    } else if (r < 0.47) {
+      options.tight_start = !options.tight_start;
+    } else if (r < 0.5) {
+      options.solver = options.solver == AlignSolver::kSvd ? AlignSolver::kQuaternion : AlignSolver::kSvd;
+    } else {
+      ++kept;
+    }
+    const bool unweighted = u(rng) < 0.2;
+    const Truth tr = random_transform(rng);
+    Eigen::Matrix3Xd dst = apply(tr, Eigen::Map<const Eigen::Matrix3Xd>(src.data(), 3, n));
+    dst += 1e-3 * random_points(rng, n);
+    if (u(rng) < 0.03) dst(2, int(u(rng) * n)) = std::numeric_limits<double>::infinity();
+    Alignment a, b;
+    const double* wp = unweighted ? nullptr : w.data();
+    const AlignStatus sa = align_points(src.data(), dst.data(), wp, n, options, &a);
+    const AlignStatus sb = cache.align(src.data(), dst.data(), wp, n, options, &b);
+    ASSERT_EQ(sa, sb) << "trial " << trial;
+    ASSERT_TRUE(same_bits(a, b)) << "trial " << trial;
+    ++statuses[int(sa)];
+  }
+  EXPECT_GT(kept, 1000);
+  for (int s : statuses) EXPECT_GT(s, 10);  // every status was exercised
 }
 
 TEST(Alignment, StatusStrings) {

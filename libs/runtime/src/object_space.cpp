@@ -6,10 +6,16 @@
 
 namespace fingertrack::runtime {
 
+core::AlignOptions object_space_align_options() {
+  core::AlignOptions o;
+  o.tight_start = true;
+  return o;
+}
+
 core::AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const float* p_W,
                             const uint8_t* visible, bool align_on_alignment_markers_only,
                             const std::vector<int>& alignment_markers, float* out,
-                            core::Alignment* X_WO) {
+                            core::Alignment* X_WO, core::AlignCache* cache) {
   const int M = int(template_H.cols());
   FT_ASSERT(M <= kMaxObjectSpaceMarkers, "to_object_space supports up to ",
             kMaxObjectSpaceMarkers, " markers, got ", M);
@@ -34,7 +40,9 @@ core::AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const floa
     }
   }
   core::Alignment X;
-  const core::AlignStatus st = core::align_points(src, dst, w, M, core::AlignOptions{}, &X);
+  const core::AlignStatus st =
+      cache ? cache->align(src, dst, w, M, object_space_align_options(), &X)
+            : core::align_points(src, dst, w, M, object_space_align_options(), &X);
   if (st != core::AlignStatus::kOk) {
     for (int i = 0; i < 3 * M; ++i) out[i] = 0.0f;
     return st;

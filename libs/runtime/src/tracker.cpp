@@ -125,7 +125,7 @@ core::AlignStatus Tracker::Impl::predict_markers(const float* p_W, const uint8_t
                                            float* state_out) {
   const core::AlignStatus st =
       to_object_space(b.template_H, p_W, v, !b.marker_options.align_on_all_visible,
-                      b.alignment_markers, o_obs, X_WO);
+                      b.alignment_markers, o_obs, X_WO, &align_marker);
   if (st != core::AlignStatus::kOk || !run_net) return st;
   std::copy(o_obs, o_obs + 3 * M, net_in.begin());
   if (b.marker_options.hold_hidden_inputs)
@@ -167,11 +167,11 @@ void Tracker::Impl::hold(double t) {
 bool Tracker::Impl::joints_and_pose() {
   core::Alignment X_WH;
   core::AlignStatus st = to_object_space(b.template_H, est_W.data(), all_visible.data(), true,
-                                   b.alignment_markers, joint_in.data(), &X_WH);
+                                   b.alignment_markers, joint_in.data(), &X_WH, &align_joint);
   if (st != core::AlignStatus::kOk) {
     // The completed alignment markers are collinear: fall back on all completed markers.
     st = to_object_space(b.template_H, est_W.data(), all_visible.data(), false,
-                         b.alignment_markers, joint_in.data(), &X_WH);
+                         b.alignment_markers, joint_in.data(), &X_WH, &align_joint);
   }
   // Both failed (the filled markers are degenerate or not finite): no pose from this frame,
   // rather than the joint network run on zeros at the identity pose.

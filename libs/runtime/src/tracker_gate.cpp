@@ -11,7 +11,7 @@ namespace {
 
 // Rigid fit of the template columns `idx[0..n)` (skipping `skip`) to the world points.
 core::AlignStatus fit_subset(const Eigen::Matrix3Xf& template_H, const float* p_W, const int* idx,
-                       int n, int skip, core::Alignment* X) {
+                       int n, int skip, core::AlignCache* cache, core::Alignment* X) {
   double src[3 * kMaxObjectSpaceMarkers], dst[3 * kMaxObjectSpaceMarkers];
   int k = 0;
   for (int i = 0; i < n; ++i) {
@@ -22,7 +22,7 @@ core::AlignStatus fit_subset(const Eigen::Matrix3Xf& template_H, const float* p_
     }
     ++k;
   }
-  return core::align_points(src, dst, nullptr, k, core::AlignOptions{}, X);
+  return cache->align(src, dst, nullptr, k, object_space_align_options(), X);
 }
 
 // Largest change, from the template to the observation, of a distance between two of the
@@ -126,7 +126,7 @@ bool Tracker::Impl::reject_outliers() {
       }
     }
     have_X = misfit <= tol &&
-             fit_subset(b.template_H, p_in.data(), idx, na, skip, &X) == core::AlignStatus::kOk;
+             fit_subset(b.template_H, p_in.data(), idx, na, skip, &align_gate, &X) == core::AlignStatus::kOk;
     if (have_X && skip >= 0) drop(idx[skip]);
     // Rigid markers that fit no template (coincident, collinear, or one of three wrong):
     // nothing of this frame can be trusted, every visible marker is rejected.

@@ -65,6 +65,9 @@ struct Tracker::Impl {
   std::vector<uint8_t> is_alignment;  // M
   core::Alignment X_gate;                   // this frame's fit of the alignment markers
   bool have_gate = false;             // X_gate is valid (3 or more fit)
+  // The template's side of the per-frame rigid fits (the gate's, the marker stage's, the
+  // joint stage's), kept while their points stay the same.
+  core::AlignCache align_gate, align_marker, align_joint;
 
   // Per-frame buffers.
   std::vector<float> p_in;        // 3M sanitized input (0 where occluded)

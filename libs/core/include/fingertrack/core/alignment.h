@@ -3,6 +3,7 @@
 // (Kabsch / Umeyama), without heap allocation so the runtime can call it per frame.
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 namespace fingertrack::core {
 
@@ -28,6 +29,12 @@ struct AlignOptions {
   // Points whose spread perpendicular to their main direction is below this fraction of
   // the spread along it count as collinear.
   double collinear_tolerance = 1e-4;
+  // kQuaternion: start Newton's method from the tighter bound sqrt(var_src var_dst) (~2
+  // iterations instead of ~9 for a near-rigid fit of 3 points). The rotation moves within
+  // rounding (~1e-16) of the default start's, which a downstream solver with local minima can
+  // amplify (evaluate's markers-only IK moved by up to 20 deg on a frame), so it is off by
+  // default; the runtime's per-frame fits set it.
+  bool tight_start = false;
 };
 
 // dst ~= scale * R * src + t.
@@ -45,6 +52,30 @@ struct Alignment {
 // coordinates are not read, NaN is fine). On any status but kOk, *out is left untouched.
 AlignStatus align_points(const double* src_xyz, const double* dst_xyz, const double* weights,
                          int n, const AlignOptions& options, Alignment* out);
+
+// align_points for many dst sets on one src set (the runtime's template per visible set): what
+// depends only on src, the weights and the options (their centroid, scatter, degeneracy
+// verdict, variance) is kept from the last call while they are the same bit for bit, and
+// computed again when they differ. The same result and status as align_points, bit for bit.
+// Allocates only when n grows.
+class AlignCache {
+ public:
+  AlignStatus align(const double* src_xyz, const double* dst_xyz, const double* weights, int n,
+                    const AlignOptions& options, Alignment* out);
+
+  // The source side's sums (an implementation detail, public for alignment.cpp's helpers).
+  struct Source {
+    AlignStatus status = AlignStatus::kTooFewPoints;  // kOk, or what align_points returns
+    double wsum = 0.0, var_src = 0.0;
+    Eigen::Vector3d cs = Eigen::Vector3d::Zero();  // weighted centroid of src
+  };
+
+ private:
+  std::vector<double> src_, w_;  // the last call's src and weights (w_ empty: nullptr)
+  int n_ = -1;
+  AlignOptions options_;
+  Source source_;
+};
 
 // Convenience overload; throws InputError(where, ...) on a degenerate set.
 Alignment align_points(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& dst,

@@ -20,12 +20,16 @@ namespace fingertrack::runtime {
 // and 0 for the occluded ones. X_WO (optional) receives the template-to-world alignment.
 // On a failed alignment (fewer than 3 points, degenerate) `out` is all zeros and X_WO is left
 // untouched. A visible marker with a non-finite coordinate counts as occluded. No allocation
-// (M up to kMaxObjectSpaceMarkers).
+// (M up to kMaxObjectSpaceMarkers). cache (optional): keeps the template's side of the fit
+// while the alignment points stay the same (core::AlignCache; the same result bit for bit).
 constexpr int kMaxObjectSpaceMarkers = 128;
+// The options of its rigid fit (and of the tracker's outlier gate): rigid, Newton's method
+// from the tight start (core::AlignOptions::tight_start).
+core::AlignOptions object_space_align_options();
 core::AlignStatus to_object_space(const Eigen::Matrix3Xf& template_H, const float* p_W,
                             const uint8_t* visible, bool align_on_alignment_markers_only,
                             const std::vector<int>& alignment_markers, float* out,
-                            core::Alignment* X_WO);
+                            core::Alignment* X_WO, core::AlignCache* cache = nullptr);
 
 // The same for T frames of a session-like array (p_W [T, M, 3], visible [T, M]); out
 // [T, M, 3]; status per frame in `status` (optional, T entries). Returns the number of
