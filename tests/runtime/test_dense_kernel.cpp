@@ -345,3 +345,46 @@ TEST(HalfPrecision, PackWeightsHalfIsTheRoundedBundle) {
 
 }  // namespace
 }  // namespace fingertrack::runtime::detail
+
+namespace fingertrack::runtime::detail {
+namespace {
+
+// The GRU's gates with AVX-512 against Eigen's expressions: bit for bit where Eigen runs its
+// packets (16-byte aligned buffers, H a multiple of 4), within 2 ulp where it computes the
+// ends with libm's expf; over inputs that reach both clamps, the tiny-tanh branch and 0.
+TEST(DenseKernel, GruGatesAreEigensPacketsBitForBit) {
+  if (!dense_avx512_available()) GTEST_SKIP() << "no AVX-512 on this CPU";
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int H : {4, 16, 36, 128, 200, 7, 33}) {
+    for (int offset : {0, 1, 3}) {
+      alignas(64) static float gi_a[3 * 256 + 8], gi_b[3 * 256 + 8], gh[3 * 256 + 8], h[256 + 8];
+      alignas(64) static float out_a[256 + 8], out_b[256 + 8];
+      float* gia = gi_a + offset;
+      float* gib = gi_b + offset;
+      for (int i = 0; i < 3 * H; ++i) {
+        const int kind = i % 7;
+        const float v = kind == 0 ? 100.0f * u(rng) : kind == 1 ? 1e-4f * u(rng) : kind == 2 ? 0.0f : 6.0f * u(rng);
+        gia[i] = gib[i] = v;
+        gh[offset + i] = kind == 2 ? 0.0f : 3.0f * u(rng);
+      }
+      for (int i = 0; i < H; ++i) h[offset + i] = u(rng);
+      gru_gates(gia, gh + offset, h + offset, H, out_a + offset, DenseKernel::kAuto);
+      gru_gates(gib, gh + offset, h + offset, H, out_b + offset, DenseKernel::kPortable);
+      const bool eigen_packets_only = offset == 0 && H % 4 == 0;
+      for (int i = 0; i < H; ++i) {
+        const float a = out_a[offset + i], b = out_b[offset + i];
+        ASSERT_TRUE(std::isfinite(a)) << "H " << H << " i " << i;
+        if (eigen_packets_only) {
+          ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "H " << H << " i " << i << ": " << a << " vs " << b;
+        } else {
+          ASSERT_NEAR(a, b, 2.0f * std::numeric_limits<float>::epsilon() * std::max(1.0f, std::abs(b)))
+              << "H " << H << " offset " << offset << " i " << i;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace fingertrack::runtime::detail

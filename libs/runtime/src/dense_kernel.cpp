@@ -226,7 +226,86 @@ __attribute__((target("avx2,fma,f16c"))) void dense_packed(const T* P, int rows,
     r += c.rows;
   }
 }
+
+// Eigen's pexp_float (GenericPacketMathFunctions.h) and generic_fast_tanh_float
+// (MathFunctionsImpl.h) as the build's SSE2 packets run them (pmadd = a multiply, then an
+// add: the build has no FMA), 16 lanes at a time. fp-contract off: fused multiply-adds
+// would round differently.
+// (g++ 12: the same false positive -Wmaybe-uninitialized as load16's, in min / max /
+// roundscale / scalef.)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=off")
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f"))) inline __m512 madd(__m512 a, __m512 b, __m512 c) {
+  return _mm512_add_ps(_mm512_mul_ps(a, b), c);
+}
+__attribute__((target("avx512f"))) inline __m512 exp16(__m512 x0) {
+  const __m512 x = _mm512_max_ps(_mm512_min_ps(x0, _mm512_set1_ps(88.723f)), _mm512_set1_ps(-88.723f));
+  const __m512 m = _mm512_roundscale_ps(madd(x, _mm512_set1_ps(1.44269504088896341f), _mm512_set1_ps(0.5f)),
+                                        _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+  __m512 r = madd(m, _mm512_set1_ps(-0.693359375f), x);
+  r = madd(m, _mm512_set1_ps(2.12194440e-4f), r);
+  const __m512 r2 = _mm512_mul_ps(r, r), r3 = _mm512_mul_ps(r2, r);
+  __m512 y = madd(_mm512_set1_ps(1.9875691500E-4f), r, _mm512_set1_ps(1.3981999507E-3f));
+  __m512 y1 = madd(_mm512_set1_ps(4.1665795894E-2f), r, _mm512_set1_ps(1.6666665459E-1f));
+  const __m512 y2 = _mm512_add_ps(r, _mm512_set1_ps(1.0f));
+  y = madd(y, r, _mm512_set1_ps(8.3334519073E-3f));
+  y1 = madd(y1, r, _mm512_set1_ps(5.0000001201E-1f));
+  y = madd(y, r3, y1);
+  y = madd(y, r2, y2);
+  // 2^m y: Eigen's pldexp multiplies by 2^(3 floor(m / 4)) (exact: normal here) and then by
+  // the rest, one rounding as scalef's.
+  return _mm512_max_ps(_mm512_scalef_ps(y, m), x0);
+}
+__attribute__((target("avx512f"))) inline __m512 tanh16(__m512 a) {
+  const __m512 c = _mm512_set1_ps(7.90531110763549805f);  // Eigen's clamp without FMA
+  const __m512 x = _mm512_max_ps(_mm512_min_ps(a, c), _mm512_sub_ps(_mm512_setzero_ps(), c));
+  const __m512 abs_a = _mm512_castsi512_ps(_mm512_and_si512(_mm512_castps_si512(a), _mm512_set1_epi32(0x7fffffff)));
+  const __mmask16 tiny = _mm512_cmp_ps_mask(abs_a, _mm512_set1_ps(0.0004f), _CMP_LT_OQ);
+  const __m512 x2 = _mm512_mul_ps(x, x);
+  __m512 p = madd(x2, _mm512_set1_ps(-2.76076847742355e-16f), _mm512_set1_ps(2.00018790482477e-13f));
+  p = madd(x2, p, _mm512_set1_ps(-8.60467152213735e-11f));
+  p = madd(x2, p, _mm512_set1_ps(5.12229709037114e-08f));
+  p = madd(x2, p, _mm512_set1_ps(1.48572235717979e-05f));
+  p = madd(x2, p, _mm512_set1_ps(6.37261928875436e-04f));
+  p = madd(x2, p, _mm512_set1_ps(4.89352455891786e-03f));
+  p = _mm512_mul_ps(x, p);
+  __m512 q = madd(x2, _mm512_set1_ps(1.19825839466702e-06f), _mm512_set1_ps(1.18534705686654e-04f));
+  q = madd(x2, q, _mm512_set1_ps(2.26843463243900e-03f));
+  q = madd(x2, q, _mm512_set1_ps(4.89352518554385e-03f));
+  return _mm512_mask_blend_ps(tiny, _mm512_div_ps(p, q), x);
+}
+__attribute__((target("avx512f"))) void gru_gates_avx512(float* gi, const float* gh, const float* h,
+                                                       int H, float* h_out) {
+  const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
+  auto sigmoid = [&](__m512 v) {
+    return _mm512_div_ps(one, _mm512_add_ps(one, exp16(_mm512_sub_ps(zero, v))));
+  };
+  for (int i = 0; i < H; i += 16) {
+    const __mmask16 k = H - i >= 16 ? __mmask16(0xffff) : __mmask16((1u << (H - i)) - 1u);
+    const __m512 r = sigmoid(_mm512_add_ps(_mm512_maskz_loadu_ps(k, gi + i), _mm512_maskz_loadu_ps(k, gh + i)));
+    const __m512 z = sigmoid(_mm512_add_ps(_mm512_maskz_loadu_ps(k, gi + H + i), _mm512_maskz_loadu_ps(k, gh + H + i)));
+    const __m512 n = tanh16(_mm512_add_ps(_mm512_maskz_loadu_ps(k, gi + 2 * H + i),
+                                          _mm512_mul_ps(r, _mm512_maskz_loadu_ps(k, gh + 2 * H + i))));
+    const __m512 out = _mm512_add_ps(_mm512_mul_ps(_mm512_sub_ps(one, z), n),
+                                     _mm512_mul_ps(z, _mm512_maskz_loadu_ps(k, h + i)));
+    _mm512_mask_storeu_ps(h_out + i, k, out);
+  }
+}
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
 #endif
+
+void gru_gates_eigen(float* gi, const float* gh, const float* h, int H, float* h_out) {
+  Eigen::Map<Eigen::ArrayXf> r(gi, H), z(gi + H, H), n(gi + 2 * H, H);
+  const Eigen::Map<const Eigen::ArrayXf> hr(gh, H), hz(gh + H, H), hn(gh + 2 * H, H);
+  const Eigen::Map<const Eigen::ArrayXf> hh(h, H);
+  r = (1.0f + (-(r + hr)).exp()).inverse();
+  z = (1.0f + (-(z + hz)).exp()).inverse();
+  n = (n + r * hn).tanh();
+  Eigen::Map<Eigen::ArrayXf>(h_out, H) = (1.0f - z) * n + z * hh;
+}
 
 // What pack_dense(W) packs in: the innermost PackPrecisionScope's precision on this thread.
 thread_local WeightPrecision g_pack_precision = WeightPrecision::kFloat;
@@ -323,6 +402,17 @@ void dense_forward(const float* W, int rows, int cols, const float* x, const flo
 #endif
   (void)kernel;
   dense_portable(W, rows, cols, x, b, y);
+}
+
+void gru_gates(float* gi, const float* gh, const float* h, int H, float* h_out, DenseKernel kernel) {
+#ifdef FT_HAVE_AVX2_KERNEL
+  if (kernel == DenseKernel::kAuto && dense_avx512_available()) {
+    gru_gates_avx512(gi, gh, h, H, h_out);
+    return;
+  }
+#endif
+  (void)kernel;
+  gru_gates_eigen(gi, gh, h, H, h_out);
 }
 
 size_t packed_dense_size(int rows, int cols) {

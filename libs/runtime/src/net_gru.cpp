@@ -71,13 +71,7 @@ void gru_step(const GruNet& net, const Normalization& norm, const float* in, con
     // Both products before any write: state_out may be state_in.
     detail::dense_forward(l.W_ih, l.W_ih_packed, layer_in, l.b_ih.data(), gi);
     detail::dense_forward(l.W_hh, l.W_hh_packed, state_in + off, l.b_hh.data(), gh);
-    Eigen::Map<Eigen::ArrayXf> r(gi, H), z(gi + H, H), n(gi + 2 * H, H);
-    const Eigen::Map<const Eigen::ArrayXf> hr(gh, H), hz(gh + H, H), hn(gh + 2 * H, H);
-    const Eigen::Map<const Eigen::ArrayXf> h(state_in + off, H);
-    r = (1.0f + (-(r + hr)).exp()).inverse();
-    z = (1.0f + (-(z + hz)).exp()).inverse();
-    n = (n + r * hn).tanh();
-    Eigen::Map<Eigen::ArrayXf>(state_out + off, H) = (1.0f - z) * n + z * h;
+    detail::gru_gates(gi, gh, state_in + off, H, state_out + off);
     layer_in = state_out + off;
     off += H;
   }
