@@ -66,7 +66,7 @@ void dense_forward(const Eigen::MatrixXf& W, const PackedMatrix& W_packed, const
 
 // A GRU layer's gates after its two products: gi = W_ih x + b_ih and gh = W_hh h + b_hh, each
 // r | z | n of H values (torch's order); h_out = (1 - z) n + z h with r, z = sigmoid(gi + gh)
-// and n = tanh(gi_n + r gh_n). gi is overwritten; h_out may be h. kAuto: with AVX-512 (where
+// and n = tanh(gi_n + r gh_n). gi may be overwritten; h_out may be h. kAuto: with AVX-512 (where
 // the CPU has it) 16 lanes wide, Eigen's packet algorithms (Cephes' exp, the rational tanh)
 // in the same operations and order: bit for bit what Eigen's 4-wide packets compute; Eigen
 // itself computes the 1-3 elements before a 16-byte boundary and after the last packet with
