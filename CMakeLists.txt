@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.20)
 # C is required: FindHDF5 try-compiles a C file.
-project(fingertrack VERSION 0.2.1 LANGUAGES C CXX)
+project(fingertrack VERSION 0.2.2 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -32,6 +32,11 @@ void add_tracker_options(CLI::App* app, runtime::TrackerOptions* o) {
                   "Outliers: change (m) of a distance between alignment markers beyond which one "
                   "of them is rejected (or the frame held)")
       ->capture_default_str();
+  app->add_option("--alignment-reanchor", o->alignment_reanchor_s,
+                  "Outliers: after the alignment markers have failed the distance test this "
+                  "long (s) while keeping their own distances, those become the reference "
+                  "(another hand size; 0 = always the model's template)")
+      ->capture_default_str();
   app->add_option("--reach-tolerance", o->reach_tolerance_m,
                   "Outliers: distance (m) beyond a marker's reach in the hand model at which it "
                   "is rejected")

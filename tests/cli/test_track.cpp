@@ -116,8 +116,9 @@ TEST_F(Track, CsvOutputIsTheTrackerInput) {
   for (size_t i = 0; i < fed.visible.size(); ++i) {
     EXPECT_LE(fed.visible[i], rec_.visible[i]) << i;  // the scenario only hides
     hidden_more += rec_.visible[i] - fed.visible[i];
-    if (fed.visible[i])
+    if (fed.visible[i]) {
       for (int k = 0; k < 3; ++k) EXPECT_EQ(fed.p[i * 3 + k], rec_.p[i * 3 + k]) << i;
+    }
   }
   EXPECT_GT(hidden_more, 0);
   r = run_cli("track --model " + model() + " --in " + dir_.file("fed.csv") + " --h5 " + dir_.file("b.h5"));
@@ -236,8 +237,9 @@ TEST_F(Track, WeightPrecision) {
   EXPECT_LT(worst, 2e-3f);
 #if defined(__x86_64__) && defined(__GNUC__)
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-      __builtin_cpu_supports("f16c"))
+      __builtin_cpu_supports("f16c")) {
     EXPECT_NE(a.pred_angles, b.pred_angles);  // the half kernels ran
+  }
 #endif
   r = run_cli(base + dir_.file("x.h5") + " --weight-precision int8");
   EXPECT_EQ(r.exit_code, 1);

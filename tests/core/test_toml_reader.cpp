@@ -124,7 +124,7 @@ namespace {
 TEST(TomlQuote, RoundTripsAndKeepsTheFilesForms) {
   EXPECT_EQ(toml_quote("gru"), "\"gru\"");
   EXPECT_EQ(toml_quote("S1_01.h5", true), "'S1_01.h5'");
-  for (const std::string s : {std::string("plain"), std::string("a \"quoted\" \\ back"),
+  for (const std::string& s : {std::string("plain"), std::string("a \"quoted\" \\ back"),
                               std::string("line\nbreak\ttab"), std::string("it's"),
                               std::string("caf\xc3\xa9"), std::string("")}) {
     for (bool literal_ok : {false, true}) {

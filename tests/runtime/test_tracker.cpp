@@ -340,6 +340,60 @@ TEST(Tracker, OneBadAlignmentMarkerOfFourIsRejected) {
   EXPECT_TRUE(tr.joint_lower().empty());
 }
 
+TEST(Tracker, AHandOfAnotherSizeIsReanchoredOnItsOwnRigidDistances) {
+  // The random bundle's markers 1.3 times farther apart (the alignment distances change by
+  // 2.0-2.9 cm, beyond the 2 cm tolerance), 100 frames/s, a slow rotation.
+  const ModelBundle b = testing::random_bundle(3);
+  auto frame = [&](int i, float scale, std::vector<float>* p) {
+    const Eigen::Matrix3f R = Eigen::AngleAxisf(0.3f + 0.002f * float(i), Eigen::Vector3f(0.3f, 1.0f, -0.2f).normalized())
+                                  .toRotationMatrix();
+    p->resize(15);
+    for (int m = 0; m < 5; ++m) {
+      const Eigen::Vector3f w = R * (scale * b.template_H.col(m)) + Eigen::Vector3f(0.2f, 1.1f, 0.3f);
+      for (int k = 0; k < 3; ++k) (*p)[3 * m + k] = w[k];
+    }
+  };
+  const std::vector<uint8_t> vis(5, 1);
+  std::vector<float> p;
+  TrackerOptions never;
+  never.alignment_reanchor_s = 0.0;
+  Tracker fixed(b, never), tr(b);
+  int first_tracked = -1;
+  for (int i = 0; i < 60; ++i) {
+    frame(i, 1.3f, &p);
+    EXPECT_TRUE(fixed.update(0.01 * i, p.data(), vis.data(), 5).alignment_rejected) << i;
+    const TrackerFrame& f = tr.update(0.01 * i, p.data(), vis.data(), 5);
+    if (first_tracked < 0 && f.status == TrackStatus::kTracked) first_tracked = i;
+    if (first_tracked >= 0) {
+      EXPECT_EQ(f.status, TrackStatus::kTracked) << i;
+    }
+  }
+  EXPECT_EQ(first_tracked, 25);  // the first rejected frame of a run 0.25 s long
+  // A spike on one alignment marker is not the subject's: held, and tracked again after it
+  // on the re-anchored distances.
+  for (int i = 60; i < 63; ++i) {
+    frame(i, 1.3f, &p);
+    p[3 * 1 + 2] += 0.05f;
+    EXPECT_TRUE(tr.update(0.01 * i, p.data(), vis.data(), 5).alignment_rejected) << i;
+  }
+  frame(63, 1.3f, &p);
+  EXPECT_EQ(tr.update(0.63, p.data(), vis.data(), 5).status, TrackStatus::kTracked);
+  // reset() is a new stream, maybe another subject: the template's distances again.
+  tr.reset();
+  frame(64, 1.3f, &p);
+  EXPECT_TRUE(tr.update(0.0, p.data(), vis.data(), 5).alignment_rejected);
+  // A hand of the template's size keeps being tracked from its first frame.
+  Tracker same(b);
+  frame(0, 1.0f, &p);
+  EXPECT_EQ(same.update(0.0, p.data(), vis.data(), 5).status, TrackStatus::kTracked);
+  // Twice the template's distances is another object, never re-anchored.
+  Tracker huge(b);
+  for (int i = 0; i < 60; ++i) {
+    frame(i, 2.1f, &p);
+    EXPECT_TRUE(huge.update(0.01 * i, p.data(), vis.data(), 5).alignment_rejected) << i;
+  }
+}
+
 TEST(Tracker, AnglesStayWithinTheHandModelLimits) {
   // A joint network that overshoots by far: every angle clamped to its limit, and the filled
   // markers from a marker network that puts them metres away pulled back within reach.

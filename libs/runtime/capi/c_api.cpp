@@ -153,6 +153,8 @@ ft_status to_tracker_options(const ft_tracker_options* o, fingertrack::runtime::
     opt->use_classical_blend = o->use_classical_blend != 0;
   if (o->struct_size >= offsetof(ft_tracker_options, hidden_offset_motion_scale_m) + sizeof(double))
     opt->hidden_offset_motion_scale_m = o->hidden_offset_motion_scale_m;
+  if (o->struct_size >= offsetof(ft_tracker_options, alignment_reanchor_s) + sizeof(double))
+    opt->alignment_reanchor_s = o->alignment_reanchor_s;
   if (o->struct_size >= offsetof(ft_tracker_options, weight_precision) + sizeof(int)) {
     if (o->weight_precision != FT_WEIGHTS_FLOAT && o->weight_precision != FT_WEIGHTS_HALF)
       return fail_with(nullptr, FT_ERROR_INVALID_ARGUMENT, [&] {
@@ -265,6 +267,7 @@ void ft_tracker_options_init(ft_tracker_options* o) {
   o->max_finger_correction_rad = d.max_finger_correction_rad;
   o->use_classical_blend = d.use_classical_blend;
   o->hidden_offset_motion_scale_m = d.hidden_offset_motion_scale_m;
+  o->alignment_reanchor_s = d.alignment_reanchor_s;
   o->weight_precision =
       d.weight_precision == fingertrack::runtime::WeightPrecision::kHalf ? FT_WEIGHTS_HALF : FT_WEIGHTS_FLOAT;
 }

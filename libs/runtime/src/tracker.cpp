@@ -39,6 +39,8 @@ void TrackerOptions::validate() const {
                  ": must be in [0, pi]");
   FT_CHECK_INPUT(std::isfinite(alignment_tolerance_m) && alignment_tolerance_m > 0.0, where,
                  "alignment_tolerance_m = ", alignment_tolerance_m, ": must be finite and > 0");
+  FT_CHECK_INPUT(std::isfinite(alignment_reanchor_s) && alignment_reanchor_s >= 0.0, where,
+                 "alignment_reanchor_s = ", alignment_reanchor_s, ": must be finite and >= 0");
   FT_CHECK_INPUT(std::isfinite(reach_tolerance_m) && reach_tolerance_m >= 0.0, where,
                  "reach_tolerance_m = ", reach_tolerance_m, ": must be finite and >= 0");
   FT_CHECK_INPUT(weight_precision == WeightPrecision::kFloat ||
@@ -244,6 +246,7 @@ const TrackerFrame& Tracker::last() const { return impl_->out; }
 void Tracker::reset() {
   Impl& s = *impl_;
   s.reset_temporal();
+  s.reset_gate();
   if (s.blend_on) s.classical.reset();
   s.have_pose = false;
   s.any_update = false;
@@ -342,7 +345,7 @@ const TrackerFrame& Tracker::update(double t, const float* p_W, const uint8_t* v
     s.vis[m] = ok ? 1 : 0;
     for (int k = 0; k < 3; ++k) s.p_in[3 * m + k] = ok ? p[k] : 0.0f;
   }
-  const bool aligned_markers_fit = s.reject_outliers();
+  const bool aligned_markers_fit = s.reject_outliers(t);
   for (int m = 0; m < s.M; ++m) n_vis += s.vis[m];
   // The affine combination follows every frame, tracked or not, as evaluate's baseline; its
   // reference is its own output, never the network's.

@@ -2,6 +2,7 @@
 // filled markers are kept where the hand can put them (TrackerOptions::reject_outliers).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "fingertrack/runtime/object_space.h"
 #include "tracker_impl.h"
@@ -29,7 +30,7 @@ core::AlignStatus fit_subset(const Eigen::Matrix3Xf& template_H, const float* p_
 // markers idx[0..n) (skipping `skip`). The alignment markers are rigid: their distances are
 // the invariant of the fit (a rigid fit of 3 points hides a displacement along the normal of
 // their plane only to the extent that it leaves the distances unchanged).
-float rigid_misfit(const Eigen::Matrix3Xf& template_H, const float* p_W, const int* idx, int n,
+float rigid_misfit(const std::vector<float>& rigid_d, int M, const float* p_W, const int* idx, int n,
                    int skip) {
   float worst = 0.0f;
   for (int i = 0; i < n; ++i) {
@@ -38,7 +39,7 @@ float rigid_misfit(const Eigen::Matrix3Xf& template_H, const float* p_W, const i
     for (int j = i + 1; j < n; ++j) {
       if (j == skip) continue;
       const Eigen::Map<const Eigen::Vector3f> pj(p_W + 3 * idx[j]);
-      const float d0 = (template_H.col(idx[i]) - template_H.col(idx[j])).norm();
+      const float d0 = rigid_d[size_t(idx[i]) * size_t(M) + size_t(idx[j])];
       worst = std::max(worst, std::abs((pi - pj).norm() - d0));
     }
   }
@@ -54,6 +55,9 @@ float rigid_misfit(const Eigen::Matrix3Xf& template_H, const float* p_W, const i
 // by a rigid fit of the rest-pose markers (they are the same frame for the toolkit's own
 // models; a converted model may differ).
 void Tracker::Impl::init_gate() {
+  rigid_run_d.assign(size_t(M) * size_t(M), 0.0f);
+  rigid_run_vis.assign(M, 0);
+  reset_gate();
   reach_center.assign(M, Eigen::Vector3f::Zero());
   reach_radius.assign(M, -1.0f);
   is_alignment.assign(M, 0);
@@ -94,7 +98,57 @@ void Tracker::Impl::init_gate() {
   }
 }
 
-bool Tracker::Impl::reject_outliers() {
+void Tracker::Impl::reset_gate() {
+  rigid_d.assign(size_t(M) * size_t(M), 0.0f);
+  for (int i = 0; i < M; ++i)
+    for (int j = 0; j < M; ++j)
+      rigid_d[size_t(i) * size_t(M) + size_t(j)] = (b.template_H.col(i) - b.template_H.col(j)).norm();
+  rigid_run_t = std::numeric_limits<double>::quiet_NaN();
+}
+
+// A hand whose alignment markers sit farther apart (or closer) than the template's (a subject
+// outside the training sizes, a marker re-stuck on the glove) fails the rigid test in every
+// frame, or in every other one near the tolerance, and those frames would be held. The
+// markers are still rigid among themselves: a run is the frames (accepted or not) whose
+// observed distances stay within half the tolerance of the run's first frame, same visible
+// alignment markers; a rejected frame of a run at least alignment_reanchor_s long makes the
+// observed distances the subject's (each within a factor 2 of the template's: not another
+// object). A spike or a swapped label breaks the run. Returns true when it re-anchored.
+bool Tracker::Impl::reanchor_rigid(double t, const int* idx, int na, bool rejected) {
+  if (!(opt.alignment_reanchor_s > 0.0)) return false;
+  const float half_tol = float(0.5 * opt.alignment_tolerance_m);
+  auto observed = [&](int i, int j) {
+    return (Eigen::Map<const Eigen::Vector3f>(p_in.data() + 3 * idx[i]) -
+            Eigen::Map<const Eigen::Vector3f>(p_in.data() + 3 * idx[j])).norm();
+  };
+  bool same_run = std::isfinite(rigid_run_t);
+  for (int m = 0; m < M && same_run; ++m) same_run = rigid_run_vis[m] == (vis[m] && is_alignment[m]);
+  for (int i = 0; i < na && same_run; ++i)
+    for (int j = i + 1; j < na && same_run; ++j)
+      same_run = std::abs(observed(i, j) - rigid_run_d[size_t(idx[i]) * size_t(M) + size_t(idx[j])]) <= half_tol;
+  if (!same_run) {
+    rigid_run_t = t;
+    for (int m = 0; m < M; ++m) rigid_run_vis[m] = vis[m] && is_alignment[m];
+    for (int i = 0; i < na; ++i)
+      for (int j = i + 1; j < na; ++j) rigid_run_d[size_t(idx[i]) * size_t(M) + size_t(idx[j])] = observed(i, j);
+  }
+  if (!rejected || t - rigid_run_t < opt.alignment_reanchor_s) return false;
+  for (int i = 0; i < na; ++i)
+    for (int j = i + 1; j < na; ++j) {
+      const float d0 = (b.template_H.col(idx[i]) - b.template_H.col(idx[j])).norm();
+      const float d = observed(i, j);
+      if (!(d > 0.5f * d0 && d < 2.0f * d0)) return false;
+    }
+  for (int i = 0; i < na; ++i)
+    for (int j = i + 1; j < na; ++j) {
+      const float d = observed(i, j);
+      rigid_d[size_t(idx[i]) * size_t(M) + size_t(idx[j])] = d;
+      rigid_d[size_t(idx[j]) * size_t(M) + size_t(idx[i])] = d;
+    }
+  return true;
+}
+
+bool Tracker::Impl::reject_outliers(double t) {
   out.num_outliers = 0;
   out.alignment_rejected = false;
   have_gate = false;
@@ -114,11 +168,12 @@ bool Tracker::Impl::reject_outliers() {
   const double tol = opt.alignment_tolerance_m;
   if (na >= 3) {
     int skip = -1;
-    float misfit = rigid_misfit(b.template_H, p_in.data(), idx, na, -1);
+    float misfit = rigid_misfit(rigid_d, M, p_in.data(), idx, na, -1);
+    if (reanchor_rigid(t, idx, na, !(misfit <= tol))) misfit = 0.0f;  // now the subject's distances
     if (!(misfit <= tol) && na >= 4) {
       // The single marker whose removal leaves the best-fitting rigid set.
       for (int i = 0; i < na; ++i) {
-        const float e = rigid_misfit(b.template_H, p_in.data(), idx, na, i);
+        const float e = rigid_misfit(rigid_d, M, p_in.data(), idx, na, i);
         if (e < misfit) {
           misfit = e;
           skip = i;

@@ -40,9 +40,9 @@ struct Tracker::Impl {
   // Outlier gate (tracker_gate.cpp). init_gate: the reach of every marker from the hand
   // model. reject_outliers: marks visible markers inconsistent with the hand as occluded in
   // vis / p_in (counted in out.num_outliers); false when the alignment markers do not fit
-  // and the frame must be held. limit_filled: pulls hidden markers of out_O back within reach.
+  // and the frame must be held (t: the frame's time, for the re-anchoring). limit_filled: pulls hidden markers of out_O back within reach.
   void init_gate();
-  bool reject_outliers();
+  bool reject_outliers(double t);
   void limit_filled(const core::Alignment& X_WO);
   // Wrist pose, joint angles, post-processing and bone rotations from est_W; false when the
   // filled markers cannot be aligned (out is then partly overwritten: the caller restores it).
@@ -65,6 +65,16 @@ struct Tracker::Impl {
   std::vector<uint8_t> is_alignment;  // M
   core::Alignment X_gate;                   // this frame's fit of the alignment markers
   bool have_gate = false;             // X_gate is valid (3 or more fit)
+  // The subject's distances between alignment markers (M x M, row-major): the template's
+  // until a run of rejected frames re-anchors them (TrackerOptions::alignment_reanchor_s).
+  // rigid_run_*: the current run's first frame (time, its observed distances and visible
+  // alignment markers); rigid_run_t = NaN when no run is open. Kept across reset_temporal (a property of the
+  // subject, not of the stream's continuity); reset_gate() restores the template's.
+  std::vector<float> rigid_d, rigid_run_d;
+  std::vector<uint8_t> rigid_run_vis;
+  double rigid_run_t = 0.0;
+  void reset_gate();
+  bool reanchor_rigid(double t, const int* idx, int na, bool rejected);
 
   // Per-frame buffers.
   std::vector<float> p_in;        // 3M sanitized input (0 where occluded)

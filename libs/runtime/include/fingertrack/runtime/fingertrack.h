@@ -52,7 +52,9 @@
  * another marker farther from its finger's first joint than the hand model's bone lengths
  * allow plus reach_tolerance_m. When the visible alignment markers do not fit and the wrong
  * one cannot be told (3 visible, or no single one explains the misfit), the whole frame is
- * rejected: the last pose and the last filled marker positions are held.
+ * rejected: the last pose and the last filled marker positions are held. A hand whose
+ * alignment markers keep their own distances, other than the template's (another hand size),
+ * for alignment_reanchor_s is then tested against those (until ft_tracker_reset).
  * When the model file has a hand model (exports from `fingertrack export` have one), every
  * angle is within its joint limits (ft_tracker_get_joint_limits): the joint predictor's
  * angles are clamped to them and the finger post-processing stays inside them; filled
@@ -76,7 +78,7 @@
 
 #define FT_VERSION_MAJOR 0
 #define FT_VERSION_MINOR 2
-#define FT_VERSION_PATCH 1
+#define FT_VERSION_PATCH 2
 /* MAJOR * 10000 + MINOR * 100 + PATCH, comparable with ft_version_number(). */
 #define FT_VERSION_NUMBER (FT_VERSION_MAJOR * 10000 + FT_VERSION_MINOR * 100 + FT_VERSION_PATCH)
 
@@ -132,6 +134,10 @@ typedef struct ft_tracker_options {
                                        accumulation (faster; the outputs move a little; float
                                        without F16C). Default
                                        FT_WEIGHTS_FLOAT (since 0.2.1) */
+  double alignment_reanchor_s;      /* after the alignment markers have failed the distance test
+                                       this long while keeping their own distances, those become
+                                       the reference (another hand size; default 0.25; 0: always
+                                       the template's; since 0.2.2) */
 } ft_tracker_options;
 
 /* ft_tracker_options.weight_precision */
@@ -182,7 +188,7 @@ typedef enum ft_engine {
   FT_ENGINE_UNREAL = 2  /* left-handed, +Z up, centimetres */
 } ft_engine;
 
-/* "0.2.1", and 201 (MAJOR * 10000 + MINOR * 100 + PATCH) for this library. */
+/* "0.2.2", and 202 (MAJOR * 10000 + MINOR * 100 + PATCH) for this library. */
 FT_API const char* ft_version(void);
 FT_API int ft_version_number(void);
 FT_API const char* ft_status_string(ft_status status);
