@@ -66,12 +66,13 @@ double minor3(const Eigen::Matrix4d& A, int r, int c) {
 // on det(N - x I) = x^4 + c2 x^2 + c1 x + c0 from above (beyond its largest root a polynomial
 // with real roots is increasing and convex, so the iterates decrease to it), from the lower
 // of two upper bounds: sqrt(3) |H|_F, and (AlignOptions::tight_start) `bound` = sqrt(var_src
-// var_dst) (Cauchy-Schwarz on sum w b . R a) times 1 + 1e-9 against rounding (NaN: unused). The
-// second is within rounding of lambda for a rigid fit: ~2 iterations instead of ~9 from the
-// first (3 points; 6.5 for 9), 3.6 with 1 mm of noise on 5 cm. q: the column of adj(N - lambda I) = prod_{i != max} (lambda_i - lambda)
-// q q^T with the largest diagonal entry (|q_j| >= 1/2). False when that entry is small against
-// |H|^3 (the two largest eigenvalues nearly equal: the SVD is no better conditioned, but it is
-// the reference) or anything is not finite.
+// var_dst) (Cauchy-Schwarz on sum w b . R a) times 1 + 1e-9 against rounding (NaN: unused).
+// The second is lambda to rounding for a rigid fit: 2 iterations instead of ~9 from the first
+// for 3 points (6.5 for 9), 3.6 with 1 mm of noise on 5 cm. q: the column of
+// adj(N - lambda I) = prod_{i != max} (lambda_i - lambda) q q^T with the largest diagonal entry
+// (|q_j| >= 1/2). False when that entry is small against |H|^3 (the two largest eigenvalues
+// nearly equal: the SVD is no better conditioned, but it is the reference) or anything is
+// not finite.
 bool rotation_quaternion(const Eigen::Matrix3d& H, double bound, Eigen::Matrix3d* R,
                          bool* reflected) {
   const double xx = H(0, 0), xy = H(0, 1), xz = H(0, 2), yx = H(1, 0), yy = H(1, 1),
@@ -160,7 +161,8 @@ AlignCache::Source source_sums(const double* src_xyz, const double* weights, int
   if (options.solver == AlignSolver::kSvd || !clearly_not_collinear(S, tol * tol)) {
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S, Eigen::EigenvaluesOnly);
     const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
-    if (!(lambda[2] > 0.0) || lambda[1] <= tol * tol * lambda[2]) s.status = AlignStatus::kDegenerate;
+    if (!(lambda[2] > 0.0) || lambda[1] <= tol * tol * lambda[2])
+      s.status = AlignStatus::kDegenerate;
   }
   return s;
 }
@@ -204,9 +206,10 @@ AlignStatus align_on(const double* src_xyz, const double* dst_xyz, const double*
   // Umeyama's scale: trace(D Sigma) = trace(R H), the maximised correlation.
   double sd = 0.0;
   if (options.solver == AlignSolver::kQuaternion &&
-      rotation_quaternion(H, options.tight_start ? std::sqrt(s.var_src * var_dst)
-                                                   : std::numeric_limits<double>::quiet_NaN(), &res.R,
-                          &res.reflection_corrected))
+      rotation_quaternion(H,
+                          options.tight_start ? std::sqrt(s.var_src * var_dst)
+                                              : std::numeric_limits<double>::quiet_NaN(),
+                          &res.R, &res.reflection_corrected))
     sd = (res.R * H).trace();
   else
     rotation_svd(H, &res.R, &res.reflection_corrected, &sd);

@@ -31,9 +31,9 @@ struct AlignOptions {
   double collinear_tolerance = 1e-4;
   // kQuaternion: start Newton's method from the tighter bound sqrt(var_src var_dst) (~2
   // iterations instead of ~9 for a near-rigid fit of 3 points). The rotation moves within
-  // rounding (~1e-16) of the default start's, which a downstream solver with local minima can
-  // amplify (evaluate's markers-only IK moved by up to 20 deg on a frame), so it is off by
-  // default; the runtime's per-frame fits set it.
+  // rounding (~1e-16) of the default start's; off by default because a solver with local
+  // minima downstream (evaluate's markers-only IK) can amplify that. The runtime's per-frame
+  // fits set it (docs/results/runtime-speed.md, round 4).
   bool tight_start = false;
 };
 
