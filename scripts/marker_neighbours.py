@@ -403,7 +403,16 @@ def projection_table(a, template, datasets):
                         sys.exit(f"{path}: subject {subj} is in none of --subjects")
                     hand, resid = session_hand(template, h, subjects[subj])
                 else:  # the recorded markers, aligned on the back-of-hand markers
-                    hand = template if a.hand == "template" else fused_hand(template, path)
+                    if a.hand == "template":
+                        hand = template
+                    elif a.hand == "fused":
+                        hand = fused_hand(template, path)
+                    else:
+                        fitted = os.path.join(a.fitted, os.path.basename(pred)[:-3] + ".toml")
+                        with open(fitted) as f:
+                            hand = Hand(f.read())
+                        if [d["name"] for d in hand.dofs] != [d["name"] for d in template.dofs]:
+                            sys.exit(f"{fitted}: DoFs differ from the sessions'")
                     resid = float("nan")
                     align_idx = [i for i, m in enumerate(hand.markers) if m["alignment"]]
                     rest = hand.points_H(np.zeros((1, len(hand.dofs))),
@@ -421,11 +430,11 @@ def projection_table(a, template, datasets):
                     idx = [i for i, m in enumerate(hand.markers)
                            if not m["alignment"] and m["finger"] == f]
                     pts = [(hand.markers[i]["bone"], hand.markers[i]["p_B"]) for i in idx]
+                    keep = np.isfinite(qp[:, dofs]).all(axis=1)  # no frame the tracker held
                     if a.hand == "true":
-                        keep = np.ones(len(q), bool)
-                        target = hand.points_H(q, pts)
+                        target = hand.points_H(q[keep], pts)
                     else:
-                        keep = np.isfinite(seen_H[:, idx]).all(axis=(1, 2))
+                        keep &= np.isfinite(seen_H[:, idx]).all(axis=(1, 2))
                         target = seen_H[keep][:, idx]
                     qt, qpf = q[keep], qp[keep]
                     start = qt.copy()
@@ -488,10 +497,12 @@ def main():
                     "(with --pred)")
     ap.add_argument("--converged-mm", type=float, default=0.1,
                     help="--pred: a projection counts when every marker is within this")
-    ap.add_argument("--hand", choices=["true", "fused", "template"], default="true",
+    ap.add_argument("--hand", choices=["true", "fused", "fitted", "template"], default="true",
                     help="--pred: project with the session's true hand onto its true markers "
                     "(true), or onto the recorded markers with the hand `fuse` calibrated for the "
-                    "session (fused: its .fusion.json) or with the template (template)")
+                    "session (fused: its .fusion.json), with `model fit`'s (fitted: --fitted DIR/"
+                    "<dataset folder>-<session>.toml) or with the template (template)")
+    ap.add_argument("--fitted", help="--hand fitted: folder of `model fit` outputs")
     ap.add_argument("--stride", type=int, default=1, help="--pred: every N-th frame")
     ap.add_argument("--iterations", type=int, default=20, help="--pred: Gauss-Newton steps")
     ap.add_argument("--no-neighbours", action="store_true", help="only the --pred table")
