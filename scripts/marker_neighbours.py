@@ -23,7 +23,7 @@ then over frames):
   nn mm       median distance to the nearest training frame's markers (stacked finger markers)
   nn deg      the nearest training frame's angle error (a 1-nearest-neighbour predictor)
   in r        share of test frames with at least one training frame within --radius-mm
-  ball deg    mean over those training frames of their angle distance to the test frame's
+  spread deg  mean over those training frames of their angle distance to the test frame's
               truth (how far apart poses are that the markers put within r), RMS over frames
   mean deg    error of the mean angles of the training frames within r (the best per-frame
               guess from the training data given the markers to within r)
@@ -40,7 +40,10 @@ the model's error that the markers cannot show (it lies along the poses they do 
 apart); --hand says which hand the poses are computed with: true (the session's subject shape
 from --subjects and marker placements measured on the truth; targets are the noise-free
 markers of the true pose), fused (the hand `fuse` calibrated, from the session's
-.fusion.json; targets are the recorded markers aligned on the back of the hand) or template.
+.fusion.json; targets are the recorded markers aligned on the back of the hand), fitted
+(`model fit`'s TOML per session, --fitted) or template. "hand resid" is how far that hand puts
+the finger markers from the recorded ones at the TRUE angles (median; about 0.8 mm, the
+simulated noise, for the true hand: the check that these kinematics are the simulator's).
 Needs numpy, scipy, h5py (/usr/bin/python3 on the project's machine).
 """
 import argparse
@@ -524,7 +527,7 @@ def main():
     groups = []
     for g in a.fingers.split(","):
         groups.append((g, ["index", "middle", "ring", "pinky"] if g == "long" else [g]))
-    print("| data | fingers | frames | nn mm | nn deg | in r | ball deg | mean deg | best deg "
+    print("| data | fingers | frames | nn mm | nn deg | in r | spread deg | mean deg | best deg "
           "| model deg |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for ds in a.datasets:
