@@ -124,23 +124,30 @@ class Hand:
                                  "alignment": bool(m.get("alignment", False)),
                                  "finger": self.bones[b]["finger"]})
 
-    def with_shape(self, length_scale, width_scale, finger_scale):
-        """A copy scaled as HandModel::with_shape (libs/hand/src/hand_shape.cpp)."""
+    def scaled(self, palm_length, palm_width, finger_factor):
+        """A copy with the palm bones and root markers palm-scaled (along pavllo2018's [shape]
+        length and width axes) and each finger's phalanges scaled by finger_factor(finger):
+        HandModel::with_shape and fuse's make_geometry both build hands this way."""
         import copy
         out = copy.deepcopy(self)
-        L, W = np.array([0.0, -1.0, 0.0]), np.array([0.0, 0.0, 1.0])  # pavllo2018's [shape]
-        palm = lambda v: v + (length_scale - 1) * v.dot(L) * L + (width_scale - 1) * v.dot(W) * W
+        L, W = np.array([0.0, -1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+        palm = lambda v: v + (palm_length - 1) * v.dot(L) * L + (palm_width - 1) * v.dot(W) * W
         for b in out.bones:
             if b["parent"] < 0:
                 continue
             if out.bones[b["parent"]]["parent"] < 0:
                 b["offset"] = palm(b["offset"])
             else:
-                b["offset"] = b["offset"] * length_scale * finger_scale.get(b["finger"], 1.0)
+                b["offset"] = b["offset"] * finger_factor(b["finger"])
         for m in out.markers:
             if out.bones[m["bone"]]["parent"] < 0:
                 m["p_B"] = palm(m["p_B"])
         return out
+
+    def with_shape(self, length_scale, width_scale, finger_scale):
+        """A copy scaled as HandModel::with_shape (libs/hand/src/hand_shape.cpp)."""
+        return self.scaled(length_scale, width_scale,
+                           lambda f: length_scale * finger_scale.get(f, 1.0))
 
     def bone_frames(self, angles, bone):
         """[N, 3] origin and [N, 3, 3] rotation of one bone in H."""
@@ -331,26 +338,14 @@ def fused_hand(template, path):
     """The hand `fuse` calibrated for a session (its .fusion.json beside the .h5), built as
     libs/fusion/src/calibration_setup.cpp's make_geometry: palm bones and root markers
     palm-scaled, phalanges scaled per finger, marker offsets added in the bone frame."""
-    import copy
     import json
     with open(path[:-3] + ".fusion.json") as f:
         c = json.load(f)["calibration"]
     if not c.get("ran") or c.get("scale_mode") != "finger":
         sys.exit(f"{path}: fuse's calibration did not run in 'finger' scale mode")
-    out = copy.deepcopy(template)
-    L, W = np.array([0.0, -1.0, 0.0]), np.array([0.0, 0.0, 1.0])
-    pl, pw = c["palm_scale"]["length"], c["palm_scale"]["width"]
-    palm = lambda v: v + (pl - 1) * v.dot(L) * L + (pw - 1) * v.dot(W) * W
-    for b in out.bones:
-        if b["parent"] < 0:
-            continue
-        if out.bones[b["parent"]]["parent"] < 0:
-            b["offset"] = palm(b["offset"])
-        else:
-            b["offset"] = b["offset"] * c["scales"][b["finger"]]
+    out = template.scaled(c["palm_scale"]["length"], c["palm_scale"]["width"],
+                          lambda f: c["scales"][f])
     for m, d in zip(out.markers, c["marker_offsets_mm"]):
-        if out.bones[m["bone"]]["parent"] < 0:
-            m["p_B"] = palm(m["p_B"])
         m["p_B"] = m["p_B"] + 1e-3 * np.array(d)
     return out
 
