@@ -57,6 +57,10 @@ Tracker::Impl::Impl(ModelBundle bundle, const TrackerOptions& options)
   J = b.num_joints();
   FT_CHECK_INPUT(M <= kMaxObjectSpaceMarkers, "model", M, " markers, the runtime supports up to ",
                  kMaxObjectSpaceMarkers);
+  // Room for every marker: a fit of more points than the first frames had never allocates.
+  align_gate = core::AlignCache(M);
+  align_marker = core::AlignCache(M);
+  align_joint = core::AlignCache(M);
   // The hand model serves the angles (post-processing, bone rotations): a marker-only
   // model (no joint net) fills markers and reports no angles, so it does not load one.
   if (!b.hand_model.empty() && b.has_joints()) {

@@ -57,9 +57,15 @@ AlignStatus align_points(const double* src_xyz, const double* dst_xyz, const dou
 // depends only on src, the weights and the options (their centroid, scatter, degeneracy
 // verdict, variance) is kept from the last call while they are the same bit for bit, and
 // computed again when they differ. The same result and status as align_points, bit for bit.
-// Allocates only when n grows.
+// Allocates only when n grows beyond what it has held or was constructed for.
 class AlignCache {
  public:
+  AlignCache() = default;
+  // Room for n points, so that no call up to n allocates (the runtime's per-frame path).
+  explicit AlignCache(int n) {
+    src_.reserve(3 * size_t(n));
+    w_.reserve(size_t(n));
+  }
   AlignStatus align(const double* src_xyz, const double* dst_xyz, const double* weights, int n,
                     const AlignOptions& options, Alignment* out);
 
