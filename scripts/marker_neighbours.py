@@ -373,9 +373,139 @@ def project(hand, q0, target, dofs, points, lo, hi, iters=20, eps=1e-6, damping=
     return q, res
 
 
+def project_rows(a, template, subjects, ds, split):
+    """Project the model's angles of one dataset's split (--pred): per group ('long', 'thumb')
+    lists over finger and session of per-frame arrays: the model's and the projection's angle
+    errors [n, d], the model's marker miss [n] and the projection's residual [n] (m)."""
+    rows = {}
+    for path, s in read_manifest(ds):
+        if s != split:
+            continue
+        pred = os.path.join(a.pred, os.path.basename(ds.rstrip("/")) + "-" + os.path.basename(path))
+        if not os.path.exists(pred):
+            sys.exit(f"{pred}: missing (track --h5 of {path})")
+        with h5py.File(path, "r") as h, h5py.File(pred, "r") as p:
+            subj = h.attrs["subject"].decode()
+            q = h["truth/angles"][:].astype(float)[::a.stride]
+            qp = p["pred/angles"][:].astype(float)[::a.stride]
+            if a.hand == "true":
+                if subj not in subjects:
+                    sys.exit(f"{path}: subject {subj} is in none of --subjects")
+                hand, resid = session_hand(template, h, subjects[subj])
+            else:  # the recorded markers, aligned on the back-of-hand markers
+                if a.hand == "template":
+                    hand = template
+                elif a.hand == "fused":
+                    hand = fused_hand(template, path)
+                else:
+                    fitted = os.path.join(a.fitted, os.path.basename(pred)[:-3] + ".toml")
+                    with open(fitted) as f:
+                        hand = Hand(f.read())
+                    if [d["name"] for d in hand.dofs] != [d["name"] for d in template.dofs]:
+                        sys.exit(f"{fitted}: DoFs differ from the sessions'")
+                resid = float("nan")
+                align_idx = [i for i, m in enumerate(hand.markers) if m["alignment"]]
+                rest = hand.points_H(np.zeros((1, len(hand.dofs))),
+                                     [(m["bone"], m["p_B"]) for m in hand.markers])[0]
+                seen_H = kabsch_H(h["markers/p_W"][::a.stride], h["markers/visible"][::a.stride],
+                                  align_idx, rest)
+                # how well this hand explains the recorded finger markers at the true angles
+                fin = [i for i, m in enumerate(hand.markers) if not m["alignment"]]
+                e = np.linalg.norm(hand.points_H(q, [(hand.markers[i]["bone"], hand.markers[i]["p_B"])
+                                                     for i in fin]) - seen_H[:, fin], axis=2)
+                resid = float(np.nanmedian(e))
+        for gname, fs in (("long", ["index", "middle", "ring", "pinky"]), ("thumb", ["thumb"])):
+            for f in fs:
+                dofs = [k for k, d in enumerate(hand.dofs) if d["finger"] == f]
+                idx = [i for i, m in enumerate(hand.markers)
+                       if not m["alignment"] and m["finger"] == f]
+                pts = [(hand.markers[i]["bone"], hand.markers[i]["p_B"]) for i in idx]
+                keep = np.isfinite(qp[:, dofs]).all(axis=1)  # no frame the tracker held
+                if a.hand == "true":
+                    target = hand.points_H(q[keep], pts)
+                else:
+                    keep &= np.isfinite(seen_H[:, idx]).all(axis=(1, 2))
+                    target = seen_H[keep][:, idx]
+                qt, qpf = q[keep], qp[keep]
+                start = qt.copy()
+                start[:, dofs] = qpf[:, dofs]
+                merr = np.linalg.norm(hand.points_H(start, pts) - target, axis=2).max(axis=1)
+                lo = np.array([hand.dofs[k]["lo"] for k in dofs])
+                hi = np.array([hand.dofs[k]["hi"] for k in dofs])
+                qs, res = project(hand, start, target, dofs, pts, lo, hi, a.iterations)
+                r = rows.setdefault(gname, {"e_model": [], "e_proj": [], "merr": [], "moved": [],
+                                            "res": [], "resid": [], "sig": []})
+                r["e_model"].append(qpf[:, dofs] - qt[:, dofs])
+                r["e_proj"].append(qs[:, dofs] - qt[:, dofs])
+                r["merr"].append(merr)
+                # the gate's signal, in the gate grid's unit (mm; relative: 10 = the median)
+                r["sig"].append(merr if a.gate_signal == "miss" else
+                                1e-2 * merr / max(np.median(merr), 1e-9))
+                r["moved"].append(rms_deg(qs[:, dofs] - qpf[:, dofs]))
+                r["res"].append(res)
+            r["resid"].append(np.array([resid]))
+    if "long" not in rows or "thumb" not in rows:
+        sys.exit(f"{ds}: no frame of split '{split}' with the markers seen")
+    return rows
+
+
+def gated_all_deg(rows, w_of_miss):
+    """All 26 DoFs, RMSE deg: per frame and long finger the angles (1 - w) * model + w *
+    projection with w = w_of_miss(the model's marker miss, m); the thumb as predicted."""
+    L, T = rows["long"], rows["thumb"]
+    ss = sum(float(np.sum(e ** 2)) for e in T["e_model"])
+    n = sum(e.size for e in T["e_model"])
+    for em, ep, m in zip(L["e_model"], L["e_proj"], L["sig"]):
+        w = w_of_miss(m)[:, None]
+        ss += float(np.sum(((1 - w) * em + w * ep) ** 2))
+        n += em.size
+    return math.degrees(math.sqrt(ss / n))
+
+
+def hard_gate(tau_mm):
+    return lambda m: (m > tau_mm * 1e-3).astype(float)
+
+
+def ramp_gate(lo_mm, hi_mm):
+    return lambda m: np.clip((m - lo_mm * 1e-3) / ((hi_mm - lo_mm) * 1e-3), 0.0, 1.0)
+
+
+def choose_gates(rows):
+    """On these rows, the lowest all-DoF RMSE of: a hard threshold (0.5 mm grid, 0-60 mm), a
+    linear ramp (weight 0 at lo, 1 at hi; 1 mm grid) and, as the control that uses no signal, one
+    constant weight for every frame (0.05 grid)."""
+    hard = min(np.arange(0.0, 60.01, 0.5), key=lambda t: gated_all_deg(rows, hard_gate(t)))
+    grid = np.arange(0.0, 60.01, 1.0)
+    ramp = min(((lo, hi) for lo in grid for hi in grid if hi > lo),
+               key=lambda g: gated_all_deg(rows, ramp_gate(*g)))
+    const = min(np.arange(0.0, 1.001, 0.05),
+                key=lambda c: gated_all_deg(rows, lambda m: 0 * m + c))
+    return float(hard), (float(ramp[0]), float(ramp[1])), float(const)
+
+
 def projection_table(a, template, datasets):
     """For the model's predictions (--pred): how much of its error the markers could see."""
     subjects = subjects_of(a.subjects)
+    gates = []
+    u = ((lambda v: f"{v:g} mm") if a.gate_signal == "miss" else
+         (lambda v: f"{v / 10:g} x median"))  # the gate grid's unit, see project_rows
+    if a.choose_gate_on:
+        rows = project_rows(a, template, subjects, a.choose_gate_on, a.gate_split)
+        hard, ramp, const = choose_gates(rows)
+        print(f"# gate on the model's marker miss ({a.gate_signal}, {a.hand} hand), chosen on "
+              f"{a.choose_gate_on} split {a.gate_split}: all 26 DoFs net "
+              f"{gated_all_deg(rows, lambda m: 0 * m):.2f}, projection "
+              f"{gated_all_deg(rows, lambda m: 0 * m + 1):.2f}, hard tau = {u(hard)} "
+              f"{gated_all_deg(rows, hard_gate(hard)):.2f}, ramp {u(ramp[0])}..{u(ramp[1])} "
+              f"{gated_all_deg(rows, ramp_gate(*ramp)):.2f}, constant weight {const:g} "
+              f"{gated_all_deg(rows, lambda m: 0 * m + const):.2f} deg")
+        print("# val curve, hard tau: deg | " + ", ".join(
+            f"{u(t)}: {gated_all_deg(rows, hard_gate(t)):.2f}" for t in (0, 2, 4, 6, 8, 10, 12, 14,
+                                                                      16, 18, 20, 25, 30, 40, 60)))
+        gates = [(f"hard {u(hard)}", hard_gate(hard)),
+                 (f"ramp {u(ramp[0])}..{u(ramp[1])}", ramp_gate(*ramp)),
+                 (f"constant {const:g} (no signal)", lambda m: 0 * m + const)]
+    gates += [(f"hard {u(t)}", hard_gate(t)) for t in a.gate_miss_mm]
     print()
     print(f"# projection of the model's angles (--pred {a.pred}, every {a.stride}. frame) onto the "
           "poses that put the finger's markers where "
@@ -384,96 +514,44 @@ def projection_table(a, template, datasets):
     print("| data | fingers | frames | hand resid mm | model deg | model's marker error mm "
           "| same-marker pose deg | moved deg | left residual: median, share > --converged-mm |")
     print("|---|---|---|---|---|---|---|---|---|")
+    gated = []
     for ds in datasets:
-        rows = {}
-        for path, split in read_manifest(ds):
-            if split != a.split:
-                continue
-            pred = os.path.join(a.pred, os.path.basename(ds.rstrip("/")) + "-" + os.path.basename(path))
-            if not os.path.exists(pred):
-                sys.exit(f"{pred}: missing (track --h5 of {path})")
-            with h5py.File(path, "r") as h, h5py.File(pred, "r") as p:
-                subj = h.attrs["subject"].decode()
-                q = h["truth/angles"][:].astype(float)[::a.stride]
-                qp = p["pred/angles"][:].astype(float)[::a.stride]
-                if a.hand == "true":
-                    if subj not in subjects:
-                        sys.exit(f"{path}: subject {subj} is in none of --subjects")
-                    hand, resid = session_hand(template, h, subjects[subj])
-                else:  # the recorded markers, aligned on the back-of-hand markers
-                    if a.hand == "template":
-                        hand = template
-                    elif a.hand == "fused":
-                        hand = fused_hand(template, path)
-                    else:
-                        fitted = os.path.join(a.fitted, os.path.basename(pred)[:-3] + ".toml")
-                        with open(fitted) as f:
-                            hand = Hand(f.read())
-                        if [d["name"] for d in hand.dofs] != [d["name"] for d in template.dofs]:
-                            sys.exit(f"{fitted}: DoFs differ from the sessions'")
-                    resid = float("nan")
-                    align_idx = [i for i, m in enumerate(hand.markers) if m["alignment"]]
-                    rest = hand.points_H(np.zeros((1, len(hand.dofs))),
-                                         [(m["bone"], m["p_B"]) for m in hand.markers])[0]
-                    seen_H = kabsch_H(h["markers/p_W"][::a.stride], h["markers/visible"][::a.stride],
-                                      align_idx, rest)
-                    # how well this hand explains the recorded finger markers at the true angles
-                    fin = [i for i, m in enumerate(hand.markers) if not m["alignment"]]
-                    e = np.linalg.norm(hand.points_H(q, [(hand.markers[i]["bone"], hand.markers[i]["p_B"])
-                                                         for i in fin]) - seen_H[:, fin], axis=2)
-                    resid = float(np.nanmedian(e))
-            for gname, fs in (("long", ["index", "middle", "ring", "pinky"]), ("thumb", ["thumb"])):
-                for f in fs:
-                    dofs = [k for k, d in enumerate(hand.dofs) if d["finger"] == f]
-                    idx = [i for i, m in enumerate(hand.markers)
-                           if not m["alignment"] and m["finger"] == f]
-                    pts = [(hand.markers[i]["bone"], hand.markers[i]["p_B"]) for i in idx]
-                    keep = np.isfinite(qp[:, dofs]).all(axis=1)  # no frame the tracker held
-                    if a.hand == "true":
-                        target = hand.points_H(q[keep], pts)
-                    else:
-                        keep &= np.isfinite(seen_H[:, idx]).all(axis=(1, 2))
-                        target = seen_H[keep][:, idx]
-                    qt, qpf = q[keep], qp[keep]
-                    start = qt.copy()
-                    start[:, dofs] = qpf[:, dofs]
-                    merr = np.linalg.norm(hand.points_H(start, pts) - target, axis=2).max(axis=1)
-                    lo = np.array([hand.dofs[k]["lo"] for k in dofs])
-                    hi = np.array([hand.dofs[k]["hi"] for k in dofs])
-                    qs, res = project(hand, start, target, dofs, pts, lo, hi, a.iterations)
-                    r = rows.setdefault(gname, {"model": [], "merr": [], "proj": [], "moved": [],
-                                                "res": [], "resid": []})
-                    r["model"].append(rms_deg(qpf[:, dofs] - qt[:, dofs]))
-                    r["merr"].append(merr)
-                    r["proj"].append(rms_deg(qs[:, dofs] - qt[:, dofs]))
-                    r["moved"].append(rms_deg(qs[:, dofs] - qpf[:, dofs]))
-                    r["res"].append(res)
-                r["resid"].append(np.array([resid]))
-        if "long" in rows and "thumb" in rows:
-            # All DoFs, the long fingers projected and the thumb as predicted (its two markers
-            # leave it nearly singular: projecting it amplifies the noise, see the thumb row).
-            L, T = rows["long"], rows["thumb"]
-            n_l = sum(len(v) for v in L["model"]) / 4
-            mean_sq = lambda v: np.mean(np.concatenate(v) ** 2)
-            both = lambda k: math.sqrt((20 * mean_sq(L[k]) * n_l + 6 * mean_sq(T["model"]) *
-                                        sum(len(v) for v in T["model"])) /
-                                       (20 * n_l + 6 * sum(len(v) for v in T["model"])))
-            rows["all"] = {"summary": (both("model"), both("proj"))}
+        rows = project_rows(a, template, subjects, ds, a.split)
+        name = os.path.basename(ds.rstrip("/"))
         for gname, r in rows.items():
-            if gname == "all":
-                m, p = r["summary"]
-                print(f"| {os.path.basename(ds.rstrip('/'))} | all 26 (long projected, thumb "
-                      f"as predicted) | | | {m:.1f} | | {p:.1f} | | |")
-                continue
             c = {k: np.concatenate(v) for k, v in r.items()}
+            c["model"], c["proj"] = rms_deg(c["e_model"]), rms_deg(c["e_proj"])
             rms = lambda v: math.sqrt(np.mean(v ** 2))
             ok = c["res"] < a.converged_mm * 1e-3
-            print(f"| {os.path.basename(ds.rstrip('/'))} | {gname} | {len(c['model'])} | "
+            print(f"| {name} | {gname} | {len(c['model'])} | "
                   f"{1e3 * np.max(c['resid']):.1f} | {rms(c['model']):.1f} | "
                   f"{1e3 * np.median(c['merr']):.1f} (p90 {1e3 * np.quantile(c['merr'], 0.9):.1f}) | "
                   f"{rms(c['proj']):.1f} | {rms(c['moved']):.1f} | "
                   f"{1e3 * np.median(c['res']):.2f} mm, {100 * (1 - ok.mean()):.1f} % |")
+        # All DoFs, the long fingers projected and the thumb as predicted (its two markers
+        # leave it nearly singular: projecting it amplifies the noise, see the thumb row).
+        print(f"| {name} | all 26 (long projected, thumb as predicted) | | | "
+              f"{gated_all_deg(rows, lambda m: 0 * m):.1f} | | "
+              f"{gated_all_deg(rows, lambda m: 0 * m + 1):.1f} | | |")
+        miss = np.concatenate(rows["long"]["sig"])
+        gated.append((name, gated_all_deg(rows, lambda m: 0 * m),
+                      gated_all_deg(rows, lambda m: 0 * m + 1),
+                      [(gated_all_deg(rows, g), float(np.mean(g(miss)))) for _, g in gates]))
         sys.stdout.flush()
+    if not gates:
+        return
+    # Ratios over the first dataset's figure of the same method (the in-distribution split).
+    ref = gated[0]
+    print()
+    print(f"# all 26 DoFs, deg (x = over {ref[0]} of the same method); gated: per frame and long "
+          "finger the projection where the model's marker miss exceeds tau (ramp: weight 0 at "
+          "lo, 1 at hi), thumb as predicted; share = mean projection weight")
+    print("| data | net | projection | " + " | ".join(g for g, _ in gates) + " |")
+    print("|---|---|---|" + "---|" * len(gates))
+    for name, net, proj, gs in gated:
+        x = lambda v, r: f"{v:.2f}" if name == ref[0] else f"{v:.2f} ({v / r:.2f}x)"
+        print(f"| {name} | {x(net, ref[1])} | {x(proj, ref[2])} | " + " | ".join(
+            f"{x(v, ref[3][i][0])}, {100 * w:.0f} %" for i, (v, w) in enumerate(gs)) + " |")
 
 
 def main():
@@ -504,6 +582,16 @@ def main():
     ap.add_argument("--stride", type=int, default=1, help="--pred: every N-th frame")
     ap.add_argument("--iterations", type=int, default=20, help="--pred: Gauss-Newton steps")
     ap.add_argument("--no-neighbours", action="store_true", help="only the --pred table")
+    ap.add_argument("--choose-gate-on", metavar="DATASET",
+                    help="--pred: choose, on DATASET's --gate-split, the marker-miss threshold "
+                    "(and linear ramp) above which a frame's long finger takes the projection "
+                    "instead of the model's angles; then report it on the datasets")
+    ap.add_argument("--gate-split", default="val", help="--choose-gate-on's split (default val)")
+    ap.add_argument("--gate-signal", choices=["miss", "relative"], default="miss",
+                    help="--pred: gate on the marker miss in mm (miss) or on the miss over its "
+                    "median in the session and finger (relative; --gate-miss-mm 10 = the median)")
+    ap.add_argument("--gate-miss-mm", type=float, action="append", default=[],
+                    help="--pred: also report this fixed threshold (repeatable)")
     ap.add_argument("datasets", nargs="+")
     a = ap.parse_args()
     if a.layout != "pavllo" and a.markers != "fk":
