@@ -44,6 +44,12 @@ markers of the true pose), fused (the hand `fuse` calibrated, from the session's
 (`model fit`'s TOML per session, --fitted) or template. "hand resid" is how far that hand puts
 the finger markers from the recorded ones at the TRUE angles (median; about 0.8 mm, the
 simulated noise, for the true hand: the check that these kinematics are the simulator's).
+--choose-gate-on DATASET (with --pred): per frame and long finger, take the projection instead
+of the model's angles where the model's marker miss exceeds tau (or blend them on a linear ramp
+lo..hi); tau, lo / hi and a constant-weight control (no signal) are chosen by the all-DoF RMSE
+on DATASET's --gate-split (default val) and then reported on the datasets, with ratios over the
+first dataset (list the in-distribution one first). --gate-miss-mm adds fixed thresholds;
+--gate-signal relative gates on the miss over its session and finger median instead.
 Needs numpy, scipy, h5py (/usr/bin/python3 on the project's machine).
 """
 import argparse
@@ -470,6 +476,19 @@ def ramp_gate(lo_mm, hi_mm):
     return lambda m: np.clip((m - lo_mm * 1e-3) / ((hi_mm - lo_mm) * 1e-3), 0.0, 1.0)
 
 
+def miss_signal_stats(rows):
+    """How much the gate's signal says about the net's error, per frame and long finger:
+    Spearman rank correlation, the share of frames with the net beyond 10 deg and the median
+    signal (gate unit) with the net within / beyond 10 deg."""
+    from scipy.stats import spearmanr
+    sig = np.concatenate(rows["long"]["sig"]) * 1e3
+    err = rms_deg(np.concatenate(rows["long"]["e_model"]))
+    big = err > 10.0
+    med = lambda v: f"{np.median(v):.1f}" if len(v) else "-"
+    return (f"{spearmanr(sig, err)[0]:.2f}", f"{100 * big.mean():.0f} %",
+            f"{med(sig[~big])} / {med(sig[big])}")
+
+
 def choose_gates(rows):
     """On these rows, the lowest all-DoF RMSE of: a hard threshold (0.5 mm grid, 0-60 mm), a
     linear ramp (weight 0 at lo, 1 at hi; 1 mm grid) and, as the control that uses no signal, one
@@ -498,7 +517,9 @@ def projection_table(a, template, datasets):
               f"{gated_all_deg(rows, lambda m: 0 * m + 1):.2f}, hard tau = {u(hard)} "
               f"{gated_all_deg(rows, hard_gate(hard)):.2f}, ramp {u(ramp[0])}..{u(ramp[1])} "
               f"{gated_all_deg(rows, ramp_gate(*ramp)):.2f}, constant weight {const:g} "
-              f"{gated_all_deg(rows, lambda m: 0 * m + const):.2f} deg")
+              f"{gated_all_deg(rows, lambda m: 0 * m + const):.2f} deg; signal vs net error: "
+              "rank corr %s, net > 10 deg %s, median signal net within / beyond 10 deg %s"
+              % miss_signal_stats(rows))
         print("# val curve, hard tau: deg | " + ", ".join(
             f"{u(t)}: {gated_all_deg(rows, hard_gate(t)):.2f}" for t in (0, 2, 4, 6, 8, 10, 12, 14,
                                                                       16, 18, 20, 25, 30, 40, 60)))
@@ -536,7 +557,8 @@ def projection_table(a, template, datasets):
         miss = np.concatenate(rows["long"]["sig"])
         gated.append((name, gated_all_deg(rows, lambda m: 0 * m),
                       gated_all_deg(rows, lambda m: 0 * m + 1),
-                      [(gated_all_deg(rows, g), float(np.mean(g(miss)))) for _, g in gates]))
+                      [(gated_all_deg(rows, g), float(np.mean(g(miss)))) for _, g in gates],
+                      miss_signal_stats(rows)))
         sys.stdout.flush()
     if not gates:
         return
@@ -546,12 +568,14 @@ def projection_table(a, template, datasets):
     print(f"# all 26 DoFs, deg (x = over {ref[0]} of the same method); gated: per frame and long "
           "finger the projection where the model's marker miss exceeds tau (ramp: weight 0 at "
           "lo, 1 at hi), thumb as predicted; share = mean projection weight")
-    print("| data | net | projection | " + " | ".join(g for g, _ in gates) + " |")
-    print("|---|---|---|" + "---|" * len(gates))
-    for name, net, proj, gs in gated:
+    print("| data | net | projection | " + " | ".join(g for g, _ in gates) +
+          " | signal vs net error: rank corr, net > 10 deg, median signal net <= / > 10 deg |")
+    print("|---|---|---|" + "---|" * (len(gates) + 1))
+    for name, net, proj, gs, st in gated:
         x = lambda v, r: f"{v:.2f}" if name == ref[0] else f"{v:.2f} ({v / r:.2f}x)"
         print(f"| {name} | {x(net, ref[1])} | {x(proj, ref[2])} | " + " | ".join(
-            f"{x(v, ref[3][i][0])}, {100 * w:.0f} %" for i, (v, w) in enumerate(gs)) + " |")
+            f"{x(v, ref[3][i][0])}, {100 * w:.0f} %" for i, (v, w) in enumerate(gs)) +
+              " | " + ", ".join(st) + " |")
 
 
 def main():
