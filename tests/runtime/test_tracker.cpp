@@ -386,6 +386,17 @@ TEST(Tracker, AHandOfAnotherSizeIsReanchoredOnItsOwnRigidDistances) {
   Tracker same(b);
   frame(0, 1.0f, &p);
   EXPECT_EQ(same.update(0.0, p.data(), vis.data(), 5).status, TrackStatus::kTracked);
+  // One slipped marker of four keeps being the outlier: the other three fit the template.
+  ModelBundle b4 = b;
+  b4.alignment_markers = {0, 1, 2, 3};
+  Tracker four(b4);
+  for (int i = 0; i < 60; ++i) {
+    frame(i, 1.0f, &p);
+    p[3 * 1 + 2] += 0.05f;
+    const TrackerFrame& f = four.update(0.01 * i, p.data(), vis.data(), 5);
+    EXPECT_EQ(f.status, TrackStatus::kTracked) << i;
+    EXPECT_EQ(f.num_outliers, 1) << i;
+  }
   // Twice the template's distances is another object, never re-anchored.
   Tracker huge(b);
   for (int i = 0; i < 60; ++i) {

@@ -169,7 +169,6 @@ bool Tracker::Impl::reject_outliers(double t) {
   if (na >= 3) {
     int skip = -1;
     float misfit = rigid_misfit(rigid_d, M, p_in.data(), idx, na, -1);
-    if (reanchor_rigid(t, idx, na, !(misfit <= tol))) misfit = 0.0f;  // now the subject's distances
     if (!(misfit <= tol) && na >= 4) {
       // The single marker whose removal leaves the best-fitting rigid set.
       for (int i = 0; i < na; ++i) {
@@ -179,6 +178,12 @@ bool Tracker::Impl::reject_outliers(double t) {
           skip = i;
         }
       }
+    }
+    // Only a frame that would be held re-anchors: one slipped marker of four keeps being the
+    // outlier (the others still fit the template).
+    if (reanchor_rigid(t, idx, na, !(misfit <= tol))) {
+      misfit = 0.0f;  // the observed distances are now the subject's
+      skip = -1;
     }
     have_X = misfit <= tol &&
              fit_subset(b.template_H, p_in.data(), idx, na, skip, &align_gate, &X) == core::AlignStatus::kOk;
