@@ -107,14 +107,14 @@ void Tracker::Impl::reset_gate() {
 }
 
 // A hand whose alignment markers sit farther apart (or closer) than the template's (a subject
-// outside the training sizes, a marker re-stuck on the glove) fails the rigid test in every
-// frame, or in every other one near the tolerance, and those frames would be held. The
-// markers are still rigid among themselves: a run is the frames (accepted or not) whose
-// observed distances stay within half the tolerance of the run's first frame, same visible
-// alignment markers; a rejected frame of a run at least alignment_reanchor_s long makes the
-// observed distances the subject's (each within a factor 2 of the template's: not another
-// object). A spike or a swapped label breaks the run. Returns true when it re-anchored.
-bool Tracker::Impl::reanchor_rigid(double t, const int* idx, int na, bool rejected) {
+// outside the training sizes) fails the rigid test in every frame, or in every other one near
+// the tolerance, and those frames would be held. The markers are still rigid among
+// themselves: a run is the frames (accepted or not) whose observed distances stay within half
+// the tolerance of the run's first frame, same visible alignment markers; a frame to be held
+// (`held`) in a run at least alignment_reanchor_s long makes the observed distances the
+// subject's (each within a factor 2 of the template's: not another object). A spike or a
+// swapped label breaks the run. Returns true when it re-anchored.
+bool Tracker::Impl::reanchor_rigid(double t, const int* idx, int na, bool held) {
   if (!(opt.alignment_reanchor_s > 0.0)) return false;
   const float half_tol = float(0.5 * opt.alignment_tolerance_m);
   auto observed = [&](int i, int j) {
@@ -132,7 +132,7 @@ bool Tracker::Impl::reanchor_rigid(double t, const int* idx, int na, bool reject
     for (int i = 0; i < na; ++i)
       for (int j = i + 1; j < na; ++j) rigid_run_d[size_t(idx[i]) * size_t(M) + size_t(idx[j])] = observed(i, j);
   }
-  if (!rejected || t - rigid_run_t < opt.alignment_reanchor_s) return false;
+  if (!held || t - rigid_run_t < opt.alignment_reanchor_s) return false;
   for (int i = 0; i < na; ++i)
     for (int j = i + 1; j < na; ++j) {
       const float d0 = (b.template_H.col(idx[i]) - b.template_H.col(idx[j])).norm();

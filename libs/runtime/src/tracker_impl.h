@@ -77,7 +77,7 @@ struct Tracker::Impl {
   std::vector<uint8_t> rigid_run_vis;
   double rigid_run_t = 0.0;
   void reset_gate();
-  bool reanchor_rigid(double t, const int* idx, int na, bool rejected);
+  bool reanchor_rigid(double t, const int* idx, int na, bool held);
 
   // Per-frame buffers.
   std::vector<float> p_in;        // 3M sanitized input (0 where occluded)

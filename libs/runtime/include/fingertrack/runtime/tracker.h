@@ -85,10 +85,11 @@ struct TrackerOptions {
   bool reject_outliers = true;
   double alignment_tolerance_m = 0.02;
   // The alignment markers are rigid on the subject, not necessarily at the template's
-  // distances (a hand outside the training sizes, a marker re-stuck on the glove): once the
-  // first test has failed in a run of frames this long (s) whose observed distances stayed
-  // within half the tolerance of each other, those become the test's reference, until
-  // reset(). 0 = always the template's distances (every frame of such a hand is held).
+  // distances (a hand outside the training sizes): once a frame is to be held by the first
+  // test (no single outlier explains the misfit) in a run of frames this long (s) whose
+  // observed distances stayed within half the tolerance of each other, those become the
+  // test's reference, until reset(). 0 = always the template's distances (every frame of
+  // such a hand is held).
   double alignment_reanchor_s = 0.25;
   double reach_tolerance_m = 0.02;
   // Blend each filled marker with the affine combination of the visible markers as the model
