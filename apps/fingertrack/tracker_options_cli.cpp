@@ -43,6 +43,9 @@ void add_tracker_options(CLI::App* app, runtime::TrackerOptions* o) {
       ->capture_default_str();
   app->add_flag("!--no-outlier-rejection", o->reject_outliers,
                 "Use every visible marker, even one that cannot belong to the hand");
+  app->add_flag("--reentry-blend-while-hidden", o->reentry_blend_while_hidden,
+                "Temporal offsets: a marker hidden again keeps the smoothing of its last "
+                "reappearance (smoother; larger errors when markers flicker)");
   app->add_flag("!--no-offsets", o->use_offsets, "Disable the temporal offsets");
   app->add_flag("!--no-classical-blend", o->use_classical_blend,
                 "Report the network's estimate of hidden markers alone, without the model's "

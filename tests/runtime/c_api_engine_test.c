@@ -91,6 +91,7 @@ static void test_versions_and_options(const char* model) {
   CHECK(opt.use_classical_blend == 1);
   CHECK(opt.hidden_offset_motion_scale_m == 0.1 && opt.hidden_offset_time_constant_s == 1.0);
   CHECK(opt.alignment_reanchor_s == 0.25);
+  CHECK(opt.reentry_blend_while_hidden == 0);
   opt.struct_size = offsetof(ft_tracker_options, use_classical_blend);
   CHECK(ft_tracker_create(model, &opt, &tr) == FT_OK);
   ft_tracker_destroy(tr);

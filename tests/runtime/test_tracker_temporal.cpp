@@ -132,6 +132,43 @@ TEST(TrackerTemporal, ReentryBlendsBackAtTheDecayRate) {
   for (int k = 0; k < 3; ++k) EXPECT_EQ(tr.last().p_W[3 * kTip + k], s.p[3 * kTip + k]);
 }
 
+TEST(TrackerTemporal, AMarkerHiddenAgainReportsItsEstimate) {
+  // The tip reappears 2.9 cm from where it was shown (its re-entry blend starts at 2.9 cm)
+  // and is hidden again two frames later, while the blend still runs.
+  auto run = [](bool keep, Eigen::Vector3f* estimate, Eigen::Vector3f* reported) {
+    TrackerOptions opt = held_offsets();
+    opt.reentry_blend_while_hidden = keep;
+    Tracker tr(testing::template_predictor_bundle(), opt);
+    Sequence s(tr.bundle().template_H);
+    const Eigen::Vector3f d_hidden(0.0f, 0.029f, 0.0f);
+    double t = 0.0;
+    s.frame({{kTip, d_hidden}}, {});
+    tr.update(t, s.p.data(), s.vis.data(), s.M());
+    for (int i = 0; i < 10; ++i) {
+      t += kDt;
+      s.frame({}, {kTip});
+      tr.update(t, s.p.data(), s.vis.data(), s.M());
+    }
+    for (int i = 0; i < 2; ++i) {
+      t += kDt;
+      s.frame({}, {});
+      tr.update(t, s.p.data(), s.vis.data(), s.M());
+    }
+    t += kDt;
+    s.frame({}, {kTip});
+    const TrackerFrame& f = tr.update(t, s.p.data(), s.vis.data(), s.M());
+    EXPECT_EQ(f.predicted[kTip], 1);
+    *estimate = s.world(kTip, Eigen::Vector3f::Zero());  // continues from the observation
+    *reported = marker(f, kTip);
+  };
+  Eigen::Vector3f est, dropped, kept;
+  run(false, &est, &dropped);
+  EXPECT_LT((dropped - est).norm(), 1e-5f);  // the estimate (the template hand did not move)
+  run(true, &est, &kept);
+  // Kept: still 2.9 cm - 3 frames x 2.5 mm = 2.15 cm away, trailing the estimate.
+  EXPECT_NEAR((kept - est).norm(), 0.0215f, 2e-4f);
+}
+
 TEST(TrackerTemporal, OffsetsAreCapped) {
   TrackerOptions opt = held_offsets();
   Tracker tr(testing::template_predictor_bundle(), opt);

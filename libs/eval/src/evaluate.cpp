@@ -432,7 +432,8 @@ std::string describe(const runtime::TrackerOptions& o) {
   if (o.use_offsets) {
     d << "on (re-entry ";
     if (o.smooth_reentry)
-      d << "decay " << o.offset_decay_m_per_s << " m/s";
+      d << "decay " << o.offset_decay_m_per_s << " m/s"
+        << (o.reentry_blend_while_hidden ? ", kept while hidden again" : "");
     else
       d << "jump";
     d << ", cap " << o.offset_cap_m << " m, while hidden: ";

@@ -155,6 +155,8 @@ ft_status to_tracker_options(const ft_tracker_options* o, fingertrack::runtime::
     opt->hidden_offset_motion_scale_m = o->hidden_offset_motion_scale_m;
   if (o->struct_size >= offsetof(ft_tracker_options, alignment_reanchor_s) + sizeof(double))
     opt->alignment_reanchor_s = o->alignment_reanchor_s;
+  if (o->struct_size >= offsetof(ft_tracker_options, reentry_blend_while_hidden) + sizeof(int))
+    opt->reentry_blend_while_hidden = o->reentry_blend_while_hidden != 0;
   if (o->struct_size >= offsetof(ft_tracker_options, weight_precision) + sizeof(int)) {
     if (o->weight_precision != FT_WEIGHTS_FLOAT && o->weight_precision != FT_WEIGHTS_HALF)
       return fail_with(nullptr, FT_ERROR_INVALID_ARGUMENT, [&] {
@@ -268,6 +270,7 @@ void ft_tracker_options_init(ft_tracker_options* o) {
   o->use_classical_blend = d.use_classical_blend;
   o->hidden_offset_motion_scale_m = d.hidden_offset_motion_scale_m;
   o->alignment_reanchor_s = d.alignment_reanchor_s;
+  o->reentry_blend_while_hidden = d.reentry_blend_while_hidden;
   o->weight_precision =
       d.weight_precision == fingertrack::runtime::WeightPrecision::kHalf ? FT_WEIGHTS_HALF : FT_WEIGHTS_FLOAT;
 }

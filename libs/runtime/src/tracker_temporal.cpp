@@ -96,7 +96,9 @@ void Tracker::Impl::apply_offsets(double dt, const core::Alignment& X_WO) {
         continue;
       }
       // Occluded now (newly or still): continue from the last estimate. A blend still
-      // running from an earlier re-entry is kept, so the reported position does not jump.
+      // running from an earlier re-entry is dropped (reentry_blend_while_hidden: kept, so the
+      // reported position does not jump).
+      if (!opt.reentry_blend_while_hidden) Eigen::Map<Eigen::Vector3f>(blend.data() + 3 * m).setZero();
       const float* ref = stx == core::AlignStatus::kOk ? x_pred_O.data() : pred_O.data();
       std::copy(ref + 3 * m, ref + 3 * m + 3, motion_ref_O.begin() + 3 * m);
       motion_max_m[m] = 0.0f;

@@ -138,6 +138,9 @@ typedef struct ft_tracker_options {
                                        this long while keeping their own distances, those become
                                        the reference (another hand size; default 0.25; 0: always
                                        the template's; since 0.2.2) */
+  int reentry_blend_while_hidden;   /* 1: a marker hidden again keeps the smoothing of its last
+                                       reappearance (smoother, larger errors under flicker);
+                                       default 0: it reports its estimate (since 0.2.2) */
 } ft_tracker_options;
 
 /* ft_tracker_options.weight_precision */

@@ -40,6 +40,13 @@ struct TrackerOptions {
   // Re-entry offsets shrink at this speed (m/s) while the marker stays visible; false: a
   // reappearing marker jumps to its observation at once (reference "smoothing" switch).
   bool smooth_reentry = true;
+  // A marker hidden again while its re-entry blend still runs: false (default) reports its
+  // estimate, dropping what remained of the blend (the reported position jumps by at most
+  // that remainder, itself no longer than the re-entry's own jump); true keeps the blend
+  // while hidden (smoother, but in per-frame occlusion, where markers flicker, the reported
+  // hidden markers then trail their estimates: 2-21 % larger errors on every data set,
+  // docs/results/classical-blend.md). The joint predictor sees the estimates either way.
+  bool reentry_blend_while_hidden = false;
   double offset_decay_m_per_s = 0.25;
   // No offset exceeds this length (m): keeps a bad prediction from dragging a marker far.
   double offset_cap_m = 0.1;
