@@ -93,11 +93,9 @@ TEST(TrackerTemporal, OccludedMarkerContinuesFromItsLastPosition) {
   }
 }
 
-TEST(TrackerTemporal, ReentryBlendsBackAtTheDecayRate) {
-  TrackerOptions opt = held_offsets();
-  Tracker tr(testing::template_predictor_bundle(), opt);
-  Sequence s(tr.bundle().template_H);
-  const Eigen::Vector3f d_hidden(0.0f, 0.029f, 0.0f), d_back(0.0f, 0.0f, 0.0f);
+// The tip seen flexed by d_hidden in one frame, then hidden for 10 frames (shown there
+// meanwhile, the template predictor predicting it unflexed). Returns the last frame's time.
+double hide_tip_flexed(Tracker& tr, Sequence& s, const Eigen::Vector3f& d_hidden) {
   double t = 0.0;
   s.frame({{kTip, d_hidden}}, {});
   tr.update(t, s.p.data(), s.vis.data(), s.M());
@@ -106,6 +104,15 @@ TEST(TrackerTemporal, ReentryBlendsBackAtTheDecayRate) {
     s.frame({}, {kTip});
     tr.update(t, s.p.data(), s.vis.data(), s.M());
   }
+  return t;
+}
+
+TEST(TrackerTemporal, ReentryBlendsBackAtTheDecayRate) {
+  TrackerOptions opt = held_offsets();
+  Tracker tr(testing::template_predictor_bundle(), opt);
+  Sequence s(tr.bundle().template_H);
+  const Eigen::Vector3f d_hidden(0.0f, 0.029f, 0.0f), d_back(0.0f, 0.0f, 0.0f);
+  double t = hide_tip_flexed(tr, s, d_hidden);
   const Eigen::Vector3f shown = marker(tr.last(), kTip);  // still at the flexed position
   EXPECT_LT((shown - s.world(kTip, d_hidden)).norm(), 1e-5f);
   // Reappears 2.9 cm away from where it was shown: no jump, it walks to the observation at
@@ -140,15 +147,7 @@ TEST(TrackerTemporal, AMarkerHiddenAgainReportsItsEstimate) {
     opt.reentry_blend_while_hidden = keep;
     Tracker tr(testing::template_predictor_bundle(), opt);
     Sequence s(tr.bundle().template_H);
-    const Eigen::Vector3f d_hidden(0.0f, 0.029f, 0.0f);
-    double t = 0.0;
-    s.frame({{kTip, d_hidden}}, {});
-    tr.update(t, s.p.data(), s.vis.data(), s.M());
-    for (int i = 0; i < 10; ++i) {
-      t += kDt;
-      s.frame({}, {kTip});
-      tr.update(t, s.p.data(), s.vis.data(), s.M());
-    }
+    double t = hide_tip_flexed(tr, s, Eigen::Vector3f(0.0f, 0.029f, 0.0f));
     for (int i = 0; i < 2; ++i) {
       t += kDt;
       s.frame({}, {});
