@@ -7,6 +7,7 @@
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
 #include "fingertrack/core/rotation.h"
+#include "fingertrack/runtime/reference_model.h"
 #include "test_support.h"
 
 namespace fingertrack::replay {
@@ -68,6 +69,62 @@ TEST(TrackReplay, BvhSkeletonFollowsTheRootPose) {
   // Fingertip end sites are End Sites, not joints.
   EXPECT_EQ(g.joint_index("index_tip"), -1);
   EXPECT_LT(g.num_joints(), nb);
+}
+
+// The reference model with its hand model replays the hand model's own markers (a slowly
+// bending hand); `far_marker` >= 0 is moved 0.3 m off in every frame.
+struct ReplayedHand {
+  runtime::Tracker tr;
+  TrackInput in;
+  TrackOutput out;
+  std::string report;
+
+  explicit ReplayedHand(int far_marker)
+      : tr(runtime::load_reference_model(fingertrack::testing::shared_data("pavllo2018"),
+                                         core::read_text_file(fingertrack::testing::config_path("hand/pavllo2018.toml")),
+                                         fingertrack::testing::config_path("hand/pavllo2018.toml"))) {
+    const hand::HandModel& hand = *tr.hand_model();
+    hand::HandData data = hand.make_data();
+    in.T = 20;
+    in.M = hand.num_markers();
+    in.fps = 100;
+    Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
+    X_WH.translation() = Eigen::Vector3d(0.1, 1.2, 0.3);
+    for (int64_t t = 0; t < in.T; ++t) {
+      std::vector<double> q(size_t(hand.num_dofs()), 0.0);
+      for (int d = 0; d < hand.num_dofs(); ++d)
+        q[size_t(d)] = std::clamp(0.01 * double(t), hand.dofs()[d].lower, hand.dofs()[d].upper);
+      hand.forward_kinematics(X_WH, q.data(), &data);
+      in.time.push_back(double(t) / in.fps);
+      for (int m = 0; m < in.M; ++m) {
+        const int hm = hand.marker_index(tr.bundle().marker_names[size_t(m)]);
+        for (int k = 0; k < 3; ++k)
+          in.p.push_back(float(data.p_WM(k, hm)) + (m == far_marker && k == 1 ? 0.3f : 0.0f));
+        in.vis.push_back(1);
+      }
+    }
+    out = replay(tr, in, false);
+    report = replay_report(tr, in, out);
+  }
+};
+
+TEST(TrackReplay, ReportCountsTheVisibleMarkersRejectedAsOutliers) {
+  const ReplayedHand clean(-1);
+  EXPECT_EQ(clean.out.outlier_samples, 0);
+  EXPECT_NE(clean.report.find("visible markers rejected as outliers: 0.00 per frame\n"), std::string::npos)
+      << clean.report;
+  // A fingertip (LMIF) out of the hand's reach in every frame: rejected each time, named,
+  // with what that usually means.
+  const ReplayedHand far(5);
+  ASSERT_EQ(far.tr.bundle().marker_names[5], "LMIF");
+  EXPECT_EQ(far.out.outlier_samples, far.in.T);
+  EXPECT_EQ(far.out.outliers_per_marker[5], far.in.T);
+  EXPECT_EQ(far.out.visible_per_marker[5], far.in.T);
+  EXPECT_NE(far.report.find("visible markers rejected as outliers: 1.00 per frame; most: LMIF 100 % of the frames each"),
+            std::string::npos)
+      << far.report;
+  EXPECT_NE(far.report.find("fingertrack model fit"), std::string::npos) << far.report;
+  EXPECT_EQ(clean.report.find("model fit"), std::string::npos) << clean.report;
 }
 
 }  // namespace

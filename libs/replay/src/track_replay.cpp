@@ -114,6 +114,8 @@ TrackOutput replay(runtime::Tracker& tr, const TrackInput& in, bool show_progres
   o.R_PB.resize(size_t(in.T) * nb * 4);
   o.status.resize(size_t(in.T));
   o.frame_us.resize(size_t(in.T));
+  o.outliers_per_marker.assign(size_t(M), 0);
+  o.visible_per_marker.assign(size_t(M), 0);
   core::Progress::Options po;
   po.enabled = show_progress;
   core::Progress progress("track", in.T, po);
@@ -132,12 +134,48 @@ TrackOutput replay(runtime::Tracker& tr, const TrackInput& in, bool show_progres
     o.held += f.status == runtime::TrackStatus::kHeld;
     o.no_pose += f.status == runtime::TrackStatus::kNoPose;
     o.predicted_samples += f.num_predicted;
+    o.outlier_samples += f.num_outliers;
+    // f.visible is the input visibility after the tests: 0 where a visible marker was rejected
+    // (or its position was not finite, which read_track_input never passes as visible).
+    for (int m = 0; m < M; ++m) {
+      if (!in.vis[size_t(t) * M + m]) continue;
+      ++o.visible_per_marker[m];
+      o.outliers_per_marker[m] += f.visible[m] == 0;
+    }
     o.corrections += f.fingers_corrected;
     progress.add();
   }
   progress.finish();
   return o;
 }
+
+namespace {
+
+// The outlier line: how many visible markers were rejected, the worst markers, and, when one
+// is rejected in most of the frames it was seen in, what that usually means (a hand model
+// that does not fit the subject: its markers lie beyond the model's reach).
+std::string outlier_report(const runtime::Tracker& tr, const TrackOutput& o, double T) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "visible markers rejected as outliers: %.2f per frame", double(o.outlier_samples) / T);
+  std::string s = buf;
+  const std::vector<std::string>& names = tr.bundle().marker_names;
+  std::vector<int> order;
+  for (int m = 0; m < int(o.outliers_per_marker.size()); ++m)
+    if (o.outliers_per_marker[m] > 0) order.push_back(m);
+  const auto rate = [&](int m) { return double(o.outliers_per_marker[m]) / double(std::max<int64_t>(o.visible_per_marker[m], 1)); };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return rate(a) > rate(b); });
+  for (size_t i = 0; i < order.size() && i < 4; ++i) {
+    std::snprintf(buf, sizeof buf, "%s%s %.0f %%", i ? ", " : "; most: ", names[size_t(order[i])].c_str(), 100.0 * rate(order[i]));
+    s += buf;
+  }
+  if (!order.empty()) s += " of the frames each was seen in";
+  if (!order.empty() && rate(order.front()) > 0.5)
+    s += " (a marker rejected in most frames usually lies beyond the hand model's reach: a model that does "
+         "not fit the subject; fit one with `fingertrack model fit` and train on it, or see --reach-tolerance)";
+  return s + "\n";
+}
+
+}  // namespace
 
 std::string replay_report(const runtime::Tracker& tr, const TrackInput& in, const TrackOutput& o) {
   std::vector<double> us = o.frame_us;
@@ -151,6 +189,7 @@ std::string replay_report(const runtime::Tracker& tr, const TrackInput& in, cons
   std::snprintf(buf, sizeof buf, "markers predicted: %.2f per frame (of %d); finger corrections: %.2f per frame\n",
                 double(o.predicted_samples) / T, in.M, double(o.corrections) / T);
   s += buf;
+  s += outlier_report(tr, o, T);
   if (!us.empty()) {
     std::snprintf(buf, sizeof buf, "tracker time per frame: median %.1f us, p99 %.1f us (%s)\n", us[us.size() / 2],
                   us[std::min(us.size() - 1, size_t(0.99 * double(us.size())))],

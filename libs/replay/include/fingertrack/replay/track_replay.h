@@ -52,13 +52,19 @@ struct TrackOutput {
   std::vector<double> R_PB;        // [T, bones, 4] (w, x, y, z)
   std::vector<uint8_t> status;     // [T] TrackStatus
   int64_t tracked = 0, held = 0, no_pose = 0, predicted_samples = 0, corrections = 0;
+  // Visible input samples the tracker's outlier test rejected (filled by the predictor
+  // instead), in all and per marker; and each marker's visible input samples.
+  int64_t outlier_samples = 0;
+  std::vector<int64_t> outliers_per_marker, visible_per_marker;  // [M]
   std::vector<double> frame_us;    // [T] wall time of each update
 };
 
 // Feeds every frame to tr.update (progress on stderr when `progress`).
 TrackOutput replay(runtime::Tracker& tr, const TrackInput& in, bool progress = true);
 
-// Frames per status, markers predicted, corrections and time per frame, a few lines.
+// Frames per status, markers predicted, visible markers rejected as outliers (the markers
+// rejected most, with the likely cause when one is rejected in most of its frames),
+// corrections and time per frame, a few lines.
 std::string replay_report(const runtime::Tracker& tr, const TrackInput& in, const TrackOutput& out);
 
 // The hand model as a BVH skeleton: every bone a joint with ZXY rotation channels (the root
