@@ -403,6 +403,9 @@ TEST(DatasetCommand, SubjectTrainCalibratesOnTheTrainTakesOnly) {
   EXPECT_THAT(r.output, HasSubstr("subject 'A' is calibrated over its train take(s) a1 and held-out take(s) a2 (val)"));
   EXPECT_THAT(r.output, HasSubstr("calibration = \"subject-train\" calibrates on the train takes only"));
   EXPECT_THAT(r.output, Not(HasSubstr("subject 'B' is calibrated over")));  // test takes only: nothing pooled
+  // The real take's hand is far from the unfitted template (palm 1.29 x as long): said, with the remedy.
+  EXPECT_THAT(r.output, HasSubstr("the hand model does not fit subject 'A': palm length x1."));
+  EXPECT_THAT(r.output, HasSubstr("fingertrack model fit --template " + testing::config_path("hand/qualisys-glove13.toml")));
 
   std::string text = lab.recipe_text();
   text.replace(text.find("name = \"lab\"\n"), 13, "name = \"lab\"\ncalibration = \"subject-train\"\n");

@@ -146,3 +146,30 @@ TEST(Calibration, DisabledOrImpossibleKeepsTheModel) {
 
 }  // namespace
 }  // namespace fingertrack::fusion
+
+namespace fingertrack::fusion {
+namespace {
+
+TEST(CalibrationMisfit, NamesTheScalesFarFromTheModel) {
+  CalibrationResult c;
+  c.layout.group_names = {"index", "ring"};
+  c.group_scales = {1.05, 1.228};
+  c.palm_length_scale = 1.287;
+  c.palm_width_scale = 0.9;
+  c.initial_marker_rms_m = 0.01356;
+  c.marker_rms_m = 0.00059;
+  EXPECT_EQ(calibration_misfit(c), "");  // not run: nothing to say
+  c.ran = true;
+  EXPECT_EQ(calibration_misfit(c), "palm length x1.29, ring x1.23 (13.6 mm marker RMS with the model, 0.6 mm calibrated)");
+  c.palm_width_scale = 0.8;
+  EXPECT_EQ(calibration_misfit(c).substr(0, 30), "palm length x1.29, width x0.80");
+  EXPECT_EQ(calibration_misfit(c, 0.3), "");
+  c.palm_length_scale = c.palm_width_scale = 1.0;
+  c.group_scales = {0.9, 1.1};  // the simulator's subjects: within 15 %
+  EXPECT_EQ(calibration_misfit(c), "");
+  c.group_scales = {0.8, 1.1};
+  EXPECT_EQ(calibration_misfit(c).substr(0, 11), "index x0.80");
+}
+
+}  // namespace
+}  // namespace fingertrack::fusion

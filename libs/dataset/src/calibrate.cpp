@@ -73,6 +73,17 @@ double calibrate_group(const Recipe& recipe, const CalibrationGroup& g) {
     w->calibration.frames.clear();
     w->calibration.message += " (from the subject's train takes " + take_list(g.sources, false) + ")";
   }
+  // The calibrated geometry shapes the fused angles only: the sessions, the runs trained on
+  // them and their model files keep the hand model's, and the tracker's reach test rejects
+  // markers beyond that hand's reach (track counts them).
+  const std::string misfit = fusion::calibration_misfit(res.front());
+  if (!misfit.empty() && !first.spec.markers.empty())
+    core::log_warn(first.spec.where, ": the hand model does not fit subject '", first.spec.subject, "': ", misfit,
+                   "; the sessions and every model trained on them keep its geometry, and the tracker rejects markers "
+                   "beyond its reach: fit the subject's model (fingertrack model fit --template ", first.spec.hand,
+                   " --markers ", first.spec.markers, first.spec.map.empty() ? "" : " --map " + first.spec.map,
+                   " --subject ", first.spec.subject,
+                   " --out H.toml) and give it as the subject's hand ([[subjects]] hand = \"H.toml\")");
   for (size_t i = 0; i < g.sources.size(); ++i) g.sources[i]->calibration = std::move(res[i]);
   core::log_info("calibrated ",
            recipe.calibration == CalibrationScope::kTake ? "take '" + first.spec.name + "'" : "subject '" + first.spec.subject + "'",

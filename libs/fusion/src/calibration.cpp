@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "chain_cost.h"
@@ -342,6 +343,25 @@ void store_results(const Setup& u, const GlobalVars& gv, const std::vector<Frame
 }
 
 }  // namespace
+
+std::string calibration_misfit(const CalibrationResult& c, double max_change) {
+  if (!c.ran) return "";
+  std::string s;
+  char buf[96];
+  const auto add = [&](const std::string& name, double v) {
+    if (!(std::abs(v - 1.0) > max_change)) return;
+    std::snprintf(buf, sizeof buf, "%s%s x%.2f", s.empty() ? "" : ", ", name.c_str(), v);
+    s += buf;
+  };
+  add("palm length", c.palm_length_scale);
+  add(s.empty() ? "palm width" : "width", c.palm_width_scale);
+  for (size_t g = 0; g < c.group_scales.size() && g < c.layout.group_names.size(); ++g)
+    add(c.layout.group_names[g], c.group_scales[g]);
+  if (s.empty()) return s;
+  std::snprintf(buf, sizeof buf, " (%.1f mm marker RMS with the model, %.1f mm calibrated)", c.initial_marker_rms_m * 1e3,
+                c.marker_rms_m * 1e3);
+  return s + buf;
+}
 
 CalibrationResult calibrate(const FusionInput& in, const hand::HandModel& model,
                             const FusionOptions& options) {

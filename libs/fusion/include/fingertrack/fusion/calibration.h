@@ -74,6 +74,11 @@ struct CalibrationResult {
   double time_s = 0.0;
 };
 
+// The calibrated scales more than `max_change` away from 1 (the hand model does not fit the
+// subject), as "palm length x1.29, ring x1.23 (13.6 mm marker RMS with the model, 0.6 mm
+// calibrated)"; empty when every scale is within it or the calibration did not run.
+std::string calibration_misfit(const CalibrationResult& c, double max_change = 0.15);
+
 // Frames for calibration: among frames with every marker visible (relaxed to one or two
 // missing, never an alignment marker, when fewer than options.min_frames qualify), a
 // farthest-point selection over marker shape in the hand frame and hand orientation, at
