@@ -211,6 +211,9 @@ void expect_check_error(const std::string& path, const std::string& needle) {
 TEST(ModelFile, RefusesFilesThatAreNotExports) {
   TempDir dir;
   expect_load_error(dir.file("missing.pt"), "does not exist");
+  std::filesystem::create_directories(dir.file("run"));  // a training run given as the model
+  expect_load_error(dir.file("run"), "is a folder, not a model file (a training run? write its model file with "
+                                     "`fingertrack export --run");
   std::ofstream(dir.file("text.pt")) << "hello\n";
   expect_load_error(dir.file("text.pt"), "not a TorchScript model file");
 

@@ -444,6 +444,10 @@ ModelBundle load_model_bytes(const void* data, size_t size, const std::string& w
 
 ModelBundle load_model_file(const std::string& path) {
   FT_CHECK_INPUT(core::path_exists(path), path, "model file does not exist");
+  // A training run's folder is what `evaluate --model` takes; the runtime reads its export.
+  FT_CHECK_INPUT(!std::filesystem::is_directory(path), path,
+                 "is a folder, not a model file (a training run? write its model file with `fingertrack export --run ",
+                 path, " --out MODEL.pt`)");
   // One read into one buffer of the file's size (read_text_file's stream copies it twice).
   std::ifstream f(path, std::ios::binary | std::ios::ate);
   FT_CHECK_INPUT(f && std::filesystem::is_regular_file(path), path, "cannot open the model file");
