@@ -40,6 +40,8 @@ struct ExportCommand {
     runtime::ModelBundle b;
     if (!run.empty()) {
       b = learn::bundle_from_run(run);
+      const std::string note = learn::unfinished_run_note(run);
+      if (!note.empty()) core::log_warn(note);
       b.created_by = "fingertrack " FT_VERSION " export --run " + run;
     } else {
       std::string text;

@@ -104,6 +104,22 @@ TEST(Export, RunWithAnUnfinishedModelIsRefused) {
   r.options.trainer.max_epochs = 1;
   run_training(r);
   EXPECT_FALSE(bundle_from_run(r.out).has_joints());
+  // Finished: nothing to say. Interrupted (a hook's stop, or killed before summary.toml):
+  // it exports, and export / evaluate say what its model lacks.
+  EXPECT_EQ(unfinished_run_note(r.out), "");
+  std::string summary = core::read_text_file(r.out + "/summary.toml");
+  ASSERT_NE(summary.find("finished = true"), std::string::npos) << summary;
+  summary.replace(summary.find("finished = true"), 15, "finished = false");
+  core::write_text_file_atomic(r.out + "/summary.toml", summary);
+  std::string note = unfinished_run_note(r.out);
+  EXPECT_NE(note.find(r.out + " has not finished training (its marker predictor stopped at epoch 1)"), std::string::npos)
+      << note;
+  EXPECT_NE(note.find("without the classical blend"), std::string::npos) << note;
+  EXPECT_NE(note.find("--resume " + r.out), std::string::npos) << note;
+  std::filesystem::remove(r.out + "/summary.toml");
+  note = unfinished_run_note(r.out);
+  EXPECT_NE(note.find("(no summary.toml: stopped during its first model)"), std::string::npos) << note;
+  EXPECT_FALSE(bundle_from_run(r.out).has_joints());
   std::filesystem::remove(r.out + "/marker/best.pt");
   const std::string msg = error_of([&] { bundle_from_run(r.out); });
   EXPECT_NE(msg.find("no trained marker predictor"), std::string::npos) << msg;

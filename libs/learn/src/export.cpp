@@ -5,6 +5,7 @@
 
 #include "fingertrack/core/error.h"
 #include "fingertrack/core/files.h"
+#include "fingertrack/core/log.h"
 #include "fingertrack/learn/trainer.h"
 #include "fingertrack/learn/classical_blend.h"
 #include "fingertrack/core/toml_reader.h"
@@ -87,9 +88,43 @@ runtime::ModelBundle bundle_from_run(const std::string& run_dir) {
   return b;
 }
 
+std::string unfinished_run_note(const std::string& run_dir) {
+  const std::string path = run_dir + "/summary.toml";
+  std::string why;
+  if (!core::path_exists(path)) {
+    why = "no summary.toml: stopped during its first model";
+  } else {
+    const toml::table t = core::parse_toml_file(path);
+    const toml::array* models = t["models"].as_array();
+    if (models)
+      for (const toml::node& n : *models) {
+        const toml::table* e = n.as_table();
+        if (e && !(*e)["finished"].value_or(true))
+          why = std::string("its ") + (*e)["kind"].value_or(std::string("?")) + " predictor stopped at epoch " +
+                std::to_string((*e)["epochs"].value_or(int64_t(0)));
+      }
+    // A second model that never started (interrupted between the two) has no entry.
+    if (why.empty() && core::path_exists(run_dir + "/run.toml")) {
+      const toml::table rt = core::parse_toml_file(run_dir + "/run.toml");
+      core::TomlReader run(rt, run_dir + "/run.toml", "");
+      if (run.has("models") && models && run.get_strings("models", {}).size() > models->size())
+        why = "a model it trains has not started";
+    }
+  }
+  if (why.empty()) return "";
+  return run_dir + " has not finished training (" + why +
+         "): its model is the best checkpoint so far, without the classical blend fitted at the end; `fingertrack "
+         "train --dataset D --resume " + run_dir + "` finishes it";
+}
+
 runtime::ModelBundle load_model_path(const std::string& path) {
   FT_CHECK_INPUT(core::path_exists(path), path, "no such model file or run directory");
-  if (std::filesystem::is_directory(path)) return bundle_from_run(path);
+  if (std::filesystem::is_directory(path)) {
+    runtime::ModelBundle b = bundle_from_run(path);
+    const std::string note = unfinished_run_note(path);
+    if (!note.empty()) core::log_warn(note);
+    return b;
+  }
   return runtime::load_model_file(path);
 }
 

@@ -16,8 +16,14 @@ namespace fingertrack::learn {
 // validated (ModelBundle::validate); created_by is left for the caller.
 runtime::ModelBundle bundle_from_run(const std::string& run_dir);
 
+// "" for a run whose every model finished training; otherwise what its model file would
+// lack, one sentence naming the run ("has not finished training (...): ..."): an
+// interrupted run's best checkpoint so far, without the classical blend fitted at the end.
+std::string unfinished_run_note(const std::string& run_dir);
+
 // A model from a path the user gives: a training run folder (bundle_from_run) or a model
 // file (load_model_file). What the CLI hands eval as its ModelLoader (eval/evaluate.h).
+// Warns (unfinished_run_note) when the run has not finished.
 runtime::ModelBundle load_model_path(const std::string& path);
 
 }  // namespace fingertrack::learn
