@@ -75,7 +75,7 @@ void add_evaluate_command(CLI::App& app) {
                 "Occlusion scenario(s), repeat or comma-separate; default: " +
                     core::join(eval::default_scenarios()) +
                     ". Valid: " + core::join(occlusion::scenario_names()));
-  c->add_option("--seed", opt->seed, "Seed of the occlusion masks")->check(CLI::NonNegativeNumber)->capture_default_str();
+  c->add_option("--seed", opt->seed, "Seed of the occlusion masks")->check(non_negative_integer())->capture_default_str();
   c->add_option("--split", opt->split, "Split to evaluate: train | val | test")
       ->capture_default_str();
   c->add_option("--angles", opt->angles, "Joint truth: auto | truth | fused")->capture_default_str();

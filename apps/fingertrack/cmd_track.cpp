@@ -118,7 +118,7 @@ void add_track_command(CLI::App& app) {
                   "Occlusion scenario to apply on top of the recording (e.g. temporal-0-3s, "
                   "per-frame-k2, reference-mix)");
   sub->add_flag("--force", cmd->force, "Replace existing --out / --h5 files");
-  sub->add_option("--seed", cmd->seed, "Seed of the occlusion scenario")->check(CLI::NonNegativeNumber)->capture_default_str();
+  sub->add_option("--seed", cmd->seed, "Seed of the occlusion scenario")->check(non_negative_integer())->capture_default_str();
   add_tracker_options(sub, &cmd->tracker);
   sub->add_option("--listen", cmd->listen.listen_url,
                   "Track live: receive marker frames on osc.udp://HOST:PORT (docs/streaming.md) until "

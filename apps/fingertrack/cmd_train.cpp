@@ -123,9 +123,11 @@ void add_train_command(CLI::App& app) {
   sub->add_option("--init", cmd->init,
                   "Fine-tune: start from this run's best weights and normalization (same layout "
                   "and networks; config keys fine_tune.*)");
-  sub->add_option("--threads", cmd->threads, "Torch threads (config key threads)");
-  sub->add_option("--max-epochs", cmd->max_epochs, "Epoch limit (config key trainer.max_epochs)");
-  sub->add_option("--seed", cmd->seed, "Random seed (config key seed)")->check(CLI::NonNegativeNumber);
+  // Range-checked here: 0 is also "not given" (the config's value) in overrides().
+  sub->add_option("--threads", cmd->threads, "Torch threads (config key threads)")->check(CLI::Range(1, 256));
+  sub->add_option("--max-epochs", cmd->max_epochs, "Epoch limit (config key trainer.max_epochs)")
+      ->check(CLI::Range(1, 1000000));
+  sub->add_option("--seed", cmd->seed, "Random seed (config key seed)")->check(non_negative_integer());
   sub->add_option("--set", cmd->sets,
                   "Override a config key: --set trainer.lr=3e-4 (repeatable; keys as in "
                   "configs/train/reference.toml)");

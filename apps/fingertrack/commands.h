@@ -31,4 +31,15 @@ inline CLI::App& motion_command(CLI::App& app) {
 void add_model_command(CLI::App& app);
 void add_view_command(CLI::App& app);
 
+// Seeds and counts: CLI::NonNegativeNumber names its range up to the largest double (a
+// 300-digit number) when it refuses "-1".
+inline CLI::Validator non_negative_integer() {
+  return CLI::Validator(
+      [](std::string& s) {
+        const bool digits = !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+        return digits ? std::string() : "'" + s + "' is not a whole number >= 0";
+      },
+      "NONNEGATIVE", "NON_NEGATIVE_INTEGER");
+}
+
 }  // namespace fingertrack::cli

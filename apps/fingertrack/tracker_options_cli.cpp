@@ -27,7 +27,15 @@ void add_tracker_options(CLI::App* app, runtime::TrackerOptions* o) {
          "--max-finger-correction-deg",
          [o](double deg) { o->max_finger_correction_rad = deg * core::kRadPerDeg; },
          "Finger-direction post-processing: largest rotation applied to one finger, degrees "
-         "(default 2; 180 never clamps, as the reference)");
+         "(default 2; 180 never clamps, as the reference)")
+      ->check(
+          [](const std::string& s) {
+            double deg = -1.0;
+            return CLI::detail::lexical_cast(s, deg) && deg >= 0.0 && deg <= 180.0
+                       ? std::string()
+                       : s + " is not in [0, 180] degrees";
+          },
+          "DEGREES");
   app->add_option("--alignment-tolerance", o->alignment_tolerance_m,
                   "Outliers: change (m) of a distance between alignment markers beyond which one "
                   "of them is rejected (or the frame held)")
