@@ -69,6 +69,22 @@ TEST(MarkerStream, RangeOutsideTheRecordingNamesItsFields) {
   const std::string e = error_of([&] { read_marker_stream(dir.file("r.csv"), {"a"}, o); });
   EXPECT_NE(e.find(dir.file("r.csv") + ": 'takes[0].start_s' / end_s: 5 to inf s holds 0 frames"), std::string::npos)
       << e;
+  // An end past the recording's last frame: the piece it holds, said (a 120 Hz file read
+  // with a recipe written for 100 Hz ends early); an end within a frame of it is silent.
+  o.start_s = 0.1;
+  o.end_s = 0.9;
+  ::testing::internal::CaptureStderr();
+  EXPECT_EQ(read_marker_stream(dir.file("r.csv"), {"a"}, o).num_frames(), 3);
+  std::string w = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(w.find("warning: " + dir.file("r.csv") + ": 'takes[0].start_s' / end_s: end_s = 0.9 s is past the end of " +
+                   dir.file("r.csv") + " (its last frame is at 0.3 s): the piece holds 0.1 to 0.3 s"),
+            std::string::npos)
+      << w;
+  o.end_s = 0.4;
+  ::testing::internal::CaptureStderr();
+  EXPECT_EQ(read_marker_stream(dir.file("r.csv"), {"a"}, o).num_frames(), 3);
+  w = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(w.find("past the end"), std::string::npos) << w;
   o.start_s = 0.2;
   o.end_s = 0.1;
   EXPECT_NE(error_of([&] { read_marker_stream(dir.file("r.csv"), {"a"}, o); }).find("expected start_s < end_s"),

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/log.h"
 
 namespace fingertrack::io {
 
@@ -101,6 +102,12 @@ MarkerRecording slice_recording(const MarkerRecording& rec, double start_s, doub
                  std::isnan(end_s) ? INFINITY : end_s, " s holds ", out.time.size(), " frames of ", rec.source,
                  " (it spans ", rec.time.empty() ? 0.0 : rec.time.front(), " to ",
                  rec.time.empty() ? 0.0 : rec.time.back(), " s)");
+  // An end past the recording's (a file shorter than thought, or of another rate than
+  // thought) gives a shorter piece than the range says: not an error, but said.
+  const double dt = rec.time.size() >= 2 ? (rec.time.back() - rec.time.front()) / double(rec.time.size() - 1) : 0.0;
+  if (!std::isnan(end_s) && end_s > rec.time.back() + 1.5 * dt)
+    core::log_warn(where, ": ", range, ": end_s = ", end_s, " s is past the end of ", rec.source, " (its last frame is at ",
+                   rec.time.back(), " s): the piece holds ", out.time.front(), " to ", out.time.back(), " s");
   return out;
 }
 
