@@ -148,6 +148,12 @@ TEST(CheckOutputFile, RefusesExistingDirectoriesAndMissingFolders) {
   EXPECT_NO_THROW(check_output_file(dir.file("old.h5"), true));
   EXPECT_THAT(message([&] { check_output_file(dir.path(), true); }), HasSubstr("is a directory"));
   EXPECT_THAT(message([&] { check_output_file(dir.file("no/x.h5"), true); }), HasSubstr("does not exist"));
+  // A file where its folder should be; a folder nothing can be created in (checked before
+  // the work; /proc refuses new files even for root, whom permission bits do not stop).
+  EXPECT_THAT(message([&] { check_output_file(dir.file("old.h5/x.h5"), true); }),
+              HasSubstr("its folder " + dir.file("old.h5") + " is a file"));
+  EXPECT_THAT(message([&] { check_output_file("/proc/x.pt", false); }), HasSubstr("cannot write in its folder /proc: "));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);  // no probe left behind
 }
 
 TEST(PathExists, FilesAndDirectories) {

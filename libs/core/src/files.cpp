@@ -1,5 +1,6 @@
 #include "fingertrack/core/files.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -86,7 +87,17 @@ void check_output_file(const std::string& path, bool force) {
   if (fs::is_directory(path, ec)) throw InputError(path, "is a directory, expected a file name");
   if (!force && fs::exists(path, ec)) throw InputError(path, "exists already (use --force to replace it)");
   const fs::path dir = fs::absolute(path).parent_path();
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw InputError(path, "its folder " + dir.string() + " is a file");
   if (!fs::is_directory(dir, ec)) throw InputError(path, "its folder " + dir.string() + " does not exist");
+  // Before the work, not after it: a file created and removed in the folder (permissions,
+  // read-only mounts, pseudo file systems), so a command does not run for minutes and then
+  // fail on its output.
+  const std::string probe = (dir / ("." + fs::path(path).filename().string() + ".probe" + std::to_string(::getpid()))).string();
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) throw InputError(path, "cannot write in its folder " + dir.string() + ": " + std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
 }
 
 bool path_exists(const std::string& path) {
