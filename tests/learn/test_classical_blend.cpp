@@ -63,6 +63,19 @@ TEST(ClassicalBlendFit, AWorseNetworkGivesWayToTheAffineCombination) {
   EXPECT_NE(s.report().find("per-frame-k1"), std::string::npos) << s.report();
 }
 
+// A scenario that hid no known sample (the recording's own gaps fell on rejected markers)
+// has no RMSE: said, not printed as 0 cm.
+TEST(ClassicalBlendFit, ReportSaysWhenAScenarioHadNoSamples) {
+  BlendCalibrationSummary s;
+  s.rows = {{"recorded", 0, 0.0, 0.0, 0.0}, {"all", 12, 0.01, 0.02, 0.009}};
+  s.cells = 80;
+  s.cells_used = 3;
+  const std::string r = s.report();
+  EXPECT_NE(r.find(": recorded no samples; all 12 samples: network 1.000 cm, affine 2.000, blend 0.900"), std::string::npos)
+      << r;
+  EXPECT_EQ(r.find("0.000"), std::string::npos) << r;
+}
+
 TEST(ClassicalBlendFit, FileRoundTripAndRefusals) {
   testing::TempDir dir;
   runtime::ClassicalBlend b;

@@ -43,9 +43,12 @@ std::string BlendCalibrationSummary::report() const {
   os << "classical blend fitted on the val split (in-sample, hidden-marker RMSE): ";
   for (size_t i = 0; i < rows.size(); ++i) {
     const Row& r = rows[i];
-    std::snprintf(buf, sizeof buf, "%s%s %lld samples: network %.3f cm, affine %.3f, blend %.3f",
-                  i ? "; " : "", r.scenario.c_str(), static_cast<long long>(r.samples),
-                  100.0 * r.network_m, 100.0 * r.classical_m, 100.0 * r.blend_m);
+    if (r.samples == 0)  // no RMSE to give (not 0 cm)
+      std::snprintf(buf, sizeof buf, "%s%s no samples", i ? "; " : "", r.scenario.c_str());
+    else
+      std::snprintf(buf, sizeof buf, "%s%s %lld samples: network %.3f cm, affine %.3f, blend %.3f",
+                    i ? "; " : "", r.scenario.c_str(), static_cast<long long>(r.samples),
+                    100.0 * r.network_m, 100.0 * r.classical_m, 100.0 * r.blend_m);
     os << buf;
   }
   std::snprintf(buf, sizeof buf, " (%d of %d cells fitted on their own samples, the rest on coarser cells or 0)",
