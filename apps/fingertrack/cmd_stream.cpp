@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "fingertrack/stream/sender.h"
+#include "import_options_cli.h"
 
 namespace fingertrack::cli {
 
@@ -17,8 +18,10 @@ void add_stream_command(CLI::App& app) {
   };
   auto cmd = std::make_shared<Command>();
   CLI::App* sub = app.add_subcommand(
-      "stream", "Send sessions' markers over OSC / UDP as a capture system would (docs/streaming.md)");
-  sub->add_option("sessions", cmd->sessions, "Session .h5 files, one per hand (two: left and right)")
+      "stream", "Send sessions' or marker recordings' markers over OSC / UDP as a capture system would (docs/streaming.md)");
+  sub->add_option("sessions", cmd->sessions,
+                  "Session .h5 files or marker recordings (.c3d / .tsv / .csv, with --hand), one per hand (two: "
+                  "left and right)")
       ->required()
       ->expected(1, 2)
       ->check(CLI::ExistingFile);
@@ -35,6 +38,7 @@ void add_stream_command(CLI::App& app) {
                   "Fault injection: probability a frame is sent after the next one of its hand");
   sub->add_option("--duplicate", cmd->options.duplicate_p, "Fault injection: probability a frame is sent twice");
   sub->add_option("--seed", cmd->options.seed, "Seed of the fault injection")->capture_default_str();
+  add_import_options(sub, &cmd->options.mapping, &cmd->options.file);  // marker recordings only
   sub->add_option("--first-seq", cmd->options.first_seq, "Sequence number of each hand's first frame")
       ->capture_default_str();
   sub->callback([cmd] {

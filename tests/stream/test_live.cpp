@@ -11,6 +11,8 @@
 #include <regex>
 
 #include "fingertrack/core/rotation.h"
+#include "fingertrack/core/files.h"
+#include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/runtime/tracker.h"
 #include "kinematic_session.h"
@@ -295,6 +297,34 @@ TEST_F(Live, FaultsAreCountedAndTrackedFramesValid) {
     }
   }
   EXPECT_LE(worst, 1e-5);
+}
+
+// A marker recording (here the left take as a CSV whose markers have other names, renamed
+// back by a mapping config) streams like its session: the same results as the replay.
+TEST_F(Live, AMarkerRecordingStreamsLikeItsSession) {
+  io::MarkerRecording rec = testing::marker_recording_of(sessions_[0]);
+  std::string map = "[markers]\n";
+  for (std::string& n : rec.names) {
+    map += "rec_" + n + " = \"" + n + "\"\n";
+    n = "rec_" + n;
+  }
+  const std::string csv = dir_->file("left_rec.csv"), map_path = dir_->file("left_rec_map.toml");
+  io::write_marker_csv(csv, rec);
+  core::write_text_file_atomic(map_path, map);
+  const LiveRun r = run({csv + " --hand " + own() + " --map " + map_path + " --speed 4"}, {}, kFrames);
+  EXPECT_EQ(r.listener_exit, 0) << r.listener_log;
+  const ListenCounts c = parse_listen_line(r.listener_log);
+  EXPECT_EQ(c.in, kFrames) << r.listener_log;
+  EXPECT_EQ(c.tracked, kFrames);
+  ASSERT_EQ(r.hands.count(own()), 1u);
+  expect_matches_replay(r.hands.at(own()), 0, 0, kFrames);
+  // It names no hand, and the binary form's ids would be in the file's order: both refused.
+  auto e = run_cli("stream " + csv + " --to osc.udp://127.0.0.1:9");
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_THAT(e.output, ::testing::HasSubstr(csv + ": is a marker recording, which names no hand: give --hand"));
+  e = run_cli("stream " + csv + " --hand " + own() + " --binary --to osc.udp://127.0.0.1:9");
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_THAT(e.output, ::testing::HasSubstr("stream it as OSC"));
 }
 
 TEST_F(Live, BadCommandLinesAreOneLineErrors) {

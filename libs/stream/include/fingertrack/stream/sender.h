@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/stream/protocol.h"
 
@@ -25,6 +26,10 @@ struct StreamOptions {
   double names_period_s = 1.0;
   // Hand of each session (left / right); empty: each session's own `hand` attribute.
   std::vector<std::string> hands;
+  // Marker recordings given instead of sessions (stream_session_files): how they are read,
+  // and an optional mapping config renaming their markers to the model's (io/mapping.h).
+  io::MarkerFileOptions file;
+  std::string mapping;
   // Throws InputError("stream options", ...) naming the field, its value and the rule.
   void validate() const;
 };
@@ -46,7 +51,10 @@ struct StreamSummary {
 // names: the session's marker order must be the model's). A reordered frame counts only when
 // a later frame was sent before it.
 StreamSummary stream_sessions(const std::vector<io::Session>& sessions, const StreamOptions& options);
-// Reads the session files, then stream_sessions.
+// Reads the session files, then stream_sessions. A path that is not a session (.h5) is a
+// marker recording (C3D, Qualisys TSV, CSV: io/marker_table.h, read with options.file) played
+// under its own marker names, or the mapping's model names; it has no hand, so options.hands
+// must say it, and it needs the OSC form (the binary form's ids are the model's order).
 StreamSummary stream_session_files(const std::vector<std::string>& paths, const StreamOptions& options);
 
 }  // namespace fingertrack::stream
