@@ -11,6 +11,7 @@
 #include "fingertrack/io/describe.h"
 #include "fingertrack/runtime/model_bundle.h"
 #include "fingertrack/runtime/script_model.h"
+#include "import_options_cli.h"
 
 namespace fingertrack::cli {
 namespace {
@@ -38,9 +39,16 @@ void add_inspect_command(CLI::App& app) {
   auto opt = std::make_shared<io::DescribeOptions>();
   auto upgrade = std::make_shared<std::string>();
   CLI::App* sub = app.add_subcommand(
-      "inspect", "Describe a session file (groups, markers, occlusions), a dataset manifest or a "
-                 "model file");
-  sub->add_option("path", opt->path, "Session .h5 file, manifest .toml, dataset folder or model .pt")->required();
+      "inspect", "Describe a session file (groups, markers, occlusions), a dataset manifest, a "
+                 "model file or a marker recording");
+  sub->add_option("path", opt->path,
+                  "Session .h5 file, manifest .toml, dataset folder, model .pt, or a marker recording (.c3d, .tsv, "
+                  ".csv)")
+      ->required();
+  // How marker recordings are read; not --map: inspect shows a recording's own names.
+  auto mapping = std::make_shared<std::string>();
+  add_import_options(sub, mapping.get(), &opt->file);
+  sub->remove_option(sub->get_option("--map"));
   sub->add_option("--short", opt->short_threshold_s,
                   "Occlusions shorter than this many seconds count as short")
       ->capture_default_str();

@@ -30,6 +30,27 @@ std::string error_of(const std::string& path) {
   return fingertrack::testing::error_of([&] { describe(path); });
 }
 
+// A raw marker file (what a user has before anything is imported): rate, duration and the
+// gaps of each of its markers, under its own names.
+TEST(Describe, MarkerRecordingShowsRateDurationAndGaps) {
+  TempDir dir;
+  core::write_text_file_atomic(dir.file("take.csv"),
+                               "time,tip X,tip Y,tip Z,base X,base Y,base Z\n"
+                               "0.0,1,2,3,4,5,6\n0.01,,,,4,5,6\n0.02,,,,4,5,6\n0.03,1,2,3,4,5,6\n");
+  const std::string text = describe(dir.file("take.csv"));
+  EXPECT_THAT(text, HasSubstr("a marker recording\n"));
+  EXPECT_THAT(text, HasSubstr("frames           4\n"));
+  EXPECT_THAT(text, HasSubstr("at 100 Hz, time 0.000 .. 0.030 s"));
+  EXPECT_THAT(text, HasSubstr("markers          2, 25.00 % of marker-frames missing"));
+  EXPECT_THAT(text, HasSubstr("  tip                       50.00           1      0.020\n"));
+  EXPECT_THAT(text, HasSubstr("use              track --in"));
+  // The real Qualisys export: all 21 of its markers, millimetres read as metres by the reader.
+  const std::string tsv = describe(fingertrack::testing::shared_data("qualisys-glove/recording.tsv"));
+  EXPECT_THAT(tsv, HasSubstr("frames           6000\n"));
+  EXPECT_THAT(tsv, HasSubstr("markers          21,"));
+  EXPECT_THAT(tsv, HasSubstr("  pillow_right "));
+}
+
 TEST(Describe, SessionShowsAttributesGroupsAndStatistics) {
   TempDir dir;
   Session s = testing::make_fixture_session();

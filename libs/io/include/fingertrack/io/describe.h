@@ -5,11 +5,14 @@
 #include <ostream>
 #include <string>
 
+#include "fingertrack/io/marker_table.h"
+
 namespace fingertrack::io {
 
 struct DescribeOptions {
   std::string path;                 // a session .h5, a manifest .toml or a dataset folder
   double short_threshold_s = 0.36;  // occlusions shorter than this count as short
+  MarkerFileOptions file;           // how a marker recording (.c3d, .tsv, .csv) is read
   // Throws InputError("inspect", ...) naming the field, its value and the rule.
   void validate() const;
 };
@@ -21,7 +24,10 @@ void describe_session(const std::string& path, const DescribeOptions& options, s
 // the totals, then throws InputError when a session could not be read or the sessions do
 // not share one marker / joint layout.
 void describe_manifest(const std::string& path, const DescribeOptions& options, std::ostream& out);
-// By what options.path is: a folder (with manifest.toml) or a .toml is a manifest, anything
+// A marker recording as read_marker_file reads it (options.file): rate, duration, its
+// markers with their gaps (a recording's, before any mapping onto a hand model).
+void describe_recording(const std::string& path, const DescribeOptions& options, std::ostream& out);
+// By what options.path is: a marker recording (.c3d, .tsv, .csv) is describe_recording; a folder (with manifest.toml) or a .toml is a manifest, anything
 // else a session file. A .toml that is a hand model (tables [model], [[bone]], [[marker]],
 // [[sensor]]) is refused with a pointer to `fingertrack model check`.
 void describe_path(const DescribeOptions& options, std::ostream& out);
