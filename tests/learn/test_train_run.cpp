@@ -79,6 +79,28 @@ TEST(TrainRun, SettingsTheDatasetRefutesLeaveNoRunDirectory) {
   EXPECT_FALSE(core::path_exists(tmp.file("run")));
 }
 
+// A gru window longer than every val piece is refused when the sequences are cut, after the
+// run folder was made: the folder goes again (nothing to resume), an existing one stays.
+TEST(TrainRun, ARunRefusedBeforeItsFirstCheckpointLeavesNoFolder) {
+  TempDir tmp;
+  TrainRequest r = request(tmp.file("new/run"));
+  r.models = "marker";
+  r.options.marker.kind = runtime::NetKind::kGru;
+  r.options.marker.hidden = {8};
+  r.options.marker.dropout = {0.0};
+  r.options.marker.sequence.length = 100000;
+  r.options.marker.sequence.burn_in = 4;
+  const std::string msg = testing::error_of([&] { run_training(r); });
+  EXPECT_NE(msg.find("has no run of at least length = 100000 frames"), std::string::npos) << msg;
+  EXPECT_FALSE(core::path_exists(r.out));
+  std::filesystem::create_directories(tmp.file("kept"));
+  core::write_text_file_atomic(tmp.file("kept/notes.txt"), "mine");
+  r.out = tmp.file("kept");
+  r.force = true;
+  EXPECT_THROW(run_training(r), core::InputError);
+  EXPECT_TRUE(core::path_exists(tmp.file("kept/notes.txt")));
+}
+
 TEST(TrainRun, ResumeContinuesTheInterruptedModelThenTheNext) {
   TempDir tmp;
   const std::string out = tmp.file("run");

@@ -222,15 +222,28 @@ TrainRunSummary run_training(const TrainRequest& request, const TrainHooks& hook
   }
   if (!resume && !options.fine_tune.init.empty())
     check_init_run(options.fine_tune.init, ds, options, models);
+  bool created = false;
   if (!resume) {
+    created = !core::path_exists(request.out);
     core::prepare_output_dir(request.out, request.force);
     write_run_files(request.out, ds, options, models, request.created_by);
   } else {
     core::write_text_file_atomic(summary.run_dir + "/config.toml", to_toml(options));
   }
   for (ModelRole kind : models) {
-    ModelTrainSummary m =
-        train_model(kind, ds, options, summary.run_dir + "/" + to_string(kind), resume, hooks);
+    const std::string model_dir = summary.run_dir + "/" + to_string(kind);
+    ModelTrainSummary m;
+    try {
+      m = train_model(kind, ds, options, model_dir, resume, hooks);
+    } catch (const core::InputError&) {
+      // Refused before its first checkpoint (a sequence window longer than every val piece):
+      // a run folder this call made holds nothing to resume or export, so it goes, and the
+      // same command can run again without --force.
+      std::error_code ec;
+      if (created && summary.models.empty() && !core::path_exists(model_dir + "/last.pt"))
+        std::filesystem::remove_all(request.out, ec);
+      throw;
+    }
     const bool stop = !m.finished;
     summary.models.push_back(std::move(m));
     summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
