@@ -58,6 +58,14 @@ struct TrackCommand {
     FT_CHECK_INPUT(in_path.empty() && out.empty() && h5.empty() && csv.empty() && occlude.empty() && mapping.empty(),
                    "track", "--listen tracks live: --in, --out, --h5, --csv, --occlude and --mapping are for replays");
     FT_CHECK_INPUT(!listen.send_url.empty(), "track", "--listen needs --send osc.udp://HOST:PORT");
+    // --units is the replays' spelling (marker tables); live it means --unit, not nothing.
+    if (!file_options.units.empty()) {
+      FT_CHECK_INPUT(unit == "m" || unit == file_options.units, "--units", "'", file_options.units,
+                     "' and --unit '", unit, "' disagree (live input takes one unit: --unit)");
+      unit = file_options.units;
+    }
+    FT_CHECK_INPUT(file_options.rate_hz == 0 && !file_options.ignore_unknown_columns && !file_options.strict, "track",
+                   "--marker-rate, --ignore-unknown-columns and --strict are for marker files (--in), not --listen");
     FT_CHECK_INPUT(unit == "m" || unit == "cm" || unit == "mm", "--unit", "'", unit, "' is not m, cm or mm");
     listen.model = model;
     listen.tracker = tracker;

@@ -338,6 +338,14 @@ TEST_F(Live, BadCommandLinesAreOneLineErrors) {
   r = run_cli("track --listen 127.0.0.1:9000 --send osc.udp://127.0.0.1:9 --model " + model());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, ::testing::HasSubstr("--listen: '127.0.0.1:9000' is not an OSC UDP URL"));
+  // --units (the replays' spelling) is --unit when live, never silently ignored.
+  r = run_cli("track --listen osc.udp://127.0.0.1:0 --send osc.udp://127.0.0.1:9 --model " + model() +
+              " --units mm --unit cm");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, ::testing::HasSubstr("--units: 'mm' and --unit 'cm' disagree"));
+  r = run_cli("track --listen osc.udp://127.0.0.1:0 --send osc.udp://127.0.0.1:9 --model " + model() + " --units km");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, ::testing::HasSubstr("--unit: 'km' is not m, cm or mm"));
   r = run_cli("stream " + session(0) + " --to osc.udp://127.0.0.1:9 --drop 2");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, ::testing::HasSubstr("drop_p 2 must be a probability"));
