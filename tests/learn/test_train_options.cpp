@@ -146,6 +146,11 @@ TEST(TrainOptions, SequenceLengthInFramesOrSeconds) {
   });
   EXPECT_NE(msg.find("--set marker.sequence.length and --set marker.sequence.length_s are both given"),
             std::string::npos) << msg;
+  // A value the checks refuse names the file and the command line, either may have set it.
+  msg = error_of([] { resolve_train_options(config_path("train/quick.toml"), {"trainer.lr=-1"}); });
+  EXPECT_NE(msg.find(config_path("train/quick.toml") + " with the command line's --set / flags: trainer.lr = -1"),
+            std::string::npos)
+      << msg;
   const TrainOptions g = resolve_train_options(config_path("train/gru.toml"), {"marker.sequence.length=320"});
   EXPECT_EQ(g.marker.sequence.length, 320);
   EXPECT_EQ(g.marker.sequence.length_s, 0.0);

@@ -309,7 +309,9 @@ TrainOptions resolve_train_options(const std::string& config,
                    "command line", "--set ", f.key, " and --set ", f.partner,
                    " are both given: give the one in frames or the one in seconds");
   for (const std::string& a : overrides) set_train_option_assignment(&o, a, "command line");
-  o.validate(config.empty() ? "command line" : config);
+  // A value refused here may come from the file or from a --set / flag: name both sources.
+  const std::string base = config.empty() ? path : config;
+  o.validate(overrides.empty() ? base : base + " with the command line's --set / flags");
   return o;
 }
 
