@@ -87,9 +87,12 @@ TEST(FuseCommand, ImportWithoutMapWhenTheNamesMatch) {
   TempDir dir;
   const std::string out = dir.file("take.h5");
   const testing::CommandResult r =
-      run_cli("-q fuse --markers " + testing::shared_data("qualisys-glove/recording.tsv") + " --hand " +
+      run_cli("fuse --markers " + testing::shared_data("qualisys-glove/recording.tsv") + " --hand " +
               testing::config_path("hand/qualisys-glove13.toml") + " --out " + out + " --no-compare");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The unfitted template is far from this hand (palm 1.29 x as long): said, with the remedy.
+  EXPECT_THAT(r.output, HasSubstr("the hand model 'qualisys-glove13' does not fit this hand: palm length x1."));
+  EXPECT_THAT(r.output, HasSubstr("fingertrack model fit"));
   const io::Session s = io::read_session_info(out);
   EXPECT_EQ(s.num_markers(), 13);
   // A model whose marker names the recording lacks: one line naming them and --map.

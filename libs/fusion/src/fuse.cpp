@@ -172,6 +172,12 @@ FusionSummary fuse_session(io::Session* session, const hand::HandModel& model, c
   FusionSummary sum;
   const FusionInput in = prepare_fusion(*session, model, options, where, &sum, imported);
   CalibrationResult calibration = calibrate(in, model, options);
+  // Recordings (fuse --markers) only; dataset build warns per subject itself.
+  const std::string misfit = calibration_misfit(calibration);
+  if (!misfit.empty() && imported != nullptr)
+    core::log_warn(where, ": the hand model '", model.name(), "' does not fit this hand: ", misfit,
+                   "; the session keeps the model's geometry, and a model trained on it rejects markers beyond "
+                   "its reach when tracking: fit the subject's model (fingertrack model fit) and fuse with it (--hand)");
   sum.total_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
   finish_fusion(session, in, model, options, where, std::move(calibration), &sum, progress);
   return sum;
