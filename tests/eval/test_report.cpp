@@ -71,7 +71,9 @@ TEST(Report, MarkdownPutsThePaperBesideUs) {
   const std::string md = report_markdown(summary(), {"cdf_markers.png"});
   for (const char* s : {"5.55", "3.82", "0.38", "0.15", "12.88", "7.07", "| 5.00 |",
                         "figures/cdf_markers.png", "per-coordinate", "## Scenarios",
-                        "| `temporal-0-3s` | each marker on its own, several at once | U(0, 3) s per occlusion |"})
+                        "| `temporal-0-3s` | each marker on its own, several at once | U(0, 3) s per occlusion |",
+                        // What the joint rows compare with: a fused truth of a markers-only take is a fit.
+                        "from the markers alone when the sessions have no glove: then a markers-only fit"})
     EXPECT_NE(md.find(s), std::string::npos) << s;
   EXPECT_EQ(md.find("In distribution vs shifted"), std::string::npos);  // no shifted sets
 }

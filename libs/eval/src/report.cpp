@@ -528,6 +528,10 @@ void definitions_markdown(std::ostringstream& o) {
        "- Marker 3D RMSE = sqrt(mean |e|^2) over hidden samples; per-coordinate RMSE = "
        "sqrt(mean e_k^2) over samples and x,y,z = 3D RMSE / sqrt(3).\n"
        "- Joint errors: per angle, wrapped to (-180, 180], pooled over angles and frames.\n"
+       "- Joint truth: `truth` is the simulator's angles; `fused` the angles `fuse` (or `dataset "
+       "build`) solved, from the markers and the glove, or from the markers alone when the sessions "
+       "have no glove: then a markers-only fit with the subject's calibration, an estimate rather than "
+       "a measurement of the angles.\n"
        "- Unpredicted: hidden samples a method could not fill (no history yet); not scored. The "
        "common sample set holds the hidden samples every method predicted.\n\n";
 }
