@@ -92,6 +92,10 @@ void add_evaluate_command(CLI::App& app) {
   c->add_option("--mean-visible-s", opt->scenario.temporal_mean_visible_s,
                 "Temporal scenarios: mean visible gap between occlusions of a marker (s)")
       ->capture_default_str();
+  c->add_option("--recorded-shifts", opt->recorded_shifts,
+                "Scenario recorded: replays of each session, each with its own time shift, pooled; "
+                "0 = enough for 10000 hidden samples, at most 64 (a short take may have one long gap)")
+      ->capture_default_str();
   c->add_flag("!--no-ik", opt->ik, "Skip the markers-only IK joint baseline");
   c->add_flag("!--no-ik-calibration", opt->ik_calibrate,
               "Markers-only IK without the per-session subject calibration");

@@ -173,6 +173,18 @@ TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
   bool pca = false;
   for (const auto& r : s.results) pca = pca || r.method.rfind("pca-gap-filler (rank", 0) == 0;
   EXPECT_TRUE(pca);
+  // One recorded gap of 60 frames: replayed for 10000 hidden samples, at most 64 times, each
+  // replay's gap (shifted 150..450 frames) on complete frames (a hold has nothing to hold
+  // where it starts at frame 0).
+  ASSERT_EQ(s.datasets.size(), 1u);
+  EXPECT_EQ(s.datasets[0].recorded_gaps, 1);
+  EXPECT_EQ(s.datasets[0].recorded_samples, 60);
+  EXPECT_EQ(s.datasets[0].recorded_shifts, 64);
+  for (const auto& r : s.results)
+    if (r.scenario == "recorded" && r.method == "last-known-position") {
+      EXPECT_EQ(r.frames, 64 * 600);
+      EXPECT_EQ(r.occluded.count() + r.unpredicted_markers, 64 * 60);  // none at frame 0
+    }
   for (const auto& r : s.results) {
     if (r.scenario == "temporal-0-3s" && r.has_markers) {
       EXPECT_GT(r.occluded.count(), 100) << r.method;
@@ -194,6 +206,7 @@ TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
     EXPECT_TRUE(fs::exists(out.path() + "/report/" + f)) << f;
   const auto j = nlohmann::json::parse(core::read_text_file(out.path() + "/report/report.json"));
   EXPECT_EQ(j["seed"], 1);
+  EXPECT_EQ(j["datasets"][0]["recorded_shifts"], 64);
   EXPECT_EQ(j["results"][0]["dataset"], manifest_);
   EXPECT_DOUBLE_EQ(j["paper"]["joint_rmse_deg"].get<double>(), 5.55);
   const std::string md = core::read_text_file(out.path() + "/report/report.md");

@@ -68,6 +68,25 @@ TEST(Runner, LastKnownPositionFiguresByHand) {
   EXPECT_FALSE(r.joints.has_value());
 }
 
+// Several masks per sequence (evaluate's replays of `recorded`): the sequence is run once per
+// mask and the scores pool every run.
+TEST(Runner, SeveralMasksPerSequencePoolTheirRuns) {
+  const EvalSequence q = tiny_sequence();
+  occlusion::OcclusionMask later = hide_a_at_2_and_3(q);
+  later.occluded = {0, 0, 0, 0, 0, 0, 1, 0, 0, 0};  // A hidden at frame 3 only
+  occlusion::compute_time_since_occlusion(q.time.data(), &later);
+  FillerMethod lkp(std::make_unique<LastKnownPosition>(2));
+  const MethodResult r = run_method(lkp, {q}, {hide_a_at_2_and_3(q), later}, "hand");
+  EXPECT_EQ(r.frames, 10);
+  EXPECT_EQ(r.scored_frames, 8);
+  EXPECT_EQ(r.occluded_frames, 3);
+  // First run: 1 and 2 cm (held at frame 1); second: frame 3 held at frame 2, 1 cm.
+  const ErrorStats e = r.occluded.euclidean(core::kCmPerM);
+  EXPECT_EQ(e.count, 3);
+  EXPECT_NEAR(e.rmse, std::sqrt((1.0 + 4.0 + 1.0) / 3), 1e-9);
+  EXPECT_NEAR(e.mae, 4.0 / 3, 1e-9);
+}
+
 // Joints: predicts truth + 0.1 rad, except no estimate on frame 0.
 class FakeJoints final : public StreamMethod {
  public:

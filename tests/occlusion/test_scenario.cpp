@@ -208,6 +208,36 @@ TEST(Scenario, RecordedShiftFollowsTheOptions) {
   o.recorded_min_shift = 0.8;
   o.recorded_max_shift = 0.7;
   EXPECT_THROW(o.validate(), core::InputError);
+  o = ScenarioOptions();
+  for (int bad : {0, -1, 1001}) {
+    o.recorded_shifts = bad;
+    EXPECT_THROW(o.validate(), core::InputError) << bad;
+  }
+
+  // Several replays: one draw per stream, the replays evenly spaced from it over [min, max]
+  // (circularly); replay 0 is the single draw above.
+  for (uint64_t seed = 1; seed <= 10; ++seed) {
+    ScenarioOptions one;
+    one.seed = seed;
+    c.repeat = 0;
+    const int64_t single = shift_of(one);
+    ScenarioOptions four = one;
+    four.recorded_shifts = 4;
+    std::vector<int64_t> s4;
+    for (int r = 0; r < 4; ++r) {
+      c.repeat = r;
+      s4.push_back(shift_of(four));
+      EXPECT_GE(s4.back(), 50) << "seed " << seed << " replay " << r;
+      EXPECT_LE(s4.back(), 150) << "seed " << seed << " replay " << r;
+    }
+    EXPECT_EQ(s4[0], single) << "seed " << seed;
+    std::sort(s4.begin(), s4.end());
+    for (int r = 1; r < 4; ++r) EXPECT_NEAR(double(s4[r] - s4[r - 1]), 25.0, 1.0) << "seed " << seed;
+  }
+  c.repeat = 0;
+  ScenarioOptions three;
+  three.recorded_shifts = 3;
+  EXPECT_NE(define_scenario(parse_scenario("recorded"), three).process.find("replayed 3 times"), std::string::npos);
 }
 
 TEST(Scenario, SameSeedSameMaskOtherSeedOtherMask) {

@@ -167,33 +167,69 @@ std::vector<occlusion::ScenarioSpec> scenario_specs(const EvaluateOptions& opt, 
   return specs;
 }
 
+// The split's recorded gaps: runs of frames in which one marker was not recorded, and their
+// frames (samples).
+void count_recorded_gaps(const LoadedSplit& split, EvaluatedDataset* info) {
+  info->recorded_gaps = info->recorded_samples = 0;
+  for (const EvalSequence& q : split.sequences) {
+    const int M = q.num_markers();
+    for (int m = 0; m < M; ++m)
+      for (int64_t t = 0; t < q.num_frames; ++t) {
+        if (q.visible[size_t(t) * M + m]) continue;
+        ++info->recorded_samples;
+        info->recorded_gaps += t == 0 || q.visible[size_t(t - 1) * M + m];
+      }
+  }
+}
+
+int recorded_shifts_for(const EvaluateOptions& opt, int64_t samples) {
+  if (opt.recorded_shifts > 0) return opt.recorded_shifts;
+  if (samples <= 0) return 1;
+  const int64_t need = (EvaluateOptions::kRecordedMinSamples + samples - 1) / samples;
+  return int(std::clamp<int64_t>(need, 1, EvaluateOptions::kRecordedMaxShifts));
+}
+
 // The masks of every scenario on one dataset's sessions. Stream ids carry the dataset index
 // (sets draw their own masks; the first dataset's are those of an evaluation without sets).
-void make_masks(const std::vector<occlusion::ScenarioSpec>& specs, const occlusion::ScenarioOptions& sopt,
-                const runtime::ModelBundle& bundle, const std::vector<int>& align_idx, size_t data_index,
-                const std::string& name, EvalData* d, std::vector<std::string>* notes) {
+void make_masks(const std::vector<occlusion::ScenarioSpec>& specs, const EvaluateOptions& opt,
+                occlusion::ScenarioOptions sopt, const runtime::ModelBundle& bundle,
+                const std::vector<int>& align_idx, size_t data_index, EvaluatedDataset* info, EvalData* d,
+                std::vector<std::string>* notes) {
   const std::vector<EvalSequence>& seqs = d->split.sequences;
   const int M = seqs.front().num_markers();
   const bool recorded = has_recorded_occlusion(d->split);
   for (const occlusion::ScenarioSpec& spec : specs) {
     d->masks.emplace_back();
-    if (spec.family == occlusion::ScenarioFamily::kRecorded && !recorded) {
-      notes->push_back("scenario 'recorded' skipped on " + name + ": no recorded occlusion to replay");
+    const bool replayed = spec.family == occlusion::ScenarioFamily::kRecorded;
+    if (replayed && !recorded) {
+      notes->push_back("scenario 'recorded' skipped on " + info->name + ": no recorded occlusion to replay");
       continue;
     }
-    for (size_t i = 0; i < seqs.size(); ++i) {
-      occlusion::MaskContext c;
-      c.num_frames = seqs[i].num_frames;
-      c.num_markers = M;
-      c.time = seqs[i].time.data();
-      c.recorded_visible = seqs[i].visible.data();
-      c.stream_id = (uint64_t(data_index) << 32) | uint64_t(i);
-      if (!bundle.marker_options.align_on_all_visible) {
-        c.alignment_capable.assign(size_t(M), 0);
-        for (int a : align_idx) c.alignment_capable[size_t(a)] = 1;
-      }
-      d->masks.back().push_back(occlusion::make_occlusion_mask(spec, sopt, c));
+    if (replayed) {
+      count_recorded_gaps(d->split, info);
+      info->recorded_shifts = sopt.recorded_shifts = recorded_shifts_for(opt, info->recorded_samples);
+      notes->push_back("scenario 'recorded' on " + info->name + ": " + std::to_string(info->recorded_gaps) +
+                       " recorded gaps (" + std::to_string(info->recorded_samples) +
+                       " marker-frames) in the split, each session replayed " +
+                       std::to_string(info->recorded_shifts) + " time" + (info->recorded_shifts == 1 ? "" : "s") +
+                       " with evenly spaced time shifts (--recorded-shifts)");
     }
+    const int replays = replayed ? sopt.recorded_shifts : 1;
+    for (int r = 0; r < replays; ++r)  // run_method's blocks: every session, then again
+      for (size_t i = 0; i < seqs.size(); ++i) {
+        occlusion::MaskContext c;
+        c.num_frames = seqs[i].num_frames;
+        c.num_markers = M;
+        c.time = seqs[i].time.data();
+        c.recorded_visible = seqs[i].visible.data();
+        c.stream_id = (uint64_t(data_index) << 32) | uint64_t(i);
+        c.repeat = r;
+        if (!bundle.marker_options.align_on_all_visible) {
+          c.alignment_capable.assign(size_t(M), 0);
+          for (int a : align_idx) c.alignment_capable[size_t(a)] = 1;
+        }
+        d->masks.back().push_back(occlusion::make_occlusion_mask(spec, sopt, c));
+      }
   }
 }
 
@@ -481,6 +517,8 @@ void EvaluateOptions::validate() const {
     FT_CHECK_INPUT(!d.empty() && d != dataset, w, "shifted = '", d,
                    "': give another dataset than --dataset (a manifest file or its folder)");
   scenario.validate();
+  FT_CHECK_INPUT(recorded_shifts >= 0 && recorded_shifts <= 1000, w, "recorded_shifts = ", recorded_shifts,
+                 ": must be in 0..1000 (0 = enough for ", kRecordedMinSamples, " hidden samples)");
   run.validate();
   tracker.validate();
 }
@@ -547,7 +585,7 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   sopt.seed = opt.seed;
   sum.scenario_options = sopt;
   for (size_t d = 0; d < data.size(); ++d)
-    make_masks(specs, sopt, models.bundle, align_idx, d, sum.datasets[d].name, &data[d], &sum.notes);
+    make_masks(specs, opt, sopt, models.bundle, align_idx, d, &sum.datasets[d], &data[d], &sum.notes);
   add_scenario_notes(opt, sopt, models.bundle, align_idx.size(), specs, data[0], &sum.notes);
 
   // Baselines and the reference row.

@@ -113,7 +113,9 @@ std::string report_json(const EvaluationSummary& s) {
   json datasets = json::array();
   for (const auto& d : s.datasets)
     datasets.push_back({{"path", d.path}, {"name", d.name}, {"role", d.shifted ? "shifted" : "in_distribution"},
-                        {"sessions", d.sessions}, {"frames", d.frames}, {"complete_frames", d.complete_frames}});
+                        {"sessions", d.sessions}, {"frames", d.frames}, {"complete_frames", d.complete_frames},
+                        {"recorded_gaps", d.recorded_gaps},
+                        {"recorded_samples", d.recorded_samples}, {"recorded_shifts", d.recorded_shifts}});
   j["datasets"] = datasets;
   j["seconds"] = s.seconds;
   j["units"] = {{"markers", "cm"}, {"joints", "deg"}, {"time", "s"}};

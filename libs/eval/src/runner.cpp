@@ -43,8 +43,8 @@ MethodResult run_method(StreamMethod& method, const std::vector<EvalSequence>& s
                         const std::vector<occlusion::OcclusionMask>& masks,
                         const std::string& scenario, const RunOptions& options) {
   options.validate();
-  FT_ASSERT(sequences.size() == masks.size(), sequences.size(), " sequences but ", masks.size(),
-            " masks");
+  FT_ASSERT(sequences.empty() ? masks.empty() : masks.size() % sequences.size() == 0 && !masks.empty(),
+            sequences.size(), " sequences but ", masks.size(), " masks");
   const auto start = std::chrono::steady_clock::now();
   MethodResult r;
   r.method = method.name();
@@ -68,8 +68,8 @@ MethodResult run_method(StreamMethod& method, const std::vector<EvalSequence>& s
   }
   std::vector<double> in(3 * M), out(3 * M), angles;
   std::vector<uint8_t> vis(M);
-  for (size_t s = 0; s < sequences.size(); ++s) {
-    const EvalSequence& q = sequences[s];
+  for (size_t s = 0; s < masks.size(); ++s) {
+    const EvalSequence& q = sequences[s % sequences.size()];
     const occlusion::OcclusionMask& mask = masks[s];
     FT_CHECK_INPUT(q.marker_names == first.marker_names, q.name,
                    "marker layout differs from ", first.name, " (sessions of one evaluation must "

@@ -203,7 +203,9 @@ WorstWindows worst_window_clips(const runtime::ModelBundle& bundle, const runtim
   runtime::Tracker tr(bundle, tracker);
   for (size_t si = 0; si < scenario_names.size(); ++si) {
     const std::string& sc = scenario_names[si];
-    if (masks[si].size() != seqs.size()) {  // skipped on this split (evaluate says why)
+    // Fewer: skipped on this split (evaluate says why); more: replays of `recorded`, the
+    // first one shown.
+    if (masks[si].size() < seqs.size()) {
       notes->push_back(sc + ": no masks: no window");
       continue;
     }

@@ -108,8 +108,13 @@ void make_recorded(const ScenarioSpec& spec, const ScenarioOptions& opt, const M
   const int64_t T = c.num_frames;
   const int M = c.num_markers;
   if (T == 0) return;
-  const double u = opt.recorded_min_shift +
-                   rng.uniform() * (opt.recorded_max_shift - opt.recorded_min_shift);
+  FT_ASSERT(c.repeat >= 0 && c.repeat < opt.recorded_shifts, "recorded replay ", c.repeat, " of ",
+            opt.recorded_shifts);
+  // One draw per stream, the replays evenly spaced from it (circularly in [min, max]): replay 0
+  // is the single draw whatever the number of replays.
+  double v = rng.uniform() + double(c.repeat) / double(opt.recorded_shifts);
+  v -= std::floor(v);
+  const double u = opt.recorded_min_shift + v * (opt.recorded_max_shift - opt.recorded_min_shift);
   const int64_t shift = std::min<int64_t>(T - 1, int64_t(std::floor(u * double(T))));
   for (int64_t t = 0; t < T; ++t) {
     const int64_t src = (t + shift) % T;
@@ -354,6 +359,9 @@ ScenarioDefinition define_scenario(const ScenarioSpec& spec, const ScenarioOptio
                   percent(o.recorded_max_shift) +
                   ") of its length (circularly) so its gaps fall on complete frames whose truth is known; "
                   "ignores the visible-marker rule";
+      if (o.recorded_shifts > 1)
+        d.process += "; each session replayed " + std::to_string(o.recorded_shifts) +
+                     " times, the shifts spread evenly over that range, scores pooled";
       break;
     case ScenarioFamily::kGhosts:
       d.hidden = "nothing, but wrong markers shown as visible (scored as hidden)";
@@ -384,6 +392,8 @@ void ScenarioOptions::validate() const {
                      recorded_max_shift <= 1,
                  w, "recorded_min_shift = ", recorded_min_shift, ", recorded_max_shift = ",
                  recorded_max_shift, ": need 0 <= min <= max <= 1");
+  FT_CHECK_INPUT(recorded_shifts >= 1 && recorded_shifts <= 1000, w, "recorded_shifts = ",
+                 recorded_shifts, ": must be in [1, 1000]");
   for (auto [field, v] : {std::pair{"ghost_scatter_frames", ghost_scatter_frames},
                           std::pair{"ghost_swap_frames", ghost_swap_frames},
                           std::pair{"ghost_spike_frames", ghost_spike_frames}})

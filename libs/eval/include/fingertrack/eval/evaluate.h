@@ -62,7 +62,13 @@ struct EvaluateOptions {
   // (no temporal offsets, no post-processing) and the reference row start from it.
   runtime::TrackerOptions tracker;
   PcaOptions pca;               // alignment_markers are taken from the model
-  occlusion::ScenarioOptions scenario;  // seed is overwritten by `seed`
+  occlusion::ScenarioOptions scenario;  // seed is overwritten by `seed`; recorded_shifts by:
+  // Scenario `recorded`: replays of each session, each with its own time shift, scores pooled.
+  // 0 = per dataset, enough replays for kRecordedMinSamples hidden samples (marker-frames), at
+  // most kRecordedMaxShifts: the score is dominated by a few long gaps, and a short take may
+  // have one.
+  int recorded_shifts = 0;
+  static constexpr int kRecordedMinSamples = 10000, kRecordedMaxShifts = 64;
   RunOptions run;
   bool quiet = false;           // no progress line
   bool force = false;           // write into an existing non-empty out_dir
@@ -89,6 +95,10 @@ struct EvaluatedDataset {
   bool shifted = false;     // a --shifted set
   std::vector<std::string> sessions;
   int64_t frames = 0, complete_frames = 0;
+  // Scenario `recorded`: the split's recorded gaps (runs of frames one marker was not
+  // seen), their frames, and how many times each session was replayed (0 = not evaluated).
+  int64_t recorded_gaps = 0, recorded_samples = 0;
+  int recorded_shifts = 0;
 };
 
 struct EvaluationSummary {

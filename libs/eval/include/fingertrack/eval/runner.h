@@ -95,7 +95,9 @@ struct MethodResult {
   double wall_seconds = 0.0;
 };
 
-// `masks[i]` belongs to `sequences[i]`. All sequences must share one marker / joint layout.
+// `masks[i]` belongs to `sequences[i % sequences.size()]`: one mask per sequence, or several
+// (a replay of every sequence per block of masks, scores pooled). All sequences must share
+// one marker / joint layout.
 MethodResult run_method(StreamMethod& method, const std::vector<EvalSequence>& sequences,
                         const std::vector<occlusion::OcclusionMask>& masks,
                         const std::string& scenario, const RunOptions& options = {});

@@ -22,7 +22,7 @@ struct WorstWindowOptions {
 };
 
 // For every scenario (masks[i] belongs to scenario_names[i], one mask per sequence of the
-// split; an empty masks[i] skips it), the model's tracker is replayed on each session under
+// split, the first replay of each when there are more; an empty masks[i] skips it), the model's tracker is replayed on each session under
 // the scenario's mask and two windows are kept: the one of the split holding the largest sum
 // of squared hidden-marker errors (what weighs most in the scenario's marker RMSE) and the
 // one holding the largest sum of squared joint-angle errors (when the model predicts angles

@@ -15,6 +15,7 @@
 //   recorded                             the session's own recorded visibility, replayed
 //                                        with a seeded circular time shift so that the hidden
 //                                        samples fall on frames whose truth is known
+//                                        (recorded_shifts replays, scores pooled)
 //   ghosts                               nothing hidden, but garbage shown as visible: frames
 //                                        whose markers are all scattered over metres, two
 //                                        markers with swapped labels, single markers spiking
@@ -67,6 +68,11 @@ struct ScenarioOptions {
   double temporal_mean_visible_s = 3.0;  // mean visible gap between occlusions of a marker
   // kRecorded: the circular shift is drawn in [min, max] fraction of the session length.
   double recorded_min_shift = 0.25, recorded_max_shift = 0.75;
+  // kRecorded: how many times each session is replayed, each replay with its own shift
+  // (MaskContext::repeat picks one): one random draw in [min, max], the others spaced evenly
+  // from it, circularly. Replay 0 is the same whatever this is. A short take has few gaps, and
+  // one placement of them is a noisy score.
+  int recorded_shifts = 1;
   // ghosts: fraction of frames with every marker scattered uniformly over a cube of
   // ghost_scatter_m around its position, of frames with two labels swapped, and of frames
   // with one marker moved by a length drawn log-uniformly in [0.05, ghost_spike_max_m] m.
@@ -84,6 +90,7 @@ struct MaskContext {
   std::vector<uint8_t> alignment_capable;   // [M] 1 = counts for min_visible; empty = all
   const uint8_t* recorded_visible = nullptr;  // [T, M] (kRecorded)
   uint64_t stream_id = 0;                   // mixes into the seed: sessions differ
+  int repeat = 0;  // kRecorded: which of ScenarioOptions::recorded_shifts replays (0-based)
 };
 
 struct OcclusionEvent {
