@@ -211,6 +211,7 @@ TEST_F(EvaluateTest, WritesTheReportWithEveryMethod) {
   EXPECT_DOUBLE_EQ(j["paper"]["joint_rmse_deg"].get<double>(), 5.55);
   const std::string md = core::read_text_file(out.path() + "/report/report.md");
   EXPECT_NE(md.find("12.88"), std::string::npos);
+  EXPECT_NE(md.find("each session replayed 64 times"), std::string::npos);
   EXPECT_NE(md.find("last-known-position"), std::string::npos);
 }
 

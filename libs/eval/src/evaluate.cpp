@@ -586,6 +586,8 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   sum.scenario_options = sopt;
   for (size_t d = 0; d < data.size(); ++d)
     make_masks(specs, opt, sopt, models.bundle, align_idx, d, &sum.datasets[d], &data[d], &sum.notes);
+  // The report's scenario definitions are --dataset's (each set's replays are in the notes).
+  sum.scenario_options.recorded_shifts = std::max(1, sum.datasets[0].recorded_shifts);
   add_scenario_notes(opt, sopt, models.bundle, align_idx.size(), specs, data[0], &sum.notes);
 
   // Baselines and the reference row.
