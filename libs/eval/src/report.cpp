@@ -133,7 +133,8 @@ std::string report_json(const EvaluationSummary& s) {
                      "(Euclidean): methods compared on one sample set; 'of' = all hidden samples"},
       {"shift", "per scenario and method: the in-distribution dataset, each shifted set, and "
                 "the shifted sets pooled (every sample counted once)"},
-      {"scored_frames", "complete frames: every marker recorded, so its truth is known"},
+      {"scored_frames", "complete frames: every marker recorded, so its truth is known ('recorded': "
+                        "over every replay, datasets[].recorded_shifts)"},
       {"joint", "per angle, difference wrapped to (-180, 180] deg, pooled over angles and "
                 "frames with valid truth; 'occluded_frames' = frames where a marker was hidden"},
       {"time_since_occlusion", "seconds since the hidden run of that marker began"}};

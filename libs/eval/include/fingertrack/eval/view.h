@@ -22,11 +22,11 @@ struct WorstWindowOptions {
 };
 
 // For every scenario (masks[i] belongs to scenario_names[i], one mask per sequence of the
-// split, the first replay of each when there are more; an empty masks[i] skips it), the model's tracker is replayed on each session under
-// the scenario's mask and two windows are kept: the one of the split holding the largest sum
-// of squared hidden-marker errors (what weighs most in the scenario's marker RMSE) and the
-// one holding the largest sum of squared joint-angle errors (when the model predicts angles
-// and the split has them). Each becomes a clip of the session (truth / fused skeletons,
+// split, only the first replay used when there are more; an empty masks[i] skips it), the
+// model's tracker is replayed on each session under the scenario's mask and two windows are
+// kept: the one of the split holding the largest sum of squared hidden-marker errors (what
+// weighs most in the scenario's marker RMSE) and the one holding the largest sum of squared
+// joint-angle errors (when the model predicts angles and the split has them). Each becomes a clip of the session (truth / fused skeletons,
 // glove, markers) with the prediction: markers the scenario hid marked kHiddenTruth beside
 // their filled estimates. `split_name` and `split.manifest_path` locate the session files
 // again (their /truth/X_WH, /fused, /imu). Each clip opens on the frame where its error
