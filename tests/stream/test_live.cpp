@@ -226,6 +226,7 @@ TEST_F(Live, TwoHandsMatchTheReplay) {
   expect_matches_replay(r.hands.at(own()), 0, 0, kFrames);
   expect_matches_replay(r.hands.at(other()), 1, 0, kFrames);
   EXPECT_GT(r.name_rows, 0) << "joint, bone and marker names are sent";
+  EXPECT_THAT(r.listener_log, ::testing::HasSubstr("0 resets; 0 visible markers rejected as outliers"));
 }
 
 // The same take sent twice (the second time in the binary form), stopped with Ctrl-C: the
@@ -318,6 +319,15 @@ TEST_F(Live, AMarkerRecordingStreamsLikeItsSession) {
   EXPECT_EQ(c.tracked, kFrames);
   ASSERT_EQ(r.hands.count(own()), 1u);
   expect_matches_replay(r.hands.at(own()), 0, 0, kFrames);
+  // A fingertip (LMIF) 0.3 m off whenever it is seen: rejected in each of those frames (115:
+  // hidden in frames 40-69 and 100-104), and the listener says so.
+  io::MarkerRecording far = rec;
+  for (int64_t t = 0; t < far.num_frames(); ++t) far.p[size_t(t) * size_t(kMarkers) * 3 + 5 * 3 + 1] += 0.3f;
+  const std::string far_csv = dir_->file("left_far.csv");
+  io::write_marker_csv(far_csv, far);
+  const LiveRun f = run({far_csv + " --hand " + own() + " --map " + map_path + " --speed 4"}, {}, kFrames);
+  EXPECT_THAT(f.listener_log, ::testing::HasSubstr("0 resets; 115 visible markers rejected as outliers"))
+      << f.listener_log;
   // It names no hand, and the binary form's ids would be in the file's order: both refused.
   auto e = run_cli("stream " + csv + " --to osc.udp://127.0.0.1:9");
   EXPECT_EQ(e.exit_code, 1);

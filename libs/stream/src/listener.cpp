@@ -143,6 +143,7 @@ HandCounts ListenSummary::total() const {
     t.resets += h.resets;
     t.lost += h.lost;
     t.tracker_errors += h.tracker_errors;
+    t.outliers += h.outliers;
   }
   return t;
 }
@@ -173,7 +174,8 @@ std::string ListenSummary::details() const {
     if (c.frames_in == 0) continue;
     s += core::detail::concat(hand_name(h), " hand: ", c.frames_in, " frames taken, ", c.tracked, " tracked, ",
                         c.held, " held, ", c.no_pose, " no pose, ", c.late, " late, ", c.duplicate,
-                        " duplicate, ", c.lost, " lost, ", c.resets, " resets\n");
+                        " duplicate, ", c.lost, " lost, ", c.resets, " resets; ", c.outliers,
+                        " visible markers rejected as outliers\n");
   }
   s += "packet issues: " + decode.describe() + "\n";
   s += core::detail::concat("latency (packet in -> result out, ", latency_count, " frames): p50 ", us(latency_p50_us),
@@ -348,6 +350,7 @@ ListenSummary Listener::run(const std::atomic<bool>& stop) {
       }
       continue;
     }
+    c.outliers += r->num_outliers;
     if (r->status == runtime::TrackStatus::kTracked)
       ++c.tracked;
     else if (r->status == runtime::TrackStatus::kHeld)

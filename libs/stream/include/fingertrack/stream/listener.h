@@ -68,6 +68,7 @@ struct HandCounts {
   int64_t resets = 0;        // sender restarts (tracker reset)
   int64_t lost = 0;          // seq numbers that never arrived (gaps, less the ring's drops)
   int64_t tracker_errors = 0;
+  int64_t outliers = 0;      // visible markers the tracker's outlier test rejected (summed over frames)
 };
 
 struct ListenSummary {
