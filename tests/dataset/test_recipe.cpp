@@ -75,6 +75,8 @@ TEST(Recipe, ShippedRecipesParse) {
   ASSERT_EQ(q.takes.size(), 3u);
   EXPECT_EQ(q.takes[2].split, "test");
   EXPECT_EQ(q.takes[2].start_s, 42.0);
+  // The subject's fitted hand, not the template: the tracker's reach test uses its geometry.
+  for (const auto& t : q.takes) EXPECT_THAT(t.hand, HasSubstr("qualisys-glove13-dfki1.toml")) << t.name;
   const Recipe s = read_recipe(testing::source_dir() + "/datasets/sim-default/dataset.toml");
   EXPECT_TRUE(s.simulated);
   EXPECT_TRUE(s.takes.empty());
