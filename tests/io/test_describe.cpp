@@ -44,7 +44,7 @@ TEST(Describe, MarkerRecordingShowsRateDurationAndGaps) {
   EXPECT_THAT(text, HasSubstr("markers          2, 25.00 % of marker-frames missing"));
   EXPECT_THAT(text, HasSubstr("  tip                       50.00           1      0.020\n"));
   EXPECT_THAT(text, HasSubstr("use              track --in"));
-  // The real Qualisys export: all 21 of its markers, millimetres read as metres by the reader.
+  // The real Qualisys export: all 21 of its markers (positions are not shown, so units do not matter).
   const std::string tsv = describe(fingertrack::testing::shared_data("qualisys-glove/recording.tsv"));
   EXPECT_THAT(tsv, HasSubstr("frames           6000\n"));
   EXPECT_THAT(tsv, HasSubstr("markers          21,"));

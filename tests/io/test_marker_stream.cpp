@@ -136,7 +136,9 @@ TEST(MarkerStream, ADamagedFileNamesTheFile) {
   EXPECT_EQ(e.rfind(dir.file("bad.csv"), 0), 0u) << e;
   core::write_text_file_atomic(dir.file("cut.tsv"),
                          "NO_OF_FRAMES\t3\nNO_OF_MARKERS\t1\nFREQUENCY\t100\nMARKER_NAMES\ta\n1\t2\t3\n");
-  e = error_of([&] { read_marker_stream(dir.file("cut.tsv"), {"a"}); });
+  MarkerStreamOptions strict;
+  strict.file.strict = true;  // without it the complete rows are read, with a warning
+  e = error_of([&] { read_marker_stream(dir.file("cut.tsv"), {"a"}, strict); });
   EXPECT_EQ(e.rfind(dir.file("cut.tsv"), 0), 0u) << e;
   EXPECT_NE(e.find("truncated"), std::string::npos) << e;
   core::write_text_file_atomic(dir.file("junk.c3d"), "not a c3d file at all");

@@ -101,11 +101,25 @@ TEST(QualisysTsv, OptionsOverrideRateAndUnits) {
 TEST(QualisysTsvErrors, TruncatedAndInconsistentFiles) {
   const std::string rows = "Frame\tTime\tA X\tA Y\tA Z\tB X\tB Y\tB Z\n1\t0\t1\t2\t3\t4\t5\t6\n"
                            "2\t0.005\t1\t2\t3\t4\t5\t6\n";
-  std::string e = error_of(kHeader + rows);  // 2 rows, NO_OF_FRAMES 3
+  // A file cut short (fewer rows than NO_OF_FRAMES, a partial last row): its complete rows,
+  // with a warning, as C3D; strict refuses it.
+  QualisysTsvOptions strict;
+  strict.strict = true;
+  for (const std::string& cut : {kHeader + rows, kHeader + rows + "3\t0.01\t1\t2\t3\t4\n"}) {
+    const MarkerRecording r = qualisys_tsv_from_string(cut, "test.tsv");
+    ASSERT_EQ(r.num_frames(), 2);
+    EXPECT_NEAR(r.position(1, 1).z(), 0.006, 1e-9);
+  }
+  std::string e = error_of(kHeader + rows, strict);  // 2 rows, NO_OF_FRAMES 3
   EXPECT_NE(e.find("NO_OF_FRAMES (line 1) is 3 but the file has 2 data rows (truncated?)"),
             std::string::npos) << e;
-  e = error_of(kHeader + rows + "3\t0.01\t1\t2\t3\t4\n");  // a cut-off last row
+  e = error_of(kHeader + rows + "3\t0.01\t1\t2\t3\t4\n", strict);  // a cut-off last row
   EXPECT_NE(e.find("test.tsv:14: row has 6 fields; expected 8"), std::string::npos) << e;
+  // Only the last row may be partial; more rows than announced are never read.
+  e = error_of(kHeader + rows + "3\t0.01\t1\t2\t3\t4\n4\t0.015\t1\t2\t3\t4\t5\t6\n");
+  EXPECT_NE(e.find("test.tsv:14: row has 6 fields; expected 8"), std::string::npos) << e;
+  e = error_of(kHeader + rows + "3\t0.01\t1\t2\t3\t4\t5\t6\n4\t0.015\t1\t2\t3\t4\t5\t6\n");
+  EXPECT_NE(e.find("NO_OF_FRAMES (line 1) is 3 but the file has 4 data rows"), std::string::npos) << e;
   e = error_of(kHeader + rows + "3\t0.01\t1\t2\tx3\t4\t5\t6\n");
   EXPECT_NE(e.find("test.tsv:14: column 5 ('A Z'): 'x3' is not a number"), std::string::npos) << e;
   e = error_of(kHeader + rows + "3\t0.01\t1\t2\t3\tinf\t5\t6\n");

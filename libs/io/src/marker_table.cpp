@@ -232,6 +232,7 @@ MarkerRecording read_marker_file(const std::string& path, const MarkerFileOption
   if (ext == "tsv") {
     QualisysTsvOptions o;
     o.rate_hz = options.rate_hz;
+    o.strict = options.strict;
     return read_qualisys_tsv(path, o);
   }
   if (ext == "csv") {

@@ -32,6 +32,9 @@ struct QualisysTsvOptions {
   bool zero_is_missing = true;  // (0, 0, 0) is a gap (QTM convention)
   std::string units = "mm";     // "mm", "cm" or "m"; QTM writes millimetres
   double rate_hz = 0.0;         // > 0 overrides FREQUENCY (needed when it says EXT)
+  // Refuse a cut file: a last row with fewer fields than the others, or fewer rows than
+  // NO_OF_FRAMES. Default: read the complete rows, with a warning (as C3D).
+  bool strict = false;
   // Throws InputError("QualisysTsvOptions", ...) naming the field, value and rule.
   void validate() const;
 };
@@ -70,11 +73,14 @@ std::string marker_csv_to_string(const MarkerRecording& rec, const CsvWriteOptio
 // What a command line (or a dataset recipe) can say about a marker file that the file
 // itself may not. One struct for every command that reads marker files.
 struct MarkerFileOptions {
+  // Not an aggregate: GCC 12 warns (-Wmaybe-uninitialized, a false positive) on `{}`
+  // temporaries of structs holding this one.
+  MarkerFileOptions() {}
   std::string units;    // CSV: "mm", "cm" or "m"; "" = CsvReadOptions' default (m)
   double rate_hz = 0.0; // CSV without a time column, TSV without FREQUENCY; 0 = from the file
   bool ignore_unknown_columns = false;  // CSV: skip columns that are not time/frame/coordinate
-  // C3D: refuse a data section shorter than the header's frame count (default: read the
-  // complete frames it holds, with a warning).
+  // C3D and Qualisys TSV: refuse a file holding fewer frames than its header announces, or
+  // a TSV whose last row is cut (default: read the complete frames, with a warning).
   bool strict = false;
   // Throws InputError("marker file options", ...) naming the field, value and rule.
   void validate() const;
