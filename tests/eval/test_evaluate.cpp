@@ -452,6 +452,13 @@ TEST_F(EvaluateTest, BadInputsAreClearErrors) {
   EXPECT_EQ(core::read_text_file(out.path() + "/r/keep.txt"), "mine");
   EXPECT_FALSE(fs::exists(out.path() + "/r/report.json"));
 
+  // More markers kept visible than the model aligns on: refused, before any work.
+  {
+    EvaluateOptions r = options(out.path() + "/minvis");
+    r.scenario.min_visible = 10;  // the reference model aligns on all of its 9 markers
+    expect_input_error(r, "--min-visible: 10 alignment-capable markers must stay visible, but the model has 9 (it aligns");
+    EXPECT_FALSE(fs::exists(out.path() + "/minvis"));
+  }
   // Recorded scenario asked for on a dataset without recorded occlusions.
   {
     fingertrack::testing::TempDir d;

@@ -579,6 +579,14 @@ EvaluationSummary run_evaluation(const EvaluateOptions& opt) {
   const Models models = load_models(opt, first, &sum);
   const int M = first.num_markers();
   const std::vector<int> align_idx = alignment_in_dataset(models.bundle, first.marker_names);
+  {  // more than there are: the rule could never let one of them be hidden
+    const bool all = models.bundle.marker_options.align_on_all_visible;
+    const int capable = all ? M : int(align_idx.size());
+    FT_CHECK_INPUT(opt.scenario.min_visible <= capable, "--min-visible", opt.scenario.min_visible,
+                   " alignment-capable markers must stay visible, but the model has ", capable,
+                   all ? " (it aligns on every visible marker)" : " alignment markers",
+                   ": no scenario could hide one of them");
+  }
   const std::vector<occlusion::ScenarioSpec> specs = scenario_specs(opt, data[0].split, &sum.notes);
   for (const auto& spec : specs) sum.scenarios.push_back(spec.name);
   occlusion::ScenarioOptions sopt = opt.scenario;
