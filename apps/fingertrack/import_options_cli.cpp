@@ -14,8 +14,8 @@ void add_import_options(CLI::App* app, std::string* mapping_path, io::MarkerFile
                             "coordinate columns are ") +
                     io::kCsvColumnForms);
   app->add_flag("--strict", o->strict,
-                "C3D, TSV: refuse a file holding fewer frames than its header announces, or a TSV whose "
-                "last row is cut (default: read the complete frames, with a warning)");
+                "Refuse a file cut short: a C3D or TSV holding fewer frames than its header announces, a "
+                "TSV or CSV whose last row is partial (default: read the complete frames, with a warning)");
 }
 
 bool import_options_given(const std::string& mapping_path, const io::MarkerFileOptions& o) {

@@ -171,7 +171,17 @@ TEST(MarkerCsvErrors, NameLineAndColumn) {
   EXPECT_NE(e.find("test.csv:3: column 3 ('a.y'): 'two' is not a number"), std::string::npos) << e;
   e = error_of(head + "0,1,2,3\n0.1,1,-inf,3\n");
   EXPECT_NE(e.find("test.csv:3: column 3 ('a.y'): '-inf' is not a finite number"), std::string::npos) << e;
-  e = error_of(head + "0,1,2,3\n0.1,1,2\n");
+  // A partial last row (a file cut short): the complete rows before it, with a warning;
+  // strict refuses it, and a partial row before others is always an error.
+  CsvReadOptions strict;
+  strict.strict = true;
+  e = error_of(head + "0,1,2,3\n0.1,1,2\n", strict);
+  EXPECT_NE(e.find("test.csv:3: row has 3 fields; expected 4"), std::string::npos) << e;
+  CsvReadOptions rate;
+  rate.rate_hz = 10.0;  // one complete row cannot give the rate
+  const MarkerRecording cut = marker_csv_from_string(head + "0,1,2,3\n0.1,1,2\n", "test.csv", rate);
+  EXPECT_EQ(cut.num_frames(), 1);
+  e = error_of(head + "0,1,2,3\n0.1,1,2\n0.2,1,2,3\n");
   EXPECT_NE(e.find("test.csv:3: row has 3 fields; expected 4"), std::string::npos) << e;
   e = error_of(head + "0,1,2,3\n0,1,2,3\n");
   EXPECT_NE(e.find("does not increase"), std::string::npos) << e;

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "fingertrack/core/error.h"
+#include "fingertrack/core/log.h"
 #include "fingertrack/io/c3d.h"
 #include "fingertrack/io/marker_table.h"
 #include "marker_table_text.h"
@@ -131,13 +132,28 @@ double metres_per_unit(const std::string& units) {
   return 0.0;
 }
 
-void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layout,
+bool read_rows(const std::vector<Line>& lines, size_t first, const Layout& layout,
                const RowOptions& options, const std::string& source, MarkerRecording* rec) {
   FT_ASSERT(layout.time_col >= 0 || options.rate_hz > 0, "read_rows needs a time column or a rate");
   const size_t M = layout.names.size();
   rec->names = layout.names;
+  std::vector<std::string_view> f;
+  // A copy or an export cut short ends in a partial row: without strict, the rows before it.
+  size_t end = lines.size();
+  while (end > first && is_blank(lines[end - 1].text)) --end;
+  bool cut = false;
+  if (!options.strict && end > first + 1) {
+    split_fields(lines[end - 1].text, options.delimiter, &f);
+    if (f.size() == size_t(layout.width) + 1 && is_blank(f.back())) f.pop_back();
+    if (f.size() < size_t(layout.width)) {
+      core::log_warn(source, ":", lines[end - 1].number, ": the last row has ", f.size(), " of ", layout.width,
+                     " fields (the file was cut); reading the complete rows before it (strict refuses such a file)");
+      --end;
+      cut = true;
+    }
+  }
   size_t rows = 0;
-  for (size_t i = first; i < lines.size(); ++i) rows += is_blank(lines[i].text) ? 0 : 1;
+  for (size_t i = first; i < end; ++i) rows += is_blank(lines[i].text) ? 0 : 1;
   rec->time.clear();
   rec->time.reserve(rows);
   rec->p.clear();
@@ -158,9 +174,8 @@ void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layou
                 (kind == Cell::kNotFinite ? "is not a finite number" : "is not a number"));
   };
   constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-  std::vector<std::string_view> f;
   double prev_time = -std::numeric_limits<double>::infinity();
-  for (size_t i = first; i < lines.size(); ++i) {
+  for (size_t i = first; i < end; ++i) {
     const Line& l = lines[i];
     if (is_blank(l.text)) continue;
     split_fields(l.text, options.delimiter, &f);
@@ -202,6 +217,7 @@ void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layou
       rec->visible.push_back(missing ? 0 : 1);
     }
   }
+  return cut;
 }
 
 }  // namespace table
@@ -237,6 +253,7 @@ MarkerRecording read_marker_file(const std::string& path, const MarkerFileOption
   }
   if (ext == "csv") {
     CsvReadOptions o;
+    o.strict = options.strict;
     if (!options.units.empty()) o.units = options.units;
     o.rate_hz = options.rate_hz;
     o.ignore_unknown_columns = options.ignore_unknown_columns;

@@ -108,6 +108,7 @@ MarkerRecording marker_csv_from_string(const std::string& text, const std::strin
   MarkerRecording rec;
   rec.source = source;
   ro.rate_hz = options.rate_hz;
+  ro.strict = options.strict;
   table::read_rows(lines, h + 1, layout, ro, source, &rec);
   rec.rate_hz = options.rate_hz;
   if (rec.rate_hz == 0) {

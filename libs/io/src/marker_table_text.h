@@ -55,12 +55,15 @@ struct RowOptions {
   double metres_per_unit = 0.001;
   bool zero_is_missing = false;
   double rate_hz = 0.0;  // used for time when the layout has no time column
+  // A last row with fewer fields than the layout (a file cut short) is an error, or (false)
+  // left out with a warning when other rows precede it.
+  bool strict = true;
 };
 
 // Reads every non-blank line of `lines` from index `first` as one frame. A row may carry
 // one extra empty trailing field. Fills rec.names / p / visible / time; rec.rate_hz must
-// be set when the layout has no time column.
-void read_rows(const std::vector<Line>& lines, size_t first, const Layout& layout,
+// be set when the layout has no time column. Returns whether a cut last row was left out.
+bool read_rows(const std::vector<Line>& lines, size_t first, const Layout& layout,
                const RowOptions& options, const std::string& source, MarkerRecording* rec);
 
 }  // namespace fingertrack::io::table

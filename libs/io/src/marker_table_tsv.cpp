@@ -200,23 +200,8 @@ MarkerRecording qualisys_tsv_from_string(const std::string& text, const std::str
   ro.metres_per_unit = table::metres_per_unit(options.units);
   ro.zero_is_missing = options.zero_is_missing;
   ro.rate_hz = rec.rate_hz;
-  // A copy or an export cut short ends in a partial row: without strict, the rows before it.
-  size_t end = lines.size();
-  while (end > first_data && table::is_blank(lines[end - 1].text)) --end;
-  bool cut = false;
-  if (end > first_data + 1) {
-    std::vector<std::string_view> f;
-    table::split_fields(lines[end - 1].text, '\t', &f);
-    if (f.size() == size_t(layout.width) + 1 && table::is_blank(f.back())) f.pop_back();
-    if (f.size() < size_t(layout.width) && !options.strict) {
-      core::log_warn(source, ":", lines[end - 1].number, ": the last row has ", f.size(), " of ", layout.width,
-                     " fields (the file was cut); reading the complete rows before it (strict refuses such a file)");
-      --end;
-      cut = true;
-    }
-  }
-  const std::vector<Line> kept(lines.begin(), lines.begin() + std::ptrdiff_t(end));
-  table::read_rows(kept, first_data, layout, ro, source, &rec);
+  ro.strict = options.strict;
+  const bool cut = table::read_rows(lines, first_data, layout, ro, source, &rec);
   if (h.has("NO_OF_FRAMES")) {
     const int64_t n = header_count(h, "NO_OF_FRAMES", source);
     const int last = lines.empty() ? 1 : lines.back().number;

@@ -51,6 +51,9 @@ struct CsvReadOptions {
   bool zero_is_missing = false; // also treat exactly (0, 0, 0) as missing
   bool ignore_unknown_columns = false;  // default: a column that is neither time, frame nor
                                         // a marker coordinate is an error
+  // Refuse a last row with fewer fields than the header (a file cut short); default: read
+  // the complete rows before it, with a warning.
+  bool strict = false;
   void validate() const;
 };
 
@@ -79,8 +82,9 @@ struct MarkerFileOptions {
   std::string units;    // CSV: "mm", "cm" or "m"; "" = CsvReadOptions' default (m)
   double rate_hz = 0.0; // CSV without a time column, TSV without FREQUENCY; 0 = from the file
   bool ignore_unknown_columns = false;  // CSV: skip columns that are not time/frame/coordinate
-  // C3D and Qualisys TSV: refuse a file holding fewer frames than its header announces, or
-  // a TSV whose last row is cut (default: read the complete frames, with a warning).
+  // Refuse a file cut short: a C3D or Qualisys TSV holding fewer frames than its header
+  // announces, a TSV or CSV whose last row is partial (default: read the complete frames,
+  // with a warning).
   bool strict = false;
   // Throws InputError("marker file options", ...) naming the field, value and rule.
   void validate() const;
