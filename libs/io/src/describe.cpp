@@ -1,7 +1,6 @@
 // `fingertrack inspect` descriptions (describe.h).
 #include "fingertrack/io/describe.h"
 
-#include <cctype>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -15,6 +14,7 @@
 #include "fingertrack/core/progress.h"
 #include "fingertrack/core/units.h"
 #include "fingertrack/io/manifest.h"
+#include "fingertrack/io/marker_stream.h"
 #include "fingertrack/io/marker_table.h"
 #include "fingertrack/io/session.h"
 #include "fingertrack/io/session_stats.h"
@@ -163,12 +163,6 @@ struct Totals {
   }
 };
 
-bool is_marker_recording_path(const std::string& path) {
-  std::string e = fs::path(path).extension().string();
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e == ".c3d" || e == ".tsv" || e == ".csv";
-}
-
 // A hand model config has these tables; a manifest none of them.
 bool looks_like_hand_model(const std::string& path) {
   const toml::table t = core::parse_toml_file(path);
@@ -235,22 +229,13 @@ void describe_session(const std::string& path, const DescribeOptions& opt, std::
 }
 
 void describe_recording(const std::string& path, const DescribeOptions& opt, std::ostream& out) {
-  const MarkerRecording rec = read_marker_file(path, opt.file);
   // As a session (markers only) for the occlusion statistics sessions get.
-  Session s;
-  s.fps = rec.rate_hz > 0 ? rec.rate_hz
-                         : rec.time.size() >= 2 ? double(rec.time.size() - 1) / (rec.time.back() - rec.time.front())
-                                                : 0.0;
-  s.marker_names = rec.names;
-  s.num_frames = rec.num_frames();
-  s.time = rec.time;
-  s.markers_p_W = rec.p;
-  s.markers_visible = rec.visible;
+  const Session s = recording_session(read_marker_file(path, opt.file), fs::path(path).stem().string());
   Lines line(out);
   line("file", fmt("%s (%s), a marker recording", path.c_str(), human_bytes(file_bytes(path)).c_str()));
   line("frames", std::to_string(s.num_frames));
   std::string dur = fmt("%.2f s (%s) at %g Hz", duration_s(s), core::Progress::format_duration(duration_s(s)).c_str(),
-                        rec.rate_hz);
+                        s.fps);
   if (s.num_frames > 0) dur += fmt(", time %.3f .. %.3f s", s.time.front(), s.time.back());
   line("duration", dur);
   OcclusionStatsOptions so;

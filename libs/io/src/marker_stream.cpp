@@ -1,5 +1,9 @@
 #include "fingertrack/io/marker_stream.h"
 
+#include <cctype>
+#include <filesystem>
+#include <utility>
+
 #include "fingertrack/core/error.h"
 
 namespace fingertrack::io {
@@ -48,6 +52,36 @@ MarkerRecording session_markers(const Session& s, const std::string& where) {
   r.visible = s.markers_visible;
   r.source = where;
   return r;
+}
+
+Session recording_session(MarkerRecording rec, const std::string& session) {
+  Session s;
+  s.session = session;
+  s.fps = rec.rate_hz;
+  s.marker_names = std::move(rec.names);
+  s.num_frames = rec.num_frames();
+  s.time = std::move(rec.time);
+  s.markers_p_W = std::move(rec.p);
+  s.markers_visible = std::move(rec.visible);
+  return s;
+}
+
+namespace {
+std::string extension_lower(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+}  // namespace
+
+bool is_session_path(const std::string& path) {
+  const std::string e = extension_lower(path);
+  return e == ".h5" || e == ".hdf5";
+}
+
+bool is_marker_recording_path(const std::string& path) {
+  const std::string e = extension_lower(path);
+  return e == ".c3d" || e == ".tsv" || e == ".csv";
 }
 
 }  // namespace fingertrack::io

@@ -22,12 +22,6 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-std::string ext_lower(const std::string& path) {
-  std::string e = fs::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return e;
-}
-
 }  // namespace
 
 TrackInput read_track_input(const std::string& path, const std::vector<std::string>& model_markers,
@@ -39,7 +33,7 @@ TrackInput read_track_input(const std::string& path, const std::vector<std::stri
   so.mapping = mapping;
   std::vector<std::string> missing;
   io::MarkerRecording rec;
-  if (ext_lower(path) == ".h5" || ext_lower(path) == ".hdf5") {
+  if (io::is_session_path(path)) {
     io::SessionReadOptions ro;
     ro.imu = false;
     ro.pred = false;

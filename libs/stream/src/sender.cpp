@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -18,6 +17,7 @@
 #include "fingertrack/core/hash.h"
 #include "fingertrack/core/log.h"
 #include "fingertrack/io/mapping.h"
+#include "fingertrack/io/marker_stream.h"
 #include "udp.h"
 
 namespace fingertrack::stream {
@@ -202,34 +202,25 @@ StreamSummary stream_sessions(const std::vector<io::Session>& sessions, const St
 
 namespace {
 
-bool is_session_path(const std::string& path) {
-  std::string e = std::filesystem::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return e == ".h5" || e == ".hdf5";
-}
-
 // A marker recording as the session stream_sessions plays (markers, time, names; no hand).
 io::Session recording_session(const std::string& path, size_t k, const StreamOptions& options) {
   FT_CHECK_INPUT(!options.binary, path, "is a marker recording: its marker order is not the model's, which the "
                  "binary form's ids assume; stream it as OSC (its names are sent) or make a session of it");
   FT_CHECK_INPUT(k < options.hands.size(), path,
                  "is a marker recording, which names no hand: give --hand left or right (one per input)");
-  io::MarkerRecording rec = io::read_marker_file(path, options.file);
-  if (!options.mapping.empty()) {
-    const io::RecordingMapping m = io::read_mapping(options.mapping);
+  io::MarkerRecording rec;
+  if (options.mapping.empty()) {
+    rec = io::read_marker_file(path, options.file);
+  } else {  // the one front end (io/marker_stream.h), to the mapping's model names
     std::vector<std::string> names;
-    for (const auto& pair : m.markers.pairs) names.push_back(pair.second);
-    rec = io::apply_marker_mapping(rec, m, names);
+    for (const auto& pair : io::read_mapping(options.mapping).markers.pairs) names.push_back(pair.second);
+    io::MarkerStreamOptions so;
+    so.file = options.file;
+    so.mapping = options.mapping;
+    rec = io::read_marker_stream(path, names, so);
   }
-  io::Session s;
-  s.session = std::filesystem::path(path).stem().string();
+  io::Session s = io::recording_session(std::move(rec), std::filesystem::path(path).stem().string());
   s.hand = options.hands[k];
-  s.fps = rec.rate_hz;
-  s.marker_names = rec.names;
-  s.num_frames = rec.num_frames();
-  s.time = std::move(rec.time);
-  s.markers_p_W = std::move(rec.p);
-  s.markers_visible = std::move(rec.visible);
   return s;
 }
 
@@ -239,7 +230,7 @@ StreamSummary stream_session_files(const std::vector<std::string>& paths, const 
   options.validate();
   std::vector<io::Session> sessions;
   for (size_t k = 0; k < paths.size(); ++k)
-    sessions.push_back(is_session_path(paths[k]) ? io::read_session(paths[k]) : recording_session(paths[k], k, options));
+    sessions.push_back(io::is_session_path(paths[k]) ? io::read_session(paths[k]) : recording_session(paths[k], k, options));
   return stream_sessions(sessions, options);
 }
 

@@ -47,5 +47,13 @@ MarkerRecording marker_stream(const MarkerRecording& rec, const std::vector<std:
 // A session's markers as a recording (its names, rate, time and arrays as stored), the
 // source `where`; a session read without its markers gives 0 values per frame.
 MarkerRecording session_markers(const Session& session, const std::string& where);
+// The inverse: a markers-only session of a recording (names, rate, time, positions,
+// visibility; no hand, no other stream), named `session`.
+Session recording_session(MarkerRecording rec, const std::string& session);
+
+// By extension, case-insensitive: a session file (.h5, .hdf5), a marker recording
+// read_marker_file reads (.c3d, .tsv, .csv).
+bool is_session_path(const std::string& path);
+bool is_marker_recording_path(const std::string& path);
 
 }  // namespace fingertrack::io
